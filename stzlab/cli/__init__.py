@@ -1,0 +1,72 @@
+"""The ``stzlab`` command.
+
+Each sub-command lives in its own module ``stzlab.cli.<name>`` exposing
+``register(subparsers)``; it is imported only when needed so that ``stzlab --help`` is fast.
+Bad input becomes one line on stderr and exit status 2, never a traceback.
+"""
+
+import argparse
+import importlib
+import sys
+
+from ..errors import StzlabError
+
+#: sub-command name -> module under stzlab.cli that registers it
+COMMANDS = {
+    "simulate": "simulate",
+    "params": "params",
+}
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose usage errors are one line and exit 2."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def build_parser(only=None):
+    """The full argument parser (or only the sub-command ``only``)."""
+    parser = _Parser(prog="stzlab", description="Workbench for laboratory earthquakes (STZ theory).")
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"stzlab {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, module in COMMANDS.items():
+        if only is not None and name != only:
+            continue
+        importlib.import_module(f"{__name__}.{module}").register(sub)
+    return parser
+
+
+def main(argv=None):
+    """Entry point: parse, run, turn StzlabError and OSError into one line + exit 2."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    first = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(only=first if first in COMMANDS else None)
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        return int(args.func(args) or 0)
+    except StzlabError as exc:
+        print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (OSError, ValueError) as exc:  # missing files, permissions, malformed numbers
+        print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"stzlab {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc):
+    text = str(exc) or exc.__class__.__name__
+    return " ".join(text.split())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""Units: named converters between SI (used inside stzlab) and lab units (at the edges),
+and the glossary of canonical column names with their units.
+
+Inside the model everything is SI: Pa, m, s. Tables that users see carry lab units
+(MPa, µm, µm/s), converted only by the functions below.
+"""
+
+MPA = 1.0e6  # Pa per MPa
+MICRON = 1.0e-6  # m per µm
+
+
+def mpa_to_pa(x):
+    """Stress in MPa -> Pa."""
+    return x * MPA
+
+
+def pa_to_mpa(x):
+    """Stress in Pa -> MPa."""
+    return x / MPA
+
+
+def um_to_m(x):
+    """Length in µm -> m."""
+    return x * MICRON
+
+
+def m_to_um(x):
+    """Length in m -> µm."""
+    return x / MICRON
+
+
+def um_per_s_to_m_per_s(x):
+    """Velocity in µm/s -> m/s."""
+    return x * MICRON
+
+
+def m_per_s_to_um_per_s(x):
+    """Velocity in m/s -> µm/s."""
+    return x / MICRON
+
+
+#: Canonical column names of every stzlab table and their units ("" = dimensionless).
+COLUMNS = {
+    "time": "s",
+    "mu": "",
+    "chi": "",
+    "gdot_pl": "1/s",
+    "shear_stress": "MPa",
+    "normal_stress": "MPa",
+    "lp_disp": "µm",
+    "layer_thickness": "µm",
+    "slip": "µm",
+    "theta": "s",
+    "slip_rate": "µm/s",
+    "nor_disp": "µm",
+    "ec_disp": "µm",
+    "rec": "",
+}
+
+#: One-line description of each canonical column.
+DESCRIPTIONS = {
+    "time": "time since the start of the record",
+    "mu": "friction coefficient, shear stress / normal stress",
+    "chi": "compactivity (STZ effective temperature)",
+    "gdot_pl": "plastic shear rate of the shear zone",
+    "shear_stress": "shear stress on the layer",
+    "normal_stress": "normal stress on the layer",
+    "lp_disp": "load-point displacement",
+    "layer_thickness": "thickness of the gouge layer",
+    "slip": "plastic slip across the shear zone (integrated state)",
+    "theta": "rate-and-state state variable",
+    "slip_rate": "slip rate of the slider",
+    "nor_disp": "normal (horizontal) displacement",
+    "ec_disp": "elastically corrected load-point displacement",
+    "rec": "record (row) number of the original file",
+}
+
+
+def unit_of(column):
+    """Unit string of a canonical column, or None for a non-canonical name."""
+    return COLUMNS.get(column)
