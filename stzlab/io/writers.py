@@ -1,0 +1,60 @@
+"""Table writers: CSV and Parquet, written to a temporary name and renamed.
+
+Units travel in ``table.attrs["units"]`` ({column: unit}); Parquet stores them in the
+schema metadata, CSV relies on the canonical column names (see ``stzlab.units.COLUMNS``).
+"""
+
+import json
+import os
+import pathlib
+import tempfile
+
+from ..errors import DataError
+
+FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+
+
+def write(table, path, float_format="%.10g"):
+    """Write ``table`` (a pandas DataFrame) to ``path`` (.csv or .parquet), atomically.
+
+    The file appears complete or not at all: data go to a temporary file in the same
+    directory which is then renamed over ``path``. One header row, no index column.
+    """
+    path = pathlib.Path(path)
+    kind = FORMATS.get(path.suffix.lower())
+    if kind is None:
+        raise DataError(f"{path}: unknown output format {path.suffix!r}; use .csv or .parquet")
+    if not path.parent.exists():
+        raise DataError(f"{path}: output directory {path.parent} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        if kind == "csv":
+            table.to_csv(tmp, index=False, float_format=float_format)
+        else:
+            _write_parquet(table, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _write_parquet(table, tmp):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    arrow = pa.Table.from_pandas(table, preserve_index=False)
+    meta = dict(arrow.schema.metadata or {})
+    attrs = {k: v for k, v in table.attrs.items() if _jsonable(v)}
+    meta[b"stzlab"] = json.dumps(attrs).encode()
+    pq.write_table(arrow.replace_schema_metadata(meta), tmp)
+
+
+def _jsonable(value):
+    try:
+        json.dumps(value)
+    except (TypeError, ValueError):
+        return False
+    return True
