@@ -14,18 +14,27 @@ from ..errors import DataError
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
 
+def check_destination(path):
+    """Raise DataError unless ``path`` is a writable .csv/.parquet destination (checked
+    before long work so that a bad --out fails fast)."""
+    path = pathlib.Path(path)
+    if FORMATS.get(path.suffix.lower()) is None:
+        raise DataError(f"{path}: unknown output format {path.suffix!r}; use .csv or .parquet")
+    if not path.parent.exists():
+        raise DataError(f"{path}: output directory {path.parent} does not exist")
+    if path.is_dir():
+        raise DataError(f"{path}: is a directory, expected an output file name")
+    return path
+
+
 def write(table, path, float_format="%.10g"):
     """Write ``table`` (a pandas DataFrame) to ``path`` (.csv or .parquet), atomically.
 
     The file appears complete or not at all: data go to a temporary file in the same
     directory which is then renamed over ``path``. One header row, no index column.
     """
-    path = pathlib.Path(path)
-    kind = FORMATS.get(path.suffix.lower())
-    if kind is None:
-        raise DataError(f"{path}: unknown output format {path.suffix!r}; use .csv or .parquet")
-    if not path.parent.exists():
-        raise DataError(f"{path}: output directory {path.parent} does not exist")
+    path = check_destination(path)
+    kind = FORMATS[path.suffix.lower()]
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:

@@ -1,0 +1,1 @@
+"""Constitutive models (pure functions, numba-compilable): STZ (``stz``), chi_hat (``chihat``)."""

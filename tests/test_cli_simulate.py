@@ -1,0 +1,89 @@
+"""`stzlab simulate` and `stzlab params`: output table, errors as one line + exit 2."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stzlab.cli import main
+
+COLUMNS = ["time", "mu", "chi", "gdot_pl", "shear_stress", "normal_stress", "lp_disp", "layer_thickness", "slip"]
+
+
+def run_cli(*args):
+    proc = subprocess.run([sys.executable, "-m", "stzlab", *args], capture_output=True, text=True)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def test_simulate_writes_the_canonical_table(tmp_path):
+    out = tmp_path / "sim.csv"
+    assert main(["simulate", "--duration", "3", "--dt", "0.5", "--normal-stress", "4", "--velocity", "10",
+                 "--param", "r=2", "--out", str(out)]) == 0
+    df = pd.read_csv(out)
+    assert list(df.columns)[:8] == COLUMNS[:8]
+    assert np.allclose(df.time, np.arange(7) * 0.5)
+    assert np.allclose(df.lp_disp, 10 * df.time) and np.allclose(df.normal_stress, 4.0)
+    assert np.allclose(df.shear_stress, df.mu * 4.0, rtol=1e-8)
+    assert np.allclose(df.layer_thickness, 4790 + 1000 * df.chi)
+    # elastic loading at the start: slope (G0 - G1 chi)/(1 + r) * v/h
+    assert df.mu[1] - df.mu[0] == pytest.approx((21.6475 - 90 * 0.18) / 3 * 10e-6 / 500e-6 * 0.5, rel=1e-8)
+
+
+def test_simulate_loading_file_and_parquet(tmp_path):
+    f = tmp_path / "load.csv"
+    f.write_text("duration,velocity,normal_stress\n2,5,8\n1,0,8\n2,50,6\n")
+    out = tmp_path / "sim.parquet"
+    assert main(["simulate", "--loading", str(f), "--dt", "0.5", "--out", str(out)]) == 0
+    df = pd.read_parquet(out)
+    assert df.time.iloc[-1] == pytest.approx(5.0)
+    assert df.lp_disp.iloc[-1] == pytest.approx(2 * 5 + 2 * 50)
+    assert set(df.normal_stress) == {8.0, 6.0}
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--param", "chi_init=-1"], "chi_init"),
+    (["--param", "nonsense=1"], "unknown parameter"),
+    (["--param", "r0"], "NAME=VALUE"),
+    (["--normal-stress", "-3"], "normal stress"),
+    (["--loading", "/no/such/file.csv"], "not found"),
+    (["--params", "no-such-preset"], "no preset"),
+    (["--dt", "-1"], "dt"),
+    (["--method", "Euler"], "unknown method"),
+    (["--param", "chi_init=0.01", "--duration", "2000", "--dt", "10"], "does not yield"),
+])
+def test_simulate_bad_input_is_one_line_exit_2(tmp_path, args, match):
+    out = tmp_path / "out.csv"
+    code, stdout, stderr = run_cli("simulate", *args, "--out", str(out))
+    assert code == 2
+    assert len(stderr.strip().splitlines()) == 1 and match in stderr and "Traceback" not in stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("content, match", [
+    ("duration,speed\n1,5\n", "missing column"),
+    ("duration,velocity\n1,abc\n", "row 1, column velocity"),
+    ("duration,velocity\n-1,5\n", "duration"),
+    ("duration,velocity\n", "no segments"),
+    ("duration,velocity,extra\n1,2,3\n", "unknown column"),
+])
+def test_malformed_loading_file(tmp_path, content, match):
+    f = tmp_path / "load.csv"
+    f.write_text(content)
+    code, _, stderr = run_cli("simulate", "--loading", str(f), "--out", str(tmp_path / "o.csv"))
+    assert code == 2 and match in stderr and len(stderr.strip().splitlines()) == 1
+
+
+def test_params_json_round_trips(tmp_path):
+    code, stdout, _ = run_cli("params", "--params", "table1-r0x10", "--param", "mu2=0.3", "--json")
+    assert code == 0
+    values = json.loads(stdout)
+    assert values["r0"] == 1.55e-3 and values["mu2"] == 0.3
+    f = tmp_path / "p.json"
+    f.write_text(stdout)
+    code, stdout2, _ = run_cli("params", "--params", str(f), "--json")
+    assert json.loads(stdout2) == values
+    code, table, _ = run_cli("params")
+    assert code == 0 and "Table 1" in table and "r0" in table
