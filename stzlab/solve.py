@@ -2,13 +2,14 @@
 
 ``simulate(params, loading)`` integrates segment by segment (restarting cleanly at every
 velocity or normal-stress discontinuity) with an implicit adaptive method and the
-model's analytic Jacobian, locates slip events (gdot_pl crossing the imposed shear rate),
-samples the solution at requested times and returns an immutable :class:`Simulation`
-that reports failure instead of returning garbage.
+model's analytic Jacobian, locates slip events (the model's slip-rate indicator crossing
+the imposed rate), samples the solution at requested times and returns an immutable
+:class:`Simulation` that reports failure instead of returning garbage.
 
-Methods: ``"Radau"``, ``"BDF"``, ``"LSODA"`` (scipy.integrate.solve_ivp with the
-pure-Python right-hand side); the compiled ``"radau5"`` fast path is added in
-``stzlab._radau`` (see docs/architecture.md).
+The model is chosen by the type of ``params`` (``STZParams`` -> ``model.stz.SPEC``; other
+models register theirs in ``MODELS``). Methods: ``"Radau"``, ``"BDF"``, ``"LSODA"``
+(scipy.integrate.solve_ivp, pure-Python right-hand side) and ``"radau5"`` (compiled,
+``stzlab._fast``).
 """
 
 import functools
@@ -20,39 +21,45 @@ import numpy as np
 import pandas as pd
 from scipy.integrate import solve_ivp
 
-from . import units
 from .errors import ParameterError, SolverError
 from .loading import Loading
 from .model import stz
 from .params import STZParams
 
 SCIPY_METHODS = ("Radau", "BDF", "LSODA")
+METHODS = ("radau5",) + SCIPY_METHODS
 DEFAULT_RTOL = 1e-8
-#: absolute tolerance per state = rtol * scale (mu [-], chi [-], s_pl [m]), model.md §7
-ATOL_SCALE = np.array([1e-3, 1e-3, 1e-9])
-#: a crossing pair counts as a slip event when the peak plastic rate exceeds this multiple
-#: of the imposed rate (model.md §8); smaller excursions are creep oscillations
+#: a crossing pair counts as a slip event when the peak rate exceeds this multiple of the
+#: imposed rate (model.md §8); smaller excursions are creep oscillations
 SLIP_FACTOR = 2.0
+#: params type -> ModelSpec
+MODELS = {STZParams: stz.SPEC}
 
-STATUS_MESSAGES = {0: "success", -1: "integration failed", -3: "state left the physical range"}
+
+def model_spec(params):
+    """The ModelSpec for a parameter object (by its type)."""
+    for kind, spec in MODELS.items():
+        if isinstance(params, kind):
+            return spec
+    raise ParameterError(f"no model registered for parameters of type {type(params).__name__}")
 
 
 @dataclass(frozen=True)
 class Simulation:
     """Immutable result of :func:`simulate`.
 
-    ``crossing_peaks`` holds, for each down-crossing, the peak gdot_pl since the previous
-    crossing divided by the imposed rate (NaN for up-crossings).
-
-    Arrays are read-only. ``t`` [s]; ``y`` states (mu [-], chi [-], s_pl [m]) at ``t``;
-    ``gdot_pl`` [1/s]; ``normal_stress`` [Pa]; ``lp_disp`` [m]; ``crossings`` (time [s],
-    direction +1/-1) of gdot_pl through the imposed rate; ``status`` 0 on success,
-    negative on failure with ``message`` saying why; ``stats`` step and evaluation counts.
+    Arrays are read-only. ``t`` [s]; ``y`` states at ``t`` (see ``spec.state_names``; STZ:
+    mu [-], chi [-], s_pl [m]); ``rate`` the slip-rate indicator (STZ: gdot_pl [1/s]);
+    ``normal_stress`` [Pa]; ``lp_disp`` [m]; ``crossings`` rows (time [s], +1 up / -1 down)
+    of the rate through the imposed rate; ``crossing_peaks`` the peak rate since the
+    previous crossing over the imposed rate (for down-crossings; NaN for up-crossings);
+    ``status`` 0 on success, negative on failure with ``message`` saying why; ``stats``
+    step and evaluation counts; ``wall_time`` [s].
     """
 
     t: np.ndarray
     y: np.ndarray
-    gdot_pl: np.ndarray
+    rate: np.ndarray
     normal_stress: np.ndarray
     lp_disp: np.ndarray
     crossings: np.ndarray
@@ -63,57 +70,53 @@ class Simulation:
     rtol: float
     stats: dict = field(default_factory=dict)
     wall_time: float = 0.0
-    params: STZParams = None
+    params: object = None
     loading: Loading = None
+
+    @property
+    def spec(self):
+        return model_spec(self.params)
 
     @property
     def ok(self):
         """True when the integration reached the end of the loading history."""
         return self.status == 0
 
+    @property
+    def gdot_pl(self):
+        """STZ plastic shear rate [1/s] (alias of ``rate``)."""
+        return self.rate
+
     def raise_for_status(self):
         """Raise SolverError with the solver's reason when the run failed."""
         if not self.ok:
-            raise SolverError(f"{self.method} failed at t={self.t[-1] if len(self.t) else 0:.6g} s: {self.message}")
+            t_end = self.t[-1] if len(self.t) else 0.0
+            raise SolverError(f"{self.method} stopped at t={t_end:.6g} s: {self.message}")
         return self
 
     @property
     def events(self):
-        """Model-native slip events: onset (gdot_pl crosses up through the imposed rate),
-        end (crosses back down), duration [s] and the peak gdot_pl over the imposed rate;
-        pairs whose peak ratio is below SLIP_FACTOR are creep oscillations, not events (model.md §8)."""
-        return _pair_crossings(self.crossings, self.crossing_peaks)
+        """Model-native slip events: onset (rate crosses up through the imposed rate), end
+        (crosses back down), duration [s] and peak rate over imposed rate; pairs whose peak
+        ratio is below SLIP_FACTOR are creep oscillations, not events (model.md §8)."""
+        return pair_crossings(self.crossings, self.crossing_peaks)
 
     def table(self):
         """The canonical output table in lab units (one row per output time)."""
-        p = self.params
-        mu, chi, s_pl = self.y[:, 0], self.y[:, 1], self.y[:, 2]
-        df = pd.DataFrame(
-            {
-                "time": self.t,
-                "mu": mu,
-                "chi": chi,
-                "gdot_pl": self.gdot_pl,
-                "shear_stress": units.pa_to_mpa(mu * self.normal_stress),
-                "normal_stress": units.pa_to_mpa(self.normal_stress),
-                "lp_disp": units.m_to_um(self.lp_disp),
-                "layer_thickness": units.m_to_um(stz.layer_thickness(chi, p.h0, p.h1)),
-                "slip": units.m_to_um(s_pl),
-            }
-        )
-        df.attrs["units"] = {c: units.unit_of(c) for c in df.columns}
-        df.attrs["source"] = f"stzlab simulate ({self.method}, rtol={self.rtol:g})"
+        df = self.spec.table(self)
+        df.attrs["source"] = f"stzlab simulate ({self.spec.name}, {self.method}, rtol={self.rtol:g})"
         return df
 
 
-def _pair_crossings(crossings, peaks):
+def pair_crossings(crossings, peaks, factor=SLIP_FACTOR):
+    """Events from crossing rows (t, direction) and peak ratios (see Simulation.events)."""
     rows = []
     onset = None
     for (t, direction), peak in zip(crossings, peaks):
         if direction > 0:
             onset = t
         elif onset is not None:
-            if peak >= SLIP_FACTOR:
+            if peak >= factor:
                 rows.append((onset, t, t - onset, peak))
             onset = None
     return pd.DataFrame(rows, columns=["t_onset", "t_end", "duration", "peak_rate_ratio"])
@@ -138,151 +141,152 @@ def output_times(loading, dt):
     return t
 
 
-def transfer_state(y, p_old, p_new):
-    """State after a normal-stress step p_old -> p_new [Pa]: shear stress continuous
-    (mu scaled by p_old/p_new), chi and s_pl continuous (model.md §4)."""
-    y = np.array(y, dtype=float)
-    y[0] *= p_old / p_new
-    return y
+def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval=None, max_steps=5_000_000):
+    """Integrate the model selected by ``params`` under ``loading``.
 
-
-def simulate(params, loading, *, method="Radau", rtol=DEFAULT_RTOL, dt=None, t_eval=None, max_steps=5_000_000):
-    """Integrate the STZ model under ``loading``.
-
-    params: STZParams. loading: Loading (SI). method: "Radau", "BDF", "LSODA" (scipy) or
-    "radau5" (compiled). rtol: relative tolerance (absolute tolerance = rtol * ATOL_SCALE).
-    dt: uniform output interval [s]; t_eval: explicit output times [s]; neither = output
-    at every accepted solver step (adaptive output). Returns a :class:`Simulation`.
+    params: STZParams (or another registered model's parameters). loading: Loading (SI).
+    method: "radau5" (compiled, default when available), "Radau", "BDF", "LSODA" (scipy).
+    rtol: relative tolerance (absolute tolerance = rtol * spec.atol_scale). dt: uniform
+    output interval [s]; t_eval: explicit output times [s]; neither = output at every
+    accepted solver step (adaptive output). Returns a :class:`Simulation`.
     """
-    if not isinstance(params, STZParams):
-        raise ParameterError(f"params must be STZParams, got {type(params).__name__}")
-    if not (isinstance(rtol, float) or isinstance(rtol, int)) or not 1e-14 <= rtol <= 1e-1:
+    spec = model_spec(params)
+    method = method or default_method()
+    if not isinstance(rtol, (int, float)) or not 1e-14 <= rtol <= 1e-1:
         raise ParameterError(f"rtol={rtol!r} must be between 1e-14 and 1e-1")
+    if not isinstance(loading, Loading):
+        raise ParameterError(f"loading must be a Loading, got {type(loading).__name__}")
     if t_eval is None:
         t_eval = output_times(loading, dt)
     else:
         t_eval = np.asarray(t_eval, dtype=float)
-        if np.any(np.diff(t_eval) < 0) or t_eval[0] < 0 or t_eval[-1] > loading.duration * (1 + 1e-12):
+        if t_eval.size and (np.any(np.diff(t_eval) < 0) or t_eval[0] < 0 or t_eval[-1] > loading.duration * (1 + 1e-12)):
             raise ParameterError("t_eval must be sorted and inside [0, loading duration]")
     if method in SCIPY_METHODS:
         integrate = functools.partial(_scipy_segment, method)
     elif method == "radau5":
         from ._fast import integrate_segment as integrate
     else:
-        raise ParameterError(f"unknown method {method!r}; use radau5, Radau, BDF or LSODA")
+        raise ParameterError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
     start = _time.perf_counter()
-    y = np.array([params.mu_init, params.chi_init, 0.0])
+    y = np.asarray(spec.initial_state(params, loading), dtype=float)
     bounds = loading.boundaries
     ts, ys, crossings, peaks = [], [], [], []
     stats = {"nsteps": 0, "nfev": 0, "njev": 0, "nlu": 0}
-    status, message = 0, STATUS_MESSAGES[0]
+    status, message = 0, "success"
     p_prev = None
     for i, seg in enumerate(loading.segments):
         if p_prev is not None and seg.normal_stress != p_prev:
-            y = transfer_state(y, p_prev, seg.normal_stress)
+            y = spec.transfer(y, p_prev, seg.normal_stress)
         p_prev = seg.normal_stress
         t0, t1 = bounds[i], bounds[i + 1]
         if t_eval is None:
             seg_out = None
         else:
             lo = np.searchsorted(t_eval, t0, side="left" if i == 0 else "right")
-            hi = np.searchsorted(t_eval, t1, side="right")
-            seg_out = t_eval[lo:hi]
-        th = stz.pack(params, seg.normal_stress, seg.velocity)
-        res = integrate(th, t0, t1, y, rtol, seg_out, max_steps)
+            seg_out = t_eval[lo:np.searchsorted(t_eval, t1, side="right")]
+        th = spec.pack(params, seg.normal_stress, seg.velocity)
+        res = integrate(spec, th, t0, t1, y, rtol, seg_out, max_steps)
         for k in stats:
             stats[k] += res["stats"].get(k, 0)
         ts.append(res["t"])
         ys.append(res["y"])
-        if seg.velocity > 0:
+        imposed = spec.imposed(th)
+        if imposed > 0:
             crossings.extend(res["crossings"])
-            peaks.extend(np.asarray(res["peaks"]) / th[stz.GDOT])
+            peaks.extend(np.asarray(res["peaks"], dtype=float) / imposed)
         y = res["y_last"]
         if res["status"] != 0:
             status, message = res["status"], f"segment {i} (t={t0:g}-{t1:g} s): {res['message']}"
             break
     t = np.concatenate(ts) if ts else np.zeros(0)
-    Y = np.concatenate(ys) if ys else np.zeros((0, 3))
-    pn = loading.normal_stress_at(t)
-    g = _plastic_rates(params, loading, t, Y)
-    cr = np.array(crossings, dtype=float).reshape(-1, 2)
+    Y = np.concatenate(ys) if ys else np.zeros((0, spec.n_state))
     return Simulation(
-        t=_freeze(t), y=_freeze(Y), gdot_pl=_freeze(g), normal_stress=_freeze(pn),
-        lp_disp=_freeze(loading.lp_disp_at(t)), crossings=_freeze(cr),
+        t=_freeze(t), y=_freeze(Y), rate=_freeze(_rates(spec, params, loading, t, Y)),
+        normal_stress=_freeze(loading.normal_stress_at(t)), lp_disp=_freeze(loading.lp_disp_at(t)),
+        crossings=_freeze(np.array(crossings, dtype=float).reshape(-1, 2)),
         crossing_peaks=_freeze(np.array(peaks, dtype=float)), status=status, message=message,
         method=method, rtol=float(rtol), stats=stats, wall_time=_time.perf_counter() - start,
         params=params, loading=loading,
     )
 
 
-def _plastic_rates(params, loading, t, Y):
-    """gdot_pl at output states (it depends on p through tau, so per segment)."""
+@functools.lru_cache(maxsize=1)
+def default_method():
+    """"radau5" when the compiled path is importable, else scipy's "Radau"."""
+    try:
+        from . import _fast  # noqa: F401
+    except ImportError:
+        return "Radau"
+    return "radau5"
+
+
+def _rates(spec, params, loading, t, Y):
+    """The rate indicator at output states (it depends on the segment through th)."""
     g = np.empty(len(t))
     idx = loading.segment_index(t)
     for i in np.unique(idx):
         seg = loading.segments[i]
-        th = stz.pack(params, seg.normal_stress, seg.velocity)
-        sel = np.nonzero(idx == i)[0]
-        g[sel] = [stz.plastic_rate(Y[k, 0], Y[k, 1], th)[0] for k in sel]
+        th = spec.pack(params, seg.normal_stress, seg.velocity)
+        for k in np.nonzero(idx == i)[0]:
+            g[k] = spec.rate(Y[k], th)
     return g
 
 
-def _scipy_segment(method, th, t0, t1, y0, rtol, t_out, max_steps):
-    """One segment with scipy.integrate.solve_ivp; returns the common segment dict."""
-    atol = rtol * ATOL_SCALE
-    nfev = [0]
+def _scipy_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
+    """One segment with scipy.integrate.solve_ivp; returns the common segment dict:
+    t, y (output), y_last, crossings [(t, ±1)], peaks (peak rate before each down-crossing,
+    NaN for up), status (0, -1 failure, -3 guard), message, stats."""
+    n = spec.n_state
+    atol = rtol * spec.atol_scale
 
     def f(t, y):
-        out = np.empty(3)
-        stz.rhs(t, y, th, out)
-        nfev[0] += 1
+        out = np.empty(n)
+        spec.rhs(t, y, th, out)
         return out
 
     def J(t, y):
-        out = np.empty((3, 3))
-        stz.jac(t, y, th, out)
+        out = np.empty((n, n))
+        spec.jac(t, y, th, out)
         return out
 
     def up(t, y):
-        return stz.event(t, y, th)
+        return spec.event(t, y, th)
 
     def down(t, y):
-        return stz.event(t, y, th)
-
-    up.direction, down.direction = 1.0, -1.0
+        return spec.event(t, y, th)
 
     def unphysical(t, y):
-        return min(th[stz.MU_MAX] - abs(y[0]), y[1])
+        return 0.5 - spec.guard(t, y, th)
 
+    up.direction, down.direction = 1.0, -1.0
     unphysical.terminal = True
     sol = solve_ivp(f, (t0, t1), y0, method=method, rtol=rtol, atol=atol, jac=J,
                     events=[up, down, unphysical], dense_output=True)
     out = {"stats": {"nsteps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu}}
-    # crossing times and the peak rate reached between consecutive crossings (at solver steps)
     out["crossings"] = sorted([(tt, 1.0) for tt in sol.t_events[0]] + [(tt, -1.0) for tt in sol.t_events[1]])
-    tc = [c[0] for c in out["crossings"]]
-    steps_g = np.array([stz.plastic_rate(sol.y[0, k], sol.y[1, k], th)[0] for k in range(sol.t.size)])
-    peaks = []
-    for j, (tt, d) in enumerate(out["crossings"]):
+    step_rates = np.array([spec.rate(sol.y[:, k], th) for k in range(sol.t.size)])
+    peaks, prev = [], t0
+    for tt, d in out["crossings"]:
         if d < 0:
-            prev = tc[j - 1] if j > 0 else t0
             sel = (sol.t >= prev) & (sol.t <= tt)
-            peaks.append(float(steps_g[sel].max()) if sel.any() else th[stz.GDOT])
+            peaks.append(float(step_rates[sel].max()) if sel.any() else spec.imposed(th))
         else:
-            peaks.append(float("nan"))
+            peaks.append(math.nan)
+        prev = tt
     out["peaks"] = peaks
     if t_out is None:
         out["t"], out["y"] = sol.t, sol.y.T
     else:
         t_out = t_out[t_out <= sol.t[-1]]
-        out["t"], out["y"] = t_out, sol.sol(t_out).T if len(t_out) else np.zeros((0, 3))
+        out["t"], out["y"] = t_out, (sol.sol(t_out).T if len(t_out) else np.zeros((0, n)))
     out["y_last"] = sol.y[:, -1].copy()
     if sol.t_events[2].size:
-        out["status"], out["message"] = -3, (
-            f"the state left the physical range (|mu| > {th[stz.MU_MAX]:g} or chi <= 0) at t={sol.t[-1]:.6g} s: "
-            "the layer does not yield (plastic rate ~0); is chi_init too small?")
+        out["status"], out["message"] = -3, f"at t={sol.t[-1]:.6g} s {spec.guard_message}"
     elif sol.status != 0:
         out["status"], out["message"] = -1, sol.message
     else:
         out["status"], out["message"] = 0, "success"
     return out
+
+

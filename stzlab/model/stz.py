@@ -255,11 +255,64 @@ def guard(t, y, th):
     return 0
 
 
+def imposed_rate(th):
+    """Imposed shear rate v/h [1/s] of the segment."""
+    return th[GDOT]
+
+
+def gdot_pl(y, th):
+    """Plastic shear rate [1/s] at state y."""
+    return plastic_rate(y[0], y[1], th)[0]
+
+
+def initial_state(params, loading=None):
+    """(mu_init, chi_init, s_pl = 0)."""
+    return np.array([params.mu_init, params.chi_init, 0.0])
+
+
+def transfer_state(y, p_old, p_new):
+    """State after a normal-stress step p_old -> p_new [Pa]: shear stress continuous
+    (mu scaled by p_old/p_new), chi and s_pl continuous (model.md §4)."""
+    y = np.array(y, dtype=float)
+    y[0] *= p_old / p_new
+    return y
+
+
+def table(sim):
+    """Canonical output table of an STZ Simulation, lab units."""
+    import pandas as pd
+
+    from .. import units
+
+    p = sim.params
+    mu, chi, s_pl = sim.y[:, 0], sim.y[:, 1], sim.y[:, 2]
+    df = pd.DataFrame({
+        "time": sim.t, "mu": mu, "chi": chi, "gdot_pl": sim.rate,
+        "shear_stress": units.pa_to_mpa(mu * sim.normal_stress),
+        "normal_stress": units.pa_to_mpa(sim.normal_stress),
+        "lp_disp": units.m_to_um(sim.lp_disp),
+        "layer_thickness": units.m_to_um(layer_thickness(chi, p.h0, p.h1)),
+        "slip": units.m_to_um(s_pl),
+    })
+    df.attrs["units"] = {c: units.unit_of(c) for c in df.columns}
+    return df
+
+
 def layer_thickness(chi, h0, h1):
     """Eq (18): layer thickness h = h0 + h1 chi [m]."""
     return h0 + h1 * chi
 
 
-def rates(y, th):
-    """Vectorised helper for output tables: gdot_pl for states y (n x 3) under ``th``."""
-    return np.array([plastic_rate(row[0], row[1], th)[0] for row in np.atleast_2d(y)])
+def _spec():
+    from .spec import ModelSpec
+
+    return ModelSpec(
+        name="stz", model_id=0, state_names=("mu", "chi", "s_pl"), pack=pack, rhs=rhs, jac=jac,
+        event=event, guard=guard, rate=gdot_pl, imposed=imposed_rate, initial_state=initial_state,
+        transfer=transfer_state, atol_scale=np.array([1e-3, 1e-3, 1e-9]), table=table,
+        guard_message="the state left the physical range (|mu| > 10 or chi <= 0): the layer does not yield "
+                      "(plastic rate ~0); is chi_init too small?",
+    )
+
+
+SPEC = _spec()
