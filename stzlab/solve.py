@@ -53,6 +53,8 @@ class Simulation:
     ``normal_stress`` [Pa]; ``lp_disp`` [m]; ``crossings`` rows (time [s], +1 up / -1 down)
     of the rate through the imposed rate; ``crossing_peaks`` the peak rate since the
     previous crossing over the imposed rate (for down-crossings; NaN for up-crossings);
+    ``crossing_states`` the state at each crossing (for STZ, mu is extremal there: the
+    up-crossing is the peak friction, the down-crossing the trough, since dmu/dt = 0);
     ``status`` 0 on success, negative on failure with ``message`` saying why; ``stats``
     step and evaluation counts; ``wall_time`` [s].
     """
@@ -64,6 +66,7 @@ class Simulation:
     lp_disp: np.ndarray
     crossings: np.ndarray
     crossing_peaks: np.ndarray
+    crossing_states: np.ndarray
     status: int
     message: str
     method: str
@@ -99,7 +102,15 @@ class Simulation:
         """Model-native slip events: onset (rate crosses up through the imposed rate), end
         (crosses back down), duration [s] and peak rate over imposed rate; pairs whose peak
         ratio is below SLIP_FACTOR are creep oscillations, not events (model.md §8)."""
-        return pair_crossings(self.crossings, self.crossing_peaks)
+        ev = pair_crossings(self.crossings, self.crossing_peaks)
+        if len(ev) and len(self.crossing_states):
+            index = {t: k for k, t in enumerate(self.crossings[:, 0])}
+            y_on = self.crossing_states[[index[t] for t in ev.t_onset]]
+            y_end = self.crossing_states[[index[t] for t in ev.t_end]]
+            for j, name in enumerate(self.spec.state_names):
+                ev[f"{name}_onset"] = y_on[:, j]
+                ev[f"{name}_end"] = y_end[:, j]
+        return ev
 
     def table(self):
         """The canonical output table in lab units (one row per output time)."""
@@ -171,7 +182,7 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
     start = _time.perf_counter()
     y = np.asarray(spec.initial_state(params, loading), dtype=float)
     bounds = loading.boundaries
-    ts, ys, crossings, peaks = [], [], [], []
+    ts, ys, crossings, peaks, cstates = [], [], [], [], []
     stats = {"nsteps": 0, "nfev": 0, "njev": 0, "nlu": 0}
     status, message = 0, "success"
     p_prev = None
@@ -195,6 +206,7 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
         if imposed > 0:
             crossings.extend(res["crossings"])
             peaks.extend(np.asarray(res["peaks"], dtype=float) / imposed)
+            cstates.extend(res["crossing_states"])
         y = res["y_last"]
         if res["status"] != 0:
             status, message = res["status"], f"segment {i} (t={t0:g}-{t1:g} s): {res['message']}"
@@ -205,7 +217,8 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
         t=_freeze(t), y=_freeze(Y), rate=_freeze(_rates(spec, params, loading, t, Y)),
         normal_stress=_freeze(loading.normal_stress_at(t)), lp_disp=_freeze(loading.lp_disp_at(t)),
         crossings=_freeze(np.array(crossings, dtype=float).reshape(-1, 2)),
-        crossing_peaks=_freeze(np.array(peaks, dtype=float)), status=status, message=message,
+        crossing_peaks=_freeze(np.array(peaks, dtype=float)),
+        crossing_states=_freeze(np.array(cstates, dtype=float).reshape(-1, spec.n_state)), status=status, message=message,
         method=method, rtol=float(rtol), stats=stats, wall_time=_time.perf_counter() - start,
         params=params, loading=loading,
     )
@@ -235,8 +248,8 @@ def _rates(spec, params, loading, t, Y):
 
 def _scipy_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
     """One segment with scipy.integrate.solve_ivp; returns the common segment dict:
-    t, y (output), y_last, crossings [(t, ±1)], peaks (peak rate before each down-crossing,
-    NaN for up), status (0, -1 failure, -3 guard), message, stats."""
+    t, y (output), y_last, crossings [(t, ±1)], crossing_states (state at each crossing),
+    peaks (peak rate before each down-crossing, NaN for up), status (0, -1 failure, -3 guard), message, stats."""
     n = spec.n_state
     atol = rtol * spec.atol_scale
 
@@ -264,7 +277,10 @@ def _scipy_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
     sol = solve_ivp(f, (t0, t1), y0, method=method, rtol=rtol, atol=atol, jac=J,
                     events=[up, down, unphysical], dense_output=True)
     out = {"stats": {"nsteps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu}}
-    out["crossings"] = sorted([(tt, 1.0) for tt in sol.t_events[0]] + [(tt, -1.0) for tt in sol.t_events[1]])
+    found = sorted([(tt, 1.0, tuple(yy)) for tt, yy in zip(sol.t_events[0], sol.y_events[0])]
+                   + [(tt, -1.0, tuple(yy)) for tt, yy in zip(sol.t_events[1], sol.y_events[1])])
+    out["crossings"] = [(tt, d) for tt, d, _ in found]
+    out["crossing_states"] = [yy for _, _, yy in found]
     step_rates = np.array([spec.rate(sol.y[:, k], th) for k in range(sol.t.size)])
     peaks, prev = [], t0
     for tt, d in out["crossings"]:

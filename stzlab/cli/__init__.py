@@ -15,6 +15,7 @@ from ..errors import StzlabError
 COMMANDS = {
     "simulate": "simulate",
     "params": "params",
+    "sweep": "sweep",
 }
 
 EXIT_BAD_INPUT = 2

@@ -1,0 +1,158 @@
+"""Parameter sweeps and stability maps.
+
+A sweep runs the STZ model at constant load-point velocity over a grid of normal stress,
+velocity and/or any parameter, on all cores (or a Dask cluster), and classifies each point:
+``steady`` (no slip event after the transient), ``periodic`` (>= 3 late events whose
+recurrence and stress drop vary by < 5 %), ``irregular`` (>= 3 late events, larger
+variation), ``few-events`` (1-2 late events: the run is too short to tell), or ``failed``.
+"""
+
+import itertools
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from . import units
+from .errors import ParameterError
+from .loading import constant_rate
+from .params import load_params, names
+from .solve import simulate
+
+#: axes that are loading quantities, with their lab units
+LOADING_AXES = {"normal_stress": "MPa", "velocity": "µm/s"}
+TRANSIENT_FRACTION = 1.0 / 3.0
+PERIODIC_CV = 0.05
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One grid point: preset/overrides, normal stress [MPa], velocity [µm/s], duration [s]."""
+
+    preset: str
+    overrides: tuple
+    normal_stress: float
+    velocity: float
+    duration: float
+    method: str = None
+    rtol: float = 1e-8
+
+
+def grid(axes, preset=None, overrides=None, duration=200.0, normal_stress=8.0, velocity=5.0, method=None, rtol=1e-8):
+    """SweepPoints for the Cartesian product of ``axes`` ({name: values}); names are
+    normal_stress [MPa], velocity [µm/s] or a parameter symbol (SI, as in Table 1)."""
+    known = set(names()) | set(LOADING_AXES)
+    bad = sorted(set(axes) - known)
+    if bad:
+        raise ParameterError(f"unknown sweep axis {', '.join(bad)}; use normal_stress, velocity or a parameter symbol")
+    if not axes or any(len(v) == 0 for v in axes.values()):
+        raise ParameterError("a sweep needs at least one axis with at least one value")
+    base = dict(overrides or {})
+    load_params(preset, base)  # validate once, early
+    points = []
+    keys = list(axes)
+    for combo in itertools.product(*(axes[k] for k in keys)):
+        values = dict(zip(keys, combo))
+        over = dict(base)
+        over.update({k: v for k, v in values.items() if k not in LOADING_AXES})
+        load_params(preset, over)  # each point must be physical
+        points.append(SweepPoint(preset, tuple(sorted(over.items())), float(values.get("normal_stress", normal_stress)),
+                                 float(values.get("velocity", velocity)), float(duration), method, rtol))
+    return points
+
+
+def classify(events, duration):
+    """Regime and statistics from a model-native event table (see module docstring)."""
+    late = events[events.t_onset > TRANSIENT_FRACTION * duration]
+    out = dict(n_events=len(events), n_late=len(late), recurrence=math.nan, recurrence_cv=math.nan,
+               mu_drop=math.nan, mu_drop_cv=math.nan)
+    if len(late) == 0:
+        out["regime"] = "steady"
+        return out
+    drops = (late.mu_onset - late.mu_end).to_numpy()
+    out["mu_drop"] = float(drops.mean())
+    rec = np.diff(events.t_onset.to_numpy())[-(len(late) - 1):] if len(late) > 1 else np.array([])
+    if len(rec):
+        out["recurrence"] = float(rec.mean())
+        out["recurrence_cv"] = float(rec.std() / rec.mean())
+        out["mu_drop_cv"] = float(drops.std() / drops.mean())
+    if len(late) < 3:
+        out["regime"] = "few-events"
+    elif out["recurrence_cv"] < PERIODIC_CV and out["mu_drop_cv"] < PERIODIC_CV:
+        out["regime"] = "periodic"
+    else:
+        out["regime"] = "irregular"
+    return out
+
+
+def run_point(point):
+    """Simulate one SweepPoint and classify it; returns a flat dict (one table row)."""
+    start = time.perf_counter()
+    params = load_params(point.preset, dict(point.overrides))
+    load = constant_rate(units.um_per_s_to_m_per_s(point.velocity), units.mpa_to_pa(point.normal_stress), point.duration)
+    res = simulate(params, load, method=point.method, rtol=point.rtol, t_eval=[point.duration])
+    row = dict(point.overrides)
+    row.update(normal_stress=point.normal_stress, velocity=point.velocity, duration=point.duration)
+    if not res.ok:
+        row.update(regime="failed", message=res.message)
+    else:
+        row.update(classify(res.events, point.duration))
+        row["stress_drop"] = row["mu_drop"] * point.normal_stress
+        row["mu_end"] = float(res.y[-1, 0])
+    row.update(nsteps=res.stats["nsteps"], wall_time=time.perf_counter() - start)
+    return row
+
+
+class Progress:
+    """A one-line progress bar on stderr: done/total, elapsed and estimated remaining time."""
+
+    def __init__(self, total, label="sweep", stream=None):
+        self.total, self.label, self.done = total, label, 0
+        self.stream = stream or sys.stderr
+        self.start = time.perf_counter()
+
+    def step(self):
+        self.done += 1
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / self.done * (self.total - self.done)
+        width = 30
+        filled = int(width * self.done / self.total)
+        end = "\n" if self.done == self.total else "\r"
+        self.stream.write(f"{self.label}: [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
+                          f"elapsed {elapsed:.0f} s, eta {eta:.0f} s{end}")
+        self.stream.flush()
+
+
+def run(points, jobs=None, scheduler=None, progress=True):
+    """Run all points (in parallel) and return the results table, rows in grid order.
+
+    jobs: worker processes (default: all cores); scheduler: address of a dask.distributed
+    scheduler (or a distributed.Client) to run on a cluster instead.
+    """
+    bar = Progress(len(points)) if progress else None
+    results = [None] * len(points)
+    if scheduler is not None:
+        from distributed import Client, as_completed as dask_completed
+
+        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        futures = client.map(run_point, points, pure=False)
+        order = {f.key: i for i, f in enumerate(futures)}
+        for fut in dask_completed(futures):
+            results[order[fut.key]] = fut.result()
+            bar and bar.step()
+    elif (jobs or os.cpu_count() or 1) == 1 or len(points) == 1:
+        for i, pt in enumerate(points):
+            results[i] = run_point(pt)
+            bar and bar.step()
+    else:
+        with ProcessPoolExecutor(max_workers=jobs or os.cpu_count()) as pool:
+            futures = {pool.submit(run_point, pt): i for i, pt in enumerate(points)}
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                bar and bar.step()
+    return pd.DataFrame(results)
