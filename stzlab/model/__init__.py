@@ -1,0 +1,1 @@
+"""Model kernels: plain numeric functions, compiled into the fast path via ``stzlab._kernels``."""
