@@ -35,6 +35,15 @@ def peak_events(model, th, t_steps, y_steps, ev_t, imposed):
     return peaks
 
 
+@njit(cache=True)
+def rates(model, th, imposed, Y):
+    """The model's rate indicator (event + imposed) at every row of Y."""
+    out = np.empty(Y.shape[0])
+    for i in range(Y.shape[0]):
+        out[i] = event(model, 0.0, Y[i], th) + imposed
+    return out
+
+
 def integrate_segment(spec, th, t0, t1, y0, rtol, t_out, max_steps):
     """Integrate one segment [t0, t1] from y0 with the compiled Radau IIA method."""
     atol = rtol * spec.atol_scale
