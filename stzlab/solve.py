@@ -28,10 +28,14 @@ from .params import STZParams
 
 SCIPY_METHODS = ("Radau", "BDF", "LSODA")
 METHODS = ("radau5",) + SCIPY_METHODS
-DEFAULT_RTOL = 1e-8
+DEFAULT_RTOL = 1e-10  # from reports/work_precision.md (model.md §7)
 #: a crossing pair counts as a slip event when the peak rate exceeds this multiple of the
 #: imposed rate (model.md §8); smaller excursions are creep oscillations
 SLIP_FACTOR = 2.0
+#: ... and friction (the first state of every model) drops by at least this much between
+#: onset and end: integration noise makes tiny rate spikes near the yield surface (Δmu ~ 1e-5
+#: at loose tolerances) that are not stress drops (model.md §8)
+MIN_MU_DROP = 1e-4
 #: params type -> ModelSpec
 MODELS = {STZParams: stz.SPEC}
 
@@ -102,15 +106,7 @@ class Simulation:
         """Model-native slip events: onset (rate crosses up through the imposed rate), end
         (crosses back down), duration [s] and peak rate over imposed rate; pairs whose peak
         ratio is below SLIP_FACTOR are creep oscillations, not events (model.md §8)."""
-        ev = pair_crossings(self.crossings, self.crossing_peaks)
-        if len(ev) and len(self.crossing_states):
-            index = {t: k for k, t in enumerate(self.crossings[:, 0])}
-            y_on = self.crossing_states[[index[t] for t in ev.t_onset]]
-            y_end = self.crossing_states[[index[t] for t in ev.t_end]]
-            for j, name in enumerate(self.spec.state_names):
-                ev[f"{name}_onset"] = y_on[:, j]
-                ev[f"{name}_end"] = y_end[:, j]
-        return ev
+        return pair_crossings(self.crossings, self.crossing_peaks, self.crossing_states, self.spec.state_names)
 
     def table(self):
         """The canonical output table in lab units (one row per output time)."""
@@ -119,18 +115,22 @@ class Simulation:
         return df
 
 
-def pair_crossings(crossings, peaks, factor=SLIP_FACTOR):
-    """Events from crossing rows (t, direction) and peak ratios (see Simulation.events)."""
+def pair_crossings(crossings, peaks, states, state_names, factor=SLIP_FACTOR, min_drop=MIN_MU_DROP):
+    """Events from crossing rows (t, direction), peak ratios and crossing states (see
+    Simulation.events); each event row also carries every state at onset and end."""
     rows = []
     onset = None
-    for (t, direction), peak in zip(crossings, peaks):
+    for k, ((t, direction), peak) in enumerate(zip(crossings, peaks)):
         if direction > 0:
-            onset = t
+            onset = k
         elif onset is not None:
-            if peak >= factor:
-                rows.append((onset, t, t - onset, peak))
+            if peak >= factor and states[onset][0] - states[k][0] >= min_drop:
+                row = [crossings[onset][0], t, t - crossings[onset][0], peak]
+                rows.append(row + [v for j in range(len(state_names)) for v in (states[onset][j], states[k][j])])
             onset = None
-    return pd.DataFrame(rows, columns=["t_onset", "t_end", "duration", "peak_rate_ratio"])
+    cols = ["t_onset", "t_end", "duration", "peak_rate_ratio"]
+    cols += [f"{n}_{w}" for n in state_names for w in ("onset", "end")]
+    return pd.DataFrame(rows, columns=cols)
 
 
 def _freeze(a):

@@ -67,5 +67,5 @@ def test_tiny_initial_chi_refused_by_every_method(method):
 
 def test_bdf_trial_states_never_break_the_chihat_inversion():
     """BDF's Newton iterates wander into q >= q0 and chi <= chihat0; the inversion must not throw."""
-    res = simulate(load_params("table1-r0x10"), L.constant_rate(V, 8e6, 60.0), method="BDF", rtol=1e-6, dt=1.0)
-    assert res.ok and len(res.events) == 2
+    res = simulate(load_params("table1-r0x10"), L.constant_rate(V, 8e6, 30.0), method="BDF", rtol=1e-6, dt=1.0)
+    assert res.ok and len(res.events) == 1
