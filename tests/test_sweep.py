@@ -1,0 +1,70 @@
+"""Sweeps: classification against known regimes, parallel == serial, Dask LocalCluster, CLI."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stzlab import sweep
+from stzlab.errors import ParameterError
+
+
+def test_classification_matches_the_known_regimes():
+    pts = sweep.grid({"normal_stress": [2.0, 8.0]}, preset="table1", duration=150.0)
+    pts += sweep.grid({"normal_stress": [8.0]}, preset="table1-r0x10", duration=150.0)
+    table = sweep.run(pts, jobs=1, progress=False)
+    assert list(table.regime) == ["steady", "steady", "periodic"]
+    ss = table.iloc[2]
+    # periodic stick-slip at 8 MPa with r0 x10: recurrence 22.9 s (docs/model.md §9)
+    assert ss.recurrence == pytest.approx(22.909, rel=1e-3) and ss.recurrence_cv < 1e-4
+    assert ss.stress_drop == pytest.approx(8.0 * ss.mu_drop) and 0.9 < ss.stress_drop < 1.1
+
+
+def test_classify_rules():
+    ev = pd.DataFrame({"t_onset": [10.0, 30.0, 50.0, 70.0, 90.0], "mu_onset": [0.3] * 5, "mu_end": [0.2] * 5})
+    assert sweep.classify(ev, 100.0)["regime"] == "periodic"
+    irregular = ev.assign(t_onset=[10.0, 30.0, 45.0, 70.0, 99.0])
+    assert sweep.classify(irregular, 100.0)["regime"] == "irregular"
+    assert sweep.classify(ev.iloc[:1], 100.0)["regime"] == "steady"  # only a transient event
+    assert sweep.classify(ev.iloc[[0, 4]], 100.0)["regime"] == "few-events"
+
+
+def test_parallel_run_equals_serial_and_keeps_grid_order():
+    pts = sweep.grid({"normal_stress": [4.0, 8.0], "r": [0.5, 1.0]}, preset="table1-r0x10", duration=60.0)
+    serial = sweep.run(pts, jobs=1, progress=False)
+    parallel = sweep.run(pts, jobs=2, progress=False)
+    assert list(serial.normal_stress) == [4.0, 4.0, 8.0, 8.0] and list(serial.r) == [0.5, 1.0, 0.5, 1.0]
+    cols = ["regime", "n_events", "mu_end"]
+    pd.testing.assert_frame_equal(serial[cols], parallel[cols])
+
+
+def test_dask_local_cluster_gives_the_same_table():
+    distributed = pytest.importorskip("distributed")
+    pts = sweep.grid({"normal_stress": [2.0, 8.0]}, preset="table1-r0x10", duration=60.0)
+    local = sweep.run(pts, jobs=1, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            remote = sweep.run(pts, scheduler=client, progress=False)
+    assert list(remote.n_events) == list(local.n_events)
+    assert np.allclose(remote.mu_end, local.mu_end, rtol=1e-12)
+
+
+@pytest.mark.parametrize("axes, match", [({"bogus": [1.0]}, "unknown sweep axis"), ({}, "at least one axis"),
+                                         ({"r": [-1.0]}, "r=-1.0 must be >= 0")])
+def test_bad_grids(axes, match):
+    with pytest.raises(ParameterError, match=match):
+        sweep.grid(axes)
+
+
+def test_cli_sweep_writes_table_and_map(tmp_path):
+    out, fig = tmp_path / "s.csv", tmp_path / "s.png"
+    proc = subprocess.run([sys.executable, "-m", "stzlab", "sweep", "--axis", "normal_stress=2,8", "--axis", "velocity=5",
+                           "--params", "table1", "--duration", "50", "--jobs", "1", "--out", str(out), "--map", str(fig)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert list(pd.read_csv(out).regime) == ["steady", "steady"] and fig.stat().st_size > 1000
+    bad = subprocess.run([sys.executable, "-m", "stzlab", "sweep", "--axis", "normal_stress=a,b", "--out", str(out)],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "comma-separated numbers" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
