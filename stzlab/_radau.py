@@ -115,7 +115,7 @@ _FAIL_NONFINITE = 2
 
 
 # ------------------------------------------------------------------ small dense linear algebra
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lu_factor(a, piv):
     """In-place LU with partial pivoting (P a = L U), real or complex ``a`` (n x n).
 
@@ -149,7 +149,7 @@ def lu_factor(a, piv):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lu_solve(a, piv, b):
     """Solve (L U) x = P b in place in ``b`` with the factors of :func:`lu_factor`."""
     n = a.shape[0]
@@ -171,7 +171,7 @@ def lu_solve(a, piv, b):
         b[i] = s / a[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _all_finite(v):
     for x in v.flat:
         if not math.isfinite(x):
@@ -179,7 +179,7 @@ def _all_finite(v):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rms_scaled(v, scal):
     s = 0.0
     for i in range(v.shape[0]):
@@ -188,7 +188,7 @@ def _rms_scaled(v, scal):
     return math.sqrt(s / v.shape[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dense(t, t_new, h_old, cont, out):
     """Collocation polynomial of the last accepted step [t_new - h_old, t_new] at t."""
     s = (t - t_new) / h_old
@@ -196,21 +196,21 @@ def _dense(t, t_new, h_old, cont, out):
         out[i] = cont[0, i] + s * (cont[1, i] + (s - C2M1) * (cont[2, i] + (s - C1M1) * cont[3, i]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _grow1(a, cap):
     b = np.empty(cap, a.dtype)
     b[: a.shape[0]] = a
     return b
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _grow2(a, cap):
     b = np.empty((cap, a.shape[1]), a.dtype)
     b[: a.shape[0], :] = a
     return b
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _locate_event(model, th, ta, ga, tb, gb, t_new, h_old, cont, ytmp):
     """Root of g(t, u(t)) in [ta, tb] (g(ta) g(tb) < 0) by the Illinois method on the dense output.
 
@@ -243,7 +243,7 @@ def _locate_event(model, th, ta, ga, tb, gb, t_new, h_old, cont, ytmp):
     return ta if abs(ga) < abs(gb) else tb
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _initial_step(model, th, t0, y0, f0, atol, rtol, span, ytmp, ftmp):
     """Starting step from a two-evaluation estimate of the local error (Hairer-Wanner I, §II.4).
 
@@ -279,7 +279,7 @@ def _initial_step(model, th, t0, y0, f0, atol, rtol, span, ytmp, ftmp):
 
 
 # ------------------------------------------------------------------ the integrator
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step, max_step,
            max_steps, max_events):
     """Integrate y' = rhs(model, t, y, th) from (t0, y0) to t_end with Radau IIA (order 5).
@@ -398,10 +398,10 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     scal = np.empty(n)
     y_old = np.empty(n)
 
-    rtol_i = 0.1 * rtol ** (2.0 / 3.0)
+    rtol_i = 0.1 * rtol ** (2.0 / 3.0) if ok else 1.0
     atol_i = np.empty(n)
     for i in range(min(n, atol.shape[0])):
-        atol_i[i] = atol[i] * rtol_i / rtol
+        atol_i[i] = atol[i] * rtol_i / rtol if ok else 1.0
     fnewt = max(10.0 * EPS / rtol_i, min(0.03, math.sqrt(rtol_i)))
     span = t_end - t0
     use_events = max_events != 0
