@@ -230,7 +230,7 @@ def _locate_event(model, th, ta, ga, tb, gb, t_new, h_old, cont, ytmp):
             return np.nan
         if gc == 0.0:
             return tc
-        if gc * gb > 0.0:
+        if (gc > 0.0) == (gb > 0.0):  # signs, not the product (it may underflow)
             tb, gb = tc, gc
             if side == -1:
                 ga *= 0.5
@@ -708,7 +708,7 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
         t_stop = t
         if use_events:
             t_ev = np.nan
-            if g_old * g_new < 0.0:
+            if (g_old < 0.0 and g_new > 0.0) or (g_old > 0.0 and g_new < 0.0):
                 t_ev = _locate_event(model, th, t_prev, g_old, t, g_new, t, h_old, cont, ftmp)
                 if not math.isfinite(t_ev):
                     status = NONFINITE
