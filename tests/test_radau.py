@@ -27,6 +27,11 @@ LIN_TH = np.array([0.1, 1.0, 1e4])     # a, omega, lam (stiffness ratio 1e4 / 0.
 LIN_Y0 = np.array([1.0, 0.5, 0.0])
 LIN_T_END = 10.0
 LIN_T_OUT = np.array([1.0, 3.0, 7.0, 10.0])
+FAULTY = 93     # y' = y (+ jump for t >= t_jump), y(0) = 1
+
+
+def faulty_th(t_nan=np.inf, y_guard=np.inf, level=0.0, t_jump=np.inf, jump=0.0):
+    return [t_nan, y_guard, level, t_jump, jump]
 
 
 def run(model, th, y0, t_end, rtol, scale, t_out=(), record=False, first_step=0.0,
@@ -130,7 +135,7 @@ def test_lu_reports_singular_matrix():
     (90, VDP_TH, np.array([1.3, -0.7])),
     (91, ROB_TH, np.array([0.8, 3e-5, 0.2])),
     (92, LIN_TH, np.array([0.3, -0.4, 0.9])),
-    (93, np.array([5.0, 10.0, 2.0]), np.array([1.7])),
+    (93, np.array(faulty_th(5.0, 10.0, 2.0, 0.1, 3.0)), np.array([1.7])),
 ])
 def test_jacobian_matches_central_differences(model, th, y):
     n = y.size
@@ -253,11 +258,10 @@ def test_dense_output_between_steps_is_accurate():
 
 
 # ------------------------------------------------------------------ robustness
-FAULTY = 93     # y' = y, y(0) = 1; th = [t_nan, y_guard, event level]
 
 
 def test_guard_hit_stops_with_last_acceptable_state():
-    r = run(FAULTY, [np.inf, math.e**2, 0.0], [1.0], 5.0, 1e-8, [1.0], record=True)
+    r = run(FAULTY, faulty_th(y_guard=math.e**2), [1.0], 5.0, 1e-8, [1.0], record=True)
     assert r["status"] == R.GUARD
     assert 1.0 < r["t"] < 2.0 and r["y"][0] <= math.e**2
     assert abs(r["y"][0] / math.exp(r["t"]) - 1) < 1e-6
@@ -266,7 +270,7 @@ def test_guard_hit_stops_with_last_acceptable_state():
 
 def test_nan_rhs_stops_nonfinite_with_finite_state():
     t_nan = 1.5
-    r = run(FAULTY, [t_nan, np.inf, 0.0], [1.0], 5.0, 1e-8, [1.0], t_out=[1.0, 2.0])
+    r = run(FAULTY, faulty_th(t_nan=t_nan), [1.0], 5.0, 1e-8, [1.0], t_out=[1.0, 2.0])
     assert r["status"] == R.NONFINITE
     assert t_nan - 1e-6 < r["t"] < t_nan
     assert abs(r["y"][0] / math.exp(r["t"]) - 1) < 1e-6
@@ -274,7 +278,7 @@ def test_nan_rhs_stops_nonfinite_with_finite_state():
 
 
 def test_max_steps_returns_partial_state():
-    r = run(FAULTY, [np.inf, np.inf, 0.0], [1.0], 10.0, 1e-8, [1.0], max_steps=5, record=True)
+    r = run(FAULTY, faulty_th(), [1.0], 10.0, 1e-8, [1.0], max_steps=5, record=True)
     assert r["status"] == R.MAX_STEPS
     assert r["stats"][0] == 5
     assert 0.0 < r["t"] < 10.0
@@ -282,8 +286,21 @@ def test_max_steps_returns_partial_state():
     np.testing.assert_array_equal(r["y_steps"][-1], r["y"])
 
 
+def test_unresolvable_jump_stops_step_too_small():
+    r = run(FAULTY, faulty_th(t_jump=1.0, jump=1e20), [1.0], 2.0, 1e-8, [1.0], t_out=[0.5, 1.5])
+    assert r["status"] == R.STEP_TOO_SMALL
+    assert 1.0 - 1e-12 < r["t"] <= 1.0
+    assert abs(r["y"][0] / math.exp(r["t"]) - 1) < 1e-6
+    assert r["n_out"] == 1
+
+
+def test_first_step_is_taken_as_given():
+    r = run(92, LIN_TH, LIN_Y0, LIN_T_END, 1e-6, np.ones(3), record=True, first_step=1e-7)
+    assert r["t_steps"][1] == 1e-7
+
+
 def test_event_limit_stops_at_the_event():
-    r = run(FAULTY, [np.inf, np.inf, math.e], [1.0], 10.0, 1e-10, [1.0], t_out=[0.5, 3.0],
+    r = run(FAULTY, faulty_th(level=math.e), [1.0], 10.0, 1e-10, [1.0], t_out=[0.5, 3.0],
             max_events=1)
     assert r["status"] == R.EVENT_LIMIT
     assert abs(r["t"] - 1.0) < 1e-8 and abs(r["y"][0] - math.e) < 1e-9

@@ -16,9 +16,10 @@ Ids (see ``_kernels.py``):
   92  linear stiff system with a closed form (:func:`linear_exact`); th = [a, omega, lam]:
       a damped rotation (y0, y1) driving a stiff relaxation y2' = -lam (y2 - y0).
       Event g = y[0], whose zeros are known in closed form (:func:`linear_event_times`).
-  93  fault injection for robustness tests, y' = y (n = 1); th = [t_nan, y_guard, level]:
-      the RHS and Jacobian return NaN for t >= t_nan, the guard trips for y[0] > y_guard,
-      event g = y[0] - level.
+  93  fault injection for robustness tests, y' = y + (jump if t >= t_jump else 0) (n = 1);
+      th = [t_nan, y_guard, level, t_jump, jump]: the RHS and Jacobian return NaN for
+      t >= t_nan, the guard trips for y[0] > y_guard, event g = y[0] - level; a huge ``jump``
+      makes the error test fail at t_jump for every representable step (STEP_TOO_SMALL).
 """
 
 import math
@@ -165,7 +166,8 @@ def linear_event_times(t_end, y0, th):
 # ---------------------------------------------------------------- 93: fault injection
 @register_jitable
 def faulty_rhs(t, y, th, out):
-    out[0] = y[0] if t < th[0] else np.nan
+    jump = th[4] if t >= th[3] else 0.0
+    out[0] = y[0] + jump if t < th[0] else np.nan
 
 
 @register_jitable
