@@ -57,21 +57,7 @@ print(t1 - t0, t2 - t1)
 
 def python_kernels(p):
     """scipy-style f(t, y) and jac(t, y) wrapping the same pure-Python kernels."""
-    th = np.asarray(p["th"], float)
-    n = len(p["y0"])
-    rhs, jac = p["rhs"], p["jac"]
-
-    def f(t, y):
-        out = np.empty(n)
-        rhs(t, y, th, out)
-        return out
-
-    def j(t, y):
-        out = np.empty((n, n))
-        jac(t, y, th, out)
-        return out
-
-    return f, j
+    return tp.python_functions(p["rhs"], p["jac"], p["th"], len(p["y0"]))
 
 
 def run_scipy(p, rtol):

@@ -45,23 +45,9 @@ def run(model, th, y0, t_end, rtol, scale, t_out=(), record=False, first_step=0.
     return dict(zip(keys, res))
 
 
-def scipy_wrappers(rhs, jac, th, n):
-    def f(t, y):
-        out = np.empty(n)
-        rhs(t, y, th, out)
-        return out
-
-    def j(t, y):
-        out = np.empty((n, n))
-        jac(t, y, th, out)
-        return out
-
-    return f, j
-
-
 @pytest.fixture(scope="module")
 def vdp_ref():
-    f, j = scipy_wrappers(tp.vdp_rhs, tp.vdp_jac, VDP_TH, 2)
+    f, j = tp.python_functions(tp.vdp_rhs, tp.vdp_jac, VDP_TH, 2)
     sol = solve_ivp(f, (0.0, VDP_T_END), VDP_Y0, method="Radau", jac=j, rtol=1e-11,
                     atol=1e-13, t_eval=VDP_T_OUT, events=lambda t, y: y[0])
     assert sol.success
@@ -70,7 +56,7 @@ def vdp_ref():
 
 @pytest.fixture(scope="module")
 def rob_ref():
-    f, j = scipy_wrappers(tp.robertson_rhs, tp.robertson_jac, ROB_TH, 3)
+    f, j = tp.python_functions(tp.robertson_rhs, tp.robertson_jac, ROB_TH, 3)
     sol = solve_ivp(f, (0.0, ROB_T_END), ROB_Y0, method="Radau", jac=j, rtol=1e-12,
                     atol=1e-20, t_eval=ROB_T_OUT)
     assert sol.success

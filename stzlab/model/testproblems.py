@@ -183,3 +183,23 @@ def faulty_event(t, y, th):
 @register_jitable
 def faulty_guard(t, y, th):
     return 1 if y[0] > th[1] else 0
+
+
+def python_functions(rhs, jac, th, n):
+    """scipy-style ``f(t, y)`` and ``jac(t, y)`` calling the kernels ``rhs`` / ``jac`` as pure Python.
+
+    Used for the scipy references and benchmarks (same model code, interpreted).
+    """
+    th = np.asarray(th, dtype=float)
+
+    def f(t, y):
+        out = np.empty(n)
+        rhs(t, y, th, out)
+        return out
+
+    def j(t, y):
+        out = np.empty((n, n))
+        jac(t, y, th, out)
+        return out
+
+    return f, j
