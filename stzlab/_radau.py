@@ -13,7 +13,8 @@ Equations II* (2nd ed., 1996), §IV.8, as in their code RADAU5:
 * embedded error estimate filtered by (I - h gamma0 J)^-1, with the second, re-filtered
   estimate after the first step and after rejected steps;
 * Gustafsson's predictive step-size controller, safety factor 0.9, ratio bounds
-  0.2 <= h_new / h <= 8;
+  0.2 <= h_new / h <= 8, and (our addition) a memory of the step size at which Newton
+  last failed, which caps the next steps (NL_SAFE, NL_GROW below);
 * the collocation polynomial as dense output (for ``t_out``, for events and for the
   Newton starting guess of the next step);
 * event location on the dense output by the Illinois method to ~4 ulp in t.
@@ -108,6 +109,16 @@ FACR = 0.125       # h_new <= h / FACR
 QUOT1 = 1.0        # keep h (and J, LU) when h_new / h in [QUOT1, QUOT2] and theta <= THET
 QUOT2 = 1.2
 LAST_STRETCH = 1.0001  # take t_end in one step when t + LAST_STRETCH h_new >= t_end
+# Newton-limited step memory (our addition to RADAU5): after a Newton failure at step h_f,
+# later steps are capped at NL_SAFE h_f, the cap relaxing by NL_GROW per accepted step and
+# lifted after NL_STEPS accepted steps without Newton failure. On strongly nonlinear
+# problems (the STZ law) the error estimate alone keeps proposing steps that Newton cannot
+# solve (fail, halve, grow x8, fail, ...); the cap cut the RHS evaluations of 100 s of STZ
+# stick-slip by ~25 % and removed spurious events at rtol 1e-6, while problems whose step
+# must grow by decades (Robertson) are freed after NL_STEPS steps.
+NL_SAFE = 0.8
+NL_GROW = 1.1
+NL_STEPS = 10
 
 _FAIL_NONE = 0
 _FAIL_NEWTON = 1
@@ -452,6 +463,8 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     h_old = h
     h_acc = h
     err_acc = 1e-2
+    h_nl = np.inf  # step size of the latest Newton failure (relaxed by NL_GROW per accepted step)
+    n_nl = 0       # accepted steps since then
     fac1 = 0.0
     alphn = 0.0
     betan = 0.0
@@ -605,6 +618,8 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
 
         if nstate != 0:
             # unexpected rejection: Newton diverged, was too slow, or met a non-finite value
+            h_nl = h
+            n_nl = 0
             nreject += 1
             if nstate == 2:
                 h *= hhfac
@@ -765,7 +780,9 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
             break
         for i in range(n):
             scal[i] = atol_i[i] + rtol_i * abs(y[i])
-        hnew = min(hnew, max_step)
+        hnew = min(hnew, max_step, max(h, NL_SAFE * h_nl))
+        n_nl += 1
+        h_nl = np.inf if n_nl >= NL_STEPS else h_nl * NL_GROW
         if reject:
             hnew = min(hnew, h)
         reject = False
