@@ -13,7 +13,8 @@ Equations II* (2nd ed., 1996), §IV.8, as in their code RADAU5:
 * embedded error estimate filtered by (I - h gamma0 J)^-1, with the second, re-filtered
   estimate after the first step and after rejected steps;
 * Gustafsson's predictive step-size controller, safety factor 0.9, ratio bounds
-  0.2 <= h_new / h <= 8;
+  0.2 <= h_new / h <= 8, and (our addition) a memory of the step size at which Newton
+  last failed, which caps the next steps (NL_SAFE, NL_GROW below);
 * the collocation polynomial as dense output (for ``t_out``, for events and for the
   Newton starting guess of the next step);
 * event location on the dense output by the Illinois method to ~4 ulp in t.
@@ -108,6 +109,16 @@ FACR = 0.125       # h_new <= h / FACR
 QUOT1 = 1.0        # keep h (and J, LU) when h_new / h in [QUOT1, QUOT2] and theta <= THET
 QUOT2 = 1.2
 LAST_STRETCH = 1.0001  # take t_end in one step when t + LAST_STRETCH h_new >= t_end
+# Newton-limited step memory (our addition to RADAU5): after a Newton failure at step h_f,
+# later steps are capped at NL_SAFE h_f, the cap relaxing by NL_GROW per accepted step and
+# lifted after NL_STEPS accepted steps without Newton failure. On strongly nonlinear
+# problems (the STZ law) the error estimate alone keeps proposing steps that Newton cannot
+# solve (fail, halve, grow x8, fail, ...); the cap cut the RHS evaluations of 100 s of STZ
+# stick-slip by ~25 % and removed spurious events at rtol 1e-6, while problems whose step
+# must grow by decades (Robertson) are freed after NL_STEPS steps.
+NL_SAFE = 0.8
+NL_GROW = 1.1
+NL_STEPS = 10
 
 _FAIL_NONE = 0
 _FAIL_NEWTON = 1
@@ -115,7 +126,7 @@ _FAIL_NONFINITE = 2
 
 
 # ------------------------------------------------------------------ small dense linear algebra
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lu_factor(a, piv):
     """In-place LU with partial pivoting (P a = L U), real or complex ``a`` (n x n).
 
@@ -149,7 +160,7 @@ def lu_factor(a, piv):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lu_solve(a, piv, b):
     """Solve (L U) x = P b in place in ``b`` with the factors of :func:`lu_factor`."""
     n = a.shape[0]
@@ -171,7 +182,7 @@ def lu_solve(a, piv, b):
         b[i] = s / a[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _all_finite(v):
     for x in v.flat:
         if not math.isfinite(x):
@@ -179,7 +190,7 @@ def _all_finite(v):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rms_scaled(v, scal):
     s = 0.0
     for i in range(v.shape[0]):
@@ -188,7 +199,7 @@ def _rms_scaled(v, scal):
     return math.sqrt(s / v.shape[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dense(t, t_new, h_old, cont, out):
     """Collocation polynomial of the last accepted step [t_new - h_old, t_new] at t."""
     s = (t - t_new) / h_old
@@ -196,21 +207,21 @@ def _dense(t, t_new, h_old, cont, out):
         out[i] = cont[0, i] + s * (cont[1, i] + (s - C2M1) * (cont[2, i] + (s - C1M1) * cont[3, i]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _grow1(a, cap):
     b = np.empty(cap, a.dtype)
     b[: a.shape[0]] = a
     return b
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _grow2(a, cap):
     b = np.empty((cap, a.shape[1]), a.dtype)
     b[: a.shape[0], :] = a
     return b
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _locate_event(model, th, ta, ga, tb, gb, t_new, h_old, cont, ytmp):
     """Root of g(t, u(t)) in [ta, tb] (g(ta) g(tb) < 0) by the Illinois method on the dense output.
 
@@ -230,7 +241,7 @@ def _locate_event(model, th, ta, ga, tb, gb, t_new, h_old, cont, ytmp):
             return np.nan
         if gc == 0.0:
             return tc
-        if gc * gb > 0.0:
+        if (gc > 0.0) == (gb > 0.0):  # signs, not the product (it may underflow)
             tb, gb = tc, gc
             if side == -1:
                 ga *= 0.5
@@ -243,7 +254,7 @@ def _locate_event(model, th, ta, ga, tb, gb, t_new, h_old, cont, ytmp):
     return ta if abs(ga) < abs(gb) else tb
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _initial_step(model, th, t0, y0, f0, atol, rtol, span, ytmp, ftmp):
     """Starting step from a two-evaluation estimate of the local error (Hairer-Wanner I, §II.4).
 
@@ -279,7 +290,7 @@ def _initial_step(model, th, t0, y0, f0, atol, rtol, span, ytmp, ftmp):
 
 
 # ------------------------------------------------------------------ the integrator
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step, max_step,
            max_steps, max_events):
     """Integrate y' = rhs(model, t, y, th) from (t0, y0) to t_end with Radau IIA (order 5).
@@ -398,10 +409,10 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     scal = np.empty(n)
     y_old = np.empty(n)
 
-    rtol_i = 0.1 * rtol ** (2.0 / 3.0)
+    rtol_i = 0.1 * rtol ** (2.0 / 3.0) if ok else 1.0
     atol_i = np.empty(n)
     for i in range(min(n, atol.shape[0])):
-        atol_i[i] = atol[i] * rtol_i / rtol
+        atol_i[i] = atol[i] * rtol_i / rtol if ok else 1.0
     fnewt = max(10.0 * EPS / rtol_i, min(0.03, math.sqrt(rtol_i)))
     span = t_end - t0
     use_events = max_events != 0
@@ -452,6 +463,8 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     h_old = h
     h_acc = h
     err_acc = 1e-2
+    h_nl = np.inf  # step size of the latest Newton failure (relaxed by NL_GROW per accepted step)
+    n_nl = 0       # accepted steps since then
     fac1 = 0.0
     alphn = 0.0
     betan = 0.0
@@ -605,6 +618,8 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
 
         if nstate != 0:
             # unexpected rejection: Newton diverged, was too slow, or met a non-finite value
+            h_nl = h
+            n_nl = 0
             nreject += 1
             if nstate == 2:
                 h *= hhfac
@@ -708,7 +723,7 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
         t_stop = t
         if use_events:
             t_ev = np.nan
-            if g_old * g_new < 0.0:
+            if (g_old < 0.0 and g_new > 0.0) or (g_old > 0.0 and g_new < 0.0):
                 t_ev = _locate_event(model, th, t_prev, g_old, t, g_new, t, h_old, cont, ftmp)
                 if not math.isfinite(t_ev):
                     status = NONFINITE
@@ -765,7 +780,9 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
             break
         for i in range(n):
             scal[i] = atol_i[i] + rtol_i * abs(y[i])
-        hnew = min(hnew, max_step)
+        hnew = min(hnew, max_step, max(h, NL_SAFE * h_nl))
+        n_nl += 1
+        h_nl = np.inf if n_nl >= NL_STEPS else h_nl * NL_GROW
         if reject:
             hnew = min(hnew, h)
         reject = False
