@@ -55,6 +55,7 @@ COLUMNS = {
     "nor_disp": "µm",
     "ec_disp": "µm",
     "rec": "",
+    "sample_period": "1e-4 s",
 }
 
 #: One-line description of each canonical column.
@@ -73,6 +74,7 @@ DESCRIPTIONS = {
     "nor_disp": "normal (horizontal) displacement",
     "ec_disp": "elastically corrected load-point displacement",
     "rec": "record (row) number of the original file",
+    "sample_period": "sample period of a raw look record, in ticks of 1e-4 s (docs/io.md)",
 }
 
 

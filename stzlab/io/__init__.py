@@ -1,9 +1,60 @@
 """Reading and writing tables (lab logs, simulations, catalogues).
 
-``read(path, format=None)`` returns a tidy DataFrame with canonical column names and
-metadata in ``DataFrame.attrs``; ``write(table, path)`` writes CSV or Parquet atomically.
+``read(path, format=None, columns=None)`` returns a tidy DataFrame with canonical column
+names and metadata in ``DataFrame.attrs`` (units, source, sha256, format, variant,
+sampling_rates_hz, warnings; see ``stzlab.io.meta``). The format is detected from the
+file's content. ``write(table, path)`` writes CSV or Parquet atomically.
+
+Readers (one module each): ``look`` (Penn State binary, three variants), ``xlook_ascii``,
+``text`` (reduced CSV/TSV with lab aliases, and stzlab's own CSV outputs) and
+``generic`` (CSV/TSV with a user column map). Format and decisions: docs/io.md.
 """
 
+import os
+
+from ..errors import DataError
+from . import detect as _detect
+from . import generic, look, text, xlook_ascii
 from .writers import write
 
-__all__ = ["write"]
+READERS = {"look": look.read, "xlook_ascii": xlook_ascii.read, "text": text.read}
+FORMATS = ("look", "xlook_ascii", "text", "generic")
+
+
+def read(path, format=None, columns=None, require=("time",)):
+    """Read a lab or stzlab table file into a tidy DataFrame.
+
+    Parameters
+    ----------
+    path : str or Path
+        File to read; it is opened read-only and never modified.
+    format : {'look', 'xlook_ascii', 'text', 'generic'} or None
+        Reader to use; None detects it from the content (``columns`` implies 'generic').
+    columns : dict or str, optional
+        Column map {table name: file column} or 'time=t_s,shear_stress=tau_MPa' for a
+        generic CSV/TSV.
+    require : tuple of str
+        Table columns that must be present (default: ``time``).
+    """
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise DataError(f"{path}: no such file")
+    if format is None:
+        format = "generic" if columns is not None else _detect.detect(path)
+    if format == "generic":
+        if columns is None:
+            raise DataError(f"{path}: format 'generic' needs a column map (columns=...)")
+        return generic.read(path, columns, require=require)
+    if format not in READERS:
+        raise DataError(f"{path}: unknown format {format!r}; use one of {list(FORMATS)}")
+    if columns is not None:
+        raise DataError(f"{path}: a column map works with format 'generic' only, not {format!r}")
+    return READERS[format](path, require=require)
+
+
+def detect(path):
+    """Name of the reader ``read`` would use for ``path`` (from its content)."""
+    return _detect.detect(os.fspath(path))
+
+
+__all__ = ["read", "write", "detect", "FORMATS"]

@@ -1,9 +1,12 @@
 """Table writers: CSV and Parquet, written to a temporary name and renamed.
 
 Units travel in ``table.attrs["units"]`` ({column: unit}); Parquet stores them in the
-schema metadata, CSV relies on the canonical column names (see ``stzlab.units.COLUMNS``).
+schema metadata; CSV relies on the canonical column names (see ``stzlab.units.COLUMNS``)
+and, optionally, a second header row of units. ``atomic_output`` is the temp-and-rename
+helper every writer in ``stzlab.io`` uses.
 """
 
+import contextlib
 import json
 import os
 import pathlib
@@ -14,31 +17,56 @@ from ..errors import DataError
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
 
-def write(table, path, float_format="%.10g"):
+def write(table, path, float_format="%.10g", units_row=False):
     """Write ``table`` (a pandas DataFrame) to ``path`` (.csv or .parquet), atomically.
 
     The file appears complete or not at all: data go to a temporary file in the same
-    directory which is then renamed over ``path``. One header row, no index column.
+    directory which is then renamed over ``path``. No index column. CSV has one header
+    row of names, plus a second row of units (from ``table.attrs["units"]``) when
+    ``units_row`` is true; ``stzlab.io.read`` understands both. Parquet keeps every
+    JSON-serialisable attr (units, provenance, reduction steps) in its schema metadata.
     """
     path = pathlib.Path(path)
     kind = FORMATS.get(path.suffix.lower())
     if kind is None:
         raise DataError(f"{path}: unknown output format {path.suffix!r}; use .csv or .parquet")
+    with atomic_output(path) as tmp:
+        if kind == "csv":
+            _write_csv(table, tmp, float_format, units_row)
+        else:
+            _write_parquet(table, tmp)
+    return path
+
+
+@contextlib.contextmanager
+def atomic_output(path):
+    """Yield a temporary file name beside ``path``; rename it to ``path`` on success,
+    delete it on any failure. Refuses to replace a read-only file (an input, usually)."""
+    path = pathlib.Path(path)
     if not path.parent.exists():
         raise DataError(f"{path}: output directory {path.parent} does not exist")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise DataError(f"{path}: exists and is read-only; refusing to replace it")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
-        if kind == "csv":
-            table.to_csv(tmp, index=False, float_format=float_format)
-        else:
-            _write_parquet(table, tmp)
+        yield tmp
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    return path
+
+
+def _write_csv(table, tmp, float_format, units_row):
+    with open(tmp, "w", newline="", encoding="utf-8") as handle:
+        if units_row:
+            units = table.attrs.get("units", {})
+            handle.write(",".join(str(c) for c in table.columns) + "\n")
+            handle.write(",".join(units.get(c, "") or "-" for c in table.columns) + "\n")
+            table.to_csv(handle, index=False, header=False, float_format=float_format)
+        else:
+            table.to_csv(handle, index=False, float_format=float_format)
 
 
 def _write_parquet(table, tmp):

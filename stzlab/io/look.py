@@ -1,0 +1,263 @@
+"""Penn State "look" binary files (xlook / LabView), all three variants.
+
+Layout (header integers always big-endian)::
+
+    0   char[20]   title, NUL-padded
+    20  int32 x 4  records, columns, sweep, date
+    36  16 or 32 column descriptors of 84 bytes:
+            char[13] name, char[13] units, float32 gain, char[50] comment, int32 n_elements
+        unused slots are named "no_val"
+    ..  data, column after column (column-major), n_elements values each
+
+Variants: ``look16-f32`` (16 descriptors, 4-byte floats), ``look32-f32`` (32 descriptors,
+4-byte floats) and ``look32-f64`` (32 descriptors, 8-byte doubles), each with a byte-order
+suffix ``-be``/``-le``. The variant is worked out from the header *and* the file size
+together; the data byte order is detected from the values (old files are big-endian, new
+ones usually little-endian). A disagreement between header and size is an error, never a
+guess.
+
+Time: LabView stores the **sample period** in the ``Time`` column, in ticks of 1e-4 s
+(p655: 10, 100, 1000, 10000 = 1 kHz ... 1 Hz). When that column does not increase strictly
+it is read as ticks: kept raw as ``sample_period`` [1e-4 s] and ``time`` [s] =
+cumulative sum / 1e4, so the first row is at one period after the start.
+"""
+
+import struct
+
+import numpy as np
+import pandas as pd
+
+from ..errors import DataError
+from . import columns as cols
+from . import meta
+
+NAME = "look"
+PREAMBLE = 36
+DESCRIPTOR = 84
+#: (slots, value bytes) -> variant stem; the byte order is added on reading
+KNOWN = {(16, 4): "look16-f32", (32, 4): "look32-f32", (32, 8): "look32-f64"}
+TICKS_PER_S = 1.0e4
+_PLAUSIBLE = (1e-30, 1e30)
+
+
+def header_size(slots):
+    """Bytes before the data for a header of ``slots`` column descriptors."""
+    return PREAMBLE + DESCRIPTOR * slots
+
+
+def _text(raw):
+    return raw.split(b"\0", 1)[0].decode("latin-1").strip()
+
+
+def _descriptor(buf, slot):
+    d = buf[PREAMBLE + DESCRIPTOR * slot: PREAMBLE + DESCRIPTOR * (slot + 1)]
+    return {"name": _text(d[:13]), "units": _text(d[13:26]),
+            "gain": struct.unpack(">f", d[26:30])[0], "comment": _text(d[30:80]),
+            "n": struct.unpack(">i", d[80:84])[0]}
+
+
+def _looks_like_descriptor(buf, slot, records):
+    """True when bytes of slot ``slot`` read as a plausible descriptor (name is printable,
+    element count is 0 or the record count): tells a 32-slot header from 16-slot data."""
+    d = buf[PREAMBLE + DESCRIPTOR * slot: PREAMBLE + DESCRIPTOR * (slot + 1)]
+    if len(d) < DESCRIPTOR:
+        return False
+    name = d[:13].split(b"\0", 1)[0]
+    printable = bool(name) and all(32 <= c < 127 for c in name)
+    return printable and struct.unpack(">i", d[80:84])[0] in (0, records)
+
+
+def inspect(path):
+    """Parse and check the header of a look file against its size.
+
+    Returns a dict: title, records, columns, sweep, date, slots, value_bytes, variant stem,
+    data offset and the descriptors of the used columns. Raises DataError when the file is
+    empty, truncated, of an unknown variant, or when header and size disagree.
+    """
+    with open(path, "rb") as handle:
+        buf = handle.read(header_size(32))
+        handle.seek(0, 2)
+        size = handle.tell()
+    if size == 0:
+        raise DataError(f"{path}: empty file (0 bytes); expected a look binary file")
+    if size < PREAMBLE:
+        raise DataError(f"{path}: truncated look file: {size} bytes, the fixed header alone "
+                        f"needs {PREAMBLE}")
+    records, ncols, sweep, date = struct.unpack(">4i", buf[20:36])
+    if records < 0 or not 1 <= ncols <= 32:
+        raise DataError(f"{path}: unknown look variant: header says {records} records and "
+                        f"{ncols} columns (expected >= 0 records and 1-32 columns)")
+    slots = 32 if size >= header_size(32) and _looks_like_descriptor(buf, 16, records) else 16
+    if ncols > slots:
+        raise DataError(f"{path}: header/size mismatch: {ncols} columns declared but only "
+                        f"{slots} descriptor slots found")
+    start = header_size(slots)
+    if size < start:
+        raise DataError(f"{path}: truncated look file: {size} bytes, a {slots}-column header "
+                        f"needs {start}")
+    payload, values = size - start, records * ncols
+    if values == 0:
+        vbytes = 4 if payload == 0 else None
+    else:
+        vbytes = payload // values if payload % values == 0 else None
+    if vbytes is None or vbytes not in (4, 8):
+        need = f"{start + 4 * values} (float32) or {start + 8 * values} (float64)"
+        if payload < 4 * values:
+            raise DataError(f"{path}: truncated look file: {size} bytes, but the header "
+                            f"({records} records x {ncols} columns, {slots}-column header) "
+                            f"needs {need} bytes")
+        if vbytes is not None:
+            raise DataError(f"{path}: unknown look variant: {vbytes}-byte values "
+                            f"({slots}-column header); known: 4-byte float, 8-byte double")
+        raise DataError(f"{path}: header/size mismatch: {size} bytes, but {records} records x "
+                        f"{ncols} columns with a {slots}-column header need {need} bytes")
+    stem = KNOWN.get((slots, vbytes))
+    if stem is None:
+        raise DataError(f"{path}: unknown look variant: {slots}-column header with {vbytes}-byte"
+                        f" values; known variants: {', '.join(KNOWN.values())}")
+    used = [d for d in (_descriptor(buf, s) for s in range(slots))
+            if not d["name"].startswith("no_val")]
+    if len(used) != ncols:
+        raise DataError(f"{path}: header/size mismatch: header says {ncols} columns but "
+                        f"{len(used)} descriptors are in use ({[d['name'] for d in used]})")
+    for position, d in enumerate(used, start=1):
+        if d["n"] != records:
+            raise DataError(f"{path}: header/size mismatch: column {position} ({d['name']!r}) "
+                            f"has {d['n']} elements but the header says {records} records")
+    return {"title": _text(buf[:20]), "records": records, "columns": ncols, "sweep": sweep,
+            "date": date, "slots": slots, "value_bytes": vbytes, "stem": stem,
+            "offset": start, "descriptors": used}
+
+
+def _byte_order(path, head):
+    """'>' or '<': the data byte order whose values look like numbers (finite, not absurd).
+
+    Counts plausible values in a sample of each column under both orders; ties keep the
+    historical default (big-endian for float32, little-endian for float64).
+    """
+    n, k, vb = head["records"], head["columns"], head["value_bytes"]
+    default = ">" if vb == 4 else "<"
+    if n == 0:
+        return default
+    take = min(n, 4096)
+    scores = {}
+    with open(path, "rb") as handle:
+        blocks = []
+        for c in range(k):
+            handle.seek(head["offset"] + c * n * vb)
+            blocks.append(handle.read(take * vb))
+    raw = b"".join(blocks)
+    for order in (">", "<"):
+        with np.errstate(all="ignore"):
+            x = np.abs(np.frombuffer(raw, dtype=f"{order}f{vb}").astype(np.float64))
+        ok = np.isfinite(x) & ((x == 0) | ((x > _PLAUSIBLE[0]) & (x < _PLAUSIBLE[1])))
+        scores[order] = int(ok.sum())
+    other = "<" if default == ">" else ">"
+    return other if scores[other] > scores[default] else default
+
+
+def read(path, require=("time",)):
+    """Read a look binary file into a tidy DataFrame (metadata in ``.attrs``).
+
+    Values keep their stored precision (float32 stays float32, converted to native byte
+    order); ``time`` is float64. Raw channels keep their sanitised names (``Vert_Load`` ->
+    ``vert_load``), aliases of canonical names are renamed (``LP_disp`` -> ``lp_disp``).
+    The file is memory-mapped read-only, one column copied at a time.
+    """
+    head = inspect(path)
+    order = _byte_order(path, head)
+    variant = f"{head['stem']}-{'be' if order == '>' else 'le'}"
+    n, k = head["records"], head["columns"]
+    dtype = np.dtype(f"{order}f{head['value_bytes']}")
+    data = {}
+    if n:
+        mm = np.memmap(path, dtype=dtype, mode="r", offset=head["offset"], shape=(k, n))
+        arrays = [np.array(mm[c], dtype=dtype.newbyteorder("=")) for c in range(k)]
+        del mm
+    else:
+        arrays = [np.empty(0, dtype=dtype.newbyteorder("=")) for _ in range(k)]
+    raw_names = [d["name"] for d in head["descriptors"]]
+    names = cols.canonical_names(raw_names)
+    stored_units = {}
+    warnings = []
+    extra = {"header": {"title": head["title"], "sweep": head["sweep"], "date": head["date"],
+                        "columns": [{k2: d[k2] for k2 in ("name", "units", "gain", "comment")}
+                                    for d in head["descriptors"]]}}
+    if names and names[0] == "time" and not _strictly_increasing(arrays[0]):
+        names[0] = "sample_period"
+        ticks = arrays[0]
+        bad = np.flatnonzero(~(ticks > 0))
+        if bad.size:
+            raise DataError(f"{path}: sample period (column 1 {raw_names[0]!r}, ticks of 1e-4 s)"
+                            f" is {float(ticks[bad[0]])!r} at row {bad[0]}; periods must be > 0")
+        data["time"] = np.cumsum(ticks, dtype=np.float64) / TICKS_PER_S
+        stored_units["time"] = "s"
+        raw_units = ["1e-4 s"] + [d["units"] for d in head["descriptors"][1:]]
+        extra["time_convention"] = "sample period in 1e-4 s ticks; time = cumsum / 1e4"
+        warnings.append(f"column {raw_names[0]!r} holds the sample period in 1e-4 s ticks; "
+                        "time [s] = cumulative sum / 1e4")
+    else:
+        raw_units = [d["units"] for d in head["descriptors"]]
+    cols.check_duplicates(raw_names, names, path)
+    for name, unit, array in zip(names, raw_units, arrays):
+        data[name] = array
+        stored_units[name] = unit
+    table = pd.DataFrame(data, copy=False)
+    meta.require(table, require, path)
+    if "time" in table and "sample_period" not in table:
+        meta.check_time(table["time"].to_numpy(), path)
+    units = cols.apply_units(table, stored_units, warnings)
+    return meta.finish(table, path=path, digest=meta.sha256(path), fmt=NAME, variant=variant,
+                       units=units, warnings=warnings, extra=extra)
+
+
+def _strictly_increasing(x):
+    return x.size < 2 or bool(np.all(np.diff(x) > 0))
+
+
+def write(path, data, units=None, variant="look32-f32-be", title="", gains=None):
+    """Write columns ``data`` ({name: 1-D array}, all the same length) as a look file.
+
+    ``variant`` is one of ``look16-f32-be``, ``look32-f32-be``, ``look32-f64-le`` (or any
+    stem from KNOWN with ``-be``/``-le``). Names and units are cut to 12 characters. The
+    file is written to a temporary name beside ``path`` and renamed. Used by tests and the
+    benchmark; the lab's own software writes these files in practice.
+    """
+    from .writers import atomic_output
+
+    stem, _, order_tag = variant.rpartition("-")
+    layout = {v: k for k, v in KNOWN.items()}.get(stem)
+    if layout is None or order_tag not in ("be", "le"):
+        raise DataError(f"unknown look variant {variant!r}; use one of "
+                        f"{[s + '-be' for s in KNOWN.values()] + [s + '-le' for s in KNOWN.values()]}")
+    slots, vbytes = layout
+    names = list(data)
+    if not 1 <= len(names) <= slots:
+        raise DataError(f"{path}: a {stem} file holds 1-{slots} columns, got {len(names)}")
+    arrays = [np.asarray(data[c]) for c in names]
+    n = arrays[0].size
+    if any(a.size != n for a in arrays):
+        raise DataError(f"{path}: all columns of a look file must have the same length")
+    units = units or {}
+    gains = gains or {}
+    head = bytearray(title.encode("latin-1")[:19].ljust(20, b"\0"))
+    head += struct.pack(">4i", n, len(names), 0, 0)
+    for slot in range(slots):
+        if slot < len(names):
+            name, unit, count = names[slot], units.get(names[slot], ""), n
+            gain, comment = float(gains.get(name, 1.0)), ""
+        else:
+            name, unit, count, gain, comment = "no_val", "no_val", 0, 0.0, "none"
+        head += _field(name, 13) + _field(unit, 13) + struct.pack(">f", gain)
+        head += _field(comment, 50) + struct.pack(">i", count)
+    dtype = np.dtype(f"{'>' if order_tag == 'be' else '<'}f{vbytes}")
+    with atomic_output(path) as tmp:
+        with open(tmp, "wb") as handle:
+            handle.write(bytes(head))
+            for a in arrays:
+                handle.write(np.ascontiguousarray(a, dtype=dtype).tobytes())
+    return path
+
+
+def _field(text, width):
+    return str(text).encode("latin-1")[: width - 1].ljust(width, b"\0")

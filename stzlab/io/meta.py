@@ -1,0 +1,101 @@
+"""Metadata and checks shared by every reader: file digest, sampling rates, time checks.
+
+The metadata convention (``DataFrame.attrs``), relied on by the rest of stzlab::
+
+    units               {column: unit}
+    source              str(path)
+    sha256              hex digest of the file as read
+    format, variant     reader name and the file variant it found
+    sampling_rates_hz   distinct sampling rates [Hz], in order of first appearance
+    sampling_segments   [[first_row, last_row, rate_hz], ...] runs of constant rate
+    warnings            human-readable notes about what the reader changed or assumed
+"""
+
+import hashlib
+
+import numpy as np
+
+from ..errors import DataError
+
+_MAX_SEGMENTS = 200  # longer run lists are summarised, not stored
+
+
+def sha256(path):
+    """Hex sha256 of the file at ``path`` (read in 1 MiB blocks, never modified)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def check_time(time, path, first_row=0):
+    """Raise DataError at the first row where ``time`` [s] does not strictly increase.
+
+    ``first_row`` is the file row (0-based data row) of ``time[0]``, so the message points
+    at the place in the file.
+    """
+    time = np.asarray(time, dtype=np.float64)
+    if time.size < 2:
+        return
+    bad = np.flatnonzero(~(np.diff(time) > 0))
+    if bad.size:
+        i = int(bad[0]) + 1
+        kind = "repeated" if time[i] == time[i - 1] else "decreases"
+        raise DataError(
+            f"{path}: time {kind} at data row {i + first_row} (column 'time': {float(time[i])!r} s after "
+            f"{float(time[i - 1])!r} s); time must increase strictly")
+
+
+def sampling(time):
+    """(rates_hz, segments) of a strictly increasing ``time`` [s].
+
+    Row i's rate is 1/(t[i] - t[i-1]) (row 0 takes row 1's), rounded to 3 significant
+    digits so timing jitter does not split runs; segments are [first_row, last_row,
+    rate_hz] (inclusive rows) of constant rounded rate, rates in order of appearance.
+    """
+    time = np.asarray(time, dtype=np.float64)
+    if time.size < 2:
+        return [], []
+    step = _round_sig(1.0 / np.diff(time), 3)
+    rate = np.concatenate((step[:1], step))
+    starts = np.concatenate(([0], np.flatnonzero(rate[1:] != rate[:-1]) + 1))
+    ends = np.concatenate((starts[1:] - 1, [rate.size - 1]))
+    rates = list(dict.fromkeys(float(r) for r in rate[starts]))
+    if starts.size > _MAX_SEGMENTS:
+        return rates[:_MAX_SEGMENTS], []
+    segments = [[int(s), int(e), float(rate[s])] for s, e in zip(starts, ends)]
+    return rates, segments
+
+
+def _round_sig(x, digits):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = 10.0 ** (digits - 1 - np.floor(np.log10(np.abs(x))))
+    return np.round(x * scale) / scale
+
+
+def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None):
+    """Attach the metadata convention to ``table`` and return it."""
+    rates, segments = sampling(table["time"].to_numpy()) if "time" in table else ([], [])
+    table.attrs.update({
+        "units": {c: units.get(c, "") for c in table.columns},
+        "source": str(path),
+        "sha256": digest,
+        "format": fmt,
+        "variant": variant,
+        "sampling_rates_hz": rates,
+        "sampling_segments": segments,
+        "warnings": list(warnings),
+    })
+    if extra:
+        table.attrs.update(extra)
+    return table
+
+
+def require(table, required, path):
+    """Raise DataError naming the required columns missing from ``table``."""
+    missing = [c for c in required if c not in table.columns]
+    if missing:
+        raise DataError(
+            f"{path}: missing required column(s) {missing}; the file has {list(table.columns)}"
+            f" (give a column map, e.g. columns={{'time': 'your_time_column'}})")

@@ -1,0 +1,169 @@
+"""Reduced CSV/TSV tables: what labs export after reduction, and stzlab's own outputs.
+
+One header row of names, optionally a second row of units; fields separated by a comma
+(with or without a following space), a tab, a semicolon or any whitespace, decided from
+the header row. Names are matched to canonical columns through the aliases labs use
+(``LP_Disp``, ``Shr_stress``, ``layer_thick.``, ``Time`` ... see ``columns.ALIASES``).
+Trailing all-zero rows (truncated exports pad with zeros) are dropped with a warning.
+Data are parsed by pandas' C engine into float64.
+"""
+
+import numpy as np
+import pandas as pd
+
+from ..errors import DataError
+from . import columns as cols
+from . import meta
+
+NAME = "text"
+_SEPARATORS = {"\t": ("tab", "\t"), ",": ("comma", ","), ";": ("semicolon", ";")}
+
+
+def read_head(path, lines):
+    """The first ``lines`` lines of a text file (decoded, newline stripped)."""
+    out = []
+    with open(path, "rb") as handle:
+        for _ in range(lines):
+            raw = handle.readline()
+            if not raw:
+                break
+            out.append(_decode(raw).rstrip("\r\n"))
+    return out
+
+
+def _decode(raw):
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        return raw.decode("latin-1")
+
+
+def separator(header):
+    """(label, pandas sep) chosen from the header line."""
+    for char, found in _SEPARATORS.items():
+        if char in header:
+            return found
+    return ("whitespace", r"\s+")
+
+
+def split(line, sep):
+    """Fields of one header line with separator ``sep`` (as from ``separator``)."""
+    if sep == r"\s+":
+        return line.split()
+    return [f.strip() for f in line.split(sep)]
+
+
+def _is_number(token):
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def parse_numeric(path, names, skiprows, sep):
+    """Parse the data block of a text table into float64 columns named ``names``.
+
+    ``skiprows`` header lines are skipped. Raises DataError naming file, line and column
+    for a non-numeric cell, a row with too many fields, or a NaN/empty cell. Returns
+    (table, dropped) where ``dropped`` counts trailing all-zero rows removed.
+    """
+    kwargs = {"sep": sep, "header": None, "names": list(range(len(names))), "skiprows": skiprows,
+              "engine": "c", "encoding": "latin-1", "skip_blank_lines": True}
+    if sep != r"\s+":
+        kwargs["skipinitialspace"] = True
+    try:
+        table = pd.read_csv(path, dtype=np.float64, **kwargs)
+    except ValueError as exc:
+        if isinstance(exc, pd.errors.ParserError):
+            raise DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: "
+                            f"{names})") from None
+        _raise_non_numeric(path, names, kwargs)
+        raise DataError(f"{path}: cannot parse numbers: {_one_line(exc)}") from None
+    table.columns = list(names)
+    dropped = _trailing_zero_rows(table)
+    if dropped:
+        table = table.iloc[: len(table) - dropped]
+    values = table.to_numpy()
+    if values.size and np.isnan(values).any():
+        row, col = np.argwhere(np.isnan(values))[0]
+        raise DataError(f"{path}: empty or NaN cell at line {skiprows + row + 1} (data row {row}),"
+                        f" column {col + 1} ({names[col]!r}); every cell must hold a number")
+    return table, dropped
+
+
+def _raise_non_numeric(path, names, kwargs):
+    text = pd.read_csv(path, dtype=str, keep_default_na=False, **kwargs)
+    for col in text.columns:
+        cells = text[col].str.strip()
+        numbers = pd.to_numeric(cells.replace("", "nan"), errors="coerce")
+        bad = numbers.isna() & ~cells.str.lower().isin(["", "nan", "na", "n/a", "null"])
+        if bad.any():
+            row = int(np.flatnonzero(bad.to_numpy())[0])
+            raise DataError(f"{path}: non-numeric cell {cells.iloc[row]!r} at line "
+                            f"{kwargs['skiprows'] + row + 1} (data row {row}), column {col + 1} "
+                            f"({names[col]!r}); expected a number")
+
+
+def _trailing_zero_rows(table):
+    values = table.to_numpy()
+    if values.size == 0:
+        return 0
+    nonzero = np.flatnonzero(np.any(values != 0, axis=1))
+    last = nonzero[-1] if nonzero.size else -1
+    return len(table) - 1 - int(last)
+
+
+def _one_line(exc):
+    return " ".join(str(exc).split())
+
+
+def resolve_names(raw, mapping, path):
+    """Table names for raw header names: through ``mapping`` ({name: raw name}) when given,
+    else through the aliases. Raises DataError for a mapped column the file lacks."""
+    if mapping is None:
+        return cols.canonical_names(raw)
+    stripped = [r.strip() for r in raw]
+    names = cols.canonical_names(raw, aliases=False)
+    for target, source in mapping.items():
+        if source not in stripped:
+            raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file "
+                            f"has no such column; its columns are {stripped}")
+        names[stripped.index(source)] = target
+    return names
+
+
+def read(path, require=("time",), columns=None, fmt=NAME):
+    """Read a reduced CSV/TSV table (or, with ``columns``, a generic one) into a tidy
+    DataFrame with metadata in ``.attrs`` (see ``stzlab.io.meta``).
+
+    ``columns`` maps table names to the file's column names ({"time": "t_s"}); unmapped
+    columns keep sanitised names. Without a units row, mapped and aliased canonical
+    columns are assumed to be in canonical units (noted in the warnings).
+    """
+    head = read_head(path, 2)
+    if not head or not head[0].strip():
+        raise DataError(f"{path}: empty file; expected a header row of column names")
+    label, sep = separator(head[0])
+    raw = split(head[0], sep)
+    if any(not r for r in raw):
+        raise DataError(f"{path}: empty column name at position {raw.index('') + 1} of the "
+                        f"header row {head[0]!r}")
+    units_row = len(head) > 1 and any(t and not _is_number(t) for t in split(head[1], sep))
+    stored = split(head[1], sep) if units_row else []
+    names = resolve_names(raw, columns, path)
+    cols.check_duplicates(raw, names, path)
+    nheader = 2 if units_row else 1
+    table, dropped = parse_numeric(path, names, nheader, sep)
+    warnings = []
+    if dropped:
+        warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
+    if not units_row and any(n in cols.COLUMNS for n in names):
+        warnings.append("no units row: canonical columns assumed in canonical units")
+    meta.require(table, require, path)
+    if "time" in table:
+        meta.check_time(table["time"].to_numpy(), path)
+    units = cols.apply_units(table, dict(zip(names, stored)) if units_row else {}, warnings)
+    variant = f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
+    return meta.finish(table, path=path, digest=meta.sha256(path), fmt=fmt, variant=variant,
+                       units=units, warnings=warnings, extra={"rows_dropped": dropped})

@@ -1,0 +1,121 @@
+"""xlook ASCII exports: five header lines, then one row per record.
+
+Layout (fields 12 characters wide after a 5-character line prefix)::
+
+    number of records = 86814
+         col 1       col 2       col 3 ...
+    name Time        LP_disp     Shear_stress ...
+    unit sec         micron      MPa ...
+         86814 recs  86814 recs  86814 recs ...
+           0  1.0000e+00  ...                   <- record number, then one value per column
+
+Names and units are read as whitespace-separated tokens when there are as many tokens as
+columns (``no_val``-free exports), else as fixed-width 12-character fields. The leading
+record number becomes ``rec``. Fewer data rows than the header's record count is an error
+(truncated export), except trailing all-zero rows which are dropped with a warning.
+"""
+
+import re
+
+from ..errors import DataError
+from . import columns as cols
+from . import meta
+from . import text
+
+NAME = "xlook_ascii"
+FIELD = 12
+PREFIX = 5
+HEADER_LINES = 5
+_RECORDS = re.compile(r"^\s*number\s+of\s+records\s*=\s*(\d+)\s*$", re.IGNORECASE)
+
+
+def sniff(first_line):
+    """True when ``first_line`` is an xlook ASCII first line ('number of records = N')."""
+    return bool(_RECORDS.match(first_line))
+
+
+def _fields(line, n, what, path):
+    tokens = line.split()
+    if len(tokens) == n + 1 and len(line) - len(line.lstrip()) < PREFIX:
+        tokens = tokens[1:]  # a label such as 'name'/'unit' in the 5-character prefix
+    if len(tokens) == n:
+        return tokens
+    body = line[PREFIX:].ljust(FIELD * n)
+    fields = [body[FIELD * i: FIELD * (i + 1)].strip() for i in range(n)]
+    if body[FIELD * n:].strip():
+        raise DataError(f"{path}: xlook ASCII {what} line has more than {n} fields of "
+                        f"{FIELD} characters: {line!r}")
+    return fields
+
+
+def read(path, require=("time",)):
+    """Read an xlook ASCII export into a tidy DataFrame (metadata in ``.attrs``)."""
+    head = text.read_head(path, HEADER_LINES)
+    if not head or not head[0].strip():
+        raise DataError(f"{path}: empty file; expected 'number of records = N' on line 1")
+    match = _RECORDS.match(head[0])
+    if not match:
+        raise DataError(f"{path}: line 1 is {head[0]!r}; an xlook ASCII file starts with "
+                        f"'number of records = N'")
+    if len(head) < HEADER_LINES:
+        raise DataError(f"{path}: truncated xlook ASCII header: {len(head)} of "
+                        f"{HEADER_LINES} header lines")
+    records = int(match.group(1))
+    n = len(re.findall(r"\bcol\b", head[1]))
+    counts = [int(c) for c in re.findall(r"(\d+)\s*recs", head[4])]
+    if n == 0 or len(counts) != n:
+        raise DataError(f"{path}: xlook ASCII header lines 2 and 5 disagree: {n} 'col' fields "
+                        f"but {len(counts)} 'recs' fields")
+    if any(c != records for c in counts):
+        raise DataError(f"{path}: xlook ASCII column record counts {counts} differ from the "
+                        f"header's {records} records; columns must have equal length")
+    raw = _fields(head[2], n, "name", path)
+    stored = _fields(head[3], n, "unit", path)
+    names = cols.canonical_names(raw)
+    cols.check_duplicates(["rec"] + raw, ["rec"] + names, path)
+    table, dropped = text.parse_numeric(path, ["rec"] + names, HEADER_LINES, r"\s+")
+    warnings = []
+    if dropped:
+        warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
+    if len(table) + dropped < records:
+        raise DataError(f"{path}: truncated xlook ASCII file: {len(table) + dropped} data rows,"
+                        f" the header says {records} records")
+    if len(table) + dropped > records:
+        raise DataError(f"{path}: xlook ASCII file has {len(table) + dropped} data rows, the "
+                        f"header says {records} records")
+    meta.require(table, require, path)
+    if "time" in table:
+        meta.check_time(table["time"].to_numpy(), path)
+    units = cols.apply_units(table, dict(zip(["rec"] + names, [""] + stored)), warnings)
+    return meta.finish(table, path=path, digest=meta.sha256(path), fmt=NAME,
+                       variant=f"xlook-ascii, {n} columns", units=units, warnings=warnings,
+                       extra={"rows_dropped": dropped, "header": {"columns": raw, "units": stored}})
+
+
+def write(path, data, units=None, fmt="%12.7g"):
+    """Write columns ``data`` ({name: 1-D array}) as an xlook ASCII export (atomically).
+
+    Values are printed with ``fmt`` (12 characters); names and units are cut to 11
+    characters so fields stay separated. Used by tests and the benchmark.
+    """
+    import numpy as np
+
+    from .writers import atomic_output
+
+    names = list(data)
+    units = units or {}
+    arrays = [np.asarray(data[c], dtype=np.float64) for c in names]
+    records = arrays[0].size if arrays else 0
+    pad = " " * PREFIX
+    lines = [f"number of records = {records}",
+             pad + "".join(f"{'col ' + str(i + 1):>{FIELD}}" for i in range(len(names))),
+             "name " + "".join(f"{str(c)[:FIELD - 1]:<{FIELD}}" for c in names),
+             "unit " + "".join(f"{str(units.get(c, '.'))[:FIELD - 1] or '.':<{FIELD}}"
+                               for c in names),
+             pad + "".join(f"{str(records) + ' recs':>{FIELD}}" for _ in names)]
+    block = np.column_stack([np.arange(records, dtype=np.float64)] + arrays)
+    with atomic_output(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as handle:
+            handle.write("\n".join(lines) + "\n")
+            np.savetxt(handle, block, fmt=["%8d"] + [fmt] * len(names))
+    return path
