@@ -1,0 +1,299 @@
+"""Reduction of raw lab tables: small composable steps and recorded recipes.
+
+Every step is a pure function ``step(table, **params) -> new table`` that never changes
+its input. ``apply`` runs a list of steps ({"step": name, **params}) and appends each to
+``attrs["reduction"]``, so the reduction can be replayed from the output's metadata::
+
+    reduced = apply(stzlab.io.read(raw), load_recipe("data/p655/p655_recipe.toml"))
+    again = apply(stzlab.io.read(raw), reduced.attrs["reduction"])   # same table
+
+Rows are 0-based positions in the table as it is when the step runs; a row range
+``start, stop`` includes both ends and ``stop = -1`` means the last row (the xlook
+convention). Units: stresses MPa, displacements and thickness µm, stiffness MPa/µm.
+"""
+
+import inspect
+import json
+import pathlib
+
+import numpy as np
+
+from .errors import DataError, ParameterError
+from .units import COLUMNS
+
+
+# ----------------------------------------------------------------------------- helpers
+def _column(table, column, step):
+    if column not in table.columns:
+        raise DataError(f"{step}: no column {column!r}; the table has {list(table.columns)}")
+    return np.array(table[column].to_numpy(dtype=np.float64), copy=True)
+
+
+def _row(table, row, step, name="row"):
+    n = len(table)
+    if not isinstance(row, (int, np.integer)) or isinstance(row, bool):
+        raise ParameterError(f"{step}: {name} must be an integer row number, got {row!r}")
+    index = n + row if row < 0 else row
+    if not 0 <= index < n:
+        raise DataError(f"{step}: {name} {row} is outside the table's rows 0..{n - 1}")
+    return int(index)
+
+
+def _span(table, start, stop, step):
+    first, last = _row(table, start, step, "start"), _row(table, stop, step, "stop")
+    if last < first:
+        raise ParameterError(f"{step}: stop row {stop} comes before start row {start}")
+    return first, last
+
+
+def _row_at_time(table, time, step):
+    t = _column(table, "time", step)
+    return int(np.argmin(np.abs(t - float(time))))
+
+
+def _units(table):
+    return dict(table.attrs.get("units", {}))
+
+
+def _with(table, name, values, unit, replace=None):
+    """Copy of ``table`` with column ``name`` set to ``values``; when ``replace`` names an
+    existing column it is dropped and ``name`` takes its place."""
+    out = table.copy()
+    units = _units(table)
+    if replace is not None and replace != name:
+        position = list(out.columns).index(replace)
+        out = out.drop(columns=[replace])
+        units.pop(replace, None)
+        if name in out.columns:
+            out = out.drop(columns=[name])
+        out.insert(min(position, len(out.columns)), name, values)
+    else:
+        out[name] = values
+    units[name] = unit if unit is not None else units.get(name, COLUMNS.get(name, ""))
+    out.attrs = {**table.attrs, "units": {c: units.get(c, "") for c in out.columns}}
+    return out
+
+
+# ------------------------------------------------------------------------------- steps
+def calibrate(table, column, gain, to=None, unit=None, offset=0.0):
+    """Raw counts -> engineering units: ``to = column * gain + offset``.
+
+    ``gain`` [unit per count] from the lab's calibration sheet; ``to`` (default: same name)
+    replaces ``column`` in place; ``unit`` defaults to the canonical unit of ``to``.
+    """
+    x = _column(table, column, "calibrate")
+    to = to or column
+    return _with(table, to, x * float(gain) + float(offset),
+                 unit if unit is not None else COLUMNS.get(to, ""), replace=column)
+
+
+def zero(table, column, row=None, time=None, window=0, before=None):
+    """Subtract the value at ``row`` (or the row nearest ``time`` [s]) from ``column``.
+
+    ``window`` averages rows row-window..row+window for the zero value. ``before='zero'``
+    also sets the rows before ``row`` to 0 (noise before a load is applied).
+    """
+    if (row is None) == (time is None):
+        raise ParameterError("zero: give exactly one of row= or time=")
+    x = _column(table, column, "zero")
+    i = _row(table, row, "zero") if row is not None else _row_at_time(table, time, "zero")
+    w = int(window)
+    y = x - x[max(0, i - w): i + w + 1].mean()
+    if before == "zero":
+        y[:i] = 0.0
+    elif before is not None:
+        raise ParameterError(f"zero: before={before!r}; use 'zero' or leave it out")
+    return _with(table, column, y, None)
+
+
+def set_rows(table, column, start, stop, value=0.0):
+    """Set ``column`` to ``value`` over rows start..stop (e.g. mu before sliding starts)."""
+    x = _column(table, column, "set_rows")
+    first, last = _span(table, start, stop, "set_rows")
+    x[first: last + 1] = float(value)
+    return _with(table, column, x, None)
+
+
+def remove_offset(table, column, start, stop, hold=True):
+    """Remove a transducer reset between rows ``start`` and ``stop``.
+
+    Everything from ``stop`` on is shifted by x[start] - x[stop] so the record is
+    continuous; with ``hold`` the rows in between are set to x[start].
+    """
+    x = _column(table, column, "remove_offset")
+    first, last = _span(table, start, stop, "remove_offset")
+    jump = x[last] - x[first]
+    if hold:
+        x[first:last] = x[first]
+    x[last:] -= jump
+    return _with(table, column, x, None)
+
+
+def remove_spike(table, column, start, stop):
+    """Replace rows strictly between ``start`` and ``stop`` by a straight line (in time,
+    or in row number without a time column) joining the values at ``start`` and ``stop``.
+    Values outside the spike are left as they are."""
+    x = _column(table, column, "remove_spike")
+    first, last = _span(table, start, stop, "remove_spike")
+    axis = (table["time"].to_numpy(dtype=np.float64) if "time" in table.columns
+            else np.arange(len(table), dtype=np.float64))
+    inside = slice(first + 1, last)
+    x[inside] = np.interp(axis[inside], axis[[first, last]], x[[first, last]])
+    return _with(table, column, x, None)
+
+
+def elastic_correction(table, column, load, stiffness, to=None, unit=None):
+    """Remove apparatus elastic distortion from a displacement: ``to = column - load / k``.
+
+    ``stiffness`` k in load unit per displacement unit (MPa/µm for stress and µm), as in
+    xlook's ``ec``; a constant part of ``load`` only shifts the result, which a later
+    zeroing removes.
+    """
+    k = float(stiffness)
+    if not np.isfinite(k) or k == 0:
+        raise ParameterError(f"elastic_correction: stiffness must be finite and non-zero, "
+                             f"got {stiffness!r}")
+    x = _column(table, column, "elastic_correction")
+    f = _column(table, load, "elastic_correction")
+    to = to or column
+    return _with(table, to, x - f / k, unit if unit is not None else _units(table).get(column))
+
+
+def layer_thickness(table, column="nor_disp", initial=4000.0, row=0, factor=-0.5,
+                    to="layer_thickness"):
+    """Layer thickness [µm] from the normal (horizontal) displacement of double-direct shear.
+
+    ``to = initial + factor * (column - column[row])``: the horizontal DCDT spans two
+    layers, so each gets half (``factor`` = -0.5), and the sign makes compaction (a positive
+    DCDT change) a thinner layer. ``initial`` [µm] is the thickness at ``row``.
+    """
+    x = _column(table, column, "layer_thickness")
+    i = _row(table, row, "layer_thickness")
+    return _with(table, to, float(initial) + float(factor) * (x - x[i]), "µm")
+
+
+def friction(table, shear="shear_stress", normal="normal_stress", to="mu",
+             min_normal=1.0e-3, fill=0.0):
+    """Friction ``mu = shear / normal``, set to ``fill`` where normal < ``min_normal`` [MPa]
+    (no load on the sample: the ratio means nothing and would divide by ~0)."""
+    tau = _column(table, shear, "friction")
+    sigma = _column(table, normal, "friction")
+    loaded = sigma >= float(min_normal)
+    mu = np.full(tau.shape, float(fill))
+    np.divide(tau, sigma, out=mu, where=loaded)
+    return _with(table, to, mu, "")
+
+
+def detrend(table, column, start=0, stop=-1, against="time", to=None):
+    """Subtract the least-squares line through ``column`` vs ``against`` over rows
+    start..stop from the whole column (the paper's Fig. 6 thickness is detrended)."""
+    y = _column(table, column, "detrend")
+    x = _column(table, against, "detrend")
+    first, last = _span(table, start, stop, "detrend")
+    if last - first < 1:
+        raise ParameterError("detrend: the fit range needs at least two rows")
+    slope, intercept = np.polyfit(x[first: last + 1], y[first: last + 1], 1)
+    return _with(table, to or column, y - (slope * x + intercept),
+                 _units(table).get(column))
+
+
+def delete_rows(table, start, stop=None):
+    """Drop rows start..stop (stop defaults to start); later rows move up."""
+    first, last = _span(table, start, start if stop is None else stop, "delete_rows")
+    keep = np.ones(len(table), dtype=bool)
+    keep[first: last + 1] = False
+    out = table.loc[keep].reset_index(drop=True)
+    out.attrs = dict(table.attrs)
+    return out
+
+
+def rename(table, columns):
+    """Rename columns ({old: new}); units follow."""
+    for old in columns:
+        _column(table, old, "rename")
+    out = table.rename(columns=columns)
+    units = _units(table)
+    out.attrs = {**table.attrs,
+                 "units": {columns.get(c, c): units.get(c, "") for c in table.columns}}
+    return out
+
+
+STEPS = {f.__name__: f for f in (calibrate, zero, set_rows, remove_offset, remove_spike,
+                                 elastic_correction, layer_thickness, friction, detrend,
+                                 delete_rows, rename)}
+
+
+# ----------------------------------------------------------------------------- recipes
+def check_step(spec, where="recipe"):
+    """Validate one step spec ({"step": name, **params}); returns (function, params)."""
+    if not isinstance(spec, dict) or "step" not in spec:
+        raise ParameterError(f"{where}: each step needs a 'step' key naming one of "
+                             f"{sorted(STEPS)}; got {spec!r}")
+    name = spec["step"]
+    if name not in STEPS:
+        raise ParameterError(f"{where}: unknown step {name!r}; known steps: {sorted(STEPS)}")
+    func = STEPS[name]
+    params = {k: v for k, v in spec.items() if k != "step"}
+    signature = inspect.signature(func)
+    accepted = [p for p in signature.parameters if p != "table"]
+    unknown = sorted(set(params) - set(accepted))
+    if unknown:
+        raise ParameterError(f"{where}: step {name!r} has unknown parameter(s) {unknown}; "
+                             f"accepted: {accepted}")
+    missing = [p for p, v in signature.parameters.items()
+               if p != "table" and v.default is inspect.Parameter.empty and p not in params]
+    if missing:
+        raise ParameterError(f"{where}: step {name!r} is missing parameter(s) {missing}")
+    return func, params
+
+
+def load_recipe(path):
+    """Steps of a recipe file (.toml or .json): a list of {"step": name, **params}.
+
+    The file holds ``[[steps]]`` tables (TOML) or {"steps": [...]} (JSON); other top-level
+    keys (name, description, source) are kept in the returned steps' ``recipe`` metadata
+    by ``apply``. Every step is validated before anything runs.
+    """
+    path = pathlib.Path(path)
+    try:
+        if path.suffix.lower() == ".toml":
+            import tomllib
+
+            with open(path, "rb") as handle:
+                content = tomllib.load(handle)
+        elif path.suffix.lower() == ".json":
+            content = json.loads(path.read_text(encoding="utf-8"))
+        else:
+            raise ParameterError(f"{path}: recipe must be .toml or .json, not {path.suffix!r}")
+    except (ValueError, UnicodeDecodeError) as exc:  # TOMLDecodeError, JSONDecodeError
+        if isinstance(exc, ParameterError):
+            raise
+        raise ParameterError(f"{path}: cannot parse recipe: {' '.join(str(exc).split())}") \
+            from None
+    steps = content.get("steps") if isinstance(content, dict) else None
+    if not isinstance(steps, list) or not steps:
+        raise ParameterError(f"{path}: recipe has no steps; expected [[steps]] tables with a "
+                             f"'step' key")
+    for i, spec in enumerate(steps, start=1):
+        check_step(spec, where=f"{path}: step {i}")
+    return steps
+
+
+def apply(table, steps, where="recipe"):
+    """Run ``steps`` (list of {"step": name, **params}) on ``table``; the result's
+    ``attrs["reduction"]`` is the input's plus one record per step."""
+    checked = [check_step(s, where=f"{where}: step {i}") for i, s in enumerate(steps, start=1)]
+    record = list(table.attrs.get("reduction", []))
+    out = table
+    for i, ((func, params), spec) in enumerate(zip(checked, steps), start=1):
+        try:
+            out = func(out, **params)
+        except (DataError, ParameterError) as exc:
+            raise type(exc)(f"{where}: step {i}: {exc}") from None
+        record.append({"step": spec["step"], **params})
+    out = out.copy()
+    out.attrs = {**table.attrs, **out.attrs, "reduction": record}
+    return out
+
+
+__all__ = sorted(STEPS) + ["STEPS", "apply", "check_step", "load_recipe"]
