@@ -15,6 +15,9 @@ from ..errors import StzlabError
 COMMANDS = {
     "simulate": "simulate",
     "params": "params",
+    "info": "info",
+    "read": "read",
+    "reduce": "reduce",
 }
 
 EXIT_BAD_INPUT = 2

@@ -1,0 +1,58 @@
+"""``stzlab info FILE``: what a data file holds (format variant, rows, columns, sampling)."""
+
+import json
+
+
+def register(subparsers):
+    p = subparsers.add_parser("info", help="describe a data file (format, columns, sampling)",
+                              description="Describe a lab or stzlab data file: format variant, "
+                                          "rows, columns with units, duration, sampling rates.")
+    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV)")
+    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic"], default=None,
+                   help="reader to use (default: detected from the content)")
+    p.add_argument("--columns", default=None,
+                   help="column map for a generic CSV, e.g. time=t_s,shear_stress=tau_MPa")
+    p.add_argument("--json", action="store_true", help="print the description as JSON")
+    p.set_defaults(func=run)
+
+
+def describe(table):
+    """JSON-ready description of a table read by ``stzlab.io.read``."""
+    a = table.attrs
+    time = table["time"] if "time" in table else None
+    return {
+        "source": a.get("source"), "sha256": a.get("sha256"), "format": a.get("format"),
+        "variant": a.get("variant"), "rows": int(len(table)),
+        "columns": [{"name": c, "unit": a.get("units", {}).get(c, "")} for c in table.columns],
+        "duration_s": float(time.iloc[-1] - time.iloc[0]) if time is not None and len(time) else None,
+        "time_range_s": [float(time.iloc[0]), float(time.iloc[-1])] if time is not None and len(time) else None,
+        "sampling_rates_hz": a.get("sampling_rates_hz", []),
+        "sampling_segments": a.get("sampling_segments", []),
+        "warnings": a.get("warnings", []),
+    }
+
+
+def run(args):
+    from .. import io
+
+    info = describe(io.read(args.file, format=args.format, columns=args.columns))
+    if args.json:
+        print(json.dumps(info, indent=2, ensure_ascii=False))
+        return 0
+    print(f"file      {info['source']}")
+    print(f"sha256    {info['sha256']}")
+    print(f"format    {info['format']} ({info['variant']})")
+    print(f"rows      {info['rows']}")
+    if info["duration_s"] is not None:
+        t0, t1 = info["time_range_s"]
+        print(f"time      {t0:g} .. {t1:g} s (duration {info['duration_s']:g} s)")
+    rates = ", ".join(f"{r:g}" for r in info["sampling_rates_hz"]) or "-"
+    print(f"sampling  {rates} Hz")
+    for first, last, rate in info["sampling_segments"]:
+        print(f"          rows {first}-{last}: {rate:g} Hz")
+    print("columns")
+    for c in info["columns"]:
+        print(f"          {c['name']:<18} [{c['unit'] or '-'}]")
+    for w in info["warnings"]:
+        print(f"warning   {w}")
+    return 0

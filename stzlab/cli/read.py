@@ -1,0 +1,38 @@
+"""``stzlab read FILE --out tidy.csv|.parquet``: any supported file -> a tidy table."""
+
+import os
+
+from ..errors import DataError
+
+
+def register(subparsers):
+    p = subparsers.add_parser("read", help="convert a data file to a tidy CSV or Parquet table",
+                              description="Read a lab or stzlab data file and write it as a tidy "
+                                          "table with canonical column names (CSV with a units "
+                                          "row, or Parquet with all metadata).")
+    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV)")
+    p.add_argument("--out", required=True, help="output .csv or .parquet (never the input)")
+    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic"], default=None,
+                   help="reader to use (default: detected from the content)")
+    p.add_argument("--columns", default=None,
+                   help="column map for a generic CSV, e.g. time=t_s,shear_stress=tau_MPa")
+    p.add_argument("--no-units-row", action="store_true",
+                   help="CSV: write only the names row (no second row of units)")
+    p.set_defaults(func=run)
+
+
+def check_output(out, inputs):
+    """Raise DataError when ``out`` would overwrite one of ``inputs``."""
+    for path in inputs:
+        if os.path.exists(out) and os.path.exists(path) and os.path.samefile(out, path):
+            raise DataError(f"{out}: is an input file; refusing to overwrite it (choose another --out)")
+
+
+def run(args):
+    from .. import io
+
+    check_output(args.out, [args.file])
+    table = io.read(args.file, format=args.format, columns=args.columns)
+    io.write(table, args.out, units_row=not args.no_units_row)
+    print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns")
+    return 0

@@ -1,0 +1,45 @@
+"""``stzlab reduce FILE --recipe RECIPE --out reduced.csv``: apply a recorded reduction."""
+
+from .read import check_output
+
+
+def register(subparsers):
+    p = subparsers.add_parser("reduce", help="apply a reduction recipe to a data file",
+                              description="Read a data file, apply the steps of a recipe "
+                                          "(.toml or .json) and write the reduced table; every "
+                                          "step and its parameters go into the output metadata.")
+    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV)")
+    p.add_argument("--recipe", required=True, help="recipe file (.toml or .json)")
+    p.add_argument("--out", required=True, help="output .csv or .parquet (never the input)")
+    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic"], default=None,
+                   help="reader to use (default: detected from the content)")
+    p.add_argument("--columns", default=None,
+                   help="column map for a generic CSV, e.g. time=t_s,shear_stress=tau_MPa")
+    p.add_argument("--no-units-row", action="store_true",
+                   help="CSV: write only the names row (no second row of units)")
+    p.add_argument("--steps-json", default=None,
+                   help="also write the applied steps (replayable recipe) to this .json file")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    import json
+
+    from .. import io, reduce
+    from ..io.writers import atomic_output
+
+    check_output(args.out, [args.file, args.recipe])
+    steps = reduce.load_recipe(args.recipe)
+    table = reduce.apply(io.read(args.file, format=args.format, columns=args.columns), steps,
+                         where=str(args.recipe))
+    table.attrs["recipe"] = str(args.recipe)
+    io.write(table, args.out, units_row=not args.no_units_row)
+    if args.steps_json:
+        check_output(args.steps_json, [args.file, args.recipe, args.out])
+        with atomic_output(args.steps_json) as tmp:
+            with open(tmp, "w", encoding="utf-8") as handle:
+                json.dump({"source": table.attrs.get("source"), "sha256": table.attrs.get("sha256"),
+                           "steps": table.attrs["reduction"]}, handle, indent=2)
+    print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns, "
+          f"{len(steps)} steps")
+    return 0
