@@ -102,13 +102,13 @@ def inspect(path):
         vbytes = payload // values if payload % values == 0 else None
     if vbytes is None or vbytes not in (4, 8):
         need = f"{start + 4 * values} (float32) or {start + 8 * values} (float64)"
+        if vbytes in (1, 2, 16):  # int8/int16/quad data: a format we do not know
+            raise DataError(f"{path}: unknown look variant: {vbytes}-byte values "
+                            f"({slots}-column header); known: 4-byte float, 8-byte double")
         if payload < 4 * values:
             raise DataError(f"{path}: truncated look file: {size} bytes, but the header "
                             f"({records} records x {ncols} columns, {slots}-column header) "
                             f"needs {need} bytes")
-        if vbytes is not None:
-            raise DataError(f"{path}: unknown look variant: {vbytes}-byte values "
-                            f"({slots}-column header); known: 4-byte float, 8-byte double")
         raise DataError(f"{path}: header/size mismatch: {size} bytes, but {records} records x "
                         f"{ncols} columns with a {slots}-column header need {need} bytes")
     stem = KNOWN.get((slots, vbytes))

@@ -1,0 +1,203 @@
+"""Reduced CSV/TSV and generic column-map readers: aliases, separators, header styles,
+stzlab's own outputs, and every documented bad input."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from stzlab import io
+from stzlab.errors import DataError
+from stzlab.io import generic
+
+#: canonical name -> spellings labs use (the issue's list), with the unit written for it
+SPELLINGS = {
+    "time": (["Time", "time_s", "time"], "sec"),
+    "lp_disp": (["LP_Disp", "LP_disp", "LPDisp"], "micron"),
+    "shear_stress": (["Shr_stress", "Shear_stress", "ShearStress"], "MPa"),
+    "normal_stress": (["Nor_stress", "NormStress"], "MPa"),
+    "nor_disp": (["nor_disp"], "µm"),
+    "layer_thickness": (["layer_thick", "layer_thick.", "LayerThick"], "micron"),
+    "mu": (["mu"], "."),
+    "ec_disp": (["ec_disp"], "um"),
+    "rec": (["Rec"], "."),
+}
+UNIT = {"time": "s", "lp_disp": "µm", "shear_stress": "MPa", "normal_stress": "MPa",
+        "nor_disp": "µm", "layer_thickness": "µm", "mu": "", "ec_disp": "µm", "rec": ""}
+SEPARATORS = [",", ", ", "\t", " ", "   "]
+
+
+def write_text(path, names, rows, sep=",", units=None):
+    lines = [sep.join(names)]
+    if units is not None:
+        lines.append(sep.join(units))
+    lines += [sep.join(repr(float(v)) for v in row) for row in rows]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def tables(draw):
+    """A random reduced table: columns (always time), their spellings and order, values."""
+    others = draw(st.lists(st.sampled_from([c for c in SPELLINGS if c != "time"]), unique=True,
+                           max_size=len(SPELLINGS) - 1))
+    canon = draw(st.permutations(["time"] + others))
+    spelled = [draw(st.sampled_from(SPELLINGS[c][0])) for c in canon]
+    n = draw(st.integers(min_value=1, max_value=8))
+    steps = draw(st.lists(st.floats(min_value=1e-3, max_value=10.0), min_size=n, max_size=n))
+    data = {"time": np.cumsum(steps)}
+    for c in others:
+        col = draw(st.lists(finite, min_size=n, max_size=n))
+        col[-1] = col[-1] or 1.0  # last row not all-zero (that would be trimmed)
+        data[c] = np.array(col)
+    return canon, spelled, data
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(tables(), st.sampled_from(SEPARATORS), st.booleans())
+def test_any_order_separator_alias_and_header_style_parse_the_same(tmp_path, table, sep, units):
+    canon, spelled, data = table
+    rows = np.column_stack([data[c] for c in canon])
+    unit_row = [SPELLINGS[c][1] for c in canon] if units else None
+    path = write_text(tmp_path / "t.csv", spelled, rows, sep=sep, units=unit_row)
+    got = io.read(path)
+    assert got.attrs["format"] == "text"
+    assert sorted(got.columns) == sorted(canon)
+    for c in canon:
+        assert got[c].to_numpy().tobytes() == np.asarray(data[c], dtype=float).tobytes()
+        assert got.attrs["units"][c] == UNIT[c]
+    assert got.attrs["variant"].endswith(f"{2 if units else 1} header line{'s' if units else ''}")
+
+
+def test_simulate_output_reads_as_a_reduced_table(tmp_path):
+    names = ["time", "mu", "chi", "gdot_pl", "shear_stress", "normal_stress", "lp_disp",
+             "layer_thickness", "slip"]
+    rng = np.random.default_rng(3)
+    frame = pd.DataFrame(rng.random((20, len(names))), columns=names)
+    frame["time"] = np.arange(1, 21) * 0.01
+    frame.to_csv(tmp_path / "sim.csv", index=False, float_format="%.17g")
+    got = io.read(tmp_path / "sim.csv")
+    assert list(got.columns) == names
+    np.testing.assert_array_equal(got.to_numpy(), frame.to_numpy())
+    assert got.attrs["units"]["gdot_pl"] == "1/s" and got.attrs["units"]["slip"] == "µm"
+    assert got.attrs["sampling_rates_hz"] == [100.0]
+
+
+def test_units_row_converts_known_units(tmp_path):
+    path = write_text(tmp_path / "mm.csv", ["Time", "LP_disp", "Shr_stress"],
+                      [[1.0, 1.5, 2000.0], [2.0, 2.5, 3000.0]], units=["ms", "mm", "kPa"])
+    got = io.read(path)
+    np.testing.assert_allclose(got["time"], [1e-3, 2e-3])
+    np.testing.assert_allclose(got["lp_disp"], [1500.0, 2500.0])
+    np.testing.assert_allclose(got["shear_stress"], [2.0, 3.0])
+    assert any("converted from 'mm'" in w for w in got.attrs["warnings"])
+
+
+def test_trailing_zero_rows_dropped_with_warning(tmp_path):
+    rows = [[1.0, 5.0], [2.0, 6.0], [0.0, 0.0], [0.0, 0.0]]
+    got = io.read(write_text(tmp_path / "z.csv", ["Time", "mu"], rows))
+    assert len(got) == 2 and got.attrs["rows_dropped"] == 2
+    assert "dropped 2 trailing all-zero row(s)" in got.attrs["warnings"][0]
+
+
+def test_non_canonical_columns_keep_sanitised_names(tmp_path):
+    got = io.read(write_text(tmp_path / "s.csv", ["Time", "Vert Load (bits)"], [[1.0, 2.0]]))
+    assert list(got.columns) == ["time", "vert_load_bits"]
+
+
+# ----------------------------------------------------------------------------- generic
+def test_generic_column_map(tmp_path):
+    path = write_text(tmp_path / "g.csv", ["t_s", "tau_MPa", "other"], [[0.5, 1.0, 7.0], [1.0, 2.0, 8.0]])
+    got = io.read(path, columns="time=t_s,shear_stress=tau_MPa")
+    assert got.attrs["format"] == "generic"
+    assert list(got.columns) == ["time", "shear_stress", "other"]
+    np.testing.assert_array_equal(got["shear_stress"], [1.0, 2.0])
+    assert got.attrs["units"]["shear_stress"] == "MPa"
+    assert io.read(path, columns={"time": "t_s"}).columns[1] == "tau_mpa"
+
+
+def test_generic_map_naming_a_missing_column(tmp_path):
+    path = write_text(tmp_path / "g.csv", ["t_s", "tau"], [[0.5, 1.0]])
+    with pytest.raises(DataError, match=r"column map names 'sigma' for 'normal_stress', but the "
+                                        r"file has no such column; its columns are \['t_s', 'tau'\]"):
+        io.read(path, columns="time=t_s,normal_stress=sigma")
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("time", r"column map entry 'time' is not NAME=COLUMN"),
+    ("time=a,time=b", r"column map gives 'time' twice"),
+    (" , ", r"column map ' , ' is empty"),
+])
+def test_generic_map_syntax_errors(spec, message):
+    with pytest.raises(DataError, match=message):
+        generic.parse_map(spec)
+
+
+# -------------------------------------------------------------------------- bad input
+def test_empty_file(tmp_path):
+    (tmp_path / "e.csv").write_text("\n")
+    with pytest.raises(DataError, match="empty file; expected a header row"):
+        io.read(tmp_path / "e.csv")
+
+
+def test_missing_required_column(tmp_path):
+    path = write_text(tmp_path / "m.csv", ["LP_disp", "mu"], [[1.0, 2.0]])
+    with pytest.raises(DataError, match=r"missing required column\(s\) \['time'\]; the file has "
+                                        r"\['lp_disp', 'mu'\]"):
+        io.read(path)
+
+
+def test_duplicate_columns(tmp_path):
+    path = write_text(tmp_path / "d.csv", ["Time", "Shr_stress", "ShearStress"], [[1.0, 2.0, 3.0]])
+    with pytest.raises(DataError, match=r"duplicate column 'shear_stress': header columns 2 "
+                                        r"\('Shr_stress'\) and 3 \('ShearStress'\)"):
+        io.read(path)
+
+
+def test_non_numeric_cell(tmp_path):
+    (tmp_path / "n.csv").write_text("Time,mu\ns,.\n1,0.5\n2,abc\n3,0.6\n")
+    with pytest.raises(DataError, match=r"n.csv: non-numeric cell 'abc' at line 4 \(data row 1\), "
+                                        r"column 2 \('mu'\); expected a number"):
+        io.read(tmp_path / "n.csv")
+
+
+@pytest.mark.parametrize("body", ["1,0.5\n2,\n3,0.6\n", "1,0.5\n2,NaN\n3,0.6\n", "1,0.5\n2\n3,0.6\n"])
+def test_nan_or_empty_cell(tmp_path, body):
+    (tmp_path / "nan.csv").write_text("Time,mu\n" + body)
+    with pytest.raises(DataError, match=r"empty or NaN cell at line 3 \(data row 1\), column 2 "
+                                        r"\('mu'\)"):
+        io.read(tmp_path / "nan.csv")
+
+
+def test_too_many_fields(tmp_path):
+    (tmp_path / "f.csv").write_text("Time,mu\n1,0.5\n2,0.5,9\n")
+    with pytest.raises(DataError, match=r"f.csv: .*Expected 2 fields in line 3, saw 3.*"
+                                        r"expected 2 fields per row"):
+        io.read(tmp_path / "f.csv")
+
+
+@pytest.mark.parametrize("times, kind, row", [([1, 2, 2, 3], "repeated", 2), ([1, 3, 2, 4], "decreases", 2)])
+def test_non_monotonic_or_repeated_time(tmp_path, times, kind, row):
+    path = write_text(tmp_path / "t.csv", ["Time", "mu"], [[t, 0.5] for t in times])
+    with pytest.raises(DataError, match=rf"time {kind} at data row {row} \(column 'time'"):
+        io.read(path)
+
+
+def test_empty_column_name(tmp_path):
+    (tmp_path / "h.csv").write_text("Time,,mu\n1,2,3\n")
+    with pytest.raises(DataError, match="empty column name at position 2"):
+        io.read(tmp_path / "h.csv")
+
+
+def test_unknown_format_and_misplaced_column_map(tmp_path):
+    path = write_text(tmp_path / "x.csv", ["Time"], [[1.0]])
+    with pytest.raises(DataError, match=r"unknown format 'hdf5'"):
+        io.read(path, format="hdf5")
+    with pytest.raises(DataError, match=r"a column map works with format 'generic' only"):
+        io.read(path, format="text", columns="time=Time")
+    with pytest.raises(DataError, match=r"no such file"):
+        io.read(tmp_path / "missing.csv")
