@@ -106,7 +106,8 @@ def _raise_non_numeric(path, names, kwargs):
 
 
 def _trailing_zero_rows(table):
-    values = table.to_numpy()
+    """Count trailing rows whose values (record numbers aside) are all zero."""
+    values = table[[c for c in table.columns if c != "rec"]].to_numpy()
     if values.size == 0:
         return 0
     nonzero = np.flatnonzero(np.any(values != 0, axis=1))

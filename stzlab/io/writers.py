@@ -41,12 +41,10 @@ def write(table, path, float_format="%.10g", units_row=False):
 @contextlib.contextmanager
 def atomic_output(path):
     """Yield a temporary file name beside ``path``; rename it to ``path`` on success,
-    delete it on any failure. Refuses to replace a read-only file (an input, usually)."""
+    delete it on any failure."""
     path = pathlib.Path(path)
     if not path.parent.exists():
         raise DataError(f"{path}: output directory {path.parent} does not exist")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise DataError(f"{path}: exists and is read-only; refusing to replace it")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:

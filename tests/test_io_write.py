@@ -1,0 +1,60 @@
+"""Writers: CSV (optional units row) and Parquet with metadata, atomic replacement."""
+
+import os
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stzlab import io
+from stzlab.errors import DataError
+from stzlab.io import writers
+
+
+def table():
+    t = pd.DataFrame({"time": [0.5, 1.0, 1.5], "shear_stress": [1.25, 2.5, 3.75], "mu": [0.1, 0.2, 0.3]})
+    t.attrs = {"units": {"time": "s", "shear_stress": "MPa", "mu": ""}, "source": "x",
+               "reduction": [{"step": "zero", "column": "mu", "row": 0}]}
+    return t
+
+
+@pytest.mark.parametrize("units_row", [False, True])
+def test_csv_round_trip(tmp_path, units_row):
+    io.write(table(), tmp_path / "t.csv", units_row=units_row)
+    lines = (tmp_path / "t.csv").read_text().splitlines()
+    assert lines[0] == "time,shear_stress,mu"
+    assert (lines[1] == "s,MPa,-") is units_row
+    got = io.read(tmp_path / "t.csv")
+    pd.testing.assert_frame_equal(got, table(), check_like=False)
+    assert got.attrs["units"] == table().attrs["units"]
+
+
+def test_parquet_keeps_units_and_reduction(tmp_path):
+    import json
+
+    import pyarrow.parquet as pq
+
+    io.write(table(), tmp_path / "t.parquet")
+    stored = pq.read_table(tmp_path / "t.parquet")
+    attrs = json.loads(stored.schema.metadata[b"stzlab"])
+    assert attrs["units"] == table().attrs["units"]
+    assert attrs["reduction"] == table().attrs["reduction"]
+    pd.testing.assert_frame_equal(stored.to_pandas(), table())
+
+
+def test_failed_write_leaves_no_file_and_keeps_old(tmp_path):
+    out = tmp_path / "t.csv"
+    out.write_text("old\n")
+    with pytest.raises(RuntimeError):
+        with writers.atomic_output(out) as tmp:
+            open(tmp, "w").write("partial")
+            raise RuntimeError("boom")
+    assert out.read_text() == "old\n"
+    assert os.listdir(tmp_path) == ["t.csv"]
+
+
+def test_bad_outputs(tmp_path):
+    with pytest.raises(DataError, match=r"unknown output format '.xlsx'; use .csv or .parquet"):
+        io.write(table(), tmp_path / "t.xlsx")
+    with pytest.raises(DataError, match=r"output directory .* does not exist"):
+        io.write(table(), tmp_path / "no" / "t.csv")

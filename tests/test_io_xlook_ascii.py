@@ -1,0 +1,106 @@
+"""xlook ASCII exports: round trip through an independent writer, header checks, bad input."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from stzlab import io
+from stzlab.errors import DataError
+from stzlab.io import xlook_ascii
+
+
+def ascii_export(path, names, units, rows, records=None, counts=None):
+    """Independent writer of the xlook ASCII layout (5 header lines, 12-character fields)."""
+    n = len(names)
+    records = len(rows) if records is None else records
+    counts = [records] * n if counts is None else counts
+    lines = [f"number of records = {records}",
+             "     " + "".join(f"{'col ' + str(i + 1):>12}" for i in range(n)),
+             "     " + "".join(f"{x:<12}" for x in names),
+             "     " + "".join(f"{x:<12}" for x in units),
+             "     " + "".join(f"{str(c) + ' recs':>12}" for c in counts)]
+    lines += [f"{i:8d}" + "".join(f" {v:>11}" for v in row) for i, row in enumerate(rows)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+# values whose %.6g text is exact, so the file holds them without rounding
+short = st.integers(min_value=-999999, max_value=999999).map(lambda k: k / 64.0)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.lists(st.lists(short, min_size=3, max_size=3), min_size=1, max_size=12))
+def test_round_trip_bit_exact(tmp_path, rows):
+    rows = [[float(i + 1)] + r for i, r in enumerate(rows)]
+    rows[-1][1] = rows[-1][1] or 1.0
+    text = [[repr(v) for v in row] for row in rows]
+    path = ascii_export(tmp_path / "x.txt", ["Time", "LP_disp", "Shr_stress", "nor_disp"],
+                        ["sec", "micron", "MPa", "micron"], text)
+    got = io.read(path)
+    assert got.attrs["format"] == "xlook_ascii"
+    assert list(got.columns) == ["rec", "time", "lp_disp", "shear_stress", "nor_disp"]
+    expected = np.array([[float(v) for v in row] for row in text])
+    assert got.iloc[:, 1:].to_numpy().tobytes() == expected.tobytes()
+    np.testing.assert_array_equal(got["rec"], np.arange(len(rows)))
+    assert got.attrs["units"]["lp_disp"] == "µm"
+
+
+def test_library_writer_round_trip(tmp_path):
+    rng = np.random.default_rng(0)
+    data = {"Time": np.arange(1, 101) / 1e3, "Vert_Load": rng.integers(-32768, 32767, 100)}
+    xlook_ascii.write(tmp_path / "w.txt", data, units={"Time": "sec", "Vert_Load": "bits"})
+    got = io.read(tmp_path / "w.txt")
+    np.testing.assert_array_equal(got["vert_load"], data["Vert_Load"])
+    np.testing.assert_array_equal(got["time"], [float(f"{t:.7g}") for t in data["Time"]])
+    assert got.attrs["units"] == {"rec": "", "time": "s", "vert_load": "bits"}
+
+
+def test_blank_units_use_fixed_width_fields(tmp_path):
+    path = ascii_export(tmp_path / "b.txt", ["Time", "mu"], ["sec", ""], [["1", "0.5"], ["2", "0.6"]])
+    got = io.read(path)
+    assert got.attrs["units"]["mu"] == ""
+    np.testing.assert_array_equal(got["mu"], [0.5, 0.6])
+
+
+def test_trailing_zero_rows_dropped(tmp_path):
+    path = ascii_export(tmp_path / "z.txt", ["Time", "mu"], ["sec", "."],
+                        [["1", "0.5"], ["2", "0.6"], ["0", "0"]])
+    text = path.read_text().splitlines()
+    text[-1] = "       2           0           0"  # a zero-padded record
+    path.write_text("\n".join(text) + "\n")
+    got = io.read(path)
+    assert len(got) == 2 and "dropped 1 trailing all-zero row(s)" in got.attrs["warnings"][0]
+
+
+def test_truncated_export(tmp_path):
+    path = ascii_export(tmp_path / "t.txt", ["Time", "mu"], ["sec", "."], [["1", "0.5"]], records=5)
+    with pytest.raises(DataError, match=r"truncated xlook ASCII file: 1 data rows, the header "
+                                        r"says 5 records"):
+        io.read(path)
+
+
+def test_header_counts_disagree(tmp_path):
+    path = ascii_export(tmp_path / "c.txt", ["Time", "mu"], ["sec", "."], [["1", "0.5"]],
+                        counts=[1, 2])
+    with pytest.raises(DataError, match=r"column record counts \[1, 2\] differ from the header's 1"):
+        io.read(path)
+
+
+def test_truncated_header(tmp_path):
+    (tmp_path / "h.txt").write_text("number of records = 3\n      col 1\n")
+    with pytest.raises(DataError, match="truncated xlook ASCII header: 2 of 5 header lines"):
+        io.read(tmp_path / "h.txt")
+
+
+def test_non_numeric_cell(tmp_path):
+    path = ascii_export(tmp_path / "n.txt", ["Time", "mu"], ["sec", "."], [["1", "0.5"], ["2", "x"]])
+    with pytest.raises(DataError, match=r"non-numeric cell 'x' at line 7 \(data row 1\), column 3 "
+                                        r"\('mu'\)"):
+        io.read(path)
+
+
+def test_reader_called_on_other_text(tmp_path):
+    (tmp_path / "o.txt").write_text("Time,mu\n1,2\n")
+    with pytest.raises(DataError, match="an xlook ASCII file starts with 'number of records = N'"):
+        xlook_ascii.read(tmp_path / "o.txt")
