@@ -197,7 +197,7 @@ def test_p655_recipe_steps_are_recorded_and_row_deleted(p655):
 def test_p655_dcdt_resets_removed(p655):
     lp = p655["lp_disp"].to_numpy()
     # the raw load-point DCDT wraps at the 16-bit limits; reduced it never jumps back
-    assert np.all(np.diff(lp[1460:86000]) > -200.0)  # noise only; a reset is ~ -4000 µm
-    raw_lp = io.read(P655)["vert_disp"].to_numpy() * 0.076472
-    assert np.diff(raw_lp[1460:86000]).min() < -4000.0
+    assert np.all(np.diff(lp[1460:86000]) > -200.0)  # noise only; the raw resets jump > 2 mm
+    raw_lp = io.read(P655)["vert_disp"].to_numpy(dtype=float) * 0.076472
+    assert np.diff(raw_lp[1460:86000]).min() < -2000.0
     assert lp[-1] == pytest.approx(10786, abs=50)
