@@ -177,6 +177,7 @@ def read(path, require=("time",)):
     else:
         arrays = [np.empty(0, dtype=dtype.newbyteorder("=")) for _ in range(k)]
     raw_names = [d["name"] for d in head["descriptors"]]
+    step = None
     names = cols.canonical_names(raw_names)
     stored_units = {}
     warnings = []
@@ -190,7 +191,8 @@ def read(path, require=("time",)):
         if bad.size:
             raise DataError(f"{path}: sample period (column 1 {raw_names[0]!r}, ticks of 1e-4 s)"
                             f" is {float(ticks[bad[0]])!r} at row {bad[0]}; periods must be > 0")
-        data["time"] = np.cumsum(ticks, dtype=np.float64) / TICKS_PER_S
+        step = ticks.astype(np.float64) / TICKS_PER_S
+        data["time"] = np.cumsum(ticks.astype(np.float64)) / TICKS_PER_S
         stored_units["time"] = "s"
         raw_units = ["1e-4 s"] + [d["units"] for d in head["descriptors"][1:]]
         extra["time_convention"] = "sample period in 1e-4 s ticks; time = cumsum / 1e4"
@@ -208,7 +210,7 @@ def read(path, require=("time",)):
         meta.check_time(table["time"].to_numpy(), path)
     units = cols.apply_units(table, stored_units, warnings)
     return meta.finish(table, path=path, digest=meta.sha256(path), fmt=NAME, variant=variant,
-                       units=units, warnings=warnings, extra=extra)
+                       units=units, warnings=warnings, extra=extra, step=step)
 
 
 def _strictly_increasing(x):

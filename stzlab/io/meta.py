@@ -47,24 +47,36 @@ def check_time(time, path, first_row=0):
             f"{float(time[i - 1])!r} s); time must increase strictly")
 
 
-def sampling(time):
+def sampling(time, tolerance=1e-3, step=None):
     """(rates_hz, segments) of a strictly increasing ``time`` [s].
 
-    Row i's rate is 1/(t[i] - t[i-1]) (row 0 takes row 1's), rounded to 3 significant
-    digits so timing jitter does not split runs; segments are [first_row, last_row,
-    rate_hz] (inclusive rows) of constant rounded rate, rates in order of appearance.
+    Row i's step is t[i] - t[i-1] (row 0 takes row 1's). A new segment starts where the
+    step changes by more than ``tolerance`` (relative), so float rounding and timing jitter
+    do not split runs; each segment's rate is 1/(its mean step) rounded to 3 significant
+    digits, and neighbours with equal rounded rates are merged. Segments are
+    [first_row, last_row, rate_hz] (inclusive rows); rates are in order of appearance.
+    ``step`` [s], when known exactly (look sample periods), replaces the differences.
     """
     time = np.asarray(time, dtype=np.float64)
     if time.size < 2:
         return [], []
-    step = _round_sig(1.0 / np.diff(time), 3)
-    rate = np.concatenate((step[:1], step))
-    starts = np.concatenate(([0], np.flatnonzero(rate[1:] != rate[:-1]) + 1))
-    ends = np.concatenate((starts[1:] - 1, [rate.size - 1]))
-    rates = list(dict.fromkeys(float(r) for r in rate[starts]))
+    if step is None:
+        step = np.diff(time)
+        step = np.concatenate((step[:1], step))
+    change = np.abs(step[1:] - step[:-1]) > tolerance * np.abs(step[:-1])
+    starts = np.concatenate(([0], np.flatnonzero(change) + 1))
+    if starts.size > 10 * _MAX_SEGMENTS:  # irregular sampling: summarise by rounded rates
+        rounded = _round_sig(1.0 / step, 3)
+        return list(dict.fromkeys(float(r) for r in rounded))[:_MAX_SEGMENTS], []
+    counts = np.diff(np.concatenate((starts, [step.size])))
+    rate = _round_sig(counts / np.add.reduceat(step, starts), 3)
+    keep = np.concatenate(([True], rate[1:] != rate[:-1]))
+    starts, rate = starts[keep], rate[keep]
+    ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
+    rates = list(dict.fromkeys(float(r) for r in rate))
     if starts.size > _MAX_SEGMENTS:
         return rates[:_MAX_SEGMENTS], []
-    segments = [[int(s), int(e), float(rate[s])] for s, e in zip(starts, ends)]
+    segments = [[int(s), int(e), float(r)] for s, e, r in zip(starts, ends, rate)]
     return rates, segments
 
 
@@ -74,9 +86,10 @@ def _round_sig(x, digits):
     return np.round(x * scale) / scale
 
 
-def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None):
-    """Attach the metadata convention to ``table`` and return it."""
-    rates, segments = sampling(table["time"].to_numpy()) if "time" in table else ([], [])
+def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, step=None):
+    """Attach the metadata convention to ``table`` and return it (``step``: see sampling)."""
+    rates, segments = (sampling(table["time"].to_numpy(), step=step) if "time" in table
+                       else ([], []))
     table.attrs.update({
         "units": {c: units.get(c, "") for c in table.columns},
         "source": str(path),

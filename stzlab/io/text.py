@@ -84,9 +84,10 @@ def parse_numeric(path, names, skiprows, sep):
     dropped = _trailing_zero_rows(table)
     if dropped:
         table = table.iloc[: len(table) - dropped]
-    values = table.to_numpy()
-    if values.size and np.isnan(values).any():
-        row, col = np.argwhere(np.isnan(values))[0]
+    bad = [(int(np.argmax(m)), col) for col, m in
+           enumerate(np.isnan(table[c].to_numpy()) for c in table.columns) if m.any()]
+    if bad:
+        row, col = min(bad)
         raise DataError(f"{path}: empty or NaN cell at line {skiprows + row + 1} (data row {row}),"
                         f" column {col + 1} ({names[col]!r}); every cell must hold a number")
     return table, dropped
@@ -107,12 +108,15 @@ def _raise_non_numeric(path, names, kwargs):
 
 def _trailing_zero_rows(table):
     """Count trailing rows whose values (record numbers aside) are all zero."""
-    values = table[[c for c in table.columns if c != "rec"]].to_numpy()
-    if values.size == 0:
-        return 0
-    nonzero = np.flatnonzero(np.any(values != 0, axis=1))
-    last = nonzero[-1] if nonzero.size else -1
-    return len(table) - 1 - int(last)
+    columns = [table[c].to_numpy() for c in table.columns if c != "rec"]
+    if not columns or len(table) == 0 or any(c[-1] != 0 for c in columns):
+        return 0  # the usual case, decided by the last row alone
+    last = -1
+    for c in columns:
+        nonzero = np.flatnonzero(c != 0)
+        if nonzero.size:
+            last = max(last, int(nonzero[-1]))
+    return len(table) - 1 - last
 
 
 def _one_line(exc):
