@@ -20,7 +20,7 @@ def test_info_json(capsys):
     assert main(["info", P655, "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["variant"] == "look32-f32-be" and info["rows"] == 86814
-    assert info["duration_s"] == pytest.approx(4499.0)
+    assert info["duration_s"] == pytest.approx(4500.0)  # 86814 samples, first at t = 1 s
     assert info["time_range_s"][1] == pytest.approx(4500.0)
     assert info["sampling_rates_hz"] == [1.0, 10.0, 100.0, 1000.0]
     assert {"name": "vert_load", "unit": "bits"} in info["columns"]

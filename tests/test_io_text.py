@@ -104,6 +104,12 @@ def test_trailing_zero_rows_dropped_with_warning(tmp_path):
     assert "dropped 2 trailing all-zero row(s)" in got.attrs["warnings"][0]
 
 
+def test_quoted_header_names(tmp_path):
+    (tmp_path / "q.csv").write_text('"Time","LP_disp"\n"s","micron"\n1,2\n')
+    got = io.read(tmp_path / "q.csv")
+    assert list(got.columns) == ["time", "lp_disp"] and got.attrs["units"]["lp_disp"] == "µm"
+
+
 def test_non_canonical_columns_keep_sanitised_names(tmp_path):
     got = io.read(write_text(tmp_path / "s.csv", ["Time", "Vert Load (bits)"], [[1.0, 2.0]]))
     assert list(got.columns) == ["time", "vert_load_bits"]

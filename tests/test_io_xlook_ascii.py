@@ -25,25 +25,33 @@ def ascii_export(path, names, units, rows, records=None, counts=None):
     return path
 
 
-# values whose %.6g text is exact, so the file holds them without rounding
+# values whose repr is short and exact, so the file holds them without rounding
 short = st.integers(min_value=-999999, max_value=999999).map(lambda k: k / 64.0)
+SPELLINGS = {"lp_disp": ["LP_disp", "LPDisp"], "shear_stress": ["Shr_stress", "ShearStress"],
+             "nor_disp": ["nor_disp"], "layer_thickness": ["layer_thick.", "LayerThick"],
+             "mu": ["mu"]}
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(st.lists(st.lists(short, min_size=3, max_size=3), min_size=1, max_size=12))
-def test_round_trip_bit_exact(tmp_path, rows):
-    rows = [[float(i + 1)] + r for i, r in enumerate(rows)]
-    rows[-1][1] = rows[-1][1] or 1.0
-    text = [[repr(v) for v in row] for row in rows]
-    path = ascii_export(tmp_path / "x.txt", ["Time", "LP_disp", "Shr_stress", "nor_disp"],
-                        ["sec", "micron", "MPa", "micron"], text)
+@given(st.data(), st.integers(min_value=1, max_value=12))
+def test_round_trip_bit_exact_any_order_and_alias(tmp_path, data, n):
+    others = data.draw(st.lists(st.sampled_from(sorted(SPELLINGS)), unique=True, min_size=1))
+    order = data.draw(st.permutations(["time"] + others))
+    spelled = [("Time" if c == "time" else data.draw(st.sampled_from(SPELLINGS[c]))) for c in order]
+    values = {c: [float(i + 1) for i in range(n)] if c == "time"
+              else data.draw(st.lists(short, min_size=n, max_size=n)) for c in order}
+    values[others[0]][-1] = values[others[0]][-1] or 1.0  # last row not all-zero
+    text = [[repr(values[c][i]) for c in order] for i in range(n)]
+    units = ["sec" if c == "time" else "." if c == "mu" else "MPa" if "stress" in c else "micron"
+             for c in order]
+    path = ascii_export(tmp_path / "x.txt", spelled, units, text)
     got = io.read(path)
     assert got.attrs["format"] == "xlook_ascii"
-    assert list(got.columns) == ["rec", "time", "lp_disp", "shear_stress", "nor_disp"]
-    expected = np.array([[float(v) for v in row] for row in text])
-    assert got.iloc[:, 1:].to_numpy().tobytes() == expected.tobytes()
-    np.testing.assert_array_equal(got["rec"], np.arange(len(rows)))
-    assert got.attrs["units"]["lp_disp"] == "µm"
+    assert list(got.columns) == ["rec"] + order
+    for c in order:
+        assert got[c].to_numpy().tobytes() == np.array(values[c], dtype=float).tobytes()
+    np.testing.assert_array_equal(got["rec"], np.arange(n))
+    assert got.attrs["units"]["time"] == "s"
 
 
 def test_library_writer_round_trip(tmp_path):

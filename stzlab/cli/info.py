@@ -16,6 +16,15 @@ def register(subparsers):
     p.set_defaults(func=run)
 
 
+def duration(time):
+    """Span a record covers [s]: last minus first time plus the first sample period, so
+    N samples at rate r last N / r (p655: 4500 s; its first sample is at t = 1 s)."""
+    if time is None or len(time) == 0:
+        return None
+    t = time.to_numpy(dtype=float)
+    return float(t[-1] - t[0] + (t[1] - t[0] if t.size > 1 else 0.0))
+
+
 def describe(table):
     """JSON-ready description of a table read by ``stzlab.io.read``."""
     a = table.attrs
@@ -24,7 +33,7 @@ def describe(table):
         "source": a.get("source"), "sha256": a.get("sha256"), "format": a.get("format"),
         "variant": a.get("variant"), "rows": int(len(table)),
         "columns": [{"name": c, "unit": a.get("units", {}).get(c, "")} for c in table.columns],
-        "duration_s": float(time.iloc[-1] - time.iloc[0]) if time is not None and len(time) else None,
+        "duration_s": duration(time),
         "time_range_s": [float(time.iloc[0]), float(time.iloc[-1])] if time is not None and len(time) else None,
         "sampling_rates_hz": a.get("sampling_rates_hz", []),
         "sampling_segments": a.get("sampling_segments", []),

@@ -48,9 +48,8 @@ def separator(header):
 
 def split(line, sep):
     """Fields of one header line with separator ``sep`` (as from ``separator``)."""
-    if sep == r"\s+":
-        return line.split()
-    return [f.strip() for f in line.split(sep)]
+    fields = line.split() if sep == r"\s+" else line.split(sep)
+    return [f.strip().strip('"').strip("'").strip() for f in fields]
 
 
 def _is_number(token):
