@@ -17,8 +17,27 @@ from . import detect as _detect
 from . import generic, look, text, xlook_ascii
 from .writers import write
 
-READERS = {"look": look.read, "xlook_ascii": xlook_ascii.read, "text": text.read}
 FORMATS = ("look", "xlook_ascii", "text", "generic")
+
+
+MODULES = {"look": look, "xlook_ascii": xlook_ascii, "text": text}
+
+
+def _resolve(path, format, columns):
+    """Check the arguments of read/iter_chunks; return (path, format name)."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise DataError(f"{path}: no such file")
+    if format is None:
+        format = "generic" if columns is not None else _detect.detect(path)
+    if format == "generic":
+        if columns is None:
+            raise DataError(f"{path}: format 'generic' needs a column map (columns=...)")
+    elif format not in MODULES:
+        raise DataError(f"{path}: unknown format {format!r}; use one of {list(FORMATS)}")
+    elif columns is not None:
+        raise DataError(f"{path}: a column map works with format 'generic' only, not {format!r}")
+    return path, format
 
 
 def read(path, format=None, columns=None, require=("time",)):
@@ -36,20 +55,23 @@ def read(path, format=None, columns=None, require=("time",)):
     require : tuple of str
         Table columns that must be present (default: ``time``).
     """
-    path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise DataError(f"{path}: no such file")
-    if format is None:
-        format = "generic" if columns is not None else _detect.detect(path)
+    path, format = _resolve(path, format, columns)
     if format == "generic":
-        if columns is None:
-            raise DataError(f"{path}: format 'generic' needs a column map (columns=...)")
         return generic.read(path, columns, require=require)
-    if format not in READERS:
-        raise DataError(f"{path}: unknown format {format!r}; use one of {list(FORMATS)}")
-    if columns is not None:
-        raise DataError(f"{path}: a column map works with format 'generic' only, not {format!r}")
-    return READERS[format](path, require=require)
+    return MODULES[format].read(path, require=require)
+
+
+def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time",)):
+    """Read ``path`` as a sequence of tables of at most ``rows`` rows each, for files too
+    big to hold at once (a 1-hour 10 kHz log is 36 M rows). Same formats, names, checks
+    and metadata as ``read``; each chunk's ``attrs["chunk"]`` = {"first_row", "rows"},
+    and time continues across chunks. Concatenated, the chunks equal ``read(path)``."""
+    path, format = _resolve(path, format, columns)
+    if int(rows) < 1:
+        raise DataError(f"{path}: chunk size must be >= 1 row, got {rows!r}")
+    if format == "generic":
+        return generic.iter_chunks(path, rows, columns, require=require)
+    return MODULES[format].iter_chunks(path, rows, require=require)
 
 
 def detect(path):
@@ -57,4 +79,4 @@ def detect(path):
     return _detect.detect(os.fspath(path))
 
 
-__all__ = ["read", "write", "detect", "FORMATS"]
+__all__ = ["read", "iter_chunks", "write", "detect", "FORMATS"]

@@ -35,3 +35,8 @@ def parse_map(spec):
 def read(path, columns, require=("time",)):
     """Read a CSV/TSV table renaming its columns through ``columns`` (a map or its text)."""
     return text.read(path, require=require, columns=parse_map(columns), fmt=NAME)
+
+
+def iter_chunks(path, rows, columns, require=("time",)):
+    """Chunked ``read`` (see ``stzlab.io.text.iter_chunks``)."""
+    return text.iter_chunks(path, rows, require=require, columns=parse_map(columns), fmt=NAME)

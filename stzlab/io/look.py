@@ -156,6 +156,81 @@ def _byte_order(path, head):
     return other if scores[other] > scores[default] else default
 
 
+def _plan(path):
+    """Everything about a look file except its values: header, byte order, variant, table
+    names and units, and whether column 1 holds sample periods (see module docstring)."""
+    head = inspect(path)
+    order = _byte_order(path, head)
+    dtype = np.dtype(f"{order}f{head['value_bytes']}")
+    raw_names = [d["name"] for d in head["descriptors"]]
+    names = cols.canonical_names(raw_names)
+    raw_units = [d["units"] for d in head["descriptors"]]
+    plan = {"head": head, "dtype": dtype, "raw_names": raw_names, "names": names,
+            "variant": f"{head['stem']}-{'be' if order == '>' else 'le'}", "period": False,
+            "warnings": [],
+            "extra": {"header": {"title": head["title"], "sweep": head["sweep"],
+                                 "date": head["date"],
+                                 "columns": [{k: d[k] for k in ("name", "units", "gain", "comment")}
+                                             for d in head["descriptors"]]}}}
+    if names and names[0] == "time" and head["records"]:
+        first = np.memmap(path, dtype=dtype, mode="r", offset=head["offset"],
+                          shape=(head["records"],))
+        plan["period"] = not _strictly_increasing(first)
+        del first
+    if plan["period"]:
+        names[0] = "sample_period"
+        raw_units[0] = "1e-4 s"
+        plan["extra"]["time_convention"] = "sample period in 1e-4 s ticks; time = cumsum / 1e4"
+        plan["warnings"].append(f"column {raw_names[0]!r} holds the sample period in 1e-4 s "
+                                "ticks; time [s] = cumulative sum / 1e4")
+    cols.check_duplicates(raw_names, names, path)
+    plan["stored_units"] = dict(zip(names, raw_units), **({"time": "s"} if plan["period"] else {}))
+    return plan
+
+
+def _table(path, plan, start, stop, carry, require, digest):
+    """(table of rows start..stop-1, carry for the next chunk). ``carry`` continues time
+    across chunks: the running sum of sample-period ticks before row ``start`` (period
+    files) or the time of row start-1 (files with a time column); 0 for the first row."""
+    head, dtype = plan["head"], plan["dtype"]
+    n, k = head["records"], head["columns"]
+    native = dtype.newbyteorder("=")
+    if stop > start:
+        mm = np.memmap(path, dtype=dtype, mode="r", offset=head["offset"], shape=(k, n))
+        arrays = [np.array(mm[c, start:stop], dtype=native) for c in range(k)]
+        del mm
+    else:
+        arrays = [np.empty(0, dtype=native) for _ in range(k)]
+    data, step = {}, None
+    if plan["period"]:
+        ticks = arrays[0]
+        bad = np.flatnonzero(~(ticks > 0))
+        if bad.size:
+            raise DataError(f"{path}: sample period (column 1 {plan['raw_names'][0]!r}, ticks of "
+                            f"1e-4 s) is {float(ticks[bad[0]])!r} at row {start + bad[0]}; "
+                            f"periods must be > 0")
+        ticks = ticks.astype(np.float64)
+        step = ticks / TICKS_PER_S
+        # running tick sum, continued from earlier chunks with the same additions in order
+        total = np.cumsum(np.concatenate(([carry], ticks)))
+        data["time"] = total[1:] / TICKS_PER_S
+        carry = float(total[-1])
+    data.update(zip(plan["names"], arrays))
+    table = pd.DataFrame(data, copy=False)
+    meta.require(table, require, path)
+    if "time" in table and not plan["period"]:
+        t = table["time"].to_numpy()
+        meta.check_time(np.concatenate(([carry], t)) if start else t, path,
+                        first_row=start - 1 if start else 0)
+        carry = float(t[-1]) if t.size else carry
+    warnings = list(plan["warnings"])
+    units = cols.apply_units(table, plan["stored_units"], warnings)
+    extra = dict(plan["extra"])
+    table = meta.finish(table, path=path, digest=digest, fmt=NAME, variant=plan["variant"],
+                        units=units, warnings=warnings, extra=extra, step=step)
+    return table, carry
+
+
 def read(path, require=("time",)):
     """Read a look binary file into a tidy DataFrame (metadata in ``.attrs``).
 
@@ -164,53 +239,21 @@ def read(path, require=("time",)):
     ``vert_load``), aliases of canonical names are renamed (``LP_disp`` -> ``lp_disp``).
     The file is memory-mapped read-only, one column copied at a time.
     """
-    head = inspect(path)
-    order = _byte_order(path, head)
-    variant = f"{head['stem']}-{'be' if order == '>' else 'le'}"
-    n, k = head["records"], head["columns"]
-    dtype = np.dtype(f"{order}f{head['value_bytes']}")
-    data = {}
-    if n:
-        mm = np.memmap(path, dtype=dtype, mode="r", offset=head["offset"], shape=(k, n))
-        arrays = [np.array(mm[c], dtype=dtype.newbyteorder("=")) for c in range(k)]
-        del mm
-    else:
-        arrays = [np.empty(0, dtype=dtype.newbyteorder("=")) for _ in range(k)]
-    raw_names = [d["name"] for d in head["descriptors"]]
-    step = None
-    names = cols.canonical_names(raw_names)
-    stored_units = {}
-    warnings = []
-    extra = {"header": {"title": head["title"], "sweep": head["sweep"], "date": head["date"],
-                        "columns": [{k2: d[k2] for k2 in ("name", "units", "gain", "comment")}
-                                    for d in head["descriptors"]]}}
-    if names and names[0] == "time" and not _strictly_increasing(arrays[0]):
-        names[0] = "sample_period"
-        ticks = arrays[0]
-        bad = np.flatnonzero(~(ticks > 0))
-        if bad.size:
-            raise DataError(f"{path}: sample period (column 1 {raw_names[0]!r}, ticks of 1e-4 s)"
-                            f" is {float(ticks[bad[0]])!r} at row {bad[0]}; periods must be > 0")
-        step = ticks.astype(np.float64) / TICKS_PER_S
-        data["time"] = np.cumsum(ticks.astype(np.float64)) / TICKS_PER_S
-        stored_units["time"] = "s"
-        raw_units = ["1e-4 s"] + [d["units"] for d in head["descriptors"][1:]]
-        extra["time_convention"] = "sample period in 1e-4 s ticks; time = cumsum / 1e4"
-        warnings.append(f"column {raw_names[0]!r} holds the sample period in 1e-4 s ticks; "
-                        "time [s] = cumulative sum / 1e4")
-    else:
-        raw_units = [d["units"] for d in head["descriptors"]]
-    cols.check_duplicates(raw_names, names, path)
-    for name, unit, array in zip(names, raw_units, arrays):
-        data[name] = array
-        stored_units[name] = unit
-    table = pd.DataFrame(data, copy=False)
-    meta.require(table, require, path)
-    if "time" in table and "sample_period" not in table:
-        meta.check_time(table["time"].to_numpy(), path)
-    units = cols.apply_units(table, stored_units, warnings)
-    return meta.finish(table, path=path, digest=meta.sha256(path), fmt=NAME, variant=variant,
-                       units=units, warnings=warnings, extra=extra, step=step)
+    plan = _plan(path)
+    return _table(path, plan, 0, plan["head"]["records"], 0.0, require, meta.sha256(path))[0]
+
+
+def iter_chunks(path, rows, require=("time",)):
+    """Yield the file as tables of at most ``rows`` rows (``attrs["chunk"]`` gives the
+    first row), with time continued across chunks; memory stays ~ one chunk."""
+    plan = _plan(path)
+    digest = meta.sha256(path)
+    n, rows = plan["head"]["records"], int(rows)
+    carry = 0.0
+    for start in range(0, max(n, 1), rows):
+        chunk, carry = _table(path, plan, start, min(start + rows, n), carry, require, digest)
+        chunk.attrs["chunk"] = {"first_row": start, "rows": len(chunk)}
+        yield chunk
 
 
 def _strictly_increasing(x):

@@ -60,6 +60,33 @@ def _is_number(token):
     return True
 
 
+def _csv_kwargs(names, skiprows, sep):
+    kwargs = {"sep": sep, "header": None, "names": list(range(len(names))), "skiprows": skiprows,
+              "engine": "c", "encoding": "latin-1", "skip_blank_lines": True}
+    if sep != r"\s+":
+        kwargs["skipinitialspace"] = True
+    return kwargs
+
+
+def _parse_error(path, names, kwargs, exc):
+    """DataError for a pandas parsing failure, naming line and column when it can."""
+    if isinstance(exc, pd.errors.ParserError):
+        return DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: "
+                         f"{names})")
+    _raise_non_numeric(path, names, kwargs)
+    return DataError(f"{path}: cannot parse numbers: {_one_line(exc)}")
+
+
+def _check_nan(table, names, skiprows, first_row, path):
+    bad = [(int(np.argmax(m)), col) for col, m in
+           enumerate(np.isnan(table[c].to_numpy()) for c in table.columns) if m.any()]
+    if bad:
+        row, col = min(bad)
+        row += first_row
+        raise DataError(f"{path}: empty or NaN cell at line {skiprows + row + 1} (data row {row}),"
+                        f" column {col + 1} ({names[col]!r}); every cell must hold a number")
+
+
 def parse_numeric(path, names, skiprows, sep):
     """Parse the data block of a text table into float64 columns named ``names``.
 
@@ -67,29 +94,44 @@ def parse_numeric(path, names, skiprows, sep):
     for a non-numeric cell, a row with too many fields, or a NaN/empty cell. Returns
     (table, dropped) where ``dropped`` counts trailing all-zero rows removed.
     """
-    kwargs = {"sep": sep, "header": None, "names": list(range(len(names))), "skiprows": skiprows,
-              "engine": "c", "encoding": "latin-1", "skip_blank_lines": True}
-    if sep != r"\s+":
-        kwargs["skipinitialspace"] = True
+    kwargs = _csv_kwargs(names, skiprows, sep)
     try:
         table = pd.read_csv(path, dtype=np.float64, **kwargs)
     except ValueError as exc:
-        if isinstance(exc, pd.errors.ParserError):
-            raise DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: "
-                            f"{names})") from None
-        _raise_non_numeric(path, names, kwargs)
-        raise DataError(f"{path}: cannot parse numbers: {_one_line(exc)}") from None
+        raise _parse_error(path, names, kwargs, exc) from None
     table.columns = list(names)
     dropped = _trailing_zero_rows(table)
     if dropped:
         table = table.iloc[: len(table) - dropped]
-    bad = [(int(np.argmax(m)), col) for col, m in
-           enumerate(np.isnan(table[c].to_numpy()) for c in table.columns) if m.any()]
-    if bad:
-        row, col = min(bad)
-        raise DataError(f"{path}: empty or NaN cell at line {skiprows + row + 1} (data row {row}),"
-                        f" column {col + 1} ({names[col]!r}); every cell must hold a number")
+    _check_nan(table, names, skiprows, 0, path)
     return table, dropped
+
+
+def iter_numeric(path, names, skiprows, sep, rows):
+    """Chunked ``parse_numeric``: yields (table, first_row, dropped) with at most ``rows``
+    rows each; trailing all-zero rows are dropped from the end of the file (``dropped`` is
+    non-zero on the last chunk only). All-zero chunks are held back until a non-zero row
+    follows, so memory stays ~ one chunk unless the file ends in a long zero run."""
+    kwargs = _csv_kwargs(names, skiprows, sep)
+    held, first = [], 0
+    try:
+        with pd.read_csv(path, dtype=np.float64, chunksize=int(rows), **kwargs) as reader:
+            for chunk in reader:
+                chunk.columns = list(names)
+                _check_nan(chunk, names, skiprows, first, path)
+                held.append((chunk, first))
+                first += len(chunk)
+                if _trailing_zero_rows(chunk) < len(chunk):  # has a non-zero row
+                    for table, start in held[:-1]:
+                        yield table, start, 0
+                    held = held[-1:]
+    except ValueError as exc:
+        raise _parse_error(path, names, kwargs, exc) from None
+    if held:  # held[0] may hold non-zero rows; any later held chunk is all zeros
+        table, start = held[0]
+        tail = _trailing_zero_rows(table)
+        dropped = tail + sum(len(t) for t, _ in held[1:])
+        yield table.iloc[: len(table) - tail], start, dropped
 
 
 def _raise_non_numeric(path, names, kwargs):
@@ -137,14 +179,11 @@ def resolve_names(raw, mapping, path):
     return names
 
 
-def read(path, require=("time",), columns=None, fmt=NAME):
-    """Read a reduced CSV/TSV table (or, with ``columns``, a generic one) into a tidy
-    DataFrame with metadata in ``.attrs`` (see ``stzlab.io.meta``).
+def layout(path, columns=None):
+    """Header of a text table: separator, raw names, table names, units row, header lines.
 
-    ``columns`` maps table names to the file's column names ({"time": "t_s"}); unmapped
-    columns keep sanitised names. Without a units row, mapped and aliased canonical
-    columns are assumed to be in canonical units (noted in the warnings).
-    """
+    Raises DataError for an empty file, an empty or duplicate column name, or a column map
+    naming a column the file lacks."""
     head = read_head(path, 2)
     if not head or not head[0].strip():
         raise DataError(f"{path}: empty file; expected a header row of column names")
@@ -154,20 +193,55 @@ def read(path, require=("time",), columns=None, fmt=NAME):
         raise DataError(f"{path}: empty column name at position {raw.index('') + 1} of the "
                         f"header row {head[0]!r}")
     units_row = len(head) > 1 and any(t and not _is_number(t) for t in split(head[1], sep))
-    stored = split(head[1], sep) if units_row else []
     names = resolve_names(raw, columns, path)
     cols.check_duplicates(raw, names, path)
     nheader = 2 if units_row else 1
-    table, dropped = parse_numeric(path, names, nheader, sep)
+    return {"label": label, "sep": sep, "raw": raw, "names": names, "nheader": nheader,
+            "stored": dict(zip(names, split(head[1], sep))) if units_row else {},
+            "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"}
+
+
+def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0):
     warnings = []
     if dropped:
         warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
-    if not units_row and any(n in cols.COLUMNS for n in names):
+    if not lay["stored"] and any(n in cols.COLUMNS for n in lay["names"]):
         warnings.append("no units row: canonical columns assumed in canonical units")
     meta.require(table, require, path)
     if "time" in table:
-        meta.check_time(table["time"].to_numpy(), path)
-    units = cols.apply_units(table, dict(zip(names, stored)) if units_row else {}, warnings)
-    variant = f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
-    return meta.finish(table, path=path, digest=meta.sha256(path), fmt=fmt, variant=variant,
+        t = table["time"].to_numpy()
+        if t_before is None:
+            meta.check_time(t, path)
+        else:
+            meta.check_time(np.concatenate(([t_before], t)), path, first_row=first_row - 1)
+    units = cols.apply_units(table, lay["stored"], warnings)
+    return meta.finish(table, path=path, digest=digest, fmt=fmt, variant=lay["variant"],
                        units=units, warnings=warnings, extra={"rows_dropped": dropped})
+
+
+def read(path, require=("time",), columns=None, fmt=NAME):
+    """Read a reduced CSV/TSV table (or, with ``columns``, a generic one) into a tidy
+    DataFrame with metadata in ``.attrs`` (see ``stzlab.io.meta``).
+
+    ``columns`` maps table names to the file's column names ({"time": "t_s"}); unmapped
+    columns keep sanitised names. Without a units row, mapped and aliased canonical
+    columns are assumed to be in canonical units (noted in the warnings).
+    """
+    lay = layout(path, columns)
+    table, dropped = parse_numeric(path, lay["names"], lay["nheader"], lay["sep"])
+    return _finish(table, lay, path, meta.sha256(path), fmt, dropped, require)
+
+
+def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME):
+    """Yield the table in chunks of at most ``rows`` rows (``attrs["chunk"]``), with the
+    same checks as ``read`` (time is checked across chunk boundaries)."""
+    lay = layout(path, columns)
+    digest = meta.sha256(path)
+    t_before = None
+    for table, first, dropped in iter_numeric(path, lay["names"], lay["nheader"], lay["sep"], rows):
+        chunk = _finish(table, lay, path, digest, fmt, dropped, require,
+                        t_before=t_before, first_row=first)
+        chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
+        if len(chunk) and "time" in chunk:
+            t_before = float(chunk["time"].iloc[-1])
+        yield chunk

@@ -17,6 +17,8 @@ record number becomes ``rec``. Fewer data rows than the header's record count is
 
 import re
 
+import numpy as np
+
 from ..errors import DataError
 from . import columns as cols
 from . import meta
@@ -48,8 +50,8 @@ def _fields(line, n, what, path):
     return fields
 
 
-def read(path, require=("time",)):
-    """Read an xlook ASCII export into a tidy DataFrame (metadata in ``.attrs``)."""
+def layout(path):
+    """Header of an xlook ASCII export: record count, raw and table names, units."""
     head = text.read_head(path, HEADER_LINES)
     if not head or not head[0].strip():
         raise DataError(f"{path}: empty file; expected 'number of records = N' on line 1")
@@ -71,25 +73,64 @@ def read(path, require=("time",)):
                         f"header's {records} records; columns must have equal length")
     raw = _fields(head[2], n, "name", path)
     stored = _fields(head[3], n, "unit", path)
-    names = cols.canonical_names(raw)
-    cols.check_duplicates(["rec"] + raw, ["rec"] + names, path)
-    table, dropped = text.parse_numeric(path, ["rec"] + names, HEADER_LINES, r"\s+")
+    names = ["rec"] + cols.canonical_names(raw)
+    cols.check_duplicates(["rec"] + raw, names, path)
+    return {"records": records, "raw": raw, "stored": stored, "names": names,
+            "units": dict(zip(names, [""] + stored)), "variant": f"xlook-ascii, {n} columns"}
+
+
+def _check_count(path, rows, records):
+    if rows < records:
+        raise DataError(f"{path}: truncated xlook ASCII file: {rows} data rows, the header "
+                        f"says {records} records")
+    if rows > records:
+        raise DataError(f"{path}: xlook ASCII file has {rows} data rows, the header says "
+                        f"{records} records")
+
+
+def _finish(table, lay, path, digest, dropped, require, t_before=None, first_row=0):
     warnings = []
     if dropped:
         warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
-    if len(table) + dropped < records:
-        raise DataError(f"{path}: truncated xlook ASCII file: {len(table) + dropped} data rows,"
-                        f" the header says {records} records")
-    if len(table) + dropped > records:
-        raise DataError(f"{path}: xlook ASCII file has {len(table) + dropped} data rows, the "
-                        f"header says {records} records")
     meta.require(table, require, path)
     if "time" in table:
-        meta.check_time(table["time"].to_numpy(), path)
-    units = cols.apply_units(table, dict(zip(["rec"] + names, [""] + stored)), warnings)
-    return meta.finish(table, path=path, digest=meta.sha256(path), fmt=NAME,
-                       variant=f"xlook-ascii, {n} columns", units=units, warnings=warnings,
-                       extra={"rows_dropped": dropped, "header": {"columns": raw, "units": stored}})
+        t = table["time"].to_numpy()
+        if t_before is None:
+            meta.check_time(t, path)
+        else:
+            meta.check_time(np.concatenate(([t_before], t)), path, first_row=first_row - 1)
+    units = cols.apply_units(table, lay["units"], warnings)
+    return meta.finish(table, path=path, digest=digest, fmt=NAME, variant=lay["variant"],
+                       units=units, warnings=warnings,
+                       extra={"rows_dropped": dropped,
+                              "header": {"columns": lay["raw"], "units": lay["stored"]}})
+
+
+def read(path, require=("time",)):
+    """Read an xlook ASCII export into a tidy DataFrame (metadata in ``.attrs``)."""
+    lay = layout(path)
+    table, dropped = text.parse_numeric(path, lay["names"], HEADER_LINES, r"\s+")
+    _check_count(path, len(table) + dropped, lay["records"])
+    return _finish(table, lay, path, meta.sha256(path), dropped, require)
+
+
+def iter_chunks(path, rows, require=("time",)):
+    """Yield the export in chunks of at most ``rows`` rows (``attrs["chunk"]``); the record
+    count is checked when the last chunk has been read."""
+    lay = layout(path)
+    digest = meta.sha256(path)
+    t_before, seen = None, 0
+    for table, first, dropped in text.iter_numeric(path, lay["names"], HEADER_LINES, r"\s+",
+                                                   rows):
+        seen = first + len(table) + dropped
+        if seen > lay["records"]:
+            _check_count(path, seen, lay["records"])
+        chunk = _finish(table, lay, path, digest, dropped, require, t_before, first)
+        chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
+        if len(chunk) and "time" in chunk:
+            t_before = float(chunk["time"].iloc[-1])
+        yield chunk
+    _check_count(path, seen, lay["records"])
 
 
 def write(path, data, units=None, fmt="%12.7g"):
@@ -98,8 +139,6 @@ def write(path, data, units=None, fmt="%12.7g"):
     Values are printed with ``fmt`` (12 characters); names and units are cut to 11
     characters so fields stay separated. Used by tests and the benchmark.
     """
-    import numpy as np
-
     from .writers import atomic_output
 
     names = list(data)
