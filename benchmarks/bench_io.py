@@ -27,6 +27,15 @@ from stzlab import io  # noqa: E402
 from stzlab.io import look, xlook_ascii  # noqa: E402
 
 RATE_HZ = 10_000.0
+CHUNK = 1_000_000  # rows per chunk for the io.iter_chunks rows
+
+
+def _drain(path, rows):
+    """Read ``path`` chunk by chunk, keeping nothing (the streaming use)."""
+    n = 0
+    for chunk in io.iter_chunks(path, rows=rows):
+        n += len(chunk)
+    return n
 
 
 def synthetic(rows, seed=0):
@@ -85,6 +94,9 @@ def run(seconds, repeat, workdir):
             return np.fromfile(path, dtype=dtype, count=n, offset=offset)
 
         record(variant, path, lambda path=path: io.read(path), baseline, "numpy.fromfile")
+        if variant == "look32-f32-be":
+            record(f"{variant} chunks", path, lambda path=path: _drain(path, CHUNK), baseline,
+                   "numpy.fromfile")
         path.unlink()
 
     path = workdir / "export.txt"
@@ -100,6 +112,9 @@ def run(seconds, repeat, workdir):
         reduced.to_csv(path, sep=sep, index=False)
         record(name, path, lambda path=path: io.read(path),
                lambda path=path, sep=sep: pd.read_csv(path, sep=sep), "pandas.read_csv")
+        if name == "csv":
+            record("csv chunks", path, lambda path=path: _drain(path, CHUNK),
+                   lambda path=path: pd.read_csv(path), "pandas.read_csv")
         path.unlink()
     return results
 
@@ -115,7 +130,8 @@ def report(results, seconds, repeat, wall):
         f"Synthetic log: {seconds:g} s at {RATE_HZ:g} Hz = {results[0]['rows']:,} rows x 5 columns; "
         f"best of {repeat} reads; {meta['cpus']} CPUs shared; Python {meta['python']}, "
         f"numpy {meta['numpy']}, pandas {meta['pandas']}. stzlab.io.read includes sha256 of "
-        f"the file, content detection and all checks (NaN, time monotonic, trailing zeros).",
+        f"the file, content detection and all checks (NaN, time monotonic, trailing zeros). "
+        f"'chunks' rows stream the file through io.iter_chunks({CHUNK:,} rows) and keep nothing.",
         "",
         "| format | file MB | stzlab.io.read s | stzlab MB/s | baseline | baseline s | baseline MB/s | stzlab / baseline time |",
         "|---|---:|---:|---:|---|---:|---:|---:|",

@@ -240,14 +240,14 @@ def read(path, require=("time",)):
     The file is memory-mapped read-only, one column copied at a time.
     """
     plan = _plan(path)
-    return _table(path, plan, 0, plan["head"]["records"], 0.0, require, meta.sha256(path))[0]
+    return _table(path, plan, 0, plan["head"]["records"], 0.0, require, meta.Digest(path))[0]
 
 
 def iter_chunks(path, rows, require=("time",)):
     """Yield the file as tables of at most ``rows`` rows (``attrs["chunk"]`` gives the
     first row), with time continued across chunks; memory stays ~ one chunk."""
     plan = _plan(path)
-    digest = meta.sha256(path)
+    digest = meta.Digest(path)
     n, rows = plan["head"]["records"], int(rows)
     carry = 0.0
     for start in range(0, max(n, 1), rows):

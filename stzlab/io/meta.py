@@ -29,6 +29,32 @@ def sha256(path):
     return digest.hexdigest()
 
 
+class Digest:
+    """sha256 of a file computed in a background thread (hashlib releases the GIL), so
+    hashing overlaps with parsing; ``str(digest)`` / ``digest.hex()`` waits for it."""
+
+    def __init__(self, path):
+        import threading
+
+        self._value, self._error = None, None
+        self._thread = threading.Thread(target=self._run, args=(path,), daemon=True)
+        self._thread.start()
+
+    def _run(self, path):
+        try:
+            self._value = sha256(path)
+        except OSError as exc:  # reported when the digest is asked for
+            self._error = exc
+
+    def hex(self):
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+    __str__ = hex
+
+
 def check_time(time, path, first_row=0):
     """Raise DataError at the first row where ``time`` [s] does not strictly increase.
 
@@ -63,7 +89,9 @@ def sampling(time, tolerance=1e-3, step=None):
     if step is None:
         step = np.diff(time)
         step = np.concatenate((step[:1], step))
-    change = np.abs(step[1:] - step[:-1]) > tolerance * np.abs(step[:-1])
+        change = np.abs(step[1:] - step[:-1]) > tolerance * np.abs(step[:-1])
+    else:  # exact periods: any change starts a segment
+        change = step[1:] != step[:-1]
     starts = np.concatenate(([0], np.flatnonzero(change) + 1))
     if starts.size > 10 * _MAX_SEGMENTS:  # irregular sampling: summarise by rounded rates
         rounded = _round_sig(1.0 / step, 3)
@@ -93,7 +121,7 @@ def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, st
     table.attrs.update({
         "units": {c: units.get(c, "") for c in table.columns},
         "source": str(path),
-        "sha256": digest,
+        "sha256": digest if isinstance(digest, str) else digest.hex(),
         "format": fmt,
         "variant": variant,
         "sampling_rates_hz": rates,

@@ -62,7 +62,7 @@ def _is_number(token):
 
 def _csv_kwargs(names, skiprows, sep):
     kwargs = {"sep": sep, "header": None, "names": list(range(len(names))), "skiprows": skiprows,
-              "engine": "c", "encoding": "latin-1", "skip_blank_lines": True}
+              "engine": "c", "encoding_errors": "replace", "skip_blank_lines": True}
     if sep != r"\s+":
         kwargs["skipinitialspace"] = True
     return kwargs
@@ -228,15 +228,16 @@ def read(path, require=("time",), columns=None, fmt=NAME):
     columns are assumed to be in canonical units (noted in the warnings).
     """
     lay = layout(path, columns)
+    digest = meta.Digest(path)  # hashes while pandas parses
     table, dropped = parse_numeric(path, lay["names"], lay["nheader"], lay["sep"])
-    return _finish(table, lay, path, meta.sha256(path), fmt, dropped, require)
+    return _finish(table, lay, path, digest, fmt, dropped, require)
 
 
 def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME):
     """Yield the table in chunks of at most ``rows`` rows (``attrs["chunk"]``), with the
     same checks as ``read`` (time is checked across chunk boundaries)."""
     lay = layout(path, columns)
-    digest = meta.sha256(path)
+    digest = meta.Digest(path)
     t_before = None
     for table, first, dropped in iter_numeric(path, lay["names"], lay["nheader"], lay["sep"], rows):
         chunk = _finish(table, lay, path, digest, fmt, dropped, require,

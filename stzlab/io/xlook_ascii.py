@@ -109,16 +109,17 @@ def _finish(table, lay, path, digest, dropped, require, t_before=None, first_row
 def read(path, require=("time",)):
     """Read an xlook ASCII export into a tidy DataFrame (metadata in ``.attrs``)."""
     lay = layout(path)
+    digest = meta.Digest(path)  # hashes while pandas parses
     table, dropped = text.parse_numeric(path, lay["names"], HEADER_LINES, r"\s+")
     _check_count(path, len(table) + dropped, lay["records"])
-    return _finish(table, lay, path, meta.sha256(path), dropped, require)
+    return _finish(table, lay, path, digest, dropped, require)
 
 
 def iter_chunks(path, rows, require=("time",)):
     """Yield the export in chunks of at most ``rows`` rows (``attrs["chunk"]``); the record
     count is checked when the last chunk has been read."""
     lay = layout(path)
-    digest = meta.sha256(path)
+    digest = meta.Digest(path)
     t_before, seen = None, 0
     for table, first, dropped in text.iter_numeric(path, lay["names"], HEADER_LINES, r"\s+",
                                                    rows):
