@@ -101,7 +101,7 @@ def test_trailing_zero_rows_dropped_with_warning(tmp_path):
     rows = [[1.0, 5.0], [2.0, 6.0], [0.0, 0.0], [0.0, 0.0]]
     got = io.read(write_text(tmp_path / "z.csv", ["Time", "mu"], rows))
     assert len(got) == 2 and got.attrs["rows_dropped"] == 2
-    assert "dropped 2 trailing all-zero row(s)" in got.attrs["warnings"][0]
+    assert any("dropped 2 trailing all-zero row(s)" in w for w in got.attrs["warnings"])
 
 
 def test_quoted_header_names(tmp_path):

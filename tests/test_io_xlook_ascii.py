@@ -78,7 +78,8 @@ def test_trailing_zero_rows_dropped(tmp_path):
     text[-1] = "       2           0           0"  # a zero-padded record
     path.write_text("\n".join(text) + "\n")
     got = io.read(path)
-    assert len(got) == 2 and "dropped 1 trailing all-zero row(s)" in got.attrs["warnings"][0]
+    assert len(got) == 2
+    assert any("dropped 1 trailing all-zero row(s)" in w for w in got.attrs["warnings"])
 
 
 def test_truncated_export(tmp_path):

@@ -2,16 +2,14 @@
 
 import json
 
+from .read import add_input_arguments
+
 
 def register(subparsers):
     p = subparsers.add_parser("info", help="describe a data file (format, columns, sampling)",
                               description="Describe a lab or stzlab data file: format variant, "
                                           "rows, columns with units, duration, sampling rates.")
-    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV)")
-    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic"], default=None,
-                   help="reader to use (default: detected from the content)")
-    p.add_argument("--columns", default=None,
-                   help="column map for a generic CSV, e.g. time=t_s,shear_stress=tau_MPa")
+    add_input_arguments(p, out=False)
     p.add_argument("--json", action="store_true", help="print the description as JSON")
     p.set_defaults(func=run)
 

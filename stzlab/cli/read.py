@@ -5,19 +5,27 @@ import os
 from ..errors import DataError
 
 
+def add_input_arguments(p, out=True):
+    """Arguments every data-file command shares: FILE, --format, --columns (and --out,
+    --no-units-row for commands that write a table)."""
+    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV)")
+    if out:
+        p.add_argument("--out", required=True, help="output .csv or .parquet (never the input)")
+    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic"], default=None,
+                   help="reader to use (default: detected from the content)")
+    p.add_argument("--columns", default=None,
+                   help="column map for a generic CSV, e.g. time=t_s,shear_stress=tau_MPa")
+    if out:
+        p.add_argument("--no-units-row", action="store_true",
+                       help="CSV: write only the names row (no second row of units)")
+
+
 def register(subparsers):
     p = subparsers.add_parser("read", help="convert a data file to a tidy CSV or Parquet table",
                               description="Read a lab or stzlab data file and write it as a tidy "
                                           "table with canonical column names (CSV with a units "
                                           "row, or Parquet with all metadata).")
-    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV)")
-    p.add_argument("--out", required=True, help="output .csv or .parquet (never the input)")
-    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic"], default=None,
-                   help="reader to use (default: detected from the content)")
-    p.add_argument("--columns", default=None,
-                   help="column map for a generic CSV, e.g. time=t_s,shear_stress=tau_MPa")
-    p.add_argument("--no-units-row", action="store_true",
-                   help="CSV: write only the names row (no second row of units)")
+    add_input_arguments(p)
     p.set_defaults(func=run)
 
 

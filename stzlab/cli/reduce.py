@@ -1,6 +1,6 @@
 """``stzlab reduce FILE --recipe RECIPE --out reduced.csv``: apply a recorded reduction."""
 
-from .read import check_output
+from .read import add_input_arguments, check_output
 
 
 def register(subparsers):
@@ -8,15 +8,8 @@ def register(subparsers):
                               description="Read a data file, apply the steps of a recipe "
                                           "(.toml or .json) and write the reduced table; every "
                                           "step and its parameters go into the output metadata.")
-    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV)")
+    add_input_arguments(p)
     p.add_argument("--recipe", required=True, help="recipe file (.toml or .json)")
-    p.add_argument("--out", required=True, help="output .csv or .parquet (never the input)")
-    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic"], default=None,
-                   help="reader to use (default: detected from the content)")
-    p.add_argument("--columns", default=None,
-                   help="column map for a generic CSV, e.g. time=t_s,shear_stress=tau_MPa")
-    p.add_argument("--no-units-row", action="store_true",
-                   help="CSV: write only the names row (no second row of units)")
     p.add_argument("--steps-json", default=None,
                    help="also write the applied steps (replayable recipe) to this .json file")
     p.set_defaults(func=run)

@@ -220,8 +220,7 @@ def _table(path, plan, start, stop, carry, require, digest):
     meta.require(table, require, path)
     if "time" in table and not plan["period"]:
         t = table["time"].to_numpy()
-        meta.check_time(np.concatenate(([carry], t)) if start else t, path,
-                        first_row=start - 1 if start else 0)
+        meta.check_time(t, path, first_row=start, before=carry if start else None)
         carry = float(t[-1]) if t.size else carry
     warnings = list(plan["warnings"])
     units = cols.apply_units(table, plan["stored_units"], warnings)

@@ -55,13 +55,15 @@ class Digest:
     __str__ = hex
 
 
-def check_time(time, path, first_row=0):
+def check_time(time, path, first_row=0, before=None):
     """Raise DataError at the first row where ``time`` [s] does not strictly increase.
 
     ``first_row`` is the file row (0-based data row) of ``time[0]``, so the message points
-    at the place in the file.
+    at the place in the file; ``before`` is the time of the row before it (chunked reads).
     """
     time = np.asarray(time, dtype=np.float64)
+    if before is not None:
+        time, first_row = np.concatenate(([before], time)), first_row - 1
     if time.size < 2:
         return
     bad = np.flatnonzero(~(np.diff(time) > 0))

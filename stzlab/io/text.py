@@ -201,22 +201,27 @@ def layout(path, columns=None):
             "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"}
 
 
-def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0):
-    warnings = []
+def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_before=None,
+                 first_row=0, notes=(), extra=None):
+    """Shared tail of the text readers: warnings, required columns, time check (continued
+    from ``t_before`` for chunks), unit conversion and the metadata convention."""
+    warnings = list(notes)
     if dropped:
         warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
-    if not lay["stored"] and any(n in cols.COLUMNS for n in lay["names"]):
-        warnings.append("no units row: canonical columns assumed in canonical units")
     meta.require(table, require, path)
     if "time" in table:
-        t = table["time"].to_numpy()
-        if t_before is None:
-            meta.check_time(t, path)
-        else:
-            meta.check_time(np.concatenate(([t_before], t)), path, first_row=first_row - 1)
-    units = cols.apply_units(table, lay["stored"], warnings)
-    return meta.finish(table, path=path, digest=digest, fmt=fmt, variant=lay["variant"],
-                       units=units, warnings=warnings, extra={"rows_dropped": dropped})
+        meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=t_before)
+    units = cols.apply_units(table, stored, warnings)
+    return meta.finish(table, path=path, digest=digest, fmt=fmt, variant=variant, units=units,
+                       warnings=warnings, extra={"rows_dropped": dropped, **(extra or {})})
+
+
+def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0):
+    notes = []
+    if not lay["stored"] and any(n in cols.COLUMNS for n in lay["names"]):
+        notes.append("no units row: canonical columns assumed in canonical units")
+    return finish_table(table, path, digest, fmt, lay["variant"], lay["stored"], dropped,
+                        require, t_before, first_row, notes)
 
 
 def read(path, require=("time",), columns=None, fmt=NAME):

@@ -89,21 +89,9 @@ def _check_count(path, rows, records):
 
 
 def _finish(table, lay, path, digest, dropped, require, t_before=None, first_row=0):
-    warnings = []
-    if dropped:
-        warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
-    meta.require(table, require, path)
-    if "time" in table:
-        t = table["time"].to_numpy()
-        if t_before is None:
-            meta.check_time(t, path)
-        else:
-            meta.check_time(np.concatenate(([t_before], t)), path, first_row=first_row - 1)
-    units = cols.apply_units(table, lay["units"], warnings)
-    return meta.finish(table, path=path, digest=digest, fmt=NAME, variant=lay["variant"],
-                       units=units, warnings=warnings,
-                       extra={"rows_dropped": dropped,
-                              "header": {"columns": lay["raw"], "units": lay["stored"]}})
+    return text.finish_table(table, path, digest, NAME, lay["variant"], lay["units"], dropped,
+                             require, t_before, first_row,
+                             extra={"header": {"columns": lay["raw"], "units": lay["stored"]}})
 
 
 def read(path, require=("time",)):
