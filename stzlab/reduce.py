@@ -248,11 +248,12 @@ def check_step(spec, where="recipe"):
 
 
 def load_recipe(path):
-    """Steps of a recipe file (.toml or .json): a list of {"step": name, **params}.
+    """Steps of a recipe file (.toml, .json, or .yaml with PyYAML): a list of
+    {"step": name, **params}.
 
-    The file holds ``[[steps]]`` tables (TOML) or {"steps": [...]} (JSON); other top-level
-    keys (name, description, source) are kept in the returned steps' ``recipe`` metadata
-    by ``apply``. Every step is validated before anything runs.
+    The file holds ``[[steps]]`` tables (TOML) or a ``steps`` list (JSON, YAML); other
+    top-level keys (name, description, source) document the recipe and are not used.
+    Every step is validated before anything runs.
     """
     path = pathlib.Path(path)
     try:
@@ -263,8 +264,11 @@ def load_recipe(path):
                 content = tomllib.load(handle)
         elif path.suffix.lower() == ".json":
             content = json.loads(path.read_text(encoding="utf-8"))
+        elif path.suffix.lower() in (".yaml", ".yml"):
+            content = _load_yaml(path)
         else:
-            raise ParameterError(f"{path}: recipe must be .toml or .json, not {path.suffix!r}")
+            raise ParameterError(f"{path}: recipe must be .toml, .json or .yaml, not "
+                                 f"{path.suffix!r}")
     except (ValueError, UnicodeDecodeError) as exc:  # TOMLDecodeError, JSONDecodeError
         if isinstance(exc, ParameterError):
             raise
@@ -277,6 +281,19 @@ def load_recipe(path):
     for i, spec in enumerate(steps, start=1):
         check_step(spec, where=f"{path}: step {i}")
     return steps
+
+
+def _load_yaml(path):
+    try:
+        import yaml
+    except ImportError:
+        raise ParameterError(f"{path}: YAML recipes need PyYAML (not installed); use .toml "
+                             f"or .json") from None
+    try:
+        return yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"{path}: cannot parse recipe: {' '.join(str(exc).split())}") \
+            from None
 
 
 def apply(table, steps, where="recipe"):

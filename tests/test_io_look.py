@@ -137,6 +137,12 @@ def test_empty_file(tmp_path):
         look.read(tmp_path / "e")
 
 
+def test_no_records(tmp_path):
+    path = look.write(tmp_path / "0", {"Time": np.array([]), "A": np.array([])})
+    with pytest.raises(DataError, match=r"no data rows; expected at least one record"):
+        io.read(path)
+
+
 def test_truncated_header(tmp_path):
     (tmp_path / "h").write_bytes(b"abc\0" * 5)
     with pytest.raises(DataError, match="truncated look file: 20 bytes, the fixed header"):

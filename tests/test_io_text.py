@@ -150,6 +150,15 @@ def test_empty_file(tmp_path):
         io.read(tmp_path / "e.csv")
 
 
+def test_header_only_or_all_zero_file_has_no_data_rows(tmp_path):
+    (tmp_path / "h.csv").write_text("Time,mu\ns,.\n")
+    with pytest.raises(DataError, match=r"h.csv: no data rows; expected at least one record"):
+        io.read(tmp_path / "h.csv")
+    (tmp_path / "z.csv").write_text("Time,mu\n0,0\n0,0\n")
+    with pytest.raises(DataError, match=r"no data rows \(2 all-zero row\(s\) dropped\)"):
+        io.read(tmp_path / "z.csv")
+
+
 def test_missing_required_column(tmp_path):
     path = write_text(tmp_path / "m.csv", ["LP_disp", "mu"], [[1.0, 2.0]])
     with pytest.raises(DataError, match=r"missing required column\(s\) \['time'\]; the file has "

@@ -58,3 +58,31 @@ def test_bad_outputs(tmp_path):
         io.write(table(), tmp_path / "t.xlsx")
     with pytest.raises(DataError, match=r"output directory .* does not exist"):
         io.write(table(), tmp_path / "no" / "t.csv")
+
+
+def test_parquet_reads_back_through_io_read(tmp_path):
+    io.write(table(), tmp_path / "t.parquet")
+    got = io.read(tmp_path / "t.parquet")
+    pd.testing.assert_frame_equal(got, table())
+    assert got.attrs["format"] == "parquet" and got.attrs["units"] == table().attrs["units"]
+    assert got.attrs["reduction"] == table().attrs["reduction"]
+    assert got.attrs["origin"]["source"] == "x"
+    chunks = list(io.iter_chunks(tmp_path / "t.parquet", rows=2))
+    assert [len(c) for c in chunks] == [2, 1]
+    pd.testing.assert_frame_equal(pd.concat(chunks, ignore_index=True), table())
+
+
+def test_parquet_bad_content(tmp_path):
+    bad = table()
+    bad["time"] = [0.5, 0.5, 1.0]
+    io.write(bad, tmp_path / "b.parquet")
+    with pytest.raises(DataError, match=r"time repeated at data row 1"):
+        io.read(tmp_path / "b.parquet")
+    (tmp_path / "c.parquet").write_bytes(b"PAR1 not really")
+    with pytest.raises(DataError, match=r"c.parquet: cannot read Parquet file"):
+        io.read(tmp_path / "c.parquet")
+    text = table()
+    text["label"] = ["a", "b", "c"]
+    io.write(text, tmp_path / "s.parquet")
+    with pytest.raises(DataError, match=r"column 'label' has type .*; expected numbers"):
+        io.read(tmp_path / "s.parquet")

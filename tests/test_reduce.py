@@ -135,13 +135,25 @@ def test_recipe_records_steps_and_replays(tmp_path):
     ('name = "x"\n', ".toml", r"recipe has no steps"),
     ('[[steps]\n', ".toml", r"cannot parse recipe"),
     ('{"steps": [', ".json", r"cannot parse recipe"),
-    ('steps: []', ".yaml", r"recipe must be .toml or .json, not '.yaml'"),
+    ('steps: []', ".txt", r"recipe must be .toml, .json or .yaml, not '.txt'"),
+    ('steps: [', ".yaml", r"cannot parse recipe"),
+    ('steps: []', ".yml", r"recipe has no steps"),
 ])
 def test_recipe_errors(tmp_path, content, suffix, message):
     path = tmp_path / f"r{suffix}"
     path.write_text(content)
     with pytest.raises(ParameterError, match=message):
         reduce.load_recipe(path)
+
+
+def test_yaml_recipe_equals_toml_recipe(tmp_path):
+    pytest.importorskip("yaml")
+    (tmp_path / "r.yaml").write_text("steps:\n  - step: calibrate\n    column: counts\n"
+                                     "    gain: 0.25\n  - {step: zero, column: counts, row: 0}\n")
+    (tmp_path / "r.toml").write_text('[[steps]]\nstep = "calibrate"\ncolumn = "counts"\n'
+                                     'gain = 0.25\n[[steps]]\nstep = "zero"\ncolumn = "counts"\n'
+                                     'row = 0\n')
+    assert reduce.load_recipe(tmp_path / "r.yaml") == reduce.load_recipe(tmp_path / "r.toml")
 
 
 def test_apply_names_the_failing_step():

@@ -8,10 +8,10 @@ from ..errors import DataError
 def add_input_arguments(p, out=True):
     """Arguments every data-file command shares: FILE, --format, --columns (and --out,
     --no-units-row for commands that write a table)."""
-    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV)")
+    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
     if out:
         p.add_argument("--out", required=True, help="output .csv or .parquet (never the input)")
-    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic"], default=None,
+    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic", "parquet"], default=None,
                    help="reader to use (default: detected from the content)")
     p.add_argument("--columns", default=None,
                    help="column map for a generic CSV, e.g. time=t_s,shear_stress=tau_MPa")

@@ -7,20 +7,21 @@ file's content. ``write(table, path)`` writes CSV or Parquet atomically.
 
 Readers (one module each): ``look`` (Penn State binary, three variants), ``xlook_ascii``,
 ``text`` (reduced CSV/TSV with lab aliases, and stzlab's own CSV outputs) and
-``generic`` (CSV/TSV with a user column map). Format and decisions: docs/io.md.
+``generic`` (CSV/TSV with a user column map) and ``parquet`` (stzlab's own Parquet
+outputs, metadata restored). Format and decisions: docs/io.md.
 """
 
 import os
 
 from ..errors import DataError
 from . import detect as _detect
-from . import generic, look, text, xlook_ascii
+from . import generic, look, parquet, text, xlook_ascii
 from .writers import write
 
-FORMATS = ("look", "xlook_ascii", "text", "generic")
+FORMATS = ("look", "xlook_ascii", "text", "generic", "parquet")
 
 
-MODULES = {"look": look, "xlook_ascii": xlook_ascii, "text": text}
+MODULES = {"look": look, "xlook_ascii": xlook_ascii, "text": text, "parquet": parquet}
 
 
 def _resolve(path, format, columns):
@@ -47,7 +48,7 @@ def read(path, format=None, columns=None, require=("time",)):
     ----------
     path : str or Path
         File to read; it is opened read-only and never modified.
-    format : {'look', 'xlook_ascii', 'text', 'generic'} or None
+    format : {'look', 'xlook_ascii', 'text', 'generic', 'parquet'} or None
         Reader to use; None detects it from the content (``columns`` implies 'generic').
     columns : dict or str, optional
         Column map {table name: file column} or 'time=t_s,shear_stress=tau_MPa' for a

@@ -239,7 +239,8 @@ def read(path, require=("time",)):
     The file is memory-mapped read-only, one column copied at a time.
     """
     plan = _plan(path)
-    return _table(path, plan, 0, plan["head"]["records"], 0.0, require, meta.Digest(path))[0]
+    table = _table(path, plan, 0, plan["head"]["records"], 0.0, require, meta.Digest(path))[0]
+    return meta.require_rows(table, path)
 
 
 def iter_chunks(path, rows, require=("time",)):

@@ -142,3 +142,12 @@ def require(table, required, path):
         raise DataError(
             f"{path}: missing required column(s) {missing}; the file has {list(table.columns)}"
             f" (give a column map, e.g. columns={{'time': 'your_time_column'}})")
+
+
+def require_rows(table, path, dropped=0):
+    """Raise DataError when a whole read found no data rows (``dropped``: all-zero rows
+    removed first); returns ``table``."""
+    if len(table) == 0:
+        extra = f" ({dropped} all-zero row(s) dropped)" if dropped else ""
+        raise DataError(f"{path}: no data rows{extra}; expected at least one record")
+    return table

@@ -235,6 +235,7 @@ def read(path, require=("time",), columns=None, fmt=NAME):
     lay = layout(path, columns)
     digest = meta.Digest(path)  # hashes while pandas parses
     table, dropped = parse_numeric(path, lay["names"], lay["nheader"], lay["sep"])
+    meta.require_rows(table, path, dropped)
     return _finish(table, lay, path, digest, fmt, dropped, require)
 
 

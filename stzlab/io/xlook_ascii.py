@@ -100,6 +100,7 @@ def read(path, require=("time",)):
     digest = meta.Digest(path)  # hashes while pandas parses
     table, dropped = text.parse_numeric(path, lay["names"], HEADER_LINES, r"\s+")
     _check_count(path, len(table) + dropped, lay["records"])
+    meta.require_rows(table, path, dropped)
     return _finish(table, lay, path, digest, dropped, require)
 
 

@@ -1,0 +1,87 @@
+"""Parquet tables written by stzlab (``stzlab read/reduce --out x.parquet``).
+
+The stzlab attrs (units, provenance, reduction record) travel in the schema metadata under
+``stzlab``; they come back in ``attrs``, with ``source``, ``sha256``, ``format`` and
+``variant`` describing the Parquet file itself and the original provenance kept under
+``origin``. Checks as for text tables: required columns, strictly increasing time,
+numeric columns; NaN values are allowed (Parquet is typed) but counted in a warning.
+"""
+
+import json
+
+import pandas as pd
+
+from ..errors import DataError
+from . import meta
+
+NAME = "parquet"
+MAGIC = b"PAR1"
+
+
+def sniff(head):
+    """True when the first bytes ``head`` are a Parquet file's magic number."""
+    return head[:4] == MAGIC
+
+
+def _stored_attrs(schema, path):
+    raw = (schema.metadata or {}).get(b"stzlab")
+    if raw is None:
+        return {}
+    try:
+        return json.loads(raw)
+    except ValueError:
+        raise DataError(f"{path}: Parquet metadata 'stzlab' is not valid JSON") from None
+
+
+def _finish(table, stored, path, digest, require, before=None, first_row=0):
+    for col in table.columns:
+        if not pd.api.types.is_numeric_dtype(table[col].dtype):
+            raise DataError(f"{path}: column {col!r} has type {table[col].dtype}; expected numbers")
+    meta.require(table, require, path)
+    if "time" in table:
+        meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=before)
+    warnings = list(stored.get("warnings", []))
+    nans = {c: int(table[c].isna().sum()) for c in table.columns if table[c].isna().any()}
+    if nans:
+        warnings.append(f"NaN values kept: {nans}")
+    units = stored.get("units", {})
+    extra = {k: v for k, v in stored.items()
+             if k not in ("units", "warnings", "sampling_rates_hz", "sampling_segments")}
+    extra["origin"] = {k: stored.get(k) for k in ("source", "sha256", "format", "variant")}
+    for key in ("source", "sha256", "format", "variant"):
+        extra.pop(key, None)
+    return meta.finish(table, path=path, digest=digest, fmt=NAME, variant="parquet",
+                       units=units, warnings=warnings, extra=extra)
+
+
+def read(path, require=("time",)):
+    """Read a Parquet table (stzlab metadata restored into ``attrs``)."""
+    import pyarrow.parquet as pq
+
+    digest = meta.Digest(path)
+    try:
+        arrow = pq.read_table(path)
+    except Exception as exc:  # pyarrow raises its own ArrowInvalid/OSError family
+        raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
+    stored = _stored_attrs(arrow.schema, path)
+    return meta.require_rows(_finish(arrow.to_pandas(), stored, path, digest, require), path)
+
+
+def iter_chunks(path, rows, require=("time",)):
+    """Yield the table in record batches of at most ``rows`` rows (``attrs["chunk"]``)."""
+    import pyarrow.parquet as pq
+
+    digest = meta.Digest(path)
+    try:
+        handle = pq.ParquetFile(path)
+    except Exception as exc:
+        raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
+    stored = _stored_attrs(handle.schema_arrow, path)
+    first, before = 0, None
+    for batch in handle.iter_batches(batch_size=int(rows)):
+        chunk = _finish(batch.to_pandas(), stored, path, digest, require, before, first)
+        chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
+        first += len(chunk)
+        if len(chunk) and "time" in chunk:
+            before = float(chunk["time"].iloc[-1])
+        yield chunk
