@@ -4,7 +4,8 @@ and by the plain baseline (numpy.fromfile for binary, pandas.read_csv for text).
     python3 benchmarks/bench_io.py            # 120 s at 10 kHz (1.2 M rows), < 3 min
     python3 benchmarks/bench_io.py --full     # 1 hour at 10 kHz (36 M rows), the issue's size
 
-Writes reports/io_benchmark.md and reports/io_benchmark.json. MB/s = file size / best
+Writes reports/io_benchmark.md and reports/io_benchmark.json (``--full``:
+reports/io_benchmark_full.md / .json, so both sizes can be kept). MB/s = file size / best
 wall time of ``--repeat`` reads. The files go to a temporary directory that is removed.
 """
 
@@ -119,7 +120,7 @@ def run(seconds, repeat, workdir):
     return results
 
 
-def report(results, seconds, repeat, wall):
+def report(results, seconds, repeat, wall, name="io_benchmark"):
     meta = {"seconds": seconds, "rate_hz": RATE_HZ, "repeat": repeat, "wall_s": wall,
             "python": platform.python_version(), "numpy": np.__version__,
             "pandas": pd.__version__, "machine": platform.machine(),
@@ -143,9 +144,9 @@ def report(results, seconds, repeat, wall):
     lines += ["", f"Total benchmark wall time {wall:.0f} s.", ""]
     out = ROOT / "reports"
     out.mkdir(exist_ok=True)
-    (out / "io_benchmark.md").write_text("\n".join(lines), encoding="utf-8")
-    (out / "io_benchmark.json").write_text(json.dumps({"meta": meta, "results": results}, indent=2))
-    print(f"wrote {out / 'io_benchmark.md'}")
+    (out / f"{name}.md").write_text("\n".join(lines), encoding="utf-8")
+    (out / f"{name}.json").write_text(json.dumps({"meta": meta, "results": results}, indent=2))
+    print(f"wrote {out / (name + '.md')}")
 
 
 def main(argv=None):
@@ -158,7 +159,8 @@ def main(argv=None):
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="stzlab-bench-") as tmp:
         results = run(seconds, args.repeat, pathlib.Path(tmp))
-    report(results, seconds, args.repeat, time.perf_counter() - start)
+    report(results, seconds, args.repeat, time.perf_counter() - start,
+           name="io_benchmark_full" if args.full else "io_benchmark")
 
 
 if __name__ == "__main__":

@@ -58,7 +58,7 @@ def _units(table):
 def _with(table, name, values, unit, replace=None):
     """Copy of ``table`` with column ``name`` set to ``values``; when ``replace`` names an
     existing column it is dropped and ``name`` takes its place."""
-    out = table.copy()
+    out = table.copy(deep=False)  # copy-on-write: the input keeps its columns
     units = _units(table)
     if replace is not None and replace != name:
         position = list(out.columns).index(replace)
@@ -308,7 +308,7 @@ def apply(table, steps, where="recipe"):
         except (DataError, ParameterError) as exc:
             raise type(exc)(f"{where}: step {i}: {exc}") from None
         record.append({"step": spec["step"], **params})
-    out = out.copy()
+    out = out.copy(deep=False)
     out.attrs = {**table.attrs, **out.attrs, "reduction": record}
     return out
 

@@ -104,6 +104,13 @@ def test_trailing_zero_rows_dropped_with_warning(tmp_path):
     assert any("dropped 2 trailing all-zero row(s)" in w for w in got.attrs["warnings"])
 
 
+def test_crlf_line_ends_and_byte_order_mark(tmp_path):
+    (tmp_path / "w.csv").write_bytes("\ufeffTime,Shr_stress\r\nsec,MPa\r\n1,2\r\n2,3\r\n".encode())
+    got = io.read(tmp_path / "w.csv")
+    assert list(got.columns) == ["time", "shear_stress"] and got.attrs["units"]["time"] == "s"
+    np.testing.assert_array_equal(got["shear_stress"], [2.0, 3.0])
+
+
 def test_quoted_header_names(tmp_path):
     (tmp_path / "q.csv").write_text('"Time","LP_disp"\n"s","micron"\n1,2\n')
     got = io.read(tmp_path / "q.csv")

@@ -115,6 +115,12 @@ def test_recipe_records_steps_and_replays(tmp_path):
              {"step": "zero", "column": "shear_stress", "row": 0}]
     path = tmp_path / "r.json"
     path.write_text(json.dumps({"steps": steps}))
+    source = raw()
+    out = reduce.apply(source, reduce.load_recipe(path) + [
+        {"step": "remove_offset", "column": "load", "start": 2, "stop": 5},
+        {"step": "set_rows", "column": "time", "start": 0, "stop": 0, "value": 0.5}])
+    pd.testing.assert_frame_equal(source, raw())  # the input table is never changed
+    assert source.attrs == raw().attrs
     out = reduce.apply(raw(), reduce.load_recipe(path))
     assert out.attrs["reduction"] == steps
     assert out.attrs["source"] == "mem"
