@@ -111,6 +111,16 @@ def test_crlf_line_ends_and_byte_order_mark(tmp_path):
     np.testing.assert_array_equal(got["shear_stress"], [2.0, 3.0])
 
 
+def test_leading_comment_lines(tmp_path):
+    (tmp_path / "c.csv").write_text("# stzlab simulate\n# preset: fig2\n\ntime,mu\n1,0.5\n2,x\n")
+    with pytest.raises(DataError, match=r"non-numeric cell 'x' at line 6 \(data row 1\)"):
+        io.read(tmp_path / "c.csv")
+    (tmp_path / "c.csv").write_text("# stzlab simulate\n# preset: fig2\ntime,mu\n1,0.5\n2,0.6\n")
+    got = io.read(tmp_path / "c.csv")
+    assert got.attrs["comments"] == ["stzlab simulate", "preset: fig2"]
+    np.testing.assert_array_equal(got["mu"], [0.5, 0.6])
+
+
 def test_quoted_header_names(tmp_path):
     (tmp_path / "q.csv").write_text('"Time","LP_disp"\n"s","micron"\n1,2\n')
     got = io.read(tmp_path / "q.csv")

@@ -1,6 +1,7 @@
 """Reduced CSV/TSV tables: what labs export after reduction, and stzlab's own outputs.
 
-One header row of names, optionally a second row of units; fields separated by a comma
+Leading ``#`` comment lines (kept in ``attrs["comments"]``), one header row of names,
+optionally a second row of units; fields separated by a comma
 (with or without a following space), a tab, a semicolon or any whitespace, decided from
 the header row. Names are matched to canonical columns through the aliases labs use
 (``LP_Disp``, ``Shr_stress``, ``layer_thick.``, ``Time`` ... see ``columns.ALIASES``).
@@ -16,6 +17,7 @@ from . import columns as cols
 from . import meta
 
 NAME = "text"
+_MAX_COMMENTS = 100  # leading '#' (or blank) lines skipped before the header row
 _SEPARATORS = {"\t": ("tab", "\t"), ",": ("comma", ","), ";": ("semicolon", ";")}
 
 
@@ -184,8 +186,11 @@ def layout(path, columns=None):
 
     Raises DataError for an empty file, an empty or duplicate column name, or a column map
     naming a column the file lacks."""
-    head = read_head(path, 2)
-    if not head or not head[0].strip():
+    head = read_head(path, 2 + _MAX_COMMENTS)
+    comments = []
+    while head and (not head[0].strip() or head[0].lstrip().startswith("#")):
+        comments.append(head.pop(0).strip().lstrip("#").strip())
+    if not head:
         raise DataError(f"{path}: empty file; expected a header row of column names")
     label, sep = separator(head[0])
     raw = split(head[0], sep)
@@ -197,6 +202,7 @@ def layout(path, columns=None):
     cols.check_duplicates(raw, names, path)
     nheader = 2 if units_row else 1
     return {"label": label, "sep": sep, "raw": raw, "names": names, "nheader": nheader,
+            "skip": len(comments) + nheader, "comments": [c for c in comments if c],
             "stored": dict(zip(names, split(head[1], sep))) if units_row else {},
             "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"}
 
@@ -221,7 +227,8 @@ def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, firs
     if not lay["stored"] and any(n in cols.COLUMNS for n in lay["names"]):
         notes.append("no units row: canonical columns assumed in canonical units")
     return finish_table(table, path, digest, fmt, lay["variant"], lay["stored"], dropped,
-                        require, t_before, first_row, notes)
+                        require, t_before, first_row, notes,
+                        extra={"comments": lay["comments"]} if lay["comments"] else None)
 
 
 def read(path, require=("time",), columns=None, fmt=NAME):
@@ -234,7 +241,7 @@ def read(path, require=("time",), columns=None, fmt=NAME):
     """
     lay = layout(path, columns)
     digest = meta.Digest(path)  # hashes while pandas parses
-    table, dropped = parse_numeric(path, lay["names"], lay["nheader"], lay["sep"])
+    table, dropped = parse_numeric(path, lay["names"], lay["skip"], lay["sep"])
     meta.require_rows(table, path, dropped)
     return _finish(table, lay, path, digest, fmt, dropped, require)
 
@@ -245,7 +252,7 @@ def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME):
     lay = layout(path, columns)
     digest = meta.Digest(path)
     t_before = None
-    for table, first, dropped in iter_numeric(path, lay["names"], lay["nheader"], lay["sep"], rows):
+    for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows):
         chunk = _finish(table, lay, path, digest, fmt, dropped, require,
                         t_before=t_before, first_row=first)
         chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
