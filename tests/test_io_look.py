@@ -40,7 +40,7 @@ def struct_look(path, columns, slots=32, fmt=">f", title=b"synthetic", units=Non
 
 def synthetic(n=500, seed=1):
     rng = np.random.default_rng(seed)
-    ticks = rng.choice([10.0, 100.0, 1000.0], size=n)
+    ticks = np.repeat(rng.choice([10.0, 100.0, 1000.0], size=n // 50 + 1), 50)[:n]  # runs
     return {"Time": ticks,
             "Vert_Disp": rng.integers(-32768, 32767, n).astype(float),
             "Vert_Load": rng.standard_normal(n).astype(np.float32).astype(float) * 1e3,
@@ -204,11 +204,17 @@ def test_non_positive_sample_period(tmp_path):
         io.read(struct_look(tmp_path / "z", data))
 
 
-def test_decreasing_time_column_rejected(tmp_path):
+def test_time_column_with_a_glitch_is_time_not_periods(tmp_path):
     path = struct_look(tmp_path / "d", {"Time": [1.0, 2.0, 3.0, 2.5, 4.0], "A": [0.0] * 5},
                        units={"Time": "sec"})
-    # not strictly increasing, so read as sample periods; all > 0: accepted as periods
-    assert "sample_period" in io.read(path)
+    with pytest.raises(DataError, match=r"time decreases at data row 3 \(column 'time': 2.5 s "
+                                        r"after 3.0 s\)"):
+        io.read(path)
+    times = np.arange(1.0, 201.0)
+    times[150] = times[149]
+    path = struct_look(tmp_path / "r", {"Time": times, "A": np.zeros(200)})
+    with pytest.raises(DataError, match=r"time repeated at data row 150"):
+        io.read(path)
     path = struct_look(tmp_path / "d2", {"A": [0.0] * 5, "Time": [1.0, 2.0, 2.0, 3.0, 4.0]})
     with pytest.raises(DataError, match=r"time repeated at data row 2"):
         io.read(path)

@@ -18,8 +18,9 @@ guess.
 
 Time: LabView stores the **sample period** in the ``Time`` column, in ticks of 1e-4 s
 (p655: 10, 100, 1000, 10000 = 1 kHz ... 1 Hz). When that column does not increase strictly
-it is read as ticks: kept raw as ``sample_period`` [1e-4 s] and ``time`` [s] =
-cumulative sum / 1e4, so the first row is at one period after the start.
+and is constant over at least half of its steps, it is read as ticks: kept raw as
+``sample_period`` [1e-4 s] and ``time`` [s] = cumulative sum / 1e4, so the first row is
+at one period after the start. Otherwise it is time, and must increase strictly.
 """
 
 import struct
@@ -175,7 +176,7 @@ def _plan(path):
     if names and names[0] == "time" and head["records"]:
         first = np.memmap(path, dtype=dtype, mode="r", offset=head["offset"],
                           shape=(head["records"],))
-        plan["period"] = not _strictly_increasing(first)
+        plan["period"] = _is_period_column(first)
         del first
     if plan["period"]:
         names[0] = "sample_period"
@@ -256,8 +257,15 @@ def iter_chunks(path, rows, require=("time",)):
         yield chunk
 
 
-def _strictly_increasing(x):
-    return x.size < 2 or bool(np.all(np.diff(x) > 0))
+def _is_period_column(x):
+    """True when a 'Time' column holds sample periods: it does not increase strictly and
+    it is constant over at least half of its steps (the rate changes rarely). A time
+    column with a glitch (repeats, a step back) changes at nearly every row, so it stays
+    time and the time check reports the glitch instead of it being summed silently."""
+    if x.size < 2:
+        return False
+    step = np.diff(x)
+    return not bool(np.all(step > 0)) and np.count_nonzero(step == 0) * 2 >= step.size
 
 
 def write(path, data, units=None, variant="look32-f32-be", title="", gains=None):
