@@ -60,6 +60,13 @@ def synthetic(rows, seed=0):
     return counts, reduced
 
 
+def _warm(path):
+    """Read the file once so that timings measure parsing, not the disk."""
+    with open(path, "rb") as handle:
+        while handle.read(1 << 24):
+            pass
+
+
 def best_time(func, repeat):
     best = np.inf
     for _ in range(repeat):
@@ -76,6 +83,7 @@ def run(seconds, repeat, workdir):
 
     def record(name, path, ours, baseline, baseline_name):
         size = os.path.getsize(path)
+        _warm(path)  # both readers then start from the page cache, not from the disk
         t_ours, t_base = best_time(ours, repeat), best_time(baseline, repeat)
         results.append({"format": name, "rows": rows, "columns": 5, "mb": size / 1e6,
                         "stzlab_s": t_ours, "stzlab_mb_s": size / 1e6 / t_ours,

@@ -174,10 +174,8 @@ def _plan(path):
                                  "columns": [{k: d[k] for k in ("name", "units", "gain", "comment")}
                                              for d in head["descriptors"]]}}}
     if names and names[0] == "time" and head["records"]:
-        first = np.memmap(path, dtype=dtype, mode="r", offset=head["offset"],
-                          shape=(head["records"],))
+        first = np.fromfile(path, dtype=dtype, count=head["records"], offset=head["offset"])
         plan["period"] = _is_period_column(first)
-        del first
     if plan["period"]:
         names[0] = "sample_period"
         raw_units[0] = "1e-4 s"
@@ -196,12 +194,13 @@ def _table(path, plan, start, stop, carry, require, digest):
     head, dtype = plan["head"], plan["dtype"]
     n, k = head["records"], head["columns"]
     native = dtype.newbyteorder("=")
-    if stop > start:
-        mm = np.memmap(path, dtype=dtype, mode="r", offset=head["offset"], shape=(k, n))
-        arrays = [np.array(mm[c, start:stop], dtype=native) for c in range(k)]
-        del mm
-    else:
-        arrays = [np.empty(0, dtype=native) for _ in range(k)]
+    arrays = []
+    for c in range(k):  # one read per column; byte order fixed in place
+        a = np.fromfile(path, dtype=native, count=stop - start,
+                        offset=head["offset"] + (c * n + start) * dtype.itemsize)
+        if dtype != native:
+            a.byteswap(inplace=True)
+        arrays.append(a)
     data, step = {}, None
     if plan["period"]:
         ticks = arrays[0]
@@ -210,12 +209,15 @@ def _table(path, plan, start, stop, carry, require, digest):
             raise DataError(f"{path}: sample period (column 1 {plan['raw_names'][0]!r}, ticks of "
                             f"1e-4 s) is {float(ticks[bad[0]])!r} at row {start + bad[0]}; "
                             f"periods must be > 0")
-        ticks = ticks.astype(np.float64)
-        step = ticks / TICKS_PER_S
+        total = ticks.astype(np.float64)
+        step = total / TICKS_PER_S
         # running tick sum, continued from earlier chunks with the same additions in order
-        total = np.cumsum(np.concatenate(([carry], ticks)))
-        data["time"] = total[1:] / TICKS_PER_S
-        carry = float(total[-1])
+        if total.size:
+            total[0] += carry
+            np.cumsum(total, out=total)
+            carry = float(total[-1])
+        total /= TICKS_PER_S
+        data["time"] = total
     data.update(zip(plan["names"], arrays))
     table = pd.DataFrame(data, copy=False)
     meta.require(table, require, path)
@@ -237,7 +239,8 @@ def read(path, require=("time",)):
     Values keep their stored precision (float32 stays float32, converted to native byte
     order); ``time`` is float64. Raw channels keep their sanitised names (``Vert_Load`` ->
     ``vert_load``), aliases of canonical names are renamed (``LP_disp`` -> ``lp_disp``).
-    The file is memory-mapped read-only, one column copied at a time.
+    Each column is read with one ``numpy.fromfile`` call (read-only) and byte-swapped in
+    place when the file's byte order is not the machine's.
     """
     plan = _plan(path)
     table = _table(path, plan, 0, plan["head"]["records"], 0.0, require, meta.Digest(path))[0]
