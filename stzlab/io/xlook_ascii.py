@@ -63,7 +63,7 @@ def layout(path):
         raise DataError(f"{path}: truncated xlook ASCII header: {len(head)} of "
                         f"{HEADER_LINES} header lines")
     records = int(match.group(1))
-    n = len(re.findall(r"\bcol\b", head[1]))
+    n = len(re.findall(r"\bcol\s*\d+", head[1], re.IGNORECASE))
     counts = [int(c) for c in re.findall(r"(\d+)\s*recs", head[4])]
     if n == 0 or len(counts) != n:
         raise DataError(f"{path}: xlook ASCII header lines 2 and 5 disagree: {n} 'col' fields "
