@@ -258,10 +258,9 @@ def load_recipe(path):
     path = pathlib.Path(path)
     try:
         if path.suffix.lower() == ".toml":
-            import tomllib
-
+            toml = _toml_module(path)
             with open(path, "rb") as handle:
-                content = tomllib.load(handle)
+                content = toml.load(handle)
         elif path.suffix.lower() == ".json":
             content = json.loads(path.read_text(encoding="utf-8"))
         elif path.suffix.lower() in (".yaml", ".yml"):
@@ -281,6 +280,19 @@ def load_recipe(path):
     for i, spec in enumerate(steps, start=1):
         check_step(spec, where=f"{path}: step {i}")
     return steps
+
+
+def _toml_module(path):
+    """tomllib (Python >= 3.11) or its backport tomli."""
+    try:
+        import tomllib as toml
+    except ImportError:  # Python 3.10
+        try:
+            import tomli as toml
+        except ImportError:
+            raise ParameterError(f"{path}: TOML recipes need Python >= 3.11 (tomllib) or the "
+                                 f"tomli package; or use a .json recipe") from None
+    return toml
 
 
 def _load_yaml(path):
