@@ -22,6 +22,7 @@ def run(args):
     from ..io.writers import atomic_output
 
     check_output(args.out, [args.file, args.recipe])
+    io.writers.check_destination(args.out)  # fail before reading a big file
     steps = reduce.load_recipe(args.recipe)
     table = reduce.apply(io.read(args.file, format=args.format, columns=args.columns), steps,
                          where=str(args.recipe))

@@ -17,6 +17,19 @@ from ..errors import DataError
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
 
+def check_destination(path):
+    """Raise DataError unless ``path`` is a writable .csv/.parquet destination (checked
+    before long work so that a bad --out fails fast)."""
+    path = pathlib.Path(path)
+    if FORMATS.get(path.suffix.lower()) is None:
+        raise DataError(f"{path}: unknown output format {path.suffix!r}; use .csv or .parquet")
+    if not path.parent.exists():
+        raise DataError(f"{path}: output directory {path.parent} does not exist")
+    if path.is_dir():
+        raise DataError(f"{path}: is a directory, expected an output file name")
+    return path
+
+
 def write(table, path, float_format="%.10g", units_row=False):
     """Write ``table`` (a pandas DataFrame) to ``path`` (.csv or .parquet), atomically.
 
@@ -26,10 +39,8 @@ def write(table, path, float_format="%.10g", units_row=False):
     ``units_row`` is true; ``stzlab.io.read`` understands both. Parquet keeps every
     JSON-serialisable attr (units, provenance, reduction steps) in its schema metadata.
     """
-    path = pathlib.Path(path)
-    kind = FORMATS.get(path.suffix.lower())
-    if kind is None:
-        raise DataError(f"{path}: unknown output format {path.suffix!r}; use .csv or .parquet")
+    path = check_destination(path)
+    kind = FORMATS[path.suffix.lower()]
     with atomic_output(path) as tmp:
         if kind == "csv":
             _write_csv(table, tmp, float_format, units_row)
@@ -45,6 +56,8 @@ def atomic_output(path):
     path = pathlib.Path(path)
     if not path.parent.exists():
         raise DataError(f"{path}: output directory {path.parent} does not exist")
+    if path.is_dir():
+        raise DataError(f"{path}: is a directory, expected an output file name")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
