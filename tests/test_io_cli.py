@@ -20,10 +20,16 @@ def test_info_json(capsys):
     assert main(["info", P655, "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["variant"] == "look32-f32-be" and info["rows"] == 86814
-    assert info["duration_s"] == pytest.approx(4500.0)  # 86814 samples, first at t = 1 s
+    assert info["duration_s"] == pytest.approx(4500.0)  # clock starts at 0, first sample at 1 s
     assert info["time_range_s"][1] == pytest.approx(4500.0)
     assert info["sampling_rates_hz"] == [1.0, 10.0, 100.0, 1000.0]
     assert {"name": "vert_load", "unit": "bits"} in info["columns"]
+
+
+def test_info_duration_of_a_table_starting_at_zero(tmp_path, capsys):
+    (tmp_path / "s.csv").write_text("time,mu\n0,0.1\n0.5,0.2\n1.0,0.3\n")
+    assert main(["info", str(tmp_path / "s.csv"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["duration_s"] == 1.0
 
 
 def test_info_text(capsys):

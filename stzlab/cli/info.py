@@ -14,13 +14,15 @@ def register(subparsers):
     p.set_defaults(func=run)
 
 
-def duration(time):
-    """Span a record covers [s]: last minus first time plus the first sample period, so
-    N samples at rate r last N / r (p655: 4500 s; its first sample is at t = 1 s)."""
-    if time is None or len(time) == 0:
+def duration(table):
+    """Span of the record [s]: last minus first time, except that for look files whose time
+    is the cumulative sample period the clock starts at 0, one period before the first
+    sample (p655: 4500 s, first sample at t = 1 s)."""
+    if "time" not in table or len(table) == 0:
         return None
-    t = time.to_numpy(dtype=float)
-    return float(t[-1] - t[0] + (t[1] - t[0] if t.size > 1 else 0.0))
+    t = table["time"].to_numpy(dtype=float)
+    start = 0.0 if table.attrs.get("time_convention") else t[0]
+    return float(t[-1] - start)
 
 
 def describe(table):
@@ -31,7 +33,7 @@ def describe(table):
         "source": a.get("source"), "sha256": a.get("sha256"), "format": a.get("format"),
         "variant": a.get("variant"), "rows": int(len(table)),
         "columns": [{"name": c, "unit": a.get("units", {}).get(c, "")} for c in table.columns],
-        "duration_s": duration(time),
+        "duration_s": duration(table),
         "time_range_s": [float(time.iloc[0]), float(time.iloc[-1])] if time is not None and len(time) else None,
         "sampling_rates_hz": a.get("sampling_rates_hz", []),
         "sampling_segments": a.get("sampling_segments", []),
