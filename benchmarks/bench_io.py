@@ -111,7 +111,8 @@ def run(seconds, repeat, workdir):
     path = workdir / "export.txt"
     xlook_ascii.write(path, {c: reduced[c].to_numpy() for c in reduced},
                       units={"time": "sec", "lp_disp": "micron", "shear_stress": "MPa",
-                             "normal_stress": "MPa", "layer_thickness": "micron"})
+                             "normal_stress": "MPa", "layer_thickness": "micron"},
+                      fmt={"time": "%12.9g"})  # 1e-4 s steps need > 7 digits past 1000 s
     record("xlook-ascii", path, lambda: io.read(path),
            lambda: pd.read_csv(path, sep=r"\s+", skiprows=5, header=None), "pandas.read_csv")
     path.unlink()

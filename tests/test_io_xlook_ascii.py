@@ -64,6 +64,15 @@ def test_library_writer_round_trip(tmp_path):
     assert got.attrs["units"] == {"rec": "", "time": "s", "vert_load": "bits"}
 
 
+def test_seven_digits_cannot_resolve_10_khz_after_1000_s(tmp_path):
+    data = {"Time": 1000.0 + np.arange(1, 6) * 1e-4, "mu": np.full(5, 0.5)}
+    xlook_ascii.write(tmp_path / "a.txt", data)
+    with pytest.raises(DataError, match="time repeated at data row"):
+        io.read(tmp_path / "a.txt")
+    xlook_ascii.write(tmp_path / "b.txt", data, fmt={"Time": "%12.9g"})
+    np.testing.assert_allclose(io.read(tmp_path / "b.txt")["time"], data["Time"], rtol=1e-12)
+
+
 def test_blank_units_use_fixed_width_fields(tmp_path):
     path = ascii_export(tmp_path / "b.txt", ["Time", "mu"], ["sec", ""], [["1", "0.5"], ["2", "0.6"]])
     got = io.read(path)

@@ -126,8 +126,11 @@ def iter_chunks(path, rows, require=("time",)):
 def write(path, data, units=None, fmt="%12.7g"):
     """Write columns ``data`` ({name: 1-D array}) as an xlook ASCII export (atomically).
 
-    Values are printed with ``fmt`` (12 characters); names and units are cut to 11
-    characters so fields stay separated. Used by tests and the benchmark.
+    Values are printed with ``fmt`` (one printf format, or {name: format}; 12 characters
+    wide). Seven significant digits do not resolve 1e-4 s steps beyond t = 1000 s: give
+    time more digits (``{"Time": "%12.9g"}``) or the reader will report repeated time.
+    Names and units are cut to 11 characters so fields stay separated. Used by tests and
+    the benchmark.
     """
     from .writers import atomic_output
 
@@ -146,5 +149,7 @@ def write(path, data, units=None, fmt="%12.7g"):
     with atomic_output(path) as tmp:
         with open(tmp, "w", encoding="utf-8") as handle:
             handle.write("\n".join(lines) + "\n")
-            np.savetxt(handle, block, fmt=["%8d"] + [fmt] * len(names))
+            formats = [fmt.get(c, "%12.7g") for c in names] if isinstance(fmt, dict) \
+                else [fmt] * len(names)
+            np.savetxt(handle, block, fmt=["%8d"] + formats)
     return path
