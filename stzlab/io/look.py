@@ -174,8 +174,9 @@ def _plan(path):
                                  "columns": [{k: d[k] for k in ("name", "units", "gain", "comment")}
                                              for d in head["descriptors"]]}}}
     if names and names[0] == "time" and head["records"]:
-        first = np.fromfile(path, dtype=dtype, count=head["records"], offset=head["offset"])
+        first = _column(path, plan, 0, 0, head["records"])
         plan["period"] = _is_period_column(first)
+        plan["first_column"] = first  # reused by a whole read
     if plan["period"]:
         names[0] = "sample_period"
         raw_units[0] = "1e-4 s"
@@ -191,16 +192,11 @@ def _table(path, plan, start, stop, carry, require, digest):
     """(table of rows start..stop-1, carry for the next chunk). ``carry`` continues time
     across chunks: the running sum of sample-period ticks before row ``start`` (period
     files) or the time of row start-1 (files with a time column); 0 for the first row."""
-    head, dtype = plan["head"], plan["dtype"]
+    head = plan["head"]
     n, k = head["records"], head["columns"]
-    native = dtype.newbyteorder("=")
-    arrays = []
-    for c in range(k):  # one read per column; byte order fixed in place
-        a = np.fromfile(path, dtype=native, count=stop - start,
-                        offset=head["offset"] + (c * n + start) * dtype.itemsize)
-        if dtype != native:
-            a.byteswap(inplace=True)
-        arrays.append(a)
+    first = plan.pop("first_column", None) if (start, stop) == (0, n) else None
+    arrays = [first if c == 0 and first is not None else _column(path, plan, c, start, stop)
+              for c in range(k)]
     data, step = {}, None
     if plan["period"]:
         ticks = arrays[0]
@@ -210,7 +206,7 @@ def _table(path, plan, start, stop, carry, require, digest):
                             f"1e-4 s) is {float(ticks[bad[0]])!r} at row {start + bad[0]}; "
                             f"periods must be > 0")
         total = ticks.astype(np.float64)
-        step = total / TICKS_PER_S
+        step = ticks  # for the sampling rates, in ticks
         # running tick sum, continued from earlier chunks with the same additions in order
         if total.size:
             total[0] += carry
@@ -229,8 +225,20 @@ def _table(path, plan, start, stop, carry, require, digest):
     units = cols.apply_units(table, plan["stored_units"], warnings)
     extra = dict(plan["extra"])
     table = meta.finish(table, path=path, digest=digest, fmt=NAME, variant=plan["variant"],
-                        units=units, warnings=warnings, extra=extra, step=step)
+                        units=units, warnings=warnings, extra=extra, step=step,
+                        step_scale=1.0 / TICKS_PER_S)
     return table, carry
+
+
+def _column(path, plan, c, start, stop):
+    """Rows start..stop-1 of column ``c`` in native byte order (one read, swapped in place)."""
+    head, dtype = plan["head"], plan["dtype"]
+    native = dtype.newbyteorder("=")
+    a = np.fromfile(path, dtype=native, count=stop - start,
+                    offset=head["offset"] + (c * head["records"] + start) * dtype.itemsize)
+    if dtype != native:
+        a.byteswap(inplace=True)
+    return a
 
 
 def read(path, require=("time",)):
@@ -253,6 +261,8 @@ def iter_chunks(path, rows, require=("time",)):
     plan = _plan(path)
     digest = meta.Digest(path)
     n, rows = plan["head"]["records"], int(rows)
+    if n > rows:
+        plan.pop("first_column", None)  # chunks read their own slices
     carry = 0.0
     for start in range(0, max(n, 1), rows):
         chunk, carry = _table(path, plan, start, min(start + rows, n), carry, require, digest)

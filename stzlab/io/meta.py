@@ -75,7 +75,7 @@ def check_time(time, path, first_row=0, before=None):
             f"{float(time[i - 1])!r} s); time must increase strictly")
 
 
-def sampling(time, tolerance=1e-3, step=None):
+def sampling(time, tolerance=1e-3, step=None, step_scale=1.0):
     """(rates_hz, segments) of a strictly increasing ``time`` [s].
 
     Row i's step is t[i] - t[i-1] (row 0 takes row 1's). A new segment starts where the
@@ -83,12 +83,14 @@ def sampling(time, tolerance=1e-3, step=None):
     do not split runs; each segment's rate is 1/(its mean step) rounded to 3 significant
     digits, and neighbours with equal rounded rates are merged. Segments are
     [first_row, last_row, rate_hz] (inclusive rows); rates are in order of appearance.
-    ``step`` [s], when known exactly (look sample periods), replaces the differences.
+    ``step`` (times ``step_scale`` [s]), when known exactly (look sample periods in
+    ticks), replaces the differences.
     """
     time = np.asarray(time, dtype=np.float64)
     if time.size < 2:
         return [], []
-    if step is None:
+    given = step is not None
+    if not given:
         step = np.diff(time)
         step = np.concatenate((step[:1], step))
         change = np.abs(step[1:] - step[:-1]) > tolerance * np.abs(step[:-1])
@@ -96,10 +98,11 @@ def sampling(time, tolerance=1e-3, step=None):
         change = step[1:] != step[:-1]
     starts = np.concatenate(([0], np.flatnonzero(change) + 1))
     if starts.size > 10 * _MAX_SEGMENTS:  # irregular sampling: summarise by rounded rates
-        rounded = _round_sig(1.0 / step, 3)
+        rounded = _round_sig(1.0 / (step * (step_scale if given else 1.0)), 3)
         return list(dict.fromkeys(float(r) for r in rounded))[:_MAX_SEGMENTS], []
     counts = np.diff(np.concatenate((starts, [step.size])))
-    rate = _round_sig(counts / np.add.reduceat(step, starts), 3)
+    seconds = np.add.reduceat(step, starts, dtype=np.float64) * (step_scale if given else 1.0)
+    rate = _round_sig(counts / seconds, 3)
     keep = np.concatenate(([True], rate[1:] != rate[:-1]))
     starts, rate = starts[keep], rate[keep]
     ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
@@ -116,10 +119,11 @@ def _round_sig(x, digits):
     return np.round(x * scale) / scale
 
 
-def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, step=None):
+def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, step=None,
+           step_scale=1.0):
     """Attach the metadata convention to ``table`` and return it (``step``: see sampling)."""
-    rates, segments = (sampling(table["time"].to_numpy(), step=step) if "time" in table
-                       else ([], []))
+    rates, segments = (sampling(table["time"].to_numpy(), step=step, step_scale=step_scale)
+                       if "time" in table else ([], []))
     table.attrs.update({
         "units": {c: units.get(c, "") for c in table.columns},
         "source": str(path),
