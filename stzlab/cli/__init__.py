@@ -17,6 +17,9 @@ COMMANDS = {
     "params": "params",
     "sweep": "sweep",
     "calibrate": "calibrate",
+    "info": "info",
+    "read": "read",
+    "reduce": "reduce",
 }
 
 EXIT_BAD_INPUT = 2

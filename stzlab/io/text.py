@@ -1,0 +1,261 @@
+"""Reduced CSV/TSV tables: what labs export after reduction, and stzlab's own outputs.
+
+Leading ``#`` comment lines (kept in ``attrs["comments"]``), one header row of names,
+optionally a second row of units; fields separated by a comma
+(with or without a following space), a tab, a semicolon or any whitespace, decided from
+the header row. Names are matched to canonical columns through the aliases labs use
+(``LP_Disp``, ``Shr_stress``, ``layer_thick.``, ``Time`` ... see ``columns.ALIASES``).
+Trailing all-zero rows (truncated exports pad with zeros) are dropped with a warning.
+Data are parsed by pandas' C engine into float64.
+"""
+
+import numpy as np
+import pandas as pd
+
+from ..errors import DataError
+from . import columns as cols
+from . import meta
+
+NAME = "text"
+_MAX_COMMENTS = 100  # leading '#' (or blank) lines skipped before the header row
+_SEPARATORS = {"\t": ("tab", "\t"), ",": ("comma", ","), ";": ("semicolon", ";")}
+
+
+def read_head(path, lines):
+    """The first ``lines`` lines of a text file (decoded, newline stripped)."""
+    out = []
+    with open(path, "rb") as handle:
+        for _ in range(lines):
+            raw = handle.readline()
+            if not raw:
+                break
+            out.append(_decode(raw).rstrip("\r\n"))
+    return out
+
+
+def _decode(raw):
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        return raw.decode("latin-1")
+
+
+def separator(header):
+    """(label, pandas sep) chosen from the header line."""
+    for char, found in _SEPARATORS.items():
+        if char in header:
+            return found
+    return ("whitespace", r"\s+")
+
+
+def split(line, sep):
+    """Fields of one header line with separator ``sep`` (as from ``separator``)."""
+    fields = line.split() if sep == r"\s+" else line.split(sep)
+    return [f.strip().strip('"').strip("'").strip() for f in fields]
+
+
+def _is_number(token):
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _csv_kwargs(names, skiprows, sep):
+    kwargs = {"sep": sep, "header": None, "names": list(range(len(names))), "skiprows": skiprows,
+              "engine": "c", "encoding_errors": "replace", "skip_blank_lines": True}
+    if sep != r"\s+":
+        kwargs["skipinitialspace"] = True
+    return kwargs
+
+
+def _parse_error(path, names, kwargs, exc):
+    """DataError for a pandas parsing failure, naming line and column when it can."""
+    if isinstance(exc, pd.errors.ParserError):
+        return DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: "
+                         f"{names})")
+    _raise_non_numeric(path, names, kwargs)
+    return DataError(f"{path}: cannot parse numbers: {_one_line(exc)}")
+
+
+def _check_nan(table, names, skiprows, first_row, path):
+    bad = [(int(np.argmax(m)), col) for col, m in
+           enumerate(np.isnan(table[c].to_numpy()) for c in table.columns) if m.any()]
+    if bad:
+        row, col = min(bad)
+        row += first_row
+        raise DataError(f"{path}: empty or NaN cell at line {skiprows + row + 1} (data row {row}),"
+                        f" column {col + 1} ({names[col]!r}); every cell must hold a number")
+
+
+def parse_numeric(path, names, skiprows, sep):
+    """Parse the data block of a text table into float64 columns named ``names``.
+
+    ``skiprows`` header lines are skipped. Raises DataError naming file, line and column
+    for a non-numeric cell, a row with too many fields, or a NaN/empty cell. Returns
+    (table, dropped) where ``dropped`` counts trailing all-zero rows removed.
+    """
+    kwargs = _csv_kwargs(names, skiprows, sep)
+    try:
+        table = pd.read_csv(path, dtype=np.float64, **kwargs)
+    except ValueError as exc:
+        raise _parse_error(path, names, kwargs, exc) from None
+    table.columns = list(names)
+    dropped = _trailing_zero_rows(table)
+    if dropped:
+        table = table.iloc[: len(table) - dropped]
+    _check_nan(table, names, skiprows, 0, path)
+    return table, dropped
+
+
+def iter_numeric(path, names, skiprows, sep, rows):
+    """Chunked ``parse_numeric``: yields (table, first_row, dropped) with at most ``rows``
+    rows each; trailing all-zero rows are dropped from the end of the file (``dropped`` is
+    non-zero on the last chunk only). All-zero chunks are held back until a non-zero row
+    follows, so memory stays ~ one chunk unless the file ends in a long zero run."""
+    kwargs = _csv_kwargs(names, skiprows, sep)
+    held, first = [], 0
+    try:
+        with pd.read_csv(path, dtype=np.float64, chunksize=int(rows), **kwargs) as reader:
+            for chunk in reader:
+                chunk.columns = list(names)
+                _check_nan(chunk, names, skiprows, first, path)
+                held.append((chunk, first))
+                first += len(chunk)
+                if _trailing_zero_rows(chunk) < len(chunk):  # has a non-zero row
+                    for table, start in held[:-1]:
+                        yield table, start, 0
+                    held = held[-1:]
+    except ValueError as exc:
+        raise _parse_error(path, names, kwargs, exc) from None
+    if held:  # held[0] may hold non-zero rows; any later held chunk is all zeros
+        table, start = held[0]
+        tail = _trailing_zero_rows(table)
+        dropped = tail + sum(len(t) for t, _ in held[1:])
+        yield table.iloc[: len(table) - tail], start, dropped
+
+
+def _raise_non_numeric(path, names, kwargs):
+    text = pd.read_csv(path, dtype=str, keep_default_na=False, **kwargs)
+    for col in text.columns:
+        cells = text[col].str.strip()
+        numbers = pd.to_numeric(cells.replace("", "nan"), errors="coerce")
+        bad = numbers.isna() & ~cells.str.lower().isin(["", "nan", "na", "n/a", "null"])
+        if bad.any():
+            row = int(np.flatnonzero(bad.to_numpy())[0])
+            raise DataError(f"{path}: non-numeric cell {cells.iloc[row]!r} at line "
+                            f"{kwargs['skiprows'] + row + 1} (data row {row}), column {col + 1} "
+                            f"({names[col]!r}); expected a number")
+
+
+def _trailing_zero_rows(table):
+    """Count trailing rows whose values (record numbers aside) are all zero."""
+    columns = [table[c].to_numpy() for c in table.columns if c != "rec"]
+    if not columns or len(table) == 0 or any(c[-1] != 0 for c in columns):
+        return 0  # the usual case, decided by the last row alone
+    last = -1
+    for c in columns:
+        nonzero = np.flatnonzero(c != 0)
+        if nonzero.size:
+            last = max(last, int(nonzero[-1]))
+    return len(table) - 1 - last
+
+
+def _one_line(exc):
+    return " ".join(str(exc).split())
+
+
+def resolve_names(raw, mapping, path):
+    """Table names for raw header names: through ``mapping`` ({name: raw name}) when given,
+    else through the aliases. Raises DataError for a mapped column the file lacks."""
+    if mapping is None:
+        return cols.canonical_names(raw)
+    stripped = [r.strip() for r in raw]
+    names = cols.canonical_names(raw, aliases=False)
+    for target, source in mapping.items():
+        if source not in stripped:
+            raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file "
+                            f"has no such column; its columns are {stripped}")
+        names[stripped.index(source)] = target
+    return names
+
+
+def layout(path, columns=None):
+    """Header of a text table: separator, raw names, table names, units row, header lines.
+
+    Raises DataError for an empty file, an empty or duplicate column name, or a column map
+    naming a column the file lacks."""
+    head = read_head(path, 2 + _MAX_COMMENTS)
+    comments = []
+    while head and (not head[0].strip() or head[0].lstrip().startswith("#")):
+        comments.append(head.pop(0).strip().lstrip("#").strip())
+    if not head:
+        raise DataError(f"{path}: empty file; expected a header row of column names")
+    label, sep = separator(head[0])
+    raw = split(head[0], sep)
+    if any(not r for r in raw):
+        raise DataError(f"{path}: empty column name at position {raw.index('') + 1} of the "
+                        f"header row {head[0]!r}")
+    units_row = len(head) > 1 and any(t and not _is_number(t) for t in split(head[1], sep))
+    names = resolve_names(raw, columns, path)
+    cols.check_duplicates(raw, names, path)
+    nheader = 2 if units_row else 1
+    return {"label": label, "sep": sep, "raw": raw, "names": names, "nheader": nheader,
+            "skip": len(comments) + nheader, "comments": [c for c in comments if c],
+            "stored": dict(zip(names, split(head[1], sep))) if units_row else {},
+            "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"}
+
+
+def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_before=None,
+                 first_row=0, notes=(), extra=None):
+    """Shared tail of the text readers: warnings, required columns, time check (continued
+    from ``t_before`` for chunks), unit conversion and the metadata convention."""
+    warnings = list(notes)
+    if dropped:
+        warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
+    meta.require(table, require, path)
+    if "time" in table:
+        meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=t_before)
+    units = cols.apply_units(table, stored, warnings)
+    return meta.finish(table, path=path, digest=digest, fmt=fmt, variant=variant, units=units,
+                       warnings=warnings, extra={"rows_dropped": dropped, **(extra or {})})
+
+
+def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0):
+    notes = []
+    if not lay["stored"] and any(n in cols.COLUMNS for n in lay["names"]):
+        notes.append("no units row: canonical columns assumed in canonical units")
+    return finish_table(table, path, digest, fmt, lay["variant"], lay["stored"], dropped,
+                        require, t_before, first_row, notes,
+                        extra={"comments": lay["comments"]} if lay["comments"] else None)
+
+
+def read(path, require=("time",), columns=None, fmt=NAME):
+    """Read a reduced CSV/TSV table (or, with ``columns``, a generic one) into a tidy
+    DataFrame with metadata in ``.attrs`` (see ``stzlab.io.meta``).
+
+    ``columns`` maps table names to the file's column names ({"time": "t_s"}); unmapped
+    columns keep sanitised names. Without a units row, mapped and aliased canonical
+    columns are assumed to be in canonical units (noted in the warnings).
+    """
+    lay = layout(path, columns)
+    digest = meta.Digest(path)  # hashes while pandas parses
+    table, dropped = parse_numeric(path, lay["names"], lay["skip"], lay["sep"])
+    meta.require_rows(table, path, dropped)
+    return _finish(table, lay, path, digest, fmt, dropped, require)
+
+
+def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME):
+    """Yield the table in chunks of at most ``rows`` rows (``attrs["chunk"]``), with the
+    same checks as ``read`` (time is checked across chunk boundaries)."""
+    lay = layout(path, columns)
+    digest = meta.Digest(path)
+    t_before = None
+    for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows):
+        chunk = _finish(table, lay, path, digest, fmt, dropped, require,
+                        t_before=t_before, first_row=first)
+        chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
+        if len(chunk) and "time" in chunk:
+            t_before = float(chunk["time"].iloc[-1])
+        yield chunk
