@@ -9,7 +9,7 @@ from stzlab import loading as L
 from stzlab.errors import ParameterError, SolverError
 from stzlab.model import steady, stz
 from stzlab.params import load_params
-from stzlab.solve import simulate
+from stzlab.solve import DEFAULT_RTOL, simulate
 
 V = 5e-6  # 5 µm/s, the paper's load-point rate
 
@@ -53,11 +53,12 @@ def test_plastic_slip_is_the_integral_of_the_plastic_rate():
 
 
 def test_stick_slip_preset_events_and_convergence():
-    """r0 x10 at 8 MPa: periodic stick-slip; recurrence stable to 1e-6 between rtol 1e-8 and 1e-10."""
+    """r0 x10 at 8 MPa: periodic stick-slip; recurrence stable to 1e-6 between the default
+    rtol and a 100x tighter one."""
     p = load_params("table1-r0x10")
     load = L.constant_rate(V, 8e6, 75.0)
-    coarse = simulate(p, load, rtol=1e-8, dt=0.1)
-    fine = simulate(p, load, rtol=1e-10, dt=0.1)
+    coarse = simulate(p, load, dt=0.1)
+    fine = simulate(p, load, rtol=DEFAULT_RTOL / 100, dt=0.1)
     assert coarse.ok and fine.ok
     ev_c, ev_f = coarse.events, fine.events
     assert len(ev_c) == len(ev_f) == 3
