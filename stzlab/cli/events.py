@@ -1,0 +1,140 @@
+"""``stzlab events``: detect slip events in a lab or simulated record and report them.
+
+    stzlab events FILE [--min-drop MPa] [--smooth s] [...] [--out catalog.csv] [--json]
+    stzlab events --group-by normal_stress FILE FILE ... [--out groups.csv] [--json]
+
+FILE is anything ``stzlab.io.read`` accepts (or a ``stzlab simulate`` output). ``--json``
+prints ``{"summary": {...}, "events": [...]}`` (``{"groups": [...]}`` with --group-by),
+NaN as null. A record without events is a valid answer (``n_events: 0``).
+"""
+
+import json
+import pathlib
+
+import numpy as np
+import pandas as pd
+
+from .. import events
+from ..errors import DataError
+
+
+def register(subparsers):
+    """Add the ``events`` sub-command."""
+    p = subparsers.add_parser(
+        "events", help="detect slip events (stress drops) and write an event catalogue",
+        description="Detect slip events (stress drops) in a table with time [s] and "
+                    "shear_stress [MPa]; all settings in physical units, defaults derived "
+                    "from the record's noise (docs/events.md).")
+    p.add_argument("files", nargs="+", metavar="FILE", help="lab or simulated table")
+    p.add_argument("--format", default=None, help="reader for stzlab.io.read (default: detect)")
+    p.add_argument("--min-drop", type=float, metavar="MPA", help="smallest stress drop [MPa]")
+    p.add_argument("--min-mu-drop", type=float, metavar="MU", help="smallest friction drop [-]")
+    p.add_argument("--min-rate", type=float, metavar="MPA_PER_S",
+                   help="the stress must fall faster than this [MPa/s]")
+    p.add_argument("--min-duration", type=float, default=0.0, metavar="S",
+                   help="shortest event [s] (default 0)")
+    p.add_argument("--min-separation", type=float, metavar="S",
+                   help="drops closer than this are one event [s]")
+    p.add_argument("--smooth", type=float, metavar="S", help="averaging window [s]")
+    p.add_argument("--stiffness", type=float, metavar="MPA_PER_UM",
+                   help="apparatus stiffness for elastically corrected slip from lp_disp")
+    p.add_argument("--group-by", metavar="COLUMN",
+                   help="statistics across FILES grouped by this column's median per record "
+                        "(e.g. normal_stress)")
+    p.add_argument("--out", metavar="CSV", help="write the catalogue (or group table) here")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.set_defaults(func=run)
+
+
+def read_table(path, fmt=None):
+    """Table from ``path`` via ``stzlab.io.read``; plain CSV/Parquet until io has ``read``."""
+    try:
+        from ..io import read
+    except ImportError:  # io without a reader yet: canonical-column CSV or Parquet only
+        read = None
+    if read is not None:
+        table = read(path, format=fmt, require=("time", "shear_stress"))
+    else:
+        suffix = pathlib.Path(path).suffix.lower()
+        if suffix in (".parquet", ".pq"):
+            table = pd.read_parquet(path)
+        else:
+            try:
+                table = pd.read_csv(path)
+            except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+                raise DataError(f"{path}: not a CSV table with canonical columns ({exc})") from None
+    table.attrs["source"] = str(path)
+    return table
+
+
+def _settings(args):
+    return {"min_drop": args.min_drop, "min_mu_drop": args.min_mu_drop,
+            "min_rate": args.min_rate, "min_duration": args.min_duration,
+            "min_separation": args.min_separation, "smooth": args.smooth,
+            "stiffness": args.stiffness}
+
+
+def _check_out(out, inputs):
+    out = pathlib.Path(out)
+    if any(out.resolve() == pathlib.Path(f).resolve() for f in inputs):
+        raise DataError(f"{out}: is an input file; choose another --out name")
+    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
+        raise DataError(f"{out}: unknown output format {out.suffix!r}; use .csv or .parquet")
+    return out
+
+
+def _write(table, out):
+    from ..io import write
+
+    write(table, out)
+
+
+def run(args):
+    """Detect, summarise and print/write; returns the exit status."""
+    out = _check_out(args.out, args.files) if args.out else None
+    if args.group_by is None and len(args.files) != 1:
+        raise DataError(f"{len(args.files)} files given; give one FILE, or several with --group-by COLUMN")
+    catalogues = []
+    for path in args.files:
+        table = read_table(path, args.format)
+        cat = events.detect(table, **_settings(args))
+        if args.group_by is not None:
+            if args.group_by not in table.columns:
+                raise DataError(f"{path}: no column {args.group_by!r} to group by "
+                                f"(columns: {list(table.columns)})")
+            cat.attrs[args.group_by] = float(np.nanmedian(
+                pd.to_numeric(table[args.group_by], errors="coerce")))
+        catalogues.append(cat)
+    if args.group_by is not None:
+        result = events.group_statistics(catalogues, by=args.group_by)
+        if out:
+            _write(result, out)
+        if args.json:
+            rows = [{k: events._plain(v) for k, v in r.items()}
+                    for r in result.to_dict(orient="records")]
+            print(json.dumps({"groups": rows}, indent=2, allow_nan=False))
+        else:
+            print(result.to_string(index=False))
+        return 0
+    cat = catalogues[0]
+    if out:
+        _write(cat, out)
+    if args.json:
+        print(json.dumps(events.to_json_dict(cat), indent=2, allow_nan=False))
+    else:
+        _print_text(cat, args.files[0], out)
+    return 0
+
+
+def _print_text(cat, path, out):
+    summary = events.summarize(cat)
+    print(f"{path}: {summary['n_events']} slip event(s); slip from {cat.attrs['slip_source']}")
+    for key, value in summary.items():
+        unit = {"recurrence_mean": "s", "recurrence_std": "s", "stress_drop_mean": "MPa",
+                "stress_drop_std": "MPa", "thickness_drop_mean": "µm"}.get(key, "")
+        print(f"  {key:20s} {value:.6g} {unit}".rstrip())
+    if len(cat):
+        shown = ["t_onset", "duration", "stress_drop", "mu_drop", "thickness_drop", "recurrence"]
+        print(cat[shown].to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+    if out:
+        print(f"catalogue written to {out}")
