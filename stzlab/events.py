@@ -209,6 +209,28 @@ def _check_positive(name, value, allow_zero=False):
         raise ParameterError(f"{name} = {value!r}: must be a finite number {want}")
 
 
+def _weighted_median(x, weights):
+    """Median of x with each sample weighted by the time it represents."""
+    if np.ptp(weights[1:-1]) <= 1e-3 * np.median(weights):  # uniform sampling: plain median
+        return float(np.median(x))
+    order = np.argsort(x, kind="stable")
+    cum = np.cumsum(weights[order])
+    return float(x[order][np.searchsorted(cum, 0.5 * cum[-1])])
+
+
+def rate_noise(t, sigma, smooth):
+    """Noise [MPa/s] of the smoothed stress rate at each sample from white noise sigma [MPa].
+
+    A window of ``smooth`` s holds n = max(smooth/dt, 1) samples of local interval dt;
+    the rate is a difference of two window means a distance max(smooth, dt) apart, so its
+    noise is sigma sqrt(2/n) / max(smooth, dt).
+    """
+    dt = _trapezoid_weights(t)
+    dt[0], dt[-1] = 2 * dt[0], 2 * dt[-1]
+    n = np.maximum(smooth / dt, 1.0)
+    return sigma * np.sqrt(2.0 / n) / np.maximum(smooth, dt)
+
+
 def _fine_interval(t):
     """Finest sustained sampling interval [s]: 5th percentile of the intervals."""
     return float(np.quantile(np.diff(t), FINE_QUANTILE))
@@ -222,8 +244,9 @@ def resolve_settings(t, tau, *, smooth=None, min_drop=None, min_mu_drop=None, mi
 
     Defaults (docs/events.md §Defaults): smooth = 10 x the 5th percentile of the sampling
     intervals; min_drop = 10 sigma (sigma = :func:`noise_level`); min_rate = 10 x the
-    larger of the robust spread of the smoothed stress rate and the rate noise that sigma
-    alone produces; min_separation = 10 x smooth.
+    robust (time-weighted MAD) spread of the smoothed stress ``rate``; min_separation =
+    10 x smooth. :func:`detect` in addition never triggers below 10 x :func:`rate_noise`
+    unless min_rate is given.
     """
     for name, value in (("smooth", smooth), ("min_drop", min_drop), ("min_mu_drop", min_mu_drop),
                         ("min_rate", min_rate), ("min_separation", min_separation),
@@ -242,10 +265,9 @@ def resolve_settings(t, tau, *, smooth=None, min_drop=None, min_mu_drop=None, mi
     if min_rate is None:
         if rate is None:
             raise ParameterError("min_rate is derived from the stress rate; pass rate=")
-        spread = _MAD * float(np.median(np.abs(rate - np.median(rate))))
-        n_window = max(smooth / dt_fine, 1.0)
-        rate_noise = sigma * math.sqrt(2.0 / n_window) / smooth
-        min_rate = NOISE_FACTOR * max(spread, rate_noise)
+        weights = _trapezoid_weights(t)
+        centre = _weighted_median(rate, weights)
+        min_rate = NOISE_FACTOR * _MAD * _weighted_median(np.abs(rate - centre), weights)
     return Settings(
         smooth=smooth,
         min_drop=NOISE_FACTOR * sigma if min_drop is None else float(min_drop),
@@ -321,7 +343,8 @@ def _locate(t, tau, back, fwd, k, i0, rs, re, i1, w, margin, tol):
     s = _slice(t, lo, t[rs[k]] + w)
     top = s.start + int(np.argmax(back[s]))
     s = _slice(t, t[top], t[rs[k]] + w)
-    on = s.start + int(np.flatnonzero(tau[s] >= back[top] - tol)[-1]) if s.stop > s.start else top
+    hits = np.flatnonzero(tau[s] >= back[top] - tol)
+    on = s.start + int(hits[-1]) if hits.size else top
     hi = t[i1[k]] + margin
     if k + 1 < i0.size:
         hi = min(hi, t[i0[k + 1]])
@@ -334,10 +357,15 @@ def _locate(t, tau, back, fwd, k, i0, rs, re, i1, w, margin, tol):
 
 
 def _fast_rise(t, rate, weights, lo, hi, fast):
-    """Stress gained [MPa] in [lo, hi] s while the stress rate exceeds ``fast`` [MPa/s]."""
+    """Largest stress gain [MPa] of one fast rise (stress rate above ``fast`` [MPa/s])
+    inside [lo, hi] s. Single rises, not their sum, so that noise does not add up."""
     s = _slice(t, lo, hi)
     r = rate[s]
-    return float(np.sum(np.where(r > fast, r, 0.0) * weights[s]))
+    starts, ends = _runs(r > fast)
+    if starts.size == 0:
+        return 0.0
+    gain = np.concatenate(([0.0], np.cumsum(r * weights[s])))
+    return float(np.max(gain[ends + 1] - gain[starts]))
 
 
 def _slope(t, y, weights, lo, hi):
@@ -376,8 +404,8 @@ def _slip_signal(table, t, tau, stiffness):
 
 
 def _finite_or_fill(values, fill):
-    """values with NaN samples replaced by linear interpolation over time-ordered samples."""
-    bad = np.isnan(values)
+    """values with non-finite samples replaced by linear interpolation over the others."""
+    bad = ~np.isfinite(values)
     if not bad.any():
         return values
     idx = np.arange(values.size)
@@ -439,7 +467,10 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
                            min_separation=min_separation, glitch_window=glitch_window,
                            glitch_fraction=glitch_fraction, slope_window=slope_window,
                            stiffness=stiffness, rate=rate)
-    i0, rs, re, i1 = _candidates(rate, cfg.min_rate, cfg.min_separation, t)
+    threshold = cfg.min_rate
+    if min_rate is None:  # also above the local rate noise (sampling varies along a record)
+        threshold = np.maximum(threshold, NOISE_FACTOR * rate_noise(t, cfg.noise, w))
+    i0, rs, re, i1 = _candidates(rate, threshold, cfg.min_separation, t)
     mu = _column(table, "mu")
     sn = _column(table, "normal_stress")
     if mu is None and sn is not None:
@@ -459,6 +490,8 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
         drop = back[on] - fwd[end]
         duration = t[end] - t[on]
         if end <= on or drop < cfg.min_drop or duration < cfg.min_duration:
+            continue
+        if drop < cfg.min_rate * duration:  # falls on average slower than min_rate: not a slip
             continue
         if mu_i is not None:
             mdrop = float(mu_i.mean(t[on] - w, t[on]) - mu_i.mean(t[end], t[end] + w))
