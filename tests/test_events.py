@@ -1,0 +1,396 @@
+"""Tests of stzlab.events: the slip-event detector, catalogues, summaries, group statistics
+and the ``stzlab events`` command.
+
+Truth comes from (a) synthetic saw-tooth records built here with known onsets, drops,
+dilation and slip, (b) noise-free STZ simulations and their model-native events
+(``res.events``), (c) the published NIED FB03-087 catalogue and (d) the real p655 record.
+"""
+
+import json
+import math
+import pathlib
+import statistics
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stzlab import events
+from stzlab.errors import DataError, ParameterError
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+NIED = ROOT / "data" / "nied_fb03-087"
+P655 = ROOT / "data" / "p655" / "p655intact100l"
+P655_RECIPE = ROOT / "data" / "p655" / "p655_recipe.toml"
+
+NOISE = 1e-3  # MPa, load-cell noise at 10 kHz
+TROUGH = 4.5  # MPa
+NORMAL = 8.0  # MPa
+DUR = 3e-3  # s, duration of a synthetic drop
+DILATION = 12.0  # µm per stick
+CREEP = 1.0  # µm/s slip rate during the stick
+V_LP = 5.0  # µm/s load-point velocity
+COSEISMIC = 20.0  # µm slip per event
+
+
+# --------------------------------------------------------------------------- synthetic truth
+
+
+def stick_slip(t, onsets, drops, rng=None, noise=NOISE):
+    """Saw-tooth record on times ``t`` with events at ``onsets`` [s] of size ``drops`` [MPa].
+
+    Stick k (from the end of event k-1, or t[0], to onset k) loads as
+    trough + drop_k (1.5 x - 0.5 x^2), x in [0, 1]: slope 1.5 drop/L at the start and
+    0.5 drop/L at the peak (a sharp corner), drop_k/L_k at the stick's centre. A drop is a
+    half-cosine of DUR s. Thickness dilates linearly by DILATION over each stick and
+    compacts by the same in each drop; slip creeps at CREEP during sticks and jumps by
+    COSEISMIC (half-cosine) in each drop; lp_disp = V_LP t. After the last event the
+    record keeps loading. Gaussian noise: ``noise`` MPa on stress and normal stress, 0.05
+    µm on thickness, 0.01 µm on slip.
+    """
+    onsets, drops = np.asarray(onsets, float), np.asarray(drops, float)
+    ends = onsets + DUR
+    n = onsets.size
+    starts = np.concatenate(([t[0]], ends[:-1], [ends[-1]]))
+    length = np.concatenate((onsets - starts[:-1], [np.mean(onsets - starts[:-1])]))
+    size = np.concatenate((drops, [np.mean(drops)]))
+    k = np.searchsorted(onsets, t, side="right")  # onsets at or before t
+    e = np.maximum(k - 1, 0)
+    in_event = (k > 0) & (t < ends[e])
+    x = np.clip((t - starts[k]) / length[k], 0.0, None)
+    s = np.clip((t - onsets[e]) / DUR, 0.0, 1.0)
+    down = (1 + np.cos(np.pi * s)) / 2  # 1 -> 0 through a drop
+    tau = np.where(in_event, TROUGH + drops[e] * down, TROUGH + size[k] * (1.5 * x - 0.5 * x * x))
+    h = 4000.0 + DILATION * np.where(in_event, down, np.minimum(x, 1.0))
+    cycle = CREEP * length[:n] + COSEISMIC  # slip per complete cycle
+    base = np.concatenate(([0.0], np.cumsum(cycle)))  # slip at the start of stick k
+    stick_slip_ = base[k] + CREEP * (t - starts[k])
+    event_slip = base[e] + CREEP * length[e] + COSEISMIC * (1 - down)
+    slip = np.where(in_event, event_slip, stick_slip_)
+    rng = rng or np.random.default_rng(0)
+    noisy = noise > 0
+    table = pd.DataFrame({
+        "time": t,
+        "shear_stress": tau + (rng.normal(0, noise, t.size) if noisy else 0),
+        "normal_stress": NORMAL + (rng.normal(0, noise, t.size) if noisy else 0),
+        "layer_thickness": h + (rng.normal(0, 0.05, t.size) if noisy else 0),
+        "slip": slip + (rng.normal(0, 0.01, t.size) if noisy else 0),
+        "lp_disp": V_LP * t,
+    })
+    table["mu"] = table.shear_stress / table.normal_stress
+    truth = pd.DataFrame({"t_onset": onsets, "t_end": ends, "stress_drop": drops,
+                          "loading_slope": drops / length[:n]})
+    return table, truth
+
+
+ONSETS = [5.0, 15.05, 26.85, 35.42, 47.22]
+DROPS = [0.55, 0.42, 0.46, 0.31, 0.53]
+
+
+def nonuniform_grid(t0, t1, rng, dt_min=1e-4, dt_max=1.9e-3):
+    """Irregular sampling: intervals uniform in [dt_min, dt_max] s."""
+    steps = rng.uniform(dt_min, dt_max, int(2 * (t1 - t0) / (dt_min + dt_max)) + 10)
+    t = t0 + np.concatenate(([0.0], np.cumsum(steps)))
+    return t[t <= t1]
+
+
+@pytest.fixture(scope="module")
+def record_10khz():
+    return stick_slip(np.arange(0.0, 55.0, 1e-4), ONSETS, DROPS, np.random.default_rng(1))
+
+
+def _match(cat, truth, tol):
+    """Index of the detected event nearest each true onset; asserts one within ``tol`` s."""
+    assert len(cat) == len(truth), (len(cat), len(truth))
+    err = np.abs(cat.t_onset.to_numpy() - truth.t_onset.to_numpy())
+    assert np.all(err <= tol), err
+    return err
+
+
+# --------------------------------------------------------------------------- detector
+
+
+def test_synthetic_10khz_onsets_drops_and_derived_columns(record_10khz):
+    table, truth = record_10khz
+    cat = events.detect(table)
+    _match(cat, truth, 1e-3)
+    assert np.all(np.abs(cat.t_end - truth.t_end) <= 1e-3)
+    np.testing.assert_allclose(cat.stress_drop, truth.stress_drop, rtol=0.01)
+    np.testing.assert_allclose(cat.shear_stress_trough, TROUGH, atol=3e-3)
+    np.testing.assert_allclose(cat.duration, DUR, atol=1e-3)
+    np.testing.assert_allclose(cat.recurrence[1:], np.diff(ONSETS), atol=1e-3)
+    assert math.isnan(cat.recurrence[0])
+    np.testing.assert_allclose(cat.thickness_drop, DILATION, rtol=0.02)
+    assert math.isnan(cat.dilation_before[0])
+    np.testing.assert_allclose(cat.dilation_before[1:], DILATION, rtol=0.02)
+    np.testing.assert_allclose(cat.mu_peak, (TROUGH + truth.stress_drop) / NORMAL, rtol=2e-3)
+    np.testing.assert_allclose(cat.mu_drop, truth.stress_drop / NORMAL, rtol=0.01)
+    np.testing.assert_allclose(cat.loading_slope, truth.loading_slope, rtol=0.02)
+    np.testing.assert_allclose(cat.slip, COSEISMIC, rtol=0.02)
+    # half-cosine slip: peak rate COSEISMIC pi / (2 DUR); the 1 ms triangle smoothing lowers
+    # it by sinc^2(1/6) = 0.91
+    peak = COSEISMIC * np.pi / (2 * DUR)
+    assert np.all((cat.peak_slip_rate > 0.85 * peak) & (cat.peak_slip_rate <= 1.01 * peak))
+    assert cat.attrs["aseismic_fraction"] == pytest.approx(CREEP / V_LP, rel=0.01)
+    assert cat.attrs["normal_stress"] == pytest.approx(NORMAL, abs=1e-3)
+    assert cat.attrs["slip_source"].startswith("slip")
+
+
+def test_defaults_derive_from_the_noise(record_10khz):
+    table, _ = record_10khz
+    sigma = events.noise_level(table.time, table.shear_stress)
+    assert sigma == pytest.approx(NOISE, rel=0.03)
+    cfg = events.detect(table).attrs["settings"]
+    assert cfg["noise"] == pytest.approx(sigma)
+    assert cfg["min_drop"] == pytest.approx(10 * sigma)
+    assert cfg["smooth"] == pytest.approx(1e-3)  # 10 x the 0.1 ms sampling interval
+    assert cfg["min_separation"] == pytest.approx(1e-2)
+
+
+@pytest.mark.parametrize("grid", ["1khz", "nonuniform"])
+def test_same_catalogue_at_other_sampling(record_10khz, grid):
+    rng = np.random.default_rng(7)
+    t = np.arange(0.0, 55.0, 1e-3) if grid == "1khz" else nonuniform_grid(0.0, 55.0, rng)
+    table, truth = stick_slip(t, ONSETS, DROPS, rng)
+    if grid == "nonuniform":
+        assert np.ptp(np.diff(t)) > 1e-3  # really irregular
+        sigma = events.noise_level(table.time, table.shear_stress)
+        assert sigma == pytest.approx(NOISE, rel=0.05)
+    cat = events.detect(table)
+    ref = events.detect(record_10khz[0])
+    _match(cat, truth, 4e-3)
+    np.testing.assert_allclose(cat.t_onset, ref.t_onset, atol=4e-3)
+    np.testing.assert_allclose(cat.stress_drop, truth.stress_drop, rtol=0.02)
+    np.testing.assert_allclose(cat.thickness_drop, DILATION, rtol=0.05)
+
+
+def test_same_catalogue_with_fixed_settings_on_any_grid():
+    """With the same physical settings the grids give the same events."""
+    rng = np.random.default_rng(3)
+    fixed = {"smooth": 2e-3, "min_drop": 0.05, "min_rate": 5.0}
+    cats = []
+    for t in (np.arange(0, 40, 1e-4), np.arange(0, 40, 1e-3), nonuniform_grid(0, 40, rng)):
+        table, truth = stick_slip(t, ONSETS[:3], DROPS[:3], rng)
+        cats.append(events.detect(table, **fixed))
+        assert cats[-1].attrs["settings"]["smooth"] == 2e-3
+    for cat in cats[1:]:
+        np.testing.assert_allclose(cat.t_onset, cats[0].t_onset, atol=3e-3)
+        np.testing.assert_allclose(cat.stress_drop, cats[0].stress_drop, rtol=0.02)
+
+
+def test_noise_alone_gives_no_events():
+    rng = np.random.default_rng(11)
+    t = np.arange(0.0, 30.0, 1e-4)
+    table = pd.DataFrame({"time": t, "shear_stress": 3.0 + 0.05 * t + rng.normal(0, NOISE, t.size)})
+    cat = events.detect(table)
+    assert len(cat) == 0
+    assert events.summarize(cat)["n_events"] == 0
+    assert list(cat.columns) == list(events.CATALOG_COLUMNS)
+
+
+def test_spikes_are_not_events(record_10khz):
+    """Up-and-back glitches of 1 and 15 samples (both signs) leave the catalogue unchanged."""
+    table, truth = record_10khz
+    spiky = table.copy()
+    tau = spiky.shear_stress.to_numpy().copy()
+    for at, width, size in [(9.0, 1, 0.8), (12.0, 15, 0.6), (20.0, 1, -0.8), (31.0, 15, -0.6),
+                            (42.0, 3, 2.0)]:
+        i = int(at / 1e-4)
+        tau[i:i + width] += size
+    spiky["shear_stress"] = tau
+    cat = events.detect(spiky)
+    _match(cat, truth, 1e-3)
+    np.testing.assert_allclose(cat.stress_drop, truth.stress_drop, rtol=0.01)
+    # the glitch test is what rejects them: switched off, the spikes' falls are events
+    loose = events.detect(spiky, glitch_fraction=1e9)
+    assert len(loose) > len(truth)
+
+
+def test_slow_relaxation_is_not_an_event():
+    """A 1 MPa exponential relaxation over seconds (a velocity step down) is not a slip."""
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 30.0, 1e-3)
+    tau = 10.0 - 1.0 * (1 - np.exp(-np.clip(t - 10.0, 0, None) / 2.0))
+    table = pd.DataFrame({"time": t, "shear_stress": tau + rng.normal(0, NOISE, t.size)})
+    assert len(events.detect(table)) == 0
+    # the same drop within 5 ms is one
+    fast = 10.0 - 1.0 * (1 - np.exp(-np.clip(t - 10.0, 0, None) / 2e-3))
+    cat = events.detect(table.assign(shear_stress=fast + rng.normal(0, NOISE, t.size)))
+    assert len(cat) == 1 and cat.t_onset[0] == pytest.approx(10.0, abs=2e-3)
+    assert cat.stress_drop[0] == pytest.approx(1.0, rel=0.01)
+
+
+def test_min_drop_min_mu_drop_and_min_duration_select(record_10khz):
+    table, truth = record_10khz
+    assert len(events.detect(table, min_drop=0.45)) == int(np.sum(truth.stress_drop >= 0.45))
+    big = events.detect(table, min_mu_drop=0.45 / NORMAL)
+    assert len(big) == int(np.sum(truth.stress_drop / NORMAL >= 0.45 / NORMAL - 1e-3))
+    assert len(events.detect(table, min_duration=0.01)) == 0
+
+
+def test_stiffness_gives_elastic_corrected_slip():
+    """Without a slip column, slip = delta lp_disp + stress_drop / stiffness."""
+    t = np.arange(0.0, 40.0, 1e-4)
+    table, truth = stick_slip(t, ONSETS[:3], DROPS[:3], np.random.default_rng(2))
+    table = table.drop(columns=["slip"])
+    plain = events.detect(table)
+    assert plain.attrs["slip_source"].startswith("lp_disp")
+    assert plain.peak_slip_rate.isna().all()
+    np.testing.assert_allclose(plain.slip, V_LP * plain.duration, atol=0.02)
+    k = 0.02  # MPa/µm
+    cat = events.detect(table, stiffness=k)
+    np.testing.assert_allclose(cat.slip, V_LP * cat.duration + truth.stress_drop / k, rtol=0.02)
+    assert "stiffness 0.02" in cat.attrs["slip_source"]
+
+
+# --------------------------------------------------------------------------- simulations
+
+@pytest.fixture(scope="module")
+def simulated():
+    """10 kHz output of the stick-slip preset at 8 MPa (3 events) and its native events."""
+    solve = pytest.importorskip("stzlab.solve", reason="stzlab.solve (STZ core) not available")
+    from stzlab.loading import constant_rate
+    from stzlab.params import load_params
+
+    res = solve.simulate(load_params("table1-r0x10"),
+                                constant_rate(velocity=5e-6, normal_stress=8e6, duration=75.0),
+                                dt=1e-4)
+    assert res.ok
+    return res.table(), res.events
+
+
+def _native_truth(table, native):
+    t = table.time.to_numpy()
+
+    def at(col, times):
+        return np.interp(times, t, table[col].to_numpy())
+
+    on, end = native.t_onset.to_numpy(), native.t_end.to_numpy()
+    return pd.DataFrame({"t_onset": on, "t_end": end,
+                         "stress_drop": at("shear_stress", on) - at("shear_stress", end),
+                         "thickness_drop": at("layer_thickness", on) - at("layer_thickness", end)})
+
+
+@pytest.mark.parametrize("grid", ["10khz", "1khz", "nonuniform", "noise-free"])
+def test_simulated_truth(simulated, grid):
+    """Noisy 10 kHz / 1 kHz / irregular logs of an STZ run give the model-native events."""
+    clean, native = simulated
+    truth = _native_truth(clean, native)
+    assert len(truth) >= 3
+    rng = np.random.default_rng(42)
+    t = clean.time.to_numpy()
+    if grid == "1khz":
+        grid_t = t[::10]
+    elif grid == "nonuniform":
+        grid_t = nonuniform_grid(t[0], t[-1], rng)
+    else:
+        grid_t = t
+    table = pd.DataFrame({c: np.interp(grid_t, t, clean[c].to_numpy()) for c in clean.columns})
+    table["time"] = grid_t
+    if grid != "noise-free":
+        table["shear_stress"] += rng.normal(0, NOISE, grid_t.size)
+        table["normal_stress"] += rng.normal(0, NOISE, grid_t.size)
+        table["layer_thickness"] += rng.normal(0, 0.1, grid_t.size)
+        table["mu"] = table.shear_stress / table.normal_stress
+    cat = events.detect(table)
+    tol = 2e-3 if grid in ("10khz", "noise-free") else 5e-3
+    err = _match(cat, truth, tol)
+    np.testing.assert_allclose(cat.t_end, truth.t_end, atol=tol)
+    np.testing.assert_allclose(cat.stress_drop, truth.stress_drop, rtol=0.02)
+    np.testing.assert_allclose(cat.thickness_drop, truth.thickness_drop, rtol=0.05)
+    if grid == "noise-free":
+        assert np.all(err <= 1e-3)
+        np.testing.assert_allclose(cat.stress_drop, truth.stress_drop, rtol=1e-3)
+        # the stick creeps: slip during sticks over lp displacement is a fraction in (0, 1)
+        creep = cat.attrs["aseismic_fraction"]
+        on, end = truth.t_onset.to_numpy(), truth.t_end.to_numpy()
+        slip = np.interp(on[1:], t, clean.slip) - np.interp(end[:-1], t, clean.slip)
+        lp = np.interp(on[1:], t, clean.lp_disp) - np.interp(end[:-1], t, clean.lp_disp)
+        assert creep == pytest.approx(slip.sum() / lp.sum(), rel=0.01)
+
+
+# --------------------------------------------------------------------------- real data
+
+
+def _nied_catalogue():
+    src = pd.read_csv(NIED / "Macroscopic_stats_FB03_087.csv")
+    cat = events.make_catalogue(
+        src["event_starttime[s]"],
+        shear_stress_peak=src["macroshearstress_beforeevent[MPa]"],
+        shear_stress_trough=src["macroshearstress_afterevent[MPa]"],
+        slip=1e3 * src["slip_mean[mm]"])
+    return src, cat
+
+
+def test_nied_catalogue_statistics():
+    """The published FB03-087 catalogue through the same catalogue functions."""
+    src, cat = _nied_catalogue()
+    summary = events.summarize(cat)
+    times = sorted(src["event_starttime[s]"])
+    intervals = [b - a for a, b in zip(times, times[1:])]
+    drops = list(src["macroshearstress_drop[MPa]"])
+    assert summary["n_events"] == 56
+    assert summary["recurrence_mean"] == pytest.approx(statistics.fmean(intervals), rel=1e-12)
+    assert summary["recurrence_std"] == pytest.approx(statistics.stdev(intervals), rel=1e-12)
+    assert summary["recurrence_cv"] == pytest.approx(
+        statistics.stdev(intervals) / statistics.fmean(intervals), rel=1e-12)
+    # our drop = before - after must equal the published drop column
+    np.testing.assert_allclose(cat.stress_drop, src["macroshearstress_drop[MPa]"], atol=1e-12)
+    assert summary["stress_drop_mean"] == pytest.approx(statistics.fmean(drops), rel=1e-12)
+    assert summary["stress_drop_std"] == pytest.approx(statistics.stdev(drops), rel=1e-12)
+    # numbers stated in the catalogue's README (PROVENANCE.md)
+    assert min(intervals) == pytest.approx(1.15, abs=0.01)
+    assert max(intervals) == pytest.approx(9.8, abs=0.05)
+    assert statistics.median(intervals) == pytest.approx(3.6, abs=0.05)
+    assert cat.stress_drop.min() == pytest.approx(0.014, abs=5e-4)
+    assert cat.stress_drop.max() == pytest.approx(0.055, abs=5e-4)
+    assert math.isnan(summary["thickness_drop_mean"])  # no thickness in that catalogue
+
+
+def test_nied_mainshock_times_follow_the_start_times():
+    """The second file's main-shock times lag the start times by 0.037-0.133 s (README)."""
+    src, cat = _nied_catalogue()
+    shocks = np.loadtxt(NIED / "FB03_087_mainshock_times.csv")
+    lag = shocks - cat.t_onset.to_numpy()
+    assert lag.min() == pytest.approx(0.037, abs=1e-3)
+    assert lag.max() == pytest.approx(0.133, abs=1e-3)
+    shifted = events.summarize(events.make_catalogue(shocks))
+    assert shifted["recurrence_mean"] == pytest.approx(
+        (shocks[-1] - shocks[0]) / (len(shocks) - 1), rel=1e-12)
+
+
+# --------------------------------------------------------------------------- p655
+
+P655_SPIKE_ROWS = (4075, 4089)  # raw rows of the spike (data/p655/PROVENANCE.md)
+
+
+def _p655_table():
+    """The real p655 record with canonical columns, via stzlab.reduce (or skip)."""
+    if not P655.exists():
+        pytest.skip(f"{P655} not bundled yet (data issue)")
+    io = pytest.importorskip("stzlab.io")
+    if not hasattr(io, "read"):
+        pytest.skip("stzlab.io.read not available yet")
+    reduce = pytest.importorskip("stzlab.reduce", reason="stzlab.reduce not available yet")
+    if not P655_RECIPE.exists():
+        pytest.skip(f"{P655_RECIPE} not available yet")
+    raw = io.read(P655)
+    return raw, reduce.apply(raw, P655_RECIPE)
+
+
+def test_p655_no_false_events():
+    """Stable sliding with velocity steps: events only where the stress really falls fast,
+    i.e. where the load point decelerates hard or the sample is unloaded."""
+    raw, table = _p655_table()
+    cat = events.detect(table)
+    t = table.time.to_numpy()
+    lp = table.lp_disp.to_numpy()
+    sn = table.normal_stress.to_numpy()
+    spike = raw.time.to_numpy()[list(P655_SPIKE_ROWS)]
+    assert len(cat) <= 5
+    for on, end in zip(cat.t_onset, cat.t_end):
+        assert not (on <= spike[1] + 1 and end >= spike[0] - 1), "event at the spike"
+        v_before = np.ptp(np.interp([on - 10, on - 1], t, lp)) / 9
+        v_after = (np.interp(end, t, lp) - np.interp(on, t, lp)) / max(end - on, 1e-3)
+        unloading = np.interp(on - 5, t, sn) - np.interp(end + 5, t, sn) > 1.0
+        assert unloading or v_after < 0.5 * v_before, (on, v_before, v_after)
