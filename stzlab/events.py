@@ -172,8 +172,8 @@ def _time_and_stress(table):
     bad = np.flatnonzero(step <= 0)
     if bad.size:
         i = bad[0] + 1
-        raise DataError(f"row {i}, column 'time': {t[i]!r} s does not increase on row {i - 1} "
-                        f"({t[i - 1]!r} s); time must increase strictly")
+        raise DataError(f"row {i}, column 'time': {float(t[i]):g} s does not increase on row "
+                        f"{i - 1} ({float(t[i - 1]):g} s); time must increase strictly")
     return t, tau
 
 

@@ -394,3 +394,190 @@ def test_p655_no_false_events():
         v_after = (np.interp(end, t, lp) - np.interp(on, t, lp)) / max(end - on, 1e-3)
         unloading = np.interp(on - 5, t, sn) - np.interp(end + 5, t, sn) > 1.0
         assert unloading or v_after < 0.5 * v_before, (on, v_before, v_after)
+
+
+# --------------------------------------------------------------------------- statistics
+
+
+def test_group_statistics_against_independent_values():
+    """Two records at 4 MPa and one at 8 MPa: pooled recurrence and drops per group."""
+    rng = np.random.default_rng(9)
+    t = np.arange(0.0, 40.0, 5e-4)
+    specs = {4.0: [([4, 14, 26], [0.2, 0.3, 0.25]), ([6, 13, 22, 33], [0.2, 0.2, 0.3, 0.3])],
+             8.0: [([5, 20, 34], [0.5, 0.6, 0.55])]}
+    cats, expect = [], {}
+    for sn, recs in specs.items():
+        intervals, drops = [], []
+        for onsets, sizes in recs:
+            table, _ = stick_slip(t, onsets, sizes, rng)
+            table["normal_stress"] = sn + rng.normal(0, 1e-3, t.size)
+            cats.append(events.detect(table))
+            intervals += [float(b - a) for a, b in zip(onsets, onsets[1:])]
+            drops += sizes
+        expect[sn] = (len(recs), statistics.fmean(intervals), statistics.stdev(intervals),
+                      statistics.fmean(drops), statistics.stdev(drops), len(drops))
+    out = events.group_statistics(cats, by="normal_stress")
+    assert list(out.normal_stress) == [4.0, 8.0]
+    for _, row in out.iterrows():
+        n_rec, rec_m, rec_s, drop_m, drop_s, n_ev = expect[row.normal_stress]
+        assert row.n_records == n_rec and row.n_events == n_ev
+        assert row.recurrence_mean == pytest.approx(rec_m, abs=2e-3)
+        assert row.recurrence_std == pytest.approx(rec_s, abs=2e-3)
+        assert row.recurrence_cv == pytest.approx(rec_s / rec_m, rel=1e-2)
+        assert row.stress_drop_mean == pytest.approx(drop_m, rel=0.01)
+        assert row.stress_drop_std == pytest.approx(drop_s, rel=0.05)
+
+
+def test_summary_keys_and_json_render_nan_as_null(record_10khz):
+    cat = events.detect(record_10khz[0])
+    doc = events.to_json_dict(cat)
+    assert tuple(doc["summary"]) == events.SUMMARY_KEYS
+    assert all(tuple(e) == tuple(events.CATALOG_COLUMNS) for e in doc["events"])
+    assert doc["events"][0]["recurrence"] is None and doc["events"][0]["dilation_before"] is None
+    text = json.dumps(doc, allow_nan=False)  # raises on NaN
+    back = json.loads(text)
+    assert back["summary"]["n_events"] == len(cat)
+    mu_trough = (cat.mu_peak - cat.mu_drop).mean()
+    assert back["summary"]["mu_trough_mean"] == pytest.approx(mu_trough)
+    assert back["summary"]["stress_drop_std"] == pytest.approx(statistics.stdev(cat.stress_drop))
+
+
+def test_make_catalogue_derives_and_sorts():
+    cat = events.make_catalogue([3.0, 1.0, 2.5], t_end=[3.1, 1.2, 2.6],
+                                shear_stress_peak=[5.0, 6.0, 5.5], shear_stress_trough=[4.0, 4.5, 5.0])
+    np.testing.assert_allclose(cat.t_onset, [1.0, 2.5, 3.0])
+    np.testing.assert_allclose(cat.duration, [0.2, 0.1, 0.1])
+    np.testing.assert_allclose(cat.stress_drop, [1.5, 0.5, 1.0])
+    np.testing.assert_allclose(cat.recurrence, [np.nan, 1.5, 0.5])
+    assert cat.attrs["units"]["stress_drop"] == "MPa"
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def _tiny():
+    return pd.DataFrame({"time": [0.0, 1.0, 2.0, 3.0], "shear_stress": [1.0, 2.0, 3.0, 4.0]})
+
+
+@pytest.mark.parametrize("table, match", [
+    (pd.DataFrame({"time": [0.0, 1.0, 2.0]}), r"no 'shear_stress' column"),
+    (pd.DataFrame({"shear_stress": [0.0, 1.0, 2.0]}), r"no 'time' column"),
+    (pd.DataFrame({"time": [0.0, 1.0], "shear_stress": [1.0, 2.0]}), r"has 2 rows; .* at least 3"),
+    (pd.DataFrame({"time": [0.0, 1.0, 1.0, 2.0], "shear_stress": [1.0] * 4}),
+     r"row 2, column 'time': 1.0 s does not increase .* must increase strictly"),
+    (pd.DataFrame({"time": [0.0, 1.0, 2.0, 3.0], "shear_stress": [1.0, np.nan, 1.0, 1.0]}),
+     r"row 1, column 'shear_stress': .* not a finite number"),
+    ([1, 2, 3], r"needs a pandas DataFrame"),
+])
+def test_bad_tables(table, match):
+    with pytest.raises(DataError, match=match):
+        events.detect(table)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"smooth": -1.0}, r"smooth = -1.0: must be a finite number > 0"),
+    ({"min_drop": 0.0}, r"min_drop = 0.0: must be a finite number > 0"),
+    ({"min_rate": float("nan")}, r"min_rate = nan: must be a finite number > 0"),
+    ({"min_duration": -1.0}, r"min_duration = -1.0: must be a finite number >= 0"),
+    ({"glitch_fraction": 0.0}, r"glitch_fraction = 0.0: must be > 0"),
+    ({"slope_window": (0.8, 0.2)}, r"slope_window = \(0.8, 0.2\): need 0 <= start < end <= 1"),
+])
+def test_bad_parameters(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        events.detect(_tiny(), **kwargs)
+
+
+def test_min_mu_drop_needs_mu():
+    t = np.arange(0.0, 20.0, 1e-3)
+    table, _ = stick_slip(t, [5.0, 15.0], [0.5, 0.5])
+    with pytest.raises(DataError, match=r"min_mu_drop needs a 'mu' or 'normal_stress' column"):
+        events.detect(table[["time", "shear_stress"]], min_mu_drop=0.01)
+
+
+def test_catalogue_and_group_errors():
+    with pytest.raises(DataError, match=r"unknown catalogue column\(s\) \['drop'\]"):
+        events.make_catalogue([1.0], drop=[0.1])
+    with pytest.raises(DataError, match=r"catalogue column 't_end' has 1 values for 2 events"):
+        events.make_catalogue([1.0, 2.0], t_end=[1.1])
+    cat = events.make_catalogue([1.0, 2.0])
+    cat.attrs["source"] = "rec.csv"
+    with pytest.raises(DataError, match=r"rec.csv: no 'normal_stress' value to group by"):
+        events.group_statistics([cat])
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def _cli(*argv):
+    from stzlab.cli import main
+
+    return main([str(a) for a in argv])
+
+
+@pytest.fixture(scope="module")
+def record_csv(tmp_path_factory, record_10khz):
+    path = tmp_path_factory.mktemp("ev") / "record.csv"
+    record_10khz[0].iloc[::2].to_csv(path, index=False)  # 5 kHz keeps the file small
+    return path
+
+
+def test_cli_json_and_out(record_csv, capsys):
+    out = record_csv.with_name("catalog.csv")
+    assert _cli("events", record_csv, "--json", "--out", out) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) == {"summary", "events"}
+    assert tuple(doc["summary"]) == events.SUMMARY_KEYS
+    assert doc["summary"]["n_events"] == len(ONSETS)
+    onsets = [e["t_onset"] for e in doc["events"]]
+    np.testing.assert_allclose(onsets, ONSETS, atol=2e-3)
+    written = pd.read_csv(out)
+    assert list(written.columns) == list(events.CATALOG_COLUMNS)
+    np.testing.assert_allclose(written.stress_drop, [e["stress_drop"] for e in doc["events"]], rtol=1e-8)
+
+
+def test_cli_no_events_is_valid(tmp_path, capsys):
+    path = tmp_path / "quiet.csv"
+    t = np.arange(0.0, 10.0, 1e-3)
+    pd.DataFrame({"time": t, "shear_stress": 1.0 + 0.1 * t}).to_csv(path, index=False)
+    assert _cli("events", path, "--json") == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["summary"]["n_events"] == 0 and doc["events"] == []
+    assert doc["summary"]["recurrence_mean"] is None
+
+
+def test_cli_min_drop_option(record_csv, capsys):
+    assert _cli("events", record_csv, "--json", "--min-drop", 0.5) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["summary"]["n_events"] == sum(d >= 0.5 for d in DROPS)
+
+
+def test_cli_group_by(tmp_path, capsys):
+    rng = np.random.default_rng(4)
+    t = np.arange(0.0, 30.0, 1e-3)
+    paths = []
+    for sn, onsets in ((4.0, [5.0, 12.0, 19.0]), (8.0, [5.0, 20.0])):
+        table, _ = stick_slip(t, onsets, [0.4] * len(onsets), rng)
+        table["normal_stress"] = sn
+        paths.append(tmp_path / f"p{sn:g}.csv")
+        table.to_csv(paths[-1], index=False)
+    assert _cli("events", "--group-by", "normal_stress", *paths, "--json") == 0
+    rows = json.loads(capsys.readouterr().out)["groups"]
+    assert [r["normal_stress"] for r in rows] == [4.0, 8.0]
+    assert rows[0]["recurrence_mean"] == pytest.approx(7.0, abs=2e-3)
+    assert rows[1]["recurrence_mean"] == pytest.approx(15.0, abs=2e-3)
+    assert rows[1]["recurrence_std"] is None  # one interval: std undefined -> null
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["{rec}", "--out", "{rec}"], r"is an input file; choose another --out name"),
+    (["{rec}", "{rec}"], r"2 files given; give one FILE, or several with --group-by COLUMN"),
+    (["{rec}", "--group-by", "temperature"], r"no column 'temperature' to group by"),
+    (["{rec}", "--out", "{dir}/cat.txt"], r"unknown output format '.txt'"),
+    (["{rec}", "--smooth", "0"], r"smooth = 0.0: must be a finite number > 0"),
+])
+def test_cli_errors_are_one_line_exit_2(record_csv, capsys, argv, match):
+    args = [a.format(rec=record_csv, dir=record_csv.parent) for a in argv]
+    assert _cli("events", *args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("stzlab events: error: ")
+    assert __import__("re").search(match, err), err
