@@ -464,7 +464,7 @@ def _tiny():
     (pd.DataFrame({"shear_stress": [0.0, 1.0, 2.0]}), r"no 'time' column"),
     (pd.DataFrame({"time": [0.0, 1.0], "shear_stress": [1.0, 2.0]}), r"has 2 rows; .* at least 3"),
     (pd.DataFrame({"time": [0.0, 1.0, 1.0, 2.0], "shear_stress": [1.0] * 4}),
-     r"row 2, column 'time': 1.0 s does not increase .* must increase strictly"),
+     r"row 2, column 'time': 1 s does not increase .* must increase strictly"),
     (pd.DataFrame({"time": [0.0, 1.0, 2.0, 3.0], "shear_stress": [1.0, np.nan, 1.0, 1.0]}),
      r"row 1, column 'shear_stress': .* not a finite number"),
     ([1, 2, 3], r"needs a pandas DataFrame"),
