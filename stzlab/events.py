@@ -289,10 +289,15 @@ def _smoothed(t, stress, smooth):
     rate = (forward mean - backward mean) / distance of the two window centres [MPa/s]:
     the derivative of the record smoothed with a triangle of half-width ``smooth``.
     """
-    back = stress.mean(t - smooth, t)
-    fwd = stress.mean(t, t + smooth)
-    centres = (np.minimum(t + smooth, t[-1]) - np.maximum(t - smooth, t[0])) / 2
-    return back, fwd, (fwd - back) / centres
+    left = np.maximum(t - smooth, t[0])
+    right = np.minimum(t + smooth, t[-1])
+    here = stress.cum  # integral up to each sample
+    i_left, v_left = stress._at(left)
+    i_right, v_right = stress._at(right)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        back = np.where(t > left, (here - i_left) / (t - left), v_left) + stress.ref
+        fwd = np.where(right > t, (i_right - here) / (right - t), v_right) + stress.ref
+    return back, fwd, (fwd - back) / ((right - left) / 2)
 
 
 def _candidates(rate, threshold, min_separation, t):
