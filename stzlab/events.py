@@ -65,6 +65,7 @@ GLITCH_RATE_FRACTION = 0.1  # "fast" rise = faster than 10 % of the event's mean
 SLOPE_WINDOW = (0.25, 0.75)  # loading slope fitted over the central half of the stick
 _MAD = 1.4826  # MAD -> standard deviation for Gaussian noise
 _TINY = 1e-9  # relative floor of the noise level (exactly smooth records)
+STAT_SAMPLES = 2_000_000  # robust statistics use an evenly strided subset of this size
 
 
 @dataclasses.dataclass(frozen=True)
@@ -102,7 +103,7 @@ class _Integral:
 
     def __init__(self, t, y):
         self.t = t
-        self.ref = float(np.median(y)) if len(y) else 0.0  # keeps the running sum small
+        self.ref = float(np.mean(y)) if len(y) else 0.0  # keeps the running sum small
         self.y = y - self.ref
         dt = np.diff(t)
         self.slope = np.diff(self.y) / dt
@@ -183,7 +184,8 @@ def noise_level(time, values):
     Each sample is compared with the straight line through its two neighbours; the
     residual of white noise sigma has variance sigma**2 (1 + a**2 + b**2) for
     interpolation weights a, b. sigma = 1.4826 x median |normalised residual| (MAD), so
-    the few samples inside events do not count. Works on non-uniform sampling. Units are
+    the few samples inside events do not count (records longer than 2 M samples use an
+    evenly strided subset of the samples). Works on non-uniform sampling. Units are
     those of ``values``. A quantised record whose median residual is 0 falls back to the
     residual standard deviation; an exactly smooth record to 1e-9 x max|values|.
     """
@@ -191,9 +193,10 @@ def noise_level(time, values):
     y = np.asarray(values, dtype=float)
     if len(t) < 3:
         return 0.0
-    h1, h2 = t[1:-1] - t[:-2], t[2:] - t[1:-1]
+    centre = np.arange(1, len(t) - 1, _stride(len(t)))
+    h1, h2 = t[centre] - t[centre - 1], t[centre + 1] - t[centre]
     a, b = h2 / (h1 + h2), h1 / (h1 + h2)
-    res = (y[1:-1] - a * y[:-2] - b * y[2:]) / np.sqrt(1 + a * a + b * b)
+    res = (y[centre] - a * y[centre - 1] - b * y[centre + 1]) / np.sqrt(1 + a * a + b * b)
     sigma = _MAD * float(np.median(np.abs(res)))
     if sigma == 0.0:
         sigma = float(np.std(res))
@@ -209,8 +212,16 @@ def _check_positive(name, value, allow_zero=False):
         raise ParameterError(f"{name} = {value!r}: must be a finite number {want}")
 
 
+def _stride(n):
+    """Stride of the evenly spaced subset (about STAT_SAMPLES) used for robust statistics."""
+    return max(1, n // STAT_SAMPLES)
+
+
 def _weighted_median(x, weights):
-    """Median of x with each sample weighted by the time it represents."""
+    """Median of x with each sample weighted by the time it represents (on an evenly
+    strided subset of long records)."""
+    step = _stride(len(x))
+    x, weights = x[::step], weights[::step]
     if np.ptp(weights[1:-1]) <= 1e-3 * np.median(weights):  # uniform sampling: plain median
         return float(np.median(x))
     order = np.argsort(x, kind="stable")
