@@ -309,6 +309,25 @@ def test_simulated_truth(simulated, grid):
         assert creep == pytest.approx(slip.sum() / lp.sum(), rel=0.01)
 
 
+def test_adaptive_solver_output():
+    """Adaptive solver steps (dt=None, strongly non-uniform) give the native events."""
+    solve = pytest.importorskip("stzlab.solve", reason="stzlab.solve (STZ core) not available")
+    from stzlab.loading import constant_rate
+    from stzlab.params import load_params
+
+    res = solve.simulate(load_params("table1-r0x10"),
+                         constant_rate(velocity=5e-6, normal_stress=8e6, duration=52.0), dt=None)
+    table = res.table()
+    steps = np.diff(table.time)
+    assert steps.max() / steps.min() > 100  # really adaptive
+    truth = _native_truth(table, res.events)
+    cat = events.detect(table)
+    _match(cat, truth, 2e-3)
+    np.testing.assert_allclose(cat.t_end, truth.t_end, atol=2e-3)
+    np.testing.assert_allclose(cat.stress_drop, truth.stress_drop, rtol=0.01)
+    np.testing.assert_allclose(cat.thickness_drop, truth.thickness_drop, rtol=0.02)
+
+
 # --------------------------------------------------------------------------- real data
 
 
@@ -362,10 +381,11 @@ def test_nied_mainshock_times_follow_the_start_times():
 # --------------------------------------------------------------------------- p655
 
 P655_SPIKE_ROWS = (4075, 4089)  # raw rows of the spike (data/p655/PROVENANCE.md)
+P655_SHARED = ROOT.parent / "shared" / "data" / "psu_biax_p655_pylook" / "p655intact100l"
 
 
-def _p655_table():
-    """The real p655 record with canonical columns, via stzlab.reduce (or skip)."""
+def _p655_reduced():
+    """The real p655 record with canonical columns, via stzlab.io + stzlab.reduce (or skip)."""
     if not P655.exists():
         pytest.skip(f"{P655} not bundled yet (data issue)")
     io = pytest.importorskip("stzlab.io")
@@ -375,25 +395,59 @@ def _p655_table():
     if not P655_RECIPE.exists():
         pytest.skip(f"{P655_RECIPE} not available yet")
     raw = io.read(P655)
-    return raw, reduce.apply(raw, P655_RECIPE)
+    return raw.time.to_numpy(), reduce.apply(raw, P655_RECIPE)
 
 
-def test_p655_no_false_events():
-    """Stable sliding with velocity steps: events only where the stress really falls fast,
-    i.e. where the load point decelerates hard or the sample is unloaded."""
-    raw, table = _p655_table()
-    cat = events.detect(table)
-    t = table.time.to_numpy()
-    lp = table.lp_disp.to_numpy()
-    sn = table.normal_stress.to_numpy()
-    spike = raw.time.to_numpy()[list(P655_SPIKE_ROWS)]
+def _p655_calibrated():
+    """The raw p655 look file (spike kept) calibrated with the gains in its provenance:
+    big-endian float32, 5 columns column-major after a 2724-byte header; time = cumulative
+    sample periods / 1e4; shear and lp zeroed at row 1459, normal stress at row 42."""
+    path = P655 if P655.exists() else P655_SHARED
+    if not path.exists():
+        pytest.skip("p655intact100l not available")
+    buf = path.read_bytes()
+    rows = int(np.frombuffer(buf[20:24], dtype=">i4")[0])
+    col = np.frombuffer(buf[2724:], dtype=">f4").reshape(5, rows).astype(float)
+    t = np.cumsum(col[0]) / 1e4
+    shear = col[2] * 1.597778959e-3
+    normal = col[4] * 3.31712805707e-3
+    lp = col[1] * 0.076472
+    return t, pd.DataFrame({"time": t, "shear_stress": shear - shear[1459],
+                            "normal_stress": normal - normal[42], "lp_disp": lp - lp[1459]})
+
+
+def _assert_no_false_events(raw_time, table, cat):
+    """No event at the spike, few events, each where the stress really falls fast: the load
+    point decelerates hard (a velocity step down) or the sample is being unloaded."""
+    t, lp, sn = table.time.to_numpy(), table.lp_disp.to_numpy(), table.normal_stress.to_numpy()
+    spike = raw_time[list(P655_SPIKE_ROWS)]
     assert len(cat) <= 5
     for on, end in zip(cat.t_onset, cat.t_end):
         assert not (on <= spike[1] + 1 and end >= spike[0] - 1), "event at the spike"
-        v_before = np.ptp(np.interp([on - 10, on - 1], t, lp)) / 9
+        v_before = (np.interp(on - 1, t, lp) - np.interp(on - 10, t, lp)) / 9
         v_after = (np.interp(end, t, lp) - np.interp(on, t, lp)) / max(end - on, 1e-3)
         unloading = np.interp(on - 5, t, sn) - np.interp(end + 5, t, sn) > 1.0
         assert unloading or v_after < 0.5 * v_before, (on, v_before, v_after)
+
+
+def test_p655_no_false_events():
+    """Reduced p655 (stable sliding, velocity steps): no false events."""
+    raw_time, table = _p655_reduced()
+    _assert_no_false_events(raw_time, table, events.detect(table))
+
+
+def test_p655_raw_spike_is_rejected_and_sliding_gives_no_events():
+    """Calibrated raw p655 with its 26 MPa up-and-back spike still in."""
+    raw_time, table = _p655_calibrated()
+    cat = events.detect(table)
+    _assert_no_false_events(raw_time, table, cat)
+    # stable sliding at 75 MPa with velocity steps 0.6-86 µm/s: nothing at all
+    assert not np.any(cat.t_onset < 3800.0)
+    # the spike's fall is a candidate: without the glitch test it becomes an event
+    loose = events.detect(table, glitch_fraction=1e9)
+    spike = raw_time[list(P655_SPIKE_ROWS)]
+    hit = loose[(loose.t_onset > spike[0] - 1) & (loose.t_onset < spike[1] + 1)]
+    assert len(hit) == 1 and hit.stress_drop.iloc[0] > 20.0
 
 
 # --------------------------------------------------------------------------- statistics
