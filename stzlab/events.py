@@ -247,11 +247,12 @@ def _fine_interval(t):
     return float(np.quantile(np.diff(t), FINE_QUANTILE))
 
 
-def resolve_settings(t, tau, *, smooth=None, min_drop=None, min_mu_drop=None, min_rate=None,
-                     min_duration=0.0, min_separation=None, glitch_window=GLITCH_WINDOW,
-                     glitch_fraction=GLITCH_FRACTION, slope_window=SLOPE_WINDOW,
-                     stiffness=None, rate=None):
-    """Effective :class:`Settings` for record (t [s], tau [MPa]); None means 'derive'.
+def _resolve_settings(t, tau, rate, *, smooth=None, min_drop=None, min_mu_drop=None,
+                      min_rate=None, min_duration=0.0, min_separation=None,
+                      glitch_window=GLITCH_WINDOW, glitch_fraction=GLITCH_FRACTION,
+                      slope_window=SLOPE_WINDOW, stiffness=None):
+    """Effective :class:`Settings` for record (t [s], tau [MPa]) with smoothed stress rate
+    ``rate`` [MPa/s] at each sample; a setting of None means 'derive it'.
 
     Defaults (docs/events.md §Defaults): smooth = 10 x the 5th percentile of the sampling
     intervals; min_drop = 10 sigma (sigma = :func:`noise_level`); min_rate = 10 x the
@@ -274,8 +275,6 @@ def resolve_settings(t, tau, *, smooth=None, min_drop=None, min_mu_drop=None, mi
     dt_fine = _fine_interval(t)
     smooth = SAMPLES_PER_WINDOW * dt_fine if smooth is None else float(smooth)
     if min_rate is None:
-        if rate is None:
-            raise ParameterError("min_rate is derived from the stress rate; pass rate=")
         weights = _trapezoid_weights(t)
         centre = _weighted_median(rate, weights)
         min_rate = NOISE_FACTOR * _MAD * _weighted_median(np.abs(rate - centre), weights)
@@ -470,19 +469,19 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
     pandas.DataFrame
         One row per event, columns :data:`CATALOG_COLUMNS`; ``attrs`` holds ``units``,
         ``settings`` (effective values), ``slip_source``, ``normal_stress`` [MPa] (median
-        of the record), ``aseismic_fraction`` and ``duration`` [s] of the record. No events
-        is a valid answer (an empty catalogue).
+        of the record), ``aseismic_fraction``, ``record_duration`` [s] and ``source``. No
+        events is a valid answer (an empty catalogue).
     """
     t, tau = _time_and_stress(table)
     stress = _Integral(t, tau)
     _check_positive("smooth", smooth)
     w = SAMPLES_PER_WINDOW * _fine_interval(t) if smooth is None else float(smooth)
     back, fwd, rate = _smoothed(t, stress, w)
-    cfg = resolve_settings(t, tau, smooth=w, min_drop=min_drop, min_mu_drop=min_mu_drop,
-                           min_rate=min_rate, min_duration=min_duration,
-                           min_separation=min_separation, glitch_window=glitch_window,
-                           glitch_fraction=glitch_fraction, slope_window=slope_window,
-                           stiffness=stiffness, rate=rate)
+    cfg = _resolve_settings(t, tau, rate, smooth=w, min_drop=min_drop, min_mu_drop=min_mu_drop,
+                            min_rate=min_rate, min_duration=min_duration,
+                            min_separation=min_separation, glitch_window=glitch_window,
+                            glitch_fraction=glitch_fraction, slope_window=slope_window,
+                            stiffness=stiffness)
     threshold = cfg.min_rate
     if min_rate is None:  # also above the local rate noise (sampling varies along a record)
         threshold = np.maximum(threshold, NOISE_FACTOR * rate_noise(t, cfg.noise, w))
