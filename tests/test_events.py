@@ -14,6 +14,8 @@ import statistics
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from stzlab import events
 from stzlab.errors import DataError, ParameterError
@@ -204,6 +206,28 @@ def test_spikes_are_not_events(record_10khz):
     # the glitch test is what rejects them: switched off, the spikes' falls are events
     loose = events.detect(spiky, glitch_fraction=1e9)
     assert len(loose) > len(truth)
+
+
+@pytest.fixture(scope="module")
+def small_record():
+    t = np.arange(0.0, 40.0, 1e-3)
+    return stick_slip(t, ONSETS[:3], DROPS[:3], np.random.default_rng(8))[0][["time", "shear_stress"]]
+
+
+@settings(max_examples=15, deadline=None)
+@given(shift=st.floats(-1e3, 1e3), scale=st.floats(0.1, 10.0), offset=st.floats(-50.0, 50.0))
+def test_catalogue_follows_time_shift_and_stress_scale(small_record, shift, scale, offset):
+    """Defaults derive from the record, so t -> t + shift, tau -> scale tau + offset moves
+    onsets by shift and scales drops and slopes by scale, and nothing else."""
+    ref = events.detect(small_record)
+    moved = small_record.assign(time=small_record.time + shift,
+                                shear_stress=scale * small_record.shear_stress + offset)
+    cat = events.detect(moved)
+    assert len(cat) == len(ref) == 3
+    np.testing.assert_allclose(cat.t_onset, ref.t_onset + shift, atol=1e-9)
+    np.testing.assert_allclose(cat.duration, ref.duration, atol=1e-9)
+    np.testing.assert_allclose(cat.stress_drop, scale * ref.stress_drop, rtol=1e-6)
+    np.testing.assert_allclose(cat.loading_slope, scale * ref.loading_slope, rtol=1e-6)
 
 
 def test_slow_relaxation_is_not_an_event():
