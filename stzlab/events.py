@@ -504,6 +504,8 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
         on, end = _locate(t, tau, back, fwd, k, i0, rs, re, i1, w, cfg.min_separation, tol)
         drop = back[on] - fwd[end]
         duration = t[end] - t[on]
+        if on == 0 or end == t.size - 1:  # cut by the record's start or end: drop unknown
+            continue
         if end <= on or drop < cfg.min_drop or duration < cfg.min_duration:
             continue
         if drop < cfg.min_rate * duration:  # falls on average slower than min_rate: not a slip

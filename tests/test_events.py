@@ -247,9 +247,18 @@ def test_slow_relaxation_is_not_an_event():
 def test_min_drop_min_mu_drop_and_min_duration_select(record_10khz):
     table, truth = record_10khz
     assert len(events.detect(table, min_drop=0.45)) == int(np.sum(truth.stress_drop >= 0.45))
-    big = events.detect(table, min_mu_drop=0.45 / NORMAL)
-    assert len(big) == int(np.sum(truth.stress_drop / NORMAL >= 0.45 / NORMAL - 1e-3))
+    big = events.detect(table, min_mu_drop=0.05)
+    assert len(big) == int(np.sum(truth.stress_drop / NORMAL >= 0.05))
     assert len(events.detect(table, min_duration=0.01)) == 0
+
+
+def test_events_cut_by_the_record_ends_are_left_out(record_10khz):
+    """A record ending (or starting) inside a drop: that drop's size is unknown."""
+    table, truth = record_10khz
+    t = table.time
+    cut = table[(t >= ONSETS[0] + 1e-3) & (t <= ONSETS[-1] + 1e-3)]
+    cat = events.detect(cut.reset_index(drop=True))
+    np.testing.assert_allclose(cat.t_onset, ONSETS[1:-1], atol=1e-3)
 
 
 def test_stiffness_gives_elastic_corrected_slip():
