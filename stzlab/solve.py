@@ -238,11 +238,17 @@ def _rates(spec, params, loading, t, Y):
     """The rate indicator at output states (it depends on the segment through th)."""
     g = np.empty(len(t))
     idx = loading.segment_index(t)
+    fast = default_method() == "radau5"
     for i in np.unique(idx):
         seg = loading.segments[i]
         th = spec.pack(params, seg.normal_stress, seg.velocity)
-        for k in np.nonzero(idx == i)[0]:
-            g[k] = spec.rate(Y[k], th)
+        sel = np.nonzero(idx == i)[0]
+        if fast:
+            from ._fast import rates
+
+            g[sel] = rates(spec.model_id, th, spec.imposed(th), np.ascontiguousarray(Y[sel]))
+        else:
+            g[sel] = [spec.rate(Y[k], th) for k in sel]
     return g
 
 
