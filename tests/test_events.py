@@ -604,7 +604,7 @@ def _cli(*argv):
 @pytest.fixture(scope="module")
 def record_csv(tmp_path_factory, record_10khz):
     path = tmp_path_factory.mktemp("ev") / "record.csv"
-    record_10khz[0].iloc[::2].to_csv(path, index=False)  # 5 kHz keeps the file small
+    record_10khz[0].iloc[::10].to_csv(path, index=False)  # 1 kHz keeps the file small
     return path
 
 
