@@ -340,6 +340,13 @@ def test_simulated_truth(simulated, grid):
         slip = np.interp(on[1:], t, clean.slip) - np.interp(end[:-1], t, clean.slip)
         lp = np.interp(on[1:], t, clean.lp_disp) - np.interp(end[:-1], t, clean.lp_disp)
         assert creep == pytest.approx(slip.sum() / lp.sum(), rel=0.01)
+        # peak slip rate vs the model's peak plastic rate: ratio to v/h times v = 5 µm/s;
+        # the 1 ms smoothing takes ~5 % off this sharp peak, a 0.2 ms window ~1 %
+        if "peak_rate_ratio" in native.columns:
+            peak = native.peak_rate_ratio.to_numpy() * 5.0
+            np.testing.assert_allclose(cat.peak_slip_rate, peak, rtol=0.07)
+            fine = events.detect(table, smooth=2e-4)
+            np.testing.assert_allclose(fine.peak_slip_rate, peak, rtol=0.02)
 
 
 def test_adaptive_solver_output():
