@@ -368,6 +368,27 @@ def test_adaptive_solver_output():
     np.testing.assert_allclose(cat.thickness_drop, truth.thickness_drop, rtol=0.02)
 
 
+def test_model_recurrence_vs_normal_stress():
+    """Fig. 8 from the model: grouped detected catalogues equal the native events' statistics."""
+    solve = pytest.importorskip("stzlab.solve", reason="stzlab.solve (STZ core) not available")
+    from stzlab.loading import constant_rate
+    from stzlab.params import load_params
+
+    cats, native = [], {}
+    for p in (4.0, 6.0, 8.0):
+        res = solve.simulate(load_params("table1-r0x10"),
+                             constant_rate(velocity=5e-6, normal_stress=p * 1e6, duration=110.0))
+        cats.append(events.detect(res.table()))
+        onsets = list(res.events.t_onset)
+        native[p] = [b - a for a, b in zip(onsets, onsets[1:])]
+    out = events.group_statistics(cats, by="normal_stress")
+    assert list(out.normal_stress) == [4.0, 6.0, 8.0]
+    for _, row in out.iterrows():
+        intervals = native[row.normal_stress]
+        assert row.n_events == len(intervals) + 1
+        assert row.recurrence_mean == pytest.approx(statistics.fmean(intervals), abs=1e-3)
+
+
 # --------------------------------------------------------------------------- real data
 
 
