@@ -455,8 +455,10 @@ def _p655_reduced():
     reduce = pytest.importorskip("stzlab.reduce", reason="stzlab.reduce not available yet")
     if not P655_RECIPE.exists():
         pytest.skip(f"{P655_RECIPE} not available yet")
+    if not hasattr(reduce, "load_recipe"):
+        pytest.skip("stzlab.reduce.load_recipe not available yet")
     raw = io.read(P655)
-    return raw.time.to_numpy(), reduce.apply(raw, P655_RECIPE)
+    return raw.time.to_numpy(), reduce.apply(raw, reduce.load_recipe(P655_RECIPE))
 
 
 def _p655_calibrated():
