@@ -9,7 +9,7 @@ sampling give the same catalogue. Algorithm, defaults and column definitions:
 ``docs/events.md``.
 
 Public functions: :func:`detect`, :func:`noise_level`, :func:`make_catalogue`,
-:func:`summarize`, :func:`group_statistics`, :func:`to_json_dict`.
+:func:`summarize`, :func:`group_statistics`, :func:`to_json_dict`, :func:`records`.
 """
 
 import dataclasses
@@ -699,11 +699,15 @@ def _plain(value):
     return value
 
 
+def records(table):
+    """Rows of a DataFrame as JSON-ready dicts (python scalars, NaN -> None)."""
+    return [{k: _plain(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
+
+
 def to_json_dict(catalogue):
     """``{"summary": {...}, "events": [{...}, ...]}`` with NaN rendered as None (null)."""
-    events = [{k: _plain(v) for k, v in row.items()}
-              for row in catalogue[list(CATALOG_COLUMNS)].to_dict(orient="records")]
-    return {"summary": {k: _plain(v) for k, v in summarize(catalogue).items()}, "events": events}
+    return {"summary": {k: _plain(v) for k, v in summarize(catalogue).items()},
+            "events": records(catalogue[list(CATALOG_COLUMNS)])}
 
 
 #: Columns of :func:`group_statistics` besides the grouping key.

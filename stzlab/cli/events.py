@@ -110,9 +110,7 @@ def run(args):
         if out:
             _write(result, out)
         if args.json:
-            rows = [{k: events._plain(v) for k, v in r.items()}
-                    for r in result.to_dict(orient="records")]
-            print(json.dumps({"groups": rows}, indent=2, allow_nan=False))
+            print(json.dumps({"groups": events.records(result)}, indent=2, allow_nan=False))
         else:
             print(result.to_string(index=False))
         return 0
