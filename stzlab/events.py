@@ -395,7 +395,7 @@ def _slope(t, y, weights, lo, hi):
     return float(np.sum(ww * (tt - tm) * (yy - ym)) / den) if den > 0 else math.nan
 
 
-def _slip_signal(table, t, tau, stiffness):
+def _slip_signal(table, tau, stiffness):
     """(slip-like displacement [µm] or None, description, derivable rate?) for a table.
 
     Order of preference: ``slip`` (plastic slip, integrated state), ``ec_disp``
@@ -551,7 +551,7 @@ def _catalogue(table, t, tau, back, fwd, weights, on, end, mu, sn, cfg):
         cols["thickness_drop"] = h_on - h_end
         prev_end = np.concatenate(([np.nan], h_end[:-1]))
         cols["dilation_before"] = h_on - prev_end
-    slip, slip_source, has_rate = _slip_signal(table, t, tau, cfg.stiffness)
+    slip, slip_source, has_rate = _slip_signal(table, tau, cfg.stiffness)
     aseismic = math.nan
     if slip is not None:
         slip_i = _Integral(t, _finite_or_fill(slip, 0.0))
