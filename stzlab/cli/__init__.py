@@ -20,6 +20,7 @@ COMMANDS = {
     "info": "info",
     "read": "read",
     "reduce": "reduce",
+    "events": "events",
 }
 
 EXIT_BAD_INPUT = 2
