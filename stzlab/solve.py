@@ -23,7 +23,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import ParameterError, SolverError
 from .loading import Loading
-from .model import stz
+from .model import rsf, stz
 from .params import STZParams
 
 SCIPY_METHODS = ("Radau", "BDF", "LSODA")
@@ -33,7 +33,7 @@ DEFAULT_RTOL = 1e-8
 #: imposed rate (model.md §8); smaller excursions are creep oscillations
 SLIP_FACTOR = 2.0
 #: params type -> ModelSpec
-MODELS = {STZParams: stz.SPEC}
+MODELS = {STZParams: stz.SPEC, rsf.RSFParams: rsf.SPEC}
 
 
 def model_spec(params):
