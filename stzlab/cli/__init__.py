@@ -15,6 +15,7 @@ from ..errors import StzlabError
 COMMANDS = {
     "simulate": "simulate",
     "params": "params",
+    "fit": "fit",
 }
 
 EXIT_BAD_INPUT = 2

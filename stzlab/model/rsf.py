@@ -41,6 +41,10 @@ N_STATE = 4
 #: slip rate [m/s] above which the state is unphysical: the quasi-static slider runs away
 #: (k below the critical stiffness (b - a)/Dc) and inertia would matter, docs/rsf.md §3
 RATE_LIMIT = 10.0
+#: the event level sits this fraction above v_lp: a slider relaxed onto v_lp to rounding
+#: precision would otherwise flicker across the level and break scipy's event root
+#: finder (brentq sign check on the dense output), docs/rsf.md §3
+EVENT_OFFSET = 1e-9
 #: exponent cap inside the kernels so that exp never overflows before the guard stops
 _EXP_CAP = 700.0
 
@@ -199,8 +203,8 @@ def jac(t, y, th, out):
 
 @register_jitable
 def event(t, y, th):
-    """Slip rate minus load-point velocity [m/s]."""
-    return _rate(log_rate(y, th), th) - th[VLP]
+    """Slip rate minus the load-point velocity [m/s] (level raised by EVENT_OFFSET)."""
+    return _rate(log_rate(y, th), th) - th[VLP] * (1.0 + EVENT_OFFSET)
 
 
 @register_jitable

@@ -1,0 +1,128 @@
+"""``stzlab fit MODEL``: fit a friction model to a reduced lab table.
+
+``stzlab fit rsf FILE``: rate-and-state spring-slider fit of the velocity step(s) in a
+window of FILE (columns time [s], lp_disp [µm], mu). Further models (``stzlab fit stz``)
+are siblings: add a parser to ``_MODELS``.
+"""
+
+import json
+import math
+import pathlib
+import sys
+
+import pandas as pd
+
+from ..errors import DataError, FitError
+
+
+def register(sub):
+    cmd = sub.add_parser("fit", help="fit a friction model to a reduced table (velocity steps)")
+    models = cmd.add_subparsers(dest="model", metavar="MODEL")
+    for add in _MODELS:
+        add(models)
+
+
+def _add_rsf(models):
+    cmd = models.add_parser("rsf", help="rate-and-state friction (aging, slip or PRZ law)",
+                            description="Fit a, b, Dc (and k) of a rate-and-state spring-slider to the velocity "
+                                        "step(s) in a window of a reduced table (time [s], lp_disp [µm], mu).")
+    cmd.add_argument("file", metavar="FILE", help="reduced table (CSV/Parquet) with columns time, lp_disp, mu")
+    cmd.add_argument("--law", default="aging", help="state evolution law: aging, slip or prz (default aging)")
+    cmd.add_argument("--stiffness", required=True, metavar="K|fit",
+                     help="machine stiffness k [1/µm] held fixed, or 'fit' to fit it")
+    window = cmd.add_mutually_exclusive_group(required=True)
+    window.add_argument("--rows", metavar="START:END", help="rows of FILE counted from 0, END exclusive")
+    window.add_argument("--time", metavar="START:END", help="time window [s], inclusive")
+    cmd.add_argument("--velocities", metavar="V1,V2,...",
+                     help="load-point velocities [µm/s] of the pieces (default: detected from lp_disp)")
+    cmd.add_argument("--trend", action="store_true", help="also fit a linear trend in lp_disp [1/µm]")
+    cmd.add_argument("--max-nfev", type=int, default=None, metavar="N", help="model evaluation budget")
+    cmd.add_argument("--json", action="store_true", help="print the result as JSON instead of the text report")
+    cmd.add_argument("--report", metavar="PATH", help="also write the text report to PATH")
+    cmd.set_defaults(func=run_rsf)
+
+
+_MODELS = (_add_rsf,)
+
+
+def _range(text, kind, option):
+    start, sep, end = (text or "").partition(":")
+    if not sep:
+        raise FitError(f"{option} {text!r}: expected START:END, e.g. {option} 1000:5000")
+    try:
+        return tuple(None if not s.strip() else kind(s) for s in (start, end))
+    except ValueError:
+        raise FitError(f"{option} {text!r}: START and END must be {'integers' if kind is int else 'numbers'}") from None
+
+
+def _stiffness(text):
+    if text.strip().lower() == "fit":
+        return None
+    try:
+        k = float(text)
+    except ValueError:
+        raise FitError(f"--stiffness {text!r}: expected a stiffness in 1/µm (e.g. 1.6e-3) or 'fit'") from None
+    if not (k > 0 and math.isfinite(k)):
+        raise FitError(f"--stiffness {text!r}: the stiffness must be > 0 (1/µm)")
+    return k
+
+
+def _velocities(text):
+    if text is None:
+        return None
+    try:
+        v = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise FitError(f"--velocities {text!r}: expected comma-separated velocities in µm/s, e.g. 2.2,22") from None
+    return v
+
+
+def read_table(path):
+    """A reduced table from FILE: stzlab.io.read when available, else CSV (pandas)."""
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise DataError(f"{path}: file not found")
+    try:
+        from ..io import read
+    except ImportError:
+        read = None
+    if read is not None:
+        return read(path)
+    try:
+        if path.suffix.lower() in (".parquet", ".pq"):
+            return pd.read_parquet(path)
+        return pd.read_csv(path, skipinitialspace=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise DataError(f"{path}: not a readable table ({' '.join(str(exc).split())})") from None
+
+
+def run_rsf(args):
+    from .. import fit
+    from ..model.rsf import LAWS
+
+    if args.law not in LAWS:
+        raise FitError(f"unknown law {args.law!r}; use one of {', '.join(LAWS)}")
+    k = _stiffness(args.stiffness)
+    rows = _range(args.rows, int, "--rows") if args.rows else None
+    time = _range(args.time, float, "--time") if args.time else None
+    report_path = pathlib.Path(args.report) if args.report else None
+    if report_path is not None and report_path.resolve() == pathlib.Path(args.file).resolve():
+        raise FitError(f"--report {report_path}: refusing to write over the input file")
+    if report_path is not None and not report_path.parent.is_dir():
+        raise FitError(f"--report {report_path}: directory {report_path.parent} does not exist")
+    table = read_table(args.file)
+    window = fit.window_from_table(table, rows=rows, time=time, velocities=_velocities(args.velocities),
+                                   source=str(args.file))
+    result = fit.fit_rsf([window], law=args.law, stiffness=k, trend=args.trend, max_nfev=args.max_nfev)
+    if not result.success:
+        raise FitError(f"{window.label}: the {args.law}-law fit did not converge after {result.nfev} "
+                       f"evaluations ({result.message})")
+    text = result.report()
+    if report_path is not None:
+        fit.write_text(text + "\n", report_path)
+    if args.json:
+        json.dump(result.to_json(extra=("trend",) if args.trend else ()), sys.stdout, indent=2)
+        print()
+    else:
+        print(text)
+    return 0
