@@ -25,7 +25,7 @@ _jitcache.ensure_fresh()  # before any cached kernel is loaded
 
 from .model import testproblems as tp  # noqa: E402
 
-from .model import stz  # noqa: E402
+from .model import rsf, stz  # noqa: E402
 
 
 @njit(cache=True)
@@ -33,7 +33,7 @@ def rhs(model, t, y, th, out):
     if model == 0:
         stz.rhs(t, y, th, out)
     elif model == 1:
-        out[:] = np.nan  # model 0 / 1: added by lead
+        rsf.rhs(t, y, th, out)
     elif model == 90:
         tp.vdp_rhs(t, y, th, out)
     elif model == 91:
@@ -51,7 +51,7 @@ def jac(model, t, y, th, out):
     if model == 0:
         stz.jac(t, y, th, out)
     elif model == 1:
-        out[:, :] = np.nan  # model 0 / 1: added by lead
+        rsf.jac(t, y, th, out)
     elif model == 90:
         tp.vdp_jac(t, y, th, out)
     elif model == 91:
@@ -69,7 +69,7 @@ def event(model, t, y, th):
     if model == 0:
         return stz.event(t, y, th)
     elif model == 1:
-        return np.nan  # model 0 / 1: added by lead
+        return rsf.event(t, y, th)
     elif model == 90:
         return tp.vdp_event(t, y, th)
     elif model == 91:
@@ -86,7 +86,7 @@ def guard(model, t, y, th):
     if model == 0:
         return stz.guard(t, y, th)
     elif model == 1:
-        return 1  # model 0 / 1: added by lead
+        return rsf.guard(t, y, th)
     elif model == 90:
         return tp.vdp_guard(t, y, th)
     elif model == 91:

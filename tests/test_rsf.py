@@ -138,3 +138,25 @@ def test_normal_stress_step_keeps_shear_stress_continuous():
     res = simulate(p, load, method="Radau", t_eval=[1.0 - 1e-9, 1.0 + 1e-9])
     tab = res.table()
     assert tab["shear_stress"].iloc[1] == pytest.approx(tab["shear_stress"].iloc[0], rel=1e-6)
+
+
+def test_kernels_compile_with_numba_and_agree_with_python():
+    """The compiled radau5 path calls these kernels through numba: they must compile and
+    give the same numbers as the pure-Python run."""
+    from numba import njit
+
+    @njit
+    def all_kernels(y, th, out, J):
+        rsf.rhs(0.0, y, th, out)
+        rsf.jac(0.0, y, th, J)
+        return rsf.event(0.0, y, th), rsf.guard(0.0, y, th)
+
+    for law in rsf.LAWS:
+        th = rsf.pack(_params(law=law, b2=0.003, Dc2=50e-6), P, V2)
+        y = np.array([0.61, 0.3, -0.2, 1e-5])
+        out_c, J_c, out_p, J_p = np.empty(4), np.empty((4, 4)), np.empty(4), np.empty((4, 4))
+        ev_c, g_c = all_kernels(y, th, out_c, J_c)
+        rsf.rhs(0.0, y, th, out_p)
+        rsf.jac(0.0, y, th, J_p)
+        assert np.allclose(out_c, out_p, rtol=1e-13, atol=0) and np.allclose(J_c, J_p, rtol=1e-13, atol=0)
+        assert ev_c == pytest.approx(rsf.event(0.0, y, th), rel=1e-13) and g_c == rsf.guard(0.0, y, th) == 0
