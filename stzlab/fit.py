@@ -325,7 +325,7 @@ def rsf_params_from(values, window, law, index=0, n_windows=1):
     )
 
 
-def model_friction(values, window, law, index=0, n_windows=1, method="LSODA", rtol=FIT_RTOL):
+def model_friction(values, window, law, index=0, n_windows=1, method=None, rtol=FIT_RTOL):
     """Model friction at the window's data times and whether the integration succeeded."""
     try:
         p = rsf_params_from(values, window, law, index, n_windows)
@@ -343,7 +343,7 @@ def model_friction(values, window, law, index=0, n_windows=1, method="LSODA", rt
     return out, sim.ok
 
 
-def residuals(pars, windows, law, method="LSODA", rtol=FIT_RTOL, sigma=None):
+def residuals(pars, windows, law, method=None, rtol=FIT_RTOL, sigma=None):
     """Stacked (model - data)/sigma of every window; points the model could not reach get
     FAILED_RESIDUAL so that the optimiser backs away from runaway parameters."""
     values = pars.valuesdict() if hasattr(pars, "valuesdict") else dict(pars)
@@ -379,7 +379,7 @@ class FitResult:
     message: str
     why_no_uncertainties: str
     windows: tuple
-    method: str = "LSODA"
+    method: str = None
     lmfit: object = field(default=None, repr=False, compare=False)
 
     def params_json(self, names=("mu0", "a", "b", "Dc", "k")):
@@ -479,7 +479,7 @@ def _why_no_uncertainties(out, windows, law, method, sigma):
 
 
 def fit_rsf(windows, law="aging", stiffness=None, guess=None, trend=False, two_states=False,
-            params=None, method="LSODA", sigma=None, max_nfev=None):
+            params=None, method=None, sigma=None, max_nfev=None):
     """Fit the rate-and-state spring-slider to one or several StepWindows.
 
     law: 'aging', 'slip' or 'prz'; stiffness: k [1/µm] fixed, or None to fit it; guess:
