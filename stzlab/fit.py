@@ -584,6 +584,58 @@ def fit_velocity_steps(table, windows, law="aging", stiffness=None, source="tabl
     return fit_rsf(wins, law=law, stiffness=stiffness, **kw)
 
 
+def noise_level(t, mu, width=1.0):
+    """Noise of a friction record [-]: rms of mu about its means in consecutive time bins of
+    ``width`` [s] (bins of fewer than 3 points skipped), i.e. the scatter on time scales
+    below ``width`` whatever the sampling rate. NaN when no bin qualifies."""
+    t, mu = np.asarray(t, dtype=float), np.asarray(mu, dtype=float)
+    if len(t) < 3:
+        return math.nan
+    edges = np.searchsorted(t, np.arange(t[0], t[-1] + width, width))
+    dev = [mu[s:e] - mu[s:e].mean() for s, e in zip(edges[:-1], edges[1:]) if e - s >= 3]
+    if not dev:
+        return math.nan
+    dev = np.concatenate(dev)
+    return float(np.sqrt(np.mean(dev ** 2)))
+
+
+def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,), post_slip=1000.0, pre=20.0,
+                       trend=True, source="table"):
+    """Fit every velocity step of ``table`` from ~v_before to ~v_after for each (v_before,
+    v_after) in ``pairs`` [µm/s], with each law and each stiffness (1/µm, None = fitted).
+
+    Windows come from :func:`locate_velocity_steps` (``pre`` [s] before the step, at most
+    ``post_slip`` [µm] of load-point displacement after it). Fits with a fitted k start
+    twice, from the automatic guess and from the best fixed-k solution, and keep the lower
+    chi-square (the k-a-Dc valley has several minima). Returns a list of
+    (info, FitResult) with info = dict(v_before, v_after, rows, t_step, normal_stress [MPa]
+    if the table has it, noise: :func:`noise_level` of the pre-step part, law, k).
+    """
+    out = []
+    for vb, va in pairs:
+        for step in locate_velocity_steps(table, vb, va, pre=pre, post=post_slip / va):
+            w = window_from_table(table, rows=step["rows"], velocities=None, source=source)
+            before = w.t < w.change_times[0]
+            info = dict(v_before=vb, v_after=va, rows=step["rows"], t_step=w.change_times[0],
+                        velocities=w.velocities, noise=noise_level(w.t[before], w.mu[before]))
+            if "normal_stress" in table.columns:
+                info["normal_stress"] = float(np.median(table["normal_stress"].to_numpy()[slice(*step["rows"])]))
+            for law in laws:
+                fixed = {}
+                for k in sorted(stiffnesses, key=lambda s: s is None):  # fixed k first
+                    res = fit_rsf([w], law=law, stiffness=k, trend=trend)
+                    if k is None and fixed:  # second start from the best fixed-k solution
+                        best = min(fixed.values(), key=lambda r: r.chisqr)
+                        guess = {n: best.values[n] for n in ("a", "b", "Dc", "mu0", "trend")}
+                        guess["k"] = best.values["k"]
+                        alt = fit_rsf([w], law=law, stiffness=None, trend=trend, guess=guess)
+                        res = alt if alt.chisqr < res.chisqr else res
+                    else:
+                        fixed[k] = res
+                    out.append((dict(info, law=law, k="fitted" if k is None else k), res))
+    return out
+
+
 def write_json(obj, path):
     """Write a JSON object to ``path`` atomically (see :func:`write_text`)."""
     return write_text(json.dumps(obj, indent=2) + "\n", path)

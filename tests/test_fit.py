@@ -163,3 +163,27 @@ def test_given_velocities_override_detection():
     assert w.velocities == (2.2, 22.0)
     assert w.change_times[0] == pytest.approx(105.0, abs=0.2)
     assert isinstance(fit.make_parameters([w]), lmfit.Parameters)
+
+
+def test_locate_velocity_steps_and_catalogue_on_a_synthetic_record():
+    """Steps 2 -> 20 -> 2 -> 20 µm/s: both 2 -> 20 steps are found at the right times and fitted (the
+    second 2 µm/s stretch is long enough to be steady again: the model starts from steady state)."""
+    df = synthetic("aging", n=3801, velocities=(2.0, 20.0, 2.0, 20.0), durations=(15.0, 10.0, 60.0, 10.0),
+                   noise=1e-4)
+    steps = fit.locate_velocity_steps(df, 2.0, 20.0, pre=10.0)
+    assert [s["t_step"] for s in steps] == pytest.approx([115.0, 185.0], abs=1.0)
+    assert fit.locate_velocity_steps(df, 20.0, 200.0) == []
+    res = fit.fit_step_catalogue(df, [(2.0, 20.0)], laws=("aging",), stiffnesses=(2e-3,), post_slip=150.0,
+                                 pre=10.0, trend=False)
+    assert len(res) == 2
+    assert res[0][0]["noise"] == pytest.approx(1e-4, rel=0.15)  # steady before the first step
+    for info, r in res:
+        assert info["velocities"] == pytest.approx((2.0, 20.0), rel=1e-3)
+        _within(r, ["a", "b", "Dc"], TRUE, 3.0)
+
+
+def test_noise_level_of_white_noise_in_time_bins():
+    t = np.linspace(0, 100, 20001)
+    mu = 0.6 + 1e-3 * t / 100 + np.random.default_rng(5).normal(0, 3e-4, t.size)
+    # 1 s bins of 200 points: sqrt(1 - 1/200) sigma, the slow trend is removed by the bin means
+    assert fit.noise_level(t, mu) == pytest.approx(3e-4, rel=0.03)
