@@ -16,6 +16,10 @@ COMMANDS = {
     "simulate": "simulate",
     "params": "params",
     "sweep": "sweep",
+    "calibrate": "calibrate",
+    "info": "info",
+    "read": "read",
+    "reduce": "reduce",
     "fit": "fit",
 }
 
