@@ -4,7 +4,7 @@ Reads data/p655/p655intact100l, applies data/p655/p655_recipe.toml, finds every 
 velocity step 2.2 -> 22 µm/s and 23 -> 232 µm/s from lp_disp (stzlab.fit.locate_velocity_steps),
 and fits each with the aging and slip laws, k fixed at 1.6e-3 /µm and fitted, with a
 linear trend in lp_disp. Writes reports/p655_rsf_fits.md, .json (every fit, lmfit text
-reports), _curves.csv (data, model, residuals, decimated to <= 2000 points per fit) and
+reports), _curves.parquet (data, model, residuals, decimated to <= 2000 points per fit) and
 .png (data + model + residuals per step).
 Usage: python benchmarks/p655_rsf_fits.py
 """
@@ -76,7 +76,7 @@ def write_markdown(rows, wall):
               "peak (the data peak is sharper than the one-state model's) and the pre-step trend (figure). The residuals are correlated in time (sampling at 100 Hz–1 kHz "
               "oversamples the transducer's bandwidth), so the covariance-based standard errors are lower "
               "bounds; the spread between laws and between fixed and fitted k is the better measure of the "
-              "parameter uncertainty. Curves: `reports/p655_rsf_fits_curves.csv`, figure "
+              "parameter uncertainty. Curves: `reports/p655_rsf_fits_curves.parquet`, figure "
               "`reports/p655_rsf_fits.png`; every lmfit report: `reports/p655_rsf_fits.json`.\n"]
     fit.write_text("\n".join(lines) + "\n", ROOT / "reports" / "p655_rsf_fits.md")
 
@@ -141,7 +141,7 @@ def main():
     fit.write_json({"source": str(DATA.relative_to(ROOT)), "recipe": str(RECIPE.relative_to(ROOT)), "fits": rows},
                    ROOT / "reports" / "p655_rsf_fits.json")
     curves = curves_table(results)
-    io.write(curves, ROOT / "reports" / "p655_rsf_fits_curves.csv")
+    io.write(curves, ROOT / "reports" / "p655_rsf_fits_curves.parquet")
     figure(curves, rows)
     write_markdown(rows, time.perf_counter() - t0)
 
