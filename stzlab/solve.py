@@ -23,7 +23,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import ParameterError, SolverError
 from .loading import Loading
-from .model import stz
+from .model import rsf, stz
 from .params import STZParams
 
 SCIPY_METHODS = ("Radau", "BDF", "LSODA")
@@ -37,7 +37,7 @@ SLIP_FACTOR = 2.0
 #: at loose tolerances) that are not stress drops (model.md §8)
 MIN_MU_DROP = 1e-4
 #: params type -> ModelSpec
-MODELS = {STZParams: stz.SPEC}
+MODELS = {STZParams: stz.SPEC, rsf.RSFParams: rsf.SPEC}
 
 
 def model_spec(params):

@@ -21,6 +21,7 @@ COMMANDS = {
     "read": "read",
     "reduce": "reduce",
     "events": "events",
+    "fit": "fit",
 }
 
 EXIT_BAD_INPUT = 2
