@@ -1,11 +1,19 @@
 """Fitting STZ parameters to a stick-slip stress record with lmfit.
 
-The objective is pointwise: the model runs under the record's loading (constant load-point
-velocity and normal stress, read off the record), the record is shifted in time so that its
-first slip event starts when the model's does (as the paper's Fig 5 shifts the data), and
-the residual is the shear-stress difference at the record's times in the fitting window,
-divided by the noise level (estimated from the record unless given). Bounds come from the
-calibration search box (Table 1 "B" parameters, r, r0, p1).
+Two objectives, used in this order by default (``objective="both"``):
+
+* ``events``: the record and the model (run under the record's loading: constant load-point
+  velocity and normal stress read off the record, sampled like the record) are both
+  catalogued by ``stzlab.events.detect``; the residuals are the differences of mean
+  recurrence, peak and trough friction and thickness drop, each over its standard error
+  across the record's events (with floors). This is smooth in the parameters and finds the
+  basin.
+* ``pointwise``: the record is shifted in time so that its first slip event starts when the
+  model's does (as the paper's Fig 5 shifts the data), and the residual is the shear-stress
+  difference at the record's times, over the noise level. The reported uncertainties are
+  this stage's.
+
+Bounds come from the calibration search box (Table 1 "B" parameters, r, r0, p1).
 """
 
 import math
@@ -70,7 +78,60 @@ def noise_level(s):
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6)) if len(d2) else 0.0
 
 
-def fit_stz(table, base, vary, *, window=None, sigma=None, rtol=1e-8, max_nfev=200):
+#: residual of a trial set that cannot be evaluated (no events, solver failure, invalid):
+#: larger than any real residual so the optimizer never prefers it
+FAILED_RESIDUAL = 1e8
+#: relative finite-difference step: large enough that the change of the statistics is far
+#: above the integration noise of the event times (~1e-6 s, docs/model.md §7)
+DIFF_STEP = 1e-3
+STAT_KEYS = ("recurrence_mean", "mu_peak_mean", "mu_trough_mean", "thickness_drop_mean")
+
+
+def event_statistics(table, noise, skip_first=True):
+    """Record side: means and standard errors of recurrence [s], peak and trough friction and
+    thickness drop [µm] from ``stzlab.events.detect``, without the first (transient) event.
+
+    Standard errors are the event-to-event scatter over sqrt(n), floored by the record's
+    resolution: 2 sampling intervals for the recurrence, 2 noise levels (in friction) for the
+    friction extrema, 0.5 µm for the thickness drop.
+    """
+    from . import events
+
+    cat = events.detect(table)
+    if skip_first:
+        cat = cat.iloc[1:]
+    if len(cat) < 2:
+        return None, None
+    dt = float(np.median(np.diff(table["time"].to_numpy(float))))
+    p = float(np.median(table["normal_stress"]))
+    floors = {"recurrence_mean": 2 * dt, "mu_peak_mean": 2 * noise / p, "mu_trough_mean": 2 * noise / p,
+              "thickness_drop_mean": 0.5}
+    cols = {"recurrence_mean": cat["recurrence"], "mu_peak_mean": cat["mu_peak"],
+            "mu_trough_mean": cat["mu_peak"] - cat["mu_drop"], "thickness_drop_mean": cat["thickness_drop"]}
+    means, errs = {}, {}
+    for k, v in cols.items():
+        v = v.to_numpy(float)
+        v = v[np.isfinite(v)]
+        if len(v):
+            means[k] = float(v.mean())
+            errs[k] = max(float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0, floors[k])
+    return means, errs
+
+
+def model_statistics(sim, skip_first=True):
+    """Model side: the same statistics from the model-native events (exact extrema and
+    onsets, smooth in the parameters), eq (18) for the thickness drop."""
+    ev = sim.events
+    if len(ev) < (3 if skip_first else 2):
+        return None
+    onsets = ev.t_onset.to_numpy()
+    late = ev.iloc[1:] if skip_first else ev
+    return {"recurrence_mean": float(np.diff(onsets)[1 if skip_first else 0:].mean()) if skip_first else float(np.diff(onsets).mean()),
+            "mu_peak_mean": float(late.mu_onset.mean()), "mu_trough_mean": float(late.mu_end.mean()),
+            "thickness_drop_mean": float(units.m_to_um(sim.params.h1) * (late.chi_onset - late.chi_end).mean())}
+
+
+def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, rtol=1e-10, max_nfev=200):
     """Fit the parameters named in ``vary`` to a stress record (lab units table).
 
     table: DataFrame with time [s], shear_stress [MPa], lp_disp [µm], normal_stress [MPa];
@@ -91,23 +152,37 @@ def fit_stz(table, base, vary, *, window=None, sigma=None, rtol=1e-8, max_nfev=2
         raise FitError("the record has no slip event to align on (no stress drop > 25 % of its range)")
     sigma = sigma or max(noise_level(s), 1e-6)
     duration = float(t[-1] - t[0]) * 1.5 + 10.0
+    # log-scale parameters (r, r0, p1, B) are fitted as their logarithm (lmfit name log_<name>)
     pars = lmfit.Parameters()
     for name in vary:
         lo, hi, log = DEFAULT_BOX[name]
-        pars.add(name, value=getattr(base, name), min=lo, max=hi)
+        v = min(max(getattr(base, name), lo), hi)
+        if log:
+            pars.add(f"log_{name}", value=math.log(v), min=math.log(lo), max=math.log(hi))
+        else:
+            pars.add(name, value=v, min=lo, max=hi)
     state = {}
+
+    def values(pp):
+        return {k: (math.exp(pp[f"log_{k}"].value) if DEFAULT_BOX[k][2] else pp[k].value) for k in vary}
 
     def residual(pp):
         try:
-            params = base.replace(**{k: pp[k].value for k in vary})
+            params = base.replace(**values(pp))
         except ParameterError:
-            return np.full(int(sel.sum()), 1e3)
-        grid = np.arange(0.0, duration, max(np.min(np.diff(t)), 1e-3))
-        res = simulate(params, constant_rate(velocity, p, duration), rtol=rtol, t_eval=grid)
-        if not res.ok or len(res.events) == 0:
-            return np.full(int(sel.sum()), 1e3)
-        shift = float(res.events.t_onset.iloc[0]) - t_data
-        model = np.interp(t[sel] + shift, res.t, res.y[:, 0] * units.pa_to_mpa(p))
+            return np.full(int(sel.sum()), FAILED_RESIDUAL)
+        load = constant_rate(velocity, p, duration)
+        first = simulate(params, load, rtol=rtol, t_eval=[duration])  # locates the model's first event
+        if not first.ok or len(first.events) == 0:
+            return np.full(int(sel.sum()), FAILED_RESIDUAL)
+        shift = float(first.events.t_onset.iloc[0]) - t_data + pp["delta_t"].value
+        times = t[sel] + shift
+        if times[0] < 0 or times[-1] > duration:
+            return np.full(int(sel.sum()), FAILED_RESIDUAL)
+        res = simulate(params, load, rtol=rtol, t_eval=times)  # the model exactly at the shifted record times
+        if not res.ok:
+            return np.full(int(sel.sum()), FAILED_RESIDUAL)
+        model = res.y[:, 0] * units.pa_to_mpa(p)
         state["shift"] = shift
         return (model - s[sel]) / sigma
 
@@ -115,18 +190,59 @@ def fit_stz(table, base, vary, *, window=None, sigma=None, rtol=1e-8, max_nfev=2
     sel = (t >= lo_t) & (t <= hi_t)
     if sel.sum() < len(vary) + 2:
         raise FitError(f"only {int(sel.sum())} samples in the fitting window; need more than {len(vary) + 1}")
-    out = lmfit.minimize(residual, pars, method="leastsq", max_nfev=max_nfev)
-    best = base.replace(**{k: out.params[k].value for k in vary})
-    stderr = {k: out.params[k].stderr for k in vary}
+    if objective not in ("events", "pointwise", "both"):
+        raise ParameterError(f"objective {objective!r}: use events, pointwise or both")
+    misfit = {}
+    if objective in ("events", "both"):
+        data_stats, data_err = event_statistics(table, sigma)
+        if data_stats is None:
+            raise FitError("the record has fewer than 3 slip events: event statistics cannot be fitted")
+        keys = sorted(data_stats)
+        # long enough for >= 5 model events even when the trial recurrence is twice the record's
+        span = max(float(t[-1] - t[0]), 10.0 * data_stats.get("recurrence_mean", 10.0)) + 5.0
+
+        def stat_residual(pp):
+            try:
+                params = base.replace(**values(pp))
+            except ParameterError:
+                return np.full(len(keys), FAILED_RESIDUAL)
+            res = simulate(params, constant_rate(velocity, p, span), rtol=rtol, t_eval=[span])
+            model_stats = model_statistics(res) if res.ok else None
+            if model_stats is None:
+                return np.full(len(keys), FAILED_RESIDUAL)
+            return np.array([(model_stats[k] - data_stats[k]) / data_err[k] for k in keys])
+
+        # Nelder-Mead finds the basin (robust to trial sets without stick-slip), then
+        # least squares polishes and gives the covariance
+        coarse = lmfit.minimize(stat_residual, pars, method="nelder", max_nfev=max_nfev)
+        stage1 = lmfit.minimize(stat_residual, coarse.params, method="least_squares", max_nfev=max_nfev, scale_covar=False,
+                                x_scale="jac", diff_step=DIFF_STEP)
+        pars = stage1.params
+        misfit.update({f"{k} (in standard errors)": float(v) for k, v in zip(keys, stage1.residual)})
+        if objective == "events":
+            out = stage1
+    if objective in ("pointwise", "both"):
+        # the alignment itself is fitted: a time offset on top of first-event alignment [s]
+        pars.add("delta_t", value=0.0, min=-1.0, max=1.0)
+        out = lmfit.minimize(residual, pars, method="least_squares", max_nfev=max_nfev, x_scale="jac", scale_covar=False)
+    best_values = values(out.params)
+    best = base.replace(**best_values)
+    stderr, corr = {}, {}
+    for k in vary:
+        par = out.params[f"log_{k}" if DEFAULT_BOX[k][2] else k]
+        # a log parameter's standard error maps to the value's by d exp(u) = exp(u) du
+        stderr[k] = None if par.stderr is None else (par.stderr * best_values[k] if DEFAULT_BOX[k][2] else par.stderr)
+        corr[k] = {j.removeprefix("log_"): c for j, c in (par.correl or {}).items()}
     why = ""
     if any(v is None for v in stderr.values()):
-        at_bound = [k for k in vary if math.isclose(out.params[k].value, out.params[k].min) or
-                    math.isclose(out.params[k].value, out.params[k].max)]
+        at_bound = [k for k in vary if any(math.isclose(out.params[n].value, b, rel_tol=1e-9, abs_tol=1e-12)
+                                         for n in (f"log_{k}", k) if n in out.params
+                                         for b in (out.params[n].min, out.params[n].max))]
         why = (f"parameter(s) at a bound: {', '.join(at_bound)}" if at_bound else
                "the covariance matrix is singular (parameters not constrained independently by the record)")
-    corr = {k: {j: c for j, c in (out.params[k].correl or {}).items()} for k in vary}
-    rms = float(np.sqrt(np.mean((out.residual * sigma) ** 2)))
-    return STZFit(params=best, values={k: out.params[k].value for k in vary}, stderr=stderr, correlations=corr,
+    if objective != "events":
+        misfit["shear_stress_rms_MPa"] = float(np.sqrt(np.mean((out.residual * sigma) ** 2)))
+    return STZFit(params=best, values=best_values, stderr=stderr, correlations=corr,
                   chisqr=float(out.chisqr), redchi=float(out.redchi), nfev=int(out.nfev), success=bool(out.success),
-                  shift=state.get("shift", math.nan), sigma=sigma, misfit={"shear_stress_rms_MPa": rms},
+                  shift=state.get("shift", math.nan), sigma=sigma, misfit=misfit,
                   why_no_uncertainties=why, report=lmfit.fit_report(out))

@@ -42,7 +42,59 @@ def _add_rsf(models):
     cmd.set_defaults(func=run_rsf)
 
 
-_MODELS = (_add_rsf,)
+def _add_stz(models):
+    cmd = models.add_parser("stz", help="STZ parameters from a stick-slip stress record",
+                            description="Fit chosen STZ parameters to a stick-slip record (time [s], shear_stress "
+                                        "[MPa], lp_disp [µm], normal_stress [MPa]) by event statistics (recurrence, "
+                                        "peak and trough friction, thickness drop) and/or pointwise after aligning "
+                                        "the first event.")
+    cmd.add_argument("file", metavar="FILE", help="record: anything stzlab.io.read accepts, or a stzlab simulate output")
+    cmd.add_argument("--vary", required=True, metavar="NAMES", help="comma-separated parameters, e.g. mu2,B,p1,r")
+    cmd.add_argument("--params", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
+    cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
+    cmd.add_argument("--objective", default="events", choices=("events", "pointwise", "both"))
+    cmd.add_argument("--max-nfev", type=int, default=200, metavar="N", help="model evaluation budget per stage")
+    cmd.add_argument("--json", action="store_true", help="print values, stderr, correlations and misfit as JSON")
+    cmd.add_argument("--out", metavar="BEST.json", help="write the best parameter set as a preset file")
+    cmd.set_defaults(func=run_stz)
+
+
+_MODELS = (_add_rsf, _add_stz)
+
+
+def run_stz(args):
+    from ..fit_stz import fit_stz
+    from ..params import load_params, parse_assignments
+
+    base = load_params(args.params, parse_assignments(args.param))
+    vary = [v.strip() for v in args.vary.split(",") if v.strip()]
+    if not vary:
+        raise FitError("--vary: name at least one parameter")
+    out = pathlib.Path(args.out) if args.out else None
+    if out is not None and not out.parent.is_dir():
+        raise FitError(f"--out {out}: directory {out.parent} does not exist")
+    table = read_table(args.file)
+    missing = [c for c in ("time", "shear_stress", "lp_disp", "normal_stress") if c not in table]
+    if missing:
+        raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
+    result = fit_stz(table, base, vary, objective=args.objective, max_nfev=args.max_nfev)
+    doc = {"values": result.values, "stderr": result.stderr, "correlations": result.correlations,
+           "chisqr": result.chisqr, "redchi": result.redchi, "success": result.success, "nfev": result.nfev,
+           "misfit": result.misfit, "why_no_uncertainties": result.why_no_uncertainties or None}
+    if out is not None:
+        tmp = out.with_name(f".{out.name}.tmp")
+        tmp.write_text(json.dumps(result.params.to_dict(), indent=2))
+        tmp.replace(out)
+    if args.json:
+        json.dump(doc, sys.stdout, indent=2, default=float)
+        print()
+    else:
+        print(result.report)
+        for k, v in result.misfit.items():
+            print(f"misfit {k}: {v:.4g}")
+        if result.why_no_uncertainties:
+            print(f"no uncertainties: {result.why_no_uncertainties}")
+    return 0
 
 
 def _range(text, kind, option):

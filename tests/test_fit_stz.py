@@ -1,0 +1,68 @@
+"""STZ fits: synthetic recovery within the stated uncertainties; bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from stzlab.errors import FitError, ParameterError
+from stzlab.fit_stz import fit_stz, noise_level
+from stzlab.loading import constant_rate
+from stzlab.params import load_params
+from stzlab.solve import simulate
+
+
+@pytest.fixture(scope="module")
+def record():
+    """150 s of stick-slip at 8 MPa, 1 kHz, 1e-3 MPa load-cell noise; truth: r0 x10 preset with p1 = 1 kPa."""
+    truth = load_params("table1-r0x10", {"p1": 1e3})
+    res = simulate(truth, constant_rate(5e-6, 8e6, 150.0), dt=1e-3)
+    tb = res.table()
+    tb["shear_stress"] += np.random.default_rng(7).normal(0.0, 1e-3, len(tb))
+    tb["mu"] = tb.shear_stress / tb.normal_stress
+    return truth, tb
+
+
+def test_noise_level_estimate(record):
+    _, tb = record
+    assert noise_level(tb.shear_stress.to_numpy()) == pytest.approx(1e-3, rel=0.1)
+
+
+def test_recovers_perturbed_parameters_within_two_standard_errors(record):
+    truth, tb = record
+    start = truth.replace(mu2=truth.mu2 * 1.05, p1=truth.p1 * 0.7)
+    fit = fit_stz(tb, start, ["mu2", "p1"])
+    assert fit.success and not fit.why_no_uncertainties
+    for name in ("mu2", "p1"):
+        assert abs(fit.values[name] - getattr(truth, name)) < 2 * fit.stderr[name], (name, fit.values, fit.stderr)
+        assert fit.stderr[name] < 0.05 * getattr(truth, name)  # the record really constrains them
+    assert all(abs(v) < 2 for v in fit.misfit.values())  # every statistic matched within 2 standard errors
+
+
+def test_bad_requests(record):
+    truth, tb = record
+    with pytest.raises(ParameterError, match="cannot fit"):
+        fit_stz(tb, truth, ["eps0"])
+    steady = simulate(load_params("table1"), constant_rate(5e-6, 8e6, 100.0), dt=0.1).table()
+    with pytest.raises(FitError, match="no slip event"):
+        fit_stz(steady, load_params("table1"), ["mu2"])
+    with pytest.raises(FitError, match="needs a 'lp_disp' column"):
+        fit_stz(tb.drop(columns="lp_disp"), truth, ["mu2"])
+
+
+def test_cli_fit_stz(tmp_path, record):
+    truth, tb = record
+    f = tmp_path / "rec.csv"
+    tb.iloc[::5].to_csv(f, index=False)
+    out = tmp_path / "best.json"
+    proc = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(f), "--vary", "mu2", "--params", "table1-r0x10",
+                           "--param", "p1=1000", "--param", "mu2=0.205", "--json", "--out", str(out)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert abs(doc["values"]["mu2"] - 0.2) < 3 * doc["stderr"]["mu2"]
+    assert json.loads(out.read_text())["mu2"] == pytest.approx(doc["values"]["mu2"])
+    bad = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(f), "--vary", "eps0"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "cannot fit eps0" in bad.stderr and "Traceback" not in bad.stderr
