@@ -131,6 +131,7 @@ def run(seconds, repeat, workdir):
 
 def report(results, seconds, repeat, wall, name="io_benchmark"):
     meta = {"seconds": seconds, "rate_hz": RATE_HZ, "repeat": repeat, "wall_s": wall,
+            "load_average_1min_at_end": os.getloadavg()[0],
             "python": platform.python_version(), "numpy": np.__version__,
             "pandas": pd.__version__, "machine": platform.machine(),
             "cpus": os.cpu_count()}
@@ -150,7 +151,9 @@ def report(results, seconds, repeat, wall, name="io_benchmark"):
         lines.append(f"| {r['format']} | {r['mb']:.1f} | {r['stzlab_s']:.3f} | {r['stzlab_mb_s']:.0f} | "
                      f"{r['baseline']} | {r['baseline_s']:.3f} | {r['baseline_mb_s']:.0f} | "
                      f"{r['ratio']:.2f} |")
-    lines += ["", f"Total benchmark wall time {wall:.0f} s.", ""]
+    lines += ["", f"Total benchmark wall time {wall:.0f} s; 1-minute load average at the end "
+              f"{meta['load_average_1min_at_end']:.1f} on {meta['cpus']} CPUs (other jobs share "
+              f"the machine, so absolute MB/s vary from run to run; compare within a row).", ""]
     out = ROOT / "reports"
     out.mkdir(exist_ok=True)
     (out / f"{name}.md").write_text("\n".join(lines), encoding="utf-8")

@@ -100,9 +100,11 @@ def sampling(time, tolerance=1e-3, step=None, step_scale=1.0):
     if starts.size > 10 * _MAX_SEGMENTS:  # irregular sampling: summarise by rounded rates
         rounded = _round_sig(1.0 / (step * (step_scale if given else 1.0)), 3)
         return list(dict.fromkeys(float(r) for r in rounded))[:_MAX_SEGMENTS], []
-    counts = np.diff(np.concatenate((starts, [step.size])))
-    seconds = np.add.reduceat(step, starts, dtype=np.float64) * (step_scale if given else 1.0)
-    rate = _round_sig(counts / seconds, 3)
+    ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
+    # a run's duration from the times themselves (sum of its steps; row 0 adds its own)
+    before = time[np.maximum(starts - 1, 0)]
+    before[0] = time[0] - float(step[0]) * (step_scale if given else 1.0)
+    rate = _round_sig((ends - starts + 1) / (time[ends] - before), 3)
     keep = np.concatenate(([True], rate[1:] != rate[:-1]))
     starts, rate = starts[keep], rate[keep]
     ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
