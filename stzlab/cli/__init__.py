@@ -16,9 +16,12 @@ COMMANDS = {
     "simulate": "simulate",
     "params": "params",
     "sweep": "sweep",
+    "calibrate": "calibrate",
     "info": "info",
     "read": "read",
     "reduce": "reduce",
+    "events": "events",
+    "fit": "fit",
 }
 
 EXIT_BAD_INPUT = 2
