@@ -600,14 +600,15 @@ def noise_level(t, mu, width=1.0):
 
 
 def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,), post_slip=1000.0, pre=20.0,
-                       trend=True, source="table"):
+                       trend=True, two_states=False, source="table"):
     """Fit every velocity step of ``table`` from ~v_before to ~v_after for each (v_before,
     v_after) in ``pairs`` [µm/s], with each law and each stiffness (1/µm, None = fitted).
 
     Windows come from :func:`locate_velocity_steps` (``pre`` [s] before the step, at most
     ``post_slip`` [µm] of load-point displacement after it). Fits with a fitted k start
     twice, from the automatic guess and from the best fixed-k solution, and keep the lower
-    chi-square (the k-a-Dc valley has several minima). Returns a list of
+    chi-square (the k-a-Dc valley has several minima). ``two_states``: for each fixed k also
+    fit two state variables (b2, Dc2), started from the one-state solution. Returns a list of
     (info, FitResult) with info = dict(v_before, v_after, rows, t_step, normal_stress [MPa]
     if the table has it, noise: :func:`noise_level` of the pre-step part, law, k).
     """
@@ -632,7 +633,12 @@ def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,)
                         res = alt if alt.chisqr < res.chisqr else res
                     else:
                         fixed[k] = res
-                    out.append((dict(info, law=law, k="fitted" if k is None else k), res))
+                    out.append((dict(info, law=law, k="fitted" if k is None else k, states=1), res))
+                    if two_states and k is not None:  # seeded from the one-state solution
+                        guess = {n: res.values[n] for n in ("a", "b", "Dc", "mu0", "trend")}
+                        guess.update(b2=0.25 * abs(res.values["b"]), Dc2=10 * res.values["Dc"])
+                        res2 = fit_rsf([w], law=law, stiffness=k, trend=trend, two_states=True, guess=guess)
+                        out.append((dict(info, law=law, k=k, states=2), res2))
     return out
 
 
