@@ -187,3 +187,15 @@ def test_noise_level_of_white_noise_in_time_bins():
     mu = 0.6 + 1e-3 * t / 100 + np.random.default_rng(5).normal(0, 3e-4, t.size)
     # 1 s bins of 200 points: sqrt(1 - 1/200) sigma, the slow trend is removed by the bin means
     assert fit.noise_level(t, mu) == pytest.approx(3e-4, rel=0.03)
+
+
+def test_two_state_variables_are_recovered():
+    truth = dict(a=0.007, b=0.006, Dc=8.0, b2=0.004, Dc2=80.0)
+    p = RSFParams(a=0.007, b=0.006, Dc=8e-6, k=2e3, mu0=0.62, v0=2e-6, law="aging", b2=0.004, Dc2=80e-6)
+    t = np.linspace(0, 45, 901)
+    sim = simulate(p, L.velocity_steps([2e-6, 20e-6], [5.0, 40.0], 1e6), method="Radau", rtol=1e-11, t_eval=t)
+    mu = sim.y[:, 0] + np.random.default_rng(0).normal(0, NOISE, t.size)
+    w = fit.window_from_table(pd.DataFrame({"time": t, "lp_disp": sim.lp_disp * 1e6, "mu": mu}), rows=(0, 901))
+    res = fit.fit_rsf([w], law="aging", stiffness=2e-3, two_states=True, guess=dict(b2=0.002, Dc2=40.0))
+    assert res.success and not res.why_no_uncertainties
+    _within(res, list(truth), truth)
