@@ -77,3 +77,8 @@ def test_report_never_overwrites_the_input(table, capsys):
 def test_usage_errors_exit_2_without_traceback(table):
     code, out, err = run_cli("fit", "rsf", str(table), "--stiffness", "fit")  # no window
     assert code == 2 and "Traceback" not in err and "one of the arguments --rows --time is required" in err
+
+
+def test_fit_without_a_model_says_which_exist(capsys):
+    assert main(["fit"]) == 2
+    assert "choose the model to fit: stzlab fit rsf" in capsys.readouterr().err

@@ -20,6 +20,12 @@ def register(sub):
     models = cmd.add_subparsers(dest="model", metavar="MODEL")
     for add in _MODELS:
         add(models)
+    cmd.set_defaults(func=_no_model)
+
+
+def _no_model(args):
+    raise FitError("choose the model to fit: stzlab fit rsf FILE --stiffness K|fit --rows START:END "
+                   "(see stzlab fit rsf --help)")
 
 
 def _add_rsf(models):
