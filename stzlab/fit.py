@@ -32,17 +32,19 @@ from .solve import simulate
 #: bounds of the shared parameters, lab units (docs/rsf.md §5)
 BOUNDS = {"a": (1e-5, 0.2), "b": (-0.2, 0.2), "Dc": (1e-3, 1e4), "k": (1e-6, 10.0),
           "b2": (-0.2, 0.2), "Dc2": (1e-3, 1e5)}
-UNITS = {"a": "", "b": "", "Dc": "µm", "k": "1/µm", "b2": "", "Dc2": "µm", "mu0": "", "trend": "1/µm",
-         "a_minus_b": ""}
+#: units of the fit parameters (lab units; the rest are dimensionless)
+UNITS = {"Dc": "µm", "Dc2": "µm", "k": "1/µm", "trend": "1/µm"}
 #: residual given to data points the model could not reach (the integration failed there)
 FAILED_RESIDUAL = 1.0
 #: nominal normal stress of the fitted spring-slider [Pa]: RSF friction does not depend on it
 NOMINAL_NORMAL_STRESS = 1e6
-#: finite-difference step of leastsq: sqrt(EPSFCN) relative, well above the solver noise
-#: at the fit tolerance (docs/rsf.md §5)
-EPSFCN = 1e-8
+#: lmfit method and options: scipy's trust-region least_squares (bounds handled natively,
+#: converges onto a bound, where leastsq's bound transform crawls); finite-difference step
+#: 1e-4 relative, far above the solver noise at FIT_RTOL (docs/rsf.md §5). For "leastsq"
+#: the equivalent option is epsfcn=1e-8.
 FIT_METHOD = "least_squares"
-FIT_KWS = {"leastsq": {"epsfcn": EPSFCN}, "least_squares": {"diff_step": 1e-4, "x_scale": "jac"}}
+FIT_KWS = {"leastsq": {"epsfcn": 1e-8}, "least_squares": {"diff_step": 1e-4, "x_scale": "jac"}}
+#: solver tolerance of the model inside the fit
 FIT_RTOL = 1e-10
 
 
@@ -453,8 +455,8 @@ class FitResult:
 
     def report(self):
         """lmfit's fit_report plus the windows and, if any, why uncertainties are missing."""
-        lines = [f"[[Rate-and-state fit]] law = {self.law}, {len(self.windows)} window(s), units: Dc, Dc2 µm; "
-                 "k, trend 1/µm"]
+        units_text = ", ".join(f"{n} {u}" for n, u in UNITS.items() if any(v.startswith(n) for v in self.values))
+        lines = [f"[[Rate-and-state fit]] law = {self.law}, {len(self.windows)} window(s), units: {units_text}"]
         for w in self.windows:
             vel = ", ".join(f"{v:.4g}" for v in w.velocities)
             ct = ", ".join(f"{c:.6g}" for c in w.change_times)
