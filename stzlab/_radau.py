@@ -19,9 +19,11 @@ Equations II* (2nd ed., 1996), §IV.8, as in their code RADAU5:
   Newton starting guess of the next step);
 * event location on the dense output by the Illinois method to ~4 ulp in t.
 
-Tolerances follow RADAU5: the user's (rtol, atol) are mapped to the internal
-rtol' = 0.1 rtol^(2/3), atol' = atol rtol'/rtol, which makes the global error roughly
-proportional to rtol. The error norm is the RMS of err_i / (atol'_i + rtol' |y_i|).
+Tolerances are used as given, as scipy's Radau does; the error norm is the RMS of
+err_i / (atol_i + rtol |y_i|) with y at the start of the step. RADAU5's mapping to
+0.1 rtol^(2/3) is deliberately not applied: on the test problems it flattened the
+error-vs-rtol slope to ~0.6 (errors ~10x rtol at 1e-6), without it the slope is ~1 and the
+error at a given rtol is close to scipy's, so both methods mean the same by ``rtol``.
 
 Everything runs in nopython mode (no Python objects), model-agnostic: the model is an
 integer id dispatched by :mod:`stzlab._kernels`. Compiled code is cached on disk
@@ -306,7 +308,7 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     y0 : float64[n]
         Initial state (not modified).
     rtol : float
-        Relative tolerance, 10 eps < rtol < 1 (mapped internally as in RADAU5, see module doc).
+        Relative tolerance, 10 eps < rtol < 1 (used as given, see module doc).
     atol : float64[n]
         Absolute tolerance per component, > 0, in the unit of that component.
     t_out : float64[:]
@@ -409,10 +411,11 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     scal = np.empty(n)
     y_old = np.empty(n)
 
-    rtol_i = 0.1 * rtol ** (2.0 / 3.0) if ok else 1.0
-    atol_i = np.empty(n)
-    for i in range(min(n, atol.shape[0])):
-        atol_i[i] = atol[i] * rtol_i / rtol if ok else 1.0
+    rtol_i = rtol if ok else 1.0
+    atol_i = np.ones(n)
+    if ok:
+        for i in range(n):
+            atol_i[i] = atol[i]
     fnewt = max(10.0 * EPS / rtol_i, min(0.03, math.sqrt(rtol_i)))
     span = t_end - t0
     use_events = max_events != 0

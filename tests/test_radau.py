@@ -151,7 +151,7 @@ def test_linear_problem_error_proportional_to_tolerance():
         assert r["t"] == LIN_T_END
         np.testing.assert_array_equal(r["y"], r["y_out"][-1])
         err = np.abs(r["y_out"] - exact).max()
-        assert err < 50 * rtol, (rtol, err)
+        assert err < 2 * rtol, (rtol, err)
         errs.append(err)
     assert errs[0] > 10 * errs[1] > 100 * errs[2]
 
@@ -159,7 +159,7 @@ def test_linear_problem_error_proportional_to_tolerance():
 def test_linear_problem_event_times_match_closed_form():
     t_ev, d_ev = tp.linear_event_times(LIN_T_END, LIN_Y0, LIN_TH)
     assert t_ev.size == 3                         # both directions occur
-    r = run(92, LIN_TH, LIN_Y0, LIN_T_END, 1e-13, np.ones(3))
+    r = run(92, LIN_TH, LIN_Y0, LIN_T_END, 1e-10, np.ones(3))
     assert r["status"] == R.SUCCESS
     np.testing.assert_allclose(r["ev_t"], t_ev, rtol=0, atol=1e-10)
     np.testing.assert_array_equal(r["ev_dir"], d_ev)
@@ -201,8 +201,8 @@ def test_error_decreases_with_tolerance(case, vdp_ref, rob_ref):
         steps.append(r["stats"][1])
     errs = np.array(errs)
     slope = np.polyfit(np.log10(rtols), np.log10(errs), 1)[0]
-    assert 0.5 < slope < 1.3, (slope, errs)
-    assert np.all(errs < 200 * rtols), errs
+    assert 0.8 < slope < 1.3, (slope, errs)
+    assert np.all(errs < 10 * rtols + 2e-11), errs     # 2e-11: what the references resolve
     assert errs[-1] < 1e-3 * errs[0]
     assert np.all(np.diff(steps) > 0)             # tighter tolerance, more steps
 
@@ -240,7 +240,7 @@ def test_dense_output_between_steps_is_accurate():
     r = run(92, LIN_TH, LIN_Y0, LIN_T_END, 1e-9, np.ones(3), t_out)
     np.testing.assert_array_equal(r["y_out"][0], LIN_Y0)
     err = np.abs(r["y_out"] - tp.linear_exact(t_out, LIN_Y0, LIN_TH)).max()
-    assert err < 2e-7
+    assert err < 2e-9
 
 
 # ------------------------------------------------------------------ robustness
