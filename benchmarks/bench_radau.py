@@ -223,8 +223,7 @@ def markdown(meta, jit, refs, rows, scans):
             f"{r['err_out']:.2g} | {r['err_end']:.2g} | {fmt(r['err_events'], '.2g')} | "
             f"{fmt(r.get('speedup'), '.0f')} |")
     lines += ["", "Speed-up = scipy wall time / radau5 wall time at the same rtol (same row pair). "
-              "radau5 maps rtol to the internal 0.1 rtol^(2/3) as RADAU5 does, so at equal rtol it is "
-              "less accurate than scipy; the fair comparison is at equal error:", "",
+              "Equal rtol does not guarantee equal error, so the comparison is repeated at equal error:", "",
               "## Speed-up at equal or better error", "",
               "For each scipy run, the fastest radau5 run (rtol scanned 1e-3 … 1e-13 in half decades) "
               "whose t_out error and event-time error are both at most scipy's.", "",
