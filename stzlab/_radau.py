@@ -210,17 +210,39 @@ def _dense(t, t_new, h_old, cont, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _grow1(a, cap):
-    b = np.empty(cap, a.dtype)
-    b[: a.shape[0]] = a
-    return b
+def _set_row(a, k, v):
+    """a[k, :] = v as a plain loop (slice assignment compiles far slower in numba)."""
+    for i in range(v.shape[0]):
+        a[k, i] = v[i]
 
 
 @njit(cache=True, error_model="numpy")
-def _grow2(a, cap):
-    b = np.empty((cap, a.shape[1]), a.dtype)
-    b[: a.shape[0], :] = a
-    return b
+def _grow_rows(t, y, d, cap):
+    """Copies of the buffers (t[m], y[m, n], d[m] int) with capacity ``cap`` rows."""
+    m = t.shape[0]
+    t2 = np.empty(cap)
+    y2 = np.empty((cap, y.shape[1]))
+    d2 = np.empty(cap, np.int64)
+    for k in range(m):
+        t2[k] = t[k]
+        d2[k] = d[k]
+        for i in range(y.shape[1]):
+            y2[k, i] = y[k, i]
+    return t2, y2, d2
+
+
+@njit(cache=True, error_model="numpy")
+def _head(t, y, d, m):
+    """The first m rows of the buffers, as fresh contiguous arrays."""
+    t2 = np.empty(m)
+    y2 = np.empty((m, y.shape[1]))
+    d2 = np.empty(m, np.int64)
+    for k in range(m):
+        t2[k] = t[k]
+        d2[k] = d[k]
+        for i in range(y.shape[1]):
+            y2[k, i] = y[k, i]
+    return t2, y2, d2
 
 
 @njit(cache=True, error_model="numpy")
@@ -291,6 +313,168 @@ def _initial_step(model, th, t0, y0, f0, atol, rtol, span, ytmp, ftmp):
     return min(100.0 * h0, h1), 1
 
 
+@njit(cache=True, error_model="numpy")
+def _start_values(first, h, h_old, cont, z, w):
+    """Newton starting values z (and w = T^-1 z): zero on the first step, else the
+    collocation polynomial of the last accepted step extrapolated to the new stages."""
+    n = z.shape[1]
+    if first:
+        for k in range(3):
+            for i in range(n):
+                z[k, i] = 0.0
+                w[k, i] = 0.0
+        return
+    c3q = h / h_old
+    c1q = C1 * c3q
+    c2q = C2 * c3q
+    for i in range(n):
+        ak1 = cont[1, i]
+        ak2 = cont[2, i]
+        ak3 = cont[3, i]
+        z1 = c1q * (ak1 + (c1q - C2M1) * (ak2 + (c1q - C1M1) * ak3))
+        z2 = c2q * (ak1 + (c2q - C2M1) * (ak2 + (c2q - C1M1) * ak3))
+        z3 = c3q * (ak1 + (c3q - C2M1) * (ak2 + (c3q - C1M1) * ak3))
+        z[0, i] = z1
+        z[1, i] = z2
+        z[2, i] = z3
+        w[0, i] = TI11 * z1 + TI12 * z2 + TI13 * z3
+        w[1, i] = TI21 * z1 + TI22 * z2 + TI23 * z3
+        w[2, i] = TI31 * z1 + TI32 * z2 + TI33 * z3
+
+
+@njit(cache=True, error_model="numpy")
+def _newton(model, th, t, h, y, z, w, fa, r1, r2, e1, piv1, e2, piv2, scal, fac1, alphn, betan,
+            fnewt, faccon, ytmp, ftmp):
+    """Simplified Newton iteration on the transformed stage equations (z, w updated in place).
+
+    Returns (nstate, newt, theta, faccon, hhfac, nfev): nstate 0 converged, 1 diverged or
+    NIT reached (halve h), 2 predicted too slow (h *= hhfac), 3 non-finite value; theta is
+    the observed contraction rate (THET if one iteration sufficed).
+    """
+    n = y.shape[0]
+    theta = THET
+    newt = 0
+    nfev = 0
+    dynold = 1.0
+    thqold = 1.0
+    hhfac = 0.5
+    while True:
+        if newt >= NIT:
+            return 1, newt, theta, faccon, hhfac, nfev
+        for k in range(3):
+            ck = C1 if k == 0 else (C2 if k == 1 else 1.0)
+            for i in range(n):
+                ytmp[i] = y[i] + z[k, i]
+            rhs(model, t + ck * h, ytmp, th, ftmp)
+            for i in range(n):
+                fa[k, i] = ftmp[i]
+        nfev += 3
+        if not _all_finite(fa):
+            return 3, newt, theta, faccon, hhfac, nfev
+        for i in range(n):
+            a1 = fa[0, i]
+            a2 = fa[1, i]
+            a3 = fa[2, i]
+            g1 = TI11 * a1 + TI12 * a2 + TI13 * a3
+            g2 = TI21 * a1 + TI22 * a2 + TI23 * a3
+            g3 = TI31 * a1 + TI32 * a2 + TI33 * a3
+            r1[i] = g1 - fac1 * w[0, i]
+            r2[i] = complex(g2 - alphn * w[1, i] + betan * w[2, i],
+                            g3 - betan * w[1, i] - alphn * w[2, i])
+        lu_solve(e1, piv1, r1)
+        lu_solve(e2, piv2, r2)
+        newt += 1
+        dyno = 0.0
+        for i in range(n):
+            q1 = r1[i] / scal[i]
+            q2 = r2[i].real / scal[i]
+            q3 = r2[i].imag / scal[i]
+            dyno += q1 * q1 + q2 * q2 + q3 * q3
+        dyno = math.sqrt(dyno / (3 * n))
+        if not math.isfinite(dyno):
+            return 3, newt, theta, faccon, hhfac, nfev
+        if newt > 1 and newt < NIT:
+            thq = dyno / dynold
+            if newt == 2:
+                theta = thq
+            else:
+                theta = math.sqrt(thq * thqold)
+            thqold = thq
+            if theta < 0.99:
+                faccon = theta / (1.0 - theta)
+                dyth = faccon * dyno * theta ** (NIT - 1 - newt) / fnewt
+                if dyth >= 1.0:
+                    qnewt = max(1e-4, min(20.0, dyth))
+                    hhfac = 0.8 * qnewt ** (-1.0 / (4.0 + NIT - 1 - newt))
+                    return 2, newt, theta, faccon, hhfac, nfev
+            else:
+                return 1, newt, theta, faccon, hhfac, nfev
+        dynold = max(dyno, EPS)
+        for i in range(n):
+            w[0, i] += r1[i]
+            w[1, i] += r2[i].real
+            w[2, i] += r2[i].imag
+            w1 = w[0, i]
+            w2 = w[1, i]
+            w3 = w[2, i]
+            z[0, i] = T11 * w1 + T12 * w2 + T13 * w3
+            z[1, i] = T21 * w1 + T22 * w2 + T23 * w3
+            z[2, i] = T31 * w1 + w2
+        if faccon * dyno <= fnewt:
+            return 0, newt, theta, faccon, hhfac, nfev
+
+
+@njit(cache=True, error_model="numpy")
+def _error_estimate(model, th, t, h, y, z, f0, e1, piv1, scal, refine, errv, ezv, ytmp, ftmp):
+    """Scaled norm of the embedded error estimate (gamma/h - J)^-1 (f0 + sum DD_i z_i / h).
+
+    With ``refine`` (first step, after a rejection) an estimate >= 1 is filtered once more
+    through f(t, y + err), as in RADAU5. Returns (err >= 1e-10, or 1e10 if non-finite; nfev).
+    """
+    n = y.shape[0]
+    nfev = 0
+    hee1 = DD1 / h
+    hee2 = DD2 / h
+    hee3 = DD3 / h
+    for i in range(n):
+        ezv[i] = hee1 * z[0, i] + hee2 * z[1, i] + hee3 * z[2, i]
+        errv[i] = ezv[i] + f0[i]
+    lu_solve(e1, piv1, errv)
+    err = _rms_scaled(errv, scal)
+    if err >= 1.0 and refine and math.isfinite(err):
+        for i in range(n):
+            ytmp[i] = y[i] + errv[i]
+        rhs(model, t, ytmp, th, ftmp)
+        nfev += 1
+        if _all_finite(ftmp):
+            for i in range(n):
+                errv[i] = ftmp[i] + ezv[i]
+            lu_solve(e1, piv1, errv)
+            err = _rms_scaled(errv, scal)
+    if not math.isfinite(err):
+        err = 1e10
+    return max(err, 1e-10), nfev
+
+
+@njit(cache=True, error_model="numpy")
+def _dense_coefficients(y, z, cont, ynew):
+    """New state ynew = y + z3 and the collocation-polynomial coefficients of the step."""
+    for i in range(y.shape[0]):
+        z1 = z[0, i]
+        z2 = z[1, i]
+        z3 = z[2, i]
+        yn = y[i] + z3
+        c1v = (z2 - z3) / C2M1
+        ak = (z1 - z2) / C1MC2
+        acont3 = (ak - z1 / C1) / C2
+        c2v = (ak - c1v) / C1M1
+        cont[0, i] = yn
+        cont[1, i] = c1v
+        cont[2, i] = c2v
+        cont[3, i] = c2v - acont3
+        ynew[i] = yn
+
+
 # ------------------------------------------------------------------ the integrator
 @njit(cache=True, error_model="numpy")
 def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step, max_step,
@@ -349,7 +533,10 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     """
     n = y0.shape[0]
     n_tout = t_out.shape[0]
-    y_out = np.full((n_tout, n), np.nan)
+    y_out = np.empty((n_tout, n))
+    for k in range(n_tout):
+        for i in range(n):
+            y_out[k, i] = np.nan
     n_out = 0
     stats = np.zeros(6, np.int64)
     nsteps = 0
@@ -362,6 +549,7 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     cap_s = 64 if record_steps else 0
     t_steps = np.empty(cap_s)
     y_steps = np.empty((cap_s, n))
+    d_steps = np.empty(cap_s, np.int64)  # unused companion of the step buffers (shared grow code)
     n_st = 0
     cap_e = 8
     if max_events > 0:
@@ -435,11 +623,11 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
             status = NONFINITE
     if status == SUCCESS:
         while n_out < n_tout and t_out[n_out] <= t0:
-            y_out[n_out, :] = y
+            _set_row(y_out, n_out, y)
             n_out += 1
         if record_steps:
             t_steps[0] = t
-            y_steps[0, :] = y
+            _set_row(y_steps, 0, y)
             n_st = 1
 
     # ---- step-size initialisation
@@ -517,107 +705,12 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
                 continue
         nsteps += 1
 
-        # ---- Newton starting values: extrapolated collocation polynomial
-        if first:
-            for k in range(3):
-                for i in range(n):
-                    z[k, i] = 0.0
-                    w[k, i] = 0.0
-        else:
-            c3q = h / h_old
-            c1q = C1 * c3q
-            c2q = C2 * c3q
-            for i in range(n):
-                ak1 = cont[1, i]
-                ak2 = cont[2, i]
-                ak3 = cont[3, i]
-                z1 = c1q * (ak1 + (c1q - C2M1) * (ak2 + (c1q - C1M1) * ak3))
-                z2 = c2q * (ak1 + (c2q - C2M1) * (ak2 + (c2q - C1M1) * ak3))
-                z3 = c3q * (ak1 + (c3q - C2M1) * (ak2 + (c3q - C1M1) * ak3))
-                z[0, i] = z1
-                z[1, i] = z2
-                z[2, i] = z3
-                w[0, i] = TI11 * z1 + TI12 * z2 + TI13 * z3
-                w[1, i] = TI21 * z1 + TI22 * z2 + TI23 * z3
-                w[2, i] = TI31 * z1 + TI32 * z2 + TI33 * z3
-
-        # ---- simplified Newton iteration
+        _start_values(first, h, h_old, cont, z, w)
         faccon = max(faccon, EPS) ** 0.8
-        theta = THET
-        newt = 0
-        dynold = 1.0
-        thqold = 1.0
-        nstate = 0  # 0 converged, 1 failed (halve h), 2 too slow (h *= hhfac), 3 non-finite
-        hhfac = 0.5
-        while True:
-            if newt >= NIT:
-                nstate = 1
-                break
-            for k in range(3):
-                ck = C1 if k == 0 else (C2 if k == 1 else 1.0)
-                for i in range(n):
-                    ytmp[i] = y[i] + z[k, i]
-                rhs(model, t + ck * h, ytmp, th, ftmp)
-                for i in range(n):
-                    fa[k, i] = ftmp[i]
-            nfev += 3
-            if not _all_finite(fa):
-                nstate = 3
-                break
-            for i in range(n):
-                a1 = fa[0, i]
-                a2 = fa[1, i]
-                a3 = fa[2, i]
-                g1 = TI11 * a1 + TI12 * a2 + TI13 * a3
-                g2 = TI21 * a1 + TI22 * a2 + TI23 * a3
-                g3 = TI31 * a1 + TI32 * a2 + TI33 * a3
-                r1[i] = g1 - fac1 * w[0, i]
-                r2[i] = complex(g2 - alphn * w[1, i] + betan * w[2, i],
-                                g3 - betan * w[1, i] - alphn * w[2, i])
-            lu_solve(e1, piv1, r1)
-            lu_solve(e2, piv2, r2)
-            newt += 1
-            dyno = 0.0
-            for i in range(n):
-                q1 = r1[i] / scal[i]
-                q2 = r2[i].real / scal[i]
-                q3 = r2[i].imag / scal[i]
-                dyno += q1 * q1 + q2 * q2 + q3 * q3
-            dyno = math.sqrt(dyno / (3 * n))
-            if not math.isfinite(dyno):
-                nstate = 3
-                break
-            if newt > 1 and newt < NIT:
-                thq = dyno / dynold
-                if newt == 2:
-                    theta = thq
-                else:
-                    theta = math.sqrt(thq * thqold)
-                thqold = thq
-                if theta < 0.99:
-                    faccon = theta / (1.0 - theta)
-                    dyth = faccon * dyno * theta ** (NIT - 1 - newt) / fnewt
-                    if dyth >= 1.0:
-                        qnewt = max(1e-4, min(20.0, dyth))
-                        hhfac = 0.8 * qnewt ** (-1.0 / (4.0 + NIT - 1 - newt))
-                        nstate = 2
-                        break
-                else:
-                    nstate = 1
-                    break
-            dynold = max(dyno, EPS)
-            for i in range(n):
-                w[0, i] += r1[i]
-                w[1, i] += r2[i].real
-                w[2, i] += r2[i].imag
-                w1 = w[0, i]
-                w2 = w[1, i]
-                w3 = w[2, i]
-                z[0, i] = T11 * w1 + T12 * w2 + T13 * w3
-                z[1, i] = T21 * w1 + T22 * w2 + T23 * w3
-                z[2, i] = T31 * w1 + w2
-            if faccon * dyno <= fnewt:
-                break
+        nstate, newt, theta, faccon, hhfac, nf = _newton(model, th, t, h, y, z, w, fa, r1, r2, e1, piv1,
+                                                         e2, piv2, scal, fac1, alphn, betan, fnewt,
+                                                         faccon, ytmp, ftmp)
+        nfev += nf
 
         if nstate != 0:
             # unexpected rejection: Newton diverged, was too slow, or met a non-finite value
@@ -637,27 +730,9 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
             continue
 
         # ---- error estimate
-        hee1 = DD1 / h
-        hee2 = DD2 / h
-        hee3 = DD3 / h
-        for i in range(n):
-            ezv[i] = hee1 * z[0, i] + hee2 * z[1, i] + hee3 * z[2, i]
-            errv[i] = ezv[i] + f0[i]
-        lu_solve(e1, piv1, errv)
-        err = _rms_scaled(errv, scal)
-        if err >= 1.0 and (first or reject) and math.isfinite(err):
-            for i in range(n):
-                ytmp[i] = y[i] + errv[i]
-            rhs(model, t, ytmp, th, ftmp)
-            nfev += 1
-            if _all_finite(ftmp):
-                for i in range(n):
-                    errv[i] = ftmp[i] + ezv[i]
-                lu_solve(e1, piv1, errv)
-                err = _rms_scaled(errv, scal)
-        if not math.isfinite(err):
-            err = 1e10
-        err = max(err, 1e-10)
+        err, nf = _error_estimate(model, th, t, h, y, z, f0, e1, piv1, scal, first or reject,
+                                  errv, ezv, ytmp, ftmp)
+        nfev += nf
         fac = min(SAFE, SAFE * (1 + 2 * NIT) / (newt + 2 * NIT))
         quot = max(FACR, min(FACL, err ** 0.25 / fac))
         hnew = h / quot
@@ -686,20 +761,7 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
         err_acc = max(1e-2, err)
 
         t_new = t_end if last else t + h
-        for i in range(n):
-            z1 = z[0, i]
-            z2 = z[1, i]
-            z3 = z[2, i]
-            ynew = y[i] + z3
-            c1v = (z2 - z3) / C2M1
-            ak = (z1 - z2) / C1MC2
-            acont3 = (ak - z1 / C1) / C2
-            c2v = (ak - c1v) / C1M1
-            cont[0, i] = ynew
-            cont[1, i] = c1v
-            cont[2, i] = c2v
-            cont[3, i] = c2v - acont3
-            ytmp[i] = ynew
+        _dense_coefficients(y, z, cont, ytmp)
         if not _all_finite(ytmp):
             status = NONFINITE
             break
@@ -738,15 +800,13 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
                 t_ev = t
             if math.isfinite(t_ev):
                 if n_ev == ev_t.shape[0]:
-                    ev_t = _grow1(ev_t, 2 * n_ev)
-                    ev_y = _grow2(ev_y, 2 * n_ev)
-                    ev_dir = _grow1(ev_dir, 2 * n_ev)
+                    ev_t, ev_y, ev_dir = _grow_rows(ev_t, ev_y, ev_dir, 2 * n_ev)
                 ev_t[n_ev] = t_ev
                 if t_ev == t:
-                    ev_y[n_ev, :] = y
+                    _set_row(ev_y, n_ev, y)
                 else:
                     _dense(t_ev, t, h_old, cont, ftmp)
-                    ev_y[n_ev, :] = ftmp
+                    _set_row(ev_y, n_ev, ftmp)
                 ev_dir[n_ev] = 1 if g_old < 0.0 else -1
                 n_ev += 1
                 if max_events > 0 and n_ev >= max_events:
@@ -757,20 +817,20 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
         # ---- dense output at t_out in (t_prev, t_stop]
         while n_out < n_tout and t_out[n_out] <= t_stop:
             if t_out[n_out] == t:
-                y_out[n_out, :] = y
+                _set_row(y_out, n_out, y)
             else:
                 _dense(t_out[n_out], t, h_old, cont, ftmp)
-                y_out[n_out, :] = ftmp
+                _set_row(y_out, n_out, ftmp)
             n_out += 1
         if status == EVENT_LIMIT:
             t = t_stop
-            y[:] = ev_y[n_ev - 1, :]
+            for i in range(n):
+                y[i] = ev_y[n_ev - 1, i]
         if record_steps:
             if n_st == t_steps.shape[0]:
-                t_steps = _grow1(t_steps, 2 * n_st)
-                y_steps = _grow2(y_steps, 2 * n_st)
+                t_steps, y_steps, d_steps = _grow_rows(t_steps, y_steps, d_steps, 2 * n_st)
             t_steps[n_st] = t
-            y_steps[n_st, :] = y
+            _set_row(y_steps, n_st, y)
             n_st += 1
         if status != SUCCESS or last:
             break
@@ -811,5 +871,6 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     stats[3] = nfev
     stats[4] = njev
     stats[5] = nlu
-    return (status, t, y, y_out, n_out, t_steps[:n_st].copy(), y_steps[:n_st].copy(),
-            ev_t[:n_ev].copy(), ev_y[:n_ev].copy(), ev_dir[:n_ev].copy(), stats)
+    t_steps, y_steps, d_steps = _head(t_steps, y_steps, d_steps, n_st)
+    ev_t, ev_y, ev_dir = _head(ev_t, ev_y, ev_dir, n_ev)
+    return (status, t, y, y_out, n_out, t_steps, y_steps, ev_t, ev_y, ev_dir, stats)
