@@ -217,27 +217,12 @@ def _set_row(a, k, v):
 
 
 @njit(cache=True, error_model="numpy")
-def _grow_rows(t, y, d, cap):
-    """Copies of the buffers (t[m], y[m, n], d[m] int) with capacity ``cap`` rows."""
-    m = t.shape[0]
+def _resized(t, y, d, rows, cap):
+    """New buffers (t[cap], y[cap, n], d[cap] int64) holding the first ``rows`` rows of t, y, d."""
     t2 = np.empty(cap)
     y2 = np.empty((cap, y.shape[1]))
     d2 = np.empty(cap, np.int64)
-    for k in range(m):
-        t2[k] = t[k]
-        d2[k] = d[k]
-        for i in range(y.shape[1]):
-            y2[k, i] = y[k, i]
-    return t2, y2, d2
-
-
-@njit(cache=True, error_model="numpy")
-def _head(t, y, d, m):
-    """The first m rows of the buffers, as fresh contiguous arrays."""
-    t2 = np.empty(m)
-    y2 = np.empty((m, y.shape[1]))
-    d2 = np.empty(m, np.int64)
-    for k in range(m):
+    for k in range(rows):
         t2[k] = t[k]
         d2[k] = d[k]
         for i in range(y.shape[1]):
@@ -800,7 +785,7 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
                 t_ev = t
             if math.isfinite(t_ev):
                 if n_ev == ev_t.shape[0]:
-                    ev_t, ev_y, ev_dir = _grow_rows(ev_t, ev_y, ev_dir, 2 * n_ev)
+                    ev_t, ev_y, ev_dir = _resized(ev_t, ev_y, ev_dir, n_ev, 2 * n_ev)
                 ev_t[n_ev] = t_ev
                 if t_ev == t:
                     _set_row(ev_y, n_ev, y)
@@ -828,7 +813,7 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
                 y[i] = ev_y[n_ev - 1, i]
         if record_steps:
             if n_st == t_steps.shape[0]:
-                t_steps, y_steps, d_steps = _grow_rows(t_steps, y_steps, d_steps, 2 * n_st)
+                t_steps, y_steps, d_steps = _resized(t_steps, y_steps, d_steps, n_st, 2 * n_st)
             t_steps[n_st] = t
             _set_row(y_steps, n_st, y)
             n_st += 1
@@ -871,6 +856,6 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     stats[3] = nfev
     stats[4] = njev
     stats[5] = nlu
-    t_steps, y_steps, d_steps = _head(t_steps, y_steps, d_steps, n_st)
-    ev_t, ev_y, ev_dir = _head(ev_t, ev_y, ev_dir, n_ev)
+    t_steps, y_steps, d_steps = _resized(t_steps, y_steps, d_steps, n_st, n_st)
+    ev_t, ev_y, ev_dir = _resized(ev_t, ev_y, ev_dir, n_ev, n_ev)
     return (status, t, y, y_out, n_out, t_steps, y_steps, ev_t, ev_y, ev_dir, stats)

@@ -167,6 +167,18 @@ def test_linear_problem_event_times_match_closed_form():
     np.testing.assert_allclose(r["ev_y"], tp.linear_exact(t_ev, LIN_Y0, LIN_TH), atol=1e-9)
 
 
+def test_many_events_and_limit():
+    t_ev, d_ev = tp.linear_event_times(40.0, LIN_Y0, LIN_TH)
+    assert t_ev.size > 8                          # beyond the initial event buffer
+    r = run(92, LIN_TH, LIN_Y0, 40.0, 1e-10, np.ones(3))
+    np.testing.assert_allclose(r["ev_t"], t_ev, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(r["ev_dir"], d_ev)
+    r = run(92, LIN_TH, LIN_Y0, 40.0, 1e-10, np.ones(3), max_events=5, record=True)
+    assert r["status"] == R.EVENT_LIMIT and r["ev_t"].size == 5
+    assert r["t"] == r["ev_t"][-1] == r["t_steps"][-1]
+    assert abs(r["t"] - t_ev[4]) < 1e-9
+
+
 # ------------------------------------------------------------------ stiff problems vs scipy
 def test_van_der_pol_matches_scipy(vdp_ref):
     r = run(90, VDP_TH, VDP_Y0, VDP_T_END, 1e-8, VDP_SCALE, VDP_T_OUT)
