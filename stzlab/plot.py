@@ -60,3 +60,160 @@ def save(fig_or_ax, path, dpi=120):
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+# --- the paper's figures (stzlab.scenes runs; notebooks/ call these) -------------------------
+#: colours of the normal stresses [MPa]: blue, green, red for 4, 6, 8 MPa as in Fig 6
+PRESSURE_COLORS = {2.0: "tab:gray", 4.0: "tab:blue", 6.0: "tab:green", 8.0: "tab:red"}
+IMPOSED_STYLE = {"color": "k", "ls": "--", "lw": 1}
+BAND_STYLE = {"color": "gold", "alpha": 0.35}
+
+
+def subplots(nrows=1, ncols=1, width=6.4, height=3.6, **kw):
+    """A figure with nrows x ncols panels of ``width`` x ``height`` inches each; returns (fig, axes)."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False,
+                             constrained_layout=True, **kw)
+    return fig, axes
+
+
+def pressure_color(p):
+    """Colour for normal stress ``p`` [MPa] (PRESSURE_COLORS, else a grey)."""
+    return PRESSURE_COLORS.get(float(p), "0.4")
+
+
+def _time_series(runs, column, ax, ylabel, title, transform=None, log=False):
+    ax = _axes(ax)
+    for p, run in runs.items():
+        y = run.table[column].to_numpy()
+        if transform is not None:
+            y = transform(y)
+        ax.plot(run.table.time, y, color=pressure_color(p), lw=1.2, label=f"p = {p:g} MPa")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(ylabel)
+    if log:
+        ax.set_yscale("log")
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def friction_time(runs, ax=None, title="Fig. 4: s/p vs time"):
+    """Shear stress / normal stress vs time for {p [MPa]: Run} (Fig 4)."""
+    return _time_series(runs, "mu", ax, "s/p [–]", title)
+
+
+def compactivity_time(runs, ax=None, title="Fig. 6: compactivity vs time"):
+    """Compactivity chi vs time for {p [MPa]: Run} (Fig 6, top)."""
+    return _time_series(runs, "chi", ax, "compactivity χ [–]", title)
+
+
+def thickness_time(runs, ax=None, title="Fig. 6: layer thickness vs time"):
+    """Layer thickness h = h0 + h1 chi [µm] (eq 18) minus its initial value vs time (Fig 6)."""
+    return _time_series(runs, "layer_thickness", ax, "thickness change h − h(0) [µm]", title,
+                        transform=lambda y: y - y[0])
+
+
+def plastic_rate_time(run, ax=None, title="Fig. 7: plastic shear rate vs time"):
+    """Plastic shear rate [1/s] on a log axis with the imposed rate and a tenth of it (Fig 7)."""
+    ax = _axes(ax)
+    g = run.imposed_rate
+    ax.semilogy(run.table.time, run.table.gdot_pl, color=pressure_color(run.normal_stress), lw=1.2,
+                label=f"model, p = {run.normal_stress:g} MPa")
+    ax.axhline(g, label=f"imposed rate {g:g} 1/s", **IMPOSED_STYLE)
+    ax.axhline(g / 10, color="0.5", ls=":", lw=1, label="imposed rate / 10")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("plastic shear rate γ̇ᵖˡ [1/s]")
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="upper right")
+    return ax
+
+
+def friction_strain(strain, mu, ax=None, title="", label="STZ model", annotations=None):
+    """s/p vs accumulated shear strain (Figs 2-3); ``annotations`` {text: (x, y)} in data units."""
+    ax = _axes(ax)
+    ax.plot(strain, mu, lw=1.3, label=label)
+    for text, (x, y) in (annotations or {}).items():
+        ax.annotate(text, (x, y), fontsize=8, xytext=(6, 6), textcoords="offset points",
+                    bbox={"boxstyle": "round", "fc": "w", "alpha": 0.8})
+    ax.set_xlabel("accumulated shear strain γ̇t [–]")
+    ax.set_ylabel("s/p [–]")
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def stated_band(ax, lo, hi, label, vertical=False):
+    """A shaded band [lo, hi] labelled as the paper's *stated* value (not data)."""
+    span = ax.axvspan if vertical else ax.axhspan
+    span(lo, hi, label=label, zorder=0, **BAND_STYLE)
+    return ax
+
+
+def shear_stress_time(run, ax=None, experiment=None, shift=0.0, exp_label="experiment",
+                      title="Fig. 5: shear stress, model vs experiment"):
+    """Model shear stress [MPa] vs time; an experiment table (time [s], shear_stress [MPa])
+    is overlaid as crosses, shifted by ``shift`` [s] (Fig 5)."""
+    ax = _axes(ax)
+    ax.plot(run.table.time, run.table.shear_stress, color=pressure_color(run.normal_stress), lw=1.3,
+            label=f"STZ model ({run.preset}), p = {run.normal_stress:g} MPa")
+    if experiment is not None:
+        t = experiment.time.to_numpy() + shift
+        sel = (t >= run.table.time.iloc[0]) & (t <= run.table.time.iloc[-1])
+        step = max(1, int(sel.sum() // 2000))
+        ax.plot(t[sel][::step], experiment.shear_stress.to_numpy()[sel][::step], "x", ms=3, color="k",
+                label=f"{exp_label} (shifted {shift:+.1f} s)")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("shear stress s [MPa]")
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="lower right")
+    return ax
+
+
+def event_values(values, ax=None, ylabel="", title="", band=None, band_label="", label="model"):
+    """One value per event (e.g. recurrence [s], thickness drop [µm]) vs event number, with
+    an optional stated band (lo, hi)."""
+    ax = _axes(ax)
+    if band is not None:
+        stated_band(ax, band[0], band[1], band_label)
+    ax.plot(np.arange(1, len(values) + 1), values, "s", color="tab:red", label=label)
+    ax.set_xlabel("event number [–]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def recurrence_pressure(points, ax=None, experiments=None, band=None, shift=0.2,
+                        title="Fig. 8: recurrence interval vs normal stress"):
+    """Recurrence [s] vs normal stress [MPa] (Fig 8): model intervals (open red squares,
+    shifted right by ``shift`` MPa as in the paper) and their mean (filled); experiments
+    {label: DataFrame(normal_stress, recurrence)} as circles; ``band`` (lo, hi) the stated
+    experimental range."""
+    ax = _axes(ax)
+    if band is not None:
+        stated_band(ax, band[0], band[1], "paper's stated experimental range (not data)")
+    for i, row in points.reset_index(drop=True).iterrows():
+        x = row.normal_stress + shift
+        ax.plot(np.full(len(row.intervals), x), row.intervals, "s", mfc="none", color="tab:red",
+                label="model, each interval" if i == 0 else None)
+        ax.plot([x], [row["mean"]], "s", color="tab:red", ms=8, label="model, mean" if i == 0 else None)
+    for (label, exp), color in zip((experiments or {}).items(), ("tab:blue", "tab:green", "k", "tab:purple")):
+        ax.plot(exp.normal_stress, exp.recurrence, "o", mfc="none", color=color, label=label)
+    ax.set_xlabel("normal stress p [MPa]")
+    ax.set_ylabel("recurrence interval [s]")
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def save_to(fig, directory, name, dpi=110):
+    """Save ``fig`` as ``<directory>/<name>.png`` (atomically) when ``directory`` is set; the path or None."""
+    if directory is None:
+        return None
+    import pathlib
+
+    d = pathlib.Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    return save(fig, d / f"{name}.png", dpi=dpi)

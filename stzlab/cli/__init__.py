@@ -16,6 +16,7 @@ COMMANDS = {
     "simulate": "simulate",
     "params": "params",
     "sweep": "sweep",
+    "reproduce": "reproduce",
 }
 
 EXIT_BAD_INPUT = 2

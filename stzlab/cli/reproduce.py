@@ -1,0 +1,30 @@
+"""``stzlab reproduce``: execute the figure notebooks into HTML reports with claim tables."""
+
+import pathlib
+
+from .. import reproduce
+
+
+def register(sub):
+    cmd = sub.add_parser("reproduce", help="rebuild the paper's figures: executed notebooks -> HTML reports + index",
+                         description="Execute notebooks/*.ipynb into self-contained HTML reports with an index of "
+                                     "claim tables and verdicts. Exit status: 0 all ran and passed, 1 a notebook "
+                                     "failed, 3 all ran but a figure's verdict is fail.")
+    cmd.add_argument("--quick", action="store_true", help="short runs, fewer pressures (CI mode)")
+    cmd.add_argument("--only", metavar="fig4,fig6,...", default=None,
+                     help=f"comma-separated subset of: {', '.join(reproduce.NOTEBOOKS)}")
+    cmd.add_argument("--out", metavar="DIR", default="reports", help="output directory (default: reports/)")
+    cmd.add_argument("--set", metavar="NAME=VALUE", action="append", default=[], dest="overrides",
+                     help="override a notebook parameter in every selected notebook, e.g. preset=table1 or "
+                          "experiment=data/p4966.txt; repeatable")
+    cmd.add_argument("--notebooks", metavar="DIR", default=None, help="notebook directory (default: the repository's)")
+    cmd.set_defaults(func=run)
+
+
+def run(args):
+    only = [s for s in args.only.split(",") if s.strip()] if args.only else None
+    reproduce.select(only)  # bad names fail before any work
+    overrides = reproduce.parse_overrides(args.overrides)
+    out = pathlib.Path(args.out)
+    outcomes = reproduce.build(out, quick=args.quick, only=only, overrides=overrides, nb_dir=args.notebooks)
+    return reproduce.exit_status(outcomes)

@@ -1,0 +1,351 @@
+"""Rebuild the paper's figures: execute the notebooks, export self-contained HTML reports.
+
+``build(out_dir, quick=False, only=None, overrides=None)`` executes each notebook of
+``notebooks/`` with nbclient (a fresh kernel per notebook), after replacing its parameters
+(the cell tagged ``parameters``, papermill-style: an ``injected-parameters`` cell is
+inserted after it with ``quick`` and any overrides). Each executed notebook is exported to
+``<out>/<name>.html`` (figures embedded); ``<out>/index.html`` lists every figure with its
+claim table, verdict, parameters, wall time and the stzlab version; ``<out>/index.json``
+holds the same as data. A failing notebook is reported with its cell and error and the
+others still run.
+
+Notebooks publish their claim table by calling :func:`show_claims`, which displays an HTML
+table and, under the MIME type :data:`CLAIMS_MIME`, the rows as JSON; the builder collects
+them from the executed notebook. Progress goes to stderr, one line per notebook.
+"""
+
+import ast
+import datetime
+import html
+import json
+import os
+import pathlib
+import platform
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+from .errors import ParameterError
+
+CLAIMS_MIME = "application/vnd.stzlab.claims+json"
+PARAMETERS_TAG = "parameters"
+INJECTED_TAG = "injected-parameters"
+#: the reports, in the paper's order; the key is the --only name
+NOTEBOOKS = {
+    "fig2": "fig2_velocity_step",
+    "fig3": "fig3_slide_hold_slide",
+    "fig4": "fig4_stick_slip_stress",
+    "fig5": "fig5_model_vs_experiment",
+    "fig6": "fig6_compactivity_thickness",
+    "fig7": "fig7_plastic_rate",
+    "fig8": "fig8_recurrence_vs_pressure",
+    "p655": "p655_velocity_steps",
+}
+CELL_TIMEOUT = 1800  # s per cell; a full-length fit can take minutes
+#: exit status of ``stzlab reproduce``: all ran and every verdict passed / a notebook failed /
+#: all ran but at least one figure's verdict is "fail"
+EXIT_OK, EXIT_ERROR, EXIT_CLAIM_FAILED = 0, 1, 3
+
+
+def notebooks_dir():
+    """The repository's ``notebooks/`` (next to the package), else ``./notebooks``."""
+    here = pathlib.Path(__file__).resolve().parent.parent / "notebooks"
+    return here if here.is_dir() else pathlib.Path.cwd() / "notebooks"
+
+
+def select(only=None):
+    """{key: notebook name} for ``only`` (list of keys such as fig4 or notebook names)."""
+    if not only:
+        return dict(NOTEBOOKS)
+    out = {}
+    for key in only:
+        key = key.strip()
+        match = [k for k, v in NOTEBOOKS.items() if key in (k, v)]
+        if not match:
+            raise ParameterError(f"unknown report {key!r} in --only; use {', '.join(NOTEBOOKS)}")
+        out[match[0]] = NOTEBOOKS[match[0]]
+    return {k: v for k, v in NOTEBOOKS.items() if k in out}
+
+
+def parse_overrides(items):
+    """NAME=VALUE strings -> {name: value}; VALUE is a Python literal (number, list, None,
+    quoted string) or else taken as a plain string (a file path, a preset name)."""
+    out = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip().isidentifier():
+            raise ParameterError(f"--set {item!r}: expected NAME=VALUE, e.g. preset=table1 or pressures=[4,8]")
+        try:
+            out[name.strip()] = ast.literal_eval(value.strip())
+        except (ValueError, SyntaxError):
+            out[name.strip()] = value.strip()
+    return out
+
+
+def inject_parameters(nb, values):
+    """Insert (or replace) the ``injected-parameters`` cell after the ``parameters`` cell.
+
+    Raises ParameterError when the notebook has no parameters cell or a value names a
+    variable the parameters cell does not define (a typo would otherwise be ignored).
+    """
+    import nbformat
+
+    idx = [i for i, c in enumerate(nb.cells) if PARAMETERS_TAG in c.get("metadata", {}).get("tags", [])]
+    if not idx:
+        raise ParameterError("notebook has no cell tagged 'parameters'")
+    defined = _assigned_names(nb.cells[idx[0]].source)
+    unknown = sorted(set(values) - defined)
+    if unknown:
+        raise ParameterError(f"unknown notebook parameter(s) {', '.join(unknown)}; this notebook has "
+                             f"{', '.join(sorted(defined))}")
+    nb.cells = [c for c in nb.cells if INJECTED_TAG not in c.get("metadata", {}).get("tags", [])]
+    lines = ["# Parameters injected by stzlab reproduce"] + [f"{k} = {v!r}" for k, v in values.items()]
+    cell = nbformat.v4.new_code_cell("\n".join(lines), metadata={"tags": [INJECTED_TAG]})
+    nb.cells.insert(idx[0] + 1, cell)
+    return nb
+
+
+def _assigned_names(source):
+    tree = ast.parse(source)
+    return {t.id for node in tree.body if isinstance(node, ast.Assign) for t in node.targets
+            if isinstance(t, ast.Name)}
+
+
+def parameter_values(nb):
+    """The effective parameters of an (injected) notebook: defaults, then injected values."""
+    vals = {}
+    for c in nb.cells:
+        tags = c.get("metadata", {}).get("tags", [])
+        if PARAMETERS_TAG in tags or INJECTED_TAG in tags:
+            for node in ast.parse(c.source).body:
+                if isinstance(node, ast.Assign):
+                    for t in node.targets:
+                        if isinstance(t, ast.Name):
+                            try:
+                                vals[t.id] = ast.literal_eval(node.value)
+                            except ValueError:
+                                vals[t.id] = ast.unparse(node.value)
+    return vals
+
+
+# --- in the notebook ------------------------------------------------------------------------
+def show_claims(claims, figure_title="", values=None):
+    """Display the claim table (HTML) with the rows as JSON under CLAIMS_MIME (read back by
+    :func:`claims_from`), and return it as a DataFrame. ``values``: {name: number} measured
+    in the run, published with the claims (tests and index.json read them)."""
+    from IPython.display import display
+
+    from . import scenes
+
+    df = scenes.claims_frame(claims)
+    data = {"figure": figure_title, "verdict": scenes.figure_verdict(claims),
+            "claims": json.loads(df.to_json(orient="records", force_ascii=False)),
+            "values": {k: _number(v) for k, v in (values or {}).items()}}
+    display({"text/html": claims_html(data), "text/plain": df.to_string(index=False), CLAIMS_MIME: data}, raw=True)
+    return df
+
+
+def _number(v):
+    """A JSON-safe float (None for missing or non-finite)."""
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return None
+    return v if v == v and abs(v) != float("inf") else None
+
+
+def claims_html(data):
+    """An HTML table of claim rows with the figure verdict."""
+    rows = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(str(r[k]))}</td>" for k in ("source", "claim", "stated", "measured"))
+        + f"<td class='{r['verdict'].replace(' ', '-')}'>{html.escape(r['verdict'])}"
+        + ("" if r.get("counts", True) else " (info)") + "</td></tr>"
+        for r in data["claims"])
+    return (f"<p><b>Verdict: <span class='{data['verdict'].replace(' ', '-')}'>{html.escape(data['verdict'])}"
+            f"</span></b> {html.escape(data['figure'])}</p><table class='claims'><tr><th>preset / source</th>"
+            f"<th>paper's claim</th><th>stated</th><th>measured in this run</th><th>verdict</th></tr>{rows}</table>")
+
+
+# --- building -------------------------------------------------------------------------------
+@dataclass
+class Outcome:
+    """Result of one notebook: key, name, status ('ok' / 'error'), verdict, claims payload,
+    parameters, wall time [s], report path, failing cell index and error text."""
+
+    key: str
+    name: str
+    status: str = "ok"
+    verdict: str = "not tested"
+    claims: list = field(default_factory=list)
+    values: dict = field(default_factory=dict)
+    parameters: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+    report: str = ""
+    cell: int = None
+    error: str = ""
+
+
+def claims_from(nb):
+    """Claim payloads displayed by :func:`show_claims` in an executed notebook."""
+    out = []
+    for c in nb.cells:
+        for o in c.get("outputs", []):
+            if CLAIMS_MIME in o.get("data", {}):
+                out.append(o["data"][CLAIMS_MIME])
+    return out
+
+
+def first_error(nb):
+    """(cell index, 'Ename: value') of the first error output, or (None, '')."""
+    for i, c in enumerate(nb.cells):
+        for o in c.get("outputs", []):
+            if o.get("output_type") == "error":
+                return i, f"{o.get('ename')}: {o.get('evalue')}"
+    return None, ""
+
+
+def execute(path, values, cwd=None, timeout=CELL_TIMEOUT):
+    """Execute the notebook at ``path`` with injected ``values``: (executed nb, error or None)."""
+    import nbformat
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError
+
+    nb = nbformat.read(str(path), as_version=4)
+    inject_parameters(nb, values)
+    client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                            resources={"metadata": {"path": str(cwd or pathlib.Path(path).parent)}})
+    try:
+        client.execute()
+    except CellExecutionError as exc:
+        return client.nb, exc
+    return client.nb, None
+
+
+def export_html(nb, path):
+    """Self-contained HTML (images embedded) of an executed notebook, written atomically."""
+    from nbconvert import HTMLExporter
+
+    body, _ = HTMLExporter(embed_images=True).from_notebook_node(nb)
+    _write_atomic(path, body)
+    return path
+
+
+def _write_atomic(path, text):
+    path = pathlib.Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=sys.stderr):
+    """Execute the selected notebooks and write their HTML reports and the index.
+
+    out_dir: output directory (created). quick: pass ``quick = True`` to every notebook.
+    only: keys or names (see NOTEBOOKS). overrides: {parameter: value} for every selected
+    notebook (a notebook without such a parameter fails with that message). Returns the
+    list of :class:`Outcome`.
+    """
+    import nbformat
+
+    out = pathlib.Path(out_dir)
+    figs = out / "figures"
+    figs.mkdir(parents=True, exist_ok=True)
+    nb_dir = pathlib.Path(nb_dir) if nb_dir else notebooks_dir()
+    chosen = select(only)
+    outcomes = []
+    start = time.perf_counter()
+    for n, (key, name) in enumerate(chosen.items(), 1):
+        path = nb_dir / f"{name}.ipynb"
+        oc = Outcome(key, name)
+        print(f"[{n}/{len(chosen)}] {name} ...", file=stream, flush=True)
+        t0 = time.perf_counter()
+        values = {"quick": bool(quick), "figures_dir": str(figs.resolve())}
+        values.update(overrides or {})
+        try:
+            if not path.is_file():
+                raise FileNotFoundError(f"{path} not found")
+            nb, exc = execute(path, values)
+            oc.parameters = parameter_values(nb)
+            if exc is not None:
+                oc.status = "error"
+                oc.cell, oc.error = first_error(nb)
+                oc.error = oc.error or f"{exc.ename}: {exc.evalue}"
+            payloads = claims_from(nb)
+            oc.claims = [c for p in payloads for c in p["claims"]]
+            oc.values = {k: v for p in payloads for k, v in p.get("values", {}).items()}
+            verdicts = [p["verdict"] for p in payloads]
+            oc.verdict = ("fail" if "fail" in verdicts else "pass" if "pass" in verdicts else "not tested")
+            if oc.status == "error":
+                oc.verdict = "error"
+            oc.report = f"{name}.html"
+            export_html(nb, out / oc.report)
+        except (ParameterError, OSError, nbformat.ValidationError, RuntimeError) as exc:
+            oc.status, oc.verdict, oc.error = "error", "error", f"{type(exc).__name__}: {exc}"
+        oc.wall_time = time.perf_counter() - t0
+        where = f" in cell {oc.cell}" if oc.cell is not None else ""
+        tail = f"verdict {oc.verdict}" if oc.status == "ok" else f"ERROR{where}: {oc.error}"
+        print(f"[{n}/{len(chosen)}] {name}: {oc.status} ({oc.wall_time:.1f} s), {tail}", file=stream, flush=True)
+        outcomes.append(oc)
+    total = time.perf_counter() - start
+    write_index(out, outcomes, quick, overrides or {}, total)
+    print(f"reports in {out}/index.html ({total:.1f} s)", file=stream, flush=True)
+    return outcomes
+
+
+def exit_status(outcomes):
+    """EXIT_ERROR if a notebook failed, EXIT_CLAIM_FAILED if a verdict is fail, else EXIT_OK."""
+    if any(o.status != "ok" for o in outcomes):
+        return EXIT_ERROR
+    if any(o.verdict == "fail" for o in outcomes):
+        return EXIT_CLAIM_FAILED
+    return EXIT_OK
+
+
+INDEX_CSS = """body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}
+table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #bbb;padding:3px 6px;
+font-size:90%;vertical-align:top}th{background:#eee}.pass{color:#070;font-weight:bold}
+.fail{color:#b00;font-weight:bold}.error{color:#fff;background:#b00;font-weight:bold}
+.not-tested{color:#666}img{max-width:360px;border:1px solid #ddd;margin:2px}code{font-size:90%}"""
+
+
+def write_index(out, outcomes, quick, overrides, total):
+    """``index.html`` and ``index.json``: per figure the verdict, claim table, parameters,
+    wall time, link to the report and figure thumbnails."""
+    from . import __version__
+
+    meta = {"stzlab_version": __version__, "python": platform.python_version(),
+            "built": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "quick": bool(quick), "overrides": overrides, "wall_time": round(total, 2)}
+    data = {"meta": meta, "reports": [o.__dict__ for o in outcomes]}
+    _write_atomic(out / "index.json", json.dumps(data, indent=1, default=str, ensure_ascii=False))
+    figs = out / "figures"
+    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>stzlab reproduce</title>"
+             f"<style>{INDEX_CSS}</style></head><body><h1>Lieou et al. (2017): figures rebuilt by stzlab</h1>",
+             f"<p>stzlab {html.escape(__version__)}, Python {meta['python']}, built {meta['built']}, "
+             f"{'quick mode' if quick else 'full mode'}, total wall time {total:.1f} s.</p>",
+             "<table><tr><th>report</th><th>status</th><th>verdict</th><th>wall time [s]</th></tr>"]
+    for o in outcomes:
+        link = f"<a href='{o.report}'>{o.name}</a>" if o.report else o.name
+        parts.append(f"<tr><td>{link}</td><td class='{'pass' if o.status == 'ok' else 'error'}'>{o.status}</td>"
+                     f"<td class='{o.verdict.replace(' ', '-')}'>{o.verdict}</td><td>{o.wall_time:.1f}</td></tr>")
+    parts.append("</table>")
+    for o in outcomes:
+        parts.append(f"<h2 id='{o.key}'>{html.escape(o.name)} — <span class='{o.verdict.replace(' ', '-')}'>"
+                     f"{o.verdict}</span></h2>")
+        if o.status != "ok":
+            where = f"cell {o.cell}: " if o.cell is not None else ""
+            parts.append(f"<p class='fail'>Notebook failed at {where}<code>{html.escape(o.error)}</code></p>")
+        for png in sorted(figs.glob(f"{o.key}_*.png")):
+            parts.append(f"<a href='figures/{png.name}'><img src='figures/{png.name}' alt='{png.name}'></a>")
+        if o.claims:
+            parts.append(claims_html({"figure": "", "verdict": o.verdict, "claims": o.claims}))
+        params = ", ".join(f"{k} = {v!r}" for k, v in o.parameters.items() if k != "figures_dir")
+        parts.append(f"<p>Parameters: <code>{html.escape(params)}</code>; wall time {o.wall_time:.1f} s.</p>")
+    parts.append("</body></html>")
+    _write_atomic(out / "index.html", "\n".join(parts))

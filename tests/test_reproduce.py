@@ -1,0 +1,125 @@
+"""stzlab reproduce: every notebook runs in quick mode without an error cell, reports come
+from the run (a changed parameter changes the reported number), failures are reported with
+their cell while the other notebooks still run, and bad input gives one-line errors."""
+
+import json
+import math
+
+import nbformat
+import pytest
+
+from stzlab import reproduce, scenes
+from stzlab.cli import main
+from stzlab.errors import ParameterError
+
+
+@pytest.fixture(scope="module")
+def quick_build(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reports")
+    outcomes = reproduce.build(out, quick=True)
+    return out, {o.key: o for o in outcomes}
+
+
+def test_every_notebook_runs_in_quick_mode_without_error_cells(quick_build):
+    out, outcomes = quick_build
+    assert set(outcomes) == set(reproduce.NOTEBOOKS)
+    for key, o in outcomes.items():
+        assert o.status == "ok", f"{o.name} failed in cell {o.cell}: {o.error}"
+        assert o.claims, f"{o.name} published no claim table"
+        assert o.parameters["quick"] is True
+        html = (out / o.report).read_text(encoding="utf-8")
+        assert "Verdict:" in html
+        assert "Traceback" not in html and "ename" not in html
+    index = json.loads((out / "index.json").read_text(encoding="utf-8"))
+    assert index["meta"]["quick"] is True
+    assert [r["key"] for r in index["reports"]] == list(reproduce.NOTEBOOKS)
+    assert "stzlab" in (out / "index.html").read_text(encoding="utf-8")
+
+
+def test_figure_notebooks_write_their_pngs(quick_build):
+    out, outcomes = quick_build
+    for key in ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8"):
+        pngs = list((out / "figures").glob(f"{key}_*.png"))
+        assert pngs and all(p.stat().st_size > 10_000 for p in pngs), key
+
+
+def test_reported_numbers_come_from_the_run(quick_build, tmp_path):
+    """Fig 4 at 4 µm/s instead of 5: the reported recurrence changes, equals the value the
+    scene computes for the same settings, and is longer (slower loading)."""
+    _, outcomes = quick_build
+    base = outcomes["fig4"].values["recurrence_8MPa"]
+    (o,) = reproduce.build(tmp_path, quick=True, only=["fig4"], overrides={"velocity": 4.0, "pressures": [8.0]})
+    assert o.status == "ok", o.error
+    got = o.values["recurrence_8MPa"]
+    cfg = scenes.settings("stick_slip", quick=True)
+    run = scenes.stick_slip(None, [8.0], cfg["duration"], 4.0, cfg["dt"])[8.0]
+    assert got == pytest.approx(scenes.late_stats(run)["recurrence"], rel=1e-9)
+    assert math.isfinite(base) and got > 1.1 * base
+
+
+def _notebook(path, source):
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("quick = False\nfigures_dir = None\nx = 1", metadata={"tags": ["parameters"]}),
+                nbformat.v4.new_code_cell(source)]
+    nbformat.write(nb, str(path))
+
+
+def test_a_failing_notebook_is_reported_with_its_cell_and_the_others_still_run(tmp_path, monkeypatch):
+    nbdir = tmp_path / "nb"
+    nbdir.mkdir()
+    _notebook(nbdir / "bad.ipynb", "raise ValueError('deliberate failure x=' + str(x))")
+    _notebook(nbdir / "good.ipynb", "y = x + 1")
+    monkeypatch.setattr(reproduce, "NOTEBOOKS", {"bad": "bad", "good": "good"})
+    outcomes = reproduce.build(tmp_path / "out", nb_dir=nbdir, overrides={"x": 7})
+    bad, good = outcomes
+    assert bad.status == "error" and bad.cell == 2  # 0 parameters, 1 injected, 2 the raise
+    assert "ValueError: deliberate failure x=7" in bad.error
+    assert good.status == "ok"
+    assert reproduce.exit_status(outcomes) == reproduce.EXIT_ERROR
+    assert "deliberate failure x=7" in (tmp_path / "out" / "index.html").read_text(encoding="utf-8")
+
+
+def test_exit_status_distinguishes_errors_and_failed_claims():
+    ok = reproduce.Outcome("a", "a", verdict="pass")
+    failed = reproduce.Outcome("b", "b", verdict="fail")
+    broken = reproduce.Outcome("c", "c", status="error", verdict="error")
+    assert reproduce.exit_status([ok]) == reproduce.EXIT_OK
+    assert reproduce.exit_status([ok, failed]) == reproduce.EXIT_CLAIM_FAILED
+    assert reproduce.exit_status([failed, broken]) == reproduce.EXIT_ERROR
+
+
+def test_injection_replaces_earlier_injection_and_rejects_unknown_names():
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("quick = False\nduration = None", metadata={"tags": ["parameters"]}),
+                nbformat.v4.new_code_cell("print(duration)")]
+    reproduce.inject_parameters(nb, {"quick": True})
+    reproduce.inject_parameters(nb, {"duration": 5.0})
+    assert len(nb.cells) == 3
+    assert reproduce.parameter_values(nb) == {"quick": False, "duration": 5.0}
+    with pytest.raises(ParameterError, match="unknown notebook parameter.*durration.*this notebook has duration, quick"):
+        reproduce.inject_parameters(nb, {"durration": 1})
+    with pytest.raises(ParameterError, match="notebook has no cell tagged 'parameters'"):
+        reproduce.inject_parameters(nbformat.v4.new_notebook(), {})
+
+
+def test_overrides_and_selection():
+    assert reproduce.parse_overrides(["pressures=[4, 8]", "preset=table1", "experiment=data/p1.txt", "x=None"]) == {
+        "pressures": [4, 8], "preset": "table1", "experiment": "data/p1.txt", "x": None}
+    with pytest.raises(ParameterError, match="--set 'nope': expected NAME=VALUE"):
+        reproduce.parse_overrides(["nope"])
+    assert list(reproduce.select(["fig7", "fig2_velocity_step"])) == ["fig2", "fig7"]
+    with pytest.raises(ParameterError, match="unknown report 'fig9' in --only"):
+        reproduce.select(["fig9"])
+
+
+def test_cli_bad_only_is_one_line_exit_2(capsys, tmp_path):
+    assert main(["reproduce", "--only", "fig9", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown report 'fig9'" in err[0]
+
+
+def test_verdict_counts_only_counted_tested_claims():
+    c = scenes.Claim
+    assert scenes.figure_verdict([c("4", "a", "x", "", "", "pass"), c("4", "t1", "x", "", "", "fail", False)]) == "pass"
+    assert scenes.figure_verdict([c("4", "a", "x", "", "", "pass"), c("4", "a", "y", "", "", "fail")]) == "fail"
+    assert scenes.figure_verdict([c("4", "a", "x", "", "", "not tested")]) == "not tested"
