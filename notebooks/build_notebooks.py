@@ -272,13 +272,16 @@ recipe = None  # reduction recipe; None: data/p655/p655_recipe.toml
 max_windows = None  # velocity-step windows fitted; None: all (quick: 1)
 """,
     ["""status = scenes.p655_report(preset=preset, data=data, recipe=recipe, quick=quick, max_windows=max_windows)
-print(f"stzlab {stzlab.__version__}")
+print(f"stzlab {stzlab.__version__}; STZ preset {scenes.resolve_preset(preset)}")
 for line in status["log"]:
-    print(line)""",
-     """if status.get("figure") is not None:
-    plot.save_to(status["figure"], figures_dir, "p655_velocity_steps")
-status.get("fits")""",
-     """reproduce.show_claims(status["claims"], "p655", status.get("values", {}))"""],
+    print(line)
+status["fits"]""",
+     """if status["windows"]:
+    fig, axes = plot.subplots(1, len(status["windows"]), width=5.5, height=4.0)
+    for ax, w in zip(axes[0], status["windows"]):
+        plot.velocity_step_fit(w, ax=ax)
+    plot.save_to(fig, figures_dir, "p655_velocity_steps")""",
+     """reproduce.show_claims(status["claims"], "p655 (real data)", status.get("values", {}))"""],
     "",
 )
 

@@ -217,3 +217,25 @@ def save_to(fig, directory, name, dpi=110):
     d = pathlib.Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     return save(fig, d / f"{name}.png", dpi=dpi)
+
+
+def velocity_step_fit(window, ax=None, title=None):
+    """One p655 velocity-step window: data friction, the RSF fit and the STZ model run under
+    the same load-point history, the STZ curve shifted to the data's pre-step mean friction
+    (its absolute level differs; the shift is in the legend)."""
+    ax = _axes(ax)
+    rsf, stz, t_step = window["rsf"], window["stz"], window["info"]["t_step"]
+    step = max(1, len(rsf) // 3000)
+    ax.plot(rsf.time[::step] - t_step, rsf.mu[::step], ".", ms=1.5, color="0.55", label="p655 data")
+    ax.plot(rsf.time - t_step, rsf.mu_model, color="tab:blue", lw=1.3, label="RSF fit")
+    pre_data = rsf.mu[rsf.time < t_step].mean()
+    st = stz.table
+    pre_model = st.mu[st.time < t_step].mean()
+    shift = pre_data - pre_model
+    ax.plot(st.time - t_step, st.mu + shift, color="tab:red", lw=1.3,
+            label=f"STZ ({stz.preset}), shifted {shift:+.3f}")
+    ax.set_xlabel("time since the velocity step [s]")
+    ax.set_ylabel("friction μ [–]")
+    ax.set_title(title or f"p655 velocity step: {window['label']}")
+    ax.legend(fontsize=8, loc="best")
+    return ax
