@@ -126,7 +126,7 @@ def plastic_rate_time(run, ax=None, title="Fig. 7: plastic shear rate vs time"):
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("plastic shear rate γ̇ᵖˡ [1/s]")
     ax.set_title(title)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="lower right")
     return ax
 
 
@@ -177,8 +177,11 @@ def event_values(values, ax=None, ylabel="", title="", band=None, band_label="",
     ax = _axes(ax)
     if band is not None:
         stated_band(ax, band[0], band[1], band_label)
+    from matplotlib.ticker import MaxNLocator
+
     ax.plot(np.arange(1, len(values) + 1), values, "s", color="tab:red", label=label)
-    ax.set_xlabel("event number [–]")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("event number (after the first) [–]")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.legend(fontsize=8, loc="best")
@@ -201,6 +204,9 @@ def recurrence_pressure(points, ax=None, experiments=None, band=None, shift=0.2,
         ax.plot([x], [row["mean"]], "s", color="tab:red", ms=8, label="model, mean" if i == 0 else None)
     for (label, exp), color in zip((experiments or {}).items(), ("tab:blue", "tab:green", "k", "tab:purple")):
         ax.plot(exp.normal_stress, exp.recurrence, "o", mfc="none", color=color, label=label)
+    ps = list(points.normal_stress) + [p for e in (experiments or {}).values() for p in e.normal_stress]
+    if ps:
+        ax.set_xlim(min(ps) - 0.5, max(ps) + shift + 0.5)
     ax.set_xlabel("normal stress p [MPa]")
     ax.set_ylabel("recurrence interval [s]")
     ax.set_title(title)

@@ -464,12 +464,19 @@ def velocity_step_measures(run, velocities, durations):
     return pd.DataFrame(rows)
 
 
+def _no_stick_slip(figure, src, run):
+    """No model-native slip event (rate crossing with a peak >= 2x the imposed rate and a
+    friction drop): a velocity step down in stress is not a stick-slip event."""
+    n = len(run.sim.events)
+    return Claim(figure, src, "outside the stick-slip regime", "0 model-native slip events", f"{n} events",
+                 verdict(n == 0))
+
+
 def velocity_step_claims(figure, run, steps, mapping=None):
     """Fig 2 claims: no stick-slip; direct effect (friction moves with the velocity at the
     step) then a gradual approach to the new steady state."""
     src = f"{run.preset}, {run.normal_stress:g} MPa"
-    out = [Claim(figure, src, "outside the stick-slip regime", "0 slip events",
-                 f"{len(run.catalogue)} events", verdict(len(run.catalogue) == 0))]
+    out = [_no_stick_slip(figure, src, run)]
     for _, s in steps.iterrows():
         sign = 1.0 if s.v_after > s.v_before else -1.0
         direct = sign * (s.mu_direct - s.mu_before)
@@ -519,8 +526,7 @@ def slide_hold_claims(figure, run, heal):
     src = f"{run.preset}, {run.normal_stress:g} MPa"
     h = heal.healing.to_numpy()
     return [
-        Claim(figure, src, "outside the stick-slip regime", "0 slip events", f"{len(run.catalogue)} events",
-              verdict(len(run.catalogue) == 0)),
+        _no_stick_slip(figure, src, run),
         Claim(figure, src, "peak friction on re-sliding after a hold", "Δmu > 0 after every hold",
               ", ".join(f"{a:g} s: {b:.3g}" for a, b in zip(heal.hold, h)), verdict(bool(np.all(h > 0)))),
         Claim(figure, src, "healing grows with hold time", "Δmu increasing in hold time",
