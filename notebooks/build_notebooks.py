@@ -252,7 +252,8 @@ heal""",
      """strain = scenes.shear_strain(run)
 fig, axes = plot.subplots(1, 1, width=7.0, height=4.2)
 ax = plot.friction_strain(strain, run.table.mu, ax=axes[0][0], label=f"STZ model ({preset}, {p:g} MPa)",
-                          title="Fig. 3: slide-hold-slide")
+                          title="Fig. 3: slide-hold-slide",
+                          marks={f"hold {h:g} s": x for h, x in zip(heal.hold, heal.strain_at_hold)})
 ax.set_ylim(run.table.mu[strain > 0.5].min() - 0.01, run.table.mu[strain > 0.5].max() + 0.01)
 plot.save_to(fig, figures_dir, "fig3_slide_hold_slide")""",
      """claims = scenes.slide_hold_claims("3", run, heal)

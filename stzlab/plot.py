@@ -130,10 +130,15 @@ def plastic_rate_time(run, ax=None, title="Fig. 7: plastic shear rate vs time"):
     return ax
 
 
-def friction_strain(strain, mu, ax=None, title="", label="STZ model", annotations=None):
-    """s/p vs accumulated shear strain (Figs 2-3); ``annotations`` {text: (x, y)} in data units."""
+def friction_strain(strain, mu, ax=None, title="", label="STZ model", annotations=None, marks=None):
+    """s/p vs accumulated shear strain (Figs 2-3); ``annotations`` {text: (x, y)} in data
+    units; ``marks`` {text: strain} dotted vertical lines (e.g. where holds happen)."""
     ax = _axes(ax)
     ax.plot(strain, mu, lw=1.3, label=label)
+    for text, x in (marks or {}).items():
+        ax.axvline(x, color="0.5", ls=":", lw=1)
+        ax.annotate(text, (x, 0.02), xycoords=("data", "axes fraction"), rotation=90, fontsize=8, color="0.3",
+                    xytext=(3, 0), textcoords="offset points")
     for text, (x, y) in (annotations or {}).items():
         ax.annotate(text, (x, y), fontsize=8, xytext=(6, 6), textcoords="offset points",
                     bbox={"boxstyle": "round", "fc": "w", "alpha": 0.8})

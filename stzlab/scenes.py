@@ -506,8 +506,8 @@ def slide_hold(preset, normal_stress, holds, slide, velocity=VELOCITY, dt=0.02, 
 
 
 def healing(run, holds, slide):
-    """Per hold: steady friction before the hold, the peak on re-sliding and Δmu = peak -
-    before (frictional healing)."""
+    """Per hold: start time [s] and shear strain of the hold, friction before it, the peak
+    on re-sliding and Δmu = peak - before (frictional healing)."""
     t = run.table.time.to_numpy()
     mu = run.table.mu.to_numpy()
     rows, start = [], slide
@@ -515,7 +515,9 @@ def healing(run, holds, slide):
         before = mu[t <= start][-1]
         reslide = (t > start + hold) & (t <= start + hold + slide)
         peak = mu[reslide].max()
-        rows.append({"hold": hold, "mu_before": before, "mu_peak": peak, "healing": peak - before})
+        strain = units.um_to_m(run.table.lp_disp.to_numpy()[t <= start][-1]) / run.params.h
+        rows.append({"hold": hold, "t_hold": start, "strain_at_hold": strain, "mu_before": before, "mu_peak": peak,
+                     "healing": peak - before})
         start += hold + slide
     return pd.DataFrame(rows)
 
