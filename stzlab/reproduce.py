@@ -6,7 +6,7 @@
 inserted after it with ``quick`` and any overrides). Each executed notebook is exported to
 ``<out>/<name>.html`` (figures embedded); ``<out>/index.html`` lists every figure with its
 claim table, verdict, parameters, wall time and the stzlab version; ``<out>/index.json``
-holds the same as data. A failing notebook is reported with its cell and error and the
+holds the same as data; ``<out>/logs/<name>.kernel.log`` the kernel's own stderr. A failing notebook is reported with its cell and error and the
 others still run.
 
 Notebooks publish their claim table by calling :func:`show_claims`, which displays an HTML
@@ -205,8 +205,9 @@ def first_error(nb):
     return None, ""
 
 
-def execute(path, values, cwd=None, timeout=CELL_TIMEOUT):
-    """Execute the notebook at ``path`` with injected ``values``: (executed nb, error or None)."""
+def execute(path, values, cwd=None, timeout=CELL_TIMEOUT, kernel_log=None):
+    """Execute the notebook at ``path`` with injected ``values``: (executed nb, error or None).
+    The kernel's own stderr (start-up warnings) goes to the file ``kernel_log`` if given."""
     import nbformat
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError
@@ -215,10 +216,14 @@ def execute(path, values, cwd=None, timeout=CELL_TIMEOUT):
     inject_parameters(nb, values)
     client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
                             resources={"metadata": {"path": str(cwd or pathlib.Path(path).parent)}})
+    log = open(kernel_log, "w", encoding="utf-8") if kernel_log else None  # noqa: SIM115
     try:
-        client.execute()
+        client.execute(**({"stderr": log} if log else {}))
     except CellExecutionError as exc:
         return client.nb, exc
+    finally:
+        if log:
+            log.close()
     return client.nb, None
 
 
@@ -256,6 +261,8 @@ def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=s
     out = pathlib.Path(out_dir)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
+    logs = out / "logs"
+    logs.mkdir(exist_ok=True)
     nb_dir = pathlib.Path(nb_dir) if nb_dir else notebooks_dir()
     chosen = select(only)
     outcomes = []
@@ -270,7 +277,7 @@ def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=s
         try:
             if not path.is_file():
                 raise FileNotFoundError(f"{path} not found")
-            nb, exc = execute(path, values)
+            nb, exc = execute(path, values, kernel_log=logs / f"{name}.kernel.log")
             oc.parameters = parameter_values(nb)
             if exc is not None:
                 oc.status = "error"
