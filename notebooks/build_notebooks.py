@@ -125,7 +125,9 @@ velocity = 5.0  # load-point velocity [µm/s]
 experiment = None  # path of an experiment record (any format stzlab.io.read accepts); None: stated bands
 recipe = None  # optional stzlab.reduce recipe (.toml) for the experiment
 """,
-    ["""cfg = scenes.settings("single", quick, duration=duration)
+    ["""import pathlib
+
+cfg = scenes.settings("single", quick, duration=duration)
 preset = scenes.resolve_preset(preset)
 run = scenes.stick_slip(preset, [pressure], cfg["duration"], velocity, cfg["dt"])[float(pressure)]
 exp = exp_cat = None
@@ -138,13 +140,19 @@ print(f"stzlab {stzlab.__version__}; preset {preset}; p = {pressure:g} MPa; {cfg
 print("experiment:", experiment or "none given: stated values shown as bands, not data")""",
      """lc = scenes.late(run.catalogue)
 fig, axes = plot.subplots(1, 3, width=4.6, height=3.8)
-plot.shear_stress_time(run, ax=axes[0][0], experiment=exp, shift=shift, exp_label=str(experiment))
+plot.shear_stress_time(run, ax=axes[0][0], experiment=exp, shift=shift,
+                       exp_label=f"experiment {pathlib.Path(experiment).name}" if experiment else "")
 plot.event_values(lc.recurrence.to_numpy(), ax=axes[0][1], ylabel="recurrence interval [s]",
                   title="Fig. 5: recurrence per event", band=scenes.STATED["recurrence"],
                   band_label="paper's stated experiments: 10–20 s (not data)", label=f"model ({preset})")
 plot.event_values(lc.thickness_drop.to_numpy(), ax=axes[0][2], ylabel="thickness drop [µm]",
                   title="Fig. 5: thickness drop per event", band=scenes.STATED["thickness_drop"],
                   band_label="paper's stated ≈ 12 µm (±25 %, not data)", label=f"model ({preset})")
+if exp_cat is not None:
+    le = scenes.late(exp_cat)
+    name = pathlib.Path(experiment).name
+    plot.event_values(le.recurrence.to_numpy(), ax=axes[0][1], label=f"experiment {name}", marker="x", color="k")
+    plot.event_values(le.thickness_drop.to_numpy(), ax=axes[0][2], label=f"experiment {name}", marker="x", color="k")
 plot.save_to(fig, figures_dir, "fig5_model_vs_experiment")""",
      """st = scenes.late_stats(run)
 claims = [scenes.recurrence_claim("5", preset, {pressure: st["recurrence"]}),
@@ -216,13 +224,17 @@ print(f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; velocities 
 print("STZ->RSF mapping:", mapping if mapping else "stzlab.model.mapping not installed in this version")
 steps""",
      """strain = scenes.shear_strain(run)
-notes = {}
+note = None
 if mapping:
-    notes[f"A/p = {mapping['A']:.3g}\\nB/p = {mapping['B']:.3g}\\nL = {mapping['L']:.3g} (strain)"] = (
-        strain[len(strain) // 10], run.table.mu.iloc[len(strain) // 10])
-fig, axes = plot.subplots(1, 1, width=7.0, height=4.2)
+    note = (f"STZ→RSF at {cfg['velocities'][0]:g} µm/s (eqs 11-13):\\nA/p = {mapping['A']:.3g}\\n"
+            f"B/p = {mapping['B']:.3g}\\nL/h = {mapping['L']:.3g} (strain)")
+changes = {f"v → {v:g} µm/s": scenes.shear_strain(run)[run.table.time.searchsorted(t)]
+           for v, t in zip(cfg["velocities"][1:], steps.t_step)}
+levels = {f"steady state at {v:g} µm/s": m for v, m in
+          dict(zip(list(steps.v_before) + list(steps.v_after), list(steps.mu_ss_before) + list(steps.mu_ss_after))).items()}
+fig, axes = plot.subplots(1, 1, width=7.5, height=4.4)
 ax = plot.friction_strain(strain, run.table.mu, ax=axes[0][0], label=f"STZ model ({preset}, {p:g} MPa)",
-                          title="Fig. 2: velocity step", annotations=notes)
+                          title="Fig. 2: velocity step", note=note, marks=changes, levels=levels)
 ax.set_ylim(run.table.mu[strain > 0.5].min() - 0.005, run.table.mu[strain > 0.5].max() + 0.005)
 plot.save_to(fig, figures_dir, "fig2_velocity_step")""",
      """claims = scenes.velocity_step_claims("2", run, steps, mapping)

@@ -130,22 +130,25 @@ def plastic_rate_time(run, ax=None, title="Fig. 7: plastic shear rate vs time"):
     return ax
 
 
-def friction_strain(strain, mu, ax=None, title="", label="STZ model", annotations=None, marks=None):
-    """s/p vs accumulated shear strain (Figs 2-3); ``annotations`` {text: (x, y)} in data
-    units; ``marks`` {text: strain} dotted vertical lines (e.g. where holds happen)."""
+def friction_strain(strain, mu, ax=None, title="", label="STZ model", note=None, marks=None, levels=None):
+    """s/p vs accumulated shear strain (Figs 2-3). ``note``: text box (e.g. A, B, L);
+    ``marks`` {text: strain}: dotted vertical lines (velocity changes, holds); ``levels``
+    {text: s/p}: dashed horizontal lines (steady states)."""
     ax = _axes(ax)
     ax.plot(strain, mu, lw=1.3, label=label)
     for text, x in (marks or {}).items():
         ax.axvline(x, color="0.5", ls=":", lw=1)
         ax.annotate(text, (x, 0.02), xycoords=("data", "axes fraction"), rotation=90, fontsize=8, color="0.3",
                     xytext=(3, 0), textcoords="offset points")
-    for text, (x, y) in (annotations or {}).items():
-        ax.annotate(text, (x, y), fontsize=8, xytext=(6, 6), textcoords="offset points",
-                    bbox={"boxstyle": "round", "fc": "w", "alpha": 0.8})
+    for (text, y), color in zip((levels or {}).items(), ("tab:green", "tab:purple", "tab:brown")):
+        ax.axhline(y, color=color, ls="--", lw=0.9, label=text)
+    if note:
+        ax.text(0.55, 0.6, note, transform=ax.transAxes, ha="center", va="center", fontsize=8,
+                bbox={"boxstyle": "round", "fc": "w", "ec": "0.6", "alpha": 0.9})
     ax.set_xlabel("accumulated shear strain γ̇t [–]")
     ax.set_ylabel("s/p [–]")
     ax.set_title(title)
-    ax.legend(fontsize=8, loc="best")
+    ax.legend(fontsize=8, loc="upper right")
     return ax
 
 
@@ -176,19 +179,22 @@ def shear_stress_time(run, ax=None, experiment=None, shift=0.0, exp_label="exper
     return ax
 
 
-def event_values(values, ax=None, ylabel="", title="", band=None, band_label="", label="model"):
+def event_values(values, ax=None, ylabel=None, title=None, band=None, band_label="", label="model", marker="s",
+                 color="tab:red"):
     """One value per event (e.g. recurrence [s], thickness drop [µm]) vs event number, with
-    an optional stated band (lo, hi)."""
+    an optional stated band (lo, hi); call again on the same Axes to add a series."""
     ax = _axes(ax)
     if band is not None:
         stated_band(ax, band[0], band[1], band_label)
     from matplotlib.ticker import MaxNLocator
 
-    ax.plot(np.arange(1, len(values) + 1), values, "s", color="tab:red", label=label)
+    ax.plot(np.arange(1, len(values) + 1), values, marker, ls="none", color=color, label=label)
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("event number (after the first) [–]")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
+    if ylabel is not None:
+        ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title)
     ax.legend(fontsize=8, loc="best")
     return ax
 

@@ -197,11 +197,14 @@ def claims_from(nb):
 
 
 def first_error(nb):
-    """(cell index, 'Ename: value') of the first error output, or (None, '')."""
+    """(cell index, 'Ename: value (cell starts: first line)') of the first error output, or
+    (None, ''). The index counts the cells of the executed notebook from 0, including the
+    injected-parameters cell."""
     for i, c in enumerate(nb.cells):
         for o in c.get("outputs", []):
             if o.get("output_type") == "error":
-                return i, f"{o.get('ename')}: {o.get('evalue')}"
+                first = next((ln for ln in c.source.splitlines() if ln.strip()), "")
+                return i, f"{o.get('ename')}: {o.get('evalue')} (cell starts: {first[:80]})"
     return None, ""
 
 

@@ -446,8 +446,9 @@ def steady_friction(run, velocity):
 
 
 def velocity_step_measures(run, velocities, durations):
-    """Per step k >= 1: friction just before, peak after (direct effect) and at the end of
-    the step (evolution), and the algebraic steady states at both velocities."""
+    """Per step k >= 1: its time [s], friction just before, the extreme just after (direct
+    effect) and at the end of the step (evolution), and the algebraic steady states at both
+    velocities."""
     t = run.table.time.to_numpy()
     mu = run.table.mu.to_numpy()
     bounds = np.concatenate([[0.0], np.cumsum(durations)])
@@ -457,7 +458,8 @@ def velocity_step_measures(run, velocities, durations):
         seg = (t > bounds[k]) & (t <= bounds[k + 1])
         up = velocities[k] > velocities[k - 1]
         extreme = mu[seg].max() if up else mu[seg].min()
-        rows.append({"step": k, "v_before": velocities[k - 1], "v_after": velocities[k], "mu_before": before,
+        rows.append({"step": k, "t_step": bounds[k], "v_before": velocities[k - 1], "v_after": velocities[k],
+                     "mu_before": before,
                      "mu_direct": extreme, "mu_end": mu[seg][-1],
                      "mu_ss_before": steady_friction(run, velocities[k - 1]),
                      "mu_ss_after": steady_friction(run, velocities[k])})
@@ -548,7 +550,7 @@ def read_experiment(path, recipe=None):
         reduce = optional_module("reduce")
         if reduce is None:
             raise ParameterError("a reduction recipe needs stzlab.reduce, not installed in this version")
-        table = reduce.apply_recipe(table, recipe) if hasattr(reduce, "apply_recipe") else reduce.run(table, recipe)
+        table = reduce.apply(table, reduce.load_recipe(recipe))
     return table
 
 

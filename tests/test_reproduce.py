@@ -123,3 +123,16 @@ def test_verdict_counts_only_counted_tested_claims():
     assert scenes.figure_verdict([c("4", "a", "x", "", "", "pass"), c("4", "t1", "x", "", "", "fail", False)]) == "pass"
     assert scenes.figure_verdict([c("4", "a", "x", "", "", "pass"), c("4", "a", "y", "", "", "fail")]) == "fail"
     assert scenes.figure_verdict([c("4", "a", "x", "", "", "not tested")]) == "not tested"
+
+
+def test_fig5_overlays_a_real_record_when_given(tmp_path):
+    """The experiment parameter reads a lab file (here the bundled p655 record, reduced with
+    its recipe) and compares its detected events with the model's; the claim rows name the file."""
+    root = scenes.repository_path("data", "p655")
+    (o,) = reproduce.build(tmp_path, quick=True, only=["fig5"], overrides={
+        "experiment": str(root / "p655intact100l"), "recipe": str(root / "p655_recipe.toml")})
+    assert o.status == "ok", o.error
+    vs = [c for c in o.claims if "p655intact100l" in c["source"]]
+    assert [c["claim"] for c in vs] == ["model recurrence agrees with experiment", "model stress drop agrees with experiment"]
+    assert all(c["verdict"] in ("pass", "fail") for c in vs)
+    assert any("(stated, not data)" in c["stated"] for c in o.claims)
