@@ -22,6 +22,7 @@ COMMANDS = {
     "reduce": "reduce",
     "events": "events",
     "fit": "fit",
+    "reproduce": "reproduce",
 }
 
 EXIT_BAD_INPUT = 2
