@@ -14,7 +14,7 @@ Equations II* (2nd ed., 1996), §IV.8, as in their code RADAU5:
   estimate after the first step and after rejected steps;
 * Gustafsson's predictive step-size controller, safety factor 0.9, ratio bounds
   0.2 <= h_new / h <= 8, and (our addition) a memory of the step size at which Newton
-  last failed, which caps the next steps (NL_SAFE, NL_GROW below);
+  last failed, which caps the next steps (NL_SAFE, NL_GROW, NL_STEPS below);
 * the collocation polynomial as dense output (for ``t_out``, for events and for the
   Newton starting guess of the next step);
 * event location on the dense output by the Illinois method to ~4 ulp in t.
@@ -298,168 +298,6 @@ def _initial_step(model, th, t0, y0, f0, atol, rtol, span, ytmp, ftmp):
     return min(100.0 * h0, h1), 1
 
 
-@njit(cache=True, error_model="numpy")
-def _start_values(first, h, h_old, cont, z, w):
-    """Newton starting values z (and w = T^-1 z): zero on the first step, else the
-    collocation polynomial of the last accepted step extrapolated to the new stages."""
-    n = z.shape[1]
-    if first:
-        for k in range(3):
-            for i in range(n):
-                z[k, i] = 0.0
-                w[k, i] = 0.0
-        return
-    c3q = h / h_old
-    c1q = C1 * c3q
-    c2q = C2 * c3q
-    for i in range(n):
-        ak1 = cont[1, i]
-        ak2 = cont[2, i]
-        ak3 = cont[3, i]
-        z1 = c1q * (ak1 + (c1q - C2M1) * (ak2 + (c1q - C1M1) * ak3))
-        z2 = c2q * (ak1 + (c2q - C2M1) * (ak2 + (c2q - C1M1) * ak3))
-        z3 = c3q * (ak1 + (c3q - C2M1) * (ak2 + (c3q - C1M1) * ak3))
-        z[0, i] = z1
-        z[1, i] = z2
-        z[2, i] = z3
-        w[0, i] = TI11 * z1 + TI12 * z2 + TI13 * z3
-        w[1, i] = TI21 * z1 + TI22 * z2 + TI23 * z3
-        w[2, i] = TI31 * z1 + TI32 * z2 + TI33 * z3
-
-
-@njit(cache=True, error_model="numpy")
-def _newton(model, th, t, h, y, z, w, fa, r1, r2, e1, piv1, e2, piv2, scal, fac1, alphn, betan,
-            fnewt, faccon, ytmp, ftmp):
-    """Simplified Newton iteration on the transformed stage equations (z, w updated in place).
-
-    Returns (nstate, newt, theta, faccon, hhfac, nfev): nstate 0 converged, 1 diverged or
-    NIT reached (halve h), 2 predicted too slow (h *= hhfac), 3 non-finite value; theta is
-    the observed contraction rate (THET if one iteration sufficed).
-    """
-    n = y.shape[0]
-    theta = THET
-    newt = 0
-    nfev = 0
-    dynold = 1.0
-    thqold = 1.0
-    hhfac = 0.5
-    while True:
-        if newt >= NIT:
-            return 1, newt, theta, faccon, hhfac, nfev
-        for k in range(3):
-            ck = C1 if k == 0 else (C2 if k == 1 else 1.0)
-            for i in range(n):
-                ytmp[i] = y[i] + z[k, i]
-            rhs(model, t + ck * h, ytmp, th, ftmp)
-            for i in range(n):
-                fa[k, i] = ftmp[i]
-        nfev += 3
-        if not _all_finite(fa):
-            return 3, newt, theta, faccon, hhfac, nfev
-        for i in range(n):
-            a1 = fa[0, i]
-            a2 = fa[1, i]
-            a3 = fa[2, i]
-            g1 = TI11 * a1 + TI12 * a2 + TI13 * a3
-            g2 = TI21 * a1 + TI22 * a2 + TI23 * a3
-            g3 = TI31 * a1 + TI32 * a2 + TI33 * a3
-            r1[i] = g1 - fac1 * w[0, i]
-            r2[i] = complex(g2 - alphn * w[1, i] + betan * w[2, i],
-                            g3 - betan * w[1, i] - alphn * w[2, i])
-        lu_solve(e1, piv1, r1)
-        lu_solve(e2, piv2, r2)
-        newt += 1
-        dyno = 0.0
-        for i in range(n):
-            q1 = r1[i] / scal[i]
-            q2 = r2[i].real / scal[i]
-            q3 = r2[i].imag / scal[i]
-            dyno += q1 * q1 + q2 * q2 + q3 * q3
-        dyno = math.sqrt(dyno / (3 * n))
-        if not math.isfinite(dyno):
-            return 3, newt, theta, faccon, hhfac, nfev
-        if newt > 1 and newt < NIT:
-            thq = dyno / dynold
-            if newt == 2:
-                theta = thq
-            else:
-                theta = math.sqrt(thq * thqold)
-            thqold = thq
-            if theta < 0.99:
-                faccon = theta / (1.0 - theta)
-                dyth = faccon * dyno * theta ** (NIT - 1 - newt) / fnewt
-                if dyth >= 1.0:
-                    qnewt = max(1e-4, min(20.0, dyth))
-                    hhfac = 0.8 * qnewt ** (-1.0 / (4.0 + NIT - 1 - newt))
-                    return 2, newt, theta, faccon, hhfac, nfev
-            else:
-                return 1, newt, theta, faccon, hhfac, nfev
-        dynold = max(dyno, EPS)
-        for i in range(n):
-            w[0, i] += r1[i]
-            w[1, i] += r2[i].real
-            w[2, i] += r2[i].imag
-            w1 = w[0, i]
-            w2 = w[1, i]
-            w3 = w[2, i]
-            z[0, i] = T11 * w1 + T12 * w2 + T13 * w3
-            z[1, i] = T21 * w1 + T22 * w2 + T23 * w3
-            z[2, i] = T31 * w1 + w2
-        if faccon * dyno <= fnewt:
-            return 0, newt, theta, faccon, hhfac, nfev
-
-
-@njit(cache=True, error_model="numpy")
-def _error_estimate(model, th, t, h, y, z, f0, e1, piv1, scal, refine, errv, ezv, ytmp, ftmp):
-    """Scaled norm of the embedded error estimate (gamma/h - J)^-1 (f0 + sum DD_i z_i / h).
-
-    With ``refine`` (first step, after a rejection) an estimate >= 1 is filtered once more
-    through f(t, y + err), as in RADAU5. Returns (err >= 1e-10, or 1e10 if non-finite; nfev).
-    """
-    n = y.shape[0]
-    nfev = 0
-    hee1 = DD1 / h
-    hee2 = DD2 / h
-    hee3 = DD3 / h
-    for i in range(n):
-        ezv[i] = hee1 * z[0, i] + hee2 * z[1, i] + hee3 * z[2, i]
-        errv[i] = ezv[i] + f0[i]
-    lu_solve(e1, piv1, errv)
-    err = _rms_scaled(errv, scal)
-    if err >= 1.0 and refine and math.isfinite(err):
-        for i in range(n):
-            ytmp[i] = y[i] + errv[i]
-        rhs(model, t, ytmp, th, ftmp)
-        nfev += 1
-        if _all_finite(ftmp):
-            for i in range(n):
-                errv[i] = ftmp[i] + ezv[i]
-            lu_solve(e1, piv1, errv)
-            err = _rms_scaled(errv, scal)
-    if not math.isfinite(err):
-        err = 1e10
-    return max(err, 1e-10), nfev
-
-
-@njit(cache=True, error_model="numpy")
-def _dense_coefficients(y, z, cont, ynew):
-    """New state ynew = y + z3 and the collocation-polynomial coefficients of the step."""
-    for i in range(y.shape[0]):
-        z1 = z[0, i]
-        z2 = z[1, i]
-        z3 = z[2, i]
-        yn = y[i] + z3
-        c1v = (z2 - z3) / C2M1
-        ak = (z1 - z2) / C1MC2
-        acont3 = (ak - z1 / C1) / C2
-        c2v = (ak - c1v) / C1M1
-        cont[0, i] = yn
-        cont[1, i] = c1v
-        cont[2, i] = c2v
-        cont[3, i] = c2v - acont3
-        ynew[i] = yn
-
-
 # ------------------------------------------------------------------ the integrator
 @njit(cache=True, error_model="numpy")
 def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step, max_step,
@@ -515,6 +353,17 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
           g(t0) itself is never an event.
         - stats : int64[6] = (nsteps attempted, naccept, nreject (error test and Newton
           failures), nfev, njev, nlu (each real + complex factor pair counts once)).
+
+    Failure handling: a non-finite RHS at a Newton stage, a diverging or too slow Newton
+    iteration and a singular iteration matrix reject the step and retry with a smaller h
+    (these trial states may be unphysical: ``guard`` is applied to accepted states only).
+    When h falls below 10 ulp of t the run stops with NONFINITE / NEWTON_FAIL /
+    STEP_TOO_SMALL after the cause of the last rejection. A non-finite RHS, Jacobian or event
+    value at an accepted state, or a guard hit, stops at once (NONFINITE, GUARD).
+
+    The step loop is deliberately one function: splitting the Newton iteration and the
+    error estimate into compiled helpers (even inlined) made it 1.3-1.7x slower on cheap
+    right-hand sides (per-call array reference counting), for a JIT time gain of ~8 s.
     """
     n = y0.shape[0]
     n_tout = t_out.shape[0]
@@ -690,12 +539,107 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
                 continue
         nsteps += 1
 
-        _start_values(first, h, h_old, cont, z, w)
+        # ---- Newton starting values: extrapolated collocation polynomial
+        if first:
+            for k in range(3):
+                for i in range(n):
+                    z[k, i] = 0.0
+                    w[k, i] = 0.0
+        else:
+            c3q = h / h_old
+            c1q = C1 * c3q
+            c2q = C2 * c3q
+            for i in range(n):
+                ak1 = cont[1, i]
+                ak2 = cont[2, i]
+                ak3 = cont[3, i]
+                z1 = c1q * (ak1 + (c1q - C2M1) * (ak2 + (c1q - C1M1) * ak3))
+                z2 = c2q * (ak1 + (c2q - C2M1) * (ak2 + (c2q - C1M1) * ak3))
+                z3 = c3q * (ak1 + (c3q - C2M1) * (ak2 + (c3q - C1M1) * ak3))
+                z[0, i] = z1
+                z[1, i] = z2
+                z[2, i] = z3
+                w[0, i] = TI11 * z1 + TI12 * z2 + TI13 * z3
+                w[1, i] = TI21 * z1 + TI22 * z2 + TI23 * z3
+                w[2, i] = TI31 * z1 + TI32 * z2 + TI33 * z3
+
+        # ---- simplified Newton iteration
         faccon = max(faccon, EPS) ** 0.8
-        nstate, newt, theta, faccon, hhfac, nf = _newton(model, th, t, h, y, z, w, fa, r1, r2, e1, piv1,
-                                                         e2, piv2, scal, fac1, alphn, betan, fnewt,
-                                                         faccon, ytmp, ftmp)
-        nfev += nf
+        theta = THET
+        newt = 0
+        dynold = 1.0
+        thqold = 1.0
+        nstate = 0  # 0 converged, 1 failed (halve h), 2 too slow (h *= hhfac), 3 non-finite
+        hhfac = 0.5
+        while True:
+            if newt >= NIT:
+                nstate = 1
+                break
+            for k in range(3):
+                ck = C1 if k == 0 else (C2 if k == 1 else 1.0)
+                for i in range(n):
+                    ytmp[i] = y[i] + z[k, i]
+                rhs(model, t + ck * h, ytmp, th, ftmp)
+                for i in range(n):
+                    fa[k, i] = ftmp[i]
+            nfev += 3
+            if not _all_finite(fa):
+                nstate = 3
+                break
+            for i in range(n):
+                a1 = fa[0, i]
+                a2 = fa[1, i]
+                a3 = fa[2, i]
+                g1 = TI11 * a1 + TI12 * a2 + TI13 * a3
+                g2 = TI21 * a1 + TI22 * a2 + TI23 * a3
+                g3 = TI31 * a1 + TI32 * a2 + TI33 * a3
+                r1[i] = g1 - fac1 * w[0, i]
+                r2[i] = complex(g2 - alphn * w[1, i] + betan * w[2, i],
+                                g3 - betan * w[1, i] - alphn * w[2, i])
+            lu_solve(e1, piv1, r1)
+            lu_solve(e2, piv2, r2)
+            newt += 1
+            dyno = 0.0
+            for i in range(n):
+                q1 = r1[i] / scal[i]
+                q2 = r2[i].real / scal[i]
+                q3 = r2[i].imag / scal[i]
+                dyno += q1 * q1 + q2 * q2 + q3 * q3
+            dyno = math.sqrt(dyno / (3 * n))
+            if not math.isfinite(dyno):
+                nstate = 3
+                break
+            if newt > 1 and newt < NIT:
+                thq = dyno / dynold
+                if newt == 2:
+                    theta = thq
+                else:
+                    theta = math.sqrt(thq * thqold)
+                thqold = thq
+                if theta < 0.99:
+                    faccon = theta / (1.0 - theta)
+                    dyth = faccon * dyno * theta ** (NIT - 1 - newt) / fnewt
+                    if dyth >= 1.0:
+                        qnewt = max(1e-4, min(20.0, dyth))
+                        hhfac = 0.8 * qnewt ** (-1.0 / (4.0 + NIT - 1 - newt))
+                        nstate = 2
+                        break
+                else:
+                    nstate = 1
+                    break
+            dynold = max(dyno, EPS)
+            for i in range(n):
+                w[0, i] += r1[i]
+                w[1, i] += r2[i].real
+                w[2, i] += r2[i].imag
+                w1 = w[0, i]
+                w2 = w[1, i]
+                w3 = w[2, i]
+                z[0, i] = T11 * w1 + T12 * w2 + T13 * w3
+                z[1, i] = T21 * w1 + T22 * w2 + T23 * w3
+                z[2, i] = T31 * w1 + w2
+            if faccon * dyno <= fnewt:
+                break
 
         if nstate != 0:
             # unexpected rejection: Newton diverged, was too slow, or met a non-finite value
@@ -715,9 +659,27 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
             continue
 
         # ---- error estimate
-        err, nf = _error_estimate(model, th, t, h, y, z, f0, e1, piv1, scal, first or reject,
-                                  errv, ezv, ytmp, ftmp)
-        nfev += nf
+        hee1 = DD1 / h
+        hee2 = DD2 / h
+        hee3 = DD3 / h
+        for i in range(n):
+            ezv[i] = hee1 * z[0, i] + hee2 * z[1, i] + hee3 * z[2, i]
+            errv[i] = ezv[i] + f0[i]
+        lu_solve(e1, piv1, errv)
+        err = _rms_scaled(errv, scal)
+        if err >= 1.0 and (first or reject) and math.isfinite(err):
+            for i in range(n):
+                ytmp[i] = y[i] + errv[i]
+            rhs(model, t, ytmp, th, ftmp)
+            nfev += 1
+            if _all_finite(ftmp):
+                for i in range(n):
+                    errv[i] = ftmp[i] + ezv[i]
+                lu_solve(e1, piv1, errv)
+                err = _rms_scaled(errv, scal)
+        if not math.isfinite(err):
+            err = 1e10
+        err = max(err, 1e-10)
         fac = min(SAFE, SAFE * (1 + 2 * NIT) / (newt + 2 * NIT))
         quot = max(FACR, min(FACL, err ** 0.25 / fac))
         hnew = h / quot
@@ -746,7 +708,20 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
         err_acc = max(1e-2, err)
 
         t_new = t_end if last else t + h
-        _dense_coefficients(y, z, cont, ytmp)
+        for i in range(n):
+            z1 = z[0, i]
+            z2 = z[1, i]
+            z3 = z[2, i]
+            ynew = y[i] + z3
+            c1v = (z2 - z3) / C2M1
+            ak = (z1 - z2) / C1MC2
+            acont3 = (ak - z1 / C1) / C2
+            c2v = (ak - c1v) / C1M1
+            cont[0, i] = ynew
+            cont[1, i] = c1v
+            cont[2, i] = c2v
+            cont[3, i] = c2v - acont3
+            ytmp[i] = ynew
         if not _all_finite(ytmp):
             status = NONFINITE
             break
