@@ -28,7 +28,7 @@ from .params import STZParams
 
 SCIPY_METHODS = ("Radau", "BDF", "LSODA")
 METHODS = ("radau5",) + SCIPY_METHODS
-DEFAULT_RTOL = 1e-10  # from reports/work_precision.md (model.md §7)
+DEFAULT_RTOL = 1e-8  # from reports/work_precision.md (model.md §7)
 #: a crossing pair counts as a slip event when the peak rate exceeds this multiple of the
 #: imposed rate (model.md §8); smaller excursions are creep oscillations
 SLIP_FACTOR = 2.0
