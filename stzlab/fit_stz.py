@@ -131,7 +131,7 @@ def model_statistics(sim, skip_first=True):
             "thickness_drop_mean": float(units.m_to_um(sim.params.h1) * (late.chi_onset - late.chi_end).mean())}
 
 
-def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, rtol=1e-10, max_nfev=200):
+def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, rtol=None, max_nfev=200):
     """Fit the parameters named in ``vary`` to a stress record (lab units table).
 
     table: DataFrame with time [s], shear_stress [MPa], lp_disp [µm], normal_stress [MPa];
@@ -141,6 +141,9 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
     """
     import lmfit
 
+    from .solve import DEFAULT_RTOL
+
+    rtol = rtol or DEFAULT_RTOL
     bad = [v for v in vary if v not in DEFAULT_BOX]
     if bad:
         raise ParameterError(f"cannot fit {', '.join(bad)}: fittable parameters are {', '.join(DEFAULT_BOX)}")

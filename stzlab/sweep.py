@@ -90,6 +90,28 @@ def classify(events, duration):
     return out
 
 
+def linear_stability(params, normal_stress, velocity):
+    """Rate-and-state linear-stability prediction at a steady state, via the STZ -> RSF
+    mapping: with B - A > 0 the quasi-static spring-slider is unstable when its stiffness
+    k = (G/p)/((1 + r) h) is below k_c = (B - A)/(p Dc), Dc = h L (Ruina 1983; Rice & Ruina
+    1983). Returns (k/k_c, "unstable" | "stable"); k/k_c = inf for velocity strengthening.
+    normal_stress [Pa], velocity [m/s]."""
+    from .model import mapping
+
+    try:
+        m = mapping.stz_to_rsf(params, normal_stress, velocity)
+    except (ValueError, ZeroDivisionError, TypeError):
+        return math.nan, "unknown"
+    b_minus_a = -m.A_minus_B / m.p
+    if not (math.isfinite(b_minus_a) and math.isfinite(m.L) and m.L > 0):
+        return math.nan, "unknown"
+    if b_minus_a <= 0:
+        return math.inf, "stable"
+    k_c = b_minus_a / (m.h * m.L)
+    ratio = mapping.stz_spring_stiffness(params, m.chi_ss) / k_c
+    return ratio, ("unstable" if ratio < 1 else "stable")
+
+
 def run_point(point):
     """Simulate one SweepPoint and classify it; returns a flat dict (one table row)."""
     start = time.perf_counter()
@@ -104,6 +126,8 @@ def run_point(point):
         row.update(classify(res.events, point.duration))
         row["stress_drop"] = row["mu_drop"] * point.normal_stress
         row["mu_end"] = float(res.y[-1, 0])
+    row["k_over_kc"], row["linear_prediction"] = linear_stability(
+        params, units.mpa_to_pa(point.normal_stress), units.um_per_s_to_m_per_s(point.velocity))
     row.update(nsteps=res.stats["nsteps"], wall_time=time.perf_counter() - start)
     return row
 

@@ -22,6 +22,19 @@ def test_classification_matches_the_known_regimes():
     assert ss.stress_drop == pytest.approx(8.0 * ss.mu_drop) and 0.9 < ss.stress_drop < 1.1
 
 
+def test_linear_stability_prediction_matches_the_simulated_regimes():
+    """k/k_c from the STZ->RSF mapping: stable where the run slides, unstable where it stick-slips."""
+    from stzlab.params import load_params
+
+    for preset, p_mpa, expected in (("table1", 8.0, "stable"), ("table1-r0x10", 1.0, "stable"),
+                                    ("table1-r0x10", 4.0, "unstable"), ("table1-r0x10", 8.0, "unstable")):
+        ratio, verdict = sweep.linear_stability(load_params(preset), p_mpa * 1e6, 5e-6)
+        assert verdict == expected, (preset, p_mpa, ratio)
+    table = sweep.run(sweep.grid({"normal_stress": [1.0, 4.0]}, preset="table1-r0x10", duration=150.0), jobs=1,
+                      progress=False)
+    assert list(table.regime) == ["steady", "periodic"] and list(table.linear_prediction) == ["stable", "unstable"]
+
+
 def test_classify_rules():
     ev = pd.DataFrame({"t_onset": [10.0, 30.0, 50.0, 70.0, 90.0], "mu_onset": [0.3] * 5, "mu_end": [0.2] * 5})
     assert sweep.classify(ev, 100.0)["regime"] == "periodic"
