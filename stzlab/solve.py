@@ -106,7 +106,9 @@ class Simulation:
         """Model-native slip events: onset (rate crosses up through the imposed rate), end
         (crosses back down), duration [s] and peak rate over imposed rate; pairs whose peak
         ratio is below SLIP_FACTOR are creep oscillations, not events (model.md §8)."""
-        return pair_crossings(self.crossings, self.crossing_peaks, self.crossing_states, self.spec.state_names)
+        inner = self.loading.boundaries[1:-1] if self.loading is not None else ()
+        return pair_crossings(self.crossings, self.crossing_peaks, self.crossing_states, self.spec.state_names,
+                              boundaries=inner)
 
     def table(self):
         """The canonical output table in lab units (one row per output time)."""
@@ -115,16 +117,20 @@ class Simulation:
         return df
 
 
-def pair_crossings(crossings, peaks, states, state_names, factor=SLIP_FACTOR, min_drop=MIN_MU_DROP):
+def pair_crossings(crossings, peaks, states, state_names, factor=SLIP_FACTOR, min_drop=MIN_MU_DROP, boundaries=()):
     """Events from crossing rows (t, direction), peak ratios and crossing states (see
-    Simulation.events); each event row also carries every state at onset and end."""
+    Simulation.events); each event row also carries every state at onset and end. A pair
+    that spans a loading-segment boundary is not an event: the imposed rate jumped there
+    (a velocity step), the slip rate did not (model.md §8)."""
+    boundaries = np.asarray(boundaries, dtype=float)
     rows = []
     onset = None
     for k, ((t, direction), peak) in enumerate(zip(crossings, peaks)):
         if direction > 0:
             onset = k
         elif onset is not None:
-            if peak >= factor and states[onset][0] - states[k][0] >= min_drop:
+            spans = np.any((boundaries > crossings[onset][0]) & (boundaries <= t))
+            if peak >= factor and states[onset][0] - states[k][0] >= min_drop and not spans:
                 row = [crossings[onset][0], t, t - crossings[onset][0], peak]
                 rows.append(row + [v for j in range(len(state_names)) for v in (states[onset][j], states[k][j])])
             onset = None

@@ -121,3 +121,17 @@ def test_bad_solver_arguments():
         simulate(load_params(), L.constant_rate(V, 8e6, 1.0), rtol=0.5)
     with pytest.raises(ParameterError, match="dt"):
         simulate(load_params(), L.constant_rate(V, 8e6, 1.0), dt=-1.0)
+
+
+def test_a_velocity_step_is_not_a_slip_event():
+    """At a step 5 -> 50 µm/s the imposed rate jumps above gdot_pl and the relaxation back
+    crosses it; pairs spanning a segment boundary are not events (docs/model.md §8)."""
+    from stzlab.solve import pair_crossings
+
+    p = load_params("table1")
+    res = simulate(p, L.velocity_steps([V, 10 * V, V], [150.0, 2.0, 20.0], 8e6), t_eval=[170.0])
+    assert res.ok
+    # up-crossing just after the step up, down-crossing just after the step down
+    assert res.crossings[0, 0] == pytest.approx(150.0, abs=1e-3) and res.crossings[1, 0] == pytest.approx(152.0, abs=1e-3)
+    assert len(pair_crossings(res.crossings, res.crossing_peaks, res.crossing_states, res.spec.state_names)) == 1
+    assert len(res.events) == 0
