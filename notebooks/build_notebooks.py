@@ -55,6 +55,7 @@ if reference != preset:
     claims += scenes.stick_slip_claims("4", runs[reference], counts=False)
 values = {f"recurrence_{p:g}MPa": scenes.late_stats(r)["recurrence"] for p, r in runs[preset].items()}
 values.update({f"events_{p:g}MPa": scenes.late_stats(r)["n_late"] for p, r in runs[preset].items()})
+claims += scenes.calibration_claims("4", preset)  # information: the calibration's targets for this preset
 reproduce.show_claims(claims, f"Fig. 4 ({preset}; {reference} rows are information)", values)"""],
     "The verdict counts the calibrated preset's rows; the Table 1 rows show the printed parameters' behaviour.",
 )
@@ -190,7 +191,8 @@ print("experiments:", list(exps) or "none given: stated range shown as a band, n
 plot.recurrence_pressure(points, ax=axes[0][0], experiments=exps,
                          band=None if exps else scenes.STATED["recurrence"])
 plot.save_to(fig, figures_dir, "fig8_recurrence_pressure")""",
-     """claims = [scenes.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"])))]
+     """claims = [scenes.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
+          scenes.recurrence_slope_claim("8", preset, points)]
 for label, e in exps.items():
     for p, g in e.groupby("normal_stress"):
         m = points[points.normal_stress == p]

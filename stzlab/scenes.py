@@ -396,9 +396,10 @@ def plastic_rate_claims(figure, run, counts=True):
     f = STATED["stick_rate_fraction"]
     src = f"{run.preset}, {run.normal_stress:g} MPa"
     return [
-        Claim(figure, src, "stick phase: gdot_pl roughly an order of magnitude below the imposed rate",
+        Claim(figure, src, "stick phase: gdot_pl roughly an order of magnitude below the imposed rate "
+              "(caption; the text says within a decade: information only)",
               f"median log10(gdot_pl/gdot) in [{lo:g}, {hi:g}]", f"{_fmt(s['median_decades'])}",
-              verdict(math.isfinite(s["median_decades"]) and lo <= s["median_decades"] <= hi), counts),
+              verdict(math.isfinite(s["median_decades"]) and lo <= s["median_decades"] <= hi), False),
         Claim(figure, src, "stick phase: gdot_pl almost always within an order of magnitude of the imposed rate",
               f"fraction of stick time with gdot_pl ≥ gdot/10 ≥ {f:g}", _fmt(s["fraction_above_tenth"]),
               verdict(math.isfinite(s["fraction_above_tenth"]) and s["fraction_above_tenth"] >= f), counts),
@@ -583,6 +584,39 @@ def experiment_claims(figure, run, exp_cat, label):
         out.append(Claim(figure, f"{run.preset} vs {label}", f"model {key.replace('_', ' ')} agrees with experiment",
                          "within 25 %", f"model {_fmt(ms[key])} {unit}, experiment {_fmt(es[key])} {unit}",
                          verdict(math.isfinite(rel) and rel <= 0.25)))
+    return out
+
+
+def recurrence_slope_claim(figure, source, points, counts=True):
+    """Recurrence decreases with normal stress (Section 1 experiments, Fig 8): least-squares
+    slope of the mean recurrence vs p [s/MPa] < 0 (data/paper_claims.toml has the same target)."""
+    pts = points[np.isfinite(points["mean"])]
+    if len(pts) < 2:
+        return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
+                     f"{len(pts)} pressure(s) with a recurrence", FAIL, counts)
+    slope = float(np.polyfit(pts.normal_stress, pts["mean"], 1)[0])
+    return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
+                 f"{slope:.3g} s/MPa", verdict(slope < 0), counts)
+
+
+def calibration_claims(figure, preset, targets=None):
+    """The calibration targets (``data/paper_claims.toml``) evaluated by ``stzlab.calibrate``
+    for ``preset``, one information row per target (the calibration's own reading of the
+    paper, next to this report's); [] if stzlab.calibrate is not installed."""
+    calibrate = optional_module("calibrate")
+    if calibrate is None:
+        return []
+    claims = calibrate.load_targets(targets or repository_path("data", "paper_claims.toml"))
+    res = calibrate.evaluate(load_params(preset), claims)
+    out = []
+    for tg in claims.targets:
+        if tg.quantity == "recurrence_slope":
+            measured = f"{_fmt(res['recurrence_slope'])} s/MPa"
+        else:
+            measured = ", ".join(f"{p:g} MPa: {_fmt(res['per_run'][str(p)][tg.quantity])}" for p in tg.runs)
+        bounds = f"[{_fmt(tg.lo)}, {_fmt(tg.hi)}] {calibrate.QUANTITIES[tg.quantity]}".strip()
+        out.append(Claim(figure, f"{preset} (calibration target)", tg.name, f"{tg.quantity} in {bounds}", measured,
+                         verdict(res["misfits"][tg.name] == 0), False))
     return out
 
 
