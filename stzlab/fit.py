@@ -32,17 +32,19 @@ from .solve import simulate
 #: bounds of the shared parameters, lab units (docs/rsf.md §5)
 BOUNDS = {"a": (1e-5, 0.2), "b": (-0.2, 0.2), "Dc": (1e-3, 1e4), "k": (1e-6, 10.0),
           "b2": (-0.2, 0.2), "Dc2": (1e-3, 1e5)}
-UNITS = {"a": "", "b": "", "Dc": "µm", "k": "1/µm", "b2": "", "Dc2": "µm", "mu0": "", "trend": "1/µm",
-         "a_minus_b": ""}
+#: units of the fit parameters (lab units; the rest are dimensionless)
+UNITS = {"Dc": "µm", "Dc2": "µm", "k": "1/µm", "trend": "1/µm"}
 #: residual given to data points the model could not reach (the integration failed there)
 FAILED_RESIDUAL = 1.0
 #: nominal normal stress of the fitted spring-slider [Pa]: RSF friction does not depend on it
 NOMINAL_NORMAL_STRESS = 1e6
-#: finite-difference step of leastsq: sqrt(EPSFCN) relative, well above the solver noise
-#: at the fit tolerance (docs/rsf.md §5)
-EPSFCN = 1e-8
+#: lmfit method and options: scipy's trust-region least_squares (bounds handled natively,
+#: converges onto a bound, where leastsq's bound transform crawls); finite-difference step
+#: 1e-4 relative, far above the solver noise at FIT_RTOL (docs/rsf.md §5). For "leastsq"
+#: the equivalent option is epsfcn=1e-8.
 FIT_METHOD = "least_squares"
-FIT_KWS = {"leastsq": {"epsfcn": EPSFCN}, "least_squares": {"diff_step": 1e-4, "x_scale": "jac"}}
+FIT_KWS = {"leastsq": {"epsfcn": 1e-8}, "least_squares": {"diff_step": 1e-4, "x_scale": "jac"}}
+#: solver tolerance of the model inside the fit
 FIT_RTOL = 1e-10
 
 
@@ -453,8 +455,8 @@ class FitResult:
 
     def report(self):
         """lmfit's fit_report plus the windows and, if any, why uncertainties are missing."""
-        lines = [f"[[Rate-and-state fit]] law = {self.law}, {len(self.windows)} window(s), units: Dc, Dc2 µm; "
-                 "k, trend 1/µm"]
+        units_text = ", ".join(f"{n} {u}" for n, u in UNITS.items() if any(v.startswith(n) for v in self.values))
+        lines = [f"[[Rate-and-state fit]] law = {self.law}, {len(self.windows)} window(s), units: {units_text}"]
         for w in self.windows:
             vel = ", ".join(f"{v:.4g}" for v in w.velocities)
             ct = ", ".join(f"{c:.6g}" for c in w.change_times)
@@ -600,14 +602,15 @@ def noise_level(t, mu, width=1.0):
 
 
 def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,), post_slip=1000.0, pre=20.0,
-                       trend=True, source="table"):
+                       trend=True, two_states=False, source="table"):
     """Fit every velocity step of ``table`` from ~v_before to ~v_after for each (v_before,
     v_after) in ``pairs`` [µm/s], with each law and each stiffness (1/µm, None = fitted).
 
     Windows come from :func:`locate_velocity_steps` (``pre`` [s] before the step, at most
     ``post_slip`` [µm] of load-point displacement after it). Fits with a fitted k start
     twice, from the automatic guess and from the best fixed-k solution, and keep the lower
-    chi-square (the k-a-Dc valley has several minima). Returns a list of
+    chi-square (the k-a-Dc valley has several minima). ``two_states``: for each fixed k also
+    fit two state variables (b2, Dc2), started from the one-state solution. Returns a list of
     (info, FitResult) with info = dict(v_before, v_after, rows, t_step, normal_stress [MPa]
     if the table has it, noise: :func:`noise_level` of the pre-step part, law, k).
     """
@@ -632,7 +635,12 @@ def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,)
                         res = alt if alt.chisqr < res.chisqr else res
                     else:
                         fixed[k] = res
-                    out.append((dict(info, law=law, k="fitted" if k is None else k), res))
+                    out.append((dict(info, law=law, k="fitted" if k is None else k, states=1), res))
+                    if two_states and k is not None:  # seeded from the one-state solution
+                        guess = {n: res.values[n] for n in ("a", "b", "Dc", "mu0", "trend")}
+                        guess.update(b2=0.25 * abs(res.values["b"]), Dc2=10 * res.values["Dc"])
+                        res2 = fit_rsf([w], law=law, stiffness=k, trend=trend, two_states=True, guess=guess)
+                        out.append((dict(info, law=law, k=k, states=2), res2))
     return out
 
 
