@@ -292,8 +292,9 @@ for line in status["log"]:
     print(line)
 status["fits"]""",
      """if status["windows"]:
-    fig, axes = plot.subplots(1, len(status["windows"]), width=5.5, height=4.0)
-    for ax, w in zip(axes[0], status["windows"]):
+    n = len(status["windows"])
+    fig, axes = plot.subplots((n + 1) // 2, min(n, 2), width=6.0, height=4.0)
+    for ax, w in zip(axes.flat, status["windows"]):
         plot.velocity_step_fit(w, ax=ax)
     plot.save_to(fig, figures_dir, "p655_velocity_steps")""",
      """reproduce.show_claims(status["claims"], "p655 (real data)", status.get("values", {}))"""],
