@@ -136,3 +136,10 @@ def test_fig5_overlays_a_real_record_when_given(tmp_path):
     assert [c["claim"] for c in vs] == ["model recurrence agrees with experiment", "model stress drop agrees with experiment"]
     assert all(c["verdict"] in ("pass", "fail") for c in vs)
     assert any("(stated, not data)" in c["stated"] for c in o.claims)
+
+
+def test_a_missing_notebook_is_an_error_row_not_a_crash(tmp_path, monkeypatch):
+    monkeypatch.setattr(reproduce, "NOTEBOOKS", {"gone": "gone"})
+    (o,) = reproduce.build(tmp_path / "out", nb_dir=tmp_path)
+    assert o.status == "error" and "gone.ipynb not found" in o.error
+    assert reproduce.exit_status([o]) == reproduce.EXIT_ERROR

@@ -85,3 +85,11 @@ def test_p655_report_says_what_is_missing(monkeypatch):
     out = scenes.p655_report(quick=True)
     (claim,) = out["claims"]
     assert claim.verdict == scenes.UNTESTED and "stzlab.io" in claim.measured and out["windows"] == []
+
+
+def test_experiment_reading_says_which_module_is_missing(monkeypatch):
+    monkeypatch.setattr(scenes, "optional_module", lambda name: None)
+    with pytest.raises(ParameterError, match="reading experiment files needs stzlab.io.read"):
+        scenes.read_experiment("any.txt")
+    with pytest.raises(ParameterError, match="detecting events in experiments needs stzlab.events"):
+        scenes.experiment_catalogue(pd.DataFrame({"time": [0.0]}))
