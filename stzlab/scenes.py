@@ -467,12 +467,18 @@ def velocity_step_measures(run, velocities, durations):
     return pd.DataFrame(rows)
 
 
-def _no_stick_slip(figure, src, run):
+def _no_stick_slip(figure, src, run, tol=1e-3):
     """No model-native slip event (rate crossing with a peak >= 2x the imposed rate and a
-    friction drop): a velocity step down in stress is not a stick-slip event."""
-    n = len(run.sim.events)
-    return Claim(figure, src, "outside the stick-slip regime", "0 model-native slip events", f"{n} events",
-                 verdict(n == 0))
+    friction drop) away from the loading's segment boundaries: at a velocity change the
+    imposed rate jumps through gdot_pl, and the solver pairs those boundary crossings into
+    a segment-long "event" (docs/reproduce.md), which is not a stick-slip event."""
+    ev = run.sim.events
+    b = run.sim.loading.boundaries
+    near = lambda t: np.min(np.abs(b - t)) < tol  # noqa: E731
+    real = [k for k, (a, e) in enumerate(zip(ev.t_onset, ev.t_end)) if not (near(a) or near(e))]
+    return Claim(figure, src, "outside the stick-slip regime",
+                 "0 model-native slip events (away from velocity changes)",
+                 f"{len(real)} events ({len(ev) - len(real)} boundary artefacts ignored)", verdict(not real))
 
 
 def velocity_step_claims(figure, run, steps, mapping=None):
@@ -525,6 +531,11 @@ def healing(run, holds, slide):
     return pd.DataFrame(rows)
 
 
+#: smallest healing Δmu we call a peak: about the friction noise of a biaxial record (1e-4,
+#: cf. reports/p655_rsf_fits.md noise 2-4e-4)
+HEALING_RESOLUTION = 1e-4
+
+
 def slide_hold_claims(figure, run, heal):
     """Fig 3 claims: no stick-slip; a peak on re-sliding after each hold (healing) that
     grows with the hold time (typical of sheared granular layers)."""
@@ -532,8 +543,10 @@ def slide_hold_claims(figure, run, heal):
     h = heal.healing.to_numpy()
     return [
         _no_stick_slip(figure, src, run),
-        Claim(figure, src, "peak friction on re-sliding after a hold", "Δmu > 0 after every hold",
-              ", ".join(f"{a:g} s: {b:.3g}" for a, b in zip(heal.hold, h)), verdict(bool(np.all(h > 0)))),
+        Claim(figure, src, "peak friction on re-sliding after a hold",
+              f"Δmu > {HEALING_RESOLUTION:g} (lab friction resolution) after every hold",
+              ", ".join(f"{a:g} s: {b:.3g}" for a, b in zip(heal.hold, h)),
+              verdict(bool(np.all(h > HEALING_RESOLUTION)))),
         Claim(figure, src, "healing grows with hold time", "Δmu increasing in hold time",
               "differences: " + ", ".join(f"{d:.3g}" for d in np.diff(h)), verdict(bool(np.all(np.diff(h) > 0)))),
     ]
@@ -643,10 +656,12 @@ def experiment_recurrence(table, cat):
 
 # --- real data: p655 ------------------------------------------------------------------------
 def repository_path(*parts):
-    """A path inside the source repository (next to the package): data/, notebooks/."""
+    """A path inside the source repository: next to the package (a clone or an editable
+    install), else under the current directory (a regular install run from the clone)."""
     import pathlib
 
-    return pathlib.Path(__file__).resolve().parent.parent.joinpath(*parts)
+    here = pathlib.Path(__file__).resolve().parent.parent.joinpath(*parts)
+    return here if here.exists() else pathlib.Path.cwd().joinpath(*parts)
 
 
 P655_PAIRS = ((2.2, 22.0), (23.0, 232.0))  # nominal velocity steps of p655 [µm/s] (benchmarks/p655_rsf_fits.py)
