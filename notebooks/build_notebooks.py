@@ -174,17 +174,19 @@ notebook(
     PRESET_PARAM + """pressures = None  # MPa; None: 4, 5, 6, 7, 8 (quick: 4, 8)
 duration = None  # s; None: 200 s (quick: 100 s)
 velocity = 5.0  # load-point velocity [µm/s]
-experiments = None  # list of experiment record paths (stzlab.io.read formats); None: stated band
+experiments = None  # experiment record path or list of paths (stzlab.io.read formats); None: stated band
 recipe = None  # optional stzlab.reduce recipe (.toml) applied to every experiment
 """,
-    ["""cfg = scenes.settings("recurrence", quick, pressures=pressures, duration=duration)
+    ["""import pathlib
+
+cfg = scenes.settings("recurrence", quick, pressures=pressures, duration=duration)
 preset = scenes.resolve_preset(preset)
 runs = scenes.stick_slip(preset, cfg["pressures"], cfg["duration"], velocity, cfg["dt"])
 points = scenes.recurrence_points(runs)
 exps = {}
-for path in experiments or []:
+for path in scenes.as_paths(experiments):
     table = scenes.read_experiment(path, recipe)
-    exps[str(path)] = scenes.experiment_recurrence(table, scenes.experiment_catalogue(table)[0])
+    exps[f"experiment {pathlib.Path(path).name}"] = scenes.experiment_recurrence(table, scenes.experiment_catalogue(table)[0])
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s")
 print("experiments:", list(exps) or "none given: stated range shown as a band, not data")""",
      """fig, axes = plot.subplots(1, 1, width=6.4, height=4.4)

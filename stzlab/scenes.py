@@ -644,6 +644,13 @@ def recurrence_points(runs):
     return pd.DataFrame(rows)
 
 
+def as_paths(value):
+    """A list of paths from None, one path or a list of paths (notebook parameters)."""
+    if value is None:
+        return []
+    return [value] if isinstance(value, (str, bytes)) or hasattr(value, "__fspath__") else list(value)
+
+
 def experiment_recurrence(table, cat):
     """Per experimental event after the first: normal stress at its onset [MPa] (rounded to
     0.1 MPa; needs a ``normal_stress`` column) and its recurrence [s] (Fig 8 circles)."""

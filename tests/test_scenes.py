@@ -93,3 +93,10 @@ def test_experiment_reading_says_which_module_is_missing(monkeypatch):
         scenes.read_experiment("any.txt")
     with pytest.raises(ParameterError, match="detecting events in experiments needs stzlab.events"):
         scenes.experiment_catalogue(pd.DataFrame({"time": [0.0]}))
+
+
+def test_as_paths_accepts_none_one_or_many(tmp_path):
+    assert scenes.as_paths(None) == []
+    assert scenes.as_paths("a.txt") == ["a.txt"]
+    assert scenes.as_paths(tmp_path) == [tmp_path]
+    assert scenes.as_paths(["a", "b"]) == ["a", "b"]
