@@ -13,10 +13,10 @@ import math
 import pathlib
 import time
 
-import numpy as np
 import pandas as pd
 
 from stzlab import fit, io, reduce
+from stzlab.io.writers import write_json, write_text
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "p655" / "p655intact100l"
@@ -85,7 +85,7 @@ def write_markdown(rows, wall):
               "bounds; the spread between laws and between fixed and fitted k is the better measure of the "
               "parameter uncertainty. Curves: `reports/p655_rsf_fits_curves.parquet`, figure "
               "`reports/p655_rsf_fits.png`; every lmfit report: `reports/p655_rsf_fits.json`.\n"]
-    fit.write_text("\n".join(lines) + "\n", ROOT / "reports" / "p655_rsf_fits.md")
+    write_text("\n".join(lines) + "\n", ROOT / "reports" / "p655_rsf_fits.md")
 
 
 def curves_table(pairs_results):
@@ -146,7 +146,7 @@ def main():
         print({k: r[k] for k in ("normal_stress", "t_step", "law", "k_mode", "states", "success", "rms", "noise")},
               {k: (round(v["value"], 6), v["stderr"]) for k, v in r["params"].items()}, flush=True)
     (ROOT / "reports").mkdir(exist_ok=True)
-    fit.write_json({"source": str(DATA.relative_to(ROOT)), "recipe": str(RECIPE.relative_to(ROOT)), "fits": rows},
+    write_json({"source": str(DATA.relative_to(ROOT)), "recipe": str(RECIPE.relative_to(ROOT)), "fits": rows},
                    ROOT / "reports" / "p655_rsf_fits.json")
     curves = curves_table(results)
     io.write(curves, ROOT / "reports" / "p655_rsf_fits_curves.parquet")

@@ -12,12 +12,12 @@ Usage: python benchmarks/stz_rsf_mapping.py [--quick]
 """
 
 import argparse
-import json
 import math
 import pathlib
 import time
 
 from stzlab import fit
+from stzlab.io.writers import write_json
 from stzlab import loading as L
 from stzlab.model import mapping
 from stzlab.params import load_params
@@ -159,7 +159,7 @@ def main():
     table = mapping_table(params)
     checks = honest_check(params, args.quick)
     (ROOT / "reports").mkdir(exist_ok=True)
-    fit.write_json({"mapping": table, "checks": checks}, ROOT / "reports" / "stz_rsf_mapping.json")
+    write_json({"mapping": table, "checks": checks}, ROOT / "reports" / "stz_rsf_mapping.json")
     write_report(table, checks, time.perf_counter() - t0)
 
 

@@ -12,11 +12,7 @@ of order 1e-3..1e2 for the optimiser; they are converted to SI only when the mod
 built. docs/rsf.md §5 describes the objective and §6 the JSON schema.
 """
 
-import json
 import math
-import os
-import pathlib
-import tempfile
 from dataclasses import dataclass, field
 
 import lmfit
@@ -644,24 +640,3 @@ def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,)
     return out
 
 
-def write_json(obj, path):
-    """Write a JSON object to ``path`` atomically (see :func:`write_text`)."""
-    return write_text(json.dumps(obj, indent=2) + "\n", path)
-
-
-def write_text(text, path):
-    """Write text to ``path`` atomically: a temporary file in the same directory, renamed."""
-    path = pathlib.Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path

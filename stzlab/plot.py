@@ -45,20 +45,11 @@ def regime_map(table, x, y, ax=None, title=None, log_x=False, log_y=False):
 
 def save(fig_or_ax, path, dpi=120):
     """Save a figure (or an Axes' figure) to ``path`` atomically (temp name, then rename)."""
-    import os
-    import pathlib
-    import tempfile
+    from .io.writers import atomic_output
 
     fig = getattr(fig_or_ax, "figure", fig_or_ax)
-    path = pathlib.Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=str(path).rsplit(".", 1)[-1])
     return path
 
 

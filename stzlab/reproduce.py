@@ -18,15 +18,14 @@ import ast
 import datetime
 import html
 import json
-import os
 import pathlib
 import platform
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 
 from .errors import ParameterError
+from .io.writers import write_text
 
 CLAIMS_MIME = "application/vnd.stzlab.claims+json"
 PARAMETERS_TAG = "parameters"
@@ -235,20 +234,8 @@ def export_html(nb, path):
     from nbconvert import HTMLExporter
 
     body, _ = HTMLExporter(embed_images=True).from_notebook_node(nb)
-    _write_atomic(path, body)
+    write_text(body, path)
     return path
-
-
-def _write_atomic(path, text):
-    path = pathlib.Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=sys.stderr):
@@ -333,7 +320,7 @@ def write_index(out, outcomes, quick, overrides, total):
             "built": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "quick": bool(quick), "overrides": overrides, "wall_time": round(total, 2)}
     data = {"meta": meta, "reports": [o.__dict__ for o in outcomes]}
-    _write_atomic(out / "index.json", json.dumps(data, indent=1, default=str, ensure_ascii=False))
+    write_text(json.dumps(data, indent=1, default=str, ensure_ascii=False), out / "index.json")
     figs = out / "figures"
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>stzlab reproduce</title>"
              f"<style>{INDEX_CSS}</style></head><body><h1>Lieou et al. (2017): figures rebuilt by stzlab</h1>",
@@ -358,4 +345,4 @@ def write_index(out, outcomes, quick, overrides, total):
         params = ", ".join(f"{k} = {v!r}" for k, v in o.parameters.items() if k != "figures_dir")
         parts.append(f"<p>Parameters: <code>{html.escape(params)}</code>; wall time {o.wall_time:.1f} s.</p>")
     parts.append("</body></html>")
-    _write_atomic(out / "index.html", "\n".join(parts))
+    write_text("\n".join(parts), out / "index.html")

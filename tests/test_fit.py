@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from stzlab import fit
+from stzlab.io.writers import write_json
 from stzlab import loading as L
 from stzlab.errors import FitError
 from stzlab.model.rsf import RSFParams
@@ -125,7 +126,7 @@ def test_reports_text_and_json(tmp_path):
     res = fit.fit_rsf([w], law="aging", stiffness=2e-3)
     text = res.report()
     assert "[[Variables]]" in text and "[[Correlations]]" in text and "law = aging" in text
-    out = fit.write_json(res.to_json(), tmp_path / "r.json")
+    out = write_json(res.to_json(), tmp_path / "r.json")
     doc = json.loads(out.read_text())
     assert set(doc) == {"law", "params", "chisqr", "redchi", "success"}
     assert set(doc["params"]) == {"mu0", "a", "b", "Dc", "k"}

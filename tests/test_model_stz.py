@@ -1,6 +1,5 @@
 """STZ constitutive law: analytic Jacobian vs finite differences, limits, stable forms."""
 
-import itertools
 import math
 
 import numpy as np

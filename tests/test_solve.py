@@ -1,6 +1,5 @@
 """Solver: analytic limits, steady state, conservation, restarts, failure reporting."""
 
-import math
 
 import numpy as np
 import pytest

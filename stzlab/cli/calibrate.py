@@ -1,12 +1,12 @@
 """``stzlab calibrate TARGETS.toml``: search STZ parameter sets that meet stated claims."""
 
 import json
-import math
 import pathlib
 import sys
 
 from .. import calibrate as C
 from ..errors import ParameterError
+from ..io.writers import write_json
 from ..params import load_params, parse_assignments
 from ..sweep import Progress
 
@@ -73,11 +73,8 @@ def run(args):
                     progress=lambda done, total: bar.step())
     params = C._to_params(best["x"], box, args.params, base_over)
     if args.out:
-        out = pathlib.Path(args.out)
-        tmp = out.with_name(f".{out.name}.tmp")
         doc = {"_description": f"best set of `stzlab calibrate {args.targets}` (score {best['score']:.4g})", **params.to_dict()}
-        tmp.write_text(json.dumps(doc, indent=2))
-        tmp.replace(out)
+        write_json(doc, args.out)
     n = len(C.read_log(log))
     print(f"stzlab calibrate: {n} evaluations logged in {log}; best score {best['score']:.4g} "
           f"({'all targets met' if best['passed'] else 'not all targets met'})", file=sys.stderr)

@@ -13,6 +13,7 @@ import sys
 import pandas as pd
 
 from ..errors import DataError, FitError
+from ..io.writers import write_text
 
 
 def register(sub):
@@ -88,9 +89,9 @@ def run_stz(args):
            "chisqr": result.chisqr, "redchi": result.redchi, "success": result.success, "nfev": result.nfev,
            "misfit": result.misfit, "why_no_uncertainties": result.why_no_uncertainties or None}
     if out is not None:
-        tmp = out.with_name(f".{out.name}.tmp")
-        tmp.write_text(json.dumps(result.params.to_dict(), indent=2))
-        tmp.replace(out)
+        from ..io.writers import write_json
+
+        write_json(result.params.to_dict(), out)
     if args.json:
         json.dump(doc, sys.stdout, indent=2, default=float)
         print()
@@ -177,7 +178,7 @@ def run_rsf(args):
                        f"evaluations ({result.message})")
     text = result.report()
     if report_path is not None:
-        fit.write_text(text + "\n", report_path)
+        write_text(text + "\n", report_path)
     if args.json:
         json.dump(result.to_json(extra=("trend",) if args.trend else ()), sys.stdout, indent=2)
         print()

@@ -62,11 +62,26 @@ def atomic_output(path):
     os.close(fd)
     try:
         yield tmp
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the file the usual mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_text(text, path):
+    """Write text (UTF-8) to ``path`` atomically (a temporary file beside it, renamed)."""
+    with atomic_output(path) as tmp:
+        pathlib.Path(tmp).write_text(text, encoding="utf-8")
+    return pathlib.Path(path)
+
+
+def write_json(obj, path):
+    """Write a JSON object to ``path`` atomically."""
+    return write_text(json.dumps(obj, indent=2, default=float) + "\n", path)
 
 
 def _write_csv(table, tmp, float_format, units_row):
