@@ -33,7 +33,7 @@ def test_noise_level_estimate(record):
 def test_recovers_perturbed_parameters_within_two_standard_errors(record):
     truth, tb = record
     start = truth.replace(mu2=truth.mu2 * 1.05, p1=truth.p1 * 0.7)
-    fit = fit_stz(tb, start, ["mu2", "p1"])
+    fit = fit_stz(tb, start, ["mu2", "p1"], max_nfev=80)
     assert fit.success and not fit.why_no_uncertainties
     for name in ("mu2", "p1"):
         assert abs(fit.values[name] - getattr(truth, name)) < 2 * fit.stderr[name], (name, fit.values, fit.stderr)
