@@ -86,3 +86,12 @@ def test_loading_histories_are_exact_piecewise_functions():
 def test_bad_segments(segment, match):
     with pytest.raises(LoadingError, match=match):
         L.Loading((L.Segment(*segment),))
+
+
+def test_public_api_resolves():
+    import stzlab
+
+    for name in stzlab.__all__:
+        assert getattr(stzlab, name) is not None
+    with pytest.raises(AttributeError):
+        stzlab.no_such_name
