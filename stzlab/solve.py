@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 from scipy.integrate import solve_ivp
 
+from . import units
 from .errors import ParameterError, SolverError
 from .loading import Loading
 from .model import rsf, stz
@@ -112,7 +113,8 @@ class Simulation:
 
     def table(self):
         """The canonical output table in lab units (one row per output time)."""
-        df = self.spec.table(self)
+        df = pd.DataFrame(self.spec.table(self))
+        df.attrs["units"] = {c: units.unit_of(c) for c in df.columns}
         df.attrs["source"] = f"stzlab simulate ({self.spec.name}, {self.method}, rtol={self.rtol:g})"
         return df
 

@@ -263,9 +263,7 @@ def initial_state(params, loading):
 
 
 def table(sim):
-    """Canonical output table of an RSF Simulation, lab units."""
-    import pandas as pd
-
+    """Canonical output columns {name: array} of an RSF Simulation, lab units."""
     from .. import units
 
     p = sim.params
@@ -279,9 +277,7 @@ def table(sim):
     }
     if p.b2 != 0:
         cols["theta2"] = p.Dc2 / p.v0 * np.exp(y[:, 2])
-    df = pd.DataFrame(cols)
-    df.attrs["units"] = {c: (units.unit_of(c) if c != "theta2" else "s") for c in df.columns}
-    return df
+    return cols
 
 
 def _spec():

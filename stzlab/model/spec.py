@@ -20,7 +20,8 @@ class ModelSpec:
     (register_jitable); rate(y, th): the slip-rate indicator whose crossing of imposed(th)
     defines events (event = rate - imposed); initial_state(params, loading) -> y0;
     transfer(y, p_old, p_new) -> y after a normal-stress step; atol_scale: absolute tolerance
-    per state divided by rtol; table(simulation) -> canonical DataFrame in lab units.
+    per state divided by rtol; table(simulation) -> {canonical column: array} in lab units
+    (the solver makes the DataFrame: model/ does not import pandas).
     """
 
     name: str

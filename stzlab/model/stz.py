@@ -279,23 +279,19 @@ def transfer_state(y, p_old, p_new):
 
 
 def table(sim):
-    """Canonical output table of an STZ Simulation, lab units."""
-    import pandas as pd
-
+    """Canonical output columns {name: array} of an STZ Simulation, lab units."""
     from .. import units
 
     p = sim.params
     mu, chi, s_pl = sim.y[:, 0], sim.y[:, 1], sim.y[:, 2]
-    df = pd.DataFrame({
+    return {
         "time": sim.t, "mu": mu, "chi": chi, "gdot_pl": sim.rate,
         "shear_stress": units.pa_to_mpa(mu * sim.normal_stress),
         "normal_stress": units.pa_to_mpa(sim.normal_stress),
         "lp_disp": units.m_to_um(sim.lp_disp),
         "layer_thickness": units.m_to_um(layer_thickness(chi, p.h0, p.h1)),
         "slip": units.m_to_um(s_pl),
-    })
-    df.attrs["units"] = {c: units.unit_of(c) for c in df.columns}
-    return df
+    }
 
 
 def layer_thickness(chi, h0, h1):
