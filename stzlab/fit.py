@@ -106,8 +106,27 @@ def _line(t, y):
     return coef[1], coef[0], sse, se
 
 
-def _split_cost(t, y, i):
-    return _line(t[:i], y[:i])[2] + _line(t[i:], y[i:])[2]
+def _split_costs(t, y, lo, hi):
+    """SSE of two independent least-squares lines, left [0, i) and right [i, n), for every
+    split i in [lo, hi], from prefix sums (O(n) for all splits)."""
+    t = t - t.mean()
+    y = y - y.mean()
+    z = np.zeros(1)
+    c = {k: np.concatenate([z, np.cumsum(v)]) for k, v in
+         (("n", np.ones_like(t)), ("t", t), ("y", y), ("tt", t * t), ("ty", t * y), ("yy", y * y))}
+    idx = np.arange(lo, hi + 1)
+
+    def sse(sel):
+        n, st, sy = sel("n"), sel("t"), sel("y")
+        vtt = sel("tt") - st * st / n
+        vty = sel("ty") - st * sy / n
+        vyy = sel("yy") - sy * sy / n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.maximum(vyy - np.where(vtt > 0, vty * vty / vtt, 0.0), 0.0)
+
+    left = sse(lambda k: c[k][idx])
+    right = sse(lambda k: c[k][-1] - c[k][idx])
+    return idx, left + right
 
 
 def _best_split(t, y, min_points):
@@ -115,51 +134,64 @@ def _best_split(t, y, min_points):
     n = len(t)
     if n < 2 * min_points:
         return None
-    stride = max(1, n // 400)
-    cand = np.arange(min_points, n - min_points + 1, stride)
-    i0 = int(cand[np.argmin([_split_cost(t, y, i) for i in cand])])
-    fine = np.arange(max(min_points, i0 - stride), min(n - min_points, i0 + stride) + 1)
-    i = int(fine[np.argmin([_split_cost(t, y, j) for j in fine])])
+    idx, costs = _split_costs(t, y, min_points, n - min_points)
+    i = int(idx[np.argmin(costs)])
     vl, _, sl, el = _line(t[:i], y[:i])
     vr, _, sr, er = _line(t[i:], y[i:])
     return {"i": i, "vl": vl, "vr": vr, "se": math.hypot(el, er), "sse2": sl + sr, "sse1": _line(t, y)[2]}
 
 
+def _noise_variance(y):
+    """Variance of white noise on a piecewise-linear record: mean square of second
+    differences / 6 (lines have none), the largest 2 % (the breaks) left out, floored at
+    (1e-9 of the range)^2 for noise-free records."""
+    d2 = np.sort(np.diff(y, 2) ** 2)
+    keep = d2[: max(1, int(0.98 * len(d2)))]
+    return max(float(np.mean(keep)) / 6.0, (1e-9 * float(np.ptp(y))) ** 2)
+
+
+def _is_split(sp, noise_var):
+    """A split explains the data: it lowers the squared misfit by more than 50 noise variances."""
+    return sp["sse1"] - sp["sse2"] > 50.0 * noise_var
+
+
 def _is_change(sp, min_ratio):
-    """A split is a velocity change: ratio >= min_ratio, difference > 10 standard errors,
-    and 3/4 of the one-line misfit explained."""
+    """A split between two straight pieces is a velocity change: the velocities differ by
+    ``min_ratio`` or more and by more than 10 standard errors."""
     lo, hi = sorted((abs(sp["vl"]), abs(sp["vr"])))
-    ratio_ok = hi > 0 and (lo == 0 or hi / lo >= min_ratio)
-    return ratio_ok and abs(sp["vr"] - sp["vl"]) > 10 * sp["se"] and sp["sse2"] < 0.25 * sp["sse1"]
+    return hi > 0 and (lo == 0 or hi / lo >= min_ratio) and abs(sp["vr"] - sp["vl"]) > 10 * sp["se"]
 
 
-def detect_velocity_changes(t, lp_disp, n_changes=None, min_ratio=1.5, min_points=5):
+def detect_velocity_changes(t, lp_disp, n_changes=None, min_ratio=1.5, min_points=5, max_changes=50):
     """Load-point velocities [µm/s] and the times [s] they change, from lp_disp [µm].
 
     Piecewise-linear change-point fit in time units: binary segmentation (each piece is
-    split where two independent lines fit best), then each change point is re-placed
-    between its neighbours and pieces that are not distinct are merged. Without
-    ``n_changes`` a split counts when the velocities differ by ``min_ratio`` or more, by
-    more than 10 standard errors, and the split removes 3/4 of the squared misfit; with
-    ``n_changes`` exactly that many splits are made. Velocities are the slopes of the
-    pieces (hold: ~0, clipped at 0); a change time is where neighbouring lines meet.
+    split where two independent lines fit best, while a split lowers the squared misfit by
+    more than 50 noise variances, the noise estimated from second differences), each
+    change point re-placed between its neighbours, then cuts whose two sides differ by less
+    than ``min_ratio`` or by less than 10 standard errors in velocity are dropped. With ``n_changes`` exactly that many splits are
+    made. Velocities are the slopes of the pieces (hold: ~0, clipped at 0); a change time is
+    where neighbouring lines meet.
     """
     t = np.asarray(t, dtype=float)
     y = np.asarray(lp_disp, dtype=float)
     cuts = []  # indices where a new piece starts
-    while n_changes is None or len(cuts) < n_changes:
+    limit = max_changes if n_changes is None else n_changes
+    noise_var = _noise_variance(y) if len(y) > 2 else 0.0
+    while len(cuts) < limit:
         edges = [0] + cuts + [len(t)]
         best = None
         for s, e in zip(edges[:-1], edges[1:]):
             sp = _best_split(t[s:e], y[s:e], min_points)
-            if sp is None or (n_changes is None and not _is_change(sp, min_ratio)):
+            if sp is None or (n_changes is None and not _is_split(sp, noise_var)):
                 continue
             if best is None or sp["sse1"] - sp["sse2"] > best[0]:
                 best = (sp["sse1"] - sp["sse2"], s + sp["i"])
         if best is None:
             break
-        cuts = sorted(cuts + [best[1]])
-        cuts = _refine(t, y, cuts, min_points, None if n_changes is not None else min_ratio)
+        cuts = _refine(t, y, sorted(cuts + [best[1]]), min_points, None)
+    if n_changes is None:
+        cuts = _refine(t, y, cuts, min_points, min_ratio)
     edges = [0] + cuts + [len(t)]
     lines = [_line(t[s:e], y[s:e]) for s, e in zip(edges[:-1], edges[1:])]
     velocities = tuple(max(0.0, float(ln[0])) for ln in lines)
@@ -173,8 +205,9 @@ def detect_velocity_changes(t, lp_disp, n_changes=None, min_ratio=1.5, min_point
 
 def _refine(t, y, cuts, min_points, min_ratio, sweeps=3):
     """Re-place each cut at the best split between its neighbours; with min_ratio, drop cuts
-    whose two sides are not a velocity change."""
+    whose two sides are not a velocity change (repeated until nothing changes)."""
     for _ in range(sweeps):
+        before = list(cuts)
         k = 0
         while k < len(cuts):
             s = cuts[k - 1] if k else 0
@@ -185,6 +218,8 @@ def _refine(t, y, cuts, min_points, min_ratio, sweeps=3):
                 continue
             cuts[k] = s + sp["i"]
             k += 1
+        if cuts == before:
+            break
     return cuts
 
 

@@ -4,6 +4,8 @@ import json
 
 import lmfit
 import numpy as np
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 import pandas as pd
 import pytest
 
@@ -199,3 +201,23 @@ def test_two_state_variables_are_recovered():
     res = fit.fit_rsf([w], law="aging", stiffness=2e-3, two_states=True, guess=dict(b2=0.002, Dc2=40.0))
     assert res.success and not res.why_no_uncertainties
     _within(res, list(truth), truth)
+
+
+@settings(max_examples=15, deadline=None)
+@given(v=st.lists(st.floats(0.5, 300.0), min_size=2, max_size=4),
+       gaps=st.lists(st.floats(3.0, 20.0), min_size=4, max_size=4), seed=st.integers(0, 1000))
+def test_detection_recovers_random_piecewise_linear_histories(v, gaps, seed):
+    """Any history whose neighbouring velocities differ by 2x or more is recovered, with lp
+    noise of 0.05 µm: velocities within 1 % (+0.02 µm/s), change times within one sample plus
+    the intersection uncertainty ~ noise / velocity difference."""
+    assume(all(max(a, b) / min(a, b) >= 2.0 for a, b in zip(v[:-1], v[1:])))
+    edges = np.concatenate([[0.0], np.cumsum(gaps[:len(v)])])
+    t = np.linspace(0.0, edges[-1], 3000)
+    idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(v) - 1)
+    start = np.concatenate([[0.0], np.cumsum(np.array(v) * np.diff(edges))])
+    lp = start[idx] + np.array(v)[idx] * (t - edges[idx]) + np.random.default_rng(seed).normal(0, 0.05, t.size)
+    vel, changes = fit.detect_velocity_changes(t, lp)
+    assert vel == pytest.approx(v, rel=0.01, abs=0.02)
+    assert len(changes) == len(v) - 1
+    for tc, te, dv in zip(changes, edges[1:-1], np.abs(np.diff(v))):
+        assert abs(tc - te) < (t[1] - t[0]) + 3 * 0.05 / dv
