@@ -14,14 +14,16 @@ Equations II* (2nd ed., 1996), §IV.8, as in their code RADAU5:
   estimate after the first step and after rejected steps;
 * Gustafsson's predictive step-size controller, safety factor 0.9, ratio bounds
   0.2 <= h_new / h <= 8, and (our addition) a memory of the step size at which Newton
-  last failed, which caps the next steps (NL_SAFE, NL_GROW below);
+  last failed, which caps the next steps (NL_SAFE, NL_GROW, NL_STEPS below);
 * the collocation polynomial as dense output (for ``t_out``, for events and for the
   Newton starting guess of the next step);
 * event location on the dense output by the Illinois method to ~4 ulp in t.
 
-Tolerances follow RADAU5: the user's (rtol, atol) are mapped to the internal
-rtol' = 0.1 rtol^(2/3), atol' = atol rtol'/rtol, which makes the global error roughly
-proportional to rtol. The error norm is the RMS of err_i / (atol'_i + rtol' |y_i|).
+Tolerances are used as given, as scipy's Radau does; the error norm is the RMS of
+err_i / (atol_i + rtol |y_i|) with y at the start of the step. RADAU5's mapping to
+0.1 rtol^(2/3) is deliberately not applied: on the test problems it flattened the
+error-vs-rtol slope to ~0.6 (errors ~10x rtol at 1e-6), without it the slope is ~1 and the
+error at a given rtol is close to scipy's, so both methods mean the same by ``rtol``.
 
 Everything runs in nopython mode (no Python objects), model-agnostic: the model is an
 integer id dispatched by :mod:`stzlab._kernels`. Compiled code is cached on disk
@@ -208,17 +210,24 @@ def _dense(t, t_new, h_old, cont, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _grow1(a, cap):
-    b = np.empty(cap, a.dtype)
-    b[: a.shape[0]] = a
-    return b
+def _set_row(a, k, v):
+    """a[k, :] = v as a plain loop (slice assignment compiles far slower in numba)."""
+    for i in range(v.shape[0]):
+        a[k, i] = v[i]
 
 
 @njit(cache=True, error_model="numpy")
-def _grow2(a, cap):
-    b = np.empty((cap, a.shape[1]), a.dtype)
-    b[: a.shape[0], :] = a
-    return b
+def _resized(t, y, d, rows, cap):
+    """New buffers (t[cap], y[cap, n], d[cap] int64) holding the first ``rows`` rows of t, y, d."""
+    t2 = np.empty(cap)
+    y2 = np.empty((cap, y.shape[1]))
+    d2 = np.empty(cap, np.int64)
+    for k in range(rows):
+        t2[k] = t[k]
+        d2[k] = d[k]
+        for i in range(y.shape[1]):
+            y2[k, i] = y[k, i]
+    return t2, y2, d2
 
 
 @njit(cache=True, error_model="numpy")
@@ -306,7 +315,7 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     y0 : float64[n]
         Initial state (not modified).
     rtol : float
-        Relative tolerance, 10 eps < rtol < 1 (mapped internally as in RADAU5, see module doc).
+        Relative tolerance, 10 eps < rtol < 1 (used as given, see module doc).
     atol : float64[n]
         Absolute tolerance per component, > 0, in the unit of that component.
     t_out : float64[:]
@@ -344,10 +353,24 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
           g(t0) itself is never an event.
         - stats : int64[6] = (nsteps attempted, naccept, nreject (error test and Newton
           failures), nfev, njev, nlu (each real + complex factor pair counts once)).
+
+    Failure handling: a non-finite RHS at a Newton stage, a diverging or too slow Newton
+    iteration and a singular iteration matrix reject the step and retry with a smaller h
+    (these trial states may be unphysical: ``guard`` is applied to accepted states only).
+    When h falls below 10 ulp of t the run stops with NONFINITE / NEWTON_FAIL /
+    STEP_TOO_SMALL after the cause of the last rejection. A non-finite RHS, Jacobian or event
+    value at an accepted state, or a guard hit, stops at once (NONFINITE, GUARD).
+
+    The step loop is deliberately one function: splitting the Newton iteration and the
+    error estimate into compiled helpers (even inlined) made it 1.3-1.7x slower on cheap
+    right-hand sides (per-call array reference counting), for a JIT time gain of ~8 s.
     """
     n = y0.shape[0]
     n_tout = t_out.shape[0]
-    y_out = np.full((n_tout, n), np.nan)
+    y_out = np.empty((n_tout, n))
+    for k in range(n_tout):
+        for i in range(n):
+            y_out[k, i] = np.nan
     n_out = 0
     stats = np.zeros(6, np.int64)
     nsteps = 0
@@ -360,6 +383,7 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     cap_s = 64 if record_steps else 0
     t_steps = np.empty(cap_s)
     y_steps = np.empty((cap_s, n))
+    d_steps = np.empty(cap_s, np.int64)  # unused companion of the step buffers (shared grow code)
     n_st = 0
     cap_e = 8
     if max_events > 0:
@@ -409,10 +433,11 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     scal = np.empty(n)
     y_old = np.empty(n)
 
-    rtol_i = 0.1 * rtol ** (2.0 / 3.0) if ok else 1.0
-    atol_i = np.empty(n)
-    for i in range(min(n, atol.shape[0])):
-        atol_i[i] = atol[i] * rtol_i / rtol if ok else 1.0
+    rtol_i = rtol if ok else 1.0
+    atol_i = np.ones(n)
+    if ok:
+        for i in range(n):
+            atol_i[i] = atol[i]
     fnewt = max(10.0 * EPS / rtol_i, min(0.03, math.sqrt(rtol_i)))
     span = t_end - t0
     use_events = max_events != 0
@@ -432,11 +457,11 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
             status = NONFINITE
     if status == SUCCESS:
         while n_out < n_tout and t_out[n_out] <= t0:
-            y_out[n_out, :] = y
+            _set_row(y_out, n_out, y)
             n_out += 1
         if record_steps:
             t_steps[0] = t
-            y_steps[0, :] = y
+            _set_row(y_steps, 0, y)
             n_st = 1
 
     # ---- step-size initialisation
@@ -735,15 +760,13 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
                 t_ev = t
             if math.isfinite(t_ev):
                 if n_ev == ev_t.shape[0]:
-                    ev_t = _grow1(ev_t, 2 * n_ev)
-                    ev_y = _grow2(ev_y, 2 * n_ev)
-                    ev_dir = _grow1(ev_dir, 2 * n_ev)
+                    ev_t, ev_y, ev_dir = _resized(ev_t, ev_y, ev_dir, n_ev, 2 * n_ev)
                 ev_t[n_ev] = t_ev
                 if t_ev == t:
-                    ev_y[n_ev, :] = y
+                    _set_row(ev_y, n_ev, y)
                 else:
                     _dense(t_ev, t, h_old, cont, ftmp)
-                    ev_y[n_ev, :] = ftmp
+                    _set_row(ev_y, n_ev, ftmp)
                 ev_dir[n_ev] = 1 if g_old < 0.0 else -1
                 n_ev += 1
                 if max_events > 0 and n_ev >= max_events:
@@ -754,20 +777,20 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
         # ---- dense output at t_out in (t_prev, t_stop]
         while n_out < n_tout and t_out[n_out] <= t_stop:
             if t_out[n_out] == t:
-                y_out[n_out, :] = y
+                _set_row(y_out, n_out, y)
             else:
                 _dense(t_out[n_out], t, h_old, cont, ftmp)
-                y_out[n_out, :] = ftmp
+                _set_row(y_out, n_out, ftmp)
             n_out += 1
         if status == EVENT_LIMIT:
             t = t_stop
-            y[:] = ev_y[n_ev - 1, :]
+            for i in range(n):
+                y[i] = ev_y[n_ev - 1, i]
         if record_steps:
             if n_st == t_steps.shape[0]:
-                t_steps = _grow1(t_steps, 2 * n_st)
-                y_steps = _grow2(y_steps, 2 * n_st)
+                t_steps, y_steps, d_steps = _resized(t_steps, y_steps, d_steps, n_st, 2 * n_st)
             t_steps[n_st] = t
-            y_steps[n_st, :] = y
+            _set_row(y_steps, n_st, y)
             n_st += 1
         if status != SUCCESS or last:
             break
@@ -808,5 +831,6 @@ def radau5(model, th, t0, y0, t_end, rtol, atol, t_out, record_steps, first_step
     stats[3] = nfev
     stats[4] = njev
     stats[5] = nlu
-    return (status, t, y, y_out, n_out, t_steps[:n_st].copy(), y_steps[:n_st].copy(),
-            ev_t[:n_ev].copy(), ev_y[:n_ev].copy(), ev_dir[:n_ev].copy(), stats)
+    t_steps, y_steps, d_steps = _resized(t_steps, y_steps, d_steps, n_st, n_st)
+    ev_t, ev_y, ev_dir = _resized(ev_t, ev_y, ev_dir, n_ev, n_ev)
+    return (status, t, y, y_out, n_out, t_steps, y_steps, ev_t, ev_y, ev_dir, stats)
