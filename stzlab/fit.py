@@ -614,6 +614,27 @@ def fit_rsf(windows, law="aging", stiffness=None, guess=None, trend=False, two_s
                      why_no_uncertainties=why, windows=windows, method=method, lmfit=out)
 
 
+def fit_rsf_free_k(windows, law="aging", trend=False, seed=None, **kw):
+    """Fit with k free from several starts and keep the lowest chi-square: the automatic
+    guess, and the solutions of fits with k fixed (``seed``, a FitResult, or by default k
+    fixed at 1, 4 and 16 times the automatic estimate, which tends to be low), each then
+    freed. The a-k-Dc valley of a velocity step has several minima (one p655 fit started
+    from the guess alone ends at Dc = 460 µm, k = 0.034 /µm with 1.6x the chi-square of
+    the best solution, Dc = 9.4 µm, k = 0.0043 /µm)."""
+    best = fit_rsf(windows, law=law, stiffness=None, trend=trend, **kw)
+    if seed is not None:
+        seeds = [seed]
+    else:
+        k0 = initial_guess(windows[0])["k"]
+        seeds = [fit_rsf(windows, law=law, stiffness=f * k0, trend=trend, **kw) for f in (1.0, 4.0, 16.0)]
+    for s in seeds:
+        guess = {n: v for n, v in s.values.items() if n != "a_minus_b"}
+        res = fit_rsf(windows, law=law, stiffness=None, trend=trend, guess=guess, **kw)
+        if res.success and (res.chisqr < best.chisqr or not best.success):
+            best = res
+    return best
+
+
 def fit_velocity_steps(table, windows, law="aging", stiffness=None, source="table", **kw):
     """Fit several windows of one reduced table; ``windows`` a list of dicts with keys
     rows=(start, end) or time=(start, end) and optional velocities [µm/s]. Returns FitResult."""
@@ -642,9 +663,8 @@ def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,)
     v_after) in ``pairs`` [µm/s], with each law and each stiffness (1/µm, None = fitted).
 
     Windows come from :func:`locate_velocity_steps` (``pre`` [s] before the step, at most
-    ``post_slip`` [µm] of load-point displacement after it). Fits with a fitted k start
-    twice, from the automatic guess and from the best fixed-k solution, and keep the lower
-    chi-square (the k-a-Dc valley has several minima). ``two_states``: for each fixed k also
+    ``post_slip`` [µm] of load-point displacement after it). Fits with a fitted k use
+    :func:`fit_rsf_free_k` seeded with the best fixed-k solution. ``two_states``: for each fixed k also
     fit two state variables (b2, Dc2), started from the one-state solution. Returns a list of
     (info, FitResult) with info = dict(v_before, v_after, rows, t_step, normal_stress [MPa]
     if the table has it, noise: :func:`noise_level` of the pre-step part, law, k).
@@ -661,15 +681,11 @@ def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,)
             for law in laws:
                 fixed = {}
                 for k in sorted(stiffnesses, key=lambda s: s is None):  # fixed k first
-                    res = fit_rsf([w], law=law, stiffness=k, trend=trend)
-                    if k is None and fixed:  # second start from the best fixed-k solution
-                        best = min(fixed.values(), key=lambda r: r.chisqr)
-                        guess = {n: best.values[n] for n in ("a", "b", "Dc", "mu0", "trend")}
-                        guess["k"] = best.values["k"]
-                        alt = fit_rsf([w], law=law, stiffness=None, trend=trend, guess=guess)
-                        res = alt if alt.chisqr < res.chisqr else res
+                    if k is None:
+                        seed = min(fixed.values(), key=lambda r: r.chisqr) if fixed else None
+                        res = fit_rsf_free_k([w], law=law, trend=trend, seed=seed)
                     else:
-                        fixed[k] = res
+                        res = fixed[k] = fit_rsf([w], law=law, stiffness=k, trend=trend)
                     out.append((dict(info, law=law, k="fitted" if k is None else k, states=1), res))
                     if two_states and k is not None:  # seeded from the one-state solution
                         guess = {n: res.values[n] for n in ("a", "b", "Dc", "mu0", "trend")}

@@ -171,7 +171,10 @@ def run_rsf(args):
     table = read_table(args.file)
     window = fit.window_from_table(table, rows=rows, time=time, velocities=_velocities(args.velocities),
                                    source=str(args.file))
-    result = fit.fit_rsf([window], law=args.law, stiffness=k, trend=args.trend, max_nfev=args.max_nfev)
+    if k is None:  # two starts, the a-k-Dc valley has several minima (docs/rsf.md §5)
+        result = fit.fit_rsf_free_k([window], law=args.law, trend=args.trend, max_nfev=args.max_nfev)
+    else:
+        result = fit.fit_rsf([window], law=args.law, stiffness=k, trend=args.trend, max_nfev=args.max_nfev)
     if not result.success:
         raise FitError(f"{window.label}: the {args.law}-law fit did not converge after {result.nfev} "
                        f"evaluations ({result.message})")
