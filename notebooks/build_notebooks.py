@@ -55,6 +55,7 @@ if reference != preset:
     claims += scenes.stick_slip_claims("4", runs[reference], counts=False)
 values = {f"recurrence_{p:g}MPa": scenes.late_stats(r)["recurrence"] for p, r in runs[preset].items()}
 values.update({f"events_{p:g}MPa": scenes.late_stats(r)["n_late"] for p, r in runs[preset].items()})
+claims += scenes.calibration_claims("4", preset)  # information: the calibration's targets for this preset
 reproduce.show_claims(claims, f"Fig. 4 ({preset}; {reference} rows are information)", values)"""],
     "The verdict counts the calibrated preset's rows; the Table 1 rows show the printed parameters' behaviour.",
 )
@@ -173,24 +174,27 @@ notebook(
     PRESET_PARAM + """pressures = None  # MPa; None: 4, 5, 6, 7, 8 (quick: 4, 8)
 duration = None  # s; None: 200 s (quick: 100 s)
 velocity = 5.0  # load-point velocity [µm/s]
-experiments = None  # list of experiment record paths (stzlab.io.read formats); None: stated band
+experiments = None  # experiment record path or list of paths (stzlab.io.read formats); None: stated band
 recipe = None  # optional stzlab.reduce recipe (.toml) applied to every experiment
 """,
-    ["""cfg = scenes.settings("recurrence", quick, pressures=pressures, duration=duration)
+    ["""import pathlib
+
+cfg = scenes.settings("recurrence", quick, pressures=pressures, duration=duration)
 preset = scenes.resolve_preset(preset)
 runs = scenes.stick_slip(preset, cfg["pressures"], cfg["duration"], velocity, cfg["dt"])
 points = scenes.recurrence_points(runs)
 exps = {}
-for path in experiments or []:
+for path in scenes.as_paths(experiments):
     table = scenes.read_experiment(path, recipe)
-    exps[str(path)] = scenes.experiment_recurrence(table, scenes.experiment_catalogue(table)[0])
+    exps[f"experiment {pathlib.Path(path).name}"] = scenes.experiment_recurrence(table, scenes.experiment_catalogue(table)[0])
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s")
 print("experiments:", list(exps) or "none given: stated range shown as a band, not data")""",
      """fig, axes = plot.subplots(1, 1, width=6.4, height=4.4)
 plot.recurrence_pressure(points, ax=axes[0][0], experiments=exps,
                          band=None if exps else scenes.STATED["recurrence"])
 plot.save_to(fig, figures_dir, "fig8_recurrence_pressure")""",
-     """claims = [scenes.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"])))]
+     """claims = [scenes.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
+          scenes.recurrence_slope_claim("8", preset, points)]
 for label, e in exps.items():
     for p, g in e.groupby("normal_stress"):
         m = points[points.normal_stress == p]
@@ -290,8 +294,9 @@ for line in status["log"]:
     print(line)
 status["fits"]""",
      """if status["windows"]:
-    fig, axes = plot.subplots(1, len(status["windows"]), width=5.5, height=4.0)
-    for ax, w in zip(axes[0], status["windows"]):
+    n = len(status["windows"])
+    fig, axes = plot.subplots((n + 1) // 2, min(n, 2), width=6.0, height=4.0)
+    for ax, w in zip(axes.flat, status["windows"]):
         plot.velocity_step_fit(w, ax=ax)
     plot.save_to(fig, figures_dir, "p655_velocity_steps")""",
      """reproduce.show_claims(status["claims"], "p655 (real data)", status.get("values", {}))"""],

@@ -396,9 +396,10 @@ def plastic_rate_claims(figure, run, counts=True):
     f = STATED["stick_rate_fraction"]
     src = f"{run.preset}, {run.normal_stress:g} MPa"
     return [
-        Claim(figure, src, "stick phase: gdot_pl roughly an order of magnitude below the imposed rate",
+        Claim(figure, src, "stick phase: gdot_pl roughly an order of magnitude below the imposed rate "
+              "(caption; the text says within a decade: information only)",
               f"median log10(gdot_pl/gdot) in [{lo:g}, {hi:g}]", f"{_fmt(s['median_decades'])}",
-              verdict(math.isfinite(s["median_decades"]) and lo <= s["median_decades"] <= hi), counts),
+              verdict(math.isfinite(s["median_decades"]) and lo <= s["median_decades"] <= hi), False),
         Claim(figure, src, "stick phase: gdot_pl almost always within an order of magnitude of the imposed rate",
               f"fraction of stick time with gdot_pl ≥ gdot/10 ≥ {f:g}", _fmt(s["fraction_above_tenth"]),
               verdict(math.isfinite(s["fraction_above_tenth"]) and s["fraction_above_tenth"] >= f), counts),
@@ -466,12 +467,18 @@ def velocity_step_measures(run, velocities, durations):
     return pd.DataFrame(rows)
 
 
-def _no_stick_slip(figure, src, run):
+def _no_stick_slip(figure, src, run, tol=1e-3):
     """No model-native slip event (rate crossing with a peak >= 2x the imposed rate and a
-    friction drop): a velocity step down in stress is not a stick-slip event."""
-    n = len(run.sim.events)
-    return Claim(figure, src, "outside the stick-slip regime", "0 model-native slip events", f"{n} events",
-                 verdict(n == 0))
+    friction drop) away from the loading's segment boundaries: at a velocity change the
+    imposed rate jumps through gdot_pl, and the solver pairs those boundary crossings into
+    a segment-long "event" (docs/reproduce.md), which is not a stick-slip event."""
+    ev = run.sim.events
+    b = run.sim.loading.boundaries
+    near = lambda t: np.min(np.abs(b - t)) < tol  # noqa: E731
+    real = [k for k, (a, e) in enumerate(zip(ev.t_onset, ev.t_end)) if not (near(a) or near(e))]
+    return Claim(figure, src, "outside the stick-slip regime",
+                 "0 model-native slip events (away from velocity changes)",
+                 f"{len(real)} events ({len(ev) - len(real)} boundary artefacts ignored)", verdict(not real))
 
 
 def velocity_step_claims(figure, run, steps, mapping=None):
@@ -524,6 +531,11 @@ def healing(run, holds, slide):
     return pd.DataFrame(rows)
 
 
+#: smallest healing Δmu we call a peak: about the friction noise of a biaxial record (1e-4,
+#: cf. reports/p655_rsf_fits.md noise 2-4e-4)
+HEALING_RESOLUTION = 1e-4
+
+
 def slide_hold_claims(figure, run, heal):
     """Fig 3 claims: no stick-slip; a peak on re-sliding after each hold (healing) that
     grows with the hold time (typical of sheared granular layers)."""
@@ -531,8 +543,10 @@ def slide_hold_claims(figure, run, heal):
     h = heal.healing.to_numpy()
     return [
         _no_stick_slip(figure, src, run),
-        Claim(figure, src, "peak friction on re-sliding after a hold", "Δmu > 0 after every hold",
-              ", ".join(f"{a:g} s: {b:.3g}" for a, b in zip(heal.hold, h)), verdict(bool(np.all(h > 0)))),
+        Claim(figure, src, "peak friction on re-sliding after a hold",
+              f"Δmu > {HEALING_RESOLUTION:g} (lab friction resolution) after every hold",
+              ", ".join(f"{a:g} s: {b:.3g}" for a, b in zip(heal.hold, h)),
+              verdict(bool(np.all(h > HEALING_RESOLUTION)))),
         Claim(figure, src, "healing grows with hold time", "Δmu increasing in hold time",
               "differences: " + ", ".join(f"{d:.3g}" for d in np.diff(h)), verdict(bool(np.all(np.diff(h) > 0)))),
     ]
@@ -586,6 +600,39 @@ def experiment_claims(figure, run, exp_cat, label):
     return out
 
 
+def recurrence_slope_claim(figure, source, points, counts=True):
+    """Recurrence decreases with normal stress (Section 1 experiments, Fig 8): least-squares
+    slope of the mean recurrence vs p [s/MPa] < 0 (data/paper_claims.toml has the same target)."""
+    pts = points[np.isfinite(points["mean"])]
+    if len(pts) < 2:
+        return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
+                     f"{len(pts)} pressure(s) with a recurrence", FAIL, counts)
+    slope = float(np.polyfit(pts.normal_stress, pts["mean"], 1)[0])
+    return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
+                 f"{slope:.3g} s/MPa", verdict(slope < 0), counts)
+
+
+def calibration_claims(figure, preset, targets=None):
+    """The calibration targets (``data/paper_claims.toml``) evaluated by ``stzlab.calibrate``
+    for ``preset``, one information row per target (the calibration's own reading of the
+    paper, next to this report's); [] if stzlab.calibrate is not installed."""
+    calibrate = optional_module("calibrate")
+    if calibrate is None:
+        return []
+    claims = calibrate.load_targets(targets or repository_path("data", "paper_claims.toml"))
+    res = calibrate.evaluate(load_params(preset), claims)
+    out = []
+    for tg in claims.targets:
+        if tg.quantity == "recurrence_slope":
+            measured = f"{_fmt(res['recurrence_slope'])} s/MPa"
+        else:
+            measured = ", ".join(f"{p:g} MPa: {_fmt(res['per_run'][str(p)][tg.quantity])}" for p in tg.runs)
+        bounds = f"[{_fmt(tg.lo)}, {_fmt(tg.hi)}] {calibrate.QUANTITIES[tg.quantity]}".strip()
+        out.append(Claim(figure, f"{preset} (calibration target)", tg.name, f"{tg.quantity} in {bounds}", measured,
+                         verdict(res["misfits"][tg.name] == 0), False))
+    return out
+
+
 def recurrence_points(runs):
     """Per run: normal stress [MPa], every recurrence interval after the first event [s] and
     their mean (Fig 8's open and filled squares)."""
@@ -595,6 +642,13 @@ def recurrence_points(runs):
         rec = rec[np.isfinite(rec)]
         rows.append({"normal_stress": p, "intervals": rec, "mean": float(rec.mean()) if rec.size else math.nan})
     return pd.DataFrame(rows)
+
+
+def as_paths(value):
+    """A list of paths from None, one path or a list of paths (notebook parameters)."""
+    if value is None:
+        return []
+    return [value] if isinstance(value, (str, bytes)) or hasattr(value, "__fspath__") else list(value)
 
 
 def experiment_recurrence(table, cat):
@@ -609,10 +663,12 @@ def experiment_recurrence(table, cat):
 
 # --- real data: p655 ------------------------------------------------------------------------
 def repository_path(*parts):
-    """A path inside the source repository (next to the package): data/, notebooks/."""
+    """A path inside the source repository: next to the package (a clone or an editable
+    install), else under the current directory (a regular install run from the clone)."""
     import pathlib
 
-    return pathlib.Path(__file__).resolve().parent.parent.joinpath(*parts)
+    here = pathlib.Path(__file__).resolve().parent.parent.joinpath(*parts)
+    return here if here.exists() else pathlib.Path.cwd().joinpath(*parts)
 
 
 P655_PAIRS = ((2.2, 22.0), (23.0, 232.0))  # nominal velocity steps of p655 [µm/s] (benchmarks/p655_rsf_fits.py)
