@@ -263,16 +263,16 @@ def initial_state(params, loading):
 
 
 def table(sim):
-    """Canonical output columns {name: array} of an RSF Simulation, lab units."""
+    """Canonical output columns {name: array} of an RSF Simulation, lab units (``theta2``
+    [s] only with a second state variable)."""
     from .. import units
 
     p = sim.params
     y = sim.y
-    theta = p.Dc / p.v0 * np.exp(y[:, 1])
     cols = {
-        "time": sim.t, "mu": y[:, 0], "slip_rate": units.m_per_s_to_um_per_s(sim.rate), "theta": theta,
-        "lp_disp": units.m_to_um(sim.lp_disp), "slip": units.m_to_um(y[:, 3]),
-        "normal_stress": units.pa_to_mpa(sim.normal_stress),
+        "time": sim.t, "mu": y[:, 0], "slip_rate": units.m_per_s_to_um_per_s(sim.rate),
+        "theta": p.Dc / p.v0 * np.exp(y[:, 1]), "lp_disp": units.m_to_um(sim.lp_disp),
+        "slip": units.m_to_um(y[:, 3]), "normal_stress": units.pa_to_mpa(sim.normal_stress),
         "shear_stress": units.pa_to_mpa(y[:, 0] * sim.normal_stress),
     }
     if p.b2 != 0:
