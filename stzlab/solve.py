@@ -288,8 +288,13 @@ def _scipy_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
 
     up.direction, down.direction = 1.0, -1.0
     unphysical.terminal = True
-    sol = solve_ivp(f, (t0, t1), y0, method=method, rtol=rtol, atol=atol, jac=J,
-                    events=[up, down, unphysical], dense_output=True)
+    try:
+        sol = solve_ivp(f, (t0, t1), y0, method=method, rtol=rtol, atol=atol, jac=J,
+                        events=[up, down, unphysical], dense_output=True)
+    except ValueError as exc:  # e.g. scipy's event root finder on a non-bracketing trial
+        return {"stats": {}, "crossings": [], "crossing_states": [], "peaks": [], "t": np.zeros(0),
+                "y": np.zeros((0, n)), "y_last": np.asarray(y0, dtype=float), "status": -1,
+                "message": f"scipy {method} raised: {' '.join(str(exc).split())}"}
     out = {"stats": {"nsteps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu}}
     found = sorted([(tt, 1.0, tuple(yy)) for tt, yy in zip(sol.t_events[0], sol.y_events[0])]
                    + [(tt, -1.0, tuple(yy)) for tt, yy in zip(sol.t_events[1], sol.y_events[1])])
