@@ -43,7 +43,8 @@ CASES = {
 def run(case, method, rtol, t_grid):
     preset, load = CASES[case]
     t0 = time.perf_counter()
-    res = simulate(load_params(preset), load, method=method, rtol=rtol, t_eval=t_grid)
+    # bounded work: a method that chatters (LSODA at loose tolerances) stops with a failure
+    res = simulate(load_params(preset), load, method=method, rtol=rtol, t_eval=t_grid, max_steps=100_000)
     return res, time.perf_counter() - t0
 
 
@@ -100,12 +101,21 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="fewer tolerances, 1 repeat (smoke run)")
+    ap.add_argument("--resume", action="store_true", help="reuse rows already in reports/work_precision_rows.jsonl")
     args = ap.parse_args()
     rtols = (1e-4, 1e-6, 1e-8) if args.quick else RTOLS
     repeats = 1 if args.quick else args.repeats
     REPORTS.mkdir(exist_ok=True)
     simulate(load_params("table1"), L.constant_rate(5e-6, 8e6, 1.0), method="radau5")  # load/compile once
     rows, refs = [], {}
+    rows_log = REPORTS / "work_precision_rows.jsonl"
+    done = {}
+    if args.resume and rows_log.exists():
+        for line in rows_log.read_text().splitlines():
+            r = json.loads(line)
+            done[(r["case"], r["method"], r["rtol"])] = r
+    elif rows_log.exists():
+        rows_log.unlink()
     for case, (preset, load) in CASES.items():
         grid = np.round(np.arange(0, load.duration + 1e-9, 0.01), 10)
         ref, _ = run(case, "radau5", 1e-12, grid)
@@ -115,6 +125,9 @@ def main():
         print(case, refs[case], flush=True)
         for method in METHODS:
             for rtol in rtols:
+                if (case, method, rtol) in done:
+                    rows.append(done[(case, method, rtol)])
+                    continue
                 # radau5: `repeats` runs; scipy: as many as fit (5 when a run takes < 2 s, 3 when
                 # < 10 s, else 1), stated in the table's `repeats` column
                 res, wall = run(case, method, rtol, grid)
@@ -127,6 +140,8 @@ def main():
                            ok=res.ok, steps=res.stats["nsteps"], nfev=res.stats["nfev"], events=len(res.events),
                            physics_ok=bool(res.ok and len(res.events) == len(ref.events)), **errors(res, ref))
                 rows.append(row)
+                with open(rows_log, "a") as fh:
+                    fh.write(json.dumps(row) + "\n")
                 print(row, flush=True)
     extra = dict(cycle_cost=cycle_cost(repeats), **compile_and_cli_times())
     report = dict(rows=rows, references=refs, targets=dict(max_dmu=TARGET_MU, onset_err=TARGET_ONSET), **extra)

@@ -260,6 +260,10 @@ def _rates(spec, params, loading, t, Y):
     return g
 
 
+class _BudgetExhausted(ValueError):
+    """Raised inside the scipy RHS when the evaluation budget is used up."""
+
+
 def _scipy_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
     """One segment with scipy.integrate.solve_ivp; returns the common segment dict:
     t, y (output), y_last, crossings [(t, ±1)], crossing_states (state at each crossing),
@@ -267,7 +271,12 @@ def _scipy_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
     n = spec.n_state
     atol = rtol * spec.atol_scale
 
+    budget = [20 * max_steps]  # scipy has no step limit: bound the RHS evaluations instead
+
     def f(t, y):
+        budget[0] -= 1
+        if budget[0] < 0:
+            raise _BudgetExhausted(f"RHS evaluation budget ({20 * max_steps}) exhausted before t={t1:g} s")
         out = np.empty(n)
         spec.rhs(t, y, th, out)
         return out

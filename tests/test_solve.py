@@ -134,3 +134,10 @@ def test_a_velocity_step_is_not_a_slip_event():
     assert res.crossings[0, 0] == pytest.approx(150.0, abs=1e-3) and res.crossings[1, 0] == pytest.approx(152.0, abs=1e-3)
     assert len(pair_crossings(res.crossings, res.crossing_peaks, res.crossing_states, res.spec.state_names)) == 1
     assert len(res.events) == 0
+
+
+def test_scipy_work_budget_is_a_reported_failure():
+    res = simulate(load_params("table1-r0x10"), L.constant_rate(V, 8e6, 50.0), method="LSODA", max_steps=20)
+    assert not res.ok and res.status == -1 and "budget" in res.message
+    with pytest.raises(SolverError, match="budget"):
+        res.raise_for_status()
