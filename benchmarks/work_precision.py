@@ -185,6 +185,17 @@ def write_markdown(rep):
     if "radau5" in best and "Radau" in best:
         lines.append(f"- **radau5 is {best['Radau']['median_s'] / best['radau5']['median_s']:.0f}× faster than scipy Radau** "
                      "at equal error (pure-Python RHS and analytic Jacobian for scipy).")
+    lines.append("\n## Where the physics is wrong\n")
+    for case in rep["references"]:
+        for m in METHODS:
+            bad = [r for r in rows if r["case"] == case and r["method"] == m and not r["physics_ok"]]
+            if bad:
+                lines.append(f"- {case}, {m}: " + ", ".join(
+                    f"rtol {r['rtol']:.0e} ({'failed: work budget' if not r['ok'] else str(r['events']) + ' events'})"
+                    for r in bad))
+    lines.append("\nEvery method invents stick-slip (or misses it) at loose tolerances; radau5 is right from "
+                 "rtol 1e-5 down on both cases, and stzlab warns when a run asks for rtol > 1e-5. A `failed` row "
+                 "hit the work budget (2e6 RHS evaluations) and is reported as a failure, not as a result.")
     lines.append("\n## Cost per stick-slip cycle (radau5, default rtol)\n")
     lines.append("| duration [s] | events | median s | s per cycle | steps per cycle |\n|---|---|---|---|---|")
     for c in rep["cycle_cost"]:

@@ -15,6 +15,7 @@ models register theirs in ``MODELS``). Methods: ``"Radau"``, ``"BDF"``, ``"LSODA
 import functools
 import math
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,6 +30,7 @@ from .params import STZParams
 
 SCIPY_METHODS = ("Radau", "BDF", "LSODA")
 METHODS = ("radau5",) + SCIPY_METHODS
+LOOSEST_TRUSTED_RTOL = 1e-5  # looser: wrong event counts for every method (reports/work_precision.md)
 DEFAULT_RTOL = 1e-8  # from reports/work_precision.md (model.md §7)
 #: a crossing pair counts as a slip event when the peak rate exceeds this multiple of the
 #: imposed rate (model.md §8); smaller excursions are creep oscillations
@@ -173,6 +175,9 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
     method = method or default_method()
     if not isinstance(rtol, (int, float)) or not 1e-14 <= rtol <= 1e-1:
         raise ParameterError(f"rtol={rtol!r} must be between 1e-14 and 1e-1")
+    if rtol > LOOSEST_TRUSTED_RTOL:
+        warnings.warn(f"rtol={rtol:g} is looser than {LOOSEST_TRUSTED_RTOL:g}: event counts of this stiff system "
+                      "are unreliable there (reports/work_precision.md)", stacklevel=2)
     if not isinstance(loading, Loading):
         raise ParameterError(f"loading must be a Loading, got {type(loading).__name__}")
     if t_eval is None:

@@ -141,3 +141,8 @@ def test_scipy_work_budget_is_a_reported_failure():
     assert not res.ok and res.status == -1 and "budget" in res.message
     with pytest.raises(SolverError, match="budget"):
         res.raise_for_status()
+
+
+def test_loose_tolerance_warns():
+    with pytest.warns(UserWarning, match="event counts"):
+        simulate(load_params("table1"), L.constant_rate(V, 8e6, 1.0), rtol=1e-4)
