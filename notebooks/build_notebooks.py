@@ -298,7 +298,15 @@ status["fits"]""",
     fig, axes = plot.subplots((n + 1) // 2, min(n, 2), width=6.0, height=4.0)
     for ax, w in zip(axes.flat, status["windows"]):
         plot.velocity_step_fit(w, ax=ax)
-    plot.save_to(fig, figures_dir, "p655_velocity_steps")""",
+    plot.save_to(fig, figures_dir, "p655_velocity_steps")
+    fig, axes = plot.subplots((n + 1) // 2, min(n, 2), width=6.0, height=2.8)
+    for ax, w in zip(axes.flat, status["windows"]):
+        plot.velocity_step_residuals(w, ax=ax)
+    plot.save_to(fig, figures_dir, "p655_residuals")""",
+     """all_fits = scenes.p655_fit_table(data=data, recipe=recipe, quick=quick)
+print("every step, aging and slip laws, k fixed (1.6e-3 /µm) and fitted:" if all_fits is not None
+      else "quick mode: the table of every law and stiffness is built in full mode only")
+all_fits""",
      """reproduce.show_claims(status["claims"], "p655 (real data)", status.get("values", {}))"""],
     "",
 )

@@ -227,6 +227,19 @@ def save_to(fig, directory, name, dpi=110):
     return save(fig, d / f"{name}.png", dpi=dpi)
 
 
+def velocity_step_residuals(window, ax=None, title=None):
+    """Residuals (data − RSF fit) of one p655 velocity-step window vs time since the step."""
+    ax = _axes(ax)
+    rsf, t_step = window["rsf"], window["info"]["t_step"]
+    step = max(1, len(rsf) // 3000)
+    ax.plot(rsf.time[::step] - t_step, (rsf.mu - rsf.mu_model)[::step], ".", ms=1.5, color="0.35")
+    ax.axhline(0.0, color="tab:blue", lw=0.8)
+    ax.set_xlabel("time since the velocity step [s]")
+    ax.set_ylabel("residual μ − μ_RSF [–]")
+    ax.set_title(title or f"p655 RSF residuals: {window['label']}")
+    return ax
+
+
 def velocity_step_fit(window, ax=None, title=None):
     """One p655 velocity-step window: data friction, the RSF fit and the STZ model run under
     the same load-point history, the STZ curve shifted to the data's pre-step mean friction

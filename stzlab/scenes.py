@@ -687,6 +687,32 @@ def steady_start(params, normal_stress, velocity):
     return params.replace(mu_init=mu, chi_init=chi)
 
 
+def p655_fit_table(data=None, recipe=None, quick=False):
+    """Every p655 velocity step fitted with the aging and slip laws, k fixed at
+    P655_STIFFNESS and fitted: one row per fit (a, b, Dc [µm], k [1/µm] with standard errors,
+    rms residual over the pre-step noise). None in quick mode (it takes ~30 s)."""
+    if quick:
+        return None
+    io, reduce, fit = optional_module("io"), optional_module("reduce"), optional_module("fit")
+    if None in (io, reduce, fit):
+        return None
+    data = data or repository_path("data", "p655", "p655intact100l")
+    recipe = recipe or repository_path("data", "p655", "p655_recipe.toml")
+    table = reduce.apply(io.read(data), reduce.load_recipe(recipe))
+    rows = []
+    for info, res in fit.fit_step_catalogue(table, P655_PAIRS, laws=("aging", "slip"),
+                                            stiffnesses=(P655_STIFFNESS, None)):
+        p = res.to_json()["params"]
+        v1, v2 = info["velocities"][:2]
+        rows.append({"normal_stress [MPa]": round(info.get("normal_stress", math.nan), 1),
+                     "step [µm/s]": f"{v1:.3g}→{v2:.3g}", "law": info["law"],
+                     "k mode": "fitted" if info["k"] == "fitted" else "fixed",
+                     **{f"{n}": p[n]["value"] for n in ("a", "b", "Dc", "k")},
+                     **{f"{n} stderr": p[n]["stderr"] for n in ("a", "b", "Dc", "k")},
+                     "rms/noise": math.sqrt(res.chisqr / res.ndata) / info["noise"], "success": res.success})
+    return pd.DataFrame(rows)
+
+
 def p655_report(preset=None, data=None, recipe=None, quick=False, max_windows=None, law="aging"):
     """p655: read + reduce, RSF fits of its velocity steps, STZ under the same loading.
 
