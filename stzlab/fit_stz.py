@@ -92,8 +92,9 @@ def event_statistics(table, noise, skip_first=True):
     thickness drop [µm] from ``stzlab.events.detect``, without the first (transient) event.
 
     Standard errors are the event-to-event scatter over sqrt(n), floored by the record's
-    resolution: 2 sampling intervals for the recurrence, 2 noise levels (in friction) for the
-    friction extrema, 0.5 µm for the thickness drop.
+    resolution: 2 sampling intervals for the recurrence; for the friction extrema the larger of
+    2 noise levels (in friction) and the loading rate times 10 sampling intervals (the detector's
+    smoothing shifts the extrema by about that much); 0.5 µm for the thickness drop.
     """
     from . import events
 
@@ -104,7 +105,11 @@ def event_statistics(table, noise, skip_first=True):
         return None, None
     dt = float(np.median(np.diff(table["time"].to_numpy(float))))
     p = float(np.median(table["normal_stress"]))
-    floors = {"recurrence_mean": 2 * dt, "mu_peak_mean": 2 * noise / p, "mu_trough_mean": 2 * noise / p,
+    # the detector's resolution: its smoothing window (~10 samples) shifts a friction extremum by
+    # about the stick-phase loading rate times the window
+    slope = float(np.nanmean(cat["mu_drop"]) / np.nanmean(cat["recurrence"])) if cat["recurrence"].notna().any() else 0.0
+    mu_floor = max(2 * noise / p, 10 * dt * abs(slope))
+    floors = {"recurrence_mean": 2 * dt, "mu_peak_mean": mu_floor, "mu_trough_mean": mu_floor,
               "thickness_drop_mean": 0.5}
     cols = {"recurrence_mean": cat["recurrence"], "mu_peak_mean": cat["mu_peak"],
             "mu_trough_mean": cat["mu_peak"] - cat["mu_drop"], "thickness_drop_mean": cat["thickness_drop"]}
