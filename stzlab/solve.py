@@ -204,17 +204,23 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
             y = spec.transfer(y, p_prev, seg.normal_stress)
         p_prev = seg.normal_stress
         t0, t1 = bounds[i], bounds[i + 1]
+        last = i == len(loading.segments) - 1
+        # a time on a segment boundary belongs to the segment that starts there (right-continuous,
+        # like Loading.segment_index): its row is the state after the step
         if t_eval is None:
             seg_out = None
         else:
-            lo = np.searchsorted(t_eval, t0, side="left" if i == 0 else "right")
-            seg_out = t_eval[lo:np.searchsorted(t_eval, t1, side="right")]
+            lo = np.searchsorted(t_eval, t0, side="left")
+            seg_out = t_eval[lo:np.searchsorted(t_eval, t1, side="right" if last else "left")]
         th = spec.pack(params, seg.normal_stress, seg.velocity)
         res = integrate(spec, th, t0, t1, y, rtol, seg_out, max_steps)
         for k in stats:
             stats[k] += res["stats"].get(k, 0)
-        ts.append(res["t"])
-        ys.append(res["y"])
+        seg_t, seg_y = res["t"], res["y"]
+        if t_eval is None and not last and res["status"] == 0 and len(seg_t) and seg_t[-1] == t1:
+            seg_t, seg_y = seg_t[:-1], seg_y[:-1]  # the next segment's first row is this time
+        ts.append(seg_t)
+        ys.append(seg_y)
         imposed = spec.imposed(th)
         if imposed > 0:
             crossings.extend(res["crossings"])

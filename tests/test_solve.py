@@ -146,3 +146,17 @@ def test_scipy_work_budget_is_a_reported_failure():
 def test_loose_tolerance_warns():
     with pytest.warns(UserWarning, match="event counts"):
         simulate(load_params("table1"), L.constant_rate(V, 8e6, 1.0), rtol=1e-4)
+
+
+def test_boundary_rows_belong_to_the_new_segment_and_times_never_repeat():
+    """At a normal-stress step the output row at the step time is the state after it (so
+    shear_stress = mu p is continuous), and adaptive output has no repeated times."""
+    p = load_params("table1")
+    load = L.normal_stress_steps([8e6, 6e6], [100.0, 5.0], V)
+    res = simulate(p, load, t_eval=[99.0, 100.0, 101.0])
+    tb = res.table()
+    before = simulate(p, L.constant_rate(V, 8e6, 100.0), t_eval=[100.0]).table()
+    assert tb.normal_stress.iloc[1] == 6.0
+    assert tb.shear_stress.iloc[1] == pytest.approx(before.shear_stress.iloc[0], rel=1e-9)
+    adaptive = simulate(p, L.velocity_steps([V, 10 * V, V], [50.0, 5.0, 5.0], 8e6))
+    assert np.all(np.diff(adaptive.t) > 0)
