@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import units
+from . import events, units
 from .calibrate import DEFAULT_BOX
 from .errors import FitError, ParameterError
 from .loading import constant_rate
@@ -63,42 +63,24 @@ def loading_of(table):
     return units.um_per_s_to_m_per_s(v), units.mpa_to_pa(p)
 
 
-def first_drop_onset(t, s, fraction=0.25):
-    """Time [s] of the peak stress before the first drop larger than ``fraction`` of the range."""
-    drop = np.maximum.accumulate(s) - s
-    big = np.nonzero(drop > fraction * (s.max() - s.min()))[0]
-    if len(big) == 0:
-        return None
-    return float(t[np.argmax(s[: big[0] + 1])])
-
-
-def noise_level(s):
-    """Load-cell noise [MPa] from the median absolute second difference (robust to slips)."""
-    d2 = np.diff(s, 2)
-    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6)) if len(d2) else 0.0
-
-
 #: residual of a trial set that cannot be evaluated (no events, solver failure, invalid):
 #: larger than any real residual so the optimizer never prefers it
 FAILED_RESIDUAL = 1e8
 #: relative finite-difference step: large enough that the change of the statistics is far
 #: above the integration noise of the event times (~1e-6 s, docs/model.md §7)
 DIFF_STEP = 1e-3
-STAT_KEYS = ("recurrence_mean", "mu_peak_mean", "mu_trough_mean", "thickness_drop_mean")
 
 
-def event_statistics(table, noise, skip_first=True):
+def event_statistics(cat, table, noise, skip_first=True):
     """Record side: means and standard errors of recurrence [s], peak and trough friction and
-    thickness drop [µm] from ``stzlab.events.detect``, without the first (transient) event.
+    thickness drop [µm] from the record's ``stzlab.events.detect`` catalogue ``cat``, without
+    the first (transient) event.
 
     Standard errors are the event-to-event scatter over sqrt(n), floored by the record's
     resolution: 2 sampling intervals for the recurrence; for the friction extrema the larger of
     2 noise levels (in friction) and the loading rate times 10 sampling intervals (the detector's
     smoothing shifts the extrema by about that much); 0.5 µm for the thickness drop.
     """
-    from . import events
-
-    cat = events.detect(table)
     if skip_first:
         cat = cat.iloc[1:]
     if len(cat) < 2:
@@ -155,10 +137,11 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
     velocity, p = loading_of(table)
     t = table["time"].to_numpy(float)
     s = table["shear_stress"].to_numpy(float)
-    t_data = first_drop_onset(t, s)
-    if t_data is None:
-        raise FitError("the record has no slip event to align on (no stress drop > 25 % of its range)")
-    sigma = sigma or max(noise_level(s), 1e-6)
+    catalogue = events.detect(table)  # the record's events: alignment and event statistics
+    if len(catalogue) == 0:
+        raise FitError("the record has no slip event to align on (stzlab.events.detect finds none)")
+    t_data = float(catalogue.t_onset.iloc[0])
+    sigma = sigma or max(events.noise_level(t, s), 1e-6)
     duration = float(t[-1] - t[0]) * 1.5 + 10.0
     # log-scale parameters (r, r0, p1, B) are fitted as their logarithm (lmfit name log_<name>)
     pars = lmfit.Parameters()
@@ -202,7 +185,7 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
         raise ParameterError(f"objective {objective!r}: use events, pointwise or both")
     misfit = {}
     if objective in ("events", "both"):
-        data_stats, data_err = event_statistics(table, sigma)
+        data_stats, data_err = event_statistics(catalogue, table, sigma)
         if data_stats is None:
             raise FitError("the record has fewer than 3 slip events: event statistics cannot be fitted")
         keys = sorted(data_stats)

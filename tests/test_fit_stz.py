@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from stzlab.errors import FitError, ParameterError
-from stzlab.fit_stz import fit_stz, noise_level
+from stzlab.events import noise_level
+from stzlab.fit_stz import fit_stz
 from stzlab.loading import constant_rate
 from stzlab.params import load_params
 from stzlab.solve import simulate
@@ -27,7 +28,7 @@ def record():
 
 def test_noise_level_estimate(record):
     _, tb = record
-    assert noise_level(tb.shear_stress.to_numpy()) == pytest.approx(1e-3, rel=0.1)
+    assert noise_level(tb.time.to_numpy(), tb.shear_stress.to_numpy()) == pytest.approx(1e-3, rel=0.1)
 
 
 def test_recovers_perturbed_parameters_within_two_standard_errors(record):
