@@ -1,57 +1,68 @@
-"""Calibration of STZ parameters to stated claims (targets) across several runs.
+"""Calibration targets (stated claims) and their evaluation for one STZ parameter set.
 
 A target file (TOML, e.g. ``data/paper_claims.toml``) lists the runs (normal stresses,
 velocity, duration, transient) and targets: a ``quantity`` measured on some runs, with
-``min``/``max`` bounds or a ``value`` ± ``tolerance``. :func:`evaluate` simulates every run
-for one parameter set and scores each target: misfit 0 when it holds, else the distance
-outside its bounds divided by the target's scale. The search (:func:`search`) is global
-(a scrambled Sobol sample of the parameter box, in parallel) then local (lmfit Nelder-Mead
-from the best sets); every evaluated set is appended to a JSON-lines log and a rerun with
-the same log resumes where it stopped.
+``min``/``max`` bounds or a ``value`` ± ``tolerance``. A target may name its own load-point
+``velocity`` (its runs are then extra runs at that velocity) and a ``group`` (claims of one
+source are counted together; default ``paper``). :func:`evaluate` simulates every run for
+one parameter set and scores each target: misfit 0 when it holds, else the distance outside
+its bounds divided by the target's scale. Runs the linear-stability prediction calls stable
+can be screened out before integrating (they cannot stick-slip). The search over parameter
+sets is :mod:`stzlab.explore.stages`.
 """
 
-import json
 import math
-import os
 import pathlib
-import time
 import tomllib
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import units
-from .errors import ParameterError, StzlabError
+from .errors import ParameterError
 from .loading import constant_rate
-from .params import load_params, names
 from .solve import simulate
 
-#: quantities a target can constrain, with their unit (see docs/calibration.md)
+#: quantities a target can constrain, with their unit (docs/reproduction.md)
 QUANTITIES = {
     "n_events": "",              # slip events after the transient
     "recurrence": "s",           # mean interval between late event onsets
     "stress_drop": "MPa",        # mean p (mu_peak - mu_trough) of late events
+    "mu_drop": "",               # mean mu_peak - mu_trough of late events
+    "mu_peak": "",               # mean friction at the onset (peak) of late events
+    "mu_trough": "",             # mean friction at the end (trough) of late events
+    "loading_rate": "MPa/s",     # mean shear-stress slope over the late stick phases
     "thickness_drop": "µm",      # mean h1 (chi at onset - chi at end) of late events (eq (18))
     "chi_rise_fraction": "",     # fraction of late stick phases during which chi increases
     "chi_drop": "",              # mean chi drop during late events
     "stick_rate_ratio": "",      # median gdot_pl / gdot over late stick phases
     "recurrence_slope": "s/MPa", # least-squares slope of recurrence vs normal stress (across runs)
+    "chi_drop_spread": "",       # (max - min) / mean of chi_drop across runs: 0 = p-independent
 }
+#: quantities computed across the runs of a target, not per run
+CROSS_RUN = ("recurrence_slope", "chi_drop_spread")
 
-#: default search box: name -> (low, high, log-scale?)  (Table 1 "B" parameters, r, r0, p1)
-DEFAULT_BOX = {
-    "r": (0.2, 5.0, True),
-    "r0": (1e-4, 1e-1, True),
-    "p1": (1e2, 1e6, True),
-    "mu1": (0.25, 0.5, False),
-    "mu2": (0.05, 0.25, False),
-    "B": (5.0, 100.0, True),
-    "chi2": (0.15, 0.3, False),
-    "G0": (10.0, 40.0, False),
-    "G1": (30.0, 150.0, False),
-    "chi4": (0.18, 0.26, False),
-}
+#: the solver settings of a calibration: radau5 at rtol 1e-6 gives the same claim quantities
+#: to 4 digits as the default 1e-8 at half the cost (docs/reproduction.md); output every 0.05 s;
+#: a run needing more than 100000 steps (15x a stick-slip run at 8 MPa) counts as failed
+SOLVER = {"method": None, "rtol": 1e-6, "dt": 0.05, "max_steps": 100_000}
+#: a run is screened out (not integrated) when the linear-stability prediction gives
+#: k/k_c above this: clearly stable, away from the stability boundary k/k_c = 1
+SCREEN_MARGIN = 1.1
+#: search box: name -> (low, high, log axis?). At least two decades on both sides of the
+#: printed value for r, r0, p1 (r: model.md §2 default 1); the "B" and "P" boxes span the
+#: physically admissible range or more than a decade around the printed value.
+OPEN = {"r": (1e-2, 1e2, True), "r0": (1e-6, 1e-1, True), "p1": (1.0, 1e6, True)}
+B_PARAMS = {"mu1": (0.1, 0.9, False), "mu2": (0.01, 0.6, True), "B": (1.0, 1e3, True), "chi2": (0.1, 0.4, False),
+            "G0": (5.0, 300.0, True), "G1": (1.0, 1e3, True), "chi4": (0.1, 0.4, False)}
+P_PARAMS = {"R0": (1e-2, 1e2, True), "eps0": (0.15, 15.0, True), "epsZ": (0.05, 5.0, True),
+            "eps1": (0.03, 3.0, True), "chihat0": (0.2, 0.329, False)}
+BOX = {**OPEN, **B_PARAMS, **P_PARAMS}
+#: the parameters `stzlab fit stz` may fit, with their bounds
+DEFAULT_BOX = {**OPEN, **B_PARAMS}
+
+#: longest output a run may ask for (rows), checked before any work
+MAX_ROWS = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -62,6 +73,8 @@ class Target:
     lo: float
     hi: float
     source: str = ""
+    velocity: float = None  # µm/s; None = the [runs] velocity
+    group: str = "paper"
 
     @property
     def scale(self):
@@ -69,6 +82,11 @@ class Target:
             return self.hi - self.lo
         bound = self.lo if math.isfinite(self.lo) else self.hi
         return max(abs(bound), 1.0) if self.quantity != "recurrence_slope" else 1.0
+
+    @property
+    def run_keys(self):
+        """Keys of this target's runs in ``evaluate(...)['per_run']``."""
+        return [run_key(p, self.velocity) for p in self.runs]
 
     def misfit(self, value):
         """0 inside [lo, hi]; distance outside over the scale; 1 + 1 when undefined (NaN)."""
@@ -81,6 +99,11 @@ class Target:
         return 0.0
 
 
+def run_key(normal_stress, velocity=None):
+    """'8.0' for a run at the [runs] velocity, '8.0@5.81' for one at another velocity [µm/s]."""
+    return str(float(normal_stress)) if velocity is None else f"{float(normal_stress)}@{float(velocity):g}"
+
+
 @dataclass(frozen=True)
 class Claims:
     normal_stresses: tuple
@@ -90,206 +113,206 @@ class Claims:
     targets: tuple
     path: str = ""
 
+    @property
+    def runs(self):
+        """{run key: (normal stress [MPa], velocity [µm/s])} of every run the targets need."""
+        out = {run_key(p): (p, self.velocity) for p in self.normal_stresses}
+        for tg in self.targets:
+            for p, key in zip(tg.runs, tg.run_keys):
+                out.setdefault(key, (p, tg.velocity or self.velocity))
+        return out
 
-def load_targets(path):
-    """Claims from a TOML target file; every problem is reported with the file and target."""
+    @property
+    def groups(self):
+        return sorted({t.group for t in self.targets})
+
+
+def _number(value, what):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParameterError(f"{what} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _read(path):
     path = pathlib.Path(path)
     if not path.is_file():
-        raise ParameterError(f"{path}: target file not found")
+        raise ParameterError(f"{path}: target file not found" + (" (it is a directory)" if path.is_dir() else ""))
     try:
-        doc = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
+        return tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ParameterError(f"{path}: not valid TOML ({exc})") from None
+
+
+def _runs(path, doc):
     runs = doc.get("runs", {})
-    try:
-        pressures = tuple(float(p) for p in runs["normal_stress"])
-        velocity, duration = float(runs.get("velocity", 5.0)), float(runs.get("duration", 200.0))
-        transient = float(runs.get("transient", 0.25 * duration))
-    except (KeyError, TypeError, ValueError):
-        raise ParameterError(f"{path}: [runs] needs normal_stress = [MPa, ...] and numeric velocity, duration, transient") from None
+    if not isinstance(runs, dict) or not isinstance(runs.get("normal_stress"), list):
+        raise ParameterError(f"{path}: [runs] needs normal_stress = [MPa, ...] and numeric velocity, duration, transient")
+    pressures = tuple(_number(p, f"{path}: [runs] normal_stress") for p in runs["normal_stress"])
+    velocity = _number(runs.get("velocity", 5.0), f"{path}: [runs] velocity [µm/s]")
+    duration = _number(runs.get("duration", 200.0), f"{path}: [runs] duration [s]")
+    transient = _number(runs.get("transient", 0.25 * duration), f"{path}: [runs] transient [s]")
     if not pressures or min(pressures) <= 0 or velocity <= 0 or duration <= transient or transient < 0:
         raise ParameterError(f"{path}: [runs] must have positive normal stresses and velocity and 0 <= transient < duration")
-    targets = []
-    for i, t in enumerate(doc.get("target", [])):
-        where = f"{path}: target {i + 1} ({t.get('name', 'unnamed')})"
-        q = t.get("quantity")
-        if q not in QUANTITIES:
-            raise ParameterError(f"{where}: unknown quantity {q!r}; known: {', '.join(QUANTITIES)}")
-        tr = tuple(float(p) for p in t.get("runs", pressures))
+    if duration / SOLVER["dt"] > MAX_ROWS:
+        raise ParameterError(f"{path}: [runs] duration {duration:g} s is too long: more than {MAX_ROWS} output rows "
+                             f"at {SOLVER['dt']:g} s (at most {MAX_ROWS * SOLVER['dt']:g} s)")
+    return pressures, velocity, duration, transient
+
+
+def _target(where, t, pressures):
+    if not isinstance(t, dict):
+        raise ParameterError(f"{where}: each [[target]] must be a table, got {t!r}")
+    q = t.get("quantity")
+    if q not in QUANTITIES:
+        raise ParameterError(f"{where}: unknown quantity {q!r}; known: {', '.join(QUANTITIES)}")
+    v = t.get("velocity")
+    v = None if v is None else _number(v, f"{where}: velocity [µm/s]")
+    if v is not None and v <= 0:
+        raise ParameterError(f"{where}: velocity {v:g} µm/s must be > 0")
+    runs = t.get("runs", list(pressures))
+    if not isinstance(runs, list) or not runs:
+        raise ParameterError(f"{where}: runs must be a non-empty list of normal stresses [MPa]")
+    tr = tuple(_number(p, f"{where}: runs") for p in runs)
+    if v is None:
         missing = [p for p in tr if p not in pressures]
         if missing:
             raise ParameterError(f"{where}: runs {missing} are not in [runs] normal_stress {list(pressures)}")
-        if "value" in t:
-            lo, hi = float(t["value"]) - float(t.get("tolerance", 0.0)), float(t["value"]) + float(t.get("tolerance", 0.0))
-        else:
-            lo, hi = float(t.get("min", -math.inf)), float(t.get("max", math.inf))
-        if not lo <= hi or (lo == -math.inf and hi == math.inf):
-            raise ParameterError(f"{where}: give min and/or max, or value and tolerance, with min <= max")
-        targets.append(Target(t.get("name", q), q, tr, lo, hi, t.get("source", "")))
+    elif min(tr) <= 0:
+        raise ParameterError(f"{where}: runs must be positive normal stresses [MPa]")
+    if "value" in t:
+        value, tol = _number(t["value"], f"{where}: value"), _number(t.get("tolerance", 0.0), f"{where}: tolerance")
+        lo, hi = value - abs(tol), value + abs(tol)
+    else:
+        lo = _number(t.get("min", -math.inf), f"{where}: min") if "min" in t else -math.inf
+        hi = _number(t.get("max", math.inf), f"{where}: max") if "max" in t else math.inf
+    if not lo <= hi or (lo == -math.inf and hi == math.inf):
+        raise ParameterError(f"{where}: give min and/or max, or value and tolerance, with min <= max")
+    group = t.get("group", "paper")
+    if not isinstance(group, str) or not group:
+        raise ParameterError(f"{where}: group must be a name")
+    return Target(str(t.get("name", q)), q, tr, lo, hi, str(t.get("source", "")), v, group)
+
+
+def load_targets(path):
+    """Claims from a TOML target file; every problem is reported with the file and target."""
+    doc = _read(path)
+    pressures, velocity, duration, transient = _runs(path, doc)
+    entries = doc.get("target", [])
+    if not isinstance(entries, list):
+        raise ParameterError(f"{path}: target must be an array of tables ([[target]] entries), got {entries!r}")
+    targets = [_target(f"{path}: target {i + 1} ({t.get('name', 'unnamed') if isinstance(t, dict) else t!r})", t,
+                       pressures) for i, t in enumerate(entries)]
     if not targets:
         raise ParameterError(f"{path}: no [[target]] entries")
+    names = [t.name for t in targets]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ParameterError(f"{path}: target names must be unique; repeated: {', '.join(dup)}")
     return Claims(pressures, velocity, duration, transient, tuple(targets), str(path))
 
 
-def run_quantities(params, normal_stress, claims):
-    """Every quantity of QUANTITIES (except the cross-run slope) for one run."""
-    load = constant_rate(units.um_per_s_to_m_per_s(claims.velocity), units.mpa_to_pa(normal_stress), claims.duration)
-    res = simulate(params, load, dt=0.05)
-    q = {k: math.nan for k in QUANTITIES}
+def _nan_quantities():
+    return {k: math.nan for k in QUANTITIES if k not in CROSS_RUN}
+
+
+def _screened(params, normal_stress, velocity):
+    """True when the linear-stability prediction says steady sliding is clearly stable (no stick-slip)."""
+    from .sweep import linear_stability
+
+    ratio, _ = linear_stability(params, units.mpa_to_pa(normal_stress), units.um_per_s_to_m_per_s(velocity))
+    return bool(ratio > SCREEN_MARGIN)  # NaN (no prediction) is never screened
+
+
+def run_quantities(params, normal_stress, claims, velocity=None, screen=False, solver=None):
+    """Every per-run quantity of QUANTITIES for one run at normal_stress [MPa], velocity [µm/s].
+
+    screen: skip the integration when the linear-stability prediction says stable (the run
+    then has 0 events and the event quantities are undefined; ``screened`` is True).
+    """
+    velocity = velocity or claims.velocity
+    solver = {**SOLVER, **(solver or {})}
+    q = _nan_quantities()
+    if screen and _screened(params, normal_stress, velocity):
+        q.update(n_events=0.0, screened=True)
+        return q
+    load = constant_rate(units.um_per_s_to_m_per_s(velocity), units.mpa_to_pa(normal_stress), claims.duration)
+    res = simulate(params, load, method=solver["method"], rtol=solver["rtol"], dt=solver["dt"],
+                   max_steps=solver["max_steps"])
     if not res.ok:
         q["failed"] = res.message
         return q
+    q.update(_event_quantities(res, params, normal_stress, velocity, claims.transient))
+    return q
+
+
+def _event_quantities(res, params, normal_stress, velocity, transient):
+    """Quantities from the model-native events and the simulated table (see QUANTITIES)."""
+    q = {}
     ev = res.events
-    late = ev[ev.t_onset > claims.transient]
+    late = ev[ev.t_onset > transient]
     q["n_events"] = float(len(late))
-    gdot = units.um_per_s_to_m_per_s(claims.velocity) / params.h
-    t = res.t
+    gdot = units.um_per_s_to_m_per_s(velocity) / params.h
+    t, mu = res.t, res.y[:, 0]
     in_event = np.zeros(len(t), bool)
     for on, end in zip(ev.t_onset, ev.t_end):
         in_event |= (t >= on) & (t <= end)
-    stick = (~in_event) & (t > claims.transient)
     if len(late):
-        q["stress_drop"] = float(np.mean(late.mu_onset - late.mu_end) * normal_stress)
+        q["mu_peak"], q["mu_trough"] = float(late.mu_onset.mean()), float(late.mu_end.mean())
+        q["mu_drop"] = float(np.mean(late.mu_onset - late.mu_end))
+        q["stress_drop"] = q["mu_drop"] * normal_stress
         q["chi_drop"] = float(np.mean(late.chi_onset - late.chi_end))
         q["thickness_drop"] = float(units.m_to_um(params.h1) * q["chi_drop"])
         onsets = ev.t_onset.to_numpy()
-        rec = np.diff(onsets)[onsets[1:] > claims.transient]
+        rec = np.diff(onsets)[onsets[1:] > transient]
         if len(rec):
             q["recurrence"] = float(rec.mean())
         # chi rises over each late stick phase: from an event end to the next onset
-        rises = (ev.chi_onset.to_numpy()[1:] > ev.chi_end.to_numpy()[:-1])[onsets[1:] > claims.transient]
+        rises = (ev.chi_onset.to_numpy()[1:] > ev.chi_end.to_numpy()[:-1])[onsets[1:] > transient]
         if len(rises):
             q["chi_rise_fraction"] = float(rises.mean())
+        # loading slope of each late stick phase: event end -> next onset, least squares
+        slopes = []
+        for end, nxt in zip(ev.t_end.to_numpy()[:-1], onsets[1:]):
+            sel = (t > end) & (t < nxt) & (t > transient)
+            if sel.sum() >= 3:
+                slopes.append(np.polyfit(t[sel], mu[sel], 1)[0] * normal_stress)
+        if slopes:
+            q["loading_rate"] = float(np.mean(slopes))
     # stick phases: only after the first late event (the initial loading is not a stick phase)
-    stick &= (t > late.t_end.iloc[0]) if len(late) > 1 else False
+    stick = (~in_event) & (t > transient) & ((t > late.t_end.iloc[0]) if len(late) > 1 else False)
     if np.any(stick):
         q["stick_rate_ratio"] = float(np.median(res.gdot_pl[stick]) / gdot)
     return q
 
 
-def evaluate(params, claims):
-    """Quantities per run, misfit per target and the total score (sum of squared misfits)."""
-    per_run = {p: run_quantities(params, p, claims) for p in claims.normal_stresses}
-    slope = math.nan
-    misfits = {}
+def cross_run(quantity, points):
+    """A cross-run quantity from [(normal stress [MPa], per-run value)] (NaNs dropped)."""
+    pts = [(p, v) for p, v in points if math.isfinite(v)]
+    if quantity == "recurrence_slope":
+        return float(np.polyfit(*zip(*pts), 1)[0]) if len(pts) >= 2 else math.nan
+    if len(pts) < len(points) or len(pts) < 2:
+        return math.nan
+    vals = np.array([v for _, v in pts])
+    return float((vals.max() - vals.min()) / vals.mean()) if vals.mean() > 0 else math.nan
+
+
+def evaluate(params, claims, screen=False, solver=None):
+    """Quantities per run, misfit per target, claims met per group and the total score
+    (sum of squared misfits)."""
+    per_run = {key: run_quantities(params, p, claims, v, screen, solver)
+               for key, (p, v) in claims.runs.items()}
+    cross, misfits = {}, {}
     for tg in claims.targets:
-        if tg.quantity == "recurrence_slope":
-            pts = [(p, per_run[p]["recurrence"]) for p in tg.runs if math.isfinite(per_run[p]["recurrence"])]
-            slope = float(np.polyfit(*zip(*pts), 1)[0]) if len(pts) >= 2 else math.nan
-            misfits[tg.name] = tg.misfit(slope)
+        base = {"recurrence_slope": "recurrence", "chi_drop_spread": "chi_drop"}.get(tg.quantity)
+        if base:
+            value = cross_run(tg.quantity, [(p, per_run[k][base]) for p, k in zip(tg.runs, tg.run_keys)])
+            cross[tg.name] = value
+            misfits[tg.name] = tg.misfit(value)
         else:
-            misfits[tg.name] = float(np.mean([tg.misfit(per_run[p][tg.quantity]) for p in tg.runs]))
+            misfits[tg.name] = float(np.mean([tg.misfit(per_run[k][tg.quantity]) for k in tg.run_keys]))
+    slope = next((cross[t.name] for t in claims.targets if t.quantity == "recurrence_slope"), math.nan)
+    met = {g: sum(misfits[t.name] == 0 for t in claims.targets if t.group == g) for g in claims.groups}
     score = float(sum(m * m for m in misfits.values()))
-    return dict(per_run={str(k): v for k, v in per_run.items()}, recurrence_slope=slope, misfits=misfits,
-                score=score, passed=all(m == 0 for m in misfits.values()))
-
-
-def _to_params(x, box, base_spec, base_over):
-    over = dict(base_over)
-    over.update({k: float(v) for k, v in x.items() if k in box})
-    return load_params(base_spec, over)
-
-
-def _evaluate_point(args):
-    """Worker: (index, stage, x, box, base spec, base overrides, claims) -> log record."""
-    index, stage, x, box, base_spec, base_over, claims = args
-    t0 = time.perf_counter()
-    try:
-        params = _to_params(x, box, base_spec, base_over)
-    except StzlabError as exc:
-        return dict(index=index, stage=stage, x=x, score=math.inf, passed=False, error=str(exc), wall=0.0)
-    out = evaluate(params, claims)
-    return dict(index=index, stage=stage, x=x, wall=time.perf_counter() - t0, **out)
-
-
-def sobol_points(box, n, seed=0):
-    """n points of a scrambled Sobol sequence mapped into the box (log axes in log space)."""
-    from scipy.stats import qmc
-
-    u = qmc.Sobol(d=len(box), scramble=True, seed=seed).random(n)
-    pts = []
-    for row in u:
-        x = {}
-        for (name, (lo, hi, log)), v in zip(box.items(), row):
-            x[name] = float(math.exp(math.log(lo) + v * (math.log(hi) - math.log(lo))) if log else lo + v * (hi - lo))
-        pts.append(x)
-    return pts
-
-
-def read_log(path):
-    """Records of a calibration log (JSON lines); a truncated last line is ignored."""
-    path = pathlib.Path(path)
-    if not path.exists():
-        return []
-    recs = []
-    for line in path.read_text().splitlines():
-        try:
-            recs.append(json.loads(line))
-        except json.JSONDecodeError:
-            break
-    return recs
-
-
-def _append(path, rec):
-    with open(path, "a") as fh:
-        fh.write(json.dumps(rec, default=float, allow_nan=True) + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
-
-
-def search(claims, log_path, box=None, base_spec="table1", base_over=None, n_global=256, n_local=120, n_starts=2,
-           jobs=None, seed=0, progress=None):
-    """Global (Sobol sample, parallel) then local (Nelder-Mead) search; returns the best record.
-
-    Every evaluation is appended to ``log_path``; already-logged global indices are skipped,
-    so a rerun resumes. ``progress(done, total)`` is called after each global evaluation.
-    """
-    box = dict(box or DEFAULT_BOX)
-    bad = sorted(set(box) - set(names()))
-    if bad:
-        raise ParameterError(f"cannot vary unknown parameter(s) {', '.join(bad)}")
-    base_over = dict(base_over or {})
-    done = read_log(log_path)
-    have = {r["index"] for r in done if r.get("stage") == "global"}
-    pts = sobol_points(box, n_global, seed)
-    todo = [(i, "global", x, box, base_spec, base_over, claims) for i, x in enumerate(pts) if i not in have]
-    n_done = len(have)
-    if todo:
-        with ProcessPoolExecutor(max_workers=jobs or os.cpu_count()) as pool:
-            for rec in pool.map(_evaluate_point, todo, chunksize=1):
-                _append(log_path, rec)
-                done.append(rec)
-                n_done += 1
-                if progress:
-                    progress(n_done, n_global)
-    best = sorted((r for r in done if math.isfinite(r["score"])), key=lambda r: r["score"])
-    for start in best[:n_starts]:
-        if start["score"] == 0:
-            break
-        local_refine(start, claims, log_path, box, base_spec, base_over, n_local, done)
-    best = min((r for r in done if math.isfinite(r["score"])), key=lambda r: (r["score"], -r.get("index", 0)))
-    return best
-
-
-def local_refine(start, claims, log_path, box, base_spec, base_over, max_nfev, done):
-    """lmfit Nelder-Mead on the score from a start record, in the box (log axes in log space)."""
-    import lmfit
-
-    pars = lmfit.Parameters()
-    for name, (lo, hi, log) in box.items():
-        v = start["x"][name]
-        if log:
-            pars.add(f"log_{name}", value=math.log(v), min=math.log(lo), max=math.log(hi))
-        else:
-            pars.add(name, value=v, min=lo, max=hi)
-    counter = [max((r.get("index", 0) for r in done), default=0) + 1]
-
-    def objective(p):
-        x = {name: (math.exp(p[f"log_{name}"].value) if log else p[name].value) for name, (_, _, log) in box.items()}
-        rec = _evaluate_point((counter[0], "local", x, box, base_spec, base_over, claims))
-        counter[0] += 1
-        _append(log_path, rec)
-        done.append(rec)
-        return rec["score"] if math.isfinite(rec["score"]) else 1e6
-
-    lmfit.minimize(objective, pars, method="nelder", max_nfev=max_nfev)
+    return dict(per_run=per_run, recurrence_slope=slope, cross=cross, misfits=misfits, met=met,
+                n_met=sum(met.values()), score=score, passed=all(m == 0 for m in misfits.values()),
+                screened=sum(bool(q.get("screened")) for q in per_run.values()))

@@ -21,6 +21,7 @@ INGREDIENTS = {
     "mu0_law": ("eq3", "constant"),
     "G_law": ("eq7", "constant"),
     "xi_law": ("eq10", "off"),
+    "chihat_law": ("appC", "constant"),
 }
 
 
@@ -75,6 +76,7 @@ class STZParams:
     mu0_law: str = _p("eq3", "", "model.md §3", "mu0: 'eq3' (chi-dependent) or 'constant' (= mu0)")
     G_law: str = _p("eq7", "", "model.md §3", "G: 'eq7' (chi-dependent) or 'constant' (G/p = G0)")
     xi_law: str = _p("eq10", "", "model.md §3", "frictional noise: 'eq10' or 'off'")
+    chihat_law: str = _p("appC", "", "model.md §3", "chi_hat: 'appC' (Appendix C, rate-dependent) or 'constant' (= chihat0)")
 
     def __post_init__(self):
         problems = validate(self)

@@ -152,6 +152,33 @@ class Progress:
         self.stream.flush()
 
 
+def parallel_map(func, items, jobs=None, scheduler=None):
+    """Yield (index, func(item)) for every item as they complete: on a dask.distributed
+    cluster when ``scheduler`` is given (an address or a distributed.Client), else on
+    ``jobs`` local worker processes (default: all cores; 1 = in this process)."""
+    items = list(items)
+    if scheduler is not None:
+        from distributed import Client, as_completed as dask_completed
+
+        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        try:
+            futures = client.map(func, items, pure=False)
+            order = {f.key: i for i, f in enumerate(futures)}
+            for fut in dask_completed(futures):
+                yield order[fut.key], fut.result()
+        finally:
+            if client is not scheduler:
+                client.close()
+    elif (jobs or os.cpu_count() or 1) == 1 or len(items) <= 1:
+        for i, item in enumerate(items):
+            yield i, func(item)
+    else:
+        with ProcessPoolExecutor(max_workers=jobs or os.cpu_count()) as pool:
+            futures = {pool.submit(func, item): i for i, item in enumerate(items)}
+            for fut in as_completed(futures):
+                yield futures[fut], fut.result()
+
+
 def run(points, jobs=None, scheduler=None, progress=True):
     """Run all points (in parallel) and return the results table, rows in grid order.
 
@@ -160,23 +187,7 @@ def run(points, jobs=None, scheduler=None, progress=True):
     """
     bar = Progress(len(points)) if progress else None
     results = [None] * len(points)
-    if scheduler is not None:
-        from distributed import Client, as_completed as dask_completed
-
-        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
-        futures = client.map(run_point, points, pure=False)
-        order = {f.key: i for i, f in enumerate(futures)}
-        for fut in dask_completed(futures):
-            results[order[fut.key]] = fut.result()
-            bar and bar.step()
-    elif (jobs or os.cpu_count() or 1) == 1 or len(points) == 1:
-        for i, pt in enumerate(points):
-            results[i] = run_point(pt)
-            bar and bar.step()
-    else:
-        with ProcessPoolExecutor(max_workers=jobs or os.cpu_count()) as pool:
-            futures = {pool.submit(run_point, pt): i for i, pt in enumerate(points)}
-            for fut in as_completed(futures):
-                results[futures[fut]] = fut.result()
-                bar and bar.step()
+    for i, row in parallel_map(run_point, points, jobs, scheduler):
+        results[i] = row
+        bar and bar.step()
     return pd.DataFrame(results)

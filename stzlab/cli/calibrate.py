@@ -1,29 +1,40 @@
-"""``stzlab calibrate TARGETS.toml``: search STZ parameter sets that meet stated claims."""
+"""``stzlab calibrate TARGETS.toml``: the staged, parsimonious search for STZ parameter sets
+that meet stated claims (docs/reproduction.md)."""
 
 import json
+import math
 import pathlib
 import sys
 
 from .. import calibrate as C
 from ..errors import ParameterError
+from ..explore import calibration_log as L
+from ..explore import stages as S
 from ..io.writers import write_json
 from ..params import load_params, parse_assignments
 from ..sweep import Progress
 
 
 def register(sub):
-    cmd = sub.add_parser("calibrate", help="global + local search of STZ parameters against a TOML target file")
+    cmd = sub.add_parser("calibrate", help="staged search of STZ parameters against a TOML target file")
     cmd.add_argument("targets", metavar="TARGETS.toml")
     cmd.add_argument("--params", default="table1", metavar="PRESET|FILE", help="base parameters (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="fixed override; repeatable")
-    cmd.add_argument("--vary", default=",".join(C.DEFAULT_BOX), metavar="NAMES",
-                     help=f"comma-separated parameters to vary (default {','.join(C.DEFAULT_BOX)})")
+    cmd.add_argument("--vary", default=None, metavar="NAMES",
+                     help="comma-separated parameters to vary in one stage, instead of the staged plan "
+                          "(r, r0, p1 alone, in pairs, together; then Table 1's B, then its P parameters)")
     cmd.add_argument("--range", action="append", default=[], metavar="NAME=LO:HI[:log]",
                      help="search range of a varied parameter (SI); repeatable")
-    cmd.add_argument("--n-global", type=int, default=256, help="global Sobol sample size (default 256)")
-    cmd.add_argument("--n-local", type=int, default=120, help="local Nelder-Mead evaluations per start (default 120)")
-    cmd.add_argument("--starts", type=int, default=2, help="local searches from the best global sets (default 2)")
+    cmd.add_argument("--n-global", type=int, default=256,
+                     help="Sobol sample of the largest stage; smaller stages get proportionally fewer (default 256)")
+    cmd.add_argument("--n-local", type=int, default=120, help="Nelder-Mead evaluations per start (default 120; 0 = none)")
+    cmd.add_argument("--starts", type=int, default=2, help="local searches per stage from its best sets (default 2)")
     cmd.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    cmd.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler: run the global stages there")
+    cmd.add_argument("--rtol", type=float, default=C.SOLVER["rtol"],
+                     help=f"solver tolerance of every run (default {C.SOLVER['rtol']:g})")
+    cmd.add_argument("--no-screen", action="store_true",
+                     help="integrate every run, also those the linear-stability prediction calls stable")
     cmd.add_argument("--seed", type=int, default=0)
     cmd.add_argument("--log", required=True, metavar="LOG.jsonl",
                      help="every evaluated set is appended here; rerun with the same log to resume")
@@ -32,9 +43,13 @@ def register(sub):
 
 
 def parse_box(vary, ranges):
+    """{name: (lo, hi, log)} of --vary with --range (default ranges: stages.BOX)."""
     names = [n.strip() for n in vary.split(",") if n.strip()]
-    box = {}
     custom = parse_assignments(ranges)
+    stray = sorted(set(custom) - set(names))
+    if stray:
+        raise ParameterError(f"--range {', '.join(stray)}: not in --vary")
+    box = {}
     for name in names:
         if name in custom:
             parts = custom[name].split(":")
@@ -42,44 +57,97 @@ def parse_box(vary, ranges):
                 lo, hi = float(parts[0]), float(parts[1])
             except (ValueError, IndexError):
                 raise ParameterError(f"--range {name}={custom[name]}: expected LO:HI or LO:HI:log") from None
-            box[name] = (lo, hi, len(parts) > 2 and parts[2] == "log")
-        elif name in C.DEFAULT_BOX:
-            box[name] = C.DEFAULT_BOX[name]
+            if len(parts) > 3 or (len(parts) == 3 and parts[2] != "log"):
+                raise ParameterError(f"--range {name}={custom[name]}: expected LO:HI or LO:HI:log")
+            box[name] = (lo, hi, len(parts) == 3)
+        elif name in S.BOX:
+            box[name] = S.BOX[name]
         else:
             raise ParameterError(f"--vary {name}: no default range; give --range {name}=LO:HI")
         lo, hi, log = box[name]
-        if not lo < hi or (log and lo <= 0):
-            raise ParameterError(f"range of {name}: need LO < HI (and LO > 0 on a log axis), got {lo}:{hi}")
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi) or (log and lo <= 0):
+            raise ParameterError(f"range of {name}: need finite LO < HI (and LO > 0 on a log axis), got {lo:g}:{hi:g}")
     if not box:
         raise ParameterError("--vary: nothing to vary")
     return box
 
 
+def _check_counts(args):
+    for flag, value, least in (("--n-global", args.n_global, 1), ("--starts", args.starts, 0),
+                               ("--n-local", args.n_local, 0)):
+        if value < least:
+            raise ParameterError(f"{flag} {value} must be >= {least}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ParameterError(f"--jobs {args.jobs} must be >= 1")
+    if not (math.isfinite(args.rtol) and 1e-12 <= args.rtol <= 1e-5):
+        raise ParameterError(f"--rtol {args.rtol:g} must be between 1e-12 and 1e-5")
+
+
+def _check_paths(args):
+    targets, log = pathlib.Path(args.targets).resolve(), pathlib.Path(args.log).resolve()
+    if log == targets:
+        raise ParameterError(f"--log {args.log} is the targets file")
+    if args.out:
+        out = pathlib.Path(args.out).resolve()
+        if out in (targets, log):
+            raise ParameterError(f"--out {args.out} is the {'targets file' if out == targets else '--log file'}")
+        if out.suffix.lower() != ".json":
+            raise ParameterError(f"--out {args.out}: a preset file must end in .json")
+        if out.is_dir() or not out.parent.is_dir():
+            raise ParameterError(f"--out {args.out}: " + ("is a directory" if out.is_dir() else
+                                                          f"directory {out.parent} does not exist"))
+
+
 def run(args):
+    _check_counts(args)
+    _check_paths(args)
     claims = C.load_targets(args.targets)
-    box = parse_box(args.vary, args.range)
     base_over = parse_assignments(args.param)
     load_params(args.params, base_over)  # validate before starting work
-    for flag, value in (("--n-global", args.n_global), ("--starts", args.starts)):
-        if value < 1:
-            raise ParameterError(f"{flag} {value} must be >= 1")
-    log = pathlib.Path(args.log)
-    if not log.parent.exists():
-        raise ParameterError(f"{log}: directory {log.parent} does not exist")
-    bar = Progress(args.n_global, label="calibrate (global)")
-    bar.done = len([r for r in C.read_log(log) if r.get("stage") == "global" and r["index"] < args.n_global])
-    best = C.search(claims, log, box=box, base_spec=args.params, base_over=base_over, n_global=args.n_global,
-                    n_local=args.n_local, n_starts=args.starts, jobs=args.jobs, seed=args.seed,
-                    progress=lambda done, total: bar.step())
-    params = C._to_params(best["x"], box, args.params, base_over)
+    if args.vary is not None:
+        box = parse_box(args.vary, args.range)
+        plan = [("custom", 1, tuple(box))]
+    else:
+        if args.range:
+            raise ParameterError("--range needs --vary (the staged plan uses its own ranges)")
+        box, plan = S.BOX, S.default_plan()
+    bars = {}
+
+    def progress(stage, phase, total):
+        if (stage, phase) not in bars or bars[stage, phase].done >= bars[stage, phase].total:
+            bars[stage, phase] = Progress(total, label=f"calibrate {stage} ({phase})")
+        bars[stage, phase].step()
+
+    search = S.Search(claims, args.log, plan=plan, box=box, base_spec=args.params, base_over=base_over,
+                      jobs=args.jobs, scheduler=args.scheduler, seed=args.seed, screen=not args.no_screen,
+                      solver={"rtol": args.rtol}, progress=progress)
+    try:
+        best = search.run(args.n_global, args.n_local, args.starts)
+    finally:
+        search.close()
+    if best is None:
+        raise ParameterError("no parameter set of the search was valid (check --vary/--range and --param)")
+    params = load_params(args.params, {**base_over, **best["x"]})
     if args.out:
-        doc = {"_description": f"best set of `stzlab calibrate {args.targets}` (score {best['score']:.4g})", **params.to_dict()}
+        doc = {"_description": f"simplest set of `stzlab calibrate {args.targets}` meeting {best['n_met']} of "
+                               f"{len(claims.targets)} claims ({best['n_changed']} parameters changed)",
+               **params.to_dict()}
         write_json(doc, args.out)
-    n = len(C.read_log(log))
-    print(f"stzlab calibrate: {n} evaluations logged in {log}; best score {best['score']:.4g} "
-          f"({'all targets met' if best['passed'] else 'not all targets met'})", file=sys.stderr)
+    report(search, best, claims)
+    return 0
+
+
+def report(search, best, claims):
+    recs = L.read_log(search.log)
+    rate = L.rates(recs)
+    n = sum(r.get("kind") == "eval" for r in recs)
+    print(f"stzlab calibrate: {n} evaluations logged in {search.log} ({rate['per_s']:.3g} per s in this log's batches); "
+          f"simplest best set meets {best['n_met']} of {len(claims.targets)} claims with {best['n_changed']} "
+          f"parameters changed ({best['distance']:.3g} decades from Table 1)", file=sys.stderr)
     for name, m in best["misfits"].items():
         print(f"  {'ok ' if m == 0 else 'MISS'} {name}: misfit {m:.3g}", file=sys.stderr)
-    json.dump({"x": best["x"], "score": best["score"], "misfits": best["misfits"]}, sys.stdout, indent=1, default=float)
+    front = [{"n_met": r["n_met"], "n_changed": r["n_changed"], "distance": r["distance"], "x": r["x"],
+              "stage": r["stage"]} for r in S.pareto(search.records)]
+    json.dump({"x": best["x"], "n_met": best["n_met"], "n_changed": best["n_changed"], "distance": best["distance"],
+               "score": best["score"], "misfits": best["misfits"], "pareto": front}, sys.stdout, indent=1, default=float)
     print()
-    return 0

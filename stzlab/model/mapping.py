@@ -94,7 +94,9 @@ def _chidot_fixed_rate(chi, th):
 
 
 def _dchihat_dq(q, th):
-    """chi_hat(q) and d chi_hat/dq from Appendix C."""
+    """chi_hat(q) and d chi_hat/dq from Appendix C (or the constant chihat0, chihat_law=constant)."""
+    if th[stz.CHIHAT_LAW] != 0.0:
+        return th[stz.CHIHAT0], 0.0
     inv, dinv_dlq = inverse_chihat(math.log(q), th[stz.CHIHAT0], th[stz.CHIHAT1], th[stz.CHIHATA], th[stz.AA],
                                    th[stz.Q0])
     chihat = 1.0 / inv

@@ -11,28 +11,57 @@ non-monotonic, so all roots are returned. Uses scipy.optimize (docs/architecture
 import math
 
 import numpy as np
+from numba import njit
 from scipy.optimize import brentq
 
 from . import stz
 
 
-def friction_at_rate(chi, th, gdot):
-    """mu > 0 such that gdot_pl(mu, chi) = gdot [1/s] (None if unreachable)."""
+@njit(cache=False)
+def _friction_at_rate(chi, th, gdot):
+    """Bisection to |dmu| <= 1e-15 (1 + mu) for gdot_pl(mu, chi) = gdot; NaN if unreachable.
+    gdot_pl is 0 below the yield surface and increases with mu above it."""
     lo, hi = 1e-12, 1.0
     while stz.plastic_rate(hi, chi, th)[0] < gdot:
         hi *= 2.0
         if hi > 1e6:
-            return None
-    return brentq(lambda m: stz.plastic_rate(m, chi, th)[0] - gdot, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=500)
+            return math.nan
+    while hi - lo > 1e-15 * (1.0 + hi):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        if stz.plastic_rate(mid, chi, th)[0] < gdot:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@njit(cache=False)
+def _chi_residuals(chis, th, gdot):
+    """dchi/dt at the friction where gdot_pl = gdot, for every chi of ``chis`` (NaN if none)."""
+    out = np.empty(chis.shape[0])
+    dy = np.empty(3)
+    y = np.zeros(3)
+    for i in range(chis.shape[0]):
+        mu = _friction_at_rate(chis[i], th, gdot)
+        if math.isnan(mu):
+            out[i] = math.nan
+            continue
+        y[0], y[1] = mu, chis[i]
+        stz.rhs(0.0, y, th, dy)
+        out[i] = dy[1]
+    return out
+
+
+def friction_at_rate(chi, th, gdot):
+    """mu > 0 such that gdot_pl(mu, chi) = gdot [1/s] (None if unreachable)."""
+    mu = _friction_at_rate(float(chi), th, float(gdot))
+    return None if math.isnan(mu) else float(mu)
 
 
 def _chi_residual(chi, th, gdot):
-    mu = friction_at_rate(chi, th, gdot)
-    if mu is None:
-        return math.nan
-    dy = np.empty(3)
-    stz.rhs(0.0, np.array([mu, chi, 0.0]), th, dy)
-    return dy[1]
+    return float(_chi_residuals(np.array([float(chi)]), th, float(gdot))[0])
 
 
 def steady_states(th, chi_min=0.02, chi_max=None, n_scan=400):
@@ -44,7 +73,7 @@ def steady_states(th, chi_min=0.02, chi_max=None, n_scan=400):
         inv, _ = stz._inv_chihat_of_rate(gdot, th)
         chi_max = 1.0 / inv if inv > 0 else 5.0
     grid = np.linspace(chi_min, chi_max * (1 - 1e-12), n_scan)
-    vals = np.array([_chi_residual(c, th, gdot) for c in grid])
+    vals = _chi_residuals(grid, th, float(gdot))
     roots = []
     for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
         if np.isfinite(fa) and np.isfinite(fb) and fa * fb < 0:

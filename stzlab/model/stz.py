@@ -32,8 +32,8 @@ MU1, MU2, BB, CHI2, MU0C = 5, 6, 7, 8, 9
 R0, G0, G1, CHI4 = 10, 11, 12, 13
 CHIHAT0, CHIHAT1, CHIHATA, AA, Q0 = 14, 15, 16, 17, 18
 EPS0, EPSZ, EPS1, RHO, RR, HH = 19, 20, 21, 22, 23, 24
-MU0_LAW, G_LAW, XI_LAW, MU_MAX = 25, 26, 27, 28
-NTH = 29
+MU0_LAW, G_LAW, XI_LAW, MU_MAX, CHIHAT_LAW = 25, 26, 27, 28, 29
+NTH = 30
 N_STATE = 3
 
 #: |mu| above which the state is declared unphysical (the layer never yields), model.md §6
@@ -64,6 +64,7 @@ def pack(params, normal_stress, velocity):
     th[G_LAW] = 0.0 if params.G_law == "eq7" else 1.0
     th[XI_LAW] = 0.0 if params.xi_law == "eq10" else 1.0
     th[MU_MAX] = MU_LIMIT
+    th[CHIHAT_LAW] = 0.0 if params.chihat_law == "appC" else 1.0
     return th
 
 
@@ -184,6 +185,9 @@ def frictional_noise(g, th):
 
 @register_jitable
 def _inv_chihat_of_rate(g, th):
+    """1/chi_hat and d(1/chi_hat)/d ln q: Appendix C (chihat_law=appC) or the constant chihat0."""
+    if th[CHIHAT_LAW] != 0.0:
+        return 1.0 / th[CHIHAT0], 0.0
     q = th[TAU] * abs(g)
     log_q = math.log(q) if q > 0.0 else -math.inf
     return inverse_chihat(log_q, th[CHIHAT0], th[CHIHAT1], th[CHIHATA], th[AA], th[Q0])

@@ -1,0 +1,1 @@
+"""Exploring parameter space: sweeps, stability maps and the calibration search."""

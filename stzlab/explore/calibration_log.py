@@ -1,0 +1,110 @@
+"""The JSON-lines log of a calibration: what it belongs to, and every evaluated set.
+
+Line 1 is a header: the targets file's SHA-256, the stage plan (varied names and ranges),
+the base parameters, the solver settings, the seed and the screening switch. A rerun with
+the same log resumes only when all of these agree; otherwise it refuses with one line
+naming what differs (a log written for other targets would report scores it never
+computed). Later lines are ``eval`` records (one parameter set), ``rate`` records
+(evaluations per second of a batch) and ``stop`` records.
+"""
+
+import hashlib
+import json
+import math
+import os
+import pathlib
+
+from ..errors import ParameterError
+
+VERSION = 2
+#: header fields that must agree for a resume, with how a mismatch is named
+CHECKED = {"targets_sha256": "targets file", "plan": "varied names or ranges (stages)", "params": "base parameters",
+           "solver": "solver settings", "seed": "seed", "screen": "screening"}
+
+
+def header(claims, plan, box, params, overrides, solver, seed, screen):
+    digest = hashlib.sha256(pathlib.Path(claims.path).read_bytes()).hexdigest() if claims.path else ""
+    return {"kind": "header", "version": VERSION, "targets": str(claims.path), "targets_sha256": digest,
+            "plan": [{"stage": s, "level": lv, "box": {n: list(box[n]) for n in names}} for s, lv, names in plan],
+            "params": params.to_dict(), "overrides": {k: str(v) for k, v in overrides.items()},
+            "solver": dict(solver), "seed": seed, "screen": bool(screen)}
+
+
+def _normal(value):
+    return json.loads(json.dumps(value, default=float))
+
+
+def open_log(path, head):
+    """Create the log with ``head``, or check that an existing one belongs to the same search."""
+    path = pathlib.Path(path)
+    if path.is_dir():
+        raise ParameterError(f"--log {path}: is a directory")
+    if not path.exists() or path.stat().st_size == 0:
+        if not path.parent.is_dir():
+            raise ParameterError(f"--log {path}: directory {path.parent} does not exist")
+        append(path, head)
+        return path
+    with open(path, "rb") as fh:
+        first = fh.readline()
+    try:
+        old = json.loads(first)
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        old = None
+    if not isinstance(old, dict) or old.get("kind") != "header":
+        raise ParameterError(f"--log {path}: not a calibration log (no header line); give a new --log file")
+    if old.get("version") != VERSION:
+        raise ParameterError(f"--log {path}: written by calibration log version {old.get('version')}, "
+                             f"this is version {VERSION}; give a new --log file")
+    new = _normal(head)
+    for key, what in CHECKED.items():
+        if _normal(old.get(key)) != new[key]:
+            raise ParameterError(f"--log {path}: written for other {what} than this run; resume only with the same "
+                                 "targets, --vary/--range, --params/--param, solver and --seed, or give a new --log")
+    _drop_partial_line(path)
+    return path
+
+
+def _drop_partial_line(path):
+    """Cut a last line left unfinished by a killed run, so that appends start on a new line."""
+    with open(path, "rb+") as fh:
+        data = fh.read()
+        if data and not data.endswith(b"\n"):
+            fh.truncate(data.rfind(b"\n") + 1)
+
+
+def read_log(path):
+    """Records of a calibration log after its header; a truncated last line is ignored."""
+    path = pathlib.Path(path)
+    if not path.exists():
+        return []
+    recs = []
+    for line in path.read_text().splitlines():
+        try:
+            recs.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return [r for r in recs if r.get("kind") != "header"]
+
+
+def read_header(path):
+    with open(path) as fh:
+        return json.loads(fh.readline())
+
+
+def append(path, rec):
+    with open(path, "a") as fh:
+        fh.write(json.dumps(rec, default=float, allow_nan=True) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def x_key(x):
+    """A hashable key of a parameter set (12 significant digits), for resuming."""
+    return tuple(sorted((k, float(f"{v:.12g}")) for k, v in x.items()))
+
+
+def rates(records):
+    """Evaluations per second over the ``rate`` records (total evaluations / total wall)."""
+    rs = [r for r in records if r.get("kind") == "rate"]
+    n, wall = sum(r["n"] for r in rs), sum(r["wall"] for r in rs)
+    return {"evaluations": n, "wall": wall, "per_s": n / wall if wall > 0 else math.nan}

@@ -1,0 +1,254 @@
+"""The staged, parsimonious calibration search behind ``stzlab calibrate``.
+
+Stages free parameters in the order the paper's doubt suggests (docs/reproduction.md):
+first the values the paper leaves open or most likely misprinted (r, r0, p1) one at a
+time, then in pairs, then all three; then Table 1's "B" parameters; then its "P" ones.
+A level runs only if the levels before it left a claim unmet. Each stage is a global
+scrambled-Sobol sample of its box (log axes in log space), evaluated in parallel (local
+processes or a dask cluster), then lmfit Nelder-Mead from its best sets; each level ends
+by resetting parameters to Table 1 one at a time while no claim is lost ("pruning").
+Sets are ranked by claims met, then parameters changed from Table 1, then log-distance
+from Table 1 (decades). Every evaluation goes to a JSON-lines log whose first line says
+what the log belongs to (:mod:`stzlab.explore.calibration_log`); a rerun resumes.
+"""
+
+import itertools
+import json
+import math
+import time
+
+from .. import calibrate as C
+from ..errors import StzlabError
+from ..params import load_params
+from ..sweep import parallel_map
+from . import calibration_log as L
+
+OPEN, B_PARAMS, P_PARAMS, BOX = C.OPEN, C.B_PARAMS, C.P_PARAMS, C.BOX
+#: reference values: Table 1 as printed, r = 1 (model.md §2)
+REFERENCE = "table1"
+
+
+def default_plan():
+    """[(stage name, level, names)] of the staged search."""
+    names = list(OPEN)
+    plan = [(n, 1, (n,)) for n in names]
+    plan += [("+".join(c), 2, c) for c in itertools.combinations(names, 2)]
+    plan.append(("+".join(names), 3, tuple(names)))
+    plan.append(("B", 4, tuple(names) + tuple(B_PARAMS)))
+    plan.append(("P", 5, tuple(names) + tuple(B_PARAMS) + tuple(P_PARAMS)))
+    return plan
+
+
+def stage_size(n_global, d, d_max):
+    """Sobol sample size of a stage with d free parameters: n_global d / d_max, as a power
+    of two of at least 32 (a Sobol sample is balanced at powers of two)."""
+    n = max(32.0, n_global * d / d_max)
+    return int(2 ** math.ceil(math.log2(n) - 1e-9))
+
+
+def distance(params, names=None):
+    """(number of parameters changed from Table 1, log-distance from it in decades) over ``names``."""
+    ref = load_params(REFERENCE)
+    changed, d2 = 0, 0.0
+    for n in names or BOX:
+        a, b = getattr(params, n), getattr(ref, n)
+        if abs(a - b) > 1e-9 * max(abs(b), 1e-300):
+            changed += 1
+            d2 += math.log10(a / b) ** 2 if a > 0 and b > 0 else 1.0
+    return changed, math.sqrt(d2)
+
+
+def rank_key(rec):
+    """Sort key: most claims met, then lowest score, fewest changes, shortest distance."""
+    return (-rec.get("n_met", -1), rec.get("score", math.inf), rec.get("n_changed", 99), rec.get("distance", math.inf))
+
+
+def simplest_key(rec):
+    """Sort key for the preset choice: most claims met, then fewest changes, shortest distance."""
+    return (-rec.get("n_met", -1), rec.get("n_changed", 99), rec.get("distance", math.inf), rec.get("score", math.inf))
+
+
+def evaluate_point(task):
+    """Worker: one parameter set -> one log record (an invalid set is a record with an error)."""
+    stage, phase, index, x, base_spec, base_over, claims, screen, solver = task
+    t0 = time.perf_counter()
+    rec = dict(kind="eval", stage=stage, phase=phase, index=index, x=x)
+    try:
+        params = load_params(base_spec, {**base_over, **x})
+    except StzlabError as exc:
+        return dict(rec, score=math.inf, n_met=-1, error=str(exc), wall=time.perf_counter() - t0)
+    rec["n_changed"], rec["distance"] = distance(params)
+    out = C.evaluate(params, claims, screen=screen, solver=solver)
+    return dict(rec, wall=time.perf_counter() - t0, **out)
+
+
+def sobol_points(box, n, seed=0):
+    """n points of a scrambled Sobol sequence mapped into the box (log axes in log space)."""
+    from scipy.stats import qmc
+
+    u = qmc.Sobol(d=len(box), scramble=True, seed=seed).random(n)
+    return [{name: _from_unit(v, lo, hi, log) for (name, (lo, hi, log)), v in zip(box.items(), row)} for row in u]
+
+
+def _from_unit(v, lo, hi, log):
+    return float(math.exp(math.log(lo) + v * (math.log(hi) - math.log(lo))) if log else lo + v * (hi - lo))
+
+
+class Search:
+    """State of one staged search: claims, base parameters, solver, the log and its records."""
+
+    def __init__(self, claims, log_path, plan=None, box=None, base_spec=REFERENCE, base_over=None, jobs=None,
+                 scheduler=None, seed=0, screen=True, solver=None, progress=None):
+        self.claims, self.plan = claims, list(plan or default_plan())
+        self.box = dict(box or BOX)
+        self.base_spec, self.base_over = base_spec, dict(base_over or {})
+        self.jobs, self.scheduler, self.seed, self.screen = jobs, scheduler, seed, screen
+        self.solver = {**C.SOLVER, **(solver or {})}
+        self.progress = progress
+        header = L.header(claims, self.plan, self.box, load_params(base_spec, self.base_over), self.base_over,
+                          self.solver, seed, screen)
+        self.log = L.open_log(log_path, header)
+        self.records = [r for r in L.read_log(log_path) if r.get("kind") == "eval"]
+        self.cache = {(r["stage"], L.x_key(r["x"])): r for r in self.records}
+        self.client = None
+        if scheduler is not None:
+            from distributed import Client
+
+            self.client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+
+    def close(self):
+        """Close a dask client this search opened."""
+        if self.client is not None and self.client is not self.scheduler:
+            self.client.close()
+
+    def task(self, stage, phase, index, x):
+        return (stage, phase, index, x, self.base_spec, self.base_over, self.claims, self.screen, self.solver)
+
+    def run_many(self, stage, phase, xs, start_index=0, parallel=True):
+        """Evaluate the sets ``xs`` (cached ones are not re-evaluated); records in order.
+        parallel=False evaluates in this process (the serial Nelder-Mead steps)."""
+        out = [self.cache.get((stage, L.x_key(x))) for x in xs]
+        todo = [(i, self.task(stage, phase, start_index + i, x)) for i, x in enumerate(xs) if out[i] is None]
+        t0, n_runs, n_screened = time.perf_counter(), 0, 0
+        jobs, scheduler = (self.jobs, self.client) if parallel else (1, None)
+        for j, rec in parallel_map(evaluate_point, [t for _, t in todo], jobs, scheduler):
+            out[todo[j][0]] = rec
+            self._keep(rec)
+            n_runs += len(rec.get("per_run", {}))
+            n_screened += rec.get("screened", 0)
+            if self.progress and parallel:
+                self.progress(stage, phase, len(todo))
+        if todo:
+            wall = time.perf_counter() - t0
+            L.append(self.log, dict(kind="rate", stage=stage, phase=phase, n=len(todo), wall=wall,
+                                    per_s=len(todo) / wall if wall > 0 else math.inf, runs=n_runs,
+                                    screened_runs=n_screened, workers=self.workers() if parallel else 1))
+        return out
+
+    def workers(self):
+        import os
+
+        return "dask" if self.scheduler is not None else (self.jobs or os.cpu_count())
+
+    def _keep(self, rec):
+        L.append(self.log, rec)
+        self.records.append(rec)
+        self.cache[(rec["stage"], L.x_key(rec["x"]))] = rec
+
+    def stage_box(self, names):
+        return {n: self.box[n] for n in names}
+
+    def run_stage(self, name, names, n_global, n_local, n_starts):
+        box = self.stage_box(names)
+        d_max = max(len(n) for _, _, n in self.plan)
+        pts = sobol_points(box, stage_size(n_global, len(names), d_max), self.seed)
+        recs = self.run_many(name, "global", pts)
+        starts = sorted((r for r in recs if math.isfinite(r["score"])), key=rank_key)[:n_starts]
+        for k, start in enumerate(starts):
+            if start["score"] > 0 and n_local > 0:
+                self.local(name, box, start, n_local, k)
+
+    def local(self, stage, box, start, max_nfev, k):
+        """lmfit Nelder-Mead on score + 1e-4 x distance (the parsimony tie-breaker) from ``start``."""
+        import lmfit
+
+        pars = lmfit.Parameters()
+        for n, (lo, hi, log) in box.items():
+            v = min(max(start["x"][n], lo), hi)
+            pars.add(f"log_{n}" if log else n, value=math.log(v) if log else v,
+                     min=math.log(lo) if log else lo, max=math.log(hi) if log else hi)
+        count = [0]
+
+        def objective(p):
+            x = {n: (math.exp(p[f"log_{n}"].value) if log else p[n].value) for n, (_, _, log) in box.items()}
+            rec = self.run_many(stage, f"local{k}", [x], start_index=count[0], parallel=False)[0]
+            count[0] += 1
+            return rec["score"] + 1e-4 * rec.get("distance", 0.0) if math.isfinite(rec["score"]) else 1e6
+
+        lmfit.minimize(objective, pars, method="nelder", max_nfev=max_nfev)
+
+    def prune(self, level, names):
+        """Reset changed parameters of the level's best set to Table 1, one at a time, while
+        no claim is lost (a reset that loses none and scores best is kept; repeat)."""
+        ref = load_params(REFERENCE)
+        level_stages = {s for s, lv, _ in self.plan if lv == level}
+        pool = [r for r in self.records if r["stage"] in level_stages | {f"prune{level}"} and math.isfinite(r["score"])]
+        if not pool:
+            return None
+        best = min(pool, key=rank_key)
+        x = {n: best["x"].get(n, getattr(ref, n)) for n in names}
+        while True:
+            changed = [n for n in names if abs(x[n] - getattr(ref, n)) > 1e-9 * abs(getattr(ref, n))]
+            if not changed:
+                return best
+            trials = [{**x, n: getattr(ref, n)} for n in changed]
+            recs = self.run_many(f"prune{level}", "prune", trials)
+            ok = [r for r in recs if r.get("n_met", -1) >= best["n_met"]]
+            if not ok:
+                return best
+            best = min(ok, key=rank_key)
+            x = dict(best["x"])
+
+    def best(self, level=None):
+        stages = {s for s, lv, _ in self.plan if level is None or lv <= level}
+        stages |= {f"prune{lv}" for lv in range(1, (level or 99) + 1)}
+        pool = [r for r in self.records if r["stage"] in stages and math.isfinite(r["score"])]
+        return min(pool, key=simplest_key) if pool else None
+
+    def run(self, n_global, n_local, n_starts):
+        """Run the plan level by level; stop after a level whose best set meets every claim."""
+        levels = sorted({lv for _, lv, _ in self.plan})
+        for level in levels:
+            stages = [(s, n) for s, lv, n in self.plan if lv == level]
+            for name, names in stages:
+                self.run_stage(name, names, n_global, n_local, n_starts)
+            self.prune(level, max((n for _, n in stages), key=len))
+            best = self.best(level)
+            if best is not None and best["passed"]:
+                L.append(self.log, dict(kind="stop", level=level, reason="every claim met"))
+                break
+        return self.best()
+
+
+def pareto(records):
+    """Non-dominated records over (claims met ↑, parameters changed ↓, distance ↓), one per
+    (claims met, changed) cell, sorted by claims met then changes."""
+    pool = [r for r in records if r.get("kind") == "eval" and math.isfinite(r.get("score", math.inf))]
+    cells = {}
+    for r in pool:
+        key = (r["n_met"], r["n_changed"])
+        if key not in cells or (r["distance"], r["score"]) < (cells[key]["distance"], cells[key]["score"]):
+            cells[key] = r
+    front = []
+    for r in cells.values():
+        dominated = any(o is not r and o["n_met"] >= r["n_met"] and o["n_changed"] <= r["n_changed"]
+                        and o["distance"] <= r["distance"]
+                        and (o["n_met"], -o["n_changed"], -o["distance"]) != (r["n_met"], -r["n_changed"], -r["distance"])
+                        for o in cells.values())
+        if not dominated:
+            front.append(r)
+    return sorted(front, key=lambda r: (-r["n_met"], r["n_changed"], r["distance"]))
+
+
+def dumps(rec):
+    return json.dumps(rec, default=float, allow_nan=True)
