@@ -43,7 +43,8 @@ INGREDIENT_SETS = [
     dict(mu0_law="constant", mu0=0.4),
     dict(G_law="constant"),
     dict(xi_law="off"),
-    dict(rho=2.0, mu0_law="constant", G_law="constant", xi_law="off"),
+    dict(chihat_law="constant"),
+    dict(rho=2.0, mu0_law="constant", G_law="constant", xi_law="off", chihat_law="constant"),
 ]
 
 
@@ -137,3 +138,17 @@ def test_pack_derives_the_segment_constants():
     assert th[stz.TAUF] == pytest.approx(1.55e-4 * 2000.0)
     assert th[stz.GDOT] == pytest.approx(1e-2)  # 5 µm/s over h = 500 µm: the paper's 1e-2 /s
     assert th[stz.XI0] == pytest.approx(5e-4)
+
+
+def test_constant_chihat_steady_state_is_chihat0_without_noise():
+    """With xi off eq (9) vanishes at chi = chi_hat; with chi_hat constant that is chihat0
+    exactly, whatever the rate (with Appendix C it is chi_hat(tau gdot), which moves with p)."""
+    from stzlab.model import steady
+
+    base = load_params("table1").replace(xi_law="off", chihat_law="constant", chihat0=0.27)
+    for p in (2e6, 8e6):
+        (mu, chi), = steady.steady_states(stz.pack(base, p, 5e-6))
+        assert chi == pytest.approx(0.27, rel=1e-9)
+    appc = load_params("table1").replace(xi_law="off")
+    chis = [steady.steady_states(stz.pack(appc, p, 5e-6))[0][1] for p in (2e6, 8e6)]
+    assert abs(chis[0] - chis[1]) > 1e-4 and all(abs(c - 0.27) > 1e-3 for c in chis)

@@ -40,9 +40,9 @@ def default_plan():
 
 
 def stage_size(n_global, d, d_max):
-    """Sobol sample size of a stage with d free parameters: n_global d / d_max, as a power
-    of two of at least 32 (a Sobol sample is balanced at powers of two)."""
-    n = max(32.0, n_global * d / d_max)
+    """Sobol sample size of a stage with d free parameters: n_global d / d_max, at least
+    min(32, n_global), rounded up to a power of two (a Sobol sample is balanced there)."""
+    n = max(min(32.0, n_global), n_global * d / d_max)
     return int(2 ** math.ceil(math.log2(n) - 1e-9))
 
 
