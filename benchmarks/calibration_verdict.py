@@ -1,81 +1,251 @@
-"""Pick calibrated presets from a calibration log and write the verdict table.
+"""Presets, Pareto table, conflict figures and verdict from a staged calibration log.
 
-Reads reports/calibration/paper_claims_log.jsonl (written by
-`stzlab calibrate data/paper_claims.toml --log ...`), picks
-  paper-calibrated      the set meeting the most claims (ties: lowest score),
-  paper-calibrated-alt  the set with the lowest total score,
-writes them as presets (stzlab/presets/*.json), re-evaluates every preset against the claims
-with the current solver, and writes reports/calibration/verdict.{json,md} (the table that
-docs/reproduction.md quotes). Usage: python benchmarks/calibration_verdict.py [--log PATH]
+Reads reports/calibration/staged_log.jsonl (written by `stzlab calibrate data/paper_claims.toml
+--log ...`) and writes
+  stzlab/presets/paper-calibrated.json   the simplest set meeting the most paper claims,
+  stzlab/presets/glass-beads-8mpa.json   the simplest set meeting the most claims of paper and
+                                         record together (unless paper-calibrated wins there too),
+  stzlab/presets/pareto-*.json           the other non-dominated sets (claims met x changes),
+  reports/calibration/pareto.{md,json}   the Pareto table (claims met x parameters changed x distance),
+  reports/calibration/conflict_*.png     thickness drop against recurrence, and Δχ spread against
+                                         thickness drop, over every set that stick-slips at 4-8 MPa,
+  reports/calibration/verdict.{md,json}  every shipped preset against every claim (current solver),
+  reports/calibration/search.md          stages, evaluations, rates, screening audit.
+Usage: python benchmarks/calibration_verdict.py [--log PATH] [--audit N]
 """
 
 import argparse
 import json
 import math
 import pathlib
+import random
+import sys
 
 from stzlab import calibrate as C
-from stzlab.params import PRESET_DIR, load_params
+from stzlab.explore import calibration_log as L
+from stzlab.explore import stages as S
+from stzlab.params import PRESET_DIR, load_params, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUT = ROOT / "reports" / "calibration"
 CLAIMS = ROOT / "data" / "paper_claims.toml"
+PAPER, RECORD = "paper", "psu-glass-beads-8mpa"
+SS_RUNS = ("4.0", "6.0", "8.0")
 
 
-def n_met(rec):
-    return sum(m == 0 for m in rec["misfits"].values())
+def met(rec, group):
+    return rec.get("met", {}).get(group, -1)
+
+
+def valid(recs):
+    return [r for r in recs if r.get("kind") == "eval" and math.isfinite(r.get("score", math.inf))]
+
+
+def simplest(recs, groups, edge_free=True):
+    """Most claims of ``groups`` met, then fewest changes, shortest distance; box-edge sets last."""
+    def key(r):
+        edges = S.at_box_edge(load_params(S.REFERENCE, r["x"])) if edge_free else {}
+        return (-sum(met(r, g) for g in groups), r["n_changed"], bool(edges), r["distance"], r["score"])
+    return min(recs, key=key)
+
+
+def changed(rec):
+    ref = load_params(S.REFERENCE)
+    return {k: v for k, v in rec["x"].items() if abs(v - getattr(ref, k)) > 1e-9 * abs(getattr(ref, k))}
 
 
 def write_preset(name, rec, description):
-    params = load_params("table1", rec["x"])
+    params = load_params(S.REFERENCE, rec["x"])
     doc = {"_description": description, "_source": "benchmarks/calibration_verdict.py from reports/calibration/",
-           **{k: v for k, v in params.to_dict().items()}}
+           **params.to_dict()}
     (PRESET_DIR / f"{name}.json").write_text(json.dumps(doc, indent=2) + "\n")
 
 
-def fmt(q, tg, per_run, slope):
-    if tg.quantity == "recurrence_slope":
-        return f"{slope:.3g}" if math.isfinite(slope) else "–"
-    vals = [per_run[str(p)][tg.quantity] for p in tg.runs]
-    return ", ".join("–" if not math.isfinite(v) else f"{v:.3g}" for v in vals)
+def fmt_changes(rec):
+    return ", ".join(f"{k} = {v:.4g}" for k, v in changed(rec).items()) or "(Table 1)"
+
+
+def pareto_table(recs, n_paper, n_record):
+    front = S.pareto([dict(r, n_met=met(r, PAPER)) for r in recs])
+    both = S.pareto(recs)
+    lines = ["| paper claims met | record claims met | parameters changed | distance (decades) | changes | stage |",
+             "|---|---|---|---|---|---|"]
+    rows = []
+    for title, fr in (("paper claims", front), ("paper + record claims", both)):
+        lines.append(f"| **front over {title}** | | | | | |")
+        for r in fr:
+            lines.append(f"| {met(r, PAPER)} of {n_paper} | {met(r, RECORD)} of {n_record} | {r['n_changed']} | "
+                         f"{r['distance']:.2f} | {fmt_changes(r)} | {r['stage']} |")
+            rows.append({"front": title, "paper": met(r, PAPER), "record": met(r, RECORD), "n_changed": r["n_changed"],
+                         "distance": r["distance"], "x": r["x"], "stage": r["stage"]})
+    return front, "\n".join(lines) + "\n", rows
+
+
+def stick_slip_points(recs):
+    """(recurrence, thickness drop, Δχ spread, changes) of sets with >= 3 late events at 4, 6, 8 MPa."""
+    pts = []
+    for r in recs:
+        pr = r.get("per_run", {})
+        if all(pr.get(k, {}).get("n_events", 0) >= 3 for k in SS_RUNS):
+            rec = [pr[k]["recurrence"] for k in SS_RUNS]
+            th = [pr[k]["thickness_drop"] for k in SS_RUNS]
+            chi = [pr[k]["chi_drop"] for k in SS_RUNS]
+            if all(map(math.isfinite, rec + th + chi)):
+                pts.append((sum(rec) / 3, sum(th) / 3, C.cross_run("chi_drop_spread", list(zip((4, 6, 8), chi))),
+                            r["n_changed"]))
+    return pts
+
+
+def conflict_figures(pts, marked):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figs = {}
+    for name, (ix, iy), (xl, yl), (xband, yband) in (
+            ("conflict_thickness_recurrence", (0, 1), ("mean recurrence at 4-8 MPa [s]", "mean thickness drop [µm]"),
+             ((10, 20), (9, 15))),
+            ("conflict_chi_spread_thickness", (1, 2), ("mean thickness drop [µm]", "Δχ spread across 4-8 MPa, (max-min)/mean"),
+             ((9, 15), (0, 0.25)))):
+        fig, ax = plt.subplots(figsize=(6.4, 4.6))
+        sc = ax.scatter([p[ix] for p in pts], [p[iy] for p in pts], c=[p[3] for p in pts], cmap="viridis", s=9,
+                        vmin=0, vmax=15)
+        fig.colorbar(sc, ax=ax, label="parameters changed from Table 1")
+        ax.axvspan(*xband, color="tab:orange", alpha=0.15, label="paper's band")
+        ax.axhspan(*yband, color="tab:orange", alpha=0.15)
+        for label, p in marked.items():
+            ax.plot(p[ix], p[iy], "r*", ms=12)
+            ax.annotate(label, (p[ix], p[iy]), fontsize=8, xytext=(4, 4), textcoords="offset points")
+        ax.set(xlabel=xl, ylabel=yl, xscale="log", yscale="log" if iy != 2 else "linear")
+        ax.set_title(f"{len(pts)} evaluated sets that stick-slip at 4-8 MPa", fontsize=10)
+        ax.legend(loc="best", fontsize=8)
+        fig.tight_layout()
+        fig.savefig(OUT / f"{name}.png", dpi=120)
+        plt.close(fig)
+        figs[name] = f"{name}.png"
+    return figs
+
+
+def audit_screen(recs, claims, n, seed=0):
+    """Integrate ``n`` screened runs anyway: how often had the prediction been right (no late events)?"""
+    screened = [(r, k) for r in recs for k, q in r.get("per_run", {}).items() if q.get("screened")]
+    random.Random(seed).shuffle(screened)
+    agree = 0
+    for r, key in screened[:n]:
+        p, v = claims.runs[key]
+        q = C.run_quantities(load_params(S.REFERENCE, r["x"]), p, claims, v)
+        agree += q["n_events"] == 0
+    return {"screened_runs": len(screened), "audited": min(n, len(screened)), "agree": agree}
+
+
+def verdict(claims, names):
+    results = {p: C.evaluate(load_params(p), claims) for p in names}
+    lines = ["| claim | group | bounds | " + " | ".join(f"`{p}`" for p in names) + " |",
+             "|---|---|---|" + "---|" * len(names)]
+    for tg in claims.targets:
+        cells = []
+        for p in names:
+            r = results[p]
+            if tg.quantity in C.CROSS_RUN:
+                v = r["cross"][tg.name]
+                shown = "–" if not math.isfinite(v) else f"{v:.3g}"
+            else:
+                vals = [r["per_run"][k][tg.quantity] for k in tg.run_keys]
+                shown = ", ".join("–" if not math.isfinite(v) else f"{v:.3g}" for v in vals)
+            cells.append(f"{shown} **{'met' if r['misfits'][tg.name] == 0 else 'not met'}**")
+        lo, hi = tg.lo, tg.hi
+        bounds = f"{lo:g}–{hi:g}" if math.isfinite(lo) and math.isfinite(hi) else (f"≥ {lo:g}" if math.isfinite(lo)
+                                                                                    else f"≤ {hi:g}")
+        lines.append(f"| {tg.name} | {tg.group} | {bounds} {C.QUANTITIES[tg.quantity]} | " + " | ".join(cells) + " |")
+    lines.append("| **claims met (paper, record)** | | | " + " | ".join(
+        f"{results[p]['met'].get(PAPER, 0)}, {results[p]['met'].get(RECORD, 0)}" for p in names) + " |")
+    return results, "\n".join(lines) + "\n"
 
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--log", default=str(ROOT / "reports" / "calibration" / "paper_claims_log.jsonl"))
+    ap.add_argument("--log", default=str(OUT / "staged_log.jsonl"))
+    ap.add_argument("--audit", type=int, default=60, help="screened runs to integrate anyway")
     args = ap.parse_args()
-    recs = [r for r in C.read_log(args.log) if math.isfinite(r.get("score", math.inf))]
-    best = max(recs, key=lambda r: (n_met(r), -r["score"]))
-    alt = min(recs, key=lambda r: r["score"])
-    write_preset("paper-calibrated", best, f"stzlab calibrate data/paper_claims.toml: the set meeting the most claims "
-                 f"({n_met(best)} of {len(best['misfits'])}); see docs/reproduction.md")
-    write_preset("paper-calibrated-alt", alt, f"stzlab calibrate data/paper_claims.toml: the set of lowest total misfit "
-                 f"({n_met(alt)} of {len(alt['misfits'])} claims met); see docs/reproduction.md")
     claims = C.load_targets(CLAIMS)
-    presets = ["table1", "table1-r0x10", "paper-calibrated", "paper-calibrated-alt"]
-    results = {p: C.evaluate(load_params(p), claims) for p in presets}
-    out = {"n_evaluations": len(C.read_log(args.log)), "presets": {}, "claims": []}
-    for p in presets:
-        out["presets"][p] = {"params": load_params(p).to_dict(), "score": results[p]["score"],
-                             "met": {k: m == 0 for k, m in results[p]["misfits"].items()}}
-    lines = ["| claim | paper | " + " | ".join(f"`{p}`" for p in presets) + " |", "|---|---|" + "---|" * len(presets)]
-    for tg in claims.targets:
-        bounds = f"{tg.lo:g}–{tg.hi:g}" if math.isfinite(tg.lo) and math.isfinite(tg.hi) else (
-            f"≥ {tg.lo:g}" if math.isfinite(tg.lo) else f"≤ {tg.hi:g}")
-        cells = []
-        for p in presets:
-            r = results[p]
-            ok = r["misfits"][tg.name] == 0
-            cells.append(f"{fmt(None, tg, r['per_run'], r['recurrence_slope'])} **{'met' if ok else 'not met'}**")
-        runs = ", ".join(f"{x:g}" for x in tg.runs)
-        lines.append(f"| {tg.name} ({tg.quantity} at {runs} MPa) | {bounds} | " + " | ".join(cells) + " |")
-        out["claims"].append({"name": tg.name, "quantity": tg.quantity, "runs": list(tg.runs), "lo": tg.lo, "hi": tg.hi,
-                              **{p: {"met": results[p]["misfits"][tg.name] == 0} for p in presets}})
-    md = "\n".join(lines) + "\n"
-    (ROOT / "reports" / "calibration" / "verdict.md").write_text(md)
-    (ROOT / "reports" / "calibration" / "verdict.json").write_text(json.dumps(out, indent=1, default=float))
-    print(md)
-    for p in presets:
-        print(p, "met", sum(out["presets"][p]["met"].values()), "of", len(claims.targets))
+    all_recs = L.read_log(args.log)
+    recs = valid(all_recs)
+    n_paper = sum(t.group == PAPER for t in claims.targets)
+    n_record = len(claims.targets) - n_paper
+    best = simplest(recs, [PAPER])
+    joint = simplest(recs, [PAPER, RECORD])
+    write_preset("paper-calibrated", best, f"stzlab calibrate data/paper_claims.toml: the simplest set meeting the most "
+                 f"paper claims ({met(best, PAPER)} of {n_paper}; {best['n_changed']} parameters changed from Table 1: "
+                 f"{fmt_changes(best)}); see docs/reproduction.md")
+    shipped = ["table1", "table1-r0x10", "paper-calibrated"]
+    if (met(joint, PAPER) + met(joint, RECORD)) > (met(best, PAPER) + met(best, RECORD)):
+        write_preset("glass-beads-8mpa", joint, f"stzlab calibrate data/paper_claims.toml: the simplest set meeting the "
+                     f"most claims of paper and PSU glass-bead record together ({met(joint, PAPER)} of {n_paper} paper, "
+                     f"{met(joint, RECORD)} of {n_record} record; {joint['n_changed']} changed: {fmt_changes(joint)})")
+        shipped.append("glass-beads-8mpa")
+    for old in PRESET_DIR.glob("pareto-*.json"):
+        old.unlink()
+    front, table, rows = pareto_table(recs, n_paper, n_record)
+    for r in front:
+        if r["x"] in (best["x"], joint["x"]) or r["n_changed"] == 0:
+            continue
+        name = f"pareto-{met(r, PAPER)}of{n_paper}-{r['n_changed']}changed"
+        write_preset(name, r, f"calibration Pareto front: {met(r, PAPER)} of {n_paper} paper claims with "
+                     f"{r['n_changed']} parameters changed ({fmt_changes(r)}); reports/calibration/pareto.md")
+        shipped.append(name)
+    results, vtable = verdict(claims, shipped)
+    pts = stick_slip_points(recs)
+    marked = {}
+    for p in shipped:
+        pr = results[p]["per_run"]
+        if all(pr[k]["n_events"] >= 3 for k in SS_RUNS):
+            rec = [pr[k]["recurrence"] for k in SS_RUNS]
+            th = [pr[k]["thickness_drop"] for k in SS_RUNS]
+            marked[p] = (sum(rec) / 3, sum(th) / 3, results[p]["cross"].get(
+                "compactivity rise roughly independent of normal stress", math.nan))
+    figs = conflict_figures(pts, marked)
+    audit = audit_screen(recs, claims, args.audit)
+    rate = L.rates(all_recs)
+    glob = L.rates([r for r in all_recs if r.get("phase") == "global"])
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "pareto.md").write_text(table)
+    (OUT / "pareto.json").write_text(json.dumps(rows, indent=1, default=float))
+    (OUT / "verdict.md").write_text(vtable)
+    summary = {"evaluations": len([r for r in all_recs if r.get("kind") == "eval"]), "valid": len(recs),
+               "stick_slip_4_8": len(pts), "rate_all": rate, "rate_global": glob, "screen_audit": audit,
+               "stages": sorted({r["stage"] for r in recs}), "presets": shipped, "figures": figs,
+               "stopped": [r for r in all_recs if r.get("kind") == "stop"]}
+    (OUT / "verdict.json").write_text(json.dumps({"summary": summary, "presets": {
+        p: {"params": load_params(p).to_dict(), "met": results[p]["met"], "score": results[p]["score"],
+            "misfits": results[p]["misfits"], "per_run": results[p]["per_run"], "cross": results[p]["cross"]}
+        for p in shipped}}, indent=1, default=float))
+    (OUT / "search.md").write_text(search_md(summary, all_recs))
+    print(table, vtable, json.dumps(summary, indent=1, default=float), sep="\n")
+    if "paper-calibrated" not in presets():
+        sys.exit("preset not written")
+
+
+def search_md(summary, all_recs):
+    lines = ["# Staged calibration search (`stzlab calibrate data/paper_claims.toml`)", "",
+             "| stage | phase | evaluations | wall [s] | per s | runs screened / runs |", "|---|---|---|---|---|---|"]
+    agg = {}
+    for r in all_recs:
+        if r.get("kind") == "rate":
+            a = agg.setdefault((r["stage"], r["phase"].rstrip("0123456789")), [0, 0.0, 0, 0])
+            a[0] += r["n"]
+            a[1] += r["wall"]
+            a[2] += r["screened_runs"]
+            a[3] += r["runs"]
+    for (stage, phase), (n, wall, scr, runs) in agg.items():
+        lines.append(f"| {stage} | {phase} | {n} | {wall:.0f} | {n / wall:.1f} | {scr} / {runs} |")
+    a, g, au = summary["rate_all"], summary["rate_global"], summary["screen_audit"]
+    lines += ["", f"All batches: {a['evaluations']} evaluations in {a['wall']:.0f} s ({a['per_s']:.1f} per s); "
+              f"global (parallel) stages: {g['evaluations']} in {g['wall']:.0f} s ({g['per_s']:.1f} per s). "
+              "Measured on 2 cores shared with other jobs, so these rates are lower bounds.",
+              f"Screening audit: {au['audited']} of {au['screened_runs']} screened runs integrated anyway; "
+              f"{au['agree']} had no late events, as predicted."]
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ import json
 import sys
 
 from .. import params as P
+from ..explore.stages import BOX, at_box_edge
 from ._common import add_param_options, params_from_args
 
 
@@ -19,9 +20,12 @@ def run(args):
     if args.list:
         for name in P.presets():
             desc = json.loads((P.PRESET_DIR / f"{name}.json").read_text()).get("_description", "")
-            print(f"{name:24s} {desc}")
+            edges = at_box_edge(P.load_params(name))
+            flag = f" [AT BOX EDGE: {', '.join(f'{n} ({e})' for n, e in edges.items())}]" if edges else ""
+            print(f"{name:24s} {desc}{flag}")
         return 0
-    values = params_from_args(args).to_dict()
+    params = params_from_args(args)
+    values, edges = params.to_dict(), at_box_edge(params)
     if args.json:
         json.dump(values, sys.stdout, indent=2)
         print()
@@ -31,5 +35,8 @@ def run(args):
         v = values[name]
         shown = f"{v:12.6g}" if isinstance(v, float) else f"{v:>12s}"
         mark = "" if v == default else "  (changed)"
+        if name in edges:
+            lo, hi, _ = BOX[name]
+            mark += f"  (AT THE {edges[name].upper()} EDGE of the calibration box [{lo:g}, {hi:g}])"
         print(f"{name:10s} {shown}  {unit:18s} {source:28s} {desc}{mark}")
     return 0

@@ -58,6 +58,20 @@ def distance(params, names=None):
     return changed, math.sqrt(d2)
 
 
+def at_box_edge(params, box=None, tol=0.01):
+    """{name: "low" | "high"} of parameters within ``tol`` of the box width (log width on a
+    log axis) from an edge of the calibration box: a preset found there is pinned by the box."""
+    out = {}
+    for n, (lo, hi, log) in (box or BOX).items():
+        v = getattr(params, n)
+        f = (math.log(v / lo) / math.log(hi / lo)) if log and v > 0 else (v - lo) / (hi - lo)
+        if f <= tol:
+            out[n] = "low"
+        elif f >= 1 - tol:
+            out[n] = "high"
+    return out
+
+
 def rank_key(rec):
     """Sort key: most claims met, then lowest score, fewest changes, shortest distance."""
     return (-rec.get("n_met", -1), rec.get("score", math.inf), rec.get("n_changed", 99), rec.get("distance", math.inf))
@@ -110,14 +124,26 @@ class Search:
         self.log = L.open_log(log_path, header)
         self.records = [r for r in L.read_log(log_path) if r.get("kind") == "eval"]
         self.cache = {(r["stage"], L.x_key(r["x"])): r for r in self.records}
-        self.client = None
+        self.client, self._pool = None, None
         if scheduler is not None:
             from distributed import Client
 
             self.client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
 
+    def pool(self):
+        """The local worker processes, started once and kept warm (compiled kernels loaded)."""
+        import os
+        from concurrent.futures import ProcessPoolExecutor
+
+        if self._pool is None and (self.jobs or os.cpu_count() or 1) > 1:
+            self._pool = ProcessPoolExecutor(max_workers=self.jobs or os.cpu_count())
+        return self._pool
+
     def close(self):
-        """Close a dask client this search opened."""
+        """Stop the worker processes and close a dask client this search opened."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
         if self.client is not None and self.client is not self.scheduler:
             self.client.close()
 
@@ -131,7 +157,8 @@ class Search:
         todo = [(i, self.task(stage, phase, start_index + i, x)) for i, x in enumerate(xs) if out[i] is None]
         t0, n_runs, n_screened = time.perf_counter(), 0, 0
         jobs, scheduler = (self.jobs, self.client) if parallel else (1, None)
-        for j, rec in parallel_map(evaluate_point, [t for _, t in todo], jobs, scheduler):
+        pool = self.pool() if parallel and scheduler is None and len(todo) > 1 else None
+        for j, rec in parallel_map(evaluate_point, [t for _, t in todo], jobs, scheduler, pool):
             out[todo[j][0]] = rec
             self._keep(rec)
             n_runs += len(rec.get("per_run", {}))
