@@ -1,4 +1,4 @@
-"""Reader throughput: a synthetic 10 kHz, 5-column log in every format, read by stzlab.io
+"""Reader throughput: a synthetic 10 kHz, 5-column log in every format, read by stzlab.data
 and by the plain baseline (numpy.fromfile for binary, pandas.read_csv for text).
 
     python3 benchmarks/bench_io.py            # 120 s at 10 kHz (1.2 M rows), < 3 min
@@ -24,17 +24,17 @@ import pandas as pd
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from stzlab import io  # noqa: E402
-from stzlab.io import look, xlook_ascii  # noqa: E402
+from stzlab import data  # noqa: E402
+from stzlab.data import look, xlook_ascii  # noqa: E402
 
 RATE_HZ = 10_000.0
-CHUNK = 1_000_000  # rows per chunk for the io.iter_chunks rows
+CHUNK = 1_000_000  # rows per chunk for the data.iter_chunks rows
 
 
 def _drain(path, rows):
     """Read ``path`` chunk by chunk, keeping nothing (the streaming use)."""
     n = 0
-    for chunk in io.iter_chunks(path, rows=rows):
+    for chunk in data.iter_chunks(path, rows=rows):
         n += len(chunk)
     return n
 
@@ -102,7 +102,7 @@ def run(seconds, repeat, workdir):
         def baseline(path=path, dtype=dtype, n=n, offset=head["offset"]):
             return np.fromfile(path, dtype=dtype, count=n, offset=offset)
 
-        record(variant, path, lambda path=path: io.read(path), baseline, "numpy.fromfile")
+        record(variant, path, lambda path=path: data.read(path), baseline, "numpy.fromfile")
         if variant == "look32-f32-be":
             record(f"{variant} chunks", path, lambda path=path: _drain(path, CHUNK), baseline,
                    "numpy.fromfile")
@@ -113,14 +113,14 @@ def run(seconds, repeat, workdir):
                       units={"time": "sec", "lp_disp": "micron", "shear_stress": "MPa",
                              "normal_stress": "MPa", "layer_thickness": "micron"},
                       fmt={"time": "%12.9g"})  # 1e-4 s steps need > 7 digits past 1000 s
-    record("xlook-ascii", path, lambda: io.read(path),
+    record("xlook-ascii", path, lambda: data.read(path),
            lambda: pd.read_csv(path, sep=r"\s+", skiprows=5, header=None), "pandas.read_csv")
     path.unlink()
 
     for name, sep in (("csv", ","), ("tsv", "\t")):
         path = workdir / f"reduced.{name}"
         reduced.to_csv(path, sep=sep, index=False)
-        record(name, path, lambda path=path: io.read(path),
+        record(name, path, lambda path=path: data.read(path),
                lambda path=path, sep=sep: pd.read_csv(path, sep=sep), "pandas.read_csv")
         if name == "csv":
             record("csv chunks", path, lambda path=path: _drain(path, CHUNK),
@@ -140,11 +140,11 @@ def report(results, seconds, repeat, wall, name="io_benchmark"):
         "",
         f"Synthetic log: {seconds:g} s at {RATE_HZ:g} Hz = {results[0]['rows']:,} rows x 5 columns; "
         f"best of {repeat} reads; {meta['cpus']} CPUs shared; Python {meta['python']}, "
-        f"numpy {meta['numpy']}, pandas {meta['pandas']}. stzlab.io.read includes sha256 of "
+        f"numpy {meta['numpy']}, pandas {meta['pandas']}. stzlab.data.read includes sha256 of "
         f"the file, content detection and all checks (NaN, time monotonic, trailing zeros). "
-        f"'chunks' rows stream the file through io.iter_chunks({CHUNK:,} rows) and keep nothing.",
+        f"'chunks' rows stream the file through data.iter_chunks({CHUNK:,} rows) and keep nothing.",
         "",
-        "| format | file MB | stzlab.io.read s | stzlab MB/s | baseline | baseline s | baseline MB/s | stzlab / baseline time |",
+        "| format | file MB | stzlab.data.read s | stzlab MB/s | baseline | baseline s | baseline MB/s | stzlab / baseline time |",
         "|---|---:|---:|---:|---|---:|---:|---:|",
     ]
     for r in results:

@@ -14,8 +14,8 @@ import json
 import math
 import pathlib
 
-from stzlab import calibrate as C
-from stzlab.params import PRESET_DIR, load_params
+from stzlab.explore import calibrate as C
+from stzlab.model.params import PRESET_DIR, load_params
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CLAIMS = ROOT / "data" / "paper_claims.toml"

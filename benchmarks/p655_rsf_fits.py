@@ -15,8 +15,10 @@ import time
 
 import pandas as pd
 
-from stzlab import fit, io, reduce
-from stzlab.io.writers import write_json, write_text
+from stzlab.fitting import rsf as fit
+from stzlab import data
+from stzlab.data import reduce
+from stzlab.data.writers import write_json, write_text
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "p655" / "p655intact100l"
@@ -26,7 +28,7 @@ K_LAB = 1.6e-3  # 1/µm
 
 
 def load():
-    raw = io.read(DATA)
+    raw = data.read(DATA)
     return reduce.apply(raw, reduce.load_recipe(RECIPE))
 
 
@@ -149,7 +151,7 @@ def main():
     write_json({"source": str(DATA.relative_to(ROOT)), "recipe": str(RECIPE.relative_to(ROOT)), "fits": rows},
                    ROOT / "reports" / "p655_rsf_fits.json")
     curves = curves_table(results)
-    io.write(curves, ROOT / "reports" / "p655_rsf_fits_curves.parquet")
+    data.write(curves, ROOT / "reports" / "p655_rsf_fits_curves.parquet")
     figure(curves, rows)
     write_markdown(rows, time.perf_counter() - t0)
 

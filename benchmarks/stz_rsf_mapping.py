@@ -16,11 +16,11 @@ import math
 import pathlib
 import time
 
-from stzlab import fit
-from stzlab.io.writers import write_json
+from stzlab.fitting import rsf as fit
+from stzlab.data.writers import write_json
 from stzlab import loading as L
 from stzlab.model import mapping
-from stzlab.params import load_params
+from stzlab.model.params import load_params
 from stzlab.solve import simulate
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

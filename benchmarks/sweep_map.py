@@ -10,7 +10,8 @@ import time
 
 import numpy as np
 
-from stzlab import io, plot, sweep
+from stzlab import data, plot
+from stzlab.explore import sweep
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -28,7 +29,7 @@ def main():
     table = sweep.run(pts, jobs=args.jobs)
     wall = time.perf_counter() - t0
     out = ROOT / "reports"
-    io.write(table, out / "sweep_map.csv")
+    data.write(table, out / "sweep_map.csv")
     ax = plot.regime_map(table, "normal_stress", "velocity", log_y=True,
                          title=f"STZ regimes, preset {args.params} ({args.duration:g} s per point)")
     plot.save(ax, out / "sweep_map.png")

@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from stzlab import loading as L
-from stzlab.params import load_params
+from stzlab.model.params import load_params
 from stzlab.solve import simulate
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

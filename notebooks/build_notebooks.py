@@ -2,7 +2,7 @@
 
 Run ``python3 notebooks/build_notebooks.py`` after editing; the notebooks stay thin and
 consistent: a title, a parameters cell (tag ``parameters``, overridden by ``stzlab
-reproduce``), calls into stzlab.scenes / stzlab.plot, and the claim table
+reproduce``), calls into stzlab.paper / stzlab.plot, and the claim table
 (stzlab.reproduce.show_claims) whose numbers are computed in the run.
 """
 
@@ -11,7 +11,7 @@ import pathlib
 import nbformat
 
 HERE = pathlib.Path(__file__).resolve().parent
-IMPORTS = "from stzlab import plot, reproduce, scenes\nimport stzlab"
+IMPORTS = "from stzlab import paper as scenes, plot\nfrom stzlab.paper import reproduce\nimport stzlab"
 COMMON_PARAMS = ("quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)\n"
                  "figures_dir = None  # directory for the PNG figures (set by `stzlab reproduce`)\n")
 PRESET_PARAM = ("preset = None  # None: 'paper-calibrated' when stzlab has it, else 'table1-r0x10'\n")
@@ -117,14 +117,14 @@ notebook(
     "Figure 5: shear stress vs time at p = 8 MPa, model vs experiment",
     "*Paper (Fig. 5)*: reasonable, imperfect agreement between the glass-bead experiment (crosses, shifted "
     "in time) and the model at p = 8 MPa. No glass-bead record could be bundled under a licence that allows "
-    "it: set `experiment` to a file `stzlab.io.read` accepts to overlay it. Without one, the paper's "
+    "it: set `experiment` to a file `stzlab.data.read` accepts to overlay it. Without one, the paper's "
     "**stated** experimental values (recurrence 10–20 s, thickness drop ≈ 12 µm) are drawn as labelled "
     "bands — they are stated values, not data.",
     PRESET_PARAM + """pressure = 8.0  # normal stress [MPa]
 duration = None  # s; None: 200 s (quick: 100 s)
 velocity = 5.0  # load-point velocity [µm/s]
-experiment = None  # path of an experiment record (any format stzlab.io.read accepts); None: stated bands
-recipe = None  # optional stzlab.reduce recipe (.toml) for the experiment
+experiment = None  # path of an experiment record (any format stzlab.data.read accepts); None: stated bands
+recipe = None  # optional stzlab.data.reduce recipe (.toml) for the experiment
 """,
     ["""import pathlib
 
@@ -174,8 +174,8 @@ notebook(
     PRESET_PARAM + """pressures = None  # MPa; None: 4, 5, 6, 7, 8 (quick: 4, 8)
 duration = None  # s; None: 200 s (quick: 100 s)
 velocity = 5.0  # load-point velocity [µm/s]
-experiments = None  # experiment record path or list of paths (stzlab.io.read formats); None: stated band
-recipe = None  # optional stzlab.reduce recipe (.toml) applied to every experiment
+experiments = None  # experiment record path or list of paths (stzlab.data.read formats); None: stated band
+recipe = None  # optional stzlab.data.reduce recipe (.toml) applied to every experiment
 """,
     ["""import pathlib
 
@@ -282,7 +282,7 @@ notebook(
     "Real data: p655 velocity steps, RSF fits and the STZ model under the same loading",
     "A report on real data (not in the paper): the Penn State run p655 (data/p655/) reduced with its recipe, "
     "its velocity steps fitted with rate-and-state friction (stzlab.fit), and the STZ model driven through "
-    "the same load-point history. Parts of this need stzlab.io, stzlab.reduce and stzlab.fit; when a part "
+    "the same load-point history. Parts of this need stzlab.data, stzlab.data.reduce and stzlab.fit; when a part "
     "is not installed in this version the notebook says so and reports it as not tested.",
     PRESET_PARAM + """data = None  # p655 record; None: data/p655/ in the repository
 recipe = None  # reduction recipe; None: data/p655/p655_recipe.toml

@@ -17,13 +17,13 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "simulate": "solve", "Simulation": "solve",
-    "STZParams": "params", "load_params": "params",
+    "STZParams": "model.params", "load_params": "model.params",
     "RSFParams": "model.rsf",
     "Loading": "loading", "Segment": "loading", "constant_rate": "loading", "velocity_steps": "loading",
     "slide_hold_slide": "loading",
-    "read": "io", "write": "io",
+    "read": "data", "write": "data",
     "detect": "events", "summarize": "events",
-    "fit_rsf": "fit", "fit_stz": "fit_stz",
+    "fit_rsf": "fitting.rsf", "fit_stz": "fitting.stz",
     "StzlabError": "errors",
 }
 

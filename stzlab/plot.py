@@ -45,7 +45,7 @@ def regime_map(table, x, y, ax=None, title=None, log_x=False, log_y=False):
 
 def save(fig_or_ax, path, dpi=120):
     """Save a figure (or an Axes' figure) to ``path`` atomically (temp name, then rename)."""
-    from .io.writers import atomic_output
+    from .data.writers import atomic_output
 
     fig = getattr(fig_or_ax, "figure", fig_or_ax)
     with atomic_output(path) as tmp:
@@ -53,7 +53,7 @@ def save(fig_or_ax, path, dpi=120):
     return path
 
 
-# --- the paper's figures (stzlab.scenes runs; notebooks/ call these) -------------------------
+# --- the paper's figures (stzlab.paper runs; notebooks/ call these) -------------------------
 #: colours of the normal stresses [MPa]: blue, green, red for 4, 6, 8 MPa as in Fig 6
 PRESSURE_COLORS = {2.0: "tab:gray", 4.0: "tab:blue", 6.0: "tab:green", 8.0: "tab:red"}
 IMPOSED_STYLE = {"color": "k", "ls": "--", "lw": 1}

@@ -26,7 +26,7 @@ from . import units
 from .errors import ParameterError, SolverError
 from .loading import Loading
 from .model import rsf, stz
-from .params import STZParams
+from .model.params import STZParams
 
 SCIPY_METHODS = ("Radau", "BDF", "LSODA")
 METHODS = ("radau5",) + SCIPY_METHODS

@@ -1,29 +1,49 @@
-"""The import graph points one way (docs/architecture.md): a test that fails on a wrong arrow."""
+"""The import graph points one way (docs/architecture.md): a test that fails on a wrong arrow.
+
+Each layer lists the stzlab layers it may import; anything else is an error. Third-party
+heavy modules are banned where DESIGN.md keeps them out (no matplotlib or lmfit below
+``fitting``; the model never needs pandas).
+"""
 
 import ast
 import pathlib
 
+import pytest
+
 PKG = pathlib.Path(__file__).resolve().parents[1] / "stzlab"
 
-#: module -> stzlab modules it must not import (prefix match), and third-party modules it must not import
-RULES = {
-    "units": ({"stzlab."}, {"matplotlib", "lmfit", "pandas", "scipy", "numba"}),
-    "errors": ({"stzlab."}, {"matplotlib", "lmfit", "numpy"}),
-    "params": ({"stzlab.solve", "stzlab.io", "stzlab.events", "stzlab.fit", "stzlab.plot", "stzlab.model"},
-               {"matplotlib", "lmfit"}),
-    "loading": ({"stzlab.solve", "stzlab.io", "stzlab.model", "stzlab.fit", "stzlab.plot"}, {"matplotlib", "lmfit"}),
-    "model": ({"stzlab.solve", "stzlab.io", "stzlab.events", "stzlab.fit", "stzlab.plot", "stzlab.reduce",
-               "stzlab.cli", "stzlab.scenes", "stzlab.calibrate", "stzlab.sweep"}, {"matplotlib", "lmfit", "pandas"}),
-    "solve": ({"stzlab.io", "stzlab.events", "stzlab.fit", "stzlab.plot", "stzlab.cli", "stzlab.scenes"},
-              {"matplotlib", "lmfit"}),
-    "io": ({"stzlab.solve", "stzlab.model", "stzlab.events", "stzlab.fit", "stzlab.plot", "stzlab.cli"},
-           {"matplotlib", "lmfit"}),
-    "reduce": ({"stzlab.solve", "stzlab.model", "stzlab.events", "stzlab.fit", "stzlab.plot"}, {"matplotlib", "lmfit"}),
-    "events": ({"stzlab.solve", "stzlab.model", "stzlab.fit", "stzlab.plot", "stzlab.io"}, {"matplotlib", "lmfit"}),
+BASE = {"errors", "units"}
+INTEGRATE = {"solve", "_radau", "_kernels", "_fast", "_jitcache"}
+#: layer -> stzlab layers it may import (besides itself)
+ALLOWED = {
+    "errors": set(),
+    "units": {"errors"},
+    "loading": BASE,
+    "model": BASE,
+    "data": BASE,
+    "events": BASE,
+    **{m: BASE | {"model", "loading", "events"} | INTEGRATE for m in INTEGRATE},
+    "fitting": BASE | {"model", "loading", "events"} | INTEGRATE,
+    "explore": BASE | {"model", "loading", "events"} | INTEGRATE,
+    "plot": BASE | {"data"},
+    "paper": BASE | {"model", "loading", "events", "data", "fitting", "explore", "plot"} | INTEGRATE,
+}
+#: layer -> third-party top-level modules it must not import
+BANNED = {
+    "errors": {"numpy", "pandas", "matplotlib", "lmfit"},
+    "units": {"pandas", "matplotlib", "lmfit", "scipy", "numba"},
+    "loading": {"pandas", "matplotlib", "lmfit"},
+    "model": {"pandas", "matplotlib", "lmfit"},
+    "data": {"matplotlib", "lmfit"},
+    "events": {"matplotlib", "lmfit"},
+    **{m: {"matplotlib", "lmfit"} for m in INTEGRATE},
+    "fitting": {"matplotlib"},
+    "explore": {"matplotlib"},
 }
 
 
 def _imports(path, package):
+    """Absolute names of everything ``path`` (a module of ``package``) imports."""
     tree = ast.parse(path.read_text())
     out = set()
     for node in ast.walk(tree):
@@ -31,41 +51,74 @@ def _imports(path, package):
             out |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             if node.level:
-                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                parts = package.split(".")
+                base = parts[: len(parts) - node.level + 1]
                 mod = ".".join(base + ([node.module] if node.module else []))
-                out.add(mod)
-                out |= {f"{mod}.{a.name}" for a in node.names}
             else:
-                out.add(node.module)
+                mod = node.module
+            out.add(mod)
+            out |= {f"{mod}.{a.name}" for a in node.names}
     return out
 
 
-def _modules(name):
-    target = PKG / name
-    files = sorted(target.rglob("*.py")) if target.is_dir() else [PKG / f"{name}.py"]
-    for f in files:
+def _layer(module):
+    """Layer of an absolute stzlab module name: stzlab.events.detect -> events."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else None
+
+
+def _modules():
+    for f in sorted(PKG.rglob("*.py")):
         rel = f.relative_to(PKG.parent).with_suffix("")
-        package = ".".join(rel.parts[:-1]) if f.name != "__init__.py" else ".".join(rel.parts[:-1])
-        yield f, package
+        parts = list(rel.parts)
+        package = ".".join(parts[:-1])
+        yield f, package, ".".join(parts if parts[-1] != "__init__" else parts[:-1])
+
+
+def _wrong_arrows():
+    wrong = []
+    for path, package, module in _modules():
+        layer = _layer(module)
+        if layer is None or layer == "cli" or layer == "__main__":
+            continue
+        assert layer in ALLOWED, f"{path}: layer {layer!r} is not in the architecture table"
+        for imp in _imports(path, package):
+            top = imp.split(".")[0]
+            if top == "stzlab":
+                target = _layer(imp)
+                if target in (None, layer, "__version__"):
+                    continue
+                if target not in ALLOWED[layer] and (PKG / target).exists() | (PKG / f"{target}.py").exists():
+                    wrong.append(f"{path.relative_to(PKG.parent)} imports {imp}")
+            elif top in BANNED.get(layer, ()):
+                wrong.append(f"{path.relative_to(PKG.parent)} imports {imp}")
+    return wrong
 
 
 def test_dependencies_point_one_way():
-    wrong = []
-    for name, (banned_internal, banned_external) in RULES.items():
-        for path, package in _modules(name):
-            for imp in _imports(path, package):
-                if any(imp == b.rstrip(".") or imp.startswith(b if b.endswith(".") else b + ".") or imp == b
-                       for b in banned_internal):
-                    wrong.append(f"{path.relative_to(PKG.parent)} imports {imp}")
-                if imp.split(".")[0] in banned_external:
-                    wrong.append(f"{path.relative_to(PKG.parent)} imports {imp}")
+    wrong = _wrong_arrows()
     assert not wrong, "\n".join(wrong)
 
 
-def test_the_rule_can_fail(tmp_path):
+def test_nothing_imports_paper_or_cli():
+    for path, package, module in _modules():
+        layer = _layer(module)
+        if layer in ("paper", "cli", "__main__", None):
+            continue
+        bad = [i for i in _imports(path, package) if _layer(i) in ("paper", "cli") and i.startswith("stzlab.")]
+        assert not bad, f"{path} imports {bad}"
+
+
+def test_the_rule_can_fail(tmp_path, monkeypatch):
     bad = tmp_path / "stzlab" / "model"
     bad.mkdir(parents=True)
-    f = bad / "x.py"
-    f.write_text("from ..io import read\nimport matplotlib\n")
-    imps = _imports(f, "stzlab.model")
-    assert "stzlab.io" in imps and "matplotlib" in imps
+    (bad / "x.py").write_text("from ..data import read\nimport matplotlib\n")
+    (tmp_path / "stzlab" / "data").mkdir()
+    monkeypatch.setattr(__import__(__name__), "PKG", tmp_path / "stzlab")
+    wrong = _wrong_arrows()
+    assert any("imports stzlab.data" in w for w in wrong) and any("matplotlib" in w for w in wrong)
+
+
+@pytest.mark.parametrize("layer", sorted(ALLOWED))
+def test_every_layer_exists(layer):
+    assert (PKG / layer).is_dir() or (PKG / f"{layer}.py").is_file(), f"stale layer {layer!r} in the table"

@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import calibrate as C
+from stzlab.explore import calibrate as C
 from stzlab.errors import ParameterError
-from stzlab.params import load_params, presets
+from stzlab.model.params import load_params, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CLAIMS = ROOT / "data" / "paper_claims.toml"

@@ -17,7 +17,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from stzlab import events
+from stzlab import events, solve
+from stzlab import data as stz_data
+from stzlab.data import reduce
 from stzlab.errors import DataError, ParameterError
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -281,9 +283,8 @@ def test_stiffness_gives_elastic_corrected_slip():
 @pytest.fixture(scope="module")
 def simulated():
     """10 kHz output of the stick-slip preset at 8 MPa (3 events) and its native events."""
-    solve = pytest.importorskip("stzlab.solve", reason="stzlab.solve (STZ core) not available")
     from stzlab.loading import constant_rate
-    from stzlab.params import load_params
+    from stzlab.model.params import load_params
 
     res = solve.simulate(load_params("table1-r0x10"),
                                 constant_rate(velocity=5e-6, normal_stress=8e6, duration=75.0),
@@ -342,18 +343,16 @@ def test_simulated_truth(simulated, grid):
         assert creep == pytest.approx(slip.sum() / lp.sum(), rel=0.01)
         # peak slip rate vs the model's peak plastic rate: ratio to v/h times v = 5 µm/s;
         # the 1 ms smoothing takes ~5 % off this sharp peak, a 0.2 ms window ~1 %
-        if "peak_rate_ratio" in native.columns:
-            peak = native.peak_rate_ratio.to_numpy() * 5.0
-            np.testing.assert_allclose(cat.peak_slip_rate, peak, rtol=0.07)
-            fine = events.detect(table, smooth=2e-4)
-            np.testing.assert_allclose(fine.peak_slip_rate, peak, rtol=0.02)
+        peak = native.peak_rate_ratio.to_numpy() * 5.0
+        np.testing.assert_allclose(cat.peak_slip_rate, peak, rtol=0.07)
+        fine = events.detect(table, smooth=2e-4)
+        np.testing.assert_allclose(fine.peak_slip_rate, peak, rtol=0.02)
 
 
 def test_adaptive_solver_output():
     """Adaptive solver steps (dt=None, strongly non-uniform) give the native events."""
-    solve = pytest.importorskip("stzlab.solve", reason="stzlab.solve (STZ core) not available")
     from stzlab.loading import constant_rate
-    from stzlab.params import load_params
+    from stzlab.model.params import load_params
 
     res = solve.simulate(load_params("table1-r0x10"),
                          constant_rate(velocity=5e-6, normal_stress=8e6, duration=52.0), dt=None)
@@ -370,9 +369,8 @@ def test_adaptive_solver_output():
 
 def test_model_recurrence_vs_normal_stress():
     """Fig. 8 from the model: grouped detected catalogues equal the native events' statistics."""
-    solve = pytest.importorskip("stzlab.solve", reason="stzlab.solve (STZ core) not available")
     from stzlab.loading import constant_rate
-    from stzlab.params import load_params
+    from stzlab.model.params import load_params
 
     cats, native = [], {}
     for p in (4.0, 6.0, 8.0):
@@ -446,18 +444,8 @@ P655_SHARED = ROOT.parent / "shared" / "data" / "psu_biax_p655_pylook" / "p655in
 
 
 def _p655_reduced():
-    """The real p655 record with canonical columns, via stzlab.io + stzlab.reduce (or skip)."""
-    if not P655.exists():
-        pytest.skip(f"{P655} not bundled yet (data issue)")
-    io = pytest.importorskip("stzlab.io")
-    if not hasattr(io, "read"):
-        pytest.skip("stzlab.io.read not available yet")
-    reduce = pytest.importorskip("stzlab.reduce", reason="stzlab.reduce not available yet")
-    if not P655_RECIPE.exists():
-        pytest.skip(f"{P655_RECIPE} not available yet")
-    if not hasattr(reduce, "load_recipe"):
-        pytest.skip("stzlab.reduce.load_recipe not available yet")
-    raw = io.read(P655)
+    """The bundled p655 record with canonical columns (stzlab.data.read + its recipe)."""
+    raw = stz_data.read(P655)
     return raw.time.to_numpy(), reduce.apply(raw, reduce.load_recipe(P655_RECIPE))
 
 

@@ -9,8 +9,9 @@ from hypothesis import strategies as st
 import pandas as pd
 import pytest
 
-from stzlab import fit
-from stzlab.io.writers import write_json
+from stzlab.fitting import rsf as fit
+from stzlab.fitting import steps
+from stzlab.data.writers import write_json
 from stzlab import loading as L
 from stzlab.errors import FitError
 from stzlab.model.rsf import RSFParams
@@ -47,7 +48,7 @@ def _within(res, names, true, n_sigma=2.0):
 @pytest.mark.parametrize("law, stiffness", [("aging", 2e-3), ("slip", None)])
 def test_synthetic_recovery_within_two_standard_errors(law, stiffness):
     df = synthetic(law)
-    w = fit.window_from_table(df, rows=(0, len(df)))
+    w = steps.window_from_table(df, rows=(0, len(df)))
     res = fit.fit_rsf([w], law=law, stiffness=stiffness)
     assert res.success and not res.why_no_uncertainties
     names = ["a", "b", "Dc"] + (["k"] if stiffness is None else [])
@@ -62,7 +63,7 @@ def test_standard_errors_shrink_like_one_over_sqrt_n():
     """Four times the points over the same window -> stderr halves (same noise per point)."""
     errs = []
     for n in (301, 1201):
-        w = fit.window_from_table(synthetic("aging", n=n, seed=3), rows=(0, n))
+        w = steps.window_from_table(synthetic("aging", n=n, seed=3), rows=(0, n))
         res = fit.fit_rsf([w], law="aging", stiffness=2e-3)
         assert res.success
         errs.append(np.array([res.stderr[k] for k in ("a", "b", "Dc")]))
@@ -73,7 +74,7 @@ def test_standard_errors_shrink_like_one_over_sqrt_n():
 def test_multi_window_fit_shares_a_b_dc_with_per_window_mu0_and_trend():
     up = synthetic("aging", seed=1, mu0=0.62, trend=2e-5)
     down = synthetic("aging", seed=2, mu0=0.65, velocities=(20.0, 2.0), durations=(2.0, 40.0), n=801, trend=-1e-5)
-    wins = [fit.window_from_table(up, rows=(0, len(up))), fit.window_from_table(down, rows=(0, len(down)))]
+    wins = [steps.window_from_table(up, rows=(0, len(up))), steps.window_from_table(down, rows=(0, len(down)))]
     assert wins[1].velocities == pytest.approx((20.0, 2.0), rel=1e-6)
     res = fit.fit_rsf(wins, law="aging", stiffness=2e-3, trend=True)
     assert res.success
@@ -89,17 +90,17 @@ def test_detect_velocity_changes_with_a_hold_and_noise():
     v = np.where(t < 10, 3.0, np.where(t < 18, 0.0, 30.0))
     lp = np.concatenate([[0], np.cumsum(np.diff(t) * v[1:])])
     lp += np.random.default_rng(0).normal(0, 0.01, t.size)
-    vel, changes = fit.detect_velocity_changes(t, lp)
+    vel, changes = steps.detect_velocity_changes(t, lp)
     assert vel == pytest.approx((3.0, 0.0, 30.0), abs=0.01)
     assert changes == pytest.approx((10.0, 18.0), abs=0.02)
     # a constant velocity is not split
-    vel, changes = fit.detect_velocity_changes(t, 5.0 * t + np.random.default_rng(1).normal(0, 0.01, t.size))
+    vel, changes = steps.detect_velocity_changes(t, 5.0 * t + np.random.default_rng(1).normal(0, 0.01, t.size))
     assert len(vel) == 1 and changes == ()
 
 
 def test_parameter_at_a_bound_explains_missing_uncertainty():
     df = synthetic("aging", n=201)
-    w = fit.window_from_table(df, rows=(0, len(df)))
+    w = steps.window_from_table(df, rows=(0, len(df)))
     pars = fit.make_parameters([w], stiffness=2e-3)
     pars["Dc"].set(value=4.0, max=5.0)  # true Dc = 12 µm is outside
     res = fit.fit_rsf([w], law="aging", params=pars)
@@ -111,7 +112,7 @@ def test_parameter_at_a_bound_explains_missing_uncertainty():
 def test_singular_covariance_names_the_degenerate_parameters():
     """mu0 = m1 + m2: only the sum is constrained, the covariance is singular."""
     df = synthetic("aging", n=201)
-    w = fit.window_from_table(df, rows=(0, len(df)))
+    w = steps.window_from_table(df, rows=(0, len(df)))
     pars = fit.make_parameters([w], stiffness=2e-3)
     pars.add("m1", value=0.3)
     pars.add("m2", value=0.3)
@@ -124,7 +125,7 @@ def test_singular_covariance_names_the_degenerate_parameters():
 
 def test_reports_text_and_json(tmp_path):
     df = synthetic("aging", n=201)
-    w = fit.window_from_table(df, time=(None, None))
+    w = steps.window_from_table(df, time=(None, None))
     res = fit.fit_rsf([w], law="aging", stiffness=2e-3)
     text = res.report()
     assert "[[Variables]]" in text and "[[Correlations]]" in text and "law = aging" in text
@@ -142,16 +143,16 @@ def test_reports_text_and_json(tmp_path):
 def test_bad_input_messages():
     df = synthetic("aging", n=201)
     with pytest.raises(FitError, match=r"no velocity change in the window \(load-point velocity constant at 2 µm/s\)"):
-        fit.window_from_table(df, rows=(0, 30))
+        steps.window_from_table(df, rows=(0, 30))
     with pytest.raises(FitError, match=r"missing column\(s\) lp_disp"):
-        fit.window_from_table(df.drop(columns="lp_disp"), rows=(0, 100))
+        steps.window_from_table(df.drop(columns="lp_disp"), rows=(0, 100))
     with pytest.raises(FitError, match=r"rows 0:999 outside the table \(rows 0:201\)"):
-        fit.window_from_table(df, rows=(0, 999))
+        steps.window_from_table(df, rows=(0, 999))
     with pytest.raises(FitError, match=r"no rows with time in 0:1 s"):
-        fit.window_from_table(df, time=(0, 1))
+        steps.window_from_table(df, time=(0, 1))
     with pytest.raises(FitError, match=r"--velocities needs at least two values"):
-        fit.window_from_table(df, rows=(0, 201), velocities=[2.0])
-    w = fit.window_from_table(df, rows=(0, 201))
+        steps.window_from_table(df, rows=(0, 201), velocities=[2.0])
+    w = steps.window_from_table(df, rows=(0, 201))
     with pytest.raises(FitError, match=r"unknown law 'dieterich'; use one of aging, slip, prz"):
         fit.fit_rsf([w], law="dieterich")
     with pytest.raises(FitError, match=r"stiffness -1 /µm must be a positive number"):
@@ -162,7 +163,7 @@ def test_bad_input_messages():
 
 def test_given_velocities_override_detection():
     df = synthetic("aging", n=201)
-    w = fit.window_from_table(df, rows=(0, 201), velocities=[2.2, 22.0])
+    w = steps.window_from_table(df, rows=(0, 201), velocities=[2.2, 22.0])
     assert w.velocities == (2.2, 22.0)
     assert w.change_times[0] == pytest.approx(105.0, abs=0.2)
     assert isinstance(fit.make_parameters([w]), lmfit.Parameters)
@@ -173,9 +174,9 @@ def test_locate_velocity_steps_and_catalogue_on_a_synthetic_record():
     second 2 µm/s stretch is long enough to be steady again: the model starts from steady state)."""
     df = synthetic("aging", n=3801, velocities=(2.0, 20.0, 2.0, 20.0), durations=(15.0, 10.0, 60.0, 10.0),
                    noise=1e-4)
-    steps = fit.locate_velocity_steps(df, 2.0, 20.0, pre=10.0)
-    assert [s["t_step"] for s in steps] == pytest.approx([115.0, 185.0], abs=1.0)
-    assert fit.locate_velocity_steps(df, 20.0, 200.0) == []
+    found = steps.locate_velocity_steps(df, 2.0, 20.0, pre=10.0)
+    assert [s["t_step"] for s in found] == pytest.approx([115.0, 185.0], abs=1.0)
+    assert steps.locate_velocity_steps(df, 20.0, 200.0) == []
     res = fit.fit_step_catalogue(df, [(2.0, 20.0)], laws=("aging",), stiffnesses=(2e-3,), post_slip=150.0,
                                  pre=10.0, trend=False)
     assert len(res) == 2
@@ -198,7 +199,7 @@ def test_two_state_variables_are_recovered():
     t = np.linspace(0, 45, 901)
     sim = simulate(p, L.velocity_steps([2e-6, 20e-6], [5.0, 40.0], 1e6), method="Radau", rtol=1e-11, t_eval=t)
     mu = sim.y[:, 0] + np.random.default_rng(0).normal(0, NOISE, t.size)
-    w = fit.window_from_table(pd.DataFrame({"time": t, "lp_disp": sim.lp_disp * 1e6, "mu": mu}), rows=(0, 901))
+    w = steps.window_from_table(pd.DataFrame({"time": t, "lp_disp": sim.lp_disp * 1e6, "mu": mu}), rows=(0, 901))
     res = fit.fit_rsf([w], law="aging", stiffness=2e-3, two_states=True, guess=dict(b2=0.002, Dc2=40.0))
     assert res.success and not res.why_no_uncertainties
     _within(res, list(truth), truth)
@@ -217,7 +218,7 @@ def test_detection_recovers_random_piecewise_linear_histories(v, gaps, seed):
     idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(v) - 1)
     start = np.concatenate([[0.0], np.cumsum(np.array(v) * np.diff(edges))])
     lp = start[idx] + np.array(v)[idx] * (t - edges[idx]) + np.random.default_rng(seed).normal(0, 0.05, t.size)
-    vel, changes = fit.detect_velocity_changes(t, lp)
+    vel, changes = steps.detect_velocity_changes(t, lp)
     assert vel == pytest.approx(v, rel=0.01, abs=0.02)
     assert len(changes) == len(v) - 1
     for tc, te, dv in zip(changes, edges[1:-1], np.abs(np.diff(v))):

@@ -9,9 +9,9 @@ import pytest
 
 from stzlab.errors import FitError, ParameterError
 from stzlab.events import noise_level
-from stzlab.fit_stz import fit_stz
+from stzlab.fitting.stz import fit_stz
 from stzlab.loading import constant_rate
-from stzlab.params import load_params
+from stzlab.model.params import load_params
 from stzlab.solve import simulate
 
 

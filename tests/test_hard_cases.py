@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from stzlab import loading as L
-from stzlab.params import load_params
+from stzlab.model.params import load_params
 from stzlab.solve import default_method, simulate
 
 V = 5e-6

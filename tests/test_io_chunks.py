@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import io
+from stzlab import data as io
 from stzlab.errors import DataError
-from stzlab.io import xlook_ascii
+from stzlab.data import xlook_ascii
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "data", "p655", "p655intact100l")
 

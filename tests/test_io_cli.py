@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import io
+from stzlab import data
 from stzlab.cli import main
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "data", "p655")
@@ -42,8 +42,8 @@ def test_info_text(capsys):
 def test_read_writes_a_tidy_table(tmp_path, suffix, capsys):
     out = tmp_path / f"tidy{suffix}"
     assert main(["read", P655, "--out", str(out)]) == 0
-    back = io.read(out) if suffix == ".csv" else pd.read_parquet(out)
-    ref = io.read(P655)
+    back = data.read(out) if suffix == ".csv" else pd.read_parquet(out)
+    ref = data.read(P655)
     assert list(back.columns) == list(ref.columns)
     np.testing.assert_array_equal(back["vert_load"].to_numpy(), ref["vert_load"].to_numpy())
     np.testing.assert_allclose(back["time"], ref["time"], rtol=1e-12)
@@ -55,11 +55,11 @@ def test_reduce_writes_steps_and_replayable_record(tmp_path, capsys):
     out, steps = tmp_path / "red.csv", tmp_path / "steps.json"
     assert main(["reduce", P655, "--recipe", RECIPE, "--out", str(out), "--steps-json", str(steps)]) == 0
     assert "19 steps" in capsys.readouterr().out
-    table = io.read(out)
+    table = data.read(out)
     assert {"shear_stress", "normal_stress", "layer_thickness", "mu", "ec_disp"} <= set(table.columns)
     record = json.loads(steps.read_text())
-    assert record["sha256"] == io.read(P655).attrs["sha256"]
-    assert [s["step"] for s in record["steps"]][:2] == ["calibrate", "calibrate"]
+    assert record["sha256"] == data.read(P655).attrs["sha256"]
+    assert [s["step"] for s in record["steps"]][:2] == ["gain", "gain"]
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -7,9 +7,9 @@ import struct
 import numpy as np
 import pytest
 
-from stzlab import io
+from stzlab import data as io
 from stzlab.errors import DataError
-from stzlab.io import look
+from stzlab.data import look
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "data", "p655", "p655intact100l")
 

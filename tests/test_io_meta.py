@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from stzlab.errors import DataError
-from stzlab.io import meta
+from stzlab.data import meta
 
 
 def test_sampling_segments_with_jitter():

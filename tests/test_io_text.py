@@ -7,9 +7,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from stzlab import io
+from stzlab import data as io
 from stzlab.errors import DataError
-from stzlab.io import generic
+from stzlab.data import generic
 
 #: canonical name -> spellings labs use (the issue's list), with the unit written for it
 SPELLINGS = {

@@ -5,9 +5,9 @@ import os
 import pandas as pd
 import pytest
 
-from stzlab import io
+from stzlab import data
 from stzlab.errors import DataError
-from stzlab.io import writers
+from stzlab.data import writers
 
 
 def table():
@@ -19,11 +19,11 @@ def table():
 
 @pytest.mark.parametrize("units_row", [False, True])
 def test_csv_round_trip(tmp_path, units_row):
-    io.write(table(), tmp_path / "t.csv", units_row=units_row)
+    data.write(table(), tmp_path / "t.csv", units_row=units_row)
     lines = (tmp_path / "t.csv").read_text().splitlines()
     assert lines[0] == "time,shear_stress,mu"
     assert (lines[1] == "s,MPa,-") is units_row
-    got = io.read(tmp_path / "t.csv")
+    got = data.read(tmp_path / "t.csv")
     pd.testing.assert_frame_equal(got, table(), check_like=False)
     assert got.attrs["units"] == table().attrs["units"]
 
@@ -33,7 +33,7 @@ def test_parquet_keeps_units_and_reduction(tmp_path):
 
     import pyarrow.parquet as pq
 
-    io.write(table(), tmp_path / "t.parquet")
+    data.write(table(), tmp_path / "t.parquet")
     stored = pq.read_table(tmp_path / "t.parquet")
     attrs = json.loads(stored.schema.metadata[b"stzlab"])
     assert attrs["units"] == table().attrs["units"]
@@ -54,19 +54,19 @@ def test_failed_write_leaves_no_file_and_keeps_old(tmp_path):
 
 def test_bad_outputs(tmp_path):
     with pytest.raises(DataError, match=r"unknown output format '.xlsx'; use .csv or .parquet"):
-        io.write(table(), tmp_path / "t.xlsx")
+        data.write(table(), tmp_path / "t.xlsx")
     with pytest.raises(DataError, match=r"output directory .* does not exist"):
-        io.write(table(), tmp_path / "no" / "t.csv")
+        data.write(table(), tmp_path / "no" / "t.csv")
 
 
 def test_parquet_reads_back_through_io_read(tmp_path):
-    io.write(table(), tmp_path / "t.parquet")
-    got = io.read(tmp_path / "t.parquet")
+    data.write(table(), tmp_path / "t.parquet")
+    got = data.read(tmp_path / "t.parquet")
     pd.testing.assert_frame_equal(got, table())
     assert got.attrs["format"] == "parquet" and got.attrs["units"] == table().attrs["units"]
     assert got.attrs["reduction"] == table().attrs["reduction"]
     assert got.attrs["origin"]["source"] == "x"
-    chunks = list(io.iter_chunks(tmp_path / "t.parquet", rows=2))
+    chunks = list(data.iter_chunks(tmp_path / "t.parquet", rows=2))
     assert [len(c) for c in chunks] == [2, 1]
     pd.testing.assert_frame_equal(pd.concat(chunks, ignore_index=True), table())
 
@@ -74,14 +74,14 @@ def test_parquet_reads_back_through_io_read(tmp_path):
 def test_parquet_bad_content(tmp_path):
     bad = table()
     bad["time"] = [0.5, 0.5, 1.0]
-    io.write(bad, tmp_path / "b.parquet")
+    data.write(bad, tmp_path / "b.parquet")
     with pytest.raises(DataError, match=r"time repeated at data row 1"):
-        io.read(tmp_path / "b.parquet")
+        data.read(tmp_path / "b.parquet")
     (tmp_path / "c.parquet").write_bytes(b"PAR1 not really")
     with pytest.raises(DataError, match=r"c.parquet: cannot read Parquet file"):
-        io.read(tmp_path / "c.parquet")
+        data.read(tmp_path / "c.parquet")
     text = table()
     text["label"] = ["a", "b", "c"]
-    io.write(text, tmp_path / "s.parquet")
+    data.write(text, tmp_path / "s.parquet")
     with pytest.raises(DataError, match=r"column 'label' has type .*; expected numbers"):
-        io.read(tmp_path / "s.parquet")
+        data.read(tmp_path / "s.parquet")

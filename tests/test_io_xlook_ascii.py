@@ -5,9 +5,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from stzlab import io
+from stzlab import data as io
 from stzlab.errors import DataError
-from stzlab.io import xlook_ascii
+from stzlab.data import xlook_ascii
 
 
 def ascii_export(path, names, units, rows, records=None, counts=None):

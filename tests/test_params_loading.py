@@ -7,7 +7,7 @@ import pytest
 
 from stzlab import loading as L
 from stzlab.errors import LoadingError, ParameterError
-from stzlab.params import STZParams, info, load_params, presets
+from stzlab.model.params import STZParams, info, load_params, presets
 
 
 def test_table1_defaults_and_sources():

@@ -8,7 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import io, reduce
+from stzlab import data
+from stzlab.data import reduce
 from stzlab.errors import DataError, ParameterError
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "data", "p655")
@@ -23,8 +24,8 @@ def raw(n=10):
     return t
 
 
-def test_calibrate_renames_in_place_and_sets_unit():
-    out = reduce.calibrate(raw(), "counts", gain=0.5, to="lp_disp")
+def test_gain_renames_in_place_and_sets_unit():
+    out = reduce.gain(raw(), "counts", gain=0.5, to="lp_disp")
     assert list(out.columns) == ["time", "lp_disp", "load"]
     np.testing.assert_allclose(out["lp_disp"], (np.arange(10) * 2.0 + 100.0) * 0.5)
     assert out.attrs["units"]["lp_disp"] == "µm"
@@ -111,7 +112,7 @@ def test_step_errors(call, message):
 
 # ----------------------------------------------------------------------------- recipes
 def test_recipe_records_steps_and_replays(tmp_path):
-    steps = [{"step": "calibrate", "column": "counts", "gain": 0.25, "to": "shear_stress"},
+    steps = [{"step": "gain", "column": "counts", "gain": 0.25, "to": "shear_stress"},
              {"step": "zero", "column": "shear_stress", "row": 0}]
     path = tmp_path / "r.json"
     path.write_text(json.dumps({"steps": steps}))
@@ -128,15 +129,15 @@ def test_recipe_records_steps_and_replays(tmp_path):
     pd.testing.assert_frame_equal(out, again)
     # a second reduction appends to the record
     more = reduce.apply(out, [{"step": "rename", "columns": {"load": "normal_stress"}}])
-    assert [s["step"] for s in more.attrs["reduction"]] == ["calibrate", "zero", "rename"]
+    assert [s["step"] for s in more.attrs["reduction"]] == ["gain", "zero", "rename"]
 
 
 @pytest.mark.parametrize("content, suffix, message", [
     ('[[steps]]\nstep = "smooth"\n', ".toml", r"step 1: unknown step 'smooth'; known steps"),
     ('[[steps]]\nstep = "zero"\ncolumn = "x"\nrow = 1\nwidth = 2\n', ".toml",
      r"step 1: step 'zero' has unknown parameter\(s\) \['width'\]; accepted"),
-    ('[[steps]]\nstep = "calibrate"\ncolumn = "x"\n', ".toml",
-     r"step 1: step 'calibrate' is missing parameter\(s\) \['gain'\]"),
+    ('[[steps]]\nstep = "gain"\ncolumn = "x"\n', ".toml",
+     r"step 1: step 'gain' is missing parameter\(s\) \['gain'\]"),
     ('[[steps]]\ncolumn = "x"\n', ".toml", r"step 1: each step needs a 'step' key"),
     ('name = "x"\n', ".toml", r"recipe has no steps"),
     ('[[steps]\n', ".toml", r"cannot parse recipe"),
@@ -154,9 +155,9 @@ def test_recipe_errors(tmp_path, content, suffix, message):
 
 def test_yaml_recipe_equals_toml_recipe(tmp_path):
     pytest.importorskip("yaml")
-    (tmp_path / "r.yaml").write_text("steps:\n  - step: calibrate\n    column: counts\n"
+    (tmp_path / "r.yaml").write_text("steps:\n  - step: gain\n    column: counts\n"
                                      "    gain: 0.25\n  - {step: zero, column: counts, row: 0}\n")
-    (tmp_path / "r.toml").write_text('[[steps]]\nstep = "calibrate"\ncolumn = "counts"\n'
+    (tmp_path / "r.toml").write_text('[[steps]]\nstep = "gain"\ncolumn = "counts"\n'
                                      'gain = 0.25\n[[steps]]\nstep = "zero"\ncolumn = "counts"\n'
                                      'row = 0\n')
     assert reduce.load_recipe(tmp_path / "r.yaml") == reduce.load_recipe(tmp_path / "r.toml")
@@ -164,14 +165,14 @@ def test_yaml_recipe_equals_toml_recipe(tmp_path):
 
 def test_apply_names_the_failing_step():
     with pytest.raises(DataError, match=r"recipe: step 2: zero: no column 'mu'"):
-        reduce.apply(raw(), [{"step": "calibrate", "column": "counts", "gain": 1.0},
+        reduce.apply(raw(), [{"step": "gain", "column": "counts", "gain": 1.0},
                              {"step": "zero", "column": "mu", "row": 0}])
 
 
 # ----------------------------------------------------------------------- p655 recipe
 @pytest.fixture(scope="module")
 def p655():
-    return reduce.apply(io.read(P655), reduce.load_recipe(RECIPE))
+    return reduce.apply(data.read(P655), reduce.load_recipe(RECIPE))
 
 
 def _between(table, t0, t1):
@@ -208,7 +209,7 @@ def test_p655_recipe_steps_are_recorded_and_row_deleted(p655):
     assert p655.attrs["reduction"] == steps
     assert len(p655) == 86813  # r_row 86283
     assert p655.attrs["sha256"] == "7268e3a01d57cce828bcb7e0ff82f9048ab3a70520c58516a1145b51f7032a1d"
-    raw_time = io.read(P655)["time"].to_numpy()
+    raw_time = data.read(P655)["time"].to_numpy()
     np.testing.assert_array_equal(p655["time"], np.delete(raw_time, 86283))
 
 
@@ -216,6 +217,6 @@ def test_p655_dcdt_resets_removed(p655):
     lp = p655["lp_disp"].to_numpy()
     # the raw load-point DCDT wraps at the 16-bit limits; reduced it never jumps back
     assert np.all(np.diff(lp[1460:86000]) > -200.0)  # noise only; the raw resets jump > 2 mm
-    raw_lp = io.read(P655)["vert_disp"].to_numpy(dtype=float) * 0.076472
+    raw_lp = data.read(P655)["vert_disp"].to_numpy(dtype=float) * 0.076472
     assert np.diff(raw_lp[1460:86000]).min() < -2000.0
     assert lp[-1] == pytest.approx(10786, abs=50)

@@ -8,7 +8,8 @@ import math
 import nbformat
 import pytest
 
-from stzlab import reproduce, scenes
+from stzlab.paper import reproduce
+from stzlab import paper as scenes
 from stzlab.cli import main
 from stzlab.errors import ParameterError
 

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import sweep
+from stzlab.explore import sweep
 from stzlab.errors import ParameterError
 
 
@@ -24,7 +24,7 @@ def test_classification_matches_the_known_regimes():
 
 def test_linear_stability_prediction_matches_the_simulated_regimes():
     """k/k_c from the STZ->RSF mapping: stable where the run slides, unstable where it stick-slips."""
-    from stzlab.params import load_params
+    from stzlab.model.params import load_params
 
     for preset, p_mpa, expected in (("table1", 8.0, "stable"), ("table1-r0x10", 1.0, "stable"),
                                     ("table1-r0x10", 4.0, "unstable"), ("table1-r0x10", 8.0, "unstable")):

@@ -1,6 +1,6 @@
 """Options shared by several sub-commands."""
 
-from ..params import load_params, parse_assignments
+from ..model.params import load_params, parse_assignments
 
 
 def add_param_options(parser):

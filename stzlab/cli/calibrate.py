@@ -4,11 +4,11 @@ import json
 import pathlib
 import sys
 
-from .. import calibrate as C
+from ..explore import calibrate as C
 from ..errors import ParameterError
-from ..io.writers import write_json
-from ..params import load_params, parse_assignments
-from ..sweep import Progress
+from ..data.writers import write_json
+from ..model.params import load_params, parse_assignments
+from ..explore.sweep import Progress
 
 
 def register(sub):

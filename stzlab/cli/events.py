@@ -3,7 +3,7 @@
     stzlab events FILE [--min-drop MPa] [--smooth s] [...] [--out catalog.csv] [--json]
     stzlab events --group-by normal_stress FILE FILE ... [--out groups.csv] [--json]
 
-FILE is anything ``stzlab.io.read`` accepts (or a ``stzlab simulate`` output). ``--json``
+FILE is anything ``stzlab.data.read`` accepts (or a ``stzlab simulate`` output). ``--json``
 prints ``{"summary": {...}, "events": [...]}`` (``{"groups": [...]}`` with --group-by),
 NaN as null. A record without events is a valid answer (``n_events: 0``).
 """
@@ -26,7 +26,7 @@ def register(subparsers):
                     "shear_stress [MPa]; all settings in physical units, defaults derived "
                     "from the record's noise (docs/events.md).")
     p.add_argument("files", nargs="+", metavar="FILE", help="lab or simulated table")
-    p.add_argument("--format", default=None, help="reader for stzlab.io.read (default: detect)")
+    p.add_argument("--format", default=None, help="reader for stzlab.data.read (default: detect)")
     p.add_argument("--min-drop", type=float, metavar="MPA", help="smallest stress drop [MPa]")
     p.add_argument("--min-mu-drop", type=float, metavar="MU", help="smallest friction drop [-]")
     p.add_argument("--min-rate", type=float, metavar="MPA_PER_S",
@@ -47,9 +47,9 @@ def register(subparsers):
 
 
 def read_table(path, fmt=None):
-    """Table from ``path`` via ``stzlab.io.read``; plain CSV/Parquet until io has ``read``."""
+    """Table from ``path`` via ``stzlab.data.read``; plain CSV/Parquet until io has ``read``."""
     try:
-        from ..io import read
+        from ..data import read
     except ImportError:  # io without a reader yet: canonical-column CSV or Parquet only
         read = None
     if read is not None:
@@ -84,7 +84,7 @@ def _check_out(out, inputs):
 
 
 def _write(table, out):
-    from ..io import write
+    from ..data import write
 
     write(table, out)
 

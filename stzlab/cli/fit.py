@@ -13,7 +13,7 @@ import sys
 import pandas as pd
 
 from ..errors import DataError, FitError
-from ..io.writers import write_text
+from ..data.writers import write_text
 
 
 def register(sub):
@@ -55,7 +55,7 @@ def _add_stz(models):
                                         "[MPa], lp_disp [µm], normal_stress [MPa]) by event statistics (recurrence, "
                                         "peak and trough friction, thickness drop) and/or pointwise after aligning "
                                         "the first event.")
-    cmd.add_argument("file", metavar="FILE", help="record: anything stzlab.io.read accepts, or a stzlab simulate output")
+    cmd.add_argument("file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output")
     cmd.add_argument("--vary", required=True, metavar="NAMES", help="comma-separated parameters, e.g. mu2,B,p1,r")
     cmd.add_argument("--params", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
@@ -70,8 +70,8 @@ _MODELS = (_add_rsf, _add_stz)
 
 
 def run_stz(args):
-    from ..fit_stz import fit_stz
-    from ..params import load_params, parse_assignments
+    from ..fitting.stz import fit_stz
+    from ..model.params import load_params, parse_assignments
 
     base = load_params(args.params, parse_assignments(args.param))
     vary = [v.strip() for v in args.vary.split(",") if v.strip()]
@@ -89,7 +89,7 @@ def run_stz(args):
            "chisqr": result.chisqr, "redchi": result.redchi, "success": result.success, "nfev": result.nfev,
            "misfit": result.misfit, "why_no_uncertainties": result.why_no_uncertainties or None}
     if out is not None:
-        from ..io.writers import write_json
+        from ..data.writers import write_json
 
         write_json(result.params.to_dict(), out)
     if args.json:
@@ -137,12 +137,12 @@ def _velocities(text):
 
 
 def read_table(path):
-    """A reduced table from FILE: stzlab.io.read when available, else CSV (pandas)."""
+    """A reduced table from FILE: stzlab.data.read when available, else CSV (pandas)."""
     path = pathlib.Path(path)
     if not path.is_file():
         raise DataError(f"{path}: file not found")
     try:
-        from ..io import read
+        from ..data import read
     except ImportError:
         read = None
     if read is not None:
@@ -156,7 +156,7 @@ def read_table(path):
 
 
 def run_rsf(args):
-    from .. import fit
+    from ..fitting import rsf as fit
     from ..model.rsf import LAWS
 
     if args.law not in LAWS:

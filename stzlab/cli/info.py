@@ -26,7 +26,7 @@ def duration(table):
 
 
 def describe(table):
-    """JSON-ready description of a table read by ``stzlab.io.read``."""
+    """JSON-ready description of a table read by ``stzlab.data.read``."""
     a = table.attrs
     time = table["time"] if "time" in table else None
     return {
@@ -42,9 +42,9 @@ def describe(table):
 
 
 def run(args):
-    from .. import io
+    from .. import data
 
-    info = describe(io.read(args.file, format=args.format, columns=args.columns))
+    info = describe(data.read(args.file, format=args.format, columns=args.columns))
     if args.json:
         print(json.dumps(info, indent=2, ensure_ascii=False))
         return 0

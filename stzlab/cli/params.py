@@ -3,7 +3,7 @@
 import json
 import sys
 
-from .. import params as P
+from ..model import params as P
 from ._common import add_param_options, params_from_args
 
 

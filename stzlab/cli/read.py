@@ -37,11 +37,11 @@ def check_output(out, inputs):
 
 
 def run(args):
-    from .. import io
+    from .. import data
 
     check_output(args.out, [args.file])
-    io.writers.check_destination(args.out)  # fail before reading a big file
-    table = io.read(args.file, format=args.format, columns=args.columns)
-    io.write(table, args.out, units_row=not args.no_units_row)
+    data.writers.check_destination(args.out)  # fail before reading a big file
+    table = data.read(args.file, format=args.format, columns=args.columns)
+    data.write(table, args.out, units_row=not args.no_units_row)
     print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns")
     return 0

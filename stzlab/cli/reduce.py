@@ -18,16 +18,17 @@ def register(subparsers):
 def run(args):
     import json
 
-    from .. import io, reduce
-    from ..io.writers import atomic_output
+    from .. import data
+    from ..data import reduce
+    from ..data.writers import atomic_output
 
     check_output(args.out, [args.file, args.recipe])
-    io.writers.check_destination(args.out)  # fail before reading a big file
+    data.writers.check_destination(args.out)  # fail before reading a big file
     steps = reduce.load_recipe(args.recipe)
-    table = reduce.apply(io.read(args.file, format=args.format, columns=args.columns), steps,
+    table = reduce.apply(data.read(args.file, format=args.format, columns=args.columns), steps,
                          where=str(args.recipe))
     table.attrs["recipe"] = str(args.recipe)
-    io.write(table, args.out, units_row=not args.no_units_row)
+    data.write(table, args.out, units_row=not args.no_units_row)
     if args.steps_json:
         check_output(args.steps_json, [args.file, args.recipe, args.out])
         with atomic_output(args.steps_json) as tmp:

@@ -2,7 +2,7 @@
 
 import pathlib
 
-from .. import reproduce
+from ..paper import reproduce
 
 
 def register(sub):

@@ -6,7 +6,7 @@ import sys
 
 import pandas as pd
 
-from .. import io, units
+from .. import data, units
 from ..errors import LoadingError
 from ..loading import Loading, Segment, constant_rate
 from ..solve import DEFAULT_RTOL, simulate
@@ -81,7 +81,7 @@ def run(args):
                                 args.duration)
     out = pathlib.Path(args.out) if args.out else None
     if out is not None:
-        io.writers.check_destination(out)
+        data.writers.check_destination(out)
     res = simulate(params, loading, method=args.method, rtol=args.rtol, dt=args.dt or None)
     res.raise_for_status()
     table = res.table()
@@ -89,7 +89,7 @@ def run(args):
     if out is None:
         table.to_csv(sys.stdout, index=False, float_format="%.10g")
     else:
-        io.write(table, out)
+        data.write(table, out)
     print(f"stzlab simulate: {len(table)} rows, {n_ev} slip event(s), {res.stats['nsteps']} steps, "
           f"{res.wall_time:.2f} s ({res.method}, rtol={res.rtol:g})" + (f" -> {out}" if out else ""), file=sys.stderr)
     return 0

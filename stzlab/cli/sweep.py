@@ -3,9 +3,10 @@
 import pathlib
 import sys
 
-from .. import io, sweep
+from .. import data
+from ..explore import sweep
 from ..errors import ParameterError
-from ..params import parse_assignments
+from ..model.params import parse_assignments
 from ..solve import DEFAULT_RTOL
 from ._common import add_param_options
 
@@ -46,13 +47,13 @@ def run(args):
         raise ParameterError(f"--duration {args.duration:g} s must be > 0")
     if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs} must be >= 1")
-    out = io.writers.check_destination(args.out)
+    out = data.writers.check_destination(args.out)
     if args.map:
-        io.writers.check_destination(pathlib.Path(args.map).with_suffix(".csv"))
+        data.writers.check_destination(pathlib.Path(args.map).with_suffix(".csv"))
     points = sweep.grid(axes, preset=args.params, overrides=parse_assignments(args.param), duration=args.duration,
                         normal_stress=args.normal_stress, velocity=args.velocity, method=args.method, rtol=args.rtol)
     table = sweep.run(points, jobs=args.jobs, scheduler=args.scheduler)
-    io.write(table, out)
+    data.write(table, out)
     if args.map:
         from .. import plot
 

@@ -18,11 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from . import units
-from .errors import ParameterError
-from .loading import constant_rate
-from .params import load_params, names
-from .solve import simulate
+from .. import units
+from ..errors import ParameterError
+from ..loading import constant_rate
+from ..model.params import load_params, names
+from ..solve import simulate
 
 #: axes that are loading quantities, with their lab units
 LOADING_AXES = {"normal_stress": "MPa", "velocity": "µm/s"}
@@ -96,7 +96,7 @@ def linear_stability(params, normal_stress, velocity):
     k = (G/p)/((1 + r) h) is below k_c = (B - A)/(p Dc), Dc = h L (Ruina 1983; Rice & Ruina
     1983). Returns (k/k_c, "unstable" | "stable"); k/k_c = inf for velocity strengthening.
     normal_stress [Pa], velocity [m/s]."""
-    from .model import mapping
+    from ..model import mapping
 
     try:
         m = mapping.stz_to_rsf(params, normal_stress, velocity)

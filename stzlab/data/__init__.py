@@ -2,7 +2,7 @@
 
 ``read(path, format=None, columns=None)`` returns a tidy DataFrame with canonical column
 names and metadata in ``DataFrame.attrs`` (units, source, sha256, format, variant,
-sampling_rates_hz, warnings; see ``stzlab.io.meta``). The format is detected from the
+sampling_rates_hz, warnings; see ``stzlab.data.meta``). The format is detected from the
 file's content. ``write(table, path)`` writes CSV or Parquet atomically.
 
 Readers (one module each): ``look`` (Penn State binary, three variants), ``xlook_ascii``,
@@ -14,7 +14,7 @@ outputs, metadata restored). Format and decisions: docs/io.md.
 import os
 
 from ..errors import DataError
-from . import detect as _detect
+from .sniff import sniff_format
 from . import generic, look, parquet, text, xlook_ascii
 from .writers import write
 
@@ -30,7 +30,7 @@ def _resolve(path, format, columns):
     if not os.path.isfile(path):
         raise DataError(f"{path}: no such file")
     if format is None:
-        format = "generic" if columns is not None else _detect.detect(path)
+        format = "generic" if columns is not None else sniff_format(path)
     if format == "generic":
         if columns is None:
             raise DataError(f"{path}: format 'generic' needs a column map (columns=...)")
@@ -75,9 +75,9 @@ def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time"
     return MODULES[format].iter_chunks(path, rows, require=require)
 
 
-def detect(path):
+def format_of(path):
     """Name of the reader ``read`` would use for ``path`` (from its content)."""
-    return _detect.detect(os.fspath(path))
+    return sniff_format(os.fspath(path))
 
 
-__all__ = ["read", "iter_chunks", "write", "detect", "FORMATS"]
+__all__ = ["read", "iter_chunks", "write", "format_of", "FORMATS"]

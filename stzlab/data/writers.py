@@ -3,7 +3,7 @@
 Units travel in ``table.attrs["units"]`` ({column: unit}); Parquet stores them in the
 schema metadata; CSV relies on the canonical column names (see ``stzlab.units.COLUMNS``)
 and, optionally, a second header row of units. ``atomic_output`` is the temp-and-rename
-helper every writer in ``stzlab.io`` uses.
+helper every writer in ``stzlab.data`` uses.
 """
 
 import contextlib
@@ -36,7 +36,7 @@ def write(table, path, float_format="%.10g", units_row=False):
     The file appears complete or not at all: data go to a temporary file in the same
     directory which is then renamed over ``path``. No index column. CSV has one header
     row of names, plus a second row of units (from ``table.attrs["units"]``) when
-    ``units_row`` is true; ``stzlab.io.read`` understands both. Parquet keeps every
+    ``units_row`` is true; ``stzlab.data.read`` understands both. Parquet keeps every
     JSON-serialisable attr (units, provenance, reduction steps) in its schema metadata.
     """
     path = check_destination(path)

@@ -1,4 +1,4 @@
-"""stzlab.scenes: settings, catalogues (lab detector and model-native fallback), stick
+"""stzlab.paper: settings, catalogues, stick
 phases, claims against independently known behaviour (docs/model.md §9, reports/table1_regimes.md)."""
 
 import math
@@ -7,7 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import scenes
+from stzlab import paper as scenes
+from stzlab.paper import protocols
 from stzlab.errors import ParameterError
 
 
@@ -20,9 +21,9 @@ def test_settings_fill_defaults_and_reject_unknown_scenes():
 
 
 def test_default_preset_is_calibrated_when_present(monkeypatch):
-    monkeypatch.setattr(scenes, "presets", lambda: ["table1", "table1-r0x10"])
+    monkeypatch.setattr(protocols, "presets", lambda: ["table1", "table1-r0x10"])
     assert scenes.default_preset() == "table1-r0x10"
-    monkeypatch.setattr(scenes, "presets", lambda: ["table1", "paper-calibrated"])
+    monkeypatch.setattr(protocols, "presets", lambda: ["table1", "paper-calibrated"])
     assert scenes.default_preset() == "paper-calibrated" == scenes.resolve_preset(None)
     assert scenes.resolve_preset("table1") == "table1"
 
@@ -39,20 +40,6 @@ def test_recurrence_matches_the_scipy_regimes_report(r0x10_8mpa):
     assert st["stress_drop"] == pytest.approx(1.005, rel=0.03)
     assert st["thickness_drop"] == pytest.approx(30.68, rel=0.03)
 
-
-def test_model_native_fallback_catalogue_agrees_with_the_table(r0x10_8mpa, monkeypatch):
-    monkeypatch.setattr(scenes, "optional_module", lambda name: None)
-    run = r0x10_8mpa
-    cat, summary = scenes.catalogue(run.sim, run.table)
-    assert cat.attrs["source"].startswith("Simulation.events")
-    assert summary["n_events"] == len(run.sim.events) == len(cat) >= 3
-    t, h = run.table.time.to_numpy(), run.table.layer_thickness.to_numpy()
-    for row in cat.itertuples():  # highest thickness around the onset minus the lowest around the end
-        before = h[(t > row.t_onset - 1.0) & (t < row.t_end)].max()
-        after = h[(t > row.t_onset) & (t < row.t_end + 1.0)].min()
-        assert row.thickness_drop == pytest.approx(before - after, rel=0.03)
-    assert np.allclose(np.diff(cat.t_onset), cat.recurrence.to_numpy()[1:])
-    assert math.isnan(cat.recurrence.iloc[0])
 
 
 def test_stick_mask_selects_between_end_and_next_onset():
@@ -80,19 +67,6 @@ def test_experiment_recurrence_needs_normal_stress():
         scenes.experiment_recurrence(pd.DataFrame({"time": [0.0, 1.0]}), pd.DataFrame({"t_onset": [], "recurrence": []}))
 
 
-def test_p655_report_says_what_is_missing(monkeypatch):
-    monkeypatch.setattr(scenes, "optional_module", lambda name: None)
-    out = scenes.p655_report(quick=True)
-    (claim,) = out["claims"]
-    assert claim.verdict == scenes.UNTESTED and "stzlab.io" in claim.measured and out["windows"] == []
-
-
-def test_experiment_reading_says_which_module_is_missing(monkeypatch):
-    monkeypatch.setattr(scenes, "optional_module", lambda name: None)
-    with pytest.raises(ParameterError, match="reading experiment files needs stzlab.io.read"):
-        scenes.read_experiment("any.txt")
-    with pytest.raises(ParameterError, match="detecting events in experiments needs stzlab.events"):
-        scenes.experiment_catalogue(pd.DataFrame({"time": [0.0]}))
 
 
 def test_as_paths_accepts_none_one_or_many(tmp_path):

@@ -13,7 +13,7 @@ from . import parquet, xlook_ascii
 SNIFF_BYTES = 4096
 
 
-def detect(path):
+def sniff_format(path):
     """Reader name for ``path``: 'parquet', 'look', 'xlook_ascii' or 'text'."""
     with open(path, "rb") as handle:
         head = handle.read(SNIFF_BYTES)

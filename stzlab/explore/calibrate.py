@@ -21,11 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import units
-from .errors import ParameterError, StzlabError
-from .loading import constant_rate
-from .params import load_params, names
-from .solve import simulate
+from .. import units
+from ..errors import ParameterError, StzlabError
+from ..loading import constant_rate
+from ..model.params import PARAMETER_RANGES, load_params, names
+from ..solve import simulate
 
 #: quantities a target can constrain, with their unit (see docs/calibration.md)
 QUANTITIES = {
@@ -39,19 +39,8 @@ QUANTITIES = {
     "recurrence_slope": "s/MPa", # least-squares slope of recurrence vs normal stress (across runs)
 }
 
-#: default search box: name -> (low, high, log-scale?)  (Table 1 "B" parameters, r, r0, p1)
-DEFAULT_BOX = {
-    "r": (0.2, 5.0, True),
-    "r0": (1e-4, 1e-1, True),
-    "p1": (1e2, 1e6, True),
-    "mu1": (0.25, 0.5, False),
-    "mu2": (0.05, 0.25, False),
-    "B": (5.0, 100.0, True),
-    "chi2": (0.15, 0.3, False),
-    "G0": (10.0, 40.0, False),
-    "G1": (30.0, 150.0, False),
-    "chi4": (0.18, 0.26, False),
-}
+#: default search box: Table 1's "B" parameters, r, r0, p1 (model.params.PARAMETER_RANGES)
+DEFAULT_BOX = PARAMETER_RANGES
 
 
 @dataclass(frozen=True)

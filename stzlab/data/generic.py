@@ -2,7 +2,7 @@
 
 The map names, for each table column, the file's column that holds it; everything else
 about the file (separators, optional units row, checks) is as for reduced tables
-(``stzlab.io.text``). Unmapped columns keep sanitised names, no aliases are applied.
+(``stzlab.data.text``). Unmapped columns keep sanitised names, no aliases are applied.
 """
 
 from ..errors import DataError
@@ -38,5 +38,5 @@ def read(path, columns, require=("time",)):
 
 
 def iter_chunks(path, rows, columns, require=("time",)):
-    """Chunked ``read`` (see ``stzlab.io.text.iter_chunks``)."""
+    """Chunked ``read`` (see ``stzlab.data.text.iter_chunks``)."""
     return text.iter_chunks(path, rows, require=require, columns=parse_map(columns), fmt=NAME)

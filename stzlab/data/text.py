@@ -233,7 +233,7 @@ def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, firs
 
 def read(path, require=("time",), columns=None, fmt=NAME):
     """Read a reduced CSV/TSV table (or, with ``columns``, a generic one) into a tidy
-    DataFrame with metadata in ``.attrs`` (see ``stzlab.io.meta``).
+    DataFrame with metadata in ``.attrs`` (see ``stzlab.data.meta``).
 
     ``columns`` maps table names to the file's column names ({"time": "t_s"}); unmapped
     columns keep sanitised names. Without a units row, mapped and aliased canonical

@@ -12,9 +12,9 @@ import math
 import pathlib
 from dataclasses import dataclass, field, fields
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
-PRESET_DIR = pathlib.Path(__file__).parent / "presets"
+PRESET_DIR = pathlib.Path(__file__).resolve().parents[1] / "presets"
 
 #: allowed values of the ingredient switches (string-valued parameters)
 INGREDIENTS = {
@@ -201,3 +201,19 @@ def parse_assignments(items):
             raise ParameterError(f"--param {item!r}: expected NAME=VALUE, e.g. r0=1.55e-3")
         out[name.strip()] = value.strip()
     return out
+
+
+#: plausible range of the parameters that searches and fits may vary: name -> (low, high,
+#: searched on a log axis?); Table 1's "B" parameters, r, r0, p1 (docs/reproduction.md)
+PARAMETER_RANGES = {
+    "r": (0.2, 5.0, True),
+    "r0": (1e-4, 1e-1, True),
+    "p1": (1e2, 1e6, True),
+    "mu1": (0.25, 0.5, False),
+    "mu2": (0.05, 0.25, False),
+    "B": (5.0, 100.0, True),
+    "chi2": (0.15, 0.3, False),
+    "G0": (10.0, 40.0, False),
+    "G1": (30.0, 150.0, False),
+    "chi4": (0.18, 0.26, False),
+}

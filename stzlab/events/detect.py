@@ -1,4 +1,4 @@
-"""Slip events: one detector for lab logs and simulations, event catalogues and statistics.
+"""The slip-event detector: one detector for lab logs and simulations.
 
 The detector works on any tidy table with ``time`` [s] and ``shear_stress`` [MPa] (and uses
 ``mu``, ``normal_stress``, ``layer_thickness``, ``lp_disp``, ``slip``, ``ec_disp`` where
@@ -7,9 +7,6 @@ Every setting is in physical units (s, MPa, MPa/s), never in samples: windows ar
 integrals of the piecewise-linear record over time, so 10 kHz, 1 kHz and non-uniform
 sampling give the same catalogue. Algorithm, defaults and column definitions:
 ``docs/events.md``.
-
-Public functions: :func:`detect`, :func:`noise_level`, :func:`make_catalogue`,
-:func:`summarize`, :func:`group_statistics`, :func:`to_json_dict`, :func:`records`.
 """
 
 import dataclasses
@@ -18,40 +15,11 @@ import math
 import numpy as np
 import pandas as pd
 
-from .errors import DataError, ParameterError
-from .units import COLUMNS
+from ..errors import DataError, ParameterError
+from .catalogue import CATALOG_COLUMNS, make_catalogue
+from .signal import (MAD, Integral, column, finite_or_fill, noise_level, rate_noise, runs, smoothed, time_slice,
+                     trapezoid_weights, weighted_median, weighted_slope)
 
-#: Catalogue columns (one row per event) and their units ("" = dimensionless).
-CATALOG_COLUMNS = {
-    "t_onset": "s",
-    "t_end": "s",
-    "duration": "s",
-    "shear_stress_peak": "MPa",
-    "shear_stress_trough": "MPa",
-    "stress_drop": "MPa",
-    "mu_peak": "",
-    "mu_drop": "",
-    "thickness_drop": "µm",
-    "dilation_before": "µm",
-    "slip": "µm",
-    "peak_slip_rate": "µm/s",
-    "loading_slope": "MPa/s",
-    "recurrence": "s",
-}
-
-#: Per-record summary statistics, in the order they are reported.
-SUMMARY_KEYS = (
-    "n_events",
-    "recurrence_mean",
-    "recurrence_std",
-    "recurrence_cv",
-    "stress_drop_mean",
-    "stress_drop_std",
-    "thickness_drop_mean",
-    "mu_peak_mean",
-    "mu_trough_mean",
-    "aseismic_fraction",
-)
 
 #: Defaults that are not derived from the record (docs/events.md §Defaults).
 SAMPLES_PER_WINDOW = 10  # smoothing window = 10 x the finest sustained sampling interval
@@ -63,9 +31,6 @@ GLITCH_WINDOW = 2.0  # s; longest instrument glitch we reject (p655: 1.2 s)
 GLITCH_FRACTION = 0.5  # a fast rise >= half the drop next to it marks a glitch
 GLITCH_RATE_FRACTION = 0.1  # "fast" rise = faster than 10 % of the event's mean drop rate
 SLOPE_WINDOW = (0.25, 0.75)  # loading slope fitted over the central half of the stick
-_MAD = 1.4826  # MAD -> standard deviation for Gaussian noise
-_TINY = 1e-9  # relative floor of the noise level (exactly smooth records)
-STAT_SAMPLES = 2_000_000  # robust statistics use an evenly strided subset of this size
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,62 +57,6 @@ class Settings:
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-class _Integral:
-    """Exact time integral of the piecewise-linear interpolant of samples (t, y).
-
-    ``mean(a, b)`` is the time average over [a, b] (clipped to the record), vectorised
-    over arrays a, b; an interval of zero length gives the interpolated value.
-    """
-
-    def __init__(self, t, y):
-        self.t = t
-        self.ref = float(np.mean(y)) if len(y) else 0.0  # keeps the running sum small
-        self.y = y - self.ref
-        dt = np.diff(t)
-        self.slope = np.diff(self.y) / dt
-        self.cum = np.concatenate(([0.0], np.cumsum(0.5 * (self.y[1:] + self.y[:-1]) * dt)))
-
-    def _at(self, x):
-        """(integral from t[0] to x, value at x) for x inside [t[0], t[-1]]."""
-        k = np.clip(np.searchsorted(self.t, x, side="right") - 1, 0, len(self.t) - 2)
-        dx = x - self.t[k]
-        value = self.y[k] + self.slope[k] * dx
-        return self.cum[k] + (self.y[k] + 0.5 * self.slope[k] * dx) * dx, value
-
-    def mean(self, a, b):
-        a = np.clip(a, self.t[0], self.t[-1])
-        b = np.clip(b, self.t[0], self.t[-1])
-        ia, va = self._at(a)
-        ib, _ = self._at(b)
-        width = b - a
-        with np.errstate(invalid="ignore", divide="ignore"):
-            out = np.where(width > 0, (ib - ia) / np.where(width > 0, width, 1.0), va)
-        return out + self.ref
-
-
-def _runs(mask):
-    """First and last index (inclusive) of each run of True in a boolean array."""
-    edges = np.diff(mask.astype(np.int8), prepend=0, append=0)
-    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-
-
-def _trapezoid_weights(t):
-    """Time span each sample represents [s] (half the intervals on either side)."""
-    w = np.empty_like(t)
-    d = np.diff(t)
-    w[0], w[-1] = d[0] / 2, d[-1] / 2
-    w[1:-1] = (d[1:] + d[:-1]) / 2
-    return w
-
-
-def _column(table, name):
-    """Float array of a column, or None when the table lacks it or it is all NaN."""
-    if name not in table.columns:
-        return None
-    values = pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
-    return None if np.all(np.isnan(values)) else values
 
 
 def _time_and_stress(table):
@@ -178,31 +87,6 @@ def _time_and_stress(table):
     return t, tau
 
 
-def noise_level(time, values):
-    """Per-sample noise (standard deviation) of a record, robust to events and trends.
-
-    Each sample is compared with the straight line through its two neighbours; the
-    residual of white noise sigma has variance sigma**2 (1 + a**2 + b**2) for
-    interpolation weights a, b. sigma = 1.4826 x median |normalised residual| (MAD), so
-    the few samples inside events do not count (records longer than 2 M samples use an
-    evenly strided subset of the samples). Works on non-uniform sampling. Units are
-    those of ``values``. A quantised record whose median residual is 0 falls back to the
-    residual standard deviation; an exactly smooth record to 1e-9 x max|values|.
-    """
-    t = np.asarray(time, dtype=float)
-    y = np.asarray(values, dtype=float)
-    if len(t) < 3:
-        return 0.0
-    centre = np.arange(1, len(t) - 1, _stride(len(t)))
-    h1, h2 = t[centre] - t[centre - 1], t[centre + 1] - t[centre]
-    a, b = h2 / (h1 + h2), h1 / (h1 + h2)
-    res = (y[centre] - a * y[centre - 1] - b * y[centre + 1]) / np.sqrt(1 + a * a + b * b)
-    sigma = _MAD * float(np.median(np.abs(res)))
-    if sigma == 0.0:
-        sigma = float(np.std(res))
-    return max(sigma, _TINY * float(np.max(np.abs(y))), np.finfo(float).tiny)
-
-
 def _check_positive(name, value, allow_zero=False):
     if value is None:
         return
@@ -210,36 +94,6 @@ def _check_positive(name, value, allow_zero=False):
     if not ok:
         want = ">= 0" if allow_zero else "> 0"
         raise ParameterError(f"{name} = {value!r}: must be a finite number {want}")
-
-
-def _stride(n):
-    """Stride of the evenly spaced subset (about STAT_SAMPLES) used for robust statistics."""
-    return max(1, n // STAT_SAMPLES)
-
-
-def _weighted_median(x, weights):
-    """Median of x with each sample weighted by the time it represents (on an evenly
-    strided subset of long records)."""
-    step = _stride(len(x))
-    x, weights = x[::step], weights[::step]
-    if np.ptp(weights[1:-1]) <= 1e-3 * np.median(weights):  # uniform sampling: plain median
-        return float(np.median(x))
-    order = np.argsort(x, kind="stable")
-    cum = np.cumsum(weights[order])
-    return float(x[order][np.searchsorted(cum, 0.5 * cum[-1])])
-
-
-def rate_noise(t, sigma, smooth):
-    """Noise [MPa/s] of the smoothed stress rate at each sample from white noise sigma [MPa].
-
-    A window of ``smooth`` s holds n = max(smooth/dt, 1) samples of local interval dt;
-    the rate is a difference of two window means a distance max(smooth, dt) apart, so its
-    noise is sigma sqrt(2/n) / max(smooth, dt).
-    """
-    dt = _trapezoid_weights(t)
-    dt[0], dt[-1] = 2 * dt[0], 2 * dt[-1]
-    n = np.maximum(smooth / dt, 1.0)
-    return sigma * np.sqrt(2.0 / n) / np.maximum(smooth, dt)
 
 
 def _fine_interval(t):
@@ -275,9 +129,9 @@ def _resolve_settings(t, tau, rate, *, smooth=None, min_drop=None, min_mu_drop=N
     dt_fine = _fine_interval(t)
     smooth = SAMPLES_PER_WINDOW * dt_fine if smooth is None else float(smooth)
     if min_rate is None:
-        weights = _trapezoid_weights(t)
-        centre = _weighted_median(rate, weights)
-        min_rate = NOISE_FACTOR * _MAD * _weighted_median(np.abs(rate - centre), weights)
+        weights = trapezoid_weights(t)
+        centre = weighted_median(rate, weights)
+        min_rate = NOISE_FACTOR * MAD * weighted_median(np.abs(rate - centre), weights)
     return Settings(
         smooth=smooth,
         min_drop=NOISE_FACTOR * sigma if min_drop is None else float(min_drop),
@@ -293,23 +147,6 @@ def _resolve_settings(t, tau, rate, *, smooth=None, min_drop=None, min_mu_drop=N
     )
 
 
-def _smoothed(t, stress, smooth):
-    """Backward and forward means over ``smooth`` s at each sample, and the stress rate.
-
-    rate = (forward mean - backward mean) / distance of the two window centres [MPa/s]:
-    the derivative of the record smoothed with a triangle of half-width ``smooth``.
-    """
-    left = np.maximum(t - smooth, t[0])
-    right = np.minimum(t + smooth, t[-1])
-    here = stress.cum  # integral up to each sample
-    i_left, v_left = stress._at(left)
-    i_right, v_right = stress._at(right)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        back = np.where(t > left, (here - i_left) / (t - left), v_left) + stress.ref
-        fwd = np.where(right > t, (i_right - here) / (right - t), v_right) + stress.ref
-    return back, fwd, (fwd - back) / ((right - left) / 2)
-
-
 def _candidates(rate, threshold, min_separation, t):
     """Spans where the stress falls faster than ``threshold`` [MPa/s].
 
@@ -318,7 +155,7 @@ def _candidates(rate, threshold, min_separation, t):
     are merged. Returns index arrays (i0, rs, re, i1): span start, first and last fast
     sample, span end.
     """
-    starts, ends = _runs(rate < -threshold)
+    starts, ends = runs(rate < -threshold)
     if starts.size == 0:
         return (np.empty(0, dtype=np.int64),) * 4
     still = np.flatnonzero(rate >= 0)
@@ -337,11 +174,6 @@ def _candidates(rate, threshold, min_separation, t):
     return i0[first], starts[first], ends[last], i1[last]
 
 
-def _slice(t, lo, hi):
-    """Index slice of the samples with lo <= t <= hi."""
-    return slice(int(np.searchsorted(t, lo, side="left")), int(np.searchsorted(t, hi, side="right")))
-
-
 def _locate(t, tau, back, fwd, k, i0, rs, re, i1, w, margin, tol):
     """Onset and end sample of candidate k.
 
@@ -355,17 +187,17 @@ def _locate(t, tau, back, fwd, k, i0, rs, re, i1, w, margin, tol):
     lo = t[i0[k]] - margin
     if k:
         lo = max(lo, t[i1[k - 1]])
-    s = _slice(t, lo, t[rs[k]] + w)
+    s = time_slice(t, lo, t[rs[k]] + w)
     top = s.start + int(np.argmax(back[s]))
-    s = _slice(t, t[top], t[rs[k]] + w)
+    s = time_slice(t, t[top], t[rs[k]] + w)
     hits = np.flatnonzero(tau[s] >= back[top] - tol)
     on = s.start + int(hits[-1]) if hits.size else top
     hi = t[i1[k]] + margin
     if k + 1 < i0.size:
         hi = min(hi, t[i0[k + 1]])
-    s = _slice(t, max(t[re[k]] - w, t[on]), hi)
+    s = time_slice(t, max(t[re[k]] - w, t[on]), hi)
     bottom = s.start + int(np.argmin(fwd[s]))
-    s = _slice(t, max(t[re[k]] - w, t[on]), t[bottom])
+    s = time_slice(t, max(t[re[k]] - w, t[on]), t[bottom])
     hits = np.flatnonzero(tau[s] <= fwd[bottom] + tol)
     end = s.start + int(hits[0]) if hits.size else bottom
     return on, end
@@ -374,25 +206,13 @@ def _locate(t, tau, back, fwd, k, i0, rs, re, i1, w, margin, tol):
 def _fast_rise(t, rate, weights, lo, hi, fast):
     """Largest stress gain [MPa] of one fast rise (stress rate above ``fast`` [MPa/s])
     inside [lo, hi] s. Single rises, not their sum, so that noise does not add up."""
-    s = _slice(t, lo, hi)
+    s = time_slice(t, lo, hi)
     r = rate[s]
-    starts, ends = _runs(r > fast)
+    starts, ends = runs(r > fast)
     if starts.size == 0:
         return 0.0
     gain = np.concatenate(([0.0], np.cumsum(r * weights[s])))
     return float(np.max(gain[ends + 1] - gain[starts]))
-
-
-def _slope(t, y, weights, lo, hi):
-    """Time-weighted least-squares slope of y(t) over [lo, hi] (NaN for < 3 samples)."""
-    s = _slice(t, lo, hi)
-    tt, yy, ww = t[s], y[s], weights[s]
-    if tt.size < 3:
-        return math.nan
-    tm = np.average(tt, weights=ww)
-    ym = np.average(yy, weights=ww)
-    den = np.sum(ww * (tt - tm) ** 2)
-    return float(np.sum(ww * (tt - tm) * (yy - ym)) / den) if den > 0 else math.nan
 
 
 def _slip_signal(table, tau, stiffness):
@@ -402,13 +222,13 @@ def _slip_signal(table, tau, stiffness):
     (elastically corrected displacement), ``lp_disp - shear_stress/stiffness`` when a
     stiffness [MPa/µm] is given, ``lp_disp`` (load point, no correction, no slip rate).
     """
-    slip = _column(table, "slip")
+    slip = column(table, "slip")
     if slip is not None:
         return slip, "slip (plastic slip across the shear zone, from the table)", True
-    ec = _column(table, "ec_disp")
+    ec = column(table, "ec_disp")
     if ec is not None:
         return ec, "ec_disp (elastically corrected displacement, from the table)", True
-    lp = _column(table, "lp_disp")
+    lp = column(table, "lp_disp")
     if lp is not None and stiffness is not None:
         return (lp - tau / stiffness,
                 f"lp_disp - shear_stress/stiffness (elastic correction, stiffness {stiffness:g} MPa/µm)",
@@ -416,17 +236,6 @@ def _slip_signal(table, tau, stiffness):
     if lp is not None:
         return lp, "lp_disp (load-point displacement, not elastically corrected)", False
     return None, "none (no slip, ec_disp or lp_disp column)", False
-
-
-def _finite_or_fill(values, fill):
-    """values with non-finite samples replaced by linear interpolation over the others."""
-    bad = ~np.isfinite(values)
-    if not bad.any():
-        return values
-    idx = np.arange(values.size)
-    out = values.copy()
-    out[bad] = np.interp(idx[bad], idx[~bad], values[~bad]) if (~bad).any() else fill
-    return out
 
 
 # --------------------------------------------------------------------------- detector
@@ -473,10 +282,10 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
         events is a valid answer (an empty catalogue).
     """
     t, tau = _time_and_stress(table)
-    stress = _Integral(t, tau)
+    stress = Integral(t, tau)
     _check_positive("smooth", smooth)
     w = SAMPLES_PER_WINDOW * _fine_interval(t) if smooth is None else float(smooth)
-    back, fwd, rate = _smoothed(t, stress, w)
+    back, fwd, rate = smoothed(t, stress, w)
     cfg = _resolve_settings(t, tau, rate, smooth=w, min_drop=min_drop, min_mu_drop=min_mu_drop,
                             min_rate=min_rate, min_duration=min_duration,
                             min_separation=min_separation, glitch_window=glitch_window,
@@ -486,17 +295,17 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
     if min_rate is None:  # also above the local rate noise (sampling varies along a record)
         threshold = np.maximum(threshold, NOISE_FACTOR * rate_noise(t, cfg.noise, w))
     i0, rs, re, i1 = _candidates(rate, threshold, cfg.min_separation, t)
-    mu = _column(table, "mu")
-    sn = _column(table, "normal_stress")
+    mu = column(table, "mu")
+    sn = column(table, "normal_stress")
     if mu is None and sn is not None:
         with np.errstate(invalid="ignore", divide="ignore"):
             mu = tau / sn
-    weights = _trapezoid_weights(t)
+    weights = trapezoid_weights(t)
     mu_i = None
     if cfg.min_mu_drop is not None:
         if mu is None:
             raise DataError("min_mu_drop needs a 'mu' or 'normal_stress' column in the table")
-        mu_i = _Integral(t, _finite_or_fill(mu, 0.0))
+        mu_i = Integral(t, finite_or_fill(mu, 0.0))
 
     onsets, ends = [], []
     tol = LOCATE_SIGMAS * cfg.noise
@@ -541,12 +350,12 @@ def _catalogue(table, t, tau, back, fwd, weights, on, end, mu, sn, cfg):
             "shear_stress_peak": back[on], "shear_stress_trough": fwd[end]}
     nan = np.full(on.size, np.nan)
     if mu is not None:
-        mu_i = _Integral(t, _finite_or_fill(mu, 0.0))
+        mu_i = Integral(t, finite_or_fill(mu, 0.0))
         cols["mu_peak"] = before(mu_i)
         cols["mu_drop"] = cols["mu_peak"] - after(mu_i)
-    h = _column(table, "layer_thickness")
+    h = column(table, "layer_thickness")
     if h is not None:
-        h_i = _Integral(t, _finite_or_fill(h, 0.0))
+        h_i = Integral(t, finite_or_fill(h, 0.0))
         h_on, h_end = before(h_i), after(h_i)
         cols["thickness_drop"] = h_on - h_end
         prev_end = np.concatenate(([np.nan], h_end[:-1]))
@@ -554,7 +363,7 @@ def _catalogue(table, t, tau, back, fwd, weights, on, end, mu, sn, cfg):
     slip, slip_source, has_rate = _slip_signal(table, tau, cfg.stiffness)
     aseismic = math.nan
     if slip is not None:
-        slip_i = _Integral(t, _finite_or_fill(slip, 0.0))
+        slip_i = Integral(t, finite_or_fill(slip, 0.0))
         cols["slip"] = after(slip_i) - before(slip_i)
         if has_rate:
             cols["peak_slip_rate"] = _peak_rates(t, slip_i, t_on, t_end, w)
@@ -579,7 +388,7 @@ def _peak_rates(t, slip_i, t_on, t_end, w):
     """Largest slip rate [µm/s] during each event (triangle-smoothed derivative, window w)."""
     out = np.full(t_on.size, np.nan)
     for k, (a, b) in enumerate(zip(t_on, t_end)):
-        s = _slice(t, a, b)
+        s = time_slice(t, a, b)
         tt = t[s]
         if tt.size == 0:
             continue
@@ -597,7 +406,7 @@ def _loading_slopes(t, tau, weights, t_on, t_end, window):
     start = np.concatenate(([t[0]], t_end[:-1]))
     span = t_on - start
     lo, hi = window
-    return np.array([_slope(t, tau, weights, a + lo * d, a + hi * d)
+    return np.array([weighted_slope(t, tau, weights, a + lo * d, a + hi * d)
                      for a, d in zip(start, span)], dtype=float)
 
 
@@ -607,10 +416,10 @@ def _aseismic_fraction(table, t, slip_i, t_on, t_end, w):
     Counts only complete sticks (from the end of one event to the onset of the next);
     NaN with fewer than two events or without ``lp_disp``.
     """
-    lp = _column(table, "lp_disp")
+    lp = column(table, "lp_disp")
     if lp is None or t_on.size < 2:
         return math.nan
-    lp_i = _Integral(t, _finite_or_fill(lp, 0.0))
+    lp_i = Integral(t, finite_or_fill(lp, 0.0))
     a, b = t_end[:-1], t_on[1:]
     creep = np.sum(slip_i.mean(b - w, b) - slip_i.mean(a, a + w))
     load = np.sum(lp_i.mean(b - w, b) - lp_i.mean(a, a + w))
@@ -620,131 +429,3 @@ def _aseismic_fraction(table, t, slip_i, t_on, t_end, w):
 # --------------------------------------------------------------------------- catalogues
 
 
-def make_catalogue(t_onset, **columns):
-    """A catalogue DataFrame from event onsets [s] and any of the other catalogue columns.
-
-    Columns not given are NaN, except the derivable ones: ``duration`` = t_end - t_onset,
-    ``stress_drop`` = shear_stress_peak - shear_stress_trough, ``recurrence`` = time since
-    the previous onset (NaN for the first event). Rows are sorted by onset. Use it to put
-    a published catalogue into the same schema (see tests/test_events.py, NIED FB03-087).
-    """
-    unknown = sorted(set(columns) - set(CATALOG_COLUMNS))
-    if unknown:
-        raise DataError(f"unknown catalogue column(s) {unknown}; known: {list(CATALOG_COLUMNS)}")
-    onset = np.asarray(t_onset, dtype=float).ravel()
-    n = onset.size
-    data = {"t_onset": onset}
-    for name in CATALOG_COLUMNS:
-        if name in columns and name != "t_onset":
-            values = np.asarray(columns[name], dtype=float).ravel()
-            if values.size != n:
-                raise DataError(f"catalogue column {name!r} has {values.size} values for {n} events")
-            data[name] = values
-    order = np.argsort(onset, kind="stable")
-    data = {k: v[order] for k, v in data.items()}
-    nan = np.full(n, np.nan)
-    if "duration" not in data:
-        data["duration"] = data.get("t_end", nan) - data["t_onset"]
-    if "stress_drop" not in data:
-        data["stress_drop"] = data.get("shear_stress_peak", nan) - data.get("shear_stress_trough", nan)
-    if "recurrence" not in data:
-        data["recurrence"] = np.concatenate(([np.nan], np.diff(data["t_onset"]))) if n else nan
-    cat = pd.DataFrame({name: data.get(name, nan) for name in CATALOG_COLUMNS})
-    cat.attrs["units"] = dict(CATALOG_COLUMNS)
-    return cat
-
-
-def _mean(values):
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    return float(np.mean(v)) if v.size else math.nan
-
-
-def _std(values):
-    """Sample standard deviation (ddof=1); NaN for fewer than two values."""
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    return float(np.std(v, ddof=1)) if v.size > 1 else math.nan
-
-
-def summarize(catalogue):
-    """Summary statistics of one record's catalogue, keys :data:`SUMMARY_KEYS`.
-
-    Means and sample standard deviations (ddof=1) over the events where the value is
-    defined; ``recurrence_cv`` = std/mean; ``mu_trough_mean`` = mean(mu_peak - mu_drop);
-    ``aseismic_fraction`` comes from ``catalogue.attrs`` (set by :func:`detect`).
-    """
-    rec_mean, rec_std = _mean(catalogue["recurrence"]), _std(catalogue["recurrence"])
-    return {
-        "n_events": int(len(catalogue)),
-        "recurrence_mean": rec_mean,
-        "recurrence_std": rec_std,
-        "recurrence_cv": rec_std / rec_mean if rec_mean else math.nan,
-        "stress_drop_mean": _mean(catalogue["stress_drop"]),
-        "stress_drop_std": _std(catalogue["stress_drop"]),
-        "thickness_drop_mean": _mean(catalogue["thickness_drop"]),
-        "mu_peak_mean": _mean(catalogue["mu_peak"]),
-        "mu_trough_mean": _mean(catalogue["mu_peak"] - catalogue["mu_drop"]),
-        "aseismic_fraction": float(catalogue.attrs.get("aseismic_fraction", math.nan)),
-    }
-
-
-def _plain(value):
-    """JSON-ready scalar: numpy -> python, NaN/inf -> None."""
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        value = float(value)
-        return value if math.isfinite(value) else None
-    return value
-
-
-def records(table):
-    """Rows of a DataFrame as JSON-ready dicts (python scalars, NaN -> None)."""
-    return [{k: _plain(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
-
-
-def to_json_dict(catalogue):
-    """``{"summary": {...}, "events": [{...}, ...]}`` with NaN rendered as None (null)."""
-    return {"summary": {k: _plain(v) for k, v in summarize(catalogue).items()},
-            "events": records(catalogue[list(CATALOG_COLUMNS)])}
-
-
-#: Columns of :func:`group_statistics` besides the grouping key.
-GROUP_COLUMNS = ("n_records", "n_events", "recurrence_mean", "recurrence_std", "recurrence_cv",
-                 "stress_drop_mean", "stress_drop_std")
-
-
-def group_statistics(catalogues, by="normal_stress", resolution=0.1):
-    """Recurrence and stress drop per value of a record property (the paper's Fig. 8).
-
-    catalogues : iterable of catalogue DataFrames, each with ``attrs[by]`` (``detect``
-        stores the record's median ``normal_stress`` [MPa]).
-    resolution : records whose ``by`` values round to the same multiple of this are one
-        group (0.1 MPa default); None = exact values.
-    Events are pooled over the records of a group (each recurrence is measured within its
-    own record). Returns a DataFrame with column ``by`` and :data:`GROUP_COLUMNS`.
-    """
-    groups = {}
-    for i, cat in enumerate(catalogues):
-        key = cat.attrs.get(by)
-        if key is None or not np.isfinite(key):
-            src = cat.attrs.get("source") or f"catalogue {i}"
-            raise DataError(f"{src}: no {by!r} value to group by (the table needs a {by!r} column)")
-        if resolution:
-            key = round(round(float(key) / resolution) * resolution, 10)
-        groups.setdefault(key, []).append(cat)
-    rows = []
-    for key in sorted(groups):
-        cats = groups[key]
-        rec = np.concatenate([c["recurrence"].to_numpy(float) for c in cats])
-        drop = np.concatenate([c["stress_drop"].to_numpy(float) for c in cats])
-        m, s = _mean(rec), _std(rec)
-        rows.append({by: key, "n_records": len(cats), "n_events": int(sum(len(c) for c in cats)),
-                     "recurrence_mean": m, "recurrence_std": s,
-                     "recurrence_cv": s / m if m else math.nan,
-                     "stress_drop_mean": _mean(drop), "stress_drop_std": _std(drop)})
-    out = pd.DataFrame(rows, columns=[by, *GROUP_COLUMNS])
-    out.attrs["units"] = {by: COLUMNS.get(by, ""), "recurrence_mean": "s", "recurrence_std": "s",
-                          "stress_drop_mean": "MPa", "stress_drop_std": "MPa"}
-    return out

@@ -4,8 +4,8 @@ Every step is a pure function ``step(table, **params) -> new table`` that never 
 its input. ``apply`` runs a list of steps ({"step": name, **params}) and appends each to
 ``attrs["reduction"]``, so the reduction can be replayed from the output's metadata::
 
-    reduced = apply(stzlab.io.read(raw), load_recipe("data/p655/p655_recipe.toml"))
-    again = apply(stzlab.io.read(raw), reduced.attrs["reduction"])   # same table
+    reduced = apply(stzlab.data.read(raw), load_recipe("data/p655/p655_recipe.toml"))
+    again = apply(stzlab.data.read(raw), reduced.attrs["reduction"])   # same table
 
 Rows are 0-based positions in the table as it is when the step runs; a row range
 ``start, stop`` includes both ends and ``stop = -1`` means the last row (the xlook
@@ -18,8 +18,8 @@ import pathlib
 
 import numpy as np
 
-from .errors import DataError, ParameterError
-from .units import COLUMNS
+from ..errors import DataError, ParameterError
+from ..units import COLUMNS
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -75,13 +75,13 @@ def _with(table, name, values, unit, replace=None):
 
 
 # ------------------------------------------------------------------------------- steps
-def calibrate(table, column, gain, to=None, unit=None, offset=0.0):
+def gain(table, column, gain, to=None, unit=None, offset=0.0):
     """Raw counts -> engineering units: ``to = column * gain + offset``.
 
     ``gain`` [unit per count] from the lab's calibration sheet; ``to`` (default: same name)
     replaces ``column`` in place; ``unit`` defaults to the canonical unit of ``to``.
     """
-    x = _column(table, column, "calibrate")
+    x = _column(table, column, "gain")
     to = to or column
     return _with(table, to, x * float(gain) + float(offset),
                  unit if unit is not None else COLUMNS.get(to, ""), replace=column)
@@ -218,7 +218,7 @@ def rename(table, columns):
     return out
 
 
-STEPS = {f.__name__: f for f in (calibrate, zero, set_rows, remove_offset, remove_spike,
+STEPS = {f.__name__: f for f in (gain, zero, set_rows, remove_offset, remove_spike,
                                  elastic_correction, layer_thickness, friction, detrend,
                                  delete_rows, rename)}
 

@@ -24,8 +24,8 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-from .errors import ParameterError
-from .io.writers import write_text
+from ..errors import ParameterError
+from ..data.writers import write_text
 
 CLAIMS_MIME = "application/vnd.stzlab.claims+json"
 PARAMETERS_TAG = "parameters"
@@ -49,7 +49,7 @@ EXIT_OK, EXIT_ERROR, EXIT_CLAIM_FAILED = 0, 1, 3
 
 def notebooks_dir():
     """The repository's ``notebooks/`` (next to the package), else ``./notebooks``."""
-    here = pathlib.Path(__file__).resolve().parent.parent / "notebooks"
+    here = pathlib.Path(__file__).resolve().parents[2] / "notebooks"
     return here if here.is_dir() else pathlib.Path.cwd() / "notebooks"
 
 
@@ -135,7 +135,7 @@ def show_claims(claims, figure_title="", values=None):
     in the run, published with the claims (tests and index.json read them)."""
     from IPython.display import display
 
-    from . import scenes
+    from .. import paper as scenes
 
     df = scenes.claims_frame(claims)
     data = {"figure": figure_title, "verdict": scenes.figure_verdict(claims),
@@ -314,7 +314,7 @@ font-size:90%;vertical-align:top}th{background:#eee}.pass{color:#070;font-weight
 def write_index(out, outcomes, quick, overrides, total):
     """``index.html`` and ``index.json``: per figure the verdict, claim table, parameters,
     wall time, link to the report and figure thumbnails."""
-    from . import __version__
+    from .. import __version__
 
     meta = {"stzlab_version": __version__, "python": platform.python_version(),
             "built": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

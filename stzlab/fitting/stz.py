@@ -21,12 +21,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import events, units
-from .calibrate import DEFAULT_BOX
-from .errors import FitError, ParameterError
-from .loading import constant_rate
-from .params import STZParams
-from .solve import simulate
+from .. import events, units
+from ..errors import FitError, ParameterError
+from ..loading import constant_rate
+from ..model.params import PARAMETER_RANGES, STZParams
+from ..solve import simulate
 
 
 @dataclass(frozen=True)
@@ -128,12 +127,12 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
     """
     import lmfit
 
-    from .solve import DEFAULT_RTOL
+    from ..solve import DEFAULT_RTOL
 
     rtol = rtol or DEFAULT_RTOL
-    bad = [v for v in vary if v not in DEFAULT_BOX]
+    bad = [v for v in vary if v not in PARAMETER_RANGES]
     if bad:
-        raise ParameterError(f"cannot fit {', '.join(bad)}: fittable parameters are {', '.join(DEFAULT_BOX)}")
+        raise ParameterError(f"cannot fit {', '.join(bad)}: fittable parameters are {', '.join(PARAMETER_RANGES)}")
     velocity, p = loading_of(table)
     t = table["time"].to_numpy(float)
     s = table["shear_stress"].to_numpy(float)
@@ -146,7 +145,7 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
     # log-scale parameters (r, r0, p1, B) are fitted as their logarithm (lmfit name log_<name>)
     pars = lmfit.Parameters()
     for name in vary:
-        lo, hi, log = DEFAULT_BOX[name]
+        lo, hi, log = PARAMETER_RANGES[name]
         v = min(max(getattr(base, name), lo), hi)
         if log:
             pars.add(f"log_{name}", value=math.log(v), min=math.log(lo), max=math.log(hi))
@@ -155,7 +154,7 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
     state = {}
 
     def values(pp):
-        return {k: (math.exp(pp[f"log_{k}"].value) if DEFAULT_BOX[k][2] else pp[k].value) for k in vary}
+        return {k: (math.exp(pp[f"log_{k}"].value) if PARAMETER_RANGES[k][2] else pp[k].value) for k in vary}
 
     def residual(pp):
         try:
@@ -220,9 +219,9 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
     best = base.replace(**best_values)
     stderr, corr = {}, {}
     for k in vary:
-        par = out.params[f"log_{k}" if DEFAULT_BOX[k][2] else k]
+        par = out.params[f"log_{k}" if PARAMETER_RANGES[k][2] else k]
         # a log parameter's standard error maps to the value's by d exp(u) = exp(u) du
-        stderr[k] = None if par.stderr is None else (par.stderr * best_values[k] if DEFAULT_BOX[k][2] else par.stderr)
+        stderr[k] = None if par.stderr is None else (par.stderr * best_values[k] if PARAMETER_RANGES[k][2] else par.stderr)
         corr[k] = {j.removeprefix("log_"): c for j, c in (par.correl or {}).items()}
     why = ""
     if any(v is None for v in stderr.values()):

@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import io
+from stzlab import data
 from stzlab.errors import DataError
-from stzlab.io import xlook_ascii
+from stzlab.data import xlook_ascii
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "data", "p655", "p655intact100l")
 
@@ -23,13 +23,13 @@ def test_misleading_names_do_not_matter(tmp_path):
     expected = {"looks_like.csv": "look", "table.bin": "text", "export.parquet": "xlook_ascii",
                 "data.txt": "parquet"}
     for name, fmt in expected.items():
-        assert io.detect(tmp_path / name) == fmt
-        assert io.read(tmp_path / name).attrs["format"] == fmt
+        assert data.format_of(tmp_path / name) == fmt
+        assert data.read(tmp_path / name).attrs["format"] == fmt
 
 
 def test_explicit_format_overrides_detection(tmp_path):
     (tmp_path / "t.csv").write_text("Time,mu\n1,0.5\n")
     with pytest.raises(DataError, match="an xlook ASCII file starts with"):
-        io.read(tmp_path / "t.csv", format="xlook_ascii")
+        data.read(tmp_path / "t.csv", format="xlook_ascii")
     with pytest.raises(DataError, match="format 'generic' needs a column map"):
-        io.read(tmp_path / "t.csv", format="generic")
+        data.read(tmp_path / "t.csv", format="generic")

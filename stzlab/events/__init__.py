@@ -1,0 +1,14 @@
+"""Slip events: detection on tables, the catalogue schema and its statistics.
+
+``detect(table)`` catalogues the stress drops of a lab or simulated record; the catalogue
+schema lives in ``catalogue``, every statistic of a catalogue in ``stats`` (one
+implementation each). Algorithm, defaults and columns: docs/events.md.
+"""
+
+from .catalogue import CATALOG_COLUMNS, make_catalogue, records
+from .detect import Settings, detect
+from .signal import noise_level
+from .stats import GROUP_COLUMNS, SUMMARY_KEYS, group_statistics, summarize, to_json_dict
+
+__all__ = ["CATALOG_COLUMNS", "GROUP_COLUMNS", "SUMMARY_KEYS", "Settings", "detect", "group_statistics",
+           "make_catalogue", "noise_level", "records", "summarize", "to_json_dict"]

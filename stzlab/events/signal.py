@@ -1,0 +1,177 @@
+"""Numerical helpers for records sampled at any rate: exact time integrals of the
+piecewise-linear record, window means, robust noise, slopes (units are those of the input).
+
+Every window is an integral over time, never a count of samples, so 10 kHz, 1 kHz and
+non-uniform sampling give the same answers (docs/events.md).
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+
+
+MAD = 1.4826  # MAD -> standard deviation for Gaussian noise
+
+
+TINY = 1e-9  # relative floor of the noise level (exactly smooth records)
+
+
+STAT_SAMPLES = 2_000_000  # robust statistics use an evenly strided subset of this size
+
+
+class Integral:
+    """Exact time integral of the piecewise-linear interpolant of samples (t, y).
+
+    ``mean(a, b)`` is the time average over [a, b] (clipped to the record), vectorised
+    over arrays a, b; an interval of zero length gives the interpolated value.
+    """
+
+    def __init__(self, t, y):
+        self.t = t
+        self.ref = float(np.mean(y)) if len(y) else 0.0  # keeps the running sum small
+        self.y = y - self.ref
+        dt = np.diff(t)
+        self.slope = np.diff(self.y) / dt
+        self.cum = np.concatenate(([0.0], np.cumsum(0.5 * (self.y[1:] + self.y[:-1]) * dt)))
+
+    def _at(self, x):
+        """(integral from t[0] to x, value at x) for x inside [t[0], t[-1]]."""
+        k = np.clip(np.searchsorted(self.t, x, side="right") - 1, 0, len(self.t) - 2)
+        dx = x - self.t[k]
+        value = self.y[k] + self.slope[k] * dx
+        return self.cum[k] + (self.y[k] + 0.5 * self.slope[k] * dx) * dx, value
+
+    def mean(self, a, b):
+        a = np.clip(a, self.t[0], self.t[-1])
+        b = np.clip(b, self.t[0], self.t[-1])
+        ia, va = self._at(a)
+        ib, _ = self._at(b)
+        width = b - a
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = np.where(width > 0, (ib - ia) / np.where(width > 0, width, 1.0), va)
+        return out + self.ref
+
+
+def runs(mask):
+    """First and last index (inclusive) of each run of True in a boolean array."""
+    edges = np.diff(mask.astype(np.int8), prepend=0, append=0)
+    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+
+
+def trapezoid_weights(t):
+    """Time span each sample represents [s] (half the intervals on either side)."""
+    w = np.empty_like(t)
+    d = np.diff(t)
+    w[0], w[-1] = d[0] / 2, d[-1] / 2
+    w[1:-1] = (d[1:] + d[:-1]) / 2
+    return w
+
+
+def column(table, name):
+    """Float array of a column, or None when the table lacks it or it is all NaN."""
+    if name not in table.columns:
+        return None
+    values = pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
+    return None if np.all(np.isnan(values)) else values
+
+
+def noise_level(time, values):
+    """Per-sample noise (standard deviation) of a record, robust to events and trends.
+
+    Each sample is compared with the straight line through its two neighbours; the
+    residual of white noise sigma has variance sigma**2 (1 + a**2 + b**2) for
+    interpolation weights a, b. sigma = 1.4826 x median |normalised residual| (MAD), so
+    the few samples inside events do not count (records longer than 2 M samples use an
+    evenly strided subset of the samples). Works on non-uniform sampling. Units are
+    those of ``values``. A quantised record whose median residual is 0 falls back to the
+    residual standard deviation; an exactly smooth record to 1e-9 x max|values|.
+    """
+    t = np.asarray(time, dtype=float)
+    y = np.asarray(values, dtype=float)
+    if len(t) < 3:
+        return 0.0
+    centre = np.arange(1, len(t) - 1, stride(len(t)))
+    h1, h2 = t[centre] - t[centre - 1], t[centre + 1] - t[centre]
+    a, b = h2 / (h1 + h2), h1 / (h1 + h2)
+    res = (y[centre] - a * y[centre - 1] - b * y[centre + 1]) / np.sqrt(1 + a * a + b * b)
+    sigma = MAD * float(np.median(np.abs(res)))
+    if sigma == 0.0:
+        sigma = float(np.std(res))
+    return max(sigma, TINY * float(np.max(np.abs(y))), np.finfo(float).tiny)
+
+
+def stride(n):
+    """Stride of the evenly spaced subset (about STAT_SAMPLES) used for robust statistics."""
+    return max(1, n // STAT_SAMPLES)
+
+
+def weighted_median(x, weights):
+    """Median of x with each sample weighted by the time it represents (on an evenly
+    strided subset of long records)."""
+    step = stride(len(x))
+    x, weights = x[::step], weights[::step]
+    if np.ptp(weights[1:-1]) <= 1e-3 * np.median(weights):  # uniform sampling: plain median
+        return float(np.median(x))
+    order = np.argsort(x, kind="stable")
+    cum = np.cumsum(weights[order])
+    return float(x[order][np.searchsorted(cum, 0.5 * cum[-1])])
+
+
+def rate_noise(t, sigma, smooth):
+    """Noise [MPa/s] of the smoothed stress rate at each sample from white noise sigma [MPa].
+
+    A window of ``smooth`` s holds n = max(smooth/dt, 1) samples of local interval dt;
+    the rate is a difference of two window means a distance max(smooth, dt) apart, so its
+    noise is sigma sqrt(2/n) / max(smooth, dt).
+    """
+    dt = trapezoid_weights(t)
+    dt[0], dt[-1] = 2 * dt[0], 2 * dt[-1]
+    n = np.maximum(smooth / dt, 1.0)
+    return sigma * np.sqrt(2.0 / n) / np.maximum(smooth, dt)
+
+
+def smoothed(t, stress, smooth):
+    """Backward and forward means over ``smooth`` s at each sample, and the stress rate.
+
+    rate = (forward mean - backward mean) / distance of the two window centres [MPa/s]:
+    the derivative of the record smoothed with a triangle of half-width ``smooth``.
+    """
+    left = np.maximum(t - smooth, t[0])
+    right = np.minimum(t + smooth, t[-1])
+    here = stress.cum  # integral up to each sample
+    i_left, v_left = stress._at(left)
+    i_right, v_right = stress._at(right)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        back = np.where(t > left, (here - i_left) / (t - left), v_left) + stress.ref
+        fwd = np.where(right > t, (i_right - here) / (right - t), v_right) + stress.ref
+    return back, fwd, (fwd - back) / ((right - left) / 2)
+
+
+def time_slice(t, lo, hi):
+    """Index slice of the samples with lo <= t <= hi."""
+    return slice(int(np.searchsorted(t, lo, side="left")), int(np.searchsorted(t, hi, side="right")))
+
+
+def weighted_slope(t, y, weights, lo, hi):
+    """Time-weighted least-squares slope of y(t) over [lo, hi] (NaN for < 3 samples)."""
+    s = time_slice(t, lo, hi)
+    tt, yy, ww = t[s], y[s], weights[s]
+    if tt.size < 3:
+        return math.nan
+    tm = np.average(tt, weights=ww)
+    ym = np.average(yy, weights=ww)
+    den = np.sum(ww * (tt - tm) ** 2)
+    return float(np.sum(ww * (tt - tm) * (yy - ym)) / den) if den > 0 else math.nan
+
+
+def finite_or_fill(values, fill):
+    """values with non-finite samples replaced by linear interpolation over the others."""
+    bad = ~np.isfinite(values)
+    if not bad.any():
+        return values
+    idx = np.arange(values.size)
+    out = values.copy()
+    out[bad] = np.interp(idx[bad], idx[~bad], values[~bad]) if (~bad).any() else fill
+    return out
+

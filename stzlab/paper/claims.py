@@ -1,0 +1,283 @@
+"""The paper's claims and their verdicts: stated values, tolerances and claim tables.
+
+A :class:`Claim` is one row of a figure's claim table: the paper's statement, the stated
+value, the value measured in this run (from ``measures``) and a verdict. Tolerances are
+ours where the paper gives a round number (docs/reproduce.md §Verdicts).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..events.stats import finite_mean
+from ..explore import calibrate
+from ..model.params import load_params
+from .measures import late, late_stats, loading_slopes, plastic_rate_stats, stick_mask
+from .protocols import repository_path
+
+
+#: Values the paper states (Section 4), with the tolerance we use for a verdict
+#: (docs/reproduce.md §Verdicts). "≈ 12 µm" is read as 12 µm ± 25 %.
+STATED = {
+    "recurrence": (10.0, 20.0),  # s, "recurrence time of 10-20 s" (Section 4, Fig 4 text)
+    "thickness_drop": (9.0, 15.0),  # µm, "roughly 12 µm" (after eq (18)), ±25 %
+    "thickness_drop_nominal": 12.0,  # µm
+    "stick_slip_pressures": (4.0, 8.0),  # MPa, Fig 4 caption
+    "steady_pressure": 2.0,  # MPa, "at p = 2 MPa and below ... steady sliding"
+    "chi_rise_spread": 0.2,  # "roughly independent of p": (max - min)/mean of Δchi below this
+    "stick_rate_fraction": 0.9,  # "almost always" gdot_pl >= imposed / 10
+    "stick_rate_decades": (-1.5, -0.5),  # "roughly an order of magnitude smaller": log10 ratio
+    "slip_rate_ratio": 10.0,  # "exceedingly large during slip": peak >= 10 x imposed
+}
+
+
+# --- claims ---------------------------------------------------------------------------------
+PASS, FAIL, UNTESTED = "pass", "fail", "not tested"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One row of a claim table: figure number, preset (or data source), the paper's
+    claim, the stated value, the measured value (text made from numbers of this run),
+    verdict (pass / fail / not tested) and whether it counts toward the figure verdict."""
+
+    figure: str
+    source: str
+    claim: str
+    stated: str
+    measured: str
+    verdict: str
+    counts: bool = True
+
+
+def verdict(ok):
+    """PASS / FAIL from a truth value; UNTESTED for None."""
+    return UNTESTED if ok is None else (PASS if ok else FAIL)
+
+
+def claims_frame(claims):
+    """A DataFrame of Claim rows (the notebook's claim table)."""
+    return pd.DataFrame([c.__dict__ for c in claims], columns=list(Claim.__dataclass_fields__))
+
+
+def figure_verdict(claims):
+    """PASS when every counted, tested claim passes; FAIL when one fails; UNTESTED when none
+    was tested."""
+    tested = [c for c in claims if c.counts and c.verdict != UNTESTED]
+    if not tested:
+        return UNTESTED
+    return PASS if all(c.verdict == PASS for c in tested) else FAIL
+
+
+def _fmt(x, nd=3):
+    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{nd}g}"
+
+
+def _per_p(values, unit=""):
+    return ", ".join(f"{p:g} MPa: {_fmt(v)}{unit}" for p, v in values.items())
+
+
+def stick_slip_claims(figure, runs, counts=True):
+    """Fig 4 claims for {p: Run} of one preset: stick-slip at 4-8 MPa, recurrence 10-20 s,
+    steady sliding at 2 MPa, stick-phase loading slope below the initial one."""
+    preset = next(iter(runs.values())).preset
+    lo, hi = STATED["stick_slip_pressures"]
+    out = []
+    stats = {p: late_stats(r) for p, r in runs.items()}
+    sel = {p: s for p, s in stats.items() if lo <= p <= hi}
+    if sel:
+        ok = all(s["n_late"] >= 2 for s in sel.values())
+        out.append(Claim(figure, preset, "stick-slip at p = 4-8 MPa", "≥ 2 events after the first, each p",
+                         "events after the first: " + _per_p({p: s["n_late"] for p, s in sel.items()}),
+                         verdict(ok), counts))
+        rl, rh = STATED["recurrence"]
+        rec = {p: s["recurrence"] for p, s in sel.items()}
+        ok = all(math.isfinite(v) and rl <= v <= rh for v in rec.values())
+        out.append(Claim(figure, preset, "recurrence time 10-20 s", f"{rl:g}-{rh:g} s",
+                         "mean recurrence: " + _per_p(rec, " s"), verdict(ok), counts))
+    p2 = [p for p in runs if p <= STATED["steady_pressure"]]
+    if p2:
+        n = {p: stats[p]["n_late"] for p in p2}
+        out.append(Claim(figure, preset, "p = 2 MPa and below: steady sliding", "0 events after the first",
+                         "events after the first: " + _per_p(n), verdict(all(v == 0 for v in n.values())), counts))
+    slopes = {p: loading_slopes(r) for p, r in runs.items() if len(r.catalogue) >= 2}
+    if slopes:
+        ratio = {p: s[1] / s[0] for p, s in slopes.items()}
+        out.append(Claim(figure, preset, "stick-phase slope of s(t) below the initial loading slope (aseismic slip)",
+                         "ratio < 1", "stick / initial slope: " + _per_p(ratio),
+                         verdict(all(v < 1 for v in ratio.values())), counts))
+    return out
+
+
+def compactivity_claims(figure, runs, counts=True):
+    """Fig 6 claims: chi rises during stick and drops at slip; the rise is roughly
+    independent of p (p >= 4 MPa); thickness drop ≈ 12 µm."""
+    preset = next(iter(runs.values())).preset
+    lo, _ = STATED["stick_slip_pressures"]
+    runs = {p: r for p, r in runs.items() if p >= lo and len(r.catalogue) >= 2}
+    if not runs:
+        return [Claim(figure, preset, "chi rises during stick, drops at slip", "stick-slip at p ≥ 4 MPa",
+                      "no stick-slip at p ≥ 4 MPa", FAIL, counts)]
+    rising, drops = {}, {}
+    for p, r in runs.items():
+        m = stick_mask(r.table, r.catalogue)
+        dchi = np.gradient(r.table.chi.to_numpy(), r.table.time.to_numpy())
+        rising[p] = float(np.mean(dchi[m] > 0)) if m.any() else math.nan
+        drops[p] = late_stats(r)["chi_drop"]
+    out = [Claim(figure, preset, "chi increases during the stick phase", "fraction of stick time with dchi/dt > 0 ≥ 0.9",
+                 _per_p(rising), verdict(all(v >= 0.9 for v in rising.values())), counts),
+           Claim(figure, preset, "chi drops abruptly at slip", "Δchi > 0 at every event",
+                 "mean Δchi: " + _per_p(drops), verdict(all(v > 0 for v in drops.values())), counts)]
+    vals = np.array(list(drops.values()))
+    if len(vals) >= 2:
+        spread = float((vals.max() - vals.min()) / vals.mean())
+        out.append(Claim(figure, preset, "extent of the chi increase roughly independent of p",
+                         f"(max-min)/mean of Δchi < {STATED['chi_rise_spread']:g}", f"{spread:.3g}",
+                         verdict(spread < STATED["chi_rise_spread"]), counts))
+    th = {p: late_stats(r)["thickness_drop"] for p, r in runs.items()}
+    out.append(thickness_claim(figure, preset, th, counts))
+    return out
+
+
+def thickness_claim(figure, source, drops, counts=True):
+    """Thickness drop per event ≈ 12 µm (stated after eq (18)); ``drops`` {p: µm}."""
+    lo, hi = STATED["thickness_drop"]
+    ok = all(math.isfinite(v) and lo <= v <= hi for v in drops.values())
+    return Claim(figure, source, "thickness drop per event ≈ 12 µm", f"{lo:g}-{hi:g} µm (12 µm ± 25 %)",
+                 "mean drop: " + _per_p(drops, " µm"), verdict(ok), counts)
+
+
+def recurrence_claim(figure, source, rec, counts=True):
+    """Recurrence 10-20 s at every p of ``rec`` {p: s}."""
+    rl, rh = STATED["recurrence"]
+    ok = all(math.isfinite(v) and rl <= v <= rh for v in rec.values())
+    return Claim(figure, source, "recurrence 10-20 s (experiments)", f"{rl:g}-{rh:g} s (stated, not data)",
+                 "model mean recurrence: " + _per_p(rec, " s"), verdict(ok), counts)
+
+
+def plastic_rate_claims(figure, run, counts=True):
+    """Fig 7 claims for one Run (p = 8 MPa)."""
+    s = plastic_rate_stats(run)
+    if not math.isfinite(s["median_decades"]):
+        return [Claim(figure, f"{run.preset}, {run.normal_stress:g} MPa", "gdot_pl in the stick phase vs imposed rate",
+                      "stick-slip", f"no stick phase: {len(run.catalogue)} slip events, peak gdot_pl/gdot = "
+                      f"{_fmt(s['peak_ratio'])}", FAIL, counts)]
+    lo, hi = STATED["stick_rate_decades"]
+    f = STATED["stick_rate_fraction"]
+    src = f"{run.preset}, {run.normal_stress:g} MPa"
+    return [
+        Claim(figure, src, "stick phase: gdot_pl roughly an order of magnitude below the imposed rate "
+              "(caption; the text says within a decade: information only)",
+              f"median log10(gdot_pl/gdot) in [{lo:g}, {hi:g}]", f"{_fmt(s['median_decades'])}",
+              verdict(math.isfinite(s["median_decades"]) and lo <= s["median_decades"] <= hi), False),
+        Claim(figure, src, "stick phase: gdot_pl almost always within an order of magnitude of the imposed rate",
+              f"fraction of stick time with gdot_pl ≥ gdot/10 ≥ {f:g}", _fmt(s["fraction_above_tenth"]),
+              verdict(math.isfinite(s["fraction_above_tenth"]) and s["fraction_above_tenth"] >= f), counts),
+        Claim(figure, src, "gdot_pl never drops to 0 during stick", "min gdot_pl/gdot > 0",
+              _fmt(s["min_ratio"]), verdict(math.isfinite(s["min_ratio"]) and s["min_ratio"] > 0), counts),
+        Claim(figure, src, "gdot_pl exceedingly large during slip", f"peak gdot_pl/gdot ≥ {STATED['slip_rate_ratio']:g}",
+              _fmt(s["peak_ratio"]), verdict(s["peak_ratio"] >= STATED["slip_rate_ratio"]), counts),
+    ]
+
+
+def _no_stick_slip(figure, src, run, tol=1e-3):
+    """No model-native slip event (rate crossing with a peak >= 2x the imposed rate and a
+    friction drop) away from the loading's segment boundaries: at a velocity change the
+    imposed rate jumps through gdot_pl, and the solver pairs those boundary crossings into
+    a segment-long "event" (docs/reproduce.md), which is not a stick-slip event."""
+    ev = run.sim.events
+    b = run.sim.loading.boundaries
+    near = lambda t: np.min(np.abs(b - t)) < tol  # noqa: E731
+    real = [k for k, (a, e) in enumerate(zip(ev.t_onset, ev.t_end)) if not (near(a) or near(e))]
+    return Claim(figure, src, "outside the stick-slip regime",
+                 "0 model-native slip events (away from velocity changes)",
+                 f"{len(real)} events ({len(ev) - len(real)} boundary artefacts ignored)", verdict(not real))
+
+
+def velocity_step_claims(figure, run, steps, mapping=None):
+    """Fig 2 claims: no stick-slip; direct effect (friction moves with the velocity at the
+    step) then a gradual approach to the new steady state."""
+    src = f"{run.preset}, {run.normal_stress:g} MPa"
+    out = [_no_stick_slip(figure, src, run)]
+    for _, s in steps.iterrows():
+        sign = 1.0 if s.v_after > s.v_before else -1.0
+        direct = sign * (s.mu_direct - s.mu_before)
+        out.append(Claim(figure, src, f"direct effect at step {s.v_before:g}→{s.v_after:g} µm/s",
+                         "friction first moves with the velocity (Δmu·sign > 0)", f"{direct:.3g}",
+                         verdict(direct > 0)))
+        err = abs(s.mu_end - s.mu_ss_after)
+        out.append(Claim(figure, src, f"gradual approach to the new steady state ({s.v_after:g} µm/s)",
+                         "|mu(end) - mu_ss| < 1e-3", f"{err:.2g} (mu_ss = {s.mu_ss_after:.5f})",
+                         verdict(err < 1e-3)))
+    if mapping is not None:
+        out.append(Claim(figure, src, "A, B, L from the STZ→RSF mapping (eqs 11-13)", "annotated",
+                         f"A/p = {mapping['A']:.3g}, B/p = {mapping['B']:.3g}, L = {mapping['L']:.3g} (strain)",
+                         UNTESTED, False))
+    return out
+
+
+#: smallest healing Δmu we call a peak: about the friction noise of a biaxial record (1e-4,
+#: cf. reports/p655_rsf_fits.md noise 2-4e-4)
+HEALING_RESOLUTION = 1e-4
+
+
+def slide_hold_claims(figure, run, heal):
+    """Fig 3 claims: no stick-slip; a peak on re-sliding after each hold (healing) that
+    grows with the hold time (typical of sheared granular layers)."""
+    src = f"{run.preset}, {run.normal_stress:g} MPa"
+    h = heal.healing.to_numpy()
+    return [
+        _no_stick_slip(figure, src, run),
+        Claim(figure, src, "peak friction on re-sliding after a hold",
+              f"Δmu > {HEALING_RESOLUTION:g} (lab friction resolution) after every hold",
+              ", ".join(f"{a:g} s: {b:.3g}" for a, b in zip(heal.hold, h)),
+              verdict(bool(np.all(h > HEALING_RESOLUTION)))),
+        Claim(figure, src, "healing grows with hold time", "Δmu increasing in hold time",
+              "differences: " + ", ".join(f"{d:.3g}" for d in np.diff(h)), verdict(bool(np.all(np.diff(h) > 0)))),
+    ]
+
+
+def experiment_claims(figure, run, exp_cat, label):
+    """Model vs one experiment: mean recurrence and stress drop within 25 %."""
+    ms, es = late_stats(run), {"recurrence": finite_mean(late(exp_cat).recurrence),
+                               "stress_drop": finite_mean(late(exp_cat).stress_drop)}
+    out = []
+    for key, unit in (("recurrence", "s"), ("stress_drop", "MPa")):
+        rel = abs(ms[key] - es[key]) / es[key] if es[key] else math.nan
+        out.append(Claim(figure, f"{run.preset} vs {label}", f"model {key.replace('_', ' ')} agrees with experiment",
+                         "within 25 %", f"model {_fmt(ms[key])} {unit}, experiment {_fmt(es[key])} {unit}",
+                         verdict(math.isfinite(rel) and rel <= 0.25)))
+    return out
+
+
+def recurrence_slope_claim(figure, source, points, counts=True):
+    """Recurrence decreases with normal stress (Section 1 experiments, Fig 8): least-squares
+    slope of the mean recurrence vs p [s/MPa] < 0 (data/paper_claims.toml has the same target)."""
+    pts = points[np.isfinite(points["mean"])]
+    if len(pts) < 2:
+        return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
+                     f"{len(pts)} pressure(s) with a recurrence", FAIL, counts)
+    slope = float(np.polyfit(pts.normal_stress, pts["mean"], 1)[0])
+    return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
+                 f"{slope:.3g} s/MPa", verdict(slope < 0), counts)
+
+
+def calibration_claims(figure, preset, targets=None):
+    """The calibration targets (``data/paper_claims.toml``) evaluated by ``stzlab.explore.calibrate``
+    for ``preset``, one information row per target (the calibration's own reading of the
+    paper, next to this report's)."""
+    claims = calibrate.load_targets(targets or repository_path("data", "paper_claims.toml"))
+    res = calibrate.evaluate(load_params(preset), claims)
+    out = []
+    for tg in claims.targets:
+        if tg.quantity == "recurrence_slope":
+            measured = f"{_fmt(res['recurrence_slope'])} s/MPa"
+        else:
+            measured = ", ".join(f"{p:g} MPa: {_fmt(res['per_run'][str(p)][tg.quantity])}" for p in tg.runs)
+        bounds = f"[{_fmt(tg.lo)}, {_fmt(tg.hi)}] {calibrate.QUANTITIES[tg.quantity]}".strip()
+        out.append(Claim(figure, f"{preset} (calibration target)", tg.name, f"{tg.quantity} in {bounds}", measured,
+                         verdict(res["misfits"][tg.name] == 0), False))
+    return out
+

@@ -1,0 +1,191 @@
+"""Measurements on the paper's runs and on experiments: catalogues, late-event statistics,
+loading slopes, plastic rates, velocity-step and healing measures, time alignment.
+
+Every number a claim table shows is computed here (or in ``stzlab.events.stats``) from the
+run; nothing is typed into a notebook. Lab units: MPa, µm, µm/s, s.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from .. import events, units
+from ..errors import ParameterError
+from ..events.stats import finite_mean
+from ..model import mapping, steady, stz
+
+
+def catalogue(sim, table):
+    """Event catalogue and summary of a simulation: ``events.detect(table)`` and
+    ``events.summarize``, the detector used for lab data (``sim`` is kept for the caller's
+    convenience; the model-native events are in ``sim.events``)."""
+    cat = events.detect(table)
+    summary = dict(events.summarize(cat))
+    cat.attrs["source"] = "stzlab.events.detect"
+    return cat, summary
+
+
+def late(cat):
+    """Events after the first (the first follows the initial loading from mu = 0.001)."""
+    return cat.iloc[1:]
+
+
+def late_stats(run):
+    """Means over events after the first: n_late, recurrence [s], stress drop [MPa],
+    thickness drop [µm], mu_peak, Δchi (= thickness drop / h1)."""
+    lc = late(run.catalogue)
+    h1_um = units.m_to_um(run.params.h1)
+    return {
+        "n_events": int(len(run.catalogue)),
+        "n_late": int(len(lc)),
+        "recurrence": finite_mean(lc.recurrence),
+        "stress_drop": finite_mean(lc.stress_drop),
+        "thickness_drop": finite_mean(lc.thickness_drop),
+        "mu_peak": finite_mean(lc.mu_peak),
+        "chi_drop": finite_mean(lc.thickness_drop) / h1_um,
+    }
+
+
+def stick_mask(table, cat):
+    """True at output times inside a stick phase: after the end of an event and before the
+    next onset (stick phases after the first event only)."""
+    t = table.time.to_numpy()
+    mask = np.zeros(t.size, dtype=bool)
+    ends, onsets = cat.t_end.to_numpy(), cat.t_onset.to_numpy()
+    for k in range(len(cat) - 1):
+        mask |= (t > ends[k]) & (t < onsets[k + 1])
+    return mask
+
+
+
+
+def loading_slopes(run):
+    """(initial, stick) loading slopes of the shear stress [MPa/s]: the initial one over the
+    first 20 % of the time to the first onset, the stick one the median over the stick
+    phases after the first event of a line fitted to their central half."""
+    t = run.table.time.to_numpy()
+    s = run.table.shear_stress.to_numpy()
+    cat = run.catalogue
+    t1 = float(cat.t_onset.iloc[0])
+    sel = t <= 0.2 * t1
+    initial = np.polyfit(t[sel], s[sel], 1)[0]
+    stick = []
+    for k in range(len(cat) - 1):
+        a, b = float(cat.t_end.iloc[k]), float(cat.t_onset.iloc[k + 1])
+        m = (t > a + 0.25 * (b - a)) & (t < a + 0.75 * (b - a))
+        if m.sum() >= 3:
+            stick.append(np.polyfit(t[m], s[m], 1)[0])
+    return float(initial), float(np.median(stick)) if stick else math.nan
+
+
+def plastic_rate_stats(run):
+    """Plastic rate in the stick phases relative to the imposed rate: median log10 ratio,
+    fraction of stick time with ratio >= 0.1, minimum ratio, and the peak ratio in slip."""
+    m = stick_mask(run.table, run.catalogue)
+    ratio = run.table.gdot_pl.to_numpy() / run.imposed_rate
+    if not m.any():
+        return {"median_decades": math.nan, "fraction_above_tenth": math.nan, "min_ratio": math.nan,
+                "peak_ratio": float(ratio.max())}
+    return {"median_decades": float(np.median(np.log10(ratio[m]))),
+            "fraction_above_tenth": float(np.mean(ratio[m] >= 0.1)),
+            "min_ratio": float(ratio[m].min()),
+            "peak_ratio": float(ratio.max())}
+
+
+def shear_strain(run):
+    """Accumulated shear strain gdot t = load-point displacement / h [-] (Figs 2-3 x axis)."""
+    return units.um_to_m(run.table.lp_disp.to_numpy()) / run.params.h
+
+
+def rsf_mapping(run, velocity):
+    """STZ -> RSF A, A-B, B [-, divided by p] and L [-, strain] at the run's pressure and
+    ``velocity`` [µm/s] from ``stzlab.model.mapping`` (eqs 11-13)."""
+    m = mapping.stz_to_rsf(run.params, units.mpa_to_pa(run.normal_stress), units.um_per_s_to_m_per_s(velocity))
+    p = units.mpa_to_pa(run.normal_stress)
+    return {"A": m.A / p, "A_minus_B": m.A_minus_B / p, "B": (m.A - m.A_minus_B) / p, "L": m.L,
+            "mu_ss": m.mu_ss, "chi_ss": m.chi_ss}
+
+
+def steady_friction(run, velocity):
+    """Steady-state friction mu_ss at the run's pressure and ``velocity`` [µm/s] (the
+    largest-chi root of model.steady.steady_states), NaN if none."""
+    th = stz.pack(run.params, units.mpa_to_pa(run.normal_stress), units.um_per_s_to_m_per_s(velocity))
+    roots = steady.steady_states(th)
+    return max(roots, key=lambda r: r[1])[0] if roots else math.nan
+
+
+def velocity_step_measures(run, velocities, durations):
+    """Per step k >= 1: its time [s], friction just before, the extreme just after (direct
+    effect) and at the end of the step (evolution), and the algebraic steady states at both
+    velocities."""
+    t = run.table.time.to_numpy()
+    mu = run.table.mu.to_numpy()
+    bounds = np.concatenate([[0.0], np.cumsum(durations)])
+    rows = []
+    for k in range(1, len(velocities)):
+        before = mu[t <= bounds[k]][-1]
+        seg = (t > bounds[k]) & (t <= bounds[k + 1])
+        up = velocities[k] > velocities[k - 1]
+        extreme = mu[seg].max() if up else mu[seg].min()
+        rows.append({"step": k, "t_step": bounds[k], "v_before": velocities[k - 1], "v_after": velocities[k],
+                     "mu_before": before,
+                     "mu_direct": extreme, "mu_end": mu[seg][-1],
+                     "mu_ss_before": steady_friction(run, velocities[k - 1]),
+                     "mu_ss_after": steady_friction(run, velocities[k])})
+    return pd.DataFrame(rows)
+
+
+def healing(run, holds, slide):
+    """Per hold: start time [s] and shear strain of the hold, friction before it, the peak
+    on re-sliding and Δmu = peak - before (frictional healing)."""
+    t = run.table.time.to_numpy()
+    mu = run.table.mu.to_numpy()
+    rows, start = [], slide
+    for hold in holds:
+        before = mu[t <= start][-1]
+        reslide = (t > start + hold) & (t <= start + hold + slide)
+        peak = mu[reslide].max()
+        strain = units.um_to_m(run.table.lp_disp.to_numpy()[t <= start][-1]) / run.params.h
+        rows.append({"hold": hold, "t_hold": start, "strain_at_hold": strain, "mu_before": before, "mu_peak": peak,
+                     "healing": peak - before})
+        start += hold + slide
+    return pd.DataFrame(rows)
+
+
+def experiment_catalogue(table):
+    """Catalogue and summary of an experiment table with the lab detector."""
+    cat = events.detect(table)
+    return cat, dict(events.summarize(cat))
+
+
+def align_time(model_cat, exp_cat, k_model=1, k_exp=1):
+    """Time shift [s] to add to the experiment so that its event ``k_exp`` starts with the
+    model's event ``k_model`` (the paper shifts the data horizontally, Fig 5 caption)."""
+    if len(model_cat) <= k_model or len(exp_cat) <= k_exp:
+        k_model, k_exp = 0, 0
+    if not len(model_cat) or not len(exp_cat):
+        return 0.0
+    return float(model_cat.t_onset.iloc[k_model] - exp_cat.t_onset.iloc[k_exp])
+
+
+def recurrence_points(runs):
+    """Per run: normal stress [MPa], every recurrence interval after the first event [s] and
+    their mean (Fig 8's open and filled squares)."""
+    rows = []
+    for p, r in runs.items():
+        rec = late(r.catalogue).recurrence.to_numpy(dtype=float)
+        rec = rec[np.isfinite(rec)]
+        rows.append({"normal_stress": p, "intervals": rec, "mean": float(rec.mean()) if rec.size else math.nan})
+    return pd.DataFrame(rows)
+
+
+def experiment_recurrence(table, cat):
+    """Per experimental event after the first: normal stress at its onset [MPa] (rounded to
+    0.1 MPa; needs a ``normal_stress`` column) and its recurrence [s] (Fig 8 circles)."""
+    if "normal_stress" not in table:
+        raise ParameterError("the experiment table has no normal_stress column (needed for Fig 8)")
+    lc = late(cat)
+    p = np.interp(lc.t_onset, table.time, table.normal_stress)
+    return pd.DataFrame({"normal_stress": np.round(p, 1), "recurrence": lc.recurrence.to_numpy(dtype=float)})
+

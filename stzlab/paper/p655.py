@@ -1,0 +1,113 @@
+"""The p655 real-data report: read and reduce the bundled Penn State record, fit its
+velocity steps with rate-and-state, and run the STZ model through the same loading.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from .. import units
+from ..data import read, reduce
+from ..fitting import rsf as fit
+from ..model import mapping
+from ..model.params import load_params
+from ..solve import simulate
+from .claims import FAIL, Claim, verdict
+from .measures import catalogue
+from .protocols import Run, repository_path, resolve_preset, steady_start
+
+
+P655_PAIRS = ((2.2, 22.0), (23.0, 232.0))  # nominal velocity steps of p655 [µm/s] (benchmarks/p655_rsf_fits.py)
+
+
+P655_STIFFNESS = 1.6e-3  # apparatus stiffness [1/µm] (benchmarks/p655_rsf_fits.py, k fixed)
+
+
+def p655_fit_table(data=None, recipe=None, quick=False):
+    """Every p655 velocity step fitted with the aging and slip laws, k fixed at
+    P655_STIFFNESS and fitted: one row per fit (a, b, Dc [µm], k [1/µm] with standard errors,
+    rms residual over the pre-step noise). None in quick mode (it takes ~30 s)."""
+    if quick:
+        return None
+    data = data or repository_path("data", "p655", "p655intact100l")
+    recipe = recipe or repository_path("data", "p655", "p655_recipe.toml")
+    table = reduce.apply(read(data), reduce.load_recipe(recipe))
+    rows = []
+    for info, res in fit.fit_step_catalogue(table, P655_PAIRS, laws=("aging", "slip"),
+                                            stiffnesses=(P655_STIFFNESS, None)):
+        p = res.to_json()["params"]
+        v1, v2 = info["velocities"][:2]
+        rows.append({"normal_stress [MPa]": round(info.get("normal_stress", math.nan), 1),
+                     "step [µm/s]": f"{v1:.3g}→{v2:.3g}", "law": info["law"],
+                     "k mode": "fitted" if info["k"] == "fitted" else "fixed",
+                     **{f"{n}": p[n]["value"] for n in ("a", "b", "Dc", "k")},
+                     **{f"{n} stderr": p[n]["stderr"] for n in ("a", "b", "Dc", "k")},
+                     "rms/noise": math.sqrt(res.chisqr / res.ndata) / info["noise"], "success": res.success})
+    return pd.DataFrame(rows)
+
+
+def p655_report(preset=None, data=None, recipe=None, quick=False, max_windows=None, law="aging"):
+    """p655: read + reduce, RSF fits of its velocity steps, STZ under the same loading.
+
+    The record is reduced with its recipe, every velocity step 2.2 -> 22 and 23 -> 232 µm/s
+    is fitted with the ``law`` (k fixed at P655_STIFFNESS; quick: the first step only), and
+    for each step the STZ model (``preset``) runs through the window's load-point history
+    at its normal stress, starting from its steady state at the first velocity. Returns
+    {"log": [lines], "claims": [Claim], "values": {...}, "fits": DataFrame or None,
+    "windows": [dict(info, rsf=curve DataFrame, stz=Run)]}.
+    """
+    log, claims, values = [], [], {}
+    data = data or repository_path("data", "p655", "p655intact100l")
+    recipe = recipe or repository_path("data", "p655", "p655_recipe.toml")
+    table = reduce.apply(read(data), reduce.load_recipe(recipe))
+    log.append(f"{data}: {len(table)} rows, reduced with {recipe}")
+    pairs = P655_PAIRS[:1] if quick else P655_PAIRS
+    fits = fit.fit_step_catalogue(table, pairs, laws=(law,), stiffnesses=(P655_STIFFNESS,))
+    n = max_windows if max_windows is not None else (1 if quick else len(fits))
+    fits = fits[:n]
+    preset = resolve_preset(preset)
+    rows, windows = [], []
+    for info, res in fits:
+        w = res.windows[0]
+        p_pa = units.mpa_to_pa(info["normal_stress"])
+        v = [units.um_per_s_to_m_per_s(x) for x in w.velocities]
+        params = steady_start(load_params(preset), p_pa, v[0])
+        sim = simulate(params, w.loading(p_pa), dt=max(0.05, float(np.median(np.diff(w.t)))))
+        tab = sim.table()
+        tab["time"] = tab["time"] + w.t[0]
+        cat, summary = catalogue(sim, tab) if sim.ok else (pd.DataFrame(), {})
+        stz_run = Run(preset, info["normal_stress"], sim, tab, cat, summary)
+        stz_amb = math.nan
+        try:
+            stz_amb = mapping.stz_to_rsf(params, p_pa, v[1]).A_minus_B / p_pa
+        except ValueError as exc:
+            log.append(f"STZ->RSF mapping at {info['normal_stress']:.1f} MPa: {exc}")
+        label = f"{info['normal_stress']:.0f} MPa, {w.velocities[0]:.3g}→{w.velocities[1]:.3g} µm/s"
+        rows.append({"window": label, "t_step": info["t_step"], "law": law, "a": res.values["a"],
+                     "b": res.values["b"], "a_minus_b": res.values["a"] - res.values["b"], "Dc_um": res.values["Dc"],
+                     "success": res.success, "stz_ok": sim.ok, "stz_events": len(cat),
+                     "stz_A_minus_B_over_p": stz_amb})
+        windows.append({"label": label, "rsf": res.curves()[0], "stz": stz_run, "info": info})
+        log.append(f"{label}: RSF a-b = {rows[-1]['a_minus_b']:.3g}; STZ ({preset}) {'ok' if sim.ok else sim.message}, "
+                   f"{len(cat)} slip events, (A-B)/p = {stz_amb:.3g}")
+    fits_df = pd.DataFrame(rows)
+    if not len(fits_df):
+        claims.append(Claim("p655", "p655", "velocity steps found and fitted", "≥ 1 step", "0 steps", FAIL))
+        return {"log": log, "claims": claims, "values": values, "fits": fits_df, "windows": windows}
+    claims.append(Claim("p655", f"p655, {law} law", "RSF fits of the velocity steps converge", "every fit succeeds",
+                        f"{int(fits_df.success.sum())}/{len(fits_df)}", verdict(bool(fits_df.success.all()))))
+    claims.append(Claim("p655", f"p655, {law} law", "fitted a, b, Dc in the usual lab ranges",
+                        "a, b in 0.003-0.01, Dc in 1-100 µm",
+                        "; ".join(f"{r.window}: a {r.a:.3g}, b {r.b:.3g}, Dc {r.Dc_um:.3g} µm" for r in fits_df.itertuples()),
+                        verdict(bool(((fits_df.a.between(0.003, 0.01)) & fits_df.b.between(0.003, 0.01)
+                                      & fits_df.Dc_um.between(1, 100)).all()))))
+    same = [(math.copysign(1, r.a_minus_b) == math.copysign(1, r.stz_A_minus_B_over_p))
+            for r in fits_df.itertuples() if math.isfinite(r.stz_A_minus_B_over_p)]
+    claims.append(Claim("p655", f"STZ ({preset}) vs data", "STZ steady-state rate dependence has the data's sign",
+                        "sign of (A-B)/p (eqs 12) = sign of fitted a-b",
+                        "; ".join(f"{r.window}: data {r.a_minus_b:+.3g}, STZ {r.stz_A_minus_B_over_p:+.3g}"
+                                  for r in fits_df.itertuples()), verdict(all(same) if same else None)))
+    values = {"a_minus_b_first": float(fits_df.a_minus_b.iloc[0]), "n_fits": float(len(fits_df))}
+    return {"log": log, "claims": claims, "values": values, "fits": fits_df, "windows": windows}
+
