@@ -21,10 +21,10 @@ import pathlib
 import random
 import sys
 
-from stzlab import calibrate as C
+from stzlab.explore import calibrate as C
 from stzlab.explore import calibration_log as L
 from stzlab.explore import stages as S
-from stzlab.params import PRESET_DIR, load_params, presets
+from stzlab.model.params import PRESET_DIR, load_params, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "calibration"

@@ -10,11 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import calibrate as C
+from stzlab.explore import calibrate as C
 from stzlab.explore import calibration_log as L
 from stzlab.explore import stages as S
 from stzlab.errors import ParameterError
-from stzlab.params import load_params, presets
+from stzlab.model.params import load_params, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CLAIMS = ROOT / "data" / "paper_claims.toml"

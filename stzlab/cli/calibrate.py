@@ -6,13 +6,13 @@ import math
 import pathlib
 import sys
 
-from .. import calibrate as C
+from ..data.writers import write_json
 from ..errors import ParameterError
+from ..explore import calibrate as C
 from ..explore import calibration_log as L
 from ..explore import stages as S
-from ..io.writers import write_json
-from ..params import load_params, parse_assignments
-from ..sweep import Progress
+from ..explore.sweep import Progress
+from ..model.params import load_params, parse_assignments
 
 
 def register(sub):

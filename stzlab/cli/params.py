@@ -3,8 +3,8 @@
 import json
 import sys
 
-from .. import params as P
 from ..explore.stages import BOX, at_box_edge
+from ..model import params as P
 from ._common import add_param_options, params_from_args
 
 

@@ -17,11 +17,11 @@ import json
 import math
 import time
 
-from .. import calibrate as C
 from ..errors import StzlabError
-from ..params import load_params
-from ..sweep import parallel_map
+from ..model.params import load_params
+from . import calibrate as C
 from . import calibration_log as L
+from .sweep import parallel_map
 
 OPEN, B_PARAMS, P_PARAMS, BOX = C.OPEN, C.B_PARAMS, C.P_PARAMS, C.BOX
 #: reference values: Table 1 as printed, r = 1 (model.md §2)

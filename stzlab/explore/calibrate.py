@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import units
-from .errors import ParameterError
-from .loading import constant_rate
-from .solve import simulate
+from .. import units
+from ..errors import ParameterError
+from ..loading import constant_rate
+from ..solve import simulate
 
 #: quantities a target can constrain, with their unit (docs/reproduction.md)
 QUANTITIES = {
@@ -58,9 +58,6 @@ B_PARAMS = {"mu1": (0.1, 0.9, False), "mu2": (0.01, 0.6, True), "B": (1.0, 1e3, 
 P_PARAMS = {"R0": (1e-2, 1e2, True), "eps0": (0.15, 15.0, True), "epsZ": (0.05, 5.0, True),
             "eps1": (0.03, 3.0, True), "chihat0": (0.2, 0.329, False)}
 BOX = {**OPEN, **B_PARAMS, **P_PARAMS}
-#: the parameters `stzlab fit stz` may fit, with their bounds
-DEFAULT_BOX = {**OPEN, **B_PARAMS}
-
 #: longest output a run may ask for (rows), checked before any work
 MAX_ROWS = 2_000_000
 
