@@ -72,7 +72,8 @@ def steady_states(th, chi_min=0.02, chi_max=None, n_scan=400):
     if chi_max is None:
         inv, _ = stz._inv_chihat_of_rate(gdot, th)
         chi_max = 1.0 / inv if inv > 0 else 5.0
-    grid = np.linspace(chi_min, chi_max * (1 - 1e-12), n_scan)
+    # up to just past chi_hat: with xi = 0 the steady state is chi = chi_hat exactly (eq (9))
+    grid = np.linspace(chi_min, chi_max * (1 + 1e-9), n_scan)
     vals = _chi_residuals(grid, th, float(gdot))
     roots = []
     for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):

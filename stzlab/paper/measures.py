@@ -79,6 +79,24 @@ def loading_slopes(run):
     return float(initial), float(np.median(stick)) if stick else math.nan
 
 
+def prefailure_softening(run, tail=0.1):
+    """Softening before failure (Fig 5 text): median over the stick phases after the first
+    event of the shear-stress slope over the last ``tail`` of the phase (just before the
+    onset) divided by the slope over its central half. 1 = linear loading to failure;
+    below 1 = the layer softens before it fails."""
+    t = run.table.time.to_numpy()
+    s = run.table.shear_stress.to_numpy()
+    cat = run.catalogue
+    ratios = []
+    for k in range(len(cat) - 1):
+        a, b = float(cat.t_end.iloc[k]), float(cat.t_onset.iloc[k + 1])
+        mid = (t > a + 0.25 * (b - a)) & (t < a + 0.75 * (b - a))
+        end = (t > b - tail * (b - a)) & (t < b)
+        if mid.sum() >= 3 and end.sum() >= 3:
+            ratios.append(np.polyfit(t[end], s[end], 1)[0] / np.polyfit(t[mid], s[mid], 1)[0])
+    return float(np.median(ratios)) if ratios else math.nan
+
+
 def plastic_rate_stats(run):
     """Plastic rate in the stick phases relative to the imposed rate: median log10 ratio,
     fraction of stick time with ratio >= 0.1, minimum ratio, and the peak ratio in slip."""
