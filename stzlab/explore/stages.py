@@ -85,7 +85,7 @@ def simplest_key(rec):
 def evaluate_point(task):
     """Worker: one parameter set -> one log record (an invalid set is a record with an error)."""
     stage, phase, index, x, base_spec, base_over, claims, screen, solver = task
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rec = dict(kind="eval", stage=stage, phase=phase, index=index, x=x)
     try:
         params = load_params(base_spec, {**base_over, **x})
@@ -93,7 +93,7 @@ def evaluate_point(task):
         return dict(rec, score=math.inf, n_met=-1, error=str(exc), wall=time.perf_counter() - t0)
     rec["n_changed"], rec["distance"] = distance(params)
     out = C.evaluate(params, claims, screen=screen, solver=solver)
-    return dict(rec, wall=time.perf_counter() - t0, **out)
+    return dict(rec, wall=time.perf_counter() - t0, cpu=time.process_time() - c0, **out)
 
 
 def sobol_points(box, n, seed=0):
