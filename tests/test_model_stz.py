@@ -142,7 +142,7 @@ def test_pack_derives_the_segment_constants():
 
 def test_constant_chihat_steady_state_is_chihat0_without_noise():
     """With xi off eq (9) vanishes at chi = chi_hat; with chi_hat constant that is chihat0
-    exactly, whatever the rate (with Appendix C it is chi_hat(tau gdot), which moves with p)."""
+    exactly, whatever the rate (with Appendix C it is chi_hat(tau gdot), which moves with the rate)."""
     from stzlab.model import steady
 
     base = load_params("table1").replace(xi_law="off", chihat_law="constant", chihat0=0.27)
@@ -150,5 +150,5 @@ def test_constant_chihat_steady_state_is_chihat0_without_noise():
         (mu, chi), = steady.steady_states(stz.pack(base, p, 5e-6))
         assert chi == pytest.approx(0.27, rel=1e-9)
     appc = load_params("table1").replace(xi_law="off")
-    chis = [steady.steady_states(stz.pack(appc, p, 5e-6))[0][1] for p in (2e6, 8e6)]
-    assert abs(chis[0] - chis[1]) > 1e-4 and all(abs(c - 0.27) > 1e-3 for c in chis)
+    chis = [steady.steady_states(stz.pack(appc, 8e6, v))[0][1] for v in (5e-6, 5e-3)]
+    assert abs(chis[0] - chis[1]) > 1e-3 and all(abs(c - 0.27) > 1e-3 for c in chis)
