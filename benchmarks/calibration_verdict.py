@@ -171,6 +171,8 @@ def main():
     claims = C.load_targets(CLAIMS)
     all_recs = L.read_log(args.log)
     recs = valid(all_recs)
+    for r in recs:  # re-score against the targets file as it is now (no re-simulation)
+        r.update(C.score(r["per_run"], claims))
     n_paper = sum(t.group == PAPER for t in claims.targets)
     n_record = len(claims.targets) - n_paper
     best = simplest(recs, [PAPER])

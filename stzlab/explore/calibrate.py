@@ -296,8 +296,14 @@ def cross_run(quantity, points):
 def evaluate(params, claims, screen=False, solver=None):
     """Quantities per run, misfit per target, claims met per group and the total score
     (sum of squared misfits)."""
-    per_run = {key: run_quantities(params, p, claims, v, screen, solver)
-               for key, (p, v) in claims.runs.items()}
+    per_run = {key: run_quantities(params, p, claims, v, screen, solver) for key, (p, v) in claims.runs.items()}
+    return dict(per_run=per_run, **score(per_run, claims),
+                screened=sum(bool(q.get("screened")) for q in per_run.values()))
+
+
+def score(per_run, claims):
+    """Misfits, claims met and score of per-run quantities ({run key: quantities}) against
+    ``claims``; a logged evaluation can be re-scored against edited targets this way."""
     cross, misfits = {}, {}
     for tg in claims.targets:
         base = {"recurrence_slope": "recurrence", "chi_drop_spread": "chi_drop"}.get(tg.quantity)
@@ -309,7 +315,5 @@ def evaluate(params, claims, screen=False, solver=None):
             misfits[tg.name] = float(np.mean([tg.misfit(per_run[k][tg.quantity]) for k in tg.run_keys]))
     slope = next((cross[t.name] for t in claims.targets if t.quantity == "recurrence_slope"), math.nan)
     met = {g: sum(misfits[t.name] == 0 for t in claims.targets if t.group == g) for g in claims.groups}
-    score = float(sum(m * m for m in misfits.values()))
-    return dict(per_run=per_run, recurrence_slope=slope, cross=cross, misfits=misfits, met=met,
-                n_met=sum(met.values()), score=score, passed=all(m == 0 for m in misfits.values()),
-                screened=sum(bool(q.get("screened")) for q in per_run.values()))
+    return dict(recurrence_slope=slope, cross=cross, misfits=misfits, met=met, n_met=sum(met.values()),
+                score=float(sum(m * m for m in misfits.values())), passed=all(m == 0 for m in misfits.values()))

@@ -6,13 +6,14 @@ report) and ``reproduce`` (executes the figure notebooks). The notebooks call th
 re-exported here, one call per result: ``from stzlab import paper``.
 """
 
-from .claims import (FAIL, PASS, STATED, UNTESTED, Claim, calibration_claims, claims_frame,  # noqa: F401
+from .claims import (FAIL, PASS, RECORD_GROUP, STATED, UNTESTED, Claim, calibration_claims, claims_frame,  # noqa: F401
                      compactivity_claims, experiment_claims, figure_verdict, plastic_rate_claims, recurrence_claim,
-                     recurrence_slope_claim, slide_hold_claims, stick_slip_claims, thickness_claim,
+                     record_bands, recurrence_slope_claim, slide_hold_claims, stick_slip_claims, thickness_claim,
                      velocity_step_claims, verdict)
 from .measures import (align_time, catalogue, experiment_catalogue, experiment_recurrence, healing,  # noqa: F401
                        late, late_stats, loading_slopes, plastic_rate_stats, recurrence_points, rsf_mapping,
                        shear_strain, steady_friction, stick_mask, velocity_step_measures)
+from .ingredients import INGREDIENTS, MINIMAL, describe as describe_ingredients, scene_overrides  # noqa: F401
 from .p655 import P655_PAIRS, P655_STIFFNESS, p655_fit_table, p655_report  # noqa: F401
 from .protocols import (AS_PRINTED, CALIBRATED, FALLBACK, SETTINGS, VELOCITY, Run, as_paths,  # noqa: F401
                         default_preset, read_experiment, repository_path, resolve_preset, settings, simulate_run,

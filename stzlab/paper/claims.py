@@ -33,6 +33,17 @@ STATED = {
 }
 
 
+#: the targets group of the Penn State glass-bead record at 8 MPa (data/paper_claims.toml)
+RECORD_GROUP = "psu-glass-beads-8mpa"
+
+
+def record_bands(targets=None, group=RECORD_GROUP):
+    """{quantity: (lo, hi, velocity [µm/s])} of the PSU biax glass-bead record's catalogued
+    values at 8 MPa, from the targets file (Fig 5 bands: catalogued values, not data)."""
+    claims = calibrate.load_targets(targets or repository_path("data", "paper_claims.toml"))
+    return {t.quantity: (t.lo, t.hi, t.velocity) for t in claims.targets if t.group == group}
+
+
 # --- claims ---------------------------------------------------------------------------------
 PASS, FAIL, UNTESTED = "pass", "fail", "not tested"
 
@@ -272,10 +283,12 @@ def calibration_claims(figure, preset, targets=None):
     res = calibrate.evaluate(load_params(preset), claims)
     out = []
     for tg in claims.targets:
-        if tg.quantity == "recurrence_slope":
-            measured = f"{_fmt(res['recurrence_slope'])} s/MPa"
+        if tg.quantity in calibrate.CROSS_RUN:
+            measured = f"{_fmt(res['cross'][tg.name])} {calibrate.QUANTITIES[tg.quantity]}".strip()
         else:
-            measured = ", ".join(f"{p:g} MPa: {_fmt(res['per_run'][str(p)][tg.quantity])}" for p in tg.runs)
+            at = "" if tg.velocity is None else f" and {tg.velocity:g} µm/s"
+            measured = ", ".join(f"{p:g} MPa{at}: {_fmt(res['per_run'][k][tg.quantity])}"
+                                 for p, k in zip(tg.runs, tg.run_keys))
         bounds = f"[{_fmt(tg.lo)}, {_fmt(tg.hi)}] {calibrate.QUANTITIES[tg.quantity]}".strip()
         out.append(Claim(figure, f"{preset} (calibration target)", tg.name, f"{tg.quantity} in {bounds}", measured,
                          verdict(res["misfits"][tg.name] == 0), False))
