@@ -45,7 +45,7 @@ def test_recurrence_matches_the_scipy_regimes_report(r0x10_8mpa):
 def test_stick_mask_selects_between_end_and_next_onset():
     table = pd.DataFrame({"time": np.arange(0.0, 10.0, 1.0)})
     cat = pd.DataFrame({"t_onset": [1.5, 5.5], "t_end": [2.5, 6.5]})
-    assert np.flatnonzero(scenes.stick_mask(table, cat)).tolist() == [3, 4, 5]
+    assert np.flatnonzero(scenes.stick_mask(table.time, cat)).tolist() == [3, 4, 5]
 
 
 def test_table1_as_printed_slides_stably_and_fails_the_stick_slip_claims():

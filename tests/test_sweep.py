@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from stzlab.events import make_catalogue
 from stzlab.explore import sweep
 from stzlab.errors import ParameterError
 
@@ -19,7 +20,8 @@ def test_classification_matches_the_known_regimes():
     ss = table.iloc[2]
     # periodic stick-slip at 8 MPa with r0 x10: recurrence 22.9 s (docs/model.md §9)
     assert ss.recurrence == pytest.approx(22.909, rel=1e-3) and ss.recurrence_cv < 1e-4
-    assert ss.stress_drop == pytest.approx(8.0 * ss.mu_drop) and 0.9 < ss.stress_drop < 1.1
+    # stress drop 1.005 MPa at 8 MPa (reports/table1_regimes.md, scipy Radau, an independent path)
+    assert ss.stress_drop == pytest.approx(1.005, rel=0.02)
 
 
 def test_linear_stability_prediction_matches_the_simulated_regimes():
@@ -35,13 +37,20 @@ def test_linear_stability_prediction_matches_the_simulated_regimes():
     assert list(table.regime) == ["steady", "periodic"] and list(table.linear_prediction) == ["stable", "unstable"]
 
 
+def _catalogue(onsets, drop=0.1):
+    return make_catalogue(onsets, t_end=np.asarray(onsets) + 0.5, mu_peak=[0.3] * len(onsets),
+                          mu_drop=[drop] * len(onsets))
+
+
 def test_classify_rules():
-    ev = pd.DataFrame({"t_onset": [10.0, 30.0, 50.0, 70.0, 90.0], "mu_onset": [0.3] * 5, "mu_end": [0.2] * 5})
-    assert sweep.classify(ev, 100.0)["regime"] == "periodic"
-    irregular = ev.assign(t_onset=[10.0, 30.0, 45.0, 70.0, 99.0])
-    assert sweep.classify(irregular, 100.0)["regime"] == "irregular"
-    assert sweep.classify(ev.iloc[:1], 100.0)["regime"] == "steady"  # only a transient event
-    assert sweep.classify(ev.iloc[[0, 4]], 100.0)["regime"] == "few-events"
+    ev = _catalogue([10.0, 30.0, 50.0, 70.0, 90.0])
+    assert sweep.classify(ev)["regime"] == "periodic"
+    assert sweep.classify(_catalogue([10.0, 30.0, 45.0, 70.0, 99.0]))["regime"] == "irregular"
+    assert sweep.classify(ev.iloc[:1])["regime"] == "steady"  # only the transient event
+    assert sweep.classify(ev.iloc[[0, 4]])["regime"] == "few-events"
+    # cv with ddof = 1: intervals 20, 20, 20, 21 -> sd 0.5, mean 20.25
+    near = sweep.classify(_catalogue([10.0, 30.0, 50.0, 70.0, 91.0]))
+    assert near["recurrence_cv"] == pytest.approx(0.5 / 20.25) and near["regime"] == "periodic"
 
 
 def test_parallel_run_equals_serial_and_keeps_grid_order():

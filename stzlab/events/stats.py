@@ -110,3 +110,94 @@ def group_statistics(catalogues, by="normal_stress", resolution=0.1):
                           "stress_drop_mean": "MPa", "stress_drop_std": "MPa"}
     return out
 
+
+
+# ------------------------------------------------------------------ the transient rule
+
+
+def late(catalogue):
+    """The events after the first: the first event ends the loading from the initial state
+    (not a stick phase), so it is a transient in every record (docs/events.md §Statistics).
+    The one rule for "late events" in scenes, calibration, sweeps and fits."""
+    return catalogue.iloc[1:]
+
+
+def _cv(values):
+    """Coefficient of variation std (ddof=1) / mean; NaN for fewer than two values."""
+    m, s = finite_mean(values), finite_std(values)
+    return s / m if m and math.isfinite(s) else math.nan
+
+
+#: keys of :func:`late_statistics`
+LATE_KEYS = ("n_events", "n_late", "recurrence", "recurrence_cv", "stress_drop", "stress_drop_cv", "mu_drop",
+             "mu_drop_cv", "mu_peak", "mu_trough", "thickness_drop", "dilation_fraction")
+
+
+def late_statistics(catalogue):
+    """Statistics over the late events (:func:`late`) of one record's catalogue.
+
+    n_events (all), n_late; means of recurrence [s], stress_drop [MPa], mu_drop, mu_peak,
+    mu_trough (= mu_peak - mu_drop), thickness_drop [µm]; their coefficients of variation
+    (ddof = 1); dilation_fraction = share of the late stick phases over which the layer
+    dilated (dilation_before > 0; chi rises over the stick, eq (18)). NaN where undefined.
+    """
+    lc = late(catalogue)
+    dil = lc["dilation_before"].to_numpy(float)
+    dil = dil[np.isfinite(dil)]
+    return {
+        "n_events": int(len(catalogue)), "n_late": int(len(lc)),
+        "recurrence": finite_mean(lc["recurrence"]), "recurrence_cv": _cv(lc["recurrence"]),
+        "stress_drop": finite_mean(lc["stress_drop"]), "stress_drop_cv": _cv(lc["stress_drop"]),
+        "mu_drop": finite_mean(lc["mu_drop"]), "mu_drop_cv": _cv(lc["mu_drop"]),
+        "mu_peak": finite_mean(lc["mu_peak"]), "mu_trough": finite_mean(lc["mu_peak"] - lc["mu_drop"]),
+        "thickness_drop": finite_mean(lc["thickness_drop"]),
+        "dilation_fraction": float(np.mean(dil > 0)) if dil.size else math.nan,
+    }
+
+
+def stick_mask(time, catalogue):
+    """True at the times [s] inside a stick phase after the first event: after the end of
+    event k and before the onset of event k+1."""
+    t = np.asarray(time, dtype=float)
+    mask = np.zeros(t.size, dtype=bool)
+    ends, onsets = catalogue["t_end"].to_numpy(float), catalogue["t_onset"].to_numpy(float)
+    for end, nxt in zip(ends[:-1], onsets[1:]):
+        lo, hi = np.searchsorted(t, end, side="right"), np.searchsorted(t, nxt, side="left")
+        mask[lo:hi] = True
+    return mask
+
+
+#: share of the time to the first onset over which the initial loading slope is fitted
+INITIAL_SLOPE_FRACTION = 0.2
+#: fractions of each stick phase over which its loading slope is fitted (central half)
+STICK_SLOPE_WINDOW = (0.25, 0.75)
+
+
+def _slope(t, y):
+    return float(np.polyfit(t, y, 1)[0]) if t.size >= 3 else math.nan
+
+
+def loading_slopes(time, stress, catalogue):
+    """(initial, stick) loading slopes of the shear stress [MPa/s]: the initial one over the
+    first 20 % of the time to the first onset, the stick one the median over the late stick
+    phases of a line fitted to their central half. NaN where there is no such phase."""
+    t, s = np.asarray(time, dtype=float), np.asarray(stress, dtype=float)
+    if not len(catalogue):
+        return math.nan, math.nan
+    t1 = float(catalogue["t_onset"].iloc[0])
+    first = t <= t[0] + INITIAL_SLOPE_FRACTION * (t1 - t[0])
+    lo, hi = STICK_SLOPE_WINDOW
+    stick = []
+    for a, b in zip(catalogue["t_end"].to_numpy(float)[:-1], catalogue["t_onset"].to_numpy(float)[1:]):
+        m = (t > a + lo * (b - a)) & (t < a + hi * (b - a))
+        stick.append(_slope(t[m], s[m]))
+    stick = [x for x in stick if math.isfinite(x)]
+    return _slope(t[first], s[first]), float(np.median(stick)) if stick else math.nan
+
+
+def recurrence_slope(normal_stress, recurrence):
+    """Least-squares slope [s/MPa] of mean recurrence [s] against normal stress [MPa] over
+    the finite points; NaN for fewer than two (the paper's Fig 8 trend)."""
+    p, r = np.asarray(normal_stress, dtype=float), np.asarray(recurrence, dtype=float)
+    ok = np.isfinite(p) & np.isfinite(r)
+    return float(np.polyfit(p[ok], r[ok], 1)[0]) if ok.sum() >= 2 else math.nan

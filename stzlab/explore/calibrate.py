@@ -1,7 +1,7 @@
 """Calibration of STZ parameters to stated claims (targets) across several runs.
 
 A target file (TOML, e.g. ``data/paper_claims.toml``) lists the runs (normal stresses,
-velocity, duration, transient) and targets: a ``quantity`` measured on some runs, with
+velocity, duration) and targets: a ``quantity`` measured on some runs, with
 ``min``/``max`` bounds or a ``value`` ± ``tolerance``. :func:`evaluate` simulates every run
 for one parameter set and scores each target: misfit 0 when it holds, else the distance
 outside its bounds divided by the target's scale. The search (:func:`search`) is global
@@ -23,17 +23,18 @@ import numpy as np
 
 from .. import units
 from ..errors import ParameterError, StzlabError
+from ..events import late_statistics, native_catalogue, recurrence_slope, stick_mask
 from ..loading import constant_rate
 from ..model.params import PARAMETER_RANGES, load_params, names
 from ..solve import simulate
 
 #: quantities a target can constrain, with their unit (see docs/calibration.md)
 QUANTITIES = {
-    "n_events": "",              # slip events after the transient
+    "n_events": "",              # slip events after the first
     "recurrence": "s",           # mean interval between late event onsets
     "stress_drop": "MPa",        # mean p (mu_peak - mu_trough) of late events
     "thickness_drop": "µm",      # mean h1 (chi at onset - chi at end) of late events (eq (18))
-    "chi_rise_fraction": "",     # fraction of late stick phases during which chi increases
+    "chi_rise_fraction": "",     # fraction of late stick phases over which chi rises (the layer dilates)
     "chi_drop": "",              # mean chi drop during late events
     "stick_rate_ratio": "",      # median gdot_pl / gdot over late stick phases
     "recurrence_slope": "s/MPa", # least-squares slope of recurrence vs normal stress (across runs)
@@ -75,7 +76,6 @@ class Claims:
     normal_stresses: tuple
     velocity: float
     duration: float
-    transient: float
     targets: tuple
     path: str = ""
 
@@ -93,11 +93,13 @@ def load_targets(path):
     try:
         pressures = tuple(float(p) for p in runs["normal_stress"])
         velocity, duration = float(runs.get("velocity", 5.0)), float(runs.get("duration", 200.0))
-        transient = float(runs.get("transient", 0.25 * duration))
     except (KeyError, TypeError, ValueError):
-        raise ParameterError(f"{path}: [runs] needs normal_stress = [MPa, ...] and numeric velocity, duration, transient") from None
-    if not pressures or min(pressures) <= 0 or velocity <= 0 or duration <= transient or transient < 0:
-        raise ParameterError(f"{path}: [runs] must have positive normal stresses and velocity and 0 <= transient < duration")
+        raise ParameterError(f"{path}: [runs] needs normal_stress = [MPa, ...] and numeric velocity, duration") from None
+    if "transient" in runs:
+        raise ParameterError(f"{path}: [runs] transient: late events are the events after the first "
+                             f"(docs/events.md §Statistics); remove the key")
+    if not pressures or min(pressures) <= 0 or velocity <= 0 or duration <= 0:
+        raise ParameterError(f"{path}: [runs] must have positive normal stresses, velocity and duration")
     targets = []
     for i, t in enumerate(doc.get("target", [])):
         where = f"{path}: target {i + 1} ({t.get('name', 'unnamed')})"
@@ -117,41 +119,29 @@ def load_targets(path):
         targets.append(Target(t.get("name", q), q, tr, lo, hi, t.get("source", "")))
     if not targets:
         raise ParameterError(f"{path}: no [[target]] entries")
-    return Claims(pressures, velocity, duration, transient, tuple(targets), str(path))
+    return Claims(pressures, velocity, duration, tuple(targets), str(path))
 
 
 def run_quantities(params, normal_stress, claims):
-    """Every quantity of QUANTITIES (except the cross-run slope) for one run."""
+    """Every quantity of QUANTITIES (except the cross-run slope) for one run, from its
+    model-native catalogue and :func:`stzlab.events.late_statistics` (late = after the
+    first event)."""
     load = constant_rate(units.um_per_s_to_m_per_s(claims.velocity), units.mpa_to_pa(normal_stress), claims.duration)
     res = simulate(params, load, dt=0.05)
     q = {k: math.nan for k in QUANTITIES}
     if not res.ok:
         q["failed"] = res.message
         return q
-    ev = res.events
-    late = ev[ev.t_onset > claims.transient]
-    q["n_events"] = float(len(late))
-    gdot = units.um_per_s_to_m_per_s(claims.velocity) / params.h
-    t = res.t
-    in_event = np.zeros(len(t), bool)
-    for on, end in zip(ev.t_onset, ev.t_end):
-        in_event |= (t >= on) & (t <= end)
-    stick = (~in_event) & (t > claims.transient)
-    if len(late):
-        q["stress_drop"] = float(np.mean(late.mu_onset - late.mu_end) * normal_stress)
-        q["chi_drop"] = float(np.mean(late.chi_onset - late.chi_end))
-        q["thickness_drop"] = float(units.m_to_um(params.h1) * q["chi_drop"])
-        onsets = ev.t_onset.to_numpy()
-        rec = np.diff(onsets)[onsets[1:] > claims.transient]
-        if len(rec):
-            q["recurrence"] = float(rec.mean())
-        # chi rises over each late stick phase: from an event end to the next onset
-        rises = (ev.chi_onset.to_numpy()[1:] > ev.chi_end.to_numpy()[:-1])[onsets[1:] > claims.transient]
-        if len(rises):
-            q["chi_rise_fraction"] = float(rises.mean())
-    # stick phases: only after the first late event (the initial loading is not a stick phase)
-    stick &= (t > late.t_end.iloc[0]) if len(late) > 1 else False
+    cat = native_catalogue(res)
+    st = late_statistics(cat)
+    q["n_events"] = float(st["n_late"])
+    if st["n_late"]:
+        q["stress_drop"], q["thickness_drop"], q["recurrence"] = st["stress_drop"], st["thickness_drop"], st["recurrence"]
+        q["chi_drop"] = st["thickness_drop"] / units.m_to_um(params.h1)
+        q["chi_rise_fraction"] = st["dilation_fraction"]
+    stick = stick_mask(res.t, cat)
     if np.any(stick):
+        gdot = units.um_per_s_to_m_per_s(claims.velocity) / params.h
         q["stick_rate_ratio"] = float(np.median(res.gdot_pl[stick]) / gdot)
     return q
 
@@ -163,8 +153,7 @@ def evaluate(params, claims):
     misfits = {}
     for tg in claims.targets:
         if tg.quantity == "recurrence_slope":
-            pts = [(p, per_run[p]["recurrence"]) for p in tg.runs if math.isfinite(per_run[p]["recurrence"])]
-            slope = float(np.polyfit(*zip(*pts), 1)[0]) if len(pts) >= 2 else math.nan
+            slope = recurrence_slope(tg.runs, [per_run[p]["recurrence"] for p in tg.runs])
             misfits[tg.name] = tg.misfit(slope)
         else:
             misfits[tg.name] = float(np.mean([tg.misfit(per_run[p][tg.quantity]) for p in tg.runs]))

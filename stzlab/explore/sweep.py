@@ -2,8 +2,8 @@
 
 A sweep runs the STZ model at constant load-point velocity over a grid of normal stress,
 velocity and/or any parameter, on all cores (or a Dask cluster), and classifies each point:
-``steady`` (no slip event after the transient), ``periodic`` (>= 3 late events whose
-recurrence and stress drop vary by < 5 %), ``irregular`` (>= 3 late events, larger
+``steady`` (no slip event after the first), ``periodic`` (>= 3 late events whose
+recurrence and stress drop vary by < 5 %, coefficients of variation with ddof = 1), ``irregular`` (>= 3 late events, larger
 variation), ``few-events`` (1-2 late events: the run is too short to tell), or ``failed``.
 """
 
@@ -15,18 +15,17 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
-import numpy as np
 import pandas as pd
 
 from .. import units
 from ..errors import ParameterError
+from ..events import late_statistics, native_catalogue
 from ..loading import constant_rate
 from ..model.params import load_params, names
 from ..solve import simulate
 
 #: axes that are loading quantities, with their lab units
 LOADING_AXES = {"normal_stress": "MPa", "velocity": "µm/s"}
-TRANSIENT_FRACTION = 1.0 / 3.0
 PERIODIC_CV = 0.05
 
 
@@ -66,24 +65,16 @@ def grid(axes, preset=None, overrides=None, duration=200.0, normal_stress=8.0, v
     return points
 
 
-def classify(events, duration):
-    """Regime and statistics from a model-native event table (see module docstring)."""
-    late = events[events.t_onset > TRANSIENT_FRACTION * duration]
-    out = dict(n_events=len(events), n_late=len(late), recurrence=math.nan, recurrence_cv=math.nan,
-               mu_drop=math.nan, mu_drop_cv=math.nan)
-    if len(late) == 0:
+def classify(catalogue):
+    """Regime and statistics from a run's event catalogue: the late events and their
+    statistics come from :func:`stzlab.events.late_statistics` (module docstring)."""
+    st = late_statistics(catalogue)
+    out = {k: st[k] for k in ("n_events", "n_late", "recurrence", "recurrence_cv", "mu_drop", "mu_drop_cv")}
+    if st["n_late"] == 0:
         out["regime"] = "steady"
-        return out
-    drops = (late.mu_onset - late.mu_end).to_numpy()
-    out["mu_drop"] = float(drops.mean())
-    rec = np.diff(events.t_onset.to_numpy())[-(len(late) - 1):] if len(late) > 1 else np.array([])
-    if len(rec):
-        out["recurrence"] = float(rec.mean())
-        out["recurrence_cv"] = float(rec.std() / rec.mean())
-        out["mu_drop_cv"] = float(drops.std() / drops.mean())
-    if len(late) < 3:
+    elif st["n_late"] < 3:
         out["regime"] = "few-events"
-    elif out["recurrence_cv"] < PERIODIC_CV and out["mu_drop_cv"] < PERIODIC_CV:
+    elif st["recurrence_cv"] < PERIODIC_CV and st["mu_drop_cv"] < PERIODIC_CV:
         out["regime"] = "periodic"
     else:
         out["regime"] = "irregular"
@@ -123,7 +114,7 @@ def run_point(point):
     if not res.ok:
         row.update(regime="failed", message=res.message)
     else:
-        row.update(classify(res.events, point.duration))
+        row.update(classify(native_catalogue(res)))
         row["stress_drop"] = row["mu_drop"] * point.normal_stress
         row["mu_end"] = float(res.y[-1, 0])
     row["k_over_kc"], row["linear_prediction"] = linear_stability(

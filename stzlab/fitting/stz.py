@@ -70,51 +70,54 @@ FAILED_RESIDUAL = 1e8
 DIFF_STEP = 1e-3
 
 
-def event_statistics(cat, table, noise, skip_first=True):
+#: catalogue statistic (events.late_statistics key) behind each fitted statistic
+STATISTICS = {"recurrence_mean": "recurrence", "mu_peak_mean": "mu_peak", "mu_trough_mean": "mu_trough",
+              "thickness_drop_mean": "thickness_drop"}
+
+
+def event_statistics(cat, table, noise):
     """Record side: means and standard errors of recurrence [s], peak and trough friction and
-    thickness drop [µm] from the record's ``stzlab.events.detect`` catalogue ``cat``, without
-    the first (transient) event.
+    thickness drop [µm] over the late events (:func:`stzlab.events.late`) of the record's
+    ``stzlab.events.detect`` catalogue ``cat``.
 
     Standard errors are the event-to-event scatter over sqrt(n), floored by the record's
     resolution: 2 sampling intervals for the recurrence; for the friction extrema the larger of
     2 noise levels (in friction) and the loading rate times 10 sampling intervals (the detector's
     smoothing shifts the extrema by about that much); 0.5 µm for the thickness drop.
     """
-    if skip_first:
-        cat = cat.iloc[1:]
-    if len(cat) < 2:
+    late = events.late(cat)
+    if len(late) < 2:
         return None, None
+    st = events.late_statistics(cat)
     dt = float(np.median(np.diff(table["time"].to_numpy(float))))
     p = float(np.median(table["normal_stress"]))
     # the detector's resolution: its smoothing window (~10 samples) shifts a friction extremum by
     # about the stick-phase loading rate times the window
-    slope = float(np.nanmean(cat["mu_drop"]) / np.nanmean(cat["recurrence"])) if cat["recurrence"].notna().any() else 0.0
+    slope = st["mu_drop"] / st["recurrence"] if math.isfinite(st["recurrence"]) else 0.0
     mu_floor = max(2 * noise / p, 10 * dt * abs(slope))
     floors = {"recurrence_mean": 2 * dt, "mu_peak_mean": mu_floor, "mu_trough_mean": mu_floor,
               "thickness_drop_mean": 0.5}
-    cols = {"recurrence_mean": cat["recurrence"], "mu_peak_mean": cat["mu_peak"],
-            "mu_trough_mean": cat["mu_peak"] - cat["mu_drop"], "thickness_drop_mean": cat["thickness_drop"]}
+    per_event = {"recurrence_mean": late["recurrence"], "mu_peak_mean": late["mu_peak"],
+                 "mu_trough_mean": late["mu_peak"] - late["mu_drop"], "thickness_drop_mean": late["thickness_drop"]}
     means, errs = {}, {}
-    for k, v in cols.items():
-        v = v.to_numpy(float)
+    for k, column in STATISTICS.items():
+        v = per_event[k].to_numpy(float)
         v = v[np.isfinite(v)]
         if len(v):
-            means[k] = float(v.mean())
+            means[k] = st[column]
             errs[k] = max(float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0, floors[k])
     return means, errs
 
 
-def model_statistics(sim, skip_first=True):
-    """Model side: the same statistics from the model-native events (exact extrema and
-    onsets, smooth in the parameters), eq (18) for the thickness drop."""
-    ev = sim.events
-    if len(ev) < (3 if skip_first else 2):
+def model_statistics(sim):
+    """Model side: the same statistics from the model-native catalogue (exact extrema and
+    onsets, smooth in the parameters; eq (18) for the thickness drop); None for fewer than
+    two late events."""
+    cat = events.native_catalogue(sim)
+    if len(events.late(cat)) < 2:
         return None
-    onsets = ev.t_onset.to_numpy()
-    late = ev.iloc[1:] if skip_first else ev
-    return {"recurrence_mean": float(np.diff(onsets)[1 if skip_first else 0:].mean()) if skip_first else float(np.diff(onsets).mean()),
-            "mu_peak_mean": float(late.mu_onset.mean()), "mu_trough_mean": float(late.mu_end.mean()),
-            "thickness_drop_mean": float(units.m_to_um(sim.params.h1) * (late.chi_onset - late.chi_end).mean())}
+    st = events.late_statistics(cat)
+    return {k: st[column] for k, column in STATISTICS.items()}
 
 
 def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, rtol=None, max_nfev=200):

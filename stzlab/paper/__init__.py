@@ -11,8 +11,9 @@ from .claims import (FAIL, PASS, STATED, UNTESTED, Claim, calibration_claims, cl
                      recurrence_slope_claim, slide_hold_claims, stick_slip_claims, thickness_claim,
                      velocity_step_claims, verdict)
 from .measures import (align_time, catalogue, experiment_catalogue, experiment_recurrence, healing,  # noqa: F401
-                       late, late_stats, loading_slopes, plastic_rate_stats, recurrence_points, rsf_mapping,
-                       shear_strain, steady_friction, stick_mask, velocity_step_measures)
+                       late_stats, loading_slopes, plastic_rate_stats, recurrence_points, rsf_mapping,
+                       shear_strain, steady_friction, velocity_step_measures)
+from ..events.stats import late, stick_mask  # noqa: F401  (the notebooks' names)
 from .p655 import P655_PAIRS, P655_STIFFNESS, p655_fit_table, p655_report  # noqa: F401
 from .protocols import (AS_PRINTED, CALIBRATED, FALLBACK, SETTINGS, VELOCITY, Run, as_paths,  # noqa: F401
                         default_preset, read_experiment, repository_path, resolve_preset, settings, simulate_run,

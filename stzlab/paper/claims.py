@@ -11,10 +11,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ..events.stats import finite_mean
+from ..events.stats import finite_mean, late, recurrence_slope, stick_mask
 from ..explore import calibrate
 from ..model.params import load_params
-from .measures import late, late_stats, loading_slopes, plastic_rate_stats, stick_mask
+from .measures import late_stats, loading_slopes, plastic_rate_stats
 from .protocols import repository_path
 
 
@@ -122,7 +122,7 @@ def compactivity_claims(figure, runs, counts=True):
                       "no stick-slip at p ≥ 4 MPa", FAIL, counts)]
     rising, drops = {}, {}
     for p, r in runs.items():
-        m = stick_mask(r.table, r.catalogue)
+        m = stick_mask(r.table.time, r.catalogue)
         dchi = np.gradient(r.table.chi.to_numpy(), r.table.time.to_numpy())
         rising[p] = float(np.mean(dchi[m] > 0)) if m.any() else math.nan
         drops[p] = late_stats(r)["chi_drop"]
@@ -259,7 +259,7 @@ def recurrence_slope_claim(figure, source, points, counts=True):
     if len(pts) < 2:
         return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
                      f"{len(pts)} pressure(s) with a recurrence", FAIL, counts)
-    slope = float(np.polyfit(pts.normal_stress, pts["mean"], 1)[0])
+    slope = recurrence_slope(pts.normal_stress, pts["mean"])
     return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
                  f"{slope:.3g} s/MPa", verdict(slope < 0), counts)
 

@@ -12,77 +12,35 @@ import pandas as pd
 
 from .. import events, units
 from ..errors import ParameterError
-from ..events.stats import finite_mean
 from ..model import mapping, steady, stz
 
 
-def catalogue(sim, table):
-    """Event catalogue and summary of a simulation: ``events.detect(table)`` and
-    ``events.summarize``, the detector used for lab data (``sim`` is kept for the caller's
-    convenience; the model-native events are in ``sim.events``)."""
-    cat = events.detect(table)
-    summary = dict(events.summarize(cat))
-    cat.attrs["source"] = "stzlab.events.detect"
-    return cat, summary
-
-
-def late(cat):
-    """Events after the first (the first follows the initial loading from mu = 0.001)."""
-    return cat.iloc[1:]
+def catalogue(sim, table=None):
+    """Event catalogue and summary of a simulation: its model-native events in the catalogue
+    schema (``events.native_catalogue``; exact onsets, extrema and eq (18) thickness drops,
+    the same catalogue calibration, sweeps and STZ fits use) and ``events.summarize``.
+    ``table`` is not needed (kept so that callers with a table read alike)."""
+    cat = events.native_catalogue(sim)
+    return cat, dict(events.summarize(cat))
 
 
 def late_stats(run):
-    """Means over events after the first: n_late, recurrence [s], stress drop [MPa],
-    thickness drop [µm], mu_peak, Δchi (= thickness drop / h1)."""
-    lc = late(run.catalogue)
-    h1_um = units.m_to_um(run.params.h1)
-    return {
-        "n_events": int(len(run.catalogue)),
-        "n_late": int(len(lc)),
-        "recurrence": finite_mean(lc.recurrence),
-        "stress_drop": finite_mean(lc.stress_drop),
-        "thickness_drop": finite_mean(lc.thickness_drop),
-        "mu_peak": finite_mean(lc.mu_peak),
-        "chi_drop": finite_mean(lc.thickness_drop) / h1_um,
-    }
-
-
-def stick_mask(table, cat):
-    """True at output times inside a stick phase: after the end of an event and before the
-    next onset (stick phases after the first event only)."""
-    t = table.time.to_numpy()
-    mask = np.zeros(t.size, dtype=bool)
-    ends, onsets = cat.t_end.to_numpy(), cat.t_onset.to_numpy()
-    for k in range(len(cat) - 1):
-        mask |= (t > ends[k]) & (t < onsets[k + 1])
-    return mask
-
-
+    """:func:`stzlab.events.late_statistics` of the run's catalogue plus Δchi = thickness
+    drop / h1 (eq (18))."""
+    out = events.late_statistics(run.catalogue)
+    out["chi_drop"] = out["thickness_drop"] / units.m_to_um(run.params.h1)
+    return out
 
 
 def loading_slopes(run):
-    """(initial, stick) loading slopes of the shear stress [MPa/s]: the initial one over the
-    first 20 % of the time to the first onset, the stick one the median over the stick
-    phases after the first event of a line fitted to their central half."""
-    t = run.table.time.to_numpy()
-    s = run.table.shear_stress.to_numpy()
-    cat = run.catalogue
-    t1 = float(cat.t_onset.iloc[0])
-    sel = t <= 0.2 * t1
-    initial = np.polyfit(t[sel], s[sel], 1)[0]
-    stick = []
-    for k in range(len(cat) - 1):
-        a, b = float(cat.t_end.iloc[k]), float(cat.t_onset.iloc[k + 1])
-        m = (t > a + 0.25 * (b - a)) & (t < a + 0.75 * (b - a))
-        if m.sum() >= 3:
-            stick.append(np.polyfit(t[m], s[m], 1)[0])
-    return float(initial), float(np.median(stick)) if stick else math.nan
+    """(initial, stick) loading slopes [MPa/s] of a run (:func:`stzlab.events.loading_slopes`)."""
+    return events.loading_slopes(run.table.time, run.table.shear_stress, run.catalogue)
 
 
 def plastic_rate_stats(run):
     """Plastic rate in the stick phases relative to the imposed rate: median log10 ratio,
     fraction of stick time with ratio >= 0.1, minimum ratio, and the peak ratio in slip."""
-    m = stick_mask(run.table, run.catalogue)
+    m = events.stick_mask(run.table.time, run.catalogue)
     ratio = run.table.gdot_pl.to_numpy() / run.imposed_rate
     if not m.any():
         return {"median_decades": math.nan, "fraction_above_tenth": math.nan, "min_ratio": math.nan,
@@ -174,7 +132,7 @@ def recurrence_points(runs):
     their mean (Fig 8's open and filled squares)."""
     rows = []
     for p, r in runs.items():
-        rec = late(r.catalogue).recurrence.to_numpy(dtype=float)
+        rec = events.late(r.catalogue).recurrence.to_numpy(dtype=float)
         rec = rec[np.isfinite(rec)]
         rows.append({"normal_stress": p, "intervals": rec, "mean": float(rec.mean()) if rec.size else math.nan})
     return pd.DataFrame(rows)
@@ -185,7 +143,7 @@ def experiment_recurrence(table, cat):
     0.1 MPa; needs a ``normal_stress`` column) and its recurrence [s] (Fig 8 circles)."""
     if "normal_stress" not in table:
         raise ParameterError("the experiment table has no normal_stress column (needed for Fig 8)")
-    lc = late(cat)
+    lc = events.late(cat)
     p = np.interp(lc.t_onset, table.time, table.normal_stress)
     return pd.DataFrame({"normal_stress": np.round(p, 1), "recurrence": lc.recurrence.to_numpy(dtype=float)})
 
