@@ -1,7 +1,7 @@
 """Calibration targets (stated claims) and their evaluation for one STZ parameter set.
 
 A target file (TOML, e.g. ``data/paper_claims.toml``) lists the runs (normal stresses,
-velocity, duration, transient) and targets: a ``quantity`` measured on some runs, with
+velocity, duration) and targets: a ``quantity`` measured on some runs, with
 ``min``/``max`` bounds or a ``value`` ± ``tolerance``. A target may name its own load-point
 ``velocity`` (its runs are then extra runs at that velocity) and a ``group`` (claims of one
 source are counted together; default ``paper``). :func:`evaluate` simulates every run for
@@ -20,20 +20,21 @@ import numpy as np
 
 from .. import units
 from ..errors import ParameterError
+from ..events import late_statistics, loading_slopes, native_catalogue, recurrence_slope, stick_mask
 from ..loading import constant_rate
 from ..solve import simulate
 
 #: quantities a target can constrain, with their unit (docs/reproduction.md)
 QUANTITIES = {
-    "n_events": "",              # slip events after the transient
+    "n_events": "",              # slip events after the first (stzlab.events.stats.late)
     "recurrence": "s",           # mean interval between late event onsets
     "stress_drop": "MPa",        # mean p (mu_peak - mu_trough) of late events
     "mu_drop": "",               # mean mu_peak - mu_trough of late events
     "mu_peak": "",               # mean friction at the onset (peak) of late events
     "mu_trough": "",             # mean friction at the end (trough) of late events
-    "loading_rate": "MPa/s",     # mean shear-stress slope over the late stick phases
+    "loading_rate": "MPa/s",     # stick-phase shear-stress slope (stzlab.events.stats.loading_slopes)
     "thickness_drop": "µm",      # mean h1 (chi at onset - chi at end) of late events (eq (18))
-    "chi_rise_fraction": "",     # fraction of late stick phases during which chi increases
+    "chi_rise_fraction": "",     # fraction of late stick phases over which chi rises (the layer dilates)
     "chi_drop": "",              # mean chi drop during late events
     "stick_rate_ratio": "",      # median gdot_pl / gdot over late stick phases
     "recurrence_slope": "s/MPa", # least-squares slope of recurrence vs normal stress (across runs)
@@ -106,7 +107,6 @@ class Claims:
     normal_stresses: tuple
     velocity: float
     duration: float
-    transient: float
     targets: tuple
     path: str = ""
 
@@ -143,17 +143,19 @@ def _read(path):
 def _runs(path, doc):
     runs = doc.get("runs", {})
     if not isinstance(runs, dict) or not isinstance(runs.get("normal_stress"), list):
-        raise ParameterError(f"{path}: [runs] needs normal_stress = [MPa, ...] and numeric velocity, duration, transient")
+        raise ParameterError(f"{path}: [runs] needs normal_stress = [MPa, ...] and numeric velocity, duration")
+    if "transient" in runs:
+        raise ParameterError(f"{path}: [runs] transient: late events are the events after the first "
+                             f"(docs/events.md §Statistics); remove the key")
     pressures = tuple(_number(p, f"{path}: [runs] normal_stress") for p in runs["normal_stress"])
     velocity = _number(runs.get("velocity", 5.0), f"{path}: [runs] velocity [µm/s]")
     duration = _number(runs.get("duration", 200.0), f"{path}: [runs] duration [s]")
-    transient = _number(runs.get("transient", 0.25 * duration), f"{path}: [runs] transient [s]")
-    if not pressures or min(pressures) <= 0 or velocity <= 0 or duration <= transient or transient < 0:
-        raise ParameterError(f"{path}: [runs] must have positive normal stresses and velocity and 0 <= transient < duration")
+    if not pressures or min(pressures) <= 0 or velocity <= 0 or duration <= 0:
+        raise ParameterError(f"{path}: [runs] must have positive normal stresses, velocity and duration")
     if duration / SOLVER["dt"] > MAX_ROWS:
         raise ParameterError(f"{path}: [runs] duration {duration:g} s is too long: more than {MAX_ROWS} output rows "
                              f"at {SOLVER['dt']:g} s (at most {MAX_ROWS * SOLVER['dt']:g} s)")
-    return pressures, velocity, duration, transient
+    return pressures, velocity, duration
 
 
 def _target(where, t, pressures):
@@ -193,7 +195,7 @@ def _target(where, t, pressures):
 def load_targets(path):
     """Claims from a TOML target file; every problem is reported with the file and target."""
     doc = _read(path)
-    pressures, velocity, duration, transient = _runs(path, doc)
+    pressures, velocity, duration = _runs(path, doc)
     entries = doc.get("target", [])
     if not isinstance(entries, list):
         raise ParameterError(f"{path}: target must be an array of tables ([[target]] entries), got {entries!r}")
@@ -205,7 +207,7 @@ def load_targets(path):
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise ParameterError(f"{path}: target names must be unique; repeated: {', '.join(dup)}")
-    return Claims(pressures, velocity, duration, transient, tuple(targets), str(path))
+    return Claims(pressures, velocity, duration, tuple(targets), str(path))
 
 
 def _nan_quantities():
@@ -238,55 +240,33 @@ def run_quantities(params, normal_stress, claims, velocity=None, screen=False, s
     if not res.ok:
         q["failed"] = res.message
         return q
-    q.update(_event_quantities(res, params, normal_stress, velocity, claims.transient))
+    q.update(_event_quantities(res, params, normal_stress, velocity))
     return q
 
 
-def _event_quantities(res, params, normal_stress, velocity, transient):
-    """Quantities from the model-native events and the simulated table (see QUANTITIES)."""
-    q = {}
-    ev = res.events
-    late = ev[ev.t_onset > transient]
-    q["n_events"] = float(len(late))
-    gdot = units.um_per_s_to_m_per_s(velocity) / params.h
-    t, mu = res.t, res.y[:, 0]
-    in_event = np.zeros(len(t), bool)
-    for on, end in zip(ev.t_onset, ev.t_end):
-        in_event |= (t >= on) & (t <= end)
-    if len(late):
-        q["mu_peak"], q["mu_trough"] = float(late.mu_onset.mean()), float(late.mu_end.mean())
-        q["mu_drop"] = float(np.mean(late.mu_onset - late.mu_end))
-        q["stress_drop"] = q["mu_drop"] * normal_stress
-        q["chi_drop"] = float(np.mean(late.chi_onset - late.chi_end))
-        q["thickness_drop"] = float(units.m_to_um(params.h1) * q["chi_drop"])
-        onsets = ev.t_onset.to_numpy()
-        rec = np.diff(onsets)[onsets[1:] > transient]
-        if len(rec):
-            q["recurrence"] = float(rec.mean())
-        # chi rises over each late stick phase: from an event end to the next onset
-        rises = (ev.chi_onset.to_numpy()[1:] > ev.chi_end.to_numpy()[:-1])[onsets[1:] > transient]
-        if len(rises):
-            q["chi_rise_fraction"] = float(rises.mean())
-        # loading slope of each late stick phase: event end -> next onset, least squares
-        slopes = []
-        for end, nxt in zip(ev.t_end.to_numpy()[:-1], onsets[1:]):
-            sel = (t > end) & (t < nxt) & (t > transient)
-            if sel.sum() >= 3:
-                slopes.append(np.polyfit(t[sel], mu[sel], 1)[0] * normal_stress)
-        if slopes:
-            q["loading_rate"] = float(np.mean(slopes))
-    # stick phases: only after the first late event (the initial loading is not a stick phase)
-    stick = (~in_event) & (t > transient) & ((t > late.t_end.iloc[0]) if len(late) > 1 else False)
+def _event_quantities(res, params, normal_stress, velocity):
+    """Quantities from the model-native catalogue with :mod:`stzlab.events.stats` (late =
+    after the first event) and the simulated plastic rate."""
+    cat = native_catalogue(res)
+    st = late_statistics(cat)
+    q = {"n_events": float(st["n_late"])}
+    if st["n_late"]:
+        q.update({k: st[k] for k in ("recurrence", "stress_drop", "mu_drop", "mu_peak", "mu_trough", "thickness_drop")})
+        q["chi_drop"] = st["thickness_drop"] / units.m_to_um(params.h1)
+        q["chi_rise_fraction"] = st["dilation_fraction"]
+        q["loading_rate"] = loading_slopes(res.t, res.y[:, 0] * normal_stress, cat)[1]
+    stick = stick_mask(res.t, cat)
     if np.any(stick):
+        gdot = units.um_per_s_to_m_per_s(velocity) / params.h
         q["stick_rate_ratio"] = float(np.median(res.gdot_pl[stick]) / gdot)
     return q
 
 
 def cross_run(quantity, points):
     """A cross-run quantity from [(normal stress [MPa], per-run value)] (NaNs dropped)."""
-    pts = [(p, v) for p, v in points if math.isfinite(v)]
     if quantity == "recurrence_slope":
-        return float(np.polyfit(*zip(*pts), 1)[0]) if len(pts) >= 2 else math.nan
+        return recurrence_slope([p for p, _ in points], [v for _, v in points])
+    pts = [(p, v) for p, v in points if math.isfinite(v)]
     if len(pts) < len(points) or len(pts) < 2:
         return math.nan
     vals = np.array([v for _, v in pts])
