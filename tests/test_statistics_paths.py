@@ -33,7 +33,7 @@ def test_every_path_reports_the_same_late_event_statistics(run, tmp_path):
 
     scene = late_stats(run)
     claims = calibrate.Claims((P_MPA,), V_UM, DURATION, (), "")
-    cal = calibrate.run_quantities(run.params, P_MPA, claims)
+    cal = calibrate.run_quantities(run.params, P_MPA, claims, solver={"rtol": run.sim.rtol})  # the same solver
     point = sweep.grid({"normal_stress": [P_MPA]}, preset="table1-r0x10", duration=DURATION, velocity=V_UM)[0]
     row = sweep.run_point(point)
     model = fit_stz.model_statistics(simulate(run.params, constant_rate(
