@@ -117,8 +117,9 @@ def closed_forms(mu, chi, th):
     xi0 = th[stz.XI0] if th[stz.XI_LAW] == 0.0 else 0.0
     u = (tau_f * gdot) ** 2
     K = 2.0 * eps0 * mu0 * stz.stz_density(chi) / tau
-    braces = 2.0 * tau_f ** 2 * gdot * stz.sech2(u) - math.tanh(u) / gdot - tau / (chihat - chi) * dchihat_dq
-    AmB16 = p * xi0 * K * chi / (chihat - chi) * braces
+    braces = (2.0 * tau_f ** 2 * gdot * stz.sech2(u) - math.tanh(u) / gdot - tau / (chihat - chi) * dchihat_dq
+              if xi0 != 0.0 else 0.0)
+    AmB16 = p * xi0 * K * chi / (chihat - chi) * braces if xi0 != 0.0 else 0.0  # xi = 0: chi_ss = chi_hat
     # (17): Gamma = tau mu gdot / (eps0 mu0 Lambda), Lambda = 2 e^{-1/chi}
     Gamma = tau * mu * gdot / (eps0 * mu0 * 2.0 * stz.stz_density(chi))
     xi, xi_g, _ = stz.frictional_noise(gdot, th)
