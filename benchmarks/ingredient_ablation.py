@@ -93,6 +93,8 @@ def run_scene(fig, off):
 def minimal_set(fig, full):
     """Greedy: switch each ingredient off in turn, keep it off when no full-model claim is lost."""
     need = {k for k, v in full.items() if v}
+    if not need:  # no claim holds with the full model: nothing to keep, the scene runs the full model
+        return []
     off = []
     for ing in I.INGREDIENTS:
         res, _ = run_scene(fig, off + [ing])
