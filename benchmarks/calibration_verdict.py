@@ -210,6 +210,9 @@ def main():
     audit = audit_screen(recs, claims, args.audit)
     rate = L.rates(all_recs)
     glob = L.rates([r for r in all_recs if r.get("phase") == "global"])
+    cpu = [r["cpu"] for r in all_recs if r.get("kind") == "eval" and r.get("phase") == "global" and "cpu" in r]
+    glob["cpu_per_eval"] = sum(cpu) / len(cpu) if cpu else math.nan  # worker CPU seconds per evaluation
+    glob["per_s_two_free_cores"] = 2.0 / glob["cpu_per_eval"] if cpu else math.nan
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "pareto.md").write_text(table)
     (OUT / "pareto.json").write_text(json.dumps(rows, indent=1, default=float))
@@ -244,7 +247,11 @@ def search_md(summary, all_recs):
     a, g, au = summary["rate_all"], summary["rate_global"], summary["screen_audit"]
     lines += ["", f"All batches: {a['evaluations']} evaluations in {a['wall']:.0f} s ({a['per_s']:.1f} per s); "
               f"global (parallel) stages: {g['evaluations']} in {g['wall']:.0f} s ({g['per_s']:.1f} per s). "
-              "Measured on 2 cores shared with other jobs, so these rates are lower bounds.",
+              "Measured on 2 cores shared with other jobs (load average about 8), so these rates are lower bounds. "
+              f"A global evaluation took {g['cpu_per_eval']:.3f} s of worker CPU time on average, i.e. "
+              f"{g['per_s_two_free_cores']:.1f} evaluations per s on 2 free cores "
+              f"({5000 / g['per_s_two_free_cores'] / 60:.1f} min for 5000; each evaluation = four 200 s runs at "
+              "5 µm/s plus one at 5.81 µm/s, runs predicted stable screened out).",
               f"Screening audit: {au['audited']} of {au['screened_runs']} screened runs integrated anyway; "
               f"{au['agree']} had no late events, as predicted."]
     return "\n".join(lines) + "\n"
