@@ -150,7 +150,8 @@ def main():
         off = minimal_set(fig, full)
         t_full, t_min = timed(fig, [], args.repeats), timed(fig, off, args.repeats)
         rows[fig] = {"preset": paper.resolve_preset(SCENES[fig][0]), "full": full, "single_off": single,
-                     "minimal_off": off, "wall_full": t_full, "wall_minimal": t_min}
+                     "minimal_off": off, "wall_full": t_full, "wall_minimal": t_min,
+                     "recorded": list(I.MINIMAL.get(fig, ())) == off}
         print(fig, off, f"{t_full:.2f} s -> {t_min:.2f} s", flush=True)
     st = statements(paper.resolve_preset(None))
     (OUT / "ingredient_ablation.json").write_text(json.dumps({"scenes": rows, "statements": st}, indent=1,
@@ -175,7 +176,10 @@ def report(rows, st):
         lines.append(f"| {fig} | {r['preset']} | {n_full} of {len(r['full'])} | " + " | ".join(cells) +
                      f" | {', '.join(r['minimal_off']) or '(none: full model)'} | {r['wall_full']:.2f} | "
                      f"{r['wall_minimal']:.2f} |")
-    lines += ["", "The minimal sets are recorded in `stzlab.paper.ingredients.MINIMAL`.", "",
+    stale = [f for f, r in rows.items() if not r["recorded"]]
+    lines += ["", "The minimal sets are recorded in `stzlab.paper.ingredients.MINIMAL` (the scenes run them with "
+              "`figure=...`)" + (f"; **not yet recorded for {', '.join(stale)}**." if stale else "; all agree with "
+                                  "this run."), "",
               "## The paper's statements about ingredients (8 MPa, 5 µm/s, "
               f"`{paper.resolve_preset(None)}`)", "",
               "| model | late events | pre-failure slope / mid-stick slope | (A − B)/p at steady state |",

@@ -18,4 +18,4 @@ from .ingredients import INGREDIENTS, MINIMAL, describe as describe_ingredients,
 from .p655 import P655_PAIRS, P655_STIFFNESS, p655_fit_table, p655_report  # noqa: F401
 from .protocols import (AS_PRINTED, CALIBRATED, FALLBACK, SETTINGS, VELOCITY, Run, as_paths,  # noqa: F401
                         default_preset, read_experiment, repository_path, resolve_preset, settings, simulate_run,
-                        slide_hold, steady_start, stick_slip, velocity_step)
+                        slide_hold, steady_start, stick_slip, velocity_step, with_ingredients)

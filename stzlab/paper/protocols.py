@@ -19,6 +19,7 @@ from ..loading import constant_rate, slide_hold_slide, velocity_steps
 from ..model import steady, stz
 from ..model.params import load_params, presets
 from ..solve import simulate
+from . import ingredients
 from .measures import catalogue
 
 
@@ -119,29 +120,43 @@ def simulate_run(preset, loading, dt, overrides=None):
     return Run(preset, float(p), sim, table, cat, summary, dict(overrides or {}))
 
 
-def stick_slip(preset, pressures, duration, velocity=VELOCITY, dt=0.01, overrides=None):
+def with_ingredients(figure, preset, overrides=None):
+    """``overrides`` on top of ``figure``'s minimal ingredient set (stzlab.paper.ingredients.MINIMAL);
+    figure None = the full model."""
+    if figure is None:
+        return overrides
+    return {**ingredients.scene_overrides(figure, preset), **(overrides or {})}
+
+
+def stick_slip(preset, pressures, duration, velocity=VELOCITY, dt=0.01, overrides=None, figure=None):
     """Constant-rate runs at each normal stress [MPa] for ``duration`` [s] at ``velocity``
-    [µm/s] from the paper's initial state: {p: Run} (Figs 4-8)."""
+    [µm/s] from the paper's initial state: {p: Run} (Figs 4-8). ``figure`` ("fig4", ...)
+    runs that figure's minimal ingredient set."""
     preset = resolve_preset(preset)
+    overrides = with_ingredients(figure, preset, overrides)
     v = units.um_per_s_to_m_per_s(velocity)
     return {float(p): simulate_run(preset, constant_rate(v, units.mpa_to_pa(p), float(duration)), dt, overrides)
             for p in pressures}
 
 
 # --- Figures 2 and 3: rate-and-state-like transients -----------------------------------------
-def velocity_step(preset, normal_stress, velocities, durations, dt=0.02, overrides=None):
+def velocity_step(preset, normal_stress, velocities, durations, dt=0.02, overrides=None, figure=None):
     """Velocity-step run (Fig 2): load-point velocities [µm/s] held for durations [s] at
-    normal stress [MPa]."""
+    normal stress [MPa]; ``figure`` as in :func:`stick_slip`."""
     v = [units.um_per_s_to_m_per_s(x) for x in velocities]
-    return simulate_run(resolve_preset(preset), velocity_steps(v, list(durations), units.mpa_to_pa(normal_stress)),
+    preset = resolve_preset(preset)
+    overrides = with_ingredients(figure, preset, overrides)
+    return simulate_run(preset, velocity_steps(v, list(durations), units.mpa_to_pa(normal_stress)),
                         dt, overrides)
 
 
-def slide_hold(preset, normal_stress, holds, slide, velocity=VELOCITY, dt=0.02, overrides=None):
+def slide_hold(preset, normal_stress, holds, slide, velocity=VELOCITY, dt=0.02, overrides=None, figure=None):
     """Slide-hold-slide run (Fig 3): slide [s] at ``velocity`` [µm/s], then each hold [s]
-    followed by a slide, at normal stress [MPa]."""
+    followed by a slide, at normal stress [MPa]; ``figure`` as in :func:`stick_slip`."""
     v = units.um_per_s_to_m_per_s(velocity)
-    return simulate_run(resolve_preset(preset), slide_hold_slide(v, float(slide), list(holds),
+    preset = resolve_preset(preset)
+    overrides = with_ingredients(figure, preset, overrides)
+    return simulate_run(preset, slide_hold_slide(v, float(slide), list(holds),
                                                                  units.mpa_to_pa(normal_stress)), dt, overrides)
 
 
