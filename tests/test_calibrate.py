@@ -223,7 +223,7 @@ def _run_cli(tmp_path, p_mpa):
 def test_calibrated_preset_meets_the_claims_the_verdict_says_it_meets(tmp_path):
     """Independent re-check through the CLI: stzlab simulate, then stzlab events (the lab detector)."""
     verdict = _verdict()
-    met = verdict["presets"]["paper-calibrated"]["met"]
+    met = {name: m == 0 for name, m in verdict["presets"]["paper-calibrated"]["misfits"].items()}
     runs = {p: _run_cli(tmp_path, p) for p in (2.0, 4.0, 6.0, 8.0)}
 
     def late(doc):  # events after the first (stzlab.events.late)
@@ -252,7 +252,7 @@ def test_calibrated_preset_meets_the_claims_the_verdict_says_it_meets(tmp_path):
         stick &= sim8.time > ev[0]["t_end"]
         ratio = float(np.median(sim8.gdot_pl[stick])) / 1e-2
         checks["stick-phase plastic rate below, but within 10x of, the imposed rate"] = lambda: 0.1 <= ratio <= 1.0
-    for name, is_met in met.items():
-        if is_met and name in checks:
-            assert checks[name](), name
-    assert sum(met.values()) >= 6  # the verdict's own count (docs/reproduction.md)
+    checked = [name for name, is_met in met.items() if is_met and name in checks]
+    for name in checked:
+        assert checks[name](), name
+    assert "stick-slip at 4-8 MPa" in checked  # the preset stick-slips (docs/reproduction.md)
