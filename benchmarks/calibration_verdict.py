@@ -31,6 +31,8 @@ OUT = ROOT / "reports" / "calibration"
 CLAIMS = ROOT / "data" / "paper_claims.toml"
 PAPER, RECORD = "paper", "psu-glass-beads-8mpa"
 SS_RUNS = ("4.0", "6.0", "8.0")
+#: the regime claims `paper-calibrated` must keep (Fig 4: where it stick-slips, and how often)
+CORE = ("stick-slip at 4-8 MPa", "steady sliding at 2 MPa and below", "recurrence 10-20 s at gdot = 1e-2 /s")
 
 
 def met(rec, group):
@@ -41,12 +43,15 @@ def valid(recs):
     return [r for r in recs if r.get("kind") == "eval" and math.isfinite(r.get("score", math.inf))]
 
 
-def simplest(recs, groups, edge_free=True):
-    """Most claims of ``groups`` met, then fewest changes, shortest distance; box-edge sets last."""
+def simplest(recs, groups, core=()):
+    """Every ``core`` claim met (when any set meets them), then most claims of ``groups`` met,
+    fewest changes, no parameter at a box edge, shortest distance."""
+    with_core = [r for r in recs if all(r["misfits"].get(c, 1) == 0 for c in core)] or recs
+
     def key(r):
-        edges = S.at_box_edge(load_params(S.REFERENCE, r["x"])) if edge_free else {}
+        edges = S.at_box_edge(load_params(S.REFERENCE, r["x"]))
         return (-sum(met(r, g) for g in groups), r["n_changed"], bool(edges), r["distance"], r["score"])
-    return min(recs, key=key)
+    return min(with_core, key=key)
 
 
 def changed(rec):
@@ -165,20 +170,23 @@ def verdict(claims, names):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--log", default=str(OUT / "staged_log.jsonl"))
+    ap.add_argument("--log", action="append", default=None,
+                    help="calibration log(s); default reports/calibration/staged_log.jsonl and start_log.jsonl")
     ap.add_argument("--audit", type=int, default=60, help="screened runs to integrate anyway")
     args = ap.parse_args()
     claims = C.load_targets(CLAIMS)
-    all_recs = L.read_log(args.log)
+    logs = args.log or [str(p) for p in (OUT / "staged_log.jsonl", OUT / "start_log.jsonl") if p.exists()]
+    all_recs = [r for log in logs for r in L.read_log(log)]
     recs = valid(all_recs)
     for r in recs:  # re-score against the targets file as it is now (no re-simulation)
         r.update(C.score(r["per_run"], claims))
     n_paper = sum(t.group == PAPER for t in claims.targets)
     n_record = len(claims.targets) - n_paper
-    best = simplest(recs, [PAPER])
+    best = simplest(recs, [PAPER], CORE)
     joint = simplest(recs, [PAPER, RECORD])
     write_preset("paper-calibrated", best, f"stzlab calibrate data/paper_claims.toml: the simplest set meeting the most "
-                 f"paper claims ({met(best, PAPER)} of {n_paper}; {best['n_changed']} parameters changed from Table 1: "
+                 f"paper claims among those keeping stick-slip at 4-8 MPa, steady sliding at 2 MPa and a 10-20 s recurrence "
+                 f"({met(best, PAPER)} of {n_paper}; {best['n_changed']} parameters changed from Table 1: "
                  f"{fmt_changes(best)}); see docs/reproduction.md")
     shipped = ["table1", "table1-r0x10", "paper-calibrated"]
     if (met(joint, PAPER) + met(joint, RECORD)) > (met(best, PAPER) + met(best, RECORD)):
@@ -189,9 +197,11 @@ def main():
     for old in PRESET_DIR.glob("pareto-*.json"):
         old.unlink()
     front, table, rows = pareto_table(recs, n_paper, n_record)
+    taken = {(met(best, PAPER), best["n_changed"]), (met(joint, PAPER), joint["n_changed"])}
     for r in front:
-        if r["x"] in (best["x"], joint["x"]) or r["n_changed"] == 0:
+        if (met(r, PAPER), r["n_changed"]) in taken or r["n_changed"] == 0:
             continue
+        taken.add((met(r, PAPER), r["n_changed"]))
         name = f"pareto-{met(r, PAPER)}of{n_paper}-{r['n_changed']}changed"
         write_preset(name, r, f"calibration Pareto front: {met(r, PAPER)} of {n_paper} paper claims with "
                      f"{r['n_changed']} parameters changed ({fmt_changes(r)}); reports/calibration/pareto.md")

@@ -35,6 +35,9 @@ def register(sub):
                      help=f"solver tolerance of every run (default {C.SOLVER['rtol']:g})")
     cmd.add_argument("--no-screen", action="store_true",
                      help="integrate every run, also those the linear-stability prediction calls stable")
+    cmd.add_argument("--start", action="append", default=[], metavar="PRESET|FILE",
+                     help="also evaluate this set (its values of the varied parameters) and prune it toward "
+                          "Table 1 first; repeatable")
     cmd.add_argument("--seed", type=int, default=0)
     cmd.add_argument("--log", required=True, metavar="LOG.jsonl",
                      help="every evaluated set is appended here; rerun with the same log to resume")
@@ -120,7 +123,8 @@ def run(args):
 
     search = S.Search(claims, args.log, plan=plan, box=box, base_spec=args.params, base_over=base_over,
                       jobs=args.jobs, scheduler=args.scheduler, seed=args.seed, screen=not args.no_screen,
-                      solver={"rtol": args.rtol}, progress=progress)
+                      solver={"rtol": args.rtol}, progress=progress,
+                      starts=[{n: getattr(load_params(spec), n) for n in box} for spec in args.start])
     try:
         best = search.run(args.n_global, args.n_local, args.starts)
     finally:

@@ -19,15 +19,15 @@ from ..errors import ParameterError
 VERSION = 2
 #: header fields that must agree for a resume, with how a mismatch is named
 CHECKED = {"targets_sha256": "targets file", "plan": "varied names or ranges (stages)", "params": "base parameters",
-           "solver": "solver settings", "seed": "seed", "screen": "screening"}
+           "solver": "solver settings", "seed": "seed", "screen": "screening", "starts": "--start sets"}
 
 
-def header(claims, plan, box, params, overrides, solver, seed, screen):
+def header(claims, plan, box, params, overrides, solver, seed, screen, starts=()):
     digest = hashlib.sha256(pathlib.Path(claims.path).read_bytes()).hexdigest() if claims.path else ""
     return {"kind": "header", "version": VERSION, "targets": str(claims.path), "targets_sha256": digest,
             "plan": [{"stage": s, "level": lv, "box": {n: list(box[n]) for n in names}} for s, lv, names in plan],
             "params": params.to_dict(), "overrides": {k: str(v) for k, v in overrides.items()},
-            "solver": dict(solver), "seed": seed, "screen": bool(screen)}
+            "solver": dict(solver), "seed": seed, "screen": bool(screen), "starts": list(starts)}
 
 
 def _normal(value):

@@ -112,15 +112,15 @@ class Search:
     """State of one staged search: claims, base parameters, solver, the log and its records."""
 
     def __init__(self, claims, log_path, plan=None, box=None, base_spec=REFERENCE, base_over=None, jobs=None,
-                 scheduler=None, seed=0, screen=True, solver=None, progress=None):
+                 scheduler=None, seed=0, screen=True, solver=None, progress=None, starts=None):
         self.claims, self.plan = claims, list(plan or default_plan())
         self.box = dict(box or BOX)
         self.base_spec, self.base_over = base_spec, dict(base_over or {})
         self.jobs, self.scheduler, self.seed, self.screen = jobs, scheduler, seed, screen
         self.solver = {**C.SOLVER, **(solver or {})}
-        self.progress = progress
+        self.progress, self.starts = progress, [dict(x) for x in starts or ()]
         header = L.header(claims, self.plan, self.box, load_params(base_spec, self.base_over), self.base_over,
-                          self.solver, seed, screen)
+                          self.solver, seed, screen, self.starts)
         self.log = L.open_log(log_path, header)
         self.records = [r for r in L.read_log(log_path) if r.get("kind") == "eval"]
         self.cache = {(r["stage"], L.x_key(r["x"])): r for r in self.records}
@@ -215,22 +215,23 @@ class Search:
         lmfit.minimize(objective, pars, method="nelder", max_nfev=max_nfev)
 
     def prune(self, level, names):
-        """Reset changed parameters of the level's best set to Table 1, one at a time, while
-        no claim is lost (a reset that loses none and scores best is kept; repeat)."""
-        ref = load_params(REFERENCE)
+        """Prune the level's best set (:meth:`prune_record`)."""
         level_stages = {s for s, lv, _ in self.plan if lv == level}
         pool = [r for r in self.records if r["stage"] in level_stages | {f"prune{level}"} and math.isfinite(r["score"])]
-        if not pool:
-            return None
-        best = min(pool, key=rank_key)
+        return self.prune_record(min(pool, key=rank_key), names, f"prune{level}") if pool else None
+
+    def prune_record(self, best, names, stage):
+        """Reset changed parameters of ``best`` to Table 1, one at a time, while every claim it
+        meets still holds (of the resets that keep them, the best ranked is kept; repeat)."""
+        ref = load_params(REFERENCE)
+        keep = {k for k, m in best["misfits"].items() if m == 0}
         x = {n: best["x"].get(n, getattr(ref, n)) for n in names}
         while True:
             changed = [n for n in names if abs(x[n] - getattr(ref, n)) > 1e-9 * abs(getattr(ref, n))]
             if not changed:
                 return best
-            trials = [{**x, n: getattr(ref, n)} for n in changed]
-            recs = self.run_many(f"prune{level}", "prune", trials)
-            ok = [r for r in recs if r.get("n_met", -1) >= best["n_met"]]
+            recs = self.run_many(stage, "prune", [{**x, n: getattr(ref, n)} for n in changed])
+            ok = [r for r in recs if keep <= {k for k, m in r.get("misfits", {}).items() if m == 0}]
             if not ok:
                 return best
             best = min(ok, key=rank_key)
@@ -238,12 +239,20 @@ class Search:
 
     def best(self, level=None):
         stages = {s for s, lv, _ in self.plan if level is None or lv <= level}
-        stages |= {f"prune{lv}" for lv in range(1, (level or 99) + 1)}
+        stages |= {f"prune{lv}" for lv in range(1, (level or 99) + 1)} | {"start", "prune-start"}
         pool = [r for r in self.records if r["stage"] in stages and math.isfinite(r["score"])]
         return min(pool, key=simplest_key) if pool else None
 
     def run(self, n_global, n_local, n_starts):
         """Run the plan level by level; stop after a level whose best set meets every claim."""
+        if self.starts:  # given sets (e.g. an earlier search's preset): evaluate, then prune toward Table 1
+            for k, rec in enumerate(self.run_many("start", "start", self.starts)):
+                if math.isfinite(rec["score"]):
+                    if n_local > 0 and rec["score"] > 0:
+                        self.local("start", self.stage_box(list(rec["x"])), rec, n_local, k)
+                        rec = min((r for r in self.records if r["stage"] == "start" and math.isfinite(r["score"])),
+                                  key=rank_key)
+                    self.prune_record(rec, list(rec["x"]), "prune-start")
         levels = sorted({lv for _, lv, _ in self.plan})
         for level in levels:
             stages = [(s, n) for s, lv, n in self.plan if lv == level]
