@@ -198,8 +198,10 @@ def main():
         old.unlink()
     front, table, rows = pareto_table(recs, n_paper, n_record)
     taken = {(met(best, PAPER), best["n_changed"]), (met(joint, PAPER), joint["n_changed"])}
-    for r in front:
-        if (met(r, PAPER), r["n_changed"]) in taken or r["n_changed"] == 0:
+    for r in front:  # a preset per cell not dominated in (claims met, parameters changed)
+        dominated = any((met(o, PAPER), -o["n_changed"]) > (met(r, PAPER), -r["n_changed"]) and met(o, PAPER) >= met(
+            r, PAPER) and o["n_changed"] <= r["n_changed"] for o in front)
+        if dominated or (met(r, PAPER), r["n_changed"]) in taken or r["n_changed"] == 0:
             continue
         taken.add((met(r, PAPER), r["n_changed"]))
         name = f"pareto-{met(r, PAPER)}of{n_paper}-{r['n_changed']}changed"
