@@ -1,13 +1,15 @@
 """Rebuild the paper's figures: execute the notebooks, export self-contained HTML reports.
 
-``build(out_dir, quick=False, only=None, overrides=None)`` executes each notebook of
-``notebooks/`` with nbclient (a fresh kernel per notebook), after replacing its parameters
-(the cell tagged ``parameters``, papermill-style: an ``injected-parameters`` cell is
-inserted after it with ``quick`` and any overrides). Each executed notebook is exported to
-``<out>/<name>.html`` (figures embedded); ``<out>/index.html`` lists every figure with its
-claim table, verdict, parameters, wall time and the stzlab version; ``<out>/index.json``
-holds the same as data; ``<out>/logs/<name>.kernel.log`` the kernel's own stderr. A failing notebook is reported with its cell and error and the
-others still run.
+The notebooks' source of truth is ``notebooks/<name>.py``, jupytext percent format (code as
+code: linted, diffed, reviewed). ``build(out_dir, quick=False, only=None, overrides=None)``
+reads each with jupytext and executes it with papermill (a fresh kernel per notebook):
+papermill inserts an ``injected-parameters`` cell after the cell tagged ``parameters`` with
+``quick``, ``figures_dir`` and any overrides. Each executed notebook is written to
+``<out>/logs/<name>.ipynb`` and exported with nbconvert to ``<out>/<name>.html`` (figures
+embedded); ``<out>/index.html`` lists every figure with its claim table, verdict, parameters,
+wall time and the stzlab version; ``<out>/index.json`` holds the same as data;
+``<out>/logs/<name>.kernel.log`` the kernel's own stderr. A failing notebook is reported with
+its cell and error and the others still run.
 
 Notebooks publish their claim table by calling :func:`show_claims`, which displays an HTML
 table and, under the MIME type :data:`CLAIMS_MIME`, the rows as JSON; the builder collects
@@ -28,6 +30,7 @@ from .errors import ParameterError
 from .io.writers import write_text
 
 CLAIMS_MIME = "application/vnd.stzlab.claims+json"
+KERNELSPEC = {"name": "python3", "display_name": "Python 3", "language": "python"}
 PARAMETERS_TAG = "parameters"
 INJECTED_TAG = "injected-parameters"
 #: the reports, in the paper's order; the key is the --only name
@@ -82,37 +85,41 @@ def parse_overrides(items):
     return out
 
 
-def inject_parameters(nb, values):
-    """Insert (or replace) the ``injected-parameters`` cell after the ``parameters`` cell.
+def read_notebook(path):
+    """The notebook source at ``path`` (jupytext percent ``.py``; any format jupytext reads)
+    as a NotebookNode, with the python3 kernelspec when the source names none."""
+    import jupytext
 
-    Raises ParameterError when the notebook has no parameters cell or a value names a
-    variable the parameters cell does not define (a typo would otherwise be ignored).
-    """
-    import nbformat
+    nb = jupytext.read(str(path))
+    nb.metadata.setdefault("kernelspec", dict(KERNELSPEC))
+    return nb
 
-    idx = [i for i, c in enumerate(nb.cells) if PARAMETERS_TAG in c.get("metadata", {}).get("tags", [])]
-    if not idx:
+
+def check_parameters(nb, values):
+    """Raise ParameterError when ``nb`` has no cell tagged ``parameters``, when papermill
+    cannot read a name that cell assigns (it skips a line with a second ``=``, e.g. in the
+    comment), or when ``values`` names a variable that cell does not define (papermill only
+    logs a warning, so a typo in ``--set`` would be ignored)."""
+    from papermill import inspect_notebook
+
+    cells = [c for c in nb.cells if PARAMETERS_TAG in c.get("metadata", {}).get("tags", [])]
+    if not cells:
         raise ParameterError("notebook has no cell tagged 'parameters'")
-    defined = _assigned_names(nb.cells[idx[0]].source)
+    defined = set(inspect_notebook(nb))
+    assigned = {t.id for node in ast.parse(cells[0].source).body if isinstance(node, ast.Assign)
+                for t in node.targets if isinstance(t, ast.Name)}
+    if assigned - defined:
+        raise ParameterError(f"papermill cannot read parameter(s) {', '.join(sorted(assigned - defined))} "
+                             "of the parameters cell (one '=' per line, none in the comment)")
     unknown = sorted(set(values) - defined)
     if unknown:
         raise ParameterError(f"unknown notebook parameter(s) {', '.join(unknown)}; this notebook has "
                              f"{', '.join(sorted(defined))}")
-    nb.cells = [c for c in nb.cells if INJECTED_TAG not in c.get("metadata", {}).get("tags", [])]
-    lines = ["# Parameters injected by stzlab reproduce"] + [f"{k} = {v!r}" for k, v in values.items()]
-    cell = nbformat.v4.new_code_cell("\n".join(lines), metadata={"tags": [INJECTED_TAG]})
-    nb.cells.insert(idx[0] + 1, cell)
-    return nb
-
-
-def _assigned_names(source):
-    tree = ast.parse(source)
-    return {t.id for node in tree.body if isinstance(node, ast.Assign) for t in node.targets
-            if isinstance(t, ast.Name)}
 
 
 def parameter_values(nb):
-    """The effective parameters of an (injected) notebook: defaults, then injected values."""
+    """The effective parameters of an executed notebook: the ``parameters`` cell's defaults,
+    then the values papermill injected (cell tagged ``injected-parameters``)."""
     vals = {}
     for c in nb.cells:
         tags = c.get("metadata", {}).get("tags", [])
@@ -195,38 +202,51 @@ def claims_from(nb):
     return out
 
 
-def first_error(nb):
-    """(cell index, 'Ename: value (cell starts: first line)') of the first error output, or
-    (None, ''). The index counts the cells of the executed notebook from 0, including the
-    injected-parameters cell."""
-    for i, c in enumerate(nb.cells):
-        for o in c.get("outputs", []):
-            if o.get("output_type") == "error":
-                first = next((ln for ln in c.source.splitlines() if ln.strip()), "")
-                return i, f"{o.get('ename')}: {o.get('evalue')} (cell starts: {first[:80]})"
-    return None, ""
+def error_text(exc):
+    """'Ename: value (cell starts: first line)' of a papermill execution error."""
+    first = next((ln for ln in (exc.source or "").splitlines() if ln.strip()), "")
+    return f"{exc.ename}: {exc.evalue} (cell starts: {first[:80]})"
 
 
-def execute(path, values, cwd=None, timeout=CELL_TIMEOUT, kernel_log=None):
-    """Execute the notebook at ``path`` with injected ``values``: (executed nb, error or None).
-    The kernel's own stderr (start-up warnings) goes to the file ``kernel_log`` if given."""
+def _kernel_manager(stderr):
+    """A kernel-manager class whose kernel process writes its stderr (start-up warnings) to
+    the open file ``stderr`` (jupyter_client's hook for launching kernels differently)."""
+    from jupyter_client.manager import AsyncKernelManager
+
+    class LoggedKernelManager(AsyncKernelManager):
+        async def _async_launch_kernel(self, kernel_cmd, **kw):
+            kw["stderr"] = stderr
+            return await super()._async_launch_kernel(kernel_cmd, **kw)
+
+    return LoggedKernelManager
+
+
+def execute(path, values, output, cwd=None, timeout=CELL_TIMEOUT, kernel_log=None):
+    """Execute the notebook source at ``path`` with papermill, ``values`` injected after its
+    ``parameters`` cell; the executed notebook is written to ``output`` (.ipynb).
+
+    Returns (executed nb, papermill's PapermillExecutionError or None). On an error the
+    executed notebook carries papermill's error markers and the cells after the failing
+    one are not run. The kernel's own stderr goes to the file ``kernel_log`` if given.
+    """
     import nbformat
-    from nbclient import NotebookClient
-    from nbclient.exceptions import CellExecutionError
+    import papermill
 
-    nb = nbformat.read(str(path), as_version=4)
-    inject_parameters(nb, values)
-    client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                            resources={"metadata": {"path": str(cwd or pathlib.Path(path).parent)}})
+    nb = read_notebook(path)
+    check_parameters(nb, values)
     log = open(kernel_log, "w", encoding="utf-8") if kernel_log else None  # noqa: SIM115
+    extra = {"kernel_manager_class": _kernel_manager(log)} if log else {}
     try:
-        client.execute(**({"stderr": log} if log else {}))
-    except CellExecutionError as exc:
-        return client.nb, exc
+        done = papermill.execute_notebook(
+            nb, str(output), parameters=values, kernel_name=KERNELSPEC["name"], progress_bar=False,
+            request_save_on_cell_execute=False, execution_timeout=timeout,
+            cwd=str(cwd or pathlib.Path(path).parent), **extra)
+    except papermill.PapermillExecutionError as exc:
+        return nbformat.read(str(output), as_version=4), exc
     finally:
         if log:
             log.close()
-    return client.nb, None
+    return done, None
 
 
 def export_html(nb, path):
@@ -258,7 +278,7 @@ def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=s
     outcomes = []
     start = time.perf_counter()
     for n, (key, name) in enumerate(chosen.items(), 1):
-        path = nb_dir / f"{name}.ipynb"
+        path = nb_dir / f"{name}.py"
         oc = Outcome(key, name)
         print(f"[{n}/{len(chosen)}] {name} ...", file=stream, flush=True)
         t0 = time.perf_counter()
@@ -267,12 +287,10 @@ def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=s
         try:
             if not path.is_file():
                 raise FileNotFoundError(f"{path} not found")
-            nb, exc = execute(path, values, kernel_log=logs / f"{name}.kernel.log")
+            nb, exc = execute(path, values, logs / f"{name}.ipynb", kernel_log=logs / f"{name}.kernel.log")
             oc.parameters = parameter_values(nb)
             if exc is not None:
-                oc.status = "error"
-                oc.cell, oc.error = first_error(nb)
-                oc.error = oc.error or f"{exc.ename}: {exc.evalue}"
+                oc.status, oc.cell, oc.error = "error", exc.cell_index, error_text(exc)
             payloads = claims_from(nb)
             oc.claims = [c for p in payloads for c in p["claims"]]
             oc.values = {k: v for p in payloads for k, v in p.get("values", {}).items()}

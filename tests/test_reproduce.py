@@ -58,17 +58,16 @@ def test_reported_numbers_come_from_the_run(quick_build, tmp_path):
 
 
 def _notebook(path, source):
-    nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_code_cell("quick = False\nfigures_dir = None\nx = 1", metadata={"tags": ["parameters"]}),
-                nbformat.v4.new_code_cell(source)]
-    nbformat.write(nb, str(path))
+    """A jupytext percent source: parameters cell, then ``source``."""
+    path.write_text('# %% tags=["parameters"]\nquick = False\nfigures_dir = None\nx = 1\n\n'
+                    f"# %%\n{source}\n", encoding="utf-8")
 
 
 def test_a_failing_notebook_is_reported_with_its_cell_and_the_others_still_run(tmp_path, monkeypatch):
     nbdir = tmp_path / "nb"
     nbdir.mkdir()
-    _notebook(nbdir / "bad.ipynb", "raise ValueError('deliberate failure x=' + str(x))")
-    _notebook(nbdir / "good.ipynb", "y = x + 1")
+    _notebook(nbdir / "bad.py", "raise ValueError('deliberate failure x=' + str(x))")
+    _notebook(nbdir / "good.py", "y = x + 1")
     monkeypatch.setattr(reproduce, "NOTEBOOKS", {"bad": "bad", "good": "good"})
     outcomes = reproduce.build(tmp_path / "out", nb_dir=nbdir, overrides={"x": 7})
     bad, good = outcomes
@@ -88,18 +87,32 @@ def test_exit_status_distinguishes_errors_and_failed_claims():
     assert reproduce.exit_status([failed, broken]) == reproduce.EXIT_ERROR
 
 
-def test_injection_replaces_earlier_injection_and_rejects_unknown_names():
-    nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_code_cell("quick = False\nduration = None", metadata={"tags": ["parameters"]}),
-                nbformat.v4.new_code_cell("print(duration)")]
-    reproduce.inject_parameters(nb, {"quick": True})
-    reproduce.inject_parameters(nb, {"duration": 5.0})
-    assert len(nb.cells) == 3
-    assert reproduce.parameter_values(nb) == {"quick": False, "duration": 5.0}
-    with pytest.raises(ParameterError, match="unknown notebook parameter.*durration.*this notebook has duration, quick"):
-        reproduce.inject_parameters(nb, {"durration": 1})
+def test_parameters_are_injected_by_papermill_and_unknown_names_rejected(tmp_path):
+    src = tmp_path / "p.py"
+    _notebook(src, "print(x * 2)")
+    nb, exc = reproduce.execute(src, {"x": 21, "quick": True}, tmp_path / "p.ipynb")
+    assert exc is None
+    assert [c.metadata.get("tags") for c in nb.cells][:2] == [["parameters"], ["injected-parameters"]]
+    assert nb.cells[2].outputs[0]["text"] == "42\n"
+    assert reproduce.parameter_values(nb) == {"quick": True, "figures_dir": None, "x": 21}
+    with pytest.raises(ParameterError, match="unknown notebook parameter.*xx.*this notebook has figures_dir, quick, x"):
+        reproduce.execute(src, {"xx": 1}, tmp_path / "q.ipynb")
+    (tmp_path / "none.py").write_text("# %%\nx = 1\n", encoding="utf-8")
     with pytest.raises(ParameterError, match="notebook has no cell tagged 'parameters'"):
-        reproduce.inject_parameters(nbformat.v4.new_notebook(), {})
+        reproduce.execute(tmp_path / "none.py", {}, tmp_path / "r.ipynb")
+    (tmp_path / "eq.py").write_text('# %% tags=["parameters"]\nv = 5.0  # rate, gdot = 1e-2\n', encoding="utf-8")
+    with pytest.raises(ParameterError, match="papermill cannot read parameter.*v of the parameters cell"):
+        reproduce.execute(tmp_path / "eq.py", {}, tmp_path / "s.ipynb")
+
+
+def test_notebook_sources_are_percent_scripts_with_a_parameters_cell():
+    """notebooks/<name>.py is the one source: each reads with jupytext and has the parameters
+    reproduce injects; no stale .ipynb copies sit beside them."""
+    nb_dir = reproduce.notebooks_dir()
+    assert not list(nb_dir.glob("*.ipynb"))
+    for name in reproduce.NOTEBOOKS.values():
+        nb = reproduce.read_notebook(nb_dir / f"{name}.py")
+        reproduce.check_parameters(nb, {"quick": True, "figures_dir": "x"})
 
 
 def test_overrides_and_selection():
@@ -141,5 +154,5 @@ def test_fig5_overlays_a_real_record_when_given(tmp_path):
 def test_a_missing_notebook_is_an_error_row_not_a_crash(tmp_path, monkeypatch):
     monkeypatch.setattr(reproduce, "NOTEBOOKS", {"gone": "gone"})
     (o,) = reproduce.build(tmp_path / "out", nb_dir=tmp_path)
-    assert o.status == "error" and "gone.ipynb not found" in o.error
+    assert o.status == "error" and "gone.py not found" in o.error
     assert reproduce.exit_status([o]) == reproduce.EXIT_ERROR

@@ -1,0 +1,74 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags
+#     notebook_metadata_filter: kernelspec
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Figure 2: velocity step, s/p vs accumulated shear strain
+#
+# *Paper (Fig. 2)*: outside the stick-slip regime, a velocity step produces an abrupt change of
+# s/p followed by a gradual approach to the new steady state, as in rate-and-state friction; A, B
+# and L (eqs 11–13) are annotated. The paper does not list the parameters; we use **Table 1 as
+# printed** at 8 MPa, because it slides stably at 2–8 MPa (docs/model.md §9), i.e. it is outside
+# the stick-slip regime.
+
+# %%
+from IPython.display import display
+
+import stzlab
+from stzlab import plot, reproduce, scenes
+
+# %% tags=["parameters"]
+quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)
+figures_dir = None  # directory for the PNG figures (set by `stzlab reproduce`)
+preset = "table1"  # stable sliding (docs/model.md §9): outside the stick-slip regime
+pressure = None  # normal stress [MPa]; None: 8 MPa
+velocities = None  # load-point velocities [µm/s]; None: 5, 50, 5
+durations = None  # s per velocity; None: 200, 60, 200 (quick: 100, 30, 100)
+
+# %%
+cfg = scenes.settings("velocity_step", quick, velocities=velocities, durations=durations)
+p = pressure or cfg["pressures"][0]
+run = scenes.velocity_step(preset, p, cfg["velocities"], cfg["durations"], cfg["dt"])
+steps = scenes.velocity_step_measures(run, cfg["velocities"], cfg["durations"])
+mapping = scenes.rsf_mapping(run, cfg["velocities"][0])
+print(f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; velocities {cfg['velocities']} µm/s for {cfg['durations']} s")
+print("STZ->RSF mapping:", mapping if mapping else "stzlab.model.mapping not installed in this version")
+display(steps)
+
+# %%
+strain = scenes.shear_strain(run)
+note = None
+if mapping:
+    note = (f"STZ→RSF at {cfg['velocities'][0]:g} µm/s (eqs 11-13):\nA/p = {mapping['A']:.3g}\n"
+            f"B/p = {mapping['B']:.3g}\nL/h = {mapping['L']:.3g} (strain)")
+changes = {f"v → {v:g} µm/s": scenes.shear_strain(run)[run.table.time.searchsorted(t)]
+           for v, t in zip(cfg["velocities"][1:], steps.t_step)}
+levels = {f"steady state at {v:g} µm/s": m for v, m in
+          dict(zip(list(steps.v_before) + list(steps.v_after), list(steps.mu_ss_before) + list(steps.mu_ss_after))).items()}
+fig, axes = plot.subplots(1, 1, width=7.5, height=4.4)
+ax = plot.friction_strain(strain, run.table.mu, ax=axes[0][0], label=f"STZ model ({preset}, {p:g} MPa)",
+                          title="Fig. 2: velocity step", note=note, marks=changes, levels=levels)
+ax.set_ylim(run.table.mu[strain > 0.5].min() - 0.005, run.table.mu[strain > 0.5].max() + 0.005)
+plot.save_to(fig, figures_dir, "fig2_velocity_step")
+
+# %% [markdown]
+# ## Claims
+#
+# Each row: the paper's claim, the stated value and our tolerance, the value measured in this run,
+# and the verdict. mu_ss: algebraic steady state (stzlab.model.steady) at the new velocity.
+
+# %%
+claims = scenes.velocity_step_claims("2", run, steps, mapping)
+reproduce.show_claims(claims, "Fig. 2", {"direct_effect": steps.mu_direct.iloc[0] - steps.mu_before.iloc[0],
+                                          "mu_end": steps.mu_end.iloc[0]})

@@ -1,0 +1,86 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags
+#     notebook_metadata_filter: kernelspec
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Figure 5: shear stress vs time at p = 8 MPa, model vs experiment
+#
+# *Paper (Fig. 5)*: reasonable, imperfect agreement between the glass-bead experiment (crosses,
+# shifted in time) and the model at p = 8 MPa. No glass-bead record could be bundled under a
+# licence that allows it: set `experiment` to a file `stzlab.io.read` accepts to overlay it.
+# Without one, the paper's **stated** experimental values (recurrence 10–20 s, thickness drop ≈ 12
+# µm) are drawn as labelled bands — they are stated values, not data.
+
+# %%
+import pathlib
+
+import stzlab
+from stzlab import plot, reproduce, scenes
+
+# %% tags=["parameters"]
+quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)
+figures_dir = None  # directory for the PNG figures (set by `stzlab reproduce`)
+preset = None  # None: 'paper-calibrated' when stzlab has it, else 'table1-r0x10'
+pressure = 8.0  # normal stress [MPa]
+duration = None  # s; None: 200 s (quick: 100 s)
+velocity = 5.0  # load-point velocity [µm/s]
+experiment = None  # path of an experiment record (any format stzlab.io.read accepts); None: stated bands
+recipe = None  # optional stzlab.reduce recipe (.toml) for the experiment
+
+# %%
+cfg = scenes.settings("single", quick, duration=duration)
+preset = scenes.resolve_preset(preset)
+run = scenes.stick_slip(preset, [pressure], cfg["duration"], velocity, cfg["dt"])[float(pressure)]
+exp = exp_cat = None
+shift = 0.0
+if experiment is not None:
+    exp = scenes.read_experiment(experiment, recipe)
+    exp_cat, _ = scenes.experiment_catalogue(exp)
+    shift = scenes.align_time(run.catalogue, exp_cat)
+print(f"stzlab {stzlab.__version__}; preset {preset}; p = {pressure:g} MPa; {cfg['duration']:g} s at {velocity:g} µm/s")
+print("experiment:", experiment or "none given: stated values shown as bands, not data")
+
+# %%
+lc = scenes.late(run.catalogue)
+fig, axes = plot.subplots(1, 3, width=4.6, height=3.8)
+plot.shear_stress_time(run, ax=axes[0][0], experiment=exp, shift=shift,
+                       exp_label=f"experiment {pathlib.Path(experiment).name}" if experiment else "")
+plot.event_values(lc.recurrence.to_numpy(), ax=axes[0][1], ylabel="recurrence interval [s]",
+                  title="Fig. 5: recurrence per event", band=scenes.STATED["recurrence"],
+                  band_label="paper's stated experiments: 10–20 s (not data)", label=f"model ({preset})")
+plot.event_values(lc.thickness_drop.to_numpy(), ax=axes[0][2], ylabel="thickness drop [µm]",
+                  title="Fig. 5: thickness drop per event", band=scenes.STATED["thickness_drop"],
+                  band_label="paper's stated ≈ 12 µm (±25 %, not data)", label=f"model ({preset})")
+if exp_cat is not None:
+    le = scenes.late(exp_cat)
+    name = pathlib.Path(experiment).name
+    plot.event_values(le.recurrence.to_numpy(), ax=axes[0][1], label=f"experiment {name}", marker="x", color="k")
+    plot.event_values(le.thickness_drop.to_numpy(), ax=axes[0][2], label=f"experiment {name}", marker="x", color="k")
+plot.save_to(fig, figures_dir, "fig5_model_vs_experiment")
+
+# %% [markdown]
+# ## Claims
+#
+# Each row: the paper's claim, the stated value and our tolerance, the value measured in this run,
+# and the verdict. Alignment: the experiment is shifted so that its second detected event starts
+# with the model's second.
+
+# %%
+st = scenes.late_stats(run)
+claims = [scenes.recurrence_claim("5", preset, {pressure: st["recurrence"]}),
+          scenes.thickness_claim("5", preset, {pressure: st["thickness_drop"]})]
+if exp_cat is not None:
+    claims += scenes.experiment_claims("5", run, exp_cat, str(experiment))
+reproduce.show_claims(claims, "Fig. 5", {"recurrence": st["recurrence"], "stress_drop": st["stress_drop"],
+                                          "thickness_drop": st["thickness_drop"]})
