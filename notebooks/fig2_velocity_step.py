@@ -26,7 +26,8 @@
 from IPython.display import display
 
 import stzlab
-from stzlab import plot, reproduce, scenes
+from stzlab import paper, plot
+from stzlab.paper import reproduce
 
 # %% tags=["parameters"]
 quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)
@@ -37,22 +38,22 @@ velocities = None  # load-point velocities [µm/s]; None: 5, 50, 5
 durations = None  # s per velocity; None: 200, 60, 200 (quick: 100, 30, 100)
 
 # %%
-cfg = scenes.settings("velocity_step", quick, velocities=velocities, durations=durations)
+cfg = paper.settings("velocity_step", quick, velocities=velocities, durations=durations)
 p = pressure or cfg["pressures"][0]
-run = scenes.velocity_step(preset, p, cfg["velocities"], cfg["durations"], cfg["dt"])
-steps = scenes.velocity_step_measures(run, cfg["velocities"], cfg["durations"])
-mapping = scenes.rsf_mapping(run, cfg["velocities"][0])
+run = paper.velocity_step(preset, p, cfg["velocities"], cfg["durations"], cfg["dt"])
+steps = paper.velocity_step_measures(run, cfg["velocities"], cfg["durations"])
+mapping = paper.rsf_mapping(run, cfg["velocities"][0])
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; velocities {cfg['velocities']} µm/s for {cfg['durations']} s")
 print("STZ->RSF mapping:", mapping if mapping else "stzlab.model.mapping not installed in this version")
 display(steps)
 
 # %%
-strain = scenes.shear_strain(run)
+strain = paper.shear_strain(run)
 note = None
 if mapping:
     note = (f"STZ→RSF at {cfg['velocities'][0]:g} µm/s (eqs 11-13):\nA/p = {mapping['A']:.3g}\n"
             f"B/p = {mapping['B']:.3g}\nL/h = {mapping['L']:.3g} (strain)")
-changes = {f"v → {v:g} µm/s": scenes.shear_strain(run)[run.table.time.searchsorted(t)]
+changes = {f"v → {v:g} µm/s": paper.shear_strain(run)[run.table.time.searchsorted(t)]
            for v, t in zip(cfg["velocities"][1:], steps.t_step)}
 levels = {f"steady state at {v:g} µm/s": m for v, m in
           dict(zip(list(steps.v_before) + list(steps.v_after), list(steps.mu_ss_before) + list(steps.mu_ss_after))).items()}
@@ -69,6 +70,6 @@ plot.save_to(fig, figures_dir, "fig2_velocity_step")
 # and the verdict. mu_ss: algebraic steady state (stzlab.model.steady) at the new velocity.
 
 # %%
-claims = scenes.velocity_step_claims("2", run, steps, mapping)
+claims = paper.velocity_step_claims("2", run, steps, mapping)
 reproduce.show_claims(claims, "Fig. 2", {"direct_effect": steps.mu_direct.iloc[0] - steps.mu_before.iloc[0],
                                           "mu_end": steps.mu_end.iloc[0]})

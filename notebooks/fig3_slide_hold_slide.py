@@ -24,7 +24,8 @@
 from IPython.display import display
 
 import stzlab
-from stzlab import plot, reproduce, scenes
+from stzlab import paper, plot
+from stzlab.paper import reproduce
 
 # %% tags=["parameters"]
 quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)
@@ -36,15 +37,15 @@ slide = None  # slide duration before and after each hold [s]; None: 150 (quick:
 velocity = 5.0  # load-point velocity while sliding [µm/s]
 
 # %%
-cfg = scenes.settings("slide_hold_slide", quick, holds=holds, slide=slide)
+cfg = paper.settings("slide_hold_slide", quick, holds=holds, slide=slide)
 p = pressure or cfg["pressures"][0]
-run = scenes.slide_hold(preset, p, cfg["holds"], cfg["slide"], velocity, cfg["dt"])
-heal = scenes.healing(run, cfg["holds"], cfg["slide"])
+run = paper.slide_hold(preset, p, cfg["holds"], cfg["slide"], velocity, cfg["dt"])
+heal = paper.healing(run, cfg["holds"], cfg["slide"])
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; holds {cfg['holds']} s, slides {cfg['slide']:g} s at {velocity:g} µm/s")
 display(heal)
 
 # %%
-strain = scenes.shear_strain(run)
+strain = paper.shear_strain(run)
 fig, axes = plot.subplots(1, 1, width=7.0, height=4.2)
 ax = plot.friction_strain(strain, run.table.mu, ax=axes[0][0], label=f"STZ model ({preset}, {p:g} MPa)",
                           title="Fig. 3: slide-hold-slide",
@@ -59,5 +60,5 @@ plot.save_to(fig, figures_dir, "fig3_slide_hold_slide")
 # and the verdict. Healing Δμ: peak friction on re-sliding minus the friction before the hold.
 
 # %%
-claims = scenes.slide_hold_claims("3", run, heal)
+claims = paper.slide_hold_claims("3", run, heal)
 reproduce.show_claims(claims, "Fig. 3", {f"healing_{h:g}s": v for h, v in zip(heal.hold, heal.healing)})

@@ -23,7 +23,8 @@
 
 # %%
 import stzlab
-from stzlab import plot, reproduce, scenes
+from stzlab import paper, plot
+from stzlab.paper import reproduce
 
 # %% tags=["parameters"]
 quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)
@@ -35,9 +36,9 @@ duration = None  # s; None: 200 s (quick: 100 s)
 velocity = 5.0  # load-point velocity [µm/s] (Section 4: 5 µm/s, shear rate 1e-2 1/s)
 
 # %%
-cfg = scenes.settings('stick_slip', quick, pressures=pressures, duration=duration)
-preset = scenes.resolve_preset(preset)
-runs = {name: scenes.stick_slip(name, cfg["pressures"], cfg["duration"], velocity, cfg["dt"])
+cfg = paper.settings('stick_slip', quick, pressures=pressures, duration=duration)
+preset = paper.resolve_preset(preset)
+runs = {name: paper.stick_slip(name, cfg["pressures"], cfg["duration"], velocity, cfg["dt"])
         for name in dict.fromkeys([reference, preset])}
 print(f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
       f"p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s")
@@ -57,10 +58,10 @@ plot.save_to(fig, figures_dir, "fig4_stress_time")
 # printed parameters' behaviour.
 
 # %%
-claims = scenes.stick_slip_claims("4", runs[preset])
+claims = paper.stick_slip_claims("4", runs[preset])
 if reference != preset:
-    claims += scenes.stick_slip_claims("4", runs[reference], counts=False)
-values = {f"recurrence_{p:g}MPa": scenes.late_stats(r)["recurrence"] for p, r in runs[preset].items()}
-values.update({f"events_{p:g}MPa": scenes.late_stats(r)["n_late"] for p, r in runs[preset].items()})
-claims += scenes.calibration_claims("4", preset)  # information: the calibration's targets for this preset
+    claims += paper.stick_slip_claims("4", runs[reference], counts=False)
+values = {f"recurrence_{p:g}MPa": paper.late_stats(r)["recurrence"] for p, r in runs[preset].items()}
+values.update({f"events_{p:g}MPa": paper.late_stats(r)["n_late"] for p, r in runs[preset].items()})
+claims += paper.calibration_claims("4", preset)  # information: the calibration's targets for this preset
 reproduce.show_claims(claims, f"Fig. 4 ({preset}; {reference} rows are information)", values)

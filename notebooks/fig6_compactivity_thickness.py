@@ -23,7 +23,8 @@
 
 # %%
 import stzlab
-from stzlab import plot, reproduce, scenes
+from stzlab import paper, plot
+from stzlab.paper import reproduce
 
 # %% tags=["parameters"]
 quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)
@@ -35,9 +36,9 @@ duration = None  # s; None: 200 s (quick: 100 s)
 velocity = 5.0  # load-point velocity [µm/s] (Section 4: 5 µm/s, shear rate 1e-2 1/s)
 
 # %%
-cfg = scenes.settings('compactivity', quick, pressures=pressures, duration=duration)
-preset = scenes.resolve_preset(preset)
-runs = {name: scenes.stick_slip(name, cfg["pressures"], cfg["duration"], velocity, cfg["dt"])
+cfg = paper.settings('compactivity', quick, pressures=pressures, duration=duration)
+preset = paper.resolve_preset(preset)
+runs = {name: paper.stick_slip(name, cfg["pressures"], cfg["duration"], velocity, cfg["dt"])
         for name in dict.fromkeys([reference, preset])}
 print(f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
       f"p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s")
@@ -58,9 +59,9 @@ plot.save_to(fig, figures_dir, "fig6_compactivity_thickness")
 # independent' as a spread (max − min)/mean of Δχ below 0.2.
 
 # %%
-claims = scenes.compactivity_claims("6", runs[preset])
+claims = paper.compactivity_claims("6", runs[preset])
 if reference != preset:
-    claims += scenes.compactivity_claims("6", runs[reference], counts=False)
-values = {f"thickness_drop_{p:g}MPa": scenes.late_stats(r)["thickness_drop"] for p, r in runs[preset].items()}
-values.update({f"chi_drop_{p:g}MPa": scenes.late_stats(r)["chi_drop"] for p, r in runs[preset].items()})
+    claims += paper.compactivity_claims("6", runs[reference], counts=False)
+values = {f"thickness_drop_{p:g}MPa": paper.late_stats(r)["thickness_drop"] for p, r in runs[preset].items()}
+values.update({f"chi_drop_{p:g}MPa": paper.late_stats(r)["chi_drop"] for p, r in runs[preset].items()})
 reproduce.show_claims(claims, f"Fig. 6 ({preset}; {reference} rows are information)", values)

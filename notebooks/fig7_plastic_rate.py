@@ -22,7 +22,8 @@
 
 # %%
 import stzlab
-from stzlab import plot, reproduce, scenes
+from stzlab import paper, plot
+from stzlab.paper import reproduce
 
 # %% tags=["parameters"]
 quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)
@@ -34,9 +35,9 @@ duration = None  # s; None: 200 s (quick: 100 s)
 velocity = 5.0  # load-point velocity [µm/s]
 
 # %%
-cfg = scenes.settings("single", quick, duration=duration)
-preset = scenes.resolve_preset(preset)
-runs = {name: scenes.stick_slip(name, [pressure], cfg["duration"], velocity, cfg["dt"])[float(pressure)]
+cfg = paper.settings("single", quick, duration=duration)
+preset = paper.resolve_preset(preset)
+runs = {name: paper.stick_slip(name, [pressure], cfg["duration"], velocity, cfg["dt"])[float(pressure)]
         for name in dict.fromkeys([reference, preset])}
 print(f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
       f"p = {pressure:g} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s")
@@ -55,8 +56,8 @@ plot.save_to(fig, figures_dir, "fig7_plastic_rate")
 # after the first event).
 
 # %%
-claims = scenes.plastic_rate_claims("7", runs[preset])
+claims = paper.plastic_rate_claims("7", runs[preset])
 if reference != preset:
-    claims += scenes.plastic_rate_claims("7", runs[reference], counts=False)
-stats = scenes.plastic_rate_stats(runs[preset])
+    claims += paper.plastic_rate_claims("7", runs[reference], counts=False)
+stats = paper.plastic_rate_stats(runs[preset])
 reproduce.show_claims(claims, f"Fig. 7 ({preset}; {reference} rows are information)", stats)

@@ -17,16 +17,17 @@
 # # Real data: p655 velocity steps, RSF fits and the STZ model under the same loading
 #
 # A report on real data (not in the paper): the Penn State run p655 (data/p655/) reduced with its
-# recipe, its velocity steps fitted with rate-and-state friction (stzlab.fit), and the STZ model
-# driven through the same load-point history. Parts of this need stzlab.io, stzlab.reduce and
-# stzlab.fit; when a part is not installed in this version the notebook says so and reports it as
+# recipe, its velocity steps fitted with rate-and-state friction (stzlab.fitting), and the STZ model
+# driven through the same load-point history. Parts of this need stzlab.data, stzlab.data.reduce and
+# stzlab.fitting; when a part is not installed in this version the notebook says so and reports it as
 # not tested.
 
 # %%
 from IPython.display import display
 
 import stzlab
-from stzlab import plot, reproduce, scenes
+from stzlab import paper, plot
+from stzlab.paper import reproduce
 
 # %% tags=["parameters"]
 quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)
@@ -37,8 +38,8 @@ recipe = None  # reduction recipe; None: data/p655/p655_recipe.toml
 max_windows = None  # velocity-step windows fitted; None: all (quick: 1)
 
 # %%
-status = scenes.p655_report(preset=preset, data=data, recipe=recipe, quick=quick, max_windows=max_windows)
-print(f"stzlab {stzlab.__version__}; STZ preset {scenes.resolve_preset(preset)}")
+status = paper.p655_report(preset=preset, data=data, recipe=recipe, quick=quick, max_windows=max_windows)
+print(f"stzlab {stzlab.__version__}; STZ preset {paper.resolve_preset(preset)}")
 for line in status["log"]:
     print(line)
 display(status["fits"])
@@ -56,7 +57,7 @@ if status["windows"]:
     plot.save_to(fig, figures_dir, "p655_residuals")
 
 # %%
-all_fits = scenes.p655_fit_table(data=data, recipe=recipe, quick=quick)
+all_fits = paper.p655_fit_table(data=data, recipe=recipe, quick=quick)
 print("every step, aging and slip laws, k fixed (1.6e-3 /µm) and fitted:" if all_fits is not None
       else "quick mode: the table of every law and stiffness is built in full mode only")
 display(all_fits)
