@@ -16,6 +16,7 @@ import math
 import pathlib
 import time
 
+from stzlab import units
 from stzlab.fitting import rsf as fit
 from stzlab.data.writers import write_json
 from stzlab import loading as L
@@ -47,7 +48,9 @@ def stz_step(params, p, v1, v2, dt=0.05):
     dc = params.h * m1.L
     after = max(8 * dc / v2, 20.0)
     res = simulate(params.replace(mu_init=m1.mu_ss, chi_init=m1.chi_ss),
-                   L.velocity_steps([v1, v2], [10.0, after], p), rtol=1e-10, dt=dt)
+                   L.velocity_steps(velocities=[units.m_per_s_to_um_per_s(v) for v in (v1, v2)],
+                                    durations=[10.0, after], normal_stress=units.pa_to_mpa(p)),
+                   rtol=1e-10, dt=dt)
     res.raise_for_status()
     return res.table(), m1
 

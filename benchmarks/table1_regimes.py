@@ -47,7 +47,7 @@ def main():
         for p_mpa in (2, 4, 6, 8):
             params = load_params(preset, over)
             t0 = time.perf_counter()
-            res = simulate(params, L.constant_rate(5e-6, p_mpa * 1e6, args.duration), dt=2e-3, method=args.method)
+            res = simulate(params, L.constant_rate(velocity=5.0, normal_stress=p_mpa, duration=args.duration), dt=2e-3, method=args.method)
             row = dict(preset=preset, r=params.r, r0=params.r0, p_MPa=p_mpa, ok=res.ok, wall_s=time.perf_counter() - t0,
                        mu_end=float(res.y[-1, 0]), chi_end=float(res.y[-1, 1]), **event_stats(res))
             rows.append(row)

@@ -35,8 +35,8 @@ METHODS = ("radau5", "Radau", "BDF", "LSODA")
 RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
 TARGET_MU, TARGET_ONSET = 1e-5, 1e-5
 CASES = {
-    "stick-slip": ("table1-r0x10", L.constant_rate(5e-6, 8e6, 100.0)),
-    "steady (Table 1)": ("table1", L.constant_rate(5e-6, 8e6, 300.0)),
+    "stick-slip": ("table1-r0x10", L.constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0)),
+    "steady (Table 1)": ("table1", L.constant_rate(velocity=5.0, normal_stress=8.0, duration=300.0)),
 }
 
 
@@ -65,7 +65,7 @@ def compile_and_cli_times():
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         code = ("import time;t=time.perf_counter();from stzlab.solve import simulate;from stzlab.model.params import load_params;"
-                "from stzlab.loading import constant_rate as c;simulate(load_params('table1-r0x10'),c(5e-6,8e6,1.0),method='radau5');"
+                "from stzlab.loading import constant_rate as c;simulate(load_params('table1-r0x10'),c(velocity=5.0,normal_stress=8.0,duration=1.0),method='radau5');"
                 "print(time.perf_counter()-t)")
         out["first_call_empty_cache_s"] = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
         out["first_call_cached_s"] = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
@@ -87,7 +87,7 @@ def cycle_cost(repeats):
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            res = simulate(load_params("table1-r0x10"), L.constant_rate(5e-6, 8e6, duration), method="radau5",
+            res = simulate(load_params("table1-r0x10"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=duration), method="radau5",
                            t_eval=[duration])
             times.append(time.perf_counter() - t0)
         n_ev = len(res.events)
@@ -106,7 +106,7 @@ def main():
     rtols = (1e-4, 1e-6, 1e-8) if args.quick else RTOLS
     repeats = 1 if args.quick else args.repeats
     REPORTS.mkdir(exist_ok=True)
-    simulate(load_params("table1"), L.constant_rate(5e-6, 8e6, 1.0), method="radau5")  # load/compile once
+    simulate(load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0), method="radau5")  # load/compile once
     rows, refs = [], {}
     rows_log = REPORTS / "work_precision_rows.jsonl"
     done = {}

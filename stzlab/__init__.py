@@ -3,12 +3,18 @@
 Simulate the Shear-Transformation-Zone (STZ) friction model of Lieou et al. (2017, JGR)
 and rate-and-state friction under any loading history, read biaxial lab logs, detect slip
 events, fit models and rebuild the paper's figures. SI units inside; lab units (MPa, µm,
-µm/s) at the edges.
+µm/s, s) at the edges, the Python API included::
+
+    import stzlab
+    run = stzlab.simulate(stzlab.load_params("table1-r0x10"),
+                          stzlab.constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0), dt=0.01)
+    events = stzlab.detect(run.table())  # µm/s and MPa in, MPa and µm out
 
 The public API is re-exported here and imported lazily (``import stzlab`` stays cheap):
 ``simulate``, ``Simulation``, ``STZParams``, ``RSFParams``, ``load_params``, ``Loading``,
-``Segment``, ``constant_rate``, ``velocity_steps``, ``slide_hold_slide``, ``read``,
-``write``, ``detect``, ``summarize``, ``fit_rsf``, ``fit_stz``, ``StzlabError``.
+``constant_rate``, ``velocity_steps``, ``slide_hold_slide``, ``normal_stress_steps``,
+``from_table``, ``read``, ``write``, ``detect``, ``summarize``, ``fit_rsf``, ``fit_stz``,
+``StzlabError``. The loading constructors take µm/s, MPa and s, keyword-only.
 """
 
 import importlib
@@ -19,8 +25,8 @@ _EXPORTS = {
     "simulate": "solve", "Simulation": "solve",
     "STZParams": "model.params", "load_params": "model.params",
     "RSFParams": "model.rsf",
-    "Loading": "loading", "Segment": "loading", "constant_rate": "loading", "velocity_steps": "loading",
-    "slide_hold_slide": "loading",
+    "Loading": "loading", "constant_rate": "loading", "velocity_steps": "loading",
+    "slide_hold_slide": "loading", "normal_stress_steps": "loading", "from_table": "loading",
     "read": "data", "write": "data",
     "detect": "events", "summarize": "events",
     "fit_rsf": "fitting.rsf", "fit_stz": "fitting.stz",

@@ -1,7 +1,10 @@
 """Loading histories: piecewise-constant load-point velocity and normal stress.
 
-A :class:`Loading` is a sequence of :class:`Segment` (duration [s], load-point velocity
-[m/s], normal stress [Pa]). Within a segment both are constant; the solver restarts at
+The constructors take lab units, like the CLI and the tables: durations [s], load-point
+velocities [µm/s], normal stresses [MPa], keyword-only so that a velocity cannot be passed
+as a stress. They convert with the named converters of :mod:`stzlab.units`; the
+:class:`Loading` they return stores SI (:class:`Segment`: s, m/s, Pa), which is what the
+solver reads. Within a segment velocity and stress are constant; the solver restarts at
 every boundary. Load-point displacement is an exact piecewise-linear function of time.
 Constructors cover the lab protocols: constant rate, velocity steps, slide-hold-slide,
 normal-stress steps, and any table of segments.
@@ -13,11 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import LoadingError
+from .units import m_per_s_to_um_per_s, mpa_to_pa, pa_to_mpa, um_per_s_to_m_per_s
 
 
 @dataclass(frozen=True)
 class Segment:
-    """One piece of a loading history, SI units.
+    """One piece of a loading history, SI units (built by the constructors below from lab units).
 
     duration: length of the segment [s], > 0.
     velocity: load-point velocity [m/s], >= 0 (0 = hold).
@@ -51,9 +55,9 @@ class Loading:
             if not s.duration > 0:
                 problems.append(f"segment {i}: duration={s.duration} s must be > 0")
             if not s.velocity >= 0:
-                problems.append(f"segment {i}: velocity={s.velocity} m/s must be >= 0")
+                problems.append(f"segment {i}: velocity={m_per_s_to_um_per_s(s.velocity):g} µm/s must be >= 0")
             if not s.normal_stress > 0:
-                problems.append(f"segment {i}: normal stress={s.normal_stress} Pa must be > 0")
+                problems.append(f"segment {i}: normal stress={pa_to_mpa(s.normal_stress):g} MPa must be > 0")
         if problems:
             raise LoadingError("invalid loading: " + "; ".join(problems))
 
@@ -92,36 +96,56 @@ class Loading:
         return start_disp[i] + v[i] * (t - b[i])
 
 
-def constant_rate(velocity, normal_stress, duration):
-    """Constant load-point velocity [m/s] at constant normal stress [Pa] for ``duration`` [s]."""
-    return Loading((Segment(duration, velocity, normal_stress),))
+def _number(name, value):
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise LoadingError(f"{name}={value!r} is not a number") from None
 
 
-def velocity_steps(velocities, durations, normal_stress):
-    """A sequence of load-point velocities [m/s], each held for its duration [s]."""
-    if len(velocities) != len(durations):
-        raise LoadingError(f"{len(velocities)} velocities but {len(durations)} durations")
-    return Loading(tuple(Segment(d, v, normal_stress) for v, d in zip(velocities, durations)))
+def lab_segment(duration, velocity, normal_stress):
+    """A :class:`Segment` from lab units: duration [s], load-point velocity [µm/s], normal
+    stress [MPa]."""
+    return Segment(_number("duration", duration), um_per_s_to_m_per_s(_number("velocity", velocity)),
+                   mpa_to_pa(_number("normal_stress", normal_stress)))
 
 
-def slide_hold_slide(velocity, slide, holds, normal_stress):
-    """Slide for ``slide`` [s], then for each hold time [s]: hold (v = 0) and slide again."""
-    segs = [Segment(slide, velocity, normal_stress)]
+def _same_length(**seqs):
+    if len({len(v) for v in seqs.values()}) != 1:
+        raise LoadingError(" and ".join(f"{len(v)} {k}" for k, v in seqs.items()) + ": lengths must match")
+
+
+def constant_rate(*, velocity, normal_stress, duration):
+    """Constant load-point ``velocity`` [µm/s] at constant ``normal_stress`` [MPa] for
+    ``duration`` [s], e.g. ``constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0)``."""
+    return Loading((lab_segment(duration, velocity, normal_stress),))
+
+
+def velocity_steps(*, velocities, durations, normal_stress):
+    """Load-point ``velocities`` [µm/s], each held for its entry of ``durations`` [s], at
+    ``normal_stress`` [MPa]."""
+    _same_length(velocities=velocities, durations=durations)
+    return Loading(tuple(lab_segment(d, v, normal_stress) for v, d in zip(velocities, durations)))
+
+
+def slide_hold_slide(*, velocity, slide, holds, normal_stress):
+    """Slide at ``velocity`` [µm/s] for ``slide`` [s], then for each of ``holds`` [s]: hold
+    (velocity 0) and slide again; at ``normal_stress`` [MPa]."""
+    segs = [lab_segment(slide, velocity, normal_stress)]
     for hold in holds:
-        segs += [Segment(hold, 0.0, normal_stress), Segment(slide, velocity, normal_stress)]
+        segs += [lab_segment(hold, 0.0, normal_stress), lab_segment(slide, velocity, normal_stress)]
     return Loading(tuple(segs))
 
 
-def normal_stress_steps(normal_stresses, durations, velocity):
-    """A sequence of normal stresses [Pa] at constant load-point velocity [m/s]."""
-    if len(normal_stresses) != len(durations):
-        raise LoadingError(f"{len(normal_stresses)} normal stresses but {len(durations)} durations")
-    return Loading(tuple(Segment(d, velocity, p) for p, d in zip(normal_stresses, durations)))
+def normal_stress_steps(*, normal_stresses, durations, velocity):
+    """``normal_stresses`` [MPa], each held for its entry of ``durations`` [s], at constant
+    load-point ``velocity`` [µm/s]."""
+    _same_length(normal_stresses=normal_stresses, durations=durations)
+    return Loading(tuple(lab_segment(d, velocity, p) for p, d in zip(normal_stresses, durations)))
 
 
-def from_table(durations, velocities, normal_stresses):
-    """Any piecewise history: equal-length sequences of durations [s], velocities [m/s], stresses [Pa]."""
-    n = {len(durations), len(velocities), len(normal_stresses)}
-    if len(n) != 1:
-        raise LoadingError("durations, velocities and normal stresses must have the same length")
-    return Loading(tuple(Segment(float(d), float(v), float(p)) for d, v, p in zip(durations, velocities, normal_stresses)))
+def from_table(*, durations, velocities, normal_stresses):
+    """Any piecewise history from equal-length sequences: ``durations`` [s], load-point
+    ``velocities`` [µm/s], ``normal_stresses`` [MPa]."""
+    _same_length(durations=durations, velocities=velocities, normal_stresses=normal_stresses)
+    return Loading(tuple(lab_segment(d, v, p) for d, v, p in zip(durations, velocities, normal_stresses)))

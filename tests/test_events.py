@@ -287,7 +287,7 @@ def simulated():
     from stzlab.model.params import load_params
 
     res = solve.simulate(load_params("table1-r0x10"),
-                                constant_rate(velocity=5e-6, normal_stress=8e6, duration=75.0),
+                                constant_rate(velocity=5.0, normal_stress=8.0, duration=75.0),
                                 dt=1e-4)
     assert res.ok
     return res.table(), res.events
@@ -355,7 +355,7 @@ def test_adaptive_solver_output():
     from stzlab.model.params import load_params
 
     res = solve.simulate(load_params("table1-r0x10"),
-                         constant_rate(velocity=5e-6, normal_stress=8e6, duration=52.0), dt=None)
+                         constant_rate(velocity=5.0, normal_stress=8.0, duration=52.0), dt=None)
     table = res.table()
     steps = np.diff(table.time)
     assert steps.max() / steps.min() > 100  # really adaptive
@@ -375,7 +375,7 @@ def test_model_recurrence_vs_normal_stress():
     cats, native = [], {}
     for p in (4.0, 6.0, 8.0):
         res = solve.simulate(load_params("table1-r0x10"),
-                             constant_rate(velocity=5e-6, normal_stress=p * 1e6, duration=110.0))
+                             constant_rate(velocity=5.0, normal_stress=p, duration=110.0))
         cats.append(events.detect(res.table()))
         onsets = list(res.events.t_onset)
         native[p] = [b - a for a, b in zip(onsets, onsets[1:])]

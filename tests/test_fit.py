@@ -29,7 +29,7 @@ def synthetic(law="aging", n=601, noise=NOISE, seed=0, mu0=0.62, t_step=5.0, dur
     p = RSFParams(a=tv["a"], b=tv["b"], Dc=tv["Dc"] * 1e-6, k=tv["k"] * 1e6, mu0=mu0, v0=velocities[0] * 1e-6,
                   law=law)
     durations = durations or (t_step, duration - t_step)
-    load = L.velocity_steps([v * 1e-6 for v in velocities], list(durations), 1e6)
+    load = L.velocity_steps(velocities=velocities, durations=list(durations), normal_stress=1.0)
     t = np.linspace(0, load.duration, n)
     sim = simulate(p, load, method="Radau", rtol=1e-11, t_eval=t)
     assert sim.ok
@@ -197,7 +197,7 @@ def test_two_state_variables_are_recovered():
     truth = dict(a=0.007, b=0.006, Dc=8.0, b2=0.004, Dc2=80.0)
     p = RSFParams(a=0.007, b=0.006, Dc=8e-6, k=2e3, mu0=0.62, v0=2e-6, law="aging", b2=0.004, Dc2=80e-6)
     t = np.linspace(0, 45, 901)
-    sim = simulate(p, L.velocity_steps([2e-6, 20e-6], [5.0, 40.0], 1e6), method="Radau", rtol=1e-11, t_eval=t)
+    sim = simulate(p, L.velocity_steps(velocities=[2.0, 20.0], durations=[5.0, 40.0], normal_stress=1.0), method="Radau", rtol=1e-11, t_eval=t)
     mu = sim.y[:, 0] + np.random.default_rng(0).normal(0, NOISE, t.size)
     w = steps.window_from_table(pd.DataFrame({"time": t, "lp_disp": sim.lp_disp * 1e6, "mu": mu}), rows=(0, 901))
     res = fit.fit_rsf([w], law="aging", stiffness=2e-3, two_states=True, guess=dict(b2=0.002, Dc2=40.0))

@@ -19,7 +19,7 @@ from stzlab.solve import simulate
 def record():
     """150 s of stick-slip at 8 MPa, 1 kHz, 1e-3 MPa load-cell noise; truth: r0 x10 preset with p1 = 1 kPa."""
     truth = load_params("table1-r0x10", {"p1": 1e3})
-    res = simulate(truth, constant_rate(5e-6, 8e6, 150.0), dt=1e-3)
+    res = simulate(truth, constant_rate(velocity=5.0, normal_stress=8.0, duration=150.0), dt=1e-3)
     tb = res.table()
     tb["shear_stress"] += np.random.default_rng(7).normal(0.0, 1e-3, len(tb))
     tb["mu"] = tb.shear_stress / tb.normal_stress
@@ -46,7 +46,7 @@ def test_bad_requests(record):
     truth, tb = record
     with pytest.raises(ParameterError, match="cannot fit"):
         fit_stz(tb, truth, ["eps0"])
-    steady = simulate(load_params("table1"), constant_rate(5e-6, 8e6, 100.0), dt=0.1).table()
+    steady = simulate(load_params("table1"), constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0), dt=0.1).table()
     with pytest.raises(FitError, match="no slip event"):
         fit_stz(steady, load_params("table1"), ["mu2"])
     with pytest.raises(FitError, match="needs a 'lp_disp' column"):

@@ -67,20 +67,58 @@ def test_unknown_preset_and_bad_json(tmp_path):
 
 
 def test_loading_histories_are_exact_piecewise_functions():
-    v = 5e-6
-    load = L.slide_hold_slide(v, 10.0, [5.0, 50.0], 8e6)
+    """Constructors take lab units (µm/s, MPa, s); the Loading holds SI (m/s, Pa)."""
+    load = L.slide_hold_slide(velocity=5.0, slide=10.0, holds=[5.0, 50.0], normal_stress=8.0)
     assert np.allclose(load.boundaries, [0, 10, 15, 25, 75, 85])
     t = np.array([0.0, 10.0, 12.0, 15.0, 20.0, 85.0])
-    assert np.allclose(load.lp_disp_at(t), v * np.array([0, 10, 10, 10, 15, 30]))
-    assert list(load.velocity_at([9.9, 10.0, 14.9, 15.0])) == [v, 0.0, 0.0, v]
-    steps = L.normal_stress_steps([2e6, 4e6], [1.0, 2.0], v)
+    assert np.allclose(load.lp_disp_at(t), 5e-6 * np.array([0, 10, 10, 10, 15, 30]))
+    assert np.allclose(load.velocity_at([9.9, 10.0, 14.9, 15.0]), [5e-6, 0.0, 0.0, 5e-6], rtol=1e-15, atol=0)
+    assert load.normal_stress_at(0.0) == 8e6
+    steps = L.normal_stress_steps(normal_stresses=[2.0, 4.0], durations=[1.0, 2.0], velocity=5.0)
     assert list(steps.normal_stress_at([0.5, 1.0, 2.9])) == [2e6, 4e6, 4e6]
+    table = L.from_table(durations=[1.0, 2.0], velocities=[5.0, 50.0], normal_stresses=[8.0, 6.0])
+    assert [(s.duration, s.velocity, s.normal_stress) for s in table.segments] == [
+        (1.0, pytest.approx(5e-6, rel=1e-15), 8e6), (2.0, pytest.approx(50e-6, rel=1e-15), 6e6)]
+    steps = L.velocity_steps(velocities=[5.0, 50.0], durations=[1.0, 2.0], normal_stress=8.0)
+    assert steps.velocity_at(2.5) == pytest.approx(50e-6, rel=1e-15)
+
+
+def test_loading_constructors_are_keyword_only_and_check_their_inputs():
+    with pytest.raises(TypeError):
+        L.constant_rate(5.0, 8.0, 100.0)  # a velocity must not be taken for a stress
+    with pytest.raises(LoadingError, match="2 velocities and 1 durations: lengths must match"):
+        L.velocity_steps(velocities=[5.0, 50.0], durations=[1.0], normal_stress=8.0)
+    with pytest.raises(LoadingError, match="normal_stress='8 MPa' is not a number"):
+        L.constant_rate(velocity=5.0, normal_stress="8 MPa", duration=1.0)
+    with pytest.raises(LoadingError, match="segment 0: velocity=-5 µm/s must be >= 0"):
+        L.constant_rate(velocity=-5.0, normal_stress=8.0, duration=1.0)
+
+
+def test_lab_units_in_python_give_the_cli_run(tmp_path):
+    """``constant_rate(velocity=5, normal_stress=8, ...)`` is the lab run the CLI makes from
+    ``--velocity 5 --normal-stress 8``: the same table, stick-slip, load point at 5 µm/s."""
+    import pandas as pd
+
+    from stzlab import constant_rate, detect, simulate
+    from stzlab.cli import main
+
+    out = tmp_path / "cli.csv"
+    assert main(["simulate", "--params", "table1-r0x10", "--velocity", "5", "--normal-stress", "8",
+                 "--duration", "80", "--dt", "0.01", "--out", str(out)]) == 0
+    cli = pd.read_csv(out)
+    api = simulate(load_params("table1-r0x10"), constant_rate(velocity=5, normal_stress=8, duration=80.0),
+                   dt=0.01).table()
+    assert np.allclose(api[list(cli.columns)].to_numpy(), cli.to_numpy(), rtol=1e-8, atol=1e-9)
+    assert api.lp_disp.iloc[-1] == pytest.approx(5.0 * 80.0) and np.allclose(api.normal_stress, 8.0)
+    events = detect(api)
+    assert len(events) >= 2  # table1-r0x10 stick-slips at 8 MPa (docs/reproduce.md: recurrence ~23 s)
+    assert 15.0 < np.diff(events.t_onset).mean() < 35.0
 
 
 @pytest.mark.parametrize("segment, match", [
-    ((0.0, 1e-6, 1e6), "duration"),
-    ((1.0, -1e-6, 1e6), "velocity"),
-    ((1.0, 1e-6, 0.0), "normal stress"),
+    ((0.0, 1e-6, 1e6), "duration=0.0 s must be > 0"),
+    ((1.0, -1e-6, 1e6), "velocity=-1 µm/s must be >= 0"),
+    ((1.0, 1e-6, 0.0), "normal stress=0 MPa must be > 0"),
     ((1.0, float("nan"), 1e6), "finite"),
 ])
 def test_bad_segments(segment, match):

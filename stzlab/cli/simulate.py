@@ -6,9 +6,9 @@ import sys
 
 import pandas as pd
 
-from .. import data, units
+from .. import data
 from ..errors import LoadingError
-from ..loading import Loading, Segment, constant_rate
+from ..loading import Loading, constant_rate, lab_segment
 from ..solve import DEFAULT_RTOL, simulate
 from ._common import add_param_options, params_from_args
 
@@ -57,8 +57,7 @@ def read_loading_file(path, default_normal_stress_mpa):
             if not math.isfinite(v):
                 raise LoadingError(f"{path}: row {i + 1}, column {col}: {row[col]!r} is not a finite number")
             vals[col] = float(v)
-        segs.append(Segment(vals["duration"], units.um_per_s_to_m_per_s(vals["velocity"]),
-                            units.mpa_to_pa(vals["normal_stress"])))
+        segs.append(lab_segment(vals["duration"], vals["velocity"], vals["normal_stress"]))
     try:
         return Loading(tuple(segs))
     except LoadingError as exc:
@@ -77,8 +76,7 @@ def run(args):
     if args.loading:
         loading = read_loading_file(args.loading, args.normal_stress)
     else:
-        loading = constant_rate(units.um_per_s_to_m_per_s(args.velocity), units.mpa_to_pa(args.normal_stress),
-                                args.duration)
+        loading = constant_rate(velocity=args.velocity, normal_stress=args.normal_stress, duration=args.duration)
     out = pathlib.Path(args.out) if args.out else None
     if out is not None:
         data.writers.check_destination(out)

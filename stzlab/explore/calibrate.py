@@ -122,7 +122,7 @@ def load_targets(path):
 
 def run_quantities(params, normal_stress, claims):
     """Every quantity of QUANTITIES (except the cross-run slope) for one run."""
-    load = constant_rate(units.um_per_s_to_m_per_s(claims.velocity), units.mpa_to_pa(normal_stress), claims.duration)
+    load = constant_rate(velocity=claims.velocity, normal_stress=normal_stress, duration=claims.duration)
     res = simulate(params, load, dt=0.05)
     q = {k: math.nan for k in QUANTITIES}
     if not res.ok:

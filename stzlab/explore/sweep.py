@@ -116,7 +116,7 @@ def run_point(point):
     """Simulate one SweepPoint and classify it; returns a flat dict (one table row)."""
     start = time.perf_counter()
     params = load_params(point.preset, dict(point.overrides))
-    load = constant_rate(units.um_per_s_to_m_per_s(point.velocity), units.mpa_to_pa(point.normal_stress), point.duration)
+    load = constant_rate(velocity=point.velocity, normal_stress=point.normal_stress, duration=point.duration)
     res = simulate(params, load, method=point.method, rtol=point.rtol, t_eval=[point.duration])
     row = dict(point.overrides)
     row.update(normal_stress=point.normal_stress, velocity=point.velocity, duration=point.duration)

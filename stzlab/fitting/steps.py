@@ -8,12 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import units
 from ..errors import FitError
-from ..loading import Loading, Segment
+from ..loading import from_table
 
-#: nominal normal stress of the fitted spring-slider [Pa]: RSF friction does not depend on it
-NOMINAL_NORMAL_STRESS = 1e6
+#: nominal normal stress of the fitted spring-slider [MPa]: RSF friction does not depend on it
+NOMINAL_NORMAL_STRESS = 1.0
 
 # --- windows and velocity detection ----------------------------------------------------
 @dataclass(frozen=True)
@@ -56,10 +55,10 @@ class StepWindow:
                            f"({t[0]:g}, {t[-1]:g}) s")
 
     def loading(self, normal_stress=NOMINAL_NORMAL_STRESS):
-        """The load-point history from t[0] (model time 0) to t[-1], SI."""
+        """The load-point history from t[0] (model time 0) to t[-1] at ``normal_stress`` [MPa]."""
         edges = np.concatenate([[self.t[0]], self.change_times, [self.t[-1]]])
-        return Loading(tuple(Segment(float(d), units.um_per_s_to_m_per_s(float(v)), normal_stress)
-                             for d, v in zip(np.diff(edges), self.velocities)))
+        return from_table(durations=np.diff(edges), velocities=self.velocities,
+                          normal_stresses=[normal_stress] * len(self.velocities))
 
 
 def _line(t, y):

@@ -50,7 +50,7 @@ class STZFit:
 
 
 def loading_of(table):
-    """(velocity [m/s], normal stress [Pa]) of a record from its lp_disp slope and median normal stress."""
+    """(velocity [µm/s], normal stress [MPa]) of a record from its lp_disp slope and median normal stress."""
     for col in ("time", "shear_stress", "lp_disp", "normal_stress"):
         if col not in table:
             raise FitError(f"the record needs a '{col}' column for an STZ fit")
@@ -59,7 +59,7 @@ def loading_of(table):
     p = float(np.median(table["normal_stress"]))
     if not (v > 0 and p > 0):
         raise FitError(f"the record's load-point velocity ({v:.3g} µm/s) and normal stress ({p:.3g} MPa) must be positive")
-    return units.um_per_s_to_m_per_s(v), units.mpa_to_pa(p)
+    return float(v), p
 
 
 #: residual of a trial set that cannot be evaluated (no events, solver failure, invalid):
@@ -161,7 +161,7 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
             params = base.replace(**values(pp))
         except ParameterError:
             return np.full(int(sel.sum()), FAILED_RESIDUAL)
-        load = constant_rate(velocity, p, duration)
+        load = constant_rate(velocity=velocity, normal_stress=p, duration=duration)
         first = simulate(params, load, rtol=rtol, t_eval=[duration])  # locates the model's first event
         if not first.ok or len(first.events) == 0:
             return np.full(int(sel.sum()), FAILED_RESIDUAL)
@@ -172,7 +172,7 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
         res = simulate(params, load, rtol=rtol, t_eval=times)  # the model exactly at the shifted record times
         if not res.ok:
             return np.full(int(sel.sum()), FAILED_RESIDUAL)
-        model = res.y[:, 0] * units.pa_to_mpa(p)
+        model = res.y[:, 0] * p
         state["shift"] = shift
         return (model - s[sel]) / sigma
 
@@ -196,7 +196,7 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
                 params = base.replace(**values(pp))
             except ParameterError:
                 return np.full(len(keys), FAILED_RESIDUAL)
-            res = simulate(params, constant_rate(velocity, p, span), rtol=rtol, t_eval=[span])
+            res = simulate(params, constant_rate(velocity=velocity, normal_stress=p, duration=span), rtol=rtol, t_eval=[span])
             model_stats = model_statistics(res) if res.ok else None
             if model_stats is None:
                 return np.full(len(keys), FAILED_RESIDUAL)

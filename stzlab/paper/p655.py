@@ -73,7 +73,7 @@ def p655_report(preset=None, data=None, recipe=None, quick=False, max_windows=No
         p_pa = units.mpa_to_pa(info["normal_stress"])
         v = [units.um_per_s_to_m_per_s(x) for x in w.velocities]
         params = steady_start(load_params(preset), p_pa, v[0])
-        sim = simulate(params, w.loading(p_pa), dt=max(0.05, float(np.median(np.diff(w.t)))))
+        sim = simulate(params, w.loading(info["normal_stress"]), dt=max(0.05, float(np.median(np.diff(w.t)))))
         tab = sim.table()
         tab["time"] = tab["time"] + w.t[0]
         cat, summary = catalogue(sim, tab) if sim.ok else (pd.DataFrame(), {})

@@ -123,8 +123,8 @@ def stick_slip(preset, pressures, duration, velocity=VELOCITY, dt=0.01, override
     """Constant-rate runs at each normal stress [MPa] for ``duration`` [s] at ``velocity``
     [µm/s] from the paper's initial state: {p: Run} (Figs 4-8)."""
     preset = resolve_preset(preset)
-    v = units.um_per_s_to_m_per_s(velocity)
-    return {float(p): simulate_run(preset, constant_rate(v, units.mpa_to_pa(p), float(duration)), dt, overrides)
+    return {float(p): simulate_run(preset, constant_rate(velocity=velocity, normal_stress=p, duration=float(duration)),
+                                   dt, overrides)
             for p in pressures}
 
 
@@ -132,17 +132,15 @@ def stick_slip(preset, pressures, duration, velocity=VELOCITY, dt=0.01, override
 def velocity_step(preset, normal_stress, velocities, durations, dt=0.02, overrides=None):
     """Velocity-step run (Fig 2): load-point velocities [µm/s] held for durations [s] at
     normal stress [MPa]."""
-    v = [units.um_per_s_to_m_per_s(x) for x in velocities]
-    return simulate_run(resolve_preset(preset), velocity_steps(v, list(durations), units.mpa_to_pa(normal_stress)),
-                        dt, overrides)
+    load = velocity_steps(velocities=list(velocities), durations=list(durations), normal_stress=normal_stress)
+    return simulate_run(resolve_preset(preset), load, dt, overrides)
 
 
 def slide_hold(preset, normal_stress, holds, slide, velocity=VELOCITY, dt=0.02, overrides=None):
     """Slide-hold-slide run (Fig 3): slide [s] at ``velocity`` [µm/s], then each hold [s]
     followed by a slide, at normal stress [MPa]."""
-    v = units.um_per_s_to_m_per_s(velocity)
-    return simulate_run(resolve_preset(preset), slide_hold_slide(v, float(slide), list(holds),
-                                                                 units.mpa_to_pa(normal_stress)), dt, overrides)
+    load = slide_hold_slide(velocity=velocity, slide=float(slide), holds=list(holds), normal_stress=normal_stress)
+    return simulate_run(resolve_preset(preset), load, dt, overrides)
 
 
 # --- Figures 5 and 8: experiments -----------------------------------------------------------
