@@ -8,7 +8,7 @@ from ..explore import calibrate as C
 from ..errors import ParameterError
 from ..data.writers import write_json
 from ..model.params import load_params, parse_assignments
-from ..explore.sweep import Progress
+from ..explore.progress import progress
 
 
 def register(sub):
@@ -66,11 +66,11 @@ def run(args):
     log = pathlib.Path(args.log)
     if not log.parent.exists():
         raise ParameterError(f"{log}: directory {log.parent} does not exist")
-    bar = Progress(args.n_global, label="calibrate (global)")
-    bar.done = len([r for r in C.read_log(log) if r.get("stage") == "global" and r["index"] < args.n_global])
-    best = C.search(claims, log, box=box, base_spec=args.params, base_over=base_over, n_global=args.n_global,
-                    n_local=args.n_local, n_starts=args.starts, jobs=args.jobs, seed=args.seed,
-                    progress=lambda done, total: bar.step())
+    resumed = len([r for r in C.read_log(log) if r.get("stage") == "global" and r["index"] < args.n_global])
+    with progress(args.n_global, "calibrate (global)", initial=resumed) as bar:
+        best = C.search(claims, log, box=box, base_spec=args.params, base_over=base_over, n_global=args.n_global,
+                        n_local=args.n_local, n_starts=args.starts, jobs=args.jobs, seed=args.seed,
+                        progress=lambda done, total: bar.update(min(done, total) - bar.n))
     params = C._to_params(best["x"], box, args.params, base_over)
     if args.out:
         doc = {"_description": f"best set of `stzlab calibrate {args.targets}` (score {best['score']:.4g})", **params.to_dict()}

@@ -10,7 +10,6 @@ variation), ``few-events`` (1-2 late events: the run is too short to tell), or `
 import itertools
 import math
 import os
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -23,6 +22,7 @@ from ..errors import ParameterError
 from ..loading import constant_rate
 from ..model.params import load_params, names
 from ..solve import simulate
+from .progress import progress as progress_bar
 
 #: axes that are loading quantities, with their lab units
 LOADING_AXES = {"normal_stress": "MPa", "velocity": "µm/s"}
@@ -132,33 +132,19 @@ def run_point(point):
     return row
 
 
-class Progress:
-    """A one-line progress bar on stderr: done/total, elapsed and estimated remaining time."""
-
-    def __init__(self, total, label="sweep", stream=None):
-        self.total, self.label, self.done = total, label, 0
-        self.stream = stream or sys.stderr
-        self.start = time.perf_counter()
-
-    def step(self):
-        self.done += 1
-        elapsed = time.perf_counter() - self.start
-        eta = elapsed / self.done * (self.total - self.done)
-        width = 30
-        filled = int(width * self.done / self.total)
-        end = "\n" if self.done == self.total else "\r"
-        self.stream.write(f"{self.label}: [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-                          f"elapsed {elapsed:.0f} s, eta {eta:.0f} s{end}")
-        self.stream.flush()
-
-
 def run(points, jobs=None, scheduler=None, progress=True):
     """Run all points (in parallel) and return the results table, rows in grid order.
 
     jobs: worker processes (default: all cores); scheduler: address of a dask.distributed
-    scheduler (or a distributed.Client) to run on a cluster instead.
+    scheduler (or a distributed.Client) to run on a cluster instead. progress: a bar on
+    stderr when it is a terminal (False: never).
     """
-    bar = Progress(len(points)) if progress else None
+    with progress_bar(len(points), "sweep", unit="point", enabled=None if progress else False) as bar:
+        return pd.DataFrame(_run_all(points, jobs, scheduler, bar))
+
+
+def _run_all(points, jobs, scheduler, bar):
+    """Rows of every point in grid order, advancing ``bar`` as each point finishes."""
     results = [None] * len(points)
     if scheduler is not None:
         from distributed import Client, as_completed as dask_completed
@@ -168,15 +154,15 @@ def run(points, jobs=None, scheduler=None, progress=True):
         order = {f.key: i for i, f in enumerate(futures)}
         for fut in dask_completed(futures):
             results[order[fut.key]] = fut.result()
-            bar and bar.step()
+            bar.update()
     elif (jobs or os.cpu_count() or 1) == 1 or len(points) == 1:
         for i, pt in enumerate(points):
             results[i] = run_point(pt)
-            bar and bar.step()
+            bar.update()
     else:
         with ProcessPoolExecutor(max_workers=jobs or os.cpu_count()) as pool:
             futures = {pool.submit(run_point, pt): i for i, pt in enumerate(points)}
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
-                bar and bar.step()
-    return pd.DataFrame(results)
+                bar.update()
+    return results

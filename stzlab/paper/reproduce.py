@@ -13,7 +13,8 @@ its cell and error and the others still run.
 
 Notebooks publish their claim table by calling :func:`show_claims`, which displays an HTML
 table and, under the MIME type :data:`CLAIMS_MIME`, the rows as JSON; the builder collects
-them from the executed notebook. Progress goes to stderr, one line per notebook.
+them from the executed notebook. Progress goes to stderr: a bar on a terminal, and one line
+per finished notebook.
 """
 
 import ast
@@ -27,6 +28,7 @@ import time
 from dataclasses import dataclass, field
 
 from ..errors import ParameterError
+from ..explore.progress import progress
 from ..data.writers import write_text
 
 CLAIMS_MIME = "application/vnd.stzlab.claims+json"
@@ -258,55 +260,64 @@ def export_html(nb, path):
     return path
 
 
-def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=sys.stderr):
+def run_notebook(key, name, nb_dir, out, values):
+    """Execute one notebook source ``<nb_dir>/<name>.py`` with ``values`` and export its
+    report into ``out``: an :class:`Outcome` (errors are recorded in it, not raised)."""
+    import nbformat
+
+    path = nb_dir / f"{name}.py"
+    oc = Outcome(key, name)
+    t0 = time.perf_counter()
+    try:
+        if not path.is_file():
+            raise FileNotFoundError(f"{path} not found")
+        nb, exc = execute(path, values, out / "logs" / f"{name}.ipynb", kernel_log=out / "logs" / f"{name}.kernel.log")
+        oc.parameters = parameter_values(nb)
+        if exc is not None:
+            oc.status, oc.cell, oc.error = "error", exc.cell_index, error_text(exc)
+        payloads = claims_from(nb)
+        oc.claims = [c for p in payloads for c in p["claims"]]
+        oc.values = {k: v for p in payloads for k, v in p.get("values", {}).items()}
+        verdicts = [p["verdict"] for p in payloads]
+        oc.verdict = ("fail" if "fail" in verdicts else "pass" if "pass" in verdicts else "not tested")
+        if oc.status == "error":
+            oc.verdict = "error"
+        oc.report = f"{name}.html"
+        export_html(nb, out / oc.report)
+    except (ParameterError, OSError, nbformat.ValidationError, RuntimeError) as exc:
+        oc.status, oc.verdict, oc.error = "error", "error", f"{type(exc).__name__}: {exc}"
+    oc.wall_time = time.perf_counter() - t0
+    return oc
+
+
+def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=None):
     """Execute the selected notebooks and write their HTML reports and the index.
 
     out_dir: output directory (created). quick: pass ``quick = True`` to every notebook.
     only: keys or names (see NOTEBOOKS). overrides: {parameter: value} for every selected
-    notebook (a notebook without such a parameter fails with that message). Returns the
-    list of :class:`Outcome`.
+    notebook (a notebook without such a parameter fails with that message). stream: where
+    progress goes (default stderr): a bar when it is a terminal, and one line per finished
+    notebook. Returns the list of :class:`Outcome`.
     """
-    import nbformat
-
+    stream = stream or sys.stderr
     out = pathlib.Path(out_dir)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    logs = out / "logs"
-    logs.mkdir(exist_ok=True)
+    (out / "logs").mkdir(exist_ok=True)
     nb_dir = pathlib.Path(nb_dir) if nb_dir else notebooks_dir()
     chosen = select(only)
+    values = {"quick": bool(quick), "figures_dir": str(figs.resolve()), **(overrides or {})}
     outcomes = []
     start = time.perf_counter()
-    for n, (key, name) in enumerate(chosen.items(), 1):
-        path = nb_dir / f"{name}.py"
-        oc = Outcome(key, name)
-        print(f"[{n}/{len(chosen)}] {name} ...", file=stream, flush=True)
-        t0 = time.perf_counter()
-        values = {"quick": bool(quick), "figures_dir": str(figs.resolve())}
-        values.update(overrides or {})
-        try:
-            if not path.is_file():
-                raise FileNotFoundError(f"{path} not found")
-            nb, exc = execute(path, values, logs / f"{name}.ipynb", kernel_log=logs / f"{name}.kernel.log")
-            oc.parameters = parameter_values(nb)
-            if exc is not None:
-                oc.status, oc.cell, oc.error = "error", exc.cell_index, error_text(exc)
-            payloads = claims_from(nb)
-            oc.claims = [c for p in payloads for c in p["claims"]]
-            oc.values = {k: v for p in payloads for k, v in p.get("values", {}).items()}
-            verdicts = [p["verdict"] for p in payloads]
-            oc.verdict = ("fail" if "fail" in verdicts else "pass" if "pass" in verdicts else "not tested")
-            if oc.status == "error":
-                oc.verdict = "error"
-            oc.report = f"{name}.html"
-            export_html(nb, out / oc.report)
-        except (ParameterError, OSError, nbformat.ValidationError, RuntimeError) as exc:
-            oc.status, oc.verdict, oc.error = "error", "error", f"{type(exc).__name__}: {exc}"
-        oc.wall_time = time.perf_counter() - t0
-        where = f" in cell {oc.cell}" if oc.cell is not None else ""
-        tail = f"verdict {oc.verdict}" if oc.status == "ok" else f"ERROR{where}: {oc.error}"
-        print(f"[{n}/{len(chosen)}] {name}: {oc.status} ({oc.wall_time:.1f} s), {tail}", file=stream, flush=True)
-        outcomes.append(oc)
+    with progress(len(chosen), "reproduce", unit="notebook", stream=stream) as bar:
+        for n, (key, name) in enumerate(chosen.items(), 1):
+            bar.set_postfix_str(name)
+            oc = run_notebook(key, name, nb_dir, out, values)
+            where = f" in cell {oc.cell}" if oc.cell is not None else ""
+            tail = f"verdict {oc.verdict}" if oc.status == "ok" else f"ERROR{where}: {oc.error}"
+            bar.write(f"[{n}/{len(chosen)}] {name}: {oc.status} ({oc.wall_time:.1f} s), {tail}", file=stream)
+            bar.update()
+            outcomes.append(oc)
     total = time.perf_counter() - start
     write_index(out, outcomes, quick, overrides or {}, total)
     print(f"reports in {out}/index.html ({total:.1f} s)", file=stream, flush=True)
