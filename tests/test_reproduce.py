@@ -5,7 +5,6 @@ their cell while the other notebooks still run, and bad input gives one-line err
 import json
 import math
 
-import nbformat
 import pytest
 
 from stzlab.paper import reproduce

@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from stzlab import events, units
+from stzlab import events
 from stzlab.explore import calibrate, sweep
 from stzlab.fitting import stz as fit_stz
 from stzlab.loading import constant_rate
