@@ -44,15 +44,13 @@ run = paper.velocity_step(preset, p, cfg["velocities"], cfg["durations"], cfg["d
 steps = paper.velocity_step_measures(run, cfg["velocities"], cfg["durations"])
 mapping = paper.rsf_mapping(run, cfg["velocities"][0])
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; velocities {cfg['velocities']} µm/s for {cfg['durations']} s")
-print("STZ->RSF mapping:", mapping if mapping else "stzlab.model.mapping not installed in this version")
+print("STZ->RSF mapping:", mapping)
 display(steps)
 
 # %%
 strain = paper.shear_strain(run)
-note = None
-if mapping:
-    note = (f"STZ→RSF at {cfg['velocities'][0]:g} µm/s (eqs 11-13):\nA/p = {mapping['A']:.3g}\n"
-            f"B/p = {mapping['B']:.3g}\nL/h = {mapping['L']:.3g} (strain)")
+note = (f"STZ→RSF at {cfg['velocities'][0]:g} µm/s (eqs 11-13):\nA/p = {mapping['A']:.3g}\n"
+        f"B/p = {mapping['B']:.3g}\nL/h = {mapping['L']:.3g} (strain)")
 changes = {f"v → {v:g} µm/s": paper.shear_strain(run)[run.table.time.searchsorted(t)]
            for v, t in zip(cfg["velocities"][1:], steps.t_step)}
 levels = {f"steady state at {v:g} µm/s": m for v, m in

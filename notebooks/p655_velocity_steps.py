@@ -18,9 +18,7 @@
 #
 # A report on real data (not in the paper): the Penn State run p655 (data/p655/) reduced with its
 # recipe, its velocity steps fitted with rate-and-state friction (stzlab.fitting), and the STZ model
-# driven through the same load-point history. Parts of this need stzlab.data, stzlab.data.reduce and
-# stzlab.fitting; when a part is not installed in this version the notebook says so and reports it as
-# not tested.
+# driven through the same load-point history.
 
 # %%
 from IPython.display import display
