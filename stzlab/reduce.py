@@ -142,12 +142,14 @@ def remove_spike(table, column, start, stop):
     return _with(table, column, x, None)
 
 
-def elastic_correction(table, column, load, stiffness, to=None, unit=None):
+def elastic_correction(table, column, load, stiffness, to=None, unit=None, start=None, stop=None):
     """Remove apparatus elastic distortion from a displacement: ``to = column - load / k``.
 
-    ``stiffness`` k in load unit per displacement unit (MPa/µm for stress and µm), as in
-    xlook's ``ec``; a constant part of ``load`` only shifts the result, which a later
-    zeroing removes.
+    ``stiffness`` k in load unit per displacement unit (MPa/µm for stress and µm); a
+    constant part of ``load`` only shifts the result, which a later zeroing removes.
+    With ``start`` (and ``stop``, default the last row) it is xlook's ``ec`` exactly: over
+    rows start..stop only, ``to = column - (load - load[start]) / k`` (so to[start] =
+    column[start]); other rows keep the values ``to`` had (NaN in a new column).
     """
     k = float(stiffness)
     if not np.isfinite(k) or k == 0:
@@ -156,7 +158,14 @@ def elastic_correction(table, column, load, stiffness, to=None, unit=None):
     x = _column(table, column, "elastic_correction")
     f = _column(table, load, "elastic_correction")
     to = to or column
-    return _with(table, to, x - f / k, unit if unit is not None else _units(table).get(column))
+    unit = unit if unit is not None else _units(table).get(column)
+    if start is None:
+        return _with(table, to, x - f / k, unit)
+    first, last = _span(table, start, -1 if stop is None else stop, "elastic_correction")
+    out = (table[to].to_numpy(dtype=np.float64).copy() if to in table.columns
+           else np.full(len(table), np.nan))
+    out[first:last + 1] = x[first:last + 1] - (f[first:last + 1] - f[first]) / k
+    return _with(table, to, out, unit)
 
 
 def layer_thickness(table, column="nor_disp", initial=4000.0, row=0, factor=-0.5,
@@ -325,4 +334,44 @@ def apply(table, steps, where="recipe"):
     return out
 
 
-__all__ = sorted(STEPS) + ["STEPS", "apply", "check_step", "load_recipe"]
+def _toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        return "nan" if v != v else ("inf" if v == np.inf else ("-inf" if v == -np.inf else repr(v)))
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise ParameterError(f"recipe value {v!r} cannot be written as TOML")
+
+
+def _toml_key(k):
+    k = str(k)
+    return k if k and all(ch.isascii() and (ch.isalnum() or ch in "_-") for ch in k) \
+        else json.dumps(k, ensure_ascii=False)
+
+
+def dump_recipe(steps, comments=(), **meta):
+    """TOML text of a recipe (``[[steps]]`` tables) that :func:`load_recipe` reads back;
+    ``meta`` (name, description, source) become top-level keys, ``comments`` lines on top."""
+    lines = [f"# {c}" for c in comments]
+    lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in meta.items() if v is not None]
+    for spec in steps:
+        check_step(spec)
+        lines.append("\n[[steps]]")
+        lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in spec.items() if v is not None]
+    return "\n".join(lines) + "\n"
+
+
+# steps with the semantics of xlook's commands (math, summation, order, ...): docs/xlook.md
+from .data import xlook_steps as _xlook_steps  # noqa: E402  (they use the helpers above)
+
+STEPS.update(_xlook_steps.STEPS)
+
+__all__ = sorted(set(STEPS) - set(_xlook_steps.STEPS)) + ["STEPS", "apply", "check_step", "dump_recipe", "load_recipe"]

@@ -1,0 +1,129 @@
+"""xlook's rate-and-state fits (``qi``, ``qi_tool`` and their ``.r``/``.d`` laws) on
+stzlab's RSF solver and lmfit.
+
+xlook's conventions (qi_look.c; docs/xlook.md §fits), kept here:
+
+- displacement is the independent variable: the load point moves at the nominal v0 up to
+  the velocity-step row and at v1 after it, so the model time between two rows is
+  |dx| / v (the record's own time column is not used);
+- before the step the model is steady sliding at mu0 (+ the linear term c (x - x_vs));
+- k [1/µm] is fixed; mu0, a, b1, Dc1 (and b2, Dc2 with two state variables) are fitted;
+- weights: wc > 0 weights the rows from the one before vs_row to the last by
+  (n/j)^wc, j = 1..n; wc < 0 weights rows weight_row..end_weight_row by -wc; wc = 0 none;
+- the standard errors come from the unweighted residuals at the best fit, scaled by
+  chisq / (ndata - nvarys).
+
+The result object is the shape of ``stzlab fit rsf --json`` plus the r-file line and
+command; the model friction goes into the fit's output column.
+"""
+
+import math
+
+import numpy as np
+
+from ..errors import FitError
+from ..fit import StepWindow, fit_rsf, make_parameters, model_friction
+
+
+def window(req, x, mu):
+    """StepWindow of a qi request: model time from displacement at the nominal velocities."""
+    i_vs = req.vs - req.first
+    if not 0 < i_vs < len(x) - 1:
+        raise FitError(f"line {req.line}: vs_row {req.vs} must lie strictly between the first "
+                       f"({req.first}) and last ({req.last}) rows")
+    dx = np.diff(x)
+    if np.any(dx <= 0):
+        bad = req.first + 1 + int(np.flatnonzero(dx <= 0)[0])
+        raise FitError(f"line {req.line}: displacement (column {req.disp[1:]}) does not increase "
+                       f"at row {bad}; xlook's qi fails there too (its model steps in "
+                       f"displacement): run 'order' on that column first")
+    if not (req.v0 > 0 and req.v1 > 0):
+        raise FitError(f"line {req.line}: v_initial {req.v0} and v_final {req.v1} µm/s must be > 0")
+    rel = x - x[i_vs]
+    t = np.where(np.arange(len(x)) <= i_vs, rel / req.v0, rel / req.v1)
+    return StepWindow(t, mu, x, (req.v0, req.v1), (0.0,), label=f"r-file line {req.line}")
+
+
+def weights(req, n):
+    """xlook's weighting vector over the n fitted rows (see module docstring)."""
+    w = np.ones(n)
+    if req.wc > 0:
+        start = max(req.vs - 1 - req.first, 0)
+        j = np.arange(1, n - start + 1, dtype=float)
+        w[start:] = (float(req.last - req.vs + 2) / j) ** req.wc
+    elif req.wc < 0:
+        lo, hi = req.weight_row - req.first, req.end_weight_row - req.first
+        w[max(lo, 0): max(hi + 1, 0)] = -req.wc
+    return w
+
+
+def _parameters(req, win):
+    x0, xvs = win.lp_disp[0], win.lp_disp[req.vs - req.first]
+    guess = {"mu0": req.mu0 + req.lin_term * (x0 - xvs), "a": req.a, "b": req.b1, "Dc": req.dc1}
+    if req.states == 2:
+        guess.update(b2=req.b2, Dc2=req.dc2)
+    pars = make_parameters([win], stiffness=req.k, guess=guess, two_states=req.states == 2)
+    pars["trend"].set(value=req.lin_term, vary=False)
+    return pars
+
+
+def _unweighted_stderr(res, win, mu):
+    """Standard errors from the unweighted Jacobian at the best fit (xlook's final step)."""
+    names = [n for n, v in res.vary.items() if v]
+    base = dict(res.values)
+    cols = []
+    for n in names:
+        h = 1e-4 * max(abs(base[n]), 1e-8)
+        up, down = dict(base, **{n: base[n] + h}), dict(base, **{n: base[n] - h})
+        cols.append((model_friction(up, win, res.law)[0] - model_friction(down, win, res.law)[0])
+                    / (2 * h))
+    J = np.array(cols).T
+    r = model_friction(base, win, res.law)[0] - mu
+    chisq = float(r @ r)
+    try:
+        cov = np.linalg.inv(J.T @ J) * chisq / (len(mu) - len(names))
+    except np.linalg.LinAlgError:
+        return {n: None for n in names}, chisq
+    return {n: float(math.sqrt(cov[i, i])) if cov[i, i] >= 0 else None
+            for i, n in enumerate(names)}, chisq
+
+
+def fit(table, req):
+    """Run one qi request on ``table``; returns {"json": FITS.json entry, "model": model
+    friction over rows first..last or None, "message"}."""
+    rows = slice(req.first, req.last + 1)
+    x = table[req.disp].to_numpy(dtype=np.float64)[rows]
+    mu = table[req.mu].to_numpy(dtype=np.float64)[rows]
+    head = {"line": req.line, "command": req.command, "law": req.law, "states": req.states}
+    extra = ("b2", "Dc2") if req.states == 2 else ()
+    try:
+        win = window(req, x, mu)
+        pars = _parameters(req, win)
+        if req.lam < 0:  # xlook: forward model for the given parameters, no inversion
+            values = {n: p.value for n, p in pars.items()}
+            model, ok = model_friction(values, win, req.law)
+            params = {n: {"value": values[n], "stderr": None}
+                      for n in ("mu0", "a", "b", "Dc", "k") + extra}
+            r = model - mu
+            return {"json": {**head, "params": params, "chisqr": float(r @ r), "success": bool(ok),
+                             "forward_only": True}, "model": model, "message": ""}
+        w = weights(req, len(mu))
+        weighted = not np.all(w == 1.0)
+        res = fit_rsf([win], law=req.law, params=pars, sigma=1.0 / np.sqrt(w) if weighted else None)
+    except FitError as exc:
+        return {"json": {**head, "params": None, "chisqr": None, "success": False,
+                         "message": str(exc)}, "model": None, "message": str(exc)}
+    params = res.params_json(("mu0", "a", "b", "Dc", "k") + extra)
+    chisq = res.chisqr
+    if weighted:
+        stderr, chisq = _unweighted_stderr(res, win, mu)
+        for n, e in stderr.items():
+            key = n if n in params else None
+            if key:
+                params[key]["stderr"] = e
+    model, _ = model_friction(res.values, win, req.law)
+    out = {**head, "params": params, "chisqr": float(chisq), "success": bool(res.success),
+           "ndata": res.ndata, "message": res.message}
+    if res.why_no_uncertainties:
+        out["why_no_uncertainties"] = res.why_no_uncertainties
+    return {"json": out, "model": model, "message": res.message}
