@@ -132,7 +132,7 @@ def test_recipe_records_steps_and_replays(tmp_path):
 
 
 @pytest.mark.parametrize("content, suffix, message", [
-    ('[[steps]]\nstep = "smooth"\n', ".toml", r"step 1: unknown step 'smooth'; known steps"),
+    ('[[steps]]\nstep = "blur"\n', ".toml", r"step 1: unknown step 'blur'; known steps"),
     ('[[steps]]\nstep = "zero"\ncolumn = "x"\nrow = 1\nwidth = 2\n', ".toml",
      r"step 1: step 'zero' has unknown parameter\(s\) \['width'\]; accepted"),
     ('[[steps]]\nstep = "calibrate"\ncolumn = "x"\n', ".toml",

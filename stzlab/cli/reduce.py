@@ -97,7 +97,8 @@ def run(args):
     if args.steps_json:
         texts[args.steps_json] = json.dumps({"source": table.attrs.get("source"),
                                              "sha256": table.attrs.get("sha256"),
-                                             "steps": table.attrs["reduction"]}, indent=2)
+                                             "steps": steps if args.rfile
+                                             else table.attrs["reduction"]}, indent=2)
     io.write(table, args.out, units_row=not args.no_units_row)
     for path, text in texts.items():
         _write_text(path, text)

@@ -44,7 +44,8 @@ class Command:
 class XlookRun:
     """Outcome of :func:`run`: the table, the replayable steps (recipe), what ran, what was
     skipped and why, warnings (``line N: `text`: why``), fit results in r-file order and the
-    lines whose effect a recipe cannot replay (fits)."""
+    lines whose effect a recipe cannot replay (fits). ``steps`` replay the table without
+    the fits' model columns."""
 
     table: object
     steps: list
@@ -100,6 +101,7 @@ class Session:
         self.commands, self.position = commands, 0
         self.result = XlookRun(table=None, steps=[])
         self.stopped = False
+        self.fit_keys = set()  # columns holding a fit's model: not in the recipe
 
     # --- columns and rows (xlook's checks)
     @property
@@ -150,6 +152,9 @@ class Session:
         except (DataError, ParameterError) as exc:
             raise cmds.Problem(str(exc)) from None
         self.result.steps.append(spec)
+        used = {v for v in spec.values() if isinstance(v, str)} | set(spec.get("drop", ()))
+        if used & self.fit_keys:
+            self.result.not_replayable.append(c.line)
         if drop:
             self.names.pop(out, None)
         elif out is not None:
@@ -171,6 +176,7 @@ class Session:
             col[request.first: request.last + 1] = outcome["model"]
             self.table = self.table.copy(deep=False)
             self.table[key] = col
+            self.fit_keys.add(key)
             states = "1" if request.states == 1 else "2"
             self.label(request.out, f"mod_mu{states}_{'r' if request.law == 'slip' else 'd'}", ".")
         if not outcome["json"].get("success"):
@@ -237,19 +243,19 @@ def run(table, rfile, strict=False, fit=None):
         s.result.ran.append((c.line, matched))
     final = _final_steps(s)
     out = reduce.apply(s.table, final, where=str(rfile))
-    s.result.steps.extend(final)
-    record = list(table.attrs.get("reduction", [])) + s.result.steps
+    record = list(table.attrs.get("reduction", [])) + s.result.steps + final
+    s.result.steps.extend(_final_steps(s, exclude=s.fit_keys) if s.fit_keys else final)
     out.attrs = {**table.attrs, **out.attrs, "reduction": record, "rfile": str(rfile)}
     s.result.table = out
     return s.result
 
 
-def _final_steps(s):
+def _final_steps(s, exclude=()):
     """Steps that give c1.. xlook's names and units and add canonical copies."""
     names, units, taken = {}, {}, set()
     for col in sorted(s.names):
         key = s.key(col)
-        if key not in s.table.columns:
+        if key not in s.table.columns or key in exclude:
             continue
         name, unit = s.names[col]
         label = name if name not in taken and name != "" else f"{name}_col{col}"
