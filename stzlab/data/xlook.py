@@ -235,12 +235,14 @@ def run(table, rfile, strict=False, fit=None):
         if func is None:
             s.warn(c, "unknown command (xlook ignores it silently)")
             continue
+        skipped = len(s.result.skipped)
         try:
             func(s, c)
         except cmds.Problem as exc:
             s.warn(c, str(exc))
             continue
-        s.result.ran.append((c.line, matched))
+        if len(s.result.skipped) == skipped:
+            s.result.ran.append((c.line, matched))
     final = _final_steps(s)
     out = reduce.apply(s.table, final, where=str(rfile))
     record = list(table.attrs.get("reduction", [])) + s.result.steps + final
