@@ -17,7 +17,7 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from stzlab import io  # noqa: E402
+from stzlab import data as io  # noqa: E402
 from stzlab.data import xlook  # noqa: E402
 from stzlab.fitting import xlook_fits  # noqa: E402
 

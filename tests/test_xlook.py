@@ -8,7 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import io, reduce
+from stzlab import data as io
+from stzlab.data import reduce
 from stzlab.data import xlook
 from stzlab.errors import DataError
 

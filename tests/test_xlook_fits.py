@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stzlab import io
+from stzlab import data as io
 from stzlab.cli import main
 from stzlab.data import xlook
 from stzlab.fitting import xlook_fits

@@ -53,7 +53,7 @@ def _check_dir(path):
 
 
 def _write_text(path, text):
-    from ..io.writers import atomic_output
+    from ..data.writers import atomic_output
 
     with atomic_output(path) as tmp:
         with open(tmp, "w", encoding="utf-8") as handle:
@@ -63,7 +63,8 @@ def _write_text(path, text):
 def run(args):
     import json
 
-    from .. import io, reduce
+    from .. import data as io
+    from ..data import reduce
 
     outs = _outputs(args)
     io.writers.check_destination(args.out)  # fail before reading a big file

@@ -2,7 +2,7 @@
 
 xlook numbers columns from 1 (a look file's columns in file order), rows from 0, and reads
 ``-1`` as the last row. :func:`run` keeps the table under keys ``c1``, ``c2``, ... while
-the r-file runs, applies every command as a recipe step (:mod:`stzlab.reduce`, steps in
+the r-file runs, applies every command as a recipe step (:mod:`stzlab.data.reduce`, steps in
 :mod:`stzlab.data.xlook_steps`), and at the end gives the columns xlook's names and units
 plus stzlab's canonical names (time, lp_disp, shear_stress, normal_stress, layer_thickness,
 mu) where a column means one of them. ``qi``/``qi_tool`` fits are handed to the ``fit``
@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import reduce
+from . import reduce
 from ..errors import DataError, ParameterError
-from ..io.columns import ALIASES, normalise_unit, squash
+from .columns import ALIASES, normalise_unit, squash
 from ..units import COLUMNS
 from . import xlook_commands as cmds
 
@@ -217,7 +217,7 @@ def _file_columns(table):
 
 
 def run(table, rfile, strict=False, fit=None):
-    """Run the r-file ``rfile`` on ``table`` (as read by :func:`stzlab.io.read`)."""
+    """Run the r-file ``rfile`` on ``table`` (as read by :func:`stzlab.data.read`)."""
     commands = parse(rfile)
     columns = _file_columns(table)
     if len(columns) > MAX_COLUMN:

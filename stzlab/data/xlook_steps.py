@@ -1,6 +1,6 @@
 """Reduction steps with the semantics of xlook's commands (docs/xlook.md).
 
-They are ordinary recipe steps (``stzlab.reduce.STEPS`` holds them): the r-file
+They are ordinary recipe steps (``stzlab.data.reduce.STEPS`` holds them): the r-file
 interpreter (:mod:`stzlab.data.xlook`) runs every xlook command through one of them, so a
 recipe written by ``stzlab reduce --rfile R --to-recipe R.toml`` replays to the same table.
 
@@ -15,7 +15,7 @@ OPS = {"+": np.add, "-": np.subtract, "*": np.multiply, "/": np.divide}
 
 
 def _r():
-    from .. import reduce  # imported on use: reduce registers these steps at import
+    from . import reduce  # imported on use: reduce registers these steps at import
 
     return reduce
 

@@ -22,7 +22,8 @@ import math
 import numpy as np
 
 from ..errors import FitError
-from ..fit import StepWindow, fit_rsf, make_parameters, model_friction
+from .rsf import fit_rsf, make_parameters, model_friction
+from .steps import StepWindow
 
 
 def window(req, x, mu):
