@@ -2,6 +2,7 @@
 mode), the model column, and p655 against the fit results xlook printed in its own copy of
 p655_r (PennStateRockandSedimentMechanics/xlook, example/p655_r)."""
 
+import functools
 import json
 import os
 
@@ -83,13 +84,18 @@ def p655_runs(tmp_path_factory):
     out = {}
     for name, text in (("bundled", base), ("no_spike", base.replace("offset_int 2 4075 4089 y\n", ""))):
         for mode, lam, start in (("fit", 0.1, (0.4877, 0.0067, 0.005, 10)),
+                                 ("xlook_iteration", 0.1, (0.4877, 0.0067, 0.005, 10)),
                                  ("at_xlook", -0.1, (0.487596, 0.006005, 0.004230, 17.745063))):
+            if name == "bundled" and mode != "fit":
+                continue
+            fit = functools.partial(xlook_fits.fit, iteration="xlook" if mode == "xlook_iteration"
+                                    else "lmfit")
             cut = text.rindex("\nend")
             body = text[:cut + 1] + ORDER_AND_FIT.format(lam=lam, mu0=start[0], a=start[1],
                                                          b=start[2], dc=start[3]) + text[cut + 1:]
             path = tmp_path_factory.mktemp("p655") / "p655_q_r"
             path.write_text(body)
-            out[name, mode] = xlook.run(raw, path, fit=xlook_fits.fit)
+            out[name, mode] = xlook.run(raw, path, fit=fit)
     return out
 
 
@@ -105,6 +111,15 @@ def test_p655_fit_against_xlooks_printed_results(p655_runs):
         assert fit["params"][n]["stderr"] == pytest.approx(XLOOK[n][1], rel=0.06), n
     at_xlook = p655_runs["no_spike", "at_xlook"].fits[0]["chisqr"]
     assert round(at_xlook, 6) == 0.000129 and fit["chisqr"] < at_xlook < 1.01 * fit["chisqr"]
+
+
+def test_p655_xlooks_own_iteration_on_our_model_gives_xlooks_numbers(p655_runs):
+    fit = p655_runs["no_spike", "xlook_iteration"].fits[0]
+    assert fit["success"] and fit["iterations"] == 28  # xlook printed "Iteration: 28"
+    for n, (value, sd) in XLOOK.items():
+        assert abs(fit["params"][n]["value"] - value) < 0.2 * sd, n
+        assert fit["params"][n]["stderr"] == pytest.approx(sd, rel=0.06), n
+    assert round(fit["chisqr"], 6) == 0.000129
 
 
 def test_p655_spike_removal_shifts_mu0_by_the_shear_offset(p655_runs):
@@ -143,6 +158,7 @@ def test_cli_fits_json_and_recipe(tmp_path, capsys):
 
 @pytest.mark.parametrize("extra, message", [
     (["--fits", "f.json"], "go with --rfile"),
+    (["--xlook-iteration"], "go with --rfile"),
     (["--rfile", "RFILE", "--to-recipe", "r.json"], "writes TOML"),
     (["--rfile", "RFILE", "--strict"], "com_file"),
 ])

@@ -20,6 +20,9 @@ def register(subparsers):
                    help="--rfile: an unknown, malformed or unsupported command is an error, not a warning")
     p.add_argument("--fits", default=None,
                    help="--rfile: write the r-file's qi/qi_tool fits (in r-file order) to this .json file")
+    p.add_argument("--xlook-iteration", action="store_true",
+                   help="--rfile: fit with xlook's own Levenberg-Marquardt iteration and stopping rule "
+                        "(reproduces xlook's printed numbers) instead of lmfit's converged fit")
     p.add_argument("--to-recipe", default=None,
                    help="--rfile: write the equivalent TOML recipe (fits are not recipe steps)")
     p.set_defaults(func=run)
@@ -29,8 +32,8 @@ def _outputs(args):
     from ..errors import DataError
 
     outs = [o for o in (args.out, args.steps_json, args.fits, args.to_recipe) if o]
-    if not args.rfile and (args.fits or args.to_recipe or args.strict):
-        raise DataError("--fits, --to-recipe and --strict go with --rfile")
+    if not args.rfile and (args.fits or args.to_recipe or args.strict or args.xlook_iteration):
+        raise DataError("--fits, --to-recipe, --strict and --xlook-iteration go with --rfile")
     if args.to_recipe and not args.to_recipe.lower().endswith(".toml"):
         raise DataError(f"{args.to_recipe}: --to-recipe writes TOML; give a .toml path")
     inputs = [args.file, args.recipe or args.rfile]
@@ -76,7 +79,10 @@ def run(args):
         from ..data import xlook
         from ..fitting import xlook_fits
 
-        result = xlook.run(table, args.rfile, strict=args.strict, fit=xlook_fits.fit)
+        import functools
+
+        fit = functools.partial(xlook_fits.fit, iteration="xlook" if args.xlook_iteration else "lmfit")
+        result = xlook.run(table, args.rfile, strict=args.strict, fit=fit)
         table = result.table
         print(result.summary())
         if args.fits:

@@ -15,6 +15,10 @@ xlook's conventions (qi_look.c; docs/xlook.md §fits), kept here:
 
 The result object is the shape of ``stzlab fit rsf --json`` plus the r-file line and
 command; the model friction goes into the fit's output column.
+
+``iteration="xlook"`` replaces lmfit by xlook's own Levenberg-Marquardt iteration on the
+same model (:func:`xlook_iteration`); it stops where xlook stops and so reproduces the
+numbers xlook printed (docs/xlook.md, parity).
 """
 
 import math
@@ -89,9 +93,106 @@ def _unweighted_stderr(res, win, mu):
             for i, n in enumerate(names)}, chisq
 
 
-def fit(table, req):
+def _values(p, req):
+    values = {"mu0": p[0], "a": p[1], "b": p[2], "Dc": float(np.exp(p[3])), "k": req.k,
+              "trend": req.lin_term}
+    if len(p) == 6:
+        values.update(b2=p[4], Dc2=float(np.exp(p[5])))
+    return values
+
+
+def _normalised_solve(J, rhs, lam, tol, weights):
+    """xlook's step: columns of J normalised (unweighted norms), normal matrix Jn' W Jn with
+    lam added to the diagonal, small singular values (< tol x largest) zeroed; returns
+    (solution, covariance of the unnormalised problem)."""
+    norm = np.sqrt((J ** 2).sum(axis=0))
+    norm[norm == 0] = 1.0
+    Jn = J / norm
+    U, s, Vt = np.linalg.svd(Jn.T @ (weights[:, None] * Jn) + lam * np.eye(J.shape[1]))
+    w_inv = np.where(s < tol * s.max(), 0.0, 1.0 / s)
+    step = (Vt.T @ (w_inv * (U.T @ (Jn.T @ (weights * rhs))))) / norm
+    cov = (Vt.T * w_inv) @ Vt / np.outer(norm, norm)
+    return step, cov
+
+
+def xlook_iteration(req, win, mu, w, max_iter=1000):
+    """xlook's Levenberg-Marquardt iteration (qi_look.c exec_qi/msvdfit) on stzlab's model.
+
+    Parameters mu0, a, b1, ln Dc1 (and b2, ln Dc2); forward-difference Jacobian with steps of
+    1 % of the last correction (the first corrections are 10 x the parameters, Dc itself for
+    ln Dc); columns normalised; lambda added to the normalised normal matrix, times 10 after
+    a rejected step and otherwise constant (msvdfit's counter of accepted steps is an
+    uninitialised local, so its "divide by 10 after three good steps" never acts; xlook's
+    log prints lambda 0.1 after 28, 74 and 90 iterations of p655's fits). Stops at the second
+    accepted step lowering the weighted chi2 by less than ``tol`` (relative). Standard
+    errors: one undamped, unweighted step at the end, covariance x chi2/(n - m); for Dc the
+    upper error exp(ln Dc + s) - Dc, as xlook prints first. Returns a dict.
+    """
+    def model(p):
+        return model_friction(_values(p, req), win, req.law)[0]
+
+    def chi2(p, weights):
+        r = mu - model(p)
+        return float(weights @ (r * r)) if np.all(np.isfinite(r)) else math.inf
+
+    start = [req.mu0 + req.lin_term * (win.lp_disp[0] - win.lp_disp[req.vs - req.first]),
+             req.a, req.b1, math.log(req.dc1)]
+    corr0 = [10 * start[0], 10 * req.a, 10 * req.b1, 10 * req.dc1]
+    if req.states == 2:
+        start += [req.b2, math.log(req.dc2)]
+        corr0 += [10 * req.b2, 10 * req.dc2]
+    p, corr = np.array(start), np.array(corr0)
+    lam, chisq, negligible, it = req.lam, chi2(p, w), 0, 0
+
+    def jacobian(p, corr):
+        da = np.where(np.abs(corr * 0.01) < 1e-10, 1e-10, corr * 0.01)
+        m0 = model(p)
+        eye = np.eye(len(p))
+        return np.column_stack([(model(p + da[j] * eye[j]) - m0) / da[j] for j in range(len(p))]), m0
+
+    while negligible < 2:
+        if lam > 5000 or it > max_iter:  # xlook gives up (interactive mode, the default)
+            return {"p": p, "chisq": chisq, "iterations": it, "success": False,
+                    "message": f"L-M lambda {lam:g} or {it} iterations: xlook gives up here"}
+        J, m0 = jacobian(p, corr)
+        step, _ = _normalised_solve(J, mu - m0, lam, 1e-5, w)
+        trial = chi2(p + step, w)
+        if trial < chisq:
+            if 1 - trial / chisq < req.tol:
+                negligible += 1
+            p, chisq, corr = p + step, trial, step
+        else:
+            lam *= 10
+        it += 1
+    J, m0 = jacobian(p, corr)
+    _, cov = _normalised_solve(J, mu - m0, 0.0, 1e-5, np.ones(len(mu)))
+    r = mu - model(p)
+    chisq = float(r @ r)
+    sd = np.sqrt(np.clip(np.diag(cov), 0, None) * chisq / (len(mu) - len(p)))
+    return {"p": p, "sd": sd, "chisq": chisq, "iterations": it, "success": True,
+            "message": f"xlook's iteration converged after {it} steps"}
+
+
+def _xlook_result(req, win, mu, w, head):
+    out = xlook_iteration(req, win, mu, w)
+    values = _values(out["p"], req)
+    names = ("mu0", "a", "b", "Dc", "k") + (("b2", "Dc2") if req.states == 2 else ())
+    sd = dict(zip(("mu0", "a", "b", "Dc", "b2", "Dc2"), out.get("sd", [None] * 6)))
+    for n in ("Dc", "Dc2"):
+        if sd.get(n) is not None:
+            sd[n] = float(values[n] * math.expm1(sd[n]))
+    params = {n: {"value": float(values[n]), "stderr": (None if sd.get(n) is None else float(sd[n]))}
+              for n in names}
+    model = model_friction(values, win, req.law)[0]
+    return {"json": {**head, "params": params, "chisqr": out["chisq"], "success": out["success"],
+                     "ndata": len(mu), "iteration": "xlook", "iterations": out["iterations"],
+                     "message": out["message"]}, "model": model, "message": out["message"]}
+
+
+def fit(table, req, iteration="lmfit"):
     """Run one qi request on ``table``; returns {"json": FITS.json entry, "model": model
-    friction over rows first..last or None, "message"}."""
+    friction over rows first..last or None, "message"}. ``iteration``: "lmfit" (converged
+    fit) or "xlook" (xlook's own iteration and stopping rule, :func:`xlook_iteration`)."""
     rows = slice(req.first, req.last + 1)
     x = table[req.disp].to_numpy(dtype=np.float64)[rows]
     mu = table[req.mu].to_numpy(dtype=np.float64)[rows]
@@ -109,6 +210,8 @@ def fit(table, req):
             return {"json": {**head, "params": params, "chisqr": float(r @ r), "success": bool(ok),
                              "forward_only": True}, "model": model, "message": ""}
         w = weights(req, len(mu))
+        if iteration == "xlook":
+            return _xlook_result(req, win, mu, w, head)
         weighted = not np.all(w == 1.0)
         res = fit_rsf([win], law=req.law, params=pars, sigma=1.0 / np.sqrt(w) if weighted else None)
     except FitError as exc:
