@@ -82,7 +82,7 @@ def test_ec_strain_order_slope_smooth(tmp_path):
     x = np.arange(12.0)
     d, tau = 2 * x + 1, x ** 2
     dcor = col(r, "dcor")
-    assert np.all(np.isnan(dcor[:3]))
+    assert np.all(dcor[:3] == 0)  # a new column outside the range: 0, as xlook's zeroed memory
     np.testing.assert_allclose(dcor[3:], d[3:] - (tau[3:] - tau[3]) / 0.5)
     np.testing.assert_allclose(col(r, "gamma"), d / 4.0)  # constant thickness: strain = d / h
     slope = col(r, "slope")  # d(x^2)/d(2x+1) = x exactly for a centred 3-point window
@@ -148,6 +148,11 @@ def test_structure_comments_end_display_read_and_name(tmp_path):
     assert "LP_disp" in r.table.columns and "lp_disp" in r.table.columns  # canonical copy
     np.testing.assert_allclose(col(r, "lp_disp"), 2 * np.arange(12.0) + 1)  # after end: not run
     assert r.warnings == ["line 2: `com_file`: unknown command (xlook ignores it silently)"]
+    path = tmp_path / "out.csv"  # xlook's and the canonical name side by side read back
+    io.write(r.table, path, units_row=True)
+    back = io.read(path, require=("lp_disp",))
+    assert {"LP_disp", "lp_disp"} <= set(back.columns) and back.attrs["units"]["LP_disp"] == "µm"
+    np.testing.assert_allclose(back["LP_disp"], back["lp_disp"])
 
 
 @pytest.mark.parametrize("line, message", [

@@ -63,11 +63,17 @@ def normalise_unit(unit):
 
 
 def canonical_names(names, aliases=True):
-    """Map raw header names to table names: aliases -> canonical, others sanitised."""
+    """Map raw header names to table names: aliases -> canonical, others sanitised. When a
+    header has a canonical name itself (``lp_disp``), a column that is only an alias of it
+    (``LP_disp``) keeps its raw name (an xlook r-file's output carries both)."""
     out = []
     for name in names:
         key = squash(name)
         out.append(ALIASES[key] if aliases and key in ALIASES else sanitise(name))
+    if aliases:
+        exact = {str(n).strip() for n in names} & set(COLUMNS)
+        out = [str(raw).strip() if (new in exact and str(raw).strip() != new) else new
+               for raw, new in zip(names, out)]
     return out
 
 

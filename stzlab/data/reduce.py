@@ -149,7 +149,7 @@ def elastic_correction(table, column, load, stiffness, to=None, unit=None, start
     constant part of ``load`` only shifts the result, which a later zeroing removes.
     With ``start`` (and ``stop``, default the last row) it is xlook's ``ec`` exactly: over
     rows start..stop only, ``to = column - (load - load[start]) / k`` (so to[start] =
-    column[start]); other rows keep the values ``to`` had (NaN in a new column).
+    column[start]); other rows keep the values ``to`` had (0 in a new column).
     """
     k = float(stiffness)
     if not np.isfinite(k) or k == 0:
@@ -162,8 +162,7 @@ def elastic_correction(table, column, load, stiffness, to=None, unit=None, start
     if start is None:
         return _with(table, to, x - f / k, unit)
     first, last = _span(table, start, -1 if stop is None else stop, "elastic_correction")
-    out = (table[to].to_numpy(dtype=np.float64).copy() if to in table.columns
-           else np.full(len(table), np.nan))
+    out = _xlook_steps.target(table, to)
     out[first:last + 1] = x[first:last + 1] - (f[first:last + 1] - f[first]) / k
     return _with(table, to, out, unit)
 

@@ -25,6 +25,7 @@ from ..errors import DataError, ParameterError
 from .columns import ALIASES, normalise_unit, squash
 from ..units import COLUMNS
 from . import xlook_commands as cmds
+from . import xlook_steps
 
 #: columns an r-file may address (xlook: 1 .. max_col-1; look32 files hold 32)
 MAX_COLUMN = 32
@@ -171,8 +172,7 @@ class Session:
         self.result.not_replayable.append(c.line)
         if outcome.get("model") is not None:
             key = self.key(request.out)
-            col = (self.table[key].to_numpy(dtype=np.float64).copy() if key in self.table
-                   else np.full(self.n, np.nan))
+            col = xlook_steps.target(self.table, key)
             col[request.first: request.last + 1] = outcome["model"]
             self.table = self.table.copy(deep=False)
             self.table[key] = col
@@ -193,9 +193,11 @@ class Session:
     def skip(self, c, why):
         self.result.skipped.append((c.line, c.text, why))
 
-    def warn(self, c, why):
+    def warn(self, c, why, strict=True):
+        """A warning naming the line; an error with --strict unless ``strict`` is False
+        (for what xlook does too, such as dividing by zero)."""
         message = f"line {c.line}: `{c.text}`: {why}"
-        if self.strict:
+        if self.strict and strict:
             raise DataError(f"r-file {message} (--strict)")
         self.result.warnings.append(message)
 

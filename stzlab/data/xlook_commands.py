@@ -104,7 +104,7 @@ def do_math(s, c, ranged=False):
         zeros = int((s.values(int(val))[first:last + 1] == 0).sum())
     if op == "/" and zeros:
         s.warn(c, f"division by zero in {zeros} row(s): inf/NaN there, as in xlook (labs add a "
-                  f"tiny constant to the divisor first, e.g. p655_r's '+ 1e-7')")
+                  f"tiny constant to the divisor first, e.g. p655_r's '+ 1e-7')", strict=False)
     s.apply(c, spec, out, name, unit)
 
 
@@ -134,7 +134,7 @@ def do_r_row(s, c):
     first, last = _int(c.args[0], "first row"), _int(c.args[1], "last row")
     if last >= s.n:
         s.warn(c, f"last row {last} is past the table's {s.n} rows; rows {first}..{s.n - 1} "
-                  f"removed (xlook clamps it the same way)")
+                  f"removed (xlook clamps it the same way)", strict=False)
         last = s.n - 1
     first, last = s.rows(first, last, 1)
     s.apply(c, {"step": "delete_rows", "start": first, "stop": last})

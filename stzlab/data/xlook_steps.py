@@ -5,7 +5,8 @@ interpreter (:mod:`stzlab.data.xlook`) runs every xlook command through one of t
 recipe written by ``stzlab reduce --rfile R --to-recipe R.toml`` replays to the same table.
 
 Rows are 0-based; ``stop = -1`` is the last row; ranges include both ends. Rows outside a
-range keep the values the output column already had (NaN in a new column). Arithmetic is
+range keep the values the output column already had (0 in a new column: xlook allocates
+its columns zeroed). Arithmetic is
 float64 (xlook computes in float32; docs/xlook.md gives the size of the difference).
 """
 
@@ -20,11 +21,11 @@ def _r():
     return reduce
 
 
-def _target(table, to, n):
-    """Current values of column ``to`` (a copy), or NaN when it does not exist yet."""
+def target(table, to):
+    """Current values of column ``to`` (a copy), or zeros when it does not exist yet."""
     if to in table.columns:
         return np.array(table[to].to_numpy(dtype=np.float64), copy=True)
-    return np.full(n, np.nan)
+    return np.zeros(len(table))
 
 
 def math(table, column, op, value=None, other=None, to=None, start=0, stop=-1, unit=None):
@@ -43,7 +44,7 @@ def math(table, column, op, value=None, other=None, to=None, start=0, stop=-1, u
     y = float(value) if other is None else r._column(table, other, "math")
     first, last = r._span(table, start, stop, "math")
     to = to or column
-    out = _target(table, to, len(table))
+    out = target(table, to)
     rows = slice(first, last + 1)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         out[rows] = OPS[op](x[rows], y if np.isscalar(y) else y[rows])
@@ -119,7 +120,7 @@ def shear_strain(table, column, thickness, to, start=0, stop=-1, unit=None):
     d = r._column(table, column, "shear_strain")
     h = r._column(table, thickness, "shear_strain")
     first, last = r._span(table, start, stop, "shear_strain")
-    out = _target(table, to, len(table))
+    out = target(table, to)
     seg = slice(first, last + 1)
     with np.errstate(divide="ignore", invalid="ignore"):
         inc = np.diff(d[seg]) / (0.5 * (h[seg][1:] + h[seg][:-1]))
@@ -143,7 +144,7 @@ def running_slope(table, x, y, to, start=0, stop=-1, window=3, unit=None):
     xs, ys = r._column(table, x, "running_slope"), r._column(table, y, "running_slope")
     first, last = r._span(table, start, stop, "running_slope")
     w, h = _odd(window, "running_slope", last - first + 1)
-    out = _target(table, to, len(table))
+    out = target(table, to)
     wx = np.lib.stride_tricks.sliding_window_view(xs[first:last + 1], w)
     wy = np.lib.stride_tricks.sliding_window_view(ys[first:last + 1], w)
     dx = wx - wx.mean(axis=1, keepdims=True)
@@ -166,7 +167,7 @@ def smooth(table, column, to=None, start=0, stop=-1, window=3, unit=None):
     first, last = r._span(table, start, stop, "smooth")
     w, h = _odd(window, "smooth", last - first + 1)
     to = to or column
-    out = _target(table, to, len(table))
+    out = target(table, to)
     seg = x[first:last + 1]
     padded = np.concatenate([np.full(h, seg[0]), seg])
     csum = np.concatenate([[0.0], np.cumsum(padded)])
