@@ -69,8 +69,9 @@ def order(table, column, start=0, stop=-1, descending=False):
     exceeds every earlier value of the range (strictly; below, with ``descending``), so the
     kept values increase strictly. All columns lose the same rows.
 
-    As in xlook, when ``stop`` is not the last row, row ``stop`` is always kept and the
-    table's final row is dropped (xlook's row bookkeeping; docs/xlook.md).
+    As in xlook, when ``stop`` is not the last row, row ``stop`` is always kept (twice when
+    it was kept already) and the table's final row is dropped (xlook's row bookkeeping;
+    docs/xlook.md).
     """
     r = _r()
     x = r._column(table, column, "order")
