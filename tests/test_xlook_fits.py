@@ -57,6 +57,20 @@ def test_qi_recovers_the_generating_parameters(tmp_path, law, letter):
     assert r.table.attrs["units"][f"mod_mu1_{letter}"] == "."
 
 
+def test_xlook_weights_and_the_prompted_end_weight_row(tmp_path):
+    line = "qi.d 1 2 3 0 50 300 60 0 1e-4 0.1 {wc} 0.002 2 20 0.6 0.005 0.008 8 1 -1"
+    r = run(tmp_path, step_table("aging"), line.format(wc=-4) + "\n120\nquit\nmath 1 * 2 = 4 x .")
+    assert r.warnings == [] and "x" not in r.table.columns  # '120' answered the prompt
+    assert r.fits[0]["success"] and [s[0] for s in r.skipped] == [4]
+    req = lambda wc, end=0: type("R", (), dict(wc=wc, vs=50, first=0, last=300,  # noqa: E731
+                                               weight_row=60, end_weight_row=end))
+    w = xlook_fits.weights(req(-4, 120), 301)
+    assert np.all(w[60:121] == 4) and np.all(w[:60] == 1) and np.all(w[121:] == 1)
+    w = xlook_fits.weights(req(0.5), 301)  # rows 49..300 get (252/j)^0.5, j = 1..252
+    np.testing.assert_allclose(w[49:], np.sqrt(252.0 / np.arange(1, 253)))
+    assert np.all(w[:49] == 1)
+
+
 def test_forward_mode_reproduces_noise_free_data(tmp_path):
     t = step_table("aging")
     t["mu"] = synthetic("aging", n=301, noise=0.0)["mu"].to_numpy()
