@@ -80,7 +80,7 @@ def write_markdown(rows, wall):
               f"uncertainties (the others end at a bound, see note); {len(in_range)}/{len(ok)} of those "
               "have a, b in 0.003–0.01 and Dc in 1–100 µm. rms/noise: one state variable "
               f"{ratio(one)}, two (k fixed, started from the one-state fit) {ratio(two) if two else '–'}.\n",
-              "Noise is the rms scatter of mu about its 1 s means before the step (`fit.noise_level`); rms/noise "
+              "Noise is the rms scatter of mu about its 1 s means before the step (`events.signal.binned_scatter`); rms/noise "
               "near 1 means residuals at the noise level; the excess is systematic misfit, mostly around the "
               "peak (the data peak is sharper than the one-state model's) and the pre-step trend (figure). The residuals are correlated in time (sampling at 100 Hz–1 kHz "
               "oversamples the transducer's bandwidth), so the covariance-based standard errors are lower "

@@ -14,6 +14,7 @@ from stzlab.fitting import steps
 from stzlab.data.writers import write_json
 from stzlab import loading as L
 from stzlab.errors import FitError
+from stzlab.events.signal import binned_scatter
 from stzlab.model.rsf import RSFParams
 from stzlab.solve import simulate
 
@@ -56,7 +57,14 @@ def test_synthetic_recovery_within_two_standard_errors(law, stiffness):
     assert abs(res.values["mu0"] - 0.62) < 2 * res.stderr["mu0"]
     # residuals at the noise level: redchi ~ sigma^2
     assert res.redchi == pytest.approx(NOISE ** 2, rel=0.15)
-    assert res.values["a_minus_b"] == pytest.approx(res.values["a"] - res.values["b"])
+    # a - b: lmfit propagates the covariance through the expression; a and b are strongly
+    # correlated, so its stderr is far below either's and the truth is within 2 of them
+    cov = res.lmfit.covar
+    i, j = (res.lmfit.var_names.index(n) for n in ("a", "b"))
+    propagated = np.sqrt(cov[i, i] + cov[j, j] - 2 * cov[i, j])
+    assert res.stderr["a_minus_b"] == pytest.approx(propagated, rel=1e-6)
+    assert res.stderr["a_minus_b"] < 0.5 * min(res.stderr["a"], res.stderr["b"])
+    assert abs(res.values["a_minus_b"] - (TRUE["a"] - TRUE["b"])) < 2 * res.stderr["a_minus_b"]
 
 
 def test_standard_errors_shrink_like_one_over_sqrt_n():
@@ -186,11 +194,11 @@ def test_locate_velocity_steps_and_catalogue_on_a_synthetic_record():
         _within(r, ["a", "b", "Dc"], TRUE, 3.0)
 
 
-def test_noise_level_of_white_noise_in_time_bins():
+def test_binned_scatter_of_white_noise_in_time_bins():
     t = np.linspace(0, 100, 20001)
     mu = 0.6 + 1e-3 * t / 100 + np.random.default_rng(5).normal(0, 3e-4, t.size)
     # 1 s bins of 200 points: sqrt(1 - 1/200) sigma, the slow trend is removed by the bin means
-    assert fit.noise_level(t, mu) == pytest.approx(3e-4, rel=0.03)
+    assert binned_scatter(t, mu) == pytest.approx(3e-4, rel=0.03)
 
 
 def test_two_state_variables_are_recovered():

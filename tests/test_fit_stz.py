@@ -63,7 +63,9 @@ def test_cli_fit_stz(tmp_path, record):
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    assert abs(doc["values"]["mu2"] - 0.2) < 3 * doc["stderr"]["mu2"]
-    assert json.loads(out.read_text())["mu2"] == pytest.approx(doc["values"]["mu2"])
+    assert doc["model"] == "stz" and doc["success"] is True
+    mu2 = doc["params"]["mu2"]
+    assert abs(mu2["value"] - 0.2) < 3 * mu2["stderr"]
+    assert json.loads(out.read_text())["mu2"] == pytest.approx(mu2["value"])
     bad = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(f), "--vary", "eps0"], capture_output=True, text=True)
     assert bad.returncode == 2 and "cannot fit eps0" in bad.stderr and "Traceback" not in bad.stderr

@@ -56,7 +56,31 @@ def test_L_from_the_analytic_jacobian(case):
     assert m.L == pytest.approx(-m.gdot / (J[1, 1] - J[1, 0] * g_chi / g_mu), rel=1e-4)
     assert m.L_fixed_mu == pytest.approx(-m.gdot / J[1, 1], rel=1e-4)
     assert m.L > 0
-    assert m.rsf()["Dc"] == pytest.approx(P1.h * m.L)
+
+
+def test_Dc_is_the_evolution_distance_of_a_simulated_velocity_step():
+    """Dc = h L (eq 13) against an independent measurement: the slip-law RSF fit (k fixed at
+    the STZ loading stiffness of eq (6)) of a simulated STZ step 5 -> 6 µm/s at 4 MPa, small
+    enough for the linearised mapping (reports/stz_rsf_mapping.md: within ~1 %), and b
+    against B/p, both at the geometric mean rate."""
+    from stzlab.fitting import rsf as fit
+    from stzlab.fitting.steps import window_from_table
+    from stzlab.loading import velocity_steps
+    from stzlab.solve import simulate
+
+    p, v1, v2 = 4e6, 5e-6, 6e-6
+    start = mapping.stz_to_rsf(P1, p, v1)
+    res = simulate(P1.replace(mu_init=start.mu_ss, chi_init=start.chi_ss), velocity_steps([v1, v2], [10.0, 110.0], p),
+                   rtol=1e-10, dt=0.05)
+    assert res.ok
+    w = window_from_table(res.table(), rows=(None, None), velocities=[v1 * 1e6, v2 * 1e6])
+    pars = fit.make_parameters([w], stiffness=float(mapping.stz_spring_stiffness(P1, start.chi_ss)) * 1e-6)
+    pars["a"].set(value=1e-4, min=1e-9)  # the STZ direct effect is tiny (Table 1)
+    r = fit.fit_rsf([w], law="slip", params=pars)
+    assert r.success
+    mapped = mapping.stz_to_rsf(P1, p, math.sqrt(v1 * v2)).rsf()
+    assert r.values["Dc"] == pytest.approx(mapped["Dc"] * 1e6, rel=0.02)  # fit in µm, mapping in m
+    assert r.values["b"] == pytest.approx(mapped["b"], rel=0.02)
 
 
 def test_eq17_without_the_T_approximation_tracks_L_at_slow_rates():

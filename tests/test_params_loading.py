@@ -88,10 +88,27 @@ def test_bad_segments(segment, match):
         L.Loading((L.Segment(*segment),))
 
 
-def test_public_api_resolves():
+def test_public_api_resolves_to_the_layered_homes():
+    """Every public name resolves; detect is the slip-event detector (not data.sniff's format
+    detection) and catalogues a known saw-tooth: 5 events at their onsets with their drops."""
+    from test_events import DROPS, ONSETS, stick_slip
+
     import stzlab
+    import stzlab.events
+    import stzlab.fitting.rsf
+    import stzlab.fitting.stz
+    import stzlab.solve
 
     for name in stzlab.__all__:
         assert getattr(stzlab, name) is not None
+    assert stzlab.detect is stzlab.events.detect
+    assert stzlab.summarize is stzlab.events.summarize
+    assert stzlab.fit_rsf is stzlab.fitting.rsf.fit_rsf and stzlab.fit_stz is stzlab.fitting.stz.fit_stz
+    assert stzlab.simulate is stzlab.solve.simulate and stzlab.STZParams is STZParams
+    table, truth = stick_slip(np.arange(0.0, 55.0, 5e-4), ONSETS, DROPS, np.random.default_rng(3))
+    cat = stzlab.detect(table)
+    assert len(cat) == len(ONSETS)
+    assert np.allclose(cat.t_onset, truth.t_onset, atol=2e-3)  # 4 samples
+    assert np.allclose(cat.stress_drop, truth.stress_drop, rtol=0.02)
     with pytest.raises(AttributeError):
         stzlab.no_such_name

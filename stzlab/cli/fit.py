@@ -61,7 +61,7 @@ def _add_stz(models):
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
     cmd.add_argument("--objective", default="events", choices=("events", "pointwise", "both"))
     cmd.add_argument("--max-nfev", type=int, default=200, metavar="N", help="model evaluation budget per stage")
-    cmd.add_argument("--json", action="store_true", help="print values, stderr, correlations and misfit as JSON")
+    cmd.add_argument("--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report")
     cmd.add_argument("--out", metavar="BEST.json", help="write the best parameter set as a preset file")
     cmd.set_defaults(func=run_stz)
 
@@ -85,22 +85,15 @@ def run_stz(args):
     if missing:
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
     result = fit_stz(table, base, vary, objective=args.objective, max_nfev=args.max_nfev)
-    doc = {"values": result.values, "stderr": result.stderr, "correlations": result.correlations,
-           "chisqr": result.chisqr, "redchi": result.redchi, "success": result.success, "nfev": result.nfev,
-           "misfit": result.misfit, "why_no_uncertainties": result.why_no_uncertainties or None}
     if out is not None:
         from ..data.writers import write_json
 
         write_json(result.params.to_dict(), out)
     if args.json:
-        json.dump(doc, sys.stdout, indent=2, default=float)
+        json.dump(result.to_json(), sys.stdout, indent=2, default=float)
         print()
     else:
-        print(result.report)
-        for k, v in result.misfit.items():
-            print(f"misfit {k}: {v:.4g}")
-        if result.why_no_uncertainties:
-            print(f"no uncertainties: {result.why_no_uncertainties}")
+        print(result.report())
     return 0
 
 

@@ -101,6 +101,29 @@ def noise_level(time, values):
     return max(sigma, TINY * float(np.max(np.abs(y))), np.finfo(float).tiny)
 
 
+def binned_scatter(time, values, width=1.0):
+    """Scatter of a record on time scales below ``width`` [s]: rms of ``values`` about their
+    means in consecutive time bins of ``width`` (bins of fewer than 3 samples skipped); NaN
+    when no bin qualifies. Units are those of ``values``.
+
+    Not the same quantity as :func:`noise_level`, the sample-to-sample (white) noise: on a
+    record sampled faster than its transducer's bandwidth neighbouring samples are
+    correlated and the sample-to-sample noise is far below the scatter a smooth model fit
+    leaves. The RSF fits compare their residual rms with this scatter (rms/noise,
+    docs/rsf.md §5); the event detector's thresholds use :func:`noise_level`. Bin means
+    are sample means (the sampling is close to uniform within one bin).
+    """
+    t, y = np.asarray(time, dtype=float), np.asarray(values, dtype=float)
+    if len(t) < 3:
+        return math.nan
+    edges = np.searchsorted(t, np.arange(t[0], t[-1] + width, width))
+    dev = [y[s:e] - y[s:e].mean() for s, e in zip(edges[:-1], edges[1:]) if e - s >= 3]
+    if not dev:
+        return math.nan
+    dev = np.concatenate(dev)
+    return float(np.sqrt(np.mean(dev ** 2)))
+
+
 def stride(n):
     """Stride of the evenly spaced subset (about STAT_SAMPLES) used for robust statistics."""
     return max(1, n // STAT_SAMPLES)

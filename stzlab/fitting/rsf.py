@@ -5,7 +5,8 @@ its load-point history (piecewise-constant velocities and the times they change)
 residual of a window is ``model - data`` where the model is the rate-and-state
 spring-slider integrated by :func:`stzlab.solve.simulate` exactly at the data times, plus
 an optional linear trend in load-point displacement. :func:`fit_rsf` fits one or several
-windows at once with shared a, b, Dc (and k) and a per-window mu0 and trend.
+windows at once with shared a, b, Dc (and k) and a per-window mu0 and trend, and returns a
+:class:`stzlab.fitting.result.FitResult`.
 
 Fit parameters live in lab units (Dc [µm], k [1/µm], trend [1/µm]) so that they are all
 of order 1e-3..1e2 for the optimiser; they are converted to SI only when the model is
@@ -13,7 +14,6 @@ built. docs/rsf.md §5 describes the objective and §6 the JSON schema.
 """
 
 import math
-from dataclasses import dataclass, field
 
 import lmfit
 import numpy as np
@@ -21,8 +21,10 @@ import pandas as pd
 
 from .. import units
 from ..errors import FitError, LoadingError, ParameterError
+from ..events.signal import binned_scatter
 from ..model.rsf import LAWS, RSFParams
 from ..solve import simulate
+from .result import RSF_PENALTY, from_minimizer, penalise, why_no_uncertainties
 from .steps import locate_velocity_steps, window_from_table
 
 #: bounds of the shared parameters, lab units (docs/rsf.md §5)
@@ -30,8 +32,8 @@ BOUNDS = {"a": (1e-5, 0.2), "b": (-0.2, 0.2), "Dc": (1e-3, 1e4), "k": (1e-6, 10.
           "b2": (-0.2, 0.2), "Dc2": (1e-3, 1e5)}
 #: units of the fit parameters (lab units; the rest are dimensionless)
 UNITS = {"Dc": "µm", "Dc2": "µm", "k": "1/µm", "trend": "1/µm"}
-#: residual given to data points the model could not reach (the integration failed there)
-FAILED_RESIDUAL = 1.0
+#: residual given to data points the model could not reach (result.py: failed-residual policy)
+FAILED_RESIDUAL = RSF_PENALTY
 #: lmfit method and options: scipy's trust-region least_squares (bounds handled natively,
 #: converges onto a bound, where leastsq's bound transform crawls); finite-difference step
 #: 1e-4 relative, far above the solver noise at FIT_RTOL (docs/rsf.md §5). For "leastsq"
@@ -40,9 +42,6 @@ FIT_METHOD = "least_squares"
 FIT_KWS = {"leastsq": {"epsfcn": 1e-8}, "least_squares": {"diff_step": 1e-4, "x_scale": "jac"}}
 #: solver tolerance of the model inside the fit
 FIT_RTOL = 1e-10
-
-
-# --- windows and velocity detection ----------------------------------------------------
 
 
 # --- parameters ------------------------------------------------------------------------
@@ -129,16 +128,15 @@ def rsf_params_from(values, window, law, index=0, n_windows=1):
 
 
 def model_friction(values, window, law, index=0, n_windows=1, method=None, rtol=FIT_RTOL):
-    """Model friction at the window's data times and whether the integration succeeded."""
+    """Model friction at the window's data times (NaN where the model did not reach) and
+    whether the integration succeeded. Invalid trial parameters are a failed trial (all
+    NaN); a ParameterError or LoadingError of ``simulate`` is a setup error and propagates
+    (:func:`fit_rsf` reports it), solver failures come back as ``sim.ok`` False."""
     try:
         p = rsf_params_from(values, window, law, index, n_windows)
-    except ParameterError:
+    except ParameterError:  # the trial parameters are unphysical
         return np.full(len(window.t), np.nan), False
-    t_eval = window.t - window.t[0]
-    try:
-        sim = simulate(p, window.loading(), method=method, rtol=rtol, t_eval=t_eval)
-    except ValueError:  # scipy's event root finder on a degenerate step (docs/rsf.md §5): retry
-        sim = simulate(p, window.loading(), method="Radau", rtol=rtol, t_eval=t_eval)
+    sim = simulate(p, window.loading(), method=method, rtol=rtol, t_eval=window.t - window.t[0])
     out = np.full(len(window.t), np.nan)
     out[:len(sim.t)] = sim.y[:, 0]
     s = _suffix(index, n_windows)
@@ -148,139 +146,18 @@ def model_friction(values, window, law, index=0, n_windows=1, method=None, rtol=
 
 def residuals(pars, windows, law, method=None, rtol=FIT_RTOL, sigma=None):
     """Stacked (model - data)/sigma of every window; points the model could not reach get
-    FAILED_RESIDUAL so that the optimiser backs away from runaway parameters."""
+    FAILED_RESIDUAL (result.py: failed-residual policy) so that the optimiser backs away from
+    runaway parameters."""
     values = pars.valuesdict() if hasattr(pars, "valuesdict") else dict(pars)
     parts = []
     for i, w in enumerate(windows):
         m, _ = model_friction(values, w, law, i, len(windows), method, rtol)
-        r = m - w.mu
-        r[~np.isfinite(r)] = FAILED_RESIDUAL
-        parts.append(r)
+        parts.append(penalise(m - w.mu, FAILED_RESIDUAL))
     r = np.concatenate(parts)
     return r if sigma is None else r / sigma
 
 
-# --- the fit and its result --------------------------------------------------------------
-@dataclass(frozen=True)
-class FitResult:
-    """Outcome of a fit. values/stderr in lab units (Dc, Dc2 [µm], k, trend [1/µm]);
-    stderr None when not available (then ``why_no_uncertainties`` says why); correl
-    {name: {other: r}}; chisqr, redchi from lmfit (residuals in friction units unless
-    sigma was given); vary: {name: fitted?}; ``lmfit`` the raw MinimizerResult."""
-
-    law: str
-    values: dict
-    stderr: dict
-    correl: dict
-    vary: dict
-    chisqr: float
-    redchi: float
-    ndata: int
-    nvarys: int
-    nfev: int
-    success: bool
-    message: str
-    why_no_uncertainties: str
-    windows: tuple
-    method: str = None
-    lmfit: object = field(default=None, repr=False, compare=False)
-
-    def params_json(self, names=("mu0", "a", "b", "Dc", "k")):
-        """{name: {"value", "stderr"}} for the CLI JSON (mu0 of the first window)."""
-        out = {}
-        for name in names:
-            key = name if name in self.values else f"{name}_0"
-            out[name] = {"value": self.values[key], "stderr": self.stderr.get(key)}
-        return out
-
-    def to_json(self, extra=()):
-        """The CLI JSON object (docs/rsf.md §6); ``extra`` names of further parameters."""
-        params = self.params_json(("mu0", "a", "b", "Dc", "k") + tuple(extra))
-        return {"law": self.law, "params": params, "chisqr": self.chisqr, "redchi": self.redchi,
-                "success": self.success}
-
-    def report(self):
-        """lmfit's fit_report plus the windows and, if any, why uncertainties are missing."""
-        units_text = ", ".join(f"{n} {u}" for n, u in UNITS.items() if any(v.startswith(n) for v in self.values))
-        lines = [f"[[Rate-and-state fit]] law = {self.law}, {len(self.windows)} window(s), units: {units_text}"]
-        for w in self.windows:
-            vel = ", ".join(f"{v:.4g}" for v in w.velocities)
-            ct = ", ".join(f"{c:.6g}" for c in w.change_times)
-            lines.append(f"    {w.label}: {len(w.t)} points, velocities {vel} µm/s, changes at {ct} s")
-        lines.append(lmfit.fit_report(self.lmfit))
-        if self.why_no_uncertainties:
-            lines.append(f"[[Uncertainties]]\n    not available: {self.why_no_uncertainties}")
-        return "\n".join(lines)
-
-    def curves(self):
-        """Data, model and residuals of each window: list of DataFrames with columns time [s],
-        lp_disp [µm], mu, mu_model, residual."""
-        out = []
-        for i, w in enumerate(self.windows):
-            m, _ = model_friction(self.values, w, self.law, i, len(self.windows), self.method)
-            out.append(pd.DataFrame({"time": w.t, "lp_disp": w.lp_disp, "mu": w.mu, "mu_model": m,
-                                     "residual": w.mu - m}))
-        return out
-
-
-def _at_bounds(pars):
-    hits = []
-    for name, p in pars.items():
-        if not p.vary:
-            continue
-        for side, bound in (("min", p.min), ("max", p.max)):
-            if math.isfinite(bound) and abs(p.value - bound) <= 1e-6 * max(abs(bound), 1e-12) + 1e-12:
-                hits.append(f"{name} at its bound {side}={bound:g}")
-    return hits
-
-
-def _degenerate_pairs(pars, limit=1 - 1e-6):
-    """(name, other, correlation) of varied parameters correlated to within 1e-6 of +-1."""
-    return [(n, m, r) for n, p in pars.items() if p.vary for m, r in (p.correl or {}).items()
-            if n < m and abs(r) > limit]
-
-
-def _null_direction(out, windows, law, method, sigma):
-    """Names dominating the least-constrained direction of the Jacobian at the best fit."""
-    names = [n for n, p in out.params.items() if p.vary]
-    x0 = np.array([out.params[n].value for n in names])
-    cols = []
-    for j, n in enumerate(names):
-        h = 1e-4 * max(abs(x0[j]), 1e-6)
-        rs = []
-        for sgn in (1, -1):
-            pars = out.params.copy()
-            pars[n].set(value=x0[j] + sgn * h, min=-np.inf, max=np.inf)
-            rs.append(residuals(pars, windows, law, method, sigma=sigma))
-        cols.append((rs[0] - rs[1]) / (2 * h) * max(abs(x0[j]), 1e-6))
-    J = np.array(cols).T
-    _, s, vt = np.linalg.svd(J, full_matrices=False)
-    v = vt[-1]
-    big = [names[i] for i in np.argsort(-np.abs(v)) if abs(v[i]) > 0.3]
-    cond = s[0] / s[-1] if s[-1] > 0 else math.inf
-    return big, cond
-
-
-def _why_no_uncertainties(out, windows, law, method, sigma):
-    hits = _at_bounds(out.params)
-    if hits:
-        return "; ".join(hits) + ": the covariance is undefined at a bound (widen the bound or fix the parameter)"
-    if not out.success:
-        return f"the fit did not converge ({out.message})"
-    if out.errorbars:
-        pairs = _degenerate_pairs(out.params)
-        if not pairs:
-            return ""
-        a, b, r = pairs[0]
-        return (f"singular covariance: {a} and {b} are perfectly correlated (C = {r:+.6f}), the data constrain "
-                "only a combination of them; fix one of them or add data")
-    if out.covar is None:
-        names, cond = _null_direction(out, windows, law, method, sigma)
-        return (f"singular covariance: the data do not constrain {', '.join(names)} independently "
-                f"(Jacobian condition number {cond:.3g}); fix one of them or add data")
-    return "the covariance matrix is not positive definite"
-
-
+# --- the fit -----------------------------------------------------------------------------
 def fit_rsf(windows, law="aging", stiffness=None, guess=None, trend=False, two_states=False,
             params=None, method=None, sigma=None, max_nfev=None):
     """Fit the rate-and-state spring-slider to one or several StepWindows.
@@ -290,7 +167,8 @@ def fit_rsf(windows, law="aging", stiffness=None, guess=None, trend=False, two_s
     two_states: add b2, Dc2; params: an lmfit.Parameters to use instead of
     :func:`make_parameters` (set bounds, expressions, fixed values there); method: solver
     method for simulate; sigma: data uncertainty (scales residuals); max_nfev: evaluation
-    budget. Returns a :class:`FitResult` (success False when the optimiser failed).
+    budget. Returns a :class:`stzlab.fitting.result.FitResult` (success False when the optimiser
+    failed or the model fails at the best parameters).
     """
     if law not in LAWS:
         raise FitError(f"unknown law {law!r}; use one of {', '.join(LAWS)}")
@@ -303,26 +181,28 @@ def fit_rsf(windows, law="aging", stiffness=None, guess=None, trend=False, two_s
     try:
         out = lmfit.minimize(residuals, pars, args=(windows, law, method), kws={"sigma": sigma},
                              method=FIT_METHOD, max_nfev=max_nfev, **FIT_KWS[FIT_METHOD])
-    except (LoadingError, ParameterError) as exc:
+    except (LoadingError, ParameterError) as exc:  # the windows' loading or t_eval, not a trial
         raise FitError(f"fit could not be set up: {exc}") from None
-    values = {n: float(p.value) for n, p in out.params.items()}
-    why = _why_no_uncertainties(out, windows, law, method, sigma)
-    usable = not why
-    stderr = {n: (float(p.stderr) if (p.stderr is not None and usable and math.isfinite(p.stderr)) else None)
-              for n, p in out.params.items() if p.vary or p.expr}
-    for n, p in out.params.items():
-        if not p.vary and not p.expr:
-            stderr[n] = None
-    correl = {n: dict(p.correl or {}) for n, p in out.params.items() if p.vary}
+    why = why_no_uncertainties(out, lambda pp: residuals(pp, windows, law, method, sigma=sigma))
     final = residuals(out.params, windows, law, method, sigma=sigma)
     reached = bool(np.all(final != FAILED_RESIDUAL))
-    success = bool(out.success) and reached
     message = out.message if reached else out.message + "; the model fails (runs away) at the best parameters"
-    return FitResult(law=law, values=values, stderr=stderr, correl=correl,
-                     vary={n: bool(p.vary) for n, p in out.params.items()},
-                     chisqr=float(out.chisqr), redchi=float(out.redchi), ndata=int(out.ndata),
-                     nvarys=int(out.nvarys), nfev=int(out.nfev), success=success, message=message,
-                     why_no_uncertainties=why, windows=windows, method=method, lmfit=out)
+    return from_minimizer(out, "rsf", why, UNITS, success=bool(out.success) and reached, message=message,
+                          json_names=("mu0", "a", "b", "Dc", "k"), law=law, windows=windows, method=method)
+
+
+def curves(result):
+    """Data, model and residuals of each window of an RSF FitResult: list of DataFrames with
+    columns time [s], lp_disp [µm], mu, mu_model, residual."""
+    if result.model != "rsf":
+        raise FitError(f"curves() are defined for RSF fits, not {result.model} fits")
+    out = []
+    n = len(result.windows)
+    for i, w in enumerate(result.windows):
+        m, _ = model_friction(result.values, w, result.law, i, n, result.method)
+        out.append(pd.DataFrame({"time": w.t, "lp_disp": w.lp_disp, "mu": w.mu, "mu_model": m,
+                                 "residual": w.mu - m}))
+    return out
 
 
 def fit_rsf_free_k(windows, law="aging", trend=False, seed=None, **kw):
@@ -353,21 +233,6 @@ def fit_velocity_steps(table, windows, law="aging", stiffness=None, source="tabl
     return fit_rsf(wins, law=law, stiffness=stiffness, **kw)
 
 
-def noise_level(t, mu, width=1.0):
-    """Noise of a friction record [-]: rms of mu about its means in consecutive time bins of
-    ``width`` [s] (bins of fewer than 3 points skipped), i.e. the scatter on time scales
-    below ``width`` whatever the sampling rate. NaN when no bin qualifies."""
-    t, mu = np.asarray(t, dtype=float), np.asarray(mu, dtype=float)
-    if len(t) < 3:
-        return math.nan
-    edges = np.searchsorted(t, np.arange(t[0], t[-1] + width, width))
-    dev = [mu[s:e] - mu[s:e].mean() for s, e in zip(edges[:-1], edges[1:]) if e - s >= 3]
-    if not dev:
-        return math.nan
-    dev = np.concatenate(dev)
-    return float(np.sqrt(np.mean(dev ** 2)))
-
-
 def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,), post_slip=1000.0, pre=20.0,
                        trend=True, two_states=False, source="table"):
     """Fit every velocity step of ``table`` from ~v_before to ~v_after for each (v_before,
@@ -378,7 +243,7 @@ def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,)
     :func:`fit_rsf_free_k` seeded with the best fixed-k solution. ``two_states``: for each fixed k also
     fit two state variables (b2, Dc2), started from the one-state solution. Returns a list of
     (info, FitResult) with info = dict(v_before, v_after, rows, t_step, normal_stress [MPa]
-    if the table has it, noise: :func:`noise_level` of the pre-step part, law, k).
+    if the table has it, noise: :func:`stzlab.events.signal.binned_scatter` of mu before the step, law, k).
     """
     out = []
     for vb, va in pairs:
@@ -386,7 +251,7 @@ def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,)
             w = window_from_table(table, rows=step["rows"], velocities=None, source=source)
             before = w.t < w.change_times[0]
             info = dict(v_before=vb, v_after=va, rows=step["rows"], t_step=w.change_times[0],
-                        velocities=w.velocities, noise=noise_level(w.t[before], w.mu[before]))
+                        velocities=w.velocities, noise=binned_scatter(w.t[before], w.mu[before]))
             if "normal_stress" in table.columns:
                 info["normal_stress"] = float(np.median(table["normal_stress"].to_numpy()[slice(*step["rows"])]))
             for law in laws:

@@ -13,40 +13,25 @@ Two objectives, used in this order by default (``objective="both"``):
   difference at the record's times, over the noise level. The reported uncertainties are
   this stage's.
 
-Bounds come from the calibration search box (Table 1 "B" parameters, r, r0, p1).
+Bounds come from :data:`stzlab.model.params.PARAMETER_RANGES`. Parameters searched on a log
+axis there (r, r0, p1, B) are varied as ``log_<name>`` with the parameter itself the lmfit
+expression ``exp(log_<name>)``, so lmfit propagates its standard error and correlations. The
+result is a :class:`stzlab.fitting.result.FitResult` (values in the units of STZParams).
 """
 
+import dataclasses
 import math
-from dataclasses import dataclass, field
+from typing import NamedTuple
 
+import lmfit
 import numpy as np
 
 from .. import events, units
 from ..errors import FitError, ParameterError
 from ..loading import constant_rate
 from ..model.params import PARAMETER_RANGES, STZParams
-from ..solve import simulate
-
-
-@dataclass(frozen=True)
-class STZFit:
-    """Result of :func:`fit_stz`: best values and standard errors (SI), correlations,
-    chi-square, the time shift applied to the record [s], the noise level used [MPa],
-    misfit per target, and why uncertainties are missing when they are."""
-
-    params: STZParams
-    values: dict
-    stderr: dict
-    correlations: dict
-    chisqr: float
-    redchi: float
-    nfev: int
-    success: bool
-    shift: float
-    sigma: float
-    misfit: dict = field(default_factory=dict)
-    why_no_uncertainties: str = ""
-    report: str = ""
+from ..solve import DEFAULT_RTOL, simulate
+from .result import STZ_PENALTY, from_minimizer, why_no_uncertainties
 
 
 def loading_of(table):
@@ -63,8 +48,8 @@ def loading_of(table):
 
 
 #: residual of a trial set that cannot be evaluated (no events, solver failure, invalid):
-#: larger than any real residual so the optimizer never prefers it
-FAILED_RESIDUAL = 1e8
+#: larger than any real residual so the optimizer never prefers it (result.py: failed-residual policy)
+FAILED_RESIDUAL = STZ_PENALTY
 #: relative finite-difference step: large enough that the change of the statistics is far
 #: above the integration noise of the event times (~1e-6 s, docs/model.md §7)
 DIFF_STEP = 1e-3
@@ -120,122 +105,154 @@ def model_statistics(sim):
     return {k: st[column] for k, column in STATISTICS.items()}
 
 
-def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, rtol=None, max_nfev=200):
-    """Fit the parameters named in ``vary`` to a stress record (lab units table).
-
-    table: DataFrame with time [s], shear_stress [MPa], lp_disp [µm], normal_stress [MPa];
-    base: STZParams (start values of varied parameters, fixed values of the rest);
-    window: (t0, t1) [s] of the record (after alignment) to fit, default all of it after the
-    first event; sigma: noise [MPa] (default: estimated). Returns :class:`STZFit`.
-    """
-    import lmfit
-
-    from ..solve import DEFAULT_RTOL
-
-    rtol = rtol or DEFAULT_RTOL
+def make_parameters(base, vary):
+    """lmfit.Parameters of the STZ parameters named in ``vary``, started at their ``base``
+    values clipped into PARAMETER_RANGES. A log-axis parameter is varied as log_<name>, and
+    <name> is the expression exp(log_<name>): lmfit propagates its stderr and correlations."""
     bad = [v for v in vary if v not in PARAMETER_RANGES]
     if bad:
         raise ParameterError(f"cannot fit {', '.join(bad)}: fittable parameters are {', '.join(PARAMETER_RANGES)}")
-    velocity, p = loading_of(table)
-    t = table["time"].to_numpy(float)
-    s = table["shear_stress"].to_numpy(float)
-    catalogue = events.detect(table)  # the record's events: alignment and event statistics
-    if len(catalogue) == 0:
-        raise FitError("the record has no slip event to align on (stzlab.events.detect finds none)")
-    t_data = float(catalogue.t_onset.iloc[0])
-    sigma = sigma or max(events.noise_level(t, s), 1e-6)
-    duration = float(t[-1] - t[0]) * 1.5 + 10.0
-    # log-scale parameters (r, r0, p1, B) are fitted as their logarithm (lmfit name log_<name>)
     pars = lmfit.Parameters()
     for name in vary:
         lo, hi, log = PARAMETER_RANGES[name]
         v = min(max(getattr(base, name), lo), hi)
         if log:
             pars.add(f"log_{name}", value=math.log(v), min=math.log(lo), max=math.log(hi))
+            pars.add(name, expr=f"exp(log_{name})")
         else:
             pars.add(name, value=v, min=lo, max=hi)
-    state = {}
+    return pars
 
-    def values(pp):
-        return {k: (math.exp(pp[f"log_{k}"].value) if PARAMETER_RANGES[k][2] else pp[k].value) for k in vary}
+
+def _trial(base, pp, vary):
+    """The STZParams of the lmfit parameters ``pp``; None when they are invalid (a failed trial)."""
+    try:
+        return base.replace(**{k: pp[k].value for k in vary})
+    except ParameterError:
+        return None
+
+
+class Record(NamedTuple):
+    """What the objectives need of a record: its loading (velocity [m/s], normal stress p [Pa]),
+    samples (t [s], shear stress s [MPa]), its ``events.detect`` catalogue, the onset of its
+    first event t_first [s] and the noise sigma [MPa]."""
+
+    velocity: float
+    p: float
+    t: np.ndarray
+    s: np.ndarray
+    catalogue: object
+    t_first: float
+    sigma: float
+
+
+def record_of(table, sigma=None):
+    """The :class:`Record` of a table; sigma [MPa] defaults to ``events.noise_level`` of the shear stress."""
+    velocity, p = loading_of(table)
+    t = table["time"].to_numpy(float)
+    s = table["shear_stress"].to_numpy(float)
+    catalogue = events.detect(table)  # the record's events: alignment and event statistics
+    if len(catalogue) == 0:
+        raise FitError("the record has no slip event to align on (stzlab.events.detect finds none)")
+    return Record(velocity, p, t, s, catalogue, float(catalogue.t_onset.iloc[0]),
+                  sigma or max(events.noise_level(t, s), 1e-6))
+
+
+def event_objective(base, vary, record, data_stats, data_err, span, rtol):
+    """Residual function of lmfit parameters: (model - record statistic) / standard error for
+    each key of ``data_stats`` (sorted), the model run for ``span`` [s] under the record's loading."""
+    keys = sorted(data_stats)
 
     def residual(pp):
-        try:
-            params = base.replace(**values(pp))
-        except ParameterError:
-            return np.full(int(sel.sum()), FAILED_RESIDUAL)
-        load = constant_rate(velocity, p, duration)
+        params = _trial(base, pp, vary)
+        if params is None:
+            return np.full(len(keys), FAILED_RESIDUAL)
+        res = simulate(params, constant_rate(record.velocity, record.p, span), rtol=rtol, t_eval=[span])
+        model_stats = model_statistics(res) if res.ok else None
+        if model_stats is None:
+            return np.full(len(keys), FAILED_RESIDUAL)
+        return np.array([(model_stats[k] - data_stats[k]) / data_err[k] for k in keys])
+
+    return residual
+
+
+def pointwise_objective(base, vary, record, sel, duration, rtol, state):
+    """Residual function of lmfit parameters (with delta_t [s]): (model - record) shear stress
+    over sigma at the selected record times, the record shifted so that its first event starts
+    at the model's first onset + delta_t; the shift used [s] is kept in ``state["shift"]``."""
+    load = constant_rate(record.velocity, record.p, duration)
+
+    def residual(pp):
+        failed = np.full(int(sel.sum()), FAILED_RESIDUAL)
+        params = _trial(base, pp, vary)
+        if params is None:
+            return failed
         first = simulate(params, load, rtol=rtol, t_eval=[duration])  # locates the model's first event
         if not first.ok or len(first.events) == 0:
-            return np.full(int(sel.sum()), FAILED_RESIDUAL)
-        shift = float(first.events.t_onset.iloc[0]) - t_data + pp["delta_t"].value
-        times = t[sel] + shift
+            return failed
+        shift = float(first.events.t_onset.iloc[0]) - record.t_first + pp["delta_t"].value
+        times = record.t[sel] + shift
         if times[0] < 0 or times[-1] > duration:
-            return np.full(int(sel.sum()), FAILED_RESIDUAL)
+            return failed
         res = simulate(params, load, rtol=rtol, t_eval=times)  # the model exactly at the shifted record times
         if not res.ok:
-            return np.full(int(sel.sum()), FAILED_RESIDUAL)
-        model = res.y[:, 0] * units.pa_to_mpa(p)
+            return failed
         state["shift"] = shift
-        return (model - s[sel]) / sigma
+        return (res.y[:, 0] * units.pa_to_mpa(record.p) - record.s[sel]) / record.sigma
 
-    lo_t, hi_t = window if window else (t_data - 0.5, t[-1])
+    return residual
+
+
+def _fit_events(base, vary, record, table, pars, rtol, max_nfev):
+    """Stage 1: Nelder-Mead finds the basin (robust to trial sets without stick-slip), least
+    squares polishes it and gives the covariance. Returns (MinimizerResult, residual, misfit)."""
+    data_stats, data_err = event_statistics(record.catalogue, table, record.sigma)
+    if data_stats is None:
+        raise FitError("the record has fewer than 3 slip events: event statistics cannot be fitted")
+    # long enough for >= 5 model events even when the trial recurrence is twice the record's
+    span = max(float(record.t[-1] - record.t[0]), 10.0 * data_stats.get("recurrence_mean", 10.0)) + 5.0
+    residual = event_objective(base, vary, record, data_stats, data_err, span, rtol)
+    coarse = lmfit.minimize(residual, pars, method="nelder", max_nfev=max_nfev)
+    out = lmfit.minimize(residual, coarse.params, method="least_squares", max_nfev=max_nfev, scale_covar=False,
+                         x_scale="jac", diff_step=DIFF_STEP)
+    misfit = {f"{k} (in standard errors)": float(v) for k, v in zip(sorted(data_stats), out.residual)}
+    return out, residual, misfit
+
+
+def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, rtol=None, max_nfev=200):
+    """Fit the parameters named in ``vary`` to a stress record (lab units table).
+
+    table: DataFrame with time [s], shear_stress [MPa], lp_disp [µm], normal_stress [MPa];
+    base: STZParams (start values of varied parameters, fixed values of the rest);
+    objective: 'events', 'pointwise' or 'both' (module docstring); window: (t0, t1) [s] of the
+    record (after alignment) to fit, default all of it after the first event; sigma: noise
+    [MPa] (default: estimated); max_nfev: evaluation budget per stage. Returns a
+    :class:`stzlab.fitting.result.FitResult` (values in the units of STZParams).
+    """
+    rtol = rtol or DEFAULT_RTOL
+    pars = make_parameters(base, vary)
+    if objective not in ("events", "pointwise", "both"):
+        raise ParameterError(f"objective {objective!r}: use events, pointwise or both")
+    record = record_of(table, sigma)
+    t = record.t
+    lo_t, hi_t = window if window else (record.t_first - 0.5, t[-1])
     sel = (t >= lo_t) & (t <= hi_t)
     if sel.sum() < len(vary) + 2:
         raise FitError(f"only {int(sel.sum())} samples in the fitting window; need more than {len(vary) + 1}")
-    if objective not in ("events", "pointwise", "both"):
-        raise ParameterError(f"objective {objective!r}: use events, pointwise or both")
-    misfit = {}
+    misfit, state = {}, {}
     if objective in ("events", "both"):
-        data_stats, data_err = event_statistics(catalogue, table, sigma)
-        if data_stats is None:
-            raise FitError("the record has fewer than 3 slip events: event statistics cannot be fitted")
-        keys = sorted(data_stats)
-        # long enough for >= 5 model events even when the trial recurrence is twice the record's
-        span = max(float(t[-1] - t[0]), 10.0 * data_stats.get("recurrence_mean", 10.0)) + 5.0
-
-        def stat_residual(pp):
-            try:
-                params = base.replace(**values(pp))
-            except ParameterError:
-                return np.full(len(keys), FAILED_RESIDUAL)
-            res = simulate(params, constant_rate(velocity, p, span), rtol=rtol, t_eval=[span])
-            model_stats = model_statistics(res) if res.ok else None
-            if model_stats is None:
-                return np.full(len(keys), FAILED_RESIDUAL)
-            return np.array([(model_stats[k] - data_stats[k]) / data_err[k] for k in keys])
-
-        # Nelder-Mead finds the basin (robust to trial sets without stick-slip), then
-        # least squares polishes and gives the covariance
-        coarse = lmfit.minimize(stat_residual, pars, method="nelder", max_nfev=max_nfev)
-        stage1 = lmfit.minimize(stat_residual, coarse.params, method="least_squares", max_nfev=max_nfev, scale_covar=False,
-                                x_scale="jac", diff_step=DIFF_STEP)
-        pars = stage1.params
-        misfit.update({f"{k} (in standard errors)": float(v) for k, v in zip(keys, stage1.residual)})
-        if objective == "events":
-            out = stage1
+        out, residual, misfit = _fit_events(base, vary, record, table, pars, rtol, max_nfev)
+        pars = out.params
     if objective in ("pointwise", "both"):
+        duration = float(t[-1] - t[0]) * 1.5 + 10.0
+        residual = pointwise_objective(base, vary, record, sel, duration, rtol, state)
         # the alignment itself is fitted: a time offset on top of first-event alignment [s]
         pars.add("delta_t", value=0.0, min=-1.0, max=1.0)
         out = lmfit.minimize(residual, pars, method="least_squares", max_nfev=max_nfev, x_scale="jac", scale_covar=False)
-    best_values = values(out.params)
-    best = base.replace(**best_values)
-    stderr, corr = {}, {}
-    for k in vary:
-        par = out.params[f"log_{k}" if PARAMETER_RANGES[k][2] else k]
-        # a log parameter's standard error maps to the value's by d exp(u) = exp(u) du
-        stderr[k] = None if par.stderr is None else (par.stderr * best_values[k] if PARAMETER_RANGES[k][2] else par.stderr)
-        corr[k] = {j.removeprefix("log_"): c for j, c in (par.correl or {}).items()}
-    why = ""
-    if any(v is None for v in stderr.values()):
-        at_bound = [k for k in vary if any(math.isclose(out.params[n].value, b, rel_tol=1e-9, abs_tol=1e-12)
-                                         for n in (f"log_{k}", k) if n in out.params
-                                         for b in (out.params[n].min, out.params[n].max))]
-        why = (f"parameter(s) at a bound: {', '.join(at_bound)}" if at_bound else
-               "the covariance matrix is singular (parameters not constrained independently by the record)")
-    if objective != "events":
-        misfit["shear_stress_rms_MPa"] = float(np.sqrt(np.mean((out.residual * sigma) ** 2)))
-    return STZFit(params=best, values=best_values, stderr=stderr, correlations=corr,
-                  chisqr=float(out.chisqr), redchi=float(out.redchi), nfev=int(out.nfev), success=bool(out.success),
-                  shift=state.get("shift", math.nan), sigma=sigma, misfit=misfit,
-                  why_no_uncertainties=why, report=lmfit.fit_report(out))
+        misfit["shear_stress_rms_MPa"] = float(np.sqrt(np.mean((out.residual * record.sigma) ** 2)))
+    why = why_no_uncertainties(out, residual)
+    units_of = {f.name: f.metadata["unit"] for f in dataclasses.fields(STZParams) if f.metadata.get("unit")}
+    return from_minimizer(out, "stz", why, {k: units_of[k] for k in vary if k in units_of}, names=vary,
+                          correl_names=list(vary) + (["delta_t"] if "delta_t" in out.params else []),
+                          json_names=tuple(vary), params=base.replace(**{k: out.params[k].value for k in vary}),
+                          shift=state.get("shift", math.nan), sigma=record.sigma, misfit=misfit)

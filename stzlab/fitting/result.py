@@ -1,0 +1,236 @@
+"""One result type for every stzlab fit: :class:`FitResult` wraps lmfit's MinimizerResult
+for the rate-and-state fits of velocity steps (``fitting.rsf``) and the STZ fits of
+stick-slip records (``fitting.stz``), with one naming (values, stderr, correl), one report,
+one JSON shape and one failed-residual policy.
+
+Units at this edge: RSF values are in lab units (Dc, Dc2 [µm], k, trend [1/µm], the rest
+dimensionless); STZ values are in the units of :class:`stzlab.STZParams` (the units of
+``--param`` and of preset files: p1 [Pa], r0 [s² m^½ kg^-½], the fittable rest
+dimensionless); ``units`` of the result names them. docs/rsf.md §5-6.
+
+Failed-residual policy (both fits): a residual the model cannot produce (the trial
+parameters are invalid, the integration failed or ran away before that point, the model
+run has no events to align on or to take statistics of) is replaced by a fixed penalty far
+above every residual of a computable trial, in the objective's own units, so that the
+optimiser backs away from such trials and never prefers one. RSF residuals are friction
+differences (|Δμ| < 1 wherever the model is computed): penalty :data:`RSF_PENALTY` = 1 at
+each point the model did not reach. STZ residuals are in standard errors or noise levels
+(~1e-3 MPa): penalty :data:`STZ_PENALTY` = 1e8 at every residual of a failed trial (the
+alignment and the statistics need the whole run).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import lmfit
+import numpy as np
+import uncertainties
+
+#: penalty of an RSF residual the model did not reach [friction]
+RSF_PENALTY = 1.0
+#: penalty of every residual of a failed STZ trial [standard errors or noise levels]
+STZ_PENALTY = 1e8
+
+
+def penalise(residual, penalty):
+    """``residual`` with every non-finite entry (a point the model did not produce) set to ``penalty``."""
+    r = np.array(residual, dtype=float)
+    r[~np.isfinite(r)] = penalty
+    return r
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Outcome of an lmfit fit, in lab units at the edge (module docstring).
+
+    model: 'rsf' or 'stz'; values {name: value}; stderr {name: standard error} (None for
+    fixed parameters and whenever ``why_no_uncertainties`` says why they are not available);
+    correl {name: {other: r}}; vary {name: fitted?}; units {name: unit}; chisqr, redchi,
+    ndata, nvarys, nfev, success, message from lmfit (success also False when the model fails
+    at the best parameters). RSF fits also carry law, windows, method; STZ fits the best
+    ``params`` (STZParams), the time ``shift`` [s] applied to the record, the noise
+    ``sigma`` [MPa] and ``misfit`` per target. ``lmfit`` is the raw MinimizerResult.
+    """
+
+    model: str
+    values: dict
+    stderr: dict
+    correl: dict
+    vary: dict
+    units: dict
+    chisqr: float
+    redchi: float
+    ndata: int
+    nvarys: int
+    nfev: int
+    success: bool
+    message: str
+    why_no_uncertainties: str
+    json_names: tuple = ()
+    law: str = None
+    windows: tuple = ()
+    method: str = None
+    params: object = None
+    shift: float = math.nan
+    sigma: float = math.nan
+    misfit: dict = field(default_factory=dict)
+    lmfit: object = field(default=None, repr=False, compare=False)
+
+    def params_json(self, names=None):
+        """{name: {"value", "stderr"}} of ``names`` (default ``json_names``); a name that is
+        only present per window (mu0 of several windows) gives the first window's."""
+        out = {}
+        for name in names or self.json_names:
+            key = name if name in self.values else f"{name}_0"
+            out[name] = {"value": self.values[key], "stderr": self.stderr.get(key)}
+        return out
+
+    def to_json(self, extra=()):
+        """The JSON object of ``stzlab fit rsf|stz --json`` (docs/rsf.md §6): {"law" (RSF) or
+        "model": "stz", "params", "chisqr", "redchi", "success"} and, for STZ fits, "nfev",
+        "correl", "misfit", "why_no_uncertainties"; ``extra`` names further parameters."""
+        doc = {"law": self.law} if self.model == "rsf" else {"model": self.model}
+        doc.update(params=self.params_json(tuple(self.json_names) + tuple(extra)), chisqr=self.chisqr,
+                   redchi=self.redchi, success=self.success)
+        if self.model != "rsf":
+            doc.update(nfev=self.nfev, correl=self.correl, misfit=self.misfit,
+                       why_no_uncertainties=self.why_no_uncertainties or None)
+        return doc
+
+    def report(self):
+        """A header (model, units, data), lmfit's fit_report, the misfit per target and, if
+        any, why uncertainties are missing."""
+        used = {n: u for n, u in self.units.items() if any(v.startswith(n) for v in self.values)}  # trend_0 too
+        units_text = ", ".join(f"{n} {u}" for n, u in used.items()) or "dimensionless"
+        if self.model == "rsf":
+            lines = [f"[[Rate-and-state fit]] law = {self.law}, {len(self.windows)} window(s), units: {units_text}"]
+            for w in self.windows:
+                vel = ", ".join(f"{v:.4g}" for v in w.velocities)
+                ct = ", ".join(f"{c:.6g}" for c in w.change_times)
+                lines.append(f"    {w.label}: {len(w.t)} points, velocities {vel} µm/s, changes at {ct} s")
+        else:
+            lines = [(f"[[STZ fit]] {self.ndata} residuals, noise {self.sigma:.4g} MPa, record shifted by "
+                      f"{self.shift:.6g} s, units: {units_text}")]
+        lines.append(lmfit.fit_report(self.lmfit))
+        if self.misfit:
+            lines.append("[[Misfit]]")
+            lines += [f"    {k}: {v:.4g}" for k, v in self.misfit.items()]
+        if self.why_no_uncertainties:
+            lines.append(f"[[Uncertainties]]\n    not available: {self.why_no_uncertainties}")
+        return "\n".join(lines)
+
+    def curves(self):
+        """RSF fits: data, model and residuals of each window (``fitting.rsf.curves``)."""
+        from .rsf import curves
+
+        return curves(self)
+
+
+def from_minimizer(out, model, why, units, names=None, correl_names=None, **fields):
+    """A :class:`FitResult` of the lmfit MinimizerResult ``out``.
+
+    names: the parameters to report (default all); correl_names: those whose correlations
+    are reported (default the varied ones); stderr of every reported varied or expression
+    parameter when ``why`` is empty (lmfit propagates them through expressions), else None;
+    ``fields`` the model-specific fields (success, message override lmfit's).
+    """
+    pars = out.params
+    names = list(pars) if names is None else list(names)
+    usable = not why
+    stderr = {}
+    for n in names:
+        p = pars[n]
+        ok = (p.vary or p.expr) and usable and p.stderr is not None and math.isfinite(p.stderr)
+        stderr[n] = float(p.stderr) if ok else None
+    correl_names = [n for n in pars if pars[n].vary] if correl_names is None else list(correl_names)
+    fields.setdefault("success", bool(out.success))
+    fields.setdefault("message", out.message)
+    return FitResult(model=model, values={n: float(pars[n].value) for n in names}, stderr=stderr,
+                     correl=correlations(out, correl_names), vary={n: bool(pars[n].vary) for n in names},
+                     units=dict(units), chisqr=float(out.chisqr), redchi=float(out.redchi), ndata=int(out.ndata),
+                     nvarys=int(out.nvarys), nfev=int(out.nfev), why_no_uncertainties=why, lmfit=out, **fields)
+
+
+def correlations(out, names):
+    """{name: {other: r}} among ``names``: lmfit's correlations between varied parameters,
+    and for expression parameters those of lmfit's propagated uncertainties (``uvars``);
+    empty where lmfit has none."""
+    pars = out.params
+    corr = {n: {} for n in names}
+    uvars = getattr(out, "uvars", None)
+    for n in names:
+        for m in names:
+            if m == n:
+                continue
+            if pars[n].vary and pars[m].vary:
+                r = (pars[n].correl or {}).get(m)
+            elif uvars and n in uvars and m in uvars and uvars[n].std_dev > 0 and uvars[m].std_dev > 0:
+                r = float(uncertainties.correlation_matrix([uvars[n], uvars[m]])[0, 1])
+            else:
+                r = None
+            if r is not None:
+                corr[n][m] = float(r)
+    return corr
+
+
+def _at_bounds(pars):
+    hits = []
+    for name, p in pars.items():
+        if not p.vary:
+            continue
+        for side, bound in (("min", p.min), ("max", p.max)):
+            if math.isfinite(bound) and abs(p.value - bound) <= 1e-6 * max(abs(bound), 1e-12) + 1e-12:
+                hits.append(f"{name} at its bound {side}={bound:g}")
+    return hits
+
+
+def _degenerate_pairs(pars, limit=1 - 1e-6):
+    """(name, other, correlation) of varied parameters correlated to within 1e-6 of +-1."""
+    return [(n, m, r) for n, p in pars.items() if p.vary for m, r in (p.correl or {}).items()
+            if n < m and abs(r) > limit]
+
+
+def _null_direction(out, residual):
+    """Names dominating the least-constrained direction of the Jacobian of ``residual``
+    (a function of lmfit.Parameters) at the best fit, and its condition number."""
+    names = [n for n, p in out.params.items() if p.vary]
+    x0 = np.array([out.params[n].value for n in names])
+    cols = []
+    for j, n in enumerate(names):
+        h = 1e-4 * max(abs(x0[j]), 1e-6)
+        rs = []
+        for sgn in (1, -1):
+            pars = out.params.copy()
+            pars[n].set(value=x0[j] + sgn * h, min=-np.inf, max=np.inf)
+            rs.append(residual(pars))
+        cols.append((rs[0] - rs[1]) / (2 * h) * max(abs(x0[j]), 1e-6))
+    J = np.array(cols).T
+    _, s, vt = np.linalg.svd(J, full_matrices=False)
+    v = vt[-1]
+    big = [names[i] for i in np.argsort(-np.abs(v)) if abs(v[i]) > 0.3]
+    cond = s[0] / s[-1] if s[-1] > 0 else math.inf
+    return big, cond
+
+
+def why_no_uncertainties(out, residual):
+    """Why the covariance of ``out`` is not usable ('' when it is): a varied parameter at a
+    bound, no convergence, two parameters correlated to within 1e-6 of ±1, or no covariance
+    (then the parameters of the least-constrained direction of the Jacobian of
+    ``residual(params)`` are named)."""
+    hits = _at_bounds(out.params)
+    if hits:
+        return "; ".join(hits) + ": the covariance is undefined at a bound (widen the bound or fix the parameter)"
+    if not out.success:
+        return f"the fit did not converge ({out.message})"
+    if out.errorbars:
+        pairs = _degenerate_pairs(out.params)
+        if not pairs:
+            return ""
+        a, b, r = pairs[0]
+        return (f"singular covariance: {a} and {b} are perfectly correlated (C = {r:+.6f}), the data constrain "
+                "only a combination of them; fix one of them or add data")
+    if out.covar is None:
+        names, cond = _null_direction(out, residual)
+        return (f"singular covariance: the data do not constrain {', '.join(names)} independently "
+                f"(Jacobian condition number {cond:.3g}); fix one of them or add data")
+    return "the covariance matrix is not positive definite"
