@@ -109,8 +109,8 @@ class FitResult:
                 ct = ", ".join(f"{c:.6g}" for c in w.change_times)
                 lines.append(f"    {w.label}: {len(w.t)} points, velocities {vel} µm/s, changes at {ct} s")
         else:
-            lines = [(f"[[STZ fit]] {self.ndata} residuals, noise {self.sigma:.4g} MPa, record shifted by "
-                      f"{self.shift:.6g} s, units: {units_text}")]
+            shifted = f", record shifted by {self.shift:.6g} s" if math.isfinite(self.shift) else ""
+            lines = [f"[[STZ fit]] {self.ndata} residuals, noise {self.sigma:.4g} MPa{shifted}, units: {units_text}"]
         lines.append(lmfit.fit_report(self.lmfit))
         if self.misfit:
             lines.append("[[Misfit]]")

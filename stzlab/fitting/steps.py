@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import units
 from ..errors import FitError
+from ..events.signal import noise_level
 from ..loading import Loading, Segment
 
 #: nominal normal stress of the fitted spring-slider [Pa]: RSF friction does not depend on it
@@ -108,15 +109,6 @@ def _best_split(t, y, min_points):
     return {"i": i, "vl": vl, "vr": vr, "se": math.hypot(el, er), "sse2": sl + sr, "sse1": _line(t, y)[2]}
 
 
-def _noise_variance(y):
-    """Variance of white noise on a piecewise-linear record: mean square of second
-    differences / 6 (lines have none), the largest 2 % (the breaks) left out, floored at
-    (1e-9 of the range)^2 for noise-free records."""
-    d2 = np.sort(np.diff(y, 2) ** 2)
-    keep = d2[: max(1, int(0.98 * len(d2)))]
-    return max(float(np.mean(keep)) / 6.0, (1e-9 * float(np.ptp(y))) ** 2)
-
-
 def _is_split(sp, noise_var):
     """A split explains the data: it lowers the squared misfit by more than 50 noise variances."""
     return sp["sse1"] - sp["sse2"] > 50.0 * noise_var
@@ -134,7 +126,7 @@ def detect_velocity_changes(t, lp_disp, n_changes=None, min_ratio=1.5, min_point
 
     Piecewise-linear change-point fit in time units: binary segmentation (each piece is
     split where two independent lines fit best, while a split lowers the squared misfit by
-    more than 50 noise variances, the noise estimated from second differences), each
+    more than 50 noise variances, the noise from :func:`stzlab.events.signal.noise_level`), each
     change point re-placed between its neighbours, then cuts whose two sides differ by less
     than ``min_ratio`` or by less than 10 standard errors in velocity are dropped. With ``n_changes`` exactly that many splits are
     made. Velocities are the slopes of the pieces (hold: ~0, clipped at 0); a change time is
@@ -144,7 +136,7 @@ def detect_velocity_changes(t, lp_disp, n_changes=None, min_ratio=1.5, min_point
     y = np.asarray(lp_disp, dtype=float)
     cuts = []  # indices where a new piece starts
     limit = max_changes if n_changes is None else n_changes
-    noise_var = _noise_variance(y) if len(y) > 2 else 0.0
+    noise_var = noise_level(t, y) ** 2 if len(y) > 2 else 0.0
     while len(cuts) < limit:
         edges = [0] + cuts + [len(t)]
         best = None
