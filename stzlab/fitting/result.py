@@ -45,7 +45,8 @@ class FitResult:
 
     model: 'rsf' or 'stz'; values {name: value}; stderr {name: standard error} (None for
     fixed parameters and whenever ``why_no_uncertainties`` says why they are not available);
-    correl {name: {other: r}}; vary {name: fitted?}; units {name: unit}; chisqr, redchi,
+    correl {name: {other: r}}; vary {name: varied by the optimiser? (False for fixed parameters
+    and for expressions such as a_minus_b = a - b or p1 = exp(log_p1))}; units {name: unit}; chisqr, redchi,
     ndata, nvarys, nfev, success, message from lmfit (success also False when the model fails
     at the best parameters). RSF fits also carry law, windows, method; STZ fits the best
     ``params`` (STZParams), the time ``shift`` [s] applied to the record, the noise
