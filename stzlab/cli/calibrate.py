@@ -11,7 +11,7 @@ from ..errors import ParameterError
 from ..explore import calibrate as C
 from ..explore import calibration_log as L
 from ..explore import stages as S
-from ..explore.sweep import Progress
+from ..explore.progress import progress as progress_bar
 from ..model.params import load_params, parse_assignments
 
 
@@ -117,9 +117,12 @@ def run(args):
     bars = {}
 
     def progress(stage, phase, total):
-        if (stage, phase) not in bars or bars[stage, phase].done >= bars[stage, phase].total:
-            bars[stage, phase] = Progress(total, label=f"calibrate {stage} ({phase})")
-        bars[stage, phase].step()
+        bar = bars.get((stage, phase))
+        if bar is None or bar.n >= bar.total:
+            bar = bars[stage, phase] = progress_bar(total, f"calibrate {stage} ({phase})", unit="set")
+        bar.update()
+        if bar.n >= bar.total:
+            bar.close()
 
     search = S.Search(claims, args.log, plan=plan, box=box, base_spec=args.params, base_over=base_over,
                       jobs=args.jobs, scheduler=args.scheduler, seed=args.seed, screen=not args.no_screen,

@@ -234,7 +234,7 @@ def run_quantities(params, normal_stress, claims, velocity=None, screen=False, s
     if screen and _screened(params, normal_stress, velocity):
         q.update(n_events=0.0, screened=True)
         return q
-    load = constant_rate(units.um_per_s_to_m_per_s(velocity), units.mpa_to_pa(normal_stress), claims.duration)
+    load = constant_rate(velocity=velocity, normal_stress=normal_stress, duration=claims.duration)
     res = simulate(params, load, method=solver["method"], rtol=solver["rtol"], dt=solver["dt"],
                    max_steps=solver["max_steps"])
     if not res.ok:

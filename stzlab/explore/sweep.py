@@ -10,7 +10,6 @@ variation), ``few-events`` (1-2 late events: the run is too short to tell), or `
 import itertools
 import math
 import os
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -23,6 +22,7 @@ from ..events import late_statistics, native_catalogue
 from ..loading import constant_rate
 from ..model.params import load_params, names
 from ..solve import simulate
+from .progress import progress as progress_bar
 
 #: axes that are loading quantities, with their lab units
 LOADING_AXES = {"normal_stress": "MPa", "velocity": "µm/s"}
@@ -107,7 +107,7 @@ def run_point(point):
     """Simulate one SweepPoint and classify it; returns a flat dict (one table row)."""
     start = time.perf_counter()
     params = load_params(point.preset, dict(point.overrides))
-    load = constant_rate(units.um_per_s_to_m_per_s(point.velocity), units.mpa_to_pa(point.normal_stress), point.duration)
+    load = constant_rate(velocity=point.velocity, normal_stress=point.normal_stress, duration=point.duration)
     res = simulate(params, load, method=point.method, rtol=point.rtol, t_eval=[point.duration])
     row = dict(point.overrides)
     row.update(normal_stress=point.normal_stress, velocity=point.velocity, duration=point.duration)
@@ -121,26 +121,6 @@ def run_point(point):
         params, units.mpa_to_pa(point.normal_stress), units.um_per_s_to_m_per_s(point.velocity))
     row.update(nsteps=res.stats["nsteps"], wall_time=time.perf_counter() - start)
     return row
-
-
-class Progress:
-    """A one-line progress bar on stderr: done/total, elapsed and estimated remaining time."""
-
-    def __init__(self, total, label="sweep", stream=None):
-        self.total, self.label, self.done = total, label, 0
-        self.stream = stream or sys.stderr
-        self.start = time.perf_counter()
-
-    def step(self):
-        self.done += 1
-        elapsed = time.perf_counter() - self.start
-        eta = elapsed / self.done * (self.total - self.done)
-        width = 30
-        filled = int(width * self.done / self.total)
-        end = "\n" if self.done == self.total else "\r"
-        self.stream.write(f"{self.label}: [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-                          f"elapsed {elapsed:.0f} s, eta {eta:.0f} s{end}")
-        self.stream.flush()
 
 
 def parallel_map(func, items, jobs=None, scheduler=None, pool=None):
@@ -180,11 +160,17 @@ def run(points, jobs=None, scheduler=None, progress=True):
     """Run all points (in parallel) and return the results table, rows in grid order.
 
     jobs: worker processes (default: all cores); scheduler: address of a dask.distributed
-    scheduler (or a distributed.Client) to run on a cluster instead.
+    scheduler (or a distributed.Client) to run on a cluster instead. progress: a bar on
+    stderr when it is a terminal (False: never).
     """
-    bar = Progress(len(points)) if progress else None
+    with progress_bar(len(points), "sweep", unit="point", enabled=None if progress else False) as bar:
+        return pd.DataFrame(_run_all(points, jobs, scheduler, bar))
+
+
+def _run_all(points, jobs, scheduler, bar):
+    """Rows of every point in grid order, advancing ``bar`` as each point finishes."""
     results = [None] * len(points)
     for i, row in parallel_map(run_point, points, jobs, scheduler):
         results[i] = row
-        bar and bar.step()
-    return pd.DataFrame(results)
+        bar.update()
+    return results

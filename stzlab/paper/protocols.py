@@ -134,8 +134,8 @@ def stick_slip(preset, pressures, duration, velocity=VELOCITY, dt=0.01, override
     runs that figure's minimal ingredient set."""
     preset = resolve_preset(preset)
     overrides = with_ingredients(figure, preset, overrides)
-    v = units.um_per_s_to_m_per_s(velocity)
-    return {float(p): simulate_run(preset, constant_rate(v, units.mpa_to_pa(p), float(duration)), dt, overrides)
+    return {float(p): simulate_run(preset, constant_rate(velocity=velocity, normal_stress=p, duration=float(duration)),
+                                   dt, overrides)
             for p in pressures}
 
 
@@ -143,21 +143,17 @@ def stick_slip(preset, pressures, duration, velocity=VELOCITY, dt=0.01, override
 def velocity_step(preset, normal_stress, velocities, durations, dt=0.02, overrides=None, figure=None):
     """Velocity-step run (Fig 2): load-point velocities [µm/s] held for durations [s] at
     normal stress [MPa]; ``figure`` as in :func:`stick_slip`."""
-    v = [units.um_per_s_to_m_per_s(x) for x in velocities]
     preset = resolve_preset(preset)
-    overrides = with_ingredients(figure, preset, overrides)
-    return simulate_run(preset, velocity_steps(v, list(durations), units.mpa_to_pa(normal_stress)),
-                        dt, overrides)
+    load = velocity_steps(velocities=list(velocities), durations=list(durations), normal_stress=normal_stress)
+    return simulate_run(preset, load, dt, with_ingredients(figure, preset, overrides))
 
 
 def slide_hold(preset, normal_stress, holds, slide, velocity=VELOCITY, dt=0.02, overrides=None, figure=None):
     """Slide-hold-slide run (Fig 3): slide [s] at ``velocity`` [µm/s], then each hold [s]
     followed by a slide, at normal stress [MPa]; ``figure`` as in :func:`stick_slip`."""
-    v = units.um_per_s_to_m_per_s(velocity)
     preset = resolve_preset(preset)
-    overrides = with_ingredients(figure, preset, overrides)
-    return simulate_run(preset, slide_hold_slide(v, float(slide), list(holds),
-                                                                 units.mpa_to_pa(normal_stress)), dt, overrides)
+    load = slide_hold_slide(velocity=velocity, slide=float(slide), holds=list(holds), normal_stress=normal_stress)
+    return simulate_run(preset, load, dt, with_ingredients(figure, preset, overrides))
 
 
 # --- Figures 5 and 8: experiments -----------------------------------------------------------
