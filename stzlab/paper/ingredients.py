@@ -30,13 +30,13 @@ OPERATING_POINT = (8.0, 5.0)
 
 #: figure -> ingredients switched to their simplest form in its runs (from the ablation report)
 MINIMAL = {
-    "fig2": (),
-    "fig3": (),
-    "fig4": (),
-    "fig5": (),
-    "fig6": (),
-    "fig7": (),
-    "fig8": (),
+    "fig2": ("r", "xi", "chihat", "G", "mu0"),  # table1 sliding stably: every claim that holds keeps
+    "fig3": ("r", "xi", "chihat", "G", "mu0"),
+    "fig4": ("chihat", "G"),  # stick-slip needs r > 0, xi (rate weakening) and mu0(chi)
+    "fig5": ("chihat", "G"),
+    "fig6": ("chihat", "G"),
+    "fig7": ("chihat", "G"),
+    "fig8": ("chihat", "G"),
 }
 
 
