@@ -256,3 +256,24 @@ def test_calibrated_preset_meets_the_claims_the_verdict_says_it_meets(tmp_path):
     for name in checked:
         assert checks[name](), name
     assert "stick-slip at 4-8 MPa" in checked  # the preset stick-slips (docs/reproduction.md)
+
+
+def test_start_sets_are_evaluated_pruned_and_part_of_the_log_identity(tmp_path, capsys):
+    """--start evaluates a given set and prunes it toward Table 1 without losing a claim it
+    meets; the start sets belong to the log's header (another --start refuses the resume)."""
+    claims_file = _tiny(tmp_path)
+    log = tmp_path / "log.jsonl"
+    argv = [claims_file, "--vary", "r0,p1", "--n-global", "1", "--n-local", "0", "--jobs", "1", "--log", log]
+    start = tmp_path / "start.json"
+    start.write_text(json.dumps(load_params("table1-r0x10", {"p1": 2.5e3}).to_dict()))
+    assert _cli(*argv, "--start", start) == 0
+    recs = [r for r in L.read_log(log) if r["kind"] == "eval"]
+    first = next(r for r in recs if r["stage"] == "start")
+    assert first["x"] == {"r0": pytest.approx(1.55e-3), "p1": pytest.approx(2.5e3)}
+    kept = {k for k, m in first["misfits"].items() if m == 0}
+    pruned = [r for r in recs if r["stage"] == "prune-start"]
+    # resetting p1 keeps what r0 x 10 meets; resetting r0 (Table 1) loses stick-slip
+    assert any(r["x"]["p1"] == 2e3 and kept <= {k for k, m in r["misfits"].items() if m == 0} for r in pruned)
+    capsys.readouterr()
+    assert _cli(*argv, "--start", "table1") == 2
+    assert "other --start sets" in capsys.readouterr().err
