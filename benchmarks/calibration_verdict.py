@@ -171,11 +171,13 @@ def verdict(claims, names):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--log", action="append", default=None,
-                    help="calibration log(s); default reports/calibration/staged_log.jsonl and start_log.jsonl")
+                    help="calibration log(s); default reports/calibration/staged_log.jsonl and start_log.jsonl "
+                         "(or their committed .jsonl.gz copies)")
     ap.add_argument("--audit", type=int, default=60, help="screened runs to integrate anyway")
     args = ap.parse_args()
     claims = C.load_targets(CLAIMS)
-    logs = args.log or [str(p) for p in (OUT / "staged_log.jsonl", OUT / "start_log.jsonl") if p.exists()]
+    logs = args.log or [str(p if p.exists() else p.with_suffix(".jsonl.gz")) for p in (
+        OUT / "staged_log.jsonl", OUT / "start_log.jsonl") if p.exists() or p.with_suffix(".jsonl.gz").exists()]
     all_recs = [r for log in logs for r in L.read_log(log)]
     recs = valid(all_recs)
     for r in recs:  # re-score against the targets file as it is now (no re-simulation)

@@ -8,6 +8,7 @@ computed). Later lines are ``eval`` records (one parameter set), ``rate`` record
 (evaluations per second of a batch) and ``stop`` records.
 """
 
+import gzip
 import hashlib
 import json
 import math
@@ -73,12 +74,14 @@ def _drop_partial_line(path):
 
 
 def read_log(path):
-    """Records of a calibration log after its header; a truncated last line is ignored."""
+    """Records of a calibration log after its header (a ``.gz`` log is read compressed); a
+    truncated last line is ignored."""
     path = pathlib.Path(path)
     if not path.exists():
         return []
     recs = []
-    for line in path.read_text().splitlines():
+    text = gzip.decompress(path.read_bytes()).decode() if path.suffix == ".gz" else path.read_text()
+    for line in text.splitlines():
         try:
             recs.append(json.loads(line))
         except json.JSONDecodeError:
