@@ -64,13 +64,13 @@ def test_missing_columns_and_missing_file(tmp_path, capsys):
     assert main(["fit", "rsf", str(bad), "--stiffness", "fit", "--rows", "0:2"]) == 2
     assert "missing column(s) lp_disp" in capsys.readouterr().err
     assert main(["fit", "rsf", str(tmp_path / "none.csv"), "--stiffness", "fit", "--rows", "0:2"]) == 2
-    assert "file not found" in capsys.readouterr().err
+    assert "none.csv: no such file" in capsys.readouterr().err
 
 
 def test_report_never_overwrites_the_input(table, capsys):
     before = table.read_text()
     assert main(["fit", "rsf", str(table), "--stiffness", "fit", "--rows", "0:301", "--report", str(table)]) == 2
-    assert "refusing to write over the input file" in capsys.readouterr().err
+    assert "is the same file as the input FILE" in capsys.readouterr().err
     assert table.read_text() == before
 
 

@@ -48,7 +48,7 @@ def test_simulate_loading_file_and_parquet(tmp_path):
     (["--param", "nonsense=1"], "unknown parameter"),
     (["--param", "r0"], "NAME=VALUE"),
     (["--normal-stress", "-3"], "normal stress"),
-    (["--loading", "/no/such/file.csv"], "not found"),
+    (["--loading", "/no/such/file.csv"], "--loading /no/such/file.csv: no such file"),
     (["--params", "no-such-preset"], "no preset"),
     (["--dt", "-1"], "dt"),
     (["--method", "Euler"], "unknown method"),

@@ -686,10 +686,10 @@ def test_cli_group_by(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, match", [
-    (["{rec}", "--out", "{rec}"], r"is an input file; choose another --out name"),
+    (["{rec}", "--out", "{rec}"], r"is the same file as the input FILE"),
     (["{rec}", "{rec}"], r"2 files given; give one FILE, or several with --group-by COLUMN"),
     (["{rec}", "--group-by", "temperature"], r"no column 'temperature' to group by"),
-    (["{rec}", "--out", "{dir}/cat.txt"], r"unknown output format '.txt'"),
+    (["{rec}", "--out", "{dir}/cat.txt"], r"cannot write a file with '.txt'"),
     (["{rec}", "--smooth", "0"], r"smooth = 0.0: must be a finite number > 0"),
 ])
 def test_cli_errors_are_one_line_exit_2(record_csv, capsys, argv, match):

@@ -53,7 +53,7 @@ def test_failed_write_leaves_no_file_and_keeps_old(tmp_path):
 
 
 def test_bad_outputs(tmp_path):
-    with pytest.raises(DataError, match=r"unknown output format '.xlsx'; use .csv or .parquet"):
+    with pytest.raises(DataError, match=r"cannot write a file with '.xlsx'; use .csv or .parquet or .pq"):
         io.write(table(), tmp_path / "t.xlsx")
     with pytest.raises(DataError, match=r"output directory .* does not exist"):
         io.write(table(), tmp_path / "no" / "t.csv")

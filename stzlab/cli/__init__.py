@@ -2,11 +2,15 @@
 
 Each sub-command lives in its own module ``stzlab.cli.<name>`` exposing
 ``register(subparsers)``; it is imported only when needed so that ``stzlab --help`` is fast.
-Bad input becomes one line on stderr and exit status 2, never a traceback.
+Bad input becomes one line on stderr and exit status 2, never a traceback. Before a command
+runs, every path it declared (``_common.add_input`` / ``add_output``) is checked against the
+output policy; its writes are staged, so a failing command replaces no file.
 """
 
 import argparse
+import contextlib
 import importlib
+import os
 import sys
 
 from ..errors import StzlabError
@@ -59,7 +63,17 @@ def main(argv=None):
         parser.print_help()
         return EXIT_BAD_INPUT
     try:
-        return int(args.func(args) or 0)
+        from ..io import writers
+        from ._common import check_paths
+
+        check_paths(args)
+        with writers.staged() if getattr(args, "_staged", True) else contextlib.nullcontext():
+            status = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return status
+    except BrokenPipeError:  # `stzlab ... | head`: the reader has all it wanted
+        _silence_stdout()
+        return 0
     except StzlabError as exc:
         print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -69,6 +83,12 @@ def main(argv=None):
     except KeyboardInterrupt:
         print(f"stzlab {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _silence_stdout():
+    """Point stdout at /dev/null so that Python's final flush does not complain again."""
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
 def _one_line(exc):

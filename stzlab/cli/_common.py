@@ -1,12 +1,130 @@
-"""Options shared by several sub-commands."""
+"""Options shared by several sub-commands, and every command's paths declared to the output policy.
 
-from ..params import load_params, parse_assignments
+A sub-command adds its file arguments with ``add_input`` / ``add_output`` instead of
+``add_argument``. Each such argument carries a :class:`PathSpec`; ``check_paths(args)``
+(called by ``stzlab.cli.main`` before the command runs) checks every input and output
+against the policy of ``stzlab.io.writers``, and ``path_specs(parser)`` lets the contract
+test enumerate them.
+"""
+
+import os
+from dataclasses import dataclass
+
+from ..errors import DataError
+from ..io import writers
+from ..params import PRESET_DIR, load_params, parse_assignments
+
+#: what each writer can produce
+TABLE = writers.TABLE_SUFFIXES
+JSON = (".json",)
+JSONL = (".jsonl",)
+FIGURE = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg")
+
+
+@dataclass(frozen=True)
+class PathSpec:
+    """One path argument: role 'in' or 'out'; kind 'file', 'dir' or 'preset' (a preset name
+    or a file); suffixes the writer can produce (outputs; None = any); label for messages."""
+
+    role: str
+    kind: str = "file"
+    suffixes: tuple = None
+    label: str = ""
+
+
+def _add(parser, flags, spec, kw):
+    action = parser.add_argument(*flags, **kw)
+    label = action.option_strings[0] if action.option_strings else (action.metavar or action.dest.upper())
+    spec = PathSpec(spec.role, spec.kind, spec.suffixes, label)
+    action.path_spec = spec
+    known = parser.get_default("_paths") or ()
+    parser.set_defaults(_paths=known + ((action.dest, spec),))
+    return action
+
+
+def add_input(parser, *flags, kind="file", **kw):
+    """``add_argument`` for a file (or directory, or preset-or-file) the command reads."""
+    return _add(parser, flags, PathSpec("in", kind), kw)
+
+
+def add_output(parser, *flags, suffixes=None, kind="file", **kw):
+    """``add_argument`` for a file (or directory) the command writes."""
+    return _add(parser, flags, PathSpec("out", kind, suffixes), kw)
+
+
+def path_specs(parser):
+    """[(action, PathSpec)] of one (sub-)parser's path arguments."""
+    return [(a, a.path_spec) for a in parser._actions if hasattr(a, "path_spec")]
+
+
+def _values(args):
+    for dest, spec in getattr(args, "_paths", ()):
+        value = getattr(args, dest, None)
+        for v in value if isinstance(value, list) else ([] if value is None else [value]):
+            yield spec, os.fspath(v)
+
+
+def _check_input(spec, path):
+    if spec.kind == "preset" and (PRESET_DIR / f"{path}.json").is_file():
+        return False  # a preset name, not a path
+    where = f"{spec.label} {path}" if spec.label.startswith("-") else path
+    if spec.kind == "dir":
+        if not os.path.isdir(path):
+            raise DataError(f"{where}: no such directory")
+        return True
+    if os.path.isdir(path):
+        raise DataError(f"{where}: is a directory, expected a file")
+    if not os.path.exists(path):
+        if spec.kind == "preset":
+            return False  # load_params names the presets
+        raise DataError(f"{where}: no such file")
+    if not os.access(path, os.R_OK):
+        raise DataError(f"{where}: not readable")
+    return True
+
+
+def _check_dir_output(spec, path):
+    """An output directory (created by the command): a directory, or creatable."""
+    where = f"{spec.label} {path}"
+    probe = os.path.realpath(path)
+    if os.path.exists(probe) and not os.path.isdir(probe):
+        raise DataError(f"{where}: is a file, expected a directory")
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    if not os.path.isdir(probe) or not os.access(probe, os.W_OK | os.X_OK):
+        raise DataError(f"{where}: directory {probe} is not writable")
+
+
+def check_paths(args):
+    """Apply the output policy to every declared path of the parsed command ``args``.
+
+    Inputs must be readable files (directories where declared); outputs must pass
+    ``writers.check_output`` and be neither an input nor another output (links count).
+    Raises DataError naming the option, before the command does any work."""
+    inputs, outputs = [], []
+    for spec, path in _values(args):
+        if spec.role == "in":
+            if _check_input(spec, path):
+                inputs.append((spec, path))
+        else:
+            outputs.append((spec, path))
+    for n, (spec, path) in enumerate(outputs):
+        where = f"{spec.label} {path}"
+        if spec.kind == "dir":
+            _check_dir_output(spec, path)
+            continue
+        for other, given in inputs + outputs[:n]:
+            if writers.same_file(path, given):
+                what = "the input" if other.role == "in" else "the output"
+                raise DataError(f"{where}: is the same file as {what} {other.label} {given}; "
+                                "choose another name")
+        writers.check_output(path, spec.suffixes, label=where)
 
 
 def add_param_options(parser):
     """--params PRESET|FILE and repeatable --param NAME=VALUE."""
-    parser.add_argument("--params", metavar="PRESET|FILE", default=None,
-                        help="parameter preset name (see `stzlab params --list`) or JSON file {symbol: value} (SI)")
+    add_input(parser, "--params", kind="preset", metavar="PRESET|FILE", default=None,
+              help="parameter preset name (see `stzlab params --list`) or JSON file {symbol: value} (SI)")
     parser.add_argument("--param", metavar="NAME=VALUE", action="append", default=[],
                         help="override one parameter (paper symbol, Table 1 SI units); repeatable")
 

@@ -9,12 +9,13 @@ from ..errors import ParameterError
 from ..io.writers import write_json
 from ..params import load_params, parse_assignments
 from ..sweep import Progress
+from ._common import JSON, JSONL, add_input, add_output
 
 
 def register(sub):
     cmd = sub.add_parser("calibrate", help="global + local search of STZ parameters against a TOML target file")
-    cmd.add_argument("targets", metavar="TARGETS.toml")
-    cmd.add_argument("--params", default="table1", metavar="PRESET|FILE", help="base parameters (default table1)")
+    add_input(cmd, "targets", metavar="TARGETS.toml")
+    add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="base parameters (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="fixed override; repeatable")
     cmd.add_argument("--vary", default=",".join(C.DEFAULT_BOX), metavar="NAMES",
                      help=f"comma-separated parameters to vary (default {','.join(C.DEFAULT_BOX)})")
@@ -25,9 +26,9 @@ def register(sub):
     cmd.add_argument("--starts", type=int, default=2, help="local searches from the best global sets (default 2)")
     cmd.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     cmd.add_argument("--seed", type=int, default=0)
-    cmd.add_argument("--log", required=True, metavar="LOG.jsonl",
+    add_output(cmd, "--log", suffixes=JSONL, required=True, metavar="LOG.jsonl",
                      help="every evaluated set is appended here; rerun with the same log to resume")
-    cmd.add_argument("--out", metavar="BEST.json", help="best parameter set as a preset file ({symbol: value})")
+    add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="best parameter set as a preset file ({symbol: value})")
     cmd.set_defaults(func=run)
 
 
@@ -64,8 +65,6 @@ def run(args):
         if value < 1:
             raise ParameterError(f"{flag} {value} must be >= 1")
     log = pathlib.Path(args.log)
-    if not log.parent.exists():
-        raise ParameterError(f"{log}: directory {log.parent} does not exist")
     bar = Progress(args.n_global, label="calibrate (global)")
     bar.done = len([r for r in C.read_log(log) if r.get("stage") == "global" and r["index"] < args.n_global])
     best = C.search(claims, log, box=box, base_spec=args.params, base_over=base_over, n_global=args.n_global,

@@ -16,6 +16,7 @@ import pandas as pd
 
 from .. import events
 from ..errors import DataError
+from ._common import TABLE, add_input, add_output
 
 
 def register(subparsers):
@@ -25,7 +26,7 @@ def register(subparsers):
         description="Detect slip events (stress drops) in a table with time [s] and "
                     "shear_stress [MPa]; all settings in physical units, defaults derived "
                     "from the record's noise (docs/events.md).")
-    p.add_argument("files", nargs="+", metavar="FILE", help="lab or simulated table")
+    add_input(p, "files", nargs="+", metavar="FILE", help="lab or simulated table")
     p.add_argument("--format", default=None, help="reader for stzlab.io.read (default: detect)")
     p.add_argument("--min-drop", type=float, metavar="MPA", help="smallest stress drop [MPa]")
     p.add_argument("--min-mu-drop", type=float, metavar="MU", help="smallest friction drop [-]")
@@ -41,7 +42,7 @@ def register(subparsers):
     p.add_argument("--group-by", metavar="COLUMN",
                    help="statistics across FILES grouped by this column's median per record "
                         "(e.g. normal_stress)")
-    p.add_argument("--out", metavar="CSV", help="write the catalogue (or group table) here")
+    add_output(p, "--out", suffixes=TABLE, metavar="CSV", help="write the catalogue (or group table) here")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=run)
 
@@ -74,15 +75,6 @@ def _settings(args):
             "stiffness": args.stiffness}
 
 
-def _check_out(out, inputs):
-    out = pathlib.Path(out)
-    if any(out.resolve() == pathlib.Path(f).resolve() for f in inputs):
-        raise DataError(f"{out}: is an input file; choose another --out name")
-    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
-        raise DataError(f"{out}: unknown output format {out.suffix!r}; use .csv or .parquet")
-    return out
-
-
 def _write(table, out):
     from ..io import write
 
@@ -91,7 +83,7 @@ def _write(table, out):
 
 def run(args):
     """Detect, summarise and print/write; returns the exit status."""
-    out = _check_out(args.out, args.files) if args.out else None
+    out = args.out  # checked by the output policy (cli._common.check_paths)
     if args.group_by is None and len(args.files) != 1:
         raise DataError(f"{len(args.files)} files given; give one FILE, or several with --group-by COLUMN")
     catalogues = []

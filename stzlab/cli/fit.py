@@ -14,6 +14,7 @@ import pandas as pd
 
 from ..errors import DataError, FitError
 from ..io.writers import write_text
+from ._common import JSON, add_input, add_output
 
 
 def register(sub):
@@ -33,7 +34,7 @@ def _add_rsf(models):
     cmd = models.add_parser("rsf", help="rate-and-state friction (aging, slip or PRZ law)",
                             description="Fit a, b, Dc (and k) of a rate-and-state spring-slider to the velocity "
                                         "step(s) in a window of a reduced table (time [s], lp_disp [µm], mu).")
-    cmd.add_argument("file", metavar="FILE", help="reduced table (CSV/Parquet) with columns time, lp_disp, mu")
+    add_input(cmd, "file", metavar="FILE", help="reduced table (CSV/Parquet) with columns time, lp_disp, mu")
     cmd.add_argument("--law", default="aging", help="state evolution law: aging, slip or prz (default aging)")
     cmd.add_argument("--stiffness", required=True, metavar="K|fit",
                      help="machine stiffness k [1/µm] held fixed, or 'fit' to fit it")
@@ -45,7 +46,7 @@ def _add_rsf(models):
     cmd.add_argument("--trend", action="store_true", help="also fit a linear trend in lp_disp [1/µm]")
     cmd.add_argument("--max-nfev", type=int, default=None, metavar="N", help="model evaluation budget")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON instead of the text report")
-    cmd.add_argument("--report", metavar="PATH", help="also write the text report to PATH")
+    add_output(cmd, "--report", metavar="PATH", help="also write the text report to PATH")
     cmd.set_defaults(func=run_rsf)
 
 
@@ -55,14 +56,14 @@ def _add_stz(models):
                                         "[MPa], lp_disp [µm], normal_stress [MPa]) by event statistics (recurrence, "
                                         "peak and trough friction, thickness drop) and/or pointwise after aligning "
                                         "the first event.")
-    cmd.add_argument("file", metavar="FILE", help="record: anything stzlab.io.read accepts, or a stzlab simulate output")
+    add_input(cmd, "file", metavar="FILE", help="record: anything stzlab.io.read accepts, or a stzlab simulate output")
     cmd.add_argument("--vary", required=True, metavar="NAMES", help="comma-separated parameters, e.g. mu2,B,p1,r")
-    cmd.add_argument("--params", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
+    add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
     cmd.add_argument("--objective", default="events", choices=("events", "pointwise", "both"))
     cmd.add_argument("--max-nfev", type=int, default=200, metavar="N", help="model evaluation budget per stage")
     cmd.add_argument("--json", action="store_true", help="print values, stderr, correlations and misfit as JSON")
-    cmd.add_argument("--out", metavar="BEST.json", help="write the best parameter set as a preset file")
+    add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
     cmd.set_defaults(func=run_stz)
 
 
@@ -78,8 +79,6 @@ def run_stz(args):
     if not vary:
         raise FitError("--vary: name at least one parameter")
     out = pathlib.Path(args.out) if args.out else None
-    if out is not None and not out.parent.is_dir():
-        raise FitError(f"--out {out}: directory {out.parent} does not exist")
     table = read_table(args.file)
     missing = [c for c in ("time", "shear_stress", "lp_disp", "normal_stress") if c not in table]
     if missing:
@@ -165,10 +164,6 @@ def run_rsf(args):
     rows = _range(args.rows, int, "--rows") if args.rows else None
     time = _range(args.time, float, "--time") if args.time else None
     report_path = pathlib.Path(args.report) if args.report else None
-    if report_path is not None and report_path.resolve() == pathlib.Path(args.file).resolve():
-        raise FitError(f"--report {report_path}: refusing to write over the input file")
-    if report_path is not None and not report_path.parent.is_dir():
-        raise FitError(f"--report {report_path}: directory {report_path.parent} does not exist")
     table = read_table(args.file)
     window = fit.window_from_table(table, rows=rows, time=time, velocities=_velocities(args.velocities),
                                    source=str(args.file))

@@ -1,16 +1,14 @@
 """``stzlab read FILE --out tidy.csv|.parquet``: any supported file -> a tidy table."""
 
-import os
-
-from ..errors import DataError
+from ._common import TABLE, add_input, add_output
 
 
 def add_input_arguments(p, out=True):
     """Arguments every data-file command shares: FILE, --format, --columns (and --out,
     --no-units-row for commands that write a table)."""
-    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
+    add_input(p, "file", metavar="FILE", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
     if out:
-        p.add_argument("--out", required=True, help="output .csv or .parquet (never the input)")
+        add_output(p, "--out", suffixes=TABLE, required=True, help="output .csv or .parquet (never the input)")
     p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic", "parquet"], default=None,
                    help="reader to use (default: detected from the content)")
     p.add_argument("--columns", default=None,
@@ -29,18 +27,9 @@ def register(subparsers):
     p.set_defaults(func=run)
 
 
-def check_output(out, inputs):
-    """Raise DataError when ``out`` would overwrite one of ``inputs``."""
-    for path in inputs:
-        if os.path.exists(out) and os.path.exists(path) and os.path.samefile(out, path):
-            raise DataError(f"{out}: is an input file; refusing to overwrite it (choose another --out)")
-
-
 def run(args):
     from .. import io
 
-    check_output(args.out, [args.file])
-    io.writers.check_destination(args.out)  # fail before reading a big file
     table = io.read(args.file, format=args.format, columns=args.columns)
     io.write(table, args.out, units_row=not args.no_units_row)
     print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns")

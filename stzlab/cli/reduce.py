@@ -1,6 +1,7 @@
 """``stzlab reduce FILE --recipe RECIPE --out reduced.csv``: apply a recorded reduction."""
 
-from .read import add_input_arguments, check_output
+from ._common import JSON, add_input, add_output
+from .read import add_input_arguments
 
 
 def register(subparsers):
@@ -9,31 +10,24 @@ def register(subparsers):
                                           "(.toml or .json) and write the reduced table; every "
                                           "step and its parameters go into the output metadata.")
     add_input_arguments(p)
-    p.add_argument("--recipe", required=True, help="recipe file (.toml or .json)")
-    p.add_argument("--steps-json", default=None,
+    add_input(p, "--recipe", required=True, help="recipe file (.toml or .json)")
+    add_output(p, "--steps-json", suffixes=JSON, default=None,
                    help="also write the applied steps (replayable recipe) to this .json file")
     p.set_defaults(func=run)
 
 
 def run(args):
-    import json
-
     from .. import io, reduce
-    from ..io.writers import atomic_output
+    from ..io.writers import write_json
 
-    check_output(args.out, [args.file, args.recipe])
-    io.writers.check_destination(args.out)  # fail before reading a big file
     steps = reduce.load_recipe(args.recipe)
     table = reduce.apply(io.read(args.file, format=args.format, columns=args.columns), steps,
                          where=str(args.recipe))
     table.attrs["recipe"] = str(args.recipe)
     io.write(table, args.out, units_row=not args.no_units_row)
     if args.steps_json:
-        check_output(args.steps_json, [args.file, args.recipe, args.out])
-        with atomic_output(args.steps_json) as tmp:
-            with open(tmp, "w", encoding="utf-8") as handle:
-                json.dump({"source": table.attrs.get("source"), "sha256": table.attrs.get("sha256"),
-                           "steps": table.attrs["reduction"]}, handle, indent=2)
+        write_json({"source": table.attrs.get("source"), "sha256": table.attrs.get("sha256"),
+                    "steps": table.attrs["reduction"]}, args.steps_json)
     print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns, "
           f"{len(steps)} steps")
     return 0

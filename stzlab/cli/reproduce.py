@@ -3,6 +3,7 @@
 import pathlib
 
 from .. import reproduce
+from ._common import add_input, add_output
 
 
 def register(sub):
@@ -13,12 +14,12 @@ def register(sub):
     cmd.add_argument("--quick", action="store_true", help="short runs, fewer pressures (CI mode)")
     cmd.add_argument("--only", metavar="fig4,fig6,...", default=None,
                      help=f"comma-separated subset of: {', '.join(reproduce.NOTEBOOKS)}")
-    cmd.add_argument("--out", metavar="DIR", default="reports", help="output directory (default: reports/)")
+    add_output(cmd, "--out", kind="dir", metavar="DIR", default="reports", help="output directory (default: reports/)")
     cmd.add_argument("--set", metavar="NAME=VALUE", action="append", default=[], dest="overrides",
                      help="override a notebook parameter in every selected notebook, e.g. preset=table1 or "
                           "experiment=data/p4966.txt; repeatable")
-    cmd.add_argument("--notebooks", metavar="DIR", default=None, help="notebook directory (default: the repository's)")
-    cmd.set_defaults(func=run)
+    add_input(cmd, "--notebooks", kind="dir", metavar="DIR", default=None, help="notebook directory (default: the repository's)")
+    cmd.set_defaults(func=run, _staged=False)  # reports appear as each notebook finishes
 
 
 def run(args):

@@ -10,7 +10,7 @@ from .. import io, units
 from ..errors import LoadingError
 from ..loading import Loading, Segment, constant_rate
 from ..solve import DEFAULT_RTOL, simulate
-from ._common import add_param_options, params_from_args
+from ._common import TABLE, add_input, add_output, add_param_options, params_from_args
 
 
 def register(sub):
@@ -18,13 +18,13 @@ def register(sub):
     cmd.add_argument("--normal-stress", type=float, default=8.0, metavar="MPA", help="normal stress [MPa] (default 8)")
     cmd.add_argument("--velocity", type=float, default=5.0, metavar="UM_S", help="load-point velocity [µm/s] (default 5)")
     cmd.add_argument("--duration", type=float, default=100.0, metavar="S", help="duration [s] (default 100)")
-    cmd.add_argument("--loading", metavar="FILE.csv", help="piecewise loading: columns duration [s], velocity [µm/s], "
+    add_input(cmd, "--loading", metavar="FILE.csv", help="piecewise loading: columns duration [s], velocity [µm/s], "
                      "optional normal_stress [MPa]; one row per segment (overrides --velocity/--duration)")
     add_param_options(cmd)
     cmd.add_argument("--dt", type=float, default=0.01, metavar="S", help="output interval [s] (default 0.01; 0 = solver steps)")
     cmd.add_argument("--rtol", type=float, default=DEFAULT_RTOL, help=f"relative tolerance (default {DEFAULT_RTOL:g})")
     cmd.add_argument("--method", default=None, help="integrator: radau5 (compiled, default), Radau, BDF, LSODA (scipy)")
-    cmd.add_argument("--out", metavar="FILE", help="output .csv or .parquet (default: CSV on stdout)")
+    add_output(cmd, "--out", suffixes=TABLE, metavar="FILE", help="output .csv or .parquet (default: CSV on stdout)")
     cmd.set_defaults(func=run)
 
 
@@ -80,8 +80,6 @@ def run(args):
         loading = constant_rate(units.um_per_s_to_m_per_s(args.velocity), units.mpa_to_pa(args.normal_stress),
                                 args.duration)
     out = pathlib.Path(args.out) if args.out else None
-    if out is not None:
-        io.writers.check_destination(out)
     res = simulate(params, loading, method=args.method, rtol=args.rtol, dt=args.dt or None)
     res.raise_for_status()
     table = res.table()

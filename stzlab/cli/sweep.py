@@ -1,13 +1,12 @@
 """``stzlab sweep``: a grid of STZ runs, classified, on all cores (or a Dask cluster)."""
 
-import pathlib
 import sys
 
 from .. import io, sweep
 from ..errors import ParameterError
 from ..params import parse_assignments
 from ..solve import DEFAULT_RTOL
-from ._common import add_param_options
+from ._common import FIGURE, TABLE, add_output, add_param_options
 
 
 def register(sub):
@@ -22,8 +21,8 @@ def register(sub):
     cmd.add_argument("--rtol", type=float, default=DEFAULT_RTOL)
     cmd.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     cmd.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler address (run on a cluster)")
-    cmd.add_argument("--out", required=True, metavar="FILE.csv", help="results table (.csv or .parquet)")
-    cmd.add_argument("--map", metavar="FILE.png", help="regime map figure (first two axes)")
+    add_output(cmd, "--out", suffixes=TABLE, required=True, metavar="FILE.csv", help="results table (.csv or .parquet)")
+    add_output(cmd, "--map", suffixes=FIGURE, metavar="FILE.png", help="regime map figure (first two axes)")
     cmd.set_defaults(func=run)
 
 
@@ -46,9 +45,7 @@ def run(args):
         raise ParameterError(f"--duration {args.duration:g} s must be > 0")
     if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs} must be >= 1")
-    out = io.writers.check_destination(args.out)
-    if args.map:
-        io.writers.check_destination(pathlib.Path(args.map).with_suffix(".csv"))
+    out = args.out
     points = sweep.grid(axes, preset=args.params, overrides=parse_assignments(args.param), duration=args.duration,
                         normal_stress=args.normal_stress, velocity=args.velocity, method=args.method, rtol=args.rtol)
     table = sweep.run(points, jobs=args.jobs, scheduler=args.scheduler)
