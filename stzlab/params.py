@@ -179,7 +179,9 @@ def load_params(spec=None, overrides=None):
             if not path.exists():
                 raise ParameterError(f"no preset or file {spec!r}; presets: {', '.join(presets())}")
         try:
-            values = json.loads(path.read_text())
+            values = json.loads(path.read_text(encoding="utf-8"))
+        except UnicodeDecodeError:
+            raise ParameterError(f"{path}: not a parameter file (not UTF-8 text); expected JSON {{symbol: value}}") from None
         except json.JSONDecodeError as exc:
             raise ParameterError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
         if not isinstance(values, dict):
@@ -192,12 +194,17 @@ def load_params(spec=None, overrides=None):
     return STZParams(**{k: _coerce(k, v) for k, v in values.items()})
 
 
-def parse_assignments(items):
-    """['NAME=VALUE', ...] -> {NAME: VALUE} (values parsed later against the field type)."""
+def parse_assignments(items, option="--param", example="r0=1.55e-3", unique=False):
+    """['NAME=VALUE', ...] -> {NAME: VALUE} (values parsed later against the field type).
+
+    option, example: how messages name the option; unique: a NAME given twice is an error
+    (otherwise the last one wins)."""
     out = {}
     for item in items or ():
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
-            raise ParameterError(f"--param {item!r}: expected NAME=VALUE, e.g. r0=1.55e-3")
+            raise ParameterError(f"{option} {item!r}: expected NAME=VALUE, e.g. {option} {example}")
+        if unique and name.strip() in out:
+            raise ParameterError(f"{option} {name.strip()} is given twice; give all its values in one {option}")
         out[name.strip()] = value.strip()
     return out

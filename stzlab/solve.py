@@ -14,6 +14,7 @@ models register theirs in ``MODELS``). Methods: ``"Radau"``, ``"BDF"``, ``"LSODA
 
 import functools
 import math
+import os
 import time as _time
 import warnings
 from dataclasses import dataclass, field
@@ -149,15 +150,34 @@ def _freeze(a):
     return a
 
 
+#: bytes held per output row while a run is assembled (states, table columns, copies), an
+#: upper estimate used to refuse an output that cannot fit before allocating it
+BYTES_PER_ROW = 512
+
+
+def max_output_rows():
+    """Output rows that fit in half the memory available now (all of it when unknown: 2**40 B)."""
+    try:
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        avail = 2**40
+    return avail / 2 / BYTES_PER_ROW
+
+
 def output_times(loading, dt):
     """Uniform output times k*dt within [0, duration] (the end included), or None for adaptive."""
     if dt is None:
         return None
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise ParameterError(f"output interval dt={dt!r} s must be a positive number")
+    rows = loading.duration / dt + 1
+    limit = max_output_rows()
+    if not rows <= limit:
+        raise ParameterError(f"a {loading.duration:g} s run at dt={dt:g} s has {rows:.3g} output rows; at most "
+                             f"{limit:.3g} fit in the available memory: raise dt or shorten the run")
     n = int(math.floor(loading.duration / dt + 1e-9))
     t = np.arange(n + 1) * dt
-    if loading.duration - t[-1] > 1e-9 * dt:
+    if loading.duration - t[-1] > 1e-9 * min(dt, loading.duration):  # the end is always an output time
         t = np.append(t, loading.duration)
     return t
 

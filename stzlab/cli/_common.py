@@ -7,12 +7,13 @@ against the policy of ``stzlab.io.writers``, and ``path_specs(parser)`` lets the
 test enumerate them.
 """
 
+import math
 import os
 from dataclasses import dataclass
 
-from ..errors import DataError
+from ..errors import DataError, LoadingError
 from ..io import writers
-from ..params import PRESET_DIR, load_params, parse_assignments
+from ..params import PRESET_DIR, load_params, parse_assignments, presets
 
 #: what each writer can produce
 TABLE = writers.TABLE_SUFFIXES
@@ -69,6 +70,8 @@ def _check_input(spec, path):
         return False  # a preset name, not a path
     where = f"{spec.label} {path}" if spec.label.startswith("-") else path
     if spec.kind == "dir":
+        if os.path.exists(path) and not os.path.isdir(path):
+            raise DataError(f"{where}: is a file, expected a directory")
         if not os.path.isdir(path):
             raise DataError(f"{where}: no such directory")
         return True
@@ -76,7 +79,7 @@ def _check_input(spec, path):
         raise DataError(f"{where}: is a directory, expected a file")
     if not os.path.exists(path):
         if spec.kind == "preset":
-            return False  # load_params names the presets
+            raise DataError(f"{where}: no such preset or file; presets: {', '.join(presets())}")
         raise DataError(f"{where}: no such file")
     if not os.access(path, os.R_OK):
         raise DataError(f"{where}: not readable")
@@ -132,3 +135,28 @@ def add_param_options(parser):
 def params_from_args(args):
     """STZParams from --params and --param."""
     return load_params(args.params, parse_assignments(args.param))
+
+
+#: loading quantities at the CLI: lab unit, lower bound, whether the bound is allowed
+LOADING_LIMITS = {"normal_stress": ("MPa", 0.0, False), "velocity": ("µm/s", 0.0, True), "duration": ("s", 0.0, False)}
+
+
+def check_loading_value(name, value, where):
+    """Raise LoadingError unless ``value`` (lab units, see LOADING_LIMITS) is a finite,
+    physical value whose SI form is finite too; the message names ``where`` and the unit."""
+    unit, low, inclusive = LOADING_LIMITS[name]
+    rule = f"must be {'>=' if inclusive else '>'} {low:g} {unit}"
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and (value >= low if inclusive else value > low)
+    if not ok:
+        raise LoadingError(f"{where}{_sep(where)}{_shown(value)} {unit}: {rule}")
+    if not math.isfinite(value * 1e6):  # MPa -> Pa; µm/s * s stays finite in µm
+        raise LoadingError(f"{where}{_sep(where)}{_shown(value)} {unit}: too large to compute with")
+    return float(value)
+
+
+def _shown(value):
+    return f"{value:g}" if isinstance(value, (int, float)) else repr(value)
+
+
+def _sep(where):
+    return "" if where.endswith("=") else " "

@@ -64,6 +64,8 @@ def run(args):
     for flag, value in (("--n-global", args.n_global), ("--starts", args.starts)):
         if value < 1:
             raise ParameterError(f"{flag} {value} must be >= 1")
+    if args.seed < 0:
+        raise ParameterError(f"--seed {args.seed} must be >= 0")
     log = pathlib.Path(args.log)
     bar = Progress(args.n_global, label="calibrate (global)")
     bar.done = len([r for r in C.read_log(log) if r.get("stage") == "global" and r["index"] < args.n_global])

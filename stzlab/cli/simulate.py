@@ -4,13 +4,11 @@ import math
 import pathlib
 import sys
 
-import pandas as pd
-
 from .. import io, units
 from ..errors import LoadingError
 from ..loading import Loading, Segment, constant_rate
 from ..solve import DEFAULT_RTOL, simulate
-from ._common import TABLE, add_input, add_output, add_param_options, params_from_args
+from ._common import TABLE, add_input, add_output, add_param_options, check_loading_value, params_from_args
 
 
 def register(sub):
@@ -29,15 +27,14 @@ def register(sub):
 
 
 def read_loading_file(path, default_normal_stress_mpa):
-    """Loading from a CSV of segments: duration [s], velocity [µm/s], optional normal_stress [MPa]."""
-    path = pathlib.Path(path)
-    if not path.is_file():
-        raise LoadingError(f"{path}: loading file not found")
-    try:
-        df = pd.read_csv(path, skipinitialspace=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise LoadingError(f"{path}: not a readable CSV table ({' '.join(str(exc).split())})") from None
-    df.columns = [str(c).strip() for c in df.columns]
+    """Loading from a CSV of segments: duration [s], velocity [µm/s], optional normal_stress [MPa].
+
+    Read by the reduced-table reader (``stzlab.io.read``), so a ragged row, a non-numeric,
+    empty, NaN or infinite cell is an error naming file, line and column; each value is then
+    checked in the units of the file."""
+    from ..io import read
+
+    df = read(path, format="text", require=())
     missing = [c for c in ("duration", "velocity") if c not in df.columns]
     if missing:
         raise LoadingError(f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(df.columns)}; "
@@ -45,34 +42,21 @@ def read_loading_file(path, default_normal_stress_mpa):
     extra = [c for c in df.columns if c not in ("duration", "velocity", "normal_stress")]
     if extra:
         raise LoadingError(f"{path}: unknown column(s) {', '.join(extra)}; expected duration, velocity, normal_stress")
-    if df.empty:
-        raise LoadingError(f"{path}: no segments (the table has a header but no rows)")
     if "normal_stress" not in df.columns:
         df["normal_stress"] = default_normal_stress_mpa
     segs = []
-    for i, row in df.iterrows():
-        vals = {}
-        for col in ("duration", "velocity", "normal_stress"):
-            v = pd.to_numeric(row[col], errors="coerce")
-            if not math.isfinite(v):
-                raise LoadingError(f"{path}: row {i + 1}, column {col}: {row[col]!r} is not a finite number")
-            vals[col] = float(v)
-        segs.append(Segment(vals["duration"], units.um_per_s_to_m_per_s(vals["velocity"]),
-                            units.mpa_to_pa(vals["normal_stress"])))
-    try:
-        return Loading(tuple(segs))
-    except LoadingError as exc:
-        raise LoadingError(f"{path}: {exc}") from None
+    for i, row in enumerate(df[["duration", "velocity", "normal_stress"]].itertuples(index=False)):
+        d, v, p = (check_loading_value(col, float(val), f"{path}: segment {i + 1} (data row {i}), {col}")
+                   for col, val in zip(("duration", "velocity", "normal_stress"), row))
+        segs.append(Segment(d, units.um_per_s_to_m_per_s(v), units.mpa_to_pa(p)))
+    return Loading(tuple(segs))
 
 
 def run(args):
-    for name, value, ok in (("--normal-stress", args.normal_stress, args.normal_stress > 0),
-                            ("--velocity", args.velocity, args.velocity >= 0),
-                            ("--duration", args.duration, args.duration > 0)):
-        if not (ok and math.isfinite(value)):
-            unit = {"--normal-stress": "MPa normal stress must be > 0", "--velocity": "µm/s must be >= 0",
-                    "--duration": "s must be > 0"}[name]
-            raise LoadingError(f"{name} {value:g} {unit}")
+    for name in ("normal_stress", "velocity", "duration"):
+        check_loading_value(name, getattr(args, name), "--" + name.replace("_", "-"))
+    if not (math.isfinite(args.dt) and args.dt >= 0):
+        raise LoadingError(f"--dt {args.dt:g} s: the output interval must be >= 0 (0 = every solver step)")
     params = params_from_args(args)
     if args.loading:
         loading = read_loading_file(args.loading, args.normal_stress)

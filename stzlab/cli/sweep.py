@@ -6,7 +6,7 @@ from .. import io, sweep
 from ..errors import ParameterError
 from ..params import parse_assignments
 from ..solve import DEFAULT_RTOL
-from ._common import FIGURE, TABLE, add_output, add_param_options
+from ._common import FIGURE, LOADING_LIMITS, TABLE, add_output, add_param_options, check_loading_value
 
 
 def register(sub):
@@ -27,22 +27,26 @@ def register(sub):
 
 
 def parse_axes(items):
+    """{name: [values]} from repeated --axis NAME=V1,V2 (a name given twice is an error);
+    loading axes are checked in their lab units."""
     axes = {}
-    for name, text in parse_assignments(items).items():
+    for name, text in parse_assignments(items, "--axis", "normal_stress=2,4,6,8", unique=True).items():
         try:
             values = [float(v) for v in text.split(",") if v.strip()]
         except ValueError:
             raise ParameterError(f"--axis {name}={text}: values must be comma-separated numbers") from None
         if not values:
             raise ParameterError(f"--axis {name}: no values")
+        if name in LOADING_LIMITS:
+            values = [check_loading_value(name, v, f"--axis {name}=") for v in values]
         axes[name] = values
     return axes
 
 
 def run(args):
     axes = parse_axes(args.axis)
-    if args.duration <= 0:
-        raise ParameterError(f"--duration {args.duration:g} s must be > 0")
+    for name in ("normal_stress", "velocity", "duration"):
+        check_loading_value(name, getattr(args, name), "--" + name.replace("_", "-"))
     if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs} must be >= 1")
     out = args.out

@@ -4,11 +4,12 @@ The stzlab attrs (units, provenance, reduction record) travel in the schema meta
 ``stzlab``; they come back in ``attrs``, with ``source``, ``sha256``, ``format`` and
 ``variant`` describing the Parquet file itself and the original provenance kept under
 ``origin``. Checks as for text tables: required columns, strictly increasing time,
-numeric columns; NaN values are allowed (Parquet is typed) but counted in a warning.
+numeric columns; NaN and infinite values are allowed (Parquet is typed) but counted in a warning.
 """
 
 import json
 
+import numpy as np
 import pandas as pd
 
 from ..errors import DataError
@@ -41,9 +42,10 @@ def _finish(table, stored, path, digest, require, before=None, first_row=0):
     if "time" in table:
         meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=before)
     warnings = list(stored.get("warnings", []))
-    nans = {c: int(table[c].isna().sum()) for c in table.columns if table[c].isna().any()}
-    if nans:
-        warnings.append(f"NaN values kept: {nans}")
+    bad = {c: int((~np.isfinite(table[c].to_numpy(dtype=float))).sum()) for c in table.columns}
+    bad = {c: n for c, n in bad.items() if n}
+    if bad:
+        warnings.append(f"NaN or infinite values kept: {bad}")
     units = stored.get("units", {})
     extra = {k: v for k, v in stored.items()
              if k not in ("units", "warnings", "sampling_rates_hz", "sampling_segments")}

@@ -56,12 +56,12 @@ def check_output(path, suffixes=None, label=None):
     """
     path = pathlib.Path(path)
     label = label or str(path)
-    if suffixes is not None and path.suffix.lower() not in suffixes:
-        shown = repr(path.suffix) if path.suffix else "no suffix"
-        raise DataError(f"{label}: cannot write a file with {shown}; use {' or '.join(suffixes)}")
     target = target_of(path)
     if target.is_dir():
         raise DataError(f"{label}: is a directory, expected an output file name")
+    if suffixes is not None and path.suffix.lower() not in suffixes:
+        shown = repr(path.suffix) if path.suffix else "no suffix"
+        raise DataError(f"{label}: cannot write a file with {shown}; use {' or '.join(suffixes)}")
     if target.exists() and not target.is_file():
         raise DataError(f"{label}: is not a regular file; refusing to replace it")
     parent = target.parent
