@@ -216,6 +216,11 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
         # the alignment itself is fitted: a time offset on top of first-event alignment [s]
         pars.add("delta_t", value=0.0, min=-1.0, max=1.0)
         out = lmfit.minimize(residual, pars, method="least_squares", max_nfev=max_nfev, x_scale="jac", scale_covar=False)
+    if np.any(np.abs(out.residual) >= FAILED_RESIDUAL):
+        raise FitError(f"no trial parameter set could be evaluated at the best point (no stick-slip, or the solver "
+                       f"failed) under the record's loading ({units.m_per_s_to_um_per_s(velocity):.4g} µm/s, "
+                       f"{units.pa_to_mpa(p):.4g} MPa): start from parameters that stick-slip there "
+                       f"(e.g. --params table1-r0x10)")
     best_values = values(out.params)
     best = base.replace(**best_values)
     stderr, corr = {}, {}

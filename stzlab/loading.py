@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import units
 from .errors import LoadingError
 
 
@@ -45,15 +46,16 @@ class Loading:
             for name in ("duration", "velocity", "normal_stress"):
                 v = getattr(s, name)
                 if not isinstance(v, (int, float)) or not math.isfinite(v):
-                    problems.append(f"segment {i}: {name}={v!r} must be a finite number")
+                    shown = f"{float(v):g}" if isinstance(v, (int, float)) else repr(v)  # no np.float64(...)
+                    problems.append(f"segment {i}: {name}={shown} must be a finite number")
             if problems:
                 continue
             if not s.duration > 0:
-                problems.append(f"segment {i}: duration={s.duration} s must be > 0")
+                problems.append(f"segment {i}: duration={s.duration:g} s must be > 0")
             if not s.velocity >= 0:
-                problems.append(f"segment {i}: velocity={s.velocity} m/s must be >= 0")
+                problems.append(f"segment {i}: velocity={units.m_per_s_to_um_per_s(s.velocity):g} µm/s must be >= 0")
             if not s.normal_stress > 0:
-                problems.append(f"segment {i}: normal stress={s.normal_stress} Pa must be > 0")
+                problems.append(f"segment {i}: normal stress={units.pa_to_mpa(s.normal_stress):g} MPa must be > 0")
         if problems:
             raise LoadingError("invalid loading: " + "; ".join(problems))
 

@@ -14,6 +14,7 @@ convention). Units: stresses MPa, displacements and thickness µm, stiffness MPa
 
 import inspect
 import json
+import math
 import pathlib
 
 import numpy as np
@@ -244,7 +245,16 @@ def check_step(spec, where="recipe"):
                if p != "table" and v.default is inspect.Parameter.empty and p not in params]
     if missing:
         raise ParameterError(f"{where}: step {name!r} is missing parameter(s) {missing}")
+    for key in sorted(NUMBERS & set(params)):
+        value = params[key]
+        if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                      and math.isfinite(value)):
+            raise ParameterError(f"{where}: step {name!r}: {key} = {value!r} must be a finite number")
     return func, params
+
+
+#: step parameters that take a number (gains, offsets, stiffnesses [MPa/µm], thicknesses [µm], times [s])
+NUMBERS = {"gain", "offset", "stiffness", "initial", "factor", "value", "window", "time", "min_normal", "fill"}
 
 
 def load_recipe(path):

@@ -2,9 +2,12 @@
 
 A sweep runs the STZ model at constant load-point velocity over a grid of normal stress,
 velocity and/or any parameter, on all cores (or a Dask cluster), and classifies each point:
-``steady`` (no slip event after the transient), ``periodic`` (>= 3 late events whose
+``steady`` (no slip event after the transient, and the plastic rate at the end within a factor 2
+of the imposed rate), ``not-yielded`` (no slip event at all and the plastic rate at the end below
+half the imposed rate: the layer never yielded, friction is still rising elastically), ``periodic`` (>= 3 late events whose
 recurrence and stress drop vary by < 5 %), ``irregular`` (>= 3 late events, larger
-variation), ``few-events`` (1-2 late events: the run is too short to tell), or ``failed``.
+variation), ``few-events`` (1-2 late events, or early events only and no steady rate at the end: the run is
+too short to tell), or ``failed``.
 """
 
 import itertools
@@ -66,13 +69,22 @@ def grid(axes, preset=None, overrides=None, duration=200.0, normal_stress=8.0, v
     return points
 
 
-def classify(events, duration):
-    """Regime and statistics from a model-native event table (see module docstring)."""
+#: plastic rate over imposed rate at the end of a run without late events that counts as steady
+STEADY_RATE_RATIO = (0.5, 2.0)
+
+
+def classify(events, duration, rate_ratio_end=1.0):
+    """Regime and statistics from a model-native event table and the plastic rate over the
+    imposed rate at the end of the run (see module docstring)."""
     late = events[events.t_onset > TRANSIENT_FRACTION * duration]
     out = dict(n_events=len(events), n_late=len(late), recurrence=math.nan, recurrence_cv=math.nan,
                mu_drop=math.nan, mu_drop_cv=math.nan)
     if len(late) == 0:
-        out["regime"] = "steady"
+        lo, hi = STEADY_RATE_RATIO
+        if lo <= rate_ratio_end <= hi:
+            out["regime"] = "steady"
+        else:
+            out["regime"] = "not-yielded" if len(events) == 0 and rate_ratio_end < lo else "few-events"
         return out
     drops = (late.mu_onset - late.mu_end).to_numpy()
     out["mu_drop"] = float(drops.mean())
@@ -123,7 +135,9 @@ def run_point(point):
     if not res.ok:
         row.update(regime="failed", message=res.message)
     else:
-        row.update(classify(res.events, point.duration))
+        ratio = float(res.rate[-1]) / (units.um_per_s_to_m_per_s(point.velocity) / params.h) if point.velocity > 0 else 1.0
+        row.update(classify(res.events, point.duration, ratio))
+        row["rate_ratio_end"] = ratio
         row["stress_drop"] = row["mu_drop"] * point.normal_stress
         row["mu_end"] = float(res.y[-1, 0])
     row["k_over_kc"], row["linear_prediction"] = linear_stability(

@@ -74,6 +74,7 @@ def run_stz(args):
     from ..fit_stz import fit_stz
     from ..params import load_params, parse_assignments
 
+    _check_budget(args.max_nfev)
     base = load_params(args.params, parse_assignments(args.param))
     vary = [v.strip() for v in args.vary.split(",") if v.strip()]
     if not vary:
@@ -84,6 +85,8 @@ def run_stz(args):
     if missing:
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
     result = fit_stz(table, base, vary, objective=args.objective, max_nfev=args.max_nfev)
+    if not result.success:
+        raise FitError(_unconverged(f"{args.file}: the STZ fit ({args.objective})", result.nfev, "lmfit gave up"))
     doc = {"values": result.values, "stderr": result.stderr, "correlations": result.correlations,
            "chisqr": result.chisqr, "redchi": result.redchi, "success": result.success, "nfev": result.nfev,
            "misfit": result.misfit, "why_no_uncertainties": result.why_no_uncertainties or None}
@@ -103,14 +106,29 @@ def run_stz(args):
     return 0
 
 
+def _check_budget(max_nfev):
+    if max_nfev is not None and max_nfev < 1:
+        raise FitError(f"--max-nfev {max_nfev}: the evaluation budget must be >= 1")
+
+
+def _unconverged(what, nfev, message):
+    """The one message (exit 2, nothing written) of a fit that did not converge, for every model."""
+    return f"{what} did not converge after {nfev} evaluations ({message}); raise --max-nfev or start closer"
+
+
 def _range(text, kind, option):
     start, sep, end = (text or "").partition(":")
     if not sep:
         raise FitError(f"{option} {text!r}: expected START:END, e.g. {option} 1000:5000")
     try:
-        return tuple(None if not s.strip() else kind(s) for s in (start, end))
+        lo, hi = (None if not s.strip() else kind(s) for s in (start, end))
     except ValueError:
         raise FitError(f"{option} {text!r}: START and END must be {'integers' if kind is int else 'numbers'}") from None
+    if any(v is not None and not math.isfinite(v) for v in (lo, hi)):
+        raise FitError(f"{option} {text!r}: START and END must be finite")
+    if lo is not None and hi is not None and not lo < hi:
+        raise FitError(f"{option} {text}: the range is {'empty' if lo == hi else 'reversed'}; give START < END")
+    return lo, hi
 
 
 def _stiffness(text):
@@ -161,6 +179,7 @@ def run_rsf(args):
     if args.law not in LAWS:
         raise FitError(f"unknown law {args.law!r}; use one of {', '.join(LAWS)}")
     k = _stiffness(args.stiffness)
+    _check_budget(args.max_nfev)
     rows = _range(args.rows, int, "--rows") if args.rows else None
     time = _range(args.time, float, "--time") if args.time else None
     report_path = pathlib.Path(args.report) if args.report else None
@@ -172,8 +191,7 @@ def run_rsf(args):
     else:
         result = fit.fit_rsf([window], law=args.law, stiffness=k, trend=args.trend, max_nfev=args.max_nfev)
     if not result.success:
-        raise FitError(f"{window.label}: the {args.law}-law fit did not converge after {result.nfev} "
-                       f"evaluations ({result.message})")
+        raise FitError(_unconverged(f"{window.label}: the {args.law}-law fit", result.nfev, result.message))
     text = result.report()
     if report_path is not None:
         write_text(text + "\n", report_path)
