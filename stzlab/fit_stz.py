@@ -48,6 +48,7 @@ class STZFit:
     misfit: dict = field(default_factory=dict)
     why_no_uncertainties: str = ""
     report: str = ""
+    message: str = ""
 
 
 def loading_of(table):
@@ -241,4 +242,4 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
     return STZFit(params=best, values=best_values, stderr=stderr, correlations=corr,
                   chisqr=float(out.chisqr), redchi=float(out.redchi), nfev=int(out.nfev), success=bool(out.success),
                   shift=state.get("shift", math.nan), sigma=sigma, misfit=misfit,
-                  why_no_uncertainties=why, report=lmfit.fit_report(out))
+                  why_no_uncertainties=why, report=lmfit.fit_report(out), message=str(out.message))

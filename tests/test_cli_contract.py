@@ -256,19 +256,43 @@ def test_numeric_option_is_accepted_or_one_line_exit_2(words, flag, value, files
         assert code == 2, f"{flag} {value} accepted"
 
 
-def test_zz_dump(files, tmp_path, capsys):
-    import sys
-    out = []
-    for words, case, pos, opts in PATH_CASES:
-        if "{readonly}" in str(pos) + str(opts) and files["readonly"] is None:
-            continue
-        (tmp_path / "nb").mkdir(exist_ok=True)
-        code, err = run(argv_for(words, str(tmp_path), files, pos, opts), capsys)
-        out.append(f"{' '.join(words)} | {case} | {code} | {err.strip()}")
-    for words, flag, value in NUMERIC_CASES:
-        (tmp_path / "nb").mkdir(exist_ok=True)
-        import time
-        t0 = time.time()
-        code, err = run(argv_for(words, str(tmp_path), files, opt_over={**NUMERIC_DROP.get(words, {}), flag: value}), capsys)
-        out.append(f"{' '.join(words)} | {flag} {value} | {code} | {time.time()-t0:.1f}s | {err.strip()[-300:]}")
-    open("/tmp/dump.txt", "w").write("\n".join(out))
+
+#: the columns of the table fixtures (see ``files``)
+TABLES = {"{rec}": ["time", "shear_stress", "normal_stress", "lp_disp", "mu"],
+          "{loading}": ["duration", "velocity", "normal_stress"]}
+CELL_VALUES = ("0", "-1", "nan", "inf", "1e308", "text")
+
+
+def _table_inputs(words):
+    pos, opts = BASES[words]
+    for action, spec in path_specs(LEAVES[words]):
+        given = pos.get(action.dest) if not action.option_strings else opts.get(spec.label)
+        given = given[0] if isinstance(given, list) else given
+        if spec.role == "in" and given in TABLES:
+            yield action, given
+
+
+CELL_CASES = [(words, action.dest, table, column, value) for words in BASES
+              for action, table in _table_inputs(words) for column in TABLES[table] for value in CELL_VALUES]
+
+
+@pytest.mark.parametrize("words, dest, table, column, value", CELL_CASES,
+                         ids=[f"{' '.join(w)} {t.strip('{}')}.{c}={v}" for w, _, t, c, v in CELL_CASES])
+def test_table_cell_is_accepted_or_one_line_exit_2(words, dest, table, column, value, files, workdir, capsys):
+    """One cell of an input table at 0, -1, NaN, inf, 1e308 or text: the command runs or refuses
+    in one line; NaN, inf and text are always refused, naming the file."""
+    source = files[table.strip("{}")]
+    lines = open(source).read().splitlines()
+    row = min(3, len(lines) - 1)
+    cells = lines[row].split(",")
+    cells[TABLES[table].index(column)] = value
+    lines[row] = ",".join(cells)
+    changed = workdir / f"cell{os.path.splitext(source)[1]}"
+    changed.write_text("\n".join(lines) + "\n")
+    action = next(a for a, t in _table_inputs(words) if a.dest == dest)
+    pos, opts = _over(action, str(changed))
+    code, err = run(argv_for(words, str(workdir), files, pos, opts), capsys)
+    if code != 0:
+        assert_one_line_error(code, err, words)
+    if value in ("nan", "inf", "text"):
+        assert code == 2 and str(changed) in err, err

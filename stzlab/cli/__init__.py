@@ -12,6 +12,7 @@ import contextlib
 import importlib
 import os
 import sys
+import warnings
 
 from ..errors import StzlabError
 
@@ -67,8 +68,11 @@ def main(argv=None):
         from ._common import check_paths
 
         check_paths(args)
-        with writers.staged() if getattr(args, "_staged", True) else contextlib.nullcontext():
-            status = int(args.func(args) or 0)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            with writers.staged() if getattr(args, "_staged", True) else contextlib.nullcontext():
+                status = int(args.func(args) or 0)
+        _report_warnings(args.command, caught)
         sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
         return status
     except BrokenPipeError:  # `stzlab ... | head`: the reader has all it wanted
@@ -80,9 +84,28 @@ def main(argv=None):
     except (OSError, ValueError) as exc:  # missing files, permissions, malformed numbers
         print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OverflowError:  # an absurd magnitude that passed every check (e.g. 1e308 in a table)
+        print(f"stzlab {args.command}: error: a number in the input is too large to compute with", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        print(f"stzlab {args.command}: error: the input needs more memory than is available", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"stzlab {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _report_warnings(command, caught):
+    """Warnings of a command that succeeded, one line each; numpy's and scipy's floating-point
+    RuntimeWarnings (overflow, invalid value) become a single line (a failed command reports
+    only its error)."""
+    numeric = [w for w in caught if issubclass(w.category, RuntimeWarning)]
+    for w in caught:
+        if w not in numeric:
+            print(f"stzlab {command}: warning: {_one_line(w.message)}", file=sys.stderr)
+    if numeric:
+        print(f"stzlab {command}: warning: {len(numeric)} floating-point warning(s) during the computation "
+              f"(first: {_one_line(numeric[0].message)}); check the input for absurd values", file=sys.stderr)
 
 
 def _silence_stdout():

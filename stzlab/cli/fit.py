@@ -86,7 +86,7 @@ def run_stz(args):
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
     result = fit_stz(table, base, vary, objective=args.objective, max_nfev=args.max_nfev)
     if not result.success:
-        raise FitError(_unconverged(f"{args.file}: the STZ fit ({args.objective})", result.nfev, "lmfit gave up"))
+        raise FitError(_unconverged(f"{args.file}: the STZ fit ({args.objective})", result.nfev, result.message))
     doc = {"values": result.values, "stderr": result.stderr, "correlations": result.correlations,
            "chisqr": result.chisqr, "redchi": result.redchi, "success": result.success, "nfev": result.nfev,
            "misfit": result.misfit, "why_no_uncertainties": result.why_no_uncertainties or None}
