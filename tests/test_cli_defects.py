@@ -1,6 +1,6 @@
 """Regression tests of the defects of issue 11 (data loss, silently wrong results, tracebacks,
 confusing messages), each through the command a user types, and of the output policy itself
-(stzlab.io.writers): modes, links, signals, staged writes."""
+(stzlab.data.writers): modes, links, signals, staged writes."""
 
 import hashlib
 import os
@@ -13,9 +13,9 @@ import time
 import pandas as pd
 import pytest
 
-from stzlab import sweep
+from stzlab.explore import sweep
 from stzlab.cli import main
-from stzlab.io import writers
+from stzlab.data import writers
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 P655 = os.path.join(ROOT, "data", "p655", "p655intact100l")
@@ -134,7 +134,7 @@ def test_6_a_ragged_loading_row_is_an_error(tmp_path, capsys):
     loading = tmp_path / "L.csv"
     loading.write_text("duration,velocity\n10,5,3\n")
     code, _, err = run(capsys, "simulate", "--loading", loading, "--out", tmp_path / "o.csv")
-    assert code == 2 and one_line(err) and "line 2" in err and "more fields than the header" in err
+    assert code == 2 and one_line(err) and "line 2 has 3 fields, the header has 2" in err
     assert not (tmp_path / "o.csv").exists()
 
 
@@ -199,7 +199,7 @@ def test_huge_or_unphysical_runs_are_refused_before_work(tmp_path, capsys, argv,
 
 @pytest.mark.parametrize("row, says", [("1e308,5", "duration 1e+308 s: too large"),
                                        ("10,-5", "velocity -5 µm/s: must be >= 0 µm/s"),
-                                       ("10,nan", "empty or NaN cell at line 2")])
+                                       ("10,nan", "line 2 (segment 1), velocity nan: must be a finite number of µm/s")])
 def test_loading_file_values_in_lab_units(tmp_path, capsys, row, says):
     loading = tmp_path / "L.csv"
     loading.write_text(f"duration,velocity\n{row}\n")
@@ -232,7 +232,7 @@ def test_axis_messages_name_axis(tmp_path, capsys):
 def test_bad_recipe_number_names_recipe_step_and_parameter(tmp_path, capsys):
     recipe = tmp_path / "r.toml"
     recipe.write_text('[[steps]]\nstep = "friction"\nshear = "vert_load"\nnormal = "hor_load"\n'
-                      '[[steps]]\nstep = "calibrate"\ncolumn = "vert_load"\ngain = [1, 2]\n')
+                      '[[steps]]\nstep = "gain"\ncolumn = "vert_load"\ngain = [1, 2]\n')
     code, _, err = run(capsys, "reduce", P655, "--recipe", recipe, "--out", tmp_path / "o.csv")
     assert code == 2 and one_line(err) and f"{recipe}: step 2" in err and "gain = [1, 2] must be a finite number" in err
 
@@ -283,7 +283,7 @@ def test_a_signal_during_a_write_removes_the_temporary_file(tmp_path, sig, statu
     out.write_text("precious\n")
     script = textwrap.dedent(f"""
         import time
-        from stzlab.io import writers
+        from stzlab.data import writers
         with writers.atomic_output({str(out)!r}) as tmp:
             open(tmp, "w").write("partial")
             print("ready", flush=True)

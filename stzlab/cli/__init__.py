@@ -64,7 +64,7 @@ def main(argv=None):
         parser.print_help()
         return EXIT_BAD_INPUT
     try:
-        from ..io import writers
+        from ..data import writers
         from ._common import check_paths
 
         check_paths(args)

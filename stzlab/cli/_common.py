@@ -3,7 +3,7 @@
 A sub-command adds its file arguments with ``add_input`` / ``add_output`` instead of
 ``add_argument``. Each such argument carries a :class:`PathSpec`; ``check_paths(args)``
 (called by ``stzlab.cli.main`` before the command runs) checks every input and output
-against the policy of ``stzlab.io.writers``, and ``path_specs(parser)`` lets the contract
+against the policy of ``stzlab.data.writers``, and ``path_specs(parser)`` lets the contract
 test enumerate them.
 """
 
@@ -12,8 +12,8 @@ import os
 from dataclasses import dataclass
 
 from ..errors import DataError, LoadingError
-from ..io import writers
-from ..params import PRESET_DIR, load_params, parse_assignments, presets
+from ..data import writers
+from ..model.params import PRESET_DIR, load_params, parse_assignments, presets
 
 #: what each writer can produce
 TABLE = writers.TABLE_SUFFIXES
@@ -79,7 +79,7 @@ def _check_input(spec, path):
         raise DataError(f"{where}: is a directory, expected a file")
     if not os.path.exists(path):
         if spec.kind == "preset":
-            raise DataError(f"{where}: no such preset or file; presets: {', '.join(presets())}")
+            raise DataError(f"{where}: no preset or file of that name; presets: {', '.join(presets())}")
         raise DataError(f"{where}: no such file")
     if not os.access(path, os.R_OK):
         raise DataError(f"{where}: not readable")
@@ -146,8 +146,9 @@ def check_loading_value(name, value, where):
     physical value whose SI form is finite too; the message names ``where`` and the unit."""
     unit, low, inclusive = LOADING_LIMITS[name]
     rule = f"must be {'>=' if inclusive else '>'} {low:g} {unit}"
-    ok = isinstance(value, (int, float)) and math.isfinite(value) and (value >= low if inclusive else value > low)
-    if not ok:
+    if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        raise LoadingError(f"{where}{_sep(where)}{_shown(value)}: must be a finite number of {unit}")
+    if not (value >= low if inclusive else value > low):
         raise LoadingError(f"{where}{_sep(where)}{_shown(value)} {unit}: {rule}")
     if not math.isfinite(value * 1e6):  # MPa -> Pa; µm/s * s stays finite in µm
         raise LoadingError(f"{where}{_sep(where)}{_shown(value)} {unit}: too large to compute with")

@@ -28,9 +28,9 @@ def register(subparsers):
 
 
 def run(args):
-    from .. import io
+    from .. import data
 
-    table = io.read(args.file, format=args.format, columns=args.columns)
-    io.write(table, args.out, units_row=not args.no_units_row)
+    table = data.read(args.file, format=args.format, columns=args.columns)
+    data.write(table, args.out, units_row=not args.no_units_row)
     print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns")
     return 0

@@ -17,14 +17,15 @@ def register(subparsers):
 
 
 def run(args):
-    from .. import io, reduce
-    from ..io.writers import write_json
+    from .. import data
+    from ..data import reduce
+    from ..data.writers import write_json
 
     steps = reduce.load_recipe(args.recipe)
-    table = reduce.apply(io.read(args.file, format=args.format, columns=args.columns), steps,
+    table = reduce.apply(data.read(args.file, format=args.format, columns=args.columns), steps,
                          where=str(args.recipe))
     table.attrs["recipe"] = str(args.recipe)
-    io.write(table, args.out, units_row=not args.no_units_row)
+    data.write(table, args.out, units_row=not args.no_units_row)
     if args.steps_json:
         write_json({"source": table.attrs.get("source"), "sha256": table.attrs.get("sha256"),
                     "steps": table.attrs["reduction"]}, args.steps_json)

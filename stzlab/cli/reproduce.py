@@ -2,7 +2,7 @@
 
 import pathlib
 
-from .. import reproduce
+from ..paper import reproduce
 from ._common import add_input, add_output
 
 

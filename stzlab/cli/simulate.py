@@ -1,10 +1,11 @@
 """``stzlab simulate``: integrate the STZ model under a loading history, write a table."""
 
+import csv
 import math
 import pathlib
 import sys
 
-from .. import io, units
+from .. import data, units
 from ..errors import LoadingError
 from ..loading import Loading, Segment, constant_rate
 from ..solve import DEFAULT_RTOL, simulate
@@ -26,29 +27,61 @@ def register(sub):
     cmd.set_defaults(func=run)
 
 
+#: columns of a loading file and their lab units
+LOADING_COLUMNS = {"duration": "s", "velocity": "µm/s", "normal_stress": "MPa"}
+
+
+def _loading_rows(path):
+    """(line number, {column: text}) of each segment row of a loading CSV; '#' and blank lines
+    are skipped. A row with more or fewer fields than the header is an error."""
+    try:
+        with open(path, newline="", encoding="utf-8") as handle:
+            lines = [(n, row) for n, row in enumerate(csv.reader(handle, skipinitialspace=True), start=1)
+                     if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
+    except UnicodeDecodeError:
+        raise LoadingError(f"{path}: not a UTF-8 text file; expected a CSV table of segments") from None
+    except csv.Error as exc:
+        raise LoadingError(f"{path}: not a readable CSV table ({exc})") from None
+    if not lines:
+        raise LoadingError(f"{path}: empty file; expected a header row duration,velocity[,normal_stress]")
+    (_, header), body = lines[0], lines[1:]
+    header = [h.strip() for h in header]
+    missing = [c for c in ("duration", "velocity") if c not in header]
+    if missing:
+        raise LoadingError(f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(header)}; "
+                           "expected duration [s], velocity [µm/s], optional normal_stress [MPa]")
+    extra = [c for c in header if c not in LOADING_COLUMNS]
+    if extra:
+        raise LoadingError(f"{path}: unknown column(s) {', '.join(extra)}; expected duration, velocity, normal_stress")
+    if not body:
+        raise LoadingError(f"{path}: no segments (the table has a header but no rows)")
+    for n, row in body:
+        if len(row) != len(header):
+            raise LoadingError(f"{path}: line {n} has {len(row)} fields, the header has {len(header)} "
+                               f"({','.join(header)})")
+        yield n, dict(zip(header, (c.strip() for c in row)))
+
+
 def read_loading_file(path, default_normal_stress_mpa):
     """Loading from a CSV of segments: duration [s], velocity [µm/s], optional normal_stress [MPa].
 
-    Read by the reduced-table reader (``stzlab.io.read``), so a ragged row, a non-numeric,
-    empty, NaN or infinite cell is an error naming file, line and column; each value is then
-    checked in the units of the file."""
-    from ..io import read
-
-    df = read(path, format="text", require=())
-    missing = [c for c in ("duration", "velocity") if c not in df.columns]
-    if missing:
-        raise LoadingError(f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(df.columns)}; "
-                           "expected duration [s], velocity [µm/s], optional normal_stress [MPa]")
-    extra = [c for c in df.columns if c not in ("duration", "velocity", "normal_stress")]
-    if extra:
-        raise LoadingError(f"{path}: unknown column(s) {', '.join(extra)}; expected duration, velocity, normal_stress")
-    if "normal_stress" not in df.columns:
-        df["normal_stress"] = default_normal_stress_mpa
+    Every problem names file, line and column, with values in the file's units."""
     segs = []
-    for i, row in enumerate(df[["duration", "velocity", "normal_stress"]].itertuples(index=False)):
-        d, v, p = (check_loading_value(col, float(val), f"{path}: segment {i + 1} (data row {i}), {col}")
-                   for col, val in zip(("duration", "velocity", "normal_stress"), row))
-        segs.append(Segment(d, units.um_per_s_to_m_per_s(v), units.mpa_to_pa(p)))
+    for i, (n, row) in enumerate(_loading_rows(path), start=1):
+        values = {}
+        for col in LOADING_COLUMNS:
+            text = row.get(col, None)
+            where = f"{path}: line {n} (segment {i}), {col}"
+            if text is None:
+                values[col] = default_normal_stress_mpa
+                continue
+            try:
+                value = float(text)
+            except ValueError:
+                raise LoadingError(f"{where}: {text!r} is not a number") from None
+            values[col] = check_loading_value(col, value, where)
+        segs.append(Segment(values["duration"], units.um_per_s_to_m_per_s(values["velocity"]),
+                            units.mpa_to_pa(values["normal_stress"])))
     return Loading(tuple(segs))
 
 
@@ -71,7 +104,7 @@ def run(args):
     if out is None:
         table.to_csv(sys.stdout, index=False, float_format="%.10g")
     else:
-        io.write(table, out)
+        data.write(table, out)
     print(f"stzlab simulate: {len(table)} rows, {n_ev} slip event(s), {res.stats['nsteps']} steps, "
           f"{res.wall_time:.2f} s ({res.method}, rtol={res.rtol:g})" + (f" -> {out}" if out else ""), file=sys.stderr)
     return 0

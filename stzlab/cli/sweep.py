@@ -2,9 +2,10 @@
 
 import sys
 
-from .. import io, sweep
+from .. import data
+from ..explore import sweep
 from ..errors import ParameterError
-from ..params import parse_assignments
+from ..model.params import parse_assignments
 from ..solve import DEFAULT_RTOL
 from ._common import FIGURE, LOADING_LIMITS, TABLE, add_output, add_param_options, check_loading_value
 
@@ -53,7 +54,7 @@ def run(args):
     points = sweep.grid(axes, preset=args.params, overrides=parse_assignments(args.param), duration=args.duration,
                         normal_stress=args.normal_stress, velocity=args.velocity, method=args.method, rtol=args.rtol)
     table = sweep.run(points, jobs=args.jobs, scheduler=args.scheduler)
-    io.write(table, out)
+    data.write(table, out)
     if args.map:
         from .. import plot
 

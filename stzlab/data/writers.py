@@ -19,7 +19,8 @@ One place decides how stzlab writes a file (docs/io.md, "Outputs"):
 
 Units travel in ``table.attrs["units"]`` ({column: unit}); Parquet stores them in the schema
 metadata; CSV relies on the canonical column names (see ``stzlab.units.COLUMNS``) and,
-optionally, a second header row of units.
+optionally, a second header row of units. Every writer in ``stzlab.data`` goes through
+``atomic_output``.
 """
 
 import contextlib
@@ -187,7 +188,7 @@ def write(table, path, float_format="%.10g", units_row=False):
 
     The file appears complete or not at all (``atomic_output``). No index column. CSV has one header
     row of names, plus a second row of units (from ``table.attrs["units"]``) when
-    ``units_row`` is true; ``stzlab.io.read`` understands both. Parquet keeps every
+    ``units_row`` is true; ``stzlab.data.read`` understands both. Parquet keeps every
     JSON-serialisable attr (units, provenance, reduction steps) in its schema metadata.
     """
     check_destination(path)
