@@ -78,6 +78,10 @@ def main(argv=None):
     except BrokenPipeError:  # `stzlab ... | head`: the reader has all it wanted
         _silence_stdout()
         return 0
+    except UnicodeDecodeError as exc:  # a binary file where a text file was expected
+        print(f"stzlab {args.command}: error: an input is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at "
+              f"position {exc.start}); expected a text file", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except StzlabError as exc:
         print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -28,7 +28,7 @@ def _resolve(path, format, columns):
     """Check the arguments of read/iter_chunks; return (path, format name)."""
     path = os.fspath(path)
     if not os.path.isfile(path):
-        raise DataError(f"{path}: no such file")
+        raise DataError(f"{path}: is a directory, expected a file" if os.path.isdir(path) else f"{path}: no such file")
     if format is None:
         format = "generic" if columns is not None else sniff_format(path)
     if format == "generic":
