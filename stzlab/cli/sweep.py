@@ -13,7 +13,7 @@ from ._common import FIGURE, LOADING_LIMITS, TABLE, add_output, add_param_option
 def register(sub):
     cmd = sub.add_parser("sweep", help="run a grid of simulations and classify each point (stability map)")
     cmd.add_argument("--axis", action="append", default=[], metavar="NAME=V1,V2,...",
-                     help="grid axis: normal_stress [MPa], velocity [µm/s] or a parameter symbol (SI); repeatable")
+                     help="grid axis: normal_stress [MPa], velocity [µm/s] or a parameter symbol (SI); repeatable, once per name (a name given twice is an error)")
     add_param_options(cmd)
     cmd.add_argument("--normal-stress", type=float, default=8.0, metavar="MPA", help="normal stress when not an axis")
     cmd.add_argument("--velocity", type=float, default=5.0, metavar="UM_S", help="velocity when not an axis")

@@ -2,12 +2,13 @@
 
 A sweep runs the STZ model at constant load-point velocity over a grid of normal stress,
 velocity and/or any parameter, on all cores (or a Dask cluster), and classifies each point:
-``steady`` (no slip event after the transient, and the plastic rate at the end within a factor 2
-of the imposed rate), ``not-yielded`` (no slip event at all and the plastic rate at the end below
-half the imposed rate: the layer never yielded, friction is still rising elastically), ``periodic`` (>= 3 late events whose
-recurrence and stress drop vary by < 5 %), ``irregular`` (>= 3 late events, larger
-variation), ``few-events`` (1-2 late events, or early events only and no steady rate at the end: the run is
-too short to tell), or ``failed``.
+``steady`` (no slip event after the first, and the plastic rate at the end within a factor 2 of
+the imposed rate), ``not-yielded`` (no slip event at all and the plastic rate at the end below
+half the imposed rate: the layer never yielded, friction is still rising elastically),
+``periodic`` (>= 3 late events whose recurrence and stress drop vary by < 5 %, coefficients of
+variation with ddof = 1), ``irregular`` (>= 3 late events, larger variation), ``few-events``
+(1-2 late events, or one event and no steady rate at the end: the run is too short to tell), or
+``failed``.
 """
 
 import itertools
@@ -18,18 +19,17 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
-import numpy as np
 import pandas as pd
 
 from .. import units
 from ..errors import ParameterError
+from ..events import late_statistics, native_catalogue
 from ..loading import constant_rate
 from ..model.params import load_params, names
 from ..solve import simulate
 
 #: axes that are loading quantities, with their lab units
 LOADING_AXES = {"normal_stress": "MPa", "velocity": "µm/s"}
-TRANSIENT_FRACTION = 1.0 / 3.0
 PERIODIC_CV = 0.05
 
 
@@ -73,29 +73,20 @@ def grid(axes, preset=None, overrides=None, duration=200.0, normal_stress=8.0, v
 STEADY_RATE_RATIO = (0.5, 2.0)
 
 
-def classify(events, duration, rate_ratio_end=1.0):
-    """Regime and statistics from a model-native event table and the plastic rate over the
-    imposed rate at the end of the run (see module docstring)."""
-    late = events[events.t_onset > TRANSIENT_FRACTION * duration]
-    out = dict(n_events=len(events), n_late=len(late), recurrence=math.nan, recurrence_cv=math.nan,
-               mu_drop=math.nan, mu_drop_cv=math.nan)
-    if len(late) == 0:
-        lo, hi = STEADY_RATE_RATIO
-        if lo <= rate_ratio_end <= hi:
-            out["regime"] = "steady"
-        else:
-            out["regime"] = "not-yielded" if len(events) == 0 and rate_ratio_end < lo else "few-events"
-        return out
-    drops = (late.mu_onset - late.mu_end).to_numpy()
-    out["mu_drop"] = float(drops.mean())
-    rec = np.diff(events.t_onset.to_numpy())[-(len(late) - 1):] if len(late) > 1 else np.array([])
-    if len(rec):
-        out["recurrence"] = float(rec.mean())
-        out["recurrence_cv"] = float(rec.std() / rec.mean())
-        out["mu_drop_cv"] = float(drops.std() / drops.mean())
-    if len(late) < 3:
+def classify(catalogue, rate_ratio_end=1.0):
+    """Regime and statistics from a run's event catalogue and its plastic rate over the imposed
+    rate at the end; the late events and their statistics come from
+    :func:`stzlab.events.late_statistics` (module docstring)."""
+    st = late_statistics(catalogue)
+    out = {k: st[k] for k in ("n_events", "n_late", "recurrence", "recurrence_cv", "mu_drop", "mu_drop_cv")}
+    lo, hi = STEADY_RATE_RATIO
+    if st["n_late"] == 0 and lo <= rate_ratio_end <= hi:
+        out["regime"] = "steady"
+    elif st["n_late"] == 0 and st["n_events"] == 0 and rate_ratio_end < lo:
+        out["regime"] = "not-yielded"
+    elif st["n_late"] < 3:
         out["regime"] = "few-events"
-    elif out["recurrence_cv"] < PERIODIC_CV and out["mu_drop_cv"] < PERIODIC_CV:
+    elif st["recurrence_cv"] < PERIODIC_CV and st["mu_drop_cv"] < PERIODIC_CV:
         out["regime"] = "periodic"
     else:
         out["regime"] = "irregular"
@@ -136,7 +127,7 @@ def run_point(point):
         row.update(regime="failed", message=res.message)
     else:
         ratio = float(res.rate[-1]) / (units.um_per_s_to_m_per_s(point.velocity) / params.h) if point.velocity > 0 else 1.0
-        row.update(classify(res.events, point.duration, ratio))
+        row.update(classify(native_catalogue(res), ratio))
         row["rate_ratio_end"] = ratio
         row["stress_drop"] = row["mu_drop"] * point.normal_stress
         row["mu_end"] = float(res.y[-1, 0])
