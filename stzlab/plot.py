@@ -7,7 +7,7 @@ REGIME_STYLE = {
     "not-yielded": ("tab:cyan", "v", "never yielded (still loading)"),
     "periodic": ("tab:red", "s", "periodic stick-slip"),
     "irregular": ("tab:orange", "D", "irregular stick-slip"),
-    "few-events": ("tab:purple", "^", "too few events (run too short)"),
+    "few-events": ("tab:purple", "^", "1-2 events (run too short)"),
     "failed": ("black", "x", "solver failed"),
 }
 

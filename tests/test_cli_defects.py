@@ -182,7 +182,7 @@ def test_10_a_run_that_never_yielded_is_not_steady_sliding():
     """2 s at 5 µm/s: the plastic rate is still 0 (friction loading elastically); 200 s slides steadily."""
     short = sweep.run_point(sweep.SweepPoint("table1", (), 8.0, 5.0, 2.0))
     long = sweep.run_point(sweep.SweepPoint("table1", (), 8.0, 5.0, 200.0))
-    assert short["regime"] == "not-yielded" and short["rate_ratio_end"] < 0.5
+    assert short["regime"] == "not-yielded" and short["rate_ratio_end"] < 1e-3
     assert long["regime"] == "steady" and long["rate_ratio_end"] == pytest.approx(1.0, rel=1e-3)
 
 

@@ -2,13 +2,11 @@
 
 A sweep runs the STZ model at constant load-point velocity over a grid of normal stress,
 velocity and/or any parameter, on all cores (or a Dask cluster), and classifies each point:
-``steady`` (no slip event after the first, and the plastic rate at the end within a factor 2 of
-the imposed rate), ``not-yielded`` (no slip event at all and the plastic rate at the end below
-half the imposed rate: the layer never yielded, friction is still rising elastically),
-``periodic`` (>= 3 late events whose recurrence and stress drop vary by < 5 %, coefficients of
-variation with ddof = 1), ``irregular`` (>= 3 late events, larger variation), ``few-events``
-(1-2 late events, or one event and no steady rate at the end: the run is too short to tell), or
-``failed``.
+``not-yielded`` (no slip event, and the plastic rate at the end below 1 % of the imposed rate:
+the layer never yielded, friction is still rising elastically), ``steady`` (no slip event after
+the first), ``periodic`` (>= 3 late events whose recurrence and stress drop vary by < 5 %,
+coefficients of variation with ddof = 1), ``irregular`` (>= 3 late events, larger variation),
+``few-events`` (1-2 late events: the run is too short to tell), or ``failed``.
 """
 
 import itertools
@@ -69,8 +67,9 @@ def grid(axes, preset=None, overrides=None, duration=200.0, normal_stress=8.0, v
     return points
 
 
-#: plastic rate over imposed rate at the end of a run without late events that counts as steady
-STEADY_RATE_RATIO = (0.5, 2.0)
+#: plastic rate over imposed rate below which a run without any event has not yielded: the
+#: layer still loads elastically (before yield the STZ plastic rate is 0 or nearly so)
+NOT_YIELDED_RATIO = 0.01
 
 
 def classify(catalogue, rate_ratio_end=1.0):
@@ -79,11 +78,10 @@ def classify(catalogue, rate_ratio_end=1.0):
     :func:`stzlab.events.late_statistics` (module docstring)."""
     st = late_statistics(catalogue)
     out = {k: st[k] for k in ("n_events", "n_late", "recurrence", "recurrence_cv", "mu_drop", "mu_drop_cv")}
-    lo, hi = STEADY_RATE_RATIO
-    if st["n_late"] == 0 and lo <= rate_ratio_end <= hi:
-        out["regime"] = "steady"
-    elif st["n_late"] == 0 and st["n_events"] == 0 and rate_ratio_end < lo:
+    if st["n_events"] == 0 and rate_ratio_end < NOT_YIELDED_RATIO:
         out["regime"] = "not-yielded"
+    elif st["n_late"] == 0:
+        out["regime"] = "steady"
     elif st["n_late"] < 3:
         out["regime"] = "few-events"
     elif st["recurrence_cv"] < PERIODIC_CV and st["mu_drop_cv"] < PERIODIC_CV:
