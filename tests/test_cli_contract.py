@@ -192,14 +192,19 @@ def test_every_sub_command_has_a_base_invocation():
     assert set(LEAVES) == set(BASES)
 
 
+#: options whose help mentions a file without naming one
+NOT_PATHS = {("events", "group_by"), ("fit", "rows")}
+
+
 def test_every_sub_command_declares_its_paths():
-    """Every option that names a file or directory is declared to the output policy."""
-    pathlike = ("FILE", "PATH", "DIR", ".csv", ".json", ".jsonl", ".toml", ".png")
+    """Every option that names a file or directory (metavar, name or help) is declared to the
+    output policy."""
+    pathlike = ("file", "path", "dir", ".csv", ".json", ".jsonl", ".toml", ".png")
     for words, parser in LEAVES.items():
         declared = {a.dest for a, _ in path_specs(parser)}
         for a in parser._actions:
-            names = " ".join([str(a.metavar or "")] + list(a.option_strings) + [a.dest])
-            if any(p.lower() in names.lower() for p in pathlike) and a.dest != "help":
+            text = " ".join([str(a.metavar or ""), *a.option_strings, a.dest, a.help or ""]).lower()
+            if any(p in text for p in pathlike) and a.dest != "help" and (words[0], a.dest) not in NOT_PATHS:
                 assert a.dest in declared, (words, a.dest)
 
 

@@ -44,7 +44,8 @@ def _add_rsf(models):
     cmd.add_argument("--velocities", metavar="V1,V2,...",
                      help="load-point velocities [µm/s] of the pieces (default: detected from lp_disp)")
     cmd.add_argument("--trend", action="store_true", help="also fit a linear trend in lp_disp [1/µm]")
-    cmd.add_argument("--max-nfev", type=int, default=None, metavar="N", help="model evaluation budget")
+    cmd.add_argument("--max-nfev", type=int, default=None, metavar="N",
+                     help="model evaluation budget (a fit that does not converge within it is an error, exit 2)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON instead of the text report")
     add_output(cmd, "--report", metavar="PATH", help="also write the text report to PATH")
     cmd.set_defaults(func=run_rsf)
@@ -61,7 +62,8 @@ def _add_stz(models):
     add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
     cmd.add_argument("--objective", default="events", choices=("events", "pointwise", "both"))
-    cmd.add_argument("--max-nfev", type=int, default=200, metavar="N", help="model evaluation budget per stage")
+    cmd.add_argument("--max-nfev", type=int, default=200, metavar="N",
+                     help="model evaluation budget per stage (a fit that does not converge within it is an error, exit 2)")
     cmd.add_argument("--json", action="store_true", help="print values, stderr, correlations and misfit as JSON")
     add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
     cmd.set_defaults(func=run_stz)
