@@ -146,10 +146,15 @@ def assert_one_line_error(code, err, words):
     assert "Traceback" not in err and "np.float64" not in err and "Errno" not in err, err
 
 
-def _over(action, value):
-    if action.option_strings:
-        return {}, {action.option_strings[0]: value}
-    return {action.dest: [value] if action.nargs == "+" else value}, {}
+def _over(action, value, parser=None):
+    """Overrides putting ``value`` into ``action`` (and dropping the options it excludes)."""
+    if not action.option_strings:
+        return {action.dest: [value] if action.nargs == "+" else value}, {}
+    opts = {action.option_strings[0]: value}
+    for group in getattr(parser, "_mutually_exclusive_groups", ()):
+        if action in group._group_actions:
+            opts.update({o.option_strings[0]: None for o in group._group_actions if o is not action})
+    return {}, opts
 
 
 def path_cases(words):
@@ -181,7 +186,7 @@ def path_cases(words):
                 given = pos.get(a.dest) if not a.option_strings else opts.get(a.option_strings[0])
                 if given and "{" in str(given):  # a file, not a preset name
                     bad[f"equal to the input {s.label}"] = given[0] if isinstance(given, list) else given
-        cases += [(f"{spec.label} {case}", *_over(action, value)) for case, value in bad.items()]
+        cases += [(f"{spec.label} {case}", *_over(action, value, parser)) for case, value in bad.items()]
     return cases
 
 
@@ -204,7 +209,8 @@ def test_every_sub_command_declares_its_paths():
         declared = {a.dest for a, _ in path_specs(parser)}
         for a in parser._actions:
             text = " ".join([str(a.metavar or ""), *a.option_strings, a.dest, a.help or ""]).lower()
-            if any(p in text for p in pathlike) and a.dest != "help" and (words[0], a.dest) not in NOT_PATHS:
+            takes_value = a.nargs != 0  # flags (store_true, help, version) name no path
+            if takes_value and any(p in text for p in pathlike) and (words[0], a.dest) not in NOT_PATHS:
                 assert a.dest in declared, (words, a.dest)
 
 

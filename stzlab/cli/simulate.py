@@ -5,9 +5,9 @@ import math
 import pathlib
 import sys
 
-from .. import data, units
+from .. import data
 from ..errors import LoadingError
-from ..loading import Loading, Segment, constant_rate
+from ..loading import Loading, constant_rate, lab_segment
 from ..solve import DEFAULT_RTOL, simulate
 from ._common import TABLE, add_input, add_output, add_param_options, check_loading_value, params_from_args
 
@@ -80,8 +80,7 @@ def read_loading_file(path, default_normal_stress_mpa):
             except ValueError:
                 raise LoadingError(f"{where}: {text!r} is not a number") from None
             values[col] = check_loading_value(col, value, where)
-        segs.append(Segment(values["duration"], units.um_per_s_to_m_per_s(values["velocity"]),
-                            units.mpa_to_pa(values["normal_stress"])))
+        segs.append(lab_segment(values["duration"], values["velocity"], values["normal_stress"]))
     return Loading(tuple(segs))
 
 
@@ -94,8 +93,7 @@ def run(args):
     if args.loading:
         loading = read_loading_file(args.loading, args.normal_stress)
     else:
-        loading = constant_rate(units.um_per_s_to_m_per_s(args.velocity), units.mpa_to_pa(args.normal_stress),
-                                args.duration)
+        loading = constant_rate(velocity=args.velocity, normal_stress=args.normal_stress, duration=args.duration)
     out = pathlib.Path(args.out) if args.out else None
     res = simulate(params, loading, method=args.method, rtol=args.rtol, dt=args.dt or None)
     res.raise_for_status()
