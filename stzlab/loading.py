@@ -54,7 +54,7 @@ class Loading:
             if problems:
                 continue
             if not s.duration > 0:
-                problems.append(f"segment {i}: duration={s.duration:g} s must be > 0")
+                problems.append(f"segment {i}: duration={s.duration} s must be > 0")
             if not s.velocity >= 0:
                 problems.append(f"segment {i}: velocity={m_per_s_to_um_per_s(s.velocity):g} µm/s must be >= 0")
             if not s.normal_stress > 0:

@@ -173,7 +173,7 @@ def test_cli_fits_json_and_recipe(tmp_path, capsys):
 @pytest.mark.parametrize("extra, message", [
     (["--fits", "f.json"], "go with --rfile"),
     (["--xlook-iteration"], "go with --rfile"),
-    (["--rfile", "RFILE", "--to-recipe", "r.json"], "writes TOML"),
+    (["--rfile", "RFILE", "--to-recipe", "r.json"], "cannot write a file with '.json'; use .toml"),
     (["--rfile", "RFILE", "--strict"], "com_file"),
 ])
 def test_cli_bad_input_one_line_exit_2(tmp_path, capsys, extra, message):
