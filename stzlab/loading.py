@@ -49,7 +49,8 @@ class Loading:
             for name in ("duration", "velocity", "normal_stress"):
                 v = getattr(s, name)
                 if not isinstance(v, (int, float)) or not math.isfinite(v):
-                    problems.append(f"segment {i}: {name}={v!r} must be a finite number")
+                    shown = f"{float(v):g}" if isinstance(v, (int, float)) else repr(v)  # no np.float64(...)
+                    problems.append(f"segment {i}: {name}={shown} must be a finite number")
             if problems:
                 continue
             if not s.duration > 0:

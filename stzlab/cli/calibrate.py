@@ -3,7 +3,6 @@ that meet stated claims (docs/reproduction.md)."""
 
 import json
 import math
-import pathlib
 import sys
 
 from ..data.writers import write_json
@@ -13,12 +12,13 @@ from ..explore import calibration_log as L
 from ..explore import stages as S
 from ..explore.progress import progress as progress_bar
 from ..model.params import load_params, parse_assignments
+from ._common import JSON, JSONL, add_input, add_output
 
 
 def register(sub):
     cmd = sub.add_parser("calibrate", help="staged search of STZ parameters against a TOML target file")
-    cmd.add_argument("targets", metavar="TARGETS.toml")
-    cmd.add_argument("--params", default="table1", metavar="PRESET|FILE", help="base parameters (default table1)")
+    add_input(cmd, "targets", metavar="TARGETS.toml")
+    add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="base parameters (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="fixed override; repeatable")
     cmd.add_argument("--vary", default=None, metavar="NAMES",
                      help="comma-separated parameters to vary in one stage, instead of the staged plan "
@@ -35,13 +35,13 @@ def register(sub):
                      help=f"solver tolerance of every run (default {C.SOLVER['rtol']:g})")
     cmd.add_argument("--no-screen", action="store_true",
                      help="integrate every run, also those the linear-stability prediction calls stable")
-    cmd.add_argument("--start", action="append", default=[], metavar="PRESET|FILE",
+    add_input(cmd, "--start", kind="preset", action="append", default=[], metavar="PRESET|FILE",
                      help="also evaluate this set (its values of the varied parameters) and prune it toward "
                           "Table 1 first; repeatable")
     cmd.add_argument("--seed", type=int, default=0)
-    cmd.add_argument("--log", required=True, metavar="LOG.jsonl",
+    add_output(cmd, "--log", suffixes=JSONL, required=True, metavar="LOG.jsonl",
                      help="every evaluated set is appended here; rerun with the same log to resume")
-    cmd.add_argument("--out", metavar="BEST.json", help="best parameter set as a preset file ({symbol: value})")
+    add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="best parameter set as a preset file ({symbol: value})")
     cmd.set_defaults(func=run)
 
 
@@ -82,28 +82,14 @@ def _check_counts(args):
             raise ParameterError(f"{flag} {value} must be >= {least}")
     if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs} must be >= 1")
+    if args.seed < 0:
+        raise ParameterError(f"--seed {args.seed} must be >= 0")
     if not (math.isfinite(args.rtol) and 1e-12 <= args.rtol <= 1e-5):
         raise ParameterError(f"--rtol {args.rtol:g} must be between 1e-12 and 1e-5")
 
 
-def _check_paths(args):
-    targets, log = pathlib.Path(args.targets).resolve(), pathlib.Path(args.log).resolve()
-    if log == targets:
-        raise ParameterError(f"--log {args.log} is the targets file")
-    if args.out:
-        out = pathlib.Path(args.out).resolve()
-        if out in (targets, log):
-            raise ParameterError(f"--out {args.out} is the {'targets file' if out == targets else '--log file'}")
-        if out.suffix.lower() != ".json":
-            raise ParameterError(f"--out {args.out}: a preset file must end in .json")
-        if out.is_dir() or not out.parent.is_dir():
-            raise ParameterError(f"--out {args.out}: " + ("is a directory" if out.is_dir() else
-                                                          f"directory {out.parent} does not exist"))
-
-
 def run(args):
     _check_counts(args)
-    _check_paths(args)
     claims = C.load_targets(args.targets)
     base_over = parse_assignments(args.param)
     load_params(args.params, base_over)  # validate before starting work

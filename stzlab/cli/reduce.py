@@ -1,7 +1,8 @@
 """``stzlab reduce FILE --recipe RECIPE --out reduced.csv``: apply a recorded reduction;
 ``stzlab reduce FILE --rfile RFILE --out reduced.csv``: run an xlook command file on it."""
 
-from .read import add_input_arguments, check_output
+from ._common import JSON, add_input, add_output
+from .read import add_input_arguments
 
 
 def register(subparsers):
@@ -12,55 +13,27 @@ def register(subparsers):
                                           "output metadata. docs/io.md, docs/xlook.md.")
     add_input_arguments(p)
     how = p.add_mutually_exclusive_group(required=True)
-    how.add_argument("--recipe", help="recipe file (.toml or .json)")
-    how.add_argument("--rfile", help="xlook command file (r-file); its 'read' line is replaced by FILE")
-    p.add_argument("--steps-json", default=None,
+    add_input(how, "--recipe", help="recipe file (.toml or .json)")
+    add_input(how, "--rfile", help="xlook command file (r-file); its 'read' line is replaced by FILE")
+    add_output(p, "--steps-json", suffixes=JSON, default=None,
                    help="also write the applied steps (replayable recipe) to this .json file")
     p.add_argument("--strict", action="store_true",
                    help="--rfile: an unknown, malformed or unsupported command is an error, not a warning")
-    p.add_argument("--fits", default=None,
+    add_output(p, "--fits", suffixes=JSON, default=None,
                    help="--rfile: write the r-file's qi/qi_tool fits (in r-file order) to this .json file")
     p.add_argument("--xlook-iteration", action="store_true",
                    help="--rfile: fit with xlook's own Levenberg-Marquardt iteration and stopping rule "
                         "(reproduces xlook's printed numbers) instead of lmfit's converged fit")
-    p.add_argument("--to-recipe", default=None,
+    add_output(p, "--to-recipe", suffixes=(".toml",), default=None,
                    help="--rfile: write the equivalent TOML recipe (fits are not recipe steps)")
     p.set_defaults(func=run)
 
 
-def _outputs(args):
+def _check_options(args):
     from ..errors import DataError
 
-    outs = [o for o in (args.out, args.steps_json, args.fits, args.to_recipe) if o]
     if not args.rfile and (args.fits or args.to_recipe or args.strict or args.xlook_iteration):
         raise DataError("--fits, --to-recipe, --strict and --xlook-iteration go with --rfile")
-    if args.to_recipe and not args.to_recipe.lower().endswith(".toml"):
-        raise DataError(f"{args.to_recipe}: --to-recipe writes TOML; give a .toml path")
-    inputs = [args.file, args.recipe or args.rfile]
-    for i, o in enumerate(outs):
-        check_output(o, inputs)
-        if o in outs[:i]:
-            raise DataError(f"{o}: given for two outputs; choose different paths")
-    return outs
-
-
-def _check_dir(path):
-    import pathlib
-
-    from ..errors import DataError
-
-    path = pathlib.Path(path)
-    if not path.parent.exists() or path.is_dir():
-        raise DataError(f"{path}: output directory {path.parent} does not exist or the path is a "
-                        f"directory")
-
-
-def _write_text(path, text):
-    from ..data.writers import atomic_output
-
-    with atomic_output(path) as tmp:
-        with open(tmp, "w", encoding="utf-8") as handle:
-            handle.write(text)
 
 
 def run(args):
@@ -69,10 +42,9 @@ def run(args):
     from .. import data as io
     from ..data import reduce
 
-    outs = _outputs(args)
-    io.writers.check_destination(args.out)  # fail before reading a big file
-    for o in outs[1:]:
-        _check_dir(o)
+    from ..data.writers import write_text
+
+    _check_options(args)  # paths were checked by the output policy (cli._common.check_paths)
     table = io.read(args.file, format=args.format, columns=args.columns)
     texts = {}
     if args.rfile:
@@ -108,6 +80,6 @@ def run(args):
                                              else table.attrs["reduction"]}, indent=2)
     io.write(table, args.out, units_row=not args.no_units_row)
     for path, text in texts.items():
-        _write_text(path, text)
+        write_text(text, path)
     print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns, {len(steps)} steps")
     return 0

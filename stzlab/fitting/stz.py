@@ -251,6 +251,10 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
         pars.add("delta_t", value=0.0, min=-1.0, max=1.0)
         out = lmfit.minimize(residual, pars, method="least_squares", max_nfev=max_nfev, x_scale="jac", scale_covar=False)
         misfit["shear_stress_rms_MPa"] = float(np.sqrt(np.mean((out.residual * record.sigma) ** 2)))
+    if np.any(np.abs(out.residual) >= FAILED_RESIDUAL):
+        raise FitError(f"no trial parameter set could be evaluated at the best point (no stick-slip, or the solver "
+                       f"failed) under the record's loading ({record.velocity:.4g} µm/s, {record.p:.4g} MPa): "
+                       "start from parameters that stick-slip there (e.g. --params table1-r0x10)")
     why = why_no_uncertainties(out, residual)
     units_of = {f.name: f.metadata["unit"] for f in dataclasses.fields(STZParams) if f.metadata.get("unit")}
     return from_minimizer(out, "stz", why, {k: units_of[k] for k in vary if k in units_of}, names=vary,
