@@ -171,7 +171,7 @@ def test_resume_refuses_a_log_of_another_search(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and what in err[0] and "Traceback" not in err[0], err
         assert log.read_bytes() == digest
-    record = tmp_path / "rec.csv"
+    record = tmp_path / "rec.jsonl"  # right suffix, not a calibration log (the policy refuses a .csv)
     record.write_text("time,shear_stress\n0,1\n")
     assert _cli(claims_file, *base[:-1], record) == 2
     assert "not a calibration log" in capsys.readouterr().err and record.read_text() == "time,shear_stress\n0,1\n"
@@ -180,8 +180,8 @@ def test_resume_refuses_a_log_of_another_search(tmp_path, capsys):
 @pytest.mark.parametrize("extra, match", [(["--n-local", "-1"], "--n-local -1 must be >= 0"),
                                           (["--jobs", "0"], "--jobs 0 must be >= 1"),
                                           (["--n-global", "0"], "--n-global 0 must be >= 1"),
-                                          (["--out", "CLAIMS"], "is the targets file"),
-                                          (["--out", "LOG"], "is the --log file")])
+                                          (["--out", "CLAIMS"], "choose another name"),
+                                          (["--out", "LOG"], "choose another name")])
 def test_cli_refuses_bad_counts_and_paths(tmp_path, capsys, extra, match):
     claims_file = _tiny(tmp_path)
     log = tmp_path / "log.jsonl"
