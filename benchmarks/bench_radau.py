@@ -28,16 +28,16 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from stzlab import _radau
+from stzlab.integrate.radau import constants as C, core
 from stzlab.model import testproblems as tp
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 PROBLEMS = {
-    "vdp": dict(title="van der Pol, mu = 1e3, t in [0, 3300]", model=90, th=[1e3], y0=[2.0, 0.0],
+    "vdp": dict(title="van der Pol, mu = 1e3, t in [0, 3300]", model=tp.VDP, th=[1e3], y0=[2.0, 0.0],
                 t_end=3300.0, scale=[1.0, 1e-3], rhs=tp.vdp_rhs, jac=tp.vdp_jac, events=True,
                 t_out=np.linspace(0.0, 3300.0, 34)),
-    "robertson": dict(title="Robertson, t in [0, 1e5]", model=91, th=[0.04, 3e7, 1e4, 0.5],
+    "robertson": dict(title="Robertson, t in [0, 1e5]", model=tp.ROBERTSON, th=[0.04, 3e7, 1e4, 0.5],
                       y0=[1.0, 0.0, 0.0], t_end=1e5, scale=[1e-4, 1e-10, 1e-4],
                       rhs=tp.robertson_rhs, jac=tp.robertson_jac, events=False,
                       t_out=np.concatenate([[0.0], np.logspace(-4, 5, 28)])),
@@ -46,10 +46,10 @@ PROBLEMS = {
 COLD_SNIPPET = """
 import time, numpy as np
 t0 = time.perf_counter()
-from stzlab import _radau
+from stzlab.integrate.radau import core
 t1 = time.perf_counter()
-_radau.radau5(90, np.array([1e3]), 0.0, np.array([2.0, 0.0]), 1.0, 1e-6, np.full(2, 1e-6),
-              np.array([0.5]), True, 0.0, np.inf, 100000, -1)
+core.radau5(90, np.array([1e3]), 0.0, np.array([2.0, 0.0]), 1.0, np.array([0.5]),
+            core.options(1e-6, np.full(2, 1e-6), record_steps=True, max_steps=100000))
 t2 = time.perf_counter()
 print(t1 - t0, t2 - t1)
 """
@@ -74,14 +74,14 @@ def run_scipy(p, rtol):
 
 def run_mine(p, rtol):
     t0 = time.perf_counter()
-    res = _radau.radau5(p["model"], np.asarray(p["th"], float), 0.0, np.asarray(p["y0"], float),
-                        p["t_end"], rtol, rtol * np.asarray(p["scale"]), p["t_out"], False, 0.0,
-                        np.inf, 10**7, -1 if p["events"] else 0)
+    opts = core.options(rtol, rtol * np.asarray(p["scale"]), max_steps=10**7, max_events=-1 if p["events"] else 0)
+    res = core.radau5(p["model"], np.asarray(p["th"], float), 0.0, np.asarray(p["y0"], float), p["t_end"],
+                      p["t_out"], opts)
     wall = time.perf_counter() - t0
-    status, _, _, y_out, _, _, _, ev_t, _, _, st = res
-    assert status == _radau.SUCCESS, _radau.STATUS_MESSAGES[status]
-    return dict(wall=wall, y_out=y_out, ev_t=ev_t, naccept=int(st[1]), nreject=int(st[2]),
-                nfev=int(st[3]), njev=int(st[4]), nlu=int(st[5]))
+    st = res.stats
+    assert res.status == C.SUCCESS, C.STATUS_MESSAGES[res.status]
+    return dict(wall=wall, y_out=res.y_out, ev_t=res.ev_t, naccept=int(st[C.NACCEPT]), nreject=int(st[C.NREJECT]),
+                nfev=int(st[C.NFEV]), njev=int(st[C.NJEV]), nlu=int(st[C.NLU]))
 
 
 def scipy_steps(p, rtol):
@@ -168,8 +168,8 @@ def main():
     args = ap.parse_args()
 
     jit = jit_times()
-    _radau.radau5(90, np.array([1e3]), 0.0, np.array([2.0, 0.0]), 1.0, 1e-6, np.full(2, 1e-6),
-                  np.array([0.5]), False, 0.0, np.inf, 1000, -1)  # load the compiled code
+    core.radau5(90, np.array([1e3]), 0.0, np.array([2.0, 0.0]), 1.0, np.array([0.5]),
+                core.options(1e-6, np.full(2, 1e-6), max_steps=1000))  # load the compiled code
     rows, refs, scans = [], {}, {}
     for name, p in PROBLEMS.items():
         ref = run_scipy(p, 1e-12)

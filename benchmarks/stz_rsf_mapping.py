@@ -21,7 +21,7 @@ from stzlab.io.writers import write_json
 from stzlab import loading as L
 from stzlab.model import mapping
 from stzlab.params import load_params
-from stzlab.solve import simulate
+from stzlab.integrate import simulate
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PRESSURES = (1e6, 2e6, 4e6, 8e6)

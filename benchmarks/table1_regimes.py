@@ -15,7 +15,7 @@ import numpy as np
 
 from stzlab import loading as L
 from stzlab.params import load_params
-from stzlab.solve import simulate
+from stzlab.integrate import simulate
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

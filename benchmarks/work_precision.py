@@ -27,7 +27,7 @@ import numpy as np
 
 from stzlab import loading as L
 from stzlab.params import load_params
-from stzlab.solve import simulate
+from stzlab.integrate import simulate
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "reports"
@@ -64,7 +64,7 @@ def compile_and_cli_times():
     out = {}
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        code = ("import time;t=time.perf_counter();from stzlab.solve import simulate;from stzlab.params import load_params;"
+        code = ("import time;t=time.perf_counter();from stzlab.integrate import simulate;from stzlab.params import load_params;"
                 "from stzlab.loading import constant_rate as c;simulate(load_params('table1-r0x10'),c(5e-6,8e6,1.0),method='radau5');"
                 "print(time.perf_counter()-t)")
         out["first_call_empty_cache_s"] = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))

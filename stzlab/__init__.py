@@ -16,7 +16,7 @@ import importlib
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "simulate": "solve", "Simulation": "solve",
+    "simulate": "integrate", "Simulation": "integrate",
     "STZParams": "params", "load_params": "params",
     "RSFParams": "model.rsf",
     "Loading": "loading", "Segment": "loading", "constant_rate": "loading", "velocity_steps": "loading",

@@ -25,7 +25,7 @@ from . import units
 from .errors import ParameterError, StzlabError
 from .loading import constant_rate
 from .params import load_params, names
-from .solve import simulate
+from .integrate import simulate
 
 #: quantities a target can constrain, with their unit (see docs/calibration.md)
 QUANTITIES = {

@@ -26,7 +26,7 @@ from .calibrate import DEFAULT_BOX
 from .errors import FitError, ParameterError
 from .loading import constant_rate
 from .params import STZParams
-from .solve import simulate
+from .integrate import simulate
 
 
 @dataclass(frozen=True)
@@ -128,7 +128,7 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
     """
     import lmfit
 
-    from .solve import DEFAULT_RTOL
+    from .integrate import DEFAULT_RTOL
 
     rtol = rtol or DEFAULT_RTOL
     bad = [v for v in vary if v not in DEFAULT_BOX]

@@ -22,7 +22,7 @@ from . import units
 from .errors import ParameterError
 from .loading import constant_rate
 from .params import load_params, names
-from .solve import simulate
+from .integrate import simulate
 
 #: axes that are loading quantities, with their lab units
 LOADING_AXES = {"normal_stress": "MPa", "velocity": "µm/s"}

@@ -14,7 +14,7 @@ RULES = {
     "loading": ({"stzlab.solve", "stzlab.io", "stzlab.model", "stzlab.fit", "stzlab.plot"}, {"matplotlib", "lmfit"}),
     "model": ({"stzlab.solve", "stzlab.io", "stzlab.events", "stzlab.fit", "stzlab.plot", "stzlab.reduce",
                "stzlab.cli", "stzlab.scenes", "stzlab.calibrate", "stzlab.sweep"}, {"matplotlib", "lmfit", "pandas"}),
-    "solve": ({"stzlab.io", "stzlab.events", "stzlab.fit", "stzlab.plot", "stzlab.cli", "stzlab.scenes"},
+    "integrate": ({"stzlab.io", "stzlab.events", "stzlab.fit", "stzlab.plot", "stzlab.cli", "stzlab.scenes"},
               {"matplotlib", "lmfit"}),
     "io": ({"stzlab.solve", "stzlab.model", "stzlab.events", "stzlab.fit", "stzlab.plot", "stzlab.cli"},
            {"matplotlib", "lmfit"}),

@@ -281,7 +281,7 @@ def test_stiffness_gives_elastic_corrected_slip():
 @pytest.fixture(scope="module")
 def simulated():
     """10 kHz output of the stick-slip preset at 8 MPa (3 events) and its native events."""
-    solve = pytest.importorskip("stzlab.solve", reason="stzlab.solve (STZ core) not available")
+    solve = pytest.importorskip("stzlab.integrate", reason="stzlab.integrate (STZ core) not available")
     from stzlab.loading import constant_rate
     from stzlab.params import load_params
 
@@ -351,7 +351,7 @@ def test_simulated_truth(simulated, grid):
 
 def test_adaptive_solver_output():
     """Adaptive solver steps (dt=None, strongly non-uniform) give the native events."""
-    solve = pytest.importorskip("stzlab.solve", reason="stzlab.solve (STZ core) not available")
+    solve = pytest.importorskip("stzlab.integrate", reason="stzlab.integrate (STZ core) not available")
     from stzlab.loading import constant_rate
     from stzlab.params import load_params
 
@@ -370,7 +370,7 @@ def test_adaptive_solver_output():
 
 def test_model_recurrence_vs_normal_stress():
     """Fig. 8 from the model: grouped detected catalogues equal the native events' statistics."""
-    solve = pytest.importorskip("stzlab.solve", reason="stzlab.solve (STZ core) not available")
+    solve = pytest.importorskip("stzlab.integrate", reason="stzlab.integrate (STZ core) not available")
     from stzlab.loading import constant_rate
     from stzlab.params import load_params
 

@@ -14,7 +14,7 @@ from stzlab.io.writers import write_json
 from stzlab import loading as L
 from stzlab.errors import FitError
 from stzlab.model.rsf import RSFParams
-from stzlab.solve import simulate
+from stzlab.integrate import simulate
 
 TRUE = dict(a=0.007, b=0.010, Dc=12.0, k=2e-3)  # lab units: Dc µm, k 1/µm
 V1, V2 = 2.0, 20.0  # µm/s

@@ -12,7 +12,7 @@ from stzlab.events import noise_level
 from stzlab.fit_stz import fit_stz
 from stzlab.loading import constant_rate
 from stzlab.params import load_params
-from stzlab.solve import simulate
+from stzlab.integrate import simulate
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,8 @@
 """Hard cases for the integrators (issue: speed against error).
 
-For each case the default method and scipy Radau at a tight tolerance must agree on the
-final state and on the number of slip events; the unphysical case must be refused.
+For each case the compiled radau5 (the default method) at the default tolerance and scipy's
+Radau, an independent implementation, at a tight tolerance must agree on the final state and on
+the number of slip events; the unphysical case must be refused by every method.
 """
 
 import numpy as np
@@ -9,10 +10,10 @@ import pytest
 
 from stzlab import loading as L
 from stzlab.params import load_params
-from stzlab.solve import default_method, simulate
+from stzlab.integrate import DEFAULT_METHOD, simulate
 
 V = 5e-6
-FAST = default_method()
+FAST = "radau5"
 
 CASES = {
     # name: (preset, overrides, loading)
@@ -46,6 +47,7 @@ def _reference(name, cache):
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_default_method_agrees_with_tight_scipy_radau(name, references):
+    assert DEFAULT_METHOD == FAST  # the compiled method is checked against scipy's, never scipy against itself
     preset, over, load = CASES[name]
     ref = _reference(name, references)
     assert ref.ok, ref.message

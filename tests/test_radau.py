@@ -1,16 +1,21 @@
-"""Tests of the compiled Radau IIA integrator (stzlab._radau) and its kernel dispatch.
+"""Tests of the compiled Radau IIA integrator (stzlab.integrate.radau) and its kernel dispatch.
 
 Truth comes from closed forms (problem 92, y' = y), from scipy's Radau at tight tolerance
 (van der Pol, Robertson), from the published Radau IIA tableau and from finite differences.
 """
 
+import inspect
 import math
+import os
+import pathlib
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from stzlab import _jitcache, _kernels, _radau as R
+from stzlab.integrate.radau import constants as R, core, dispatch as _kernels, jitcache as _jitcache, linalg
 from stzlab.model import testproblems as tp
 
 VDP_TH = np.array([1e3])
@@ -37,9 +42,10 @@ def faulty_th(t_nan=np.inf, y_guard=np.inf, level=0.0, t_jump=np.inf, jump=0.0):
 def run(model, th, y0, t_end, rtol, scale, t_out=(), record=False, first_step=0.0,
         max_step=np.inf, max_steps=10**6, max_events=-1):
     """radau5 with atol = rtol * scale; returns the result tuple as a dict."""
-    res = R.radau5(model, np.asarray(th, float), 0.0, np.asarray(y0, float), float(t_end),
-                   float(rtol), float(rtol) * np.asarray(scale, float),
-                   np.asarray(t_out, float), record, first_step, max_step, max_steps, max_events)
+    opts = core.options(rtol, float(rtol) * np.asarray(scale, float), record_steps=record, first_step=first_step,
+                        max_step=max_step, max_steps=max_steps, max_events=max_events)
+    res = core.radau5(model, np.asarray(th, float), 0.0, np.asarray(y0, float), float(t_end),
+                      np.asarray(t_out, float), opts)
     keys = ("status", "t", "y", "y_out", "n_out", "t_steps", "y_steps", "ev_t", "ev_y",
             "ev_dir", "stats")
     return dict(zip(keys, res))
@@ -105,15 +111,15 @@ def test_lu_solve_matches_numpy(dtype):
         b = rng.normal(size=n).astype(dtype)
         lu = a.copy()
         piv = np.empty(n, np.int64)
-        assert R.lu_factor(lu, piv) == 0
+        assert linalg.lu_factor(lu, piv) == 0
         x = b.copy()
-        R.lu_solve(lu, piv, x)
+        linalg.lu_solve(lu, piv, x)
         np.testing.assert_allclose(x, np.linalg.solve(a, b), rtol=1e-10, atol=1e-12)
 
 
 def test_lu_reports_singular_matrix():
     a = np.array([[1.0, 2.0], [2.0, 4.0]])
-    assert R.lu_factor(a, np.empty(2, np.int64)) == 2
+    assert linalg.lu_factor(a, np.empty(2, np.int64)) == 2
 
 
 # ------------------------------------------------------------------ Jacobians
@@ -343,23 +349,71 @@ def test_status_messages_cover_all_codes():
 
 # ------------------------------------------------------------------ JIT cache freshness
 def test_jitcache_deletes_stale_cache_when_a_source_changes(tmp_path):
-    pkg = tmp_path / "pkg"
-    (pkg / "model").mkdir(parents=True)
-    (pkg / "__pycache__").mkdir()
-    for f in ("_radau.py", "_kernels.py", "model/stz.py"):
-        (pkg / f).write_text("x = 1\n")
-    cached = [pkg / "__pycache__" / n for n in
-              ("_radau.radau5-100.py311.nbi", "_radau.radau5-100.py311.1.nbc",
-               "_kernels.rhs-20.py311.nbi")]
-    other = pkg / "__pycache__" / "units.f-3.py311.nbi"
+    src = tmp_path / "src"
+    cache = tmp_path / "__pycache__"
+    src.mkdir()
+    cache.mkdir()
+    for f in ("core.py", "dispatch.py", "stz.py"):
+        (src / f).write_text("x = 1\n")
+    files = sorted(src.glob("*.py"))
+    cached = [cache / n for n in ("core.radau5-100.py311.nbi", "core.radau5-100.py311.1.nbc", "dispatch.rhs-20.py311.nbi")]
+    other = cache / "units.f-3.py311.nbi"
     for f in cached + [other]:
         f.write_text("")
-    assert _jitcache.ensure_fresh(pkg) == 3                  # no stamp yet: stale
+    stems = {"core", "dispatch"}
+    assert _jitcache.refresh(cache, stems, _jitcache.source_hash(files)) == 3   # no stamp yet: stale
     assert not any(f.exists() for f in cached) and other.exists()
     for f in cached:
         f.write_text("")
-    assert _jitcache.ensure_fresh(pkg) == 0                  # unchanged sources: kept
+    assert _jitcache.refresh(cache, stems, _jitcache.source_hash(files)) == 0   # unchanged sources: kept
     assert all(f.exists() for f in cached)
-    (pkg / "model" / "stz.py").write_text("x = 2\n")         # a kernel edited
-    assert _jitcache.ensure_fresh(pkg) == 3
+    (src / "stz.py").write_text("x = 2\n")                                     # a kernel edited
+    assert _jitcache.refresh(cache, stems, _jitcache.source_hash(files)) == 3
     assert not any(f.exists() for f in cached)
+
+
+_CACHED_PROGRAM = """
+import pathlib, sys
+sys.path.insert(0, {src!r})
+import user
+from stzlab.integrate.radau import jitcache
+if {fresh}:
+    jitcache.ensure_fresh(jitcache.cached_dispatchers(user), files=sorted(pathlib.Path({src!r}).glob("*.py")))
+print(user.f())
+"""
+
+
+def test_edited_inlined_kernel_reaches_cached_code(tmp_path):
+    """A cached function inlining a kernel from another file: numba alone keeps the old machine
+    code after the kernel is edited (second run); ensure_fresh makes the edit take effect."""
+    (tmp_path / "kernel.py").write_text("from numba.extending import register_jitable\n\n\n"
+                                        "@register_jitable\ndef k():\n    return 1\n")
+    (tmp_path / "user.py").write_text("from numba import njit\n\nfrom kernel import k\n\n\n"
+                                      "@njit(cache=True)\ndef f():\n    return k()\n")
+
+    def run(fresh):
+        code = _CACHED_PROGRAM.format(src=str(tmp_path), fresh=fresh)
+        env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}  # in-tree cache: tmp_path
+        return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                              env=env).stdout.strip()
+
+    assert run(True) == "1"
+    (tmp_path / "kernel.py").write_text((tmp_path / "kernel.py").read_text().replace("return 1", "return 2"))
+    assert run(False) == "1"      # numba's own check: stale (what jitcache exists for)
+    assert run(True) == "2"
+
+
+def test_jitcache_covers_every_source_of_the_compiled_code():
+    """Every cached dispatcher of the integrator, and every kernel the dispatch reaches, lives in a
+    file that the freshness hash covers; the cache directories are the package's own."""
+    from stzlab.integrate import radau
+
+    sources = {f.resolve() for f in _jitcache.source_files()}
+    disp = _jitcache.cached_dispatchers(radau.core, radau.dispatch, radau.linalg, radau.segment, radau.steps)
+    names = {d.py_func.__name__ for d in disp}
+    assert {"radau5", "rhs", "jac", "event", "guard", "lu_factor", "locate_event", "peak_events", "rates"} <= names
+    for d in disp:
+        assert pathlib.Path(d.py_func.__code__.co_filename).resolve() in sources
+    for kernels in _kernels.KERNELS.values():
+        for k in kernels:
+            assert pathlib.Path(inspect.getfile(k)).resolve() in sources, k

@@ -8,7 +8,7 @@ from stzlab import loading as L
 from stzlab.errors import ParameterError, SolverError
 from stzlab.model import steady, stz
 from stzlab.params import load_params
-from stzlab.solve import DEFAULT_RTOL, simulate
+from stzlab.integrate import DEFAULT_RTOL, simulate
 
 V = 5e-6  # 5 µm/s, the paper's load-point rate
 

@@ -9,7 +9,7 @@ import pandas as pd
 from .. import io, units
 from ..errors import LoadingError
 from ..loading import Loading, Segment, constant_rate
-from ..solve import DEFAULT_RTOL, simulate
+from ..integrate import DEFAULT_RTOL, simulate
 from ._common import add_param_options, params_from_args
 
 

@@ -6,7 +6,7 @@ import sys
 from .. import io, sweep
 from ..errors import ParameterError
 from ..params import parse_assignments
-from ..solve import DEFAULT_RTOL
+from ..integrate import DEFAULT_RTOL
 from ._common import add_param_options
 
 

@@ -1,6 +1,6 @@
 """What the solver needs to know about a model: the ``ModelSpec`` record.
 
-Each model module (``stz``, ``rsf``) builds one ``SPEC``; ``stzlab.solve`` looks it up
+Each model module (``stz``, ``rsf``) builds one ``SPEC``; ``stzlab.integrate`` looks it up
 from the type of the parameter object, so the solver stays model-agnostic.
 """
 

@@ -3,11 +3,11 @@
 Each problem is four plain functions ``*_rhs(t, y, th, out)``, ``*_jac(t, y, th, out)``,
 ``*_event(t, y, th) -> float`` and ``*_guard(t, y, th) -> int`` decorated with
 :func:`numba.extending.register_jitable`, so they run as pure Python (tests, scipy
-references) and inline into the compiled solver through the dispatch in
-``stzlab/_kernels.py``. They are dimensionless textbook problems; they exist to verify the
+references) and inline into the compiled solver through the dispatch built from
+:data:`KERNELS`. They are dimensionless textbook problems; they exist to verify the
 integrator against closed forms and independent references, not to model friction.
 
-Ids (see ``_kernels.py``):
+Ids (:data:`KERNELS`):
   90  van der Pol, y'' = mu (1 - y^2) y' - y as a first-order system; th = [mu].
       Stiff for mu = 1e3 (relaxation oscillation, period ~ (3 - 2 ln 2) mu ~ 1615 for mu = 1e3).
       Event g = y[0].
@@ -203,3 +203,14 @@ def python_functions(rhs, jac, th, n):
         return out
 
     return f, j
+
+
+#: model id -> (rhs, jac, event, guard), the ids of the module docstring (the compiled
+#: dispatch, ``stzlab.integrate.radau.dispatch``, is built from this table)
+VDP, ROBERTSON, LINEAR, FAULTY = 90, 91, 92, 93
+KERNELS = {
+    VDP: (vdp_rhs, vdp_jac, vdp_event, vdp_guard),
+    ROBERTSON: (robertson_rhs, robertson_jac, robertson_event, robertson_guard),
+    LINEAR: (linear_rhs, linear_jac, linear_event, linear_guard),
+    FAULTY: (faulty_rhs, faulty_jac, faulty_event, faulty_guard),
+}

@@ -1,4 +1,4 @@
-"""Integration of the friction models under a loading history.
+"""Integration of the friction models under a loading history: :func:`simulate`.
 
 ``simulate(params, loading)`` integrates segment by segment (restarting cleanly at every
 velocity or normal-stress discontinuity) with an implicit adaptive method and the
@@ -7,12 +7,11 @@ the imposed rate), samples the solution at requested times and returns an immuta
 :class:`Simulation` that reports failure instead of returning garbage.
 
 The model is chosen by the type of ``params`` (``STZParams`` -> ``model.stz.SPEC``; other
-models register theirs in ``MODELS``). Methods: ``"Radau"``, ``"BDF"``, ``"LSODA"``
-(scipy.integrate.solve_ivp, pure-Python right-hand side) and ``"radau5"`` (compiled,
-``stzlab._fast``).
+models register theirs in ``MODELS``); the method by name from the backend registry
+(:mod:`stzlab.integrate.backends`: "radau5" compiled, the default; scipy's "Radau", "BDF",
+"LSODA").
 """
 
-import functools
 import math
 import time as _time
 import warnings
@@ -20,16 +19,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import solve_ivp
 
-from . import units
-from .errors import ParameterError, SolverError
-from .loading import Loading
-from .model import rsf, stz
-from .params import STZParams
+from .. import units
+from ..errors import ParameterError, SolverError
+from ..loading import Loading
+from ..model import rsf, stz
+from ..params import STZParams
+from .backends import DEFAULT_METHOD, backend
+from .radau.segment import rates
 
-SCIPY_METHODS = ("Radau", "BDF", "LSODA")
-METHODS = ("radau5",) + SCIPY_METHODS
 LOOSEST_TRUSTED_RTOL = 1e-5  # looser: wrong event counts for every method (reports/work_precision.md)
 DEFAULT_RTOL = 1e-8  # from reports/work_precision.md (model.md §7)
 #: a crossing pair counts as a slip event when the peak rate exceeds this multiple of the
@@ -162,36 +160,51 @@ def output_times(loading, dt):
     return t
 
 
-def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval=None, max_steps=5_000_000):
-    """Integrate the model selected by ``params`` under ``loading``.
+def _output_request(loading, dt, t_eval):
+    """Checked output times [s] (None: every accepted step)."""
+    if t_eval is None:
+        return output_times(loading, dt)
+    t_eval = np.asarray(t_eval, dtype=float)
+    if t_eval.size and (np.any(np.diff(t_eval) < 0) or t_eval[0] < 0 or t_eval[-1] > loading.duration * (1 + 1e-12)):
+        raise ParameterError("t_eval must be sorted and inside [0, loading duration]")
+    return t_eval
 
-    params: STZParams (or another registered model's parameters). loading: Loading (SI).
-    method: "radau5" (compiled, default when available), "Radau", "BDF", "LSODA" (scipy).
-    rtol: relative tolerance (absolute tolerance = rtol * spec.atol_scale). dt: uniform
-    output interval [s]; t_eval: explicit output times [s]; neither = output at every
-    accepted solver step (adaptive output). Returns a :class:`Simulation`.
-    """
-    spec = model_spec(params)
-    method = method or default_method()
+
+def _check_rtol(rtol):
     if not isinstance(rtol, (int, float)) or not 1e-14 <= rtol <= 1e-1:
         raise ParameterError(f"rtol={rtol!r} must be between 1e-14 and 1e-1")
     if rtol > LOOSEST_TRUSTED_RTOL:
         warnings.warn(f"rtol={rtol:g} is looser than {LOOSEST_TRUSTED_RTOL:g}: event counts of this stiff system "
-                      "are unreliable there (reports/work_precision.md)", stacklevel=2)
+                      "are unreliable there (reports/work_precision.md)", stacklevel=3)
+
+
+def _segment_output(t_eval, t0, t1, last):
+    """The output times of segment [t0, t1]. A time on a segment boundary belongs to the segment
+    that starts there (right-continuous, like Loading.segment_index): its row is the state
+    after the step."""
+    if t_eval is None:
+        return None
+    lo = np.searchsorted(t_eval, t0, side="left")
+    return t_eval[lo:np.searchsorted(t_eval, t1, side="right" if last else "left")]
+
+
+def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval=None, max_steps=5_000_000):
+    """Integrate the model selected by ``params`` under ``loading``.
+
+    params: STZParams (or another registered model's parameters). loading: Loading (SI).
+    method: a name in :data:`stzlab.integrate.backends.METHODS`: "radau5" (compiled, the
+    default), "Radau", "BDF", "LSODA" (scipy). rtol: relative tolerance (absolute tolerance =
+    rtol * spec.atol_scale). dt: uniform output interval [s]; t_eval: explicit output times
+    [s]; neither = output at every accepted solver step (adaptive output). max_steps: work
+    limit per segment (steps; scipy: 20x as many RHS evaluations). Returns a :class:`Simulation`.
+    """
+    spec = model_spec(params)
+    method = method or DEFAULT_METHOD
+    integrate = backend(method)
+    _check_rtol(rtol)
     if not isinstance(loading, Loading):
         raise ParameterError(f"loading must be a Loading, got {type(loading).__name__}")
-    if t_eval is None:
-        t_eval = output_times(loading, dt)
-    else:
-        t_eval = np.asarray(t_eval, dtype=float)
-        if t_eval.size and (np.any(np.diff(t_eval) < 0) or t_eval[0] < 0 or t_eval[-1] > loading.duration * (1 + 1e-12)):
-            raise ParameterError("t_eval must be sorted and inside [0, loading duration]")
-    if method in SCIPY_METHODS:
-        integrate = functools.partial(_scipy_segment, method)
-    elif method == "radau5":
-        from ._fast import integrate_segment as integrate
-    else:
-        raise ParameterError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
+    t_eval = _output_request(loading, dt, t_eval)
     start = _time.perf_counter()
     y = np.asarray(spec.initial_state(params, loading), dtype=float)
     bounds = loading.boundaries
@@ -205,143 +218,44 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
         p_prev = seg.normal_stress
         t0, t1 = bounds[i], bounds[i + 1]
         last = i == len(loading.segments) - 1
-        # a time on a segment boundary belongs to the segment that starts there (right-continuous,
-        # like Loading.segment_index): its row is the state after the step
-        if t_eval is None:
-            seg_out = None
-        else:
-            lo = np.searchsorted(t_eval, t0, side="left")
-            seg_out = t_eval[lo:np.searchsorted(t_eval, t1, side="right" if last else "left")]
         th = spec.pack(params, seg.normal_stress, seg.velocity)
-        res = integrate(spec, th, t0, t1, y, rtol, seg_out, max_steps)
+        res = integrate(spec, th, t0, t1, y, rtol, _segment_output(t_eval, t0, t1, last), max_steps)
         for k in stats:
-            stats[k] += res["stats"].get(k, 0)
-        seg_t, seg_y = res["t"], res["y"]
-        if t_eval is None and not last and res["status"] == 0 and len(seg_t) and seg_t[-1] == t1:
+            stats[k] += res.stats.get(k, 0)
+        seg_t, seg_y = res.t, res.y
+        if t_eval is None and not last and res.status == 0 and len(seg_t) and seg_t[-1] == t1:
             seg_t, seg_y = seg_t[:-1], seg_y[:-1]  # the next segment's first row is this time
         ts.append(seg_t)
         ys.append(seg_y)
         imposed = spec.imposed(th)
         if imposed > 0:
-            crossings.extend(res["crossings"])
-            peaks.extend(np.asarray(res["peaks"], dtype=float) / imposed)
-            cstates.extend(res["crossing_states"])
-        y = res["y_last"]
-        if res["status"] != 0:
-            status, message = res["status"], f"segment {i} (t={t0:g}-{t1:g} s): {res['message']}"
+            crossings.append(res.crossings)
+            peaks.append(res.peaks / imposed)
+            cstates.append(res.crossing_states)
+        y = res.y_last
+        if res.status != 0:
+            status, message = res.status, f"segment {i} (t={t0:g}-{t1:g} s): {res.message}"
             break
     t = np.concatenate(ts) if ts else np.zeros(0)
     Y = np.concatenate(ys) if ys else np.zeros((0, spec.n_state))
     return Simulation(
         t=_freeze(t), y=_freeze(Y), rate=_freeze(_rates(spec, params, loading, t, Y)),
         normal_stress=_freeze(loading.normal_stress_at(t)), lp_disp=_freeze(loading.lp_disp_at(t)),
-        crossings=_freeze(np.array(crossings, dtype=float).reshape(-1, 2)),
-        crossing_peaks=_freeze(np.array(peaks, dtype=float)),
-        crossing_states=_freeze(np.array(cstates, dtype=float).reshape(-1, spec.n_state)), status=status, message=message,
-        method=method, rtol=float(rtol), stats=stats, wall_time=_time.perf_counter() - start,
-        params=params, loading=loading,
+        crossings=_freeze(np.concatenate(crossings) if crossings else np.zeros((0, 2))),
+        crossing_peaks=_freeze(np.concatenate(peaks) if peaks else np.zeros(0)),
+        crossing_states=_freeze(np.concatenate(cstates) if cstates else np.zeros((0, spec.n_state))),
+        status=status, message=message, method=method, rtol=float(rtol), stats=stats,
+        wall_time=_time.perf_counter() - start, params=params, loading=loading,
     )
-
-
-@functools.lru_cache(maxsize=1)
-def default_method():
-    """"radau5" when the compiled path is importable, else scipy's "Radau"."""
-    try:
-        from . import _fast  # noqa: F401
-    except ImportError:
-        return "Radau"
-    return "radau5"
 
 
 def _rates(spec, params, loading, t, Y):
     """The rate indicator at output states (it depends on the segment through th)."""
     g = np.empty(len(t))
     idx = loading.segment_index(t)
-    fast = default_method() == "radau5"
     for i in np.unique(idx):
         seg = loading.segments[i]
         th = spec.pack(params, seg.normal_stress, seg.velocity)
         sel = np.nonzero(idx == i)[0]
-        if fast:
-            from ._fast import rates
-
-            g[sel] = rates(spec.model_id, th, spec.imposed(th), np.ascontiguousarray(Y[sel]))
-        else:
-            g[sel] = [spec.rate(Y[k], th) for k in sel]
+        g[sel] = rates(spec.model_id, th, spec.imposed(th), np.ascontiguousarray(Y[sel]))
     return g
-
-
-class _BudgetExhausted(ValueError):
-    """Raised inside the scipy RHS when the evaluation budget is used up."""
-
-
-def _scipy_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
-    """One segment with scipy.integrate.solve_ivp; returns the common segment dict:
-    t, y (output), y_last, crossings [(t, ±1)], crossing_states (state at each crossing),
-    peaks (peak rate before each down-crossing, NaN for up), status (0, -1 failure, -3 guard), message, stats."""
-    n = spec.n_state
-    atol = rtol * spec.atol_scale
-
-    budget = [20 * max_steps]  # scipy has no step limit: bound the RHS evaluations instead
-
-    def f(t, y):
-        budget[0] -= 1
-        if budget[0] < 0:
-            raise _BudgetExhausted(f"RHS evaluation budget ({20 * max_steps}) exhausted before t={t1:g} s")
-        out = np.empty(n)
-        spec.rhs(t, y, th, out)
-        return out
-
-    def J(t, y):
-        out = np.empty((n, n))
-        spec.jac(t, y, th, out)
-        return out
-
-    def up(t, y):
-        return spec.event(t, y, th)
-
-    def down(t, y):
-        return spec.event(t, y, th)
-
-    def unphysical(t, y):
-        return 0.5 - spec.guard(t, y, th)
-
-    up.direction, down.direction = 1.0, -1.0
-    unphysical.terminal = True
-    try:
-        sol = solve_ivp(f, (t0, t1), y0, method=method, rtol=rtol, atol=atol, jac=J,
-                        events=[up, down, unphysical], dense_output=True)
-    except ValueError as exc:  # e.g. scipy's event root finder on a non-bracketing trial
-        return {"stats": {}, "crossings": [], "crossing_states": [], "peaks": [], "t": np.zeros(0),
-                "y": np.zeros((0, n)), "y_last": np.asarray(y0, dtype=float), "status": -1,
-                "message": f"scipy {method} raised: {' '.join(str(exc).split())}"}
-    out = {"stats": {"nsteps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu}}
-    found = sorted([(tt, 1.0, tuple(yy)) for tt, yy in zip(sol.t_events[0], sol.y_events[0])]
-                   + [(tt, -1.0, tuple(yy)) for tt, yy in zip(sol.t_events[1], sol.y_events[1])])
-    out["crossings"] = [(tt, d) for tt, d, _ in found]
-    out["crossing_states"] = [yy for _, _, yy in found]
-    step_rates = np.array([spec.rate(sol.y[:, k], th) for k in range(sol.t.size)])
-    peaks, prev = [], t0
-    for tt, d in out["crossings"]:
-        if d < 0:
-            sel = (sol.t >= prev) & (sol.t <= tt)
-            peaks.append(float(step_rates[sel].max()) if sel.any() else spec.imposed(th))
-        else:
-            peaks.append(math.nan)
-        prev = tt
-    out["peaks"] = peaks
-    if t_out is None:
-        out["t"], out["y"] = sol.t, sol.y.T
-    else:
-        t_out = t_out[t_out <= sol.t[-1]]
-        out["t"], out["y"] = t_out, (sol.sol(t_out).T if len(t_out) else np.zeros((0, n)))
-    out["y_last"] = sol.y[:, -1].copy()
-    if sol.t_events[2].size:
-        out["status"], out["message"] = -3, f"at t={sol.t[-1]:.6g} s {spec.guard_message}"
-    elif sol.status != 0:
-        out["status"], out["message"] = -1, sol.message
-    else:
-        out["status"], out["message"] = 0, "success"
-    return out
-
-

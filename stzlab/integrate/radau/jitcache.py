@@ -1,0 +1,90 @@
+"""Keep numba's on-disk cache of the compiled integrator consistent with its source files.
+
+numba's ``cache=True`` invalidates a cached function only when *its own* source file
+changes; code inlined from other files (the model kernels reached through
+:mod:`.dispatch`, the step helpers of :mod:`.steps`) is not tracked, so an edited kernel
+would silently keep running the old machine code. :func:`ensure_fresh` hashes every source
+file that feeds the compiled code (:func:`source_files`: this package and ``stzlab/model``),
+compares the hash with a stamp kept in each directory where numba caches this package's
+functions (asked from the dispatchers themselves, so ``NUMBA_CACHE_DIR`` and numba's
+user-wide fallback are covered) and, when they differ, deletes the cached ``*.nbi`` /
+``*.nbc`` files of those modules before numba gets a chance to load them. It runs once, at
+import of ``stzlab.integrate.radau``, before any compiled function is called.
+"""
+
+import hashlib
+import os
+import pathlib
+
+from numba.core.dispatcher import Dispatcher
+
+HERE = pathlib.Path(__file__).resolve().parent
+MODEL = HERE.parents[1] / "model"
+STAMP_NAME = "jit_sources.sha256"
+
+
+def source_files():
+    """Source files whose code is compiled into the cached functions of this package."""
+    return sorted(HERE.glob("*.py")) + sorted(MODEL.glob("*.py"))
+
+
+def source_hash(files):
+    """SHA-256 over the names and bytes of ``files``."""
+    h = hashlib.sha256()
+    for f in files:
+        h.update(pathlib.Path(f).name.encode())
+        h.update(b"\0")
+        h.update(pathlib.Path(f).read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+def cached_dispatchers(*modules):
+    """The numba dispatchers with an on-disk cache defined in ``modules``."""
+    out = {}
+    for m in modules:
+        for obj in vars(m).values():
+            if isinstance(obj, Dispatcher) and obj.__module__ == m.__name__ and obj.stats.cache_path:
+                out[id(obj)] = obj
+    return list(out.values())
+
+
+def refresh(cache_dir, stems, digest):
+    """Delete the cache files of modules ``stems`` in ``cache_dir`` unless its stamp equals
+    ``digest``; then stamp it. Returns the number of files deleted (0 when fresh).
+
+    Never raises for file-system problems (read-only install, concurrent deletion): the worst
+    outcome is a recompilation.
+    """
+    cache_dir = pathlib.Path(cache_dir)
+    stamp = cache_dir / STAMP_NAME
+    try:
+        if stamp.read_text().strip() == digest:
+            return 0
+    except OSError:
+        pass
+    removed = 0
+    for stem in sorted(stems):
+        for f in [*cache_dir.glob(f"{stem}.*.nbi"), *cache_dir.glob(f"{stem}.*.nbc")]:
+            try:
+                f.unlink()
+                removed += 1
+            except OSError:
+                pass
+    try:
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        tmp = cache_dir / f"{STAMP_NAME}.{os.getpid()}.tmp"
+        tmp.write_text(digest + "\n")
+        os.replace(tmp, stamp)
+    except OSError:
+        pass
+    return removed
+
+
+def ensure_fresh(dispatchers, files=None):
+    """Drop stale cache files of ``dispatchers`` (see module doc). Returns the number deleted."""
+    digest = source_hash(source_files() if files is None else files)
+    stems = {}
+    for d in dispatchers:
+        stems.setdefault(d.stats.cache_path, set()).add(pathlib.Path(d.py_func.__code__.co_filename).stem)
+    return sum(refresh(path, names, digest) for path, names in stems.items())
