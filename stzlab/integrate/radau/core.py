@@ -193,7 +193,6 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
     r1, r2 = np.empty(n), np.empty(n, np.complex128)
     e1, e2, jm = np.empty((n, n)), np.empty((n, n), np.complex128), np.empty((n, n))
     piv1, piv2 = np.empty(n, np.int64), np.empty(n, np.int64)
-    lin, work = (e1, piv1, e2, piv2), (z, w, fa, r1, r2, ytmp, ftmp)
     fnewt = max(10.0 * EPS / rtol, min(0.03, math.sqrt(rtol)))
     span = t_end - t0
 
@@ -243,8 +242,8 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
         stats[NSTEPS] += 1
 
         predict(first, h, h_old, cont, z, w)
-        nstate, newt, theta, faccon, hhfac = newton(model, th, t, y, h, fac1, alphn, betan, fnewt, faccon, lin,
-                                                     work, scal, stats)
+        nstate, newt, theta, faccon, hhfac = newton(model, th, t, y, h, fac1, alphn, betan, fnewt, faccon, e1, piv1,
+                                                     e2, piv2, z, w, fa, r1, r2, ytmp, ftmp, scal, stats)
         if nstate != 0:  # Newton diverged, was too slow, or met a non-finite value
             h_nl, n_nl = h, 0
             stats[NREJECT] += 1
@@ -289,7 +288,7 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
                     y[i] = y_old[i]
                 break
             if math.isfinite(t_ev):
-                ev_t, ev_y, ev_dir = append_event((ev_t, ev_y, ev_dir), n_ev, t_ev, 1 if g_old < 0.0 else -1, t, y,
+                ev_t, ev_y, ev_dir = append_event(ev_t, ev_y, ev_dir, n_ev, t_ev, 1 if g_old < 0.0 else -1, t, y,
                                                   h_old, cont, ftmp)
                 n_ev += 1
                 if opts.max_events > 0 and n_ev >= opts.max_events:

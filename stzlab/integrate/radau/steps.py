@@ -158,15 +158,15 @@ def predict(first, h, h_old, cont, z, w):
 
 
 @njit(**INLINE)
-def newton(model, th, t, y, h, fac1, alphn, betan, fnewt, faccon, lin, work, scal, stats):
+def newton(model, th, t, y, h, fac1, alphn, betan, fnewt, faccon, e1, piv1, e2, piv2, z, w, fa, r1, r2, ytmp, ftmp,
+           scal, stats):
     """Simplified Newton iteration on the transformed stage equations (eq. (8.16)).
 
-    lin = (e1, piv1, e2, piv2) factors; work = (z, w, fa, r1, r2, ytmp, ftmp), z and w hold
-    the starting values and receive the solution. Returns (state, iterations, theta, faccon,
-    hhfac) with state 0 converged, 1 failed (halve h), 2 too slow (h *= hhfac), 3 non-finite.
+    e1, piv1, e2, piv2: the factors of :func:`factorize`; z, w hold the starting values and
+    receive the solution; fa, r1, r2, ytmp, ftmp: work arrays. Returns (state, iterations,
+    theta, faccon, hhfac) with state 0 converged, 1 failed (halve h), 2 too slow
+    (h *= hhfac), 3 non-finite.
     """
-    e1, piv1, e2, piv2 = lin
-    z, w, fa, r1, r2, ytmp, ftmp = work
     n = y.shape[0]
     faccon = max(faccon, EPS) ** 0.8
     theta = THET
@@ -309,11 +309,10 @@ def crossing(model, th, t_prev, g_old, t, g_new, h_old, cont, ytmp):
 
 
 @njit(**INLINE)
-def append_event(events, n_ev, t_ev, direction, t, y, h_old, cont, ytmp):
+def append_event(ev_t, ev_y, ev_dir, n_ev, t_ev, direction, t, y, h_old, cont, ytmp):
     """Store an event (time, state from the dense output, direction), growing the buffers.
 
-    events = (ev_t, ev_y, ev_dir); returns the (possibly new) buffers."""
-    ev_t, ev_y, ev_dir = events
+    Returns the (possibly new) buffers (ev_t, ev_y, ev_dir)."""
     if n_ev == ev_t.shape[0]:
         ev_t = resized(ev_t, n_ev, 2 * n_ev)
         ev_y = resized_rows(ev_y, n_ev, 2 * n_ev)
