@@ -27,10 +27,11 @@ WORKER = r"""
 import json, sys, time
 import numpy as np
 from stzlab import loading as L
-from stzlab.params import load_params
 try:
     from stzlab.integrate import simulate
+    from stzlab.model.params import load_params
 except ImportError:  # an older layout
+    from stzlab.params import load_params
     from stzlab.solve import simulate
 CASES = {
     "stick-slip rtol 1e-6": ("table1-r0x10", L.constant_rate(5e-6, 8e6, 100.0), 1e-6),

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from stzlab import loading as L
-from stzlab.params import load_params
+from stzlab.model.params import load_params
 from stzlab.integrate import DEFAULT_METHOD, simulate
 
 V = 5e-6

@@ -7,7 +7,7 @@ import pytest
 from stzlab import loading as L
 from stzlab.errors import ParameterError, SolverError
 from stzlab.model import steady, stz
-from stzlab.params import load_params
+from stzlab.model.params import load_params
 from stzlab.integrate import DEFAULT_RTOL, simulate
 
 V = 5e-6  # 5 µm/s, the paper's load-point rate
@@ -125,7 +125,7 @@ def test_bad_solver_arguments():
 def test_a_velocity_step_is_not_a_slip_event():
     """At a step 5 -> 50 µm/s the imposed rate jumps above gdot_pl and the relaxation back
     crosses it; pairs spanning a segment boundary are not events (docs/model.md §8)."""
-    from stzlab.solve import pair_crossings
+    from stzlab.events.native import pair_crossings
 
     p = load_params("table1")
     res = simulate(p, L.velocity_steps([V, 10 * V, V], [150.0, 2.0, 20.0], 8e6), t_eval=[170.0])

@@ -24,19 +24,13 @@ from .. import units
 from ..errors import ParameterError, SolverError
 from ..loading import Loading
 from ..model import rsf, stz
-from ..params import STZParams
+from ..model.params import STZParams
+from ..events.native import pair_crossings
 from .backends import DEFAULT_METHOD, backend
 from .radau.segment import rates
 
 LOOSEST_TRUSTED_RTOL = 1e-5  # looser: wrong event counts for every method (reports/work_precision.md)
 DEFAULT_RTOL = 1e-8  # from reports/work_precision.md (model.md §7)
-#: a crossing pair counts as a slip event when the peak rate exceeds this multiple of the
-#: imposed rate (model.md §8); smaller excursions are creep oscillations
-SLIP_FACTOR = 2.0
-#: ... and friction (the first state of every model) drops by at least this much between
-#: onset and end: integration noise makes tiny rate spikes near the yield surface (Δmu ~ 1e-5
-#: at loose tolerances) that are not stress drops (model.md §8)
-MIN_MU_DROP = 1e-4
 #: params type -> ModelSpec
 MODELS = {STZParams: stz.SPEC, rsf.RSFParams: rsf.SPEC}
 
@@ -104,9 +98,9 @@ class Simulation:
 
     @property
     def events(self):
-        """Model-native slip events: onset (rate crosses up through the imposed rate), end
-        (crosses back down), duration [s] and peak rate over imposed rate; pairs whose peak
-        ratio is below SLIP_FACTOR are creep oscillations, not events (model.md §8)."""
+        """Model-native slip events (:func:`stzlab.events.native.pair_crossings` of the recorded
+        crossings): onset (rate crosses up through the imposed rate), end (crosses back down),
+        duration [s], peak rate over imposed rate and the states at both crossings."""
         inner = self.loading.boundaries[1:-1] if self.loading is not None else ()
         return pair_crossings(self.crossings, self.crossing_peaks, self.crossing_states, self.spec.state_names,
                               boundaries=inner)
@@ -117,28 +111,6 @@ class Simulation:
         df.attrs["units"] = {c: units.unit_of(c) for c in df.columns}
         df.attrs["source"] = f"stzlab simulate ({self.spec.name}, {self.method}, rtol={self.rtol:g})"
         return df
-
-
-def pair_crossings(crossings, peaks, states, state_names, factor=SLIP_FACTOR, min_drop=MIN_MU_DROP, boundaries=()):
-    """Events from crossing rows (t, direction), peak ratios and crossing states (see
-    Simulation.events); each event row also carries every state at onset and end. A pair
-    that spans a loading-segment boundary is not an event: the imposed rate jumped there
-    (a velocity step), the slip rate did not (model.md §8)."""
-    boundaries = np.asarray(boundaries, dtype=float)
-    rows = []
-    onset = None
-    for k, ((t, direction), peak) in enumerate(zip(crossings, peaks)):
-        if direction > 0:
-            onset = k
-        elif onset is not None:
-            spans = np.any((boundaries > crossings[onset][0]) & (boundaries <= t))
-            if peak >= factor and states[onset][0] - states[k][0] >= min_drop and not spans:
-                row = [crossings[onset][0], t, t - crossings[onset][0], peak]
-                rows.append(row + [v for j in range(len(state_names)) for v in (states[onset][j], states[k][j])])
-            onset = None
-    cols = ["t_onset", "t_end", "duration", "peak_rate_ratio"]
-    cols += [f"{n}_{w}" for n in state_names for w in ("onset", "end")]
-    return pd.DataFrame(rows, columns=cols)
 
 
 def _freeze(a):
