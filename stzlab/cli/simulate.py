@@ -9,7 +9,7 @@ import pandas as pd
 from .. import data, units
 from ..errors import LoadingError
 from ..loading import Loading, Segment, constant_rate
-from ..integrate import DEFAULT_RTOL, simulate
+from ..integrate import DEFAULT_METHOD, DEFAULT_RTOL, METHODS, simulate
 from ._common import add_param_options, params_from_args
 
 
@@ -23,7 +23,7 @@ def register(sub):
     add_param_options(cmd)
     cmd.add_argument("--dt", type=float, default=0.01, metavar="S", help="output interval [s] (default 0.01; 0 = solver steps)")
     cmd.add_argument("--rtol", type=float, default=DEFAULT_RTOL, help=f"relative tolerance (default {DEFAULT_RTOL:g})")
-    cmd.add_argument("--method", default=None, help="integrator: radau5 (compiled, default), Radau, BDF, LSODA (scipy)")
+    cmd.add_argument("--method", default=None, help=f"integrator: {', '.join(METHODS)} (default {DEFAULT_METHOD}, compiled; the others scipy's)")
     cmd.add_argument("--out", metavar="FILE", help="output .csv or .parquet (default: CSV on stdout)")
     cmd.set_defaults(func=run)
 

@@ -7,7 +7,7 @@ from .. import data
 from ..explore import sweep
 from ..errors import ParameterError
 from ..model.params import parse_assignments
-from ..integrate import DEFAULT_RTOL
+from ..integrate import DEFAULT_METHOD, DEFAULT_RTOL, METHODS
 from ._common import add_param_options
 
 
@@ -19,7 +19,7 @@ def register(sub):
     cmd.add_argument("--normal-stress", type=float, default=8.0, metavar="MPA", help="normal stress when not an axis")
     cmd.add_argument("--velocity", type=float, default=5.0, metavar="UM_S", help="velocity when not an axis")
     cmd.add_argument("--duration", type=float, default=200.0, metavar="S", help="duration of each run [s]")
-    cmd.add_argument("--method", default=None, help="integrator (default: radau5 when available)")
+    cmd.add_argument("--method", default=None, help=f"integrator: {', '.join(METHODS)} (default {DEFAULT_METHOD})")
     cmd.add_argument("--rtol", type=float, default=DEFAULT_RTOL)
     cmd.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     cmd.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler address (run on a cluster)")

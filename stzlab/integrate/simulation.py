@@ -22,10 +22,10 @@ import pandas as pd
 
 from .. import units
 from ..errors import ParameterError, SolverError
+from ..events.native import pair_crossings
 from ..loading import Loading
 from ..model import rsf, stz
 from ..model.params import STZParams
-from ..events.native import pair_crossings
 from .backends import DEFAULT_METHOD, backend
 from .radau.segment import rates
 

@@ -7,6 +7,6 @@ compiled kernels), ``segment`` (one loading segment as a backend of
 feeding it changed; run here, at import, before anything is compiled or loaded).
 """
 
-from . import constants, core, dispatch, jitcache, linalg, segment, steps
+from . import core, dispatch, jitcache, linalg, segment, steps
 
 jitcache.ensure_fresh(jitcache.cached_dispatchers(core, dispatch, linalg, segment, steps))
