@@ -33,15 +33,26 @@ try:
 except ImportError:  # an older layout
     from stzlab.params import load_params
     from stzlab.solve import simulate
+try:  # lab units, keyword-only
+    def steady(v, p, d):
+        return L.constant_rate(velocity=v, normal_stress=p, duration=d)
+    def steps(vs, ds, p):
+        return L.velocity_steps(velocities=vs, durations=ds, normal_stress=p)
+    steady(5.0, 8.0, 1.0)
+except TypeError:  # an older API: SI, positional
+    def steady(v, p, d):
+        return L.constant_rate(v * 1e-6, p * 1e6, d)
+    def steps(vs, ds, p):
+        return L.velocity_steps([v * 1e-6 for v in vs], ds, p * 1e6)
 CASES = {
-    "stick-slip rtol 1e-6": ("table1-r0x10", L.constant_rate(5e-6, 8e6, 100.0), 1e-6),
-    "stick-slip rtol 1e-8": ("table1-r0x10", L.constant_rate(5e-6, 8e6, 100.0), 1e-8),
-    "stick-slip rtol 1e-10": ("table1-r0x10", L.constant_rate(5e-6, 8e6, 100.0), 1e-10),
-    "steady rtol 1e-8": ("table1", L.constant_rate(5e-6, 8e6, 300.0), 1e-8),
-    "velocity steps rtol 1e-8": ("table1", L.velocity_steps([5e-6, 5e-5, 5e-6], [150.0, 20.0, 100.0], 8e6), 1e-8),
+    "stick-slip rtol 1e-6": ("table1-r0x10", steady(5.0, 8.0, 100.0), 1e-6),
+    "stick-slip rtol 1e-8": ("table1-r0x10", steady(5.0, 8.0, 100.0), 1e-8),
+    "stick-slip rtol 1e-10": ("table1-r0x10", steady(5.0, 8.0, 100.0), 1e-10),
+    "steady rtol 1e-8": ("table1", steady(5.0, 8.0, 300.0), 1e-8),
+    "velocity steps rtol 1e-8": ("table1", steps([5.0, 50.0, 5.0], [150.0, 20.0, 100.0], 8.0), 1e-8),
 }
 runs = int(sys.argv[1])
-simulate(load_params("table1"), L.constant_rate(5e-6, 8e6, 1.0), method="radau5")  # load the compiled code
+simulate(load_params("table1"), steady(5.0, 8.0, 1.0), method="radau5")  # load the compiled code
 out = {}
 for name, (preset, load, rtol) in CASES.items():
     grid = np.round(np.arange(0, load.duration + 1e-9, 0.01), 10)

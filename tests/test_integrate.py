@@ -11,7 +11,7 @@ from stzlab.integrate.backends import backend
 from stzlab.integrate.contract import SegmentResult
 from stzlab.integrate.radau import dispatch
 
-V, P = 5e-6, 8e6
+V, P = 5e-6, 8e6  # load-point velocity [m/s] and normal stress [Pa] (SI, as spec.pack takes them)
 
 
 def _states(kind, spec):
@@ -20,9 +20,9 @@ def _states(kind, spec):
     if spec.name == "stz":
         from stzlab.model.params import load_params
 
-        params, load = load_params("table1-r0x10"), L.constant_rate(V, P, 40.0)
+        params, load = load_params("table1-r0x10"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=40.0)
     else:
-        params, load = kind(), L.velocity_steps([V, 10 * V], [20.0, 20.0], P)
+        params, load = kind(), L.velocity_steps(velocities=[5.0, 50.0], durations=[20.0, 20.0], normal_stress=8.0)
     res = simulate(params, load, method="Radau", rtol=1e-6, dt=0.5)
     assert res.ok, res.message
     seg = load.segments[-1]
@@ -66,7 +66,7 @@ def stick_slip_segment():
     params = load_params("table1-r0x10")
     spec = model_spec(params)
     th = spec.pack(params, P, V)
-    y0 = np.asarray(spec.initial_state(params, L.constant_rate(V, P, 1.0)), dtype=float)
+    y0 = np.asarray(spec.initial_state(params, L.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0)), dtype=float)
     return spec, th, y0
 
 

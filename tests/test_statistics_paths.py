@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from stzlab import events, units
+from stzlab import events
 from stzlab.explore import calibrate, sweep
 from stzlab.fitting import stz as fit_stz
 from stzlab.loading import constant_rate
@@ -37,7 +37,7 @@ def test_every_path_reports_the_same_late_event_statistics(run, tmp_path):
     point = sweep.grid({"normal_stress": [P_MPA]}, preset="table1-r0x10", duration=DURATION, velocity=V_UM)[0]
     row = sweep.run_point(point)
     model = fit_stz.model_statistics(simulate(run.params, constant_rate(
-        units.um_per_s_to_m_per_s(V_UM), units.mpa_to_pa(P_MPA), DURATION), t_eval=[DURATION]))
+        velocity=V_UM, normal_stress=P_MPA, duration=DURATION), t_eval=[DURATION]))
 
     for key in ("n_late", "recurrence", "stress_drop", "thickness_drop", "mu_peak"):
         assert scene[key] == pytest.approx(ref[key], rel=1e-6), key
@@ -55,7 +55,7 @@ def test_every_path_reports_the_same_late_event_statistics(run, tmp_path):
 def test_native_catalogue_agrees_with_the_lab_detector_on_the_table():
     """The lab detector on a finely sampled simulated table measures the native events."""
     params = load_params("table1-r0x10")
-    sim = simulate(params, constant_rate(5e-6, 8e6, 80.0), dt=2e-3)
+    sim = simulate(params, constant_rate(velocity=5.0, normal_stress=8.0, duration=80.0), dt=2e-3)
     native = events.late_statistics(events.native_catalogue(sim))
     detected = events.late_statistics(events.detect(sim.table()))
     assert detected["n_late"] == native["n_late"] >= 2

@@ -1,17 +1,20 @@
 """Rebuild the paper's figures: execute the notebooks, export self-contained HTML reports.
 
-``build(out_dir, quick=False, only=None, overrides=None)`` executes each notebook of
-``notebooks/`` with nbclient (a fresh kernel per notebook), after replacing its parameters
-(the cell tagged ``parameters``, papermill-style: an ``injected-parameters`` cell is
-inserted after it with ``quick`` and any overrides). Each executed notebook is exported to
-``<out>/<name>.html`` (figures embedded); ``<out>/index.html`` lists every figure with its
-claim table, verdict, parameters, wall time and the stzlab version; ``<out>/index.json``
-holds the same as data; ``<out>/logs/<name>.kernel.log`` the kernel's own stderr. A failing notebook is reported with its cell and error and the
-others still run.
+The notebooks' source of truth is ``notebooks/<name>.py``, jupytext percent format (code as
+code: linted, diffed, reviewed). ``build(out_dir, quick=False, only=None, overrides=None)``
+reads each with jupytext and executes it with papermill (a fresh kernel per notebook):
+papermill inserts an ``injected-parameters`` cell after the cell tagged ``parameters`` with
+``quick``, ``figures_dir`` and any overrides. Each executed notebook is written to
+``<out>/logs/<name>.ipynb`` and exported with nbconvert to ``<out>/<name>.html`` (figures
+embedded); ``<out>/index.html`` lists every figure with its claim table, verdict, parameters,
+wall time and the stzlab version; ``<out>/index.json`` holds the same as data;
+``<out>/logs/<name>.kernel.log`` the kernel's own stderr. A failing notebook is reported with
+its cell and error and the others still run.
 
 Notebooks publish their claim table by calling :func:`show_claims`, which displays an HTML
 table and, under the MIME type :data:`CLAIMS_MIME`, the rows as JSON; the builder collects
-them from the executed notebook. Progress goes to stderr, one line per notebook.
+them from the executed notebook. Progress goes to stderr: a bar on a terminal, and one line
+per finished notebook.
 """
 
 import ast
@@ -25,9 +28,11 @@ import time
 from dataclasses import dataclass, field
 
 from ..errors import ParameterError
+from ..explore.progress import progress
 from ..data.writers import write_text
 
 CLAIMS_MIME = "application/vnd.stzlab.claims+json"
+KERNELSPEC = {"name": "python3", "display_name": "Python 3", "language": "python"}
 PARAMETERS_TAG = "parameters"
 INJECTED_TAG = "injected-parameters"
 #: the reports, in the paper's order; the key is the --only name
@@ -82,37 +87,41 @@ def parse_overrides(items):
     return out
 
 
-def inject_parameters(nb, values):
-    """Insert (or replace) the ``injected-parameters`` cell after the ``parameters`` cell.
+def read_notebook(path):
+    """The notebook source at ``path`` (jupytext percent ``.py``; any format jupytext reads)
+    as a NotebookNode, with the python3 kernelspec when the source names none."""
+    import jupytext
 
-    Raises ParameterError when the notebook has no parameters cell or a value names a
-    variable the parameters cell does not define (a typo would otherwise be ignored).
-    """
-    import nbformat
+    nb = jupytext.read(str(path))
+    nb.metadata.setdefault("kernelspec", dict(KERNELSPEC))
+    return nb
 
-    idx = [i for i, c in enumerate(nb.cells) if PARAMETERS_TAG in c.get("metadata", {}).get("tags", [])]
-    if not idx:
+
+def check_parameters(nb, values):
+    """Raise ParameterError when ``nb`` has no cell tagged ``parameters``, when papermill
+    cannot read a name that cell assigns (it skips a line with a second ``=``, e.g. in the
+    comment), or when ``values`` names a variable that cell does not define (papermill only
+    logs a warning, so a typo in ``--set`` would be ignored)."""
+    from papermill import inspect_notebook
+
+    cells = [c for c in nb.cells if PARAMETERS_TAG in c.get("metadata", {}).get("tags", [])]
+    if not cells:
         raise ParameterError("notebook has no cell tagged 'parameters'")
-    defined = _assigned_names(nb.cells[idx[0]].source)
+    defined = set(inspect_notebook(nb))
+    assigned = {t.id for node in ast.parse(cells[0].source).body if isinstance(node, ast.Assign)
+                for t in node.targets if isinstance(t, ast.Name)}
+    if assigned - defined:
+        raise ParameterError(f"papermill cannot read parameter(s) {', '.join(sorted(assigned - defined))} "
+                             "of the parameters cell (one '=' per line, none in the comment)")
     unknown = sorted(set(values) - defined)
     if unknown:
         raise ParameterError(f"unknown notebook parameter(s) {', '.join(unknown)}; this notebook has "
                              f"{', '.join(sorted(defined))}")
-    nb.cells = [c for c in nb.cells if INJECTED_TAG not in c.get("metadata", {}).get("tags", [])]
-    lines = ["# Parameters injected by stzlab reproduce"] + [f"{k} = {v!r}" for k, v in values.items()]
-    cell = nbformat.v4.new_code_cell("\n".join(lines), metadata={"tags": [INJECTED_TAG]})
-    nb.cells.insert(idx[0] + 1, cell)
-    return nb
-
-
-def _assigned_names(source):
-    tree = ast.parse(source)
-    return {t.id for node in tree.body if isinstance(node, ast.Assign) for t in node.targets
-            if isinstance(t, ast.Name)}
 
 
 def parameter_values(nb):
-    """The effective parameters of an (injected) notebook: defaults, then injected values."""
+    """The effective parameters of an executed notebook: the ``parameters`` cell's defaults,
+    then the values papermill injected (cell tagged ``injected-parameters``)."""
     vals = {}
     for c in nb.cells:
         tags = c.get("metadata", {}).get("tags", [])
@@ -195,38 +204,51 @@ def claims_from(nb):
     return out
 
 
-def first_error(nb):
-    """(cell index, 'Ename: value (cell starts: first line)') of the first error output, or
-    (None, ''). The index counts the cells of the executed notebook from 0, including the
-    injected-parameters cell."""
-    for i, c in enumerate(nb.cells):
-        for o in c.get("outputs", []):
-            if o.get("output_type") == "error":
-                first = next((ln for ln in c.source.splitlines() if ln.strip()), "")
-                return i, f"{o.get('ename')}: {o.get('evalue')} (cell starts: {first[:80]})"
-    return None, ""
+def error_text(exc):
+    """'Ename: value (cell starts: first line)' of a papermill execution error."""
+    first = next((ln for ln in (exc.source or "").splitlines() if ln.strip()), "")
+    return f"{exc.ename}: {exc.evalue} (cell starts: {first[:80]})"
 
 
-def execute(path, values, cwd=None, timeout=CELL_TIMEOUT, kernel_log=None):
-    """Execute the notebook at ``path`` with injected ``values``: (executed nb, error or None).
-    The kernel's own stderr (start-up warnings) goes to the file ``kernel_log`` if given."""
+def _kernel_manager(stderr):
+    """A kernel-manager class whose kernel process writes its stderr (start-up warnings) to
+    the open file ``stderr`` (jupyter_client's hook for launching kernels differently)."""
+    from jupyter_client.manager import AsyncKernelManager
+
+    class LoggedKernelManager(AsyncKernelManager):
+        async def _async_launch_kernel(self, kernel_cmd, **kw):
+            kw["stderr"] = stderr
+            return await super()._async_launch_kernel(kernel_cmd, **kw)
+
+    return LoggedKernelManager
+
+
+def execute(path, values, output, cwd=None, timeout=CELL_TIMEOUT, kernel_log=None):
+    """Execute the notebook source at ``path`` with papermill, ``values`` injected after its
+    ``parameters`` cell; the executed notebook is written to ``output`` (.ipynb).
+
+    Returns (executed nb, papermill's PapermillExecutionError or None). On an error the
+    executed notebook carries papermill's error markers and the cells after the failing
+    one are not run. The kernel's own stderr goes to the file ``kernel_log`` if given.
+    """
     import nbformat
-    from nbclient import NotebookClient
-    from nbclient.exceptions import CellExecutionError
+    import papermill
 
-    nb = nbformat.read(str(path), as_version=4)
-    inject_parameters(nb, values)
-    client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                            resources={"metadata": {"path": str(cwd or pathlib.Path(path).parent)}})
+    nb = read_notebook(path)
+    check_parameters(nb, values)
     log = open(kernel_log, "w", encoding="utf-8") if kernel_log else None  # noqa: SIM115
+    extra = {"kernel_manager_class": _kernel_manager(log)} if log else {}
     try:
-        client.execute(**({"stderr": log} if log else {}))
-    except CellExecutionError as exc:
-        return client.nb, exc
+        done = papermill.execute_notebook(
+            nb, str(output), parameters=values, kernel_name=KERNELSPEC["name"], progress_bar=False,
+            request_save_on_cell_execute=False, execution_timeout=timeout,
+            cwd=str(cwd or pathlib.Path(path).parent), **extra)
+    except papermill.PapermillExecutionError as exc:
+        return nbformat.read(str(output), as_version=4), exc
     finally:
         if log:
             log.close()
-    return client.nb, None
+    return done, None
 
 
 def export_html(nb, path):
@@ -238,57 +260,64 @@ def export_html(nb, path):
     return path
 
 
-def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=sys.stderr):
+def run_notebook(key, name, nb_dir, out, values):
+    """Execute one notebook source ``<nb_dir>/<name>.py`` with ``values`` and export its
+    report into ``out``: an :class:`Outcome` (errors are recorded in it, not raised)."""
+    import nbformat
+
+    path = nb_dir / f"{name}.py"
+    oc = Outcome(key, name)
+    t0 = time.perf_counter()
+    try:
+        if not path.is_file():
+            raise FileNotFoundError(f"{path} not found")
+        nb, exc = execute(path, values, out / "logs" / f"{name}.ipynb", kernel_log=out / "logs" / f"{name}.kernel.log")
+        oc.parameters = parameter_values(nb)
+        if exc is not None:
+            oc.status, oc.cell, oc.error = "error", exc.cell_index, error_text(exc)
+        payloads = claims_from(nb)
+        oc.claims = [c for p in payloads for c in p["claims"]]
+        oc.values = {k: v for p in payloads for k, v in p.get("values", {}).items()}
+        verdicts = [p["verdict"] for p in payloads]
+        oc.verdict = ("fail" if "fail" in verdicts else "pass" if "pass" in verdicts else "not tested")
+        if oc.status == "error":
+            oc.verdict = "error"
+        oc.report = f"{name}.html"
+        export_html(nb, out / oc.report)
+    except (ParameterError, OSError, nbformat.ValidationError, RuntimeError) as exc:
+        oc.status, oc.verdict, oc.error = "error", "error", f"{type(exc).__name__}: {exc}"
+    oc.wall_time = time.perf_counter() - t0
+    return oc
+
+
+def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=None):
     """Execute the selected notebooks and write their HTML reports and the index.
 
     out_dir: output directory (created). quick: pass ``quick = True`` to every notebook.
     only: keys or names (see NOTEBOOKS). overrides: {parameter: value} for every selected
-    notebook (a notebook without such a parameter fails with that message). Returns the
-    list of :class:`Outcome`.
+    notebook (a notebook without such a parameter fails with that message). stream: where
+    progress goes (default stderr): a bar when it is a terminal, and one line per finished
+    notebook. Returns the list of :class:`Outcome`.
     """
-    import nbformat
-
+    stream = stream or sys.stderr
     out = pathlib.Path(out_dir)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    logs = out / "logs"
-    logs.mkdir(exist_ok=True)
+    (out / "logs").mkdir(exist_ok=True)
     nb_dir = pathlib.Path(nb_dir) if nb_dir else notebooks_dir()
     chosen = select(only)
+    values = {"quick": bool(quick), "figures_dir": str(figs.resolve()), **(overrides or {})}
     outcomes = []
     start = time.perf_counter()
-    for n, (key, name) in enumerate(chosen.items(), 1):
-        path = nb_dir / f"{name}.ipynb"
-        oc = Outcome(key, name)
-        print(f"[{n}/{len(chosen)}] {name} ...", file=stream, flush=True)
-        t0 = time.perf_counter()
-        values = {"quick": bool(quick), "figures_dir": str(figs.resolve())}
-        values.update(overrides or {})
-        try:
-            if not path.is_file():
-                raise FileNotFoundError(f"{path} not found")
-            nb, exc = execute(path, values, kernel_log=logs / f"{name}.kernel.log")
-            oc.parameters = parameter_values(nb)
-            if exc is not None:
-                oc.status = "error"
-                oc.cell, oc.error = first_error(nb)
-                oc.error = oc.error or f"{exc.ename}: {exc.evalue}"
-            payloads = claims_from(nb)
-            oc.claims = [c for p in payloads for c in p["claims"]]
-            oc.values = {k: v for p in payloads for k, v in p.get("values", {}).items()}
-            verdicts = [p["verdict"] for p in payloads]
-            oc.verdict = ("fail" if "fail" in verdicts else "pass" if "pass" in verdicts else "not tested")
-            if oc.status == "error":
-                oc.verdict = "error"
-            oc.report = f"{name}.html"
-            export_html(nb, out / oc.report)
-        except (ParameterError, OSError, nbformat.ValidationError, RuntimeError) as exc:
-            oc.status, oc.verdict, oc.error = "error", "error", f"{type(exc).__name__}: {exc}"
-        oc.wall_time = time.perf_counter() - t0
-        where = f" in cell {oc.cell}" if oc.cell is not None else ""
-        tail = f"verdict {oc.verdict}" if oc.status == "ok" else f"ERROR{where}: {oc.error}"
-        print(f"[{n}/{len(chosen)}] {name}: {oc.status} ({oc.wall_time:.1f} s), {tail}", file=stream, flush=True)
-        outcomes.append(oc)
+    with progress(len(chosen), "reproduce", unit="notebook", stream=stream) as bar:
+        for n, (key, name) in enumerate(chosen.items(), 1):
+            bar.set_postfix_str(name)
+            oc = run_notebook(key, name, nb_dir, out, values)
+            where = f" in cell {oc.cell}" if oc.cell is not None else ""
+            tail = f"verdict {oc.verdict}" if oc.status == "ok" else f"ERROR{where}: {oc.error}"
+            bar.write(f"[{n}/{len(chosen)}] {name}: {oc.status} ({oc.wall_time:.1f} s), {tail}", file=stream)
+            bar.update()
+            outcomes.append(oc)
     total = time.perf_counter() - start
     write_index(out, outcomes, quick, overrides or {}, total)
     print(f"reports in {out}/index.html ({total:.1f} s)", file=stream, flush=True)
