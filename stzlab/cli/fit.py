@@ -14,6 +14,7 @@ import pandas as pd
 
 from ..errors import DataError, FitError
 from ..data.writers import write_text
+from ._common import JSON, add_input, add_output
 
 
 def register(sub):
@@ -33,7 +34,7 @@ def _add_rsf(models):
     cmd = models.add_parser("rsf", help="rate-and-state friction (aging, slip or PRZ law)",
                             description="Fit a, b, Dc (and k) of a rate-and-state spring-slider to the velocity "
                                         "step(s) in a window of a reduced table (time [s], lp_disp [µm], mu).")
-    cmd.add_argument("file", metavar="FILE", help="reduced table (CSV/Parquet) with columns time, lp_disp, mu")
+    add_input(cmd, "file", metavar="FILE", help="reduced table (CSV/Parquet) with columns time, lp_disp, mu")
     cmd.add_argument("--law", default="aging", help="state evolution law: aging, slip or prz (default aging)")
     cmd.add_argument("--stiffness", required=True, metavar="K|fit",
                      help="machine stiffness k [1/µm] held fixed, or 'fit' to fit it")
@@ -43,9 +44,10 @@ def _add_rsf(models):
     cmd.add_argument("--velocities", metavar="V1,V2,...",
                      help="load-point velocities [µm/s] of the pieces (default: detected from lp_disp)")
     cmd.add_argument("--trend", action="store_true", help="also fit a linear trend in lp_disp [1/µm]")
-    cmd.add_argument("--max-nfev", type=int, default=None, metavar="N", help="model evaluation budget")
+    cmd.add_argument("--max-nfev", type=int, default=None, metavar="N",
+                     help="model evaluation budget (a fit that does not converge within it is an error, exit 2)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON instead of the text report")
-    cmd.add_argument("--report", metavar="PATH", help="also write the text report to PATH")
+    add_output(cmd, "--report", metavar="PATH", help="also write the text report to PATH")
     cmd.set_defaults(func=run_rsf)
 
 
@@ -55,14 +57,15 @@ def _add_stz(models):
                                         "[MPa], lp_disp [µm], normal_stress [MPa]) by event statistics (recurrence, "
                                         "peak and trough friction, thickness drop) and/or pointwise after aligning "
                                         "the first event.")
-    cmd.add_argument("file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output")
+    add_input(cmd, "file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output")
     cmd.add_argument("--vary", required=True, metavar="NAMES", help="comma-separated parameters, e.g. mu2,B,p1,r")
-    cmd.add_argument("--params", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
+    add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
     cmd.add_argument("--objective", default="events", choices=("events", "pointwise", "both"))
-    cmd.add_argument("--max-nfev", type=int, default=200, metavar="N", help="model evaluation budget per stage")
+    cmd.add_argument("--max-nfev", type=int, default=200, metavar="N",
+                     help="model evaluation budget per stage (a fit that does not converge within it is an error, exit 2)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report")
-    cmd.add_argument("--out", metavar="BEST.json", help="write the best parameter set as a preset file")
+    add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
     cmd.set_defaults(func=run_stz)
 
 
@@ -73,18 +76,19 @@ def run_stz(args):
     from ..fitting.stz import fit_stz
     from ..model.params import load_params, parse_assignments
 
+    _check_budget(args.max_nfev)
     base = load_params(args.params, parse_assignments(args.param))
     vary = [v.strip() for v in args.vary.split(",") if v.strip()]
     if not vary:
         raise FitError("--vary: name at least one parameter")
     out = pathlib.Path(args.out) if args.out else None
-    if out is not None and not out.parent.is_dir():
-        raise FitError(f"--out {out}: directory {out.parent} does not exist")
     table = read_table(args.file)
     missing = [c for c in ("time", "shear_stress", "lp_disp", "normal_stress") if c not in table]
     if missing:
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
     result = fit_stz(table, base, vary, objective=args.objective, max_nfev=args.max_nfev)
+    if not result.success:
+        raise FitError(_unconverged(f"{args.file}: the STZ fit ({args.objective})", result.nfev, result.message))
     if out is not None:
         from ..data.writers import write_json
 
@@ -97,14 +101,29 @@ def run_stz(args):
     return 0
 
 
+def _check_budget(max_nfev):
+    if max_nfev is not None and max_nfev < 1:
+        raise FitError(f"--max-nfev {max_nfev}: the evaluation budget must be >= 1")
+
+
+def _unconverged(what, nfev, message):
+    """The one message (exit 2, nothing written) of a fit that did not converge, for every model."""
+    return f"{what} did not converge after {nfev} evaluations ({message}); raise --max-nfev or start closer"
+
+
 def _range(text, kind, option):
     start, sep, end = (text or "").partition(":")
     if not sep:
         raise FitError(f"{option} {text!r}: expected START:END, e.g. {option} 1000:5000")
     try:
-        return tuple(None if not s.strip() else kind(s) for s in (start, end))
+        lo, hi = (None if not s.strip() else kind(s) for s in (start, end))
     except ValueError:
         raise FitError(f"{option} {text!r}: START and END must be {'integers' if kind is int else 'numbers'}") from None
+    if any(v is not None and not math.isfinite(v) for v in (lo, hi)):
+        raise FitError(f"{option} {text!r}: START and END must be finite")
+    if lo is not None and hi is not None and not lo < hi:
+        raise FitError(f"{option} {text}: the range is {'empty' if lo == hi else 'reversed'}; give START < END")
+    return lo, hi
 
 
 def _stiffness(text):
@@ -155,13 +174,10 @@ def run_rsf(args):
     if args.law not in LAWS:
         raise FitError(f"unknown law {args.law!r}; use one of {', '.join(LAWS)}")
     k = _stiffness(args.stiffness)
+    _check_budget(args.max_nfev)
     rows = _range(args.rows, int, "--rows") if args.rows else None
     time = _range(args.time, float, "--time") if args.time else None
     report_path = pathlib.Path(args.report) if args.report else None
-    if report_path is not None and report_path.resolve() == pathlib.Path(args.file).resolve():
-        raise FitError(f"--report {report_path}: refusing to write over the input file")
-    if report_path is not None and not report_path.parent.is_dir():
-        raise FitError(f"--report {report_path}: directory {report_path.parent} does not exist")
     table = read_table(args.file)
     window = fit.window_from_table(table, rows=rows, time=time, velocities=_velocities(args.velocities),
                                    source=str(args.file))
@@ -170,8 +186,7 @@ def run_rsf(args):
     else:
         result = fit.fit_rsf([window], law=args.law, stiffness=k, trend=args.trend, max_nfev=args.max_nfev)
     if not result.success:
-        raise FitError(f"{window.label}: the {args.law}-law fit did not converge after {result.nfev} "
-                       f"evaluations ({result.message})")
+        raise FitError(_unconverged(f"{window.label}: the {args.law}-law fit", result.nfev, result.message))
     text = result.report()
     if report_path is not None:
         write_text(text + "\n", report_path)

@@ -1,16 +1,15 @@
 """``stzlab simulate``: integrate the STZ model under a loading history, write a table."""
 
+import csv
 import math
 import pathlib
 import sys
-
-import pandas as pd
 
 from .. import data
 from ..errors import LoadingError
 from ..loading import Loading, constant_rate, lab_segment
 from ..integrate import DEFAULT_METHOD, DEFAULT_RTOL, METHODS, simulate
-from ._common import add_param_options, params_from_args
+from ._common import TABLE, add_input, add_output, add_param_options, check_loading_value, params_from_args
 
 
 def register(sub):
@@ -18,68 +17,84 @@ def register(sub):
     cmd.add_argument("--normal-stress", type=float, default=8.0, metavar="MPA", help="normal stress [MPa] (default 8)")
     cmd.add_argument("--velocity", type=float, default=5.0, metavar="UM_S", help="load-point velocity [µm/s] (default 5)")
     cmd.add_argument("--duration", type=float, default=100.0, metavar="S", help="duration [s] (default 100)")
-    cmd.add_argument("--loading", metavar="FILE.csv", help="piecewise loading: columns duration [s], velocity [µm/s], "
+    add_input(cmd, "--loading", metavar="FILE.csv", help="piecewise loading: columns duration [s], velocity [µm/s], "
                      "optional normal_stress [MPa]; one row per segment (overrides --velocity/--duration)")
     add_param_options(cmd)
     cmd.add_argument("--dt", type=float, default=0.01, metavar="S", help="output interval [s] (default 0.01; 0 = solver steps)")
     cmd.add_argument("--rtol", type=float, default=DEFAULT_RTOL, help=f"relative tolerance (default {DEFAULT_RTOL:g})")
     cmd.add_argument("--method", default=None, help=f"integrator: {', '.join(METHODS)} (default {DEFAULT_METHOD}, compiled; the others scipy's)")
-    cmd.add_argument("--out", metavar="FILE", help="output .csv or .parquet (default: CSV on stdout)")
+    add_output(cmd, "--out", suffixes=TABLE, metavar="FILE", help="output .csv or .parquet (default: CSV on stdout)")
     cmd.set_defaults(func=run)
 
 
-def read_loading_file(path, default_normal_stress_mpa):
-    """Loading from a CSV of segments: duration [s], velocity [µm/s], optional normal_stress [MPa]."""
-    path = pathlib.Path(path)
-    if not path.is_file():
-        raise LoadingError(f"{path}: loading file not found")
+#: columns of a loading file and their lab units
+LOADING_COLUMNS = {"duration": "s", "velocity": "µm/s", "normal_stress": "MPa"}
+
+
+def _loading_rows(path):
+    """(line number, {column: text}) of each segment row of a loading CSV; '#' and blank lines
+    are skipped. A row with more or fewer fields than the header is an error."""
     try:
-        df = pd.read_csv(path, skipinitialspace=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise LoadingError(f"{path}: not a readable CSV table ({' '.join(str(exc).split())})") from None
-    df.columns = [str(c).strip() for c in df.columns]
-    missing = [c for c in ("duration", "velocity") if c not in df.columns]
+        with open(path, newline="", encoding="utf-8") as handle:
+            lines = [(n, row) for n, row in enumerate(csv.reader(handle, skipinitialspace=True), start=1)
+                     if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
+    except UnicodeDecodeError:
+        raise LoadingError(f"{path}: not a UTF-8 text file; expected a CSV table of segments") from None
+    except csv.Error as exc:
+        raise LoadingError(f"{path}: not a readable CSV table ({exc})") from None
+    if not lines:
+        raise LoadingError(f"{path}: empty file; expected a header row duration,velocity[,normal_stress]")
+    (_, header), body = lines[0], lines[1:]
+    header = [h.strip() for h in header]
+    missing = [c for c in ("duration", "velocity") if c not in header]
     if missing:
-        raise LoadingError(f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(df.columns)}; "
+        raise LoadingError(f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(header)}; "
                            "expected duration [s], velocity [µm/s], optional normal_stress [MPa]")
-    extra = [c for c in df.columns if c not in ("duration", "velocity", "normal_stress")]
+    extra = [c for c in header if c not in LOADING_COLUMNS]
     if extra:
         raise LoadingError(f"{path}: unknown column(s) {', '.join(extra)}; expected duration, velocity, normal_stress")
-    if df.empty:
+    if not body:
         raise LoadingError(f"{path}: no segments (the table has a header but no rows)")
-    if "normal_stress" not in df.columns:
-        df["normal_stress"] = default_normal_stress_mpa
+    for n, row in body:
+        if len(row) != len(header):
+            raise LoadingError(f"{path}: line {n} has {len(row)} fields, the header has {len(header)} "
+                               f"({','.join(header)})")
+        yield n, dict(zip(header, (c.strip() for c in row)))
+
+
+def read_loading_file(path, default_normal_stress_mpa):
+    """Loading from a CSV of segments: duration [s], velocity [µm/s], optional normal_stress [MPa].
+
+    Every problem names file, line and column, with values in the file's units."""
     segs = []
-    for i, row in df.iterrows():
-        vals = {}
-        for col in ("duration", "velocity", "normal_stress"):
-            v = pd.to_numeric(row[col], errors="coerce")
-            if not math.isfinite(v):
-                raise LoadingError(f"{path}: row {i + 1}, column {col}: {row[col]!r} is not a finite number")
-            vals[col] = float(v)
-        segs.append(lab_segment(vals["duration"], vals["velocity"], vals["normal_stress"]))
-    try:
-        return Loading(tuple(segs))
-    except LoadingError as exc:
-        raise LoadingError(f"{path}: {exc}") from None
+    for i, (n, row) in enumerate(_loading_rows(path), start=1):
+        values = {}
+        for col in LOADING_COLUMNS:
+            text = row.get(col, None)
+            where = f"{path}: line {n} (segment {i}), {col}"
+            if text is None:
+                values[col] = default_normal_stress_mpa
+                continue
+            try:
+                value = float(text)
+            except ValueError:
+                raise LoadingError(f"{where}: {text!r} is not a number") from None
+            values[col] = check_loading_value(col, value, where)
+        segs.append(lab_segment(values["duration"], values["velocity"], values["normal_stress"]))
+    return Loading(tuple(segs))
 
 
 def run(args):
-    for name, value, ok in (("--normal-stress", args.normal_stress, args.normal_stress > 0),
-                            ("--velocity", args.velocity, args.velocity >= 0),
-                            ("--duration", args.duration, args.duration > 0)):
-        if not (ok and math.isfinite(value)):
-            unit = {"--normal-stress": "MPa normal stress must be > 0", "--velocity": "µm/s must be >= 0",
-                    "--duration": "s must be > 0"}[name]
-            raise LoadingError(f"{name} {value:g} {unit}")
+    for name in ("normal_stress", "velocity", "duration"):
+        check_loading_value(name, getattr(args, name), "--" + name.replace("_", "-"))
+    if not (math.isfinite(args.dt) and args.dt >= 0):
+        raise LoadingError(f"--dt {args.dt:g} s: the output interval must be >= 0 (0 = every solver step)")
     params = params_from_args(args)
     if args.loading:
         loading = read_loading_file(args.loading, args.normal_stress)
     else:
         loading = constant_rate(velocity=args.velocity, normal_stress=args.normal_stress, duration=args.duration)
     out = pathlib.Path(args.out) if args.out else None
-    if out is not None:
-        data.writers.check_destination(out)
     res = simulate(params, loading, method=args.method, rtol=args.rtol, dt=args.dt or None)
     res.raise_for_status()
     table = res.table()

@@ -2,9 +2,11 @@
 
 A sweep runs the STZ model at constant load-point velocity over a grid of normal stress,
 velocity and/or any parameter, on all cores (or a Dask cluster), and classifies each point:
-``steady`` (no slip event after the first), ``periodic`` (>= 3 late events whose
-recurrence and stress drop vary by < 5 %, coefficients of variation with ddof = 1), ``irregular`` (>= 3 late events, larger
-variation), ``few-events`` (1-2 late events: the run is too short to tell), or ``failed``.
+``not-yielded`` (no slip event, and the plastic rate at the end below 1 % of the imposed rate:
+the layer never yielded, friction is still rising elastically), ``steady`` (no slip event after
+the first), ``periodic`` (>= 3 late events whose recurrence and stress drop vary by < 5 %,
+coefficients of variation with ddof = 1), ``irregular`` (>= 3 late events, larger variation),
+``few-events`` (1-2 late events: the run is too short to tell), or ``failed``.
 """
 
 import itertools
@@ -65,12 +67,20 @@ def grid(axes, preset=None, overrides=None, duration=200.0, normal_stress=8.0, v
     return points
 
 
-def classify(catalogue):
-    """Regime and statistics from a run's event catalogue: the late events and their
-    statistics come from :func:`stzlab.events.late_statistics` (module docstring)."""
+#: plastic rate over imposed rate below which a run without any event has not yielded: the
+#: layer still loads elastically (before yield the STZ plastic rate is 0 or nearly so)
+NOT_YIELDED_RATIO = 0.01
+
+
+def classify(catalogue, rate_ratio_end=1.0):
+    """Regime and statistics from a run's event catalogue and its plastic rate over the imposed
+    rate at the end; the late events and their statistics come from
+    :func:`stzlab.events.late_statistics` (module docstring)."""
     st = late_statistics(catalogue)
     out = {k: st[k] for k in ("n_events", "n_late", "recurrence", "recurrence_cv", "mu_drop", "mu_drop_cv")}
-    if st["n_late"] == 0:
+    if st["n_events"] == 0 and rate_ratio_end < NOT_YIELDED_RATIO:
+        out["regime"] = "not-yielded"
+    elif st["n_late"] == 0:
         out["regime"] = "steady"
     elif st["n_late"] < 3:
         out["regime"] = "few-events"
@@ -114,7 +124,9 @@ def run_point(point):
     if not res.ok:
         row.update(regime="failed", message=res.message)
     else:
-        row.update(classify(native_catalogue(res)))
+        ratio = float(res.rate[-1]) / (units.um_per_s_to_m_per_s(point.velocity) / params.h) if point.velocity > 0 else 1.0
+        row.update(classify(native_catalogue(res), ratio))
+        row["rate_ratio_end"] = ratio
         row["stress_drop"] = row["mu_drop"] * point.normal_stress
         row["mu_end"] = float(res.y[-1, 0])
     row["k_over_kc"], row["linear_prediction"] = linear_stability(
