@@ -135,14 +135,14 @@ def test_public_api_resolves_to_the_layered_homes():
     import stzlab.events
     import stzlab.fitting.rsf
     import stzlab.fitting.stz
-    import stzlab.solve
+    import stzlab.integrate
 
     for name in stzlab.__all__:
         assert getattr(stzlab, name) is not None
     assert stzlab.detect is stzlab.events.detect
     assert stzlab.summarize is stzlab.events.summarize
     assert stzlab.fit_rsf is stzlab.fitting.rsf.fit_rsf and stzlab.fit_stz is stzlab.fitting.stz.fit_stz
-    assert stzlab.simulate is stzlab.solve.simulate and stzlab.STZParams is STZParams
+    assert stzlab.simulate is stzlab.integrate.simulate and stzlab.STZParams is STZParams
     table, truth = stick_slip(np.arange(0.0, 55.0, 5e-4), ONSETS, DROPS, np.random.default_rng(3))
     cat = stzlab.detect(table)
     assert len(cat) == len(ONSETS)

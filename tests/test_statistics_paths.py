@@ -17,7 +17,7 @@ from stzlab.loading import constant_rate
 from stzlab.model.params import load_params
 from stzlab.paper import protocols
 from stzlab.paper.measures import late_stats
-from stzlab.solve import simulate
+from stzlab.integrate import simulate
 
 P_MPA, V_UM, DURATION = 8.0, 5.0, 150.0
 

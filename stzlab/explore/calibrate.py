@@ -22,7 +22,7 @@ from .. import units
 from ..errors import ParameterError
 from ..events import late_statistics, loading_slopes, native_catalogue, recurrence_slope, stick_mask
 from ..loading import constant_rate
-from ..solve import simulate
+from ..integrate import simulate
 
 #: quantities a target can constrain, with their unit (docs/reproduction.md)
 QUANTITIES = {

@@ -23,7 +23,7 @@ from ..errors import ParameterError
 from ..events import late_statistics, native_catalogue
 from ..loading import constant_rate
 from ..model.params import load_params, names
-from ..solve import simulate
+from ..integrate import simulate
 from .progress import progress as progress_bar
 
 #: axes that are loading quantities, with their lab units

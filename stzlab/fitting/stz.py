@@ -30,7 +30,7 @@ from .. import events
 from ..errors import FitError, ParameterError
 from ..loading import constant_rate
 from ..model.params import PARAMETER_RANGES, STZParams
-from ..solve import DEFAULT_RTOL, simulate
+from ..integrate import DEFAULT_RTOL, simulate
 from .result import STZ_PENALTY, from_minimizer, why_no_uncertainties
 
 

@@ -18,7 +18,7 @@ from ..errors import ParameterError
 from ..loading import constant_rate, slide_hold_slide, velocity_steps
 from ..model import steady, stz
 from ..model.params import load_params, presets
-from ..solve import simulate
+from ..integrate import simulate
 from . import ingredients
 from .measures import catalogue
 

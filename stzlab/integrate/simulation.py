@@ -1,0 +1,253 @@
+"""Integration of the friction models under a loading history: :func:`simulate`.
+
+``simulate(params, loading)`` integrates segment by segment (restarting cleanly at every
+velocity or normal-stress discontinuity) with an implicit adaptive method and the
+model's analytic Jacobian, locates slip events (the model's slip-rate indicator crossing
+the imposed rate), samples the solution at requested times and returns an immutable
+:class:`Simulation` that reports failure instead of returning garbage.
+
+The model is chosen by the type of ``params`` (``STZParams`` -> ``model.stz.SPEC``; other
+models register theirs in ``MODELS``); the method by name from the backend registry
+(:mod:`stzlab.integrate.backends`: "radau5" compiled, the default; scipy's "Radau", "BDF",
+"LSODA").
+"""
+
+import math
+import os
+import time as _time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from .. import units
+from ..errors import ParameterError, SolverError
+from ..events.native import pair_crossings
+from ..loading import Loading
+from ..model import rsf, stz
+from ..model.params import STZParams
+from .backends import DEFAULT_METHOD, backend
+from .radau.segment import rates
+
+LOOSEST_TRUSTED_RTOL = 1e-5  # looser: wrong event counts for every method (reports/work_precision.md)
+DEFAULT_RTOL = 1e-8  # from reports/work_precision.md (model.md §7)
+#: params type -> ModelSpec
+MODELS = {STZParams: stz.SPEC, rsf.RSFParams: rsf.SPEC}
+
+
+def model_spec(params):
+    """The ModelSpec for a parameter object (by its type)."""
+    for kind, spec in MODELS.items():
+        if isinstance(params, kind):
+            return spec
+    raise ParameterError(f"no model registered for parameters of type {type(params).__name__}")
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Immutable result of :func:`simulate`.
+
+    Arrays are read-only. ``t`` [s]; ``y`` states at ``t`` (see ``spec.state_names``; STZ:
+    mu [-], chi [-], s_pl [m]); ``rate`` the slip-rate indicator (STZ: gdot_pl [1/s]);
+    ``normal_stress`` [Pa]; ``lp_disp`` [m]; ``crossings`` rows (time [s], +1 up / -1 down)
+    of the rate through the imposed rate; ``crossing_peaks`` the peak rate since the
+    previous crossing over the imposed rate (for down-crossings; NaN for up-crossings);
+    ``crossing_states`` the state at each crossing (for STZ, mu is extremal there: the
+    up-crossing is the peak friction, the down-crossing the trough, since dmu/dt = 0);
+    ``status`` 0 on success, negative on failure with ``message`` saying why; ``stats``
+    step and evaluation counts; ``wall_time`` [s].
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    rate: np.ndarray
+    normal_stress: np.ndarray
+    lp_disp: np.ndarray
+    crossings: np.ndarray
+    crossing_peaks: np.ndarray
+    crossing_states: np.ndarray
+    status: int
+    message: str
+    method: str
+    rtol: float
+    stats: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+    params: object = None
+    loading: Loading = None
+
+    @property
+    def spec(self):
+        return model_spec(self.params)
+
+    @property
+    def ok(self):
+        """True when the integration reached the end of the loading history."""
+        return self.status == 0
+
+    @property
+    def gdot_pl(self):
+        """STZ plastic shear rate [1/s] (alias of ``rate``)."""
+        return self.rate
+
+    def raise_for_status(self):
+        """Raise SolverError with the solver's reason when the run failed."""
+        if not self.ok:
+            t_end = self.t[-1] if len(self.t) else 0.0
+            raise SolverError(f"{self.method} stopped at t={t_end:.6g} s: {self.message}")
+        return self
+
+    @property
+    def events(self):
+        """Model-native slip events (:func:`stzlab.events.native.pair_crossings` of the recorded
+        crossings): onset (rate crosses up through the imposed rate), end (crosses back down),
+        duration [s], peak rate over imposed rate and the states at both crossings."""
+        inner = self.loading.boundaries[1:-1] if self.loading is not None else ()
+        return pair_crossings(self.crossings, self.crossing_peaks, self.crossing_states, self.spec.state_names,
+                              boundaries=inner)
+
+    def table(self):
+        """The canonical output table in lab units (one row per output time)."""
+        df = pd.DataFrame(self.spec.table(self))
+        df.attrs["units"] = {c: units.unit_of(c) for c in df.columns}
+        df.attrs["source"] = f"stzlab simulate ({self.spec.name}, {self.method}, rtol={self.rtol:g})"
+        return df
+
+
+def _freeze(a):
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+#: bytes held per output row while a run is assembled (states, table columns, copies), an
+#: upper estimate used to refuse an output that cannot fit before allocating it
+BYTES_PER_ROW = 512
+
+
+def max_output_rows():
+    """Output rows that fit in half the memory available now (all of it when unknown: 2**40 B)."""
+    try:
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        avail = 2**40
+    return avail / 2 / BYTES_PER_ROW
+
+
+def output_times(loading, dt):
+    """Uniform output times k*dt within [0, duration] (the end included), or None for adaptive."""
+    if dt is None:
+        return None
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"output interval dt={dt!r} s must be a positive number")
+    rows = loading.duration / dt + 1
+    limit = max_output_rows()
+    if not rows <= limit:
+        raise ParameterError(f"a {loading.duration:g} s run at dt={dt:g} s has {rows:.3g} output rows; at most "
+                             f"{limit:.3g} fit in the available memory: raise dt or shorten the run")
+    n = int(math.floor(loading.duration / dt + 1e-9))
+    t = np.arange(n + 1) * dt
+    if loading.duration - t[-1] > 1e-9 * min(dt, loading.duration):  # the end is always an output time
+        t = np.append(t, loading.duration)
+    return t
+
+
+def _output_request(loading, dt, t_eval):
+    """Checked output times [s] (None: every accepted step)."""
+    if t_eval is None:
+        return output_times(loading, dt)
+    t_eval = np.asarray(t_eval, dtype=float)
+    if t_eval.size and (np.any(np.diff(t_eval) < 0) or t_eval[0] < 0 or t_eval[-1] > loading.duration * (1 + 1e-12)):
+        raise ParameterError("t_eval must be sorted and inside [0, loading duration]")
+    return t_eval
+
+
+def _check_rtol(rtol):
+    if not isinstance(rtol, (int, float)) or not 1e-14 <= rtol <= 1e-1:
+        raise ParameterError(f"rtol={rtol!r} must be between 1e-14 and 1e-1")
+    if rtol > LOOSEST_TRUSTED_RTOL:
+        warnings.warn(f"rtol={rtol:g} is looser than {LOOSEST_TRUSTED_RTOL:g}: event counts of this stiff system "
+                      "are unreliable there (reports/work_precision.md)", stacklevel=3)
+
+
+def _segment_output(t_eval, t0, t1, last):
+    """The output times of segment [t0, t1]. A time on a segment boundary belongs to the segment
+    that starts there (right-continuous, like Loading.segment_index): its row is the state
+    after the step."""
+    if t_eval is None:
+        return None
+    lo = np.searchsorted(t_eval, t0, side="left")
+    return t_eval[lo:np.searchsorted(t_eval, t1, side="right" if last else "left")]
+
+
+def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval=None, max_steps=5_000_000):
+    """Integrate the model selected by ``params`` under ``loading``.
+
+    params: STZParams (or another registered model's parameters). loading: Loading (SI).
+    method: a name in :data:`stzlab.integrate.backends.METHODS`: "radau5" (compiled, the
+    default), "Radau", "BDF", "LSODA" (scipy). rtol: relative tolerance (absolute tolerance =
+    rtol * spec.atol_scale). dt: uniform output interval [s]; t_eval: explicit output times
+    [s]; neither = output at every accepted solver step (adaptive output). max_steps: work
+    limit per segment (steps; scipy: 20x as many RHS evaluations). Returns a :class:`Simulation`.
+    """
+    spec = model_spec(params)
+    method = method or DEFAULT_METHOD
+    integrate = backend(method)
+    _check_rtol(rtol)
+    if not isinstance(loading, Loading):
+        raise ParameterError(f"loading must be a Loading, got {type(loading).__name__}")
+    t_eval = _output_request(loading, dt, t_eval)
+    start = _time.perf_counter()
+    y = np.asarray(spec.initial_state(params, loading), dtype=float)
+    bounds = loading.boundaries
+    ts, ys, crossings, peaks, cstates = [], [], [], [], []
+    stats = {"nsteps": 0, "nfev": 0, "njev": 0, "nlu": 0}
+    status, message = 0, "success"
+    p_prev = None
+    for i, seg in enumerate(loading.segments):
+        if p_prev is not None and seg.normal_stress != p_prev:
+            y = spec.transfer(y, p_prev, seg.normal_stress)
+        p_prev = seg.normal_stress
+        t0, t1 = bounds[i], bounds[i + 1]
+        last = i == len(loading.segments) - 1
+        th = spec.pack(params, seg.normal_stress, seg.velocity)
+        res = integrate(spec, th, t0, t1, y, rtol, _segment_output(t_eval, t0, t1, last), max_steps)
+        for k in stats:
+            stats[k] += res.stats.get(k, 0)
+        seg_t, seg_y = res.t, res.y
+        if t_eval is None and not last and res.status == 0 and len(seg_t) and seg_t[-1] == t1:
+            seg_t, seg_y = seg_t[:-1], seg_y[:-1]  # the next segment's first row is this time
+        ts.append(seg_t)
+        ys.append(seg_y)
+        imposed = spec.imposed(th)
+        if imposed > 0:
+            crossings.append(res.crossings)
+            peaks.append(res.peaks / imposed)
+            cstates.append(res.crossing_states)
+        y = res.y_last
+        if res.status != 0:
+            status, message = res.status, f"segment {i} (t={t0:g}-{t1:g} s): {res.message}"
+            break
+    t = np.concatenate(ts) if ts else np.zeros(0)
+    Y = np.concatenate(ys) if ys else np.zeros((0, spec.n_state))
+    return Simulation(
+        t=_freeze(t), y=_freeze(Y), rate=_freeze(_rates(spec, params, loading, t, Y)),
+        normal_stress=_freeze(loading.normal_stress_at(t)), lp_disp=_freeze(loading.lp_disp_at(t)),
+        crossings=_freeze(np.concatenate(crossings) if crossings else np.zeros((0, 2))),
+        crossing_peaks=_freeze(np.concatenate(peaks) if peaks else np.zeros(0)),
+        crossing_states=_freeze(np.concatenate(cstates) if cstates else np.zeros((0, spec.n_state))),
+        status=status, message=message, method=method, rtol=float(rtol), stats=stats,
+        wall_time=_time.perf_counter() - start, params=params, loading=loading,
+    )
+
+
+def _rates(spec, params, loading, t, Y):
+    """The rate indicator at output states (it depends on the segment through th)."""
+    g = np.empty(len(t))
+    idx = loading.segment_index(t)
+    for i in np.unique(idx):
+        seg = loading.segments[i]
+        th = spec.pack(params, seg.normal_stress, seg.velocity)
+        sel = np.nonzero(idx == i)[0]
+        g[sel] = rates(spec.model_id, th, spec.imposed(th), np.ascontiguousarray(Y[sel]))
+    return g
