@@ -99,7 +99,8 @@ def sampling(time, tolerance=1e-3, step=None, step_scale=1.0):
     starts = np.concatenate(([0], np.flatnonzero(change) + 1))
     if starts.size > 10 * _MAX_SEGMENTS:  # irregular sampling: summarise by rounded rates
         rounded = _round_sig(1.0 / (step * (step_scale if given else 1.0)), 3)
-        return list(dict.fromkeys(float(r) for r in rounded))[:_MAX_SEGMENTS], []
+        values, first = np.unique(rounded, return_index=True)  # distinct, in order of appearance
+        return [float(v) for v in values[np.argsort(first, kind="stable")][:_MAX_SEGMENTS]], []
     ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
     # a run's duration from the times themselves (sum of its steps; row 0 adds its own)
     before = time[np.maximum(starts - 1, 0)]

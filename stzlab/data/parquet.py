@@ -75,7 +75,7 @@ def iter_chunks(path, rows, require=("time",)):
 
     digest = meta.Digest(path)
     try:
-        handle = pq.ParquetFile(path)
+        handle = pq.ParquetFile(path, pre_buffer=False)  # pre-buffering keeps every batch
     except Exception as exc:
         raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
     stored = _stored_attrs(handle.schema_arrow, path)

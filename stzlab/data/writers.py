@@ -37,6 +37,8 @@ from ..errors import DataError
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 #: suffixes the table writer produces
 TABLE_SUFFIXES = tuple(FORMATS)
+#: Parquet row groups of 64 Ki rows, so that a reader fetches a few rows cheaply
+ROW_GROUP_ROWS = 1 << 16
 
 _LIVE = {}  # temporary file -> pid of the process that owns it
 _STAGED = []  # stack of pending-rename lists, one per open staged() block
@@ -232,7 +234,12 @@ def _write_parquet(table, tmp):
     meta = dict(arrow.schema.metadata or {})
     attrs = {k: v for k, v in table.attrs.items() if _jsonable(v)}
     meta[b"stzlab"] = json.dumps(attrs).encode()
-    pq.write_table(arrow.replace_schema_metadata(meta), tmp)
+    # dictionary encoding only pays for repeated values; measured numbers rarely repeat and
+    # trying it costs more than the rest of the write
+    floats = [f.name for f in arrow.schema if pa.types.is_floating(f.type)]
+    dictionary = [f.name for f in arrow.schema if f.name not in floats]
+    pq.write_table(arrow.replace_schema_metadata(meta), tmp, use_dictionary=dictionary or False,
+                   row_group_size=ROW_GROUP_ROWS)
 
 
 def _jsonable(value):
