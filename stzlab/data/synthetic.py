@@ -329,8 +329,9 @@ def to_psu_frame(record, extra=True):
 
 
 def _time_to_next(t, marks):
+    """Time [s] to the next mark; after the last mark, time to the record's end."""
     k = np.searchsorted(marks, t, side="left")
-    nxt = np.concatenate((marks, [np.nan]))[k]
+    nxt = np.concatenate((marks, [t[-1]]))[k]
     return nxt - t
 
 
