@@ -140,7 +140,11 @@ def test_generic_column_map(tmp_path):
     assert list(got.columns) == ["time", "shear_stress", "other"]
     np.testing.assert_array_equal(got["shear_stress"], [1.0, 2.0])
     assert got.attrs["units"]["shear_stress"] == "MPa"
-    assert io.read(path, columns={"time": "t_s"}).columns[1] == "tau_mpa"
+    # unmapped columns keep their aliases ("tau" with a unit suffix is the shear stress) ...
+    assert io.read(path, columns={"time": "t_s"}).columns[1] == "shear_stress"
+    # ... unless the map gives that role to another column
+    got = io.read(path, columns={"time": "t_s", "shear_stress": "other"})
+    assert list(got.columns) == ["time", "tau_mpa", "shear_stress"]
 
 
 def test_generic_map_naming_a_missing_column(tmp_path):

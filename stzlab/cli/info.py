@@ -37,14 +37,19 @@ def describe(table):
         "time_range_s": [float(time.iloc[0]), float(time.iloc[-1])] if time is not None and len(time) else None,
         "sampling_rates_hz": a.get("sampling_rates_hz", []),
         "sampling_segments": a.get("sampling_segments", []),
-        "warnings": a.get("warnings", []),
+        "warnings": a.get("warnings", []) + a.get("plausibility", []),
     }
 
 
 def run(args):
-    from .. import io
+    import contextlib
+    import io as _io
 
-    info = describe(io.read(args.file, format=args.format, columns=args.columns))
+    from .read import read_record
+
+    with contextlib.redirect_stderr(_io.StringIO()):  # info lists the warnings itself
+        table = read_record(args.file, args)
+    info = describe(table)
     if args.json:
         print(json.dumps(info, indent=2, ensure_ascii=False))
         return 0

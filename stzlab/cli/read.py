@@ -1,20 +1,52 @@
 """``stzlab read FILE --out tidy.csv|.parquet``: any supported file -> a tidy table."""
 
 import os
+import sys
 
 from ..errors import DataError
 
 
+def add_record_arguments(p, file=True):
+    """--format, --columns ROLE=NAME,... and --normal-stress MPA (and FILE): what every
+    command reading a record accepts."""
+    if file:
+        p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
+    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic", "parquet"], default=None,
+                   help="reader to use (default: detected from the content)")
+    p.add_argument("--columns", default=None, metavar="ROLE=NAME,...",
+                   help="which file column holds which role, e.g. time=t_s,shear_stress=Shr2 "
+                        "(other columns keep their aliases)")
+    p.add_argument("--normal-stress", type=float, default=None, metavar="MPA",
+                   help="constant normal stress [MPa] for records whose normal-stress column is "
+                        "absent or not the applied stress (the file's column is kept as "
+                        "normal_stress_file)")
+
+
+def read_record(path, args, require=("time",), command=None):
+    """Table from ``path`` with the record options of ``args`` applied; every plausibility
+    warning (``stzlab.io.plausible``) goes to stderr as one line prefixed by the command."""
+    from .. import io
+    from ..io import plausible
+
+    table = io.read(path, format=getattr(args, "format", None),
+                    columns=getattr(args, "columns", None), require=require)
+    if getattr(args, "normal_stress", None) is not None:
+        table = plausible.with_normal_stress(table, args.normal_stress)
+    doubts = plausible.check(table)
+    table.attrs["plausibility"] = doubts
+    name = command or getattr(args, "command", None) or "stzlab"
+    for line in doubts:
+        print(f"stzlab {name}: warning: {path}: {line}", file=sys.stderr)
+    return table
+
+
 def add_input_arguments(p, out=True):
-    """Arguments every data-file command shares: FILE, --format, --columns (and --out,
-    --no-units-row for commands that write a table)."""
+    """Arguments every data-file command shares: FILE, --format, --columns, --normal-stress
+    (and --out, --no-units-row for commands that write a table)."""
     p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
     if out:
         p.add_argument("--out", required=True, help="output .csv or .parquet (never the input)")
-    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic", "parquet"], default=None,
-                   help="reader to use (default: detected from the content)")
-    p.add_argument("--columns", default=None,
-                   help="column map for a generic CSV, e.g. time=t_s,shear_stress=tau_MPa")
+    add_record_arguments(p, file=False)
     if out:
         p.add_argument("--no-units-row", action="store_true",
                        help="CSV: write only the names row (no second row of units)")
@@ -41,7 +73,7 @@ def run(args):
 
     check_output(args.out, [args.file])
     io.writers.check_destination(args.out)  # fail before reading a big file
-    table = io.read(args.file, format=args.format, columns=args.columns)
+    table = read_record(args.file, args)
     io.write(table, args.out, units_row=not args.no_units_row)
     print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns")
     return 0

@@ -1,6 +1,6 @@
 """``stzlab reduce FILE --recipe RECIPE --out reduced.csv``: apply a recorded reduction."""
 
-from .read import add_input_arguments, check_output
+from .read import add_input_arguments, check_output, read_record
 
 
 def register(subparsers):
@@ -24,7 +24,7 @@ def run(args):
     check_output(args.out, [args.file, args.recipe])
     io.writers.check_destination(args.out)  # fail before reading a big file
     steps = reduce.load_recipe(args.recipe)
-    table = reduce.apply(io.read(args.file, format=args.format, columns=args.columns), steps,
+    table = reduce.apply(read_record(args.file, args), steps,
                          where=str(args.recipe))
     table.attrs["recipe"] = str(args.recipe)
     io.write(table, args.out, units_row=not args.no_units_row)

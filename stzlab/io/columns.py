@@ -40,9 +40,16 @@ ALIASES.update({
     # displacements, thickness
     "nordisp": "nor_disp", "ecdisp": "ec_disp",
     "layerthick": "layer_thickness", "layerthickness": "layer_thickness",
-    # friction, record number
+    # friction, record number, slip rate
     "mu": "mu", "friction": "mu", "rec": "rec", "recnum": "rec", "rownum": "rec",
+    "slipvelocity": "slip_rate", "sliprate": "slip_rate",
+    "shearstressmpa": "shear_stress", "normalstressmpa": "normal_stress",
+    "sheardisp": "lp_disp", "lpdispum": "lp_disp", "thickness": "layer_thickness",
+    "layerthicknessum": "layer_thickness", "timesecs": "time",
 })
+
+#: unit suffixes a header may carry ("ShearStress_MPa", "Time (s)"): stripped for alias lookup
+_SUFFIXES = ("mpa", "microns", "micron", "um", "sec", "s")
 
 #: stored unit spelling (squashed, µ kept) -> (unit, factor to that unit)
 _UNIT_SYNONYMS = {
@@ -67,6 +74,9 @@ def canonical_names(names, aliases=True):
     out = []
     for name in names:
         key = squash(name)
+        if aliases and key not in ALIASES:
+            key = next((key[: -len(x)] for x in _SUFFIXES
+                        if key.endswith(x) and key[: -len(x)] in ALIASES), key)
         out.append(ALIASES[key] if aliases and key in ALIASES else sanitise(name))
     return out
 

@@ -2,7 +2,7 @@
 
 The map names, for each table column, the file's column that holds it; everything else
 about the file (separators, optional units row, checks) is as for reduced tables
-(``stzlab.io.text``). Unmapped columns keep sanitised names, no aliases are applied.
+(``stzlab.io.text``). Unmapped columns go through the aliases (``stzlab.io.columns``).
 """
 
 from ..errors import DataError

@@ -17,6 +17,7 @@ from . import columns as cols
 from . import meta
 
 NAME = "text"
+INDEX = "__index__"  # placeholder name of an unnamed first column (pandas' index)
 _MAX_COMMENTS = 100  # leading '#' (or blank) lines skipped before the header row
 _SEPARATORS = {"\t": ("tab", "\t"), ",": ("comma", ","), ";": ("semicolon", ";")}
 
@@ -167,12 +168,15 @@ def _one_line(exc):
 
 
 def resolve_names(raw, mapping, path):
-    """Table names for raw header names: through ``mapping`` ({name: raw name}) when given,
-    else through the aliases. Raises DataError for a mapped column the file lacks."""
+    """Table names for raw header names: through ``mapping`` ({role: raw name}) where it
+    names a column, through the aliases elsewhere (a column whose alias is a mapped role
+    keeps its sanitised name). Raises DataError for a mapped column the file lacks."""
     if mapping is None:
         return cols.canonical_names(raw)
     stripped = [r.strip() for r in raw]
-    names = cols.canonical_names(raw, aliases=False)
+    names = cols.canonical_names(raw)
+    plain = cols.canonical_names(raw, aliases=False)
+    names = [p if n in mapping else n for n, p in zip(names, plain)]
     for target, source in mapping.items():
         if source not in stripped:
             raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file "
@@ -194,17 +198,22 @@ def layout(path, columns=None):
         raise DataError(f"{path}: empty file; expected a header row of column names")
     label, sep = separator(head[0])
     raw = split(head[0], sep)
-    if any(not r for r in raw):
-        raise DataError(f"{path}: empty column name at position {raw.index('') + 1} of the "
-                        f"header row {head[0]!r}")
+    index = len(raw) > 1 and raw[0] == "" and all(raw[1:])  # pandas' df.to_csv() index
+    if any(not r for r in raw[index:]):
+        raise DataError(f"{path}: empty column name at position {raw.index('', index) + 1} of "
+                        f"the header row {head[0]!r}")
     units_row = len(head) > 1 and any(t and not _is_number(t) for t in split(head[1], sep))
-    names = resolve_names(raw, columns, path)
-    cols.check_duplicates(raw, names, path)
+    names = resolve_names(raw[index:], columns, path)
+    cols.check_duplicates(raw[index:], names, path)
+    if index:
+        names = [INDEX] + names
     nheader = 2 if units_row else 1
     return {"label": label, "sep": sep, "raw": raw, "names": names, "nheader": nheader,
             "skip": len(comments) + nheader, "comments": [c for c in comments if c],
             "stored": dict(zip(names, split(head[1], sep))) if units_row else {},
-            "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"}
+            "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
+                       + (", unnamed index column" if index else ""),
+            "index": index}
 
 
 def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_before=None,
@@ -222,8 +231,23 @@ def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_
                        warnings=warnings, extra={"rows_dropped": dropped, **(extra or {})})
 
 
+def _drop_index(table, lay, path, first_row=0):
+    """Drop the unnamed first column when it holds integers (a pandas index); else refuse."""
+    if not lay["index"]:
+        return table, []
+    idx = table[INDEX].to_numpy()
+    bad = np.flatnonzero(idx != np.round(idx))
+    if bad.size:
+        raise DataError(f"{path}: the first column has no name and is not an index (data row "
+                        f"{bad[0] + first_row}: {idx[bad[0]]!r} is not an integer); name it in "
+                        f"the header row")
+    lay["stored"].pop(INDEX, None)
+    return table.drop(columns=[INDEX]), [
+        "dropped the unnamed first column (a pandas index: integer row labels)"]
+
+
 def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0):
-    notes = []
+    table, notes = _drop_index(table, lay, path, first_row)
     if not lay["stored"] and any(n in cols.COLUMNS for n in lay["names"]):
         notes.append("no units row: canonical columns assumed in canonical units")
     return finish_table(table, path, digest, fmt, lay["variant"], lay["stored"], dropped,

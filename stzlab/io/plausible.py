@@ -1,0 +1,95 @@
+"""Plausibility of a tidy table's physical columns, and a constant normal stress.
+
+Readers convert names and units; they cannot know whether a column called ``NormStress``
+really holds the applied normal stress in MPa. :func:`check` compares each canonical
+column's median with the range a biaxial or triaxial lab record can hold and returns one
+warning line per doubt (the CLI prints them on stderr): friction outside 0-5, a normal
+stress <= 0 or orders of magnitude too small for the shear stress, a column whose size
+suggests other units. :func:`with_normal_stress` replaces the normal stress by a constant
+given by the user (``--normal-stress MPA``), keeping the file's column under another name.
+"""
+
+import math
+
+import numpy as np
+
+from ..errors import DataError
+
+#: canonical column -> (low, high) plausible magnitude of its median, in its unit
+RANGES = {
+    "shear_stress": (1e-3, 2e3),  # MPa
+    "normal_stress": (1e-2, 2e3),  # MPa
+    "layer_thickness": (1.0, 1e5),  # µm
+    "mu": (0.0, 5.0),  # -
+}
+_UNITS = {"shear_stress": "MPa", "normal_stress": "MPa", "layer_thickness": "µm", "mu": ""}
+MU_RANGE = (0.0, 5.0)  # friction a lab record can show
+MU_IMPLAUSIBLE = 50.0  # shear/normal above this: the normal-stress column is not a stress
+
+
+def _median(table, name):
+    if name not in table.columns:
+        return None
+    v = np.asarray(table[name], dtype=float)
+    v = v[np.isfinite(v)]
+    return float(np.median(v)) if v.size else None
+
+
+def check(table):
+    """Warning lines (possibly none) about implausible values in ``table``."""
+    out = []
+    for name, (lo, hi) in RANGES.items():
+        med = _median(table, name)
+        if med is None or name == "mu":
+            continue
+        if not lo <= abs(med) <= hi:
+            out.append(f"column {name!r} has median {med:.3g} {_UNITS[name]}, outside the "
+                       f"plausible {lo:g}-{hi:g} {_UNITS[name]}: are its units right?")
+    sn = table["normal_stress"].to_numpy(float) if "normal_stress" in table.columns else None
+    if sn is not None:
+        bad = np.flatnonzero(~(sn > 0))
+        if bad.size:
+            out.append(f"column 'normal_stress' is <= 0 (or not a number) in {bad.size} row(s), "
+                       f"first data row {bad[0]}: friction cannot be derived there "
+                       f"(give --normal-stress MPA for a constant)")
+    for name, mu in (("mu", _median(table, "mu")), ("shear_stress/normal_stress", derived_mu(table))):
+        if mu is not None and not MU_RANGE[0] <= mu <= MU_RANGE[1]:
+            hint = ("" if name == "mu" else
+                    ": the normal-stress column does not look like the applied stress in MPa "
+                    "(give --normal-stress MPA or --columns normal_stress=NAME)")
+            out.append(f"friction {name} has median {mu:.3g}, outside {MU_RANGE[0]:g}-"
+                       f"{MU_RANGE[1]:g}{hint}")
+    return out
+
+
+def derived_mu(table):
+    """Median of shear_stress / normal_stress over rows with positive normal stress, or None."""
+    if "shear_stress" not in table.columns or "normal_stress" not in table.columns:
+        return None
+    tau = table["shear_stress"].to_numpy(float)
+    sn = table["normal_stress"].to_numpy(float)
+    ok = (sn > 0) & np.isfinite(tau)
+    return float(np.median(tau[ok] / sn[ok])) if ok.any() else None
+
+
+def with_normal_stress(table, mpa):
+    """``table`` with a constant ``normal_stress`` of ``mpa`` MPa; the file's own column,
+    if any, is kept as ``normal_stress_file``. Raises DataError for a value that is not a
+    finite number > 0."""
+    value = float(mpa)
+    if not (math.isfinite(value) and value > 0):
+        raise DataError(f"--normal-stress {mpa!r}: must be a finite number > 0 (MPa)")
+    attrs = dict(table.attrs)
+    out = table.copy()
+    if "normal_stress" in out.columns:
+        out = out.rename(columns={"normal_stress": "normal_stress_file"})
+    out["normal_stress"] = value
+    out.attrs.update(attrs)
+    units = dict(attrs.get("units", {}))
+    if "normal_stress" in units:
+        units["normal_stress_file"] = units["normal_stress"]
+    units["normal_stress"] = "MPa"
+    out.attrs["units"] = units
+    out.attrs["warnings"] = list(attrs.get("warnings", [])) + [
+        f"normal_stress set to the constant {value:g} MPa (--normal-stress)"]
+    return out
