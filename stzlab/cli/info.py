@@ -26,7 +26,7 @@ def duration(table):
 
 
 def describe(table):
-    """JSON-ready description of a table read by ``stzlab.io.read``."""
+    """JSON-ready description of a table read by ``stzlab.data.read``."""
     a = table.attrs
     time = table["time"] if "time" in table else None
     return {

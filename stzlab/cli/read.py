@@ -24,11 +24,11 @@ def add_record_arguments(p, file=True):
 
 def read_record(path, args, require=("time",), command=None):
     """Table from ``path`` with the record options of ``args`` applied; every plausibility
-    warning (``stzlab.io.plausible``) goes to stderr as one line prefixed by the command."""
-    from .. import io
-    from ..io import plausible
+    warning (``stzlab.data.plausible``) goes to stderr as one line prefixed by the command."""
+    from .. import data
+    from ..data import plausible
 
-    table = io.read(path, format=getattr(args, "format", None),
+    table = data.read(path, format=getattr(args, "format", None),
                     columns=getattr(args, "columns", None), require=require)
     if getattr(args, "normal_stress", None) is not None:
         table = plausible.with_normal_stress(table, args.normal_stress)
@@ -69,11 +69,11 @@ def check_output(out, inputs):
 
 
 def run(args):
-    from .. import io
+    from .. import data
 
     check_output(args.out, [args.file])
-    io.writers.check_destination(args.out)  # fail before reading a big file
+    data.writers.check_destination(args.out)  # fail before reading a big file
     table = read_record(args.file, args)
-    io.write(table, args.out, units_row=not args.no_units_row)
+    data.write(table, args.out, units_row=not args.no_units_row)
     print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns")
     return 0
