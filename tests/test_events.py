@@ -148,7 +148,12 @@ def test_defaults_derive_from_the_noise(record_10khz):
     assert cfg["noise"] == pytest.approx(sigma)
     assert cfg["min_drop"] == pytest.approx(10 * sigma)
     assert cfg["smooth"] == pytest.approx(1e-3)  # 10 x the 0.1 ms sampling interval
-    assert cfg["min_separation"] == pytest.approx(1e-2)
+    assert cfg["min_separation"] == 0.0  # distinct drops stay distinct unless asked
+    # the stick loads at 1.5 drop/L falling linearly to 0.5 drop/L: its median rate lies in
+    # between for every stick
+    slopes = np.asarray(DROPS) / np.diff(np.concatenate(([0.0], ONSETS)))
+    assert 0.5 * slopes.min() < cfg["loading_rate"] < 1.5 * slopes.max()
+    assert cfg["min_rate"] >= cfg["loading_rate"]
 
 
 @pytest.mark.parametrize("grid", ["1khz", "nonuniform"])

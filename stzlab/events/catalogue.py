@@ -28,15 +28,21 @@ CATALOG_COLUMNS = {
     "peak_slip_rate": "µm/s",
     "loading_slope": "MPa/s",
     "recurrence": "s",
+    "fall_rate": "MPa/s",
+    "event_class": "",
 }
+
+#: Catalogue columns holding text, not numbers.
+TEXT_COLUMNS = ("event_class",)
 
 
 def make_catalogue(t_onset, **columns):
     """A catalogue DataFrame from event onsets [s] and any of the other catalogue columns.
 
-    Columns not given are NaN, except the derivable ones: ``duration`` = t_end - t_onset,
-    ``stress_drop`` = shear_stress_peak - shear_stress_trough, ``recurrence`` = time since
-    the previous onset (NaN for the first event). Rows are sorted by onset. Use it to put
+    Columns not given are NaN (None for text columns), except the derivable ones:
+    ``duration`` = t_end - t_onset, ``stress_drop`` = shear_stress_peak -
+    shear_stress_trough, ``recurrence`` = time since the previous onset (NaN for the first
+    event), ``fall_rate`` = stress_drop / duration [MPa/s] (mean rate of fall). Rows are sorted by onset. Use it to put
     a published catalogue into the same schema (see tests/test_events.py, NIED FB03-087).
     """
     unknown = sorted(set(columns) - set(CATALOG_COLUMNS))
@@ -47,7 +53,8 @@ def make_catalogue(t_onset, **columns):
     data = {"t_onset": onset}
     for name in CATALOG_COLUMNS:
         if name in columns and name != "t_onset":
-            values = np.asarray(columns[name], dtype=float).ravel()
+            kind = object if name in TEXT_COLUMNS else float
+            values = np.asarray(columns[name], dtype=kind).ravel()
             if values.size != n:
                 raise DataError(f"catalogue column {name!r} has {values.size} values for {n} events")
             data[name] = values
@@ -60,6 +67,11 @@ def make_catalogue(t_onset, **columns):
         data["stress_drop"] = data.get("shear_stress_peak", nan) - data.get("shear_stress_trough", nan)
     if "recurrence" not in data:
         data["recurrence"] = np.concatenate(([np.nan], np.diff(data["t_onset"]))) if n else nan
+    if "fall_rate" not in data:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            data["fall_rate"] = np.where(data["duration"] > 0, data["stress_drop"] / data["duration"], np.nan)
+    for name in TEXT_COLUMNS:
+        data.setdefault(name, np.full(n, None, dtype=object))
     cat = pd.DataFrame({name: data.get(name, nan) for name in CATALOG_COLUMNS})
     cat.attrs["units"] = dict(CATALOG_COLUMNS)
     return cat

@@ -3,9 +3,10 @@
 The detector works on any tidy table with ``time`` [s] and ``shear_stress`` [MPa] (and uses
 ``mu``, ``normal_stress``, ``layer_thickness``, ``lp_disp``, ``slip``, ``ec_disp`` where
 present), so lab records and ``stzlab simulate`` output are catalogued by the same code.
-Every setting is in physical units (s, MPa, MPa/s), never in samples: windows are
-integrals of the piecewise-linear record over time, so 10 kHz, 1 kHz and non-uniform
-sampling give the same catalogue. Algorithm, defaults and column definitions:
+Candidates come from :mod:`stzlab.events.scan` (multi-scale, defaults derived from the
+record: noise, sampling, stick loading rate); the thresholds here only select among them,
+so loosening one never removes an event. Every setting is in physical units (s, MPa,
+MPa/s), never in samples. Algorithm, defaults, streaming contract and columns:
 ``docs/events.md``.
 """
 
@@ -16,21 +17,19 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError, ParameterError
+from . import scan
 from .catalogue import CATALOG_COLUMNS, make_catalogue
-from .signal import (MAD, Integral, column, finite_or_fill, noise_level, rate_noise, runs, smoothed, time_slice,
-                     trapezoid_weights, weighted_median, weighted_slope)
+from .signal import Integral, column, finite_or_fill, time_slice, trapezoid_weights, weighted_slope
 
 
 #: Defaults that are not derived from the record (docs/events.md §Defaults).
-SAMPLES_PER_WINDOW = 10  # smoothing window = 10 x the finest sustained sampling interval
-FINE_QUANTILE = 0.05  # "finest sustained" interval = 5th percentile of the intervals
-NOISE_FACTOR = 10.0  # min_drop = 10 sigma, min_rate = 10 sigma_rate
-SEPARATION_WINDOWS = 10  # min_separation = 10 smoothing windows
-LOCATE_SIGMAS = 3.0  # onset/end: last/first raw sample within 3 sigma of peak/trough level
-GLITCH_WINDOW = 2.0  # s; longest instrument glitch we reject (p655: 1.2 s)
-GLITCH_FRACTION = 0.5  # a fast rise >= half the drop next to it marks a glitch
-GLITCH_RATE_FRACTION = 0.1  # "fast" rise = faster than 10 % of the event's mean drop rate
+SAMPLES_PER_WINDOW = 10  # per-event values of other columns: means over 10 finest intervals
+GLITCH_WINDOW = scan.GLITCH_WINDOW  # s; longest instrument glitch we reject (p655: 1.2 s)
+GLITCH_FRACTION = scan.GLITCH_FRACTION  # a fast rise >= half the drop next to it marks a glitch
 SLOPE_WINDOW = (0.25, 0.75)  # loading slope fitted over the central half of the stick
+RATE_SPREADS = 3.0  # default min_rate: at least 3 x the spread of the stick stress rate
+MU_IMPLAUSIBLE = 50.0  # median shear/normal above this: the normal stress is not a stress
+SLOW_RATIO = 5.0  # an event falling on average < 5 x faster than the stick loads is "slow"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,7 +39,9 @@ class Settings:
     smooth [s], min_drop [MPa], min_mu_drop [-] (None = not used), min_rate [MPa/s],
     min_duration [s], min_separation [s], glitch_window [s], glitch_fraction [-],
     slope_window (fractions of the stick interval), noise [MPa] (per-sample noise sigma),
-    stiffness [MPa/µm] (None = no elastic correction).
+    stiffness [MPa/µm] (None = no elastic correction), loading_rate [MPa/s] (stick-phase
+    stress rate), fine_interval [s], reach [s] (farthest any decision about an event
+    looks: the overlap a chunked run needs).
     """
 
     smooth: float
@@ -54,6 +55,9 @@ class Settings:
     slope_window: tuple
     noise: float
     stiffness: object
+    loading_rate: float
+    fine_interval: float
+    reach: float
 
 
 # --------------------------------------------------------------------------- helpers
@@ -78,6 +82,12 @@ def _time_and_stress(table):
                             f"is not a finite number ({bad.size} such rows)")
         arrays.append(values)
     t, tau = arrays
+    absurd = scan.check_absurd(t, tau)
+    if absurd is not None:
+        row, value, count, lo, hi = absurd
+        raise DataError(f"row {row}, column 'shear_stress': {value:.6g} MPa is absurdly far "
+                        f"outside the record ({lo:.6g} to {hi:.6g} MPa for 99.8 % of it; "
+                        f"{count} such row(s)); remove or repair the row (a logging spike?)")
     step = np.diff(t)
     bad = np.flatnonzero(step <= 0)
     if bad.size:
@@ -96,123 +106,69 @@ def _check_positive(name, value, allow_zero=False):
         raise ParameterError(f"{name} = {value!r}: must be a finite number {want}")
 
 
-def _fine_interval(t):
-    """Finest sustained sampling interval [s]: 5th percentile of the intervals."""
-    return float(np.quantile(np.diff(t), FINE_QUANTILE))
-
-
-def _resolve_settings(t, tau, rate, *, smooth=None, min_drop=None, min_mu_drop=None,
-                      min_rate=None, min_duration=0.0, min_separation=None,
-                      glitch_window=GLITCH_WINDOW, glitch_fraction=GLITCH_FRACTION,
-                      slope_window=SLOPE_WINDOW, stiffness=None):
-    """Effective :class:`Settings` for record (t [s], tau [MPa]) with smoothed stress rate
-    ``rate`` [MPa/s] at each sample; a setting of None means 'derive it'.
-
-    Defaults (docs/events.md §Defaults): smooth = 10 x the 5th percentile of the sampling
-    intervals; min_drop = 10 sigma (sigma = :func:`noise_level`); min_rate = 10 x the
-    robust (time-weighted MAD) spread of the smoothed stress ``rate``; min_separation =
-    10 x smooth. :func:`detect` in addition never triggers below 10 x :func:`rate_noise`
-    unless min_rate is given.
-    """
+def _resolve_settings(base, *, smooth=None, min_drop=None, min_mu_drop=None, min_rate=None,
+                      min_duration=0.0, min_separation=0.0, glitch_window=GLITCH_WINDOW,
+                      glitch_fraction=GLITCH_FRACTION, slope_window=SLOPE_WINDOW,
+                      stiffness=None):
+    """Effective :class:`Settings` from the record defaults ``base`` (scan.Defaults); a
+    setting of None means 'derive it' (docs/events.md §Defaults): smooth = 10 finest
+    intervals; min_drop = 10 sigma; min_rate = max(stick loading rate, 3 x the spread of
+    the stick stress rate)."""
     for name, value in (("smooth", smooth), ("min_drop", min_drop), ("min_mu_drop", min_mu_drop),
-                        ("min_rate", min_rate), ("min_separation", min_separation),
-                        ("glitch_window", glitch_window), ("stiffness", stiffness)):
+                        ("min_rate", min_rate), ("glitch_window", glitch_window),
+                        ("stiffness", stiffness)):
         _check_positive(name, value)
     _check_positive("min_duration", min_duration, allow_zero=True)
-    if not 0 < glitch_fraction:
+    _check_positive("min_separation", min_separation, allow_zero=True)
+    if not (isinstance(glitch_fraction, (int, float)) and glitch_fraction > 0):
         raise ParameterError(f"glitch_fraction = {glitch_fraction!r}: must be > 0")
     lo, hi = slope_window
     if not 0 <= lo < hi <= 1:
         raise ParameterError(f"slope_window = {slope_window!r}: need 0 <= start < end <= 1 "
                              f"(fractions of the stick interval)")
-    sigma = noise_level(t, tau)
-    dt_fine = _fine_interval(t)
-    smooth = SAMPLES_PER_WINDOW * dt_fine if smooth is None else float(smooth)
     if min_rate is None:
-        weights = trapezoid_weights(t)
-        centre = weighted_median(rate, weights)
-        min_rate = NOISE_FACTOR * MAD * weighted_median(np.abs(rate - centre), weights)
+        min_rate = max(base.loading_rate, RATE_SPREADS * base.rate_spread)
     return Settings(
-        smooth=smooth,
-        min_drop=NOISE_FACTOR * sigma if min_drop is None else float(min_drop),
+        smooth=SAMPLES_PER_WINDOW * base.fine_interval if smooth is None else float(smooth),
+        min_drop=scan.DROP_SIGMAS * base.noise if min_drop is None else float(min_drop),
         min_mu_drop=None if min_mu_drop is None else float(min_mu_drop),
         min_rate=float(min_rate),
         min_duration=float(min_duration),
-        min_separation=SEPARATION_WINDOWS * smooth if min_separation is None else float(min_separation),
+        min_separation=float(min_separation or 0.0),
         glitch_window=float(glitch_window),
         glitch_fraction=float(glitch_fraction),
         slope_window=(float(lo), float(hi)),
-        noise=sigma,
+        noise=base.noise,
         stiffness=None if stiffness is None else float(stiffness),
+        loading_rate=base.loading_rate,
+        fine_interval=base.fine_interval,
+        reach=base.reach + float(glitch_window) - scan.GLITCH_WINDOW,
     )
 
 
-def _candidates(rate, threshold, min_separation, t):
-    """Spans where the stress falls faster than ``threshold`` [MPa/s].
-
-    Each run of rate < -threshold is widened to the neighbouring samples where rate >= 0
-    (the stress stops falling); runs sharing a span, or closer than ``min_separation`` s,
-    are merged. Returns index arrays (i0, rs, re, i1): span start, first and last fast
-    sample, span end.
-    """
-    starts, ends = runs(rate < -threshold)
-    if starts.size == 0:
-        return (np.empty(0, dtype=np.int64),) * 4
-    still = np.flatnonzero(rate >= 0)
-    n = len(rate)
-    if still.size:
-        k = np.searchsorted(still, starts) - 1
-        i0 = np.where(k >= 0, still[np.maximum(k, 0)], 0)
-        k = np.searchsorted(still, ends)
-        i1 = np.where(k < still.size, still[np.minimum(k, still.size - 1)], n - 1)
-    else:
-        i0, i1 = np.zeros_like(starts), np.full_like(ends, n - 1)
-    gap = t[i0[1:]] - t[i1[:-1]]
-    new = np.concatenate(([True], gap >= min_separation))
-    first = np.flatnonzero(new)
-    last = np.concatenate((first[1:], [len(new)])) - 1
-    return i0[first], starts[first], ends[last], i1[last]
-
-
-def _locate(t, tau, back, fwd, k, i0, rs, re, i1, w, margin, tol):
-    """Onset and end sample of candidate k.
-
-    The peak level is the largest backward mean from ``margin`` s before the span to one
-    window past its first fast sample (the loading side is lower, so the maximum is the
-    peak); the onset is the last raw sample before the drop still within ``tol`` MPa of
-    that level. The end is found alike from the smallest forward mean: the first raw
-    sample after the drop within ``tol`` of the trough level. This places a sharp corner
-    to within a few samples even where the stress is flat within the noise for a long time.
-    """
-    lo = t[i0[k]] - margin
-    if k:
-        lo = max(lo, t[i1[k - 1]])
-    s = time_slice(t, lo, t[rs[k]] + w)
-    top = s.start + int(np.argmax(back[s]))
-    s = time_slice(t, t[top], t[rs[k]] + w)
-    hits = np.flatnonzero(tau[s] >= back[top] - tol)
-    on = s.start + int(hits[-1]) if hits.size else top
-    hi = t[i1[k]] + margin
-    if k + 1 < i0.size:
-        hi = min(hi, t[i0[k + 1]])
-    s = time_slice(t, max(t[re[k]] - w, t[on]), hi)
-    bottom = s.start + int(np.argmin(fwd[s]))
-    s = time_slice(t, max(t[re[k]] - w, t[on]), t[bottom])
-    hits = np.flatnonzero(tau[s] <= fwd[bottom] + tol)
-    end = s.start + int(hits[0]) if hits.size else bottom
-    return on, end
-
-
-def _fast_rise(t, rate, weights, lo, hi, fast):
-    """Largest stress gain [MPa] of one fast rise (stress rate above ``fast`` [MPa/s])
-    inside [lo, hi] s. Single rises, not their sum, so that noise does not add up."""
-    s = time_slice(t, lo, hi)
-    r = rate[s]
-    starts, ends = runs(r > fast)
-    if starts.size == 0:
-        return 0.0
-    gain = np.concatenate(([0.0], np.cumsum(r * weights[s])))
-    return float(np.max(gain[ends + 1] - gain[starts]))
+def _friction(table, tau):
+    """(mu or None, normal stress or None, warnings): ``mu`` from the table, else
+    shear_stress / normal_stress. A normal stress <= 0 is an error (friction would be
+    meaningless); one implausible by orders of magnitude (median friction outside 0-50)
+    gives no mu and a warning."""
+    mu = column(table, "mu")
+    sn = column(table, "normal_stress")
+    notes = []
+    if mu is not None or sn is None:
+        return mu, sn, notes
+    bad = np.flatnonzero(~(sn > 0))
+    if bad.size:
+        raise DataError(f"row {bad[0]}, column 'normal_stress': {sn[bad[0]]!r} MPa is not > 0 "
+                        f"({bad.size} such rows), so friction cannot be derived; give the "
+                        f"applied normal stress (CLI: --normal-stress MPA) or drop the column")
+    mu = tau / sn
+    med = float(np.median(mu))
+    if not 0 <= med <= MU_IMPLAUSIBLE:
+        notes.append(f"friction shear_stress/normal_stress has median {med:.3g}: the "
+                     f"normal-stress column is not the applied stress in MPa; mu omitted "
+                     f"(CLI: give --normal-stress MPA)")
+        return None, None, notes
+    return mu, sn, notes
 
 
 def _slip_signal(table, tau, stiffness):
@@ -242,7 +198,7 @@ def _slip_signal(table, tau, stiffness):
 
 
 def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duration=0.0,
-           min_separation=None, smooth=None, glitch_window=GLITCH_WINDOW,
+           min_separation=0.0, smooth=None, glitch_window=GLITCH_WINDOW,
            glitch_fraction=GLITCH_FRACTION, slope_window=SLOPE_WINDOW, stiffness=None):
     """Catalogue of the slip events (stress drops) in a lab or simulated record.
 
@@ -257,14 +213,15 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
     min_mu_drop : float
         Smallest friction drop kept [-] (needs ``mu`` or ``normal_stress``); default unused.
     min_rate : float
-        The stress must fall faster than this somewhere in an event [MPa/s]; default from
-        the noise and the spread of the stress rate.
+        Smallest mean rate of fall, stress_drop / duration [MPa/s]; default the stick-phase
+        loading rate of the record (a slip falls faster than the stick loads).
     min_duration : float
         Shortest event kept [s]; default 0.
     min_separation : float
-        Drops closer than this are one event [s]; default 10 x smooth.
+        Accepted events closer than this (end to next onset) are one event [s]; default 0.
     smooth : float
-        Averaging window [s]; default 10 x the finest sampling interval.
+        Averaging window [s] of the per-event values of other columns (mu, thickness,
+        slip); default 10 x the finest sampling interval. The detection does not use it.
     glitch_window, glitch_fraction : float
         A drop with a fast rise of >= glitch_fraction x its size within glitch_window s
         before its onset or after its end is an instrument glitch, not an event.
@@ -272,6 +229,10 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
         Part of the stick interval (fractions) over which ``loading_slope`` is fitted.
     stiffness : float
         Apparatus stiffness [MPa/µm] for elastically corrected slip from ``lp_disp``.
+
+    Thresholds only select among candidates found independently of them, so loosening
+    min_drop, min_mu_drop, min_rate, min_duration, glitch_fraction or min_separation
+    never removes an event (docs/events.md §Monotone thresholds).
 
     Returns
     -------
@@ -282,62 +243,62 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
         events is a valid answer (an empty catalogue).
     """
     t, tau = _time_and_stress(table)
-    stress = Integral(t, tau)
-    _check_positive("smooth", smooth)
-    w = SAMPLES_PER_WINDOW * _fine_interval(t) if smooth is None else float(smooth)
-    back, fwd, rate = smoothed(t, stress, w)
-    cfg = _resolve_settings(t, tau, rate, smooth=w, min_drop=min_drop, min_mu_drop=min_mu_drop,
+    mu, sn, notes = _friction(table, tau)
+    base = scan.record_defaults([(t[a:b], tau[a:b]) for a, b in scan.sample_blocks(t.size)])
+    cfg = _resolve_settings(base, smooth=smooth, min_drop=min_drop, min_mu_drop=min_mu_drop,
                             min_rate=min_rate, min_duration=min_duration,
                             min_separation=min_separation, glitch_window=glitch_window,
                             glitch_fraction=glitch_fraction, slope_window=slope_window,
                             stiffness=stiffness)
-    threshold = cfg.min_rate
-    if min_rate is None:  # also above the local rate noise (sampling varies along a record)
-        threshold = np.maximum(threshold, NOISE_FACTOR * rate_noise(t, cfg.noise, w))
-    i0, rs, re, i1 = _candidates(rate, threshold, cfg.min_separation, t)
-    mu = column(table, "mu")
-    sn = column(table, "normal_stress")
-    if mu is None and sn is not None:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mu = tau / sn
-    weights = trapezoid_weights(t)
-    mu_i = None
+    if cfg.min_mu_drop is not None and mu is None:
+        raise DataError("min_mu_drop needs a 'mu' or 'normal_stress' column in the table")
+
+    def fast_rise(drop, duration):
+        return max(scan.GLITCH_RATE_FRACTION * drop / max(duration, base.fine_interval),
+                   scan.GLITCH_LOADING * base.loading_rate)
+
+    on, end, peak, trough, rise = scan.find(t, tau, base, fast_rise, cfg.glitch_window)
+    keep = _accept(t, on, end, peak - trough, rise, mu, cfg)
+    on, end, peak, trough = _merge(t, on[keep], end[keep], peak[keep], trough[keep],
+                                   cfg.min_separation)
+    cat = _catalogue(table, t, tau, peak, trough, on, end, mu, sn, cfg)
+    cat.attrs["warnings"] = notes
+    return cat
+
+
+def _accept(t, on, end, drop, rise, mu, cfg):
+    """Boolean mask of the candidates passing every threshold (each on its own values)."""
+    duration = t[end] - t[on]
+    ok = (drop >= cfg.min_drop) & (duration >= cfg.min_duration) & (end > on)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok &= drop >= cfg.min_rate * duration
+    # a glitch goes up and comes back by about as much; a rise much larger than the drop
+    # (a normal-stress step before an event) is not one
+    ok &= ~((rise >= cfg.glitch_fraction * drop) & (rise * cfg.glitch_fraction <= drop))
     if cfg.min_mu_drop is not None:
-        if mu is None:
-            raise DataError("min_mu_drop needs a 'mu' or 'normal_stress' column in the table")
-        mu_i = Integral(t, finite_or_fill(mu, 0.0))
-
-    onsets, ends = [], []
-    tol = LOCATE_SIGMAS * cfg.noise
-    for k in range(i0.size):
-        on, end = _locate(t, tau, back, fwd, k, i0, rs, re, i1, w, cfg.min_separation, tol)
-        drop = back[on] - fwd[end]
-        duration = t[end] - t[on]
-        if on == 0 or end == t.size - 1:  # cut by the record's start or end: drop unknown
-            continue
-        if end <= on or drop < cfg.min_drop or duration < cfg.min_duration:
-            continue
-        if drop < cfg.min_rate * duration:  # falls on average slower than min_rate: not a slip
-            continue
-        if mu_i is not None:
-            mdrop = float(mu_i.mean(t[on] - w, t[on]) - mu_i.mean(t[end], t[end] + w))
-            if mdrop < cfg.min_mu_drop:
-                continue
-        fast = GLITCH_RATE_FRACTION * drop / max(duration, w)
-        before = _fast_rise(t, rate, weights, t[on] - cfg.glitch_window, t[on], fast)
-        after = _fast_rise(t, rate, weights, t[end], t[end] + cfg.glitch_window, fast)
-        if max(before, after) >= cfg.glitch_fraction * drop:
-            continue
-        onsets.append(on)
-        ends.append(end)
-    on = np.asarray(onsets, dtype=np.int64)
-    end = np.asarray(ends, dtype=np.int64)
-    return _catalogue(table, t, tau, back, fwd, weights, on, end, mu, sn, cfg)
+        mu_i = _Integral(t, _finite_or_fill(mu, 0.0))
+        w = cfg.smooth
+        mdrop = mu_i.mean(t[on] - w, t[on]) - mu_i.mean(t[end], t[end] + w)
+        ok &= mdrop >= cfg.min_mu_drop
+    return ok
 
 
-def _catalogue(table, t, tau, back, fwd, weights, on, end, mu, sn, cfg):
-    """Catalogue DataFrame for events with onset/end sample indices ``on``/``end``."""
+def _merge(t, on, end, peak, trough, gap):
+    """Events whose end and the next onset are closer than ``gap`` s become one (first
+    onset and peak, last end and trough)."""
+    if on.size < 2 or gap <= 0:
+        return on, end, peak, trough
+    new = np.concatenate(([True], t[on[1:]] - t[end[:-1]] >= gap))
+    first = np.flatnonzero(new)
+    last = np.concatenate((first[1:], [on.size])) - 1
+    return on[first], end[last], peak[first], trough[last]
+
+
+def _catalogue(table, t, tau, peak, trough, on, end, mu, sn, cfg):
+    """Catalogue DataFrame for events with onset/end sample indices ``on``/``end`` and
+    stress levels ``peak``/``trough`` [MPa]."""
     w = cfg.smooth
+    weights = trapezoid_weights(t)
     t_on, t_end = t[on], t[end]
 
     def before(signal):  # one-sided mean over the window ending at the onset
@@ -347,7 +308,7 @@ def _catalogue(table, t, tau, back, fwd, weights, on, end, mu, sn, cfg):
         return signal.mean(t_end, t_end + w)
 
     cols = {"t_onset": t_on, "t_end": t_end,
-            "shear_stress_peak": back[on], "shear_stress_trough": fwd[end]}
+            "shear_stress_peak": peak, "shear_stress_trough": trough}
     nan = np.full(on.size, np.nan)
     if mu is not None:
         mu_i = Integral(t, finite_or_fill(mu, 0.0))
@@ -370,8 +331,11 @@ def _catalogue(table, t, tau, back, fwd, weights, on, end, mu, sn, cfg):
             aseismic = _aseismic_fraction(table, t, slip_i, t_on, t_end, w)
     cols["loading_slope"] = _loading_slopes(t, tau, weights, t_on, t_end, cfg.slope_window)
     for name in CATALOG_COLUMNS:
-        if name not in ("duration", "stress_drop", "recurrence"):
+        if name not in ("duration", "stress_drop", "recurrence", "fall_rate", "event_class"):
             cols.setdefault(name, nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = (peak - trough) / (t_end - t_on) / cfg.loading_rate
+    cols["event_class"] = np.where(ratio < SLOW_RATIO, "slow", "fast")
     cat = make_catalogue(**cols)
     cat.attrs.update({
         "settings": dataclasses.asdict(cfg),

@@ -35,12 +35,14 @@ class Integral:
         self.slope = np.diff(self.y) / dt
         self.cum = np.concatenate(([0.0], np.cumsum(0.5 * (self.y[1:] + self.y[:-1]) * dt)))
 
-    def _at(self, x):
-        """(integral from t[0] to x, value at x) for x inside [t[0], t[-1]]."""
+    def at(self, x):
+        """(integral from t[0] to x, value at x minus ``ref``) for x inside [t[0], t[-1]]."""
         k = np.clip(np.searchsorted(self.t, x, side="right") - 1, 0, len(self.t) - 2)
         dx = x - self.t[k]
         value = self.y[k] + self.slope[k] * dx
         return self.cum[k] + (self.y[k] + 0.5 * self.slope[k] * dx) * dx, value
+
+    _at = at
 
     def mean(self, a, b):
         a = np.clip(a, self.t[0], self.t[-1])

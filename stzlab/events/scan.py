@@ -1,4 +1,4 @@
-"""Core of the slip-event detector: record-level defaults, multi-scale seeds, peak and
+"""Candidate slip events of a record (the scanning passes of the detector): record-level defaults, multi-scale seeds, peak and
 trough search, levels, glitch test (see docs/events.md §Algorithm).
 
 Streaming contract. (a) Every record-level default (noise, finest interval, stick loading
@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from .signal import MAD, Integral, runs
+
 BLOCKS = 64  # record-level statistics use up to 64 blocks ...
 BLOCK_ROWS = 4096  # ... of 4096 consecutive rows at evenly spaced positions
 FINE_QUANTILE = 0.05  # finest sustained interval = 5th percentile of the intervals
@@ -30,12 +32,17 @@ FIT_MAX = FIT_LENGTHS[-1]
 FIT_CONFIDENCE = 0.999  # chi-square quantile of the smoothing's fit test
 FIT_RESIDUAL = 1.5  # ... the longest fit whose rms residual is <= 1.5 sigma
 LOCATE_SIGMAS = 1.0  # onset/end: the sample nearest the fall within 2 smoothed sigma of the level
+NEAR_SIGMAS = 1.5  # ... then the last raw sample within 1.5 sigma of it ...
+LEAVE_SIGMAS = 4.0  # ... before the first raw sample 4 sigma past it
+STEEP_SIGMAS = 20.0  # a fall whose first sample is 20 sigma down is abrupt (a corner) ...
+CORNER_SIGMAS = 3.0  # ... and its onset the last sample within 3 sigma before it
 _SG_CENTRE_GAIN = {0: 1.0, 1: 1.0}  # variance gain of the centre value (3/(2k+1) is close)
 GLITCH_WINDOW = 2.0  # s
 GLITCH_FRACTION = 0.5
 GLITCH_LOADING = 5.0  # a glitch rise is faster than 5 x the stick loading rate ...
 GLITCH_RATE_FRACTION = 0.1  # ... and than 10 % of the event's mean fall rate
-_MAD = 1.4826
+SG_ORDER = 3  # polynomial order of the level smoothing (cubic: asymmetric extremes)
+ABSURD_SPANS = 10.0  # a sample beyond 10 record spans outside the record is refused
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,27 +99,29 @@ def _block_rate(t, y, w):
 def record_defaults(blocks):
     """:class:`Defaults` from the sampled blocks [(t [s], tau [MPa]), ...] (see
     :func:`sample_blocks`): sigma = 1.4826 x median |second-difference residual|; fine
-    interval = 5th percentile of the intervals; loading rate = median stress rate at the
-    reference scale (1 s, or a quarter of the shortest block's span if shorter), over the
-    samples where the stress is not falling fast; rate spread = MAD of that rate."""
+    interval = 5th percentile of the intervals; loading rate = the largest median stress
+    rate over the scales 2, 4, 8, ... finest intervals up to 1 s (or a quarter of the
+    shortest block): short scales see the stick rate, scales that straddle events see less;
+    rate spread = MAD of the rate at that scale less its noise (in quadrature)."""
     res = np.concatenate([_second_difference_noise(t, y) for t, y in blocks])
     dts = np.concatenate([np.diff(t) for t, _ in blocks])
-    sigma = _MAD * float(np.median(np.abs(res))) if res.size else 0.0
+    sigma = MAD * float(np.median(np.abs(res))) if res.size else 0.0
     if sigma == 0.0 and res.size:
         sigma = float(np.std(res))
     scale_y = max(float(np.max(np.abs(y))) for _, y in blocks)
     sigma = max(sigma, 1e-9 * scale_y, np.finfo(float).tiny)
     fine = float(np.quantile(dts, FINE_QUANTILE))
     span = min(float(t[-1] - t[0]) for t, _ in blocks)
-    loading, spread, ref = -np.inf, 0.0, 4 * fine
-    w = 8 * fine
-    while w <= max(min(1.0, span / 4), 8 * fine):  # the scale where the stick rate shows best
+    loading, spread, ref = -np.inf, 0.0, 2 * fine
+    w = 2 * fine
+    while w <= max(min(1.0, span / 4), 2 * fine):  # the scale where the stick rate shows best
         rates = np.concatenate([_block_rate(t, y, w)[0] for t, y in blocks])
         if rates.size:
             med = float(np.median(rates))
             if med > loading:
-                loading, ref = med, w
-                spread = _MAD * float(np.median(np.abs(rates - med)))
+                noise = sigma * math.sqrt(2.0 / max(w / fine, 1.0)) / w  # rate noise at w
+                mad = MAD * float(np.median(np.abs(rates - med)))
+                loading, ref, spread = med, w, math.sqrt(max(mad**2 - noise**2, 0.0))
         w *= 2
     loading = max(loading, 0.0)
     smin = MIN_SCALE_SAMPLES * fine
@@ -123,41 +132,6 @@ def record_defaults(blocks):
     return Defaults(noise=sigma, fine_interval=fine, loading_rate=loading, rate_spread=spread,
                     ref_scale=ref, scales=scales, hysteresis=HYSTERESIS_SIGMAS * sigma,
                     reach=reach)
-
-
-class Integral:
-    """Exact time integral of the piecewise-linear interpolant of samples (t, y);
-    ``mean(a, b)`` is the time average over [a, b] (clipped to the record)."""
-
-    def __init__(self, t, y):
-        self.t = t
-        self.ref = float(np.mean(y)) if len(y) else 0.0
-        self.y = y - self.ref
-        dt = np.diff(t)
-        self.slope = np.diff(self.y) / dt
-        self.cum = np.concatenate(([0.0], np.cumsum(0.5 * (self.y[1:] + self.y[:-1]) * dt)))
-
-    def at(self, x):
-        """(integral from t[0] to x, value at x) for x inside [t[0], t[-1]]."""
-        k = np.clip(np.searchsorted(self.t, x, side="right") - 1, 0, len(self.t) - 2)
-        dx = x - self.t[k]
-        return self.cum[k] + (self.y[k] + 0.5 * self.slope[k] * dx) * dx, self.y[k] + self.slope[k] * dx
-
-    def mean(self, a, b):
-        a = np.clip(a, self.t[0], self.t[-1])
-        b = np.clip(b, self.t[0], self.t[-1])
-        ia, va = self.at(a)
-        ib, _ = self.at(b)
-        width = b - a
-        with np.errstate(invalid="ignore", divide="ignore"):
-            out = np.where(width > 0, (ib - ia) / np.where(width > 0, width, 1.0), va)
-        return out + self.ref
-
-
-def _runs(mask):
-    """First and last index (inclusive) of each run of True."""
-    edges = np.diff(mask.astype(np.int8), prepend=0, append=0)
-    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
 
 
 def scale_rate(t, ig, w):
@@ -192,7 +166,7 @@ def seeds(t, tau, cfg):
             break
         rate, noise = scale_rate(t, ig, w)
         thr = np.maximum(RATE_SIGMAS * cfg.noise * noise, LOAD_FRACTION * cfg.loading_rate)
-        starts, ends = _runs(rate < -thr)
+        starts, ends = runs(rate < -thr)
         for a, b in zip(starts, ends):
             out.append(a + int(np.argmin(rate[a:b + 1])))
     return np.unique(np.asarray(out, dtype=np.int64))
@@ -234,7 +208,7 @@ def _smooth(y, k):
         return y.astype(float)
     from scipy.signal import savgol_filter
 
-    return savgol_filter(y, 2 * k + 1, 2, mode="interp")
+    return savgol_filter(y, 2 * k + 1, min(SG_ORDER, 2 * k), mode="interp")
 
 
 def extreme(tau, lo, hi, side, sigma, anchor):
@@ -257,8 +231,8 @@ def extreme(tau, lo, hi, side, sigma, anchor):
         j = int(np.argmax(sm) if side < 0 else np.argmin(sm))
         a, b = max(j - k, 0), min(j + k, y.size - 1)
         resid = y[a:b + 1] - sm[a:b + 1]
-        dof = max(b - a + 1 - 3, 1)
-        if float(resid @ resid) > sigma**2 * _chi2_limit(dof) * (b - a + 1) / max(b - a - 2, 1):
+        dof = max(b - a + 1 - SG_ORDER - 1, 1)
+        if float(resid @ resid) > sigma**2 * _chi2_limit(dof):
             break
         best = (k, sm)
     k, sm = best
@@ -267,10 +241,31 @@ def extreme(tau, lo, hi, side, sigma, anchor):
     tol = LOCATE_SIGMAS * sigma * math.sqrt(_SG_CENTRE_GAIN.get(k, 3.0 / (2 * k + 1)))
     near = np.flatnonzero(sign * (sm - top) >= -tol)
     j = int(near[-1] if anchor > lo else near[0]) if near.size else int(np.argmax(sign * sm))
-    line = _quiet_line(tau, lo + j, -1 if side < 0 else 1, sigma, lo, hi)
-    if line is not None:  # a corner's smoothed extreme is lifted by noise; a line is not
-        top = min(top, line) if side < 0 else max(top, line)
+    top_sm = top
+    top = _corrected(tau, lo + j, side, sigma, lo, hi, top_sm)
+    # a corner rounded off by the smoothing: follow the raw samples toward the fall while
+    # they stay near the level, up to the last one before the first clearly in the fall
+    step = 1 if anchor > lo else -1
+    seg = sign * (y[j::step] - top)
+    fall = np.flatnonzero(seg < -LEAVE_SIGMAS * sigma)
+    # an abrupt fall (its first sample far past the level): any sample before it within 3
+    # sigma is still the stick; a gradual one: only those within NEAR_SIGMAS
+    steep = fall.size and seg[fall[0]] < -STEEP_SIGMAS * sigma
+    near_tol = (CORNER_SIGMAS if steep else NEAR_SIGMAS) * sigma
+    close = np.flatnonzero(seg[: int(fall[0]) if fall.size else seg.size] >= -near_tol)
+    if close.size and close[-1] > 0:
+        j += step * int(close[-1])
+        top = _corrected(tau, lo + j, side, sigma, lo, hi, top_sm)
     return top, lo + j
+
+
+def _corrected(tau, i, side, sigma, lo, hi, smoothed):
+    """The smoothed extreme level, lowered (peak) or raised (trough) to the quiet-side line
+    at sample i when that is less extreme: a smoothed corner is lifted by the noise."""
+    line = _quiet_line(tau, i, -1 if side < 0 else 1, sigma, lo, hi)
+    if line is None:
+        return smoothed
+    return min(smoothed, line) if side < 0 else max(smoothed, line)
 
 
 def _quiet_line(tau, i, side, sigma, lo, hi):
@@ -302,7 +297,7 @@ def glitch_rise(t, tau, lo, hi, fast):
     d = np.diff(yy)
     dt = np.diff(tt)
     r = np.convolve(d, np.ones(3), "same") / np.convolve(dt, np.ones(3), "same")
-    starts, ends = _runs(r > fast)
+    starts, ends = runs(r > fast)
     if starts.size == 0:
         return 0.0
     gain = np.concatenate(([0.0], np.cumsum(d)))
@@ -349,3 +344,31 @@ def measure(t, tau, spans, seeds_at, cfg):
         hi = min(q + min((next_p - q) // 2, 2 * FIT_MAX), t.size - 1)
         trough[k], end[k] = extreme(tau, c, hi, +1, cfg.noise, c)
     return on, end, peak, trough
+
+
+def check_absurd(t, tau):
+    """Raise ValueError (row, value) for a sample absurdly far from the rest of the record:
+    beyond 10 x the 0.1-99.9 percentile span outside that span (a 1e3 MPa sample in a
+    5 MPa record), which no glitch test can place. Returns None when there is none."""
+    lo, hi = np.percentile(tau, [0.1, 99.9])
+    span = max(hi - lo, 1e-9 * max(abs(lo), abs(hi), 1.0))
+    bad = np.flatnonzero((tau < lo - ABSURD_SPANS * span) | (tau > hi + ABSURD_SPANS * span))
+    return (int(bad[0]), float(tau[bad[0]]), int(bad.size), float(lo), float(hi)) if bad.size else None
+
+
+def find(t, tau, cfg, fast_rise, glitch_window=GLITCH_WINDOW):
+    """Candidate events of record (t [s], tau [MPa]) with record defaults ``cfg``:
+    arrays (onset, end) sample indices, (peak, trough) levels [MPa], and the largest
+    glitch rise [MPa] before the onset and after the end (``fast_rise(drop, duration)`` =
+    the rate [MPa/s] above which a rise counts). Nothing here depends on the user
+    thresholds, so thresholds only select among these candidates."""
+    spans, at = candidates(t, tau, cfg)
+    on, end, peak, trough = measure(t, tau, spans, at, cfg)
+    rise = np.zeros(len(spans))
+    for k in range(len(spans)):
+        drop, dur = peak[k] - trough[k], t[end[k]] - t[on[k]]
+        fast = fast_rise(drop, dur)
+        before = glitch_rise(t, tau, t[on[k]] - glitch_window, t[on[k]], fast)
+        after = glitch_rise(t, tau, t[end[k]], t[end[k]] + glitch_window, fast)
+        rise[k] = max(before, after)
+    return on, end, peak, trough, rise
