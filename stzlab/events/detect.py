@@ -37,7 +37,7 @@ class Settings:
     """Effective detector settings for one record, after defaults were resolved.
 
     smooth [s], min_drop [MPa], min_mu_drop [-] (None = not used), min_rate [MPa/s],
-    min_duration [s], min_separation [s], glitch_window [s], glitch_fraction [-],
+    min_duration, max_duration [s], min_separation [s], glitch_window [s], glitch_fraction [-],
     slope_window (fractions of the stick interval), noise [MPa] (per-sample noise sigma),
     stiffness [MPa/µm] (None = no elastic correction), loading_rate [MPa/s] (stick-phase
     stress rate), fine_interval [s], reach [s] (farthest any decision about an event
@@ -49,6 +49,7 @@ class Settings:
     min_mu_drop: object
     min_rate: float
     min_duration: float
+    max_duration: float
     min_separation: float
     glitch_window: float
     glitch_fraction: float
@@ -107,15 +108,16 @@ def _check_positive(name, value, allow_zero=False):
 
 
 def _resolve_settings(base, *, smooth=None, min_drop=None, min_mu_drop=None, min_rate=None,
-                      min_duration=0.0, min_separation=0.0, glitch_window=GLITCH_WINDOW,
+                      min_duration=0.0, max_duration=scan.MAX_DURATION, min_separation=0.0, glitch_window=GLITCH_WINDOW,
                       glitch_fraction=GLITCH_FRACTION, slope_window=SLOPE_WINDOW,
                       stiffness=None):
     """Effective :class:`Settings` from the record defaults ``base`` (scan.Defaults); a
     setting of None means 'derive it' (docs/events.md §Defaults): smooth = 10 finest
-    intervals; min_drop = 10 sigma; min_rate = max(stick loading rate, 3 x the spread of
+    intervals; min_drop = max(10 sigma, 1 % of the stress range); max_duration = 8 s; min_rate = max(stick loading rate, 3 x the spread of
     the stick stress rate)."""
     for name, value in (("smooth", smooth), ("min_drop", min_drop), ("min_mu_drop", min_mu_drop),
                         ("min_rate", min_rate), ("glitch_window", glitch_window),
+                        ("max_duration", max_duration),
                         ("stiffness", stiffness)):
         _check_positive(name, value)
     _check_positive("min_duration", min_duration, allow_zero=True)
@@ -130,10 +132,12 @@ def _resolve_settings(base, *, smooth=None, min_drop=None, min_mu_drop=None, min
         min_rate = max(base.loading_rate, RATE_SPREADS * base.rate_spread)
     return Settings(
         smooth=SAMPLES_PER_WINDOW * base.fine_interval if smooth is None else float(smooth),
-        min_drop=scan.DROP_SIGMAS * base.noise if min_drop is None else float(min_drop),
+        min_drop=(max(scan.DROP_SIGMAS * base.noise, scan.DROP_FRACTION * base.stress_level)
+                  if min_drop is None else float(min_drop)),
         min_mu_drop=None if min_mu_drop is None else float(min_mu_drop),
         min_rate=float(min_rate),
         min_duration=float(min_duration),
+        max_duration=float(max_duration),
         min_separation=float(min_separation or 0.0),
         glitch_window=float(glitch_window),
         glitch_fraction=float(glitch_fraction),
@@ -157,12 +161,15 @@ def _friction(table, tau):
     if mu is not None or sn is None:
         return mu, sn, notes
     bad = np.flatnonzero(~(sn > 0))
-    if bad.size:
+    if bad.size > 0.5 * sn.size:
         raise DataError(f"row {bad[0]}, column 'normal_stress': {sn[bad[0]]!r} MPa is not > 0 "
-                        f"({bad.size} such rows), so friction cannot be derived; give the "
-                        f"applied normal stress (CLI: --normal-stress MPA) or drop the column")
-    mu = tau / sn
-    med = float(np.median(mu))
+                        f"(in {bad.size} of {sn.size} rows), so friction cannot be derived; give "
+                        f"the applied normal stress (CLI: --normal-stress MPA) or drop the column")
+    if bad.size:
+        notes.append(f"normal_stress <= 0 in {bad.size} rows (first row {bad[0]}): mu is NaN there")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu = np.where(sn > 0, tau / sn, np.nan)
+    med = float(np.nanmedian(mu))
     if not 0 <= med <= MU_IMPLAUSIBLE:
         notes.append(f"friction shear_stress/normal_stress has median {med:.3g}: the "
                      f"normal-stress column is not the applied stress in MPa; mu omitted "
@@ -198,7 +205,7 @@ def _slip_signal(table, tau, stiffness):
 
 
 def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duration=0.0,
-           min_separation=0.0, smooth=None, glitch_window=GLITCH_WINDOW,
+           max_duration=scan.MAX_DURATION, min_separation=0.0, smooth=None, glitch_window=GLITCH_WINDOW,
            glitch_fraction=GLITCH_FRACTION, slope_window=SLOPE_WINDOW, stiffness=None):
     """Catalogue of the slip events (stress drops) in a lab or simulated record.
 
@@ -215,8 +222,9 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
     min_rate : float
         Smallest mean rate of fall, stress_drop / duration [MPa/s]; default the stick-phase
         loading rate of the record (a slip falls faster than the stick loads).
-    min_duration : float
-        Shortest event kept [s]; default 0.
+    min_duration, max_duration : float
+        Shortest and longest event kept [s]; default 0 and 8 s (a slow relaxation over
+        many seconds, e.g. after a velocity step down, is not a slip).
     min_separation : float
         Accepted events closer than this (end to next onset) are one event [s]; default 0.
     smooth : float
@@ -247,6 +255,7 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
     base = scan.record_defaults([(t[a:b], tau[a:b]) for a, b in scan.sample_blocks(t.size)])
     cfg = _resolve_settings(base, smooth=smooth, min_drop=min_drop, min_mu_drop=min_mu_drop,
                             min_rate=min_rate, min_duration=min_duration,
+                            max_duration=max_duration,
                             min_separation=min_separation, glitch_window=glitch_window,
                             glitch_fraction=glitch_fraction, slope_window=slope_window,
                             stiffness=stiffness)
@@ -258,6 +267,7 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
                    scan.GLITCH_LOADING * base.loading_rate)
 
     on, end, peak, trough, rise = scan.find(t, tau, base, fast_rise, cfg.glitch_window)
+    rise = _less_normal_steps(t, rise, on, end, mu, sn, cfg.glitch_window)
     keep = _accept(t, on, end, peak - trough, rise, mu, cfg)
     on, end, peak, trough = _merge(t, on[keep], end[keep], peak[keep], trough[keep],
                                    cfg.min_separation)
@@ -270,17 +280,29 @@ def _accept(t, on, end, drop, rise, mu, cfg):
     """Boolean mask of the candidates passing every threshold (each on its own values)."""
     duration = t[end] - t[on]
     ok = (drop >= cfg.min_drop) & (duration >= cfg.min_duration) & (end > on)
+    ok &= duration <= cfg.max_duration
     with np.errstate(divide="ignore", invalid="ignore"):
         ok &= drop >= cfg.min_rate * duration
-    # a glitch goes up and comes back by about as much; a rise much larger than the drop
-    # (a normal-stress step before an event) is not one
-    ok &= ~((rise >= cfg.glitch_fraction * drop) & (rise * cfg.glitch_fraction <= drop))
+    ok &= rise < cfg.glitch_fraction * drop
     if cfg.min_mu_drop is not None:
-        mu_i = _Integral(t, _finite_or_fill(mu, 0.0))
+        mu_i = Integral(t, finite_or_fill(mu, 0.0))
         w = cfg.smooth
         mdrop = mu_i.mean(t[on] - w, t[on]) - mu_i.mean(t[end], t[end] + w)
         ok &= mdrop >= cfg.min_mu_drop
     return ok
+
+
+def _less_normal_steps(t, rise, on, end, mu, sn, window):
+    """Glitch rises [MPa] less the part a normal-stress change explains (median friction x
+    the normal-stress change over the glitch window before the onset or after the end): a
+    shear-stress rise that follows a normal-stress step is loading, not an instrument
+    glitch."""
+    if sn is None or mu is None or on.size == 0:
+        return rise
+    friction = float(np.nanmedian(mu))
+    before = np.abs(np.interp(t[on], t, sn) - np.interp(t[on] - window, t, sn))
+    after = np.abs(np.interp(t[end] + window, t, sn) - np.interp(t[end], t, sn))
+    return np.maximum(rise - friction * np.maximum(before, after), 0.0)
 
 
 def _merge(t, on, end, peak, trough, gap):

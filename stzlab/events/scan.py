@@ -26,7 +26,9 @@ RATE_SIGMAS = 5.0  # a seed: the stress falls faster than 5 x the rate noise at 
 LOAD_FRACTION = 0.5  # ... and faster than half the stick loading rate
 HYSTERESIS_SIGMAS = 6.0  # peak/trough search stops once the stress is 6 sigma past the extreme
 EXTENT_SCALES = 4.0  # ... or after 4 x MAX_SCALE s
-DROP_SIGMAS = 10.0  # default min_drop = 10 sigma
+DROP_SIGMAS = 10.0  # default min_drop = max(10 sigma, ...
+DROP_FRACTION = 0.01  # ... 1 % of the record's stress range)
+MAX_DURATION = 2 * 4.0  # s; default max_duration: a slip lasts less than twice the coarsest scale
 FIT_LENGTHS = (1, 2, 3, 5, 8, 13, 21, 34, 55, 89)  # half-widths of the level smoothing [samples]
 FIT_MAX = FIT_LENGTHS[-1]
 FIT_CONFIDENCE = 0.999  # chi-square quantile of the smoothing's fit test
@@ -61,6 +63,8 @@ class Defaults:
     scales: tuple
     hysteresis: float
     reach: float
+    stress_level: float
+    floor: float
 
 
 def sample_blocks(n, blocks=BLOCKS, rows=BLOCK_ROWS):
@@ -129,9 +133,11 @@ def record_defaults(blocks):
     scales = tuple(float(smin * 2**j) for j in range(n_scales))
     extent = EXTENT_SCALES * scales[-1]
     reach = 2 * scales[-1] + extent + GLITCH_WINDOW + FIT_MAX * float(np.max(dts))
+    lo_hi = np.percentile(np.concatenate([y for _, y in blocks]), [0.5, 99.5])
+    level = float(lo_hi[1] - lo_hi[0])
     return Defaults(noise=sigma, fine_interval=fine, loading_rate=loading, rate_spread=spread,
                     ref_scale=ref, scales=scales, hysteresis=HYSTERESIS_SIGMAS * sigma,
-                    reach=reach)
+                    reach=reach, stress_level=level, floor=0.5 * DROP_SIGMAS * sigma)
 
 
 def scale_rate(t, ig, w):
@@ -202,13 +208,21 @@ def _chi2_limit(dof):
     return float(chi2.ppf(FIT_CONFIDENCE, dof))
 
 
+@functools.lru_cache(maxsize=None)
+def _sg_coeffs(k):
+    from scipy.signal import savgol_coeffs
+
+    return savgol_coeffs(2 * k + 1, min(SG_ORDER, 2 * k))
+
+
 def _smooth(y, k):
-    """Savitzky-Golay quadratic smoothing over 2k+1 samples (k = 0: unchanged)."""
+    """Savitzky-Golay smoothing (order SG_ORDER) over 2k+1 samples; the k samples at each
+    end keep their raw values (k = 0: unchanged)."""
     if k == 0 or y.size < 2 * k + 1:
         return y.astype(float)
-    from scipy.signal import savgol_filter
-
-    return savgol_filter(y, 2 * k + 1, min(SG_ORDER, 2 * k), mode="interp")
+    out = y.astype(float)
+    out[k:-k] = np.convolve(y, _sg_coeffs(k)[::-1], mode="valid")
+    return out
 
 
 def extreme(tau, lo, hi, side, sigma, anchor):
@@ -363,6 +377,8 @@ def find(t, tau, cfg, fast_rise, glitch_window=GLITCH_WINDOW):
     the rate [MPa/s] above which a rise counts). Nothing here depends on the user
     thresholds, so thresholds only select among these candidates."""
     spans, at = candidates(t, tau, cfg)
+    keep = [k for k, (p, q) in enumerate(spans) if tau[p] - tau[q] >= cfg.floor]
+    spans, at = [spans[k] for k in keep], [at[k] for k in keep]
     on, end, peak, trough = measure(t, tau, spans, at, cfg)
     rise = np.zeros(len(spans))
     for k in range(len(spans)):
