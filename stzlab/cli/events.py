@@ -10,11 +10,13 @@ NaN as null. A record without events is a valid answer (``n_events: 0``).
 
 import json
 import pathlib
+import sys
 
 import numpy as np
 import pandas as pd
 
 from .. import events
+from .read import add_record_arguments, read_record
 from ..errors import DataError
 
 
@@ -26,14 +28,16 @@ def register(subparsers):
                     "shear_stress [MPa]; all settings in physical units, defaults derived "
                     "from the record's noise (docs/events.md).")
     p.add_argument("files", nargs="+", metavar="FILE", help="lab or simulated table")
-    p.add_argument("--format", default=None, help="reader for stzlab.data.read (default: detect)")
+    add_record_arguments(p, file=False)
     p.add_argument("--min-drop", type=float, metavar="MPA", help="smallest stress drop [MPa]")
     p.add_argument("--min-mu-drop", type=float, metavar="MU", help="smallest friction drop [-]")
     p.add_argument("--min-rate", type=float, metavar="MPA_PER_S",
                    help="the stress must fall faster than this [MPa/s]")
     p.add_argument("--min-duration", type=float, default=0.0, metavar="S",
                    help="shortest event [s] (default 0)")
-    p.add_argument("--min-separation", type=float, metavar="S",
+    p.add_argument("--max-duration", type=float, default=None, metavar="S",
+                   help="longest event [s] (default 8: slower falls are relaxations)")
+    p.add_argument("--min-separation", type=float, default=0.0, metavar="S",
                    help="drops closer than this are one event [s]")
     p.add_argument("--smooth", type=float, metavar="S", help="averaging window [s]")
     p.add_argument("--stiffness", type=float, metavar="MPA_PER_UM",
@@ -46,23 +50,10 @@ def register(subparsers):
     p.set_defaults(func=run)
 
 
-def read_table(path, fmt=None):
-    """Table from ``path`` via ``stzlab.data.read``; plain CSV/Parquet until io has ``read``."""
-    try:
-        from ..data import read
-    except ImportError:  # io without a reader yet: canonical-column CSV or Parquet only
-        read = None
-    if read is not None:
-        table = read(path, format=fmt, require=("time", "shear_stress"))
-    else:
-        suffix = pathlib.Path(path).suffix.lower()
-        if suffix in (".parquet", ".pq"):
-            table = pd.read_parquet(path)
-        else:
-            try:
-                table = pd.read_csv(path)
-            except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-                raise DataError(f"{path}: not a CSV table with canonical columns ({exc})") from None
+def read_table(path, args):
+    """Record from ``path`` (``stzlab.data.read`` with --format, --columns, --normal-stress;
+    plausibility warnings on stderr)."""
+    table = read_record(path, args, require=("time", "shear_stress"), command="events")
     table.attrs["source"] = str(path)
     return table
 
@@ -71,7 +62,8 @@ def _settings(args):
     return {"min_drop": args.min_drop, "min_mu_drop": args.min_mu_drop,
             "min_rate": args.min_rate, "min_duration": args.min_duration,
             "min_separation": args.min_separation, "smooth": args.smooth,
-            "stiffness": args.stiffness}
+            "stiffness": args.stiffness,
+            **({} if args.max_duration is None else {"max_duration": args.max_duration})}
 
 
 def _check_out(out, inputs):
@@ -96,8 +88,10 @@ def run(args):
         raise DataError(f"{len(args.files)} files given; give one FILE, or several with --group-by COLUMN")
     catalogues = []
     for path in args.files:
-        table = read_table(path, args.format)
+        table = read_table(path, args)
         cat = events.detect(table, **_settings(args))
+        for line in cat.attrs.get("warnings", []):
+            print(f"stzlab events: warning: {path}: {line}", file=sys.stderr)
         if args.group_by is not None:
             if args.group_by not in table.columns:
                 raise DataError(f"{path}: no column {args.group_by!r} to group by "

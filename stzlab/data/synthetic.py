@@ -14,8 +14,10 @@ a zero-phase Bessel anti-alias filter (a ms drop becomes a rounded, 0.5-1 s one 
 
 Truth is measured on the noise-free record at the recorded times, independently of any
 detector: for each generated event, the onset is the sample of the stress maximum and the
-end the sample of the minimum around it; stress drop = max - min [MPa]. A step in normal
-stress is listed in ``Record.steps``; it is not an event.
+end the sample of the minimum around it; stress drop = max - min [MPa]. An event whose
+recorded drop is below a quarter of its nominal size (smeared into a neighbour by the
+anti-alias filter) is not in the truth. A step in normal stress is listed in
+``Record.steps``; it is not an event.
 
     rec = synthetic.generate(synthetic.SHAPES["glass_beads"])
     rec.table        # canonical columns: time [s], shear_stress [MPa], normal_stress, ...
@@ -278,13 +280,14 @@ def _truth(t, tau, h, cycles, shape):
     dt = 1.0 / shape.rate_hz
     pad = 4 * dt + (2.0 * dt * 10 if shape.source_hz and shape.source_hz > shape.rate_hz else 0.0)
     spans = []
+    sn1 = shape.normal_stress
     for c in cycles:
         if c["small"] is not None:
-            ts, _, ds = c["small"]
-            spans.append((ts, ds, "small"))
-        spans.append((c["t"], c["d"], "large"))
+            ts, size, ds = c["small"]
+            spans.append((ts, ds, "small", size * sn1))
+        spans.append((c["t"], c["d"], "large", c["R"] * sn1))
     rows = []
-    for j, (t0, d, kind) in enumerate(spans):
+    for j, (t0, d, kind, nominal) in enumerate(spans):
         lo = max(t0 - pad, spans[j - 1][0] + spans[j - 1][1] if j else -np.inf)
         hi = min(t0 + d + pad, spans[j + 1][0] if j + 1 < len(spans) else np.inf)
         mid = t0 + 0.5 * d
@@ -293,6 +296,8 @@ def _truth(t, tau, h, cycles, shape):
         if a.size == 0 or b.size == 0:
             continue
         p, q = a[np.argmax(tau[a])], b[np.argmin(tau[b])]
+        if tau[p] - tau[q] < VISIBLE * nominal:  # smeared into its neighbour: not in the record
+            continue
         rows.append({"t_onset": t[p], "t_end": t[q], "duration": t[q] - t[p],
                      "stress_drop": tau[p] - tau[q], "thickness_drop": h[p] - h[q], "kind": kind,
                      "shear_stress_peak": tau[p]})
@@ -301,6 +306,11 @@ def _truth(t, tau, h, cycles, shape):
     truth.attrs["units"] = {"t_onset": "s", "t_end": "s", "duration": "s", "stress_drop": "MPa",
                             "thickness_drop": "µm", "kind": "", "shear_stress_peak": "MPa"}
     return truth
+
+
+#: a generated event is in the truth only if the recorded (noise-free) drop is at least this
+#: fraction of its nominal size (a small event close to a large one can vanish in decimation)
+VISIBLE = 0.25
 
 
 def to_psu_frame(record, extra=True):
