@@ -31,7 +31,8 @@ DROP_FRACTION = 0.01  # ... 1 % of the record's stress range)
 MAX_DURATION = 2 * 4.0  # s; default max_duration: a slip lasts less than twice the coarsest scale
 FIT_LENGTHS = (1, 2, 3, 5, 8, 13, 21, 34, 55, 89)  # half-widths of the level smoothing [samples]
 FIT_MAX = FIT_LENGTHS[-1]
-FIT_CONFIDENCE = 0.999  # chi-square quantile of the smoothing's fit test
+FIT_CONFIDENCE = 0.999  # chi-square quantile of the smoothing's fit test ...
+FIT_Z = 3.0902  # ... its standard-normal quantile
 FIT_RESIDUAL = 1.5  # ... the longest fit whose rms residual is <= 1.5 sigma
 LOCATE_SIGMAS = 1.0  # onset/end: the sample nearest the fall within 2 smoothed sigma of the level
 NEAR_SIGMAS = 1.5  # ... then the last raw sample within 1.5 sigma of it ...
@@ -203,9 +204,11 @@ def extend(t, tau, c, h, extent):
 
 @functools.lru_cache(maxsize=None)
 def _chi2_limit(dof):
-    from scipy.stats import chi2
-
-    return float(chi2.ppf(FIT_CONFIDENCE, dof))
+    """FIT_CONFIDENCE quantile of chi-square with ``dof`` degrees of freedom
+    (Wilson-Hilferty; within 3 % for dof >= 1 at the 99.9 % quantile used here)."""
+    z = FIT_Z
+    a = 2.0 / (9.0 * dof)
+    return dof * (1.0 - a + z * math.sqrt(a)) ** 3
 
 
 @functools.lru_cache(maxsize=None)
