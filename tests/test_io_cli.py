@@ -70,7 +70,7 @@ def test_reduce_writes_steps_and_replayable_record(tmp_path, capsys):
     (["read", "{tmp}/copy", "--out", "{tmp}/copy"], "is an input file; refusing to overwrite it"),
     (["read", "{tmp}/copy", "--out", "{tmp}/x.xlsx"], "unknown output format '.xlsx'"),
     (["info", "{tmp}/g.csv", "--columns", "time=t,shear_stress=nope"], "column map names 'nope'"),
-    (["reduce", "{tmp}/copy", "--recipe", "{tmp}/bad.toml", "--out", "{tmp}/r.csv"], "unknown step 'smooth'"),
+    (["reduce", "{tmp}/copy", "--recipe", "{tmp}/bad.toml", "--out", "{tmp}/r.csv"], "unknown step 'blur'"),
     (["reduce", "{tmp}/copy", "--recipe", "{tmp}/norow.toml", "--out", "{tmp}/r.csv"],
      "step 1: zero: row 999999 is outside the table's rows 0..86813"),
 ])
@@ -79,7 +79,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, message):
     shutil.copy(P655, tmp_path / "copy")
     (tmp_path / "cut").write_bytes(open(P655, "rb").read()[:100000])
     (tmp_path / "g.csv").write_text("t,tau\n1,2\n")
-    (tmp_path / "bad.toml").write_text('[[steps]]\nstep = "smooth"\n')
+    (tmp_path / "bad.toml").write_text('[[steps]]\nstep = "blur"\n')
     (tmp_path / "norow.toml").write_text('[[steps]]\nstep = "zero"\ncolumn = "vert_load"\nrow = 999999\n')
     before = open(tmp_path / "copy", "rb").read()
     assert main([a.format(tmp=tmp_path) for a in argv]) == 2
