@@ -144,3 +144,29 @@ def test_normal_stress_not_positive_is_an_error(normal, tmp_path, capsys):
     assert main(["events", str(path), "--normal-stress", "8", "--json"]) == 0
     got = json.loads(capsys.readouterr()[0])
     assert 0.3 < got["summary"]["mu_peak_mean"] < 0.6  # 3.4-3.8 MPa on 8 MPa
+
+
+# --------------------------------------------------------------------------- stepped records
+
+
+def test_segment_by_normal_stress(tmp_path, capsys):
+    """One stepped record (6 -> 9 MPa): two plateaus; the step is not an event; per-plateau
+    drops follow the truth events of the same span; friction drop is the same on both."""
+    rec = synthetic.generate("stepped")
+    path = rec.to_csv(tmp_path / "stepped.csv")
+    assert main(["events", str(path), "--segment-by", "normal_stress", "--json"]) == 0
+    got = json.loads(capsys.readouterr()[0])
+    plats = got["plateaus"]
+    assert [round(p["normal_stress"]) for p in plats] == [6, 9]
+    (step,) = got["steps"]
+    true_step = rec.steps[0]
+    assert step["t_start"] <= true_step["time"] + true_step["duration"] and step["t_end"] >= true_step["time"]
+    truth = rec.truth
+    skipped = {round(e["t_onset"], 6) for e in got["transients"] + got["at_steps"]}
+    for p in plats:
+        sel = (truth.t_onset >= p["t_start"]) & (truth.t_end <= p["t_end"])
+        sel &= ~truth.t_onset.round(6).isin(skipped)
+        assert p["n_events"] == int(sel.sum())
+        assert p["stress_drop_mean"] == pytest.approx(truth.stress_drop[sel].mean(), rel=0.03)
+    ratio = plats[1]["stress_drop_mean"] / plats[0]["stress_drop_mean"]
+    assert ratio == pytest.approx(9 / 6, rel=0.15)  # stress drop grows with normal stress

@@ -45,6 +45,10 @@ def register(subparsers):
     p.add_argument("--group-by", metavar="COLUMN",
                    help="statistics across FILES grouped by this column's median per record "
                         "(e.g. normal_stress)")
+    p.add_argument("--segment-by", metavar="COLUMN",
+                   help="one FILE with steps in COLUMN (e.g. normal_stress): statistics per "
+                        "plateau; events at a step are left out, those just after it are its "
+                        "transient (reported separately)")
     p.add_argument("--out", metavar="CSV", help="write the catalogue (or group table) here")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=run)
@@ -84,6 +88,8 @@ def _write(table, out):
 def run(args):
     """Detect, summarise and print/write; returns the exit status."""
     out = _check_out(args.out, args.files) if args.out else None
+    if args.group_by is not None and args.segment_by is not None:
+        raise DataError("give --group-by (several records) or --segment-by (one stepped record), not both")
     if args.group_by is None and len(args.files) != 1:
         raise DataError(f"{len(args.files)} files given; give one FILE, or several with --group-by COLUMN")
     catalogues = []
@@ -109,12 +115,41 @@ def run(args):
             print(result.to_string(index=False))
         return 0
     cat = catalogues[0]
+    if args.segment_by is not None:
+        return _segments(cat, table, args, out)
     if out:
         _write(cat, out)
     if args.json:
         print(json.dumps(events.to_json_dict(cat), indent=2, allow_nan=False))
     else:
         _print_text(cat, args.files[0], out)
+    return 0
+
+
+def _segments(cat, table, args, out):
+    """Per-plateau statistics of one stepped record (``--segment-by COLUMN``)."""
+    from ..events import segments
+
+    col = args.segment_by
+    if col not in table.columns:
+        raise DataError(f"{args.files[0]}: no column {col!r} to segment by "
+                        f"(columns: {list(table.columns)})")
+    plats, transients, at_steps = segments.by_plateau(cat, table["time"], table[col], column=col)
+    if out:
+        _write(plats, out)
+    if args.json:
+        print(json.dumps({"plateaus": events.records(plats),
+                          "steps": [{"t_start": a, "t_end": b} for a, b in plats.attrs["steps"]],
+                          "transients": events.records(transients),
+                          "at_steps": events.records(at_steps)}, indent=2, allow_nan=False))
+        return 0
+    print(f"{args.files[0]}: {len(plats)} plateau(s) of {col}, {len(plats.attrs['steps'])} step(s)")
+    print(plats.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+    if len(transients):
+        print(f"transients after steps: {len(transients)} event(s) at t = "
+              + ", ".join(f"{v:g}" for v in transients["t_onset"]) + " s")
+    if len(at_steps):
+        print(f"events at steps (not counted): {len(at_steps)}")
     return 0
 
 
