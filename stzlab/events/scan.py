@@ -28,18 +28,17 @@ HYSTERESIS_SIGMAS = 6.0  # peak/trough search stops once the stress is 6 sigma p
 EXTENT_SCALES = 4.0  # ... or after 4 x MAX_SCALE s
 DROP_SIGMAS = 10.0  # default min_drop = max(10 sigma, ...
 DROP_FRACTION = 0.01  # ... 1 % of the record's stress range)
-MAX_DURATION = 2 * 4.0  # s; default max_duration: a slip lasts less than twice the coarsest scale
+MAX_DURATION = 2 * MAX_SCALE  # s; default max_duration: a slip lasts less than twice the coarsest scale
 FIT_LENGTHS = (1, 2, 3, 5, 8, 13, 21, 34, 55, 89)  # half-widths of the level smoothing [samples]
 FIT_MAX = FIT_LENGTHS[-1]
 FIT_CONFIDENCE = 0.999  # chi-square quantile of the smoothing's fit test ...
 FIT_Z = 3.0902  # ... its standard-normal quantile
-FIT_RESIDUAL = 1.5  # ... the longest fit whose rms residual is <= 1.5 sigma
-LOCATE_SIGMAS = 1.0  # onset/end: the sample nearest the fall within 2 smoothed sigma of the level
+LOCATE_SIGMAS = 1.0  # onset/end: the sample nearest the fall within 1 smoothed sigma of the level
 NEAR_SIGMAS = 1.5  # ... then the last raw sample within 1.5 sigma of it ...
 LEAVE_SIGMAS = 4.0  # ... before the first raw sample 4 sigma past it
 STEEP_SIGMAS = 20.0  # a fall whose first sample is 20 sigma down is abrupt (a corner) ...
 CORNER_SIGMAS = 3.0  # ... and its onset the last sample within 3 sigma before it
-_SG_CENTRE_GAIN = {0: 1.0, 1: 1.0}  # variance gain of the centre value (3/(2k+1) is close)
+_SG_CENTRE_GAIN = {0: 1.0, 1: 1.0}  # noise variance gain of a smoothed value (else ~3/(2k+1))
 GLITCH_WINDOW = 2.0  # s
 GLITCH_FRACTION = 0.5
 GLITCH_LOADING = 5.0  # a glitch rise is faster than 5 x the stick loading rate ...
@@ -232,13 +231,16 @@ def extreme(tau, lo, hi, side, sigma, anchor):
     """(level [MPa], sample index) of the peak (side = -1) or trough (side = +1) of the
     record within samples lo..hi (inclusive); the fall lies toward ``anchor``.
 
-    The record is smoothed by a quadratic (Savitzky-Golay) over 2k+1 samples, with the
-    largest k in FIT_LENGTHS whose fit at the extreme stays within the noise (chi-square
-    test at FIT_CONFIDENCE for noise sigma): long where the record is straight or gently
-    curved, short at a sharp corner. The level is the extreme of the smoothed record. The
-    index is the sample nearest the fall still within LOCATE_SIGMAS smoothed-noise sigmas
-    of that level: on a flat top (a slowly loading stick seen through noise) this is
-    where the fall begins, not wherever the noise put the maximum."""
+    The record is smoothed by a cubic (SG_ORDER) Savitzky-Golay filter over 2k+1 samples,
+    with the largest k in FIT_LENGTHS whose fit at the extreme stays within the noise
+    (chi-square test at FIT_CONFIDENCE for noise sigma): long where the record is straight
+    or gently curved, short at a sharp corner. The level is the extreme of the smoothed
+    record, made less extreme by the quiet-side line where that is (:func:`_corrected`).
+    The index is the sample nearest the fall still within LOCATE_SIGMAS smoothed-noise
+    sigmas of that level (on a flat top seen through noise: where the fall begins, not
+    wherever the noise put the maximum); then raw samples are followed toward the fall
+    while they stay within NEAR_SIGMAS (CORNER_SIGMAS before an abrupt fall) of the level,
+    up to the first one LEAVE_SIGMAS past it."""
     y = tau[lo:hi + 1]
     best = (0, y)
     for k in FIT_LENGTHS:
