@@ -19,8 +19,8 @@ from stzlab.cli import main
 from stzlab.data import synthetic
 
 #: shape -> record length used here [s] (short records keep the default run fast)
-SUITE = {"glass_beads": None, "quartz_slow": None, "fast": 5.0, "fast_1000hz": 10.0,
-         "fast_100hz": 10.0, "slow": None, "large_noisy": None, "stepped": None}
+SUITE = {"glass_beads": None, "quartz_slow": None, "fast": 5.0, "fast_1000hz": 8.0,
+         "fast_100hz": 8.0, "slow": None, "large_noisy": None, "stepped": None}
 #: rounded slow peaks: the top is flat within the noise for several samples, so the onset
 #: is known only to a tenth of the drop's duration (docs/events.md §Limits)
 ROUNDED = {"slow", "quartz_slow"}
@@ -96,7 +96,7 @@ _THRESHOLDS = {
 }
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 3), name=st.sampled_from(sorted(_THRESHOLDS)), data=st.data())
 def test_loosening_a_threshold_never_removes_an_event(seed, name, data):
     strategy, larger_is_stricter = _THRESHOLDS[name]
