@@ -47,8 +47,8 @@ def test_simulate_loading_file_and_parquet(tmp_path):
     (["--param", "chi_init=-1"], "chi_init"),
     (["--param", "nonsense=1"], "unknown parameter"),
     (["--param", "r0"], "NAME=VALUE"),
-    (["--normal-stress", "-3"], "normal stress"),
-    (["--loading", "/no/such/file.csv"], "not found"),
+    (["--normal-stress", "-3"], "--normal-stress -3 MPa: must be > 0 MPa"),
+    (["--loading", "/no/such/file.csv"], "--loading /no/such/file.csv: no such file"),
     (["--params", "no-such-preset"], "no preset"),
     (["--dt", "-1"], "dt"),
     (["--method", "Euler"], "unknown method"),
@@ -64,7 +64,7 @@ def test_simulate_bad_input_is_one_line_exit_2(tmp_path, args, match):
 
 @pytest.mark.parametrize("content, match", [
     ("duration,speed\n1,5\n", "missing column"),
-    ("duration,velocity\n1,abc\n", "row 1, column velocity"),
+    ("duration,velocity\n1,abc\n", "line 2 (segment 1), velocity: 'abc' is not a number"),
     ("duration,velocity\n-1,5\n", "duration"),
     ("duration,velocity\n", "no segments"),
     ("duration,velocity,extra\n1,2,3\n", "unknown column"),

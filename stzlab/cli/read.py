@@ -1,16 +1,15 @@
 """``stzlab read FILE --out tidy.csv|.parquet``: any supported file -> a tidy table."""
 
-import os
 import sys
 
-from ..errors import DataError
+from ._common import TABLE, add_input, add_output
 
 
 def add_record_arguments(p, file=True):
     """--format, --columns ROLE=NAME,... and --normal-stress MPA (and FILE): what every
     command reading a record accepts."""
     if file:
-        p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
+        add_input(p, "file", metavar="FILE", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
     p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic", "parquet"], default=None,
                    help="reader to use (default: detected from the content)")
     p.add_argument("--columns", default=None, metavar="ROLE=NAME,...",
@@ -43,9 +42,9 @@ def read_record(path, args, require=("time",), command=None):
 def add_input_arguments(p, out=True):
     """Arguments every data-file command shares: FILE, --format, --columns, --normal-stress
     (and --out, --no-units-row for commands that write a table)."""
-    p.add_argument("file", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
+    add_input(p, "file", metavar="FILE", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
     if out:
-        p.add_argument("--out", required=True, help="output .csv or .parquet (never the input)")
+        add_output(p, "--out", suffixes=TABLE, required=True, help="output .csv or .parquet (never the input)")
     add_record_arguments(p, file=False)
     if out:
         p.add_argument("--no-units-row", action="store_true",
@@ -61,18 +60,9 @@ def register(subparsers):
     p.set_defaults(func=run)
 
 
-def check_output(out, inputs):
-    """Raise DataError when ``out`` would overwrite one of ``inputs``."""
-    for path in inputs:
-        if os.path.exists(out) and os.path.exists(path) and os.path.samefile(out, path):
-            raise DataError(f"{out}: is an input file; refusing to overwrite it (choose another --out)")
-
-
 def run(args):
     from .. import data
 
-    check_output(args.out, [args.file])
-    data.writers.check_destination(args.out)  # fail before reading a big file
     table = read_record(args.file, args)
     data.write(table, args.out, units_row=not args.no_units_row)
     print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns")

@@ -1,6 +1,5 @@
 """``stzlab sweep``: a grid of STZ runs, classified, on all cores (or a Dask cluster)."""
 
-import pathlib
 import sys
 
 from .. import data
@@ -8,13 +7,13 @@ from ..explore import sweep
 from ..errors import ParameterError
 from ..model.params import parse_assignments
 from ..solve import DEFAULT_RTOL
-from ._common import add_param_options
+from ._common import FIGURE, LOADING_LIMITS, TABLE, add_output, add_param_options, check_loading_value
 
 
 def register(sub):
     cmd = sub.add_parser("sweep", help="run a grid of simulations and classify each point (stability map)")
     cmd.add_argument("--axis", action="append", default=[], metavar="NAME=V1,V2,...",
-                     help="grid axis: normal_stress [MPa], velocity [µm/s] or a parameter symbol (SI); repeatable")
+                     help="grid axis: normal_stress [MPa], velocity [µm/s] or a parameter symbol (SI); repeatable, once per name (a name given twice is an error)")
     add_param_options(cmd)
     cmd.add_argument("--normal-stress", type=float, default=8.0, metavar="MPA", help="normal stress when not an axis")
     cmd.add_argument("--velocity", type=float, default=5.0, metavar="UM_S", help="velocity when not an axis")
@@ -23,33 +22,35 @@ def register(sub):
     cmd.add_argument("--rtol", type=float, default=DEFAULT_RTOL)
     cmd.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     cmd.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler address (run on a cluster)")
-    cmd.add_argument("--out", required=True, metavar="FILE.csv", help="results table (.csv or .parquet)")
-    cmd.add_argument("--map", metavar="FILE.png", help="regime map figure (first two axes)")
+    add_output(cmd, "--out", suffixes=TABLE, required=True, metavar="FILE.csv", help="results table (.csv or .parquet)")
+    add_output(cmd, "--map", suffixes=FIGURE, metavar="FILE.png", help="regime map figure (first two axes)")
     cmd.set_defaults(func=run)
 
 
 def parse_axes(items):
+    """{name: [values]} from repeated --axis NAME=V1,V2 (a name given twice is an error);
+    loading axes are checked in their lab units."""
     axes = {}
-    for name, text in parse_assignments(items).items():
+    for name, text in parse_assignments(items, "--axis", "normal_stress=2,4,6,8", unique=True).items():
         try:
             values = [float(v) for v in text.split(",") if v.strip()]
         except ValueError:
             raise ParameterError(f"--axis {name}={text}: values must be comma-separated numbers") from None
         if not values:
             raise ParameterError(f"--axis {name}: no values")
+        if name in LOADING_LIMITS:
+            values = [check_loading_value(name, v, f"--axis {name}=") for v in values]
         axes[name] = values
     return axes
 
 
 def run(args):
     axes = parse_axes(args.axis)
-    if args.duration <= 0:
-        raise ParameterError(f"--duration {args.duration:g} s must be > 0")
+    for name in ("normal_stress", "velocity", "duration"):
+        check_loading_value(name, getattr(args, name), "--" + name.replace("_", "-"))
     if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs} must be >= 1")
-    out = data.writers.check_destination(args.out)
-    if args.map:
-        data.writers.check_destination(pathlib.Path(args.map).with_suffix(".csv"))
+    out = args.out
     points = sweep.grid(axes, preset=args.params, overrides=parse_assignments(args.param), duration=args.duration,
                         normal_stress=args.normal_stress, velocity=args.velocity, method=args.method, rtol=args.rtol)
     table = sweep.run(points, jobs=args.jobs, scheduler=args.scheduler)
