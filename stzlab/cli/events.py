@@ -47,7 +47,7 @@ def register(subparsers):
                    help="statistics across FILES grouped by this column's median per record "
                         "(e.g. normal_stress)")
     p.add_argument("--segment-by", metavar="COLUMN",
-                   help="one FILE with steps in COLUMN (e.g. normal_stress): statistics per "
+                   help="one record with steps in COLUMN (e.g. normal_stress): statistics per "
                         "plateau; events at a step are left out, those just after it are its "
                         "transient (reported separately)")
     add_output(p, "--out", suffixes=TABLE, metavar="CSV", help="write the catalogue (or group table) here")

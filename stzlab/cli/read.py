@@ -13,12 +13,12 @@ def add_record_arguments(p, file=True):
     p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic", "parquet"], default=None,
                    help="reader to use (default: detected from the content)")
     p.add_argument("--columns", default=None, metavar="ROLE=NAME,...",
-                   help="which file column holds which role, e.g. time=t_s,shear_stress=Shr2 "
+                   help="which column holds which role, e.g. time=t_s,shear_stress=Shr2 "
                         "(other columns keep their aliases)")
     p.add_argument("--normal-stress", type=float, default=None, metavar="MPA",
                    help="constant normal stress [MPa] for records whose normal-stress column is "
-                        "absent or not the applied stress (the file's column is kept as "
-                        "normal_stress_file)")
+                        "absent or not the applied stress (the recorded column is kept under "
+                        "another name, docs/io.md)")
 
 
 def read_record(path, args, require=("time",), command=None):
