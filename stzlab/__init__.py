@@ -22,7 +22,7 @@ import importlib
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "simulate": "solve", "Simulation": "solve",
+    "simulate": "integrate", "Simulation": "integrate",
     "STZParams": "model.params", "load_params": "model.params",
     "RSFParams": "model.rsf",
     "Loading": "loading", "constant_rate": "loading", "velocity_steps": "loading",

@@ -13,7 +13,7 @@ import pytest
 PKG = pathlib.Path(__file__).resolve().parents[1] / "stzlab"
 
 BASE = {"errors", "units"}
-INTEGRATE = {"solve", "_radau", "_kernels", "_fast", "_jitcache"}
+INTEGRATE = {"integrate"}
 #: layer -> stzlab layers it may import (besides itself)
 ALLOWED = {
     "errors": set(),

@@ -26,7 +26,7 @@ from ..errors import ParameterError, StzlabError
 from ..events import late_statistics, native_catalogue, recurrence_slope, stick_mask
 from ..loading import constant_rate
 from ..model.params import PARAMETER_RANGES, load_params, names
-from ..solve import simulate
+from ..integrate import simulate
 
 #: quantities a target can constrain, with their unit (see docs/calibration.md)
 QUANTITIES = {

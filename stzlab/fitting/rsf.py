@@ -3,7 +3,7 @@
 A :class:`StepWindow` is one stretch of a reduced table (time [s], lp_disp [µm], mu) with
 its load-point history (piecewise-constant velocities and the times they change). The
 residual of a window is ``model - data`` where the model is the rate-and-state
-spring-slider integrated by :func:`stzlab.solve.simulate` exactly at the data times, plus
+spring-slider integrated by :func:`stzlab.integrate.simulate` exactly at the data times, plus
 an optional linear trend in load-point displacement. :func:`fit_rsf` fits one or several
 windows at once with shared a, b, Dc (and k) and a per-window mu0 and trend, and returns a
 :class:`stzlab.fitting.result.FitResult`.
@@ -23,7 +23,7 @@ from .. import units
 from ..errors import FitError, LoadingError, ParameterError
 from ..events.signal import binned_scatter
 from ..model.rsf import LAWS, RSFParams
-from ..solve import simulate
+from ..integrate import simulate
 from .result import RSF_PENALTY, from_minimizer, penalise, why_no_uncertainties
 from .steps import locate_velocity_steps, window_from_table
 
