@@ -10,11 +10,13 @@ NaN as null. A record without events is a valid answer (``n_events: 0``).
 
 import json
 import pathlib
+import sys
 
 import numpy as np
 import pandas as pd
 
 from .. import events
+from .read import add_record_arguments, read_record
 from ..errors import DataError
 from ._common import TABLE, add_input, add_output
 
@@ -27,14 +29,16 @@ def register(subparsers):
                     "shear_stress [MPa]; all settings in physical units, defaults derived "
                     "from the record's noise (docs/events.md).")
     add_input(p, "files", nargs="+", metavar="FILE", help="lab or simulated table")
-    p.add_argument("--format", default=None, help="reader for stzlab.data.read (default: detect)")
+    add_record_arguments(p, file=False)
     p.add_argument("--min-drop", type=float, metavar="MPA", help="smallest stress drop [MPa]")
     p.add_argument("--min-mu-drop", type=float, metavar="MU", help="smallest friction drop [-]")
     p.add_argument("--min-rate", type=float, metavar="MPA_PER_S",
                    help="the stress must fall faster than this [MPa/s]")
     p.add_argument("--min-duration", type=float, default=0.0, metavar="S",
                    help="shortest event [s] (default 0)")
-    p.add_argument("--min-separation", type=float, metavar="S",
+    p.add_argument("--max-duration", type=float, default=None, metavar="S",
+                   help="longest event [s] (default 8: slower falls are relaxations)")
+    p.add_argument("--min-separation", type=float, default=0.0, metavar="S",
                    help="drops closer than this are one event [s]")
     p.add_argument("--smooth", type=float, metavar="S", help="averaging window [s]")
     p.add_argument("--stiffness", type=float, metavar="MPA_PER_UM",
@@ -42,28 +46,19 @@ def register(subparsers):
     p.add_argument("--group-by", metavar="COLUMN",
                    help="statistics across FILES grouped by this column's median per record "
                         "(e.g. normal_stress)")
+    p.add_argument("--segment-by", metavar="COLUMN",
+                   help="one record with steps in COLUMN (e.g. normal_stress): statistics per "
+                        "plateau; events at a step are left out, those just after it are its "
+                        "transient (reported separately)")
     add_output(p, "--out", suffixes=TABLE, metavar="CSV", help="write the catalogue (or group table) here")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=run)
 
 
-def read_table(path, fmt=None):
-    """Table from ``path`` via ``stzlab.data.read``; plain CSV/Parquet until io has ``read``."""
-    try:
-        from ..data import read
-    except ImportError:  # io without a reader yet: canonical-column CSV or Parquet only
-        read = None
-    if read is not None:
-        table = read(path, format=fmt, require=("time", "shear_stress"))
-    else:
-        suffix = pathlib.Path(path).suffix.lower()
-        if suffix in (".parquet", ".pq"):
-            table = pd.read_parquet(path)
-        else:
-            try:
-                table = pd.read_csv(path)
-            except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-                raise DataError(f"{path}: not a CSV table with canonical columns ({exc})") from None
+def read_table(path, args):
+    """Record from ``path`` (``stzlab.data.read`` with --format, --columns, --normal-stress;
+    plausibility warnings on stderr)."""
+    table = read_record(path, args, require=("time", "shear_stress"), command="events")
     table.attrs["source"] = str(path)
     return table
 
@@ -72,7 +67,8 @@ def _settings(args):
     return {"min_drop": args.min_drop, "min_mu_drop": args.min_mu_drop,
             "min_rate": args.min_rate, "min_duration": args.min_duration,
             "min_separation": args.min_separation, "smooth": args.smooth,
-            "stiffness": args.stiffness}
+            "stiffness": args.stiffness,
+            **({} if args.max_duration is None else {"max_duration": args.max_duration})}
 
 
 def _write(table, out):
@@ -84,12 +80,16 @@ def _write(table, out):
 def run(args):
     """Detect, summarise and print/write; returns the exit status."""
     out = args.out  # checked by the output policy (cli._common.check_paths)
+    if args.group_by is not None and args.segment_by is not None:
+        raise DataError("give --group-by (several records) or --segment-by (one stepped record), not both")
     if args.group_by is None and len(args.files) != 1:
         raise DataError(f"{len(args.files)} files given; give one FILE, or several with --group-by COLUMN")
     catalogues = []
     for path in args.files:
-        table = read_table(path, args.format)
+        table = read_table(path, args)
         cat = events.detect(table, **_settings(args))
+        for line in cat.attrs.get("warnings", []):
+            print(f"stzlab events: warning: {path}: {line}", file=sys.stderr)
         if args.group_by is not None:
             if args.group_by not in table.columns:
                 raise DataError(f"{path}: no column {args.group_by!r} to group by "
@@ -107,12 +107,41 @@ def run(args):
             print(result.to_string(index=False))
         return 0
     cat = catalogues[0]
+    if args.segment_by is not None:
+        return _segments(cat, table, args, out)
     if out:
         _write(cat, out)
     if args.json:
         print(json.dumps(events.to_json_dict(cat), indent=2, allow_nan=False))
     else:
         _print_text(cat, args.files[0], out)
+    return 0
+
+
+def _segments(cat, table, args, out):
+    """Per-plateau statistics of one stepped record (``--segment-by COLUMN``)."""
+    from ..events import segments
+
+    col = args.segment_by
+    if col not in table.columns:
+        raise DataError(f"{args.files[0]}: no column {col!r} to segment by "
+                        f"(columns: {list(table.columns)})")
+    plats, transients, at_steps = segments.by_plateau(cat, table["time"], table[col], column=col)
+    if out:
+        _write(plats, out)
+    if args.json:
+        print(json.dumps({"plateaus": events.records(plats),
+                          "steps": [{"t_start": a, "t_end": b} for a, b in plats.attrs["steps"]],
+                          "transients": events.records(transients),
+                          "at_steps": events.records(at_steps)}, indent=2, allow_nan=False))
+        return 0
+    print(f"{args.files[0]}: {len(plats)} plateau(s) of {col}, {len(plats.attrs['steps'])} step(s)")
+    print(plats.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+    if len(transients):
+        print(f"transients after steps: {len(transients)} event(s) at t = "
+              + ", ".join(f"{v:g}" for v in transients["t_onset"]) + " s")
+    if len(at_steps):
+        print(f"events at steps (not counted): {len(at_steps)}")
     return 0
 
 
