@@ -41,6 +41,11 @@ def register(subparsers):
     p.add_argument("--min-separation", type=float, default=0.0, metavar="S",
                    help="drops closer than this are one event [s]")
     p.add_argument("--smooth", type=float, metavar="S", help="averaging window [s]")
+    p.add_argument("--glitch-window", type=float, default=None, metavar="S",
+                   help="longest instrument glitch rejected [s] (default 2)")
+    p.add_argument("--glitch-fraction", type=float, default=None, metavar="FRACTION",
+                   help="a fast rise next to a drop of at least this fraction of the drop marks a "
+                        "glitch (default 0.5; larger rejects fewer)")
     p.add_argument("--stiffness", type=float, metavar="MPA_PER_UM",
                    help="apparatus stiffness for elastically corrected slip from lp_disp")
     p.add_argument("--group-by", metavar="COLUMN",
@@ -68,7 +73,9 @@ def _settings(args):
             "min_rate": args.min_rate, "min_duration": args.min_duration,
             "min_separation": args.min_separation, "smooth": args.smooth,
             "stiffness": args.stiffness,
-            **({} if args.max_duration is None else {"max_duration": args.max_duration})}
+            **{name: value for name, value in (("max_duration", args.max_duration),
+                                               ("glitch_window", args.glitch_window),
+                                               ("glitch_fraction", args.glitch_fraction)) if value is not None}}
 
 
 def _write(table, out):

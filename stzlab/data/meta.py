@@ -148,7 +148,7 @@ def require(table, required, path):
     if missing:
         raise DataError(
             f"{path}: missing required column(s) {missing}; the file has {list(table.columns)}"
-            f" (give a column map, e.g. columns={{'time': 'your_time_column'}})")
+            f" (map them: --columns time=NAME,shear_stress=NAME on the command line, columns={{'time': NAME}} in Python)")
 
 
 def require_rows(table, path, dropped=0):

@@ -184,11 +184,15 @@ def resolve_names(raw, mapping, path):
     names = cols.canonical_names(raw)
     plain = cols.canonical_names(raw, aliases=False)
     names = [p if n in mapping else n for n, p in zip(names, plain)]
+    folded = [r.casefold() for r in stripped]
     for target, source in mapping.items():
-        if source not in stripped:
+        if source in stripped:  # the exact name first, then the only one equal but for case
+            names[stripped.index(source)] = target
+        elif folded.count(source.strip().casefold()) == 1:
+            names[folded.index(source.strip().casefold())] = target
+        else:
             raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file "
                             f"has no such column; its columns are {stripped}")
-        names[stripped.index(source)] = target
     return names
 
 
@@ -209,7 +213,9 @@ def layout(path, columns=None):
     if any(not r for r in raw[index:]):
         raise DataError(f"{path}: empty column name at position {raw.index('', index) + 1} of "
                         f"the header row {head[0]!r}")
-    units_row = len(head) > 1 and any(t and not _is_number(t) for t in split(head[1], sep))
+    # a units row holds unit names and no number; a data row with one mistyped cell is data
+    second = split(head[1], sep)[index:] if len(head) > 1 else []
+    units_row = any(t and not _is_number(t) for t in second) and not any(t and _is_number(t) for t in second)
     names = resolve_names(raw[index:], columns, path)
     cols.check_duplicates(raw[index:], names, path)
     if index:

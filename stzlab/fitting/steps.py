@@ -15,6 +15,11 @@ from ..loading import from_table
 #: nominal normal stress of the fitted spring-slider [MPa]: RSF friction does not depend on it
 NOMINAL_NORMAL_STRESS = 1.0
 
+#: largest |mu| a fit window may hold: beyond it a sample is a glitch or a wrong column
+#: (data.plausible warns above 5 when reading)
+MAX_FRICTION = 5.0
+
+
 # --- windows and velocity detection ----------------------------------------------------
 @dataclass(frozen=True)
 class StepWindow:
@@ -218,8 +223,15 @@ def window_from_table(table, rows=None, time=None, velocities=None, source="tabl
     t = win["time"].to_numpy(dtype=float)
     lp = win["lp_disp"].to_numpy(dtype=float)
     mu = win["mu"].to_numpy(dtype=float)
-    good = np.isfinite(t) & np.isfinite(lp) & np.isfinite(mu)
-    t, lp, mu = t[good], lp[good], mu[good]
+    for name, values in (("time", t), ("lp_disp", lp), ("mu", mu)):
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise FitError(f"{label}: row {win.index[bad[0]]}, column {name!r}: {values[bad[0]]} is not a finite "
+                           f"number ({bad.size} such rows in the window)")
+    wild = np.flatnonzero(np.abs(mu) > MAX_FRICTION)
+    if wild.size:
+        raise FitError(f"{label}: row {win.index[wild[0]]}, column 'mu': {mu[wild[0]]:.4g} is not a friction "
+                       f"coefficient (|mu| > {MAX_FRICTION:g}; {wild.size} such rows in the window)")
     if len(t) < 10:
         raise FitError(f"{label}: {len(t)} usable rows; a fit needs at least 10")
     if velocities is not None:
