@@ -74,3 +74,23 @@ def test_as_paths_accepts_none_one_or_many(tmp_path):
     assert scenes.as_paths("a.txt") == ["a.txt"]
     assert scenes.as_paths(tmp_path) == [tmp_path]
     assert scenes.as_paths(["a", "b"]) == ["a", "b"]
+
+
+def test_fig8_points_of_one_stepped_record_come_per_plateau():
+    """A single record with a normal-stress step (6 -> 9 MPa at 80.7 s, known truth): Fig 8's
+    experiment points are per plateau, no interval spans the step, the transient after it is
+    left out, and the intervals are those of the true onsets within each plateau."""
+    from stzlab import events
+    from stzlab.data import synthetic
+
+    rec = synthetic.generate("stepped")
+    out = scenes.experiment_recurrence(rec.table, events.detect(rec.table))
+    assert set(out.normal_stress) == {6.0, 9.0}
+    t_step = rec.steps[0]["time"]
+    onsets = rec.truth.t_onset.to_numpy()
+    before = np.diff(onsets[onsets < t_step])
+    after = np.diff(onsets[onsets > t_step + rec.steps[0]["duration"]])
+    got6, got9 = out[out.normal_stress == 6.0].recurrence, out[out.normal_stress == 9.0].recurrence
+    assert len(got6) == len(before) and got6.sum() == pytest.approx(before.sum(), abs=0.05)
+    assert 0 < len(after) - len(got9) <= 2  # the transient after the step is not counted
+    assert got9.max() <= after.max() + 0.05

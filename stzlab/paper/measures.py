@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from .. import events, units
+from ..events import segments
 from ..errors import ParameterError
 from ..model import mapping, steady, stz
 
@@ -157,11 +158,26 @@ def recurrence_points(runs):
 
 
 def experiment_recurrence(table, cat):
-    """Per experimental event after the first: normal stress at its onset [MPa] (rounded to
-    0.1 MPa; needs a ``normal_stress`` column) and its recurrence [s] (Fig 8 circles)."""
+    """Fig 8 circles of one experiment: normal stress [MPa] (rounded to 0.1 MPa; needs a
+    ``normal_stress`` column) and recurrence [s] per event.
+
+    A record with normal-stress steps is split into its plateaus
+    (:func:`stzlab.events.segments.by_plateau`): a step is not an event, the transient after
+    a step is left out, and each recurrence is measured within its plateau. A record without
+    steps gives its late events, with the normal stress at each onset."""
     if "normal_stress" not in table:
         raise ParameterError("the experiment table has no normal_stress column (needed for Fig 8)")
-    lc = events.late(cat)
-    p = np.interp(lc.t_onset, table.time, table.normal_stress)
-    return pd.DataFrame({"normal_stress": np.round(p, 1), "recurrence": lc.recurrence.to_numpy(dtype=float)})
+    t, sn = table.time.to_numpy(float), table.normal_stress.to_numpy(float)
+    plats, steps = segments.plateaus(t, sn)
+    if not steps:
+        lc = events.late(cat)
+        p = np.interp(lc.t_onset, t, sn)
+        return pd.DataFrame({"normal_stress": np.round(p, 1), "recurrence": lc.recurrence.to_numpy(dtype=float)})
+    _, transients, at_steps = segments.by_plateau(cat, t, sn)
+    left_out = set(transients.index) | set(at_steps.index)
+    rows = []
+    for a, b, level in plats:
+        onsets = [on for i, on in zip(cat.index, cat.t_onset) if a <= on <= b and i not in left_out]
+        rows += [{"normal_stress": round(float(level), 1), "recurrence": r} for r in np.diff(onsets)]
+    return pd.DataFrame(rows, columns=["normal_stress", "recurrence"])
 
