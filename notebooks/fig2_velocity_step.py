@@ -40,10 +40,11 @@ durations = None  # s per velocity; None: 200, 60, 200 (quick: 100, 30, 100)
 # %%
 cfg = paper.settings("velocity_step", quick, velocities=velocities, durations=durations)
 p = pressure or cfg["pressures"][0]
-run = paper.velocity_step(preset, p, cfg["velocities"], cfg["durations"], cfg["dt"])
+run = paper.velocity_step(preset, p, cfg["velocities"], cfg["durations"], cfg["dt"], figure="fig2")
 steps = paper.velocity_step_measures(run, cfg["velocities"], cfg["durations"])
 mapping = paper.rsf_mapping(run, cfg["velocities"][0])
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; velocities {cfg['velocities']} µm/s for {cfg['durations']} s")
+print(paper.describe_ingredients("fig2"))
 print("STZ->RSF mapping:", mapping)
 display(steps)
 

@@ -39,9 +39,10 @@ velocity = 5.0  # load-point velocity while sliding [µm/s]
 # %%
 cfg = paper.settings("slide_hold_slide", quick, holds=holds, slide=slide)
 p = pressure or cfg["pressures"][0]
-run = paper.slide_hold(preset, p, cfg["holds"], cfg["slide"], velocity, cfg["dt"])
+run = paper.slide_hold(preset, p, cfg["holds"], cfg["slide"], velocity, cfg["dt"], figure="fig3")
 heal = paper.healing(run, cfg["holds"], cfg["slide"])
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; holds {cfg['holds']} s, slides {cfg['slide']:g} s at {velocity:g} µm/s")
+print(paper.describe_ingredients("fig3"))
 display(heal)
 
 # %%

@@ -42,7 +42,7 @@ recipe = None  # optional stzlab.data.reduce recipe (.toml) for the experiment
 # %%
 cfg = paper.settings("single", quick, duration=duration)
 preset = paper.resolve_preset(preset)
-run = paper.stick_slip(preset, [pressure], cfg["duration"], velocity, cfg["dt"])[float(pressure)]
+run = paper.stick_slip(preset, [pressure], cfg["duration"], velocity, cfg["dt"], figure="fig5")[float(pressure)]
 exp = exp_cat = None
 shift = 0.0
 if experiment is not None:
@@ -50,11 +50,13 @@ if experiment is not None:
     exp_cat, _ = paper.experiment_catalogue(exp)
     shift = paper.align_time(run.catalogue, exp_cat)
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {pressure:g} MPa; {cfg['duration']:g} s at {velocity:g} µm/s")
+print(paper.describe_ingredients("fig5"))
 print("experiment:", experiment or "none given: stated values shown as bands, not data")
 
 # %%
 lc = paper.late(run.catalogue)
-fig, axes = plot.subplots(1, 3, width=4.6, height=3.8)
+record = paper.record_bands()  # PSU glass-bead record at 8 MPa: catalogued values (data/paper_claims.toml)
+fig, axes = plot.subplots(1, 4, width=4.6, height=3.8)
 plot.shear_stress_time(run, ax=axes[0][0], experiment=exp, shift=shift,
                        exp_label=f"experiment {pathlib.Path(experiment).name}" if experiment else "")
 plot.event_values(lc.recurrence.to_numpy(), ax=axes[0][1], ylabel="recurrence interval [s]",
@@ -63,11 +65,17 @@ plot.event_values(lc.recurrence.to_numpy(), ax=axes[0][1], ylabel="recurrence in
 plot.event_values(lc.thickness_drop.to_numpy(), ax=axes[0][2], ylabel="thickness drop [µm]",
                   title="Fig. 5: thickness drop per event", band=paper.STATED["thickness_drop"],
                   band_label="paper's stated ≈ 12 µm (±25 %, not data)", label=f"model ({preset})")
+lo, hi, v_record = record["stress_drop"]
+plot.event_values(lc.stress_drop.to_numpy(), ax=axes[0][3], ylabel="stress drop [MPa]",
+                  title="Fig. 5: stress drop per event", band=(lo, hi),
+                  band_label=f"PSU glass-bead record, 8 MPa, {v_record:g} µm/s: catalogued values, not data",
+                  label=f"model ({preset}, {velocity:g} µm/s)")
 if exp_cat is not None:
     le = paper.late(exp_cat)
     name = pathlib.Path(experiment).name
     plot.event_values(le.recurrence.to_numpy(), ax=axes[0][1], label=f"experiment {name}", marker="x", color="k")
     plot.event_values(le.thickness_drop.to_numpy(), ax=axes[0][2], label=f"experiment {name}", marker="x", color="k")
+    plot.event_values(le.stress_drop.to_numpy(), ax=axes[0][3], label=f"experiment {name}", marker="x", color="k")
 plot.save_to(fig, figures_dir, "fig5_model_vs_experiment")
 
 # %% [markdown]

@@ -37,10 +37,11 @@ velocity = 5.0  # load-point velocity [µm/s]
 # %%
 cfg = paper.settings("single", quick, duration=duration)
 preset = paper.resolve_preset(preset)
-runs = {name: paper.stick_slip(name, [pressure], cfg["duration"], velocity, cfg["dt"])[float(pressure)]
+runs = {name: paper.stick_slip(name, [pressure], cfg["duration"], velocity, cfg["dt"], figure="fig7")[float(pressure)]
         for name in dict.fromkeys([reference, preset])}
 print(f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
       f"p = {pressure:g} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s")
+print(paper.describe_ingredients("fig7"))
 
 # %%
 fig, axes = plot.subplots(1, len(runs), width=6.0, height=4.0)

@@ -41,13 +41,14 @@ recipe = None  # optional stzlab.data.reduce recipe (.toml) applied to every exp
 # %%
 cfg = paper.settings("recurrence", quick, pressures=pressures, duration=duration)
 preset = paper.resolve_preset(preset)
-runs = paper.stick_slip(preset, cfg["pressures"], cfg["duration"], velocity, cfg["dt"])
+runs = paper.stick_slip(preset, cfg["pressures"], cfg["duration"], velocity, cfg["dt"], figure="fig8")
 points = paper.recurrence_points(runs)
 exps = {}
 for path in paper.as_paths(experiments):
     table = paper.read_experiment(path, recipe)
     exps[f"experiment {pathlib.Path(path).name}"] = paper.experiment_recurrence(table, paper.experiment_catalogue(table)[0])
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s")
+print(paper.describe_ingredients("fig8"))
 print("experiments:", list(exps) or "none given: stated range shown as a band, not data")
 
 # %%

@@ -593,7 +593,7 @@ def test_bad_tables(table, match):
     ({"min_drop": 0.0}, r"min_drop = 0.0: must be a finite number > 0"),
     ({"min_rate": float("nan")}, r"min_rate = nan: must be a finite number > 0"),
     ({"min_duration": -1.0}, r"min_duration = -1.0: must be a finite number >= 0"),
-    ({"glitch_fraction": 0.0}, r"glitch_fraction = 0.0: must be > 0"),
+    ({"glitch_fraction": 0.0}, r"glitch_fraction = 0.0: must be a finite number > 0"),
     ({"slope_window": (0.8, 0.2)}, r"slope_window = \(0.8, 0.2\): need 0 <= start < end <= 1"),
 ])
 def test_bad_parameters(kwargs, match):

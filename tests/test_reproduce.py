@@ -52,7 +52,7 @@ def test_reported_numbers_come_from_the_run(quick_build, tmp_path):
     assert o.status == "ok", o.error
     got = o.values["recurrence_8MPa"]
     cfg = scenes.settings("stick_slip", quick=True)
-    run = scenes.stick_slip(None, [8.0], cfg["duration"], 4.0, cfg["dt"])[8.0]
+    run = scenes.stick_slip(None, [8.0], cfg["duration"], 4.0, cfg["dt"], figure="fig4")[8.0]
     assert got == pytest.approx(scenes.late_stats(run)["recurrence"], rel=1e-9)
     assert math.isfinite(base) and got > 1.1 * base
 

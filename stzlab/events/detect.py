@@ -122,8 +122,8 @@ def _resolve_settings(base, *, smooth=None, min_drop=None, min_mu_drop=None, min
         _check_positive(name, value)
     _check_positive("min_duration", min_duration, allow_zero=True)
     _check_positive("min_separation", min_separation, allow_zero=True)
-    if not (isinstance(glitch_fraction, (int, float)) and glitch_fraction > 0):
-        raise ParameterError(f"glitch_fraction = {glitch_fraction!r}: must be > 0")
+    if not (isinstance(glitch_fraction, (int, float)) and math.isfinite(glitch_fraction) and glitch_fraction > 0):
+        raise ParameterError(f"glitch_fraction = {glitch_fraction!r}: must be a finite number > 0")
     lo, hi = slope_window
     if not 0 <= lo < hi <= 1:
         raise ParameterError(f"slope_window = {slope_window!r}: need 0 <= start < end <= 1 "
