@@ -30,8 +30,10 @@ OPERATING_POINT = (8.0, 5.0)
 
 #: figure -> ingredients switched to their simplest form in its runs (from the ablation report)
 MINIMAL = {
-    "fig2": ("r", "xi", "chihat", "G", "mu0"),  # table1 sliding stably: every claim that holds keeps
-    "fig3": ("r", "xi", "chihat", "G", "mu0"),
+    # figs 2-3: r, xi and mu0(chi) give the steady state its rate dependence (B, eq 12), the
+    # figures' subject; with them switched off the velocity-step claims hold only trivially (B = 0)
+    "fig2": ("chihat", "G"),
+    "fig3": ("chihat", "G"),
     "fig4": ("chihat", "G"),  # stick-slip needs r > 0, xi (rate weakening) and mu0(chi)
     "fig5": ("chihat", "G"),
     "fig6": ("chihat", "G"),
