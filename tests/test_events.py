@@ -235,7 +235,9 @@ def test_catalogue_follows_time_shift_and_stress_scale(small_record, shift, scal
     np.testing.assert_allclose(cat.t_onset, ref.t_onset + shift, atol=1e-9)
     np.testing.assert_allclose(cat.duration, ref.duration, atol=1e-9)
     np.testing.assert_allclose(cat.stress_drop, scale * ref.stress_drop, rtol=1e-6)
-    np.testing.assert_allclose(cat.loading_slope, scale * ref.loading_slope, rtol=1e-6)
+    # a shifted time grid can move one sample across a slope window's edge (edges fall on the
+    # 1 ms grid here): one sample of ~10^4 in the fit changes the slope by ~1e-4
+    np.testing.assert_allclose(cat.loading_slope, scale * ref.loading_slope, rtol=1e-3)
 
 
 def test_slow_relaxation_is_not_an_event():
