@@ -102,7 +102,10 @@ def main(argv=None):
                      f"{'yes' if r['all_found_within_2ms'] else 'NO'} | {r['seconds']:.2f} | "
                      f"{r['samples_per_s']:,} | {r['peak_rss_mb']:,} |")
     lines += ["", "Peak RSS is the process maximum so far (it includes building the record).",
-              "Regenerate: `python3 benchmarks/bench_events.py --full`.", ""]
+              "Regenerate: `python3 benchmarks/bench_events.py --full`.", "",
+              "Accuracy of the defaults, shape × sampling → precision, recall, onset error, drop error,",
+              "recurrence error on generated records with known truth:",
+              "[events_accuracy.md](events_accuracy.md) (`python3 benchmarks/events_accuracy.py`).", ""]
     _atomic_write(reports / "events_benchmark.md", "\n".join(lines))
     return 0
 
