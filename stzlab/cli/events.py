@@ -9,7 +9,6 @@ NaN as null. A record without events is a valid answer (``n_events: 0``).
 """
 
 import json
-import pathlib
 import sys
 
 import numpy as np

@@ -7,14 +7,13 @@ plateau has passed, are its transient and are reported separately. Units: the co
 (normal stress MPa), s, MPa, µm.
 """
 
-import math
 
 import numpy as np
 import pandas as pd
 
 from ..errors import DataError
 from .signal import noise_level
-from .stats import finite_mean, finite_std
+from .stats import cv, finite_mean, finite_std
 
 STEP_WINDOW = 1.0  # s; a step is a change of the column's 1 s median over 2 s ...
 STEP_FRACTION = 0.02  # ... larger than 2 % of its level and 10 noise sigmas
@@ -85,7 +84,7 @@ def by_plateau(catalogue, time, values, column="normal_stress"):
         m = finite_mean(r)
         rows.append({column: level, "t_start": a, "t_end": b, "n_events": int(keep.size),
                      "n_transient": int(inside.size - keep.size), "recurrence_mean": m,
-                     "recurrence_cv": finite_std(r) / m if m else math.nan,
+                     "recurrence_cv": cv(r),
                      "stress_drop_mean": finite_mean(sub["stress_drop"]),
                      "stress_drop_std": finite_std(sub["stress_drop"]),
                      "thickness_drop_mean": finite_mean(sub["thickness_drop"])})

@@ -122,7 +122,7 @@ def late(catalogue):
     return catalogue.iloc[1:]
 
 
-def _cv(values):
+def cv(values):
     """Coefficient of variation std (ddof=1) / mean; NaN for fewer than two values."""
     m, s = finite_mean(values), finite_std(values)
     return s / m if m and math.isfinite(s) else math.nan
@@ -146,9 +146,9 @@ def late_statistics(catalogue):
     dil = dil[np.isfinite(dil)]
     return {
         "n_events": int(len(catalogue)), "n_late": int(len(lc)),
-        "recurrence": finite_mean(lc["recurrence"]), "recurrence_cv": _cv(lc["recurrence"]),
-        "stress_drop": finite_mean(lc["stress_drop"]), "stress_drop_cv": _cv(lc["stress_drop"]),
-        "mu_drop": finite_mean(lc["mu_drop"]), "mu_drop_cv": _cv(lc["mu_drop"]),
+        "recurrence": finite_mean(lc["recurrence"]), "recurrence_cv": cv(lc["recurrence"]),
+        "stress_drop": finite_mean(lc["stress_drop"]), "stress_drop_cv": cv(lc["stress_drop"]),
+        "mu_drop": finite_mean(lc["mu_drop"]), "mu_drop_cv": cv(lc["mu_drop"]),
         "mu_peak": finite_mean(lc["mu_peak"]), "mu_trough": finite_mean(lc["mu_peak"] - lc["mu_drop"]),
         "thickness_drop": finite_mean(lc["thickness_drop"]),
         "dilation_fraction": float(np.mean(dil > 0)) if dil.size else math.nan,

@@ -77,10 +77,10 @@ def _with_rate(th, gdot):
 
 def _steady(th):
     """The steady state (mu_ss, chi_ss); the one with the largest chi if several."""
-    roots = steady.steady_states(th)
-    if not roots:
+    state = steady.sliding_state(th)
+    if state is None:
         raise ValueError(f"no steady sliding state at gdot={th[stz.GDOT]:g} 1/s, p={th[stz.P]:g} Pa")
-    return max(roots, key=lambda r: r[1])
+    return state
 
 
 def _chidot(mu, chi, th):

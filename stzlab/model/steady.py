@@ -81,3 +81,10 @@ def steady_states(th, chi_min=0.02, chi_max=None, n_scan=400):
             chi = brentq(_chi_residual, a, b, args=(th, gdot), xtol=1e-15, rtol=1e-15, maxiter=500)
             roots.append((friction_at_rate(chi, th, gdot), chi))
     return roots
+
+
+def sliding_state(th):
+    """(mu_ss, chi_ss) of the steady state the sliding layer settles to: the root of
+    :func:`steady_states` with the largest chi; None when there is none."""
+    roots = steady_states(th)
+    return max(roots, key=lambda r: r[1]) if roots else None

@@ -50,8 +50,8 @@ def overrides(params, off, operating_point=OPERATING_POINT):
         raise ValueError(f"unknown ingredient(s) {', '.join(unknown)}; known: {', '.join(INGREDIENTS)}")
     p, v = units.mpa_to_pa(operating_point[0]), units.um_per_s_to_m_per_s(operating_point[1])
     th = stz.pack(params, p, v)
-    roots = steady.steady_states(th)
-    chi_ss = max(roots, key=lambda r: r[1])[1] if roots else params.chi_init
+    state = steady.sliding_state(th)
+    chi_ss = state[1] if state else params.chi_init
     out = {}
     if "r" in off:
         out["r"] = 0.0

@@ -88,8 +88,8 @@ def steady_friction(run, velocity):
     """Steady-state friction mu_ss at the run's pressure and ``velocity`` [µm/s] (the
     largest-chi root of model.steady.steady_states), NaN if none."""
     th = stz.pack(run.params, units.mpa_to_pa(run.normal_stress), units.um_per_s_to_m_per_s(velocity))
-    roots = steady.steady_states(th)
-    return max(roots, key=lambda r: r[1])[0] if roots else math.nan
+    state = steady.sliding_state(th)
+    return state[0] if state else math.nan
 
 
 def velocity_step_measures(run, velocities, durations):
@@ -168,15 +168,14 @@ def experiment_recurrence(table, cat):
     if "normal_stress" not in table:
         raise ParameterError("the experiment table has no normal_stress column (needed for Fig 8)")
     t, sn = table.time.to_numpy(float), table.normal_stress.to_numpy(float)
-    plats, steps = segments.plateaus(t, sn)
-    if not steps:
+    plats, transients, at_steps = segments.by_plateau(cat, t, sn)
+    if not plats.attrs["steps"]:
         lc = events.late(cat)
         p = np.interp(lc.t_onset, t, sn)
         return pd.DataFrame({"normal_stress": np.round(p, 1), "recurrence": lc.recurrence.to_numpy(dtype=float)})
-    _, transients, at_steps = segments.by_plateau(cat, t, sn)
     left_out = set(transients.index) | set(at_steps.index)
     rows = []
-    for a, b, level in plats:
+    for level, a, b in zip(plats["normal_stress"], plats.t_start, plats.t_end):
         onsets = [on for i, on in zip(cat.index, cat.t_onset) if a <= on <= b and i not in left_out]
         rows += [{"normal_stress": round(float(level), 1), "recurrence": r} for r in np.diff(onsets)]
     return pd.DataFrame(rows, columns=["normal_stress", "recurrence"])

@@ -184,9 +184,8 @@ def repository_path(*parts):
 def steady_start(params, normal_stress, velocity):
     """``params`` with the initial state at the steady state for normal stress [Pa] and
     load-point velocity [m/s] (largest-chi root), or unchanged when there is none."""
-    roots = steady.steady_states(stz.pack(params, normal_stress, velocity))
-    if not roots:
+    state = steady.sliding_state(stz.pack(params, normal_stress, velocity))
+    if state is None:
         return params
-    mu, chi = max(roots, key=lambda r: r[1])
-    return params.replace(mu_init=mu, chi_init=chi)
+    return params.replace(mu_init=state[0], chi_init=state[1])
 
