@@ -11,10 +11,8 @@ NaN as null. A record without events is a valid answer (``n_events: 0``).
 import json
 import sys
 
-import numpy as np
-import pandas as pd
-
 from .. import events
+from . import _events_files as streamed
 from .read import add_record_arguments, read_record
 from ..errors import DataError
 from ._common import TABLE, add_input, add_output
@@ -54,6 +52,14 @@ def register(subparsers):
                    help="one record with steps in COLUMN (e.g. normal_stress): statistics per "
                         "plateau; events at a step are left out, those just after it are its "
                         "transient (reported separately)")
+    p.add_argument("--chunk-rows", type=int, default=None, metavar="ROWS",
+                   help="read and scan the record in chunks of this many rows (default 4000000: "
+                        "memory stays under 1 GB at any length; the catalogue does not depend on it)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="threads scanning chunks (default: every core)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="dask.distributed scheduler address: catalogue the records there, a long "
+                        "record's chunks as separate tasks (the workers must share this disk)")
     add_output(p, "--out", suffixes=TABLE, metavar="CSV", help="write the catalogue (or group table) here")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=run)
@@ -83,26 +89,27 @@ def _write(table, out):
     write(table, out)
 
 
-def run(args):
-    """Detect, summarise and print/write; returns the exit status."""
-    out = args.out  # checked by the output policy (cli._common.check_paths)
+def _check_options(args):
+    for name in ("chunk_rows", "workers"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise DataError(f"--{name.replace('_', '-')} {value}: must be a whole number >= 1")
     if args.group_by is not None and args.segment_by is not None:
         raise DataError("give --group-by (several records) or --segment-by (one stepped record), not both")
     if args.group_by is None and len(args.files) != 1:
         raise DataError(f"{len(args.files)} files given; give one FILE, or several with --group-by COLUMN")
-    catalogues = []
-    for path in args.files:
-        table = read_table(path, args)
+
+
+def run(args):
+    """Detect, summarise and print/write; returns the exit status."""
+    out = args.out  # checked by the output policy (cli._common.check_paths)
+    _check_options(args)
+    if args.segment_by is not None:  # plateaus need the whole record's column
+        table = read_table(args.files[0], args)
         cat = events.detect(table, **_settings(args))
-        for line in cat.attrs.get("warnings", []):
-            print(f"stzlab events: warning: {path}: {line}", file=sys.stderr)
-        if args.group_by is not None:
-            if args.group_by not in table.columns:
-                raise DataError(f"{path}: no column {args.group_by!r} to group by "
-                                f"(columns: {list(table.columns)})")
-            cat.attrs[args.group_by] = float(np.nanmedian(
-                pd.to_numeric(table[args.group_by], errors="coerce")))
-        catalogues.append(cat)
+        _warn(args.files[0], cat)
+        return _segments(cat, table, args, out)
+    catalogues = streamed.catalogue_files(args.files, args, _settings(args))
     if args.group_by is not None:
         result = events.group_statistics(catalogues, by=args.group_by)
         if out:
@@ -113,8 +120,6 @@ def run(args):
             print(result.to_string(index=False))
         return 0
     cat = catalogues[0]
-    if args.segment_by is not None:
-        return _segments(cat, table, args, out)
     if out:
         _write(cat, out)
     if args.json:
@@ -122,6 +127,11 @@ def run(args):
     else:
         _print_text(cat, args.files[0], out)
     return 0
+
+
+def _warn(path, cat):
+    for line in cat.attrs.get("warnings", []):
+        print(f"stzlab events: warning: {path}: {line}", file=sys.stderr)
 
 
 def _segments(cat, table, args, out):

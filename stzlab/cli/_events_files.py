@@ -1,0 +1,88 @@
+"""``stzlab events`` on record files of any length: each file is opened as a column store
+(``stzlab.data.store``) and catalogued chunk by chunk, on local threads or on a
+dask.distributed cluster (``--scheduler``); a progress bar on stderr when it is a terminal.
+"""
+
+import sys
+
+import numpy as np
+import pandas as pd
+
+from .. import events
+from ..data import plausible
+from ..data.store import open_store
+from ..errors import DataError
+from ..events import scan
+from ..events.store import DETECTOR_COLUMNS, require_columns
+from ..events.stream import DEFAULT_CHUNK_ROWS
+
+SPILL_ROWS = 1_000_000  # rows per chunk when a file is read into the store
+
+
+def sampled_table(store):
+    """The sampled blocks of every column of ``store`` as one DataFrame (the whole record
+    when it has at most 64 x 4096 rows), for plausibility checks and medians."""
+    ranges = scan.sample_blocks(store.n_rows)
+    parts = [pd.DataFrame(store.read(store.names, a, b)) for a, b in ranges]
+    return pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]
+
+
+def catalogue_file(path, options, settings, client=None, progress=None):
+    """Catalogue of one record file (``options``: format, columns, normal_stress,
+    chunk_rows, workers, group_by); ``attrs["plausibility"]`` holds the reader's doubts."""
+    group_by = options.get("group_by")
+    names = DETECTOR_COLUMNS + ((group_by,) if group_by and group_by not in DETECTOR_COLUMNS else ())
+    chunk_rows = options.get("chunk_rows") or DEFAULT_CHUNK_ROWS
+    with open_store(path, names, rows=min(chunk_rows, SPILL_ROWS), format=options.get("format"),
+                    columns=options.get("columns"), normal_stress=options.get("normal_stress")) as store:
+        require_columns(store)
+        sample = sampled_table(store)
+        cat = events.detect_store(store, chunk_rows=chunk_rows, workers=options.get("workers"),
+                                  client=client, progress=progress, **settings)
+        cat.attrs["plausibility"] = plausible.check(sample)
+        if group_by is not None:
+            if group_by not in store.names:
+                raise DataError(f"{path}: no column {group_by!r} to group by "
+                                f"(columns: {list(store.names)})")
+            cat.attrs[group_by] = float(np.nanmedian(sample[group_by]))
+    cat.attrs["source"] = str(path)
+    return cat
+
+
+def _connect(address):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise DataError("--scheduler needs dask.distributed: pip install -e \".[cluster]\"") from None
+    try:
+        return Client(address, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise DataError(f"--scheduler {address}: cannot connect ({' '.join(str(exc).split())})") from None
+
+
+def catalogue_files(paths, args, settings):
+    """Catalogues of ``paths`` in order, with every warning printed on stderr."""
+    from ..explore.progress import progress as bar_of
+
+    options = {"format": args.format, "columns": args.columns, "normal_stress": args.normal_stress,
+               "chunk_rows": args.chunk_rows, "workers": args.workers, "group_by": args.group_by}
+    client = _connect(args.scheduler) if args.scheduler else None
+    try:
+        if client is not None and len(paths) > 1:
+            futures = client.map(catalogue_file, paths, options=options, settings=settings, pure=False)
+            catalogues = [f.result() for f in futures]
+        else:
+            catalogues = []
+            for path in paths:
+                with bar_of(None, f"events {path}", unit="chunk") as bar:
+                    def tick(done, total, bar=bar):
+                        bar.total = total
+                        bar.update(done - bar.n)
+                    catalogues.append(catalogue_file(path, options, settings, client, tick))
+    finally:
+        if client is not None:
+            client.close()
+    for path, cat in zip(paths, catalogues):
+        for line in cat.attrs.get("plausibility", []) + cat.attrs.get("warnings", []):
+            print(f"stzlab events: warning: {path}: {line}", file=sys.stderr)
+    return catalogues

@@ -1,0 +1,140 @@
+"""Column stores over record files: read any row range of a few columns, at any length.
+
+The event detector reads records through stores (``stzlab.events.store``): ``n_rows``,
+``names``, ``read(names, start, stop)`` and ``attrs``. :class:`ParquetStore` reads a
+Parquet file's row groups directly (only the columns asked for); :class:`SpilledStore`
+reads any other format once, chunk by chunk through ``data.iter_chunks`` (all its names,
+units and checks), into one float64 file per column in a private temporary directory, and
+reads ranges back with ``numpy.fromfile``, so memory holds one range, never the record.
+Both pickle as paths, so dask workers on the same machine read them too.
+"""
+
+import os
+import shutil
+import tempfile
+
+import numpy as np
+
+from ..errors import DataError
+from . import iter_chunks, plausible
+
+
+class ParquetStore:
+    """Random access to the row groups of a Parquet file (stzlab's or pandas')."""
+
+    def __init__(self, path, names):
+        import pyarrow.parquet as pq
+
+        from .parquet import _stored_attrs
+
+        self.path = os.fspath(path)
+        try:
+            handle = pq.ParquetFile(self.path, pre_buffer=False)
+        except Exception as exc:
+            raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
+        meta = handle.metadata
+        sizes = [meta.row_group(i).num_rows for i in range(meta.num_row_groups)]
+        self.starts = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
+        self.n_rows = int(self.starts[-1])
+        present = set(handle.schema_arrow.names)
+        self.names = tuple(n for n in names if n in present)
+        stored = _stored_attrs(handle.schema_arrow, self.path)
+        self.attrs = {"source": self.path, "units": stored.get("units", {}), "format": "parquet"}
+        self._handle = None
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_handle"] = None
+        return state
+
+    def read(self, names, start, stop):
+        import pyarrow.parquet as pq
+
+        if self._handle is None:
+            self._handle = pq.ParquetFile(self.path, pre_buffer=False)
+        names = [n for n in names if n in self.names]
+        first = int(np.searchsorted(self.starts, start, side="right")) - 1
+        last = int(np.searchsorted(self.starts, stop, side="left"))
+        table = self._handle.read_row_groups(list(range(first, last)), columns=names)
+        offset = start - int(self.starts[first])
+        out = {}
+        for name in names:
+            column = table.column(name)
+            try:
+                values = column.to_numpy().astype(float, copy=False)
+            except (TypeError, ValueError):
+                raise DataError(f"{self.path}: column {name!r} has type {column.type}; "
+                                f"expected numbers") from None
+            out[name] = values[offset:offset + stop - start]
+        return out
+
+    def close(self):
+        self._handle = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class SpilledStore:
+    """A record's columns spilled once to float64 files (one per column) in a private
+    temporary directory; ``close()`` (or a ``with`` block) removes them."""
+
+    def __init__(self, path, names, *, rows=1_000_000, format=None, columns=None,
+                 normal_stress=None, require=("time", "shear_stress")):
+        self.dir = tempfile.mkdtemp(prefix="stzlab-spill-")
+        self.attrs, self.n_rows, finite = {}, 0, {}
+        handles = {}
+        try:
+            for chunk in iter_chunks(path, rows, format=format, columns=columns, require=require):
+                if normal_stress is not None:
+                    chunk = plausible.with_normal_stress(chunk, normal_stress)
+                if not self.attrs:
+                    self.attrs = dict(chunk.attrs)
+                for name in names:
+                    if name not in chunk.columns:
+                        continue
+                    values = np.ascontiguousarray(chunk[name].to_numpy(dtype=float))
+                    if name not in handles:
+                        handles[name] = open(os.path.join(self.dir, name + ".f64"), "wb")
+                    values.tofile(handles[name])
+                    finite[name] = finite.get(name, False) or bool(np.isfinite(values).any())
+                self.n_rows += len(chunk)
+        except BaseException:
+            self.close()
+            raise
+        finally:
+            for handle in handles.values():
+                handle.close()
+        self.names = tuple(n for n in names if finite.get(n) or n in ("time", "shear_stress") and n in finite)
+        self.attrs["source"] = str(path)
+
+    def read(self, names, start, stop):
+        out = {}
+        for name in names:
+            if name in self.names:
+                out[name] = np.fromfile(os.path.join(self.dir, name + ".f64"), dtype=np.float64,
+                                        count=stop - start, offset=8 * start)
+        return out
+
+    def close(self):
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def open_store(path, names, *, rows=1_000_000, format=None, columns=None, normal_stress=None):
+    """The column store for a record file: Parquet directly, anything else spilled."""
+    from .sniff import sniff_format
+
+    fmt = format or ("generic" if columns is not None else sniff_format(os.fspath(path)))
+    if fmt == "parquet" and normal_stress is None:
+        return ParquetStore(path, names)
+    return SpilledStore(path, names, rows=rows, format=format, columns=columns,
+                        normal_stress=normal_stress)

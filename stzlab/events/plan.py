@@ -1,0 +1,76 @@
+"""Record-level decisions of the detector, made from a deterministic sample of the record
+(``scan.sample_blocks``) before any chunk is read: the record defaults, the effective
+settings, how friction is formed, the absurd-sample limits and the slip signal. A record
+of up to 64 x 4096 rows is its own sample, so there these are whole-record values.
+"""
+
+import numpy as np
+
+from ..errors import DataError
+from . import scan, values
+from .stream import Plan
+from .store import check_rows
+
+MU_IMPLAUSIBLE = 50.0  # median shear/normal above this: the normal stress is not a stress
+
+
+def absurd_limits(tau):
+    """(lo, hi, limit) [MPa]: the 0.1-99.9 percentile span of tau and 10 x that span; a
+    sample beyond it outside the span is absurd (a 1e3 MPa sample in a 5 MPa record)."""
+    lo, hi = np.percentile(tau, [0.1, 99.9])
+    span = max(hi - lo, 1e-9 * max(abs(lo), abs(hi), 1.0))
+    return float(lo), float(hi), scan.ABSURD_SPANS * span
+
+
+def _sample(store):
+    """The sampled blocks {name: array} (with their first rows), checked row by row."""
+    names = tuple(n for n in ("time", "shear_stress", "mu", "normal_stress") if n in store.names)
+    ranges = scan.sample_blocks(store.n_rows)
+    blocks = [store.read(names, a, b) for a, b in ranges]
+    taus = np.concatenate([b["shear_stress"] for b in blocks])
+    absurd = absurd_limits(taus) if np.isfinite(taus).all() else None
+    for (a, _), b in zip(ranges, blocks):
+        check_rows(store, b["time"], b["shear_stress"], a, absurd=absurd)
+    return ranges, blocks, absurd
+
+
+def _friction(store, ranges, blocks):
+    """(friction kind, median friction, median normal stress [MPa], notes) from the sample:
+    ``mu`` from the table, else shear/normal stress. Normal stress <= 0 in over half the
+    rows is an error; a median friction outside 0-50 drops friction with a warning."""
+    joined = {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
+    sn = joined.get("normal_stress")
+    sn_median = float(np.nanmedian(sn)) if sn is not None else np.nan
+    if "mu" in joined:
+        return "mu", float(np.nanmedian(joined["mu"])), sn_median, []
+    if sn is None:
+        return None, np.nan, np.nan, []
+    bad = np.flatnonzero(~(sn > 0))
+    if bad.size > 0.5 * sn.size:
+        rows = np.concatenate([np.arange(a, b) for a, b in ranges])
+        raise DataError(f"row {rows[bad[0]]}, column 'normal_stress': {sn[bad[0]]!r} MPa is not > 0 "
+                        f"(in {bad.size} of {sn.size} rows), so friction cannot be derived; give "
+                        f"the applied normal stress (CLI: --normal-stress MPA) or drop the column")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu = np.where(sn > 0, joined["shear_stress"] / sn, np.nan)
+    med = float(np.nanmedian(mu))
+    if not 0 <= med <= MU_IMPLAUSIBLE:
+        return None, np.nan, np.nan, [
+            f"friction shear_stress/normal_stress has median {med:.3g}: the "
+            f"normal-stress column is not the applied stress in MPa; mu omitted "
+            f"(CLI: give --normal-stress MPA)"]
+    return "ratio", med, sn_median, []
+
+
+def make_plan(store, resolve):
+    """:class:`stream.Plan` of a store; ``resolve(base)`` turns the record defaults into
+    the effective detect.Settings (raising for bad user settings)."""
+    ranges, blocks, absurd = _sample(store)
+    friction, friction_median, sn_median, notes = _friction(store, ranges, blocks)
+    base = scan.record_defaults([(b["time"], b["shear_stress"]) for b in blocks])
+    cfg = resolve(base)
+    slip_kind, slip_source, has_rate = values.slip_signal(store.names, cfg.stiffness)
+    return Plan(base=base, cfg=cfg, friction=friction, friction_median=friction_median,
+                normal_stress=sn_median, absurd=absurd, slip_kind=slip_kind,
+                slip_source=slip_source, has_rate=has_rate, notes=tuple(notes),
+                n_rows=store.n_rows)

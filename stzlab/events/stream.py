@@ -1,0 +1,206 @@
+"""The detector's driver: a record of any length, chunk by chunk, in bounded memory.
+
+A record is cut into *cores* of ``chunk_rows`` rows. Each core is read with an overlap of
+:func:`overlaps` seconds on either side (the farthest any decision about an event looks,
+twice over, plus the longest candidate), the candidates of that window are found
+(:func:`scan.find`), and the core keeps those whose onset it holds: each event is found
+by exactly one chunk, with the onset, drop and duration one pass over the whole record
+gives (docs/events.md §Streaming). A second pass computes the per-event values of the
+other columns and the loading slopes (:mod:`values`). Record-level settings come from
+the sampled blocks before either pass (:func:`plan`).
+
+Chunks are independent given the plan, so they run in parallel: on local threads (the
+compiled passes release the GIL) or as tasks on a dask.distributed cluster. Units: s, MPa.
+"""
+
+import concurrent.futures
+import dataclasses
+import math
+import os
+
+import numpy as np
+
+from ..errors import DataError
+from . import scan, values
+from .signal import trapezoid_weights
+from .store import check_rows
+
+#: default chunk: 4 M rows (about 7 min at 10 kHz); a window holds about 6 M rows
+DEFAULT_CHUNK_ROWS = 4_000_000
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """Record-level decisions, made from the sampled blocks before any chunk is read.
+
+    base (scan.Defaults), cfg (detect.Settings), friction ("mu": from the column,
+    "ratio": shear/normal stress, None: none), friction_median [-], normal_stress [MPa]
+    (median), absurd ((lo, hi, limit) [MPa] of check_absurd), slip_kind, slip_source,
+    has_rate (see values.slip_signal), notes (warnings), n_rows, fine_interval [s].
+    """
+
+    base: object
+    cfg: object
+    friction: object
+    friction_median: float
+    normal_stress: float
+    absurd: tuple
+    slip_kind: object
+    slip_source: str
+    has_rate: bool
+    notes: tuple
+    n_rows: int
+
+
+def overlaps(cfg):
+    """(before, after) [s]: a chunk's window extends this far past its core. Twice the
+    reach before; after, twice the reach plus the longest candidate (peak to trough at
+    most two hysteresis extents)."""
+    extent = scan.EXTENT_SCALES * max(cfg.scales)
+    return 2 * cfg.reach, 2 * cfg.reach + 2 * extent
+
+
+def cores(n_rows, chunk_rows):
+    """(start, stop) row ranges of the chunk cores (one core when chunk_rows is None)."""
+    if chunk_rows is None or chunk_rows >= n_rows:
+        return [(0, n_rows)]
+    edges = list(range(0, n_rows, int(chunk_rows))) + [n_rows]
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def window(store, lo_row, hi_row, before, after, fine):
+    """(w0, w1): rows lo_row..hi_row-1 widened to cover ``before`` s before t[lo_row] and
+    ``after`` s after t[hi_row-1] (or the record's ends). Widens from a guess made from
+    the finest interval ``fine`` [s], doubling while the time covered falls short."""
+    n = store.n_rows
+
+    def widen(edge, span, direction):
+        rows = int(math.ceil(span / fine)) + 2 if fine > 0 else n
+        while True:
+            other = min(max(edge + direction * rows, 0), n - 1)
+            t = store.read(("time",), min(edge, other), max(edge, other) + 1)["time"]
+            covered = abs(float(t[-1] - t[0]))
+            if other in (0, n - 1) or not math.isfinite(covered) or covered >= span:
+                return other
+            rows *= 2
+
+    return widen(lo_row, before, -1), widen(hi_row - 1, after, +1) + 1
+
+
+def friction_of(win, plan):
+    """(mu, normal stress) arrays of a window, or None each (see Plan.friction)."""
+    sn = win.get("normal_stress") if plan.friction is not None else None
+    if plan.friction == "mu":
+        return win["mu"], sn
+    if plan.friction == "ratio":
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(sn > 0, win["shear_stress"] / sn, np.nan), sn
+    return None, None
+
+
+def scan_chunk(store, plan, core, names):
+    """Pass 1 on one core: validate its rows, find the candidates of its window and keep the
+    accepted ones with the onset in the core. Returns (on, end [global rows], their times
+    [s], peak, trough [MPa], normal-stress rows <= 0 in the core, the first such row or -1)."""
+    from .detect import accept, fast_rise_rule, less_normal_steps
+
+    c0, c1 = core
+    before, after = overlaps(plan.base)
+    w0, w1 = window(store, c0, c1, before, after, plan.base.fine_interval)
+    win = store.read(names, w0, w1)
+    t, tau = win["time"], win["shear_stress"]
+    check_rows(store, t[c0 - w0:c1 - w0], tau[c0 - w0:c1 - w0], c0,
+               t_before=t[c0 - w0 - 1] if c0 > w0 else None, absurd=plan.absurd)
+    lo, hi = _valid_span(t, tau, c0 - w0, c1 - w0)
+    if (lo, hi) != (0, t.size):  # bad rows in the overlap: their own core reports them
+        win = {k: v[lo:hi] for k, v in win.items()}
+        t, tau, w0 = win["time"], win["shear_stress"], w0 + lo
+    mu, sn = friction_of(win, plan)
+    bad_sn, first_bad = 0, -1
+    if plan.friction == "ratio":
+        bad = np.flatnonzero(~(sn[c0 - w0:c1 - w0] > 0))
+        bad_sn, first_bad = int(bad.size), (c0 + int(bad[0]) if bad.size else -1)
+    on, end, peak, trough, rise = scan.find(t, tau, plan.base, fast_rise_rule(plan.base),
+                                            plan.cfg.glitch_window)
+    rise = less_normal_steps(t, rise, on, end, mu, sn, plan.cfg.glitch_window, plan.friction_median)
+    keep = accept(t, on, end, peak - trough, rise, mu, plan.cfg)
+    keep &= (on + w0 >= c0) & (on + w0 < c1)
+    on, end = on[keep], end[keep]
+    return on + w0, end + w0, t[on], t[end], peak[keep], trough[keep], bad_sn, first_bad
+
+
+def value_chunk(store, plan, core, names, on, end, slope_lo, slope_hi):
+    """Pass 2 on one core: local values of the events with onset in the core (global rows
+    ``on``, ``end``) and the core's part of every loading-slope fit (windows
+    ``slope_lo``..``slope_hi`` [s]). Returns (local values dict, slope sums)."""
+    c0, c1 = core
+    mine = np.flatnonzero((on >= c0) & (on < c1))
+    lo_row = min(c0, int(on[mine].min())) if mine.size else c0
+    hi_row = max(c1, int(end[mine].max()) + 1) if mine.size else c1
+    pad = 2 * plan.cfg.smooth
+    w0, w1 = window(store, lo_row, hi_row, pad, pad, plan.base.fine_interval)
+    w0, w1 = max(min(w0, c0 - 1), 0), min(max(w1, c1 + 1), store.n_rows)
+    win = store.read(names, w0, w1)
+    mu, _ = friction_of(win, plan)
+    local = values.local_values(win, on[mine] - w0, end[mine] - w0, mu, plan.cfg, plan.slip_kind)
+    t = win["time"]
+    weights = trapezoid_weights(t)
+    core_slice = slice(c0 - w0, c1 - w0)
+    t_c = t[core_slice]
+    touch = np.flatnonzero((slope_hi >= t_c[0]) & (slope_lo <= t_c[-1]))
+    sums = np.zeros((slope_lo.size, 6))
+    sums[touch] = values.slope_sums(t_c, win["shear_stress"][core_slice], weights[core_slice],
+                                    slope_lo[touch], slope_hi[touch])
+    return mine, local, sums
+
+
+def _valid_span(t, tau, a, b):
+    """(lo, hi): the widest rows lo..hi-1 around the (checked) core rows a..b-1 that are
+    finite with strictly increasing time."""
+    good = np.isfinite(t) & np.isfinite(tau)
+    rising = np.concatenate(([True], np.diff(t) > 0))  # row i rises from row i-1
+    ok_after = good & rising
+    bad_after = np.flatnonzero(~ok_after[b:])
+    hi = b + int(bad_after[0]) if bad_after.size else t.size
+    bad_before = np.flatnonzero(~good[:a] | ~rising[1:a + 1])
+    lo = int(bad_before[-1]) + 1 if bad_before.size else 0
+    return lo, hi
+
+
+def fan_out(function, items, workers=None, client=None, progress=None):
+    """[function(item) for item in items], in order: on a dask.distributed ``client`` when
+    given, else on ``workers`` local threads (default: every core); ``progress()`` after
+    each finished item."""
+    items = list(items)
+    if client is not None:
+        futures = client.map(function, items, pure=False)
+        out = []
+        for future in futures:
+            out.append(future.result())
+            if progress:
+                progress()
+        return out
+    workers = min(workers or os.cpu_count() or 1, len(items))
+    if workers <= 1:
+        out = []
+        for item in items:
+            out.append(function(item))
+            if progress:
+                progress()
+        return out
+    with concurrent.futures.ThreadPoolExecutor(workers) as pool:
+        out = []
+        for result in pool.map(function, items):
+            out.append(result)
+            if progress:
+                progress()
+        return out
+
+
+def friction_warnings(plan, results):
+    """Warnings (list) for the normal-stress rows <= 0 counted by the chunks."""
+    count = sum(r[0] for r in results)
+    firsts = [r[1] for r in results if r[1] >= 0]
+    if plan.friction != "ratio" or count == 0:
+        return []
+    return [f"normal_stress <= 0 in {count} rows (first row {firsts[0]}): mu is NaN there"]

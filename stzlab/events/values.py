@@ -1,0 +1,163 @@
+"""Per-event values of a record's other columns (friction, thickness, slip, loading slope),
+computed window by window so a record of any length is catalogued in bounded memory.
+
+Everything an event needs lies within the averaging window ``smooth`` of its onset and end,
+except its loading slope, a weighted least-squares fit over the middle of the stick before
+it: that fit is accumulated as sums over the rows each chunk owns (:func:`slope_sums`),
+added across chunks and solved once (:func:`slopes_from_sums`). Units: s, MPa, µm.
+"""
+
+import math
+
+import numpy as np
+
+from .signal import Integral, finite_or_fill, time_slice
+
+SLOW_RATIO = 5.0  # an event falling on average < 5 x faster than the stick loads is "slow"
+
+#: local values of one event, the pieces the catalogue is assembled from
+LOCAL = ("mu_before", "mu_after", "h_before", "h_after", "slip_before", "slip_after",
+         "peak_slip_rate", "lp_before", "lp_after")
+
+
+def slip_signal(names, stiffness):
+    """(how to form slip-like displacement [µm] or None, description, derivable rate?).
+
+    Order of preference: ``slip`` (plastic slip, integrated state), ``ec_disp``
+    (elastically corrected displacement), ``lp_disp - shear_stress/stiffness`` when a
+    stiffness [MPa/µm] is given, ``lp_disp`` (load point, no correction, no slip rate).
+    """
+    if "slip" in names:
+        return "slip", "slip (plastic slip across the shear zone, from the table)", True
+    if "ec_disp" in names:
+        return "ec_disp", "ec_disp (elastically corrected displacement, from the table)", True
+    if "lp_disp" in names and stiffness is not None:
+        return ("lp_corrected",
+                f"lp_disp - shear_stress/stiffness (elastic correction, stiffness {stiffness:g} MPa/µm)",
+                True)
+    if "lp_disp" in names:
+        return "lp_disp", "lp_disp (load-point displacement, not elastically corrected)", False
+    return None, "none (no slip, ec_disp or lp_disp column)", False
+
+
+def local_values(win, on, end, mu, cfg, slip_kind):
+    """{name in LOCAL: array} for the events with onset/end sample indices ``on``/``end``
+    inside window ``win`` (dict of arrays, time first); ``mu`` the window's friction or
+    None. One-sided means over ``cfg.smooth`` s before the onset and after the end, from
+    each event's own rows (so a value does not depend on where a chunk begins)."""
+    t, w = win["time"], cfg.smooth
+    out = {name: np.full(on.size, np.nan) for name in LOCAL}
+    signals = {}
+    if mu is not None:
+        signals["mu"] = mu
+    if "layer_thickness" in win:
+        signals["h"] = win["layer_thickness"]
+    if slip_kind is not None:
+        signals["slip"] = (win["lp_disp"] - win["shear_stress"] / cfg.stiffness
+                           if slip_kind == "lp_corrected" else win[slip_kind])
+    if "lp_disp" in win:
+        signals["lp"] = win["lp_disp"]
+    for k in range(on.size):
+        a = max(int(np.searchsorted(t, t[on[k]] - w, side="right")) - 1, 0)
+        b = min(int(np.searchsorted(t, t[end[k]] + w, side="left")) + 1, t.size)
+        ts = t[a:b]
+        t_on, t_end = t[on[k]], t[end[k]]
+        for key, values in signals.items():
+            ig = Integral(ts, finite_or_fill(values[a:b], 0.0))
+            out[f"{key}_before"][k] = ig.mean(t_on - w, t_on)
+            out[f"{key}_after"][k] = ig.mean(t_end, t_end + w)
+            if key == "slip":
+                out["peak_slip_rate"][k] = _peak_rate(ts, ig, t_on, t_end, w)
+    return out
+
+
+def _peak_rate(t, slip_i, t_on, t_end, w):
+    """Largest slip rate [µm/s] during one event (triangle-smoothed derivative, window w)."""
+    tt = t[time_slice(t, t_on, t_end)]
+    if tt.size == 0:
+        return np.nan
+    centres = (np.minimum(tt + w, t[-1]) - np.maximum(tt - w, t[0])) / 2
+    return float(np.max((slip_i.mean(tt, tt + w) - slip_i.mean(tt - w, tt)) / centres))
+
+
+def slope_windows(t_first, t_on, t_end, window):
+    """(start, stop) times [s] of each event's loading-slope fit: the ``window`` fractions
+    of the stick from the previous event's end (the record start for the first) to its
+    onset."""
+    start = np.concatenate(([t_first], t_end[:-1]))
+    span = t_on - start
+    lo, hi = window
+    return start + lo * span, start + hi * span
+
+
+def slope_sums(t, tau, weights, lo, hi):
+    """Sums (count, sum w, sum w x, sum w x^2, sum w y, sum w x y) with x = t - lo, over the
+    samples of (t, tau) with lo <= t <= hi, for each fit window (lo, hi) [s]; ``weights``
+    the time each sample represents [s]. Shape (len(lo), 6)."""
+    out = np.zeros((lo.size, 6))
+    for k in range(lo.size):
+        s = time_slice(t, lo[k], hi[k])
+        if s.stop <= s.start:
+            continue
+        x, y, ww = t[s] - lo[k], tau[s], weights[s]
+        wx = ww * x
+        out[k] = (s.stop - s.start, ww.sum(), wx.sum(), (wx * x).sum(), (ww * y).sum(), (wx * y).sum())
+    return out
+
+
+def slopes_from_sums(sums):
+    """Weighted least-squares slopes [MPa/s] from :func:`slope_sums` (NaN for < 3 samples
+    or no spread in time)."""
+    n, s0, s1, s2, sy, sxy = sums.T
+    with np.errstate(invalid="ignore", divide="ignore"):
+        den = s0 * s2 - s1 * s1
+        slope = (s0 * sxy - s1 * sy) / den
+    return np.where((n >= 3) & (den > 0), slope, np.nan)
+
+
+def aseismic_fraction(vals, has_rate):
+    """Slip during the sticks between events / load-point displacement over them [-]:
+    complete sticks only (end of one event to the onset of the next); NaN with fewer than
+    two events, without a slip rate or without ``lp_disp``."""
+    if not has_rate or vals["lp_before"].size < 2 or np.all(np.isnan(vals["lp_before"])):
+        return math.nan
+    creep = np.sum(vals["slip_before"][1:] - vals["slip_after"][:-1])
+    load = np.sum(vals["lp_before"][1:] - vals["lp_after"][:-1])
+    return float(creep / load) if load > 0 else math.nan
+
+
+def assemble(plan, pieces, t_on, t_end, peak, trough):
+    """The catalogue DataFrame from the chunks' pieces [(event indices, local values, slope
+    sums), ...] and the events' times [s] and levels [MPa] (see detect.detect)."""
+    import dataclasses
+
+    from .catalogue import make_catalogue
+
+    n = t_on.size
+    local = {name: np.full(n, np.nan) for name in LOCAL}
+    sums = np.zeros((n, 6))
+    for mine, part, part_sums in pieces:
+        for name in LOCAL:
+            local[name][mine] = part[name]
+        sums += part_sums
+    cols = {"t_end": t_end, "shear_stress_peak": peak, "shear_stress_trough": trough,
+            "loading_slope": slopes_from_sums(sums)}
+    if plan.friction is not None:
+        cols["mu_peak"] = local["mu_before"]
+        cols["mu_drop"] = local["mu_before"] - local["mu_after"]
+    cols["thickness_drop"] = local["h_before"] - local["h_after"]
+    cols["dilation_before"] = local["h_before"] - np.concatenate(([np.nan], local["h_after"][:-1]))
+    cols["slip"] = local["slip_after"] - local["slip_before"]
+    if plan.has_rate:
+        cols["peak_slip_rate"] = local["peak_slip_rate"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = (peak - trough) / (t_end - t_on) / plan.cfg.loading_rate
+    cols["event_class"] = np.where(ratio < SLOW_RATIO, "slow", "fast")
+    cat = make_catalogue(t_on, **cols)
+    cat.attrs.update({
+        "settings": dataclasses.asdict(plan.cfg),
+        "slip_source": plan.slip_source,
+        "normal_stress": plan.normal_stress,
+        "aseismic_fraction": aseismic_fraction(local, plan.has_rate),
+    })
+    return cat
