@@ -1,0 +1,149 @@
+"""Streaming detection gives the in-memory catalogue: every generator shape, every chunk
+boundary position around events, file stores (Parquet, spilled CSV and look) and a dask
+LocalCluster. The in-memory catalogue (one chunk holding the whole record) is the truth
+here; the generator's truth is tested in test_events_synthetic.py."""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from stzlab import data, events
+from stzlab.data import synthetic
+from stzlab.data.store import ParquetStore, SpilledStore
+from stzlab.events import stream
+from stzlab.events.store import DETECTOR_COLUMNS
+
+#: summed across chunks in a different order: equal to rounding
+SUMMED = ("loading_slope",)
+
+
+def assert_same(ref, cat):
+    """Same events, bitwise the same values (loading_slope to 1e-12 relative)."""
+    assert len(cat) == len(ref), (len(cat), len(ref))
+    for col in ref.columns:
+        if col == "event_class":
+            assert list(cat[col]) == list(ref[col])
+            continue
+        a, b = ref[col].to_numpy(float), cat[col].to_numpy(float)
+        if col in SUMMED:
+            np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-15, err_msg=col)
+        else:
+            np.testing.assert_array_equal(b, a, err_msg=col)
+    for key in ("slip_source", "normal_stress", "record_duration", "warnings"):
+        assert cat.attrs[key] == ref.attrs[key] or (cat.attrs[key] != cat.attrs[key] and ref.attrs[key] != ref.attrs[key])
+    np.testing.assert_allclose(cat.attrs["aseismic_fraction"], ref.attrs["aseismic_fraction"], rtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def records():
+    return {name: synthetic.generate(name) for name in synthetic.SHAPES}
+
+
+@pytest.mark.parametrize("name", sorted(synthetic.SHAPES))
+def test_every_shape_chunked_equals_one_pass(records, name):
+    table = records[name].table
+    ref = events.detect(table)
+    assert len(ref) > 0
+    n = len(table)
+    for rows in (n // 7, n // 3 + 1, 997):
+        assert_same(ref, events.detect(table, chunk_rows=rows, workers=2))
+
+
+def _split_at(monkeypatch, boundaries):
+    def cores(n_rows, chunk_rows):
+        edges = [0, *boundaries, n_rows]
+        return list(zip(edges[:-1], edges[1:]))
+    monkeypatch.setattr(stream, "cores", cores)
+
+
+@pytest.mark.parametrize("name, picks", [("glass_beads", (0, 15, 30)), ("stepped", (9, 20, 30)),
+                                         ("fast_100hz", (0, 7, 13)), ("quartz_slow", (22,))])
+def test_every_boundary_position_around_an_event(records, monkeypatch, name, picks):
+    """A core boundary at every row from 3 before an event's onset to 3 after its end:
+    the event is found once, with the same onset, end, drop and values."""
+    table = records[name].table
+    ref = events.detect(table)
+    t = table["time"].to_numpy()
+    for k in picks:
+        on = int(np.searchsorted(t, ref["t_onset"].iloc[k]))
+        end = int(np.searchsorted(t, ref["t_end"].iloc[k]))
+        for b in range(on - 3, end + 4):
+            _split_at(monkeypatch, [b])
+            assert_same(ref, events.detect(table, chunk_rows=1, workers=1))
+
+
+def test_many_small_cores_and_a_stick_spanning_them(records, monkeypatch):
+    """Cores far shorter than a stick: loading slopes summed over several chunks."""
+    table = records["glass_beads"].table
+    ref = events.detect(table)
+    assert_same(ref, events.detect(table, chunk_rows=25))
+
+
+def test_chunk_rows_must_be_a_positive_whole_number(records):
+    with pytest.raises(Exception, match="chunk_rows"):
+        events.detect(records["fast_10hz"].table, chunk_rows=0)
+
+
+def test_an_error_in_a_later_chunk_names_its_row(records):
+    table = records["glass_beads"].table.copy()
+    table.loc[2500, "time"] = table["time"].iloc[2400]
+    with pytest.raises(Exception, match=r"row 2500, column 'time'.*does not increase"):
+        events.detect(table, chunk_rows=300)
+
+
+def _file_records(tmp_path, rec):
+    """The same record as Parquet (stzlab), a pandas-style CSV and a look binary."""
+    pq = tmp_path / "r.parquet"
+    data.write(rec.table, pq)
+    csv = tmp_path / "r.csv"
+    rec.to_csv(csv)
+    look = tmp_path / "r.look"
+    data.look.write(look, {c: rec.table[c].to_numpy() for c in ("time", "shear_stress")})
+    return {"parquet": pq, "csv": csv, "look": look}
+
+
+@pytest.mark.parametrize("kind", ["parquet", "csv", "look"])
+def test_file_stores_give_the_catalogue_of_the_read_table(tmp_path, records, kind):
+    rec = records["stepped"]
+    path = _file_records(tmp_path, rec)[kind]
+    ref = events.detect(data.read(path))
+    store_type = ParquetStore if kind == "parquet" else SpilledStore
+    store = store_type(path, DETECTOR_COLUMNS) if kind == "parquet" else SpilledStore(path, DETECTOR_COLUMNS, rows=777)
+    with store:
+        assert store.n_rows == len(rec.table)
+        for rows in (None, 1500):
+            assert_same(ref, events.detect_store(store, chunk_rows=rows))
+    if kind != "parquet":
+        assert not pathlib.Path(store.dir).exists(), "spill directory left behind"
+
+
+def test_cli_streams_a_file_with_the_same_catalogue(tmp_path, records):
+    rec = records["glass_beads"]
+    path = _file_records(tmp_path, rec)["csv"]
+    ref = events.to_json_dict(events.detect(data.read(path)))
+    out = subprocess.run([sys.executable, "-m", "stzlab.cli", "events", str(path), "--json",
+                          "--chunk-rows", "400"], capture_output=True, text=True, check=True)
+    got = json.loads(out.stdout)
+    assert got["summary"] == ref["summary"]
+    assert [e["t_onset"] for e in got["events"]] == [e["t_onset"] for e in ref["events"]]
+
+
+def test_dask_local_cluster_gives_the_same_catalogues(tmp_path, records):
+    distributed = pytest.importorskip("distributed")
+    rec = records["stepped"]
+    paths = _file_records(tmp_path, rec)
+    ref = events.detect(data.read(paths["parquet"]))
+    from stzlab.cli._events_files import catalogue_file
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        split = catalogue_file(paths["parquet"], {"chunk_rows": 2000}, {}, client=client)
+        assert_same(ref, split)
+        futures = client.map(catalogue_file, [paths["parquet"], paths["csv"]],
+                             options={"chunk_rows": 3000}, settings={}, pure=False)
+        for cat in client.gather(futures):
+            assert_same(ref, cat)
