@@ -1,12 +1,22 @@
-"""Benchmark of ``stzlab.events.detect`` on synthetic 10 kHz stick-slip records.
+"""Benchmark of streaming slip-event detection (``stzlab events FILE``) on 10 kHz logs.
 
-    python3 benchmarks/bench_events.py          # 36 s and 6 min records (< 2 min)
-    python3 benchmarks/bench_events.py --full   # adds the 1-hour record: 36 M samples
+    python3 benchmarks/bench_events.py          # 3.6 M and 36 M samples (about 10 min)
+    python3 benchmarks/bench_events.py --full   # adds 360 M samples (10 h at 10 kHz; ~12 GB on disk)
+    python3 benchmarks/bench_events.py --quick  # 3.6 M only
 
-Each record is a saw-tooth (linear stick of 8-12 s, 3 ms half-cosine drops of
-0.3-0.6 MPa) plus 1e-3 MPa Gaussian load-cell noise. Reports wall time, samples/s, peak
-memory and whether every true event was found (onset within 2 ms), to
-``reports/events_benchmark.md`` and ``reports/events_benchmark.json``.
+Each record is a saw-tooth (linear stick of 8-12 s, 3 ms half-cosine drops of 0.3-0.6
+MPa, 1e-3 MPa Gaussian noise) with constant normal stress and a slowly compacting layer,
+written piece by piece to a Parquet file (time, shear_stress, normal_stress,
+layer_thickness; 64 Ki-row groups, as ``stzlab`` writes), so generation never holds the
+record either. Every measurement runs in a fresh process, side by side in the same run:
+
+- floor: read the two needed columns with pyarrow, row group by row group, and make one
+  numpy pass over the stress (its minimum and maximum);
+- events: ``stzlab events FILE --json --chunk-rows R`` (the CLI, whole);
+
+medians of the repeats; peak RSS is each process's own maximum. A true event is found
+when a detected onset lies within 0.1 s of it (events are 8-12 s apart); the worst onset
+error of the found ones is reported too. Writes reports/events_benchmark.md and .json.
 """
 
 import argparse
@@ -14,101 +24,180 @@ import json
 import os
 import pathlib
 import platform
-import resource
+import statistics
+import subprocess
 import sys
 import tempfile
 import time
 
 import numpy as np
-import pandas as pd
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from stzlab import events  # noqa: E402
-
 RATE_HZ = 1.0e4
 NOISE_MPA = 1.0e-3
 DROP_S = 3.0e-3
+PIECE = 1 << 20  # rows generated and written at a time
+GROUP = 1 << 16  # Parquet row group (as stzlab.data.write)
+
+FLOOR = r"""
+import resource, sys, time, numpy as np, pyarrow.parquet as pq
+t0 = time.perf_counter()
+f = pq.ParquetFile(sys.argv[1], pre_buffer=False)
+lo, hi, n = np.inf, -np.inf, 0
+for batch in f.iter_batches(batch_size=1 << 20, columns=["time", "shear_stress"]):
+    tau = batch.column(1).to_numpy()
+    t = batch.column(0).to_numpy()
+    lo, hi, n = min(lo, tau.min()), max(hi, tau.max()), n + len(t)
+print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, n)
+"""
+
+EVENTS = r"""
+import contextlib, io, json, resource, sys, time
+from stzlab.cli import main
+t0 = time.perf_counter()
+buf = io.StringIO()
+with contextlib.redirect_stdout(buf):
+    status = main(["events", sys.argv[1], "--json", "--chunk-rows", sys.argv[2]])
+seconds = time.perf_counter() - t0
+onsets = [e["t_onset"] for e in json.loads(buf.getvalue())["events"]]
+print(json.dumps({"status": status, "seconds": seconds, "onsets": onsets,
+                  "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
 
 
-def sawtooth(duration, seed=0):
-    """(table, true onsets) of a noisy 10 kHz saw-tooth record lasting ``duration`` s."""
+def true_onsets(duration, seed=0):
+    """Onsets [s] and drops [MPa] of the saw-tooth (one more drop than onsets)."""
     rng = np.random.default_rng(seed)
-    t = np.arange(int(duration * RATE_HZ)) / RATE_HZ
     onsets = 5.0 + np.cumsum(rng.uniform(8.0, 12.0, int(duration / 8) + 2))
     onsets = onsets[onsets < duration - 1.0]
-    drops = rng.uniform(0.3, 0.6, onsets.size + 1)
+    return onsets, rng.uniform(0.3, 0.6, onsets.size + 1)
+
+
+def piece(first, rows, onsets, drops, duration, rng):
+    """Columns of rows first..first+rows-1 of the record."""
+    t = (first + np.arange(rows)) / RATE_HZ
     ends = onsets + DROP_S
-    k = np.searchsorted(onsets, t, side="right")  # onsets at or before each sample
+    k = np.searchsorted(onsets, t, side="right")
     prev_end = np.concatenate(([0.0], ends))[k]
     nxt = np.concatenate((onsets, [duration + 10.0]))[k]
-    tau = 4.5 + drops[k] * (t - prev_end) / (nxt - prev_end)  # stick: linear loading
+    tau = 4.5 + drops[k] * (t - prev_end) / (nxt - prev_end)
     e = np.maximum(k - 1, 0)
     in_drop = (k > 0) & (t < ends[e])
     s = np.clip((t - onsets[e]) / DROP_S, 0.0, 1.0)
     tau = np.where(in_drop, 4.5 + drops[e] * (1 + np.cos(np.pi * s)) / 2, tau)
     tau += rng.normal(0.0, NOISE_MPA, t.size)
-    return pd.DataFrame({"time": t, "shear_stress": tau}), onsets
+    sn = np.full(t.size, 8.0) + rng.normal(0.0, 1e-3, t.size)
+    h = 2000.0 - 1e-3 * t + rng.normal(0.0, 0.05, t.size)
+    return {"time": t, "shear_stress": tau, "normal_stress": sn, "layer_thickness": h}
 
 
-def run_one(duration):
-    table, onsets = sawtooth(duration)
-    n = len(table)
+def generate(path, samples, seed=0):
+    """Write the record of ``samples`` rows to ``path``; returns (true onsets, seconds)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    duration = samples / RATE_HZ
+    onsets, drops = true_onsets(duration, seed)
+    rng = np.random.default_rng(seed + 1)
     start = time.perf_counter()
-    cat = events.detect(table)
-    seconds = time.perf_counter() - start
-    found = cat.t_onset.to_numpy()
-    ok = found.size == onsets.size and bool(np.all(np.abs(found - onsets) <= 2e-3))
-    return {"record_s": duration, "samples": n, "events_true": int(onsets.size),
-            "events_found": int(found.size), "all_found_within_2ms": ok,
-            "seconds": round(seconds, 3), "samples_per_s": round(n / seconds),
-            "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)}
+    schema = pa.schema([(n, pa.float64()) for n in ("time", "shear_stress", "normal_stress", "layer_thickness")])
+    with pq.ParquetWriter(path, schema, compression="none", use_dictionary=False) as writer:
+        for first in range(0, samples, PIECE):
+            cols = piece(first, min(PIECE, samples - first), onsets, drops, duration, rng)
+            writer.write_table(pa.table(cols, schema=schema), row_group_size=GROUP)
+    return onsets, time.perf_counter() - start
 
 
-def _atomic_write(path, text):
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as handle:
-        handle.write(text)
-    os.replace(tmp, path)
+def run(script, *args):
+    out = subprocess.run([sys.executable, "-c", script, *map(str, args)], capture_output=True,
+                         text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    if out.returncode:
+        raise RuntimeError(out.stderr[-2000:])
+    return out.stdout.strip().splitlines()[-1]
+
+
+def found(onsets, detected, within=0.1):
+    """(true events with a detected onset within ``within`` s, detected events matching
+    none, largest onset error [s] of the matched)."""
+    detected = np.sort(np.asarray(detected, dtype=float))
+    if detected.size == 0:
+        return 0, 0, float("nan")
+    j = np.clip(np.searchsorted(detected, onsets), 0, detected.size - 1)
+    near = np.minimum(np.abs(detected[j] - onsets), np.abs(detected[np.maximum(j - 1, 0)] - onsets))
+    hit = near <= within
+    return int(hit.sum()), int(detected.size - hit.sum()), float(near[hit].max()) if hit.any() else float("nan")
+
+
+def measure(path, onsets, chunk_rows, repeats):
+    """Median floor and events runs, alternated."""
+    floors, runs = [], []
+    for _ in range(repeats):
+        seconds, rss, _n = map(float, run(FLOOR, path).split())
+        floors.append((seconds, rss))
+        runs.append(json.loads(run(EVENTS, path, chunk_rows)))
+    floor = statistics.median(s for s, _ in floors)
+    wall = statistics.median(r["seconds"] for r in runs)
+    hits, extra, worst = found(onsets, runs[0]["onsets"])
+    return {"chunk_rows": chunk_rows, "floor_s": floor, "floor_rss_mb": max(r for _, r in floors),
+            "events_s": wall, "ratio": wall / floor, "rss_mb": max(r["rss_mb"] for r in runs),
+            "true": int(onsets.size), "found": hits, "spurious": extra, "worst_onset_ms": 1e3 * worst,
+            "repeats": repeats}
+
+
+def report(rows, generation, when):
+    lines = ["# Streaming slip-event detection benchmark", "",
+             "`stzlab events FILE --json --chunk-rows R` on 10 kHz saw-tooth logs in Parquet (time, shear "
+             "stress, normal stress, layer thickness; 3 ms drops of 0.3-0.6 MPa every 8-12 s, 1e-3 MPa "
+             "noise). Floor: pyarrow reading the two needed columns plus one numpy pass over the "
+             "stress, measured in the same run. Each number is the median of the repeats, each run a "
+             "fresh process; peak RSS is that process's maximum.",
+             f"Machine: {platform.machine()}, {os.cpu_count()} CPUs shared (load average "
+             f"{[round(x, 2) for x in os.getloadavg()]}), python {platform.python_version()}, "
+             f"numpy {np.__version__}, {when}.", "",
+             "| samples | chunk rows | events true / found / spurious | worst onset [ms] | events [s] | samples/s | floor [s] | × floor | peak RSS [MB] | repeats |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['samples']:,} | {r['chunk_rows']:,} | {r['true']} / {r['found']} / {r['spurious']} | {r['worst_onset_ms']:.1f} | "
+                     f"{r['events_s']:.2f} | {r['samples'] / r['events_s'] / 1e6:.2f} M | {r['floor_s']:.2f} | "
+                     f"{r['ratio']:.1f} | {r['rss_mb']:.0f} | {r['repeats']} |")
+    lines += ["", "Generating each record (written piece by piece, never held whole): " +
+              ", ".join(f"{n:,} samples {s:.0f} s ({b / 1e9:.1f} GB)" for n, s, b in generation) + ".", "",
+              "Regenerate: `python3 benchmarks/bench_events.py [--full]`. Accuracy of the defaults on "
+              "records with known truth: [events_accuracy.md](events_accuracy.md)."]
+    return "\n".join(lines) + "\n"
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--full", action="store_true", help="include the 1-hour, 36 M-sample record")
-    args = parser.parse_args(argv)
-    durations = [36.0, 360.0] + ([3600.0] if args.full else [])
-    rows = []
-    for duration in durations:
-        rows.append(run_one(duration))
-        print(json.dumps(rows[-1]), flush=True)
-    meta = {"python": platform.python_version(), "numpy": np.__version__,
-            "machine": platform.machine(), "cpus": os.cpu_count(),
-            "load_average": [round(x, 2) for x in os.getloadavg()],
-            "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime())}
-    reports = ROOT / "reports"
-    reports.mkdir(exist_ok=True)
-    _atomic_write(reports / "events_benchmark.json",
-                  json.dumps({"meta": meta, "results": rows}, indent=2) + "\n")
-    lines = ["# stzlab.events.detect benchmark", "",
-             "Synthetic 10 kHz stick-slip (saw-tooth, 3 ms drops, 1e-3 MPa noise), default settings.",
-             f"Machine: {meta['machine']}, {meta['cpus']} CPUs shared (load average "
-             f"{meta['load_average']}), python {meta['python']}, numpy {meta['numpy']}, "
-             f"{meta['date_utc']} UTC.", "",
-             "| record [s] | samples | events true / found | all within 2 ms | time [s] | samples/s | peak RSS [MB] |",
-             "|---:|---:|---:|:---:|---:|---:|---:|"]
-    for r in rows:
-        lines.append(f"| {r['record_s']:g} | {r['samples']:,} | {r['events_true']} / {r['events_found']} | "
-                     f"{'yes' if r['all_found_within_2ms'] else 'NO'} | {r['seconds']:.2f} | "
-                     f"{r['samples_per_s']:,} | {r['peak_rss_mb']:,} |")
-    lines += ["", "Peak RSS is the process maximum so far (it includes building the record).",
-              "Regenerate: `python3 benchmarks/bench_events.py --full`.", "",
-              "Accuracy of the defaults, shape × sampling → precision, recall, onset error, drop error,",
-              "recurrence error on generated records with known truth:",
-              "[events_accuracy.md](events_accuracy.md) (`python3 benchmarks/events_accuracy.py`).", ""]
-    _atomic_write(reports / "events_benchmark.md", "\n".join(lines))
-    return 0
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--full", action="store_true", help="add the 360 M-sample record")
+    ap.add_argument("--quick", action="store_true", help="3.6 M samples only")
+    ap.add_argument("--tmp", default=None, help="directory for the generated records")
+    args = ap.parse_args(argv)
+    plan = [(3_600_000, (1_000_000, 4_000_000), 3)]
+    if not args.quick:
+        plan.append((36_000_000, (1_000_000, 2_000_000, 4_000_000, 8_000_000), 3))
+    if args.full:
+        plan.append((360_000_000, (4_000_000,), 1))
+    rows, generation = [], []
+    with tempfile.TemporaryDirectory(dir=args.tmp, prefix="stzlab-bench-") as tmp:
+        for samples, chunks, repeats in plan:
+            path = pathlib.Path(tmp) / f"log_{samples}.parquet"
+            onsets, seconds = generate(path, samples)
+            generation.append((samples, seconds, path.stat().st_size))
+            print(f"generated {samples:,} samples in {seconds:.0f} s", file=sys.stderr)
+            for chunk_rows in chunks:
+                r = measure(path, onsets, chunk_rows, repeats)
+                r["samples"] = samples
+                rows.append(r)
+                print(json.dumps(r), file=sys.stderr)
+            path.unlink()
+    when = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    out = ROOT / "reports"
+    (out / "events_benchmark.md").write_text(report(rows, generation, when))
+    (out / "events_benchmark.json").write_text(json.dumps({"when": when, "rows": rows,
+                                                           "generation": generation}, indent=2))
+    print((out / "events_benchmark.md").read_text())
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

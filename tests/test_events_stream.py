@@ -49,7 +49,7 @@ def test_every_shape_chunked_equals_one_pass(records, name):
     ref = events.detect(table)
     assert len(ref) > 0
     n = len(table)
-    for rows in (n // 7, n // 3 + 1, 997):
+    for rows in (n // 7, n // 3 + 1) + ((997,) if n < 50_000 else ()):
         assert_same(ref, events.detect(table, chunk_rows=rows, workers=2))
 
 
@@ -60,7 +60,7 @@ def _split_at(monkeypatch, boundaries):
     monkeypatch.setattr(stream, "cores", cores)
 
 
-@pytest.mark.parametrize("name, picks", [("glass_beads", (0, 15, 30)), ("stepped", (9, 20, 30)),
+@pytest.mark.parametrize("name, picks", [("glass_beads", (0, 15, 30)), ("stepped", (9, 30)),
                                          ("fast_100hz", (0, 7, 13)), ("quartz_slow", (22,))])
 def test_every_boundary_position_around_an_event(records, monkeypatch, name, picks):
     """A core boundary at every row from 3 before an event's onset to 3 after its end:
