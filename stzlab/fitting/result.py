@@ -213,6 +213,9 @@ def _null_direction(out, residual):
     return big, cond
 
 
+SINGULAR_CONDITION = 1e8  # Jacobian condition number beyond which a direction is unconstrained
+
+
 def why_no_uncertainties(out, residual):
     """Why the covariance of ``out`` is not usable ('' when it is): a varied parameter at a
     bound, no convergence, two parameters correlated to within 1e-6 of ±1, or no covariance
@@ -230,8 +233,8 @@ def why_no_uncertainties(out, residual):
         a, b, r = pairs[0]
         return (f"singular covariance: {a} and {b} are perfectly correlated (C = {r:+.6f}), the data constrain "
                 "only a combination of them; fix one of them or add data")
-    if out.covar is None:
-        names, cond = _null_direction(out, residual)
+    names, cond = _null_direction(out, residual)
+    if out.covar is None or cond > SINGULAR_CONDITION:  # lmfit may return a covariance with negative variances
         return (f"singular covariance: the data do not constrain {', '.join(names)} independently "
                 f"(Jacobian condition number {cond:.3g}); fix one of them or add data")
     return "the covariance matrix is not positive definite"
