@@ -52,12 +52,15 @@ class Plan:
     n_rows: int
 
 
+OVERLAP_REACHES = 1.5  # a window reaches 1.5 x the reach past its core (0.5 reach spare)
+
+
 def overlaps(cfg):
-    """(before, after) [s]: a chunk's window extends this far past its core. Twice the
-    reach before; after, twice the reach plus the longest candidate (peak to trough at
-    most two hysteresis extents)."""
+    """(before, after) [s]: a chunk's window extends this far past its core. Before the
+    onset: 1.5 x the reach; after it: that plus the longest candidate (peak to trough at
+    most two hysteresis extents), since the end lies that far past the onset."""
     extent = scan.EXTENT_SCALES * max(cfg.scales)
-    return 2 * cfg.reach, 2 * cfg.reach + 2 * extent
+    return OVERLAP_REACHES * cfg.reach, OVERLAP_REACHES * cfg.reach + 2 * extent
 
 
 def cores(n_rows, chunk_rows):
