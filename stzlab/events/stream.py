@@ -71,23 +71,22 @@ def cores(n_rows, chunk_rows):
     return list(zip(edges[:-1], edges[1:]))
 
 
-def window(store, lo_row, hi_row, before, after, fine):
-    """(w0, w1): rows lo_row..hi_row-1 widened to cover ``before`` s before t[lo_row] and
-    ``after`` s after t[hi_row-1] (or the record's ends). Widens from a guess made from
-    the finest interval ``fine`` [s], doubling while the time covered falls short."""
+def read_window(store, names, lo_row, hi_row, before, after, fine):
+    """(w0, window {name: array}): rows lo_row..hi_row-1 widened to cover ``before`` s
+    before t[lo_row] and ``after`` s after t[hi_row-1] (or the record's ends). The rows
+    are guessed from the finest interval ``fine`` [s] and the guess doubled on the side
+    that falls short (irregular sampling), so a window is usually read once."""
     n = store.n_rows
-
-    def widen(edge, span, direction):
-        rows = int(math.ceil(span / fine)) + 2 if fine > 0 else n
-        while True:
-            other = min(max(edge + direction * rows, 0), n - 1)
-            t = store.read(("time",), min(edge, other), max(edge, other) + 1)["time"]
-            covered = abs(float(t[-1] - t[0]))
-            if other in (0, n - 1) or not math.isfinite(covered) or covered >= span:
-                return other
-            rows *= 2
-
-    return widen(lo_row, before, -1), widen(hi_row - 1, after, +1) + 1
+    need = [int(math.ceil(span / fine)) + 2 if fine > 0 else n for span in (before, after)]
+    while True:
+        w0, w1 = max(lo_row - need[0], 0), min(hi_row + need[1], n)
+        win = store.read(names, w0, w1)
+        t = win["time"]
+        short_before = w0 > 0 and not t[lo_row - w0] - t[0] >= before
+        short_after = w1 < n and not t[-1] - t[hi_row - 1 - w0] >= after
+        if not (short_before or short_after) or not np.isfinite(t[[0, lo_row - w0, hi_row - 1 - w0, -1]]).all():
+            return w0, win
+        need = [need[0] * (2 if short_before else 1), need[1] * (2 if short_after else 1)]
 
 
 def friction_of(win, plan):
@@ -109,8 +108,7 @@ def scan_chunk(store, plan, core, names):
 
     c0, c1 = core
     before, after = overlaps(plan.base)
-    w0, w1 = window(store, c0, c1, before, after, plan.base.fine_interval)
-    win = store.read(names, w0, w1)
+    w0, win = read_window(store, names, c0, c1, before, after, plan.base.fine_interval)
     t, tau = win["time"], win["shear_stress"]
     check_rows(store, t[c0 - w0:c1 - w0], tau[c0 - w0:c1 - w0], c0,
                t_before=t[c0 - w0 - 1] if c0 > w0 else None, absurd=plan.absurd)
@@ -141,9 +139,8 @@ def value_chunk(store, plan, core, names, on, end, slope_lo, slope_hi):
     lo_row = min(c0, int(on[mine].min())) if mine.size else c0
     hi_row = max(c1, int(end[mine].max()) + 1) if mine.size else c1
     pad = 2 * plan.cfg.smooth
-    w0, w1 = window(store, lo_row, hi_row, pad, pad, plan.base.fine_interval)
-    w0, w1 = max(min(w0, c0 - 1), 0), min(max(w1, c1 + 1), store.n_rows)
-    win = store.read(names, w0, w1)
+    w0, win = read_window(store, names, max(lo_row - 1, 0), min(hi_row + 1, store.n_rows), pad, pad,
+                          plan.base.fine_interval)
     mu, _ = friction_of(win, plan)
     local = values.local_values(win, on[mine] - w0, end[mine] - w0, mu, plan.cfg, plan.slip_kind)
     t = win["time"]
