@@ -147,3 +147,13 @@ def test_dask_local_cluster_gives_the_same_catalogues(tmp_path, records):
                              options={"chunk_rows": 3000}, settings={}, pure=False)
         for cat in client.gather(futures):
             assert_same(ref, cat)
+
+
+def test_merged_events_and_long_sticks_are_redone_across_chunks(records):
+    """min_separation merges events across core boundaries; their values and the sticks
+    after them come from the second pass and still equal the one-pass catalogue."""
+    table = records["glass_beads"].table
+    ref = events.detect(table, min_separation=12.0)
+    assert len(ref) < len(events.detect(table))  # some events were merged
+    for rows in (200, 450):
+        assert_same(ref, events.detect(table, min_separation=12.0, chunk_rows=rows))

@@ -179,8 +179,8 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
 
 def detect_store(store, *, chunk_rows=None, workers=None, client=None, progress=None, **settings):
     """:func:`detect` on a column store (``events.store``): a record of any length, read
-    chunk by chunk; ``progress(done, total)`` is called as chunks finish (two passes over
-    the chunks). Settings as for :func:`detect`."""
+    chunk by chunk; ``progress(done, total)`` is called as chunks finish (a second pass,
+    over the few cores holding events a window could not decide, may add to ``done``). Settings as for :func:`detect`."""
     require_columns(store)
     if chunk_rows is not None and (not isinstance(chunk_rows, (int, np.integer)) or chunk_rows < 1):
         raise ParameterError(f"chunk_rows = {chunk_rows!r}: must be a whole number of rows >= 1")
@@ -189,26 +189,18 @@ def detect_store(store, *, chunk_rows=None, workers=None, client=None, progress=
         raise DataError("min_mu_drop needs a 'mu' or 'normal_stress' column in the table")
     parts = stream.cores(store.n_rows, chunk_rows)
     names = tuple(n for n in DETECTOR_COLUMNS if n in store.names)
-    scan_names = tuple(n for n in ("time", "shear_stress", "mu", "normal_stress") if n in names)
     done = [0]
 
     def tick():
         done[0] += 1
         if progress:
-            progress(done[0], 2 * len(parts))
-    found = stream.fan_out(functools.partial(stream.scan_chunk, store, plan, names=scan_names),
+            progress(done[0], len(parts))
+    found = stream.fan_out(functools.partial(stream.scan_chunk, store, plan, names=names),
                            parts, workers, client, tick)
-    on, end, t_on, t_end, peak, trough = (np.concatenate([r[k] for r in found]) for k in range(6))
-    notes = list(plan.notes) + stream.friction_warnings(plan, [r[6:] for r in found])
-    keep_on, keep_end = _merge(t_on, t_end, plan.cfg.min_separation)
-    on, t_on, peak = on[keep_on], t_on[keep_on], peak[keep_on]
-    end, t_end, trough = end[keep_end], t_end[keep_end], trough[keep_end]
-    t_first = float(store.read(("time",), 0, 1)["time"][0])
-    slope_lo, slope_hi = values.slope_windows(t_first, t_on, t_end, plan.cfg.slope_window)
-    pieces = stream.fan_out(functools.partial(stream.value_chunk, store, plan, names=names, on=on, end=end,
-                                              slope_lo=slope_lo, slope_hi=slope_hi),
-                            parts, workers, client, tick)
-    cat = values.assemble(plan, pieces, t_on, t_end, peak, trough)
+    notes = list(plan.notes) + stream.friction_warnings(plan, [r[9:] for r in found])
+    t_first, t_on, t_end, peak, trough, local, slope = stream.finish_events(
+        store, plan, parts, found, names, workers, client, tick)
+    cat = values.assemble(plan, t_on, t_end, peak, trough, local, slope)
     t_last = float(store.read(("time",), store.n_rows - 1, store.n_rows)["time"][0])
     cat.attrs.update({"record_duration": t_last - t_first, "source": str(store.attrs.get("source", "")),
                       "warnings": notes})
@@ -252,7 +244,7 @@ def less_normal_steps(t, rise, on, end, mu, sn, window, friction):
     return np.maximum(rise - friction * np.maximum(before, after), 0.0)
 
 
-def _merge(t_on, t_end, gap):
+def merge(t_on, t_end, gap):
     """(index of each merged event's first part, of its last part): accepted events whose
     end and the next onset are closer than ``gap`` s become one (first onset and peak,
     last end and trough)."""

@@ -15,6 +15,7 @@ compiled passes release the GIL) or as tasks on a dask.distributed cluster. Unit
 
 import concurrent.futures
 import dataclasses
+import functools
 import math
 import os
 
@@ -103,7 +104,9 @@ def friction_of(win, plan):
 def scan_chunk(store, plan, core, names):
     """Pass 1 on one core: validate its rows, find the candidates of its window and keep the
     accepted ones with the onset in the core. Returns (on, end [global rows], their times
-    [s], peak, trough [MPa], normal-stress rows <= 0 in the core, the first such row or -1)."""
+    [s], peak, trough [MPa], local values (values.LOCAL), the start of the stick before
+    each [s] (NaN where the window cannot know it) and its loading slope [MPa/s],
+    normal-stress rows <= 0 in the core, the first such row or -1)."""
     from .detect import accept, fast_rise_rule, less_normal_steps
 
     c0, c1 = core
@@ -124,10 +127,35 @@ def scan_chunk(store, plan, core, names):
     on, end, peak, trough, rise = scan.find(t, tau, plan.base, fast_rise_rule(plan.base),
                                             plan.cfg.glitch_window)
     rise = less_normal_steps(t, rise, on, end, mu, sn, plan.cfg.glitch_window, plan.friction_median)
-    keep = accept(t, on, end, peak - trough, rise, mu, plan.cfg)
-    keep &= (on + w0 >= c0) & (on + w0 < c1)
-    on, end = on[keep], end[keep]
-    return on + w0, end + w0, t[on], t[end], peak[keep], trough[keep], bad_sn, first_bad
+    accepted = np.flatnonzero(accept(t, on, end, peak - trough, rise, mu, plan.cfg))
+    mine = accepted[(on[accepted] + w0 >= c0) & (on[accepted] + w0 < c1)]
+    local = values.local_values(win, on[mine], end[mine], mu, plan.cfg, plan.slip_kind)
+    prev_end, slope = _stick_slopes(win, plan, accepted, mine, on, end, at_start=w0 == 0)
+    return (on[mine] + w0, end[mine] + w0, t[on[mine]], t[end[mine]], peak[mine], trough[mine],
+            local, prev_end, slope, bad_sn, first_bad)
+
+
+def _stick_slopes(win, plan, accepted, mine, on, end, at_start):
+    """(start of the stick before each event [s] or NaN, its loading slope [MPa/s]) for the
+    window's own events ``mine`` (indices into the window's candidates), where the
+    previous event is one the window decides as the whole record does (onset at least
+    a reach past the window's start; the record's start when the window holds it)."""
+    t, tau = win["time"], win["shear_stress"]
+    trusted = -np.inf if at_start else t[0] + plan.base.reach
+    where = np.searchsorted(accepted, mine)
+    prev_end = np.full(mine.size, np.nan)
+    for k, j in enumerate(where):
+        if j > 0 and t[on[accepted[j - 1]]] >= trusted:
+            prev_end[k] = t[end[accepted[j - 1]]]
+        elif j == 0 and at_start:
+            prev_end[k] = t[0]
+    ok = np.isfinite(prev_end)
+    slope = np.full(mine.size, np.nan)
+    if ok.any():
+        lo, hi = values.slope_windows(0.0, t[on[mine[ok]]], prev_end[ok], plan.cfg.slope_window,
+                                      starts=prev_end[ok])
+        slope[ok] = values.slopes_from_sums(values.slope_sums(t, tau, trapezoid_weights(t), lo, hi))
+    return prev_end, slope
 
 
 def value_chunk(store, plan, core, names, on, end, slope_lo, slope_hi):
@@ -152,6 +180,42 @@ def value_chunk(store, plan, core, names, on, end, slope_lo, slope_hi):
     sums[touch] = values.slope_sums(t_c, win["shear_stress"][core_slice], weights[core_slice],
                                     slope_lo[touch], slope_hi[touch])
     return mine, local, sums
+
+
+def finish_events(store, plan, parts, found, names, workers=None, client=None, progress=None):
+    """Events of the whole record from the chunks' pass-1 results: merged (min_separation),
+    with local values and loading slopes; the few a window could not decide (a merged
+    event, a stick reaching past its window) are redone in a second pass over just the
+    cores they touch. Returns (t_on, t_end, peak, trough, local values, slopes)."""
+    from .detect import merge
+
+    cols = [np.concatenate([r[k] for r in found]) for k in (0, 1, 2, 3, 4, 5, 7, 8)]
+    on, end, t_on, t_end, peak, trough, prev_used, slope = cols
+    local = {name: np.concatenate([r[6][name] for r in found]) for name in values.LOCAL}
+    first, last = merge(t_on, t_end, plan.cfg.min_separation)
+    on, t_on, peak, prev_used, slope = on[first], t_on[first], peak[first], prev_used[first], slope[first]
+    end, t_end, trough = end[last], t_end[last], trough[last]
+    local = {k: v[last] if k.endswith("_after") else v[first] for k, v in local.items()}
+    t_first = float(store.read(("time",), 0, 1)["time"][0])
+    stick_start = np.concatenate(([t_first], t_end[:-1]))
+    redo_local = np.flatnonzero(first != last)
+    redo_slope = np.flatnonzero(~(prev_used == stick_start) | (first != last))
+    if redo_local.size or redo_slope.size:
+        lo, hi = values.slope_windows(t_first, t_on, t_end, plan.cfg.slope_window)
+        rows_lo = np.concatenate(([0], end[:-1]))[redo_slope]
+        rows_hi = on[redo_slope] + 1
+        touched = [c for c in parts if np.any((on[redo_local] >= c[0]) & (on[redo_local] < c[1]))
+                   or np.any((rows_lo < c[1]) & (rows_hi > c[0]))]
+        pieces = fan_out(functools.partial(value_chunk, store, plan, names=names, on=on[redo_local],
+                                           end=end[redo_local], slope_lo=lo[redo_slope], slope_hi=hi[redo_slope]),
+                         touched, workers, client, progress)
+        sums = np.zeros((redo_slope.size, 6))
+        for mine, part, part_sums in pieces:
+            for name in values.LOCAL:
+                local[name][redo_local[mine]] = part[name]
+            sums += part_sums
+        slope[redo_slope] = values.slopes_from_sums(sums)
+    return t_first, t_on, t_end, peak, trough, local, slope
 
 
 def _valid_span(t, tau, a, b):

@@ -3,8 +3,8 @@ computed window by window so a record of any length is catalogued in bounded mem
 
 Everything an event needs lies within the averaging window ``smooth`` of its onset and end,
 except its loading slope, a weighted least-squares fit over the middle of the stick before
-it: that fit is accumulated as sums over the rows each chunk owns (:func:`slope_sums`),
-added across chunks and solved once (:func:`slopes_from_sums`). Units: s, MPa, µm.
+it: that fit is made of sums (:func:`slope_sums`), over one window or added across the
+chunks a long stick spans, and solved once (:func:`slopes_from_sums`). Units: s, MPa, µm.
 """
 
 import math
@@ -80,11 +80,11 @@ def _peak_rate(t, slip_i, t_on, t_end, w):
     return float(np.max((slip_i.mean(tt, tt + w) - slip_i.mean(tt - w, tt)) / centres))
 
 
-def slope_windows(t_first, t_on, t_end, window):
+def slope_windows(t_first, t_on, t_end, window, starts=None):
     """(start, stop) times [s] of each event's loading-slope fit: the ``window`` fractions
-    of the stick from the previous event's end (the record start for the first) to its
-    onset."""
-    start = np.concatenate(([t_first], t_end[:-1]))
+    of the stick from the previous event's end (the record start for the first; or the
+    given stick ``starts``) to its onset."""
+    start = np.concatenate(([t_first], t_end[:-1])) if starts is None else starts
     span = t_on - start
     lo, hi = window
     return start + lo * span, start + hi * span
@@ -126,22 +126,15 @@ def aseismic_fraction(vals, has_rate):
     return float(creep / load) if load > 0 else math.nan
 
 
-def assemble(plan, pieces, t_on, t_end, peak, trough):
-    """The catalogue DataFrame from the chunks' pieces [(event indices, local values, slope
-    sums), ...] and the events' times [s] and levels [MPa] (see detect.detect)."""
+def assemble(plan, t_on, t_end, peak, trough, local, slope):
+    """The catalogue DataFrame from the events' times [s], levels [MPa], local values
+    (:data:`LOCAL`) and loading slopes [MPa/s] (see detect.detect)."""
     import dataclasses
 
     from .catalogue import make_catalogue
 
-    n = t_on.size
-    local = {name: np.full(n, np.nan) for name in LOCAL}
-    sums = np.zeros((n, 6))
-    for mine, part, part_sums in pieces:
-        for name in LOCAL:
-            local[name][mine] = part[name]
-        sums += part_sums
     cols = {"t_end": t_end, "shear_stress_peak": peak, "shear_stress_trough": trough,
-            "loading_slope": slopes_from_sums(sums)}
+            "loading_slope": slope}
     if plan.friction is not None:
         cols["mu_peak"] = local["mu_before"]
         cols["mu_drop"] = local["mu_before"] - local["mu_after"]
