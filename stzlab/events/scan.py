@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 
-from .signal import MAD, Integral, runs
+from . import _kernels
+from .signal import MAD, Integral
 
 BLOCKS = 64  # record-level statistics use up to 64 blocks ...
 BLOCK_ROWS = 4096  # ... of 4096 consecutive rows at evenly spaced positions
@@ -86,18 +87,12 @@ def _second_difference_noise(t, y):
     return (y[1:-1] - a * y[:-2] - b * y[2:]) / np.sqrt(1 + a * a + b * b)
 
 
-def _block_rate(t, y, w):
-    """Stress rate at scale w [s] inside one block (difference of w-long window means)."""
-    ig = Integral(t, y)
-    lo, hi = t + 0.0, t + w
-    ok = hi <= t[-1]
-    if not ok.any():
-        return np.empty(0), np.empty(0)
-    lo, hi = lo[ok], hi[ok]
-    back = ig.mean(lo - w, lo)
-    fwd = ig.mean(lo, hi)
-    keep = lo - w >= t[0]
-    return (fwd - back)[keep] / w, np.ones(int(keep.sum()))
+def _block_rate(t, y, w, ig=None):
+    """Stress rates [MPa/s] at scale w [s] inside one block: the difference of the w-long
+    window means after and before each sample whose two windows lie inside the block
+    (``ig``: the block's :class:`Integral`, built when not given)."""
+    ig = Integral(t, y) if ig is None else ig
+    return _kernels.block_rate(ig.t, ig.y, ig.slope, ig.cum, ig.ref, float(w))
 
 
 def record_defaults(blocks):
@@ -118,8 +113,9 @@ def record_defaults(blocks):
     span = min(float(t[-1] - t[0]) for t, _ in blocks)
     loading, spread, ref = -np.inf, 0.0, 2 * fine
     w = 2 * fine
+    integrals = [Integral(np.ascontiguousarray(t, dtype=float), y) for t, y in blocks]
     while w <= max(min(1.0, span / 4), 2 * fine):  # the scale where the stick rate shows best
-        rates = np.concatenate([_block_rate(t, y, w)[0] for t, y in blocks])
+        rates = np.concatenate([_block_rate(ig.t, None, w, ig) for ig in integrals])
         if rates.size:
             med = float(np.median(rates))
             if med > loading:
@@ -140,65 +136,32 @@ def record_defaults(blocks):
                     reach=reach, stress_level=level, floor=0.5 * DROP_SIGMAS * sigma)
 
 
-def scale_rate(t, ig, w):
-    """Stress rate [MPa/s] at every sample at scale w: (mean over [t, t+w] - mean over
-    [t-w, t]) / w, clipped at the record ends; and its white-noise sigma factor
-    sqrt(2/n)/w with n = max(w/dt, 1) samples of local interval dt per window."""
-    lo = np.maximum(t - w, t[0])
-    hi = np.minimum(t + w, t[-1])
-    here = ig.cum
-    i_lo, v_lo = ig.at(lo)
-    i_hi, v_hi = ig.at(hi)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        back = np.where(t > lo, (here - i_lo) / (t - lo), v_lo)
-        fwd = np.where(hi > t, (i_hi - here) / (hi - t), v_hi)
-        rate = (fwd - back) / ((hi - lo) / 2)
-    dt = np.empty_like(t)
-    d = np.diff(t)
-    dt[1:-1] = 0.5 * (d[1:] + d[:-1])
-    dt[0], dt[-1] = d[0], d[-1]
-    n = np.maximum(w / dt, 1.0)
-    return rate, np.sqrt(2.0 / n) / np.maximum(w, dt)
-
-
 def seeds(t, tau, cfg):
-    """Sample indices where the stress falls fast at some scale: for each scale, the
+    """Sample indices where the stress falls fast at some scale: for each scale w, the
     sample of steepest fall in each run of rate < -max(RATE_SIGMAS x rate noise,
-    LOAD_FRACTION x loading rate). Sorted, unique."""
+    LOAD_FRACTION x loading rate), with rate = (mean over [t, t+w] - mean over [t-w, t]) /
+    w (windows clipped at the record ends, divided by half the clipped span) and rate
+    noise sigma sqrt(2/n) / max(w, dt), n = max(w/dt, 1) samples of local interval dt per
+    window (compiled: :func:`._kernels.scale_seeds`). Sorted, unique."""
+    t = np.ascontiguousarray(t, dtype=float)
     ig = Integral(t, tau)
     out = []
     for w in cfg.scales:
         if w > 0.5 * (t[-1] - t[0]):
             break
-        rate, noise = scale_rate(t, ig, w)
-        thr = np.maximum(RATE_SIGMAS * cfg.noise * noise, LOAD_FRACTION * cfg.loading_rate)
-        starts, ends = runs(rate < -thr)
-        for a, b in zip(starts, ends):
-            out.append(a + int(np.argmin(rate[a:b + 1])))
-    return np.unique(np.asarray(out, dtype=np.int64))
+        out.append(_kernels.scale_seeds(t, ig.y, ig.slope, ig.cum, float(w), RATE_SIGMAS * cfg.noise,
+                                        LOAD_FRACTION * cfg.loading_rate))
+    return np.unique(np.concatenate(out)) if out else np.empty(0, dtype=np.int64)
 
 
 def extend(t, tau, c, h, extent):
     """(peak, trough) sample indices around seed c: the maximum of tau going back from c
     until tau is h below the running maximum (or ``extent`` s), the minimum going forward
-    until tau is h above the running minimum. -1 when the record's edge is hit first."""
-    lo = int(np.searchsorted(t, t[c] - extent, side="left"))
-    back = tau[lo:c + 1][::-1]
-    run = np.maximum.accumulate(back)
-    past = np.flatnonzero(back < run - h)
-    if past.size:
-        p = c - int(np.argmax(back[:past[0]]))
-    else:
-        p = -1 if lo == 0 else c - int(np.argmax(back))
-    hi = int(np.searchsorted(t, t[c] + extent, side="right"))
-    fwd = tau[c:hi]
-    run = np.minimum.accumulate(fwd)
-    past = np.flatnonzero(fwd > run + h)
-    if past.size:
-        q = c + int(np.argmin(fwd[:past[0]]))
-    else:
-        q = -1 if hi >= t.size else c + int(np.argmin(fwd))
-    return p, q
+    until tau is h above the running minimum. -1 when the record's edge is hit first
+    (compiled: :func:`._kernels.extend_all`)."""
+    p, q = _kernels.extend_all(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(tau, dtype=float),
+                               np.array([c], dtype=np.int64), float(h), float(extent))
+    return int(p[0]), int(q[0])
 
 
 @functools.lru_cache(maxsize=None)
@@ -287,36 +250,54 @@ def _corrected(tau, i, side, sigma, lo, hi, smoothed):
     return min(smoothed, line) if side < 0 else max(smoothed, line)
 
 
+@functools.lru_cache(maxsize=None)
+def _quiet_limits(sigma):
+    """sigma**2 x the chi-square limits of the quiet-side line fits, per length in
+    FIT_LENGTHS[1:]."""
+    return np.array([sigma**2 * _chi2_limit(max(m - 2, 1)) for m in FIT_LENGTHS[1:]])
+
+
+_QUIET_LENGTHS = np.array(FIT_LENGTHS[1:], dtype=np.int64)
+
+
 def _quiet_line(tau, i, side, sigma, lo, hi):
     """Value at sample i of a straight line fitted to the samples on the quiet side of an
     extreme (side -1: i-m..i-1, +1: i+1..i+m, within lo..hi; i itself is left out), for the
-    longest m in FIT_LENGTHS (>= 2) passing the chi-square test; None if none does."""
-    value = None
-    for m in FIT_LENGTHS[1:]:
-        a, b = (i - m, i - 1) if side < 0 else (i + 1, i + m)
-        if a < lo or b > hi:
-            break
-        x = np.arange(a, b + 1) - i
-        coef = np.polyfit(x, tau[a:b + 1], 1)
-        resid = tau[a:b + 1] - np.polyval(coef, x)
-        if float(resid @ resid) > sigma**2 * _chi2_limit(max(m - 2, 1)):
-            break
-        value = float(coef[1])
-    return value
+    longest m in FIT_LENGTHS (>= 2) passing the chi-square test; None if none does
+    (compiled: :func:`._kernels.quiet_line`)."""
+    value = _kernels.quiet_line(tau, int(i), int(side), _quiet_limits(float(sigma)), _QUIET_LENGTHS,
+                                int(lo), int(hi))
+    return None if math.isnan(value) else float(value)
 
 
 def glitch_rise(t, tau, lo, hi, fast):
     """Largest stress gain [MPa] of one contiguous rise faster than ``fast`` [MPa/s]
     within [lo, hi] s, from the sample-to-sample rate smoothed over 3 samples."""
+    return float(glitch_rises(t, tau, np.array([lo], dtype=float), np.array([hi], dtype=float),
+                              np.array([fast], dtype=float))[0])
+
+
+def glitch_rises(t, tau, lo, hi, fast):
+    """:func:`glitch_rise` of windows [lo[k], hi[k]] s at rates fast[k] [MPa/s] (compiled:
+    :func:`._kernels.glitch_rises`; a window of exactly 3 samples through the array code)."""
+    t = np.ascontiguousarray(t, dtype=float)
+    tau = np.ascontiguousarray(tau, dtype=float)
+    out = _kernels.glitch_rises(t, tau, lo, hi, fast)
+    for k in np.flatnonzero(np.isnan(out)):
+        out[k] = _glitch_rise_short(t, tau, lo[k], hi[k], fast[k])
+    return out
+
+
+def _glitch_rise_short(t, tau, lo, hi, fast):
+    """:func:`glitch_rise` with numpy's convolution (the compiled pass leaves windows of
+    exactly 3 samples, where np.convolve's 'same' output is longer than the differences)."""
     a = int(np.searchsorted(t, lo, side="left"))
     b = int(np.searchsorted(t, hi, side="right"))
-    if b - a < 3:
-        return 0.0
     tt, yy = t[a:b], tau[a:b]
     d = np.diff(yy)
-    dt = np.diff(tt)
-    r = np.convolve(d, np.ones(3), "same") / np.convolve(dt, np.ones(3), "same")
-    starts, ends = runs(r > fast)
+    r = np.convolve(d, np.ones(3), "same") / np.convolve(np.diff(tt), np.ones(3), "same")
+    edges = np.diff((r > fast).astype(np.int8), prepend=0, append=0)
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     if starts.size == 0:
         return 0.0
     gain = np.concatenate(([0.0], np.cumsum(d)))
@@ -328,11 +309,14 @@ def candidates(t, tau, cfg):
     extended to its peak and trough (:func:`extend`); overlapping spans are one candidate
     (higher peak, lower trough); spans cut by the record's edges are left out."""
     extent = EXTENT_SCALES * cfg.scales[-1]
+    t = np.ascontiguousarray(t, dtype=float)
+    tau = np.ascontiguousarray(tau, dtype=float)
+    found = seeds(t, tau, cfg)
     spans = {}
-    for c in seeds(t, tau, cfg):
-        p, q = extend(t, tau, int(c), cfg.hysteresis, extent)
+    for c, p, q in zip(found.tolist(), *(a.tolist() for a in _kernels.extend_all(
+            t, tau, found, float(cfg.hysteresis), float(extent)))):
         if p > 0 and 0 < q < t.size - 1 and q > p:
-            spans.setdefault((p, q), int(c))
+            spans.setdefault((p, q), c)
     merged, at = [], []
     for (p, q), c in sorted(spans.items()):
         if merged and p < merged[-1][1]:
@@ -385,11 +369,10 @@ def find(t, tau, cfg, fast_rise, glitch_window=GLITCH_WINDOW):
     keep = [k for k, (p, q) in enumerate(spans) if tau[p] - tau[q] >= cfg.floor]
     spans, at = [spans[k] for k in keep], [at[k] for k in keep]
     on, end, peak, trough = measure(t, tau, spans, at, cfg)
-    rise = np.zeros(len(spans))
-    for k in range(len(spans)):
-        drop, dur = peak[k] - trough[k], t[end[k]] - t[on[k]]
-        fast = fast_rise(drop, dur)
-        before = glitch_rise(t, tau, t[on[k]] - glitch_window, t[on[k]], fast)
-        after = glitch_rise(t, tau, t[end[k]], t[end[k]] + glitch_window, fast)
-        rise[k] = max(before, after)
+    fast = np.array([fast_rise(peak[k] - trough[k], t[end[k]] - t[on[k]]) for k in range(len(spans))],
+                    dtype=float)
+    t_on, t_end = t[on].astype(float), t[end].astype(float)
+    before = glitch_rises(t, tau, t_on - glitch_window, t_on, fast)
+    after = glitch_rises(t, tau, t_end, t_end + glitch_window, fast)
+    rise = np.maximum(before, after)
     return on, end, peak, trough, rise

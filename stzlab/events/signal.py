@@ -10,6 +10,8 @@ import math
 import numpy as np
 import pandas as pd
 
+from . import _kernels
+
 
 MAD = 1.4826  # MAD -> standard deviation for Gaussian noise
 
@@ -30,10 +32,12 @@ class Integral:
     def __init__(self, t, y):
         self.t = t
         self.ref = float(np.mean(y)) if len(y) else 0.0  # keeps the running sum small
-        self.y = y - self.ref
-        dt = np.diff(t)
-        self.slope = np.diff(self.y) / dt
-        self.cum = np.concatenate(([0.0], np.cumsum(0.5 * (self.y[1:] + self.y[:-1]) * dt)))
+        if len(y) == 0:
+            self.y, self.slope, self.cum = np.asarray(y, dtype=float), np.empty(0), np.zeros(1)
+            return
+        # one compiled pass: y - ref, diff(y - ref) / diff(t), the sequential cumsum
+        self.y, self.slope, self.cum = _kernels.integral_arrays(
+            np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(y, dtype=float), self.ref)
 
     def at(self, x):
         """(integral from t[0] to x, value at x minus ``ref``) for x inside [t[0], t[-1]]."""

@@ -1,0 +1,306 @@
+"""Compiled passes of the slip-event detector (numba), used by :mod:`.scan` and :mod:`.signal`.
+
+Each kernel does the arithmetic of the numpy expression it replaces in the same order
+(same operands, same sequential sums, the same clipped ``searchsorted`` indices found with
+pointers that only move forward), so seeds, candidate indices and threshold decisions are
+those of the array code; see tests/test_events_kernels.py. Units are those of the inputs
+(s, MPa).
+
+Caching: every compiled function lives in this one file and calls only functions of this
+file, so numba's ``cache=True`` (keyed on this file) is always consistent with the source;
+nothing needs the integrator's :mod:`stzlab.integrate.radau.jitcache`. ``error_model =
+"numpy"``: a division by zero gives inf/NaN as in numpy instead of raising.
+"""
+
+import math
+
+import numba
+import numpy as np
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+
+
+@numba.njit(**_JIT)
+def _count_le(t, x, p):
+    """Number of t[j] <= x (t sorted), searching forward from the count ``p`` known to be
+    <= the answer: ``np.searchsorted(t, x, side="right")`` for non-decreasing queries."""
+    n = t.size
+    while p < n and t[p] <= x:
+        p += 1
+    return p
+
+
+@numba.njit(**_JIT)
+def _count_lt(t, x):
+    """``np.searchsorted(t, x, side="left")`` by bisection."""
+    lo, hi = 0, t.size
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if t[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@numba.njit(**_JIT)
+def _bisect_le(t, x):
+    """``np.searchsorted(t, x, side="right")`` by bisection."""
+    lo, hi = 0, t.size
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if t[mid] <= x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@numba.njit(**_JIT)
+def integral_arrays(t, y, ref):
+    """(y - ref, slope, cumulative trapezoid integral) of :class:`.signal.Integral`:
+    ``slope = diff(y - ref) / diff(t)``, ``cum = [0, cumsum(0.5 (y[1:] + y[:-1]) dt)]``
+    (sequential sum, as ``np.cumsum``)."""
+    n = t.size
+    yc = np.empty(n)
+    slope = np.empty(max(n - 1, 0))
+    cum = np.empty(n)
+    if n == 0:
+        return yc, slope, cum
+    yc[0] = y[0] - ref
+    cum[0] = 0.0
+    acc = 0.0
+    for i in range(1, n):
+        yc[i] = y[i] - ref
+        dt = t[i] - t[i - 1]
+        slope[i - 1] = (yc[i] - yc[i - 1]) / dt
+        acc += 0.5 * (yc[i] + yc[i - 1]) * dt
+        cum[i] = acc
+    return yc, slope, cum
+
+
+@numba.njit(inline="always", **_JIT)
+def _at(t, yc, slope, cum, k, x):
+    """(integral to x, value at x) on interval k (``Integral.at`` after the index)."""
+    dx = x - t[k]
+    value = yc[k] + slope[k] * dx
+    return cum[k] + (yc[k] + 0.5 * slope[k] * dx) * dx, value
+
+
+@numba.njit(**_JIT)
+def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr):
+    """Seeds at scale w [s] (``scan.seeds`` for one scale): in each run of samples with
+    rate < -max(noise_coef x rate-noise factor, load_thr), the first sample of the
+    steepest fall. rate and factor as ``scan.scale_rate`` (same arithmetic)."""
+    n = t.size
+    out = np.empty(n // 2 + 1, dtype=np.int64)
+    m = 0
+    t0, tn = t[0], t[n - 1]
+    p_lo, p_hi = 0, 0
+    in_run = False
+    best, best_i = 0.0, 0
+    for i in range(n):
+        ti = t[i]
+        lo = max(ti - w, t0)
+        hi = min(ti + w, tn)
+        p_lo = _count_le(t, lo, p_lo)
+        p_hi = _count_le(t, hi, p_hi)
+        k_lo = min(max(p_lo - 1, 0), n - 2)
+        k_hi = min(max(p_hi - 1, 0), n - 2)
+        here = cum[i]
+        i_lo, v_lo = _at(t, yc, slope, cum, k_lo, lo)
+        i_hi, v_hi = _at(t, yc, slope, cum, k_hi, hi)
+        back = (here - i_lo) / (ti - lo) if ti > lo else v_lo
+        fwd = (i_hi - here) / (hi - ti) if hi > ti else v_hi
+        rate = (fwd - back) / ((hi - lo) / 2)
+        if i == 0:
+            dt = t[1] - t[0]
+        elif i == n - 1:
+            dt = t[n - 1] - t[n - 2]
+        else:
+            dt = 0.5 * ((t[i + 1] - t[i]) + (t[i] - t[i - 1]))
+        cnt = w / dt
+        if not cnt >= 1.0:  # np.maximum(w / dt, 1.0), NaN kept
+            cnt = 1.0 if cnt == cnt else cnt
+        width = w if w >= dt else dt
+        if w != w or dt != dt:
+            width = math.nan
+        a = noise_coef * (math.sqrt(2.0 / cnt) / width)
+        thr = a if a >= load_thr else load_thr
+        if a != a:
+            thr = a
+        if rate < -thr:
+            if not in_run or rate < best:
+                best, best_i = rate, i
+            in_run = True
+        elif in_run:
+            out[m] = best_i
+            m += 1
+            in_run = False
+    if in_run:
+        out[m] = best_i
+        m += 1
+    return out[:m]
+
+
+@numba.njit(**_JIT)
+def block_rate(t, yc, slope, cum, ref, w):
+    """``scan._block_rate`` rates [MPa/s]: (mean over [t, t+w] - mean over [t-w, t]) / w
+    at the samples with both windows inside the block (``Integral.mean`` arithmetic)."""
+    n = t.size
+    out = np.empty(n)
+    m = 0
+    t0, tn = t[0], t[n - 1]
+    pa, pb, pc = 0, 0, 0
+    for i in range(n):
+        lo = t[i] + 0.0
+        hi = t[i] + w
+        if not hi <= tn:
+            continue
+        a = lo - w
+        if not a >= t0:
+            continue
+        # Integral.mean(a, lo) and mean(lo, hi), arguments clipped to the record
+        a = min(max(a, t0), tn)
+        b = min(max(lo, t0), tn)
+        c = min(max(hi, t0), tn)
+        pa = _count_le(t, a, pa)
+        pb = _count_le(t, b, pb)
+        pc = _count_le(t, c, pc)
+        ia, va = _at(t, yc, slope, cum, min(max(pa - 1, 0), n - 2), a)
+        ib, vb = _at(t, yc, slope, cum, min(max(pb - 1, 0), n - 2), b)
+        ic, _ = _at(t, yc, slope, cum, min(max(pc - 1, 0), n - 2), c)
+        back = ((ib - ia) / (b - a) if b - a > 0 else va) + ref
+        fwd = ((ic - ib) / (c - b) if c - b > 0 else vb) + ref
+        out[m] = (fwd - back) / w
+        m += 1
+    return out[:m]
+
+
+@numba.njit(**_JIT)
+def extend_all(t, tau, seeds, h, extent):
+    """(peak, trough) indices of every seed (``scan.extend``), walking only as far as
+    the hysteresis test needs."""
+    n = t.size
+    ps = np.empty(seeds.size, dtype=np.int64)
+    qs = np.empty(seeds.size, dtype=np.int64)
+    for s in range(seeds.size):
+        c = seeds[s]
+        lo = _count_lt(t, t[c] - extent)
+        run = tau[c]
+        arg = c
+        p = -2
+        for j in range(c, lo - 1, -1):
+            v = tau[j]
+            if v > run:
+                run = v
+                arg = j
+            if v < run - h:
+                p = arg
+                break
+        if p == -2:
+            p = -1 if lo == 0 else arg
+        hi = _bisect_le(t, t[c] + extent)
+        run = tau[c]
+        arg = c
+        q = -2
+        for j in range(c, hi):
+            v = tau[j]
+            if v < run:
+                run = v
+                arg = j
+            if v > run + h:
+                q = arg
+                break
+        if q == -2:
+            q = -1 if hi >= n else arg
+        ps[s], qs[s] = p, q
+    return ps, qs
+
+
+@numba.njit(**_JIT)
+def glitch_rises(t, tau, lo, hi, fast):
+    """``scan.glitch_rise`` for windows [lo[k], hi[k]] s and rates fast[k] [MPa/s]: the
+    largest gain [MPa] of a run of 3-sample-smoothed rate > fast (sums in np.convolve's
+    order); NaN for a window of exactly 3 samples (left to the array code)."""
+    out = np.zeros(lo.size)
+    for k in range(lo.size):
+        a = _count_lt(t, lo[k])
+        b = _bisect_le(t, hi[k])
+        if b - a < 3:
+            continue
+        if b - a == 3:  # np.convolve's 'same' output is longer than the 2 differences
+            out[k] = math.nan
+            continue
+        m = b - a - 1  # number of differences
+        f = fast[k]
+        best = -np.inf
+        gain = 0.0  # cumulative sum of d up to (excluding) index j
+        start_gain = 0.0
+        in_run = False
+        for j in range(m):
+            dj = tau[a + j + 1] - tau[a + j]
+            if j == 0:
+                sd = dj + (tau[a + 2] - tau[a + 1])
+                st = (t[a + 1] - t[a]) + (t[a + 2] - t[a + 1])
+            elif j == m - 1:
+                sd = (tau[a + j] - tau[a + j - 1]) + dj
+                st = (t[a + j] - t[a + j - 1]) + (t[a + j + 1] - t[a + j])
+            else:
+                sd = ((tau[a + j] - tau[a + j - 1]) + dj) + (tau[a + j + 2] - tau[a + j + 1])
+                st = ((t[a + j] - t[a + j - 1]) + (t[a + j + 1] - t[a + j])) + (t[a + j + 2] - t[a + j + 1])
+            r = sd / st
+            if r > f:
+                if not in_run:
+                    start_gain = gain
+                    in_run = True
+            elif in_run:
+                g = gain - start_gain  # run ended at j - 1: gain[j] - gain[start]
+                if g > best:
+                    best = g
+                in_run = False
+            gain += dj
+        if in_run:
+            g = gain - start_gain
+            if g > best:
+                best = g
+        out[k] = best if best > -np.inf else 0.0
+    return out
+
+
+@numba.njit(**_JIT)
+def quiet_line(tau, i, side, limit_sigma2, lengths, lo, hi):
+    """``scan._quiet_line``: value at sample i of the least-squares line through the
+    quiet-side samples, for the longest length in ``lengths`` whose residual sum of
+    squares stays within ``limit_sigma2`` (same index); NaN if none passes. Closed-form
+    fit in x centred on the window (agrees with np.polyfit to rounding)."""
+    value = math.nan
+    for r in range(lengths.size):
+        m = lengths[r]
+        if side < 0:
+            a, b = i - m, i - 1
+        else:
+            a, b = i + 1, i + m
+        if a < lo or b > hi:
+            break
+        xm = 0.5 * ((a - i) + (b - i))
+        ym = 0.0
+        for j in range(a, b + 1):
+            ym += tau[j]
+        ym /= m
+        sxx = 0.0
+        sxy = 0.0
+        for j in range(a, b + 1):
+            dx = (j - i) - xm
+            sxx += dx * dx
+            sxy += dx * (tau[j] - ym)
+        slope = sxy / sxx
+        icpt = ym - slope * xm
+        ss = 0.0
+        for j in range(a, b + 1):
+            e = tau[j] - (slope * (j - i) + icpt)
+            ss += e * e
+        if ss > limit_sigma2[r]:
+            break
+        value = icpt
+    return value
