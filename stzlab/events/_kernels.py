@@ -87,19 +87,75 @@ def _at(t, yc, slope, cum, k, x):
     return cum[k] + (yc[k] + 0.5 * slope[k] * dx) * dx, value
 
 
+@numba.njit(inline="always", **_JIT)
+def _rate(t, yc, slope, cum, i, lo, hi, k_lo, k_hi):
+    """``scan.scale_rate``'s rate at sample i (windows [lo, t_i], [t_i, hi] on intervals
+    k_lo, k_hi), and the two window-integral differences behind it."""
+    ti = t[i]
+    here = cum[i]
+    i_lo, v_lo = _at(t, yc, slope, cum, k_lo, lo)
+    i_hi, v_hi = _at(t, yc, slope, cum, k_hi, hi)
+    back = (here - i_lo) / (ti - lo) if ti > lo else v_lo
+    fwd = (i_hi - here) / (hi - ti) if hi > ti else v_hi
+    return (fwd - back) / ((hi - lo) / 2)
+
+
+@numba.njit(inline="always", **_JIT)
+def _threshold(t, i, w, noise_coef, load_thr):
+    """max(noise_coef x sqrt(2/n) / max(w, dt), load_thr), n = max(w/dt, 1), dt the mean
+    of the intervals either side of sample i (``scan.seeds``, np.maximum's NaN rule)."""
+    n = t.size
+    if i == 0:
+        dt = t[1] - t[0]
+    elif i == n - 1:
+        dt = t[n - 1] - t[n - 2]
+    else:
+        dt = 0.5 * ((t[i + 1] - t[i]) + (t[i] - t[i - 1]))
+    cnt = w / dt
+    if not cnt >= 1.0:
+        cnt = 1.0 if cnt == cnt else cnt
+    width = w if w >= dt else dt
+    if w != w or dt != dt:
+        width = math.nan
+    a = noise_coef * (math.sqrt(2.0 / cnt) / width)
+    if a != a or load_thr != load_thr:
+        return math.nan
+    return a if a >= load_thr else load_thr
+
+
 @numba.njit(**_JIT)
-def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr):
+def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr, y_abs, cum_abs):
     """Seeds at scale w [s] (``scan.seeds`` for one scale): in each run of samples with
     rate < -max(noise_coef x rate-noise factor, load_thr), the first sample of the
-    steepest fall. rate and factor as ``scan.scale_rate`` (same arithmetic)."""
+    steepest fall; rate and threshold with ``scan.scale_rate``'s arithmetic.
+
+    Speed without changing a decision: at interior samples the rate is first estimated
+    with 1/w in place of the three divisions, with a rigorous rounding bound (relative
+    D ~ eps t/w per division); only when the estimate cannot decide the comparison (or
+    the sample is in a run, whose minimum needs the exact rate) is the exact rate
+    computed. Where the rate is far above -load_thr, the following samples are skipped:
+    the rate of the piecewise-linear record changes by at most 4 y_abs / w**2 per second
+    (y_abs = max |y - ref|, cum_abs = max |cum| bounds the rounding of the integrals)."""
     n = t.size
     out = np.empty(n // 2 + 1, dtype=np.int64)
     m = 0
     t0, tn = t[0], t[n - 1]
+    eps = 2.220446049250313e-16
+    fast_ok = (load_thr >= 0.0 and noise_coef >= 0.0 and w > 1e3 * eps * max(abs(t0), abs(tn))
+               and y_abs == y_abs and cum_abs == cum_abs and y_abs < np.inf and cum_abs < np.inf)
+    inv_w = 1.0 / w
+    dd = 4.0 * eps * (max(abs(t0), abs(tn)) + w) * inv_w + 8.0 * eps  # relative error of a divisor
+    k2 = 2.0 * noise_coef * noise_coef * inv_w * inv_w * inv_w  # threshold**2 = k2 dt (dt <= w/2)
+    lip = 4.0 * y_abs * inv_w * inv_w  # bound on |d rate / dt| [MPa/s**2]
+    # ... plus, per sample passed, the rounding steps of the running integral
+    jump = 32.0 * eps * (cum_abs + y_abs * (tn - t0)) * inv_w * inv_w
+    e_glob = 4.0 * (16.0 * dd * y_abs * inv_w + 32.0 * eps * cum_abs * inv_w * inv_w
+                    + 16.0 * eps * y_abs * inv_w)  # bound on any rate's rounding
     p_lo, p_hi = 0, 0
     in_run = False
     best, best_i = 0.0, 0
-    for i in range(n):
+    i = 0
+    while i < n:
         ti = t[i]
         lo = max(ti - w, t0)
         hi = min(ti + w, tn)
@@ -107,29 +163,40 @@ def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr):
         p_hi = _count_le(t, hi, p_hi)
         k_lo = min(max(p_lo - 1, 0), n - 2)
         k_hi = min(max(p_hi - 1, 0), n - 2)
-        here = cum[i]
-        i_lo, v_lo = _at(t, yc, slope, cum, k_lo, lo)
-        i_hi, v_hi = _at(t, yc, slope, cum, k_hi, hi)
-        back = (here - i_lo) / (ti - lo) if ti > lo else v_lo
-        fwd = (i_hi - here) / (hi - ti) if hi > ti else v_hi
-        rate = (fwd - back) / ((hi - lo) / 2)
-        if i == 0:
-            dt = t[1] - t[0]
-        elif i == n - 1:
-            dt = t[n - 1] - t[n - 2]
-        else:
-            dt = 0.5 * ((t[i + 1] - t[i]) + (t[i] - t[i - 1]))
-        cnt = w / dt
-        if not cnt >= 1.0:  # np.maximum(w / dt, 1.0), NaN kept
-            cnt = 1.0 if cnt == cnt else cnt
-        width = w if w >= dt else dt
-        if w != w or dt != dt:
-            width = math.nan
-        a = noise_coef * (math.sqrt(2.0 / cnt) / width)
-        thr = a if a >= load_thr else load_thr
-        if a != a:
-            thr = a
-        if rate < -thr:
+        decided = False
+        below = False
+        interior = fast_ok and ti - w > t0 and ti + w < tn and ti > lo and hi > ti and 0 < i < n - 1
+        if interior:
+            here = cum[i]
+            i_lo, _ = _at(t, yc, slope, cum, k_lo, lo)
+            i_hi, _ = _at(t, yc, slope, cum, k_hi, hi)
+            back = (here - i_lo) * inv_w
+            fwd = (i_hi - here) * inv_w
+            rate = (fwd - back) * inv_w
+            err = 4.0 * dd * ((abs(fwd) + abs(back)) * inv_w + abs(rate))
+            if rate - err >= -load_thr:
+                decided = True
+                gap = rate - err + load_thr - 2.0 * e_glob
+                if gap > 0.0 and not in_run and lip > 0.0:
+                    stop = ti + 0.25 * gap / lip  # every sample up to here has rate >= -load_thr
+                    j = i + 1
+                    while j < n and t[j] <= stop and t[j] + w < tn and (j - i) * jump < 0.25 * gap:
+                        j += 1
+                    if j > i + 1:
+                        i = j
+                        continue
+            elif rate + err < -load_thr:
+                d = 0.5 * ((t[i + 1] - ti) + (ti - t[i - 1]))
+                if d <= 0.5 * w:
+                    a2 = k2 * d
+                    if (rate + err) * (rate + err) > a2 * (1.0 + 1e-12):
+                        decided, below = True, True
+                    elif (rate - err) * (rate - err) < a2 * (1.0 - 1e-12):
+                        decided = True
+        if not decided:
+            below = _rate(t, yc, slope, cum, i, lo, hi, k_lo, k_hi) < -_threshold(t, i, w, noise_coef, load_thr)
+        if below:
+            rate = _rate(t, yc, slope, cum, i, lo, hi, k_lo, k_hi)
             if not in_run or rate < best:
                 best, best_i = rate, i
             in_run = True
@@ -137,6 +204,7 @@ def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr):
             out[m] = best_i
             m += 1
             in_run = False
+        i += 1
     if in_run:
         out[m] = best_i
         m += 1

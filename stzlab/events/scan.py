@@ -146,11 +146,12 @@ def seeds(t, tau, cfg):
     t = np.ascontiguousarray(t, dtype=float)
     ig = Integral(t, tau)
     out = []
+    y_abs, cum_abs = float(np.max(np.abs(ig.y))), float(np.max(np.abs(ig.cum)))
     for w in cfg.scales:
         if w > 0.5 * (t[-1] - t[0]):
             break
         out.append(_kernels.scale_seeds(t, ig.y, ig.slope, ig.cum, float(w), RATE_SIGMAS * cfg.noise,
-                                        LOAD_FRACTION * cfg.loading_rate))
+                                        LOAD_FRACTION * cfg.loading_rate, y_abs, cum_abs))
     return np.unique(np.concatenate(out)) if out else np.empty(0, dtype=np.int64)
 
 
