@@ -15,6 +15,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import events_scan_reference as ref  # noqa: E402
 from stzlab.data import synthetic  # noqa: E402
 from stzlab.events import scan  # noqa: E402
+from stzlab.events import signal  # noqa: E402
 from stzlab.events.signal import Integral  # noqa: E402
 
 RATES = (10.0, 1000.0, 10_000.0)
@@ -101,13 +102,17 @@ def test_a_long_10khz_record_matches():
 
 def test_integral_arrays_are_bitwise_the_numpy_ones():
     rng = np.random.default_rng(3)
-    t = np.cumsum(rng.uniform(0.1, 2.0, 5000))
+    t = np.cumsum(rng.uniform(0.1, 2.0, 20_000))
     y = rng.normal(3.0, 1.0, t.size)
     got, want = Integral(t, y), ref.Integral(t, y)
+    x = rng.uniform(t[0] - 1, t[-1] + 1, 300)
+    lazy = Integral(t, y)  # before its arrays exist: one pass at the needed intervals
+    np.testing.assert_array_equal(lazy.mean(x, x + 3.0), want.mean(x, x + 3.0))
+    np.testing.assert_array_equal(lazy.mean(x[:1], x[:1]), want.mean(x[:1], x[:1]))
+    assert lazy.at(float(x[7] % t[-1]))[0] == want.at(float(x[7] % t[-1]))[0]
     assert got.ref == want.ref
     for name in ("y", "slope", "cum"):
         np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
-    x = rng.uniform(t[0] - 1, t[-1] + 1, 300)
     for a, b in zip(got.at(np.clip(x, t[0], t[-1])), want.at(np.clip(x, t[0], t[-1]))):
         np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(got.mean(x, x + 3.0), want.mean(x, x + 3.0))
@@ -153,3 +158,11 @@ def test_check_absurd_matches():
         bad = tau.copy()
         bad[[17, 5000, 99_999]] = [1e3, -1e3, 1e4]
         assert scan.check_absurd(t, bad) == ref.check_absurd(t, bad)
+
+
+def test_trapezoid_weights_match():
+    rng = np.random.default_rng(7)
+    t = np.cumsum(rng.uniform(0.1, 2.0, 1000))
+    d = np.diff(t)
+    want = np.concatenate(([d[0] / 2], (d[1:] + d[:-1]) / 2, [d[-1] / 2]))
+    np.testing.assert_array_equal(signal.trapezoid_weights(t), want)

@@ -79,6 +79,63 @@ def integral_arrays(t, y, ref):
     return yc, slope, cum
 
 
+CHECKPOINT = 4096  # samples between stored values of the running integral
+
+
+@numba.njit(**_JIT)
+def integral_checkpoints(t, y, ref):
+    """cum[j x CHECKPOINT] of :func:`integral_arrays` (same sequential sum), j = 0, 1, ..."""
+    n = t.size
+    out = np.empty((n - 1) // CHECKPOINT + 1)
+    out[0] = 0.0
+    acc = 0.0
+    prev = y[0] - ref
+    for i in range(1, n):
+        cur = y[i] - ref
+        acc += 0.5 * (cur + prev) * (t[i] - t[i - 1])
+        prev = cur
+        if i % CHECKPOINT == 0:
+            out[i // CHECKPOINT] = acc
+    return out
+
+
+@numba.njit(**_JIT)
+def integral_points(t, y, ref, ks, checkpoints):
+    """(cum[k], y[k] - ref, slope[k]) of :func:`integral_arrays` at intervals ``ks``: the
+    running sum continued from the checkpoint below each k (the same additions in the
+    same order, so the same bits), at most CHECKPOINT steps per k."""
+    m = ks.size
+    cum_k = np.empty(m)
+    y_k = np.empty(m)
+    s_k = np.empty(m)
+    for j in range(m):
+        k = ks[j]
+        i = (k // CHECKPOINT) * CHECKPOINT
+        acc = checkpoints[k // CHECKPOINT]
+        prev = y[i] - ref
+        while i < k:
+            cur = y[i + 1] - ref
+            acc += 0.5 * (cur + prev) * (t[i + 1] - t[i])
+            prev = cur
+            i += 1
+        cum_k[j] = acc
+        y_k[j] = prev
+        s_k[j] = ((y[k + 1] - ref) - prev) / (t[k + 1] - t[k])
+    return cum_k, y_k, s_k
+
+
+@numba.njit(**_JIT)
+def trapezoid_weights(t):
+    """Time span each sample represents [s]: half the intervals on either side."""
+    n = t.size
+    w = np.empty(n)
+    w[0] = (t[1] - t[0]) / 2
+    w[n - 1] = (t[n - 1] - t[n - 2]) / 2
+    for i in range(1, n - 1):
+        w[i] = ((t[i + 1] - t[i]) + (t[i] - t[i - 1])) / 2
+    return w
+
+
 @numba.njit(inline="always", **_JIT)
 def _at(t, yc, slope, cum, k, x):
     """(integral to x, value at x) on interval k (``Integral.at`` after the index)."""
@@ -292,6 +349,7 @@ def glitch_rises(t, tau, lo, hi, fast):
     largest gain [MPa] of a run of 3-sample-smoothed rate > fast (sums in np.convolve's
     order); NaN for a window of exactly 3 samples (left to the array code)."""
     out = np.zeros(lo.size)
+    eps = 2.220446049250313e-16
     for k in range(lo.size):
         a = _count_lt(t, lo[k])
         b = _bisect_le(t, hi[k])
@@ -317,8 +375,17 @@ def glitch_rises(t, tau, lo, hi, fast):
             else:
                 sd = ((tau[a + j] - tau[a + j - 1]) + dj) + (tau[a + j + 2] - tau[a + j + 1])
                 st = ((t[a + j] - t[a + j - 1]) + (t[a + j + 1] - t[a + j])) + (t[a + j + 2] - t[a + j + 1])
-            r = sd / st
-            if r > f:
+            # sd / st > f, decided without the division when the margin allows
+            prod = f * st
+            diff = sd - prod
+            margin = 4.0 * eps * (abs(sd) + abs(prod)) + 1e-300
+            if st > 0.0 and diff > margin and diff < np.inf:
+                rises = True
+            elif st > 0.0 and diff < -margin and diff > -np.inf:
+                rises = False
+            else:
+                rises = sd / st > f
+            if rises:
                 if not in_run:
                     start_gain = gain
                     in_run = True

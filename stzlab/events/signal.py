@@ -27,24 +27,61 @@ class Integral:
 
     ``mean(a, b)`` is the time average over [a, b] (clipped to the record), vectorised
     over arrays a, b; an interval of zero length gives the interpolated value.
+
+    The arrays ``y`` (samples minus ``ref``), ``slope`` and ``cum`` (integral up to each
+    sample) are built on first use (one compiled pass, :func:`._kernels.integral_arrays`);
+    until then ``at`` and ``mean`` continue the running integral from stored checkpoints
+    to just the intervals they need (:func:`._kernels.integral_points`, the same
+    arithmetic), so a catalogue column costs one pass and no record-sized arrays. ``y`` is read when
+    needed, not copied: do not modify it while the Integral is in use.
     """
 
     def __init__(self, t, y):
         self.t = t
         self.ref = float(np.mean(y)) if len(y) else 0.0  # keeps the running sum small
-        if len(y) == 0:
-            self.y, self.slope, self.cum = np.asarray(y, dtype=float), np.empty(0), np.zeros(1)
-            return
-        # one compiled pass: y - ref, diff(y - ref) / diff(t), the sequential cumsum
-        self.y, self.slope, self.cum = _kernels.integral_arrays(
-            np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(y, dtype=float), self.ref)
+        self._source = y
+        self._arrays = None
+        self._checkpoints = None  # running integral every _kernels.CHECKPOINT samples
+
+    def _full(self):
+        if self._arrays is None:
+            y = self._source
+            if len(y) == 0:
+                self._arrays = (np.asarray(y, dtype=float), np.empty(0), np.zeros(1))
+            else:
+                self._arrays = _kernels.integral_arrays(np.ascontiguousarray(self.t, dtype=float),
+                                                        np.ascontiguousarray(y, dtype=float), self.ref)
+        return self._arrays
+
+    @property
+    def y(self):
+        return self._full()[0]
+
+    @property
+    def slope(self):
+        return self._full()[1]
+
+    @property
+    def cum(self):
+        return self._full()[2]
 
     def at(self, x):
         """(integral from t[0] to x, value at x minus ``ref``) for x inside [t[0], t[-1]]."""
         k = np.clip(np.searchsorted(self.t, x, side="right") - 1, 0, len(self.t) - 2)
+        if self._arrays is not None or len(self.t) < 2:
+            y, slope, cum = self._full()
+            yk, sk, ck = y[k], slope[k], cum[k]
+        else:
+            kk = np.asarray(k, dtype=np.int64)
+            t = np.ascontiguousarray(self.t, dtype=float)
+            y = np.ascontiguousarray(self._source, dtype=float)
+            if self._checkpoints is None:
+                self._checkpoints = _kernels.integral_checkpoints(t, y, self.ref)
+            ck, yk, sk = _kernels.integral_points(t, y, self.ref, kk.ravel(), self._checkpoints)
+            ck, yk, sk = ck.reshape(kk.shape), yk.reshape(kk.shape), sk.reshape(kk.shape)
         dx = x - self.t[k]
-        value = self.y[k] + self.slope[k] * dx
-        return self.cum[k] + (self.y[k] + 0.5 * self.slope[k] * dx) * dx, value
+        value = yk + sk * dx
+        return ck + (yk + 0.5 * sk * dx) * dx, value
 
     _at = at
 
@@ -67,11 +104,9 @@ def runs(mask):
 
 def trapezoid_weights(t):
     """Time span each sample represents [s] (half the intervals on either side)."""
-    w = np.empty_like(t)
-    d = np.diff(t)
-    w[0], w[-1] = d[0] / 2, d[-1] / 2
-    w[1:-1] = (d[1:] + d[:-1]) / 2
-    return w
+    if len(t) < 2:
+        return np.diff(t)[[0, -1]] / 2  # the IndexError of a record without intervals
+    return _kernels.trapezoid_weights(np.ascontiguousarray(t, dtype=float))
 
 
 def column(table, name):
