@@ -166,3 +166,14 @@ def test_trapezoid_weights_match():
     d = np.diff(t)
     want = np.concatenate(([d[0] / 2], (d[1:] + d[:-1]) / 2, [d[-1] / 2]))
     np.testing.assert_array_equal(signal.trapezoid_weights(t), want)
+
+
+@pytest.mark.parametrize("kind", ["normal", "cauchy", "sorted", "periodic", "few_values"])
+def test_percentile_pair_is_numpy_percentile(kind):
+    rng = np.random.default_rng(8)
+    n = 400_003
+    x = {"normal": rng.normal(size=n), "cauchy": rng.standard_cauchy(n),
+         "sorted": np.sort(rng.normal(size=n)), "periodic": np.tile(np.arange(997.0), n // 997),
+         "few_values": rng.integers(0, 4, n) * 0.5}[kind]
+    for q in ((0.1, 99.9), (0.5, 99.5), (5.0, 95.0)):
+        assert signal.percentile_pair(x, *q) == tuple(float(v) for v in np.percentile(x, q))

@@ -439,3 +439,45 @@ def quiet_line(tau, i, side, limit_sigma2, lengths, lo, hi):
             break
         value = icpt
     return value
+
+
+@numba.njit(**_JIT)
+def bracket(x, lo1, hi1, lo2, hi2, cap):
+    """One pass over x: (number below lo1, values in [lo1, hi1], number below lo2, values
+    in [lo2, hi2], number of NaN); a bracket holding more than ``cap`` values comes back
+    empty with its count negated (too wide to be worth it)."""
+    n = x.size
+    below1, below2, nans = 0, 0, 0
+    in1 = np.empty(cap)
+    in2 = np.empty(cap)
+    m1, m2 = 0, 0
+    for i in range(n):
+        v = x[i]
+        if v != v:
+            nans += 1
+            continue
+        if v < lo1:
+            below1 += 1
+        elif v <= hi1:
+            if m1 < cap:
+                in1[m1] = v
+            m1 += 1
+        if v < lo2:
+            below2 += 1
+        elif v <= hi2:
+            if m2 < cap:
+                in2[m2] = v
+            m2 += 1
+    return below1, in1[:min(m1, cap)].copy(), m1, below2, in2[:min(m2, cap)].copy(), m2, nans
+
+
+@numba.njit(**_JIT)
+def outside(x, lo, hi):
+    """(first index, count) of the values below lo or above hi (-1, 0 when none)."""
+    first, count = -1, 0
+    for i in range(x.size):
+        if x[i] < lo or x[i] > hi:
+            if first < 0:
+                first = i
+            count += 1
+    return first, count

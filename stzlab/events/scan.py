@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from . import _kernels
-from .signal import MAD, Integral
+from .signal import MAD, Integral, percentile_pair
 
 BLOCKS = 64  # record-level statistics use up to 64 blocks ...
 BLOCK_ROWS = 4096  # ... of 4096 consecutive rows at evenly spaced positions
@@ -354,10 +354,11 @@ def check_absurd(t, tau):
     """Raise ValueError (row, value) for a sample absurdly far from the rest of the record:
     beyond 10 x the 0.1-99.9 percentile span outside that span (a 1e3 MPa sample in a
     5 MPa record), which no glitch test can place. Returns None when there is none."""
-    lo, hi = np.percentile(tau, [0.1, 99.9])
+    lo, hi = percentile_pair(tau, 0.1, 99.9)
     span = max(hi - lo, 1e-9 * max(abs(lo), abs(hi), 1.0))
-    bad = np.flatnonzero((tau < lo - ABSURD_SPANS * span) | (tau > hi + ABSURD_SPANS * span))
-    return (int(bad[0]), float(tau[bad[0]]), int(bad.size), float(lo), float(hi)) if bad.size else None
+    x = np.ascontiguousarray(tau, dtype=float)
+    first, count = _kernels.outside(x, lo - ABSURD_SPANS * span, hi + ABSURD_SPANS * span)
+    return (int(first), float(x[first]), int(count), float(lo), float(hi)) if count else None
 
 
 def find(t, tau, cfg, fast_rise, glitch_window=GLITCH_WINDOW):

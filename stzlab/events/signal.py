@@ -102,6 +102,40 @@ def runs(mask):
     return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
 
 
+def percentile_pair(values, q_low, q_high):
+    """``np.percentile(values, [q_low, q_high])`` (linear method, the same numbers) of a
+    float array, without partitioning the whole array: the order statistics are selected
+    among the values inside brackets guessed from an evenly strided sample and counted in
+    one compiled pass; np.percentile itself when a bracket misses (or for NaN, short
+    arrays)."""
+    x = np.ascontiguousarray(values, dtype=float)
+    n = x.size
+    if n < 100_000:
+        return tuple(float(v) for v in np.percentile(x, [q_low, q_high]))
+    quantiles = np.true_divide(np.array([q_low, q_high], dtype=float), 100)
+    virtual = (n - 1) * quantiles
+    if not np.all((virtual >= 0) & (virtual < n - 1)):
+        return tuple(float(v) for v in np.percentile(x, [q_low, q_high]))
+    previous = np.floor(virtual).astype(np.intp)
+    gamma = virtual - previous
+    sample = np.sort(x[:: max(1, n // 16384)])
+    m = sample.size
+    slack = int(8 * math.sqrt(m) + 16)
+    bounds = []
+    for r in previous:
+        c = int(round(r * (m - 1) / (n - 1)))
+        bounds += [sample[max(c - slack, 0)], sample[min(c + 1 + slack, m - 1)]]
+    below1, in1, m1, below2, in2, m2, nans = _kernels.bracket(x, *bounds, cap=1 << 20)
+    out = []
+    for r, g, below, inside, count in zip(previous, gamma, (below1, below2), (in1, in2), (m1, m2)):
+        if nans or count > inside.size or not below <= r < r + 1 < below + count:
+            return tuple(float(v) for v in np.percentile(x, [q_low, q_high]))
+        a, b = np.partition(inside, [r - below, r + 1 - below])[[r - below, r + 1 - below]]
+        diff = b - a  # numpy's _lerp
+        out.append(float(b - diff * (1 - g)) if g >= 0.5 else float(a + diff * g))
+    return tuple(out)
+
+
 def trapezoid_weights(t):
     """Time span each sample represents [s] (half the intervals on either side)."""
     if len(t) < 2:
