@@ -186,13 +186,14 @@ def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr, y_abs, cum_abs):
     rate < -max(noise_coef x rate-noise factor, load_thr), the first sample of the
     steepest fall; rate and threshold with ``scan.scale_rate``'s arithmetic.
 
-    Speed without changing a decision: at interior samples the rate is first estimated
-    with 1/w in place of the three divisions, with a rigorous rounding bound (relative
-    D ~ eps t/w per division); only when the estimate cannot decide the comparison (or
-    the sample is in a run, whose minimum needs the exact rate) is the exact rate
-    computed. Where the rate is far above -load_thr, the following samples are skipped:
-    the rate of the piecewise-linear record changes by at most 4 y_abs / w**2 per second
-    (y_abs = max |y - ref|, cum_abs = max |cum| bounds the rounding of the integrals)."""
+    Speed without changing a decision: at interior samples (both windows inside the
+    record) the rate is first estimated with 1/w in place of the three divisions, with a
+    rigorous rounding bound (relative dd ~ eps t/w per divisor); only when the estimate
+    cannot decide the comparison (or the sample is in a run, whose minimum needs the exact
+    rate) is the exact rate computed. Where the rate is far above -load_thr, the following
+    samples are skipped: the rate of the piecewise-linear record changes by at most
+    4 y_abs / w**2 per second (y_abs = max |y - ref|; cum_abs = max |cum| bounds the
+    rounding of the running integral, a step of at most ``jump`` per sample)."""
     n = t.size
     out = np.empty(n // 2 + 1, dtype=np.int64)
     m = 0
@@ -200,11 +201,18 @@ def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr, y_abs, cum_abs):
     eps = 2.220446049250313e-16
     fast_ok = (load_thr >= 0.0 and noise_coef >= 0.0 and w > 1e3 * eps * max(abs(t0), abs(tn))
                and y_abs == y_abs and cum_abs == cum_abs and y_abs < np.inf and cum_abs < np.inf)
+    ia, ib = n, n  # interior samples ia..ib-1: t - w > t0 and t + w < tn, 0 < i < n - 1
+    if fast_ok:
+        ia = 1
+        while ia < n - 1 and not t[ia] - w > t0:
+            ia += 1
+        ib = n - 1
+        while ib > ia and not t[ib - 1] + w < tn:
+            ib -= 1
     inv_w = 1.0 / w
     dd = 4.0 * eps * (max(abs(t0), abs(tn)) + w) * inv_w + 8.0 * eps  # relative error of a divisor
-    k2 = 2.0 * noise_coef * noise_coef * inv_w * inv_w * inv_w  # threshold**2 = k2 dt (dt <= w/2)
+    k2 = 2.0 * noise_coef * noise_coef * inv_w * inv_w * inv_w  # threshold**2 = k2 dt (dt < w)
     lip = 4.0 * y_abs * inv_w * inv_w  # bound on |d rate / dt| [MPa/s**2]
-    # ... plus, per sample passed, the rounding steps of the running integral
     jump = 32.0 * eps * (cum_abs + y_abs * (tn - t0)) * inv_w * inv_w
     e_glob = 4.0 * (16.0 * dd * y_abs * inv_w + 32.0 * eps * cum_abs * inv_w * inv_w
                     + 16.0 * eps * y_abs * inv_w)  # bound on any rate's rounding
@@ -214,19 +222,21 @@ def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr, y_abs, cum_abs):
     i = 0
     while i < n:
         ti = t[i]
-        lo = max(ti - w, t0)
-        hi = min(ti + w, tn)
-        p_lo = _count_le(t, lo, p_lo)
-        p_hi = _count_le(t, hi, p_hi)
-        k_lo = min(max(p_lo - 1, 0), n - 2)
-        k_hi = min(max(p_hi - 1, 0), n - 2)
         decided = False
         below = False
-        interior = fast_ok and ti - w > t0 and ti + w < tn and ti > lo and hi > ti and 0 < i < n - 1
-        if interior:
+        if ia <= i < ib:  # interior: no clipping, t[n - 1] stops both pointers
+            lo = ti - w
+            hi = ti + w
+            while t[p_lo] <= lo:
+                p_lo += 1
+            while t[p_hi] <= hi:
+                p_hi += 1
+            k_lo, k_hi = p_lo - 1, p_hi - 1
             here = cum[i]
-            i_lo, _ = _at(t, yc, slope, cum, k_lo, lo)
-            i_hi, _ = _at(t, yc, slope, cum, k_hi, hi)
+            dx = lo - t[k_lo]
+            i_lo = cum[k_lo] + (yc[k_lo] + 0.5 * slope[k_lo] * dx) * dx
+            dx = hi - t[k_hi]
+            i_hi = cum[k_hi] + (yc[k_hi] + 0.5 * slope[k_hi] * dx) * dx
             back = (here - i_lo) * inv_w
             fwd = (i_hi - here) * inv_w
             rate = (fwd - back) * inv_w
@@ -237,19 +247,25 @@ def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr, y_abs, cum_abs):
                 if gap > 0.0 and not in_run and lip > 0.0:
                     stop = ti + 0.25 * gap / lip  # every sample up to here has rate >= -load_thr
                     j = i + 1
-                    while j < n and t[j] <= stop and t[j] + w < tn and (j - i) * jump < 0.25 * gap:
+                    while j < ib and t[j] <= stop and (j - i) * jump < 0.25 * gap:
                         j += 1
-                    if j > i + 1:
-                        i = j
-                        continue
+                    i = j
+                    continue
             elif rate + err < -load_thr:
                 d = 0.5 * ((t[i + 1] - ti) + (ti - t[i - 1]))
-                if d <= 0.5 * w:
+                if d < w:
                     a2 = k2 * d
                     if (rate + err) * (rate + err) > a2 * (1.0 + 1e-12):
                         decided, below = True, True
                     elif (rate - err) * (rate - err) < a2 * (1.0 - 1e-12):
                         decided = True
+        else:
+            lo = max(ti - w, t0)
+            hi = min(ti + w, tn)
+            p_lo = _count_le(t, lo, p_lo)
+            p_hi = _count_le(t, hi, p_hi)
+            k_lo = min(max(p_lo - 1, 0), n - 2)
+            k_hi = min(max(p_hi - 1, 0), n - 2)
         if not decided:
             below = _rate(t, yc, slope, cum, i, lo, hi, k_lo, k_hi) < -_threshold(t, i, w, noise_coef, load_thr)
         if below:
