@@ -216,6 +216,8 @@ def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr, y_abs, cum_abs):
     jump = 32.0 * eps * (cum_abs + y_abs * (tn - t0)) * inv_w * inv_w
     e_glob = 4.0 * (16.0 * dd * y_abs * inv_w + 32.0 * eps * cum_abs * inv_w * inv_w
                     + 16.0 * eps * y_abs * inv_w)  # bound on any rate's rounding
+    # test the noise threshold first where it exceeds the loading one at a typical interval
+    noise_first = k2 * ((tn - t0) / (n - 1)) > load_thr * load_thr
     p_lo, p_hi = 0, 0
     in_run = False
     best, best_i = 0.0, 0
@@ -241,7 +243,18 @@ def scale_seeds(t, yc, slope, cum, w, noise_coef, load_thr, y_abs, cum_abs):
             fwd = (i_hi - here) * inv_w
             rate = (fwd - back) * inv_w
             err = 4.0 * dd * ((abs(fwd) + abs(back)) * inv_w + abs(rate))
-            if rate - err >= -load_thr:
+            lo_r = rate - err
+            if noise_first:  # fine scales: the noise threshold decides most samples
+                d = 0.5 * ((t[i + 1] - ti) + (ti - t[i - 1]))
+                if d < w:
+                    a2 = k2 * d
+                    if lo_r >= 0.0 or lo_r * lo_r < a2 * (1.0 - 1e-12):
+                        decided = True
+                    elif rate + err < -load_thr and (rate + err) * (rate + err) > a2 * (1.0 + 1e-12):
+                        decided, below = True, True
+            if decided:
+                pass
+            elif lo_r >= -load_thr:
                 decided = True
                 gap = rate - err + load_thr - 2.0 * e_glob
                 if gap > 0.0 and not in_run and lip > 0.0:
