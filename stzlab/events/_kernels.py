@@ -393,17 +393,20 @@ def glitch_rises(t, tau, lo, hi, fast):
         gain = 0.0  # cumulative sum of d up to (excluding) index j
         start_gain = 0.0
         in_run = False
+        dp, hp = 0.0, 0.0  # differences j - 1, j, j + 1 of stress and time
+        dc, hc = tau[a + 1] - tau[a], t[a + 1] - t[a]
+        dn, hn = tau[a + 2] - tau[a + 1], t[a + 2] - t[a + 1]
         for j in range(m):
-            dj = tau[a + j + 1] - tau[a + j]
+            dj = dc
             if j == 0:
-                sd = dj + (tau[a + 2] - tau[a + 1])
-                st = (t[a + 1] - t[a]) + (t[a + 2] - t[a + 1])
+                sd, st = dc + dn, hc + hn
             elif j == m - 1:
-                sd = (tau[a + j] - tau[a + j - 1]) + dj
-                st = (t[a + j] - t[a + j - 1]) + (t[a + j + 1] - t[a + j])
+                sd, st = dp + dc, hp + hc
             else:
-                sd = ((tau[a + j] - tau[a + j - 1]) + dj) + (tau[a + j + 2] - tau[a + j + 1])
-                st = ((t[a + j] - t[a + j - 1]) + (t[a + j + 1] - t[a + j])) + (t[a + j + 2] - t[a + j + 1])
+                sd, st = (dp + dc) + dn, (hp + hc) + hn
+            dp, hp, dc, hc = dc, hc, dn, hn
+            if j + 3 < m + 1:
+                dn, hn = tau[a + j + 3] - tau[a + j + 2], t[a + j + 3] - t[a + j + 2]
             # sd / st > f, decided without the division when the margin allows
             prod = f * st
             diff = sd - prod
