@@ -20,6 +20,15 @@ import numpy as np
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
 
+def readonly(values):
+    """``values`` as a C-contiguous float64 array flagged read-only (a view, no copy when
+    it already is float64 and contiguous): the kernels see one array type for the
+    caller's data, writable (numpy) or not (pandas' copy-on-write), so each compiles once."""
+    out = np.ascontiguousarray(values, dtype=float).view()
+    out.flags.writeable = False
+    return out
+
+
 @numba.njit(**_JIT)
 def _count_le(t, x, p):
     """Number of t[j] <= x (t sorted), searching forward from the count ``p`` known to be

@@ -92,7 +92,7 @@ def _block_rate(t, y, w, ig=None):
     window means after and before each sample whose two windows lie inside the block
     (``ig``: the block's :class:`Integral`, built when not given)."""
     ig = Integral(t, y) if ig is None else ig
-    return _kernels.block_rate(ig.t, ig.y, ig.slope, ig.cum, ig.ref, float(w))
+    return _kernels.block_rate(_kernels.readonly(ig.t), ig.y, ig.slope, ig.cum, ig.ref, float(w))
 
 
 def record_defaults(blocks):
@@ -113,7 +113,7 @@ def record_defaults(blocks):
     span = min(float(t[-1] - t[0]) for t, _ in blocks)
     loading, spread, ref = -np.inf, 0.0, 2 * fine
     w = 2 * fine
-    integrals = [Integral(np.ascontiguousarray(t, dtype=float), y) for t, y in blocks]
+    integrals = [Integral(_kernels.readonly(t), y) for t, y in blocks]
     while w <= max(min(1.0, span / 4), 2 * fine):  # the scale where the stick rate shows best
         rates = np.concatenate([_block_rate(ig.t, None, w, ig) for ig in integrals])
         if rates.size:
@@ -143,7 +143,7 @@ def seeds(t, tau, cfg):
     w (windows clipped at the record ends, divided by half the clipped span) and rate
     noise sigma sqrt(2/n) / max(w, dt), n = max(w/dt, 1) samples of local interval dt per
     window (compiled: :func:`._kernels.scale_seeds`). Sorted, unique."""
-    t = np.ascontiguousarray(t, dtype=float)
+    t = _kernels.readonly(t)
     ig = Integral(t, tau)
     out = []
     y_abs, cum_abs = float(np.max(np.abs(ig.y))), float(np.max(np.abs(ig.cum)))
@@ -160,7 +160,7 @@ def extend(t, tau, c, h, extent):
     until tau is h below the running maximum (or ``extent`` s), the minimum going forward
     until tau is h above the running minimum. -1 when the record's edge is hit first
     (compiled: :func:`._kernels.extend_all`)."""
-    p, q = _kernels.extend_all(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(tau, dtype=float),
+    p, q = _kernels.extend_all(_kernels.readonly(t), _kernels.readonly(tau),
                                np.array([c], dtype=np.int64), float(h), float(extent))
     return int(p[0]), int(q[0])
 
@@ -266,7 +266,7 @@ def _quiet_line(tau, i, side, sigma, lo, hi):
     extreme (side -1: i-m..i-1, +1: i+1..i+m, within lo..hi; i itself is left out), for the
     longest m in FIT_LENGTHS (>= 2) passing the chi-square test; None if none does
     (compiled: :func:`._kernels.quiet_line`)."""
-    value = _kernels.quiet_line(tau, int(i), int(side), _quiet_limits(float(sigma)), _QUIET_LENGTHS,
+    value = _kernels.quiet_line(_kernels.readonly(tau), int(i), int(side), _quiet_limits(float(sigma)), _QUIET_LENGTHS,
                                 int(lo), int(hi))
     return None if math.isnan(value) else float(value)
 
@@ -281,8 +281,8 @@ def glitch_rise(t, tau, lo, hi, fast):
 def glitch_rises(t, tau, lo, hi, fast):
     """:func:`glitch_rise` of windows [lo[k], hi[k]] s at rates fast[k] [MPa/s] (compiled:
     :func:`._kernels.glitch_rises`; a window of exactly 3 samples through the array code)."""
-    t = np.ascontiguousarray(t, dtype=float)
-    tau = np.ascontiguousarray(tau, dtype=float)
+    t = _kernels.readonly(t)
+    tau = _kernels.readonly(tau)
     out = _kernels.glitch_rises(t, tau, lo, hi, fast)
     for k in np.flatnonzero(np.isnan(out)):
         out[k] = _glitch_rise_short(t, tau, lo[k], hi[k], fast[k])
@@ -310,8 +310,8 @@ def candidates(t, tau, cfg):
     extended to its peak and trough (:func:`extend`); overlapping spans are one candidate
     (higher peak, lower trough); spans cut by the record's edges are left out."""
     extent = EXTENT_SCALES * cfg.scales[-1]
-    t = np.ascontiguousarray(t, dtype=float)
-    tau = np.ascontiguousarray(tau, dtype=float)
+    t = _kernels.readonly(t)
+    tau = _kernels.readonly(tau)
     found = seeds(t, tau, cfg)
     spans = {}
     for c, p, q in zip(found.tolist(), *(a.tolist() for a in _kernels.extend_all(
@@ -356,7 +356,7 @@ def check_absurd(t, tau):
     5 MPa record), which no glitch test can place. Returns None when there is none."""
     lo, hi = percentile_pair(tau, 0.1, 99.9)
     span = max(hi - lo, 1e-9 * max(abs(lo), abs(hi), 1.0))
-    x = np.ascontiguousarray(tau, dtype=float)
+    x = _kernels.readonly(tau)
     first, count = _kernels.outside(x, lo - ABSURD_SPANS * span, hi + ABSURD_SPANS * span)
     return (int(first), float(x[first]), int(count), float(lo), float(hi)) if count else None
 

@@ -49,8 +49,8 @@ class Integral:
             if len(y) == 0:
                 self._arrays = (np.asarray(y, dtype=float), np.empty(0), np.zeros(1))
             else:
-                self._arrays = _kernels.integral_arrays(np.ascontiguousarray(self.t, dtype=float),
-                                                        np.ascontiguousarray(y, dtype=float), self.ref)
+                self._arrays = _kernels.integral_arrays(_kernels.readonly(self.t),
+                                                        _kernels.readonly(y), self.ref)
         return self._arrays
 
     @property
@@ -73,8 +73,8 @@ class Integral:
             yk, sk, ck = y[k], slope[k], cum[k]
         else:
             kk = np.asarray(k, dtype=np.int64)
-            t = np.ascontiguousarray(self.t, dtype=float)
-            y = np.ascontiguousarray(self._source, dtype=float)
+            t = _kernels.readonly(self.t)
+            y = _kernels.readonly(self._source)
             if self._checkpoints is None:
                 self._checkpoints = _kernels.integral_checkpoints(t, y, self.ref)
             ck, yk, sk = _kernels.integral_points(t, y, self.ref, kk.ravel(), self._checkpoints)
@@ -108,7 +108,7 @@ def percentile_pair(values, q_low, q_high):
     among the values inside brackets guessed from an evenly strided sample and counted in
     one compiled pass; np.percentile itself when a bracket misses (or for NaN, short
     arrays)."""
-    x = np.ascontiguousarray(values, dtype=float)
+    x = _kernels.readonly(values)
     n = x.size
     if n < 100_000:
         return tuple(float(v) for v in np.percentile(x, [q_low, q_high]))
@@ -140,7 +140,7 @@ def trapezoid_weights(t):
     """Time span each sample represents [s] (half the intervals on either side)."""
     if len(t) < 2:
         return np.diff(t)[[0, -1]] / 2  # the IndexError of a record without intervals
-    return _kernels.trapezoid_weights(np.ascontiguousarray(t, dtype=float))
+    return _kernels.trapezoid_weights(_kernels.readonly(t))
 
 
 def column(table, name):
