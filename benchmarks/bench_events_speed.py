@@ -87,6 +87,7 @@ def main(argv=None):
     parser.add_argument("--base", default=BASE, help="baseline git revision (default %(default)s)")
     parser.add_argument("--runs", type=int, default=3)
     args = parser.parse_args(argv)
+    load = [os.getloadavg()[0]]
     with tempfile.TemporaryDirectory() as tmp:
         base = pathlib.Path(tmp) / "base"
         base.mkdir()
@@ -115,6 +116,8 @@ def main(argv=None):
             warm = [float(x) for x in _run(COLD, ROOT, big, {"NUMBA_CACHE_DIR": cache}).split()]
     compile_s = {"cold_first_detect_s": cold[1], "cold_second_detect_s": cold[2],
                  "warm_cache_first_detect_s": warm[1], "warm_cache_second_detect_s": warm[2]}
+    load.append(os.getloadavg()[0])
+    compile_s["load_average_start_end"] = load
     _report(args, results, profile, compile_s)
 
 
@@ -122,7 +125,10 @@ def _report(args, results, profile, compile_s):
     lines = ["# Event detector speed: compiled scanning passes", "",
              f"`python3 benchmarks/bench_events_speed.py --base {args.base} --runs {args.runs}`; "
              f"median of {args.runs} runs, each a fresh process, baseline and this tree alternating; "
-             "one core; file reading excluded.", "",
+             "one core; file reading excluded. 1-minute load average "
+             f"{compile_s['load_average_start_end'][0]:.1f} at the start, "
+             f"{compile_s['load_average_start_end'][1]:.1f} at the end (on {os.cpu_count()} cores: "
+             "the absolute times scale with the load, the ratio much less).", "",
              "| record | rows | events (truth) | baseline s | this s | baseline M/s | this M/s | speed-up |",
              "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for label, r in results.items():
