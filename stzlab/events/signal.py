@@ -10,6 +10,8 @@ import math
 import numpy as np
 import pandas as pd
 
+from . import _kernels
+
 
 MAD = 1.4826  # MAD -> standard deviation for Gaussian noise
 
@@ -25,22 +27,61 @@ class Integral:
 
     ``mean(a, b)`` is the time average over [a, b] (clipped to the record), vectorised
     over arrays a, b; an interval of zero length gives the interpolated value.
+
+    The arrays ``y`` (samples minus ``ref``), ``slope`` and ``cum`` (integral up to each
+    sample) are built on first use (one compiled pass, :func:`._kernels.integral_arrays`);
+    until then ``at`` and ``mean`` continue the running integral from stored checkpoints
+    to just the intervals they need (:func:`._kernels.integral_points`, the same
+    arithmetic), so a catalogue column costs one pass and no record-sized arrays. ``y`` is read when
+    needed, not copied: do not modify it while the Integral is in use.
     """
 
     def __init__(self, t, y):
         self.t = t
         self.ref = float(np.mean(y)) if len(y) else 0.0  # keeps the running sum small
-        self.y = y - self.ref
-        dt = np.diff(t)
-        self.slope = np.diff(self.y) / dt
-        self.cum = np.concatenate(([0.0], np.cumsum(0.5 * (self.y[1:] + self.y[:-1]) * dt)))
+        self._source = y
+        self._arrays = None
+        self._checkpoints = None  # running integral every _kernels.CHECKPOINT samples
+
+    def _full(self):
+        if self._arrays is None:
+            y = self._source
+            if len(y) == 0:
+                self._arrays = (np.asarray(y, dtype=float), np.empty(0), np.zeros(1))
+            else:
+                self._arrays = _kernels.integral_arrays(_kernels.readonly(self.t),
+                                                        _kernels.readonly(y), self.ref)
+        return self._arrays
+
+    @property
+    def y(self):
+        return self._full()[0]
+
+    @property
+    def slope(self):
+        return self._full()[1]
+
+    @property
+    def cum(self):
+        return self._full()[2]
 
     def at(self, x):
         """(integral from t[0] to x, value at x minus ``ref``) for x inside [t[0], t[-1]]."""
         k = np.clip(np.searchsorted(self.t, x, side="right") - 1, 0, len(self.t) - 2)
+        if self._arrays is not None or len(self.t) < 2:
+            y, slope, cum = self._full()
+            yk, sk, ck = y[k], slope[k], cum[k]
+        else:
+            kk = np.asarray(k, dtype=np.int64)
+            t = _kernels.readonly(self.t)
+            y = _kernels.readonly(self._source)
+            if self._checkpoints is None:
+                self._checkpoints = _kernels.integral_checkpoints(t, y, self.ref)
+            ck, yk, sk = _kernels.integral_points(t, y, self.ref, kk.ravel(), self._checkpoints)
+            ck, yk, sk = ck.reshape(kk.shape), yk.reshape(kk.shape), sk.reshape(kk.shape)
         dx = x - self.t[k]
-        value = self.y[k] + self.slope[k] * dx
-        return self.cum[k] + (self.y[k] + 0.5 * self.slope[k] * dx) * dx, value
+        value = yk + sk * dx
+        return ck + (yk + 0.5 * sk * dx) * dx, value
 
     _at = at
 
@@ -61,13 +102,45 @@ def runs(mask):
     return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
 
 
+def percentile_pair(values, q_low, q_high):
+    """``np.percentile(values, [q_low, q_high])`` (linear method, the same numbers) of a
+    float array, without partitioning the whole array: the order statistics are selected
+    among the values inside brackets guessed from an evenly strided sample and counted in
+    one compiled pass; np.percentile itself when a bracket misses (or for NaN, short
+    arrays)."""
+    x = _kernels.readonly(values)
+    n = x.size
+    if n < 100_000:
+        return tuple(float(v) for v in np.percentile(x, [q_low, q_high]))
+    quantiles = np.true_divide(np.array([q_low, q_high], dtype=float), 100)
+    virtual = (n - 1) * quantiles
+    if not np.all((virtual >= 0) & (virtual < n - 1)):
+        return tuple(float(v) for v in np.percentile(x, [q_low, q_high]))
+    previous = np.floor(virtual).astype(np.intp)
+    gamma = virtual - previous
+    sample = np.sort(x[:: max(1, n // 16384)])
+    m = sample.size
+    slack = int(8 * math.sqrt(m) + 16)
+    bounds = []
+    for r in previous:
+        c = int(round(r * (m - 1) / (n - 1)))
+        bounds += [sample[max(c - slack, 0)], sample[min(c + 1 + slack, m - 1)]]
+    below1, in1, m1, below2, in2, m2, nans = _kernels.bracket(x, *bounds, cap=1 << 20)
+    out = []
+    for r, g, below, inside, count in zip(previous, gamma, (below1, below2), (in1, in2), (m1, m2)):
+        if nans or count > inside.size or not below <= r < r + 1 < below + count:
+            return tuple(float(v) for v in np.percentile(x, [q_low, q_high]))
+        a, b = np.partition(inside, [r - below, r + 1 - below])[[r - below, r + 1 - below]]
+        diff = b - a  # numpy's _lerp
+        out.append(float(b - diff * (1 - g)) if g >= 0.5 else float(a + diff * g))
+    return tuple(out)
+
+
 def trapezoid_weights(t):
     """Time span each sample represents [s] (half the intervals on either side)."""
-    w = np.empty_like(t)
-    d = np.diff(t)
-    w[0], w[-1] = d[0] / 2, d[-1] / 2
-    w[1:-1] = (d[1:] + d[:-1]) / 2
-    return w
+    if len(t) < 2:
+        return np.diff(t)[[0, -1]] / 2  # the IndexError of a record without intervals
+    return _kernels.trapezoid_weights(_kernels.readonly(t))
 
 
 def column(table, name):
