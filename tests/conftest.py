@@ -9,3 +9,13 @@ DATA = ROOT / "data"
 @pytest.fixture
 def data_dir():
     return DATA
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests marked slow run only when asked for (``-m slow``)."""
+    if "slow" in (config.option.markexpr or ""):
+        return
+    skip = pytest.mark.skip(reason="slow: run with -m slow")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)

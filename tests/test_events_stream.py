@@ -157,3 +157,18 @@ def test_merged_events_and_long_sticks_are_redone_across_chunks(records):
     assert len(ref) < len(events.detect(table))  # some events were merged
     for rows in (200, 450):
         assert_same(ref, events.detect(table, min_separation=12.0, chunk_rows=rows))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["glass_beads", "stepped", "quartz_slow", "fast_100hz", "slow"])
+def test_every_boundary_position_around_every_event(records, monkeypatch, name):
+    """As above, for every event of the record (slow: run with -m slow)."""
+    table = records[name].table
+    ref = events.detect(table)
+    t = table["time"].to_numpy()
+    for k in range(len(ref)):
+        on = int(np.searchsorted(t, ref["t_onset"].iloc[k]))
+        end = int(np.searchsorted(t, ref["t_end"].iloc[k]))
+        for b in range(on - 3, end + 4):
+            _split_at(monkeypatch, [b])
+            assert_same(ref, events.detect(table, chunk_rows=1, workers=1))

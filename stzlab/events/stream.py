@@ -53,12 +53,12 @@ class Plan:
     n_rows: int
 
 
-OVERLAP_REACHES = 1.5  # a window reaches 1.5 x the reach past its core (0.5 reach spare)
+OVERLAP_REACHES = 1.0  # a window reaches the reach past its core (the streaming contract)
 
 
 def overlaps(cfg):
     """(before, after) [s]: a chunk's window extends this far past its core. Before the
-    onset: 1.5 x the reach; after it: that plus the longest candidate (peak to trough at
+    onset: the reach; after it: that plus the longest candidate (peak to trough at
     most two hysteresis extents), since the end lies that far past the onset."""
     extent = scan.EXTENT_SCALES * max(cfg.scales)
     return OVERLAP_REACHES * cfg.reach, OVERLAP_REACHES * cfg.reach + 2 * extent
