@@ -14,6 +14,7 @@ import shutil
 import tempfile
 
 import numpy as np
+from pyarrow import ArrowException as ArrowError
 
 from ..errors import DataError
 from . import iter_chunks, plausible
@@ -55,14 +56,14 @@ class ParquetStore:
         names = [n for n in names if n in self.names]
         first = int(np.searchsorted(self.starts, start, side="right")) - 1
         last = int(np.searchsorted(self.starts, stop, side="left"))
-        table = self._handle.read_row_groups(list(range(first, last)), columns=names)
+        groups = list(range(first, last))
         offset = start - int(self.starts[first])
         out = {}
-        for name in names:
-            column = table.column(name)
+        for name in names:  # one column at a time: arrow's buffers and the copy of one only
+            column = self._handle.read_row_groups(groups, columns=[name]).column(0)
             try:
                 values = column.to_numpy().astype(float, copy=False)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, ArrowError):
                 raise DataError(f"{self.path}: column {name!r} has type {column.type}; "
                                 f"expected numbers") from None
             out[name] = values[offset:offset + stop - start]
