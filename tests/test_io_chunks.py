@@ -79,3 +79,122 @@ def test_truncated_xlook_export_in_chunks(tmp_path):
 def test_bad_chunk_size():
     with pytest.raises(DataError, match="chunk size must be >= 1 row, got 0"):
         io.iter_chunks(P655, rows=0)
+
+
+# --- column subsets: iter_chunks(names=...) ------------------------------------------------
+
+WANTED = ("time", "shear_stress", "mu", "normal_stress", "layer_thickness", "slip", "ec_disp",
+          "lp_disp")  # the streaming event detector's request; the files lack some of them
+
+
+def _record(n=53, seed=3):
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.choice([1.0, 10.0], n)) / 1e4
+    return {"Time": t, "Shr_stress": rng.normal(38, 1, n), "Norm_stress": rng.normal(75, 1, n),
+            "LP_disp": np.cumsum(rng.uniform(0, 1, n)), "Vert_Load": rng.normal(-2e4, 3, n),
+            "Layer_thick": rng.normal(4000, 1, n)}
+
+
+def _files(tmp_path):
+    """One small file per format (and look variant), all holding the same record."""
+    from stzlab.data import look
+
+    rec = _record()
+    units = {"Time": "sec", "Shr_stress": "MPa", "Norm_stress": "MPa", "LP_disp": "micron",
+             "Vert_Load": "bits", "Layer_thick": "mm"}
+    ticks = dict(rec, Time=np.repeat([10.0, 100.0], [30, len(rec["Time"]) - 30]))
+    files = {}
+    for variant in ("look16-f32-be", "look32-f32-be", "look32-f64-le"):
+        files[variant] = look.write(tmp_path / variant, ticks, variant=variant, units=units)
+    files["look-time-column"] = look.write(tmp_path / "tc.look", rec, variant="look32-f64-le",
+                                           units=dict(units, Time="s"))
+    xlook_ascii.write(tmp_path / "x.txt", rec, units=units, fmt={"Time": "%12.9g"})
+    files["xlook_ascii"] = tmp_path / "x.txt"
+    frame = pd.DataFrame(rec)
+    for name, sep in (("csv", ","), ("tsv", "\t")):
+        frame.to_csv(tmp_path / f"r.{name}", sep=sep, index=False)
+        files[name] = tmp_path / f"r.{name}"
+    frame.rename(columns={"Time": "t_s", "Shr_stress": "tau"}).to_csv(tmp_path / "g.csv", index=False)
+    files["generic"] = (tmp_path / "g.csv", "time=t_s,shear_stress=tau")
+    io.write(io.read(tmp_path / "r.csv"), tmp_path / "r.parquet")
+    files["parquet"] = tmp_path / "r.parquet"
+    return files
+
+
+def _whole_and_chunks(spec, rows, names, require=("time",)):
+    path, columns = spec if isinstance(spec, tuple) else (spec, None)
+    whole = io.read(path, columns=columns)
+    chunks = list(io.iter_chunks(path, rows=rows, columns=columns, names=names, require=require))
+    return whole, chunks
+
+
+@pytest.mark.parametrize("rows", [1, 7, 10_000])
+def test_chunks_with_names_equal_the_whole_read_restricted(tmp_path, rows):
+    for label, spec in _files(tmp_path).items():
+        for names in (WANTED, ("time", "shear_stress"), ["lp_disp", "time", "absent"]):
+            whole, chunks = _whole_and_chunks(spec, rows, names)
+            present = [c for c in whole.columns if c in names]
+            assert "time" in present and len(present) >= 2, (label, list(whole.columns))
+            assert all(list(c.columns) == present for c in chunks), (label, names)
+            assert len(chunks) == -(-len(whole) // rows)
+            joined = pd.concat(chunks, ignore_index=True)
+            for c in present:
+                assert joined[c].to_numpy().tobytes() == whole[c].to_numpy().tobytes(), (label, c)
+            first = 0
+            for chunk in chunks:
+                assert chunk.attrs["chunk"] == {"first_row": first, "rows": len(chunk)}
+                first += len(chunk)
+                assert chunk.attrs["units"] == {c: whole.attrs["units"][c] for c in present}
+                # the same metadata as read; warnings about columns not returned may go
+                assert set(chunk.attrs) == set(whole.attrs) | {"chunk"}, label
+                assert set(chunk.attrs["warnings"]) <= set(whole.attrs["warnings"]), label
+                for key, value in whole.attrs.items():
+                    if key not in ("units", "warnings", "sampling_rates_hz", "sampling_segments"):
+                        assert chunk.attrs[key] == value, (label, key)
+
+
+def test_names_without_time_still_require_it(tmp_path):
+    files = _files(tmp_path)
+    for spec in files.values():
+        with pytest.raises(DataError, match=r"missing required column\(s\) \['time'\]"):
+            _whole_and_chunks(spec, 7, ("shear_stress",))
+        whole, chunks = _whole_and_chunks(spec, 7, ("shear_stress",), require=())
+        assert all(list(c.columns) == ["shear_stress"] for c in chunks)
+        joined = pd.concat(chunks, ignore_index=True)
+        assert joined["shear_stress"].to_numpy().tobytes() == whole["shear_stress"].to_numpy().tobytes()
+
+
+def test_look_names_read_only_the_channels_asked_for(tmp_path, monkeypatch):
+    from stzlab.data import look
+
+    path = _files(tmp_path)["look32-f32-be"]
+    plan = look._plan(path)
+    read = []
+    real = look._column
+    monkeypatch.setattr(look, "_column", lambda p, pl, c, a, b: read.append(c) or real(p, pl, c, a, b))
+    list(io.iter_chunks(path, rows=20, names=("time", "lp_disp")))
+    assert set(read) == {0, plan["names"].index("lp_disp")}  # time derives from the periods
+    read.clear()
+    list(io.iter_chunks(path, rows=20, names=("lp_disp",), require=()))
+    assert set(read) <= {0, plan["names"].index("lp_disp")} and 0 not in read[-3:]
+
+
+def test_checks_stay_on_the_columns_returned(tmp_path):
+    from stzlab.data import look
+
+    rec = _record()
+    rec["Time"] = np.repeat([10.0, 100.0], [30, len(rec["Time"]) - 30])
+    rec["Time"][40] = 0.0  # a zero sample period in the fifth chunk of 10
+    look.write(tmp_path / "bad.look", rec)
+    with pytest.raises(DataError, match="sample period .* is 0.0 at row 40"):
+        list(io.iter_chunks(tmp_path / "bad.look", rows=10, names=("time", "lp_disp")))
+    rows = [f"{i},{0.5}" for i in range(1, 301)]
+    rows[200] = "200,0.5"  # time repeats across a chunk boundary
+    (tmp_path / "b.csv").write_text("Time,mu\n" + "\n".join(rows) + "\n")
+    with pytest.raises(DataError, match=r"time repeated at data row 200 "):
+        list(io.iter_chunks(tmp_path / "b.csv", rows=100, names=("time",)))
+
+
+def test_names_must_be_strings():
+    with pytest.raises(DataError, match="names must be column names"):
+        io.iter_chunks(P655, rows=10, names=("time", 3))

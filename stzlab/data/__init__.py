@@ -62,17 +62,28 @@ def read(path, format=None, columns=None, require=("time",)):
     return MODULES[format].read(path, require=require)
 
 
-def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time",)):
+def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time",), names=None):
     """Read ``path`` as a sequence of tables of at most ``rows`` rows each, for files too
     big to hold at once (a 1-hour 10 kHz log is 36 M rows). Same formats, names, checks
     and metadata as ``read``; each chunk's ``attrs["chunk"]`` = {"first_row", "rows"},
-    and time continues across chunks. Concatenated, the chunks equal ``read(path)``."""
+    and time continues across chunks. Concatenated, the chunks equal ``read(path)``.
+
+    ``names``: the table (canonical) column names to return, None for all. Names the file
+    lacks are simply absent from the chunks; ``require`` still applies to what is returned;
+    columns keep the file's order. Parquet decodes and look binaries read from disk only
+    the columns asked for (plus the sample periods a look file's time derives from); text
+    tables are parsed whole and the other columns dropped after the checks, so a chunk
+    equals ``read(path)[names present]`` row for row."""
     path, format = _resolve(path, format, columns)
     if int(rows) < 1:
         raise DataError(f"{path}: chunk size must be >= 1 row, got {rows!r}")
+    if names is not None:
+        names = (names,) if isinstance(names, str) else tuple(names)
+        if not all(isinstance(n, str) for n in names):
+            raise DataError(f"{path}: names must be column names (strings), got {names!r}")
     if format == "generic":
-        return generic.iter_chunks(path, rows, columns, require=require)
-    return MODULES[format].iter_chunks(path, rows, require=require)
+        return generic.iter_chunks(path, rows, columns, require=require, names=names)
+    return MODULES[format].iter_chunks(path, rows, require=require, names=names)
 
 
 def format_of(path):

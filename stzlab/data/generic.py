@@ -37,6 +37,7 @@ def read(path, columns, require=("time",)):
     return text.read(path, require=require, columns=parse_map(columns), fmt=NAME)
 
 
-def iter_chunks(path, rows, columns, require=("time",)):
-    """Chunked ``read`` (see ``stzlab.data.text.iter_chunks``)."""
-    return text.iter_chunks(path, rows, require=require, columns=parse_map(columns), fmt=NAME)
+def iter_chunks(path, rows, columns, require=("time",), names=None):
+    """Chunked ``read`` (see ``stzlab.data.text.iter_chunks``; ``names``: columns to return)."""
+    return text.iter_chunks(path, rows, require=require, columns=parse_map(columns), fmt=NAME,
+                            names=names)

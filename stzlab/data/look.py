@@ -174,9 +174,7 @@ def _plan(path):
                                  "columns": [{k: d[k] for k in ("name", "units", "gain", "comment")}
                                              for d in head["descriptors"]]}}}
     if names and names[0] == "time" and head["records"]:
-        first = _column(path, plan, 0, 0, head["records"])
-        plan["period"] = _is_period_column(first)
-        plan["first_column"] = first  # reused by a whole read
+        plan["period"] = _is_period_column(path, plan)
     if plan["period"]:
         names[0] = "sample_period"
         raw_units[0] = "1e-4 s"
@@ -188,46 +186,77 @@ def _plan(path):
     return plan
 
 
-def _table(path, plan, start, stop, carry, require, digest):
-    """(table of rows start..stop-1, carry for the next chunk). ``carry`` continues time
-    across chunks: the running sum of sample-period ticks before row ``start`` (period
-    files) or the time of row start-1 (files with a time column); 0 for the first row."""
-    head = plan["head"]
-    n, k = head["records"], head["columns"]
-    first = plan.pop("first_column", None) if (start, stop) == (0, n) else None
-    arrays = [first if c == 0 and first is not None else _column(path, plan, c, start, stop)
-              for c in range(k)]
-    data, step = {}, None
-    if plan["period"]:
-        ticks = arrays[0]
-        bad = np.flatnonzero(~(ticks > 0))
-        if bad.size:
-            raise DataError(f"{path}: sample period (column 1 {plan['raw_names'][0]!r}, ticks of "
-                            f"1e-4 s) is {float(ticks[bad[0]])!r} at row {start + bad[0]}; "
-                            f"periods must be > 0")
-        total = ticks.astype(np.float64)
-        step = ticks  # for the sampling rates, in ticks
-        # running tick sum, continued from earlier chunks with the same additions in order
-        if total.size:
-            total[0] += carry
-            np.cumsum(total, out=total)
-            carry = float(total[-1])
-        total /= TICKS_PER_S
-        data["time"] = total
-    data.update(zip(plan["names"], arrays))
-    table = pd.DataFrame(data, copy=False)
-    meta.require(table, require, path)
-    if "time" in table and not plan["period"]:
-        t = table["time"].to_numpy()
-        meta.check_time(t, path, first_row=start, before=carry if start else None)
-        carry = float(t[-1]) if t.size else carry
+def _select(plan, names):
+    """Columns of the file to read for the table columns ``names`` (None: all): indices,
+    and whether to return the derived ``time`` of a period file. Names the file lacks
+    are ignored; the sample periods are read whenever time is wanted (time derives from
+    them)."""
+    k = plan["head"]["columns"]
+    if names is None:
+        return list(range(k)), plan["period"]
+    wanted = set(names)
+    derive = plan["period"] and "time" in wanted
+    keep = [c for c in range(k) if plan["names"][c] in wanted or (c == 0 and derive)]
+    return keep, derive
+
+
+def _chunks(path, plan, rows, names=None, require=("time",)):
+    """Yield (first row, table, step) of the file in chunks of at most ``rows`` rows, with
+    the reader's checks done and units converted, before the metadata (``meta.finish``).
+    Only the columns for ``names`` are read from disk; ``step`` holds the chunk's sample
+    periods [ticks] when known. Time (the running tick sum of period files, or the time
+    column) continues across chunks and is checked for strict increase across them."""
+    n = plan["head"]["records"]
+    keep, derive = _select(plan, names)
+    carry = 0.0
+    for start in range(0, max(n, 1), int(rows)):
+        stop = min(start + int(rows), n)
+        arrays = {c: _column(path, plan, c, start, stop) for c in keep}
+        data, step = {}, None
+        if plan["period"] and 0 in arrays:
+            step = arrays[0]
+            _check_ticks(path, plan, step, start)
+            if derive:
+                data["time"], carry = _time_of_ticks(step, carry)
+            if names is not None and "sample_period" not in names:
+                del arrays[0]
+        data.update((plan["names"][c], a) for c, a in arrays.items())
+        table = pd.DataFrame(data, copy=False)
+        meta.require(table, require, path)
+        if "time" in table and not plan["period"]:
+            t = table["time"].to_numpy()
+            meta.check_time(t, path, first_row=start, before=carry if start else None)
+            carry = float(t[-1]) if t.size else carry
+        yield start, table, step
+
+
+def _check_ticks(path, plan, ticks, start):
+    bad = np.flatnonzero(~(ticks > 0))
+    if bad.size:
+        raise DataError(f"{path}: sample period (column 1 {plan['raw_names'][0]!r}, ticks of "
+                        f"1e-4 s) is {float(ticks[bad[0]])!r} at row {start + bad[0]}; "
+                        f"periods must be > 0")
+
+
+def _time_of_ticks(ticks, carry):
+    """(time [s], new carry): the running tick sum continued from ``carry`` (the sum before
+    this chunk), with the same additions in order as over the whole file, / 1e4."""
+    total = ticks.astype(np.float64)
+    if total.size:
+        total[0] += carry
+        np.cumsum(total, out=total)
+        carry = float(total[-1])
+    total /= TICKS_PER_S
+    return total, carry
+
+
+def _finish(path, plan, table, step, digest):
+    """The metadata convention on a chunk or a whole table (units converted first)."""
     warnings = list(plan["warnings"])
     units = cols.apply_units(table, plan["stored_units"], warnings)
-    extra = dict(plan["extra"])
-    table = meta.finish(table, path=path, digest=digest, fmt=NAME, variant=plan["variant"],
-                        units=units, warnings=warnings, extra=extra, step=step,
-                        step_scale=1.0 / TICKS_PER_S)
-    return table, carry
+    return meta.finish(table, path=path, digest=digest, fmt=NAME, variant=plan["variant"],
+                       units=units, warnings=warnings, extra=dict(plan["extra"]),
+                       step=step if "time" in table else None, step_scale=1.0 / TICKS_PER_S)
 
 
 def _column(path, plan, c, start, stop):
@@ -251,34 +280,46 @@ def read(path, require=("time",)):
     place when the file's byte order is not the machine's.
     """
     plan = _plan(path)
-    table = _table(path, plan, 0, plan["head"]["records"], 0.0, require, meta.Digest(path))[0]
-    return meta.require_rows(table, path)
+    digest = meta.Digest(path)
+    _, table, step = next(_chunks(path, plan, max(plan["head"]["records"], 1), require=require))
+    return meta.require_rows(_finish(path, plan, table, step, digest), path)
 
 
-def iter_chunks(path, rows, require=("time",)):
+def iter_chunks(path, rows, require=("time",), names=None):
     """Yield the file as tables of at most ``rows`` rows (``attrs["chunk"]`` gives the
-    first row), with time continued across chunks; memory stays ~ one chunk."""
+    first row), with time continued across chunks; memory stays ~ one chunk. ``names``:
+    the table columns to return (None: all); only their channels are read from disk."""
     plan = _plan(path)
     digest = meta.Digest(path)
-    n, rows = plan["head"]["records"], int(rows)
-    if n > rows:
-        plan.pop("first_column", None)  # chunks read their own slices
-    carry = 0.0
-    for start in range(0, max(n, 1), rows):
-        chunk, carry = _table(path, plan, start, min(start + rows, n), carry, require, digest)
+    for start, table, step in _chunks(path, plan, rows, names, require):
+        chunk = _finish(path, plan, table, step, digest)
         chunk.attrs["chunk"] = {"first_row": start, "rows": len(chunk)}
         yield chunk
 
 
-def _is_period_column(x):
+def _is_period_column(path, plan, block=1 << 20):
     """True when a 'Time' column holds sample periods: it does not increase strictly and
     it is constant over at least half of its steps (the rate changes rarely). A time
     column with a glitch (repeats, a step back) changes at nearly every row, so it stays
-    time and the time check reports the glitch instead of it being summed silently."""
-    if x.size < 2:
+    time and the time check reports the glitch instead of it being summed silently.
+    Read in blocks from the file, stopping as soon as the answer is certain."""
+    n = plan["head"]["records"]
+    steps = n - 1
+    if steps < 1:
         return False
-    step = np.diff(x)
-    return not bool(np.all(step > 0)) and np.count_nonzero(step == 0) * 2 >= step.size
+    equal, prev = 0, None
+    for start in range(0, n, block):
+        stop = min(start + block, n)
+        x = _column(path, plan, 0, start, stop)
+        if prev is not None:
+            x = np.concatenate(([prev], x))
+        prev = x[-1]
+        equal += int(np.count_nonzero(x[1:] == x[:-1]))  # a zero step is also not a rise
+        if equal * 2 >= steps:
+            return True
+        if (equal + n - stop) * 2 < steps:  # even all remaining steps equal would not do
+            return False
+    return False
 
 
 def write(path, data, units=None, variant="look32-f32-be", title="", gains=None):

@@ -101,19 +101,119 @@ def sampling(time, tolerance=1e-3, step=None, step_scale=1.0):
         rounded = _round_sig(1.0 / (step * (step_scale if given else 1.0)), 3)
         values, first = np.unique(rounded, return_index=True)  # distinct, in order of appearance
         return [float(v) for v in values[np.argsort(first, kind="stable")][:_MAX_SEGMENTS]], []
-    ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
     # a run's duration from the times themselves (sum of its steps; row 0 adds its own)
     before = time[np.maximum(starts - 1, 0)]
     before[0] = time[0] - float(step[0]) * (step_scale if given else 1.0)
-    rate = _round_sig((ends - starts + 1) / (time[ends] - before), 3)
+    ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
+    return _runs_to_rates(starts, before, time[ends], step.size)
+
+
+def _runs_to_rates(starts, before, t_end, n):
+    """(rates_hz, segments) of runs starting at rows ``starts`` (time ``before`` [s] just
+    before each, ``t_end`` [s] at each run's last row) in a record of ``n`` rows."""
+    ends = np.concatenate((starts[1:] - 1, [n - 1]))
+    rate = _round_sig((ends - starts + 1) / (t_end - before), 3)
     keep = np.concatenate(([True], rate[1:] != rate[:-1]))
     starts, rate = starts[keep], rate[keep]
-    ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
+    ends = np.concatenate((starts[1:] - 1, [n - 1]))
     rates = list(dict.fromkeys(float(r) for r in rate))
     if starts.size > _MAX_SEGMENTS:
         return rates[:_MAX_SEGMENTS], []
     segments = [[int(s), int(e), float(r)] for s, e, r in zip(starts, ends, rate)]
     return rates, segments
+
+
+class Sampling:
+    """``sampling`` of a record fed chunk by chunk (``add`` in row order), so that a streamed
+    conversion records the rates and segments of a whole read, in memory bounded by the
+    number of runs. ``result(again)`` equals ``sampling`` of the concatenated chunks;
+    ``again()`` re-yields the time chunks [s] and is called only for an irregular record
+    without exact steps (more than ``10 * _MAX_SEGMENTS`` runs: its summary needs every
+    step, which is not kept)."""
+
+    def __init__(self, tolerance=1e-3, step_scale=1.0):
+        self.tolerance, self.scale = tolerance, step_scale
+        self.n, self.given = 0, False
+        self.t_prev = self.s_prev = None  # time [s] and step of the last row fed
+        self.t0 = self.t1 = self.s0 = None
+        self.starts, self.before, self.steps = [np.zeros(1, np.int64)], [], []
+        self.count, self.summary = 1, None  # summary: {rounded rate: None} once irregular
+
+    def add(self, time, step=None):
+        """Feed the next rows: ``time`` [s] and, when exact, their ``step`` (see sampling)."""
+        time = np.asarray(time, dtype=np.float64)
+        if time.size == 0:
+            return
+        self.given = step is not None
+        ext_t = time if self.t_prev is None else np.concatenate(([self.t_prev], time))
+        if self.given:
+            s = np.asarray(step)
+        else:  # row 0's step is row 1's: a NaN here never starts a run, as in sampling
+            s = np.diff(ext_t) if self.t_prev is not None else np.concatenate(([np.nan], np.diff(time)))
+        if self.n == 0:
+            self.t0 = float(time[0])
+            self.s0 = float(s[0]) if self.given else None
+            self.steps = [s[:1]] if self.given else []
+        if self.t1 is None and ext_t.size >= 2:
+            self.t1 = float(ext_t[1])
+        ext_s = s if self.s_prev is None else np.concatenate(([self.s_prev], s))
+        base = self.n - (self.s_prev is not None)  # record row of ext_s[0]
+        if self.given:
+            change = ext_s[1:] != ext_s[:-1]
+        else:
+            with np.errstate(invalid="ignore"):
+                change = np.abs(ext_s[1:] - ext_s[:-1]) > self.tolerance * np.abs(ext_s[:-1])
+        new = np.flatnonzero(change) + base + 1  # record rows starting a run
+        self._record(new, ext_t, ext_s[new - base], self.n - (self.t_prev is not None))
+        self.n += time.size
+        self.t_prev, self.s_prev = float(time[-1]), s[-1]
+
+    def _record(self, new, ext_t, run_steps, t_base):
+        self.count += new.size
+        if self.summary is None and self.count > 10 * _MAX_SEGMENTS:
+            self.summary = {}
+            if self.given:  # exact steps are constant within a run: the runs' steps suffice
+                self._summarise(np.concatenate(self.steps))
+            self.starts, self.before, self.steps = [], [], []
+        if self.summary is not None:
+            if self.given:
+                self._summarise(run_steps)
+            return
+        self.starts.append(new)
+        self.before.append(ext_t[new - 1 - t_base])
+        if self.given:
+            self.steps.append(run_steps)
+
+    def _summarise(self, steps):
+        """Add the rounded rates of ``steps`` (in their order) to the summary."""
+        if len(self.summary) >= _MAX_SEGMENTS or not len(steps):
+            return
+        scale = self.scale if self.given else 1.0
+        rounded = _round_sig(1.0 / (np.asarray(steps, dtype=np.float64) * scale), 3)
+        values, first = np.unique(rounded, return_index=True)
+        for v in values[np.argsort(first, kind="stable")]:
+            self.summary.setdefault(float(v), None)
+
+    def result(self, again=None):
+        """(rates_hz, segments) as ``sampling`` gives for all rows fed."""
+        if self.n < 2:
+            return [], []
+        if self.summary is not None:
+            if not self.given:
+                if again is None:
+                    raise ValueError("irregular sampling without exact steps: result() needs again")
+                self.summary, prev = {}, None
+                for time in again():
+                    time = np.asarray(time, dtype=np.float64)
+                    if time.size:
+                        s = np.diff(time if prev is None else np.concatenate(([prev], time)))
+                        self._summarise(np.concatenate((s[:1], s)) if prev is None else s)
+                        prev = float(time[-1])
+            return list(self.summary)[:_MAX_SEGMENTS], []
+        first = self.t0 - (self.s0 * self.scale if self.given else self.t1 - self.t0)
+        before = np.concatenate([[first]] + self.before)
+        t_end = np.concatenate((before[1:], [self.t_prev]))
+        return _runs_to_rates(np.concatenate(self.starts), before, t_end, self.n)
 
 
 def _round_sig(x, digits):

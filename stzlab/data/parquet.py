@@ -69,8 +69,10 @@ def read(path, require=("time",)):
     return meta.require_rows(_finish(arrow.to_pandas(), stored, path, digest, require), path)
 
 
-def iter_chunks(path, rows, require=("time",)):
-    """Yield the table in record batches of at most ``rows`` rows (``attrs["chunk"]``)."""
+def iter_chunks(path, rows, require=("time",), names=None):
+    """Yield the table in record batches of at most ``rows`` rows (``attrs["chunk"]``);
+    ``names``: the columns to decode and return (None: all; names the file lacks are
+    ignored)."""
     import pyarrow.parquet as pq
 
     digest = meta.Digest(path)
@@ -80,7 +82,8 @@ def iter_chunks(path, rows, require=("time",)):
         raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
     stored = _stored_attrs(handle.schema_arrow, path)
     first, before = 0, None
-    for batch in handle.iter_batches(batch_size=int(rows)):
+    present = None if names is None else [c for c in handle.schema_arrow.names if c in names]
+    for batch in handle.iter_batches(batch_size=int(rows), columns=present):
         chunk = _finish(batch.to_pandas(), stored, path, digest, require, before, first)
         chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
         first += len(chunk)

@@ -230,9 +230,12 @@ def layout(path, columns=None):
 
 
 def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_before=None,
-                 first_row=0, notes=(), extra=None):
-    """Shared tail of the text readers: warnings, required columns, time check (continued
-    from ``t_before`` for chunks), unit conversion and the metadata convention."""
+                 first_row=0, notes=(), extra=None, names=None):
+    """Shared tail of the text readers: warnings, the columns ``names`` kept (None: all),
+    required columns, time check (continued from ``t_before`` for chunks), unit conversion
+    and the metadata convention."""
+    if names is not None:
+        table = table[[c for c in table.columns if c in names]]
     warnings = list(notes)
     if dropped:
         warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
@@ -259,13 +262,15 @@ def _drop_index(table, lay, path, first_row=0):
         "dropped the unnamed first column (a pandas index: integer row labels)"]
 
 
-def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0):
+def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0,
+            names=None):
     table, notes = _drop_index(table, lay, path, first_row)
     if not lay["stored"] and any(n in cols.COLUMNS for n in lay["names"]):
         notes.append("no units row: canonical columns assumed in canonical units")
     return finish_table(table, path, digest, fmt, lay["variant"], lay["stored"], dropped,
                         require, t_before, first_row, notes,
-                        extra={"comments": lay["comments"]} if lay["comments"] else None)
+                        extra={"comments": lay["comments"]} if lay["comments"] else None,
+                        names=names)
 
 
 def read(path, require=("time",), columns=None, fmt=NAME):
@@ -283,15 +288,17 @@ def read(path, require=("time",), columns=None, fmt=NAME):
     return _finish(table, lay, path, digest, fmt, dropped, require)
 
 
-def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME):
+def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME, names=None):
     """Yield the table in chunks of at most ``rows`` rows (``attrs["chunk"]``), with the
-    same checks as ``read`` (time is checked across chunk boundaries)."""
+    same checks as ``read`` (time is checked across chunk boundaries). ``names``: the
+    columns to return (None: all); every column is parsed and checked (NaN cells, trailing
+    all-zero rows are decided on all of them, as in ``read``), the others are dropped."""
     lay = layout(path, columns)
     digest = meta.Digest(path)
     t_before = None
     for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows):
         chunk = _finish(table, lay, path, digest, fmt, dropped, require,
-                        t_before=t_before, first_row=first)
+                        t_before=t_before, first_row=first, names=names)
         chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
         if len(chunk) and "time" in chunk:
             t_before = float(chunk["time"].iloc[-1])

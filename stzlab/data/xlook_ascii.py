@@ -88,10 +88,12 @@ def _check_count(path, rows, records):
                         f"{records} records")
 
 
-def _finish(table, lay, path, digest, dropped, require, t_before=None, first_row=0):
+def _finish(table, lay, path, digest, dropped, require, t_before=None, first_row=0,
+            names=None):
     return text.finish_table(table, path, digest, NAME, lay["variant"], lay["units"], dropped,
                              require, t_before, first_row,
-                             extra={"header": {"columns": lay["raw"], "units": lay["stored"]}})
+                             extra={"header": {"columns": lay["raw"], "units": lay["stored"]}},
+                             names=names)
 
 
 def read(path, require=("time",)):
@@ -104,9 +106,10 @@ def read(path, require=("time",)):
     return _finish(table, lay, path, digest, dropped, require)
 
 
-def iter_chunks(path, rows, require=("time",)):
+def iter_chunks(path, rows, require=("time",), names=None):
     """Yield the export in chunks of at most ``rows`` rows (``attrs["chunk"]``); the record
-    count is checked when the last chunk has been read."""
+    count is checked when the last chunk has been read. ``names``: columns to return (None:
+    all; the others are parsed, checked and dropped, see ``text.iter_chunks``)."""
     lay = layout(path)
     digest = meta.Digest(path)
     t_before, seen = None, 0
@@ -115,7 +118,7 @@ def iter_chunks(path, rows, require=("time",)):
         seen = first + len(table) + dropped
         if seen > lay["records"]:
             _check_count(path, seen, lay["records"])
-        chunk = _finish(table, lay, path, digest, dropped, require, t_before, first)
+        chunk = _finish(table, lay, path, digest, dropped, require, t_before, first, names)
         chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
         if len(chunk) and "time" in chunk:
             t_before = float(chunk["time"].iloc[-1])
