@@ -1,12 +1,15 @@
 """Reader throughput: a synthetic 10 kHz, 5-column log in every format, read by stzlab.data
-and by the plain baseline (numpy.fromfile for binary, pandas.read_csv for text).
+and by the plain baseline (numpy.fromfile for binary, pandas.read_csv for text); and the
+look binary -> Parquet conversion (``stzlab read FILE.look --out x.parquet``) side by side
+with its floor (numpy.fromfile of the same bytes), the old path and compression choices.
 
-    python3 benchmarks/bench_io.py            # 120 s at 10 kHz (1.2 M rows), < 3 min
+    python3 benchmarks/bench_io.py            # 120 s at 10 kHz (1.2 M rows); conversion of
+                                              # 1000 s (10 M rows, 200 MB); < 5 min
     python3 benchmarks/bench_io.py --full     # 1 hour at 10 kHz (36 M rows), the issue's size
 
 Writes reports/io_benchmark.md and reports/io_benchmark.json (``--full``:
-reports/io_benchmark_full.md / .json, so both sizes can be kept). MB/s = file size / best
-wall time of ``--repeat`` reads. The files go to a temporary directory that is removed.
+reports/io_benchmark_full.md / .json, so both sizes can be kept). MB/s = file size / median
+wall time of ``--repeat`` runs. The files go to a temporary directory that is removed.
 """
 
 import argparse
@@ -14,6 +17,7 @@ import json
 import os
 import pathlib
 import platform
+import subprocess
 import sys
 import tempfile
 import time
@@ -29,6 +33,7 @@ from stzlab.data import look, xlook_ascii  # noqa: E402
 
 RATE_HZ = 10_000.0
 CHUNK = 1_000_000  # rows per chunk for the data.iter_chunks rows
+OLD_REF = "f0a0d26"  # the commit before the streamed conversion (look reader 270-390 MB/s)
 
 
 def _drain(path, rows):
@@ -67,13 +72,13 @@ def _warm(path):
             pass
 
 
-def best_time(func, repeat):
-    best = np.inf
+def median_time(func, repeat):
+    times = []
     for _ in range(repeat):
         start = time.perf_counter()
         func()
-        best = min(best, time.perf_counter() - start)
-    return best
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
 
 
 def run(seconds, repeat, workdir):
@@ -84,7 +89,7 @@ def run(seconds, repeat, workdir):
     def record(name, path, ours, baseline, baseline_name):
         size = os.path.getsize(path)
         _warm(path)  # both readers then start from the page cache, not from the disk
-        t_ours, t_base = best_time(ours, repeat), best_time(baseline, repeat)
+        t_ours, t_base = median_time(ours, repeat), median_time(baseline, repeat)
         results.append({"format": name, "rows": rows, "columns": 5, "mb": size / 1e6,
                         "stzlab_s": t_ours, "stzlab_mb_s": size / 1e6 / t_ours,
                         "baseline": baseline_name, "baseline_s": t_base,
@@ -129,7 +134,116 @@ def run(seconds, repeat, workdir):
     return results
 
 
-def report(results, seconds, repeat, wall, name="io_benchmark"):
+# --- look binary -> Parquet -------------------------------------------------------------
+
+#: name -> (what it runs, Python statement timed in a fresh process; {look}, {out} filled in)
+CONVERSIONS = {
+    "numpy.fromfile (floor)": ("np.fromfile of the data bytes, one call, the floor",
+                               "np.fromfile({look!r}, dtype='>f4', offset={offset})"),
+    "hashlib.sha256": ("meta.sha256 of the file (what every read must also do)",
+                       "meta.sha256({look!r})"),
+    "old: read + write": (f"stzlab at {OLD_REF}: data.write(data.read(look)) (pandas -> "
+                          "arrow, snappy, statistics on every column)",
+                          "data.write(data.read({look!r}), {out!r})"),
+    "new: read + write": ("data.write(data.read(look)): whole table, the new writer",
+                          "data.write(data.read({look!r}), {out!r})"),
+    "new: streamed (lz4, split floats)": ("convert.look_to_parquet: chunks of 2^20 rows, "
+                                          "the default (what stzlab read runs)",
+                                          "convert.look_to_parquet({look!r}, {out!r})"),
+    "streamed, lz4": ("the same, floats PLAIN-encoded",
+                      "writers.PARQUET_SPLIT_FLOATS = False; convert.look_to_parquet({look!r}, {out!r})"),
+    "streamed, snappy, split floats": ("the same, snappy",
+                                       "writers.PARQUET_COMPRESSION = 'snappy'; "
+                                       "convert.look_to_parquet({look!r}, {out!r})"),
+    "streamed, uncompressed": ("the same, no compression, floats PLAIN",
+                               "writers.PARQUET_COMPRESSION = 'none'; writers.PARQUET_SPLIT_FLOATS = False; "
+                               "convert.look_to_parquet({look!r}, {out!r})"),
+    "imports only": ("the process's imports alone (subtract from peak RSS)", "pass"),
+}
+_PRELUDE = ("import sys, time; sys.path.insert(0, {root!r}); import numpy as np; "
+            "from stzlab import data; from stzlab.data import meta, writers{more}; "
+            "t = time.perf_counter(); {stmt}; t = time.perf_counter() - t; "
+            "hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM')]; "
+            "print(hwm[0].split()[1] if hwm else 'nan', t)")
+
+
+def _timed_process(stmt, root, more=", convert"):
+    """(seconds inside a fresh Python process, its peak RSS [MB]) of ``stmt``. The peak is
+    the process's VmHWM (Linux; NaN elsewhere): getrusage's maxrss would carry the
+    benchmark's own peak across fork and exec."""
+    code = _PRELUDE.format(root=str(root), more=more, stmt=stmt)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    out = proc.stdout.read()
+    if proc.wait():
+        raise RuntimeError(f"benchmark process failed: {stmt}")
+    hwm_kb, seconds = out.split()[-2:]
+    return float(seconds), float(hwm_kb) / 1024.0
+
+
+def _old_tree(workdir):
+    """stzlab as of OLD_REF, extracted into ``workdir`` (None when git cannot give it)."""
+    dest = workdir / "old"
+    try:
+        blob = subprocess.run(["git", "-C", str(ROOT), "archive", OLD_REF, "stzlab"],
+                              check=True, capture_output=True).stdout
+        dest.mkdir()
+        subprocess.run(["tar", "-x", "-C", str(dest)], input=blob, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return dest
+
+
+def convert_run(rows, repeat, workdir):
+    """Side-by-side medians of every CONVERSIONS entry on one look32-f32-be file of ``rows``
+    rows x 5 channels (runs interleaved round-robin, so load from other jobs is shared)."""
+    counts, _ = synthetic(rows)
+    path = workdir / "big.look"
+    look.write(path, counts, variant="look32-f32-be")
+    del counts
+    head, size = look.inspect(path), os.path.getsize(path)
+    old = _old_tree(workdir)
+    runs = {name: [] for name in CONVERSIONS if old is not None or not name.startswith("old")}
+    _warm(path)
+    for _ in range(repeat):
+        for name in runs:
+            out = workdir / "out.parquet"
+            out.unlink(missing_ok=True)
+            stmt = CONVERSIONS[name][1].format(look=str(path), out=str(out), offset=head["offset"])
+            root, more = (old, "") if name.startswith("old") else (ROOT, ", convert")
+            runs[name].append(_timed_process(stmt, root, more))
+    path.unlink()
+    results = []
+    for name, got in runs.items():
+        seconds = float(np.median([t for t, _ in got]))
+        results.append({"method": name, "what": CONVERSIONS[name][0], "rows": rows,
+                        "channels": 5, "mb": size / 1e6, "median_s": seconds,
+                        "runs_s": [t for t, _ in got],
+                        "mb_s": size / 1e6 / seconds if name != "imports only" else None,
+                        "peak_rss_mb": max(r for _, r in got)})
+        print(f"{name:>36}: {seconds:7.3f} s  {size / 1e6 / max(seconds, 1e-9):8.0f} MB/s  "
+              f"peak RSS {results[-1]['peak_rss_mb']:6.0f} MB", flush=True)
+    return results
+
+
+def convert_lines(conv, repeat):
+    """The report's conversion section (markdown lines)."""
+    r0 = conv[0]
+    lines = ["", "## look binary -> Parquet (`stzlab read FILE.look --out x.parquet`)", "",
+             f"One look32-f32-be file of {r0['rows']:,} rows x 5 float32 channels "
+             f"({r0['mb']:.0f} MB; the period column makes 6 table columns: float64 time, "
+             f"5 x float32). Each row is a fresh Python process timed after its imports; "
+             f"rows run interleaved, {repeat} rounds, median shown; MB/s of look file bytes; "
+             "peak RSS of the process (imports included: see 'imports only'). Output read back "
+             "equals stzlab.data.read(look), values and attrs (tests/test_io_convert.py).", "",
+             "| method | what | median s | MB/s | peak RSS MB |", "|---|---|---:|---:|---:|"]
+    for r in conv:
+        mbs = "" if r["mb_s"] is None else f"{r['mb_s']:.0f}"
+        lines.append(f"| {r['method']} | {r['what']} | {r['median_s']:.3f} | {mbs} | "
+                     f"{r['peak_rss_mb']:.0f} |")
+    return lines
+
+
+def report(results, seconds, repeat, wall, name="io_benchmark", conv=()):
     meta = {"seconds": seconds, "rate_hz": RATE_HZ, "repeat": repeat, "wall_s": wall,
             "load_average_1min_at_end": os.getloadavg()[0],
             "python": platform.python_version(), "numpy": np.__version__,
@@ -139,7 +253,7 @@ def report(results, seconds, repeat, wall, name="io_benchmark"):
         "# Reader throughput (benchmarks/bench_io.py)",
         "",
         f"Synthetic log: {seconds:g} s at {RATE_HZ:g} Hz = {results[0]['rows']:,} rows x 5 columns; "
-        f"best of {repeat} reads; {meta['cpus']} CPUs shared; Python {meta['python']}, "
+        f"median of {repeat} reads; {meta['cpus']} CPUs shared; Python {meta['python']}, "
         f"numpy {meta['numpy']}, pandas {meta['pandas']}. stzlab.data.read includes sha256 of "
         f"the file, content detection and all checks (NaN, time monotonic, trailing zeros). "
         f"'chunks' rows stream the file through data.iter_chunks({CHUNK:,} rows) and keep nothing.",
@@ -153,11 +267,15 @@ def report(results, seconds, repeat, wall, name="io_benchmark"):
                      f"{r['ratio']:.2f} |")
     lines += ["", f"Total benchmark wall time {wall:.0f} s; 1-minute load average at the end "
               f"{meta['load_average_1min_at_end']:.1f} on {meta['cpus']} CPUs (other jobs share "
-              f"the machine, so absolute MB/s vary from run to run; compare within a row).", ""]
+              f"the machine, so absolute MB/s vary from run to run; compare within a row)."]
+    if conv:
+        lines += convert_lines(conv, repeat)
+    lines.append("")
     out = ROOT / "reports"
     out.mkdir(exist_ok=True)
     (out / f"{name}.md").write_text("\n".join(lines), encoding="utf-8")
-    (out / f"{name}.json").write_text(json.dumps({"meta": meta, "results": results}, indent=2))
+    (out / f"{name}.json").write_text(json.dumps({"meta": meta, "results": results,
+                                                   "conversion": list(conv)}, indent=2))
     print(f"wrote {out / (name + '.md')}")
 
 
@@ -165,14 +283,21 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--full", action="store_true", help="1 hour at 10 kHz (36 M rows)")
     parser.add_argument("--seconds", type=float, default=120.0, help="log length [s] (default 120)")
-    parser.add_argument("--repeat", type=int, default=3, help="reads per timing (best is kept)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per timing (median is kept)")
+    parser.add_argument("--convert-rows", type=int, default=None,
+                        help="rows of the look -> Parquet file (default 10 M, --full 36 M; 0: skip)")
+    parser.add_argument("--convert-only", action="store_true", help="skip the reader table")
     args = parser.parse_args(argv)
     seconds = 3600.0 if args.full else args.seconds
+    conv_rows = args.convert_rows if args.convert_rows is not None else (
+        36_000_000 if args.full else 10_000_000)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="stzlab-bench-") as tmp:
-        results = run(seconds, args.repeat, pathlib.Path(tmp))
-    report(results, seconds, args.repeat, time.perf_counter() - start,
-           name="io_benchmark_full" if args.full else "io_benchmark")
+        results = [] if args.convert_only else run(seconds, args.repeat, pathlib.Path(tmp))
+        conv = convert_run(conv_rows, args.repeat, pathlib.Path(tmp)) if conv_rows else []
+    if not args.convert_only:
+        report(results, seconds, args.repeat, time.perf_counter() - start,
+               name="io_benchmark_full" if args.full else "io_benchmark", conv=conv)
 
 
 if __name__ == "__main__":

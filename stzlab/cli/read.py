@@ -1,5 +1,6 @@
 """``stzlab read FILE --out tidy.csv|.parquet``: any supported file -> a tidy table."""
 
+import pathlib
 import sys
 
 from ._common import TABLE, add_input, add_output
@@ -31,12 +32,32 @@ def read_record(path, args, require=("time",), command=None):
                     columns=getattr(args, "columns", None), require=require)
     if getattr(args, "normal_stress", None) is not None:
         table = plausible.with_normal_stress(table, args.normal_stress)
-    doubts = plausible.check(table)
-    table.attrs["plausibility"] = doubts
-    name = command or getattr(args, "command", None) or "stzlab"
-    for line in doubts:
-        print(f"stzlab {name}: warning: {path}: {line}", file=sys.stderr)
+    table.attrs["plausibility"] = _plausibility(table, path, command or getattr(args, "command", None))
     return table
+
+
+def _plausibility(table, path, command):
+    """Plausibility warnings of ``table`` (``stzlab.data.plausible``), each printed to stderr
+    as one line prefixed by the command; returns them (they go into the output's attrs)."""
+    from ..data import plausible
+
+    doubts = plausible.check(table)
+    for line in doubts:
+        print(f"stzlab {command or 'stzlab'}: warning: {path}: {line}", file=sys.stderr)
+    return doubts
+
+
+def _streams(args):
+    """True when ``stzlab read`` can stream: a look binary to Parquet, no column map or
+    constant normal stress (which change the whole table)."""
+    from .. import data
+    from ..data.writers import FORMATS
+
+    if args.columns is not None or args.normal_stress is not None:
+        return False
+    if FORMATS.get(pathlib.Path(args.out).suffix.lower()) != "parquet":
+        return False
+    return (args.format or data.format_of(args.file)) == "look"
 
 
 def add_input_arguments(p, out=True):
@@ -63,7 +84,15 @@ def register(subparsers):
 def run(args):
     from .. import data
 
-    table = read_record(args.file, args)
-    data.write(table, args.out, units_row=not args.no_units_row)
-    print(f"wrote {args.out}: {len(table)} rows, {len(table.columns)} columns")
+    if _streams(args):  # chunk by chunk, memory ~ one chunk (stzlab.data.convert)
+        from ..data import convert, plausible
+
+        rows, ncols = convert.look_to_parquet(
+            args.file, args.out, keep=plausible.COLUMNS,
+            annotate=lambda kept: {"plausibility": _plausibility(kept, args.file, "read")})
+    else:
+        table = read_record(args.file, args)
+        data.write(table, args.out, units_row=not args.no_units_row)
+        rows, ncols = len(table), len(table.columns)
+    print(f"wrote {args.out}: {rows} rows, {ncols} columns")
     return 0

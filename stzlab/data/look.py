@@ -231,6 +231,8 @@ def _chunks(path, plan, rows, names=None, require=("time",)):
 
 
 def _check_ticks(path, plan, ticks, start):
+    if not ticks.size or ticks.min() > 0:  # one pass in the usual case (NaN fails too)
+        return
     bad = np.flatnonzero(~(ticks > 0))
     if bad.size:
         raise DataError(f"{path}: sample period (column 1 {plan['raw_names'][0]!r}, ticks of "

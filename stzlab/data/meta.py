@@ -145,30 +145,38 @@ class Sampling:
         if time.size == 0:
             return
         self.given = step is not None
-        ext_t = time if self.t_prev is None else np.concatenate(([self.t_prev], time))
         if self.given:
             s = np.asarray(step)
+        elif self.t_prev is not None:
+            s = np.empty(time.size)
+            s[0] = time[0] - self.t_prev
+            np.subtract(time[1:], time[:-1], out=s[1:])
         else:  # row 0's step is row 1's: a NaN here never starts a run, as in sampling
-            s = np.diff(ext_t) if self.t_prev is not None else np.concatenate(([np.nan], np.diff(time)))
+            s = np.concatenate(([np.nan], np.diff(time)))
         if self.n == 0:
             self.t0 = float(time[0])
             self.s0 = float(s[0]) if self.given else None
             self.steps = [s[:1]] if self.given else []
-        if self.t1 is None and ext_t.size >= 2:
-            self.t1 = float(ext_t[1])
-        ext_s = s if self.s_prev is None else np.concatenate(([self.s_prev], s))
-        base = self.n - (self.s_prev is not None)  # record row of ext_s[0]
-        if self.given:
-            change = ext_s[1:] != ext_s[:-1]
-        else:
-            with np.errstate(invalid="ignore"):
-                change = np.abs(ext_s[1:] - ext_s[:-1]) > self.tolerance * np.abs(ext_s[:-1])
-        new = np.flatnonzero(change) + base + 1  # record rows starting a run
-        self._record(new, ext_t, ext_s[new - base], self.n - (self.t_prev is not None))
+        if self.t1 is None and self.n + time.size >= 2:
+            self.t1 = float(time[1 - self.n])
+        new = np.flatnonzero(self._changes(s[:-1], s[1:])) + 1  # chunk rows starting a run
+        if self.s_prev is not None and self._changes(np.asarray([self.s_prev]), s[:1])[0]:
+            new = np.concatenate(([0], new))
+        before = time[np.maximum(new - 1, 0)]
+        if new.size and new[0] == 0:
+            before[0] = self.t_prev
+        self._record(new + self.n, before, s[new])
         self.n += time.size
         self.t_prev, self.s_prev = float(time[-1]), s[-1]
 
-    def _record(self, new, ext_t, run_steps, t_base):
+    def _changes(self, a, b):
+        """True where step ``b`` starts a new run after step ``a`` (see sampling)."""
+        if self.given:
+            return a != b
+        with np.errstate(invalid="ignore"):
+            return np.abs(b - a) > self.tolerance * np.abs(a)
+
+    def _record(self, new, before, run_steps):
         self.count += new.size
         if self.summary is None and self.count > 10 * _MAX_SEGMENTS:
             self.summary = {}
@@ -180,7 +188,7 @@ class Sampling:
                 self._summarise(run_steps)
             return
         self.starts.append(new)
-        self.before.append(ext_t[new - 1 - t_base])
+        self.before.append(before)
         if self.given:
             self.steps.append(run_steps)
 
@@ -227,19 +235,28 @@ def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, st
     """Attach the metadata convention to ``table`` and return it (``step``: see sampling)."""
     rates, segments = (sampling(table["time"].to_numpy(), step=step, step_scale=step_scale)
                        if "time" in table else ([], []))
-    table.attrs.update({
-        "units": {c: units.get(c, "") for c in table.columns},
+    table.attrs.update(attributes(table.columns, path=path, digest=digest, fmt=fmt,
+                                  variant=variant, units=units, warnings=warnings, extra=extra,
+                                  rates=rates, segments=segments))
+    return table
+
+
+def attributes(columns, *, path, digest, fmt, variant, units, warnings, extra=None, rates=(),
+               segments=()):
+    """The metadata convention (module docstring) of a table with ``columns``, as a dict;
+    ``digest`` (a hex string or a ``Digest``) is waited for here."""
+    attrs = {
+        "units": {c: units.get(c, "") for c in columns},
         "source": str(path),
         "sha256": digest if isinstance(digest, str) else digest.hex(),
         "format": fmt,
         "variant": variant,
-        "sampling_rates_hz": rates,
-        "sampling_segments": segments,
+        "sampling_rates_hz": list(rates),
+        "sampling_segments": list(segments),
         "warnings": list(warnings),
-    })
-    if extra:
-        table.attrs.update(extra)
-    return table
+    }
+    attrs.update(extra or {})
+    return attrs
 
 
 def require(table, required, path):

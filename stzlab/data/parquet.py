@@ -24,8 +24,11 @@ def sniff(head):
     return head[:4] == MAGIC
 
 
-def _stored_attrs(schema, path):
-    raw = (schema.metadata or {}).get(b"stzlab")
+def _stored_attrs(handle, path):
+    """The stzlab attrs of ParquetFile ``handle``: in the file's key-value metadata (written
+    last by ``writers``), or in the Arrow schema's metadata (files of earlier versions)."""
+    raw = ((handle.metadata.metadata or {}).get(b"stzlab")
+           or (handle.schema_arrow.metadata or {}).get(b"stzlab"))
     if raw is None:
         return {}
     try:
@@ -62,10 +65,11 @@ def read(path, require=("time",)):
 
     digest = meta.Digest(path)
     try:
-        arrow = pq.read_table(path)
+        handle = pq.ParquetFile(path)
+        arrow = handle.read()
     except Exception as exc:  # pyarrow raises its own ArrowInvalid/OSError family
         raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
-    stored = _stored_attrs(arrow.schema, path)
+    stored = _stored_attrs(handle, path)
     return meta.require_rows(_finish(arrow.to_pandas(), stored, path, digest, require), path)
 
 
@@ -80,7 +84,7 @@ def iter_chunks(path, rows, require=("time",), names=None):
         handle = pq.ParquetFile(path, pre_buffer=False)  # pre-buffering keeps every batch
     except Exception as exc:
         raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
-    stored = _stored_attrs(handle.schema_arrow, path)
+    stored = _stored_attrs(handle, path)
     first, before = 0, None
     present = None if names is None else [c for c in handle.schema_arrow.names if c in names]
     for batch in handle.iter_batches(batch_size=int(rows), columns=present):

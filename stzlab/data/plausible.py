@@ -23,6 +23,8 @@ RANGES = {
     "mu": (0.0, 5.0),  # -
 }
 _UNITS = {"shear_stress": "MPa", "normal_stress": "MPa", "layer_thickness": "µm", "mu": ""}
+#: the columns ``check`` looks at (a table of these alone gives the same warnings)
+COLUMNS = ("shear_stress", "normal_stress", "layer_thickness", "mu")
 MU_RANGE = (0.0, 5.0)  # friction a lab record can show
 MU_IMPLAUSIBLE = 50.0  # shear/normal above this: the normal-stress column is not a stress
 

@@ -32,6 +32,8 @@ import stat
 import tempfile
 import threading
 
+import numpy as np
+
 from ..errors import DataError
 
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
@@ -227,19 +229,133 @@ def _write_csv(table, tmp, float_format, units_row):
 
 
 def _write_parquet(table, tmp):
+    _parquet_chunks([table], tmp, table.attrs)
+
+
+#: Parquet compression and float encoding of every table stzlab writes, chosen by measure
+#: (reports/io_benchmark.md): byte-stream-split floats compress well with lz4 (lab counts
+#: and rounded values: ~7x) and still convert a look file faster than 500 MB/s
+PARQUET_COMPRESSION = "lz4"
+PARQUET_SPLIT_FLOATS = True
+
+
+def _arrow(table):
+    """pyarrow Table of DataFrame ``table`` (index dropped). Numeric numpy columns become
+    arrow arrays over the same memory, declared non-nullable (numpy holds no nulls, and a
+    required column writes no definition levels); any other column, or a table whose
+    names are not unique strings, goes through pyarrow's pandas conversion."""
     import pyarrow as pa
+
+    names = list(table.columns)
+    dtypes = [table[c].dtype for c in names] if len(set(names)) == len(names) else []
+    if dtypes and all(isinstance(n, str) for n in names) and all(
+            isinstance(d, np.dtype) and d.kind in "biuf" for d in dtypes):
+        arrays = [pa.array(table[c].to_numpy()) for c in names]
+        schema = pa.schema([pa.field(c, a.type, nullable=False) for c, a in zip(names, arrays)])
+        return pa.Table.from_arrays(arrays, schema=schema)
+    return pa.Table.from_pandas(table, preserve_index=False)
+
+
+def _parquet_options(schema):
+    """ParquetWriter settings for ``schema``: no dictionary for floats (measured numbers
+    rarely repeat and trying it costs more than the rest of the write), statistics for
+    ``time`` only (row groups can be skipped by time; the rest cost ~30 % of a write),
+    values handed to the encoder 64 Ki at a time (pyarrow's 1 Ki costs ~10 % more)."""
+    import pyarrow as pa
+
+    floats = [f.name for f in schema if pa.types.is_floating(f.type)]
+    others = [f.name for f in schema if f.name not in floats]
+    return {"compression": PARQUET_COMPRESSION, "use_dictionary": others or False,
+            "write_statistics": ["time"] if "time" in schema.names else False,
+            "write_batch_size": 1 << 16,
+            "use_byte_stream_split": (floats or False) if PARQUET_SPLIT_FLOATS else False}
+
+
+def _parquet_chunks(tables, tmp, attrs):
+    """Write the DataFrames ``tables`` (same columns and dtypes, in row order) to the
+    Parquet file ``tmp`` in row groups of ROW_GROUP_ROWS rows, with the JSON-ready
+    ``attrs`` under ``stzlab``: a dict goes into the Arrow schema's metadata (a whole
+    table: ``pq.read_table(f).schema.metadata`` shows it); a callable is called after the
+    last table and its dict goes into the file's key-value metadata, written last (a
+    stream: work that ends late, such as the file digest, is not waited for before the
+    data are written). Returns the number of rows written."""
     import pyarrow.parquet as pq
 
-    arrow = pa.Table.from_pandas(table, preserve_index=False)
-    meta = dict(arrow.schema.metadata or {})
-    attrs = {k: v for k, v in table.attrs.items() if _jsonable(v)}
-    meta[b"stzlab"] = json.dumps(attrs).encode()
-    # dictionary encoding only pays for repeated values; measured numbers rarely repeat and
-    # trying it costs more than the rest of the write
-    floats = [f.name for f in arrow.schema if pa.types.is_floating(f.type)]
-    dictionary = [f.name for f in arrow.schema if f.name not in floats]
-    pq.write_table(arrow.replace_schema_metadata(meta), tmp, use_dictionary=dictionary or False,
-                   row_group_size=ROW_GROUP_ROWS)
+    def stored(values):
+        return json.dumps({k: v for k, v in values.items() if _jsonable(v)})
+
+    writer, rows = None, 0
+    try:
+        for table in _ahead(tables) if callable(attrs) else tables:
+            arrow = _arrow(table)
+            if writer is None:
+                if not callable(attrs):
+                    arrow = arrow.replace_schema_metadata(
+                        dict(arrow.schema.metadata or {}, stzlab=stored(attrs)))
+                writer = pq.ParquetWriter(tmp, arrow.schema, **_parquet_options(arrow.schema))
+            writer.write_table(arrow, row_group_size=ROW_GROUP_ROWS)
+            rows += arrow.num_rows
+        if writer is None:
+            raise DataError(f"{tmp}: no table to write")
+        if callable(attrs):
+            writer.add_key_value_metadata({"stzlab": stored(attrs())})
+    finally:
+        if writer is not None:
+            writer.close()
+    return rows
+
+
+def _ahead(iterable, depth=2):
+    """Yield the items of ``iterable``, produced by a background thread up to ``depth``
+    items ahead, so that producing the next chunk (reading, numpy: the GIL is released)
+    overlaps with writing this one. An exception in the producer is raised here; when
+    the consumer stops early, the producer stops at its next item."""
+    import queue
+
+    items, stop, done = queue.Queue(maxsize=depth), threading.Event(), object()
+
+    def produce():
+        try:
+            for item in iterable:
+                while not stop.is_set():
+                    try:
+                        items.put((item, None), timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+                if stop.is_set():
+                    return
+            items.put((done, None))
+        except BaseException as exc:  # handed to the consumer
+            items.put((done, exc))
+
+    worker = threading.Thread(target=produce, daemon=True)
+    worker.start()
+    try:
+        while True:
+            item, exc = items.get()
+            if item is done:
+                if exc is not None:
+                    raise exc
+                return
+            yield item
+    finally:
+        stop.set()
+        while worker.is_alive():  # unblock a producer waiting on a full queue
+            with contextlib.suppress(queue.Empty):
+                items.get(timeout=0.1)
+        worker.join()
+
+
+def write_parquet_chunks(tables, path, attrs):
+    """Write the DataFrames ``tables`` (an iterable, consumed once: chunks of one table
+    in row order) to one Parquet file at ``path``, atomically, with the metadata
+    ``attrs()`` gives after the last chunk; memory stays ~ one chunk. Returns the rows."""
+    check_destination(path)
+    if FORMATS[pathlib.Path(path).suffix.lower()] != "parquet":
+        raise DataError(f"{path}: chunked writing makes Parquet files (.parquet, .pq) only")
+    with atomic_output(path) as tmp:
+        return _parquet_chunks(tables, tmp, attrs)
 
 
 def _jsonable(value):

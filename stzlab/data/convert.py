@@ -1,0 +1,64 @@
+"""Streamed conversion of a look binary to Parquet (``stzlab read FILE.look --out x.parquet``).
+
+The file is read chunk by chunk (``look._chunks``: the reader's checks, units converted),
+each chunk goes to the Parquet writer as arrow arrays over the chunk's own memory, and the
+metadata ``read`` would attach (sampling of the whole record, sha256, units, warnings) is
+accumulated on the way and written last, in the file's key-value metadata. The sha256 is
+computed in a background thread from the start and waited for only then. Memory stays
+~ one chunk (plus the columns ``keep`` asks for); the output is atomic (writers). Read
+back with ``stzlab.data.read``, the output equals ``read(path)``, values and attrs.
+"""
+
+import pandas as pd
+
+from . import columns as cols
+from . import look, meta
+from .writers import write_parquet_chunks
+
+#: rows per chunk: 2^20 rows of 4-6 float32 channels (+ float64 time) ~ 30 MB in flight
+ROWS = 1 << 20
+
+
+def look_to_parquet(path, out, rows=ROWS, require=("time",), keep=(), annotate=None):
+    """Convert look binary ``path`` to Parquet ``out`` chunk by chunk; returns (rows, columns).
+
+    ``keep``: table columns held whole (e.g. for plausibility checks) and handed, as one
+    table, to ``annotate(table) -> dict``, whose entries are added to the metadata.
+    Raises DataError as ``read`` does (the output then stays as it was).
+    """
+    plan = look._plan(path)
+    digest = meta.Digest(path)
+    sampling = meta.Sampling(step_scale=1.0 / look.TICKS_PER_S)
+    seen = {"rows": 0, "columns": None, "units": None, "warnings": None, "kept": []}
+
+    def chunks():
+        for _, table, step in look._chunks(path, plan, rows, require=require):
+            warnings = list(plan["warnings"])
+            units = cols.apply_units(table, plan["stored_units"], warnings)
+            if seen["units"] is None:
+                seen.update(units=units, warnings=warnings, columns=list(table.columns))
+            if "time" in table:
+                sampling.add(table["time"].to_numpy(), step)
+            wanted = [c for c in table.columns if c in keep]
+            if wanted:
+                seen["kept"].append(table[wanted])
+            seen["rows"] += len(table)
+            yield table
+
+    def again():  # irregular sampling without exact steps: the summary needs every step
+        return (t["time"].to_numpy() for _, t, _ in look._chunks(path, plan, rows, names=("time",)))
+
+    def attrs():
+        meta.require_rows(pd.DataFrame(index=range(seen["rows"])), path)
+        rates, segments = sampling.result(again)
+        out_attrs = meta.attributes(seen["columns"], path=path, digest=digest, fmt=look.NAME,
+                                    variant=plan["variant"], units=seen["units"],
+                                    warnings=seen["warnings"], extra=dict(plan["extra"]),
+                                    rates=rates, segments=segments)
+        if annotate is not None:
+            kept = pd.concat(seen["kept"], ignore_index=True) if seen["kept"] else pd.DataFrame()
+            out_attrs.update(annotate(kept))
+        return out_attrs
+
+    write_parquet_chunks(chunks(), out, attrs)
+    return seen["rows"], len(seen["columns"] or ())
