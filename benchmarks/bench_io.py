@@ -4,7 +4,7 @@ look binary -> Parquet conversion (``stzlab read FILE.look --out x.parquet``) si
 with its floor (numpy.fromfile of the same bytes), the old path and compression choices.
 
     python3 benchmarks/bench_io.py            # 120 s at 10 kHz (1.2 M rows); conversion of
-                                              # 1000 s (10 M rows, 200 MB); < 5 min
+                                              # 2000 s (20 M rows, 400 MB); < 5 min
     python3 benchmarks/bench_io.py --full     # 1 hour at 10 kHz (36 M rows), the issue's size
 
 Writes reports/io_benchmark.md and reports/io_benchmark.json (``--full``:
@@ -158,26 +158,33 @@ CONVERSIONS = {
     "streamed, uncompressed": ("the same, no compression, floats PLAIN",
                                "writers.PARQUET_COMPRESSION = 'none'; writers.PARQUET_SPLIT_FLOATS = False; "
                                "convert.look_to_parquet({look!r}, {out!r})"),
+    "old: stzlab read (CLI main)": (f"stzlab at {OLD_REF}: cli.main(['read', look, '--out', "
+                                    "x.parquet]) in process",
+                                    "from stzlab.cli import main; main(['read', {look!r}, '--out', {out!r}])"),
+    "new: stzlab read (CLI main)": ("the same now: streams (plausibility, staged rename)",
+                                    "from stzlab.cli import main; main(['read', {look!r}, '--out', {out!r}])"),
     "imports only": ("the process's imports alone (subtract from peak RSS)", "pass"),
 }
-_PRELUDE = ("import sys, time; sys.path.insert(0, {root!r}); import numpy as np; "
+_PRELUDE = ("import os, sys, time; sys.path.insert(0, {root!r}); import numpy as np; "
             "from stzlab import data; from stzlab.data import meta, writers{more}; "
-            "t = time.perf_counter(); {stmt}; t = time.perf_counter() - t; "
+            "c = os.times(); t = time.perf_counter(); {stmt}; t = time.perf_counter() - t; "
+            "e = os.times(); cpu = e.user + e.system - c.user - c.system; "
             "hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM')]; "
-            "print(hwm[0].split()[1] if hwm else 'nan', t)")
+            "print(cpu, hwm[0].split()[1] if hwm else 'nan', t)")
 
 
 def _timed_process(stmt, root, more=", convert"):
-    """(seconds inside a fresh Python process, its peak RSS [MB]) of ``stmt``. The peak is
-    the process's VmHWM (Linux; NaN elsewhere): getrusage's maxrss would carry the
-    benchmark's own peak across fork and exec."""
+    """(wall seconds, CPU seconds of all its threads, peak RSS [MB]) of ``stmt`` in a fresh
+    Python process, timed after its imports. The peak is the process's VmHWM (Linux; NaN
+    elsewhere): getrusage's maxrss would carry the benchmark's own peak across fork and
+    exec."""
     code = _PRELUDE.format(root=str(root), more=more, stmt=stmt)
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     out = proc.stdout.read()
     if proc.wait():
         raise RuntimeError(f"benchmark process failed: {stmt}")
-    hwm_kb, seconds = out.split()[-2:]
-    return float(seconds), float(hwm_kb) / 1024.0
+    cpu, hwm_kb, seconds = out.split()[-3:]
+    return float(seconds), float(cpu), float(hwm_kb) / 1024.0
 
 
 def _old_tree(workdir):
@@ -214,14 +221,16 @@ def convert_run(rows, repeat, workdir):
     path.unlink()
     results = []
     for name, got in runs.items():
-        seconds = float(np.median([t for t, _ in got]))
+        seconds = float(np.median([t for t, _, _ in got]))
         results.append({"method": name, "what": CONVERSIONS[name][0], "rows": rows,
                         "channels": 5, "mb": size / 1e6, "median_s": seconds,
-                        "runs_s": [t for t, _ in got],
+                        "runs_s": [t for t, _, _ in got],
+                        "cpu_s": float(np.median([c for _, c, _ in got])),
                         "mb_s": size / 1e6 / seconds if name != "imports only" else None,
-                        "peak_rss_mb": max(r for _, r in got)})
+                        "peak_rss_mb": max(r for _, _, r in got)})
         print(f"{name:>36}: {seconds:7.3f} s  {size / 1e6 / max(seconds, 1e-9):8.0f} MB/s  "
-              f"peak RSS {results[-1]['peak_rss_mb']:6.0f} MB", flush=True)
+              f"cpu {results[-1]['cpu_s']:6.3f} s  peak RSS {results[-1]['peak_rss_mb']:6.0f} MB",
+              flush=True)
     return results
 
 
@@ -235,11 +244,12 @@ def convert_lines(conv, repeat):
              f"rows run interleaved, {repeat} rounds, median shown; MB/s of look file bytes; "
              "peak RSS of the process (imports included: see 'imports only'). Output read back "
              "equals stzlab.data.read(look), values and attrs (tests/test_io_convert.py).", "",
-             "| method | what | median s | MB/s | peak RSS MB |", "|---|---|---:|---:|---:|"]
+             "| method | what | median wall s | MB/s | CPU s (all threads) | peak RSS MB |",
+             "|---|---|---:|---:|---:|---:|"]
     for r in conv:
         mbs = "" if r["mb_s"] is None else f"{r['mb_s']:.0f}"
         lines.append(f"| {r['method']} | {r['what']} | {r['median_s']:.3f} | {mbs} | "
-                     f"{r['peak_rss_mb']:.0f} |")
+                     f"{r['cpu_s']:.2f} | {r['peak_rss_mb']:.0f} |")
     return lines
 
 
@@ -285,12 +295,12 @@ def main(argv=None):
     parser.add_argument("--seconds", type=float, default=120.0, help="log length [s] (default 120)")
     parser.add_argument("--repeat", type=int, default=3, help="runs per timing (median is kept)")
     parser.add_argument("--convert-rows", type=int, default=None,
-                        help="rows of the look -> Parquet file (default 10 M, --full 36 M; 0: skip)")
+                        help="rows of the look -> Parquet file (default 20 M, --full 36 M; 0: skip)")
     parser.add_argument("--convert-only", action="store_true", help="skip the reader table")
     args = parser.parse_args(argv)
     seconds = 3600.0 if args.full else args.seconds
     conv_rows = args.convert_rows if args.convert_rows is not None else (
-        36_000_000 if args.full else 10_000_000)
+        36_000_000 if args.full else 20_000_000)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="stzlab-bench-") as tmp:
         results = [] if args.convert_only else run(seconds, args.repeat, pathlib.Path(tmp))

@@ -23,6 +23,8 @@ and is constant over at least half of its steps, it is read as ticks: kept raw a
 at one period after the start. Otherwise it is time, and must increase strictly.
 """
 
+import contextlib
+import mmap
 import struct
 
 import numpy as np
@@ -174,7 +176,8 @@ def _plan(path):
                                  "columns": [{k: d[k] for k in ("name", "units", "gain", "comment")}
                                              for d in head["descriptors"]]}}}
     if names and names[0] == "time" and head["records"]:
-        plan["period"] = _is_period_column(path, plan)
+        with _mapped(path, plan):
+            plan["period"] = _is_period_column(path, plan)
     if plan["period"]:
         names[0] = "sample_period"
         raw_units[0] = "1e-4 s"
@@ -206,12 +209,17 @@ def _chunks(path, plan, rows, names=None, require=("time",)):
     Only the columns for ``names`` are read from disk; ``step`` holds the chunk's sample
     periods [ticks] when known. Time (the running tick sum of period files, or the time
     column) continues across chunks and is checked for strict increase across them."""
-    n = plan["head"]["records"]
     keep, derive = _select(plan, names)
-    carry = 0.0
+    with _mapped(path, plan):
+        yield from _chunks_mapped(path, plan, rows, names, require, keep, derive)
+
+
+def _chunks_mapped(path, plan, rows, names, require, keep, derive):
+    n, carry = plan["head"]["records"], 0.0
     for start in range(0, max(n, 1), int(rows)):
         stop = min(start + int(rows), n)
         arrays = {c: _column(path, plan, c, start, stop) for c in keep}
+        _release(plan, keep, start, stop)
         data, step = {}, None
         if plan["period"] and 0 in arrays:
             step = arrays[0]
@@ -228,6 +236,19 @@ def _chunks(path, plan, rows, names=None, require=("time",)):
             meta.check_time(t, path, first_row=start, before=carry if start else None)
             carry = float(t[-1]) if t.size else carry
         yield start, table, step
+
+
+def _release(plan, keep, start, stop):
+    """Drop the mapped pages of rows start..stop-1 of columns ``keep`` from this process
+    (they stay in the page cache), so that resident memory stays ~ one chunk."""
+    mapped = plan.get("map")
+    if mapped is None or not hasattr(mapped, "madvise") or not hasattr(mmap, "MADV_DONTNEED"):
+        return
+    head, size = plan["head"], plan["dtype"].itemsize
+    for c in keep:
+        first = head["offset"] + (c * head["records"] + start) * size
+        begin = first - first % mmap.PAGESIZE
+        mapped.madvise(mmap.MADV_DONTNEED, begin, first + (stop - start) * size - begin)
 
 
 def _check_ticks(path, plan, ticks, start):
@@ -262,14 +283,37 @@ def _finish(path, plan, table, step, digest):
 
 
 def _column(path, plan, c, start, stop):
-    """Rows start..stop-1 of column ``c`` in native byte order (one read, swapped in place)."""
+    """Rows start..stop-1 of column ``c``, a new array in native byte order: one copy from
+    the file's memory map when ``_mapped`` opened one (swapped while copied), else one
+    ``numpy.fromfile`` read swapped in place."""
     head, dtype = plan["head"], plan["dtype"]
     native = dtype.newbyteorder("=")
-    a = np.fromfile(path, dtype=native, count=stop - start,
-                    offset=head["offset"] + (c * head["records"] + start) * dtype.itemsize)
+    offset = head["offset"] + (c * head["records"] + start) * dtype.itemsize
+    mapped = plan.get("map")
+    if mapped is not None:
+        return np.frombuffer(mapped, dtype=dtype, count=stop - start, offset=offset).astype(native)
+    a = np.fromfile(path, dtype=native, count=stop - start, offset=offset)
     if dtype != native:
         a.byteswap(inplace=True)
     return a
+
+
+@contextlib.contextmanager
+def _mapped(path, plan):
+    """Map the file read-only while the block runs (``_column`` copies from the map: a
+    quarter of the time of read + swap). The header was checked against the file size;
+    a file truncated by another process while mapped would end the process (SIGBUS)."""
+    if plan["head"]["records"] == 0 or "map" in plan:
+        yield
+        return
+    with open(path, "rb") as handle:
+        mapped = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
+    plan["map"] = mapped
+    try:
+        yield
+    finally:
+        del plan["map"]
+        mapped.close()
 
 
 def read(path, require=("time",)):
