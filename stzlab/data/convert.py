@@ -26,8 +26,8 @@ def look_to_parquet(path, out, rows=ROWS, require=("time",), keep=(), annotate=N
     table, to ``annotate(table) -> dict``, whose entries are added to the metadata.
     Raises DataError as ``read`` does (the output then stays as it was).
     """
+    digest = meta.Digest(path)  # from the start, in a background thread
     plan = look._plan(path)
-    digest = meta.Digest(path)
     sampling = meta.Sampling(step_scale=1.0 / look.TICKS_PER_S)
     seen = {"rows": 0, "columns": None, "units": None, "warnings": None, "kept": []}
 

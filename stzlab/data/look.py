@@ -219,7 +219,6 @@ def _chunks_mapped(path, plan, rows, names, require, keep, derive):
     for start in range(0, max(n, 1), int(rows)):
         stop = min(start + int(rows), n)
         arrays = {c: _column(path, plan, c, start, stop) for c in keep}
-        _release(plan, keep, start, stop)
         data, step = {}, None
         if plan["period"] and 0 in arrays:
             step = arrays[0]
@@ -238,17 +237,12 @@ def _chunks_mapped(path, plan, rows, names, require, keep, derive):
         yield start, table, step
 
 
-def _release(plan, keep, start, stop):
-    """Drop the mapped pages of rows start..stop-1 of columns ``keep`` from this process
-    (they stay in the page cache), so that resident memory stays ~ one chunk."""
-    mapped = plan.get("map")
-    if mapped is None or not hasattr(mapped, "madvise") or not hasattr(mmap, "MADV_DONTNEED"):
-        return
-    head, size = plan["head"], plan["dtype"].itemsize
-    for c in keep:
-        first = head["offset"] + (c * head["records"] + start) * size
+def _release(mapped, first, length):
+    """Drop the mapped pages of bytes first..first+length-1 from this process (they stay in
+    the page cache; a later access maps them again), so resident memory stays ~ a chunk."""
+    if hasattr(mapped, "madvise") and hasattr(mmap, "MADV_DONTNEED") and length > 0:
         begin = first - first % mmap.PAGESIZE
-        mapped.madvise(mmap.MADV_DONTNEED, begin, first + (stop - start) * size - begin)
+        mapped.madvise(mmap.MADV_DONTNEED, begin, first + length - begin)
 
 
 def _check_ticks(path, plan, ticks, start):
@@ -291,7 +285,9 @@ def _column(path, plan, c, start, stop):
     offset = head["offset"] + (c * head["records"] + start) * dtype.itemsize
     mapped = plan.get("map")
     if mapped is not None:
-        return np.frombuffer(mapped, dtype=dtype, count=stop - start, offset=offset).astype(native)
+        a = np.frombuffer(mapped, dtype=dtype, count=stop - start, offset=offset).astype(native)
+        _release(mapped, offset, (stop - start) * dtype.itemsize)
+        return a
     a = np.fromfile(path, dtype=native, count=stop - start, offset=offset)
     if dtype != native:
         a.byteswap(inplace=True)
@@ -325,8 +321,8 @@ def read(path, require=("time",)):
     Each column is read with one ``numpy.fromfile`` call (read-only) and byte-swapped in
     place when the file's byte order is not the machine's.
     """
+    digest = meta.Digest(path)  # hashes while the header is checked and the data read
     plan = _plan(path)
-    digest = meta.Digest(path)
     _, table, step = next(_chunks(path, plan, max(plan["head"]["records"], 1), require=require))
     return meta.require_rows(_finish(path, plan, table, step, digest), path)
 
@@ -335,8 +331,8 @@ def iter_chunks(path, rows, require=("time",), names=None):
     """Yield the file as tables of at most ``rows`` rows (``attrs["chunk"]`` gives the
     first row), with time continued across chunks; memory stays ~ one chunk. ``names``:
     the table columns to return (None: all); only their channels are read from disk."""
+    digest = meta.Digest(path)  # hashes while the header is checked and the data read
     plan = _plan(path)
-    digest = meta.Digest(path)
     for start, table, step in _chunks(path, plan, rows, names, require):
         chunk = _finish(path, plan, table, step, digest)
         chunk.attrs["chunk"] = {"first_row": start, "rows": len(chunk)}
