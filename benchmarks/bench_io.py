@@ -210,6 +210,7 @@ def convert_run(rows, repeat, workdir):
     head, size = look.inspect(path), os.path.getsize(path)
     old = _old_tree(workdir)
     runs = {name: [] for name in CONVERSIONS if old is not None or not name.startswith("old")}
+    written = {}
     _warm(path)
     for _ in range(repeat):
         for name in runs:
@@ -218,6 +219,7 @@ def convert_run(rows, repeat, workdir):
             stmt = CONVERSIONS[name][1].format(look=str(path), out=str(out), offset=head["offset"])
             root, more = (old, "") if name.startswith("old") else (ROOT, ", convert")
             runs[name].append(_timed_process(stmt, root, more))
+            written[name] = out.stat().st_size / 1e6 if out.exists() else None
     path.unlink()
     results = []
     for name, got in runs.items():
@@ -227,7 +229,7 @@ def convert_run(rows, repeat, workdir):
                         "runs_s": [t for t, _, _ in got],
                         "cpu_s": float(np.median([c for _, c, _ in got])),
                         "mb_s": size / 1e6 / seconds if name != "imports only" else None,
-                        "peak_rss_mb": max(r for _, _, r in got)})
+                        "peak_rss_mb": max(r for _, _, r in got), "output_mb": written[name]})
         print(f"{name:>36}: {seconds:7.3f} s  {size / 1e6 / max(seconds, 1e-9):8.0f} MB/s  "
               f"cpu {results[-1]['cpu_s']:6.3f} s  peak RSS {results[-1]['peak_rss_mb']:6.0f} MB",
               flush=True)
@@ -244,13 +246,33 @@ def convert_lines(conv, repeat):
              f"rows run interleaved, {repeat} rounds, median shown; MB/s of look file bytes; "
              "peak RSS of the process (imports included: see 'imports only'). Output read back "
              "equals stzlab.data.read(look), values and attrs (tests/test_io_convert.py).", "",
-             "| method | what | median wall s | MB/s | CPU s (all threads) | peak RSS MB |",
-             "|---|---|---:|---:|---:|---:|"]
+             "| method | what | median wall s | MB/s | CPU s (all threads) | peak RSS MB | output MB |",
+             "|---|---|---:|---:|---:|---:|---:|"]
     for r in conv:
         mbs = "" if r["mb_s"] is None else f"{r['mb_s']:.0f}"
+        size = "" if r["output_mb"] is None else f"{r['output_mb']:.0f}"
         lines.append(f"| {r['method']} | {r['what']} | {r['median_s']:.3f} | {mbs} | "
-                     f"{r['cpu_s']:.2f} | {r['peak_rss_mb']:.0f} |")
-    return lines
+                     f"{r['cpu_s']:.2f} | {r['peak_rss_mb']:.0f} | {size} |")
+    return lines + _convert_summary({r["method"]: r for r in conv})
+
+
+def _convert_summary(by):
+    """A paragraph of ratios read off the conversion table (so it stays true on a rerun)."""
+    new, floor = by["new: streamed (lz4, split floats)"], by["numpy.fromfile (floor)"]
+    plain = by["streamed, uncompressed"]
+    out = ["", f"Streamed conversion (the default): {new['mb_s']:.0f} MB/s, "
+               f"{floor['mb_s'] / new['mb_s']:.1f}x the floor's time; "
+               f"{new['cpu_s']:.2f} CPU s, of which sha256 alone is "
+               f"{by['hashlib.sha256']['cpu_s']:.2f} s."]
+    if "old: read + write" in by:
+        old = by["old: read + write"]
+        out[-1] += (f" The old path: {old['mb_s']:.0f} MB/s, {old['cpu_s']:.2f} CPU s, peak RSS "
+                    f"{old['peak_rss_mb']:.0f} MB (new: {new['peak_rss_mb']:.0f} MB, bounded by the "
+                    "chunk size, not the file).")
+    out[-1] += (f" Compression: lz4 with byte-stream-split floats writes {new['output_mb']:.0f} MB "
+                f"for {plain['output_mb']:.0f} MB uncompressed at {new['cpu_s']:.2f} vs "
+                f"{plain['cpu_s']:.2f} CPU s, so it is the default (writers.PARQUET_COMPRESSION).")
+    return out
 
 
 def report(results, seconds, repeat, wall, name="io_benchmark", conv=()):

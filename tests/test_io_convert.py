@@ -156,3 +156,17 @@ def test_whole_table_writer_keeps_mixed_columns(tmp_path):
     numeric = table[["time", "n", "flag"]]
     schema = writers._arrow(numeric).schema  # numpy columns: non-nullable, same memory
     assert all(not f.nullable for f in schema)
+
+
+def test_read_ahead_stops_its_producer_when_the_consumer_stops():
+    made = []
+
+    def numbers():
+        for i in range(1000):
+            made.append(i)
+            yield i
+
+    ahead = writers._ahead(numbers(), depth=2)
+    assert next(ahead) == 0
+    ahead.close()  # e.g. the Parquet writer failed: the producer must not run on
+    assert len(made) <= 5

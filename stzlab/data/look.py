@@ -228,7 +228,7 @@ def _chunks_mapped(path, plan, rows, names, require, keep, derive):
             if names is not None and "sample_period" not in names:
                 del arrays[0]
         data.update((plan["names"][c], a) for c, a in arrays.items())
-        table = pd.DataFrame(data, copy=False)
+        table = pd.DataFrame(data, copy=False) if data else pd.DataFrame(index=range(stop - start))
         meta.require(table, require, path)
         if "time" in table and not plan["period"]:
             t = table["time"].to_numpy()
