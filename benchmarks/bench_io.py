@@ -147,7 +147,7 @@ CONVERSIONS = {
                           "data.write(data.read({look!r}), {out!r})"),
     "new: read + write": ("data.write(data.read(look)): whole table, the new writer",
                           "data.write(data.read({look!r}), {out!r})"),
-    "new: streamed (lz4, split floats)": ("convert.look_to_parquet: chunks of 2^20 rows, "
+    "new: streamed (lz4, split floats)": ("convert.look_to_parquet: chunks of 2^18 rows, "
                                           "the default (what stzlab read runs)",
                                           "convert.look_to_parquet({look!r}, {out!r})"),
     "streamed, lz4": ("the same, floats PLAIN-encoded",
@@ -260,13 +260,18 @@ def _convert_summary(by):
     """A paragraph of ratios read off the conversion table (so it stays true on a rerun)."""
     new, floor = by["new: streamed (lz4, split floats)"], by["numpy.fromfile (floor)"]
     plain = by["streamed, uncompressed"]
-    out = ["", f"Streamed conversion (the default): {new['mb_s']:.0f} MB/s, "
+    out = ["", f"1-minute load average after these runs: {os.getloadavg()[0]:.1f} on "
+               f"{os.cpu_count()} CPUs. Wall-clock MB/s follow the CPU share other jobs leave; "
+               "CPU s (user + system, all threads) vary less. "
+               f"Streamed conversion (the default): {new['mb_s']:.0f} MB/s, "
                f"{floor['mb_s'] / new['mb_s']:.1f}x the floor's time; "
                f"{new['cpu_s']:.2f} CPU s, of which sha256 alone is "
-               f"{by['hashlib.sha256']['cpu_s']:.2f} s."]
+               f"{by['hashlib.sha256']['cpu_s']:.2f} s "
+               f"({new['mb'] / new['cpu_s']:.0f} MB of look file per CPU second)."]
     if "old: read + write" in by:
         old = by["old: read + write"]
-        out[-1] += (f" The old path: {old['mb_s']:.0f} MB/s, {old['cpu_s']:.2f} CPU s, peak RSS "
+        out[-1] += (f" The old path: {old['mb_s']:.0f} MB/s, {old['cpu_s']:.2f} CPU s "
+                    f"({old['mb'] / old['cpu_s']:.0f} MB per CPU second), peak RSS "
                     f"{old['peak_rss_mb']:.0f} MB (new: {new['peak_rss_mb']:.0f} MB, bounded by the "
                     "chunk size, not the file).")
     out[-1] += (f" Compression: lz4 with byte-stream-split floats writes {new['output_mb']:.0f} MB "

@@ -15,8 +15,9 @@ from . import columns as cols
 from . import look, meta
 from .writers import write_parquet_chunks
 
-#: rows per chunk: 2^20 rows of 4-6 float32 channels (+ float64 time) ~ 30 MB in flight
-ROWS = 1 << 20
+#: rows per chunk: 2^18 rows of 4-6 float32 channels (+ float64 time) ~ 7 MB, ~ 4 chunks in
+#: flight; as fast as 2^20 (measured: same CPU, 100 MB less peak RSS), 2^16 costs 25 % more CPU
+ROWS = 1 << 18
 
 
 def look_to_parquet(path, out, rows=ROWS, require=("time",), keep=(), annotate=None):

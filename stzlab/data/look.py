@@ -205,7 +205,7 @@ def _select(plan, names):
 
 def _chunks(path, plan, rows, names=None, require=("time",)):
     """Yield (first row, table, step) of the file in chunks of at most ``rows`` rows, with
-    the reader's checks done and units converted, before the metadata (``meta.finish``).
+    the reader's checks done, before units and metadata (``_finish``, or ``convert``).
     Only the columns for ``names`` are read from disk; ``step`` holds the chunk's sample
     periods [ticks] when known. Time (the running tick sum of period files, or the time
     column) continues across chunks and is checked for strict increase across them."""

@@ -233,8 +233,10 @@ def _write_parquet(table, tmp):
 
 
 #: Parquet compression and float encoding of every table stzlab writes, chosen by measure
-#: (reports/io_benchmark.md): byte-stream-split floats compress well with lz4 (lab counts
-#: and rounded values: ~7x) and still convert a look file faster than 500 MB/s
+#: (reports/io_benchmark.md): byte-stream-split floats compress well with lz4 (a look
+#: file's counts and periods: ~7x) for about the CPU time of writing them plain, which
+#: puts 7x more bytes through the page cache; snappy costs a little more, lz4 on plain
+#: floats half as much again
 PARQUET_COMPRESSION = "lz4"
 PARQUET_SPLIT_FLOATS = True
 
