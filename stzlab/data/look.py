@@ -210,31 +210,28 @@ def _chunks(path, plan, rows, names=None, require=("time",)):
     periods [ticks] when known. Time (the running tick sum of period files, or the time
     column) continues across chunks and is checked for strict increase across them."""
     keep, derive = _select(plan, names)
-    with _mapped(path, plan):
-        yield from _chunks_mapped(path, plan, rows, names, require, keep, derive)
-
-
-def _chunks_mapped(path, plan, rows, names, require, keep, derive):
     n, carry = plan["head"]["records"], 0.0
-    for start in range(0, max(n, 1), int(rows)):
-        stop = min(start + int(rows), n)
-        arrays = {c: _column(path, plan, c, start, stop) for c in keep}
-        data, step = {}, None
-        if plan["period"] and 0 in arrays:
-            step = arrays[0]
-            _check_ticks(path, plan, step, start)
-            if derive:
-                data["time"], carry = _time_of_ticks(step, carry)
-            if names is not None and "sample_period" not in names:
-                del arrays[0]
-        data.update((plan["names"][c], a) for c, a in arrays.items())
-        table = pd.DataFrame(data, copy=False) if data else pd.DataFrame(index=range(stop - start))
-        meta.require(table, require, path)
-        if "time" in table and not plan["period"]:
-            t = table["time"].to_numpy()
-            meta.check_time(t, path, first_row=start, before=carry if start else None)
-            carry = float(t[-1]) if t.size else carry
-        yield start, table, step
+    with _mapped(path, plan):
+        for start in range(0, max(n, 1), int(rows)):
+            stop = min(start + int(rows), n)
+            arrays = {c: _column(path, plan, c, start, stop) for c in keep}
+            data, step = {}, None
+            if plan["period"] and 0 in arrays:
+                step = arrays[0]
+                _check_ticks(path, plan, step, start)
+                if derive:
+                    data["time"], carry = _time_of_ticks(step, carry)
+                if names is not None and "sample_period" not in names:
+                    del arrays[0]
+            data.update((plan["names"][c], a) for c, a in arrays.items())
+            table = (pd.DataFrame(data, copy=False) if data  # else no columns, rows kept
+                     else pd.DataFrame(index=range(stop - start)))
+            meta.require(table, require, path)
+            if "time" in table and not plan["period"]:
+                t = table["time"].to_numpy()
+                meta.check_time(t, path, first_row=start, before=carry if start else None)
+                carry = float(t[-1]) if t.size else carry
+            yield start, table, step
 
 
 def _release(mapped, first, length):
