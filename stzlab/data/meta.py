@@ -101,19 +101,127 @@ def sampling(time, tolerance=1e-3, step=None, step_scale=1.0):
         rounded = _round_sig(1.0 / (step * (step_scale if given else 1.0)), 3)
         values, first = np.unique(rounded, return_index=True)  # distinct, in order of appearance
         return [float(v) for v in values[np.argsort(first, kind="stable")][:_MAX_SEGMENTS]], []
-    ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
     # a run's duration from the times themselves (sum of its steps; row 0 adds its own)
     before = time[np.maximum(starts - 1, 0)]
     before[0] = time[0] - float(step[0]) * (step_scale if given else 1.0)
-    rate = _round_sig((ends - starts + 1) / (time[ends] - before), 3)
+    ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
+    return _runs_to_rates(starts, before, time[ends], step.size)
+
+
+def _runs_to_rates(starts, before, t_end, n):
+    """(rates_hz, segments) of runs starting at rows ``starts`` (time ``before`` [s] just
+    before each, ``t_end`` [s] at each run's last row) in a record of ``n`` rows."""
+    ends = np.concatenate((starts[1:] - 1, [n - 1]))
+    rate = _round_sig((ends - starts + 1) / (t_end - before), 3)
     keep = np.concatenate(([True], rate[1:] != rate[:-1]))
     starts, rate = starts[keep], rate[keep]
-    ends = np.concatenate((starts[1:] - 1, [step.size - 1]))
+    ends = np.concatenate((starts[1:] - 1, [n - 1]))
     rates = list(dict.fromkeys(float(r) for r in rate))
     if starts.size > _MAX_SEGMENTS:
         return rates[:_MAX_SEGMENTS], []
     segments = [[int(s), int(e), float(r)] for s, e, r in zip(starts, ends, rate)]
     return rates, segments
+
+
+class Sampling:
+    """``sampling`` of a record fed chunk by chunk (``add`` in row order), so that a streamed
+    conversion records the rates and segments of a whole read, in memory bounded by the
+    number of runs. ``result(again)`` equals ``sampling`` of the concatenated chunks;
+    ``again()`` re-yields the time chunks [s] and is called only for an irregular record
+    without exact steps (more than ``10 * _MAX_SEGMENTS`` runs: its summary needs every
+    step, which is not kept)."""
+
+    def __init__(self, tolerance=1e-3, step_scale=1.0):
+        self.tolerance, self.scale = tolerance, step_scale
+        self.n, self.given = 0, False
+        self.t_prev = self.s_prev = None  # time [s] and step of the last row fed
+        self.t0 = self.t1 = self.s0 = None
+        self.starts, self.before, self.steps = [np.zeros(1, np.int64)], [], []
+        self.count, self.summary = 1, None  # summary: {rounded rate: None} once irregular
+
+    def add(self, time, step=None):
+        """Feed the next rows: ``time`` [s] and, when exact, their ``step`` (see sampling)."""
+        time = np.asarray(time, dtype=np.float64)
+        if time.size == 0:
+            return
+        self.given = step is not None
+        if self.given:
+            s = np.asarray(step)
+        elif self.t_prev is not None:
+            s = np.empty(time.size)
+            s[0] = time[0] - self.t_prev
+            np.subtract(time[1:], time[:-1], out=s[1:])
+        else:  # row 0's step is row 1's: a NaN here never starts a run, as in sampling
+            s = np.concatenate(([np.nan], np.diff(time)))
+        if self.n == 0:
+            self.t0 = float(time[0])
+            self.s0 = float(s[0]) if self.given else None
+            self.steps = [s[:1]] if self.given else []
+        if self.t1 is None and self.n + time.size >= 2:
+            self.t1 = float(time[1 - self.n])
+        new = np.flatnonzero(self._changes(s[:-1], s[1:])) + 1  # chunk rows starting a run
+        if self.s_prev is not None and self._changes(np.asarray([self.s_prev]), s[:1])[0]:
+            new = np.concatenate(([0], new))
+        before = time[np.maximum(new - 1, 0)]
+        if new.size and new[0] == 0:
+            before[0] = self.t_prev
+        self._record(new + self.n, before, s[new])
+        self.n += time.size
+        self.t_prev, self.s_prev = float(time[-1]), s[-1]
+
+    def _changes(self, a, b):
+        """True where step ``b`` starts a new run after step ``a`` (see sampling)."""
+        if self.given:
+            return a != b
+        with np.errstate(invalid="ignore"):
+            return np.abs(b - a) > self.tolerance * np.abs(a)
+
+    def _record(self, new, before, run_steps):
+        self.count += new.size
+        if self.summary is None and self.count > 10 * _MAX_SEGMENTS:
+            self.summary = {}
+            if self.given:  # exact steps are constant within a run: the runs' steps suffice
+                self._summarise(np.concatenate(self.steps))
+            self.starts, self.before, self.steps = [], [], []
+        if self.summary is not None:
+            if self.given:
+                self._summarise(run_steps)
+            return
+        self.starts.append(new)
+        self.before.append(before)
+        if self.given:
+            self.steps.append(run_steps)
+
+    def _summarise(self, steps):
+        """Add the rounded rates of ``steps`` (in their order) to the summary."""
+        if len(self.summary) >= _MAX_SEGMENTS or not len(steps):
+            return
+        scale = self.scale if self.given else 1.0
+        rounded = _round_sig(1.0 / (np.asarray(steps, dtype=np.float64) * scale), 3)
+        values, first = np.unique(rounded, return_index=True)
+        for v in values[np.argsort(first, kind="stable")]:
+            self.summary.setdefault(float(v), None)
+
+    def result(self, again=None):
+        """(rates_hz, segments) as ``sampling`` gives for all rows fed."""
+        if self.n < 2:
+            return [], []
+        if self.summary is not None:
+            if not self.given:
+                if again is None:
+                    raise ValueError("irregular sampling without exact steps: result() needs again")
+                self.summary, prev = {}, None
+                for time in again():
+                    time = np.asarray(time, dtype=np.float64)
+                    if time.size:
+                        s = np.diff(time if prev is None else np.concatenate(([prev], time)))
+                        self._summarise(np.concatenate((s[:1], s)) if prev is None else s)
+                        prev = float(time[-1])
+            return list(self.summary)[:_MAX_SEGMENTS], []
+        first = self.t0 - (self.s0 * self.scale if self.given else self.t1 - self.t0)
+        before = np.concatenate([[first]] + self.before)
+        t_end = np.concatenate((before[1:], [self.t_prev]))
+        return _runs_to_rates(np.concatenate(self.starts), before, t_end, self.n)
 
 
 def _round_sig(x, digits):
@@ -127,19 +235,28 @@ def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, st
     """Attach the metadata convention to ``table`` and return it (``step``: see sampling)."""
     rates, segments = (sampling(table["time"].to_numpy(), step=step, step_scale=step_scale)
                        if "time" in table else ([], []))
-    table.attrs.update({
-        "units": {c: units.get(c, "") for c in table.columns},
+    table.attrs.update(attributes(table.columns, path=path, digest=digest, fmt=fmt,
+                                  variant=variant, units=units, warnings=warnings, extra=extra,
+                                  rates=rates, segments=segments))
+    return table
+
+
+def attributes(columns, *, path, digest, fmt, variant, units, warnings, extra=None, rates=(),
+               segments=()):
+    """The metadata convention (module docstring) of a table with ``columns``, as a dict;
+    ``digest`` (a hex string or a ``Digest``) is waited for here."""
+    attrs = {
+        "units": {c: units.get(c, "") for c in columns},
         "source": str(path),
         "sha256": digest if isinstance(digest, str) else digest.hex(),
         "format": fmt,
         "variant": variant,
-        "sampling_rates_hz": rates,
-        "sampling_segments": segments,
+        "sampling_rates_hz": list(rates),
+        "sampling_segments": list(segments),
         "warnings": list(warnings),
-    })
-    if extra:
-        table.attrs.update(extra)
-    return table
+    }
+    attrs.update(extra or {})
+    return attrs
 
 
 def require(table, required, path):

@@ -89,7 +89,8 @@ class SpilledStore:
         self.attrs, self.n_rows, finite = {}, 0, {}
         handles = {}
         try:
-            for chunk in iter_chunks(path, rows, format=format, columns=columns, require=require):
+            for chunk in iter_chunks(path, rows, format=format, columns=columns, require=require,
+                                     names=names):
                 if normal_stress is not None:
                     chunk = plausible.with_normal_stress(chunk, normal_stress)
                 if not self.attrs:
