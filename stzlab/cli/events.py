@@ -53,7 +53,7 @@ def register(subparsers):
                         "plateau; events at a step are left out, those just after it are its "
                         "transient (reported separately)")
     p.add_argument("--chunk-rows", type=int, default=None, metavar="ROWS",
-                   help="read and scan the record in chunks of this many rows (default 4000000: "
+                   help="read and scan the record in chunks of this many rows (default 2000000: "
                         "memory stays under 1 GB at any length; the catalogue does not depend on it)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="threads scanning chunks (default: every core)")

@@ -39,7 +39,7 @@ class ParquetStore:
         self.n_rows = int(self.starts[-1])
         present = set(handle.schema_arrow.names)
         self.names = tuple(n for n in names if n in present)
-        stored = _stored_attrs(handle.schema_arrow, self.path)
+        stored = _stored_attrs(handle, self.path)
         self.attrs = {"source": self.path, "units": stored.get("units", {}), "format": "parquet"}
         self._handle = None
 

@@ -26,8 +26,8 @@ from . import scan, values
 from .signal import trapezoid_weights
 from .store import check_rows
 
-#: default chunk: 4 M rows (about 7 min at 10 kHz); a window holds about 6 M rows
-DEFAULT_CHUNK_ROWS = 4_000_000
+#: default chunk: 2 M rows (200 s at 10 kHz); a window adds about 0.7 M rows at 10 kHz
+DEFAULT_CHUNK_ROWS = 2_000_000
 
 
 @dataclasses.dataclass(frozen=True)
