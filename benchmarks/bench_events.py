@@ -1,6 +1,6 @@
 """Benchmark of streaming slip-event detection (``stzlab events FILE``) on 10 kHz logs.
 
-    python3 benchmarks/bench_events.py          # 3.6 M and 36 M samples (about 10 min)
+    python3 benchmarks/bench_events.py          # 3.6 M and 36 M samples (about 5 min)
     python3 benchmarks/bench_events.py --full   # adds 360 M samples (10 h at 10 kHz; ~12 GB on disk)
     python3 benchmarks/bench_events.py --quick  # 3.6 M only
 
@@ -173,19 +173,19 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="3.6 M samples only")
     ap.add_argument("--tmp", default=None, help="directory for the generated records")
     args = ap.parse_args(argv)
-    plan = [(3_600_000, (1_000_000, 4_000_000), 3)]
+    plan = [(3_600_000, ((2_000_000, 3),))]
     if not args.quick:
-        plan.append((36_000_000, (1_000_000, 2_000_000, 4_000_000, 8_000_000), 3))
+        plan.append((36_000_000, ((2_000_000, 3), (1_000_000, 1), (4_000_000, 1), (8_000_000, 1))))
     if args.full:
-        plan.append((360_000_000, (4_000_000,), 1))
+        plan.append((360_000_000, ((2_000_000, 1),)))
     rows, generation = [], []
     with tempfile.TemporaryDirectory(dir=args.tmp, prefix="stzlab-bench-") as tmp:
-        for samples, chunks, repeats in plan:
+        for samples, chunks in plan:
             path = pathlib.Path(tmp) / f"log_{samples}.parquet"
             onsets, seconds = generate(path, samples)
             generation.append((samples, seconds, path.stat().st_size))
             print(f"generated {samples:,} samples in {seconds:.0f} s", file=sys.stderr)
-            for chunk_rows in chunks:
+            for chunk_rows, repeats in chunks:
                 r = measure(path, onsets, chunk_rows, repeats)
                 r["samples"] = samples
                 rows.append(r)

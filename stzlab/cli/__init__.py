@@ -118,9 +118,12 @@ def _silence_stdout():
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
+MESSAGE_CHARS = 600  # an error line longer than this is cut (a parser quoting a whole binary file)
+
+
 def _one_line(exc):
-    text = str(exc) or exc.__class__.__name__
-    return " ".join(text.split())
+    text = " ".join((str(exc) or exc.__class__.__name__).split())
+    return text if len(text) <= MESSAGE_CHARS else text[:MESSAGE_CHARS] + " … (message cut)"
 
 
 if __name__ == "__main__":  # pragma: no cover

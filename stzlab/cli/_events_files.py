@@ -33,7 +33,16 @@ def catalogue_file(path, options, settings, client=None, progress=None):
     group_by = options.get("group_by")
     names = DETECTOR_COLUMNS + ((group_by,) if group_by and group_by not in DETECTOR_COLUMNS else ())
     chunk_rows = options.get("chunk_rows") or DEFAULT_CHUNK_ROWS
-    with open_store(path, names, rows=min(chunk_rows, SPILL_ROWS), format=options.get("format"),
+    try:
+        return _catalogue_file(path, names, chunk_rows, options, settings, client, progress)
+    except DataError as exc:
+        text = str(exc)
+        raise DataError(text if text.startswith(str(path)) else f"{path}: {text}") from None
+
+
+def _catalogue_file(path, names, chunk_rows, options, settings, client, progress):
+    group_by = options.get("group_by")
+    with open_store(path, names, rows=SPILL_ROWS, format=options.get("format"),
                     columns=options.get("columns"), normal_stress=options.get("normal_stress")) as store:
         require_columns(store)
         sample = sampled_table(store)

@@ -53,8 +53,8 @@ def register(subparsers):
                         "plateau; events at a step are left out, those just after it are its "
                         "transient (reported separately)")
     p.add_argument("--chunk-rows", type=int, default=None, metavar="ROWS",
-                   help="read and scan the record in chunks of this many rows (default 2000000: "
-                        "memory stays under 1 GB at any length; the catalogue does not depend on it)")
+                   help="read and scan the record in chunks of this many rows (at least 10000; default "
+                        "2000000: memory stays under 1 GB at any length; the events do not depend on it)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="threads scanning chunks (default: every core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -89,11 +89,15 @@ def _write(table, out):
     write(table, out)
 
 
+MIN_CHUNK_ROWS = 10_000
+
+
 def _check_options(args):
-    for name in ("chunk_rows", "workers"):
-        value = getattr(args, name)
-        if value is not None and value < 1:
-            raise DataError(f"--{name.replace('_', '-')} {value}: must be a whole number >= 1")
+    if args.chunk_rows is not None and args.chunk_rows < MIN_CHUNK_ROWS:
+        raise DataError(f"--chunk-rows {args.chunk_rows}: must be at least {MIN_CHUNK_ROWS} rows "
+                        f"(each chunk also reads about a minute of record around it)")
+    if args.workers is not None and args.workers < 1:
+        raise DataError(f"--workers {args.workers}: must be a whole number >= 1")
     if args.group_by is not None and args.segment_by is not None:
         raise DataError("give --group-by (several records) or --segment-by (one stepped record), not both")
     if args.group_by is None and len(args.files) != 1:

@@ -10,14 +10,12 @@ Both pickle as paths, so dask workers on the same machine read them too.
 """
 
 import os
-import shutil
-import tempfile
 
 import numpy as np
 from pyarrow import ArrowException as ArrowError
 
 from ..errors import DataError
-from . import iter_chunks, plausible
+from . import iter_chunks, plausible, writers
 
 
 class ParquetStore:
@@ -66,7 +64,9 @@ class ParquetStore:
             except (TypeError, ValueError, ArrowError):
                 raise DataError(f"{self.path}: column {name!r} has type {column.type}; "
                                 f"expected numbers") from None
-            out[name] = values[offset:offset + stop - start]
+            rows = values[offset:offset + stop - start]
+            # a few rows of a large row group: copy them, or the view keeps the whole group alive
+            out[name] = rows.copy() if 2 * rows.size < values.size else rows
         return out
 
     def close(self):
@@ -85,7 +85,7 @@ class SpilledStore:
 
     def __init__(self, path, names, *, rows=1_000_000, format=None, columns=None,
                  normal_stress=None, require=("time", "shear_stress")):
-        self.dir = tempfile.mkdtemp(prefix="stzlab-spill-")
+        self.dir = writers.scratch_directory("stzlab-spill-")
         self.attrs, self.n_rows, finite = {}, 0, {}
         handles = {}
         try:
@@ -122,7 +122,7 @@ class SpilledStore:
         return out
 
     def close(self):
-        shutil.rmtree(self.dir, ignore_errors=True)
+        writers.release_directory(self.dir)
 
     def __enter__(self):
         return self

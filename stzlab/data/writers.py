@@ -27,6 +27,7 @@ import contextlib
 import json
 import os
 import pathlib
+import shutil
 import signal
 import stat
 import tempfile
@@ -105,8 +106,26 @@ def _mode_for(target):
 
 def _discard(tmp):
     _LIVE.pop(tmp, None)
+    if os.path.isdir(tmp):
+        shutil.rmtree(tmp, ignore_errors=True)
+        return
     with contextlib.suppress(FileNotFoundError):
         os.unlink(tmp)
+
+
+def scratch_directory(prefix):
+    """A private temporary directory (work files, not outputs) that SIGTERM and SIGINT
+    remove like temporary outputs; :func:`release_directory` removes it when done."""
+    tmp = tempfile.mkdtemp(prefix=prefix)
+    _LIVE[tmp] = os.getpid()
+    _guard_signals(True)
+    return tmp
+
+
+def release_directory(tmp):
+    """Remove a :func:`scratch_directory` and its contents."""
+    _discard(tmp)
+    _guard_signals(False)
 
 
 def _on_signal(signum, frame):

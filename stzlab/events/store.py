@@ -68,9 +68,9 @@ def check_rows(store, t, tau, first, t_before=None, absurd=None):
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             row = first + int(bad[0])
-            shown = store.original(name, row) if hasattr(store, "original") else values[bad[0]]
+            shown = store.original(name, row) if hasattr(store, "original") else float(values[bad[0]])
             raise DataError(f"row {row}, column {name!r}: value {shown!r} "
-                            f"is not a finite number ({bad.size} such rows)")
+                            f"is not a finite number ({bad.size} such row(s))")
     if absurd is not None:
         lo, hi, limit = absurd
         bad = np.flatnonzero((tau < lo - limit) | (tau > hi + limit))
