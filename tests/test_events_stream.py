@@ -3,6 +3,7 @@ boundary position around events, file stores (Parquet, spilled CSV and look) and
 LocalCluster. The in-memory catalogue (one chunk holding the whole record) is the truth
 here; the generator's truth is tested in test_events_synthetic.py."""
 
+import dataclasses
 import json
 import pathlib
 import subprocess
@@ -121,15 +122,17 @@ def test_file_stores_give_the_catalogue_of_the_read_table(tmp_path, records, kin
         assert not pathlib.Path(store.dir).exists(), "spill directory left behind"
 
 
-def test_cli_streams_a_file_with_the_same_catalogue(tmp_path, records):
-    rec = records["glass_beads"]
-    path = _file_records(tmp_path, rec)["csv"]
+def test_cli_streams_a_file_with_the_same_catalogue(tmp_path):
+    """A 10-minute 100 Hz CSV in chunks of 10,000 rows (6 cores, each window ~70 s wider)."""
+    rec = synthetic.generate(dataclasses.replace(synthetic.SHAPES["slow"], duration=600.0))
+    path = tmp_path / "long.csv"
+    rec.to_csv(path)
     ref = events.to_json_dict(events.detect(data.read(path)))
+    assert ref["summary"]["n_events"] > 50
     out = subprocess.run([sys.executable, "-m", "stzlab.cli", "events", str(path), "--json",
-                          "--chunk-rows", "400"], capture_output=True, text=True, check=True)
+                          "--chunk-rows", "10000"], capture_output=True, text=True, check=True)
     got = json.loads(out.stdout)
-    assert got["summary"] == ref["summary"]
-    assert [e["t_onset"] for e in got["events"]] == [e["t_onset"] for e in ref["events"]]
+    assert got == ref
 
 
 def test_dask_local_cluster_gives_the_same_catalogues(tmp_path, records):
