@@ -160,6 +160,12 @@ def report(rows, generation, when):
         lines.append(f"| {r['samples']:,} | {r['chunk_rows']:,} | {r['true']} / {r['found']} / {r['spurious']} | {r['worst_onset_ms']:.1f} | "
                      f"{r['events_s']:.2f} | {r['samples'] / r['events_s'] / 1e6:.2f} M | {r['floor_s']:.2f} | "
                      f"{r['ratio']:.1f} | {r['rss_mb']:.0f} | {r['repeats']} |")
+    default = {r["samples"]: r for r in rows if r["chunk_rows"] == 2_000_000}
+    if 36_000_000 in default and 360_000_000 in default:
+        a, b = default[36_000_000], default[360_000_000]
+        lines += ["", f"Scaling, default chunk: 10 x the samples took {b['events_s'] / a['events_s']:.1f} x the "
+                      f"time; peak RSS {b['rss_mb']:.0f} MB against {a['rss_mb']:.0f} MB "
+                      f"({100 * (b['rss_mb'] / a['rss_mb'] - 1):+.0f} %)."]
     lines += ["", "Generating each record (written piece by piece, never held whole): " +
               ", ".join(f"{n:,} samples {s:.0f} s ({b / 1e9:.1f} GB)" for n, s, b in generation) + ".", "",
               "Regenerate: `python3 benchmarks/bench_events.py [--full]`. Accuracy of the defaults on "
