@@ -175,3 +175,17 @@ def test_every_boundary_position_around_every_event(records, monkeypatch, name):
         for b in range(on - 3, end + 4):
             _split_at(monkeypatch, [b])
             assert_same(ref, events.detect(table, chunk_rows=1, workers=1))
+
+
+def test_a_logging_pause_is_reported_with_its_rows(records):
+    """A 30 s hole in a 10 Hz record: one warning naming the rows either side, from any
+    chunking; an intact record has none."""
+    table = records["glass_beads"].table
+    assert events.detect(table).attrs["warnings"] == []
+    holed = table[(table["time"] < 100) | (table["time"] > 130)].reset_index(drop=True)
+    row = int(np.searchsorted(holed["time"].to_numpy(), 130.0))
+    for rows in (None, 500):
+        notes = events.detect(holed, chunk_rows=rows).attrs["warnings"]
+        assert len(notes) == 1 and f"from row {row - 1} " in notes[0] and f"to row {row};" in notes[0]
+        gap = holed["time"].iloc[row] - holed["time"].iloc[row - 1]
+        assert f"jumps by {gap:.6g} s" in notes[0]

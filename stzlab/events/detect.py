@@ -197,7 +197,8 @@ def detect_store(store, *, chunk_rows=None, workers=None, client=None, progress=
             progress(done[0], len(parts))
     found = stream.fan_out(functools.partial(stream.scan_chunk, store, plan, names=names),
                            parts, workers, client, tick)
-    notes = list(plan.notes) + stream.friction_warnings(plan, [r[9:] for r in found])
+    notes = (list(plan.notes) + stream.friction_warnings(plan, [r[9:11] for r in found])
+             + stream.gap_warnings(plan, [r[11] for r in found]))
     t_first, t_on, t_end, peak, trough, local, slope = stream.finish_events(
         store, plan, parts, found, names, workers, client, tick)
     cat = values.assemble(plan, t_on, t_end, peak, trough, local, slope)

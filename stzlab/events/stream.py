@@ -53,6 +53,8 @@ class Plan:
     n_rows: int
 
 
+GAP_INTERVALS = 100  # a time step over 100 finest intervals ...
+GAP_SECONDS = 1.0  # ... and over 1 s is a gap in the record (a logging pause)
 OVERLAP_REACHES = 1.0  # a window reaches the reach past its core (the streaming contract)
 
 
@@ -106,7 +108,7 @@ def scan_chunk(store, plan, core, names):
     accepted ones with the onset in the core. Returns (on, end [global rows], their times
     [s], peak, trough [MPa], local values (values.LOCAL), the start of the stick before
     each [s] (NaN where the window cannot know it) and its loading slope [MPa/s],
-    normal-stress rows <= 0 in the core, the first such row or -1)."""
+    normal-stress rows <= 0 in the core, the first such row or -1, the core's time gaps)."""
     from .detect import accept, fast_rise_rule, less_normal_steps
 
     c0, c1 = core
@@ -132,7 +134,19 @@ def scan_chunk(store, plan, core, names):
     local = values.local_values(win, on[mine], end[mine], mu, plan.cfg, plan.slip_kind)
     prev_end, slope = _stick_slopes(win, plan, accepted, mine, on, end, at_start=w0 == 0)
     return (on[mine] + w0, end[mine] + w0, t[on[mine]], t[end[mine]], peak[mine], trough[mine],
-            local, prev_end, slope, bad_sn, first_bad)
+            local, prev_end, slope, bad_sn, first_bad, _gaps(t, max(c0 - w0 - 1, 0), c1 - w0, w0, plan))
+
+
+def _gaps(t, a, b, w0, plan):
+    """(count, first row, its time [s], its length [s]) of the time gaps among window rows
+    a..b-1: intervals longer than GAP_INTERVALS finest intervals and GAP_SECONDS."""
+    step = np.diff(t[a:b])
+    limit = max(GAP_INTERVALS * plan.base.fine_interval, GAP_SECONDS)
+    long = np.flatnonzero(step > limit)
+    if long.size == 0:
+        return 0, -1, np.nan, np.nan
+    i = int(long[0])
+    return int(long.size), w0 + a + i + 1, float(t[a + i]), float(step[i])
 
 
 def _stick_slopes(win, plan, accepted, mine, on, end, at_start):
@@ -259,6 +273,19 @@ def fan_out(function, items, workers=None, client=None, progress=None):
             if progress:
                 progress()
         return out
+
+
+def gap_warnings(plan, results):
+    """Warnings (list) for the time gaps the chunks found (a logging pause: a recurrence
+    measured across it includes the pause)."""
+    gaps = [r for r in results if r[0]]
+    if not gaps:
+        return []
+    count, row, at, length = gaps[0][0], gaps[0][1], gaps[0][2], gaps[0][3]
+    count = sum(r[0] for r in gaps)
+    limit = max(GAP_INTERVALS * plan.base.fine_interval, GAP_SECONDS)
+    return [f"time jumps by {length:.6g} s from row {row - 1} (t = {at:.6g} s) to row {row}; {count} "
+            f"gap(s) longer than {limit:.3g} s in the record: a recurrence across a gap includes it"]
 
 
 def friction_warnings(plan, results):
