@@ -150,14 +150,21 @@ def test_quiet_line_agrees_with_polyfit():
                 assert abs(got - want) <= 1e-12
 
 
+def _absurd(tau):
+    """scan.absurd_limits + scan.absurd_rows in the reference's form."""
+    limits = scan.absurd_limits(tau)
+    first, count = scan.absurd_rows(tau, limits)
+    return (first, float(tau[first]), count, limits[0], limits[1]) if count else None
+
+
 def test_check_absurd_matches():
     rng = np.random.default_rng(6)
     t = np.arange(100_001) * 1e-3
     for tau in (rng.normal(4.0, 0.1, t.size), np.full(t.size, 2.5), rng.integers(0, 5, t.size) * 1.0):
-        assert scan.check_absurd(t, tau) == ref.check_absurd(t, tau)
+        assert _absurd(tau) == ref.check_absurd(t, tau)
         bad = tau.copy()
         bad[[17, 5000, 99_999]] = [1e3, -1e3, 1e4]
-        assert scan.check_absurd(t, bad) == ref.check_absurd(t, bad)
+        assert _absurd(bad) == ref.check_absurd(t, bad)
 
 
 def test_trapezoid_weights_match():

@@ -14,27 +14,19 @@ from .store import check_rows
 MU_IMPLAUSIBLE = 50.0  # median shear/normal above this: the normal stress is not a stress
 
 
-def absurd_limits(tau):
-    """(lo, hi, limit) [MPa]: the 0.1-99.9 percentile span of tau and 10 x that span; a
-    sample beyond it outside the span is absurd (a 1e3 MPa sample in a 5 MPa record)."""
-    lo, hi = np.percentile(tau, [0.1, 99.9])
-    span = max(hi - lo, 1e-9 * max(abs(lo), abs(hi), 1.0))
-    return float(lo), float(hi), scan.ABSURD_SPANS * span
-
-
 def _sample(store):
     """The sampled blocks {name: array} (with their first rows), checked row by row."""
     names = tuple(n for n in ("time", "shear_stress", "mu", "normal_stress") if n in store.names)
     ranges = scan.sample_blocks(store.n_rows)
     blocks = [store.read(names, a, b) for a, b in ranges]
     taus = np.concatenate([b["shear_stress"] for b in blocks])
-    absurd = absurd_limits(taus) if np.isfinite(taus).all() else None
+    absurd = scan.absurd_limits(taus) if np.isfinite(taus).all() else None
     for (a, _), b in zip(ranges, blocks):
         check_rows(store, b["time"], b["shear_stress"], a, absurd=absurd)
     return ranges, blocks, absurd
 
 
-def _friction(store, ranges, blocks):
+def _friction(ranges, blocks):
     """(friction kind, median friction, median normal stress [MPa], notes) from the sample:
     ``mu`` from the table, else shear/normal stress. Normal stress <= 0 in over half the
     rows is an error; a median friction outside 0-50 drops friction with a warning."""
@@ -66,7 +58,7 @@ def make_plan(store, resolve):
     """:class:`stream.Plan` of a store; ``resolve(base)`` turns the record defaults into
     the effective detect.Settings (raising for bad user settings)."""
     ranges, blocks, absurd = _sample(store)
-    friction, friction_median, sn_median, notes = _friction(store, ranges, blocks)
+    friction, friction_median, sn_median, notes = _friction(ranges, blocks)
     base = scan.record_defaults([(b["time"], b["shear_stress"]) for b in blocks])
     cfg = resolve(base)
     slip_kind, slip_source, has_rate = values.slip_signal(store.names, cfg.stiffness)

@@ -350,15 +350,22 @@ def measure(t, tau, spans, seeds_at, cfg):
     return on, end, peak, trough
 
 
-def check_absurd(t, tau):
-    """Raise ValueError (row, value) for a sample absurdly far from the rest of the record:
-    beyond 10 x the 0.1-99.9 percentile span outside that span (a 1e3 MPa sample in a
-    5 MPa record), which no glitch test can place. Returns None when there is none."""
+def absurd_limits(tau):
+    """(lo, hi, limit) [MPa]: the 0.1-99.9 percentile span of tau (numpy's percentiles) and
+    10 x that span. A sample more than ``limit`` outside [lo, hi] is absurdly far from the
+    rest of the record (a 1e3 MPa sample in a 5 MPa record), which no glitch test can
+    place: the detector refuses it (``store.check_rows``)."""
     lo, hi = percentile_pair(tau, 0.1, 99.9)
     span = max(hi - lo, 1e-9 * max(abs(lo), abs(hi), 1.0))
-    x = _kernels.readonly(tau)
-    first, count = _kernels.outside(x, lo - ABSURD_SPANS * span, hi + ABSURD_SPANS * span)
-    return (int(first), float(x[first]), int(count), float(lo), float(hi)) if count else None
+    return float(lo), float(hi), ABSURD_SPANS * span
+
+
+def absurd_rows(tau, limits):
+    """(first index, count) of the samples of tau beyond ``limits`` (absurd_limits);
+    (-1, 0) when there is none."""
+    lo, hi, limit = limits
+    first, count = _kernels.outside(_kernels.readonly(tau), lo - limit, hi + limit)
+    return int(first), int(count)
 
 
 def find(t, tau, cfg, fast_rise, glitch_window=GLITCH_WINDOW):

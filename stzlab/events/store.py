@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
+from .scan import absurd_rows
 
 #: Canonical columns the detector may use (time and shear_stress are required).
 DETECTOR_COLUMNS = ("time", "shear_stress", "mu", "normal_stress", "layer_thickness",
@@ -62,7 +63,7 @@ def require_columns(store):
 def check_rows(store, t, tau, first, t_before=None, absurd=None):
     """DataError for the first bad row of rows ``first``.. (arrays t [s], tau [MPa]):
     a non-finite time or stress, a stress absurdly far outside the record (``absurd`` =
-    (lo, hi, span) from the sampled record, see scan.check_absurd), or a time that does
+    (lo, hi, limit) from the sampled record, see scan.absurd_limits), or a time that does
     not increase strictly (``t_before``: the time of row first-1, if any)."""
     for name, values in (("time", t), ("shear_stress", tau)):
         bad = np.flatnonzero(~np.isfinite(values))
@@ -72,13 +73,11 @@ def check_rows(store, t, tau, first, t_before=None, absurd=None):
             raise DataError(f"row {row}, column {name!r}: value {shown!r} "
                             f"is not a finite number ({bad.size} such row(s))")
     if absurd is not None:
-        lo, hi, limit = absurd
-        bad = np.flatnonzero((tau < lo - limit) | (tau > hi + limit))
-        if bad.size:
-            row = first + int(bad[0])
-            raise DataError(f"row {row}, column 'shear_stress': {float(tau[bad[0]]):.6g} MPa is absurdly far "
-                            f"outside the record ({lo:.6g} to {hi:.6g} MPa for 99.8 % of it; "
-                            f"{bad.size} such row(s)); remove or repair the row (a logging spike?)")
+        i, count = absurd_rows(tau, absurd)
+        if count:
+            raise DataError(f"row {first + i}, column 'shear_stress': {float(tau[i]):.6g} MPa is absurdly far "
+                            f"outside the record ({absurd[0]:.6g} to {absurd[1]:.6g} MPa for 99.8 % of it; "
+                            f"{count} such row(s)); remove or repair the row (a logging spike?)")
     step = np.diff(t) if t_before is None else np.diff(np.concatenate(([t_before], t)))
     bad = np.flatnonzero(step <= 0)
     if bad.size:
