@@ -110,7 +110,8 @@ class SpilledStore:
         finally:
             for handle in handles.values():
                 handle.close()
-        self.names = tuple(n for n in names if finite.get(n) or n in ("time", "shear_stress") and n in finite)
+        # a column that is NaN throughout is absent (as in a table), except the required ones
+        self.names = tuple(n for n in names if n in finite and (finite[n] or n in ("time", "shear_stress")))
         self.attrs["source"] = str(path)
 
     def read(self, names, start, stop):

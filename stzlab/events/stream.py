@@ -2,18 +2,20 @@
 
 A record is cut into *cores* of ``chunk_rows`` rows. Each core is read with an overlap of
 :func:`overlaps` seconds on either side (the farthest any decision about an event looks,
-twice over, plus the longest candidate), the candidates of that window are found
+plus the longest candidate after it), the candidates of that window are found
 (:func:`scan.find`), and the core keeps those whose onset it holds: each event is found
 by exactly one chunk, with the onset, drop and duration one pass over the whole record
-gives (docs/events.md §Streaming). A second pass computes the per-event values of the
-other columns and the loading slopes (:mod:`values`). Record-level settings come from
-the sampled blocks before either pass (:func:`plan`).
+gives (docs/events.md §Streaming). The same pass computes the per-event values of the
+other columns and the loading slopes (:mod:`values`); a second pass, over only the cores
+they touch, redoes the few a window cannot decide (:func:`finish_events`). Record-level
+settings come from the sampled blocks before any chunk (``events.plan``).
 
 Chunks are independent given the plan, so they run in parallel: on local threads (the
 compiled passes release the GIL) or as tasks on a dask.distributed cluster. Units: s, MPa.
 """
 
 import concurrent.futures
+import contextlib
 import dataclasses
 import functools
 import math
@@ -36,8 +38,8 @@ class Plan:
 
     base (scan.Defaults), cfg (detect.Settings), friction ("mu": from the column,
     "ratio": shear/normal stress, None: none), friction_median [-], normal_stress [MPa]
-    (median), absurd ((lo, hi, limit) [MPa] of check_absurd), slip_kind, slip_source,
-    has_rate (see values.slip_signal), notes (warnings), n_rows, fine_interval [s].
+    (median), absurd ((lo, hi, limit) [MPa] of scan.absurd_limits), slip_kind, slip_source,
+    has_rate (see values.slip_signal), notes (warnings), n_rows.
     """
 
     base: object
@@ -166,8 +168,7 @@ def _stick_slopes(win, plan, accepted, mine, on, end, at_start):
     ok = np.isfinite(prev_end)
     slope = np.full(mine.size, np.nan)
     if ok.any():
-        lo, hi = values.slope_windows(0.0, t[on[mine[ok]]], prev_end[ok], plan.cfg.slope_window,
-                                      starts=prev_end[ok])
+        lo, hi = values.fit_windows(prev_end[ok], t[on[mine[ok]]], plan.cfg.slope_window)
         slope[ok] = values.slopes_from_sums(values.slope_sums(t, tau, trapezoid_weights(t), lo, hi))
     return prev_end, slope
 
@@ -175,7 +176,8 @@ def _stick_slopes(win, plan, accepted, mine, on, end, at_start):
 def value_chunk(store, plan, core, names, on, end, slope_lo, slope_hi):
     """Pass 2 on one core: local values of the events with onset in the core (global rows
     ``on``, ``end``) and the core's part of every loading-slope fit (windows
-    ``slope_lo``..``slope_hi`` [s]). Returns (local values dict, slope sums)."""
+    ``slope_lo``..``slope_hi`` [s]). Returns (indices of those events, their local values,
+    slope sums)."""
     c0, c1 = core
     mine = np.flatnonzero((on >= c0) & (on < c1))
     lo_row = min(c0, int(on[mine].min())) if mine.size else c0
@@ -215,7 +217,7 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
     redo_local = np.flatnonzero(first != last)
     redo_slope = np.flatnonzero(~(prev_used == stick_start) | (first != last))
     if redo_local.size or redo_slope.size:
-        lo, hi = values.slope_windows(t_first, t_on, t_end, plan.cfg.slope_window)
+        lo, hi = values.fit_windows(stick_start, t_on, plan.cfg.slope_window)
         rows_lo = np.concatenate(([0], end[:-1]))[redo_slope]
         rows_hi = on[redo_slope] + 1
         touched = [c for c in parts if np.any((on[redo_local] >= c[0]) & (on[redo_local] < c[1]))
@@ -250,25 +252,16 @@ def fan_out(function, items, workers=None, client=None, progress=None):
     given, else on ``workers`` local threads (default: every core); ``progress()`` after
     each finished item."""
     items = list(items)
-    if client is not None:
-        futures = client.map(function, items, pure=False)
-        out = []
-        for future in futures:
-            out.append(future.result())
-            if progress:
-                progress()
-        return out
     workers = min(workers or os.cpu_count() or 1, len(items))
-    if workers <= 1:
+    with contextlib.ExitStack() as stack:
+        if client is not None:
+            results = (future.result() for future in client.map(function, items, pure=False))
+        elif workers > 1:
+            results = stack.enter_context(concurrent.futures.ThreadPoolExecutor(workers)).map(function, items)
+        else:
+            results = map(function, items)
         out = []
-        for item in items:
-            out.append(function(item))
-            if progress:
-                progress()
-        return out
-    with concurrent.futures.ThreadPoolExecutor(workers) as pool:
-        out = []
-        for result in pool.map(function, items):
+        for result in results:
             out.append(result)
             if progress:
                 progress()
@@ -281,7 +274,7 @@ def gap_warnings(plan, results):
     gaps = [r for r in results if r[0]]
     if not gaps:
         return []
-    count, row, at, length = gaps[0][0], gaps[0][1], gaps[0][2], gaps[0][3]
+    _, row, at, length = gaps[0]
     count = sum(r[0] for r in gaps)
     limit = max(GAP_INTERVALS * plan.base.fine_interval, GAP_SECONDS)
     return [f"time jumps by {length:.6g} s from row {row - 1} (t = {at:.6g} s) to row {row}; {count} "

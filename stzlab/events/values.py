@@ -80,14 +80,13 @@ def _peak_rate(t, slip_i, t_on, t_end, w):
     return float(np.max((slip_i.mean(tt, tt + w) - slip_i.mean(tt - w, tt)) / centres))
 
 
-def slope_windows(t_first, t_on, t_end, window, starts=None):
+def fit_windows(stick_start, t_on, window):
     """(start, stop) times [s] of each event's loading-slope fit: the ``window`` fractions
-    of the stick from the previous event's end (the record start for the first; or the
-    given stick ``starts``) to its onset."""
-    start = np.concatenate(([t_first], t_end[:-1])) if starts is None else starts
-    span = t_on - start
+    of the stick from ``stick_start`` (the previous event's end, or the record's start for
+    the first event) to the onset ``t_on``."""
+    span = t_on - stick_start
     lo, hi = window
-    return start + lo * span, start + hi * span
+    return stick_start + lo * span, stick_start + hi * span
 
 
 def slope_sums(t, tau, weights, lo, hi):
