@@ -16,9 +16,6 @@ from ..events import scan
 from ..events.store import DETECTOR_COLUMNS, require_columns
 from ..events.stream import DEFAULT_CHUNK_ROWS
 
-SPILL_ROWS = 1_000_000  # rows per chunk when a file is read into the store
-
-
 def sampled_table(store):
     """The sampled blocks of every column of ``store`` as one DataFrame (the whole record
     when it has at most 64 x 4096 rows), for plausibility checks and medians."""
@@ -42,7 +39,7 @@ def catalogue_file(path, options, settings, client=None, progress=None):
 
 def _catalogue_file(path, names, chunk_rows, options, settings, client, progress):
     group_by = options.get("group_by")
-    with open_store(path, names, rows=SPILL_ROWS, format=options.get("format"),
+    with open_store(path, names, format=options.get("format"),
                     columns=options.get("columns"), normal_stress=options.get("normal_stress")) as store:
         require_columns(store)
         sample = sampled_table(store)

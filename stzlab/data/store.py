@@ -79,11 +79,14 @@ class ParquetStore:
         self.close()
 
 
+SPILL_ROWS = 1_000_000  # rows per chunk while a file is read into a SpilledStore
+
+
 class SpilledStore:
     """A record's columns spilled once to float64 files (one per column) in a private
     temporary directory; ``close()`` (or a ``with`` block) removes them."""
 
-    def __init__(self, path, names, *, rows=1_000_000, format=None, columns=None,
+    def __init__(self, path, names, *, rows=SPILL_ROWS, format=None, columns=None,
                  normal_stress=None, require=("time", "shear_stress")):
         self.dir = writers.scratch_directory("stzlab-spill-")
         self.attrs, self.n_rows, finite = {}, 0, {}
@@ -132,7 +135,7 @@ class SpilledStore:
         self.close()
 
 
-def open_store(path, names, *, rows=1_000_000, format=None, columns=None, normal_stress=None):
+def open_store(path, names, *, rows=SPILL_ROWS, format=None, columns=None, normal_stress=None):
     """The column store for a record file: Parquet directly, anything else spilled."""
     from .sniff import sniff_format
 
