@@ -180,7 +180,8 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
 def detect_store(store, *, chunk_rows=None, workers=None, client=None, progress=None, **settings):
     """:func:`detect` on a column store (``events.store``): a record of any length, read
     chunk by chunk; ``progress(done, total)`` is called as chunks finish (a second pass,
-    over the few cores holding events a window could not decide, may add to ``done``). Settings as for :func:`detect`."""
+    over the few cores holding events a window could not decide, may add to ``done``).
+    Settings as for :func:`detect`."""
     require_columns(store)
     if chunk_rows is not None and (not isinstance(chunk_rows, (int, np.integer)) or chunk_rows < 1):
         raise ParameterError(f"chunk_rows = {chunk_rows!r}: must be a whole number of rows >= 1")
@@ -197,8 +198,7 @@ def detect_store(store, *, chunk_rows=None, workers=None, client=None, progress=
             progress(done[0], len(parts))
     found = stream.fan_out(functools.partial(stream.scan_chunk, store, plan, names=names),
                            parts, workers, client, tick)
-    notes = (list(plan.notes) + stream.friction_warnings(plan, [r[9:11] for r in found])
-             + stream.gap_warnings(plan, [r[11] for r in found]))
+    notes = list(plan.notes) + stream.friction_warnings(plan, found) + stream.gap_warnings(plan, found)
     t_first, t_on, t_end, peak, trough, local, slope = stream.finish_events(
         store, plan, parts, found, names, workers, client, tick)
     cat = values.assemble(plan, t_on, t_end, peak, trough, local, slope)

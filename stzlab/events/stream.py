@@ -20,6 +20,7 @@ import dataclasses
 import functools
 import math
 import os
+import typing
 
 import numpy as np
 
@@ -53,6 +54,27 @@ class Plan:
     has_rate: bool
     notes: tuple
     n_rows: int
+
+
+class ChunkEvents(typing.NamedTuple):
+    """What pass 1 finds in one core: its events' rows (on, end), times [s] (t_on, t_end)
+    and levels [MPa] (peak, trough); their local values (values.LOCAL); the start of the
+    stick before each [s] (NaN where the window cannot know it) and its loading slope
+    [MPa/s]; the core's normal-stress rows <= 0 (bad_sn, first_bad: -1 for none) and
+    time gaps (count, first row, its time [s], its length [s])."""
+
+    on: np.ndarray
+    end: np.ndarray
+    t_on: np.ndarray
+    t_end: np.ndarray
+    peak: np.ndarray
+    trough: np.ndarray
+    local: dict
+    stick_start: np.ndarray
+    slope: np.ndarray
+    bad_sn: int
+    first_bad: int
+    gaps: tuple
 
 
 GAP_INTERVALS = 100  # a time step over 100 finest intervals ...
@@ -107,10 +129,7 @@ def friction_of(win, plan):
 
 def scan_chunk(store, plan, core, names):
     """Pass 1 on one core: validate its rows, find the candidates of its window and keep the
-    accepted ones with the onset in the core. Returns (on, end [global rows], their times
-    [s], peak, trough [MPa], local values (values.LOCAL), the start of the stick before
-    each [s] (NaN where the window cannot know it) and its loading slope [MPa/s],
-    normal-stress rows <= 0 in the core, the first such row or -1, the core's time gaps)."""
+    accepted ones with the onset in the core (global rows); a :class:`ChunkEvents`."""
     from .detect import accept, fast_rise_rule, less_normal_steps
 
     c0, c1 = core
@@ -135,8 +154,9 @@ def scan_chunk(store, plan, core, names):
     mine = accepted[(on[accepted] + w0 >= c0) & (on[accepted] + w0 < c1)]
     local = values.local_values(win, on[mine], end[mine], mu, plan.cfg, plan.slip_kind)
     prev_end, slope = _stick_slopes(win, plan, accepted, mine, on, end, at_start=w0 == 0)
-    return (on[mine] + w0, end[mine] + w0, t[on[mine]], t[end[mine]], peak[mine], trough[mine],
-            local, prev_end, slope, bad_sn, first_bad, _gaps(t, max(c0 - w0 - 1, 0), c1 - w0, w0, plan))
+    return ChunkEvents(on[mine] + w0, end[mine] + w0, t[on[mine]], t[end[mine]], peak[mine], trough[mine],
+                       local, prev_end, slope, bad_sn, first_bad,
+                       _gaps(t, max(c0 - w0 - 1, 0), c1 - w0, w0, plan))
 
 
 def _gaps(t, a, b, w0, plan):
@@ -205,9 +225,10 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
     cores they touch. Returns (t_on, t_end, peak, trough, local values, slopes)."""
     from .detect import merge
 
-    cols = [np.concatenate([r[k] for r in found]) for k in (0, 1, 2, 3, 4, 5, 7, 8)]
-    on, end, t_on, t_end, peak, trough, prev_used, slope = cols
-    local = {name: np.concatenate([r[6][name] for r in found]) for name in values.LOCAL}
+    on, end, t_on, t_end, peak, trough, prev_used, slope = (
+        np.concatenate([getattr(r, field) for r in found])
+        for field in ("on", "end", "t_on", "t_end", "peak", "trough", "stick_start", "slope"))
+    local = {name: np.concatenate([r.local[name] for r in found]) for name in values.LOCAL}
     first, last = merge(t_on, t_end, plan.cfg.min_separation)
     on, t_on, peak, prev_used, slope = on[first], t_on[first], peak[first], prev_used[first], slope[first]
     end, t_end, trough = end[last], t_end[last], trough[last]
@@ -268,10 +289,10 @@ def fan_out(function, items, workers=None, client=None, progress=None):
         return out
 
 
-def gap_warnings(plan, results):
+def gap_warnings(plan, found):
     """Warnings (list) for the time gaps the chunks found (a logging pause: a recurrence
     measured across it includes the pause)."""
-    gaps = [r for r in results if r[0]]
+    gaps = [r.gaps for r in found if r.gaps[0]]
     if not gaps:
         return []
     _, row, at, length = gaps[0]
@@ -281,10 +302,10 @@ def gap_warnings(plan, results):
             f"gap(s) longer than {limit:.3g} s in the record: a recurrence across a gap includes it"]
 
 
-def friction_warnings(plan, results):
+def friction_warnings(plan, found):
     """Warnings (list) for the normal-stress rows <= 0 counted by the chunks."""
-    count = sum(r[0] for r in results)
-    firsts = [r[1] for r in results if r[1] >= 0]
+    count = sum(r.bad_sn for r in found)
+    firsts = [r.first_bad for r in found if r.first_bad >= 0]
     if plan.friction != "ratio" or count == 0:
         return []
     return [f"normal_stress <= 0 in {count} rows (first row {firsts[0]}): mu is NaN there"]
