@@ -8,10 +8,12 @@ Each record is a saw-tooth (linear stick of 8-12 s, 3 ms half-cosine drops of 0.
 MPa, 1e-3 MPa Gaussian noise) with constant normal stress and a slowly compacting layer,
 written piece by piece to a Parquet file (time, shear_stress, normal_stress,
 layer_thickness; 64 Ki-row groups, as ``stzlab`` writes), so generation never holds the
-record either. Every measurement runs in a fresh process, side by side in the same run:
+record either. Every measurement is a whole fresh process (interpreter start, imports,
+work, exit), side by side in the same run:
 
-- floor: read the two needed columns with pyarrow, row group by row group, and make one
-  numpy pass over the stress (its minimum and maximum);
+- floor: read the four columns the catalogue needs (time, shear and normal stress, layer
+  thickness) with pyarrow, batch by batch, and make one numpy pass over the stress (its
+  minimum and maximum); and the same for time and shear stress alone;
 - events: ``stzlab events FILE --json --chunk-rows R`` (the CLI, whole);
 
 medians of the repeats; peak RSS is each process's own maximum. A true event is found
@@ -43,26 +45,22 @@ FLOOR = r"""
 import resource, sys, time, numpy as np, pyarrow.parquet as pq
 t0 = time.perf_counter()
 f = pq.ParquetFile(sys.argv[1], pre_buffer=False)
+names = sys.argv[2].split(",")
 lo, hi, n = np.inf, -np.inf, 0
-for batch in f.iter_batches(batch_size=1 << 20, columns=["time", "shear_stress"]):
-    tau = batch.column(1).to_numpy()
-    t = batch.column(0).to_numpy()
-    lo, hi, n = min(lo, tau.min()), max(hi, tau.max()), n + len(t)
+for batch in f.iter_batches(batch_size=1 << 20, columns=names):
+    cols = [batch.column(k).to_numpy() for k in range(len(names))]
+    tau = cols[1]
+    lo, hi, n = min(lo, tau.min()), max(hi, tau.max()), n + len(cols[0])
 print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, n)
 """
 
-EVENTS = r"""
-import contextlib, io, json, resource, sys, time
-from stzlab.cli import main
-t0 = time.perf_counter()
-buf = io.StringIO()
-with contextlib.redirect_stdout(buf):
-    status = main(["events", sys.argv[1], "--json", "--chunk-rows", sys.argv[2]])
-seconds = time.perf_counter() - t0
-onsets = [e["t_onset"] for e in json.loads(buf.getvalue())["events"]]
-print(json.dumps({"status": status, "seconds": seconds, "onsets": onsets,
-                  "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
-"""
+#: the columns `stzlab events` reads from these logs (all the catalogue needs), and the
+#: two the detection itself needs
+ALL_COLUMNS = "time,shear_stress,normal_stress,layer_thickness"
+TWO_COLUMNS = "time,shear_stress"
+
+#: the events run: the command as a user runs it (``python -m stzlab events ...``)
+EVENTS = ["-m", "stzlab", "events"]
 
 
 def true_onsets(duration, seed=0):
@@ -108,12 +106,23 @@ def generate(path, samples, seed=0):
     return onsets, time.perf_counter() - start
 
 
-def run(script, *args):
-    out = subprocess.run([sys.executable, "-c", script, *map(str, args)], capture_output=True,
-                         text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
-    if out.returncode:
-        raise RuntimeError(out.stderr[-2000:])
-    return out.stdout.strip().splitlines()[-1]
+def run(args):
+    """(stdout, wall seconds of the whole process: interpreter start, imports, work and
+    exit, peak RSS [MB]) of ``python ARGS`` in a fresh process. Byte-code caching is on
+    (as for a user), whatever this shell says."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        start = time.perf_counter()
+        proc = subprocess.Popen([sys.executable, *map(str, args)], stdout=out, stderr=err, env=env)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - start
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        if proc.returncode:
+            raise RuntimeError(err.read().decode()[-2000:])
+        return out.read().decode(), wall, usage.ru_maxrss / 1024
 
 
 def found(onsets, detected, within=0.1):
@@ -129,17 +138,24 @@ def found(onsets, detected, within=0.1):
 
 
 def measure(path, onsets, chunk_rows, repeats):
-    """Median floor and events runs, alternated."""
-    floors, runs = [], []
+    """Median floor (the four columns, and the two) and events runs, alternated; whole
+    processes (and the floor's time after its imports)."""
+    floors, floors2, runs = [], [], []
     for _ in range(repeats):
-        seconds, rss, _n = map(float, run(FLOOR, path).split())
-        floors.append((seconds, rss))
-        runs.append(json.loads(run(EVENTS, path, chunk_rows)))
-    floor = statistics.median(s for s, _ in floors)
-    wall = statistics.median(r["seconds"] for r in runs)
+        line, wall, _rss = run(["-c", FLOOR, path, ALL_COLUMNS])
+        seconds, rss, _n = map(float, line.split())
+        floors.append((wall, seconds, rss))
+        line, wall, _rss = run(["-c", FLOOR, path, TWO_COLUMNS])
+        floors2.append((wall, float(line.split()[0])))
+        text, wall, rss = run([*EVENTS, path, "--json", "--chunk-rows", chunk_rows])
+        runs.append({"wall": wall, "rss_mb": rss, "onsets": [e["t_onset"] for e in json.loads(text)["events"]]})
+    med = statistics.median
+    floor, wall = med(f[0] for f in floors), med(r["wall"] for r in runs)
     hits, extra, worst = found(onsets, runs[0]["onsets"])
-    return {"chunk_rows": chunk_rows, "floor_s": floor, "floor_rss_mb": max(r for _, r in floors),
-            "events_s": wall, "ratio": wall / floor, "rss_mb": max(r["rss_mb"] for r in runs),
+    return {"chunk_rows": chunk_rows, "floor_s": floor, "floor_inside_s": med(f[1] for f in floors),
+            "floor2_s": med(f[0] for f in floors2), "floor2_inside_s": med(f[1] for f in floors2),
+            "floor_rss_mb": max(f[2] for f in floors), "events_s": wall, "ratio": wall / floor,
+            "ratio2": wall / med(f[0] for f in floors2), "rss_mb": max(r["rss_mb"] for r in runs),
             "true": int(onsets.size), "found": hits, "spurious": extra, "worst_onset_ms": 1e3 * worst,
             "repeats": repeats}
 
@@ -148,24 +164,33 @@ def report(rows, generation, when):
     lines = ["# Streaming slip-event detection benchmark", "",
              "`stzlab events FILE --json --chunk-rows R` on 10 kHz saw-tooth logs in Parquet (time, shear "
              "stress, normal stress, layer thickness; 3 ms drops of 0.3-0.6 MPa every 8-12 s, 1e-3 MPa "
-             "noise). Floor: pyarrow reading the two needed columns plus one numpy pass over the "
-             "stress, measured in the same run. Each number is the median of the repeats, each run a "
-             "fresh process; peak RSS is that process's maximum.",
+             "noise). The catalogue needs all four columns (friction and thickness drops), so the floor "
+             "is pyarrow reading those four columns plus one numpy pass over the stress; the floor "
+             "reading only time and shear stress is shown too. Times are whole processes (interpreter "
+             "start, imports, work, exit; `python -m stzlab events`, as a user runs it), each a fresh "
+             "process, run side by side and alternated; the median of the repeats. 'floor inside' is "
+             "the floor's time after its imports, for comparison with timings taken that way. Peak "
+             "RSS is the events process's maximum.",
              f"Machine: {platform.machine()}, {os.cpu_count()} CPUs shared (load average "
              f"{[round(x, 2) for x in os.getloadavg()]}), python {platform.python_version()}, "
              f"numpy {np.__version__}, {when}.", "",
-             "| samples | chunk rows | events true / found / spurious | worst onset [ms] | events [s] | samples/s | floor [s] | × floor | peak RSS [MB] | repeats |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| samples | chunk rows | events true / found / spurious | worst onset [ms] | events [s] | samples/s | floor, 4 columns [s] | × floor | floor, 2 columns [s] | × floor (2) | floor inside [s] | peak RSS [MB] | repeats |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
-        lines.append(f"| {r['samples']:,} | {r['chunk_rows']:,} | {r['true']} / {r['found']} / {r['spurious']} | {r['worst_onset_ms']:.1f} | "
-                     f"{r['events_s']:.2f} | {r['samples'] / r['events_s'] / 1e6:.2f} M | {r['floor_s']:.2f} | "
-                     f"{r['ratio']:.1f} | {r['rss_mb']:.0f} | {r['repeats']} |")
+        lines.append(f"| {r['samples']:,} | {r['chunk_rows']:,} | {r['true']} / {r['found']} / {r['spurious']} | "
+                     f"{r['worst_onset_ms']:.1f} | {r['events_s']:.2f} | {r['samples'] / r['events_s'] / 1e6:.2f} M | "
+                     f"{r['floor_s']:.2f} | {r['ratio']:.1f} | {r['floor2_s']:.2f} | {r['ratio2']:.1f} | "
+                     f"{r['floor_inside_s']:.2f} | {r['rss_mb']:.0f} | {r['repeats']} |")
     default = {r["samples"]: r for r in rows if r["chunk_rows"] == 2_000_000}
     if 36_000_000 in default and 360_000_000 in default:
         a, b = default[36_000_000], default[360_000_000]
         lines += ["", f"Scaling, default chunk: 10 x the samples took {b['events_s'] / a['events_s']:.1f} x the "
                       f"time; peak RSS {b['rss_mb']:.0f} MB against {a['rss_mb']:.0f} MB "
                       f"({100 * (b['rss_mb'] / a['rss_mb'] - 1):+.0f} %)."]
+        if 3_600_000 in default:  # the cost of the added samples, the fixed start-up cost taken out
+            c = default[3_600_000]
+            lines[-1] += (f" The samples added from 36 M to 360 M cost {(b['events_s'] - a['events_s']) / (a['events_s'] - c['events_s']):.1f} x "
+                          f"those added from 3.6 M to 36 M (linear: 10.0).")
     lines += ["", "Generating each record (written piece by piece, never held whole): " +
               ", ".join(f"{n:,} samples {s:.0f} s ({b / 1e9:.1f} GB)" for n, s, b in generation) + ".", "",
               "Regenerate: `python3 benchmarks/bench_events.py [--full]`. Accuracy of the defaults on "
@@ -186,6 +211,9 @@ def main(argv=None):
         plan.append((360_000_000, ((2_000_000, 1),)))
     rows, generation = [], []
     with tempfile.TemporaryDirectory(dir=args.tmp, prefix="stzlab-bench-") as tmp:
+        warm = pathlib.Path(tmp) / "warm.parquet"  # numba's on-disk cache filled before any timing
+        generate(warm, 300_000)
+        run([*EVENTS, warm, "--json"])
         for samples, chunks in plan:
             path = pathlib.Path(tmp) / f"log_{samples}.parquet"
             onsets, seconds = generate(path, samples)

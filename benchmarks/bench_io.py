@@ -8,7 +8,8 @@ with its floor (numpy.fromfile of the same bytes), the old path and compression 
     python3 benchmarks/bench_io.py --full     # 1 hour at 10 kHz (36 M rows), the issue's size
 
 Writes reports/io_benchmark.md and reports/io_benchmark.json (``--full``:
-reports/io_benchmark_full.md / .json, so both sizes can be kept). MB/s = file size / median
+reports/io_benchmark_full.md / .json, so both sizes can be kept; ``--convert-only``: only the
+conversion section of the existing report is rewritten). MB/s = file size / median
 wall time of ``--repeat`` runs. The files go to a temporary directory that is removed.
 """
 
@@ -34,6 +35,7 @@ from stzlab.data import look, xlook_ascii  # noqa: E402
 RATE_HZ = 10_000.0
 CHUNK = 1_000_000  # rows per chunk for the data.iter_chunks rows
 OLD_REF = "f0a0d26"  # the commit before the streamed conversion (look reader 270-390 MB/s)
+BEFORE_REF = "5f3e125"  # the commit before the conversion was tuned (streamed 489 MB/s)
 
 
 def _drain(path, rows):
@@ -158,6 +160,11 @@ CONVERSIONS = {
     "streamed, uncompressed": ("the same, no compression, floats PLAIN",
                                "writers.PARQUET_COMPRESSION = 'none'; writers.PARQUET_SPLIT_FLOATS = False; "
                                "convert.look_to_parquet({look!r}, {out!r})"),
+    "before: streamed": (f"stzlab at {BEFORE_REF}: convert.look_to_parquet (DataFrame chunks, "
+                         "file truncated on opening)", "convert.look_to_parquet({look!r}, {out!r})"),
+    "before: stzlab read (CLI main)": (f"stzlab at {BEFORE_REF}: cli.main(['read', look, '--out', "
+                                       "x.parquet]) in process",
+                                       "from stzlab.cli import main; main(['read', {look!r}, '--out', {out!r}])"),
     "old: stzlab read (CLI main)": (f"stzlab at {OLD_REF}: cli.main(['read', look, '--out', "
                                     "x.parquet]) in process",
                                     "from stzlab.cli import main; main(['read', {look!r}, '--out', {out!r}])"),
@@ -187,11 +194,11 @@ def _timed_process(stmt, root, more=", convert"):
     return float(seconds), float(cpu), float(hwm_kb) / 1024.0
 
 
-def _old_tree(workdir):
-    """stzlab as of OLD_REF, extracted into ``workdir`` (None when git cannot give it)."""
-    dest = workdir / "old"
+def _old_tree(workdir, ref=OLD_REF):
+    """stzlab as of ``ref``, extracted into ``workdir`` (None when git cannot give it)."""
+    dest = workdir / f"at-{ref}"
     try:
-        blob = subprocess.run(["git", "-C", str(ROOT), "archive", OLD_REF, "stzlab"],
+        blob = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "stzlab"],
                               check=True, capture_output=True).stdout
         dest.mkdir()
         subprocess.run(["tar", "-x", "-C", str(dest)], input=blob, check=True)
@@ -208,8 +215,8 @@ def convert_run(rows, repeat, workdir):
     look.write(path, counts, variant="look32-f32-be")
     del counts
     head, size = look.inspect(path), os.path.getsize(path)
-    old = _old_tree(workdir)
-    runs = {name: [] for name in CONVERSIONS if old is not None or not name.startswith("old")}
+    trees = {"old": _old_tree(workdir), "before": _old_tree(workdir, BEFORE_REF)}
+    runs = {name: [] for name in CONVERSIONS if trees.get(name.split(":")[0], ROOT) is not None}
     written = {}
     _warm(path)
     for _ in range(repeat):
@@ -217,7 +224,8 @@ def convert_run(rows, repeat, workdir):
             out = workdir / "out.parquet"
             out.unlink(missing_ok=True)
             stmt = CONVERSIONS[name][1].format(look=str(path), out=str(out), offset=head["offset"])
-            root, more = (old, "") if name.startswith("old") else (ROOT, ", convert")
+            tree = trees.get(name.split(":")[0])
+            root, more = (tree, "") if name.startswith("old") else (tree or ROOT, ", convert")
             runs[name].append(_timed_process(stmt, root, more))
             written[name] = out.stat().st_size / 1e6 if out.exists() else None
     path.unlink()
@@ -268,6 +276,15 @@ def _convert_summary(by):
                f"{new['cpu_s']:.2f} CPU s, of which sha256 alone is "
                f"{by['hashlib.sha256']['cpu_s']:.2f} s "
                f"({new['mb'] / new['cpu_s']:.0f} MB of look file per CPU second)."]
+    cli = by["new: stzlab read (CLI main)"]
+    out[-1] += (f" `stzlab read` (CLI main, in process): {cli['mb_s']:.0f} MB/s, "
+                f"{cli['cpu_s']:.2f} CPU s.")
+    if "before: streamed" in by:
+        was, was_cli = by["before: streamed"], by.get("before: stzlab read (CLI main)")
+        out[-1] += (f" Before the tuning ({BEFORE_REF}), in the same rounds: streamed "
+                    f"{was['mb_s']:.0f} MB/s, {was['cpu_s']:.2f} CPU s" + (
+                        f"; CLI {was_cli['mb_s']:.0f} MB/s, {was_cli['cpu_s']:.2f} CPU s"
+                        if was_cli else "") + ".")
     if "old: read + write" in by:
         old = by["old: read + write"]
         out[-1] += (f" The old path: {old['mb_s']:.0f} MB/s, {old['cpu_s']:.2f} CPU s "
@@ -323,7 +340,8 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=3, help="runs per timing (median is kept)")
     parser.add_argument("--convert-rows", type=int, default=None,
                         help="rows of the look -> Parquet file (default 20 M, --full 36 M; 0: skip)")
-    parser.add_argument("--convert-only", action="store_true", help="skip the reader table")
+    parser.add_argument("--convert-only", action="store_true",
+                        help="skip the reader table; rewrite only the conversion section of the report")
     args = parser.parse_args(argv)
     seconds = 3600.0 if args.full else args.seconds
     conv_rows = args.convert_rows if args.convert_rows is not None else (
@@ -332,9 +350,25 @@ def main(argv=None):
     with tempfile.TemporaryDirectory(prefix="stzlab-bench-") as tmp:
         results = [] if args.convert_only else run(seconds, args.repeat, pathlib.Path(tmp))
         conv = convert_run(conv_rows, args.repeat, pathlib.Path(tmp)) if conv_rows else []
+    name = "io_benchmark_full" if args.full else "io_benchmark"
     if not args.convert_only:
-        report(results, seconds, args.repeat, time.perf_counter() - start,
-               name="io_benchmark_full" if args.full else "io_benchmark", conv=conv)
+        report(results, seconds, args.repeat, time.perf_counter() - start, name=name, conv=conv)
+    elif conv:
+        replace_conversion(conv, args.repeat, name)
+
+
+def replace_conversion(conv, repeat, name):
+    """``--convert-only``: rewrite the conversion section of an existing report (and the
+    "conversion" entry of its JSON), keeping the reader table and its measurements."""
+    out = ROOT / "reports"
+    md, js = out / f"{name}.md", out / f"{name}.json"
+    head = md.read_text(encoding="utf-8").split("\n## look binary -> Parquet")[0].rstrip("\n")
+    md.write_text("\n".join([head] + convert_lines(conv, repeat) + [""]), encoding="utf-8")
+    stored = json.loads(js.read_text()) if js.exists() else {}
+    stored["conversion"] = list(conv)
+    stored.setdefault("meta", {})["conversion_load_average_1min_at_end"] = os.getloadavg()[0]
+    js.write_text(json.dumps(stored, indent=2))
+    print(f"wrote the conversion section of {md}")
 
 
 if __name__ == "__main__":

@@ -12,12 +12,13 @@ import pytest
 
 PKG = pathlib.Path(__file__).resolve().parents[1] / "stzlab"
 
-BASE = {"errors", "units"}
+BASE = {"errors", "units", "jitcache"}
 INTEGRATE = {"integrate"}
 #: layer -> stzlab layers it may import (besides itself)
 ALLOWED = {
     "errors": set(),
     "units": {"errors"},
+    "jitcache": set(),
     "loading": BASE,
     "model": BASE,
     "data": BASE,
@@ -32,6 +33,7 @@ ALLOWED = {
 BANNED = {
     "errors": {"numpy", "pandas", "matplotlib", "lmfit"},
     "units": {"pandas", "matplotlib", "lmfit", "scipy", "numba"},
+    "jitcache": {"numpy", "pandas", "matplotlib", "lmfit", "scipy"},
     "loading": {"pandas", "matplotlib", "lmfit"},
     "model": {"pandas", "matplotlib", "lmfit"},
     "data": {"matplotlib", "lmfit"},

@@ -558,6 +558,19 @@ def test_summary_keys_and_json_render_nan_as_null(record_10khz):
     assert back["summary"]["stress_drop_std"] == pytest.approx(statistics.stdev(cat.stress_drop))
 
 
+def test_json_settings_reproduce_the_catalogue(record_10khz):
+    """The settings in the JSON (defaults derived from the record included) are the ones
+    the detection used: passed back explicitly they give the same events."""
+    cat = events.detect(record_10khz[0])
+    doc = json.loads(json.dumps(events.to_json_dict(cat), allow_nan=False))
+    given = {k: v for k, v in doc["settings"].items()
+             if k in ("min_drop", "min_mu_drop", "min_rate", "min_duration", "max_duration", "min_separation",
+                      "smooth", "glitch_window", "glitch_fraction", "stiffness")}
+    assert given["min_drop"] > 0 and given["min_rate"] > 0 and doc["settings"]["noise"] > 0
+    again = events.detect(record_10khz[0], slope_window=tuple(doc["settings"]["slope_window"]), **given)
+    assert events.to_json_dict(again)["events"] == doc["events"]
+
+
 def test_make_catalogue_derives_and_sorts():
     cat = events.make_catalogue([3.0, 1.0, 2.5], t_end=[3.1, 1.2, 2.6],
                                 shear_stress_peak=[5.0, 6.0, 5.5], shear_stress_trough=[4.0, 4.5, 5.0])
@@ -641,7 +654,7 @@ def test_cli_json_and_out(record_csv, capsys):
     out = record_csv.with_name("catalog.csv")
     assert _cli("events", record_csv, "--json", "--out", out) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert set(doc) == {"summary", "events"}
+    assert set(doc) == {"summary", "settings", "events"}
     assert tuple(doc["summary"]) == events.SUMMARY_KEYS
     assert doc["summary"]["n_events"] == len(ONSETS)
     onsets = [e["t_onset"] for e in doc["events"]]

@@ -12,10 +12,13 @@ import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
+import events_rows_reference as rows_ref  # noqa: E402
 import events_scan_reference as ref  # noqa: E402
+from stzlab.errors import DataError  # noqa: E402
 from stzlab.data import synthetic  # noqa: E402
 from stzlab.events import scan  # noqa: E402
 from stzlab.events import signal  # noqa: E402
+from stzlab.events import store  # noqa: E402
 from stzlab.events.signal import Integral  # noqa: E402
 
 RATES = (10.0, 1000.0, 10_000.0)
@@ -184,3 +187,190 @@ def test_percentile_pair_is_numpy_percentile(kind):
          "few_values": rng.integers(0, 4, n) * 0.5}[kind]
     for q in ((0.1, 99.9), (0.5, 99.5), (5.0, 95.0)):
         assert signal.percentile_pair(x, *q) == tuple(float(v) for v in np.percentile(x, q))
+
+
+def _scale_seeds_both(t, tau, cfg):
+    """Per scale: (compiled seeds, numpy seeds) of scan.seeds' rule at that scale."""
+    t = np.asarray(t, dtype=float)
+    ig, want_ig = Integral(t, tau), ref.Integral(t, tau)
+    cum = scan._kernels.running_integral(t, tau, ig.ref)
+    np.testing.assert_array_equal(cum, want_ig.cum)
+    inputs = scan._kernels.seed_inputs(t, tau, ig.ref, cum)
+    assert inputs[:2] == (float(np.max(np.abs(ig.y))), float(np.max(np.abs(ig.cum))))
+    assert inputs[2:4] == (float(np.min(np.diff(t))), float(np.max(np.diff(t))))
+    out = []
+    for w in cfg.scales:
+        if w > 0.5 * (t[-1] - t[0]):
+            break
+        got = scan._kernels.scale_seeds(t, tau, ig.ref, cum, float(w), scan.RATE_SIGMAS * cfg.noise,
+                                        scan.LOAD_FRACTION * cfg.loading_rate, *inputs)
+        rate, noise = ref.scale_rate(t, want_ig, w)
+        thr = np.maximum(scan.RATE_SIGMAS * cfg.noise * noise, scan.LOAD_FRACTION * cfg.loading_rate)
+        starts, ends = ref.runs(rate < -thr)
+        want = [a + int(np.argmin(rate[a:b + 1])) for a, b in zip(starts, ends)]
+        out.append((w, got.tolist(), want))
+    return out
+
+
+@pytest.mark.parametrize("offset", [0.0, 3.6e3, 3.6e4])  # s: the record's start time
+@pytest.mark.parametrize("timing", ["exact", "rounding", "jitter", "gap"])
+def test_scale_seeds_on_grids_match_every_scale(offset, timing):
+    """The grid pass (uniform sampling: window ends on samples) against the numpy rates,
+    scale by scale: clock times far from zero, time jitter at the rounding level (some
+    window ends within the grid tolerance, some not), jitter beyond it (the search path
+    only), and a logging gap with one near-duplicate time (grid bounds over blocks of
+    very different spacing)."""
+    t, tau = _record(_shape_at("fast", 10_000.0))
+    rng = np.random.default_rng(9)
+    t = t + offset
+    if timing == "rounding":
+        t = t + rng.uniform(-1, 1, t.size) * 4e-16 * max(offset, 1.0) * rng.integers(0, 2, t.size)
+    elif timing == "jitter":
+        t = t + rng.uniform(-1e-7, 1e-7, t.size)
+    elif timing == "gap":
+        keep = np.ones(t.size, bool)
+        keep[20_000:23_000] = False
+        t, tau = t[keep], tau[keep]
+        t[30_000] = t[29_999] + 1e-9
+    assert np.all(np.diff(t) > 0)
+    blocks = [(t[a:b], tau[a:b]) for a, b in scan.sample_blocks(t.size)]
+    cfg = ref.record_defaults(blocks)
+    runs = 0
+    for c in (cfg, dataclasses.replace(cfg, loading_rate=0.0)):
+        for w, got, want in _scale_seeds_both(t, tau, c):
+            assert got == want, f"scale {w} s"
+            runs += len(want)
+    assert runs > 20
+
+
+def test_find_matches_on_the_real_p655_record():
+    """The bundled p655 biax record (data/p655; its sample period steps between 1 s and
+    1 ms, so grid blocks, mixed blocks and non-uniform stretches all occur, with real
+    noise): the compiled passes give the numpy passes' seeds, candidates and events."""
+    from stzlab import data as stz_data
+    from stzlab.data import reduce
+
+    root = pathlib.Path(__file__).resolve().parents[1] / "data" / "p655"
+    table = reduce.apply(stz_data.read(root / "p655intact100l"), reduce.load_recipe(root / "p655_recipe.toml"))
+    t, tau = table["time"].to_numpy(float), table["shear_stress"].to_numpy(float)
+    ok = np.isfinite(t) & np.isfinite(tau)
+    t, tau = t[ok], tau[ok]
+    keep = np.concatenate(([True], np.diff(t) > 0))
+    assert _compare(t[keep], tau[keep]) > 0
+
+
+def test_kernel_cache_stamp_covers_every_compiled_function():
+    """Every cached dispatcher of the detector's kernels lives in a file that the freshness
+    hash (stzlab.jitcache) covers: an edit of a helper another file calls reaches the
+    cached code."""
+    from stzlab import jitcache
+    from stzlab.events import _kernels
+
+    sources = {f.resolve() for f in _kernels.source_files()}
+    modules = (_kernels.common, _kernels.grid, _kernels.integral, _kernels.rows, _kernels.seeds, _kernels.walks)
+    dispatchers = jitcache.cached_dispatchers(*modules)
+    assert {"scale_seeds", "_grid_block", "seed_inputs", "running_integral", "extend_all"} <= {
+        d.py_func.__name__ for d in dispatchers}
+    for d in dispatchers:
+        assert pathlib.Path(d.py_func.__code__.co_filename).resolve() in sources
+    assert {pathlib.Path(m.__file__).resolve() for m in modules} | {
+        pathlib.Path(_kernels.__file__).resolve()} == sources
+
+
+def test_savitzky_golay_coefficients_are_scipys():
+    """The level smoothing's coefficients (numpy's least squares) are bitwise those of
+    scipy.signal.savgol_coeffs, for every length the detector uses and more."""
+    from scipy.signal import savgol_coeffs
+
+    for k in sorted(set(scan.FIT_LENGTHS) | set(range(1, 40)) | {100, 144}):
+        np.testing.assert_array_equal(scan._sg_coeffs(k), savgol_coeffs(2 * k + 1, min(scan.SG_ORDER, 2 * k)))
+
+
+def _chunk_rows(t, tau, c0, c1, w0, absurd, limit, sn):
+    """store.check_rows as scan_chunk uses it, in the form of rows_ref.chunk_rows."""
+    try:
+        rows = store.check_rows(None, t, tau, c0, core=(c0 - w0, c1 - w0), absurd=absurd, gap=limit, sn=sn)
+    except DataError as exc:
+        return str(exc)
+    gaps = (0, -1, np.nan, np.nan) if rows.gap_count == 0 else (
+        rows.gap_count, w0 + rows.gap_first + 1, float(t[rows.gap_first]),
+        float(t[rows.gap_first + 1] - t[rows.gap_first]))
+    bad_sn = None if sn is None else (rows.sn_count, w0 + rows.sn_first if rows.sn_count else -1)
+    return (rows.lo, rows.hi), gaps, bad_sn
+
+
+def test_row_checks_match_the_numpy_checks():
+    """One compiled pass (store.check_rows) against the numpy checks it replaced, on windows
+    with bad rows (NaN, inf, absurd, repeated or falling times, gaps, normal stress <= 0)
+    in the core, at its edges and in the overlaps."""
+    rng = np.random.default_rng(11)
+    for trial in range(600):
+        n = int(rng.choice([rng.integers(5, 300), rng.integers(20_000, 60_000)]))
+        t = np.cumsum(rng.uniform(0.5, 1.5, n))
+        tau = rng.normal(4.0, 0.1, n)
+        sn = rng.normal(8.0, 0.1, n)
+        a = int(rng.integers(0, n - 1))
+        b = int(rng.integers(a + 1, n + 1))
+        for _ in range(int(rng.integers(0, 4))):
+            j = int(rng.choice([rng.integers(0, n), a - 1, a, b - 1, b, 0, n - 1])) % n
+            kind = rng.integers(0, 7)
+            if kind == 0:
+                t[j] = rng.choice([np.nan, np.inf, -np.inf])
+            elif kind == 1:
+                tau[j] = rng.choice([np.nan, np.inf])
+            elif kind == 2:
+                tau[j] = rng.choice([1e3, -1e3])
+            elif kind == 3 and j > 0:
+                t[j] = t[j - 1] - rng.choice([0.0, 0.5])
+            elif kind == 4:
+                t[j:] += rng.uniform(5, 50)
+            elif kind == 5:
+                sn[j] = rng.choice([0.0, -1.0, np.nan])
+        absurd = (3.5, 4.5, 10.0) if trial % 3 else None
+        for s in (sn, None):
+            want = rows_ref.chunk_rows(None, t, tau, 1000 + a, 1000 + b, 1000, absurd, 3.0, s)
+            got = _chunk_rows(t, tau, 1000 + a, 1000 + b, 1000, absurd, 3.0, s)
+            if isinstance(want, str) or isinstance(got, str):
+                assert got == want
+            else:
+                assert got[0] == want[0] and got[2] == want[2]
+                np.testing.assert_equal(got[1], want[1])
+
+
+def _random_record(rng):
+    """A random stick-slip record as labs clock them: 10 Hz to 10 kHz, clock times from 0
+    to Unix epoch seconds, t = i/rate, a running sum, rounding-level jitter, a logging
+    pause or 6-decimal times; noise-free or noisy, sometimes a quantised load cell."""
+    rate = rng.choice([10.0, 100.0, 1000.0, 10_000.0])
+    n = int(rng.integers(5_000, 40_000))
+    off = rng.choice([0.0, 1.0, 123.456, 3.6e3, 3.6e4, 1.7e9])
+    t = off + np.arange(n) / rate
+    kind = rng.integers(0, 5)
+    if kind == 1:
+        t = off + np.cumsum(np.full(n, 1.0 / rate))
+    elif kind == 2:
+        t = t + rng.uniform(-1, 1, n) * rng.choice([1e-15, 1e-13, 1e-11]) * max(1.0, abs(off))
+    elif kind == 3:
+        t[n // 3:] += rng.uniform(1, 50) / rate
+    elif kind == 4:
+        t = np.round(t, 6)
+    t = np.maximum.accumulate(t)
+    t = t[np.concatenate(([True], np.diff(t) > 0))]
+    period = rng.uniform(0.05, 0.5) * (t[-1] - t[0])
+    phase = ((t - t[0]) % period) / period
+    tau = 5 + rng.uniform(0.001, 0.2) * period * phase - rng.uniform(0.05, 0.5) * (phase > rng.uniform(0.5, 0.99))
+    noise = rng.choice([0.0, 1e-5, 1e-3, 1e-2])
+    tau = tau + rng.normal(0, noise, t.size) if noise else tau
+    return t, (np.round(tau, 3) if rng.random() < 0.2 else tau)
+
+
+def test_scale_seeds_match_on_random_records():
+    """25 random records (a differential test: 3,600 such records ran clean while the grid
+    pass was written): every scale's seeds equal the numpy rates' on each."""
+    rng = np.random.default_rng(10)
+    for _ in range(25):
+        t, tau = _random_record(rng)
+        cfg = ref.record_defaults([(t[a:b], tau[a:b]) for a, b in scan.sample_blocks(t.size)])
+        for c in (cfg, dataclasses.replace(cfg, loading_rate=0.0)):
+            for w, got, want in _scale_seeds_both(t, tau, c):
+                assert got == want, f"scale {w} s, t0 = {t[0]}"

@@ -16,7 +16,7 @@ from stzlab import data, events
 from stzlab.data import synthetic
 from stzlab.data.store import ParquetStore, SpilledStore
 from stzlab.events import stream
-from stzlab.events.store import DETECTOR_COLUMNS
+from stzlab.events.store import DETECTOR_COLUMNS, read_sample
 
 #: summed across chunks in a different order: equal to rounding
 SUMMED = ("loading_slope",)
@@ -118,6 +118,7 @@ def test_file_stores_give_the_catalogue_of_the_read_table(tmp_path, records, kin
         assert store.n_rows == len(rec.table)
         for rows in (None, 1500):
             assert_same(ref, events.detect_store(store, chunk_rows=rows))
+        assert_same(ref, events.detect_store(store, chunk_rows=1500, sample=read_sample(store)))
     if kind != "parquet":
         assert not pathlib.Path(store.dir).exists(), "spill directory left behind"
 
@@ -189,3 +190,86 @@ def test_a_logging_pause_is_reported_with_its_rows(records):
         assert len(notes) == 1 and f"from row {row - 1} " in notes[0] and f"to row {row};" in notes[0]
         gap = holed["time"].iloc[row] - holed["time"].iloc[row - 1]
         assert f"jumps by {gap:.6g} s" in notes[0]
+
+
+def test_a_parquet_file_of_one_huge_row_group_is_spilled_with_the_same_catalogue(tmp_path, records, monkeypatch):
+    """A Parquet file whose row group exceeds ROW_GROUP_LIMIT (some writers put the whole
+    file in one) is read once into a spilled store instead of decoding that group for
+    every window and sampled block; the catalogue is the one of the read table."""
+    import pyarrow.parquet as papq
+
+    from stzlab.data import store as data_store
+
+    rec = records["stepped"]
+    one_group = tmp_path / "one_group.parquet"
+    data.write(rec.table, tmp_path / "r.parquet")
+    papq.write_table(papq.read_table(tmp_path / "r.parquet"), one_group, row_group_size=len(rec.table))
+    assert papq.ParquetFile(one_group).metadata.num_row_groups == 1
+    ref = events.detect(data.read(tmp_path / "r.parquet"))
+    monkeypatch.setattr(data_store, "ROW_GROUP_LIMIT", len(rec.table) - 1)
+    with data_store.open_store(one_group, DETECTOR_COLUMNS) as store:
+        assert isinstance(store, SpilledStore)
+        assert_same(ref, events.detect_store(store, chunk_rows=1500))
+    monkeypatch.setattr(data_store, "ROW_GROUP_LIMIT", len(rec.table))
+    with data_store.open_store(one_group, DETECTOR_COLUMNS) as store:
+        assert isinstance(store, ParquetStore)
+
+
+def _cli_events(*args):
+    import contextlib
+    import io
+
+    from stzlab.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main(["events", *map(str, args), "--json"])
+    return status, out.getvalue(), err.getvalue()
+
+
+def test_parquet_with_lab_column_names_reads_through_a_column_map(tmp_path, records):
+    """A pandas Parquet file with a lab's names (Time, ShearStress, ...): --columns maps
+    them, and the catalogue is that of the same record under stzlab's names; without the
+    map the error lists the file's columns; a map naming an absent column is refused."""
+    import pandas as pd
+
+    rec = records["stepped"]
+    names = {"time": "Time", "shear_stress": "ShearStress", "normal_stress": "NormStress",
+             "layer_thickness": "LayerThick"}
+    table = rec.table[[c for c in names if c in rec.table.columns]]
+    table.to_parquet(tmp_path / "canonical.parquet")
+    table.rename(columns=names).to_parquet(tmp_path / "lab.parquet")
+    status, want, _ = _cli_events(tmp_path / "canonical.parquet")
+    assert status == 0 and json.loads(want)["summary"]["n_events"] > 3
+    mapping = ",".join(f"{k}={v}" for k, v in names.items() if k in table.columns)
+    status, got, _ = _cli_events(tmp_path / "lab.parquet", "--columns", mapping)
+    assert status == 0 and json.loads(got) == json.loads(want)
+    status, _, err = _cli_events(tmp_path / "lab.parquet")
+    assert status == 2 and "ShearStress" in err and len(err.strip().splitlines()) == 1
+    status, _, err = _cli_events(tmp_path / "lab.parquet", "--columns", "time=Tim,shear_stress=ShearStress")
+    assert status == 2 and "'Tim'" in err
+
+
+@pytest.mark.parametrize("kind", ["datetime", "text"])
+def test_a_parquet_time_column_that_is_not_numbers_is_refused(tmp_path, records, kind):
+    """A datetime or text time column must not become numbers silently (0 events, exit 0)."""
+    import pandas as pd
+
+    table = records["stepped"].table[["time", "shear_stress"]].copy()
+    table["time"] = (pd.to_datetime(table["time"], unit="s") if kind == "datetime"
+                     else table["time"].map(repr))
+    path = tmp_path / "t.parquet"
+    table.to_parquet(path)
+    status, out, err = _cli_events(path)
+    assert status == 2 and out == "" and "'time' has type" in err and "expected numbers" in err
+
+
+def test_a_bad_cell_error_names_the_file_once(tmp_path, records):
+    table = records["stepped"].table[["time", "shear_stress"]].copy()
+    path = tmp_path / "nan_cell.csv"
+    table.to_csv(path, index=False)
+    lines = path.read_text().splitlines()
+    lines[101] = lines[101].split(",")[0] + ","
+    path.write_text("\n".join(lines) + "\n")
+    status, out, err = _cli_events(path)
+    assert status == 2 and err.count(str(path)) == 1 and "line 102" in err

@@ -154,7 +154,7 @@ def test_whole_table_writer_keeps_mixed_columns(tmp_path):
     pd.testing.assert_frame_equal(back, table, check_dtype=False)
     assert list(back.dtypes[:3]) == [np.float64, np.int32, bool]
     numeric = table[["time", "n", "flag"]]
-    schema = writers._arrow(numeric).schema  # numpy columns: non-nullable, same memory
+    schema = writers.arrow_table(numeric).schema  # numpy columns: non-nullable, same memory
     assert all(not f.nullable for f in schema)
 
 

@@ -238,3 +238,28 @@ def test_missing_time_column(tmp_path):
 def test_writer_rejects_unknown_variant(tmp_path):
     with pytest.raises(DataError, match="unknown look variant 'look8-f16-be'"):
         look.write(tmp_path / "w", {"Time": [1.0]}, variant="look8-f16-be")
+
+
+@pytest.mark.parametrize("ticks", [
+    np.full(3000, 10.0), np.full(3000, 0.5), np.repeat([10.0, 100.0, 1.0, 2.5], 750),
+    np.random.default_rng(3).uniform(1, 2, 3000)], ids=["whole", "fraction", "runs", "random"])
+@pytest.mark.parametrize("rows", [1, 7, 750, 5000])
+def test_time_of_sample_periods_is_the_running_sum_in_any_chunking(ticks, rows):
+    # truth: the running sum in file order, one addition at a time (math.fsum would round
+    # once; the reader must give what the file-order float64 additions give, bit for bit)
+    ticks = ticks.astype(np.float32)
+    expect = np.cumsum(ticks.astype(np.float64)) / look.TICKS_PER_S
+    got, carry = [], 0.0
+    for start in range(0, ticks.size, rows):
+        part, carry = look._time_of_ticks(ticks[start:start + rows], carry)
+        got.append(part)
+    assert np.concatenate(got).tobytes() == expect.tobytes()
+
+
+def test_time_of_sample_periods_near_the_exact_integer_limit():
+    # a carry where float64 sums of whole numbers stop being exact: still the running sum
+    carry = 2.0 ** 53 - 4
+    ticks = np.full(8, 3.0, dtype=np.float32)
+    expect = np.cumsum(np.concatenate(([carry], ticks.astype(np.float64))))[1:]
+    got, end = look._time_of_ticks(ticks, carry)
+    assert got.tobytes() == (expect / look.TICKS_PER_S).tobytes() and end == expect[-1]

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from stzlab.integrate.radau import constants as R, core, dispatch as _kernels, jitcache as _jitcache, linalg
+from stzlab import jitcache as _jitcache
+from stzlab.integrate.radau import constants as R, core, dispatch as _kernels, linalg
 from stzlab.model import testproblems as tp
 
 VDP_TH = np.array([1e3])
@@ -376,7 +377,7 @@ _CACHED_PROGRAM = """
 import pathlib, sys
 sys.path.insert(0, {src!r})
 import user
-from stzlab.integrate.radau import jitcache
+from stzlab import jitcache
 if {fresh}:
     jitcache.ensure_fresh(jitcache.cached_dispatchers(user), files=sorted(pathlib.Path({src!r}).glob("*.py")))
 print(user.f())
@@ -408,7 +409,7 @@ def test_jitcache_covers_every_source_of_the_compiled_code():
     file that the freshness hash covers; the cache directories are the package's own."""
     from stzlab.integrate import radau
 
-    sources = {f.resolve() for f in _jitcache.source_files()}
+    sources = {f.resolve() for f in radau.source_files()}
     disp = _jitcache.cached_dispatchers(radau.core, radau.dispatch, radau.linalg, radau.segment, radau.steps)
     names = {d.py_func.__name__ for d in disp}
     assert {"radau5", "rhs", "jac", "event", "guard", "lu_factor", "locate_event", "peak_events", "rates"} <= names

@@ -9,6 +9,7 @@ output policy; its writes are staged, so a failing command replaces no file.
 
 import argparse
 import contextlib
+import gc
 import importlib
 import os
 import sys
@@ -55,8 +56,38 @@ def build_parser(only=None):
 
 
 def main(argv=None):
-    """Entry point: parse, run, turn StzlabError and OSError into one line + exit 2."""
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """Entry point: parse, run, turn StzlabError and OSError into one line + exit 2.
+    As the process's entry point (``argv`` None) it keeps freed memory for reuse
+    (:func:`_keep_freed_memory`) and leaves every object to the exit: the garbage
+    collector's last pass over numba's and pandas' objects took ~0.25 s."""
+    if argv is None:
+        _keep_freed_memory()
+    status = _main(sys.argv[1:] if argv is None else list(argv))
+    if argv is None:
+        gc.freeze()  # the process exits next; outputs are closed and stdout flushed
+    return status
+
+
+def _keep_freed_memory():
+    """glibc only: serve arrays up to 32 MB (a streamed chunk's columns) from the heap and
+    keep freed heap memory, so each chunk reuses the pages of the one before instead of
+    mapping and zero-filling fresh ones (page faults were ~20 % of ``stzlab events``' CPU
+    time on a 36 M-row log). No effect elsewhere."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError, TypeError):
+        return
+    m_trim_threshold, m_mmap_threshold = -1, -3
+    mallopt(m_mmap_threshold, 32 * 1024 * 1024)
+    mallopt(m_trim_threshold, 1 << 30)
+
+
+def _main(argv):
     first = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(only=first if first in COMMANDS else None)
     args = parser.parse_args(argv)

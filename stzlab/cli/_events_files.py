@@ -12,15 +12,14 @@ from .. import events
 from ..data import plausible
 from ..data.store import open_store
 from ..errors import DataError
-from ..events import scan
-from ..events.store import DETECTOR_COLUMNS, require_columns
+from ..events.store import DETECTOR_COLUMNS, read_sample, require_columns
 from ..events.stream import DEFAULT_CHUNK_ROWS
 
-def sampled_table(store):
-    """The sampled blocks of every column of ``store`` as one DataFrame (the whole record
-    when it has at most 64 x 4096 rows), for plausibility checks and medians."""
-    ranges = scan.sample_blocks(store.n_rows)
-    parts = [pd.DataFrame(store.read(store.names, a, b)) for a, b in ranges]
+def sampled_table(blocks):
+    """The sampled blocks of every column (``events.store.read_sample``) as one DataFrame
+    (the whole record when it has at most 64 x 4096 rows), for plausibility checks and
+    medians."""
+    parts = [pd.DataFrame(block) for block in blocks]
     return pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]
 
 
@@ -42,9 +41,10 @@ def _catalogue_file(path, names, chunk_rows, options, settings, client, progress
     with open_store(path, names, format=options.get("format"),
                     columns=options.get("columns"), normal_stress=options.get("normal_stress")) as store:
         require_columns(store)
-        sample = sampled_table(store)
+        blocks = read_sample(store)
+        sample = sampled_table(blocks)
         cat = events.detect_store(store, chunk_rows=chunk_rows, workers=options.get("workers"),
-                                  client=client, progress=progress, **settings)
+                                  client=client, progress=progress, sample=blocks, **settings)
         cat.attrs["plausibility"] = plausible.check(sample)
         if group_by is not None:
             if group_by not in store.names:

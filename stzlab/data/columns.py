@@ -101,9 +101,10 @@ def check_duplicates(raw, names, path):
 
 def apply_units(table, stored_units, warnings):
     """Convert canonical columns stored in a known non-canonical unit (e.g. mm -> µm) and
-    return {column: unit}. Unknown units on canonical columns are kept with a warning."""
+    return {column: unit}. Unknown units on canonical columns are kept with a warning.
+    ``table``: a DataFrame, or a dict of column name -> numpy array (a streamed chunk)."""
     units = {}
-    for col in table.columns:
+    for col in list(table):
         stored = stored_units.get(col)
         canonical = COLUMNS.get(col)
         if stored is None:
@@ -114,7 +115,10 @@ def apply_units(table, stored_units, warnings):
             units[col] = unit
         elif unit == canonical:
             if factor != 1.0:
-                table[col] = table[col].to_numpy(dtype=np.float64) * factor
+                values = table[col]
+                values = (values.to_numpy(dtype=np.float64) if hasattr(values, "to_numpy")
+                          else values.astype(np.float64))
+                table[col] = values * factor
                 warnings.append(f"column {col!r} converted from {stored!r} to {canonical!r}")
             units[col] = canonical
         else:

@@ -1,7 +1,8 @@
 """Streamed conversion of a look binary to Parquet (``stzlab read FILE.look --out x.parquet``).
 
-The file is read chunk by chunk (``look._chunks``: the reader's checks, units converted),
-each chunk goes to the Parquet writer as arrow arrays over the chunk's own memory, and the
+The file is read chunk by chunk (``look._columns``: the reader's checks, units converted;
+numpy arrays, no DataFrame), each chunk goes to the Parquet writer as arrow arrays over the
+chunk's own memory (made in the writer's read-ahead thread), and the
 metadata ``read`` would attach (sampling of the whole record, sha256, units, warnings) is
 accumulated on the way and written last, in the file's key-value metadata. The sha256 is
 computed in a background thread from the start and waited for only then. Memory stays
@@ -32,22 +33,22 @@ def look_to_parquet(path, out, rows=ROWS, require=("time",), keep=(), annotate=N
     sampling = meta.Sampling(step_scale=1.0 / look.TICKS_PER_S)
     seen = {"rows": 0, "columns": None, "units": None, "warnings": None, "kept": []}
 
-    def chunks():
-        for _, table, step in look._chunks(path, plan, rows, require=require):
+    def chunks():  # dicts of numpy arrays: no DataFrame per chunk (arrow_table takes them)
+        for _, columns, step, size in look._columns(path, plan, rows, require=require):
             warnings = list(plan["warnings"])
-            units = cols.apply_units(table, plan["stored_units"], warnings)
+            units = cols.apply_units(columns, plan["stored_units"], warnings)
             if seen["units"] is None:
-                seen.update(units=units, warnings=warnings, columns=list(table.columns))
-            if "time" in table:
-                sampling.add(table["time"].to_numpy(), step)
-            wanted = [c for c in table.columns if c in keep]
+                seen.update(units=units, warnings=warnings, columns=list(columns))
+            if "time" in columns:
+                sampling.add(columns["time"], step)
+            wanted = {c: a for c, a in columns.items() if c in keep}
             if wanted:
-                seen["kept"].append(table[wanted])
-            seen["rows"] += len(table)
-            yield table
+                seen["kept"].append(pd.DataFrame(wanted))
+            seen["rows"] += size
+            yield columns if columns else pd.DataFrame(index=range(size))
 
     def again():  # irregular sampling without exact steps: the summary needs every step
-        return (t["time"].to_numpy() for _, t, _ in look._chunks(path, plan, rows, names=("time",)))
+        return (c["time"] for _, c, _, _ in look._columns(path, plan, rows, names=("time",)))
 
     def attrs():
         meta.require_rows(pd.DataFrame(index=range(seen["rows"])), path)

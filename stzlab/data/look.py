@@ -204,11 +204,20 @@ def _select(plan, names):
 
 
 def _chunks(path, plan, rows, names=None, require=("time",)):
-    """Yield (first row, table, step) of the file in chunks of at most ``rows`` rows, with
-    the reader's checks done, before units and metadata (``_finish``, or ``convert``).
-    Only the columns for ``names`` are read from disk; ``step`` holds the chunk's sample
-    periods [ticks] when known. Time (the running tick sum of period files, or the time
-    column) continues across chunks and is checked for strict increase across them."""
+    """Yield (first row, table, step): ``_columns`` as DataFrames (a chunk without columns
+    keeps its rows)."""
+    for start, data, step, size in _columns(path, plan, rows, names, require):
+        table = pd.DataFrame(data, copy=False) if data else pd.DataFrame(index=range(size))
+        yield start, table, step
+
+
+def _columns(path, plan, rows, names=None, require=("time",)):
+    """Yield (first row, {table column: array}, step, rows) of the file in chunks of at
+    most ``rows`` rows, with the reader's checks done, before units and metadata
+    (``_finish``, or ``convert``, which needs no DataFrame). Only the columns for
+    ``names`` are read from disk; ``step`` holds the chunk's sample periods [ticks] when
+    known. Time (the running tick sum of period files, or the time column) continues
+    across chunks and is checked for strict increase across them."""
     keep, derive = _select(plan, names)
     n, carry = plan["head"]["records"], 0.0
     with _mapped(path, plan):
@@ -224,14 +233,12 @@ def _chunks(path, plan, rows, names=None, require=("time",)):
                 if names is not None and "sample_period" not in names:
                     del arrays[0]
             data.update((plan["names"][c], a) for c, a in arrays.items())
-            table = (pd.DataFrame(data, copy=False) if data  # else no columns, rows kept
-                     else pd.DataFrame(index=range(stop - start)))
-            meta.require(table, require, path)
-            if "time" in table and not plan["period"]:
-                t = table["time"].to_numpy()
+            meta.require(data, require, path)
+            if "time" in data and not plan["period"]:
+                t = data["time"]
                 meta.check_time(t, path, first_row=start, before=carry if start else None)
                 carry = float(t[-1]) if t.size else carry
-            yield start, table, step
+            yield start, data, step, stop - start
 
 
 def _release(mapped, first, length):
@@ -254,11 +261,23 @@ def _check_ticks(path, plan, ticks, start):
 
 def _time_of_ticks(ticks, carry):
     """(time [s], new carry): the running tick sum continued from ``carry`` (the sum before
-    this chunk), with the same additions in order as over the whole file, / 1e4."""
-    total = ticks.astype(np.float64)
+    this chunk), with the same additions in order as over the whole file, / 1e4.
+
+    A chunk of one whole-number period (the usual case) skips the serial sum: the sums of
+    whole numbers below 2^53 are exact in float64, so ``carry + period * (1, 2, ...)``
+    equals the running sum bit for bit, in under half its time."""
+    lo, hi = (float(ticks.min()), float(ticks.max())) if ticks.size else (0.0, -1.0)
+    if lo == hi and lo.is_integer() and float(carry).is_integer() and (
+            carry + lo * ticks.size < 2.0 ** 53):
+        total = np.arange(1, ticks.size + 1, dtype=np.float64)
+        total *= lo
+        total += carry
+    else:
+        total = ticks.astype(np.float64)
+        if total.size:
+            total[0] += carry
+            np.cumsum(total, out=total)
     if total.size:
-        total[0] += carry
-        np.cumsum(total, out=total)
         carry = float(total[-1])
     total /= TICKS_PER_S
     return total, carry

@@ -260,11 +260,12 @@ def attributes(columns, *, path, digest, fmt, variant, units, warnings, extra=No
 
 
 def require(table, required, path):
-    """Raise DataError naming the required columns missing from ``table``."""
-    missing = [c for c in required if c not in table.columns]
+    """Raise DataError naming the required columns missing from ``table`` (a DataFrame, or
+    a mapping of column name to values)."""
+    missing = [c for c in required if c not in table]
     if missing:
         raise DataError(
-            f"{path}: missing required column(s) {missing}; the file has {list(table.columns)}"
+            f"{path}: missing required column(s) {missing}; the file has {list(table)}"
             f" (map them: --columns time=NAME,shear_stress=NAME on the command line, columns={{'time': NAME}} in Python)")
 
 

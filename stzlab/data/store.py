@@ -15,13 +15,16 @@ import numpy as np
 from pyarrow import ArrowException as ArrowError
 
 from ..errors import DataError
-from . import iter_chunks, plausible, writers
+from . import generic, iter_chunks, plausible, writers
 
 
 class ParquetStore:
-    """Random access to the row groups of a Parquet file (stzlab's or pandas')."""
+    """Random access to the row groups of a Parquet file (stzlab's or pandas'). ``columns``
+    (a column map, ``generic.parse_map``'s form) names the file's column behind a
+    canonical name; its values are taken in the canonical units (s, MPa, µm)."""
 
-    def __init__(self, path, names):
+    def __init__(self, path, names, columns=None):
+        import pyarrow as pa
         import pyarrow.parquet as pq
 
         from .parquet import _stored_attrs
@@ -35,8 +38,19 @@ class ParquetStore:
         sizes = [meta.row_group(i).num_rows for i in range(meta.num_row_groups)]
         self.starts = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
         self.n_rows = int(self.starts[-1])
-        present = set(handle.schema_arrow.names)
-        self.names = tuple(n for n in names if n in present)
+        schema = handle.schema_arrow
+        self.file_columns = list(schema.names)
+        mapping = generic.parse_map(columns) if columns else {}
+        for target, source in mapping.items():
+            if source not in self.file_columns:
+                raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file has no "
+                                f"such column; its columns are {self.file_columns}")
+        self._source = {n: mapping.get(n, n) for n in names}
+        self.names = tuple(n for n in names if self._source[n] in self.file_columns)
+        for name in self.names:  # a datetime or text column would become numbers silently
+            kind = schema.field(self._source[name]).type
+            if not (pa.types.is_integer(kind) or pa.types.is_floating(kind)):
+                raise DataError(f"{path}: column {name!r} has type {kind}; expected numbers")
         stored = _stored_attrs(handle, self.path)
         self.attrs = {"source": self.path, "units": stored.get("units", {}), "format": "parquet"}
         self._handle = None
@@ -58,7 +72,7 @@ class ParquetStore:
         offset = start - int(self.starts[first])
         out = {}
         for name in names:  # one column at a time: arrow's buffers and the copy of one only
-            column = self._handle.read_row_groups(groups, columns=[name]).column(0)
+            column = self._handle.read_row_groups(groups, columns=[self._source[name]]).column(0)
             try:
                 values = column.to_numpy().astype(float, copy=False)
             except (TypeError, ValueError, ArrowError):
@@ -135,12 +149,28 @@ class SpilledStore:
         self.close()
 
 
+#: a Parquet file with a row group of more rows is spilled: every read decodes whole row
+#: groups, so the detector's sampled blocks and windows would decode a huge group (some
+#: writers put a whole file in one) many times over; pandas writes 1 Mi rows per group,
+#: stzlab 64 Ki
+ROW_GROUP_LIMIT = 1 << 20
+
+
 def open_store(path, names, *, rows=SPILL_ROWS, format=None, columns=None, normal_stress=None):
-    """The column store for a record file: Parquet directly, anything else spilled."""
+    """The column store for a record file: Parquet with row groups of up to
+    ROW_GROUP_LIMIT rows directly, anything else spilled."""
     from .sniff import sniff_format
 
-    fmt = format or ("generic" if columns is not None else sniff_format(os.fspath(path)))
-    if fmt == "parquet" and normal_stress is None:
-        return ParquetStore(path, names)
+    fmt = format or sniff_format(os.fspath(path))
+    if fmt != "parquet" and columns is not None:
+        fmt = "generic"
+    if fmt == "parquet":
+        store = ParquetStore(path, names, columns=columns)
+        if normal_stress is None and int(np.max(np.diff(store.starts), initial=0)) <= ROW_GROUP_LIMIT:
+            return store
+        if columns is not None:
+            raise DataError(f"{path}: a column map on a Parquet file works only with row groups of up to "
+                            f"{ROW_GROUP_LIMIT:,} rows and without --normal-stress; rename the columns "
+                            f"and rewrite it (pandas: read_parquet, rename, to_parquet(row_group_size=65536))")
     return SpilledStore(path, names, rows=rows, format=format, columns=columns,
                         normal_stress=normal_stress)

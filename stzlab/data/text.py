@@ -72,7 +72,10 @@ def _csv_kwargs(names, skiprows, sep):
 
 
 def _parse_error(path, names, kwargs, exc):
-    """DataError for a pandas parsing failure, naming line and column when it can."""
+    """DataError for a pandas parsing failure, naming line and column when it can (a
+    DataError raised while parsing already does, and names the file: as it is)."""
+    if isinstance(exc, DataError):
+        return exc
     if isinstance(exc, pd.errors.ParserError):
         return DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: "
                          f"{names})")

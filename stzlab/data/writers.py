@@ -260,20 +260,27 @@ PARQUET_COMPRESSION = "lz4"
 PARQUET_SPLIT_FLOATS = True
 
 
-def _arrow(table):
-    """pyarrow Table of DataFrame ``table`` (index dropped). Numeric numpy columns become
-    arrow arrays over the same memory, declared non-nullable (numpy holds no nulls, and a
-    required column writes no definition levels); any other column, or a table whose
-    names are not unique strings, goes through pyarrow's pandas conversion."""
+def arrow_table(table):
+    """pyarrow Table of ``table``: a DataFrame (index dropped) or a dict of column name ->
+    1-D numpy array (a streamed chunk; an arrow Table passes through). Numeric numpy
+    columns become arrow arrays over the same memory, declared non-nullable (numpy holds
+    no nulls, and a required column writes no definition levels); any other column, or a
+    table whose names are not unique strings, goes through pyarrow's pandas conversion."""
     import pyarrow as pa
 
-    names = list(table.columns)
-    dtypes = [table[c].dtype for c in names] if len(set(names)) == len(names) else []
-    if dtypes and all(isinstance(n, str) for n in names) and all(
-            isinstance(d, np.dtype) and d.kind in "biuf" for d in dtypes):
-        arrays = [pa.array(table[c].to_numpy()) for c in names]
+    if isinstance(table, pa.Table):
+        return table
+    names = list(table)
+    values = [table[c] for c in names] if len(set(names)) == len(names) else []
+    if values and all(isinstance(n, str) for n in names) and all(
+            isinstance(v.dtype, np.dtype) and v.dtype.kind in "biuf" for v in values):
+        arrays = [pa.array(np.asarray(v)) for v in values]
         schema = pa.schema([pa.field(c, a.type, nullable=False) for c, a in zip(names, arrays)])
         return pa.Table.from_arrays(arrays, schema=schema)
+    if isinstance(table, dict):
+        import pandas as pd
+
+        table = pd.DataFrame(table)
     return pa.Table.from_pandas(table, preserve_index=False)
 
 
@@ -292,28 +299,44 @@ def _parquet_options(schema):
             "use_byte_stream_split": (floats or False) if PARQUET_SPLIT_FLOATS else False}
 
 
+#: the Parquet writer's output buffer: the file gets a few large writes, not one per page
+SINK_BYTES = 8 << 20
+
+
+def _sink(tmp):
+    """Buffered arrow output stream over ``tmp``, the empty file ``atomic_output`` made.
+    Opened for appending, not truncated: ext4 writes a file truncated on opening back to
+    disk when it is closed (auto_da_alloc), ~0.1 s of the writer's time per 100 MB."""
+    import pyarrow as pa
+
+    mode = "a" if os.path.exists(tmp) and os.path.getsize(tmp) == 0 else "wb"
+    return pa.BufferedOutputStream(pa.OSFile(os.fspath(tmp), mode), SINK_BYTES)
+
+
 def _parquet_chunks(tables, tmp, attrs):
-    """Write the DataFrames ``tables`` (same columns and dtypes, in row order) to the
-    Parquet file ``tmp`` in row groups of ROW_GROUP_ROWS rows, with the JSON-ready
-    ``attrs`` under ``stzlab``: a dict goes into the Arrow schema's metadata (a whole
-    table: ``pq.read_table(f).schema.metadata`` shows it); a callable is called after the
-    last table and its dict goes into the file's key-value metadata, written last (a
-    stream: work that ends late, such as the file digest, is not waited for before the
-    data are written). Returns the number of rows written."""
+    """Write the tables ``tables`` (DataFrames or what ``arrow_table`` takes; same columns
+    and dtypes, in row order) to the Parquet file ``tmp`` in row groups of ROW_GROUP_ROWS
+    rows, with the JSON-ready ``attrs`` under ``stzlab``: a dict goes into the Arrow
+    schema's metadata (a whole table: ``pq.read_table(f).schema.metadata`` shows it); a
+    callable is called after the last table and its dict goes into the file's key-value
+    metadata, written last (a stream: work that ends late, such as the file digest, is not
+    waited for before the data are written; the next chunk is made and turned into arrow
+    by a background thread while this one is written). Returns the number of rows
+    written."""
     import pyarrow.parquet as pq
 
     def stored(values):
         return json.dumps({k: v for k, v in values.items() if _jsonable(v)})
 
-    writer, rows = None, 0
+    arrows = map(arrow_table, tables)  # lazy: in the read-ahead thread for a stream
+    writer, rows, sink = None, 0, _sink(tmp)
     try:
-        for table in _ahead(tables) if callable(attrs) else tables:
-            arrow = _arrow(table)
+        for arrow in _ahead(arrows) if callable(attrs) else arrows:
             if writer is None:
                 if not callable(attrs):
                     arrow = arrow.replace_schema_metadata(
                         dict(arrow.schema.metadata or {}, stzlab=stored(attrs)))
-                writer = pq.ParquetWriter(tmp, arrow.schema, **_parquet_options(arrow.schema))
+                writer = pq.ParquetWriter(sink, arrow.schema, **_parquet_options(arrow.schema))
             writer.write_table(arrow, row_group_size=ROW_GROUP_ROWS)
             rows += arrow.num_rows
         if writer is None:
@@ -321,8 +344,11 @@ def _parquet_chunks(tables, tmp, attrs):
         if callable(attrs):
             writer.add_key_value_metadata({"stzlab": stored(attrs())})
     finally:
-        if writer is not None:
-            writer.close()
+        try:
+            if writer is not None:
+                writer.close()
+        finally:
+            sink.close()
     return rows
 
 

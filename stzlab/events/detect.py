@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import DataError, ParameterError
 from . import scan, stream, values
 from .plan import make_plan
-from .signal import Integral, finite_or_fill
+from .signal import Integral, finite_or_fill, interp_at
 from .store import DETECTOR_COLUMNS, TableStore, require_columns
 
 
@@ -177,15 +177,17 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
                         **settings)
 
 
-def detect_store(store, *, chunk_rows=None, workers=None, client=None, progress=None, **settings):
+def detect_store(store, *, chunk_rows=None, workers=None, client=None, progress=None, sample=None,
+                 **settings):
     """:func:`detect` on a column store (``events.store``): a record of any length, read
     chunk by chunk; ``progress(done, total)`` is called as chunks finish (a second pass,
-    over the few cores holding events a window could not decide, may add to ``done``).
-    Settings as for :func:`detect`."""
+    over the few cores holding events a window could not decide, may add to ``done``);
+    ``sample``: the store's sampled blocks when the caller has read them already
+    (``events.store.read_sample``, with every column). Settings as for :func:`detect`."""
     require_columns(store)
     if chunk_rows is not None and (not isinstance(chunk_rows, (int, np.integer)) or chunk_rows < 1):
         raise ParameterError(f"chunk_rows = {chunk_rows!r}: must be a whole number of rows >= 1")
-    plan = make_plan(store, lambda base: _resolve_settings(base, **settings))
+    plan = make_plan(store, lambda base: _resolve_settings(base, **settings), sample)
     if plan.cfg.min_mu_drop is not None and plan.friction is None:
         raise DataError("min_mu_drop needs a 'mu' or 'normal_stress' column in the table")
     parts = stream.cores(store.n_rows, chunk_rows)
@@ -233,15 +235,15 @@ def accept(t, on, end, drop, rise, mu, cfg):
     return ok
 
 
-def less_normal_steps(t, rise, on, end, mu, sn, window, friction):
+def less_normal_steps(t, rise, on, end, sn, window, friction):
     """Glitch rises [MPa] less the part a normal-stress change explains (median friction
-    ``friction`` x the normal-stress change over the glitch window before the onset or
-    after the end): a shear-stress rise that follows a normal-stress step is loading, not
-    an instrument glitch."""
-    if sn is None or mu is None or on.size == 0:
+    ``friction`` x the normal-stress change ``sn`` [MPa] over the glitch window before the
+    onset or after the end): a shear-stress rise that follows a normal-stress step is
+    loading, not an instrument glitch. ``sn`` None (no friction formed): unchanged."""
+    if sn is None or on.size == 0:
         return rise
-    before = np.abs(np.interp(t[on], t, sn) - np.interp(t[on] - window, t, sn))
-    after = np.abs(np.interp(t[end] + window, t, sn) - np.interp(t[end], t, sn))
+    before = np.abs(interp_at(t[on], t, sn) - interp_at(t[on] - window, t, sn))
+    after = np.abs(interp_at(t[end] + window, t, sn) - interp_at(t[end], t, sn))
     return np.maximum(rise - friction * np.maximum(before, after), 0.0)
 
 

@@ -9,16 +9,17 @@ import numpy as np
 from ..errors import DataError
 from . import scan, values
 from .stream import Plan
-from .store import check_rows
+from .store import check_rows, read_sample
 
 MU_IMPLAUSIBLE = 50.0  # median shear/normal above this: the normal stress is not a stress
 
 
-def _sample(store):
-    """The sampled blocks {name: array} (with their first rows), checked row by row."""
+def _sample(store, sample=None):
+    """The sampled blocks {name: array} (with their first rows), checked row by row;
+    ``sample``: the blocks already read (events.store.read_sample), else they are read here."""
     names = tuple(n for n in ("time", "shear_stress", "mu", "normal_stress") if n in store.names)
     ranges = scan.sample_blocks(store.n_rows)
-    blocks = [store.read(names, a, b) for a, b in ranges]
+    blocks = read_sample(store, names) if sample is None else [{n: b[n] for n in names} for b in sample]
     taus = np.concatenate([b["shear_stress"] for b in blocks])
     absurd = scan.absurd_limits(taus) if np.isfinite(taus).all() else None
     for (a, _), b in zip(ranges, blocks):
@@ -54,10 +55,11 @@ def _friction(ranges, blocks):
     return "ratio", med, sn_median, []
 
 
-def make_plan(store, resolve):
+def make_plan(store, resolve, sample=None):
     """:class:`stream.Plan` of a store; ``resolve(base)`` turns the record defaults into
-    the effective detect.Settings (raising for bad user settings)."""
-    ranges, blocks, absurd = _sample(store)
+    the effective detect.Settings (raising for bad user settings); ``sample``: the sampled
+    blocks if already read (``store.read_sample``)."""
+    ranges, blocks, absurd = _sample(store, sample)
     friction, friction_median, sn_median, notes = _friction(ranges, blocks)
     base = scan.record_defaults([(b["time"], b["shear_stress"]) for b in blocks])
     cfg = resolve(base)

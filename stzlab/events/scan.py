@@ -92,7 +92,7 @@ def _block_rate(t, y, w, ig=None):
     window means after and before each sample whose two windows lie inside the block
     (``ig``: the block's :class:`Integral`, built when not given)."""
     ig = Integral(t, y) if ig is None else ig
-    return _kernels.block_rate(_kernels.readonly(ig.t), ig.y, ig.slope, ig.cum, ig.ref, float(w))
+    return _kernels.block_rate(_kernels.readonly(t), _kernels.readonly(y), ig.ref, ig.cum, float(w))
 
 
 def record_defaults(blocks):
@@ -115,7 +115,7 @@ def record_defaults(blocks):
     w = 2 * fine
     integrals = [Integral(_kernels.readonly(t), y) for t, y in blocks]
     while w <= max(min(1.0, span / 4), 2 * fine):  # the scale where the stick rate shows best
-        rates = np.concatenate([_block_rate(ig.t, None, w, ig) for ig in integrals])
+        rates = np.concatenate([_block_rate(t, y, w, ig) for (t, y), ig in zip(blocks, integrals)])
         if rates.size:
             med = float(np.median(rates))
             if med > loading:
@@ -143,15 +143,16 @@ def seeds(t, tau, cfg):
     w (windows clipped at the record ends, divided by half the clipped span) and rate
     noise sigma sqrt(2/n) / max(w, dt), n = max(w/dt, 1) samples of local interval dt per
     window (compiled: :func:`._kernels.scale_seeds`). Sorted, unique."""
-    t = _kernels.readonly(t)
-    ig = Integral(t, tau)
+    t, tau = _kernels.readonly(t), _kernels.readonly(tau)
+    ref = Integral(t, tau).ref  # its rule for the reference level (no arrays built)
+    cum = _kernels.running_integral(t, tau, ref)
+    inputs = _kernels.seed_inputs(t, tau, ref, cum)
     out = []
-    y_abs, cum_abs = float(np.max(np.abs(ig.y))), float(np.max(np.abs(ig.cum)))
     for w in cfg.scales:
         if w > 0.5 * (t[-1] - t[0]):
             break
-        out.append(_kernels.scale_seeds(t, ig.y, ig.slope, ig.cum, float(w), RATE_SIGMAS * cfg.noise,
-                                        LOAD_FRACTION * cfg.loading_rate, y_abs, cum_abs))
+        out.append(_kernels.scale_seeds(t, tau, ref, cum, float(w), RATE_SIGMAS * cfg.noise,
+                                        LOAD_FRACTION * cfg.loading_rate, *inputs))
     return np.unique(np.concatenate(out)) if out else np.empty(0, dtype=np.int64)
 
 
@@ -176,9 +177,17 @@ def _chi2_limit(dof):
 
 @functools.lru_cache(maxsize=None)
 def _sg_coeffs(k):
-    from scipy.signal import savgol_coeffs
-
-    return savgol_coeffs(2 * k + 1, min(SG_ORDER, 2 * k))
+    """Savitzky-Golay coefficients over 2k+1 samples (order min(SG_ORDER, 2k)), in
+    convolution order: the centre value of the least-squares polynomial, solved as
+    ``scipy.signal.savgol_coeffs(2k+1, order)`` solves it (LAPACK's gelsd, the same
+    design matrix, right-hand side and cutoff, so the same numbers; tested against it)
+    without importing scipy.signal (most of a second)."""
+    order = min(SG_ORDER, 2 * k)
+    x = np.arange(-k, k + 1, dtype=np.float64)[::-1]
+    design = x ** np.arange(order + 1, dtype=np.float64).reshape(-1, 1)
+    rhs = np.zeros(order + 1)
+    rhs[0] = 1.0
+    return np.linalg.lstsq(design, rhs, rcond=np.finfo(float).eps * max(design.shape))[0]
 
 
 def _smooth(y, k):
@@ -360,11 +369,16 @@ def absurd_limits(tau):
     return float(lo), float(hi), ABSURD_SPANS * span
 
 
+def absurd_bounds(limits):
+    """(low, high) [MPa]: a sample below low or above high is absurd (``absurd_limits``)."""
+    lo, hi, limit = limits
+    return lo - limit, hi + limit
+
+
 def absurd_rows(tau, limits):
     """(first index, count) of the samples of tau beyond ``limits`` (absurd_limits);
     (-1, 0) when there is none."""
-    lo, hi, limit = limits
-    first, count = _kernels.outside(_kernels.readonly(tau), lo - limit, hi + limit)
+    first, count = _kernels.outside(_kernels.readonly(tau), *absurd_bounds(limits))
     return int(first), int(count)
 
 

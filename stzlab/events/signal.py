@@ -143,6 +143,13 @@ def trapezoid_weights(t):
     return _kernels.trapezoid_weights(_kernels.readonly(t))
 
 
+def trapezoid_weights_of(t, a, b):
+    """``trapezoid_weights(t)[a:b]`` (b > a) from rows a-1..b of t only: the same
+    arithmetic per sample, the record's ends where they are."""
+    lo, hi = max(a - 1, 0), min(b + 1, len(t))
+    return trapezoid_weights(t[lo:hi])[a - lo:b - lo]
+
+
 def column(table, name):
     """Float array of a column, or None when the table lacks it or it is all NaN."""
     if name not in table.columns:
@@ -261,6 +268,19 @@ def weighted_slope(t, y, weights, lo, hi):
     ym = np.average(yy, weights=ww)
     den = np.sum(ww * (tt - tm) ** 2)
     return float(np.sum(ww * (tt - tm) * (yy - ym)) / den) if den > 0 else math.nan
+
+
+def interp_at(x, t, y):
+    """``np.interp(x, t, y)`` for a few x on a long increasing t, the same numbers: each x
+    is interpolated on the two samples around it (the interval numpy's search finds; the
+    record's ends as numpy treats them), so numpy never copies the whole of a read-only
+    t or y (which it does for each call)."""
+    x = np.asarray(x, dtype=float)
+    at = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 2)
+    out = np.empty(x.shape)
+    for k, (xk, j) in enumerate(zip(x.ravel().tolist(), at.ravel().tolist())):
+        out.flat[k] = np.interp(xk, t[j:j + 2], y[j:j + 2])
+    return out
 
 
 def finite_or_fill(values, fill):

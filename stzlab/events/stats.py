@@ -65,9 +65,20 @@ def summarize(catalogue):
     }
 
 
+#: the detection settings a catalogue's JSON shows (docs/events.md §Defaults; lab units)
+SETTINGS_KEYS = ("noise", "loading_rate", "min_drop", "min_rate", "min_duration", "max_duration",
+                 "min_separation", "min_mu_drop", "smooth", "glitch_window", "glitch_fraction",
+                 "slope_window", "stiffness", "fine_interval")
+
+
 def to_json_dict(catalogue):
-    """``{"summary": {...}, "events": [{...}, ...]}`` with NaN rendered as None (null)."""
+    """``{"summary": {...}, "settings": {...}, "events": [{...}, ...]}`` with NaN rendered as
+    None (null); settings are those the detection used (defaults derived from the record
+    included), so a reader can see why an event was or was not kept."""
+    settings = catalogue.attrs.get("settings") or {}
     return {"summary": {k: plain(v) for k, v in summarize(catalogue).items()},
+            "settings": {k: (list(map(plain, settings[k])) if isinstance(settings[k], tuple) else plain(settings[k]))
+                         for k in SETTINGS_KEYS if k in settings},
             "events": records(catalogue[list(CATALOG_COLUMNS)])}
 
 

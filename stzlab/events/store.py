@@ -13,11 +13,15 @@ from a *store*: any object with
 any length into one. Lab units throughout: s, MPa, µm.
 """
 
+import math
+import typing
+
 import numpy as np
 import pandas as pd
 
 from ..errors import DataError
-from .scan import absurd_rows
+from . import _kernels
+from .scan import absurd_bounds, sample_blocks
 
 #: Canonical columns the detector may use (time and shear_stress are required).
 DETECTOR_COLUMNS = ("time", "shear_stress", "mu", "normal_stress", "layer_thickness",
@@ -50,38 +54,67 @@ class TableStore:
         return self.table[name].iloc[row]
 
 
+def read_sample(store, names=None):
+    """The sampled blocks of a store (``scan.sample_blocks``): a list of {name: array} for
+    the columns ``names`` (default: all the store has). Read once and handed to
+    ``detect_store(sample=...)`` they serve the caller's own checks too."""
+    names = store.names if names is None else tuple(n for n in names if n in store.names)
+    return [store.read(names, a, b) for a, b in sample_blocks(store.n_rows)]
+
+
 def require_columns(store):
     """DataError unless the store has time and shear_stress and at least 3 rows."""
     for name in ("time", "shear_stress"):
         if name not in store.names:
-            raise DataError(f"table has no {name!r} column (columns: {list(store.names)}); "
+            raise DataError(f"table has no {name!r} column (columns: {list(getattr(store, 'file_columns', store.names))}); "
                             f"slip-event detection needs 'time' [s] and 'shear_stress' [MPa]")
     if store.n_rows < 3:
         raise DataError(f"table has {store.n_rows} rows; slip-event detection needs at least 3")
 
 
-def check_rows(store, t, tau, first, t_before=None, absurd=None):
-    """DataError for the first bad row of rows ``first``.. (arrays t [s], tau [MPa]):
-    a non-finite time or stress, a stress absurdly far outside the record (``absurd`` =
-    (lo, hi, limit) from the sampled record, see scan.absurd_limits), or a time that does
-    not increase strictly (``t_before``: the time of row first-1, if any)."""
-    for name, values in (("time", t), ("shear_stress", tau)):
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            row = first + int(bad[0])
-            shown = store.original(name, row) if hasattr(store, "original") else float(values[bad[0]])
-            raise DataError(f"row {row}, column {name!r}: value {shown!r} "
-                            f"is not a finite number ({bad.size} such row(s))")
-    if absurd is not None:
-        i, count = absurd_rows(tau, absurd)
+class RowScan(typing.NamedTuple):
+    """The pass of :func:`check_rows` over an array's rows (indices are array rows, -1
+    when the count is 0): lo, hi (the widest rows lo..hi-1 around the core that are finite
+    with strictly rising time); gap_count, gap_first (the intervals t[j+1] - t[j] longer
+    than ``gap`` from the row before the core, or lo, to the core's end); sn_first,
+    sn_count (core rows with normal stress not > 0)."""
+
+    lo: int
+    hi: int
+    gap_count: int
+    gap_first: int
+    sn_first: int
+    sn_count: int
+
+
+_NO_COLUMN = _kernels.readonly(np.empty(0))
+
+
+def check_rows(store, t, tau, first, core=None, absurd=None, gap=math.inf, sn=None):
+    """DataError for the first bad row of the ``core`` rows (a, b) of arrays t [s], tau
+    [MPa] (default all; array row a is record row ``first``): a non-finite time or stress,
+    a stress absurdly far outside the record (``absurd`` = (lo, hi, limit) from the
+    sampled record, see scan.absurd_limits), or a time that does not increase strictly
+    (row a on row a-1 too, when there is one). One compiled pass, which also finds the
+    :class:`RowScan` it returns (gaps longer than ``gap`` [s], normal stresses ``sn``
+    [MPa] not > 0)."""
+    a, b = (0, len(t)) if core is None else core
+    low, high = (-math.inf, math.inf) if absurd is None else absurd_bounds(absurd)
+    (t_first, t_count, y_first, y_count, o_first, o_count, step, *rest) = _kernels.window_rows(
+        _kernels.readonly(t), _kernels.readonly(tau), _NO_COLUMN if sn is None else _kernels.readonly(sn),
+        int(a), int(b), float(low), float(high), float(gap))
+    for name, values, bad, count in (("time", t, t_first, t_count), ("shear_stress", tau, y_first, y_count)):
         if count:
-            raise DataError(f"row {first + i}, column 'shear_stress': {float(tau[i]):.6g} MPa is absurdly far "
-                            f"outside the record ({absurd[0]:.6g} to {absurd[1]:.6g} MPa for 99.8 % of it; "
-                            f"{count} such row(s)); remove or repair the row (a logging spike?)")
-    step = np.diff(t) if t_before is None else np.diff(np.concatenate(([t_before], t)))
-    bad = np.flatnonzero(step <= 0)
-    if bad.size:
-        i = int(bad[0]) + (1 if t_before is None else 0)
-        prev = t[i - 1] if i > 0 else t_before
-        raise DataError(f"row {first + i}, column 'time': {float(t[i]):g} s does not increase on row "
-                        f"{first + i - 1} ({float(prev):g} s); time must increase strictly")
+            row = first + bad - a
+            shown = store.original(name, row) if hasattr(store, "original") else float(values[bad])
+            raise DataError(f"row {row}, column {name!r}: value {shown!r} "
+                            f"is not a finite number ({count} such row(s))")
+    if o_count:
+        raise DataError(f"row {first + o_first - a}, column 'shear_stress': {float(tau[o_first]):.6g} MPa is "
+                        f"absurdly far outside the record ({absurd[0]:.6g} to {absurd[1]:.6g} MPa for 99.8 % "
+                        f"of it; {o_count} such row(s)); remove or repair the row (a logging spike?)")
+    if step >= 0:
+        row = first + step - a
+        raise DataError(f"row {row}, column 'time': {float(t[step]):g} s does not increase on row "
+                        f"{row - 1} ({float(t[step - 1]):g} s); time must increase strictly")
+    return RowScan(*rest)

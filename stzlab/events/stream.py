@@ -26,7 +26,6 @@ import numpy as np
 
 from ..errors import DataError
 from . import scan, values
-from .signal import trapezoid_weights
 from .store import check_rows
 
 #: default chunk: 2 M rows (200 s at 10 kHz); a window adds about 0.7 M rows at 10 kHz
@@ -116,17 +115,6 @@ def read_window(store, names, lo_row, hi_row, before, after, fine):
         need = [need[0] * (2 if short_before else 1), need[1] * (2 if short_after else 1)]
 
 
-def friction_of(win, plan):
-    """(mu, normal stress) arrays of a window, or None each (see Plan.friction)."""
-    sn = win.get("normal_stress") if plan.friction is not None else None
-    if plan.friction == "mu":
-        return win["mu"], sn
-    if plan.friction == "ratio":
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(sn > 0, win["shear_stress"] / sn, np.nan), sn
-    return None, None
-
-
 def scan_chunk(store, plan, core, names):
     """Pass 1 on one core: validate its rows, find the candidates of its window and keep the
     accepted ones with the onset in the core (global rows); a :class:`ChunkEvents`."""
@@ -136,39 +124,32 @@ def scan_chunk(store, plan, core, names):
     before, after = overlaps(plan.base)
     w0, win = read_window(store, names, c0, c1, before, after, plan.base.fine_interval)
     t, tau = win["time"], win["shear_stress"]
-    check_rows(store, t[c0 - w0:c1 - w0], tau[c0 - w0:c1 - w0], c0,
-               t_before=t[c0 - w0 - 1] if c0 > w0 else None, absurd=plan.absurd)
-    lo, hi = _valid_span(t, tau, c0 - w0, c1 - w0)
-    if (lo, hi) != (0, t.size):  # bad rows in the overlap: their own core reports them
-        win = {k: v[lo:hi] for k, v in win.items()}
-        t, tau, w0 = win["time"], win["shear_stress"], w0 + lo
-    mu, sn = friction_of(win, plan)
-    bad_sn, first_bad = 0, -1
-    if plan.friction == "ratio":
-        bad = np.flatnonzero(~(sn[c0 - w0:c1 - w0] > 0))
-        bad_sn, first_bad = int(bad.size), (c0 + int(bad[0]) if bad.size else -1)
+    rows = check_rows(store, t, tau, c0, core=(c0 - w0, c1 - w0), absurd=plan.absurd, gap=gap_limit(plan),
+                      sn=win["normal_stress"] if plan.friction == "ratio" else None)
+    gaps = (0, -1, np.nan, np.nan) if rows.gap_count == 0 else (
+        rows.gap_count, w0 + rows.gap_first + 1, float(t[rows.gap_first]),
+        float(t[rows.gap_first + 1] - t[rows.gap_first]))
+    bad_sn, first_bad = rows.sn_count, (w0 + rows.sn_first if rows.sn_count else -1)
+    if (rows.lo, rows.hi) != (0, t.size):  # bad rows in the overlap: their own core reports them
+        win = {k: v[rows.lo:rows.hi] for k, v in win.items()}
+        t, tau, w0 = win["time"], win["shear_stress"], w0 + rows.lo
+    sn = win.get("normal_stress") if plan.friction is not None else None
     on, end, peak, trough, rise = scan.find(t, tau, plan.base, fast_rise_rule(plan.base),
                                             plan.cfg.glitch_window)
-    rise = less_normal_steps(t, rise, on, end, mu, sn, plan.cfg.glitch_window, plan.friction_median)
+    rise = less_normal_steps(t, rise, on, end, sn, plan.cfg.glitch_window, plan.friction_median)
+    mu = values.friction(win, plan.friction) if plan.cfg.min_mu_drop is not None else None
     accepted = np.flatnonzero(accept(t, on, end, peak - trough, rise, mu, plan.cfg))
     mine = accepted[(on[accepted] + w0 >= c0) & (on[accepted] + w0 < c1)]
-    local = values.local_values(win, on[mine], end[mine], mu, plan.cfg, plan.slip_kind)
+    local = values.local_values(win, on[mine], end[mine], plan.friction, plan.cfg, plan.slip_kind)
     prev_end, slope = _stick_slopes(win, plan, accepted, mine, on, end, at_start=w0 == 0)
     return ChunkEvents(on[mine] + w0, end[mine] + w0, t[on[mine]], t[end[mine]], peak[mine], trough[mine],
-                       local, prev_end, slope, bad_sn, first_bad,
-                       _gaps(t, max(c0 - w0 - 1, 0), c1 - w0, w0, plan))
+                       local, prev_end, slope, bad_sn, first_bad, gaps)
 
 
-def _gaps(t, a, b, w0, plan):
-    """(count, first row, its time [s], its length [s]) of the time gaps among window rows
-    a..b-1: intervals longer than GAP_INTERVALS finest intervals and GAP_SECONDS."""
-    step = np.diff(t[a:b])
-    limit = max(GAP_INTERVALS * plan.base.fine_interval, GAP_SECONDS)
-    long = np.flatnonzero(step > limit)
-    if long.size == 0:
-        return 0, -1, np.nan, np.nan
-    i = int(long[0])
-    return int(long.size), w0 + a + i + 1, float(t[a + i]), float(step[i])
+def gap_limit(plan):
+    """The longest time step [s] that is not a gap in the record (a logging pause): over
+    GAP_INTERVALS finest intervals and GAP_SECONDS."""
+    return max(GAP_INTERVALS * plan.base.fine_interval, GAP_SECONDS)
 
 
 def _stick_slopes(win, plan, accepted, mine, on, end, at_start):
@@ -189,33 +170,46 @@ def _stick_slopes(win, plan, accepted, mine, on, end, at_start):
     slope = np.full(mine.size, np.nan)
     if ok.any():
         lo, hi = values.fit_windows(prev_end[ok], t[on[mine[ok]]], plan.cfg.slope_window)
-        slope[ok] = values.slopes_from_sums(values.slope_sums(t, tau, trapezoid_weights(t), lo, hi))
+        slope[ok] = values.slopes_from_sums(values.slope_sums(t, tau, lo, hi))
     return prev_end, slope
 
 
-def value_chunk(store, plan, core, names, on, end, slope_lo, slope_hi):
+def value_chunk(store, plan, core, names, on, end, slope_lo, slope_hi, rows_lo, rows_hi):
     """Pass 2 on one core: local values of the events with onset in the core (global rows
     ``on``, ``end``) and the core's part of every loading-slope fit (windows
-    ``slope_lo``..``slope_hi`` [s]). Returns (indices of those events, their local values,
-    slope sums)."""
+    ``slope_lo``..``slope_hi`` [s], within the sticks' rows ``rows_lo``..``rows_hi``-1).
+    Reads the events' windows and, of time and stress, the sticks' rows in the core only.
+    Returns (indices of those events, their local values, slope sums)."""
     c0, c1 = core
     mine = np.flatnonzero((on >= c0) & (on < c1))
-    lo_row = min(c0, int(on[mine].min())) if mine.size else c0
-    hi_row = max(c1, int(end[mine].max()) + 1) if mine.size else c1
-    pad = 2 * plan.cfg.smooth
-    w0, win = read_window(store, names, max(lo_row - 1, 0), min(hi_row + 1, store.n_rows), pad, pad,
-                          plan.base.fine_interval)
-    mu, _ = friction_of(win, plan)
-    local = values.local_values(win, on[mine] - w0, end[mine] - w0, mu, plan.cfg, plan.slip_kind)
-    t = win["time"]
-    weights = trapezoid_weights(t)
-    core_slice = slice(c0 - w0, c1 - w0)
-    t_c = t[core_slice]
-    touch = np.flatnonzero((slope_hi >= t_c[0]) & (slope_lo <= t_c[-1]))
+    local = {name: np.full(0, np.nan) for name in values.LOCAL}
+    if mine.size:
+        pad = 2 * plan.cfg.smooth
+        lo_row, hi_row = int(on[mine].min()), int(end[mine].max()) + 1
+        w0, win = read_window(store, names, max(lo_row - 1, 0), min(hi_row + 1, store.n_rows), pad, pad,
+                              plan.base.fine_interval)
+        local = values.local_values(win, on[mine] - w0, end[mine] - w0, plan.friction, plan.cfg, plan.slip_kind)
     sums = np.zeros((slope_lo.size, 6))
-    sums[touch] = values.slope_sums(t_c, win["shear_stress"][core_slice], weights[core_slice],
-                                    slope_lo[touch], slope_hi[touch])
+    for r0, r1, touch in _row_runs(np.maximum(rows_lo - 1, c0), np.minimum(rows_hi + 1, c1)):
+        w0, w1 = max(r0 - 1, 0), min(r1 + 1, store.n_rows)  # a row either side, for the weights
+        win = store.read(("time", "shear_stress"), w0, w1)
+        sums[touch] = values.slope_sums(win["time"], win["shear_stress"], slope_lo[touch], slope_hi[touch],
+                                        rows=(r0 - w0, r1 - w0))
     return mine, local, sums
+
+
+def _row_runs(lo, hi, join=1 << 16):
+    """[(start, stop, indices)]: the non-empty row ranges lo[k]..hi[k]-1 gathered into runs,
+    ranges less than ``join`` rows apart in one (so a core is read in a few pieces)."""
+    order = [k for k in np.argsort(lo, kind="stable").tolist() if hi[k] > lo[k]]
+    runs = []
+    for k in order:
+        if runs and lo[k] < runs[-1][1] + join:
+            runs[-1][1] = max(runs[-1][1], int(hi[k]))
+            runs[-1][2].append(k)
+        else:
+            runs.append([int(lo[k]), int(hi[k]), [k]])
+    return [(a, b, np.array(ks)) for a, b, ks in runs]
 
 
 def finish_events(store, plan, parts, found, names, workers=None, client=None, progress=None):
@@ -244,7 +238,8 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
         touched = [c for c in parts if np.any((on[redo_local] >= c[0]) & (on[redo_local] < c[1]))
                    or np.any((rows_lo < c[1]) & (rows_hi > c[0]))]
         pieces = fan_out(functools.partial(value_chunk, store, plan, names=names, on=on[redo_local],
-                                           end=end[redo_local], slope_lo=lo[redo_slope], slope_hi=hi[redo_slope]),
+                                           end=end[redo_local], slope_lo=lo[redo_slope], slope_hi=hi[redo_slope],
+                                           rows_lo=rows_lo, rows_hi=rows_hi),
                          touched, workers, client, progress)
         sums = np.zeros((redo_slope.size, 6))
         for mine, part, part_sums in pieces:
@@ -253,19 +248,6 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
             sums += part_sums
         slope[redo_slope] = values.slopes_from_sums(sums)
     return t_first, t_on, t_end, peak, trough, local, slope
-
-
-def _valid_span(t, tau, a, b):
-    """(lo, hi): the widest rows lo..hi-1 around the (checked) core rows a..b-1 that are
-    finite with strictly increasing time."""
-    good = np.isfinite(t) & np.isfinite(tau)
-    rising = np.concatenate(([True], np.diff(t) > 0))  # row i rises from row i-1
-    ok_after = good & rising
-    bad_after = np.flatnonzero(~ok_after[b:])
-    hi = b + int(bad_after[0]) if bad_after.size else t.size
-    bad_before = np.flatnonzero(~good[:a] | ~rising[1:a + 1])
-    lo = int(bad_before[-1]) + 1 if bad_before.size else 0
-    return lo, hi
 
 
 def fan_out(function, items, workers=None, client=None, progress=None):
@@ -297,7 +279,7 @@ def gap_warnings(plan, found):
         return []
     _, row, at, length = gaps[0]
     count = sum(r[0] for r in gaps)
-    limit = max(GAP_INTERVALS * plan.base.fine_interval, GAP_SECONDS)
+    limit = gap_limit(plan)
     return [f"time jumps by {length:.6g} s from row {row - 1} (t = {at:.6g} s) to row {row}; {count} "
             f"gap(s) longer than {limit:.3g} s in the record: a recurrence across a gap includes it"]
 

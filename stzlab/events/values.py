@@ -7,11 +7,12 @@ it: that fit is made of sums (:func:`slope_sums`), over one window or added acro
 chunks a long stick spans, and solved once (:func:`slopes_from_sums`). Units: s, MPa, µm.
 """
 
+import functools
 import math
 
 import numpy as np
 
-from .signal import Integral, finite_or_fill, time_slice
+from .signal import Integral, finite_or_fill, time_slice, trapezoid_weights_of
 
 SLOW_RATIO = 5.0  # an event falling on average < 5 x faster than the stick loads is "slow"
 
@@ -40,32 +41,55 @@ def slip_signal(names, stiffness):
     return None, "none (no slip, ec_disp or lp_disp column)", False
 
 
-def local_values(win, on, end, mu, cfg, slip_kind):
+def friction(win, kind, rows=slice(None)):
+    """Friction [-] at the window's rows ``rows`` (``kind`` as stream.Plan.friction): the
+    ``mu`` column ("mu"), shear/normal stress where the normal stress is > 0 and NaN
+    elsewhere ("ratio"), or None (no friction)."""
+    if kind == "mu":
+        return win["mu"][rows]
+    if kind == "ratio":
+        sn = win["normal_stress"][rows]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(sn > 0, win["shear_stress"][rows] / sn, np.nan)
+    return None
+
+
+def _signals(win, friction_kind, cfg, slip_kind):
+    """{key: rows -> array} of the signals with local values (mu, h, slip, lp), formed on
+    just the rows asked for (elementwise, so the numbers of the whole window's arrays)."""
+    signals = {}
+    if friction_kind is not None:
+        signals["mu"] = functools.partial(friction, win, friction_kind)
+    if "layer_thickness" in win:
+        signals["h"] = win["layer_thickness"].__getitem__
+    if slip_kind == "lp_corrected":
+        signals["slip"] = lambda rows: win["lp_disp"][rows] - win["shear_stress"][rows] / cfg.stiffness
+    elif slip_kind is not None:
+        signals["slip"] = win[slip_kind].__getitem__
+    if "lp_disp" in win:
+        signals["lp"] = win["lp_disp"].__getitem__
+    return signals
+
+
+def local_values(win, on, end, friction_kind, cfg, slip_kind):
     """{name in LOCAL: array} for the events with onset/end sample indices ``on``/``end``
-    inside window ``win`` (dict of arrays, time first); ``mu`` the window's friction or
-    None. One-sided means over ``cfg.smooth`` s before the onset and after the end, from
-    each event's own rows (so a value does not depend on where a chunk begins)."""
+    inside window ``win`` (dict of arrays, time first); ``friction_kind`` as
+    stream.Plan.friction. One-sided means over ``cfg.smooth`` s before the onset and after
+    the end, from each event's own rows (so a value does not depend on where a chunk
+    begins)."""
     t, w = win["time"], cfg.smooth
     out = {name: np.full(on.size, np.nan) for name in LOCAL}
-    signals = {}
-    if mu is not None:
-        signals["mu"] = mu
-    if "layer_thickness" in win:
-        signals["h"] = win["layer_thickness"]
-    if slip_kind is not None:
-        signals["slip"] = (win["lp_disp"] - win["shear_stress"] / cfg.stiffness
-                           if slip_kind == "lp_corrected" else win[slip_kind])
-    if "lp_disp" in win:
-        signals["lp"] = win["lp_disp"]
+    signals = _signals(win, friction_kind, cfg, slip_kind)
     for k in range(on.size):
         a = max(int(np.searchsorted(t, t[on[k]] - w, side="right")) - 1, 0)
         b = min(int(np.searchsorted(t, t[end[k]] + w, side="left")) + 1, t.size)
         ts = t[a:b]
         t_on, t_end = t[on[k]], t[end[k]]
-        for key, values in signals.items():
-            ig = Integral(ts, finite_or_fill(values[a:b], 0.0))
-            out[f"{key}_before"][k] = ig.mean(t_on - w, t_on)
-            out[f"{key}_after"][k] = ig.mean(t_end, t_end + w)
+        for key, rows_of in signals.items():
+            ig = Integral(ts, finite_or_fill(rows_of(slice(a, b)), 0.0))
+            # both one-sided means in one call (elementwise: the numbers of two calls)
+            out[f"{key}_before"][k], out[f"{key}_after"][k] = ig.mean(np.array([t_on - w, t_end]),
+                                                                      np.array([t_on, t_end + w]))
             if key == "slip":
                 out["peak_slip_rate"][k] = _peak_rate(ts, ig, t_on, t_end, w)
     return out
@@ -89,16 +113,19 @@ def fit_windows(stick_start, t_on, window):
     return stick_start + lo * span, stick_start + hi * span
 
 
-def slope_sums(t, tau, weights, lo, hi):
+def slope_sums(t, tau, lo, hi, rows=None):
     """Sums (count, sum w, sum w x, sum w x^2, sum w y, sum w x y) with x = t - lo, over the
-    samples of (t, tau) with lo <= t <= hi, for each fit window (lo, hi) [s]; ``weights``
-    the time each sample represents [s]. Shape (len(lo), 6)."""
+    samples of (t, tau) among ``rows`` (a, b) (default all) with lo <= t <= hi, for each
+    fit window (lo, hi) [s]; w the time each sample represents in t
+    (signal.trapezoid_weights, from its neighbours). Shape (len(lo), 6)."""
+    a, b = (0, len(t)) if rows is None else rows
     out = np.zeros((lo.size, 6))
     for k in range(lo.size):
-        s = time_slice(t, lo[k], hi[k])
+        s = time_slice(t[a:b], lo[k], hi[k])
         if s.stop <= s.start:
             continue
-        x, y, ww = t[s] - lo[k], tau[s], weights[s]
+        s = slice(a + s.start, a + s.stop)
+        x, y, ww = t[s] - lo[k], tau[s], trapezoid_weights_of(t, s.start, s.stop)
         wx = ww * x
         out[k] = (s.stop - s.start, ww.sum(), wx.sum(), (wx * x).sum(), (ww * y).sum(), (wx * y).sum())
     return out

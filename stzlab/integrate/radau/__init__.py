@@ -2,11 +2,24 @@
 
 ``core`` (the step loop :func:`~.core.radau5`), ``steps`` (the pieces of one step),
 ``linalg`` (tiny LU), ``constants`` (status codes, coefficients), ``dispatch`` (model id ->
-compiled kernels), ``segment`` (one loading segment as a backend of
-:mod:`stzlab.integrate.backends`) and ``jitcache`` (drops the on-disk cache when a source
-feeding it changed; run here, at import, before anything is compiled or loaded).
+compiled kernels) and ``segment`` (one loading segment as a backend of
+:mod:`stzlab.integrate.backends`). :func:`source_files` lists every file that feeds the
+compiled code (this package and ``stzlab/model``): :func:`stzlab.jitcache.ensure_fresh`
+runs here, at import, before anything is compiled or loaded, and drops the on-disk cache
+when one of them changed.
 """
 
-from . import core, dispatch, jitcache, linalg, segment, steps
+import pathlib
 
-jitcache.ensure_fresh(jitcache.cached_dispatchers(core, dispatch, linalg, segment, steps))
+from ... import jitcache
+from . import core, dispatch, linalg, segment, steps
+
+HERE = pathlib.Path(__file__).resolve().parent
+
+
+def source_files():
+    """Source files whose code is compiled into the cached functions of this package."""
+    return sorted(HERE.glob("*.py")) + sorted((HERE.parents[1] / "model").glob("*.py"))
+
+
+jitcache.ensure_fresh(jitcache.cached_dispatchers(core, dispatch, linalg, segment, steps), source_files())

@@ -27,7 +27,7 @@ error at a given rtol is close to scipy's, so both methods mean the same by ``rt
 
 Everything runs in nopython mode (no Python objects), model-agnostic: the model is an
 integer id dispatched by :mod:`.dispatch`. Compiled code is cached on disk
-(``cache=True``); :mod:`.jitcache` drops the cache when any source feeding it changed.
+(``cache=True``); :mod:`stzlab.jitcache` drops the cache when any source feeding it changed.
 Forward integration only (t_end > t0). The pieces of a step are in :mod:`.steps`, the
 constants in :mod:`.constants`.
 """

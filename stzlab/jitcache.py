@@ -1,15 +1,15 @@
-"""Keep numba's on-disk cache of the compiled integrator consistent with its source files.
+"""Keep numba's on-disk cache of compiled code consistent with every source file it uses.
 
 numba's ``cache=True`` invalidates a cached function only when *its own* source file
-changes; code inlined from other files (the model kernels reached through
-:mod:`.dispatch`, the step helpers of :mod:`.steps`) is not tracked, so an edited kernel
-would silently keep running the old machine code. :func:`ensure_fresh` hashes every source
-file that feeds the compiled code (:func:`source_files`: this package and ``stzlab/model``),
-compares the hash with a stamp kept in each directory where numba caches this package's
-functions (asked from the dispatchers themselves, so ``NUMBA_CACHE_DIR`` and numba's
-user-wide fallback are covered) and, when they differ, deletes the cached ``*.nbi`` /
-``*.nbc`` files of those modules before numba gets a chance to load them. It runs once, at
-import of ``stzlab.integrate.radau``, before any compiled function is called.
+changes; code inlined or called from other files (the model kernels reached through the
+integrator's dispatch, the helpers a detector kernel shares) is not tracked, so an edited
+helper would silently keep running the old machine code. :func:`ensure_fresh` hashes the
+source files that feed a package's compiled code, compares the hash with a stamp kept in
+each directory where numba caches that package's functions (asked from the dispatchers
+themselves, so ``NUMBA_CACHE_DIR`` and numba's user-wide fallback are covered) and, when
+they differ, deletes the cached ``*.nbi`` / ``*.nbc`` files of those modules before numba
+gets a chance to load them. A package calls it once, at import, before any compiled
+function is called (``stzlab.integrate.radau``, ``stzlab.events._kernels``).
 """
 
 import hashlib
@@ -18,14 +18,7 @@ import pathlib
 
 from numba.core.dispatcher import Dispatcher
 
-HERE = pathlib.Path(__file__).resolve().parent
-MODEL = HERE.parents[1] / "model"
 STAMP_NAME = "jit_sources.sha256"
-
-
-def source_files():
-    """Source files whose code is compiled into the cached functions of this package."""
-    return sorted(HERE.glob("*.py")) + sorted(MODEL.glob("*.py"))
 
 
 def source_hash(files):
@@ -81,9 +74,10 @@ def refresh(cache_dir, stems, digest):
     return removed
 
 
-def ensure_fresh(dispatchers, files=None):
-    """Drop stale cache files of ``dispatchers`` (see module doc). Returns the number deleted."""
-    digest = source_hash(source_files() if files is None else files)
+def ensure_fresh(dispatchers, files):
+    """Drop stale cache files of ``dispatchers`` whose compiled code is fed by the source
+    ``files`` (see module doc). Returns the number deleted."""
+    digest = source_hash(files)
     stems = {}
     for d in dispatchers:
         stems.setdefault(d.stats.cache_path, set()).add(pathlib.Path(d.py_func.__code__.co_filename).stem)
