@@ -188,9 +188,9 @@ def quiet_line(tau, i, side, limit_sigma2, lengths, lo, hi):
 
 @numba.njit(**_JIT)
 def bracket(x, lo1, hi1, lo2, hi2, cap):
-    """One pass over x: (number below lo1, values in [lo1, hi1], number below lo2, values
-    in [lo2, hi2], number of NaN); a bracket holding more than ``cap`` values comes back
-    empty with its count negated (too wide to be worth it)."""
+    """One pass over x for two brackets at once: (number below lo1, values in [lo1, hi1],
+    count in it, the same three for [lo2, hi2], number of NaN). At most ``cap`` values of
+    a bracket are kept; a count above ``cap`` tells the caller the bracket was too wide."""
     n = x.size
     below1, below2, nans = 0, 0, 0
     in1 = np.empty(cap)
