@@ -150,3 +150,23 @@ def test_public_api_resolves_to_the_layered_homes():
     assert np.allclose(cat.stress_drop, truth.stress_drop, rtol=0.02)
     with pytest.raises(AttributeError):
         stzlab.no_such_name
+
+
+def test_table1_classes_match_the_papers_nature_column():
+    """The Nature column of Table 1, parsed from the paper's text (../shared/paper)."""
+    import pathlib
+    import re
+
+    from stzlab.model.params import table1_class
+
+    paper = pathlib.Path(__file__).resolve().parents[2] / "shared" / "paper" / "lieou2017_stz_stick_slip.md"
+    if not paper.exists():
+        pytest.skip("the paper's text is not beside the checkout")
+    symbols = {r"\mu_1": "mu1", r"\mu_2": "mu2", "B": "B", r"\chi_2": "chi2", "a": "a", r"\rho_g": "rho_g",
+               "R_0": "R0", "p_1": "p1", "r_0": "r0", "G_0/p": "G0", "G_1/p": "G1", r"\chi_4": "chi4",
+               r"\hat{\chi}_0": "chihat0", r"\epsilon_0": "eps0", r"\epsilon_Z": "epsZ", r"\epsilon_1": "eps1"}
+    rows = re.findall(r"^\$([^$]+)\$\t.*\t([BEP])$", paper.read_text(encoding="utf-8"), flags=re.M)
+    assert len(rows) == 16
+    for symbol, nature in rows:
+        assert table1_class(symbols[symbol]) == nature, symbol
+    assert table1_class("r") == "not given"

@@ -95,6 +95,24 @@ class STZParams:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+#: Table 1's "Nature" column: B bounded by experimental measurements, E determined by the
+#: experimental set-up, P determined by past experience and not freely adjusted. Parameters
+#: Table 1 does not list are "not given" (r, Appendix C's coefficients, eq (18)'s h0 and h1,
+#: the initial state and the ingredient switches).
+TABLE1_CLASS = {
+    "mu1": "B", "mu2": "B", "B": "B", "chi2": "B", "p1": "B", "G0": "B", "G1": "B", "chi4": "B",
+    "a": "E", "rho_g": "E",
+    "R0": "P", "r0": "P", "chihat0": "P", "eps0": "P", "epsZ": "P", "eps1": "P",
+}
+
+
+def table1_class(name):
+    """Table 1's class of parameter ``name``: "B", "E", "P" or "not given"."""
+    if name not in names():
+        raise ParameterError(_unknown_message([name]))
+    return TABLE1_CLASS.get(name, "not given")
+
+
 def names():
     """All parameter symbols, in Table order."""
     return [f.name for f in fields(STZParams)]
