@@ -2,10 +2,13 @@
 
 Each layer lists the stzlab layers it may import; anything else is an error. Third-party
 heavy modules are banned where DESIGN.md keeps them out (no matplotlib or lmfit below
-``fitting``; the model never needs pandas).
+``fitting``; the model never needs pandas). Inside a layer the modules form no cycle either:
+every import counts, also one inside a function (a cycle hidden behind a function-level
+import is still a cycle).
 """
 
 import ast
+import graphlib
 import pathlib
 
 import pytest
@@ -124,3 +127,76 @@ def test_the_rule_can_fail(tmp_path, monkeypatch):
 @pytest.mark.parametrize("layer", sorted(ALLOWED))
 def test_every_layer_exists(layer):
     assert (PKG / layer).is_dir() or (PKG / f"{layer}.py").is_file(), f"stale layer {layer!r} in the table"
+
+
+def _module_graph():
+    """{module: set of stzlab modules it imports} over every Import/ImportFrom anywhere in
+    each file (function bodies too); ``from pkg import name`` points at ``pkg.name`` when that
+    is a module, else at ``pkg``. A module's own ancestor packages are left out: a package's
+    ``__init__`` importing its modules, which import siblings through it, is how packages work."""
+    mods = {module: (path, package) for path, package, module in _modules()}
+    graph = {}
+    for module, (path, package) in mods.items():
+        targets = set()
+        for imp in _imports(path, package):
+            parts = imp.split(".")
+            # the longest prefix that is one of our modules (stzlab.events.detect.merge -> ...detect)
+            hit = next((".".join(parts[:k]) for k in range(len(parts), 0, -1) if ".".join(parts[:k]) in mods), None)
+            if hit and hit != module and not module.startswith(hit + "."):
+                targets.add(hit)
+        graph[module] = targets
+    return graph
+
+
+def _cycles(graph):
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_import_cycles():
+    graph = _module_graph()
+    cycles = _cycles(graph)
+    assert not cycles, "import cycles: " + "; ".join(" <-> ".join(c) for c in cycles)
+    graphlib.TopologicalSorter(graph).prepare()  # an independent check: raises CycleError on a cycle
+
+
+def test_the_cycle_check_can_fail(tmp_path, monkeypatch):
+    pkg = tmp_path / "stzlab" / "events"
+    pkg.mkdir(parents=True)
+    (tmp_path / "stzlab" / "__init__.py").write_text("")
+    (pkg / "__init__.py").write_text("from .a import f\n")
+    (pkg / "a.py").write_text("from . import b\n\ndef f():\n    return b\n")
+    (pkg / "b.py").write_text("def g():\n    from .a import f  # hidden in a function\n    return f\n")
+    (pkg / "c.py").write_text("from .a import f\n")  # no cycle through c
+    monkeypatch.setattr(__import__(__name__), "PKG", tmp_path / "stzlab")
+    graph = _module_graph()
+    assert graph["stzlab.events.b"] == {"stzlab.events.a"}
+    assert _cycles(graph) == [["stzlab.events.a", "stzlab.events.b"]]
+    with pytest.raises(graphlib.CycleError):
+        graphlib.TopologicalSorter(graph).prepare()

@@ -12,13 +12,10 @@ float64 (xlook computes in float32; docs/xlook.md gives the size of the differen
 
 import numpy as np
 
+from ..errors import ParameterError
+from .step_helpers import _column, _span, _units, _with
+
 OPS = {"+": np.add, "-": np.subtract, "*": np.multiply, "/": np.divide}
-
-
-def _r():
-    from . import reduce  # imported on use: reduce registers these steps at import
-
-    return reduce
 
 
 def target(table, to):
@@ -35,33 +32,31 @@ def math(table, column, op, value=None, other=None, to=None, start=0, stop=-1, u
     Division by zero gives inf or NaN, as in xlook (IEEE arithmetic); labs avoid it by
     adding a tiny constant to the divisor first (p655_r adds 1e-7 MPa to normal stress).
     """
-    r = _r()
     if op not in OPS:
-        raise r.ParameterError(f"math: op must be one of {list(OPS)}, got {op!r}")
+        raise ParameterError(f"math: op must be one of {list(OPS)}, got {op!r}")
     if (value is None) == (other is None):
-        raise r.ParameterError("math: give exactly one of value= (a number) or other= (a column)")
-    x = r._column(table, column, "math")
-    y = float(value) if other is None else r._column(table, other, "math")
-    first, last = r._span(table, start, stop, "math")
+        raise ParameterError("math: give exactly one of value= (a number) or other= (a column)")
+    x = _column(table, column, "math")
+    y = float(value) if other is None else _column(table, other, "math")
+    first, last = _span(table, start, stop, "math")
     to = to or column
     out = target(table, to)
     rows = slice(first, last + 1)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         out[rows] = OPS[op](x[rows], y if np.isscalar(y) else y[rows])
-    return r._with(table, to, out, unit)
+    return _with(table, to, out, unit)
 
 
 def summation(table, column, to=None, unit=None):
     """xlook ``summation``: running sum, ``to[i] = column[i] + to[i-1]`` for i >= 1; row 0
     keeps the value ``to`` had (the column's own value when to == column, 0 in a new column)."""
-    r = _r()
-    x = r._column(table, column, "summation")
+    x = _column(table, column, "summation")
     to = to or column
     out = np.cumsum(x)
     start = table[to].to_numpy(dtype=np.float64)[0] if (to in table.columns and len(x)) else 0.0
     if len(x):
         out += start - x[0]
-    return r._with(table, to, out, unit)
+    return _with(table, to, out, unit)
 
 
 def order(table, column, start=0, stop=-1, descending=False):
@@ -73,9 +68,8 @@ def order(table, column, start=0, stop=-1, descending=False):
     it was kept already) and the table's final row is dropped (xlook's row bookkeeping;
     docs/xlook.md).
     """
-    r = _r()
-    x = r._column(table, column, "order")
-    first, last = r._span(table, start, stop, "order")
+    x = _column(table, column, "order")
+    first, last = _span(table, start, stop, "order")
     seg = -x[first:last + 1] if descending else x[first:last + 1]
     keep = np.ones(seg.size, dtype=bool)
     if seg.size > 1:
@@ -93,15 +87,14 @@ def relabel(table, names=None, units=None, drop=()):
     """Drop columns ``drop``, rename ``names`` ({old: new}) and set ``units`` ({column:
     unit}, after renaming): how the interpreter numbers a file's columns and, at the end,
     gives them xlook's names (xlook ``r_col``, ``name``)."""
-    r = _r()
     names, units = dict(names or {}), dict(units or {})
     for c in list(drop) + list(names):
-        r._column(table, c, "relabel")
-    old_units = r._units(table)
+        _column(table, c, "relabel")
+    old_units = _units(table)
     out = table.drop(columns=list(drop)).rename(columns=names)
     if out.columns.duplicated().any():
         dup = sorted(set(out.columns[out.columns.duplicated()]))
-        raise r.ParameterError(f"relabel: the result would have duplicate columns {dup}")
+        raise ParameterError(f"relabel: the result would have duplicate columns {dup}")
     new_units = {names.get(c, c): old_units.get(c, "") for c in table.columns if c not in drop}
     new_units.update(units)
     out.attrs = {**table.attrs, "units": {c: new_units.get(c, "") for c in out.columns}}
@@ -110,29 +103,27 @@ def relabel(table, names=None, units=None, drop=()):
 
 def copy(table, column, to, unit=None):
     """Column ``to`` = a copy of ``column`` (e.g. a canonical name beside xlook's name)."""
-    r = _r()
-    return r._with(table, to, r._column(table, column, "copy"), unit)
+    return _with(table, to, _column(table, column, "copy"), unit)
 
 
 def shear_strain(table, column, thickness, to, start=0, stop=-1, unit=None):
     """xlook ``strain``/``cs``: incremental shear strain over rows start..stop,
     ``to[start] = column/thickness`` and then ``+= d(column) / mean(thickness of the two rows)``."""
-    r = _r()
-    d = r._column(table, column, "shear_strain")
-    h = r._column(table, thickness, "shear_strain")
-    first, last = r._span(table, start, stop, "shear_strain")
+    d = _column(table, column, "shear_strain")
+    h = _column(table, thickness, "shear_strain")
+    first, last = _span(table, start, stop, "shear_strain")
     out = target(table, to)
     seg = slice(first, last + 1)
     with np.errstate(divide="ignore", invalid="ignore"):
         inc = np.diff(d[seg]) / (0.5 * (h[seg][1:] + h[seg][:-1]))
         out[seg] = d[first] / h[first] + np.concatenate([[0.0], np.cumsum(inc)])
-    return r._with(table, to, out, unit)
+    return _with(table, to, out, unit)
 
 
 def _odd(window, step, span):
     window = 2 * (int(window) // 2) + 1
     if window > span:
-        raise _r().ParameterError(f"{step}: window {window} is longer than the {span} rows "
+        raise ParameterError(f"{step}: window {window} is longer than the {span} rows "
                                   f"of the range")
     return window, window // 2
 
@@ -141,9 +132,8 @@ def running_slope(table, x, y, to, start=0, stop=-1, window=3, unit=None):
     """xlook ``ras``/``slope``: least-squares slope dy/dx in a running window (forced odd)
     centred on each row of start..stop; the first half-window rows take the first slope,
     the last half-window rows the slope one row before the last computed one (xlook)."""
-    r = _r()
-    xs, ys = r._column(table, x, "running_slope"), r._column(table, y, "running_slope")
-    first, last = r._span(table, start, stop, "running_slope")
+    xs, ys = _column(table, x, "running_slope"), _column(table, y, "running_slope")
+    first, last = _span(table, start, stop, "running_slope")
     w, h = _odd(window, "running_slope", last - first + 1)
     out = target(table, to)
     wx = np.lib.stride_tricks.sliding_window_view(xs[first:last + 1], w)
@@ -155,7 +145,7 @@ def running_slope(table, x, y, to, start=0, stop=-1, window=3, unit=None):
     if h:
         out[first: first + h] = out[first + h]
         out[last - h + 1: last + 1] = out[last - h - 1] if last - h - 1 >= first else out[first + h]
-    return r._with(table, to, out, unit)
+    return _with(table, to, out, unit)
 
 
 def smooth(table, column, to=None, start=0, stop=-1, window=3, unit=None):
@@ -163,9 +153,8 @@ def smooth(table, column, to=None, start=0, stop=-1, window=3, unit=None):
     the start the window is padded with the first value; near the end xlook's running sum
     subtracts the value ``window`` rows before the last row instead of the one leaving the
     window, and that is reproduced (docs/xlook.md)."""
-    r = _r()
-    x = r._column(table, column, "smooth")
-    first, last = r._span(table, start, stop, "smooth")
+    x = _column(table, column, "smooth")
+    first, last = _span(table, start, stop, "smooth")
     w, h = _odd(window, "smooth", last - first + 1)
     to = to or column
     out = target(table, to)
@@ -179,7 +168,7 @@ def smooth(table, column, to=None, start=0, stop=-1, window=3, unit=None):
         gone = x[last - w] if last - w >= 0 else 0.0
         i = np.arange(1, h + 1)
         out[last - h + 1: last + 1] = (base + i * seg[-1] - (i - 1) * gone) / w
-    return r._with(table, to, out, unit)
+    return _with(table, to, out, unit)
 
 
 STEPS = {f.__name__: f for f in (math, summation, order, relabel, copy, shear_strain,

@@ -19,7 +19,6 @@ import numpy as np
 from ..errors import DataError, ParameterError
 from . import scan, stream, values
 from .plan import make_plan
-from .signal import Integral, finite_or_fill, interp_at
 from .store import DETECTOR_COLUMNS, TableStore, require_columns
 
 
@@ -208,53 +207,3 @@ def detect_store(store, *, chunk_rows=None, workers=None, client=None, progress=
     cat.attrs.update({"record_duration": t_last - t_first, "source": str(store.attrs.get("source", "")),
                       "warnings": notes})
     return cat
-
-
-def fast_rise_rule(base):
-    """The glitch test's rate [MPa/s] above which a rise counts, for an event's drop [MPa]
-    and duration [s]: faster than 10 % of its mean fall rate and 5 x the loading rate."""
-    def fast_rise(drop, duration):
-        return max(scan.GLITCH_RATE_FRACTION * drop / max(duration, base.fine_interval),
-                   scan.GLITCH_LOADING * base.loading_rate)
-    return fast_rise
-
-
-def accept(t, on, end, drop, rise, mu, cfg):
-    """Boolean mask of the candidates passing every threshold (each on its own values)."""
-    duration = t[end] - t[on]
-    ok = (drop >= cfg.min_drop) & (duration >= cfg.min_duration) & (end > on)
-    ok &= duration <= cfg.max_duration
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ok &= drop >= cfg.min_rate * duration
-    ok &= rise < cfg.glitch_fraction * drop
-    if cfg.min_mu_drop is not None:
-        mu_i = Integral(t, finite_or_fill(mu, 0.0))
-        w = cfg.smooth
-        mdrop = mu_i.mean(t[on] - w, t[on]) - mu_i.mean(t[end], t[end] + w)
-        ok &= mdrop >= cfg.min_mu_drop
-    return ok
-
-
-def less_normal_steps(t, rise, on, end, sn, window, friction):
-    """Glitch rises [MPa] less the part a normal-stress change explains (median friction
-    ``friction`` x the normal-stress change ``sn`` [MPa] over the glitch window before the
-    onset or after the end): a shear-stress rise that follows a normal-stress step is
-    loading, not an instrument glitch. ``sn`` None (no friction formed): unchanged."""
-    if sn is None or on.size == 0:
-        return rise
-    before = np.abs(interp_at(t[on], t, sn) - interp_at(t[on] - window, t, sn))
-    after = np.abs(interp_at(t[end] + window, t, sn) - interp_at(t[end], t, sn))
-    return np.maximum(rise - friction * np.maximum(before, after), 0.0)
-
-
-def merge(t_on, t_end, gap):
-    """(index of each merged event's first part, of its last part): accepted events whose
-    end and the next onset are closer than ``gap`` s become one (first onset and peak,
-    last end and trough)."""
-    idx = np.arange(t_on.size)
-    if t_on.size < 2 or gap <= 0:
-        return idx, idx
-    new = np.concatenate(([True], t_on[1:] - t_end[:-1] >= gap))
-    first = np.flatnonzero(new)
-    last = np.concatenate((first[1:], [t_on.size])) - 1
-    return first, last

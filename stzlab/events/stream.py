@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import DataError
 from . import scan, values
+from .rules import accept, fast_rise_rule, less_normal_steps, merge
 from .store import check_rows
 
 #: default chunk: 2 M rows (200 s at 10 kHz); a window adds about 0.7 M rows at 10 kHz
@@ -118,8 +119,6 @@ def read_window(store, names, lo_row, hi_row, before, after, fine):
 def scan_chunk(store, plan, core, names):
     """Pass 1 on one core: validate its rows, find the candidates of its window and keep the
     accepted ones with the onset in the core (global rows); a :class:`ChunkEvents`."""
-    from .detect import accept, fast_rise_rule, less_normal_steps
-
     c0, c1 = core
     before, after = overlaps(plan.base)
     w0, win = read_window(store, names, c0, c1, before, after, plan.base.fine_interval)
@@ -217,8 +216,6 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
     with local values and loading slopes; the few a window could not decide (a merged
     event, a stick reaching past its window) are redone in a second pass over just the
     cores they touch. Returns (t_on, t_end, peak, trough, local values, slopes)."""
-    from .detect import merge
-
     on, end, t_on, t_end, peak, trough, prev_used, slope = (
         np.concatenate([getattr(r, field) for r in found])
         for field in ("on", "end", "t_on", "t_end", "peak", "trough", "stick_start", "slope"))

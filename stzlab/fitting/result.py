@@ -26,6 +26,8 @@ import lmfit
 import numpy as np
 import uncertainties
 
+from ..errors import FitError
+
 #: penalty of an RSF residual the model did not reach [friction]
 RSF_PENALTY = 1.0
 #: penalty of every residual of a failed STZ trial [standard errors or noise levels]
@@ -50,7 +52,8 @@ class FitResult:
     ndata, nvarys, nfev, success, message from lmfit (success also False when the model fails
     at the best parameters). RSF fits also carry law, windows, method; STZ fits the best
     ``params`` (STZParams), the time ``shift`` [s] applied to the record, the noise
-    ``sigma`` [MPa] and ``misfit`` per target. ``lmfit`` is the raw MinimizerResult.
+    ``sigma`` [MPa] and ``misfit`` per target. ``lmfit`` is the raw MinimizerResult; ``curves_of`` the
+    function giving an RSF fit's curves.
     """
 
     model: str
@@ -76,6 +79,7 @@ class FitResult:
     sigma: float = math.nan
     misfit: dict = field(default_factory=dict)
     lmfit: object = field(default=None, repr=False, compare=False)
+    curves_of: object = field(default=None, repr=False, compare=False)
 
     def params_json(self, names=None):
         """{name: {"value", "stderr"}} of ``names`` (default ``json_names``); a name that is
@@ -121,10 +125,11 @@ class FitResult:
         return "\n".join(lines)
 
     def curves(self):
-        """RSF fits: data, model and residuals of each window (``fitting.rsf.curves``)."""
-        from .rsf import curves
-
-        return curves(self)
+        """RSF fits: data, model and residuals of each window (``fitting.rsf.curves``, which the
+        fit hands over as ``curves_of``, so this module need not import the fit's)."""
+        if self.curves_of is None:
+            raise FitError(f"curves() are defined for RSF fits, not {self.model} fits")
+        return self.curves_of(self)
 
 
 def from_minimizer(out, model, why, units, names=None, correl_names=None, **fields):

@@ -188,7 +188,8 @@ def fit_rsf(windows, law="aging", stiffness=None, guess=None, trend=False, two_s
     reached = bool(np.all(final != FAILED_RESIDUAL))
     message = out.message if reached else out.message + "; the model fails (runs away) at the best parameters"
     return from_minimizer(out, "rsf", why, UNITS, success=bool(out.success) and reached, message=message,
-                          json_names=("mu0", "a", "b", "Dc", "k"), law=law, windows=windows, method=method)
+                          json_names=("mu0", "a", "b", "Dc", "k"), law=law, windows=windows, method=method,
+                          curves_of=curves)
 
 
 def curves(result):
