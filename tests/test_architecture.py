@@ -10,6 +10,8 @@ import is still a cycle).
 import ast
 import graphlib
 import pathlib
+import subprocess
+import sys
 
 import pytest
 
@@ -26,7 +28,7 @@ ALLOWED = {
     "model": BASE,
     "data": BASE,
     "events": BASE,
-    **{m: BASE | {"model", "loading", "events"} | INTEGRATE for m in INTEGRATE},
+    **{m: BASE | {"model", "loading"} | INTEGRATE for m in INTEGRATE},  # events build on integrate's output
     "fitting": BASE | {"model", "loading", "events"} | INTEGRATE,
     "explore": BASE | {"model", "loading", "events"} | INTEGRATE,
     "plot": BASE | {"data"},
@@ -200,3 +202,13 @@ def test_the_cycle_check_can_fail(tmp_path, monkeypatch):
     assert _cycles(graph) == [["stzlab.events.a", "stzlab.events.b"]]
     with pytest.raises(graphlib.CycleError):
         graphlib.TopologicalSorter(graph).prepare()
+
+
+def test_importing_the_integrator_loads_no_event_module():
+    """``import stzlab.integrate`` loads no ``stzlab.events`` module (the detector's numba
+    kernels cost seconds): the loaded set seen by ``-X importtime``, in a fresh interpreter."""
+    run = subprocess.run([sys.executable, "-X", "importtime", "-c", "import stzlab.integrate"],
+                         capture_output=True, text=True, check=True)
+    loaded = {line.rsplit("|", 1)[-1].strip() for line in run.stderr.splitlines() if line.startswith("import time:")}
+    assert "stzlab.integrate" in loaded
+    assert not {m for m in loaded if m.startswith("stzlab.events")}

@@ -126,7 +126,7 @@ def test_bad_solver_arguments():
 def test_a_velocity_step_is_not_a_slip_event():
     """At a step 5 -> 50 µm/s the imposed rate jumps above gdot_pl and the relaxation back
     crosses it; pairs spanning a segment boundary are not events (docs/model.md §8)."""
-    from stzlab.events.native import pair_crossings
+    from stzlab.integrate.crossings import pair_crossings
 
     p = load_params("table1")
     res = simulate(p, L.velocity_steps(velocities=[V_UM, 10 * V_UM, V_UM], durations=[150.0, 2.0, 20.0], normal_stress=8.0), t_eval=[170.0])

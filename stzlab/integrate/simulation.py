@@ -23,11 +23,11 @@ import pandas as pd
 
 from .. import units
 from ..errors import ParameterError, SolverError
-from ..events.native import pair_crossings
 from ..loading import Loading
 from ..model import rsf, stz
 from ..model.params import STZParams
 from .backends import DEFAULT_METHOD, backend
+from .crossings import pair_crossings
 from .radau.segment import rates
 
 LOOSEST_TRUSTED_RTOL = 1e-5  # looser: wrong event counts for every method (reports/work_precision.md)
@@ -99,7 +99,7 @@ class Simulation:
 
     @property
     def events(self):
-        """Model-native slip events (:func:`stzlab.events.native.pair_crossings` of the recorded
+        """Model-native slip events (:func:`stzlab.integrate.crossings.pair_crossings` of the recorded
         crossings): onset (rate crosses up through the imposed rate), end (crosses back down),
         duration [s], peak rate over imposed rate and the states at both crossings."""
         inner = self.loading.boundaries[1:-1] if self.loading is not None else ()
