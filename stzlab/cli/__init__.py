@@ -17,18 +17,20 @@ import warnings
 
 from ..errors import StzlabError
 
-#: sub-command name -> module under stzlab.cli that registers it
+#: sub-command name -> (module under stzlab.cli that registers it, the one line ``stzlab --help``
+#: shows). The line lives here, not in the module, so ``stzlab --help`` and ``--version``
+#: import no sub-command module (numba, pandas, scipy, lmfit: seconds).
 COMMANDS = {
-    "simulate": "simulate",
-    "params": "params",
-    "sweep": "sweep",
-    "calibrate": "calibrate",
-    "info": "info",
-    "read": "read",
-    "reduce": "reduce",
-    "events": "events",
-    "fit": "fit",
-    "reproduce": "reproduce",
+    "simulate": ("simulate", "simulate the STZ model (CSV/Parquet table out)"),
+    "params": ("params", "list STZ parameters (symbol, value, unit, source)"),
+    "sweep": ("sweep", "run a grid of simulations and classify each point (stability map)"),
+    "calibrate": ("calibrate", "staged search of STZ parameters against a TOML target file"),
+    "info": ("info", "describe a data file (format, columns, sampling)"),
+    "read": ("read", "convert a data file to a tidy CSV or Parquet table"),
+    "reduce": ("reduce", "apply a reduction recipe or an xlook r-file to a data file"),
+    "events": ("events", "detect slip events (stress drops) and write an event catalogue"),
+    "fit": ("fit", "fit a friction model to a reduced table (velocity steps)"),
+    "reproduce": ("reproduce", "rebuild the paper's figures: executed notebooks -> HTML reports + index"),
 }
 
 EXIT_BAD_INPUT = 2
@@ -41,17 +43,31 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
-def build_parser(only=None):
-    """The full argument parser (or only the sub-command ``only``)."""
+class _Commands(argparse._SubParsersAction):
+    """The sub-command action: each sub-command's one-line help comes from :data:`COMMANDS`."""
+
+    def add_parser(self, name, **kwargs):
+        kwargs["help"] = COMMANDS[name][1]
+        return super().add_parser(name, **kwargs)
+
+
+def build_parser(only=None, stubs=False):
+    """The full argument parser (or only the sub-command ``only``). ``stubs``: every
+    sub-command by name and help line only, none of their modules imported (what
+    ``stzlab --help`` and ``--version`` need)."""
     parser = _Parser(prog="stzlab", description="Workbench for laboratory earthquakes (STZ theory).")
     from .. import __version__
 
     parser.add_argument("--version", action="version", version=f"stzlab {__version__}")
+    parser.register("action", "parsers", _Commands)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name, module in COMMANDS.items():
+    for name, (module, _) in COMMANDS.items():
         if only is not None and name != only:
             continue
-        importlib.import_module(f"{__name__}.{module}").register(sub)
+        if stubs:
+            sub.add_parser(name, add_help=False)
+        else:
+            importlib.import_module(f"{__name__}.{module}").register(sub)
     return parser
 
 
@@ -89,7 +105,7 @@ def _keep_freed_memory():
 
 def _main(argv):
     first = next((a for a in argv if not a.startswith("-")), None)
-    parser = build_parser(only=first if first in COMMANDS else None)
+    parser = build_parser(only=first) if first in COMMANDS else build_parser(stubs=True)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

@@ -16,7 +16,7 @@ from ._common import JSON, JSONL, add_input, add_output
 
 
 def register(sub):
-    cmd = sub.add_parser("calibrate", help="staged search of STZ parameters against a TOML target file")
+    cmd = sub.add_parser("calibrate")
     add_input(cmd, "targets", metavar="TARGETS.toml")
     add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="base parameters (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="fixed override; repeatable")

@@ -20,8 +20,7 @@ from ._common import TABLE, add_input, add_output
 
 def register(subparsers):
     """Add the ``events`` sub-command."""
-    p = subparsers.add_parser(
-        "events", help="detect slip events (stress drops) and write an event catalogue",
+    p = subparsers.add_parser("events",
         description="Detect slip events (stress drops) in a table with time [s] and "
                     "shear_stress [MPa]; all settings in physical units, defaults derived "
                     "from the record's noise (docs/events.md).")

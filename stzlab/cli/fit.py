@@ -18,7 +18,7 @@ from ._common import JSON, add_input, add_output
 
 
 def register(sub):
-    cmd = sub.add_parser("fit", help="fit a friction model to a reduced table (velocity steps)")
+    cmd = sub.add_parser("fit")
     models = cmd.add_subparsers(dest="model", metavar="MODEL")
     for add in _MODELS:
         add(models)

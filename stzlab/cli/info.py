@@ -6,7 +6,7 @@ from .read import add_input_arguments
 
 
 def register(subparsers):
-    p = subparsers.add_parser("info", help="describe a data file (format, columns, sampling)",
+    p = subparsers.add_parser("info",
                               description="Describe a lab or stzlab data file: format variant, "
                                           "rows, columns with units, duration, sampling rates.")
     add_input_arguments(p, out=False)

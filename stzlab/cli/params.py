@@ -9,7 +9,7 @@ from ._common import add_param_options, params_from_args
 
 
 def register(sub):
-    cmd = sub.add_parser("params", help="list STZ parameters (symbol, value, unit, source)")
+    cmd = sub.add_parser("params")
     add_param_options(cmd)
     cmd.add_argument("--json", action="store_true", help="print {symbol: value} (SI), loadable with --params")
     cmd.add_argument("--list", action="store_true", help="list the bundled presets")

@@ -73,7 +73,7 @@ def add_input_arguments(p, out=True):
 
 
 def register(subparsers):
-    p = subparsers.add_parser("read", help="convert a data file to a tidy CSV or Parquet table",
+    p = subparsers.add_parser("read",
                               description="Read a lab or stzlab data file and write it as a tidy "
                                           "table with canonical column names (CSV with a units "
                                           "row, or Parquet with all metadata).")

@@ -6,7 +6,7 @@ from .read import add_input_arguments, read_record
 
 
 def register(subparsers):
-    p = subparsers.add_parser("reduce", help="apply a reduction recipe or an xlook r-file to a data file",
+    p = subparsers.add_parser("reduce",
                               description="Read a data file, apply the steps of a recipe (.toml or "
                                           ".json) or the commands of an xlook r-file, and write the "
                                           "reduced table; every step and its parameters go into the "

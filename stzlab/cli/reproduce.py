@@ -7,7 +7,7 @@ from ._common import add_input, add_output
 
 
 def register(sub):
-    cmd = sub.add_parser("reproduce", help="rebuild the paper's figures: executed notebooks -> HTML reports + index",
+    cmd = sub.add_parser("reproduce",
                          description="Execute the notebooks (notebooks/*.py, jupytext) into self-contained HTML reports with an index of "
                                      "claim tables and verdicts. Exit status: 0 all ran and passed, 1 a notebook "
                                      "failed, 3 all ran but a figure's verdict is fail.")

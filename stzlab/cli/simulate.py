@@ -13,7 +13,7 @@ from ._common import TABLE, add_input, add_output, add_param_options, check_load
 
 
 def register(sub):
-    cmd = sub.add_parser("simulate", help="simulate the STZ model (CSV/Parquet table out)")
+    cmd = sub.add_parser("simulate")
     cmd.add_argument("--normal-stress", type=float, default=8.0, metavar="MPA", help="normal stress [MPa] (default 8)")
     cmd.add_argument("--velocity", type=float, default=5.0, metavar="UM_S", help="load-point velocity [µm/s] (default 5)")
     cmd.add_argument("--duration", type=float, default=100.0, metavar="S", help="duration [s] (default 100)")

@@ -11,7 +11,7 @@ from ._common import FIGURE, LOADING_LIMITS, TABLE, add_output, add_param_option
 
 
 def register(sub):
-    cmd = sub.add_parser("sweep", help="run a grid of simulations and classify each point (stability map)")
+    cmd = sub.add_parser("sweep")
     cmd.add_argument("--axis", action="append", default=[], metavar="NAME=V1,V2,...",
                      help="grid axis: normal_stress [MPa], velocity [µm/s] or a parameter symbol (SI); repeatable, once per name (a name given twice is an error)")
     add_param_options(cmd)
