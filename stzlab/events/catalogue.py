@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
+from .definitions import stress_drop
 
 
 #: Catalogue columns (one row per event) and their units ("" = dimensionless).
@@ -64,7 +65,7 @@ def make_catalogue(t_onset, **columns):
     if "duration" not in data:
         data["duration"] = data.get("t_end", nan) - data["t_onset"]
     if "stress_drop" not in data:
-        data["stress_drop"] = data.get("shear_stress_peak", nan) - data.get("shear_stress_trough", nan)
+        data["stress_drop"] = stress_drop(data.get("shear_stress_peak", nan), data.get("shear_stress_trough", nan))
     if "recurrence" not in data:
         data["recurrence"] = np.concatenate(([np.nan], np.diff(data["t_onset"]))) if n else nan
     if "fall_rate" not in data:

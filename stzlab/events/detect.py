@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from ..errors import DataError, ParameterError
-from . import scan, stream, values
+from . import definitions, scan, stream, values
 from .plan import make_plan
 from .store import DETECTOR_COLUMNS, TableStore, require_columns
 
@@ -26,7 +26,7 @@ from .store import DETECTOR_COLUMNS, TableStore, require_columns
 SAMPLES_PER_WINDOW = 10  # per-event values of other columns: means over 10 finest intervals
 GLITCH_WINDOW = scan.GLITCH_WINDOW  # s; longest instrument glitch we reject (p655: 1.2 s)
 GLITCH_FRACTION = scan.GLITCH_FRACTION  # a fast rise >= half the drop next to it marks a glitch
-SLOPE_WINDOW = (0.25, 0.75)  # loading slope fitted over the central half of the stick
+SLOPE_WINDOW = definitions.STICK_WINDOW  # loading slope fitted over the central half of the stick
 RATE_SPREADS = 3.0  # default min_rate: at least 3 x the spread of the stick stress rate
 
 

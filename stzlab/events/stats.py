@@ -13,6 +13,7 @@ import pandas as pd
 from ..errors import DataError
 from ..units import COLUMNS
 from .catalogue import CATALOG_COLUMNS, plain, records
+from .definitions import mu_trough, stick_window
 
 
 #: Per-record summary statistics, in the order they are reported.
@@ -43,6 +44,12 @@ def finite_std(values):
     return float(np.std(v, ddof=1)) if v.size > 1 else math.nan
 
 
+def cv(values):
+    """Coefficient of variation std (ddof=1) / mean; NaN for fewer than two values."""
+    m, s = finite_mean(values), finite_std(values)
+    return s / m if m and math.isfinite(s) else math.nan
+
+
 def summarize(catalogue):
     """Summary statistics of one record's catalogue, keys :data:`SUMMARY_KEYS`.
 
@@ -50,17 +57,16 @@ def summarize(catalogue):
     defined; ``recurrence_cv`` = std/mean; ``mu_trough_mean`` = mean(mu_peak - mu_drop);
     ``aseismic_fraction`` comes from ``catalogue.attrs`` (set by :func:`detect`).
     """
-    rec_mean, rec_std = finite_mean(catalogue["recurrence"]), finite_std(catalogue["recurrence"])
     return {
         "n_events": int(len(catalogue)),
-        "recurrence_mean": rec_mean,
-        "recurrence_std": rec_std,
-        "recurrence_cv": rec_std / rec_mean if rec_mean else math.nan,
+        "recurrence_mean": finite_mean(catalogue["recurrence"]),
+        "recurrence_std": finite_std(catalogue["recurrence"]),
+        "recurrence_cv": cv(catalogue["recurrence"]),
         "stress_drop_mean": finite_mean(catalogue["stress_drop"]),
         "stress_drop_std": finite_std(catalogue["stress_drop"]),
         "thickness_drop_mean": finite_mean(catalogue["thickness_drop"]),
         "mu_peak_mean": finite_mean(catalogue["mu_peak"]),
-        "mu_trough_mean": finite_mean(catalogue["mu_peak"] - catalogue["mu_drop"]),
+        "mu_trough_mean": finite_mean(mu_trough(catalogue["mu_peak"], catalogue["mu_drop"])),
         "aseismic_fraction": float(catalogue.attrs.get("aseismic_fraction", math.nan)),
     }
 
@@ -111,10 +117,9 @@ def group_statistics(catalogues, by="normal_stress", resolution=0.1):
         cats = groups[key]
         rec = np.concatenate([c["recurrence"].to_numpy(float) for c in cats])
         drop = np.concatenate([c["stress_drop"].to_numpy(float) for c in cats])
-        m, s = finite_mean(rec), finite_std(rec)
         rows.append({by: key, "n_records": len(cats), "n_events": int(sum(len(c) for c in cats)),
-                     "recurrence_mean": m, "recurrence_std": s,
-                     "recurrence_cv": s / m if m else math.nan,
+                     "recurrence_mean": finite_mean(rec), "recurrence_std": finite_std(rec),
+                     "recurrence_cv": cv(rec),
                      "stress_drop_mean": finite_mean(drop), "stress_drop_std": finite_std(drop)})
     out = pd.DataFrame(rows, columns=[by, *GROUP_COLUMNS])
     out.attrs["units"] = {by: COLUMNS.get(by, ""), "recurrence_mean": "s", "recurrence_std": "s",
@@ -131,12 +136,6 @@ def late(catalogue):
     (not a stick phase), so it is a transient in every record (docs/events.md §Statistics).
     The one rule for "late events" in scenes, calibration, sweeps and fits."""
     return catalogue.iloc[1:]
-
-
-def cv(values):
-    """Coefficient of variation std (ddof=1) / mean; NaN for fewer than two values."""
-    m, s = finite_mean(values), finite_std(values)
-    return s / m if m and math.isfinite(s) else math.nan
 
 
 #: keys of :func:`late_statistics`
@@ -160,7 +159,7 @@ def late_statistics(catalogue):
         "recurrence": finite_mean(lc["recurrence"]), "recurrence_cv": cv(lc["recurrence"]),
         "stress_drop": finite_mean(lc["stress_drop"]), "stress_drop_cv": cv(lc["stress_drop"]),
         "mu_drop": finite_mean(lc["mu_drop"]), "mu_drop_cv": cv(lc["mu_drop"]),
-        "mu_peak": finite_mean(lc["mu_peak"]), "mu_trough": finite_mean(lc["mu_peak"] - lc["mu_drop"]),
+        "mu_peak": finite_mean(lc["mu_peak"]), "mu_trough": finite_mean(mu_trough(lc["mu_peak"], lc["mu_drop"])),
         "thickness_drop": finite_mean(lc["thickness_drop"]),
         "dilation_fraction": float(np.mean(dil > 0)) if dil.size else math.nan,
     }
@@ -180,8 +179,6 @@ def stick_mask(time, catalogue):
 
 #: share of the time to the first onset over which the initial loading slope is fitted
 INITIAL_SLOPE_FRACTION = 0.2
-#: fractions of each stick phase over which its loading slope is fitted (central half)
-STICK_SLOPE_WINDOW = (0.25, 0.75)
 
 
 def _slope(t, y):
@@ -191,16 +188,15 @@ def _slope(t, y):
 def loading_slopes(time, stress, catalogue):
     """(initial, stick) loading slopes of the shear stress [MPa/s]: the initial one over the
     first 20 % of the time to the first onset, the stick one the median over the late stick
-    phases of a line fitted to their central half. NaN where there is no such phase."""
+    phases of a line fitted to their central half (``definitions.stick_window``). NaN where there is no such phase."""
     t, s = np.asarray(time, dtype=float), np.asarray(stress, dtype=float)
     if not len(catalogue):
         return math.nan, math.nan
     t1 = float(catalogue["t_onset"].iloc[0])
     first = t <= t[0] + INITIAL_SLOPE_FRACTION * (t1 - t[0])
-    lo, hi = STICK_SLOPE_WINDOW
     stick = []
-    for a, b in zip(catalogue["t_end"].to_numpy(float)[:-1], catalogue["t_onset"].to_numpy(float)[1:]):
-        m = (t > a + lo * (b - a)) & (t < a + hi * (b - a))
+    for lo, hi in zip(*stick_window(catalogue["t_end"].to_numpy(float)[:-1], catalogue["t_onset"].to_numpy(float)[1:])):
+        m = (t > lo) & (t < hi)
         stick.append(_slope(t[m], s[m]))
     stick = [x for x in stick if math.isfinite(x)]
     return _slope(t[first], s[first]), float(np.median(stick)) if stick else math.nan

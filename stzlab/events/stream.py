@@ -25,7 +25,7 @@ import typing
 import numpy as np
 
 from ..errors import DataError
-from . import scan, values
+from . import definitions, scan, values
 from .rules import accept, fast_rise_rule, less_normal_steps, merge
 from .store import check_rows
 
@@ -168,7 +168,7 @@ def _stick_slopes(win, plan, accepted, mine, on, end, at_start):
     ok = np.isfinite(prev_end)
     slope = np.full(mine.size, np.nan)
     if ok.any():
-        lo, hi = values.fit_windows(prev_end[ok], t[on[mine[ok]]], plan.cfg.slope_window)
+        lo, hi = definitions.stick_window(prev_end[ok], t[on[mine[ok]]], plan.cfg.slope_window)
         slope[ok] = values.slopes_from_sums(values.slope_sums(t, tau, lo, hi))
     return prev_end, slope
 
@@ -229,7 +229,7 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
     redo_local = np.flatnonzero(first != last)
     redo_slope = np.flatnonzero(~(prev_used == stick_start) | (first != last))
     if redo_local.size or redo_slope.size:
-        lo, hi = values.fit_windows(stick_start, t_on, plan.cfg.slope_window)
+        lo, hi = definitions.stick_window(stick_start, t_on, plan.cfg.slope_window)
         rows_lo = np.concatenate(([0], end[:-1]))[redo_slope]
         rows_hi = on[redo_slope] + 1
         touched = [c for c in parts if np.any((on[redo_local] >= c[0]) & (on[redo_local] < c[1]))

@@ -3,7 +3,7 @@ computed window by window so a record of any length is catalogued in bounded mem
 
 Everything an event needs lies within the averaging window ``smooth`` of its onset and end,
 except its loading slope, a weighted least-squares fit over the middle of the stick before
-it: that fit is made of sums (:func:`slope_sums`), over one window or added across the
+it (:func:`stzlab.events.definitions.stick_window`): that fit is made of sums (:func:`slope_sums`), over one window or added across the
 chunks a long stick spans, and solved once (:func:`slopes_from_sums`). Units: s, MPa, µm.
 """
 
@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from . import definitions as D
 from .signal import Integral, finite_or_fill, time_slice, trapezoid_weights_of
 
 SLOW_RATIO = 5.0  # an event falling on average < 5 x faster than the stick loads is "slow"
@@ -104,15 +105,6 @@ def _peak_rate(t, slip_i, t_on, t_end, w):
     return float(np.max((slip_i.mean(tt, tt + w) - slip_i.mean(tt - w, tt)) / centres))
 
 
-def fit_windows(stick_start, t_on, window):
-    """(start, stop) times [s] of each event's loading-slope fit: the ``window`` fractions
-    of the stick from ``stick_start`` (the previous event's end, or the record's start for
-    the first event) to the onset ``t_on``."""
-    span = t_on - stick_start
-    lo, hi = window
-    return stick_start + lo * span, stick_start + hi * span
-
-
 def slope_sums(t, tau, lo, hi, rows=None):
     """Sums (count, sum w, sum w x, sum w x^2, sum w y, sum w x y) with x = t - lo, over the
     samples of (t, tau) among ``rows`` (a, b) (default all) with lo <= t <= hi, for each
@@ -154,7 +146,8 @@ def aseismic_fraction(vals, has_rate):
 
 def assemble(plan, t_on, t_end, peak, trough, local, slope):
     """The catalogue DataFrame from the events' times [s], levels [MPa], local values
-    (:data:`LOCAL`) and loading slopes [MPa/s] (see detect.detect)."""
+    (:data:`LOCAL`) and loading slopes [MPa/s] (see detect.detect); every value from its
+    one definition in :mod:`stzlab.events.definitions`."""
     import dataclasses
 
     from .catalogue import make_catalogue
@@ -163,10 +156,10 @@ def assemble(plan, t_on, t_end, peak, trough, local, slope):
             "loading_slope": slope}
     if plan.friction is not None:
         cols["mu_peak"] = local["mu_before"]
-        cols["mu_drop"] = local["mu_before"] - local["mu_after"]
-    cols["thickness_drop"] = local["h_before"] - local["h_after"]
-    cols["dilation_before"] = local["h_before"] - np.concatenate(([np.nan], local["h_after"][:-1]))
-    cols["slip"] = local["slip_after"] - local["slip_before"]
+        cols["mu_drop"] = D.friction_drop(local["mu_before"], local["mu_after"])
+    cols["thickness_drop"] = D.thickness_drop(local["h_before"], local["h_after"])
+    cols["dilation_before"] = D.dilation_before(local["h_before"], local["h_after"])
+    cols["slip"] = D.slip(local["slip_before"], local["slip_after"])
     if plan.has_rate:
         cols["peak_slip_rate"] = local["peak_slip_rate"]
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import units
 from ..errors import ParameterError
+from ..events.definitions import chi_drop
 from ..events import late_statistics, loading_slopes, native_catalogue, recurrence_slope, stick_mask
 from ..loading import constant_rate
 from ..integrate import simulate
@@ -252,7 +253,7 @@ def _event_quantities(res, params, normal_stress, velocity):
     q = {"n_events": float(st["n_late"])}
     if st["n_late"]:
         q.update({k: st[k] for k in ("recurrence", "stress_drop", "mu_drop", "mu_peak", "mu_trough", "thickness_drop")})
-        q["chi_drop"] = st["thickness_drop"] / units.m_to_um(params.h1)
+        q["chi_drop"] = chi_drop(st["thickness_drop"], params.h1)
         q["chi_rise_fraction"] = st["dilation_fraction"]
         q["loading_rate"] = loading_slopes(res.t, res.y[:, 0] * normal_stress, cat)[1]
     stick = stick_mask(res.t, cat)

@@ -77,7 +77,7 @@ def classify(catalogue, rate_ratio_end=1.0):
     rate at the end; the late events and their statistics come from
     :func:`stzlab.events.late_statistics` (module docstring)."""
     st = late_statistics(catalogue)
-    out = {k: st[k] for k in ("n_events", "n_late", "recurrence", "recurrence_cv", "mu_drop", "mu_drop_cv")}
+    out = {k: st[k] for k in ("n_events", "n_late", "recurrence", "recurrence_cv", "mu_drop", "mu_drop_cv", "stress_drop")}
     if st["n_events"] == 0 and rate_ratio_end < NOT_YIELDED_RATIO:
         out["regime"] = "not-yielded"
     elif st["n_late"] == 0:
@@ -127,7 +127,6 @@ def run_point(point):
         ratio = float(res.rate[-1]) / (units.um_per_s_to_m_per_s(point.velocity) / params.h) if point.velocity > 0 else 1.0
         row.update(classify(native_catalogue(res), ratio))
         row["rate_ratio_end"] = ratio
-        row["stress_drop"] = row["mu_drop"] * point.normal_stress
         row["mu_end"] = float(res.y[-1, 0])
     row["k_over_kc"], row["linear_prediction"] = linear_stability(
         params, units.mpa_to_pa(point.normal_stress), units.um_per_s_to_m_per_s(point.velocity))

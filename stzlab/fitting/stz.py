@@ -83,7 +83,7 @@ def event_statistics(cat, table, noise):
     floors = {"recurrence_mean": 2 * dt, "mu_peak_mean": mu_floor, "mu_trough_mean": mu_floor,
               "thickness_drop_mean": 0.5}
     per_event = {"recurrence_mean": late["recurrence"], "mu_peak_mean": late["mu_peak"],
-                 "mu_trough_mean": late["mu_peak"] - late["mu_drop"], "thickness_drop_mean": late["thickness_drop"]}
+                 "mu_trough_mean": events.definitions.mu_trough(late["mu_peak"], late["mu_drop"]), "thickness_drop_mean": late["thickness_drop"]}
     means, errs = {}, {}
     for k, column in STATISTICS.items():
         v = per_event[k].to_numpy(float)

@@ -17,6 +17,7 @@ import os
 import time as _time
 import warnings
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -101,10 +102,27 @@ class Simulation:
     def events(self):
         """Model-native slip events (:func:`stzlab.integrate.crossings.pair_crossings` of the recorded
         crossings): onset (rate crosses up through the imposed rate), end (crosses back down),
-        duration [s], peak rate over imposed rate and the states at both crossings."""
-        inner = self.loading.boundaries[1:-1] if self.loading is not None else ()
-        return pair_crossings(self.crossings, self.crossing_peaks, self.crossing_states, self.spec.state_names,
-                              boundaries=inner)
+        duration [s], peak rate over imposed rate, the states at both crossings and, named
+        ``<column>_onset`` and ``<column>_end``, the table's other columns there
+        (:meth:`crossing_table`: layer_thickness [µm], shear_stress [MPa], ...)."""
+        names, states = self.spec.state_names, self.crossing_states
+        inner = ()
+        if self.loading is not None:
+            inner = self.loading.boundaries[1:-1]
+            extra = {k: v for k, v in self.crossing_table().items() if k != "time" and k not in names}
+            names = tuple(names) + tuple(extra)
+            states = np.column_stack([states, *extra.values()]) if extra else states
+        return pair_crossings(self.crossings, self.crossing_peaks, states, names, boundaries=inner)
+
+    def crossing_table(self):
+        """{canonical column: array} in lab units, as :meth:`table` has them, at each recorded
+        rate crossing: the model's table function of the states there, so an event's values
+        at its onset and end are exact, not sampled."""
+        t = np.ascontiguousarray(self.crossings[:, 0])
+        y = np.ascontiguousarray(self.crossing_states)
+        at = SimpleNamespace(t=t, y=y, params=self.params, rate=_rates(self.spec, self.params, self.loading, t, y),
+                             normal_stress=self.loading.normal_stress_at(t), lp_disp=self.loading.lp_disp_at(t))
+        return self.spec.table(at)
 
     def table(self):
         """The canonical output table in lab units (one row per output time)."""

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from .. import events, units
-from ..events import segments
+from ..events import definitions, segments
 from ..errors import ParameterError
 from ..model import mapping, steady, stz
 
@@ -29,7 +29,7 @@ def late_stats(run):
     """:func:`stzlab.events.late_statistics` of the run's catalogue plus Δchi = thickness
     drop / h1 (eq (18))."""
     out = events.late_statistics(run.catalogue)
-    out["chi_drop"] = out["thickness_drop"] / units.m_to_um(run.params.h1)
+    out["chi_drop"] = definitions.chi_drop(out["thickness_drop"], run.params.h1)
     return out
 
 
@@ -49,7 +49,8 @@ def prefailure_softening(run, tail=0.1):
     ratios = []
     for k in range(len(cat) - 1):
         a, b = float(cat.t_end.iloc[k]), float(cat.t_onset.iloc[k + 1])
-        mid = (t > a + 0.25 * (b - a)) & (t < a + 0.75 * (b - a))
+        lo, hi = definitions.stick_window(a, b)
+        mid = (t > lo) & (t < hi)
         end = (t > b - tail * (b - a)) & (t < b)
         if mid.sum() >= 3 and end.sum() >= 3:
             ratios.append(np.polyfit(t[end], s[end], 1)[0] / np.polyfit(t[mid], s[mid], 1)[0])
