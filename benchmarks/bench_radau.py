@@ -1,6 +1,6 @@
 """Compiled radau5 against scipy's Radau on two stiff textbook problems.
 
-Problems (stzlab.model.testproblems): van der Pol mu = 1e3 from (2, 0) to t = 3300 (two
+Problems (tests/radau_testproblems.py, run on the test build of tests/radau_testbuild.py): van der Pol mu = 1e3 from (2, 0) to t = 3300 (two
 relaxation periods of ~1614 and the settling after the fourth jump; 4 zero crossings of
 y[0]) and Robertson kinetics to t = 1e5. Both solvers get the same rtol and per-component
 atol = rtol * scale, the analytic Jacobian, and (scipy) a pure-Python right-hand side
@@ -28,10 +28,14 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from stzlab.integrate.radau import constants as C, core
-from stzlab.model import testproblems as tp
+from stzlab.integrate.radau import constants as C
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+import radau_testbuild  # noqa: E402  (the integrator compiled with the test problems)
+
+_build = radau_testbuild.load()
+core, tp = _build.core, _build.testproblems
 
 PROBLEMS = {
     "vdp": dict(title="van der Pol, mu = 1e3, t in [0, 3300]", model=tp.VDP, th=[1e3], y0=[2.0, 0.0],
@@ -46,7 +50,8 @@ PROBLEMS = {
 COLD_SNIPPET = """
 import time, numpy as np
 t0 = time.perf_counter()
-from stzlab.integrate.radau import core
+import radau_testbuild
+core = radau_testbuild.load().core
 t1 = time.perf_counter()
 core.radau5(90, np.array([1e3]), 0.0, np.array([2.0, 0.0]), 1.0, np.array([0.5]),
             core.options(1e-6, np.full(2, 1e-6), record_steps=True, max_steps=100000))
@@ -139,7 +144,7 @@ def equal_error(sci_row, scan):
 
 def jit_times():
     """(import, first call) seconds in fresh interpreters: empty cache (cold) and warm cache."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "tests"), os.environ.get("PYTHONPATH", "")]))
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, extra in (("cold", {"NUMBA_CACHE_DIR": tmp}), ("warm", {})):

@@ -1,4 +1,5 @@
-"""Tests of the compiled Radau IIA integrator (stzlab.integrate.radau) and its kernel dispatch.
+"""Tests of the compiled Radau IIA integrator (stzlab.integrate.radau) and its kernel dispatch,
+on the test build (tests/radau_testbuild.py: the same sources, a dispatch over the test problems).
 
 Truth comes from closed forms (problem 92, y' = y), from scipy's Radau at tight tolerance
 (van der Pol, Robertson), from the published Radau IIA tableau and from finite differences.
@@ -15,9 +16,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+import radau_testbuild
 from stzlab import jitcache as _jitcache
-from stzlab.integrate.radau import constants as R, core, dispatch as _kernels, linalg
-from stzlab.model import testproblems as tp
+from stzlab.integrate.radau import constants as R, linalg
+
+# the integrator compiled with a dispatch over the test problems (ids 90-93): tests/radau_testbuild.py
+_build = radau_testbuild.load()
+core, _kernels, tp = _build.core, _build.dispatch, _build.testproblems
 
 VDP_TH = np.array([1e3])
 VDP_Y0 = np.array([2.0, 0.0])
@@ -415,6 +420,18 @@ def test_jitcache_covers_every_source_of_the_compiled_code():
     assert {"radau5", "rhs", "jac", "event", "guard", "lu_factor", "locate_event", "peak_events", "rates"} <= names
     for d in disp:
         assert pathlib.Path(d.py_func.__code__.co_filename).resolve() in sources
-    for kernels in _kernels.KERNELS.values():
+    for kernels in radau.dispatch.KERNELS.values():
         for k in kernels:
             assert pathlib.Path(inspect.getfile(k)).resolve() in sources, k
+
+
+def test_the_package_dispatch_holds_only_the_models_and_the_test_build_is_a_copy():
+    """The test problems are compiled only into the test build, whose step loop is the
+    package's own source, byte for byte."""
+    from stzlab.integrate import radau
+
+    assert set(radau.dispatch.KERNELS) == {spec.model_id for spec in radau.dispatch.SPECS}
+    assert not set(radau.dispatch.KERNELS) & set(tp.KERNELS)
+    assert set(_kernels.KERNELS) == set(tp.KERNELS)
+    for name in radau_testbuild.COPIED:
+        assert (radau_testbuild.BUILD / name).read_bytes() == (radau.HERE / name).read_bytes(), name

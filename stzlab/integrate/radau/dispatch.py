@@ -13,24 +13,24 @@ An unknown id writes NaN (rhs, jac) or returns NaN / 1 (event, guard), so the so
 with NONFINITE or GUARD rather than integrating garbage.
 
 :data:`KERNELS` is the one table of ids: each physical model's id is its ``ModelSpec.model_id``
-(:data:`SPECS`), the test problems' ids are ``stzlab.model.testproblems.KERNELS``. Each
-dispatch function is an if/elif chain built from that table out of ``inline="always"`` links,
-so the compiled code is the hand-written ladder it replaces.
+(:data:`SPECS`). Each dispatch function is an if/elif chain built from that table out of
+``inline="always"`` links (:func:`chains`), so the compiled code is the hand-written ladder it
+replaces. Only the models are compiled in: the integrator's tests build their own dispatch
+from :func:`chains` over their test problems, in a separate compiled copy of this package
+(tests/radau_testbuild.py).
 """
 
 import numpy as np
 from numba import njit
 
 from ...model import rsf, stz
-from ...model import testproblems as tp
 
 #: every physical model the compiled path integrates
 SPECS = (stz.SPEC, rsf.SPEC)
 #: model id -> (rhs, jac, event, guard)
 KERNELS = {spec.model_id: (spec.rhs, spec.jac, spec.event, spec.guard) for spec in SPECS}
-if len(KERNELS) != len(SPECS) or set(KERNELS) & set(tp.KERNELS):
+if len(KERNELS) != len(SPECS):
     raise ImportError("model ids of the compiled dispatch collide")
-KERNELS.update(tp.KERNELS)
 
 
 @njit(inline="always")
@@ -72,18 +72,22 @@ def _value_link(model_id, kernel, otherwise):
     return link
 
 
-def _chain(slot, unknown, make_link):
-    """``if model == id_1: kernel_1 elif ...`` over :data:`KERNELS` (in its order), else ``unknown``."""
+def _chain(kernels, slot, unknown, make_link):
+    """``if model == id_1: kernel_1 elif ...`` over ``kernels`` (in its order), else ``unknown``."""
     chain = unknown
-    for model_id, kernels in reversed(KERNELS.items()):
-        chain = make_link(model_id, kernels[slot], chain)
+    for model_id, row in reversed(kernels.items()):
+        chain = make_link(model_id, row[slot], chain)
     return chain
 
 
-_rhs = _chain(0, _unknown_rhs, _writer_link)
-_jac = _chain(1, _unknown_jac, _writer_link)
-_event = _chain(2, _unknown_event, _value_link)
-_guard = _chain(3, _unknown_guard, _value_link)
+def chains(kernels):
+    """(rhs, jac, event, guard) chains, ``inline="always"``, over the table ``kernels``
+    (model id -> (rhs, jac, event, guard) kernels); an unknown id gets NaN or 1."""
+    return (_chain(kernels, 0, _unknown_rhs, _writer_link), _chain(kernels, 1, _unknown_jac, _writer_link),
+            _chain(kernels, 2, _unknown_event, _value_link), _chain(kernels, 3, _unknown_guard, _value_link))
+
+
+_rhs, _jac, _event, _guard = chains(KERNELS)
 
 
 @njit(cache=True)

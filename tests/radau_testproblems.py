@@ -3,9 +3,11 @@
 Each problem is four plain functions ``*_rhs(t, y, th, out)``, ``*_jac(t, y, th, out)``,
 ``*_event(t, y, th) -> float`` and ``*_guard(t, y, th) -> int`` decorated with
 :func:`numba.extending.register_jitable`, so they run as pure Python (tests, scipy
-references) and inline into the compiled solver through the dispatch built from
-:data:`KERNELS`. They are dimensionless textbook problems; they exist to verify the
-integrator against closed forms and independent references, not to model friction.
+references) and inline into the compiled solver through the test build's dispatch built
+from :data:`KERNELS`. They are dimensionless textbook problems; they exist to verify the
+integrator against closed forms and independent references, not to model friction, so they
+are not compiled into the package's dispatch: tests/radau_testbuild.py compiles a copy of the
+integrator whose dispatch holds them.
 
 Ids (:data:`KERNELS`):
   90  van der Pol, y'' = mu (1 - y^2) y' - y as a first-order system; th = [mu].
