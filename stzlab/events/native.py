@@ -10,8 +10,8 @@ from the model's table columns at the crossings, exact, never re-measured from a
 table. The lab detector run on the simulated table agrees with them to the table's
 resolution (tests/test_event_definitions.py says how closely, value by value).
 
-:func:`native_catalogue` takes the ``Simulation`` by duck typing (``events``, ``params``,
-``loading``, ``t``): this module does not import the integrator, and the integrator does not
+:func:`native_catalogue` takes the ``Simulation`` by duck typing (``events``, ``loading``,
+``t``): this module does not import the integrator, and the integrator does not
 import it (``Simulation.events`` pairs its own crossings: :mod:`stzlab.integrate.crossings`).
 """
 
