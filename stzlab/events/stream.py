@@ -25,7 +25,8 @@ import typing
 import numpy as np
 
 from ..errors import DataError
-from . import scan, values
+from . import definitions, scan, values
+from .rules import accept, fast_rise_rule, less_normal_steps, merge
 from .store import check_rows
 
 #: default chunk: 2 M rows (200 s at 10 kHz); a window adds about 0.7 M rows at 10 kHz
@@ -118,8 +119,6 @@ def read_window(store, names, lo_row, hi_row, before, after, fine):
 def scan_chunk(store, plan, core, names):
     """Pass 1 on one core: validate its rows, find the candidates of its window and keep the
     accepted ones with the onset in the core (global rows); a :class:`ChunkEvents`."""
-    from .detect import accept, fast_rise_rule, less_normal_steps
-
     c0, c1 = core
     before, after = overlaps(plan.base)
     w0, win = read_window(store, names, c0, c1, before, after, plan.base.fine_interval)
@@ -169,7 +168,7 @@ def _stick_slopes(win, plan, accepted, mine, on, end, at_start):
     ok = np.isfinite(prev_end)
     slope = np.full(mine.size, np.nan)
     if ok.any():
-        lo, hi = values.fit_windows(prev_end[ok], t[on[mine[ok]]], plan.cfg.slope_window)
+        lo, hi = definitions.stick_window(prev_end[ok], t[on[mine[ok]]], plan.cfg.slope_window)
         slope[ok] = values.slopes_from_sums(values.slope_sums(t, tau, lo, hi))
     return prev_end, slope
 
@@ -217,8 +216,6 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
     with local values and loading slopes; the few a window could not decide (a merged
     event, a stick reaching past its window) are redone in a second pass over just the
     cores they touch. Returns (t_on, t_end, peak, trough, local values, slopes)."""
-    from .detect import merge
-
     on, end, t_on, t_end, peak, trough, prev_used, slope = (
         np.concatenate([getattr(r, field) for r in found])
         for field in ("on", "end", "t_on", "t_end", "peak", "trough", "stick_start", "slope"))
@@ -232,7 +229,7 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
     redo_local = np.flatnonzero(first != last)
     redo_slope = np.flatnonzero(~(prev_used == stick_start) | (first != last))
     if redo_local.size or redo_slope.size:
-        lo, hi = values.fit_windows(stick_start, t_on, plan.cfg.slope_window)
+        lo, hi = definitions.stick_window(stick_start, t_on, plan.cfg.slope_window)
         rows_lo = np.concatenate(([0], end[:-1]))[redo_slope]
         rows_hi = on[redo_slope] + 1
         touched = [c for c in parts if np.any((on[redo_local] >= c[0]) & (on[redo_local] < c[1]))
