@@ -16,7 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import LoadingError
-from .units import m_per_s_to_um_per_s, mpa_to_pa, pa_to_mpa, um_per_s_to_m_per_s
+from .units import LAB_LIMITS, implausible, m_per_s_to_um_per_s, mpa_to_pa, pa_to_mpa, um_per_s_to_m_per_s
+
+#: what an implausible value most likely means, added to the message
+_LAB_UNITS = "the constructors take lab units, µm/s and MPa, not SI m/s and Pa"
 
 
 @dataclass(frozen=True)
@@ -59,8 +62,10 @@ class Loading:
                 problems.append(f"segment {i}: velocity={m_per_s_to_um_per_s(s.velocity):g} µm/s must be >= 0")
             if not s.normal_stress > 0:
                 problems.append(f"segment {i}: normal stress={pa_to_mpa(s.normal_stress):g} MPa must be > 0")
+            problems += _implausible_segment(i, s)
         if problems:
-            raise LoadingError("invalid loading: " + "; ".join(problems))
+            hint = f"; {_LAB_UNITS}" if any("plausible" in p for p in problems) else ""
+            raise LoadingError("invalid loading: " + "; ".join(problems) + hint)
 
     @property
     def boundaries(self):
@@ -97,6 +102,31 @@ class Loading:
         return start_disp[i] + v[i] * (t - b[i])
 
 
+def _implausible_segment(i, s):
+    """Problems of segment ``i`` outside the lab limits (units.LAB_LIMITS): a normal stress
+    outside 0.01-2000 MPa or a velocity above 1e7 µm/s. Slow velocities are checked by the
+    protocol constructors only (a measured hold may creep at any small rate)."""
+    out = []
+    v, p = m_per_s_to_um_per_s(s.velocity), pa_to_mpa(s.normal_stress)
+    if v > LAB_LIMITS["velocity"][1]:
+        out.append(f"segment {i}: velocity {implausible('velocity', v)}")
+    if s.normal_stress > 0 and implausible("normal_stress", p):
+        out.append(f"segment {i}: normal stress {implausible('normal_stress', p)}")
+    return out
+
+
+def _sliding(loading):
+    """``loading``, after checking that every sliding segment of a protocol is not slower
+    than a lab can drive (units.LAB_LIMITS: 1e-4 µm/s), which is what a velocity given in m/s
+    looks like."""
+    for i, s in enumerate(loading.segments):
+        v = m_per_s_to_um_per_s(s.velocity)
+        if s.velocity > 0 and implausible("velocity", v):
+            raise LoadingError(f"invalid loading: segment {i}: velocity {implausible('velocity', v)}; "
+                               f"{_LAB_UNITS}")
+    return loading
+
+
 def _number(name, value):
     try:
         return float(value)
@@ -119,14 +149,14 @@ def _same_length(**seqs):
 def constant_rate(*, velocity, normal_stress, duration):
     """Constant load-point ``velocity`` [µm/s] at constant ``normal_stress`` [MPa] for
     ``duration`` [s], e.g. ``constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0)``."""
-    return Loading((lab_segment(duration, velocity, normal_stress),))
+    return _sliding(Loading((lab_segment(duration, velocity, normal_stress),)))
 
 
 def velocity_steps(*, velocities, durations, normal_stress):
     """Load-point ``velocities`` [µm/s], each held for its entry of ``durations`` [s], at
     ``normal_stress`` [MPa]."""
     _same_length(velocities=velocities, durations=durations)
-    return Loading(tuple(lab_segment(d, v, normal_stress) for v, d in zip(velocities, durations)))
+    return _sliding(Loading(tuple(lab_segment(d, v, normal_stress) for v, d in zip(velocities, durations))))
 
 
 def slide_hold_slide(*, velocity, slide, holds, normal_stress):
@@ -135,14 +165,14 @@ def slide_hold_slide(*, velocity, slide, holds, normal_stress):
     segs = [lab_segment(slide, velocity, normal_stress)]
     for hold in holds:
         segs += [lab_segment(hold, 0.0, normal_stress), lab_segment(slide, velocity, normal_stress)]
-    return Loading(tuple(segs))
+    return _sliding(Loading(tuple(segs)))
 
 
 def normal_stress_steps(*, normal_stresses, durations, velocity):
     """``normal_stresses`` [MPa], each held for its entry of ``durations`` [s], at constant
     load-point ``velocity`` [µm/s]."""
     _same_length(normal_stresses=normal_stresses, durations=durations)
-    return Loading(tuple(lab_segment(d, velocity, p) for p, d in zip(normal_stresses, durations)))
+    return _sliding(Loading(tuple(lab_segment(d, velocity, p) for p, d in zip(normal_stresses, durations))))
 
 
 def from_table(*, durations, velocities, normal_stresses):

@@ -83,3 +83,25 @@ DESCRIPTIONS = {
 def unit_of(column):
     """Unit string of a canonical column, or None for a non-canonical name."""
     return COLUMNS.get(column)
+
+
+#: Plausible magnitudes of lab quantities in lab units, (low, high, unit): what a biaxial or
+#: triaxial friction experiment can hold. A value outside is almost surely in other units
+#: (Pa given as MPa, m/s as µm/s) or a wrong column. One table for every edge: the
+#: ``Loading`` constructors, ``simulate``, ``detect`` and the readers' warnings
+#: (``data.plausible``). Velocity is the load-point velocity of a sliding (non-hold) segment.
+LAB_LIMITS = {
+    "shear_stress": (1e-3, 2e3, "MPa"),
+    "normal_stress": (1e-2, 2e3, "MPa"),
+    "layer_thickness": (1.0, 1e5, "µm"),
+    "velocity": (1e-4, 1e7, "µm/s"),
+}
+
+
+def implausible(name, value):
+    """Why ``value`` of quantity ``name`` (a key of LAB_LIMITS, lab units) is not a lab value,
+    or None when it is plausible (the magnitude is compared, the sign is not)."""
+    low, high, unit = LAB_LIMITS[name]
+    if low <= abs(value) <= high:
+        return None
+    return f"{value:.3g} {unit} is outside the plausible {low:g}-{high:g} {unit} of a lab experiment"

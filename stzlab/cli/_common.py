@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from ..errors import DataError, LoadingError
 from ..data import writers
 from ..model.params import PRESET_DIR, load_params, parse_assignments, presets
+from ..units import LAB_LIMITS, implausible
 
 #: what each writer can produce
 TABLE = writers.TABLE_SUFFIXES
@@ -152,6 +153,9 @@ def check_loading_value(name, value, where):
         raise LoadingError(f"{where}{_sep(where)}{_shown(value)} {unit}: {rule}")
     if not math.isfinite(value * 1e6):  # MPa -> Pa; µm/s * s stays finite in µm
         raise LoadingError(f"{where}{_sep(where)}{_shown(value)} {unit}: too large to compute with")
+    why = implausible(name, value) if name in LAB_LIMITS and value > 0 else None
+    if why:  # the same lab limits as the Loading constructors and the readers
+        raise LoadingError(f"{where}{_sep(where)}{why}; give it in {unit}")
     return float(value)
 
 

@@ -14,15 +14,13 @@ import math
 import numpy as np
 
 from ..errors import DataError
+from ..units import LAB_LIMITS
 
-#: canonical column -> (low, high) plausible magnitude of its median, in its unit
-RANGES = {
-    "shear_stress": (1e-3, 2e3),  # MPa
-    "normal_stress": (1e-2, 2e3),  # MPa
-    "layer_thickness": (1.0, 1e5),  # µm
-    "mu": (0.0, 5.0),  # -
-}
-_UNITS = {"shear_stress": "MPa", "normal_stress": "MPa", "layer_thickness": "µm", "mu": ""}
+#: canonical column -> (low, high) plausible magnitude of its median, in its unit (the
+#: shared lab limits of :data:`stzlab.units.LAB_LIMITS`, and friction)
+RANGES = {**{c: LAB_LIMITS[c][:2] for c in ("shear_stress", "normal_stress", "layer_thickness")},
+          "mu": (0.0, 5.0)}
+_UNITS = {**{c: LAB_LIMITS[c][2] for c in ("shear_stress", "normal_stress", "layer_thickness")}, "mu": ""}
 #: the columns ``check`` looks at (a table of these alone gives the same warnings)
 COLUMNS = ("shear_stress", "normal_stress", "layer_thickness", "mu")
 MU_RANGE = (0.0, 5.0)  # friction a lab record can show

@@ -13,10 +13,12 @@ MPa/s), never in samples. Algorithm, defaults, streaming contract and columns:
 import dataclasses
 import functools
 import math
+import warnings
 
 import numpy as np
 
 from ..errors import DataError, ParameterError
+from ..units import implausible
 from . import scan, stream, values
 from .plan import make_plan
 from .signal import Integral, finite_or_fill, interp_at
@@ -66,6 +68,8 @@ class Settings:
 def _check_positive(name, value, allow_zero=False):
     if value is None:
         return
+    if not isinstance(value, (int, float, np.integer, np.floating)) or isinstance(value, bool):
+        raise ParameterError(f"{name} = {value!r}: must be a number, not {type(value).__name__}")
     ok = math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
     if not ok:
         want = ">= 0" if allow_zero else "> 0"
@@ -89,7 +93,10 @@ def _resolve_settings(base, *, smooth=None, min_drop=None, min_mu_drop=None, min
     _check_positive("min_separation", min_separation, allow_zero=True)
     if not (isinstance(glitch_fraction, (int, float)) and math.isfinite(glitch_fraction) and glitch_fraction > 0):
         raise ParameterError(f"glitch_fraction = {glitch_fraction!r}: must be a finite number > 0")
-    lo, hi = slope_window
+    try:
+        lo, hi = (float(x) for x in slope_window)
+    except (TypeError, ValueError):
+        lo = hi = math.nan
     if not 0 <= lo < hi <= 1:
         raise ParameterError(f"slope_window = {slope_window!r}: need 0 <= start < end <= 1 "
                              f"(fractions of the stick interval)")
@@ -173,8 +180,28 @@ def detect(table, *, min_drop=None, min_mu_drop=None, min_rate=None, min_duratio
                     min_duration=min_duration, max_duration=max_duration,
                     min_separation=min_separation, smooth=smooth, glitch_window=glitch_window,
                     glitch_fraction=glitch_fraction, slope_window=slope_window, stiffness=stiffness)
-    return detect_store(TableStore(table), chunk_rows=chunk_rows, workers=workers, client=client,
-                        **settings)
+    store = TableStore(table)
+    cat = detect_store(store, chunk_rows=chunk_rows, workers=workers, client=client, **settings)
+    notes = store.notes + _implausible_stresses(store)
+    for note in notes[len(store.notes):]:
+        warnings.warn(note, stacklevel=2)
+    cat.attrs["warnings"] = list(cat.attrs.get("warnings", [])) + notes
+    return cat
+
+
+def _implausible_stresses(store):
+    """Warnings for stress columns whose median is outside the lab limits
+    (units.LAB_LIMITS, as ``read`` and ``stzlab events`` warn): stresses in Pa, or kPa."""
+    out = []
+    for name in ("shear_stress", "normal_stress"):
+        if name in store.names:
+            v = store.read((name,), 0, store.n_rows)[name]
+            v = v[np.isfinite(v)]
+            why = implausible(name, float(np.median(v))) if v.size else None
+            if why:
+                out.append(f"column {name!r}: median {why}: are its units MPa? (detect takes "
+                           f"stresses in MPa; drops are reported in the table's units)")
+    return out
 
 
 def detect_store(store, *, chunk_rows=None, workers=None, client=None, progress=None, sample=None,

@@ -39,12 +39,25 @@ class TableStore:
         self.n_rows = len(table)
         self.attrs = {"source": str(table.attrs.get("source", ""))}
         self._raw = {}
+        self.notes = []
         for name in DETECTOR_COLUMNS:
             if name in table.columns:
-                values = pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
+                values = self._seconds(table[name]) if name == "time" else \
+                    pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
                 if name in ("time", "shear_stress") or not np.all(np.isnan(values)):
                     self._raw[name] = values
         self.names = tuple(self._raw)
+
+    def _seconds(self, column):
+        """A time column in seconds: timedeltas converted, datetimes as seconds since the
+        first row (noted), numbers as they are (their unit is s). pandas would turn both
+        kinds into nanoseconds, which no threshold in seconds fits."""
+        if pd.api.types.is_timedelta64_dtype(column):
+            return column.dt.total_seconds().to_numpy(dtype=float)
+        if pd.api.types.is_datetime64_any_dtype(column):
+            self.notes.append(f"time holds dates: event times are seconds since the first row, {column.iloc[0]}")
+            return (column - column.iloc[0]).dt.total_seconds().to_numpy(dtype=float)
+        return pd.to_numeric(column, errors="coerce").to_numpy(dtype=float)
 
     def read(self, names, start, stop):
         return {name: self._raw[name][start:stop] for name in names if name in self._raw}
