@@ -84,6 +84,9 @@ def gain(table, column, gain, to=None, unit=None, offset=0.0):
     """
     x = _column(table, column, "gain")
     to = to or column
+    if to != column and to in table.columns:
+        raise ParameterError(f"gain: to={to!r} is already a column of the table; give a new name "
+                             f"(or rename or drop {to!r} first)")
     return _with(table, to, x * float(gain) + float(offset),
                  unit if unit is not None else COLUMNS.get(to, ""), replace=column)
 
@@ -211,6 +214,9 @@ def delete_rows(table, start, stop=None):
     first, last = _span(table, start, start if stop is None else stop, "delete_rows")
     keep = np.ones(len(table), dtype=bool)
     keep[first: last + 1] = False
+    if not keep.any():
+        raise ParameterError(f"delete_rows: rows {start}..{last if stop is None else stop} are every row of the "
+                             f"table ({len(table)}); nothing would be left")
     out = table.loc[keep].reset_index(drop=True)
     out.attrs = dict(table.attrs)
     return out
@@ -220,6 +226,11 @@ def rename(table, columns):
     """Rename columns ({old: new}); units follow."""
     for old in columns:
         _column(table, old, "rename")
+    result = [columns.get(c, c) for c in table.columns]
+    dup = sorted({c for c in result if result.count(c) > 1})
+    if dup:
+        raise ParameterError(f"rename: the table would have two columns named {dup}; rename or drop the "
+                             f"existing one first")
     out = table.rename(columns=columns)
     units = _units(table)
     out.attrs = {**table.attrs,

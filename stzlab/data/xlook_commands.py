@@ -98,7 +98,7 @@ def do_math(s, c, ranged=False):
             "start": first, "stop": last, "unit": unit}
     if other is None:
         spec["value"] = val
-        zeros = int(val == 0) * (last - first + 1)
+        zeros = 0  # the math step refuses a constant divisor of 0
     else:
         spec["other"] = other
         zeros = int((s.values(int(val))[first:last + 1] == 0).sum())

@@ -32,8 +32,10 @@ def math(table, column, op, value=None, other=None, to=None, start=0, stop=-1, u
     """xlook ``math``/``math_int``: ``to = column op value`` (``=`` form) or
     ``to = column op other`` (``:`` form, ``other`` a column) over rows start..stop.
 
-    Division by zero gives inf or NaN, as in xlook (IEEE arithmetic); labs avoid it by
-    adding a tiny constant to the divisor first (p655_r adds 1e-7 MPa to normal stress).
+    With a column divisor, division by zero gives inf or NaN, as in xlook (IEEE arithmetic);
+    labs avoid it by adding a tiny constant to the divisor first (p655_r adds 1e-7 MPa to
+    normal stress). A constant that turns finite values into inf or NaN (``/ 0``, overflow)
+    is refused: it never means what was wanted.
     """
     r = _r()
     if op not in OPS:
@@ -48,6 +50,12 @@ def math(table, column, op, value=None, other=None, to=None, start=0, stop=-1, u
     rows = slice(first, last + 1)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         out[rows] = OPS[op](x[rows], y if np.isscalar(y) else y[rows])
+    if other is None:
+        made = np.flatnonzero(np.isfinite(x[rows]) & ~np.isfinite(out[rows]))
+        if made.size:
+            raise r.ParameterError(f"math: {column} {op} {value:g} gives {out[first + made[0]]:g} in {made.size} "
+                                   f"row(s), first row {first + made[0]}; a constant cannot make a finite "
+                                   f"value infinite or NaN here (division by 0 or overflow)")
     return r._with(table, to, out, unit)
 
 
@@ -130,6 +138,10 @@ def shear_strain(table, column, thickness, to, start=0, stop=-1, unit=None):
 
 
 def _odd(window, step, span):
+    if int(window) < 2:  # forced odd it is 1: a mean of one row, a slope of one point
+        raise _r().ParameterError(f"{step}: window {window} is a single row, where {step} "
+                                  f"{'does nothing' if step == 'smooth' else 'is undefined'}; give window >= 2 "
+                                  f"(forced odd: 3 rows or more)")
     window = 2 * (int(window) // 2) + 1
     if window > span:
         raise _r().ParameterError(f"{step}: window {window} is longer than the {span} rows "

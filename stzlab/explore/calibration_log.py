@@ -5,7 +5,9 @@ the base parameters, the solver settings, the seed and the screening switch. A r
 the same log resumes only when all of these agree; otherwise it refuses with one line
 naming what differs (a log written for other targets would report scores it never
 computed). Later lines are ``eval`` records (one parameter set), ``rate`` records
-(evaluations per second of a batch) and ``stop`` records.
+(evaluations per second of a batch) and ``stop`` records. The header's ``id`` (a digest of
+the fields a resume checks) is written into every record as ``log``, and a resume checks
+every line, so records pasted from another search's log are refused too (naming the line).
 """
 
 import gzip
@@ -17,18 +19,28 @@ import pathlib
 
 from ..errors import ParameterError
 
-VERSION = 2
+VERSION = 3
 #: header fields that must agree for a resume, with how a mismatch is named
 CHECKED = {"targets_sha256": "targets file", "plan": "varied names or ranges (stages)", "params": "base parameters",
            "solver": "solver settings", "seed": "seed", "screen": "screening", "starts": "--start sets"}
 
 
 def header(claims, plan, box, params, overrides, solver, seed, screen, starts=()):
+    """The header line: what the log belongs to (targets digest, plan, parameters, solver,
+    seed, screening, start sets) and its ``id``."""
     digest = hashlib.sha256(pathlib.Path(claims.path).read_bytes()).hexdigest() if claims.path else ""
-    return {"kind": "header", "version": VERSION, "targets": str(claims.path), "targets_sha256": digest,
+    head = {"kind": "header", "version": VERSION, "targets": str(claims.path), "targets_sha256": digest,
             "plan": [{"stage": s, "level": lv, "box": {n: list(box[n]) for n in names}} for s, lv, names in plan],
             "params": params.to_dict(), "overrides": {k: str(v) for k, v in overrides.items()},
             "solver": dict(solver), "seed": seed, "screen": bool(screen), "starts": list(starts)}
+    head["id"] = log_id(head)
+    return head
+
+
+def log_id(head):
+    """Digest of the header fields a resume checks (CHECKED): the id every record carries."""
+    text = json.dumps({k: _normal(head.get(k)) for k in CHECKED}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _normal(value):
@@ -61,8 +73,27 @@ def open_log(path, head):
         if _normal(old.get(key)) != new[key]:
             raise ParameterError(f"--log {path}: written for other {what} than this run; resume only with the same "
                                  "targets, --vary/--range, --params/--param, solver and --seed, or give a new --log")
+    _check_records(path, old.get("id"))
     _drop_partial_line(path)
     return path
+
+
+def _check_records(path, head_id):
+    """ParameterError naming the first complete line after the header that is not a record
+    of this log (unreadable, a second header, or another search's ``log`` id)."""
+    with open(path, "rb") as fh:
+        lines = fh.read().split(b"\n")[1:-1]  # the last piece is empty or an unfinished line
+    for n, line in enumerate(lines, start=2):
+        try:
+            rec = json.loads(line)
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            rec = None
+        if not isinstance(rec, dict) or rec.get("kind") == "header" or rec.get("log") != head_id:
+            why = ("is not a JSON record" if not isinstance(rec, dict) else
+                   "is a second header" if rec.get("kind") == "header" else
+                   "is a record of another search (its log id differs from the header's)")
+            raise ParameterError(f"--log {path}: line {n} {why}; a log resumes only with the records its own "
+                                 "search wrote: give a new --log")
 
 
 def _drop_partial_line(path):
@@ -95,6 +126,10 @@ def read_header(path):
 
 
 def append(path, rec):
+    """Append one record (a line) to the log, flushed to disk; a record other than the
+    header is stamped with the header's id (``log``)."""
+    if rec.get("kind") != "header":
+        rec = {**rec, "log": read_header(path).get("id")}
     with open(path, "a") as fh:
         fh.write(json.dumps(rec, default=float, allow_nan=True) + "\n")
         fh.flush()

@@ -1,0 +1,174 @@
+"""Silently wrong results and unclear errors of issue 21, one test per defect: recipes that
+wrote broken tables, loadings and stresses in SI given where lab units are expected, time
+columns the detector could not read, raw Python errors from the API, a calibration log
+mixed from two searches, invented velocity steps. Each test states the truth it checks
+(what the table must hold, what the record contains) independently of stzlab's output."""
+
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stzlab import loading as L
+from stzlab.data import reduce
+from stzlab.errors import StzlabError
+
+
+# ----------------------------------------------------------------------------- recipes
+def table(n=10):
+    t = pd.DataFrame({"time": np.arange(1.0, n + 1), "counts": np.arange(n) * 2.0 + 100.0,
+                      "load": np.linspace(0.0, 9.0, n)})
+    t.attrs = {"units": {"time": "s", "counts": "bits", "load": "MPa"}}
+    return t
+
+
+@pytest.mark.parametrize("step, says", [
+    ({"step": "rename", "columns": {"counts": "time"}}, "two columns named ['time']"),
+    ({"step": "gain", "column": "counts", "gain": 2.0, "to": "time"}, "to='time' is already a column"),
+    ({"step": "math", "column": "counts", "op": "/", "value": 0.0}, "gives inf in 10 row(s)"),
+    ({"step": "math", "column": "counts", "op": "*", "value": 1e308}, "overflow"),
+    ({"step": "running_slope", "x": "time", "y": "counts", "to": "s", "window": 1}, "single row"),
+    ({"step": "smooth", "column": "counts", "window": 0}, "single row"),
+    ({"step": "delete_rows", "start": 0, "stop": -1}, "nothing would be left"),
+])
+def test_recipe_steps_that_would_write_a_broken_table_are_refused(step, says):
+    """Each of these made a table with two 'time' columns, a time that is not time, -inf,
+    an all-NaN slope, no rows or an unsmoothed column, and the recipe exited 0."""
+    with pytest.raises(StzlabError, match=r"step 1: ") as err:
+        reduce.apply(table(), [step])
+    assert says in str(err.value) and step["step"] in str(err.value)
+
+
+def test_recipe_steps_next_to_the_refused_ones_still_work():
+    """The legitimate neighbours of the refused cases: renaming onto a freed name, a
+    division by a non-zero constant, a 3-row smooth."""
+    out = reduce.apply(table(), [{"step": "rename", "columns": {"time": "t", "counts": "time"}},
+                                 {"step": "math", "column": "load", "op": "/", "value": 2.0},
+                                 {"step": "smooth", "column": "time", "window": 3}])
+    np.testing.assert_allclose(out["load"], np.linspace(0.0, 9.0, 10) / 2)
+    np.testing.assert_allclose(out["time"][1:-1], (np.arange(10) * 2.0 + 100.0)[1:-1])  # a line is its own mean
+
+
+def test_rfile_division_by_constant_zero_is_refused_like_the_recipe(tmp_path):
+    """The r-file route refuses the same constant division (a warning naming the line, the
+    command not run), so replaying its recipe cannot differ."""
+    from stzlab.data import xlook
+
+    csv = tmp_path / "d.csv"
+    table().to_csv(csv, index=False)
+    rfile = tmp_path / "r"
+    rfile.write_text("begin\nmath 1 / 0 = 4 bad .\nend\n")
+    from stzlab import data
+
+    r = xlook.run(data.read(csv), rfile)
+    assert any("line 2" in w and "gives inf" in w for w in r.warnings), r.warnings
+    assert not any(np.isinf(r.table[c]).any() for c in r.table.columns)
+
+
+# ---------------------------------------------------------------------- loading, simulate
+@pytest.mark.parametrize("kwargs, says", [
+    (dict(velocity=5e-6, normal_stress=8e6, duration=10.0), "8e+06 MPa is outside the plausible"),
+    (dict(velocity=5e-6, normal_stress=8.0, duration=10.0), "5e-06 µm/s is outside the plausible"),
+    (dict(velocity=1e9, normal_stress=8.0, duration=10.0), "1e+09 µm/s is outside the plausible"),
+])
+def test_constant_rate_in_si_units_is_refused(kwargs, says):
+    """5e-6 m/s and 8e6 Pa are a lab's 5 µm/s and 8 MPa given in SI: the constructor takes
+    µm/s and MPa and must say so rather than run a 8-TPa experiment."""
+    with pytest.raises(StzlabError, match="µm/s and MPa") as err:
+        L.constant_rate(**kwargs)
+    assert says in str(err.value)
+
+
+def test_lab_loadings_and_holds_still_pass():
+    load = L.slide_hold_slide(velocity=10.0, slide=5.0, holds=[3.0], normal_stress=25.0)
+    assert [s.velocity for s in load.segments] == pytest.approx([1e-5, 0.0, 1e-5])
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--normal-stress", "1e300"], "--normal-stress 1e+300 MPa is outside the plausible 0.01-2000 MPa"),
+    (["--velocity", "1e9"], "--velocity 1e+09 µm/s is outside the plausible"),
+])
+def test_simulate_refuses_absurd_loadings_before_running(tmp_path, args, says):
+    """--normal-stress 1e300 wrote shear stresses of 1e299 MPa with exit 0; --velocity 1e9
+    ended in a bare 'step size became too small'."""
+    out = tmp_path / "o.csv"
+    r = subprocess.run([sys.executable, "-m", "stzlab", "simulate", *args, "--duration", "5", "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and says in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------- detect API
+def sawtooth(n_events=5, period=10.0, drop=0.5, dt=1e-3):
+    """Stick-slip saw-tooth with known onsets: load at drop/period MPa/s from 4.5 MPa, drop
+    ``drop`` MPa in 3 ms at t = period, 2 period, ... (normal stress 8 MPa)."""
+    t = np.arange(0.0, period * (n_events + 0.5), dt)
+    phase = np.mod(t, period)
+    tau = 4.5 + drop * phase / period
+    falling = phase < 3e-3
+    tau[falling & (t > 1)] = 4.5 + drop * (1 - phase[falling & (t > 1)] / 3e-3)
+    rng = np.random.default_rng(0)
+    return pd.DataFrame({"time": t, "shear_stress": tau + rng.normal(0, 1e-3, t.size),
+                         "normal_stress": 8.0 + rng.normal(0, 1e-3, t.size)})
+
+
+@pytest.mark.parametrize("kind", ["timedelta", "datetime"])
+def test_detect_reads_timedelta_and_datetime_time_as_seconds(kind):
+    """pandas turned both into nanoseconds, so no event passed the thresholds in seconds."""
+    from stzlab.events import detect
+
+    rec = sawtooth()
+    delta = pd.to_timedelta(rec["time"], unit="s")
+    rec["time"] = delta if kind == "timedelta" else pd.Timestamp("2021-03-04 05:06:07") + delta
+    cat = detect(rec)
+    np.testing.assert_allclose(cat["t_onset"], [10.0, 20.0, 30.0, 40.0, 50.0], atol=0.01)
+
+
+def test_detect_warns_about_stresses_in_pa():
+    """The same record in Pa: the drops are 'MPa' drops of 5e5; detect must say so, as
+    ``stzlab read`` and ``stzlab events`` do above 2000 MPa."""
+    from stzlab.events import detect
+
+    rec = sawtooth()
+    rec[["shear_stress", "normal_stress"]] *= 1e6
+    with pytest.warns(UserWarning) as caught:
+        cat = detect(rec)
+    said = [str(w.message) for w in caught]
+    for name in ("shear_stress", "normal_stress"):
+        assert any(name in w and "outside the plausible" in w for w in said)
+        assert any(name in w for w in cat.attrs["warnings"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        detect(sawtooth())  # in MPa: no warning
+
+
+# ------------------------------------------------------------------------ calibration log
+def test_calibration_log_resume_checks_every_record(tmp_path, capsys):
+    """The header of one targets file's log followed by the records of another's resumed
+    and reported their scores as this search's (1 of 1 claims met, truth 0 of 1)."""
+    from stzlab.cli import main
+
+    base = ["--vary", "r0", "--range", "r0=1e-3:5e-3:log", "--n-global", "1", "--n-local", "0", "--jobs", "1"]
+    logs = {}
+    for name, least in (("met", 0), ("unmet", 1000)):
+        targets = tmp_path / f"{name}.toml"
+        targets.write_text(f"[runs]\nnormal_stress=[8]\nduration=30\n[[target]]\nquantity='n_events'\nmin={least}\n")
+        logs[name] = tmp_path / f"{name}.jsonl"
+        assert main(["calibrate", str(targets), *base, "--log", str(logs[name])]) == 0
+    met, unmet = (logs[k].read_text().splitlines(keepends=True) for k in ("met", "unmet"))
+    mixed = tmp_path / "mixed.jsonl"
+    mixed.write_text(unmet[0] + "".join(met[1:]))
+    before = mixed.read_bytes()
+    capsys.readouterr()
+    assert main(["calibrate", str(tmp_path / "unmet.toml"), *base, "--log", str(mixed)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(mixed) in err[0] and "line 2" in err[0] and "another search" in err[0]
+    assert mixed.read_bytes() == before
+    # the unmet search's own log still resumes, with nothing re-evaluated
+    n = len(unmet)
+    assert main(["calibrate", str(tmp_path / "unmet.toml"), *base, "--log", str(logs["unmet"])]) == 0
+    assert sum('"kind": "eval"' in line for line in logs["unmet"].read_text().splitlines()) == \
+        sum('"kind": "eval"' in line for line in unmet) and n <= len(logs["unmet"].read_text().splitlines())
