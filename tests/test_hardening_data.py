@@ -172,3 +172,39 @@ def test_calibration_log_resume_checks_every_record(tmp_path, capsys):
     assert main(["calibrate", str(tmp_path / "unmet.toml"), *base, "--log", str(logs["unmet"])]) == 0
     assert sum('"kind": "eval"' in line for line in logs["unmet"].read_text().splitlines()) == \
         sum('"kind": "eval"' in line for line in unmet) and n <= len(logs["unmet"].read_text().splitlines())
+
+
+# ------------------------------------------------------------------------ API errors
+def test_api_misuse_raises_stzlab_errors_that_say_what_was_expected(tmp_path):
+    """summarize on a record, write of a list, a string threshold and a bytes path raised
+    raw KeyError, AttributeError and TypeError."""
+    from stzlab import data, events
+
+    rec = sawtooth(n_events=2)
+    with pytest.raises(StzlabError, match="needs an event catalogue.*run stzlab.events.detect"):
+        events.summarize(rec)
+    with pytest.raises(StzlabError, match="needs a pandas DataFrame, got list"):
+        data.write([1, 2], tmp_path / "x.csv")
+    assert not (tmp_path / "x.csv").exists()
+    with pytest.raises(StzlabError, match="min_drop = '0.1': must be a number"):
+        events.detect(rec, min_drop="0.1")
+    with pytest.raises(StzlabError, match="must be a file name"):
+        data.read(3)
+    path = tmp_path / "r.csv"
+    rec.iloc[:50].to_csv(path, index=False)
+    back = data.read(str(path).encode())  # bytes paths are paths, as for open()
+    np.testing.assert_allclose(back["shear_stress"], rec["shear_stress"].iloc[:50], rtol=1e-9)
+
+
+def test_a_failed_simulation_says_what_was_asked_and_what_to_try():
+    """The solver's bare reason did not say which run failed or what to change."""
+    from stzlab import simulate
+    from stzlab.model.params import load_params
+
+    res = simulate(load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0),
+                   max_steps=50)
+    with pytest.raises(StzlabError) as err:
+        res.raise_for_status()
+    said = str(err.value)
+    assert "of the 100 s asked (velocity 5 µm/s, normal stress 8 MPa)" in said
+    assert "maximum number of steps" in said and "shorten it or split it" in said

@@ -16,6 +16,7 @@ import os
 from ..errors import DataError
 from .sniff import sniff_format
 from . import generic, look, parquet, text, xlook_ascii
+from . import writers
 from .writers import write
 
 FORMATS = ("look", "xlook_ascii", "text", "generic", "parquet")
@@ -26,7 +27,7 @@ MODULES = {"look": look, "xlook_ascii": xlook_ascii, "text": text, "parquet": pa
 
 def _resolve(path, format, columns):
     """Check the arguments of read/iter_chunks; return (path, format name)."""
-    path = os.fspath(path)
+    path = str(writers.as_path(path))
     if not os.path.isfile(path):
         raise DataError(f"{path}: is a directory, expected a file" if os.path.isdir(path) else f"{path}: no such file")
     if format is None:

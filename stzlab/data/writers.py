@@ -80,6 +80,15 @@ def check_output(path, suffixes=None, label=None):
     return target
 
 
+def as_path(path, what="path"):
+    """``path`` (str, bytes or os.PathLike) as a pathlib.Path; DataError for anything else."""
+    try:
+        return pathlib.Path(os.fsdecode(path))
+    except TypeError:
+        raise DataError(f"{what} must be a file name (str, bytes or os.PathLike), got "
+                        f"{type(path).__name__} {path!r:.60}") from None
+
+
 def check_destination(path):
     """``check_output`` for a table (.csv, .parquet): fail fast, before long work."""
     return check_output(path, TABLE_SUFFIXES)
@@ -214,6 +223,12 @@ def write(table, path, float_format="%.10g", units_row=False):
     ``units_row`` is true; ``stzlab.data.read`` understands both. Parquet keeps every
     JSON-serialisable attr (units, provenance, reduction steps) in its schema metadata.
     """
+    import pandas as pd
+
+    path = as_path(path)
+    if not isinstance(table, pd.DataFrame):
+        raise DataError(f"{path}: write needs a pandas DataFrame, got {type(table).__name__} "
+                        f"(e.g. pandas.DataFrame({{'time': [...], 'shear_stress': [...]}}))")
     check_destination(path)
     kind = FORMATS[pathlib.Path(path).suffix.lower()]
     with atomic_output(path) as tmp:

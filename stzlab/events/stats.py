@@ -30,6 +30,19 @@ SUMMARY_KEYS = (
 )
 
 
+def _require_catalogue(catalogue, what):
+    """DataError unless ``catalogue`` is a DataFrame with the catalogue's columns (a record
+    given by mistake names what it lacks and what to run first)."""
+    if not isinstance(catalogue, pd.DataFrame):
+        raise DataError(f"{what} needs an event catalogue (a DataFrame from stzlab.events.detect), "
+                        f"got {type(catalogue).__name__}")
+    missing = [c for c in ("recurrence", "stress_drop", "thickness_drop", "mu_peak", "mu_drop")
+               if c not in catalogue.columns]
+    if missing:
+        raise DataError(f"{what} needs an event catalogue; this table lacks {missing} (columns "
+                        f"{list(catalogue.columns)[:8]}): is it a record? run stzlab.events.detect on it first")
+
+
 def finite_mean(values):
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
@@ -50,6 +63,7 @@ def summarize(catalogue):
     defined; ``recurrence_cv`` = std/mean; ``mu_trough_mean`` = mean(mu_peak - mu_drop);
     ``aseismic_fraction`` comes from ``catalogue.attrs`` (set by :func:`detect`).
     """
+    _require_catalogue(catalogue, "summarize")
     rec_mean, rec_std = finite_mean(catalogue["recurrence"]), finite_std(catalogue["recurrence"])
     return {
         "n_events": int(len(catalogue)),

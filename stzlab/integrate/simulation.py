@@ -91,11 +91,21 @@ class Simulation:
         return self.rate
 
     def raise_for_status(self):
-        """Raise SolverError with the solver's reason when the run failed."""
-        if not self.ok:
-            t_end = self.t[-1] if len(self.t) else 0.0
-            raise SolverError(f"{self.method} stopped at t={t_end:.6g} s: {self.message}")
-        return self
+        """Raise SolverError when the run failed: where it stopped, the loading asked, the
+        solver's reason and what to try."""
+        if self.ok:
+            return self
+        t_end = self.t[-1] if len(self.t) else 0.0
+        asked = ""
+        if self.loading is not None:
+            segs = self.loading.segments
+            v = _span_text([units.m_per_s_to_um_per_s(s.velocity) for s in segs])
+            p = _span_text([units.pa_to_mpa(s.normal_stress) for s in segs])
+            asked = f" of the {self.loading.duration:g} s asked (velocity {v} µm/s, normal stress {p} MPa)"
+        hint = ("the run needs more steps than allowed: shorten it or split it into several runs"
+                if "maximum number of steps" in self.message else
+                "try another method (Radau, BDF), a tighter rtol, a lower velocity or a shorter run")
+        raise SolverError(f"{self.method} stopped at t={t_end:.6g} s{asked}: {self.message}; {hint}")
 
     @property
     def events(self):
@@ -112,6 +122,12 @@ class Simulation:
         df.attrs["units"] = {c: units.unit_of(c) for c in df.columns}
         df.attrs["source"] = f"stzlab simulate ({self.spec.name}, {self.method}, rtol={self.rtol:g})"
         return df
+
+
+def _span_text(values):
+    """'5' or '2-20': the range of a loading quantity, for messages."""
+    lo, hi = min(values), max(values)
+    return f"{lo:g}" if lo == hi else f"{lo:g}-{hi:g}"
 
 
 def _freeze(a):
