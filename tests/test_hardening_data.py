@@ -208,3 +208,19 @@ def test_a_failed_simulation_says_what_was_asked_and_what_to_try():
     said = str(err.value)
     assert "of the 100 s asked (velocity 5 µm/s, normal stress 8 MPa)" in said
     assert "maximum number of steps" in said and "shorten it or split it" in said
+
+
+@pytest.mark.parametrize("vary, says", [("mu0_law", "--vary mu0_law: not numeric (a switch: eq3 or constant)"),
+                                        ("r0,nosuch", "--vary nosuch: not an STZ parameter")])
+def test_calibrate_refuses_non_numeric_or_unknown_vary_names_up_front(tmp_path, capsys, vary, says):
+    """--vary mu0_law ran the whole search and then said 'no parameter set was valid'."""
+    from stzlab.cli import main
+
+    targets = tmp_path / "t.toml"
+    targets.write_text("[runs]\nnormal_stress=[8]\nduration=30\n[[target]]\nquantity='n_events'\nmin=1\n")
+    log = tmp_path / "log.jsonl"
+    assert main(["calibrate", str(targets), "--vary", vary, "--n-global", "1", "--n-local", "0",
+                 "--jobs", "1", "--log", str(log)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0]
+    assert not log.exists()  # refused before any evaluation

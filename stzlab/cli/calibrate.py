@@ -1,6 +1,7 @@
 """``stzlab calibrate TARGETS.toml``: the staged, parsimonious search for STZ parameter sets
 that meet stated claims (docs/reproduction.md)."""
 
+import dataclasses
 import json
 import math
 import sys
@@ -11,7 +12,7 @@ from ..explore import calibrate as C
 from ..explore import calibration_log as L
 from ..explore import stages as S
 from ..explore.progress import progress as progress_bar
-from ..model.params import load_params, parse_assignments
+from ..model.params import INGREDIENTS, STZParams, load_params, parse_assignments
 from ._common import JSON, JSONL, add_input, add_output
 
 
@@ -52,6 +53,7 @@ def parse_box(vary, ranges):
     stray = sorted(set(custom) - set(names))
     if stray:
         raise ParameterError(f"--range {', '.join(stray)}: not in --vary")
+    _check_numeric(names)
     box = {}
     for name in names:
         if name in custom:
@@ -73,6 +75,20 @@ def parse_box(vary, ranges):
     if not box:
         raise ParameterError("--vary: nothing to vary")
     return box
+
+
+def _check_numeric(names):
+    """ParameterError for a --vary name that is not a numeric STZ parameter (a switch such
+    as mu0_law has no range to search; an unknown name none at all)."""
+    kinds = {f.name: f.type for f in dataclasses.fields(STZParams)}
+    for name in names:
+        if name not in kinds:
+            raise ParameterError(f"--vary {name}: not an STZ parameter; numeric parameters: "
+                                 f"{', '.join(n for n, k in kinds.items() if k is float)}")
+        if kinds[name] is not float:
+            values = " or ".join(INGREDIENTS.get(name, ()))
+            raise ParameterError(f"--vary {name}: not numeric (a switch: {values}); a search varies "
+                                 f"numbers only: set it with --param {name}=VALUE")
 
 
 def _check_counts(args):
