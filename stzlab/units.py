@@ -98,6 +98,11 @@ LAB_LIMITS = {
 }
 
 
+#: largest magnitude a table cell may hold: no lab quantity comes near it in any unit, and
+#: beyond it squares (variances, least squares) overflow to inf
+HUGE = 1e150
+
+
 def implausible(name, value):
     """Why ``value`` of quantity ``name`` (a key of LAB_LIMITS, lab units) is not a lab value,
     or None when it is plausible (the magnitude is compared, the sign is not)."""

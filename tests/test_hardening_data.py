@@ -30,6 +30,7 @@ def table(n=10):
     ({"step": "gain", "column": "counts", "gain": 2.0, "to": "time"}, "to='time' is already a column"),
     ({"step": "math", "column": "counts", "op": "/", "value": 0.0}, "gives inf in 10 row(s)"),
     ({"step": "math", "column": "counts", "op": "*", "value": 1e308}, "overflow"),
+    ({"step": "gain", "column": "counts", "gain": 1e307}, "gives inf in 10 row(s)"),
     ({"step": "running_slope", "x": "time", "y": "counts", "to": "s", "window": 1}, "single row"),
     ({"step": "smooth", "column": "counts", "window": 0}, "single row"),
     ({"step": "delete_rows", "start": 0, "stop": -1}, "nothing would be left"),
@@ -224,3 +225,28 @@ def test_calibrate_refuses_non_numeric_or_unknown_vary_names_up_front(tmp_path, 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and says in err[0]
     assert not log.exists()  # refused before any evaluation
+
+
+# ------------------------------------------------------------------------------ overflow
+def test_a_huge_number_in_a_file_is_named_by_line_and_column(tmp_path):
+    """A time of 1e308 in the last row ended `stzlab events` with 'a number in the input is
+    too large to compute with', naming neither the column nor the row."""
+    rec = sawtooth(n_events=2)
+    path = tmp_path / "rec.csv"
+    rec.to_csv(path, index=False)
+    with open(path, "a") as fh:
+        fh.write("1e308,4.6,8.0\n")
+    r = subprocess.run([sys.executable, "-m", "stzlab", "events", str(path)], capture_output=True, text=True,
+                       timeout=120)
+    n = len(rec)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert f"line {n + 2} (data row {n}), column 1 ('time')" in r.stderr and "1e+308" in r.stderr
+
+
+def test_detect_names_the_row_and_column_of_a_huge_number():
+    from stzlab.events import detect
+
+    rec = sawtooth(n_events=2)
+    rec.loc[len(rec)] = [1e308, 4.6, 8.0]
+    with pytest.raises(StzlabError, match=rf"row {len(rec) - 1}, column 'time': 1e\+308 is too large"):
+        detect(rec)

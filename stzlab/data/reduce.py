@@ -52,6 +52,18 @@ def _row_at_time(table, time, step):
     return int(np.argmin(np.abs(t - float(time))))
 
 
+def _finite_made(step, x, y, how, first=0):
+    """ParameterError when the constant operation ``how`` turned finite values of ``x`` into
+    inf or NaN in ``y`` (a division by 0, an overflow): never what a reduction wants."""
+    with np.errstate(invalid="ignore"):
+        made = np.flatnonzero(np.isfinite(x) & ~np.isfinite(y))
+    if made.size:
+        raise ParameterError(f"{step}: {how} gives {y[made[0]]:g} in {made.size} row(s), first row "
+                             f"{first + made[0]}; a constant cannot make a finite value infinite or NaN "
+                             f"(division by 0 or overflow)")
+    return y
+
+
 def _units(table):
     return dict(table.attrs.get("units", {}))
 
@@ -87,8 +99,10 @@ def gain(table, column, gain, to=None, unit=None, offset=0.0):
     if to != column and to in table.columns:
         raise ParameterError(f"gain: to={to!r} is already a column of the table; give a new name "
                              f"(or rename or drop {to!r} first)")
-    return _with(table, to, x * float(gain) + float(offset),
-                 unit if unit is not None else COLUMNS.get(to, ""), replace=column)
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = x * float(gain) + float(offset)
+    _finite_made("gain", x, y, f"{column} * {gain:g} + {offset:g}")
+    return _with(table, to, y, unit if unit is not None else COLUMNS.get(to, ""), replace=column)
 
 
 def zero(table, column, row=None, time=None, window=0, before=None):

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
+from ..units import HUGE
 from . import columns as cols
 from . import meta
 
@@ -84,18 +85,20 @@ def _parse_error(path, names, kwargs, exc):
 
 
 def _check_nan(table, names, skiprows, first_row, path):
-    """Refuse empty, NaN and infinite cells alike, naming the first one's line and column; and
+    """Refuse empty, NaN, infinite and huge (> HUGE) cells alike, naming the first one's line
+    and column; and
     a first data row with more fields than the header (pandas reads it as an index)."""
     if not isinstance(table.index, pd.RangeIndex):
         raise DataError(f"{path}: line {skiprows + first_row + 1} (data row {first_row}) has more fields "
                         f"than the header's {len(names)} ({names})")
     bad = [(int(np.argmax(m)), col) for col, m in
-           enumerate(~np.isfinite(table[c].to_numpy()) for c in table.columns) if m.any()]
+           enumerate(~(np.abs(table[c].to_numpy()) <= HUGE) for c in table.columns) if m.any()]
     if bad:
         row, col = min(bad)
         value = table.iloc[row, col]
         row += first_row
-        what = "empty or NaN" if np.isnan(value) else f"infinite ({value:g})"
+        what = ("empty or NaN" if np.isnan(value) else f"infinite ({value:g})" if np.isinf(value) else
+                f"huge ({value:g}, beyond {HUGE:g}: too large to compute with)")
         raise DataError(f"{path}: {what} cell at line {skiprows + row + 1} (data row {row}),"
                         f" column {col + 1} ({names[col]!r}); every cell must hold a finite number")
 

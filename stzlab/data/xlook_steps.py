@@ -51,11 +51,7 @@ def math(table, column, op, value=None, other=None, to=None, start=0, stop=-1, u
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         out[rows] = OPS[op](x[rows], y if np.isscalar(y) else y[rows])
     if other is None:
-        made = np.flatnonzero(np.isfinite(x[rows]) & ~np.isfinite(out[rows]))
-        if made.size:
-            raise r.ParameterError(f"math: {column} {op} {value:g} gives {out[first + made[0]]:g} in {made.size} "
-                                   f"row(s), first row {first + made[0]}; a constant cannot make a finite "
-                                   f"value infinite or NaN here (division by 0 or overflow)")
+        r._finite_made("math", x[rows], out[rows], f"{column} {op} {value:g}", first)
     return r._with(table, to, out, unit)
 
 

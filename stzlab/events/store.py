@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
+from ..units import HUGE
 from . import _kernels
 from .scan import absurd_bounds, sample_blocks
 
@@ -44,6 +45,10 @@ class TableStore:
             if name in table.columns:
                 values = self._seconds(table[name]) if name == "time" else \
                     pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
+                huge = np.flatnonzero(np.abs(values) > HUGE)
+                if huge.size:
+                    raise DataError(f"row {huge[0]}, column {name!r}: {values[huge[0]]:g} is too large to "
+                                    f"compute with (beyond {HUGE:g}; {huge.size} such row(s))")
                 if name in ("time", "shear_stress") or not np.all(np.isnan(values)):
                     self._raw[name] = values
         self.names = tuple(self._raw)
