@@ -250,3 +250,65 @@ def test_detect_names_the_row_and_column_of_a_huge_number():
     rec.loc[len(rec)] = [1e308, 4.6, 8.0]
     with pytest.raises(StzlabError, match=rf"row {len(rec) - 1}, column 'time': 1e\+308 is too large"):
         detect(rec)
+
+
+# ------------------------------------------------------------------------------- fit rsf
+def constant_rate_record(v=5.0, n=4000, dt=0.01):
+    """A constant-rate window: lp_disp = v t exactly (no step), friction noise only."""
+    t = np.arange(n) * dt
+    return pd.DataFrame({"time": t, "lp_disp": v * t,
+                         "mu": 0.6 + np.random.default_rng(2).normal(0, 2e-4, n)})
+
+
+@pytest.mark.parametrize("given", [[1.0, 2.0, 3.0, 4.0, 5.0], [5.0, 50.0]])
+def test_fit_rsf_refuses_velocities_the_record_does_not_show(tmp_path, given):
+    """On a constant-rate window --velocities invented steps and fitted them, exit 0."""
+    path = tmp_path / "flat.csv"
+    constant_rate_record().to_csv(path, index=False)
+    r = subprocess.run([sys.executable, "-m", "stzlab", "fit", "rsf", str(path), "--rows", "0:4000",
+                        "--stiffness", "0.01", "--velocities", ",".join(map(str, given))],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "do not match the record" in r.stderr and "moves at 5 µm/s" in r.stderr
+    assert "no velocity step" in r.stderr
+
+
+def test_given_velocities_of_a_real_step_are_accepted_and_wrong_ones_refused():
+    """The record steps 2 -> 20 µm/s at t = 10 s: nominal 2.2, 22 pass (10 %), 2, 200 do not."""
+    from stzlab.errors import FitError
+    from stzlab.fitting import steps
+
+    t = np.arange(0.0, 30.0, 0.02)
+    lp = np.where(t < 10.0, 2.0 * t, 20.0 + 20.0 * (t - 10.0))
+    rec = pd.DataFrame({"time": t, "lp_disp": lp, "mu": 0.6 + 0 * t})
+    w = steps.window_from_table(rec, rows=(0, len(t)), velocities=[2.2, 22.0])
+    assert w.change_times[0] == pytest.approx(10.0, abs=0.05)
+    with pytest.raises(FitError, match="piece 2 .* moves at 20 µm/s, not 200"):
+        steps.window_from_table(rec, rows=(0, len(t)), velocities=[2.0, 200.0])
+
+
+def test_a_fit_the_data_do_not_determine_is_flagged(tmp_path):
+    """A step in lp_disp with no friction response at all: a, b and Dc are not determined
+    (their errors exceed their values), and the fit must say so instead of passing quietly."""
+    t = np.linspace(0.0, 30.0, 601)
+    lp = np.where(t < 5.0, 2.0 * t, 10.0 + 20.0 * (t - 5.0))
+    rec = pd.DataFrame({"time": t, "lp_disp": lp, "mu": 0.62 + np.random.default_rng(1).normal(0, 2e-4, t.size)})
+    path = tmp_path / "noresponse.csv"
+    rec.to_csv(path, index=False)
+    r = subprocess.run([sys.executable, "-m", "stzlab", "fit", "rsf", str(path), "--rows", "0:601",
+                        "--stiffness", "0.002"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "warning:" in r.stderr
+    assert "the data do not determine it" in r.stderr or "uncertainties not available" in r.stderr
+    assert "[[Doubts]]" in r.stdout or "[[Uncertainties]]" in r.stdout
+
+
+def test_a_well_determined_fit_has_no_doubts():
+    """Data of the aging law with known a, b, Dc (tests/test_fit.py's synthetic record):
+    the recovered values have small errors, so nothing is flagged."""
+    from test_fit import synthetic
+
+    from stzlab.fitting import rsf, steps
+
+    df = synthetic("aging")
+    res = rsf.fit_rsf([steps.window_from_table(df, rows=(0, len(df)))], law="aging", stiffness=2e-3)
+    assert res.success and res.doubts() == [] and "[[Doubts]]" not in res.report()

@@ -9,6 +9,7 @@ import json
 import math
 import pathlib
 import sys
+import warnings
 
 import pandas as pd
 
@@ -187,6 +188,8 @@ def run_rsf(args):
         result = fit.fit_rsf([window], law=args.law, stiffness=k, trend=args.trend, max_nfev=args.max_nfev)
     if not result.success:
         raise FitError(_unconverged(f"{window.label}: the {args.law}-law fit", result.nfev, result.message))
+    for doubt in result.doubts():  # converged, but not to values the window determines
+        warnings.warn(f"{window.label}: {doubt}", stacklevel=1)
     text = result.report()
     if report_path is not None:
         write_text(text + "\n", report_path)

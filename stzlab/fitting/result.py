@@ -118,7 +118,24 @@ class FitResult:
             lines += [f"    {k}: {v:.4g}" for k, v in self.misfit.items()]
         if self.why_no_uncertainties:
             lines.append(f"[[Uncertainties]]\n    not available: {self.why_no_uncertainties}")
+        undetermined = [d for d in self.doubts() if not d.startswith("uncertainties")]
+        if undetermined:
+            lines.append("[[Doubts]]")
+            lines += [f"    {d}" for d in undetermined]
         return "\n".join(lines)
+
+    def doubts(self):
+        """Lines saying why the fitted values should not be trusted (empty when none): no
+        uncertainties (a parameter at its bound, a singular covariance) or a varied parameter
+        whose standard error exceeds its value (more than 100 %: the data do not determine
+        it). A fit that converged can still be one of these; the CLI prints them as warnings."""
+        out = [f"uncertainties not available: {self.why_no_uncertainties}"] if self.why_no_uncertainties else []
+        for name, value in self.values.items():
+            err = self.stderr.get(name)
+            if self.vary.get(name) and err is not None and abs(err) > abs(value):
+                share = f"{100 * abs(err / value):.3g} %" if value else "of a zero value"
+                out.append(f"{name} = {value:.4g} ± {err:.3g} ({share}): the data do not determine it")
+        return out
 
     def curves(self):
         """RSF fits: data, model and residuals of each window (``fitting.rsf.curves``)."""

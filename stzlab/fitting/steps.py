@@ -238,15 +238,38 @@ def window_from_table(table, rows=None, time=None, velocities=None, source="tabl
         velocities = tuple(float(v) for v in velocities)
         if len(velocities) < 2:
             raise FitError(f"{label}: --velocities needs at least two values (before and after a step)")
-        _, changes = detect_velocity_changes(t, lp, n_changes=len(velocities) - 1)
+        measured, changes = detect_velocity_changes(t, lp, n_changes=len(velocities) - 1)
         if len(changes) != len(velocities) - 1:
             raise FitError(f"{label}: could not place {len(velocities) - 1} velocity change(s) in {len(t)} rows")
+        check_velocities(label, velocities, measured, (t[0], *changes, t[-1]))
     else:
         velocities, changes = detect_velocity_changes(t, lp, min_ratio=min_ratio)
         if len(velocities) < 2:
             raise FitError(f"{label}: no velocity change in the window (load-point velocity constant at "
                            f"{velocities[0]:.4g} µm/s); choose a window containing a step or give --velocities")
     return StepWindow(t, mu, lp, velocities, changes, label)
+
+
+#: how far a given velocity may be from the one measured on lp_disp over its piece: a
+#: fraction of the given value, plus a fraction of the window's fastest velocity (for holds)
+VELOCITY_TOLERANCE = (0.25, 0.02)
+
+
+def check_velocities(label, given, measured, edges):
+    """FitError unless every given velocity [µm/s] matches the slope of lp_disp over its piece
+    (``measured``, pieces between ``edges`` [s]) within VELOCITY_TOLERANCE: velocities that
+    the record does not show would be fitted as steps that never happened."""
+    rel, floor = VELOCITY_TOLERANCE
+    top = max(max(given), max(measured))
+    for k, (g, m) in enumerate(zip(given, measured)):
+        if abs(m - g) > rel * abs(g) + floor * top:
+            shown = ", ".join(f"{v:.3g}" for v in measured)
+            steps = ("the record has no velocity step here (its load point moves at one rate)"
+                     if max(measured) <= (1 + rel) * min(measured) else "the record's steps differ")
+            raise FitError(f"{label}: --velocities {', '.join(f'{v:g}' for v in given)} µm/s do not match the "
+                           f"record: piece {k + 1} ({edges[k]:.6g}-{edges[k + 1]:.6g} s) moves at {m:.3g} µm/s, not "
+                           f"{g:g} (lp_disp slopes per piece: {shown} µm/s); {steps}: give the record's "
+                           f"velocities, or leave --velocities out to detect them")
 
 
 def running_velocity(t, lp_disp, width):
