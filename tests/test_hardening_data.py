@@ -312,3 +312,25 @@ def test_a_well_determined_fit_has_no_doubts():
     df = synthetic("aging")
     res = rsf.fit_rsf([steps.window_from_table(df, rows=(0, len(df)))], law="aging", stiffness=2e-3)
     assert res.success and res.doubts() == [] and "[[Doubts]]" not in res.report()
+
+
+def test_a_log_of_the_version_before_record_ids_still_resumes(tmp_path):
+    """Logs written before records carried the header's id (version 2) resume as before."""
+    import json
+
+    from stzlab.cli import main
+
+    targets = tmp_path / "t.toml"
+    targets.write_text("[runs]\nnormal_stress=[8]\nduration=30\n[[target]]\nquantity='n_events'\nmin=1\n")
+    log = tmp_path / "log.jsonl"
+    argv = ["calibrate", str(targets), "--vary", "r0", "--range", "r0=1e-3:5e-3:log", "--n-global", "1",
+            "--n-local", "0", "--jobs", "1", "--log", str(log)]
+    assert main(argv) == 0
+    recs = [json.loads(line) for line in log.read_text().splitlines()]
+    recs[0].update(version=2)
+    recs[0].pop("id")
+    legacy = [{k: v for k, v in r.items() if k != "log"} for r in recs]
+    log.write_text("".join(json.dumps(r) + "\n" for r in legacy))
+    n_eval = sum(r["kind"] == "eval" for r in legacy)
+    assert main(argv) == 0
+    assert sum(json.loads(line)["kind"] == "eval" for line in log.read_text().splitlines()) == n_eval

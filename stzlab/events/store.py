@@ -45,8 +45,8 @@ class TableStore:
             if name in table.columns:
                 values = self._seconds(table[name]) if name == "time" else \
                     pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
-                huge = np.flatnonzero(np.abs(values) > HUGE)
-                if huge.size:
+                huge = np.flatnonzero(np.abs(values) > HUGE) if name != "shear_stress" else ()
+                if len(huge):  # shear stress has its own rule (absurd samples, check_rows)
                     raise DataError(f"row {huge[0]}, column {name!r}: {values[huge[0]]:g} is too large to "
                                     f"compute with (beyond {HUGE:g}; {huge.size} such row(s))")
                 if name in ("time", "shear_stress") or not np.all(np.isnan(values)):

@@ -8,6 +8,7 @@ computed). Later lines are ``eval`` records (one parameter set), ``rate`` record
 (evaluations per second of a batch) and ``stop`` records. The header's ``id`` (a digest of
 the fields a resume checks) is written into every record as ``log``, and a resume checks
 every line, so records pasted from another search's log are refused too (naming the line).
+Logs of version 2 (before ids) still resume, with the header check only.
 """
 
 import gzip
@@ -20,6 +21,8 @@ import pathlib
 from ..errors import ParameterError
 
 VERSION = 3
+#: logs of the version before record ids: they resume (their records carry no id to check)
+LEGACY = 2
 #: header fields that must agree for a resume, with how a mismatch is named
 CHECKED = {"targets_sha256": "targets file", "plan": "varied names or ranges (stages)", "params": "base parameters",
            "solver": "solver settings", "seed": "seed", "screen": "screening", "starts": "--start sets"}
@@ -65,7 +68,7 @@ def open_log(path, head):
         old = None
     if not isinstance(old, dict) or old.get("kind") != "header":
         raise ParameterError(f"--log {path}: not a calibration log (no header line); give a new --log file")
-    if old.get("version") != VERSION:
+    if old.get("version") not in (VERSION, LEGACY):
         raise ParameterError(f"--log {path}: written by calibration log version {old.get('version')}, "
                              f"this is version {VERSION}; give a new --log file")
     new = _normal(head)
@@ -73,7 +76,7 @@ def open_log(path, head):
         if _normal(old.get(key)) != new[key]:
             raise ParameterError(f"--log {path}: written for other {what} than this run; resume only with the same "
                                  "targets, --vary/--range, --params/--param, solver and --seed, or give a new --log")
-    _check_records(path, old.get("id"))
+    _check_records(path, old.get("id"))  # a legacy header has none, nor have its records
     _drop_partial_line(path)
     return path
 
