@@ -176,25 +176,38 @@ def test_calibration_log_resume_checks_every_record(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------ API errors
-def test_api_misuse_raises_stzlab_errors_that_say_what_was_expected(tmp_path):
-    """summarize on a record, write of a list, a string threshold and a bytes path raised
-    raw KeyError, AttributeError and TypeError."""
+def _misuse(case, tmp_path):
     from stzlab import data, events
 
     rec = sawtooth(n_events=2)
-    with pytest.raises(StzlabError, match="needs an event catalogue.*run stzlab.events.detect"):
-        events.summarize(rec)
-    with pytest.raises(StzlabError, match="needs a pandas DataFrame, got list"):
-        data.write([1, 2], tmp_path / "x.csv")
+    return {"summarize a record": lambda: events.summarize(rec),
+            "write a list": lambda: data.write([1, 2], tmp_path / "x.csv"),
+            "a string threshold": lambda: events.detect(rec, min_drop="0.1"),
+            "a number as path": lambda: data.read(3)}[case]
+
+
+@pytest.mark.parametrize("case, says", [
+    ("summarize a record", "needs an event catalogue.*run stzlab.events.detect"),
+    ("write a list", "needs a pandas DataFrame, got list"),
+    ("a string threshold", "min_drop = '0.1': must be a number"),
+    ("a number as path", "must be a file name"),
+])
+def test_api_misuse_raises_stzlab_errors_that_say_what_was_expected(tmp_path, case, says):
+    """These raised raw KeyError, AttributeError and TypeError."""
+    with pytest.raises(StzlabError, match=says):
+        _misuse(case, tmp_path)()
     assert not (tmp_path / "x.csv").exists()
-    with pytest.raises(StzlabError, match="min_drop = '0.1': must be a number"):
-        events.detect(rec, min_drop="0.1")
-    with pytest.raises(StzlabError, match="must be a file name"):
-        data.read(3)
+
+
+def test_read_takes_a_bytes_path(tmp_path):
+    """read(b"path") raised pandas' TypeError; bytes are a path, as for open()."""
+    from stzlab import data
+
+    rec = sawtooth(n_events=2).iloc[:50]
     path = tmp_path / "r.csv"
-    rec.iloc[:50].to_csv(path, index=False)
-    back = data.read(str(path).encode())  # bytes paths are paths, as for open()
-    np.testing.assert_allclose(back["shear_stress"], rec["shear_stress"].iloc[:50], rtol=1e-9)
+    rec.to_csv(path, index=False)
+    back = data.read(str(path).encode())
+    np.testing.assert_allclose(back["shear_stress"], rec["shear_stress"], rtol=1e-9)
 
 
 def test_a_failed_simulation_says_what_was_asked_and_what_to_try():
