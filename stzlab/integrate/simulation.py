@@ -102,9 +102,13 @@ class Simulation:
             v = _span_text([units.m_per_s_to_um_per_s(s.velocity) for s in segs])
             p = _span_text([units.pa_to_mpa(s.normal_stress) for s in segs])
             asked = f" of the {self.loading.duration:g} s asked (velocity {v} µm/s, normal stress {p} MPa)"
-        hint = ("the run needs more steps than allowed: shorten it or split it into several runs"
-                if "maximum number of steps" in self.message else
-                "try another method (Radau, BDF), a tighter rtol, a lower velocity or a shorter run")
+        if "maximum number of steps" in self.message:
+            hint = "the run needs more steps than allowed: shorten it or split it into several runs"
+        elif "step size became too small" in self.message:
+            hint = (f"at t={t_end:.3g} s float64 resolves steps of {10 * math.ulp(t_end):.2g} s at best, coarser "
+                    f"than this state needs: split the run into shorter ones, or lower the velocity")
+        else:
+            hint = "try another method (Radau, BDF), a tighter rtol, a lower velocity or a shorter run"
         raise SolverError(f"{self.method} stopped at t={t_end:.6g} s{asked}: {self.message}; {hint}")
 
     @property
