@@ -351,7 +351,7 @@ def test_a_log_of_the_version_before_record_ids_still_resumes(tmp_path):
 
 def test_a_step_size_failure_says_how_fine_float64_is_there():
     """'step size became too small' alone did not say that a long run outgrows float64's
-    time resolution (10 ulp of t: 1.9e-9 s at t = 1e6 s)."""
+    time resolution (10 ulp of t: 10 x 2**-33 = 1.2e-9 s at t = 1e6 s, in [2**19, 2**20))."""
     import dataclasses
 
     from stzlab import simulate
@@ -360,5 +360,5 @@ def test_a_step_size_failure_says_how_fine_float64_is_there():
     res = simulate(load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0))
     failed = dataclasses.replace(res, t=np.array([0.0, 1e6]), status=-2,
                                  message="segment 0 (t=0-1e+07 s): step size became too small (below 10 ulp of t)")
-    with pytest.raises(StzlabError, match=r"at t=1e\+06 s float64 resolves steps of 1\.9e-09 s.*split the run"):
+    with pytest.raises(StzlabError, match=r"at t=1e\+06 s float64 resolves steps of 1\.2e-09 s.*split the run"):
         failed.raise_for_status()
