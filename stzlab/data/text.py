@@ -85,9 +85,9 @@ def _parse_error(path, names, kwargs, exc):
 
 
 def _check_nan(table, names, skiprows, first_row, path):
-    """Refuse empty, NaN, infinite and huge (> HUGE) cells alike, naming the first one's line
-    and column; and
-    a first data row with more fields than the header (pandas reads it as an index)."""
+    """Refuse empty, NaN, infinite and huge (beyond units.HUGE) cells alike, naming the first
+    one's line and column; and a first data row with more fields than the header (pandas
+    reads it as an index)."""
     if not isinstance(table.index, pd.RangeIndex):
         raise DataError(f"{path}: line {skiprows + first_row + 1} (data row {first_row}) has more fields "
                         f"than the header's {len(names)} ({names})")
