@@ -224,6 +224,21 @@ def test_a_failed_simulation_says_what_was_asked_and_what_to_try():
     assert "maximum number of steps" in said and "shorten it or split it" in said
 
 
+def test_calibrate_refuses_targets_whose_runs_are_in_si_units(tmp_path, capsys):
+    """[runs] normal_stress = [8e6] (Pa) ran a search in which every run failed and reported
+    '0 of 1 claims' as a result."""
+    from stzlab.cli import main
+
+    targets = tmp_path / "t.toml"
+    targets.write_text("[runs]\nnormal_stress=[8e6]\nduration=30\n[[target]]\nquantity='n_events'\nmin=1\n")
+    log = tmp_path / "log.jsonl"
+    assert main(["calibrate", str(targets), "--vary", "r0", "--n-global", "1", "--n-local", "0", "--jobs", "1",
+                 "--log", str(log)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "[runs] normal_stress 8e+06 MPa is outside the plausible" in err[0]
+    assert not log.exists()
+
+
 @pytest.mark.parametrize("vary, says", [("mu0_law", "--vary mu0_law: not numeric (a switch: eq3 or constant)"),
                                         ("r0,nosuch", "--vary nosuch: not an STZ parameter")])
 def test_calibrate_refuses_non_numeric_or_unknown_vary_names_up_front(tmp_path, capsys, vary, says):

@@ -152,6 +152,9 @@ def _runs(path, doc):
     duration = _number(runs.get("duration", 200.0), f"{path}: [runs] duration [s]")
     if not pressures or min(pressures) <= 0 or velocity <= 0 or duration <= 0:
         raise ParameterError(f"{path}: [runs] must have positive normal stresses, velocity and duration")
+    for name, value in [("normal_stress", p) for p in pressures] + [("velocity", velocity)]:
+        if units.implausible(name, value):  # the lab limits of every edge (units.LAB_LIMITS)
+            raise ParameterError(f"{path}: [runs] {name} {units.implausible(name, value)}; give MPa and µm/s")
     if duration / SOLVER["dt"] > MAX_ROWS:
         raise ParameterError(f"{path}: [runs] duration {duration:g} s is too long: more than {MAX_ROWS} output rows "
                              f"at {SOLVER['dt']:g} s (at most {MAX_ROWS * SOLVER['dt']:g} s)")
@@ -168,6 +171,8 @@ def _target(where, t, pressures):
     v = None if v is None else _number(v, f"{where}: velocity [µm/s]")
     if v is not None and v <= 0:
         raise ParameterError(f"{where}: velocity {v:g} µm/s must be > 0")
+    if v is not None and units.implausible("velocity", v):
+        raise ParameterError(f"{where}: velocity {units.implausible('velocity', v)}; give µm/s")
     runs = t.get("runs", list(pressures))
     if not isinstance(runs, list) or not runs:
         raise ParameterError(f"{where}: runs must be a non-empty list of normal stresses [MPa]")
