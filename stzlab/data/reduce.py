@@ -229,8 +229,8 @@ def delete_rows(table, start, stop=None):
     keep = np.ones(len(table), dtype=bool)
     keep[first: last + 1] = False
     if not keep.any():
-        raise ParameterError(f"delete_rows: rows {start}..{last if stop is None else stop} are every row of the "
-                             f"table ({len(table)}); nothing would be left")
+        raise ParameterError(f"delete_rows: rows {first}..{last} are every row of the table; nothing would "
+                             f"be left")
     out = table.loc[keep].reset_index(drop=True)
     out.attrs = dict(table.attrs)
     return out
