@@ -38,6 +38,18 @@ def _row_at_time(table, time, step):
     return int(np.argmin(np.abs(t - float(time))))
 
 
+def _finite_made(step, x, y, how, first=0):
+    """ParameterError when the constant operation ``how`` turned finite values of ``x`` into
+    inf or NaN in ``y`` (a division by 0, an overflow): never what a reduction wants."""
+    with np.errstate(invalid="ignore"):
+        made = np.flatnonzero(np.isfinite(x) & ~np.isfinite(y))
+    if made.size:
+        raise ParameterError(f"{step}: {how} gives {y[made[0]]:g} in {made.size} row(s), first row "
+                             f"{first + made[0]}; a constant cannot make a finite value infinite or NaN "
+                             f"(division by 0 or overflow)")
+    return y
+
+
 def _units(table):
     return dict(table.attrs.get("units", {}))
 

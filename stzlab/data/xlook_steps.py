@@ -13,7 +13,7 @@ float64 (xlook computes in float32; docs/xlook.md gives the size of the differen
 import numpy as np
 
 from ..errors import ParameterError
-from .step_helpers import _column, _span, _units, _with
+from .step_helpers import _column, _finite_made, _span, _units, _with
 
 OPS = {"+": np.add, "-": np.subtract, "*": np.multiply, "/": np.divide}
 
@@ -46,13 +46,9 @@ def math(table, column, op, value=None, other=None, to=None, start=0, stop=-1, u
     rows = slice(first, last + 1)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         out[rows] = OPS[op](x[rows], y if np.isscalar(y) else y[rows])
-<<<<<<< HEAD
-    return _with(table, to, out, unit)
-=======
     if other is None:
-        r._finite_made("math", x[rows], out[rows], f"{column} {op} {value:g}", first)
-    return r._with(table, to, out, unit)
->>>>>>> data
+        _finite_made("math", x[rows], out[rows], f"{column} {op} {value:g}", first)
+    return _with(table, to, out, unit)
 
 
 def summation(table, column, to=None, unit=None):

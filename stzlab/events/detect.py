@@ -18,12 +18,8 @@ import warnings
 import numpy as np
 
 from ..errors import DataError, ParameterError
-<<<<<<< HEAD
-from . import definitions, scan, stream, values
-=======
 from ..units import implausible
-from . import scan, stream, values
->>>>>>> data
+from . import definitions, scan, stream, values
 from .plan import make_plan
 from .store import DETECTOR_COLUMNS, TableStore, require_columns
 
