@@ -14,8 +14,9 @@ from .measures import (align_time, catalogue, experiment_catalogue, experiment_r
                        late_stats, loading_slopes, plastic_rate_stats, recurrence_points, rsf_mapping,
                        shear_strain, steady_friction, velocity_step_measures)
 from ..events.stats import late, stick_mask  # noqa: F401  (the notebooks' names)
-from .ingredients import INGREDIENTS, MINIMAL, describe as describe_ingredients, scene_overrides  # noqa: F401
+from .ingredients import (INGREDIENTS, MINIMAL, TOLERANCE, IngredientChoice,  # noqa: F401
+                          describe as describe_ingredients, scene_overrides)
 from .p655 import P655_PAIRS, P655_STIFFNESS, p655_fit_table, p655_report  # noqa: F401
-from .protocols import (AS_PRINTED, CALIBRATED, FALLBACK, SETTINGS, VELOCITY, Run, as_paths,  # noqa: F401
+from .protocols import (AS_PRINTED, CALIBRATED, FALLBACK, SETTINGS, VELOCITY, Run, as_paths, choose_ingredients,  # noqa: F401
                         default_preset, read_experiment, repository_path, resolve_preset, settings, simulate_run,
                         slide_hold, steady_start, stick_slip, velocity_step, with_ingredients)

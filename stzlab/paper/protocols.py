@@ -7,7 +7,7 @@ its table, catalogue and summary. Lab units at this edge: normal stress [MPa], v
 """
 
 import pathlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import pandas as pd
 
@@ -98,6 +98,7 @@ class Run:
     catalogue: pd.DataFrame
     summary: dict
     overrides: dict = field(default_factory=dict)
+    ingredients: object = None  # the IngredientChoice the run was made with (stzlab.paper.ingredients)
 
     @property
     def params(self):
@@ -121,22 +122,45 @@ def simulate_run(preset, loading, dt, overrides=None):
 
 
 def with_ingredients(figure, preset, overrides=None):
-    """``overrides`` on top of ``figure``'s minimal ingredient set (stzlab.paper.ingredients.MINIMAL);
-    figure None = the full model."""
+    """``overrides`` on top of all of ``figure``'s MINIMAL ingredients switched off, unchecked
+    (figs 2-3 have none); figure None = the full model."""
     if figure is None:
         return overrides
     return {**ingredients.scene_overrides(figure, preset), **(overrides or {})}
 
 
+def choose_ingredients(figure, preset, pressures, duration, velocity=VELOCITY, dt=0.01, overrides=None):
+    """The IngredientChoice of ``figure``'s constant-rate runs of ``preset`` at ``pressures``
+    [MPa] over ``duration`` [s] (:func:`stzlab.paper.ingredients.choose`: a short paired run,
+    reduced against full model, per pressure); ``overrides`` apply to both models."""
+    preset = resolve_preset(preset)
+
+    def runner(ov, p, span):
+        load = constant_rate(velocity=velocity, normal_stress=p, duration=float(span))
+        return simulate_run(preset, load, dt, {**(ov or {}), **(overrides or {})})
+
+    return ingredients.choose(figure, preset, runner, [float(p) for p in pressures], float(duration))
+
+
 def stick_slip(preset, pressures, duration, velocity=VELOCITY, dt=0.01, overrides=None, figure=None):
     """Constant-rate runs at each normal stress [MPa] for ``duration`` [s] at ``velocity``
     [µm/s] from the paper's initial state: {p: Run} (Figs 4-8). ``figure`` ("fig4", ...)
-    runs that figure's minimal ingredient set."""
+    runs the reduced ingredient set :func:`choose_ingredients` finds within 1 % of the full
+    model for this preset, else the full model; each Run carries the choice (``ingredients``)."""
     preset = resolve_preset(preset)
-    overrides = with_ingredients(figure, preset, overrides)
-    return {float(p): simulate_run(preset, constant_rate(velocity=velocity, normal_stress=p, duration=float(duration)),
-                                   dt, overrides)
-            for p in pressures}
+    choice = None
+    if figure is not None:
+        choice = choose_ingredients(figure, preset, pressures, duration, velocity, dt, overrides)
+    ov = {**(choice.overrides if choice else {}), **(overrides or {})}
+    out = {}
+    for p in pressures:
+        p = float(p)
+        run = choice.runs.get(p) if choice else None
+        if run is None:
+            load = constant_rate(velocity=velocity, normal_stress=p, duration=float(duration))
+            run = simulate_run(preset, load, dt, ov)
+        out[p] = replace(run, ingredients=choice)
+    return out
 
 
 # --- Figures 2 and 3: rate-and-state-like transients -----------------------------------------
