@@ -42,7 +42,7 @@ runs = {name: paper.stick_slip(name, cfg["pressures"], cfg["duration"], velocity
         for name in dict.fromkeys([reference, preset])}
 print(f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
       f"p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s")
-print(paper.describe_ingredients("fig4"))
+print(paper.describe_ingredients(runs))
 print("event catalogue:", next(iter(runs[preset].values())).catalogue.attrs["source"])
 
 # %%

@@ -50,7 +50,7 @@ if experiment is not None:
     exp_cat, _ = paper.experiment_catalogue(exp)
     shift = paper.align_time(run.catalogue, exp_cat)
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {pressure:g} MPa; {cfg['duration']:g} s at {velocity:g} µm/s")
-print(paper.describe_ingredients("fig5"))
+print(paper.describe_ingredients(run))
 print("experiment:", experiment or "none given: stated values shown as bands, not data")
 
 # %%

@@ -41,7 +41,7 @@ runs = {name: paper.stick_slip(name, [pressure], cfg["duration"], velocity, cfg[
         for name in dict.fromkeys([reference, preset])}
 print(f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
       f"p = {pressure:g} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s")
-print(paper.describe_ingredients("fig7"))
+print(paper.describe_ingredients(runs))
 
 # %%
 fig, axes = plot.subplots(1, len(runs), width=6.0, height=4.0)

@@ -48,7 +48,7 @@ for path in paper.as_paths(experiments):
     table = paper.read_experiment(path, recipe)
     exps[f"experiment {pathlib.Path(path).name}"] = paper.experiment_recurrence(table, paper.experiment_catalogue(table)[0])
 print(f"stzlab {stzlab.__version__}; preset {preset}; p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s")
-print(paper.describe_ingredients("fig8"))
+print(paper.describe_ingredients(runs))
 print("experiments:", list(exps) or "none given: stated range shown as a band, not data")
 
 # %%
