@@ -1,13 +1,25 @@
-"""Which model ingredients does each figure scene need? -> reports/ingredient_ablation.{md,json}
+"""What each ingredient does in the stick-slip scenes, per preset -> reports/ingredient_ablation.{md,json}
 
-Each figure scene (Figs 2-8, full settings, the preset its notebook runs) is re-run with each
-ingredient of stzlab.paper.ingredients switched to its simplest form at the operating point,
-and its claims (the notebook's claim functions) are re-evaluated. The minimal set is found
-greedily (switch an ingredient off when every claim that holds with the full model still
-holds; ingredients tried in INGREDIENTS order), then the scene is timed with the full and the
-minimal set (median of 3). The paper's three statements about ingredients are measured:
-G(chi) and softening before failure (Fig 5 text), mu0(chi) and the instability, xi and rate
-weakening. Usage: python benchmarks/ingredient_ablation.py [--repeats N]
+Usage: python benchmarks/ingredient_ablation.py [PRESET ...] [--repeats N] [--out DIR]
+(default presets: table1-r0x10 pareto-7of9-1changed; pass the presets to study, e.g. a
+rebuilt paper-calibrated).
+
+Per preset, three measurements:
+
+1. **How much G varies over a cycle**: the full model at 4, 6 and 8 MPa (200 s, 5 µm/s);
+   G/p(chi(t)) of eq (7) over the cycles after the first event: (max - min)/mean, and the
+   stick-phase loading slope with G(chi) against G constant.
+2. **Each scene (Figs 4-8, full settings)** with each ingredient of stzlab.paper.ingredients
+   switched to its simplest form, and with the scenes' reduced set (chi_hat and G constant):
+   how many of the claims that hold with the full model still hold, and the largest relative
+   difference of the numbers the scene reports (stzlab.paper.ingredients.reported) over its
+   pressures and whole duration. Then the set the scene actually runs (the paired check of
+   stzlab.paper.ingredients.choose) and the scene's wall time with the full model and with
+   it (median of N).
+3. **The paper's three statements about ingredients** at 4 and 8 MPa: softening before
+   failure with G(chi) and G constant (Section 4: "G(chi) ... produces the softening of
+   the granular layer immediately prior to failure"), the instability with mu0(chi) and mu0
+   constant (Section 2, eq (3)), rate weakening with xi and xi = 0 (eqs (9)-(10)).
 """
 
 import argparse
@@ -15,180 +27,220 @@ import json
 import math
 import pathlib
 import statistics
+import sys
 import time
 
+import numpy as np
+
 from stzlab import paper
-from stzlab.model import mapping
+from stzlab.model import mapping, stz
 from stzlab.model.params import load_params
 from stzlab.paper import ingredients as I
 from stzlab.paper.measures import prefailure_softening
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-OUT = ROOT / "reports"
+DEFAULT_PRESETS = ["table1-r0x10", "pareto-7of9-1changed"]
+#: figure -> (scene settings, claims of its runs {p: Run})
+SCENES = {
+    "fig4": ("stick_slip", lambda pr, runs: paper.stick_slip_claims("4", runs)),
+    "fig5": ("single", lambda pr, runs: [paper.recurrence_claim("5", pr, {8.0: paper.late_stats(runs[8.0])["recurrence"]}),
+                                         paper.thickness_claim("5", pr, {8.0: paper.late_stats(runs[8.0])["thickness_drop"]})]),
+    "fig6": ("compactivity", lambda pr, runs: paper.compactivity_claims("6", runs)),
+    "fig7": ("single", lambda pr, runs: paper.plastic_rate_claims("7", runs[8.0])),
+    "fig8": ("recurrence", lambda pr, runs: _fig8_claims(pr, runs)),
+}
+REDUCED = ("chihat", "G")
 
 
-def _stick(fig, preset, scene, ov):
-    cfg = paper.settings(scene, False)
-    runs = paper.stick_slip(preset, cfg["pressures"], cfg["duration"], paper.VELOCITY, cfg["dt"], ov)
-    if fig == "fig4":
-        return paper.stick_slip_claims("4", runs), runs
-    if fig == "fig6":
-        return paper.compactivity_claims("6", runs), runs
+def _fig8_claims(preset, runs):
     points = paper.recurrence_points(runs)
     return [paper.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
-            paper.recurrence_slope_claim("8", preset, points)], runs
+            paper.recurrence_slope_claim("8", preset, points)]
 
 
-def _single(fig, preset, ov):
-    cfg = paper.settings("single", False)
-    run = paper.stick_slip(preset, [8.0], cfg["duration"], paper.VELOCITY, cfg["dt"], ov)[8.0]
-    if fig == "fig7":
-        return paper.plastic_rate_claims("7", run), {8.0: run}
-    st = paper.late_stats(run)
-    return [paper.recurrence_claim("5", preset, {8.0: st["recurrence"]}),
-            paper.thickness_claim("5", preset, {8.0: st["thickness_drop"]})], {8.0: run}
+def _runs(preset, scene, off):
+    cfg = paper.settings(scene, False)
+    ov = I.overrides(load_params(preset), off) if off else None
+    return paper.stick_slip(preset, cfg["pressures"], cfg["duration"], paper.VELOCITY, cfg["dt"], ov)
 
 
-def _step(preset, ov):
-    cfg = paper.settings("velocity_step", False)
-    run = paper.velocity_step(preset, 8.0, cfg["velocities"], cfg["durations"], cfg["dt"], ov)
-    steps = paper.velocity_step_measures(run, cfg["velocities"], cfg["durations"])
-    return paper.velocity_step_claims("2", run, steps, paper.rsf_mapping(run, cfg["velocities"][0])), {8.0: run}
-
-
-def _hold(preset, ov):
-    cfg = paper.settings("slide_hold_slide", False)
-    run = paper.slide_hold(preset, 8.0, cfg["holds"], cfg["slide"], paper.VELOCITY, cfg["dt"], ov)
-    return paper.slide_hold_claims("3", run, paper.healing(run, cfg["holds"], cfg["slide"])), {8.0: run}
-
-
-#: figure -> (preset its notebook runs, runner(preset, overrides) -> (claims, runs))
-SCENES = {
-    "fig2": ("table1", _step),
-    "fig3": ("table1", _hold),
-    "fig4": (None, lambda pr, ov: _stick("fig4", pr, "stick_slip", ov)),
-    "fig5": (None, lambda pr, ov: _single("fig5", pr, ov)),
-    "fig6": (None, lambda pr, ov: _stick("fig6", pr, "compactivity", ov)),
-    "fig7": (None, lambda pr, ov: _single("fig7", pr, ov)),
-    "fig8": (None, lambda pr, ov: _stick("fig8", pr, "recurrence", ov)),
-}
-
-
-def held(claims):
-    """{claim name: holds?} of the counted claims."""
-    return {c.claim: c.verdict == paper.PASS for c in claims if c.counts}
-
-
-def run_scene(fig, off):
-    preset, runner = SCENES[fig]
-    preset = paper.resolve_preset(preset)
-    ov = I.overrides(load_params(preset), off)
-    try:
-        claims, runs = runner(preset, ov)
-    except Exception as exc:  # a failed integration: no claim holds
-        return {"error": f"{type(exc).__name__}: {exc}"}, {}
-    return held(claims), runs
-
-
-def minimal_set(fig, full):
-    """Greedy: switch each ingredient off in turn, keep it off when no full-model claim is lost."""
-    need = {k for k, v in full.items() if v}
-    if not need:  # no claim holds with the full model: nothing to keep, the scene runs the full model
-        return []
-    off = []
-    for ing in I.INGREDIENTS:
-        res, _ = run_scene(fig, off + [ing])
-        if "error" not in res and all(res.get(k) for k in need):
-            off.append(ing)
-    return off
-
-
-def timed(fig, off, repeats):
-    walls = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        run_scene(fig, off)
-        walls.append(time.perf_counter() - t0)
-    return statistics.median(walls)
-
-
-def statements(preset):
-    """The paper's statements about ingredients, measured at 8 MPa and 5 µm/s."""
+def g_variation(preset, pressures=(4.0, 6.0, 8.0), duration=200.0):
+    """Per pressure: (max - min)/mean of G/p over the late cycles [-], G/p range, and the
+    median stick loading slope [MPa/s] with G(chi) and with G constant."""
     params = load_params(preset)
+    g_off = I.overrides(params, ["G"])
     out = {}
-    cfg = paper.settings("single", False)
-    for name, off in (("full", []), ("G constant", ["G"]), ("mu0 constant", ["mu0"]), ("xi = 0", ["xi"])):
-        run = paper.stick_slip(preset, [8.0], cfg["duration"], paper.VELOCITY, cfg["dt"],
-                               I.overrides(params, off))[8.0]
-        st = paper.late_stats(run)
-        row = {"n_late": st["n_late"], "softening": prefailure_softening(run) if st["n_late"] >= 1 else math.nan}
-        try:
-            m = mapping.stz_to_rsf(run.params, 8e6, 5e-6)
-            row["a_minus_b"] = m.A_minus_B / 8e6
-        except ValueError:
-            row["a_minus_b"] = math.nan
-        out[name] = row
+    for p in pressures:
+        run = paper.stick_slip(preset, [p], duration, paper.VELOCITY, 0.01)[p]
+        const = paper.stick_slip(preset, [p], duration, paper.VELOCITY, 0.01, g_off)[p]
+        th = stz.pack(run.params, p * 1e6, paper.VELOCITY * 1e-6)
+        t, chi = run.table.time.to_numpy(), run.table.chi.to_numpy()
+        late = t > (run.catalogue.t_end.iloc[0] if len(run.catalogue) else t[-1] / 2)
+        g = np.array([stz.shear_modulus_ratio(c, th)[0] for c in chi[late]])
+        out[p] = {"n_late": int(max(len(run.catalogue) - 1, 0)), "g_min": float(g.min()), "g_max": float(g.max()),
+                  "g_variation": float((g.max() - g.min()) / g.mean()), "g_constant": g_off["G0"],
+                  "stick_slope": paper.loading_slopes(run)[1], "stick_slope_g_constant": paper.loading_slopes(const)[1]}
     return out
 
 
-def _claims_cell(full, res):
-    if "error" in res:
-        return "run failed"
-    kept = [k for k, v in full.items() if v]
-    lost = [k for k in kept if not res.get(k)]
-    return f"{len(kept) - len(lost)} of {len(kept)}" + (f" (lost: {'; '.join(lost)})" if lost else "")
+def held(claims):
+    """{claim: holds?} of the counted claims."""
+    return {c.claim: c.verdict == paper.PASS for c in claims if c.counts}
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--repeats", type=int, default=3)
-    args = ap.parse_args()
-    rows, md = {}, []
+def scene_ablation(preset, fig):
+    """Claims kept and largest relative difference of the reported numbers, per ingredient set."""
+    scene, claims_of = SCENES[fig]
+    full_runs = _runs(preset, scene, ())
+    full = held(claims_of(preset, full_runs))
+    ref = {p: I.reported(fig, r) for p, r in full_runs.items()}
+    rows = {}
+    for off in [[k] for k in I.INGREDIENTS] + [list(REDUCED)]:
+        try:
+            runs = _runs(preset, scene, off)
+        except Exception as exc:  # a failed integration: report it, keep going
+            rows["+".join(off)] = {"error": f"{type(exc).__name__}: {exc}"}
+            continue
+        res = held(claims_of(preset, runs))
+        need = [k for k, v in full.items() if v]
+        diffs = [d for p, r in runs.items() for q, d in I.relative_differences(ref[p], I.reported(fig, r)).items()
+                 if q != "events" or not math.isfinite(d)]
+        worst = max(diffs, default=0.0)
+        rows["+".join(off)] = {"kept": sum(bool(res.get(k)) for k in need), "of": len(need),
+                               "lost": [k for k in need if not res.get(k)], "max_rel_diff": worst}
+    return full, rows
+
+
+def timed_scene(preset, fig, repeats):
+    """The scene as its notebook runs it (with the paired check) and with the full model:
+    median wall times [s] and the IngredientChoice."""
+    scene = SCENES[fig][0]
+    cfg = paper.settings(scene, False)
+    walls_full, walls_chosen, choice = [], [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        paper.stick_slip(preset, cfg["pressures"], cfg["duration"], paper.VELOCITY, cfg["dt"])
+        walls_full.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        runs = paper.stick_slip(preset, cfg["pressures"], cfg["duration"], paper.VELOCITY, cfg["dt"], figure=fig)
+        walls_chosen.append(time.perf_counter() - t0)
+        choice = next(iter(runs.values())).ingredients
+    return statistics.median(walls_full), statistics.median(walls_chosen), choice
+
+
+def statements(preset, pressures=(4.0, 8.0)):
+    """The paper's statements about ingredients, measured at each pressure and 5 µm/s."""
+    params = load_params(preset)
+    out = {}
+    for p in pressures:
+        for name, off in (("full", []), ("G constant", ["G"]), ("mu0 constant", ["mu0"]), ("xi = 0", ["xi"])):
+            run = paper.stick_slip(preset, [p], 200.0, paper.VELOCITY, 0.005, I.overrides(params, off))[p]
+            st = paper.late_stats(run)
+            row = {"n_late": st["n_late"], "recurrence": st["recurrence"],
+                   "softening": prefailure_softening(run) if st["n_late"] >= 1 else math.nan}
+            try:
+                row["a_minus_b"] = mapping.stz_to_rsf(run.params, p * 1e6, 5e-6).A_minus_B / (p * 1e6)
+            except ValueError:
+                row["a_minus_b"] = math.nan
+            out[f"{p:g} MPa, {name}"] = row
+    return out
+
+
+def study(preset, repeats):
+    t0 = time.perf_counter()
+    res = {"g_variation": g_variation(preset), "scenes": {}, "statements": statements(preset)}
     for fig in SCENES:
-        full, _ = run_scene(fig, [])
-        single = {ing: run_scene(fig, [ing])[0] for ing in I.INGREDIENTS}
-        off = minimal_set(fig, full)
-        t_full, t_min = timed(fig, [], args.repeats), timed(fig, off, args.repeats)
-        rows[fig] = {"preset": paper.resolve_preset(SCENES[fig][0]), "full": full, "single_off": single,
-                     "minimal_off": off, "wall_full": t_full, "wall_minimal": t_min,
-                     "recorded": list(I.MINIMAL.get(fig, ())) == off}
-        print(fig, off, f"{t_full:.2f} s -> {t_min:.2f} s", flush=True)
-    st = statements(paper.resolve_preset(None))
-    (OUT / "ingredient_ablation.json").write_text(json.dumps({"scenes": rows, "statements": st}, indent=1,
-                                                             default=float))
-    (OUT / "ingredient_ablation.md").write_text(report(rows, st))
+        full, rows = scene_ablation(preset, fig)
+        wall_full, wall_chosen, choice = timed_scene(preset, fig, repeats)
+        res["scenes"][fig] = {"claims_full": full, "ablation": rows, "chosen_off": list(choice.off),
+                              "check": [{"off": list(c.off), "differences": c.differences,
+                                         "unmatched": list(c.unmatched), "speedup": c.speedup, "passed": c.passed}
+                                        for c in choice.checks],
+                              "wall_full": wall_full, "wall_chosen": wall_chosen}
+        print(f"{preset} {fig}: runs {list(choice.off) or 'full model'}; {wall_full:.2f} s full, "
+              f"{wall_chosen:.2f} s as run", file=sys.stderr, flush=True)
+    res["wall_time"] = time.perf_counter() - t0
+    return res
 
 
-def report(rows, st):
-    ings = list(I.INGREDIENTS)
-    lines = ["# Ingredient ablation: which ingredients each figure scene needs", "",
-             "Made by `benchmarks/ingredient_ablation.py`. Each figure scene (full settings, the preset its notebook "
-             "runs) is re-run with one ingredient switched to its simplest form at the operating point "
-             f"({I.OPERATING_POINT[0]:g} MPa, {I.OPERATING_POINT[1]:g} µm/s; `stzlab.paper.ingredients`):", ""]
+def _pct(x):
+    return "run failed" if x is None else ("∞" if not math.isfinite(x) else f"{100 * x:.2g} %")
+
+
+def _cell(r):
+    if "error" in r:
+        return "run failed"
+    return f"{r['kept']}/{r['of']}, {_pct(r['max_rel_diff'])}"
+
+
+def report(results):
+    ings = [[k] for k in I.INGREDIENTS] + [list(REDUCED)]
+    names = ["+".join(o) for o in ings]
+    lines = ["# Ingredient ablation: what each ingredient does in the stick-slip scenes", "",
+             f"Made by `benchmarks/ingredient_ablation.py {' '.join(results)}`. Simplest forms at the full model's "
+             f"steady state at {I.OPERATING_POINT[0]:g} MPa and {I.OPERATING_POINT[1]:g} µm/s "
+             "(`stzlab.paper.ingredients`):", ""]
     lines += [f"- **{k}**: {v}" for k, v in I.INGREDIENTS.items()]
-    lines += ["", "Cells: how many of the claims that hold with the full model still hold.", "",
-              "| figure | preset | claims held (full) | " + " | ".join(f"{k} off" for k in ings) +
-              " | minimal set: switched off | wall full [s] | wall minimal [s] |",
-              "|---|---|---|" + "---|" * len(ings) + "---|---|---|"]
-    for fig, r in rows.items():
-        n_full = sum(r["full"].values()) if "error" not in r["full"] else 0
-        cells = [_claims_cell(r["full"], r["single_off"][k]) for k in ings]
-        lines.append(f"| {fig} | {r['preset']} | {n_full} of {len(r['full'])} | " + " | ".join(cells) +
-                     f" | {', '.join(r['minimal_off']) or '(none: full model)'} | {r['wall_full']:.2f} | "
-                     f"{r['wall_minimal']:.2f} |")
-    stale = [f for f, r in rows.items() if not r["recorded"]]
-    lines += ["", "The minimal sets are recorded in `stzlab.paper.ingredients.MINIMAL` (the scenes run them with "
-              "`figure=...`)" + (f"; **not yet recorded for {', '.join(stale)}**." if stale else "; all agree with "
-                                  "this run."), "",
-              "## The paper's statements about ingredients (8 MPa, 5 µm/s, "
-              f"`{paper.resolve_preset(None)}`)", "",
-              "| model | late events | pre-failure slope / mid-stick slope | (A − B)/p at steady state |",
-              "|---|---|---|---|"]
-    for name, r in st.items():
-        lines.append(f"| {name} | {r['n_late']} | {r['softening']:.3g} | {r['a_minus_b']:.3g} |")
-    lines += ["", "Softening before failure: a ratio below 1 means the stress-time curve bends over before the "
-              "event. Rate weakening: (A − B)/p < 0 (eq (12), `stzlab.model.mapping`).", ""]
+    lines += ["", "Figs 2–3 run the full model (their reported numbers, the steady state's rate dependence, move by "
+              "more than 1 % with χ̂ constant) and are not ablated here.", ""]
+    for preset, res in results.items():
+        lines += [f"## `{preset}`", "", "### How much G varies over a cycle (full model, 200 s, cycles after the first)",
+                  "", "| p [MPa] | late events | G/p min | G/p max | (max − min)/mean | G/p constant | "
+                  "stick slope G(χ) [MPa/s] | stick slope G const [MPa/s] |", "|---|---|---|---|---|---|---|---|"]
+        for p, g in res["g_variation"].items():
+            lines.append(f"| {p:g} | {g['n_late']} | {g['g_min']:.3g} | {g['g_max']:.3g} | {100 * g['g_variation']:.2g} % "
+                         f"| {g['g_constant']:.3g} | {g['stick_slope']:.3g} | {g['stick_slope_g_constant']:.3g} |")
+        lines += ["", "### Each scene with one ingredient (or the scenes' reduced set) in its simplest form", "",
+                  "Cells: claims that hold with the full model and still hold / their number, and the largest relative "
+                  "difference of the numbers the scene reports (over its pressures, whole 200 s runs; ∞ = events in one "
+                  "model only). Last columns: the set the notebook runs (paired check, `stzlab.paper.ingredients."
+                  "choose`) and the scene's wall time (median).", "",
+                  "| figure | claims (full) | " + " | ".join(f"{n} off" for n in names) +
+                  " | notebook runs | wall full [s] | wall as run [s] |", "|---|---|" + "---|" * len(names) + "---|---|---|"]
+        for fig, s in res["scenes"].items():
+            n_full = sum(s["claims_full"].values())
+            lines.append(f"| {fig} | {n_full}/{len(s['claims_full'])} | " + " | ".join(_cell(s["ablation"][n]) for n in names)
+                         + f" | {', '.join(s['chosen_off']) + ' constant' if s['chosen_off'] else 'full model'} | "
+                         f"{s['wall_full']:.2f} | {s['wall_chosen']:.2f} |")
+        lines += ["", "### The paper's statements about ingredients", "",
+                  "| p, model | late events | recurrence [s] | pre-failure slope / mid-stick slope | (A − B)/p |",
+                  "|---|---|---|---|---|"]
+        for name, r in res["statements"].items():
+            lines.append(f"| {name} | {r['n_late']} | {r['recurrence']:.3g} | {r['softening']:.3g} | {r['a_minus_b']:.3g} |")
+        lines += ["", _statement_text(res), ""]
+    lines += ["Softening before failure: the shear-stress slope over the last 10 % of a stick phase divided by the "
+              "slope over its central half (below 1: the curve bends over before the event). Rate weakening: "
+              "(A − B)/p < 0 at the steady state (eq (12), `stzlab.model.mapping`).", ""]
     return "\n".join(lines) + "\n"
+
+
+def _statement_text(res):
+    st, g = res["statements"], res["g_variation"]
+    out = []
+    for p in sorted({k.split(" MPa")[0] for k in st}, key=float):
+        f, gc, mc, xc = (st[f"{p} MPa, {m}"] for m in ("full", "G constant", "mu0 constant", "xi = 0"))
+        gv = g.get(float(p), {}).get("g_variation", math.nan)
+        out.append(f"- **{p} MPa.** G varies by {100 * gv:.2g} % over a cycle. *G(χ) gives the pre-failure softening*: "
+                   f"slope ratio {f['softening']:.3g} with G(χ), {gc['softening']:.3g} with G constant "
+                   f"(recurrence {f['recurrence']:.3g} s against {gc['recurrence']:.3g} s). *μ0(χ) gives the "
+                   f"instability*: {f['n_late']} late events with μ0(χ), {mc['n_late']} with μ0 constant ((A − B)/p "
+                   f"{f['a_minus_b']:.2g} → {mc['a_minus_b']:.2g}). *ξ ≠ 0 gives rate weakening*: (A − B)/p "
+                   f"{f['a_minus_b']:.2g} with ξ, {xc['a_minus_b']:.2g} with ξ = 0 ({xc['n_late']} late events).")
+    return "\n".join(out)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("presets", nargs="*", default=DEFAULT_PRESETS, help="presets to study")
+    ap.add_argument("--repeats", type=int, default=3, help="timing repeats per scene (median)")
+    ap.add_argument("--out", type=pathlib.Path, default=ROOT / "reports", help="directory of the report")
+    args = ap.parse_args(argv)
+    for name in args.presets:
+        load_params(name)  # an unknown preset fails here, before any run
+    results = {name: study(name, args.repeats) for name in args.presets}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "ingredient_ablation.json").write_text(json.dumps(results, indent=1, default=float))
+    (args.out / "ingredient_ablation.md").write_text(report(results))
 
 
 if __name__ == "__main__":
