@@ -43,13 +43,18 @@ DEFAULT_PRESETS = ["table1-r0x10", "pareto-7of9-1changed"]
 #: figure -> (scene settings, claims of its runs {p: Run})
 SCENES = {
     "fig4": ("stick_slip", lambda pr, runs: paper.stick_slip_claims("4", runs)),
-    "fig5": ("single", lambda pr, runs: [paper.recurrence_claim("5", pr, {8.0: paper.late_stats(runs[8.0])["recurrence"]}),
-                                         paper.thickness_claim("5", pr, {8.0: paper.late_stats(runs[8.0])["thickness_drop"]})]),
+    "fig5": ("single", lambda pr, runs: _fig5_claims(pr, runs)),
     "fig6": ("compactivity", lambda pr, runs: paper.compactivity_claims("6", runs)),
     "fig7": ("single", lambda pr, runs: paper.plastic_rate_claims("7", runs[8.0])),
     "fig8": ("recurrence", lambda pr, runs: _fig8_claims(pr, runs)),
 }
 REDUCED = ("chihat", "G")
+
+
+def _fig5_claims(preset, runs):
+    st = paper.late_stats(runs[8.0])
+    return [paper.recurrence_claim("5", preset, {8.0: st["recurrence"]}),
+            paper.thickness_claim("5", preset, {8.0: st["thickness_drop"]})]
 
 
 def _fig8_claims(preset, runs):
@@ -174,59 +179,120 @@ def _cell(r):
 
 
 def report(results):
-    ings = [[k] for k in I.INGREDIENTS] + [list(REDUCED)]
-    names = ["+".join(o) for o in ings]
+    """The markdown report of :func:`study` results {preset: result}."""
     lines = ["# Ingredient ablation: what each ingredient does in the stick-slip scenes", "",
              f"Made by `benchmarks/ingredient_ablation.py {' '.join(results)}`. Simplest forms at the full model's "
              f"steady state at {I.OPERATING_POINT[0]:g} MPa and {I.OPERATING_POINT[1]:g} µm/s "
              "(`stzlab.paper.ingredients`):", ""]
     lines += [f"- **{k}**: {v}" for k, v in I.INGREDIENTS.items()]
     lines += ["", "Figs 2–3 run the full model (their reported numbers, the steady state's rate dependence, move by "
-              "more than 1 % with χ̂ constant) and are not ablated here.", ""]
+              "more than 1 % with χ̂ constant) and are not ablated here. The notebooks of Figs 4–8 run a reduced "
+              f"set only where a short paired run finds it within {100 * I.TOLERANCE:g} % of the full model "
+              "(`stzlab.paper.ingredients.choose`).", "", "## Summary", ""]
+    lines += [_summary(name, res) for name, res in results.items()]
+    lines += ["", "The paper's three statements about ingredients, restated with these numbers:", ""]
+    lines += _statements_summary(results) + [""]
     for preset, res in results.items():
-        lines += [f"## `{preset}`", "", "### How much G varies over a cycle (full model, 200 s, cycles after the first)",
-                  "", "| p [MPa] | late events | G/p min | G/p max | (max − min)/mean | G/p constant | "
-                  "stick slope G(χ) [MPa/s] | stick slope G const [MPa/s] |", "|---|---|---|---|---|---|---|---|"]
-        for p, g in res["g_variation"].items():
-            lines.append(f"| {p:g} | {g['n_late']} | {g['g_min']:.3g} | {g['g_max']:.3g} | {100 * g['g_variation']:.2g} % "
-                         f"| {g['g_constant']:.3g} | {g['stick_slope']:.3g} | {g['stick_slope_g_constant']:.3g} |")
-        lines += ["", "### Each scene with one ingredient (or the scenes' reduced set) in its simplest form", "",
-                  "Cells: claims that hold with the full model and still hold / their number, and the largest relative "
-                  "difference of the numbers the scene reports (over its pressures, whole 200 s runs; ∞ = events in one "
-                  "model only). Last columns: the set the notebook runs (paired check, `stzlab.paper.ingredients."
-                  "choose`) and the scene's wall time (median).", "",
-                  "| figure | claims (full) | " + " | ".join(f"{n} off" for n in names) +
-                  " | notebook runs | wall full [s] | wall as run [s] |", "|---|---|" + "---|" * len(names) + "---|---|---|"]
-        for fig, s in res["scenes"].items():
-            n_full = sum(s["claims_full"].values())
-            lines.append(f"| {fig} | {n_full}/{len(s['claims_full'])} | " + " | ".join(_cell(s["ablation"][n]) for n in names)
-                         + f" | {', '.join(s['chosen_off']) + ' constant' if s['chosen_off'] else 'full model'} | "
-                         f"{s['wall_full']:.2f} | {s['wall_chosen']:.2f} |")
-        lines += ["", "### The paper's statements about ingredients", "",
-                  "| p, model | late events | recurrence [s] | pre-failure slope / mid-stick slope | (A − B)/p |",
-                  "|---|---|---|---|---|"]
-        for name, r in res["statements"].items():
-            lines.append(f"| {name} | {r['n_late']} | {r['recurrence']:.3g} | {r['softening']:.3g} | {r['a_minus_b']:.3g} |")
-        lines += ["", _statement_text(res), ""]
+        lines += _preset_section(preset, res)
     lines += ["Softening before failure: the shear-stress slope over the last 10 % of a stick phase divided by the "
               "slope over its central half (below 1: the curve bends over before the event). Rate weakening: "
               "(A − B)/p < 0 at the steady state (eq (12), `stzlab.model.mapping`).", ""]
     return "\n".join(lines) + "\n"
 
 
-def _statement_text(res):
-    st, g = res["statements"], res["g_variation"]
-    out = []
-    for p in sorted({k.split(" MPa")[0] for k in st}, key=float):
-        f, gc, mc, xc = (st[f"{p} MPa, {m}"] for m in ("full", "G constant", "mu0 constant", "xi = 0"))
-        gv = g.get(float(p), {}).get("g_variation", math.nan)
-        out.append(f"- **{p} MPa.** G varies by {100 * gv:.2g} % over a cycle. *G(χ) gives the pre-failure softening*: "
-                   f"slope ratio {f['softening']:.3g} with G(χ), {gc['softening']:.3g} with G constant "
-                   f"(recurrence {f['recurrence']:.3g} s against {gc['recurrence']:.3g} s). *μ0(χ) gives the "
-                   f"instability*: {f['n_late']} late events with μ0(χ), {mc['n_late']} with μ0 constant ((A − B)/p "
-                   f"{f['a_minus_b']:.2g} → {mc['a_minus_b']:.2g}). *ξ ≠ 0 gives rate weakening*: (A − B)/p "
-                   f"{f['a_minus_b']:.2g} with ξ, {xc['a_minus_b']:.2g} with ξ = 0 ({xc['n_late']} late events).")
-    return "\n".join(out)
+def _preset_section(preset, res):
+    names = ["+".join(o) for o in [[k] for k in I.INGREDIENTS] + [list(REDUCED)]]
+    lines = [f"## `{preset}`", "", "### How much G varies over a cycle (full model, 200 s, cycles after the first)", "",
+             "| p [MPa] | late events | G/p min | G/p max | (max − min)/mean | G/p constant | "
+             "stick slope G(χ) [MPa/s] | stick slope G const [MPa/s] |", "|---|---|---|---|---|---|---|---|"]
+    for p, g in res["g_variation"].items():
+        lines.append(f"| {p:g} | {g['n_late']} | {g['g_min']:.3g} | {g['g_max']:.3g} | "
+                     f"{100 * g['g_variation']:.2g} % | {g['g_constant']:.3g} | {g['stick_slope']:.3g} | "
+                     f"{g['stick_slope_g_constant']:.3g} |")
+    lines += ["", "### Each scene with one ingredient (or the scenes' reduced set) in its simplest form", "",
+              "Cells: claims that hold with the full model and still hold / their number, and the largest relative "
+              "difference of the numbers the scene reports (over its pressures, whole 200 s runs; ∞ = events in "
+              "one model only). Last columns: the set the notebook runs (paired check, "
+              "`stzlab.paper.ingredients.choose`) and the scene's wall time (median), full model and as run "
+              "(check included).", "",
+              "| figure | claims (full) | " + " | ".join(f"{n} off" for n in names)
+              + " | notebook runs | wall full [s] | wall as run [s] |",
+              "|---|---|" + "---|" * len(names) + "---|---|---|"]
+    for fig, s in res["scenes"].items():
+        chosen = ", ".join(s["chosen_off"]) + " constant" if s["chosen_off"] else "full model"
+        lines.append(f"| {fig} | {sum(s['claims_full'].values())}/{len(s['claims_full'])} | "
+                     + " | ".join(_cell(s["ablation"][n]) for n in names)
+                     + f" | {chosen} | {s['wall_full']:.2f} | {s['wall_chosen']:.2f} |")
+    lines += ["", "### The paper's statements about ingredients", "",
+              "| p, model | late events | recurrence [s] | pre-failure slope / mid-stick slope | (A − B)/p |",
+              "|---|---|---|---|---|"]
+    for name, r in res["statements"].items():
+        lines.append(f"| {name} | {r['n_late']} | {r['recurrence']:.3g} | {r['softening']:.3g} | "
+                     f"{r['a_minus_b']:.3g} |")
+    return lines + [""]
+
+
+def _span(values, fmt="{:.2g}", scale=1.0):
+    vals = [scale * v for v in values if math.isfinite(v)]
+    if not vals:
+        return "n/a"
+    lo, hi = fmt.format(min(vals)), fmt.format(max(vals))
+    return lo if lo == hi else f"{lo}–{hi}"
+
+
+def _summary(name, res):
+    """One bullet per preset: G's variation, the reduced sets' errors, what the notebooks run."""
+    gv = _span([g["g_variation"] for g in res["g_variation"].values()], scale=100)
+    scenes = res["scenes"]
+    both = _span([s["ablation"]["+".join(REDUCED)].get("max_rel_diff", math.nan) for s in scenes.values()], scale=100)
+    chi = {f: s["ablation"]["chihat"].get("max_rel_diff", math.nan) for f, s in scenes.items()}
+    runs = "; ".join(f"{f} {', '.join(s['chosen_off']) + ' constant' if s['chosen_off'] else 'full model'}"
+                     for f, s in scenes.items())
+    regime = [f for f, s in scenes.items()
+              if not math.isfinite(s["ablation"]["+".join(REDUCED)].get("max_rel_diff", 0.0))]
+    regime = f" and {', '.join(regime)} change regime at a pressure (events in one model only)" if regime else ""
+    return (f"- `{name}`: G/p varies by {gv} % over a cycle at 4–8 MPa. With χ̂ and G constant the numbers the "
+            f"scenes report move by {both} %{regime}; with χ̂ constant alone by "
+            + ", ".join(f"{_pct(d)} ({f})" for f, d in chi.items()) + f". The notebooks run: {runs}.")
+
+
+def _softening_reading(ratios):
+    """What the pre-failure slope ratios (with G(chi), with G constant) say about the claim."""
+    ok = [(a, b) for a, b in ratios if math.isfinite(a) and math.isfinite(b)]
+    if not ok:
+        return "No stick-slip run to measure it on."
+    const_softens = sum(b < 1 for _, b in ok)
+    more = sum(a < b for a, b in ok)
+    head = ("The layer softens before failure with G constant as well, so the softening does not need G(χ). "
+            if const_softens == len(ok) else f"With G constant the layer softens in {const_softens} of {len(ok)} "
+            "cases. ")
+    return (head + f"G(χ) makes it soften more in {more} and less in {len(ok) - more} of the {len(ok)} cases; where G "
+            "varies over a cycle, G(χ) changes the recurrence and the thickness drop (the tables; the constant is "
+            "G/p at the 8 MPa steady state).")
+
+
+def _statements_summary(results):
+    """The three statements across presets, each with its measured numbers."""
+    soft, mu0, xi, ratios = [], [], [], []
+    for name, res in results.items():
+        st, g = res["statements"], res["g_variation"]
+        for key in sorted({k.split(" MPa")[0] for k in st}, key=float):
+            f, gc, mc, xc = (st[f"{key} MPa, {m}"] for m in ("full", "G constant", "mu0 constant", "xi = 0"))
+            gv = g.get(float(key), {}).get("g_variation", math.nan)
+            ratios.append((f["softening"], gc["softening"]))
+            soft.append(f"`{name}` {key} MPa (G varies {100 * gv:.2g} %): {f['softening']:.2f} with G(χ), "
+                        f"{gc['softening']:.2f} with G constant")
+            mu0.append(f"`{name}` {key} MPa: {f['n_late']} → {mc['n_late']}")
+            xi.append(f"`{name}` {key} MPa: {f['a_minus_b']:.2g} → {xc['a_minus_b']:.2g}")
+    return ["- **\"G(χ) produces the softening of the granular layer immediately prior to failure; this would not "
+            "have been possible had we assumed G to be independent of χ\"** (Section 4). Pre-failure slope / "
+            "mid-stick slope (below 1 = softening): " + "; ".join(soft) + ". " + _softening_reading(ratios),
+            "- **\"[The non-monotonic χ̂(q)], together with a χ-dependent μ0, accounts for rate weakening as well "
+            "as stick-slip instabilities\"** (Section 2, after eq (9)). Late events in 200 s with μ0(χ) → μ0 "
+            "constant: " + "; ".join(mu0) + "; (A − B)/p goes to ≈ 0 (the tables).",
+            "- **\"If ξ ≠ 0, the compactivity χ can fall below χ̂0 for a range of slip rates\"**, the rate "
+            "weakening (Section 2, eqs (9)–(10)). (A − B)/p at the steady state with ξ → ξ = 0: "
+            + "; ".join(xi) + "; with ξ = 0 there are no events."]
 
 
 def main(argv=None):

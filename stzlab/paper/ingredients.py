@@ -115,7 +115,9 @@ def candidates(figure):
 # --- the paired check ---------------------------------------------------------------------
 def reported(figure, run):
     """The numbers ``figure`` reports from ``run`` (a stzlab.paper Run): late-event means of
-    recurrence [s], stress drop [MPa] and thickness drop [µm], the figure's extras, the event count and, without events, the final (sliding) friction."""
+    recurrence [s], stress drop [MPa] and thickness drop [µm], the figure's extras (Fig 4:
+    stick loading slope [MPa/s]; Fig 7: median and peak plastic rate / imposed rate), the
+    event count and, without events, the final (sliding) friction."""
     cat = run.catalogue
     st = events.late_statistics(cat)
     out = {q: st[q] for q in COMMON if q in st}
@@ -235,7 +237,7 @@ def _timed(runner, ov, p, duration):
     return run, time.perf_counter() - t0
 
 
-def choose(figure, preset, runner, pressures, duration, tolerance=TOLERANCE):
+def choose(figure, preset, runner, pressures, duration, tolerance=TOLERANCE, base=None):
     """The ingredient set ``figure`` runs for ``preset`` at ``pressures`` [MPa] over ``duration``
     [s]: the first of :func:`candidates` whose reported numbers agree with the full model's
     within ``tolerance`` at every pressure over the check window, else the full model.
@@ -244,11 +246,14 @@ def choose(figure, preset, runner, pressures, duration, tolerance=TOLERANCE):
     window is CHECK_FRACTION of ``duration``, or all of it where the full model has fewer
     than MIN_EVENTS events in the shorter one; runs that cover the whole duration are kept
     in ``IngredientChoice.runs`` for the chosen set so that the scene does not run them again.
+    ``base``: parameter overrides the runner applies to both models (the constants are
+    taken from the parameters that run).
     """
-    params = load_params(preset)
+    params = load_params(preset, base or {})
     cands = candidates(figure)
     if not cands:
         return IngredientChoice(figure, preset, (), (), {}, 0.0, tolerance)
+    runner(None, pressures[0], min(1.0, float(duration)))  # loads the compiled kernels: not timed
     t_start = time.perf_counter()
     full, wall_full, windows = {}, {}, {}
     for p in pressures:

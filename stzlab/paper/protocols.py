@@ -139,7 +139,7 @@ def choose_ingredients(figure, preset, pressures, duration, velocity=VELOCITY, d
         load = constant_rate(velocity=velocity, normal_stress=p, duration=float(span))
         return simulate_run(preset, load, dt, {**(ov or {}), **(overrides or {})})
 
-    return ingredients.choose(figure, preset, runner, [float(p) for p in pressures], float(duration))
+    return ingredients.choose(figure, preset, runner, [float(p) for p in pressures], float(duration), base=overrides)
 
 
 def stick_slip(preset, pressures, duration, velocity=VELOCITY, dt=0.01, overrides=None, figure=None):
