@@ -33,6 +33,7 @@ import time
 import numpy as np
 
 from stzlab import paper
+from stzlab.errors import StzlabError
 from stzlab.model import mapping, stz
 from stzlab.model.params import load_params
 from stzlab.paper import ingredients as I
@@ -301,8 +302,12 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3, help="timing repeats per scene (median)")
     ap.add_argument("--out", type=pathlib.Path, default=ROOT / "reports", help="directory of the report")
     args = ap.parse_args(argv)
-    for name in args.presets:
-        load_params(name)  # an unknown preset fails here, before any run
+    try:
+        for name in args.presets:
+            load_params(name)  # an unknown preset fails here, before any run
+    except StzlabError as exc:
+        print(f"ingredient_ablation: {exc}", file=sys.stderr)
+        return 2
     results = {name: study(name, args.repeats) for name in args.presets}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "ingredient_ablation.json").write_text(json.dumps(results, indent=1, default=float))
@@ -310,4 +315,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

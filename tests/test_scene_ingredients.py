@@ -107,6 +107,8 @@ def test_reproduce_fig4_fig6_on_table1_r0x10_matches_the_full_model(tmp_path):
     subprocess.run([sys.executable, "-m", "stzlab", "reproduce", "--only", "fig4,fig6", "--set",
                     "preset=table1-r0x10", "--out", str(out)], check=False, capture_output=True, cwd=tmp_path)
     values = {k: v for r in json.loads((out / "index.json").read_text())["reports"] for k, v in r["values"].items()}
+    printed = (out / "fig4_stick_slip_stress.html").read_text(encoding="utf-8")
+    assert "paired check against the full model" in printed and "faster → used" in printed
     for p in (4, 6, 8):
         sim = tmp_path / f"sim{p}.csv"
         subprocess.run([sys.executable, "-m", "stzlab", "simulate", "--params", "table1-r0x10", "--normal-stress",

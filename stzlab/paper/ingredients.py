@@ -251,7 +251,7 @@ def choose(figure, preset, runner, pressures, duration, tolerance=TOLERANCE, bas
     """
     params = load_params(preset, base or {})
     cands = candidates(figure)
-    if not cands:
+    if not cands or not pressures:
         return IngredientChoice(figure, preset, (), (), {}, 0.0, tolerance)
     runner(None, pressures[0], min(1.0, float(duration)))  # loads the compiled kernels: not timed
     t_start = time.perf_counter()
