@@ -22,8 +22,6 @@ import time
 from dataclasses import dataclass, field
 from itertools import combinations
 
-import numpy as np
-
 from .. import events, units
 from ..model import steady, stz
 from ..model.chihat import inverse_chihat
