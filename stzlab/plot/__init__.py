@@ -1,4 +1,7 @@
-"""All plotting (matplotlib). Functions take ``ax=None`` and return the Axes; never show()."""
+"""All plotting (matplotlib). Functions take ``ax=None`` and return the Axes; never show().
+
+This module: the paper's figures; ``records``: pictures of one record (events, fits).
+"""
 
 import numpy as np
 
@@ -46,12 +49,29 @@ def regime_map(table, x, y, ax=None, title=None, log_x=False, log_y=False):
 
 def save(fig_or_ax, path, dpi=120):
     """Save a figure (or an Axes' figure) to ``path`` atomically (temp name, then rename)."""
-    from .data.writers import atomic_output
+    from ..data.writers import atomic_output
 
     fig = getattr(fig_or_ax, "figure", fig_or_ax)
     with atomic_output(path) as tmp:
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=str(path).rsplit(".", 1)[-1])
     return path
+
+
+def use_agg():
+    """Draw off-screen with matplotlib's Agg backend (commands write files, never open windows)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
+def save_and_close(fig, path, dpi=120):
+    """:func:`save` the figure to ``path``, then close it (a command draws one figure and exits)."""
+    import matplotlib.pyplot as plt
+
+    try:
+        return save(fig, path, dpi=dpi)
+    finally:
+        plt.close(fig)
 
 
 # --- the paper's figures (stzlab.paper runs; notebooks/ call these) -------------------------
@@ -261,3 +281,8 @@ def velocity_step_fit(window, ax=None, title=None):
     ax.set_title(title or f"p655 velocity step: {window['label']}")
     ax.legend(fontsize=8, loc="best")
     return ax
+
+
+# --- one record: events, RSF fit windows, an STZ fit against it (plot/records.py) -------------
+from .records import (event_histogram, event_statistic, events_figure, model_overlay,  # noqa: E402,F401
+                      record_with_events, rsf_fit_figure, rsf_window, stz_fit_figure)

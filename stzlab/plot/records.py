@@ -1,0 +1,202 @@
+"""Pictures of one record: its events, RSF fits of its velocity steps, an STZ fit against it.
+
+Drawn from plain tables (canonical columns, lab units) and event catalogues
+(``stzlab.events`` schema), so that the same functions serve ``stzlab events|fit --plot``,
+``stzlab report`` and the notebooks. Single-panel functions take ``ax=None`` and return the
+Axes; the ``*_figure`` functions compose them and return the Figure, each Axes labelled
+(``ax.get_label()``) by its role. Artists a test or a caller looks for carry a gid.
+"""
+
+import numpy as np
+
+from . import _axes, subplots
+
+#: colour and marker of each event class (``event_class``: fast drops vs slow relaxations)
+CLASS_STYLE = {"fast": ("tab:red", "fast"), "slow": ("tab:blue", "slow")}
+#: record value at an event's peak and trough, per plotted column: (peak, trough) from the catalogue
+EVENT_LEVELS = {"shear_stress": (lambda c: c["shear_stress_peak"], lambda c: c["shear_stress_trough"]),
+                "mu": (lambda c: c["mu_peak"], lambda c: c["mu_peak"] - c["mu_drop"])}
+COLUMN_LABELS = {"shear_stress": "shear stress [MPa]", "mu": "friction μ [–]"}
+#: points drawn of a long record: beyond this a min/max envelope per bin keeps every extremum
+MAX_POINTS = 20_000
+#: per-event statistics of an STZ fit figure: catalogue column, axis label
+EVENT_PANELS = (("shear_stress_peak", "peak shear stress [MPa]"), ("shear_stress_trough", "trough shear stress [MPa]"),
+                ("stress_drop", "stress drop [MPa]"), ("recurrence", "recurrence [s]"))
+
+
+def envelope(t, y, max_points=MAX_POINTS):
+    """(t, y) thinned to about ``max_points`` samples keeping each bin's minimum and
+    maximum (a stress drop stays as deep as in the record); unchanged when short enough."""
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    n = len(t)
+    if n <= max_points:
+        return t, y
+    m = -(-n // max(1, max_points // 2))
+    nb = n // m
+    idx = np.arange(nb * m).reshape(nb, m)
+    yy = y[: nb * m].reshape(nb, m)
+    rows = np.arange(nb)
+    lo = idx[rows, np.argmin(np.where(np.isnan(yy), np.inf, yy), axis=1)]
+    hi = idx[rows, np.argmax(np.where(np.isnan(yy), -np.inf, yy), axis=1)]
+    keep = np.unique(np.concatenate([lo, hi, np.arange(nb * m, n)]))
+    return t[keep], y[keep]
+
+
+def _classes(catalogue):
+    """{class: rows of the catalogue}; a catalogue without ``event_class`` counts as fast."""
+    if "event_class" not in catalogue:
+        return {"fast": catalogue}
+    return {c: catalogue[catalogue["event_class"] == c] for c in CLASS_STYLE if (catalogue["event_class"] == c).any()}
+
+
+def record_with_events(table, catalogue, ax=None, column="shear_stress", title=None):
+    """The record (``column`` vs time [s]) with each event's peak (▼ at its onset) and
+    trough (▲ at its end) marked, fast and slow events in their own colours (CLASS_STYLE).
+    Marker lines have gid ``peaks-<class>`` / ``troughs-<class>``."""
+    ax = _axes(ax)
+    t, y = envelope(table["time"], table[column])
+    ax.plot(t, y, color="0.45", lw=0.7, label="record", gid="record")
+    peak_of, trough_of = EVENT_LEVELS[column]
+    for cls, rows in _classes(catalogue).items():
+        color, name = CLASS_STYLE[cls]
+        ax.plot(rows["t_onset"], peak_of(rows), "v", color=color, ms=5, ls="none", gid=f"peaks-{cls}",
+                label=f"{name} event peak ({len(rows)})")
+        ax.plot(rows["t_end"], trough_of(rows), "^", mfc="none", color=color, ms=5, ls="none",
+                gid=f"troughs-{cls}", label=f"{name} event trough")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(COLUMN_LABELS[column])
+    ax.set_title(title or f"{len(catalogue)} slip event(s)")
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def event_histogram(catalogue, column, ax=None, xlabel=None, bins=20):
+    """Histogram of one catalogue column (finite values), stacked by event class."""
+    ax = _axes(ax)
+    groups = {c: rows[column].to_numpy(float) for c, rows in _classes(catalogue).items()}
+    groups = {c: v[np.isfinite(v)] for c, v in groups.items()}
+    groups = {c: v for c, v in groups.items() if v.size}
+    if groups:
+        ax.hist(list(groups.values()), bins=bins, stacked=True, color=[CLASS_STYLE[c][0] for c in groups],
+                label=[f"{CLASS_STYLE[c][1]} ({v.size})" for c, v in groups.items()])
+        ax.legend(fontsize=8, loc="best")
+    else:
+        ax.text(0.5, 0.5, "no values", transform=ax.transAxes, ha="center", va="center", color="0.4")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(5))
+    ax.set_xlabel(xlabel or column)
+    ax.set_ylabel("events [count]")
+    return ax
+
+
+def events_figure(table, catalogue, column="shear_stress", title=None):
+    """The record with its events marked (Axes 'record') above the histograms of recurrence
+    [s] ('recurrence') and stress drop [MPa] ('drop'): the picture of ``stzlab events --plot``."""
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(11, 7), constrained_layout=True)
+    axes = fig.subplot_mosaic([["record", "record"], ["recurrence", "drop"]], height_ratios=[1.6, 1])
+    record_with_events(table, catalogue, ax=axes["record"], column=column, title=title)
+    event_histogram(catalogue, "recurrence", ax=axes["recurrence"], xlabel="recurrence interval [s]")
+    event_histogram(catalogue, "stress_drop", ax=axes["drop"], xlabel="stress drop [MPa]")
+    for name, ax in axes.items():
+        ax.set_label(name)
+    return fig
+
+
+def rsf_window(curve, ax=None, ax_residual=None, title=None):
+    """One RSF fit window as xlook's qi shows it: friction vs load-point displacement [µm]
+    (data as dots, gid 'data'; the fit on top, gid 'fit') and, on ``ax_residual``, the
+    residual data − fit (gid 'residual'). ``curve``: columns lp_disp [µm], mu, mu_model."""
+    ax = _axes(ax)
+    x, mu, model = (curve[c].to_numpy(float) for c in ("lp_disp", "mu", "mu_model"))
+    ax.plot(x, mu, ".", ms=2, color="0.5", label="data", gid="data")
+    ax.plot(x, model, color="tab:red", lw=1.3, label="RSF fit", gid="fit")
+    ax.set_ylabel("friction μ [–]")
+    ax.set_title(title or "")
+    ax.legend(fontsize=8, loc="best")
+    if ax_residual is not None:
+        ax_residual.plot(x, mu - model, ".", ms=2, color="0.35", gid="residual")
+        ax_residual.axhline(0.0, color="tab:red", lw=0.8)
+        ax_residual.set_ylabel("data − fit [–]")
+        ax_residual.set_xlabel("load-point displacement [µm]")
+    else:
+        ax.set_xlabel("load-point displacement [µm]")
+    return ax
+
+
+def rsf_fit_figure(curves, titles=None, ncols=3):
+    """Every window of an RSF fit (``FitResult.curves()``), each a fit panel ('fit-i') over
+    its residual panel ('residual-i'): the picture of ``stzlab fit rsf --plot``."""
+    n = len(curves)
+    cols = max(1, min(n, ncols))
+    rows = -(-n // cols)
+    fig, axes = subplots(2 * rows, cols, width=5.0, height=1.9, sharex=False,
+                         gridspec_kw={"height_ratios": [3, 1] * rows})
+    for i, curve in enumerate(curves):
+        r, c = divmod(i, cols)
+        top, bottom = axes[2 * r, c], axes[2 * r + 1, c]
+        bottom.sharex(top)
+        rsf_window(curve, ax=top, ax_residual=bottom, title=(titles or [None] * n)[i])
+        top.set_label(f"fit-{i}")
+        bottom.set_label(f"residual-{i}")
+    for k in range(n, rows * cols):
+        r, c = divmod(k, cols)
+        axes[2 * r, c].set_visible(False)
+        axes[2 * r + 1, c].set_visible(False)
+    return fig
+
+
+def model_overlay(record, model, ax=None, column="shear_stress", shift=0.0, model_label="STZ model"):
+    """The record (gid 'record') and the model table (gid 'model', its time already shifted
+    by ``shift`` [s] onto the record's clock) of ``column`` vs time [s]."""
+    ax = _axes(ax)
+    t, y = envelope(record["time"], record[column])
+    ax.plot(t, y, color="0.55", lw=2.0, label="record", gid="record")
+    tm, ym = envelope(model["time"], model[column])
+    ax.plot(tm, ym, color="tab:red", lw=1.1, label=f"{model_label} (shifted {shift:+.2f} s)", gid="model")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(COLUMN_LABELS[column])
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def event_statistic(record_events, model_events, column, ax=None, ylabel=None, band=None):
+    """One per-event value (catalogue ``column``) vs event number for the record (circles,
+    gid 'record') and the model (squares, gid 'model'), with the record's band (lo, hi)
+    shaded (gid 'band')."""
+    ax = _axes(ax)
+    from matplotlib.ticker import MaxNLocator
+
+    if band is not None and all(np.isfinite(band)):
+        ax.axhspan(band[0], band[1], color="0.85", zorder=0, label="record mean ± std", gid="band")
+    for events, style, name in ((record_events, ("o", "0.3"), "record"), (model_events, ("s", "tab:red"), "model")):
+        v = events[column].to_numpy(float)
+        ax.plot(np.arange(1, len(v) + 1), v, style[0], color=style[1], mfc="none", ls="none", label=name, gid=name)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("late event number [–]")
+    ax.set_ylabel(ylabel or column)
+    ax.legend(fontsize=7, loc="best")
+    return ax
+
+
+def stz_fit_figure(record, model, record_events, model_events, bands=None, shift=0.0, title=None,
+                   model_label="STZ fit"):
+    """An STZ fit against its record: the record and the model aligned (Axes 'overlay') over
+    the per-event peak, trough, drop and recurrence of both with the record's bands (Axes
+    named by catalogue column, EVENT_PANELS): the picture of ``stzlab fit stz --plot``.
+    ``record_events``/``model_events``: the late events of each (model times shifted)."""
+    import matplotlib.pyplot as plt
+
+    names = [c for c, _ in EVENT_PANELS]
+    fig = plt.figure(figsize=(13, 7.5), constrained_layout=True)
+    axes = fig.subplot_mosaic([["overlay"] * len(names), names], height_ratios=[1.5, 1])
+    model_overlay(record, model, ax=axes["overlay"], shift=shift, model_label=model_label)
+    axes["overlay"].set_title(title or "record and fitted model, aligned on the first late event")
+    for column, label in EVENT_PANELS:
+        event_statistic(record_events, model_events, column, ax=axes[column], ylabel=label,
+                        band=(bands or {}).get(column))
+    for name, ax in axes.items():
+        ax.set_label(name)
+    return fig
