@@ -16,6 +16,7 @@ from . import _events_files as streamed
 from .read import add_record_arguments, read_record
 from ..errors import DataError
 from ._common import TABLE, add_input, add_output
+from ._plots import add_plot_option, events_plot
 
 
 def register(subparsers):
@@ -62,6 +63,7 @@ def register(subparsers):
                         "record's chunks as separate tasks (the workers must share this disk)")
     add_output(p, "--out", suffixes=TABLE, metavar="CSV", help="write the catalogue (or group table) here")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    add_plot_option(p, "the record with each event marked and the recurrence and drop histograms")
     p.set_defaults(func=run)
 
 
@@ -100,6 +102,8 @@ def _check_options(args):
         raise DataError(f"--workers {args.workers}: must be a whole number >= 1")
     if args.group_by is not None and args.segment_by is not None:
         raise DataError("give --group-by (several records) or --segment-by (one stepped record), not both")
+    if args.group_by is not None and args.plot is not None:
+        raise DataError("--plot draws one record's events; it does not go with --group-by")
     if args.group_by is None and len(args.files) != 1:
         raise DataError(f"{len(args.files)} files given; give one FILE, or several with --group-by COLUMN")
 
@@ -112,6 +116,8 @@ def run(args):
         table = read_table(args.files[0], args)
         cat = events.detect(table, **_settings(args))
         _warn(args.files[0], cat)
+        if args.plot:
+            events_plot(args, cat, table)
         return _segments(cat, table, args, out)
     catalogues = streamed.catalogue_files(args.files, args, _settings(args))
     if args.group_by is not None:
@@ -126,6 +132,8 @@ def run(args):
     cat = catalogues[0]
     if out:
         _write(cat, out)
+    if args.plot:
+        events_plot(args, cat)
     if args.json:
         print(json.dumps(events.to_json_dict(cat), indent=2, allow_nan=False))
     else:

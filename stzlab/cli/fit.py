@@ -15,6 +15,7 @@ import pandas as pd
 from ..errors import DataError, FitError
 from ..data.writers import write_text
 from ._common import JSON, add_input, add_output
+from ._plots import add_plot_option, rsf_plot, stz_plot
 
 
 def register(sub):
@@ -48,6 +49,7 @@ def _add_rsf(models):
                      help="model evaluation budget (a fit that does not converge within it is an error, exit 2)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON instead of the text report")
     add_output(cmd, "--report", metavar="PATH", help="also write the text report to PATH")
+    add_plot_option(cmd, "data, fit and residual of the window vs load-point displacement")
     cmd.set_defaults(func=run_rsf)
 
 
@@ -66,6 +68,7 @@ def _add_stz(models):
                      help="model evaluation budget per stage (a fit that does not converge within it is an error, exit 2)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report")
     add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
+    add_plot_option(cmd, "the record and the fitted model aligned, with per-event statistics")
     cmd.set_defaults(func=run_stz)
 
 
@@ -93,6 +96,8 @@ def run_stz(args):
         from ..data.writers import write_json
 
         write_json(result.params.to_dict(), out)
+    if args.plot:
+        stz_plot(table, result, args.plot)
     if args.json:
         json.dump(result.to_json(), sys.stdout, indent=2, default=float)
         print()
@@ -190,6 +195,8 @@ def run_rsf(args):
     text = result.report()
     if report_path is not None:
         write_text(text + "\n", report_path)
+    if args.plot:
+        rsf_plot(result, args.plot)
     if args.json:
         json.dump(result.to_json(extra=("trend",) if args.trend else ()), sys.stdout, indent=2)
         print()
