@@ -29,6 +29,7 @@ COMMANDS = {
     "events": "events",
     "fit": "fit",
     "reproduce": "reproduce",
+    "report": "report",
 }
 
 EXIT_BAD_INPUT = 2

@@ -105,6 +105,35 @@ def events_figure(table, catalogue, column="shear_stress", title=None):
     return fig
 
 
+#: per-event values over a record drawn by :func:`catalogue_figure`: column, axis label
+SERIES_PANELS = (("stress_drop", "stress drop [MPa]"), ("recurrence", "recurrence [s]"), ("duration", "duration [s]"))
+
+
+def event_series(catalogue, column, ax=None, ylabel=None):
+    """One catalogue column vs event onset time [s], by event class (gid 'series-<class>')."""
+    ax = _axes(ax)
+    for cls, rows in _classes(catalogue).items():
+        color, name = CLASS_STYLE[cls]
+        ax.plot(rows["t_onset"], rows[column], "o", ms=4, color=color, ls="none", label=name, gid=f"series-{cls}")
+    ax.set_xlabel("event onset t [s]")
+    ax.set_ylabel(ylabel or column)
+    if len(catalogue):
+        ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def catalogue_figure(catalogue, title=None):
+    """Stress drop, recurrence and duration of every event vs its onset (Axes named by column,
+    SERIES_PANELS): drift and transients over the record at a glance."""
+    fig, axes = subplots(1, len(SERIES_PANELS), width=4.2, height=3.2)
+    for ax, (column, label) in zip(axes[0], SERIES_PANELS):
+        event_series(catalogue, column, ax=ax, ylabel=label)
+        ax.set_label(column)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
 def rsf_window(curve, ax=None, ax_residual=None, title=None):
     """One RSF fit window as xlook's qi shows it: friction vs load-point displacement [µm]
     (data as dots, gid 'data'; the fit on top, gid 'fit') and, on ``ax_residual``, the

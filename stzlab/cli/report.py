@@ -1,0 +1,74 @@
+"""``stzlab report RECORD --out DIR``: an executed notebook (HTML) and a JSON summary of one
+lab record: provenance and sampling, its slip events, RSF fits of its velocity steps and an
+STZ fit with its overlay (``stzlab.paper.record``, ``notebooks/record_report.py``).
+
+Everything the notebook will need is checked first (the record is read, the fit's start
+and parameters resolved), so bad input is one line and exit 2 before the kernel starts.
+DIR/<stem>.html and DIR/<stem>.json appear together when the notebook ran to its end; a
+failed run leaves DIR as it was.
+"""
+
+import sys
+import time
+
+from ._common import add_input, add_output, check_loading_value
+from .read import add_record_arguments, read_record
+
+
+def register(sub):
+    cmd = sub.add_parser("report", help="report on one lab record: events, velocity steps, STZ fit (HTML + JSON)",
+                         description="Execute the record-report notebook for RECORD: provenance and sampling, the "
+                                     "slip events with their statistics, RSF fits of the velocity steps found and "
+                                     "an STZ fit with its uncertainties and overlay. Writes DIR/<stem>.html and "
+                                     "DIR/<stem>.json (catalogue summary with n_events, and the fit).")
+    add_input(cmd, "file", metavar="RECORD", help="lab record: anything stzlab.data.read accepts")
+    add_record_arguments(cmd, file=False)
+    cmd.add_argument("--no-fit", action="store_true", help="skip the STZ fit")
+    add_input(cmd, "--params", kind="preset", default=None, metavar="PRESET|FILE",
+              help="start of the STZ fit (default glass-beads-8mpa)")
+    cmd.add_argument("--vary", default=None, metavar="NAMES", help="STZ parameters fitted (default mu2,p1)")
+    cmd.add_argument("--max-steps", type=int, default=6, metavar="N", help="most velocity steps fitted (default 6)")
+    add_output(cmd, "--out", kind="dir", required=True, metavar="DIR", help="directory for <stem>.html and <stem>.json")
+    cmd.set_defaults(func=run)
+
+
+def _vary(text):
+    from ..errors import ParameterError
+    from ..model.params import PARAMETER_RANGES
+
+    if text is None:
+        return None
+    names = [v.strip() for v in text.split(",") if v.strip()]
+    bad = [v for v in names if v not in PARAMETER_RANGES]
+    if not names or bad:
+        raise ParameterError(f"--vary {text!r}: {'cannot fit ' + ', '.join(bad) if bad else 'name a parameter'}; "
+                             f"fittable parameters are {', '.join(PARAMETER_RANGES)}")
+    return ",".join(names)
+
+
+def run(args):
+    from ..errors import DataError
+    from ..model.params import load_params
+    from ..paper import record
+
+    if args.normal_stress is not None:
+        check_loading_value("normal_stress", args.normal_stress, "--normal-stress")
+    if args.max_steps < 0:
+        raise DataError(f"--max-steps {args.max_steps}: must be a whole number >= 0")
+    vary = _vary(args.vary)
+    fit = not args.no_fit
+    if fit:
+        load_params(args.params or record.FIT_START)  # a bad preset or file fails here
+    table = read_record(args.file, args, require=("time", "shear_stress"), command="report")
+    if fit:
+        record.needs_for_fit(table, args.file)
+    values = {"normal_stress": args.normal_stress, "columns": args.columns, "file_format": args.format,
+              "fit": fit, "params": args.params, "vary": vary, "max_steps": args.max_steps}
+    t0 = time.perf_counter()
+    doc = record.build(args.file, args.out, values)
+    stem = __import__("pathlib").Path(args.file).stem
+    fitted = "STZ fit done" if doc.get("fit") else "no STZ fit"
+    print(f"{args.out}/{stem}.html, {args.out}/{stem}.json: {doc['summary']['n_events']} slip event(s), "
+          f"{sum(s['fit'] is not None for s in doc['velocity_steps'])} velocity step(s) fitted, {fitted} "
+          f"({time.perf_counter() - t0:.1f} s)", file=sys.stdout)
+    return 0

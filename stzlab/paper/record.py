@@ -1,0 +1,221 @@
+"""The report of one lab record (``stzlab report``): provenance and sampling, its slip events,
+RSF fits of the velocity steps found in it and an STZ fit, each a plain value the notebook
+``notebooks/record_report.py`` shows and draws.
+
+:func:`fit_stz_record` is the one place the STZ fit is called (start preset and varied
+parameters default to :data:`FIT_START` and :data:`FIT_VARY`). :func:`report_json` is the
+JSON the command writes next to the HTML; the notebook publishes it under
+:data:`REPORT_MIME` (:func:`publish`) and the command reads it back from the executed
+notebook (:func:`published`).
+"""
+
+import math
+import os
+
+import numpy as np
+
+from .. import events
+from ..data import plausible, read
+from ..data.meta import sha256
+from ..errors import DataError, FitError
+from ..events.catalogue import plain
+from ..fitting import rsf
+from ..fitting.steps import detect_velocity_changes, window_from_table
+from ..model.params import load_params
+
+REPORT_MIME = "application/vnd.stzlab.record-report+json"
+#: STZ fit start and varied parameters: the glass-bead start fits the 8 MPa Penn State record's
+#: peak and trough friction and recurrence within 0.25 standard errors in ~22 s (issue 23)
+FIT_START, FIT_VARY = "glass-beads-8mpa", ("mu2", "p1")
+#: velocity steps: rows kept for locating them (the change-point search is O(rows x changes)),
+#: seconds of record before a step and load-point displacement [µm] after it in a fit window
+#: (as the p655 report, paper/p655.py), fewest rows on either side, most steps fitted
+STEP_SEARCH_ROWS, STEP_PRE, STEP_POST_SLIP, STEP_MIN_ROWS, MAX_STEPS = 4000, 20.0, 1000.0, 20, 6
+#: most rows of a step window in its fit (every n-th row beyond: the report is an overview, a
+#: study of one step fits it whole with ``stzlab fit rsf``)
+STEP_FIT_ROWS = 3000
+#: lowest load-point velocity [µm/s] that is a loading velocity, not a hold
+HOLD_VELOCITY = 1e-3
+
+
+def read_record(path, normal_stress=None, columns=None, format=None):
+    """The record at ``path`` (``stzlab.data.read``, needing time [s] and shear_stress [MPa]),
+    with a constant normal stress [MPa] when given; ``attrs["plausibility"]`` holds the
+    reader's doubts (``data.plausible.check``)."""
+    table = read(path, format=format, columns=columns, require=("time", "shear_stress"))
+    if normal_stress is not None:
+        table = plausible.with_normal_stress(table, normal_stress)
+    table.attrs["plausibility"] = plausible.check(table)
+    return table
+
+
+def provenance(table, path):
+    """File, sha256, format, rows, span [s], sampling rates [Hz], columns with units, the
+    reader's warnings and plausibility doubts of a record read by :func:`read_record`."""
+    attrs, t = table.attrs, table["time"].to_numpy(float)
+    units = attrs.get("units", {})
+    return {"file": os.path.abspath(path), "sha256": attrs.get("sha256") or sha256(path),
+            "format": attrs.get("format"), "rows": int(len(table)),
+            "time_span_s": [float(t[0]), float(t[-1])] if len(t) else None,
+            "sampling_rates_hz": list(attrs.get("sampling_rates_hz", [])),
+            "columns": [{"name": str(c), "unit": units.get(c, "")} for c in table.columns],
+            "warnings": list(attrs.get("warnings", [])), "plausibility": list(attrs.get("plausibility", []))}
+
+
+def event_catalogue(table):
+    """(catalogue, summary, late statistics) of the record: ``events.detect`` with its
+    defaults, ``events.summarize`` and ``events.late_statistics``."""
+    cat = events.detect(table)
+    return cat, events.summarize(cat), events.late_statistics(cat)
+
+
+def step_windows(table, max_steps=MAX_STEPS):
+    """(rows, (v_before, v_after) [µm/s]) of each velocity step of the record: changes of the
+    load-point velocity (``fitting.steps.detect_velocity_changes`` on at most
+    STEP_SEARCH_ROWS rows) between two loading velocities (no holds), each window from
+    STEP_PRE s before the step (or the previous change) to STEP_POST_SLIP µm after it (or the
+    next change). Empty without lp_disp or mu."""
+    if "lp_disp" not in table or "mu" not in table or len(table) < 2 * STEP_MIN_ROWS:
+        return []
+    t, lp = table["time"].to_numpy(float), table["lp_disp"].to_numpy(float)
+    stride = max(1, len(t) // STEP_SEARCH_ROWS)
+    velocities, changes = detect_velocity_changes(t[::stride], lp[::stride])
+    edges = [t[0], *changes, t[-1]]
+    out = []
+    for i, tc in enumerate(changes):
+        vb, va = velocities[i], velocities[i + 1]
+        if min(vb, va) < HOLD_VELOCITY:
+            continue
+        lo, hi = max(edges[i], tc - STEP_PRE), min(edges[i + 2], tc + STEP_POST_SLIP / va)
+        start, step, end = np.searchsorted(t, [lo, tc, hi])
+        if min(step - start, end - step) >= STEP_MIN_ROWS:
+            out.append(((int(start), int(end)), (float(vb), float(va))))
+    return out[:max_steps]
+
+
+def velocity_steps(table, law="aging", max_steps=MAX_STEPS, source="record"):
+    """RSF fits (k fitted, ``fitting.rsf.fit_rsf_free_k``) of every step of
+    :func:`step_windows`, each window thinned to at most STEP_FIT_ROWS rows: a list of
+    {label, velocities [µm/s], t_step [s], result (FitResult) or None, note}."""
+    out = []
+    for (start, end), velocities in step_windows(table, max_steps):
+        stride = max(1, -(-(end - start) // STEP_FIT_ROWS))
+        rows = table.iloc[start:end:stride].reset_index(drop=True)
+        try:
+            w = window_from_table(rows, rows=(0, len(rows)), velocities=velocities,
+                                  source=f"{source} rows {start}:{end}" + (f" (every {stride})" if stride > 1 else ""))
+            res = rsf.fit_rsf_free_k([w], law=law)
+            note = "" if res.success else f"did not converge ({res.message})"
+        except FitError as exc:
+            w, res, note = None, None, str(exc)
+        label = f"{velocities[0]:.3g} → {velocities[1]:.3g} µm/s"
+        out.append({"label": label, "velocities": velocities, "t_step": w.change_times[0] if w else math.nan,
+                    "result": res if res is not None and res.success else None, "note": note})
+    return out
+
+
+def fit_stz_record(table, params=None, vary=None, max_nfev=200):
+    """The STZ fit of the record (``fitting.stz.fit_stz``, event statistics), started from the
+    preset or file ``params`` (default FIT_START) with ``vary`` (default FIT_VARY) varied: a
+    FitResult; FitError when it did not converge."""
+    from ..fitting.stz import fit_stz
+
+    base = load_params(params or FIT_START)
+    vary = list(vary or FIT_VARY)
+    result = fit_stz(table, base, vary, objective="events", max_nfev=max_nfev)
+    if not result.success:
+        raise FitError(f"the STZ fit did not converge after {result.nfev} evaluations ({result.message})")
+    return result
+
+
+def overlay_of(table, result):
+    """The fitted model against the record (``fitting.overlay.overlay`` of the best parameters)."""
+    from ..fitting.overlay import overlay
+
+    return overlay(table, result.params)
+
+
+def needs_for_fit(table, path):
+    """Raise DataError unless the record has what an STZ fit needs (lp_disp, normal_stress)."""
+    missing = [c for c in ("lp_disp", "normal_stress") if c not in table]
+    if missing:
+        hint = "; give --normal-stress MPA" if "normal_stress" in missing else ""
+        raise DataError(f"{path}: no {' or '.join(missing)} column for the STZ fit{hint}, or use --no-fit")
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return plain(value)
+
+
+def report_json(prov, summary, late, steps, fit=None, fit_start=None, overlay=None):
+    """The JSON of ``stzlab report``: {"record": provenance, "summary": catalogue summary
+    (``n_events`` ...), "late": late-event statistics, "velocity_steps": [...], "fit": the STZ
+    fit (``FitResult.to_json`` with its start, best parameters and the overlay's per-event
+    means of record and model) or null}; NaN as null."""
+    doc = {"record": prov, "summary": summary, "late": late,
+           "velocity_steps": [{"label": s["label"], "velocities_um_s": s["velocities"], "t_step_s": s["t_step"],
+                               "note": s["note"],
+                               "fit": s["result"].to_json() if s["result"] is not None else None} for s in steps],
+           "fit": None}
+    if fit is not None:
+        doc["fit"] = dict(fit.to_json(), start=fit_start or FIT_START, best=fit.params.to_dict())
+        if overlay is not None:
+            doc["fit"]["overlay"] = {"shift_s": overlay.shift, "statistics": overlay.statistics}
+    return _plain(doc)
+
+
+def publish(doc):
+    """Display the report's JSON in the notebook under REPORT_MIME (read back by :func:`published`)."""
+    from IPython.display import display
+
+    display({REPORT_MIME: doc, "text/plain": f"report summary: {doc['summary']['n_events']} slip event(s)"}, raw=True)
+
+
+def published(nb):
+    """The JSON :func:`publish` displayed in the executed notebook ``nb``; None if none."""
+    for cell in nb.cells:
+        for o in cell.get("outputs", []):
+            if REPORT_MIME in o.get("data", {}):
+                return o["data"][REPORT_MIME]
+    return None
+
+
+#: the notebook source of the report, in the repository's notebooks/ (as ``stzlab reproduce``)
+NOTEBOOK = "record_report.py"
+
+
+def build(record, out_dir, values, nb_dir=None):
+    """Execute the report notebook for ``record`` with ``values`` (its parameters) in a
+    scratch directory, then write ``<out_dir>/<stem>.html`` and ``<stem>.json`` (atomically,
+    and only when the notebook ran to its end). Returns the JSON document; raises
+    StzlabError with the failing cell's error otherwise."""
+    import pathlib
+    import tempfile
+
+    from ..data.writers import write_json
+    from ..errors import StzlabError
+    from . import reproduce
+
+    record = pathlib.Path(record)
+    source = pathlib.Path(nb_dir or reproduce.notebooks_dir()) / NOTEBOOK
+    if not source.is_file():
+        raise DataError(f"{source}: report notebook not found (run from the stzlab repository)")
+    out = pathlib.Path(out_dir)
+    with tempfile.TemporaryDirectory(prefix="stzlab-report-") as tmp:
+        params = {"record": str(record.resolve()), **values}
+        nb, exc = reproduce.execute(source, params, pathlib.Path(tmp) / "report.ipynb",
+                                    kernel_log=pathlib.Path(tmp) / "kernel.log", cwd=tmp)
+        if exc is not None:
+            raise StzlabError(f"{record}: the report failed in cell {exc.cell_index}: {exc.ename}: "
+                              f"{' '.join(str(exc.evalue).split())}")
+        doc = published(nb)
+        if doc is None:
+            raise StzlabError(f"{record}: the report notebook published no summary")
+        out.mkdir(parents=True, exist_ok=True)
+        reproduce.export_html(nb, out / f"{record.stem}.html")
+        write_json(doc, out / f"{record.stem}.json")
+    return doc
