@@ -42,6 +42,8 @@ BASES = {
     ("fit", "stz"): ({"file": "{rec}"}, {"--vary": "mu2", "--params": "{preset}", "--max-nfev": "5",
                                         "--out": "{tmp}/stz.json"}),
     ("reproduce",): ({}, {"--only": "fig4", "--notebooks": "{tmp}/nb", "--out": "{tmp}/reports"}),
+    # every check passes, then the (empty) notebook directory ends the run before any kernel starts
+    ("report",): ({"file": "{rec}"}, {"--params": "{preset}", "--notebooks": "{tmp}/nb", "--out": "{tmp}/rep"}),
 }
 SUFFIXES = (".csv", ".toml", ".json")
 #: options dropped from the base for the numeric cases (they would override the option tested)

@@ -8,11 +8,13 @@ DIR/<stem>.html and DIR/<stem>.json appear together when the notebook ran to its
 failed run leaves DIR as it was.
 """
 
+import pathlib
 import sys
 import time
+import warnings
 
 from ._common import add_input, add_output, check_loading_value
-from .read import add_record_arguments, read_record
+from .read import add_record_arguments
 
 
 def register(sub):
@@ -28,6 +30,8 @@ def register(sub):
               help="start of the STZ fit (default glass-beads-8mpa)")
     cmd.add_argument("--vary", default=None, metavar="NAMES", help="STZ parameters fitted (default mu2,p1)")
     cmd.add_argument("--max-steps", type=int, default=6, metavar="N", help="most velocity steps fitted (default 6)")
+    add_input(cmd, "--notebooks", kind="dir", metavar="DIR", default=None,
+              help="directory holding record_report.py (default: the repository's notebooks/)")
     add_output(cmd, "--out", kind="dir", required=True, metavar="DIR", help="directory for <stem>.html and <stem>.json")
     cmd.set_defaults(func=run)
 
@@ -59,16 +63,18 @@ def run(args):
     fit = not args.no_fit
     if fit:
         load_params(args.params or record.FIT_START)  # a bad preset or file fails here
-    table = read_record(args.file, args, require=("time", "shear_stress"), command="report")
+    table = record.read_record(args.file, args.normal_stress, args.columns, args.format)
     if fit:
         record.needs_for_fit(table, args.file)
     values = {"normal_stress": args.normal_stress, "columns": args.columns, "file_format": args.format,
               "fit": fit, "params": args.params, "vary": vary, "max_steps": args.max_steps}
     t0 = time.perf_counter()
-    doc = record.build(args.file, args.out, values)
-    stem = __import__("pathlib").Path(args.file).stem
+    doc = record.build(args.file, args.out, values, nb_dir=args.notebooks)
+    stem = pathlib.Path(args.file).stem
     fitted = "STZ fit done" if doc.get("fit") else "no STZ fit"
     print(f"{args.out}/{stem}.html, {args.out}/{stem}.json: {doc['summary']['n_events']} slip event(s), "
           f"{sum(s['fit'] is not None for s in doc['velocity_steps'])} velocity step(s) fitted, {fitted} "
           f"({time.perf_counter() - t0:.1f} s)", file=sys.stdout)
+    for line in table.attrs.get("plausibility", []):  # shown by the CLI after a successful run
+        warnings.warn(f"{args.file}: {line}", stacklevel=1)
     return 0
