@@ -147,6 +147,18 @@ def test_cli_events_plot(beads, tmp_path, capsys):
     assert "same file as the input" in capsys.readouterr().err
     assert main(["events", str(csv), "--plot", str(tmp_path / "events.txt")]) == 2
     assert not (tmp_path / "events.txt").exists()
+    grouped = tmp_path / "grouped.png"
+    assert main(["events", "--group-by", "normal_stress", str(csv), str(csv), "--plot", str(grouped)]) == 2
+    assert "--plot draws one record's events" in capsys.readouterr().err and not grouped.exists()
+
+
+def test_cli_events_plot_of_a_stepped_record(tmp_path):
+    stepped = synthetic.generate("stepped")
+    csv = tmp_path / "stepped.csv"
+    stepped.table.to_csv(csv, index=False)
+    fig = tmp_path / "stepped.png"
+    assert main(["events", str(csv), "--segment-by", "normal_stress", "--plot", str(fig)]) == 0
+    assert _is_png(fig)
 
 
 def test_cli_fit_rsf_plot(tmp_path, capsys):
