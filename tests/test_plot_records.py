@@ -180,3 +180,13 @@ def test_cli_fit_stz_plot(stz_record, tmp_path):
     assert main(["fit", "stz", str(csv), "--vary", "mu2", "--params", "paper-calibrated", "--max-nfev", "40",
                  "--plot", str(fig)]) == 0
     assert _is_png(fig)
+
+
+def test_overlay_of_a_model_that_slides_steadily_has_no_model_events(stz_record):
+    _, tb = stz_record
+    ov = overlay(tb, load_params("table1"))  # Table 1 as printed slides stably at 8 MPa (README)
+    assert ov.shift == 0.0 and len(ov.model_events) == 0 and len(ov.record_events) >= 5
+    assert all(np.isnan(v) for v in ov.statistics["model"].values())
+    fig = plot.stz_fit_figure(ov.record, ov.model, ov.record_events, ov.model_events, ov.bands, ov.shift)
+    (mod,) = _by_gid(_axes(fig, "recurrence"), "model")
+    assert len(mod.get_xdata()) == 0
