@@ -207,8 +207,11 @@ def build(record, out_dir, values, nb_dir=None):
     out = pathlib.Path(out_dir)
     with tempfile.TemporaryDirectory(prefix="stzlab-report-") as tmp:
         params = {"record": str(record.resolve()), **values}
-        nb, exc = reproduce.execute(source, params, pathlib.Path(tmp) / "report.ipynb",
-                                    kernel_log=pathlib.Path(tmp) / "kernel.log", cwd=tmp)
+        try:
+            nb, exc = reproduce.execute(source, params, pathlib.Path(tmp) / "report.ipynb",
+                                        kernel_log=pathlib.Path(tmp) / "kernel.log", cwd=tmp)
+        except RuntimeError as err:  # the kernel did not start or died (papermill, nbclient)
+            raise StzlabError(f"{record}: the report notebook could not run: {' '.join(str(err).split())}") from None
         if exc is not None:
             raise StzlabError(f"{record}: the report failed in cell {exc.cell_index}: {exc.ename}: "
                               f"{' '.join(str(exc.evalue).split())}")
