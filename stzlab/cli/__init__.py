@@ -31,6 +31,7 @@ COMMANDS = {
     "events": ("events", "detect slip events (stress drops) and write an event catalogue"),
     "fit": ("fit", "fit a friction model to a reduced table (velocity steps)"),
     "reproduce": ("reproduce", "rebuild the paper's figures: executed notebooks -> HTML reports + index"),
+    "report": ("report", "report on one lab record: events, RSF fits of its steps, STZ fit (executed notebook -> HTML + JSON)"),
 }
 
 EXIT_BAD_INPUT = 2
