@@ -12,7 +12,7 @@ import os
 from dataclasses import dataclass
 
 from ..errors import DataError, LoadingError
-from ..data import writers
+from ..data import check_input_file, writers
 from ..model.params import PRESET_DIR, load_params, parse_assignments, presets
 
 #: what each writer can produce
@@ -75,12 +75,9 @@ def _check_input(spec, path):
         if not os.path.isdir(path):
             raise DataError(f"{where}: no such directory")
         return True
-    if os.path.isdir(path):
-        raise DataError(f"{where}: is a directory, expected a file")
-    if not os.path.exists(path):
-        if spec.kind == "preset":
-            raise DataError(f"{where}: no preset or file of that name; presets: {', '.join(presets())}")
-        raise DataError(f"{where}: no such file")
+    if not os.path.exists(path) and spec.kind == "preset":
+        raise DataError(f"{where}: no preset or file of that name; presets: {', '.join(presets())}")
+    check_input_file(path, where)
     if not os.access(path, os.R_OK):
         raise DataError(f"{where}: not readable")
     return True

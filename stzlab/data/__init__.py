@@ -24,11 +24,35 @@ FORMATS = ("look", "xlook_ascii", "text", "generic", "parquet")
 MODULES = {"look": look, "xlook_ascii": xlook_ascii, "text": text, "parquet": parquet}
 
 
+def check_input_file(path, where=None):
+    """Raise DataError unless ``path`` is an existing regular file. A directory, a device
+    (``/dev/null`` is an empty file to a reader, ``/dev/zero`` an endless one), a FIFO or a
+    socket is named as such; nothing is opened, so a FIFO never blocks. ``where``: the name
+    used in the message (default ``path``)."""
+    import stat
+
+    where = path if where is None else where
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise DataError(f"{where}: no such file") from None
+    except OSError as exc:
+        raise DataError(f"{where}: cannot access ({exc.strerror})") from None
+    if stat.S_ISREG(mode):
+        return
+    if stat.S_ISDIR(mode):
+        raise DataError(f"{where}: is a directory, expected a file")
+    if os.path.realpath(path) == os.devnull:
+        raise DataError(f"{where}: empty file ({os.devnull}); expected a data file")
+    kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a character device" if stat.S_ISCHR(mode)
+            else "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode) else "special")
+    raise DataError(f"{where}: not a regular file ({kind}); expected a data file on disk")
+
+
 def _resolve(path, format, columns):
     """Check the arguments of read/iter_chunks; return (path, format name)."""
     path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise DataError(f"{path}: is a directory, expected a file" if os.path.isdir(path) else f"{path}: no such file")
+    check_input_file(path)
     if format is None:
         format = "generic" if columns is not None else sniff_format(path)
     if format == "generic":

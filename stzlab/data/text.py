@@ -14,7 +14,7 @@ import pandas as pd
 
 from ..errors import DataError
 from . import columns as cols
-from . import meta
+from . import meta, source
 
 NAME = "text"
 INDEX = "__index__"  # placeholder name of an unnamed first column (pandas' index)
@@ -23,15 +23,25 @@ _SEPARATORS = {"\t": ("tab", "\t"), ",": ("comma", ","), ";": ("semicolon", ";")
 
 
 def read_head(path, lines):
-    """The first ``lines`` lines of a text file (decoded, newline stripped)."""
+    """The first ``lines`` lines of a text file (decoded, newline and a leading UTF-8 byte-order
+    mark stripped; a gzip file decompressed, NUL padding ignored: ``stzlab.data.source``)."""
     out = []
-    with open(path, "rb") as handle:
+    with source.opened(path) as src, _binary(src) as handle:
         for _ in range(lines):
             raw = handle.readline()
             if not raw:
                 break
-            out.append(_decode(raw).rstrip("\r\n"))
+            out.append(_decode(raw).rstrip("\r\n").rstrip("\0"))
+    if out:
+        out[0] = out[0].removeprefix("\ufeff")
     return out
+
+
+def _binary(src):
+    """A context manager giving a binary handle on ``src`` (a path or an open stream)."""
+    import contextlib
+
+    return open(src, "rb") if isinstance(src, str) else contextlib.nullcontext(src)
 
 
 def _decode(raw):
@@ -109,7 +119,8 @@ def parse_numeric(path, names, skiprows, sep):
     """
     kwargs = _csv_kwargs(names, skiprows, sep)
     try:
-        table = pd.read_csv(path, dtype=np.float64, **kwargs)
+        with source.opened(path) as src:
+            table = pd.read_csv(src, dtype=np.float64, **kwargs)
     except ValueError as exc:
         raise _parse_error(path, names, kwargs, exc) from None
     table.columns = list(names)
@@ -128,7 +139,8 @@ def iter_numeric(path, names, skiprows, sep, rows):
     kwargs = _csv_kwargs(names, skiprows, sep)
     held, first = [], 0
     try:
-        with pd.read_csv(path, dtype=np.float64, chunksize=int(rows), **kwargs) as reader:
+        with source.opened(path) as src, pd.read_csv(src, dtype=np.float64, chunksize=int(rows),
+                                                     **kwargs) as reader:
             for chunk in reader:
                 chunk.columns = list(names)
                 _check_nan(chunk, names, skiprows, first, path)
@@ -148,7 +160,8 @@ def iter_numeric(path, names, skiprows, sep, rows):
 
 
 def _raise_non_numeric(path, names, kwargs):
-    text = pd.read_csv(path, dtype=str, keep_default_na=False, **kwargs)
+    with source.opened(path) as src:
+        text = pd.read_csv(src, dtype=str, keep_default_na=False, **kwargs)
     for col in text.columns:
         cells = text[col].str.strip()
         numbers = pd.to_numeric(cells.replace("", "nan"), errors="coerce")
@@ -239,7 +252,7 @@ def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_
     and the metadata convention."""
     if names is not None:
         table = table[[c for c in table.columns if c in names]]
-    warnings = list(notes)
+    warnings = source.notes(source.describe(path)) + list(notes)
     if dropped:
         warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
     meta.require(table, require, path)

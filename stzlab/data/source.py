@@ -1,0 +1,120 @@
+"""The bytes a text reader parses: gzip-compressed files and files padded with NUL bytes.
+
+Labs hand over ``run.csv.gz`` (or the same bytes renamed ``run.csv``), and some loggers
+preallocate their file and leave it padded with NUL bytes after the last line. A gzip file
+is recognised by its magic bytes (1f 8b, as pandas does for a ``.gz`` name) and read
+through ``gzip``; a text file whose every byte from some offset to the end is NUL is read
+up to that offset (the padding is reported in the table's warnings). Nothing is written:
+the file is opened read-only, and its sha256 is that of the file as it is on disk.
+"""
+
+import contextlib
+import gzip
+import io
+import os
+
+GZIP_MAGIC = b"\x1f\x8b"
+_BLOCK = 1 << 20
+_TEXT_CONTROL = set(b"\t\n\r\f\v")
+
+
+def is_gzip(path):
+    """True when the file at ``path`` starts with the gzip magic bytes."""
+    with open(path, "rb") as handle:
+        return handle.read(2) == GZIP_MAGIC
+
+
+def gunzipped_head(path, size):
+    """The first ``size`` decompressed bytes of a gzip file (fewer if it is shorter);
+    raises OSError/EOFError for a corrupt stream."""
+    with gzip.open(path, "rb") as handle:
+        return handle.read(size)
+
+
+def nul_padding_start(path):
+    """Offset of the trailing run of NUL bytes that ends the file, or None when the last byte
+    is not NUL. Reads the file backwards in 1 MiB blocks, so the padding alone is read."""
+    size = os.path.getsize(path)
+    end = size
+    with open(path, "rb") as handle:
+        while end > 0:
+            start = max(0, end - _BLOCK)
+            handle.seek(start)
+            block = handle.read(end - start).rstrip(b"\0")
+            if block:
+                end = start + len(block)
+                break
+            end = start
+    return None if end == size else end
+
+
+def looks_like_text(head):
+    """True when the bytes ``head`` (before any NUL) are lines of text: at least one newline
+    and no control byte other than tab, CR, LF, FF, VT."""
+    return b"\n" in head and not any(b < 32 and b not in _TEXT_CONTROL for b in head)
+
+
+def padded_text(path, head):
+    """Offset where NUL padding starts when ``path`` is a text file padded with NUL bytes to
+    its end (``head``: its first bytes, holding the first NUL), else None."""
+    first = head.find(b"\0")
+    if first < 0 or not looks_like_text(head[:first]):
+        return None
+    return first if nul_padding_start(path) == first else None
+
+
+class _Limited(io.RawIOBase):
+    """A read-only raw stream over the first ``end`` bytes of a file."""
+
+    def __init__(self, path, end):
+        self._handle = open(path, "rb")
+        self._left = end
+
+    def readable(self):
+        return True
+
+    def readinto(self, buffer):
+        n = min(len(buffer), self._left)
+        if n <= 0:
+            return 0
+        got = self._handle.readinto(memoryview(buffer)[:n])
+        self._left -= got
+        return got
+
+    def close(self):
+        self._handle.close()
+        super().close()
+
+
+def describe(path):
+    """{"gzip": bool, "end": offset of NUL padding or None} of a text file."""
+    if is_gzip(path):
+        return {"gzip": True, "end": None}
+    return {"gzip": False, "end": nul_padding_start(path)}
+
+
+@contextlib.contextmanager
+def opened(path, info=None):
+    """What pandas should read for ``path``: the path itself for a plain file, else a
+    binary stream of the text (gunzipped, or cut before the NUL padding). ``info``: the
+    ``describe`` of the file (computed when None)."""
+    info = describe(path) if info is None else info
+    if info["gzip"]:
+        with gzip.open(path, "rb") as handle:
+            yield handle
+    elif info["end"] is not None:
+        with io.BufferedReader(_Limited(path, info["end"]), _BLOCK) as handle:
+            yield handle
+    else:
+        yield path
+
+
+def notes(info):
+    """Warning lines for what ``opened`` did to the bytes."""
+    out = []
+    if info.get("gzip"):
+        out.append("gzip-compressed file, read decompressed")
+    if info.get("end") is not None:
+        out.append(f"NUL bytes from byte {info['end']} to the end of the file ignored "
+                   f"(a preallocated or truncated export?)")
+    return out
