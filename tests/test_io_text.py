@@ -128,8 +128,11 @@ def test_quoted_header_names(tmp_path):
 
 
 def test_non_canonical_columns_keep_sanitised_names(tmp_path):
-    got = io.read(write_text(tmp_path / "s.csv", ["Time", "Vert Load (bits)"], [[1.0, 2.0]]))
-    assert list(got.columns) == ["time", "vert_load_bits"]
+    # a unit in the name is read as its unit; an unknown bracket keeps the whole name
+    got = io.read(write_text(tmp_path / "s.csv", ["Time", "Vert Load (bits)", "Shear (corrected)"],
+                             [[1.0, 2.0, 3.0]]))
+    assert list(got.columns) == ["time", "vert_load", "shear_corrected"]
+    assert got.attrs["units"]["vert_load"] == "bits"
 
 
 # ----------------------------------------------------------------------------- generic
@@ -144,7 +147,7 @@ def test_generic_column_map(tmp_path):
     assert io.read(path, columns={"time": "t_s"}).columns[1] == "shear_stress"
     # ... unless the map gives that role to another column
     got = io.read(path, columns={"time": "t_s", "shear_stress": "other"})
-    assert list(got.columns) == ["time", "tau_mpa", "shear_stress"]
+    assert list(got.columns) == ["time", "tau", "shear_stress"] and got.attrs["units"]["tau"] == "MPa"
 
 
 def test_generic_map_naming_a_missing_column(tmp_path):

@@ -35,7 +35,7 @@ def _loading_rows(path):
     """(line number, {column: text}) of each segment row of a loading CSV; '#' and blank lines
     are skipped. A row with more or fewer fields than the header is an error."""
     try:
-        with open(path, newline="", encoding="utf-8") as handle:
+        with open(path, newline="", encoding="utf-8-sig") as handle:  # a BOM is not part of the header
             lines = [(n, row) for n, row in enumerate(csv.reader(handle, skipinitialspace=True), start=1)
                      if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
     except UnicodeDecodeError:

@@ -15,7 +15,8 @@ import os
 
 from ..errors import DataError
 from .sniff import sniff_format
-from . import generic, look, parquet, text, xlook_ascii
+from . import columns as cols
+from . import generic, look, meta, parquet, text, xlook_ascii
 from .writers import write
 
 FORMATS = ("look", "xlook_ascii", "text", "generic", "parquet")
@@ -54,15 +55,30 @@ def _resolve(path, format, columns):
     path = os.fspath(path)
     check_input_file(path)
     if format is None:
-        format = "generic" if columns is not None else sniff_format(path)
+        format = sniff_format(path)
+        if columns is not None and format == "text":
+            format = "generic"
     if format == "generic":
         if columns is None:
             raise DataError(f"{path}: format 'generic' needs a column map (columns=...)")
     elif format not in MODULES:
         raise DataError(f"{path}: unknown format {format!r}; use one of {list(FORMATS)}")
-    elif columns is not None:
-        raise DataError(f"{path}: a column map works with format 'generic' only, not {format!r}")
+    elif columns is not None and format == "text":
+        raise DataError(f"{path}: a column map works with format 'generic' only, not {format!r} "
+                        f"(for a CSV/TSV table give no format, or 'generic')")
     return path, format
+
+
+def _mapped(table, mapping, path, require):
+    """``table`` (read by a look, xlook ASCII or Parquet reader) with the column map applied
+    (``columns.apply_map``), then its required columns and time checked."""
+    table = cols.apply_map(table, mapping, path)
+    meta.require(table, require, path)
+    if "time" in mapping and "time" in table:
+        meta.check_time(table["time"].to_numpy(), path)
+        rates, segments = meta.sampling(table["time"].to_numpy())
+        table.attrs.update(sampling_rates_hz=rates, sampling_segments=segments)
+    return table
 
 
 def read(path, format=None, columns=None, require=("time",)):
@@ -83,6 +99,9 @@ def read(path, format=None, columns=None, require=("time",)):
     path, format = _resolve(path, format, columns)
     if format == "generic":
         return generic.read(path, columns, require=require)
+    if columns is not None:
+        mapping = generic.parse_map(columns)
+        return _mapped(MODULES[format].read(path, require=()), mapping, path, require)
     return MODULES[format].read(path, require=require)
 
 
@@ -107,7 +126,28 @@ def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time"
             raise DataError(f"{path}: names must be column names (strings), got {names!r}")
     if format == "generic":
         return generic.iter_chunks(path, rows, columns, require=require, names=names)
+    if columns is not None:
+        return _mapped_chunks(path, rows, format, generic.parse_map(columns), require, names)
     return MODULES[format].iter_chunks(path, rows, require=require, names=names)
+
+
+def _mapped_chunks(path, rows, format, mapping, require, names):
+    """``iter_chunks`` of a look, xlook ASCII or Parquet file with a column map."""
+    wanted = None if names is None else tuple(dict.fromkeys(
+        [mapping.get(n, n) for n in names] + list(names)))
+    before = None
+    for chunk in MODULES[format].iter_chunks(path, rows, require=(), names=wanted):
+        attrs = dict(chunk.attrs)
+        chunk = cols.apply_map(chunk, mapping, path)
+        if names is not None:
+            chunk = chunk[[c for c in chunk.columns if c in names]]
+        chunk.attrs.update({**attrs, "units": {c: chunk.attrs["units"].get(c, "") for c in chunk.columns}})
+        meta.require(chunk, require, path)
+        if "time" in mapping and "time" in chunk and len(chunk):
+            meta.check_time(chunk["time"].to_numpy(), path, first_row=attrs["chunk"]["first_row"],
+                            before=before)
+            before = float(chunk["time"].iloc[-1])
+        yield chunk
 
 
 def format_of(path):

@@ -60,7 +60,20 @@ _UNIT_SYNONYMS = {
     "microns": ("µm", 1.0), "mic": ("µm", 1.0), "mm": ("µm", 1e3), "m": ("µm", 1e6),
     "mpa": ("MPa", 1.0), "kpa": ("MPa", 1e-3), "pa": ("MPa", 1e-6),
     "µm/s": ("µm/s", 1.0), "um/s": ("µm/s", 1.0), "micron/s": ("µm/s", 1.0), "1/s": ("1/s", 1.0),
+    "min": ("s", 60.0), "us": ("s", 1e-6), "µs": ("s", 1e-6), "gpa": ("MPa", 1e3),
+    "nm": ("µm", 1e-3), "cm": ("µm", 1e4), "μm/s": ("µm/s", 1.0), "microns/s": ("µm/s", 1.0),
+    "mm/s": ("µm/s", 1e3), "m/s": ("µm/s", 1e6), "unitless": ("", 1.0), "nondimensional": ("", 1.0),
+    "kn": ("kN", 1.0), "n": ("kN", 1e-3), "mn": ("kN", 1e3),
 }
+#: units a header may name that stzlab does not convert (kept as written)
+_OTHER_UNITS = {"v", "mv", "bits", "bit", "counts", "%", "°c", "degc", "k", "hz", "khz", "g", "kg",
+                "psi", "bar", "mpa/s", "kn/s", "n/s", "mpa/µm", "mpa/um", "1/µm", "1/um"}
+
+
+def is_unit(text):
+    """True when ``text`` is a unit spelling stzlab knows (converted or kept as written)."""
+    key = str(text).strip().lower().replace(" ", "")
+    return key in _UNIT_SYNONYMS or key in _OTHER_UNITS
 
 
 def normalise_unit(unit):
@@ -100,8 +113,9 @@ def check_duplicates(raw, names, path):
 
 
 def apply_units(table, stored_units, warnings):
-    """Convert canonical columns stored in a known non-canonical unit (e.g. mm -> µm) and
-    return {column: unit}. Unknown units on canonical columns are kept with a warning.
+    """Convert columns stored in a known unit other than the lab unit (e.g. mm -> µm, kPa ->
+    MPa, ms -> s) and return {column: unit}. Unknown units on canonical columns are kept
+    with a warning.
     ``table``: a DataFrame, or a dict of column name -> numpy array (a streamed chunk)."""
     units = {}
     for col in list(table):
@@ -111,18 +125,176 @@ def apply_units(table, stored_units, warnings):
             units[col] = canonical if canonical is not None else ""
             continue
         unit, factor = normalise_unit(stored)
-        if canonical is None:
-            units[col] = unit
-        elif unit == canonical:
-            if factor != 1.0:
+        if canonical is None or unit == canonical:
+            if factor != 1.0:  # other columns too: lab units (µm, MPa, s) at every edge
                 values = table[col]
                 values = (values.to_numpy(dtype=np.float64) if hasattr(values, "to_numpy")
                           else values.astype(np.float64))
                 table[col] = values * factor
-                warnings.append(f"column {col!r} converted from {stored!r} to {canonical!r}")
-            units[col] = canonical
+                warnings.append(f"column {col!r} converted from {stored!r} to {unit!r}")
+            units[col] = unit
         else:
             warnings.append(f"column {col!r} has unit {stored!r}, expected {canonical!r}; "
                             f"values kept as stored")
             units[col] = str(stored).strip()
     return units
+
+
+def find_column(columns, name):
+    """The column of ``columns`` called ``name``: the exact name, else the only one equal but
+    for case and edge spaces; None when there is none (or several)."""
+    columns = [str(c) for c in columns]
+    if name in columns:
+        return name
+    folded = [c.strip().casefold() for c in columns]
+    key = str(name).strip().casefold()
+    return columns[folded.index(key)] if folded.count(key) == 1 else None
+
+
+def apply_map(table, mapping, path):
+    """``table`` (a DataFrame read with its own names) with the column map ``mapping``
+    ({role: the table's column}) applied: each named column takes its role, converted to the
+    role's unit when its stored unit (attrs, else its name: ``Time(ms)``) is a known other one; a
+    column already holding the role keeps its values as ``<role>_file``. Raises DataError for
+    a mapped column the table lacks."""
+    units = dict(table.attrs.get("units", {}))
+    warnings = list(table.attrs.get("warnings", []))
+    renames, stored = {}, {}
+    for target, source in mapping.items():
+        found = find_column(table.columns, source)
+        if found is None:
+            raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file "
+                            f"has no such column; its columns are {[str(c) for c in table.columns]}")
+        renames[found] = target
+        stored[target] = units.get(found) or split_unit(found)[1] or None
+    for target in mapping:
+        if target in table.columns and target not in renames:
+            renames[target] = f"{target}_file"
+            units[f"{target}_file"] = units.get(target, "")
+    out = table.rename(columns=renames)
+    out.attrs = dict(table.attrs)
+    units = {renames.get(c, c): u for c, u in units.items()}
+    found_units = apply_units(out, {k: v for k, v in stored.items() if v}, warnings)
+    units.update({k: found_units[k] for k in stored})
+    out.attrs["units"] = {c: units.get(c, "") for c in out.columns}
+    out.attrs["warnings"] = warnings
+    return out
+
+
+# -- units and roles read from header names: "Displ(microns)", "Time [s]", "LP_Disp_mm" -----
+
+_BRACKETED = re.compile(r"^(?P<base>.*?\S)\s*(?:\((?P<p>[^()]*)\)|\[(?P<b>[^\[\]]*)\])\s*$")
+#: units recognised after a final ``_`` (``Time_s``, ``Shr_stress_kPa``): case-sensitive, so
+#: that ``sigma_n`` is not a stress in newtons
+_SUFFIX_UNITS = {"s", "ms", "sec", "secs", "um", "µm", "μm", "mm", "m", "microns", "micron", "MPa",
+                 "mpa", "kPa", "kpa", "Pa", "GPa", "kN", "N", "um_s", "mm_s"}
+#: base names (squashed) that hold a role only when their unit says so and no other column
+#: could hold it: "Displ" in a length unit is the load-point displacement when it is the
+#: only displacement; "Effective_Normal_stress" is the normal stress when it is the only one
+_WEAK = {"displ": "lp_disp", "disp": "lp_disp", "displacement": "lp_disp",
+         "sheardispl": "lp_disp", "sheardisplacement": "lp_disp",
+         "effectivenormalstress": "normal_stress", "effnormalstress": "normal_stress",
+         "sigmaeff": "normal_stress", "effectivestress": "normal_stress",
+         "normal": "normal_stress", "shear": "shear_stress", "layer": "layer_thickness"}
+#: a role's competitors: other columns whose base contains this text in a unit of the same kind
+_KIN = {"lp_disp": "disp", "normal_stress": "normal", "shear_stress": "shear",
+        "layer_thickness": "thick"}
+
+
+def split_unit(name):
+    """(base, unit) of a header name that carries its unit: ``Name(unit)``, ``Name [unit]``
+    or ``Name_unit``, with a unit stzlab knows (``is_unit``); (name, "") otherwise, so that
+    ``Shear (corrected)`` and ``sigma_n`` keep their whole names."""
+    text = str(name).strip()
+    m = _BRACKETED.match(text)
+    if m:
+        unit = (m.group("p") if m.group("p") is not None else m.group("b")).strip()
+        return (m.group("base").strip(), unit) if is_unit(unit) else (text, "")
+    if squash(text) in ALIASES:  # a whole alias (Time_s, Sigma_N) is not split
+        return text, ""
+    for tail in sorted(_SUFFIX_UNITS, key=len, reverse=True):
+        base = text[: -len(tail) - 1]
+        if text.endswith("_" + tail) and base.strip("_ "):
+            return base, tail.replace("_", "/")
+    return text, ""
+
+
+def _kind(unit):
+    """The canonical unit a stored unit converts to ("µm", "MPa", "s", "", ...), or None."""
+    unit, _ = normalise_unit(unit)
+    return unit if unit in set(COLUMNS.values()) else None
+
+
+def header_names(raw, mapping=None):
+    """Table names and stored units of a text header's names (``raw``), with notes.
+
+    Returns (names, units, notes), ``units[i]`` the unit text column i's name carries ("" if
+    none). A name is an alias of a canonical column (``Friction`` -> mu, ``Time(s)`` -> time)
+    when its unit, if any, is of that column's kind; a weak name (``Displ`` in a length unit)
+    takes its role only when no other column holds or could hold it. ``mapping`` ({role: raw
+    name}) names columns outright (``find_column``); a column that would have held a mapped
+    role keeps its own name. Other columns keep their base name sanitised (``Temp(°C)`` ->
+    temp), or their whole name when two bases collide. Raises DataError (without the file's
+    name) for a mapped column the header lacks."""
+    mapping = mapping or {}
+    split = [split_unit(r) for r in raw]
+    names, notes = [], []
+    for (base, unit), r in zip(split, raw):
+        target = _alias(base)
+        if target in mapping:
+            target = None
+        elif target is not None and unit and _kind(unit) != COLUMNS[target]:
+            notes.append(f"column {str(r).strip()!r} is in {unit!r}, not a unit of {target!r} "
+                         f"[{COLUMNS[target] or '-'}]: not taken as {target!r}")
+            target = None
+        names.append(target)
+    mapped = _mapped_positions(raw, mapping)
+    for role in sorted(set(_WEAK.values()) - set(names) - set(mapping)):
+        notes += _weak_role(role, raw, split, names, mapped)
+    plain = [sanitise(base) if unit else sanitise(r) for (base, unit), r in zip(split, raw)]
+    clash = {p for p in plain if plain.count(p) > 1}
+    names = [n if n is not None else (sanitise(r) if p in clash else p)
+             for n, p, r in zip(names, plain, raw)]
+    exact = {str(n).strip() for n in raw} & set(COLUMNS)  # as canonical_names: lp_disp beats LP_disp
+    names = [str(r).strip() if (n in exact and str(r).strip() != n) else n for r, n in zip(raw, names)]
+    for i, role in mapped.items():
+        names[i] = role
+    return names, [unit for _, unit in split], notes
+
+
+def _mapped_positions(raw, mapping):
+    """{header position: role} of a column map ({role: raw name})."""
+    stripped = [str(r).strip() for r in raw]
+    out = {}
+    for role, source in mapping.items():
+        found = find_column(stripped, str(source).strip())
+        if found is None:
+            raise DataError(f"column map names {source!r} for {role!r}, but the file has no such "
+                            f"column; its columns are {stripped}")
+        out[stripped.index(found)] = role
+    return out
+
+
+def _weak_role(role, raw, split, names, mapped):
+    """Give ``role`` to the one weak candidate column (see header_names); returns notes."""
+    free = [i for i in range(len(raw)) if names[i] is None and i not in mapped]
+    weak = [i for i in free if _WEAK.get(squash(split[i][0])) == role and split[i][1]
+            and _kind(split[i][1]) == COLUMNS[role]]
+    if not weak:
+        return []
+    kin = sorted(set(weak) | {i for i in free if _KIN[role] in squash(split[i][0]) and split[i][1]
+                              and _kind(split[i][1]) == COLUMNS[role]})
+    if len(kin) == 1:
+        names[weak[0]] = role
+        return [f"column {str(raw[weak[0]]).strip()!r} taken as {role!r} (the only one of its kind)"]
+    return [f"columns {[str(raw[i]).strip() for i in kin]} could each be {role!r}: none taken "
+            f"(name one: --columns {role}=NAME)"]
+
+
+def _alias(base):
+    """Canonical column of a base name through the aliases (and unit suffixes), or None."""
+    key = squash(base)
+    if key not in ALIASES:
+        key = next((key[: -len(x)] for x in _SUFFIXES
+                    if key.endswith(x) and key[: -len(x)] in ALIASES), key)
+    return ALIASES.get(key)

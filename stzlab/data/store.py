@@ -53,6 +53,7 @@ class ParquetStore:
                 raise DataError(f"{path}: column {name!r} has type {kind}; expected numbers")
         stored = _stored_attrs(handle, self.path)
         self.attrs = {"source": self.path, "units": stored.get("units", {}), "format": "parquet"}
+        self._factor = {n: _factor(n, self._source[n], self.attrs["units"]) for n in self.names}
         self._handle = None
 
     def __getstate__(self):
@@ -79,6 +80,8 @@ class ParquetStore:
                 raise DataError(f"{self.path}: column {name!r} has type {column.type}; "
                                 f"expected numbers") from None
             rows = values[offset:offset + stop - start]
+            if self._factor.get(name, 1.0) != 1.0:  # e.g. time=Time(ms): to the lab unit
+                rows = rows * self._factor[name]
             # a few rows of a large row group: copy them, or the view keeps the whole group alive
             out[name] = rows.copy() if 2 * rows.size < values.size else rows
         return out
@@ -91,6 +94,17 @@ class ParquetStore:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _factor(name, source, units):
+    """Factor taking the Parquet column ``source`` to ``name``'s lab unit: from its stored
+    unit, else the unit in its name (``Time(ms)``); 1 when unknown or another kind."""
+    from ..units import COLUMNS
+    from .columns import normalise_unit, split_unit
+
+    stored = units.get(source) or split_unit(source)[1]
+    unit, factor = normalise_unit(stored) if stored else ("", 1.0)
+    return factor if unit == COLUMNS.get(name) else 1.0
 
 
 SPILL_ROWS = 1_000_000  # rows per chunk while a file is read into a SpilledStore

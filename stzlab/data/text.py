@@ -9,6 +9,8 @@ Trailing all-zero rows (truncated exports pad with zeros) are dropped with a war
 Data are parsed by pandas' C engine into float64.
 """
 
+import os
+
 import numpy as np
 import pandas as pd
 
@@ -41,7 +43,7 @@ def _binary(src):
     """A context manager giving a binary handle on ``src`` (a path or an open stream)."""
     import contextlib
 
-    return open(src, "rb") if isinstance(src, str) else contextlib.nullcontext(src)
+    return open(src, "rb") if isinstance(src, (str, os.PathLike)) else contextlib.nullcontext(src)
 
 
 def _decode(raw):
@@ -191,25 +193,12 @@ def _one_line(exc):
 
 
 def resolve_names(raw, mapping, path):
-    """Table names for raw header names: through ``mapping`` ({role: raw name}) where it
-    names a column, through the aliases elsewhere (a column whose alias is a mapped role
-    keeps its sanitised name). Raises DataError for a mapped column the file lacks."""
-    if mapping is None:
-        return cols.canonical_names(raw)
-    stripped = [r.strip() for r in raw]
-    names = cols.canonical_names(raw)
-    plain = cols.canonical_names(raw, aliases=False)
-    names = [p if n in mapping else n for n, p in zip(names, plain)]
-    folded = [r.casefold() for r in stripped]
-    for target, source in mapping.items():
-        if source in stripped:  # the exact name first, then the only one equal but for case
-            names[stripped.index(source)] = target
-        elif folded.count(source.strip().casefold()) == 1:
-            names[folded.index(source.strip().casefold())] = target
-        else:
-            raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file "
-                            f"has no such column; its columns are {stripped}")
-    return names
+    """(names, units, notes) of raw header names: ``columns.header_names`` (aliases, units
+    in the names, weak roles, the column map {role: raw name}), naming ``path`` in errors."""
+    try:
+        return cols.header_names(raw, mapping)
+    except DataError as exc:
+        raise DataError(f"{path}: {exc}") from None
 
 
 def layout(path, columns=None):
@@ -232,14 +221,19 @@ def layout(path, columns=None):
     # a units row holds unit names and no number; a data row with one mistyped cell is data
     second = split(head[1], sep)[index:] if len(head) > 1 else []
     units_row = any(t and not _is_number(t) for t in second) and not any(t and _is_number(t) for t in second)
-    names = resolve_names(raw[index:], columns, path)
+    names, named_units, notes = resolve_names(raw[index:], columns, path)
     cols.check_duplicates(raw[index:], names, path)
     if index:
-        names = [INDEX] + names
+        names, named_units = [INDEX] + names, [""] + named_units
     nheader = 2 if units_row else 1
+    row = split(head[1], sep) if units_row else []
+    row += [""] * (len(names) - len(row))
+    # a units row wins over the unit in a name; an empty cell takes the name's
+    stored = {n: (r if units_row and r else u) for n, r, u in zip(names, row, named_units)
+              if (units_row and r) or u}
     return {"label": label, "sep": sep, "raw": raw, "names": names, "nheader": nheader,
             "skip": len(comments) + nheader, "comments": [c for c in comments if c],
-            "stored": dict(zip(names, split(head[1], sep))) if units_row else {},
+            "stored": stored, "notes": notes, "units_row": units_row,
             "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
                        + (", unnamed index column" if index else ""),
             "index": index}
@@ -281,8 +275,11 @@ def _drop_index(table, lay, path, first_row=0):
 def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0,
             names=None):
     table, notes = _drop_index(table, lay, path, first_row)
-    if not lay["stored"] and any(n in cols.COLUMNS for n in lay["names"]):
-        notes.append("no units row: canonical columns assumed in canonical units")
+    notes += lay["notes"]
+    unitless = [n for n in lay["names"] if n in cols.COLUMNS and n not in lay["stored"]]
+    if not lay["units_row"] and unitless:
+        notes.append("no units row: canonical columns assumed in canonical units"
+                     + (f" ({', '.join(unitless)})" if len(unitless) < len(lay["names"]) else ""))
     return finish_table(table, path, digest, fmt, lay["variant"], lay["stored"], dropped,
                         require, t_before, first_row, notes,
                         extra={"comments": lay["comments"]} if lay["comments"] else None,
