@@ -259,6 +259,23 @@ def attributes(columns, *, path, digest, fmt, variant, units, warnings, extra=No
     return attrs
 
 
+#: the columns a missing shear stress is derived from
+SHEAR_FROM = ("mu", "normal_stress")
+
+
+def derive_shear_stress(table, units, required, warnings):
+    """Add ``shear_stress`` [MPa] = mu × normal_stress to ``table`` (a DataFrame, in lab
+    units) when it is required but absent and both are present: records of friction
+    rigs (INGV's BRAVA exports, for one) give friction and normal stress only. ``units`` and
+    ``warnings`` are updated; returns the attrs to add ({"derived": {...}} or {})."""
+    if "shear_stress" not in required or "shear_stress" in table or not all(c in table for c in SHEAR_FROM):
+        return {}
+    table["shear_stress"] = table["mu"].to_numpy(dtype=np.float64) * table["normal_stress"].to_numpy(dtype=np.float64)
+    units["shear_stress"] = "MPa"
+    warnings.append("no shear-stress column: shear_stress = mu × normal_stress [MPa]")
+    return {"derived": {"shear_stress": "mu * normal_stress"}}
+
+
 def require(table, required, path):
     """Raise DataError naming the required columns missing from ``table`` (a DataFrame, or
     a mapping of column name to values)."""

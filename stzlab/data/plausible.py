@@ -86,6 +86,8 @@ def with_normal_stress(table, mpa):
     if "normal_stress" in out.columns:
         out = out.rename(columns={"normal_stress": "normal_stress_file"})
     out["normal_stress"] = value
+    if "shear_stress" in (attrs.get("derived") or {}) and "mu" in out.columns:
+        out["shear_stress"] = out["mu"].to_numpy(dtype=float) * value  # derived from the replaced one
     out.attrs.update(attrs)
     units = dict(attrs.get("units", {}))
     if "normal_stress" in units:

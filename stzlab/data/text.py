@@ -241,20 +241,25 @@ def layout(path, columns=None):
 
 def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_before=None,
                  first_row=0, notes=(), extra=None, names=None):
-    """Shared tail of the text readers: warnings, the columns ``names`` kept (None: all),
-    required columns, time check (continued from ``t_before`` for chunks), unit conversion
-    and the metadata convention."""
+    """Shared tail of the text readers: warnings, unit conversion, a required shear stress
+    derived from friction and normal stress (``meta.derive_shear_stress``), the columns
+    ``names`` kept (None: all), required columns, time check (continued from ``t_before``
+    for chunks) and the metadata convention."""
     if names is not None:
-        table = table[[c for c in table.columns if c in names]]
+        table = table[[c for c in table.columns if c in names or c in meta.SHEAR_FROM]]
     warnings = source.notes(source.describe(path)) + list(notes)
     if dropped:
         warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
+    units = cols.apply_units(table, stored, warnings)
+    derived = meta.derive_shear_stress(table, units, require, warnings)
+    if names is not None:
+        table = table[[c for c in table.columns if c in names]]
     meta.require(table, require, path)
     if "time" in table:
         meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=t_before)
-    units = cols.apply_units(table, stored, warnings)
+    extra = {"rows_dropped": dropped, **(extra or {}), **derived}
     return meta.finish(table, path=path, digest=digest, fmt=fmt, variant=variant, units=units,
-                       warnings=warnings, extra={"rows_dropped": dropped, **(extra or {})})
+                       warnings=warnings, extra=extra)
 
 
 def _drop_index(table, lay, path, first_row=0):

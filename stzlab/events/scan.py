@@ -305,7 +305,9 @@ def _glitch_rise_short(t, tau, lo, hi, fast):
     b = int(np.searchsorted(t, hi, side="right"))
     tt, yy = t[a:b], tau[a:b]
     d = np.diff(yy)
-    r = np.convolve(d, np.ones(3), "same") / np.convolve(np.diff(tt), np.ones(3), "same")
+    # 'same' centred on each difference: for 2 differences np.convolve's 'same' has 3 values
+    r = (np.convolve(d, np.ones(3))[1:1 + d.size]
+         / np.convolve(np.diff(tt), np.ones(3))[1:1 + d.size])
     edges = np.diff((r > fast).astype(np.int8), prepend=0, append=0)
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     if starts.size == 0:
