@@ -62,7 +62,7 @@ def test_missing_columns_and_missing_file(tmp_path, capsys):
     bad = tmp_path / "bad.csv"
     bad.write_text("time,mu\n0,0.6\n1,0.6\n")
     assert main(["fit", "rsf", str(bad), "--stiffness", "fit", "--rows", "0:2"]) == 2
-    assert "missing column(s) lp_disp" in capsys.readouterr().err
+    assert "missing required column(s) ['lp_disp']" in capsys.readouterr().err
     assert main(["fit", "rsf", str(tmp_path / "none.csv"), "--stiffness", "fit", "--rows", "0:2"]) == 2
     assert "none.csv: no such file" in capsys.readouterr().err
 

@@ -9,6 +9,7 @@ test enumerate them.
 
 import math
 import os
+import sys
 from dataclasses import dataclass
 
 from ..errors import DataError, LoadingError
@@ -158,3 +159,53 @@ def _shown(value):
 
 def _sep(where):
     return "" if where.endswith("=") else " "
+
+
+#: the readers a reading command can be told to use (--format)
+READERS = ("look", "xlook_ascii", "text", "generic", "parquet")
+
+
+def add_record_options(p, file=True):
+    """--format, --columns ROLE=NAME,... and --normal-stress MPA (and FILE): what every
+    command reading a record accepts (``read``, ``info``, ``reduce``, ``events``, ``fit``)."""
+    if file:
+        add_input(p, "file", metavar="FILE", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
+    p.add_argument("--format", choices=READERS, default=None,
+                   help="reader to use (default: detected from the content)")
+    p.add_argument("--columns", default=None, metavar="ROLE=NAME,...",
+                   help="which column holds which role, e.g. time=t_s,shear_stress=Shr2 or "
+                        "lp_disp='Displ(microns)' (other columns keep their aliases)")
+    p.add_argument("--normal-stress", type=float, default=None, metavar="MPA",
+                   help="constant normal stress [MPa] for records whose normal-stress column is "
+                        "absent or not the applied stress (the recorded column is kept under "
+                        "another name, docs/io.md)")
+
+
+def read_record(path, args, require=("time",), command=None):
+    """Table from ``path`` with the record options of ``args`` (--format, --columns,
+    --normal-stress) applied; every plausibility warning (``stzlab.data.plausible``) goes to
+    stderr as one line prefixed by the command. A required shear stress that only a constant
+    --normal-stress can give (a friction-only record) is formed from it."""
+    from .. import data
+    from ..data import meta, plausible
+
+    constant = getattr(args, "normal_stress", None)
+    need = tuple(require) if constant is None else tuple(r for r in require if r != "shear_stress")
+    table = data.read(path, format=getattr(args, "format", None),
+                      columns=getattr(args, "columns", None), require=need)
+    if constant is not None:
+        table = plausible.with_normal_stress(table, constant)
+        meta.require(table, require, path)
+    table.attrs["plausibility"] = plausibility(table, path, command or getattr(args, "command", None))
+    return table
+
+
+def plausibility(table, path, command):
+    """Plausibility warnings of ``table`` (``stzlab.data.plausible``), each printed to stderr
+    as one line prefixed by the command; returns them (they go into the output's attrs)."""
+    from ..data import plausible
+
+    doubts = plausible.check(table)
+    for line in doubts:
+        print(f"stzlab {command or 'stzlab'}: warning: {path}: {line}", file=sys.stderr)
+    return doubts

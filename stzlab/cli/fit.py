@@ -10,11 +10,9 @@ import math
 import pathlib
 import sys
 
-import pandas as pd
-
 from ..errors import DataError, FitError
 from ..data.writers import write_text
-from ._common import JSON, add_input, add_output
+from ._common import JSON, add_input, add_output, add_record_options, read_record
 
 
 def register(sub):
@@ -35,6 +33,7 @@ def _add_rsf(models):
                             description="Fit a, b, Dc (and k) of a rate-and-state spring-slider to the velocity "
                                         "step(s) in a window of a reduced table (time [s], lp_disp [µm], mu).")
     add_input(cmd, "file", metavar="FILE", help="reduced table (CSV/Parquet) with columns time, lp_disp, mu")
+    add_record_options(cmd, file=False)
     cmd.add_argument("--law", default="aging", help="state evolution law: aging, slip or prz (default aging)")
     cmd.add_argument("--stiffness", required=True, metavar="K|fit",
                      help="machine stiffness k [1/µm] held fixed, or 'fit' to fit it")
@@ -58,6 +57,9 @@ def _add_stz(models):
                                         "peak and trough friction, thickness drop) and/or pointwise after aligning "
                                         "the first event.")
     add_input(cmd, "file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output")
+    add_record_options(cmd, file=False)
+    cmd.add_argument("--time", metavar="START:END", help="fit this time window of the record [s], inclusive "
+                                                         "(default: all of it)")
     cmd.add_argument("--vary", required=True, metavar="NAMES", help="comma-separated parameters, e.g. mu2,B,p1,r")
     add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
@@ -82,7 +84,7 @@ def run_stz(args):
     if not vary:
         raise FitError("--vary: name at least one parameter")
     out = pathlib.Path(args.out) if args.out else None
-    table = read_table(args.file)
+    table = read_stz_record(args)
     missing = [c for c in ("time", "shear_stress", "lp_disp", "normal_stress") if c not in table]
     if missing:
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
@@ -148,23 +150,28 @@ def _velocities(text):
     return v
 
 
-def read_table(path):
-    """A reduced table from FILE: stzlab.data.read when available, else CSV (pandas)."""
-    path = pathlib.Path(path)
-    if not path.is_file():
-        raise DataError(f"{path}: file not found")
-    try:
-        from ..data import read
-    except ImportError:
-        read = None
-    if read is not None:
-        return read(path)
-    try:
-        if path.suffix.lower() in (".parquet", ".pq"):
-            return pd.read_parquet(path)
-        return pd.read_csv(path, skipinitialspace=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise DataError(f"{path}: not a readable table ({' '.join(str(exc).split())})") from None
+#: what each fit reads from its record (a missing shear stress or friction is derived from
+#: the other two: ``stzlab.data.meta.derive_shear_stress``)
+RSF_COLUMNS = ("time", "lp_disp", "mu")
+STZ_COLUMNS = ("time", "shear_stress", "lp_disp")
+
+
+def read_stz_record(args):
+    """The record of ``fit stz``: read as every reading command reads (``--format``,
+    ``--columns``, ``--normal-stress``, plausibility warnings), cut to ``--time START:END``."""
+    table = read_record(args.file, args, require=STZ_COLUMNS, command="fit stz")
+    if args.time is None:
+        return table
+    lo, hi = _range(args.time, float, "--time")
+    t = table["time"].to_numpy(dtype=float)
+    keep = (t >= (-math.inf if lo is None else lo)) & (t <= (math.inf if hi is None else hi))
+    if keep.sum() < 10:
+        raise FitError(f"{args.file}: --time {args.time} keeps {int(keep.sum())} rows of {len(t)} "
+                       f"(time {t[0]:g}..{t[-1]:g} s); a fit needs at least 10")
+    attrs = dict(table.attrs)
+    table = table[keep].reset_index(drop=True)
+    table.attrs.update(attrs)
+    return table
 
 
 def run_rsf(args):
@@ -178,7 +185,7 @@ def run_rsf(args):
     rows = _range(args.rows, int, "--rows") if args.rows else None
     time = _range(args.time, float, "--time") if args.time else None
     report_path = pathlib.Path(args.report) if args.report else None
-    table = read_table(args.file)
+    table = read_record(args.file, args, require=RSF_COLUMNS, command="fit rsf")
     window = fit.window_from_table(table, rows=rows, time=time, velocities=_velocities(args.velocities),
                                    source=str(args.file))
     if k is None:  # two starts, the a-k-Dc valley has several minima (docs/rsf.md §5)

@@ -1,50 +1,12 @@
 """``stzlab read FILE --out tidy.csv|.parquet``: any supported file -> a tidy table."""
 
 import pathlib
-import sys
 
-from ._common import TABLE, add_input, add_output
-
-
-def add_record_arguments(p, file=True):
-    """--format, --columns ROLE=NAME,... and --normal-stress MPA (and FILE): what every
-    command reading a record accepts."""
-    if file:
-        add_input(p, "file", metavar="FILE", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
-    p.add_argument("--format", choices=["look", "xlook_ascii", "text", "generic", "parquet"], default=None,
-                   help="reader to use (default: detected from the content)")
-    p.add_argument("--columns", default=None, metavar="ROLE=NAME,...",
-                   help="which column holds which role, e.g. time=t_s,shear_stress=Shr2 "
-                        "(other columns keep their aliases)")
-    p.add_argument("--normal-stress", type=float, default=None, metavar="MPA",
-                   help="constant normal stress [MPa] for records whose normal-stress column is "
-                        "absent or not the applied stress (the recorded column is kept under "
-                        "another name, docs/io.md)")
+from ._common import TABLE, add_input, add_output, add_record_options, plausibility, read_record  # noqa: F401
 
 
-def read_record(path, args, require=("time",), command=None):
-    """Table from ``path`` with the record options of ``args`` applied; every plausibility
-    warning (``stzlab.data.plausible``) goes to stderr as one line prefixed by the command."""
-    from .. import data
-    from ..data import plausible
-
-    table = data.read(path, format=getattr(args, "format", None),
-                    columns=getattr(args, "columns", None), require=require)
-    if getattr(args, "normal_stress", None) is not None:
-        table = plausible.with_normal_stress(table, args.normal_stress)
-    table.attrs["plausibility"] = _plausibility(table, path, command or getattr(args, "command", None))
-    return table
-
-
-def _plausibility(table, path, command):
-    """Plausibility warnings of ``table`` (``stzlab.data.plausible``), each printed to stderr
-    as one line prefixed by the command; returns them (they go into the output's attrs)."""
-    from ..data import plausible
-
-    doubts = plausible.check(table)
-    for line in doubts:
-        print(f"stzlab {command or 'stzlab'}: warning: {path}: {line}", file=sys.stderr)
-    return doubts
+#: the shared reading options (``_common.add_record_options``), under its former name here
+add_record_arguments = add_record_options
 
 
 def _streams(args):
@@ -66,7 +28,7 @@ def add_input_arguments(p, out=True):
     add_input(p, "file", metavar="FILE", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
     if out:
         add_output(p, "--out", suffixes=TABLE, required=True, help="output .csv or .parquet (never the input)")
-    add_record_arguments(p, file=False)
+    add_record_options(p, file=False)
     if out:
         p.add_argument("--no-units-row", action="store_true",
                        help="CSV: write only the names row (no second row of units)")
@@ -89,7 +51,7 @@ def run(args):
 
         rows, ncols = convert.look_to_parquet(
             args.file, args.out, keep=plausible.COLUMNS,
-            annotate=lambda kept: {"plausibility": _plausibility(kept, args.file, "read")})
+            annotate=lambda kept: {"plausibility": plausibility(kept, args.file, "read")})
     else:
         table = read_record(args.file, args)
         data.write(table, args.out, units_row=not args.no_units_row)

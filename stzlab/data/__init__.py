@@ -56,16 +56,14 @@ def _resolve(path, format, columns):
     check_input_file(path)
     if format is None:
         format = sniff_format(path)
-        if columns is not None and format == "text":
-            format = "generic"
+    if columns is not None and format == "text":
+        format = "generic"  # a text table with a column map
     if format == "generic":
         if columns is None:
             raise DataError(f"{path}: format 'generic' needs a column map (columns=...)")
     elif format not in MODULES:
-        raise DataError(f"{path}: unknown format {format!r}; use one of {list(FORMATS)}")
-    elif columns is not None and format == "text":
-        raise DataError(f"{path}: a column map works with format 'generic' only, not {format!r} "
-                        f"(for a CSV/TSV table give no format, or 'generic')")
+        extra = " (a column map works with text tables, Parquet, look and xlook ASCII files)" if columns else ""
+        raise DataError(f"{path}: unknown format {format!r}; use one of {list(FORMATS)}{extra}")
     return path, format
 
 

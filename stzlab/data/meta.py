@@ -259,21 +259,31 @@ def attributes(columns, *, path, digest, fmt, variant, units, warnings, extra=No
     return attrs
 
 
-#: the columns a missing shear stress is derived from
-SHEAR_FROM = ("mu", "normal_stress")
+#: the columns a missing shear stress or friction is derived from
+DERIVED_FROM = ("mu", "normal_stress", "shear_stress")
 
 
 def derive_shear_stress(table, units, required, warnings):
-    """Add ``shear_stress`` [MPa] = mu × normal_stress to ``table`` (a DataFrame, in lab
-    units) when it is required but absent and both are present: records of friction
-    rigs (INGV's BRAVA exports, for one) give friction and normal stress only. ``units`` and
-    ``warnings`` are updated; returns the attrs to add ({"derived": {...}} or {})."""
-    if "shear_stress" not in required or "shear_stress" in table or not all(c in table for c in SHEAR_FROM):
-        return {}
-    table["shear_stress"] = table["mu"].to_numpy(dtype=np.float64) * table["normal_stress"].to_numpy(dtype=np.float64)
-    units["shear_stress"] = "MPa"
-    warnings.append("no shear-stress column: shear_stress = mu × normal_stress [MPa]")
-    return {"derived": {"shear_stress": "mu * normal_stress"}}
+    """Add a required column that the record lacks but whose two companions it holds
+    (``table``: a DataFrame in lab units): ``shear_stress`` [MPa] = mu × normal_stress
+    (friction rigs such as INGV's BRAVA export friction and normal stress only), or ``mu`` =
+    shear_stress / normal_stress. ``units`` and ``warnings`` are updated; returns the attrs
+    to add ({"derived": {column: formula}} or {})."""
+    have = set(table.columns)
+    if "shear_stress" in required and "shear_stress" not in have and have >= {"mu", "normal_stress"}:
+        table["shear_stress"] = (table["mu"].to_numpy(dtype=np.float64)
+                                 * table["normal_stress"].to_numpy(dtype=np.float64))
+        units["shear_stress"] = "MPa"
+        warnings.append("no shear-stress column: shear_stress = mu × normal_stress [MPa]")
+        return {"derived": {"shear_stress": "mu * normal_stress"}}
+    if "mu" in required and "mu" not in have and have >= {"shear_stress", "normal_stress"}:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            table["mu"] = (table["shear_stress"].to_numpy(dtype=np.float64)
+                           / table["normal_stress"].to_numpy(dtype=np.float64))
+        units["mu"] = ""
+        warnings.append("no friction column: mu = shear_stress / normal_stress")
+        return {"derived": {"mu": "shear_stress / normal_stress"}}
+    return {}
 
 
 def require(table, required, path):

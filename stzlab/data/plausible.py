@@ -86,14 +86,23 @@ def with_normal_stress(table, mpa):
     if "normal_stress" in out.columns:
         out = out.rename(columns={"normal_stress": "normal_stress_file"})
     out["normal_stress"] = value
-    if "shear_stress" in (attrs.get("derived") or {}) and "mu" in out.columns:
-        out["shear_stress"] = out["mu"].to_numpy(dtype=float) * value  # derived from the replaced one
+    derived = dict(attrs.get("derived") or {})
+    notes = [f"normal_stress set to the constant {value:g} MPa (--normal-stress)"]
+    if "mu" in out.columns and ("shear_stress" in derived or "shear_stress" not in out.columns):
+        out["shear_stress"] = out["mu"].to_numpy(dtype=float) * value  # friction x the applied stress
+        derived["shear_stress"] = "mu * normal_stress"
+        notes.append(f"shear_stress = mu × {value:g} MPa (the record has friction, no shear stress)")
+    elif "mu" in derived and "shear_stress" in out.columns:
+        out["mu"] = out["shear_stress"].to_numpy(dtype=float) / value
     out.attrs.update(attrs)
+    if derived:
+        out.attrs["derived"] = derived
     units = dict(attrs.get("units", {}))
     if "normal_stress" in units:
         units["normal_stress_file"] = units["normal_stress"]
     units["normal_stress"] = "MPa"
     out.attrs["units"] = units
-    out.attrs["warnings"] = list(attrs.get("warnings", [])) + [
-        f"normal_stress set to the constant {value:g} MPa (--normal-stress)"]
+    if "shear_stress" in derived:
+        units["shear_stress"] = "MPa"
+    out.attrs["warnings"] = list(attrs.get("warnings", [])) + notes
     return out

@@ -120,7 +120,9 @@ class SpilledStore:
         self.attrs, self.n_rows, finite = {}, 0, {}
         handles = {}
         try:
-            for chunk in iter_chunks(path, rows, format=format, columns=columns, require=require,
+            # with a constant normal stress, a friction-only record gets its shear stress from it
+            need = require if normal_stress is None else tuple(r for r in require if r != "shear_stress")
+            for chunk in iter_chunks(path, rows, format=format, columns=columns, require=need,
                                      names=names):
                 if normal_stress is not None:
                     chunk = plausible.with_normal_stress(chunk, normal_stress)

@@ -246,7 +246,7 @@ def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_
     ``names`` kept (None: all), required columns, time check (continued from ``t_before``
     for chunks) and the metadata convention."""
     if names is not None:
-        table = table[[c for c in table.columns if c in names or c in meta.SHEAR_FROM]]
+        table = table[[c for c in table.columns if c in names or c in meta.DERIVED_FROM]]
     warnings = source.notes(source.describe(path)) + list(notes)
     if dropped:
         warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
