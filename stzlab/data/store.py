@@ -9,6 +9,7 @@ reads ranges back with ``numpy.fromfile``, so memory holds one range, never the 
 Both pickle as paths, so dask workers on the same machine read them too.
 """
 
+import contextlib
 import os
 
 import numpy as np
@@ -137,15 +138,31 @@ class SpilledStore:
                     values.tofile(handles[name])
                     finite[name] = finite.get(name, False) or bool(np.isfinite(values).any())
                 self.n_rows += len(chunk)
-        except BaseException:
-            self.close()
+        except BaseException as exc:
+            self._fail(path, exc, handles)
             raise
         finally:
             for handle in handles.values():
-                handle.close()
+                with contextlib.suppress(OSError):  # a full disk already reported
+                    handle.close()
         # a column that is NaN throughout is absent (as in a table), except the required ones
         self.names = tuple(n for n in names if n in finite and (finite[n] or n in ("time", "shear_stress")))
         self.attrs["source"] = str(path)
+
+    def _fail(self, path, exc, handles):
+        """Clean up after a failed spill; a full disk becomes one DataError naming it (and
+        the room that was left)."""
+        error = None
+        if writers.disk_full(exc):
+            error = writers.disk_full_error(
+                path, os.path.dirname(self.dir), f"spilling the record's columns to temporary "
+                f"files there ({self.n_rows} rows done)", "set TMPDIR to a directory with more room")
+        for handle in handles.values():
+            with contextlib.suppress(OSError):
+                handle.close()
+        self.close()
+        if error is not None:
+            raise error from None
 
     def read(self, names, start, stop):
         out = {}

@@ -24,6 +24,7 @@ optionally, a second header row of units. Every writer in ``stzlab.data`` goes t
 """
 
 import contextlib
+import errno
 import json
 import os
 import pathlib
@@ -154,6 +155,29 @@ def _guard_signals(on):
         _PREVIOUS.clear()
 
 
+def disk_full(exc):
+    """True when the OSError ``exc`` says the disk (or the quota) is full: ENOSPC or EDQUOT,
+    arrow's wording of them, or numpy's short write ("N requested and M written")."""
+    text = str(exc)
+    return isinstance(exc, OSError) and (
+        exc.errno in (errno.ENOSPC, errno.EDQUOT) or "No space left" in text
+        or "quota exceeded" in text.lower() or ("requested and" in text and "written" in text))
+
+
+def _free(directory):
+    try:
+        free = shutil.disk_usage(directory).free
+    except OSError:
+        return "unknown"
+    return f"{free / 1e6:.3g} MB" if free >= 1e5 else f"{free} bytes"
+
+
+def disk_full_error(path, directory, doing, advice):
+    """The one message of a write that ran out of room: the file, where, how much room is
+    left, what was being done and what to do."""
+    return DataError(f"{path}: disk full in {directory} ({_free(directory)} free) while {doing}; {advice}")
+
+
 @contextlib.contextmanager
 def atomic_output(path):
     """Yield a temporary file name beside the target of ``path``; rename it over the target
@@ -172,8 +196,11 @@ def atomic_output(path):
         else:
             os.replace(tmp, target)
             _LIVE.pop(tmp, None)
-    except BaseException:
+    except BaseException as exc:
         _discard(tmp)
+        if disk_full(exc):
+            raise disk_full_error(path, target.parent, "writing it",
+                                  "nothing was written (free some space or write elsewhere)") from None
         raise
     finally:
         _guard_signals(False)
