@@ -41,14 +41,61 @@ def describe(table):
     }
 
 
+def header_names(path):
+    """Column names of a text or Parquet table's header (None for other formats)."""
+    from ..data import format_of, text
+
+    fmt = format_of(path)
+    if fmt == "parquet":
+        import pyarrow.parquet as pq
+
+        return list(pq.ParquetFile(path).schema_arrow.names)
+    if fmt != "text":
+        return None
+    head = [line for line in text.read_head(path, 101) if line.strip() and not line.lstrip().startswith("#")]
+    return text.split(head[0], text.separator(head[0])[1]) if head else None
+
+
+def describe_catalogue(table):
+    """JSON-ready description of an event catalogue (``stzlab events --out``)."""
+    a = table.attrs
+    onset = table["t_onset"].to_numpy(dtype=float)
+    classes = table["event_class"].astype(str).value_counts().to_dict() if len(table) else {}
+    return {"source": a.get("source"), "format": "catalogue", "variant": "stzlab events catalogue",
+            "rows": int(len(table)), "n_events": int(len(table)),
+            "columns": [{"name": c, "unit": a.get("units", {}).get(c, "")} for c in table.columns],
+            "onsets_s": [float(onset.min()), float(onset.max())] if len(onset) else None,
+            "event_classes": {str(k): int(v) for k, v in classes.items()}}
+
+
+def _print_catalogue(info):
+    print(f"file      {info['source']}")
+    print(f"format    event catalogue ({info['n_events']} event(s), one row each)")
+    if info["onsets_s"] is not None:
+        print(f"onsets    {info['onsets_s'][0]:g} .. {info['onsets_s'][1]:g} s")
+    if info["event_classes"]:
+        print("classes   " + ", ".join(f"{k}: {v}" for k, v in info["event_classes"].items()))
+    print("columns")
+    for c in info["columns"]:
+        print(f"          {c['name']:<18} [{c['unit'] or '-'}]")
+
+
 def run(args):
     import contextlib
     import io as _io
 
+    from ..events.catalogue import is_catalogue, read_catalogue
     from .read import read_record
 
+    if args.columns is None and args.format is None and is_catalogue(header_names(args.file) or ()):
+        info = describe_catalogue(read_catalogue(args.file))
+        if args.json:
+            print(json.dumps(info, indent=2, ensure_ascii=False))
+        else:
+            _print_catalogue(info)
+        return 0
     with contextlib.redirect_stderr(_io.StringIO()):  # info lists the warnings itself
-        table = read_record(args.file, args)
+        table = read_record(args.file, args, require=())
     info = describe(table)
     if args.json:
         print(json.dumps(info, indent=2, ensure_ascii=False))

@@ -91,3 +91,52 @@ def records(table):
     """Rows of a DataFrame as JSON-ready dicts (python scalars, NaN -> None)."""
     return [{k: plain(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
 
+
+
+def is_catalogue(names):
+    """True when the column ``names`` of a table are those of an event catalogue (every
+    catalogue column present: what ``stzlab events --out`` writes)."""
+    return set(CATALOG_COLUMNS) <= {str(n).strip() for n in names}
+
+
+def read_catalogue(path):
+    """An event catalogue written by ``stzlab events --out`` (CSV, or Parquet by its
+    content): numbers as floats (empty cells NaN), the text
+    columns as text; a second row of units is skipped. Raises DataError when a numeric
+    column holds text."""
+    import pyarrow.parquet as pq
+
+    try:
+        with open(path, "rb") as handle:
+            parquet = handle.read(4) == b"PAR1"
+        if parquet:
+            table = pq.read_table(path).to_pandas()
+        else:
+            table = pd.read_csv(path, dtype=str, keep_default_na=False, comment=None,
+                                skipinitialspace=True, compression="infer")
+    except (OSError, ValueError) as exc:
+        raise DataError(f"{path}: cannot read the catalogue: {' '.join(str(exc).split())}") from None
+    if not parquet and len(table) and not _number(table["t_onset"].iloc[0]):
+        table = table.iloc[1:].reset_index(drop=True)  # a units row
+    for name in table.columns:
+        if name in TEXT_COLUMNS or pd.api.types.is_numeric_dtype(table[name]):
+            continue
+        cells = table[name].astype(str).str.strip()
+        values = pd.to_numeric(cells.replace({"": "nan", "None": "nan"}), errors="coerce")
+        bad = values.isna() & ~cells.str.lower().isin(["", "nan", "none", "null"])
+        if bad.any():
+            row = int(np.flatnonzero(bad.to_numpy())[0])
+            raise DataError(f"{path}: catalogue column {name!r}, data row {row}: {cells.iloc[row]!r} "
+                            f"is not a number")
+        table[name] = values.astype(float)
+    table.attrs.update({"source": str(path), "format": "catalogue",
+                        "units": {c: CATALOG_COLUMNS.get(c, "") for c in table.columns}})
+    return table
+
+
+def _number(text):
+    try:
+        float(text)
+    except (TypeError, ValueError):
+        return str(text).strip() == ""
+    return True
