@@ -108,6 +108,11 @@ def _factor(name, source, units):
     return factor if unit == COLUMNS.get(name) else 1.0
 
 
+def _append(values, handle):
+    """Append float64 ``values`` to the open spill file ``handle``."""
+    values.tofile(handle)
+
+
 SPILL_ROWS = 1_000_000  # rows per chunk while a file is read into a SpilledStore
 
 
@@ -135,7 +140,7 @@ class SpilledStore:
                     values = np.ascontiguousarray(chunk[name].to_numpy(dtype=float))
                     if name not in handles:
                         handles[name] = open(os.path.join(self.dir, name + ".f64"), "wb")
-                    values.tofile(handles[name])
+                    _append(values, handles[name])
                     finite[name] = finite.get(name, False) or bool(np.isfinite(values).any())
                 self.n_rows += len(chunk)
         except BaseException as exc:
