@@ -131,12 +131,14 @@ def test_extend_and_glitch_rise_match_on_random_seeds_and_windows():
         lo = rng.uniform(t[0] - 0.1, t[-1])
         hi = lo + rng.choice([0.0, 0.0015, 0.0025, 0.003, 0.01, 0.5, 3.0])  # 0 to ~3000 samples
         fast = rng.uniform(-1.0, 20.0)
-        try:
-            want = ref.glitch_rise(t, tau, lo, hi, fast)
-        except IndexError:  # the numpy pass on a 3-sample window ending in a fast rise
-            with pytest.raises(IndexError):
-                scan.glitch_rise(t, tau, lo, hi, fast)
+        a, b = np.searchsorted(t, lo, side="left"), np.searchsorted(t, hi, side="right")
+        if b - a == 3:  # the reference's np.convolve 'same' gives 3 rates for 2 differences (and
+            # may index past the end): the window's one smoothed rate (tau2 - tau0) / (t2 - t0)
+            # is the rise, its gain tau2 - tau0 when faster than fast
+            gain, rate = tau[a + 2] - tau[a], (tau[a + 2] - tau[a]) / (t[a + 2] - t[a])
+            assert scan.glitch_rise(t, tau, lo, hi, fast) == pytest.approx(gain if rate > fast else 0.0, abs=1e-12)
             continue
+        want = ref.glitch_rise(t, tau, lo, hi, fast)
         assert scan.glitch_rise(t, tau, lo, hi, fast) == want
 
 

@@ -128,7 +128,11 @@ def test_fit_reads_with_the_plausibility_warnings_of_events(tmp_path, capsys):
            np.column_stack((values[:, :3], values[:, 3] * 1e3)))
     assert main(["fit", "rsf", str(kpa), "--stiffness", "fit", "--rows", "1000:4500", "--json"]) == 0
     err = capsys.readouterr().err
-    assert "stzlab fit rsf: warning:" in err and "normal_stress" in err
+    assert f"stzlab fit: warning: {kpa}: column 'normal_stress' has median" in err
+    # a fit that fails after reading reports its error alone (one line, exit 2)
+    assert main(["fit", "rsf", str(kpa), "--stiffness", "fit", "--rows", "1000:4500", "--max-nfev", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("stzlab fit: error:")
 
 
 @pytest.mark.parametrize("path, window, before, after, ratio", [
@@ -238,7 +242,7 @@ def test_full_disk_while_events_spills_names_the_directory(tmp_path, monkeypatch
     def full(values, handle):
         raise OSError(f"{values.size} requested and {values.size // 2} written")
 
-    monkeypatch.setattr(store, "_append", full)
+    monkeypatch.setattr(store, "_append", full, raising=False)
     monkeypatch.setenv("TMPDIR", str(tmp_path))
     import tempfile
 

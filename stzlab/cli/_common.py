@@ -181,11 +181,14 @@ def add_record_options(p, file=True):
                         "another name, docs/io.md)")
 
 
-def read_record(path, args, require=("time",), command=None):
+def read_record(path, args, require=("time",), command=None, defer=False):
     """Table from ``path`` with the record options of ``args`` (--format, --columns,
     --normal-stress) applied; every plausibility warning (``stzlab.data.plausible``) goes to
-    stderr as one line prefixed by the command. A required shear stress that only a constant
-    --normal-stress can give (a friction-only record) is formed from it."""
+    stderr as one line prefixed by the command, at once or, with ``defer``, as a Python
+    warning that ``stzlab.cli.main`` prints only when the command succeeds (a command that
+    can still fail after reading, such as a fit, then reports only its error). A required
+    shear stress that only a constant --normal-stress can give (a friction-only record) is
+    formed from it."""
     from .. import data
     from ..data import meta, plausible
 
@@ -196,7 +199,14 @@ def read_record(path, args, require=("time",), command=None):
     if constant is not None:
         table = plausible.with_normal_stress(table, constant)
         meta.require(table, require, path)
-    table.attrs["plausibility"] = plausibility(table, path, command or getattr(args, "command", None))
+    if defer:
+        import warnings
+
+        table.attrs["plausibility"] = plausible.check(table)
+        for line in table.attrs["plausibility"]:
+            warnings.warn(f"{path}: {line}", UserWarning, stacklevel=2)
+    else:
+        table.attrs["plausibility"] = plausibility(table, path, command or getattr(args, "command", None))
     return table
 
 

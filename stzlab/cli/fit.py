@@ -159,7 +159,7 @@ STZ_COLUMNS = ("time", "shear_stress", "lp_disp")
 def read_stz_record(args):
     """The record of ``fit stz``: read as every reading command reads (``--format``,
     ``--columns``, ``--normal-stress``, plausibility warnings), cut to ``--time START:END``."""
-    table = read_record(args.file, args, require=STZ_COLUMNS, command="fit stz")
+    table = read_record(args.file, args, require=STZ_COLUMNS, command="fit stz", defer=True)
     if args.time is None:
         return table
     lo, hi = _range(args.time, float, "--time")
@@ -185,7 +185,7 @@ def run_rsf(args):
     rows = _range(args.rows, int, "--rows") if args.rows else None
     time = _range(args.time, float, "--time") if args.time else None
     report_path = pathlib.Path(args.report) if args.report else None
-    table = read_record(args.file, args, require=RSF_COLUMNS, command="fit rsf")
+    table = read_record(args.file, args, require=RSF_COLUMNS, command="fit rsf", defer=True)
     window = fit.window_from_table(table, rows=rows, time=time, velocities=_velocities(args.velocities),
                                    source=str(args.file))
     if k is None:  # two starts, the a-k-Dc valley has several minima (docs/rsf.md §5)

@@ -81,6 +81,8 @@ def with_normal_stress(table, mpa):
     value = float(mpa)
     if not (math.isfinite(value) and value > 0):
         raise DataError(f"--normal-stress {mpa!r}: must be a finite number > 0 (MPa)")
+    if not math.isfinite(value * 1e6 * MU_IMPLAUSIBLE):  # in Pa, and times any friction
+        raise DataError(f"--normal-stress {mpa!r}: too large to compute with (MPa)")
     attrs = dict(table.attrs)
     out = table.copy()
     if "normal_stress" in out.columns:
