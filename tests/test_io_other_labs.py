@@ -71,6 +71,24 @@ def test_units_in_names_are_converted_to_lab_units(tmp_path, header, expect):
         np.testing.assert_allclose(table[name].to_numpy(), rows[:, k] * factor, rtol=1e-12)
 
 
+@pytest.mark.parametrize("text", [
+    # BRAVA's header with a tab ending every line
+    "Time(s)\tDispl(microns)\tFriction\tNormal_stress(MPa)\t\n1\t2\t0.6\t20\t\n2\t3\t0.6\t20\t\n",
+    # names with spaces, columns two or more spaces apart; units in brackets
+    "Time (s)  Load point displacement (um)  Friction coefficient [-]  Normal stress [MPa]\n1 2 0.6 20\n2 3 0.6 20\n",
+    # whitespace-separated names with a unit standing alone after each
+    "Time (s) Displ (microns) Friction Normal_stress (MPa)\n1 2 0.6 20\n2 3 0.6 20\n",
+    # CRLF line ends, semicolons, a units-in-name form without brackets
+    "Time_s;LP_Disp_um;mu;Sigma_N\r\n1;2;0.6;20\r\n2;3;0.6;20\r\n",
+])
+def test_header_variants_of_the_same_record(tmp_path, text):
+    path = tmp_path / "v.txt"
+    path.write_bytes(text.encode())
+    table = data.read(path)
+    assert list(table.columns) == ["time", "lp_disp", "mu", "normal_stress"]
+    np.testing.assert_array_equal(table.to_numpy(), [[1, 2, 0.6, 20], [2, 3, 0.6, 20]])
+
+
 def test_a_role_is_taken_only_when_unambiguous(tmp_path):
     rows = [[0.0, 1.0, 2.0, 0.6], [1.0, 2.0, 3.0, 0.6]]
     path = _write(tmp_path / "two.csv", ["Time(s)", "Displ(microns)", "Hor_Displ(microns)", "Friction(MPa)"], rows)

@@ -32,7 +32,8 @@ ALIASES.update({
     # time
     "time": "time", "times": "time", "timesec": "time", "timeinsec": "time",
     # load-point displacement
-    "lpdisp": "lp_disp", "lpdisplacement": "lp_disp",
+    "lpdisp": "lp_disp", "lpdisplacement": "lp_disp", "loadpointdisplacement": "lp_disp",
+    "loadpointdisp": "lp_disp", "lpdispl": "lp_disp",
     # stresses
     "shrstress": "shear_stress", "shearstress": "shear_stress", "tau": "shear_stress",
     "norstress": "normal_stress", "normstress": "normal_stress", "normalstress": "normal_stress",
@@ -41,7 +42,8 @@ ALIASES.update({
     "nordisp": "nor_disp", "ecdisp": "ec_disp",
     "layerthick": "layer_thickness", "layerthickness": "layer_thickness",
     # friction, record number, slip rate
-    "mu": "mu", "friction": "mu", "rec": "rec", "recnum": "rec", "rownum": "rec",
+    "mu": "mu", "friction": "mu", "frictioncoefficient": "mu", "coefficientoffriction": "mu",
+    "frictioncoeff": "mu", "rec": "rec", "recnum": "rec", "rownum": "rec",
     "slipvelocity": "slip_rate", "sliprate": "slip_rate",
     "shearstressmpa": "shear_stress", "normalstressmpa": "normal_stress",
     "sheardisp": "lp_disp", "lpdispum": "lp_disp", "thickness": "layer_thickness",

@@ -10,6 +10,7 @@ Data are parsed by pandas' C engine into float64.
 """
 
 import os
+import re
 
 import numpy as np
 import pandas as pd
@@ -62,8 +63,18 @@ def separator(header):
 
 
 def split(line, sep):
-    """Fields of one header line with separator ``sep`` (as from ``separator``)."""
-    fields = line.split() if sep == r"\s+" else line.split(sep)
+    """Fields of one header line with separator ``sep`` (as from ``separator``). With
+    whitespace, a bracketed unit standing alone joins the name before it (``Time (s)``)."""
+    if sep != r"\s+":
+        fields = line.split(sep)
+    else:
+        fields = []
+        for token in line.split():
+            bracket = token[:1] + token[-1:] in ("()", "[]")
+            if bracket and fields:
+                fields[-1] += " " + token
+            else:
+                fields.append(token)
     return [f.strip().strip('"').strip("'").strip() for f in fields]
 
 
@@ -75,9 +86,13 @@ def _is_number(token):
     return True
 
 
-def _csv_kwargs(names, skiprows, sep):
-    kwargs = {"sep": sep, "header": None, "names": list(range(len(names))), "skiprows": skiprows,
+def _csv_kwargs(names, skiprows, sep, pad=0):
+    """pandas' arguments for the data block; ``pad``: empty fields after the last column of
+    every row (a separator ending each line), parsed and left out."""
+    kwargs = {"sep": sep, "header": None, "names": list(range(len(names) + pad)), "skiprows": skiprows,
               "engine": "c", "encoding_errors": "replace", "skip_blank_lines": True}
+    if pad:
+        kwargs["usecols"] = list(range(len(names)))
     if sep != r"\s+":
         kwargs["skipinitialspace"] = True
     return kwargs
@@ -112,14 +127,14 @@ def _check_nan(table, names, skiprows, first_row, path):
                         f" column {col + 1} ({names[col]!r}); every cell must hold a finite number")
 
 
-def parse_numeric(path, names, skiprows, sep):
+def parse_numeric(path, names, skiprows, sep, pad=0):
     """Parse the data block of a text table into float64 columns named ``names``.
 
     ``skiprows`` header lines are skipped. Raises DataError naming file, line and column
     for a non-numeric cell, a row with too many fields, or a NaN/empty cell. Returns
     (table, dropped) where ``dropped`` counts trailing all-zero rows removed.
     """
-    kwargs = _csv_kwargs(names, skiprows, sep)
+    kwargs = _csv_kwargs(names, skiprows, sep, pad)
     try:
         with source.opened(path) as src:
             table = pd.read_csv(src, dtype=np.float64, **kwargs)
@@ -133,12 +148,12 @@ def parse_numeric(path, names, skiprows, sep):
     return table, dropped
 
 
-def iter_numeric(path, names, skiprows, sep, rows):
+def iter_numeric(path, names, skiprows, sep, rows, pad=0):
     """Chunked ``parse_numeric``: yields (table, first_row, dropped) with at most ``rows``
     rows each; trailing all-zero rows are dropped from the end of the file (``dropped`` is
     non-zero on the last chunk only). All-zero chunks are held back until a non-zero row
     follows, so memory stays ~ one chunk unless the file ends in a long zero run."""
-    kwargs = _csv_kwargs(names, skiprows, sep)
+    kwargs = _csv_kwargs(names, skiprows, sep, pad)
     held, first = [], 0
     try:
         with source.opened(path) as src, pd.read_csv(src, dtype=np.float64, chunksize=int(rows),
@@ -214,6 +229,14 @@ def layout(path, columns=None):
         raise DataError(f"{path}: empty file; expected a header row of column names")
     label, sep = separator(head[0])
     raw = split(head[0], sep)
+    while len(raw) > 1 and raw[-1] == "" and raw[-2] != "":  # a separator ending the header line
+        raw.pop()
+    data_fields = split(head[1], sep) if len(head) > 1 else []
+    if sep == r"\s+" and data_fields and len(raw) != len(data_fields):  # names with spaces,
+        wide = [f.strip() for f in re.split(r"\s{2,}", head[0].strip())]  # two or more apart
+        raw = wide if len(wide) == len(data_fields) else raw
+    pad = len(data_fields) - len(raw)  # ... and each data line: empty fields, left out
+    pad = pad if 0 < pad <= 2 and not any(data_fields[len(raw):]) else 0
     index = len(raw) > 1 and raw[0] == "" and all(raw[1:])  # pandas' df.to_csv() index
     if any(not r for r in raw[index:]):
         raise DataError(f"{path}: empty column name at position {raw.index('', index) + 1} of "
@@ -233,7 +256,7 @@ def layout(path, columns=None):
               if (units_row and r) or u}
     return {"label": label, "sep": sep, "raw": raw, "names": names, "nheader": nheader,
             "skip": len(comments) + nheader, "comments": [c for c in comments if c],
-            "stored": stored, "notes": notes, "units_row": units_row,
+            "stored": stored, "notes": notes, "units_row": units_row, "pad": pad,
             "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
                        + (", unnamed index column" if index else ""),
             "index": index}
@@ -301,7 +324,7 @@ def read(path, require=("time",), columns=None, fmt=NAME):
     """
     lay = layout(path, columns)
     digest = meta.Digest(path)  # hashes while pandas parses
-    table, dropped = parse_numeric(path, lay["names"], lay["skip"], lay["sep"])
+    table, dropped = parse_numeric(path, lay["names"], lay["skip"], lay["sep"], lay["pad"])
     meta.require_rows(table, path, dropped)
     return _finish(table, lay, path, digest, fmt, dropped, require)
 
@@ -314,7 +337,8 @@ def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME, names=Non
     lay = layout(path, columns)
     digest = meta.Digest(path)
     t_before = None
-    for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows):
+    for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows,
+                                              lay["pad"]):
         chunk = _finish(table, lay, path, digest, fmt, dropped, require,
                         t_before=t_before, first_row=first, names=names)
         chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
