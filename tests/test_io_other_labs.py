@@ -211,6 +211,10 @@ def test_nul_padded_csv_is_read_up_to_its_padding(tmp_path):
     got = data.read(padded)
     np.testing.assert_array_equal(got["shear_stress"], [1.0, 2.0, 3.0])
     assert any("NUL bytes from byte" in w for w in got.attrs["warnings"])
+    middle = tmp_path / "middle.csv"  # NUL bytes between lines of text: said, not a look binary
+    middle.write_bytes(plain.read_bytes()[:30] + b"\0" * 8 + plain.read_bytes()[30:])
+    with pytest.raises(DataError, match="lines of text with NUL bytes from byte 30, followed by more text"):
+        data.read(middle)
 
 
 def test_utf8_bom_in_a_data_file_and_in_a_loading_csv(tmp_path, capsys):

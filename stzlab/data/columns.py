@@ -144,12 +144,15 @@ def apply_units(table, stored_units, warnings):
 
 def find_column(columns, name):
     """The column of ``columns`` called ``name``: the exact name, else the only one equal but
-    for case and edge spaces; None when there is none (or several)."""
+    for case and edge spaces, else the one named as ``name`` sanitised; None when there is
+    none (or several)."""
     columns = [str(c) for c in columns]
     if name in columns:
         return name
     folded = [c.strip().casefold() for c in columns]
     key = str(name).strip().casefold()
+    if folded.count(key) != 1:  # a raw name whose table name is sanitised (Hor_Load. -> hor_load)
+        key = sanitise(name)
     return columns[folded.index(key)] if folded.count(key) == 1 else None
 
 

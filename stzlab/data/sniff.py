@@ -28,6 +28,10 @@ def sniff_format(path):
     if parquet.sniff(head):
         return "parquet"
     if b"\0" in head and source.padded_text(path, head) is None:
+        first = head.index(b"\0")
+        if source.looks_like_text(head[:first]):
+            raise DataError(f"{path}: lines of text with NUL bytes from byte {first}, followed by more "
+                            f"text: not a table stzlab can read; remove the NUL bytes (tr -d '\\000')")
         return "look"
     first = head.split(b"\n", 1)[0].decode("latin-1")
     if xlook_ascii.sniff(first):

@@ -37,6 +37,10 @@ def nul_padding_start(path):
     size = os.path.getsize(path)
     end = size
     with open(path, "rb") as handle:
+        if size:
+            handle.seek(size - 1)
+            if handle.read(1) != b"\0":  # the usual case, from the last byte alone
+                return None
         while end > 0:
             start = max(0, end - _BLOCK)
             handle.seek(start)
