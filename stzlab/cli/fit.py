@@ -159,10 +159,10 @@ STZ_COLUMNS = ("time", "shear_stress", "lp_disp")
 def read_stz_record(args):
     """The record of ``fit stz``: read as every reading command reads (``--format``,
     ``--columns``, ``--normal-stress``, plausibility warnings), cut to ``--time START:END``."""
+    lo, hi = _range(args.time, float, "--time") if args.time is not None else (None, None)
     table = read_record(args.file, args, require=STZ_COLUMNS, command="fit stz", defer=True)
     if args.time is None:
         return table
-    lo, hi = _range(args.time, float, "--time")
     t = table["time"].to_numpy(dtype=float)
     keep = (t >= (-math.inf if lo is None else lo)) & (t <= (math.inf if hi is None else hi))
     if keep.sum() < 10:

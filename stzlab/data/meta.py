@@ -291,9 +291,12 @@ def require(table, required, path):
     a mapping of column name to values)."""
     missing = [c for c in required if c not in table]
     if missing:
+        hint = (", or give --normal-stress MPA: shear stress = friction × normal stress"
+                if "shear_stress" in missing and "mu" in table else "")
         raise DataError(
             f"{path}: missing required column(s) {missing}; the file has {list(table)}"
-            f" (map them: --columns time=NAME,shear_stress=NAME on the command line, columns={{'time': NAME}} in Python)")
+            f" (map them: --columns time=NAME,shear_stress=NAME on the command line, columns={{'time': NAME}} in Python"
+            f"{hint})")
 
 
 def require_rows(table, path, dropped=0):
