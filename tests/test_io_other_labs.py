@@ -106,6 +106,14 @@ def test_a_role_is_taken_only_when_unambiguous(tmp_path):
     assert list(other.columns) == ["time", "shear_corrected", "normal_stress"]
 
 
+def test_names_that_only_end_like_a_unit_keep_their_name(tmp_path):
+    header = ["Time_s", "Cycle_N", "sigma_m", "Normal_load(N)", "Shear_load_kN"]
+    table = data.read(_write(tmp_path / "n.csv", header, [[0, 1, 2, 3, 4], [1, 1, 2, 3, 4]]))
+    assert list(table.columns) == ["time", "cycle_n", "sigma_m", "normal_load", "shear_load"]
+    assert table.attrs["units"]["normal_load"] == "N" and table.attrs["units"]["shear_load"] == "kN"
+    np.testing.assert_array_equal(table.iloc[0].to_numpy(), [0, 1, 2, 3, 4])  # forces kept as written
+
+
 def test_mixed_sampling_rates_with_units_in_names(tmp_path):
     t = np.concatenate((np.arange(0, 10, 0.1), 10 + np.arange(0, 5, 0.01)))  # 10 Hz, then 100 Hz
     rows = np.column_stack((t * 1e3, 5 + 0.001 * t, 0.6 + 0 * t))

@@ -65,10 +65,9 @@ _UNIT_SYNONYMS = {
     "min": ("s", 60.0), "us": ("s", 1e-6), "µs": ("s", 1e-6), "gpa": ("MPa", 1e3),
     "nm": ("µm", 1e-3), "cm": ("µm", 1e4), "μm/s": ("µm/s", 1.0), "microns/s": ("µm/s", 1.0),
     "mm/s": ("µm/s", 1e3), "m/s": ("µm/s", 1e6), "unitless": ("", 1.0), "nondimensional": ("", 1.0),
-    "kn": ("kN", 1.0), "n": ("kN", 1e-3), "mn": ("kN", 1e3),
 }
 #: units a header may name that stzlab does not convert (kept as written)
-_OTHER_UNITS = {"v", "mv", "bits", "bit", "counts", "%", "°c", "degc", "k", "hz", "khz", "g", "kg",
+_OTHER_UNITS = {"n", "kn", "mn", "v", "mv", "bits", "bit", "counts", "%", "°c", "degc", "k", "hz", "khz", "g", "kg",
                 "psi", "bar", "mpa/s", "kn/s", "n/s", "mpa/µm", "mpa/um", "1/µm", "1/um"}
 
 
@@ -189,10 +188,10 @@ def apply_map(table, mapping, path):
 # -- units and roles read from header names: "Displ(microns)", "Time [s]", "LP_Disp_mm" -----
 
 _BRACKETED = re.compile(r"^(?P<base>.*?\S)\s*(?:\((?P<p>[^()]*)\)|\[(?P<b>[^\[\]]*)\])\s*$")
-#: units recognised after a final ``_`` (``Time_s``, ``Shr_stress_kPa``): case-sensitive, so
-#: that ``sigma_n`` is not a stress in newtons
-_SUFFIX_UNITS = {"s", "ms", "sec", "secs", "um", "µm", "μm", "mm", "m", "microns", "micron", "MPa",
-                 "mpa", "kPa", "kpa", "Pa", "GPa", "kN", "N", "um_s", "mm_s"}
+#: units recognised after a final ``_`` (``Time_s``, ``Shr_stress_kPa``): case-sensitive, and
+#: no single letter but ``s``, so that ``sigma_n``, ``Cycle_N`` and ``sigma_m`` keep their names
+_SUFFIX_UNITS = {"s", "ms", "sec", "secs", "um", "µm", "μm", "mm", "microns", "micron", "MPa",
+                 "mpa", "kPa", "kpa", "Pa", "GPa", "kN", "um_s", "mm_s"}
 #: base names (squashed) that hold a role only when their unit says so and no other column
 #: could hold it: "Displ" in a length unit is the load-point displacement when it is the
 #: only displacement; "Effective_Normal_stress" is the normal stress when it is the only one
