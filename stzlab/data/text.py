@@ -4,11 +4,14 @@ Leading ``#`` comment lines (kept in ``attrs["comments"]``), one header row of n
 optionally a second row of units; fields separated by a comma
 (with or without a following space), a tab, a semicolon or any whitespace, decided from
 the header row. Names are matched to canonical columns through the aliases labs use
-(``LP_Disp``, ``Shr_stress``, ``layer_thick.``, ``Time`` ... see ``columns.ALIASES``).
+(``LP_Disp``, ``Shr_stress``, ``layer_thick.``, ``Time`` ... see ``columns.ALIASES``);
+a unit in a name (``Displ(microns)``, ``Time [ms]``, ``Shr_stress_kPa``) is read as the
+column's unit (``columns.header_names``). Gzip files and NUL padding: ``stzlab.data.source``.
 Trailing all-zero rows (truncated exports pad with zeros) are dropped with a warning.
 Data are parsed by pandas' C engine into float64.
 """
 
+import contextlib
 import os
 import re
 
@@ -42,8 +45,6 @@ def read_head(path, lines):
 
 def _binary(src):
     """A context manager giving a binary handle on ``src`` (a path or an open stream)."""
-    import contextlib
-
     return open(src, "rb") if isinstance(src, (str, os.PathLike)) else contextlib.nullcontext(src)
 
 
