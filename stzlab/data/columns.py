@@ -4,7 +4,10 @@ unit synonyms and the few unit conversions applied on reading.
 A column whose name is an alias of a canonical name (``stzlab.units.COLUMNS``) is renamed
 to it; any other column keeps a sanitised version of its own name (lower case, ``_``
 between words), because raw channels such as ``Vert_Load`` in bits have no canonical
-meaning before calibration.
+meaning before calibration. Text headers may carry units in their names
+(``Displ(microns)``, ``Time [ms]``, ``Shr_stress_kPa``): ``header_names`` reads them and
+gives a role to a name that only suggests it (``Displ`` in µm) when no other column could
+hold it. ``apply_map`` applies a user's column map to a table already read.
 """
 
 import re
