@@ -313,3 +313,7 @@ def test_events_catalogue_is_read_back_by_info(tmp_path, capsys):
         assert abs(info["onsets_s"][0] - 10) < 0.1 and sum(info["event_classes"].values()) == 9
         assert main(["info", str(cat)]) == 0
         assert "event catalogue (9 event(s)" in capsys.readouterr().out
+    packed = tmp_path / "packed.csv"  # a gzip-compressed catalogue under a plain name
+    packed.write_bytes(gzip.compress((tmp_path / "c.csv").read_bytes()))
+    assert main(["info", str(packed), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_events"] == 9

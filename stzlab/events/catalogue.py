@@ -100,20 +100,21 @@ def is_catalogue(names):
 
 
 def read_catalogue(path):
-    """An event catalogue written by ``stzlab events --out`` (CSV, or Parquet by its
-    content): numbers as floats (empty cells NaN), the text
+    """An event catalogue written by ``stzlab events --out`` (CSV, gzip-compressed or not,
+    or Parquet, by its content): numbers as floats (empty cells NaN), the text
     columns as text; a second row of units is skipped. Raises DataError when a numeric
     column holds text."""
     import pyarrow.parquet as pq
 
     try:
         with open(path, "rb") as handle:
-            parquet = handle.read(4) == b"PAR1"
+            magic = handle.read(4)
+        parquet = magic == b"PAR1"
         if parquet:
             table = pq.read_table(path).to_pandas()
         else:
-            table = pd.read_csv(path, dtype=str, keep_default_na=False, comment=None,
-                                skipinitialspace=True, compression="infer")
+            table = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True,
+                                compression="gzip" if magic[:2] == b"\x1f\x8b" else None)
     except (OSError, ValueError) as exc:
         raise DataError(f"{path}: cannot read the catalogue: {' '.join(str(exc).split())}") from None
     if not parquet and len(table) and not _number(table["t_onset"].iloc[0]):
