@@ -15,7 +15,8 @@ import os
 
 from ..errors import DataError
 from .sniff import sniff_format
-from . import generic, look, parquet, text, xlook_ascii
+from . import columns as cols
+from . import generic, look, meta, parquet, text, xlook_ascii
 from . import writers
 from .writers import write
 
@@ -25,21 +26,58 @@ FORMATS = ("look", "xlook_ascii", "text", "generic", "parquet")
 MODULES = {"look": look, "xlook_ascii": xlook_ascii, "text": text, "parquet": parquet}
 
 
+def check_input_file(path, where=None):
+    """Raise DataError unless ``path`` is an existing regular file. A directory, a device
+    (``/dev/null`` is an empty file to a reader, ``/dev/zero`` an endless one), a FIFO or a
+    socket is named as such; nothing is opened, so a FIFO never blocks. ``where``: the name
+    used in the message (default ``path``)."""
+    import stat
+
+    where = path if where is None else where
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise DataError(f"{where}: no such file") from None
+    except OSError as exc:
+        raise DataError(f"{where}: cannot access ({exc.strerror})") from None
+    if stat.S_ISREG(mode):
+        return
+    if stat.S_ISDIR(mode):
+        raise DataError(f"{where}: is a directory, expected a file")
+    if os.path.realpath(path) == os.devnull:
+        raise DataError(f"{where}: empty file ({os.devnull}); expected a data file")
+    kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a character device" if stat.S_ISCHR(mode)
+            else "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode) else "special")
+    raise DataError(f"{where}: not a regular file ({kind}); expected a data file on disk")
+
+
 def _resolve(path, format, columns):
     """Check the arguments of read/iter_chunks; return (path, format name)."""
     path = str(writers.as_path(path))
-    if not os.path.isfile(path):
-        raise DataError(f"{path}: is a directory, expected a file" if os.path.isdir(path) else f"{path}: no such file")
+    check_input_file(path)
     if format is None:
-        format = "generic" if columns is not None else sniff_format(path)
+        format = sniff_format(path)
+    if columns is not None and format == "text":
+        format = "generic"  # a text table with a column map
     if format == "generic":
         if columns is None:
             raise DataError(f"{path}: format 'generic' needs a column map (columns=...)")
     elif format not in MODULES:
-        raise DataError(f"{path}: unknown format {format!r}; use one of {list(FORMATS)}")
-    elif columns is not None:
-        raise DataError(f"{path}: a column map works with format 'generic' only, not {format!r}")
+        extra = " (a column map works with text tables, Parquet, look and xlook ASCII files)" if columns else ""
+        raise DataError(f"{path}: unknown format {format!r}; use one of {list(FORMATS)}{extra}")
     return path, format
+
+
+def _mapped(table, mapping, path, require):
+    """``table`` (read by a look, xlook ASCII or Parquet reader) with the column map applied
+    (``columns.apply_map``), then its required columns and time checked."""
+    table = cols.apply_map(table, mapping, path)
+    meta.require(table, require, path)
+    if "time" in mapping and "time" in table:
+        meta.check_time(table["time"].to_numpy(), path)
+        rates, segments = meta.sampling(table["time"].to_numpy())
+        table.attrs.update(sampling_rates_hz=rates, sampling_segments=segments)
+    return table
 
 
 def read(path, format=None, columns=None, require=("time",)):
@@ -60,6 +98,9 @@ def read(path, format=None, columns=None, require=("time",)):
     path, format = _resolve(path, format, columns)
     if format == "generic":
         return generic.read(path, columns, require=require)
+    if columns is not None:
+        mapping = generic.parse_map(columns)
+        return _mapped(MODULES[format].read(path, require=()), mapping, path, require)
     return MODULES[format].read(path, require=require)
 
 
@@ -84,7 +125,28 @@ def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time"
             raise DataError(f"{path}: names must be column names (strings), got {names!r}")
     if format == "generic":
         return generic.iter_chunks(path, rows, columns, require=require, names=names)
+    if columns is not None:
+        return _mapped_chunks(path, rows, format, generic.parse_map(columns), require, names)
     return MODULES[format].iter_chunks(path, rows, require=require, names=names)
+
+
+def _mapped_chunks(path, rows, format, mapping, require, names):
+    """``iter_chunks`` of a look, xlook ASCII or Parquet file with a column map."""
+    wanted = None if names is None else tuple(dict.fromkeys(
+        [mapping.get(n, n) for n in names] + list(names)))
+    before = None
+    for chunk in MODULES[format].iter_chunks(path, rows, require=(), names=wanted):
+        attrs = dict(chunk.attrs)
+        chunk = cols.apply_map(chunk, mapping, path)
+        if names is not None:
+            chunk = chunk[[c for c in chunk.columns if c in names]]
+        chunk.attrs.update({**attrs, "units": {c: chunk.attrs["units"].get(c, "") for c in chunk.columns}})
+        meta.require(chunk, require, path)
+        if "time" in mapping and "time" in chunk and len(chunk):
+            meta.check_time(chunk["time"].to_numpy(), path, first_row=attrs["chunk"]["first_row"],
+                            before=before)
+            before = float(chunk["time"].iloc[-1])
+        yield chunk
 
 
 def format_of(path):

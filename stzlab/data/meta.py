@@ -259,14 +259,44 @@ def attributes(columns, *, path, digest, fmt, variant, units, warnings, extra=No
     return attrs
 
 
+#: the columns a missing shear stress or friction is derived from
+DERIVED_FROM = ("mu", "normal_stress", "shear_stress")
+
+
+def derive_shear_stress(table, units, required, warnings):
+    """Add a required column that the record lacks but whose two companions it holds
+    (``table``: a DataFrame in lab units): ``shear_stress`` [MPa] = mu × normal_stress
+    (friction rigs such as INGV's BRAVA export friction and normal stress only), or ``mu`` =
+    shear_stress / normal_stress. ``units`` and ``warnings`` are updated; returns the attrs
+    to add ({"derived": {column: formula}} or {})."""
+    have = set(table.columns)
+    if "shear_stress" in required and "shear_stress" not in have and have >= {"mu", "normal_stress"}:
+        table["shear_stress"] = (table["mu"].to_numpy(dtype=np.float64)
+                                 * table["normal_stress"].to_numpy(dtype=np.float64))
+        units["shear_stress"] = "MPa"
+        warnings.append("no shear-stress column: shear_stress = mu × normal_stress [MPa]")
+        return {"derived": {"shear_stress": "mu * normal_stress"}}
+    if "mu" in required and "mu" not in have and have >= {"shear_stress", "normal_stress"}:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            table["mu"] = (table["shear_stress"].to_numpy(dtype=np.float64)
+                           / table["normal_stress"].to_numpy(dtype=np.float64))
+        units["mu"] = ""
+        warnings.append("no friction column: mu = shear_stress / normal_stress")
+        return {"derived": {"mu": "shear_stress / normal_stress"}}
+    return {}
+
+
 def require(table, required, path):
     """Raise DataError naming the required columns missing from ``table`` (a DataFrame, or
     a mapping of column name to values)."""
     missing = [c for c in required if c not in table]
     if missing:
+        hint = (", or give --normal-stress MPA: shear stress = friction × normal stress"
+                if "shear_stress" in missing and "mu" in table else "")
         raise DataError(
             f"{path}: missing required column(s) {missing}; the file has {list(table)}"
-            f" (map them: --columns time=NAME,shear_stress=NAME on the command line, columns={{'time': NAME}} in Python)")
+            f" (map them: --columns time=NAME,shear_stress=NAME on the command line, columns={{'time': NAME}} in Python"
+            f"{hint})")
 
 
 def require_rows(table, path, dropped=0):

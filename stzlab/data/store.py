@@ -9,6 +9,7 @@ reads ranges back with ``numpy.fromfile``, so memory holds one range, never the 
 Both pickle as paths, so dask workers on the same machine read them too.
 """
 
+import contextlib
 import os
 
 import numpy as np
@@ -53,6 +54,7 @@ class ParquetStore:
                 raise DataError(f"{path}: column {name!r} has type {kind}; expected numbers")
         stored = _stored_attrs(handle, self.path)
         self.attrs = {"source": self.path, "units": stored.get("units", {}), "format": "parquet"}
+        self._factor = {n: _factor(n, self._source[n], self.attrs["units"]) for n in self.names}
         self._handle = None
 
     def __getstate__(self):
@@ -79,6 +81,8 @@ class ParquetStore:
                 raise DataError(f"{self.path}: column {name!r} has type {column.type}; "
                                 f"expected numbers") from None
             rows = values[offset:offset + stop - start]
+            if self._factor.get(name, 1.0) != 1.0:  # e.g. time=Time(ms): to the lab unit
+                rows = rows * self._factor[name]
             # a few rows of a large row group: copy them, or the view keeps the whole group alive
             out[name] = rows.copy() if 2 * rows.size < values.size else rows
         return out
@@ -91,6 +95,22 @@ class ParquetStore:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _factor(name, source, units):
+    """Factor taking the Parquet column ``source`` to ``name``'s lab unit: from its stored
+    unit, else the unit in its name (``Time(ms)``); 1 when unknown or another kind."""
+    from ..units import COLUMNS
+    from .columns import normalise_unit, split_unit
+
+    stored = units.get(source) or split_unit(source)[1]
+    unit, factor = normalise_unit(stored) if stored else ("", 1.0)
+    return factor if unit == COLUMNS.get(name) else 1.0
+
+
+def _append(values, handle):
+    """Append float64 ``values`` to the open spill file ``handle``."""
+    values.tofile(handle)
 
 
 SPILL_ROWS = 1_000_000  # rows per chunk while a file is read into a SpilledStore
@@ -106,7 +126,9 @@ class SpilledStore:
         self.attrs, self.n_rows, finite = {}, 0, {}
         handles = {}
         try:
-            for chunk in iter_chunks(path, rows, format=format, columns=columns, require=require,
+            # with a constant normal stress, a friction-only record gets its shear stress from it
+            need = require if normal_stress is None else tuple(r for r in require if r != "shear_stress")
+            for chunk in iter_chunks(path, rows, format=format, columns=columns, require=need,
                                      names=names):
                 if normal_stress is not None:
                     chunk = plausible.with_normal_stress(chunk, normal_stress)
@@ -118,18 +140,34 @@ class SpilledStore:
                     values = np.ascontiguousarray(chunk[name].to_numpy(dtype=float))
                     if name not in handles:
                         handles[name] = open(os.path.join(self.dir, name + ".f64"), "wb")
-                    values.tofile(handles[name])
+                    _append(values, handles[name])
                     finite[name] = finite.get(name, False) or bool(np.isfinite(values).any())
                 self.n_rows += len(chunk)
-        except BaseException:
-            self.close()
+        except BaseException as exc:
+            self._fail(path, exc, handles)
             raise
         finally:
             for handle in handles.values():
-                handle.close()
+                with contextlib.suppress(OSError):  # a full disk already reported
+                    handle.close()
         # a column that is NaN throughout is absent (as in a table), except the required ones
         self.names = tuple(n for n in names if n in finite and (finite[n] or n in ("time", "shear_stress")))
         self.attrs["source"] = str(path)
+
+    def _fail(self, path, exc, handles):
+        """Clean up after a failed spill; a full disk becomes one DataError naming it (and
+        the room that was left)."""
+        error = None
+        if writers.disk_full(exc):
+            error = writers.disk_full_error(
+                path, os.path.dirname(self.dir), f"spilling the record's columns to temporary "
+                f"files there ({self.n_rows} rows done)", "set TMPDIR to a directory with more room")
+        for handle in handles.values():
+            with contextlib.suppress(OSError):
+                handle.close()
+        self.close()
+        if error is not None:
+            raise error from None
 
     def read(self, names, start, stop):
         out = {}

@@ -4,10 +4,16 @@ Leading ``#`` comment lines (kept in ``attrs["comments"]``), one header row of n
 optionally a second row of units; fields separated by a comma
 (with or without a following space), a tab, a semicolon or any whitespace, decided from
 the header row. Names are matched to canonical columns through the aliases labs use
-(``LP_Disp``, ``Shr_stress``, ``layer_thick.``, ``Time`` ... see ``columns.ALIASES``).
+(``LP_Disp``, ``Shr_stress``, ``layer_thick.``, ``Time`` ... see ``columns.ALIASES``);
+a unit in a name (``Displ(microns)``, ``Time [ms]``, ``Shr_stress_kPa``) is read as the
+column's unit (``columns.header_names``). Gzip files and NUL padding: ``stzlab.data.source``.
 Trailing all-zero rows (truncated exports pad with zeros) are dropped with a warning.
 Data are parsed by pandas' C engine into float64.
 """
+
+import contextlib
+import os
+import re
 
 import numpy as np
 import pandas as pd
@@ -15,7 +21,7 @@ import pandas as pd
 from ..errors import DataError
 from ..units import HUGE
 from . import columns as cols
-from . import meta
+from . import meta, source
 
 NAME = "text"
 INDEX = "__index__"  # placeholder name of an unnamed first column (pandas' index)
@@ -24,15 +30,23 @@ _SEPARATORS = {"\t": ("tab", "\t"), ",": ("comma", ","), ";": ("semicolon", ";")
 
 
 def read_head(path, lines):
-    """The first ``lines`` lines of a text file (decoded, newline stripped)."""
+    """The first ``lines`` lines of a text file (decoded, newline and a leading UTF-8 byte-order
+    mark stripped; a gzip file decompressed, NUL padding ignored: ``stzlab.data.source``)."""
     out = []
-    with open(path, "rb") as handle:
+    with source.opened(path) as src, _binary(src) as handle:
         for _ in range(lines):
             raw = handle.readline()
             if not raw:
                 break
-            out.append(_decode(raw).rstrip("\r\n"))
+            out.append(_decode(raw).rstrip("\r\n").rstrip("\0"))
+    if out:
+        out[0] = out[0].removeprefix("\ufeff")
     return out
+
+
+def _binary(src):
+    """A context manager giving a binary handle on ``src`` (a path or an open stream)."""
+    return open(src, "rb") if isinstance(src, (str, os.PathLike)) else contextlib.nullcontext(src)
 
 
 def _decode(raw):
@@ -51,8 +65,18 @@ def separator(header):
 
 
 def split(line, sep):
-    """Fields of one header line with separator ``sep`` (as from ``separator``)."""
-    fields = line.split() if sep == r"\s+" else line.split(sep)
+    """Fields of one header line with separator ``sep`` (as from ``separator``). With
+    whitespace, a bracketed unit standing alone joins the name before it (``Time (s)``)."""
+    if sep != r"\s+":
+        fields = line.split(sep)
+    else:
+        fields = []
+        for token in line.split():
+            bracket = token[:1] + token[-1:] in ("()", "[]")
+            if bracket and fields:
+                fields[-1] += " " + token
+            else:
+                fields.append(token)
     return [f.strip().strip('"').strip("'").strip() for f in fields]
 
 
@@ -64,9 +88,13 @@ def _is_number(token):
     return True
 
 
-def _csv_kwargs(names, skiprows, sep):
-    kwargs = {"sep": sep, "header": None, "names": list(range(len(names))), "skiprows": skiprows,
+def _csv_kwargs(names, skiprows, sep, pad=0):
+    """pandas' arguments for the data block; ``pad``: empty fields after the last column of
+    every row (a separator ending each line), parsed and left out."""
+    kwargs = {"sep": sep, "header": None, "names": list(range(len(names) + pad)), "skiprows": skiprows,
               "engine": "c", "encoding_errors": "replace", "skip_blank_lines": True}
+    if pad:
+        kwargs["usecols"] = list(range(len(names)))
     if sep != r"\s+":
         kwargs["skipinitialspace"] = True
     return kwargs
@@ -103,16 +131,17 @@ def _check_nan(table, names, skiprows, first_row, path):
                         f" column {col + 1} ({names[col]!r}); every cell must hold a finite number")
 
 
-def parse_numeric(path, names, skiprows, sep):
+def parse_numeric(path, names, skiprows, sep, pad=0):
     """Parse the data block of a text table into float64 columns named ``names``.
 
     ``skiprows`` header lines are skipped. Raises DataError naming file, line and column
     for a non-numeric cell, a row with too many fields, or a NaN/empty cell. Returns
     (table, dropped) where ``dropped`` counts trailing all-zero rows removed.
     """
-    kwargs = _csv_kwargs(names, skiprows, sep)
+    kwargs = _csv_kwargs(names, skiprows, sep, pad)
     try:
-        table = pd.read_csv(path, dtype=np.float64, **kwargs)
+        with source.opened(path) as src:
+            table = pd.read_csv(src, dtype=np.float64, **kwargs)
     except ValueError as exc:
         raise _parse_error(path, names, kwargs, exc) from None
     table.columns = list(names)
@@ -123,15 +152,16 @@ def parse_numeric(path, names, skiprows, sep):
     return table, dropped
 
 
-def iter_numeric(path, names, skiprows, sep, rows):
+def iter_numeric(path, names, skiprows, sep, rows, pad=0):
     """Chunked ``parse_numeric``: yields (table, first_row, dropped) with at most ``rows``
     rows each; trailing all-zero rows are dropped from the end of the file (``dropped`` is
     non-zero on the last chunk only). All-zero chunks are held back until a non-zero row
     follows, so memory stays ~ one chunk unless the file ends in a long zero run."""
-    kwargs = _csv_kwargs(names, skiprows, sep)
+    kwargs = _csv_kwargs(names, skiprows, sep, pad)
     held, first = [], 0
     try:
-        with pd.read_csv(path, dtype=np.float64, chunksize=int(rows), **kwargs) as reader:
+        with source.opened(path) as src, pd.read_csv(src, dtype=np.float64, chunksize=int(rows),
+                                                     **kwargs) as reader:
             for chunk in reader:
                 chunk.columns = list(names)
                 _check_nan(chunk, names, skiprows, first, path)
@@ -151,7 +181,8 @@ def iter_numeric(path, names, skiprows, sep, rows):
 
 
 def _raise_non_numeric(path, names, kwargs):
-    text = pd.read_csv(path, dtype=str, keep_default_na=False, **kwargs)
+    with source.opened(path) as src:
+        text = pd.read_csv(src, dtype=str, keep_default_na=False, **kwargs)
     for col in text.columns:
         cells = text[col].str.strip()
         numbers = pd.to_numeric(cells.replace("", "nan"), errors="coerce")
@@ -181,25 +212,12 @@ def _one_line(exc):
 
 
 def resolve_names(raw, mapping, path):
-    """Table names for raw header names: through ``mapping`` ({role: raw name}) where it
-    names a column, through the aliases elsewhere (a column whose alias is a mapped role
-    keeps its sanitised name). Raises DataError for a mapped column the file lacks."""
-    if mapping is None:
-        return cols.canonical_names(raw)
-    stripped = [r.strip() for r in raw]
-    names = cols.canonical_names(raw)
-    plain = cols.canonical_names(raw, aliases=False)
-    names = [p if n in mapping else n for n, p in zip(names, plain)]
-    folded = [r.casefold() for r in stripped]
-    for target, source in mapping.items():
-        if source in stripped:  # the exact name first, then the only one equal but for case
-            names[stripped.index(source)] = target
-        elif folded.count(source.strip().casefold()) == 1:
-            names[folded.index(source.strip().casefold())] = target
-        else:
-            raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file "
-                            f"has no such column; its columns are {stripped}")
-    return names
+    """(names, units, notes) of raw header names: ``columns.header_names`` (aliases, units
+    in the names, weak roles, the column map {role: raw name}), naming ``path`` in errors."""
+    try:
+        return cols.header_names(raw, mapping)
+    except DataError as exc:
+        raise DataError(f"{path}: {exc}") from None
 
 
 def layout(path, columns=None):
@@ -215,6 +233,14 @@ def layout(path, columns=None):
         raise DataError(f"{path}: empty file; expected a header row of column names")
     label, sep = separator(head[0])
     raw = split(head[0], sep)
+    while len(raw) > 1 and raw[-1] == "" and raw[-2] != "":  # a separator ending the header line
+        raw.pop()
+    data_fields = split(head[1], sep) if len(head) > 1 else []
+    if sep == r"\s+" and data_fields and len(raw) != len(data_fields):  # names with spaces,
+        wide = [f.strip() for f in re.split(r"\s{2,}", head[0].strip())]  # two or more apart
+        raw = wide if len(wide) == len(data_fields) else raw
+    pad = len(data_fields) - len(raw)  # ... and each data line: empty fields, left out
+    pad = pad if 0 < pad <= 2 and not any(data_fields[len(raw):]) else 0
     index = len(raw) > 1 and raw[0] == "" and all(raw[1:])  # pandas' df.to_csv() index
     if any(not r for r in raw[index:]):
         raise DataError(f"{path}: empty column name at position {raw.index('', index) + 1} of "
@@ -222,14 +248,19 @@ def layout(path, columns=None):
     # a units row holds unit names and no number; a data row with one mistyped cell is data
     second = split(head[1], sep)[index:] if len(head) > 1 else []
     units_row = any(t and not _is_number(t) for t in second) and not any(t and _is_number(t) for t in second)
-    names = resolve_names(raw[index:], columns, path)
+    names, named_units, notes = resolve_names(raw[index:], columns, path)
     cols.check_duplicates(raw[index:], names, path)
     if index:
-        names = [INDEX] + names
+        names, named_units = [INDEX] + names, [""] + named_units
     nheader = 2 if units_row else 1
+    row = split(head[1], sep) if units_row else []
+    row += [""] * (len(names) - len(row))
+    # a units row wins over the unit in a name; an empty cell takes the name's
+    stored = {n: (r if units_row and r else u) for n, r, u in zip(names, row, named_units)
+              if (units_row and r) or u}
     return {"label": label, "sep": sep, "raw": raw, "names": names, "nheader": nheader,
             "skip": len(comments) + nheader, "comments": [c for c in comments if c],
-            "stored": dict(zip(names, split(head[1], sep))) if units_row else {},
+            "stored": stored, "notes": notes, "units_row": units_row, "pad": pad,
             "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
                        + (", unnamed index column" if index else ""),
             "index": index}
@@ -237,20 +268,25 @@ def layout(path, columns=None):
 
 def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_before=None,
                  first_row=0, notes=(), extra=None, names=None):
-    """Shared tail of the text readers: warnings, the columns ``names`` kept (None: all),
-    required columns, time check (continued from ``t_before`` for chunks), unit conversion
-    and the metadata convention."""
+    """Shared tail of the text readers: warnings, unit conversion, a required shear stress
+    derived from friction and normal stress (``meta.derive_shear_stress``), the columns
+    ``names`` kept (None: all), required columns, time check (continued from ``t_before``
+    for chunks) and the metadata convention."""
     if names is not None:
-        table = table[[c for c in table.columns if c in names]]
-    warnings = list(notes)
+        table = table[[c for c in table.columns if c in names or c in meta.DERIVED_FROM]]
+    warnings = source.notes(source.describe(path)) + list(notes)
     if dropped:
         warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
+    units = cols.apply_units(table, stored, warnings)
+    derived = meta.derive_shear_stress(table, units, require, warnings)
+    if names is not None:
+        table = table[[c for c in table.columns if c in names]]
     meta.require(table, require, path)
     if "time" in table:
         meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=t_before)
-    units = cols.apply_units(table, stored, warnings)
+    extra = {"rows_dropped": dropped, **(extra or {}), **derived}
     return meta.finish(table, path=path, digest=digest, fmt=fmt, variant=variant, units=units,
-                       warnings=warnings, extra={"rows_dropped": dropped, **(extra or {})})
+                       warnings=warnings, extra=extra)
 
 
 def _drop_index(table, lay, path, first_row=0):
@@ -271,8 +307,11 @@ def _drop_index(table, lay, path, first_row=0):
 def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0,
             names=None):
     table, notes = _drop_index(table, lay, path, first_row)
-    if not lay["stored"] and any(n in cols.COLUMNS for n in lay["names"]):
-        notes.append("no units row: canonical columns assumed in canonical units")
+    notes += lay["notes"]
+    unitless = [n for n in lay["names"] if n in cols.COLUMNS and n not in lay["stored"]]
+    if not lay["units_row"] and unitless:
+        notes.append("no units row: canonical columns assumed in canonical units"
+                     + (f" ({', '.join(unitless)})" if len(unitless) < len(lay["names"]) else ""))
     return finish_table(table, path, digest, fmt, lay["variant"], lay["stored"], dropped,
                         require, t_before, first_row, notes,
                         extra={"comments": lay["comments"]} if lay["comments"] else None,
@@ -289,7 +328,7 @@ def read(path, require=("time",), columns=None, fmt=NAME):
     """
     lay = layout(path, columns)
     digest = meta.Digest(path)  # hashes while pandas parses
-    table, dropped = parse_numeric(path, lay["names"], lay["skip"], lay["sep"])
+    table, dropped = parse_numeric(path, lay["names"], lay["skip"], lay["sep"], lay["pad"])
     meta.require_rows(table, path, dropped)
     return _finish(table, lay, path, digest, fmt, dropped, require)
 
@@ -302,7 +341,8 @@ def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME, names=Non
     lay = layout(path, columns)
     digest = meta.Digest(path)
     t_before = None
-    for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows):
+    for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows,
+                                              lay["pad"]):
         chunk = _finish(table, lay, path, digest, fmt, dropped, require,
                         t_before=t_before, first_row=first, names=names)
         chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
