@@ -1,42 +1,64 @@
-"""``stzlab params``: list every model parameter with value, unit and source."""
+"""``stzlab params``: list every model parameter with value, unit, Table 1 class and source.
+
+The table and ``--json`` also say how many identifiable directions the set changes from
+Table 1 (``model.params.identifiable_changes``: r, G0, G1 count in G/(1+r)) and flag what a
+referee would not accept (``model.params.preset_flags``: an E or P parameter changed other
+than r0, a value outside PARAMETER_RANGES, r moved together with G0 or G1). The JSON stays
+loadable with ``--params``: the extra keys start with ``_`` (comments to the loader).
+"""
 
 import json
 import sys
 
-from ..explore.stages import BOX, at_box_edge
+from ..explore.stages import at_box_edge
 from ..model import params as P
 from ._common import add_param_options, params_from_args
 
 
 def register(sub):
-    cmd = sub.add_parser("params", help="list STZ parameters (symbol, value, unit, source)")
+    cmd = sub.add_parser("params", help="list STZ parameters (symbol, value, unit, Table 1 class, source)")
     add_param_options(cmd)
-    cmd.add_argument("--json", action="store_true", help="print {symbol: value} (SI), loadable with --params")
-    cmd.add_argument("--list", action="store_true", help="list the bundled presets")
+    cmd.add_argument("--json", action="store_true",
+                     help="print {symbol: value} (SI), loadable with --params, with _class, _identifiable_changes, "
+                          "_changes and _flags")
+    cmd.add_argument("--list", action="store_true", help="list the bundled presets, with their flags")
     cmd.set_defaults(func=run)
+
+
+def _summary(params):
+    """(identifiable changes [(direction, text)], flags [text]) of a parameter set."""
+    flags = P.preset_flags(params)
+    edges = at_box_edge(params)
+    flags += [f"{n} at the {e} edge of its range {P.PARAMETER_RANGES[n][:2]}" for n, e in edges.items()]
+    return P.identifiable_changes(params), flags
 
 
 def run(args):
     if args.list:
         for name in P.presets():
             desc = json.loads((P.PRESET_DIR / f"{name}.json").read_text()).get("_description", "")
-            edges = at_box_edge(P.load_params(name))
-            flag = f" [AT BOX EDGE: {', '.join(f'{n} ({e})' for n, e in edges.items())}]" if edges else ""
-            print(f"{name:24s} {desc}{flag}")
+            changes, flags = _summary(P.load_params(name))
+            flag = f" [FLAGGED: {'; '.join(flags)}]" if flags else ""
+            print(f"{name:24s} ({len(changes)} identifiable changes) {desc}{flag}")
         return 0
     params = params_from_args(args)
-    values, edges = params.to_dict(), at_box_edge(params)
+    values = params.to_dict()
+    changes, flags = _summary(params)
     if args.json:
-        json.dump(values, sys.stdout, indent=2)
+        doc = {**values, "_class": {n: P.table1_class(n) for n in values},
+               "_identifiable_changes": len(changes), "_changes": [text for _, text in changes], "_flags": flags}
+        json.dump(doc, sys.stdout, indent=2, ensure_ascii=False)
         print()
         return 0
-    print(f"{'symbol':10s} {'value':>12s}  {'unit':18s} {'source':28s} description")
+    print(f"{'symbol':10s} {'value':>12s}  {'unit':18s} {'class':9s} {'source':28s} description")
     for name, default, unit, source, desc in P.info():
         v = values[name]
         shown = f"{v:12.6g}" if isinstance(v, float) else f"{v:>12s}"
         mark = "" if v == default else "  (changed)"
-        if name in edges:
-            lo, hi, _ = BOX[name]
-            mark += f"  (AT THE {edges[name].upper()} EDGE of the calibration box [{lo:g}, {hi:g}])"
-        print(f"{name:10s} {shown}  {unit:18s} {source:28s} {desc}{mark}")
+        print(f"{name:10s} {shown}  {unit:18s} {P.table1_class(name):9s} {source:28s} {desc}{mark}")
+    print("class: Table 1's Nature column (B bounded by measurements, E set by the apparatus, P not freely "
+          "adjusted); 'not given': not in Table 1")
+    print(f"identifiable changes from Table 1: {len(changes)}" + "".join(f"\n  {t}" for _, t in changes))
+    for f in flags:
+        print(f"FLAG: {f}")
     return 0

@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import units
 from ..errors import ParameterError
+from ..model.params import PARAMETER_RANGES
 from ..events import late_statistics, loading_slopes, native_catalogue, recurrence_slope, stick_mask
 from ..loading import constant_rate
 from ..integrate import simulate
@@ -40,6 +41,8 @@ QUANTITIES = {
     "recurrence_slope": "s/MPa", # least-squares slope of recurrence vs normal stress (across runs)
     "chi_drop_spread": "",       # (max - min) / mean of chi_drop across runs: 0 = p-independent
 }
+#: a target's role: calibrated on ("target", scored) or held out ("prediction", reported only)
+ROLES = ("target", "prediction")
 #: quantities computed across the runs of a target, not per run
 CROSS_RUN = ("recurrence_slope", "chi_drop_spread")
 
@@ -50,14 +53,12 @@ SOLVER = {"method": None, "rtol": 1e-6, "dt": 0.05, "max_steps": 100_000}
 #: a run is screened out (not integrated) when the linear-stability prediction gives
 #: k/k_c above this: clearly stable, away from the stability boundary k/k_c = 1
 SCREEN_MARGIN = 1.1
-#: search box: name -> (low, high, log axis?). At least two decades on both sides of the
-#: printed value for r, r0, p1 (r: model.md §2 default 1); the "B" and "P" boxes span the
-#: physically admissible range or more than a decade around the printed value.
-OPEN = {"r": (1e-2, 1e2, True), "r0": (1e-6, 1e-1, True), "p1": (1.0, 1e6, True)}
-B_PARAMS = {"mu1": (0.1, 0.9, False), "mu2": (0.01, 0.6, True), "B": (1.0, 1e3, True), "chi2": (0.1, 0.4, False),
-            "G0": (5.0, 300.0, True), "G1": (1.0, 1e3, True), "chi4": (0.1, 0.4, False)}
-P_PARAMS = {"R0": (1e-2, 1e2, True), "eps0": (0.15, 15.0, True), "epsZ": (0.05, 5.0, True),
-            "eps1": (0.03, 3.0, True), "chihat0": (0.2, 0.329, False)}
+#: search box: name -> (low, high, log axis?), the plausible ranges of
+#: :data:`stzlab.model.params.PARAMETER_RANGES` (one table): the values the paper leaves open or
+#: may have misprinted (r, r0, p1), Table 1's other "B" parameters, and its "P" ones.
+OPEN = {n: PARAMETER_RANGES[n] for n in ("r", "r0", "p1")}
+B_PARAMS = {n: PARAMETER_RANGES[n] for n in ("mu1", "mu2", "B", "chi2", "G0", "G1", "chi4")}
+P_PARAMS = {n: PARAMETER_RANGES[n] for n in ("R0", "eps0", "epsZ", "eps1", "chihat0")}
 BOX = {**OPEN, **B_PARAMS, **P_PARAMS}
 #: longest output a run may ask for (rows), checked before any work
 MAX_ROWS = 2_000_000
@@ -73,6 +74,7 @@ class Target:
     source: str = ""
     velocity: float = None  # µm/s; None = the [runs] velocity
     group: str = "paper"
+    role: str = "target"  # "target": calibrated on (scored); "prediction": held out (reported only)
 
     @property
     def scale(self):
@@ -85,6 +87,17 @@ class Target:
     def run_keys(self):
         """Keys of this target's runs in ``evaluate(...)['per_run']``."""
         return [run_key(p, self.velocity) for p in self.runs]
+
+    def signed_distance(self, value):
+        """Signed distance of ``value`` to [lo, hi] in units of the scale (band widths, or
+        relative to a one-sided bound): 0 inside, > 0 above, < 0 below, NaN when undefined."""
+        if value is None or not math.isfinite(value):
+            return math.nan
+        if value < self.lo:
+            return (value - self.lo) / self.scale
+        if value > self.hi:
+            return (value - self.hi) / self.scale
+        return 0.0
 
     def misfit(self, value):
         """0 inside [lo, hi]; distance outside over the scale; 1 + 1 when undefined (NaN)."""
@@ -189,7 +202,10 @@ def _target(where, t, pressures):
     group = t.get("group", "paper")
     if not isinstance(group, str) or not group:
         raise ParameterError(f"{where}: group must be a name")
-    return Target(str(t.get("name", q)), q, tr, lo, hi, str(t.get("source", "")), v, group)
+    role = t.get("role", "target")
+    if role not in ROLES:
+        raise ParameterError(f"{where}: role {role!r} must be one of {', '.join(ROLES)}")
+    return Target(str(t.get("name", q)), q, tr, lo, hi, str(t.get("source", "")), v, group, role)
 
 
 def load_targets(path):
@@ -281,19 +297,36 @@ def evaluate(params, claims, screen=False, solver=None):
                 screened=sum(bool(q.get("screened")) for q in per_run.values()))
 
 
+def worst_distance(distances):
+    """The signed distance of largest magnitude (the worst run); NaN when one is undefined."""
+    if any(not math.isfinite(d) for d in distances):
+        return math.nan
+    return max(distances, key=abs) if distances else math.nan
+
+
 def score(per_run, claims):
-    """Misfits, claims met and score of per-run quantities ({run key: quantities}) against
-    ``claims``; a logged evaluation can be re-scored against edited targets this way."""
-    cross, misfits = {}, {}
+    """Misfits, signed distances (worst run), claims met and score of per-run quantities
+    ({run key: quantities}) against ``claims``; a logged evaluation can be re-scored against
+    edited targets this way. The score is the graded total Σ misfit² over the targets of role
+    "target" (misfit: mean over runs of the distance outside the bounds in band widths; 2 when
+    undefined); ``n_met`` counts those met and ``passed`` says all are, ``predictions_met``
+    counts the held-out claims met, ``met`` every claim met per group."""
+    cross, misfits, distances = {}, {}, {}
     for tg in claims.targets:
         base = {"recurrence_slope": "recurrence", "chi_drop_spread": "chi_drop"}.get(tg.quantity)
         if base:
             value = cross_run(tg.quantity, [(p, per_run[k][base]) for p, k in zip(tg.runs, tg.run_keys)])
             cross[tg.name] = value
             misfits[tg.name] = tg.misfit(value)
+            distances[tg.name] = tg.signed_distance(value)
         else:
-            misfits[tg.name] = float(np.mean([tg.misfit(per_run[k][tg.quantity]) for k in tg.run_keys]))
+            values = [per_run[k][tg.quantity] for k in tg.run_keys]
+            misfits[tg.name] = float(np.mean([tg.misfit(v) for v in values]))
+            distances[tg.name] = worst_distance([tg.signed_distance(v) for v in values])
     slope = next((cross[t.name] for t in claims.targets if t.quantity == "recurrence_slope"), math.nan)
     met = {g: sum(misfits[t.name] == 0 for t in claims.targets if t.group == g) for g in claims.groups}
-    return dict(recurrence_slope=slope, cross=cross, misfits=misfits, met=met, n_met=sum(met.values()),
-                score=float(sum(m * m for m in misfits.values())), passed=all(m == 0 for m in misfits.values()))
+    fitted = [t.name for t in claims.targets if t.role == "target"]
+    held = [t.name for t in claims.targets if t.role == "prediction"]
+    return dict(recurrence_slope=slope, cross=cross, misfits=misfits, distances=distances, met=met,
+                n_met=sum(misfits[n] == 0 for n in fitted), predictions_met=sum(misfits[n] == 0 for n in held),
+                score=float(sum(misfits[n] ** 2 for n in fitted)), passed=all(misfits[n] == 0 for n in fitted))

@@ -18,7 +18,7 @@ import math
 import time
 
 from ..errors import StzlabError
-from ..model.params import load_params
+from ..model.params import DEGENERATE, check_independent, identifiable_changes, load_params
 from . import calibrate as C
 from . import calibration_log as L
 from .sweep import parallel_map
@@ -34,8 +34,9 @@ def default_plan():
     plan = [(n, 1, (n,)) for n in names]
     plan += [("+".join(c), 2, c) for c in itertools.combinations(names, 2)]
     plan.append(("+".join(names), 3, tuple(names)))
-    plan.append(("B", 4, tuple(names) + tuple(B_PARAMS)))
-    plan.append(("P", 5, tuple(names) + tuple(B_PARAMS) + tuple(P_PARAMS)))
+    held = tuple(n for n in names if n != "r")  # r is held fixed where G0, G1 move (eq (6): G/(1+r))
+    plan.append(("B", 4, held + tuple(B_PARAMS)))
+    plan.append(("P", 5, held + tuple(B_PARAMS) + tuple(P_PARAMS)))
     return plan
 
 
@@ -47,15 +48,19 @@ def stage_size(n_global, d, d_max):
 
 
 def distance(params, names=None):
-    """(number of parameters changed from Table 1, log-distance from it in decades) over ``names``."""
+    """(identifiable directions changed from Table 1, log-distance from it in decades).
+
+    The count is :func:`stzlab.model.params.identifiable_changes` (r, G0, G1 counted in
+    G0/(1+r), G1/(1+r)); the distance √Σ log10²(x/x_Table1) runs over ``names`` (default the
+    search box), with r, G0, G1 replaced by G0/(1+r) and G1/(1+r)."""
     ref = load_params(REFERENCE)
-    changed, d2 = 0, 0.0
-    for n in names or BOX:
-        a, b = getattr(params, n), getattr(ref, n)
+    d2 = 0.0
+    pairs = [(getattr(params, n), getattr(ref, n)) for n in (names or BOX) if n not in DEGENERATE]
+    pairs += [(getattr(params, n) / (1 + params.r), getattr(ref, n) / (1 + ref.r)) for n in ("G0", "G1")]
+    for a, b in pairs:
         if abs(a - b) > 1e-9 * max(abs(b), 1e-300):
-            changed += 1
             d2 += math.log10(a / b) ** 2 if a > 0 and b > 0 else 1.0
-    return changed, math.sqrt(d2)
+    return len(identifiable_changes(params, ref)), math.sqrt(d2)
 
 
 def at_box_edge(params, box=None, tol=0.01):
@@ -72,14 +77,28 @@ def at_box_edge(params, box=None, tol=0.01):
     return out
 
 
+#: the stated rule trading closeness against parsimony: an AIC with every claim's band width
+#: as its standard error, criterion = score + 2 x (identifiable changes), score = Σ misfit²
+#: (docs/reproduction.md). A change must bring the claims closer by 2 in Σ misfit² to pay.
+CHANGE_PENALTY = 2.0
+
+
+def criterion(score, n_changed):
+    """The graded total ``score`` (Σ misfit², misfits in band widths) plus CHANGE_PENALTY per
+    identifiable change: lower is better."""
+    return score + CHANGE_PENALTY * n_changed
+
+
 def rank_key(rec):
     """Sort key: most claims met, then lowest score, fewest changes, shortest distance."""
     return (-rec.get("n_met", -1), rec.get("score", math.inf), rec.get("n_changed", 99), rec.get("distance", math.inf))
 
 
 def simplest_key(rec):
-    """Sort key for the preset choice: most claims met, then fewest changes, shortest distance."""
-    return (-rec.get("n_met", -1), rec.get("n_changed", 99), rec.get("distance", math.inf), rec.get("score", math.inf))
+    """Sort key for the search's best set: lowest :func:`criterion`, then most claims met,
+    fewest changes, shortest distance."""
+    return (criterion(rec.get("score", math.inf), rec.get("n_changed", 99)), -rec.get("n_met", -1),
+            rec.get("n_changed", 99), rec.get("distance", math.inf))
 
 
 def evaluate_point(task):
@@ -93,6 +112,7 @@ def evaluate_point(task):
         return dict(rec, score=math.inf, n_met=-1, error=str(exc), wall=time.perf_counter() - t0)
     rec["n_changed"], rec["distance"] = distance(params)
     out = C.evaluate(params, claims, screen=screen, solver=solver)
+    rec["criterion"] = criterion(out["score"], rec["n_changed"])
     return dict(rec, wall=time.perf_counter() - t0, cpu=time.process_time() - c0, **out)
 
 
@@ -114,6 +134,8 @@ class Search:
     def __init__(self, claims, log_path, plan=None, box=None, base_spec=REFERENCE, base_over=None, jobs=None,
                  scheduler=None, seed=0, screen=True, solver=None, progress=None, starts=None):
         self.claims, self.plan = claims, list(plan or default_plan())
+        for stage, _, names in self.plan:
+            check_independent(names, f"stage {stage}:")
         self.box = dict(box or BOX)
         self.base_spec, self.base_over = base_spec, dict(base_over or {})
         self.jobs, self.scheduler, self.seed, self.screen = jobs, scheduler, seed, screen

@@ -29,7 +29,7 @@ import numpy as np
 from .. import events
 from ..errors import FitError, ParameterError
 from ..loading import constant_rate
-from ..model.params import PARAMETER_RANGES, STZParams
+from ..model.params import PARAMETER_RANGES, STZParams, check_independent
 from ..integrate import DEFAULT_RTOL, simulate
 from .result import STZ_PENALTY, from_minimizer, why_no_uncertainties
 
@@ -112,6 +112,7 @@ def make_parameters(base, vary):
     bad = [v for v in vary if v not in PARAMETER_RANGES]
     if bad:
         raise ParameterError(f"cannot fit {', '.join(bad)}: fittable parameters are {', '.join(PARAMETER_RANGES)}")
+    check_independent(vary)
     pars = lmfit.Parameters()
     for name in vary:
         lo, hi, log = PARAMETER_RANGES[name]

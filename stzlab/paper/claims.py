@@ -5,15 +5,17 @@ value, the value measured in this run (from ``measures``) and a verdict. Toleran
 ours where the paper gives a round number (docs/reproduce.md §Verdicts).
 """
 
+import json
 import math
-from dataclasses import dataclass
+import pathlib
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
 
 from ..events.stats import finite_mean, late, recurrence_slope, stick_mask
 from ..explore import calibrate
-from ..model.params import load_params
+from ..model.params import PRESET_DIR, load_params
 from .measures import late_stats, loading_slopes, plastic_rate_stats
 from .protocols import repository_path
 
@@ -52,7 +54,9 @@ PASS, FAIL, UNTESTED = "pass", "fail", "not tested"
 class Claim:
     """One row of a claim table: figure number, preset (or data source), the paper's
     claim, the stated value, the measured value (text made from numbers of this run),
-    verdict (pass / fail / not tested) and whether it counts toward the figure verdict."""
+    verdict (pass / fail / not tested), whether it counts toward the figure verdict, its role
+    ("target": the preset drawn was calibrated on it; "prediction": held out) and the name of
+    the calibration target in ``data/paper_claims.toml`` it corresponds to ("" for none)."""
 
     figure: str
     source: str
@@ -61,6 +65,46 @@ class Claim:
     measured: str
     verdict: str
     counts: bool = True
+    role: str = "prediction"
+    target: str = ""
+
+
+TARGET, PREDICTION = "target", "prediction"
+#: the calibration targets of data/paper_claims.toml that the claim tables check
+TARGETS = {
+    "stick_slip": "stick-slip at 4-8 MPa",
+    "steady": "steady sliding at 2 MPa and below",
+    "recurrence_8": "recurrence 10-20 s at 8 MPa",
+    "recurrence_other": "recurrence 10-20 s at 4 and 6 MPa",
+    "thickness": "thickness drop about 12 µm",
+    "chi_rise": "compactivity rises during stick",
+    "chi_drop": "compactivity drops at slip",
+    "stick_rate": "stick-phase plastic rate below, but within 10x of, the imposed rate",
+    "slope": "recurrence decreases with normal stress",
+    "chi_spread": "compactivity rise roughly independent of normal stress",
+    "record_recurrence": "record: recurrence 9.66 s",
+    "record_stress_drop": "record: stress drop 0.68 MPa",
+}
+
+
+def calibrated_on(preset):
+    """Names of the calibration targets the preset was calibrated on: the ``_calibrated_on``
+    list of its file (a bundled preset name or a JSON path); none for a hand-set preset."""
+    path = PRESET_DIR / f"{preset}.json"
+    path = path if path.is_file() else pathlib.Path(str(preset))
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return frozenset()
+    names = doc.get("_calibrated_on", []) if isinstance(doc, dict) else []
+    return frozenset(names) if isinstance(names, list) else frozenset()
+
+
+def with_role(claim, preset, target):
+    """``claim`` tagged with calibration target ``target`` (a name, "" for none) and its role
+    for ``preset``: "target" when the preset was calibrated on it, else "prediction"."""
+    role = TARGET if target and target in calibrated_on(preset) else PREDICTION
+    return replace(claim, role=role, target=target)
 
 
 def verdict(ok):
@@ -74,9 +118,9 @@ def claims_frame(claims):
 
 
 def figure_verdict(claims):
-    """PASS when every counted, tested claim passes; FAIL when one fails; UNTESTED when none
-    was tested."""
-    tested = [c for c in claims if c.counts and c.verdict != UNTESTED]
+    """PASS when every counted, tested prediction passes; FAIL when one fails; UNTESTED when
+    none was tested. Targets (claims the preset was calibrated on) are shown, not counted."""
+    tested = [c for c in claims if c.counts and c.role == PREDICTION and c.verdict != UNTESTED]
     if not tested:
         return UNTESTED
     return PASS if all(c.verdict == PASS for c in tested) else FAIL
@@ -90,9 +134,26 @@ def _per_p(values, unit=""):
     return ", ".join(f"{p:g} MPa: {_fmt(v)}{unit}" for p, v in values.items())
 
 
+def _recurrence_rows(figure, preset, rec, stated, counts):
+    """The recurrence claim split as the calibration splits it: at 8 MPa, and at the other
+    pressures of ``rec`` {p: s} (each row its own calibration target name)."""
+    rl, rh = STATED["recurrence"]
+    out = []
+    for key, part in (("recurrence_8", {p: v for p, v in rec.items() if p == 8.0}),
+                      ("recurrence_other", {p: v for p, v in rec.items() if p != 8.0})):
+        if part:
+            ok = all(math.isfinite(v) and rl <= v <= rh for v in part.values())
+            where = " and ".join(f"{p:g}" for p in part)
+            out.append(with_role(Claim(figure, preset, f"recurrence time 10-20 s at {where} MPa", stated,
+                                       "mean recurrence: " + _per_p(part, " s"), verdict(ok), counts),
+                                 preset, TARGETS[key] if key == "recurrence_8" or set(part) <= {4.0, 6.0} else ""))
+    return out
+
+
 def stick_slip_claims(figure, runs, counts=True):
-    """Fig 4 claims for {p: Run} of one preset: stick-slip at 4-8 MPa, recurrence 10-20 s,
-    steady sliding at 2 MPa, stick-phase loading slope below the initial one."""
+    """Fig 4 claims for {p: Run} of one preset: stick-slip at 4-8 MPa, recurrence 10-20 s
+    (at 8 MPa and at the other pressures, as calibrated), steady sliding at 2 MPa, stick-phase
+    loading slope below the initial one."""
     preset = next(iter(runs.values())).preset
     lo, hi = STATED["stick_slip_pressures"]
     out = []
@@ -100,19 +161,18 @@ def stick_slip_claims(figure, runs, counts=True):
     sel = {p: s for p, s in stats.items() if lo <= p <= hi}
     if sel:
         ok = all(s["n_late"] >= 2 for s in sel.values())
-        out.append(Claim(figure, preset, "stick-slip at p = 4-8 MPa", "≥ 2 events after the first, each p",
-                         "events after the first: " + _per_p({p: s["n_late"] for p, s in sel.items()}),
-                         verdict(ok), counts))
+        out.append(with_role(Claim(figure, preset, "stick-slip at p = 4-8 MPa", "≥ 2 events after the first, each p",
+                                   "events after the first: " + _per_p({p: s["n_late"] for p, s in sel.items()}),
+                                   verdict(ok), counts), preset, TARGETS["stick_slip"]))
         rl, rh = STATED["recurrence"]
-        rec = {p: s["recurrence"] for p, s in sel.items()}
-        ok = all(math.isfinite(v) and rl <= v <= rh for v in rec.values())
-        out.append(Claim(figure, preset, "recurrence time 10-20 s", f"{rl:g}-{rh:g} s",
-                         "mean recurrence: " + _per_p(rec, " s"), verdict(ok), counts))
+        out += _recurrence_rows(figure, preset, {p: s["recurrence"] for p, s in sel.items()}, f"{rl:g}-{rh:g} s",
+                                counts)
     p2 = [p for p in runs if p <= STATED["steady_pressure"]]
     if p2:
         n = {p: stats[p]["n_late"] for p in p2}
-        out.append(Claim(figure, preset, "p = 2 MPa and below: steady sliding", "0 events after the first",
-                         "events after the first: " + _per_p(n), verdict(all(v == 0 for v in n.values())), counts))
+        out.append(with_role(Claim(figure, preset, "p = 2 MPa and below: steady sliding", "0 events after the first",
+                                   "events after the first: " + _per_p(n), verdict(all(v == 0 for v in n.values())),
+                                   counts), preset, TARGETS["steady"]))
     slopes = {p: loading_slopes(r) for p, r in runs.items() if len(r.catalogue) >= 2}
     if slopes:
         ratio = {p: s[1] / s[0] for p, s in slopes.items()}
@@ -137,16 +197,18 @@ def compactivity_claims(figure, runs, counts=True):
         dchi = np.gradient(r.table.chi.to_numpy(), r.table.time.to_numpy())
         rising[p] = float(np.mean(dchi[m] > 0)) if m.any() else math.nan
         drops[p] = late_stats(r)["chi_drop"]
-    out = [Claim(figure, preset, "chi increases during the stick phase", "fraction of stick time with dchi/dt > 0 ≥ 0.9",
-                 _per_p(rising), verdict(all(v >= 0.9 for v in rising.values())), counts),
-           Claim(figure, preset, "chi drops abruptly at slip", "Δchi > 0 at every event",
-                 "mean Δchi: " + _per_p(drops), verdict(all(v > 0 for v in drops.values())), counts)]
+    out = [with_role(Claim(figure, preset, "chi increases during the stick phase",
+                           "fraction of stick time with dchi/dt > 0 ≥ 0.9", _per_p(rising),
+                           verdict(all(v >= 0.9 for v in rising.values())), counts), preset, TARGETS["chi_rise"]),
+           with_role(Claim(figure, preset, "chi drops abruptly at slip", "Δchi > 0 at every event",
+                           "mean Δchi: " + _per_p(drops), verdict(all(v > 0 for v in drops.values())), counts),
+                     preset, TARGETS["chi_drop"])]
     vals = np.array(list(drops.values()))
     if len(vals) >= 2:
         spread = float((vals.max() - vals.min()) / vals.mean())
-        out.append(Claim(figure, preset, "extent of the chi increase roughly independent of p",
-                         f"(max-min)/mean of Δchi < {STATED['chi_rise_spread']:g}", f"{spread:.3g}",
-                         verdict(spread < STATED["chi_rise_spread"]), counts))
+        out.append(with_role(Claim(figure, preset, "extent of the chi increase roughly independent of p",
+                                   f"(max-min)/mean of Δchi < {STATED['chi_rise_spread']:g}", f"{spread:.3g}",
+                                   verdict(spread < STATED["chi_rise_spread"]), counts), preset, TARGETS["chi_spread"]))
     th = {p: late_stats(r)["thickness_drop"] for p, r in runs.items()}
     out.append(thickness_claim(figure, preset, th, counts))
     return out
@@ -156,16 +218,15 @@ def thickness_claim(figure, source, drops, counts=True):
     """Thickness drop per event ≈ 12 µm (stated after eq (18)); ``drops`` {p: µm}."""
     lo, hi = STATED["thickness_drop"]
     ok = all(math.isfinite(v) and lo <= v <= hi for v in drops.values())
-    return Claim(figure, source, "thickness drop per event ≈ 12 µm", f"{lo:g}-{hi:g} µm (12 µm ± 25 %)",
-                 "mean drop: " + _per_p(drops, " µm"), verdict(ok), counts)
+    return with_role(Claim(figure, source, "thickness drop per event ≈ 12 µm", f"{lo:g}-{hi:g} µm (12 µm ± 25 %)",
+                           "mean drop: " + _per_p(drops, " µm"), verdict(ok), counts), source, TARGETS["thickness"])
 
 
 def recurrence_claim(figure, source, rec, counts=True):
-    """Recurrence 10-20 s at every p of ``rec`` {p: s}."""
+    """Recurrence 10-20 s at every p of ``rec`` {p: s}: a list of rows, at 8 MPa and at the
+    other pressures (the calibration's split, each with its own role)."""
     rl, rh = STATED["recurrence"]
-    ok = all(math.isfinite(v) and rl <= v <= rh for v in rec.values())
-    return Claim(figure, source, "recurrence 10-20 s (experiments)", f"{rl:g}-{rh:g} s (stated, not data)",
-                 "model mean recurrence: " + _per_p(rec, " s"), verdict(ok), counts)
+    return _recurrence_rows(figure, source, rec, f"{rl:g}-{rh:g} s (stated, not data)", counts)
 
 
 def plastic_rate_claims(figure, run, counts=True):
@@ -183,9 +244,11 @@ def plastic_rate_claims(figure, run, counts=True):
               "(caption; the text says within a decade: information only)",
               f"median log10(gdot_pl/gdot) in [{lo:g}, {hi:g}]", f"{_fmt(s['median_decades'])}",
               verdict(math.isfinite(s["median_decades"]) and lo <= s["median_decades"] <= hi), False),
-        Claim(figure, src, "stick phase: gdot_pl almost always within an order of magnitude of the imposed rate",
-              f"fraction of stick time with gdot_pl ≥ gdot/10 ≥ {f:g}", _fmt(s["fraction_above_tenth"]),
-              verdict(math.isfinite(s["fraction_above_tenth"]) and s["fraction_above_tenth"] >= f), counts),
+        with_role(Claim(figure, src, "stick phase: gdot_pl almost always within an order of magnitude of the "
+                        "imposed rate", f"fraction of stick time with gdot_pl ≥ gdot/10 ≥ {f:g}",
+                        _fmt(s["fraction_above_tenth"]),
+                        verdict(math.isfinite(s["fraction_above_tenth"]) and s["fraction_above_tenth"] >= f), counts),
+                  run.preset, TARGETS["stick_rate"]),
         Claim(figure, src, "gdot_pl never drops to 0 during stick", "min gdot_pl/gdot > 0",
               _fmt(s["min_ratio"]), verdict(math.isfinite(s["min_ratio"]) and s["min_ratio"] > 0), counts),
         Claim(figure, src, "gdot_pl exceedingly large during slip", f"peak gdot_pl/gdot ≥ {STATED['slip_rate_ratio']:g}",
@@ -257,9 +320,10 @@ def experiment_claims(figure, run, exp_cat, label):
     out = []
     for key, unit in (("recurrence", "s"), ("stress_drop", "MPa")):
         rel = abs(ms[key] - es[key]) / es[key] if es[key] else math.nan
-        out.append(Claim(figure, f"{run.preset} vs {label}", f"model {key.replace('_', ' ')} agrees with experiment",
-                         "within 25 %", f"model {_fmt(ms[key])} {unit}, experiment {_fmt(es[key])} {unit}",
-                         verdict(math.isfinite(rel) and rel <= 0.25)))
+        out.append(with_role(Claim(figure, f"{run.preset} vs {label}",
+                                   f"model {key.replace('_', ' ')} agrees with experiment", "within 25 %",
+                                   f"model {_fmt(ms[key])} {unit}, experiment {_fmt(es[key])} {unit}",
+                                   verdict(math.isfinite(rel) and rel <= 0.25)), run.preset, TARGETS[f"record_{key}"]))
     return out
 
 
@@ -268,11 +332,13 @@ def recurrence_slope_claim(figure, source, points, counts=True):
     slope of the mean recurrence vs p [s/MPa] < 0 (data/paper_claims.toml has the same target)."""
     pts = points[np.isfinite(points["mean"])]
     if len(pts) < 2:
-        return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
-                     f"{len(pts)} pressure(s) with a recurrence", FAIL, counts)
-    slope = recurrence_slope(pts.normal_stress, pts["mean"])
-    return Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
-                 f"{slope:.3g} s/MPa", verdict(slope < 0), counts)
+        claim = Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
+                      f"{len(pts)} pressure(s) with a recurrence", FAIL, counts)
+    else:
+        slope = recurrence_slope(pts.normal_stress, pts["mean"])
+        claim = Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
+                      f"{slope:.3g} s/MPa", verdict(slope < 0), counts)
+    return with_role(claim, source, TARGETS["slope"])
 
 
 def calibration_claims(figure, preset, targets=None):
@@ -290,7 +356,9 @@ def calibration_claims(figure, preset, targets=None):
             measured = ", ".join(f"{p:g} MPa{at}: {_fmt(res['per_run'][k][tg.quantity])}"
                                  for p, k in zip(tg.runs, tg.run_keys))
         bounds = f"[{_fmt(tg.lo)}, {_fmt(tg.hi)}] {calibrate.QUANTITIES[tg.quantity]}".strip()
-        out.append(Claim(figure, f"{preset} (calibration target)", tg.name, f"{tg.quantity} in {bounds}", measured,
-                         verdict(res["misfits"][tg.name] == 0), False))
+        dist = res["distances"][tg.name]
+        out.append(with_role(Claim(figure, f"{preset} (calibration claim)", tg.name, f"{tg.quantity} in {bounds}",
+                                   f"{measured} (distance {_fmt(dist)})", verdict(res["misfits"][tg.name] == 0),
+                                   False), preset, tg.name))
     return out
 

@@ -164,15 +164,29 @@ def _number(v):
 
 
 def claims_html(data):
-    """An HTML table of claim rows with the figure verdict."""
+    """An HTML table of claim rows with the figure verdict: each row's role (target: the preset
+    was calibrated on it, shown but not counted; prediction: counted), and the count of both."""
     rows = "".join(
         "<tr>" + "".join(f"<td>{html.escape(str(r[k]))}</td>" for k in ("source", "claim", "stated", "measured"))
+        + f"<td class='{r.get('role', 'prediction')}'>{html.escape(r.get('role', 'prediction'))}</td>"
         + f"<td class='{r['verdict'].replace(' ', '-')}'>{html.escape(r['verdict'])}"
-        + ("" if r.get("counts", True) else " (info)") + "</td></tr>"
+        + ("" if r.get("counts", True) and r.get("role", "prediction") == "prediction" else " (not counted)")
+        + "</td></tr>"
         for r in data["claims"])
-    return (f"<p><b>Verdict: <span class='{data['verdict'].replace(' ', '-')}'>{html.escape(data['verdict'])}"
-            f"</span></b> {html.escape(data['figure'])}</p><table class='claims'><tr><th>preset / source</th>"
-            f"<th>paper's claim</th><th>stated</th><th>measured in this run</th><th>verdict</th></tr>{rows}</table>")
+    return (f"<p><b>Verdict (predictions only): <span class='{data['verdict'].replace(' ', '-')}'>"
+            f"{html.escape(data['verdict'])}</span></b> {html.escape(data['figure'])} {role_summary(data['claims'])}"
+            f"</p><table class='claims'><tr><th>preset / source</th><th>paper's claim</th><th>stated</th>"
+            f"<th>measured in this run</th><th>role</th><th>verdict</th></tr>{rows}</table>")
+
+
+def role_summary(claims):
+    """'predictions: 3 of 4 pass; targets (not counted): 2 of 2 pass' over counted rows."""
+    parts = []
+    for role, label in (("prediction", "predictions"), ("target", "targets (not counted)")):
+        rows = [r for r in claims if r.get("counts", True) and r.get("role", "prediction") == role
+                and r["verdict"] != "not tested"]
+        parts.append(f"{label}: {sum(r['verdict'] == 'pass' for r in rows)} of {len(rows)} pass")
+    return "; ".join(parts)
 
 
 # --- building -------------------------------------------------------------------------------
@@ -337,7 +351,7 @@ INDEX_CSS = """body{font-family:sans-serif;max-width:1200px;margin:2em auto;padd
 table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #bbb;padding:3px 6px;
 font-size:90%;vertical-align:top}th{background:#eee}.pass{color:#070;font-weight:bold}
 .fail{color:#b00;font-weight:bold}.error{color:#fff;background:#b00;font-weight:bold}
-.not-tested{color:#666}img{max-width:360px;border:1px solid #ddd;margin:2px}code{font-size:90%}"""
+.not-tested{color:#666}.target{color:#555;font-style:italic}img{max-width:360px;border:1px solid #ddd;margin:2px}code{font-size:90%}"""
 
 
 def write_index(out, outcomes, quick, overrides, total):
@@ -353,6 +367,8 @@ def write_index(out, outcomes, quick, overrides, total):
     figs = out / "figures"
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>stzlab reproduce</title>"
              f"<style>{INDEX_CSS}</style></head><body><h1>Lieou et al. (2017): figures rebuilt by stzlab</h1>",
+             "<p>Each claim has a role: <i>target</i> when the preset drawn was calibrated on it (shown, not "
+             "counted), <i>prediction</i> otherwise. A figure's verdict counts its predictions only.</p>",
              f"<p>stzlab {html.escape(__version__)}, Python {meta['python']}, built {meta['built']}, "
              f"{'quick mode' if quick else 'full mode'}, total wall time {total:.1f} s.</p>",
              "<table><tr><th>report</th><th>status</th><th>verdict</th><th>wall time [s]</th></tr>"]
@@ -362,8 +378,9 @@ def write_index(out, outcomes, quick, overrides, total):
                      f"<td class='{o.verdict.replace(' ', '-')}'>{o.verdict}</td><td>{o.wall_time:.1f}</td></tr>")
     parts.append("</table>")
     for o in outcomes:
+        summary = role_summary(o.claims) if o.claims else ""
         parts.append(f"<h2 id='{o.key}'>{html.escape(o.name)} — <span class='{o.verdict.replace(' ', '-')}'>"
-                     f"{o.verdict}</span></h2>")
+                     f"{o.verdict}</span></h2><p>{html.escape(summary)}</p>")
         if o.status != "ok":
             where = f"cell {o.cell}: " if o.cell is not None else ""
             parts.append(f"<p class='fail'>Notebook failed at {where}<code>{html.escape(o.error)}</code></p>")
