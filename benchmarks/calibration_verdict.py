@@ -1,12 +1,15 @@
 """Presets, Pareto table, conflict figures and verdict from a staged calibration log.
 
 Reads reports/calibration/staged_log.jsonl (written by `stzlab calibrate data/paper_claims.toml
---log ...`) and writes
-  stzlab/presets/paper-calibrated.json   the simplest set meeting the most paper claims,
-  stzlab/presets/glass-beads-8mpa.json   the simplest set meeting the most claims of paper and
-                                         record together (unless paper-calibrated wins there too),
-  stzlab/presets/pareto-*.json           the other non-dominated sets (claims met x changes),
-  reports/calibration/pareto.{md,json}   the Pareto table (claims met x parameters changed x distance),
+--log ...`), start_log.jsonl and the logs of benchmarks/paper_calibrated_search.py (their best
+sets are re-evaluated in full), re-scores every record against the targets file as it is now,
+and writes
+  stzlab/presets/paper-calibrated.json   the set of lowest criterion (graded total of the targets
+                                         + 2 per identifiable change) among those keeping Fig 4's
+                                         regime and the 8 MPa recurrence, with at most 4
+                                         identifiable changes and no flag (model.params.preset_flags),
+  reports/calibration/pareto.{md,json}   the graded Pareto table (distance x identifiable changes,
+                                         with targets and predictions met),
   reports/calibration/conflict_*.png     thickness drop against recurrence, and Δχ spread against
                                          thickness drop, over every set that stick-slips at 4-8 MPa,
   reports/calibration/verdict.{md,json}  every shipped preset against every claim (current solver),
@@ -24,7 +27,7 @@ import sys
 from stzlab.explore import calibrate as C
 from stzlab.explore import calibration_log as L
 from stzlab.explore import stages as S
-from stzlab.model.params import PRESET_DIR, load_params, presets
+from stzlab.model.params import PRESET_DIR, load_params, preset_flags, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "calibration"
@@ -32,7 +35,15 @@ CLAIMS = ROOT / "data" / "paper_claims.toml"
 PAPER, RECORD = "paper", "psu-glass-beads-8mpa"
 SS_RUNS = ("4.0", "6.0", "8.0")
 #: the regime claims `paper-calibrated` must keep (Fig 4: where it stick-slips, and how often)
-CORE = ("stick-slip at 4-8 MPa", "steady sliding at 2 MPa and below", "recurrence 10-20 s at gdot = 1e-2 /s")
+CORE = ("stick-slip at 4-8 MPa", "steady sliding at 2 MPa and below", "recurrence 10-20 s at 8 MPa")
+#: at most this many identifiable changes from Table 1 in `paper-calibrated` (issue 22)
+MAX_CHANGES = 4
+SEARCH_DIR = OUT / "paper_calibrated_search"
+#: relative margin inside the 10-20 s band asked of the 8 MPa recurrence of `paper-calibrated`: the calibration's radau5 at rtol 1e-6 and the native catalogue against scipy at
+#: 1e-8 and the lab detector differ by a few tenths of a percent; a set on the edge is fragile
+MARGIN = 0.03
+#: best sets of each search log re-evaluated in full
+TOP_PER_SEARCH = 4
 
 
 def met(rec, group):
@@ -43,15 +54,49 @@ def valid(recs):
     return [r for r in recs if r.get("kind") == "eval" and math.isfinite(r.get("score", math.inf))]
 
 
-def simplest(recs, groups, core=()):
-    """Every ``core`` claim met (when any set meets them), then most claims of ``groups`` met,
-    fewest changes, no parameter at a box edge, shortest distance."""
-    with_core = [r for r in recs if all(r["misfits"].get(c, 1) == 0 for c in core)] or recs
+def rescore(r, claims):
+    """Re-score a logged record against ``claims`` (no re-simulation): misfits, distances, the
+    identifiable changes, the criterion and the flags of its set."""
+    params = load_params(S.REFERENCE, r["x"])
+    r.update(C.score(r["per_run"], claims))
+    r["n_changed"], r["distance"] = S.distance(params)
+    r["criterion"] = S.criterion(r["score"], r["n_changed"])
+    r["flags"] = preset_flags(params)
+    return r
 
-    def key(r):
-        edges = S.at_box_edge(load_params(S.REFERENCE, r["x"]))
-        return (-sum(met(r, g) for g in groups), r["n_changed"], bool(edges), r["distance"], r["score"])
-    return min(with_core, key=key)
+
+def mean_thickness(r):
+    th = [r["per_run"].get(k, {}).get("thickness_drop", math.nan) for k in SS_RUNS]
+    return sum(th) / 3 if all(map(math.isfinite, th)) else math.inf
+
+
+def robust(r, margin=MARGIN):
+    """Every CORE claim met, the recurrence at 8 MPa (the target) inside 10-20 s shrunk by
+    ``margin`` (relative): a set on the edge of the band would pass or fail with the solver.
+    The recurrences at 4 and 6 MPa are predictions and take no part."""
+    v = r["per_run"].get("8.0", {}).get("recurrence", math.nan)
+    return all(r["misfits"].get(c, 1) == 0 for c in CORE) and math.isfinite(v) and 10 * (1 + margin) <= v <= 20 * (1 - margin)
+
+
+def choose_calibrated(recs):
+    """Lowest criterion, then mean thickness drop closest to 12 µm, among the unflagged sets
+    with at most MAX_CHANGES identifiable changes that meet every CORE claim with a margin."""
+    pool = [r for r in recs if not r["flags"] and r["n_changed"] <= MAX_CHANGES and robust(r)]
+    if not pool:
+        sys.exit("no unflagged set with at most 4 identifiable changes meets Fig 4's regime and the 8 MPa recurrence")
+    return min(pool, key=lambda r: (r["criterion"], abs(mean_thickness(r) - 12.0)))
+
+
+def search_records(paths, claims, top=TOP_PER_SEARCH):
+    """The best ``top`` sets (by their logged objective) of each paper_calibrated_search log,
+    evaluated in full as calibration records (stage 'nm:<varied names>')."""
+    out = []
+    for path in paths:
+        recs = [r for r in L.read_log(path) if "objective" in r and "per_run" in r]
+        for i, r in enumerate(sorted(recs, key=lambda r: r["objective"])[:top]):
+            task = (f"nm:{','.join(r['x'])}", "nm", i, r["x"], S.REFERENCE, {}, claims, True, C.SOLVER)
+            out.append(dict(S.evaluate_point(task), kind="eval"))
+    return out
 
 
 def changed(rec):
@@ -59,9 +104,10 @@ def changed(rec):
     return {k: v for k, v in rec["x"].items() if abs(v - getattr(ref, k)) > 1e-9 * abs(getattr(ref, k))}
 
 
-def write_preset(name, rec, description):
+def write_preset(name, rec, description, calibrated_on):
     params = load_params(S.REFERENCE, rec["x"])
-    doc = {"_description": description, "_source": "benchmarks/calibration_verdict.py from reports/calibration/",
+    doc = {"_description": description, "_source": "benchmarks/calibration_verdict.py from reports/calibration/ "
+           "(searches: benchmarks/paper_calibrated_search.py)", "_calibrated_on": list(calibrated_on),
            **params.to_dict()}
     (PRESET_DIR / f"{name}.json").write_text(json.dumps(doc, indent=2) + "\n")
 
@@ -70,20 +116,35 @@ def fmt_changes(rec):
     return ", ".join(f"{k} = {v:.4g}" for k, v in changed(rec).items()) or "(Table 1)"
 
 
-def pareto_table(recs, n_paper, n_record):
-    front = S.pareto([dict(r, n_met=met(r, PAPER)) for r in recs])
-    both = S.pareto(recs)
-    lines = ["| paper claims met | record claims met | parameters changed | distance (decades) | changes | stage |",
-             "|---|---|---|---|---|---|"]
+def graded_front(recs):
+    """Per number of identifiable changes the set of lowest graded distance (score), kept when
+    no set with fewer changes is as close."""
+    cells = {}
+    for r in recs:
+        if r["n_changed"] not in cells or r["score"] < cells[r["n_changed"]]["score"]:
+            cells[r["n_changed"]] = r
+    front, best = [], math.inf
+    for n in sorted(cells):
+        if cells[n]["score"] < best:
+            front.append(cells[n])
+            best = cells[n]["score"]
+    return front
+
+
+def pareto_table(recs, n_targets, n_predictions):
+    lines = ["| graded distance (Σ misfit² of targets) | identifiable changes | criterion | targets met | "
+             "predictions met | mean Δh 4-8 MPa [µm] | flags | changes | stage |", "|---|---|---|---|---|---|---|---|---|"]
     rows = []
-    for title, fr in (("paper claims", front), ("paper + record claims", both)):
-        lines.append(f"| **front over {title}** | | | | | |")
-        for r in fr:
-            lines.append(f"| {met(r, PAPER)} of {n_paper} | {met(r, RECORD)} of {n_record} | {r['n_changed']} | "
-                         f"{r['distance']:.2f} | {fmt_changes(r)} | {r['stage']} |")
-            rows.append({"front": title, "paper": met(r, PAPER), "record": met(r, RECORD), "n_changed": r["n_changed"],
-                         "distance": r["distance"], "x": r["x"], "stage": r["stage"]})
-    return front, "\n".join(lines) + "\n", rows
+    for title, pool in (("unflagged sets", [r for r in recs if not r["flags"]]), ("all sets", recs)):
+        lines.append(f"| **front over {title}** | | | | | | | | |")
+        for r in graded_front(pool):
+            lines.append(f"| {r['score']:.3g} | {r['n_changed']} | {r['criterion']:.3g} | {r['n_met']} of {n_targets} | "
+                         f"{r['predictions_met']} of {n_predictions} | {mean_thickness(r):.1f} | "
+                         f"{len(r['flags']) or '–'} | {fmt_changes(r)} | {r['stage']} |")
+            rows.append({"front": title, "score": r["score"], "n_changed": r["n_changed"], "criterion": r["criterion"],
+                         "targets_met": r["n_met"], "predictions_met": r["predictions_met"], "flags": r["flags"],
+                         "x": r["x"], "stage": r["stage"]})
+    return "\n".join(lines) + "\n", rows
 
 
 def stick_slip_points(recs):
@@ -146,8 +207,8 @@ def audit_screen(recs, claims, n, seed=0):
 
 def verdict(claims, names):
     results = {p: C.evaluate(load_params(p), claims) for p in names}
-    lines = ["| claim | group | bounds | " + " | ".join(f"`{p}`" for p in names) + " |",
-             "|---|---|---|" + "---|" * len(names)]
+    lines = ["| claim | group | role | bounds | " + " | ".join(f"`{p}`" for p in names) + " |",
+             "|---|---|---|---|" + "---|" * len(names)]
     for tg in claims.targets:
         cells = []
         for p in names:
@@ -158,12 +219,15 @@ def verdict(claims, names):
             else:
                 vals = [r["per_run"][k][tg.quantity] for k in tg.run_keys]
                 shown = ", ".join("–" if not math.isfinite(v) else f"{v:.3g}" for v in vals)
-            cells.append(f"{shown} **{'met' if r['misfits'][tg.name] == 0 else 'not met'}**")
+            d = r["distances"][tg.name]
+            dist = "" if d == 0 else (" (d –)" if not math.isfinite(d) else f" (d {d:+.2g})")
+            cells.append(f"{shown} **{'met' if r['misfits'][tg.name] == 0 else 'not met'}**{dist}")
         lo, hi = tg.lo, tg.hi
         bounds = f"{lo:g}–{hi:g}" if math.isfinite(lo) and math.isfinite(hi) else (f"≥ {lo:g}" if math.isfinite(lo)
                                                                                     else f"≤ {hi:g}")
-        lines.append(f"| {tg.name} | {tg.group} | {bounds} {C.QUANTITIES[tg.quantity]} | " + " | ".join(cells) + " |")
-    lines.append("| **claims met (paper, record)** | | | " + " | ".join(
+        lines.append(f"| {tg.name} | {tg.group} | {tg.role} | {bounds} {C.QUANTITIES[tg.quantity]} | "
+                     + " | ".join(cells) + " |")
+    lines.append("| **claims met (paper, record)** | | | | " + " | ".join(
         f"{results[p]['met'].get(PAPER, 0)}, {results[p]['met'].get(RECORD, 0)}" for p in names) + " |")
     return results, "\n".join(lines) + "\n"
 
@@ -173,43 +237,31 @@ def main():
     ap.add_argument("--log", action="append", default=None,
                     help="calibration log(s); default reports/calibration/staged_log.jsonl and start_log.jsonl "
                          "(or their committed .jsonl.gz copies)")
+    ap.add_argument("--search-log", action="append", default=None,
+                    help="paper_calibrated_search.py log(s); default reports/calibration/paper_calibrated_search/*")
     ap.add_argument("--audit", type=int, default=60, help="screened runs to integrate anyway")
     args = ap.parse_args()
     claims = C.load_targets(CLAIMS)
     logs = args.log or [str(p if p.exists() else p.with_suffix(".jsonl.gz")) for p in (
         OUT / "staged_log.jsonl", OUT / "start_log.jsonl") if p.exists() or p.with_suffix(".jsonl.gz").exists()]
     all_recs = [r for log in logs for r in L.read_log(log)]
-    recs = valid(all_recs)
-    for r in recs:  # re-score against the targets file as it is now (no re-simulation)
-        r.update(C.score(r["per_run"], claims))
-    n_paper = sum(t.group == PAPER for t in claims.targets)
-    n_record = len(claims.targets) - n_paper
-    best = simplest(recs, [PAPER], CORE)
-    joint = simplest(recs, [PAPER, RECORD])
-    write_preset("paper-calibrated", best, f"stzlab calibrate data/paper_claims.toml: the simplest set meeting the most "
-                 f"paper claims among those keeping stick-slip at 4-8 MPa, steady sliding at 2 MPa and a 10-20 s recurrence "
-                 f"({met(best, PAPER)} of {n_paper}; {best['n_changed']} parameters changed from Table 1: "
-                 f"{fmt_changes(best)}); see docs/reproduction.md")
-    shipped = ["table1", "table1-r0x10", "paper-calibrated"]
-    if (met(joint, PAPER) + met(joint, RECORD)) > (met(best, PAPER) + met(best, RECORD)):
-        write_preset("glass-beads-8mpa", joint, f"stzlab calibrate data/paper_claims.toml: the simplest set meeting the "
-                     f"most claims of paper and PSU glass-bead record together ({met(joint, PAPER)} of {n_paper} paper, "
-                     f"{met(joint, RECORD)} of {n_record} record; {joint['n_changed']} changed: {fmt_changes(joint)})")
-        shipped.append("glass-beads-8mpa")
+    all_recs += search_records(args.search_log or sorted(SEARCH_DIR.glob("*.jsonl*")), claims)
+    recs = [rescore(r, claims) for r in valid(all_recs)]  # against the targets file as it is now
+    n_targets = sum(t.role == "target" for t in claims.targets)
+    n_predictions = len(claims.targets) - n_targets
+    best = choose_calibrated(recs)
+    fitted = [t.name for t in claims.targets if t.role == "target"]
+    write_preset("paper-calibrated", best, (
+        f"Table 1 with {best['n_changed']} identifiable changes ({fmt_changes(best)}): the lowest criterion (graded "
+        f"distance to the targets + {S.CHANGE_PENALTY:g} per change) among unflagged sets with at most {MAX_CHANGES} "
+        f"changes keeping stick-slip at 4-8 MPa, steady sliding at 2 MPa and a 10-20 s recurrence at 8 MPa. "
+        f"Calibrated on {', '.join(fitted)}; every other claim is a prediction. r0 is Table 1's 'P' value "
+        "changed as the misprint candidate of docs/model.md §9. See docs/reproduction.md"), fitted)
     for old in PRESET_DIR.glob("pareto-*.json"):
         old.unlink()
-    front, table, rows = pareto_table(recs, n_paper, n_record)
-    taken = {(met(best, PAPER), best["n_changed"]), (met(joint, PAPER), joint["n_changed"])}
-    for r in front:  # a preset per cell not dominated in (claims met, parameters changed)
-        dominated = any((met(o, PAPER), -o["n_changed"]) > (met(r, PAPER), -r["n_changed"]) and met(o, PAPER) >= met(
-            r, PAPER) and o["n_changed"] <= r["n_changed"] for o in front)
-        if dominated or (met(r, PAPER), r["n_changed"]) in taken or r["n_changed"] == 0:
-            continue
-        taken.add((met(r, PAPER), r["n_changed"]))
-        name = f"pareto-{met(r, PAPER)}of{n_paper}-{r['n_changed']}changed"
-        write_preset(name, r, f"calibration Pareto front: {met(r, PAPER)} of {n_paper} paper claims with "
-                     f"{r['n_changed']} parameters changed ({fmt_changes(r)}); reports/calibration/pareto.md")
-        shipped.append(name)
+    shipped = ["table1", "table1-r0x10", "paper-calibrated"] + (["glass-beads-8mpa"] if "glass-beads-8mpa" in presets()
+                                                                 else [])
+    table, rows = pareto_table(recs, n_targets, n_predictions)
     results, vtable = verdict(claims, shipped)
     pts = stick_slip_points(recs)
     marked = {}
@@ -237,7 +289,8 @@ def main():
                "stopped": [r for r in all_recs if r.get("kind") == "stop"]}
     (OUT / "verdict.json").write_text(json.dumps({"summary": summary, "presets": {
         p: {"params": load_params(p).to_dict(), "met": results[p]["met"], "score": results[p]["score"],
-            "misfits": results[p]["misfits"], "per_run": results[p]["per_run"], "cross": results[p]["cross"]}
+            "misfits": results[p]["misfits"], "distances": results[p]["distances"], "per_run": results[p]["per_run"],
+            "cross": results[p]["cross"], "flags": preset_flags(load_params(p))}
         for p in shipped}}, indent=1, default=float))
     (OUT / "search.md").write_text(search_md(summary, all_recs))
     print(table, vtable, json.dumps(summary, indent=1, default=float), sep="\n")

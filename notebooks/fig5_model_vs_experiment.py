@@ -87,7 +87,7 @@ plot.save_to(fig, figures_dir, "fig5_model_vs_experiment")
 
 # %%
 st = paper.late_stats(run)
-claims = [paper.recurrence_claim("5", preset, {pressure: st["recurrence"]}),
+claims = [*paper.recurrence_claim("5", preset, {pressure: st["recurrence"]}),
           paper.thickness_claim("5", preset, {pressure: st["thickness_drop"]})]
 if exp_cat is not None:
     claims += paper.experiment_claims("5", run, exp_cat, str(experiment))

@@ -64,7 +64,7 @@ plot.save_to(fig, figures_dir, "fig8_recurrence_pressure")
 # and the verdict. Recurrence: interval between consecutive onsets, for events after the first.
 
 # %%
-claims = [paper.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
+claims = [*paper.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
           paper.recurrence_slope_claim("8", preset, points)]
 for label, e in exps.items():
     for p, g in e.groupby("normal_stress"):

@@ -232,8 +232,9 @@ def test_calibrated_preset_meets_the_claims_the_verdict_says_it_meets(tmp_path):
     checks = {
         "stick-slip at 4-8 MPa": lambda: all(len(late(runs[p][1])) >= 3 for p in (4.0, 6.0, 8.0)),
         "steady sliding at 2 MPa and below": lambda: len(late(runs[2.0][1])) == 0,
-        "recurrence 10-20 s at gdot = 1e-2 /s": lambda: all(
-            10 <= np.mean([e["recurrence"] for e in late(runs[p][1])[1:]]) <= 20 for p in (4.0, 6.0, 8.0)),
+        "recurrence 10-20 s at 8 MPa": lambda: 10 <= np.mean([e["recurrence"] for e in late(runs[8.0][1])[1:]]) <= 20,
+        "recurrence 10-20 s at 4 and 6 MPa": lambda: all(
+            10 <= np.mean([e["recurrence"] for e in late(runs[p][1])[1:]]) <= 20 for p in (4.0, 6.0)),
         "thickness drop about 12 µm": lambda: all(
             9 <= np.mean([e["thickness_drop"] for e in late(runs[p][1])]) <= 15 for p in (4.0, 6.0, 8.0)),
         "compactivity rises during stick": lambda: all(

@@ -29,7 +29,8 @@ def _summary(params):
     """(identifiable changes [(direction, text)], flags [text]) of a parameter set."""
     flags = P.preset_flags(params)
     edges = at_box_edge(params)
-    flags += [f"{n} at the {e} edge of its range {P.PARAMETER_RANGES[n][:2]}" for n, e in edges.items()]
+    flags += [f"{n} = {getattr(params, n):.4g} at the {e} edge of its range [{P.PARAMETER_RANGES[n][0]:g}, "
+              f"{P.PARAMETER_RANGES[n][1]:g}]: pinned by the range" for n, e in edges.items()]
     return P.identifiable_changes(params), flags
 
 

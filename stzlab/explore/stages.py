@@ -70,9 +70,9 @@ def at_box_edge(params, box=None, tol=0.01):
     for n, (lo, hi, log) in (box or BOX).items():
         v = getattr(params, n)
         f = (math.log(v / lo) / math.log(hi / lo)) if log and v > 0 else (v - lo) / (hi - lo)
-        if f <= tol:
+        if 0 <= f <= tol:  # outside the box is preset_flags' "outside its plausible range"
             out[n] = "low"
-        elif f >= 1 - tol:
+        elif 1 - tol <= f <= 1:
             out[n] = "high"
     return out
 
