@@ -89,6 +89,7 @@ plot.save_to(fig, figures_dir, "fig5_model_vs_experiment")
 st = paper.late_stats(run)
 claims = [*paper.recurrence_claim("5", preset, {pressure: st["recurrence"]}),
           paper.thickness_claim("5", preset, {pressure: st["thickness_drop"]})]
+claims += paper.record_claims("5", preset)  # the full model at the record's 8 MPa and 5.81 µm/s
 if exp_cat is not None:
     claims += paper.experiment_claims("5", run, exp_cat, str(experiment))
 reproduce.show_claims(claims, "Fig. 5", {"recurrence": st["recurrence"], "stress_drop": st["stress_drop"],

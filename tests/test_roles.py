@@ -54,3 +54,10 @@ def test_index_html_shows_both_roles():
     html = claims_html({"figure": "", "verdict": "fail", "claims": rows})
     assert ">target<" in html and ">prediction<" in html and "(not counted)" in html
     assert role_summary(rows) == "predictions: 0 of 1 pass; targets (not counted): 1 of 1 pass"
+
+
+def test_record_claims_are_counted_predictions_with_distances():
+    rows = K.record_claims("5", "table1")  # Table 1 slides stably: every record value is undefined
+    assert len(rows) == 5 and all(r.role == K.PREDICTION and r.counts for r in rows)
+    assert all(r.verdict == K.FAIL and "distance –" in r.measured for r in rows)
+    assert K.figure_verdict(rows) == K.FAIL

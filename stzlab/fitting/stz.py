@@ -29,7 +29,7 @@ import numpy as np
 from .. import events
 from ..errors import FitError, ParameterError
 from ..loading import constant_rate
-from ..model.params import PARAMETER_RANGES, STZParams, check_independent
+from ..model.params import MISPRINT_CANDIDATES, PARAMETER_RANGES, TABLE1_CLASS, STZParams, check_independent
 from ..integrate import DEFAULT_RTOL, simulate
 from .result import STZ_PENALTY, from_minimizer, why_no_uncertainties
 
@@ -105,13 +105,18 @@ def model_statistics(sim):
     return {k: st[column] for k, column in STATISTICS.items()}
 
 
+#: what a fit may vary: the plausible ranges, except Table 1's "P" parameters (not freely
+#: adjusted; r0, the misprint candidate of docs/model.md §9, excepted)
+FITTABLE = {n: r for n, r in PARAMETER_RANGES.items() if TABLE1_CLASS.get(n) != "P" or n in MISPRINT_CANDIDATES}
+
+
 def make_parameters(base, vary):
     """lmfit.Parameters of the STZ parameters named in ``vary``, started at their ``base``
     values clipped into PARAMETER_RANGES. A log-axis parameter is varied as log_<name>, and
     <name> is the expression exp(log_<name>): lmfit propagates its stderr and correlations."""
-    bad = [v for v in vary if v not in PARAMETER_RANGES]
+    bad = [v for v in vary if v not in FITTABLE]
     if bad:
-        raise ParameterError(f"cannot fit {', '.join(bad)}: fittable parameters are {', '.join(PARAMETER_RANGES)}")
+        raise ParameterError(f"cannot fit {', '.join(bad)}: fittable parameters are {', '.join(FITTABLE)}")
     check_independent(vary)
     pars = lmfit.Parameters()
     for name in vary:

@@ -6,10 +6,10 @@ report) and ``reproduce`` (executes the figure notebooks). The notebooks call th
 re-exported here, one call per result: ``from stzlab import paper``.
 """
 
-from .claims import (FAIL, PASS, RECORD_GROUP, STATED, UNTESTED, Claim, calibration_claims, claims_frame,  # noqa: F401
-                     compactivity_claims, experiment_claims, figure_verdict, plastic_rate_claims, recurrence_claim,
-                     record_bands, recurrence_slope_claim, slide_hold_claims, stick_slip_claims, thickness_claim,
-                     velocity_step_claims, verdict)
+from .claims import (FAIL, PASS, PREDICTION, RECORD_GROUP, STATED, TARGET, UNTESTED, Claim,  # noqa: F401
+                     calibration_claims, claims_frame, compactivity_claims, experiment_claims, figure_verdict,
+                     plastic_rate_claims, recurrence_claim, record_bands, record_claims, recurrence_slope_claim,
+                     slide_hold_claims, stick_slip_claims, thickness_claim, velocity_step_claims, verdict)
 from .measures import (align_time, catalogue, experiment_catalogue, experiment_recurrence, healing,  # noqa: F401
                        late_stats, loading_slopes, plastic_rate_stats, recurrence_points, rsf_mapping,
                        shear_strain, steady_friction, velocity_step_measures)

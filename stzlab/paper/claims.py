@@ -143,7 +143,7 @@ def _recurrence_rows(figure, preset, rec, stated, counts):
                       ("recurrence_other", {p: v for p, v in rec.items() if p != 8.0})):
         if part:
             ok = all(math.isfinite(v) and rl <= v <= rh for v in part.values())
-            where = " and ".join(f"{p:g}" for p in part)
+            where = ", ".join(f"{p:g}" for p in part)
             out.append(with_role(Claim(figure, preset, f"recurrence time 10-20 s at {where} MPa", stated,
                                        "mean recurrence: " + _per_p(part, " s"), verdict(ok), counts),
                                  preset, TARGETS[key] if key == "recurrence_8" or set(part) <= {4.0, 6.0} else ""))
@@ -362,3 +362,22 @@ def calibration_claims(figure, preset, targets=None):
                                    False), preset, tg.name))
     return out
 
+
+
+def record_claims(figure, preset, targets=None, group=RECORD_GROUP):
+    """The PSU glass-bead record's catalogued values (8 MPa, 5.81 µm/s; ``data/paper_claims.toml``
+    group ``psu-glass-beads-8mpa``) against the full model with ``preset``: one counted row per
+    value, with its signed distance. A prediction unless the preset was calibrated on it."""
+    claims = calibrate.load_targets(targets or repository_path("data", "paper_claims.toml"))
+    record = tuple(t for t in claims.targets if t.group == group)
+    sub = calibrate.Claims((), claims.velocity, claims.duration, record, claims.path)
+    res = calibrate.evaluate(load_params(preset), sub)
+    out = []
+    for tg in record:
+        unit = calibrate.QUANTITIES[tg.quantity]
+        value = res["per_run"][tg.run_keys[0]][tg.quantity]
+        measured = f"{tg.runs[0]:g} MPa, {tg.velocity:g} µm/s: {_fmt(value)} {unit} (distance {_fmt(res['distances'][tg.name])})"
+        out.append(with_role(Claim(figure, f"{preset} vs PSU record (catalogued)", tg.name,
+                                   f"[{_fmt(tg.lo)}, {_fmt(tg.hi)}] {unit}".strip(), measured,
+                                   verdict(res["misfits"][tg.name] == 0)), preset, tg.name))
+    return out

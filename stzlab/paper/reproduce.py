@@ -173,8 +173,8 @@ def claims_html(data):
         + ("" if r.get("counts", True) and r.get("role", "prediction") == "prediction" else " (not counted)")
         + "</td></tr>"
         for r in data["claims"])
-    return (f"<p><b>Verdict (predictions only): <span class='{data['verdict'].replace(' ', '-')}'>"
-            f"{html.escape(data['verdict'])}</span></b> {html.escape(data['figure'])} {role_summary(data['claims'])}"
+    return (f"<p><b>Verdict: <span class='{data['verdict'].replace(' ', '-')}'>{html.escape(data['verdict'])}</span>"
+            f"</b> (predictions only) {html.escape(data['figure'])}; {role_summary(data['claims'])}"
             f"</p><table class='claims'><tr><th>preset / source</th><th>paper's claim</th><th>stated</th>"
             f"<th>measured in this run</th><th>role</th><th>verdict</th></tr>{rows}</table>")
 
