@@ -43,7 +43,7 @@ def run(args):
             print(f"{name:24s} ({len(changes)} identifiable changes) {desc}{flag}")
         return 0
     params = params_from_args(args)
-    values = params.to_dict()
+    values, edges = params.to_dict(), at_box_edge(params)
     changes, flags = _summary(params)
     if args.json:
         doc = {**values, "_class": {n: P.table1_class(n) for n in values},
@@ -51,12 +51,15 @@ def run(args):
         json.dump(doc, sys.stdout, indent=2, ensure_ascii=False)
         print()
         return 0
-    print(f"{'symbol':10s} {'value':>12s}  {'unit':18s} {'class':9s} {'source':28s} description")
+    print(f"{'symbol':10s} {'value':>12s}  {'unit':18s} {'class':10s} {'source':28s} description")
     for name, default, unit, source, desc in P.info():
         v = values[name]
         shown = f"{v:12.6g}" if isinstance(v, float) else f"{v:>12s}"
         mark = "" if v == default else "  (changed)"
-        print(f"{name:10s} {shown}  {unit:18s} {P.table1_class(name):9s} {source:28s} {desc}{mark}")
+        if name in edges:
+            lo, hi, _ = P.PARAMETER_RANGES[name]
+            mark += f"  (AT THE {edges[name].upper()} EDGE of its plausible range [{lo:g}, {hi:g}])"
+        print(f"{name:10s} {shown}  {unit:18s} {P.table1_class(name):10s} {source:28s} {desc}{mark}")
     print("class: Table 1's Nature column (B bounded by measurements, E set by the apparatus, P not freely "
           "adjusted); 'not given': not in Table 1")
     print(f"identifiable changes from Table 1: {len(changes)}" + "".join(f"\n  {t}" for _, t in changes))
