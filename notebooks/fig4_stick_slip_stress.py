@@ -55,8 +55,9 @@ plot.save_to(fig, figures_dir, "fig4_stress_time")
 # ## Claims
 #
 # Each row: the paper's claim, the stated value and our tolerance, the value measured in this run,
-# and the verdict. The verdict counts the calibrated preset's rows; the Table 1 rows show the
-# printed parameters' behaviour.
+# its role and the verdict. A row is a *target* when the preset was calibrated on it (shown, not
+# counted) and a *prediction* otherwise; the verdict counts the calibrated preset's predictions.
+# The Table 1 rows show the printed parameters' behaviour.
 
 # %%
 claims = paper.stick_slip_claims("4", runs[preset])
@@ -64,5 +65,5 @@ if reference != preset:
     claims += paper.stick_slip_claims("4", runs[reference], counts=False)
 values = {f"recurrence_{p:g}MPa": paper.late_stats(r)["recurrence"] for p, r in runs[preset].items()}
 values.update({f"events_{p:g}MPa": paper.late_stats(r)["n_late"] for p, r in runs[preset].items()})
-claims += paper.calibration_claims("4", preset)  # information: the calibration's targets for this preset
+claims += paper.calibration_claims("4", preset)  # information: the calibration's claims, roles and distances
 reproduce.show_claims(claims, f"Fig. 4 ({preset}; {reference} rows are information)", values)
