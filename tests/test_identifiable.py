@@ -116,3 +116,35 @@ def test_params_cli_shows_classes_counts_and_flags():
     assert "identifiable changes from Table 1: 1" in table and "FLAG" not in table
     row = next(line for line in table.splitlines() if line.startswith("p1 "))
     assert " B " in row
+
+
+def test_the_stated_rule_trades_closeness_for_parsimony():
+    def rec(score, n_changed, n_met=3):
+        return {"score": score, "n_changed": n_changed, "n_met": n_met, "distance": 1.0}
+    # one more change pays only when it brings Σ misfit² down by more than CHANGE_PENALTY
+    close, simple = rec(0.5, 3), rec(0.5 + S.CHANGE_PENALTY * 0.9, 2)
+    assert min([close, simple], key=S.simplest_key) is simple
+    closer = rec(0.5, 3)
+    far = rec(0.5 + S.CHANGE_PENALTY * 1.1, 2)
+    assert min([closer, far], key=S.simplest_key) is closer
+
+
+def _verdict_module():
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "calibration_verdict.py"
+    spec = importlib.util.spec_from_file_location("calibration_verdict", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_graded_front_and_the_margin_of_the_preset_choice():
+    V = _verdict_module()
+    recs = [{"score": s, "n_changed": n} for s, n in ((9.0, 0), (3.0, 1), (4.0, 1), (3.5, 2), (0.1, 3), (0.2, 4))]
+    assert [(r["score"], r["n_changed"]) for r in V.graded_front(recs)] == [(9.0, 0), (3.0, 1), (0.1, 3)]
+    core = {c: 0.0 for c in V.CORE}
+    at_edge = {"misfits": core, "per_run": {"8.0": {"recurrence": 10.1}}}
+    inside = {"misfits": core, "per_run": {"8.0": {"recurrence": 10.5}}}
+    assert not V.robust(at_edge) and V.robust(inside)
