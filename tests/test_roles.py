@@ -61,3 +61,10 @@ def test_record_claims_are_counted_predictions_with_distances():
     assert len(rows) == 5 and all(r.role == K.PREDICTION and r.counts for r in rows)
     assert all(r.verdict == K.FAIL and "distance –" in r.measured for r in rows)
     assert K.figure_verdict(rows) == K.FAIL
+
+
+def test_a_generated_preset_that_does_not_say_what_it_was_fitted_to_predicts_nothing(tmp_path):
+    preset = tmp_path / "g.json"
+    preset.write_text(json.dumps({"r0": 1e-3, "_source": "some fit"}))
+    assert K.with_role(_claim(K.PASS, K.PREDICTION), str(preset), K.TARGETS["slope"]).role == K.TARGET
+    assert K.with_role(_claim(K.PASS, K.PREDICTION), str(preset), "").role == K.TARGET

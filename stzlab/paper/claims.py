@@ -89,21 +89,30 @@ TARGETS = {
 
 def calibrated_on(preset):
     """Names of the calibration targets the preset was calibrated on: the ``_calibrated_on``
-    list of its file (a bundled preset name or a JSON path); none for a hand-set preset."""
+    list of its file (a bundled preset name or a JSON path). A hand-set preset (no
+    ``_calibrated_on``, no ``_source``) was calibrated on nothing. A generated preset (with a
+    ``_source``) that does not say is taken as calibrated on every claim (None): nothing it
+    shows can then be called a prediction."""
     path = PRESET_DIR / f"{preset}.json"
     path = path if path.is_file() else pathlib.Path(str(preset))
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return frozenset()
-    names = doc.get("_calibrated_on", []) if isinstance(doc, dict) else []
-    return frozenset(names) if isinstance(names, list) else frozenset()
+    if not isinstance(doc, dict):
+        return frozenset()
+    names = doc.get("_calibrated_on")
+    if names is None:
+        return None if "_source" in doc else frozenset()
+    return frozenset(names) if isinstance(names, list) else None
 
 
 def with_role(claim, preset, target):
     """``claim`` tagged with calibration target ``target`` (a name, "" for none) and its role
-    for ``preset``: "target" when the preset was calibrated on it, else "prediction"."""
-    role = TARGET if target and target in calibrated_on(preset) else PREDICTION
+    for ``preset``: "target" when the preset was calibrated on it (or on every claim without
+    saying which), else "prediction"."""
+    names = calibrated_on(preset)
+    role = TARGET if names is None or (target and target in names) else PREDICTION
     return replace(claim, role=role, target=target)
 
 
