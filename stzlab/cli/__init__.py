@@ -22,7 +22,7 @@ from ..errors import StzlabError
 #: import no sub-command module (numba, pandas, scipy, lmfit: seconds).
 COMMANDS = {
     "simulate": ("simulate", "simulate the STZ model (CSV/Parquet table out)"),
-    "params": ("params", "list STZ parameters (symbol, value, unit, source)"),
+    "params": ("params", "list STZ parameters (symbol, value, unit, Table 1 class, source)"),
     "sweep": ("sweep", "run a grid of simulations and classify each point (stability map)"),
     "calibrate": ("calibrate", "staged search of STZ parameters against a TOML target file"),
     "info": ("info", "describe a data file (format, columns, sampling)"),
