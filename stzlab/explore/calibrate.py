@@ -216,7 +216,7 @@ def _nan_quantities():
 
 def _screened(params, normal_stress, velocity):
     """True when the linear-stability prediction says steady sliding is clearly stable (no stick-slip)."""
-    from .sweep import linear_stability
+    from ..model.mapping import linear_stability
 
     ratio, _ = linear_stability(params, units.mpa_to_pa(normal_stress), units.um_per_s_to_m_per_s(velocity))
     return bool(ratio > SCREEN_MARGIN)  # NaN (no prediction) is never screened

@@ -22,6 +22,7 @@ from .. import units
 from ..errors import ParameterError
 from ..events import late_statistics, native_catalogue
 from ..loading import constant_rate
+from ..model.mapping import linear_stability
 from ..model.params import load_params, names
 from ..integrate import simulate
 from .progress import progress as progress_bar
@@ -89,28 +90,6 @@ def classify(catalogue, rate_ratio_end=1.0):
     else:
         out["regime"] = "irregular"
     return out
-
-
-def linear_stability(params, normal_stress, velocity):
-    """Rate-and-state linear-stability prediction at a steady state, via the STZ -> RSF
-    mapping: with B - A > 0 the quasi-static spring-slider is unstable when its stiffness
-    k = (G/p)/((1 + r) h) is below k_c = (B - A)/(p Dc), Dc = h L (Ruina 1983; Rice & Ruina
-    1983). Returns (k/k_c, "unstable" | "stable"); k/k_c = inf for velocity strengthening.
-    normal_stress [Pa], velocity [m/s]."""
-    from ..model import mapping
-
-    try:
-        m = mapping.stz_to_rsf(params, normal_stress, velocity)
-    except (ValueError, ZeroDivisionError, TypeError):
-        return math.nan, "unknown"
-    b_minus_a = -m.A_minus_B / m.p
-    if not (math.isfinite(b_minus_a) and math.isfinite(m.L) and m.L > 0):
-        return math.nan, "unknown"
-    if b_minus_a <= 0:
-        return math.inf, "stable"
-    k_c = b_minus_a / (m.h * m.L)
-    ratio = mapping.stz_spring_stiffness(params, m.chi_ss) / k_c
-    return ratio, ("unstable" if ratio < 1 else "stable")
 
 
 def run_point(point):

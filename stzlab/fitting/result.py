@@ -50,7 +50,10 @@ class FitResult:
     ndata, nvarys, nfev, success, message from lmfit (success also False when the model fails
     at the best parameters). RSF fits also carry law, windows, method; STZ fits the best
     ``params`` (STZParams), the time ``shift`` [s] applied to the record, the noise
-    ``sigma`` [MPa] and ``misfit`` per target. ``lmfit`` is the raw MinimizerResult.
+    ``sigma`` [MPa], ``misfit`` per target, ``unconstrained`` {name: why the record does not
+    constrain it}, ``statistics`` {name: {record, stderr, model, unit}} (the event statistics
+    of the record and of the best set) and the record's ``loading`` {velocity [µm/s],
+    normal_stress [MPa]}. ``lmfit`` is the raw MinimizerResult.
     """
 
     model: str
@@ -75,6 +78,9 @@ class FitResult:
     shift: float = math.nan
     sigma: float = math.nan
     misfit: dict = field(default_factory=dict)
+    unconstrained: dict = field(default_factory=dict)
+    statistics: dict = field(default_factory=dict)
+    loading: dict = field(default_factory=dict)
     lmfit: object = field(default=None, repr=False, compare=False)
 
     def params_json(self, names=None):
@@ -89,13 +95,15 @@ class FitResult:
     def to_json(self, extra=()):
         """The JSON object of ``stzlab fit rsf|stz --json`` (docs/rsf.md §6): {"law" (RSF) or
         "model": "stz", "params", "chisqr", "redchi", "success"} and, for STZ fits, "nfev",
-        "correl", "misfit", "why_no_uncertainties"; ``extra`` names further parameters."""
+        "correl", "misfit", "why_no_uncertainties", "unconstrained", "statistics", "loading";
+        ``extra`` names further parameters."""
         doc = {"law": self.law} if self.model == "rsf" else {"model": self.model}
         doc.update(params=self.params_json(tuple(self.json_names) + tuple(extra)), chisqr=self.chisqr,
                    redchi=self.redchi, success=self.success)
         if self.model != "rsf":
             doc.update(nfev=self.nfev, correl=self.correl, misfit=self.misfit,
-                       why_no_uncertainties=self.why_no_uncertainties or None)
+                       why_no_uncertainties=self.why_no_uncertainties or None, unconstrained=self.unconstrained,
+                       statistics=self.statistics, loading=self.loading)
         return doc
 
     def report(self):
@@ -116,6 +124,13 @@ class FitResult:
         if self.misfit:
             lines.append("[[Misfit]]")
             lines += [f"    {k}: {v:.4g}" for k, v in self.misfit.items()]
+        if self.statistics:
+            lines.append("[[Event statistics]] record ± standard error, model")
+            lines += [f"    {k}: {s['record']:.4g} ± {s['stderr']:.2g}, model {s['model']:.4g} {s['unit']}".rstrip()
+                      for k, s in self.statistics.items()]
+        if self.unconstrained:
+            lines.append("[[Not constrained by the record]]")
+            lines += [f"    {k}: {why}" for k, why in self.unconstrained.items()]
         if self.why_no_uncertainties:
             lines.append(f"[[Uncertainties]]\n    not available: {self.why_no_uncertainties}")
         return "\n".join(lines)

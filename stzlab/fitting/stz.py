@@ -1,17 +1,24 @@
 """Fitting STZ parameters to a stick-slip stress record with lmfit.
 
-Two objectives, used in this order by default (``objective="both"``):
+``fit_stz(table)`` works from its defaults: the varied parameters default to a small set
+of Table 1 "B" parameters the record's statistics constrain, plus r0 (the misprint
+candidate, docs/model.md §9) (:func:`stzlab.fitting.stz_search.default_vary`); a start that
+does not stick-slip under the record's loading is replaced by the best of a global,
+stability-screened Sobol stage (:func:`stzlab.fitting.stz_search.global_start`); lmfit
+Nelder-Mead then least squares refine it.
 
-* ``events``: the record and the model (run under the record's loading: constant load-point
-  velocity and normal stress read off the record, sampled like the record) are both
-  catalogued by ``stzlab.events.detect``; the residuals are the differences of mean
-  recurrence, peak and trough friction and thickness drop, each over its standard error
-  across the record's events (with floors). This is smooth in the parameters and finds the
-  basin.
+Two objectives (``objective``):
+
+* ``events`` (default): the record and the model (run under the record's loading: constant
+  load-point velocity and normal stress, sampled like the record) are both catalogued by the
+  same detector, ``stzlab.events.detect`` (the model on ``Simulation.table()``: one
+  definition on both sides). Residuals are the differences of the late-event means of
+  :data:`STATISTICS` (Δμ, μ at peak and trough, recurrence, stick-phase loading rate and,
+  when the record has a thickness column, the thickness drop), each over the record's
+  standard error of the mean with a floor (:func:`event_statistics`).
 * ``pointwise``: the record is shifted in time so that its first slip event starts when the
   model's does (as the paper's Fig 5 shifts the data), and the residual is the shear-stress
-  difference at the record's times, over the noise level. The reported uncertainties are
-  this stage's.
+  difference at the record's times, over the noise level. ``both`` runs ``events`` first.
 
 Bounds come from :data:`stzlab.model.params.PARAMETER_RANGES`. Parameters searched on a log
 axis there (r, r0, p1, B) are varied as ``log_<name>`` with the parameter itself the lmfit
@@ -31,78 +38,108 @@ from ..errors import FitError, ParameterError
 from ..loading import constant_rate
 from ..model.params import PARAMETER_RANGES, STZParams
 from ..integrate import DEFAULT_RTOL, simulate
+from . import stz_search
 from .result import STZ_PENALTY, from_minimizer, why_no_uncertainties
-
-
-def loading_of(table):
-    """(velocity [µm/s], normal stress [MPa]) of a record from its lp_disp slope and median normal stress."""
-    for col in ("time", "shear_stress", "lp_disp", "normal_stress"):
-        if col not in table:
-            raise FitError(f"the record needs a '{col}' column for an STZ fit")
-    t, x = table["time"].to_numpy(float), table["lp_disp"].to_numpy(float)
-    v = np.polyfit(t, x, 1)[0]
-    p = float(np.median(table["normal_stress"]))
-    if not (v > 0 and p > 0):
-        raise FitError(f"the record's load-point velocity ({v:.3g} µm/s) and normal stress ({p:.3g} MPa) must be positive")
-    return float(v), p
-
 
 #: residual of a trial set that cannot be evaluated (no events, solver failure, invalid):
 #: larger than any real residual so the optimizer never prefers it (result.py: failed-residual policy)
 FAILED_RESIDUAL = STZ_PENALTY
-#: relative finite-difference step: large enough that the change of the statistics is far
-#: above the integration noise of the event times (~1e-6 s, docs/model.md §7)
-DIFF_STEP = 1e-3
+#: relative finite-difference step: the detected statistics move by whole samples as events
+#: shift against the output grid, so the step must change them far more than that jitter
+DIFF_STEP = 1e-2
+#: the model's output interval is the record's, but no finer than this [s] (a 1 kHz record
+#: would make every trial a 300 000-row table; the detector's extrema move by < 1e-4 in mu)
+MODEL_DT_MIN = 0.01
+#: fewest late events a record and a trial model must have for their statistics to count
+MIN_LATE = 3
+#: solver tolerance of the trials: the statistics agree with rtol 1e-8 to 4 digits (docs/reproduction.md)
+FIT_RTOL = 1e-6
 
 
-#: catalogue statistic (events.late_statistics key) behind each fitted statistic
-STATISTICS = {"recurrence_mean": "recurrence", "mu_peak_mean": "mu_peak", "mu_trough_mean": "mu_trough",
-              "thickness_drop_mean": "thickness_drop"}
+def loading_of(table, normal_stress=None):
+    """(velocity [µm/s], normal stress [MPa]) of a record from its lp_disp slope and median
+    normal stress; ``normal_stress`` [MPa] overrides the record's column (a column that is not
+    the applied stress, as some exports write)."""
+    need = ("time", "shear_stress", "lp_disp") + (() if normal_stress is not None else ("normal_stress",))
+    for col in need:
+        if col not in table:
+            raise FitError(f"the record needs a '{col}' column for an STZ fit"
+                           + (" (or give the normal stress, --normal-stress MPA)" if col == "normal_stress" else ""))
+    t, x = table["time"].to_numpy(float), table["lp_disp"].to_numpy(float)
+    v = np.polyfit(t, x, 1)[0]
+    p = float(np.median(table["normal_stress"])) if normal_stress is None else float(normal_stress)
+    if not (math.isfinite(v) and v > 0 and math.isfinite(p) and p > 0):
+        raise FitError(f"the record's load-point velocity ({v:.3g} µm/s) and normal stress ({p:.3g} MPa) must be positive")
+    return float(v), p
 
 
-def event_statistics(cat, table, noise):
-    """Record side: means and standard errors of recurrence [s], peak and trough friction and
-    thickness drop [µm] over the late events (:func:`stzlab.events.late`) of the record's
-    ``stzlab.events.detect`` catalogue ``cat``.
+#: fitted statistic -> (catalogue column it averages over the late events, floor of its
+#: standard error as (absolute, relative to the mean)): the floors are the detector's
+#: resolution and the model error we accept (a 1 % recurrence, 2 % drop, 3 % loading rate)
+STATISTICS = {
+    "mu_drop": ("mu_drop", (0.0, 0.02)),
+    "mu_peak": ("mu_peak", (0.002, 0.0)),
+    "mu_trough": ("mu_trough", (0.002, 0.0)),
+    "recurrence": ("recurrence", (0.0, 0.01)),
+    "loading_rate": ("loading_slope", (0.0, 0.03)),
+    "thickness_drop": ("thickness_drop", (0.5, 0.02)),
+}
+#: units of the statistics (lab units)
+STATISTIC_UNITS = {"mu_drop": "", "mu_peak": "", "mu_trough": "", "recurrence": "s", "loading_rate": "MPa/s",
+                   "thickness_drop": "µm"}
+
+
+def per_event(cat):
+    """{statistic: values over the late events} of a detector catalogue (NaNs dropped)."""
+    late = events.late(cat)
+    cols = {"mu_trough": late["mu_peak"] - late["mu_drop"]}
+    out = {}
+    for key, (column, _) in STATISTICS.items():
+        v = (cols[key] if key in cols else late[column]).to_numpy(float)
+        out[key] = v[np.isfinite(v)]
+    return out
+
+
+def catalogue_statistics(cat, keys=None):
+    """{statistic: mean over the late events} of a detector catalogue, for ``keys`` (default
+    every statistic); None with fewer than :data:`MIN_LATE` late events."""
+    if len(events.late(cat)) < MIN_LATE:
+        return None
+    values = per_event(cat)
+    out = {k: float(np.mean(values[k])) if values[k].size else math.nan for k in (keys or STATISTICS)}
+    return out
+
+
+def event_statistics(cat, table, noise, p):
+    """Record side: {statistic: mean} and {statistic: standard error} over the late events
+    of the record's detector catalogue ``cat``; (None, None) with fewer than MIN_LATE.
 
     Standard errors are the event-to-event scatter over sqrt(n), floored by the record's
-    resolution: 2 sampling intervals for the recurrence; for the friction extrema the larger of
-    2 noise levels (in friction) and the loading rate times 10 sampling intervals (the detector's
-    smoothing shifts the extrema by about that much); 0.5 µm for the thickness drop.
+    resolution and the accepted model error (:data:`STATISTICS`): 2 sampling intervals for
+    the recurrence; for the friction levels the larger of 2 noise levels (noise [MPa] over
+    p [MPa]) and the loading rate times 10 sampling intervals (the detector's smoothing
+    shifts the extrema by about that much). The thickness drop is used only when the record
+    has a ``layer_thickness`` column.
     """
-    late = events.late(cat)
-    if len(late) < 2:
+    means = catalogue_statistics(cat)
+    if means is None:
         return None, None
-    st = events.late_statistics(cat)
+    values = per_event(cat)
     dt = float(np.median(np.diff(table["time"].to_numpy(float))))
-    p = float(np.median(table["normal_stress"]))
-    # the detector's resolution: its smoothing window (~10 samples) shifts a friction extremum by
-    # about the stick-phase loading rate times the window
-    slope = st["mu_drop"] / st["recurrence"] if math.isfinite(st["recurrence"]) else 0.0
-    mu_floor = max(2 * noise / p, 10 * dt * abs(slope))
-    floors = {"recurrence_mean": 2 * dt, "mu_peak_mean": mu_floor, "mu_trough_mean": mu_floor,
-              "thickness_drop_mean": 0.5}
-    per_event = {"recurrence_mean": late["recurrence"], "mu_peak_mean": late["mu_peak"],
-                 "mu_trough_mean": late["mu_peak"] - late["mu_drop"], "thickness_drop_mean": late["thickness_drop"]}
-    means, errs = {}, {}
-    for k, column in STATISTICS.items():
-        v = per_event[k].to_numpy(float)
-        v = v[np.isfinite(v)]
-        if len(v):
-            means[k] = st[column]
-            errs[k] = max(float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0, floors[k])
-    return means, errs
-
-
-def model_statistics(sim):
-    """Model side: the same statistics from the model-native catalogue (exact extrema and
-    onsets, smooth in the parameters; eq (18) for the thickness drop); None for fewer than
-    two late events."""
-    cat = events.native_catalogue(sim)
-    if len(events.late(cat)) < 2:
-        return None
-    st = events.late_statistics(cat)
-    return {k: st[column] for k, column in STATISTICS.items()}
+    mu_rate = abs(means["loading_rate"]) / p if math.isfinite(means["loading_rate"]) else 0.0
+    resolution = {"recurrence": 2 * dt, "mu_peak": max(2 * noise / p, 10 * dt * mu_rate)}
+    resolution["mu_trough"] = resolution["mu_drop"] = resolution["mu_peak"]
+    keys = [k for k in STATISTICS if k != "thickness_drop" or "layer_thickness" in table]
+    out_m, out_e = {}, {}
+    for k in keys:
+        v = values[k]
+        if len(v) < 2 or not math.isfinite(means[k]):
+            continue
+        a, rel = STATISTICS[k][1]
+        floor = max(a, rel * abs(means[k]), resolution.get(k, 0.0))
+        out_m[k] = means[k]
+        out_e[k] = max(float(v.std(ddof=1) / math.sqrt(len(v))), floor)
+    return out_m, out_e
 
 
 def make_parameters(base, vary):
@@ -135,7 +172,8 @@ def _trial(base, pp, vary):
 class Record(NamedTuple):
     """What the objectives need of a record: its loading (velocity [µm/s], normal stress p [MPa]),
     samples (t [s], shear stress s [MPa]), its ``events.detect`` catalogue, the onset of its
-    first event t_first [s] and the noise sigma [MPa]."""
+    first event t_first [s], the noise sigma [MPa], the statistics (means, standard errors)
+    and the model's run length span [s] and output interval dt [s]."""
 
     velocity: float
     p: float
@@ -144,35 +182,63 @@ class Record(NamedTuple):
     catalogue: object
     t_first: float
     sigma: float
+    stats: dict
+    errors: dict
+    span: float
+    dt: float
 
 
-def record_of(table, sigma=None):
-    """The :class:`Record` of a table; sigma [MPa] defaults to ``events.noise_level`` of the shear stress."""
-    velocity, p = loading_of(table)
+def record_of(table, sigma=None, normal_stress=None):
+    """The :class:`Record` of a table; sigma [MPa] defaults to ``events.noise_level`` of the
+    shear stress; ``normal_stress`` [MPa] replaces the record's normal-stress column."""
+    velocity, p = loading_of(table, normal_stress)
+    if normal_stress is not None:  # the applied stress, not the file's column (as stzlab.data.with_normal_stress)
+        table = table.assign(normal_stress=p)
     t = table["time"].to_numpy(float)
     s = table["shear_stress"].to_numpy(float)
     catalogue = events.detect(table)  # the record's events: alignment and event statistics
     if len(catalogue) == 0:
-        raise FitError("the record has no slip event to align on (stzlab.events.detect finds none)")
-    return Record(velocity, p, t, s, catalogue, float(catalogue.t_onset.iloc[0]),
-                  sigma or max(events.noise_level(t, s), 1e-6))
+        raise FitError(f"the record has no slip event (stzlab.events.detect finds none in {t[-1] - t[0]:.4g} s): "
+                       "an STZ fit needs a stick-slip record")
+    sigma = sigma or max(events.noise_level(t, s), 1e-6)
+    stats, errs = event_statistics(catalogue, table, sigma, p)
+    if stats is None:
+        raise FitError(f"the record has {len(catalogue)} slip event(s); its event statistics need at least "
+                       f"{MIN_LATE + 1} (the first is a transient)")
+    dt = max(float(np.median(np.diff(t))), MODEL_DT_MIN)
+    rec_t = stats["recurrence"]
+    # the first loading (from mu_init) to about the record's peak, then the record's events or 25 of them
+    first = 1.5 * stats["mu_peak"] * p / stats["loading_rate"] if stats.get("loading_rate", 0) > 0 else 5 * rec_t
+    span = min(first, 200.0) + min(float(t[-1] - t[0]), max(100.0, 25.0 * rec_t))
+    return Record(velocity, p, t, s, catalogue, float(catalogue.t_onset.iloc[0]), sigma, stats, errs,
+                  span, dt)
 
 
-def event_objective(base, vary, record, data_stats, data_err, span, rtol):
-    """Residual function of lmfit parameters: (model - record statistic) / standard error for
-    each key of ``data_stats`` (sorted), the model run for ``span`` [s] under the record's loading."""
-    keys = sorted(data_stats)
+def model_statistics(params, record, rtol=FIT_RTOL):
+    """Model side: the statistics of ``record.stats`` from the same detector on the model's
+    table, the model run for ``record.span`` s under the record's loading and sampled every
+    ``record.dt`` s; None when the run fails or has fewer than MIN_LATE late events."""
+    load = constant_rate(velocity=record.velocity, normal_stress=record.p, duration=record.span)
+    res = simulate(params, load, rtol=rtol, dt=record.dt, max_steps=200_000)
+    if not res.ok or len(res.events) < MIN_LATE + 1:  # the native events are a cheap pre-check
+        return None
+    return catalogue_statistics(events.detect(res.table()), list(record.stats))
 
+
+def residual_of(stats, record):
+    """(model - record) / standard error for each statistic of the record (sorted keys);
+    FAILED_RESIDUAL everywhere when the model has none."""
+    keys = sorted(record.stats)
+    if stats is None or not all(math.isfinite(stats.get(k, math.nan)) for k in keys):
+        return np.full(len(keys), FAILED_RESIDUAL)
+    return np.array([(stats[k] - record.stats[k]) / record.errors[k] for k in keys])
+
+
+def event_objective(base, vary, record, rtol):
+    """Residual function of lmfit parameters: (model - record statistic) / standard error."""
     def residual(pp):
         params = _trial(base, pp, vary)
-        if params is None:
-            return np.full(len(keys), FAILED_RESIDUAL)
-        res = simulate(params, constant_rate(velocity=record.velocity, normal_stress=record.p, duration=span),
-                       rtol=rtol, t_eval=[span])
-        model_stats = model_statistics(res) if res.ok else None
-        if model_stats is None:
-            return np.full(len(keys), FAILED_RESIDUAL)
-        return np.array([(model_stats[k] - data_stats[k]) / data_err[k] for k in keys])
+        return residual_of(None if params is None else model_statistics(params, record, rtol), record)
 
     return residual
 
@@ -204,37 +270,62 @@ def pointwise_objective(base, vary, record, sel, duration, rtol, state):
     return residual
 
 
-def _fit_events(base, vary, record, table, pars, rtol, max_nfev):
-    """Stage 1: Nelder-Mead finds the basin (robust to trial sets without stick-slip), least
-    squares polishes it and gives the covariance. Returns (MinimizerResult, residual, misfit)."""
-    data_stats, data_err = event_statistics(record.catalogue, table, record.sigma)
-    if data_stats is None:
-        raise FitError("the record has fewer than 3 slip events: event statistics cannot be fitted")
-    # long enough for >= 5 model events even when the trial recurrence is twice the record's
-    span = max(float(record.t[-1] - record.t[0]), 10.0 * data_stats.get("recurrence_mean", 10.0)) + 5.0
-    residual = event_objective(base, vary, record, data_stats, data_err, span, rtol)
+def _fit_events(base, vary, record, pars, rtol, max_nfev, say):
+    """Nelder-Mead finds the basin (robust to trial sets without stick-slip), least squares
+    polishes it and gives the covariance. Returns (MinimizerResult, residual, misfit)."""
+    residual = event_objective(base, vary, record, rtol)
     coarse = lmfit.minimize(residual, pars, method="nelder", max_nfev=max_nfev)
+    say(f"[fit stz] Nelder-Mead: chi-square {_chisqr(coarse.residual):.4g} after {coarse.nfev} runs")
     out = lmfit.minimize(residual, coarse.params, method="least_squares", max_nfev=max_nfev, scale_covar=False,
                          x_scale="jac", diff_step=DIFF_STEP)
-    misfit = {f"{k} (in standard errors)": float(v) for k, v in zip(sorted(data_stats), out.residual)}
+    say(f"[fit stz] least squares: chi-square {_chisqr(out.residual):.4g} after {out.nfev} runs")
+    misfit = {f"{k} (in standard errors)": float(v) for k, v in zip(sorted(record.stats), out.residual)}
     return out, residual, misfit
 
 
-def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, rtol=None, max_nfev=200):
-    """Fit the parameters named in ``vary`` to a stress record (lab units table).
+def _chisqr(r):
+    return float(np.sum(np.asarray(r, float) ** 2))
 
-    table: DataFrame with time [s], shear_stress [MPa], lp_disp [µm], normal_stress [MPa];
-    base: STZParams (start values of varied parameters, fixed values of the rest);
-    objective: 'events', 'pointwise' or 'both' (module docstring); window: (t0, t1) [s] of the
-    record (after alignment) to fit, default all of it after the first event; sigma: noise
-    [MPa] (default: estimated); max_nfev: evaluation budget per stage. Returns a
-    :class:`stzlab.fitting.result.FitResult` (values in the units of STZParams).
+
+def _quiet(line):
+    pass
+
+
+def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="events", window=None, sigma=None,
+            rtol=None, max_nfev=200, jobs=2, say=None, bar=None):
+    """Fit STZ parameters to a stress record (lab units table).
+
+    table: DataFrame with time [s], shear_stress [MPa], lp_disp [µm], normal_stress [MPa]
+    (optional when ``normal_stress`` [MPa] is given: it overrides the column), and
+    layer_thickness [µm] if measured; base: STZParams (start values of varied parameters,
+    fixed values of the rest; default Table 1); vary: names (default
+    :func:`stz_search.default_vary`); objective: 'events', 'pointwise' or 'both' (module
+    docstring); window: (t0, t1) [s] of the record (after alignment) for the pointwise fit;
+    sigma: noise [MPa] (default: estimated); max_nfev: evaluation budget per stage; jobs:
+    processes of the global stage; say: callable(line) for one progress line per stage; bar:
+    progress-bar factory(total, label) for the global stage (``stzlab.explore.progress``).
+    Returns a :class:`stzlab.fitting.result.FitResult` (values in the units of STZParams).
     """
-    rtol = rtol or DEFAULT_RTOL
-    pars = make_parameters(base, vary)
+    say = say or _quiet
+    rtol = rtol or FIT_RTOL
+    base = base if base is not None else STZParams()
     if objective not in ("events", "pointwise", "both"):
         raise ParameterError(f"objective {objective!r}: use events, pointwise or both")
-    record = record_of(table, sigma)
+    record = record_of(table, sigma, normal_stress)
+    vary = list(vary) if vary else stz_search.default_vary(record.stats)
+    pars = make_parameters(base, vary)
+    say(f"[fit stz] record: {len(record.catalogue)} events at {record.p:.4g} MPa, {record.velocity:.4g} µm/s; "
+        + ", ".join(f"{k} {v:.4g}±{record.errors[k]:.2g}" for k, v in record.stats.items()))
+    say(f"[fit stz] varying {', '.join(vary)} (start: {', '.join(f'{n}={getattr(base, n):.4g}' for n in vary)})")
+    start = _trial(base, pars, vary)
+    r0 = residual_of(None if start is None else model_statistics(start, record, rtol), record)
+    if np.any(r0 >= FAILED_RESIDUAL):
+        say("[fit stz] the start does not stick-slip under the record's loading: global stage")
+        best, chi2 = stz_search.global_start(base, vary, record, rtol, jobs=jobs, say=say, bar=bar)
+        base = best
+        pars = make_parameters(base, vary)
+    else:
+        say(f"[fit stz] the start stick-slips: chi-square {_chisqr(r0):.4g}")
     t = record.t
     lo_t, hi_t = window if window else (record.t_first - 0.5, t[-1])
     sel = (t >= lo_t) & (t <= hi_t)
@@ -242,7 +333,7 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
         raise FitError(f"only {int(sel.sum())} samples in the fitting window; need more than {len(vary) + 1}")
     misfit, state = {}, {}
     if objective in ("events", "both"):
-        out, residual, misfit = _fit_events(base, vary, record, table, pars, rtol, max_nfev)
+        out, residual, misfit = _fit_events(base, vary, record, pars, rtol, max_nfev, say)
         pars = out.params
     if objective in ("pointwise", "both"):
         duration = float(t[-1] - t[0]) * 1.5 + 10.0
@@ -251,13 +342,21 @@ def fit_stz(table, base, vary, *, objective="events", window=None, sigma=None, r
         pars.add("delta_t", value=0.0, min=-1.0, max=1.0)
         out = lmfit.minimize(residual, pars, method="least_squares", max_nfev=max_nfev, x_scale="jac", scale_covar=False)
         misfit["shear_stress_rms_MPa"] = float(np.sqrt(np.mean((out.residual * record.sigma) ** 2)))
+        say(f"[fit stz] pointwise: rms {misfit['shear_stress_rms_MPa']:.4g} MPa after {out.nfev} runs")
     if np.any(np.abs(out.residual) >= FAILED_RESIDUAL):
         raise FitError(f"no trial parameter set could be evaluated at the best point (no stick-slip, or the solver "
                        f"failed) under the record's loading ({record.velocity:.4g} µm/s, {record.p:.4g} MPa): "
-                       "start from parameters that stick-slip there (e.g. --params table1-r0x10)")
+                       "start from parameters that stick-slip there")
     why = why_no_uncertainties(out, residual)
     units_of = {f.name: f.metadata["unit"] for f in dataclasses.fields(STZParams) if f.metadata.get("unit")}
-    return from_minimizer(out, "stz", why, {k: units_of[k] for k in vary if k in units_of}, names=vary,
-                          correl_names=list(vary) + (["delta_t"] if "delta_t" in out.params else []),
-                          json_names=tuple(vary), params=base.replace(**{k: out.params[k].value for k in vary}),
-                          shift=state.get("shift", math.nan), sigma=record.sigma, misfit=misfit)
+    best = base.replace(**{k: out.params[k].value for k in vary})
+    result = from_minimizer(out, "stz", why, {k: units_of[k] for k in vary if k in units_of}, names=vary,
+                            correl_names=list(vary) + (["delta_t"] if "delta_t" in out.params else []),
+                            json_names=tuple(vary), params=best, shift=state.get("shift", math.nan),
+                            sigma=record.sigma, misfit=misfit)
+    flags = stz_search.unconstrained(result, vary)
+    comparison = {k: {"record": record.stats[k], "stderr": record.errors[k],
+                      "model": (model_statistics(best, record, rtol) or {}).get(k, math.nan),
+                      "unit": STATISTIC_UNITS[k]} for k in record.stats}
+    return dataclasses.replace(result, unconstrained=flags, statistics=comparison,
+                               loading={"velocity": record.velocity, "normal_stress": record.p})

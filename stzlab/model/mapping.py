@@ -165,3 +165,23 @@ def stz_spring_stiffness(params, chi):
     dmu/dt = k (v - h gdot_pl)), at compactivity chi."""
     th = stz.pack(params, 1e6, 0.0)
     return stz.shear_modulus_ratio(chi, th)[0] / ((1.0 + params.r) * params.h)
+
+
+def linear_stability(params, normal_stress, velocity):
+    """Rate-and-state linear-stability prediction at a steady state, via the STZ -> RSF
+    mapping: with B - A > 0 the quasi-static spring-slider is unstable when its stiffness
+    k = (G/p)/((1 + r) h) is below k_c = (B - A)/(p Dc), Dc = h L (Ruina 1983; Rice & Ruina
+    1983). Returns (k/k_c, "unstable" | "stable"); k/k_c = inf for velocity strengthening.
+    normal_stress [Pa], velocity [m/s]."""
+    try:
+        m = stz_to_rsf(params, normal_stress, velocity)
+    except (ValueError, ZeroDivisionError, TypeError):
+        return math.nan, "unknown"
+    b_minus_a = -m.A_minus_B / m.p
+    if not (math.isfinite(b_minus_a) and math.isfinite(m.L) and m.L > 0):
+        return math.nan, "unknown"
+    if b_minus_a <= 0:
+        return math.inf, "stable"
+    k_c = b_minus_a / (m.h * m.L)
+    ratio = stz_spring_stiffness(params, m.chi_ss) / k_c
+    return ratio, ("unstable" if ratio < 1 else "stable")

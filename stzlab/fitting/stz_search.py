@@ -1,0 +1,151 @@
+"""What an STZ fit varies by default, where it starts when the given start does not
+stick-slip, and which fitted parameters the record does not constrain.
+
+Default parameters (:func:`default_vary`): Table 1's "B" class (bounded by experimental
+measurements) plus r0, the documented misprint candidate (docs/model.md §9); never an "E" or
+"P" parameter otherwise, and r stays fixed. Each constrains one statistic of the record:
+mu1 the friction level, mu2 the friction drop, G0 the stick-phase loading rate (G/p, eq
+(7)) and r0 the stability (the frictional rate scale 1/(r0 sqrt p), eq (10)) and with it the
+recurrence; B (the steepness of eq (3), hence the compactivity change per friction drop)
+joins when the record has a thickness drop.
+
+Global stage (:func:`global_start`): a scrambled Sobol sample of the varied parameters'
+PARAMETER_RANGES box (log axes in log space), screened by the linear-stability prediction
+(``model.mapping.linear_stability``: a set predicted clearly stable cannot stick-slip and is
+not integrated), the rest evaluated with the fit's own objective, on ``jobs`` processes.
+"""
+
+import math
+import os
+
+import numpy as np
+
+from .. import units
+from ..errors import FitError, ParameterError
+from ..model.mapping import linear_stability
+from ..model.params import PARAMETER_RANGES
+
+#: default varied parameters, and the one added when the record has a thickness drop
+DEFAULT_VARY = ("mu1", "mu2", "G0", "r0")
+THICKNESS_VARY = "B"
+#: Sobol points screened, and the most of the unscreened ones integrated, in the global stage
+N_SCREEN = 1024
+N_EVALUATE = 48
+#: a set is integrated when its predicted k/k_c is below this (calibrate's screen margin)
+SCREEN_MARGIN = 1.1
+#: identifiability flags: a standard error above this multiple of the value, a correlation above this
+SIGMA_LIMIT = 1.0
+CORREL_LIMIT = 0.95
+
+
+def default_vary(stats):
+    """The default varied parameters for a record with statistics ``stats`` (keys of
+    fitting.stz.STATISTICS): :data:`DEFAULT_VARY`, plus B with a thickness drop. Checked to
+    be Table 1 "B" parameters or r0."""
+    return list(DEFAULT_VARY) + ([THICKNESS_VARY] if "thickness_drop" in stats else [])
+
+
+def sobol_box(vary, n, seed=0):
+    """n scrambled-Sobol points (list of {name: value}) in the PARAMETER_RANGES box of ``vary``."""
+    from scipy.stats import qmc
+
+    u = qmc.Sobol(d=len(vary), scramble=True, seed=seed).random(n)
+    pts = []
+    for row in u:
+        x = {}
+        for name, v in zip(vary, row):
+            lo, hi, log = PARAMETER_RANGES[name]
+            x[name] = float(math.exp(math.log(lo) + v * math.log(hi / lo)) if log else lo + v * (hi - lo))
+        pts.append(x)
+    return pts
+
+
+def screened_candidates(base, vary, velocity, p, n=N_SCREEN, seed=0):
+    """[(k/k_c, STZParams)] of the valid Sobol sets predicted unstable (k/k_c < SCREEN_MARGIN)
+    at velocity [µm/s] and normal stress p [MPa], in Sobol order; and how many were valid."""
+    out, valid = [], 0
+    v_si, p_si = units.um_per_s_to_m_per_s(velocity), units.mpa_to_pa(p)
+    for x in sobol_box(vary, n, seed):
+        try:
+            params = base.replace(**x)
+        except ParameterError:
+            continue
+        valid += 1
+        ratio, _ = linear_stability(params, p_si, v_si)
+        if not ratio >= SCREEN_MARGIN:  # NaN (no prediction) is kept
+            out.append((ratio, params))
+    return out, valid
+
+
+def _evaluate(task):
+    """Worker: chi-square of one parameter set under the fit's objective (inf when it fails)."""
+    from .stz import FAILED_RESIDUAL, model_statistics, residual_of
+
+    params, record, rtol = task
+    r = residual_of(model_statistics(params, record, rtol), record)
+    return math.inf if np.any(r >= FAILED_RESIDUAL) else float(np.sum(r * r))
+
+
+def _map(tasks, jobs):
+    """chi-square of every task, on ``jobs`` processes (forked: the compiled solver is inherited)."""
+    if jobs <= 1 or len(tasks) < 2:
+        for t in tasks:
+            yield _evaluate(t)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        yield from pool.map(_evaluate, tasks, chunksize=max(1, len(tasks) // (4 * jobs)))
+
+
+def global_start(base, vary, record, rtol, jobs=2, say=print, bar=None, n_screen=N_SCREEN, n_eval=N_EVALUATE):
+    """(best STZParams, its chi-square) of the global stage (module docstring). Raises
+    FitError when no screened set stick-slips under the record's loading."""
+    cands, valid = screened_candidates(base, vary, record.velocity, record.p, n_screen)
+    say(f"[fit stz] global stage: {n_screen} Sobol sets of {', '.join(vary)}, {valid} valid, "
+        f"{len(cands)} predicted unstable at {record.p:.4g} MPa and {record.velocity:.4g} µm/s")
+    if not cands:
+        raise FitError(f"no parameter set of {', '.join(vary)} inside their ranges is predicted to stick-slip at "
+                       f"{record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other parameters (--vary) or start "
+                       "from another preset (--params)")
+    if len(cands) > n_eval:  # an even subsample of the Sobol order keeps the spread over the box
+        cands = [cands[i] for i in np.linspace(0, len(cands) - 1, n_eval).round().astype(int)]
+    tasks = [(params, record, rtol) for _, params in cands]
+    progress = bar(len(tasks), "fit stz: global stage") if bar else None
+    scores = []
+    for chi2 in _map(tasks, max(1, min(jobs or os.cpu_count() or 1, 2 * len(tasks)))):
+        scores.append(chi2)
+        if progress is not None:
+            progress.update(1)
+    if progress is not None:
+        progress.close()
+    ok = [i for i, s in enumerate(scores) if math.isfinite(s)]
+    say(f"[fit stz] global stage: {len(ok)} of {len(tasks)} integrated sets stick-slip"
+        + (f"; best chi-square {min(scores[i] for i in ok):.4g}" if ok else ""))
+    if not ok:
+        raise FitError(f"none of {len(tasks)} parameter sets of {', '.join(vary)} predicted unstable stick-slips "
+                       f"with at least 4 events at {record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other "
+                       "parameters (--vary) or start from another preset (--params)")
+    i = min(ok, key=lambda j: scores[j])
+    return cands[i][1], scores[i]
+
+
+def unconstrained(result, vary):
+    """{name: reason} of the fitted parameters the record does not constrain: no standard
+    error, a standard error larger than the value, or |correlation| > 0.95 with another."""
+    flags = {}
+    for n in vary:
+        err, val = result.stderr.get(n), result.values.get(n)
+        reasons = []
+        if err is None:
+            reasons.append("no standard error")
+        elif err > SIGMA_LIMIT * abs(val):
+            reasons.append(f"standard error {err:.3g} > |value| {abs(val):.3g}")
+        for m, r in (result.correl.get(n) or {}).items():
+            if m in vary and abs(r) > CORREL_LIMIT:
+                reasons.append(f"correlation {r:+.3f} with {m}")
+        if reasons:
+            flags[n] = "; ".join(reasons)
+    return flags
