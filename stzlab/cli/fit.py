@@ -58,12 +58,15 @@ def _add_stz(models):
                                         "peak and trough friction, thickness drop) and/or pointwise after aligning "
                                         "the first event.")
     add_input(cmd, "file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output")
-    cmd.add_argument("--vary", required=True, metavar="NAMES", help="comma-separated parameters, e.g. mu2,B,p1,r")
+    cmd.add_argument("--vary", metavar="NAMES",
+                     help="comma-separated parameters, e.g. mu2,B,p1,r (default: mu1,mu2,G0,r0 and B when the "
+                          "record has a thickness column: Table 1's B class plus r0, chosen and printed)")
     add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
     cmd.add_argument("--objective", default="events", choices=("events", "pointwise", "both"))
     cmd.add_argument("--max-nfev", type=int, default=200, metavar="N",
                      help="model evaluation budget per stage (a fit that does not converge within it is an error, exit 2)")
+    cmd.add_argument("--jobs", type=int, default=2, metavar="N", help="processes of the global stage (default 2)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report")
     add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
     cmd.set_defaults(func=run_stz)
@@ -76,17 +79,25 @@ def run_stz(args):
     from ..fitting.stz import fit_stz
     from ..model.params import load_params, parse_assignments
 
+    from ..explore.progress import progress
+
     _check_budget(args.max_nfev)
+    if args.jobs < 1:
+        raise FitError(f"--jobs {args.jobs}: need at least 1 process")
     base = load_params(args.params, parse_assignments(args.param))
-    vary = [v.strip() for v in args.vary.split(",") if v.strip()]
-    if not vary:
-        raise FitError("--vary: name at least one parameter")
+    vary = None
+    if args.vary is not None:
+        vary = [v.strip() for v in args.vary.split(",") if v.strip()]
+        if not vary:
+            raise FitError("--vary: name at least one parameter (or leave --vary out for the default set)")
     out = pathlib.Path(args.out) if args.out else None
     table = read_table(args.file)
-    missing = [c for c in ("time", "shear_stress", "lp_disp", "normal_stress") if c not in table]
+    given = getattr(args, "normal_stress", None) is not None
+    missing = [c for c in ("time", "shear_stress", "lp_disp") + (() if given else ("normal_stress",)) if c not in table]
     if missing:
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
-    result = fit_stz(table, base, vary, objective=args.objective, max_nfev=args.max_nfev)
+    result = fit_stz(table, base, vary, normal_stress=getattr(args, "normal_stress", None), objective=args.objective,
+                     max_nfev=args.max_nfev, jobs=args.jobs, say=_say, bar=progress)
     if not result.success:
         raise FitError(_unconverged(f"{args.file}: the STZ fit ({args.objective})", result.nfev, result.message))
     if out is not None:
@@ -99,6 +110,10 @@ def run_stz(args):
     else:
         print(result.report())
     return 0
+
+
+def _say(line):
+    print(line, file=sys.stderr, flush=True)
 
 
 def _check_budget(max_nfev):

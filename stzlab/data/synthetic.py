@@ -362,6 +362,13 @@ SHAPES = {
         trough=3.06, drop=0.68, recurrence=9.7, cv=0.1, drop_duration=(0.5, 0.8), rollover=0.3,
         small_every=20, small_fraction=0.2, noise=1e-3, drift=2e-4, wave=(0.02, 150.0),
         junk_normal=True, seed=11),
+    # the catalogued statistics of the PSU glass-bead record at 8 MPa and 5.81 µm/s (issue 16,
+    # data/paper_claims.toml group psu-glass-beads-8mpa): recurrence 9.66 s (sd 0.99), stress
+    # drop 0.68 MPa, mu 0.445 at the peak and 0.360 at the trough, no small events
+    "glass_beads_catalogued": Shape(
+        name="glass_beads_catalogued", duration=300.0, rate_hz=10.0, source_hz=100.0, normal_stress=8.0,
+        trough=2.88, drop=0.68, recurrence=9.66, cv=0.1, drop_duration=(0.5, 0.8), rollover=0.3,
+        noise=1e-3, wave=(0.02, 150.0), junk_normal=True, velocity=5.81, seed=21),
     "quartz_slow": Shape(
         name="quartz_slow", duration=300.0, rate_hz=10.0, normal_stress=10.0, trough=5.72,
         drop=0.15, recurrence=6.4, cv=0.1, drop_duration=(1.3, 1.7), rollover=0.2,

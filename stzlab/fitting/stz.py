@@ -52,6 +52,8 @@ DIFF_STEP = 1e-2
 MODEL_DT_MIN = 0.01
 #: fewest late events a record and a trial model must have for their statistics to count
 MIN_LATE = 3
+#: largest friction a lab record can show (as stzlab.data.plausible): above it the normal-stress column is junk
+MU_MAX = 5.0
 #: solver tolerance of the trials: the statistics agree with rtol 1e-8 to 4 digits (docs/reproduction.md)
 FIT_RTOL = 1e-6
 
@@ -70,6 +72,10 @@ def loading_of(table, normal_stress=None):
     p = float(np.median(table["normal_stress"])) if normal_stress is None else float(normal_stress)
     if not (math.isfinite(v) and v > 0 and math.isfinite(p) and p > 0):
         raise FitError(f"the record's load-point velocity ({v:.3g} µm/s) and normal stress ({p:.3g} MPa) must be positive")
+    mu = float(np.median(np.abs(table["shear_stress"].to_numpy(float)))) / p
+    if normal_stress is None and not mu <= MU_MAX:
+        raise FitError(f"the record's normal_stress column (median {p:.4g} MPa) is not the applied stress: shear over "
+                       f"normal stress is {mu:.3g}; give the applied normal stress (--normal-stress MPA)")
     return float(v), p
 
 

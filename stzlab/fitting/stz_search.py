@@ -29,8 +29,10 @@ from ..model.params import PARAMETER_RANGES
 DEFAULT_VARY = ("mu1", "mu2", "G0", "r0")
 THICKNESS_VARY = "B"
 #: Sobol points screened, and the most of the unscreened ones integrated, in the global stage
-N_SCREEN = 1024
+N_SCREEN = 512
 N_EVALUATE = 48
+#: grid points of the one-parameter line (r0 alone) screened before the Sobol sets
+N_LINE = 48
 #: a set is integrated when its predicted k/k_c is below this (calibrate's screen margin)
 SCREEN_MARGIN = 1.1
 #: identifiability flags: a standard error above this multiple of the value, a correlation above this
@@ -60,20 +62,38 @@ def sobol_box(vary, n, seed=0):
     return pts
 
 
-def screened_candidates(base, vary, velocity, p, n=N_SCREEN, seed=0):
-    """[(k/k_c, STZParams)] of the valid Sobol sets predicted unstable (k/k_c < SCREEN_MARGIN)
-    at velocity [µm/s] and normal stress p [MPa], in Sobol order; and how many were valid."""
+def _screen(task):
+    """Worker: (k/k_c, STZParams) of one Sobol set at velocity [µm/s] and normal stress p [MPa];
+    None when the set is invalid."""
+    base, x, velocity, p = task
+    try:
+        params = base.replace(**x)
+    except ParameterError:
+        return None
+    ratio, _ = linear_stability(params, units.mpa_to_pa(p), units.um_per_s_to_m_per_s(velocity))
+    return ratio, params
+
+
+def line_points(base, name, n=N_LINE):
+    """n sets: ``base`` with ``name`` alone on a grid over its PARAMETER_RANGES (log grid on a log axis)."""
+    lo, hi, log = PARAMETER_RANGES[name]
+    grid = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
+    return [{name: float(v)} for v in grid]
+
+
+def screened_candidates(base, vary, velocity, p, n=N_SCREEN, seed=0, jobs=1):
+    """[(k/k_c, STZParams)] of the valid sets predicted unstable (k/k_c < SCREEN_MARGIN) at
+    velocity [µm/s] and normal stress p [MPa]: first the start with r0 alone moved along its
+    range (the fewest changes, as calibration's first stage), then the Sobol sets in Sobol
+    order; and how many were valid."""
     out, valid = [], 0
-    v_si, p_si = units.um_per_s_to_m_per_s(velocity), units.mpa_to_pa(p)
-    for x in sobol_box(vary, n, seed):
-        try:
-            params = base.replace(**x)
-        except ParameterError:
+    line = line_points(base, "r0") if "r0" in vary else []
+    for got in _map(_screen, [(base, x, velocity, p) for x in line + sobol_box(vary, n, seed)], jobs):
+        if got is None:
             continue
         valid += 1
-        ratio, _ = linear_stability(params, p_si, v_si)
-        if not ratio >= SCREEN_MARGIN:  # NaN (no prediction) is kept
-            out.append((ratio, params))
+        if not got[0] >= SCREEN_MARGIN:  # NaN (no prediction) is kept
+            out.append(got)
     return out, valid
 
 
@@ -86,36 +106,37 @@ def _evaluate(task):
     return math.inf if np.any(r >= FAILED_RESIDUAL) else float(np.sum(r * r))
 
 
-def _map(tasks, jobs):
-    """chi-square of every task, on ``jobs`` processes (forked: the compiled solver is inherited)."""
+def _map(func, tasks, jobs):
+    """func of every task, in order, on ``jobs`` processes (forked: the compiled solver is inherited)."""
     if jobs <= 1 or len(tasks) < 2:
         for t in tasks:
-            yield _evaluate(t)
+            yield func(t)
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-        yield from pool.map(_evaluate, tasks, chunksize=max(1, len(tasks) // (4 * jobs)))
+        yield from pool.map(func, tasks, chunksize=max(1, len(tasks) // (4 * jobs)))
 
 
 def global_start(base, vary, record, rtol, jobs=2, say=print, bar=None, n_screen=N_SCREEN, n_eval=N_EVALUATE):
     """(best STZParams, its chi-square) of the global stage (module docstring). Raises
     FitError when no screened set stick-slips under the record's loading."""
-    cands, valid = screened_candidates(base, vary, record.velocity, record.p, n_screen)
-    say(f"[fit stz] global stage: {n_screen} Sobol sets of {', '.join(vary)}, {valid} valid, "
+    jobs = max(1, jobs or os.cpu_count() or 1)
+    cands, valid = screened_candidates(base, vary, record.velocity, record.p, n_screen, jobs=jobs)
+    say(f"[fit stz] global stage: r0 alone and {n_screen} Sobol sets of {', '.join(vary)}: {valid} valid, "
         f"{len(cands)} predicted unstable at {record.p:.4g} MPa and {record.velocity:.4g} µm/s")
     if not cands:
         raise FitError(f"no parameter set of {', '.join(vary)} inside their ranges is predicted to stick-slip at "
                        f"{record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other parameters (--vary) or start "
                        "from another preset (--params)")
-    if len(cands) > n_eval:  # an even subsample of the Sobol order keeps the spread over the box
+    if len(cands) > n_eval:  # an even subsample keeps the spread over the line and the box
         cands = [cands[i] for i in np.linspace(0, len(cands) - 1, n_eval).round().astype(int)]
     tasks = [(params, record, rtol) for _, params in cands]
     progress = bar(len(tasks), "fit stz: global stage") if bar else None
     scores = []
-    for chi2 in _map(tasks, max(1, min(jobs or os.cpu_count() or 1, 2 * len(tasks)))):
+    for chi2 in _map(_evaluate, tasks, jobs):
         scores.append(chi2)
         if progress is not None:
             progress.update(1)

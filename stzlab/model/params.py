@@ -236,7 +236,7 @@ PARAMETER_RANGES = {
     "r": (0.2, 5.0, True),
     "r0": (1e-4, 1e-1, True),
     "p1": (1e2, 1e6, True),
-    "mu1": (0.25, 0.5, False),
+    "mu1": (0.25, 0.8, False),  # granular friction levels reach 0.7; 0.5 pinned both calibrated presets
     "mu2": (0.05, 0.25, False),
     "B": (5.0, 100.0, True),
     "chi2": (0.15, 0.3, False),

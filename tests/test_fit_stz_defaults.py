@@ -1,0 +1,165 @@
+"""`stzlab fit stz RECORD` from its defaults (issue 23): default parameters, the global stage,
+the same detector on both sides, identifiability flags, refusals; on independent records
+made by stzlab.data.synthetic (not by the STZ model we fit)."""
+
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stzlab import events
+from stzlab.data import read, synthetic
+from stzlab.errors import FitError
+from stzlab.fitting import stz, stz_search
+from stzlab.integrate import simulate
+from stzlab.loading import constant_rate
+from stzlab.model.params import STZParams, load_params, names, table1_class
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+P655 = os.path.join(ROOT, "data", "p655", "p655intact100l")
+SHAPE = synthetic.SHAPES["glass_beads_catalogued"]  # 8 MPa, 5.81 µm/s, the PSU record's catalogued statistics
+
+
+def psu_csv(path, rec, junk_normal=True, thickness=False):
+    """A record as a lab's pandas writes it: index column, Penn State names, mu from the
+    applied stress, NormStress junk (1e-6..3e-3, not a stress) unless junk_normal=False."""
+    tb = rec.table
+    sn = tb["normal_stress"].to_numpy()
+    if junk_normal:
+        sn = 10 ** np.random.default_rng(3).uniform(-6, np.log10(3e-3), sn.size)
+    frame = pd.DataFrame({"LP_Disp": tb["lp_disp"], "Shr_stress": tb["shear_stress"], "NormStress": sn,
+                          "Time": tb["time"], "mu": tb["shear_stress"] / rec.shape.normal_stress})
+    if thickness:
+        frame["LayerThick"] = tb["layer_thickness"]
+    frame.to_csv(path)
+    return path
+
+
+def truth_statistics(rec):
+    """Late-event truth of a synthetic record (its own noise-free catalogue, not our detector):
+    mean recurrence [s], Δμ, μ at the peak and the trough."""
+    tr = rec.truth[rec.truth.kind == "large"].iloc[1:]
+    p = rec.shape.normal_stress
+    return {"recurrence": float(np.diff(rec.truth[rec.truth.kind == "large"].t_onset.to_numpy())[1:].mean()),
+            "mu_drop": float(tr.stress_drop.mean() / p), "mu_peak": float(tr.shear_stress_peak.mean() / p),
+            "mu_trough": float((tr.shear_stress_peak - tr.stress_drop).mean() / p)}
+
+
+def reproduces(params, rec, loading_rate, p=None):
+    """The acceptance of issue 23: the best set run at the record's loading reproduces the
+    record's truth (Δμ 15 %, μ levels 0.02, recurrence 10 %, stick loading rate 25 %)."""
+    p = p or rec.shape.normal_stress
+    sim = simulate(params, constant_rate(velocity=rec.shape.velocity, normal_stress=p, duration=300.0), dt=0.1)
+    st = stz.catalogue_statistics(events.detect(sim.table()))
+    truth = truth_statistics(rec)
+    assert st["mu_drop"] == pytest.approx(truth["mu_drop"], rel=0.15)
+    assert abs(st["mu_peak"] - truth["mu_peak"]) < 0.02 and abs(st["mu_trough"] - truth["mu_trough"]) < 0.02
+    assert st["recurrence"] == pytest.approx(truth["recurrence"], rel=0.10)
+    assert st["loading_rate"] == pytest.approx(loading_rate, rel=0.25)
+
+
+def changes_only_b_and_r0(params):
+    table1 = STZParams()
+    changed = [n for n in names() if getattr(params, n) != getattr(table1, n)]
+    assert all(table1_class(n) == "B" or n == "r0" for n in changed), changed
+    assert params.r == table1.r
+
+
+def test_default_parameters_are_table1_b_class_plus_r0():
+    for stats in ({"mu_peak": 0.4}, {"mu_peak": 0.4, "thickness_drop": 12.0}):
+        vary = stz_search.default_vary(stats)
+        assert {"mu1", "r0"} <= set(vary) and "r" not in vary
+        assert all(table1_class(n) == "B" or n == "r0" for n in vary), vary
+    assert "B" in stz_search.default_vary({"thickness_drop": 12.0})
+
+
+def test_model_side_uses_the_lab_detector_on_the_model_table():
+    """A record that is the model's own table, sampled as the model side samples it: the
+    residual at the true parameters is zero. The model-native catalogue gives other peaks
+    and troughs (exact crossings, not samples), so this fails if the two sides differ."""
+    truth = load_params("paper-calibrated")
+    tb = simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=200.0), dt=0.1).table()
+    record = stz.record_of(tb)
+    r = stz.residual_of(stz.model_statistics(truth, record), record)
+    model = stz.model_statistics(truth, record)
+    native = events.late_statistics(events.native_catalogue(
+        simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=record.span), dt=0.1)))
+    assert abs(model["mu_peak"] - native["mu_peak"]) > 0.005  # the two definitions differ ...
+    assert np.all(np.abs(r) < 0.3), dict(zip(sorted(record.stats), r))  # ... and the fit uses the record's
+
+
+def test_junk_normal_stress_column_is_refused_with_the_fix(tmp_path):
+    rec = synthetic.generate(dataclasses.replace(SHAPE, duration=60.0))
+    tb = read(psu_csv(tmp_path / "junk.csv", rec))
+    with pytest.raises(FitError, match="not the applied stress.*--normal-stress"):
+        stz.fit_stz(tb)
+
+
+def test_records_without_stick_slip_exit_2_in_one_line(tmp_path):
+    """The bundled p655 (velocity steps, 2 slip events): raw (no shear stress) and reduced."""
+    reduced = tmp_path / "p655.parquet"
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    subprocess.run([sys.executable, "-m", "stzlab", "reduce", P655, "--recipe",
+                    os.path.join(ROOT, "data", "p655", "p655_recipe.toml"), "--out", str(reduced)],
+                   check=True, capture_output=True, env=env)
+    for path, what in ((P655, "missing column"), (reduced, "slip event")):
+        proc = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(path), "--out", str(tmp_path / "b.json")],
+                              capture_output=True, text=True, env=env)
+        assert proc.returncode == 2 and what in proc.stderr.splitlines()[-1], proc.stderr
+        assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()[-1:]) == 1
+        assert not (tmp_path / "b.json").exists()
+
+
+def test_degenerate_parameters_are_flagged():
+    """G0 and G1 enter G/p = G0 - G1 min(chi, chi4) (eq (7)) only together once chi > chi4 in
+    every late cycle: the record cannot tell them apart, and the fit must say so."""
+    truth = load_params("paper-calibrated")
+    tb = simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=120.0), dt=0.1).table()
+    assert float(tb.chi[tb.time > 40].min()) > truth.chi4
+    fit = stz.fit_stz(tb, truth.replace(G0=truth.G0 * 1.02), ["G0", "G1"], max_nfev=15)
+    assert {"G0", "G1"} <= set(fit.unconstrained), fit.unconstrained
+    assert fit.to_json()["unconstrained"] == fit.unconstrained
+    assert "[[Not constrained by the record]]" in fit.report()
+
+
+def test_short_fit_from_a_stick_slipping_start_meets_the_acceptance():
+    """Fast end-to-end: a 150 s independent record (synthetic, 10 Hz, catalogued glass-bead
+    statistics); the start is the shipped glass-beads-8mpa set with mu1 and mu2 moved 10 %."""
+    rec = synthetic.generate(dataclasses.replace(SHAPE, duration=150.0))
+    start = load_params("glass-beads-8mpa")
+    start = start.replace(mu1=start.mu1 * 1.1, mu2=start.mu2 * 0.9)
+    fit = stz.fit_stz(rec.table, start, ["mu1", "mu2"], max_nfev=40)
+    reproduces(fit.params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()))
+    changes_only_b_and_r0(fit.params)
+
+
+@pytest.mark.slow
+def test_default_fit_on_a_10hz_pandas_csv_with_junk_normal_stress(tmp_path):
+    rec = synthetic.generate(SHAPE)
+    tb = read(psu_csv(tmp_path / "rec.csv", rec))
+    fit = stz.fit_stz(tb, normal_stress=7.98)
+    assert fit.success
+    reproduces(fit.params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()), p=7.98)
+    changes_only_b_and_r0(fit.params)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["1khz", "thickness"])
+def test_default_cli_fit_on_independent_records(tmp_path, kind):
+    shape = dataclasses.replace(SHAPE, rate_hz=1000.0, source_hz=None) if kind == "1khz" else SHAPE
+    rec = synthetic.generate(shape)
+    path = psu_csv(tmp_path / "rec.csv", rec, junk_normal=False, thickness=kind == "thickness")
+    out = tmp_path / "best.json"
+    proc = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(path), "--out", str(out), "--json"],
+                          capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=ROOT))
+    assert proc.returncode == 0, proc.stderr
+    assert "varying mu1, mu2, G0, r0" in proc.stderr
+    params = load_params(str(out))
+    reproduces(params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()))
+    changes_only_b_and_r0(params)
+    assert "unconstrained" in json.loads(proc.stdout)
