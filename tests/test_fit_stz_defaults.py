@@ -115,14 +115,14 @@ def test_records_without_stick_slip_exit_2_in_one_line(tmp_path):
         assert not (tmp_path / "b.json").exists()
 
 
-def test_degenerate_parameters_are_flagged():
-    """G0 and G1 enter G/p = G0 - G1 min(chi, chi4) (eq (7)) only together once chi > chi4 in
-    every late cycle: the record cannot tell them apart, and the fit must say so."""
+def test_a_parameter_the_record_cannot_see_is_flagged():
+    """chi4 enters only through G/p = G0 - G1 min(chi, chi4) (eq (7)); in paper-calibrated's
+    cycles chi stays below the lowest chi4 of its range, so the record cannot constrain it."""
     truth = load_params("paper-calibrated")
     tb = simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=120.0), dt=0.1).table()
-    assert float(tb.chi[tb.time > 40].min()) > truth.chi4
-    fit = stz.fit_stz(tb, truth.replace(G0=truth.G0 * 1.02), ["G0", "G1"], max_nfev=15)
-    assert {"G0", "G1"} <= set(fit.unconstrained), fit.unconstrained
+    assert float(tb.chi.max()) <= stz.PARAMETER_RANGES["chi4"][0]
+    fit = stz.fit_stz(tb, truth.replace(mu2=truth.mu2 * 1.02), ["mu2", "chi4"], max_nfev=15)
+    assert "chi4" in fit.unconstrained and "mu2" not in fit.unconstrained, fit.unconstrained
     assert fit.to_json()["unconstrained"] == fit.unconstrained
     assert "[[Not constrained by the record]]" in fit.report()
 

@@ -206,7 +206,7 @@ def _degenerate_pairs(pars, limit=1 - 1e-6):
             if n < m and abs(r) > limit]
 
 
-def _null_direction(out, residual):
+def null_direction(out, residual):
     """Names dominating the least-constrained direction of the Jacobian of ``residual``
     (a function of lmfit.Parameters) at the best fit, and its condition number."""
     names = [n for n, p in out.params.items() if p.vary]
@@ -248,7 +248,7 @@ def why_no_uncertainties(out, residual):
         a, b, r = pairs[0]
         return (f"singular covariance: {a} and {b} are perfectly correlated (C = {r:+.6f}), the data constrain "
                 "only a combination of them; fix one of them or add data")
-    names, cond = _null_direction(out, residual)
+    names, cond = null_direction(out, residual)
     if out.covar is None or cond > SINGULAR_CONDITION:  # lmfit may return a covariance with negative variances
         return (f"singular covariance: the data do not constrain {', '.join(names)} independently "
                 f"(Jacobian condition number {cond:.3g}); fix one of them or add data")

@@ -39,7 +39,7 @@ from ..loading import constant_rate
 from ..model.params import PARAMETER_RANGES, STZParams
 from ..integrate import DEFAULT_RTOL, simulate
 from . import stz_search
-from .result import STZ_PENALTY, from_minimizer, why_no_uncertainties
+from .result import STZ_PENALTY, null_direction, from_minimizer, why_no_uncertainties
 
 #: residual of a trial set that cannot be evaluated (no events, solver failure, invalid):
 #: larger than any real residual so the optimizer never prefers it (result.py: failed-residual policy)
@@ -360,7 +360,10 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
                             correl_names=list(vary) + (["delta_t"] if "delta_t" in out.params else []),
                             json_names=tuple(vary), params=best, shift=state.get("shift", math.nan),
                             sigma=record.sigma, misfit=misfit)
-    flags = stz_search.unconstrained(result, vary)
+    null = None
+    if why and all(result.stderr.get(n) is None for n in vary) and not out.errorbars:
+        null = null_direction(out, residual)[0]  # the parameters of the unconstrained direction
+    flags = stz_search.unconstrained(result, vary, null)
     comparison = {k: {"record": record.stats[k], "stderr": record.errors[k],
                       "model": (model_statistics(best, record, rtol) or {}).get(k, math.nan),
                       "unit": STATISTIC_UNITS[k]} for k in record.stats}

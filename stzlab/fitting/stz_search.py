@@ -153,16 +153,19 @@ def global_start(base, vary, record, rtol, jobs=2, say=print, bar=None, n_screen
     return cands[i][1], scores[i]
 
 
-def unconstrained(result, vary):
-    """{name: reason} of the fitted parameters the record does not constrain: no standard
-    error, a standard error larger than the value, or |correlation| > 0.95 with another."""
+def unconstrained(result, vary, null=None):
+    """{name: reason} of the fitted parameters the record does not constrain: a standard
+    error larger than the value, |correlation| > 0.95 with another, or, when the covariance
+    is singular, membership of the least-constrained direction ``null`` (names; None: every
+    parameter without a standard error)."""
     flags = {}
     for n in vary:
         err, val = result.stderr.get(n), result.values.get(n)
         reasons = []
-        if err is None:
-            reasons.append("no standard error")
-        elif err > SIGMA_LIMIT * abs(val):
+        if err is None and (null is None or n in null):
+            reasons.append("the statistics do not change along it (singular covariance)" if null
+                           else "no standard error")
+        elif err is not None and err > SIGMA_LIMIT * abs(val):
             reasons.append(f"standard error {err:.3g} > |value| {abs(val):.3g}")
         for m, r in (result.correl.get(n) or {}).items():
             if m in vary and abs(r) > CORREL_LIMIT:
