@@ -158,8 +158,9 @@ def test_default_cli_fit_on_independent_records(tmp_path, kind):
     proc = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(path), "--out", str(out), "--json"],
                           capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=ROOT))
     assert proc.returncode == 0, proc.stderr
-    assert "varying mu1, mu2, G0, r0" in proc.stderr
+    doc = json.loads(proc.stdout)
+    assert list(doc["params"]) == ["mu1", "mu2", "G0", "r0"] + (["B"] if kind == "thickness" else [])
     params = load_params(str(out))
     reproduces(params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()))
     changes_only_b_and_r0(params)
-    assert "unconstrained" in json.loads(proc.stdout)
+    assert "unconstrained" in doc and doc["loading"]["normal_stress"] == pytest.approx(8.0, rel=0.01)

@@ -1,9 +1,10 @@
 """One simulation through every path that reports event statistics gives the same numbers.
 
-The paths (the paper's scenes, calibration targets, sweep classification, the STZ fit's model
-statistics) all take their late events and statistics from ``stzlab.events.stats`` over the
-model-native catalogue; the lab detector run on the simulated table agrees with that
-catalogue to the table's resolution.
+The paths (the paper's scenes, calibration targets, sweep classification) take their late
+events and statistics from ``stzlab.events.stats`` over the model-native catalogue; the STZ
+fit compares a record with the model by the lab detector on both sides (issue 23), and the
+lab detector run on the simulated table agrees with the native catalogue to the table's
+resolution.
 """
 
 import math
@@ -36,8 +37,8 @@ def test_every_path_reports_the_same_late_event_statistics(run, tmp_path):
     cal = calibrate.run_quantities(run.params, P_MPA, claims, solver={"rtol": run.sim.rtol})  # the same solver
     point = sweep.grid({"normal_stress": [P_MPA]}, preset="table1-r0x10", duration=DURATION, velocity=V_UM)[0]
     row = sweep.run_point(point)
-    model = fit_stz.model_statistics(simulate(run.params, constant_rate(
-        velocity=V_UM, normal_stress=P_MPA, duration=DURATION), t_eval=[DURATION]))
+    record = fit_stz.record_of(run.sim.table())  # the fit's model side: the detector on the model's table
+    model = fit_stz.model_statistics(run.params, record, rtol=run.sim.rtol)
 
     for key in ("n_late", "recurrence", "stress_drop", "thickness_drop", "mu_peak"):
         assert scene[key] == pytest.approx(ref[key], rel=1e-6), key
@@ -47,9 +48,10 @@ def test_every_path_reports_the_same_late_event_statistics(run, tmp_path):
     assert row["n_late"] == ref["n_late"] and row["recurrence"] == pytest.approx(ref["recurrence"], rel=1e-6)
     assert row["recurrence_cv"] == pytest.approx(ref["recurrence_cv"], rel=1e-6, abs=1e-12)
     assert row["stress_drop"] == pytest.approx(ref["stress_drop"], rel=1e-6)
-    assert model["recurrence_mean"] == pytest.approx(ref["recurrence"], rel=1e-6)
-    assert model["thickness_drop_mean"] == pytest.approx(ref["thickness_drop"], rel=1e-6)
-    assert model["mu_trough_mean"] == pytest.approx(ref["mu_trough"], rel=1e-6)
+    # the fit's model side to the 0.05 s table's resolution (the record's sampling)
+    assert model["recurrence"] == pytest.approx(ref["recurrence"], rel=2e-3)
+    assert model["mu_drop"] == pytest.approx(ref["mu_drop"], rel=0.05)
+    assert model["mu_trough"] == pytest.approx(ref["mu_trough"], abs=0.01)
 
 
 def test_native_catalogue_agrees_with_the_lab_detector_on_the_table():

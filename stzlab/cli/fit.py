@@ -113,7 +113,10 @@ def run_stz(args):
 
 
 def _say(line):
-    print(line, file=sys.stderr, flush=True)
+    """One progress line per fit stage on stderr, only when stderr is a terminal (as the
+    progress bars of stzlab.explore.progress): a log or pipe keeps one line per error."""
+    if sys.stderr.isatty():
+        print(line, file=sys.stderr, flush=True)
 
 
 def _check_budget(max_nfev):

@@ -28,7 +28,8 @@ from ..model.params import PARAMETER_RANGES
 #: default varied parameters, and the one added when the record has a thickness drop
 DEFAULT_VARY = ("mu1", "mu2", "G0", "r0")
 THICKNESS_VARY = "B"
-#: Sobol points screened, and the most of the unscreened ones integrated, in the global stage
+#: Sobol points screened (at most; 64 per line, doubling per dimension), and the most of the
+#: unscreened ones integrated, in the global stage
 N_SCREEN = 512
 N_EVALUATE = 48
 #: grid points of the one-parameter line (r0 alone) screened before the Sobol sets
@@ -124,6 +125,7 @@ def global_start(base, vary, record, rtol, jobs=2, say=print, bar=None, n_screen
     """(best STZParams, its chi-square) of the global stage (module docstring). Raises
     FitError when no screened set stick-slips under the record's loading."""
     jobs = max(1, jobs or os.cpu_count() or 1)
+    n_screen = min(n_screen, 64 * 2 ** (len(vary) - 1))  # 64 points on a line, 512 in 4 dimensions
     cands, valid = screened_candidates(base, vary, record.velocity, record.p, n_screen, jobs=jobs)
     say(f"[fit stz] global stage: r0 alone and {n_screen} Sobol sets of {', '.join(vary)}: {valid} valid, "
         f"{len(cands)} predicted unstable at {record.p:.4g} MPa and {record.velocity:.4g} µm/s")
