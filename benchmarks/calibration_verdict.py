@@ -3,8 +3,6 @@
 Reads reports/calibration/staged_log.jsonl (written by `stzlab calibrate data/paper_claims.toml
 --log ...`) and writes
   stzlab/presets/paper-calibrated.json   the simplest set meeting the most paper claims,
-  stzlab/presets/glass-beads-8mpa.json   the simplest set meeting the most claims of paper and
-                                         record together (unless paper-calibrated wins there too),
   stzlab/presets/pareto-*.json           the other non-dominated sets (claims met x changes),
   reports/calibration/pareto.{md,json}   the Pareto table (claims met x parameters changed x distance),
   reports/calibration/conflict_*.png     thickness drop against recurrence, and Δχ spread against
@@ -191,11 +189,8 @@ def main():
                  f"({met(best, PAPER)} of {n_paper}; {best['n_changed']} parameters changed from Table 1: "
                  f"{fmt_changes(best)}); see docs/reproduction.md")
     shipped = ["table1", "table1-r0x10", "paper-calibrated"]
-    if (met(joint, PAPER) + met(joint, RECORD)) > (met(best, PAPER) + met(best, RECORD)):
-        write_preset("glass-beads-8mpa", joint, f"stzlab calibrate data/paper_claims.toml: the simplest set meeting the "
-                     f"most claims of paper and PSU glass-bead record together ({met(joint, PAPER)} of {n_paper} paper, "
-                     f"{met(joint, RECORD)} of {n_record} record; {joint['n_changed']} changed: {fmt_changes(joint)})")
-        shipped.append("glass-beads-8mpa")
+    # glass-beads-8mpa is made by `stzlab fit stz` (benchmarks/glass_beads_preset.py), not by the search
+    shipped.append("glass-beads-8mpa")
     for old in PRESET_DIR.glob("pareto-*.json"):
         old.unlink()
     front, table, rows = pareto_table(recs, n_paper, n_record)
