@@ -98,6 +98,9 @@ def test_junk_normal_stress_column_is_refused_with_the_fix(tmp_path):
     tb = read(psu_csv(tmp_path / "junk.csv", rec))
     with pytest.raises(FitError, match="not the applied stress.*--normal-stress"):
         stz.fit_stz(tb)
+    record = stz.record_of(tb, normal_stress=7.98)  # the applied stress given: the column is ignored
+    assert record.p == 7.98 and record.velocity == pytest.approx(5.81, rel=1e-3)
+    assert record.stats["mu_peak"] == pytest.approx(truth_statistics(rec)["mu_peak"], abs=0.01)
 
 
 def test_records_without_stick_slip_exit_2_in_one_line(tmp_path):
@@ -151,7 +154,10 @@ def test_default_fit_on_a_10hz_pandas_csv_with_junk_normal_stress(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["1khz", "thickness"])
 def test_default_cli_fit_on_independent_records(tmp_path, kind):
-    shape = dataclasses.replace(SHAPE, rate_hz=1000.0, source_hz=None) if kind == "1khz" else SHAPE
+    """1 kHz: the catalogued glass-bead statistics; thickness: mu 0.50-0.55, Δμ 0.05, 10 s
+    recurrence and a layer-thickness column (its drop is fitted too, with B)."""
+    shape = (dataclasses.replace(SHAPE, rate_hz=1000.0, source_hz=None) if kind == "1khz" else
+             dataclasses.replace(SHAPE, trough=4.0, drop=0.4, recurrence=10.0, seed=5))
     rec = synthetic.generate(shape)
     path = psu_csv(tmp_path / "rec.csv", rec, junk_normal=False, thickness=kind == "thickness")
     out = tmp_path / "best.json"
@@ -164,3 +170,6 @@ def test_default_cli_fit_on_independent_records(tmp_path, kind):
     reproduces(params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()))
     changes_only_b_and_r0(params)
     assert "unconstrained" in doc and doc["loading"]["normal_stress"] == pytest.approx(8.0, rel=0.01)
+    if kind == "thickness":
+        truth = rec.truth[rec.truth.kind == "large"].thickness_drop.iloc[1:].mean()
+        assert doc["statistics"]["thickness_drop"]["model"] == pytest.approx(truth, rel=0.15)
