@@ -173,3 +173,17 @@ def test_default_cli_fit_on_independent_records(tmp_path, kind):
     if kind == "thickness":
         truth = rec.truth[rec.truth.kind == "large"].thickness_drop.iloc[1:].mean()
         assert doc["statistics"]["thickness_drop"]["model"] == pytest.approx(truth, rel=0.15)
+
+
+@pytest.mark.slow
+def test_emcee_posterior_agrees_with_the_least_squares_uncertainty():
+    """For one well-constrained parameter the posterior is about Gaussian: its median lies
+    within 2 standard errors of the least-squares value and its 16-84 % half-width is the
+    standard error to within a factor 2."""
+    pytest.importorskip("emcee")
+    rec = synthetic.generate(dataclasses.replace(SHAPE, duration=150.0))
+    fit = stz.fit_stz(rec.table, load_params("glass-beads-8mpa"), ["mu1"], max_nfev=30, emcee_steps=40)
+    q, err = fit.posterior["mu1"], fit.stderr["mu1"]
+    assert abs(q["median"] - fit.values["mu1"]) < 2 * err
+    assert 0.5 < (q["q84"] - q["q16"]) / 2 / err < 2.0, (q, err)
+    assert "[[Posterior]]" in fit.report() and fit.to_json()["posterior"]["mu1"] == q

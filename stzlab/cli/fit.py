@@ -67,6 +67,9 @@ def _add_stz(models):
     cmd.add_argument("--max-nfev", type=int, default=200, metavar="N",
                      help="model evaluation budget per stage (a fit that does not converge within it is an error, exit 2)")
     cmd.add_argument("--jobs", type=int, default=2, metavar="N", help="processes of the global stage (default 2)")
+    cmd.add_argument("--emcee", type=int, default=None, metavar="STEPS",
+                     help="also sample the posterior with lmfit's emcee method, STEPS per walker (needs emcee; "
+                          "events objective; 4 walkers per parameter, 30 %% burnt)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report")
     add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
     cmd.set_defaults(func=run_stz)
@@ -84,6 +87,8 @@ def run_stz(args):
     _check_budget(args.max_nfev)
     if args.jobs < 1:
         raise FitError(f"--jobs {args.jobs}: need at least 1 process")
+    if args.emcee is not None and args.emcee < 10:
+        raise FitError(f"--emcee {args.emcee}: give at least 10 steps per walker")
     base = load_params(args.params, parse_assignments(args.param))
     vary = None
     if args.vary is not None:
@@ -97,7 +102,7 @@ def run_stz(args):
     if missing:
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
     result = fit_stz(table, base, vary, normal_stress=getattr(args, "normal_stress", None), objective=args.objective,
-                     max_nfev=args.max_nfev, jobs=args.jobs, say=_say, bar=progress)
+                     max_nfev=args.max_nfev, jobs=args.jobs, say=_say, bar=progress, emcee_steps=args.emcee)
     if not result.success:
         raise FitError(_unconverged(f"{args.file}: the STZ fit ({args.objective})", result.nfev, result.message))
     if out is not None:

@@ -53,7 +53,8 @@ class FitResult:
     ``sigma`` [MPa], ``misfit`` per target, ``unconstrained`` {name: why the record does not
     constrain it}, ``statistics`` {name: {record, stderr, model, unit}} (the event statistics
     of the record and of the best set) and the record's ``loading`` {velocity [µm/s],
-    normal_stress [MPa]}. ``lmfit`` is the raw MinimizerResult.
+    normal_stress [MPa]}; ``posterior`` {name: {median, q16, q84}, acceptance_fraction} after
+    an emcee sampling (empty without). ``lmfit`` is the raw MinimizerResult.
     """
 
     model: str
@@ -81,6 +82,7 @@ class FitResult:
     unconstrained: dict = field(default_factory=dict)
     statistics: dict = field(default_factory=dict)
     loading: dict = field(default_factory=dict)
+    posterior: dict = field(default_factory=dict)
     lmfit: object = field(default=None, repr=False, compare=False)
 
     def params_json(self, names=None):
@@ -104,6 +106,8 @@ class FitResult:
             doc.update(nfev=self.nfev, correl=self.correl, misfit=self.misfit,
                        why_no_uncertainties=self.why_no_uncertainties or None, unconstrained=self.unconstrained,
                        statistics=self.statistics, loading=self.loading)
+            if self.posterior:
+                doc["posterior"] = self.posterior
         return doc
 
     def report(self):
@@ -128,6 +132,11 @@ class FitResult:
             lines.append("[[Event statistics]] record ± standard error, model")
             lines += [f"    {k}: {s['record']:.4g} ± {s['stderr']:.2g}, model {s['model']:.4g} {s['unit']}".rstrip()
                       for k, s in self.statistics.items()]
+        if self.posterior:
+            lines.append(f"[[Posterior]] emcee, acceptance {self.posterior['acceptance_fraction']:.2f}: "
+                         "median (16 %, 84 %)")
+            lines += [f"    {k}: {q['median']:.4g} ({q['q16']:.4g}, {q['q84']:.4g})"
+                      for k, q in self.posterior.items() if isinstance(q, dict)]
         if self.unconstrained:
             lines.append("[[Not constrained by the record]]")
             lines += [f"    {k}: {why}" for k, why in self.unconstrained.items()]

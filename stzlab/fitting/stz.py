@@ -298,7 +298,7 @@ def _quiet(line):
 
 
 def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="events", window=None, sigma=None,
-            rtol=None, max_nfev=200, jobs=2, say=None, bar=None):
+            rtol=None, max_nfev=200, jobs=2, say=None, bar=None, emcee_steps=None):
     """Fit STZ parameters to a stress record (lab units table).
 
     table: DataFrame with time [s], shear_stress [MPa], lp_disp [µm], normal_stress [MPa]
@@ -309,7 +309,9 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
     docstring); window: (t0, t1) [s] of the record (after alignment) for the pointwise fit;
     sigma: noise [MPa] (default: estimated); max_nfev: evaluation budget per stage; jobs:
     processes of the global stage; say: callable(line) for one progress line per stage; bar:
-    progress-bar factory(total, label) for the global stage (``stzlab.explore.progress``).
+    progress-bar factory(total, label) for the global stage (``stzlab.explore.progress``);
+    emcee_steps: also sample the posterior of the events objective (``stz_search.posterior``)
+    with this many steps per walker.
     Returns a :class:`stzlab.fitting.result.FitResult` (values in the units of STZParams).
     """
     say = say or _quiet
@@ -317,6 +319,8 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
     base = base if base is not None else STZParams()
     if objective not in ("events", "pointwise", "both"):
         raise ParameterError(f"objective {objective!r}: use events, pointwise or both")
+    if emcee_steps and objective != "events":
+        raise ParameterError(f"--emcee samples the events objective; drop --objective {objective} or --emcee")
     record = record_of(table, sigma, normal_stress)
     vary = list(vary) if vary else stz_search.default_vary(record.stats)
     pars = make_parameters(base, vary)
@@ -367,5 +371,10 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
     comparison = {k: {"record": record.stats[k], "stderr": record.errors[k],
                       "model": (model_statistics(best, record, rtol) or {}).get(k, math.nan),
                       "unit": STATISTIC_UNITS[k]} for k in record.stats}
-    return dataclasses.replace(result, unconstrained=flags, statistics=comparison,
+    post = {}
+    if emcee_steps and objective == "events":
+        say(f"[fit stz] posterior: emcee, {emcee_steps} steps")
+        post, acceptance, _ = stz_search.posterior(residual, out.params, vary, emcee_steps)
+        post["acceptance_fraction"] = acceptance
+    return dataclasses.replace(result, unconstrained=flags, statistics=comparison, posterior=post,
                                loading={"velocity": record.velocity, "normal_stress": record.p})

@@ -175,3 +175,33 @@ def unconstrained(result, vary, null=None):
         if reasons:
             flags[n] = "; ".join(reasons)
     return flags
+
+
+#: walkers per varied parameter of the posterior sampling, and the share of steps burnt
+WALKERS_PER_PARAMETER = 4
+BURN_FRACTION = 0.3
+
+
+def posterior(residual, pars, vary, steps, seed=0):
+    """Posterior of the varied parameters by lmfit's emcee method (``pip install stzlab[mcmc]``),
+    started around the best fit ``pars``; the residuals are already in standard errors
+    (is_weighted). Returns {name: {median, q16, q84}} (the parameter itself: exp of a log
+    axis), the mean acceptance fraction and the lmfit result (its ``flatchain``)."""
+    import lmfit
+
+    try:
+        import emcee  # noqa: F401  (lmfit's emcee method needs it)
+    except ImportError:
+        raise FitError("--emcee needs the emcee package: pip install emcee (or stzlab[mcmc])") from None
+    nvary = sum(p.vary for p in pars.values())
+    walkers = max(WALKERS_PER_PARAMETER * nvary, 2 * nvary + 2)
+    out = lmfit.minimize(residual, pars, method="emcee", steps=int(steps), nwalkers=walkers,
+                         burn=int(BURN_FRACTION * steps), is_weighted=True, progress=False, seed=seed)
+    chain = out.flatchain
+    summary = {}
+    for n in vary:
+        col = f"log_{n}" if f"log_{n}" in chain else n
+        v = np.exp(chain[col].to_numpy()) if col != n else chain[col].to_numpy()
+        q16, q50, q84 = np.percentile(v, [16, 50, 84])
+        summary[n] = {"median": float(q50), "q16": float(q16), "q84": float(q84)}
+    return summary, float(np.mean(out.acceptance_fraction)), out
