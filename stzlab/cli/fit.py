@@ -101,8 +101,12 @@ def run_stz(args):
     missing = [c for c in ("time", "shear_stress", "lp_disp") + (() if given else ("normal_stress",)) if c not in table]
     if missing:
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
-    result = fit_stz(table, base, vary, normal_stress=getattr(args, "normal_stress", None), objective=args.objective,
-                     max_nfev=args.max_nfev, jobs=args.jobs, say=_say, bar=progress, emcee_steps=args.emcee)
+    try:
+        result = fit_stz(table, base, vary, normal_stress=getattr(args, "normal_stress", None),
+                         objective=args.objective, max_nfev=args.max_nfev, jobs=args.jobs, say=_say, bar=progress,
+                         emcee_steps=args.emcee)
+    except FitError as exc:  # say which record
+        raise FitError(f"{args.file}: {exc}") from None
     if not result.success:
         raise FitError(_unconverged(f"{args.file}: the STZ fit ({args.objective})", result.nfev, result.message))
     if out is not None:

@@ -130,7 +130,8 @@ class FitResult:
             lines += [f"    {k}: {v:.4g}" for k, v in self.misfit.items()]
         if self.statistics:
             lines.append("[[Event statistics]] record ± standard error, model")
-            lines += [f"    {k}: {s['record']:.4g} ± {s['stderr']:.2g}, model {s['model']:.4g} {s['unit']}".rstrip()
+            lines += [f"    {k}: {s['record']:.4g} ± {s['stderr']:.2g}, model "
+                      f"{'none' if s['model'] is None else format(s['model'], '.4g')} {s['unit']}".rstrip()
                       for k, s in self.statistics.items()]
         if self.posterior:
             lines.append(f"[[Posterior]] emcee, acceptance {self.posterior['acceptance_fraction']:.2f}: "

@@ -368,8 +368,9 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
     if why and all(result.stderr.get(n) is None for n in vary) and not out.errorbars:
         null = null_direction(out, residual)[0]  # the parameters of the unconstrained direction
     flags = stz_search.unconstrained(result, vary, null)
+    model = model_statistics(best, record, rtol) or {}
     comparison = {k: {"record": record.stats[k], "stderr": record.errors[k],
-                      "model": (model_statistics(best, record, rtol) or {}).get(k, math.nan),
+                      "model": model[k] if math.isfinite(model.get(k, math.nan)) else None,
                       "unit": STATISTIC_UNITS[k]} for k in record.stats}
     post = {}
     if emcee_steps and objective == "events":
