@@ -237,7 +237,7 @@ PARAMETER_RANGES = {
     "r0": (1e-4, 1e-1, True),
     "p1": (1e2, 1e6, True),
     "mu1": (0.25, 0.8, False),  # granular friction levels reach 0.7; 0.5 pinned both calibrated presets
-    "mu2": (0.05, 0.25, False),
+    "mu2": (0.02, 0.5, False),  # the glass-bead fits reach 0.25; mu1 - mu2 > 0 bounds it anyway (eq (3))
     "B": (5.0, 100.0, True),
     "chi2": (0.15, 0.3, False),
     "G0": (10.0, 40.0, False),
