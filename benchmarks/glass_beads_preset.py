@@ -15,7 +15,6 @@ import json
 import pathlib
 import time
 
-from stzlab import events
 from stzlab.data import synthetic
 from stzlab.explore import calibrate
 from stzlab.fitting.stz import fit_stz

@@ -59,8 +59,8 @@ def _add_stz(models):
                                         "the first event.")
     add_input(cmd, "file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output")
     cmd.add_argument("--vary", metavar="NAMES",
-                     help="comma-separated parameters, e.g. mu2,B,p1,r (default: mu1,mu2,G0,r0 and B when the "
-                          "record has a thickness column: Table 1's B class plus r0, chosen and printed)")
+                     help="comma-separated parameters, e.g. mu2,B,p1,r (default: mu1,mu2,G0,r0, plus B when the "
+                          "record has a thickness column: Table 1's B class plus r0; r stays fixed)")
     add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
     cmd.add_argument("--objective", default="events", choices=("events", "pointwise", "both"))
@@ -80,9 +80,8 @@ _MODELS = (_add_rsf, _add_stz)
 
 def run_stz(args):
     from ..fitting.stz import fit_stz
-    from ..model.params import load_params, parse_assignments
-
     from ..explore.progress import progress
+    from ..model.params import load_params, parse_assignments
 
     _check_budget(args.max_nfev)
     if args.jobs < 1:

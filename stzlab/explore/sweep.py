@@ -10,7 +10,6 @@ coefficients of variation with ddof = 1), ``irregular`` (>= 3 late events, large
 """
 
 import itertools
-import math
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed

@@ -37,7 +37,7 @@ from .. import events
 from ..errors import FitError, ParameterError
 from ..loading import constant_rate
 from ..model.params import PARAMETER_RANGES, STZParams
-from ..integrate import DEFAULT_RTOL, simulate
+from ..integrate import simulate
 from . import stz_search
 from .result import STZ_PENALTY, null_direction, from_minimizer, why_no_uncertainties
 
