@@ -280,7 +280,10 @@ def _fit_events(base, vary, record, pars, rtol, max_nfev, say):
     """Nelder-Mead finds the basin (robust to trial sets without stick-slip), least squares
     polishes it and gives the covariance. Returns (MinimizerResult, residual, misfit)."""
     residual = event_objective(base, vary, record, rtol)
-    coarse = lmfit.minimize(residual, pars, method="nelder", max_nfev=max_nfev)
+    # scipy stops Nelder-Mead at max_nfev; lmfit's allowance above it covers the overshoot of a
+    # last simplex step and lmfit's final evaluation (at exactly its limit lmfit raises instead)
+    coarse = lmfit.minimize(residual, pars, method="nelder", max_nfev=max_nfev + len(vary) + 3,
+                            options={"maxfev": max_nfev})
     say(f"[fit stz] Nelder-Mead: chi-square {_chisqr(coarse.residual):.4g} after {coarse.nfev} runs")
     out = lmfit.minimize(residual, coarse.params, method="least_squares", max_nfev=max_nfev, scale_covar=False,
                          x_scale="jac", diff_step=DIFF_STEP)
