@@ -127,7 +127,8 @@ def global_start(base, vary, record, rtol, jobs=2, say=print, bar=None, n_screen
     jobs = max(1, jobs or os.cpu_count() or 1)
     n_screen = min(n_screen, 64 * 2 ** (len(vary) - 1))  # 64 points on a line, 512 in 4 dimensions
     cands, valid = screened_candidates(base, vary, record.velocity, record.p, n_screen, jobs=jobs)
-    say(f"[fit stz] global stage: r0 alone and {n_screen} Sobol sets of {', '.join(vary)}: {valid} valid, "
+    say(f"[fit stz] global stage: {'r0 alone and ' if 'r0' in vary else ''}{n_screen} Sobol sets of "
+        f"{', '.join(vary)}: {valid} valid, "
         f"{len(cands)} predicted unstable at {record.p:.4g} MPa and {record.velocity:.4g} µm/s")
     if not cands:
         raise FitError(f"no parameter set of {', '.join(vary)} inside their ranges is predicted to stick-slip at "
@@ -135,7 +136,8 @@ def global_start(base, vary, record, rtol, jobs=2, say=print, bar=None, n_screen
                        "from another preset (--params)")
     if len(cands) > n_eval:  # an even subsample keeps the spread over the line and the box
         cands = [cands[i] for i in np.linspace(0, len(cands) - 1, n_eval).round().astype(int)]
-    tasks = [(params, record, rtol) for _, params in cands]
+    light = record._replace(t=None, s=None, catalogue=None)  # what a worker needs: loading, statistics, span
+    tasks = [(params, light, rtol) for _, params in cands]
     progress = bar(len(tasks), "fit stz: global stage") if bar else None
     scores = []
     for chi2 in _map(_evaluate, tasks, jobs):
