@@ -63,12 +63,18 @@ def _add_stz(models):
     add_record_options(cmd, file=False)
     cmd.add_argument("--time", metavar="START:END", help="fit this time window of the record [s], inclusive "
                                                          "(default: all of it)")
-    cmd.add_argument("--vary", required=True, metavar="NAMES", help="comma-separated parameters, e.g. mu2,B,p1,r")
+    cmd.add_argument("--vary", metavar="NAMES",
+                     help="comma-separated parameters, e.g. mu2,B,p1,r (default: mu1,mu2,G0,r0, plus B when the "
+                          "record has a thickness column: Table 1's B class plus r0; r stays fixed)")
     add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
     cmd.add_argument("--objective", default="events", choices=("events", "pointwise", "both"))
     cmd.add_argument("--max-nfev", type=int, default=200, metavar="N",
                      help="model evaluation budget per stage (a fit that does not converge within it is an error, exit 2)")
+    cmd.add_argument("--jobs", type=int, default=2, metavar="N", help="processes of the global stage (default 2)")
+    cmd.add_argument("--emcee", type=int, default=None, metavar="STEPS",
+                     help="also sample the posterior with lmfit's emcee method, STEPS per walker (needs emcee; "
+                          "events objective; 4 walkers per parameter, 30 %% burnt)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report")
     add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
     add_plot_option(cmd, "the record and the fitted model aligned, with per-event statistics")
@@ -80,19 +86,32 @@ _MODELS = (_add_rsf, _add_stz)
 
 def run_stz(args):
     from ..fitting.stz import fit_stz
+    from ..explore.progress import progress
     from ..model.params import load_params, parse_assignments
 
     _check_budget(args.max_nfev)
+    if args.jobs < 1:
+        raise FitError(f"--jobs {args.jobs}: need at least 1 process")
+    if args.emcee is not None and args.emcee < 10:
+        raise FitError(f"--emcee {args.emcee}: give at least 10 steps per walker")
     base = load_params(args.params, parse_assignments(args.param))
-    vary = [v.strip() for v in args.vary.split(",") if v.strip()]
-    if not vary:
-        raise FitError("--vary: name at least one parameter")
+    vary = None
+    if args.vary is not None:
+        vary = [v.strip() for v in args.vary.split(",") if v.strip()]
+        if not vary:
+            raise FitError("--vary: name at least one parameter (or leave --vary out for the default set)")
     out = pathlib.Path(args.out) if args.out else None
     table = read_stz_record(args)
-    missing = [c for c in ("time", "shear_stress", "lp_disp", "normal_stress") if c not in table]
+    given = getattr(args, "normal_stress", None) is not None
+    missing = [c for c in ("time", "shear_stress", "lp_disp") + (() if given else ("normal_stress",)) if c not in table]
     if missing:
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
-    result = fit_stz(table, base, vary, objective=args.objective, max_nfev=args.max_nfev)
+    try:
+        result = fit_stz(table, base, vary, normal_stress=getattr(args, "normal_stress", None),
+                         objective=args.objective, max_nfev=args.max_nfev, jobs=args.jobs, say=_say, bar=progress,
+                         emcee_steps=args.emcee)
+    except FitError as exc:  # say which record
+        raise FitError(f"{args.file}: {exc}") from None
     if not result.success:
         raise FitError(_unconverged(f"{args.file}: the STZ fit ({args.objective})", result.nfev, result.message))
     if out is not None:
@@ -107,6 +126,13 @@ def run_stz(args):
     else:
         print(result.report())
     return 0
+
+
+def _say(line):
+    """One progress line per fit stage on stderr, only when stderr is a terminal (as the
+    progress bars of stzlab.explore.progress): a log or pipe keeps one line per error."""
+    if sys.stderr.isatty():
+        print(line, file=sys.stderr, flush=True)
 
 
 def _check_budget(max_nfev):

@@ -52,7 +52,11 @@ class FitResult:
     ndata, nvarys, nfev, success, message from lmfit (success also False when the model fails
     at the best parameters). RSF fits also carry law, windows, method; STZ fits the best
     ``params`` (STZParams), the time ``shift`` [s] applied to the record, the noise
-    ``sigma`` [MPa] and ``misfit`` per target. ``lmfit`` is the raw MinimizerResult; ``curves_of`` the
+    ``sigma`` [MPa], ``misfit`` per target, ``unconstrained`` {name: why the record does not
+    constrain it}, ``statistics`` {name: {record, stderr, model, unit}} (the event statistics
+    of the record and of the best set) and the record's ``loading`` {velocity [µm/s],
+    normal_stress [MPa]}; ``posterior`` {name: {median, q16, q84}, acceptance_fraction} after
+    an emcee sampling (empty without). ``lmfit`` is the raw MinimizerResult; ``curves_of`` the
     function giving an RSF fit's curves.
     """
 
@@ -78,6 +82,10 @@ class FitResult:
     shift: float = math.nan
     sigma: float = math.nan
     misfit: dict = field(default_factory=dict)
+    unconstrained: dict = field(default_factory=dict)
+    statistics: dict = field(default_factory=dict)
+    loading: dict = field(default_factory=dict)
+    posterior: dict = field(default_factory=dict)
     lmfit: object = field(default=None, repr=False, compare=False)
     curves_of: object = field(default=None, repr=False, compare=False)
 
@@ -93,13 +101,17 @@ class FitResult:
     def to_json(self, extra=()):
         """The JSON object of ``stzlab fit rsf|stz --json`` (docs/rsf.md §6): {"law" (RSF) or
         "model": "stz", "params", "chisqr", "redchi", "success"} and, for STZ fits, "nfev",
-        "correl", "misfit", "why_no_uncertainties"; ``extra`` names further parameters."""
+        "correl", "misfit", "why_no_uncertainties", "unconstrained", "statistics", "loading";
+        ``extra`` names further parameters."""
         doc = {"law": self.law} if self.model == "rsf" else {"model": self.model}
         doc.update(params=self.params_json(tuple(self.json_names) + tuple(extra)), chisqr=self.chisqr,
                    redchi=self.redchi, success=self.success)
         if self.model != "rsf":
             doc.update(nfev=self.nfev, correl=self.correl, misfit=self.misfit,
-                       why_no_uncertainties=self.why_no_uncertainties or None)
+                       why_no_uncertainties=self.why_no_uncertainties or None, unconstrained=self.unconstrained,
+                       statistics=self.statistics, loading=self.loading)
+            if self.posterior:
+                doc["posterior"] = self.posterior
         return doc
 
     def report(self):
@@ -120,6 +132,19 @@ class FitResult:
         if self.misfit:
             lines.append("[[Misfit]]")
             lines += [f"    {k}: {v:.4g}" for k, v in self.misfit.items()]
+        if self.statistics:
+            lines.append("[[Event statistics]] record ± standard error, model")
+            lines += [f"    {k}: {s['record']:.4g} ± {s['stderr']:.2g}, model "
+                      f"{'none' if s['model'] is None else format(s['model'], '.4g')} {s['unit']}".rstrip()
+                      for k, s in self.statistics.items()]
+        if self.posterior:
+            lines.append(f"[[Posterior]] emcee, acceptance {self.posterior['acceptance_fraction']:.2f}: "
+                         "median (16 %, 84 %)")
+            lines += [f"    {k}: {q['median']:.4g} ({q['q16']:.4g}, {q['q84']:.4g})"
+                      for k, q in self.posterior.items() if isinstance(q, dict)]
+        if self.unconstrained:
+            lines.append("[[Not constrained by the record]]")
+            lines += [f"    {k}: {why}" for k, why in self.unconstrained.items()]
         if self.why_no_uncertainties:
             lines.append(f"[[Uncertainties]]\n    not available: {self.why_no_uncertainties}")
         undetermined = [d for d in self.doubts() if not d.startswith("uncertainties")]
@@ -213,7 +238,7 @@ def _degenerate_pairs(pars, limit=1 - 1e-6):
             if n < m and abs(r) > limit]
 
 
-def _null_direction(out, residual):
+def null_direction(out, residual):
     """Names dominating the least-constrained direction of the Jacobian of ``residual``
     (a function of lmfit.Parameters) at the best fit, and its condition number."""
     names = [n for n, p in out.params.items() if p.vary]
@@ -255,7 +280,7 @@ def why_no_uncertainties(out, residual):
         a, b, r = pairs[0]
         return (f"singular covariance: {a} and {b} are perfectly correlated (C = {r:+.6f}), the data constrain "
                 "only a combination of them; fix one of them or add data")
-    names, cond = _null_direction(out, residual)
+    names, cond = null_direction(out, residual)
     if out.covar is None or cond > SINGULAR_CONDITION:  # lmfit may return a covariance with negative variances
         return (f"singular covariance: the data do not constrain {', '.join(names)} independently "
                 f"(Jacobian condition number {cond:.3g}); fix one of them or add data")
