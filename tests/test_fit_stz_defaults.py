@@ -89,7 +89,9 @@ def test_model_side_uses_the_lab_detector_on_the_model_table():
     model = stz.model_statistics(truth, record)
     native = events.late_statistics(events.native_catalogue(
         simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=record.span), dt=0.1)))
-    assert abs(model["mu_peak"] - native["mu_peak"]) > 0.005  # the two definitions differ ...
+    # the native catalogue's exact extrema differ from the sampled ones by a sampling effect
+    # (docs/architecture.md: one definition per value); the model side must show none of it
+    assert abs(model["mu_peak"] - native["mu_peak"]) > 10 * abs(model["mu_peak"] - record.stats["mu_peak"])
     assert np.all(np.abs(r) < 0.3), dict(zip(sorted(record.stats), r))  # ... and the fit uses the record's
 
 

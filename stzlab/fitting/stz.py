@@ -306,6 +306,14 @@ def _quiet(line):
     pass
 
 
+def _evaluate(task):
+    """Worker of the global stage: chi-square of one (params, record, rtol) under the events
+    objective (inf when it fails); top level so that a process pool can pickle it."""
+    params, record, rtol = task
+    r = residual_of(model_statistics(params, record, rtol), record)
+    return math.inf if np.any(r >= FAILED_RESIDUAL) else float(np.sum(r * r))
+
+
 def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="events", window=None, sigma=None,
             rtol=None, max_nfev=200, jobs=2, say=None, bar=None, emcee_steps=None):
     """Fit STZ parameters to a stress record (lab units table).
@@ -340,7 +348,7 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
     r0 = residual_of(None if start is None else model_statistics(start, record, rtol), record)
     if np.any(r0 >= FAILED_RESIDUAL):
         say("[fit stz] the start does not stick-slip under the record's loading: global stage")
-        best, chi2 = stz_search.global_start(base, vary, record, rtol, jobs=jobs, say=say, bar=bar)
+        best, chi2 = stz_search.global_start(base, vary, record, rtol, _evaluate, jobs=jobs, say=say, bar=bar)
         base = best
         pars = make_parameters(base, vary)
     else:

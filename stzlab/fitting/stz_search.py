@@ -98,15 +98,6 @@ def screened_candidates(base, vary, velocity, p, n=N_SCREEN, seed=0, jobs=1):
     return out, valid
 
 
-def _evaluate(task):
-    """Worker: chi-square of one parameter set under the fit's objective (inf when it fails)."""
-    from .stz import FAILED_RESIDUAL, model_statistics, residual_of
-
-    params, record, rtol = task
-    r = residual_of(model_statistics(params, record, rtol), record)
-    return math.inf if np.any(r >= FAILED_RESIDUAL) else float(np.sum(r * r))
-
-
 def _map(func, tasks, jobs):
     """func of every task, in order, on ``jobs`` processes (forked: the compiled solver is inherited)."""
     if jobs <= 1 or len(tasks) < 2:
@@ -121,9 +112,12 @@ def _map(func, tasks, jobs):
         yield from pool.map(func, tasks, chunksize=max(1, len(tasks) // (4 * jobs)))
 
 
-def global_start(base, vary, record, rtol, jobs=2, say=print, bar=None, n_screen=N_SCREEN, n_eval=N_EVALUATE):
-    """(best STZParams, its chi-square) of the global stage (module docstring). Raises
-    FitError when no screened set stick-slips under the record's loading."""
+def global_start(base, vary, record, rtol, evaluate, jobs=2, say=print, bar=None, n_screen=N_SCREEN,
+                 n_eval=N_EVALUATE):
+    """(best STZParams, its chi-square) of the global stage (module docstring). ``evaluate``:
+    the fit's chi-square of one (params, record, rtol) task, a top-level function so that the
+    worker processes can pickle it (handed over by ``fitting.stz``, which imports this module).
+    Raises FitError when no screened set stick-slips under the record's loading."""
     jobs = max(1, jobs or os.cpu_count() or 1)
     n_screen = min(n_screen, 64 * 2 ** (len(vary) - 1))  # 64 points on a line, 512 in 4 dimensions
     cands, valid = screened_candidates(base, vary, record.velocity, record.p, n_screen, jobs=jobs)
@@ -140,7 +134,7 @@ def global_start(base, vary, record, rtol, jobs=2, say=print, bar=None, n_screen
     tasks = [(params, light, rtol) for _, params in cands]
     progress = bar(len(tasks), "fit stz: global stage") if bar else None
     scores = []
-    for chi2 in _map(_evaluate, tasks, jobs):
+    for chi2 in _map(evaluate, tasks, jobs):
         scores.append(chi2)
         if progress is not None:
             progress.update(1)
