@@ -10,11 +10,16 @@ themselves, so ``NUMBA_CACHE_DIR`` and numba's user-wide fallback are covered) a
 they differ, deletes the cached ``*.nbi`` / ``*.nbc`` files of those modules before numba
 gets a chance to load them. A package calls it once, at import, before any compiled
 function is called (``stzlab.integrate.radau``, ``stzlab.events._kernels``).
+
+:func:`signals_deferred` wraps a call of compiled code so that Ctrl-C cannot crash it.
 """
 
+import contextlib
 import hashlib
 import os
 import pathlib
+import signal
+import threading
 
 from numba.core.dispatcher import Dispatcher
 
@@ -82,3 +87,24 @@ def ensure_fresh(dispatchers, files):
     for d in dispatchers:
         stems.setdefault(d.stats.cache_path, set()).add(pathlib.Path(d.py_func.__code__.co_filename).stem)
     return sum(refresh(path, names, digest) for path, names in stems.items())
+
+
+@contextlib.contextmanager
+def signals_deferred():
+    """Hold back a Ctrl-C that arrives while compiled code runs, and raise it when the block
+    ends. numba converts a compiled function's result to Python objects by calling Python
+    code and does not check that code for an error: a KeyboardInterrupt raised there (the
+    pending signal is handled at that moment) ended the process with signal 11. Inside the
+    block SIGINT only records itself; afterwards the handler that was in place gets it. Main
+    thread only (elsewhere a no-op: signal handlers run in the main thread)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(frame))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if caught and callable(previous):
+            previous(signal.SIGINT, caught[0])

@@ -15,6 +15,7 @@ import os
 import sys
 import warnings
 
+from . import _interrupt
 from ..errors import StzlabError
 
 #: sub-command name -> module under stzlab.cli that registers it
@@ -61,6 +62,7 @@ def main(argv=None):
     (:func:`_keep_freed_memory`) and leaves every object to the exit: the garbage
     collector's last pass over numba's and pandas' objects took ~0.25 s."""
     if argv is None:
+        _interrupt.install()  # Ctrl-C / SIGTERM: exit 130 / 143, no traceback (before the heavy imports)
         _keep_freed_memory()
     status = _main(sys.argv[1:] if argv is None else list(argv))
     if argv is None:
@@ -89,6 +91,7 @@ def _keep_freed_memory():
 
 def _main(argv):
     first = next((a for a in argv if not a.startswith("-")), None)
+    _interrupt.set_command(first if first in COMMANDS else "")
     parser = build_parser(only=first if first in COMMANDS else None)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

@@ -1,5 +1,11 @@
+"""``python -m stzlab.cli``: the signal handling goes in first, then the command."""
+
 import sys
 
-from . import main
+from . import _interrupt
+
+_interrupt.install()
+
+from . import main  # noqa: E402
 
 sys.exit(main())

@@ -113,10 +113,11 @@ def _discard(tmp):
         os.unlink(tmp)
 
 
-def scratch_directory(prefix):
-    """A private temporary directory (work files, not outputs) that SIGTERM and SIGINT
-    remove like temporary outputs; :func:`release_directory` removes it when done."""
-    tmp = tempfile.mkdtemp(prefix=prefix)
+def scratch_directory(prefix, dir=None):
+    """A private temporary directory (work files, or outputs staged under ``dir`` to be
+    renamed into place) that SIGTERM and SIGINT remove like temporary outputs;
+    :func:`release_directory` removes it when done."""
+    tmp = tempfile.mkdtemp(prefix=prefix, dir=dir)
     _LIVE[tmp] = os.getpid()
     _guard_signals(True)
     return tmp
@@ -128,11 +129,31 @@ def release_directory(tmp):
     _guard_signals(False)
 
 
-def _on_signal(signum, frame):
-    """Remove this process's temporary files, then let the signal do what it did before."""
+def remove_temporaries():
+    """Remove every temporary file and scratch directory this process still holds (the
+    signal handlers' cleanup; ``stzlab.cli`` calls it before it exits on a signal)."""
     for tmp, owner in list(_LIVE.items()):
         if owner == os.getpid():
             _discard(tmp)
+
+
+@contextlib.contextmanager
+def signals_held():
+    """Hold SIGINT and SIGTERM (main thread) while the block renames outputs into place,
+    so that a signal sees all of them replaced or none; it is delivered when the block ends."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _on_signal(signum, frame):
+    """Remove this process's temporary files, then let the signal do what it did before."""
+    remove_temporaries()
     previous = _PREVIOUS.get(signum, signal.SIG_DFL)
     if callable(previous):
         previous(signum, frame)  # SIGINT's default raises KeyboardInterrupt
@@ -197,9 +218,10 @@ def staged():
         _STAGED[-1].extend(pending)
         return
     try:
-        for tmp, target in pending:
-            os.replace(tmp, target)
-            _LIVE.pop(tmp, None)
+        with signals_held():
+            for tmp, target in pending:
+                os.replace(tmp, target)
+                _LIVE.pop(tmp, None)
     finally:
         for tmp, _ in pending:
             _discard(tmp)

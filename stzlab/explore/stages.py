@@ -21,7 +21,7 @@ from ..errors import StzlabError
 from ..model.params import load_params
 from . import calibrate as C
 from . import calibration_log as L
-from .sweep import parallel_map
+from .sweep import parallel_map, worker_pool
 
 OPEN, B_PARAMS, P_PARAMS, BOX = C.OPEN, C.B_PARAMS, C.P_PARAMS, C.BOX
 #: reference values: Table 1 as printed, r = 1 (model.md §2)
@@ -133,10 +133,9 @@ class Search:
     def pool(self):
         """The local worker processes, started once and kept warm (compiled kernels loaded)."""
         import os
-        from concurrent.futures import ProcessPoolExecutor
 
         if self._pool is None and (self.jobs or os.cpu_count() or 1) > 1:
-            self._pool = ProcessPoolExecutor(max_workers=self.jobs or os.cpu_count())
+            self._pool = worker_pool(self.jobs)
         return self._pool
 
     def close(self):

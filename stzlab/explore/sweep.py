@@ -12,6 +12,8 @@ coefficients of variation with ddof = 1), ``irregular`` (>= 3 late events, large
 import itertools
 import math
 import os
+import signal
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -135,6 +137,32 @@ def run_point(point):
     return row
 
 
+def worker_pool(jobs=None):
+    """A ProcessPoolExecutor of ``jobs`` local workers (default: all cores) that never
+    outlive this process (see :func:`_worker_start`)."""
+    return ProcessPoolExecutor(max_workers=jobs or os.cpu_count(), initializer=_worker_start)
+
+
+def _worker_start():
+    """Set up one pool worker. Ctrl-C at a terminal reaches the whole process group: the
+    worker ignores SIGINT (its parent stops the pool; no traceback from every worker) and
+    takes SIGTERM's default action. On Linux it is sent SIGTERM when its parent dies
+    (``prctl(PR_SET_PDEATHSIG)``), so a parent killed even by SIGKILL leaves no orphan;
+    a worker whose parent is already gone leaves at once."""
+    import multiprocessing
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        pr_set_pdeathsig = 1
+        ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signal.SIGTERM), 0, 0, 0)
+    parent = multiprocessing.parent_process()
+    if parent is not None and os.getppid() != parent.pid:
+        os._exit(1)
+
+
 def parallel_map(func, items, jobs=None, scheduler=None, pool=None):
     """Yield (index, func(item)) for every item as they complete: on a dask.distributed
     cluster when ``scheduler`` is given (an address or a distributed.Client), else on
@@ -162,7 +190,7 @@ def parallel_map(func, items, jobs=None, scheduler=None, pool=None):
         for i, item in enumerate(items):
             yield i, func(item)
     else:
-        with ProcessPoolExecutor(max_workers=jobs or os.cpu_count()) as pool:
+        with worker_pool(jobs) as pool:
             futures = {pool.submit(func, item): i for i, item in enumerate(items)}
             for fut in as_completed(futures):
                 yield futures[fut], fut.result()

@@ -5,6 +5,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ...jitcache import signals_deferred
 from ..contract import SegmentResult
 from .constants import GUARD, NACCEPT, NFEV, NJEV, NLU, NREJECT, STATUS_MESSAGES, SUCCESS
 from .core import options, radau5
@@ -46,9 +47,10 @@ def integrate_segment(spec, th, t0, t1, y0, rtol, t_out, max_steps):
     adaptive = t_out is None
     t_req = np.zeros(0) if adaptive else np.ascontiguousarray(t_out, dtype=float)
     opts = options(rtol, rtol * spec.atol_scale, record_steps=True, max_steps=max_steps)
-    r = radau5(spec.model_id, th, float(t0), np.asarray(y0, dtype=float), float(t1), t_req, opts)
     imposed = spec.imposed(th)
-    peaks = peak_events(spec.model_id, th, r.t_steps, r.y_steps, r.ev_t, imposed) if len(r.ev_t) else np.zeros(0)
+    with signals_deferred():  # a Ctrl-C raised while numba boxes the result crashed the process
+        r = radau5(spec.model_id, th, float(t0), np.asarray(y0, dtype=float), float(t1), t_req, opts)
+        peaks = peak_events(spec.model_id, th, r.t_steps, r.y_steps, r.ev_t, imposed) if len(r.ev_t) else np.zeros(0)
     down = r.ev_dir < 0
     peaks = np.where(down, np.maximum(peaks, imposed), math.nan)
     code = _STATUS.get(int(r.status), -1)
