@@ -19,13 +19,13 @@ def register(sub):
                      help="override a notebook parameter in every selected notebook, e.g. preset=table1 or "
                           "experiment=data/p4966.txt; repeatable")
     add_input(cmd, "--notebooks", kind="dir", metavar="DIR", default=None, help="notebook directory (default: the repository's)")
-    cmd.set_defaults(func=run, _staged=False)  # reports appear as each notebook finishes
+    cmd.set_defaults(func=run, _staged=False)  # reproduce stages and publishes its run itself
 
 
 def run(args):
-    only = [s for s in args.only.split(",") if s.strip()] if args.only else None
-    reproduce.select(only)  # bad names fail before any work
+    only = args.only.split(",") if args.only is not None else None
     overrides = reproduce.parse_overrides(args.overrides)
-    out = pathlib.Path(args.out)
-    outcomes = reproduce.build(out, quick=args.quick, only=only, overrides=overrides, nb_dir=args.notebooks)
+    chosen, overrides = reproduce.prepare(only, overrides, args.notebooks)  # bad input fails before any work
+    outcomes = reproduce.build(pathlib.Path(args.out), quick=args.quick, only=list(chosen), overrides=overrides,
+                               nb_dir=args.notebooks)
     return reproduce.exit_status(outcomes)

@@ -117,7 +117,7 @@ def scratch_directory(prefix, dir=None):
     """A private temporary directory (work files, or outputs staged under ``dir`` to be
     renamed into place) that SIGTERM and SIGINT remove like temporary outputs;
     :func:`release_directory` removes it when done."""
-    tmp = tempfile.mkdtemp(prefix=prefix, dir=dir)
+    tmp = tempfile.mkdtemp(prefix=prefix, dir=None if dir is None else os.path.abspath(dir))  # absolute: cwd may change
     _LIVE[tmp] = os.getpid()
     _guard_signals(True)
     return tmp

@@ -9,7 +9,10 @@ papermill inserts an ``injected-parameters`` cell after the cell tagged ``parame
 embedded); ``<out>/index.html`` lists every figure with its claim table, verdict, parameters,
 wall time and the stzlab version; ``<out>/index.json`` holds the same as data;
 ``<out>/logs/<name>.kernel.log`` the kernel's own stderr. A failing notebook is reported with
-its cell and error and the others still run.
+its cell and error and the others still run. The run is written into a staging directory
+and published at the end (:mod:`.staging`): an interrupted run changes nothing, and a run
+with a failed notebook replaces no earlier report. :func:`prepare` checks the selection,
+the overrides and the notebooks before any work.
 
 Notebooks publish their claim table by calling :func:`show_claims`, which displays an HTML
 table and, under the MIME type :data:`CLAIMS_MIME`, the rows as JSON; the builder collects
@@ -27,9 +30,11 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-from ..errors import ParameterError
+from ..errors import DataError, ParameterError
 from ..explore.progress import progress
 from ..data.writers import write_text
+from ..model.params import PRESET_DIR, load_params
+from . import staging
 
 CLAIMS_MIME = "application/vnd.stzlab.claims+json"
 KERNELSPEC = {"name": "python3", "display_name": "Python 3", "language": "python"}
@@ -70,6 +75,40 @@ def select(only=None):
             raise ParameterError(f"unknown report {key!r} in --only; use {', '.join(NOTEBOOKS)}")
         out[match[0]] = NOTEBOOKS[match[0]]
     return {k: v for k, v in NOTEBOOKS.items() if k in out}
+
+
+#: notebook parameters that name a parameter preset or a JSON file of parameters
+PRESET_PARAMETERS = ("preset", "reference")
+
+
+def prepare(only=None, overrides=None, nb_dir=None):
+    """Check a run before any work is done: (chosen {key: name}, overrides). Raises
+    ParameterError for an empty or unknown ``only``, an override no selected notebook
+    defines or a preset that does not exist, DataError for a missing notebook. A preset
+    given as a file is made absolute (the notebooks run in their own directory)."""
+    if only is not None and not [k for k in only if k.strip()]:
+        raise ParameterError(f"--only names no report; use one or more of {', '.join(NOTEBOOKS)}")
+    chosen = select(only)
+    overrides = dict(overrides or {})
+    for key in PRESET_PARAMETERS:
+        value = overrides.get(key)
+        if value is not None:
+            try:
+                load_params(str(value))
+            except ParameterError as exc:  # no preset or file of that name, or a bad file
+                raise ParameterError(f"--set {key}={value}: {exc}") from None
+            if not (PRESET_DIR / f"{value}.json").is_file():
+                overrides[key] = str(pathlib.Path(str(value)).resolve())
+    nb_dir = pathlib.Path(nb_dir) if nb_dir else notebooks_dir()
+    for name in chosen.values():
+        path = nb_dir / f"{name}.py"
+        if not path.is_file():
+            raise DataError(f"--notebooks {nb_dir}: no notebook {name}.py")
+        try:
+            check_parameters(read_notebook(path), {"quick": True, "figures_dir": "", **overrides})
+        except ParameterError as exc:
+            raise ParameterError(f"--set: {path.name}: {exc}") from None
+    return chosen, overrides
 
 
 def parse_overrides(items):
@@ -297,31 +336,43 @@ def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=N
     only: keys or names (see NOTEBOOKS). overrides: {parameter: value} for every selected
     notebook (a notebook without such a parameter fails with that message). stream: where
     progress goes (default stderr): a bar when it is a terminal, and one line per finished
-    notebook. Returns the list of :class:`Outcome`.
+    notebook. Everything is staged and published at the end (:func:`.staging.publish`).
+    Returns the list of :class:`Outcome`.
     """
     stream = stream or sys.stderr
     out = pathlib.Path(out_dir)
-    figs = out / "figures"
-    figs.mkdir(parents=True, exist_ok=True)
-    (out / "logs").mkdir(exist_ok=True)
     nb_dir = pathlib.Path(nb_dir) if nb_dir else notebooks_dir()
     chosen = select(only)
-    values = {"quick": bool(quick), "figures_dir": str(figs.resolve()), **(overrides or {})}
+    stage = staging.open_stage(out)
+    try:
+        figs = stage / "figures"
+        figs.mkdir()
+        (stage / "logs").mkdir()
+        values = {"quick": bool(quick), "figures_dir": str(figs.resolve()), **(overrides or {})}
+        outcomes, total = _run_all(chosen, nb_dir, stage, values, stream)
+        write_index(stage, outcomes, quick, overrides or {}, total)
+        where = staging.publish(stage, out, complete=all(o.status == "ok" for o in outcomes))
+    finally:
+        staging.discard(stage)
+    kept = "" if where == out else f"; a notebook failed, earlier reports in {out} left as they were"
+    print(f"reports in {where}/index.html ({total:.1f} s){kept}", file=stream, flush=True)
+    return outcomes
+
+
+def _run_all(chosen, nb_dir, stage, values, stream):
+    """Run the notebooks ``chosen`` into ``stage``: (outcomes, wall time [s])."""
     outcomes = []
     start = time.perf_counter()
     with progress(len(chosen), "reproduce", unit="notebook", stream=stream) as bar:
         for n, (key, name) in enumerate(chosen.items(), 1):
             bar.set_postfix_str(name)
-            oc = run_notebook(key, name, nb_dir, out, values)
+            oc = run_notebook(key, name, nb_dir, stage, values)
             where = f" in cell {oc.cell}" if oc.cell is not None else ""
             tail = f"verdict {oc.verdict}" if oc.status == "ok" else f"ERROR{where}: {oc.error}"
             bar.write(f"[{n}/{len(chosen)}] {name}: {oc.status} ({oc.wall_time:.1f} s), {tail}", file=stream)
             bar.update()
             outcomes.append(oc)
-    total = time.perf_counter() - start
-    write_index(out, outcomes, quick, overrides or {}, total)
-    print(f"reports in {out}/index.html ({total:.1f} s)", file=stream, flush=True)
-    return outcomes
+    return outcomes, time.perf_counter() - start
 
 
 def exit_status(outcomes):
