@@ -119,7 +119,7 @@ def _main(argv):
     except StzlabError as exc:
         print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except (OSError, ValueError) as exc:  # missing files, permissions, malformed numbers
+    except OSError as exc:  # missing files, permissions, a full disk
         print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OverflowError:  # an absurd magnitude that passed every check (e.g. 1e308 in a table)
