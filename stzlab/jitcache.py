@@ -11,7 +11,8 @@ they differ, deletes the cached ``*.nbi`` / ``*.nbc`` files of those modules bef
 gets a chance to load them. A package calls it once, at import, before any compiled
 function is called (``stzlab.integrate.radau``, ``stzlab.events._kernels``).
 
-:func:`signals_deferred` wraps a call of compiled code so that Ctrl-C cannot crash it.
+:func:`signals_deferred` wraps a call of compiled code so that Ctrl-C cannot crash it (and
+the output policy's renames that belong together). Standard library only at import.
 """
 
 import contextlib
@@ -20,8 +21,6 @@ import os
 import pathlib
 import signal
 import threading
-
-from numba.core.dispatcher import Dispatcher
 
 STAMP_NAME = "jit_sources.sha256"
 
@@ -39,6 +38,8 @@ def source_hash(files):
 
 def cached_dispatchers(*modules):
     """The numba dispatchers with an on-disk cache defined in ``modules``."""
+    from numba.core.dispatcher import Dispatcher  # here: the module itself stays free of numba
+
     out = {}
     for m in modules:
         for obj in vars(m).values():
@@ -90,21 +91,28 @@ def ensure_fresh(dispatchers, files):
 
 
 @contextlib.contextmanager
-def signals_deferred():
-    """Hold back a Ctrl-C that arrives while compiled code runs, and raise it when the block
-    ends. numba converts a compiled function's result to Python objects by calling Python
-    code and does not check that code for an error: a KeyboardInterrupt raised there (the
-    pending signal is handled at that moment) ended the process with signal 11. Inside the
-    block SIGINT only records itself; afterwards the handler that was in place gets it. Main
-    thread only (elsewhere a no-op: signal handlers run in the main thread)."""
+def signals_deferred(signals=(signal.SIGINT,)):
+    """Hold back ``signals`` (default Ctrl-C) that arrive inside the block and deliver them
+    when it ends. Around compiled code: numba converts a compiled function's result to
+    Python objects by calling Python code and does not check that code for an error, so a
+    KeyboardInterrupt raised there (the pending signal is handled at that moment) ended the
+    process with signal 11. Around renames that must happen together (the output policy's
+    staged writes). Inside the block a signal only records itself; afterwards the handler
+    that was in place gets it (the default action is taken by re-sending the signal).
+    Main thread only (elsewhere a no-op: Python's signal handlers run in the main thread)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     caught = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(frame))
+    previous = {sig: signal.signal(sig, lambda signum, frame: caught.append((signum, frame))) for sig in signals}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
-        if caught and callable(previous):
-            previous(signal.SIGINT, caught[0])
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for signum, frame in caught[:1]:
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, frame)
+            elif handler == signal.SIG_DFL:
+                os.kill(os.getpid(), signum)

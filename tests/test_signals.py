@@ -114,7 +114,8 @@ def work(tmp_path):
     return tmp_path
 
 
-SIMULATE = ["simulate", "--params", "table1-r0x10", "--duration", "30000", "--out", "out.csv"]
+#: one loading segment whose compiled integration takes a few seconds (a signal waits for it)
+SIMULATE = ["simulate", "--params", "table1-r0x10", "--duration", "6000", "--out", "out.csv"]
 SWEEP = ["sweep", "--axis", "normal_stress=4,6,8,10", "--duration", "30000", "--params", "table1-r0x10",
          "--jobs", "2", "--out", "out.csv"]
 
@@ -144,7 +145,7 @@ def test_a_ctrl_c_pending_while_compiled_code_runs_does_not_crash(tmp_path):
         stzlab.simulate(p, stzlab.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0))  # compiled
         print("ready", flush=True)
         try:
-            stzlab.simulate(p, stzlab.constant_rate(velocity=5.0, normal_stress=8.0, duration=8000.0))
+            stzlab.simulate(p, stzlab.constant_rate(velocity=5.0, normal_stress=8.0, duration=5000.0))
         except KeyboardInterrupt:
             print("interrupted", flush=True)
     """)

@@ -36,6 +36,7 @@ import threading
 import numpy as np
 
 from ..errors import DataError
+from ..jitcache import signals_deferred
 
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 #: suffixes the table writer produces
@@ -137,18 +138,10 @@ def remove_temporaries():
             _discard(tmp)
 
 
-@contextlib.contextmanager
 def signals_held():
-    """Hold SIGINT and SIGTERM (main thread) while the block renames outputs into place,
-    so that a signal sees all of them replaced or none; it is delivered when the block ends."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    """A block in which SIGINT and SIGTERM wait (renames of outputs that belong together:
+    a signal sees all of them replaced or none); they are delivered when it ends."""
+    return signals_deferred(_SIGNALS)
 
 
 def _on_signal(signum, frame):

@@ -42,24 +42,28 @@ def publish(stage, out, complete):
     """Move the run in ``stage`` into ``out`` (see module doc); ``complete``: every notebook
     ran. Returns the directory that now holds the run's index."""
     out = pathlib.Path(out)
-    with writers.signals_held():
-        try:
-            if not out.exists():  # a new directory: the run appears whole, in one rename
-                _as_made(stage)
-                os.rename(stage, out)
-                return out
-            files = _files(stage)
-            if not complete and any((out / f).exists() for f in files):
-                failed = _failed_dir(out)
-                _as_made(stage)
-                os.rename(stage, failed)
-                return failed
-            for f in files:
-                (out / f).parent.mkdir(parents=True, exist_ok=True)
-                os.replace(stage / f, writers.target_of(out / f))
-            return out
-        finally:
-            discard(stage)
+    try:
+        with writers.signals_held():
+            return _move(stage, out, complete)
+    finally:
+        discard(stage)  # after the held block: it puts the signal handlers back
+
+
+def _move(stage, out, complete):
+    if not out.exists():  # a new directory: the run appears whole, in one rename
+        _as_made(stage)
+        os.rename(stage, out)
+        return out
+    files = _files(stage)
+    if not complete and any((out / f).exists() for f in files):
+        failed = _failed_dir(out)
+        _as_made(stage)
+        os.rename(stage, failed)
+        return failed
+    for f in files:
+        (out / f).parent.mkdir(parents=True, exist_ok=True)
+        os.replace(stage / f, writers.target_of(out / f))
+    return out
 
 
 def _as_made(stage):
