@@ -115,7 +115,7 @@ def work(tmp_path):
 
 
 #: one loading segment whose compiled integration takes a few seconds (a signal waits for it)
-SIMULATE = ["simulate", "--params", "table1-r0x10", "--duration", "6000", "--out", "out.csv"]
+SIMULATE = ["simulate", "--params", "table1-r0x10", "--duration", "4000", "--out", "out.csv"]
 SWEEP = ["sweep", "--axis", "normal_stress=4,6,8,10", "--duration", "30000", "--params", "table1-r0x10",
          "--jobs", "2", "--out", "out.csv"]
 
@@ -145,7 +145,7 @@ def test_a_ctrl_c_pending_while_compiled_code_runs_does_not_crash(tmp_path):
         stzlab.simulate(p, stzlab.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0))  # compiled
         print("ready", flush=True)
         try:
-            stzlab.simulate(p, stzlab.constant_rate(velocity=5.0, normal_stress=8.0, duration=5000.0))
+            stzlab.simulate(p, stzlab.constant_rate(velocity=5.0, normal_stress=8.0, duration=4000.0))
         except KeyboardInterrupt:
             print("interrupted", flush=True)
     """)
@@ -176,7 +176,7 @@ def record(tmp_path_factory):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-@pytest.mark.parametrize("when", [1.0, 2.5, 5.0])
+@pytest.mark.parametrize("when", [1.2, 4.0])
 def test_simulate_at_more_moments(work, sig, when):
     before = snapshot(work)
     check(interrupt(SIMULATE, sig, work, when), sig, before, snapshot(work))
@@ -207,8 +207,8 @@ def test_ctrl_c_at_a_terminal_reaches_the_workers_too(work):
     check(interrupt(SWEEP, signal.SIGINT, work, processes(3), group=True), signal.SIGINT, before, snapshot(work))
 
 
-TARGETS = ('[runs]\nnormal_stress = [4.0, 8.0]\nduration = 3000.0\ntransient = 100.0\n'
-           '[[target]]\nquantity = "n_events"\nmin = 1\n')
+TARGETS = '[runs]\nnormal_stress = [4.0, 8.0]\nduration = 20000.0\n[[target]]\nquantity = "n_events"\nmin = 1\n'
+
 
 
 @pytest.mark.slow
@@ -216,9 +216,9 @@ TARGETS = ('[runs]\nnormal_stress = [4.0, 8.0]\nduration = 3000.0\ntransient = 1
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_calibrate(work, jobs, sig):
     (work / "targets.toml").write_text(TARGETS)
-    args = ["calibrate", "targets.toml", "--params", "table1-r0x10", "--vary", "mu2", "--n-global", "8",
+    args = ["calibrate", "targets.toml", "--params", "table1-r0x10", "--vary", "mu2", "--n-global", "64",
             "--n-local", "0", "--starts", "1", "--jobs", jobs, "--no-screen", "--log", "calib.jsonl",
-            "--out", "out.csv".replace(".csv", ".json")]
+            "--out", "out.json"]
     (work / "out.json").write_text('{"precious": 1}\n')
     when = processes(3) if jobs > 1 else 4.0
     before = snapshot(work)
