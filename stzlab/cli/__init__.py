@@ -2,7 +2,9 @@
 
 Each sub-command lives in its own module ``stzlab.cli.<name>`` exposing
 ``register(subparsers)``; it is imported only when needed so that ``stzlab --help`` is fast.
-Bad input becomes one line on stderr and exit status 2, never a traceback. Before a command
+Bad input (the StzlabError family, OSError) becomes one line on stderr and exit status 2,
+never a traceback; any other exception is a bug and shows its traceback. Ctrl-C and SIGTERM
+end the process with status 130 / 143 and one line (:mod:`._interrupt`). Before a command
 runs, every path it declared (``_common.add_input`` / ``add_output``) is checked against the
 output policy; its writes are staged, so a failing command replaces no file.
 """
