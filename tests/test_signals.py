@@ -153,7 +153,7 @@ def test_a_ctrl_c_pending_while_compiled_code_runs_does_not_crash(tmp_path):
                             text=True, env={**os.environ, "PYTHONPATH": ROOT})
     try:
         assert proc.stdout.readline().strip() == "ready"
-        time.sleep(0.3)  # inside the one long compiled call
+        time.sleep(0.1)  # inside the one long compiled call (~1 s)
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=EXIT_WITHIN)
     finally:
@@ -205,6 +205,13 @@ def test_ctrl_c_at_a_terminal_reaches_the_workers_too(work):
     traceback from each of them) and the parent stops them."""
     before = snapshot(work)
     check(interrupt(SWEEP, signal.SIGINT, work, processes(3), group=True), signal.SIGINT, before, snapshot(work))
+
+
+@pytest.mark.slow
+def test_workers_die_even_when_the_parent_is_killed(work):
+    """SIGKILL cannot be handled: the workers notice their parent's death themselves."""
+    status, _, left = interrupt(SWEEP, signal.SIGKILL, work, processes(3))
+    assert status == -signal.SIGKILL and not left, left
 
 
 TARGETS = '[runs]\nnormal_stress = [4.0, 8.0]\nduration = 20000.0\n[[target]]\nquantity = "n_events"\nmin = 1\n'
