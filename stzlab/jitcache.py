@@ -10,13 +10,17 @@ themselves, so ``NUMBA_CACHE_DIR`` and numba's user-wide fallback are covered) a
 they differ, deletes the cached ``*.nbi`` / ``*.nbc`` files of those modules before numba
 gets a chance to load them. A package calls it once, at import, before any compiled
 function is called (``stzlab.integrate.radau``, ``stzlab.events._kernels``).
+
+:func:`signals_deferred` wraps a call of compiled code so that Ctrl-C cannot crash it (and
+the output policy's renames that belong together). Standard library only at import.
 """
 
+import contextlib
 import hashlib
 import os
 import pathlib
-
-from numba.core.dispatcher import Dispatcher
+import signal
+import threading
 
 STAMP_NAME = "jit_sources.sha256"
 
@@ -34,6 +38,8 @@ def source_hash(files):
 
 def cached_dispatchers(*modules):
     """The numba dispatchers with an on-disk cache defined in ``modules``."""
+    from numba.core.dispatcher import Dispatcher  # here: the module itself stays free of numba
+
     out = {}
     for m in modules:
         for obj in vars(m).values():
@@ -82,3 +88,31 @@ def ensure_fresh(dispatchers, files):
     for d in dispatchers:
         stems.setdefault(d.stats.cache_path, set()).add(pathlib.Path(d.py_func.__code__.co_filename).stem)
     return sum(refresh(path, names, digest) for path, names in stems.items())
+
+
+@contextlib.contextmanager
+def signals_deferred(signals=(signal.SIGINT,)):
+    """Hold back ``signals`` (default Ctrl-C) that arrive inside the block and deliver them
+    when it ends. Around compiled code: numba converts a compiled function's result to
+    Python objects by calling Python code and does not check that code for an error, so a
+    KeyboardInterrupt raised there (the pending signal is handled at that moment) ended the
+    process with signal 11. Around renames that must happen together (the output policy's
+    staged writes). Inside the block a signal only records itself; afterwards the handler
+    that was in place gets it (the default action is taken by re-sending the signal).
+    Main thread only (elsewhere a no-op: Python's signal handlers run in the main thread)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: caught.append((signum, frame))) for sig in signals}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for signum, frame in caught[:1]:
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, frame)
+            elif handler == signal.SIG_DFL:
+                os.kill(os.getpid(), signum)

@@ -2,7 +2,9 @@
 
 Each sub-command lives in its own module ``stzlab.cli.<name>`` exposing
 ``register(subparsers)``; it is imported only when needed so that ``stzlab --help`` is fast.
-Bad input becomes one line on stderr and exit status 2, never a traceback. Before a command
+Bad input (the StzlabError family, OSError) becomes one line on stderr and exit status 2,
+never a traceback; any other exception is a bug and shows its traceback. Ctrl-C and SIGTERM
+end the process with status 130 / 143 and one line (:mod:`._interrupt`). Before a command
 runs, every path it declared (``_common.add_input`` / ``add_output``) is checked against the
 output policy; its writes are staged, so a failing command replaces no file.
 """
@@ -15,6 +17,7 @@ import os
 import sys
 import warnings
 
+from . import _interrupt
 from ..errors import StzlabError
 
 #: sub-command name -> (module under stzlab.cli that registers it, the one line ``stzlab --help``
@@ -78,6 +81,7 @@ def main(argv=None):
     (:func:`_keep_freed_memory`) and leaves every object to the exit: the garbage
     collector's last pass over numba's and pandas' objects took ~0.25 s."""
     if argv is None:
+        _interrupt.install()  # Ctrl-C / SIGTERM: exit 130 / 143, no traceback (before the heavy imports)
         _keep_freed_memory()
     status = _main(sys.argv[1:] if argv is None else list(argv))
     if argv is None:
@@ -106,6 +110,7 @@ def _keep_freed_memory():
 
 def _main(argv):
     first = next((a for a in argv if not a.startswith("-")), None)
+    _interrupt.set_command(first if first in COMMANDS else "")
     parser = build_parser(only=first) if first in COMMANDS else build_parser(stubs=True)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
@@ -133,7 +138,7 @@ def _main(argv):
     except StzlabError as exc:
         print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except (OSError, ValueError) as exc:  # missing files, permissions, malformed numbers
+    except OSError as exc:  # missing files, permissions, a full disk
         print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OverflowError:  # an absurd magnitude that passed every check (e.g. 1e308 in a table)

@@ -37,6 +37,7 @@ import threading
 import numpy as np
 
 from ..errors import DataError
+from ..jitcache import signals_deferred
 
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 #: suffixes the table writer produces
@@ -123,10 +124,11 @@ def _discard(tmp):
         os.unlink(tmp)
 
 
-def scratch_directory(prefix):
-    """A private temporary directory (work files, not outputs) that SIGTERM and SIGINT
-    remove like temporary outputs; :func:`release_directory` removes it when done."""
-    tmp = tempfile.mkdtemp(prefix=prefix)
+def scratch_directory(prefix, dir=None):
+    """A private temporary directory (work files, or outputs staged under ``dir`` to be
+    renamed into place) that SIGTERM and SIGINT remove like temporary outputs;
+    :func:`release_directory` removes it when done."""
+    tmp = tempfile.mkdtemp(prefix=prefix, dir=None if dir is None else os.path.abspath(dir))  # absolute: cwd may change
     _LIVE[tmp] = os.getpid()
     _guard_signals(True)
     return tmp
@@ -138,11 +140,23 @@ def release_directory(tmp):
     _guard_signals(False)
 
 
-def _on_signal(signum, frame):
-    """Remove this process's temporary files, then let the signal do what it did before."""
+def remove_temporaries():
+    """Remove every temporary file and scratch directory this process still holds (the
+    signal handlers' cleanup; ``stzlab.cli`` calls it before it exits on a signal)."""
     for tmp, owner in list(_LIVE.items()):
         if owner == os.getpid():
             _discard(tmp)
+
+
+def signals_held():
+    """A block in which SIGINT and SIGTERM wait (renames of outputs that belong together:
+    a signal sees all of them replaced or none); they are delivered when it ends."""
+    return signals_deferred(_SIGNALS)
+
+
+def _on_signal(signum, frame):
+    """Remove this process's temporary files, then let the signal do what it did before."""
+    remove_temporaries()
     previous = _PREVIOUS.get(signum, signal.SIG_DFL)
     if callable(previous):
         previous(signum, frame)  # SIGINT's default raises KeyboardInterrupt
@@ -233,9 +247,10 @@ def staged():
         _STAGED[-1].extend(pending)
         return
     try:
-        for tmp, target in pending:
-            os.replace(tmp, target)
-            _LIVE.pop(tmp, None)
+        with signals_held():
+            for tmp, target in pending:
+                os.replace(tmp, target)
+                _LIVE.pop(tmp, None)
     finally:
         for tmp, _ in pending:
             _discard(tmp)
