@@ -17,13 +17,14 @@ import pytest
 
 PKG = pathlib.Path(__file__).resolve().parents[1] / "stzlab"
 
-BASE = {"errors", "units", "jitcache"}
+BASE = {"errors", "units", "jitcache", "parallel"}
 INTEGRATE = {"integrate"}
 #: layer -> stzlab layers it may import (besides itself)
 ALLOWED = {
     "errors": set(),
     "units": {"errors"},
     "jitcache": set(),
+    "parallel": set(),
     "loading": BASE,
     "model": BASE,
     "data": BASE,
@@ -39,6 +40,7 @@ BANNED = {
     "errors": {"numpy", "pandas", "matplotlib", "lmfit"},
     "units": {"pandas", "matplotlib", "lmfit", "scipy", "numba"},
     "jitcache": {"numpy", "pandas", "matplotlib", "lmfit", "scipy"},
+    "parallel": {"numpy", "pandas", "matplotlib", "lmfit", "scipy", "numba"},
     "loading": {"pandas", "matplotlib", "lmfit"},
     "model": {"pandas", "matplotlib", "lmfit"},
     "data": {"matplotlib", "lmfit"},

@@ -21,7 +21,7 @@ from ..errors import StzlabError
 from ..model.params import DEGENERATE, check_independent, identifiable_changes, load_params
 from . import calibrate as C
 from . import calibration_log as L
-from .sweep import parallel_map, worker_pool
+from ..parallel import parallel_map, worker_pool
 
 OPEN, B_PARAMS, P_PARAMS, BOX = C.OPEN, C.B_PARAMS, C.P_PARAMS, C.BOX
 #: reference values: Table 1 as printed, r = 1 (model.md §2)

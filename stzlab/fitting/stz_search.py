@@ -24,6 +24,7 @@ from .. import units
 from ..errors import FitError, ParameterError
 from ..model.mapping import linear_stability
 from ..model.params import PARAMETER_RANGES
+from ..parallel import worker_pool
 
 #: default varied parameters, and the one added when the record has a thickness drop
 DEFAULT_VARY = ("mu1", "mu2", "G0", "r0")
@@ -99,16 +100,13 @@ def screened_candidates(base, vary, velocity, p, n=N_SCREEN, seed=0, jobs=1):
 
 
 def _map(func, tasks, jobs):
-    """func of every task, in order, on ``jobs`` processes (forked: the compiled solver is inherited)."""
+    """func of every task, in order, on ``jobs`` worker processes that never outlive this one
+    (:func:`stzlab.parallel.worker_pool`; forked on Linux, so the compiled solver is inherited)."""
     if jobs <= 1 or len(tasks) < 2:
         for t in tasks:
             yield func(t)
         return
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+    with worker_pool(jobs) as pool:
         yield from pool.map(func, tasks, chunksize=max(1, len(tasks) // (4 * jobs)))
 
 
