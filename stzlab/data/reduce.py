@@ -307,39 +307,32 @@ def apply(table, steps, where="recipe"):
     return out
 
 
-def _toml_value(v):
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        return "nan" if v != v else ("inf" if v == np.inf else ("-inf" if v == -np.inf else repr(v)))
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
+def _plain(v):
+    """``v`` with numpy scalars and tuples made the Python values tomli-w writes."""
+    if isinstance(v, np.generic):
+        return v.item()
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+        return [_plain(x) for x in v]
     if isinstance(v, dict):
-        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
-    raise ParameterError(f"recipe value {v!r} cannot be written as TOML")
-
-
-def _toml_key(k):
-    k = str(k)
-    return k if k and all(ch.isascii() and (ch.isalnum() or ch in "_-") for ch in k) \
-        else json.dumps(k, ensure_ascii=False)
+        return {str(k): _plain(x) for k, x in v.items()}
+    return v
 
 
 def dump_recipe(steps, comments=(), **meta):
-    """TOML text of a recipe (``[[steps]]`` tables) that :func:`load_recipe` reads back;
-    ``meta`` (name, description, source) become top-level keys, ``comments`` lines on top."""
-    lines = [f"# {c}" for c in comments]
-    lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in meta.items() if v is not None]
+    """TOML text of a recipe (a ``steps`` array of tables, written by tomli-w) that
+    :func:`load_recipe` reads back; ``meta`` (name, description, source) become top-level
+    keys, ``comments`` lines on top. Keys whose value is None are left out."""
+    import tomli_w
+
     for spec in steps:
         check_step(spec)
-        lines.append("\n[[steps]]")
-        lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in spec.items() if v is not None]
-    return "\n".join(lines) + "\n"
+    doc = {k: _plain(v) for k, v in meta.items() if v is not None}
+    doc["steps"] = [{k: _plain(v) for k, v in spec.items() if v is not None} for spec in steps]
+    try:
+        body = tomli_w.dumps(doc)
+    except TypeError as exc:
+        raise ParameterError(f"recipe value cannot be written as TOML: {exc}") from None
+    return "".join(f"# {c}\n" for c in comments) + body
 
 
 STEPS.update(_xlook_steps.STEPS)
