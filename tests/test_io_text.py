@@ -236,7 +236,7 @@ def test_unknown_format_and_misplaced_column_map(tmp_path):
     path = write_text(tmp_path / "x.csv", ["Time"], [[1.0]])
     with pytest.raises(DataError, match=r"unknown format 'hdf5'"):
         io.read(path, format="hdf5")
-    with pytest.raises(DataError, match=r"a column map works with text tables, Parquet"):
+    with pytest.raises(DataError, match=r"a column map works with a look binary file, an xlook ASCII export, a CSV/TSV table"):
         io.read(path, format="nosuch", columns="time=Time")
     assert io.read(path, format="text", columns="time=Time").attrs["format"] == "generic"
     with pytest.raises(DataError, match=r"no such file"):

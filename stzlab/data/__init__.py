@@ -5,10 +5,11 @@ names and metadata in ``DataFrame.attrs`` (units, source, sha256, format, varian
 sampling_rates_hz, warnings; see ``stzlab.data.meta``). The format is detected from the
 file's content. ``write(table, path)`` writes CSV or Parquet atomically.
 
-Readers (one module each): ``look`` (Penn State binary, three variants), ``xlook_ascii``,
-``text`` (reduced CSV/TSV with lab aliases, and stzlab's own CSV outputs) and
-``generic`` (CSV/TSV with a user column map) and ``parquet`` (stzlab's own Parquet
-outputs, metadata restored). Format and decisions: docs/io.md.
+Readers (one module each, each declaring its ``FORMAT``, registered below in
+``stzlab.data.registry``): ``look`` (Penn State binary, three variants), ``xlook_ascii``,
+``text`` (reduced CSV/TSV with lab aliases, and stzlab's own CSV outputs), ``generic``
+(CSV/TSV with a user column map) and ``parquet`` (stzlab's own Parquet outputs, metadata
+restored). Format and decisions: docs/io.md.
 """
 
 import os
@@ -16,14 +17,17 @@ import os
 from ..errors import DataError
 from .sniff import sniff_format
 from . import columns as cols
-from . import generic, look, meta, parquet, text, xlook_ascii
+from . import generic, look, meta, parquet, registry, text, xlook_ascii
 from . import writers
 from .writers import write
 
-FORMATS = ("look", "xlook_ascii", "text", "generic", "parquet")
+# the one place formats are registered (sniffing order: each FORMAT's ``order``)
+for _reader in (look, xlook_ascii, text, generic, parquet):
+    registry.register(_reader.FORMAT)
+del _reader
 
-
-MODULES = {"look": look, "xlook_ascii": xlook_ascii, "text": text, "parquet": parquet}
+#: the built-in format names (``registry.names()`` includes any registered later)
+FORMATS = registry.names()
 
 
 def check_input_file(path, where=None):
@@ -51,21 +55,15 @@ def check_input_file(path, where=None):
     raise DataError(f"{where}: not a regular file ({kind}); expected a data file on disk")
 
 
-def _resolve(path, format, columns):
-    """Check the arguments of read/iter_chunks; return (path, format name)."""
+def resolve(path, format=None, columns=None):
+    """Check the arguments of read/iter_chunks (an existing regular file, a known format);
+    return (path as str, its ``registry.Format``): ``format`` by name, else detected from
+    the content, redirected when a column map needs another reader (text -> generic)."""
     path = str(writers.as_path(path))
     check_input_file(path)
     if format is None:
         format = sniff_format(path)
-    if columns is not None and format == "text":
-        format = "generic"  # a text table with a column map
-    if format == "generic":
-        if columns is None:
-            raise DataError(f"{path}: format 'generic' needs a column map (columns=...)")
-    elif format not in MODULES:
-        extra = " (a column map works with text tables, Parquet, look and xlook ASCII files)" if columns else ""
-        raise DataError(f"{path}: unknown format {format!r}; use one of {list(FORMATS)}{extra}")
-    return path, format
+    return path, registry.get(format, path, columns)
 
 
 def _mapped(table, mapping, path, require):
@@ -88,20 +86,21 @@ def read(path, format=None, columns=None, require=("time",)):
     path : str or Path
         File to read; it is opened read-only and never modified.
     format : {'look', 'xlook_ascii', 'text', 'generic', 'parquet'} or None
-        Reader to use; None detects it from the content (``columns`` implies 'generic').
+        Reader to use (a name in ``registry.names()``); None detects it from the content
+        (``columns`` on a text table implies 'generic').
     columns : dict or str, optional
         Column map {table name: file column} or 'time=t_s,shear_stress=tau_MPa' for a
         generic CSV/TSV.
     require : tuple of str
         Table columns that must be present (default: ``time``).
     """
-    path, format = _resolve(path, format, columns)
-    if format == "generic":
-        return generic.read(path, columns, require=require)
+    path, fmt = resolve(path, format, columns)
+    if fmt.column_map == "reader":
+        return fmt.read(path, columns=columns, require=require)
     if columns is not None:
         mapping = generic.parse_map(columns)
-        return _mapped(MODULES[format].read(path, require=()), mapping, path, require)
-    return MODULES[format].read(path, require=require)
+        return _mapped(fmt.read(path, require=()), mapping, path, require)
+    return fmt.read(path, require=require)
 
 
 def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time",), names=None):
@@ -116,26 +115,26 @@ def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time"
     the columns asked for (plus the sample periods a look file's time derives from); text
     tables are parsed whole and the other columns dropped after the checks, so a chunk
     equals ``read(path)[names present]`` row for row."""
-    path, format = _resolve(path, format, columns)
+    path, fmt = resolve(path, format, columns)
     if int(rows) < 1:
         raise DataError(f"{path}: chunk size must be >= 1 row, got {rows!r}")
     if names is not None:
         names = (names,) if isinstance(names, str) else tuple(names)
         if not all(isinstance(n, str) for n in names):
             raise DataError(f"{path}: names must be column names (strings), got {names!r}")
-    if format == "generic":
-        return generic.iter_chunks(path, rows, columns, require=require, names=names)
+    if fmt.column_map == "reader":
+        return fmt.iter_chunks(path, rows, columns=columns, require=require, names=names)
     if columns is not None:
-        return _mapped_chunks(path, rows, format, generic.parse_map(columns), require, names)
-    return MODULES[format].iter_chunks(path, rows, require=require, names=names)
+        return _mapped_chunks(path, rows, fmt, generic.parse_map(columns), require, names)
+    return fmt.iter_chunks(path, rows, require=require, names=names)
 
 
-def _mapped_chunks(path, rows, format, mapping, require, names):
+def _mapped_chunks(path, rows, fmt, mapping, require, names):
     """``iter_chunks`` of a look, xlook ASCII or Parquet file with a column map."""
     wanted = None if names is None else tuple(dict.fromkeys(
         [mapping.get(n, n) for n in names] + list(names)))
     before = None
-    for chunk in MODULES[format].iter_chunks(path, rows, require=(), names=wanted):
+    for chunk in fmt.iter_chunks(path, rows, require=(), names=wanted):
         attrs = dict(chunk.attrs)
         chunk = cols.apply_map(chunk, mapping, path)
         if names is not None:
@@ -154,4 +153,4 @@ def format_of(path):
     return sniff_format(os.fspath(path))
 
 
-__all__ = ["read", "iter_chunks", "write", "format_of", "FORMATS"]
+__all__ = ["read", "iter_chunks", "write", "format_of", "resolve", "FORMATS", "registry"]

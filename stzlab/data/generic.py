@@ -7,6 +7,7 @@ about the file (separators, optional units row, checks) is as for reduced tables
 
 from ..errors import DataError
 from . import text
+from .registry import Format
 
 NAME = "generic"
 
@@ -41,3 +42,7 @@ def iter_chunks(path, rows, columns, require=("time",), names=None):
     """Chunked ``read`` (see ``stzlab.data.text.iter_chunks``; ``names``: columns to return)."""
     return text.iter_chunks(path, rows, require=require, columns=parse_map(columns), fmt=NAME,
                             names=names)
+
+
+#: never detected: chosen by name, or by a column map on a text table
+FORMAT = Format(NAME, "a CSV/TSV table with a column map", read, iter_chunks, column_map="reader")

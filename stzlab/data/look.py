@@ -32,7 +32,8 @@ import pandas as pd
 
 from ..errors import DataError
 from . import columns as cols
-from . import meta
+from . import meta, source
+from .registry import Format
 
 NAME = "look"
 PREAMBLE = 36
@@ -426,3 +427,19 @@ def write(path, data, units=None, variant="look32-f32-be", title="", gains=None)
 
 def _field(text, width):
     return str(text).encode("latin-1")[: width - 1].ljust(width, b"\0")
+
+
+def probe(head):
+    """True for binary content: a NUL byte in the first bytes that is not the NUL padding
+    of a text file (the look reader then checks header and size and names the variant).
+    Lines of text, NUL bytes and more text are no table: DataError."""
+    if b"\0" not in head.data or source.padded_text(head.path, head.data) is not None:
+        return False
+    first = head.data.index(b"\0")
+    if source.looks_like_text(head.data[:first]):
+        raise DataError(f"{head.path}: lines of text with NUL bytes from byte {first}, followed by more "
+                        f"text: not a table stzlab can read; remove the NUL bytes (tr -d '\\000')")
+    return True
+
+
+FORMAT = Format(NAME, "a look binary file", read, iter_chunks, probe=probe, order=20)

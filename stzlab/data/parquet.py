@@ -14,6 +14,7 @@ import pandas as pd
 
 from ..errors import DataError
 from . import meta
+from .registry import Format
 
 NAME = "parquet"
 MAGIC = b"PAR1"
@@ -96,3 +97,7 @@ def iter_chunks(path, rows, require=("time",), names=None):
         if len(chunk) and "time" in chunk:
             before = float(chunk["time"].iloc[-1])
         yield chunk
+
+
+FORMAT = Format(NAME, "a Parquet table", read, iter_chunks, probe=lambda head: sniff(head.data),
+                order=10, store="row_groups")

@@ -1,42 +1,36 @@
 """Which reader a file needs, decided from its content (never from its name).
 
 A gzip file (magic bytes 1f 8b) holding text is read decompressed (``stzlab.data.source``);
-one holding binary data must be decompressed first. A file starting with the Parquet magic
-``PAR1`` is a Parquet table. Any other file containing a NUL byte in its first 4 KiB is
-binary and is read as a look file (the look reader then checks header and size and names
-the variant or the disagreement), unless it is lines of text followed by NUL bytes alone
-to its end (a preallocated log: read as text, the padding ignored). A text
-file whose first line is 'number of records = N' is an xlook ASCII export; any other text
-file is a reduced CSV/TSV table.
+one holding binary data must be decompressed first. The first 4 KiB (decompressed) then go
+to each registered format's probe in its order (``stzlab.data.registry``); the first that
+answers True names the reader. The built-in order: a file starting with the Parquet magic
+``PAR1`` is a Parquet table; any other file containing a NUL byte is binary and is read as
+a look file (the look reader then checks header and size and names the variant or the
+disagreement), unless it is lines of text followed by NUL bytes alone to its end (a
+preallocated log: read as text, the padding ignored); a text file whose first line is
+'number of records = N' is an xlook ASCII export; any other text file is a reduced CSV/TSV
+table.
 """
 
 from ..errors import DataError
-from . import parquet, source, xlook_ascii
+from . import registry, source
+from .parquet import MAGIC as PARQUET_MAGIC  # named in a message only
 
 SNIFF_BYTES = 4096
 
 
 def sniff_format(path):
-    """Reader name for ``path``: 'parquet', 'look', 'xlook_ascii' or 'text'."""
+    """Reader name for ``path`` (built in: 'parquet', 'look', 'xlook_ascii' or 'text')."""
     with open(path, "rb") as handle:
-        head = handle.read(SNIFF_BYTES)
-    if not head:
-        raise DataError(f"{path}: empty file (0 bytes); expected a look binary file, an xlook "
-                        f"ASCII export, a CSV/TSV table or a Parquet table")
-    if head[:2] == source.GZIP_MAGIC:
-        head = _gunzipped(path)
-    if parquet.sniff(head):
-        return "parquet"
-    if b"\0" in head and source.padded_text(path, head) is None:
-        first = head.index(b"\0")
-        if source.looks_like_text(head[:first]):
-            raise DataError(f"{path}: lines of text with NUL bytes from byte {first}, followed by more "
-                            f"text: not a table stzlab can read; remove the NUL bytes (tr -d '\\000')")
-        return "look"
-    first = head.split(b"\n", 1)[0].decode("latin-1")
-    if xlook_ascii.sniff(first):
-        return "xlook_ascii"
-    return "text"
+        data = handle.read(SNIFF_BYTES)
+    if not data:
+        raise DataError(f"{path}: empty file (0 bytes); expected {registry.detectable()}")
+    gzipped = data[:2] == source.GZIP_MAGIC
+    head = registry.Head(str(path), _gunzipped(path) if gzipped else data, gzipped)
+    for fmt in registry.probing():
+        if fmt.probe(head):
+            return fmt.name
+    raise DataError(f"{path}: not a format stzlab reads; expected {registry.detectable()}")
 
 
 def _gunzipped(path):
@@ -47,8 +41,9 @@ def _gunzipped(path):
     except (OSError, EOFError) as exc:
         raise DataError(f"{path}: a gzip file that cannot be decompressed ({exc}); "
                         f"expected a gzip-compressed CSV/TSV table") from None
-    if parquet.sniff(head) or b"\0" in head:
-        what = "Parquet table" if parquet.sniff(head) else "binary (look?) file"
+    parquet = head[:len(PARQUET_MAGIC)] == PARQUET_MAGIC
+    if parquet or b"\0" in head:  # the text readers stream gzip, the binary ones cannot
+        what = "Parquet table" if parquet else "binary (look?) file"
         raise DataError(f"{path}: a gzip-compressed {what}; decompress it first "
                         f"(gunzip -k FILE) and read the result")
     if not head:

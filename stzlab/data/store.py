@@ -195,14 +195,13 @@ ROW_GROUP_LIMIT = 1 << 20
 
 
 def open_store(path, names, *, rows=SPILL_ROWS, format=None, columns=None, normal_stress=None):
-    """The column store for a record file: Parquet with row groups of up to
-    ROW_GROUP_LIMIT rows directly, anything else spilled."""
-    from .sniff import sniff_format
+    """The column store for a record file, as its format declares (``registry.Format.store``):
+    "row_groups" (Parquet) directly when its row groups hold up to ROW_GROUP_LIMIT rows,
+    anything else spilled."""
+    from . import resolve
 
-    fmt = format or sniff_format(os.fspath(path))
-    if fmt != "parquet" and columns is not None:
-        fmt = "generic"
-    if fmt == "parquet":
+    fmt = resolve(path, format, columns)[1]
+    if fmt.store == "row_groups":
         store = ParquetStore(path, names, columns=columns)
         if normal_stress is None and int(np.max(np.diff(store.starts), initial=0)) <= ROW_GROUP_LIMIT:
             return store

@@ -22,6 +22,7 @@ from ..errors import DataError
 from ..units import HUGE
 from . import columns as cols
 from . import meta, source
+from .registry import Format
 
 NAME = "text"
 INDEX = "__index__"  # placeholder name of an unnamed first column (pandas' index)
@@ -349,3 +350,9 @@ def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME, names=Non
         if len(chunk) and "time" in chunk:
             t_before = float(chunk["time"].iloc[-1])
         yield chunk
+
+
+#: the fallback: any other text file is a CSV/TSV table (asked last); with a column map it
+#: is read as "generic"
+FORMAT = Format(NAME, "a CSV/TSV table", read, iter_chunks, probe=lambda head: True, order=1000,
+                column_map="generic")

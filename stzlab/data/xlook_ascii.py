@@ -23,6 +23,7 @@ from ..errors import DataError
 from . import columns as cols
 from . import meta
 from . import text
+from .registry import Format
 
 NAME = "xlook_ascii"
 FIELD = 12
@@ -156,3 +157,7 @@ def write(path, data, units=None, fmt="%12.7g"):
                 else [fmt] * len(names)
             np.savetxt(handle, block, fmt=["%8d"] + formats)
     return path
+
+
+FORMAT = Format(NAME, "an xlook ASCII export", read, iter_chunks,
+                probe=lambda head: sniff(head.first_line), order=30)
