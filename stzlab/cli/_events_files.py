@@ -44,7 +44,7 @@ def _catalogue_file(path, names, chunk_rows, options, settings, client, progress
         blocks = read_sample(store)
         sample = sampled_table(blocks)
         cat = events.detect_store(store, chunk_rows=chunk_rows, workers=options.get("workers"),
-                                  client=client, progress=progress, sample=blocks, **settings)
+                                  client=client, progress=progress, sample=blocks, settings=settings)
         cat.attrs["plausibility"] = plausible.check(sample)
         if group_by is not None:
             if group_by not in store.names:

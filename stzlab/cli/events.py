@@ -12,6 +12,7 @@ import json
 import sys
 
 from .. import events
+from ..events import settings as event_settings
 from . import _events_files as streamed
 from .read import add_record_arguments, read_record
 from ..errors import DataError
@@ -27,24 +28,7 @@ def register(subparsers):
                     "from the record's noise (docs/events.md).")
     add_input(p, "files", nargs="+", metavar="FILE", help="lab or simulated table")
     add_record_arguments(p, file=False)
-    p.add_argument("--min-drop", type=float, metavar="MPA", help="smallest stress drop [MPa]")
-    p.add_argument("--min-mu-drop", type=float, metavar="MU", help="smallest friction drop [-]")
-    p.add_argument("--min-rate", type=float, metavar="MPA_PER_S",
-                   help="the stress must fall faster than this [MPa/s]")
-    p.add_argument("--min-duration", type=float, default=0.0, metavar="S",
-                   help="shortest event [s] (default 0)")
-    p.add_argument("--max-duration", type=float, default=None, metavar="S",
-                   help="longest event [s] (default 8: slower falls are relaxations)")
-    p.add_argument("--min-separation", type=float, default=0.0, metavar="S",
-                   help="drops closer than this are one event [s]")
-    p.add_argument("--smooth", type=float, metavar="S", help="averaging window [s]")
-    p.add_argument("--glitch-window", type=float, default=None, metavar="S",
-                   help="longest instrument glitch rejected [s] (default 2)")
-    p.add_argument("--glitch-fraction", type=float, default=None, metavar="FRACTION",
-                   help="a fast rise next to a drop of at least this fraction of the drop marks a "
-                        "glitch (default 0.5; larger rejects fewer)")
-    p.add_argument("--stiffness", type=float, metavar="MPA_PER_UM",
-                   help="apparatus stiffness for elastically corrected slip from lp_disp")
+    event_settings.add_arguments(p)  # --min-drop MPA, --smooth S, ...: one per DetectorSettings field
     p.add_argument("--group-by", metavar="COLUMN",
                    help="statistics across FILES grouped by this column's median per record "
                         "(e.g. normal_stress)")
@@ -75,13 +59,8 @@ def read_table(path, args):
 
 
 def _settings(args):
-    return {"min_drop": args.min_drop, "min_mu_drop": args.min_mu_drop,
-            "min_rate": args.min_rate, "min_duration": args.min_duration,
-            "min_separation": args.min_separation, "smooth": args.smooth,
-            "stiffness": args.stiffness,
-            **{name: value for name, value in (("max_duration", args.max_duration),
-                                               ("glitch_window", args.glitch_window),
-                                               ("glitch_fraction", args.glitch_fraction)) if value is not None}}
+    """The DetectorSettings of the command line (options not given keep their defaults)."""
+    return event_settings.from_args(args)
 
 
 def _write(table, out):
@@ -113,7 +92,7 @@ def run(args):
     _check_options(args)
     if args.segment_by is not None:  # plateaus need the whole record's column
         table = read_table(args.files[0], args)
-        cat = events.detect(table, **_settings(args))
+        cat = events.detect(table, _settings(args))
         _warn(args.files[0], cat)
         if args.plot:
             events_plot(args, cat, table)

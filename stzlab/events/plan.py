@@ -57,7 +57,7 @@ def _friction(ranges, blocks):
 
 def make_plan(store, resolve, sample=None):
     """:class:`stream.Plan` of a store; ``resolve(base)`` turns the record defaults into
-    the effective detect.Settings (raising for bad user settings); ``sample``: the sampled
+    the effective settings.Settings (from DetectorSettings.resolve); ``sample``: the sampled
     blocks if already read (``store.read_sample``)."""
     ranges, blocks, absurd = _sample(store, sample)
     friction, friction_median, sn_median, notes = _friction(ranges, blocks)

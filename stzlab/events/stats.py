@@ -14,6 +14,7 @@ from ..errors import DataError
 from ..units import COLUMNS
 from .catalogue import CATALOG_COLUMNS, plain, records
 from .definitions import mu_trough, stick_window
+from .settings import JSON_KEYS
 
 
 #: Per-record summary statistics, in the order they are reported.
@@ -86,9 +87,7 @@ def summarize(catalogue):
 
 
 #: the detection settings a catalogue's JSON shows (docs/events.md §Defaults; lab units)
-SETTINGS_KEYS = ("noise", "loading_rate", "min_drop", "min_rate", "min_duration", "max_duration",
-                 "min_separation", "min_mu_drop", "smooth", "glitch_window", "glitch_fraction",
-                 "slope_window", "stiffness", "fine_interval")
+SETTINGS_KEYS = JSON_KEYS
 
 
 def to_json_dict(catalogue):

@@ -37,7 +37,7 @@ DEFAULT_CHUNK_ROWS = 2_000_000
 class Plan:
     """Record-level decisions, made from the sampled blocks before any chunk is read.
 
-    base (scan.Defaults), cfg (detect.Settings), friction ("mu": from the column,
+    base (scan.Defaults), cfg (settings.Settings), friction ("mu": from the column,
     "ratio": shear/normal stress, None: none), friction_median [-], normal_stress [MPa]
     (median), absurd ((lo, hi, limit) [MPa] of scan.absurd_limits), slip_kind, slip_source,
     has_rate (see values.slip_signal), notes (warnings), n_rows.
