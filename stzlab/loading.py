@@ -3,8 +3,9 @@
 The constructors take lab units, like the CLI and the tables: durations [s], load-point
 velocities [µm/s], normal stresses [MPa], keyword-only so that a velocity cannot be passed
 as a stress. They convert with the named converters of :mod:`stzlab.units`; the
-:class:`Loading` they return stores SI (:class:`Segment`: s, m/s, Pa), which is what the
-solver reads. Within a segment velocity and stress are constant; the solver restarts at
+:class:`Loading` they return stores SI (:class:`Segment`: s, m/s, Pa, under ``_si`` names),
+which is what the solver reads, and answers in lab units (``velocity_at`` [µm/s],
+``normal_stress_at`` [MPa], ``lp_disp_at`` [µm]; the SI values as ``velocity_at_si``, ...). Within a segment velocity and stress are constant; the solver restarts at
 every boundary. Load-point displacement is an exact piecewise-linear function of time.
 Constructors cover the lab protocols: constant rate, velocity steps, slide-hold-slide,
 normal-stress steps, and any table of segments.
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import LoadingError
-from .units import LAB_LIMITS, implausible, m_per_s_to_um_per_s, mpa_to_pa, pa_to_mpa, um_per_s_to_m_per_s
+from .units import LAB_LIMITS, implausible, m_per_s_to_um_per_s, m_to_um, mpa_to_pa, pa_to_mpa, um_per_s_to_m_per_s
 
 #: what an implausible value most likely means, added to the message
 _LAB_UNITS = "the constructors take lab units, µm/s and MPa, not SI m/s and Pa"
@@ -24,16 +25,27 @@ _LAB_UNITS = "the constructors take lab units, µm/s and MPa, not SI m/s and Pa"
 
 @dataclass(frozen=True)
 class Segment:
-    """One piece of a loading history, SI units (built by the constructors below from lab units).
+    """One piece of a loading history, stored in SI (built by the constructors below from
+    lab units); ``velocity`` [µm/s] and ``normal_stress`` [MPa] give it in lab units.
 
     duration: length of the segment [s], > 0.
-    velocity: load-point velocity [m/s], >= 0 (0 = hold).
-    normal_stress: normal stress on the layer [Pa], > 0.
+    velocity_si: load-point velocity [m/s], >= 0 (0 = hold).
+    normal_stress_si: normal stress on the layer [Pa], > 0.
     """
 
     duration: float
-    velocity: float
-    normal_stress: float
+    velocity_si: float
+    normal_stress_si: float
+
+    @property
+    def velocity(self):
+        """Load-point velocity [µm/s]."""
+        return m_per_s_to_um_per_s(self.velocity_si)
+
+    @property
+    def normal_stress(self):
+        """Normal stress [MPa]."""
+        return pa_to_mpa(self.normal_stress_si)
 
 
 @dataclass(frozen=True)
@@ -49,7 +61,7 @@ class Loading:
             raise LoadingError("a loading history needs at least one segment")
         problems = []
         for i, s in enumerate(segs):
-            for name in ("duration", "velocity", "normal_stress"):
+            for name in ("duration", "velocity_si", "normal_stress_si"):
                 v = getattr(s, name)
                 if not isinstance(v, (int, float)) or not math.isfinite(v):
                     shown = f"{float(v):g}" if isinstance(v, (int, float)) else repr(v)  # no np.float64(...)
@@ -58,10 +70,10 @@ class Loading:
                 continue
             if not s.duration > 0:
                 problems.append(f"segment {i}: duration={s.duration} s must be > 0")
-            if not s.velocity >= 0:
-                problems.append(f"segment {i}: velocity={m_per_s_to_um_per_s(s.velocity):g} µm/s must be >= 0")
-            if not s.normal_stress > 0:
-                problems.append(f"segment {i}: normal stress={pa_to_mpa(s.normal_stress):g} MPa must be > 0")
+            if not s.velocity_si >= 0:
+                problems.append(f"segment {i}: velocity={s.velocity:g} µm/s must be >= 0")
+            if not s.normal_stress_si > 0:
+                problems.append(f"segment {i}: normal stress={s.normal_stress:g} MPa must be > 0")
             problems += _implausible_segment(i, s)
         if problems:
             hint = f"; {_LAB_UNITS}" if any("plausible" in p for p in problems) else ""
@@ -83,20 +95,32 @@ class Loading:
         return np.clip(np.searchsorted(b, t, side="right") - 1, 0, len(self.segments) - 1)
 
     def velocity_at(self, t):
-        """Load-point velocity [m/s] at times ``t`` [s]."""
-        v = np.array([s.velocity for s in self.segments])
-        return v[self.segment_index(t)]
+        """Load-point velocity [µm/s] at times ``t`` [s]."""
+        return m_per_s_to_um_per_s(self.velocity_at_si(t))
 
     def normal_stress_at(self, t):
-        """Normal stress [Pa] at times ``t`` [s]."""
-        p = np.array([s.normal_stress for s in self.segments])
-        return p[self.segment_index(t)]
+        """Normal stress [MPa] at times ``t`` [s]."""
+        return pa_to_mpa(self.normal_stress_at_si(t))
 
     def lp_disp_at(self, t):
+        """Load-point displacement [µm] at times ``t`` [s], exact (piecewise linear)."""
+        return m_to_um(self.lp_disp_at_si(t))
+
+    def velocity_at_si(self, t):
+        """Load-point velocity [m/s] at times ``t`` [s] (what the solver uses)."""
+        v = np.array([s.velocity_si for s in self.segments])
+        return v[self.segment_index(t)]
+
+    def normal_stress_at_si(self, t):
+        """Normal stress [Pa] at times ``t`` [s] (what the solver uses)."""
+        p = np.array([s.normal_stress_si for s in self.segments])
+        return p[self.segment_index(t)]
+
+    def lp_disp_at_si(self, t):
         """Load-point displacement [m] at times ``t`` [s], exact (piecewise linear)."""
         t = np.asarray(t, dtype=float)
         b = self.boundaries
-        v = np.array([s.velocity for s in self.segments])
+        v = np.array([s.velocity_si for s in self.segments])
         start_disp = np.concatenate([[0.0], np.cumsum(v * np.diff(b))])
         i = self.segment_index(t)
         return start_disp[i] + v[i] * (t - b[i])
@@ -107,10 +131,10 @@ def _implausible_segment(i, s):
     outside 0.01-2000 MPa or a velocity above 1e7 µm/s. Slow velocities are checked by the
     protocol constructors only (a measured hold may creep at any small rate)."""
     out = []
-    v, p = m_per_s_to_um_per_s(s.velocity), pa_to_mpa(s.normal_stress)
+    v, p = s.velocity, s.normal_stress
     if v > LAB_LIMITS["velocity"][1]:
         out.append(f"segment {i}: velocity {implausible('velocity', v)}")
-    if s.normal_stress > 0 and implausible("normal_stress", p):
+    if s.normal_stress_si > 0 and implausible("normal_stress", p):
         out.append(f"segment {i}: normal stress {implausible('normal_stress', p)}")
     return out
 
@@ -120,8 +144,8 @@ def _sliding(loading):
     than a lab can drive (units.LAB_LIMITS: 1e-4 µm/s), which is what a velocity given in m/s
     looks like."""
     for i, s in enumerate(loading.segments):
-        v = m_per_s_to_um_per_s(s.velocity)
-        if s.velocity > 0 and implausible("velocity", v):
+        v = s.velocity
+        if s.velocity_si > 0 and implausible("velocity", v):
             raise LoadingError(f"invalid loading: segment {i}: velocity {implausible('velocity', v)}; "
                                f"{_LAB_UNITS}")
     return loading

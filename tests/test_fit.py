@@ -34,7 +34,7 @@ def synthetic(law="aging", n=601, noise=NOISE, seed=0, mu0=0.62, t_step=5.0, dur
     t = np.linspace(0, load.duration, n)
     sim = simulate(p, load, method="Radau", rtol=1e-11, t_eval=t)
     assert sim.ok
-    lp = sim.lp_disp * 1e6
+    lp = sim.lp_disp
     mu = sim.y[:, 0] + trend * lp + np.random.default_rng(seed).normal(0, noise, n)
     return pd.DataFrame({"time": t + t_shift, "lp_disp": lp + 50.0, "mu": mu})
 
@@ -207,7 +207,7 @@ def test_two_state_variables_are_recovered():
     t = np.linspace(0, 45, 901)
     sim = simulate(p, L.velocity_steps(velocities=[2.0, 20.0], durations=[5.0, 40.0], normal_stress=1.0), method="Radau", rtol=1e-11, t_eval=t)
     mu = sim.y[:, 0] + np.random.default_rng(0).normal(0, NOISE, t.size)
-    w = steps.window_from_table(pd.DataFrame({"time": t, "lp_disp": sim.lp_disp * 1e6, "mu": mu}), rows=(0, 901))
+    w = steps.window_from_table(pd.DataFrame({"time": t, "lp_disp": sim.lp_disp, "mu": mu}), rows=(0, 901))
     res = fit.fit_rsf([w], law="aging", stiffness=2e-3, two_states=True, guess=dict(b2=0.002, Dc2=40.0))
     assert res.success and not res.why_no_uncertainties
     _within(res, list(truth), truth)

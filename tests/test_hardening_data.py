@@ -85,7 +85,7 @@ def test_constant_rate_in_si_units_is_refused(kwargs, says):
 
 def test_lab_loadings_and_holds_still_pass():
     load = L.slide_hold_slide(velocity=10.0, slide=5.0, holds=[3.0], normal_stress=25.0)
-    assert [s.velocity for s in load.segments] == pytest.approx([1e-5, 0.0, 1e-5])
+    assert [s.velocity for s in load.segments] == pytest.approx([10.0, 0.0, 10.0])  # µm/s
 
 
 @pytest.mark.parametrize("args, says", [

@@ -26,7 +26,7 @@ def _states(kind, spec):
     res = simulate(params, load, method="Radau", rtol=1e-6, dt=0.5)
     assert res.ok, res.message
     seg = load.segments[-1]
-    return spec.pack(params, seg.normal_stress, seg.velocity), res.y
+    return spec.pack(params, seg.normal_stress_si, seg.velocity_si), res.y
 
 
 @pytest.mark.parametrize("kind", list(MODELS), ids=lambda k: k.__name__)

@@ -67,20 +67,27 @@ def test_unknown_preset_and_bad_json(tmp_path):
 
 
 def test_loading_histories_are_exact_piecewise_functions():
-    """Constructors take lab units (µm/s, MPa, s); the Loading holds SI (m/s, Pa)."""
+    """Constructors take lab units (µm/s, MPa, s) and the Loading answers in them; it holds
+    SI (m/s, Pa), which the ``_si`` accessors give."""
     load = L.slide_hold_slide(velocity=5.0, slide=10.0, holds=[5.0, 50.0], normal_stress=8.0)
     assert np.allclose(load.boundaries, [0, 10, 15, 25, 75, 85])
     t = np.array([0.0, 10.0, 12.0, 15.0, 20.0, 85.0])
-    assert np.allclose(load.lp_disp_at(t), 5e-6 * np.array([0, 10, 10, 10, 15, 30]))
-    assert np.allclose(load.velocity_at([9.9, 10.0, 14.9, 15.0]), [5e-6, 0.0, 0.0, 5e-6], rtol=1e-15, atol=0)
-    assert load.normal_stress_at(0.0) == 8e6
+    assert np.allclose(load.lp_disp_at(t), 5.0 * np.array([0, 10, 10, 10, 15, 30]), rtol=1e-14)  # µm
+    assert np.allclose(load.lp_disp_at_si(t), 5e-6 * np.array([0, 10, 10, 10, 15, 30]))
+    assert np.allclose(load.velocity_at([9.9, 10.0, 14.9, 15.0]), [5.0, 0.0, 0.0, 5.0], rtol=1e-14, atol=0)
+    assert np.allclose(load.velocity_at_si([9.9, 10.0, 14.9, 15.0]), [5e-6, 0.0, 0.0, 5e-6], rtol=1e-15, atol=0)
+    assert load.normal_stress_at(0.0) == pytest.approx(8.0, rel=1e-15)
+    assert load.normal_stress_at_si(0.0) == 8e6
     steps = L.normal_stress_steps(normal_stresses=[2.0, 4.0], durations=[1.0, 2.0], velocity=5.0)
-    assert list(steps.normal_stress_at([0.5, 1.0, 2.9])) == [2e6, 4e6, 4e6]
+    assert list(steps.normal_stress_at([0.5, 1.0, 2.9])) == [2.0, 4.0, 4.0]
+    assert list(steps.normal_stress_at_si([0.5, 1.0, 2.9])) == [2e6, 4e6, 4e6]
     table = L.from_table(durations=[1.0, 2.0], velocities=[5.0, 50.0], normal_stresses=[8.0, 6.0])
-    assert [(s.duration, s.velocity, s.normal_stress) for s in table.segments] == [
+    assert [(s.duration, s.velocity_si, s.normal_stress_si) for s in table.segments] == [
         (1.0, pytest.approx(5e-6, rel=1e-15), 8e6), (2.0, pytest.approx(50e-6, rel=1e-15), 6e6)]
+    assert [(s.velocity, s.normal_stress) for s in table.segments] == [
+        (pytest.approx(5.0, rel=1e-14), pytest.approx(8.0)), (pytest.approx(50.0, rel=1e-14), pytest.approx(6.0))]
     steps = L.velocity_steps(velocities=[5.0, 50.0], durations=[1.0, 2.0], normal_stress=8.0)
-    assert steps.velocity_at(2.5) == pytest.approx(50e-6, rel=1e-15)
+    assert steps.velocity_at(2.5) == pytest.approx(50.0, rel=1e-14)
 
 
 def test_loading_constructors_are_keyword_only_and_check_their_inputs():
@@ -113,6 +120,23 @@ def test_lab_units_in_python_give_the_cli_run(tmp_path):
     events = detect(api)
     assert len(events) >= 2  # table1-r0x10 stick-slips at 8 MPa (docs/reproduce.md: recurrence ~23 s)
     assert 15.0 < np.diff(events.t_onset).mean() < 35.0
+
+
+def test_a_simulation_answers_in_lab_units_and_names_its_si_arrays():
+    """``Simulation.normal_stress`` [MPa] and ``lp_disp`` [µm] are the loading's (8 MPa; 5 µm/s
+    for 4 s, held 2 s: 20 µm), the ``_si`` arrays the same in Pa and m."""
+    from stzlab import simulate
+    from stzlab.model.rsf import RSFParams
+
+    load = L.slide_hold_slide(velocity=5.0, slide=4.0, holds=[2.0], normal_stress=8.0)
+    run = simulate(RSFParams(), load, method="Radau", dt=0.5)
+    assert run.ok
+    np.testing.assert_allclose(run.normal_stress, 8.0, rtol=1e-15)
+    np.testing.assert_allclose(run.normal_stress_si, 8e6, rtol=0)
+    i = np.searchsorted(run.t, [2.0, 4.0, 5.0, 6.0])
+    np.testing.assert_allclose(run.lp_disp[i], [10.0, 20.0, 20.0, 20.0], rtol=1e-13)
+    np.testing.assert_allclose(run.lp_disp_si[i], [10e-6, 20e-6, 20e-6, 20e-6], rtol=1e-13)
+    np.testing.assert_allclose(run.table()["lp_disp"].to_numpy(), run.lp_disp, rtol=1e-15)
 
 
 @pytest.mark.parametrize("segment, match", [

@@ -78,7 +78,7 @@ def test_spring_identity_and_slip_is_the_integral_of_the_rate():
     res = simulate(p, L.velocity_steps(velocities=[V1_UM, V2_UM, V1_UM], durations=[3.0, 10.0, 20.0], normal_stress=P_MPA), method="Radau", rtol=1e-10)
     assert res.ok
     mu, slip = res.y[:, 0], res.y[:, 3]
-    assert np.max(np.abs(mu - mu[0] - p.k * (res.lp_disp - slip))) < 1e-9
+    assert np.max(np.abs(mu - mu[0] - p.k * (res.lp_disp_si - slip))) < 1e-9
     integral = np.concatenate([[0], np.cumsum(np.diff(res.t) * 0.5 * (res.rate[1:] + res.rate[:-1]))])
     assert slip[-1] == pytest.approx(integral[-1], rel=1e-4)
 

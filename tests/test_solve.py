@@ -40,7 +40,7 @@ def test_constant_G_conserves_the_elastic_budget():
     p = load_params("table1-r0x10", {"G_law": "constant", "G0": 5.0})
     res = simulate(p, L.constant_rate(velocity=V_UM, normal_stress=8.0, duration=60.0), dt=0.05)
     assert res.ok
-    budget = p.mu_init + p.G0 / (1 + p.r) * (res.lp_disp - res.y[:, 2]) / p.h
+    budget = p.mu_init + p.G0 / (1 + p.r) * (res.lp_disp_si - res.y[:, 2]) / p.h
     assert np.max(np.abs(res.y[:, 0] - budget)) < 1e-6
 
 
@@ -75,7 +75,7 @@ def test_velocity_step_and_hold_restart_cleanly():
     assert res.ok
     hold = (res.t > 170) & (res.t <= 180)
     assert np.ptp(res.lp_disp[hold]) == 0  # load point does not move during the hold
-    assert res.lp_disp[-1] * 1e6 == pytest.approx(150 * 5 + 20 * 50 + 20 * 5)
+    assert res.lp_disp[-1] == pytest.approx(150 * 5 + 20 * 50 + 20 * 5)  # µm
     mu = res.y[:, 0]
     # friction relaxes during the hold (v = 0)
     assert mu[np.searchsorted(res.t, 180.0)] < mu[np.searchsorted(res.t, 170.0)]

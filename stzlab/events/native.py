@@ -19,7 +19,6 @@ import math
 
 import numpy as np
 
-from .. import units
 from . import definitions as D
 from .catalogue import make_catalogue
 
@@ -43,7 +42,7 @@ def native_catalogue(sim):
     def at(column):
         return ev[f"{column}_onset"].to_numpy(float), ev[f"{column}_end"].to_numpy(float)
 
-    v_um = units.m_per_s_to_um_per_s(np.array([sim.loading.velocity_at(t) for t in onset], dtype=float))
+    v_um = np.array([sim.loading.velocity_at(t) for t in onset], dtype=float)
     mu_on, mu_end = at("mu")
     cols = {"t_end": ev["t_end"].to_numpy(float), "mu_peak": mu_on, "mu_drop": D.friction_drop(mu_on, mu_end),
             "peak_slip_rate": ev["peak_rate_ratio"].to_numpy(float) * v_um}
@@ -59,5 +58,5 @@ def native_catalogue(sim):
     duration = float(sim.t[-1] - sim.t[0]) if len(sim.t) else math.nan
     cat.attrs.update({"source": NATIVE_SOURCE, "record_duration": duration,
                       "normal_stress": float(np.median(p_mpa)) if p_mpa.size
-                      else units.pa_to_mpa(float(sim.loading.segments[0].normal_stress))})
+                      else float(sim.loading.segments[0].normal_stress)})
     return cat

@@ -51,7 +51,8 @@ class Simulation:
 
     Arrays are read-only. ``t`` [s]; ``y`` states at ``t`` (see ``spec.state_names``; STZ:
     mu [-], chi [-], s_pl [m]); ``rate`` the slip-rate indicator (STZ: gdot_pl [1/s]);
-    ``normal_stress`` [Pa]; ``lp_disp`` [m]; ``crossings`` rows (time [s], +1 up / -1 down)
+    ``normal_stress`` [MPa] and ``lp_disp`` [µm] (lab units; ``normal_stress_si`` [Pa] and
+    ``lp_disp_si`` [m] are what the model's ``table`` reads); ``crossings`` rows (time [s], +1 up / -1 down)
     of the rate through the imposed rate; ``crossing_peaks`` the peak rate since the
     previous crossing over the imposed rate (for down-crossings; NaN for up-crossings);
     ``crossing_states`` the state at each crossing (for STZ, mu is extremal there: the
@@ -63,8 +64,8 @@ class Simulation:
     t: np.ndarray
     y: np.ndarray
     rate: np.ndarray
-    normal_stress: np.ndarray
-    lp_disp: np.ndarray
+    normal_stress_si: np.ndarray
+    lp_disp_si: np.ndarray
     crossings: np.ndarray
     crossing_peaks: np.ndarray
     crossing_states: np.ndarray
@@ -87,6 +88,16 @@ class Simulation:
         return self.status == 0
 
     @property
+    def normal_stress(self):
+        """Normal stress at ``t`` [MPa]."""
+        return units.pa_to_mpa(self.normal_stress_si)
+
+    @property
+    def lp_disp(self):
+        """Load-point displacement at ``t`` [µm]."""
+        return units.m_to_um(self.lp_disp_si)
+
+    @property
     def gdot_pl(self):
         """STZ plastic shear rate [1/s] (alias of ``rate``)."""
         return self.rate
@@ -100,8 +111,8 @@ class Simulation:
         asked = ""
         if self.loading is not None:
             segs = self.loading.segments
-            v = _span_text([units.m_per_s_to_um_per_s(s.velocity) for s in segs])
-            p = _span_text([units.pa_to_mpa(s.normal_stress) for s in segs])
+            v = _span_text([s.velocity for s in segs])
+            p = _span_text([s.normal_stress for s in segs])
             asked = f" of the {self.loading.duration:g} s asked (velocity {v} µm/s, normal stress {p} MPa)"
         if "maximum number of steps" in self.message:
             hint = "the run needs more steps than allowed: shorten it or split it into several runs"
@@ -135,7 +146,8 @@ class Simulation:
         t = np.ascontiguousarray(self.crossings[:, 0])
         y = np.ascontiguousarray(self.crossing_states)
         at = SimpleNamespace(t=t, y=y, params=self.params, rate=_rates(self.spec, self.params, self.loading, t, y),
-                             normal_stress=self.loading.normal_stress_at(t), lp_disp=self.loading.lp_disp_at(t))
+                             normal_stress_si=self.loading.normal_stress_at_si(t),
+                             lp_disp_si=self.loading.lp_disp_at_si(t))
         return self.spec.table(at)
 
     def table(self):
@@ -243,12 +255,12 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
     status, message = 0, "success"
     p_prev = None
     for i, seg in enumerate(loading.segments):
-        if p_prev is not None and seg.normal_stress != p_prev:
-            y = spec.transfer(y, p_prev, seg.normal_stress)
-        p_prev = seg.normal_stress
+        if p_prev is not None and seg.normal_stress_si != p_prev:
+            y = spec.transfer(y, p_prev, seg.normal_stress_si)
+        p_prev = seg.normal_stress_si
         t0, t1 = bounds[i], bounds[i + 1]
         last = i == len(loading.segments) - 1
-        th = spec.pack(params, seg.normal_stress, seg.velocity)
+        th = spec.pack(params, seg.normal_stress_si, seg.velocity_si)
         res = integrate(spec, th, t0, t1, y, rtol, _segment_output(t_eval, t0, t1, last), max_steps)
         for k in stats:
             stats[k] += res.stats.get(k, 0)
@@ -270,7 +282,7 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
     Y = np.concatenate(ys) if ys else np.zeros((0, spec.n_state))
     return Simulation(
         t=_freeze(t), y=_freeze(Y), rate=_freeze(_rates(spec, params, loading, t, Y)),
-        normal_stress=_freeze(loading.normal_stress_at(t)), lp_disp=_freeze(loading.lp_disp_at(t)),
+        normal_stress_si=_freeze(loading.normal_stress_at_si(t)), lp_disp_si=_freeze(loading.lp_disp_at_si(t)),
         crossings=_freeze(np.concatenate(crossings) if crossings else np.zeros((0, 2))),
         crossing_peaks=_freeze(np.concatenate(peaks) if peaks else np.zeros(0)),
         crossing_states=_freeze(np.concatenate(cstates) if cstates else np.zeros((0, spec.n_state))),
@@ -285,7 +297,7 @@ def _rates(spec, params, loading, t, Y):
     idx = loading.segment_index(t)
     for i in np.unique(idx):
         seg = loading.segments[i]
-        th = spec.pack(params, seg.normal_stress, seg.velocity)
+        th = spec.pack(params, seg.normal_stress_si, seg.velocity_si)
         sel = np.nonzero(idx == i)[0]
         g[sel] = rates(spec.model_id, th, spec.imposed(th), np.ascontiguousarray(Y[sel]))
     return g

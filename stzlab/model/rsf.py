@@ -242,7 +242,7 @@ def steady_friction(params, v):
 
 def initial_state(params, loading):
     """(mu, psi, psi2, delta = 0): given values, or steady sliding at the first velocity."""
-    v1 = loading.segments[0].velocity
+    v1 = loading.segments[0].velocity_si
     missing = [n for n in ("theta_init", "theta2_init") if getattr(params, n) is None and (n == "theta_init" or params.b2 != 0)]
     if params.mu_init is None:
         missing.append("mu_init")
@@ -271,9 +271,9 @@ def table(sim):
     y = sim.y
     cols = {
         "time": sim.t, "mu": y[:, 0], "slip_rate": units.m_per_s_to_um_per_s(sim.rate),
-        "theta": p.Dc / p.v0 * np.exp(y[:, 1]), "lp_disp": units.m_to_um(sim.lp_disp),
-        "slip": units.m_to_um(y[:, 3]), "normal_stress": units.pa_to_mpa(sim.normal_stress),
-        "shear_stress": units.pa_to_mpa(y[:, 0] * sim.normal_stress),
+        "theta": p.Dc / p.v0 * np.exp(y[:, 1]), "lp_disp": units.m_to_um(sim.lp_disp_si),
+        "slip": units.m_to_um(y[:, 3]), "normal_stress": units.pa_to_mpa(sim.normal_stress_si),
+        "shear_stress": units.pa_to_mpa(y[:, 0] * sim.normal_stress_si),
     }
     if p.b2 != 0:
         cols["theta2"] = p.Dc2 / p.v0 * np.exp(y[:, 2])

@@ -290,9 +290,9 @@ def table(sim):
     mu, chi, s_pl = sim.y[:, 0], sim.y[:, 1], sim.y[:, 2]
     return {
         "time": sim.t, "mu": mu, "chi": chi, "gdot_pl": sim.rate,
-        "shear_stress": units.pa_to_mpa(mu * sim.normal_stress),
-        "normal_stress": units.pa_to_mpa(sim.normal_stress),
-        "lp_disp": units.m_to_um(sim.lp_disp),
+        "shear_stress": units.pa_to_mpa(mu * sim.normal_stress_si),
+        "normal_stress": units.pa_to_mpa(sim.normal_stress_si),
+        "lp_disp": units.m_to_um(sim.lp_disp_si),
         "layer_thickness": units.m_to_um(layer_thickness(chi, p.h0, p.h1)),
         "slip": units.m_to_um(s_pl),
     }

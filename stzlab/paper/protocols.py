@@ -11,7 +11,6 @@ from dataclasses import dataclass, field, replace
 
 import pandas as pd
 
-from .. import units
 from ..data import read
 from ..data import reduce
 from ..errors import ParameterError
@@ -107,7 +106,7 @@ class Run:
     @property
     def imposed_rate(self):
         """Imposed shear rate of the first segment, v/h [1/s]."""
-        return self.sim.loading.segments[0].velocity / self.sim.params.h
+        return self.sim.loading.segments[0].velocity_si / self.sim.params.h
 
 
 def simulate_run(preset, loading, dt, overrides=None):
@@ -117,7 +116,7 @@ def simulate_run(preset, loading, dt, overrides=None):
     sim = simulate(params, loading, dt=dt).raise_for_status()
     table = sim.table()
     cat, summary = catalogue(sim, table)
-    p = units.pa_to_mpa(loading.segments[0].normal_stress)
+    p = loading.segments[0].normal_stress
     return Run(preset, float(p), sim, table, cat, summary, dict(overrides or {}))
 
 
