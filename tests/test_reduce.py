@@ -220,3 +220,16 @@ def test_p655_dcdt_resets_removed(p655):
     raw_lp = data.read(P655)["vert_disp"].to_numpy(dtype=float) * 0.076472
     assert np.diff(raw_lp[1460:86000]).min() < -2000.0
     assert lp[-1] == pytest.approx(10786, abs=50)
+
+
+def test_a_written_recipe_reads_back_with_awkward_names_and_values(tmp_path):
+    """``dump_recipe`` (tomli-w) writes keys and strings TOML must quote (spaces, dots,
+    quotes, µ, backslashes) and nested tables; ``load_recipe`` gives the same steps back."""
+    steps = [{"step": "relabel", "names": {"Displ (µm)": "lp.disp", 'say "hi"': "a\\b"},
+              "units": {"lp.disp": "µm"}, "drop": ["x y"]},
+             {"step": "gain", "column": "lp.disp", "gain": 0.1},
+             {"step": "rename", "columns": {"a\\b": "shear_stress"}}]
+    path = tmp_path / "r.toml"
+    path.write_text(reduce.dump_recipe(steps, comments=["made by a test"], name='p "655"'), encoding="utf-8")
+    assert path.read_text(encoding="utf-8").startswith("# made by a test\n")
+    assert reduce.load_recipe(path) == steps
