@@ -113,6 +113,10 @@ class DetectorSettings:
         )
 
 
+DetectorSettings.__doc__ += "\n    Fields (value as given by default: meaning; from the fields' metadata)\n    ------\n" + "".join(
+    f"    {f.name} = {f.default!r}: {f.metadata['help'].replace('%%', '%')}\n" for f in dataclasses.fields(DetectorSettings))
+
+
 def _record(unit, help, json=True):
     return dataclasses.field(default=math.nan, metadata={"unit": unit, "help": help, "json": json})
 
