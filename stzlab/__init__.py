@@ -13,8 +13,10 @@ events, fit models and rebuild the paper's figures. SI units inside; lab units (
 The public API is re-exported here and imported lazily (``import stzlab`` stays cheap):
 ``simulate``, ``Simulation``, ``STZParams``, ``RSFParams``, ``load_params``, ``Loading``,
 ``constant_rate``, ``velocity_steps``, ``slide_hold_slide``, ``normal_stress_steps``,
-``from_table``, ``read``, ``write``, ``detect``, ``summarize``, ``fit_rsf``, ``fit_stz``,
-``StzlabError``. The loading constructors take µm/s, MPa and s, keyword-only.
+``from_table``, ``read``, ``write``, ``detect``, ``DetectorSettings``, ``summarize``,
+``fit_rsf``, ``fit_stz``, ``StzlabError``. The loading constructors take µm/s, MPa and s,
+keyword-only; ``Loading`` and ``Simulation`` answer in lab units (their SI arrays are named
+``..._si``).
 """
 
 import importlib
@@ -28,7 +30,7 @@ _EXPORTS = {
     "Loading": "loading", "constant_rate": "loading", "velocity_steps": "loading",
     "slide_hold_slide": "loading", "normal_stress_steps": "loading", "from_table": "loading",
     "read": "data", "write": "data",
-    "detect": "events", "summarize": "events",
+    "detect": "events", "DetectorSettings": "events", "summarize": "events",
     "fit_rsf": "fitting.rsf", "fit_stz": "fitting.stz",
     "StzlabError": "errors",
 }
