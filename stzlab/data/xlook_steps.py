@@ -127,8 +127,8 @@ def shear_strain(table, column, thickness, to, start=0, stop=-1, unit=None):
 def _odd(window, step, span):
     if int(window) < 2:  # forced odd it is 1: a mean of one row, a slope of one point
         raise ParameterError(f"{step}: window {window} is a single row, where {step} "
-                             f"{'does nothing' if step == 'smooth' else 'is undefined'}; give window >= 2 "
-                             f"(forced odd: 3 rows or more)")
+                                  f"{'does nothing' if step == 'smooth' else 'is undefined'}; give window >= 2 "
+                                  f"(forced odd: 3 rows or more)")
     window = 2 * (int(window) // 2) + 1
     if window > span:
         raise ParameterError(f"{step}: window {window} is longer than the {span} rows "
