@@ -17,7 +17,7 @@ import pandas as pd
 
 from .. import units
 from ..errors import ParameterError
-from ..parallel import parallel_map, worker_pool  # noqa: F401  (worker_pool: stages' warm pool)
+from ..parallel import parallel_map
 from ..events import late_statistics, native_catalogue
 from ..loading import constant_rate
 from ..model.mapping import linear_stability
