@@ -22,6 +22,9 @@ from stzlab.model.params import PRESET_DIR
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CLAIMS = ROOT / "data" / "paper_claims.toml"
+#: the claims file's record targets this preset is fitted to (its claims of the paper are predictions)
+RECORD_TARGETS = ["record: recurrence 9.66 s", "record: stress drop 0.68 MPa", "record: friction at the peak 0.445",
+                  "record: friction at the trough 0.360", "record: stick-phase loading rate 0.082 MPa/s"]
 CATALOGUED = {"mu_drop": 0.085, "mu_peak": 0.445, "mu_trough": 0.360, "recurrence": 9.66, "loading_rate": 0.082}
 
 
@@ -38,6 +41,7 @@ def main():
                            f"glass-bead record at 8 MPa and 5.81 µm/s: {changed}; every other parameter is Table 1's",
            "_source": "benchmarks/glass_beads_preset.py (stzlab.data.synthetic shape glass_beads_catalogued; "
                       "catalogued values: issue 16, data/paper_claims.toml group psu-glass-beads-8mpa)",
+           "_calibrated_on": RECORD_TARGETS,
            **fit.params.to_dict()}
     (PRESET_DIR / "glass-beads-8mpa.json").write_text(json.dumps(doc, indent=2) + "\n")
     ev = calibrate.evaluate(fit.params, calibrate.load_targets(CLAIMS))

@@ -36,7 +36,7 @@ columns = None  # column map (--columns), None: the readers' aliases
 file_format = None  # reader (--format); None: detected from the content
 fit = True  # False: skip the STZ fit (--no-fit)
 params = None  # start of the STZ fit (preset or file); None: stzlab.paper.record.FIT_START
-vary = None  # comma-separated STZ parameters fitted; None: stzlab.paper.record.FIT_VARY
+vary = None  # comma-separated STZ parameters fitted; None: fit stz's default set (Table 1 B class + r0)
 max_steps = 6  # most velocity steps fitted
 figures_dir = None  # directory for PNG copies of the figures; None: inline only
 

@@ -28,7 +28,7 @@ def register(sub):
     cmd.add_argument("--no-fit", action="store_true", help="skip the STZ fit")
     add_input(cmd, "--params", kind="preset", default=None, metavar="PRESET|FILE",
               help="start of the STZ fit (default glass-beads-8mpa)")
-    cmd.add_argument("--vary", default=None, metavar="NAMES", help="STZ parameters fitted (default mu2,p1)")
+    cmd.add_argument("--vary", default=None, metavar="NAMES", help="STZ parameters fitted (default: fit stz's own set, Table 1's B class plus r0)")
     cmd.add_argument("--max-steps", type=int, default=6, metavar="N", help="most velocity steps fitted (default 6)")
     add_input(cmd, "--notebooks", kind="dir", metavar="DIR", default=None,
               help="directory holding record_report.py (default: the repository's notebooks/)")
@@ -38,15 +38,15 @@ def register(sub):
 
 def _vary(text):
     from ..errors import ParameterError
-    from ..model.params import PARAMETER_RANGES
+    from ..fitting.stz import FITTABLE
 
     if text is None:
         return None
     names = [v.strip() for v in text.split(",") if v.strip()]
-    bad = [v for v in names if v not in PARAMETER_RANGES]
+    bad = [v for v in names if v not in FITTABLE]
     if not names or bad:
         raise ParameterError(f"--vary {text!r}: {'cannot fit ' + ', '.join(bad) if bad else 'name a parameter'}; "
-                             f"fittable parameters are {', '.join(PARAMETER_RANGES)}")
+                             f"fittable parameters are {', '.join(FITTABLE)}")
     return ",".join(names)
 
 

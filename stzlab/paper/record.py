@@ -24,9 +24,10 @@ from ..fitting.steps import detect_velocity_changes, window_from_table
 from ..model.params import load_params
 
 REPORT_MIME = "application/vnd.stzlab.record-report+json"
-#: STZ fit start and varied parameters: the glass-bead start fits the 8 MPa Penn State record's
-#: peak and trough friction and recurrence within 0.25 standard errors in ~22 s (issue 23)
-FIT_START, FIT_VARY = "glass-beads-8mpa", ("mu2", "p1")
+#: STZ fit start and varied parameters: Table 1, and ``fit stz``'s own default set (Table 1's
+#: B class plus r0, chosen from the record: ``fitting.stz_search.default_vary``); the fit finds
+#: a start that stick-slips under the record's loading when Table 1 does not
+FIT_START, FIT_VARY = "table1", None
 #: velocity steps: rows kept for locating them (the change-point search is O(rows x changes)),
 #: seconds of record before a step and load-point displacement [µm] after it in a fit window
 #: (as the p655 report, paper/p655.py), fewest rows on either side, most steps fitted
@@ -116,12 +117,12 @@ def velocity_steps(table, law="aging", max_steps=MAX_STEPS, source="record"):
 
 def fit_stz_record(table, params=None, vary=None, max_nfev=200):
     """The STZ fit of the record (``fitting.stz.fit_stz``, event statistics), started from the
-    preset or file ``params`` (default FIT_START) with ``vary`` (default FIT_VARY) varied: a
-    FitResult; FitError when it did not converge."""
+    preset or file ``params`` (default FIT_START) with ``vary`` (default: the fit's own
+    default set) varied: a FitResult; FitError when it did not converge."""
     from ..fitting.stz import fit_stz
 
     base = load_params(params or FIT_START)
-    vary = list(vary or FIT_VARY)
+    vary = list(vary) if vary else FIT_VARY
     result = fit_stz(table, base, vary, objective="events", max_nfev=max_nfev)
     if not result.success:
         raise FitError(f"the STZ fit did not converge after {result.nfev} evaluations ({result.message})")
