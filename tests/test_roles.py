@@ -25,7 +25,11 @@ def test_role_follows_what_the_preset_was_calibrated_on(tmp_path):
     c = _claim(K.PASS, K.PREDICTION)
     assert K.with_role(c, str(preset), K.TARGETS["stick_slip"]).role == K.TARGET
     assert K.with_role(c, str(preset), K.TARGETS["thickness"]).role == K.PREDICTION
-    assert K.with_role(c, "table1", K.TARGETS["stick_slip"]).role == K.PREDICTION  # hand-set: nothing calibrated
+    assert K.with_role(c, str(preset), K.TARGETS["stick_slip"]).counts is False  # a target is shown, not counted
+    assert K.with_role(c, "table1", K.TARGETS["stick_slip"]).role == K.PREDICTION  # a reference: "_calibrated_on": []
+    undeclared = tmp_path / "tuned.json"  # a hand-tuned set that does not say what it was tuned on
+    undeclared.write_text(json.dumps({"r0": 1e-3, "p1": 30.0}))
+    assert K.with_role(c, str(undeclared), K.TARGETS["recurrence_other"]).role == K.TARGET
 
 
 def test_claim_tables_name_real_calibration_targets_and_the_preset_its_true_targets():

@@ -89,31 +89,29 @@ TARGETS = {
 
 def calibrated_on(preset):
     """Names of the calibration targets the preset was calibrated on: the ``_calibrated_on``
-    list of its file (a bundled preset name or a JSON path). A hand-set preset (no
-    ``_calibrated_on``, no ``_source``) was calibrated on nothing. A generated preset (with a
-    ``_source``) that does not say is taken as calibrated on every claim (None): nothing it
-    shows can then be called a prediction."""
+    list of its file (a bundled preset name or a JSON path; ``[]`` for a reference calibrated
+    on nothing). A file that does not say (a hand-tuned set, a ``fit stz --out`` result) is
+    taken as calibrated on every claim (None): nothing it shows can then be called a
+    prediction."""
     path = PRESET_DIR / f"{preset}.json"
     path = path if path.is_file() else pathlib.Path(str(preset))
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
-        return frozenset()
+        return None
     if not isinstance(doc, dict):
-        return frozenset()
+        return None
     names = doc.get("_calibrated_on")
-    if names is None:
-        return None if "_source" in doc else frozenset()
     return frozenset(names) if isinstance(names, list) else None
 
 
 def with_role(claim, preset, target):
     """``claim`` tagged with calibration target ``target`` (a name, "" for none) and its role
     for ``preset``: "target" when the preset was calibrated on it (or on every claim without
-    saying which), else "prediction"."""
+    saying which), else "prediction". A target does not count toward the figure verdict."""
     names = calibrated_on(preset)
     role = TARGET if names is None or (target and target in names) else PREDICTION
-    return replace(claim, role=role, target=target)
+    return replace(claim, role=role, target=target, counts=claim.counts and role == PREDICTION)
 
 
 def verdict(ok):
