@@ -90,8 +90,10 @@ def g_variation(preset, pressures=(4.0, 6.0, 8.0), duration=200.0):
 
 
 def held(claims):
-    """{claim: holds?} of the counted claims."""
-    return {c.claim: c.verdict == paper.PASS for c in claims if c.counts}
+    """{claim: holds?} of the judged claims (predictions that count and targets; not the rows
+    shown for information only). ``claims`` may nest lists of rows."""
+    flat = [c for item in claims for c in (item if isinstance(item, list) else [item])]
+    return {c.claim: c.verdict == paper.PASS for c in flat if c.counts or c.role == "target"}
 
 
 def scene_ablation(preset, fig):

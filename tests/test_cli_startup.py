@@ -24,7 +24,8 @@ try:
 except SystemExit:
     pass
 heavy = sorted(m for m in sys.modules if m.split('.')[0] in {heavy!r})
-cmds = sorted(m for m in sys.modules if m.startswith('stzlab.cli.') and m != 'stzlab.cli.__main__')
+cmds = sorted(m for m in sys.modules if m.startswith('stzlab.cli.')
+              and m not in ('stzlab.cli.__main__', 'stzlab.cli._interrupt'))  # _interrupt: standard library only
 print(heavy, cmds, file=sys.stderr)
 """
 

@@ -112,7 +112,7 @@ def test_records_without_stick_slip_exit_2_in_one_line(tmp_path):
     subprocess.run([sys.executable, "-m", "stzlab", "reduce", P655, "--recipe",
                     os.path.join(ROOT, "data", "p655", "p655_recipe.toml"), "--out", str(reduced)],
                    check=True, capture_output=True, env=env)
-    for path, what in ((P655, "missing column"), (reduced, "slip event")):
+    for path, what in ((P655, "missing required column"), (reduced, "slip event")):
         proc = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(path), "--out", str(tmp_path / "b.json")],
                               capture_output=True, text=True, env=env)
         assert proc.returncode == 2 and what in proc.stderr.splitlines()[-1], proc.stderr
@@ -121,11 +121,11 @@ def test_records_without_stick_slip_exit_2_in_one_line(tmp_path):
 
 
 def test_a_parameter_the_record_cannot_see_is_flagged():
-    """chi4 enters only through G/p = G0 - G1 min(chi, chi4) (eq (7)); in paper-calibrated's
-    cycles chi stays below the lowest chi4 of its range, so the record cannot constrain it."""
-    truth = load_params("paper-calibrated")
+    """chi4 enters only through G/p = G0 - G1 min(chi, chi4) (eq (7)); with chi4 = 0.235 the
+    cycles' chi stays below it, so the record cannot constrain it (no derivative there)."""
+    truth = load_params("paper-calibrated").replace(chi4=0.235)
     tb = simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=120.0), dt=0.1).table()
-    assert float(tb.chi.max()) <= stz.PARAMETER_RANGES["chi4"][0]
+    assert float(tb.chi.max()) < truth.chi4 - 0.02
     fit = stz.fit_stz(tb, truth.replace(mu2=truth.mu2 * 1.02), ["mu2", "chi4"], max_nfev=15)
     assert "chi4" in fit.unconstrained and "mu2" not in fit.unconstrained, fit.unconstrained
     assert fit.to_json()["unconstrained"] == fit.unconstrained

@@ -39,9 +39,9 @@ def beads():
 
 @pytest.fixture(scope="module")
 def stz_record():
-    """80 s of STZ stick-slip (paper-calibrated preset, 5 µm/s, 8 MPa, 50 Hz): the model is its own truth."""
+    """100 s of STZ stick-slip (paper-calibrated preset, 5 µm/s, 8 MPa, 50 Hz): the model is its own truth."""
     params = load_params("paper-calibrated")
-    tb = simulate(params, constant_rate(velocity=5.0, normal_stress=8.0, duration=80.0), dt=0.02).table()
+    tb = simulate(params, constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0), dt=0.02).table()
     return params, tb
 
 
