@@ -290,7 +290,7 @@ def _statements_summary(results):
     return ["- **\"G(χ) produces the softening of the granular layer immediately prior to failure; this would not "
             "have been possible had we assumed G to be independent of χ\"** (Section 4). Pre-failure slope / "
             "mid-stick slope (below 1 = softening): " + "; ".join(soft) + ". " + _softening_reading(ratios),
-            "- **\"[The non-monotonic χ̂(q)], together with a χ-dependent μ0, accounts for rate weakening as well "
+            "- **\"[The nonmonotonic rheology that the frictional noise ξ gives: χ_ss and the thickness vary nonmonotonically with v], together with a χ-dependent μ0, accounts for rate weakening as well "
             "as stick-slip instabilities\"** (Section 2, after eq (9)). Late events in 200 s with μ0(χ) → μ0 "
             "constant: " + "; ".join(mu0) + "; (A − B)/p goes to ≈ 0 (the tables).",
             "- **\"If ξ ≠ 0, the compactivity χ can fall below χ̂0 for a range of slip rates\"**, the rate "

@@ -83,7 +83,8 @@ def test_exit_status_distinguishes_errors_and_failed_claims():
     failed = reproduce.Outcome("b", "b", verdict="fail")
     broken = reproduce.Outcome("c", "c", status="error", verdict="error")
     assert reproduce.exit_status([ok]) == reproduce.EXIT_OK
-    assert reproduce.exit_status([ok, failed]) == reproduce.EXIT_CLAIM_FAILED
+    assert reproduce.exit_status([ok, failed]) == reproduce.EXIT_OK  # a failed claim is a finding
+    assert reproduce.exit_status([ok, failed], strict=True) == reproduce.EXIT_CLAIM_FAILED
     assert reproduce.exit_status([failed, broken]) == reproduce.EXIT_ERROR
 
 

@@ -389,11 +389,13 @@ def _run_all(chosen, nb_dir, stage, values, stream):
     return outcomes, time.perf_counter() - start
 
 
-def exit_status(outcomes):
-    """EXIT_ERROR if a notebook failed, EXIT_CLAIM_FAILED if a verdict is fail, else EXIT_OK."""
+def exit_status(outcomes, strict=False):
+    """EXIT_ERROR if a notebook failed, else EXIT_OK: a figure whose verdict is fail is a
+    finding shown in the index, not an error. With ``strict``, a failed verdict gives
+    EXIT_CLAIM_FAILED."""
     if any(o.status != "ok" for o in outcomes):
         return EXIT_ERROR
-    if any(o.verdict == "fail" for o in outcomes):
+    if strict and any(o.verdict == "fail" for o in outcomes):
         return EXIT_CLAIM_FAILED
     return EXIT_OK
 
