@@ -256,7 +256,8 @@ def main():
         f"distance to the targets + {S.CHANGE_PENALTY:g} per change) among unflagged sets with at most {MAX_CHANGES} "
         f"changes keeping stick-slip at 4-8 MPa, steady sliding at 2 MPa and a 10-20 s recurrence at 8 MPa. "
         f"Calibrated on {', '.join(fitted)}; every other claim is a prediction. r0 is Table 1's 'P' value "
-        "changed as the misprint candidate of docs/model.md §9. See docs/reproduction.md"), fitted)
+        "changed as the misprint candidate of docs/model.md §9 (a refit unless the change is a power of ten). "
+        "See docs/reproduction.md ('What the preset is worth')"), fitted)
     for old in PRESET_DIR.glob("pareto-*.json"):
         old.unlink()
     shipped = ["table1", "table1-r0x10", "paper-calibrated"] + (["glass-beads-8mpa"] if "glass-beads-8mpa" in presets()
