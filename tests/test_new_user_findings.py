@@ -55,3 +55,40 @@ def test_a_column_map_matches_names_that_differ_only_in_case(tmp_path):
     assert list(table["shear_stress"]) == [4.0, 4.1, 4.2] and list(table["time"]) == [0.0, 0.1, 0.2]
     with pytest.raises(DataError, match="has no such column"):
         data.read(path, columns={"time": "tiempo", "shear_stress": "stress"})
+
+
+def _cli(*args, cwd=None):
+    import os
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ, PYTHONPATH=root)
+    return subprocess.run([sys.executable, "-m", "stzlab", *map(str, args)], capture_output=True, text=True,
+                          env=env, cwd=cwd)
+
+
+def test_a_normal_stress_option_in_pa_is_refused(tmp_path):
+    """`--normal-stress 8e6` (Pa typed for MPa): refused in one line, as simulate refuses it."""
+    run = _cli("events", _record(tmp_path), "--normal-stress", "8e6")
+    assert run.returncode == 2 and "give it in MPa" in run.stderr and "Traceback" not in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1
+
+
+def test_a_velocity_step_with_displacement_in_metres_is_refused(tmp_path):
+    """lp_disp written in metres in an unlabelled column: the measured 1 -> 3 µm/s step reads
+    as 1e-6 -> 3e-6 µm/s, below any lab velocity; fitting it gave a - b four times the truth."""
+    t = np.arange(0.0, 200.0, 0.1)
+    v = np.where(t < 100.0, 1e-6, 3e-6)  # m/s
+    x = np.concatenate([[0.0], np.cumsum(v[:-1] * np.diff(t))])
+    mu = 0.6 - 0.004 * np.log(v / 1e-6) * (1 - np.exp(-np.maximum(t - 100.0, 0.0) / 5.0))
+    path = tmp_path / "vstep_m.csv"
+    pd.DataFrame({"time": t, "lp_disp": x, "mu": mu}).to_csv(path, index=False)
+    run = _cli("fit", "rsf", path, "--stiffness", "1e-3", "--time", "50:190")
+    assert run.returncode == 2 and "is lp_disp in µm?" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_report_refuses_an_output_directory_whose_parent_is_missing(tmp_path):
+    run = _cli("report", _record(tmp_path), "--no-fit", "--out", tmp_path / "missing" / "deeper" / "rep")
+    assert run.returncode == 2 and "does not exist" in run.stderr
+    assert not (tmp_path / "missing").exists()

@@ -86,14 +86,18 @@ def _check_input(spec, path):
 
 
 def _check_dir_output(spec, path):
-    """An output directory (created by the command): a directory, or creatable."""
+    """An output directory: an existing directory, or one the command creates inside an
+    existing, writable parent (never a chain of missing directories, as for file outputs)."""
     where = f"{spec.label} {path}"
     probe = os.path.realpath(path)
     if os.path.exists(probe) and not os.path.isdir(probe):
         raise DataError(f"{where}: is a file, expected a directory")
-    while not os.path.exists(probe):
-        probe = os.path.dirname(probe)
-    if not os.path.isdir(probe) or not os.access(probe, os.W_OK | os.X_OK):
+    if not os.path.exists(probe):
+        parent = os.path.dirname(probe)
+        if not os.path.isdir(parent):
+            raise DataError(f"{where}: the directory {parent} does not exist; create it first")
+        probe = parent
+    if not os.access(probe, os.W_OK | os.X_OK):
         raise DataError(f"{where}: directory {probe} is not writable")
 
 

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..errors import DataError
-from ..units import LAB_LIMITS
+from ..units import LAB_LIMITS, implausible
 
 #: canonical column -> (low, high) plausible magnitude of its median, in its unit (the
 #: shared lab limits of :data:`stzlab.units.LAB_LIMITS`, and friction)
@@ -81,6 +81,9 @@ def with_normal_stress(table, mpa):
         raise DataError(f"--normal-stress {mpa!r}: must be a finite number > 0 (MPa)")
     if not math.isfinite(value * 1e6 * MU_IMPLAUSIBLE):  # in Pa, and times any friction
         raise DataError(f"--normal-stress {mpa!r}: too large to compute with (MPa)")
+    why = implausible("normal_stress", value)
+    if why:  # a value typed by hand: refused, not warned (the same limits as simulate's)
+        raise DataError(f"--normal-stress {mpa!r}: {why}; give it in MPa (e.g. 8 for 8e6 Pa)")
     attrs = dict(table.attrs)
     out = table.copy()
     if "normal_stress" in out.columns:
