@@ -162,7 +162,7 @@ def test_a_ctrl_c_pending_while_compiled_code_runs_does_not_crash(tmp_path):
     assert proc.returncode == 0 and out.strip() == "interrupted", (proc.returncode, err)
 
 
-# ---------------------------------------------------------------- slow: every command, more moments
+# ------------------------------------------- every command (one case each in the default run), more moments
 @pytest.fixture(scope="module")
 def record(tmp_path_factory):
     """A 4-million-row stick-slip record (7 s cycles, 0.5 MPa drops): events takes seconds."""
@@ -182,10 +182,10 @@ def test_simulate_at_more_moments(work, sig, when):
     check(interrupt(SIMULATE, sig, work, when), sig, before, snapshot(work))
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [pytest.param(signal.SIGINT, marks=pytest.mark.slow), signal.SIGTERM])
 def test_events(work, record, sig):
-    args = ["events", record, "--out", "out.csv"]
+    # small chunks: the run streams for ~10 s, so a signal at 3 s lands mid-run on a quiet machine too
+    args = ["events", record, "--out", "out.csv", "--chunk-rows", "10000", "--workers", "1"]
     for when in (0.5, 3.0):
         before = snapshot(work)
         check(interrupt(args, sig, work, when), sig, before, snapshot(work))
@@ -218,9 +218,9 @@ TARGETS = '[runs]\nnormal_stress = [4.0, 8.0]\nduration = 20000.0\n[[target]]\nq
 
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("jobs", [1, 2])
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("jobs, sig", [(2, signal.SIGTERM), pytest.param(1, signal.SIGINT, marks=pytest.mark.slow),
+                                       pytest.param(1, signal.SIGTERM, marks=pytest.mark.slow),
+                                       pytest.param(2, signal.SIGINT, marks=pytest.mark.slow)])
 def test_calibrate(work, jobs, sig):
     (work / "targets.toml").write_text(TARGETS)
     args = ["calibrate", "targets.toml", "--params", "table1-r0x10", "--vary", "mu2", "--n-global", "64",
@@ -245,8 +245,7 @@ def reports(tmp_path):
     return out
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [signal.SIGINT, pytest.param(signal.SIGTERM, marks=pytest.mark.slow)])
 def test_reproduce(tmp_path, reports, sig):
     args = ["reproduce", "--quick", "--only", "fig2", "--out", reports]
     for when in (0.5, processes(2)):  # during the imports; with the notebook's kernel running
