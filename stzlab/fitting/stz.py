@@ -54,6 +54,8 @@ MODEL_DT_MIN = 0.01
 MIN_LATE = 3
 #: largest friction a lab record can show (as stzlab.data.plausible): above it the normal-stress column is junk
 MU_MAX = 5.0
+#: a model's stick-slip is sustained when its last event starts within this many recurrences of the run's end
+SUSTAINED_WITHIN = 2.5
 #: solver tolerance of the trials: the statistics agree with rtol 1e-8 to 4 digits (docs/reproduction.md)
 FIT_RTOL = 1e-6
 
@@ -234,7 +236,22 @@ def model_statistics(params, record, rtol=FIT_RTOL):
     res = simulate(params, load, rtol=rtol, dt=record.dt, max_steps=200_000)
     if not res.ok or len(res.events) < MIN_LATE + 1:  # the native events are a cheap pre-check
         return None
-    return catalogue_statistics(events.detect(res.table()), list(record.stats))
+    cat = events.detect(res.table())
+    if not sustained(cat, record.span):
+        return None
+    return catalogue_statistics(cat, list(record.stats))
+
+
+def sustained(cat, span):
+    """True when the model's events go on to the end of its run of ``span`` s: the last one
+    starts within SUSTAINED_WITHIN recurrences of the end. A set near the stability boundary
+    can ring down from the first loading in a few decaying cycles and then slide steadily;
+    those cycles are no stick-slip to fit (and a looser solver tolerance keeps them alive)."""
+    late = events.late(cat)
+    if len(late) < MIN_LATE:
+        return False
+    recurrence = float(np.nanmedian(late["recurrence"].to_numpy(float)))
+    return math.isfinite(recurrence) and span - float(cat["t_onset"].iloc[-1]) <= SUSTAINED_WITHIN * recurrence
 
 
 def residual_of(stats, record):
