@@ -18,6 +18,7 @@ Usage: python benchmarks/calibration_verdict.py [--log PATH] [--audit N]
 """
 
 import argparse
+import dataclasses
 import json
 import math
 import pathlib
@@ -27,6 +28,7 @@ import sys
 from stzlab.explore import calibrate as C
 from stzlab.explore import calibration_log as L
 from stzlab.explore import stages as S
+from stzlab.explore.records import Evaluation, Rate, Stop
 from stzlab.model.params import PRESET_DIR, load_params, preset_flags, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -46,27 +48,35 @@ MARGIN = 0.03
 TOP_PER_SEARCH = 4
 
 
-def met(rec, group):
-    return rec.get("met", {}).get(group, -1)
+@dataclasses.dataclass(frozen=True)
+class Rescored(Evaluation):
+    """An evaluation re-scored against the targets as they are now, with its set's flags."""
+    flags: tuple = ()
 
 
 def valid(recs):
-    return [r for r in recs if r.get("kind") == "eval" and math.isfinite(r.get("score", math.inf))]
+    return [r for r in recs if isinstance(r, Evaluation) and math.isfinite(r.score)]
 
 
 def rescore(r, claims):
     """Re-score a logged record against ``claims`` (no re-simulation): misfits, distances, the
     identifiable changes, the criterion and the flags of its set."""
-    params = load_params(S.REFERENCE, r["x"])
-    r.update(C.score(r["per_run"], claims))
-    r["n_changed"], r["distance"] = S.distance(params)
-    r["criterion"] = S.criterion(r["score"], r["n_changed"])
-    r["flags"] = preset_flags(params)
-    return r
+    params = load_params(S.REFERENCE, r.x)
+    score = C.score(r.per_run, claims)
+    n_changed, dist = S.distance(params)
+    fields = {f.name: getattr(r, f.name) for f in dataclasses.fields(Evaluation)}
+    fields.update({f.name: getattr(score, f.name) for f in dataclasses.fields(score)})
+    fields.update(n_changed=n_changed, distance=dist, criterion=S.criterion(score.score, n_changed))
+    return Rescored(**fields, flags=tuple(preset_flags(params)))
+
+
+def _run_value(r, key, quantity):
+    """A per-run quantity of record ``r``, NaN when the run is missing."""
+    return r.per_run[key].value(quantity) if key in r.per_run else math.nan
 
 
 def mean_thickness(r):
-    th = [r["per_run"].get(k, {}).get("thickness_drop", math.nan) for k in SS_RUNS]
+    th = [_run_value(r, k, "thickness_drop") for k in SS_RUNS]
     return sum(th) / 3 if all(map(math.isfinite, th)) else math.inf
 
 
@@ -74,17 +84,17 @@ def robust(r, margin=MARGIN):
     """Every CORE claim met, the recurrence at 8 MPa (the target) inside 10-20 s shrunk by
     ``margin`` (relative): a set on the edge of the band would pass or fail with the solver.
     The recurrences at 4 and 6 MPa are predictions and take no part."""
-    v = r["per_run"].get("8.0", {}).get("recurrence", math.nan)
-    return all(r["misfits"].get(c, 1) == 0 for c in CORE) and math.isfinite(v) and 10 * (1 + margin) <= v <= 20 * (1 - margin)
+    v = _run_value(r, "8.0", "recurrence")
+    return all(c in r.misfits and r.misfits[c] == 0 for c in CORE) and math.isfinite(v) and 10 * (1 + margin) <= v <= 20 * (1 - margin)
 
 
 def choose_calibrated(recs):
     """Lowest criterion, then mean thickness drop closest to 12 µm, among the unflagged sets
     with at most MAX_CHANGES identifiable changes that meet every CORE claim with a margin."""
-    pool = [r for r in recs if not r["flags"] and r["n_changed"] <= MAX_CHANGES and robust(r)]
+    pool = [r for r in recs if not r.flags and r.n_changed <= MAX_CHANGES and robust(r)]
     if not pool:
         sys.exit("no unflagged set with at most 4 identifiable changes meets Fig 4's regime and the 8 MPa recurrence")
-    return min(pool, key=lambda r: (r["criterion"], abs(mean_thickness(r) - 12.0)))
+    return min(pool, key=lambda r: (r.criterion, abs(mean_thickness(r) - 12.0)))
 
 
 def search_records(paths, claims, top=TOP_PER_SEARCH):
@@ -92,20 +102,20 @@ def search_records(paths, claims, top=TOP_PER_SEARCH):
     evaluated in full as calibration records (stage 'nm:<varied names>')."""
     out = []
     for path in paths:
-        recs = [r for r in L.read_log(path) if "objective" in r and "per_run" in r]
+        recs = [r for r in L.read_lines(path) if "objective" in r and "per_run" in r]  # that script's own JSON
         for i, r in enumerate(sorted(recs, key=lambda r: r["objective"])[:top]):
-            task = (f"nm:{','.join(r['x'])}", "nm", i, r["x"], S.REFERENCE, {}, claims, True, C.SOLVER)
-            out.append(dict(S.evaluate_point(task), kind="eval"))
+            task = S.Task(f"nm:{','.join(r['x'])}", "nm", i, r["x"], S.REFERENCE, {}, claims, True, C.SOLVER)
+            out.append(S.evaluate_point(task))
     return out
 
 
 def changed(rec):
     ref = load_params(S.REFERENCE)
-    return {k: v for k, v in rec["x"].items() if abs(v - getattr(ref, k)) > 1e-9 * abs(getattr(ref, k))}
+    return {k: v for k, v in rec.x.items() if abs(v - getattr(ref, k)) > 1e-9 * abs(getattr(ref, k))}
 
 
 def write_preset(name, rec, description, calibrated_on):
-    params = load_params(S.REFERENCE, rec["x"])
+    params = load_params(S.REFERENCE, rec.x)
     doc = {"_description": description, "_source": "benchmarks/calibration_verdict.py from reports/calibration/ "
            "(searches: benchmarks/paper_calibrated_search.py)", "_calibrated_on": list(calibrated_on),
            **params.to_dict()}
@@ -121,13 +131,13 @@ def graded_front(recs):
     no set with fewer changes is as close."""
     cells = {}
     for r in recs:
-        if r["n_changed"] not in cells or r["score"] < cells[r["n_changed"]]["score"]:
-            cells[r["n_changed"]] = r
+        if r.n_changed not in cells or r.score < cells[r.n_changed].score:
+            cells[r.n_changed] = r
     front, best = [], math.inf
     for n in sorted(cells):
-        if cells[n]["score"] < best:
+        if cells[n].score < best:
             front.append(cells[n])
-            best = cells[n]["score"]
+            best = cells[n].score
     return front
 
 
@@ -135,15 +145,15 @@ def pareto_table(recs, n_targets, n_predictions):
     lines = ["| graded distance (Σ misfit² of targets) | identifiable changes | criterion | targets met | "
              "predictions met | mean Δh 4-8 MPa [µm] | flags | changes | stage |", "|---|---|---|---|---|---|---|---|---|"]
     rows = []
-    for title, pool in (("unflagged sets", [r for r in recs if not r["flags"]]), ("all sets", recs)):
+    for title, pool in (("unflagged sets", [r for r in recs if not r.flags]), ("all sets", recs)):
         lines.append(f"| **front over {title}** | | | | | | | | |")
         for r in graded_front(pool):
-            lines.append(f"| {r['score']:.3g} | {r['n_changed']} | {r['criterion']:.3g} | {r['n_met']} of {n_targets} | "
-                         f"{r['predictions_met']} of {n_predictions} | {mean_thickness(r):.1f} | "
-                         f"{len(r['flags']) or '–'} | {fmt_changes(r)} | {r['stage']} |")
-            rows.append({"front": title, "score": r["score"], "n_changed": r["n_changed"], "criterion": r["criterion"],
-                         "targets_met": r["n_met"], "predictions_met": r["predictions_met"], "flags": r["flags"],
-                         "x": r["x"], "stage": r["stage"]})
+            lines.append(f"| {r.score:.3g} | {r.n_changed} | {r.criterion:.3g} | {r.n_met} of {n_targets} | "
+                         f"{r.predictions_met} of {n_predictions} | {mean_thickness(r):.1f} | "
+                         f"{len(r.flags) or '–'} | {fmt_changes(r)} | {r.stage} |")
+            rows.append({"front": title, "score": r.score, "n_changed": r.n_changed, "criterion": r.criterion,
+                         "targets_met": r.n_met, "predictions_met": r.predictions_met, "flags": r.flags,
+                         "x": r.x, "stage": r.stage})
     return "\n".join(lines) + "\n", rows
 
 
@@ -151,14 +161,14 @@ def stick_slip_points(recs):
     """(recurrence, thickness drop, Δχ spread, changes) of sets with >= 3 late events at 4, 6, 8 MPa."""
     pts = []
     for r in recs:
-        pr = r.get("per_run", {})
-        if all(pr.get(k, {}).get("n_events", 0) >= 3 for k in SS_RUNS):
-            rec = [pr[k]["recurrence"] for k in SS_RUNS]
-            th = [pr[k]["thickness_drop"] for k in SS_RUNS]
-            chi = [pr[k]["chi_drop"] for k in SS_RUNS]
+        pr = r.per_run
+        if all(k in pr and pr[k].n_events >= 3 for k in SS_RUNS):
+            rec = [pr[k].recurrence for k in SS_RUNS]
+            th = [pr[k].thickness_drop for k in SS_RUNS]
+            chi = [pr[k].chi_drop for k in SS_RUNS]
             if all(map(math.isfinite, rec + th + chi)):
                 pts.append((sum(rec) / 3, sum(th) / 3, C.cross_run("chi_drop_spread", list(zip((4, 6, 8), chi))),
-                            r["n_changed"]))
+                            r.n_changed))
     return pts
 
 
@@ -195,13 +205,13 @@ def conflict_figures(pts, marked):
 
 def audit_screen(recs, claims, n, seed=0):
     """Integrate ``n`` screened runs anyway: how often had the prediction been right (no late events)?"""
-    screened = [(r, k) for r in recs for k, q in r.get("per_run", {}).items() if q.get("screened")]
+    screened = [(r, k) for r in recs for k, q in r.per_run.items() if q.screened]
     random.Random(seed).shuffle(screened)
     agree = 0
     for r, key in screened[:n]:
         p, v = claims.runs[key]
-        q = C.run_quantities(load_params(S.REFERENCE, r["x"]), p, claims, v)
-        agree += q["n_events"] == 0
+        q = C.run_quantities(load_params(S.REFERENCE, r.x), p, claims, v)
+        agree += q.n_events == 0
     return {"screened_runs": len(screened), "audited": min(n, len(screened)), "agree": agree}
 
 
@@ -214,22 +224,26 @@ def verdict(claims, names):
         for p in names:
             r = results[p]
             if tg.quantity in C.CROSS_RUN:
-                v = r["cross"][tg.name]
+                v = r.cross[tg.name]
                 shown = "–" if not math.isfinite(v) else f"{v:.3g}"
             else:
-                vals = [r["per_run"][k][tg.quantity] for k in tg.run_keys]
+                vals = [r.per_run[k].value(tg.quantity) for k in tg.run_keys]
                 shown = ", ".join("–" if not math.isfinite(v) else f"{v:.3g}" for v in vals)
-            d = r["distances"][tg.name]
+            d = r.distances[tg.name]
             dist = "" if d == 0 else (" (d –)" if not math.isfinite(d) else f" (d {d:+.2g})")
-            cells.append(f"{shown} **{'met' if r['misfits'][tg.name] == 0 else 'not met'}**{dist}")
+            cells.append(f"{shown} **{'met' if r.misfits[tg.name] == 0 else 'not met'}**{dist}")
         lo, hi = tg.lo, tg.hi
         bounds = f"{lo:g}–{hi:g}" if math.isfinite(lo) and math.isfinite(hi) else (f"≥ {lo:g}" if math.isfinite(lo)
                                                                                     else f"≤ {hi:g}")
         lines.append(f"| {tg.name} | {tg.group} | {tg.role} | {bounds} {C.QUANTITIES[tg.quantity]} | "
                      + " | ".join(cells) + " |")
     lines.append("| **claims met (paper, record)** | | | | " + " | ".join(
-        f"{results[p]['met'].get(PAPER, 0)}, {results[p]['met'].get(RECORD, 0)}" for p in names) + " |")
+        f"{_met(results[p], PAPER)}, {_met(results[p], RECORD)}" for p in names) + " |")
     return results, "\n".join(lines) + "\n"
+
+
+def _met(rec, group):
+    return rec.met[group] if group in rec.met else 0
 
 
 def main():
@@ -252,7 +266,7 @@ def main():
     best = choose_calibrated(recs)
     fitted = [t.name for t in claims.targets if t.role == "target"]
     write_preset("paper-calibrated", best, (
-        f"Table 1 with {best['n_changed']} identifiable changes ({fmt_changes(best)}): the lowest criterion (graded "
+        f"Table 1 with {best.n_changed} identifiable changes ({fmt_changes(best)}): the lowest criterion (graded "
         f"distance to the targets + {S.CHANGE_PENALTY:g} per change) among unflagged sets with at most {MAX_CHANGES} "
         f"changes keeping stick-slip at 4-8 MPa, steady sliding at 2 MPa and a 10-20 s recurrence at 8 MPa. "
         f"Calibrated on {', '.join(fitted)}; every other claim is a prediction. r0 is Table 1's 'P' value "
@@ -266,31 +280,32 @@ def main():
     pts = stick_slip_points(recs)
     marked = {}
     for p in shipped:
-        pr = results[p]["per_run"]
-        if all(pr[k]["n_events"] >= 3 for k in SS_RUNS):
-            rec = [pr[k]["recurrence"] for k in SS_RUNS]
-            th = [pr[k]["thickness_drop"] for k in SS_RUNS]
-            marked[p] = (sum(rec) / 3, sum(th) / 3, results[p]["cross"].get(
-                "compactivity rise roughly independent of normal stress", math.nan))
+        pr = results[p].per_run
+        if all(pr[k].n_events >= 3 for k in SS_RUNS):
+            rec = [pr[k].recurrence for k in SS_RUNS]
+            th = [pr[k].thickness_drop for k in SS_RUNS]
+            spread = "compactivity rise roughly independent of normal stress"
+            marked[p] = (sum(rec) / 3, sum(th) / 3, results[p].cross[spread] if spread in results[p].cross else math.nan)
     figs = conflict_figures(pts, marked)
     audit = audit_screen(recs, claims, args.audit)
     rate = L.rates(all_recs)
-    glob = L.rates([r for r in all_recs if r.get("phase") == "global"])
-    cpu = [r["cpu"] for r in all_recs if r.get("kind") == "eval" and r.get("phase") == "global" and "cpu" in r]
+    glob = L.rates([r for r in all_recs if isinstance(r, (Rate, Evaluation)) and r.phase == "global"])
+    cpu = [r.cpu for r in all_recs if isinstance(r, Evaluation) and r.phase == "global" and r.cpu is not None]
     glob["cpu_per_eval"] = sum(cpu) / len(cpu) if cpu else math.nan  # worker CPU seconds per evaluation
     glob["per_s_two_free_cores"] = 2.0 / glob["cpu_per_eval"] if cpu else math.nan
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "pareto.md").write_text(table)
     (OUT / "pareto.json").write_text(json.dumps(rows, indent=1, default=float))
     (OUT / "verdict.md").write_text(vtable)
-    summary = {"evaluations": len([r for r in all_recs if r.get("kind") == "eval"]), "valid": len(recs),
+    summary = {"evaluations": len([r for r in all_recs if isinstance(r, Evaluation)]), "valid": len(recs),
                "stick_slip_4_8": len(pts), "rate_all": rate, "rate_global": glob, "screen_audit": audit,
-               "stages": sorted({r["stage"] for r in recs}), "presets": shipped, "figures": figs,
-               "stopped": [r for r in all_recs if r.get("kind") == "stop"]}
+               "stages": sorted({r.stage for r in recs}), "presets": shipped, "figures": figs,
+               "stopped": [r.to_json() for r in all_recs if isinstance(r, Stop)]}
     (OUT / "verdict.json").write_text(json.dumps({"summary": summary, "presets": {
-        p: {"params": load_params(p).to_dict(), "met": results[p]["met"], "score": results[p]["score"],
-            "misfits": results[p]["misfits"], "distances": results[p]["distances"], "per_run": results[p]["per_run"],
-            "cross": results[p]["cross"], "flags": preset_flags(load_params(p))}
+        p: {"params": load_params(p).to_dict(), "met": results[p].met, "score": results[p].score,
+            "misfits": results[p].misfits, "distances": results[p].distances,
+            "per_run": {k: q.to_json() for k, q in results[p].per_run.items()},
+            "cross": results[p].cross, "flags": preset_flags(load_params(p))}
         for p in shipped}}, indent=1, default=float))
     (OUT / "search.md").write_text(search_md(summary, all_recs))
     print(table, vtable, json.dumps(summary, indent=1, default=float), sep="\n")
@@ -303,12 +318,12 @@ def search_md(summary, all_recs):
              "| stage | phase | evaluations | wall [s] | per s | runs screened / runs |", "|---|---|---|---|---|---|"]
     agg = {}
     for r in all_recs:
-        if r.get("kind") == "rate":
-            a = agg.setdefault((r["stage"], r["phase"].rstrip("0123456789")), [0, 0.0, 0, 0])
-            a[0] += r["n"]
-            a[1] += r["wall"]
-            a[2] += r["screened_runs"]
-            a[3] += r["runs"]
+        if isinstance(r, Rate):
+            a = agg.setdefault((r.stage, r.phase.rstrip("0123456789")), [0, 0.0, 0, 0])
+            a[0] += r.n
+            a[1] += r.wall
+            a[2] += r.screened_runs
+            a[3] += r.runs
     for (stage, phase), (n, wall, scr, runs) in agg.items():
         lines.append(f"| {stage} | {phase} | {n} | {wall:.0f} | {n / wall:.1f} | {scr} / {runs} |")
     a, g, au = summary["rate_all"], summary["rate_global"], summary["screen_audit"]

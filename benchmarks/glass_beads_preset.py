@@ -53,12 +53,12 @@ def main():
                      f"{s['model']:.4g} |")
     lines += ["", "The paper's claims on this set (`data/paper_claims.toml`, runs at 5 µm/s unless noted):", "",
               "| claim | misfit (0 = met) |", "|---|---|"]
-    lines += [f"| {name} | {m:.3g} |" for name, m in ev["misfits"].items()]
+    lines += [f"| {name} | {m:.3g} |" for name, m in ev.misfits.items()]
     lines += ["", "Per run:", "", "| run | events after the first | recurrence [s] | stress drop [MPa] | "
               "thickness drop [µm] |", "|---|---|---|---|---|"]
-    for key, q in ev["per_run"].items():
-        lines.append(f"| {key} MPa | {q['n_events']:.0f} | {q['recurrence']:.3g} | {q['stress_drop']:.3g} | "
-                     f"{q['thickness_drop']:.3g} |")
+    for key, q in ev.per_run.items():
+        lines.append(f"| {key} MPa | {q.n_events:.0f} | {q.recurrence:.3g} | {q.stress_drop:.3g} | "
+                     f"{q.thickness_drop:.3g} |")
     if fit.unconstrained:
         lines += ["", "Not constrained by the record: " + "; ".join(f"{k} ({v})" for k, v in fit.unconstrained.items())]
     out = ROOT / "reports" / "glass_beads_preset.md"

@@ -50,7 +50,7 @@ def evaluate(x, claims):
     except StzlabError as exc:
         return {"x": x, "error": str(exc)}
     res = C.evaluate(params, claims, screen=True)
-    return {"x": x, "per_run": {k: {q: v[q] for q in QUANTITIES} for k, v in res["per_run"].items()}}
+    return {"x": x, "per_run": {k: {q: v.value(q) for q in QUANTITIES} for k, v in res.per_run.items()}}
 
 
 def objective(rec, rec_low=10.2, per_run_weight=0.0):

@@ -214,3 +214,52 @@ def test_importing_the_integrator_loads_no_event_module():
     loaded = {line.rsplit("|", 1)[-1].strip() for line in run.stderr.splitlines() if line.startswith("import time:")}
     assert "stzlab.integrate" in loaded
     assert not {m for m in loaded if m.startswith("stzlab.events")}
+
+
+#: functions of explore/ allowed a ``.get(`` (a real mapping at a boundary, never a record): none
+GET_ALLOWED = {}
+
+
+class _GetCalls(ast.NodeVisitor):
+    """Calls of an attribute named ``get``, each with its innermost enclosing function."""
+
+    def __init__(self):
+        self.stack, self.found = ["<module>"], []
+
+    def visit_FunctionDef(self, node):
+        self.stack.append(node.name)
+        self.generic_visit(node)
+        self.stack.pop()
+
+    visit_AsyncFunctionDef = visit_FunctionDef
+
+    def visit_Call(self, node):
+        if isinstance(node.func, ast.Attribute) and node.func.attr == "get":
+            self.found.append((node.lineno, self.stack[-1]))
+        self.generic_visit(node)
+
+
+def _get_calls(root):
+    """'file:line in function' of every call of an attribute named ``get`` under ``root``
+    outside the allowed functions (GET_ALLOWED)."""
+    out = []
+    for path in sorted(root.rglob("*.py")):
+        visitor = _GetCalls()
+        visitor.visit(ast.parse(path.read_text()))
+        out += [f"{path.relative_to(root.parent)}:{line} in {fn}" for line, fn in visitor.found
+                if fn not in GET_ALLOWED.get(path.name, ())]
+    return out
+
+
+def test_explore_reads_records_by_attribute_not_dict_get():
+    """Records in explore/ are typed (explore/records.py): no ``.get(`` on them; JSON is
+    converted at the boundary (``from_json``)."""
+    calls = _get_calls(PKG / "explore")
+    assert not calls, "dict.get on records in explore/ (use a typed record): " + "; ".join(calls)
+
+
+def test_the_get_check_can_fail(tmp_path):
+    pkg = tmp_path / "explore"
+    pkg.mkdir()
+    (pkg / "x.py").write_text("def f(rec):\n    return rec.get('score', 0.0)\n")
+    assert _get_calls(pkg) == ["explore/x.py:2 in f"]

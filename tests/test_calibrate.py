@@ -13,6 +13,7 @@ import pytest
 from stzlab.explore import calibrate as C
 from stzlab.explore import calibration_log as L
 from stzlab.explore import stages as S
+from stzlab.explore.records import Evaluation, Rate
 from stzlab.errors import ParameterError
 from stzlab.model.params import load_params, presets
 
@@ -75,9 +76,9 @@ def test_cross_run_quantities():
 def test_table1_meets_only_the_steady_sliding_claims():
     """docs/model.md §9: Table 1 slides stably at 2-8 MPa."""
     out = C.evaluate(load_params("table1"), C.load_targets(CLAIMS))
-    assert out["misfits"]["steady sliding at 2 MPa and below"] == 0
-    assert out["misfits"]["stick-slip at 4-8 MPa"] > 0 and not out["passed"]
-    assert all(q["n_events"] == 0 for q in out["per_run"].values()) and out["met"]["paper"] == 1
+    assert out.misfits["steady sliding at 2 MPa and below"] == 0
+    assert out.misfits["stick-slip at 4-8 MPa"] > 0 and not out.passed
+    assert all(q.n_events == 0 for q in out.per_run.values()) and out.met["paper"] == 1
 
 
 def test_screening_agrees_with_integration():
@@ -87,10 +88,10 @@ def test_screening_agrees_with_integration():
     for preset, p in (("table1", 8.0), ("paper-calibrated", 2.0)):
         params = load_params(preset)
         screened = C.run_quantities(params, p, claims, screen=True)
-        assert screened.get("screened") and screened["n_events"] == 0
-        assert C.run_quantities(params, p, claims)["n_events"] == 0
+        assert screened.screened and screened.n_events == 0
+        assert C.run_quantities(params, p, claims).n_events == 0
     stick = C.run_quantities(load_params("table1-r0x10"), 8.0, claims, screen=True)
-    assert not stick.get("screened") and stick["n_events"] >= 3
+    assert not stick.screened and stick.n_events >= 3
 
 
 def test_loosened_solver_gives_the_same_claim_quantities():
@@ -100,7 +101,7 @@ def test_loosened_solver_gives_the_same_claim_quantities():
     loose = C.run_quantities(params, 6.0, claims)
     tight = C.run_quantities(params, 6.0, claims, solver={"rtol": 1e-8})
     for k in ("n_events", "recurrence", "thickness_drop", "stress_drop", "mu_peak", "loading_rate"):
-        assert loose[k] == pytest.approx(tight[k], rel=1e-3), k
+        assert loose.value(k) == pytest.approx(tight.value(k), rel=1e-3), k
 
 
 def test_distance_from_table1():
@@ -111,12 +112,12 @@ def test_distance_from_table1():
 
 def test_pareto_front_keeps_only_non_dominated_sets():
     def rec(n_met, n_changed, dist):
-        return dict(kind="eval", score=1.0, n_met=n_met, n_changed=n_changed, distance=dist, x={})
+        return Evaluation(score=1.0, n_met=n_met, n_changed=n_changed, distance=dist)
     recs = [rec(7, 3, 2.0), rec(7, 3, 1.0), rec(7, 5, 0.5), rec(6, 1, 0.3), rec(6, 2, 0.4), rec(5, 1, 0.1),
-            rec(8, 10, 3.0), dict(kind="eval", score=math.inf, n_met=-1, x={})]
-    front = [(r["n_met"], r["n_changed"], r["distance"]) for r in S.pareto(recs)]
+            rec(8, 10, 3.0), Evaluation(score=math.inf, n_met=-1)]
+    front = [(r.n_met, r.n_changed, r.distance) for r in S.pareto(recs)]
     # brute force: r is kept unless another record is at least as good in all three and better in one
-    cands = [(r["n_met"], r["n_changed"], r["distance"]) for r in recs[:-1]]
+    cands = [(r.n_met, r.n_changed, r.distance) for r in recs[:-1]]
     truth = sorted({c for c in cands if not any(o != c and o[0] >= c[0] and o[1] <= c[1] and o[2] <= c[2]
                                                     for o in cands)}, key=lambda c: (-c[0], c[1], c[2]))
     assert front == truth
@@ -140,16 +141,16 @@ def test_search_logs_every_evaluation_and_resumes(tmp_path):
     plan = [("r0", 1, ("r0",))]
     box = {"r0": (1e-3, 5e-3, True)}
     best = S.Search(claims, log, plan=plan, box=box, jobs=1).run(n_global=3, n_local=2, n_starts=1)
-    recs = [r for r in L.read_log(log) if r["kind"] == "eval"]
-    assert len([r for r in recs if r["phase"] == "global"]) == 4 and len(recs) >= 5  # 3 -> a power of two
-    assert best["n_met"] == max(r["n_met"] for r in recs)
+    recs = [r for r in L.read_log(log) if r.kind == "eval"]
+    assert len([r for r in recs if r.phase == "global"]) == 4 and len(recs) >= 5  # 3 -> a power of two
+    assert best.n_met == max(r.n_met for r in recs)
     n = len(recs)
     with open(log, "a") as fh:  # a truncated last line (killed run) is ignored
         fh.write('{"kind": "eval", "sta')
     S.Search(claims, log, plan=plan, box=box, jobs=1).run(n_global=3, n_local=2, n_starts=1)
-    recs = [r for r in L.read_log(log) if r["kind"] == "eval"]
+    recs = [r for r in L.read_log(log) if r.kind == "eval"]
     assert len(recs) == n  # nothing re-evaluated: global and Nelder-Mead steps come from the log
-    assert any(r["kind"] == "rate" and r["per_s"] > 0 for r in L.read_log(log))
+    assert any(isinstance(r, Rate) and r.per_s > 0 for r in L.read_log(log))
 
 
 def test_resume_refuses_a_log_of_another_search(tmp_path, capsys):
@@ -199,9 +200,9 @@ def test_scheduler_runs_the_global_stage_on_a_dask_cluster(tmp_path, capsys):
     assert _cli(claims_file, *argv, "--jobs", "1", "--log", tmp_path / "local.jsonl") == 0
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
         assert _cli(claims_file, *argv, "--scheduler", cl.scheduler_address, "--log", tmp_path / "dask.jsonl") == 0
-    local, remote = ([r for r in L.read_log(tmp_path / f) if r["kind"] == "eval"] for f in ("local.jsonl", "dask.jsonl"))
-    assert sorted((r["index"], r["score"]) for r in local) == sorted((r["index"], r["score"]) for r in remote)
-    assert any(r["kind"] == "rate" and r["workers"] == "dask" for r in L.read_log(tmp_path / "dask.jsonl"))
+    local, remote = ([r for r in L.read_log(tmp_path / f) if r.kind == "eval"] for f in ("local.jsonl", "dask.jsonl"))
+    assert sorted((r.index, r.score) for r in local) == sorted((r.index, r.score) for r in remote)
+    assert any(isinstance(r, Rate) and r.workers == "dask" for r in L.read_log(tmp_path / "dask.jsonl"))
 
 
 def _verdict():
@@ -268,13 +269,34 @@ def test_start_sets_are_evaluated_pruned_and_part_of_the_log_identity(tmp_path, 
     start = tmp_path / "start.json"
     start.write_text(json.dumps(load_params("table1-r0x10", {"p1": 2.5e3}).to_dict()))
     assert _cli(*argv, "--start", start) == 0
-    recs = [r for r in L.read_log(log) if r["kind"] == "eval"]
-    first = next(r for r in recs if r["stage"] == "start")
-    assert first["x"] == {"r0": pytest.approx(1.55e-3), "p1": pytest.approx(2.5e3)}
-    kept = {k for k, m in first["misfits"].items() if m == 0}
-    pruned = [r for r in recs if r["stage"] == "prune-start"]
+    recs = [r for r in L.read_log(log) if r.kind == "eval"]
+    first = next(r for r in recs if r.stage == "start")
+    assert first.x == {"r0": pytest.approx(1.55e-3), "p1": pytest.approx(2.5e3)}
+    kept = {k for k, m in first.misfits.items() if m == 0}
+    pruned = [r for r in recs if r.stage == "prune-start"]
     # resetting p1 keeps what r0 x 10 meets; resetting r0 (Table 1) loses stick-slip
-    assert any(r["x"]["p1"] == 2e3 and kept <= {k for k, m in r["misfits"].items() if m == 0} for r in pruned)
+    assert any(r.x["p1"] == 2e3 and kept <= {k for k, m in r.misfits.items() if m == 0} for r in pruned)
     capsys.readouterr()
     assert _cli(*argv, "--start", "table1") == 2
     assert "other --start sets" in capsys.readouterr().err
+
+
+def test_committed_logs_read_as_typed_records_and_write_back_every_key():
+    """The committed calibration logs (version 2, before records had ids, fewer keys) read as
+    typed records, and each record's JSON carries every key of its line with the same value:
+    the on-disk format is unchanged."""
+    import gzip
+
+    from stzlab.explore.records import Evaluation, Header, RunQuantities, from_json
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "reports" / "calibration" / "start_log.jsonl.gz"
+    lines = [json.loads(line) for line in gzip.decompress(path.read_bytes()).decode().splitlines()]
+    recs = [from_json(d) for d in lines]
+    assert isinstance(recs[0], Header) and recs[0].version == 2 and recs[0].id is None
+    evals = [r for r in recs if isinstance(r, Evaluation)]
+    assert evals and all(isinstance(q, RunQuantities) for r in evals for q in r.per_run.values())
+    for line, rec in zip(lines, recs):
+        back = rec.to_json()
+        assert {k: json.dumps(line[k], sort_keys=True) for k in line} == \
+            {k: json.dumps(back[k], sort_keys=True) for k in line}
+    assert from_json({"kind": "eval", "x": {}}).n_changed == 99 and from_json({"objective": 1.0}) is None

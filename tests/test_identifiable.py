@@ -11,6 +11,7 @@ import pytest
 from stzlab.errors import ParameterError
 from stzlab.explore import calibrate as C
 from stzlab.explore import stages as S
+from stzlab.explore.records import Evaluation, RunQuantities
 from stzlab.model import params as P
 from stzlab.model.params import identifiable_changes, load_params, preset_flags
 
@@ -94,11 +95,11 @@ def test_signed_distance_in_band_widths_and_relative_to_a_one_sided_bound():
 
 def test_graded_score_is_the_sum_of_squared_misfits_with_the_worst_run_signed():
     claims = C.Claims((4.0, 8.0), 5.0, 200.0, (C.Target("rec", "recurrence", (4.0, 8.0), 10.0, 20.0),))
-    per_run = {"4.0": {"recurrence": 25.0}, "8.0": {"recurrence": 8.0}}
+    per_run = {"4.0": RunQuantities(recurrence=25.0), "8.0": RunQuantities(recurrence=8.0)}
     out = C.score(per_run, claims)
-    assert out["distances"]["rec"] == pytest.approx(0.5)  # 4 MPa is worse than 8 MPa (-0.2)
-    assert out["score"] == pytest.approx(((0.5 + 0.2) / 2) ** 2)
-    assert S.criterion(out["score"], 2) == pytest.approx(out["score"] + 2 * S.CHANGE_PENALTY)
+    assert out.distances["rec"] == pytest.approx(0.5)  # 4 MPa is worse than 8 MPa (-0.2)
+    assert out.score == pytest.approx(((0.5 + 0.2) / 2) ** 2)
+    assert S.criterion(out.score, 2) == pytest.approx(out.score + 2 * S.CHANGE_PENALTY)
 
 
 def _params_cli(*argv):
@@ -120,7 +121,7 @@ def test_params_cli_shows_classes_counts_and_flags():
 
 def test_the_stated_rule_trades_closeness_for_parsimony():
     def rec(score, n_changed, n_met=3):
-        return {"score": score, "n_changed": n_changed, "n_met": n_met, "distance": 1.0}
+        return Evaluation(score=score, n_changed=n_changed, n_met=n_met, distance=1.0)
     # one more change pays only when it brings Σ misfit² down by more than CHANGE_PENALTY
     close, simple = rec(0.5, 3), rec(0.5 + S.CHANGE_PENALTY * 0.9, 2)
     assert min([close, simple], key=S.simplest_key) is simple
@@ -142,9 +143,9 @@ def _verdict_module():
 
 def test_graded_front_and_the_margin_of_the_preset_choice():
     V = _verdict_module()
-    recs = [{"score": s, "n_changed": n} for s, n in ((9.0, 0), (3.0, 1), (4.0, 1), (3.5, 2), (0.1, 3), (0.2, 4))]
-    assert [(r["score"], r["n_changed"]) for r in V.graded_front(recs)] == [(9.0, 0), (3.0, 1), (0.1, 3)]
+    recs = [Evaluation(score=s, n_changed=n) for s, n in ((9.0, 0), (3.0, 1), (4.0, 1), (3.5, 2), (0.1, 3), (0.2, 4))]
+    assert [(r.score, r.n_changed) for r in V.graded_front(recs)] == [(9.0, 0), (3.0, 1), (0.1, 3)]
     core = {c: 0.0 for c in V.CORE}
-    at_edge = {"misfits": core, "per_run": {"8.0": {"recurrence": 10.1}}}
-    inside = {"misfits": core, "per_run": {"8.0": {"recurrence": 10.5}}}
+    at_edge = Evaluation(misfits=core, per_run={"8.0": RunQuantities(recurrence=10.1)})
+    inside = Evaluation(misfits=core, per_run={"8.0": RunQuantities(recurrence=10.5)})
     assert not V.robust(at_edge) and V.robust(inside)

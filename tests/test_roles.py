@@ -3,6 +3,7 @@
 import json
 
 from stzlab.explore import calibrate as C
+from stzlab.explore.records import RunQuantities
 from stzlab.paper import claims as K
 from stzlab.paper.protocols import repository_path
 from stzlab.paper.reproduce import claims_html, role_summary
@@ -44,9 +45,9 @@ def test_claim_tables_name_real_calibration_targets_and_the_preset_its_true_targ
 def test_scores_count_targets_and_report_predictions():
     claims = C.Claims((8.0,), 5.0, 200.0, (C.Target("a", "recurrence", (8.0,), 10.0, 20.0),
                                            C.Target("b", "thickness_drop", (8.0,), 9.0, 15.0, role="prediction")))
-    out = C.score({"8.0": {"recurrence": 12.0, "thickness_drop": 30.0}}, claims)
-    assert out["passed"] and out["score"] == 0.0 and out["n_met"] == 1 and out["predictions_met"] == 0
-    assert out["distances"]["b"] == 2.5  # 15 µm over, in 6 µm band widths
+    out = C.score({"8.0": RunQuantities(recurrence=12.0, thickness_drop=30.0)}, claims)
+    assert out.passed and out.score == 0.0 and out.n_met == 1 and out.predictions_met == 0
+    assert out.distances["b"] == 2.5  # 15 µm over, in 6 µm band widths
 
 
 def test_index_html_shows_both_roles():

@@ -42,9 +42,9 @@ def test_every_path_reports_the_same_late_event_statistics(run, tmp_path):
 
     for key in ("n_late", "recurrence", "stress_drop", "thickness_drop", "mu_peak"):
         assert scene[key] == pytest.approx(ref[key], rel=1e-6), key
-    assert cal["n_events"] == ref["n_late"]
+    assert cal.n_events == ref["n_late"]
     for key in ("recurrence", "stress_drop", "thickness_drop"):
-        assert cal[key] == pytest.approx(ref[key], rel=1e-6), key
+        assert cal.value(key) == pytest.approx(ref[key], rel=1e-6), key
     assert row["n_late"] == ref["n_late"] and row["recurrence"] == pytest.approx(ref["recurrence"], rel=1e-6)
     assert row["recurrence_cv"] == pytest.approx(ref["recurrence_cv"], rel=1e-6, abs=1e-12)
     assert row["stress_drop"] == pytest.approx(ref["stress_drop"], rel=1e-6)

@@ -136,11 +136,11 @@ def run(args):
         search.close()
     if best is None:
         raise ParameterError("no parameter set of the search was valid (check --vary/--range and --param)")
-    params = load_params(args.params, {**base_over, **best["x"]})
+    params = load_params(args.params, {**base_over, **best.x})
     if args.out:
         fitted = [t.name for t in claims.targets if t.role == "target"]
         doc = {"_description": f"best set of `stzlab calibrate {args.targets}` (lowest criterion), meeting "
-                               f"{best['n_met']} of {len(fitted)} targets ({best['n_changed']} identifiable changes)",
+                               f"{best.n_met} of {len(fitted)} targets ({best.n_changed} identifiable changes)",
                "_calibrated_on": fitted, **params.to_dict()}
         write_json(doc, args.out)
     report(search, best, claims)
@@ -150,20 +150,20 @@ def run(args):
 def report(search, best, claims):
     recs = L.read_log(search.log)
     rate = L.rates(recs)
-    n = sum(r.get("kind") == "eval" for r in recs)
+    n = sum(r.kind == "eval" for r in recs)
     n_fit = sum(t.role == "target" for t in claims.targets)
     print(f"stzlab calibrate: {n} evaluations logged in {search.log} ({rate['per_s']:.3g} per s in this log's batches); "
-          f"best set (criterion {S.criterion(best['score'], best['n_changed']):.3g} = graded distance "
-          f"{best['score']:.3g} + {S.CHANGE_PENALTY:g} x {best['n_changed']} identifiable changes) meets "
-          f"{best['n_met']} of {n_fit} targets and {best.get('predictions_met', 0)} of {len(claims.targets) - n_fit} "
-          f"predictions ({best['distance']:.3g} decades from Table 1)", file=sys.stderr)
+          f"best set (criterion {S.criterion(best.score, best.n_changed):.3g} = graded distance "
+          f"{best.score:.3g} + {S.CHANGE_PENALTY:g} x {best.n_changed} identifiable changes) meets "
+          f"{best.n_met} of {n_fit} targets and {best.predictions_met} of {len(claims.targets) - n_fit} "
+          f"predictions ({best.distance:.3g} decades from Table 1)", file=sys.stderr)
     roles = {t.name: t.role for t in claims.targets}
-    for name, m in best["misfits"].items():
-        d = best.get("distances", {}).get(name, float("nan"))
+    for name, m in best.misfits.items():
+        d = best.distances[name] if name in best.distances else float("nan")
         print(f"  {'ok ' if m == 0 else 'MISS'} [{roles.get(name, 'target')}] {name}: misfit {m:.3g}, "
               f"signed distance {d:.3g}", file=sys.stderr)
-    front = [{"n_met": r["n_met"], "n_changed": r["n_changed"], "distance": r["distance"], "x": r["x"],
-              "stage": r["stage"]} for r in S.pareto(search.records)]
-    json.dump({"x": best["x"], "n_met": best["n_met"], "n_changed": best["n_changed"], "distance": best["distance"],
-               "score": best["score"], "misfits": best["misfits"], "pareto": front}, sys.stdout, indent=1, default=float)
+    front = [{"n_met": r.n_met, "n_changed": r.n_changed, "distance": r.distance, "x": r.x,
+              "stage": r.stage} for r in S.pareto(search.records)]
+    json.dump({"x": best.x, "n_met": best.n_met, "n_changed": best.n_changed, "distance": best.distance,
+               "score": best.score, "misfits": best.misfits, "pareto": front}, sys.stdout, indent=1, default=float)
     print()

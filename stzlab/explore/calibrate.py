@@ -25,6 +25,7 @@ from ..model.params import PARAMETER_RANGES
 from ..events import late_statistics, loading_slopes, native_catalogue, recurrence_slope, stick_mask
 from ..loading import constant_rate
 from ..integrate import simulate
+from .records import RUN_QUANTITIES, Evaluation, RunQuantities, Score
 
 #: quantities a target can constrain, with their unit (docs/reproduction.md)
 QUANTITIES = {
@@ -44,8 +45,13 @@ QUANTITIES = {
 }
 #: a target's role: calibrated on ("target", scored) or held out ("prediction", reported only)
 ROLES = ("target", "prediction")
-#: quantities computed across the runs of a target, not per run
-CROSS_RUN = ("recurrence_slope", "chi_drop_spread")
+#: quantities computed across the runs of a target, not per run: {quantity: the per-run quantity it is computed from}
+CROSS_RUN = {"recurrence_slope": "recurrence", "chi_drop_spread": "chi_drop"}
+assert set(QUANTITIES) == set(RUN_QUANTITIES) | set(CROSS_RUN)
+#: what a target file's [runs] table and [[target]] entries default to
+RUNS_DEFAULTS = {"velocity": 5.0, "duration": 200.0}
+TARGET_DEFAULTS = {"quantity": None, "velocity": None, "tolerance": 0.0, "group": "paper", "role": "target",
+                   "source": ""}
 
 #: the solver settings of a calibration: radau5 at rtol 1e-6 gives the same claim quantities
 #: to 4 digits as the default 1e-8 at half the cost (docs/reproduction.md); output every 0.05 s;
@@ -155,15 +161,16 @@ def _read(path):
 
 
 def _runs(path, doc):
-    runs = doc.get("runs", {})
-    if not isinstance(runs, dict) or not isinstance(runs.get("normal_stress"), list):
+    runs = doc["runs"] if "runs" in doc else {}
+    if not isinstance(runs, dict) or not isinstance(runs["normal_stress"] if "normal_stress" in runs else None, list):
         raise ParameterError(f"{path}: [runs] needs normal_stress = [MPa, ...] and numeric velocity, duration")
     if "transient" in runs:
         raise ParameterError(f"{path}: [runs] transient: late events are the events after the first "
                              f"(docs/events.md §Statistics); remove the key")
+    runs = {**RUNS_DEFAULTS, **runs}
     pressures = tuple(_number(p, f"{path}: [runs] normal_stress") for p in runs["normal_stress"])
-    velocity = _number(runs.get("velocity", 5.0), f"{path}: [runs] velocity [µm/s]")
-    duration = _number(runs.get("duration", 200.0), f"{path}: [runs] duration [s]")
+    velocity = _number(runs["velocity"], f"{path}: [runs] velocity [µm/s]")
+    duration = _number(runs["duration"], f"{path}: [runs] duration [s]")
     if not pressures or min(pressures) <= 0 or velocity <= 0 or duration <= 0:
         raise ParameterError(f"{path}: [runs] must have positive normal stresses, velocity and duration")
     for name, value in [("normal_stress", p) for p in pressures] + [("velocity", velocity)]:
@@ -178,16 +185,17 @@ def _runs(path, doc):
 def _target(where, t, pressures):
     if not isinstance(t, dict):
         raise ParameterError(f"{where}: each [[target]] must be a table, got {t!r}")
-    q = t.get("quantity")
+    t = {**TARGET_DEFAULTS, "runs": list(pressures), **t}
+    q = t["quantity"]
     if q not in QUANTITIES:
         raise ParameterError(f"{where}: unknown quantity {q!r}; known: {', '.join(QUANTITIES)}")
-    v = t.get("velocity")
+    v = t["velocity"]
     v = None if v is None else _number(v, f"{where}: velocity [µm/s]")
     if v is not None and v <= 0:
         raise ParameterError(f"{where}: velocity {v:g} µm/s must be > 0")
     if v is not None and units.implausible("velocity", v):
         raise ParameterError(f"{where}: velocity {units.implausible('velocity', v)}; give µm/s")
-    runs = t.get("runs", list(pressures))
+    runs = t["runs"]
     if not isinstance(runs, list) or not runs:
         raise ParameterError(f"{where}: runs must be a non-empty list of normal stresses [MPa]")
     tr = tuple(_number(p, f"{where}: runs") for p in runs)
@@ -198,31 +206,30 @@ def _target(where, t, pressures):
     elif min(tr) <= 0:
         raise ParameterError(f"{where}: runs must be positive normal stresses [MPa]")
     if "value" in t:
-        value, tol = _number(t["value"], f"{where}: value"), _number(t.get("tolerance", 0.0), f"{where}: tolerance")
+        value, tol = _number(t["value"], f"{where}: value"), _number(t["tolerance"], f"{where}: tolerance")
         lo, hi = value - abs(tol), value + abs(tol)
     else:
-        lo = _number(t.get("min", -math.inf), f"{where}: min") if "min" in t else -math.inf
-        hi = _number(t.get("max", math.inf), f"{where}: max") if "max" in t else math.inf
+        lo = _number(t["min"], f"{where}: min") if "min" in t else -math.inf
+        hi = _number(t["max"], f"{where}: max") if "max" in t else math.inf
     if not lo <= hi or (lo == -math.inf and hi == math.inf):
         raise ParameterError(f"{where}: give min and/or max, or value and tolerance, with min <= max")
-    group = t.get("group", "paper")
+    group = t["group"]
     if not isinstance(group, str) or not group:
         raise ParameterError(f"{where}: group must be a name")
-    role = t.get("role", "target")
+    role = t["role"]
     if role not in ROLES:
         raise ParameterError(f"{where}: role {role!r} must be one of {', '.join(ROLES)}")
-    return Target(str(t.get("name", q)), q, tr, lo, hi, str(t.get("source", "")), v, group, role)
+    return Target(str(t["name"] if "name" in t else q), q, tr, lo, hi, str(t["source"]), v, group, role)
 
 
 def load_targets(path):
     """Claims from a TOML target file; every problem is reported with the file and target."""
     doc = _read(path)
     pressures, velocity, duration = _runs(path, doc)
-    entries = doc.get("target", [])
+    entries = doc["target"] if "target" in doc else []
     if not isinstance(entries, list):
         raise ParameterError(f"{path}: target must be an array of tables ([[target]] entries), got {entries!r}")
-    targets = [_target(f"{path}: target {i + 1} ({t.get('name', 'unnamed') if isinstance(t, dict) else t!r})", t,
-                       pressures) for i, t in enumerate(entries)]
+    targets = [_target(f"{path}: target {i + 1} ({_entry_name(t)})", t, pressures) for i, t in enumerate(entries)]
     if not targets:
         raise ParameterError(f"{path}: no [[target]] entries")
     names = [t.name for t in targets]
@@ -232,8 +239,9 @@ def load_targets(path):
     return Claims(pressures, velocity, duration, tuple(targets), str(path))
 
 
-def _nan_quantities():
-    return {k: math.nan for k in QUANTITIES if k not in CROSS_RUN}
+def _entry_name(t):
+    """How a [[target]] entry is named in a message: its name, 'unnamed', or the value itself."""
+    return (t["name"] if "name" in t else "unnamed") if isinstance(t, dict) else repr(t)
 
 
 def _screened(params, normal_stress, velocity):
@@ -245,30 +253,26 @@ def _screened(params, normal_stress, velocity):
 
 
 def run_quantities(params, normal_stress, claims, velocity=None, screen=False, solver=None):
-    """Every per-run quantity of QUANTITIES for one run at normal_stress [MPa], velocity [µm/s].
+    """Every per-run quantity (a RunQuantities) for one run at normal_stress [MPa], velocity [µm/s].
 
     screen: skip the integration when the linear-stability prediction says stable (the run
     then has 0 events and the event quantities are undefined; ``screened`` is True).
     """
     velocity = velocity or claims.velocity
     solver = {**SOLVER, **(solver or {})}
-    q = _nan_quantities()
     if screen and _screened(params, normal_stress, velocity):
-        q.update(n_events=0.0, screened=True)
-        return q
+        return RunQuantities(n_events=0.0, screened=True)
     load = constant_rate(velocity=velocity, normal_stress=normal_stress, duration=claims.duration)
     res = simulate(params, load, method=solver["method"], rtol=solver["rtol"], dt=solver["dt"],
                    max_steps=solver["max_steps"])
     if not res.ok:
-        q["failed"] = res.message
-        return q
-    q.update(_event_quantities(res, params, normal_stress, velocity))
-    return q
+        return RunQuantities(failed=res.message)
+    return RunQuantities(**_event_quantities(res, params, normal_stress, velocity))
 
 
 def _event_quantities(res, params, normal_stress, velocity):
     """Quantities from the model-native catalogue with :mod:`stzlab.events.stats` (late =
-    after the first event) and the simulated plastic rate."""
+    after the first event) and the simulated plastic rate: {quantity: value} of those defined."""
     cat = native_catalogue(res)
     st = late_statistics(cat)
     q = {"n_events": float(st["n_late"])}
@@ -296,11 +300,10 @@ def cross_run(quantity, points):
 
 
 def evaluate(params, claims, screen=False, solver=None):
-    """Quantities per run, misfit per target, claims met per group and the total score
-    (sum of squared misfits)."""
+    """An Evaluation: quantities per run, misfit per target, claims met per group and the total
+    score (sum of squared misfits)."""
     per_run = {key: run_quantities(params, p, claims, v, screen, solver) for key, (p, v) in claims.runs.items()}
-    return dict(per_run=per_run, **score(per_run, claims),
-                screened=sum(bool(q.get("screened")) for q in per_run.values()))
+    return Evaluation(per_run=per_run, screened=sum(q.screened for q in per_run.values())).rescored(score(per_run, claims))
 
 
 def worst_distance(distances):
@@ -312,27 +315,27 @@ def worst_distance(distances):
 
 def score(per_run, claims):
     """Misfits, signed distances (worst run), claims met and score of per-run quantities
-    ({run key: quantities}) against ``claims``; a logged evaluation can be re-scored against
+    ({run key: RunQuantities}) against ``claims``, a Score; a logged evaluation can be re-scored against
     edited targets this way. The score is the graded total Σ misfit² over the targets of role
     "target" (misfit: mean over runs of the distance outside the bounds in band widths; 2 when
     undefined); ``n_met`` counts those met and ``passed`` says all are, ``predictions_met``
     counts the held-out claims met, ``met`` every claim met per group."""
     cross, misfits, distances = {}, {}, {}
     for tg in claims.targets:
-        base = {"recurrence_slope": "recurrence", "chi_drop_spread": "chi_drop"}.get(tg.quantity)
-        if base:
-            value = cross_run(tg.quantity, [(p, per_run[k][base]) for p, k in zip(tg.runs, tg.run_keys)])
+        if tg.quantity in CROSS_RUN:
+            base = CROSS_RUN[tg.quantity]
+            value = cross_run(tg.quantity, [(p, per_run[k].value(base)) for p, k in zip(tg.runs, tg.run_keys)])
             cross[tg.name] = value
             misfits[tg.name] = tg.misfit(value)
             distances[tg.name] = tg.signed_distance(value)
         else:
-            values = [per_run[k][tg.quantity] for k in tg.run_keys]
+            values = [per_run[k].value(tg.quantity) for k in tg.run_keys]
             misfits[tg.name] = float(np.mean([tg.misfit(v) for v in values]))
             distances[tg.name] = worst_distance([tg.signed_distance(v) for v in values])
     slope = next((cross[t.name] for t in claims.targets if t.quantity == "recurrence_slope"), math.nan)
     met = {g: sum(misfits[t.name] == 0 for t in claims.targets if t.group == g) for g in claims.groups}
     fitted = [t.name for t in claims.targets if t.role == "target"]
     held = [t.name for t in claims.targets if t.role == "prediction"]
-    return dict(recurrence_slope=slope, cross=cross, misfits=misfits, distances=distances, met=met,
+    return Score(recurrence_slope=slope, cross=cross, misfits=misfits, distances=distances, met=met,
                 n_met=sum(misfits[n] == 0 for n in fitted), predictions_met=sum(misfits[n] == 0 for n in held),
                 score=float(sum(misfits[n] ** 2 for n in fitted)), passed=all(misfits[n] == 0 for n in fitted))

@@ -11,6 +11,7 @@ every line, so records pasted from another search's log are refused too (naming 
 Logs of version 2 (before ids) still resume, with the header check only.
 """
 
+import dataclasses
 import gzip
 import hashlib
 import json
@@ -19,6 +20,7 @@ import os
 import pathlib
 
 from ..errors import ParameterError
+from .records import Header, Rate, from_json
 
 VERSION = 3
 #: logs of the version before record ids: they resume (their records carry no id to check)
@@ -32,17 +34,16 @@ def header(claims, plan, box, params, overrides, solver, seed, screen, starts=()
     """The header line: what the log belongs to (targets digest, plan, parameters, solver,
     seed, screening, start sets) and its ``id``."""
     digest = hashlib.sha256(pathlib.Path(claims.path).read_bytes()).hexdigest() if claims.path else ""
-    head = {"kind": "header", "version": VERSION, "targets": str(claims.path), "targets_sha256": digest,
-            "plan": [{"stage": s, "level": lv, "box": {n: list(box[n]) for n in names}} for s, lv, names in plan],
-            "params": params.to_dict(), "overrides": {k: str(v) for k, v in overrides.items()},
-            "solver": dict(solver), "seed": seed, "screen": bool(screen), "starts": list(starts)}
-    head["id"] = log_id(head)
-    return head
+    head = Header(version=VERSION, targets=str(claims.path), targets_sha256=digest,
+                  plan=[{"stage": s, "level": lv, "box": {n: list(box[n]) for n in names}} for s, lv, names in plan],
+                  params=params.to_dict(), overrides={k: str(v) for k, v in overrides.items()},
+                  solver=dict(solver), seed=seed, screen=bool(screen), starts=list(starts))
+    return dataclasses.replace(head, id=log_id(head))
 
 
 def log_id(head):
     """Digest of the header fields a resume checks (CHECKED): the id every record carries."""
-    text = json.dumps({k: _normal(head.get(k)) for k in CHECKED}, sort_keys=True)
+    text = json.dumps({k: _normal(getattr(head, k)) for k in CHECKED}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -62,21 +63,17 @@ def open_log(path, head):
         return path
     with open(path, "rb") as fh:
         first = fh.readline()
-    try:
-        old = json.loads(first)
-    except (json.JSONDecodeError, UnicodeDecodeError):
-        old = None
-    if not isinstance(old, dict) or old.get("kind") != "header":
+    old = _parse(first)
+    if not isinstance(old, Header):
         raise ParameterError(f"--log {path}: not a calibration log (no header line); give a new --log file")
-    if old.get("version") not in (VERSION, LEGACY):
-        raise ParameterError(f"--log {path}: written by calibration log version {old.get('version')}, "
+    if old.version not in (VERSION, LEGACY):
+        raise ParameterError(f"--log {path}: written by calibration log version {old.version}, "
                              f"this is version {VERSION}; give a new --log file")
-    new = _normal(head)
     for key, what in CHECKED.items():
-        if _normal(old.get(key)) != new[key]:
+        if _normal(getattr(old, key)) != _normal(getattr(head, key)):
             raise ParameterError(f"--log {path}: written for other {what} than this run; resume only with the same "
                                  "targets, --vary/--range, --params/--param, solver and --seed, or give a new --log")
-    _check_records(path, old.get("id"))  # a legacy header has none, nor have its records
+    _check_records(path, old.id)  # a legacy header has none, nor have its records
     _drop_partial_line(path)
     return path
 
@@ -87,13 +84,10 @@ def _check_records(path, head_id):
     with open(path, "rb") as fh:
         lines = fh.read().split(b"\n")[1:-1]  # the last piece is empty or an unfinished line
     for n, line in enumerate(lines, start=2):
-        try:
-            rec = json.loads(line)
-        except (json.JSONDecodeError, UnicodeDecodeError):
-            rec = None
-        if not isinstance(rec, dict) or rec.get("kind") == "header" or rec.get("log") != head_id:
-            why = ("is not a JSON record" if not isinstance(rec, dict) else
-                   "is a second header" if rec.get("kind") == "header" else
+        rec = _parse(line)
+        if rec is None or isinstance(rec, Header) or rec.log != head_id:
+            why = ("is not a record of a calibration log" if rec is None else
+                   "is a second header" if isinstance(rec, Header) else
                    "is a record of another search (its log id differs from the header's)")
             raise ParameterError(f"--log {path}: line {n} {why}; a log resumes only with the records its own "
                                  "search wrote: give a new --log")
@@ -107,34 +101,49 @@ def _drop_partial_line(path):
             fh.truncate(data.rfind(b"\n") + 1)
 
 
-def read_log(path):
-    """Records of a calibration log after its header (a ``.gz`` log is read compressed); a
-    truncated last line is ignored."""
+def _parse(line):
+    """The typed record of one log line (records.from_json), None when it is not one."""
+    try:
+        return from_json(json.loads(line))
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return None
+
+
+def read_lines(path):
+    """Every JSON object of a JSON-lines file (a ``.gz`` file is read compressed); lines that
+    are not JSON (a truncated last line) are skipped. The boundary for logs of other tools."""
     path = pathlib.Path(path)
     if not path.exists():
         return []
-    recs = []
     text = gzip.decompress(path.read_bytes()).decode() if path.suffix == ".gz" else path.read_text()
+    out = []
     for line in text.splitlines():
         try:
-            recs.append(json.loads(line))
+            out.append(json.loads(line))
         except json.JSONDecodeError:
             continue
-    return [r for r in recs if r.get("kind") != "header"]
+    return out
+
+
+def read_log(path):
+    """Typed records (records.Evaluation, Rate, Stop) of a calibration log after its header (a
+    ``.gz`` log is read compressed); a truncated last line is ignored."""
+    recs = [from_json(doc) for doc in read_lines(path)]
+    return [r for r in recs if r is not None and not isinstance(r, Header)]
 
 
 def read_header(path):
     with open(path) as fh:
-        return json.loads(fh.readline())
+        return _parse(fh.readline())
 
 
 def append(path, rec):
     """Append one record (a line) to the log, flushed to disk; a record other than the
     header is stamped with the header's id (``log``)."""
-    if rec.get("kind") != "header":
-        rec = {**rec, "log": read_header(path).get("id")}
+    if not isinstance(rec, Header):
+        rec = dataclasses.replace(rec, log=read_header(path).id)
     with open(path, "a") as fh:
-        fh.write(json.dumps(rec, default=float, allow_nan=True) + "\n")
+        fh.write(json.dumps(rec.to_json(), default=float, allow_nan=True) + "\n")
         fh.flush()
         os.fsync(fh.fileno())
 
@@ -146,6 +155,6 @@ def x_key(x):
 
 def rates(records):
     """Evaluations per second over the ``rate`` records (total evaluations / total wall)."""
-    rs = [r for r in records if r.get("kind") == "rate"]
-    n, wall = sum(r["n"] for r in rs), sum(r["wall"] for r in rs)
+    rs = [r for r in records if isinstance(r, Rate)]
+    n, wall = sum(r.n for r in rs), sum(r.wall for r in rs)
     return {"evaluations": n, "wall": wall, "per_s": n / wall if wall > 0 else math.nan}

@@ -12,15 +12,18 @@ from Table 1 (decades). Every evaluation goes to a JSON-lines log whose first li
 what the log belongs to (:mod:`stzlab.explore.calibration_log`); a rerun resumes.
 """
 
+import dataclasses
 import itertools
 import json
 import math
 import time
+from typing import NamedTuple
 
 from ..errors import StzlabError
 from ..model.params import DEGENERATE, check_independent, identifiable_changes, load_params
 from . import calibrate as C
 from . import calibration_log as L
+from .records import Evaluation, Rate, Stop
 from ..parallel import parallel_map, worker_pool
 
 OPEN, B_PARAMS, P_PARAMS, BOX = C.OPEN, C.B_PARAMS, C.P_PARAMS, C.BOX
@@ -91,29 +94,41 @@ def criterion(score, n_changed):
 
 def rank_key(rec):
     """Sort key: most claims met, then lowest score, fewest changes, shortest distance."""
-    return (-rec.get("n_met", -1), rec.get("score", math.inf), rec.get("n_changed", 99), rec.get("distance", math.inf))
+    return (-rec.n_met, rec.score, rec.n_changed, rec.distance)
 
 
 def simplest_key(rec):
     """Sort key for the search's best set: lowest :func:`criterion`, then most claims met,
     fewest changes, shortest distance."""
-    return (criterion(rec.get("score", math.inf), rec.get("n_changed", 99)), -rec.get("n_met", -1),
-            rec.get("n_changed", 99), rec.get("distance", math.inf))
+    return (criterion(rec.score, rec.n_changed), -rec.n_met, rec.n_changed, rec.distance)
+
+
+class Task(NamedTuple):
+    """One parameter set to evaluate, with all a worker needs."""
+    stage: str
+    phase: str
+    index: int
+    x: dict                 # the varied parameters' values (SI, Table 1's units)
+    base_spec: str          # preset or parameter file the values apply to
+    base_over: dict         # further overrides of the base
+    claims: object          # explore.calibrate.Claims
+    screen: bool            # skip runs the linear-stability prediction calls stable
+    solver: dict            # explore.calibrate.SOLVER settings
 
 
 def evaluate_point(task):
-    """Worker: one parameter set -> one log record (an invalid set is a record with an error)."""
-    stage, phase, index, x, base_spec, base_over, claims, screen, solver = task
+    """Worker: one Task -> one Evaluation (an invalid set is a record with an error)."""
     t0, c0 = time.perf_counter(), time.process_time()
-    rec = dict(kind="eval", stage=stage, phase=phase, index=index, x=x)
+    where = dict(stage=task.stage, phase=task.phase, index=task.index, x=task.x)
     try:
-        params = load_params(base_spec, {**base_over, **x})
+        params = load_params(task.base_spec, {**task.base_over, **task.x})
     except StzlabError as exc:
-        return dict(rec, score=math.inf, n_met=-1, error=str(exc), wall=time.perf_counter() - t0)
-    rec["n_changed"], rec["distance"] = distance(params)
-    out = C.evaluate(params, claims, screen=screen, solver=solver)
-    rec["criterion"] = criterion(out["score"], rec["n_changed"])
-    return dict(rec, wall=time.perf_counter() - t0, cpu=time.process_time() - c0, **out)
+        return Evaluation(**where, score=math.inf, n_met=-1, error=str(exc), wall=time.perf_counter() - t0)
+    n_changed, dist = distance(params)
+    out = C.evaluate(params, task.claims, screen=task.screen, solver=task.solver)
+    return dataclasses.replace(out, **where, n_changed=n_changed, distance=dist,
+                               criterion=criterion(out.score, n_changed),
+                               wall=time.perf_counter() - t0, cpu=time.process_time() - c0)
 
 
 def sobol_points(box, n, seed=0):
@@ -144,8 +159,8 @@ class Search:
         header = L.header(claims, self.plan, self.box, load_params(base_spec, self.base_over), self.base_over,
                           self.solver, seed, screen, self.starts)
         self.log = L.open_log(log_path, header)
-        self.records = [r for r in L.read_log(log_path) if r.get("kind") == "eval"]
-        self.cache = {(r["stage"], L.x_key(r["x"])): r for r in self.records}
+        self.records = [r for r in L.read_log(log_path) if isinstance(r, Evaluation)]
+        self.cache = {(r.stage, L.x_key(r.x)): r for r in self.records}
         self.client, self._pool = None, None
         if scheduler is not None:
             from distributed import Client
@@ -169,12 +184,13 @@ class Search:
             self.client.close()
 
     def task(self, stage, phase, index, x):
-        return (stage, phase, index, x, self.base_spec, self.base_over, self.claims, self.screen, self.solver)
+        return Task(stage, phase, index, x, self.base_spec, self.base_over, self.claims, self.screen, self.solver)
 
     def run_many(self, stage, phase, xs, start_index=0, parallel=True):
         """Evaluate the sets ``xs`` (cached ones are not re-evaluated); records in order.
         parallel=False evaluates in this process (the serial Nelder-Mead steps)."""
-        out = [self.cache.get((stage, L.x_key(x))) for x in xs]
+        keys = [(stage, L.x_key(x)) for x in xs]
+        out = [self.cache[k] if k in self.cache else None for k in keys]
         todo = [(i, self.task(stage, phase, start_index + i, x)) for i, x in enumerate(xs) if out[i] is None]
         t0, n_runs, n_screened = time.perf_counter(), 0, 0
         jobs, scheduler = (self.jobs, self.client) if parallel else (1, None)
@@ -182,13 +198,13 @@ class Search:
         for j, rec in parallel_map(evaluate_point, [t for _, t in todo], jobs, scheduler, pool):
             out[todo[j][0]] = rec
             self._keep(rec)
-            n_runs += len(rec.get("per_run", {}))
-            n_screened += rec.get("screened", 0)
+            n_runs += len(rec.per_run)
+            n_screened += rec.screened
             if self.progress and parallel:
                 self.progress(stage, phase, len(todo))
         if todo:
             wall = time.perf_counter() - t0
-            L.append(self.log, dict(kind="rate", stage=stage, phase=phase, n=len(todo), wall=wall,
+            L.append(self.log, Rate(stage=stage, phase=phase, n=len(todo), wall=wall,
                                     per_s=len(todo) / wall if wall > 0 else math.inf, runs=n_runs,
                                     screened_runs=n_screened, workers=self.workers() if parallel else 1))
         return out
@@ -201,7 +217,7 @@ class Search:
     def _keep(self, rec):
         L.append(self.log, rec)
         self.records.append(rec)
-        self.cache[(rec["stage"], L.x_key(rec["x"]))] = rec
+        self.cache[(rec.stage, L.x_key(rec.x))] = rec
 
     def stage_box(self, names):
         return {n: self.box[n] for n in names}
@@ -211,9 +227,9 @@ class Search:
         d_max = max(len(n) for _, _, n in self.plan)
         pts = sobol_points(box, stage_size(n_global, len(names), d_max), self.seed)
         recs = self.run_many(name, "global", pts)
-        starts = sorted((r for r in recs if math.isfinite(r["score"])), key=rank_key)[:n_starts]
+        starts = sorted((r for r in recs if math.isfinite(r.score)), key=rank_key)[:n_starts]
         for k, start in enumerate(starts):
-            if start["score"] > 0 and n_local > 0:
+            if start.score > 0 and n_local > 0:
                 self.local(name, box, start, n_local, k)
 
     def local(self, stage, box, start, max_nfev, k):
@@ -222,7 +238,7 @@ class Search:
 
         pars = lmfit.Parameters()
         for n, (lo, hi, log) in box.items():
-            v = min(max(start["x"][n], lo), hi)
+            v = min(max(start.x[n], lo), hi)
             pars.add(f"log_{n}" if log else n, value=math.log(v) if log else v,
                      min=math.log(lo) if log else lo, max=math.log(hi) if log else hi)
         count = [0]
@@ -231,49 +247,49 @@ class Search:
             x = {n: (math.exp(p[f"log_{n}"].value) if log else p[n].value) for n, (_, _, log) in box.items()}
             rec = self.run_many(stage, f"local{k}", [x], start_index=count[0], parallel=False)[0]
             count[0] += 1
-            return rec["score"] + 1e-4 * rec.get("distance", 0.0) if math.isfinite(rec["score"]) else 1e6
+            return rec.score + 1e-4 * rec.distance if math.isfinite(rec.score) else 1e6
 
         lmfit.minimize(objective, pars, method="nelder", max_nfev=max_nfev)
 
     def prune(self, level, names):
         """Prune the level's best set (:meth:`prune_record`)."""
         level_stages = {s for s, lv, _ in self.plan if lv == level}
-        pool = [r for r in self.records if r["stage"] in level_stages | {f"prune{level}"} and math.isfinite(r["score"])]
+        pool = [r for r in self.records if r.stage in level_stages | {f"prune{level}"} and math.isfinite(r.score)]
         return self.prune_record(min(pool, key=rank_key), names, f"prune{level}") if pool else None
 
     def prune_record(self, best, names, stage):
         """Reset changed parameters of ``best`` to Table 1, one at a time, while every claim it
         meets still holds (of the resets that keep them, the best ranked is kept; repeat)."""
         ref = load_params(REFERENCE)
-        keep = {k for k, m in best["misfits"].items() if m == 0}
-        x = {n: best["x"].get(n, getattr(ref, n)) for n in names}
+        keep = {k for k, m in best.misfits.items() if m == 0}
+        x = {n: best.x[n] if n in best.x else getattr(ref, n) for n in names}
         while True:
             changed = [n for n in names if abs(x[n] - getattr(ref, n)) > 1e-9 * abs(getattr(ref, n))]
             if not changed:
                 return best
             recs = self.run_many(stage, "prune", [{**x, n: getattr(ref, n)} for n in changed])
-            ok = [r for r in recs if keep <= {k for k, m in r.get("misfits", {}).items() if m == 0}]
+            ok = [r for r in recs if keep <= {k for k, m in r.misfits.items() if m == 0}]
             if not ok:
                 return best
             best = min(ok, key=rank_key)
-            x = dict(best["x"])
+            x = dict(best.x)
 
     def best(self, level=None):
         stages = {s for s, lv, _ in self.plan if level is None or lv <= level}
         stages |= {f"prune{lv}" for lv in range(1, (level or 99) + 1)} | {"start", "prune-start"}
-        pool = [r for r in self.records if r["stage"] in stages and math.isfinite(r["score"])]
+        pool = [r for r in self.records if r.stage in stages and math.isfinite(r.score)]
         return min(pool, key=simplest_key) if pool else None
 
     def run(self, n_global, n_local, n_starts):
         """Run the plan level by level; stop after a level whose best set meets every claim."""
         if self.starts:  # given sets (e.g. an earlier search's preset): evaluate, then prune toward Table 1
             for k, rec in enumerate(self.run_many("start", "start", self.starts)):
-                if math.isfinite(rec["score"]):
-                    if n_local > 0 and rec["score"] > 0:
-                        self.local("start", self.stage_box(list(rec["x"])), rec, n_local, k)
-                        rec = min((r for r in self.records if r["stage"] == "start" and math.isfinite(r["score"])),
+                if math.isfinite(rec.score):
+                    if n_local > 0 and rec.score > 0:
+                        self.local("start", self.stage_box(list(rec.x)), rec, n_local, k)
+                        rec = min((r for r in self.records if r.stage == "start" and math.isfinite(r.score)),
                                   key=rank_key)
-                    self.prune_record(rec, list(rec["x"]), "prune-start")
+                    self.prune_record(rec, list(rec.x), "prune-start")
         levels = sorted({lv for _, lv, _ in self.plan})
         for level in levels:
             stages = [(s, n) for s, lv, n in self.plan if lv == level]
@@ -281,8 +297,8 @@ class Search:
                 self.run_stage(name, names, n_global, n_local, n_starts)
             self.prune(level, max((n for _, n in stages), key=len))
             best = self.best(level)
-            if best is not None and best["passed"]:
-                L.append(self.log, dict(kind="stop", level=level, reason="every claim met"))
+            if best is not None and best.passed:
+                L.append(self.log, Stop(level=level, reason="every claim met"))
                 break
         return self.best()
 
@@ -290,22 +306,22 @@ class Search:
 def pareto(records):
     """Non-dominated records over (claims met ↑, parameters changed ↓, distance ↓), one per
     (claims met, changed) cell, sorted by claims met then changes."""
-    pool = [r for r in records if r.get("kind") == "eval" and math.isfinite(r.get("score", math.inf))]
+    pool = [r for r in records if isinstance(r, Evaluation) and math.isfinite(r.score)]
     cells = {}
     for r in pool:
-        key = (r["n_met"], r["n_changed"])
-        if key not in cells or (r["distance"], r["score"]) < (cells[key]["distance"], cells[key]["score"]):
+        key = (r.n_met, r.n_changed)
+        if key not in cells or (r.distance, r.score) < (cells[key].distance, cells[key].score):
             cells[key] = r
     front = []
     for r in cells.values():
-        dominated = any(o is not r and o["n_met"] >= r["n_met"] and o["n_changed"] <= r["n_changed"]
-                        and o["distance"] <= r["distance"]
-                        and (o["n_met"], -o["n_changed"], -o["distance"]) != (r["n_met"], -r["n_changed"], -r["distance"])
+        dominated = any(o is not r and o.n_met >= r.n_met and o.n_changed <= r.n_changed and o.distance <= r.distance
+                        and (o.n_met, -o.n_changed, -o.distance) != (r.n_met, -r.n_changed, -r.distance)
                         for o in cells.values())
         if not dominated:
             front.append(r)
-    return sorted(front, key=lambda r: (-r["n_met"], r["n_changed"], r["distance"]))
+    return sorted(front, key=lambda r: (-r.n_met, r.n_changed, r.distance))
 
 
 def dumps(rec):
-    return json.dumps(rec, default=float, allow_nan=True)
+    """One record's JSON line."""
+    return json.dumps(rec.to_json(), default=float, allow_nan=True)

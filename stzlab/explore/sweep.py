@@ -61,8 +61,9 @@ def grid(axes, preset=None, overrides=None, duration=200.0, normal_stress=8.0, v
         over = dict(base)
         over.update({k: v for k, v in values.items() if k not in LOADING_AXES})
         load_params(preset, over)  # each point must be physical
-        points.append(SweepPoint(preset, tuple(sorted(over.items())), float(values.get("normal_stress", normal_stress)),
-                                 float(values.get("velocity", velocity)), float(duration), method, rtol))
+        at = {"normal_stress": normal_stress, "velocity": velocity, **values}  # loading axes over the defaults
+        points.append(SweepPoint(preset, tuple(sorted(over.items())), float(at["normal_stress"]),
+                                 float(at["velocity"]), float(duration), method, rtol))
     return points
 
 

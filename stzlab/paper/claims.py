@@ -359,15 +359,15 @@ def calibration_claims(figure, preset, targets=None):
     out = []
     for tg in claims.targets:
         if tg.quantity in calibrate.CROSS_RUN:
-            measured = f"{_fmt(res['cross'][tg.name])} {calibrate.QUANTITIES[tg.quantity]}".strip()
+            measured = f"{_fmt(res.cross[tg.name])} {calibrate.QUANTITIES[tg.quantity]}".strip()
         else:
             at = "" if tg.velocity is None else f" and {tg.velocity:g} µm/s"
-            measured = ", ".join(f"{p:g} MPa{at}: {_fmt(res['per_run'][k][tg.quantity])}"
+            measured = ", ".join(f"{p:g} MPa{at}: {_fmt(res.per_run[k].value(tg.quantity))}"
                                  for p, k in zip(tg.runs, tg.run_keys))
         bounds = f"[{_fmt(tg.lo)}, {_fmt(tg.hi)}] {calibrate.QUANTITIES[tg.quantity]}".strip()
-        dist = res["distances"][tg.name]
+        dist = res.distances[tg.name]
         out.append(with_role(Claim(figure, f"{preset} (calibration claim)", tg.name, f"{tg.quantity} in {bounds}",
-                                   f"{measured} (distance {_fmt(dist)})", verdict(res["misfits"][tg.name] == 0),
+                                   f"{measured} (distance {_fmt(dist)})", verdict(res.misfits[tg.name] == 0),
                                    False), preset, tg.name))
     return out
 
@@ -384,9 +384,9 @@ def record_claims(figure, preset, targets=None, group=RECORD_GROUP):
     out = []
     for tg in record:
         unit = calibrate.QUANTITIES[tg.quantity]
-        value = res["per_run"][tg.run_keys[0]][tg.quantity]
-        measured = f"{tg.runs[0]:g} MPa, {tg.velocity:g} µm/s: {_fmt(value)} {unit} (distance {_fmt(res['distances'][tg.name])})"
+        value = res.per_run[tg.run_keys[0]].value(tg.quantity)
+        measured = f"{tg.runs[0]:g} MPa, {tg.velocity:g} µm/s: {_fmt(value)} {unit} (distance {_fmt(res.distances[tg.name])})"
         out.append(with_role(Claim(figure, f"{preset} vs PSU record (catalogued)", tg.name,
                                    f"[{_fmt(tg.lo)}, {_fmt(tg.hi)}] {unit}".strip(), measured,
-                                   verdict(res["misfits"][tg.name] == 0)), preset, tg.name))
+                                   verdict(res.misfits[tg.name] == 0)), preset, tg.name))
     return out
