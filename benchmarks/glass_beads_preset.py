@@ -32,15 +32,15 @@ def main():
     fit = fit_stz(rec.table.drop(columns="layer_thickness"), normal_stress=8.0, say=print)
     wall = time.perf_counter() - t0
     vary = list(fit.values)
-    changed = ", ".join(f"{n} = {getattr(fit.params, n):.4g}" for n in vary)
+    changed = ", ".join(f"{n} = {getattr(fit.details.params, n):.4g}" for n in vary)
     doc = {"_description": f"stzlab fit stz from its defaults (Table 1 start; varied {', '.join(vary)}: Table 1's "
                            f"B class plus r0) on a synthetic record with the catalogued statistics of the PSU "
                            f"glass-bead record at 8 MPa and 5.81 µm/s: {changed}; every other parameter is Table 1's",
            "_source": "benchmarks/glass_beads_preset.py (stzlab.data.synthetic shape glass_beads_catalogued; "
                       "catalogued values: issue 16, data/paper_claims.toml group psu-glass-beads-8mpa)",
-           **fit.params.to_dict()}
+           **fit.details.params.to_dict()}
     (PRESET_DIR / "glass-beads-8mpa.json").write_text(json.dumps(doc, indent=2) + "\n")
-    ev = calibrate.evaluate(fit.params, calibrate.load_targets(CLAIMS))
+    ev = calibrate.evaluate(fit.details.params, calibrate.load_targets(CLAIMS))
     lines = ["# glass-beads-8mpa, rebuilt by `stzlab fit stz`", "",
              "Made by `benchmarks/glass_beads_preset.py`: a 300 s, 10 Hz synthetic record "
              "(`stzlab.data.synthetic`, shape `glass_beads_catalogued`, not the STZ model) with the catalogued "
@@ -48,7 +48,7 @@ def main():
              f"in {wall:.0f} s ({fit.nfev} least-squares runs after the global stage and Nelder-Mead).", "",
              f"Varied (Table 1's B class plus r0): {changed}. Every other parameter is Table 1's (r = 1).", "",
              "| statistic | catalogued | synthetic record (detector) | fitted model (detector) |", "|---|---|---|---|"]
-    for k, s in fit.statistics.items():
+    for k, s in fit.details.statistics.items():
         lines.append(f"| {k} | {CATALOGUED.get(k, float('nan')):.4g} | {s['record']:.4g} ± {s['stderr']:.2g} | "
                      f"{s['model']:.4g} |")
     lines += ["", "The paper's claims on this set (`data/paper_claims.toml`, runs at 5 µm/s unless noted):", "",
@@ -59,8 +59,8 @@ def main():
     for key, q in ev.per_run.items():
         lines.append(f"| {key} MPa | {q.n_events:.0f} | {q.recurrence:.3g} | {q.stress_drop:.3g} | "
                      f"{q.thickness_drop:.3g} |")
-    if fit.unconstrained:
-        lines += ["", "Not constrained by the record: " + "; ".join(f"{k} ({v})" for k, v in fit.unconstrained.items())]
+    if fit.details.unconstrained:
+        lines += ["", "Not constrained by the record: " + "; ".join(f"{k} ({v})" for k, v in fit.details.unconstrained.items())]
     out = ROOT / "reports" / "glass_beads_preset.md"
     out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

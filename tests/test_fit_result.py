@@ -67,3 +67,34 @@ def test_json_shape_and_report_of_an_stz_result():
 def test_failed_residual_policy_replaces_only_points_the_model_did_not_produce():
     r = result.penalise([0.1, np.nan, -0.2, np.inf], result.RSF_PENALTY)
     assert r.tolist() == [0.1, 1.0, -0.2, 1.0]
+
+
+def test_an_rsf_fit_is_the_one_fit_result_with_the_documented_json():
+    """fit_rsf returns the FitResult every fit returns, its RSF part in RSFDetails; the JSON is
+    docs/rsf.md §6's and the values recover the synthetic record's truth."""
+    from stzlab.fitting import rsf, steps
+    from test_fit import TRUE, synthetic
+
+    df = synthetic("aging", n=301)
+    res = rsf.fit_rsf([steps.window_from_table(df, rows=(0, len(df)))], law="aging", stiffness=TRUE["k"])
+    assert isinstance(res, result.FitResult) and isinstance(res.details, result.RSFDetails) and res.model == "rsf"
+    assert res.details.law == "aging" and len(res.details.windows) == 1
+    doc = json.loads(json.dumps(res.to_json(), default=float))
+    assert list(doc) == ["law", "params", "chisqr", "redchi", "success"] and doc["law"] == "aging"
+    assert list(doc["params"]) == ["mu0", "a", "b", "Dc", "k"]
+    assert doc["params"]["Dc"]["value"] == pytest.approx(TRUE["Dc"], rel=0.05)
+    assert "[[Rate-and-state fit]]" in res.report() and len(res.curves()) == 1
+
+
+def test_the_result_dispatches_on_its_details_not_on_the_model_name():
+    """No ``... .model == ...`` branch in fitting/result.py: each kind's details say how it reads."""
+    import ast
+    import pathlib
+
+    tree = ast.parse(pathlib.Path(result.__file__).read_text())
+    branches = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Compare)
+                and any(isinstance(x, ast.Attribute) and x.attr == "model" for x in [n.left, *n.comparators])]
+    assert branches == []
+    assert _fit(_data(0)).details == result.STZDetails()  # the empty STZ details of a bare from_minimizer
+    with pytest.raises(Exception, match="curves"):
+        _fit(_data(0)).curves()

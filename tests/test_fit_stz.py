@@ -31,15 +31,37 @@ def test_noise_level_estimate(record):
     assert noise_level(tb.time.to_numpy(), tb.shear_stress.to_numpy()) == pytest.approx(1e-3, rel=0.1)
 
 
-def test_recovers_perturbed_parameters_within_two_standard_errors(record):
+@pytest.fixture(scope="module")
+def fitted(record):
     truth, tb = record
     start = truth.replace(mu2=truth.mu2 * 1.05, p1=truth.p1 * 0.7)
-    fit = fit_stz(tb, start, ["mu2", "p1"], max_nfev=80)
+    return fit_stz(tb, start, ["mu2", "p1"], max_nfev=80)
+
+
+def test_recovers_perturbed_parameters_within_two_standard_errors(record, fitted):
+    truth, tb = record
+    fit = fitted
     assert fit.success and not fit.why_no_uncertainties
     for name in ("mu2", "p1"):
         assert abs(fit.values[name] - getattr(truth, name)) < 2 * fit.stderr[name], (name, fit.values, fit.stderr)
         assert fit.stderr[name] < 0.05 * getattr(truth, name)  # the record really constrains them
-    assert all(abs(v) < 2 for v in fit.misfit.values())  # every statistic matched within 2 standard errors
+    assert all(abs(v) < 2 for v in fit.details.misfit.values())  # every statistic matched within 2 standard errors
+
+
+def test_an_stz_fit_is_the_one_fit_result_with_the_documented_json(record, fitted):
+    """fit_stz returns the FitResult every fit returns, its STZ part in STZDetails, and its JSON
+    has the keys of docs/rsf.md §6."""
+    from stzlab.fitting.result import FitResult, STZDetails
+
+    truth, _ = record
+    assert isinstance(fitted, FitResult) and isinstance(fitted.details, STZDetails) and fitted.model == "stz"
+    assert fitted.details.params.mu2 == pytest.approx(fitted.values["mu2"]) and fitted.details.params.r0 == truth.r0
+    doc = json.loads(json.dumps(fitted.to_json(), default=float))
+    assert list(doc) == ["model", "params", "chisqr", "redchi", "success", "nfev", "correl", "misfit",
+                         "why_no_uncertainties", "unconstrained", "statistics", "loading"]
+    assert doc["loading"] == {"velocity": pytest.approx(5.0, rel=1e-3), "normal_stress": pytest.approx(8.0)}
+    assert set(doc["statistics"]["mu_peak"]) == {"record", "stderr", "model", "unit"}
+    assert "[[STZ fit]]" in fitted.report() and "[[Event statistics]]" in fitted.report()
 
 
 def test_bad_requests(record):

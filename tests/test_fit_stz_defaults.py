@@ -127,8 +127,8 @@ def test_a_parameter_the_record_cannot_see_is_flagged():
     tb = simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=120.0), dt=0.1).table()
     assert float(tb.chi.max()) <= stz.PARAMETER_RANGES["chi4"][0]
     fit = stz.fit_stz(tb, truth.replace(mu2=truth.mu2 * 1.02), ["mu2", "chi4"], max_nfev=15)
-    assert "chi4" in fit.unconstrained and "mu2" not in fit.unconstrained, fit.unconstrained
-    assert fit.to_json()["unconstrained"] == fit.unconstrained
+    assert "chi4" in fit.details.unconstrained and "mu2" not in fit.details.unconstrained, fit.details.unconstrained
+    assert fit.to_json()["unconstrained"] == fit.details.unconstrained
     assert "[[Not constrained by the record]]" in fit.report()
 
 
@@ -139,8 +139,8 @@ def test_short_fit_from_a_stick_slipping_start_meets_the_acceptance():
     start = load_params("glass-beads-8mpa")
     start = start.replace(mu1=start.mu1 * 1.1, mu2=start.mu2 * 0.9)
     fit = stz.fit_stz(rec.table, start, ["mu1", "mu2"], max_nfev=40)
-    reproduces(fit.params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()))
-    changes_only_b_and_r0(fit.params)
+    reproduces(fit.details.params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()))
+    changes_only_b_and_r0(fit.details.params)
 
 
 @pytest.mark.slow
@@ -149,8 +149,8 @@ def test_default_fit_on_a_10hz_pandas_csv_with_junk_normal_stress(tmp_path):
     tb = read(psu_csv(tmp_path / "rec.csv", rec))
     fit = stz.fit_stz(tb, normal_stress=7.98)
     assert fit.success
-    reproduces(fit.params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()), p=7.98)
-    changes_only_b_and_r0(fit.params)
+    reproduces(fit.details.params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()), p=7.98)
+    changes_only_b_and_r0(fit.details.params)
 
 
 @pytest.mark.slow
@@ -185,7 +185,7 @@ def test_emcee_posterior_agrees_with_the_least_squares_uncertainty():
     pytest.importorskip("emcee")
     rec = synthetic.generate(dataclasses.replace(SHAPE, duration=150.0))
     fit = stz.fit_stz(rec.table, load_params("glass-beads-8mpa"), ["mu1"], max_nfev=30, emcee_steps=40)
-    q, err = fit.posterior["mu1"], fit.stderr["mu1"]
+    q, err = fit.details.posterior["mu1"], fit.stderr["mu1"]
     assert abs(q["median"] - fit.values["mu1"]) < 2 * err
     assert 0.5 < (q["q84"] - q["q16"]) / 2 / err < 2.0, (q, err)
     assert "[[Posterior]]" in fit.report() and fit.to_json()["posterior"]["mu1"] == q

@@ -57,6 +57,34 @@ def test_qi_recovers_the_generating_parameters(tmp_path, law, letter):
     assert r.table.attrs["units"][f"mod_mu1_{letter}"] == "."
 
 
+def test_qi_fits_are_the_one_fit_result_with_the_documented_json(tmp_path):
+    """Every qi request gives the FitResult every fit gives (XlookDetails); its to_json is the
+    FITS.json entry of docs/xlook.md, also for a request that cannot run."""
+    from stzlab.fitting.result import FitResult, XlookDetails
+
+    results = []
+
+    def keep(table, req):
+        results.append(xlook_fits.fit(table, req))
+        return results[-1]
+
+    qi = f"qi.d 1 2 3 0 50 300 50 0 1e-4 0.1 0 {TRUE['k']} 2 20 0.6 0.005 0.008 8 1 -1"
+    bad = f"qi.d 1 2 3 0 350 600 350 0 1e-4 0.1 0 {TRUE['k']} 2 20 0.6 0.005 0.008 8 1 -1"  # rows 350-600 repeat
+    t = step_table("aging")
+    t = pd.concat([t, t.iloc[-1:].loc[[300] * 300]], ignore_index=True)  # a repeated displacement from row 301
+    path = tmp_path / "fit_r"
+    path.write_text("begin\n" + qi + "\n" + bad + "\nend\n")
+    r = xlook.run(t, path, fit=keep)
+    good, failed = results
+    assert all(isinstance(x, FitResult) and isinstance(x.details, XlookDetails) for x in results)
+    assert r.fits == [good.to_json(), failed.to_json()]
+    assert list(r.fits[0]) == ["line", "command", "law", "states", "params", "chisqr", "success", "ndata", "message"]
+    assert r.fits[0]["line"] == 2 and r.fits[0]["params"]["Dc"]["value"] == pytest.approx(TRUE["Dc"], rel=0.05)
+    assert r.fits[1]["params"] is None and not r.fits[1]["success"] and "does not increase" in r.fits[1]["message"]
+    assert good.details.friction.shape == (301,) and failed.details.friction is None
+    assert "[[xlook fit]] r-file line 2" in good.report()
+
+
 def test_xlook_weights_and_the_prompted_end_weight_row(tmp_path):
     line = "qi.d 1 2 3 0 50 300 60 0 1e-4 0.1 {wc} 0.002 2 20 0.6 0.005 0.008 8 1 -1"
     r = run(tmp_path, step_table("aging"), line.format(wc=-4) + "\n120\nquit\nmath 1 * 2 = 4 x .")

@@ -36,7 +36,7 @@ def rsf_plot(result, path):
     from .. import plot
 
     plot.use_agg()
-    titles = [f"{w.label} ({result.law} law)" for w in result.windows]
+    titles = [f"{w.label} ({result.details.law} law)" for w in result.details.windows]
     _save(plot.rsf_fit_figure(result.curves(), titles=titles), path)
 
 
@@ -47,7 +47,7 @@ def stz_plot(table, result, path):
     from ..fitting.overlay import overlay
 
     plot.use_agg()
-    ov = overlay(table, result.params)
+    ov = overlay(table, result.details.params)
     fitted = ", ".join(f"{k} = {result.values[k]:.4g}" for k in result.json_names)
     _save(plot.stz_fit_figure(ov.record, ov.model, ov.record_events, ov.model_events, ov.bands, ov.shift,
                               title=f"STZ fit ({fitted}) at {ov.velocity:.3g} µm/s, {ov.normal_stress:.3g} MPa"), path)

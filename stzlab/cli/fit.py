@@ -117,7 +117,7 @@ def run_stz(args):
     if out is not None:
         from ..data.writers import write_json
 
-        write_json(result.params.to_dict(), out)
+        write_json(result.details.params.to_dict(), out)
     if args.plot:
         stz_plot(table, result, args.plot)
     if args.json:

@@ -6,7 +6,9 @@ the r-file runs, applies every command as a recipe step (:mod:`stzlab.data.reduc
 :mod:`stzlab.data.xlook_steps`), and at the end gives the columns xlook's names and units
 plus stzlab's canonical names (time, lp_disp, shear_stress, normal_stress, layer_thickness,
 mu) where a column means one of them. ``qi``/``qi_tool`` fits are handed to the ``fit``
-callable (the CLI passes :func:`stzlab.fitting.xlook_fits.fit`; data never imports fitting).
+callable (the CLI passes :func:`stzlab.fitting.xlook_fits.fit`; data never imports fitting),
+which returns a fit result: ``to_json()`` (the entry kept in ``fits``), ``success``,
+``message`` and ``details.friction`` (the model friction over the request's rows, or None).
 
 The file must start with ``begin`` (xlook refuses it otherwise); a line starting with
 ``end`` stops the run, lines starting with ``#`` are comments; ``read`` is replaced by the
@@ -168,19 +170,19 @@ class Session:
         if self.fit_hook is None:
             return self.skip(c, "fits need stzlab.fitting (the CLI provides it)")
         outcome = self.fit_hook(self.table, request)
-        self.result.fits.append(outcome["json"])
+        self.result.fits.append(outcome.to_json())
         self.result.not_replayable.append(c.line)
-        if outcome.get("model") is not None:
+        if outcome.details.friction is not None:
             key = self.key(request.out)
             col = xlook_steps.target(self.table, key)
-            col[request.first: request.last + 1] = outcome["model"]
+            col[request.first: request.last + 1] = outcome.details.friction
             self.table = self.table.copy(deep=False)
             self.table[key] = col
             self.fit_keys.add(key)
             states = "1" if request.states == 1 else "2"
             self.label(request.out, f"mod_mu{states}_{'r' if request.law == 'slip' else 'd'}", ".")
-        if not outcome["json"].get("success"):
-            self.warn(c, f"fit failed: {outcome.get('message', '')}")
+        if not outcome.success:
+            self.warn(c, f"fit failed: {outcome.message}")
 
     def next_line(self, c):
         """The next command line, consumed (xlook reads a prompt's answer from the file)."""

@@ -24,7 +24,7 @@ from ..errors import FitError, LoadingError, ParameterError
 from ..events.signal import binned_scatter
 from ..model.rsf import LAWS, RSFParams
 from ..integrate import simulate
-from .result import RSF_PENALTY, from_minimizer, penalise, why_no_uncertainties
+from .result import RSF_PENALTY, RSFDetails, from_minimizer, penalise, why_no_uncertainties
 from .steps import locate_velocity_steps, window_from_table
 
 #: bounds of the shared parameters, lab units (docs/rsf.md §5)
@@ -188,8 +188,8 @@ def fit_rsf(windows, law="aging", stiffness=None, guess=None, trend=False, two_s
     reached = bool(np.all(final != FAILED_RESIDUAL))
     message = out.message if reached else out.message + "; the model fails (runs away) at the best parameters"
     return from_minimizer(out, "rsf", why, UNITS, success=bool(out.success) and reached, message=message,
-                          json_names=("mu0", "a", "b", "Dc", "k"), law=law, windows=windows, method=method,
-                          curves_of=curves)
+                          json_names=("mu0", "a", "b", "Dc", "k"),
+                          details=RSFDetails(law=law, windows=windows, method=method, curves_of=curves))
 
 
 def curves(result):
@@ -198,9 +198,10 @@ def curves(result):
     if result.model != "rsf":
         raise FitError(f"curves() are defined for RSF fits, not {result.model} fits")
     out = []
-    n = len(result.windows)
-    for i, w in enumerate(result.windows):
-        m, _ = model_friction(result.values, w, result.law, i, n, result.method)
+    d = result.details
+    n = len(d.windows)
+    for i, w in enumerate(d.windows):
+        m, _ = model_friction(result.values, w, d.law, i, n, d.method)
         out.append(pd.DataFrame({"time": w.t, "lp_disp": w.lp_disp, "mu": w.mu, "mu_model": m,
                                  "residual": w.mu - m}))
     return out

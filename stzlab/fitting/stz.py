@@ -39,7 +39,7 @@ from ..loading import constant_rate
 from ..model.params import MISPRINT_CANDIDATES, PARAMETER_RANGES, TABLE1_CLASS, STZParams, check_independent
 from ..integrate import simulate
 from . import stz_search
-from .result import STZ_PENALTY, null_direction, from_minimizer, why_no_uncertainties
+from .result import STZ_PENALTY, STZDetails, null_direction, from_minimizer, why_no_uncertainties
 
 #: residual of a trial set that cannot be evaluated (no events, solver failure, invalid):
 #: larger than any real residual so the optimizer never prefers it (result.py: failed-residual policy)
@@ -379,8 +379,8 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
     best = base.replace(**{k: out.params[k].value for k in vary})
     result = from_minimizer(out, "stz", why, {k: units_of[k] for k in vary if k in units_of}, names=vary,
                             correl_names=list(vary) + (["delta_t"] if "delta_t" in out.params else []),
-                            json_names=tuple(vary), params=best, shift=state.get("shift", math.nan),
-                            sigma=record.sigma, misfit=misfit)
+                            json_names=tuple(vary), details=STZDetails(params=best, shift=state.get("shift", math.nan),
+                                                                       sigma=record.sigma, misfit=misfit))
     null = None
     if why and all(result.stderr.get(n) is None for n in vary) and not out.errorbars:
         null = null_direction(out, residual)[0]  # the parameters of the unconstrained direction
@@ -394,5 +394,6 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
         say(f"[fit stz] posterior: emcee, {emcee_steps} steps")
         post, acceptance, _ = stz_search.posterior(residual, out.params, vary, emcee_steps)
         post["acceptance_fraction"] = acceptance
-    return dataclasses.replace(result, unconstrained=flags, statistics=comparison, posterior=post,
-                               loading={"velocity": record.velocity, "normal_stress": record.p})
+    details = dataclasses.replace(result.details, unconstrained=flags, statistics=comparison, posterior=post,
+                                  loading={"velocity": record.velocity, "normal_stress": record.p})
+    return dataclasses.replace(result, details=details)

@@ -13,20 +13,24 @@ xlook's conventions (qi_look.c; docs/xlook.md §fits), kept here:
 - the standard errors come from the unweighted residuals at the best fit, scaled by
   chisq / (ndata - nvarys).
 
-The result object is the shape of ``stzlab fit rsf --json`` plus the r-file line and
-command; the model friction goes into the fit's output column.
+:func:`fit` returns a :class:`~stzlab.fitting.result.FitResult` (model "xlook") whose
+details (:class:`~stzlab.fitting.result.XlookDetails`) carry the r-file line and command and
+the model friction, which goes into the fit's output column; its ``to_json`` is the request's
+entry of FITS.json (the shape of ``stzlab fit rsf --json`` plus the line and command).
 
 ``iteration="xlook"`` replaces lmfit by xlook's own Levenberg-Marquardt iteration on the
 same model (:func:`xlook_iteration`); it stops where xlook stops and so reproduces the
 numbers xlook printed (docs/xlook.md, parity).
 """
 
+import dataclasses
 import math
 
 import numpy as np
 
 from ..errors import FitError
-from .rsf import fit_rsf, make_parameters, model_friction
+from .result import FitResult, XlookDetails
+from .rsf import UNITS, fit_rsf, make_parameters, model_friction
 from .steps import StepWindow
 
 
@@ -80,10 +84,10 @@ def _unweighted_stderr(res, win, mu):
     for n in names:
         h = 1e-4 * max(abs(base[n]), 1e-8)
         up, down = dict(base, **{n: base[n] + h}), dict(base, **{n: base[n] - h})
-        cols.append((model_friction(up, win, res.law)[0] - model_friction(down, win, res.law)[0])
+        cols.append((model_friction(up, win, res.details.law)[0] - model_friction(down, win, res.details.law)[0])
                     / (2 * h))
     J = np.array(cols).T
-    r = model_friction(base, win, res.law)[0] - mu
+    r = model_friction(base, win, res.details.law)[0] - mu
     chisq = float(r @ r)
     try:
         cov = np.linalg.inv(J.T @ J) * chisq / (len(mu) - len(names))
@@ -173,61 +177,68 @@ def xlook_iteration(req, win, mu, w, max_iter=1000):
             "message": f"xlook's iteration converged after {it} steps"}
 
 
-def _xlook_result(req, win, mu, w, head):
+def _names(req):
+    """The parameters a qi fit reports."""
+    return ("mu0", "a", "b", "Dc", "k") + (("b2", "Dc2") if req.states == 2 else ())
+
+
+def _result(req, values, stderr, chisqr, ndata, success, message, details, vary=(), nfev=0, why="", lmfit=None):
+    """The FitResult of one qi request (model "xlook"): shared fields, xlook's details."""
+    names = _names(req)
+    vary = {n: n in vary for n in values}
+    return FitResult(model="xlook", values=dict(values), stderr=dict(stderr), correl={}, vary=vary,
+                     units=dict(UNITS), chisqr=chisqr, redchi=math.nan, ndata=ndata, nvarys=sum(vary.values()),
+                     nfev=nfev, success=success, message=message, why_no_uncertainties=why, json_names=names,
+                     details=details, lmfit=lmfit)
+
+
+def _details(req, **fields):
+    return XlookDetails(line=req.line, command=req.command, law=req.law, states=req.states, **fields)
+
+
+def _xlook_result(req, win, mu, w):
     out = xlook_iteration(req, win, mu, w)
-    values = _values(out["p"], req)
-    names = ("mu0", "a", "b", "Dc", "k") + (("b2", "Dc2") if req.states == 2 else ())
-    sd = dict(zip(("mu0", "a", "b", "Dc", "b2", "Dc2"), out.get("sd", [None] * 6)))
+    values = {n: float(v) for n, v in _values(out["p"], req).items()}
+    fitted = ("mu0", "a", "b", "Dc") + (("b2", "Dc2") if req.states == 2 else ())
+    sd = dict(zip(fitted, out["sd"])) if "sd" in out else {}
     for n in ("Dc", "Dc2"):
-        if sd.get(n) is not None:
+        if n in sd:
             sd[n] = float(values[n] * math.expm1(sd[n]))
-    params = {n: {"value": float(values[n]), "stderr": (None if sd.get(n) is None else float(sd[n]))}
-              for n in names}
-    model = model_friction(values, win, req.law)[0]
-    return {"json": {**head, "params": params, "chisqr": out["chisq"], "success": out["success"],
-                     "ndata": len(mu), "iteration": "xlook", "iterations": out["iterations"],
-                     "message": out["message"]}, "model": model, "message": out["message"]}
+    stderr = {n: float(sd[n]) if n in sd and sd[n] is not None else None for n in _names(req)}
+    friction = model_friction(values, win, req.law)[0]
+    return _result(req, values, stderr, out["chisq"], len(mu), out["success"], out["message"],
+                   _details(req, iteration="xlook", iterations=out["iterations"], friction=friction),
+                   vary=fitted, nfev=out["iterations"])
 
 
 def fit(table, req, iteration="lmfit"):
-    """Run one qi request on ``table``; returns {"json": FITS.json entry, "model": model
-    friction over rows first..last or None, "message"}. ``iteration``: "lmfit" (converged
-    fit) or "xlook" (xlook's own iteration and stopping rule, :func:`xlook_iteration`)."""
+    """Run one qi request on ``table``; returns a FitResult (model "xlook"; ``to_json()`` is
+    the FITS.json entry, ``details.friction`` the model friction over rows first..last or None
+    when the request failed). ``iteration``: "lmfit" (converged fit) or "xlook" (xlook's own
+    iteration and stopping rule, :func:`xlook_iteration`)."""
     rows = slice(req.first, req.last + 1)
     x = table[req.disp].to_numpy(dtype=np.float64)[rows]
     mu = table[req.mu].to_numpy(dtype=np.float64)[rows]
-    head = {"line": req.line, "command": req.command, "law": req.law, "states": req.states}
-    extra = ("b2", "Dc2") if req.states == 2 else ()
     try:
         win = window(req, x, mu)
         pars = _parameters(req, win)
         if req.lam < 0:  # xlook: forward model for the given parameters, no inversion
             values = {n: p.value for n, p in pars.items()}
             model, ok = model_friction(values, win, req.law)
-            params = {n: {"value": values[n], "stderr": None}
-                      for n in ("mu0", "a", "b", "Dc", "k") + extra}
             r = model - mu
-            return {"json": {**head, "params": params, "chisqr": float(r @ r), "success": bool(ok),
-                             "forward_only": True}, "model": model, "message": ""}
+            return _result(req, {n: values[n] for n in _names(req)}, {n: None for n in _names(req)}, float(r @ r),
+                           len(mu), bool(ok), "", _details(req, forward_only=True, friction=model))
         w = weights(req, len(mu))
         if iteration == "xlook":
-            return _xlook_result(req, win, mu, w, head)
+            return _xlook_result(req, win, mu, w)
         weighted = not np.all(w == 1.0)
         res = fit_rsf([win], law=req.law, params=pars, sigma=1.0 / np.sqrt(w) if weighted else None)
     except FitError as exc:
-        return {"json": {**head, "params": None, "chisqr": None, "success": False,
-                         "message": str(exc)}, "model": None, "message": str(exc)}
-    params = res.params_json(("mu0", "a", "b", "Dc", "k") + extra)
-    chisq = res.chisqr
+        return _result(req, {}, {}, math.nan, len(mu), False, str(exc), _details(req, failed=True))
+    stderr, chisq = dict(res.stderr), res.chisqr
     if weighted:
-        stderr, chisq = _unweighted_stderr(res, win, mu)
-        for n, e in stderr.items():
-            key = n if n in params else None
-            if key:
-                params[key]["stderr"] = e
+        unweighted, chisq = _unweighted_stderr(res, win, mu)
+        stderr.update(unweighted)
     model, _ = model_friction(res.values, win, req.law)
-    out = {**head, "params": params, "chisqr": float(chisq), "success": bool(res.success),
-           "ndata": res.ndata, "message": res.message}
-    if res.why_no_uncertainties:
-        out["why_no_uncertainties"] = res.why_no_uncertainties
-    return {"json": out, "model": model, "message": res.message}
+    return dataclasses.replace(res, model="xlook", stderr=stderr, chisqr=float(chisq), success=bool(res.success),
+                               json_names=_names(req), details=_details(req, friction=model))

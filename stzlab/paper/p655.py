@@ -69,7 +69,7 @@ def p655_report(preset=None, data=None, recipe=None, quick=False, max_windows=No
     preset = resolve_preset(preset)
     rows, windows = [], []
     for info, res in fits:
-        w = res.windows[0]
+        w = res.details.windows[0]
         p_pa = units.mpa_to_pa(info["normal_stress"])
         v = [units.um_per_s_to_m_per_s(x) for x in w.velocities]
         params = steady_start(load_params(preset), p_pa, v[0])

@@ -132,7 +132,7 @@ def overlay_of(table, result):
     """The fitted model against the record (``fitting.overlay.overlay`` of the best parameters)."""
     from ..fitting.overlay import overlay
 
-    return overlay(table, result.params)
+    return overlay(table, result.details.params)
 
 
 def needs_for_fit(table, path):
@@ -162,7 +162,7 @@ def report_json(prov, summary, late, steps, fit=None, fit_start=None, overlay=No
                                "fit": s["result"].to_json() if s["result"] is not None else None} for s in steps],
            "fit": None}
     if fit is not None:
-        doc["fit"] = dict(fit.to_json(), start=fit_start or FIT_START, best=fit.params.to_dict())
+        doc["fit"] = dict(fit.to_json(), start=fit_start or FIT_START, best=fit.details.params.to_dict())
         if overlay is not None:
             doc["fit"]["overlay"] = {"shift_s": overlay.shift, "statistics": overlay.statistics}
     return _plain(doc)
