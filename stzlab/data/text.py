@@ -14,6 +14,7 @@ Data are parsed by pandas' C engine into float64.
 import contextlib
 import os
 import re
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -267,26 +268,39 @@ def layout(path, columns=None):
             "index": index}
 
 
-def finish_table(table, path, digest, fmt, variant, stored, dropped, require, t_before=None,
-                 first_row=0, notes=(), extra=None, names=None):
-    """Shared tail of the text readers: warnings, unit conversion, a required shear stress
-    derived from friction and normal stress (``meta.derive_shear_stress``), the columns
-    ``names`` kept (None: all), required columns, time check (continued from ``t_before``
-    for chunks) and the metadata convention."""
+class Origin(NamedTuple):
+    """Where a text reader's table came from, as the reader found it (:func:`finish_table`)."""
+    path: object          # the file read
+    digest: str           # its content digest (meta.digest)
+    fmt: str              # the format's name
+    variant: str          # the layout found ("csv, 2 header lines", ...)
+    stored: dict          # {column: unit as written in the file}
+    dropped: int = 0      # trailing all-zero rows dropped
+    notes: tuple = ()     # the reader's own warnings
+    extra: dict = None    # further metadata for attrs (comments, the file's header)
+
+
+def finish_table(table, origin, require, t_before=None, first_row=0, names=None):
+    """Shared tail of the text readers for a table read from ``origin`` (an :class:`Origin`):
+    warnings, unit conversion, a required shear stress derived from friction and normal
+    stress (``meta.derive_shear_stress``), the columns ``names`` kept (None: all), required
+    columns, time check (continued from ``t_before``, row numbers from ``first_row``, for
+    chunks) and the metadata convention."""
+    path, dropped = origin.path, origin.dropped
     if names is not None:
         table = table[[c for c in table.columns if c in names or c in meta.DERIVED_FROM]]
-    warnings = source.notes(source.describe(path)) + list(notes)
+    warnings = source.notes(source.describe(path)) + list(origin.notes)
     if dropped:
         warnings.append(f"dropped {dropped} trailing all-zero row(s) (truncated export?)")
-    units = cols.apply_units(table, stored, warnings)
+    units = cols.apply_units(table, origin.stored, warnings)
     derived = meta.derive_shear_stress(table, units, require, warnings)
     if names is not None:
         table = table[[c for c in table.columns if c in names]]
     meta.require(table, require, path)
     if "time" in table:
         meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=t_before)
-    extra = {"rows_dropped": dropped, **(extra or {}), **derived}
-    return meta.finish(table, path=path, digest=digest, fmt=fmt, variant=variant, units=units,
+    extra = {"rows_dropped": dropped, **(origin.extra or {}), **derived}
+    return meta.finish(table, path=path, digest=origin.digest, fmt=origin.fmt, variant=origin.variant, units=units,
                        warnings=warnings, extra=extra)
 
 
@@ -313,10 +327,9 @@ def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, firs
     if not lay["units_row"] and unitless:
         notes.append("no units row: canonical columns assumed in canonical units"
                      + (f" ({', '.join(unitless)})" if len(unitless) < len(lay["names"]) else ""))
-    return finish_table(table, path, digest, fmt, lay["variant"], lay["stored"], dropped,
-                        require, t_before, first_row, notes,
-                        extra={"comments": lay["comments"]} if lay["comments"] else None,
-                        names=names)
+    origin = Origin(path, digest, fmt, lay["variant"], lay["stored"], dropped, tuple(notes),
+                    extra={"comments": lay["comments"]} if lay["comments"] else None)
+    return finish_table(table, origin, require, t_before, first_row, names)
 
 
 def read(path, require=("time",), columns=None, fmt=NAME):

@@ -91,10 +91,9 @@ def _check_count(path, rows, records):
 
 def _finish(table, lay, path, digest, dropped, require, t_before=None, first_row=0,
             names=None):
-    return text.finish_table(table, path, digest, NAME, lay["variant"], lay["units"], dropped,
-                             require, t_before, first_row,
-                             extra={"header": {"columns": lay["raw"], "units": lay["stored"]}},
-                             names=names)
+    origin = text.Origin(path, digest, NAME, lay["variant"], lay["units"], dropped,
+                         extra={"header": {"columns": lay["raw"], "units": lay["stored"]}})
+    return text.finish_table(table, origin, require, t_before, first_row, names)
 
 
 def read(path, require=("time",)):
