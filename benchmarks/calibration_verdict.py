@@ -85,7 +85,8 @@ def robust(r, margin=MARGIN):
     ``margin`` (relative): a set on the edge of the band would pass or fail with the solver.
     The recurrences at 4 and 6 MPa are predictions and take no part."""
     v = _run_value(r, "8.0", "recurrence")
-    return all(c in r.misfits and r.misfits[c] == 0 for c in CORE) and math.isfinite(v) and 10 * (1 + margin) <= v <= 20 * (1 - margin)
+    core_met = all(c in r.misfits and r.misfits[c] == 0 for c in CORE)
+    return core_met and math.isfinite(v) and 10 * (1 + margin) <= v <= 20 * (1 - margin)
 
 
 def choose_calibrated(recs):
@@ -285,7 +286,8 @@ def main():
             rec = [pr[k].recurrence for k in SS_RUNS]
             th = [pr[k].thickness_drop for k in SS_RUNS]
             spread = "compactivity rise roughly independent of normal stress"
-            marked[p] = (sum(rec) / 3, sum(th) / 3, results[p].cross[spread] if spread in results[p].cross else math.nan)
+            chi = results[p].cross[spread] if spread in results[p].cross else math.nan
+            marked[p] = (sum(rec) / 3, sum(th) / 3, chi)
     figs = conflict_figures(pts, marked)
     audit = audit_screen(recs, claims, args.audit)
     rate = L.rates(all_recs)

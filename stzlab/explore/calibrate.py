@@ -303,7 +303,8 @@ def evaluate(params, claims, screen=False, solver=None):
     """An Evaluation: quantities per run, misfit per target, claims met per group and the total
     score (sum of squared misfits)."""
     per_run = {key: run_quantities(params, p, claims, v, screen, solver) for key, (p, v) in claims.runs.items()}
-    return Evaluation(per_run=per_run, screened=sum(q.screened for q in per_run.values())).rescored(score(per_run, claims))
+    ev = Evaluation(per_run=per_run, screened=sum(q.screened for q in per_run.values()))
+    return ev.rescored(score(per_run, claims))
 
 
 def worst_distance(distances):

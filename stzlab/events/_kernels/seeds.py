@@ -4,6 +4,7 @@ first estimated without divisions under a rigorous rounding bound; the exact rat
 (``scan.scale_rate``'s arithmetic) only where neither decides. Units: s, MPa."""
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -56,10 +57,30 @@ def _exact_interior(t, y, ref, cum, i, w):
     return _rate(t, y, ref, cum, i, lo, hi, _bisect_le(t, lo) - 1, _bisect_le(t, hi) - 1)
 
 
+class SeedSetup(NamedTuple):
+    """Constants of :func:`scale_seeds` at one scale w (:func:`_seed_setup`)."""
+    ia: int             # interior samples ia..ib-1: t - w > t0, t + w < tn, 0 < i < n - 1
+    ib: int
+    inv_w: float        # 1 / w [1/s]
+    dd: float           # relative error of a divisor of the fast estimate (~ eps t / w)
+    k2: float           # noise threshold**2 = k2 dt (dt < w)
+    lip: float          # bound on |d rate / dt| [MPa/s**2]
+    jump: float         # rounding step of the rate per sample [MPa/s]
+    e_glob: float       # bound on any rate's rounding [MPa/s]
+    noise_first: bool   # test the noise threshold before the loading one
+    mg: int             # the grid pass's offset [samples]: w in mean intervals
+    ga: int             # the grid pass's samples ga..gb-1 (ga = gb = n: no grid pass)
+    gb: int
+    tol: float          # how far a window end may lie from its grid sample [s]
+    grid_err: float     # the grid pass's error bound [MPa/s]
+    h_mean: float       # the mean interval [s]
+    t_abs: float        # the largest clock time [s]
+
+
 @numba.njit(**_JIT)
 def _seed_setup(t, w, noise_coef, load_thr, y_abs, cum_abs, h_min, h_max):
-    """Constants of :func:`scale_seeds` at scale w: the interior samples ia..ib-1 (t - w >
-    t0 and t + w < tn, 0 < i < n - 1), the fast estimate's bounds (dd: relative error of a
+    """A :class:`SeedSetup`, the constants of :func:`scale_seeds` at scale w: the interior
+    samples ia..ib-1 (t - w > t0 and t + w < tn, 0 < i < n - 1), the fast estimate's bounds (dd: relative error of a
     divisor ~ eps t / w; lip: bound on |d rate / dt| [MPa/s**2]; jump: rounding step per
     sample; e_glob: bound on any rate's rounding), and the grid pass's samples ga..gb-1,
     offset mg, tolerance tol [s] and error bound grid_err [MPa/s]; the mean interval h_mean [s]
@@ -95,7 +116,7 @@ def _seed_setup(t, w, noise_coef, load_thr, y_abs, cum_abs, h_min, h_max):
     h_mean = (tn - t0) / (n - 1)  # the mean grid of _grid_deviations
     tol = min(0.5 * h_min, max(1e-9 * w, 2.0 * abs(mg * h_mean - w) + 128.0 * eps * t_abs))
     grid_err = _grid_error(w, mg, tol, dd, y_abs, cum_abs, h_max, t_abs)
-    return ia, ib, inv_w, dd, k2, lip, jump, e_glob, noise_first, mg, ga, gb, tol, grid_err, h_mean, t_abs
+    return SeedSetup(ia, ib, inv_w, dd, k2, lip, jump, e_glob, noise_first, mg, ga, gb, tol, grid_err, h_mean, t_abs)
 
 
 @numba.njit(inline="always", **_JIT)
@@ -198,8 +219,7 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
     n = t.size
     out = np.empty(n // 2 + 1, dtype=np.int64)
     m = 0
-    ia, ib, inv_w, dd, k2, lip, jump, e_glob, noise_first, mg, ga, gb, tol, g_err, h_grid, t_abs = _seed_setup(
-        t, w, noise_coef, load_thr, y_abs, cum_abs, h_min, h_max)
+    s = _seed_setup(t, w, noise_coef, load_thr, y_abs, cum_abs, h_min, h_max)
     grid = np.empty(GRID_BLOCK)
     buf_a, buf_b = 0, 0  # samples of the grid block in the buffer
     cut_nb, cut_bl = 0.0, 0.0  # grid rate >= cut_nb: not below; < cut_bl: below
@@ -208,20 +228,21 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
     best_i, b_lo, b_up = 0, 0.0, 0.0  # the run's minimum: sample, bounds on its rate (equal: exact)
     i = 0
     while i < n:
-        if ga <= i < gb:
+        if s.ga <= i < s.gb:
             if not buf_a <= i < buf_b:
                 k = i // GRID_BLOCK
                 thr_lo, thr_hi = _block_thresholds(noise_coef, w, load_thr, d_lo[k], d_hi[k])
-                cut_nb, cut_bl = g_err - thr_lo, -thr_hi - g_err
-                buf_a, buf_b = i, min((k + 1) * GRID_BLOCK, gb)
-                check = not _block_misfit(buf_a, buf_b, mg, w, h_grid, e_lo, e_hi, t_abs) < tol
-                nb = _grid_block(t, cum, buf_a, buf_b, mg, w, inv_w * inv_w, tol, cut_nb, check, grid)
+                cut_nb, cut_bl = s.grid_err - thr_lo, -thr_hi - s.grid_err
+                buf_a, buf_b = i, min((k + 1) * GRID_BLOCK, s.gb)
+                check = not _block_misfit(buf_a, buf_b, s.mg, w, s.h_mean, e_lo, e_hi, s.t_abs) < s.tol
+                nb = _grid_block(t, cum, buf_a, buf_b, s.mg, w, s.inv_w * s.inv_w, s.tol, cut_nb, check, grid)
                 if nb == buf_b - buf_a:  # none below: a run ends at the block's first sample
                     if in_run:
                         out[m] = best_i
                         m += 1
                         in_run = False
-                    i = _skip(t, buf_b - 1, grid[buf_b - 1 - buf_a] - g_err + load_thr - 2.0 * e_glob, lip, jump, ib)
+                    margin = grid[buf_b - 1 - buf_a] - s.grid_err + load_thr - 2.0 * s.e_glob
+                    i = _skip(t, buf_b - 1, margin, s.lip, s.jump, s.ib)
                     continue
             r, size = i - buf_a, buf_b - buf_a
             while r < size:  # the block's samples, while the grid rate decides them
@@ -231,18 +252,18 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
                         out[m] = best_i
                         m += 1
                         in_run = False
-                elif p < cut_bl and (not in_run or p + g_err < b_lo):  # a run starts, or its new minimum
-                    best_i, b_lo, b_up, in_run = buf_a + r, p - g_err, p + g_err, True
-                elif not (p < cut_bl and p - g_err > b_up):  # unless below and not the minimum
+                elif p < cut_bl and (not in_run or p + s.grid_err < b_lo):  # a run starts, or its new minimum
+                    best_i, b_lo, b_up, in_run = buf_a + r, p - s.grid_err, p + s.grid_err, True
+                elif not (p < cut_bl and p - s.grid_err > b_up):  # unless below and not the minimum
                     break
                 r += 1
             i = buf_a + r
             if r == size:
                 continue
-        below, rate, gap, p_lo, p_hi = _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, ia, ib, p_lo,
-                                                      p_hi, inv_w, dd, k2, noise_first, e_glob)
+        below, rate, gap, p_lo, p_hi = _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, s.ia, s.ib, p_lo,
+                                                      p_hi, s.inv_w, s.dd, s.k2, s.noise_first, s.e_glob)
         if gap > 0.0 and not in_run:
-            i = _skip(t, i, gap, lip, jump, ib)
+            i = _skip(t, i, gap, s.lip, s.jump, s.ib)
             continue
         if below:
             if not in_run or rate < b_lo:
