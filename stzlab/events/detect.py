@@ -107,10 +107,9 @@ def detect_store(store, settings=None, *, chunk_rows=None, workers=None, client=
     found = stream.fan_out(functools.partial(stream.scan_chunk, store, plan, names=names),
                            parts, workers, client, tick)
     notes = list(plan.notes) + stream.friction_warnings(plan, found) + stream.gap_warnings(plan, found)
-    t_first, t_on, t_end, peak, trough, local, slope = stream.finish_events(
-        store, plan, parts, found, names, workers, client, tick)
-    cat = values.assemble(plan, t_on, t_end, peak, trough, local, slope)
+    ev = stream.finish_events(store, plan, parts, found, names, workers, client, tick)
+    cat = values.assemble(plan, ev.t_on, ev.t_end, ev.peak, ev.trough, ev.local, ev.slope)
     t_last = float(store.read(("time",), store.n_rows - 1, store.n_rows)["time"][0])
-    cat.attrs.update({"record_duration": t_last - t_first, "source": str(store.attrs.get("source", "")),
+    cat.attrs.update({"record_duration": t_last - ev.t_first, "source": str(store.attrs.get("source", "")),
                       "warnings": notes})
     return cat

@@ -211,11 +211,22 @@ def _row_runs(lo, hi, join=1 << 16):
     return [(a, b, np.array(ks)) for a, b, ks in runs]
 
 
+class FoundEvents(typing.NamedTuple):
+    """The record's events after both passes (:func:`finish_events`), one entry per event."""
+    t_first: float         # the record's first time [s]
+    t_on: np.ndarray       # onset times [s]
+    t_end: np.ndarray      # end times [s]
+    peak: np.ndarray       # level at the onset [MPa] (values.assemble)
+    trough: np.ndarray     # level at the end [MPa]
+    local: dict            # {name: per-event values of the other columns} (values.LOCAL)
+    slope: np.ndarray      # loading slope of the stick before each event [MPa/s]
+
+
 def finish_events(store, plan, parts, found, names, workers=None, client=None, progress=None):
     """Events of the whole record from the chunks' pass-1 results: merged (min_separation),
     with local values and loading slopes; the few a window could not decide (a merged
     event, a stick reaching past its window) are redone in a second pass over just the
-    cores they touch. Returns (t_on, t_end, peak, trough, local values, slopes)."""
+    cores they touch. Returns a :class:`FoundEvents`."""
     on, end, t_on, t_end, peak, trough, prev_used, slope = (
         np.concatenate([getattr(r, field) for r in found])
         for field in ("on", "end", "t_on", "t_end", "peak", "trough", "stick_start", "slope"))
@@ -244,7 +255,7 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
                 local[name][redo_local[mine]] = part[name]
             sums += part_sums
         slope[redo_slope] = values.slopes_from_sums(sums)
-    return t_first, t_on, t_end, peak, trough, local, slope
+    return FoundEvents(t_first, t_on, t_end, peak, trough, local, slope)
 
 
 def fan_out(function, items, workers=None, client=None, progress=None):
