@@ -8,7 +8,7 @@ import lmfit
 import numpy as np
 import pytest
 
-from stzlab.fitting import result, stz
+from stzlab.fitting import details, result, stz
 from stzlab.model.params import load_params
 
 TRUTH = {"mu2": 0.2, "p1": 1000.0}  # p1 is fitted on a log axis (PARAMETER_RANGES)
@@ -77,7 +77,7 @@ def test_an_rsf_fit_is_the_one_fit_result_with_the_documented_json():
 
     df = synthetic("aging", n=301)
     res = rsf.fit_rsf([steps.window_from_table(df, rows=(0, len(df)))], law="aging", stiffness=TRUE["k"])
-    assert isinstance(res, result.FitResult) and isinstance(res.details, result.RSFDetails) and res.model == "rsf"
+    assert isinstance(res, result.FitResult) and isinstance(res.details, details.RSFDetails) and res.model == "rsf"
     assert res.details.law == "aging" and len(res.details.windows) == 1
     doc = json.loads(json.dumps(res.to_json(), default=float))
     assert list(doc) == ["law", "params", "chisqr", "redchi", "success"] and doc["law"] == "aging"
@@ -87,14 +87,15 @@ def test_an_rsf_fit_is_the_one_fit_result_with_the_documented_json():
 
 
 def test_the_result_dispatches_on_its_details_not_on_the_model_name():
-    """No ``... .model == ...`` branch in fitting/result.py: each kind's details say how it reads."""
+    """No ``... .model == ...`` branch in fitting/result.py or details.py: each kind's details say how it reads."""
     import ast
     import pathlib
 
-    tree = ast.parse(pathlib.Path(result.__file__).read_text())
-    branches = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Compare)
-                and any(isinstance(x, ast.Attribute) and x.attr == "model" for x in [n.left, *n.comparators])]
-    assert branches == []
-    assert _fit(_data(0)).details == result.STZDetails()  # the empty STZ details of a bare from_minimizer
+    for module in (result, details):
+        tree = ast.parse(pathlib.Path(module.__file__).read_text())
+        branches = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Compare)
+                    and any(isinstance(x, ast.Attribute) and x.attr == "model" for x in [n.left, *n.comparators])]
+        assert branches == [], module.__name__
+    assert _fit(_data(0)).details == details.STZDetails()  # the empty STZ details of a bare from_minimizer
     with pytest.raises(Exception, match="curves"):
         _fit(_data(0)).curves()

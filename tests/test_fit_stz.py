@@ -51,7 +51,8 @@ def test_recovers_perturbed_parameters_within_two_standard_errors(record, fitted
 def test_an_stz_fit_is_the_one_fit_result_with_the_documented_json(record, fitted):
     """fit_stz returns the FitResult every fit returns, its STZ part in STZDetails, and its JSON
     has the keys of docs/rsf.md §6."""
-    from stzlab.fitting.result import FitResult, STZDetails
+    from stzlab.fitting.details import STZDetails
+    from stzlab.fitting.result import FitResult
 
     truth, _ = record
     assert isinstance(fitted, FitResult) and isinstance(fitted.details, STZDetails) and fitted.model == "stz"

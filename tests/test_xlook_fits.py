@@ -60,7 +60,8 @@ def test_qi_recovers_the_generating_parameters(tmp_path, law, letter):
 def test_qi_fits_are_the_one_fit_result_with_the_documented_json(tmp_path):
     """Every qi request gives the FitResult every fit gives (XlookDetails); its to_json is the
     FITS.json entry of docs/xlook.md, also for a request that cannot run."""
-    from stzlab.fitting.result import FitResult, XlookDetails
+    from stzlab.fitting.details import XlookDetails
+    from stzlab.fitting.result import FitResult
 
     results = []
 

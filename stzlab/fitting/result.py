@@ -2,8 +2,8 @@
 for the rate-and-state fits of velocity steps (``fitting.rsf``), the STZ fits of
 stick-slip records (``fitting.stz``) and xlook's ``qi`` fits (``fitting.xlook_fits``), with
 one naming (values, stderr, correl), one report, one JSON and one failed-residual policy;
-what each kind of fit adds is its ``details`` (:class:`RSFDetails`, :class:`STZDetails`,
-:class:`XlookDetails`), which also say how it reads in JSON and in the report.
+what each kind of fit adds is its ``details`` (``fitting.details``: RSFDetails, STZDetails,
+XlookDetails), which also say how it reads in JSON and in the report.
 
 Units at this edge: RSF values are in lab units (Dc, Dc2 [µm], k, trend [1/µm], the rest
 dimensionless); STZ values are in the units of :class:`stzlab.STZParams` (the units of
@@ -28,7 +28,7 @@ import lmfit
 import numpy as np
 import uncertainties
 
-from ..errors import FitError
+from .details import DETAILS, Details
 
 #: penalty of an RSF residual the model did not reach [friction]
 RSF_PENALTY = 1.0
@@ -43,158 +43,6 @@ def penalise(residual, penalty):
     return r
 
 
-class Details:
-    """What one kind of fit adds to the shared fields of a :class:`FitResult`; each kind says
-    how its result reads in JSON (``to_json``) and in the report (``report_header``,
-    ``report_sections``)."""
-
-    kind = None
-
-    def to_json(self, result, extra=()):
-        raise NotImplementedError
-
-    def report_header(self, result, units_text):
-        raise NotImplementedError
-
-    def report_sections(self, result):
-        """Report lines after lmfit's fit_report (none by default)."""
-        return []
-
-    def curves(self, result):
-        raise FitError(f"curves() are defined for RSF fits, not {result.model} fits")
-
-
-@dataclass(frozen=True)
-class RSFDetails(Details):
-    """A rate-and-state fit of velocity steps (``fitting.rsf``): the friction ``law``, the
-    fitted ``windows`` (StepWindow), the solver ``method``, and ``curves_of``, the function
-    giving each window's data, model and residuals (handed over by the fit, so this module
-    never imports ``rsf``)."""
-    law: str = None
-    windows: tuple = ()
-    method: str = None
-    curves_of: object = field(default=None, repr=False, compare=False)
-
-    def to_json(self, result, extra=()):
-        """{"law", "params", "chisqr", "redchi", "success"} (docs/rsf.md §6)."""
-        return {"law": self.law, **result.json_common(extra)}
-
-    def report_header(self, result, units_text):
-        lines = [f"[[Rate-and-state fit]] law = {self.law}, {len(self.windows)} window(s), units: {units_text}"]
-        for w in self.windows:
-            vel = ", ".join(f"{v:.4g}" for v in w.velocities)
-            ct = ", ".join(f"{c:.6g}" for c in w.change_times)
-            lines.append(f"    {w.label}: {len(w.t)} points, velocities {vel} µm/s, changes at {ct} s")
-        return lines
-
-    def curves(self, result):
-        if self.curves_of is None:
-            return super().curves(result)
-        return self.curves_of(result)
-
-
-@dataclass(frozen=True)
-class STZDetails(Details):
-    """An STZ fit of a stick-slip record (``fitting.stz``): the best ``params`` (STZParams),
-    the time ``shift`` [s] applied to the record, the noise ``sigma`` [MPa], ``misfit`` per
-    target, ``unconstrained`` {name: why the record does not constrain it}, ``statistics``
-    {name: {record, stderr, model, unit}} (the event statistics of the record and of the best
-    set), the record's ``loading`` {velocity [µm/s], normal_stress [MPa]} and ``posterior``
-    {name: {median, q16, q84}, acceptance_fraction} after an emcee sampling (empty without)."""
-    params: object = None
-    shift: float = math.nan
-    sigma: float = math.nan
-    misfit: dict = field(default_factory=dict)
-    unconstrained: dict = field(default_factory=dict)
-    statistics: dict = field(default_factory=dict)
-    loading: dict = field(default_factory=dict)
-    posterior: dict = field(default_factory=dict)
-
-    def to_json(self, result, extra=()):
-        """{"model": "stz", "params", "chisqr", "redchi", "success", "nfev", "correl", "misfit",
-        "why_no_uncertainties", "unconstrained", "statistics", "loading"} and "posterior" after
-        a sampling (docs/rsf.md §6)."""
-        doc = {"model": result.model, **result.json_common(extra)}
-        doc.update(nfev=result.nfev, correl=result.correl, misfit=self.misfit,
-                   why_no_uncertainties=result.why_no_uncertainties or None, unconstrained=self.unconstrained,
-                   statistics=self.statistics, loading=self.loading)
-        if self.posterior:
-            doc["posterior"] = self.posterior
-        return doc
-
-    def report_header(self, result, units_text):
-        shifted = f", record shifted by {self.shift:.6g} s" if math.isfinite(self.shift) else ""
-        return [f"[[STZ fit]] {result.ndata} residuals, noise {self.sigma:.4g} MPa{shifted}, units: {units_text}"]
-
-    def report_sections(self, result):
-        lines = []
-        if self.misfit:
-            lines.append("[[Misfit]]")
-            lines += [f"    {k}: {v:.4g}" for k, v in self.misfit.items()]
-        if self.statistics:
-            lines.append("[[Event statistics]] record ± standard error, model")
-            lines += [f"    {k}: {s['record']:.4g} ± {s['stderr']:.2g}, model "
-                      f"{'none' if s['model'] is None else format(s['model'], '.4g')} {s['unit']}".rstrip()
-                      for k, s in self.statistics.items()]
-        if self.posterior:
-            lines.append(f"[[Posterior]] emcee, acceptance {self.posterior['acceptance_fraction']:.2f}: "
-                         "median (16 %, 84 %)")
-            lines += [f"    {k}: {q['median']:.4g} ({q['q16']:.4g}, {q['q84']:.4g})"
-                      for k, q in self.posterior.items() if isinstance(q, dict)]
-        if self.unconstrained:
-            lines.append("[[Not constrained by the record]]")
-            lines += [f"    {k}: {why}" for k, why in self.unconstrained.items()]
-        return lines
-
-
-@dataclass(frozen=True)
-class XlookDetails(Details):
-    """One of xlook's ``qi`` fits (``fitting.xlook_fits``): the r-file ``line`` and
-    ``command``, the ``law``, the number of ``states``; ``iteration`` "lmfit" (a converged
-    lmfit fit) or "xlook" (xlook's own iteration, ``iterations`` steps), ``forward_only`` when
-    xlook's lam < 0 asked for the model at the given parameters only, ``failed`` when the
-    request could not be fitted (``message`` says why); ``friction`` the model friction over
-    the request's rows (None when failed). ``chisqr`` is xlook's: the unweighted sum of squares."""
-    line: int = None
-    command: str = ""
-    law: str = None
-    states: int = 1
-    iteration: str = "lmfit"
-    iterations: int = None
-    forward_only: bool = False
-    failed: bool = False
-    friction: object = field(default=None, repr=False, compare=False)
-
-    def to_json(self, result, extra=()):
-        """The request's entry of FITS.json: {"line", "command", "law", "states", "params",
-        "chisqr", "success"} and "ndata", "message" (and "iteration", "iterations" for xlook's
-        own iteration, "why_no_uncertainties" when missing), or "forward_only"."""
-        doc = {"line": self.line, "command": self.command, "law": self.law, "states": self.states}
-        if self.failed:
-            return {**doc, "params": None, "chisqr": None, "success": False, "message": result.message}
-        doc.update(params=result.params_json(tuple(result.json_names) + tuple(extra)), chisqr=result.chisqr,
-                   success=result.success)
-        if self.forward_only:
-            return {**doc, "forward_only": True}
-        doc["ndata"] = result.ndata
-        if self.iteration == "xlook":
-            doc.update(iteration="xlook", iterations=self.iterations)
-        doc["message"] = result.message
-        if result.why_no_uncertainties:
-            doc["why_no_uncertainties"] = result.why_no_uncertainties
-        return doc
-
-    def report_header(self, result, units_text):
-        how = "forward model only" if self.forward_only else (
-            f"xlook's iteration, {self.iterations} steps" if self.iteration == "xlook" else "lmfit")
-        return [f"[[xlook fit]] r-file line {self.line}: {self.command} ({self.law} law, {self.states} state(s), "
-                f"{how}), units: {units_text}"]
-
-
-#: the details of a fit given only its model name (from_minimizer without ``details``)
-DETAILS = {"rsf": RSFDetails, "stz": STZDetails, "xlook": XlookDetails}
-
-
 @dataclass(frozen=True)
 class FitResult:
     """Outcome of a fit, in lab units at the edge (module docstring), the same for every kind.
@@ -205,8 +53,8 @@ class FitResult:
     fixed parameters and for expressions such as a_minus_b = a - b or p1 = exp(log_p1))};
     units {name: unit}; chisqr, redchi, ndata, nvarys, nfev, success, message from lmfit
     (success also False when the model fails at the best parameters); json_names: the
-    parameters the JSON reports. ``details`` is what the kind of fit adds (:class:`RSFDetails`,
-    :class:`STZDetails`, :class:`XlookDetails`) and how it reads in JSON and in the report.
+    parameters the JSON reports. ``details`` is what the kind of fit adds (``fitting.details``:
+    RSFDetails, STZDetails, XlookDetails) and how it reads in JSON and in the report.
     ``lmfit`` is the raw MinimizerResult (None for xlook's own iteration).
     """
 

@@ -24,7 +24,8 @@ from ..errors import FitError, LoadingError, ParameterError
 from ..events.signal import binned_scatter
 from ..model.rsf import LAWS, RSFParams
 from ..integrate import simulate
-from .result import RSF_PENALTY, RSFDetails, from_minimizer, penalise, why_no_uncertainties
+from .details import RSFDetails
+from .result import RSF_PENALTY, from_minimizer, penalise, why_no_uncertainties
 from .steps import locate_velocity_steps, window_from_table
 
 #: bounds of the shared parameters, lab units (docs/rsf.md §5)

@@ -39,7 +39,8 @@ from ..loading import constant_rate
 from ..model.params import MISPRINT_CANDIDATES, PARAMETER_RANGES, TABLE1_CLASS, STZParams, check_independent
 from ..integrate import simulate
 from . import stz_search
-from .result import STZ_PENALTY, STZDetails, null_direction, from_minimizer, why_no_uncertainties
+from .details import STZDetails
+from .result import STZ_PENALTY, null_direction, from_minimizer, why_no_uncertainties
 
 #: residual of a trial set that cannot be evaluated (no events, solver failure, invalid):
 #: larger than any real residual so the optimizer never prefers it (result.py: failed-residual policy)

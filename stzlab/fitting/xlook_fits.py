@@ -29,7 +29,8 @@ import math
 import numpy as np
 
 from ..errors import FitError
-from .result import FitResult, XlookDetails
+from .details import XlookDetails
+from .result import FitResult
 from .rsf import UNITS, fit_rsf, make_parameters, model_friction
 from .steps import StepWindow
 
