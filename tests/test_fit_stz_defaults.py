@@ -64,9 +64,11 @@ def reproduces(params, rec, loading_rate, p=None):
 
 
 def changes_only_b_and_r0(params):
+    """Table 1's B class and r0 changed, and eq (18)'s h1 (the layer's thickness scale, not in
+    Table 1) when a thickness drop set it; r untouched."""
     table1 = STZParams()
     changed = [n for n in names() if getattr(params, n) != getattr(table1, n)]
-    assert all(table1_class(n) == "B" or n == "r0" for n in changed), changed
+    assert all(table1_class(n) == "B" or n in ("r0", "h1") for n in changed), changed
     assert params.r == table1.r
 
 
@@ -75,7 +77,7 @@ def test_default_parameters_are_table1_b_class_plus_r0():
         vary = stz_search.default_vary(stats)
         assert {"mu1", "r0"} <= set(vary) and "r" not in vary
         assert all(table1_class(n) == "B" or n == "r0" for n in vary), vary
-    assert "B" in stz_search.default_vary({"thickness_drop": 12.0})
+    assert stz_search.default_vary({"thickness_drop": 12.0}) == stz_search.default_vary({})  # h1 takes it
 
 
 def test_model_side_uses_the_lab_detector_on_the_model_table():
@@ -157,7 +159,7 @@ def test_default_fit_on_a_10hz_pandas_csv_with_junk_normal_stress(tmp_path):
 @pytest.mark.parametrize("kind", ["1khz", "thickness"])
 def test_default_cli_fit_on_independent_records(tmp_path, kind):
     """1 kHz: the catalogued glass-bead statistics; thickness: mu 0.50-0.55, Δμ 0.05, 10 s
-    recurrence and a layer-thickness column (its drop is fitted too, with B)."""
+    recurrence and a layer-thickness column (its drop sets eq (18)'s h1 after the fit)."""
     shape = (dataclasses.replace(SHAPE, rate_hz=1000.0, source_hz=None) if kind == "1khz" else
              dataclasses.replace(SHAPE, trough=4.0, drop=0.4, recurrence=10.0, seed=5))
     rec = synthetic.generate(shape)
@@ -167,7 +169,8 @@ def test_default_cli_fit_on_independent_records(tmp_path, kind):
                           capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=ROOT))
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    assert list(doc["params"]) == ["mu1", "mu2", "G0", "r0"] + (["B"] if kind == "thickness" else [])
+    assert list(doc["params"]) == ["mu1", "mu2", "G0", "r0"]
+    assert ("derived" in doc) == (kind == "thickness")  # the thickness drop sets eq (18)'s h1
     params = load_params(str(out))
     reproduces(params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()))
     changes_only_b_and_r0(params)
@@ -189,3 +192,22 @@ def test_emcee_posterior_agrees_with_the_least_squares_uncertainty():
     assert abs(q["median"] - fit.values["mu1"]) < 2 * err
     assert 0.5 < (q["q84"] - q["q16"]) / 2 / err < 2.0, (q, err)
     assert "[[Posterior]]" in fit.report() and fit.to_json()["posterior"]["mu1"] == q
+
+
+def test_a_thickness_drop_sets_h1_in_closed_form_and_does_not_pull_the_dynamics():
+    """eq (18): h = h0 + h1 chi, so the thickness drop is h1 times the compactivity drop. A
+    record whose layer thins 1 µm per event (a thin layer, not the paper's 12 µm) must not pull
+    mu, recurrence or loading rate: h1 takes it, and the model's drop then equals the record's."""
+    truth = load_params("paper-calibrated")
+    tb = simulate(truth, constant_rate(velocity=5.0, normal_stress=8.0, duration=200.0), dt=0.1).table()
+    record = stz.record_of(tb)
+    scale = 1.0 / record.stats["thickness_drop"]  # make the record's drop 1 µm
+    thin = tb.assign(layer_thickness=tb.layer_thickness.iloc[0] + (tb.layer_thickness - tb.layer_thickness.iloc[0]) * scale)
+    full = stz.record_of(thin)
+    assert full.stats["thickness_drop"] == pytest.approx(1.0, rel=1e-6)
+    best, derived = stz.h1_of(truth, full)
+    assert derived["h1"]["value"] == pytest.approx(truth.h1 * scale, rel=1e-3)  # the closed form is exact
+    model = stz.model_statistics(best, full)
+    assert model["thickness_drop"] == pytest.approx(1.0, rel=1e-3)
+    assert model["recurrence"] == pytest.approx(stz.model_statistics(truth, full)["recurrence"], rel=1e-9)
+    assert "thickness_drop" not in stz.without_thickness(full).stats

@@ -114,6 +114,8 @@ def run_stz(args):
         raise FitError(f"{args.file}: {exc}") from None
     if not result.success:
         raise FitError(_unconverged(f"{args.file}: the STZ fit ({args.objective})", result.nfev, result.message))
+    for doubt in result.doubts():  # converged, but not to a set that reproduces the record
+        warnings.warn(f"{args.file}: {doubt}", stacklevel=1)
     if out is not None:
         from ..data.writers import write_json
 

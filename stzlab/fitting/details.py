@@ -29,6 +29,10 @@ class Details:
         """Report lines after lmfit's fit_report (none by default)."""
         return []
 
+    def doubts(self, result):
+        """Lines saying why this kind of fit should not be trusted (none by default)."""
+        return []
+
     def curves(self, result):
         raise FitError(f"curves() are defined for RSF fits, not {result.model} fits")
 
@@ -62,6 +66,10 @@ class RSFDetails(Details):
         return self.curves_of(result)
 
 
+#: standard errors between the best set's statistic and the record's beyond which a fit is doubted
+MISFIT_DOUBT = 3.0
+
+
 @dataclass(frozen=True)
 class STZDetails(Details):
     """An STZ fit of a stick-slip record (``fitting.stz``): the best ``params`` (STZParams),
@@ -69,7 +77,9 @@ class STZDetails(Details):
     target, ``unconstrained`` {name: why the record does not constrain it}, ``statistics``
     {name: {record, stderr, model, unit}} (the event statistics of the record and of the best
     set), the record's ``loading`` {velocity [µm/s], normal_stress [MPa]} and ``posterior``
-    {name: {median, q16, q84}, acceptance_fraction} after an emcee sampling (empty without)."""
+    {name: {median, q16, q84}, acceptance_fraction} after an emcee sampling (empty without);
+    ``derived`` {name: {value, stderr, unit, from}}: parameters set in closed form after the fit
+    (eq (18)'s h1 from the record's thickness drop), empty without."""
     params: object = None
     shift: float = math.nan
     sigma: float = math.nan
@@ -78,6 +88,7 @@ class STZDetails(Details):
     statistics: dict = field(default_factory=dict)
     loading: dict = field(default_factory=dict)
     posterior: dict = field(default_factory=dict)
+    derived: dict = field(default_factory=dict)
 
     def to_json(self, result, extra=()):
         """{"model": "stz", "params", "chisqr", "redchi", "success", "nfev", "correl", "misfit",
@@ -89,7 +100,27 @@ class STZDetails(Details):
                    statistics=self.statistics, loading=self.loading)
         if self.posterior:
             doc["posterior"] = self.posterior
+        if self.derived:
+            doc["derived"] = self.derived
+        doubts = self.doubts(result)
+        if doubts:
+            doc["doubts"] = doubts
         return doc
+
+    def doubts(self, result):
+        """A statistic of the record the best set does not reproduce: the model has none, or
+        it lies more than MISFIT_DOUBT standard errors from the record's (the fit converged to
+        a compromise or a local minimum, not to the record)."""
+        out = []
+        for name, s in self.statistics.items():
+            if s["model"] is None:
+                out.append(f"the fitted model has no {name} (too few sustained events)")
+                continue
+            z = (s["model"] - s["record"]) / s["stderr"] if s["stderr"] else math.inf
+            if abs(z) > MISFIT_DOUBT:
+                out.append(f"the fitted model does not reproduce the record's {name}: {s['model']:.4g} against "
+                           f"{s['record']:.4g} ± {s['stderr']:.2g} {s['unit']}".rstrip() + f" ({z:+.1f} standard errors)")
+        return out
 
     def report_header(self, result, units_text):
         shifted = f", record shifted by {self.shift:.6g} s" if math.isfinite(self.shift) else ""
@@ -110,6 +141,10 @@ class STZDetails(Details):
                          "median (16 %, 84 %)")
             lines += [f"    {k}: {q['median']:.4g} ({q['q16']:.4g}, {q['q84']:.4g})"
                       for k, q in self.posterior.items() if isinstance(q, dict)]
+        if self.derived:
+            lines.append("[[Derived]] set in closed form after the fit")
+            lines += [f"    {k}: {q['value']:.4g} ± {q['stderr']:.2g} {q['unit']} ({q['from']})"
+                      for k, q in self.derived.items()]
         if self.unconstrained:
             lines.append("[[Not constrained by the record]]")
             lines += [f"    {k}: {why}" for k, why in self.unconstrained.items()]

@@ -124,7 +124,7 @@ class FitResult:
             if name in self.vary and self.vary[name] and err is not None and abs(err) > abs(value):
                 share = f"{100 * abs(err / value):.3g} %" if value else "of a zero value"
                 out.append(f"{name} = {value:.4g} ± {err:.3g} ({share}): the data do not determine it")
-        return out
+        return out + (self.details.doubts(self) if self.details is not None else [])
 
     def curves(self):
         """RSF fits: data, model and residuals of each window (``fitting.rsf.curves``, which the

@@ -13,9 +13,11 @@ Two objectives (``objective``):
   load-point velocity and normal stress, sampled like the record) are both catalogued by the
   same detector, ``stzlab.events.detect`` (the model on ``Simulation.table()``: one
   definition on both sides). Residuals are the differences of the late-event means of
-  :data:`STATISTICS` (Δμ, μ at peak and trough, recurrence, stick-phase loading rate and,
-  when the record has a thickness column, the thickness drop), each over the record's
-  standard error of the mean with a floor (:func:`event_statistics`).
+  :data:`STATISTICS` (Δμ, μ at peak and trough, recurrence and stick-phase loading rate),
+  each over the record's standard error of the mean with a floor (:func:`event_statistics`).
+  A record's thickness drop sets eq (18)'s h1 after the fit, in closed form (:func:`h1_of`):
+  h1 scales the model's thickness drop without entering the dynamics, and it is the
+  layer's own, not the paper's 1 mm, so the thickness cannot pull the friction parameters.
 * ``pointwise``: the record is shifted in time so that its first slip event starts when the
   model's does (as the paper's Fig 5 shifts the data), and the residual is the shear-stress
   difference at the record's times, over the noise level. ``both`` runs ``events`` first.
@@ -57,8 +59,10 @@ MIN_LATE = 3
 MU_MAX = 5.0
 #: a model's stick-slip is sustained when its last event starts within this many recurrences of the run's end
 SUSTAINED_WITHIN = 2.5
-#: solver tolerance of the trials: the statistics agree with rtol 1e-8 to 4 digits (docs/reproduction.md)
-FIT_RTOL = 1e-6
+#: solver tolerance of the trials: the solver's default. At 1e-6 a set near the stability boundary
+#: can skip cycles (a 61 s gap among 7.1 s recurrences, mean recurrence 23 % long) or keep
+#: decaying cycles alive, so the fit would chase the solver's error
+FIT_RTOL = 1e-8
 
 
 def loading_of(table, normal_stress=None):
@@ -332,6 +336,31 @@ def _evaluate(task):
     return math.inf if np.any(r >= FAILED_RESIDUAL) else float(np.sum(r * r))
 
 
+def without_thickness(record):
+    """``record`` without its thickness drop statistic (unchanged when it has none)."""
+    if "thickness_drop" not in record.stats:
+        return record
+    keep = {k: v for k, v in record.stats.items() if k != "thickness_drop"}
+    return record._replace(stats=keep, errors={k: record.errors[k] for k in keep})
+
+
+def h1_of(params, record, rtol=FIT_RTOL):
+    """(params with eq (18)'s h1 set to the record's thickness drop, {"h1": {value, stderr,
+    unit, from}}). The layer thickness is h0 + h1 chi (eq (18)), so the model's thickness drop
+    is h1 times its compactivity drop: h1 scales it without entering the dynamics, and the
+    record's thickness drop fixes h1 in closed form (the layer's own, not Table 1's 1 mm);
+    stderr from the record's. ({} when the model has no thickness drop.)"""
+    model = model_statistics(params, record, rtol) or {}
+    drop = model.get("thickness_drop", math.nan)
+    if not (math.isfinite(drop) and drop > 0):
+        return params, {}
+    scale = record.stats["thickness_drop"] / drop
+    h1 = params.h1 * scale
+    return params.replace(h1=h1), {"h1": {"value": h1, "stderr": h1 * record.errors["thickness_drop"]
+                                          / record.stats["thickness_drop"], "unit": "m",
+                                          "from": "eq (18), the record's thickness drop"}}
+
+
 def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="events", window=None, sigma=None,
             rtol=None, max_nfev=200, jobs=2, say=None, bar=None, emcee_steps=None):
     """Fit STZ parameters to a stress record (lab units table).
@@ -356,7 +385,9 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
         raise ParameterError(f"objective {objective!r}: use events, pointwise or both")
     if emcee_steps and objective != "events":
         raise ParameterError(f"--emcee samples the events objective; drop --objective {objective} or --emcee")
-    record = record_of(table, sigma, normal_stress)
+    full = record_of(table, sigma, normal_stress)
+    # the thickness drop sets eq (18)'s h1 after the fit (h1_of): it never pulls the dynamics
+    record = without_thickness(full)
     vary = list(vary) if vary else stz_search.default_vary(record.stats)
     pars = make_parameters(base, vary)
     say(f"[fit stz] record: {len(record.catalogue)} events at {record.p:.4g} MPa, {record.velocity:.4g} µm/s; "
@@ -403,15 +434,19 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
     if why and all(result.stderr.get(n) is None for n in vary) and not out.errorbars:
         null = null_direction(out, residual)[0]  # the parameters of the unconstrained direction
     flags = stz_search.unconstrained(result, vary, null)
-    model = model_statistics(best, record, rtol) or {}
-    comparison = {k: {"record": record.stats[k], "stderr": record.errors[k],
+    best, derived = h1_of(best, full, rtol) if full is not record else (best, {})
+    if derived:
+        say(f"[fit stz] thickness drop: eq (18)'s h1 = {derived['h1']['value']:.4g} m")
+    model = model_statistics(best, full, rtol) or {}
+    comparison = {k: {"record": full.stats[k], "stderr": full.errors[k],
                       "model": model[k] if math.isfinite(model.get(k, math.nan)) else None,
-                      "unit": STATISTIC_UNITS[k]} for k in record.stats}
+                      "unit": STATISTIC_UNITS[k]} for k in full.stats}
     post = {}
     if emcee_steps and objective == "events":
         say(f"[fit stz] posterior: emcee, {emcee_steps} steps")
         post, acceptance, _ = stz_search.posterior(residual, out.params, vary, emcee_steps)
         post["acceptance_fraction"] = acceptance
-    details = dataclasses.replace(result.details, unconstrained=flags, statistics=comparison, posterior=post,
+    details = dataclasses.replace(result.details, params=best, unconstrained=flags, statistics=comparison,
+                                  posterior=post, derived=derived,
                                   loading={"velocity": record.velocity, "normal_stress": record.p})
     return dataclasses.replace(result, details=details)

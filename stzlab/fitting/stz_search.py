@@ -26,9 +26,9 @@ from ..model.mapping import linear_stability
 from ..model.params import PARAMETER_RANGES
 from ..parallel import worker_pool
 
-#: default varied parameters, and the one added when the record has a thickness drop
+#: default varied parameters: Table 1's B class plus r0 (a record's thickness drop sets eq (18)'s
+#: h1 after the fit instead: fitting.stz.h1_of)
 DEFAULT_VARY = ("mu1", "mu2", "G0", "r0")
-THICKNESS_VARY = "B"
 #: Sobol points screened (at most; 64 per line, doubling per dimension), and the most of the
 #: unscreened ones integrated, in the global stage
 N_SCREEN = 512
@@ -44,9 +44,9 @@ CORREL_LIMIT = 0.95
 
 def default_vary(stats):
     """The default varied parameters for a record with statistics ``stats`` (keys of
-    fitting.stz.STATISTICS): :data:`DEFAULT_VARY`, plus B with a thickness drop. Checked to
-    be Table 1 "B" parameters or r0."""
-    return list(DEFAULT_VARY) + ([THICKNESS_VARY] if "thickness_drop" in stats else [])
+    fitting.stz.STATISTICS): :data:`DEFAULT_VARY`, Table 1's B class plus r0, whatever the
+    record holds (its thickness drop sets eq (18)'s h1 after the fit: ``fitting.stz.h1_of``)."""
+    return list(DEFAULT_VARY)
 
 
 def sobol_box(vary, n, seed=0):
