@@ -320,6 +320,22 @@ def _fit_events(base, vary, record, pars, rtol, max_nfev, say):
     return out, residual, misfit
 
 
+def _fit_events_from(starts, vary, record, rtol, max_nfev, say):
+    """:func:`_fit_events` from each start in turn (the global stage's best sets), stopping at
+    the first whose chi-square is within the number of statistics (about 1 standard error
+    each); returns (its start, MinimizerResult, residual, misfit) of the best."""
+    best = None
+    for i, start in enumerate(starts):
+        if len(starts) > 1:
+            say(f"[fit stz] local stage from start {i + 1} of {len(starts)}")
+        out, residual, misfit = _fit_events(start, vary, record, make_parameters(start, vary), rtol, max_nfev, say)
+        if best is None or _chisqr(out.residual) < _chisqr(best[1].residual):
+            best = (start, out, residual, misfit)
+        if _chisqr(out.residual) <= len(record.stats):
+            break
+    return best
+
+
 def _chisqr(r):
     return float(np.sum(np.asarray(r, float) ** 2))
 
@@ -395,11 +411,11 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
     say(f"[fit stz] varying {', '.join(vary)} (start: {', '.join(f'{n}={getattr(base, n):.4g}' for n in vary)})")
     start = _trial(base, pars, vary)
     r0 = residual_of(None if start is None else model_statistics(start, record, rtol), record)
+    starts = [base]
     if np.any(r0 >= FAILED_RESIDUAL):
         say("[fit stz] the start does not stick-slip under the record's loading: global stage")
-        best, chi2 = stz_search.global_start(base, vary, record, rtol, _evaluate, jobs=jobs, say=say, bar=bar)
-        base = best
-        pars = make_parameters(base, vary)
+        starts = [s for s, _ in stz_search.global_start(base, vary, record, rtol, _evaluate, jobs=jobs, say=say,
+                                                        bar=bar)]
     else:
         say(f"[fit stz] the start stick-slips: chi-square {_chisqr(r0):.4g}")
     t = record.t
@@ -409,8 +425,11 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
         raise FitError(f"only {int(sel.sum())} samples in the fitting window; need more than {len(vary) + 1}")
     misfit, state = {}, {}
     if objective in ("events", "both"):
-        out, residual, misfit = _fit_events(base, vary, record, pars, rtol, max_nfev, say)
+        base, out, residual, misfit = _fit_events_from(starts, vary, record, rtol, max_nfev, say)
         pars = out.params
+    else:
+        base = starts[0]
+        pars = make_parameters(base, vary)
     if objective in ("pointwise", "both"):
         duration = float(t[-1] - t[0]) * 1.5 + 10.0
         residual = pointwise_objective(base, vary, record, sel, duration, rtol, state)

@@ -28,7 +28,10 @@ from ..parallel import worker_pool
 
 #: default varied parameters: Table 1's B class plus r0 (a record's thickness drop sets eq (18)'s
 #: h1 after the fit instead: fitting.stz.h1_of)
-DEFAULT_VARY = ("mu1", "mu2", "G0", "r0")
+DEFAULT_VARY = ("mu1", "mu2", "G0", "r0", "B")
+#: starts the local stage refines from the global stage's best sets (its minima are many: a
+#: single start ended 5-15 standard errors off records that another start fits within 1)
+N_STARTS = 3
 #: Sobol points screened (at most; 64 per line, doubling per dimension), and the most of the
 #: unscreened ones integrated, in the global stage
 N_SCREEN = 512
@@ -112,7 +115,8 @@ def _map(func, tasks, jobs):
 
 def global_start(base, vary, record, rtol, evaluate, jobs=2, say=print, bar=None, n_screen=N_SCREEN,
                  n_eval=N_EVALUATE):
-    """(best STZParams, its chi-square) of the global stage (module docstring). ``evaluate``:
+    """[(STZParams, chi-square)] of the global stage, best first, at most N_STARTS of them
+    (module docstring). ``evaluate``:
     the fit's chi-square of one (params, record, rtol) task, a top-level function so that the
     worker processes can pickle it (handed over by ``fitting.stz``, which imports this module).
     Raises FitError when no screened set stick-slips under the record's loading."""
@@ -145,8 +149,8 @@ def global_start(base, vary, record, rtol, evaluate, jobs=2, say=print, bar=None
         raise FitError(f"none of {len(tasks)} parameter sets of {', '.join(vary)} predicted unstable stick-slips "
                        f"with at least 4 events at {record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other "
                        "parameters (--vary) or start from another preset (--params)")
-    i = min(ok, key=lambda j: scores[j])
-    return cands[i][1], scores[i]
+    best = sorted(ok, key=lambda j: scores[j])[:N_STARTS]
+    return [(cands[i][1], scores[i]) for i in best]
 
 
 def unconstrained(result, vary, null=None):
