@@ -73,3 +73,11 @@ def test_a_generated_preset_that_does_not_say_what_it_was_fitted_to_predicts_not
     preset.write_text(json.dumps({"r0": 1e-3, "_source": "some fit"}))
     assert K.with_role(_claim(K.PASS, K.PREDICTION), str(preset), K.TARGETS["slope"]).role == K.TARGET
     assert K.with_role(_claim(K.PASS, K.PREDICTION), str(preset), "").role == K.TARGET
+
+
+def test_claim_table_escapes_markup_in_claims():
+    """The jinja2 templates autoescape: text from a notebook cannot inject HTML into the index."""
+    rows = [{"source": "<script>", "claim": "a & b", "stated": "<1", "measured": 2, "verdict": "pass"}]
+    html = claims_html({"figure": "<b>x</b>", "verdict": "pass", "claims": rows})
+    assert "<script>" not in html and "&lt;script&gt;" in html and "a &amp; b" in html
+    assert "&lt;b&gt;x&lt;/b&gt;" in html

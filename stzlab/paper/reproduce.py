@@ -22,7 +22,7 @@ per finished notebook.
 
 import ast
 import datetime
-import html
+import functools
 import json
 import pathlib
 import platform
@@ -205,17 +205,19 @@ def _number(v):
 def claims_html(data):
     """An HTML table of claim rows with the figure verdict: each row's role (target: the preset
     was calibrated on it, shown but not counted; prediction: counted), and the count of both."""
-    rows = "".join(
-        "<tr>" + "".join(f"<td>{html.escape(str(r[k]))}</td>" for k in ("source", "claim", "stated", "measured"))
-        + f"<td class='{r.get('role', 'prediction')}'>{html.escape(r.get('role', 'prediction'))}</td>"
-        + f"<td class='{r['verdict'].replace(' ', '-')}'>{html.escape(r['verdict'])}"
-        + ("" if r.get("counts", True) and r.get("role", "prediction") == "prediction" else " (not counted)")
-        + "</td></tr>"
-        for r in data["claims"])
-    return (f"<p><b>Verdict: <span class='{data['verdict'].replace(' ', '-')}'>{html.escape(data['verdict'])}</span>"
-            f"</b> (predictions only) {html.escape(data['figure'])}; {role_summary(data['claims'])}"
-            f"</p><table class='claims'><tr><th>preset / source</th><th>paper's claim</th><th>stated</th>"
-            f"<th>measured in this run</th><th>role</th><th>verdict</th></tr>{rows}</table>")
+    return _template("claims.html.j2").render(verdict=data["verdict"], figure=data["figure"],
+                                              claims=data["claims"], summary=role_summary(data["claims"]))
+
+
+@functools.cache
+def _template(name):
+    """The jinja2 template ``templates/<name>`` (package data), HTML-escaping every value."""
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.PackageLoader("stzlab.paper", "templates"), autoescape=True,
+                             keep_trailing_newline=True)
+    env.filters["css"] = lambda v: str(v).replace(" ", "-")  # a verdict as a CSS class
+    return env.get_template(name)
 
 
 def role_summary(claims):
@@ -418,30 +420,8 @@ def write_index(out, outcomes, quick, overrides, total):
     data = {"meta": meta, "reports": [o.__dict__ for o in outcomes]}
     write_text(json.dumps(data, indent=1, default=str, ensure_ascii=False), out / "index.json")
     figs = out / "figures"
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>stzlab reproduce</title>"
-             f"<style>{INDEX_CSS}</style></head><body><h1>Lieou et al. (2017): figures rebuilt by stzlab</h1>",
-             "<p>Each claim has a role: <i>target</i> when the preset drawn was calibrated on it (shown, not "
-             "counted), <i>prediction</i> otherwise. A figure's verdict counts its predictions only.</p>",
-             f"<p>stzlab {html.escape(__version__)}, Python {meta['python']}, built {meta['built']}, "
-             f"{'quick mode' if quick else 'full mode'}, total wall time {total:.1f} s.</p>",
-             "<table><tr><th>report</th><th>status</th><th>verdict</th><th>wall time [s]</th></tr>"]
-    for o in outcomes:
-        link = f"<a href='{o.report}'>{o.name}</a>" if o.report else o.name
-        parts.append(f"<tr><td>{link}</td><td class='{'pass' if o.status == 'ok' else 'error'}'>{o.status}</td>"
-                     f"<td class='{o.verdict.replace(' ', '-')}'>{o.verdict}</td><td>{o.wall_time:.1f}</td></tr>")
-    parts.append("</table>")
-    for o in outcomes:
-        summary = role_summary(o.claims) if o.claims else ""
-        parts.append(f"<h2 id='{o.key}'>{html.escape(o.name)} — <span class='{o.verdict.replace(' ', '-')}'>"
-                     f"{o.verdict}</span></h2><p>{html.escape(summary)}</p>")
-        if o.status != "ok":
-            where = f"cell {o.cell}: " if o.cell is not None else ""
-            parts.append(f"<p class='fail'>Notebook failed at {where}<code>{html.escape(o.error)}</code></p>")
-        for png in sorted(figs.glob(f"{o.key}_*.png")):
-            parts.append(f"<a href='figures/{png.name}'><img src='figures/{png.name}' alt='{png.name}'></a>")
-        if o.claims:
-            parts.append(claims_html({"figure": "", "verdict": o.verdict, "claims": o.claims}))
-        params = ", ".join(f"{k} = {v!r}" for k, v in o.parameters.items() if k != "figures_dir")
-        parts.append(f"<p>Parameters: <code>{html.escape(params)}</code>; wall time {o.wall_time:.1f} s.</p>")
-    parts.append("</body></html>")
-    write_text("\n".join(parts), out / "index.html")
+    reports = [{**o.__dict__, "summary": role_summary(o.claims) if o.claims else "",
+                "figures": [png.name for png in sorted(figs.glob(f"{o.key}_*.png"))],
+                "parameters": ", ".join(f"{k} = {v!r}" for k, v in o.parameters.items() if k != "figures_dir")}
+               for o in outcomes]
+    write_text(_template("index.html.j2").render(css=INDEX_CSS, meta=meta, reports=reports), out / "index.html")
