@@ -157,3 +157,15 @@ def test_a_missing_notebook_is_an_error_row_not_a_crash(tmp_path, monkeypatch):
     (o,) = reproduce.build(tmp_path / "out", nb_dir=tmp_path)
     assert o.status == "error" and "gone.py not found" in o.error
     assert reproduce.exit_status([o]) == reproduce.EXIT_ERROR
+
+
+def test_effective_parameters_come_from_papermill_metadata():
+    """The values papermill records in the notebook's metadata win over the defaults, whatever
+    the cells hold; a default that is not a literal stays as its source text."""
+    import nbformat
+
+    nb = nbformat.v4.new_notebook(metadata={"kernelspec": dict(reproduce.KERNELSPEC),
+                                            "papermill": {"parameters": {"x": 2, "r": float("nan")}}})
+    nb.cells = [nbformat.v4.new_code_cell("x = 1\nr = 0.5\nn = len('ab')", metadata={"tags": ["parameters"]})]
+    vals = reproduce.parameter_values(nb)
+    assert vals["x"] == 2 and vals["r"] != vals["r"] and vals["n"] == "len('ab')"

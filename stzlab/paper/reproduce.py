@@ -4,9 +4,10 @@ The notebooks' source of truth is ``notebooks/<name>.py``, jupytext percent form
 code: linted, diffed, reviewed). ``build(out_dir, quick=False, only=None, overrides=None)``
 reads each with jupytext and executes it with papermill (a fresh kernel per notebook):
 papermill inserts an ``injected-parameters`` cell after the cell tagged ``parameters`` with
-``quick``, ``figures_dir`` and any overrides. Each executed notebook is written to
+``quick``, ``figures_dir`` and any overrides, and records them in the notebook's metadata
+(read back with the defaults by :func:`parameter_values`). Each executed notebook is written to
 ``<out>/logs/<name>.ipynb`` and exported with nbconvert to ``<out>/<name>.html`` (figures
-embedded); ``<out>/index.html`` lists every figure with its claim table, verdict, parameters,
+embedded); ``<out>/index.html`` (jinja2 templates in ``templates/``) lists every figure with its claim table, verdict, parameters,
 wall time and the stzlab version; ``<out>/index.json`` holds the same as data;
 ``<out>/logs/<name>.kernel.log`` the kernel's own stderr. A failing notebook is reported with
 its cell and error and the others still run. The run is written into a staging directory
@@ -39,7 +40,6 @@ from . import staging
 CLAIMS_MIME = "application/vnd.stzlab.claims+json"
 KERNELSPEC = {"name": "python3", "display_name": "Python 3", "language": "python"}
 PARAMETERS_TAG = "parameters"
-INJECTED_TAG = "injected-parameters"
 #: the reports, in the paper's order; the key is the --only name
 NOTEBOOKS = {
     "fig2": "fig2_velocity_step",
@@ -159,20 +159,19 @@ def check_parameters(nb, values):
 
 
 def parameter_values(nb):
-    """The effective parameters of an executed notebook: the ``parameters`` cell's defaults,
-    then the values papermill injected (cell tagged ``injected-parameters``)."""
+    """The effective parameters of an executed notebook: the defaults papermill reads from
+    the ``parameters`` cell (:func:`papermill.inspect_notebook`), then the values it injected
+    (recorded in ``nb.metadata.papermill.parameters``). A default that is not a Python
+    literal is kept as its source text."""
+    from papermill import inspect_notebook
+
     vals = {}
-    for c in nb.cells:
-        tags = c.get("metadata", {}).get("tags", [])
-        if PARAMETERS_TAG in tags or INJECTED_TAG in tags:
-            for node in ast.parse(c.source).body:
-                if isinstance(node, ast.Assign):
-                    for t in node.targets:
-                        if isinstance(t, ast.Name):
-                            try:
-                                vals[t.id] = ast.literal_eval(node.value)
-                            except ValueError:
-                                vals[t.id] = ast.unparse(node.value)
+    for name, p in inspect_notebook(nb).items():
+        try:
+            vals[name] = ast.literal_eval(p["default"])
+        except (ValueError, SyntaxError):
+            vals[name] = p["default"]
+    vals.update(nb.metadata.get("papermill", {}).get("parameters", {}))
     return vals
 
 
