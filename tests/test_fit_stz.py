@@ -94,3 +94,23 @@ def test_cli_fit_stz(tmp_path, record):
     assert json.loads(out.read_text())["mu2"] == pytest.approx(mu2["value"])
     bad = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(f), "--vary", "eps0"], capture_output=True, text=True)
     assert bad.returncode == 2 and "cannot fit eps0" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_fit_axes_clip_the_start_and_read_log_axes_in_their_own_units():
+    """The one lmfit builder (fit and calibration search alike): a start outside a range is
+    clipped to it, a log axis spans exactly the range in log, and its expression gives the
+    parameter back in its own units."""
+    import math
+
+    import lmfit
+
+    from stzlab.model.params import PARAMETER_RANGES, fit_axes
+
+    pars = lmfit.Parameters()
+    pars.add_many(*fit_axes({"B": 1e4, "mu2": 0.1}, {n: PARAMETER_RANGES[n] for n in ("B", "mu2")}))
+    lo, hi, _ = PARAMETER_RANGES["B"]
+    assert math.isclose(pars["B"].value, hi) and not pars["B"].vary
+    assert math.isclose(math.exp(pars["log_B"].min), lo) and math.isclose(math.exp(pars["log_B"].max), hi)
+    pars["log_B"].value = math.log(7.0)
+    pars.update_constraints()
+    assert math.isclose(pars["B"].value, 7.0) and pars["mu2"].value == 0.1 and pars["mu2"].vary

@@ -20,7 +20,7 @@ import time
 from typing import NamedTuple
 
 from ..errors import StzlabError
-from ..model.params import DEGENERATE, check_independent, identifiable_changes, load_params
+from ..model.params import DEGENERATE, check_independent, fit_axes, identifiable_changes, load_params
 from . import calibrate as C
 from . import calibration_log as L
 from .records import Evaluation, Rate, Stop
@@ -237,14 +237,11 @@ class Search:
         import lmfit
 
         pars = lmfit.Parameters()
-        for n, (lo, hi, log) in box.items():
-            v = min(max(start.x[n], lo), hi)
-            pars.add(f"log_{n}" if log else n, value=math.log(v) if log else v,
-                     min=math.log(lo) if log else lo, max=math.log(hi) if log else hi)
+        pars.add_many(*fit_axes(start.x, box))
         count = [0]
 
         def objective(p):
-            x = {n: (math.exp(p[f"log_{n}"].value) if log else p[n].value) for n, (_, _, log) in box.items()}
+            x = {n: p[n].value for n in box}
             rec = self.run_many(stage, f"local{k}", [x], start_index=count[0], parallel=False)[0]
             count[0] += 1
             return rec.score + 1e-4 * rec.distance if math.isfinite(rec.score) else 1e6

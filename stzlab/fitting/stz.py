@@ -38,7 +38,8 @@ import numpy as np
 from .. import events
 from ..errors import FitError, ParameterError
 from ..loading import constant_rate
-from ..model.params import MISPRINT_CANDIDATES, PARAMETER_RANGES, TABLE1_CLASS, STZParams, check_independent
+from ..model.params import (MISPRINT_CANDIDATES, PARAMETER_RANGES, TABLE1_CLASS, STZParams, check_independent,
+                            fit_axes)
 from ..integrate import simulate
 from . import stz_search
 from .details import STZDetails
@@ -169,14 +170,7 @@ def make_parameters(base, vary):
         raise ParameterError(f"cannot fit {', '.join(bad)}: fittable parameters are {', '.join(FITTABLE)}")
     check_independent(vary)
     pars = lmfit.Parameters()
-    for name in vary:
-        lo, hi, log = PARAMETER_RANGES[name]
-        v = min(max(getattr(base, name), lo), hi)
-        if log:
-            pars.add(f"log_{name}", value=math.log(v), min=math.log(lo), max=math.log(hi))
-            pars.add(name, expr=f"exp(log_{name})")
-        else:
-            pars.add(name, value=v, min=lo, max=hi)
+    pars.add_many(*fit_axes({n: getattr(base, n) for n in vary}, {n: PARAMETER_RANGES[n] for n in vary}))
     return pars
 
 

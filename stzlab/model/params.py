@@ -335,3 +335,22 @@ def check_independent(names, what="--vary"):
     if set(DEGENERATE) <= set(names):
         raise ParameterError(f"{what} {', '.join(DEGENERATE)}: r enters eq (6) only through G/(1+r), so these three "
                              "span two directions; vary G0 and G1 with r fixed, or r with at most one of them")
+
+
+def fit_axes(start, ranges=None):
+    """The axes a fit varies, as ``(name, value, vary, min, max, expr)`` tuples for
+    ``lmfit.Parameters.add_many`` (this module does not import lmfit): one per parameter of
+    ``ranges`` ({name: (lo, hi, log)}, default PARAMETER_RANGES), started at ``start[name]``
+    clipped into [lo, hi]. A log-axis parameter is varied as ``log_<name>`` and ``<name>`` is
+    the expression ``exp(log_<name>)``, so every parameter reads in its own units and lmfit
+    propagates its standard error and correlations to it. Units: those of STZParams."""
+    ranges = PARAMETER_RANGES if ranges is None else ranges
+    out = []
+    for name, (lo, hi, log) in ranges.items():
+        v = min(max(start[name], lo), hi)
+        if log:
+            out.append((f"log_{name}", math.log(v), True, math.log(lo), math.log(hi), None))
+            out.append((name, None, False, None, None, f"exp(log_{name})"))
+        else:
+            out.append((name, v, True, lo, hi, None))
+    return out
