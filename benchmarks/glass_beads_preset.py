@@ -22,6 +22,10 @@ from stzlab.model.params import PRESET_DIR
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CLAIMS = ROOT / "data" / "paper_claims.toml"
+#: the varied parameters: Table 1's B class plus r0, the four the record's five statistics
+#: determine (with B too, fit stz's default, the five are fitted by a degenerate set pinned at
+#: the mu1 and mu2 range edges, |corr| > 0.97, that no longer stick-slips at 5 µm/s)
+VARY = ("mu1", "mu2", "G0", "r0")
 #: the claims file's record targets this preset is fitted to (its claims of the paper are predictions)
 RECORD_TARGETS = ["record: recurrence 9.66 s", "record: stress drop 0.68 MPa", "record: friction at the peak 0.445",
                   "record: friction at the trough 0.360", "record: stick-phase loading rate 0.082 MPa/s"]
@@ -32,11 +36,11 @@ def main():
     rec = synthetic.generate("glass_beads_catalogued")
     t0 = time.perf_counter()
     # the catalogue has no thickness drop: the synthetic layer_thickness column is not a measurement
-    fit = fit_stz(rec.table.drop(columns="layer_thickness"), normal_stress=8.0, say=print)
+    fit = fit_stz(rec.table.drop(columns="layer_thickness"), vary=list(VARY), normal_stress=8.0, say=print)
     wall = time.perf_counter() - t0
     vary = list(fit.values)
     changed = ", ".join(f"{n} = {getattr(fit.details.params, n):.4g}" for n in vary)
-    doc = {"_description": f"stzlab fit stz from its defaults (Table 1 start; varied {', '.join(vary)}: Table 1's "
+    doc = {"_description": f"stzlab fit stz --vary mu1,mu2,G0,r0 from Table 1 (varied {', '.join(vary)}: Table 1's "
                            f"B class plus r0) on a synthetic record with the catalogued statistics of the PSU "
                            f"glass-bead record at 8 MPa and 5.81 µm/s: {changed}; every other parameter is Table 1's",
            "_source": "benchmarks/glass_beads_preset.py (stzlab.data.synthetic shape glass_beads_catalogued; "
@@ -48,7 +52,7 @@ def main():
     lines = ["# glass-beads-8mpa, rebuilt by `stzlab fit stz`", "",
              "Made by `benchmarks/glass_beads_preset.py`: a 300 s, 10 Hz synthetic record "
              "(`stzlab.data.synthetic`, shape `glass_beads_catalogued`, not the STZ model) with the catalogued "
-             "statistics of the PSU glass-bead record at 8 MPa and 5.81 µm/s, fitted from the command's defaults "
+             "statistics of the PSU glass-bead record at 8 MPa and 5.81 µm/s, fitted by `stzlab fit stz --vary mu1,mu2,G0,r0` from Table 1 "
              f"in {wall:.0f} s ({fit.nfev} least-squares runs after the global stage and Nelder-Mead).", "",
              f"Varied (Table 1's B class plus r0): {changed}. Every other parameter is Table 1's (r = 1).", "",
              "| statistic | catalogued | synthetic record (detector) | fitted model (detector) |", "|---|---|---|---|"]
