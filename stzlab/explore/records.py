@@ -127,8 +127,20 @@ def _fields(rec, cls):
     return {f.name: getattr(rec, f.name) for f in fields(cls)}
 
 
+class _LogLine:
+    """A log line read and written field for field (unknown keys dropped, missing ones at
+    their defaults)."""
+
+    def to_json(self):
+        return _json(self)
+
+    @classmethod
+    def from_json(cls, doc):
+        return cls(**_known(cls, doc))
+
+
 @dataclass(frozen=True)
-class Rate:
+class Rate(_LogLine):
     """Evaluations per second of one batch."""
     stage: str
     phase: str
@@ -141,28 +153,14 @@ class Rate:
     kind: str = "rate"
     log: str = None
 
-    def to_json(self):
-        return _json(self)
-
-    @classmethod
-    def from_json(cls, doc):
-        return cls(**_known(cls, doc))
-
 
 @dataclass(frozen=True)
-class Stop:
+class Stop(_LogLine):
     """The search stopped after ``level``, for ``reason``."""
     level: int
     reason: str
     kind: str = "stop"
     log: str = None
-
-    def to_json(self):
-        return _json(self)
-
-    @classmethod
-    def from_json(cls, doc):
-        return cls(**_known(cls, doc))
 
 
 @dataclass(frozen=True)
