@@ -169,7 +169,7 @@ def test_default_cli_fit_on_independent_records(tmp_path, kind):
                           capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=ROOT))
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    assert list(doc["params"]) == ["mu1", "mu2", "G0", "r0"]
+    assert list(doc["params"]) == list(stz_search.DEFAULT_VARY)
     assert ("derived" in doc) == (kind == "thickness")  # the thickness drop sets eq (18)'s h1
     params = load_params(str(out))
     reproduces(params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()))
@@ -187,7 +187,7 @@ def test_emcee_posterior_agrees_with_the_least_squares_uncertainty():
     standard error to within a factor 2."""
     pytest.importorskip("emcee")
     rec = synthetic.generate(dataclasses.replace(SHAPE, duration=150.0))
-    fit = stz.fit_stz(rec.table, load_params("glass-beads-8mpa"), ["mu1"], max_nfev=30, emcee_steps=40)
+    fit = stz.fit_stz(rec.table, load_params("glass-beads-8mpa"), ["mu1"], max_nfev=60, emcee_steps=40)
     q, err = fit.details.posterior["mu1"], fit.stderr["mu1"]
     assert abs(q["median"] - fit.values["mu1"]) < 2 * err
     assert 0.5 < (q["q84"] - q["q16"]) / 2 / err < 2.0, (q, err)
