@@ -208,18 +208,6 @@ def read_stz_record(args):
     return table
 
 
-def _check_velocities(window):
-    """DataError when a piece's load-point velocity [µm/s] is no lab velocity: lp_disp read in
-    the wrong unit (metres or millimetres in an unlabelled column) would fit nonsense."""
-    from ..units import implausible
-
-    for v in window.velocities:
-        why = implausible("velocity", v) if v > 0 else None
-        if why:
-            raise DataError(f"{window.label}: load-point velocity {why}; is lp_disp in µm? Label its unit in the "
-                            "header (e.g. Displ(mm), LP_Disp [m]) or convert it")
-
-
 def run_rsf(args):
     from ..fitting import rsf as fit
     from ..model.rsf import LAWS
@@ -234,7 +222,6 @@ def run_rsf(args):
     table = read_record(args.file, args, require=RSF_COLUMNS, command="fit rsf", defer=True)
     window = fit.window_from_table(table, rows=rows, time=time, velocities=_velocities(args.velocities),
                                    source=str(args.file))
-    _check_velocities(window)
     if k is None:  # two starts, the a-k-Dc valley has several minima (docs/rsf.md §5)
         result = fit.fit_rsf_free_k([window], law=args.law, trend=args.trend, max_nfev=args.max_nfev)
     else:

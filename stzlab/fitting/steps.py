@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import FitError
 from ..events.signal import noise_level
+from ..units import implausible
 from ..loading import from_table
 
 #: nominal normal stress of the fitted spring-slider [MPa]: RSF friction does not depend on it
@@ -247,6 +248,11 @@ def window_from_table(table, rows=None, time=None, velocities=None, source="tabl
         if len(velocities) < 2:
             raise FitError(f"{label}: no velocity change in the window (load-point velocity constant at "
                            f"{velocities[0]:.4g} µm/s); choose a window containing a step or give --velocities")
+    for v in velocities:  # lp_disp in the wrong unit (m or mm in an unlabelled column) would fit nonsense
+        why = implausible("velocity", v) if v > 0 else None
+        if why:
+            raise FitError(f"{label}: load-point velocity {why}; is lp_disp in µm? Label its unit in the header "
+                           "(e.g. Displ(mm), LP_Disp [m]) or convert it")
     return StepWindow(t, mu, lp, velocities, changes, label)
 
 
