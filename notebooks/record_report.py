@@ -100,7 +100,7 @@ elif len(cat) < 3:
     display(Markdown(f"STZ fit skipped: {len(cat)} slip event(s), an event-statistics fit needs at least 3."))
 else:
     result = report.fit_stz_record(table, params=params, vary=vary.split(",") if vary else None)
-    doubts = [d for d in result.doubts() if not d.startswith("uncertainties")]
+    doubts = result.doubts(uncertainties=False)
     if doubts:
         display(Markdown("**Doubts about this fit:**\n" + "\n".join(f"- {d}" for d in doubts)))
     print(result.report())

@@ -205,7 +205,7 @@ def test_a_thickness_drop_sets_h1_in_closed_form_and_does_not_pull_the_dynamics(
     thin = tb.assign(layer_thickness=tb.layer_thickness.iloc[0] + (tb.layer_thickness - tb.layer_thickness.iloc[0]) * scale)
     full = stz.record_of(thin)
     assert full.stats["thickness_drop"] == pytest.approx(1.0, rel=1e-6)
-    best, derived = stz.h1_of(truth, full)
+    best, derived, _ = stz.h1_of(truth, full, stz.model_statistics(truth, full))
     assert derived["h1"]["value"] == pytest.approx(truth.h1 * scale, rel=1e-3)  # the closed form is exact
     model = stz.model_statistics(best, full)
     assert model["thickness_drop"] == pytest.approx(1.0, rel=1e-3)

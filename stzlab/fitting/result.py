@@ -107,18 +107,21 @@ class FitResult:
         lines += self.details.report_sections(self)
         if self.why_no_uncertainties:
             lines.append(f"[[Uncertainties]]\n    not available: {self.why_no_uncertainties}")
-        undetermined = [d for d in self.doubts() if not d.startswith("uncertainties")]
+        undetermined = self.doubts(uncertainties=False)  # the missing uncertainties have their own section
         if undetermined:
             lines.append("[[Doubts]]")
             lines += [f"    {d}" for d in undetermined]
         return "\n".join(lines)
 
-    def doubts(self):
+    def doubts(self, uncertainties=True):
         """Lines saying why the fitted values should not be trusted (empty when none): no
-        uncertainties (a parameter at its bound, a singular covariance) or a varied parameter
-        whose standard error exceeds its value (more than 100 %: the data do not determine
-        it). A fit that converged can still be one of these; the CLI prints them as warnings."""
-        out = [f"uncertainties not available: {self.why_no_uncertainties}"] if self.why_no_uncertainties else []
+        uncertainties (a parameter at its bound, a singular covariance; left out with
+        ``uncertainties=False``), a varied parameter whose standard error exceeds its value
+        (more than 100 %: the data do not determine it), and the doubts of the fit's kind
+        (``details.doubts``). A fit that converged can still be one of these; the CLI prints
+        them as warnings."""
+        missing = uncertainties and self.why_no_uncertainties
+        out = [f"uncertainties not available: {self.why_no_uncertainties}"] if missing else []
         for name, value in self.values.items():
             err = self.stderr[name] if name in self.stderr else None
             if name in self.vary and self.vary[name] and err is not None and abs(err) > abs(value):

@@ -40,7 +40,7 @@ from ..errors import FitError, ParameterError
 from ..loading import constant_rate
 from ..model.params import (MISPRINT_CANDIDATES, PARAMETER_RANGES, TABLE1_CLASS, STZParams, check_independent,
                             fit_axes)
-from ..integrate import simulate
+from ..integrate import DEFAULT_RTOL, simulate
 from . import stz_search
 from .details import STZDetails
 from .result import STZ_PENALTY, null_direction, from_minimizer, why_no_uncertainties
@@ -63,7 +63,7 @@ SUSTAINED_WITHIN = 2.5
 #: solver tolerance of the trials: the solver's default. At 1e-6 a set near the stability boundary
 #: can skip cycles (a 61 s gap among 7.1 s recurrences, mean recurrence 23 % long) or keep
 #: decaying cycles alive, so the fit would chase the solver's error
-FIT_RTOL = 1e-8
+FIT_RTOL = DEFAULT_RTOL
 
 
 def loading_of(table, normal_stress=None):
@@ -354,21 +354,22 @@ def without_thickness(record):
     return record._replace(stats=keep, errors={k: record.errors[k] for k in keep})
 
 
-def h1_of(params, record, rtol=FIT_RTOL):
+def h1_of(params, record, model):
     """(params with eq (18)'s h1 set to the record's thickness drop, {"h1": {value, stderr,
-    unit, from}}). The layer thickness is h0 + h1 chi (eq (18)), so the model's thickness drop
-    is h1 times its compactivity drop: h1 scales it without entering the dynamics, and the
-    record's thickness drop fixes h1 in closed form (the layer's own, not Table 1's 1 mm);
-    stderr from the record's. ({} when the model has no thickness drop.)"""
-    model = model_statistics(params, record, rtol) or {}
+    unit, from}}, ``model`` with its thickness drop scaled to match). ``model``: the
+    statistics of ``params`` (:func:`model_statistics` on ``record``). The layer thickness is
+    h0 + h1 chi (eq (18)), so the model's thickness drop is h1 times its compactivity drop: h1
+    scales it without entering the dynamics, and the record's thickness drop fixes h1 in
+    closed form (the layer's own, not Table 1's 1 mm); stderr from the record's. Unchanged,
+    with {}, when the record or the model has no thickness drop."""
     drop = model.get("thickness_drop", math.nan)
-    if not (math.isfinite(drop) and drop > 0):
-        return params, {}
-    scale = record.stats["thickness_drop"] / drop
-    h1 = params.h1 * scale
-    return params.replace(h1=h1), {"h1": {"value": h1, "stderr": h1 * record.errors["thickness_drop"]
-                                          / record.stats["thickness_drop"], "unit": "m",
-                                          "from": "eq (18), the record's thickness drop"}}
+    if "thickness_drop" not in record.stats or not (math.isfinite(drop) and drop > 0):
+        return params, {}, model
+    target = record.stats["thickness_drop"]
+    h1 = params.h1 * target / drop
+    derived = {"h1": {"value": h1, "stderr": h1 * record.errors["thickness_drop"] / target, "unit": "m",
+                      "from": "eq (18), the record's thickness drop"}}
+    return params.replace(h1=h1), derived, {**model, "thickness_drop": target}
 
 
 def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="events", window=None, sigma=None,
@@ -447,10 +448,9 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="event
     if why and all(result.stderr.get(n) is None for n in vary) and not out.errorbars:
         null = null_direction(out, residual)[0]  # the parameters of the unconstrained direction
     flags = stz_search.unconstrained(result, vary, null)
-    best, derived = h1_of(best, full, rtol) if full is not record else (best, {})
+    best, derived, model = h1_of(best, full, model_statistics(best, full, rtol) or {})
     if derived:
         say(f"[fit stz] thickness drop: eq (18)'s h1 = {derived['h1']['value']:.4g} m")
-    model = model_statistics(best, full, rtol) or {}
     comparison = {k: {"record": full.stats[k], "stderr": full.errors[k],
                       "model": model[k] if math.isfinite(model.get(k, math.nan)) else None,
                       "unit": STATISTIC_UNITS[k]} for k in full.stats}
