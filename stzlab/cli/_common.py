@@ -198,23 +198,16 @@ def read_record(path, args, require=("time",), command=None, defer=False):
     shear stress that only a constant --normal-stress can give (a friction-only record) is
     formed from it."""
     from .. import data
-    from ..data import meta, plausible
 
-    constant = getattr(args, "normal_stress", None)
-    need = tuple(require) if constant is None else tuple(r for r in require if r != "shear_stress")
-    table = data.read(path, format=getattr(args, "format", None),
-                      columns=getattr(args, "columns", None), require=need)
-    if constant is not None:
-        table = plausible.with_normal_stress(table, constant)
-        meta.require(table, require, path)
+    table = data.read_record(path, format=getattr(args, "format", None), columns=getattr(args, "columns", None),
+                             require=require, normal_stress=getattr(args, "normal_stress", None))
     if defer:
         import warnings
 
-        table.attrs["plausibility"] = plausible.check(table)
         for line in table.attrs["plausibility"]:
             warnings.warn(f"{path}: {line}", UserWarning, stacklevel=2)
     else:
-        table.attrs["plausibility"] = plausibility(table, path, command or getattr(args, "command", None))
+        _print_doubts(table.attrs["plausibility"], path, command or getattr(args, "command", None))
     return table
 
 
@@ -223,7 +216,10 @@ def plausibility(table, path, command):
     as one line prefixed by the command; returns them (they go into the output's attrs)."""
     from ..data import plausible
 
-    doubts = plausible.check(table)
+    return _print_doubts(plausible.check(table), path, command)
+
+
+def _print_doubts(doubts, path, command):
     for line in doubts:
         print(f"stzlab {command or 'stzlab'}: warning: {path}: {line}", file=sys.stderr)
     return doubts

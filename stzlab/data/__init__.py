@@ -103,6 +103,24 @@ def read(path, format=None, columns=None, require=("time",)):
     return fmt.read(path, require=require)
 
 
+def read_record(path, format=None, columns=None, require=("time",), normal_stress=None):
+    """:func:`read` with a constant applied normal stress [MPa] when ``normal_stress`` is
+    given (``plausible.with_normal_stress``: the file's column, if any, is kept as
+    ``normal_stress_file``). A required shear stress that only the constant can give (a
+    friction-only record) is formed from it before the requirement is checked.
+    ``attrs["plausibility"]`` holds the plausibility doubts (``plausible.check``); what every
+    reading command and ``stzlab report`` read."""
+    from . import plausible
+
+    need = tuple(require) if normal_stress is None else tuple(r for r in require if r != "shear_stress")
+    table = read(path, format=format, columns=columns, require=need)
+    if normal_stress is not None:
+        table = plausible.with_normal_stress(table, normal_stress)
+        meta.require(table, require, path)
+    table.attrs["plausibility"] = plausible.check(table)
+    return table
+
+
 def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time",), names=None):
     """Read ``path`` as a sequence of tables of at most ``rows`` rows each, for files too
     big to hold at once (a 1-hour 10 kHz log is 36 M rows). Same formats, names, checks
@@ -153,4 +171,4 @@ def format_of(path):
     return sniff_format(os.fspath(path))
 
 
-__all__ = ["read", "iter_chunks", "write", "format_of", "resolve", "FORMATS", "registry"]
+__all__ = ["read", "read_record", "iter_chunks", "write", "format_of", "resolve", "FORMATS", "registry"]

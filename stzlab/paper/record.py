@@ -14,8 +14,7 @@ import os
 
 import numpy as np
 
-from .. import events
-from ..data import plausible, read
+from .. import data, events
 from ..data.meta import sha256
 from ..errors import DataError, FitError
 from ..events.catalogue import plain
@@ -40,14 +39,11 @@ HOLD_VELOCITY = 1e-3
 
 
 def read_record(path, normal_stress=None, columns=None, format=None):
-    """The record at ``path`` (``stzlab.data.read``, needing time [s] and shear_stress [MPa]),
-    with a constant normal stress [MPa] when given; ``attrs["plausibility"]`` holds the
-    reader's doubts (``data.plausible.check``)."""
-    table = read(path, format=format, columns=columns, require=("time", "shear_stress"))
-    if normal_stress is not None:
-        table = plausible.with_normal_stress(table, normal_stress)
-    table.attrs["plausibility"] = plausible.check(table)
-    return table
+    """The record at ``path`` as every reading command reads it (``stzlab.data.read_record``,
+    needing time [s] and shear_stress [MPa]), with a constant normal stress [MPa] when given;
+    ``attrs["plausibility"]`` holds the reader's doubts (``data.plausible.check``)."""
+    return data.read_record(path, format=format, columns=columns, require=("time", "shear_stress"),
+                            normal_stress=normal_stress)
 
 
 def provenance(table, path):
