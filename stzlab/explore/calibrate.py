@@ -57,9 +57,6 @@ TARGET_DEFAULTS = {"quantity": None, "velocity": None, "tolerance": 0.0, "group"
 #: to 4 digits as the default 1e-8 at half the cost (docs/reproduction.md); output every 0.05 s;
 #: a run needing more than 100000 steps (15x a stick-slip run at 8 MPa) counts as failed
 SOLVER = {"method": None, "rtol": 1e-6, "dt": 0.05, "max_steps": 100_000}
-#: a run is screened out (not integrated) when the linear-stability prediction gives
-#: k/k_c above this: clearly stable, away from the stability boundary k/k_c = 1
-SCREEN_MARGIN = 1.1
 #: search box: name -> (low, high, log axis?), the plausible ranges of
 #: :data:`stzlab.model.params.PARAMETER_RANGES` (one table): the values the paper leaves open or
 #: may have misprinted (r, r0, p1), Table 1's other "B" parameters, and its "P" ones.
@@ -246,7 +243,7 @@ def _entry_name(t):
 
 def _screened(params, normal_stress, velocity):
     """True when the linear-stability prediction says steady sliding is clearly stable (no stick-slip)."""
-    from ..model.mapping import linear_stability
+    from ..model.mapping import SCREEN_MARGIN, linear_stability
 
     ratio, _ = linear_stability(params, units.mpa_to_pa(normal_stress), units.um_per_s_to_m_per_s(velocity))
     return bool(ratio > SCREEN_MARGIN)  # NaN (no prediction) is never screened

@@ -20,7 +20,7 @@ import time
 from typing import NamedTuple
 
 from ..errors import StzlabError
-from ..model.params import DEGENERATE, check_independent, fit_axes, identifiable_changes, load_params
+from ..model.params import DEGENERATE, check_independent, fit_axes, identifiable_changes, load_params, sobol_points
 from . import calibrate as C
 from . import calibration_log as L
 from .records import Evaluation, Rate, Stop
@@ -129,18 +129,6 @@ def evaluate_point(task):
     return dataclasses.replace(out, **where, n_changed=n_changed, distance=dist,
                                criterion=criterion(out.score, n_changed),
                                wall=time.perf_counter() - t0, cpu=time.process_time() - c0)
-
-
-def sobol_points(box, n, seed=0):
-    """n points of a scrambled Sobol sequence mapped into the box (log axes in log space)."""
-    from scipy.stats import qmc
-
-    u = qmc.Sobol(d=len(box), scramble=True, seed=seed).random(n)
-    return [{name: _from_unit(v, lo, hi, log) for (name, (lo, hi, log)), v in zip(box.items(), row)} for row in u]
-
-
-def _from_unit(v, lo, hi, log):
-    return float(math.exp(math.log(lo) + v * (math.log(hi) - math.log(lo))) if log else lo + v * (hi - lo))
 
 
 class Search:

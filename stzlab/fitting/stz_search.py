@@ -22,8 +22,8 @@ import numpy as np
 
 from .. import units
 from ..errors import FitError, ParameterError
-from ..model.mapping import linear_stability
-from ..model.params import PARAMETER_RANGES
+from ..model.mapping import SCREEN_MARGIN, linear_stability
+from ..model.params import PARAMETER_RANGES, sobol_points
 from ..parallel import worker_pool
 
 #: default varied parameters: Table 1's B class plus r0 (a record's thickness drop sets eq (18)'s
@@ -38,8 +38,6 @@ N_SCREEN = 512
 N_EVALUATE = 48
 #: grid points of the one-parameter line (r0 alone) screened before the Sobol sets
 N_LINE = 48
-#: a set is integrated when its predicted k/k_c is below this (calibrate's screen margin)
-SCREEN_MARGIN = 1.1
 #: identifiability flags: a standard error above this multiple of the value, a correlation above this
 SIGMA_LIMIT = 1.0
 CORREL_LIMIT = 0.95
@@ -54,17 +52,7 @@ def default_vary(stats):
 
 def sobol_box(vary, n, seed=0):
     """n scrambled-Sobol points (list of {name: value}) in the PARAMETER_RANGES box of ``vary``."""
-    from scipy.stats import qmc
-
-    u = qmc.Sobol(d=len(vary), scramble=True, seed=seed).random(n)
-    pts = []
-    for row in u:
-        x = {}
-        for name, v in zip(vary, row):
-            lo, hi, log = PARAMETER_RANGES[name]
-            x[name] = float(math.exp(math.log(lo) + v * math.log(hi / lo)) if log else lo + v * (hi - lo))
-        pts.append(x)
-    return pts
+    return sobol_points({name: PARAMETER_RANGES[name] for name in vary}, n, seed)
 
 
 def _screen(task):

@@ -167,6 +167,11 @@ def stz_spring_stiffness(params, chi):
     return stz.shear_modulus_ratio(chi, th)[0] / ((1.0 + params.r) * params.h)
 
 
+#: a parameter set is screened out (not integrated) by searches and fits when the prediction
+#: gives k/k_c above this: clearly stable, away from the stability boundary k/k_c = 1
+SCREEN_MARGIN = 1.1
+
+
 def linear_stability(params, normal_stress, velocity):
     """Rate-and-state linear-stability prediction at a steady state, via the STZ -> RSF
     mapping: with B - A > 0 the quasi-static spring-slider is unstable when its stiffness

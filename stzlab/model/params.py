@@ -337,6 +337,20 @@ def check_independent(names, what="--vary"):
                              "span two directions; vary G0 and G1 with r fixed, or r with at most one of them")
 
 
+def sobol_points(box, n, seed=0):
+    """n points ({name: value}) of a scrambled Sobol sequence mapped into ``box`` {name: (low,
+    high, log axis?)} (log axes in log space): the global samples of calibration stages and of
+    the STZ fit's global stage."""
+    from scipy.stats import qmc
+
+    u = qmc.Sobol(d=len(box), scramble=True, seed=seed).random(n)
+    return [{name: _from_unit(v, lo, hi, log) for (name, (lo, hi, log)), v in zip(box.items(), row)} for row in u]
+
+
+def _from_unit(v, lo, hi, log):
+    return float(math.exp(math.log(lo) + v * (math.log(hi) - math.log(lo))) if log else lo + v * (hi - lo))
+
+
 def fit_axes(start, ranges=None):
     """The axes a fit varies, as ``(name, value, vary, min, max, expr)`` tuples for
     ``lmfit.Parameters.add_many`` (this module does not import lmfit): one per parameter of
