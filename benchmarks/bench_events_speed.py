@@ -3,7 +3,7 @@
     python3 benchmarks/bench_events_speed.py                 # baseline f0a0d26 (numpy passes)
     python3 benchmarks/bench_events_speed.py --base REV --runs 3
 
-Record: the synthetic ``fast`` shape (stzlab.data.synthetic) over 360 s at 10 kHz (3.6 M
+Record: the synthetic ``fast`` shape (stzlab.testing.synthetic) over 360 s at 10 kHz (3.6 M
 rows) and ``glass_beads`` over 3600 s at 10 Hz. Each run is a fresh process (baseline and
 this tree alternating, so both see the same machine load) that reads the record, warms the
 compiled code on a short slice and times one ``detect`` of the whole table (file reading
@@ -64,7 +64,7 @@ for row in sorted(rows, reverse=True)[:40]:
 
 def _records(tmp):
     sys.path.insert(0, str(ROOT))
-    from stzlab.data import synthetic
+    from stzlab.testing import synthetic
 
     out = {}
     for label, name, duration in (("10 kHz, 360 s", "fast", 360.0), ("10 Hz, 3600 s", "glass_beads", 3600.0)):

@@ -30,7 +30,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from stzlab import data  # noqa: E402
-from stzlab.data import look, xlook_ascii  # noqa: E402
+from stzlab.data.formats import look, xlook_ascii  # noqa: E402
 
 RATE_HZ = 10_000.0
 CHUNK = 1_000_000  # rows per chunk for the data.iter_chunks rows

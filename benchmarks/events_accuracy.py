@@ -1,6 +1,6 @@
 """Accuracy of the slip-event detector's defaults on generated records with known truth.
 
-For every named shape of ``stzlab.data.synthetic`` (full length, three seeds), runs
+For every named shape of ``stzlab.testing.synthetic`` (full length, three seeds), runs
 ``stzlab.events.detect`` with its defaults and scores the catalogue against the truth
 (``synthetic.score``): precision, recall, largest onset error, largest relative stress-drop
 error, relative error of the mean recurrence. Writes reports/events_accuracy.md and .json.
@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from stzlab import events
-from stzlab.data import synthetic
+from stzlab.testing import synthetic
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -48,7 +48,7 @@ def run(seeds):
 def markdown(rows, seeds):
     out = ["# Slip-event detector: accuracy of the defaults on generated records", "",
            f"`python3 benchmarks/events_accuracy.py --seeds {seeds}`: every shape of "
-           "`stzlab.data.synthetic` at full length, seeds 0..{} added to the shape's seed; "
+           "`stzlab.testing.synthetic` at full length, seeds 0..{} added to the shape's seed; "
            "worst case over the seeds. Truth is measured by the generator on the noise-free "
            "record (docs/events.md §Synthetic records).".format(seeds - 1), "",
            "| shape | sampling | drop duration | noise / stress | events | precision | recall "

@@ -2,7 +2,7 @@
 
 There is no licensed raw record, so a record with the catalogued statistics of the PSU
 glass-bead record at 8 MPa and 5.81 µm/s (issue 16; data/paper_claims.toml group
-psu-glass-beads-8mpa) is synthesised by ``stzlab.data.synthetic`` (shape
+psu-glass-beads-8mpa) is synthesised by ``stzlab.testing.synthetic`` (shape
 ``glass_beads_catalogued``: independent of the STZ model) and fitted from the command's
 defaults: Table 1 as the start, the default parameters (Table 1 "B" class plus r0), the
 global stage, least squares. The preset is written with its provenance, and the paper's
@@ -15,7 +15,7 @@ import json
 import pathlib
 import time
 
-from stzlab.data import synthetic
+from stzlab.testing import synthetic
 from stzlab.explore import calibrate
 from stzlab.fitting.stz import fit_stz
 from stzlab.model.params import PRESET_DIR
@@ -43,7 +43,7 @@ def main():
     doc = {"_description": f"stzlab fit stz --vary mu1,mu2,G0,r0 from Table 1 (varied {', '.join(vary)}: Table 1's "
                            f"B class plus r0) on a synthetic record with the catalogued statistics of the PSU "
                            f"glass-bead record at 8 MPa and 5.81 µm/s: {changed}; every other parameter is Table 1's",
-           "_source": "benchmarks/glass_beads_preset.py (stzlab.data.synthetic shape glass_beads_catalogued; "
+           "_source": "benchmarks/glass_beads_preset.py (stzlab.testing.synthetic shape glass_beads_catalogued; "
                       "catalogued values: issue 16, data/paper_claims.toml group psu-glass-beads-8mpa)",
            "_calibrated_on": RECORD_TARGETS,
            **fit.details.params.to_dict()}
@@ -51,7 +51,7 @@ def main():
     ev = calibrate.evaluate(fit.details.params, calibrate.load_targets(CLAIMS))
     lines = ["# glass-beads-8mpa, rebuilt by `stzlab fit stz`", "",
              "Made by `benchmarks/glass_beads_preset.py`: a 300 s, 10 Hz synthetic record "
-             "(`stzlab.data.synthetic`, shape `glass_beads_catalogued`, not the STZ model) with the catalogued "
+             "(`stzlab.testing.synthetic`, shape `glass_beads_catalogued`, not the STZ model) with the catalogued "
              "statistics of the PSU glass-bead record at 8 MPa and 5.81 µm/s, fitted by `stzlab fit stz --vary mu1,mu2,G0,r0` from Table 1 "
              f"in {wall:.0f} s ({fit.nfev} least-squares runs after the global stage and Nelder-Mead).", "",
              f"Varied (Table 1's B class plus r0): {changed}. Every other parameter is Table 1's (r = 1).", "",

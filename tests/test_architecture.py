@@ -33,6 +33,7 @@ ALLOWED = {
     "fitting": BASE | {"model", "loading", "events"} | INTEGRATE,
     "explore": BASE | {"model", "loading", "events"} | INTEGRATE,
     "plot": BASE | {"data"},
+    "testing": BASE,  # test helpers shipped with the package (synthetic records)
     "paper": BASE | {"model", "loading", "events", "data", "fitting", "explore", "plot"} | INTEGRATE,
 }
 #: layer -> third-party top-level modules it must not import
@@ -48,6 +49,7 @@ BANNED = {
     **{m: {"matplotlib", "lmfit"} for m in INTEGRATE},
     "fitting": {"matplotlib"},
     "explore": {"matplotlib"},
+    "testing": {"matplotlib", "lmfit"},
 }
 
 

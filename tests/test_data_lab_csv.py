@@ -9,7 +9,8 @@ import pytest
 
 from stzlab import data
 from stzlab.cli import main
-from stzlab.data import plausible, synthetic
+from stzlab.data import plausible
+from stzlab.testing import synthetic
 from stzlab.errors import DataError
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from stzlab import data
 from stzlab.cli._common import READERS
-from stzlab.data import registry
+from stzlab.data.formats import registry
 from stzlab.data.store import SpilledStore, open_store
 from stzlab.errors import DataError
 

@@ -9,7 +9,7 @@ import pytest
 
 from stzlab import data
 from stzlab.errors import DataError
-from stzlab.data import xlook_ascii
+from stzlab.data.formats import xlook_ascii
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "data", "p655", "p655intact100l")
 

@@ -15,7 +15,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import events_rows_reference as rows_ref  # noqa: E402
 import events_scan_reference as ref  # noqa: E402
 from stzlab.errors import DataError  # noqa: E402
-from stzlab.data import synthetic  # noqa: E402
+from stzlab.testing import synthetic  # noqa: E402
 from stzlab.events import scan  # noqa: E402
 from stzlab.events import signal  # noqa: E402
 from stzlab.events import store  # noqa: E402

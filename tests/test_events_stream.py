@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from stzlab import data, events
-from stzlab.data import synthetic
+from stzlab.testing import synthetic
 from stzlab.data.store import ParquetStore, SpilledStore
 from stzlab.events import stream
 from stzlab.events.store import DETECTOR_COLUMNS, read_sample

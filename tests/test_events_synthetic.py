@@ -1,5 +1,5 @@
 """The detector's defaults against realistic generated records with known truth
-(``stzlab.data.synthetic``), the two Penn State record shapes through the command line,
+(``stzlab.testing.synthetic``), the two Penn State record shapes through the command line,
 and the monotone-threshold property.
 
 Truth is measured by the generator on the noise-free recorded signal (docs/events.md
@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from stzlab import events
 from stzlab.cli import main
-from stzlab.data import synthetic
+from stzlab.testing import synthetic
 
 #: shape -> record length used here [s] (short records keep the default run fast)
 SUITE = {"glass_beads": None, "quartz_slow": None, "fast": 5.0, "fast_1000hz": 8.0,

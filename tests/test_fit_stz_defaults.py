@@ -1,6 +1,6 @@
 """`stzlab fit stz RECORD` from its defaults (issue 23): default parameters, the global stage,
 the same detector on both sides, identifiability flags, refusals; on independent records
-made by stzlab.data.synthetic (not by the STZ model we fit)."""
+made by stzlab.testing.synthetic (not by the STZ model we fit)."""
 
 import dataclasses
 import json
@@ -13,7 +13,8 @@ import pandas as pd
 import pytest
 
 from stzlab import events
-from stzlab.data import read, synthetic
+from stzlab.data import read
+from stzlab.testing import synthetic
 from stzlab.errors import FitError
 from stzlab.fitting import stz, stz_search
 from stzlab.integrate import simulate

@@ -8,7 +8,7 @@ import pytest
 
 from stzlab import data as io
 from stzlab.errors import DataError
-from stzlab.data import xlook_ascii
+from stzlab.data.formats import xlook_ascii
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "data", "p655", "p655intact100l")
 
@@ -97,7 +97,7 @@ def _record(n=53, seed=3):
 
 def _files(tmp_path):
     """One small file per format (and look variant), all holding the same record."""
-    from stzlab.data import look
+    from stzlab.data.formats import look
 
     rec = _record()
     units = {"Time": "sec", "Shr_stress": "MPa", "Norm_stress": "MPa", "LP_disp": "micron",
@@ -165,7 +165,7 @@ def test_names_without_time_still_require_it(tmp_path):
 
 
 def test_look_names_read_only_the_channels_asked_for(tmp_path, monkeypatch):
-    from stzlab.data import look
+    from stzlab.data.formats import look
 
     path = _files(tmp_path)["look32-f32-be"]
     plan = look._plan(path)
@@ -180,7 +180,7 @@ def test_look_names_read_only_the_channels_asked_for(tmp_path, monkeypatch):
 
 
 def test_checks_stay_on_the_columns_returned(tmp_path):
-    from stzlab.data import look
+    from stzlab.data.formats import look
 
     rec = _record()
     rec["Time"] = np.repeat([10.0, 100.0], [30, len(rec["Time"]) - 30])

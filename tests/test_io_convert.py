@@ -10,7 +10,8 @@ import pytest
 
 from stzlab import data
 from stzlab.cli import main
-from stzlab.data import convert, look, writers
+from stzlab.data import convert, writers
+from stzlab.data.formats import look
 from stzlab.errors import DataError
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "data", "p655", "p655intact100l")

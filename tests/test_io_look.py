@@ -9,7 +9,7 @@ import pytest
 
 from stzlab import data as io
 from stzlab.errors import DataError
-from stzlab.data import look
+from stzlab.data.formats import look
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "data", "p655", "p655intact100l")
 

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from stzlab import data as io
 from stzlab.errors import DataError
-from stzlab.data import generic
+from stzlab.data.formats import generic
 
 #: canonical name -> spellings labs use (the issue's list), with the unit written for it
 SPELLINGS = {

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from stzlab import data as io
 from stzlab.errors import DataError
-from stzlab.data import xlook_ascii
+from stzlab.data.formats import xlook_ascii
 
 
 def ascii_export(path, names, units, rows, records=None, counts=None):

@@ -81,7 +81,7 @@ def test_fig8_points_of_one_stepped_record_come_per_plateau():
     experiment points are per plateau, no interval spans the step, the transient after it is
     left out, and the intervals are those of the true onsets within each plateau."""
     from stzlab import events
-    from stzlab.data import synthetic
+    from stzlab.testing import synthetic
 
     rec = synthetic.generate("stepped")
     out = scenes.experiment_recurrence(rec.table, events.detect(rec.table))

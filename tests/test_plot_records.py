@@ -12,7 +12,7 @@ import pytest  # noqa: E402
 
 from stzlab import events, plot  # noqa: E402
 from stzlab.cli import main  # noqa: E402
-from stzlab.data import synthetic  # noqa: E402
+from stzlab.testing import synthetic  # noqa: E402
 from stzlab.fitting import rsf  # noqa: E402
 from stzlab.fitting.overlay import overlay  # noqa: E402
 from stzlab.fitting.steps import window_from_table  # noqa: E402

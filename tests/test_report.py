@@ -9,7 +9,8 @@ import sys
 import pytest
 
 from stzlab.cli import main
-from stzlab.data import read, reduce, synthetic
+from stzlab.data import read, reduce
+from stzlab.testing import synthetic
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
 from stzlab.model.params import load_params

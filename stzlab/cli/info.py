@@ -43,7 +43,8 @@ def describe(table):
 
 def header_names(path):
     """Column names of a text or Parquet table's header (None for other formats)."""
-    from ..data import format_of, text
+    from ..data import format_of
+    from ..data.formats import text
 
     fmt = format_of(path)
     if fmt == "parquet":

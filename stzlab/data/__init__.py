@@ -6,7 +6,7 @@ sampling_rates_hz, warnings; see ``stzlab.data.meta``). The format is detected f
 file's content. ``write(table, path)`` writes CSV or Parquet atomically.
 
 Readers (one module each, each declaring its ``FORMAT``, registered below in
-``stzlab.data.registry``): ``look`` (Penn State binary, three variants), ``xlook_ascii``,
+``stzlab.data.formats.registry``): ``look`` (Penn State binary, three variants), ``xlook_ascii``,
 ``text`` (reduced CSV/TSV with lab aliases, and stzlab's own CSV outputs), ``generic``
 (CSV/TSV with a user column map) and ``parquet`` (stzlab's own Parquet outputs, metadata
 restored). Format and decisions: docs/io.md.
@@ -15,9 +15,10 @@ restored). Format and decisions: docs/io.md.
 import os
 
 from ..errors import DataError
-from .sniff import sniff_format
+from .formats.sniff import sniff_format
 from . import columns as cols
-from . import generic, look, meta, parquet, registry, text, xlook_ascii
+from . import meta
+from .formats import generic, look, parquet, registry, text, xlook_ascii
 from . import writers
 from .writers import write
 

@@ -13,7 +13,8 @@ back with ``stzlab.data.read``, the output equals ``read(path)``, values and att
 import pandas as pd
 
 from . import columns as cols
-from . import look, meta
+from . import meta
+from .formats import look
 from .writers import write_parquet_chunks
 
 #: rows per chunk: 2^18 rows of 4-6 float32 channels (+ float64 time) ~ 7 MB, ~ 4 chunks in

@@ -16,7 +16,8 @@ import numpy as np
 from pyarrow import ArrowException as ArrowError
 
 from ..errors import DataError
-from . import generic, iter_chunks, plausible, writers
+from . import iter_chunks, plausible, writers
+from .formats import generic
 
 
 class ParquetStore:
@@ -28,7 +29,7 @@ class ParquetStore:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        from .parquet import _stored_attrs
+        from .formats.parquet import _stored_attrs
 
         self.path = os.fspath(path)
         try:

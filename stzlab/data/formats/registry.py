@@ -11,7 +11,7 @@ formats up here, so adding a format is one module and one :func:`register` call
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
-from ..errors import DataError
+from ...errors import DataError
 
 
 class Head(NamedTuple):

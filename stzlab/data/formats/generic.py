@@ -5,7 +5,7 @@ about the file (separators, optional units row, checks) is as for reduced tables
 (``stzlab.data.text``). Unmapped columns go through the aliases (``stzlab.data.columns``).
 """
 
-from ..errors import DataError
+from ...errors import DataError
 from . import text
 from .registry import Format
 

@@ -22,12 +22,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import reduce
-from ..errors import DataError, ParameterError
-from .columns import ALIASES, normalise_unit, squash
-from ..units import COLUMNS
-from . import xlook_commands as cmds
-from . import xlook_steps
+from .. import reduce
+from ...errors import DataError, ParameterError
+from ..columns import ALIASES, normalise_unit, squash
+from ...units import COLUMNS
+from . import commands as cmds
+from ..reduce import xlook_steps
 
 #: columns an r-file may address (xlook: 1 .. max_col-1; look32 files hold 32)
 MAX_COLUMN = 32

@@ -12,8 +12,8 @@ float64 (xlook computes in float32; docs/xlook.md gives the size of the differen
 
 import numpy as np
 
-from ..errors import ParameterError
-from .step_helpers import _column, _finite_made, _span, _units, _with
+from ...errors import ParameterError
+from .helpers import _column, _finite_made, _span, _units, _with
 
 OPS = {"+": np.add, "-": np.subtract, "*": np.multiply, "/": np.divide}
 

@@ -6,8 +6,8 @@ included), and a table copy with one column set and its unit recorded in ``attrs
 
 import numpy as np
 
-from ..errors import DataError, ParameterError
-from ..units import COLUMNS
+from ...errors import DataError, ParameterError
+from ...units import COLUMNS
 
 
 def _column(table, column, step):

@@ -19,10 +19,10 @@ import pathlib
 
 import numpy as np
 
-from ..errors import DataError, ParameterError
-from ..units import COLUMNS
+from ...errors import DataError, ParameterError
+from ...units import COLUMNS
 from . import xlook_steps as _xlook_steps  # steps with xlook's semantics: docs/xlook.md
-from .step_helpers import _column, _finite_made, _row, _row_at_time, _span, _units, _with
+from .helpers import _column, _finite_made, _row, _row_at_time, _span, _units, _with
 
 
 

@@ -19,10 +19,11 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
-from ..errors import DataError
-from ..units import HUGE
-from . import columns as cols
-from . import meta, source
+from ...errors import DataError
+from ...units import HUGE
+from .. import columns as cols
+from .. import meta
+from . import source
 from .registry import Format
 
 NAME = "text"

@@ -30,9 +30,10 @@ import struct
 import numpy as np
 import pandas as pd
 
-from ..errors import DataError
-from . import columns as cols
-from . import meta, source
+from ...errors import DataError
+from .. import columns as cols
+from .. import meta
+from . import source
 from .registry import Format
 
 NAME = "look"
@@ -389,7 +390,7 @@ def write(path, data, units=None, variant="look32-f32-be", title="", gains=None)
     file is written to a temporary name beside ``path`` and renamed. Used by tests and the
     benchmark; the lab's own software writes these files in practice.
     """
-    from .writers import atomic_output
+    from ..writers import atomic_output
 
     stem, _, order_tag = variant.rpartition("-")
     layout = {v: k for k, v in KNOWN.items()}.get(stem)

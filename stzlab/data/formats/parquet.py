@@ -12,8 +12,8 @@ import json
 import numpy as np
 import pandas as pd
 
-from ..errors import DataError
-from . import meta
+from ...errors import DataError
+from .. import meta
 from .registry import Format
 
 NAME = "parquet"

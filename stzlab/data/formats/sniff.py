@@ -12,7 +12,7 @@ preallocated log: read as text, the padding ignored); a text file whose first li
 table.
 """
 
-from ..errors import DataError
+from ...errors import DataError
 from . import registry, source
 from .parquet import MAGIC as PARQUET_MAGIC  # named in a message only
 

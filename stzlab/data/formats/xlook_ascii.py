@@ -19,9 +19,9 @@ import re
 
 import numpy as np
 
-from ..errors import DataError
-from . import columns as cols
-from . import meta
+from ...errors import DataError
+from .. import columns as cols
+from .. import meta
 from . import text
 from .registry import Format
 
@@ -135,7 +135,7 @@ def write(path, data, units=None, fmt="%12.7g"):
     Names and units are cut to 11 characters so fields stay separated. Used by tests and
     the benchmark.
     """
-    from .writers import atomic_output
+    from ..writers import atomic_output
 
     names = list(data)
     units = units or {}
