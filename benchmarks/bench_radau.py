@@ -31,7 +31,7 @@ from scipy.integrate import solve_ivp
 from stzlab.integrate.radau import constants as C
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "tests" / "integrate"))
 import radau_testbuild  # noqa: E402  (the integrator compiled with the test problems)
 
 _build = radau_testbuild.load()
@@ -144,7 +144,7 @@ def equal_error(sci_row, scan):
 
 def jit_times():
     """(import, first call) seconds in fresh interpreters: empty cache (cold) and warm cache."""
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "tests"), os.environ.get("PYTHONPATH", "")]))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "tests" / "integrate"), os.environ.get("PYTHONPATH", "")]))
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, extra in (("cold", {"NUMBA_CACHE_DIR": tmp}), ("warm", {})):

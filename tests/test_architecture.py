@@ -125,7 +125,7 @@ def test_the_rule_can_fail(tmp_path, monkeypatch):
     bad.mkdir(parents=True)
     (bad / "x.py").write_text("from ..data import read\nimport matplotlib\n")
     (tmp_path / "stzlab" / "data").mkdir()
-    monkeypatch.setattr(__import__(__name__), "PKG", tmp_path / "stzlab")
+    monkeypatch.setattr(sys.modules[__name__], "PKG", tmp_path / "stzlab")
     wrong = _wrong_arrows()
     assert any("imports stzlab.data" in w for w in wrong) and any("matplotlib" in w for w in wrong)
 
@@ -200,7 +200,7 @@ def test_the_cycle_check_can_fail(tmp_path, monkeypatch):
     (pkg / "a.py").write_text("from . import b\n\ndef f():\n    return b\n")
     (pkg / "b.py").write_text("def g():\n    from .a import f  # hidden in a function\n    return f\n")
     (pkg / "c.py").write_text("from .a import f\n")  # no cycle through c
-    monkeypatch.setattr(__import__(__name__), "PKG", tmp_path / "stzlab")
+    monkeypatch.setattr(sys.modules[__name__], "PKG", tmp_path / "stzlab")
     graph = _module_graph()
     assert graph["stzlab.events.b"] == {"stzlab.events.a"}
     assert _cycles(graph) == [["stzlab.events.a", "stzlab.events.b"]]

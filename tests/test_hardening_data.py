@@ -333,7 +333,7 @@ def test_a_fit_the_data_do_not_determine_is_flagged(tmp_path):
 def test_a_well_determined_fit_has_no_doubts():
     """Data of the aging law with known a, b, Dc (tests/test_fit.py's synthetic record):
     the recovered values have small errors, so nothing is flagged."""
-    from test_fit import synthetic
+    from tests.fitting.test_rsf_fit import synthetic
 
     from stzlab.fitting import rsf, steps
 
