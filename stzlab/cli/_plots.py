@@ -2,6 +2,10 @@
 under the output policy, ``_common.add_output``) and the picture each draws (``stzlab.plot``,
 Agg backend, written atomically with the command's other outputs)."""
 
+import pathlib
+
+import numpy as np
+
 from ._common import FIGURE, add_output
 
 
@@ -38,6 +42,53 @@ def rsf_plot(result, path):
     plot.use_agg()
     titles = [f"{w.label} ({result.details.law} law)" for w in result.details.windows]
     _save(plot.rsf_fit_figure(result.curves(), titles=titles), path)
+
+
+def rsf_steps_plot(fits, path):
+    """Each fitted step zoomed (``plot.rsf_steps_figure``): a few Dc before the step and
+    ZOOM_DC after it (at least the last quarter of the pre-step window), and, when the fits
+    carry an emcee posterior and corner is installed, a corner plot beside ``path``
+    (``<stem>-corner-<step><suffix>``)."""
+    from .. import plot
+    from ..fitting.rsf_report import value_lines
+
+    plot.use_agg()
+    panels = []
+    for f in fits:
+        if f.result is None:
+            continue
+        curve = f.result.curves()[0]
+        x = curve["lp_disp"].to_numpy(float)
+        x_step = float(np.interp(f.step.t_step, curve["time"].to_numpy(float), x))
+        dc = max(f.result.values["Dc"], f.result.values.get("Dc2", 0.0))
+        lo = max(x[0], min(x_step - ZOOM_DC[0] * dc, x_step - 0.25 * (f.pre_lp[1] - f.pre_lp[0])))
+        hi = min(x[-1], x_step + ZOOM_DC[1] * dc)
+        title = (f"step {f.step.number}: {f.step.v_before:.3g} → {f.step.v_after:.3g} µm/s at {f.step.t_step:.6g} s, "
+                 f"{f.law} law, detrend {f.routes[0].detrend}")
+        panels.append(plot.StepPanel(curve, x_step, (lo, hi), f.pre_lp, f.routes[0].trend, tuple(value_lines(f)),
+                                     title))
+    _save(plot.rsf_steps_figure(panels), path)
+    for f in fits:
+        if f.posterior and "chain" in f.posterior:
+            _corner(f, path)
+
+
+#: zoom of a step panel: Dc before and after the step
+ZOOM_DC = (5.0, 15.0)
+
+
+def _corner(fit, path):
+    """A corner plot of the step's posterior chain, when the corner package is installed."""
+    try:
+        import corner
+    except ImportError:
+        return
+    import pandas as pd
+
+    chain = pd.DataFrame(fit.posterior["chain"])
+    p = pathlib.Path(path)
+    fig = corner.corner(chain.to_numpy(), labels=list(chain.columns))
+    _save(fig, p.with_name(f"{p.stem}-corner-{fit.step.number}{p.suffix}"))
 
 
 def stz_plot(table, result, path):

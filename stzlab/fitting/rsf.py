@@ -208,22 +208,24 @@ def curves(result):
     return out
 
 
-def fit_rsf_free_k(windows, law="aging", trend=False, seed=None, **kw):
+def fit_rsf_free_k(windows, law="aging", trend=False, seed=None, guess=None, **kw):
     """Fit with k free from several starts and keep the lowest chi-square: the automatic
     guess, and the solutions of fits with k fixed (``seed``, a FitResult, or by default k
     fixed at 1, 4 and 16 times the automatic estimate, which tends to be low), each then
     freed. The a-k-Dc valley of a velocity step has several minima (one p655 fit started
     from the guess alone ends at Dc = 460 µm, k = 0.034 /µm with 1.6x the chi-square of
-    the best solution, Dc = 9.4 µm, k = 0.0043 /µm)."""
-    best = fit_rsf(windows, law=law, stiffness=None, trend=trend, **kw)
+    the best solution, Dc = 9.4 µm, k = 0.0043 /µm). ``guess`` (lab units) is part of
+    every start (e.g. a fixed trend)."""
+    base = dict(guess or {})
+    best = fit_rsf(windows, law=law, stiffness=None, trend=trend, guess=base, **kw)
     if seed is not None:
         seeds = [seed]
     else:
         k0 = initial_guess(windows[0])["k"]
-        seeds = [fit_rsf(windows, law=law, stiffness=f * k0, trend=trend, **kw) for f in (1.0, 4.0, 16.0)]
+        seeds = [fit_rsf(windows, law=law, stiffness=f * k0, trend=trend, guess=base, **kw) for f in (1.0, 4.0, 16.0)]
     for s in seeds:
-        guess = {n: v for n, v in s.values.items() if n != "a_minus_b"}
-        res = fit_rsf(windows, law=law, stiffness=None, trend=trend, guess=guess, **kw)
+        start = {**base, **{n: v for n, v in s.values.items() if n != "a_minus_b"}}
+        res = fit_rsf(windows, law=law, stiffness=None, trend=trend, guess=start, **kw)
         if res.success and (res.chisqr < best.chisqr or not best.success):
             best = res
     return best

@@ -332,3 +332,46 @@ def locate_velocity_steps(table, v_before, v_after, rel_tol=0.3, width=2.0, pre=
                 break
     return steps
 
+
+
+#: finding every step of a record (:func:`find_steps`): rows kept for the change-point search
+#: (it is O(rows x changes)), load-point displacement [µm] after a step in its window, fewest
+#: rows on either side, lowest loading velocity [µm/s] (below: a hold, not a step)
+STEP_SEARCH_ROWS, STEP_POST_SLIP, STEP_MIN_ROWS, HOLD_VELOCITY = 4000, 1000.0, 20, 1e-3
+
+
+@dataclass(frozen=True)
+class VelocityStep:
+    """One velocity step found in a record: its number (from 1), time [s], the load-point
+    velocities before and after [µm/s], and rows of the table: ``first`` the previous change
+    (or the record start; the pre-step record available), ``step`` the first row after the
+    change, ``end`` (exclusive) STEP_POST_SLIP µm after it or the next change."""
+    number: int
+    t_step: float
+    v_before: float
+    v_after: float
+    first: int
+    step: int
+    end: int
+
+
+def find_steps(table, post_slip=STEP_POST_SLIP):
+    """Every velocity step of ``table`` (time [s], lp_disp [µm]) between two loading velocities
+    (no holds): the change points of :func:`detect_velocity_changes` on at most
+    STEP_SEARCH_ROWS rows, as :class:`VelocityStep` records, each with at least STEP_MIN_ROWS
+    rows on either side (the finder ``stzlab report`` uses, with the whole pre-step record)."""
+    t, lp = table["time"].to_numpy(float), table["lp_disp"].to_numpy(float)
+    if len(t) < 2 * STEP_MIN_ROWS:
+        return []
+    stride = max(1, len(t) // STEP_SEARCH_ROWS)
+    velocities, changes = detect_velocity_changes(t[::stride], lp[::stride])
+    edges = [t[0], *changes, t[-1]]
+    out = []
+    for i, tc in enumerate(changes):
+        vb, va = velocities[i], velocities[i + 1]
+        if min(vb, va) < HOLD_VELOCITY:
+            continue
+        first, step, end = np.searchsorted(t, [edges[i], tc, min(edges[i + 2], tc + post_slip / va)])
+        if min(step - first, end - step) >= STEP_MIN_ROWS:
+            out.append(VelocityStep(len(out) + 1, float(tc), float(vb), float(va), int(first), int(step), int(end)))
+    return out

@@ -285,4 +285,5 @@ def velocity_step_fit(window, ax=None, title=None):
 
 # --- one record: events, RSF fit windows, an STZ fit against it (plot/records.py) -------------
 from .records import (catalogue_figure, event_histogram, event_series, event_statistic, events_figure,  # noqa: E402,F401
-                      model_overlay, record_with_events, rsf_fit_figure, rsf_window, stz_fit_figure)
+                      model_overlay, record_with_events, rsf_fit_figure, rsf_step, rsf_steps_figure, rsf_window,
+                      StepPanel, stz_fit_figure)

@@ -7,6 +7,8 @@ Axes; the ``*_figure`` functions compose them and return the Figure, each Axes l
 (``ax.get_label()``) by its role. Artists a test or a caller looks for carry a gid.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from . import _axes, subplots
@@ -169,6 +171,74 @@ def rsf_fit_figure(curves, titles=None, ncols=3):
         bottom.sharex(top)
         rsf_window(curve, ax=top, ax_residual=bottom, title=(titles or [None] * n)[i])
         top.set_label(f"fit-{i}")
+        bottom.set_label(f"residual-{i}")
+    for k in range(n, rows * cols):
+        r, c = divmod(k, cols)
+        axes[2 * r, c].set_visible(False)
+        axes[2 * r + 1, c].set_visible(False)
+    return fig
+
+
+@dataclass(frozen=True)
+class StepPanel:
+    """What one velocity-step panel shows: ``curve`` (columns lp_disp [µm], mu, mu_model), the
+    step's load-point displacement ``x_step`` [µm], the zoom (lo, hi) [µm], the pre-step window
+    ``pre_lp`` (lo, hi) [µm] and its ``trend`` [1/µm] (the detrended data are mu − trend
+    (lp_disp − x_step)), the value ``lines`` written in the panel and its ``title``."""
+    curve: object
+    x_step: float
+    zoom: tuple
+    pre_lp: tuple
+    trend: float
+    lines: tuple
+    title: str = ""
+
+
+def rsf_step(panel, ax=None, ax_residual=None):
+    """One velocity step zoomed (:class:`StepPanel`): data (gid 'data'), fit ('fit'),
+    detrended data ('detrended', shifted onto the data at the step), the step ('step'),
+    the pre-step window ('pre-window'), the values with σ (text, gid 'values'); on
+    ``ax_residual`` the residual data − fit ('residual') over the same zoom."""
+    ax = _axes(ax)
+    c = panel.curve
+    x, mu, model = (c[k].to_numpy(float) for k in ("lp_disp", "mu", "mu_model"))
+    lo, hi = panel.zoom
+    keep = (x >= lo) & (x <= hi)
+    flat = mu - panel.trend * (x - panel.x_step)
+    ax.plot(x[keep], mu[keep], ".", ms=2, color="0.55", label="data", gid="data")
+    ax.plot(x[keep], flat[keep], ".", ms=1.5, color="tab:blue", alpha=0.5, label="detrended data", gid="detrended")
+    ax.plot(x[keep], model[keep], color="tab:red", lw=1.3, label="RSF fit", gid="fit")
+    ax.axvline(panel.x_step, color="0.3", lw=0.8, ls=":", gid="step")
+    ax.axvspan(max(panel.pre_lp[0], lo), panel.pre_lp[1], color="tab:green", alpha=0.08, label="pre-step window",
+               gid="pre-window")
+    ax.set_xlim(lo, hi)
+    ax.text(0.99, 0.03, "\n".join(panel.lines), transform=ax.transAxes, ha="right", va="bottom", fontsize=7.5,
+            family="monospace", gid="values", bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "0.8"})
+    ax.set_ylabel("friction μ [–]")
+    ax.set_title(panel.title, fontsize=9)
+    ax.legend(fontsize=7, loc="upper left")
+    if ax_residual is not None:
+        ax_residual.plot(x[keep], (mu - model)[keep], ".", ms=2, color="0.35", gid="residual")
+        ax_residual.axhline(0.0, color="tab:red", lw=0.8)
+        ax_residual.set_xlim(lo, hi)
+        ax_residual.set_ylabel("data − fit [–]")
+        ax_residual.set_xlabel("load-point displacement [µm]")
+    return ax
+
+
+def rsf_steps_figure(panels, ncols=2):
+    """Every step of a record (:class:`StepPanel` each) as a zoomed fit panel ('step-i') over
+    its residual ('residual-i'): the picture of ``stzlab fit rsf FILE --plot``."""
+    n = len(panels)
+    cols = max(1, min(n, ncols))
+    rows = -(-n // cols)
+    fig, axes = subplots(2 * rows, cols, width=6.5, height=2.6, sharex=False,
+                         gridspec_kw={"height_ratios": [3, 1] * rows})
+    for i, panel in enumerate(panels):
+        r, c = divmod(i, cols)
+        top, bottom = axes[2 * r, c], axes[2 * r + 1, c]
+        rsf_step(panel, ax=top, ax_residual=bottom)
+        top.set_label(f"step-{i}")
         bottom.set_label(f"residual-{i}")
     for k in range(n, rows * cols):
         r, c = divmod(k, cols)

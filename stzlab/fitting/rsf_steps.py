@@ -1,0 +1,279 @@
+"""Every velocity step of a record fitted, each with a − b and its real uncertainty
+(``stzlab fit rsf FILE`` without a window; docs/rsf.md §5 "Steps of a record").
+
+For each step (:func:`stzlab.fitting.steps.find_steps`) the pre-step window is chosen by
+the rule of :mod:`stzlab.fitting.detrend` and the step is fitted along several routes:
+
+- ``pre`` (the primary route, the xlook / ``steadystate`` practice): a line in slip fitted
+  to the pre-step window and held fixed through the step;
+- ``none``: no trend;
+- ``fit``: the trend fitted with the step;
+- ``pre-half``: as ``pre`` on the half of the pre-step window nearest the step (a window choice).
+
+The primary route is ``pre`` unless chosen otherwise (``detrend``). a − b is the primary
+route's; its standard error from the covariance (lmfit propagates a − b through the
+covariance, corr(a, b) included) and the spread (largest distance of another route's a − b
+from it) are both reported and the larger is the uncertainty. The interval is the union of
+every route's a − b ± INTERVAL_SIGMAS covariance standard errors: it holds each reasonable
+choice with its own noise. The sign is determined when the interval excludes 0.
+
+Lab units throughout: Dc [µm], k and trend [1/µm], velocities [µm/s], time [s].
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import FitError
+from . import rsf
+from .detrend import pre_step_window, steady_state
+from .steps import VelocityStep, find_steps, select_rows, window_from_table
+
+#: the routes and what they mean (the first is the primary one)
+DETREND = {"pre": "linear in slip fitted before the step", "none": "no trend",
+           "fit": "linear in slip fitted with the step", "pre-half": "linear in slip fitted on the half of the "
+           "pre-step window next to the step"}
+#: most rows of a step's fit (every n-th row beyond)
+FIT_ROWS = 3000
+#: half-width of the a − b interval in uncertainties
+INTERVAL_SIGMAS = 2.0
+#: fitted-k relative standard error beyond which the record does not determine k
+K_UNDETERMINED = 1.0
+
+
+@dataclass(frozen=True)
+class Route:
+    """One fit of a step: ``detrend`` (a key of DETREND), the fit ``window`` (time [s]) and its
+    pre-step part (``pre_lp``, lp_disp [µm]), the ``trend`` [1/µm] used (fitted for 'fit'),
+    a − b with its covariance standard error (None when unavailable), and the FitResult
+    (None when the fit failed; ``note`` says why)."""
+    detrend: str
+    window: tuple
+    pre_lp: tuple
+    trend: float
+    a_minus_b: float
+    a_minus_b_stderr: float
+    result: object = field(default=None, repr=False, compare=False)
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class StepFit:
+    """A step of a record with its routes (``routes[0]`` the primary), the pre-step window
+    (:class:`~stzlab.fitting.detrend.PreWindow`, rows relative to ``step.first``), the
+    steady-state cross-check, and a − b: value, covariance stderr, spread over the routes,
+    the uncertainty (the larger) and whether its sign is determined."""
+    step: object
+    law: str
+    pre: object
+    routes: tuple
+    steady: object
+    a_minus_b: float
+    a_minus_b_stderr_fit: float
+    a_minus_b_spread: float
+    a_minus_b_stderr: float
+    sign_determined: bool
+    interval: tuple
+    k_note: str = ""
+    posterior: dict = None
+
+    @property
+    def result(self):
+        """The primary route's FitResult (None when it failed)."""
+        return self.routes[0].result
+
+    def sign_words(self):
+        """'' when the sign is determined, else the sentence saying it is not and why."""
+        if self.sign_determined:
+            return ""
+        vals = [f"{r.a_minus_b:+.2g} ({DETREND[r.detrend]})" for r in self.routes if r.result is not None]
+        return f"the sign of a − b is not determined by this step: {', '.join(vals)}"
+
+    def to_json(self):
+        """The step's JSON object (docs/rsf.md §6)."""
+        s, r = self.step, self.result
+        head = {"step": s.number, "t_step": s.t_step, "v_before": s.v_before, "v_after": s.v_after,
+                "law": self.law, "detrend": self.routes[0].detrend, "detrend_means": DETREND[self.routes[0].detrend],
+                "window": {"time": list(self.routes[0].window), "pre_step_lp_disp": list(self.pre_lp),
+                           "pre_step_time": list(self.pre.time_span), "pre_step_no_trend": self.pre.no_trend},
+                "trend": self.routes[0].trend}
+        if r is None:
+            return {**head, "params": None, "success": False, "note": self.routes[0].note}
+        lo, hi = self.interval
+        names = tuple(n for n in ("mu0", "a", "b", "Dc", "k", "b2", "Dc2") if n in r.values)
+        return {**head, "params": r.params_json(names), "chisqr": r.chisqr, "redchi": r.redchi,
+                "success": r.success, "a_minus_b": self.a_minus_b, "a_minus_b_stderr": self.a_minus_b_stderr,
+                "a_minus_b_stderr_fit": self.a_minus_b_stderr_fit, "a_minus_b_spread": self.a_minus_b_spread,
+                "a_minus_b_interval": [lo, hi], "sign_determined": self.sign_determined,
+                "routes": [{"detrend": q.detrend, "window": list(q.window), "pre_step_lp_disp": list(q.pre_lp),
+                            "trend": q.trend, "a_minus_b": q.a_minus_b, "a_minus_b_stderr": q.a_minus_b_stderr,
+                            "note": q.note} for q in self.routes],
+                "steady_state": self.steady.to_json(), "k_note": self.k_note or None,
+                **({"posterior": {k: v for k, v in self.posterior.items() if k != "chain"}} if self.posterior else {})}
+
+    @property
+    def pre_lp(self):
+        return self.routes[0].pre_lp
+
+
+def _window(table, start, end, step, source, fit_rows=FIT_ROWS):
+    """StepWindow of rows [start, end) of ``table`` thinned to at most ``fit_rows`` rows (None: all)."""
+    stride = max(1, -(-(end - start) // fit_rows)) if fit_rows else 1
+    rows = table.iloc[start:end:stride].reset_index(drop=True)
+    label = f"{source} rows {start}:{end}" + (f" (every {stride})" if stride > 1 else "")
+    return window_from_table(rows, rows=(0, len(rows)), velocities=(step.v_before, step.v_after), source=label)
+
+
+def _route(detrend, w, pre_lp, trend, law, stiffness, guess, max_nfev):
+    """Fit one route; the primary ('pre' without a guess) starts from several k (fit_rsf_free_k)."""
+    kw = {"law": law, "max_nfev": max_nfev}
+    g = dict(guess or {})
+    free = detrend == "fit"  # the trend fitted (started from the pre-step line), else held
+    g["trend"] = 0.0 if detrend == "none" else trend
+    try:
+        if stiffness is None and guess is None:
+            res = rsf.fit_rsf_free_k([w], trend=free, guess=g, **kw)
+        else:
+            res = rsf.fit_rsf([w], stiffness=stiffness, trend=free, guess=g, **kw)
+    except FitError as exc:
+        return Route(detrend, (w.t[0], w.t[-1]), pre_lp, trend, math.nan, None, None, str(exc))
+    if not res.success:
+        return Route(detrend, (w.t[0], w.t[-1]), pre_lp, trend, math.nan, None, None,
+                     f"did not converge ({res.message})")
+    return Route(detrend, (float(w.t[0]), float(w.t[-1])), pre_lp, float(res.values.get("trend", trend)),
+                 res.values["a_minus_b"], res.stderr.get("a_minus_b"), res)
+
+
+def fit_step(table, step, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None,
+             detrend="pre", rule=True, fit_rows=FIT_ROWS):
+    """:class:`StepFit` of one :class:`~stzlab.fitting.steps.VelocityStep` of ``table``
+    (time [s], lp_disp [µm], mu): the pre-step window (by the rule of ``fitting.detrend``, or
+    with ``rule`` False all rows from ``step.first``; at most ``fit_rows`` rows fitted, None: all), the routes with ``detrend`` the primary
+    one, a − b and its uncertainty (module docstring). ``stiffness`` [1/µm] fixed, or None to fit k."""
+    if detrend not in DETREND:
+        raise FitError(f"unknown detrend {detrend!r}; use one of {', '.join(DETREND)}")
+    sl = slice(step.first, step.end)
+    t, x, mu = (table[c].to_numpy(float)[sl] for c in ("time", "lp_disp", "mu"))
+    i_step = step.step - step.first
+    pre = pre_step_window(t, x, mu, i_step, whole=not rule)
+    half = pre.start + (pre.end - pre.start) // 2
+    lines = {"pre": (pre.start, pre.lp_span, pre.trend), "none": (pre.start, pre.lp_span, 0.0),
+             "fit": (pre.start, pre.lp_span, pre.trend), "pre-half": (half, *_half_line(x, mu, half, i_step))}
+    order = [detrend] + [d for d in DETREND if d != detrend]
+    routes, guess = [], None
+    for d in order:
+        start, lp, trend = lines[d]
+        try:
+            w = _window(table, step.first + start, step.end, step, source, fit_rows)
+        except FitError as exc:
+            routes.append(Route(d, (math.nan, math.nan), lp, trend, math.nan, None, None, str(exc)))
+            continue
+        routes.append(_route(d, w, lp, trend, law, stiffness, guess, max_nfev))
+        if routes[0].result is None:
+            break  # without the primary fit there is nothing to compare
+        guess = {n: v for n, v in routes[0].result.values.items() if n != "a_minus_b"}
+    steady = steady_state(x, mu, pre, i_step, step.v_before, step.v_after)
+    return _combine(step, law, pre, routes, steady, stiffness, emcee_steps)
+
+
+def _half_line(x, mu, start, i_step):
+    """(lp_disp span [µm], trend [1/µm]) of the line fitted to rows [start, i_step)."""
+    xs, ms = x[start:i_step], mu[start:i_step]
+    slope = float(np.polyfit(xs - x[i_step], ms, 1)[0])
+    return (float(xs[0]), float(xs[-1])), slope
+
+
+def _combine(step, law, pre, routes, steady, stiffness, emcee_steps=None):
+    """The StepFit of the routes: a − b of the primary, its uncertainty, the k note."""
+    p = routes[0]
+    if p.result is None:
+        return StepFit(step, law, pre, tuple(routes), steady, math.nan, None, math.nan, math.nan, False,
+                       (math.nan, math.nan))
+    done = [r for r in routes if r.result is not None]
+    spread = max(abs(r.a_minus_b - p.a_minus_b) for r in done)
+    sd_fit = p.a_minus_b_stderr
+    u = max(spread, sd_fit if sd_fit is not None else math.inf)
+    lo, hi = _interval(done)
+    k_note = _k_note(p.result) if stiffness is None else ""
+    post = _posterior(p, emcee_steps) if emcee_steps else None
+    return StepFit(step, law, pre, tuple(routes), steady, p.a_minus_b, sd_fit, spread, u, bool(lo > 0 or hi < 0),
+                   (lo, hi), k_note, post)
+
+
+def _interval(routes):
+    """The union of every route's a − b ± INTERVAL_SIGMAS covariance standard errors (a route
+    without a standard error makes it unbounded)."""
+    z = INTERVAL_SIGMAS
+    sd = [r.a_minus_b_stderr if r.a_minus_b_stderr is not None else math.inf for r in routes]
+    return (min(r.a_minus_b - z * e for r, e in zip(routes, sd)), max(r.a_minus_b + z * e for r, e in zip(routes, sd)))
+
+
+def _k_note(result):
+    """A sentence when the fit does not determine the fitted k ('' when it does)."""
+    k, sk = result.values["k"], result.stderr.get("k")
+    if sk is not None and abs(sk) <= K_UNDETERMINED * abs(k):
+        return ""
+    shown = f"{k:.3g} ± {sk:.3g}" if sk is not None else f"{k:.3g} (no uncertainty)"
+    return (f"the record does not determine the machine stiffness at this step (k = {shown} /µm); "
+            "give --stiffness K [1/µm] if it is known")
+
+
+def _posterior(route, steps):
+    """emcee posterior of the primary route (``stz_search.posterior``, residuals scaled by the
+    fit's rms): {name: {median, q16, q84}} with a_minus_b from the chain, and the acceptance."""
+    from .stz_search import posterior
+
+    res = route.result
+    w, law = res.details.windows, res.details.law
+    sigma = math.sqrt(res.redchi)
+    pars = res.lmfit.params.copy()
+    vary = [n for n, q in pars.items() if q.vary]
+    summary, acceptance, out = posterior(lambda pp: rsf.residuals(pp, w, law, sigma=sigma), pars, vary, steps)
+    chain = out.flatchain
+    amb = chain["a"].to_numpy() - chain["b"].to_numpy()
+    q16, q50, q84 = np.percentile(amb, [16, 50, 84])
+    summary["a_minus_b"] = {"median": float(q50), "q16": float(q16), "q84": float(q84)}
+    summary["acceptance_fraction"] = acceptance
+    summary["chain"] = {n: chain[n].to_numpy().tolist() for n in vary if n in ("a", "b", "Dc", "k")}
+    return summary
+
+
+def fit_steps(table, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None, detrend="pre"):
+    """A :class:`StepFit` for every step of ``table`` (``find_steps``), in time order."""
+    return [fit_step(table, s, law, stiffness, max_nfev, source, emcee_steps, detrend) for s in find_steps(table)]
+
+
+def window_step(table, rows=None, time=None, velocities=None, source="table"):
+    """(rows of ``table`` in the window as a table, the :class:`VelocityStep` of its one
+    velocity change) of a window the user chose (``steps.select_rows``), or (None, the
+    StepWindow) when the window holds several changes (fitted as one window, without routes)."""
+    w = window_from_table(table, rows=rows, time=time, velocities=velocities, source=source)
+    if len(w.change_times) != 1:
+        return None, w
+    sub, _ = select_rows(table, rows, time, source)
+    sub = sub.reset_index(drop=True)
+    tc = w.change_times[0]
+    i = int(np.searchsorted(sub["time"].to_numpy(float), tc))
+    return sub, VelocityStep(1, float(tc), w.velocities[0], w.velocities[1], 0, i, len(sub))
+
+
+@dataclass(frozen=True)
+class RateDependenceRatio:
+    """A model's a − b against a step's: ratio model / data, its band over the data's
+    interval (lo, hi; infinite when the data's interval contains 0) and whether the model's
+    value lies inside the data's interval."""
+    ratio: float
+    band: tuple
+    agrees: bool
+
+
+def rate_dependence_ratio(model_a_minus_b_over_p, fit):
+    """Compare a model's steady-state rate dependence (dimensionless a − b; for the STZ model the
+    (A − B)/p of ``model.mapping.stz_to_rsf``) with a :class:`StepFit` (or anything with
+    ``a_minus_b`` and ``interval``), by magnitude as well as sign."""
+    m = float(model_a_minus_b_over_p)
+    lo, hi = fit.interval
+    ratio = m / fit.a_minus_b if fit.a_minus_b else math.inf
+    band = (-math.inf, math.inf) if lo <= 0 <= hi else tuple(sorted((m / hi, m / lo)))
+    return RateDependenceRatio(ratio=ratio, band=band, agrees=bool(lo <= m <= hi))
