@@ -45,21 +45,34 @@ def rsf_plot(result, path):
 
 
 def rsf_steps_plot(fits, path):
-    """Each fitted step zoomed (``plot.rsf_steps_figure``): a few Dc before the step and
-    ZOOM_DC after it (at least the last quarter of the pre-step window), and, when the fits
-    carry an emcee posterior and corner is installed, a corner plot beside ``path``
+    """Each fitted step zoomed (``plot.rsf_steps_figure`` of :func:`step_panels`) and, when the
+    fits carry an emcee posterior and corner is installed, a corner plot beside ``path``
     (``<stem>-corner-<step><suffix>``)."""
+    from .. import plot
+
+    plot.use_agg()
+    _save(plot.rsf_steps_figure(step_panels(fits)), path)
+    for f in fits:
+        if f.posterior and "chain" in f.posterior:
+            _corner(f, path)
+
+
+def step_panels(fits):
+    """A ``plot.StepPanel`` per fitted step: zoomed from ZOOM_DC[0] Dc before the step (or the
+    last quarter of the pre-step window, whichever is longer) to ZOOM_DC[1] Dc after it, the
+    values as ``fitting.rsf_report.value_lines`` writes them."""
     from .. import plot
     from ..fitting.rsf_report import value_lines
 
-    plot.use_agg()
     panels = []
     for f in fits:
         if f.result is None:
             continue
         curve = f.result.curves()[0]
-        x = curve["lp_disp"].to_numpy(float)
-        x_step = float(np.interp(f.step.t_step, curve["time"].to_numpy(float), x))
+        x, t = curve["lp_disp"].to_numpy(float), curve["time"].to_numpy(float)
+        x_step = float(np.interp(f.step.t_step, t, x))
+        v = np.where(t < f.step.t_step, f.step.v_before, f.step.v_after)
+        curve["lp_nominal"] = x_step + v * (t - f.step.t_step)
         dc = max(f.result.values["Dc"], f.result.values.get("Dc2", 0.0))
         lo = max(x[0], min(x_step - ZOOM_DC[0] * dc, x_step - 0.25 * (f.pre_lp[1] - f.pre_lp[0])))
         hi = min(x[-1], x_step + ZOOM_DC[1] * dc)
@@ -67,10 +80,7 @@ def rsf_steps_plot(fits, path):
                  f"{f.law} law, detrend {f.routes[0].detrend}")
         panels.append(plot.StepPanel(curve, x_step, (lo, hi), f.pre_lp, f.routes[0].trend, tuple(value_lines(f)),
                                      title))
-    _save(plot.rsf_steps_figure(panels), path)
-    for f in fits:
-        if f.posterior and "chain" in f.posterior:
-            _corner(f, path)
+    return panels
 
 
 #: zoom of a step panel: Dc before and after the step

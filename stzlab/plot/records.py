@@ -181,7 +181,8 @@ def rsf_fit_figure(curves, titles=None, ncols=3):
 
 @dataclass(frozen=True)
 class StepPanel:
-    """What one velocity-step panel shows: ``curve`` (columns lp_disp [µm], mu, mu_model), the
+    """What one velocity-step panel shows: ``curve`` (columns lp_disp [µm], mu, mu_model, optional
+    lp_nominal [µm], the load point without its noise, along which the fit is drawn), the
     step's load-point displacement ``x_step`` [µm], the zoom (lo, hi) [µm], the pre-step window
     ``pre_lp`` (lo, hi) [µm] and its ``trend`` [1/µm] (the detrended data are mu − trend
     (lp_disp − x_step)), the value ``lines`` written in the panel and its ``title``."""
@@ -207,16 +208,17 @@ def rsf_step(panel, ax=None, ax_residual=None):
     flat = mu - panel.trend * (x - panel.x_step)
     ax.plot(x[keep], mu[keep], ".", ms=2, color="0.55", label="data", gid="data")
     ax.plot(x[keep], flat[keep], ".", ms=1.5, color="tab:blue", alpha=0.5, label="detrended data", gid="detrended")
-    ax.plot(x[keep], model[keep], color="tab:red", lw=1.3, label="RSF fit", gid="fit")
+    xm = c["lp_nominal"].to_numpy(float) if "lp_nominal" in c else x  # the fit along the nominal load point
+    ax.plot(xm[keep], model[keep], color="tab:red", lw=1.3, label="RSF fit", gid="fit")
     ax.axvline(panel.x_step, color="0.3", lw=0.8, ls=":", gid="step")
     ax.axvspan(max(panel.pre_lp[0], lo), panel.pre_lp[1], color="tab:green", alpha=0.08, label="pre-step window",
                gid="pre-window")
     ax.set_xlim(lo, hi)
-    ax.text(0.99, 0.03, "\n".join(panel.lines), transform=ax.transAxes, ha="right", va="bottom", fontsize=7.5,
-            family="monospace", gid="values", bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "0.8"})
+    ax.text(1.02, 1.0, "\n".join(panel.lines), transform=ax.transAxes, ha="left", va="top", fontsize=7.5,
+            family="monospace", gid="values")
     ax.set_ylabel("friction μ [–]")
     ax.set_title(panel.title, fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="best")
     if ax_residual is not None:
         ax_residual.plot(x[keep], (mu - model)[keep], ".", ms=2, color="0.35", gid="residual")
         ax_residual.axhline(0.0, color="tab:red", lw=0.8)
@@ -232,7 +234,7 @@ def rsf_steps_figure(panels, ncols=2):
     n = len(panels)
     cols = max(1, min(n, ncols))
     rows = -(-n // cols)
-    fig, axes = subplots(2 * rows, cols, width=6.5, height=2.6, sharex=False,
+    fig, axes = subplots(2 * rows, cols, width=9.0, height=2.6, sharex=False,
                          gridspec_kw={"height_ratios": [3, 1] * rows})
     for i, panel in enumerate(panels):
         r, c = divmod(i, cols)

@@ -1,0 +1,61 @@
+"""The pre-step window rule and the steady-state estimate (stzlab.fitting.detrend), against
+synthetic friction whose trend and transient are known."""
+
+import math
+
+import numpy as np
+import pytest
+
+from stzlab.fitting import detrend
+
+
+def _pre_step(transient, seed, n=2000, noise=1e-4, trend=1e-6):
+    """Friction before a step at x = 1000 µm: a line of slope ``trend`` [1/µm], plus a decaying
+    transient of size ``transient`` from the previous change at x = 0 (e-folding 80 µm), noise."""
+    rng = np.random.default_rng(seed)
+    x = np.linspace(0.0, 1000.0, n)
+    mu = 0.6 + trend * x + transient * np.exp(-x / 80.0) + rng.normal(0, noise, n)
+    return x / 10.0, x, mu  # time [s] at 10 µm/s
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_straight_pre_step_record_is_used_whole_and_its_trend_found(seed):
+    t, x, mu = _pre_step(0.0, seed)
+    pre = detrend.pre_step_window(t, x, mu, len(x) - 1)
+    assert pre.no_trend and pre.start == 0  # the longest stretch: all of it
+    assert pre.trend == pytest.approx(1e-6, abs=4 * pre.trend_stderr)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_window_starts_after_the_previous_steps_transient(seed):
+    # a 0.004 transient decaying over 80 µm: the whole stretch's line is bent by it near the
+    # step, the half nearest the step (x > 500 µm, transient < 2e-6) is straight
+    t, x, mu = _pre_step(0.004, seed)
+    pre = detrend.pre_step_window(t, x, mu, len(x) - 1)
+    assert pre.no_trend and pre.lp_span[0] >= 400.0
+    assert pre.trend == pytest.approx(1e-6, abs=4 * pre.trend_stderr)
+    whole = detrend.pre_step_window(t, x, mu, len(x) - 1, whole=True)
+    assert whole.start == 0 and abs(whole.trend - 1e-6) > 10 * whole.trend_stderr  # what the rule avoids
+
+
+def test_the_no_trend_test_is_two_standard_errors():
+    # bin means of a residual with a known slope: just inside 2 sigma passes, just outside fails
+    rng = np.random.default_rng(0)
+    x = np.linspace(0, 100, 1200)
+    noise = rng.normal(0, 1e-4, len(x))
+    base = detrend.residual_has_trend(x, noise)
+    assert detrend.NO_TREND_SIGMAS == 2.0 and not base
+    strong = detrend.residual_has_trend(x, noise + 2e-6 * x)  # 2e-4 across the tested half: many sigmas
+    assert strong
+
+
+def test_steady_state_of_a_known_step():
+    # friction 0.6 before, 0.6 + (a-b) ln 10 after, on a slope removed by the pre-step line
+    x = np.linspace(0, 2000, 4000)
+    amb, trend = 0.002, -3e-6
+    mu = 0.6 + trend * (x - 1000) + np.where(x >= 1000, amb * math.log(10), 0.0)
+    pre = detrend.pre_step_window(x, x, mu, 2000)
+    st = detrend.steady_state(x, mu, pre, 2000, 1.0, 10.0)
+    assert st.a_minus_b_detrended == pytest.approx(amb, rel=1e-6)
+    # the raw medians carry the trend: 0.75 * 1000 µm * 3e-6 over the medians' distance
+    assert st.a_minus_b_raw < amb - 1e-3
