@@ -22,7 +22,9 @@ def test_json_output_schema_and_values(table, capsys, tmp_path):
     assert main(["fit", "rsf", str(table), "--law", "slip", "--stiffness", "2e-3", "--rows", "0:301", "--json",
                  "--report", str(report)]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert set(doc) == {"law", "params", "chisqr", "redchi", "success"}
+    assert {"law", "params", "chisqr", "redchi", "success"} <= set(doc)
+    assert {"a_minus_b", "a_minus_b_stderr", "sign_determined", "detrend", "window", "steady_state"} <= set(doc)
+    assert doc["detrend"] == "none"  # a window the user chose is fitted as given
     assert doc["law"] == "slip" and doc["success"] is True
     assert set(doc["params"]) == {"mu0", "a", "b", "Dc", "k"}
     assert doc["params"]["k"] == {"value": 2e-3, "stderr": None}  # fixed, in 1/µm
@@ -75,8 +77,8 @@ def test_report_never_overwrites_the_input(table, capsys):
 
 
 def test_usage_errors_exit_2_without_traceback(table):
-    code, out, err = run_cli("fit", "rsf", str(table), "--stiffness", "fit")  # no window
-    assert code == 2 and "Traceback" not in err and "one of the arguments --rows --time is required" in err
+    code, out, err = run_cli("fit", "rsf", str(table), "--steps", "--rows", "0:301")  # list or one window
+    assert code == 2 and "Traceback" not in err and "not allowed with argument" in err
 
 
 def test_fit_without_a_model_says_which_exist(capsys):

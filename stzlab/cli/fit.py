@@ -245,16 +245,17 @@ def run_rsf(args):
         if not isinstance(fits, list):  # several changes in one window: one fit without routes
             return _rsf_print(fits, fits.report(), fits.to_json(extra=("trend",) if args.trend else ()), args,
                               report_path, plot=lambda path: rsf_plot(fits, path))
-    from ..fitting.rsf_report import steps_report
+    from ..fitting.rsf_report import step_notes, steps_report
 
     for f in fits:
         for line in ([f.sign_words()] if f.sign_words() else []) + ([f.k_note] if f.k_note else []):
             warnings.warn(f"{args.file}: step {f.step.number}: {line}", stacklevel=1)
     doc = {"law": args.law, "steps": [f.to_json() for f in fits]}
-    if rows is not None or time is not None:
+    text = steps_report(fits, args.law)
+    if rows is not None or time is not None:  # one window: lmfit's report, then the step's notes
         doc = {**doc["steps"][0], "law": args.law}
-    return _rsf_print(fits, steps_report(fits, args.law), doc, args, report_path,
-                      plot=lambda path: rsf_steps_plot(fits, path))
+        text = "\n".join([fits[0].result.report(), *step_notes(fits[0])])
+    return _rsf_print(fits, text, doc, args, report_path, plot=lambda path: rsf_steps_plot(fits, path))
 
 
 def _rsf_list(table, args):
@@ -307,7 +308,7 @@ def _rsf_window(table, args, k, detrend, rows, time):
     f = fit_step(sub, step, law=args.law, stiffness=k, max_nfev=args.max_nfev, source=str(args.file),
                  emcee_steps=args.emcee, detrend=detrend, rule=False, fit_rows=None)
     if f.result is None:
-        raise FitError(f"{args.file}: the {args.law}-law fit of the window: {f.routes[0].note}")
+        raise FitError(f"{args.file} (window): the {args.law}-law fit {f.routes[0].note}")
     for doubt in f.result.doubts():
         warnings.warn(f"{args.file}: {doubt}", stacklevel=1)
     return [f]

@@ -51,7 +51,7 @@ class PreWindow:
     no_trend: bool
 
 
-def _line(x, y):
+def line_fit(x, y):
     """Least-squares y = c + s x: (s, c, standard error of s)."""
     xc = x - x.mean()
     sxx = float(xc @ xc)
@@ -74,7 +74,7 @@ def residual_has_trend(x, r, bins=NO_TREND_BINS, sigmas=NO_TREND_SIGMAS):
         return True
     xm = np.array([x[idx == j].mean() for j in keep])
     rm = np.array([r[idx == j].mean() for j in keep])
-    s, _, se = _line(xm, rm)
+    s, _, se = line_fit(xm, rm)
     return not abs(s) <= sigmas * se
 
 
@@ -95,13 +95,13 @@ def pre_step_window(t, lp_disp, mu, step_index, first=0, whole=False):
     for n in lengths:
         s0 = step_index - n
         xs, ms = x[s0:step_index], mu[s0:step_index]
-        slope, c, _ = _line(xs, ms)
+        slope, c, _ = line_fit(xs, ms)
         if not residual_has_trend(xs, ms - c - slope * xs):
             chosen, passed = n, True
             break
     s0 = step_index - chosen
     xs, ms = x[s0:step_index], mu[s0:step_index]
-    slope, c, se = _line(xs - x_step, ms)
+    slope, c, se = line_fit(xs - x_step, ms)
     return PreWindow(start=int(s0), end=int(step_index), lp_span=(float(xs[0]), float(xs[-1])),
                      time_span=(float(t[s0]), float(t[step_index - 1])), level=c, trend=slope,
                      trend_stderr=se, no_trend=passed)

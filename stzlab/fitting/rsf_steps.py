@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import FitError
 from . import rsf
-from .detrend import pre_step_window, steady_state
+from .detrend import POST_STEADY_SHARE, line_fit, pre_step_window, steady_state
 from .steps import VelocityStep, find_steps, select_rows, window_from_table
 
 #: the routes and what they mean (the first is the primary one)
@@ -125,8 +125,10 @@ def _window(table, start, end, step, source, fit_rows=FIT_ROWS):
     return window_from_table(rows, rows=(0, len(rows)), velocities=(step.v_before, step.v_after), source=label)
 
 
-def _route(detrend, w, pre_lp, trend, law, stiffness, guess, max_nfev):
-    """Fit one route; the primary ('pre' without a guess) starts from several k (fit_rsf_free_k)."""
+def _route(detrend, w, pre_lp, trend, law, stiffness, guess, max_nfev, trend_stderr=0.0):
+    """Fit one route; the primary ('pre' without a guess) starts from several k (fit_rsf_free_k).
+    A held trend's standard error [1/µm] is carried into a − b's: σ_trend × the slip from the
+    step to the middle of the post-step steady stretch / ln(v2/v1), in quadrature."""
     kw = {"law": law, "max_nfev": max_nfev}
     g = dict(guess or {})
     free = detrend == "fit"  # the trend fitted (started from the pre-step line), else held
@@ -140,17 +142,22 @@ def _route(detrend, w, pre_lp, trend, law, stiffness, guess, max_nfev):
         return Route(detrend, (w.t[0], w.t[-1]), pre_lp, trend, math.nan, None, None, str(exc))
     if not res.success:
         return Route(detrend, (w.t[0], w.t[-1]), pre_lp, trend, math.nan, None, None,
-                     f"did not converge ({res.message})")
+                     f"did not converge after {res.nfev} evaluations ({res.message}); raise --max-nfev or start closer")
+    sd = res.stderr.get("a_minus_b")
+    if sd is not None and trend_stderr and detrend != "fit":
+        x_step = float(np.interp(w.change_times[0], w.t, w.lp_disp))
+        lever = (w.lp_disp[-1] - x_step) * (1 - POST_STEADY_SHARE / 2) / abs(math.log(w.velocities[1] / w.velocities[0]))
+        sd = math.hypot(sd, trend_stderr * lever)
     return Route(detrend, (float(w.t[0]), float(w.t[-1])), pre_lp, float(res.values.get("trend", trend)),
-                 res.values["a_minus_b"], res.stderr.get("a_minus_b"), res)
+                 res.values["a_minus_b"], sd, res)
 
 
 def fit_step(table, step, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None,
              detrend="pre", rule=True, fit_rows=FIT_ROWS):
     """:class:`StepFit` of one :class:`~stzlab.fitting.steps.VelocityStep` of ``table``
     (time [s], lp_disp [µm], mu): the pre-step window (by the rule of ``fitting.detrend``, or
-    with ``rule`` False all rows from ``step.first``; at most ``fit_rows`` rows fitted, None: all), the routes with ``detrend`` the primary
-    one, a − b and its uncertainty (module docstring). ``stiffness`` [1/µm] fixed, or None to fit k."""
+    with ``rule`` False all rows from ``step.first``, and no 'pre-half' route; at most
+    ``fit_rows`` rows fitted, None: all), the routes with ``detrend`` the primary one, a − b and its uncertainty (module docstring). ``stiffness`` [1/µm] fixed, or None to fit k."""
     if detrend not in DETREND:
         raise FitError(f"unknown detrend {detrend!r}; use one of {', '.join(DETREND)}")
     sl = slice(step.first, step.end)
@@ -158,18 +165,19 @@ def fit_step(table, step, law="aging", stiffness=None, max_nfev=None, source="re
     i_step = step.step - step.first
     pre = pre_step_window(t, x, mu, i_step, whole=not rule)
     half = pre.start + (pre.end - pre.start) // 2
-    lines = {"pre": (pre.start, pre.lp_span, pre.trend), "none": (pre.start, pre.lp_span, 0.0),
-             "fit": (pre.start, pre.lp_span, pre.trend), "pre-half": (half, *_half_line(x, mu, half, i_step))}
-    order = [detrend] + [d for d in DETREND if d != detrend]
+    lines = {"pre": (pre.start, pre.lp_span, pre.trend, pre.trend_stderr), "none": (pre.start, pre.lp_span, 0.0, 0.0),
+             "fit": (pre.start, pre.lp_span, pre.trend, 0.0), "pre-half": (half, *_half_line(x, mu, half, i_step))}
+    # a window the user chose is one window: its other routes are the detrend choices alone
+    order = [detrend] + [d for d in DETREND if d != detrend and (rule or d != "pre-half")]
     routes, guess = [], None
     for d in order:
-        start, lp, trend = lines[d]
+        start, lp, trend, trend_sd = lines[d]
         try:
             w = _window(table, step.first + start, step.end, step, source, fit_rows)
         except FitError as exc:
             routes.append(Route(d, (math.nan, math.nan), lp, trend, math.nan, None, None, str(exc)))
             continue
-        routes.append(_route(d, w, lp, trend, law, stiffness, guess, max_nfev))
+        routes.append(_route(d, w, lp, trend, law, stiffness, guess, max_nfev, trend_sd))
         if routes[0].result is None:
             break  # without the primary fit there is nothing to compare
         guess = {n: v for n, v in routes[0].result.values.items() if n != "a_minus_b"}
@@ -178,10 +186,10 @@ def fit_step(table, step, law="aging", stiffness=None, max_nfev=None, source="re
 
 
 def _half_line(x, mu, start, i_step):
-    """(lp_disp span [µm], trend [1/µm]) of the line fitted to rows [start, i_step)."""
+    """(lp_disp span [µm], trend [1/µm], its standard error) of the line fitted to rows [start, i_step)."""
     xs, ms = x[start:i_step], mu[start:i_step]
-    slope = float(np.polyfit(xs - x[i_step], ms, 1)[0])
-    return (float(xs[0]), float(xs[-1])), slope
+    slope, _, se = line_fit(xs - x[i_step], ms)
+    return (float(xs[0]), float(xs[-1])), slope, se
 
 
 def _combine(step, law, pre, routes, steady, stiffness, emcee_steps=None):
