@@ -148,3 +148,14 @@ def test_rate_dependence_ratio_compares_magnitudes():
 
     u = rsf_steps.rate_dependence_ratio(0.001, Unsure)
     assert u.band == (-math.inf, math.inf) and u.agrees
+
+
+def test_emcee_posterior_of_a_step_sits_in_its_interval():
+    pytest.importorskip("emcee")
+    table = synthetic_step(trend=0.0, noise=5e-5, seed=3)
+    fit = rsf_steps.fit_step(table, find_steps(table)[0], stiffness=TRUE["k"], emcee_steps=20)
+    q = fit.posterior["a_minus_b"]
+    lo, hi = fit.interval
+    assert q["q16"] <= q["median"] <= q["q84"] and lo <= q["median"] <= hi
+    assert 0 < fit.posterior["acceptance_fraction"] <= 1
+    assert "chain" not in fit.to_json()["posterior"]  # the JSON keeps the quantiles, not the chain
