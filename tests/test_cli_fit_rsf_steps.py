@@ -98,11 +98,11 @@ def test_p655_xlooks_printed_fit_on_its_window(p655, capsys):
 
 @pytest.mark.slow
 def test_p655_steps_are_all_found_and_reported(p655, capsys):
-    assert main(["fit", "rsf", str(p655), "--json"]) == 0
+    assert main(["fit", "rsf", str(p655), "--json", "--plot", str(p655.with_name("steps.png"))]) == 0
     steps = json.loads(capsys.readouterr().out)["steps"]
-    found = [(round(s["v_before"], 1), round(s["v_after"], 1)) for s in steps]
-    for pair in ((2.3, 22.9), (22.9, 228.7)):  # the steps of docs/rsf.md §7, at 75 and 100 MPa
-        assert found.count(pair) == 2
+    for v1, v2 in ((2.29, 22.9), (22.9, 229.0)):  # the steps of docs/rsf.md §7, at 75 and 100 MPa
+        like = [s for s in steps if abs(s["v_before"] / v1 - 1) < 0.02 and abs(s["v_after"] / v2 - 1) < 0.02]
+        assert len(like) == 2 and all(s["success"] for s in like)
     the_step = next(s for s in steps if abs(s["t_step"] - 3852.3) < 1)  # xlook's step
     lo, hi = the_step["a_minus_b_interval"]
     assert the_step["sign_determined"] and lo <= 0.001775 <= hi

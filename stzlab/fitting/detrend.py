@@ -39,8 +39,9 @@ PRE_STEADY_SHARE = 0.25
 class PreWindow:
     """The pre-step stretch of a step and its line: rows [start, end) of the arrays handed in,
     slip span lp_disp [µm] and time span [s], the line mu = level + trend (lp_disp − x_step)
-    (level: friction at the step [-], trend [1/µm] with its standard error), and
-    ``no_trend`` whether the rule's test passed (False: no stretch passed, the shortest is used)."""
+    (level: friction at the step [-], trend [1/µm] with its standard error), ``no_trend``
+    whether the rule's test passed (False: no stretch passed, the shortest is used) and
+    ``by_rule`` whether the rule chose the stretch (False: all of it was taken as given)."""
     start: int
     end: int
     lp_span: tuple
@@ -49,6 +50,7 @@ class PreWindow:
     trend: float
     trend_stderr: float
     no_trend: bool
+    by_rule: bool = True
 
 
 def line_fit(x, y):
@@ -104,7 +106,7 @@ def pre_step_window(t, lp_disp, mu, step_index, first=0, whole=False):
     slope, c, se = line_fit(xs - x_step, ms)
     return PreWindow(start=int(s0), end=int(step_index), lp_span=(float(xs[0]), float(xs[-1])),
                      time_span=(float(t[s0]), float(t[step_index - 1])), level=c, trend=slope,
-                     trend_stderr=se, no_trend=passed)
+                     trend_stderr=se, no_trend=passed, by_rule=not whole)
 
 
 @dataclass(frozen=True)

@@ -75,7 +75,7 @@ def step_notes(fit):
     out = [f"step {s.number} ({s.v_before:.3g} → {s.v_after:.3g} µm/s at {s.t_step:.6g} s): detrend "
            f"{p.detrend} ({DETREND[p.detrend]}, trend {p.trend:.3g} /µm); fit window {p.window[0]:.6g}–"
            f"{p.window[1]:.6g} s; pre-step window lp_disp {p.pre_lp[0]:.6g}–{p.pre_lp[1]:.6g} µm"
-           + ("" if fit.pre.no_trend else " (no stretch passed the no-trend test: the shortest is used)")]
+           + _pre_note(fit.pre)]
     if fit.result is None:
         return out + [f"    not fitted: {p.note}"]
     lo, hi = fit.interval
@@ -95,6 +95,14 @@ def step_notes(fit):
         out.append(f"    posterior (emcee, acceptance {fit.posterior['acceptance_fraction']:.2f}): a − b median "
                    f"{q['median']:+.4g} (16 %: {q['q16']:+.4g}, 84 %: {q['q84']:+.4g})")
     return out
+
+
+def _pre_note(pre):
+    if pre.no_trend:
+        return ""
+    if pre.by_rule:
+        return " (no stretch passed the no-trend test: the shortest is used)"
+    return " (as given; its line leaves a trend near the step)"
 
 
 def steps_list(steps):
