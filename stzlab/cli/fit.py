@@ -248,7 +248,8 @@ def run_rsf(args):
     from ..fitting.rsf_report import step_notes, steps_report
 
     for f in fits:
-        for line in ([f.sign_words()] if f.sign_words() else []) + ([f.k_note] if f.k_note else []):
+        failed = [f"not fitted: {f.routes[0].note}"] if f.result is None else []
+        for line in failed + ([f.sign_words()] if f.sign_words() else []) + ([f.k_note] if f.k_note else []):
             warnings.warn(f"{args.file}: step {f.step.number}: {line}", stacklevel=1)
     doc = {"law": args.law, "steps": [f.to_json() for f in fits]}
     text = steps_report(fits, args.law)

@@ -60,7 +60,8 @@ def steps_report(fits, law):
     """The text of ``fit rsf FILE``: a table of the steps, then per step the detrend and
     windows used, the routes, the steady-state check and, in words, any doubt."""
     rows = [list(COLUMNS)] + [_row(f) for f in fits]
-    widths = [max(len(r[i]) for r in rows if i < len(r)) for i in range(len(COLUMNS))]
+    full = [r for r in rows if len(r) == len(COLUMNS)]  # a step that did not fit has its reason instead
+    widths = [max(len(r[i]) for r in full) for i in range(len(COLUMNS))]
     lines = [(f"[[Velocity steps]] {len(fits)} step(s), {law} law; value ± σ, a − b ± the larger of its "
               "covariance σ and its spread over the detrend choices and windows")]
     lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]

@@ -85,7 +85,7 @@ class StepFit:
 
     def sign_words(self):
         """'' when the sign is determined, else the sentence saying it is not and why."""
-        if self.sign_determined:
+        if self.sign_determined or self.result is None:
             return ""
         vals = [f"{r.a_minus_b:+.2g} ({DETREND[r.detrend]})" for r in self.routes if r.result is not None]
         return f"the sign of a − b is not determined by this step: {', '.join(vals)}"
