@@ -1,7 +1,8 @@
 """``stzlab fit MODEL``: fit a friction model to a reduced lab table.
 
-``stzlab fit rsf FILE``: rate-and-state spring-slider fit of the velocity step(s) in a
-window of FILE (columns time [s], lp_disp [µm], mu). Further models (``stzlab fit stz``)
+``stzlab fit rsf FILE``: rate-and-state spring-slider fits of every velocity step of FILE
+(columns time [s], lp_disp [µm], mu; ``fitting.rsf_steps``), or of the step(s) in one
+window (``--rows/--time``); ``--steps`` lists the steps found. Further models (``stzlab fit stz``)
 are siblings: add a parser to ``_MODELS``.
 """
 
