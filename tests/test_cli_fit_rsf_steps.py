@@ -49,7 +49,7 @@ def test_every_step_is_fitted_and_the_undetermined_sign_is_said_in_words(record,
 
 def test_json_of_every_step(record, capsys):
     assert main(["fit", "rsf", str(record), "--json", "--stiffness", str(TRUE["k"])]) == 0
-    doc = json.loads(capsys.readouterr().out)
+    doc = json.loads(capsys.readouterr().out, parse_constant=lambda c: pytest.fail(f"{c} is not JSON"))
     (step,) = doc["steps"]
     assert step["params"]["k"] == {"value": TRUE["k"], "stderr": None} and step["k_note"] is None
     lo, hi = step["a_minus_b_interval"]

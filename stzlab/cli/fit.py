@@ -323,13 +323,19 @@ def _rsf_print(fits, text, doc, args, report_path, plot):
     if args.plot:
         plot(args.plot)
     if args.json:
-        json.dump(doc, sys.stdout, indent=2, default=_json_default)
+        json.dump(_finite(doc), sys.stdout, indent=2, default=float, allow_nan=False)
         print()
     else:
         print(text)
     return 0
 
 
-def _json_default(value):
-    """NaN and infinities have no JSON spelling: null."""
-    return None if isinstance(value, float) and not math.isfinite(value) else float(value)
+def _finite(value):
+    """``value`` with every NaN and infinity (no JSON spelling) as None, in nested dicts and lists."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
