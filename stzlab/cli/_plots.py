@@ -59,7 +59,7 @@ def rsf_steps_plot(fits, path):
 
 def step_panels(fits):
     """A ``plot.StepPanel`` per fitted step: zoomed from ZOOM_DC[0] Dc before the step (or the
-    last quarter of the pre-step window, whichever is longer) to ZOOM_DC[1] Dc after it (or the
+    last quarter of the pre-step window, if longer, but not longer than the post-step window) to ZOOM_DC[1] Dc after it (or the
     first quarter of the post-step window, whichever is longer), the
     values as ``fitting.rsf_report.value_lines`` writes them."""
     from .. import plot
@@ -75,7 +75,8 @@ def step_panels(fits):
         v = np.where(t < f.step.t_step, f.step.v_before, f.step.v_after)
         curve["lp_nominal"] = x_step + v * (t - f.step.t_step)
         dc = max(f.result.values["Dc"], f.result.values.get("Dc2", 0.0))
-        lo = max(x[0], min(x_step - ZOOM_DC[0] * dc, x_step - 0.25 * (f.pre_lp[1] - f.pre_lp[0])))
+        before = max(ZOOM_DC[0] * dc, min(0.25 * (f.pre_lp[1] - f.pre_lp[0]), x[-1] - x_step))
+        lo = max(x[0], x_step - before)
         hi = min(x[-1], max(x_step + ZOOM_DC[1] * dc, x_step + 0.25 * (x[-1] - x_step)))
         title = (f"step {f.step.number}: {f.step.v_before:.3g} → {f.step.v_after:.3g} µm/s at {f.step.t_step:.6g} s, "
                  f"{f.law} law, detrend {f.routes[0].detrend}")
