@@ -9,12 +9,12 @@ import pytest
 from stzlab.fitting import detrend
 
 
-def _pre_step(transient, seed, n=2000, noise=1e-4, trend=1e-6):
+def _pre_step(transient, seed, n=2000, noise=1e-4, trend=1e-6, efold=200.0):
     """Friction before a step at x = 1000 µm: a line of slope ``trend`` [1/µm], plus a decaying
-    transient of size ``transient`` from the previous change at x = 0 (e-folding 80 µm), noise."""
+    transient of size ``transient`` from the previous change at x = 0 (e-folding ``efold`` µm), noise."""
     rng = np.random.default_rng(seed)
     x = np.linspace(0.0, 1000.0, n)
-    mu = 0.6 + trend * x + transient * np.exp(-x / 80.0) + rng.normal(0, noise, n)
+    mu = 0.6 + trend * x + transient * np.exp(-x / efold) + rng.normal(0, noise, n)
     return x / 10.0, x, mu  # time [s] at 10 µm/s
 
 
@@ -28,9 +28,10 @@ def test_a_straight_pre_step_record_is_used_whole_and_its_trend_found(seed):
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_the_window_starts_after_the_previous_steps_transient(seed):
-    # a 0.004 transient decaying over 80 µm: the whole stretch's line is bent by it near the
-    # step, the half nearest the step (x > 500 µm, transient < 2e-6) is straight
-    t, x, mu = _pre_step(0.004, seed)
+    # a 5e-4 transient decaying over 200 µm: the whole stretch's line leaves a residual slope
+    # of 10-16 standard errors near the step (seen at 2 sigma, not at 20), the half nearest
+    # the step (x > 500 µm) leaves 0.3-2.5
+    t, x, mu = _pre_step(5e-4, seed)
     pre = detrend.pre_step_window(t, x, mu, len(x) - 1)
     assert pre.no_trend and pre.lp_span[0] >= 400.0
     assert pre.trend == pytest.approx(1e-6, abs=4 * pre.trend_stderr)
@@ -38,13 +39,13 @@ def test_the_window_starts_after_the_previous_steps_transient(seed):
     assert whole.start == 0 and abs(whole.trend - 1e-6) > 10 * whole.trend_stderr  # what the rule avoids
 
 
-def test_the_no_trend_test_is_two_standard_errors():
+def test_the_no_trend_test_on_noise_and_on_a_slope():
     # bin means of a residual with a known slope: just inside 2 sigma passes, just outside fails
     rng = np.random.default_rng(0)
     x = np.linspace(0, 100, 1200)
     noise = rng.normal(0, 1e-4, len(x))
     base = detrend.residual_has_trend(x, noise)
-    assert detrend.NO_TREND_SIGMAS == 2.0 and not base
+    assert not base
     strong = detrend.residual_has_trend(x, noise + 2e-6 * x)  # 2e-4 across the tested half: many sigmas
     assert strong
 

@@ -104,6 +104,11 @@ def test_json_has_the_quoted_numbers(trended):
         assert key in doc
     assert doc["a_minus_b"] == pytest.approx(doc["params"]["a"]["value"] - doc["params"]["b"]["value"], rel=1e-9)
     assert doc["a_minus_b_stderr"] == max(doc["a_minus_b_stderr_fit"], doc["a_minus_b_spread"])
+    # the interval is every route's a − b ± 2 of its sigmas (docs/rsf.md §5), recomputed here
+    ends = [(r["a_minus_b"] - 2 * r["a_minus_b_stderr"], r["a_minus_b"] + 2 * r["a_minus_b_stderr"]) for r in doc["routes"]]
+    assert doc["a_minus_b_interval"] == pytest.approx([min(e[0] for e in ends), max(e[1] for e in ends)], rel=1e-12)
+    others = [abs(r["a_minus_b"] - doc["a_minus_b"]) for r in doc["routes"][1:]]
+    assert doc["a_minus_b_spread"] == pytest.approx(max(others), rel=1e-12)
     st = doc["steady_state"]  # the model-free estimate, from the detrended medians
     assert st["a_minus_b_detrended"] == pytest.approx(TRUE["a"] - TRUE["b"], abs=2e-4)
 
