@@ -93,8 +93,10 @@ def test_the_covariance_sigma_includes_corr_ab(trended):
     sa, sb, rho = r.stderr["a"], r.stderr["b"], r.correl["a"]["b"]
     independent = math.sqrt(sa * sa + sb * sb - 2 * rho * sa * sb)
     assert rho > 0.5  # a and b move together at a step, so the naive sum overstates sigma
-    assert fit.a_minus_b_stderr_fit == pytest.approx(independent, rel=1e-3)
-    assert fit.a_minus_b_stderr_fit < 0.9 * math.hypot(sa, sb)
+    assert r.stderr["a_minus_b"] == pytest.approx(independent, rel=1e-3)
+    assert r.stderr["a_minus_b"] < 0.9 * math.hypot(sa, sb)
+    # the held pre-step trend's own standard error is added in quadrature
+    assert fit.a_minus_b_stderr_fit > r.stderr["a_minus_b"]
 
 
 def test_json_has_the_quoted_numbers(trended):
