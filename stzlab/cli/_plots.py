@@ -2,6 +2,10 @@
 under the output policy, ``_common.add_output``) and the picture each draws (``stzlab.plot``,
 Agg backend, written atomically with the command's other outputs)."""
 
+import pathlib
+
+import numpy as np
+
 from ._common import FIGURE, add_output
 
 
@@ -38,6 +42,65 @@ def rsf_plot(result, path):
     plot.use_agg()
     titles = [f"{w.label} ({result.details.law} law)" for w in result.details.windows]
     _save(plot.rsf_fit_figure(result.curves(), titles=titles), path)
+
+
+def rsf_steps_plot(fits, path):
+    """Each fitted step zoomed (``plot.rsf_steps_figure`` of :func:`step_panels`) and, when the
+    fits carry an emcee posterior and corner is installed, a corner plot beside ``path``
+    (``<stem>-corner-<step><suffix>``)."""
+    from .. import plot
+
+    plot.use_agg()
+    _save(plot.rsf_steps_figure(step_panels(fits)), path)
+    for f in fits:
+        if f.posterior and "chain" in f.posterior:
+            _corner(f, path)
+
+
+def step_panels(fits):
+    """A ``plot.StepPanel`` per fitted step: zoomed from ZOOM_DC[0] Dc before the step (or the
+    last quarter of the pre-step window, if longer, but not longer than the post-step window) to ZOOM_DC[1] Dc after it (or the
+    first quarter of the post-step window, whichever is longer), the
+    values as ``fitting.rsf_report.value_lines`` writes them."""
+    from .. import plot
+    from ..fitting.rsf_report import value_lines
+
+    panels = []
+    for f in fits:
+        if f.result is None:
+            continue
+        curve = f.result.curves()[0]
+        x, t = curve["lp_disp"].to_numpy(float), curve["time"].to_numpy(float)
+        x_step = float(np.interp(f.step.t_step, t, x))
+        v = np.where(t < f.step.t_step, f.step.v_before, f.step.v_after)
+        curve["lp_nominal"] = x_step + v * (t - f.step.t_step)
+        dc = max(f.result.values["Dc"], f.result.values.get("Dc2", 0.0))
+        before = max(ZOOM_DC[0] * dc, min(0.25 * (f.pre_lp[1] - f.pre_lp[0]), x[-1] - x_step))
+        lo = max(x[0], x_step - before)
+        hi = min(x[-1], max(x_step + ZOOM_DC[1] * dc, x_step + 0.25 * (x[-1] - x_step)))
+        title = (f"step {f.step.number}: {f.step.v_before:.3g} → {f.step.v_after:.3g} µm/s at {f.step.t_step:.6g} s, "
+                 f"{f.law} law, detrend {f.routes[0].detrend}")
+        panels.append(plot.StepPanel(curve, x_step, (lo, hi), f.pre_lp, f.routes[0].trend, tuple(value_lines(f)),
+                                     title))
+    return panels
+
+
+#: zoom of a step panel: Dc before and after the step
+ZOOM_DC = (5.0, 15.0)
+
+
+def _corner(fit, path):
+    """A corner plot of the step's posterior chain, when the corner package is installed."""
+    try:
+        import corner
+    except ImportError:
+        return
+    import pandas as pd
+
+    chain = pd.DataFrame(fit.posterior["chain"])
+    p = pathlib.Path(path)
+    fig = corner.corner(chain.to_numpy(), labels=list(chain.columns))
+    _save(fig, p.with_name(f"{p.stem}-corner-{fit.step.number}{p.suffix}"))
 
 
 def stz_plot(table, result, path):
