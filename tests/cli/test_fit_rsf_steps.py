@@ -13,7 +13,7 @@ import pytest
 from stzlab.cli import main
 from test_rsf_steps import TRUE, synthetic_step
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 GIACOMEL = ROOT / "data" / "giacomel"
 BRAVA = GIACOMEL / "velstep7_BRAVA_expb819_basalt.txt"
 TR2 = GIACOMEL / "velstep3_TR2_exp013_sepiolite.txt"
