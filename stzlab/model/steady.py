@@ -6,18 +6,25 @@ W = mu gdot and K = 2 eps0 mu0(chi) e^{-1/chi} / tau, where mu(chi) solves
 gdot_pl(mu, chi) = gdot (gdot_pl increases with mu above the yield surface). We scan chi
 for sign changes and polish each root with Brent's method; the rheology can be
 non-monotonic, so all roots are returned. Uses scipy.optimize (docs/architecture.md).
+
+The two compiled scans are cached on disk (``cache=True``), so a process with a warm cache
+loads them instead of compiling (~2.8 CPU-s each time before). They inline kernels of
+``stz.py`` and ``chihat.py``, which numba's cache does not track, so
+:func:`stzlab.jitcache.ensure_fresh` runs at import over every file of ``stzlab/model``.
 """
 
 import math
+import pathlib
 
 import numpy as np
 from numba import njit
 from scipy.optimize import brentq
 
+from .. import jitcache
 from . import stz
 
 
-@njit(cache=False)
+@njit(cache=True)
 def _friction_at_rate(chi, th, gdot):
     """Bisection to |dmu| <= 1e-15 (1 + mu) for gdot_pl(mu, chi) = gdot; NaN if unreachable.
     gdot_pl is 0 below the yield surface and increases with mu above it."""
@@ -37,7 +44,7 @@ def _friction_at_rate(chi, th, gdot):
     return 0.5 * (lo + hi)
 
 
-@njit(cache=False)
+@njit(cache=True)
 def _chi_residuals(chis, th, gdot):
     """dchi/dt at the friction where gdot_pl = gdot, for every chi of ``chis`` (NaN if none)."""
     out = np.empty(chis.shape[0])
@@ -88,3 +95,11 @@ def sliding_state(th):
     :func:`steady_states` with the largest chi; None when there is none."""
     roots = steady_states(th)
     return max(roots, key=lambda r: r[1]) if roots else None
+
+
+def source_files():
+    """Source files whose code is compiled into this module's cached functions."""
+    return sorted(pathlib.Path(__file__).resolve().parent.glob("*.py"))
+
+
+jitcache.ensure_fresh([_friction_at_rate, _chi_residuals], source_files())
