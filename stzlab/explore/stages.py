@@ -5,7 +5,9 @@ first the values the paper leaves open or most likely misprinted (r, r0, p1) one
 time, then in pairs, then all three; then Table 1's "B" parameters; then its "P" ones.
 A level runs only if the levels before it left a claim unmet. Each stage is a global
 scrambled-Sobol sample of its box (log axes in log space), evaluated in parallel (local
-processes or a dask cluster), then lmfit Nelder-Mead from its best sets; each level ends
+processes or a dask cluster), then lmfit Nelder-Mead from its best sets (the searches from
+different starts are independent: they run side by side, one thread each, every evaluation
+on the local worker pool, so both cores work in the local stage too); each level ends
 by resetting parameters to Table 1 one at a time while no claim is lost ("pruning").
 Sets are ranked by claims met, then parameters changed from Table 1, then log-distance
 from Table 1 (decades). Every evaluation goes to a JSON-lines log whose first line says
@@ -16,15 +18,24 @@ import dataclasses
 import itertools
 import json
 import math
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
 from ..errors import StzlabError
-from ..model.params import DEGENERATE, check_independent, fit_axes, identifiable_changes, load_params, sobol_points
+from ..model.params import (
+    DEGENERATE,
+    check_independent,
+    fit_axes,
+    identifiable_changes,
+    load_params,
+    sobol_points,
+)
+from ..parallel import parallel_map, worker_pool
 from . import calibrate as C
 from . import calibration_log as L
 from .records import Evaluation, Rate, Stop
-from ..parallel import parallel_map, worker_pool
 
 OPEN, B_PARAMS, P_PARAMS, BOX = C.OPEN, C.B_PARAMS, C.P_PARAMS, C.BOX
 #: reference values: Table 1 as printed, r = 1 (model.md §2)
@@ -119,7 +130,7 @@ class Task(NamedTuple):
 def evaluate_point(task):
     """Worker: one Task -> one Evaluation (an invalid set is a record with an error)."""
     t0, c0 = time.perf_counter(), time.process_time()
-    where = dict(stage=task.stage, phase=task.phase, index=task.index, x=task.x)
+    where = {"stage": task.stage, "phase": task.phase, "index": task.index, "x": task.x}
     try:
         params = load_params(task.base_spec, {**task.base_over, **task.x})
     except StzlabError as exc:
@@ -150,6 +161,9 @@ class Search:
         self.records = [r for r in L.read_log(log_path) if isinstance(r, Evaluation)]
         self.cache = {(r.stage, L.x_key(r.x)): r for r in self.records}
         self.client, self._pool = None, None
+        self._lock, self._stop = threading.RLock(), threading.Event()
+        #: run the local searches of a stage side by side on the pool (False: one after another)
+        self.concurrent_local = True
         if scheduler is not None:
             from distributed import Client
 
@@ -174,15 +188,17 @@ class Search:
     def task(self, stage, phase, index, x):
         return Task(stage, phase, index, x, self.base_spec, self.base_over, self.claims, self.screen, self.solver)
 
-    def run_many(self, stage, phase, xs, start_index=0, parallel=True):
+    def run_many(self, stage, phase, xs, start_index=0, parallel=True, pooled=False):
         """Evaluate the sets ``xs`` (cached ones are not re-evaluated); records in order.
-        parallel=False evaluates in this process (the serial Nelder-Mead steps)."""
+        parallel=False evaluates in this process (the serial Nelder-Mead steps), or on the
+        warm pool when ``pooled`` (a Nelder-Mead step of searches running side by side)."""
         keys = [(stage, L.x_key(x)) for x in xs]
-        out = [self.cache[k] if k in self.cache else None for k in keys]
+        with self._lock:
+            out = [self.cache.get(k) for k in keys]
         todo = [(i, self.task(stage, phase, start_index + i, x)) for i, x in enumerate(xs) if out[i] is None]
         t0, n_runs, n_screened = time.perf_counter(), 0, 0
         jobs, scheduler = (self.jobs, self.client) if parallel else (1, None)
-        pool = self.pool() if parallel and scheduler is None and len(todo) > 1 else None
+        pool = self.pool() if (parallel and scheduler is None and len(todo) > 1) or (pooled and todo) else None
         for j, rec in parallel_map(evaluate_point, [t for _, t in todo], jobs, scheduler, pool):
             out[todo[j][0]] = rec
             self._keep(rec)
@@ -192,9 +208,10 @@ class Search:
                 self.progress(stage, phase, len(todo))
         if todo:
             wall = time.perf_counter() - t0
-            L.append(self.log, Rate(stage=stage, phase=phase, n=len(todo), wall=wall,
-                                    per_s=len(todo) / wall if wall > 0 else math.inf, runs=n_runs,
-                                    screened_runs=n_screened, workers=self.workers() if parallel else 1))
+            with self._lock:
+                L.append(self.log, Rate(stage=stage, phase=phase, n=len(todo), wall=wall,
+                                        per_s=len(todo) / wall if wall > 0 else math.inf, runs=n_runs,
+                                        screened_runs=n_screened, workers=self.workers() if parallel else 1))
         return out
 
     def workers(self):
@@ -203,9 +220,10 @@ class Search:
         return "dask" if self.scheduler is not None else (self.jobs or os.cpu_count())
 
     def _keep(self, rec):
-        L.append(self.log, rec)
-        self.records.append(rec)
-        self.cache[(rec.stage, L.x_key(rec.x))] = rec
+        with self._lock:
+            L.append(self.log, rec)
+            self.records.append(rec)
+            self.cache[(rec.stage, L.x_key(rec.x))] = rec
 
     def stage_box(self, names):
         return {n: self.box[n] for n in names}
@@ -216,12 +234,31 @@ class Search:
         pts = sobol_points(box, stage_size(n_global, len(names), d_max), self.seed)
         recs = self.run_many(name, "global", pts)
         starts = sorted((r for r in recs if math.isfinite(r.score)), key=rank_key)[:n_starts]
-        for k, start in enumerate(starts):
-            if start.score > 0 and n_local > 0:
-                self.local(name, box, start, n_local, k)
+        self.local_searches(name, box, [(k, s) for k, s in enumerate(starts) if s.score > 0 and n_local > 0], n_local)
 
-    def local(self, stage, box, start, max_nfev, k):
-        """lmfit Nelder-Mead on score + 1e-4 x distance (the parsimony tie-breaker) from ``start``."""
+    def local_searches(self, stage, box, starts, max_nfev):
+        """Nelder-Mead from each (k, start record) of ``starts``. They are independent, so with a
+        local pool of more than one worker they run side by side (one thread each, waiting on
+        its evaluation in the pool: each search's sequence of sets is the serial one); else
+        one after another in this process. An exception in one stops the others after their
+        current evaluation."""
+        if len(starts) < 2 or not self.concurrent_local or self.client is not None or self.pool() is None:
+            for k, start in starts:
+                self.local(stage, box, start, max_nfev, k)
+            return
+        self._stop.clear()
+        with ThreadPoolExecutor(len(starts)) as threads:
+            futures = [threads.submit(self.local, stage, box, start, max_nfev, k, True) for k, start in starts]
+            try:
+                for fut in futures:
+                    fut.result()
+            except BaseException:
+                self._stop.set()
+                raise
+
+    def local(self, stage, box, start, max_nfev, k, pooled=False):
+        """lmfit Nelder-Mead on score + 1e-4 x distance (the parsimony tie-breaker) from ``start``;
+        ``pooled``: each evaluation on the worker pool (searches side by side)."""
         import lmfit
 
         pars = lmfit.Parameters()
@@ -229,8 +266,10 @@ class Search:
         count = [0]
 
         def objective(p):
+            if self._stop.is_set():
+                raise StzlabError("local search stopped: another local search of the stage failed")
             x = {n: p[n].value for n in box}
-            rec = self.run_many(stage, f"local{k}", [x], start_index=count[0], parallel=False)[0]
+            rec = self.run_many(stage, f"local{k}", [x], start_index=count[0], parallel=False, pooled=pooled)[0]
             count[0] += 1
             return rec.score + 1e-4 * rec.distance if math.isfinite(rec.score) else 1e6
 
