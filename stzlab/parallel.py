@@ -37,10 +37,11 @@ def _worker_start():
 def parallel_map(func, items, jobs=None, scheduler=None, pool=None):
     """Yield (index, func(item)) for every item as they complete: on a dask.distributed
     cluster when ``scheduler`` is given (an address or a distributed.Client), else on
-    ``pool`` (an open ProcessPoolExecutor, kept warm across calls) or on ``jobs`` new local
-    worker processes (default: all cores; 1 = in this process)."""
+    ``pool`` (an open ProcessPoolExecutor, kept warm across calls; used even for one item:
+    the caller runs several maps side by side, as calibration's local searches do) or on
+    ``jobs`` new local worker processes (default: all cores; 1 = in this process)."""
     items = list(items)
-    if pool is not None and scheduler is None and len(items) > 1:
+    if pool is not None and scheduler is None and items:
         futures = {pool.submit(func, item): i for i, item in enumerate(items)}
         for fut in as_completed(futures):
             yield futures[fut], fut.result()

@@ -16,7 +16,8 @@ import math
 import numpy as np
 
 from . import _kernels
-from .signal import MAD, Integral, percentile_pair
+from .absurd import ABSURD_SPANS, absurd_bounds, absurd_limits, absurd_rows  # noqa: F401 (their home is .absurd)
+from .signal import MAD, Integral
 
 BLOCKS = 64  # record-level statistics use up to 64 blocks ...
 BLOCK_ROWS = 4096  # ... of 4096 consecutive rows at evenly spaced positions
@@ -45,7 +46,6 @@ GLITCH_FRACTION = 0.5
 GLITCH_LOADING = 5.0  # a glitch rise is faster than 5 x the stick loading rate ...
 GLITCH_RATE_FRACTION = 0.1  # ... and than 10 % of the event's mean fall rate
 SG_ORDER = 3  # polynomial order of the level smoothing (cubic: asymmetric extremes)
-ABSURD_SPANS = 10.0  # a sample beyond 10 record spans outside the record is refused
 
 
 @dataclasses.dataclass(frozen=True)
@@ -359,29 +359,6 @@ def measure(t, tau, spans, seeds_at, cfg):
         hi = min(q + min((next_p - q) // 2, 2 * FIT_MAX), t.size - 1)
         trough[k], end[k] = extreme(tau, c, hi, +1, cfg.noise, c)
     return on, end, peak, trough
-
-
-def absurd_limits(tau):
-    """(lo, hi, limit) [MPa]: the 0.1-99.9 percentile span of tau (numpy's percentiles) and
-    10 x that span. A sample more than ``limit`` outside [lo, hi] is absurdly far from the
-    rest of the record (a 1e3 MPa sample in a 5 MPa record), which no glitch test can
-    place: the detector refuses it (``store.check_rows``)."""
-    lo, hi = percentile_pair(tau, 0.1, 99.9)
-    span = max(hi - lo, 1e-9 * max(abs(lo), abs(hi), 1.0))
-    return float(lo), float(hi), ABSURD_SPANS * span
-
-
-def absurd_bounds(limits):
-    """(low, high) [MPa]: a sample below low or above high is absurd (``absurd_limits``)."""
-    lo, hi, limit = limits
-    return lo - limit, hi + limit
-
-
-def absurd_rows(tau, limits):
-    """(first index, count) of the samples of tau beyond ``limits`` (absurd_limits);
-    (-1, 0) when there is none."""
-    first, count = _kernels.outside(_kernels.readonly(tau), *absurd_bounds(limits))
-    return int(first), int(count)
 
 
 def find(t, tau, cfg, fast_rise, glitch_window=GLITCH_WINDOW):
