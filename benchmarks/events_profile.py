@@ -1,0 +1,153 @@
+"""Where the time of ``stzlab events`` goes, against the floor (pyarrow reading the four
+columns the catalogue needs): CPU seconds per phase of one fresh process, and the share of
+each compiled kernel and Python function in the chunk scan (pass 1, one thread, cProfile
+with the process CPU clock). CPU time, not wall: the machine is shared.
+
+    python3 benchmarks/events_profile.py [--samples 36000000]
+
+The record is bench_events.py's saw-tooth (generated into a temporary directory unless
+--record names one). Writes reports/events_profile.md and .json.
+"""
+
+import argparse
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+REPORTS = ROOT / "reports"
+
+PHASES = r"""
+import functools, json, sys, time
+marks, c, w = [], [time.process_time()], [time.perf_counter()]
+def mark(label):
+    marks.append((label, time.process_time() - c[0], time.perf_counter() - w[0]))
+    c[0], w[0] = time.process_time(), time.perf_counter()
+import numpy, pyarrow.parquet
+mark("import numpy, pyarrow (the floor pays it too)")
+import pandas
+mark("import pandas (the catalogue is a DataFrame)")
+import numba
+mark("import numba")
+from stzlab.cli import _events_files
+from stzlab.events import plan as PL, store as ST, stream
+from stzlab.events.detect import DETECTOR_COLUMNS
+from stzlab.events.settings import DetectorSettings
+from stzlab.data.store import open_store
+mark("import stzlab.events, its CLI (kernels loaded lazily)")
+from numba.core.registry import cpu_target
+cpu_target.target_context.refresh()
+mark("numba's set-up before the first compiled call (its registries; imports scipy.linalg for BLAS)")
+threads = int(sys.argv[2])
+with open_store(sys.argv[1], DETECTOR_COLUMNS) as s:
+    blocks = ST.read_sample(s)
+    sample = _events_files.sampled_table(blocks)
+    plan = PL.make_plan(s, DetectorSettings.of(None).resolve, blocks)
+    mark("sampled blocks, record defaults (make_plan; loads the first cached kernels)")
+    parts = stream.cores(s.n_rows, 2_000_000)
+    names = tuple(n for n in DETECTOR_COLUMNS if n in s.names)
+    found = stream.fan_out(functools.partial(stream.scan_chunk, s, plan, names=names), parts, threads)
+    mark(f"pass 1: read and scan every chunk ({threads} thread(s))")
+    ev = stream.finish_events(s, plan, parts, found, names, threads)
+    mark("pass 2 and merge")
+print(json.dumps(marks))
+"""
+
+KERNELS = r"""
+import cProfile, json, pstats, sys, time
+from stzlab.data.store import open_store
+from stzlab.events import plan as PL, store as ST, stream
+from stzlab.events.detect import DETECTOR_COLUMNS
+from stzlab.events.settings import DetectorSettings
+with open_store(sys.argv[1], DETECTOR_COLUMNS) as s:
+    plan = PL.make_plan(s, DetectorSettings.of(None).resolve, ST.read_sample(s))
+    parts = stream.cores(s.n_rows, 2_000_000)
+    names = tuple(n for n in DETECTOR_COLUMNS if n in s.names)
+    stream.scan_chunk(s, plan, parts[0], names)
+    pr = cProfile.Profile(time.process_time)
+    pr.enable()
+    for core in parts[1:]:
+        stream.scan_chunk(s, plan, core, names)
+    pr.disable()
+st = pstats.Stats(pr)
+rows = sorted(((v[2], f"{pathlib_name}:{fn}") for (pathlib_name, _, fn), v in
+              ((k, v) for k, v in st.stats.items())), reverse=True)
+total = sum(v[2] for v in st.stats.values())
+print(json.dumps({"total": total, "rows_scanned": parts[-1][1] - parts[1][0],
+                  "top": [(t, name.split("site-packages/")[-1].split("/wt/h32/")[-1]) for t, name in rows[:14]]}))
+"""
+
+FLOOR = r"""
+import sys, time
+c0 = time.process_time()
+import numpy as np, pyarrow.parquet as pq
+ci = time.process_time()
+f = pq.ParquetFile(sys.argv[1], pre_buffer=False)
+lo, hi = np.inf, -np.inf
+for batch in f.iter_batches(batch_size=1 << 20, columns=["time", "shear_stress", "normal_stress", "layer_thickness"]):
+    tau = batch.column(1).to_numpy()
+    lo, hi = min(lo, tau.min()), max(hi, tau.max())
+print(ci - c0, time.process_time() - ci)
+"""
+
+
+def _run(code, *argv):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-c", code, *map(str, argv)], env=env, check=True, capture_output=True,
+                          text=True).stdout.strip().splitlines()[-1]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=36_000_000)
+    ap.add_argument("--record", type=pathlib.Path, help="an existing saw-tooth Parquet record of --samples rows")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = args.record
+        if path is None:
+            sys.path.insert(0, str(ROOT / "benchmarks"))
+            import bench_events
+
+            path = pathlib.Path(tmp) / "record.parquet"
+            bench_events.generate(path, args.samples)
+        _run(PHASES, path, 1)  # warm the caches (numba, the page cache)
+        phases1 = json.loads(_run(PHASES, path, 1))
+        phases2 = json.loads(_run(PHASES, path, 2))
+        kernels = json.loads(_run(KERNELS, path))
+        floor = [float(x) for x in _run(FLOOR, path).split()]
+    out = {"samples": args.samples, "phases_1_thread": phases1, "phases_2_threads": phases2, "pass1": kernels,
+           "floor_cpu": {"imports": floor[0], "read": floor[1]}, "load": list(os.getloadavg())}
+    (REPORTS / "events_profile.json").write_text(json.dumps(out, indent=1) + "\n")
+    write_md(out)
+
+
+def write_md(out):
+    p1, p2 = out["phases_1_thread"], out["phases_2_threads"]
+    total1, total2 = sum(x[1] for x in p1), sum(x[1] for x in p2)
+    floor = out["floor_cpu"]
+    lines = ["# Where the time of `stzlab events` goes", "",
+             (f"Generated by `python3 benchmarks/events_profile.py` on the {out['samples']:,}-sample saw-tooth of "
+              "bench_events.py (Parquet, four columns), warm caches, each phase in a fresh process. CPU seconds "
+              f"(the machine was shared: load average {[round(x, 1) for x in out['load']]} on 2 cores, so wall "
+              "times are not comparable)."), "",
+             "| phase | CPU s, 1 thread | CPU s, 2 threads | wall s, 2 threads |", "|---|---:|---:|---:|"]
+    for (label, c1, _), (_, c2, w2) in zip(p1, p2):
+        lines.append(f"| {label} | {c1:.2f} | {c2:.2f} | {w2:.2f} |")
+    lines += [f"| **total** | **{total1:.2f}** | **{total2:.2f}** | |", "",
+              (f"The floor (pyarrow reading the same four columns, one numpy pass): {floor['imports']:.2f} CPU-s of "
+               f"imports + {floor['read']:.2f} CPU-s of reading = {sum(floor.values()):.2f} CPU-s. stzlab events "
+               f"takes {total1 / sum(floor.values()):.1f}× the floor's CPU."), "",
+             f"## Pass 1 by function ({out['pass1']['rows_scanned']:,} rows, one thread, cProfile on the CPU clock)",
+             "", "| CPU s (own time) | share | function |", "|---:|---:|---|"]
+    tot = out["pass1"]["total"]
+    for t, name in out["pass1"]["top"]:
+        lines.append(f"| {t:.3f} | {100 * t / tot:.0f} % | `{name}` |")
+    lines.append("")
+    (REPORTS / "events_profile.md").write_text("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
