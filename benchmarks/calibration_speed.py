@@ -10,8 +10,10 @@ in the same run (A, B, A, B) so the shared machine's load hits both alike.
 Idle fraction = 1 - Σ evaluation wall-s / (workers x wall): the share of the workers' time
 with no evaluation to run (the gaps of the pipeline; a worker waiting for a core on the
 shared machine counts as busy). CPU idle fraction = 1 - Σ evaluation CPU-s / (workers x
-wall) includes the time other users' processes took. "2-core rate" = workers x evaluations
-/ Σ evaluation CPU-s: the rate the stage reaches with both cores to itself and no gaps. Writes reports/calibration_speed.{json,md}.
+wall) includes the time other users' processes took. "Own-cores rate" = cores it can use x
+evaluations / Σ evaluation CPU-s (cores: the workers in the global stage, 1 for searches one
+after another, min(workers, searches) side by side): the rate the stage reaches with those
+cores to itself and no gaps. Writes reports/calibration_speed.{json,md}.
 
 Usage: python benchmarks/calibration_speed.py [--n-global 32] [--n-local 12] [--pairs 2] [--jobs 2]
 """
@@ -39,7 +41,7 @@ def phase_stats(recs, wall, cpu_parent, workers):
     cpu, busy = sum(r.cpu for r in recs), sum(r.wall for r in recs)
     return {"evaluations": len(recs), "wall_s": wall, "per_s": len(recs) / wall, "eval_cpu_s": cpu,
             "parent_cpu_s": cpu_parent, "workers": workers, "idle_fraction": max(0.0, 1 - busy / (workers * wall)),
-            "cpu_idle_fraction": max(0.0, 1 - cpu / (workers * wall)), "cpu_per_s": len(recs) / cpu * workers,
+            "cpu_idle_fraction": max(0.0, 1 - cpu / (workers * wall)),
             "runs": sum(len(r.per_run) for r in recs), "screened_runs": sum(r.screened for r in recs)}
 
 
@@ -55,7 +57,11 @@ def main():
     ap.add_argument("--n-local", type=int, default=12)
     ap.add_argument("--pairs", type=int, default=2)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--report-only", action="store_true", help="rewrite the report from the last run's JSON")
     args = ap.parse_args()
+    if args.report_only:
+        write_md(json.loads((REPORTS / "calibration_speed.json").read_text()))
+        return
     claims = C.load_targets(CLAIMS)
     box = {n: S.BOX[n] for n in NAMES}
     out = {"jobs": args.jobs, "cpu_count": os.cpu_count(), "n_global": args.n_global, "n_local": args.n_local,
@@ -95,10 +101,11 @@ def med(rows, key):
     return statistics.median(r[key] for r in rows)
 
 
-def _row(name, rows):
+def _row(name, rows, cores):
+    own = statistics.median(cores * r["evaluations"] / r["eval_cpu_s"] for r in rows)
     return (f"| {name} | {rows[0]['evaluations']} | {med(rows, 'wall_s'):.1f} | {med(rows, 'per_s'):.2f} | "
             f"{med(rows, 'eval_cpu_s'):.1f} | {med(rows, 'parent_cpu_s'):.1f} | {med(rows, 'idle_fraction'):.2f} | "
-            f"{med(rows, 'cpu_idle_fraction'):.2f} | {med(rows, 'cpu_per_s'):.1f} | "
+            f"{med(rows, 'cpu_idle_fraction'):.2f} | {own:.1f} | "
             f"{rows[0]['screened_runs']} of {rows[0]['runs']} |")
 
 
@@ -112,11 +119,11 @@ def write_md(out):
               f"{out['n_global']} Sobol sets; local: 2 Nelder-Mead searches of {out['n_local']} evaluations each."),
              "",
              ("| stage | evaluations | wall s | evaluations/s | evaluation CPU-s | parent CPU-s | idle fraction | "
-              "CPU idle fraction | 2-core rate [eval/s] | runs screened |"),
+              "CPU idle fraction | own-cores rate [eval/s] | runs screened |"),
              "|---|---|---|---|---|---|---|---|---|---|",
-             _row("global (pool)", [out["global"]]),
-             _row(f"local, one search after another (median of {len(out['local']['serial'])})", out["local"]["serial"]),
-             _row(f"local, searches side by side (median of {len(r)})", out["local"]["side_by_side"]),
+             _row("global (pool)", [out["global"]], out["jobs"]),
+             _row(f"local, one search after another (median of {len(out['local']['serial'])})", out["local"]["serial"], 1),
+             _row(f"local, searches side by side (median of {len(r)})", out["local"]["side_by_side"], min(out["jobs"], 2)),
              "",
              ("Paired local speed-up in evaluations/s (side by side / one after another, same pair): "
               + ", ".join(f"{x:.2f}×" for x in r) + f" (median {statistics.median(r):.2f}×)."), "",

@@ -242,7 +242,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="one case, three rtols")
+    ap.add_argument("--report-only", action="store_true", help="rewrite the reports from the last run's JSON")
     args = ap.parse_args()
+    if args.report_only:
+        out = json.loads((REPORTS / "work_precision_peers.json").read_text())
+        write_md(out, list(out["references"]))
+        return
     methods, notes = available()
     cases = list(CASES)[:1] if args.quick else list(CASES)
     rtols = (1e-4, 1e-6, 1e-8) if args.quick else RTOLS
@@ -294,8 +299,11 @@ def write_md(out, cases):
              "cases, reference and event rule. CPU time is the median of the repeats (the machine was shared). "
              "Each figure names the rtol of the run it comes from."), ""]
     for case, ref in out["references"].items():
-        lines.append(f"- **{case}**: reference radau5 rtol 1e-12, {ref['events']} events; CVODE 1e-12 differs by "
-                     f"max |Δmu| = {ref['radau5_vs_cvode_max_dmu']}, onsets by {ref['radau5_vs_cvode_onset']} s.")
+        dmu, onset = ref["radau5_vs_cvode_max_dmu"], ref["radau5_vs_cvode_onset"]
+        agree = (f"CVODE at rtol 1e-12 agrees to max |Δmu| = {dmu:.1e}" if dmu is not None else "no CVODE check")
+        agree += f", onsets to {onset:.1e} s" if onset is not None else ""
+        lines.append(f"- **{case}**: reference radau5 at rtol 1e-12, {ref['events']} events; {agree} "
+                     "(what the reference is good to).")
     for name, note in out["notes"].items():
         lines.append(f"- {name}: {note}")
     lines += ["", "### Matched error", ""] + ratio_table(out, cases)
