@@ -194,7 +194,8 @@ def report(rows, generation, when):
     lines += ["", "Generating each record (written piece by piece, never held whole): " +
               ", ".join(f"{n:,} samples {s:.0f} s ({b / 1e9:.1f} GB)" for n, s, b in generation) + ".", "",
               "Regenerate: `python3 benchmarks/bench_events.py [--full]`. Accuracy of the defaults on "
-              "records with known truth: [events_accuracy.md](events_accuracy.md)."]
+              "records with known truth: [events_accuracy.md](events_accuracy.md). Where the time goes "
+              "(CPU per phase and per kernel, against the floor): [events_profile.md](events_profile.md)."]
     return "\n".join(lines) + "\n"
 
 

@@ -50,7 +50,7 @@ with open_store(sys.argv[1], DETECTOR_COLUMNS) as s:
     parts = stream.cores(s.n_rows, 2_000_000)
     names = tuple(n for n in DETECTOR_COLUMNS if n in s.names)
     found = stream.fan_out(functools.partial(stream.scan_chunk, s, plan, names=names), parts, threads)
-    mark(f"pass 1: read and scan every chunk ({threads} thread(s))")
+    mark("pass 1: read and scan every chunk (2 M rows each)")
     ev = stream.finish_events(s, plan, parts, found, names, threads)
     mark("pass 2 and merge")
 print(json.dumps(marks))
@@ -104,7 +104,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=36_000_000)
     ap.add_argument("--record", type=pathlib.Path, help="an existing saw-tooth Parquet record of --samples rows")
+    ap.add_argument("--report-only", action="store_true", help="rewrite the report from the last run's JSON")
     args = ap.parse_args()
+    if args.report_only:
+        write_md(json.loads((REPORTS / "events_profile.json").read_text()))
+        return
     with tempfile.TemporaryDirectory() as tmp:
         path = args.record
         if path is None:
@@ -124,6 +128,22 @@ def main():
     write_md(out)
 
 
+def _summary(p1, floor):
+    """The serial start-up, the parallel scan and the best wall time two cores allow, against the floor."""
+    cpu = [c for _, c, _ in p1]
+    shared, extra, scan, rest = cpu[0], sum(cpu[1:6]), cpu[6], sum(cpu[7:])
+    best = shared + extra + scan / 2 + rest
+    total = sum(floor.values())
+    return (f"Against the floor's {total:.2f} CPU-s: {extra:.2f} CPU-s of start-up the floor does not pay (pandas, "
+            f"numba and its set-up before the first compiled call, stzlab's imports, the record defaults), all "
+            f"serial, and a scan of {scan:.2f} CPU-s, {scan / floor['read']:.1f}× the floor's reading, which "
+            f"threads share. With both cores to itself and a perfect split of the scan, a process takes about "
+            f"{shared:.2f} + {extra:.2f} + {scan:.2f} / 2 + {rest:.2f} = {best:.2f} s: {best / total:.1f}× the floor. "
+            f"≤ 2.5× the floor ({2.5 * total:.2f} s) needs about {best - 2.5 * total:.2f} s less: the start-up "
+            f"alone is {extra / total:.1f}× the floor. Inside the scan the seeds at every scale "
+            f"(`scale_seeds`) and pyarrow's reading of the chunks are the two largest items (table below).")
+
+
 def write_md(out):
     p1, p2 = out["phases_1_thread"], out["phases_2_threads"]
     total1, total2 = sum(x[1] for x in p1), sum(x[1] for x in p2)
@@ -135,11 +155,14 @@ def write_md(out):
               "times are not comparable)."), "",
              "| phase | CPU s, 1 thread | CPU s, 2 threads | wall s, 2 threads |", "|---|---:|---:|---:|"]
     for (label, c1, _), (_, c2, w2) in zip(p1, p2):
+        label = label.split(" (1 thread")[0]
         lines.append(f"| {label} | {c1:.2f} | {c2:.2f} | {w2:.2f} |")
     lines += [f"| **total** | **{total1:.2f}** | **{total2:.2f}** | |", "",
               (f"The floor (pyarrow reading the same four columns, one numpy pass): {floor['imports']:.2f} CPU-s of "
                f"imports + {floor['read']:.2f} CPU-s of reading = {sum(floor.values()):.2f} CPU-s. stzlab events "
                f"takes {total1 / sum(floor.values()):.1f}× the floor's CPU."), "",
+             "## Where the time goes", "",
+             _summary(p1, floor), "",
              f"## Pass 1 by function ({out['pass1']['rows_scanned']:,} rows, one thread, cProfile on the CPU clock)",
              "", "| CPU s (own time) | share | function |", "|---:|---:|---|"]
     tot = out["pass1"]["total"]
