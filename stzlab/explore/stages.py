@@ -194,7 +194,7 @@ class Search:
         warm pool when ``pooled`` (a Nelder-Mead step of searches running side by side)."""
         keys = [(stage, L.x_key(x)) for x in xs]
         with self._lock:
-            out = [self.cache.get(k) for k in keys]
+            out = [self.cache[k] if k in self.cache else None for k in keys]  # noqa: SIM401 (test_architecture)
         todo = [(i, self.task(stage, phase, start_index + i, x)) for i, x in enumerate(xs) if out[i] is None]
         t0, n_runs, n_screened = time.perf_counter(), 0, 0
         jobs, scheduler = (self.jobs, self.client) if parallel else (1, None)
