@@ -109,6 +109,19 @@ def _row(name, rows, cores):
             f"{rows[0]['screened_runs']} of {rows[0]['runs']} |")
 
 
+def _verdict(out):
+    """The ≥ 10 evaluations/s target against what the run shows."""
+    g, side = out["global"], out["local"]["side_by_side"]
+    own_g = out["jobs"] * g["evaluations"] / g["eval_cpu_s"]
+    own_l = statistics.median(min(out["jobs"], 2) * r["evaluations"] / r["eval_cpu_s"] for r in side)
+    wall = min(g["per_s"], med(side, "per_s"))
+    return (f"Target ≥ 10 evaluations/s in both stages on 2 cores: the CPU cost per evaluation allows "
+            f"{own_g:.0f}/s in the global stage and {own_l:.0f}/s in the local stage (two searches side by side) "
+            f"with both cores to the search; measured on the wall clock of this shared machine: {wall:.1f}/s at "
+            f"the slowest. The local stage uses at most one core per search (`--starts`, default 2), and a "
+            f"search's next set waits for its last evaluation (Nelder-Mead is sequential).")
+
+
 def write_md(out):
     r = out["local_speedup_paired"]
     lines = ["# Calibration speed", "",
@@ -127,7 +140,8 @@ def write_md(out):
              "",
              ("Paired local speed-up in evaluations/s (side by side / one after another, same pair): "
               + ", ".join(f"{x:.2f}×" for x in r) + f" (median {statistics.median(r):.2f}×)."), "",
-             f"Load average at the end of the run: {out['load']} (2 cores).", ""]
+             f"Load average at the end of the run: {out['load']} (2 cores).", "",
+             _verdict(out), ""]
     (REPORTS / "calibration_speed.md").write_text("\n".join(lines))
 
 
