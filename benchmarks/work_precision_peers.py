@@ -5,8 +5,9 @@ Every solver gets the project's own compiled model (``stzlab.model.stz.rhs`` / `
 analytic Jacobian), LSODA (numbalsoda, a numba cfunc RHS; LSODA forms its own Jacobian),
 scipy ``solve_ivp`` Radau with a numba RHS and the analytic Jacobian, and stzlab's radau5.
 Loading segments are integrated one after another with the state carried over (as
-``stzlab.integrate.simulate`` does); atol = rtol x the model's atol scale (LSODA takes one
-scalar atol: rtol x 1e-9, the smallest scale).
+``stzlab.integrate.simulate`` does); atol = rtol x the model's atol scale (1e-3, 1e-3, 1e-9
+for mu, chi, s_pl). LSODA takes one scalar atol, so it integrates s_pl in units of 1e-6 of
+its own (scale 1e-3 like the others) and gets atol = rtol x 1e-3.
 
 Cases: stick-slip (table1-r0x10, 8 MPa, 5 µm/s, 100 s), a velocity step (table1, 5 -> 50 µm/s,
 60 s + 60 s), a hold (table1, slide 30 s, hold 100 s, slide 30 s) and a hard case (stick-slip
@@ -53,6 +54,7 @@ CASES = {
     "stress step (hard)": ("table1-r0x10", L.normal_stress_steps(normal_stresses=(8.0, 12.0), durations=(60.0, 60.0),
                                                                velocity=5.0)),
 }
+LSODA_SPL = 1e-6  # m: LSODA's unit of s_pl (its one atol then suits all three components)
 MARKER = "<!-- peers: written by benchmarks/work_precision_peers.py -->"
 
 
@@ -141,7 +143,11 @@ def _lsoda_rhs():
 
     @cfunc(sig, cache=True)
     def rhs(t, u_, du_, p_):
-        stz.rhs(t, carray(u_, (3,)), carray(p_, (stz.NTH,)), carray(du_, (3,)))
+        u, du = carray(u_, (3,)), carray(du_, (3,))
+        y = np.empty(3)
+        y[0], y[1], y[2] = u[0], u[1], u[2] * LSODA_SPL
+        stz.rhs(t, y, carray(p_, (stz.NTH,)), du)
+        du[2] /= LSODA_SPL
 
     return rhs.address
 
@@ -153,8 +159,9 @@ def run_lsoda(case, rtol, _addr=[]):  # noqa: B006 (the compiled cfunc's address
         _addr.append(_lsoda_rhs())
 
     def step(th, t_out, y0):
-        y, ok = lsoda(_addr[0], y0, t_out, data=th, rtol=rtol, atol=rtol * 1e-9, mxstep=500_000)
-        return y, bool(ok)
+        u0 = y0 * np.array([1.0, 1.0, 1.0 / LSODA_SPL])
+        u, ok = lsoda(_addr[0], u0, t_out, data=th, rtol=rtol, atol=rtol * 1e-3, mxstep=500_000)
+        return u * np.array([1.0, 1.0, LSODA_SPL]), bool(ok)
 
     return _piecewise(case, step)
 
