@@ -120,7 +120,7 @@ if overlay is not None and len(overlay.record_events) >= 2:
     fig, axes = plot.subplots(1, 1, width=10, height=3.6)
     plot.model_overlay(overlay.record, overlay.model, ax=axes[0, 0], shift=overlay.shift, model_label="STZ fit")
     axes[0, 0].set_xlim(t0, t1)
-    axes[0, 0].set_title("a few cycles, record and model aligned")
+    plot.plain_title(axes[0, 0], "a few cycles, record and model aligned")
     plot.save_to(fig, figures_dir, "record_stz_cycles")
 
 # %% [markdown]

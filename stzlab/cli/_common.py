@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from ..errors import DataError, LoadingError
 from ..data import check_input_file, writers
-from ..model.params import PRESET_DIR, load_params, parse_assignments, presets
+from ..model.params import is_preset, load_params, parse_assignments, presets
 from ..units import LAB_LIMITS, implausible
 
 #: what each writer can produce
@@ -27,18 +27,21 @@ FIGURE = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg")
 @dataclass(frozen=True)
 class PathSpec:
     """One path argument: role 'in' or 'out'; kind 'file', 'dir' or 'preset' (a preset name
-    or a file); suffixes the writer can produce (outputs; None = any); label for messages."""
+    or a file); suffixes the writer can produce (outputs; None = any); label for messages;
+    products (an output directory): ``products(args)`` names the files the command writes in
+    it, each checked like an output file (neither an input nor linked to one)."""
 
     role: str
     kind: str = "file"
     suffixes: tuple = None
     label: str = ""
+    products: object = None
 
 
 def _add(parser, flags, spec, kw):
     action = parser.add_argument(*flags, **kw)
     label = action.option_strings[0] if action.option_strings else (action.metavar or action.dest.upper())
-    spec = PathSpec(spec.role, spec.kind, spec.suffixes, label)
+    spec = PathSpec(spec.role, spec.kind, spec.suffixes, label, spec.products)
     action.path_spec = spec
     known = parser.get_default("_paths") or ()
     parser.set_defaults(_paths=known + ((action.dest, spec),))
@@ -50,9 +53,10 @@ def add_input(parser, *flags, kind="file", **kw):
     return _add(parser, flags, PathSpec("in", kind), kw)
 
 
-def add_output(parser, *flags, suffixes=None, kind="file", **kw):
-    """``add_argument`` for a file (or directory) the command writes."""
-    return _add(parser, flags, PathSpec("out", kind, suffixes), kw)
+def add_output(parser, *flags, suffixes=None, kind="file", products=None, **kw):
+    """``add_argument`` for a file (or directory) the command writes; for a directory,
+    ``products(args)`` gives the names of the files written in it (see PathSpec)."""
+    return _add(parser, flags, PathSpec("out", kind, suffixes, products=products), kw)
 
 
 def path_specs(parser):
@@ -65,10 +69,13 @@ def _values(args):
         value = getattr(args, dest, None)
         for v in value if isinstance(value, list) else ([] if value is None else [value]):
             yield spec, os.fspath(v)
+            if spec.kind == "dir" and spec.products is not None:
+                for name in spec.products(args):  # each file written in the directory, as a file output
+                    yield PathSpec("out", "product", None, spec.label), os.path.join(os.fspath(v), name)
 
 
 def _check_input(spec, path):
-    if spec.kind == "preset" and (PRESET_DIR / f"{path}.json").is_file():
+    if spec.kind == "preset" and is_preset(path):
         return False  # a preset name, not a path
     where = f"{spec.label} {path}" if spec.label.startswith("-") else path
     if spec.kind == "dir":
@@ -120,11 +127,20 @@ def check_paths(args):
             _check_dir_output(spec, path)
             continue
         for other, given in inputs + outputs[:n]:
-            if writers.same_file(path, given):
+            if other.kind != "dir" and writers.same_file(path, given):
                 what = "the input" if other.role == "in" else "the output"
-                raise DataError(f"{where}: is the same file as {what} {other.label} {given}; "
+                raise DataError(f"{_written(spec, path)} is the same file as {what} {other.label} {given}; "
                                 "choose another name")
-        writers.check_output(path, spec.suffixes, label=where)
+        if spec.kind != "product" or os.path.isdir(os.path.dirname(path) or "."):
+            writers.check_output(path, spec.suffixes, label=where)
+
+
+def _written(spec, path):
+    """How a refused output is named: '--out x.csv:', or for a file written in an output
+    directory '--out DIR: writes DIR/x.html, which'."""
+    if spec.kind == "product":
+        return f"{spec.label} {os.path.dirname(path) or '.'}: writes {path}, which"
+    return f"{spec.label} {path}:"
 
 
 def add_param_options(parser):

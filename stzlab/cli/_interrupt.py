@@ -56,6 +56,9 @@ def _on_signal(signum, frame):
         os._exit(128 + signum)
 
 
+_on_signal.removes_temporaries = True  # stzlab.data.writers hands it the signal before its own cleanup
+
+
 def stop_children(grace=CHILD_GRACE):
     """Terminate every descendant of this process (SIGTERM, then SIGKILL after ``grace``
     seconds for those still alive)."""

@@ -8,7 +8,7 @@ DIR/<stem>.html and DIR/<stem>.json appear together when the notebook ran to its
 failed run leaves DIR as it was.
 """
 
-import pathlib
+import os
 import sys
 import time
 import warnings
@@ -32,8 +32,16 @@ def register(sub):
     cmd.add_argument("--max-steps", type=int, default=6, metavar="N", help="most velocity steps fitted (default 6)")
     add_input(cmd, "--notebooks", kind="dir", metavar="DIR", default=None,
               help="directory holding record_report.py (default: the repository's notebooks/)")
-    add_output(cmd, "--out", kind="dir", required=True, metavar="DIR", help="directory for <stem>.html and <stem>.json")
+    add_output(cmd, "--out", kind="dir", required=True, metavar="DIR", products=_products,
+               help="directory for <stem>.html and <stem>.json (neither may be, or link to, an input)")
     cmd.set_defaults(func=run)
+
+
+def _products(args):
+    """The files ``report`` writes in --out DIR, checked against its inputs before any work."""
+    from ..paper.record import output_names
+
+    return output_names(args.file)
 
 
 def _vary(text):
@@ -50,6 +58,14 @@ def _vary(text):
     return ",".join(names)
 
 
+def _params_value(params):
+    """--params as the notebook needs it: a preset name as given, a file as an absolute path
+    (the notebook runs in a scratch directory, where a relative path names nothing)."""
+    from ..model.params import is_preset
+
+    return params if params is None or is_preset(params) else os.path.abspath(params)
+
+
 def run(args):
     from ..errors import DataError
     from ..model.params import load_params
@@ -61,18 +77,18 @@ def run(args):
         raise DataError(f"--max-steps {args.max_steps}: must be a whole number >= 0")
     vary = _vary(args.vary)
     fit = not args.no_fit
+    params = _params_value(args.params)
     if fit:
-        load_params(args.params or record.FIT_START)  # a bad preset or file fails here
+        load_params(params or record.FIT_START)  # a bad preset or file fails here
     table = record.read_record(args.file, args.normal_stress, args.columns, args.format)
-    if fit:
-        record.needs_for_fit(table, args.file)
+    record.check_record(table, args.file, fit=fit)
     values = {"normal_stress": args.normal_stress, "columns": args.columns, "file_format": args.format,
-              "fit": fit, "params": args.params, "vary": vary, "max_steps": args.max_steps}
+              "fit": fit, "params": params, "vary": vary, "max_steps": args.max_steps}
     t0 = time.perf_counter()
     doc = record.build(args.file, args.out, values, nb_dir=args.notebooks)
-    stem = pathlib.Path(args.file).stem
+    html, js = (os.path.join(args.out, name) for name in record.output_names(args.file))
     fitted = "STZ fit done" if doc.get("fit") else "no STZ fit"
-    print(f"{args.out}/{stem}.html, {args.out}/{stem}.json: {doc['summary']['n_events']} slip event(s), "
+    print(f"{html}, {js}: {doc['summary']['n_events']} slip event(s), "
           f"{sum(s['fit'] is not None for s in doc['velocity_steps'])} velocity step(s) fitted, {fitted} "
           f"({time.perf_counter() - t0:.1f} s)", file=sys.stdout)
     for line in table.attrs.get("plausibility", []):  # shown by the CLI after a successful run

@@ -36,30 +36,53 @@ def _median(table, name):
 
 
 def check(table):
-    """Warning lines (possibly none) about implausible values in ``table``."""
-    out = []
-    for name, (lo, hi) in RANGES.items():
-        med = _median(table, name)
-        if med is None or name == "mu":
-            continue
-        if not lo <= abs(med) <= hi:
-            out.append(f"column {name!r} has median {med:.3g} {_UNITS[name]}, outside the "
-                       f"plausible {lo:g}-{hi:g} {_UNITS[name]}: are its units right?")
-    sn = table["normal_stress"].to_numpy(float) if "normal_stress" in table.columns else None
-    if sn is not None:
-        bad = np.flatnonzero(~(sn > 0))
-        if bad.size:
-            out.append(f"column 'normal_stress' is <= 0 (or not a number) in {bad.size} row(s), "
-                       f"first data row {bad[0]}: friction cannot be derived there "
-                       f"(give --normal-stress MPA for a constant)")
-    for name, mu in (("mu", _median(table, "mu")), ("shear_stress/normal_stress", derived_mu(table))):
-        if mu is not None and not MU_RANGE[0] <= mu <= MU_RANGE[1]:
-            hint = ("" if name == "mu" else
-                    ": the normal-stress column does not look like the applied stress in MPa "
-                    "(give --normal-stress MPA or --columns normal_stress=NAME)")
-            out.append(f"friction {name} has median {mu:.3g}, outside {MU_RANGE[0]:g}-"
-                       f"{MU_RANGE[1]:g}{hint}")
-    return out
+    """Warning lines (possibly none) about implausible values in ``table``, one line per
+    column: every doubt about the normal-stress column is one line (:func:`normal_stress_doubt`)."""
+    out = [_range_doubt(table, name) for name in RANGES if name not in ("mu", "normal_stress")]
+    out = [line and f"{line}: are its units right?" for line in out]
+    out.insert(1, normal_stress_doubt(table))
+    mu = _median(table, "mu")
+    if mu is not None and not MU_RANGE[0] <= mu <= MU_RANGE[1]:
+        out.append(f"friction mu has median {mu:.3g}, outside {MU_RANGE[0]:g}-{MU_RANGE[1]:g}")
+    return [line for line in out if line]
+
+
+def _range_doubt(table, name):
+    """'has median ... outside ...' of one column, or None."""
+    med = _median(table, name)
+    lo, hi = RANGES[name]
+    if med is None or lo <= abs(med) <= hi:
+        return None
+    return f"column {name!r} has median {med:.3g} {_UNITS[name]}, outside the plausible {lo:g}-{hi:g} {_UNITS[name]}"
+
+
+def normal_stress_doubt(table):
+    """The one warning line about a normal-stress column that is not the applied normal
+    stress in MPa (median outside the lab range, rows <= 0, shear/normal stress outside
+    friction's 0-5), or None when it looks right or is absent. A fit that needs the normal
+    stress refuses such a record up front (``stzlab report``)."""
+    if "normal_stress" not in table.columns:
+        return None
+    parts = [_range_doubt(table, "normal_stress")]
+    sn = table["normal_stress"].to_numpy(float)
+    bad = np.flatnonzero(~(sn > 0))
+    if bad.size:
+        parts.append(f"column 'normal_stress' is <= 0 (or not a number) in {bad.size} row(s), first data row {bad[0]}")
+    mu = derived_mu(table)
+    if mu is not None and not MU_RANGE[0] <= mu <= MU_RANGE[1]:
+        parts.append(f"friction shear_stress/normal_stress has median {mu:.3g}, outside {MU_RANGE[0]:g}-{MU_RANGE[1]:g}")
+    parts = [p for p in parts if p]
+    if not parts:
+        return None
+    if len(parts) == 1 and bad.size:
+        hint = ": friction cannot be derived there (give --normal-stress MPA for a constant)"
+    elif len(parts) == 1 and parts[0].startswith("column"):
+        hint = ": are its units right?"
+    else:
+        hint = (": the normal-stress column does not look like the applied stress in MPa "
+                "(give --normal-stress MPA or --columns normal_stress=NAME)")
+    text = "; ".join(parts)
+    return text + hint
 
 
 def derived_mu(table):

@@ -155,9 +155,15 @@ def signals_held():
 
 
 def _on_signal(signum, frame):
-    """Remove this process's temporary files, then let the signal do what it did before."""
-    remove_temporaries()
+    """Remove this process's temporary files, then let the signal do what it did before. A
+    previous handler that says it cleans up itself (``stzlab.cli``'s, which first stops the
+    children, such as a notebook kernel still writing into a scratch directory, then removes
+    the temporaries) is handed the signal at once."""
     previous = _PREVIOUS.get(signum, signal.SIG_DFL)
+    if getattr(previous, "removes_temporaries", False):
+        previous(signum, frame)
+        return
+    remove_temporaries()
     if callable(previous):
         previous(signum, frame)  # SIGINT's default raises KeyboardInterrupt
         return

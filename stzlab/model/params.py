@@ -185,6 +185,12 @@ def presets():
     return sorted(p.stem for p in PRESET_DIR.glob("*.json"))
 
 
+def is_preset(spec):
+    """True when ``spec`` names a preset (``stzlab/presets/<spec>.json``); a preset name wins
+    over a file of the same name, in :func:`load_params` and at the CLI."""
+    return isinstance(spec, str) and "/" not in spec and (PRESET_DIR / f"{spec}.json").is_file()
+
+
 def load_params(spec=None, overrides=None):
     """Parameters from a preset name or a JSON file of {symbol: value} (SI), plus overrides.
 
@@ -194,7 +200,7 @@ def load_params(spec=None, overrides=None):
     values = {}
     if spec is not None:
         path = PRESET_DIR / f"{spec}.json"
-        if not path.exists():
+        if not is_preset(spec):
             path = pathlib.Path(spec)
             if not path.exists():
                 raise ParameterError(f"no preset or file {spec!r}; presets: {', '.join(presets())}")

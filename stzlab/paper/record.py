@@ -132,12 +132,23 @@ def overlay_of(table, result):
     return overlay(table, result.details.params)
 
 
-def needs_for_fit(table, path):
-    """Raise DataError unless the record has what an STZ fit needs (lp_disp, normal_stress)."""
+def check_record(table, path, fit=True):
+    """Raise DataError, before the notebook starts, when the record read by :func:`read_record`
+    lacks what the report needs: for the STZ fit a lp_disp and a normal_stress column that
+    holds the applied normal stress in MPa (``data.plausible.normal_stress_doubt``: the
+    reader's doubt, turned into a refusal because the fit would run on it for minutes and
+    fail or fit nonsense)."""
+    from ..data.plausible import normal_stress_doubt
+
+    if not fit:
+        return
     missing = [c for c in ("lp_disp", "normal_stress") if c not in table]
     if missing:
         hint = "; give --normal-stress MPA" if "normal_stress" in missing else ""
         raise DataError(f"{path}: no {' or '.join(missing)} column for the STZ fit{hint}, or use --no-fit")
+    doubt = normal_stress_doubt(table)
+    if doubt:
+        raise DataError(f"{path}: {doubt}; the STZ fit needs the applied normal stress in MPa (or use --no-fit)")
 
 
 def _plain(value):
@@ -185,15 +196,21 @@ def published(nb):
 NOTEBOOK = "record_report.py"
 
 
+def output_names(record):
+    """Names of the files ``stzlab report`` writes for ``record`` in its output directory:
+    (<stem>.html, <stem>.json)."""
+    stem = os.path.splitext(os.path.basename(os.fspath(record)))[0]
+    return f"{stem}.html", f"{stem}.json"
+
+
 def build(record, out_dir, values, nb_dir=None):
     """Execute the report notebook for ``record`` with ``values`` (its parameters) in a
     scratch directory, then write ``<out_dir>/<stem>.html`` and ``<stem>.json`` (atomically,
     and only when the notebook ran to its end). Returns the JSON document; raises
     StzlabError with the failing cell's error otherwise."""
     import pathlib
-    import tempfile
 
-    from ..data.writers import write_json
+    from ..data.writers import release_directory, scratch_directory, write_json
     from ..errors import StzlabError
     from . import reproduce
 
@@ -202,7 +219,8 @@ def build(record, out_dir, values, nb_dir=None):
     if not source.is_file():
         raise DataError(f"{source}: report notebook not found (run from the stzlab repository)")
     out = pathlib.Path(out_dir)
-    with tempfile.TemporaryDirectory(prefix="stzlab-report-") as tmp:
+    tmp = scratch_directory("stzlab-report-")  # removed also when the run is interrupted
+    try:
         params = {"record": str(record.resolve()), **values}
         try:
             nb, exc = reproduce.execute(source, params, pathlib.Path(tmp) / "report.ipynb",
@@ -216,6 +234,9 @@ def build(record, out_dir, values, nb_dir=None):
         if doc is None:
             raise StzlabError(f"{record}: the report notebook published no summary")
         out.mkdir(parents=True, exist_ok=True)
-        reproduce.export_html(nb, out / f"{record.stem}.html")
-        write_json(doc, out / f"{record.stem}.json")
+        html, js = output_names(record)
+        reproduce.export_html(nb, out / html)
+        write_json(doc, out / js)
+    finally:
+        release_directory(tmp)
     return doc

@@ -264,12 +264,19 @@ def error_text(exc):
     return f"{exc.ename}: {exc.evalue} (cell starts: {first[:80]})"
 
 
-def _kernel_manager(stderr):
+def _kernel_manager(stderr, connection_file=None):
     """A kernel-manager class whose kernel process writes its stderr (start-up warnings) to
-    the open file ``stderr`` (jupyter_client's hook for launching kernels differently)."""
+    the open file ``stderr`` (jupyter_client's hook for launching kernels differently) and,
+    when given, its connection file (ports and HMAC key) at ``connection_file`` instead of a
+    temporary file of jupyter_client's own in TMPDIR that an interrupted run cannot remove."""
     from jupyter_client.manager import AsyncKernelManager
 
     class LoggedKernelManager(AsyncKernelManager):
+        def __init__(self, **kw):
+            super().__init__(**kw)
+            if connection_file and not self.connection_file:
+                self.connection_file = str(connection_file)
+
         async def _async_launch_kernel(self, kernel_cmd, **kw):
             kw["stderr"] = stderr
             return await super()._async_launch_kernel(kernel_cmd, **kw)
@@ -283,7 +290,8 @@ def execute(path, values, output, cwd=None, timeout=CELL_TIMEOUT, kernel_log=Non
 
     Returns (executed nb, papermill's PapermillExecutionError or None). On an error the
     executed notebook carries papermill's error markers and the cells after the failing
-    one are not run. The kernel's own stderr goes to the file ``kernel_log`` if given.
+    one are not run. The kernel's own stderr goes to the file ``kernel_log`` if given, and
+    its connection file lies beside it (``<kernel_log>.connection.json``).
     """
     import nbformat
     import papermill
@@ -291,7 +299,8 @@ def execute(path, values, output, cwd=None, timeout=CELL_TIMEOUT, kernel_log=Non
     nb = read_notebook(path)
     check_parameters(nb, values)
     log = open(kernel_log, "w", encoding="utf-8") if kernel_log else None  # noqa: SIM115
-    extra = {"kernel_manager_class": _kernel_manager(log)} if log else {}
+    connection = f"{kernel_log}.connection.json" if kernel_log else None
+    extra = {"kernel_manager_class": _kernel_manager(log, connection)} if log else {}
     try:
         done = papermill.execute_notebook(
             nb, str(output), parameters=values, kernel_name=KERNELSPEC["name"], progress_bar=False,

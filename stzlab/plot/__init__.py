@@ -17,6 +17,15 @@ REGIME_STYLE = {
 AXIS_LABELS = {"normal_stress": "normal stress [MPa]", "velocity": "load-point velocity [µm/s]"}
 
 
+def plain_title(target, text, **kw):
+    """Set ``text`` as the title of an Axes (``set_title``) or a Figure (``suptitle``), as
+    plain text: a file name's ``$``, ``^``, ``_`` or ``\\`` is drawn as written, never parsed
+    as mathtext (where a ``$`` pair in a record's name stopped the drawing). Every title in
+    stzlab.plot goes through here. Returns the Text."""
+    setter = target.suptitle if hasattr(target, "suptitle") else target.set_title
+    return setter("" if text is None else str(text), parse_math=False, **kw)
+
+
 def _axes(ax):
     if ax is None:
         import matplotlib.pyplot as plt
@@ -43,7 +52,7 @@ def regime_map(table, x, y, ax=None, title=None, log_x=False, log_y=False):
     if log_y:
         ax.set_yscale("log")
     ax.legend(fontsize=8, loc="best")
-    ax.set_title(title or "STZ stability map")
+    plain_title(ax, title or "STZ stability map")
     return ax
 
 
@@ -106,7 +115,7 @@ def _time_series(runs, column, ax, ylabel, title, transform=None, log=False):
     ax.set_ylabel(ylabel)
     if log:
         ax.set_yscale("log")
-    ax.set_title(title)
+    plain_title(ax, title)
     ax.legend(fontsize=8, loc="best")
     return ax
 
@@ -137,7 +146,7 @@ def plastic_rate_time(run, ax=None, title="Fig. 7: plastic shear rate vs time"):
     ax.axhline(g / 10, color="0.5", ls=":", lw=1, label="imposed rate / 10")
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("plastic shear rate γ̇ᵖˡ [1/s]")
-    ax.set_title(title)
+    plain_title(ax, title)
     ax.legend(fontsize=8, loc="lower right")
     return ax
 
@@ -159,7 +168,7 @@ def friction_strain(strain, mu, ax=None, title="", label="STZ model", note=None,
                 bbox={"boxstyle": "round", "fc": "w", "ec": "0.6", "alpha": 0.9})
     ax.set_xlabel("accumulated shear strain γ̇t [–]")
     ax.set_ylabel("s/p [–]")
-    ax.set_title(title)
+    plain_title(ax, title)
     ax.legend(fontsize=8, loc="upper right")
     return ax
 
@@ -186,7 +195,7 @@ def shear_stress_time(run, ax=None, experiment=None, shift=0.0, exp_label="exper
                 label=f"{exp_label} (shifted {shift:+.1f} s)")
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("shear stress s [MPa]")
-    ax.set_title(title)
+    plain_title(ax, title)
     ax.legend(fontsize=8, loc="lower right")
     return ax
 
@@ -206,7 +215,7 @@ def event_values(values, ax=None, ylabel=None, title=None, band=None, band_label
     if ylabel is not None:
         ax.set_ylabel(ylabel)
     if title is not None:
-        ax.set_title(title)
+        plain_title(ax, title)
     ax.legend(fontsize=8, loc="best")
     return ax
 
@@ -232,7 +241,7 @@ def recurrence_pressure(points, ax=None, experiments=None, band=None, shift=0.2,
         ax.set_xlim(min(ps) - 0.5, max(ps) + shift + 0.5)
     ax.set_xlabel("normal stress p [MPa]")
     ax.set_ylabel("recurrence interval [s]")
-    ax.set_title(title)
+    plain_title(ax, title)
     ax.legend(fontsize=8, loc="best")
     return ax
 
@@ -257,7 +266,7 @@ def velocity_step_residuals(window, ax=None, title=None):
     ax.axhline(0.0, color="tab:blue", lw=0.8)
     ax.set_xlabel("time since the velocity step [s]")
     ax.set_ylabel("residual μ − μ_RSF [–]")
-    ax.set_title(title or f"p655 RSF residuals: {window['label']}")
+    plain_title(ax, title or f"p655 RSF residuals: {window['label']}")
     return ax
 
 
@@ -278,7 +287,7 @@ def velocity_step_fit(window, ax=None, title=None):
             label=f"STZ ({stz.preset}), shifted {shift:+.3f}")
     ax.set_xlabel("time since the velocity step [s]")
     ax.set_ylabel("friction μ [–]")
-    ax.set_title(title or f"p655 velocity step: {window['label']}")
+    plain_title(ax, title or f"p655 velocity step: {window['label']}")
     ax.legend(fontsize=8, loc="best")
     return ax
 

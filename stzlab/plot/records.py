@@ -9,7 +9,7 @@ Axes; the ``*_figure`` functions compose them and return the Figure, each Axes l
 
 import numpy as np
 
-from . import _axes, subplots
+from . import _axes, plain_title, subplots
 
 #: colour and marker of each event class (``event_class``: fast drops vs slow relaxations)
 CLASS_STYLE = {"fast": ("tab:red", "fast"), "slow": ("tab:blue", "slow")}
@@ -65,19 +65,44 @@ def record_with_events(table, catalogue, ax=None, column="shear_stress", title=N
                 gid=f"troughs-{cls}", label=f"{name} event trough")
     ax.set_xlabel("time t [s]")
     ax.set_ylabel(COLUMN_LABELS[column])
-    ax.set_title(title or f"{len(catalogue)} slip event(s)")
+    plain_title(ax, title or f"{len(catalogue)} slip event(s)")
     ax.legend(fontsize=8, loc="best")
     return ax
 
 
-def event_histogram(catalogue, column, ax=None, xlabel=None, bins=20):
-    """Histogram of one catalogue column (finite values), stacked by event class."""
+#: bins of an event histogram, and the relative spread (range / largest magnitude) below which
+#: the values count as one value and get one bin: float64 cannot split a range of a few ulp
+#: into bins (a model run's recurrences are equal to ~1e-15), and nothing below 1e-9 is a
+#: difference worth a histogram
+HIST_BINS, SAME_VALUE_SPREAD = 20, 1e-9
+
+
+def histogram_edges(values, bins=HIST_BINS):
+    """Bin edges (in the values' unit) of a histogram of the finite ``values``: ``bins``
+    equal bins over their range; one bin centred on them, ±0.5 % of their magnitude wide
+    (±0.5 at zero), when their spread is below SAME_VALUE_SPREAD (or there is one value)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return np.array([-0.5, 0.5])
+    lo, hi = float(v.min()), float(v.max())
+    if hi - lo > SAME_VALUE_SPREAD * max(abs(lo), abs(hi)):
+        return np.linspace(lo, hi, int(bins) + 1)
+    centre = 0.5 * (lo + hi)
+    half = 0.005 * abs(centre) or 0.5
+    return np.array([centre - half, centre + half])
+
+
+def event_histogram(catalogue, column, ax=None, xlabel=None, bins=HIST_BINS):
+    """Histogram of one catalogue column (finite values), stacked by event class, over
+    :func:`histogram_edges` (the one binning of every histogram drawn)."""
     ax = _axes(ax)
     groups = {c: rows[column].to_numpy(float) for c, rows in _classes(catalogue).items()}
     groups = {c: v[np.isfinite(v)] for c, v in groups.items()}
     groups = {c: v for c, v in groups.items() if v.size}
     if groups:
-        ax.hist(list(groups.values()), bins=bins, stacked=True, color=[CLASS_STYLE[c][0] for c in groups],
+        edges = histogram_edges(np.concatenate(list(groups.values())), bins)
+        ax.hist(list(groups.values()), bins=edges, stacked=True, color=[CLASS_STYLE[c][0] for c in groups],
                 label=[f"{CLASS_STYLE[c][1]} ({v.size})" for c, v in groups.items()])
         ax.legend(fontsize=8, loc="best")
     else:
@@ -130,7 +155,7 @@ def catalogue_figure(catalogue, title=None):
         event_series(catalogue, column, ax=ax, ylabel=label)
         ax.set_label(column)
     if title:
-        fig.suptitle(title)
+        plain_title(fig, title)
     return fig
 
 
@@ -143,7 +168,7 @@ def rsf_window(curve, ax=None, ax_residual=None, title=None):
     ax.plot(x, mu, ".", ms=2, color="0.5", label="data", gid="data")
     ax.plot(x, model, color="tab:red", lw=1.3, label="RSF fit", gid="fit")
     ax.set_ylabel("friction μ [–]")
-    ax.set_title(title or "")
+    plain_title(ax, title or "")
     ax.legend(fontsize=8, loc="best")
     if ax_residual is not None:
         ax_residual.plot(x, mu - model, ".", ms=2, color="0.35", gid="residual")
@@ -222,7 +247,7 @@ def stz_fit_figure(record, model, record_events, model_events, bands=None, shift
     fig = plt.figure(figsize=(13, 7.5), constrained_layout=True)
     axes = fig.subplot_mosaic([["overlay"] * len(names), names], height_ratios=[1.5, 1])
     model_overlay(record, model, ax=axes["overlay"], shift=shift, model_label=model_label)
-    axes["overlay"].set_title(title or "record and fitted model, aligned on the first late event")
+    plain_title(axes["overlay"], title or "record and fitted model, aligned on the first late event")
     for column, label in EVENT_PANELS:
         event_statistic(record_events, model_events, column, ax=axes[column], ylabel=label,
                         band=(bands or {}).get(column))
