@@ -148,7 +148,8 @@ def check_record(table, path, fit=True):
         raise DataError(f"{path}: no {' or '.join(missing)} column for the STZ fit{hint}, or use --no-fit")
     doubt = normal_stress_doubt(table)
     if doubt:
-        raise DataError(f"{path}: {doubt}; the STZ fit needs the applied normal stress in MPa (or use --no-fit)")
+        raise DataError(f"{path}: {doubt}; the STZ fit needs the applied normal stress in MPa: give "
+                        "--normal-stress MPA, or use --no-fit")
 
 
 def _plain(value):
