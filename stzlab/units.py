@@ -95,6 +95,10 @@ LAB_LIMITS = {
     "normal_stress": (1e-2, 2e3, "MPa"),
     "layer_thickness": (1.0, 1e5, "µm"),
     "velocity": (1e-4, 1e7, "µm/s"),
+    # load-point travel of a whole run (``stzlab simulate``: velocity x duration summed over
+    # segments): a biaxial or triaxial apparatus drives a few cm; 10 cm at 5 µm/s is 2e4 s and
+    # some 30 s of compute with Table 1's events, 50 m (1e7 s) would be hours of silence
+    "travel": (0.0, 1e5, "µm"),
 }
 
 

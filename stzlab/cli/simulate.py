@@ -9,6 +9,8 @@ from .. import data
 from ..errors import LoadingError
 from ..loading import Loading, constant_rate, lab_segment
 from ..integrate import DEFAULT_METHOD, DEFAULT_RTOL, METHODS, simulate
+from ..integrate.simulation import output_times
+from ..units import implausible
 from ._common import TABLE, add_input, add_output, add_param_options, check_loading_value, params_from_args
 
 
@@ -84,6 +86,17 @@ def read_loading_file(path, default_normal_stress_mpa):
     return Loading(tuple(segs))
 
 
+def check_travel(loading, where):
+    """Refuse (LoadingError, one line) a run whose load-point travel exceeds a lab apparatus'
+    (``units.LAB_LIMITS["travel"]``, 10 cm): its compute time grows with the number of slip
+    events, i.e. with the travel, and such a run would compute for minutes to hours with no
+    output; the Python API (``stzlab.integrate.simulate``) has no such limit."""
+    travel = float(loading.lp_disp_at(loading.duration))
+    why = implausible("travel", travel)
+    if why:
+        raise LoadingError(f"{where}: a load-point travel of {why}; shorten the run or lower the velocity")
+
+
 def run(args):
     for name in ("normal_stress", "velocity", "duration"):
         check_loading_value(name, getattr(args, name), "--" + name.replace("_", "-"))
@@ -95,7 +108,10 @@ def run(args):
     else:
         loading = constant_rate(velocity=args.velocity, normal_stress=args.normal_stress, duration=args.duration)
     out = pathlib.Path(args.out) if args.out else None
-    res = simulate(params, loading, method=args.method, rtol=args.rtol, dt=args.dt or None)
+    t_eval = output_times(loading, args.dt or None)  # an output too big for memory is refused first
+    check_travel(loading, f"--loading {args.loading} ({loading.duration:g} s)" if args.loading
+                 else f"--duration {args.duration:g} s at --velocity {args.velocity:g} µm/s")
+    res = simulate(params, loading, method=args.method, rtol=args.rtol, t_eval=t_eval)
     res.raise_for_status()
     table = res.table()
     n_ev = len(res.events)
