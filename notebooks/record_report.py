@@ -44,14 +44,15 @@ figures_dir = None  # directory for PNG copies of the figures; None: inline only
 # ## Provenance and sampling
 
 # %%
+report.plain_warnings()
 table = report.read_record(record, normal_stress=normal_stress, columns=columns, format=file_format)
 prov = report.provenance(table, record)
 print(f"stzlab {stzlab.__version__}")
 print(f"file     {prov['file']}\nsha256   {prov['sha256']}\nformat   {prov['format']}")
 print(f"rows     {prov['rows']}, t = {prov['time_span_s'][0]:g} … {prov['time_span_s'][1]:g} s")
 print(f"sampling {', '.join(f'{r:g} Hz' for r in prov['sampling_rates_hz']) or 'irregular'}")
-for line in prov["warnings"] + prov["plausibility"]:
-    print(f"warning: {line}")
+for line in prov["warnings"]:  # the reader's notes; doubts about the values follow with the events
+    print(f"note: {line}")
 display(pd.DataFrame(prov["columns"]))
 
 # %% [markdown]
@@ -59,6 +60,8 @@ display(pd.DataFrame(prov["columns"]))
 
 # %%
 cat, summary, late = report.event_catalogue(table)
+for line in report.record_warnings(table, cat):
+    print(f"warning: {line}")
 fig = plot.events_figure(table, cat, title=f"{prov['file']}: {len(cat)} slip event(s)")
 plot.save_to(fig, figures_dir, "record_events")
 display(pd.Series(summary, name="all events"))

@@ -14,6 +14,8 @@ from ..data.store import open_store
 from ..errors import DataError
 from ..events.store import DETECTOR_COLUMNS, read_sample, require_columns
 from ..events.stream import DEFAULT_CHUNK_ROWS
+from ..data.plausible import said_once
+
 
 def sampled_table(blocks):
     """The sampled blocks of every column (``events.store.read_sample``) as one DataFrame
@@ -89,6 +91,6 @@ def catalogue_files(paths, args, settings):
         if client is not None:
             client.close()
     for path, cat in zip(paths, catalogues):
-        for line in cat.attrs.get("plausibility", []) + cat.attrs.get("warnings", []):
+        for line in said_once(cat.attrs.get("plausibility", []), cat.attrs.get("warnings", [])):
             print(f"stzlab events: warning: {path}: {line}", file=sys.stderr)
     return catalogues

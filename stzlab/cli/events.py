@@ -10,12 +10,14 @@ NaN as null. A record without events is a valid answer (``n_events: 0``).
 
 import json
 import sys
+import warnings
 
 from .. import events
 from ..events import settings as event_settings
 from . import _events_files as streamed
 from .read import add_record_arguments, read_record
 from ..errors import DataError
+from ..data.plausible import said_once
 from ._common import TABLE, add_input, add_output
 from ._plots import add_plot_option, events_plot
 
@@ -53,7 +55,7 @@ def register(subparsers):
 def read_table(path, args):
     """Record from ``path`` (``stzlab.data.read`` with --format, --columns, --normal-stress;
     plausibility warnings on stderr)."""
-    table = read_record(path, args, require=("time", "shear_stress"), command="events")
+    table = read_record(path, args, require=("time", "shear_stress"), command="events", quiet=True)
     table.attrs["source"] = str(path)
     return table
 
@@ -92,8 +94,10 @@ def run(args):
     _check_options(args)
     if args.segment_by is not None:  # plateaus need the whole record's column
         table = read_table(args.files[0], args)
-        cat = events.detect(table, _settings(args))
-        _warn(args.files[0], cat)
+        with warnings.catch_warnings():  # detect's warnings are its notes, said below with the doubts
+            warnings.simplefilter("ignore", UserWarning)
+            cat = events.detect(table, _settings(args))
+        _warn(args.files[0], table, cat)
         if args.plot:
             events_plot(args, cat, table)
         return _segments(cat, table, args, out)
@@ -119,8 +123,9 @@ def run(args):
     return 0
 
 
-def _warn(path, cat):
-    for line in cat.attrs.get("warnings", []):
+def _warn(path, table, cat):
+    """The record's doubts and the detector's notes, each problem one line (``said_once``)."""
+    for line in said_once(table.attrs.get("plausibility", []), cat.attrs.get("warnings", [])):
         print(f"stzlab events: warning: {path}: {line}", file=sys.stderr)
 
 

@@ -132,3 +132,35 @@ def with_normal_stress(table, mpa):
         units["shear_stress"] = "MPa"
     out.attrs["warnings"] = list(attrs.get("warnings", [])) + notes
     return out
+
+
+#: what a warning line is about: the stress columns the reader's doubts and the detector's
+#: notes both speak of (a line naming none of them is said as it is)
+_SUBJECTS = {"normal_stress": ("normal_stress", "normal-stress"), "shear_stress": ("column 'shear_stress'",)}
+#: consequences a command's note adds to a doubt about the same column
+_CONSEQUENCES = ("mu omitted",)
+
+
+def _subject(line):
+    return next((name for name, marks in _SUBJECTS.items() if any(m in line for m in marks)), None)
+
+
+def said_once(doubts, notes):
+    """The warning lines a user sees for one record: the reader's plausibility ``doubts``
+    (one per column, ``data.plausible.check``) and a command's own ``notes`` about the same
+    record (e.g. the detector's), each problem one line, said once. A note about a column a
+    doubt already names is folded into that doubt (what the command did about it, 'mu
+    omitted', is kept); repeated lines are said once."""
+    lines = list(dict.fromkeys(doubts))
+    covered = {_subject(d): i for i, d in enumerate(lines) if _subject(d)}
+    for note in dict.fromkeys(notes):
+        subject = _subject(note)
+        if subject not in covered:
+            if note not in lines:
+                lines.append(note)
+            continue
+        i = covered[subject]
+        for what in _CONSEQUENCES:
+            if what in note and what not in lines[i]:
+                lines[i] += f"; {what}"
+    return lines

@@ -61,9 +61,35 @@ def provenance(table, path):
 
 def event_catalogue(table):
     """(catalogue, summary, late statistics) of the record: ``events.detect`` with its
-    defaults, ``events.summarize`` and ``events.late_statistics``."""
-    cat = events.detect(table)
+    defaults, ``events.summarize`` and ``events.late_statistics``. The detector's warnings
+    are its notes (``attrs["warnings"]``), said by :func:`record_warnings`, not again here."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        cat = events.detect(table)
     return cat, events.summarize(cat), events.late_statistics(cat)
+
+
+def record_warnings(table, cat):
+    """The lines the report says about the record: the reader's plausibility doubts and the
+    detector's notes, each problem one line, said once (``data.plausible.said_once``)."""
+    from ..data.plausible import said_once
+
+    return said_once(table.attrs.get("plausibility", []), cat.attrs.get("warnings", []))
+
+
+def plain_warnings():
+    """Show every Python warning in the report as one line, 'warning: <message>', each
+    message once: no source path and line of stzlab's or a library's code in the HTML."""
+    import sys
+    import warnings
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"warning: {' '.join(str(message).split())}", file=file or sys.stderr)
+
+    warnings.showwarning = show
+    warnings.simplefilter("once")
 
 
 def step_windows(table, max_steps=MAX_STEPS):
@@ -204,6 +230,18 @@ def output_names(record):
     return f"{stem}.html", f"{stem}.json"
 
 
+def section_of(nb, index):
+    """' (<heading>)': the report section holding cell ``index`` of the executed notebook (the
+    last markdown heading above it), so a failure says which part of the record's report
+    (its events, velocity steps, STZ fit) it came from; '' when there is none."""
+    for cell in reversed(nb.cells[: max(0, int(index)) + 1]):
+        if cell.get("cell_type") == "markdown":
+            heading = next((ln.lstrip("#").strip() for ln in cell.get("source", "").splitlines() if ln.startswith("#")), "")
+            if heading:
+                return f" ({heading})"
+    return ""
+
+
 def build(record, out_dir, values, nb_dir=None):
     """Execute the report notebook for ``record`` with ``values`` (its parameters) in a
     scratch directory, then write ``<out_dir>/<stem>.html`` and ``<stem>.json`` (atomically,
@@ -229,8 +267,8 @@ def build(record, out_dir, values, nb_dir=None):
         except RuntimeError as err:  # the kernel did not start or died (papermill, nbclient)
             raise StzlabError(f"{record}: the report notebook could not run: {' '.join(str(err).split())}") from None
         if exc is not None:
-            raise StzlabError(f"{record}: the report failed in cell {exc.cell_index}: {exc.ename}: "
-                              f"{' '.join(str(exc.evalue).split())}")
+            raise StzlabError(f"{record}: the report failed in cell {exc.cell_index}{section_of(nb, exc.cell_index)}: "
+                              f"{exc.ename}: {' '.join(str(exc.evalue).split())}")
         doc = published(nb)
         if doc is None:
             raise StzlabError(f"{record}: the report notebook published no summary")
