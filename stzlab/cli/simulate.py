@@ -18,7 +18,7 @@ def register(sub):
     cmd = sub.add_parser("simulate")
     cmd.add_argument("--normal-stress", type=float, default=8.0, metavar="MPA", help="normal stress [MPa] (default 8)")
     cmd.add_argument("--velocity", type=float, default=5.0, metavar="UM_S", help="load-point velocity [µm/s] (default 5)")
-    cmd.add_argument("--duration", type=float, default=100.0, metavar="S", help="duration [s] (default 100)")
+    cmd.add_argument("--duration", type=float, default=100.0, metavar="S", help="duration [s] (default 100); velocity x duration at most 1e5 µm, a lab apparatus' travel")
     add_input(cmd, "--loading", metavar="FILE.csv", help="piecewise loading: columns duration [s], velocity [µm/s], "
                      "optional normal_stress [MPa]; one row per segment (overrides --velocity/--duration)")
     add_param_options(cmd)

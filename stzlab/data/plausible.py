@@ -5,8 +5,11 @@ really holds the applied normal stress in MPa. :func:`check` compares each canon
 column's median with the range a biaxial or triaxial lab record can hold and returns one
 warning line per doubt (the CLI prints them on stderr): friction outside 0-5, a normal
 stress <= 0 or orders of magnitude too small for the shear stress, a column whose size
-suggests other units. :func:`with_normal_stress` replaces the normal stress by a constant
-given by the user (``--normal-stress MPA``), keeping the file's column under another name.
+suggests other units; every doubt about the normal-stress column is one line
+(:func:`normal_stress_doubt`). :func:`with_normal_stress` replaces the normal stress by a
+constant given by the user (``--normal-stress MPA``), keeping the file's column under another
+name. :func:`said_once` folds a command's own notes about a doubted column (the detector's)
+into the doubt's line, so that each problem reaches the user once.
 """
 
 import math
