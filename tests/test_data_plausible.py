@@ -34,8 +34,8 @@ def test_a_good_record_has_no_doubt():
 
 def test_notes_about_a_doubted_column_fold_into_its_line():
     doubts = ["column 'normal_stress' has median 5e-05 MPa, outside ...: the normal-stress column does not look right"]
-    notes = ["friction shear_stress/normal_stress has median 8e+04: the normal-stress column is not the applied "
-             "stress in MPa; mu omitted (CLI: give --normal-stress MPA)",
+    notes = [("friction shear_stress/normal_stress has median 8e+04: the normal-stress column is not the applied "
+              "stress in MPa; mu omitted (CLI: give --normal-stress MPA)"),
              "column 'normal_stress': median 5e-05 MPa is outside the plausible 0.01-2000 MPa",
              "3 time gaps longer than 1 s"]
     lines = plausible.said_once(doubts, notes + notes[-1:])

@@ -65,7 +65,7 @@ def test_events_plot_of_a_simulate_record(simulated, tmp_path, capsys):
 def test_report_of_a_simulate_record(simulated, tmp_path):
     out = tmp_path / "rep"
     proc = subprocess.run([sys.executable, "-m", "stzlab", "report", str(simulated), "--no-fit", "--out", str(out)],
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((out / "sim.json").read_text())
     assert doc["summary"]["n_events"] == 3  # the model's own events (stzlab simulate said 3)

@@ -6,13 +6,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import pytest  # noqa: E402
+import numpy as np
+import pandas as pd
+import pytest
 
-from stzlab import plot  # noqa: E402
-from stzlab.cli import main  # noqa: E402
-from stzlab.data import synthetic  # noqa: E402
+from stzlab import plot
+from stzlab.cli import main
+from stzlab.data import synthetic
 
 #: file names a lab writes, each an error or a different text when parsed as mathtext
 ODD = ["run$1$.csv", "p$655^x.csv", "a_$\\frac{1}{$b.csv", "cost $5 and $\\alpha.csv", "x$_{$$}.csv", "back\\slash$^$.csv"]

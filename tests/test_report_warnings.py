@@ -24,7 +24,7 @@ def beads(tmp_path_factory):
 def test_the_report_says_each_problem_once_without_source_paths(beads, tmp_path):
     out = tmp_path / "rep"
     proc = subprocess.run([sys.executable, "-m", "stzlab", "report", str(beads), "--no-fit", "--out", str(out)],
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr
     html = (out / "beads.html").read_text()
     text = re.sub(r"<[^>]+>", " ", html)
