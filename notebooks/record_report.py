@@ -99,8 +99,8 @@ if fitted:
 result = overlay = None
 if not fit:
     display(Markdown("STZ fit skipped (`--no-fit`)."))
-elif len(cat) < 3:
-    display(Markdown(f"STZ fit skipped: {len(cat)} slip event(s), an event-statistics fit needs at least 3."))
+elif report.fit_skip_reason(cat):
+    display(Markdown(f"STZ fit skipped: {report.fit_skip_reason(cat)}."))
 else:
     result = report.fit_stz_record(table, params=params, vary=vary.split(",") if vary else None)
     doubts = result.doubts(uncertainties=False)

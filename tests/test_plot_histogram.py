@@ -63,9 +63,15 @@ def test_events_plot_of_a_simulate_record(simulated, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_report_of_a_simulate_record(simulated, tmp_path):
+    """Three events: drawn, and the STZ fit (which needs MIN_LATE + 1) skipped with a note,
+    not a failure in the kernel."""
+    from stzlab.fitting.stz import MIN_LATE
+
     out = tmp_path / "rep"
-    proc = subprocess.run([sys.executable, "-m", "stzlab", "report", str(simulated), "--no-fit", "--out", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "stzlab", "report", str(simulated), "--out", str(out)],
                           capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((out / "sim.json").read_text())
     assert doc["summary"]["n_events"] == 3  # the model's own events (stzlab simulate said 3)
+    assert doc["fit"] is None and MIN_LATE + 1 > 3
+    assert f"needs at least {MIN_LATE + 1}" in (out / "sim.html").read_text()

@@ -151,6 +151,18 @@ def fit_stz_record(table, params=None, vary=None, max_nfev=200):
     return result
 
 
+def fit_skip_reason(catalogue):
+    """Why the STZ fit is skipped for a record with this catalogue, or None: its event
+    statistics need ``fitting.stz.MIN_LATE`` late events (after the first, a transient), the
+    fit's own rule, so the report says so instead of failing in the fit."""
+    from ..fitting.stz import MIN_LATE
+
+    if len(catalogue) < MIN_LATE + 1:
+        return (f"{len(catalogue)} slip event(s); an event-statistics fit needs at least {MIN_LATE + 1} "
+                "(the first is a transient)")
+    return None
+
+
 def overlay_of(table, result):
     """The fitted model against the record (``fitting.overlay.overlay`` of the best parameters)."""
     from ..fitting.overlay import overlay
