@@ -60,3 +60,19 @@ def test_stresses_in_pa_are_said_once_per_column(tmp_path, capsys):
     err = capsys.readouterr().err.splitlines()
     for mark in ("'shear_stress'", "normal"):
         assert len([line for line in err if mark in line]) == 1, err
+
+
+def test_a_repeated_python_warning_is_said_once(capsys):
+    """The command's own warnings (``stzlab.cli._report_warnings``) are said once per message."""
+    import warnings
+
+    from stzlab import cli
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for _ in range(3):
+            warnings.warn("rec.csv: the same doubt", UserWarning, stacklevel=1)
+        warnings.warn("rec.csv: another doubt", UserWarning, stacklevel=1)
+    cli._report_warnings("report", caught)
+    assert capsys.readouterr().err.splitlines() == ["stzlab report: warning: rec.csv: the same doubt",
+                                                    "stzlab report: warning: rec.csv: another doubt"]

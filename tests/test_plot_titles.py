@@ -62,3 +62,18 @@ def test_events_plot_of_a_record_with_dollars_in_its_name(tmp_path, name, capsys
     png = tmp_path / "events.png"
     assert main(["events", str(path), "--plot", str(png)]) == 0, capsys.readouterr().err
     assert png.stat().st_size > 1000 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.slow
+def test_report_of_a_record_with_mathtext_in_its_name(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    path = tmp_path / "p$655^x_$\\frac{1}{$.csv"
+    synthetic.generate(synthetic.Shape(duration=60.0, rate_hz=20.0)).table.to_csv(path, index=False)
+    proc = subprocess.run([sys.executable, "-m", "stzlab", "report", str(path), "--no-fit", "--out", str(tmp_path / "r")],
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "r" / f"{path.stem}.json").read_text())
+    assert doc["record"]["file"] == str(path) and doc["summary"]["n_events"] > 0

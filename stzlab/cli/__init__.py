@@ -153,13 +153,13 @@ def _main(argv):
 
 
 def _report_warnings(command, caught):
-    """Warnings of a command that succeeded, one line each; numpy's and scipy's floating-point
+    """Warnings of a command that succeeded, one line each, each message once; numpy's and scipy's floating-point
     RuntimeWarnings (overflow, invalid value) become a single line (a failed command reports
     only its error)."""
     numeric = [w for w in caught if issubclass(w.category, RuntimeWarning)]
-    for w in caught:
-        if w not in numeric:
-            print(f"stzlab {command}: warning: {_one_line(w.message)}", file=sys.stderr)
+    said = dict.fromkeys(_one_line(w.message) for w in caught if w not in numeric)  # each said once
+    for line in said:
+        print(f"stzlab {command}: warning: {line}", file=sys.stderr)
     if numeric:
         print(f"stzlab {command}: warning: {len(numeric)} floating-point warning(s) during the computation "
               f"(first: {_one_line(numeric[0].message)}); check the input for absurd values", file=sys.stderr)
