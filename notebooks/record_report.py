@@ -44,14 +44,15 @@ figures_dir = None  # directory for PNG copies of the figures; None: inline only
 # ## Provenance and sampling
 
 # %%
+report.plain_warnings()
 table = report.read_record(record, normal_stress=normal_stress, columns=columns, format=file_format)
 prov = report.provenance(table, record)
 print(f"stzlab {stzlab.__version__}")
 print(f"file     {prov['file']}\nsha256   {prov['sha256']}\nformat   {prov['format']}")
 print(f"rows     {prov['rows']}, t = {prov['time_span_s'][0]:g} … {prov['time_span_s'][1]:g} s")
 print(f"sampling {', '.join(f'{r:g} Hz' for r in prov['sampling_rates_hz']) or 'irregular'}")
-for line in prov["warnings"] + prov["plausibility"]:
-    print(f"warning: {line}")
+for line in prov["warnings"]:  # the reader's notes; doubts about the values follow with the events
+    print(f"note: {line}")
 display(pd.DataFrame(prov["columns"]))
 
 # %% [markdown]
@@ -59,6 +60,8 @@ display(pd.DataFrame(prov["columns"]))
 
 # %%
 cat, summary, late = report.event_catalogue(table)
+for line in report.record_warnings(table, cat):
+    print(f"warning: {line}")
 fig = plot.events_figure(table, cat, title=f"{prov['file']}: {len(cat)} slip event(s)")
 plot.save_to(fig, figures_dir, "record_events")
 display(pd.Series(summary, name="all events"))
@@ -96,8 +99,8 @@ if fitted:
 result = overlay = None
 if not fit:
     display(Markdown("STZ fit skipped (`--no-fit`)."))
-elif len(cat) < 3:
-    display(Markdown(f"STZ fit skipped: {len(cat)} slip event(s), an event-statistics fit needs at least 3."))
+elif report.fit_skip_reason(cat):
+    display(Markdown(f"STZ fit skipped: {report.fit_skip_reason(cat)}."))
 else:
     result = report.fit_stz_record(table, params=params, vary=vary.split(",") if vary else None)
     doubts = result.doubts(uncertainties=False)
@@ -120,7 +123,7 @@ if overlay is not None and len(overlay.record_events) >= 2:
     fig, axes = plot.subplots(1, 1, width=10, height=3.6)
     plot.model_overlay(overlay.record, overlay.model, ax=axes[0, 0], shift=overlay.shift, model_label="STZ fit")
     axes[0, 0].set_xlim(t0, t1)
-    axes[0, 0].set_title("a few cycles, record and model aligned")
+    plot.plain_title(axes[0, 0], "a few cycles, record and model aligned")
     plot.save_to(fig, figures_dir, "record_stz_cycles")
 
 # %% [markdown]

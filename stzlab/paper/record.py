@@ -61,9 +61,35 @@ def provenance(table, path):
 
 def event_catalogue(table):
     """(catalogue, summary, late statistics) of the record: ``events.detect`` with its
-    defaults, ``events.summarize`` and ``events.late_statistics``."""
-    cat = events.detect(table)
+    defaults, ``events.summarize`` and ``events.late_statistics``. The detector's warnings
+    are its notes (``attrs["warnings"]``), said by :func:`record_warnings`, not again here."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        cat = events.detect(table)
     return cat, events.summarize(cat), events.late_statistics(cat)
+
+
+def record_warnings(table, cat):
+    """The lines the report says about the record: the reader's plausibility doubts and the
+    detector's notes, each problem one line, said once (``data.plausible.said_once``)."""
+    from ..data.plausible import said_once
+
+    return said_once(table.attrs.get("plausibility", []), cat.attrs.get("warnings", []))
+
+
+def plain_warnings():
+    """Show every Python warning in the report as one line, 'warning: <message>', each
+    message once: no source path and line of stzlab's or a library's code in the HTML."""
+    import sys
+    import warnings
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"warning: {' '.join(str(message).split())}", file=file or sys.stderr)
+
+    warnings.showwarning = show
+    warnings.simplefilter("once")
 
 
 def step_windows(table, max_steps=MAX_STEPS):
@@ -125,6 +151,18 @@ def fit_stz_record(table, params=None, vary=None, max_nfev=200):
     return result
 
 
+def fit_skip_reason(catalogue):
+    """Why the STZ fit is skipped for a record with this catalogue, or None: its event
+    statistics need ``fitting.stz.MIN_LATE`` late events (after the first, a transient), the
+    fit's own rule, so the report says so instead of failing in the fit."""
+    from ..fitting.stz import MIN_LATE
+
+    if len(catalogue) < MIN_LATE + 1:
+        return (f"{len(catalogue)} slip event(s); an event-statistics fit needs at least {MIN_LATE + 1} "
+                "(the first is a transient)")
+    return None
+
+
 def overlay_of(table, result):
     """The fitted model against the record (``fitting.overlay.overlay`` of the best parameters)."""
     from ..fitting.overlay import overlay
@@ -132,12 +170,24 @@ def overlay_of(table, result):
     return overlay(table, result.details.params)
 
 
-def needs_for_fit(table, path):
-    """Raise DataError unless the record has what an STZ fit needs (lp_disp, normal_stress)."""
+def check_record(table, path, fit=True):
+    """Raise DataError, before the notebook starts, when the record read by :func:`read_record`
+    lacks what the report needs: for the STZ fit a lp_disp and a normal_stress column that
+    holds the applied normal stress in MPa (``data.plausible.normal_stress_doubt``: the
+    reader's doubt, turned into a refusal because the fit would run on it for minutes and
+    fail or fit nonsense)."""
+    from ..data.plausible import normal_stress_doubt
+
+    if not fit:
+        return
     missing = [c for c in ("lp_disp", "normal_stress") if c not in table]
     if missing:
         hint = "; give --normal-stress MPA" if "normal_stress" in missing else ""
         raise DataError(f"{path}: no {' or '.join(missing)} column for the STZ fit{hint}, or use --no-fit")
+    doubt = normal_stress_doubt(table)
+    if doubt:
+        raise DataError(f"{path}: {doubt}; the STZ fit needs the applied normal stress in MPa: give "
+                        "--normal-stress MPA, or use --no-fit")
 
 
 def _plain(value):
@@ -185,15 +235,33 @@ def published(nb):
 NOTEBOOK = "record_report.py"
 
 
+def output_names(record):
+    """Names of the files ``stzlab report`` writes for ``record`` in its output directory:
+    (<stem>.html, <stem>.json)."""
+    stem = os.path.splitext(os.path.basename(os.fspath(record)))[0]
+    return f"{stem}.html", f"{stem}.json"
+
+
+def section_of(nb, index):
+    """' (<heading>)': the report section holding cell ``index`` of the executed notebook (the
+    last markdown heading above it), so a failure says which part of the record's report
+    (its events, velocity steps, STZ fit) it came from; '' when there is none."""
+    for cell in reversed(nb.cells[: max(0, int(index)) + 1]):
+        if cell.get("cell_type") == "markdown":
+            heading = next((ln.lstrip("#").strip() for ln in cell.get("source", "").splitlines() if ln.startswith("#")), "")
+            if heading:
+                return f" ({heading})"
+    return ""
+
+
 def build(record, out_dir, values, nb_dir=None):
     """Execute the report notebook for ``record`` with ``values`` (its parameters) in a
     scratch directory, then write ``<out_dir>/<stem>.html`` and ``<stem>.json`` (atomically,
     and only when the notebook ran to its end). Returns the JSON document; raises
     StzlabError with the failing cell's error otherwise."""
     import pathlib
-    import tempfile
 
-    from ..data.writers import write_json
+    from ..data.writers import release_directory, scratch_directory, write_json
     from ..errors import StzlabError
     from . import reproduce
 
@@ -202,7 +270,8 @@ def build(record, out_dir, values, nb_dir=None):
     if not source.is_file():
         raise DataError(f"{source}: report notebook not found (run from the stzlab repository)")
     out = pathlib.Path(out_dir)
-    with tempfile.TemporaryDirectory(prefix="stzlab-report-") as tmp:
+    tmp = scratch_directory("stzlab-report-")  # removed also when the run is interrupted
+    try:
         params = {"record": str(record.resolve()), **values}
         try:
             nb, exc = reproduce.execute(source, params, pathlib.Path(tmp) / "report.ipynb",
@@ -210,12 +279,15 @@ def build(record, out_dir, values, nb_dir=None):
         except RuntimeError as err:  # the kernel did not start or died (papermill, nbclient)
             raise StzlabError(f"{record}: the report notebook could not run: {' '.join(str(err).split())}") from None
         if exc is not None:
-            raise StzlabError(f"{record}: the report failed in cell {exc.cell_index}: {exc.ename}: "
-                              f"{' '.join(str(exc.evalue).split())}")
+            raise StzlabError(f"{record}: the report failed in cell {exc.cell_index}{section_of(nb, exc.cell_index)}: "
+                              f"{exc.ename}: {' '.join(str(exc.evalue).split())}")
         doc = published(nb)
         if doc is None:
             raise StzlabError(f"{record}: the report notebook published no summary")
         out.mkdir(parents=True, exist_ok=True)
-        reproduce.export_html(nb, out / f"{record.stem}.html")
-        write_json(doc, out / f"{record.stem}.json")
+        html, js = output_names(record)
+        reproduce.export_html(nb, out / html)
+        write_json(doc, out / js)
+    finally:
+        release_directory(tmp)
     return doc
