@@ -18,9 +18,12 @@
 #
 # *Paper (Fig. 2)*: outside the stick-slip regime, a velocity step produces an abrupt change of
 # s/p followed by a gradual approach to the new steady state, as in rate-and-state friction; A, B
-# and L (eqs 11–13) are annotated. The paper does not list the parameters; we use **Table 1 as
-# printed** at 8 MPa, because it slides stably at 2–8 MPa (docs/model.md §9), i.e. it is outside
-# the stick-slip regime.
+# and L (eqs 11–13) are annotated. The paper does not list the parameters. We use **`table1-rho`**:
+# Table 1 as printed (stable sliding at 2–8 MPa, docs/model.md §9, so outside the stick-slip
+# regime) plus one declared addition, the relocation rate ρ = 1e-9 of the general orientation
+# equation (A10). With ρ = 0 (eq A11) the direct effect is A/p = q e^{1/χ}/(4 ε0 R0) ≈ 5e-8 at
+# 8 MPa: zero (docs/reproduction.md, "Figures 2 and 3"). The table compares eqs (11)–(13) at this
+# ρ with the a, b and L read off the run.
 
 # %%
 from IPython.display import display
@@ -32,7 +35,7 @@ from stzlab.paper import reproduce
 # %% tags=["parameters"]
 quick = False  # True: short runs, fewer pressures (CI; set by `stzlab reproduce --quick`)
 figures_dir = None  # directory for the PNG figures (set by `stzlab reproduce`)
-preset = "table1"  # stable sliding (docs/model.md §9): outside the stick-slip regime
+preset = "table1-rho"  # Table 1 + rho 1e-9 (eq A10): stable sliding, outside the stick-slip regime
 pressure = None  # normal stress [MPa]; None: 8 MPa
 velocities = None  # load-point velocities [µm/s]; None: 5, 50, 5
 durations = None  # s per velocity; None: 200, 60, 200 (quick: 100, 30, 100)
@@ -50,7 +53,7 @@ display(steps)
 
 # %%
 strain = paper.shear_strain(run)
-note = (f"STZ→RSF at {cfg['velocities'][0]:g} µm/s (eqs 11-13):\nA/p = {mapping['A']:.3g}\n"
+note = (f"STZ→RSF at {cfg['velocities'][0]:g} µm/s (eqs 11-13, ρ = {run.params.rho:.2g}):\nA/p = {mapping['A']:.3g}\n"
         f"B/p = {mapping['B']:.3g}\nL/h = {mapping['L']:.3g} (strain)")
 changes = {f"v → {v:g} µm/s": paper.shear_strain(run)[run.table.time.searchsorted(t)]
            for v, t in zip(cfg["velocities"][1:], steps.t_step)}
@@ -70,5 +73,8 @@ plot.save_to(fig, figures_dir, "fig2_velocity_step")
 
 # %%
 claims = paper.velocity_step_claims("2", run, steps, mapping)
+transient = paper.step_transient(run, steps.iloc[0])
 reproduce.show_claims(claims, "Fig. 2", {"direct_effect": steps.mu_direct.iloc[0] - steps.mu_before.iloc[0],
-                                          "mu_end": steps.mu_end.iloc[0]})
+                                          "mu_end": steps.mu_end.iloc[0], "rho": run.params.rho,
+                                          "A_eq11": mapping["A"], "B_eq12": mapping["B"], "L_eq13": mapping["L"],
+                                          **{f"{k}_measured": v for k, v in transient.items()}})

@@ -66,10 +66,11 @@ plot.event_values(lc.thickness_drop.to_numpy(), ax=axes[0][2], ylabel="thickness
                   title="Fig. 5: thickness drop per event", band=paper.STATED["thickness_drop"],
                   band_label="paper's stated ≈ 12 µm (±25 %, not data)", label=f"model ({preset})")
 lo, hi, v_record = record["stress_drop"]
-plot.event_values(lc.stress_drop.to_numpy(), ax=axes[0][3], ylabel="stress drop [MPa]",
+at_record = paper.stick_slip(preset, [pressure], cfg["duration"], v_record, cfg["dt"])[float(pressure)]  # full model
+plot.event_values(paper.late(at_record.catalogue).stress_drop.to_numpy(), ax=axes[0][3], ylabel="stress drop [MPa]",
                   title="Fig. 5: stress drop per event", band=(lo, hi),
                   band_label=f"PSU glass-bead record, 8 MPa, {v_record:g} µm/s: catalogued values, not data",
-                  label=f"model ({preset}, {velocity:g} µm/s)")
+                  label=f"model ({preset}, {v_record:g} µm/s, the record's)")
 if exp_cat is not None:
     le = paper.late(exp_cat)
     name = pathlib.Path(experiment).name
@@ -92,5 +93,11 @@ claims = [*paper.recurrence_claim("5", preset, {pressure: st["recurrence"]}),
 claims += paper.record_claims("5", preset)  # the full model at the record's 8 MPa and 5.81 µm/s
 if exp_cat is not None:
     claims += paper.experiment_claims("5", run, exp_cat, str(experiment))
+lr = paper.late(at_record.catalogue)
+duration_s = float((lr.t_end - lr.t_onset).mean()) if len(lr) else float("nan")
+claims.append(paper.Claim("5", f"{preset}, {pressure:g} MPa, {v_record:g} µm/s", "slip duration (information: "
+                          "the record's catalogue gives none)", "–", f"mean slip duration {duration_s:.3g} s",
+                          paper.UNTESTED, False))
 reproduce.show_claims(claims, "Fig. 5", {"recurrence": st["recurrence"], "stress_drop": st["stress_drop"],
-                                          "thickness_drop": st["thickness_drop"]})
+                                          "thickness_drop": st["thickness_drop"], "slip_duration_record_v": duration_s,
+                                          "stress_drop_record_v": paper.late_stats(at_record)["stress_drop"]})

@@ -47,6 +47,9 @@ print(paper.describe_ingredients(runs))
 fig, axes = plot.subplots(1, len(runs), width=6.0, height=4.0)
 for ax, (name, r) in zip(axes[0], runs.items()):
     plot.plastic_rate_time(r, ax=ax, title=f"Fig. 7: plastic shear rate, {name}")
+    ax.axhline(10 * r.imposed_rate, color="0.5", ls="-.", lw=1,
+               label=f"{paper.STATED['slip_rate_ratio']:g} × imposed rate (slip claim)")
+    ax.legend(fontsize=8, loc="lower right")
 plot.save_to(fig, figures_dir, "fig7_plastic_rate")
 
 # %% [markdown]

@@ -35,6 +35,7 @@ preset = None  # None: 'paper-calibrated' when stzlab has it, else 'table1-r0x10
 pressures = None  # MPa; None: 4, 5, 6, 7, 8 (quick: 4, 8)
 duration = None  # s; None: 200 s (quick: 100 s)
 velocity = 5.0  # load-point velocity [µm/s]
+velocities = None  # load-point velocities [µm/s] of the 1/v check at 8 MPa; None: 4, 5, 5.81 (the record's), 6.5
 experiments = None  # experiment record path or list of paths (stzlab.data.read formats); None: stated band
 recipe = None  # optional stzlab.data.reduce recipe (.toml) applied to every experiment
 
@@ -43,6 +44,11 @@ cfg = paper.settings("recurrence", quick, pressures=pressures, duration=duration
 preset = paper.resolve_preset(preset)
 runs = paper.stick_slip(preset, cfg["pressures"], cfg["duration"], velocity, cfg["dt"], figure="fig8")
 points = paper.recurrence_points(runs)
+record = paper.record_bands()  # PSU glass-bead record at 8 MPa: catalogued values (data/paper_claims.toml)
+rec_lo, rec_hi, v_record = record["recurrence"]
+velocities = velocities or [4.0, 5.0, v_record, 6.5]
+by_v = {float(v): paper.late_stats(paper.stick_slip(preset, [8.0], cfg["duration"], v, cfg["dt"])[8.0])["recurrence"]
+        for v in velocities}  # full model, as the calibration runs it
 exps = {}
 for path in paper.as_paths(experiments):
     table = paper.read_experiment(path, recipe)
@@ -52,9 +58,23 @@ print(paper.describe_ingredients(runs))
 print("experiments:", list(exps) or "none given: stated range shown as a band, not data")
 
 # %%
-fig, axes = plot.subplots(1, 1, width=6.4, height=4.4)
-plot.recurrence_pressure(points, ax=axes[0][0], experiments=exps,
-                         band=None if exps else paper.STATED["recurrence"])
+fig, axes = plot.subplots(1, 2, width=6.0, height=4.4)
+ax = plot.recurrence_pressure(points, ax=axes[0][0], experiments=exps,
+                              band=None if exps else paper.STATED["recurrence"])
+ax.errorbar([8.0], [(rec_lo + rec_hi) / 2], yerr=[[(rec_hi - rec_lo) / 2]], fmt="D", color="k", capsize=3,
+            label=f"PSU record, 8 MPa, {v_record:g} µm/s (catalogued)")
+ax.legend(fontsize=8, loc="best")
+ax2 = axes[0][1]
+vs = sorted(by_v)
+ax2.plot(vs, [by_v[v] for v in vs], "s-", color="tab:red", label=f"model ({preset}), 8 MPa")
+ref = by_v.get(5.0, next(iter(by_v.values())))
+ax2.plot(vs, [ref * 5.0 / v for v in vs], "--", color="0.4", label="1/v through the 5 µm/s run")
+ax2.errorbar([v_record], [(rec_lo + rec_hi) / 2], yerr=[[(rec_hi - rec_lo) / 2]], fmt="D", color="k", capsize=3,
+             label="PSU record (catalogued)")
+ax2.set_xlabel("load-point velocity v [µm/s]")
+ax2.set_ylabel("recurrence interval [s]")
+ax2.set_title("recurrence vs velocity at 8 MPa")
+ax2.legend(fontsize=8)
 plot.save_to(fig, figures_dir, "fig8_recurrence_pressure")
 
 # %% [markdown]
@@ -65,13 +85,15 @@ plot.save_to(fig, figures_dir, "fig8_recurrence_pressure")
 
 # %%
 claims = [*paper.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
-          paper.recurrence_slope_claim("8", preset, points)]
+          paper.recurrence_slope_claim("8", preset, points), paper.velocity_dependence_claim("8", preset, by_v)]
 for label, e in exps.items():
     for p, g in e.groupby("normal_stress"):
         m = points[points.normal_stress == p]
         if len(m):
             rel = abs(m["mean"].iloc[0] - g.recurrence.mean()) / g.recurrence.mean()
             claims.append(paper.Claim("8", f"{preset} vs {label}", f"model recurrence agrees at {p:g} MPa",
-                                       "within 25 %", f"model {m['mean'].iloc[0]:.3g} s, experiment "
-                                       f"{g.recurrence.mean():.3g} s", paper.verdict(rel <= 0.25)))
-reproduce.show_claims(claims, "Fig. 8", {f"recurrence_{p:g}MPa": v for p, v in zip(points.normal_stress, points["mean"])})
+                                      "within 25 %", f"model {m['mean'].iloc[0]:.3g} s, experiment "
+                                      f"{g.recurrence.mean():.3g} s", paper.verdict(rel <= 0.25)))
+values = {f"recurrence_{p:g}MPa": v for p, v in zip(points.normal_stress, points["mean"])}
+values.update({f"recurrence_8MPa_{v:g}um_s": r for v, r in by_v.items()})
+reproduce.show_claims(claims, "Fig. 8", values)

@@ -63,7 +63,9 @@ class STZParams:
     eps0: float = _p(1.5, "", "Table 1", "plastic core volume per STZ, in grain volumes")
     epsZ: float = _p(0.5, "", "Table 1", "excess volume per STZ, in grain volumes")
     eps1: float = _p(0.3, "", "Table 1", "effective volume expansion coefficient, eq (9)")
-    rho: float = _p(0.0, "", "eq (A10); 0 = unvibrated (paper)", "vibration noise strength rho")
+    rho: float = _p(0.0, "", "eq (A10); 0 = eq (A11), paper",
+                    "rate of STZ relocation without shear, per STZ time scale; plausible 1e-10 to 3e-9 "
+                    "(gives Figs 2-3, preset table1-rho; docs/reproduction.md)")
     # apparatus and geometry
     r: float = _p(1.0, "", "model.md §2", "stiffness ratio r = k_G / k, eqs (5)-(6)")
     h: float = _p(500.0e-6, "m", "Section 4 text", "shear-zone thickness, gdot = v / h")

@@ -8,11 +8,12 @@ re-exported here, one call per result: ``from stzlab import paper``.
 
 from .claims import (FAIL, PASS, PREDICTION, RECORD_GROUP, STATED, TARGET, UNTESTED, Claim,  # noqa: F401
                      calibration_claims, claims_frame, compactivity_claims, experiment_claims, figure_verdict,
-                     plastic_rate_claims, recurrence_claim, record_bands, record_claims, recurrence_slope_claim,
-                     slide_hold_claims, stick_slip_claims, thickness_claim, velocity_step_claims, verdict)
+                     plastic_rate_claims, rate_note, recurrence_claim, record_bands, record_claims,
+                     recurrence_slope_claim, stick_slip_claims, thickness_claim, velocity_dependence_claim, verdict)
+from .transient_claims import HEALING_RESOLUTION, slide_hold_claims, velocity_step_claims  # noqa: F401
 from .measures import (align_time, catalogue, experiment_catalogue, experiment_recurrence, healing,  # noqa: F401
-                       late_stats, loading_slopes, plastic_rate_stats, recurrence_points, rsf_mapping,
-                       shear_strain, steady_friction, velocity_step_measures)
+                       healing_rate, late_stats, loading_slopes, plastic_rate_stats, recurrence_points, rsf_mapping,
+                       shear_strain, steady_friction, step_transient, velocity_step_measures)
 from ..events.stats import late, stick_mask  # noqa: F401  (the notebooks' names)
 from .ingredients import (INGREDIENTS, MINIMAL, TOLERANCE, IngredientChoice,  # noqa: F401
                           describe as describe_ingredients, scene_overrides)

@@ -16,6 +16,7 @@ import pandas as pd
 from ..events.stats import finite_mean, late, recurrence_slope, stick_mask
 from ..explore import calibrate
 from ..model.params import PRESET_DIR, load_params
+from . import base_rates
 from .measures import late_stats, loading_slopes, plastic_rate_stats
 from .protocols import repository_path
 
@@ -32,6 +33,7 @@ STATED = {
     "stick_rate_fraction": 0.9,  # "almost always" gdot_pl >= imposed / 10
     "stick_rate_decades": (-1.5, -0.5),  # "roughly an order of magnitude smaller": log10 ratio
     "slip_rate_ratio": 10.0,  # "exceedingly large during slip": peak >= 10 x imposed
+    "velocity_exponent": (-1.25, -0.75),  # recurrence ∝ 1/v within ±25 % (ours; docs/reproduce.md §Verdicts)
 }
 
 
@@ -55,8 +57,10 @@ class Claim:
     """One row of a claim table: figure number, preset (or data source), the paper's
     claim, the stated value, the measured value (text made from numbers of this run),
     verdict (pass / fail / not tested), whether it counts toward the figure verdict, its role
-    ("target": the preset drawn was calibrated on it; "prediction": held out) and the name of
-    the calibration target in ``data/paper_claims.toml`` it corresponds to ("" for none)."""
+    ("target": the preset drawn was calibrated on it; "prediction": held out), the name of
+    the calibration target in ``data/paper_claims.toml`` it corresponds to ("" for none) and,
+    for a prediction of a calibrated preset, its base rate (:mod:`.base_rates`: the share of
+    the logged target-meeting sets that pass it; None when not logged or not calibrated)."""
 
     figure: str
     source: str
@@ -67,6 +71,7 @@ class Claim:
     counts: bool = True
     role: str = "prediction"
     target: str = ""
+    base_rate: float = None
 
 
 TARGET, PREDICTION = "target", "prediction"
@@ -105,13 +110,30 @@ def calibrated_on(preset):
     return frozenset(names) if isinstance(names, list) else None
 
 
-def with_role(claim, preset, target):
+def with_role(claim, preset, target, rate=None):
     """``claim`` tagged with calibration target ``target`` (a name, "" for none) and its role
     for ``preset``: "target" when the preset was calibrated on it (or on every claim without
-    saying which), else "prediction". A target does not count toward the figure verdict."""
+    saying which), else "prediction". A target does not count toward the figure verdict. A
+    prediction of a calibrated preset carries its base rate (of ``target``, or of the
+    :data:`.base_rates.EXTRA` name ``rate`` for a quantity the targets do not name) and counts
+    only when that base rate is known and below :data:`.base_rates.IMPLIED` (otherwise it is
+    implied by the targets, or cannot be shown not to be)."""
     names = calibrated_on(preset)
     role = TARGET if names is None or (target and target in names) else PREDICTION
-    return replace(claim, role=role, target=target, counts=claim.counts and role == PREDICTION)
+    counts, base = claim.counts and role == PREDICTION, None
+    if role == PREDICTION and names:
+        base = base_rates.base_rates(str(preset))[0].get(rate or target)
+        counts = counts and base is not None and base < base_rates.IMPLIED
+    return replace(claim, role=role, target=target, counts=counts, base_rate=base)
+
+
+def rate_note(claim):
+    """'implied by the targets (base rate 0.98)', 'base rate 0.11', or '' without one."""
+    if claim.base_rate is None:
+        return ""
+    if claim.base_rate >= base_rates.IMPLIED:
+        return f"implied by the targets (base rate {claim.base_rate:.2f})"
+    return f"base rate {claim.base_rate:.2f}"
 
 
 def verdict(ok):
@@ -183,9 +205,10 @@ def stick_slip_claims(figure, runs, counts=True):
     slopes = {p: loading_slopes(r) for p, r in runs.items() if len(r.catalogue) >= 2}
     if slopes:
         ratio = {p: s[1] / s[0] for p, s in slopes.items()}
-        out.append(Claim(figure, preset, "stick-phase slope of s(t) below the initial loading slope (aseismic slip)",
-                         "ratio < 1", "stick / initial slope: " + _per_p(ratio),
-                         verdict(all(v < 1 for v in ratio.values())), counts))
+        out.append(with_role(Claim(figure, preset, "stick-phase slope of s(t) below the initial loading slope "
+                                   "(aseismic slip)", "ratio < 1", "stick / initial slope: " + _per_p(ratio),
+                                   verdict(all(v < 1 for v in ratio.values())), counts), preset, "",
+                             "stick slope below initial slope"))
     return out
 
 
@@ -256,67 +279,13 @@ def plastic_rate_claims(figure, run, counts=True):
                         _fmt(s["fraction_above_tenth"]),
                         verdict(math.isfinite(s["fraction_above_tenth"]) and s["fraction_above_tenth"] >= f), counts),
                   run.preset, TARGETS["stick_rate"]),
-        Claim(figure, src, "gdot_pl never drops to 0 during stick", "min gdot_pl/gdot > 0",
-              _fmt(s["min_ratio"]), verdict(math.isfinite(s["min_ratio"]) and s["min_ratio"] > 0), counts),
-        Claim(figure, src, "gdot_pl exceedingly large during slip", f"peak gdot_pl/gdot ≥ {STATED['slip_rate_ratio']:g}",
-              _fmt(s["peak_ratio"]), verdict(s["peak_ratio"] >= STATED["slip_rate_ratio"]), counts),
-    ]
-
-
-def _no_stick_slip(figure, src, run, tol=1e-3):
-    """No model-native slip event (rate crossing with a peak >= 2x the imposed rate and a
-    friction drop) away from the loading's segment boundaries: at a velocity change the
-    imposed rate jumps through gdot_pl, and the solver pairs those boundary crossings into
-    a segment-long "event" (docs/reproduce.md), which is not a stick-slip event."""
-    ev = run.sim.events
-    b = run.sim.loading.boundaries
-    near = lambda t: np.min(np.abs(b - t)) < tol  # noqa: E731
-    real = [k for k, (a, e) in enumerate(zip(ev.t_onset, ev.t_end)) if not (near(a) or near(e))]
-    return Claim(figure, src, "outside the stick-slip regime",
-                 "0 model-native slip events (away from velocity changes)",
-                 f"{len(real)} events ({len(ev) - len(real)} boundary artefacts ignored)", verdict(not real))
-
-
-def velocity_step_claims(figure, run, steps, mapping=None):
-    """Fig 2 claims: no stick-slip; direct effect (friction moves with the velocity at the
-    step) then a gradual approach to the new steady state."""
-    src = f"{run.preset}, {run.normal_stress:g} MPa"
-    out = [_no_stick_slip(figure, src, run)]
-    for _, s in steps.iterrows():
-        sign = 1.0 if s.v_after > s.v_before else -1.0
-        direct = sign * (s.mu_direct - s.mu_before)
-        out.append(Claim(figure, src, f"direct effect at step {s.v_before:g}→{s.v_after:g} µm/s",
-                         "friction first moves with the velocity (Δmu·sign > 0)", f"{direct:.3g}",
-                         verdict(direct > 0)))
-        err = abs(s.mu_end - s.mu_ss_after)
-        out.append(Claim(figure, src, f"gradual approach to the new steady state ({s.v_after:g} µm/s)",
-                         "|mu(end) - mu_ss| < 1e-3", f"{err:.2g} (mu_ss = {s.mu_ss_after:.5f})",
-                         verdict(err < 1e-3)))
-    if mapping is not None:
-        out.append(Claim(figure, src, "A, B, L from the STZ→RSF mapping (eqs 11-13)", "annotated",
-                         f"A/p = {mapping['A']:.3g}, B/p = {mapping['B']:.3g}, L = {mapping['L']:.3g} (strain)",
-                         UNTESTED, False))
-    return out
-
-
-#: smallest healing Δmu we call a peak: about the friction noise of a biaxial record (1e-4,
-#: cf. reports/p655_rsf_fits.md noise 2-4e-4)
-HEALING_RESOLUTION = 1e-4
-
-
-def slide_hold_claims(figure, run, heal):
-    """Fig 3 claims: no stick-slip; a peak on re-sliding after each hold (healing) that
-    grows with the hold time (typical of sheared granular layers)."""
-    src = f"{run.preset}, {run.normal_stress:g} MPa"
-    h = heal.healing.to_numpy()
-    return [
-        _no_stick_slip(figure, src, run),
-        Claim(figure, src, "peak friction on re-sliding after a hold",
-              f"Δmu > {HEALING_RESOLUTION:g} (lab friction resolution) after every hold",
-              ", ".join(f"{a:g} s: {b:.3g}" for a, b in zip(heal.hold, h)),
-              verdict(bool(np.all(h > HEALING_RESOLUTION)))),
-        Claim(figure, src, "healing grows with hold time", "Δmu increasing in hold time",
-              "differences: " + ", ".join(f"{d:.3g}" for d in np.diff(h)), verdict(bool(np.all(np.diff(h) > 0)))),
+        with_role(Claim(figure, src, "gdot_pl never drops to 0 during stick", "min gdot_pl/gdot > 0",
+                        _fmt(s["min_ratio"]), verdict(math.isfinite(s["min_ratio"]) and s["min_ratio"] > 0), counts),
+                  run.preset, "", "stick plastic rate never 0"),
+        with_role(Claim(figure, src, "gdot_pl exceedingly large during slip",
+                        f"peak gdot_pl/gdot ≥ {STATED['slip_rate_ratio']:g}", _fmt(s["peak_ratio"]),
+                        verdict(s["peak_ratio"] >= STATED["slip_rate_ratio"]), counts),
+                  run.preset, "", "peak plastic rate >= 10x imposed"),
     ]
 
 
@@ -346,6 +315,21 @@ def recurrence_slope_claim(figure, source, points, counts=True):
         claim = Claim(figure, source, "recurrence decreases with normal stress", "slope < 0 s/MPa",
                       f"{slope:.3g} s/MPa", verdict(slope < 0), counts)
     return with_role(claim, source, TARGETS["slope"])
+
+
+def velocity_dependence_claim(figure, source, rec, counts=True):
+    """Recurrence ∝ 1/v at one normal stress (a constant stress drop loaded at a rate ∝ v):
+    the least-squares exponent of log recurrence against log velocity, ``rec`` {v [µm/s]: s},
+    within ±25 % of -1 (STATED["velocity_exponent"]). A prediction: the calibration fits one
+    velocity (its base rate uses the logged 5 and 5.81 µm/s runs at 8 MPa)."""
+    lo, hi = STATED["velocity_exponent"]
+    pts = {v: r for v, r in rec.items() if math.isfinite(r) and r > 0}
+    k = float(np.polyfit(np.log(list(pts)), np.log(list(pts.values())), 1)[0]) if len(pts) >= 2 else math.nan
+    where = ", ".join(f"{v:g} µm/s: {_fmt(r)} s" for v, r in rec.items())
+    claim = Claim(figure, source, "recurrence ∝ 1/v (constant stress drop, loading rate ∝ v)",
+                  f"exponent of recurrence vs v in [{lo:g}, {hi:g}]", f"{_fmt(k)} ({where})",
+                  verdict(math.isfinite(k) and lo <= k <= hi), counts)
+    return with_role(claim, source, "", "recurrence ~ 1/v")
 
 
 def calibration_claims(figure, preset, targets=None):

@@ -114,21 +114,53 @@ def velocity_step_measures(run, velocities, durations):
     return pd.DataFrame(rows)
 
 
-def healing(run, holds, slide):
-    """Per hold: start time [s] and shear strain of the hold, friction before it, the peak
-    on re-sliding and Δmu = peak - before (frictional healing)."""
+def step_transient(run, step):
+    """Rate-and-state reading of one velocity step (a row of :func:`velocity_step_measures`):
+    a = direct effect / ln(v_after/v_before), a - b = steady-state change / ln(v ratio),
+    b = a - (a - b), and L [strain] = the shear strain after the peak over which the excess
+    friction above the new steady state falls to 1/e of its peak value (the evolution
+    distance of eq (13), as strain: L/h). NaN where the transient does not decay."""
     t = run.table.time.to_numpy()
     mu = run.table.mu.to_numpy()
+    strain = shear_strain(run)
+    lnv = math.log(step.v_after / step.v_before)
+    a = (step.mu_direct - step.mu_before) / lnv
+    a_b = (step.mu_ss_after - step.mu_ss_before) / lnv
+    seg = np.flatnonzero(t > step.t_step)
+    k = seg[np.argmax(mu[seg]) if step.v_after > step.v_before else np.argmin(mu[seg])]
+    excess = (mu - step.mu_ss_after) * math.copysign(1.0, step.v_after - step.v_before)
+    after = np.flatnonzero((np.arange(len(t)) > k) & (excess < excess[k] / math.e))
+    L = float(strain[after[0]] - strain[k]) if after.size and excess[k] > 0 else math.nan
+    return {"a": a, "a_minus_b": a_b, "b": a - a_b, "L": L}
+
+
+def healing(run, holds, slide):
+    """Per hold: start time [s] and shear strain of the hold, friction before it, the peak
+    on re-sliding and Δmu = peak - before (frictional healing), the relaxation (friction
+    before minus its minimum in the hold) and the layer thickness change over the hold [µm]
+    (eq (18); > 0 dilatant, < 0 compacting)."""
+    t = run.table.time.to_numpy()
+    mu = run.table.mu.to_numpy()
+    th = run.table.layer_thickness.to_numpy()
     rows, start = [], slide
     for hold in holds:
         before = mu[t <= start][-1]
+        in_hold = (t > start) & (t <= start + hold)
         reslide = (t > start + hold) & (t <= start + hold + slide)
         peak = mu[reslide].max()
         strain = units.um_to_m(run.table.lp_disp.to_numpy()[t <= start][-1]) / run.params.h
         rows.append({"hold": hold, "t_hold": start, "strain_at_hold": strain, "mu_before": before, "mu_peak": peak,
-                     "healing": peak - before})
+                     "healing": peak - before, "relaxation": before - mu[in_hold].min(),
+                     "hold_dilation": th[in_hold][-1] - th[t <= start][-1]})
         start += hold + slide
     return pd.DataFrame(rows)
+
+
+def healing_rate(heal):
+    """Healing per decade of hold time: least-squares slope of Δmu against log10(hold)."""
+    if len(heal) < 2:
+        return math.nan
+    return float(np.polyfit(np.log10(heal.hold.to_numpy(float)), heal.healing.to_numpy(float), 1)[0])
 
 
 def experiment_catalogue(table):

@@ -22,6 +22,10 @@ P655_PAIRS = ((2.2, 22.0), (23.0, 232.0))  # nominal velocity steps of p655 [µm
 
 
 P655_STIFFNESS = 1.6e-3  # apparatus stiffness [1/µm] (benchmarks/p655_rsf_fits.py, k fixed)
+#: band of the ratio STZ (A-B)/p over the fitted a-b for "the rate dependence matches": same sign and
+#: within a factor 3, the spread of a-b between laws and stiffness choices being about 1.5x
+#: (reports/p655_rsf_fits.md); a sign check alone passed a 60x disagreement
+RATE_RATIO_BAND = (1 / 3, 3.0)
 
 
 def p655_fit_table(data=None, recipe=None, quick=False):
@@ -102,12 +106,15 @@ def p655_report(preset=None, data=None, recipe=None, quick=False, max_windows=No
                         "; ".join(f"{r.window}: a {r.a:.3g}, b {r.b:.3g}, Dc {r.Dc_um:.3g} µm" for r in fits_df.itertuples()),
                         verdict(bool(((fits_df.a.between(0.003, 0.01)) & fits_df.b.between(0.003, 0.01)
                                       & fits_df.Dc_um.between(1, 100)).all()))))
-    same = [(math.copysign(1, r.a_minus_b) == math.copysign(1, r.stz_A_minus_B_over_p))
-            for r in fits_df.itertuples() if math.isfinite(r.stz_A_minus_B_over_p)]
-    claims.append(Claim("p655", f"STZ ({preset}) vs data", "STZ steady-state rate dependence has the data's sign",
-                        "sign of (A-B)/p (eqs 12) = sign of fitted a-b",
+    ratios = [r.stz_A_minus_B_over_p / r.a_minus_b for r in fits_df.itertuples()
+              if math.isfinite(r.stz_A_minus_B_over_p) and r.a_minus_b != 0]
+    lo, hi = RATE_RATIO_BAND
+    claims.append(Claim("p655", f"STZ ({preset}) vs data", "STZ steady-state rate dependence matches the data's",
+                        f"(A-B)/p (eq 12) / fitted a-b in [{lo:g}, {hi:g}] (same sign, within a factor {hi:g})",
                         "; ".join(f"{r.window}: data {r.a_minus_b:+.3g}, STZ {r.stz_A_minus_B_over_p:+.3g}"
-                                  for r in fits_df.itertuples()), verdict(all(same) if same else None)))
+                                  for r in fits_df.itertuples())
+                        + (f" (ratios {', '.join(f'{q:.3g}' for q in ratios)})" if ratios else ""),
+                        verdict(all(lo <= q <= hi for q in ratios) if ratios else None)))
     values = {"a_minus_b_first": float(fits_df.a_minus_b.iloc[0]), "n_fits": float(len(fits_df))}
     return {"log": log, "claims": claims, "values": values, "fits": fits_df, "windows": windows}
 

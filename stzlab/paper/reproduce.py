@@ -22,11 +22,8 @@ per finished notebook.
 """
 
 import ast
-import datetime
-import functools
 import json
 import pathlib
-import platform
 import sys
 import time
 from dataclasses import dataclass, field
@@ -36,6 +33,7 @@ from ..explore.progress import progress
 from ..data.writers import write_text
 from ..model.params import PRESET_DIR, load_params
 from . import staging
+from .index import claims_html, role_summary, summary_line, write_index  # noqa: F401  (re-exported)
 
 CLAIMS_MIME = "application/vnd.stzlab.claims+json"
 KERNELSPEC = {"name": "python3", "display_name": "Python 3", "language": "python"}
@@ -201,34 +199,6 @@ def _number(v):
     return v if v == v and abs(v) != float("inf") else None
 
 
-def claims_html(data):
-    """An HTML table of claim rows with the figure verdict: each row's role (target: the preset
-    was calibrated on it, shown but not counted; prediction: counted), and the count of both."""
-    return _template("claims.html.j2").render(verdict=data["verdict"], figure=data["figure"],
-                                              claims=data["claims"], summary=role_summary(data["claims"]))
-
-
-@functools.cache
-def _template(name):
-    """The jinja2 template ``templates/<name>`` (package data), HTML-escaping every value."""
-    import jinja2
-
-    env = jinja2.Environment(loader=jinja2.PackageLoader("stzlab.paper", "templates"), autoescape=True,
-                             keep_trailing_newline=True)
-    env.filters["css"] = lambda v: str(v).replace(" ", "-")  # a verdict as a CSS class
-    return env.get_template(name)
-
-
-def role_summary(claims):
-    """'predictions: 3 of 4 pass; targets (not counted): 2 of 2 pass' over counted rows."""
-    parts = []
-    for role, label in (("prediction", "predictions"), ("target", "targets (not counted)")):
-        rows = [r for r in claims if r.get("counts", True) and r.get("role", "prediction") == role
-                and r["verdict"] != "not tested"]
-        parts.append(f"{label}: {sum(r['verdict'] == 'pass' for r in rows)} of {len(rows)} pass")
-    return "; ".join(parts)
-
-
 # --- building -------------------------------------------------------------------------------
 @dataclass
 class Outcome:
@@ -305,11 +275,19 @@ def execute(path, values, output, cwd=None, timeout=CELL_TIMEOUT, kernel_log=Non
     return done, None
 
 
-def export_html(nb, path):
-    """Self-contained HTML (images embedded) of an executed notebook, written atomically."""
+def export_html(nb, path, source=None):
+    """Self-contained HTML (images embedded) of an executed notebook, written atomically: a
+    scientist's report, code cells hidden, with a first line linking the executed notebook
+    ``source`` (a path relative to the report) that holds the code."""
+    import nbformat
     from nbconvert import HTMLExporter
 
-    body, _ = HTMLExporter(embed_images=True).from_notebook_node(nb)
+    if source:
+        nb = nbformat.from_dict(nb)
+        nb.cells.insert(0, nbformat.v4.new_markdown_cell(
+            f"*Code cells are hidden in this report; the notebook with its code and outputs: [{source}]({source}).*"))
+    body, _ = HTMLExporter(embed_images=True, exclude_input=True, exclude_input_prompt=True,
+                           exclude_output_prompt=True).from_notebook_node(nb)
     write_text(body, path)
     return path
 
@@ -325,7 +303,8 @@ def run_notebook(key, name, nb_dir, out, values):
     try:
         if not path.is_file():
             raise FileNotFoundError(f"{path} not found")
-        nb, exc = execute(path, values, out / "logs" / f"{name}.ipynb", kernel_log=out / "logs" / f"{name}.kernel.log")
+        nb, exc = execute(path, values, out / "logs" / f"{name}.ipynb", cwd=out,
+                          kernel_log=out / "logs" / f"{name}.kernel.log")
         oc.parameters = parameter_values(nb)
         if exc is not None:
             oc.status, oc.cell, oc.error = "error", exc.cell_index, error_text(exc)
@@ -337,7 +316,7 @@ def run_notebook(key, name, nb_dir, out, values):
         if oc.status == "error":
             oc.verdict = "error"
         oc.report = f"{name}.html"
-        export_html(nb, out / oc.report)
+        export_html(nb, out / oc.report, source=f"logs/{name}.ipynb")
     except (ParameterError, OSError, nbformat.ValidationError, RuntimeError) as exc:
         oc.status, oc.verdict, oc.error = "error", "error", f"{type(exc).__name__}: {exc}"
     oc.wall_time = time.perf_counter() - t0
@@ -363,14 +342,16 @@ def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=N
         figs = stage / "figures"
         figs.mkdir()
         (stage / "logs").mkdir()
-        values = {"quick": bool(quick), "figures_dir": str(figs.resolve()), **(overrides or {})}
+        values = {"quick": bool(quick), "figures_dir": "figures", **(overrides or {})}  # relative: cwd = stage
         outcomes, total = _run_all(chosen, nb_dir, stage, values, stream)
         write_index(stage, outcomes, quick, overrides or {}, total)
+        staging.scrub(stage, {stage: ".", nb_dir.resolve().parent: "<repository>"})
         where = staging.publish(stage, out, complete=all(o.status == "ok" for o in outcomes))
     finally:
         staging.discard(stage)
-    kept = "" if where == out else f"; a notebook failed, earlier reports in {out} left as they were"
-    print(f"reports in {where}/index.html ({total:.1f} s){kept}", file=stream, flush=True)
+    kept = "" if where == out else f" (a notebook failed: earlier reports in {out} left as they were)"
+    print(f"{total:.1f} s{kept}", file=stream, flush=True)
+    print(summary_line(outcomes, where), file=stream, flush=True)
     return outcomes
 
 
@@ -399,28 +380,3 @@ def exit_status(outcomes, strict=False):
     if strict and any(o.verdict == "fail" for o in outcomes):
         return EXIT_CLAIM_FAILED
     return EXIT_OK
-
-
-INDEX_CSS = """body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}
-table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #bbb;padding:3px 6px;
-font-size:90%;vertical-align:top}th{background:#eee}.pass{color:#070;font-weight:bold}
-.fail{color:#b00;font-weight:bold}.error{color:#fff;background:#b00;font-weight:bold}
-.not-tested{color:#666}.target{color:#555;font-style:italic}img{max-width:360px;border:1px solid #ddd;margin:2px}code{font-size:90%}"""
-
-
-def write_index(out, outcomes, quick, overrides, total):
-    """``index.html`` and ``index.json``: per figure the verdict, claim table, parameters,
-    wall time, link to the report and figure thumbnails."""
-    from .. import __version__
-
-    meta = {"stzlab_version": __version__, "python": platform.python_version(),
-            "built": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-            "quick": bool(quick), "overrides": overrides, "wall_time": round(total, 2)}
-    data = {"meta": meta, "reports": [o.__dict__ for o in outcomes]}
-    write_text(json.dumps(data, indent=1, default=str, ensure_ascii=False), out / "index.json")
-    figs = out / "figures"
-    reports = [{**o.__dict__, "summary": role_summary(o.claims) if o.claims else "",
-                "figures": [png.name for png in sorted(figs.glob(f"{o.key}_*.png"))],
-                "parameters": ", ".join(f"{k} = {v!r}" for k, v in o.parameters.items() if k != "figures_dir")}
-               for o in outcomes]
-    write_text(_template("index.html.j2").render(css=INDEX_CSS, meta=meta, reports=reports), out / "index.html")

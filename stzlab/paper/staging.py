@@ -81,3 +81,39 @@ def _failed_dir(out):
         n += 1
         path = out / f"failed-{stamp}-{n}"
     return path
+
+
+#: files of a run whose text :func:`scrub` rewrites
+TEXT_SUFFIXES = (".html", ".json", ".ipynb", ".log", ".md", ".txt")
+
+
+def roots(extra=None):
+    """{absolute path: placeholder} that :func:`scrub` replaces: ``extra`` first, then the
+    Python installation (``<python>``), the temporary directory (``<tmp>``) and the home
+    directory (``~``)."""
+    import site
+    import sys
+    import tempfile
+
+    out = {str(pathlib.Path(k).resolve()): v for k, v in (extra or {}).items()}
+    for k in [*site.getsitepackages(), site.getusersitepackages(), sys.prefix, sys.base_prefix]:
+        out.setdefault(str(pathlib.Path(k).resolve()), "<python>")
+    out.setdefault(str(pathlib.Path(tempfile.gettempdir()).resolve()), "<tmp>")
+    out.setdefault(str(pathlib.Path.home().resolve()), "~")
+    return {k: v for k, v in out.items() if k not in ("/", "")}
+
+
+def scrub(stage, extra=None):
+    """Replace every absolute path of :func:`roots` (``extra`` {path: placeholder} first, e.g.
+    the staging directory by ".") in the run's text files: no report names the machine's
+    directories, and the reports can be moved."""
+    pairs = sorted(roots(extra).items(), key=lambda kv: -len(kv[0]))
+    for path in pathlib.Path(stage).rglob("*"):
+        if not path.is_file() or path.suffix not in TEXT_SUFFIXES:
+            continue
+        text = path.read_text(encoding="utf-8", errors="surrogateescape")
+        new = text
+        for root, placeholder in pairs:
+            new = new.replace(root + "/", placeholder + "/").replace(root, placeholder)
+        if new != text:
+            path.write_text(new, encoding="utf-8", errors="surrogateescape")
