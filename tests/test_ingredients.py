@@ -9,6 +9,7 @@ import pytest
 from stzlab.model import steady, stz
 from stzlab.model.params import load_params
 from stzlab.paper import ingredients as I
+from stzlab.paper.reproduce import FIGURES
 
 
 def _steady(params, p=8e6, v=5e-6):
@@ -38,7 +39,7 @@ def test_xi_off_moves_the_steady_state_to_chi_hat_and_r_is_rigid():
 
 
 def test_every_figure_has_a_recorded_ingredient_set():
-    assert set(I.MINIMAL) == {f"fig{k}" for k in range(2, 9)}
+    assert set(I.MINIMAL) == set(FIGURES)
     assert all(set(v) <= set(I.INGREDIENTS) for v in I.MINIMAL.values())
     assert all(I.describe(f).startswith(f) for f in I.MINIMAL)
 

@@ -248,7 +248,7 @@ def parse_assignments(items, option="--param", example="r0=1.55e-3", unique=Fals
 PARAMETER_RANGES = {
     "r": (0.5, 2.5, True),
     "r0": (1e-4, 1e-1, True),
-    "p1": (20.0, 2e5, True),
+    "p1": (100.0, 2e5, True),  # docs/model.md: no measurement bounds xi0 = p1/p; the floor is not lowered for a preset
     "mu1": (0.25, 0.8, False),  # granular friction levels reach 0.7; 0.5 pinned both calibrated presets
     "mu2": (0.02, 0.5, False),  # the glass-bead fits reach 0.25; mu1 - mu2 > 0 bounds it anyway (eq (3))
     "B": (5.0, 100.0, True),

@@ -144,6 +144,8 @@ def meeting_sets(met, files=None, targets=None):
     return out
 
 
+#: a target whose presence says the log has the record's run at 5.81 µm/s
+RECORD_RECURRENCE = "record: recurrence 9.66 s"
 #: the exponent band of the "recurrence ∝ 1/v" prediction (claims.STATED["velocity_exponent"])
 VELOCITY_EXPONENT = (-1.25, -0.75)
 #: predictions on quantities of prediction_log.jsonl.gz: {name: (quantity, test)}
@@ -169,25 +171,32 @@ def _extra_rates(met, root=None):
     return out
 
 
-@functools.cache
-def base_rates(preset, files=None, targets=None):
-    """({target or EXTRA name: share of the target-meeting sets that meet it}, number of
-    target-meeting sets) for ``preset``; empty for a preset calibrated on nothing. A name
-    evaluated on fewer than MIN_SETS of those sets has no base rate (left out)."""
-    met = preset_met(preset, targets)
-    if not met:
-        return {}, 0
+def rates_for(met, files=None, targets=None, root=None):
+    """({target or derived name: share of the logged sets meeting every target in ``met`` that
+    also meet it}, number of such sets); ``root``: the directory of the prediction log
+    (default reports/calibration). A name evaluated on fewer than MIN_SETS of them has no base
+    rate (left out)."""
     files = tuple(str(f) for f in (files or log_files()))
     sets = [s for s in logged_sets(files, _targets_path(targets)) if all(s.misfits.get(n, math.inf) == 0 for n in met)]
     meeting = [s.misfits for s in sets]
     out = {}
     lo, hi = VELOCITY_EXPONENT
-    exps = [s.velocity_exponent for s in sets if "record: recurrence 9.66 s" in s.misfits]
+    exps = [s.velocity_exponent for s in sets if RECORD_RECURRENCE in s.misfits]
     if len(exps) >= MIN_SETS:  # a set whose 5.81 µm/s run has no recurrence fails the prediction
         out["recurrence ~ 1/v"] = sum(math.isfinite(e) and lo <= e <= hi for e in exps) / len(exps)
     for name in sorted({n for m in meeting for n in m}):
         have = [m[name] == 0 for m in meeting if name in m]
         if len(have) >= MIN_SETS:
             out[name] = sum(have) / len(have)
-    out.update(_extra_rates(met))
+    out.update(_extra_rates(met, root))
     return out, len(meeting)
+
+
+@functools.cache
+def base_rates(preset, files=None, targets=None):
+    """:func:`rates_for` the calibration targets ``preset`` meets (:func:`preset_met`);
+    ({}, 0) for a preset calibrated on nothing."""
+    met = preset_met(preset, targets)
+    if not met:
+        return {}, 0
+    return rates_for(met, files, targets)

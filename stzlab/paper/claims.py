@@ -74,7 +74,7 @@ class Claim:
     base_rate: float = None
 
 
-TARGET, PREDICTION = "target", "prediction"
+TARGET, PREDICTION, INFORMATION = "target", "prediction", "information"
 #: the calibration targets of data/paper_claims.toml that the claim tables check
 TARGETS = {
     "stick_slip": "stick-slip at 4-8 MPa",
@@ -141,9 +141,18 @@ def verdict(ok):
     return UNTESTED if ok is None else (PASS if ok else FAIL)
 
 
+def as_shown(claim):
+    """``claim`` as a table shows it: a prediction that does not count and has no base rate (a
+    reference preset's row, a number shown for information, a prediction of a calibrated
+    preset the logs cannot give a base rate for) has the role "information"."""
+    if claim.role == PREDICTION and not claim.counts and claim.base_rate is None:
+        return replace(claim, role=INFORMATION)
+    return claim
+
+
 def claims_frame(claims):
-    """A DataFrame of Claim rows (the notebook's claim table)."""
-    return pd.DataFrame([c.__dict__ for c in claims], columns=list(Claim.__dataclass_fields__))
+    """A DataFrame of Claim rows (the notebook's claim table), roles :func:`as_shown`."""
+    return pd.DataFrame([as_shown(c).__dict__ for c in claims], columns=list(Claim.__dataclass_fields__))
 
 
 def figure_verdict(claims):

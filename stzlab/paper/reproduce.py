@@ -49,6 +49,8 @@ NOTEBOOKS = {
     "fig8": "fig8_recurrence_vs_pressure",
     "p655": "p655_velocity_steps",
 }
+#: the paper's figures among the reports (the one list: tests and docs read it from here)
+FIGURES = tuple(k for k in NOTEBOOKS if k.startswith("fig"))
 CELL_TIMEOUT = 1800  # s per cell; a full-length fit can take minutes
 #: exit status of ``stzlab reproduce``: all ran and every verdict passed / a notebook failed /
 #: all ran but at least one figure's verdict is "fail"
