@@ -101,14 +101,14 @@ def main():
 def write_md(preset, doc, table):
     e = doc["eq10"]
     lines = [f"# What `{preset}` is: eq (10) time scales, regimes, the Figs 6/8 trade-off\n",
-             f"Made by `python benchmarks/preset_regimes.py` ({doc['wall_s']:.0f} s wall, {doc['cpu_s']:.0f} s CPU on the "
-             "shared 2-core machine).\n", "## Eq (10) at 8 MPa\n",
+             (f"Made by `python benchmarks/preset_regimes.py` ({doc['wall_s']:.0f} s wall, {doc['cpu_s']:.0f} s CPU on the "
+             "shared 2-core machine).\n"), "## Eq (10) at 8 MPa\n",
              "| preset | τf = r0 √p [s] | ξ0 = p1/p | (1/τf) / imposed rate |", "|---|---|---|---|"]
     lines += [f"| {n} | {v['tau_f_s']:.3g} | {v['xi0']:.3g} | {v['onset_over_imposed']:.3g} |" for n, v in e.items()]
     op = doc["operating_point"]
-    lines += ["", "## Regime map (σn × v)\n", f"![regime map](preset_regimes.png)\n",
-              f"At 8 MPa, 5 µm/s: regime {op['regime']}, k/k_c = {op['k_over_kc']:.3g} (1 = the linear stability "
-              "boundary; below 1 unstable).\n",
+    lines += ["", "## Regime map (σn × v)\n", "![regime map](preset_regimes.png)\n",
+              (f"At 8 MPa, 5 µm/s: regime {op['regime']}, k/k_c = {op['k_over_kc']:.3g} (1 = the linear stability "
+              "boundary; below 1 unstable).\n"),
               "| σn [MPa] | v [µm/s] | regime | events | recurrence [s] | k/k_c |", "|---|---|---|---|---|---|"]
     lines += [f"| {r.normal_stress:g} | {r.velocity:g} | {r.regime} | {r.n_events} | {r.recurrence:.3g} | {r.k_over_kc:.3g} |"
               for _, r in table.iterrows()]

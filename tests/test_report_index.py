@@ -69,7 +69,7 @@ def test_reports_hide_code_and_link_the_notebook(tmp_path):
 def test_generated_reports_are_not_tracked_and_are_ignored():
     written = ["reports/index.html", "reports/index.json", "reports/figures/fig2_velocity_step.png",
                *(f"reports/{name}.html" for name in reproduce.NOTEBOOKS.values())]
-    tracked = subprocess.run(["git", "ls-files", *written], cwd=ROOT, capture_output=True, text=True).stdout
+    tracked = subprocess.run(["git", "ls-files", *written], cwd=ROOT, capture_output=True, text=True, check=False).stdout
     assert tracked == ""
-    ignored = subprocess.run(["git", "check-ignore", *written], cwd=ROOT, capture_output=True, text=True).stdout
+    ignored = subprocess.run(["git", "check-ignore", *written], cwd=ROOT, capture_output=True, text=True, check=False).stdout
     assert sorted(ignored.split()) == sorted(written)

@@ -4,9 +4,9 @@ import math
 
 import pytest
 
+from stzlab import paper
 from stzlab.model import mapping
 from stzlab.model.params import identifiable_changes, load_params
-from stzlab import paper
 from stzlab.paper import transient_claims as T
 
 P, V = 8e6, 5e-6  # 8 MPa, 5 µm/s [SI]

@@ -4,12 +4,13 @@ The notebooks' source of truth is ``notebooks/<name>.py``, jupytext percent form
 code: linted, diffed, reviewed). ``build(out_dir, quick=False, only=None, overrides=None)``
 reads each with jupytext and executes it with papermill (a fresh kernel per notebook):
 papermill inserts an ``injected-parameters`` cell after the cell tagged ``parameters`` with
-``quick``, ``figures_dir`` and any overrides, and records them in the notebook's metadata
-(read back with the defaults by :func:`parameter_values`). Each executed notebook is written to
-``<out>/logs/<name>.ipynb`` and exported with nbconvert to ``<out>/<name>.html`` (figures
-embedded); ``<out>/index.html`` (jinja2 templates in ``templates/``) lists every figure with its claim table, verdict, parameters,
-wall time and the stzlab version; ``<out>/index.json`` holds the same as data;
-``<out>/logs/<name>.kernel.log`` the kernel's own stderr. A failing notebook is reported with
+``quick``, ``figures_dir`` (``"figures"``: the kernel runs in the staging directory) and any
+overrides, and records them in the notebook's metadata (read back with the defaults by
+:func:`parameter_values`). Each executed notebook is written to ``<out>/logs/<name>.ipynb``
+and exported with nbconvert to ``<out>/<name>.html`` (figures embedded, code cells hidden, a
+link to the executed notebook); :mod:`.index` writes ``<out>/index.html`` and
+``index.json``; ``<out>/logs/<name>.kernel.log`` holds the kernel's own stderr. Absolute
+paths are scrubbed from every text file of the run (:func:`.staging.scrub`). A failing notebook is reported with
 its cell and error and the others still run. The run is written into a staging directory
 and published at the end (:mod:`.staging`): an interrupted run changes nothing, and a run
 with a failed notebook replaces no earlier report. :func:`prepare` checks the selection,
