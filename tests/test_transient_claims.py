@@ -59,7 +59,7 @@ def test_fig2_direct_effect_and_fig3_healing_with_rho_and_not_without():
     assert heal.relaxation.iloc[-1] == pytest.approx(0.09, rel=0.15)
     assert paper.healing_rate(heal) > 0
     direct0, heal0 = out["table1"]
-    assert abs(direct0) < 2e-4  # no visible direct effect without rho
+    assert direct0 < 1e-5  # without rho friction does not first rise with the velocity (A/p ~ 5e-8)
     assert heal0.healing.max() < T.HEALING_RESOLUTION
 
 
