@@ -68,3 +68,15 @@ def test_healing_rate_is_the_slope_per_decade():
 
     heal = pd.DataFrame({"hold": [1.0, 10.0, 100.0], "healing": [1e-4, 3e-4, 5e-4]})
     assert paper.healing_rate(heal) == pytest.approx(2e-4)
+
+
+def test_figs_4_to_8_keep_their_regime_with_rho():
+    """paper-calibrated + rho = 1e-9: steady at 2 MPa, stick-slip at 4-8 MPa, recurrence 10-20 s
+    at 8 MPa (docs/reproduction.md: the regimes do not depend on rho in its working range)."""
+    from stzlab.explore import calibrate
+    from stzlab.paper.protocols import repository_path
+
+    claims = calibrate.load_targets(repository_path("data", "paper_claims.toml"))
+    res = calibrate.evaluate(load_params("paper-calibrated", {"rho": 1e-9}), claims)
+    for name in ("stick-slip at 4-8 MPa", "steady sliding at 2 MPa and below", "recurrence 10-20 s at 8 MPa"):
+        assert res.misfits[name] == 0, name
