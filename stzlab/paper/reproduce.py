@@ -279,9 +279,10 @@ def execute(path, values, output, cwd=None, timeout=CELL_TIMEOUT, kernel_log=Non
 
 
 def export_html(nb, path, source=None):
-    """Self-contained HTML (images embedded) of an executed notebook, written atomically: a
-    scientist's report, code cells hidden, with a first line linking the executed notebook
-    ``source`` (a path relative to the report) that holds the code."""
+    """Self-contained HTML (images embedded) of an executed notebook, written atomically. With
+    ``source`` (the executed notebook's path relative to the report) it is a scientist's
+    report: code cells hidden, a first line linking ``source``, which holds the code; without,
+    the code is shown."""
     import nbformat
     from nbconvert import HTMLExporter
 
@@ -289,8 +290,9 @@ def export_html(nb, path, source=None):
         nb = nbformat.from_dict(nb)
         nb.cells.insert(0, nbformat.v4.new_markdown_cell(
             f"*Code cells are hidden in this report; the notebook with its code and outputs: [{source}]({source}).*"))
-    body, _ = HTMLExporter(embed_images=True, exclude_input=True, exclude_input_prompt=True,
-                           exclude_output_prompt=True).from_notebook_node(nb)
+    hide = bool(source)
+    body, _ = HTMLExporter(embed_images=True, exclude_input=hide, exclude_input_prompt=hide,
+                           exclude_output_prompt=hide).from_notebook_node(nb)
     write_text(body, path)
     return path
 
