@@ -63,7 +63,9 @@ class STZParams:
     eps0: float = _p(1.5, "", "Table 1", "plastic core volume per STZ, in grain volumes")
     epsZ: float = _p(0.5, "", "Table 1", "excess volume per STZ, in grain volumes")
     eps1: float = _p(0.3, "", "Table 1", "effective volume expansion coefficient, eq (9)")
-    rho: float = _p(0.0, "", "eq (A10); 0 = unvibrated (paper)", "vibration noise strength rho")
+    rho: float = _p(0.0, "", "eq (A10); 0 = eq (A11), paper",
+                    "rate of STZ relocation without shear, per STZ time scale; plausible 1e-10 to 3e-9 "
+                    "(gives Figs 2-3, preset table1-rho; docs/reproduction.md)")
     # apparatus and geometry
     r: float = _p(1.0, "", "model.md §2", "stiffness ratio r = k_G / k, eqs (5)-(6)")
     h: float = _p(500.0e-6, "m", "Section 4 text", "shear-zone thickness, gdot = v / h")
@@ -252,7 +254,7 @@ def parse_assignments(items, option="--param", example="r0=1.55e-3", unique=Fals
 PARAMETER_RANGES = {
     "r": (0.5, 2.5, True),
     "r0": (1e-4, 1e-1, True),
-    "p1": (20.0, 2e5, True),
+    "p1": (100.0, 2e5, True),  # docs/model.md: no measurement bounds xi0 = p1/p; the floor is not lowered for a preset
     "mu1": (0.25, 0.8, False),  # granular friction levels reach 0.7; 0.5 pinned both calibrated presets
     "mu2": (0.02, 0.5, False),  # the glass-bead fits reach 0.25; mu1 - mu2 > 0 bounds it anyway (eq (3))
     "B": (5.0, 100.0, True),

@@ -4,12 +4,13 @@ The notebooks' source of truth is ``notebooks/<name>.py``, jupytext percent form
 code: linted, diffed, reviewed). ``build(out_dir, quick=False, only=None, overrides=None)``
 reads each with jupytext and executes it with papermill (a fresh kernel per notebook):
 papermill inserts an ``injected-parameters`` cell after the cell tagged ``parameters`` with
-``quick``, ``figures_dir`` and any overrides, and records them in the notebook's metadata
-(read back with the defaults by :func:`parameter_values`). Each executed notebook is written to
-``<out>/logs/<name>.ipynb`` and exported with nbconvert to ``<out>/<name>.html`` (figures
-embedded); ``<out>/index.html`` (jinja2 templates in ``templates/``) lists every figure with its claim table, verdict, parameters,
-wall time and the stzlab version; ``<out>/index.json`` holds the same as data;
-``<out>/logs/<name>.kernel.log`` the kernel's own stderr. A failing notebook is reported with
+``quick``, ``figures_dir`` (``"figures"``: the kernel runs in the staging directory) and any
+overrides, and records them in the notebook's metadata (read back with the defaults by
+:func:`parameter_values`). Each executed notebook is written to ``<out>/logs/<name>.ipynb``
+and exported with nbconvert to ``<out>/<name>.html`` (figures embedded, code cells hidden, a
+link to the executed notebook); :mod:`.index` writes ``<out>/index.html`` and
+``index.json``; ``<out>/logs/<name>.kernel.log`` holds the kernel's own stderr. Absolute
+paths are scrubbed from every text file of the run (:func:`.staging.scrub`). A failing notebook is reported with
 its cell and error and the others still run. The run is written into a staging directory
 and published at the end (:mod:`.staging`): an interrupted run changes nothing, and a run
 with a failed notebook replaces no earlier report. :func:`prepare` checks the selection,
@@ -22,11 +23,8 @@ per finished notebook.
 """
 
 import ast
-import datetime
-import functools
 import json
 import pathlib
-import platform
 import sys
 import time
 from dataclasses import dataclass, field
@@ -36,6 +34,7 @@ from ..explore.progress import progress
 from ..data.writers import write_text
 from ..model.params import PRESET_DIR, load_params
 from . import staging
+from .index import claims_html, role_summary, summary_line, write_index  # noqa: F401  (re-exported)
 
 CLAIMS_MIME = "application/vnd.stzlab.claims+json"
 KERNELSPEC = {"name": "python3", "display_name": "Python 3", "language": "python"}
@@ -51,6 +50,8 @@ NOTEBOOKS = {
     "fig8": "fig8_recurrence_vs_pressure",
     "p655": "p655_velocity_steps",
 }
+#: the paper's figures among the reports (the one list: tests and docs read it from here)
+FIGURES = tuple(k for k in NOTEBOOKS if k.startswith("fig"))
 CELL_TIMEOUT = 1800  # s per cell; a full-length fit can take minutes
 #: exit status of ``stzlab reproduce``: all ran and every verdict passed / a notebook failed /
 #: all ran but at least one figure's verdict is "fail"
@@ -201,34 +202,6 @@ def _number(v):
     return v if v == v and abs(v) != float("inf") else None
 
 
-def claims_html(data):
-    """An HTML table of claim rows with the figure verdict: each row's role (target: the preset
-    was calibrated on it, shown but not counted; prediction: counted), and the count of both."""
-    return _template("claims.html.j2").render(verdict=data["verdict"], figure=data["figure"],
-                                              claims=data["claims"], summary=role_summary(data["claims"]))
-
-
-@functools.cache
-def _template(name):
-    """The jinja2 template ``templates/<name>`` (package data), HTML-escaping every value."""
-    import jinja2
-
-    env = jinja2.Environment(loader=jinja2.PackageLoader("stzlab.paper", "templates"), autoescape=True,
-                             keep_trailing_newline=True)
-    env.filters["css"] = lambda v: str(v).replace(" ", "-")  # a verdict as a CSS class
-    return env.get_template(name)
-
-
-def role_summary(claims):
-    """'predictions: 3 of 4 pass; targets (not counted): 2 of 2 pass' over counted rows."""
-    parts = []
-    for role, label in (("prediction", "predictions"), ("target", "targets (not counted)")):
-        rows = [r for r in claims if r.get("counts", True) and r.get("role", "prediction") == role
-                and r["verdict"] != "not tested"]
-        parts.append(f"{label}: {sum(r['verdict'] == 'pass' for r in rows)} of {len(rows)} pass")
-    return "; ".join(parts)
-
-
 # --- building -------------------------------------------------------------------------------
 @dataclass
 class Outcome:
@@ -314,11 +287,21 @@ def execute(path, values, output, cwd=None, timeout=CELL_TIMEOUT, kernel_log=Non
     return done, None
 
 
-def export_html(nb, path):
-    """Self-contained HTML (images embedded) of an executed notebook, written atomically."""
+def export_html(nb, path, source=None):
+    """Self-contained HTML (images embedded) of an executed notebook, written atomically. With
+    ``source`` (the executed notebook's path relative to the report) it is a scientist's
+    report: code cells hidden, a first line linking ``source``, which holds the code; without,
+    the code is shown."""
+    import nbformat
     from nbconvert import HTMLExporter
 
-    body, _ = HTMLExporter(embed_images=True).from_notebook_node(nb)
+    if source:
+        nb = nbformat.from_dict(nb)
+        nb.cells.insert(0, nbformat.v4.new_markdown_cell(
+            f"*Code cells are hidden in this report; the notebook with its code and outputs: [{source}]({source}).*"))
+    hide = bool(source)
+    body, _ = HTMLExporter(embed_images=True, exclude_input=hide, exclude_input_prompt=hide,
+                           exclude_output_prompt=hide).from_notebook_node(nb)
     write_text(body, path)
     return path
 
@@ -334,7 +317,8 @@ def run_notebook(key, name, nb_dir, out, values):
     try:
         if not path.is_file():
             raise FileNotFoundError(f"{path} not found")
-        nb, exc = execute(path, values, out / "logs" / f"{name}.ipynb", kernel_log=out / "logs" / f"{name}.kernel.log")
+        nb, exc = execute(path, values, out / "logs" / f"{name}.ipynb", cwd=out,
+                          kernel_log=out / "logs" / f"{name}.kernel.log")
         oc.parameters = parameter_values(nb)
         if exc is not None:
             oc.status, oc.cell, oc.error = "error", exc.cell_index, error_text(exc)
@@ -346,7 +330,7 @@ def run_notebook(key, name, nb_dir, out, values):
         if oc.status == "error":
             oc.verdict = "error"
         oc.report = f"{name}.html"
-        export_html(nb, out / oc.report)
+        export_html(nb, out / oc.report, source=f"logs/{name}.ipynb")
     except (ParameterError, OSError, nbformat.ValidationError, RuntimeError) as exc:
         oc.status, oc.verdict, oc.error = "error", "error", f"{type(exc).__name__}: {exc}"
     oc.wall_time = time.perf_counter() - t0
@@ -372,14 +356,16 @@ def build(out_dir, quick=False, only=None, overrides=None, nb_dir=None, stream=N
         figs = stage / "figures"
         figs.mkdir()
         (stage / "logs").mkdir()
-        values = {"quick": bool(quick), "figures_dir": str(figs.resolve()), **(overrides or {})}
+        values = {"quick": bool(quick), "figures_dir": "figures", **(overrides or {})}  # relative: cwd = stage
         outcomes, total = _run_all(chosen, nb_dir, stage, values, stream)
         write_index(stage, outcomes, quick, overrides or {}, total)
+        staging.scrub(stage, {stage: ".", nb_dir.resolve().parent: "<repository>"})
         where = staging.publish(stage, out, complete=all(o.status == "ok" for o in outcomes))
     finally:
         staging.discard(stage)
-    kept = "" if where == out else f"; a notebook failed, earlier reports in {out} left as they were"
-    print(f"reports in {where}/index.html ({total:.1f} s){kept}", file=stream, flush=True)
+    kept = "" if where == out else f" (a notebook failed: earlier reports in {out} left as they were)"
+    print(f"{total:.1f} s{kept}", file=stream, flush=True)
+    print(summary_line(outcomes, where), file=stream, flush=True)
     return outcomes
 
 
@@ -408,28 +394,3 @@ def exit_status(outcomes, strict=False):
     if strict and any(o.verdict == "fail" for o in outcomes):
         return EXIT_CLAIM_FAILED
     return EXIT_OK
-
-
-INDEX_CSS = """body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}
-table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #bbb;padding:3px 6px;
-font-size:90%;vertical-align:top}th{background:#eee}.pass{color:#070;font-weight:bold}
-.fail{color:#b00;font-weight:bold}.error{color:#fff;background:#b00;font-weight:bold}
-.not-tested{color:#666}.target{color:#555;font-style:italic}img{max-width:360px;border:1px solid #ddd;margin:2px}code{font-size:90%}"""
-
-
-def write_index(out, outcomes, quick, overrides, total):
-    """``index.html`` and ``index.json``: per figure the verdict, claim table, parameters,
-    wall time, link to the report and figure thumbnails."""
-    from .. import __version__
-
-    meta = {"stzlab_version": __version__, "python": platform.python_version(),
-            "built": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-            "quick": bool(quick), "overrides": overrides, "wall_time": round(total, 2)}
-    data = {"meta": meta, "reports": [o.__dict__ for o in outcomes]}
-    write_text(json.dumps(data, indent=1, default=str, ensure_ascii=False), out / "index.json")
-    figs = out / "figures"
-    reports = [{**o.__dict__, "summary": role_summary(o.claims) if o.claims else "",
-                "figures": [png.name for png in sorted(figs.glob(f"{o.key}_*.png"))],
-                "parameters": ", ".join(f"{k} = {v!r}" for k, v in o.parameters.items() if k != "figures_dir")}
-               for o in outcomes]
-    write_text(_template("index.html.j2").render(css=INDEX_CSS, meta=meta, reports=reports), out / "index.html")
