@@ -8,7 +8,7 @@ import nbformat
 from stzlab.paper import index as IX
 from stzlab.paper import reproduce, staging
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def _row(verdict, role="prediction", counts=True, claim="c"):
