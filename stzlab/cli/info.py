@@ -43,13 +43,11 @@ def describe(table):
 
 def header_names(path):
     """Column names of a text or Parquet table's header (None for other formats)."""
-    from ..data import format_of, text
+    from ..data import format_of, parquet, text
 
     fmt = format_of(path)
     if fmt == "parquet":
-        import pyarrow.parquet as pq
-
-        return list(pq.ParquetFile(path).schema_arrow.names)
+        return parquet.column_names(path)
     if fmt != "text":
         return None
     head = [line for line in text.read_head(path, 101) if line.strip() and not line.lstrip().startswith("#")]

@@ -11,6 +11,7 @@ hold it. ``apply_map`` applies a user's column map to a table already read.
 """
 
 import re
+from collections import Counter
 
 import numpy as np
 
@@ -259,7 +260,8 @@ def header_names(raw, mapping=None):
     for role in sorted(set(_WEAK.values()) - set(names) - set(mapping)):
         notes += _weak_role(role, raw, split, names, mapped)
     plain = [sanitise(base) if unit else sanitise(r) for (base, unit), r in zip(split, raw)]
-    clash = {p for p in plain if plain.count(p) > 1}
+    counts = Counter(plain)  # linear: a header of many repeated names costs what a plain one does
+    clash = {p for p, n in counts.items() if n > 1}
     names = [n if n is not None else (sanitise(r) if p in clash else p)
              for n, p, r in zip(names, plain, raw)]
     exact = {str(n).strip() for n in raw} & set(COLUMNS)  # as canonical_names: lp_disp beats LP_disp

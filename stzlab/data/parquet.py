@@ -60,16 +60,35 @@ def _finish(table, stored, path, digest, require, before=None, first_row=0):
                        units=units, warnings=warnings, extra=extra)
 
 
-def read(path, require=("time",)):
-    """Read a Parquet table (stzlab metadata restored into ``attrs``)."""
+def _unreadable(path, exc):
+    """The one DataError for a Parquet file pyarrow cannot open or decode (corrupt, truncated)."""
+    return DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}")
+
+
+def open_file(path, **options):
+    """``pyarrow.parquet.ParquetFile`` of ``path`` (``options`` passed on); DataError when
+    the file is corrupt or truncated: what every Parquet reading goes through."""
     import pyarrow.parquet as pq
 
+    try:
+        return pq.ParquetFile(path, **options)
+    except Exception as exc:  # pyarrow raises its own ArrowInvalid/OSError family
+        raise _unreadable(path, exc) from None
+
+
+def column_names(path):
+    """The column names of a Parquet file's schema (DataError when it cannot be opened)."""
+    return list(open_file(path).schema_arrow.names)
+
+
+def read(path, require=("time",)):
+    """Read a Parquet table (stzlab metadata restored into ``attrs``)."""
+    handle = open_file(path)
     digest = meta.Digest(path)
     try:
-        handle = pq.ParquetFile(path)
         arrow = handle.read()
     except Exception as exc:  # pyarrow raises its own ArrowInvalid/OSError family
-        raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
+        raise _unreadable(path, exc) from None
     stored = _stored_attrs(handle, path)
     return meta.require_rows(_finish(arrow.to_pandas(), stored, path, digest, require), path)
 
@@ -78,25 +97,33 @@ def iter_chunks(path, rows, require=("time",), names=None):
     """Yield the table in record batches of at most ``rows`` rows (``attrs["chunk"]``);
     ``names``: the columns to decode and return (None: all; names the file lacks are
     ignored)."""
-    import pyarrow.parquet as pq
-
+    # no pre-buffering (it keeps every batch); column chunks streamed through 1 MiB
+    # buffers, so a huge row group is never held whole (36 M rows in one: 594 -> 144 MB)
+    handle = open_file(path, pre_buffer=False, buffer_size=1 << 20)
     digest = meta.Digest(path)
-    try:
-        # no pre-buffering (it keeps every batch); column chunks streamed through 1 MiB
-        # buffers, so a huge row group is never held whole (36 M rows in one: 594 -> 144 MB)
-        handle = pq.ParquetFile(path, pre_buffer=False, buffer_size=1 << 20)
-    except Exception as exc:
-        raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
     stored = _stored_attrs(handle, path)
     first, before = 0, None
     present = None if names is None else [c for c in handle.schema_arrow.names if c in names]
-    for batch in handle.iter_batches(batch_size=int(rows), columns=present):
+    for batch in _batches(handle, path, int(rows), present):
         chunk = _finish(batch.to_pandas(), stored, path, digest, require, before, first)
         chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
         first += len(chunk)
         if len(chunk) and "time" in chunk:
             before = float(chunk["time"].iloc[-1])
         yield chunk
+
+
+def _batches(handle, path, rows, columns):
+    """Record batches of ``handle``; a batch pyarrow cannot decode is a DataError."""
+    batches = handle.iter_batches(batch_size=rows, columns=columns)
+    while True:
+        try:
+            batch = next(batches)
+        except StopIteration:
+            return
+        except Exception as exc:  # a truncated or corrupt column chunk
+            raise _unreadable(path, exc) from None
+        yield batch
 
 
 FORMAT = Format(NAME, "a Parquet table", read, iter_chunks, probe=lambda head: sniff(head.data),

@@ -9,12 +9,14 @@ the file is opened read-only, and its sha256 is that of the file as it is on dis
 """
 
 import contextlib
+import errno
+import functools
 import gzip
 import io
 import os
 
 GZIP_MAGIC = b"\x1f\x8b"
-_BLOCK = 1 << 20
+_BLOCK = 1 << 23
 _TEXT_CONTROL = set(b"\t\n\r\f\v")
 
 
@@ -33,23 +35,52 @@ def gunzipped_head(path, size):
 
 def nul_padding_start(path):
     """Offset of the trailing run of NUL bytes that ends the file, or None when the last byte
-    is not NUL. Reads the file backwards in 1 MiB blocks, so the padding alone is read."""
-    size = os.path.getsize(path)
-    end = size
+    is not NUL. Only the end of the file is read: a sparse file's trailing hole (found with
+    ``SEEK_DATA``/``SEEK_HOLE``, no bytes read) is padding outright, and the rest is read
+    backwards in 8 MiB blocks compared whole against zeros, so a 2 GB preallocated log costs
+    milliseconds. Cached per file state (path, inode, size, mtime): the sniffer, the header
+    reader and the parser ask for it in one read."""
+    st = os.stat(path)
+    return _padding_start(os.fspath(path), st.st_ino, st.st_size, st.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=32)
+def _padding_start(path, _inode, size, _mtime):
     with open(path, "rb") as handle:
-        if size:
-            handle.seek(size - 1)
-            if handle.read(1) != b"\0":  # the usual case, from the last byte alone
-                return None
+        if not size:
+            return None
+        handle.seek(size - 1)
+        if handle.read(1) != b"\0":  # the usual case, from the last byte alone
+            return None
+        end = _last_data_end(handle.fileno(), size)
+        zeros = bytes(_BLOCK)
         while end > 0:
             start = max(0, end - _BLOCK)
             handle.seek(start)
-            block = handle.read(end - start).rstrip(b"\0")
-            if block:
-                end = start + len(block)
+            block = handle.read(end - start)
+            if block != zeros[: len(block)]:  # memcmp: the one block holding text is stripped
+                end = start + len(block.rstrip(b"\0"))
                 break
             end = start
     return None if end == size else end
+
+
+def _last_data_end(fd, size):
+    """End of the file's last data extent (``size`` when the system cannot say): what lies
+    beyond it is a hole, read as NUL bytes without being stored."""
+    if not hasattr(os, "SEEK_DATA"):
+        return size
+    end = 0
+    try:
+        pos = 0
+        for _ in range(1 << 16):  # a fragmented file's extents, bounded
+            pos = os.lseek(fd, pos, os.SEEK_DATA)
+            end = pos = os.lseek(fd, pos, os.SEEK_HOLE)
+            if pos >= size:
+                return size
+        return size
+    except OSError as exc:  # ENXIO: no data after pos, the file ends in a hole at ``end``
+        return end if exc.errno == errno.ENXIO else size
 
 
 def looks_like_text(head):

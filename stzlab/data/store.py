@@ -26,15 +26,11 @@ class ParquetStore:
 
     def __init__(self, path, names, columns=None):
         import pyarrow as pa
-        import pyarrow.parquet as pq
 
-        from .parquet import _stored_attrs
+        from .parquet import _stored_attrs, open_file
 
         self.path = os.fspath(path)
-        try:
-            handle = pq.ParquetFile(self.path, pre_buffer=False)
-        except Exception as exc:
-            raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
+        handle = open_file(self.path, pre_buffer=False)
         meta = handle.metadata
         sizes = [meta.row_group(i).num_rows for i in range(meta.num_row_groups)]
         self.starts = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)

@@ -32,18 +32,49 @@ _SEPARATORS = {"\t": ("tab", "\t"), ",": ("comma", ","), ";": ("semicolon", ";")
 
 
 def read_head(path, lines):
-    """The first ``lines`` lines of a text file (decoded, newline and a leading UTF-8 byte-order
-    mark stripped; a gzip file decompressed, NUL padding ignored: ``stzlab.data.source``)."""
+    """The first ``lines`` lines of a text file (decoded, a leading UTF-8 byte-order mark
+    stripped; a gzip file decompressed, NUL padding ignored: ``stzlab.data.source``). Lines
+    end at LF, CR LF or a lone CR (pandas' C parser splits the data the same way). A line
+    longer than ``MAX_LINE_BYTES`` is refused (a one-line file of millions of fields is no
+    record's header), so the cost is bounded whatever the file."""
     out = []
     with source.opened(path) as src, _binary(src) as handle:
-        for _ in range(lines):
-            raw = handle.readline()
-            if not raw:
+        for raw in _lines(handle, path):
+            out.append(_decode(raw).rstrip("\0"))
+            if len(out) == lines:
                 break
-            out.append(_decode(raw).rstrip("\r\n").rstrip("\0"))
     if out:
         out[0] = out[0].removeprefix("\ufeff")
     return out
+
+
+MAX_LINE_BYTES = 1 << 20  # a header line of a record: 1000 columns of 1 KiB names at most
+MAX_COLUMNS = 1000  # columns of a record's header row (a lab log has tens)
+_LINE_END = re.compile(rb"\r\n|\r|\n")
+
+
+def _lines(handle, path):
+    """The lines (bytes, line ends removed) of a binary ``handle``, read in 64 KiB blocks;
+    DataError for a line longer than MAX_LINE_BYTES."""
+    buf, number = b"", 0
+    while True:
+        block = handle.read(1 << 16)
+        buf += block
+        pos = 0
+        for m in _LINE_END.finditer(buf):
+            if m.group() == b"\r" and m.end() == len(buf) and block:
+                break  # a CR ending the block may be the first half of CR LF
+            number += 1
+            yield buf[pos:m.start()]
+            pos = m.end()
+        buf = buf[pos:]
+        if len(buf) > MAX_LINE_BYTES:
+            raise DataError(f"{path}, line {number + 1}: longer than {MAX_LINE_BYTES} bytes with no "
+                            f"line end; not a table's header (a one-line file?)")
+        if not block:
+            if buf:
+                yield buf
+            return
 
 
 def _binary(src):
@@ -108,6 +139,10 @@ def _parse_error(path, names, kwargs, exc):
     if isinstance(exc, DataError):
         return exc
     if isinstance(exc, pd.errors.ParserError):
+        m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
+        if m:  # pandas counts file lines, skipped header lines included
+            return DataError(f"{path}, line {m.group(2)}: {m.group(3)} fields where the header has "
+                             f"{m.group(1)} ({names}); every row needs one field per column")
         return DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: "
                          f"{names})")
     _raise_non_numeric(path, names, kwargs)
@@ -235,6 +270,10 @@ def layout(path, columns=None):
         raise DataError(f"{path}: empty file; expected a header row of column names")
     label, sep = separator(head[0])
     raw = split(head[0], sep)
+    if len(raw) > MAX_COLUMNS:
+        raise DataError(f"{path}, line {len(comments) + 1}: the header row has {len(raw)} fields; a "
+                        f"record has at most {MAX_COLUMNS} columns (a one-line file, or the wrong "
+                        f"separator?)")
     while len(raw) > 1 and raw[-1] == "" and raw[-2] != "":  # a separator ending the header line
         raw.pop()
     data_fields = split(head[1], sep) if len(head) > 1 else []
