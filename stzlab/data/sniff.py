@@ -1,5 +1,7 @@
 """Which reader a file needs, decided from its content (never from its name).
 
+Text in UTF-16 or UTF-32 (a byte-order mark, or a NUL in every other byte) is refused
+with the conversion command: its NUL bytes would make it pass for a binary file.
 A gzip file (magic bytes 1f 8b) holding text is read decompressed (``stzlab.data.source``);
 one holding binary data must be decompressed first. The first 4 KiB (decompressed) then go
 to each registered format's probe in its order (``stzlab.data.registry``); the first that
@@ -27,6 +29,7 @@ def sniff_format(path):
         raise DataError(f"{path}: empty file (0 bytes); expected {registry.detectable()}")
     gzipped = data[:2] == source.GZIP_MAGIC
     head = registry.Head(str(path), _gunzipped(path) if gzipped else data, gzipped)
+    source.refuse_wide(path, head.data)  # UTF-16 text is no look binary
     for fmt in registry.probing():
         if fmt.probe(head):
             return fmt.name

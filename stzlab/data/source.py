@@ -83,6 +83,37 @@ def _last_data_end(fd, size):
         return end if exc.errno == errno.ENXIO else size
 
 
+_BOMS = ((b"\xff\xfe\0\0", "UTF-32LE"), (b"\0\0\xfe\xff", "UTF-32BE"),
+         (b"\xff\xfe", "UTF-16LE"), (b"\xfe\xff", "UTF-16BE"))
+
+
+def wide_encoding(head):
+    """"UTF-16LE" (or -BE, UTF-32LE/BE) when the first bytes ``head`` are text in a wide
+    encoding: a byte-order mark, or (UTF-16 without one) a NUL in every other byte of the
+    first 256 and none between; else None. Such text would pass for a binary file."""
+    for bom, name in _BOMS:
+        if head.startswith(bom):
+            return name
+    sample = head[:256]
+    if len(sample) < 8:
+        return None
+    even, odd = sample[0::2], sample[1::2]
+    for zeros, text, name in ((odd, even, "UTF-16LE"), (even, odd, "UTF-16BE")):
+        if zeros.count(0) >= 0.9 * len(zeros) and 0 not in text:
+            return name
+    return None
+
+
+def refuse_wide(path, head):
+    """DataError (one line, with the conversion command) when ``head`` is wide-encoded text."""
+    from ..errors import DataError
+
+    name = wide_encoding(head)
+    if name is not None:
+        raise DataError(f"{path}: {name} text; stzlab reads UTF-8 or Latin-1 text, convert it first "
+                        f"(iconv -f {name} -t UTF-8 FILE > FILE.utf8.csv)")
+
+
 def looks_like_text(head):
     """True when the bytes ``head`` (before any NUL) are lines of text: at least one newline
     and no control byte other than tab, CR, LF, FF, VT."""

@@ -59,10 +59,10 @@ class ParquetStore:
         return state
 
     def read(self, names, start, stop):
-        import pyarrow.parquet as pq
+        from .parquet import _unreadable, open_file
 
         if self._handle is None:
-            self._handle = pq.ParquetFile(self.path, pre_buffer=False)
+            self._handle = open_file(self.path, pre_buffer=False)
         names = [n for n in names if n in self.names]
         first = int(np.searchsorted(self.starts, start, side="right")) - 1
         last = int(np.searchsorted(self.starts, stop, side="left"))
@@ -70,7 +70,10 @@ class ParquetStore:
         offset = start - int(self.starts[first])
         out = {}
         for name in names:  # one column at a time: arrow's buffers and the copy of one only
-            column = self._handle.read_row_groups(groups, columns=[self._source[name]]).column(0)
+            try:
+                column = self._handle.read_row_groups(groups, columns=[self._source[name]]).column(0)
+            except Exception as exc:  # a corrupt or truncated column chunk
+                raise _unreadable(self.path, exc) from None
             try:
                 values = column.to_numpy().astype(float, copy=False)
             except (TypeError, ValueError, ArrowError):

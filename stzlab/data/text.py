@@ -39,6 +39,7 @@ def read_head(path, lines):
     record's header), so the cost is bounded whatever the file."""
     out = []
     with source.opened(path) as src, _binary(src) as handle:
+        source.refuse_wide(path, handle.peek(256)[:256] if hasattr(handle, "peek") else b"")
         for raw in _lines(handle, path):
             out.append(_decode(raw).rstrip("\0"))
             if len(out) == lines:
