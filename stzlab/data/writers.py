@@ -293,15 +293,40 @@ def write_json(obj, path):
     return write_text(json.dumps(obj, indent=2, default=float) + "\n", path)
 
 
+#: first characters that make a spreadsheet read a cell as a formula (OWASP, "CSV Injection")
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def neutralised(cell):
+    """``cell`` as text safe to open in a spreadsheet: one beginning with = + - @, a tab or a
+    CR gets a leading ``'`` (OWASP's advice), so ``=1+2`` or ``@SUM(A1)`` stays text. A
+    number (``-1.5``) and the lone ``-`` of "no unit" are left as they are."""
+    text = str(cell)
+    if not text.startswith(FORMULA_START) or text == "-":
+        return text
+    try:
+        float(text)
+    except ValueError:
+        return "'" + text
+    return text
+
+
 def _write_csv(table, tmp, float_format, units_row):
+    """Names row (and units row) through ``csv`` (quoted where needed), every text cell
+    neutralised (:func:`neutralised`), numbers as ``float_format``."""
+    import csv
+
+    units = table.attrs.get("units", {})
+    text = [c for c in table.columns if table[c].dtype == object or str(table[c].dtype) in ("string", "category")]
+    if text:
+        table = table.assign(**{c: table[c].map(lambda v: v if v is None or v != v else neutralised(v))
+                                for c in text})
     with open(tmp, "w", newline="", encoding="utf-8") as handle:
+        rows = csv.writer(handle, lineterminator="\n")
+        rows.writerow([neutralised(c) for c in table.columns])
         if units_row:
-            units = table.attrs.get("units", {})
-            handle.write(",".join(str(c) for c in table.columns) + "\n")
-            handle.write(",".join(units.get(c, "") or "-" for c in table.columns) + "\n")
-            table.to_csv(handle, index=False, header=False, float_format=float_format)
-        else:
-            table.to_csv(handle, index=False, float_format=float_format)
+            rows.writerow([neutralised(units.get(c, "") or "-") for c in table.columns])
+        table.to_csv(handle, index=False, header=False, float_format=float_format)
 
 
 def _write_parquet(table, tmp):
