@@ -63,8 +63,8 @@ def test_a_registered_format_is_sniffed_and_read(toy):
 
 def test_a_registered_format_takes_a_column_map_and_is_spilled(toy):
     path, time = toy
-    mapped = data.read(path, columns="friction=shear_stress")  # column_map="apply": renamed after reading
-    np.testing.assert_allclose(mapped["friction"], 2 * time + 1)
+    mapped = data.read(path, columns="mu=shear_stress")  # column_map="apply": renamed after reading
+    np.testing.assert_allclose(mapped["mu"], 2 * time + 1)
     with open_store(path, ("time", "shear_stress")) as store:
         assert isinstance(store, SpilledStore)
         got = store.read(["shear_stress"], 2, 5)["shear_stress"]

@@ -6,6 +6,8 @@ about the file (separators, optional units row, checks) is as for reduced tables
 """
 
 from ..errors import DataError
+from ..units import COLUMNS
+from . import columns as cols
 from . import text
 from .registry import Format
 
@@ -13,24 +15,48 @@ NAME = "generic"
 
 
 def parse_map(spec):
-    """{table name: file column} from 'name=column,name=column' (or a dict, returned as
-    a dict). Raises DataError for an entry without '=' or a name given twice."""
+    """{role: file column} from 'role=column,role=column' (or a dict). Raises DataError for
+    an entry without '=', a role given twice, a name that is not a role
+    (``stzlab.units.COLUMNS``; the message lists them and suggests the nearest) and one
+    file column given for two roles."""
     if isinstance(spec, dict):
-        return dict(spec)
+        items = [(str(k).strip(), str(v).strip()) for k, v in spec.items()]
+    else:
+        items = []
+        for item in filter(None, (s.strip() for s in str(spec).split(","))):
+            target, eq, source = item.partition("=")
+            if not eq or not target.strip() or not source.strip():
+                raise DataError(f"column map entry {item!r} is not ROLE=COLUMN "
+                                f"(e.g. time=t_s,shear_stress=tau_MPa)")
+            items.append((target.strip(), source.strip()))
     mapping = {}
-    for item in filter(None, (s.strip() for s in str(spec).split(","))):
-        target, eq, source = item.partition("=")
-        target, source = target.strip(), source.strip()
-        if not eq or not target or not source:
-            raise DataError(f"column map entry {item!r} is not NAME=COLUMN "
-                            f"(e.g. time=t_s,shear_stress=tau_MPa)")
+    for target, source in items:
+        check_role(target)
         if target in mapping:
             raise DataError(f"column map gives {target!r} twice ({mapping[target]!r} and "
-                            f"{source!r}); give each name once")
+                            f"{source!r}); give each role once")
+        twice = [t for t, s in mapping.items() if s.casefold() == source.casefold()]
+        if twice:
+            raise DataError(f"column map gives the file column {source!r} for two roles "
+                            f"({twice[0]!r} and {target!r}); one column holds one role")
         mapping[target] = source
     if not mapping:
-        raise DataError(f"column map {spec!r} is empty; expected NAME=COLUMN,...")
+        raise DataError(f"column map {spec!r} is empty; expected ROLE=COLUMN,...")
     return mapping
+
+
+def check_role(name):
+    """Raise DataError unless ``name`` is a role (a canonical column, ``units.COLUMNS``):
+    the message lists the roles and names the nearest (an alias's role, else the closest
+    spelling), so a typo never becomes a new column."""
+    import difflib
+
+    if name in COLUMNS:
+        return
+    alias = cols.ALIASES.get(cols.squash(name))
+    near = [alias] if alias else difflib.get_close_matches(cols.sanitise(name), list(COLUMNS), n=1, cutoff=0.6)
+    hint = f"did you mean {near[0]!r}? " if near else ""
+    raise DataError(f"column map: {name!r} is not a role; {hint}roles: {', '.join(COLUMNS)}")
 
 
 def read(path, columns, require=("time",)):
