@@ -297,6 +297,7 @@ def layout(path, columns=None):
     nheader = 2 if units_row else 1
     row = split(head[1], sep) if units_row else []
     row += [""] * (len(names) - len(row))
+    _check_unit_agreement(raw, row if units_row else [], named_units, path)
     # a units row wins over the unit in a name; an empty cell takes the name's
     stored = {n: (r if units_row and r else u) for n, r, u in zip(names, row, named_units)
               if (units_row and r) or u}
@@ -306,6 +307,19 @@ def layout(path, columns=None):
             "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
                        + (", unnamed index column" if index else ""),
             "index": index}
+
+
+def _check_unit_agreement(raw, row, named, path):
+    """Refuse a column whose name carries one unit (``Time [ms]``) over a units row naming
+    another (``s``): either could be right and they differ by a factor, so nothing is
+    guessed. A units cell stzlab does not know, or ``-``, ``.`` or empty, claims nothing."""
+    for name, written, in_name in zip(raw, row, named):
+        written = written.strip()
+        if not in_name or written in ("", "-", ".") or not cols.is_unit(written):
+            continue
+        if cols.normalise_unit(written) != cols.normalise_unit(in_name):
+            raise DataError(f"{path}: column {name.strip()!r} names the unit {in_name!r} but the units "
+                            f"row gives {written!r}; make them agree (rename the column or fix the row)")
 
 
 class Origin(NamedTuple):
