@@ -186,7 +186,7 @@ def test_header_only_or_all_zero_file_has_no_data_rows(tmp_path):
 def test_missing_required_column(tmp_path):
     path = write_text(tmp_path / "m.csv", ["LP_disp", "mu"], [[1.0, 2.0]])
     with pytest.raises(DataError, match=r"missing required column\(s\) \['time'\]; the file has "
-                                        r"\['lp_disp', 'mu'\]"):
+                                        r"\['LP_disp', 'mu'\]"):
         io.read(path)
 
 
@@ -214,8 +214,8 @@ def test_nan_or_empty_cell(tmp_path, body):
 
 def test_too_many_fields(tmp_path):
     (tmp_path / "f.csv").write_text("Time,mu\n1,0.5\n2,0.5,9\n")
-    with pytest.raises(DataError, match=r"f.csv: .*Expected 2 fields in line 3, saw 3.*"
-                                        r"expected 2 fields per row"):
+    with pytest.raises(DataError, match=r"f.csv, line 3: 3 fields where the header has 2 "
+                                        r"\(\['time', 'mu'\]\)"):
         io.read(tmp_path / "f.csv")
 
 

@@ -300,6 +300,32 @@ def _weak_role(role, raw, split, names, mapped):
             f"(name one: --columns {role}=NAME)"]
 
 
+def unread_unit(name):
+    """The unit text of a header name that reads as a role with a unit stzlab does not
+    understand (``Time(h)`` -> "h", ``Shear_stress_psi`` -> "psi"), else None."""
+    text = str(name).strip()
+    if split_unit(text)[1]:
+        return None  # a unit stzlab knows
+    m = _BRACKETED.match(text)
+    if m:
+        unit = m.group("p") if m.group("p") is not None else m.group("b")
+        return unit.strip() if unit.strip() and _alias(m.group("base")) else None
+    base, sep, tail = text.rpartition("_")
+    return tail if sep and tail and base.strip("_ ") and _alias(base) and squash(text) not in ALIASES else None
+
+
+def describe_header(raw, names):
+    """How a missing-column message shows a text header's columns: the raw names, a name
+    whose unit was not understood said so, a renamed one with its table name."""
+    out = []
+    for r, n in zip(raw, names):
+        r = str(r).strip()
+        unit = unread_unit(r) if n not in COLUMNS else None
+        out.append(f"{r} (unit {unit!r} not understood)" if unit else r if sanitise(r) == n or r == n
+                   else f"{r} (read as {n})")
+    return out
+
+
 def _alias(base):
     """Canonical column of a base name through the aliases (and unit suffixes), or None."""
     key = squash(base)

@@ -26,7 +26,7 @@ def parse_map(spec):
         for item in filter(None, (s.strip() for s in str(spec).split(","))):
             target, eq, source = item.partition("=")
             if not eq or not target.strip() or not source.strip():
-                raise DataError(f"column map entry {item!r} is not ROLE=COLUMN "
+                raise DataError(f"column map entry {item!r} is not NAME=COLUMN "
                                 f"(e.g. time=t_s,shear_stress=tau_MPa)")
             items.append((target.strip(), source.strip()))
     mapping = {}
@@ -34,14 +34,14 @@ def parse_map(spec):
         check_role(target)
         if target in mapping:
             raise DataError(f"column map gives {target!r} twice ({mapping[target]!r} and "
-                            f"{source!r}); give each role once")
+                            f"{source!r}); give each name once")
         twice = [t for t, s in mapping.items() if s.casefold() == source.casefold()]
         if twice:
             raise DataError(f"column map gives the file column {source!r} for two roles "
                             f"({twice[0]!r} and {target!r}); one column holds one role")
         mapping[target] = source
     if not mapping:
-        raise DataError(f"column map {spec!r} is empty; expected ROLE=COLUMN,...")
+        raise DataError(f"column map {spec!r} is empty; expected NAME=COLUMN,...")
     return mapping
 
 

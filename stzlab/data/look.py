@@ -234,12 +234,22 @@ def _columns(path, plan, rows, names=None, require=("time",)):
                 if names is not None and "sample_period" not in names:
                     del arrays[0]
             data.update((plan["names"][c], a) for c, a in arrays.items())
-            meta.require(data, require, path)
+            meta.require(data, require, path, _have(plan))
             if "time" in data and not plan["period"]:
                 t = data["time"]
                 meta.check_time(t, path, first_row=start, before=carry if start else None)
                 carry = float(t[-1]) if t.size else carry
             yield start, data, step, stop - start
+
+
+def _have(plan):
+    """Every column of the look file for a missing-column message: the table names, with
+    the raw unit of a channel not yet in a lab unit (``vert_load [bits]``)."""
+    out = ["time"] if plan["period"] else []
+    for name in plan["names"]:
+        unit = plan["stored_units"].get(name, "")
+        out.append(name if name in ("time", "sample_period") or not unit else f"{name} [{unit}]")
+    return out
 
 
 def _release(mapped, first, length):

@@ -286,15 +286,19 @@ def derive_shear_stress(table, units, required, warnings):
     return {}
 
 
-def require(table, required, path):
+def require(table, required, path, have=None):
     """Raise DataError naming the required columns missing from ``table`` (a DataFrame, or
-    a mapping of column name to values)."""
+    a mapping of column name to values) and what the file holds: ``have``, the reader's
+    description of every column of the file (a raw name with its unit, a name whose unit
+    was not understood said so), else the table's own names (the columns read may be a
+    selection, so the reader's list is the one to trust)."""
     missing = [c for c in required if c not in table]
     if missing:
         hint = (", or give --normal-stress MPA: shear stress = friction × normal stress"
                 if "shear_stress" in missing and "mu" in table else "")
+        have = list(table) if have is None else list(have)
         raise DataError(
-            f"{path}: missing required column(s) {missing}; the file has {list(table)}"
+            f"{path}: missing required column(s) {missing}; the file has {have}"
             f" (map them: --columns time=NAME,shear_stress=NAME on the command line, columns={{'time': NAME}} in Python"
             f"{hint})")
 

@@ -332,6 +332,7 @@ class Origin(NamedTuple):
     dropped: int = 0      # trailing all-zero rows dropped
     notes: tuple = ()     # the reader's own warnings
     extra: dict = None    # further metadata for attrs (comments, the file's header)
+    have: tuple = None    # the file's columns as a missing-column message lists them
 
 
 def finish_table(table, origin, require, t_before=None, first_row=0, names=None):
@@ -350,7 +351,7 @@ def finish_table(table, origin, require, t_before=None, first_row=0, names=None)
     derived = meta.derive_shear_stress(table, units, require, warnings)
     if names is not None:
         table = table[[c for c in table.columns if c in names]]
-    meta.require(table, require, path)
+    meta.require(table, require, path, origin.have)
     if "time" in table:
         meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=t_before)
     extra = {"rows_dropped": dropped, **(origin.extra or {}), **derived}
@@ -381,8 +382,9 @@ def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, firs
     if not lay["units_row"] and unitless:
         notes.append("no units row: canonical columns assumed in canonical units"
                      + (f" ({', '.join(unitless)})" if len(unitless) < len(lay["names"]) else ""))
+    have = tuple(cols.describe_header(lay["raw"][lay["index"]:], lay["names"][lay["index"]:]))
     origin = Origin(path, digest, fmt, lay["variant"], lay["stored"], dropped, tuple(notes),
-                    extra={"comments": lay["comments"]} if lay["comments"] else None)
+                    extra={"comments": lay["comments"]} if lay["comments"] else None, have=have)
     return finish_table(table, origin, require, t_before, first_row, names)
 
 
