@@ -26,7 +26,10 @@ def duration(table):
 
 
 def describe(table):
-    """JSON-ready description of a table read by ``stzlab.data.read``."""
+    """JSON-ready description of a table read by ``stzlab.data.read``; ``sampling_jitter``:
+    the relative rms jitter of the time step (``meta.step_jitter``)."""
+    from ..data import meta
+
     a = table.attrs
     time = table["time"] if "time" in table else None
     return {
@@ -37,6 +40,8 @@ def describe(table):
         "time_range_s": [float(time.iloc[0]), float(time.iloc[-1])] if time is not None and len(time) else None,
         "sampling_rates_hz": a.get("sampling_rates_hz", []),
         "sampling_segments": a.get("sampling_segments", []),
+        "sampling_jitter": (meta.step_jitter(time.to_numpy(dtype=float), a.get("sampling_segments", []))
+                            if time is not None else None),
         "warnings": a.get("warnings", []) + a.get("plausibility", []),
     }
 
@@ -109,6 +114,8 @@ def run(args):
     print(f"sampling  {rates} Hz")
     for first, last, rate in info["sampling_segments"]:
         print(f"          rows {first}-{last}: {rate:g} Hz")
+    if info["sampling_jitter"]:  # an exact clock says nothing
+        print(f"jitter    {100 * info['sampling_jitter']:.2g} % of the time step (rms, worst segment)")
     print("columns")
     for c in info["columns"]:
         print(f"          {c['name']:<18} [{c['unit'] or '-'}]")

@@ -108,19 +108,59 @@ def sampling(time, tolerance=1e-3, step=None, step_scale=1.0):
     return _runs_to_rates(starts, before, time[ends], step.size)
 
 
+#: a run of fewer rows than this is timestamp jitter, not a sampling segment: it joins the run
+#: before it (the first run, the one after it)
+MIN_SEGMENT_ROWS = 3
+#: neighbouring segments whose rates differ by less than this (relative) are one segment
+RATE_TOLERANCE = 0.01
+
+
 def _runs_to_rates(starts, before, t_end, n):
     """(rates_hz, segments) of runs starting at rows ``starts`` (time ``before`` [s] just
-    before each, ``t_end`` [s] at each run's last row) in a record of ``n`` rows."""
+    before each, ``t_end`` [s] at each run's last row) in a record of ``n`` rows. Runs of
+    fewer than MIN_SEGMENT_ROWS rows (a jittery clock's odd step) join their neighbour, and
+    neighbours whose rates agree within RATE_TOLERANCE merge, so a genuine rate change
+    (10 Hz to 100 Hz) is a segment and jitter is not (``step_jitter`` measures it)."""
+    starts, before = np.asarray(starts), np.asarray(before, dtype=np.float64)
+    t_end = np.asarray(t_end, dtype=np.float64)
+    ends = np.concatenate((starts[1:] - 1, [n - 1]))
+    keep = (ends - starts + 1) >= MIN_SEGMENT_ROWS
+    keep[0] = True
+    if not keep.all():
+        last = np.concatenate((np.flatnonzero(keep)[1:] - 1, [starts.size - 1]))
+        starts, before, t_end = starts[keep], before[keep], t_end[last]
+    ends = np.concatenate((starts[1:] - 1, [n - 1]))
+    exact = (ends - starts + 1) / (t_end - before)
+    merged = [0]
+    for i in range(1, starts.size):  # one pass: a run joins the segment before when rates agree
+        j = merged[-1]
+        rows = ends[i - 1] - starts[j] + 1
+        if abs(exact[i] - rows / (t_end[i - 1] - before[j])) > RATE_TOLERANCE * exact[i]:
+            merged.append(i)
+    last = np.concatenate((np.asarray(merged[1:], dtype=np.int64) - 1, [starts.size - 1]))
+    starts, before, t_end = starts[merged], before[merged], t_end[last]
     ends = np.concatenate((starts[1:] - 1, [n - 1]))
     rate = _round_sig((ends - starts + 1) / (t_end - before), 3)
-    keep = np.concatenate(([True], rate[1:] != rate[:-1]))
-    starts, rate = starts[keep], rate[keep]
-    ends = np.concatenate((starts[1:] - 1, [n - 1]))
     rates = list(dict.fromkeys(float(r) for r in rate))
     if starts.size > _MAX_SEGMENTS:
         return rates[:_MAX_SEGMENTS], []
     segments = [[int(s), int(e), float(r)] for s, e, r in zip(starts, ends, rate)]
     return rates, segments
+
+
+def step_jitter(time, segments):
+    """Timestamp jitter of a record [relative]: the rms deviation of the time step from its
+    segment's mean step, over the mean step, the worst segment's (0 for an exact clock; None
+    without segments). What ``stzlab info`` reports instead of one segment per odd step."""
+    time = np.asarray(time, dtype=np.float64)
+    worst = None
+    for first, last, _ in segments:
+        step = np.diff(time[first:last + 1])
+        if step.size >= 2:
+            mean = float(step.mean())
+            value = float(np.sqrt(np.mean((step - mean) ** 2)) / mean) if mean > 0 else 0.0
+            worst = value if worst is None else max(worst, value)
+    return worst
 
 
 class Sampling:
