@@ -24,6 +24,18 @@ def stress_drop(peak, trough):
     return peak - trough
 
 
+def friction_at(level, mu_side, tau_side):
+    """Friction [-] at the shear-stress ``level`` [MPa] of one side of an event (the peak at
+    the onset, the trough at the end): the level times that side's friction per stress
+    (``mu_side`` / ``tau_side``, measured together: one-sided means of the lab record, the
+    model's values at a crossing). So mu_peak, mu_drop and the stress levels say one thing:
+    on a constant normal stress sigma, friction_at(peak) - friction_at(trough) is exactly
+    stress_drop / sigma. NaN where the side's stress is 0 or not a number."""
+    level, mu_side, tau_side = (np.asarray(a, dtype=float) for a in (level, mu_side, tau_side))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(tau_side != 0, level * (mu_side / tau_side), np.nan)
+
+
 def friction_drop(mu_before, mu_after):
     """Friction drop [-]: friction at the onset less friction at the end."""
     return mu_before - mu_after

@@ -43,10 +43,11 @@ def native_catalogue(sim):
         return ev[f"{column}_onset"].to_numpy(float), ev[f"{column}_end"].to_numpy(float)
 
     v_um = np.array([sim.loading.velocity_at(t) for t in onset], dtype=float)
-    mu_on, mu_end = at("mu")
+    tau_on, tau_end = at("shear_stress")
+    mu_on, mu_end = (D.friction_at(tau, mu, tau) for tau, mu in zip((tau_on, tau_end), at("mu")))
     cols = {"t_end": ev["t_end"].to_numpy(float), "mu_peak": mu_on, "mu_drop": D.friction_drop(mu_on, mu_end),
             "peak_slip_rate": ev["peak_rate_ratio"].to_numpy(float) * v_um}
-    cols["shear_stress_peak"], cols["shear_stress_trough"] = at("shear_stress")
+    cols["shear_stress_peak"], cols["shear_stress_trough"] = tau_on, tau_end
     if "layer_thickness_onset" in ev:
         h_on, h_end = at("layer_thickness")
         cols["thickness_drop"] = D.thickness_drop(h_on, h_end)

@@ -19,7 +19,7 @@ SLOW_RATIO = 5.0  # an event falling on average < 5 x faster than the stick load
 
 #: local values of one event, the pieces the catalogue is assembled from
 LOCAL = ("mu_before", "mu_after", "h_before", "h_after", "slip_before", "slip_after",
-         "peak_slip_rate", "lp_before", "lp_after")
+         "peak_slip_rate", "lp_before", "lp_after", "tau_before", "tau_after")
 
 
 def slip_signal(names, stiffness):
@@ -59,8 +59,9 @@ def _signals(win, friction_kind, cfg, slip_kind):
     """{key: rows -> array} of the signals with local values (mu, h, slip, lp), formed on
     just the rows asked for (elementwise, so the numbers of the whole window's arrays)."""
     signals = {}
-    if friction_kind is not None:
+    if friction_kind is not None:  # friction, and the shear stress it is scaled to levels by
         signals["mu"] = functools.partial(friction, win, friction_kind)
+        signals["tau"] = win["shear_stress"].__getitem__
     if "layer_thickness" in win:
         signals["h"] = win["layer_thickness"].__getitem__
     if slip_kind == "lp_corrected":
@@ -154,9 +155,11 @@ def assemble(plan, t_on, t_end, peak, trough, local, slope):
 
     cols = {"t_end": t_end, "shear_stress_peak": peak, "shear_stress_trough": trough,
             "loading_slope": slope}
-    if plan.friction is not None:
-        cols["mu_peak"] = local["mu_before"]
-        cols["mu_drop"] = D.friction_drop(local["mu_before"], local["mu_after"])
+    if plan.friction is not None:  # at the peak and trough levels, as the stresses are
+        mu_peak = D.friction_at(peak, local["mu_before"], local["tau_before"])
+        mu_trough = D.friction_at(trough, local["mu_after"], local["tau_after"])
+        cols["mu_peak"] = mu_peak
+        cols["mu_drop"] = D.friction_drop(mu_peak, mu_trough)
     cols["thickness_drop"] = D.thickness_drop(local["h_before"], local["h_after"])
     cols["dilation_before"] = D.dilation_before(local["h_before"], local["h_after"])
     cols["slip"] = D.slip(local["slip_before"], local["slip_after"])
