@@ -95,6 +95,12 @@ LAB_LIMITS = {
     "normal_stress": (1e-2, 2e3, "MPa"),
     "layer_thickness": (1.0, 1e5, "µm"),
     "velocity": (1e-4, 1e7, "µm/s"),
+    # time: a record's median time step (a lab logger samples at 1 Hz or faster), the median
+    # recurrence of its stick-slip events, and the longest record without any event; a time
+    # column in ms read as s lands beyond them (1 kHz -> a 1 s step, 10 s cycles -> 1e4 s)
+    "time_step": (1e-9, 1.0, "s"),
+    "recurrence": (1e-4, 1e3, "s"),
+    "event_free_span": (0.0, 5e4, "s"),
 }
 
 

@@ -3,10 +3,12 @@ native catalogue measure the same events with the same functions (stzlab.events.
 
 Where they differ, the difference is a sampling effect of the lab side, tested as such:
 - onsets and ends lie on the table's sample grid: within one output interval dt;
-- values the detector takes as one-sided means over its window ``smooth`` (friction, layer
-  thickness and slip before the onset and after the end) carry a bias proportional to that
-  window (the signals keep changing there: reloading, compaction, creep at the load rate),
-  so the difference doubles when the window doubles and extrapolates to zero;
+- values the detector takes as one-sided means over its window ``smooth`` (layer thickness
+  and slip before the onset and after the end) carry a bias proportional to that window (the
+  signals keep changing there: compaction, creep at the load rate), so the difference
+  doubles when the window doubles and extrapolates to zero; friction is taken at the peak
+  and trough levels (definitions.friction_at), so it carries no window bias
+  (tests/test_events_values.py);
 - the detector's peak slip rate is a derivative smoothed over ``smooth``: below the exact
   peak rate, and closer to it the shorter the window.
 """
@@ -53,7 +55,7 @@ def test_lab_and_model_catalogues_agree_value_by_value(run):
     np.testing.assert_allclose(detected.slip - V_UM * smooth, native.slip, rtol=1e-3)
 
 
-@pytest.mark.parametrize("column", ["mu_drop", "thickness_drop", "slip"])
+@pytest.mark.parametrize("column", ["thickness_drop", "slip"])
 def test_window_mean_differences_are_proportional_to_the_window(run, column):
     sim, native, table = run
     w = 0.02

@@ -5,7 +5,8 @@ really holds the applied normal stress in MPa. :func:`check` compares each canon
 column's median with the range a biaxial or triaxial lab record can hold and returns one
 warning line per doubt (the CLI prints them on stderr): friction outside 0-5, a normal
 stress <= 0 or orders of magnitude too small for the shear stress, a column whose size
-suggests other units. :func:`with_normal_stress` replaces the normal stress by a constant
+suggests other units, a time step or (:func:`event_doubts`) an event recurrence that
+suggests time in ms read as s. :func:`with_normal_stress` replaces the normal stress by a constant
 given by the user (``--normal-stress MPA``), keeping the file's column under another name.
 """
 
@@ -59,7 +60,49 @@ def check(table):
                     "(give --normal-stress MPA or --columns normal_stress=NAME)")
             out.append(f"friction {name} has median {mu:.3g}, outside {MU_RANGE[0]:g}-"
                        f"{MU_RANGE[1]:g}{hint}")
-    return out
+    return out + time_doubts(table)
+
+
+_MS_HINT = "is time in ms? (give its unit: a units row, or a name such as Time [ms])"
+
+
+def time_doubts(table):
+    """A doubt (a list of at most one line) when the median time step [s] of ``table`` is
+    beyond ``LAB_LIMITS["time_step"]``: a 1 Hz log whose time is in ms reads as 1000 s steps,
+    a 100 Hz one as 0.1 Hz."""
+    if "time" not in table.columns or len(table) < 2:
+        return []
+    step = np.diff(np.asarray(table["time"], dtype=float))
+    step = step[np.isfinite(step)]
+    if not step.size:
+        return []
+    median = float(np.median(step))
+    if implausible("time_step", median) is None:
+        return []
+    low, high, unit = LAB_LIMITS["time_step"]
+    return [f"column 'time' has a median step of {median:.3g} {unit} ({1 / median:.3g} Hz), outside "
+            f"the {low:g}-{high:g} {unit} a lab logger samples at: {_MS_HINT}"]
+
+
+def event_doubts(catalogue, duration):
+    """Doubts about the time scale from an event catalogue of a record lasting ``duration``
+    [s]: a median recurrence beyond ``LAB_LIMITS["recurrence"]`` (stick-slip every 1e4 s), or
+    no event in a record longer than ``LAB_LIMITS["event_free_span"]``."""
+    if len(catalogue) == 0:
+        high = LAB_LIMITS["event_free_span"][1]
+        if duration is not None and np.isfinite(duration) and duration > high:
+            return [f"no event in {duration:.3g} s of record, longer than a lab run goes without "
+                    f"one (> {high:g} s): {_MS_HINT}"]
+        return []
+    if "recurrence" not in catalogue.columns:
+        return []
+    rec = np.asarray(catalogue["recurrence"], dtype=float)
+    rec = rec[np.isfinite(rec)]
+    if not rec.size or implausible("recurrence", float(np.median(rec))) is None:
+        return []
+    low, high, unit = LAB_LIMITS["recurrence"]
+    return [f"events recur every {float(np.median(rec)):.3g} {unit} (median), outside the "
+            f"{low:g}-{high:g} {unit} of lab stick-slip: {_MS_HINT}"]
 
 
 def derived_mu(table):

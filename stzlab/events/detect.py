@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 
+from ..data import plausible
 from ..errors import DataError, ParameterError
 from ..units import implausible
 from . import stream, values
@@ -110,6 +111,8 @@ def detect_store(store, settings=None, *, chunk_rows=None, workers=None, client=
     ev = stream.finish_events(store, plan, parts, found, names, workers, client, tick)
     cat = values.assemble(plan, ev.t_on, ev.t_end, ev.peak, ev.trough, ev.local, ev.slope)
     t_last = float(store.read(("time",), store.n_rows - 1, store.n_rows)["time"][0])
-    cat.attrs.update({"record_duration": t_last - ev.t_first, "source": str(store.attrs.get("source", "")),
+    duration = t_last - ev.t_first
+    notes += plausible.event_doubts(cat, duration)  # time in ms read as s
+    cat.attrs.update({"record_duration": duration, "source": str(store.attrs.get("source", "")),
                       "warnings": notes})
     return cat
