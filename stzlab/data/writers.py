@@ -317,7 +317,10 @@ def _write_csv(table, tmp, float_format, units_row):
     import csv
 
     units = table.attrs.get("units", {})
-    text = [c for c in table.columns if table[c].dtype == object or str(table[c].dtype) in ("string", "category")]
+    import pandas as pd
+
+    text = [c for c in table.columns if pd.api.types.is_object_dtype(table[c].dtype)
+            or pd.api.types.is_string_dtype(table[c].dtype) or isinstance(table[c].dtype, pd.CategoricalDtype)]
     if text:
         table = table.assign(**{c: table[c].map(lambda v: v if v is None or v != v else neutralised(v))
                                 for c in text})
