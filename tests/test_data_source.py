@@ -23,7 +23,7 @@ class Counting:
         self.bytes = 0
 
     def __call__(self, path, mode="r", *args, **kw):
-        handle = open(path, mode, *args, **kw)
+        handle = open(path, mode, *args, **kw)  # noqa: SIM115 (returned to the caller's with)
         counter, read = self, handle.read
 
         def counted(*a):
@@ -82,5 +82,5 @@ def test_the_padded_record_reads_as_its_text_with_one_note(tmp_path):
     assert len(table) == 500
     assert table["shear_stress"].iloc[-1] == pytest.approx(5 + 0.01 * 499)
     notes = [w for w in table.attrs["warnings"] if "NUL bytes" in w]
-    assert notes == [f"NUL bytes from byte {len(TEXT)} to the end of the file ignored "
-                     "(a preallocated or truncated export?)"]
+    assert notes == [(f"NUL bytes from byte {len(TEXT)} to the end of the file ignored "
+                      "(a preallocated or truncated export?)")]

@@ -121,7 +121,7 @@ def _batches(handle, path, rows, columns):
             batch = next(batches)
         except StopIteration:
             return
-        except Exception as exc:  # a truncated or corrupt column chunk
+        except Exception as exc:  # noqa: BLE001 (pyarrow's own errors): a corrupt column chunk
             raise _unreadable(path, exc) from None
         yield batch
 

@@ -80,8 +80,8 @@ def time_doubts(table):
     if implausible("time_step", median) is None:
         return []
     low, high, unit = LAB_LIMITS["time_step"]
-    return [f"column 'time' has a median step of {median:.3g} {unit} ({1 / median:.3g} Hz), outside "
-            f"the {low:g}-{high:g} {unit} a lab logger samples at: {_MS_HINT}"]
+    return [(f"column 'time' has a median step of {median:.3g} {unit} ({1 / median:.3g} Hz), outside "
+             f"the {low:g}-{high:g} {unit} a lab logger samples at: {_MS_HINT}")]
 
 
 def event_doubts(catalogue, duration):
@@ -91,8 +91,8 @@ def event_doubts(catalogue, duration):
     if len(catalogue) == 0:
         high = LAB_LIMITS["event_free_span"][1]
         if duration is not None and np.isfinite(duration) and duration > high:
-            return [f"no event in {duration:.3g} s of record, longer than a lab run goes without "
-                    f"one (> {high:g} s): {_MS_HINT}"]
+            return [(f"no event in {duration:.3g} s of record, longer than a lab run goes without "
+                     f"one (> {high:g} s): {_MS_HINT}")]
         return []
     if "recurrence" not in catalogue.columns:
         return []
@@ -101,8 +101,8 @@ def event_doubts(catalogue, duration):
     if not rec.size or implausible("recurrence", float(np.median(rec))) is None:
         return []
     low, high, unit = LAB_LIMITS["recurrence"]
-    return [f"events recur every {float(np.median(rec)):.3g} {unit} (median), outside the "
-            f"{low:g}-{high:g} {unit} of lab stick-slip: {_MS_HINT}"]
+    return [(f"events recur every {float(np.median(rec)):.3g} {unit} (median), outside the "
+             f"{low:g}-{high:g} {unit} of lab stick-slip: {_MS_HINT}")]
 
 
 def derived_mu(table):

@@ -72,7 +72,7 @@ class ParquetStore:
         for name in names:  # one column at a time: arrow's buffers and the copy of one only
             try:
                 column = self._handle.read_row_groups(groups, columns=[self._source[name]]).column(0)
-            except Exception as exc:  # a corrupt or truncated column chunk
+            except Exception as exc:  # noqa: BLE001 (pyarrow's own errors): a corrupt column chunk
                 raise _unreadable(self.path, exc) from None
             try:
                 values = column.to_numpy().astype(float, copy=False)

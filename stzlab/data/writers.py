@@ -322,7 +322,7 @@ def _write_csv(table, tmp, float_format, units_row):
     text = [c for c in table.columns if pd.api.types.is_object_dtype(table[c].dtype)
             or pd.api.types.is_string_dtype(table[c].dtype) or isinstance(table[c].dtype, pd.CategoricalDtype)]
     if text:
-        table = table.assign(**{c: table[c].map(lambda v: v if v is None or v != v else neutralised(v))
+        table = table.assign(**{c: table[c].map(lambda v: v if pd.isna(v) else neutralised(v))
                                 for c in text})
     with open(tmp, "w", newline="", encoding="utf-8") as handle:
         rows = csv.writer(handle, lineterminator="\n")
