@@ -58,3 +58,15 @@ def test_a_simulated_record_lab_and_model_catalogues(simulated):
     _check_levels(lab, rtol=1e-6)
     native = events.native_catalogue(simulated)
     np.testing.assert_allclose(lab["mu_drop"], native["mu_drop"], rtol=2e-3)
+
+
+def test_min_mu_drop_selects_by_the_catalogue_s_mu_drop():
+    # the rule and the column are one value: a threshold just above the smallest mu_drop
+    # removes exactly that event, one just below keeps every event
+    table = synthetic.generate(synthetic.Shape(duration=60.0, rate_hz=200.0, normal_stress=SIGMA,
+                                               cv=0.3)).table.assign(normal_stress=SIGMA)
+    cat = events.detect(table)
+    smallest = float(cat["mu_drop"].min())
+    assert len(events.detect(table, min_mu_drop=smallest * (1 - 1e-6))) == len(cat)
+    kept = events.detect(table, min_mu_drop=smallest * (1 + 1e-6))
+    assert len(kept) == len(cat) - 1 and float(kept["mu_drop"].min()) > smallest

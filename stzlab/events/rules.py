@@ -7,6 +7,7 @@ units (s, MPa, MPa/s); see ``docs/events.md``.
 
 import numpy as np
 
+from . import definitions as D
 from . import scan
 from .signal import Integral, finite_or_fill, interp_at
 
@@ -20,8 +21,11 @@ def fast_rise_rule(base):
     return fast_rise
 
 
-def accept(t, on, end, drop, rise, mu, cfg):
-    """Boolean mask of the candidates passing every threshold (each on its own values)."""
+def accept(t, on, end, drop, rise, mu, cfg, levels=None, tau=None):
+    """Boolean mask of the candidates passing every threshold (each on its own values).
+    ``min_mu_drop`` is compared with the catalogue's mu_drop: friction at the peak and trough
+    ``levels`` [MPa] (``definitions.friction_at``, scaled by the one-sided means of ``mu`` and
+    the shear stress ``tau``), or the one-sided means' difference without them."""
     duration = t[end] - t[on]
     ok = (drop >= cfg.min_drop) & (duration >= cfg.min_duration) & (end > on)
     ok &= duration <= cfg.max_duration
@@ -31,8 +35,13 @@ def accept(t, on, end, drop, rise, mu, cfg):
     if cfg.min_mu_drop is not None:
         mu_i = Integral(t, finite_or_fill(mu, 0.0))
         w = cfg.smooth
-        mdrop = mu_i.mean(t[on] - w, t[on]) - mu_i.mean(t[end], t[end] + w)
-        ok &= mdrop >= cfg.min_mu_drop
+        before, after = mu_i.mean(t[on] - w, t[on]), mu_i.mean(t[end], t[end] + w)
+        if levels is not None and tau is not None:
+            tau_i = Integral(t, finite_or_fill(tau, 0.0))
+            before = D.friction_at(levels[0], before, tau_i.mean(t[on] - w, t[on]))
+            after = D.friction_at(levels[1], after, tau_i.mean(t[end], t[end] + w))
+        with np.errstate(invalid="ignore"):
+            ok &= D.friction_drop(before, after) >= cfg.min_mu_drop
     return ok
 
 

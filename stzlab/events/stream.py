@@ -137,7 +137,7 @@ def scan_chunk(store, plan, core, names):
                                             plan.cfg.glitch_window)
     rise = less_normal_steps(t, rise, on, end, sn, plan.cfg.glitch_window, plan.friction_median)
     mu = values.friction(win, plan.friction) if plan.cfg.min_mu_drop is not None else None
-    accepted = np.flatnonzero(accept(t, on, end, peak - trough, rise, mu, plan.cfg))
+    accepted = np.flatnonzero(accept(t, on, end, peak - trough, rise, mu, plan.cfg, levels=(peak, trough), tau=tau))
     mine = accepted[(on[accepted] + w0 >= c0) & (on[accepted] + w0 < c1)]
     local = values.local_values(win, on[mine], end[mine], plan.friction, plan.cfg, plan.slip_kind)
     prev_end, slope = _stick_slopes(win, plan, accepted, mine, on, end, at_start=w0 == 0)
