@@ -143,7 +143,7 @@ def _parse_error(path, names, kwargs, exc):
         m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
         if m:  # pandas counts file lines, skipped header lines included
             return DataError(f"{path}, line {m.group(2)}: {m.group(3)} fields where the header has "
-                             f"{m.group(1)} ({names}); every row needs one field per column")
+                             f"{len(names)} ({names}); every row needs one field per column")
         return DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: "
                          f"{names})")
     _raise_non_numeric(path, names, kwargs)
