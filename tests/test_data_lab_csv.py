@@ -9,7 +9,7 @@ import pytest
 
 from stzlab import data
 from stzlab.cli import main
-from stzlab.data import plausible, synthetic
+from stzlab.data import meta, plausible, synthetic
 from stzlab.errors import DataError
 
 
@@ -29,7 +29,9 @@ def test_pandas_index_column_is_dropped_and_noted(glass):
     np.testing.assert_allclose(table.shear_stress, rec.table.shear_stress, rtol=1e-12)
     assert any("unnamed first column" in w for w in table.attrs["warnings"])
     assert "unnamed index column" in table.attrs["variant"]
-    assert len(table.attrs["sampling_segments"]) > 1  # the irregular steps are seen
+    # the irregular steps (dropped and shifted samples) are jitter, not segments: seen in it
+    assert len(table.attrs["sampling_segments"]) == 1
+    assert meta.step_jitter(table["time"].to_numpy(), table.attrs["sampling_segments"]) > 0.01
 
 
 def test_unnamed_first_column_that_is_not_an_index(tmp_path):
