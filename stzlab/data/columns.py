@@ -117,6 +117,19 @@ def check_duplicates(raw, names, path):
         seen[n] = (position, r)
 
 
+def check_unit_agreement(raw, row, named, path):
+    """Refuse (DataError naming ``path``) a column whose name carries one unit (``Time [ms]``)
+    over a units row naming another (``s``): either could be right and they differ by a
+    factor, so nothing is guessed. A units cell stzlab does not know, or ``-``, ``.`` or empty, claims nothing."""
+    for name, written, in_name in zip(raw, row, named):
+        written = written.strip()
+        if not in_name or written in ("", "-", ".") or not is_unit(written):
+            continue
+        if normalise_unit(written) != normalise_unit(in_name):
+            raise DataError(f"{path}: column {name.strip()!r} names the unit {in_name!r} but the units "
+                            f"row gives {written!r}; make them agree (rename the column or fix the row)")
+
+
 def apply_units(table, stored_units, warnings):
     """Convert columns stored in a known unit other than the lab unit (e.g. mm -> µm, kPa ->
     MPa, ms -> s) and return {column: unit}. Unknown units on canonical columns are kept

@@ -14,6 +14,7 @@ import functools
 import gzip
 import io
 import os
+import re
 
 GZIP_MAGIC = b"\x1f\x8b"
 _BLOCK = 1 << 23
@@ -81,6 +82,38 @@ def _last_data_end(fd, size):
         return size
     except OSError as exc:  # ENXIO: no data after pos, the file ends in a hole at ``end``
         return end if exc.errno == errno.ENXIO else size
+
+
+MAX_LINE_BYTES = 1 << 20  # a header line of a record: 1000 columns of 1 KiB names at most
+_LINE_END = re.compile(rb"\r\n|\r|\n")
+
+
+def lines(handle, path):
+    """The lines (bytes, line ends removed) of a binary ``handle``, read in 64 KiB blocks:
+    lines end at LF, CR LF or a lone CR, as pandas' C parser splits the data. DataError
+    naming ``path`` and the line for a line longer than MAX_LINE_BYTES (a one-line file of
+    millions of fields), so the cost is bounded whatever the file."""
+    from ..errors import DataError
+
+    buf, number = b"", 0
+    while True:
+        block = handle.read(1 << 16)
+        buf += block
+        pos = 0
+        for m in _LINE_END.finditer(buf):
+            if m.group() == b"\r" and m.end() == len(buf) and block:
+                break  # a CR ending the block may be the first half of CR LF
+            number += 1
+            yield buf[pos:m.start()]
+            pos = m.end()
+        buf = buf[pos:]
+        if len(buf) > MAX_LINE_BYTES:
+            raise DataError(f"{path}, line {number + 1}: longer than {MAX_LINE_BYTES} bytes with no "
+                            f"line end; not a table's header (a one-line file?)")
+        if not block:
+            if buf:
+                yield buf
+            return
 
 
 _BOMS = ((b"\xff\xfe\0\0", "UTF-32LE"), (b"\0\0\xfe\xff", "UTF-32BE"),

@@ -40,7 +40,7 @@ def read_head(path, lines):
     out = []
     with source.opened(path) as src, _binary(src) as handle:
         source.refuse_wide(path, handle.peek(256)[:256] if hasattr(handle, "peek") else b"")
-        for raw in _lines(handle, path):
+        for raw in source.lines(handle, path):
             out.append(_decode(raw).rstrip("\0"))
             if len(out) == lines:
                 break
@@ -49,33 +49,8 @@ def read_head(path, lines):
     return out
 
 
-MAX_LINE_BYTES = 1 << 20  # a header line of a record: 1000 columns of 1 KiB names at most
+MAX_LINE_BYTES = source.MAX_LINE_BYTES  # a header line of a record (source.lines)
 MAX_COLUMNS = 1000  # columns of a record's header row (a lab log has tens)
-_LINE_END = re.compile(rb"\r\n|\r|\n")
-
-
-def _lines(handle, path):
-    """The lines (bytes, line ends removed) of a binary ``handle``, read in 64 KiB blocks;
-    DataError for a line longer than MAX_LINE_BYTES."""
-    buf, number = b"", 0
-    while True:
-        block = handle.read(1 << 16)
-        buf += block
-        pos = 0
-        for m in _LINE_END.finditer(buf):
-            if m.group() == b"\r" and m.end() == len(buf) and block:
-                break  # a CR ending the block may be the first half of CR LF
-            number += 1
-            yield buf[pos:m.start()]
-            pos = m.end()
-        buf = buf[pos:]
-        if len(buf) > MAX_LINE_BYTES:
-            raise DataError(f"{path}, line {number + 1}: longer than {MAX_LINE_BYTES} bytes with no "
-                            f"line end; not a table's header (a one-line file?)")
-        if not block:
-            if buf:
-                yield buf
-            return
 
 
 def _binary(src):
@@ -297,7 +272,7 @@ def layout(path, columns=None):
     nheader = 2 if units_row else 1
     row = split(head[1], sep) if units_row else []
     row += [""] * (len(names) - len(row))
-    _check_unit_agreement(raw, row if units_row else [], named_units, path)
+    cols.check_unit_agreement(raw, row if units_row else [], named_units, path)
     # a units row wins over the unit in a name; an empty cell takes the name's
     stored = {n: (r if units_row and r else u) for n, r, u in zip(names, row, named_units)
               if (units_row and r) or u}
@@ -307,19 +282,6 @@ def layout(path, columns=None):
             "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
                        + (", unnamed index column" if index else ""),
             "index": index}
-
-
-def _check_unit_agreement(raw, row, named, path):
-    """Refuse a column whose name carries one unit (``Time [ms]``) over a units row naming
-    another (``s``): either could be right and they differ by a factor, so nothing is
-    guessed. A units cell stzlab does not know, or ``-``, ``.`` or empty, claims nothing."""
-    for name, written, in_name in zip(raw, row, named):
-        written = written.strip()
-        if not in_name or written in ("", "-", ".") or not cols.is_unit(written):
-            continue
-        if cols.normalise_unit(written) != cols.normalise_unit(in_name):
-            raise DataError(f"{path}: column {name.strip()!r} names the unit {in_name!r} but the units "
-                            f"row gives {written!r}; make them agree (rename the column or fix the row)")
 
 
 class Origin(NamedTuple):
