@@ -99,6 +99,12 @@ LAB_LIMITS = {
     # segments): a biaxial or triaxial apparatus drives a few cm; 10 cm at 5 µm/s is 2e4 s and
     # some 30 s of compute with Table 1's events, 50 m (1e7 s) would be hours of silence
     "travel": (0.0, 1e5, "µm"),
+    # time: a record's median time step (a lab logger samples at 1 Hz or faster), the median
+    # recurrence of its stick-slip events, and the longest record without any event; a time
+    # column in ms read as s lands beyond them (1 kHz -> a 1 s step, 10 s cycles -> 1e4 s)
+    "time_step": (1e-9, 1.0, "s"),
+    "recurrence": (1e-4, 1e3, "s"),
+    "event_free_span": (0.0, 5e4, "s"),
 }
 
 

@@ -11,6 +11,7 @@ hold it. ``apply_map`` applies a user's column map to a table already read.
 """
 
 import re
+from collections import Counter
 
 import numpy as np
 
@@ -114,6 +115,19 @@ def check_duplicates(raw, names, path):
                 f"{path}: duplicate column {n!r}: header columns {first_pos} ({first_raw!r}) and "
                 f"{position} ({r!r}) both mean {n!r}; keep one of them")
         seen[n] = (position, r)
+
+
+def check_unit_agreement(raw, row, named, path):
+    """Refuse (DataError naming ``path``) a column whose name carries one unit (``Time [ms]``)
+    over a units row naming another (``s``): either could be right and they differ by a
+    factor, so nothing is guessed. A units cell stzlab does not know, or ``-``, ``.`` or empty, claims nothing."""
+    for name, written, in_name in zip(raw, row, named):
+        written = written.strip()
+        if not in_name or written in ("", "-", ".") or not is_unit(written):
+            continue
+        if normalise_unit(written) != normalise_unit(in_name):
+            raise DataError(f"{path}: column {name.strip()!r} names the unit {in_name!r} but the units "
+                            f"row gives {written!r}; make them agree (rename the column or fix the row)")
 
 
 def apply_units(table, stored_units, warnings):
@@ -259,7 +273,8 @@ def header_names(raw, mapping=None):
     for role in sorted(set(_WEAK.values()) - set(names) - set(mapping)):
         notes += _weak_role(role, raw, split, names, mapped)
     plain = [sanitise(base) if unit else sanitise(r) for (base, unit), r in zip(split, raw)]
-    clash = {p for p in plain if plain.count(p) > 1}
+    counts = Counter(plain)  # linear: a header of many repeated names costs what a plain one does
+    clash = {p for p, n in counts.items() if n > 1}
     names = [n if n is not None else (sanitise(r) if p in clash else p)
              for n, p, r in zip(names, plain, raw)]
     exact = {str(n).strip() for n in raw} & set(COLUMNS)  # as canonical_names: lp_disp beats LP_disp
@@ -296,6 +311,32 @@ def _weak_role(role, raw, split, names, mapped):
         return [f"column {str(raw[weak[0]]).strip()!r} taken as {role!r} (the only one of its kind)"]
     return [f"columns {[str(raw[i]).strip() for i in kin]} could each be {role!r}: none taken "
             f"(name one: --columns {role}=NAME)"]
+
+
+def unread_unit(name):
+    """The unit text of a header name that reads as a role with a unit stzlab does not
+    understand (``Time(h)`` -> "h", ``Shear_stress_psi`` -> "psi"), else None."""
+    text = str(name).strip()
+    if split_unit(text)[1]:
+        return None  # a unit stzlab knows
+    m = _BRACKETED.match(text)
+    if m:
+        unit = m.group("p") if m.group("p") is not None else m.group("b")
+        return unit.strip() if unit.strip() and _alias(m.group("base")) else None
+    base, sep, tail = text.rpartition("_")
+    return tail if sep and tail and base.strip("_ ") and _alias(base) and squash(text) not in ALIASES else None
+
+
+def describe_header(raw, names):
+    """How a missing-column message shows a text header's columns: the raw names, a name
+    whose unit was not understood said so, a renamed one with its table name."""
+    out = []
+    for r, n in zip(raw, names):
+        r = str(r).strip()
+        unit = unread_unit(r) if n not in COLUMNS else None
+        out.append(f"{r} (unit {unit!r} not understood)" if unit else r if sanitise(r) == n or r == n
+                   else f"{r} (read as {n})")
+    return out
 
 
 def _alias(base):

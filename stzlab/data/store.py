@@ -27,15 +27,11 @@ class ParquetStore:
 
     def __init__(self, path, names, columns=None):
         import pyarrow as pa
-        import pyarrow.parquet as pq
 
-        from .formats.parquet import _stored_attrs
+        from .formats.parquet import _stored_attrs, open_file
 
         self.path = os.fspath(path)
-        try:
-            handle = pq.ParquetFile(self.path, pre_buffer=False)
-        except Exception as exc:
-            raise DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}") from None
+        handle = open_file(self.path, pre_buffer=False)
         meta = handle.metadata
         sizes = [meta.row_group(i).num_rows for i in range(meta.num_row_groups)]
         self.starts = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
@@ -64,10 +60,10 @@ class ParquetStore:
         return state
 
     def read(self, names, start, stop):
-        import pyarrow.parquet as pq
+        from .parquet import _unreadable, open_file
 
         if self._handle is None:
-            self._handle = pq.ParquetFile(self.path, pre_buffer=False)
+            self._handle = open_file(self.path, pre_buffer=False)
         names = [n for n in names if n in self.names]
         first = int(np.searchsorted(self.starts, start, side="right")) - 1
         last = int(np.searchsorted(self.starts, stop, side="left"))
@@ -75,7 +71,10 @@ class ParquetStore:
         offset = start - int(self.starts[first])
         out = {}
         for name in names:  # one column at a time: arrow's buffers and the copy of one only
-            column = self._handle.read_row_groups(groups, columns=[self._source[name]]).column(0)
+            try:
+                column = self._handle.read_row_groups(groups, columns=[self._source[name]]).column(0)
+            except Exception as exc:  # noqa: BLE001 (pyarrow's own errors): a corrupt column chunk
+                raise _unreadable(self.path, exc) from None
             try:
                 values = column.to_numpy().astype(float, copy=False)
             except (TypeError, ValueError, ArrowError):

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from stzlab.cli import main
-from test_rsf_steps import TRUE, synthetic_step
+from tests.fitting.test_rsf_steps import TRUE, synthetic_step
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 GIACOMEL = ROOT / "data" / "giacomel"

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from stzlab.cli import main
-from stzlab.data import plausible, synthetic
+from stzlab.data import plausible
+from stzlab.testing import synthetic
 from stzlab.paper import record
 
 

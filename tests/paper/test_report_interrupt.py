@@ -12,7 +12,7 @@ import time
 import psutil
 import pytest
 
-from stzlab.data import synthetic
+from stzlab.testing import synthetic
 
 KERNEL_WAIT = 120.0  # s for the interpreter, the imports and the kernel to start on a busy machine
 

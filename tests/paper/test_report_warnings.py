@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from stzlab.cli import main
-from stzlab.data import synthetic
+from stzlab.testing import synthetic
 from stzlab.paper import record, reproduce
 
 

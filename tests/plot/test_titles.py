@@ -12,7 +12,7 @@ import pytest
 
 from stzlab import plot
 from stzlab.cli import main
-from stzlab.data import synthetic
+from stzlab.testing import synthetic
 
 #: file names a lab writes, each an error or a different text when parsed as mathtext
 ODD = ["run$1$.csv", "p$655^x.csv", "a_$\\frac{1}{$b.csv", "cost $5 and $\\alpha.csv", "x$_{$$}.csv", "back\\slash$^$.csv"]

@@ -33,18 +33,25 @@ _SEPARATORS = {"\t": ("tab", "\t"), ",": ("comma", ","), ";": ("semicolon", ";")
 
 
 def read_head(path, lines):
-    """The first ``lines`` lines of a text file (decoded, newline and a leading UTF-8 byte-order
-    mark stripped; a gzip file decompressed, NUL padding ignored: ``stzlab.data.source``)."""
+    """The first ``lines`` lines of a text file (decoded, a leading UTF-8 byte-order mark
+    stripped; a gzip file decompressed, NUL padding ignored: ``stzlab.data.source``). Lines
+    end at LF, CR LF or a lone CR (pandas' C parser splits the data the same way). A line
+    longer than ``MAX_LINE_BYTES`` is refused (a one-line file of millions of fields is no
+    record's header), so the cost is bounded whatever the file."""
     out = []
     with source.opened(path) as src, _binary(src) as handle:
-        for _ in range(lines):
-            raw = handle.readline()
-            if not raw:
+        source.refuse_wide(path, handle.peek(256)[:256] if hasattr(handle, "peek") else b"")
+        for raw in source.lines(handle, path):
+            out.append(_decode(raw).rstrip("\0"))
+            if len(out) == lines:
                 break
-            out.append(_decode(raw).rstrip("\r\n").rstrip("\0"))
     if out:
         out[0] = out[0].removeprefix("\ufeff")
     return out
+
+
+MAX_LINE_BYTES = source.MAX_LINE_BYTES  # a header line of a record (source.lines)
+MAX_COLUMNS = 1000  # columns of a record's header row (a lab log has tens)
 
 
 def _binary(src):
@@ -109,6 +116,10 @@ def _parse_error(path, names, kwargs, exc):
     if isinstance(exc, DataError):
         return exc
     if isinstance(exc, pd.errors.ParserError):
+        m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
+        if m:  # pandas counts file lines, skipped header lines included
+            return DataError(f"{path}, line {m.group(2)}: {m.group(3)} fields where the header has "
+                             f"{len(names)} ({names}); every row needs one field per column")
         return DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: "
                          f"{names})")
     _raise_non_numeric(path, names, kwargs)
@@ -236,6 +247,10 @@ def layout(path, columns=None):
         raise DataError(f"{path}: empty file; expected a header row of column names")
     label, sep = separator(head[0])
     raw = split(head[0], sep)
+    if len(raw) > MAX_COLUMNS:
+        raise DataError(f"{path}, line {len(comments) + 1}: the header row has {len(raw)} fields; a "
+                        f"record has at most {MAX_COLUMNS} columns (a one-line file, or the wrong "
+                        f"separator?)")
     while len(raw) > 1 and raw[-1] == "" and raw[-2] != "":  # a separator ending the header line
         raw.pop()
     data_fields = split(head[1], sep) if len(head) > 1 else []
@@ -258,6 +273,7 @@ def layout(path, columns=None):
     nheader = 2 if units_row else 1
     row = split(head[1], sep) if units_row else []
     row += [""] * (len(names) - len(row))
+    cols.check_unit_agreement(raw, row if units_row else [], named_units, path)
     # a units row wins over the unit in a name; an empty cell takes the name's
     stored = {n: (r if units_row and r else u) for n, r, u in zip(names, row, named_units)
               if (units_row and r) or u}
@@ -279,6 +295,7 @@ class Origin(NamedTuple):
     dropped: int = 0      # trailing all-zero rows dropped
     notes: tuple = ()     # the reader's own warnings
     extra: dict = None    # further metadata for attrs (comments, the file's header)
+    have: tuple = None    # the file's columns as a missing-column message lists them
 
 
 def finish_table(table, origin, require, t_before=None, first_row=0, names=None):
@@ -297,7 +314,7 @@ def finish_table(table, origin, require, t_before=None, first_row=0, names=None)
     derived = meta.derive_shear_stress(table, units, require, warnings)
     if names is not None:
         table = table[[c for c in table.columns if c in names]]
-    meta.require(table, require, path)
+    meta.require(table, require, path, origin.have)
     if "time" in table:
         meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=t_before)
     extra = {"rows_dropped": dropped, **(origin.extra or {}), **derived}
@@ -328,8 +345,9 @@ def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, firs
     if not lay["units_row"] and unitless:
         notes.append("no units row: canonical columns assumed in canonical units"
                      + (f" ({', '.join(unitless)})" if len(unitless) < len(lay["names"]) else ""))
+    have = tuple(cols.describe_header(lay["raw"][lay["index"]:], lay["names"][lay["index"]:]))
     origin = Origin(path, digest, fmt, lay["variant"], lay["stored"], dropped, tuple(notes),
-                    extra={"comments": lay["comments"]} if lay["comments"] else None)
+                    extra={"comments": lay["comments"]} if lay["comments"] else None, have=have)
     return finish_table(table, origin, require, t_before, first_row, names)
 
 
