@@ -54,46 +54,59 @@ def _add_rsf(models):
 
 
 def _add_stz(models):
+    from ..events import settings as event_settings
+    from ..fitting import stz_defaults as defaults
+
     cmd = models.add_parser("stz", help="STZ parameters from a stick-slip stress record",
                             description="Fit chosen STZ parameters to a stick-slip record (time [s], shear_stress "
-                                        "[MPa], lp_disp [µm], normal_stress [MPa]) by event statistics (recurrence, "
-                                        "peak and trough friction, thickness drop) and/or pointwise after aligning "
-                                        "the first event.")
+                                        "[MPa], lp_disp [µm], normal_stress [MPa]): by default the record's late "
+                                        "cycles stacked on their slip onsets (the mean stress-time course of a "
+                                        "cycle, stick and slip) and its catalogue statistics; then the best set is "
+                                        "run at ±15 % of the velocity and ±2 MPa of the normal stress, and its "
+                                        "slips are compared with the record's (docs/rsf.md §6). A fit with fewer "
+                                        f"than {defaults.RESIDUALS_PER_PARAMETER} residuals per parameter gives no standard "
+                                        "errors; with fewer residuals than parameters it is refused.")
     add_input(cmd, "file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output")
     add_record_options(cmd, file=False)
     cmd.add_argument("--time", metavar="START:END", help="fit this time window of the record [s], inclusive "
                                                          "(default: all of it)")
     cmd.add_argument("--vary", metavar="NAMES",
-                     help="comma-separated parameters, e.g. mu2,B,p1,r (default: mu1,mu2,G0,r0, plus B when the "
-                          "record has a thickness column: Table 1's B class plus r0; r stays fixed)")
-    add_input(cmd, "--params", kind="preset", default="table1", metavar="PRESET|FILE", help="start / fixed values (default table1)")
+                     help=f"comma-separated parameters, e.g. mu2,B,p1,r (default: {defaults.default_vary_text()})")
+    add_input(cmd, "--params", kind="preset", default=defaults.DEFAULT_START, metavar="PRESET|FILE",
+              help=f"start / fixed values (default {defaults.DEFAULT_START})")
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
-    cmd.add_argument("--objective", default="events", choices=("events", "pointwise", "both"))
-    cmd.add_argument("--max-nfev", type=int, default=200, metavar="N",
-                     help="model evaluation budget per stage (a fit that does not converge within it is an error, exit 2)")
-    cmd.add_argument("--jobs", type=int, default=2, metavar="N", help="processes of the global stage (default 2)")
+    add_stz_fit_options(cmd)
+    event_settings.add_arguments(cmd)  # the detector's options, as stzlab events: one catalogue
     cmd.add_argument("--emcee", type=int, default=None, metavar="STEPS",
                      help="also sample the posterior with lmfit's emcee method, STEPS per walker (needs emcee; "
-                          "events objective; 4 walkers per parameter, 30 %% burnt)")
+                          "4 walkers per parameter, 30 %% burnt)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report")
     add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
-    add_plot_option(cmd, "the record and the fitted model aligned, with per-event statistics")
+    add_plot_option(cmd, "the record and the fitted model aligned, the stacked cycles and the out-of-sample runs")
     cmd.set_defaults(func=run_stz)
+
+
+def add_stz_fit_options(cmd):
+    """--objective, --max-nfev and --jobs of an STZ fit (``fit stz`` and ``report``)."""
+    from ..fitting.stz_defaults import OBJECTIVES
+
+    cmd.add_argument("--objective", default=OBJECTIVES[0], choices=OBJECTIVES,
+                     help=f"what is fitted (default {OBJECTIVES[0]}: stacked cycles and catalogue statistics; events: "
+                          "the statistics alone; pointwise: the stress at the record's times)")
+    cmd.add_argument("--max-nfev", type=int, default=200, metavar="N",
+                     help="least-squares budget per start (a fit that does not converge within it is an error, exit 2)")
+    cmd.add_argument("--jobs", type=int, default=2, metavar="N", help="processes of the fit (default 2)")
 
 
 _MODELS = (_add_rsf, _add_stz)
 
 
 def run_stz(args):
-    from ..fitting.stz import fit_stz
     from ..explore.progress import progress
+    from ..fitting.stz import fit_stz
     from ..model.params import load_params, parse_assignments
 
-    _check_budget(args.max_nfev)
-    if args.jobs < 1:
-        raise FitError(f"--jobs {args.jobs}: need at least 1 process")
-    if args.emcee is not None and args.emcee < 10:
-        raise FitError(f"--emcee {args.emcee}: give at least 10 steps per walker")
+    check_stz_options(args)
     base = load_params(args.params, parse_assignments(args.param))
     vary = None
     if args.vary is not None:
@@ -109,7 +122,7 @@ def run_stz(args):
     try:
         result = fit_stz(table, base, vary, normal_stress=getattr(args, "normal_stress", None),
                          objective=args.objective, max_nfev=args.max_nfev, jobs=args.jobs, say=_say, bar=progress,
-                         emcee_steps=args.emcee)
+                         emcee_steps=args.emcee, detector=detector_of(args), progress=progress_line())
     except FitError as exc:  # say which record
         raise FitError(f"{args.file}: {exc}") from None
     if not result.success:
@@ -130,9 +143,35 @@ def run_stz(args):
     return 0
 
 
+def check_stz_options(args):
+    """FitError for a bad --max-nfev, --jobs or --emcee, and for bad detector options."""
+    _check_budget(args.max_nfev)
+    if args.jobs < 1:
+        raise FitError(f"--jobs {args.jobs}: need at least 1 process")
+    if getattr(args, "emcee", None) is not None and args.emcee < 10:
+        raise FitError(f"--emcee {args.emcee}: give at least 10 steps per walker")
+    detector_of(args)
+
+
+def detector_of(args):
+    """The DetectorSettings of the detector options (as ``stzlab events``); ParameterError
+    naming a bad setting."""
+    from ..events import settings as event_settings
+
+    return event_settings.from_args(args)
+
+
+def progress_line():
+    """Where a long fit's progress lines go: stderr when it is not a terminal (a terminal
+    has the stage lines and bars of :func:`_say`), else nowhere."""
+    if sys.stderr.isatty():
+        return None
+    return lambda line: print(line, file=sys.stderr, flush=True)
+
+
 def _say(line):
     """One progress line per fit stage on stderr, only when stderr is a terminal (as the
-    progress bars of stzlab.explore.progress): a log or pipe keeps one line per error."""
+    progress bars of stzlab.explore.progress); a log or pipe gets :func:`progress_line`."""
     if sys.stderr.isatty():
         print(line, file=sys.stderr, flush=True)
 

@@ -79,7 +79,13 @@ class STZDetails(Details):
     set), the record's ``loading`` {velocity [µm/s], normal_stress [MPa]} and ``posterior``
     {name: {median, q16, q84}, acceptance_fraction} after an emcee sampling (empty without);
     ``derived`` {name: {value, stderr, unit, from}}: parameters set in closed form after the fit
-    (eq (18)'s h1 from the record's thickness drop), empty without."""
+    (eq (18)'s h1 from the record's thickness drop), empty without. The fit's ``objective``,
+    ``n_residuals``, ``n_varied`` (dof = n_residuals - n_varied), the ``out_of_sample`` runs
+    [{label, velocity [µm/s], normal_stress [MPa], regime, n_events, recurrence [s], mu_min,
+    mu_max}], ``slip_character`` and ``stick_curvature`` {record, model}
+    (``fitting.stz_checks``, ``fitting.stz_waveform``), ``checks``: doubts of the fit as a
+    whole (residual count, out of sample, slip character), ``evaluations``: model runs in
+    all, ``fixed`` {name: why} of the default set."""
     params: object = None
     shift: float = math.nan
     sigma: float = math.nan
@@ -89,15 +95,28 @@ class STZDetails(Details):
     loading: dict = field(default_factory=dict)
     posterior: dict = field(default_factory=dict)
     derived: dict = field(default_factory=dict)
+    objective: str = None
+    n_residuals: int = 0
+    n_varied: int = 0
+    out_of_sample: list = field(default_factory=list)
+    slip_character: dict = field(default_factory=dict)
+    stick_curvature: dict = field(default_factory=dict)
+    checks: list = field(default_factory=list)
+    evaluations: int = 0
+    fixed: dict = field(default_factory=dict)
 
     def to_json(self, result, extra=()):
-        """{"model": "stz", "params", "chisqr", "redchi", "success", "nfev", "correl", "misfit",
-        "why_no_uncertainties", "unconstrained", "statistics", "loading"} and "posterior" after
-        a sampling (docs/rsf.md §6)."""
+        """{"model": "stz", "params", "chisqr", "redchi", "success", "nfev", "evaluations",
+        "objective", "n_residuals", "n_varied", "dof", "fixed", "correl", "misfit",
+        "why_no_uncertainties", "unconstrained", "statistics", "loading", "out_of_sample",
+        "slip_character", "stick_curvature"} and "posterior" after a sampling (docs/rsf.md §6)."""
         doc = {"model": result.model, **result.json_common(extra)}
-        doc.update(nfev=result.nfev, correl=result.correl, misfit=self.misfit,
+        doc.update(nfev=result.nfev, evaluations=self.evaluations, objective=self.objective,
+                   n_residuals=self.n_residuals, n_varied=self.n_varied, dof=self.n_residuals - self.n_varied,
+                   fixed=self.fixed, correl=result.correl, misfit=self.misfit,
                    why_no_uncertainties=result.why_no_uncertainties or None, unconstrained=self.unconstrained,
-                   statistics=self.statistics, loading=self.loading)
+                   statistics=self.statistics, loading=self.loading, out_of_sample=self.out_of_sample,
+                   slip_character=self.slip_character, stick_curvature=self.stick_curvature)
         if self.posterior:
             doc["posterior"] = self.posterior
         if self.derived:
@@ -110,7 +129,7 @@ class STZDetails(Details):
     def doubts(self, result):
         """A statistic of the record the best set does not reproduce: the model has none, or
         it lies more than MISFIT_DOUBT standard errors from the record's (the fit converged to
-        a compromise or a local minimum, not to the record)."""
+        a compromise or a local minimum, not to the record); then the fit's ``checks``."""
         out = []
         for name, s in self.statistics.items():
             if s["model"] is None:
@@ -120,11 +139,13 @@ class STZDetails(Details):
             if abs(z) > MISFIT_DOUBT:
                 out.append(f"the fitted model does not reproduce the record's {name}: {s['model']:.4g} against "
                            f"{s['record']:.4g} ± {s['stderr']:.2g} {s['unit']}".rstrip() + f" ({z:+.1f} standard errors)")
-        return out
+        return out + [c for c in self.checks if c not in out]
 
     def report_header(self, result, units_text):
         shifted = f", record shifted by {self.shift:.6g} s" if math.isfinite(self.shift) else ""
-        return [f"[[STZ fit]] {result.ndata} residuals, noise {self.sigma:.4g} MPa{shifted}, units: {units_text}"]
+        fit = (f", {self.objective} objective, {self.n_varied} varied, dof {self.n_residuals - self.n_varied}"
+               if self.objective else "")
+        return [f"[[STZ fit]] {result.ndata} residuals{fit}, noise {self.sigma:.4g} MPa{shifted}, units: {units_text}"]
 
     def report_sections(self, result):
         lines = []
@@ -148,7 +169,36 @@ class STZDetails(Details):
         if self.unconstrained:
             lines.append("[[Not constrained by the record]]")
             lines += [f"    {k}: {why}" for k, why in self.unconstrained.items()]
-        return lines
+        if self.fixed:
+            lines.append("[[Fixed by default]]")
+            lines += [f"    {k}: {why}" for k, why in self.fixed.items()]
+        return lines + _checks_lines(self)
+
+
+def _fmt(v, spec=".4g", bound=False):
+    return "none" if v is None else ("<= " if bound else "") + format(v, spec)
+
+
+def _checks_lines(d):
+    """Report lines of an STZ fit's out-of-sample runs, slip character and stick curvature."""
+    lines = []
+    if d.out_of_sample:
+        lines.append("[[Out of sample]] the best set at other loadings: regime, recurrence, friction range")
+        lines += [f"    {r['label']} ({r['velocity']:.4g} µm/s, {r['normal_stress']:.4g} MPa): {r['regime']}, "
+                  f"recurrence {_fmt(r['recurrence'])} s, mu {_fmt(r['mu_min'], '.3f')} to {_fmt(r['mu_max'], '.3f')}"
+                  for r in d.out_of_sample]
+    if d.slip_character:
+        lines.append("[[Slip character]] median duration, peak slip rate, fall rate, class")
+        for side, c in d.slip_character.items():
+            if c is not None:
+                lines.append(f"    {side}: {_fmt(c['duration'], '.3g', c['duration_upper_bound'])} s, "
+                             f"{_fmt(c['peak_slip_rate'], '.3g')} µm/s, {_fmt(c['fall_rate'], '.3g')} MPa/s, "
+                             f"{c['class']}")
+    if any(v for v in d.stick_curvature.values()):
+        lines.append("[[Stick curvature]] stress rate just after a slip / just before the next")
+        lines += [f"    {side}: {c['early_rate']:.3g} / {c['late_rate']:.3g} MPa/s = {c['ratio']:.3g}"
+                  for side, c in d.stick_curvature.items() if c]
+    return lines
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,16 @@ Global stage (:func:`global_start`): a scrambled Sobol sample of the varied para
 PARAMETER_RANGES box (log axes in log space), screened by the linear-stability prediction
 (``model.mapping.linear_stability``: a set predicted clearly stable cannot stick-slip and is
 not integrated), the rest evaluated with the fit's own objective, on ``jobs`` processes.
+The global stage screens each set also at ±15 % of the record's velocity
+(``fitting.stz_checks.VELOCITY_STEP``): a set predicted to stick-slip at the record's
+velocity but not there is not integrated (a screened constraint; when no set passes, the
+screen at the record's velocity alone is used and said). The fitted set is then run there
+(``fitting.stz_checks``).
 """
 
 import math
 import os
+import time
 
 import numpy as np
 
@@ -25,10 +31,12 @@ from ..errors import FitError, ParameterError
 from ..model.mapping import SCREEN_MARGIN, linear_stability
 from ..model.params import PARAMETER_RANGES, sobol_points
 from ..parallel import worker_pool
+from .stz_checks import VELOCITY_STEP
+from .stz_defaults import (DEFAULT_START, DEFAULT_VARY, FIXED_BY_DEFAULT, RESIDUALS_PER_PARAMETER,  # noqa: F401
+                           default_vary_text)
 
-#: default varied parameters: Table 1's B class plus r0 (a record's thickness drop sets eq (18)'s
-#: h1 after the fit instead: fitting.stz.h1_of)
-DEFAULT_VARY = ("mu1", "mu2", "G0", "r0", "B")
+#: most seconds between two progress lines of a fit whose stderr is not a terminal (<= 10)
+PROGRESS_EVERY = 5.0
 #: starts the local stage refines from the global stage's best sets (its minima are many: a
 #: single start ended 5-15 standard errors off records that another start fits within 1)
 N_STARTS = 3
@@ -43,11 +51,28 @@ SIGMA_LIMIT = 1.0
 CORREL_LIMIT = 0.95
 
 
-def default_vary(stats):
-    """The default varied parameters for a record with statistics ``stats`` (keys of
-    fitting.stz.STATISTICS): :data:`DEFAULT_VARY`, Table 1's B class plus r0, whatever the
-    record holds (its thickness drop sets eq (18)'s h1 after the fit: ``fitting.stz.h1_of``)."""
+def default_vary(stats=None):
+    """The default varied parameters: :data:`DEFAULT_VARY`, whatever the record holds (its
+    thickness drop sets eq (18)'s h1 after the fit: ``fitting.stz.h1_of``)."""
     return list(DEFAULT_VARY)
+
+
+class FitProgress:
+    """Counts a fit's model evaluations and its best chi-square; ``say`` (callable(line) or
+    None) gets a line "[fit stz] STAGE: N evaluations, best chi-square X" at most every
+    ``every`` s (a scripted run is never silent for long)."""
+
+    def __init__(self, say=None, every=PROGRESS_EVERY, clock=time.monotonic):
+        self.say, self.every, self.clock = say, every, clock
+        self.stage, self.n, self.best, self.last = "start", 0, math.inf, clock()
+
+    def count(self, chi2):
+        self.n += 1
+        self.best = min(self.best, chi2)
+        now = self.clock()
+        if self.say is not None and now - self.last >= self.every:
+            self.say(f"[fit stz] {self.stage}: {self.n} evaluations, best chi-square {self.best:.4g}")
+            self.last = now
 
 
 def sobol_box(vary, n, seed=0):
@@ -56,15 +81,16 @@ def sobol_box(vary, n, seed=0):
 
 
 def _screen(task):
-    """Worker: (k/k_c, STZParams) of one Sobol set at velocity [µm/s] and normal stress p [MPa];
-    None when the set is invalid."""
+    """Worker: (k/k_c at the velocity, STZParams, largest k/k_c at the velocity and ±15 % of
+    it) of one Sobol set at velocity [µm/s] and normal stress p [MPa]; None when invalid."""
     base, x, velocity, p = task
     try:
         params = base.replace(**x)
     except ParameterError:
         return None
-    ratio, _ = linear_stability(params, units.mpa_to_pa(p), units.um_per_s_to_m_per_s(velocity))
-    return ratio, params
+    ratios = [linear_stability(params, units.mpa_to_pa(p), units.um_per_s_to_m_per_s(velocity * f))[0]
+              for f in (1.0, 1 - VELOCITY_STEP, 1 + VELOCITY_STEP)]
+    return ratios[0], params, max(ratios, key=lambda r: -math.inf if math.isnan(r) else r)
 
 
 def line_points(base, name, n=N_LINE):
@@ -74,20 +100,20 @@ def line_points(base, name, n=N_LINE):
     return [{name: float(v)} for v in grid]
 
 
-def screened_candidates(base, vary, velocity, p, n=N_SCREEN, seed=0, jobs=1):
+def screened_candidates(base, vary, velocity, p, n=N_SCREEN, seed=0, jobs=1, mapper=None, robust=True):
     """[(k/k_c, STZParams)] of the valid sets predicted unstable (k/k_c < SCREEN_MARGIN) at
-    velocity [µm/s] and normal stress p [MPa]: first the start with r0 alone moved along its
-    range (the fewest changes, as calibration's first stage), then the Sobol sets in Sobol
-    order; and how many were valid."""
-    out, valid = [], 0
+    velocity [µm/s] and normal stress p [MPa], and with ``robust`` also at ±15 % of the
+    velocity: first the start with r0 alone moved along its range (the fewest changes, as
+    calibration's first stage), then the Sobol sets in Sobol order; how many were valid;
+    and whether the ±15 % screen was applied (False when no set passed it)."""
     line = line_points(base, "r0") if "r0" in vary else []
-    for got in _map(_screen, [(base, x, velocity, p) for x in line + sobol_box(vary, n, seed)], jobs):
-        if got is None:
-            continue
-        valid += 1
-        if not got[0] >= SCREEN_MARGIN:  # NaN (no prediction) is kept
-            out.append(got)
-    return out, valid
+    tasks = [(base, x, velocity, p) for x in line + sobol_box(vary, n, seed)]
+    got = [g for g in (mapper(_screen, tasks) if mapper else _map(_screen, tasks, jobs)) if g is not None]
+    at_v = [(g[0], g[1]) for g in got if not g[0] >= SCREEN_MARGIN]  # NaN (no prediction) is kept
+    both = [(g[0], g[1]) for g in got if not g[0] >= SCREEN_MARGIN and not g[2] >= SCREEN_MARGIN]
+    if robust and both:
+        return both, len(got), True
+    return at_v, len(got), False
 
 
 def _map(func, tasks, jobs):
@@ -101,44 +127,73 @@ def _map(func, tasks, jobs):
         yield from pool.map(func, tasks, chunksize=max(1, len(tasks) // (4 * jobs)))
 
 
-def global_start(base, vary, record, rtol, evaluate, jobs=2, say=print, bar=None, n_screen=N_SCREEN,
-                 n_eval=N_EVALUATE):
+class Mapper:
+    """func of every task, in order, on one pool of ``jobs`` worker processes kept for a
+    whole fit (global stage, Jacobians, out-of-sample runs); in this process with jobs = 1.
+    A context manager: the pool ends with it."""
+
+    def __init__(self, jobs):
+        self.jobs = max(1, jobs or os.cpu_count() or 1)
+        self.pool = None
+
+    def __enter__(self):
+        if self.jobs > 1:
+            self.pool = worker_pool(self.jobs)
+        return self
+
+    def __exit__(self, *exc):
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+        return False
+
+    def __call__(self, func, tasks):
+        tasks = list(tasks)
+        if self.pool is None or len(tasks) < 2:
+            return [func(t) for t in tasks]
+        return list(self.pool.map(func, tasks, chunksize=max(1, len(tasks) // (4 * self.jobs))))
+
+
+def global_start(base, vary, record, rtol, evaluate, mapper, say=print, bar=None, n_screen=N_SCREEN,
+                 n_eval=N_EVALUATE, progress=None, extra=()):
     """[(STZParams, chi-square)] of the global stage, best first, at most N_STARTS of them
-    (module docstring). ``evaluate``:
-    the fit's chi-square of one (params, record, rtol) task, a top-level function so that the
-    worker processes can pickle it (handed over by ``fitting.stz``, which imports this module).
-    Raises FitError when no screened set stick-slips under the record's loading."""
-    jobs = max(1, jobs or os.cpu_count() or 1)
+    (module docstring). ``evaluate``: the fit's chi-square of one (params, record, rtol)
+    task, a top-level function so that the worker processes can pickle it; ``mapper``
+    (worker, tasks) -> results in order (the fit's pool); ``extra``: sets evaluated beside
+    the screened ones (the given start); ``progress`` a FitProgress counting evaluations.
+    Raises FitError when no set stick-slips under the record's loading."""
     n_screen = min(n_screen, 64 * 2 ** (len(vary) - 1))  # 64 points on a line, 512 in 4 dimensions
-    cands, valid = screened_candidates(base, vary, record.velocity, record.p, n_screen, jobs=jobs)
+    cands, valid, robust = screened_candidates(base, vary, record.velocity, record.p, n_screen, mapper=mapper)
     say(f"[fit stz] global stage: {'r0 alone and ' if 'r0' in vary else ''}{n_screen} Sobol sets of "
-        f"{', '.join(vary)}: {valid} valid, "
-        f"{len(cands)} predicted unstable at {record.p:.4g} MPa and {record.velocity:.4g} µm/s")
-    if not cands:
+        f"{', '.join(vary)}: {valid} valid, {len(cands)} predicted unstable at {record.p:.4g} MPa and "
+        f"{record.velocity:.4g} µm/s" + (f" and at ±{VELOCITY_STEP:.0%} of it" if robust else
+                                          f" (none also at ±{VELOCITY_STEP:.0%} of it: that screen is dropped)"))
+    if len(cands) > n_eval:  # an even subsample keeps the spread over the line and the box
+        cands = [cands[i] for i in np.linspace(0, len(cands) - 1, n_eval).round().astype(int)]
+    sets = list(extra) + [params for _, params in cands]
+    if not sets:
         raise FitError(f"no parameter set of {', '.join(vary)} inside their ranges is predicted to stick-slip at "
                        f"{record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other parameters (--vary) or start "
                        "from another preset (--params)")
-    if len(cands) > n_eval:  # an even subsample keeps the spread over the line and the box
-        cands = [cands[i] for i in np.linspace(0, len(cands) - 1, n_eval).round().astype(int)]
-    light = record._replace(t=None, s=None, catalogue=None)  # what a worker needs: loading, statistics, span
-    tasks = [(params, light, rtol) for _, params in cands]
-    progress = bar(len(tasks), "fit stz: global stage") if bar else None
+    light = record._replace(t=None, s=None, catalogue=None)  # what a worker needs: loading, statistics, target
+    progress_bar = bar(len(sets), "fit stz: global stage") if bar else None
     scores = []
-    for chi2 in _map(evaluate, tasks, jobs):
+    for chi2 in mapper(evaluate, [(params, light, rtol) for params in sets]):
         scores.append(chi2)
         if progress is not None:
-            progress.update(1)
-    if progress is not None:
-        progress.close()
+            progress.count(chi2)
+        if progress_bar is not None:
+            progress_bar.update(1)
+    if progress_bar is not None:
+        progress_bar.close()
     ok = [i for i, s in enumerate(scores) if math.isfinite(s)]
-    say(f"[fit stz] global stage: {len(ok)} of {len(tasks)} integrated sets stick-slip"
+    say(f"[fit stz] global stage: {len(ok)} of {len(sets)} integrated sets stick-slip"
         + (f"; best chi-square {min(scores[i] for i in ok):.4g}" if ok else ""))
     if not ok:
-        raise FitError(f"none of {len(tasks)} parameter sets of {', '.join(vary)} predicted unstable stick-slips "
+        raise FitError(f"none of {len(sets)} parameter sets of {', '.join(vary)} predicted unstable stick-slips "
                        f"with at least 4 events at {record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other "
                        "parameters (--vary) or start from another preset (--params)")
     best = sorted(ok, key=lambda j: scores[j])[:N_STARTS]
-    return [(cands[i][1], scores[i]) for i in best]
+    return [(sets[i], scores[i]) for i in best]
 
 
 def unconstrained(result, vary, null=None):

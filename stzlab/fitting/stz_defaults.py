@@ -1,0 +1,27 @@
+"""The STZ fit's documented defaults, in one place and light to import (the command-line
+help reads them; README and docs/rsf.md §6 print the same list, a test compares them).
+
+The default varied set is Table 1's B class plus r0 (the misprint candidate, docs/model.md
+§9), less the parameters the stacked cycle cannot separate from another (|correlation| >
+``stz_search.CORREL_LIMIT`` on synthetic records from a known set): those are fixed at the
+start's value, and :data:`FIXED_BY_DEFAULT` says why. A record's thickness drop sets eq
+(18)'s h1 after the fit (``fitting.stz.h1_of``).
+"""
+
+#: THE default varied parameters
+DEFAULT_VARY = ("mu1", "mu2", "G0", "r0", "B")
+#: Table 1 "B" parameters left at the start's value by default, and why
+FIXED_BY_DEFAULT = {}
+#: the start of ``fit stz`` and ``stzlab report`` (a preset name, ``stzlab.presets``)
+DEFAULT_START = "table1"
+#: fewest residuals per varied parameter for standard errors that mean something (fewer
+#: residuals than parameters: the fit is refused)
+RESIDUALS_PER_PARAMETER = 3
+#: the objectives of ``fitting.stz``, the default first
+OBJECTIVES = ("waveform", "events", "pointwise", "both")
+
+
+def default_vary_text():
+    """The one text README, docs/rsf.md §6 and ``--help`` give for the default varied set."""
+    fixed = "; ".join(f"{n} fixed: {why}" for n, why in FIXED_BY_DEFAULT.items())
+    return ",".join(DEFAULT_VARY) + (f" ({fixed})" if fixed else "")

@@ -1,0 +1,122 @@
+"""The stress-time course of a stick-slip cycle, stacked on the slip onsets: what the STZ
+fit's waveform objective compares (``fitting.stz``, docs/rsf.md §6).
+
+A record's late events (``events.late`` of its detector catalogue) each start a cycle; the
+shear stress of every cycle is read on one grid of times since its onset, from
+PRE_FRACTION of a recurrence before the onset (the end of the previous stick, where the
+pre-failure softening shows) to the rest of a recurrence after it (the slip and the stick
+that follows). Their mean is the cycle; its standard error (the cycle-to-cycle scatter over
+sqrt(number of cycles), the scatter floored by the noise) weighs the residual of each grid
+point. The model, sampled like the record and catalogued by the same detector, is stacked
+on the same grid, so the stick's curvature (the rate just after a slip against the rate
+before the next) is something the objective sees point by point.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .. import events
+
+#: most points of the cycle grid (fewer when the recurrence spans fewer sampling intervals)
+GRID_POINTS = 80
+#: fewest grid points: a recurrence of fewer sampling intervals gives a record too coarse
+MIN_GRID_POINTS = 10
+#: part of a recurrence the grid reaches before the onset
+PRE_FRACTION = 0.15
+#: fewest stacked cycles on either side
+MIN_CYCLES = 3
+#: parts of a recurrence after the onset over which the stick's early and late stress rates
+#: are measured (the rate just after a slip, and just before the next)
+EARLY_STICK = (0.15, 0.35)
+LATE_STICK = (0.55, 0.8)
+
+
+class CycleStack(NamedTuple):
+    """The stacked cycle: grid ``tau`` [s since onset], ``mean`` shear stress [MPa],
+    cycle-to-cycle ``scatter`` (standard deviation) [MPa] at each grid point, ``n`` cycles."""
+
+    tau: np.ndarray
+    mean: np.ndarray
+    scatter: np.ndarray
+    n: int
+
+
+class Target(NamedTuple):
+    """The record's side of the waveform objective: its stacked cycle and the standard
+    error [MPa] of each grid point (scatter floored by the noise, over sqrt(n))."""
+
+    stack: CycleStack
+    stderr: np.ndarray
+
+
+def cycle_grid(recurrence, dt):
+    """The grid [s since onset] of a record with median recurrence [s] and sampling
+    interval dt [s]: one recurrence, from PRE_FRACTION of it before the onset, at most
+    GRID_POINTS points and at least MIN_GRID_POINTS (but no finer than dt)."""
+    n = int(min(GRID_POINTS, max(MIN_GRID_POINTS, math.floor(recurrence / dt))))
+    return np.linspace(-PRE_FRACTION * recurrence, (1 - PRE_FRACTION) * recurrence, n, endpoint=False)
+
+
+def onsets(catalogue, skip=0):
+    """Onsets [s] of the late events of a detector catalogue, after the first ``skip`` of them."""
+    return events.late(catalogue)["t_onset"].to_numpy(float)[skip:]
+
+
+def stack(t, s, starts, tau):
+    """The :class:`CycleStack` of shear stress s [MPa] sampled at t [s], on the grid tau [s]
+    after each onset of ``starts`` [s] whose whole grid lies inside the record; None with
+    fewer than MIN_CYCLES such cycles."""
+    rows = [np.interp(o + tau, t, s) for o in starts if o + tau[0] >= t[0] and o + tau[-1] <= t[-1]]
+    if len(rows) < MIN_CYCLES:
+        return None
+    a = np.array(rows)
+    return CycleStack(tau, a.mean(axis=0), a.std(axis=0, ddof=1), len(rows))
+
+
+def target_of(table, catalogue, recurrence, noise, dt):
+    """The record's :class:`Target` (None when it has fewer than MIN_CYCLES whole cycles):
+    its late cycles stacked on :func:`cycle_grid`; noise [MPa] floors the scatter."""
+    tau = cycle_grid(recurrence, dt)
+    st = stack(table["time"].to_numpy(float), table["shear_stress"].to_numpy(float), onsets(catalogue), tau)
+    if st is None:
+        return None
+    return Target(st, np.maximum(st.scatter, noise) / math.sqrt(st.n))
+
+
+def model_stack(table, catalogue, target):
+    """The model's cycle on the record's grid: its late cycles after the first (the model
+    rings in from its initial state), or all late cycles when that leaves too few."""
+    t, s = table["time"].to_numpy(float), table["shear_stress"].to_numpy(float)
+    tau = target.stack.tau
+    return stack(t, s, onsets(catalogue, skip=1), tau) or stack(t, s, onsets(catalogue), tau)
+
+
+def residuals(model, target):
+    """(model - record) mean stress over the record's standard error at each grid point;
+    None when the model has no stack."""
+    if model is None:
+        return None
+    return (model.mean - target.stack.mean) / target.stderr
+
+
+def stick_rates(st):
+    """(early, late) stick stress rates [MPa/s] of a :class:`CycleStack`: slopes of its
+    mean over EARLY_STICK and LATE_STICK parts of the recurrence after the onset (the grid
+    spans one recurrence). Their ratio is the stick's curvature (1: a straight ramp)."""
+    period = (st.tau[-1] - st.tau[0]) * len(st.tau) / (len(st.tau) - 1)
+    out = []
+    for lo, hi in (EARLY_STICK, LATE_STICK):
+        sel = (st.tau >= lo * period) & (st.tau <= hi * period)
+        out.append(float(np.polyfit(st.tau[sel], st.mean[sel], 1)[0]) if sel.sum() >= 3 else math.nan)
+    return tuple(out)
+
+
+def stick_curvature(st):
+    """{"early_rate", "late_rate" [MPa/s], "ratio" [-]} of a stacked cycle (None without one)."""
+    if st is None:
+        return None
+    early, late = stick_rates(st)
+    ratio = early / late if late and math.isfinite(late) and late > 0 else math.nan
+    return {"early_rate": early, "late_rate": late, "ratio": ratio}
