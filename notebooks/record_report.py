@@ -36,7 +36,9 @@ columns = None  # column map (--columns), None: the readers' aliases
 file_format = None  # reader (--format); None: detected from the content
 fit = True  # False: skip the STZ fit (--no-fit)
 params = None  # start of the STZ fit (preset or file); None: stzlab.paper.record.FIT_START
-vary = None  # comma-separated STZ parameters fitted; None: fit stz's default set (Table 1 B class + r0)
+vary = None  # comma-separated STZ parameters fitted; None: fit stz's default set (fitting.stz_defaults)
+detector = None  # detector settings {field: value} (the events options); None: the detector's defaults
+objective = None  # STZ fit objective; None: fit stz's default (waveform)
 max_steps = 6  # most velocity steps fitted
 figures_dir = None  # directory for PNG copies of the figures; None: inline only
 
@@ -58,7 +60,7 @@ display(pd.DataFrame(prov["columns"]))
 # ## Slip events
 
 # %%
-cat, summary, late = report.event_catalogue(table)
+cat, summary, late = report.event_catalogue(table, detector)
 fig = plot.events_figure(table, cat, title=f"{prov['file']}: {len(cat)} slip event(s)")
 plot.save_to(fig, figures_dir, "record_events")
 display(pd.Series(summary, name="all events"))
@@ -90,7 +92,7 @@ if fitted:
     plot.save_to(fig, figures_dir, "record_rsf_steps")
 
 # %% [markdown]
-# ## STZ fit to the event statistics
+# ## STZ fit to the stacked cycles and the event statistics
 
 # %%
 result = overlay = None
@@ -99,7 +101,8 @@ if not fit:
 elif len(cat) < 3:
     display(Markdown(f"STZ fit skipped: {len(cat)} slip event(s), an event-statistics fit needs at least 3."))
 else:
-    result = report.fit_stz_record(table, params=params, vary=vary.split(",") if vary else None)
+    result = report.fit_stz_record(table, params=params, vary=vary.split(",") if vary else None, detector=detector,
+                                   objective=objective)
     doubts = result.doubts(uncertainties=False)
     if doubts:
         display(Markdown("**Doubts about this fit:**\n" + "\n".join(f"- {d}" for d in doubts)))

@@ -25,15 +25,40 @@ def register(sub):
                                      "DIR/<stem>.json (catalogue summary with n_events, and the fit).")
     add_input(cmd, "file", metavar="RECORD", help="lab record: anything stzlab.data.read accepts")
     add_record_arguments(cmd, file=False)
-    cmd.add_argument("--no-fit", action="store_true", help="skip the STZ fit")
-    add_input(cmd, "--params", kind="preset", default=None, metavar="PRESET|FILE",
-              help="start of the STZ fit (default glass-beads-8mpa)")
-    cmd.add_argument("--vary", default=None, metavar="NAMES", help="STZ parameters fitted (default: fit stz's own set, Table 1's B class plus r0)")
+    _add_fit_options(cmd)
     cmd.add_argument("--max-steps", type=int, default=6, metavar="N", help="most velocity steps fitted (default 6)")
     add_input(cmd, "--notebooks", kind="dir", metavar="DIR", default=None,
               help="directory holding record_report.py (default: the repository's notebooks/)")
     add_output(cmd, "--out", kind="dir", required=True, metavar="DIR", help="directory for <stem>.html and <stem>.json")
     cmd.set_defaults(func=run)
+
+
+def _add_fit_options(cmd):
+    """The STZ fit's options, as ``fit stz``'s (start, varied set, objective, detector settings:
+    one catalogue for the report's events and its fit)."""
+    from ..events import settings as event_settings
+    from ..fitting import stz_defaults as defaults
+
+    cmd.add_argument("--no-fit", action="store_true", help="skip the STZ fit")
+    add_input(cmd, "--params", kind="preset", default=None, metavar="PRESET|FILE",
+              help=f"start of the STZ fit (default {defaults.DEFAULT_START})")
+    cmd.add_argument("--vary", default=None, metavar="NAMES",
+                     help=f"STZ parameters fitted (default: {defaults.default_vary_text()})")
+    cmd.add_argument("--objective", default=None, choices=defaults.OBJECTIVES,
+                     help=f"what the STZ fit compares (default {defaults.OBJECTIVES[0]}, as fit stz)")
+    event_settings.add_arguments(cmd)  # the detector's options, as stzlab events
+
+
+def _detector(args):
+    """{field: value} of the detector options given (checked: ParameterError for a bad one)."""
+    import dataclasses
+
+    from ..events import settings as event_settings
+
+    chosen = event_settings.from_args(args)
+    default = event_settings.DetectorSettings()
+    return {f.name: getattr(chosen, f.name) for f in dataclasses.fields(chosen)
+            if getattr(chosen, f.name) != getattr(default, f.name)} or None
 
 
 def _vary(text):
@@ -67,7 +92,8 @@ def run(args):
     if fit:
         record.needs_for_fit(table, args.file)
     values = {"normal_stress": args.normal_stress, "columns": args.columns, "file_format": args.format,
-              "fit": fit, "params": args.params, "vary": vary, "max_steps": args.max_steps}
+              "fit": fit, "params": args.params, "vary": vary, "max_steps": args.max_steps,
+              "detector": _detector(args), "objective": args.objective}
     t0 = time.perf_counter()
     doc = record.build(args.file, args.out, values, nb_dir=args.notebooks)
     stem = pathlib.Path(args.file).stem

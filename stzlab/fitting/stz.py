@@ -41,12 +41,14 @@ from ..model.params import STZParams
 from . import stz_checks, stz_search
 from .details import STZDetails
 from .result import from_minimizer, null_direction, why_no_uncertainties
+from .stz_defaults import OBJECTIVES
 from .stz_objective import (
     DIFF_STEP,
     FAILED_RESIDUAL,
     FIT_RTOL,
     FITTABLE,
     Jacobian,
+    axis_correlations,
     chisqr,
     evaluate_chisqr,
     evaluate_model,
@@ -74,7 +76,6 @@ from .stz_record import (
     record_of,
     without_thickness,
 )
-from .stz_defaults import OBJECTIVES
 from .stz_waveform import stick_curvature
 
 __all__ = [
@@ -268,7 +269,8 @@ def _result(out, residual, vary, best, full, record, few, misfit, state, runs, s
     null = None
     if why and not few and all(result.stderr.get(n) is None for n in vary) and not out.errorbars:
         null = null_direction(out, residual)[0]  # the parameters of the unconstrained direction
-    flags = stz_search.unconstrained(result, vary, null) if not few else {}
+    pairs = axis_correlations(out, stz_search.CORREL_LIMIT) if out.errorbars else None
+    flags = stz_search.unconstrained(result, vary, null, pairs) if not few else {}
     best, derived, model = h1_of(best, full, model or {})
     if derived:
         say(f"[fit stz] thickness drop: eq (18)'s h1 = {derived['h1']['value']:.4g} m")

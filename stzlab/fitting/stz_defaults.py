@@ -8,10 +8,14 @@ start's value, and :data:`FIXED_BY_DEFAULT` says why. A record's thickness drop 
 (18)'s h1 after the fit (``fitting.stz.h1_of``).
 """
 
-#: THE default varied parameters
-DEFAULT_VARY = ("mu1", "mu2", "G0", "r0", "B")
+#: THE default varied parameters (with mu1 and mu2 both varied, mu1 is varied as mu1 - mu2:
+#: ``fitting.stz_objective.MU_LOW``)
+DEFAULT_VARY = ("mu1", "mu2", "G0", "r0")
+#: how a default parameter is varied, when not as itself
+REPARAMETRIZED = {"mu1": "varied as mu1 - mu2, the lower branch of eq (3): mu1 and mu2 correlate by more than 0.95"}
 #: Table 1 "B" parameters left at the start's value by default, and why
-FIXED_BY_DEFAULT = {}
+FIXED_BY_DEFAULT = {"B": "correlates by more than 0.95 with mu1, G0 and r0 on the stacked cycle "
+                         "(benchmarks/fit_stz_benchmark.py); a record's thickness drop sets h1 instead"}
 #: the start of ``fit stz`` and ``stzlab report`` (a preset name, ``stzlab.presets``)
 DEFAULT_START = "table1"
 #: fewest residuals per varied parameter for standard errors that mean something (fewer
@@ -23,5 +27,6 @@ OBJECTIVES = ("waveform", "events", "pointwise", "both")
 
 def default_vary_text():
     """The one text README, docs/rsf.md §6 and ``--help`` give for the default varied set."""
-    fixed = "; ".join(f"{n} fixed: {why}" for n, why in FIXED_BY_DEFAULT.items())
-    return ",".join(DEFAULT_VARY) + (f" ({fixed})" if fixed else "")
+    notes = [f"{n} {how}" for n, how in REPARAMETRIZED.items()]
+    notes += [f"{n} fixed at the start's value: {why}" for n, why in FIXED_BY_DEFAULT.items()]
+    return ",".join(DEFAULT_VARY) + (f" ({'; '.join(notes)})" if notes else "")

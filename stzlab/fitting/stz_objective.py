@@ -50,25 +50,55 @@ FIT_RTOL = DEFAULT_RTOL
 FITTABLE = {n: r for n, r in PARAMETER_RANGES.items() if TABLE1_CLASS.get(n) != "P" or n in MISPRINT_CANDIDATES}
 
 
+#: the axis replacing mu1 when mu1 and mu2 are both varied: mu1 - mu2, the lower branch of
+#: eq (3) (mu0 = mu1 + mu2 tanh(B (chi - chi2))). mu1 and mu2 themselves correlate by more
+#: than 0.95 on a stacked cycle (the record sees the friction levels the branches set), their
+#: difference and mu2 by less (docs/rsf.md §6); mu1 is the lmfit expression mu_low + mu2
+MU_LOW = "mu_low"
+#: smallest mu1 - mu2 (eq (3) needs mu1 - |mu2| > 0)
+MU_LOW_MIN = 0.01
+
+
 def make_parameters(base, vary):
     """lmfit.Parameters of the STZ parameters named in ``vary``, started at their ``base``
     values clipped into PARAMETER_RANGES. A log-axis parameter is varied as log_<name>, and
-    <name> is the expression exp(log_<name>): lmfit propagates its stderr and correlations."""
+    <name> is the expression exp(log_<name>): lmfit propagates its stderr and correlations.
+    With mu1 and mu2 both varied, mu1 is varied as MU_LOW = mu1 - mu2 (mu1 its expression)."""
     bad = [v for v in vary if v not in FITTABLE]
     if bad:
         raise ParameterError(f"cannot fit {', '.join(bad)}: fittable parameters are {', '.join(FITTABLE)}")
     check_independent(vary)
     pars = lmfit.Parameters()
     pars.add_many(*fit_axes({n: getattr(base, n) for n in vary}, {n: PARAMETER_RANGES[n] for n in vary}))
+    if "mu1" in vary and "mu2" in vary:
+        hi = PARAMETER_RANGES["mu1"][1]
+        low = max(pars["mu1"].value - pars["mu2"].value, MU_LOW_MIN)
+        pars.add(MU_LOW, value=low, min=MU_LOW_MIN, max=hi - PARAMETER_RANGES["mu2"][0])
+        pars["mu1"].set(expr=f"{MU_LOW} + mu2", min=-np.inf, max=np.inf)
     return pars
 
 
 def trial(base, pp, vary):
-    """The STZParams of the lmfit parameters ``pp``; None when they are invalid (a failed trial)."""
+    """The STZParams of the lmfit parameters ``pp``; None when they are invalid or outside
+    PARAMETER_RANGES (an expression axis such as mu1 = mu_low + mu2 is not bounded by lmfit):
+    a failed trial."""
+    values = {k: pp[k].value for k in vary}
+    for k, v in values.items():
+        lo, hi, _ = PARAMETER_RANGES[k]
+        if not lo * (1 - 1e-12) <= v <= hi * (1 + 1e-12):
+            return None
     try:
-        return base.replace(**{k: pp[k].value for k in vary})
+        return base.replace(**values)
     except ParameterError:
         return None
+
+
+def axis_correlations(out, limit):
+    """[(axis, other, r)] of the varied lmfit axes (log_<name>, mu_low, ...) correlated by
+    more than ``limit`` in |r|, each pair once: what the record cannot separate."""
+    names = [n for n, p in out.params.items() if p.vary]
+    return [(n, m, float(r)) for n in names for m, r in (out.params[n].correl or {}).items()
+            if m in names and n < m and abs(r) > limit]
 
 
 class ModelRun(NamedTuple):

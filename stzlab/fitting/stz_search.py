@@ -32,8 +32,13 @@ from ..model.mapping import SCREEN_MARGIN, linear_stability
 from ..model.params import PARAMETER_RANGES, sobol_points
 from ..parallel import worker_pool
 from .stz_checks import VELOCITY_STEP
-from .stz_defaults import (DEFAULT_START, DEFAULT_VARY, FIXED_BY_DEFAULT, RESIDUALS_PER_PARAMETER,  # noqa: F401
-                           default_vary_text)
+from .stz_defaults import (  # noqa: F401
+    DEFAULT_START,
+    DEFAULT_VARY,
+    FIXED_BY_DEFAULT,
+    RESIDUALS_PER_PARAMETER,
+    default_vary_text,
+)
 
 #: most seconds between two progress lines of a fit whose stderr is not a terminal (<= 10)
 PROGRESS_EVERY = 5.0
@@ -196,11 +201,13 @@ def global_start(base, vary, record, rtol, evaluate, mapper, say=print, bar=None
     return [(sets[i], scores[i]) for i in best]
 
 
-def unconstrained(result, vary, null=None):
+def unconstrained(result, vary, null=None, pairs=None):
     """{name: reason} of the fitted parameters the record does not constrain: a standard
     error larger than the value, |correlation| > 0.95 with another, or, when the covariance
     is singular, membership of the least-constrained direction ``null`` (names; None: every
-    parameter without a standard error)."""
+    parameter without a standard error). ``pairs``: [(axis, other, r)] of the varied lmfit
+    axes (``stz_objective.axis_correlations``; log_<name> and mu_low = mu1 - mu2 read as the
+    parameter they move) instead of the correlations of the parameters themselves."""
     flags = {}
     for n in vary:
         err, val = result.stderr.get(n), result.values.get(n)
@@ -210,12 +217,24 @@ def unconstrained(result, vary, null=None):
                            else "no standard error")
         elif err is not None and err > SIGMA_LIMIT * abs(val):
             reasons.append(f"standard error {err:.3g} > |value| {abs(val):.3g}")
-        for m, r in (result.correl.get(n) or {}).items():
-            if m in vary and abs(r) > CORREL_LIMIT:
-                reasons.append(f"correlation {r:+.3f} with {m}")
+        if pairs is None:
+            reasons += [f"correlation {r:+.3f} with {m}" for m, r in (result.correl.get(n) or {}).items()
+                        if m in vary and abs(r) > CORREL_LIMIT]
+        else:
+            reasons += [f"correlation {r:+.3f} of {_axis(a)} with {_axis(b)}" for a, b, r in pairs
+                        if n in (_param(a), _param(b))]
         if reasons:
             flags[n] = "; ".join(reasons)
     return flags
+
+
+def _param(axis):
+    """The parameter an lmfit axis moves (log_r0 -> r0, mu_low -> mu1)."""
+    return "mu1" if axis == "mu_low" else axis.removeprefix("log_")
+
+
+def _axis(axis):
+    return "mu1 - mu2" if axis == "mu_low" else axis
 
 
 #: walkers per varied parameter of the posterior sampling, and the share of steps burnt

@@ -18,15 +18,15 @@ from .. import data, events
 from ..data.meta import sha256
 from ..errors import DataError, FitError
 from ..events.catalogue import plain
-from ..fitting import rsf
+from ..fitting import rsf, stz_defaults
 from ..fitting.steps import detect_velocity_changes, window_from_table
 from ..model.params import load_params
 
 REPORT_MIME = "application/vnd.stzlab.record-report+json"
-#: STZ fit start and varied parameters: Table 1, and ``fit stz``'s own default set (Table 1's
-#: B class plus r0, chosen from the record: ``fitting.stz_search.default_vary``); the fit finds
-#: a start that stick-slips under the record's loading when Table 1 does not
-FIT_START, FIT_VARY = "table1", None
+#: STZ fit start and varied parameters: ``fit stz``'s own (``fitting.stz_defaults``: its
+#: DEFAULT_START and, with None, its DEFAULT_VARY); the fit's global stage finds sets that
+#: stick-slip under the record's loading when the start does not
+FIT_START, FIT_VARY = stz_defaults.DEFAULT_START, None
 #: velocity steps: rows kept for locating them (the change-point search is O(rows x changes)),
 #: seconds of record before a step and load-point displacement [µm] after it in a fit window
 #: (as the p655 report, paper/p655.py), fewest rows on either side, most steps fitted
@@ -59,10 +59,11 @@ def provenance(table, path):
             "warnings": list(attrs.get("warnings", [])), "plausibility": list(attrs.get("plausibility", []))}
 
 
-def event_catalogue(table):
-    """(catalogue, summary, late statistics) of the record: ``events.detect`` with its
-    defaults, ``events.summarize`` and ``events.late_statistics``."""
-    cat = events.detect(table)
+def event_catalogue(table, detector=None):
+    """(catalogue, summary, late statistics) of the record: ``events.detect`` with the
+    detector settings ``detector`` (events.DetectorSettings or its fields as a dict; None:
+    its defaults), ``events.summarize`` and ``events.late_statistics``."""
+    cat = events.detect(table, events.DetectorSettings.of(detector))
     return cat, events.summarize(cat), events.late_statistics(cat)
 
 
@@ -111,15 +112,18 @@ def velocity_steps(table, law="aging", max_steps=MAX_STEPS, source="record"):
     return out
 
 
-def fit_stz_record(table, params=None, vary=None, max_nfev=200):
-    """The STZ fit of the record (``fitting.stz.fit_stz``, event statistics), started from the
-    preset or file ``params`` (default FIT_START) with ``vary`` (default: the fit's own
-    default set) varied: a FitResult; FitError when it did not converge."""
+def fit_stz_record(table, params=None, vary=None, max_nfev=200, detector=None, objective=None, jobs=2):
+    """The STZ fit of the record (``fitting.stz.fit_stz``: by default its waveform objective),
+    started from the preset or file ``params`` (default FIT_START) with ``vary`` (default:
+    the fit's own default set) varied, the record catalogued with ``detector``
+    (events.DetectorSettings or its fields as a dict; the report's own catalogue): a
+    FitResult; FitError when it did not converge."""
     from ..fitting.stz import fit_stz
 
     base = load_params(params or FIT_START)
     vary = list(vary) if vary else FIT_VARY
-    result = fit_stz(table, base, vary, objective="events", max_nfev=max_nfev)
+    result = fit_stz(table, base, vary, objective=objective or stz_defaults.OBJECTIVES[0], max_nfev=max_nfev,
+                     detector=events.DetectorSettings.of(detector), jobs=jobs)
     if not result.success:
         raise FitError(f"the STZ fit did not converge after {result.nfev} evaluations ({result.message})")
     return result

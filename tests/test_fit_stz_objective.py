@@ -1,0 +1,109 @@
+"""fitting.stz / stz_objective: the residual-count rule (refused below 1 residual per
+parameter, a doubt without standard errors below 3), the mu1 - mu2 axis, the |corr| 0.95
+flag on the varied axes, and the detector settings reaching the record's catalogue."""
+
+import math
+
+import lmfit
+import numpy as np
+import pytest
+
+from stzlab import events
+from stzlab.errors import FitError
+from stzlab.fitting import stz, stz_objective, stz_search
+from stzlab.loading import constant_rate
+from stzlab.integrate import simulate
+from stzlab.model.params import load_params
+
+
+def test_fewer_residuals_than_parameters_is_refused_and_fewer_than_3_each_is_a_doubt():
+    with pytest.raises(FitError, match="4 residuals cannot determine 5 parameters"):
+        stz.check_residual_count(4, 5)
+    assert "fewer than 3 per parameter" in stz.check_residual_count(14, 5)
+    assert "standard errors mean nothing" in stz.check_residual_count(5, 5)
+    assert stz.check_residual_count(15, 5) == ""
+
+
+@pytest.fixture(scope="module")
+def table():
+    """120 s of the glass-beads-8mpa set at 8 MPa and 5.81 µm/s, sampled at 10 Hz."""
+    tb = simulate(load_params("glass-beads-8mpa"), constant_rate(velocity=5.81, normal_stress=8.0, duration=120.0),
+                  dt=0.1).table()
+    tb["shear_stress"] += np.random.default_rng(1).normal(0, 2e-3, len(tb))
+    return tb
+
+
+def test_the_statistics_alone_with_five_parameters_is_a_doubt_and_the_waveform_is_not(table):
+    """The fit of issue 28: 5 statistics, 5 parameters. Its residual count makes it a doubt; the
+    stacked cycle gives tens of residuals per parameter."""
+    five = ("mu1", "mu2", "G0", "r0", "B")
+    events_only = stz.record_of(table, waveform=False)
+    assert stz.check_residual_count(stz.n_residuals(stz.without_thickness(events_only)), len(five))
+    wave = stz.without_thickness(stz.record_of(table))
+    assert stz.n_residuals(wave) >= 10 * len(five) and stz.check_residual_count(stz.n_residuals(wave), 5) == ""
+
+
+def test_a_doubtful_count_gives_no_standard_errors_in_the_result(table):
+    """An events fit of 2 parameters to 5 statistics: fewer than 3 per parameter, so the result
+    carries no standard error, says why, and lists it among the doubts."""
+    start = load_params("glass-beads-8mpa")
+    fit = stz.fit_stz(table, start, ["mu2", "r0"], objective="events", max_nfev=4, jobs=1)
+    assert all(v is None for v in fit.stderr.values())
+    assert "fewer than 3 per parameter" in fit.why_no_uncertainties
+    assert "+/-" not in fit.report()  # lmfit's own table prints no σ either
+    doc = fit.to_json()
+    assert (doc["n_residuals"], doc["n_varied"], doc["dof"]) == (5, 2, 3)
+
+
+def test_mu1_and_mu2_are_varied_as_their_difference_and_mu2():
+    pars = stz_objective.make_parameters(load_params("glass-beads-8mpa"), ["mu1", "mu2", "G0"])
+    base = load_params("glass-beads-8mpa")
+    assert pars["mu_low"].vary and not pars["mu1"].vary and pars["mu1"].expr == "mu_low + mu2"
+    assert pars["mu1"].value == pytest.approx(base.mu1) and pars["mu_low"].value == pytest.approx(base.mu1 - base.mu2)
+    pars["mu_low"].value = 0.9  # mu1 = 1.17: outside its range, a failed trial
+    pars.update_constraints()
+    assert stz_objective.trial(base, pars, ["mu1", "mu2", "G0"]) is None
+
+
+def test_axes_correlated_beyond_0_95_are_flagged_with_the_parameters_they_move():
+    class R:
+        stderr = {"mu1": 0.01, "mu2": 0.01, "r0": 1e-5}
+        values = {"mu1": 0.5, "mu2": 0.2, "r0": 2e-3}
+        correl = {}
+
+    flags = stz_search.unconstrained(R, ["mu1", "mu2", "r0"], pairs=[("log_r0", "mu_low", 0.951)])
+    assert set(flags) == {"mu1", "r0"} and "mu1 - mu2" in flags["mu1"]
+    pars = lmfit.Parameters()
+    pars.add("a", 1.0)
+    pars.add("b", 1.0)
+
+    class Out:
+        params = pars
+
+    pars["a"].correl, pars["b"].correl = {"b": 0.949}, {"a": 0.949}
+    assert stz_objective.axis_correlations(Out, stz_search.CORREL_LIMIT) == []
+    pars["a"].correl, pars["b"].correl = {"b": -0.951}, {"a": -0.951}
+    assert len(stz_objective.axis_correlations(Out, stz_search.CORREL_LIMIT)) == 1
+    assert stz_search.CORREL_LIMIT == 0.95
+
+
+def test_the_record_is_the_catalogue_of_the_users_detector_settings(table):
+    settings = events.DetectorSettings(min_drop=0.3)
+    rec = stz.record_of(table, settings=settings)
+    cat = events.detect(table, settings)
+    assert len(rec.catalogue) == len(cat)
+    late = events.late(cat)
+    assert rec.stats["recurrence"] == pytest.approx(float(late.recurrence.dropna().mean()))
+    assert rec.stats["mu_drop"] == pytest.approx(float(late.mu_drop.mean()))
+    assert rec.settings == settings
+
+
+def test_progress_lines_come_at_least_every_10_s():
+    now = [0.0]
+    lines = []
+    p = stz_search.FitProgress(lines.append, clock=lambda: now[0])
+    for _ in range(30):
+        now[0] += 1.0
+        p.count(5.0)
+    assert stz_search.PROGRESS_EVERY <= 10 and len(lines) >= 30 // 10
+    assert "evaluations" in lines[0] and "best chi-square 5" in lines[0] and math.isfinite(p.best)

@@ -1,0 +1,79 @@
+"""fitting.stz_waveform: the stacked cycle against an analytic record (known stick shape,
+known onsets), and the residual count a record gives the waveform objective."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stzlab import events
+from stzlab.fitting import stz_waveform as W
+from stzlab.fitting.stz_record import n_residuals, record_of
+
+PERIOD, DROP, DT, P = 10.0, 0.6, 0.1, 8.0
+TAU_C = 6.0  # time constant of the curved stick [s]
+
+
+def stick(t_since):
+    """Analytic stick: a saturating rise whose rate falls from DROP/TAU_C/(1-e^-P/TAU_C) at the
+    slip to e^(-PERIOD/TAU_C) of it before the next slip; exactly DROP over one period."""
+    return DROP * (1 - np.exp(-t_since / TAU_C)) / (1 - math.exp(-PERIOD / TAU_C))
+
+
+def analytic_table(n_cycles=12, noise=0.0, seed=0):
+    """A sawtooth record with the curved stick above, instantaneous slips every PERIOD s
+    (the first at PERIOD - 3 s), sampled every DT s; lp_disp at 5 µm/s; normal stress P."""
+    t = np.arange(0.0, n_cycles * PERIOD, DT)
+    phase = np.mod(t - (PERIOD - 3.0), PERIOD)
+    s = 3.0 + stick(phase) + np.random.default_rng(seed).normal(0, noise, t.size)
+    return pd.DataFrame({"time": t, "shear_stress": s, "normal_stress": P, "lp_disp": 5.0 * t, "mu": s / P})
+
+
+def test_the_stack_is_the_analytic_cycle_and_sees_the_stick_curvature():
+    tb = analytic_table()
+    cat = events.detect(tb)
+    tau = W.cycle_grid(PERIOD, DT)
+    st = W.stack(tb.time.to_numpy(), tb.shear_stress.to_numpy(), W.onsets(cat), tau)
+    # the detector's onset is the last sample before the drop: time since the previous slip = PERIOD - phase jitter
+    onset_phase = float(np.mod(W.onsets(cat)[0] - (PERIOD - 3.0), PERIOD))
+    truth = 3.0 + stick(np.mod(tau + onset_phase, PERIOD))
+    away = np.abs(np.mod(tau + onset_phase, PERIOD)) > 2 * DT  # interpolation across the drop smears one sample
+    away &= np.abs(np.mod(tau + onset_phase, PERIOD) - PERIOD) > 2 * DT
+    assert np.max(np.abs(st.mean - truth)[away]) < 1e-3
+    c = W.stick_curvature(st)
+    # analytic slopes of the mean over the two windows: d/dt stick = DROP/TAU_C e^{-t/TAU_C}/(1-e^{-P/TAU_C})
+    def slope(lo, hi):
+        a, b = lo * PERIOD, hi * PERIOD
+        return (stick(np.array(b)) - stick(np.array(a))) / (b - a)
+    ratio = slope(*W.EARLY_STICK) / slope(*W.LATE_STICK)
+    assert c["ratio"] == pytest.approx(ratio, rel=0.05) and ratio > 1.5  # a curved stick, not a ramp
+
+
+def test_a_straight_ramp_has_curvature_one():
+    t = np.arange(0.0, 120.0, DT)
+    phase = np.mod(t - 7.0, PERIOD)
+    s = 3.0 + DROP * phase / PERIOD
+    tb = pd.DataFrame({"time": t, "shear_stress": s, "normal_stress": P, "lp_disp": 5.0 * t})
+    st = W.stack(t, s, W.onsets(events.detect(tb)), W.cycle_grid(PERIOD, DT))
+    assert W.stick_curvature(st)["ratio"] == pytest.approx(1.0, abs=0.02)
+
+
+def test_residual_count_is_the_grid_plus_the_statistics_and_the_stderr_is_the_scatter_over_sqrt_n():
+    tb = analytic_table(noise=2e-3, seed=4)
+    rec = record_of(tb)
+    n_grid = min(W.GRID_POINTS, math.floor(rec.stats["recurrence"] / DT))
+    assert len(rec.target.stack.tau) == n_grid
+    assert n_residuals(rec) == n_grid + len(rec.stats) == n_grid + 5
+    st = rec.target.stack
+    assert np.allclose(rec.target.stderr, np.maximum(st.scatter, rec.sigma) / math.sqrt(st.n))
+    assert st.n >= len(events.late(rec.catalogue)) - 2  # every whole late cycle is stacked
+    assert n_residuals(record_of(tb, waveform=False)) == 5
+
+
+def test_too_few_whole_cycles_to_stack_is_refused():
+    from stzlab.errors import FitError
+
+    tb = analytic_table(n_cycles=4)
+    with pytest.raises(FitError, match="whole late cycles"):
+        record_of(tb)
