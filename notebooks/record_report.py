@@ -114,6 +114,13 @@ else:
                               overlay.bands, overlay.shift, title=f"STZ fit: {fitted_text}")
     plot.save_to(fig, figures_dir, "record_stz_fit")
     display(pd.DataFrame(overlay.statistics))
+    from stzlab.plot.stz_checks import stz_checks_figure
+
+    cycles = report.cycles_of(table, result, detector)
+    fig = stz_checks_figure(cycles.record, cycles.stderr, cycles.model, result.details.out_of_sample,
+                            cycles.fitted, title="STZ fit: stacked cycles and the best set out of sample")
+    plot.save_to(fig, figures_dir, "record_stz_checks")
+    display(pd.DataFrame(result.details.out_of_sample))
 
 # %%
 if overlay is not None and len(overlay.record_events) >= 2:

@@ -37,12 +37,13 @@ def test_the_statistics_alone_with_five_parameters_is_a_doubt_and_the_waveform_i
     """The fit of issue 28: 5 statistics, 5 parameters. Its residual count makes it a doubt; the
     stacked cycle gives tens of residuals per parameter."""
     five = ("mu1", "mu2", "G0", "r0", "B")
-    events_only = stz.record_of(table, waveform=False)
+    events_only = stz.record_of(table)
     assert stz.check_residual_count(stz.n_residuals(stz.without_thickness(events_only)), len(five))
-    wave = stz.without_thickness(stz.record_of(table))
+    wave = stz.without_thickness(stz.record_of(table, waveform=True))
     assert stz.n_residuals(wave) >= 10 * len(five) and stz.check_residual_count(stz.n_residuals(wave), 5) == ""
 
 
+@pytest.mark.slow
 def test_a_doubtful_count_gives_no_standard_errors_in_the_result(table):
     """An events fit of 2 parameters to 5 statistics: fewer than 3 per parameter, so the result
     carries no standard error, says why, and lists it among the doubts."""

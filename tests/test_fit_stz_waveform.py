@@ -61,14 +61,14 @@ def test_a_straight_ramp_has_curvature_one():
 
 def test_residual_count_is_the_grid_plus_the_statistics_and_the_stderr_is_the_scatter_over_sqrt_n():
     tb = analytic_table(noise=2e-3, seed=4)
-    rec = record_of(tb)
+    rec = record_of(tb, waveform=True)
     n_grid = min(W.GRID_POINTS, math.floor(rec.stats["recurrence"] / DT))
     assert len(rec.target.stack.tau) == n_grid
     assert n_residuals(rec) == n_grid + len(rec.stats) == n_grid + 5
     st = rec.target.stack
     assert np.allclose(rec.target.stderr, np.maximum(st.scatter, rec.sigma) / math.sqrt(st.n))
     assert st.n >= len(events.late(rec.catalogue)) - 2  # every whole late cycle is stacked
-    assert n_residuals(record_of(tb, waveform=False)) == 5
+    assert n_residuals(record_of(tb)) == 5  # the statistics alone
 
 
 def test_too_few_whole_cycles_to_stack_is_refused():
@@ -76,4 +76,4 @@ def test_too_few_whole_cycles_to_stack_is_refused():
 
     tb = analytic_table(n_cycles=4)
     with pytest.raises(FitError, match="whole late cycles"):
-        record_of(tb)
+        record_of(tb, waveform=True)

@@ -51,3 +51,18 @@ def stz_plot(table, result, path):
     fitted = ", ".join(f"{k} = {result.values[k]:.4g}" for k in result.json_names)
     _save(plot.stz_fit_figure(ov.record, ov.model, ov.record_events, ov.model_events, ov.bands, ov.shift,
                               title=f"STZ fit ({fitted}) at {ov.velocity:.3g} µm/s, {ov.normal_stress:.3g} MPa"), path)
+
+
+def stz_checks_plot(table, result, path, detector=None, normal_stress=None):
+    """The stacked cycles of the record and the fitted model and the out-of-sample runs
+    (``fitting.overlay.cycle_overlay``, ``plot.stz_checks.stz_checks_figure``)."""
+    from .. import plot
+    from ..fitting.overlay import cycle_overlay
+    from ..plot.stz_checks import stz_checks_figure
+
+    plot.use_agg()
+    cyc = cycle_overlay(table, result.details.params, detector, normal_stress)
+    load = result.details.loading
+    fitted = dict(cyc.fitted, label=f"fitted ({load['velocity']:.3g} µm/s, {load['normal_stress']:.3g} MPa)")
+    _save(stz_checks_figure(cyc.record, cyc.stderr, cyc.model, result.details.out_of_sample, fitted,
+                            title="STZ fit: stacked cycles and the best set out of sample"), path)

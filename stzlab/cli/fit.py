@@ -13,8 +13,8 @@ import warnings
 
 from ..errors import DataError, FitError
 from ..data.writers import write_text
-from ._common import JSON, add_input, add_output, add_record_options, read_record
-from ._plots import add_plot_option, rsf_plot, stz_plot
+from ._common import FIGURE, JSON, add_input, add_output, add_record_options, read_record
+from ._plots import add_plot_option, rsf_plot, stz_checks_plot, stz_plot
 
 
 def register(sub):
@@ -82,7 +82,9 @@ def _add_stz(models):
                           "4 walkers per parameter, 30 %% burnt)")
     cmd.add_argument("--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report")
     add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
-    add_plot_option(cmd, "the record and the fitted model aligned, the stacked cycles and the out-of-sample runs")
+    add_plot_option(cmd, "the record and the fitted model aligned, with per-event statistics")
+    add_output(cmd, "--plot-checks", suffixes=FIGURE, metavar="FIG.png",
+               help="also draw the stacked cycles of record and model and the out-of-sample runs into this figure")
     cmd.set_defaults(func=run_stz)
 
 
@@ -135,6 +137,8 @@ def run_stz(args):
         write_json(result.details.params.to_dict(), out)
     if args.plot:
         stz_plot(table, result, args.plot)
+    if args.plot_checks:
+        stz_checks_plot(table, result, args.plot_checks, detector_of(args), getattr(args, "normal_stress", None))
     if args.json:
         json.dump(result.to_json(), sys.stdout, indent=2, default=float)
         print()

@@ -89,3 +89,34 @@ def overlay(table, params, rtol=None):
         stats["record"][column] = m
         stats["model"][column] = finite_mean(late_model[column])
     return Overlay(table, model, float(shift), late_record, late_model, bands, stats, velocity, p)
+
+
+class CycleOverlay(NamedTuple):
+    """The stacked cycles of a record and of a fitted set (``fitting.stz_waveform``):
+    ``record`` and ``model`` CycleStacks (model None when it does not stick-slip), the
+    record's ``stderr`` [MPa] per grid point, and the fitted loading's run
+    ({label, regime, mu_min, mu_max, recurrence}) for the out-of-sample picture."""
+
+    record: object
+    stderr: np.ndarray
+    model: object
+    fitted: dict
+
+
+def cycle_overlay(table, params, detector=None, normal_stress=None, rtol=None):
+    """The :class:`CycleOverlay` of ``params`` (STZParams) against the record ``table``, with
+    the fit's own record and model runs (``fitting.stz_record.record_of``,
+    ``fitting.stz_objective.evaluate_model``) and detector settings ``detector``."""
+    from .stz_objective import FIT_RTOL, evaluate_model
+    from .stz_record import record_of
+
+    rec = record_of(table, normal_stress=normal_stress, settings=detector, waveform=True)
+    run = evaluate_model(params, rec, rtol or FIT_RTOL)
+    late = events.late(run.catalogue) if run is not None else None
+    fitted = {"label": "fitted", "regime": "stick-slip" if run is not None else "steady sliding",
+              "mu_min": None, "mu_max": None,
+              "recurrence": float(np.nanmedian(late["recurrence"])) if late is not None and len(late) else None}
+    if run is not None:
+        fitted.update(mu_min=float(np.nanmin(late["mu_peak"] - late["mu_drop"])),
+                      mu_max=float(np.nanmax(late["mu_peak"])))
+    return CycleOverlay(rec.target.stack, rec.target.stderr, None if run is None else run.stack, fitted)

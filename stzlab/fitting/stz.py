@@ -10,7 +10,8 @@ detector with the same settings: one definition on both sides.
 Objectives (``objective``):
 
 * ``waveform`` (default): the stacked cycle's mean shear stress at each grid point (stick
-  and slip) over the record's standard error there, followed by the catalogue statistics
+  and slip) less the record's, whitened by the covariance of the record's mean cycle
+  (``stz_waveform.residuals``), followed by the catalogue statistics
   of ``stz_record.STATISTICS`` (Δμ, μ at peak and trough, recurrence, stick loading rate)
   over theirs (``stz_objective.trial_residual``).
 * ``events``: the catalogue statistics alone (5 residuals: no test of 5 parameters).

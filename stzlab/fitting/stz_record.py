@@ -135,7 +135,7 @@ class Record(NamedTuple):
     target: object = None
 
 
-def record_of(table, sigma=None, normal_stress=None, settings=None, waveform=True):
+def record_of(table, sigma=None, normal_stress=None, settings=None, waveform=False):
     """The :class:`Record` of a table; sigma [MPa] defaults to ``events.noise_level`` of the
     shear stress; ``normal_stress`` [MPa] replaces the record's normal-stress column;
     ``settings`` the detector's (events.DetectorSettings or None for its defaults: the

@@ -6,8 +6,11 @@ shear stress of every cycle is read on one grid of times since its onset, from
 PRE_FRACTION of a recurrence before the onset (the end of the previous stick, where the
 pre-failure softening shows) to the rest of a recurrence after it (the slip and the stick
 that follows). Their mean is the cycle; its standard error (the cycle-to-cycle scatter over
-sqrt(number of cycles), the scatter floored by the noise) weighs the residual of each grid
-point. The model, sampled like the record and catalogued by the same detector, is stacked
+sqrt(number of cycles), the scatter floored by the noise) says how well each grid point
+is known; as a cycle that comes early or late shifts many grid points at once, the
+residuals are whitened with the covariance of the mean cycle (the cycles' sample
+covariance over their number, plus the noise variance over it on the diagonal: its
+Cholesky factor), so that correlated grid points count once. The model, sampled like the record and catalogued by the same detector, is stacked
 on the same grid, so the stick's curvature (the rate just after a slip against the rate
 before the next) is something the objective sees point by point.
 """
@@ -16,6 +19,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from scipy.linalg import solve_triangular
 
 from .. import events
 
@@ -35,20 +39,24 @@ LATE_STICK = (0.55, 0.8)
 
 class CycleStack(NamedTuple):
     """The stacked cycle: grid ``tau`` [s since onset], ``mean`` shear stress [MPa],
-    cycle-to-cycle ``scatter`` (standard deviation) [MPa] at each grid point, ``n`` cycles."""
+    cycle-to-cycle ``scatter`` (standard deviation) [MPa] at each grid point, ``n`` cycles,
+    and ``cycles`` (n x grid) [MPa] themselves."""
 
     tau: np.ndarray
     mean: np.ndarray
     scatter: np.ndarray
     n: int
+    cycles: np.ndarray = None
 
 
 class Target(NamedTuple):
-    """The record's side of the waveform objective: its stacked cycle and the standard
-    error [MPa] of each grid point (scatter floored by the noise, over sqrt(n))."""
+    """The record's side of the waveform objective: its stacked cycle, the standard error
+    [MPa] of each grid point (scatter floored by the noise, over sqrt(n)) and the lower
+    Cholesky factor [MPa] of the mean cycle's covariance (module docstring)."""
 
     stack: CycleStack
     stderr: np.ndarray
+    chol: np.ndarray = None
 
 
 def cycle_grid(recurrence, dt):
@@ -72,7 +80,7 @@ def stack(t, s, starts, tau):
     if len(rows) < MIN_CYCLES:
         return None
     a = np.array(rows)
-    return CycleStack(tau, a.mean(axis=0), a.std(axis=0, ddof=1), len(rows))
+    return CycleStack(tau, a.mean(axis=0), a.std(axis=0, ddof=1), len(rows), a)
 
 
 def target_of(table, catalogue, recurrence, noise, dt):
@@ -82,7 +90,8 @@ def target_of(table, catalogue, recurrence, noise, dt):
     st = stack(table["time"].to_numpy(float), table["shear_stress"].to_numpy(float), onsets(catalogue), tau)
     if st is None:
         return None
-    return Target(st, np.maximum(st.scatter, noise) / math.sqrt(st.n))
+    cov = (np.cov(st.cycles, rowvar=False) + noise**2 * np.eye(len(tau))) / st.n
+    return Target(st, np.maximum(st.scatter, noise) / math.sqrt(st.n), np.linalg.cholesky(cov))
 
 
 def model_stack(table, catalogue, target):
@@ -94,11 +103,15 @@ def model_stack(table, catalogue, target):
 
 
 def residuals(model, target):
-    """(model - record) mean stress over the record's standard error at each grid point;
-    None when the model has no stack."""
+    """(model - record) mean stress at the grid points, whitened by the mean cycle's
+    covariance (``target.chol``; over the standard error per point without it); None when
+    the model has no stack."""
     if model is None:
         return None
-    return (model.mean - target.stack.mean) / target.stderr
+    diff = model.mean - target.stack.mean
+    if target.chol is None:
+        return diff / target.stderr
+    return solve_triangular(target.chol, diff, lower=True)
 
 
 def stick_rates(st):

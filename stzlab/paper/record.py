@@ -136,6 +136,13 @@ def overlay_of(table, result):
     return overlay(table, result.details.params)
 
 
+def cycles_of(table, result, detector=None):
+    """The stacked cycles of the record and the fitted model (``fitting.overlay.cycle_overlay``)."""
+    from ..fitting.overlay import cycle_overlay
+
+    return cycle_overlay(table, result.details.params, events.DetectorSettings.of(detector))
+
+
 def needs_for_fit(table, path):
     """Raise DataError unless the record has what an STZ fit needs (lp_disp, normal_stress)."""
     missing = [c for c in ("lp_disp", "normal_stress") if c not in table]
