@@ -58,10 +58,14 @@ def test_an_stz_fit_is_the_one_fit_result_with_the_documented_json(record, fitte
     assert isinstance(fitted, FitResult) and isinstance(fitted.details, STZDetails) and fitted.model == "stz"
     assert fitted.details.params.mu2 == pytest.approx(fitted.values["mu2"]) and fitted.details.params.r0 == truth.r0
     doc = json.loads(json.dumps(fitted.to_json(), default=float))
-    assert list(doc) == ["model", "params", "chisqr", "redchi", "success", "nfev", "correl", "misfit",
-                         "why_no_uncertainties", "unconstrained", "statistics", "loading"] + (
+    assert list(doc) == ["model", "params", "chisqr", "redchi", "success", "nfev", "evaluations", "objective",
+                         "n_residuals", "n_varied", "dof", "fixed", "correl", "misfit", "why_no_uncertainties",
+                         "unconstrained", "statistics", "loading", "out_of_sample", "slip_character",
+                         "stick_curvature"] + (
         ["derived"] if "thickness_drop" in doc["statistics"] else [])  # the model's table has a thickness
-    assert "doubts" not in doc  # the fit reproduces its own model's record
+    assert doc["dof"] == doc["n_residuals"] - doc["n_varied"] and doc["n_varied"] == 2
+    assert [r["label"] for r in doc["out_of_sample"]] == ["v -15%", "v +15%", "normal stress -2 MPa",
+                                                          "normal stress +2 MPa"]
     assert doc["loading"] == {"velocity": pytest.approx(5.0, rel=1e-3), "normal_stress": pytest.approx(8.0)}
     assert set(doc["statistics"]["mu_peak"]) == {"record", "stderr", "model", "unit"}
     assert "[[STZ fit]]" in fitted.report() and "[[Event statistics]]" in fitted.report()

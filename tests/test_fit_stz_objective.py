@@ -108,3 +108,17 @@ def test_progress_lines_come_at_least_every_10_s():
         p.count(5.0)
     assert stz_search.PROGRESS_EVERY <= 10 and len(lines) >= 30 // 10
     assert "evaluations" in lines[0] and "best chi-square 5" in lines[0] and math.isfinite(p.best)
+
+
+def test_a_record_with_several_loadings_is_refused_not_fitted_at_one(table):
+    """One STZ set fitted at a mean velocity or normal stress of several would be silently
+    wrong at each: the record must be cut to one loading."""
+    stepped = table.copy()
+    t = stepped.time.to_numpy()
+    stepped["lp_disp"] = np.where(t < 60, 5.81 * t, 5.81 * 60 + 8.0 * (t - 60))
+    with pytest.raises(FitError, match="load-point velocity changes"):
+        stz.loading_of(stepped)
+    two = table.assign(normal_stress=np.where(table.time < 60, 8.0, 10.0))
+    with pytest.raises(FitError, match="normal stress changes"):
+        stz.loading_of(two)
+    assert stz.loading_of(two, normal_stress=8.0)[1] == 8.0  # the applied stress given: the column is not read

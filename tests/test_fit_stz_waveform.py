@@ -77,3 +77,31 @@ def test_too_few_whole_cycles_to_stack_is_refused():
     tb = analytic_table(n_cycles=4)
     with pytest.raises(FitError, match="whole late cycles"):
         record_of(tb, waveform=True)
+
+
+@pytest.mark.slow
+def test_the_default_fit_recovers_the_identifiable_combinations_of_a_known_set():
+    """Synthetic truth: the glass-beads-8mpa set at 8 MPa and 5.81 µm/s, 300 s at 10 Hz with
+    2 kPa noise, fitted from Table 1 with the default set. The varied axes (mu1 - mu2, mu2,
+    G0, log r0) come back within 2 standard errors of the truth, with tens of residuals per
+    parameter, and the fit's record-side curvature is the record's."""
+    from stzlab.fitting.stz import fit_stz
+    from stzlab.fitting.stz_defaults import DEFAULT_VARY
+    from stzlab.integrate import simulate
+    from stzlab.loading import constant_rate
+    from stzlab.model.params import load_params
+
+    truth = load_params("glass-beads-8mpa")
+    tb = simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=300.0), dt=0.1).table()
+    tb["shear_stress"] += np.random.default_rng(3).normal(0.0, 2e-3, len(tb))
+    fit = fit_stz(tb, load_params("table1"))
+    doc = fit.to_json()
+    assert list(fit.values) == list(DEFAULT_VARY) and doc["n_varied"] == 4
+    assert doc["n_residuals"] >= 60 and doc["dof"] == doc["n_residuals"] - 4
+    axes = fit.lmfit.params
+    for axis, true in (("mu_low", truth.mu1 - truth.mu2), ("mu2", truth.mu2), ("G0", truth.G0),
+                       ("log_r0", math.log(truth.r0))):
+        err = axes[axis].stderr
+        assert err is not None and abs(axes[axis].value - true) < 2 * err, (axis, axes[axis].value, true, err)
+    c = doc["stick_curvature"]
+    assert c["model"]["ratio"] == pytest.approx(c["record"]["ratio"], rel=0.05)

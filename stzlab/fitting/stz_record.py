@@ -40,7 +40,29 @@ def loading_of(table, normal_stress=None):
     if normal_stress is None and not mu <= MU_MAX:
         raise FitError(f"the record's normal_stress column (median {p:.4g} MPa) is not the applied stress: shear over "
                        f"normal stress is {mu:.3g}; give the applied normal stress (--normal-stress MPA)")
+    _one_loading(t, x, None if normal_stress is not None else table["normal_stress"].to_numpy(float), v, p)
     return float(v), p
+
+
+#: relative spread of the load-point velocity (first and last third of the record) or of the
+#: normal stress (5-95 % range over the median) beyond which a record holds several loadings
+LOADING_SPREAD = 0.1
+
+
+def _one_loading(t, x, normal, v, p):
+    """FitError when the record holds several velocities or normal stresses: one STZ set
+    fitted to one loading would be silently wrong there (fit each segment, ``--time``)."""
+    n = len(t) // 3
+    if n >= 10:
+        parts = [np.polyfit(t[s], x[s], 1)[0] for s in (slice(0, n), slice(-n, None))]
+        if max(abs(q - v) for q in parts) > LOADING_SPREAD * v:
+            raise FitError(f"the record's load-point velocity changes ({parts[0]:.3g} µm/s at its start, "
+                           f"{parts[1]:.3g} µm/s at its end): fit one velocity at a time (--time START:END)")
+    if normal is not None:
+        lo, hi = np.percentile(normal, [5, 95])
+        if hi - lo > LOADING_SPREAD * p:
+            raise FitError(f"the record's normal stress changes ({lo:.3g} to {hi:.3g} MPa): fit one normal stress at "
+                           "a time (--time START:END)")
 
 
 #: fitted statistic -> (catalogue column it averages over the late events, floor of its
@@ -162,8 +184,11 @@ def record_of(table, sigma=None, normal_stress=None, settings=None, waveform=Fal
     first = 1.5 * stats["mu_peak"] * p / stats["loading_rate"] if stats.get("loading_rate", 0) > 0 else 5 * rec_t
     span = min(first, 200.0) + min(float(t[-1] - t[0]), max(100.0, 25.0 * rec_t))
     target = None
-    if waveform:
-        target = stz_waveform.target_of(table, catalogue, rec_t, sigma, dt)
+    if waveform:  # stacked as the model is sampled (every dt s), like with like
+        k = max(1, round(dt / float(np.median(np.diff(t)))))
+        coarse = table if k == 1 else table.iloc[::k].reset_index(drop=True)
+        coarse_cat = catalogue if k == 1 else events.detect(coarse, settings)
+        target = stz_waveform.target_of(coarse, coarse_cat, rec_t, sigma, dt)
         if target is None:
             raise FitError(f"the record has fewer than {stz_waveform.MIN_CYCLES} whole late cycles to stack; fit "
                            "a longer record or its statistics alone (--objective events)")
