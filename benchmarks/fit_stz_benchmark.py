@@ -27,13 +27,13 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 
-import independent_stz  # noqa: E402
+import independent_stz
 
-from stzlab.data import synthetic  # noqa: E402
-from stzlab.fitting.stz import fit_stz  # noqa: E402
-from stzlab.integrate import simulate  # noqa: E402
-from stzlab.loading import constant_rate  # noqa: E402
-from stzlab.model.params import load_params  # noqa: E402
+from stzlab.data import synthetic
+from stzlab.fitting.stz import fit_stz
+from stzlab.integrate import simulate
+from stzlab.loading import constant_rate
+from stzlab.model.params import load_params
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NOISE_MPA = 2e-3
@@ -65,8 +65,16 @@ def cpu_seconds():
 
 def run_one(name, table, truth):
     lines = []
+
+    def say(text):
+        print(f"{name}: {text}", file=sys.stderr, flush=True)
+
+    def line(text):
+        lines.append(time.perf_counter())
+        say(text)
+
     t0, (c0, k0) = time.perf_counter(), cpu_seconds()
-    fit = fit_stz(table, load_params("table1"), jobs=2, progress=lines.append)
+    fit = fit_stz(table, load_params("table1"), jobs=2, progress=line, say=say)
     wall, (c1, k1) = time.perf_counter() - t0, cpu_seconds()
     doc = fit.to_json()
     cpu = (c1 - c0) + (k1 - k0)
@@ -78,7 +86,8 @@ def run_one(name, table, truth):
                           "truth": None if truth is None else getattr(truth, k)} for k, v in fit.values.items()},
            "unconstrained": fit.details.unconstrained, "out_of_sample": doc["out_of_sample"],
            "slip_character": doc["slip_character"], "stick_curvature": doc["stick_curvature"],
-           "doubts": fit.doubts(), "progress_lines": len(lines)}
+           "doubts": fit.doubts(), "progress_lines": len(lines),
+           "longest_silence_s": max(np.diff([t0, *lines, t0 + wall]))}
     if truth is not None:
         row["identifiable"] = {"mu1 - mu2": {"value": fit.values["mu1"] - fit.values["mu2"],
                                              "truth": truth.mu1 - truth.mu2}}
@@ -86,11 +95,11 @@ def run_one(name, table, truth):
 
 
 def markdown(rows):
-    out = ["# fit stz: default fit of 300 s, 10 Hz records", "",
-           "Default varied set, from the Table 1 start, 2 worker processes (benchmarks/fit_stz_benchmark.py). "
-           "The machine is shared: CPU time (this process and its workers) is the cost; wall time is as measured.",
-           "", "| record | wall [s] | CPU [s] | evaluations | evaluations / CPU s | residuals | varied | dof | "
-           "reduced chi-square |", "|---|---|---|---|---|---|---|---|---|"]
+    intro = ("Default varied set, from the Table 1 start, 2 worker processes (benchmarks/fit_stz_benchmark.py). "
+             "The machine is shared: CPU time (this process and its workers) is the cost; wall time is as measured.")
+    header = ("| record | wall [s] | CPU [s] | evaluations | evaluations / CPU s | residuals | varied | dof | "
+              "reduced chi-square |")
+    out = ["# fit stz: default fit of 300 s, 10 Hz records", "", intro, "", header, "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r['record']} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | {r['evaluations']} | "
                    f"{r['evaluations_per_cpu_s']:.2f} | {r['n_residuals']} | {r['n_varied']} | {r['dof']} | "

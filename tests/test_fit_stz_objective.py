@@ -11,8 +11,8 @@ import pytest
 from stzlab import events
 from stzlab.errors import FitError
 from stzlab.fitting import stz, stz_objective, stz_search
-from stzlab.loading import constant_rate
 from stzlab.integrate import simulate
+from stzlab.loading import constant_rate
 from stzlab.model.params import load_params
 
 
@@ -67,12 +67,11 @@ def test_mu1_and_mu2_are_varied_as_their_difference_and_mu2():
 
 
 def test_axes_correlated_beyond_0_95_are_flagged_with_the_parameters_they_move():
-    class R:
-        stderr = {"mu1": 0.01, "mu2": 0.01, "r0": 1e-5}
-        values = {"mu1": 0.5, "mu2": 0.2, "r0": 2e-3}
-        correl = {}
+    from types import SimpleNamespace
 
-    flags = stz_search.unconstrained(R, ["mu1", "mu2", "r0"], pairs=[("log_r0", "mu_low", 0.951)])
+    result = SimpleNamespace(stderr={"mu1": 0.01, "mu2": 0.01, "r0": 1e-5}, values={"mu1": 0.5, "mu2": 0.2, "r0": 2e-3},
+                             correl={})
+    flags = stz_search.unconstrained(result, ["mu1", "mu2", "r0"], pairs=[("log_r0", "mu_low", 0.951)])
     assert set(flags) == {"mu1", "r0"} and "mu1 - mu2" in flags["mu1"]
     pars = lmfit.Parameters()
     pars.add("a", 1.0)
@@ -99,15 +98,19 @@ def test_the_record_is_the_catalogue_of_the_users_detector_settings(table):
     assert rec.settings == settings
 
 
-def test_progress_lines_come_at_least_every_10_s():
-    now = [0.0]
+def test_progress_lines_come_at_least_every_10_s_whatever_the_fit_is_doing():
+    import time
+
     lines = []
-    p = stz_search.FitProgress(lines.append, clock=lambda: now[0])
-    for _ in range(30):
-        now[0] += 1.0
+    with stz_search.FitProgress(lines.append, every=0.05) as p:
+        p.stage = "global stage"
         p.count(5.0)
-    assert stz_search.PROGRESS_EVERY <= 10 and len(lines) >= 30 // 10
-    assert "evaluations" in lines[0] and "best chi-square 5" in lines[0] and math.isfinite(p.best)
+        time.sleep(0.5)  # no evaluation ends meanwhile: the lines still come
+    n = len(lines)
+    time.sleep(0.2)
+    assert len(lines) == n >= 4  # and stop with the fit
+    assert lines[0] == "[fit stz] global stage: 1 evaluations, best chi-square 5" and math.isfinite(p.best)
+    assert stz_search.PROGRESS_EVERY <= 10
 
 
 def test_a_record_with_several_loadings_is_refused_not_fitted_at_one(table):

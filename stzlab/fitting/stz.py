@@ -230,9 +230,8 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="wavef
         f"{n_residuals(record)} residuals; " + ", ".join(f"{k} {v:.4g}±{record.errors[k]:.2g}"
                                                           for k, v in record.stats.items()))
     say(f"[fit stz] varying {', '.join(vary)} (start: {', '.join(f'{n}={getattr(base, n):.4g}' for n in vary)})")
-    ticker = stz_search.FitProgress(progress)
     misfit, state = {}, {}
-    with stz_search.Mapper(jobs) as mapper:
+    with stz_search.FitProgress(progress) as ticker, stz_search.Mapper(jobs) as mapper:
         if objective != "pointwise":
             ticker.stage = "global stage"
             starts = [s for s, _ in stz_search.global_start(base, vary, record, rtol, evaluate_chisqr, mapper, say=say,

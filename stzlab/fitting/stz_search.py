@@ -22,7 +22,7 @@ screen at the record's velocity alone is used and said). The fitted set is then 
 
 import math
 import os
-import time
+import threading
 
 import numpy as np
 
@@ -63,21 +63,39 @@ def default_vary(stats=None):
 
 
 class FitProgress:
-    """Counts a fit's model evaluations and its best chi-square; ``say`` (callable(line) or
-    None) gets a line "[fit stz] STAGE: N evaluations, best chi-square X" at most every
-    ``every`` s (a scripted run is never silent for long)."""
+    """Counts a fit's model evaluations and its best chi-square; while it is entered (a
+    context manager), a daemon thread gives ``say`` (callable(line) or None) a line "[fit
+    stz] STAGE: N evaluations, best chi-square X" every ``every`` s, whatever the fit is
+    doing (a scripted run is never silent for long)."""
 
-    def __init__(self, say=None, every=PROGRESS_EVERY, clock=time.monotonic):
-        self.say, self.every, self.clock = say, every, clock
-        self.stage, self.n, self.best, self.last = "start", 0, math.inf, clock()
+    def __init__(self, say=None, every=PROGRESS_EVERY):
+        self.say, self.every = say, every
+        self.stage, self.n, self.best = "start", 0, math.inf
+        self._stop = threading.Event()
+        self._thread = None
 
     def count(self, chi2):
         self.n += 1
         self.best = min(self.best, chi2)
-        now = self.clock()
-        if self.say is not None and now - self.last >= self.every:
-            self.say(f"[fit stz] {self.stage}: {self.n} evaluations, best chi-square {self.best:.4g}")
-            self.last = now
+
+    def line(self):
+        return f"[fit stz] {self.stage}: {self.n} evaluations, best chi-square {self.best:.4g}"
+
+    def _run(self):
+        while not self._stop.wait(self.every):
+            self.say(self.line())
+
+    def __enter__(self):
+        if self.say is not None:
+            self._thread = threading.Thread(target=self._run, name="fit-stz-progress", daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        return False
 
 
 def sobol_box(vary, n, seed=0):
