@@ -136,11 +136,13 @@ def test_a_parameter_the_record_cannot_see_is_flagged():
 
 def test_short_fit_from_a_stick_slipping_start_meets_the_acceptance():
     """Fast end-to-end: a 150 s independent record (synthetic, 10 Hz, catalogued glass-bead
-    statistics); the start is the shipped glass-beads-8mpa set with mu1 and mu2 moved 10 %."""
+    statistics); the start is the shipped glass-beads-8mpa set with mu1 and mu2 moved 10 %.
+    The statistics alone (the events objective): this kinematic shape is no STZ cycle, and the
+    waveform objective trades its peak against its shape (issue 28)."""
     rec = synthetic.generate(dataclasses.replace(SHAPE, duration=150.0))
     start = load_params("glass-beads-8mpa")
     start = start.replace(mu1=start.mu1 * 1.1, mu2=start.mu2 * 0.9)
-    fit = stz.fit_stz(rec.table, start, ["mu1", "mu2"], max_nfev=40)
+    fit = stz.fit_stz(rec.table, start, ["mu1", "mu2"], max_nfev=40, objective="events")  # issue 23's objective
     reproduces(fit.details.params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()))
     changes_only_b_and_r0(fit.details.params)
 

@@ -120,8 +120,8 @@ def test_a_record_with_several_loadings_is_refused_not_fitted_at_one(table):
     t = stepped.time.to_numpy()
     stepped["lp_disp"] = np.where(t < 60, 5.81 * t, 5.81 * 60 + 8.0 * (t - 60))
     with pytest.raises(FitError, match="load-point velocity changes"):
-        stz.loading_of(stepped)
-    two = table.assign(normal_stress=np.where(table.time < 60, 8.0, 10.0))
+        stz.record_of(stepped)
+    two = table.assign(normal_stress=np.where(table.time < 60, 8.0, 8.9))
     with pytest.raises(FitError, match="normal stress changes"):
-        stz.loading_of(two)
-    assert stz.loading_of(two, normal_stress=8.0)[1] == 8.0  # the applied stress given: the column is not read
+        stz.record_of(two)
+    assert stz.record_of(two, normal_stress=8.0).p == 8.0  # the applied stress given: the column is not read

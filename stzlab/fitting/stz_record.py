@@ -40,13 +40,19 @@ def loading_of(table, normal_stress=None):
     if normal_stress is None and not mu <= MU_MAX:
         raise FitError(f"the record's normal_stress column (median {p:.4g} MPa) is not the applied stress: shear over "
                        f"normal stress is {mu:.3g}; give the applied normal stress (--normal-stress MPA)")
-    _one_loading(t, x, None if normal_stress is not None else table["normal_stress"].to_numpy(float), v, p)
     return float(v), p
 
 
 #: relative spread of the load-point velocity (first and last third of the record) or of the
 #: normal stress (5-95 % range over the median) beyond which a record holds several loadings
 LOADING_SPREAD = 0.1
+
+
+def one_loading(table, normal_stress=None):
+    """FitError when the record holds several velocities or normal stresses (:func:`_one_loading`)."""
+    v, p = loading_of(table, normal_stress)
+    normal = None if normal_stress is not None else table["normal_stress"].to_numpy(float)
+    _one_loading(table["time"].to_numpy(float), table["lp_disp"].to_numpy(float), normal, v, p)
 
 
 def _one_loading(t, x, normal, v, p):
@@ -173,6 +179,7 @@ def record_of(table, sigma=None, normal_stress=None, settings=None, waveform=Fal
     if len(catalogue) == 0:
         raise FitError(f"the record has no slip event (stzlab.events.detect finds none in {t[-1] - t[0]:.4g} s): "
                        "an STZ fit needs a stick-slip record")
+    one_loading(table, normal_stress)
     sigma = sigma or max(events.noise_level(t, s), 1e-6)
     stats, errs = event_statistics(catalogue, table, sigma, p)
     if stats is None:
