@@ -179,12 +179,12 @@ def record_of(table, sigma=None, normal_stress=None, settings=None, waveform=Fal
     if len(catalogue) == 0:
         raise FitError(f"the record has no slip event (stzlab.events.detect finds none in {t[-1] - t[0]:.4g} s): "
                        "an STZ fit needs a stick-slip record")
-    one_loading(table, normal_stress)
     sigma = sigma or max(events.noise_level(t, s), 1e-6)
     stats, errs = event_statistics(catalogue, table, sigma, p)
     if stats is None:
         raise FitError(f"the record has {len(catalogue)} slip event(s); its event statistics need at least "
                        f"{MIN_LATE + 1} (the first is a transient)")
+    one_loading(table, normal_stress)
     dt = max(float(np.median(np.diff(t))), MODEL_DT_MIN)
     rec_t = stats["recurrence"]
     # the first loading (from mu_init) to about the record's peak, then the record's events or 25 of them
