@@ -58,7 +58,7 @@ def run_at(task):
     settings). Regime "stick-slip" when the late events go on to the run's end
     (``fitting.stz.sustained``), "steady sliding" without, "solver failed" when the run fails;
     the friction range is over the run's second half (after its first loading)."""
-    from .stz import sustained  # the one rule for sustained stick-slip
+    from .stz_objective import sustained  # the one rule for sustained stick-slip
 
     params, load, duration, dt, rtol, settings = task
     out = {"label": load.label, "velocity": load.velocity, "normal_stress": load.p, "regime": "solver failed",
