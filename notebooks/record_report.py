@@ -36,7 +36,9 @@ columns = None  # column map (--columns), None: the readers' aliases
 file_format = None  # reader (--format); None: detected from the content
 fit = True  # False: skip the STZ fit (--no-fit)
 params = None  # start of the STZ fit (preset or file); None: stzlab.paper.record.FIT_START
-vary = None  # comma-separated STZ parameters fitted; None: fit stz's default set (Table 1 B class + r0)
+vary = None  # comma-separated STZ parameters fitted; None: fit stz's default set (fitting.stz_defaults)
+detector = None  # detector settings {field: value} (the events options); None: the detector's defaults
+objective = None  # STZ fit objective; None: fit stz's default (waveform)
 max_steps = 6  # most velocity steps fitted
 figures_dir = None  # directory for PNG copies of the figures; None: inline only
 
@@ -59,7 +61,7 @@ display(pd.DataFrame(prov["columns"]))
 # ## Slip events
 
 # %%
-cat, summary, late = report.event_catalogue(table)
+cat, summary, late = report.event_catalogue(table, detector)
 for line in report.record_warnings(table, cat):
     print(f"warning: {line}")
 fig = plot.events_figure(table, cat, title=f"{prov['file']}: {len(cat)} slip event(s)")
@@ -93,7 +95,7 @@ if fitted:
     plot.save_to(fig, figures_dir, "record_rsf_steps")
 
 # %% [markdown]
-# ## STZ fit to the event statistics
+# ## STZ fit to the stacked cycles and the event statistics
 
 # %%
 result = overlay = None
@@ -102,7 +104,8 @@ if not fit:
 elif report.fit_skip_reason(cat):
     display(Markdown(f"STZ fit skipped: {report.fit_skip_reason(cat)}."))
 else:
-    result = report.fit_stz_record(table, params=params, vary=vary.split(",") if vary else None)
+    result = report.fit_stz_record(table, params=params, vary=vary.split(",") if vary else None, detector=detector,
+                                   objective=objective)
     doubts = result.doubts(uncertainties=False)
     if doubts:
         display(Markdown("**Doubts about this fit:**\n" + "\n".join(f"- {d}" for d in doubts)))
@@ -114,6 +117,13 @@ else:
                               overlay.bands, overlay.shift, title=f"STZ fit: {fitted_text}")
     plot.save_to(fig, figures_dir, "record_stz_fit")
     display(pd.DataFrame(overlay.statistics))
+    from stzlab.plot.stz_checks import stz_checks_figure
+
+    cycles = report.cycles_of(table, result, detector)
+    fig = stz_checks_figure(cycles.record, cycles.stderr, cycles.model, result.details.out_of_sample,
+                            cycles.fitted, title="STZ fit: stacked cycles and the best set out of sample")
+    plot.save_to(fig, figures_dir, "record_stz_checks")
+    display(pd.DataFrame(result.details.out_of_sample))
 
 # %%
 if overlay is not None and len(overlay.record_events) >= 2:
