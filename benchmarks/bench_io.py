@@ -253,7 +253,7 @@ def convert_lines(conv, repeat):
              f"5 x float32). Each row is a fresh Python process timed after its imports; "
              f"rows run interleaved, {repeat} rounds, median shown; MB/s of look file bytes; "
              "peak RSS of the process (imports included: see 'imports only'). Output read back "
-             "equals stzlab.data.read(look), values and attrs (tests/test_io_convert.py).", "",
+             "equals stzlab.data.read(look), values and attrs (tests/data/test_convert.py).", "",
              "| method | what | median wall s | MB/s | CPU s (all threads) | peak RSS MB | output MB |",
              "|---|---|---:|---:|---:|---:|---:|"]
     for r in conv:

@@ -1,6 +1,6 @@
 """Compiled radau5 against scipy's Radau on two stiff textbook problems.
 
-Problems (tests/radau_testproblems.py, run on the test build of tests/radau_testbuild.py): van der Pol mu = 1e3 from (2, 0) to t = 3300 (two
+Problems (tests/integrate/radau_testproblems.py, run on the test build of tests/integrate/radau_testbuild.py): van der Pol mu = 1e3 from (2, 0) to t = 3300 (two
 relaxation periods of ~1614 and the settling after the fourth jump; 4 zero crossings of
 y[0]) and Robertson kinetics to t = 1e5. Both solvers get the same rtol and per-component
 atol = rtol * scale, the analytic Jacobian, and (scipy) a pure-Python right-hand side

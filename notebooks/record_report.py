@@ -44,7 +44,7 @@ figures_dir = None  # directory for PNG copies of the figures; None: inline only
 # ## Provenance and sampling
 
 # %%
-table = report.read_record(record, normal_stress=normal_stress, columns=columns, format=file_format)
+table = report.read_stick_slip(record, normal_stress=normal_stress, columns=columns, format=file_format)
 prov = report.provenance(table, record)
 print(f"stzlab {stzlab.__version__}")
 print(f"file     {prov['file']}\nsha256   {prov['sha256']}\nformat   {prov['format']}")

@@ -17,7 +17,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import LoadingError
-from .units import LAB_LIMITS, implausible, m_per_s_to_um_per_s, m_to_um, mpa_to_pa, pa_to_mpa, um_per_s_to_m_per_s
+from .units import (
+    LAB_LIMITS,
+    implausible,
+    m_per_s_to_um_per_s,
+    m_to_um,
+    mpa_to_pa,
+    pa_to_mpa,
+    um_per_s_to_m_per_s,
+)
 
 #: what an implausible value most likely means, added to the message
 _LAB_UNITS = "the constructors take lab units, µm/s and MPa, not SI m/s and Pa"
@@ -171,21 +179,91 @@ def _same_length(**seqs):
 
 
 def constant_rate(*, velocity, normal_stress, duration):
-    """Constant load-point ``velocity`` [µm/s] at constant ``normal_stress`` [MPa] for
-    ``duration`` [s], e.g. ``constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0)``."""
+    """Slide at one load-point velocity under one normal stress.
+
+    Parameters
+    ----------
+    velocity : float
+        Load-point velocity [µm/s].
+    normal_stress : float
+        Normal stress [MPa].
+    duration : float
+        Duration [s].
+
+    Returns
+    -------
+    Loading
+        The history, in lab units (its SI values under ``_si`` names).
+
+    Raises
+    ------
+    LoadingError
+        A value that is not a finite number, a duration not > 0, a negative velocity, a
+        normal stress not > 0, a value outside what a lab can apply (``units.LAB_LIMITS``:
+        SI given where lab units are expected), or sequences of different lengths.
+
+    Examples
+    --------
+    >>> constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0).duration
+    100.0
+    """
     return _sliding(Loading((lab_segment(duration, velocity, normal_stress),)))
 
 
 def velocity_steps(*, velocities, durations, normal_stress):
-    """Load-point ``velocities`` [µm/s], each held for its entry of ``durations`` [s], at
-    ``normal_stress`` [MPa]."""
+    """Velocity steps: each load-point velocity held for its duration, one normal stress.
+
+    Parameters
+    ----------
+    velocities : sequence of float
+        Load-point velocities [µm/s], one per segment.
+    durations : sequence of float
+        How long each is held [s] (as many as ``velocities``).
+    normal_stress : float
+        Normal stress [MPa].
+
+    Returns
+    -------
+    Loading
+        The history, in lab units (its SI values under ``_si`` names).
+
+    Raises
+    ------
+    LoadingError
+        A value that is not a finite number, a duration not > 0, a negative velocity, a
+        normal stress not > 0, a value outside what a lab can apply (``units.LAB_LIMITS``:
+        SI given where lab units are expected), or sequences of different lengths.
+    """
     _same_length(velocities=velocities, durations=durations)
     return _sliding(Loading(tuple(lab_segment(d, v, normal_stress) for v, d in zip(velocities, durations))))
 
 
 def slide_hold_slide(*, velocity, slide, holds, normal_stress):
-    """Slide at ``velocity`` [µm/s] for ``slide`` [s], then for each of ``holds`` [s]: hold
-    (velocity 0) and slide again; at ``normal_stress`` [MPa]."""
+    """Slide-hold-slide: slide, then for each hold stop the load point and slide again.
+
+    Parameters
+    ----------
+    velocity : float
+        Load-point velocity of the slides [µm/s].
+    slide : float
+        Duration of each slide [s].
+    holds : sequence of float
+        Duration of each hold (velocity 0) [s].
+    normal_stress : float
+        Normal stress [MPa].
+
+    Returns
+    -------
+    Loading
+        The history, in lab units (its SI values under ``_si`` names).
+
+    Raises
+    ------
+    LoadingError
+        A value that is not a finite number, a duration not > 0, a negative velocity, a
+        normal stress not > 0, a value outside what a lab can apply (``units.LAB_LIMITS``:
+        SI given where lab units are expected), or sequences of different lengths.
+    """
     segs = [lab_segment(slide, velocity, normal_stress)]
     for hold in holds:
         segs += [lab_segment(hold, 0.0, normal_stress), lab_segment(slide, velocity, normal_stress)]
@@ -193,14 +271,56 @@ def slide_hold_slide(*, velocity, slide, holds, normal_stress):
 
 
 def normal_stress_steps(*, normal_stresses, durations, velocity):
-    """``normal_stresses`` [MPa], each held for its entry of ``durations`` [s], at constant
-    load-point ``velocity`` [µm/s]."""
+    """Normal-stress steps: each normal stress held for its duration, one velocity.
+
+    Parameters
+    ----------
+    normal_stresses : sequence of float
+        Normal stresses [MPa], one per segment.
+    durations : sequence of float
+        How long each is held [s] (as many as ``normal_stresses``).
+    velocity : float
+        Load-point velocity [µm/s].
+
+    Returns
+    -------
+    Loading
+        The history, in lab units (its SI values under ``_si`` names).
+
+    Raises
+    ------
+    LoadingError
+        A value that is not a finite number, a duration not > 0, a negative velocity, a
+        normal stress not > 0, a value outside what a lab can apply (``units.LAB_LIMITS``:
+        SI given where lab units are expected), or sequences of different lengths.
+    """
     _same_length(normal_stresses=normal_stresses, durations=durations)
     return _sliding(Loading(tuple(lab_segment(d, velocity, p) for p, d in zip(normal_stresses, durations))))
 
 
 def from_table(*, durations, velocities, normal_stresses):
-    """Any piecewise history from equal-length sequences: ``durations`` [s], load-point
-    ``velocities`` [µm/s], ``normal_stresses`` [MPa]."""
+    """Any piecewise-constant history, one segment per row of three equal-length sequences.
+
+    Parameters
+    ----------
+    durations : sequence of float
+        Segment durations [s].
+    velocities : sequence of float
+        Load-point velocity of each segment [µm/s].
+    normal_stresses : sequence of float
+        Normal stress of each segment [MPa].
+
+    Returns
+    -------
+    Loading
+        The history, in lab units (its SI values under ``_si`` names).
+
+    Raises
+    ------
+    LoadingError
+        A value that is not a finite number, a duration not > 0, a negative velocity, a
+        normal stress not > 0, a value outside what a lab can apply (``units.LAB_LIMITS``:
+        SI given where lab units are expected), or sequences of different lengths.
+    """
     _same_length(durations=durations, velocities=velocities, normal_stresses=normal_stresses)
     return Loading(tuple(lab_segment(d, v, p) for d, v, p in zip(durations, velocities, normal_stresses)))

@@ -135,23 +135,34 @@ def test_every_layer_exists(layer):
     assert (PKG / layer).is_dir() or (PKG / f"{layer}.py").is_file(), f"stale layer {layer!r} in the table"
 
 
+def _targets(path, package, mods):
+    """The stzlab modules ``path`` imports, anywhere in it (function bodies too): ``import a.b``
+    points at the longest prefix that is a module; ``from pkg import name`` at ``pkg.name``
+    when that is a module, else at ``pkg`` itself (its ``__init__``: a name defined there)."""
+    def longest(name):
+        parts = name.split(".")
+        return next((".".join(parts[:k]) for k in range(len(parts), 0, -1) if ".".join(parts[:k]) in mods), None)
+
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out |= {longest(a.name) for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = package.split(".")
+                mod = ".".join(parts[: len(parts) - node.level + 1] + ([node.module] if node.module else []))
+            else:
+                mod = node.module
+            out |= {f"{mod}.{a.name}" if f"{mod}.{a.name}" in mods else longest(mod) for a in node.names}
+    return out - {None}
+
+
 def _module_graph():
-    """{module: set of stzlab modules it imports} over every Import/ImportFrom anywhere in
-    each file (function bodies too); ``from pkg import name`` points at ``pkg.name`` when that
-    is a module, else at ``pkg``. A module's own ancestor packages are left out: a package's
-    ``__init__`` importing its modules, which import siblings through it, is how packages work."""
+    """{module: set of stzlab modules it imports} (:func:`_targets`). A package's ``__init__``
+    counts as a module: a submodule that takes a name from its own package's ``__init__``
+    while that ``__init__`` imports the submodule is a (package-level) loop like any other."""
     mods = {module: (path, package) for path, package, module in _modules()}
-    graph = {}
-    for module, (path, package) in mods.items():
-        targets = set()
-        for imp in _imports(path, package):
-            parts = imp.split(".")
-            # the longest prefix that is one of our modules (stzlab.events.detect.merge -> ...detect)
-            hit = next((".".join(parts[:k]) for k in range(len(parts), 0, -1) if ".".join(parts[:k]) in mods), None)
-            if hit and hit != module and not module.startswith(hit + "."):
-                targets.add(hit)
-        graph[module] = targets
-    return graph
+    return {module: _targets(path, package, mods) - {module} for module, (path, package) in mods.items()}
 
 
 def _cycles(graph):
@@ -265,3 +276,81 @@ def test_the_get_check_can_fail(tmp_path):
     pkg.mkdir()
     (pkg / "x.py").write_text("def f(rec):\n    return rec.get('score', 0.0)\n")
     assert _get_calls(pkg) == ["explore/x.py:2 in f"]
+
+
+def test_the_cycle_check_sees_package_level_loops(tmp_path, monkeypatch):
+    """A submodule taking a name from its own package's ``__init__`` while that ``__init__``
+    imports the submodule (plot/__init__ <-> plot/records, issue 31) is a loop."""
+    pkg = tmp_path / "stzlab" / "plot"
+    pkg.mkdir(parents=True)
+    (tmp_path / "stzlab" / "__init__.py").write_text("")
+    (pkg / "__init__.py").write_text("def helper():\n    pass\n\nfrom .records import figure\n")
+    (pkg / "records.py").write_text("from . import helper\n\ndef figure():\n    return helper()\n")
+    monkeypatch.setattr(sys.modules[__name__], "PKG", tmp_path / "stzlab")
+    assert _cycles(_module_graph()) == [["stzlab.plot", "stzlab.plot.records"]]
+
+
+def test_no_module_of_data_imports_data_itself():
+    """``stzlab.data``'s ``__init__`` is the top of the package: its formats, reduction, xlook
+    emulation, stores and writers never import from it (no arrow back up)."""
+    graph = _module_graph()
+    up = sorted(f"{m} imports stzlab.data" for m, targets in graph.items()
+                if m.startswith("stzlab.data.") and "stzlab.data" in targets)
+    assert not up, "; ".join(up)
+
+
+#: modules and functions may be at most this long [lines]: rooms a newcomer can read
+MAX_MODULE_LINES = 400
+MAX_FUNCTION_LINES = 80
+#: the compiled Radau step loop is one function by design (numba inlines its pieces)
+FUNCTION_EXEMPT = {"stzlab/integrate/radau/core.py"}
+#: being split by other engineers of this round (issues 28, 29, 32); the lead removes each
+#: entry when its split is merged. Nothing else may join this list.
+SPLIT_PENDING = {"stzlab/fitting/stz.py", "stzlab/paper/reproduce.py", "stzlab/events/scan.py"}
+#: one compiled kernel 3 lines over, in the events kernels issue 32 is speeding up this round
+#: (left to them so as not to edit a numba hot loop under their feet); the lead removes it
+FUNCTION_PENDING = {"stzlab/events/_kernels/seeds.py": {"scale_seeds"}}
+
+
+def _sizes(root):
+    """(modules over MAX_MODULE_LINES, functions over MAX_FUNCTION_LINES) under ``root``,
+    as 'path: n lines' / 'path:line name: n lines', paths relative to root's parent."""
+    modules, functions = [], []
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root.parent).as_posix()
+        text = path.read_text()
+        n = len(text.splitlines())
+        if n > MAX_MODULE_LINES and rel not in SPLIT_PENDING:
+            modules.append(f"{rel}: {n} lines")
+        if rel in FUNCTION_EXEMPT or rel in SPLIT_PENDING:
+            continue
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                size = node.end_lineno - node.lineno + 1
+                if size > MAX_FUNCTION_LINES and node.name not in FUNCTION_PENDING.get(rel, ()):
+                    functions.append(f"{rel}:{node.lineno} {node.name}: {size} lines")
+    return modules, functions
+
+
+def test_no_module_over_400_lines_and_no_function_over_80():
+    modules, functions = _sizes(PKG)
+    assert not modules, "modules over 400 lines: " + "; ".join(modules)
+    assert not functions, "functions over 80 lines: " + "; ".join(functions)
+
+
+def test_the_size_check_can_fail(tmp_path):
+    pkg = tmp_path / "stzlab"
+    pkg.mkdir()
+    (pkg / "long.py").write_text("x = 1\n" * 401)
+    (pkg / "f.py").write_text("def f():\n" + "    x = 1\n" * 80)
+    modules, functions = _sizes(pkg)
+    assert modules == ["stzlab/long.py: 401 lines"] and functions == ["stzlab/f.py:1 f: 81 lines"]
+
+
+def test_one_function_named_read_record():
+    """``stzlab.data.read_record`` is the one reading path; the command line's and the
+    report's wrappers are named for what they add (issue 31: three of that name)."""
+    found = [f"{path.relative_to(PKG.parent)}" for path, _, _ in _modules()
+             for node in ast.walk(ast.parse(path.read_text()))
+             if isinstance(node, ast.FunctionDef) and node.name == "read_record"]
+    assert found == ["stzlab/data/__init__.py"] or found == ["stzlab/data/reading.py"], found

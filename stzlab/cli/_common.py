@@ -189,7 +189,7 @@ def add_record_options(p, file=True):
                         "another name, docs/io.md)")
 
 
-def read_record(path, args, require=("time",), command=None, defer=False):
+def read_for_command(path, args, require=("time",), command=None, defer=False):
     """Table from ``path`` with the record options of ``args`` (--format, --columns,
     --normal-stress) applied; every plausibility warning (``stzlab.data.plausible``) goes to
     stderr as one line prefixed by the command, at once or, with ``defer``, as a Python

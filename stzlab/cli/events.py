@@ -14,7 +14,7 @@ import sys
 from .. import events
 from ..events import settings as event_settings
 from . import _events_files as streamed
-from .read import add_record_arguments, read_record
+from .read import add_record_arguments, read_for_command
 from ..errors import DataError
 from ._common import TABLE, add_input, add_output
 from ._plots import add_plot_option, events_plot
@@ -53,7 +53,7 @@ def register(subparsers):
 def read_table(path, args):
     """Record from ``path`` (``stzlab.data.read`` with --format, --columns, --normal-stress;
     plausibility warnings on stderr)."""
-    table = read_record(path, args, require=("time", "shear_stress"), command="events")
+    table = read_for_command(path, args, require=("time", "shear_stress"), command="events")
     table.attrs["source"] = str(path)
     return table
 

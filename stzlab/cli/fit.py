@@ -13,7 +13,7 @@ import warnings
 
 from ..errors import DataError, FitError
 from ..data.writers import write_text
-from ._common import JSON, add_input, add_output, add_record_options, read_record
+from ._common import JSON, add_input, add_output, add_record_options, read_for_command
 from ._plots import add_plot_option, rsf_plot, stz_plot
 
 
@@ -194,7 +194,7 @@ def read_stz_record(args):
     """The record of ``fit stz``: read as every reading command reads (``--format``,
     ``--columns``, ``--normal-stress``, plausibility warnings), cut to ``--time START:END``."""
     lo, hi = _range(args.time, float, "--time") if args.time is not None else (None, None)
-    table = read_record(args.file, args, require=STZ_COLUMNS, command="fit stz", defer=True)
+    table = read_for_command(args.file, args, require=STZ_COLUMNS, command="fit stz", defer=True)
     if args.time is None:
         return table
     t = table["time"].to_numpy(dtype=float)
@@ -219,7 +219,7 @@ def run_rsf(args):
     rows = _range(args.rows, int, "--rows") if args.rows else None
     time = _range(args.time, float, "--time") if args.time else None
     report_path = pathlib.Path(args.report) if args.report else None
-    table = read_record(args.file, args, require=RSF_COLUMNS, command="fit rsf", defer=True)
+    table = read_for_command(args.file, args, require=RSF_COLUMNS, command="fit rsf", defer=True)
     window = fit.window_from_table(table, rows=rows, time=time, velocities=_velocities(args.velocities),
                                    source=str(args.file))
     if k is None:  # two starts, the a-k-Dc valley has several minima (docs/rsf.md §5)

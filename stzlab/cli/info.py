@@ -86,7 +86,7 @@ def run(args):
     import io as _io
 
     from ..events.catalogue import is_catalogue, read_catalogue
-    from .read import read_record
+    from .read import read_for_command
 
     if args.columns is None and args.format is None and is_catalogue(header_names(args.file) or ()):
         info = describe_catalogue(read_catalogue(args.file))
@@ -96,7 +96,7 @@ def run(args):
             _print_catalogue(info)
         return 0
     with contextlib.redirect_stderr(_io.StringIO()):  # info lists the warnings itself
-        table = read_record(args.file, args, require=())
+        table = read_for_command(args.file, args, require=())
     info = describe(table)
     if args.json:
         print(json.dumps(info, indent=2, ensure_ascii=False))

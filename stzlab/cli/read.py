@@ -2,7 +2,7 @@
 
 import pathlib
 
-from ._common import TABLE, add_input, add_output, add_record_options, plausibility, read_record  # noqa: F401
+from ._common import TABLE, add_input, add_output, add_record_options, plausibility, read_for_command  # noqa: F401
 
 
 #: the shared reading options (``_common.add_record_options``), under its former name here
@@ -53,7 +53,7 @@ def run(args):
             args.file, args.out, keep=plausible.COLUMNS,
             annotate=lambda kept: {"plausibility": plausibility(kept, args.file, "read")})
     else:
-        table = read_record(args.file, args)
+        table = read_for_command(args.file, args)
         data.write(table, args.out, units_row=not args.no_units_row)
         rows, ncols = len(table), len(table.columns)
     print(f"wrote {args.out}: {rows} rows, {ncols} columns")

@@ -2,7 +2,7 @@
 ``stzlab reduce FILE --rfile RFILE --out reduced.csv``: run an xlook command file on it."""
 
 from ._common import JSON, add_input, add_output
-from .read import add_input_arguments, read_record
+from .read import add_input_arguments, read_for_command
 
 
 def register(subparsers):
@@ -45,7 +45,7 @@ def run(args):
     from ..data.writers import write_text
 
     _check_options(args)  # paths were checked by the output policy (cli._common.check_paths)
-    table = read_record(args.file, args)
+    table = read_for_command(args.file, args)
     texts = {}
     if args.rfile:
         from ..data import xlook

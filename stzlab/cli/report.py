@@ -63,7 +63,7 @@ def run(args):
     fit = not args.no_fit
     if fit:
         load_params(args.params or record.FIT_START)  # a bad preset or file fails here
-    table = record.read_record(args.file, args.normal_stress, args.columns, args.format)
+    table = record.read_stick_slip(args.file, args.normal_stress, args.columns, args.format)
     if fit:
         record.needs_for_fit(table, args.file)
     values = {"normal_stress": args.normal_stress, "columns": args.columns, "file_format": args.format,

@@ -16,8 +16,9 @@ import numpy as np
 from pyarrow import ArrowException as ArrowError
 
 from ..errors import DataError
-from . import iter_chunks, plausible, writers
+from . import plausible, writers
 from .formats import generic
+from .reading import iter_chunks
 
 
 class ParquetStore:
@@ -199,7 +200,7 @@ def open_store(path, names, *, rows=SPILL_ROWS, format=None, columns=None, norma
     """The column store for a record file, as its format declares (``registry.Format.store``):
     "row_groups" (Parquet) directly when its row groups hold up to ROW_GROUP_LIMIT rows,
     anything else spilled."""
-    from . import resolve
+    from .reading import resolve
 
     fmt = resolve(path, format, columns)[1]
     if fmt.store == "row_groups":
@@ -210,5 +211,5 @@ def open_store(path, names, *, rows=SPILL_ROWS, format=None, columns=None, norma
             raise DataError(f"{path}: a column map on a Parquet file works only with row groups of up to "
                             f"{ROW_GROUP_LIMIT:,} rows and without --normal-stress; rename the columns "
                             f"and rewrite it (pandas: read_parquet, rename, to_parquet(row_group_size=65536))")
-    return SpilledStore(path, names, rows=rows, format=format, columns=columns,
+    return SpilledStore(path, names, rows=rows, format=fmt, columns=columns,  # resolved: not sniffed again
                         normal_stress=normal_stress)

@@ -44,7 +44,7 @@ def make_catalogue(t_onset, **columns):
     ``duration`` = t_end - t_onset, ``stress_drop`` = shear_stress_peak -
     shear_stress_trough, ``recurrence`` = time since the previous onset (NaN for the first
     event), ``fall_rate`` = stress_drop / duration [MPa/s] (mean rate of fall). Rows are sorted by onset. Use it to put
-    a published catalogue into the same schema (see tests/test_events.py, NIED FB03-087).
+    a published catalogue into the same schema (see tests/events/test_events.py, NIED FB03-087).
     """
     unknown = sorted(set(columns) - set(CATALOG_COLUMNS))
     if unknown:

@@ -8,7 +8,7 @@ catalogue, so that every statistic in :mod:`stzlab.events.stats` serves both, an
 every value with the lab catalogue's own definitions (:mod:`stzlab.events.definitions`)
 from the model's table columns at the crossings, exact, never re-measured from a sampled
 table. The lab detector run on the simulated table agrees with them to the table's
-resolution (tests/test_event_definitions.py says how closely, value by value).
+resolution (tests/events/test_definitions.py says how closely, value by value).
 
 :func:`native_catalogue` takes the ``Simulation`` by duck typing (``events``, ``loading``,
 ``t``): this module does not import the integrator, and the integrator does not

@@ -118,21 +118,22 @@ def check_rows(store, t, tau, first, core=None, absurd=None, gap=math.inf, sn=No
     [MPa] not > 0)."""
     a, b = (0, len(t)) if core is None else core
     low, high = (-math.inf, math.inf) if absurd is None else absurd_bounds(absurd)
-    (t_first, t_count, y_first, y_count, o_first, o_count, step, *rest) = _kernels.window_rows(
+    w = _kernels.window_rows(
         _kernels.readonly(t), _kernels.readonly(tau), _NO_COLUMN if sn is None else _kernels.readonly(sn),
         int(a), int(b), float(low), float(high), float(gap))
-    for name, values, bad, count in (("time", t, t_first, t_count), ("shear_stress", tau, y_first, y_count)):
+    for name, values, bad, count in (("time", t, w.t_first, w.t_count), ("shear_stress", tau, w.y_first, w.y_count)):
         if count:
             row = first + bad - a
             shown = store.original(name, row) if hasattr(store, "original") else float(values[bad])
             raise DataError(f"row {row}, column {name!r}: value {shown!r} "
                             f"is not a finite number ({count} such row(s))")
-    if o_count:
-        raise DataError(f"row {first + o_first - a}, column 'shear_stress': {float(tau[o_first]):.6g} MPa is "
+    if w.o_count:
+        raise DataError(f"row {first + w.o_first - a}, column 'shear_stress': {float(tau[w.o_first]):.6g} MPa is "
                         f"absurdly far outside the record ({absurd[0]:.6g} to {absurd[1]:.6g} MPa for 99.8 % "
-                        f"of it; {o_count} such row(s)); remove or repair the row (a logging spike?)")
-    if step >= 0:
+                        f"of it; {w.o_count} such row(s)); remove or repair the row (a logging spike?)")
+    if w.step_first >= 0:
+        step = w.step_first
         row = first + step - a
         raise DataError(f"row {row}, column 'time': {float(t[step]):g} s does not increase on row "
                         f"{row - 1} ({float(t[step - 1]):g} s); time must increase strictly")
-    return RowScan(*rest)
+    return RowScan(w.lo, w.hi, w.gap_count, w.gap_first, w.sn_first, w.sn_count)

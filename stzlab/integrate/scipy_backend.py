@@ -7,7 +7,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .contract import SegmentResult
+from .contract import SegmentResult, Status
 
 METHODS = ("Radau", "BDF", "LSODA")
 
@@ -74,6 +74,8 @@ def integrate_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
     try:
         sol = solve_ivp(f, (t0, t1), y0, method=method, rtol=rtol, atol=rtol * spec.atol_scale, jac=jac,
                         events=events, dense_output=True)
+    except _BudgetExhausted as exc:
+        return SegmentResult.failure(y0, f"scipy {method}: {exc}")._replace(status=Status.MAX_STEPS)
     except ValueError as exc:  # e.g. scipy's event root finder on a non-bracketing trial
         return SegmentResult.failure(y0, f"scipy {method} raised: {' '.join(str(exc).split())}")
     stats = {"nsteps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu}
@@ -87,10 +89,10 @@ def integrate_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
         t = t_out[t_out <= sol.t[-1]]
         y = sol.sol(t).T if len(t) else np.zeros((0, n))
     if sol.t_events[2].size:
-        status, message = -3, f"at t={sol.t[-1]:.6g} s {spec.guard_message}"
+        status, message = Status.GUARD, f"at t={sol.t[-1]:.6g} s {spec.guard_message}"
     elif sol.status != 0:
-        status, message = -1, sol.message
+        status, message = Status.STEP_FAILED, sol.message
     else:
-        status, message = 0, "success"
+        status, message = Status.SUCCESS, "success"
     return SegmentResult(t, y, sol.y[:, -1].copy(), crossings, states, _peaks(spec, th, sol, t0, crossings), status,
                          message, stats)

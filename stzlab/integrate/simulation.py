@@ -28,6 +28,7 @@ from ..loading import Loading
 from ..model import rsf, stz
 from ..model.params import STZParams
 from .backends import DEFAULT_METHOD, backend
+from .contract import Status
 from .crossings import pair_crossings
 from .radau.segment import rates
 
@@ -57,7 +58,7 @@ class Simulation:
     previous crossing over the imposed rate (for down-crossings; NaN for up-crossings);
     ``crossing_states`` the state at each crossing (for STZ, mu is extremal there: the
     up-crossing is the peak friction, the down-crossing the trough, since dmu/dt = 0);
-    ``status`` 0 on success, negative on failure with ``message`` saying why; ``stats``
+    ``status`` a :class:`~stzlab.integrate.contract.Status` (SUCCESS, or negative on failure) with ``message`` saying why; ``stats``
     step and evaluation counts; ``wall_time`` [s].
     """
 
@@ -69,7 +70,7 @@ class Simulation:
     crossings: np.ndarray
     crossing_peaks: np.ndarray
     crossing_states: np.ndarray
-    status: int
+    status: Status
     message: str
     method: str
     rtol: float
@@ -85,7 +86,7 @@ class Simulation:
     @property
     def ok(self):
         """True when the integration reached the end of the loading history."""
-        return self.status == 0
+        return self.status == Status.SUCCESS
 
     @property
     def normal_stress(self):
@@ -114,9 +115,9 @@ class Simulation:
             v = _span_text([s.velocity for s in segs])
             p = _span_text([s.normal_stress for s in segs])
             asked = f" of the {self.loading.duration:g} s asked (velocity {v} µm/s, normal stress {p} MPa)"
-        if "maximum number of steps" in self.message:
+        if self.status == Status.MAX_STEPS:
             hint = "the run needs more steps than allowed: shorten it or split it into several runs"
-        elif "step size became too small" in self.message:
+        elif self.status == Status.STEP_TOO_SMALL:
             hint = (f"at t={t_end:.3g} s float64 resolves steps of {10 * math.ulp(t_end):.2g} s at best, coarser "
                     f"than this state needs: split the run into shorter ones, or lower the velocity")
         else:
@@ -252,7 +253,7 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
     bounds = loading.boundaries
     ts, ys, crossings, peaks, cstates = [], [], [], [], []
     stats = {"nsteps": 0, "nfev": 0, "njev": 0, "nlu": 0}
-    status, message = 0, "success"
+    status, message = Status.SUCCESS, "success"
     p_prev = None
     for i, seg in enumerate(loading.segments):
         if p_prev is not None and seg.normal_stress_si != p_prev:
@@ -265,7 +266,7 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
         for k in stats:
             stats[k] += res.stats.get(k, 0)
         seg_t, seg_y = res.t, res.y
-        if t_eval is None and not last and res.status == 0 and len(seg_t) and seg_t[-1] == t1:
+        if t_eval is None and not last and res.status == Status.SUCCESS and len(seg_t) and seg_t[-1] == t1:
             seg_t, seg_y = seg_t[:-1], seg_y[:-1]  # the next segment's first row is this time
         ts.append(seg_t)
         ys.append(seg_y)
@@ -275,8 +276,8 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
             peaks.append(res.peaks / imposed)
             cstates.append(res.crossing_states)
         y = res.y_last
-        if res.status != 0:
-            status, message = res.status, f"segment {i} (t={t0:g}-{t1:g} s): {res.message}"
+        if res.status != Status.SUCCESS:
+            status, message = Status(res.status), f"segment {i} (t={t0:g}-{t1:g} s): {res.message}"
             break
     t = np.concatenate(ts) if ts else np.zeros(0)
     Y = np.concatenate(ys) if ys else np.zeros((0, spec.n_state))

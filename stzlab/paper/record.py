@@ -38,7 +38,7 @@ STEP_FIT_ROWS = 3000
 HOLD_VELOCITY = 1e-3
 
 
-def read_record(path, normal_stress=None, columns=None, format=None):
+def read_stick_slip(path, normal_stress=None, columns=None, format=None):
     """The record at ``path`` as every reading command reads it (``stzlab.data.read_record``,
     needing time [s] and shear_stress [MPa]), with a constant normal stress [MPa] when given;
     ``attrs["plausibility"]`` holds the reader's doubts (``data.plausible.check``)."""
@@ -48,7 +48,7 @@ def read_record(path, normal_stress=None, columns=None, format=None):
 
 def provenance(table, path):
     """File, sha256, format, rows, span [s], sampling rates [Hz], columns with units, the
-    reader's warnings and plausibility doubts of a record read by :func:`read_record`."""
+    reader's warnings and plausibility doubts of a record read by :func:`read_stick_slip`."""
     attrs, t = table.attrs, table["time"].to_numpy(float)
     units = attrs.get("units", {})
     return {"file": os.path.abspath(path), "sha256": attrs.get("sha256") or sha256(path),

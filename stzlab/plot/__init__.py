@@ -1,9 +1,12 @@
 """All plotting (matplotlib). Functions take ``ax=None`` and return the Axes; never show().
 
-This module: the paper's figures; ``records``: pictures of one record (events, fits).
+This module: the paper's figures; ``records``: pictures of one record (events, fits);
+``axes``: the Axes and figures both draw on (neither imports this package's top).
 """
 
 import numpy as np
+
+from .axes import _axes, subplots  # noqa: F401  (plot.subplots)
 
 REGIME_STYLE = {
     "steady": ("tab:blue", "o", "steady sliding"),
@@ -15,14 +18,6 @@ REGIME_STYLE = {
 }
 
 AXIS_LABELS = {"normal_stress": "normal stress [MPa]", "velocity": "load-point velocity [µm/s]"}
-
-
-def _axes(ax):
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(figsize=(6, 4.5))
-    return ax
 
 
 def regime_map(table, x, y, ax=None, title=None, log_x=False, log_y=False):
@@ -79,15 +74,6 @@ def save_and_close(fig, path, dpi=120):
 PRESSURE_COLORS = {2.0: "tab:gray", 4.0: "tab:blue", 6.0: "tab:green", 8.0: "tab:red"}
 IMPOSED_STYLE = {"color": "k", "ls": "--", "lw": 1}
 BAND_STYLE = {"color": "gold", "alpha": 0.35}
-
-
-def subplots(nrows=1, ncols=1, width=6.4, height=3.6, **kw):
-    """A figure with nrows x ncols panels of ``width`` x ``height`` inches each; returns (fig, axes)."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False,
-                             constrained_layout=True, **kw)
-    return fig, axes
 
 
 def pressure_color(p):
@@ -284,5 +270,15 @@ def velocity_step_fit(window, ax=None, title=None):
 
 
 # --- one record: events, RSF fit windows, an STZ fit against it (plot/records.py) -------------
-from .records import (catalogue_figure, event_histogram, event_series, event_statistic, events_figure,  # noqa: E402,F401
-                      model_overlay, record_with_events, rsf_fit_figure, rsf_window, stz_fit_figure)
+from .records import (  # noqa: E402,F401
+    catalogue_figure,
+    event_histogram,
+    event_series,
+    event_statistic,
+    events_figure,
+    model_overlay,
+    record_with_events,
+    rsf_fit_figure,
+    rsf_window,
+    stz_fit_figure,
+)

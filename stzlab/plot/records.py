@@ -9,7 +9,7 @@ Axes; the ``*_figure`` functions compose them and return the Figure, each Axes l
 
 import numpy as np
 
-from . import _axes, subplots
+from .axes import _axes, subplots
 
 #: colour and marker of each event class (``event_class``: fast drops vs slow relaxations)
 CLASS_STYLE = {"fast": ("tab:red", "fast"), "slow": ("tab:blue", "slow")}

@@ -28,12 +28,13 @@ Shapes and what they were chosen to resemble: docs/events.md §Synthetic records
 """
 
 import dataclasses
-import math
 
 import numpy as np
 import pandas as pd
 
 from ..errors import ParameterError
+from .psu_frame import to_psu_frame
+from .scoring import score  # noqa: F401  (synthetic.score)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -313,38 +314,6 @@ def _truth(t, tau, h, cycles, shape):
 VISIBLE = 0.25
 
 
-def to_psu_frame(record, extra=True):
-    """The record as a lab's pandas DataFrame: Penn State column names (LPDisp [µm],
-    ShearStress, NormStress [MPa], LayerThick [µm], Time [s]) and, with ``extra``,
-    acoustic-emission-like variance columns and TimeToStartFailure / TimeToEndFailure [s]."""
-    tab, shape = record.table, record.shape
-    sn = tab["normal_stress"].to_numpy()
-    if shape.junk_normal:
-        rng = np.random.default_rng(shape.seed + 1)
-        sn = 10 ** rng.uniform(-6, math.log10(3e-3), sn.size)
-    frame = pd.DataFrame({"LPDisp": tab["lp_disp"], "ShearStress": tab["shear_stress"],
-                          "NormStress": sn, "LayerThick": tab["layer_thickness"], "Time": tab["time"]})
-    if extra:
-        t = tab["time"].to_numpy()
-        rng = np.random.default_rng(shape.seed + 2)
-        onset, end = record.truth["t_onset"].to_numpy(), record.truth["t_end"].to_numpy()
-        near = np.zeros(t.size)
-        for a, b in zip(onset, end):
-            near += np.exp(-np.maximum(np.abs(t - 0.5 * (a + b)) - 0.5 * (b - a), 0) / 0.2)
-        for i in (1, 2):
-            frame[f"AE{i}_var"] = rng.lognormal(0.0, 0.3, t.size) * (1 + 50 * near)
-        frame["TimeToStartFailure"] = _time_to_next(t, onset)
-        frame["TimeToEndFailure"] = _time_to_next(t, end)
-    return frame
-
-
-def _time_to_next(t, marks):
-    """Time [s] to the next mark; after the last mark, time to the record's end."""
-    k = np.searchsorted(marks, t, side="left")
-    nxt = np.concatenate((marks, [t[-1]]))[k]
-    return nxt - t
-
-
 def decimated(shape, rate_hz):
     """``shape`` recorded at ``rate_hz`` (generated at its original rate, anti-alias
     filtered and decimated), named ``<name>@<rate>Hz``."""
@@ -394,36 +363,3 @@ SHAPES = {
 for _rate in (1000.0, 100.0, 10.0):
     _s = decimated(SHAPES["fast"], _rate)
     SHAPES[f"fast_{_rate:g}hz"] = dataclasses.replace(_s, name=f"fast_{_rate:g}hz")
-
-
-def score(catalogue, truth, rate_hz):
-    """How well a catalogue (columns t_onset [s], stress_drop [MPa]) finds the truth events.
-
-    A detected event matches the nearest unmatched truth event whose onset is within
-    max(half the truth event's duration, 3 sample intervals, 6 ms). Returns a dict:
-    precision, recall (matched / detected, matched / truth), onset_error_max [s] (largest
-    |onset - true onset| of the matched events), drop_error_max (largest |drop / true
-    drop - 1|), recurrence_error (|mean recurrence / true mean recurrence - 1| over all
-    events; NaN with fewer than two of either), n_detected, n_truth, n_matched.
-    """
-    on = np.asarray(catalogue["t_onset"], dtype=float)
-    drop = np.asarray(catalogue["stress_drop"], dtype=float)
-    t_on = truth["t_onset"].to_numpy(float)
-    t_drop = truth["stress_drop"].to_numpy(float)
-    window = np.maximum(0.5 * truth["duration"].to_numpy(float), max(3.0 / rate_hz, 6e-3))
-    pairs = sorted((abs(on[i] - t_on[j]), i, j) for i in range(on.size) for j in range(t_on.size)
-                   if abs(on[i] - t_on[j]) <= window[j])
-    used_i, used_j, matched = set(), set(), []
-    for _, i, j in pairs:
-        if i not in used_i and j not in used_j:
-            used_i.add(i), used_j.add(j), matched.append((i, j))
-    onset_err = [abs(on[i] - t_on[j]) for i, j in matched]
-    drop_err = [abs(drop[i] / t_drop[j] - 1) for i, j in matched]
-    rec = np.diff(np.sort(on)).mean() if on.size > 1 else math.nan
-    t_rec = np.diff(np.sort(t_on)).mean() if t_on.size > 1 else math.nan
-    return {"precision": len(matched) / on.size if on.size else 1.0,
-            "recall": len(matched) / t_on.size if t_on.size else 1.0,
-            "onset_error_max": max(onset_err) if onset_err else math.nan,
-            "drop_error_max": max(drop_err) if drop_err else math.nan,
-            "recurrence_error": abs(rec / t_rec - 1) if t_rec == t_rec and rec == rec else math.nan,
-            "n_detected": int(on.size), "n_truth": int(t_on.size), "n_matched": len(matched)}

@@ -1,9 +1,12 @@
 """`stzlab fit rsf`: JSON schema, recovered values, bad input as one line + exit 2."""
 
+import hashlib
 import json
+import os
 import subprocess
 import sys
 
+import pandas as pd
 import pytest
 
 from stzlab.cli import main
@@ -82,3 +85,84 @@ def test_usage_errors_exit_2_without_traceback(table):
 def test_fit_without_a_model_says_which_exist(capsys):
     assert main(["fit"]) == 2
     assert "choose the model to fit: stzlab fit rsf" in capsys.readouterr().err
+
+
+def run(capsys, *argv):
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def one_line(err):
+    return err.count("\n") == 1 and "Traceback" not in err
+
+
+def digest(path):
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def record(tmp_path_factory):
+    """A stick-slip record (5 events), as `stzlab simulate` writes it."""
+    path = tmp_path_factory.mktemp("rec") / "rec.csv"
+    assert main(["simulate", "--params", "table1-r0x10", "--duration", "120", "--dt", "0.1", "--out", str(path)]) == 0
+    return path
+
+
+# --- data loss (defects 1-4) ----------------------------------------------------------------
+def test_1_fit_stz_out_equal_to_the_record_is_refused(record, capsys):
+    """Issue 11: fit stz out equal to the record is refused."""
+    before = digest(record)
+    code, _, err = run(capsys, "fit", "stz", record, "--vary", "mu2", "--params", "table1-r0x10", "--max-nfev", "1",
+                       "--out", record)
+    assert code == 2 and one_line(err) and "is the same file as the input FILE" in err
+    assert digest(record) == before
+
+
+def test_1_a_hard_link_to_the_input_counts_as_the_input(record, tmp_path, capsys):
+    """Issue 11: a hard link to the input counts as the input."""
+    link = tmp_path / "link.json"
+    os.link(record, link)
+    code, _, err = run(capsys, "fit", "stz", record, "--vary", "mu2", "--out", link)
+    assert code == 2 and "is the same file as the input" in err and digest(link) == digest(record)
+
+
+def test_9_fit_stz_with_parameters_that_never_stick_slip_is_an_error(record, capsys):
+    """Issue 11: fit stz with parameters that never stick slip is an error."""
+    code, _, err = run(capsys, "fit", "stz", record, "--vary", "mu2", "--params", "table1", "--max-nfev", "5")
+    assert code == 2 and one_line(err) and "stick-slip" in err and "5 µm/s" in err
+
+
+def test_9_unconverged_fits_exit_2_in_both_models(record, tmp_path, capsys):
+    """Issue 11: unconverged fits exit 2 in both models."""
+    out = tmp_path / "best.json"
+    code, _, err = run(capsys, "fit", "stz", record, "--vary", "mu2", "--params", "table1-r0x10", "--max-nfev", "1",
+                       "--out", out)
+    assert code == 2 and one_line(err) and "did not converge after" in err and "--max-nfev" in err
+    assert not out.exists()
+    step = tmp_path / "step.csv"
+    t = [0.1 * i for i in range(200)]
+    v = [1.0 if ti < 10 else 10.0 for ti in t]
+    lp = [sum(v[1:i + 1]) * 0.1 for i in range(200)]
+    mu = [0.6 + (0.003 if ti >= 10 else 0.0) for ti in t]
+    pd.DataFrame({"time": t, "lp_disp": lp, "mu": mu}).to_csv(step, index=False)
+    code, _, err = run(capsys, "fit", "rsf", step, "--stiffness", "1e-3", "--rows", "0:200", "--max-nfev", "1")
+    assert code == 2 and "did not converge after" in err and "--max-nfev" in err
+
+
+@pytest.mark.parametrize("model", [["stz", "--vary", "mu2"], ["rsf", "--stiffness", "1e-3", "--rows", "0:10"]])
+@pytest.mark.parametrize("budget", ["0", "-1"])
+def test_9_max_nfev_below_one_is_refused(record, capsys, model, budget):
+    """Issue 11: max nfev below one is refused."""
+    code, _, err = run(capsys, "fit", model[0], record, *model[1:], "--max-nfev", budget)
+    assert code == 2 and one_line(err) and f"--max-nfev {budget}" in err
+
+
+@pytest.mark.parametrize("window", [["--rows", "500:100"], ["--time", "50:10"]])
+def test_reversed_window_is_named_reversed(record, capsys, window):
+    """Issue 11: reversed window is named reversed."""
+    code, _, err = run(capsys, "fit", "rsf", record, "--stiffness", "1e-3", *window)
+    assert code == 2 and f"{window[0]} {window[1]}: the range is reversed" in err

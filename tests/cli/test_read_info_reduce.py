@@ -86,3 +86,43 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err and "Traceback" not in err
     assert open(tmp_path / "copy", "rb").read() == before
+
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+
+
+def run(capsys, *argv):
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def one_line(err):
+    return err.count("\n") == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize("cell", ["inf", "-inf", "nan"])
+def test_8_inf_is_refused_like_nan_naming_row_and_column(tmp_path, capsys, cell):
+    """Issue 11: inf is refused like nan naming row and column."""
+    table = tmp_path / "t.csv"
+    table.write_text(f"time,lp_disp,mu\n0,0,0.6\n1,1,{cell}\n2,2,0.6\n")
+    for argv in (["info", table], ["read", table, "--out", tmp_path / "o.csv"],
+                 ["fit", "rsf", table, "--stiffness", "1e-3", "--rows", "0:3"]):
+        code, _, err = run(capsys, *argv)
+        assert code == 2 and one_line(err), err
+        assert "line 3 (data row 1), column 3 ('mu')" in err and "t.csv" in err
+    assert not (tmp_path / "o.csv").exists()
+
+
+# --- confusing messages ---------------------------------------------------------------------------
+def test_a_directory_input_is_named_a_directory(tmp_path, capsys):
+    """Issue 11: a directory input is named a directory."""
+    for argv in (["info", tmp_path], ["simulate", "--loading", tmp_path], ["reduce", P655, "--recipe", tmp_path,
+                                                                         "--out", tmp_path / "o.csv"]):
+        code, _, err = run(capsys, *argv)
+        assert code == 2 and "is a directory, expected a file" in err and "no such file" not in err

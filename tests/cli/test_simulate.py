@@ -1,6 +1,7 @@
 """`stzlab simulate` and `stzlab params`: output table, errors as one line + exit 2."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -87,3 +88,83 @@ def test_params_json_round_trips(tmp_path):
     assert json.loads(stdout2) == values
     code, table, _ = run_cli("params")
     assert code == 0 and "Table 1" in table and "r0" in table
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--normal-stress", "1e300"], "--normal-stress 1e+300 MPa is outside the plausible 0.01-2000 MPa"),
+    (["--velocity", "1e9"], "--velocity 1e+09 µm/s is outside the plausible"),
+])
+def test_simulate_refuses_absurd_loadings_before_running(tmp_path, args, says):
+    """--normal-stress 1e300 wrote shear stresses of 1e299 MPa with exit 0; --velocity 1e9
+    ended in a bare 'step size became too small'."""
+    out = tmp_path / "o.csv"
+    r = subprocess.run([sys.executable, "-m", "stzlab", "simulate", *args, "--duration", "5", "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and says in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def run(capsys, *argv):
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def one_line(err):
+    return err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_2_simulate_out_equal_to_the_loading_file_is_refused(tmp_path, capsys):
+    """Issue 11: simulate out equal to the loading file is refused."""
+    loading = tmp_path / "L.csv"
+    loading.write_text("duration,velocity\n1,5\n")
+    code, _, err = run(capsys, "simulate", "--loading", loading, "--out", loading)
+    assert code == 2 and one_line(err) and "--out" in err and "--loading" in err
+    assert loading.read_text() == "duration,velocity\n1,5\n"
+
+
+# --- silently wrong results (defects 6, 8, 9, 10) -----------------------------------------------
+def test_6_a_ragged_loading_row_is_an_error(tmp_path, capsys):
+    """Issue 11: a ragged loading row is an error."""
+    loading = tmp_path / "L.csv"
+    loading.write_text("duration,velocity\n10,5,3\n")
+    code, _, err = run(capsys, "simulate", "--loading", loading, "--out", tmp_path / "o.csv")
+    assert code == 2 and one_line(err) and "line 2 has 3 fields, the header has 2" in err
+    assert not (tmp_path / "o.csv").exists()
+
+
+# --- tracebacks ----------------------------------------------------------------------------
+@pytest.mark.parametrize("argv, says", [
+    (["simulate", "--duration", "1e308"], "--duration 1e+308 s: too large"),
+    (["simulate", "--duration", "1e12"], "fit in the available memory"),
+    (["simulate", "--velocity", "-5"], "--velocity -5 µm/s: must be >= 0 µm/s"),
+])
+def test_huge_or_unphysical_runs_are_refused_before_work(tmp_path, capsys, argv, says):
+    """Issue 11: huge or unphysical runs are refused before work."""
+    code, _, err = run(capsys, *argv, "--out", tmp_path / "o.csv")
+    assert code == 2 and one_line(err) and says in err, err
+
+
+@pytest.mark.parametrize("row, says", [("1e308,5", "duration 1e+308 s: too large"),
+                                       ("10,-5", "velocity -5 µm/s: must be >= 0 µm/s"),
+                                       ("10,nan", "line 2 (segment 1), velocity nan: must be a finite number of µm/s")])
+def test_loading_file_values_in_lab_units(tmp_path, capsys, row, says):
+    """Issue 11: loading file values in lab units."""
+    loading = tmp_path / "L.csv"
+    loading.write_text(f"duration,velocity\n{row}\n")
+    code, _, err = run(capsys, "simulate", "--loading", loading)
+    assert code == 2 and one_line(err) and says in err and "m/s " not in err and "np.float64" not in err
+
+
+def test_piping_into_head_exits_quietly(tmp_path):
+    """Issue 11: piping into head exits quietly."""
+    cmd = f"set -o pipefail; {sys.executable} -m stzlab simulate --duration 100 --dt 0.001 | head -n 2"
+    res = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, cwd=ROOT,
+                         env={**os.environ, "PYTHONPATH": ROOT})
+    assert res.returncode == 0 and res.stdout.startswith("time,") and res.stderr == ""

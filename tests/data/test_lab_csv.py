@@ -10,8 +10,8 @@ import pytest
 from stzlab import data
 from stzlab.cli import main
 from stzlab.data import plausible
-from stzlab.testing import synthetic
 from stzlab.errors import DataError
+from stzlab.testing import synthetic
 
 
 @pytest.fixture(scope="module")

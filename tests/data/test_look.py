@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from stzlab import data as io
-from stzlab.errors import DataError
 from stzlab.data.formats import look
+from stzlab.errors import DataError
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655", "p655intact100l")
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from stzlab.errors import DataError
 from stzlab.data import meta
+from stzlab.errors import DataError
 
 
 def test_sampling_segments_with_jitter():
@@ -61,5 +61,5 @@ def test_streamed_sampling_equals_the_whole_record(rows):
         acc = meta.Sampling(step_scale=scale)
         for i in range(0, t.size, rows):
             acc.add(t[i:i + rows], None if step is None else step[i:i + rows])
-        again = lambda: (t[i:i + rows] for i in range(0, t.size, rows))  # noqa: E731
+        again = lambda t=t: (t[i:i + rows] for i in range(0, t.size, rows))  # noqa: E731
         assert acc.result(again) == whole

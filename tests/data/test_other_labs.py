@@ -16,7 +16,6 @@ import pytest
 from stzlab import data
 from stzlab.cli import build_parser, main
 from stzlab.errors import DataError
-
 from tests.conftest import DATA
 
 BRAVA = DATA / "giacomel" / "velstep7_BRAVA_expb819_basalt.txt"

@@ -10,7 +10,7 @@ import pytest
 
 from stzlab import data
 from stzlab.data import reduce
-from stzlab.errors import DataError, ParameterError
+from stzlab.errors import DataError, ParameterError, StzlabError
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655")
 P655 = os.path.join(DATA, "p655intact100l")
@@ -233,3 +233,39 @@ def test_a_written_recipe_reads_back_with_awkward_names_and_values(tmp_path):
     path.write_text(reduce.dump_recipe(steps, comments=["made by a test"], name='p "655"'), encoding="utf-8")
     assert path.read_text(encoding="utf-8").startswith("# made by a test\n")
     assert reduce.load_recipe(path) == steps
+
+
+# ----------------------------------------------------------------------------- recipes
+def table(n=10):
+    t = pd.DataFrame({"time": np.arange(1.0, n + 1), "counts": np.arange(n) * 2.0 + 100.0,
+                      "load": np.linspace(0.0, 9.0, n)})
+    t.attrs = {"units": {"time": "s", "counts": "bits", "load": "MPa"}}
+    return t
+
+
+@pytest.mark.parametrize("step, says", [
+    ({"step": "rename", "columns": {"counts": "time"}}, "two columns named ['time']"),
+    ({"step": "gain", "column": "counts", "gain": 2.0, "to": "time"}, "to='time' is already a column"),
+    ({"step": "math", "column": "counts", "op": "/", "value": 0.0}, "gives inf in 10 row(s)"),
+    ({"step": "math", "column": "counts", "op": "*", "value": 1e308}, "overflow"),
+    ({"step": "gain", "column": "counts", "gain": 1e307}, "gives inf in 10 row(s)"),
+    ({"step": "running_slope", "x": "time", "y": "counts", "to": "s", "window": 1}, "single row"),
+    ({"step": "smooth", "column": "counts", "window": 0}, "single row"),
+    ({"step": "delete_rows", "start": 0, "stop": -1}, "nothing would be left"),
+])
+def test_recipe_steps_that_would_write_a_broken_table_are_refused(step, says):
+    """Each of these made a table with two 'time' columns, a time that is not time, -inf,
+    an all-NaN slope, no rows or an unsmoothed column, and the recipe exited 0."""
+    with pytest.raises(StzlabError, match=r"step 1: ") as err:
+        reduce.apply(table(), [step])
+    assert says in str(err.value) and step["step"] in str(err.value)
+
+
+def test_recipe_steps_next_to_the_refused_ones_still_work():
+    """The legitimate neighbours of the refused cases: renaming onto a freed name, a
+    division by a non-zero constant, a 3-row smooth."""
+    out = reduce.apply(table(), [{"step": "rename", "columns": {"time": "t", "counts": "time"}},
+                                 {"step": "math", "column": "load", "op": "/", "value": 2.0},
+                                 {"step": "smooth", "column": "time", "window": 3}])
+    np.testing.assert_allclose(out["load"], np.linspace(0.0, 9.0, 10) / 2)
+    np.testing.assert_allclose(out["time"][1:-1], (np.arange(10) * 2.0 + 100.0)[1:-1])  # a line is its own mean

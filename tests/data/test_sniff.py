@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 
 from stzlab import data
-from stzlab.errors import DataError
 from stzlab.data.formats import xlook_ascii
+from stzlab.errors import DataError
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655", "p655intact100l")
 

@@ -7,9 +7,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from stzlab import data
 from stzlab import data as io
-from stzlab.errors import DataError
 from stzlab.data.formats import generic
+from stzlab.errors import DataError
 
 #: canonical name -> spellings labs use (the issue's list), with the unit written for it
 SPELLINGS = {
@@ -241,3 +242,24 @@ def test_unknown_format_and_misplaced_column_map(tmp_path):
     assert io.read(path, format="text", columns="time=Time").attrs["format"] == "generic"
     with pytest.raises(DataError, match=r"no such file"):
         io.read(tmp_path / "missing.csv")
+
+
+def _record(tmp_path, first_stress="4.3"):
+    t = np.arange(0.0, 30.0, 0.1)
+    df = pd.DataFrame({"Time": t, "LPDisp": 5.0 * t, "ShearStress": 4.0 + 0.01 * t, "NormStress": 8.0})
+    path = tmp_path / "rec.csv"
+    df.to_csv(path)
+    if first_stress != "4.3":
+        lines = path.read_text().splitlines()
+        cells = lines[1].split(",")
+        cells[3] = first_stress
+        lines[1] = ",".join(cells)
+        path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_a_mistyped_cell_in_the_first_data_row_is_an_error_not_a_units_row(tmp_path):
+    """Found trying the product as a new user: a mistyped cell in the first data row is an error not a units row."""
+    assert len(data.read(_record(tmp_path))) == 300  # every data row is data
+    with pytest.raises(DataError, match=r"non-numeric cell '4\.3x' at line 2 \(data row 0\)"):
+        data.read(_record(tmp_path, "4.3x"))

@@ -6,8 +6,8 @@ import pandas as pd
 import pytest
 
 from stzlab import data
-from stzlab.errors import DataError
 from stzlab.data import writers
+from stzlab.errors import DataError
 
 
 def table():

@@ -9,8 +9,7 @@ import pandas as pd
 import pytest
 
 from stzlab import data as io
-from stzlab.data import reduce
-from stzlab.data import xlook
+from stzlab.data import reduce, xlook
 from stzlab.errors import DataError
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655")
@@ -224,3 +223,27 @@ def test_recipe_written_from_the_rfile_replays_to_the_same_table(p655, tmp_path)
     for c in again.columns:
         np.testing.assert_array_equal(again[c].to_numpy(), r.table[c].to_numpy(), err_msg=c)
     assert again.attrs["units"] == r.table.attrs["units"]
+
+
+# ----------------------------------------------------------------------------- recipes
+def counts_table(n=10):
+    t = pd.DataFrame({"time": np.arange(1.0, n + 1), "counts": np.arange(n) * 2.0 + 100.0,
+                      "load": np.linspace(0.0, 9.0, n)})
+    t.attrs = {"units": {"time": "s", "counts": "bits", "load": "MPa"}}
+    return t
+
+
+def test_rfile_division_by_constant_zero_is_refused_like_the_recipe(tmp_path):
+    """The r-file route refuses the same constant division (a warning naming the line, the
+    command not run), so replaying its recipe cannot differ."""
+    from stzlab.data import xlook
+
+    csv = tmp_path / "d.csv"
+    counts_table().to_csv(csv, index=False)
+    rfile = tmp_path / "r"
+    rfile.write_text("begin\nmath 1 / 0 = 4 bad .\nend\n")
+    from stzlab import data
+
+    r = xlook.run(data.read(csv), rfile)
+    assert any("line 2" in w and "gives inf" in w for w in r.warnings), r.warnings
+    assert not any(np.isinf(r.table[c]).any() for c in r.table.columns)

@@ -6,8 +6,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from stzlab import data as io
-from stzlab.errors import DataError
 from stzlab.data.formats import xlook_ascii
+from stzlab.errors import DataError
 
 
 def ascii_export(path, names, units, rows, records=None, counts=None):

@@ -1,7 +1,7 @@
 """The chunk driver's row checks as they were in numpy, before one compiled pass did them
 (stzlab/events/store.py check_rows and stream.py _valid_span, _gaps at commit 5f3e125,
 verbatim but for the absurd test, which used scan.absurd_rows): the reference
-tests/test_events_kernels.py compares ``store.check_rows`` with. Not collected by pytest.
+tests/events/test_kernels.py compares ``store.check_rows`` with. Not collected by pytest.
 """
 
 import numpy as np

@@ -1,9 +1,8 @@
 """The detector's scanning passes as they were in numpy, before the compiled kernels
 (stzlab/events/scan.py and signal.Integral at commit f0a0d26, verbatim): the reference
-tests/test_events_kernels.py compares the compiled passes with. Not collected by pytest.
+tests/events/test_kernels.py compares the compiled passes with. Not collected by pytest.
 """
 
-import dataclasses
 import functools
 import math
 
@@ -220,7 +219,7 @@ def extend(t, tau, c, h, extent):
     return p, q
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _chi2_limit(dof):
     """FIT_CONFIDENCE quantile of chi-square with ``dof`` degrees of freedom
     (Wilson-Hilferty; within 3 % for dof >= 1 at the 99.9 % quantile used here)."""
@@ -229,7 +228,7 @@ def _chi2_limit(dof):
     return dof * (1.0 - a + z * math.sqrt(a)) ** 3
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sg_coeffs(k):
     from scipy.signal import savgol_coeffs
 

@@ -17,9 +17,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from stzlab import data as stz_data
 from stzlab import events
 from stzlab import integrate as solve
-from stzlab import data as stz_data
 from stzlab.data import reduce
 from stzlab.errors import DataError, ParameterError
 

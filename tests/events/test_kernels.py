@@ -1,5 +1,5 @@
 """The compiled scanning passes (stzlab/events/_kernels.py) against the numpy passes they
-replaced (tests/events_scan_reference.py, the code as it was): same record defaults, same
+replaced (tests/events/events_scan_reference.py, the code as it was): same record defaults, same
 seeds, candidates and event indices, levels within 1e-9 MPa, on every synthetic shape at
 10 Hz, 1 kHz and 10 kHz, on strongly non-uniform sampling and on noise-free records."""
 
@@ -9,15 +9,17 @@ import pathlib
 import numpy as np
 import pytest
 
+from stzlab.errors import DataError  # noqa: E402
+from stzlab.events import (
+    scan,  # noqa: E402
+    signal,  # noqa: E402
+    store,  # noqa: E402
+)
+from stzlab.events.signal import Integral  # noqa: E402
+from stzlab.testing import synthetic  # noqa: E402
 
 from . import events_rows_reference as rows_ref  # noqa: E402
 from . import events_scan_reference as ref  # noqa: E402
-from stzlab.errors import DataError  # noqa: E402
-from stzlab.testing import synthetic  # noqa: E402
-from stzlab.events import scan  # noqa: E402
-from stzlab.events import signal  # noqa: E402
-from stzlab.events import store  # noqa: E402
-from stzlab.events.signal import Integral  # noqa: E402
 
 RATES = (10.0, 1000.0, 10_000.0)
 DURATION = {10.0: 300.0, 1000.0: 40.0, 10_000.0: 8.0}  # s; longest record per rate (test time)

@@ -9,8 +9,8 @@ import pytest
 
 from stzlab import events
 from stzlab.cli import build_parser
-from stzlab.events.settings import JSON_KEYS, DetectorSettings, Settings, from_args
 from stzlab.errors import ParameterError
+from stzlab.events.settings import JSON_KEYS, DetectorSettings, Settings, from_args
 
 
 def _sawtooth():

@@ -14,11 +14,11 @@ import pytest
 from stzlab import events
 from stzlab.explore import calibrate, sweep
 from stzlab.fitting import stz as fit_stz
+from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
 from stzlab.model.params import load_params
 from stzlab.paper import protocols
 from stzlab.paper.measures import late_stats
-from stzlab.integrate import simulate
 
 P_MPA, V_UM, DURATION = 8.0, 5.0, 150.0
 

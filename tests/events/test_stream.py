@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from stzlab import data, events
-from stzlab.testing import synthetic
 from stzlab.data.store import ParquetStore, SpilledStore
 from stzlab.events import stream
 from stzlab.events.store import DETECTOR_COLUMNS, read_sample
+from stzlab.testing import synthetic
 
 #: summed across chunks in a different order: equal to rounding
 SUMMED = ("loading_slope",)
@@ -231,7 +231,6 @@ def test_parquet_with_lab_column_names_reads_through_a_column_map(tmp_path, reco
     """A pandas Parquet file with a lab's names (Time, ShearStress, ...): --columns maps
     them, and the catalogue is that of the same record under stzlab's names; without the
     map the error lists the file's columns; a map naming an absent column is refused."""
-    import pandas as pd
 
     rec = records["stepped"]
     names = {"time": "Time", "shear_stress": "ShearStress", "normal_stress": "NormStress",

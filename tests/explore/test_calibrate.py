@@ -10,11 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from stzlab.errors import ParameterError
 from stzlab.explore import calibrate as C
 from stzlab.explore import calibration_log as L
 from stzlab.explore import stages as S
 from stzlab.explore.records import Evaluation, Rate
-from stzlab.errors import ParameterError
 from stzlab.model.params import load_params, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]

@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from stzlab.errors import ParameterError
 from stzlab.events import make_catalogue
 from stzlab.explore import sweep
-from stzlab.errors import ParameterError
 
 
 def test_classification_matches_the_known_regimes():
@@ -90,3 +90,11 @@ def test_cli_sweep_writes_table_and_map(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "stzlab", "sweep", "--axis", "normal_stress=a,b", "--out", str(out)],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "comma-separated numbers" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_10_a_run_that_never_yielded_is_not_steady_sliding():
+    """2 s at 5 µm/s: the plastic rate is still 0 (friction loading elastically); 200 s slides steadily."""
+    short = sweep.run_point(sweep.SweepPoint("table1", (), 8.0, 5.0, 2.0))
+    long = sweep.run_point(sweep.SweepPoint("table1", (), 8.0, 5.0, 200.0))
+    assert short["regime"] == "not-yielded" and short["rate_ratio_end"] < 1e-3
+    assert long["regime"] == "steady" and long["rate_ratio_end"] == pytest.approx(1.0, rel=1e-3)

@@ -3,9 +3,12 @@ propagation through exp(log_<name>) against the closed-form covariance of a line
 problem and against the scatter of refits of independent noise realisations."""
 
 import json
+import subprocess
+import sys
 
 import lmfit
 import numpy as np
+import pandas as pd
 import pytest
 
 from stzlab.fitting import details, result, stz
@@ -99,3 +102,29 @@ def test_the_result_dispatches_on_its_details_not_on_the_model_name():
     assert _fit(_data(0)).details == details.STZDetails()  # the empty STZ details of a bare from_minimizer
     with pytest.raises(Exception, match="curves"):
         _fit(_data(0)).curves()
+
+
+def test_a_fit_the_data_do_not_determine_is_flagged(tmp_path):
+    """A step in lp_disp with no friction response at all: a, b and Dc are not determined
+    (their errors exceed their values), and the fit must say so instead of passing quietly."""
+    t = np.linspace(0.0, 30.0, 601)
+    lp = np.where(t < 5.0, 2.0 * t, 10.0 + 20.0 * (t - 5.0))
+    rec = pd.DataFrame({"time": t, "lp_disp": lp, "mu": 0.62 + np.random.default_rng(1).normal(0, 2e-4, t.size)})
+    path = tmp_path / "noresponse.csv"
+    rec.to_csv(path, index=False)
+    r = subprocess.run([sys.executable, "-m", "stzlab", "fit", "rsf", str(path), "--rows", "0:601",
+                        "--stiffness", "0.002"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "warning:" in r.stderr
+    assert "the data do not determine it" in r.stderr or "uncertainties not available" in r.stderr
+    assert "[[Doubts]]" in r.stdout or "[[Uncertainties]]" in r.stdout
+
+
+def test_a_well_determined_fit_has_no_doubts():
+    """Data of the aging law with known a, b, Dc (tests/fitting/test_rsf_fit.py's synthetic record):
+    the recovered values have small errors, so nothing is flagged."""
+    from stzlab.fitting import rsf, steps
+    from tests.fitting.test_rsf_fit import synthetic
+
+    df = synthetic("aging")
+    res = rsf.fit_rsf([steps.window_from_table(df, rows=(0, len(df)))], law="aging", stiffness=2e-3)
+    assert res.success and res.doubts() == [] and "[[Doubts]]" not in res.report()

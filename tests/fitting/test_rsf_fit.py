@@ -4,19 +4,19 @@ import json
 
 import lmfit
 import numpy as np
-from hypothesis import assume, given, settings
-from hypothesis import strategies as st
 import pandas as pd
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
-from stzlab.fitting import rsf as fit
-from stzlab.fitting import steps
-from stzlab.data.writers import write_json
 from stzlab import loading as L
+from stzlab.data.writers import write_json
 from stzlab.errors import FitError
 from stzlab.events.signal import binned_scatter
-from stzlab.model.rsf import RSFParams
+from stzlab.fitting import rsf as fit
+from stzlab.fitting import steps
 from stzlab.integrate import simulate
+from stzlab.model.rsf import RSFParams
 
 TRUE = dict(a=0.007, b=0.010, Dc=12.0, k=2e-3)  # lab units: Dc µm, k 1/µm
 V1, V2 = 2.0, 20.0  # µm/s

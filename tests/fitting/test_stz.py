@@ -10,9 +10,9 @@ import pytest
 from stzlab.errors import FitError, ParameterError
 from stzlab.events import noise_level
 from stzlab.fitting.stz import fit_stz
+from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
 from stzlab.model.params import load_params
-from stzlab.integrate import simulate
 
 
 @pytest.fixture(scope="module")

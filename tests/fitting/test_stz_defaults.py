@@ -14,12 +14,12 @@ import pytest
 
 from stzlab import events
 from stzlab.data import read
-from stzlab.testing import synthetic
 from stzlab.errors import FitError
 from stzlab.fitting import stz, stz_search
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
 from stzlab.model.params import STZParams, load_params, names, table1_class
+from stzlab.testing import synthetic
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 P655 = os.path.join(ROOT, "data", "p655", "p655intact100l")

@@ -2,9 +2,9 @@
 
 The package's dispatch (``stzlab.integrate.radau.dispatch``) compiles only the friction models.
 The integrator's tests need van der Pol, Robertson and the linear and fault-injection problems
-(tests/radau_testproblems.py, ids 90-93) inside the same compiled step loop, so :func:`load`
+(tests/integrate/radau_testproblems.py, ids 90-93) inside the same compiled step loop, so :func:`load`
 puts a copy of the integrator's sources (``core``, ``steps``, ``linalg``, ``constants``,
-byte for byte) next to a ``dispatch`` over the test problems (tests/radau_testdispatch.py) in
+byte for byte) next to a ``dispatch`` over the test problems (tests/integrate/radau_testdispatch.py) in
 ``build/radau_testbuild/`` and imports it as the package ``stzlab_radau_testbuild``. The copy has
 its own source files, so numba caches it on disk beside them, apart from the package's cache,
 and :func:`stzlab.jitcache.ensure_fresh` keeps that cache consistent with every file feeding
@@ -47,7 +47,7 @@ def load():
     if NAME in sys.modules:
         return sys.modules[NAME]
     BUILD.mkdir(parents=True, exist_ok=True)
-    _put(BUILD / "__init__.py", b'"""Test build of the integrator (tests/radau_testbuild.py); generated."""\n')
+    _put(BUILD / "__init__.py", b'"""Test build of the integrator (tests/integrate/radau_testbuild.py); generated."""\n')
     for name, src in _sources().items():
         _put(BUILD / name, src.read_bytes())
     spec = importlib.util.spec_from_file_location(NAME, BUILD / "__init__.py", submodule_search_locations=[str(BUILD)])

@@ -2,7 +2,7 @@
 cached like the package's own dispatch (``stzlab.integrate.radau.dispatch``, whose
 :func:`chains` builds the if/elif ladder).
 
-This file is the ``dispatch`` module of the test build (tests/radau_testbuild.py copies it
+This file is the ``dispatch`` module of the test build (tests/integrate/radau_testbuild.py copies it
 there, next to ``testproblems``); it is not imported from here.
 """
 

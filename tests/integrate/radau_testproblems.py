@@ -6,7 +6,7 @@ Each problem is four plain functions ``*_rhs(t, y, th, out)``, ``*_jac(t, y, th,
 references) and inline into the compiled solver through the test build's dispatch built
 from :data:`KERNELS`. They are dimensionless textbook problems; they exist to verify the
 integrator against closed forms and independent references, not to model friction, so they
-are not compiled into the package's dispatch: tests/radau_testbuild.py compiles a copy of the
+are not compiled into the package's dispatch: tests/integrate/radau_testbuild.py compiles a copy of the
 integrator whose dispatch holds them.
 
 Ids (:data:`KERNELS`):

@@ -1,5 +1,5 @@
 """Tests of the compiled Radau IIA integrator (stzlab.integrate.radau) and its kernel dispatch,
-on the test build (tests/radau_testbuild.py: the same sources, a dispatch over the test problems).
+on the test build (tests/integrate/radau_testbuild.py: the same sources, a dispatch over the test problems).
 
 Truth comes from closed forms (problem 92, y' = y), from scipy's Radau at tight tolerance
 (van der Pol, Robertson), from the published Radau IIA tableau and from finite differences.
@@ -16,11 +16,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from . import radau_testbuild
 from stzlab import jitcache as _jitcache
-from stzlab.integrate.radau import constants as R, linalg
+from stzlab.integrate.radau import constants as R
+from stzlab.integrate.radau import linalg
 
-# the integrator compiled with a dispatch over the test problems (ids 90-93): tests/radau_testbuild.py
+from . import radau_testbuild
+
+# the integrator compiled with a dispatch over the test problems (ids 90-93): tests/integrate/radau_testbuild.py
 _build = radau_testbuild.load()
 core, _kernels, tp = _build.core, _build.dispatch, _build.testproblems
 

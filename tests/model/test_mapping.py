@@ -65,8 +65,8 @@ def test_Dc_is_the_evolution_distance_of_a_simulated_velocity_step():
     against B/p, both at the geometric mean rate."""
     from stzlab.fitting import rsf as fit
     from stzlab.fitting.steps import window_from_table
-    from stzlab.loading import velocity_steps
     from stzlab.integrate import simulate
+    from stzlab.loading import velocity_steps
 
     p, v1, v2 = 4e6, 5e-6, 6e-6
     start = mapping.stz_to_rsf(P1, p, v1)

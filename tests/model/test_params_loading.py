@@ -153,13 +153,12 @@ def test_bad_segments(segment, match):
 def test_public_api_resolves_to_the_layered_homes():
     """Every public name resolves; detect is the slip-event detector (not data.sniff's format
     detection) and catalogues a known saw-tooth: 5 events at their onsets with their drops."""
-    from tests.events.test_events import DROPS, ONSETS, stick_slip
-
     import stzlab
     import stzlab.events
     import stzlab.fitting.rsf
     import stzlab.fitting.stz
     import stzlab.integrate
+    from tests.events.test_events import DROPS, ONSETS, stick_slip
 
     for name in stzlab.__all__:
         assert getattr(stzlab, name) is not None
@@ -173,7 +172,7 @@ def test_public_api_resolves_to_the_layered_homes():
     assert np.allclose(cat.t_onset, truth.t_onset, atol=2e-3)  # 4 samples
     assert np.allclose(cat.stress_drop, truth.stress_drop, rtol=0.02)
     with pytest.raises(AttributeError):
-        stzlab.no_such_name
+        stzlab.no_such_name  # noqa: B018  (the attribute access is the test)
 
 
 def test_table1_classes_match_the_papers_nature_column():

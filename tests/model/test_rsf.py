@@ -7,9 +7,9 @@ import pytest
 
 from stzlab import loading as L
 from stzlab.errors import ParameterError
+from stzlab.integrate import simulate
 from stzlab.model import rsf
 from stzlab.model.rsf import RSFParams
-from stzlab.integrate import simulate
 
 P = 1e6
 V1, V2 = 2e-6, 20e-6

@@ -1,15 +1,14 @@
 """stzlab.paper: settings, catalogues, stick
 phases, claims against independently known behaviour (docs/model.md §9, reports/table1_regimes.md)."""
 
-import math
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from stzlab import paper as scenes
-from stzlab.paper import protocols
 from stzlab.errors import ParameterError
+from stzlab.paper import protocols
 
 
 def test_settings_fill_defaults_and_reject_unknown_scenes():

@@ -18,7 +18,14 @@ import pytest
 
 import stzlab
 from stzlab.events import late
-from stzlab.model.params import PARAMETER_RANGES, TABLE1_CLASS, identifiable_changes, load_params, preset_flags, presets
+from stzlab.model.params import (
+    PARAMETER_RANGES,
+    TABLE1_CLASS,
+    identifiable_changes,
+    load_params,
+    preset_flags,
+    presets,
+)
 
 PRESET = "paper-calibrated"
 

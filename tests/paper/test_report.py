@@ -10,12 +10,11 @@ import pytest
 
 from stzlab.cli import main
 from stzlab.data import read, reduce
-from stzlab.testing import synthetic
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
 from stzlab.model.params import load_params
-from stzlab.paper import record, repository_path
-from stzlab.paper import reproduce
+from stzlab.paper import record, repository_path, reproduce
+from stzlab.testing import synthetic
 
 
 def run_cli(*args):

@@ -7,10 +7,10 @@ import math
 
 import pytest
 
-from stzlab.paper import reproduce
 from stzlab import paper as scenes
 from stzlab.cli import main
 from stzlab.errors import ParameterError
+from stzlab.paper import reproduce
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +23,7 @@ def quick_build(tmp_path_factory):
 def test_every_notebook_runs_in_quick_mode_without_error_cells(quick_build):
     out, outcomes = quick_build
     assert set(outcomes) == set(reproduce.NOTEBOOKS)
-    for key, o in outcomes.items():
+    for o in outcomes.values():
         assert o.status == "ok", f"{o.name} failed in cell {o.cell}: {o.error}"
         assert o.claims, f"{o.name} published no claim table"
         assert o.parameters["quick"] is True

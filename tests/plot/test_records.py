@@ -12,14 +12,15 @@ import pytest  # noqa: E402
 
 from stzlab import events, plot  # noqa: E402
 from stzlab.cli import main  # noqa: E402
-from stzlab.testing import synthetic  # noqa: E402
 from stzlab.fitting import rsf  # noqa: E402
 from stzlab.fitting.overlay import overlay  # noqa: E402
 from stzlab.fitting.steps import window_from_table  # noqa: E402
 from stzlab.integrate import simulate  # noqa: E402
 from stzlab.loading import constant_rate  # noqa: E402
 from stzlab.model.params import load_params  # noqa: E402
-from tests.fitting.test_rsf_fit import TRUE, synthetic as rsf_record  # noqa: E402
+from stzlab.testing import synthetic  # noqa: E402
+from tests.fitting.test_rsf_fit import TRUE  # noqa: E402
+from tests.fitting.test_rsf_fit import synthetic as rsf_record
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -8,8 +8,9 @@ formats up here, so adding a format is one module and one :func:`register` call
 (docs/architecture.md, "Adding a file format"). ObsPy's reader registry is the model.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 from ...errors import DataError
 
@@ -30,22 +31,35 @@ class Head(NamedTuple):
 
 @dataclass(frozen=True)
 class Format:
-    """One record format.
+    """One record format: how to recognise a file of it and how to read it.
 
-    name : the ``format=`` / ``--format`` name.
-    description : what the file is, for messages ("a Parquet table").
-    read : ``read(path, require=...)`` -> tidy DataFrame (``columns=`` too when
+    Each reader module declares one (``FORMAT = Format(...)``) and ``data.reading``
+    registers it; ``data.resolve`` finds a file's ``Format`` once and passes it on.
+
+    Attributes
+    ----------
+    name : str
+        The ``format=`` / ``--format`` name.
+    description : str
+        What the file is, for messages ("a Parquet table").
+    read : callable
+        ``read(path, require=...)`` -> tidy DataFrame (``columns=`` too when
         ``column_map == "reader"``).
-    iter_chunks : ``iter_chunks(path, rows, require=..., names=...)`` -> chunks.
-    probe : ``probe(head: Head) -> bool``, True when the content is this format; it may
-        raise DataError when the content is recognisably damaged. None: never detected
-        (chosen by name or through ``column_map`` of another format).
-    order : probes are asked in increasing order; the first True wins.
-    column_map : how a column map (``columns=``) applies: "apply" (the table read, then
-        renamed by ``columns.apply_map``), "reader" (``read``/``iter_chunks`` take
-        ``columns=`` themselves) or the name of the format that reads this one with a map
-        (a text table with a map is read by "generic").
-    store : how the streaming detector reads it (``data.store.open_store``): "row_groups"
+    iter_chunks : callable
+        ``iter_chunks(path, rows, require=..., names=...)`` -> chunks.
+    probe : callable or None
+        ``probe(head: Head) -> bool``, True when the content is this format; it may raise
+        DataError when the content is recognisably damaged. None: never detected (chosen
+        by name or through ``column_map`` of another format).
+    order : int
+        Probes are asked in increasing order; the first True wins.
+    column_map : str
+        How a column map (``columns=``) applies: "apply" (the table read, then renamed by
+        ``columns.apply_map``), "reader" (``read``/``iter_chunks`` take ``columns=``
+        themselves) or the name of the format that reads this one with a map (a text
+        table with a map is read by "generic").
+    store : str
+        How the streaming detector reads it (``data.store.open_store``): "row_groups"
         (random access to Parquet row groups) or "spill" (read once through
         ``iter_chunks`` into per-column files).
     """
@@ -94,8 +108,10 @@ def detectable():
 
 def get(name, path, columns=None):
     """The format ``name`` for reading ``path`` (with the column map ``columns``, the
-    format the map redirects to); DataError naming the registered ones when unknown."""
-    fmt = _FORMATS.get(name)
+    format the map redirects to); DataError naming the registered ones when unknown.
+    ``name`` may be a :class:`Format` already resolved (by ``data.resolve``): it is passed
+    on, so a file is sniffed once however many readers open it."""
+    fmt = name if isinstance(name, Format) else _FORMATS.get(name)
     if fmt is None:
         extra = ""
         if columns is not None:

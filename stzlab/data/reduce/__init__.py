@@ -5,6 +5,6 @@
 commands, docs/xlook.md) and ``helpers`` (argument checks the steps share).
 """
 
-from . import steps
+from . import steps  # noqa: F401
 from .steps import *  # noqa: F403  (the steps and recipe functions: steps.__all__)
-from .steps import __all__
+from .steps import __all__  # noqa: F401

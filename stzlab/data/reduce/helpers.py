@@ -1,5 +1,5 @@
 """Column and row-range helpers of the recipe steps (:mod:`stzlab.data.reduce` and the
-xlook-semantics steps of :mod:`stzlab.data.xlook_steps`): a column as a float64 copy, row
+xlook-semantics steps of :mod:`stzlab.data.reduce.xlook_steps`): a column as a float64 copy, row
 numbers and ranges checked against the table (0-based, ``-1`` the last row, both ends
 included), and a table copy with one column set and its unit recorded in ``attrs``.
 """

@@ -16,6 +16,7 @@ import inspect
 import json
 import math
 import pathlib
+import tomllib
 
 import numpy as np
 
@@ -23,7 +24,6 @@ from ...errors import DataError, ParameterError
 from ...units import COLUMNS
 from . import xlook_steps as _xlook_steps  # steps with xlook's semantics: docs/xlook.md
 from .helpers import _column, _finite_made, _row, _row_at_time, _span, _units, _with
-
 
 
 # ------------------------------------------------------------------------------- steps
@@ -240,9 +240,8 @@ def load_recipe(path):
     path = pathlib.Path(path)
     try:
         if path.suffix.lower() == ".toml":
-            toml = _toml_module(path)
             with open(path, "rb") as handle:
-                content = toml.load(handle)
+                content = tomllib.load(handle)
         elif path.suffix.lower() == ".json":
             content = json.loads(path.read_text(encoding="utf-8"))
         elif path.suffix.lower() in (".yaml", ".yml"):
@@ -262,19 +261,6 @@ def load_recipe(path):
     for i, spec in enumerate(steps, start=1):
         check_step(spec, where=f"{path}: step {i}")
     return steps
-
-
-def _toml_module(path):
-    """tomllib (Python >= 3.11) or its backport tomli."""
-    try:
-        import tomllib as toml
-    except ImportError:  # Python 3.10
-        try:
-            import tomli as toml
-        except ImportError:
-            raise ParameterError(f"{path}: TOML recipes need Python >= 3.11 (tomllib) or the "
-                                 f"tomli package; or use a .json recipe") from None
-    return toml
 
 
 def _load_yaml(path):

@@ -3,7 +3,7 @@
 xlook numbers columns from 1 (a look file's columns in file order), rows from 0, and reads
 ``-1`` as the last row. :func:`run` keeps the table under keys ``c1``, ``c2``, ... while
 the r-file runs, applies every command as a recipe step (:mod:`stzlab.data.reduce`, steps in
-:mod:`stzlab.data.xlook_steps`), and at the end gives the columns xlook's names and units
+:mod:`stzlab.data.reduce.xlook_steps`), and at the end gives the columns xlook's names and units
 plus stzlab's canonical names (time, lp_disp, shear_stress, normal_stress, layer_thickness,
 mu) where a column means one of them. ``qi``/``qi_tool`` fits are handed to the ``fit``
 callable (the CLI passes :func:`stzlab.fitting.xlook_fits.fit`; data never imports fitting),
@@ -22,12 +22,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import reduce
 from ...errors import DataError, ParameterError
-from ..columns import ALIASES, normalise_unit, squash
 from ...units import COLUMNS
-from . import commands as cmds
+from .. import reduce
+from ..columns import ALIASES, normalise_unit, squash
 from ..reduce import xlook_steps
+from . import commands as cmds
 
 #: columns an r-file may address (xlook: 1 .. max_col-1; look32 files hold 32)
 MAX_COLUMN = 32

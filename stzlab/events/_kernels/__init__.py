@@ -3,7 +3,7 @@
 Each kernel does the arithmetic of the numpy expression it replaces in the same order
 (same operands, same sequential sums, the same clipped ``searchsorted`` indices found with
 pointers that only move forward), so seeds, candidate indices and threshold decisions are
-those of the array code; see tests/test_events_kernels.py. Units are those of the inputs
+those of the array code; see tests/events/test_kernels.py. Units are those of the inputs
 (s, MPa).
 
 Modules: :mod:`.common` (compile options, searches, an interval's integral), :mod:`.integral`

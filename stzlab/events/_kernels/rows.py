@@ -2,17 +2,26 @@
 ``store.check_rows``: one pass over a window that finds the first bad row of its core
 (non-finite, absurd, time not increasing), the valid rows around the core, the time gaps
 and the normal stresses <= 0, with the comparisons of the numpy checks it replaced
-(tests/test_events_kernels.py compares them, tests/events_rows_reference.py). Units are
+(tests/events/test_kernels.py compares them, tests/events/events_rows_reference.py). Units are
 those of the inputs (s, MPa).
 
 Caching: see the package (:mod:`stzlab.events._kernels`).
 """
 
 import math
+from collections import namedtuple
 
 import numba
 
 from .common import _JIT
+
+#: what :func:`window_rows` returns (numba builds and returns named tuples): (first, count)
+#: of the core's non-finite times, non-finite stresses and stresses outside [low, high];
+#: the first row whose time does not increase; the valid span lo..hi-1; the long gaps
+#: (count, first j); the core's rows with normal stress not > 0 (first, count)
+WindowRows = namedtuple("WindowRows", ["t_first", "t_count", "y_first", "y_count", "o_first", "o_count",
+                                       "step_first", "lo", "hi", "gap_count", "gap_first", "sn_first",
+                                       "sn_count"])
 
 
 @numba.njit(**_JIT)
@@ -78,7 +87,8 @@ def _valid_span(t, tau, a, b):
 @numba.njit(**_JIT)
 def window_rows(t, tau, sn, a, b, low, high, gap):
     """One pass over a chunk's window (time t [s], stress tau [MPa], normal stress sn [MPa]
-    or an empty array) with core rows a..b-1, for ``store.check_rows``: (first, count) of
+    or an empty array) with core rows a..b-1, for ``store.check_rows``: a :data:`WindowRows`,
+    (first, count) of
     the core's non-finite times, of its non-finite stresses, of its stresses outside
     [low, high] (NaN never is), the first core row whose time is <= the row before's (-1:
     none), (lo, hi): the widest rows lo..hi-1 around the core that are finite with rising
@@ -127,5 +137,5 @@ def window_rows(t, tau, sn, a, b, low, high, gap):
             if t[j + 1] - t[j] > gap:
                 g_first = j
                 break
-    return (t_first, t_count, y_first, y_count, o_first, o_count, step_first, lo, hi,
-            g_count, g_first, s_first, s_count)
+    return WindowRows(t_first, t_count, y_first, y_count, o_first, o_count, step_first, lo, hi,
+                      g_count, g_first, s_first, s_count)

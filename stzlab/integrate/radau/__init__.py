@@ -4,7 +4,7 @@
 ``linalg`` (tiny LU), ``constants`` (status codes, coefficients), ``dispatch`` (model id ->
 compiled kernels) and ``segment`` (one loading segment as a backend of
 :mod:`stzlab.integrate.backends`). :func:`source_files` lists every file that feeds the
-compiled code (this package and ``stzlab/model``): :func:`stzlab.jitcache.ensure_fresh`
+compiled code (this package, ``integrate/contract.py``'s status codes and ``stzlab/model``): :func:`stzlab.jitcache.ensure_fresh`
 runs here, at import, before anything is compiled or loaded, and drops the on-disk cache
 when one of them changed.
 """
@@ -19,7 +19,8 @@ HERE = pathlib.Path(__file__).resolve().parent
 
 def source_files():
     """Source files whose code is compiled into the cached functions of this package."""
-    return sorted(HERE.glob("*.py")) + sorted((HERE.parents[1] / "model").glob("*.py"))
+    return (sorted(HERE.glob("*.py")) + [HERE.parent / "contract.py"]  # contract: the Status codes
+            + sorted((HERE.parents[1] / "model").glob("*.py")))
 
 
 jitcache.ensure_fresh(jitcache.cached_dispatchers(core, dispatch, linalg, segment, steps), source_files())

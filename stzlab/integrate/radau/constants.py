@@ -8,16 +8,18 @@ import math
 
 import numpy as np
 
+from stzlab.integrate.contract import Status  # absolute: the test build copies this file
+
 # ------------------------------------------------------------------ status codes
-SUCCESS = 0          #: reached t_end
-EVENT_LIMIT = 1      #: stopped at the max_events-th event (a successful, terminal stop)
-MAX_STEPS = -1       #: max_steps step attempts used before t_end
-STEP_TOO_SMALL = -2  #: step size fell below 10 ulp of t (error test keeps failing)
-GUARD = -3           #: guard() flagged the state after a step as unphysical
-NEWTON_FAIL = -4     #: Newton kept failing (divergence, singular matrix) down to the minimal step
-NONFINITE = -5       #: rhs, Jacobian or event function gave NaN/inf at an accepted state, or
-                     #: at every trial state down to the minimal step
-INVALID_INPUT = -6   #: inconsistent arguments (sizes, tolerances, t_out order/range, ...)
+# the values of stzlab.integrate.contract.Status, as plain ints (compile-time constants)
+SUCCESS = int(Status.SUCCESS)                #: reached t_end
+EVENT_LIMIT = int(Status.EVENT_LIMIT)        #: stopped at the max_events-th event (successful, terminal)
+MAX_STEPS = int(Status.MAX_STEPS)            #: max_steps step attempts used before t_end
+STEP_TOO_SMALL = int(Status.STEP_TOO_SMALL)  #: step size fell below 10 ulp of t
+GUARD = int(Status.GUARD)                    #: guard() flagged the state after a step as unphysical
+NEWTON_FAIL = int(Status.NEWTON_FAIL)        #: Newton kept failing down to the minimal step
+NONFINITE = int(Status.NONFINITE)            #: rhs, Jacobian or event function gave NaN/inf
+INVALID_INPUT = int(Status.INVALID_INPUT)    #: inconsistent arguments (sizes, tolerances, t_out, ...)
 
 STATUS_MESSAGES = {
     SUCCESS: "integration reached t_end",

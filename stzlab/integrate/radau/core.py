@@ -39,14 +39,47 @@ import numpy as np
 from numba import njit
 
 from .constants import (
-    EPS, EVENT_LIMIT, FAIL_NEWTON, FAIL_NONE, FAIL_NONFINITE, GUARD, INVALID_INPUT, LAST_STRETCH, MAX_STEPS, N_STATS,
-    NACCEPT, NFEV, NJEV, NL_GROW, NL_SAFE, NL_STEPS, NONFINITE, NREJECT, NSTEPS, QUOT1, QUOT2, SUCCESS, THET,
+    EPS,
+    EVENT_LIMIT,
+    FAIL_NEWTON,
+    FAIL_NONE,
+    FAIL_NONFINITE,
+    GUARD,
+    INVALID_INPUT,
+    LAST_STRETCH,
+    MAX_STEPS,
+    N_STATS,
+    NACCEPT,
+    NFEV,
+    NJEV,
+    NL_GROW,
+    NL_SAFE,
+    NL_STEPS,
+    NONFINITE,
+    NREJECT,
+    NSTEPS,
+    QUOT1,
+    QUOT2,
+    SUCCESS,
+    THET,
 )
 from .dispatch import event, guard, jac, rhs
 from .linalg import all_finite, resized, resized_rows, set_row
 from .steps import (
-    INLINE, append_event, append_step, collocate, crossing, error_norm, factorize, fill_output, floor_status,
-    initial_step, newton, predict, proposed_step, retry,
+    INLINE,
+    append_event,
+    append_step,
+    collocate,
+    crossing,
+    error_norm,
+    factorize,
+    fill_output,
+    floor_status,
+    initial_step,
+    newton,
+    predict,
+    proposed_step,
+    retry,
 )
 
 #: Settings of one :func:`radau5` run (build it with :func:`options`).

@@ -17,7 +17,7 @@ with NONFINITE or GUARD rather than integrating garbage.
 ``inline="always"`` links (:func:`chains`), so the compiled code is the hand-written ladder it
 replaces. Only the models are compiled in: the integrator's tests build their own dispatch
 from :func:`chains` over their test problems, in a separate compiled copy of this package
-(tests/radau_testbuild.py).
+(tests/integrate/radau_testbuild.py).
 """
 
 import numpy as np

@@ -6,13 +6,10 @@ import numpy as np
 from numba import njit
 
 from ...jitcache import signals_deferred
-from ..contract import SegmentResult
-from .constants import GUARD, NACCEPT, NFEV, NJEV, NLU, NREJECT, STATUS_MESSAGES, SUCCESS
+from ..contract import SegmentResult, Status
+from .constants import NACCEPT, NFEV, NJEV, NLU, NREJECT, STATUS_MESSAGES
 from .core import options, radau5
 from .dispatch import event
-
-#: radau5 status -> SegmentResult status (guard hits are -3 as in the scipy backend)
-_STATUS = {SUCCESS: 0, GUARD: -3}
 
 
 @njit(cache=True)
@@ -53,10 +50,10 @@ def integrate_segment(spec, th, t0, t1, y0, rtol, t_out, max_steps):
         peaks = peak_events(spec.model_id, th, r.t_steps, r.y_steps, r.ev_t, imposed) if len(r.ev_t) else np.zeros(0)
     down = r.ev_dir < 0
     peaks = np.where(down, np.maximum(peaks, imposed), math.nan)
-    code = _STATUS.get(int(r.status), -1)
-    if code == 0:
+    code = Status(int(r.status))  # radau5's codes are the Status values
+    if code == Status.SUCCESS:
         message = "success"
-    elif code == -3:
+    elif code == Status.GUARD:
         message = f"at t={r.t_last:.6g} s {spec.guard_message}"
     else:
         message = f"radau5 status {int(r.status)}: {STATUS_MESSAGES.get(int(r.status), 'failure')}"

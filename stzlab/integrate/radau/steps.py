@@ -13,12 +13,58 @@ import numpy as np
 from numba import njit
 
 from .constants import (
-    ALPHA, BETA, C1, C1M1, C1MC2, C2, C2M1, DD1, DD2, DD3, EPS, FACL, FACR, FAIL_NEWTON, FAIL_NONFINITE, GAMMA,
-    NEWTON_FAIL, NFEV, NIT, NLU, NONFINITE, SAFE, STEP_TOO_SMALL, T11, T12, T13, T21, T22, T23, T31, THET, TI11,
-    TI12, TI13, TI21, TI22, TI23, TI31, TI32, TI33,
+    ALPHA,
+    BETA,
+    C1,
+    C1M1,
+    C1MC2,
+    C2,
+    C2M1,
+    DD1,
+    DD2,
+    DD3,
+    EPS,
+    FACL,
+    FACR,
+    FAIL_NEWTON,
+    FAIL_NONFINITE,
+    GAMMA,
+    NEWTON_FAIL,
+    NFEV,
+    NIT,
+    NLU,
+    NONFINITE,
+    SAFE,
+    STEP_TOO_SMALL,
+    T11,
+    T12,
+    T13,
+    T21,
+    T22,
+    T23,
+    T31,
+    THET,
+    TI11,
+    TI12,
+    TI13,
+    TI21,
+    TI22,
+    TI23,
+    TI31,
+    TI32,
+    TI33,
 )
 from .dispatch import event, rhs
-from .linalg import all_finite, dense, lu_factor, lu_solve, resized, resized_rows, rms_scaled, set_row
+from .linalg import (
+    all_finite,
+    dense,
+    lu_factor,
+    lu_solve,
+    resized,
+    resized_rows,
+    rms_scaled,
+    set_row,
+)
 
 INLINE = dict(inline="always", error_model="numpy")
 
