@@ -58,7 +58,15 @@ class Segment:
 
 @dataclass(frozen=True)
 class Loading:
-    """A loading history: segments applied one after another from t = 0."""
+    """A loading history: segments applied one after another from t = 0.
+
+    Parameters
+    ----------
+    segments : tuple of Segment
+        The segments (SI inside; build them with the lab-unit constructors such as
+        ``constant_rate`` or ``lab_segment``). At least one; each checked (finite, duration
+        > 0, velocity >= 0, normal stress > 0, within what a lab applies).
+    """
 
     segments: tuple
 

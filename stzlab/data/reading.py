@@ -83,6 +83,12 @@ def read(path, format=None, columns=None, require=("time",)):
         generic CSV/TSV.
     require : tuple of str
         Table columns that must be present (default: ``time``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Canonical column names, lab units, metadata in ``attrs`` (units, source, sha256,
+        format, sampling rates, warnings; ``data.meta``).
     """
     path, fmt = resolve(path, format, columns)
     if fmt.column_map == "reader":

@@ -44,6 +44,22 @@ def write(table, path, float_format="%.10g", units_row=False):
     row of names, plus a second row of units (from ``table.attrs["units"]``) when
     ``units_row`` is true; ``stzlab.data.read`` understands both. Parquet keeps every
     JSON-serialisable attr (units, provenance, reduction steps) in its schema metadata.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The table, canonical column names and lab units.
+    path : str or Path
+        Output file, .csv or .parquet (.pq); checked by the output policy first.
+    float_format : str
+        CSV number format.
+    units_row : bool
+        Write a second CSV header row of units.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
     """
     import pandas as pd
 

@@ -113,7 +113,7 @@ class DetectorSettings:
         )
 
 
-DetectorSettings.__doc__ += "\n    Fields (value as given by default: meaning; from the fields' metadata)\n    ------\n" + "".join(
+DetectorSettings.__doc__ += "\n    Attributes\n    ----------\n    (value as given by default: meaning; from the fields' metadata)\n" + "".join(
     f"    {f.name} = {f.default!r}: {f.metadata['help'].replace('%%', '%')}\n" for f in dataclasses.fields(DetectorSettings))
 
 

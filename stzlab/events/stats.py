@@ -70,6 +70,17 @@ def summarize(catalogue):
     Means and sample standard deviations (ddof=1) over the events where the value is
     defined; ``recurrence_cv`` = std/mean; ``mu_trough_mean`` = mean(mu_peak - mu_drop);
     ``aseismic_fraction`` comes from ``catalogue.attrs`` (set by :func:`detect`).
+
+    Parameters
+    ----------
+    catalogue : pandas.DataFrame
+        A catalogue of ``detect`` (or ``native_catalogue``), schema ``CATALOG_COLUMNS``.
+
+    Returns
+    -------
+    dict
+        {key of ``SUMMARY_KEYS``: value} in the catalogue's units (s, MPa, µm, -); NaN
+        where no event defines the value.
     """
     _require_catalogue(catalogue, "summarize")
     return {

@@ -48,18 +48,39 @@ def model_spec(params):
 
 @dataclass(frozen=True)
 class Simulation:
-    """Immutable result of :func:`simulate`.
+    """Immutable result of :func:`simulate`: output times, states, rates and the events.
 
-    Arrays are read-only. ``t`` [s]; ``y`` states at ``t`` (see ``spec.state_names``; STZ:
-    mu [-], chi [-], s_pl [m]); ``rate`` the slip-rate indicator (STZ: gdot_pl [1/s]);
-    ``normal_stress`` [MPa] and ``lp_disp`` [µm] (lab units; ``normal_stress_si`` [Pa] and
-    ``lp_disp_si`` [m] are what the model's ``table`` reads); ``crossings`` rows (time [s], +1 up / -1 down)
-    of the rate through the imposed rate; ``crossing_peaks`` the peak rate since the
-    previous crossing over the imposed rate (for down-crossings; NaN for up-crossings);
-    ``crossing_states`` the state at each crossing (for STZ, mu is extremal there: the
-    up-crossing is the peak friction, the down-crossing the trough, since dmu/dt = 0);
-    ``status`` a :class:`~stzlab.integrate.contract.Status` (SUCCESS, or negative on failure) with ``message`` saying why; ``stats``
-    step and evaluation counts; ``wall_time`` [s].
+    ``table()`` gives the run as a lab-unit DataFrame, ``events`` the model-native slip
+    events, ``raise_for_status()`` raises SolverError when the run failed. Arrays are
+    read-only.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Output times [s].
+    y : numpy.ndarray
+        States at ``t``, one column per ``spec.state_names`` (STZ: mu [-], chi [-], s_pl [m]).
+    rate : numpy.ndarray
+        The slip-rate indicator (STZ: gdot_pl [1/s]).
+    normal_stress, lp_disp : numpy.ndarray
+        Normal stress [MPa] and load-point displacement [µm] at ``t`` (properties; the
+        fields ``normal_stress_si`` [Pa] and ``lp_disp_si`` [m] are what the model's
+        ``table`` reads).
+    crossings : numpy.ndarray
+        Rows (time [s], +1 up / -1 down) of the rate through the imposed rate.
+    crossing_peaks : numpy.ndarray
+        Peak rate since the previous crossing over the imposed rate (down-crossings; NaN
+        for up-crossings).
+    crossing_states : numpy.ndarray
+        The state at each crossing (STZ: mu is extremal there, dmu/dt = 0: the up-crossing
+        is the peak friction, the down-crossing the trough).
+    status : Status
+        :class:`~stzlab.integrate.contract.Status`: SUCCESS, or why the run stopped, with
+        ``message`` saying it for the user.
+    stats : dict
+        Step and evaluation counts.
+    wall_time : float
+        Wall time of the run [s].
     """
 
     t: np.ndarray
@@ -234,12 +255,33 @@ def _segment_output(t_eval, t0, t1, last):
 def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval=None, max_steps=5_000_000):
     """Integrate the model selected by ``params`` under ``loading``.
 
-    params: STZParams (or another registered model's parameters). loading: Loading (SI).
-    method: a name in :data:`stzlab.integrate.backends.METHODS`: "radau5" (compiled, the
-    default), "Radau", "BDF", "LSODA" (scipy). rtol: relative tolerance (absolute tolerance =
-    rtol * spec.atol_scale). dt: uniform output interval [s]; t_eval: explicit output times
-    [s]; neither = output at every accepted solver step (adaptive output). max_steps: work
-    limit per segment (steps; scipy: 20x as many RHS evaluations). Returns a :class:`Simulation`.
+    The model is chosen by the type of ``params`` (``MODELS``); segments are integrated one
+    after another, restarting at every discontinuity of the loading.
+
+    Parameters
+    ----------
+    params : STZParams or RSFParams
+        The model's parameters (SI), or another registered model's.
+    loading : Loading
+        The loading history (lab-unit constructors; SI inside).
+    method : str, optional
+        A name in :data:`stzlab.integrate.backends.METHODS`: "radau5" (compiled, the
+        default), "Radau", "BDF", "LSODA" (scipy).
+    rtol : float
+        Relative tolerance (absolute tolerance = rtol * ``spec.atol_scale``).
+    dt : float, optional
+        Uniform output interval [s].
+    t_eval : array_like, optional
+        Explicit output times [s]. Neither ``dt`` nor ``t_eval``: output at every accepted
+        solver step (adaptive output).
+    max_steps : int
+        Work limit per segment (steps; scipy: 20x as many right-hand-side evaluations).
+
+    Returns
+    -------
+    Simulation
+        The run, also when it failed (``ok`` False, ``status`` and ``message`` say why;
+        ``raise_for_status`` raises SolverError).
     """
     spec = model_spec(params)
     method = method or DEFAULT_METHOD

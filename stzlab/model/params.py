@@ -34,6 +34,13 @@ class STZParams:
     """STZ constitutive parameters, apparatus ratio, geometry, ingredients and initial state.
 
     Symbols follow the paper (Table 1, eqs (2)-(10), (18), Appendices A and C).
+
+    Parameters
+    ----------
+    **fields
+        One keyword per symbol, SI units; each field's metadata holds its unit, source and
+        description (``dataclasses.fields(STZParams)``), the defaults are Table 1 as
+        printed. All bad values are reported at once (ParameterError).
     """
 
     # eq (3): chi-dependent minimum flow stress mu0 = mu1 + mu2 tanh(B (chi - chi2))
@@ -186,10 +193,26 @@ def presets():
 
 
 def load_params(spec=None, overrides=None):
-    """Parameters from a preset name or a JSON file of {symbol: value} (SI), plus overrides.
+    """STZ parameters from a preset name or a JSON file of {symbol: value} (SI), plus overrides.
 
-    ``spec`` None means Table 1 as printed (the dataclass defaults). Keys starting with
-    ``_`` in a JSON file are comments. Unknown symbols are an error, listed all at once.
+    Parameters
+    ----------
+    spec : str or path, optional
+        A preset name (``presets()``: files in ``stzlab/presets``) or a JSON file. None
+        means Table 1 as printed (the dataclass defaults). Keys starting with ``_`` in a
+        JSON file are comments.
+    overrides : dict, optional
+        {symbol: value} (SI) applied on top.
+
+    Returns
+    -------
+    STZParams
+        The validated parameters.
+
+    Raises
+    ------
+    ParameterError
+        No such preset or file, unknown symbols (all listed at once) or invalid values.
     """
     values = {}
     if spec is not None:

@@ -54,12 +54,26 @@ def _p(default, unit, description):
 class RSFParams:
     """Rate-and-state parameters of a spring-slider, SI units.
 
-    a, b: direct and evolution effects [-]; Dc: critical slip distance [m]; k: stiffness,
-    friction per metre of load-point displacement [1/m] (lab: /µm at the CLI/JSON edge);
-    mu0: friction at steady sliding at v0 [-]; v0: reference velocity [m/s]; law: 'aging',
-    'slip' or 'prz'; b2, Dc2: second state variable (b2 = 0 disables it); mu_init,
-    theta_init, theta2_init [s]: initial state (None = steady sliding at the first
-    segment's load-point velocity).
+    Parameters
+    ----------
+    a, b : float
+        Direct and evolution effects [-].
+    Dc : float
+        Critical slip distance [m].
+    k : float
+        Stiffness, friction per metre of load-point displacement [1/m] (lab: /µm at the
+        CLI/JSON edge).
+    mu0 : float
+        Friction at steady sliding at v0 [-].
+    v0 : float
+        Reference velocity [m/s].
+    law : {'aging', 'slip', 'prz'}
+        State evolution law, a name in ``LAW_TABLE``.
+    b2, Dc2 : float
+        Second state variable (b2 = 0 disables it) [-], [m].
+    mu_init, theta_init, theta2_init : float or None
+        Initial state [-], [s], [s] (None: steady sliding at the first segment's load-point
+        velocity).
     """
 
     a: float = _p(0.01, "", "direct effect")
