@@ -189,17 +189,19 @@ def add_record_options(p, file=True):
                         "another name, docs/io.md)")
 
 
-def read_for_command(path, args, require=("time",), command=None, defer=False):
+def read_for_command(path, args, require=("time",), command=None, defer=False, format=None):
     """Table from ``path`` with the record options of ``args`` (--format, --columns,
     --normal-stress) applied; every plausibility warning (``stzlab.data.plausible``) goes to
     stderr as one line prefixed by the command, at once or, with ``defer``, as a Python
     warning that ``stzlab.cli.main`` prints only when the command succeeds (a command that
     can still fail after reading, such as a fit, then reports only its error). A required
     shear stress that only a constant --normal-stress can give (a friction-only record) is
-    formed from it."""
+    formed from it. ``format``: a ``Format`` the command has already resolved (else --format,
+    else detected), so the file is sniffed once."""
     from .. import data
 
-    table = data.read_record(path, format=getattr(args, "format", None), columns=getattr(args, "columns", None),
+    fmt = format if format is not None else getattr(args, "format", None)
+    table = data.read_record(path, format=fmt, columns=getattr(args, "columns", None),
                              require=require, normal_stress=getattr(args, "normal_stress", None))
     if defer:
         import warnings

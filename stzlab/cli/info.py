@@ -41,12 +41,11 @@ def describe(table):
     }
 
 
-def header_names(path):
-    """Column names of a text or Parquet table's header (None for other formats)."""
-    from ..data import format_of
+def header_names(path, fmt):
+    """Column names of a text or Parquet table's header (None for other formats); ``fmt``:
+    the file's format name."""
     from ..data.formats import text
 
-    fmt = format_of(path)
     if fmt == "parquet":
         import pyarrow.parquet as pq
 
@@ -85,10 +84,12 @@ def run(args):
     import contextlib
     import io as _io
 
+    from .. import data
     from ..events.catalogue import is_catalogue, read_catalogue
     from .read import read_for_command
 
-    if args.columns is None and args.format is None and is_catalogue(header_names(args.file) or ()):
+    fmt = data.resolve(args.file, args.format, args.columns)[1]  # sniffed once, passed on
+    if args.columns is None and args.format is None and is_catalogue(header_names(args.file, fmt.name) or ()):
         info = describe_catalogue(read_catalogue(args.file))
         if args.json:
             print(json.dumps(info, indent=2, ensure_ascii=False))
@@ -96,7 +97,7 @@ def run(args):
             _print_catalogue(info)
         return 0
     with contextlib.redirect_stderr(_io.StringIO()):  # info lists the warnings itself
-        table = read_for_command(args.file, args, require=())
+        table = read_for_command(args.file, args, require=(), format=fmt)
     info = describe(table)
     if args.json:
         print(json.dumps(info, indent=2, ensure_ascii=False))

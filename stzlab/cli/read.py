@@ -9,17 +9,16 @@ from ._common import TABLE, add_input, add_output, add_record_options, plausibil
 add_record_arguments = add_record_options
 
 
-def _streams(args):
-    """True when ``stzlab read`` can stream: a look binary to Parquet, no column map or
-    constant normal stress (which change the whole table)."""
-    from .. import data
+def _streams(args, fmt):
+    """True when ``stzlab read`` can stream: a look binary (``fmt``, the resolved Format) to
+    Parquet, no column map or constant normal stress (which change the whole table)."""
     from ..data.writers import FORMATS
 
     if args.columns is not None or args.normal_stress is not None:
         return False
     if FORMATS.get(pathlib.Path(args.out).suffix.lower()) != "parquet":
         return False
-    return (args.format or data.format_of(args.file)) == "look"
+    return fmt.name == "look"
 
 
 def add_input_arguments(p, out=True):
@@ -46,14 +45,15 @@ def register(subparsers):
 def run(args):
     from .. import data
 
-    if _streams(args):  # chunk by chunk, memory ~ one chunk (stzlab.data.convert)
+    fmt = data.resolve(args.file, args.format, args.columns)[1]  # sniffed once, passed on
+    if _streams(args, fmt):  # chunk by chunk, memory ~ one chunk (stzlab.data.convert)
         from ..data import convert, plausible
 
         rows, ncols = convert.look_to_parquet(
             args.file, args.out, keep=plausible.COLUMNS,
             annotate=lambda kept: {"plausibility": plausibility(kept, args.file, "read")})
     else:
-        table = read_for_command(args.file, args)
+        table = read_for_command(args.file, args, format=fmt)
         data.write(table, args.out, units_row=not args.no_units_row)
         rows, ncols = len(table), len(table.columns)
     print(f"wrote {args.out}: {rows} rows, {ncols} columns")

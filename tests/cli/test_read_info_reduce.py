@@ -126,3 +126,19 @@ def test_a_directory_input_is_named_a_directory(tmp_path, capsys):
                                                                          "--out", tmp_path / "o.csv"]):
         code, _, err = run(capsys, *argv)
         assert code == 2 and "is a directory, expected a file" in err and "no such file" not in err
+
+
+@pytest.mark.parametrize("argv", [["info", "{rec}"], ["read", "{rec}", "--out", "{tmp}/o.csv"],
+                                  ["read", P655, "--out", "{tmp}/o.parquet"]])
+def test_info_and_read_sniff_their_file_once(argv, tmp_path, monkeypatch, capsys):
+    """The format is resolved once and the ``Format`` passed on (issue 31: ``info`` and
+    ``read`` sniffed a file, then read it and sniffed it again)."""
+    from stzlab.data import reading
+    from stzlab.testing import synthetic
+
+    calls, sniff = [], reading.sniff_format
+    monkeypatch.setattr(reading, "sniff_format", lambda path: calls.append(path) or sniff(path))
+    rec = synthetic.generate("fast_10hz").to_csv(tmp_path / "rec.csv")
+    argv = [a.format(rec=rec, tmp=tmp_path) for a in argv]
+    assert main(argv) == 0
+    assert calls == [argv[1]]
