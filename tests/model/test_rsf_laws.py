@@ -1,4 +1,4 @@
-"""A rate-and-state law is one entry of ``model.rsf.LAW_TABLE`` (issue 31: a name in LAWS, a
+"""A rate-and-state law is one entry of ``model.rsf_laws.LAW_TABLE`` (re-exported by ``model.rsf``) (issue 31: a name in LAWS, a
 code, ``law == 1.0`` branches and a string test in ``steady_psi`` were four places)."""
 
 import math
