@@ -8,7 +8,7 @@ from . import contract
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """Valid inputs of every command, and a directory this process cannot write."""
-    return contract.make_files(tmp_path_factory)
+    yield from contract.make_files(tmp_path_factory)  # removes the read-only directory after
 
 
 @pytest.fixture
