@@ -9,7 +9,7 @@ Records:
 * ``independent-stick-slip``: the paper's equations integrated again by scipy BDF at rtol
   1e-10 (benchmarks/independent_stz.py, not stzlab's solver), a set that is none of the
   presets (glass-beads-8mpa with mu2 = 0.25, r0 = 2.1e-3), same loading and noise;
-* ``slow-slip``: the project's kinematic quartz slow-slip shape (stzlab.data.synthetic
+* ``slow-slip``: the project's kinematic quartz slow-slip shape (stzlab.testing.synthetic
   ``quartz_slow``: 0.15 MPa drops lasting about 1.5 s at 10 MPa); no STZ set we tried slips
   slowly, so this record is no STZ model at all.
 
@@ -29,7 +29,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).parent))
 
 import independent_stz
 
-from stzlab.data import synthetic
+from stzlab.testing import synthetic
 from stzlab.fitting.stz import fit_stz
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate

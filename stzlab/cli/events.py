@@ -15,7 +15,7 @@ import warnings
 from .. import events
 from ..events import settings as event_settings
 from . import _events_files as streamed
-from .read import add_record_arguments, read_record
+from .read import add_record_arguments, read_for_command
 from ..errors import DataError
 from ..data.plausible import said_once
 from ._common import TABLE, add_input, add_output
@@ -55,7 +55,7 @@ def register(subparsers):
 def read_table(path, args):
     """Record from ``path`` (``stzlab.data.read`` with --format, --columns, --normal-stress;
     plausibility warnings on stderr)."""
-    table = read_record(path, args, require=("time", "shear_stress"), command="events", quiet=True)
+    table = read_for_command(path, args, require=("time", "shear_stress"), command="events", quiet=True)
     table.attrs["source"] = str(path)
     return table
 

@@ -15,7 +15,7 @@ import warnings
 
 from ..errors import DataError, FitError
 from ..data.writers import write_text
-from ._common import FIGURE, JSON, add_input, add_output, add_record_options, read_record
+from ._common import FIGURE, JSON, add_input, add_output, add_record_options, read_for_command
 from ._plots import add_plot_option, rsf_plot, rsf_steps_plot, stz_checks_plot, stz_plot
 
 
@@ -248,7 +248,7 @@ def read_stz_record(args):
     """The record of ``fit stz``: read as every reading command reads (``--format``,
     ``--columns``, ``--normal-stress``, plausibility warnings), cut to ``--time START:END``."""
     lo, hi = _range(args.time, float, "--time") if args.time is not None else (None, None)
-    table = read_record(args.file, args, require=STZ_COLUMNS, command="fit stz", defer=True)
+    table = read_for_command(args.file, args, require=STZ_COLUMNS, command="fit stz", defer=True)
     if args.time is None:
         return table
     t = table["time"].to_numpy(dtype=float)
@@ -279,7 +279,7 @@ def run_rsf(args):
     if (rows or time) is None and args.velocities:
         raise FitError("--velocities applies to one window: give --rows or --time too")
     report_path = pathlib.Path(args.report) if args.report else None
-    table = read_record(args.file, args, require=RSF_COLUMNS, command="fit rsf", defer=True)
+    table = read_for_command(args.file, args, require=RSF_COLUMNS, command="fit rsf", defer=True)
     if args.steps:
         return _rsf_list(table, args)
     if rows is None and time is None:

@@ -105,7 +105,7 @@ def run(args):
     params = _params_value(args.params)
     if fit:
         load_params(params or record.FIT_START)  # a bad preset or file fails here
-    table = record.read_record(args.file, args.normal_stress, args.columns, args.format)
+    table = record.read_stick_slip(args.file, args.normal_stress, args.columns, args.format)
     record.check_record(table, args.file, fit=fit)
     values = {"normal_stress": args.normal_stress, "columns": args.columns, "file_format": args.format,
               "fit": fit, "params": params, "vary": vary, "max_steps": args.max_steps,

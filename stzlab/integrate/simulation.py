@@ -28,6 +28,7 @@ from ..loading import Loading
 from ..model import rsf, stz
 from ..model.params import STZParams
 from .backends import DEFAULT_METHOD, backend
+from .contract import Status
 from .crossings import pair_crossings
 from .radau.segment import rates
 
@@ -47,18 +48,39 @@ def model_spec(params):
 
 @dataclass(frozen=True)
 class Simulation:
-    """Immutable result of :func:`simulate`.
+    """Immutable result of :func:`simulate`: output times, states, rates and the events.
 
-    Arrays are read-only. ``t`` [s]; ``y`` states at ``t`` (see ``spec.state_names``; STZ:
-    mu [-], chi [-], s_pl [m]); ``rate`` the slip-rate indicator (STZ: gdot_pl [1/s]);
-    ``normal_stress`` [MPa] and ``lp_disp`` [µm] (lab units; ``normal_stress_si`` [Pa] and
-    ``lp_disp_si`` [m] are what the model's ``table`` reads); ``crossings`` rows (time [s], +1 up / -1 down)
-    of the rate through the imposed rate; ``crossing_peaks`` the peak rate since the
-    previous crossing over the imposed rate (for down-crossings; NaN for up-crossings);
-    ``crossing_states`` the state at each crossing (for STZ, mu is extremal there: the
-    up-crossing is the peak friction, the down-crossing the trough, since dmu/dt = 0);
-    ``status`` 0 on success, negative on failure with ``message`` saying why; ``stats``
-    step and evaluation counts; ``wall_time`` [s].
+    ``table()`` gives the run as a lab-unit DataFrame, ``events`` the model-native slip
+    events, ``raise_for_status()`` raises SolverError when the run failed. Arrays are
+    read-only.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Output times [s].
+    y : numpy.ndarray
+        States at ``t``, one column per ``spec.state_names`` (STZ: mu [-], chi [-], s_pl [m]).
+    rate : numpy.ndarray
+        The slip-rate indicator (STZ: gdot_pl [1/s]).
+    normal_stress, lp_disp : numpy.ndarray
+        Normal stress [MPa] and load-point displacement [µm] at ``t`` (properties; the
+        fields ``normal_stress_si`` [Pa] and ``lp_disp_si`` [m] are what the model's
+        ``table`` reads).
+    crossings : numpy.ndarray
+        Rows (time [s], +1 up / -1 down) of the rate through the imposed rate.
+    crossing_peaks : numpy.ndarray
+        Peak rate since the previous crossing over the imposed rate (down-crossings; NaN
+        for up-crossings).
+    crossing_states : numpy.ndarray
+        The state at each crossing (STZ: mu is extremal there, dmu/dt = 0: the up-crossing
+        is the peak friction, the down-crossing the trough).
+    status : Status
+        :class:`~stzlab.integrate.contract.Status`: SUCCESS, or why the run stopped, with
+        ``message`` saying it for the user.
+    stats : dict
+        Step and evaluation counts.
+    wall_time : float
+        Wall time of the run [s].
     """
 
     t: np.ndarray
@@ -69,7 +91,7 @@ class Simulation:
     crossings: np.ndarray
     crossing_peaks: np.ndarray
     crossing_states: np.ndarray
-    status: int
+    status: Status
     message: str
     method: str
     rtol: float
@@ -85,7 +107,7 @@ class Simulation:
     @property
     def ok(self):
         """True when the integration reached the end of the loading history."""
-        return self.status == 0
+        return self.status == Status.SUCCESS
 
     @property
     def normal_stress(self):
@@ -114,9 +136,9 @@ class Simulation:
             v = _span_text([s.velocity for s in segs])
             p = _span_text([s.normal_stress for s in segs])
             asked = f" of the {self.loading.duration:g} s asked (velocity {v} µm/s, normal stress {p} MPa)"
-        if "maximum number of steps" in self.message:
+        if self.status == Status.MAX_STEPS:
             hint = "the run needs more steps than allowed: shorten it or split it into several runs"
-        elif "step size became too small" in self.message:
+        elif self.status == Status.STEP_TOO_SMALL:
             hint = (f"at t={t_end:.3g} s float64 resolves steps of {10 * math.ulp(t_end):.2g} s at best, coarser "
                     f"than this state needs: split the run into shorter ones, or lower the velocity")
         else:
@@ -233,12 +255,33 @@ def _segment_output(t_eval, t0, t1, last):
 def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval=None, max_steps=5_000_000):
     """Integrate the model selected by ``params`` under ``loading``.
 
-    params: STZParams (or another registered model's parameters). loading: Loading (SI).
-    method: a name in :data:`stzlab.integrate.backends.METHODS`: "radau5" (compiled, the
-    default), "Radau", "BDF", "LSODA" (scipy). rtol: relative tolerance (absolute tolerance =
-    rtol * spec.atol_scale). dt: uniform output interval [s]; t_eval: explicit output times
-    [s]; neither = output at every accepted solver step (adaptive output). max_steps: work
-    limit per segment (steps; scipy: 20x as many RHS evaluations). Returns a :class:`Simulation`.
+    The model is chosen by the type of ``params`` (``MODELS``); segments are integrated one
+    after another, restarting at every discontinuity of the loading.
+
+    Parameters
+    ----------
+    params : STZParams or RSFParams
+        The model's parameters (SI), or another registered model's.
+    loading : Loading
+        The loading history (lab-unit constructors; SI inside).
+    method : str, optional
+        A name in :data:`stzlab.integrate.backends.METHODS`: "radau5" (compiled, the
+        default), "Radau", "BDF", "LSODA" (scipy).
+    rtol : float
+        Relative tolerance (absolute tolerance = rtol * ``spec.atol_scale``).
+    dt : float, optional
+        Uniform output interval [s].
+    t_eval : array_like, optional
+        Explicit output times [s]. Neither ``dt`` nor ``t_eval``: output at every accepted
+        solver step (adaptive output).
+    max_steps : int
+        Work limit per segment (steps; scipy: 20x as many right-hand-side evaluations).
+
+    Returns
+    -------
+    Simulation
+        The run, also when it failed (``ok`` False, ``status`` and ``message`` say why;
+        ``raise_for_status`` raises SolverError).
     """
     spec = model_spec(params)
     method = method or DEFAULT_METHOD
@@ -252,7 +295,7 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
     bounds = loading.boundaries
     ts, ys, crossings, peaks, cstates = [], [], [], [], []
     stats = {"nsteps": 0, "nfev": 0, "njev": 0, "nlu": 0}
-    status, message = 0, "success"
+    status, message = Status.SUCCESS, "success"
     p_prev = None
     for i, seg in enumerate(loading.segments):
         if p_prev is not None and seg.normal_stress_si != p_prev:
@@ -265,7 +308,7 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
         for k in stats:
             stats[k] += res.stats.get(k, 0)
         seg_t, seg_y = res.t, res.y
-        if t_eval is None and not last and res.status == 0 and len(seg_t) and seg_t[-1] == t1:
+        if t_eval is None and not last and res.status == Status.SUCCESS and len(seg_t) and seg_t[-1] == t1:
             seg_t, seg_y = seg_t[:-1], seg_y[:-1]  # the next segment's first row is this time
         ts.append(seg_t)
         ys.append(seg_y)
@@ -275,8 +318,8 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
             peaks.append(res.peaks / imposed)
             cstates.append(res.crossing_states)
         y = res.y_last
-        if res.status != 0:
-            status, message = res.status, f"segment {i} (t={t0:g}-{t1:g} s): {res.message}"
+        if res.status != Status.SUCCESS:
+            status, message = Status(res.status), f"segment {i} (t={t0:g}-{t1:g} s): {res.message}"
             break
     t = np.concatenate(ts) if ts else np.zeros(0)
     Y = np.concatenate(ys) if ys else np.zeros((0, spec.n_state))

@@ -28,10 +28,8 @@ import numpy as np
 from numba.extending import register_jitable
 
 from ..errors import ParameterError
+from .rsf_laws import LAW_TABLE, LAWS, Law, evolution  # noqa: F401  (rsf.LAW_TABLE, rsf.Law ...)
 from .stz import transfer_state
-
-LAWS = ("aging", "slip", "prz")
-_LAW_CODE = {"aging": 0.0, "slip": 1.0, "prz": 2.0}
 
 # --- layout of the parameter vector th ------------------------------------------------
 A, B, DC, B2, DC2, K, MU0, V0, VLP, LAW, P, XMAX = range(12)
@@ -57,12 +55,26 @@ def _p(default, unit, description):
 class RSFParams:
     """Rate-and-state parameters of a spring-slider, SI units.
 
-    a, b: direct and evolution effects [-]; Dc: critical slip distance [m]; k: stiffness,
-    friction per metre of load-point displacement [1/m] (lab: /µm at the CLI/JSON edge);
-    mu0: friction at steady sliding at v0 [-]; v0: reference velocity [m/s]; law: 'aging',
-    'slip' or 'prz'; b2, Dc2: second state variable (b2 = 0 disables it); mu_init,
-    theta_init, theta2_init [s]: initial state (None = steady sliding at the first
-    segment's load-point velocity).
+    Parameters
+    ----------
+    a, b : float
+        Direct and evolution effects [-].
+    Dc : float
+        Critical slip distance [m].
+    k : float
+        Stiffness, friction per metre of load-point displacement [1/m] (lab: /µm at the
+        CLI/JSON edge).
+    mu0 : float
+        Friction at steady sliding at v0 [-].
+    v0 : float
+        Reference velocity [m/s].
+    law : {'aging', 'slip', 'prz'}
+        State evolution law, a name in ``LAW_TABLE``.
+    b2, Dc2 : float
+        Second state variable (b2 = 0 disables it) [-], [m].
+    mu_init, theta_init, theta2_init : float or None
+        Initial state [-], [s], [s] (None: steady sliding at the first segment's load-point
+        velocity).
     """
 
     a: float = _p(0.01, "", "direct effect")
@@ -135,7 +147,7 @@ def pack(params, normal_stress, velocity):
     th[DC2] = params.Dc2 if params.b2 != 0 else params.Dc
     th[K], th[MU0], th[V0] = params.k, params.mu0, params.v0
     th[VLP] = velocity
-    th[LAW] = _LAW_CODE[params.law]
+    th[LAW] = LAW_TABLE[params.law].code
     th[P] = normal_stress
     th[XMAX] = math.log(RATE_LIMIT / params.v0)
     return th
@@ -151,23 +163,6 @@ def log_rate(y, th):
 @register_jitable
 def _rate(x, th):
     return th[V0] * math.exp(min(x, _EXP_CAP))
-
-
-@register_jitable
-def evolution(law, v, x, psi, dc, v0):
-    """dpsi/dt of one state variable and its partials (f, df/dv, df/dpsi).
-
-    v slip rate [m/s], x = ln(v/v0), psi = ln(v0 theta/dc), dc [m], v0 [m/s].
-    aging: f = (v0/dc) e^-psi - v/dc; slip: f = -(v/dc)(x + psi);
-    prz: f = (v0/dc) e^-psi - v^2 e^psi/(4 dc v0).
-    """
-    if law == 1.0:
-        return -(v / dc) * (x + psi), -(x + psi + 1.0) / dc, -v / dc
-    heal = v0 / dc * math.exp(-psi)
-    if law == 2.0:
-        w = v * math.exp(psi) / (4.0 * dc * v0)
-        return heal - v * w, -2.0 * w, -heal - v * w
-    return heal - v / dc, -1.0 / dc, -heal
 
 
 @register_jitable
@@ -230,7 +225,7 @@ def imposed_velocity(th):
 def steady_psi(law, v, v0):
     """psi = ln(v0 theta_ss/Dc) at steady sliding at v [m/s]: theta_ss = Dc/v (aging, slip),
     2 Dc/v (prz)."""
-    return math.log(v0 / v) + (math.log(2.0) if law == "prz" else 0.0)
+    return math.log(v0 / v) + LAW_TABLE[law].steady_log_theta
 
 
 def steady_friction(params, v):

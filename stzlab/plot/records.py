@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _axes, plain_title, subplots
+from .axes import _axes, plain_title, subplots
 
 #: colour and marker of each event class (``event_class``: fast drops vs slow relaxations)
 CLASS_STYLE = {"fast": ("tab:red", "fast"), "slow": ("tab:blue", "slow")}

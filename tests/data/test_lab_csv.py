@@ -12,6 +12,7 @@ from stzlab.cli import main
 from stzlab.data import meta, plausible
 from stzlab.testing import synthetic
 from stzlab.errors import DataError
+from stzlab.testing import synthetic
 
 
 @pytest.fixture(scope="module")

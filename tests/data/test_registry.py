@@ -1,4 +1,4 @@
-"""Adding a file format is one registration (stzlab.data.registry): a toy format declared
+"""Adding a file format is one registration (stzlab.data.formats.registry): a toy format declared
 here, and nothing else edited, is detected by its probe and read by ``read``,
 ``iter_chunks`` and the streaming detector's ``open_store``."""
 

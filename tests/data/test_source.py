@@ -1,4 +1,4 @@
-"""stzlab.data.source: NUL padding found from the end of the file, reading only what holds text.
+"""stzlab.data.formats.source: NUL padding found from the end of the file, reading only what holds text.
 
 A preallocated log padded with NUL bytes to its end (a sparse 2 GB file, or zeros written
 out) must cost what its text costs: the trailing hole is found with SEEK_HOLE (no bytes
@@ -17,7 +17,7 @@ TEXT = "time,shear_stress\n" + "".join(f"{0.1 * i:.1f},{5 + 0.01 * i:.2f}\n" for
 
 
 class Counting:
-    """``open`` for stzlab.data.source that counts the bytes read through it."""
+    """``open`` for stzlab.data.formats.source that counts the bytes read through it."""
 
     def __init__(self):
         self.bytes = 0

@@ -2,9 +2,9 @@
 
 Text in UTF-16 or UTF-32 (a byte-order mark, or a NUL in every other byte) is refused
 with the conversion command: its NUL bytes would make it pass for a binary file.
-A gzip file (magic bytes 1f 8b) holding text is read decompressed (``stzlab.data.source``);
+A gzip file (magic bytes 1f 8b) holding text is read decompressed (``stzlab.data.formats.source``);
 one holding binary data must be decompressed first. The first 4 KiB (decompressed) then go
-to each registered format's probe in its order (``stzlab.data.registry``); the first that
+to each registered format's probe in its order (``stzlab.data.formats.registry``); the first that
 answers True names the reader. The built-in order: a file starting with the Parquet magic
 ``PAR1`` is a Parquet table; any other file containing a NUL byte is binary and is read as
 a look file (the look reader then checks header and size and names the variant or the

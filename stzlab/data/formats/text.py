@@ -6,7 +6,7 @@ optionally a second row of units; fields separated by a comma
 the header row. Names are matched to canonical columns through the aliases labs use
 (``LP_Disp``, ``Shr_stress``, ``layer_thick.``, ``Time`` ... see ``columns.ALIASES``);
 a unit in a name (``Displ(microns)``, ``Time [ms]``, ``Shr_stress_kPa``) is read as the
-column's unit (``columns.header_names``). Gzip files and NUL padding: ``stzlab.data.source``.
+column's unit (``columns.header_names``). Gzip files and NUL padding: ``stzlab.data.formats.source``.
 Trailing all-zero rows (truncated exports pad with zeros) are dropped with a warning.
 Data are parsed by pandas' C engine into float64.
 """
@@ -34,7 +34,7 @@ _SEPARATORS = {"\t": ("tab", "\t"), ",": ("comma", ","), ";": ("semicolon", ";")
 
 def read_head(path, lines):
     """The first ``lines`` lines of a text file (decoded, a leading UTF-8 byte-order mark
-    stripped; a gzip file decompressed, NUL padding ignored: ``stzlab.data.source``). Lines
+    stripped; a gzip file decompressed, NUL padding ignored: ``stzlab.data.formats.source``). Lines
     end at LF, CR LF or a lone CR (pandas' C parser splits the data the same way). A line
     longer than ``MAX_LINE_BYTES`` is refused (a one-line file of millions of fields is no
     record's header), so the cost is bounded whatever the file."""
