@@ -152,50 +152,77 @@ def measure(path, onsets, chunk_rows, repeats):
     med = statistics.median
     floor, wall = med(f[0] for f in floors), med(r["wall"] for r in runs)
     hits, extra, worst = found(onsets, runs[0]["onsets"])
-    return {"chunk_rows": chunk_rows, "floor_s": floor, "floor_inside_s": med(f[1] for f in floors),
-            "floor2_s": med(f[0] for f in floors2), "floor2_inside_s": med(f[1] for f in floors2),
-            "floor_rss_mb": max(f[2] for f in floors), "events_s": wall, "ratio": wall / floor,
-            "ratio2": wall / med(f[0] for f in floors2), "rss_mb": max(r["rss_mb"] for r in runs),
-            "true": int(onsets.size), "found": hits, "spurious": extra, "worst_onset_ms": 1e3 * worst,
-            "repeats": repeats}
+    return {
+        "chunk_rows": chunk_rows,
+        "floor_s": floor,
+        "floor_inside_s": med(f[1] for f in floors),
+        "floor2_s": med(f[0] for f in floors2),
+        "floor2_inside_s": med(f[1] for f in floors2),
+        "floor_rss_mb": max(f[2] for f in floors),
+        "events_s": wall,
+        "ratio": wall / floor,
+        "ratio2": wall / med(f[0] for f in floors2),
+        "rss_mb": max(r["rss_mb"] for r in runs),
+        "true": int(onsets.size),
+        "found": hits,
+        "spurious": extra,
+        "worst_onset_ms": 1e3 * worst,
+        "repeats": repeats,
+    }
 
 
 def report(rows, generation, when):
-    lines = ["# Streaming slip-event detection benchmark", "",
-             "`stzlab events FILE --json --chunk-rows R` on 10 kHz saw-tooth logs in Parquet (time, shear "
-             "stress, normal stress, layer thickness; 3 ms drops of 0.3-0.6 MPa every 8-12 s, 1e-3 MPa "
-             "noise). The catalogue needs all four columns (friction and thickness drops), so the floor "
-             "is pyarrow reading those four columns plus one numpy pass over the stress; the floor "
-             "reading only time and shear stress is shown too. Times are whole processes (interpreter "
-             "start, imports, work, exit; `python -m stzlab events`, as a user runs it), each a fresh "
-             "process, run side by side and alternated; the median of the repeats. 'floor inside' is "
-             "the floor's time after its imports, for comparison with timings taken that way. Peak "
-             "RSS is the events process's maximum.",
-             f"Machine: {platform.machine()}, {os.cpu_count()} CPUs shared (load average "
-             f"{[round(x, 2) for x in os.getloadavg()]}), python {platform.python_version()}, "
-             f"numpy {np.__version__}, {when}.", "",
-             "| samples | chunk rows | events true / found / spurious | worst onset [ms] | events [s] | samples/s | floor, 4 columns [s] | × floor | floor, 2 columns [s] | × floor (2) | floor inside [s] | peak RSS [MB] | repeats |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [
+        "# Streaming slip-event detection benchmark",
+        "",
+        "`stzlab events FILE --json --chunk-rows R` on 10 kHz saw-tooth logs in Parquet (time, shear "
+        "stress, normal stress, layer thickness; 3 ms drops of 0.3-0.6 MPa every 8-12 s, 1e-3 MPa "
+        "noise). The catalogue needs all four columns (friction and thickness drops), so the floor "
+        "is pyarrow reading those four columns plus one numpy pass over the stress; the floor "
+        "reading only time and shear stress is shown too. Times are whole processes (interpreter "
+        "start, imports, work, exit; `python -m stzlab events`, as a user runs it), each a fresh "
+        "process, run side by side and alternated; the median of the repeats. 'floor inside' is "
+        "the floor's time after its imports, for comparison with timings taken that way. Peak "
+        "RSS is the events process's maximum.",
+        f"Machine: {platform.machine()}, {os.cpu_count()} CPUs shared (load average "
+        f"{[round(x, 2) for x in os.getloadavg()]}), python {platform.python_version()}, "
+        f"numpy {np.__version__}, {when}.",
+        "",
+        "| samples | chunk rows | events true / found / spurious | worst onset [ms] | events [s] | samples/s | floor, 4 columns [s] | × floor | floor, 2 columns [s] | × floor (2) | floor inside [s] | peak RSS [MB] | repeats |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for r in rows:
-        lines.append(f"| {r['samples']:,} | {r['chunk_rows']:,} | {r['true']} / {r['found']} / {r['spurious']} | "
-                     f"{r['worst_onset_ms']:.1f} | {r['events_s']:.2f} | {r['samples'] / r['events_s'] / 1e6:.2f} M | "
-                     f"{r['floor_s']:.2f} | {r['ratio']:.1f} | {r['floor2_s']:.2f} | {r['ratio2']:.1f} | "
-                     f"{r['floor_inside_s']:.2f} | {r['rss_mb']:.0f} | {r['repeats']} |")
+        lines.append(
+            f"| {r['samples']:,} | {r['chunk_rows']:,} | {r['true']} / {r['found']} / {r['spurious']} | "
+            f"{r['worst_onset_ms']:.1f} | {r['events_s']:.2f} | {r['samples'] / r['events_s'] / 1e6:.2f} M | "
+            f"{r['floor_s']:.2f} | {r['ratio']:.1f} | {r['floor2_s']:.2f} | {r['ratio2']:.1f} | "
+            f"{r['floor_inside_s']:.2f} | {r['rss_mb']:.0f} | {r['repeats']} |"
+        )
     default = {r["samples"]: r for r in rows if r["chunk_rows"] == 2_000_000}
     if 36_000_000 in default and 360_000_000 in default:
         a, b = default[36_000_000], default[360_000_000]
-        lines += ["", f"Scaling, default chunk: 10 x the samples took {b['events_s'] / a['events_s']:.1f} x the "
-                      f"time; peak RSS {b['rss_mb']:.0f} MB against {a['rss_mb']:.0f} MB "
-                      f"({100 * (b['rss_mb'] / a['rss_mb'] - 1):+.0f} %)."]
+        lines += [
+            "",
+            f"Scaling, default chunk: 10 x the samples took {b['events_s'] / a['events_s']:.1f} x the "
+            f"time; peak RSS {b['rss_mb']:.0f} MB against {a['rss_mb']:.0f} MB "
+            f"({100 * (b['rss_mb'] / a['rss_mb'] - 1):+.0f} %).",
+        ]
         if 3_600_000 in default:  # the cost of the added samples, the fixed start-up cost taken out
             c = default[3_600_000]
-            lines[-1] += (f" The samples added from 36 M to 360 M cost {(b['events_s'] - a['events_s']) / (a['events_s'] - c['events_s']):.1f} x "
-                          f"those added from 3.6 M to 36 M (linear: 10.0).")
-    lines += ["", "Generating each record (written piece by piece, never held whole): " +
-              ", ".join(f"{n:,} samples {s:.0f} s ({b / 1e9:.1f} GB)" for n, s, b in generation) + ".", "",
-              "Regenerate: `python3 benchmarks/bench_events.py [--full]`. Accuracy of the defaults on "
-              "records with known truth: [events_accuracy.md](events_accuracy.md). Where the time goes "
-              "(CPU per phase and per kernel, against the floor): [events_profile.md](events_profile.md)."]
+            lines[-1] += (
+                f" The samples added from 36 M to 360 M cost {(b['events_s'] - a['events_s']) / (a['events_s'] - c['events_s']):.1f} x "
+                f"those added from 3.6 M to 36 M (linear: 10.0)."
+            )
+    lines += [
+        "",
+        "Generating each record (written piece by piece, never held whole): "
+        + ", ".join(f"{n:,} samples {s:.0f} s ({b / 1e9:.1f} GB)" for n, s, b in generation)
+        + ".",
+        "",
+        "Regenerate: `python3 benchmarks/bench_events.py [--full]`. Accuracy of the defaults on "
+        "records with known truth: [events_accuracy.md](events_accuracy.md). Where the time goes "
+        "(CPU per phase and per kernel, against the floor): [events_profile.md](events_profile.md).",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -229,8 +256,9 @@ def main(argv=None):
     when = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     out = ROOT / "reports"
     (out / "events_benchmark.md").write_text(report(rows, generation, when))
-    (out / "events_benchmark.json").write_text(json.dumps({"when": when, "rows": rows,
-                                                           "generation": generation}, indent=2))
+    (out / "events_benchmark.json").write_text(
+        json.dumps({"when": when, "rows": rows, "generation": generation}, indent=2)
+    )
     print((out / "events_benchmark.md").read_text())
 
 

@@ -77,8 +77,9 @@ def _records(tmp):
 
 def _run(code, tree, path, env=None):
     env = dict(os.environ, PYTHONPATH=str(tree), **(env or {}))
-    done = subprocess.run([sys.executable, "-c", code, str(path)], env=env, cwd=tree,
-                          capture_output=True, text=True, check=True)
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(path)], env=env, cwd=tree, capture_output=True, text=True, check=True
+    )
     return done.stdout
 
 
@@ -91,8 +92,9 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         base = pathlib.Path(tmp) / "base"
         base.mkdir()
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.base, "stzlab"],
-                                 capture_output=True, check=True).stdout
+        archive = subprocess.run(
+            ["git", "-C", str(ROOT), "archive", args.base, "stzlab"], capture_output=True, check=True
+        ).stdout
         subprocess.run(["tar", "-x", "-C", str(base)], input=archive, check=True)
         records = _records(tmp)
         results = {}
@@ -105,47 +107,72 @@ def main(argv=None):
                     times[key].append(float(seconds))
                     events[key] = int(n)
             med = {k: statistics.median(v) for k, v in times.items()}
-            results[label] = {"rows": rows, "truth_events": truth, "events": events,
-                              "seconds": times, "median_s": med,
-                              "M_samples_per_s": {k: rows / v / 1e6 for k, v in med.items()}}
+            results[label] = {
+                "rows": rows,
+                "truth_events": truth,
+                "events": events,
+                "seconds": times,
+                "median_s": med,
+                "M_samples_per_s": {k: rows / v / 1e6 for k, v in med.items()},
+            }
             print(label, json.dumps(results[label]), flush=True)
         big = records["10 kHz, 360 s"][0]
         profile = _run(PROFILE, ROOT, big)
         with tempfile.TemporaryDirectory() as cache:  # empty numba cache, then the same one filled
             cold = [float(x) for x in _run(COLD, ROOT, big, {"NUMBA_CACHE_DIR": cache}).split()]
             warm = [float(x) for x in _run(COLD, ROOT, big, {"NUMBA_CACHE_DIR": cache}).split()]
-    compile_s = {"cold_first_detect_s": cold[1], "cold_second_detect_s": cold[2],
-                 "warm_cache_first_detect_s": warm[1], "warm_cache_second_detect_s": warm[2]}
+    compile_s = {
+        "cold_first_detect_s": cold[1],
+        "cold_second_detect_s": cold[2],
+        "warm_cache_first_detect_s": warm[1],
+        "warm_cache_second_detect_s": warm[2],
+    }
     load.append(os.getloadavg()[0])
     compile_s["load_average_start_end"] = load
     _report(args, results, profile, compile_s)
 
 
 def _report(args, results, profile, compile_s):
-    lines = ["# Event detector speed: compiled scanning passes", "",
-             f"`python3 benchmarks/bench_events_speed.py --base {args.base} --runs {args.runs}`; "
-             f"median of {args.runs} runs, each a fresh process, baseline and this tree alternating; "
-             "one core; file reading excluded. 1-minute load average "
-             f"{compile_s['load_average_start_end'][0]:.1f} at the start, "
-             f"{compile_s['load_average_start_end'][1]:.1f} at the end (on {os.cpu_count()} cores: "
-             "the absolute times scale with the load, the ratio much less).", "",
-             "| record | rows | events (truth) | baseline s | this s | baseline M/s | this M/s | speed-up |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [
+        "# Event detector speed: compiled scanning passes",
+        "",
+        f"`python3 benchmarks/bench_events_speed.py --base {args.base} --runs {args.runs}`; "
+        f"median of {args.runs} runs, each a fresh process, baseline and this tree alternating; "
+        "one core; file reading excluded. 1-minute load average "
+        f"{compile_s['load_average_start_end'][0]:.1f} at the start, "
+        f"{compile_s['load_average_start_end'][1]:.1f} at the end (on {os.cpu_count()} cores: "
+        "the absolute times scale with the load, the ratio much less).",
+        "",
+        "| record | rows | events (truth) | baseline s | this s | baseline M/s | this M/s | speed-up |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for label, r in results.items():
         m, v = r["median_s"], r["M_samples_per_s"]
-        lines.append(f"| {label} | {r['rows']:,} | {r['events']['this']} ({r['truth_events']}) | "
-                     f"{m['base']:.3f} | {m['this']:.3f} | {v['base']:.2f} | {v['this']:.2f} | "
-                     f"{m['base'] / m['this']:.1f}x |")
-    lines += ["", "JIT: first `detect` of the 3.6 M record with an empty numba cache "
-              f"{compile_s['cold_first_detect_s']:.2f} s (second {compile_s['cold_second_detect_s']:.2f} s); "
-              f"with a filled cache, first {compile_s['warm_cache_first_detect_s']:.2f} s "
-              f"(second {compile_s['warm_cache_second_detect_s']:.2f} s).", "",
-              "Breakdown of one `detect` on the 3.6 M record (cProfile: cumulative s, own s, calls):", "",
-              "```", profile.rstrip(), "```", ""]
+        lines.append(
+            f"| {label} | {r['rows']:,} | {r['events']['this']} ({r['truth_events']}) | "
+            f"{m['base']:.3f} | {m['this']:.3f} | {v['base']:.2f} | {v['this']:.2f} | "
+            f"{m['base'] / m['this']:.1f}x |"
+        )
+    lines += [
+        "",
+        "JIT: first `detect` of the 3.6 M record with an empty numba cache "
+        f"{compile_s['cold_first_detect_s']:.2f} s (second {compile_s['cold_second_detect_s']:.2f} s); "
+        f"with a filled cache, first {compile_s['warm_cache_first_detect_s']:.2f} s "
+        f"(second {compile_s['warm_cache_second_detect_s']:.2f} s).",
+        "",
+        "Breakdown of one `detect` on the 3.6 M record (cProfile: cumulative s, own s, calls):",
+        "",
+        "```",
+        profile.rstrip(),
+        "```",
+        "",
+    ]
     reports = ROOT / "reports"
     reports.mkdir(exist_ok=True)
-    for name, text in (("events_speed.md", "\n".join(lines)),
-                       ("events_speed.json", json.dumps({"results": results, "compile": compile_s}, indent=1))):
+    for name, text in (
+        ("events_speed.md", "\n".join(lines)),
+        ("events_speed.json", json.dumps({"results": results, "compile": compile_s}, indent=1)),
+    ):
         tmp = reports / f".{name}.tmp"
         tmp.write_text(text)
         os.replace(tmp, reports / name)

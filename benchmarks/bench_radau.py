@@ -38,13 +38,30 @@ _build = radau_testbuild.load()
 core, tp = _build.core, _build.testproblems
 
 PROBLEMS = {
-    "vdp": dict(title="van der Pol, mu = 1e3, t in [0, 3300]", model=tp.VDP, th=[1e3], y0=[2.0, 0.0],
-                t_end=3300.0, scale=[1.0, 1e-3], rhs=tp.vdp_rhs, jac=tp.vdp_jac, events=True,
-                t_out=np.linspace(0.0, 3300.0, 34)),
-    "robertson": dict(title="Robertson, t in [0, 1e5]", model=tp.ROBERTSON, th=[0.04, 3e7, 1e4, 0.5],
-                      y0=[1.0, 0.0, 0.0], t_end=1e5, scale=[1e-4, 1e-10, 1e-4],
-                      rhs=tp.robertson_rhs, jac=tp.robertson_jac, events=False,
-                      t_out=np.concatenate([[0.0], np.logspace(-4, 5, 28)])),
+    "vdp": dict(
+        title="van der Pol, mu = 1e3, t in [0, 3300]",
+        model=tp.VDP,
+        th=[1e3],
+        y0=[2.0, 0.0],
+        t_end=3300.0,
+        scale=[1.0, 1e-3],
+        rhs=tp.vdp_rhs,
+        jac=tp.vdp_jac,
+        events=True,
+        t_out=np.linspace(0.0, 3300.0, 34),
+    ),
+    "robertson": dict(
+        title="Robertson, t in [0, 1e5]",
+        model=tp.ROBERTSON,
+        th=[0.04, 3e7, 1e4, 0.5],
+        y0=[1.0, 0.0, 0.0],
+        t_end=1e5,
+        scale=[1e-4, 1e-10, 1e-4],
+        rhs=tp.robertson_rhs,
+        jac=tp.robertson_jac,
+        events=False,
+        t_out=np.concatenate([[0.0], np.logspace(-4, 5, 28)]),
+    ),
 }
 
 COLD_SNIPPET = """
@@ -69,31 +86,63 @@ def run_scipy(p, rtol):
     f, j = python_kernels(p)
     ev = (lambda t, y: y[0]) if p["events"] else None
     t0 = time.perf_counter()
-    sol = solve_ivp(f, (0.0, p["t_end"]), np.asarray(p["y0"], float), method="Radau", jac=j,
-                    rtol=rtol, atol=rtol * np.asarray(p["scale"]), t_eval=p["t_out"], events=ev)
+    sol = solve_ivp(
+        f,
+        (0.0, p["t_end"]),
+        np.asarray(p["y0"], float),
+        method="Radau",
+        jac=j,
+        rtol=rtol,
+        atol=rtol * np.asarray(p["scale"]),
+        t_eval=p["t_out"],
+        events=ev,
+    )
     wall = time.perf_counter() - t0
     assert sol.success, sol.message
-    return dict(wall=wall, y_out=sol.y.T, ev_t=sol.t_events[0] if ev else np.zeros(0),
-                naccept=None, nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu)
+    return dict(
+        wall=wall,
+        y_out=sol.y.T,
+        ev_t=sol.t_events[0] if ev else np.zeros(0),
+        naccept=None,
+        nfev=sol.nfev,
+        njev=sol.njev,
+        nlu=sol.nlu,
+    )
 
 
 def run_mine(p, rtol):
     t0 = time.perf_counter()
     opts = core.options(rtol, rtol * np.asarray(p["scale"]), max_steps=10**7, max_events=-1 if p["events"] else 0)
-    res = core.radau5(p["model"], np.asarray(p["th"], float), 0.0, np.asarray(p["y0"], float), p["t_end"],
-                      p["t_out"], opts)
+    res = core.radau5(
+        p["model"], np.asarray(p["th"], float), 0.0, np.asarray(p["y0"], float), p["t_end"], p["t_out"], opts
+    )
     wall = time.perf_counter() - t0
     st = res.stats
     assert res.status == C.SUCCESS, C.STATUS_MESSAGES[res.status]
-    return dict(wall=wall, y_out=res.y_out, ev_t=res.ev_t, naccept=int(st[C.NACCEPT]), nreject=int(st[C.NREJECT]),
-                nfev=int(st[C.NFEV]), njev=int(st[C.NJEV]), nlu=int(st[C.NLU]))
+    return dict(
+        wall=wall,
+        y_out=res.y_out,
+        ev_t=res.ev_t,
+        naccept=int(st[C.NACCEPT]),
+        nreject=int(st[C.NREJECT]),
+        nfev=int(st[C.NFEV]),
+        njev=int(st[C.NJEV]),
+        nlu=int(st[C.NLU]),
+    )
 
 
 def scipy_steps(p, rtol):
     """Accepted steps of scipy's Radau (solve_ivp reports them only without t_eval)."""
     f, j = python_kernels(p)
-    sol = solve_ivp(f, (0.0, p["t_end"]), np.asarray(p["y0"], float), method="Radau", jac=j,
-                    rtol=rtol, atol=rtol * np.asarray(p["scale"]))
+    sol = solve_ivp(
+        f,
+        (0.0, p["t_end"]),
+        np.asarray(p["y0"], float),
+        method="Radau",
+        jac=j,
+        rtol=rtol,
+        atol=rtol * np.asarray(p["scale"]),
+    )
     return len(sol.t) - 1
 
 
@@ -126,35 +175,49 @@ def scan_mine(p, ref, repeat):
     out = []
     for rtol in 10.0 ** np.arange(-3.0, -13.01, -0.5):
         res = median_wall(run_mine, p, rtol, repeat)
-        out.append(dict(rtol=float(rtol), wall_s=res["wall"], naccept=res["naccept"],
-                        nfev=res["nfev"], **errors(res, ref, p)))
+        out.append(
+            dict(rtol=float(rtol), wall_s=res["wall"], naccept=res["naccept"], nfev=res["nfev"], **errors(res, ref, p))
+        )
     return out
 
 
 def equal_error(sci_row, scan):
     """Fastest radau5 run at least as accurate as a scipy run (t_out and event errors)."""
-    ok = [s for s in scan if s["err_out"] <= sci_row["err_out"]
-          and (s["err_events"] is None or s["err_events"] <= sci_row["err_events"])]
+    ok = [
+        s
+        for s in scan
+        if s["err_out"] <= sci_row["err_out"] and (s["err_events"] is None or s["err_events"] <= sci_row["err_events"])
+    ]
     if not ok:
         return None
     best = min(ok, key=lambda s: s["wall_s"])
-    return dict(rtol=best["rtol"], wall_s=best["wall_s"], err_out=best["err_out"],
-                err_events=best["err_events"], speedup=sci_row["wall_s"] / best["wall_s"])
+    return dict(
+        rtol=best["rtol"],
+        wall_s=best["wall_s"],
+        err_out=best["err_out"],
+        err_events=best["err_events"],
+        speedup=sci_row["wall_s"] / best["wall_s"],
+    )
 
 
 def jit_times():
     """(import, first call) seconds in fresh interpreters: empty cache (cold) and warm cache."""
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "tests" / "integrate"), os.environ.get("PYTHONPATH", "")]))
+    env = dict(
+        os.environ,
+        PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "tests" / "integrate"), os.environ.get("PYTHONPATH", "")]),
+    )
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, extra in (("cold", {"NUMBA_CACHE_DIR": tmp}), ("warm", {})):
             e = dict(env, **extra)
             if name == "warm":
                 e.pop("NUMBA_CACHE_DIR", None)
-                subprocess.run([sys.executable, "-c", COLD_SNIPPET], env=e, check=True,
-                               capture_output=True)  # make sure the on-disk cache exists
-            txt = subprocess.run([sys.executable, "-c", COLD_SNIPPET], env=e, check=True,
-                                 capture_output=True, text=True).stdout.split()
+                subprocess.run(
+                    [sys.executable, "-c", COLD_SNIPPET], env=e, check=True, capture_output=True
+                )  # make sure the on-disk cache exists
+            txt = subprocess.run(
+                [sys.executable, "-c", COLD_SNIPPET], env=e, check=True, capture_output=True, text=True
+            ).stdout.split()
             out[name] = dict(import_s=float(txt[0]), first_call_s=float(txt[1]))
     return out
 
@@ -173,8 +236,15 @@ def main():
     args = ap.parse_args()
 
     jit = jit_times()
-    core.radau5(90, np.array([1e3]), 0.0, np.array([2.0, 0.0]), 1.0, np.array([0.5]),
-                core.options(1e-6, np.full(2, 1e-6), max_steps=1000))  # load the compiled code
+    core.radau5(
+        90,
+        np.array([1e3]),
+        0.0,
+        np.array([2.0, 0.0]),
+        1.0,
+        np.array([0.5]),
+        core.options(1e-6, np.full(2, 1e-6), max_steps=1000),
+    )  # load the compiled code
     rows, refs, scans = [], {}, {}
     for name, p in PROBLEMS.items():
         ref = run_scipy(p, 1e-12)
@@ -185,23 +255,43 @@ def main():
             sci = median_wall(run_scipy, p, rtol, args.repeat)
             sci["naccept"] = scipy_steps(p, rtol)
             for solver, res in (("radau5 (compiled)", mine), ("scipy Radau", sci)):
-                rows.append(dict(problem=name, rtol=rtol, solver=solver, wall_s=res["wall"],
-                                 runs=res["runs"], naccept=res["naccept"], nreject=res.get("nreject"),
-                                 nfev=res["nfev"], njev=res["njev"], nlu=res["nlu"],
-                                 **errors(res, ref, p)))
+                rows.append(
+                    dict(
+                        problem=name,
+                        rtol=rtol,
+                        solver=solver,
+                        wall_s=res["wall"],
+                        runs=res["runs"],
+                        naccept=res["naccept"],
+                        nreject=res.get("nreject"),
+                        nfev=res["nfev"],
+                        njev=res["njev"],
+                        nlu=res["nlu"],
+                        **errors(res, ref, p),
+                    )
+                )
             rows[-2]["speedup"] = sci["wall"] / mine["wall"]
-            print(f"{name} rtol={rtol:g}: radau5 {mine['wall']:.4g} s, scipy {sci['wall']:.4g} s, "
-                  f"x{rows[-2]['speedup']:.0f}", flush=True)
+            print(
+                f"{name} rtol={rtol:g}: radau5 {mine['wall']:.4g} s, scipy {sci['wall']:.4g} s, "
+                f"x{rows[-2]['speedup']:.0f}",
+                flush=True,
+            )
         scans[name] = scan_mine(p, ref, args.repeat)
         for r in rows:
             if r["problem"] == name and r["solver"] == "scipy Radau":
                 r["equal_error"] = equal_error(r, scans[name])
 
-    meta = dict(python=platform.python_version(), machine=platform.machine(),
-                cpus=os.cpu_count(), date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()))
+    meta = dict(
+        python=platform.python_version(),
+        machine=platform.machine(),
+        cpus=os.cpu_count(),
+        date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    )
     out = pathlib.Path(args.out)
-    write_atomic(out.with_suffix(".json"), json.dumps(dict(meta=meta, jit=jit, references=refs,
-                                                           rows=rows, radau5_scan=scans), indent=1))
+    write_atomic(
+        out.with_suffix(".json"),
+        json.dumps(dict(meta=meta, jit=jit, references=refs, rows=rows, radau5_scan=scans), indent=1),
+    )
     write_atomic(out.with_suffix(".md"), markdown(meta, jit, refs, rows, scans))
 
 
@@ -226,14 +316,21 @@ def markdown(meta, jit, refs, rows, scans):
             f"| {r['problem']} | {r['rtol']:g} | {r['solver']} | {r['wall_s']:.3g} | {r['runs']} | "
             f"{r['naccept']} | {fmt(r['nreject'], 'd')} | {r['nfev']} | {r['njev']} | {r['nlu']} | "
             f"{r['err_out']:.2g} | {r['err_end']:.2g} | {fmt(r['err_events'], '.2g')} | "
-            f"{fmt(r.get('speedup'), '.0f')} |")
-    lines += ["", "Speed-up = scipy wall time / radau5 wall time at the same rtol (same row pair). "
-              "Equal rtol does not guarantee equal error, so the comparison is repeated at equal error:", "",
-              "## Speed-up at equal or better error", "",
-              "For each scipy run, the fastest radau5 run (rtol scanned 1e-3 … 1e-13 in half decades) "
-              "whose t_out error and event-time error are both at most scipy's.", "",
-              "| problem | scipy rtol | scipy wall [s] | scipy err t_out | radau5 rtol | radau5 wall [s] | radau5 err t_out | speed-up |",
-              "|---|---|---|---|---|---|---|---|"]
+            f"{fmt(r.get('speedup'), '.0f')} |"
+        )
+    lines += [
+        "",
+        "Speed-up = scipy wall time / radau5 wall time at the same rtol (same row pair). "
+        "Equal rtol does not guarantee equal error, so the comparison is repeated at equal error:",
+        "",
+        "## Speed-up at equal or better error",
+        "",
+        "For each scipy run, the fastest radau5 run (rtol scanned 1e-3 … 1e-13 in half decades) "
+        "whose t_out error and event-time error are both at most scipy's.",
+        "",
+        "| problem | scipy rtol | scipy wall [s] | scipy err t_out | radau5 rtol | radau5 wall [s] | radau5 err t_out | speed-up |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         eq = r.get("equal_error")
         if r["solver"] != "scipy Radau":
@@ -241,28 +338,48 @@ def markdown(meta, jit, refs, rows, scans):
         if eq is None:
             lines.append(f"| {r['problem']} | {r['rtol']:g} | {r['wall_s']:.3g} | {r['err_out']:.2g} | – | – | – | – |")
         else:
-            lines.append(f"| {r['problem']} | {r['rtol']:g} | {r['wall_s']:.3g} | {r['err_out']:.2g} | "
-                         f"{eq['rtol']:.2g} | {eq['wall_s']:.3g} | {eq['err_out']:.2g} | {eq['speedup']:.0f} |")
-    lines += ["", "## radau5 tolerance scan", "",
-              "| problem | rtol | wall [s] | steps | nfev | err t_out | err events |", "|---|---|---|---|---|---|---|"]
+            lines.append(
+                f"| {r['problem']} | {r['rtol']:g} | {r['wall_s']:.3g} | {r['err_out']:.2g} | "
+                f"{eq['rtol']:.2g} | {eq['wall_s']:.3g} | {eq['err_out']:.2g} | {eq['speedup']:.0f} |"
+            )
+    lines += [
+        "",
+        "## radau5 tolerance scan",
+        "",
+        "| problem | rtol | wall [s] | steps | nfev | err t_out | err events |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for name, scan in scans.items():
         for s in scan:
-            lines.append(f"| {name} | {s['rtol']:.2g} | {s['wall_s']:.3g} | {s['naccept']} | {s['nfev']} | "
-                         f"{s['err_out']:.2g} | {fmt(s['err_events'], '.2g')} |")
+            lines.append(
+                f"| {name} | {s['rtol']:.2g} | {s['wall_s']:.3g} | {s['naccept']} | {s['nfev']} | "
+                f"{s['err_out']:.2g} | {fmt(s['err_events'], '.2g')} |"
+            )
     lines += [""]
     lines += ["## Reference", ""]
     for name, ref in refs.items():
         c = ref["vs_radau5_1e13"]
-        lines.append(f"- {PROBLEMS[name]['title']}: scipy Radau rtol 1e-12 took {ref['wall']:.3g} s; "
-                     f"radau5 at rtol 1e-13 differs from it by {c['err_out']:.2g} (t_out)"
-                     + (f", {c['err_events']:.2g} in event times" if c["err_events"] is not None else "")
-                     + ": errors below this are not resolved.")
-    lines += ["", "## JIT compilation (fresh interpreter)", "",
-              "| cache | import [s] | first call [s] |", "|---|---|---|"]
+        lines.append(
+            f"- {PROBLEMS[name]['title']}: scipy Radau rtol 1e-12 took {ref['wall']:.3g} s; "
+            f"radau5 at rtol 1e-13 differs from it by {c['err_out']:.2g} (t_out)"
+            + (f", {c['err_events']:.2g} in event times" if c["err_events"] is not None else "")
+            + ": errors below this are not resolved."
+        )
+    lines += [
+        "",
+        "## JIT compilation (fresh interpreter)",
+        "",
+        "| cache | import [s] | first call [s] |",
+        "|---|---|---|",
+    ]
     for name, j in jit.items():
         lines.append(f"| {name} | {j['import_s']:.3g} | {j['first_call_s']:.3g} |")
-    lines += ["", "*cold*: empty numba cache (`NUMBA_CACHE_DIR` pointed at a fresh directory), the "
-              "first call compiles; *warm*: the on-disk cache in `stzlab/__pycache__` is loaded.", ""]
+    lines += [
+        "",
+        "*cold*: empty numba cache (`NUMBA_CACHE_DIR` pointed at a fresh directory), the "
+        "first call compiles; *warm*: the on-disk cache in `stzlab/__pycache__` is loaded.",
+        "",
+    ]
     return "\n".join(lines)
 
 

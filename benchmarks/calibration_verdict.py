@@ -51,6 +51,7 @@ TOP_PER_SEARCH = 4
 @dataclasses.dataclass(frozen=True)
 class Rescored(Evaluation):
     """An evaluation re-scored against the targets as they are now, with its set's flags."""
+
     flags: tuple = ()
 
 
@@ -117,9 +118,13 @@ def changed(rec):
 
 def write_preset(name, rec, description, calibrated_on):
     params = load_params(S.REFERENCE, rec.x)
-    doc = {"_description": description, "_source": "benchmarks/calibration_verdict.py from reports/calibration/ "
-           "(searches: benchmarks/paper_calibrated_search.py)", "_calibrated_on": list(calibrated_on),
-           **params.to_dict()}
+    doc = {
+        "_description": description,
+        "_source": "benchmarks/calibration_verdict.py from reports/calibration/ "
+        "(searches: benchmarks/paper_calibrated_search.py)",
+        "_calibrated_on": list(calibrated_on),
+        **params.to_dict(),
+    }
     (PRESET_DIR / f"{name}.json").write_text(json.dumps(doc, indent=2) + "\n")
 
 
@@ -143,18 +148,33 @@ def graded_front(recs):
 
 
 def pareto_table(recs, n_targets, n_predictions):
-    lines = ["| graded distance (Σ misfit² of targets) | identifiable changes | criterion | targets met | "
-             "predictions met | mean Δh 4-8 MPa [µm] | flags | changes | stage |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| graded distance (Σ misfit² of targets) | identifiable changes | criterion | targets met | "
+        "predictions met | mean Δh 4-8 MPa [µm] | flags | changes | stage |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     rows = []
     for title, pool in (("unflagged sets", [r for r in recs if not r.flags]), ("all sets", recs)):
         lines.append(f"| **front over {title}** | | | | | | | | |")
         for r in graded_front(pool):
-            lines.append(f"| {r.score:.3g} | {r.n_changed} | {r.criterion:.3g} | {r.n_met} of {n_targets} | "
-                         f"{r.predictions_met} of {n_predictions} | {mean_thickness(r):.1f} | "
-                         f"{len(r.flags) or '–'} | {fmt_changes(r)} | {r.stage} |")
-            rows.append({"front": title, "score": r.score, "n_changed": r.n_changed, "criterion": r.criterion,
-                         "targets_met": r.n_met, "predictions_met": r.predictions_met, "flags": r.flags,
-                         "x": r.x, "stage": r.stage})
+            lines.append(
+                f"| {r.score:.3g} | {r.n_changed} | {r.criterion:.3g} | {r.n_met} of {n_targets} | "
+                f"{r.predictions_met} of {n_predictions} | {mean_thickness(r):.1f} | "
+                f"{len(r.flags) or '–'} | {fmt_changes(r)} | {r.stage} |"
+            )
+            rows.append(
+                {
+                    "front": title,
+                    "score": r.score,
+                    "n_changed": r.n_changed,
+                    "criterion": r.criterion,
+                    "targets_met": r.n_met,
+                    "predictions_met": r.predictions_met,
+                    "flags": r.flags,
+                    "x": r.x,
+                    "stage": r.stage,
+                }
+            )
     return "\n".join(lines) + "\n", rows
 
 
@@ -168,8 +188,9 @@ def stick_slip_points(recs):
             th = [pr[k].thickness_drop for k in SS_RUNS]
             chi = [pr[k].chi_drop for k in SS_RUNS]
             if all(map(math.isfinite, rec + th + chi)):
-                pts.append((sum(rec) / 3, sum(th) / 3, C.cross_run("chi_drop_spread", list(zip((4, 6, 8), chi))),
-                            r.n_changed))
+                pts.append(
+                    (sum(rec) / 3, sum(th) / 3, C.cross_run("chi_drop_spread", list(zip((4, 6, 8), chi))), r.n_changed)
+                )
     return pts
 
 
@@ -181,13 +202,23 @@ def conflict_figures(pts, marked):
 
     figs = {}
     for name, (ix, iy), (xl, yl), (xband, yband) in (
-            ("conflict_thickness_recurrence", (0, 1), ("mean recurrence at 4-8 MPa [s]", "mean thickness drop [µm]"),
-             ((10, 20), (9, 15))),
-            ("conflict_chi_spread_thickness", (1, 2), ("mean thickness drop [µm]", "Δχ spread across 4-8 MPa, (max-min)/mean"),
-             ((9, 15), (0, 0.25)))):
+        (
+            "conflict_thickness_recurrence",
+            (0, 1),
+            ("mean recurrence at 4-8 MPa [s]", "mean thickness drop [µm]"),
+            ((10, 20), (9, 15)),
+        ),
+        (
+            "conflict_chi_spread_thickness",
+            (1, 2),
+            ("mean thickness drop [µm]", "Δχ spread across 4-8 MPa, (max-min)/mean"),
+            ((9, 15), (0, 0.25)),
+        ),
+    ):
         fig, ax = plt.subplots(figsize=(6.4, 4.6))
-        sc = ax.scatter([p[ix] for p in pts], [p[iy] for p in pts], c=[p[3] for p in pts], cmap="viridis", s=9,
-                        vmin=0, vmax=15)
+        sc = ax.scatter(
+            [p[ix] for p in pts], [p[iy] for p in pts], c=[p[3] for p in pts], cmap="viridis", s=9, vmin=0, vmax=15
+        )
         fig.colorbar(sc, ax=ax, label="parameters changed from Table 1")
         ax.axvspan(*xband, color="tab:orange", alpha=0.15, label="paper's band")
         ax.axhspan(*yband, color="tab:orange", alpha=0.15)
@@ -218,8 +249,10 @@ def audit_screen(recs, claims, n, seed=0):
 
 def verdict(claims, names):
     results = {p: C.evaluate(load_params(p), claims) for p in names}
-    lines = ["| claim | group | role | bounds | " + " | ".join(f"`{p}`" for p in names) + " |",
-             "|---|---|---|---|" + "---|" * len(names)]
+    lines = [
+        "| claim | group | role | bounds | " + " | ".join(f"`{p}`" for p in names) + " |",
+        "|---|---|---|---|" + "---|" * len(names),
+    ]
     for tg in claims.targets:
         cells = []
         for p in names:
@@ -234,12 +267,19 @@ def verdict(claims, names):
             dist = "" if d == 0 else (" (d –)" if not math.isfinite(d) else f" (d {d:+.2g})")
             cells.append(f"{shown} **{'met' if r.misfits[tg.name] == 0 else 'not met'}**{dist}")
         lo, hi = tg.lo, tg.hi
-        bounds = f"{lo:g}–{hi:g}" if math.isfinite(lo) and math.isfinite(hi) else (f"≥ {lo:g}" if math.isfinite(lo)
-                                                                                    else f"≤ {hi:g}")
-        lines.append(f"| {tg.name} | {tg.group} | {tg.role} | {bounds} {C.QUANTITIES[tg.quantity]} | "
-                     + " | ".join(cells) + " |")
-    lines.append("| **claims met (paper, record)** | | | | " + " | ".join(
-        f"{_met(results[p], PAPER)}, {_met(results[p], RECORD)}" for p in names) + " |")
+        bounds = (
+            f"{lo:g}–{hi:g}"
+            if math.isfinite(lo) and math.isfinite(hi)
+            else (f"≥ {lo:g}" if math.isfinite(lo) else f"≤ {hi:g}")
+        )
+        lines.append(
+            f"| {tg.name} | {tg.group} | {tg.role} | {bounds} {C.QUANTITIES[tg.quantity]} | " + " | ".join(cells) + " |"
+        )
+    lines.append(
+        "| **claims met (paper, record)** | | | | "
+        + " | ".join(f"{_met(results[p], PAPER)}, {_met(results[p], RECORD)}" for p in names)
+        + " |"
+    )
     return results, "\n".join(lines) + "\n"
 
 
@@ -249,16 +289,27 @@ def _met(rec, group):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--log", action="append", default=None,
-                    help="calibration log(s); default reports/calibration/staged_log.jsonl and start_log.jsonl "
-                         "(or their committed .jsonl.gz copies)")
-    ap.add_argument("--search-log", action="append", default=None,
-                    help="paper_calibrated_search.py log(s); default reports/calibration/paper_calibrated_search/*")
+    ap.add_argument(
+        "--log",
+        action="append",
+        default=None,
+        help="calibration log(s); default reports/calibration/staged_log.jsonl and start_log.jsonl "
+        "(or their committed .jsonl.gz copies)",
+    )
+    ap.add_argument(
+        "--search-log",
+        action="append",
+        default=None,
+        help="paper_calibrated_search.py log(s); default reports/calibration/paper_calibrated_search/*",
+    )
     ap.add_argument("--audit", type=int, default=60, help="screened runs to integrate anyway")
     args = ap.parse_args()
     claims = C.load_targets(CLAIMS)
-    logs = args.log or [str(p if p.exists() else p.with_suffix(".jsonl.gz")) for p in (
-        OUT / "staged_log.jsonl", OUT / "start_log.jsonl") if p.exists() or p.with_suffix(".jsonl.gz").exists()]
+    logs = args.log or [
+        str(p if p.exists() else p.with_suffix(".jsonl.gz"))
+        for p in (OUT / "staged_log.jsonl", OUT / "start_log.jsonl")
+        if p.exists() or p.with_suffix(".jsonl.gz").exists()
+    ]
     all_recs = [r for log in logs for r in L.read_log(log)]
     all_recs += search_records(args.search_log or sorted(SEARCH_DIR.glob("*.jsonl*")), claims)
     recs = [rescore(r, claims) for r in valid(all_recs)]  # against the targets file as it is now
@@ -266,17 +317,24 @@ def main():
     n_predictions = len(claims.targets) - n_targets
     best = choose_calibrated(recs)
     fitted = [t.name for t in claims.targets if t.role == "target"]
-    write_preset("paper-calibrated", best, (
-        f"Table 1 with {best.n_changed} identifiable changes ({fmt_changes(best)}): the lowest criterion (graded "
-        f"distance to the targets + {S.CHANGE_PENALTY:g} per change) among unflagged sets with at most {MAX_CHANGES} "
-        f"changes keeping stick-slip at 4-8 MPa, steady sliding at 2 MPa and a 10-20 s recurrence at 8 MPa. "
-        f"Calibrated on {', '.join(fitted)}; every other claim is a prediction. r0 is Table 1's 'P' value "
-        "changed as the misprint candidate of docs/model.md §9 (a refit unless the change is a power of ten). "
-        "See docs/reproduction.md ('What the preset is worth')"), fitted)
+    write_preset(
+        "paper-calibrated",
+        best,
+        (
+            f"Table 1 with {best.n_changed} identifiable changes ({fmt_changes(best)}): the lowest criterion (graded "
+            f"distance to the targets + {S.CHANGE_PENALTY:g} per change) among unflagged sets with at most {MAX_CHANGES} "
+            f"changes keeping stick-slip at 4-8 MPa, steady sliding at 2 MPa and a 10-20 s recurrence at 8 MPa. "
+            f"Calibrated on {', '.join(fitted)}; every other claim is a prediction. r0 is Table 1's 'P' value "
+            "changed as the misprint candidate of docs/model.md §9 (a refit unless the change is a power of ten). "
+            "See docs/reproduction.md ('What the preset is worth')"
+        ),
+        fitted,
+    )
     for old in PRESET_DIR.glob("pareto-*.json"):
         old.unlink()
-    shipped = ["table1", "table1-r0x10", "paper-calibrated"] + (["glass-beads-8mpa"] if "glass-beads-8mpa" in presets()
-                                                                 else [])
+    shipped = ["table1", "table1-r0x10", "paper-calibrated"] + (
+        ["glass-beads-8mpa"] if "glass-beads-8mpa" in presets() else []
+    )
     table, rows = pareto_table(recs, n_targets, n_predictions)
     results, vtable = verdict(claims, shipped)
     pts = stick_slip_points(recs)
@@ -300,16 +358,40 @@ def main():
     (OUT / "pareto.md").write_text(table)
     (OUT / "pareto.json").write_text(json.dumps(rows, indent=1, default=float))
     (OUT / "verdict.md").write_text(vtable)
-    summary = {"evaluations": len([r for r in all_recs if isinstance(r, Evaluation)]), "valid": len(recs),
-               "stick_slip_4_8": len(pts), "rate_all": rate, "rate_global": glob, "screen_audit": audit,
-               "stages": sorted({r.stage for r in recs}), "presets": shipped, "figures": figs,
-               "stopped": [r.to_json() for r in all_recs if isinstance(r, Stop)]}
-    (OUT / "verdict.json").write_text(json.dumps({"summary": summary, "presets": {
-        p: {"params": load_params(p).to_dict(), "met": results[p].met, "score": results[p].score,
-            "misfits": results[p].misfits, "distances": results[p].distances,
-            "per_run": {k: q.to_json() for k, q in results[p].per_run.items()},
-            "cross": results[p].cross, "flags": preset_flags(load_params(p))}
-        for p in shipped}}, indent=1, default=float))
+    summary = {
+        "evaluations": len([r for r in all_recs if isinstance(r, Evaluation)]),
+        "valid": len(recs),
+        "stick_slip_4_8": len(pts),
+        "rate_all": rate,
+        "rate_global": glob,
+        "screen_audit": audit,
+        "stages": sorted({r.stage for r in recs}),
+        "presets": shipped,
+        "figures": figs,
+        "stopped": [r.to_json() for r in all_recs if isinstance(r, Stop)],
+    }
+    (OUT / "verdict.json").write_text(
+        json.dumps(
+            {
+                "summary": summary,
+                "presets": {
+                    p: {
+                        "params": load_params(p).to_dict(),
+                        "met": results[p].met,
+                        "score": results[p].score,
+                        "misfits": results[p].misfits,
+                        "distances": results[p].distances,
+                        "per_run": {k: q.to_json() for k, q in results[p].per_run.items()},
+                        "cross": results[p].cross,
+                        "flags": preset_flags(load_params(p)),
+                    }
+                    for p in shipped
+                },
+            },
+            indent=1,
+            default=float,
+        )
+    )
     (OUT / "search.md").write_text(search_md(summary, all_recs))
     print(table, vtable, json.dumps(summary, indent=1, default=float), sep="\n")
     if "paper-calibrated" not in presets():
@@ -317,8 +399,12 @@ def main():
 
 
 def search_md(summary, all_recs):
-    lines = ["# Staged calibration search (`stzlab calibrate data/paper_claims.toml`)", "",
-             "| stage | phase | evaluations | wall [s] | per s | runs screened / runs |", "|---|---|---|---|---|---|"]
+    lines = [
+        "# Staged calibration search (`stzlab calibrate data/paper_claims.toml`)",
+        "",
+        "| stage | phase | evaluations | wall [s] | per s | runs screened / runs |",
+        "|---|---|---|---|---|---|",
+    ]
     agg = {}
     for r in all_recs:
         if isinstance(r, Rate):
@@ -330,15 +416,18 @@ def search_md(summary, all_recs):
     for (stage, phase), (n, wall, scr, runs) in agg.items():
         lines.append(f"| {stage} | {phase} | {n} | {wall:.0f} | {n / wall:.1f} | {scr} / {runs} |")
     a, g, au = summary["rate_all"], summary["rate_global"], summary["screen_audit"]
-    lines += ["", f"All batches: {a['evaluations']} evaluations in {a['wall']:.0f} s ({a['per_s']:.1f} per s); "
-              f"global (parallel) stages: {g['evaluations']} in {g['wall']:.0f} s ({g['per_s']:.1f} per s). "
-              "Measured on 2 cores shared with other jobs (load average about 8), so these rates are lower bounds. "
-              f"A global evaluation took {g['cpu_per_eval']:.3f} s of worker CPU time on average, i.e. "
-              f"{g['per_s_two_free_cores']:.1f} evaluations per s on 2 free cores "
-              f"({5000 / g['per_s_two_free_cores'] / 60:.1f} min for 5000; each evaluation = four 200 s runs at "
-              "5 µm/s plus one at 5.81 µm/s, runs predicted stable screened out).",
-              f"Screening audit: {au['audited']} of {au['screened_runs']} screened runs integrated anyway; "
-              f"{au['agree']} had no late events, as predicted."]
+    lines += [
+        "",
+        f"All batches: {a['evaluations']} evaluations in {a['wall']:.0f} s ({a['per_s']:.1f} per s); "
+        f"global (parallel) stages: {g['evaluations']} in {g['wall']:.0f} s ({g['per_s']:.1f} per s). "
+        "Measured on 2 cores shared with other jobs (load average about 8), so these rates are lower bounds. "
+        f"A global evaluation took {g['cpu_per_eval']:.3f} s of worker CPU time on average, i.e. "
+        f"{g['per_s_two_free_cores']:.1f} evaluations per s on 2 free cores "
+        f"({5000 / g['per_s_two_free_cores'] / 60:.1f} min for 5000; each evaluation = four 200 s runs at "
+        "5 µm/s plus one at 5.81 µm/s, runs predicted stable screened out).",
+        f"Screening audit: {au['audited']} of {au['screened_runs']} screened runs integrated anyway; "
+        f"{au['agree']} had no late events, as predicted.",
+    ]
     return "\n".join(lines) + "\n"
 
 

@@ -31,38 +31,52 @@ def run(seeds):
             cat = events.detect(rec.table)
             cost.append(time.perf_counter() - t0)
             scores.append(synthetic.score(cat, rec.truth, shape.rate_hz))
-        rows.append({
-            "shape": name, "rate_hz": shape.rate_hz, "duration_s": shape.duration,
-            "drop_duration_s": list(shape.drop_duration), "noise": shape.noise,
-            "events": int(np.sum([s["n_truth"] for s in scores])),
-            "precision": min(s["precision"] for s in scores),
-            "recall": min(s["recall"] for s in scores),
-            "onset_error_max_s": max(s["onset_error_max"] for s in scores),
-            "drop_error_max": max(s["drop_error_max"] for s in scores),
-            "recurrence_error_max": max(s["recurrence_error"] for s in scores),
-            "detect_s_median": float(np.median(cost)),
-        })
+        rows.append(
+            {
+                "shape": name,
+                "rate_hz": shape.rate_hz,
+                "duration_s": shape.duration,
+                "drop_duration_s": list(shape.drop_duration),
+                "noise": shape.noise,
+                "events": int(np.sum([s["n_truth"] for s in scores])),
+                "precision": min(s["precision"] for s in scores),
+                "recall": min(s["recall"] for s in scores),
+                "onset_error_max_s": max(s["onset_error_max"] for s in scores),
+                "drop_error_max": max(s["drop_error_max"] for s in scores),
+                "recurrence_error_max": max(s["recurrence_error"] for s in scores),
+                "detect_s_median": float(np.median(cost)),
+            }
+        )
     return rows
 
 
 def markdown(rows, seeds):
-    out = ["# Slip-event detector: accuracy of the defaults on generated records", "",
-           f"`python3 benchmarks/events_accuracy.py --seeds {seeds}`: every shape of "
-           "`stzlab.testing.synthetic` at full length, seeds 0..{} added to the shape's seed; "
-           "worst case over the seeds. Truth is measured by the generator on the noise-free "
-           "record (docs/events.md §Synthetic records).".format(seeds - 1), "",
-           "| shape | sampling | drop duration | noise / stress | events | precision | recall "
-           "| onset error max | one sample | drop error max | recurrence error |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    out = [
+        "# Slip-event detector: accuracy of the defaults on generated records",
+        "",
+        f"`python3 benchmarks/events_accuracy.py --seeds {seeds}`: every shape of "
+        "`stzlab.testing.synthetic` at full length, seeds 0..{} added to the shape's seed; "
+        "worst case over the seeds. Truth is measured by the generator on the noise-free "
+        "record (docs/events.md §Synthetic records).".format(seeds - 1),
+        "",
+        "| shape | sampling | drop duration | noise / stress | events | precision | recall "
+        "| onset error max | one sample | drop error max | recurrence error |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         d0, d1 = r["drop_duration_s"]
-        out.append(f"| {r['shape']} | {r['rate_hz']:g} Hz | {d0:g}-{d1:g} s | {r['noise']:g} "
-                   f"| {r['events']} | {r['precision']:.3f} | {r['recall']:.3f} "
-                   f"| {1e3 * r['onset_error_max_s']:.1f} ms | {1e3 / r['rate_hz']:g} ms "
-                   f"| {100 * r['drop_error_max']:.1f} % | {100 * r['recurrence_error_max']:.2f} % |")
-    out += ["", "Targets (issue): precision and recall >= 0.98, onset error <= max(2 ms, one "
-            "sample), stress drop within 5 %, recurrence within 2 %. Rows that miss one are "
-            "discussed in docs/events.md §Limits."]
+        out.append(
+            f"| {r['shape']} | {r['rate_hz']:g} Hz | {d0:g}-{d1:g} s | {r['noise']:g} "
+            f"| {r['events']} | {r['precision']:.3f} | {r['recall']:.3f} "
+            f"| {1e3 * r['onset_error_max_s']:.1f} ms | {1e3 / r['rate_hz']:g} ms "
+            f"| {100 * r['drop_error_max']:.1f} % | {100 * r['recurrence_error_max']:.2f} % |"
+        )
+    out += [
+        "",
+        "Targets (issue): precision and recall >= 0.98, onset error <= max(2 ms, one "
+        "sample), stress drop within 5 %, recurrence within 2 %. Rows that miss one are "
+        "discussed in docs/events.md §Limits.",
+    ]
     return "\n".join(out) + "\n"
 
 

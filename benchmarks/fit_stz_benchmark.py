@@ -29,11 +29,11 @@ sys.path.insert(0, str(pathlib.Path(__file__).parent))
 
 import independent_stz
 
-from stzlab.testing import synthetic
 from stzlab.fitting.stz import fit_stz
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
 from stzlab.model.params import load_params
+from stzlab.testing import synthetic
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NOISE_MPA = 2e-3
@@ -78,45 +78,81 @@ def run_one(name, table, truth):
     wall, (c1, k1) = time.perf_counter() - t0, cpu_seconds()
     doc = fit.to_json()
     cpu = (c1 - c0) + (k1 - k0)
-    row = {"record": name, "wall_s": wall, "cpu_s": cpu, "cpu_main_s": c1 - c0, "cpu_workers_s": k1 - k0,
-           "evaluations": fit.details.evaluations, "evaluations_per_cpu_s": fit.details.evaluations / cpu,
-           "varied": list(fit.values), "n_residuals": doc["n_residuals"], "n_varied": doc["n_varied"],
-           "dof": doc["dof"], "chisqr": fit.chisqr, "redchi": fit.redchi,
-           "values": {k: {"value": v, "stderr": fit.stderr.get(k),
-                          "truth": None if truth is None else getattr(truth, k)} for k, v in fit.values.items()},
-           "unconstrained": fit.details.unconstrained, "out_of_sample": doc["out_of_sample"],
-           "slip_character": doc["slip_character"], "stick_curvature": doc["stick_curvature"],
-           "doubts": fit.doubts(), "progress_lines": len(lines),
-           "longest_silence_s": max(np.diff([t0, *lines, t0 + wall]))}
+    row = {
+        "record": name,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "cpu_main_s": c1 - c0,
+        "cpu_workers_s": k1 - k0,
+        "evaluations": fit.details.evaluations,
+        "evaluations_per_cpu_s": fit.details.evaluations / cpu,
+        "varied": list(fit.values),
+        "n_residuals": doc["n_residuals"],
+        "n_varied": doc["n_varied"],
+        "dof": doc["dof"],
+        "chisqr": fit.chisqr,
+        "redchi": fit.redchi,
+        "values": {
+            k: {"value": v, "stderr": fit.stderr.get(k), "truth": None if truth is None else getattr(truth, k)}
+            for k, v in fit.values.items()
+        },
+        "unconstrained": fit.details.unconstrained,
+        "out_of_sample": doc["out_of_sample"],
+        "slip_character": doc["slip_character"],
+        "stick_curvature": doc["stick_curvature"],
+        "doubts": fit.doubts(),
+        "progress_lines": len(lines),
+        "longest_silence_s": max(np.diff([t0, *lines, t0 + wall])),
+    }
     if truth is not None:
-        row["identifiable"] = {"mu1 - mu2": {"value": fit.values["mu1"] - fit.values["mu2"],
-                                             "truth": truth.mu1 - truth.mu2}}
+        row["identifiable"] = {
+            "mu1 - mu2": {"value": fit.values["mu1"] - fit.values["mu2"], "truth": truth.mu1 - truth.mu2}
+        }
     return row
 
 
 def markdown(rows):
-    intro = ("Default varied set, from the Table 1 start, 2 worker processes (benchmarks/fit_stz_benchmark.py). "
-             "The machine is shared: CPU time (this process and its workers) is the cost; wall time is as measured.")
-    header = ("| record | wall [s] | CPU [s] | evaluations | evaluations / CPU s | residuals | varied | dof | "
-              "reduced chi-square |")
-    out = ["# fit stz: default fit of 300 s, 10 Hz records", "", intro, "", header, "|---|---|---|---|---|---|---|---|---|"]
+    intro = (
+        "Default varied set, from the Table 1 start, 2 worker processes (benchmarks/fit_stz_benchmark.py). "
+        "The machine is shared: CPU time (this process and its workers) is the cost; wall time is as measured."
+    )
+    header = (
+        "| record | wall [s] | CPU [s] | evaluations | evaluations / CPU s | residuals | varied | dof | "
+        "reduced chi-square |"
+    )
+    out = [
+        "# fit stz: default fit of 300 s, 10 Hz records",
+        "",
+        intro,
+        "",
+        header,
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        out.append(f"| {r['record']} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | {r['evaluations']} | "
-                   f"{r['evaluations_per_cpu_s']:.2f} | {r['n_residuals']} | {r['n_varied']} | {r['dof']} | "
-                   f"{r['redchi']:.3g} |")
+        out.append(
+            f"| {r['record']} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | {r['evaluations']} | "
+            f"{r['evaluations_per_cpu_s']:.2f} | {r['n_residuals']} | {r['n_varied']} | {r['dof']} | "
+            f"{r['redchi']:.3g} |"
+        )
     for r in rows:
         out += ["", f"## {r['record']}", "", "| parameter | fitted | σ | truth |", "|---|---|---|---|"]
         for k, v in r["values"].items():
             sig = "–" if v["stderr"] is None else f"{v['stderr']:.3g}"
             tru = "–" if v["truth"] is None else f"{v['truth']:.5g}"
             out.append(f"| {k} | {v['value']:.5g} | {sig} | {tru} |")
-        out += ["", "Out of sample:", "", "| run | v [µm/s] | σn [MPa] | regime | recurrence [s] | μ range |",
-                "|---|---|---|---|---|---|"]
+        out += [
+            "",
+            "Out of sample:",
+            "",
+            "| run | v [µm/s] | σn [MPa] | regime | recurrence [s] | μ range |",
+            "|---|---|---|---|---|---|",
+        ]
         for o in r["out_of_sample"]:
             rec = "–" if o["recurrence"] is None else f"{o['recurrence']:.3g}"
             mu = "–" if o["mu_min"] is None else f"{o['mu_min']:.3f}–{o['mu_max']:.3f}"
-            out.append(f"| {o['label']} | {o['velocity']:.3g} | {o['normal_stress']:.3g} | {o['regime']} | {rec} | "
-                       f"{mu} |")
+            out.append(
+                f"| {o['label']} | {o['velocity']:.3g} | {o['normal_stress']:.3g} | {o['regime']} | {rec} | {mu} |"
+            )
         out += ["", "Slip character (median duration, peak slip rate, fall rate, class):", ""]
         for side, c in r["slip_character"].items():
             if c:
@@ -138,8 +174,11 @@ def main(argv):
         if only and name not in only:
             continue
         rows.append(run_one(name, table, truth))
-        print(f"{name}: {rows[-1]['wall_s']:.1f} s wall, {rows[-1]['cpu_s']:.1f} s CPU, "
-              f"{rows[-1]['evaluations']} evaluations", flush=True)
+        print(
+            f"{name}: {rows[-1]['wall_s']:.1f} s wall, {rows[-1]['cpu_s']:.1f} s CPU, "
+            f"{rows[-1]['evaluations']} evaluations",
+            flush=True,
+        )
     reports = ROOT / "reports"
     reports.mkdir(exist_ok=True)
     (reports / "fit_stz_benchmark.json").write_text(json.dumps(rows, indent=2, default=float) + "\n")

@@ -68,13 +68,27 @@ def record(params, velocity_um_s, p_mpa, duration, rate_hz=10.0, noise_mpa=2e-3,
     rate_hz with noise_mpa Gaussian noise on the shear stress; and the solver's statistics."""
     p, v = p_mpa * 1e6, velocity_um_s * 1e-6
     t_eval = np.arange(0.0, duration + 1e-9, 1.0 / rate_hz)
-    sol = solve_ivp(rhs_factory(params, p, v), (0.0, duration), [params.mu_init, params.chi_init], method="BDF",
-                    rtol=rtol, atol=[1e-12, 1e-12], t_eval=t_eval, first_step=1e-9)
+    sol = solve_ivp(
+        rhs_factory(params, p, v),
+        (0.0, duration),
+        [params.mu_init, params.chi_init],
+        method="BDF",
+        rtol=rtol,
+        atol=[1e-12, 1e-12],
+        t_eval=t_eval,
+        first_step=1e-9,
+    )
     if not sol.success:
         raise RuntimeError(f"independent BDF run failed: {sol.message}")
     rng = np.random.default_rng(seed)
     shear = sol.y[0] * p_mpa + rng.normal(0.0, noise_mpa, sol.t.size)
-    table = pd.DataFrame({"time": sol.t, "shear_stress": shear, "normal_stress": np.full(sol.t.size, p_mpa),
-                          "lp_disp": velocity_um_s * sol.t})
+    table = pd.DataFrame(
+        {
+            "time": sol.t,
+            "shear_stress": shear,
+            "normal_stress": np.full(sol.t.size, p_mpa),
+            "lp_disp": velocity_um_s * sol.t,
+        }
+    )
     table["mu"] = table["shear_stress"] / p_mpa
     return table, {"nfev": int(sol.nfev), "njev": int(sol.njev), "steps": int(sol.t.size)}

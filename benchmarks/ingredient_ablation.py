@@ -54,14 +54,18 @@ REDUCED = ("chihat", "G")
 
 def _fig5_claims(preset, runs):
     st = paper.late_stats(runs[8.0])
-    return [paper.recurrence_claim("5", preset, {8.0: st["recurrence"]}),
-            paper.thickness_claim("5", preset, {8.0: st["thickness_drop"]})]
+    return [
+        paper.recurrence_claim("5", preset, {8.0: st["recurrence"]}),
+        paper.thickness_claim("5", preset, {8.0: st["thickness_drop"]}),
+    ]
 
 
 def _fig8_claims(preset, runs):
     points = paper.recurrence_points(runs)
-    return [paper.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
-            paper.recurrence_slope_claim("8", preset, points)]
+    return [
+        paper.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
+        paper.recurrence_slope_claim("8", preset, points),
+    ]
 
 
 def _runs(preset, scene, off):
@@ -83,9 +87,15 @@ def g_variation(preset, pressures=(4.0, 6.0, 8.0), duration=200.0):
         t, chi = run.table.time.to_numpy(), run.table.chi.to_numpy()
         late = t > (run.catalogue.t_end.iloc[0] if len(run.catalogue) else t[-1] / 2)
         g = np.array([stz.shear_modulus_ratio(c, th)[0] for c in chi[late]])
-        out[p] = {"n_late": int(max(len(run.catalogue) - 1, 0)), "g_min": float(g.min()), "g_max": float(g.max()),
-                  "g_variation": float((g.max() - g.min()) / g.mean()), "g_constant": g_off["G0"],
-                  "stick_slope": paper.loading_slopes(run)[1], "stick_slope_g_constant": paper.loading_slopes(const)[1]}
+        out[p] = {
+            "n_late": int(max(len(run.catalogue) - 1, 0)),
+            "g_min": float(g.min()),
+            "g_max": float(g.max()),
+            "g_variation": float((g.max() - g.min()) / g.mean()),
+            "g_constant": g_off["G0"],
+            "stick_slope": paper.loading_slopes(run)[1],
+            "stick_slope_g_constant": paper.loading_slopes(const)[1],
+        }
     return out
 
 
@@ -111,11 +121,19 @@ def scene_ablation(preset, fig):
             continue
         res = held(claims_of(preset, runs))
         need = [k for k, v in full.items() if v]
-        diffs = [d for p, r in runs.items() for q, d in I.relative_differences(ref[p], I.reported(fig, r)).items()
-                 if q != "events" or not math.isfinite(d)]
+        diffs = [
+            d
+            for p, r in runs.items()
+            for q, d in I.relative_differences(ref[p], I.reported(fig, r)).items()
+            if q != "events" or not math.isfinite(d)
+        ]
         worst = max(diffs, default=0.0)
-        rows["+".join(off)] = {"kept": sum(bool(res.get(k)) for k in need), "of": len(need),
-                               "lost": [k for k in need if not res.get(k)], "max_rel_diff": worst}
+        rows["+".join(off)] = {
+            "kept": sum(bool(res.get(k)) for k in need),
+            "of": len(need),
+            "lost": [k for k in need if not res.get(k)],
+            "max_rel_diff": worst,
+        }
     return full, rows
 
 
@@ -144,8 +162,11 @@ def statements(preset, pressures=(4.0, 8.0)):
         for name, off in (("full", []), ("G constant", ["G"]), ("mu0 constant", ["mu0"]), ("xi = 0", ["xi"])):
             run = paper.stick_slip(preset, [p], 200.0, paper.VELOCITY, 0.005, I.overrides(params, off))[p]
             st = paper.late_stats(run)
-            row = {"n_late": st["n_late"], "recurrence": st["recurrence"],
-                   "softening": prefailure_softening(run) if st["n_late"] >= 1 else math.nan}
+            row = {
+                "n_late": st["n_late"],
+                "recurrence": st["recurrence"],
+                "softening": prefailure_softening(run) if st["n_late"] >= 1 else math.nan,
+            }
             try:
                 row["a_minus_b"] = mapping.stz_to_rsf(run.params, p * 1e6, 5e-6).A_minus_B / (p * 1e6)
             except ValueError:
@@ -160,13 +181,29 @@ def study(preset, repeats):
     for fig in SCENES:
         full, rows = scene_ablation(preset, fig)
         wall_full, wall_chosen, choice = timed_scene(preset, fig, repeats)
-        res["scenes"][fig] = {"claims_full": full, "ablation": rows, "chosen_off": list(choice.off),
-                              "check": [{"off": list(c.off), "differences": c.differences,
-                                         "unmatched": list(c.unmatched), "speedup": c.speedup, "passed": c.passed}
-                                        for c in choice.checks],
-                              "wall_full": wall_full, "wall_chosen": wall_chosen}
-        print(f"{preset} {fig}: runs {list(choice.off) or 'full model'}; {wall_full:.2f} s full, "
-              f"{wall_chosen:.2f} s as run", file=sys.stderr, flush=True)
+        res["scenes"][fig] = {
+            "claims_full": full,
+            "ablation": rows,
+            "chosen_off": list(choice.off),
+            "check": [
+                {
+                    "off": list(c.off),
+                    "differences": c.differences,
+                    "unmatched": list(c.unmatched),
+                    "speedup": c.speedup,
+                    "passed": c.passed,
+                }
+                for c in choice.checks
+            ],
+            "wall_full": wall_full,
+            "wall_chosen": wall_chosen,
+        }
+        print(
+            f"{preset} {fig}: runs {list(choice.off) or 'full model'}; {wall_full:.2f} s full, "
+            f"{wall_chosen:.2f} s as run",
+            file=sys.stderr,
+            flush=True,
+        )
     res["wall_time"] = time.perf_counter() - t0
     return res
 
@@ -183,55 +220,89 @@ def _cell(r):
 
 def report(results):
     """The markdown report of :func:`study` results {preset: result}."""
-    lines = ["# Ingredient ablation: what each ingredient does in the stick-slip scenes", "",
-             f"Made by `benchmarks/ingredient_ablation.py {' '.join(results)}`. Simplest forms at the full model's "
-             f"steady state at {I.OPERATING_POINT[0]:g} MPa and {I.OPERATING_POINT[1]:g} µm/s "
-             "(`stzlab.paper.ingredients`):", ""]
+    lines = [
+        "# Ingredient ablation: what each ingredient does in the stick-slip scenes",
+        "",
+        f"Made by `benchmarks/ingredient_ablation.py {' '.join(results)}`. Simplest forms at the full model's "
+        f"steady state at {I.OPERATING_POINT[0]:g} MPa and {I.OPERATING_POINT[1]:g} µm/s "
+        "(`stzlab.paper.ingredients`):",
+        "",
+    ]
     lines += [f"- **{k}**: {v}" for k, v in I.INGREDIENTS.items()]
-    lines += ["", "Figs 2–3 run the full model (their reported numbers, the steady state's rate dependence, move by "
-              "more than 1 % with χ̂ constant) and are not ablated here. The notebooks of Figs 4–8 run a reduced "
-              f"set only where a short paired run finds it within {100 * I.TOLERANCE:g} % of the full model "
-              "(`stzlab.paper.ingredients.choose`).", "", "## Summary", ""]
+    lines += [
+        "",
+        "Figs 2–3 run the full model (their reported numbers, the steady state's rate dependence, move by "
+        "more than 1 % with χ̂ constant) and are not ablated here. The notebooks of Figs 4–8 run a reduced "
+        f"set only where a short paired run finds it within {100 * I.TOLERANCE:g} % of the full model "
+        "(`stzlab.paper.ingredients.choose`).",
+        "",
+        "## Summary",
+        "",
+    ]
     lines += [_summary(name, res) for name, res in results.items()]
     lines += ["", "The paper's three statements about ingredients, restated with these numbers:", ""]
     lines += _statements_summary(results) + [""]
     for preset, res in results.items():
         lines += _preset_section(preset, res)
-    lines += ["Softening before failure: the shear-stress slope over the last 10 % of a stick phase divided by the "
-              "slope over its central half (below 1: the curve bends over before the event). Rate weakening: "
-              "(A − B)/p < 0 at the steady state (eq (12), `stzlab.model.mapping`).", ""]
+    lines += [
+        "Softening before failure: the shear-stress slope over the last 10 % of a stick phase divided by the "
+        "slope over its central half (below 1: the curve bends over before the event). Rate weakening: "
+        "(A − B)/p < 0 at the steady state (eq (12), `stzlab.model.mapping`).",
+        "",
+    ]
     return "\n".join(lines) + "\n"
 
 
 def _preset_section(preset, res):
     names = ["+".join(o) for o in [[k] for k in I.INGREDIENTS] + [list(REDUCED)]]
-    lines = [f"## `{preset}`", "", "### How much G varies over a cycle (full model, 200 s, cycles after the first)", "",
-             "| p [MPa] | late events | G/p min | G/p max | (max − min)/mean | G/p constant | "
-             "stick slope G(χ) [MPa/s] | stick slope G const [MPa/s] |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"## `{preset}`",
+        "",
+        "### How much G varies over a cycle (full model, 200 s, cycles after the first)",
+        "",
+        "| p [MPa] | late events | G/p min | G/p max | (max − min)/mean | G/p constant | "
+        "stick slope G(χ) [MPa/s] | stick slope G const [MPa/s] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for p, g in res["g_variation"].items():
-        lines.append(f"| {p:g} | {g['n_late']} | {g['g_min']:.3g} | {g['g_max']:.3g} | "
-                     f"{100 * g['g_variation']:.2g} % | {g['g_constant']:.3g} | {g['stick_slope']:.3g} | "
-                     f"{g['stick_slope_g_constant']:.3g} |")
-    lines += ["", "### Each scene with one ingredient (or the scenes' reduced set) in its simplest form", "",
-              "Cells: claims that hold with the full model and still hold / their number, and the largest relative "
-              "difference of the numbers the scene reports (over its pressures, whole 200 s runs; ∞ = events in "
-              "one model only). Last columns: the set the notebook runs (paired check, "
-              "`stzlab.paper.ingredients.choose`) and the scene's wall time (median), full model and as run "
-              "(check included).", "",
-              "| figure | claims (full) | " + " | ".join(f"{n} off" for n in names)
-              + " | notebook runs | wall full [s] | wall as run [s] |",
-              "|---|---|" + "---|" * len(names) + "---|---|---|"]
+        lines.append(
+            f"| {p:g} | {g['n_late']} | {g['g_min']:.3g} | {g['g_max']:.3g} | "
+            f"{100 * g['g_variation']:.2g} % | {g['g_constant']:.3g} | {g['stick_slope']:.3g} | "
+            f"{g['stick_slope_g_constant']:.3g} |"
+        )
+    lines += [
+        "",
+        "### Each scene with one ingredient (or the scenes' reduced set) in its simplest form",
+        "",
+        "Cells: claims that hold with the full model and still hold / their number, and the largest relative "
+        "difference of the numbers the scene reports (over its pressures, whole 200 s runs; ∞ = events in "
+        "one model only). Last columns: the set the notebook runs (paired check, "
+        "`stzlab.paper.ingredients.choose`) and the scene's wall time (median), full model and as run "
+        "(check included).",
+        "",
+        "| figure | claims (full) | "
+        + " | ".join(f"{n} off" for n in names)
+        + " | notebook runs | wall full [s] | wall as run [s] |",
+        "|---|---|" + "---|" * len(names) + "---|---|---|",
+    ]
     for fig, s in res["scenes"].items():
         chosen = ", ".join(s["chosen_off"]) + " constant" if s["chosen_off"] else "full model"
-        lines.append(f"| {fig} | {sum(s['claims_full'].values())}/{len(s['claims_full'])} | "
-                     + " | ".join(_cell(s["ablation"][n]) for n in names)
-                     + f" | {chosen} | {s['wall_full']:.2f} | {s['wall_chosen']:.2f} |")
-    lines += ["", "### The paper's statements about ingredients", "",
-              "| p, model | late events | recurrence [s] | pre-failure slope / mid-stick slope | (A − B)/p |",
-              "|---|---|---|---|---|"]
+        lines.append(
+            f"| {fig} | {sum(s['claims_full'].values())}/{len(s['claims_full'])} | "
+            + " | ".join(_cell(s["ablation"][n]) for n in names)
+            + f" | {chosen} | {s['wall_full']:.2f} | {s['wall_chosen']:.2f} |"
+        )
+    lines += [
+        "",
+        "### The paper's statements about ingredients",
+        "",
+        "| p, model | late events | recurrence [s] | pre-failure slope / mid-stick slope | (A − B)/p |",
+        "|---|---|---|---|---|",
+    ]
     for name, r in res["statements"].items():
-        lines.append(f"| {name} | {r['n_late']} | {r['recurrence']:.3g} | {r['softening']:.3g} | "
-                     f"{r['a_minus_b']:.3g} |")
+        lines.append(
+            f"| {name} | {r['n_late']} | {r['recurrence']:.3g} | {r['softening']:.3g} | {r['a_minus_b']:.3g} |"
+        )
     return lines + [""]
 
 
@@ -249,14 +320,20 @@ def _summary(name, res):
     scenes = res["scenes"]
     both = _span([s["ablation"]["+".join(REDUCED)].get("max_rel_diff", math.nan) for s in scenes.values()], scale=100)
     chi = {f: s["ablation"]["chihat"].get("max_rel_diff", math.nan) for f, s in scenes.items()}
-    runs = "; ".join(f"{f} {', '.join(s['chosen_off']) + ' constant' if s['chosen_off'] else 'full model'}"
-                     for f, s in scenes.items())
-    regime = [f for f, s in scenes.items()
-              if not math.isfinite(s["ablation"]["+".join(REDUCED)].get("max_rel_diff", 0.0))]
+    runs = "; ".join(
+        f"{f} {', '.join(s['chosen_off']) + ' constant' if s['chosen_off'] else 'full model'}"
+        for f, s in scenes.items()
+    )
+    regime = [
+        f for f, s in scenes.items() if not math.isfinite(s["ablation"]["+".join(REDUCED)].get("max_rel_diff", 0.0))
+    ]
     regime = f" and {', '.join(regime)} change regime at a pressure (events in one model only)" if regime else ""
-    return (f"- `{name}`: G/p varies by {gv} % over a cycle at 4–8 MPa. With χ̂ and G constant the numbers the "
-            f"scenes report move by {both} %{regime}; with χ̂ constant alone by "
-            + ", ".join(f"{_pct(d)} ({f})" for f, d in chi.items()) + f". The notebooks run: {runs}.")
+    return (
+        f"- `{name}`: G/p varies by {gv} % over a cycle at 4–8 MPa. With χ̂ and G constant the numbers the "
+        f"scenes report move by {both} %{regime}; with χ̂ constant alone by "
+        + ", ".join(f"{_pct(d)} ({f})" for f, d in chi.items())
+        + f". The notebooks run: {runs}."
+    )
 
 
 def _softening_reading(ratios):
@@ -266,12 +343,16 @@ def _softening_reading(ratios):
         return "No stick-slip run to measure it on."
     const_softens = sum(b < 1 for _, b in ok)
     more = sum(a < b for a, b in ok)
-    head = ("The layer softens before failure with G constant as well, so the softening does not need G(χ). "
-            if const_softens == len(ok) else f"With G constant the layer softens in {const_softens} of {len(ok)} "
-            "cases. ")
-    return (head + f"G(χ) makes it soften more in {more} and less in {len(ok) - more} of the {len(ok)} cases; where G "
-            "varies over a cycle, G(χ) changes the recurrence and the thickness drop (the tables; the constant is "
-            "G/p at the 8 MPa steady state).")
+    head = (
+        "The layer softens before failure with G constant as well, so the softening does not need G(χ). "
+        if const_softens == len(ok)
+        else f"With G constant the layer softens in {const_softens} of {len(ok)} cases. "
+    )
+    return (
+        head + f"G(χ) makes it soften more in {more} and less in {len(ok) - more} of the {len(ok)} cases; where G "
+        "varies over a cycle, G(χ) changes the recurrence and the thickness drop (the tables; the constant is "
+        "G/p at the 8 MPa steady state)."
+    )
 
 
 def _statements_summary(results):
@@ -283,19 +364,24 @@ def _statements_summary(results):
             f, gc, mc, xc = (st[f"{key} MPa, {m}"] for m in ("full", "G constant", "mu0 constant", "xi = 0"))
             gv = g.get(float(key), {}).get("g_variation", math.nan)
             ratios.append((f["softening"], gc["softening"]))
-            soft.append(f"`{name}` {key} MPa (G varies {100 * gv:.2g} %): {f['softening']:.2f} with G(χ), "
-                        f"{gc['softening']:.2f} with G constant")
+            soft.append(
+                f"`{name}` {key} MPa (G varies {100 * gv:.2g} %): {f['softening']:.2f} with G(χ), "
+                f"{gc['softening']:.2f} with G constant"
+            )
             mu0.append(f"`{name}` {key} MPa: {f['n_late']} → {mc['n_late']}")
             xi.append(f"`{name}` {key} MPa: {f['a_minus_b']:.2g} → {xc['a_minus_b']:.2g}")
-    return ["- **\"G(χ) produces the softening of the granular layer immediately prior to failure; this would not "
-            "have been possible had we assumed G to be independent of χ\"** (Section 4). Pre-failure slope / "
-            "mid-stick slope (below 1 = softening): " + "; ".join(soft) + ". " + _softening_reading(ratios),
-            "- **\"[The nonmonotonic rheology that the frictional noise ξ gives: χ_ss and the thickness vary nonmonotonically with v], together with a χ-dependent μ0, accounts for rate weakening as well "
-            "as stick-slip instabilities\"** (Section 2, after eq (9)). Late events in 200 s with μ0(χ) → μ0 "
-            "constant: " + "; ".join(mu0) + "; (A − B)/p goes to ≈ 0 (the tables).",
-            "- **\"If ξ ≠ 0, the compactivity χ can fall below χ̂0 for a range of slip rates\"**, the rate "
-            "weakening (Section 2, eqs (9)–(10)). (A − B)/p at the steady state with ξ → ξ = 0: "
-            + "; ".join(xi) + "; with ξ = 0 there are no events."]
+    return [
+        '- **"G(χ) produces the softening of the granular layer immediately prior to failure; this would not '
+        'have been possible had we assumed G to be independent of χ"** (Section 4). Pre-failure slope / '
+        "mid-stick slope (below 1 = softening): " + "; ".join(soft) + ". " + _softening_reading(ratios),
+        '- **"[The nonmonotonic rheology that the frictional noise ξ gives: χ_ss and the thickness vary nonmonotonically with v], together with a χ-dependent μ0, accounts for rate weakening as well '
+        'as stick-slip instabilities"** (Section 2, after eq (9)). Late events in 200 s with μ0(χ) → μ0 '
+        "constant: " + "; ".join(mu0) + "; (A − B)/p goes to ≈ 0 (the tables).",
+        '- **"If ξ ≠ 0, the compactivity χ can fall below χ̂0 for a range of slip rates"**, the rate '
+        "weakening (Section 2, eqs (9)–(10)). (A − B)/p at the steady state with ξ → ξ = 0: "
+        + "; ".join(xi)
+        + "; with ξ = 0 there are no events.",
+    ]
 
 
 def main(argv=None):

@@ -28,25 +28,43 @@ def main():
     per = collections.Counter(n for s in keep for n, m in s.misfits.items() if m == 0)
     regime = ("stick-slip at 4-8 MPa", "steady sliding at 2 MPa and below")
     with_regime = [s for s in keep if all(s.misfits.get(n) == 0 for n in regime)]
-    best = sorted(keep, key=lambda s: (-sum(s.misfits.get(n) == 0 for n in fitted),
-                                       sum(min(s.misfits.get(n, 2.0), 2.0) ** 2 for n in fitted)))[:5]
-    lines = ["# Calibrations with p1 at Table 1's value (2000 Pa)\n",
-             (f"Made by `python benchmarks/p1_at_table1.py` from {len(sets)} logged sets of `reports/calibration/`; "
-             f"{len(keep)} of them keep p1 = 2000 Pa (the staged search's stages r, r0, r+r0 and the sets varied "
-             "without p1). No new search was run.\n"),
-             "| target | sets meeting it |", "|---|---|"]
+    best = sorted(
+        keep,
+        key=lambda s: (
+            -sum(s.misfits.get(n) == 0 for n in fitted),
+            sum(min(s.misfits.get(n, 2.0), 2.0) ** 2 for n in fitted),
+        ),
+    )[:5]
+    lines = [
+        "# Calibrations with p1 at Table 1's value (2000 Pa)\n",
+        (
+            f"Made by `python benchmarks/p1_at_table1.py` from {len(sets)} logged sets of `reports/calibration/`; "
+            f"{len(keep)} of them keep p1 = 2000 Pa (the staged search's stages r, r0, r+r0 and the sets varied "
+            "without p1). No new search was run.\n"
+        ),
+        "| target | sets meeting it |",
+        "|---|---|",
+    ]
     lines += [f"| {t.name} ({t.role}) | {per.get(t.name, 0)} |" for t in claims.targets]
-    lines += ["", (f"Sets with Fig 4's regime (stick-slip at 4-8 MPa and steady at 2 MPa): **{len(with_regime)}**; "
-              f"of these with the 8 MPa recurrence in 10-20 s: "
-              f"**{sum(s.misfits.get('recurrence 10-20 s at 8 MPa') == 0 for s in with_regime)}**.\n"),
-              "Best sets (most calibration targets met, then the graded distance):\n",
-              "| targets met | graded distance | varied values |", "|---|---|---|"]
+    lines += [
+        "",
+        (
+            f"Sets with Fig 4's regime (stick-slip at 4-8 MPa and steady at 2 MPa): **{len(with_regime)}**; "
+            f"of these with the 8 MPa recurrence in 10-20 s: "
+            f"**{sum(s.misfits.get('recurrence 10-20 s at 8 MPa') == 0 for s in with_regime)}**.\n"
+        ),
+        "Best sets (most calibration targets met, then the graded distance):\n",
+        "| targets met | graded distance | varied values |",
+        "|---|---|---|",
+    ]
     for s in best:
         met = sum(s.misfits.get(n) == 0 for n in fitted)
         dist = sum(min(s.misfits.get(n, 2.0), 2.0) ** 2 for n in fitted)
-        lines.append(f"| {met} of {len(fitted)} | {dist:.3g} | "
-                     + ", ".join(f"{k} = {v:.4g}" for k, v in s.x.items() if isinstance(v, float) and math.isfinite(v))
-                     + " |")
+        lines.append(
+            f"| {met} of {len(fitted)} | {dist:.3g} | "
+            + ", ".join(f"{k} = {v:.4g}" for k, v in s.x.items() if isinstance(v, float) and math.isfinite(v))
+            + " |"
+        )
     (ROOT / "reports" / "p1_at_table1.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

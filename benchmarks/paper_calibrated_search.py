@@ -86,6 +86,7 @@ def search(names, start, log, max_evals=150, rec_low=10.2, per_run_weight=0.0, p
     box = {**BOX, "p1": (p1_low, BOX["p1"][1], True)}
     claims, best = paper_claims(), {"objective": math.inf}
     with open(log, "a") as fh:
+
         def f(u):
             rec = evaluate({n: _from_unit(n, ui, box) for n, ui in zip(names, u)}, claims)
             rec["objective"] = objective(rec, rec_low, per_run_weight)
@@ -98,8 +99,13 @@ def search(names, start, log, max_evals=150, rec_low=10.2, per_run_weight=0.0, p
 
         u0 = np.array([_to_unit(n, v, box) for n, v in zip(names, start)])
         simplex = [u0] + [u0 + np.eye(len(u0))[i] * (0.06 if u0[i] < 0.9 else -0.06) for i in range(len(u0))]
-        minimize(f, u0, method="Nelder-Mead", bounds=[(0, 1)] * len(u0),
-                 options=dict(maxfev=max_evals, initial_simplex=np.array(simplex), xatol=1e-3, fatol=1e-3))
+        minimize(
+            f,
+            u0,
+            method="Nelder-Mead",
+            bounds=[(0, 1)] * len(u0),
+            options=dict(maxfev=max_evals, initial_simplex=np.array(simplex), xatol=1e-3, fatol=1e-3),
+        )
     return best
 
 
@@ -113,8 +119,15 @@ def main():
     ap.add_argument("--per-run-weight", type=float, default=0.0)
     ap.add_argument("--p1-low", type=float, default=20.0)
     a = ap.parse_args()
-    best = search(a.names.split(","), [float(v) for v in a.start.split(",")], a.log, a.max_evals, a.rec_low,
-                  a.per_run_weight, a.p1_low)
+    best = search(
+        a.names.split(","),
+        [float(v) for v in a.start.split(",")],
+        a.log,
+        a.max_evals,
+        a.rec_low,
+        a.per_run_weight,
+        a.p1_low,
+    )
     print(json.dumps(best, default=float))
 
 

@@ -33,8 +33,11 @@ def quantities(values):
     load = constant_rate(velocity=5.0, normal_stress=8.0, duration=200.0)
     run = protocols.simulate_run(None, load, 0.01, values)
     s = measures.plastic_rate_stats(run)
-    out = {"peak_rate_ratio": s["peak_ratio"], "min_rate_ratio": s["min_ratio"],
-           "fraction_above_tenth": s["fraction_above_tenth"]}
+    out = {
+        "peak_rate_ratio": s["peak_ratio"],
+        "min_rate_ratio": s["min_ratio"],
+        "fraction_above_tenth": s["fraction_above_tenth"],
+    }
     if len(run.catalogue) >= 2:
         a, b = measures.loading_slopes(run)
         out["slope_ratio"] = b / a
@@ -64,8 +67,10 @@ def main():
     with gzip.open(OUT, "wt", encoding="utf-8") as fh:
         for r in rows:
             fh.write(json.dumps(r) + "\n")
-    print(f"{len(rows)} sets in {time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU -> "
-          f"{OUT.relative_to(ROOT)}; calibrated on {sorted(claims.calibrated_on(protocols.CALIBRATED))}")
+    print(
+        f"{len(rows)} sets in {time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU -> "
+        f"{OUT.relative_to(ROOT)}; calibrated on {sorted(claims.calibrated_on(protocols.CALIBRATED))}"
+    )
 
 
 if __name__ == "__main__":

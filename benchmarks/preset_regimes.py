@@ -56,14 +56,18 @@ def fig6_fig8(preset, overrides, r_at_8):
         st = measures.late_stats(run)
         dchi[p], rec[p] = st["chi_drop"], st["recurrence"]
     vals = np.array(list(dchi.values()))
-    spread = float((vals.max() - vals.min()) / vals.mean()) if np.all(np.isfinite(vals)) and vals.mean() > 0 else math.nan
+    spread = (
+        float((vals.max() - vals.min()) / vals.mean()) if np.all(np.isfinite(vals)) and vals.mean() > 0 else math.nan
+    )
     slope = recurrence_slope(list(rec), list(rec.values()))
     return spread, float(slope), rec
 
 
 def regime_map(preset, jobs):
-    axes = {"normal_stress": [1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0],
-            "velocity": [2.0, 3.0, 4.0, 5.0, 5.81, 6.5, 8.0, 12.0, 20.0]}
+    axes = {
+        "normal_stress": [1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0],
+        "velocity": [2.0, 3.0, 4.0, 5.0, 5.81, 6.5, 8.0, 12.0, 20.0],
+    }
     table = sweep.run(sweep.grid(axes, preset=preset, duration=200.0), jobs=jobs, progress=False)
     ax = plot.regime_map(table, "normal_stress", "velocity", log_y=True, title=f"STZ regimes, {preset} (200 s)")
     ax.plot([8.0], [5.0], "*", color="k", ms=12, label="the paper's operating point")
@@ -87,10 +91,17 @@ def main():
         for name, factor in [("", 1.0)] + [(n, f) for n in CHANGES for f in FACTORS]:
             ov = {name: getattr(load_params(args.preset), name) * factor} if name else {}
             spread, slope, rec = fig6_fig8(args.preset, ov, r_at_8)
-            rows.append({"r": label, "change": f"{name} x{factor:g}" if name else "none",
-                         "chi_spread": spread, "recurrence_slope": slope,
-                         "recurrence_4": rec[4.0], "recurrence_8": rec[8.0],
-                         "both": bool(spread < 0.2 and slope < 0)})
+            rows.append(
+                {
+                    "r": label,
+                    "change": f"{name} x{factor:g}" if name else "none",
+                    "chi_spread": spread,
+                    "recurrence_slope": slope,
+                    "recurrence_4": rec[4.0],
+                    "recurrence_8": rec[8.0],
+                    "both": bool(spread < 0.2 and slope < 0),
+                }
+            )
     doc["tradeoff"] = rows
     doc["wall_s"], doc["cpu_s"] = time.perf_counter() - t0, time.process_time() - c0
     (ROOT / "reports" / "preset_regimes.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
@@ -100,26 +111,51 @@ def main():
 
 def write_md(preset, doc, table):
     e = doc["eq10"]
-    lines = [f"# What `{preset}` is: eq (10) time scales, regimes, the Figs 6/8 trade-off\n",
-             (f"Made by `python benchmarks/preset_regimes.py` ({doc['wall_s']:.0f} s wall, {doc['cpu_s']:.0f} s CPU on the "
-             "shared 2-core machine).\n"), "## Eq (10) at 8 MPa\n",
-             "| preset | τf = r0 √p [s] | ξ0 = p1/p | (1/τf) / imposed rate |", "|---|---|---|---|"]
+    lines = [
+        f"# What `{preset}` is: eq (10) time scales, regimes, the Figs 6/8 trade-off\n",
+        (
+            f"Made by `python benchmarks/preset_regimes.py` ({doc['wall_s']:.0f} s wall, {doc['cpu_s']:.0f} s CPU on the "
+            "shared 2-core machine).\n"
+        ),
+        "## Eq (10) at 8 MPa\n",
+        "| preset | τf = r0 √p [s] | ξ0 = p1/p | (1/τf) / imposed rate |",
+        "|---|---|---|---|",
+    ]
     lines += [f"| {n} | {v['tau_f_s']:.3g} | {v['xi0']:.3g} | {v['onset_over_imposed']:.3g} |" for n, v in e.items()]
     op = doc["operating_point"]
-    lines += ["", "## Regime map (σn × v)\n", "![regime map](preset_regimes.png)\n",
-              (f"At 8 MPa, 5 µm/s: regime {op['regime']}, k/k_c = {op['k_over_kc']:.3g} (1 = the linear stability "
-              "boundary; below 1 unstable).\n"),
-              "| σn [MPa] | v [µm/s] | regime | events | recurrence [s] | k/k_c |", "|---|---|---|---|---|---|"]
-    lines += [f"| {r.normal_stress:g} | {r.velocity:g} | {r.regime} | {r.n_events} | {r.recurrence:.3g} | {r.k_over_kc:.3g} |"
-              for _, r in table.iterrows()]
-    lines += ["", "## Figs 6 and 8: Δχ spread (claim < 0.2) against the recurrence trend (claim: slope < 0)\n",
-              "| r | change | Δχ spread | recurrence slope [s/MPa] | recurrence 4 / 8 MPa [s] | both claims |",
-              "|---|---|---|---|---|---|"]
-    lines += [f"| {r['r']} | {r['change']} | {r['chi_spread']:.3g} | {r['recurrence_slope']:.3g} | "
-              f"{r['recurrence_4']:.3g} / {r['recurrence_8']:.3g} | {'yes' if r['both'] else 'no'} |" for r in doc["tradeoff"]]
+    lines += [
+        "",
+        "## Regime map (σn × v)\n",
+        "![regime map](preset_regimes.png)\n",
+        (
+            f"At 8 MPa, 5 µm/s: regime {op['regime']}, k/k_c = {op['k_over_kc']:.3g} (1 = the linear stability "
+            "boundary; below 1 unstable).\n"
+        ),
+        "| σn [MPa] | v [µm/s] | regime | events | recurrence [s] | k/k_c |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {r.normal_stress:g} | {r.velocity:g} | {r.regime} | {r.n_events} | {r.recurrence:.3g} | {r.k_over_kc:.3g} |"
+        for _, r in table.iterrows()
+    ]
+    lines += [
+        "",
+        "## Figs 6 and 8: Δχ spread (claim < 0.2) against the recurrence trend (claim: slope < 0)\n",
+        "| r | change | Δχ spread | recurrence slope [s/MPa] | recurrence 4 / 8 MPa [s] | both claims |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {r['r']} | {r['change']} | {r['chi_spread']:.3g} | {r['recurrence_slope']:.3g} | "
+        f"{r['recurrence_4']:.3g} / {r['recurrence_8']:.3g} | {'yes' if r['both'] else 'no'} |"
+        for r in doc["tradeoff"]
+    ]
     n_both = sum(r["both"] for r in doc["tradeoff"])
-    lines += ["", "nan: no stick-slip (or fewer than 2 late events) at one of 4-8 MPa, so neither claim holds there.",
-              "", f"Sets meeting both claims: {n_both} of {len(doc['tradeoff'])}."]
+    lines += [
+        "",
+        "nan: no stick-slip (or fewer than 2 late events) at one of 4-8 MPa, so neither claim holds there.",
+        "",
+        f"Sets meeting both claims: {n_both} of {len(doc['tradeoff'])}.",
+    ]
     (ROOT / "reports" / "preset_regimes.md").write_text("\n".join(lines) + "\n")
 
 

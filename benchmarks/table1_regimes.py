@@ -14,8 +14,8 @@ import time
 import numpy as np
 
 from stzlab import loading as L
-from stzlab.model.params import load_params
 from stzlab.integrate import simulate
+from stzlab.model.params import load_params
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -28,12 +28,16 @@ def event_stats(res):
     drops, thick = [], []
     for on, end in zip(ev.t_onset, ev.t_end):
         i0, i1 = np.searchsorted(tb.time, [on, end])
-        w = tb.iloc[max(i0 - 2, 0): i1 + 3]
+        w = tb.iloc[max(i0 - 2, 0) : i1 + 3]
         drops.append(w.shear_stress.max() - w.shear_stress.min())
         thick.append(w.layer_thickness.max() - w.layer_thickness.min())
     rec = np.diff(ev.t_onset)
-    return dict(n_events=len(ev), recurrence=float(rec[1:].mean()) if len(rec) > 1 else (float(rec[0]) if len(rec) else None),
-                stress_drop=float(np.mean(drops[1:] or drops)), thickness_drop=float(np.mean(thick[1:] or thick)))
+    return dict(
+        n_events=len(ev),
+        recurrence=float(rec[1:].mean()) if len(rec) > 1 else (float(rec[0]) if len(rec) else None),
+        stress_drop=float(np.mean(drops[1:] or drops)),
+        thickness_drop=float(np.mean(thick[1:] or thick)),
+    )
 
 
 def main():
@@ -47,22 +51,40 @@ def main():
         for p_mpa in (2, 4, 6, 8):
             params = load_params(preset, over)
             t0 = time.perf_counter()
-            res = simulate(params, L.constant_rate(velocity=5.0, normal_stress=p_mpa, duration=args.duration), dt=2e-3, method=args.method)
-            row = dict(preset=preset, r=params.r, r0=params.r0, p_MPa=p_mpa, ok=res.ok, wall_s=time.perf_counter() - t0,
-                       mu_end=float(res.y[-1, 0]), chi_end=float(res.y[-1, 1]), **event_stats(res))
+            res = simulate(
+                params,
+                L.constant_rate(velocity=5.0, normal_stress=p_mpa, duration=args.duration),
+                dt=2e-3,
+                method=args.method,
+            )
+            row = dict(
+                preset=preset,
+                r=params.r,
+                r0=params.r0,
+                p_MPa=p_mpa,
+                ok=res.ok,
+                wall_s=time.perf_counter() - t0,
+                mu_end=float(res.y[-1, 0]),
+                chi_end=float(res.y[-1, 1]),
+                **event_stats(res),
+            )
             rows.append(row)
             print(row, flush=True)
     (ROOT / "reports").mkdir(exist_ok=True)
     (ROOT / "reports" / "table1_regimes.json").write_text(json.dumps(rows, indent=1))
     fmt = lambda v: "–" if v is None else f"{v:.4g}"
-    lines = [f"# Regimes of Table 1 as printed (r = 0, 1, 10) and of r0 x10 (r = 1)\n",
-             f"{args.duration:g} s at 5 µm/s (gdot = 1e-2 /s), method {args.method}; events are model-native "
-             "(gdot_pl crossing the imposed rate with a peak above 2x). Recurrence, drops: means over events after the first.\n",
-             "| preset | r | p [MPa] | events | recurrence [s] | stress drop [MPa] | thickness drop [µm] | mu at end | chi at end |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "# Regimes of Table 1 as printed (r = 0, 1, 10) and of r0 x10 (r = 1)\n",
+        f"{args.duration:g} s at 5 µm/s (gdot = 1e-2 /s), method {args.method}; events are model-native "
+        "(gdot_pl crossing the imposed rate with a peak above 2x). Recurrence, drops: means over events after the first.\n",
+        "| preset | r | p [MPa] | events | recurrence [s] | stress drop [MPa] | thickness drop [µm] | mu at end | chi at end |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        lines.append(f"| {r['preset']} | {r['r']:g} | {r['p_MPa']} | {r['n_events']} | {fmt(r['recurrence'])} | "
-                     f"{fmt(r['stress_drop'])} | {fmt(r['thickness_drop'])} | {r['mu_end']:.5f} | {r['chi_end']:.5f} |")
+        lines.append(
+            f"| {r['preset']} | {r['r']:g} | {r['p_MPa']} | {r['n_events']} | {fmt(r['recurrence'])} | "
+            f"{fmt(r['stress_drop'])} | {fmt(r['thickness_drop'])} | {r['mu_end']:.5f} | {r['chi_end']:.5f} |"
+        )
     (ROOT / "reports" / "table1_regimes.md").write_text("\n".join(lines) + "\n")
 
 

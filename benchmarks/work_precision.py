@@ -28,8 +28,8 @@ import time
 import numpy as np
 
 from stzlab import loading as L
-from stzlab.model.params import load_params
 from stzlab.integrate import simulate
+from stzlab.model.params import load_params
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "reports"
@@ -66,13 +66,29 @@ def compile_and_cli_times():
     out = {}
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        code = ("import time;t=time.perf_counter();from stzlab.integrate import simulate;from stzlab.model.params import load_params;"
-                "from stzlab.loading import constant_rate as c;simulate(load_params('table1-r0x10'),c(velocity=5.0,normal_stress=8.0,duration=1.0),method='radau5');"
-                "print(time.perf_counter()-t)")
-        out["first_call_empty_cache_s"] = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
+        code = (
+            "import time;t=time.perf_counter();from stzlab.integrate import simulate;from stzlab.model.params import load_params;"
+            "from stzlab.loading import constant_rate as c;simulate(load_params('table1-r0x10'),c(velocity=5.0,normal_stress=8.0,duration=1.0),method='radau5');"
+            "print(time.perf_counter()-t)"
+        )
+        out["first_call_empty_cache_s"] = float(
+            subprocess.check_output([sys.executable, "-c", code], env=env, text=True)
+        )
         out["first_call_cached_s"] = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
-        cli = [sys.executable, "-m", "stzlab", "simulate", "--params", "table1-r0x10", "--duration", "100",
-               "--method", "radau5", "--out", os.path.join(cache, "sim.csv")]
+        cli = [
+            sys.executable,
+            "-m",
+            "stzlab",
+            "simulate",
+            "--params",
+            "table1-r0x10",
+            "--duration",
+            "100",
+            "--method",
+            "radau5",
+            "--out",
+            os.path.join(cache, "sim.csv"),
+        ]
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         cli[-1] = os.path.join(cache, "sim.csv")
@@ -89,13 +105,25 @@ def cycle_cost(repeats):
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            res = simulate(load_params("table1-r0x10"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=duration), method="radau5",
-                           t_eval=[duration])
+            res = simulate(
+                load_params("table1-r0x10"),
+                L.constant_rate(velocity=5.0, normal_stress=8.0, duration=duration),
+                method="radau5",
+                t_eval=[duration],
+            )
             times.append(time.perf_counter() - t0)
         n_ev = len(res.events)
         med = statistics.median(times)
-        rows.append(dict(duration=duration, events=n_ev, median_s=med, per_cycle_s=med / n_ev if n_ev else None,
-                         steps=res.stats["nsteps"], steps_per_cycle=res.stats["nsteps"] / n_ev if n_ev else None))
+        rows.append(
+            dict(
+                duration=duration,
+                events=n_ev,
+                median_s=med,
+                per_cycle_s=med / n_ev if n_ev else None,
+                steps=res.stats["nsteps"],
+                steps_per_cycle=res.stats["nsteps"] / n_ev if n_ev else None,
+            )
+        )
     return rows
 
 
@@ -108,7 +136,9 @@ def main():
     rtols = (1e-4, 1e-6, 1e-8) if args.quick else RTOLS
     repeats = 1 if args.quick else args.repeats
     REPORTS.mkdir(exist_ok=True)
-    simulate(load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0), method="radau5")  # load/compile once
+    simulate(
+        load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0), method="radau5"
+    )  # load/compile once
     rows, refs = [], {}
     rows_log = REPORTS / "work_precision_rows.jsonl"
     done = {}
@@ -118,12 +148,15 @@ def main():
             done[(r["case"], r["method"], r["rtol"])] = r
     elif rows_log.exists():
         rows_log.unlink()
-    for case, (preset, load) in CASES.items():
+    for case, (_preset, load) in CASES.items():
         grid = np.round(np.arange(0, load.duration + 1e-9, 0.01), 10)
         ref, _ = run(case, "radau5", 1e-12, grid)
         ref_scipy, t_ref_scipy = run(case, "Radau", 1e-12, grid)
-        refs[case] = dict(events=len(ref.events), **{f"radau5_vs_Radau_{k}": v for k, v in errors(ref_scipy, ref).items()},
-                          scipy_ref_wall_s=t_ref_scipy)
+        refs[case] = dict(
+            events=len(ref.events),
+            **{f"radau5_vs_Radau_{k}": v for k, v in errors(ref_scipy, ref).items()},
+            scipy_ref_wall_s=t_ref_scipy,
+        )
         print(case, refs[case], flush=True)
         for method in METHODS:
             for rtol in rtols:
@@ -138,9 +171,19 @@ def main():
                 for _ in range(n_rep - 1):
                     res, wall = run(case, method, rtol, grid)
                     times.append(wall)
-                row = dict(case=case, method=method, rtol=rtol, repeats=n_rep, median_s=statistics.median(times),
-                           ok=res.ok, steps=res.stats["nsteps"], nfev=res.stats["nfev"], events=len(res.events),
-                           physics_ok=bool(res.ok and len(res.events) == len(ref.events)), **errors(res, ref))
+                row = dict(
+                    case=case,
+                    method=method,
+                    rtol=rtol,
+                    repeats=n_rep,
+                    median_s=statistics.median(times),
+                    ok=res.ok,
+                    steps=res.stats["nsteps"],
+                    nfev=res.stats["nfev"],
+                    events=len(res.events),
+                    physics_ok=bool(res.ok and len(res.events) == len(ref.events)),
+                    **errors(res, ref),
+                )
                 rows.append(row)
                 with open(rows_log, "a") as fh:
                     fh.write(json.dumps(row) + "\n")
@@ -158,28 +201,42 @@ def meets(row):
 
 def write_markdown(rep):
     rows = rep["rows"]
-    lines = ["# Work-precision report\n",
-             ("Generated by `python benchmarks/work_precision.py` (numbers from one run, side by side, unless "
-              "marked *). The solvers a user who wants speed would pick (CVODE, LSODA, scipy Radau with a numba "
-              "RHS) are compared at matched error in the last section, *Peers at matched error*.\n"),
-             "Error columns are against the reference (radau5 at rtol 1e-12) on a uniform 0.01 s grid; "
-             "`median s` is the median wall time of `repeats` runs (JIT compilation excluded, see below): "
-             "radau5 always 5; the scipy methods 5 when one run takes < 2 s, 3 when < 10 s, else 1, to keep the "
-             "benchmark within half an hour on 2 cores.\n"]
+    lines = [
+        "# Work-precision report\n",
+        (
+            "Generated by `python benchmarks/work_precision.py` (numbers from one run, side by side, unless "
+            "marked *). The solvers a user who wants speed would pick (CVODE, LSODA, scipy Radau with a numba "
+            "RHS) are compared at matched error in the last section, *Peers at matched error*.\n"
+        ),
+        "Error columns are against the reference (radau5 at rtol 1e-12) on a uniform 0.01 s grid; "
+        "`median s` is the median wall time of `repeats` runs (JIT compilation excluded, see below): "
+        "radau5 always 5; the scipy methods 5 when one run takes < 2 s, 3 when < 10 s, else 1, to keep the "
+        "benchmark within half an hour on 2 cores.\n",
+    ]
     if any(r.get("reused") for r in rows):
-        lines.append("Rows marked * were kept from an earlier run (`--resume`); all others, the references and "
-                     "the sections below are from this run.\n")
+        lines.append(
+            "Rows marked * were kept from an earlier run (`--resume`); all others, the references and "
+            "the sections below are from this run.\n"
+        )
     for case, ref in rep["references"].items():
-        lines.append(f"- **{case}** reference: {ref['events']} events; radau5 1e-12 vs scipy Radau 1e-12: "
-                     f"max |Δmu| = {ref['radau5_vs_Radau_max_dmu']:.2e}, onset {ref['radau5_vs_Radau_onset_err']:.2e} s "
-                     f"(this is what the reference is good to).")
+        lines.append(
+            f"- **{case}** reference: {ref['events']} events; radau5 1e-12 vs scipy Radau 1e-12: "
+            f"max |Δmu| = {ref['radau5_vs_Radau_max_dmu']:.2e}, onset {ref['radau5_vs_Radau_onset_err']:.2e} s "
+            f"(this is what the reference is good to)."
+        )
     for case in rep["references"]:
-        lines += [f"\n## {case}\n", "| method | rtol | median s | steps | RHS evals | max abs Δmu | onset err [s] | "
-                  "recurrence err [s] | events | physics ok | meets target |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        lines += [
+            f"\n## {case}\n",
+            "| method | rtol | median s | steps | RHS evals | max abs Δmu | onset err [s] | "
+            "recurrence err [s] | events | physics ok | meets target |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
         for r in (r for r in rows if r["case"] == case):
-            lines.append(f"| {r['method']}{' *' if r.get('reused') else ''} | {r['rtol']:.0e} | {r['median_s']:.4f} | {r['steps']} | {r['nfev']} | "
-                         f"{r['max_dmu']:.2e} | {r['onset_err']:.2e} | {r['recurrence_err']:.2e} | {r['events']} | "
-                         f"{'yes' if r['physics_ok'] else 'NO'} | {'yes' if meets(r) else ''} |")
+            lines.append(
+                f"| {r['method']}{' *' if r.get('reused') else ''} | {r['rtol']:.0e} | {r['median_s']:.4f} | {r['steps']} | {r['nfev']} | "
+                f"{r['max_dmu']:.2e} | {r['onset_err']:.2e} | {r['recurrence_err']:.2e} | {r['events']} | "
+                f"{'yes' if r['physics_ok'] else 'NO'} | {'yes' if meets(r) else ''} |"
+            )
     ss = [r for r in rows if r["case"] == "stick-slip"]
     best = {}
     for m in METHODS:
@@ -190,29 +247,43 @@ def write_markdown(rep):
     for m, r in best.items():
         lines.append(f"- {m}: cheapest setting meeting the target rtol {r['rtol']:.0e}, {r['median_s']:.4f} s")
     if "radau5" in best and "Radau" in best:
-        lines.append(f"- **radau5 is {best['Radau']['median_s'] / best['radau5']['median_s']:.0f}× faster than scipy Radau** "
-                     "at equal error (pure-Python RHS and analytic Jacobian for scipy).")
+        lines.append(
+            f"- **radau5 is {best['Radau']['median_s'] / best['radau5']['median_s']:.0f}× faster than scipy Radau** "
+            "at equal error (pure-Python RHS and analytic Jacobian for scipy)."
+        )
     lines.append("\n## Where the physics is wrong\n")
     for case in rep["references"]:
         for m in METHODS:
             bad = [r for r in rows if r["case"] == case and r["method"] == m and not r["physics_ok"]]
             if bad:
-                lines.append(f"- {case}, {m}: " + ", ".join(
-                    f"rtol {r['rtol']:.0e} ({'failed: work budget' if not r['ok'] else str(r['events']) + ' events'})"
-                    for r in bad))
-    lines.append("\nEvery method invents stick-slip (or misses it) at loose tolerances; radau5 is right from "
-                 "rtol 1e-5 down on both cases, and stzlab warns when a run asks for rtol > 1e-5. A `failed` row "
-                 "hit the work budget (2e6 RHS evaluations) and is reported as a failure, not as a result.")
+                lines.append(
+                    f"- {case}, {m}: "
+                    + ", ".join(
+                        f"rtol {r['rtol']:.0e} ({'failed: work budget' if not r['ok'] else str(r['events']) + ' events'})"
+                        for r in bad
+                    )
+                )
+    lines.append(
+        "\nEvery method invents stick-slip (or misses it) at loose tolerances; radau5 is right from "
+        "rtol 1e-5 down on both cases, and stzlab warns when a run asks for rtol > 1e-5. A `failed` row "
+        "hit the work budget (2e6 RHS evaluations) and is reported as a failure, not as a result."
+    )
     lines.append("\n## Cost per stick-slip cycle (radau5, default rtol)\n")
     lines.append("| duration [s] | events | median s | s per cycle | steps per cycle |\n|---|---|---|---|---|")
     for c in rep["cycle_cost"]:
-        lines.append(f"| {c['duration']:g} | {c['events']} | {c['median_s']:.4f} | "
-                     f"{(c['per_cycle_s'] or float('nan')):.5f} | {(c['steps_per_cycle'] or float('nan')):.0f} |")
+        lines.append(
+            f"| {c['duration']:g} | {c['events']} | {c['median_s']:.4f} | "
+            f"{(c['per_cycle_s'] or float('nan')):.5f} | {(c['steps_per_cycle'] or float('nan')):.0f} |"
+        )
     lines.append("\n## Compilation and CLI\n")
-    lines.append(f"- first call with an empty numba cache (JIT compile): {rep['first_call_empty_cache_s']:.1f} s; "
-                 f"with the on-disk cache: {rep['first_call_cached_s']:.2f} s")
-    lines.append(f"- `stzlab simulate --params table1-r0x10 --duration 100 --method radau5`: cold {rep['cli_cold_s']:.1f} s, "
-                 f"warm {rep['cli_warm_s']:.2f} s")
+    lines.append(
+        f"- first call with an empty numba cache (JIT compile): {rep['first_call_empty_cache_s']:.1f} s; "
+        f"with the on-disk cache: {rep['first_call_cached_s']:.2f} s"
+    )
+    lines.append(
+        f"- `stzlab simulate --params table1-r0x10 --duration 100 --method radau5`: cold {rep['cli_cold_s']:.1f} s, "
+        f"warm {rep['cli_warm_s']:.2f} s"
+    )
     lines.append("\n![work-precision](work_precision.png)\n")
     md = REPORTS / "work_precision.md"
     # keep the peers section benchmarks/work_precision_peers.py writes at the end

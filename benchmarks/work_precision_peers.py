@@ -45,14 +45,16 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "reports"
 DT = 0.01
 RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
-SLOW_RTOLS = (1e-4, 1e-6, 1e-8)          # scipy Radau (Python step loop): fewer points
-LEVELS = (1e-3, 1e-5)                    # matched error levels, max |Δmu|
+SLOW_RTOLS = (1e-4, 1e-6, 1e-8)  # scipy Radau (Python step loop): fewer points
+LEVELS = (1e-3, 1e-5)  # matched error levels, max |Δmu|
 CASES = {
     "stick-slip": ("table1-r0x10", L.constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0)),
     "velocity step": ("table1", L.velocity_steps(velocities=(5.0, 50.0), durations=(60.0, 60.0), normal_stress=8.0)),
     "hold": ("table1", L.slide_hold_slide(velocity=5.0, slide=30.0, holds=(100.0,), normal_stress=8.0)),
-    "stress step (hard)": ("table1-r0x10", L.normal_stress_steps(normal_stresses=(8.0, 12.0), durations=(60.0, 60.0),
-                                                               velocity=5.0)),
+    "stress step (hard)": (
+        "table1-r0x10",
+        L.normal_stress_steps(normal_stresses=(8.0, 12.0), durations=(60.0, 60.0), velocity=5.0),
+    ),
 }
 LSODA_SPL = 1e-6  # m: LSODA's unit of s_pl (its one atol then suits all three components)
 MARKER = "<!-- peers: written by benchmarks/work_precision_peers.py -->"
@@ -89,8 +91,15 @@ def _segments(case):
     out, bounds, p_prev = [], load.boundaries, None
     for i, seg in enumerate(load.segments):
         move = p_prev if p_prev is not None and seg.normal_stress_si != p_prev else None
-        out.append((stz.pack(params, seg.normal_stress_si, seg.velocity_si), bounds[i], bounds[i + 1], move,
-                    seg.normal_stress_si))
+        out.append(
+            (
+                stz.pack(params, seg.normal_stress_si, seg.velocity_si),
+                bounds[i],
+                bounds[i + 1],
+                move,
+                seg.normal_stress_si,
+            )
+        )
         p_prev = seg.normal_stress_si
     return params, load, out
 
@@ -127,8 +136,14 @@ def run_cvode(case, rtol):
     from sksundae.cvode import CVODE
 
     def step(th, t_out, y0):
-        solver = CVODE(_rhs_into, userdata=(th,), jacfn=_jac_into, rtol=rtol, atol=rtol * stz.SPEC.atol_scale,
-                       max_num_steps=200_000)
+        solver = CVODE(
+            _rhs_into,
+            userdata=(th,),
+            jacfn=_jac_into,
+            rtol=rtol,
+            atol=rtol * stz.SPEC.atol_scale,
+            max_num_steps=200_000,
+        )
         r = solver.solve(t_out, y0)
         return np.asarray(r.y), bool(r.success) and len(r.t) == len(t_out)
 
@@ -138,8 +153,9 @@ def run_cvode(case, rtol):
 def _lsoda_rhs():
     from numba import carray, cfunc, types
 
-    sig = types.void(types.double, types.CPointer(types.double), types.CPointer(types.double),
-                     types.CPointer(types.double))
+    sig = types.void(
+        types.double, types.CPointer(types.double), types.CPointer(types.double), types.CPointer(types.double)
+    )
 
     @cfunc(sig, cache=True)
     def rhs(t, u_, du_, p_):
@@ -170,15 +186,27 @@ def run_scipy(case, rtol):
     from scipy.integrate import solve_ivp
 
     def step(th, t_out, y0):
-        sol = solve_ivp(lambda t, y: _rhs(t, y, th), (t_out[0], t_out[-1]), y0, method="Radau", t_eval=t_out,
-                        rtol=rtol, atol=rtol * stz.SPEC.atol_scale, jac=lambda t, y: _jac(t, y, th))
+        sol = solve_ivp(
+            lambda t, y: _rhs(t, y, th),
+            (t_out[0], t_out[-1]),
+            y0,
+            method="Radau",
+            t_eval=t_out,
+            rtol=rtol,
+            atol=rtol * stz.SPEC.atol_scale,
+            jac=lambda t, y: _jac(t, y, th),
+        )
         return sol.y.T, sol.success and sol.y.shape[1] == len(t_out)
 
     return _piecewise(case, step)
 
 
-PEERS = {"radau5": (run_radau5, None), "CVODE": (run_cvode, "sksundae"), "LSODA": (run_lsoda, "numbalsoda"),
-         "scipy Radau (numba RHS)": (run_scipy, "scipy")}
+PEERS = {
+    "radau5": (run_radau5, None),
+    "CVODE": (run_cvode, "sksundae"),
+    "LSODA": (run_lsoda, "numbalsoda"),
+    "scipy Radau (numba RHS)": (run_scipy, "scipy"),
+}
 
 
 def onsets(case, y):
@@ -210,16 +238,27 @@ def measure(case, method, rtol, repeats, ref_y, ref_on):
         cpus.append(time.process_time() - c0)
         if y is None or cpus[-1] > 2.0:
             break
-    row = {"case": case, "method": method, "rtol": rtol, "wall_s": statistics.median(walls),
-           "cpu_s": statistics.median(cpus), "repeats": len(walls), "ok": y is not None}
+    row = {
+        "case": case,
+        "method": method,
+        "rtol": rtol,
+        "wall_s": statistics.median(walls),
+        "cpu_s": statistics.median(cpus),
+        "repeats": len(walls),
+        "ok": y is not None,
+    }
     if y is None or not np.all(np.isfinite(y)):
         row.update(ok=False, max_dmu=math.nan, events=-1, onset_err=math.nan, misplaced=True)
         return row
     on = onsets(case, y)
     n = min(len(on), len(ref_on))
     err = float(np.max(np.abs(on[:n] - ref_on[:n]))) if n else 0.0
-    row.update(max_dmu=float(np.max(np.abs(y[:, 0] - ref_y[:, 0]))), events=len(on), onset_err=err,
-               misplaced=bool(len(on) != len(ref_on) or err > 0.1))
+    row.update(
+        max_dmu=float(np.max(np.abs(y[:, 0] - ref_y[:, 0]))),
+        events=len(on),
+        onset_err=err,
+        misplaced=bool(len(on) != len(ref_on) or err > 0.1),
+    )
     return row
 
 
@@ -265,10 +304,13 @@ def main():
         ref_y = run_radau5(case, 1e-12)
         check = run_cvode(case, 1e-12) if "CVODE" in methods else None
         ref_on = onsets(case, ref_y)
-        refs[case] = {"events": len(ref_on), "radau5_vs_cvode_max_dmu":
-                      float(np.max(np.abs(ref_y[:, 0] - check[:, 0]))) if check is not None else None,
-                      "radau5_vs_cvode_onset": float(np.max(np.abs(ref_on - onsets(case, check))))
-                      if check is not None and len(onsets(case, check)) == len(ref_on) and len(ref_on) else None}
+        refs[case] = {
+            "events": len(ref_on),
+            "radau5_vs_cvode_max_dmu": float(np.max(np.abs(ref_y[:, 0] - check[:, 0]))) if check is not None else None,
+            "radau5_vs_cvode_onset": float(np.max(np.abs(ref_on - onsets(case, check))))
+            if check is not None and len(onsets(case, check)) == len(ref_on) and len(ref_on)
+            else None,
+        }
         print(case, refs[case], flush=True)
         for rtol in rtols:
             for m in methods:
@@ -282,8 +324,10 @@ def main():
 
 
 def ratio_table(out, cases):
-    lines = ["| case | error level (max abs Δmu) | method | rtol | CPU s | wall s | CPU ratio to radau5 |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| case | error level (max abs Δmu) | method | rtol | CPU s | wall s | CPU ratio to radau5 |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for case in cases:
         for level in out["levels"]:
             best = matched(out["rows"], case, level)
@@ -294,32 +338,49 @@ def ratio_table(out, cases):
                     lines.append(f"| {case} | {level:.0e} | {m} | — | — | — | no run reaches it |")
                     continue
                 ratio = f"{r['cpu_s'] / base['cpu_s']:.1f}×" if base else "—"
-                lines.append(f"| {case} | {level:.0e} | {m} | {r['rtol']:.0e} | {r['cpu_s']:.4f} | "
-                             f"{r['wall_s']:.4f} | {ratio} |")
+                lines.append(
+                    f"| {case} | {level:.0e} | {m} | {r['rtol']:.0e} | {r['cpu_s']:.4f} | {r['wall_s']:.4f} | {ratio} |"
+                )
     return lines
 
 
 def write_md(out, cases):
-    lines = [MARKER, "## Peers at matched error", "",
-             ("Generated by `python benchmarks/work_precision_peers.py` (one run, side by side). Every solver "
-             "calls the project's compiled kernels (`stz.rhs`, `stz.jac`); see the script's docstring for the "
-             "cases, reference and event rule. CPU time is the median of the repeats (the machine was shared). "
-             "Each figure names the rtol of the run it comes from."), ""]
+    lines = [
+        MARKER,
+        "## Peers at matched error",
+        "",
+        (
+            "Generated by `python benchmarks/work_precision_peers.py` (one run, side by side). Every solver "
+            "calls the project's compiled kernels (`stz.rhs`, `stz.jac`); see the script's docstring for the "
+            "cases, reference and event rule. CPU time is the median of the repeats (the machine was shared). "
+            "Each figure names the rtol of the run it comes from."
+        ),
+        "",
+    ]
     for case, ref in out["references"].items():
         dmu, onset = ref["radau5_vs_cvode_max_dmu"], ref["radau5_vs_cvode_onset"]
-        agree = (f"CVODE at rtol 1e-12 agrees to max |Δmu| = {dmu:.1e}" if dmu is not None else "no CVODE check")
+        agree = f"CVODE at rtol 1e-12 agrees to max |Δmu| = {dmu:.1e}" if dmu is not None else "no CVODE check"
         agree += f", onsets to {onset:.1e} s" if onset is not None else ""
-        lines.append(f"- **{case}**: reference radau5 at rtol 1e-12, {ref['events']} events; {agree} "
-                     "(what the reference is good to).")
+        lines.append(
+            f"- **{case}**: reference radau5 at rtol 1e-12, {ref['events']} events; {agree} "
+            "(what the reference is good to)."
+        )
     for name, note in out["notes"].items():
         lines.append(f"- {name}: {note}")
     lines += ["", "### Matched error", ""] + ratio_table(out, cases)
-    lines += ["", "### Every run", "", ("| case | method | rtol | CPU s | wall s | max abs Δmu | events | "
-              "onset err [s] | misplaces events |"), "|---|---|---|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        "### Every run",
+        "",
+        ("| case | method | rtol | CPU s | wall s | max abs Δmu | events | onset err [s] | misplaces events |"),
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in out["rows"]:
-        lines.append(f"| {r['case']} | {r['method']} | {r['rtol']:.0e} | {r['cpu_s']:.4f} | {r['wall_s']:.4f} | "
-                     f"{r['max_dmu']:.2e} | {r['events']} | {r['onset_err']:.2e} | "
-                     f"{'**YES**' if r['misplaced'] else 'no'} |")
+        lines.append(
+            f"| {r['case']} | {r['method']} | {r['rtol']:.0e} | {r['cpu_s']:.4f} | {r['wall_s']:.4f} | "
+            f"{r['max_dmu']:.2e} | {r['events']} | {r['onset_err']:.2e} | "
+            f"{'**YES**' if r['misplaced'] else 'no'} |"
+        )
     text = "\n".join(lines) + "\n"
     (REPORTS / "work_precision_peers.md").write_text(text)
     main_md = REPORTS / "work_precision.md"

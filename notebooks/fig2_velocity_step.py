@@ -46,22 +46,40 @@ p = pressure or cfg["pressures"][0]
 run = paper.velocity_step(preset, p, cfg["velocities"], cfg["durations"], cfg["dt"], figure="fig2")
 steps = paper.velocity_step_measures(run, cfg["velocities"], cfg["durations"])
 mapping = paper.rsf_mapping(run, cfg["velocities"][0])
-print(f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; velocities {cfg['velocities']} µm/s for {cfg['durations']} s")
+print(
+    f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; velocities {cfg['velocities']} µm/s for {cfg['durations']} s"
+)
 print(paper.describe_ingredients("fig2"))
 print("STZ->RSF mapping:", mapping)
 display(steps)
 
 # %%
 strain = paper.shear_strain(run)
-note = (f"STZ→RSF at {cfg['velocities'][0]:g} µm/s (eqs 11-13, ρ = {run.params.rho:.2g}):\nA/p = {mapping['A']:.3g}\n"
-        f"B/p = {mapping['B']:.3g}\nL/h = {mapping['L']:.3g} (strain)")
-changes = {f"v → {v:g} µm/s": paper.shear_strain(run)[run.table.time.searchsorted(t)]
-           for v, t in zip(cfg["velocities"][1:], steps.t_step)}
-levels = {f"steady state at {v:g} µm/s": m for v, m in
-          dict(zip(list(steps.v_before) + list(steps.v_after), list(steps.mu_ss_before) + list(steps.mu_ss_after))).items()}
+note = (
+    f"STZ→RSF at {cfg['velocities'][0]:g} µm/s (eqs 11-13, ρ = {run.params.rho:.2g}):\nA/p = {mapping['A']:.3g}\n"
+    f"B/p = {mapping['B']:.3g}\nL/h = {mapping['L']:.3g} (strain)"
+)
+changes = {
+    f"v → {v:g} µm/s": paper.shear_strain(run)[run.table.time.searchsorted(t)]
+    for v, t in zip(cfg["velocities"][1:], steps.t_step)
+}
+levels = {
+    f"steady state at {v:g} µm/s": m
+    for v, m in dict(
+        zip(list(steps.v_before) + list(steps.v_after), list(steps.mu_ss_before) + list(steps.mu_ss_after))
+    ).items()
+}
 fig, axes = plot.subplots(1, 1, width=7.5, height=4.4)
-ax = plot.friction_strain(strain, run.table.mu, ax=axes[0][0], label=f"STZ model ({preset}, {p:g} MPa)",
-                          title="Fig. 2: velocity step", note=note, marks=changes, levels=levels)
+ax = plot.friction_strain(
+    strain,
+    run.table.mu,
+    ax=axes[0][0],
+    label=f"STZ model ({preset}, {p:g} MPa)",
+    title="Fig. 2: velocity step",
+    note=note,
+    marks=changes,
+    levels=levels,
+)
 ax.set_ylim(run.table.mu[strain > 0.5].min() - 0.005, run.table.mu[strain > 0.5].max() + 0.005)
 plot.save_to(fig, figures_dir, "fig2_velocity_step")
 
@@ -74,7 +92,16 @@ plot.save_to(fig, figures_dir, "fig2_velocity_step")
 # %%
 claims = paper.velocity_step_claims("2", run, steps, mapping)
 transient = paper.step_transient(run, steps.iloc[0])
-reproduce.show_claims(claims, "Fig. 2", {"direct_effect": steps.mu_direct.iloc[0] - steps.mu_before.iloc[0],
-                                          "mu_end": steps.mu_end.iloc[0], "rho": run.params.rho,
-                                          "A_eq11": mapping["A"], "B_eq12": mapping["B"], "L_eq13": mapping["L"],
-                                          **{f"{k}_measured": v for k, v in transient.items()}})
+reproduce.show_claims(
+    claims,
+    "Fig. 2",
+    {
+        "direct_effect": steps.mu_direct.iloc[0] - steps.mu_before.iloc[0],
+        "mu_end": steps.mu_end.iloc[0],
+        "rho": run.params.rho,
+        "A_eq11": mapping["A"],
+        "B_eq12": mapping["B"],
+        "L_eq13": mapping["L"],
+        **{f"{k}_measured": v for k, v in transient.items()},
+    },
+)

@@ -47,16 +47,23 @@ cfg = paper.settings("slide_hold_slide", quick, holds=holds, slide=slide)
 p = pressure or cfg["pressures"][0]
 run = paper.slide_hold(preset, p, cfg["holds"], cfg["slide"], velocity, cfg["dt"], figure="fig3")
 heal = paper.healing(run, cfg["holds"], cfg["slide"])
-print(f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; holds {cfg['holds']} s, slides {cfg['slide']:g} s at {velocity:g} µm/s")
+print(
+    f"stzlab {stzlab.__version__}; preset {preset}; p = {p:g} MPa; holds {cfg['holds']} s, slides {cfg['slide']:g} s at {velocity:g} µm/s"
+)
 print(paper.describe_ingredients("fig3"))
 display(heal)
 
 # %%
 t = run.table.time.to_numpy()
 fig, axes = plot.subplots(1, 2, width=6.0, height=4.2)
-ax = plot.friction_strain(t, run.table.mu, ax=axes[0][0], label=f"STZ model ({preset}, {p:g} MPa)",
-                          title="Fig. 3: slide-hold-slide",
-                          marks={f"hold {h:g} s": x for h, x in zip(heal.hold, heal.t_hold)})
+ax = plot.friction_strain(
+    t,
+    run.table.mu,
+    ax=axes[0][0],
+    label=f"STZ model ({preset}, {p:g} MPa)",
+    title="Fig. 3: slide-hold-slide",
+    marks={f"hold {h:g} s": x for h, x in zip(heal.hold, heal.t_hold)},
+)
 ax.set_xlabel("time [s]")
 late_mu = run.table.mu[t > cfg["slide"] / 2]
 ax.set_ylim(late_mu.min() - 0.01, late_mu.max() + 0.01)
@@ -84,4 +91,6 @@ claims = paper.slide_hold_claims("3", run, heal)
 values = {f"healing_{h:g}s": v for h, v in zip(heal.hold, heal.healing)}
 values.update({f"relaxation_{h:g}s": v for h, v in zip(heal.hold, heal.relaxation)})
 values.update({f"hold_dilation_{h:g}s_um": v for h, v in zip(heal.hold, heal.hold_dilation)})
-reproduce.show_claims(claims, "Fig. 3", {**values, "healing_per_decade": paper.healing_rate(heal), "rho": run.params.rho})
+reproduce.show_claims(
+    claims, "Fig. 3", {**values, "healing_per_decade": paper.healing_rate(heal), "rho": run.params.rho}
+)

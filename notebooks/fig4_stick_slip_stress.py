@@ -36,12 +36,16 @@ duration = None  # s; None: 200 s (quick: 100 s)
 velocity = 5.0  # load-point velocity [µm/s] (Section 4: 5 µm/s, shear rate 1e-2 1/s)
 
 # %%
-cfg = paper.settings('stick_slip', quick, pressures=pressures, duration=duration)
+cfg = paper.settings("stick_slip", quick, pressures=pressures, duration=duration)
 preset = paper.resolve_preset(preset)
-runs = {name: paper.stick_slip(name, cfg["pressures"], cfg["duration"], velocity, cfg["dt"], figure="fig4")
-        for name in dict.fromkeys([reference, preset])}
-print(f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
-      f"p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s")
+runs = {
+    name: paper.stick_slip(name, cfg["pressures"], cfg["duration"], velocity, cfg["dt"], figure="fig4")
+    for name in dict.fromkeys([reference, preset])
+}
+print(
+    f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
+    f"p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s"
+)
 print(paper.describe_ingredients(runs))
 print("event catalogue:", next(iter(runs[preset].values())).catalogue.attrs["source"])
 

@@ -57,20 +57,42 @@ print("experiment:", experiment or "none given: stated values shown as bands, no
 lc = paper.late(run.catalogue)
 record = paper.record_bands()  # PSU glass-bead record at 8 MPa: catalogued values (data/paper_claims.toml)
 fig, axes = plot.subplots(1, 4, width=4.6, height=3.8)
-plot.shear_stress_time(run, ax=axes[0][0], experiment=exp, shift=shift,
-                       exp_label=f"experiment {pathlib.Path(experiment).name}" if experiment else "")
-plot.event_values(lc.recurrence.to_numpy(), ax=axes[0][1], ylabel="recurrence interval [s]",
-                  title="Fig. 5: recurrence per event", band=paper.STATED["recurrence"],
-                  band_label="paper's stated experiments: 10–20 s (not data)", label=f"model ({preset})")
-plot.event_values(lc.thickness_drop.to_numpy(), ax=axes[0][2], ylabel="thickness drop [µm]",
-                  title="Fig. 5: thickness drop per event", band=paper.STATED["thickness_drop"],
-                  band_label="paper's stated ≈ 12 µm (±25 %, not data)", label=f"model ({preset})")
+plot.shear_stress_time(
+    run,
+    ax=axes[0][0],
+    experiment=exp,
+    shift=shift,
+    exp_label=f"experiment {pathlib.Path(experiment).name}" if experiment else "",
+)
+plot.event_values(
+    lc.recurrence.to_numpy(),
+    ax=axes[0][1],
+    ylabel="recurrence interval [s]",
+    title="Fig. 5: recurrence per event",
+    band=paper.STATED["recurrence"],
+    band_label="paper's stated experiments: 10–20 s (not data)",
+    label=f"model ({preset})",
+)
+plot.event_values(
+    lc.thickness_drop.to_numpy(),
+    ax=axes[0][2],
+    ylabel="thickness drop [µm]",
+    title="Fig. 5: thickness drop per event",
+    band=paper.STATED["thickness_drop"],
+    band_label="paper's stated ≈ 12 µm (±25 %, not data)",
+    label=f"model ({preset})",
+)
 lo, hi, v_record = record["stress_drop"]
 at_record = paper.stick_slip(preset, [pressure], cfg["duration"], v_record, cfg["dt"])[float(pressure)]  # full model
-plot.event_values(paper.late(at_record.catalogue).stress_drop.to_numpy(), ax=axes[0][3], ylabel="stress drop [MPa]",
-                  title="Fig. 5: stress drop per event", band=(lo, hi),
-                  band_label=f"PSU glass-bead record, 8 MPa, {v_record:g} µm/s: catalogued values, not data",
-                  label=f"model ({preset}, {v_record:g} µm/s, the record's)")
+plot.event_values(
+    paper.late(at_record.catalogue).stress_drop.to_numpy(),
+    ax=axes[0][3],
+    ylabel="stress drop [MPa]",
+    title="Fig. 5: stress drop per event",
+    band=(lo, hi),
+    band_label=f"PSU glass-bead record, 8 MPa, {v_record:g} µm/s: catalogued values, not data",
+    label=f"model ({preset}, {v_record:g} µm/s, the record's)",
+)
 if exp_cat is not None:
     le = paper.late(exp_cat)
     name = pathlib.Path(experiment).name
@@ -88,16 +110,34 @@ plot.save_to(fig, figures_dir, "fig5_model_vs_experiment")
 
 # %%
 st = paper.late_stats(run)
-claims = [*paper.recurrence_claim("5", preset, {pressure: st["recurrence"]}),
-          paper.thickness_claim("5", preset, {pressure: st["thickness_drop"]})]
+claims = [
+    *paper.recurrence_claim("5", preset, {pressure: st["recurrence"]}),
+    paper.thickness_claim("5", preset, {pressure: st["thickness_drop"]}),
+]
 claims += paper.record_claims("5", preset)  # the full model at the record's 8 MPa and 5.81 µm/s
 if exp_cat is not None:
     claims += paper.experiment_claims("5", run, exp_cat, str(experiment))
 lr = paper.late(at_record.catalogue)
 duration_s = float((lr.t_end - lr.t_onset).mean()) if len(lr) else float("nan")
-claims.append(paper.Claim("5", f"{preset}, {pressure:g} MPa, {v_record:g} µm/s", "slip duration (information: "
-                          "the record's catalogue gives none)", "–", f"mean slip duration {duration_s:.3g} s",
-                          paper.UNTESTED, False))
-reproduce.show_claims(claims, "Fig. 5", {"recurrence": st["recurrence"], "stress_drop": st["stress_drop"],
-                                          "thickness_drop": st["thickness_drop"], "slip_duration_record_v": duration_s,
-                                          "stress_drop_record_v": paper.late_stats(at_record)["stress_drop"]})
+claims.append(
+    paper.Claim(
+        "5",
+        f"{preset}, {pressure:g} MPa, {v_record:g} µm/s",
+        "slip duration (information: the record's catalogue gives none)",
+        "–",
+        f"mean slip duration {duration_s:.3g} s",
+        paper.UNTESTED,
+        False,
+    )
+)
+reproduce.show_claims(
+    claims,
+    "Fig. 5",
+    {
+        "recurrence": st["recurrence"],
+        "stress_drop": st["stress_drop"],
+        "thickness_drop": st["thickness_drop"],
+        "slip_duration_record_v": duration_s,
+        "stress_drop_record_v": paper.late_stats(at_record)["stress_drop"],
+    },
+)

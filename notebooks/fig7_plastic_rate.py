@@ -37,18 +37,27 @@ velocity = 5.0  # load-point velocity [µm/s]
 # %%
 cfg = paper.settings("single", quick, duration=duration)
 preset = paper.resolve_preset(preset)
-runs = {name: paper.stick_slip(name, [pressure], cfg["duration"], velocity, cfg["dt"], figure="fig7")[float(pressure)]
-        for name in dict.fromkeys([reference, preset])}
-print(f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
-      f"p = {pressure:g} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s")
+runs = {
+    name: paper.stick_slip(name, [pressure], cfg["duration"], velocity, cfg["dt"], figure="fig7")[float(pressure)]
+    for name in dict.fromkeys([reference, preset])
+}
+print(
+    f"stzlab {stzlab.__version__}; presets: {', '.join(runs)} (calibrated preset that ran: {preset}); "
+    f"p = {pressure:g} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s"
+)
 print(paper.describe_ingredients(runs))
 
 # %%
 fig, axes = plot.subplots(1, len(runs), width=6.0, height=4.0)
 for ax, (name, r) in zip(axes[0], runs.items()):
     plot.plastic_rate_time(r, ax=ax, title=f"Fig. 7: plastic shear rate, {name}")
-    ax.axhline(10 * r.imposed_rate, color="0.5", ls="-.", lw=1,
-               label=f"{paper.STATED['slip_rate_ratio']:g} × imposed rate (slip claim)")
+    ax.axhline(
+        10 * r.imposed_rate,
+        color="0.5",
+        ls="-.",
+        lw=1,
+        label=f"{paper.STATED['slip_rate_ratio']:g} × imposed rate (slip claim)",
+    )
     ax.legend(fontsize=8, loc="lower right")
 plot.save_to(fig, figures_dir, "fig7_plastic_rate")
 

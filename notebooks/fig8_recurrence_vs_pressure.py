@@ -47,30 +47,51 @@ points = paper.recurrence_points(runs)
 record = paper.record_bands()  # PSU glass-bead record at 8 MPa: catalogued values (data/paper_claims.toml)
 rec_lo, rec_hi, v_record = record["recurrence"]
 velocities = velocities or [4.0, 5.0, v_record, 6.5]
-by_v = {float(v): paper.late_stats(paper.stick_slip(preset, [8.0], cfg["duration"], v, cfg["dt"])[8.0])["recurrence"]
-        for v in velocities}  # full model, as the calibration runs it
+by_v = {
+    float(v): paper.late_stats(paper.stick_slip(preset, [8.0], cfg["duration"], v, cfg["dt"])[8.0])["recurrence"]
+    for v in velocities
+}  # full model, as the calibration runs it
 exps = {}
 for path in paper.as_paths(experiments):
     table = paper.read_experiment(path, recipe)
-    exps[f"experiment {pathlib.Path(path).name}"] = paper.experiment_recurrence(table, paper.experiment_catalogue(table)[0])
-print(f"stzlab {stzlab.__version__}; preset {preset}; p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s")
+    exps[f"experiment {pathlib.Path(path).name}"] = paper.experiment_recurrence(
+        table, paper.experiment_catalogue(table)[0]
+    )
+print(
+    f"stzlab {stzlab.__version__}; preset {preset}; p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s"
+)
 print(paper.describe_ingredients(runs))
 print("experiments:", list(exps) or "none given: stated range shown as a band, not data")
 
 # %%
 fig, axes = plot.subplots(1, 2, width=6.0, height=4.4)
-ax = plot.recurrence_pressure(points, ax=axes[0][0], experiments=exps,
-                              band=None if exps else paper.STATED["recurrence"])
-ax.errorbar([8.0], [(rec_lo + rec_hi) / 2], yerr=[[(rec_hi - rec_lo) / 2]], fmt="D", color="k", capsize=3,
-            label=f"PSU record, 8 MPa, {v_record:g} µm/s (catalogued)")
+ax = plot.recurrence_pressure(
+    points, ax=axes[0][0], experiments=exps, band=None if exps else paper.STATED["recurrence"]
+)
+ax.errorbar(
+    [8.0],
+    [(rec_lo + rec_hi) / 2],
+    yerr=[[(rec_hi - rec_lo) / 2]],
+    fmt="D",
+    color="k",
+    capsize=3,
+    label=f"PSU record, 8 MPa, {v_record:g} µm/s (catalogued)",
+)
 ax.legend(fontsize=8, loc="best")
 ax2 = axes[0][1]
 vs = sorted(by_v)
 ax2.plot(vs, [by_v[v] for v in vs], "s-", color="tab:red", label=f"model ({preset}), 8 MPa")
 ref = by_v.get(5.0, next(iter(by_v.values())))
 ax2.plot(vs, [ref * 5.0 / v for v in vs], "--", color="0.4", label="1/v through the 5 µm/s run")
-ax2.errorbar([v_record], [(rec_lo + rec_hi) / 2], yerr=[[(rec_hi - rec_lo) / 2]], fmt="D", color="k", capsize=3,
-             label="PSU record (catalogued)")
+ax2.errorbar(
+    [v_record],
+    [(rec_lo + rec_hi) / 2],
+    yerr=[[(rec_hi - rec_lo) / 2]],
+    fmt="D",
+    color="k",
+    capsize=3,
+    label="PSU record (catalogued)",
+)
 ax2.set_xlabel("load-point velocity v [µm/s]")
 ax2.set_ylabel("recurrence interval [s]")
 ax2.set_title("recurrence vs velocity at 8 MPa")
@@ -84,16 +105,26 @@ plot.save_to(fig, figures_dir, "fig8_recurrence_pressure")
 # and the verdict. Recurrence: interval between consecutive onsets, for events after the first.
 
 # %%
-claims = [*paper.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
-          paper.recurrence_slope_claim("8", preset, points), paper.velocity_dependence_claim("8", preset, by_v)]
+claims = [
+    *paper.recurrence_claim("8", preset, dict(zip(points.normal_stress, points["mean"]))),
+    paper.recurrence_slope_claim("8", preset, points),
+    paper.velocity_dependence_claim("8", preset, by_v),
+]
 for label, e in exps.items():
     for p, g in e.groupby("normal_stress"):
         m = points[points.normal_stress == p]
         if len(m):
             rel = abs(m["mean"].iloc[0] - g.recurrence.mean()) / g.recurrence.mean()
-            claims.append(paper.Claim("8", f"{preset} vs {label}", f"model recurrence agrees at {p:g} MPa",
-                                      "within 25 %", f"model {m['mean'].iloc[0]:.3g} s, experiment "
-                                      f"{g.recurrence.mean():.3g} s", paper.verdict(rel <= 0.25)))
+            claims.append(
+                paper.Claim(
+                    "8",
+                    f"{preset} vs {label}",
+                    f"model recurrence agrees at {p:g} MPa",
+                    "within 25 %",
+                    f"model {m['mean'].iloc[0]:.3g} s, experiment {g.recurrence.mean():.3g} s",
+                    paper.verdict(rel <= 0.25),
+                )
+            )
 values = {f"recurrence_{p:g}MPa": v for p, v in zip(points.normal_stress, points["mean"])}
 values.update({f"recurrence_8MPa_{v:g}um_s": r for v, r in by_v.items()})
 reproduce.show_claims(claims, "Fig. 8", values)

@@ -56,8 +56,11 @@ if status["windows"]:
 
 # %%
 all_fits = paper.p655_fit_table(data=data, recipe=recipe, quick=quick)
-print("every step, aging and slip laws, k fixed (1.6e-3 /µm) and fitted:" if all_fits is not None
-      else "quick mode: the table of every law and stiffness is built in full mode only")
+print(
+    "every step, aging and slip laws, k fixed (1.6e-3 /µm) and fitted:"
+    if all_fits is not None
+    else "quick mode: the table of every law and stiffness is built in full mode only"
+)
 display(all_fits)
 
 # %% [markdown]

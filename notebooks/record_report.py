@@ -82,12 +82,22 @@ if len(cat):
 steps = report.velocity_steps(table, max_steps=max_steps)
 fitted = [s for s in steps if s["result"] is not None]
 if not steps:
-    display(Markdown("No velocity step found in the record (constant load-point velocity, or no "
-                     "`lp_disp`/`mu` column): no RSF fit."))
+    display(
+        Markdown(
+            "No velocity step found in the record (constant load-point velocity, or no "
+            "`lp_disp`/`mu` column): no RSF fit."
+        )
+    )
 else:
-    rows = [{"step": s["label"], "t_step [s]": s["t_step"], "note": s["note"],
-             **({k: v["value"] for k, v in s["result"].params_json().items()} if s["result"] else {})}
-            for s in steps]
+    rows = [
+        {
+            "step": s["label"],
+            "t_step [s]": s["t_step"],
+            "note": s["note"],
+            **({k: v["value"] for k, v in s["result"].params_json().items()} if s["result"] else {}),
+        }
+        for s in steps
+    ]
     display(pd.DataFrame(rows))
 if fitted:
     curves = [s["result"].curves()[0] for s in fitted]
@@ -104,24 +114,39 @@ if not fit:
 elif report.fit_skip_reason(cat):
     display(Markdown(f"STZ fit skipped: {report.fit_skip_reason(cat)}."))
 else:
-    result = report.fit_stz_record(table, params=params, vary=vary.split(",") if vary else None, detector=detector,
-                                   objective=objective)
+    result = report.fit_stz_record(
+        table, params=params, vary=vary.split(",") if vary else None, detector=detector, objective=objective
+    )
     doubts = result.doubts(uncertainties=False)
     if doubts:
         display(Markdown("**Doubts about this fit:**\n" + "\n".join(f"- {d}" for d in doubts)))
     print(result.report())
     overlay = report.overlay_of(table, result)
-    fitted_text = ", ".join(f"{k} = {result.values[k]:.4g} ± {result.stderr[k] or float('nan'):.2g}"
-                            for k in result.json_names)
-    fig = plot.stz_fit_figure(overlay.record, overlay.model, overlay.record_events, overlay.model_events,
-                              overlay.bands, overlay.shift, title=f"STZ fit: {fitted_text}")
+    fitted_text = ", ".join(
+        f"{k} = {result.values[k]:.4g} ± {result.stderr[k] or float('nan'):.2g}" for k in result.json_names
+    )
+    fig = plot.stz_fit_figure(
+        overlay.record,
+        overlay.model,
+        overlay.record_events,
+        overlay.model_events,
+        overlay.bands,
+        overlay.shift,
+        title=f"STZ fit: {fitted_text}",
+    )
     plot.save_to(fig, figures_dir, "record_stz_fit")
     display(pd.DataFrame(overlay.statistics))
     from stzlab.plot.stz_checks import stz_checks_figure
 
     cycles = report.cycles_of(table, result, detector)
-    fig = stz_checks_figure(cycles.record, cycles.stderr, cycles.model, result.details.out_of_sample,
-                            cycles.fitted, title="STZ fit: stacked cycles and the best set out of sample")
+    fig = stz_checks_figure(
+        cycles.record,
+        cycles.stderr,
+        cycles.model,
+        result.details.out_of_sample,
+        cycles.fitted,
+        title="STZ fit: stacked cycles and the best set out of sample",
+    )
     plot.save_to(fig, figures_dir, "record_stz_checks")
     display(pd.DataFrame(result.details.out_of_sample))
 
@@ -142,5 +167,7 @@ if overlay is not None and len(overlay.record_events) >= 2:
 # %%
 doc = report.report_json(prov, summary, late, steps, fit=result, fit_start=params, overlay=overlay)
 report.publish(doc)
-print(f"{summary['n_events']} slip event(s); {len(fitted)} of {len(steps)} velocity step(s) fitted; "
-      f"STZ fit {'done' if result is not None else 'not run'}")
+print(
+    f"{summary['n_events']} slip event(s); {len(fitted)} of {len(steps)} velocity step(s) fitted; "
+    f"STZ fit {'done' if result is not None else 'not run'}"
+)

@@ -24,14 +24,24 @@ import importlib
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "simulate": "integrate", "Simulation": "integrate",
-    "STZParams": "model.params", "load_params": "model.params",
+    "simulate": "integrate",
+    "Simulation": "integrate",
+    "STZParams": "model.params",
+    "load_params": "model.params",
     "RSFParams": "model.rsf",
-    "Loading": "loading", "constant_rate": "loading", "velocity_steps": "loading",
-    "slide_hold_slide": "loading", "normal_stress_steps": "loading", "from_table": "loading",
-    "read": "data", "write": "data",
-    "detect": "events", "DetectorSettings": "events", "summarize": "events",
-    "fit_rsf": "fitting.rsf", "fit_stz": "fitting.stz",
+    "Loading": "loading",
+    "constant_rate": "loading",
+    "velocity_steps": "loading",
+    "slide_hold_slide": "loading",
+    "normal_stress_steps": "loading",
+    "from_table": "loading",
+    "read": "data",
+    "write": "data",
+    "detect": "events",
+    "DetectorSettings": "events",
+    "summarize": "events",
+    "fit_rsf": "fitting.rsf",
+    "fit_stz": "fitting.stz",
     "StzlabError": "errors",
 }
 

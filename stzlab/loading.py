@@ -162,8 +162,7 @@ def _sliding(loading):
     for i, s in enumerate(loading.segments):
         v = s.velocity
         if s.velocity_si > 0 and implausible("velocity", v):
-            raise LoadingError(f"invalid loading: segment {i}: velocity {implausible('velocity', v)}; "
-                               f"{_LAB_UNITS}")
+            raise LoadingError(f"invalid loading: segment {i}: velocity {implausible('velocity', v)}; {_LAB_UNITS}")
     return loading
 
 
@@ -177,8 +176,11 @@ def _number(name, value):
 def lab_segment(duration, velocity, normal_stress):
     """A :class:`Segment` from lab units: duration [s], load-point velocity [µm/s], normal
     stress [MPa]."""
-    return Segment(_number("duration", duration), um_per_s_to_m_per_s(_number("velocity", velocity)),
-                   mpa_to_pa(_number("normal_stress", normal_stress)))
+    return Segment(
+        _number("duration", duration),
+        um_per_s_to_m_per_s(_number("velocity", velocity)),
+        mpa_to_pa(_number("normal_stress", normal_stress)),
+    )
 
 
 def _same_length(**seqs):

@@ -47,7 +47,8 @@ def parallel_map(func, items, jobs=None, scheduler=None, pool=None):
             yield futures[fut], fut.result()
         return
     if scheduler is not None:
-        from distributed import Client, as_completed as dask_completed
+        from distributed import Client
+        from distributed import as_completed as dask_completed
 
         client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
         try:
@@ -66,5 +67,3 @@ def parallel_map(func, items, jobs=None, scheduler=None, pool=None):
             futures = {pool.submit(func, item): i for i, item in enumerate(items)}
             for fut in as_completed(futures):
                 yield futures[fut], fut.result()
-
-

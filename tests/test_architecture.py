@@ -139,6 +139,7 @@ def _targets(path, package, mods):
     """The stzlab modules ``path`` imports, anywhere in it (function bodies too): ``import a.b``
     points at the longest prefix that is a module; ``from pkg import name`` at ``pkg.name``
     when that is a module, else at ``pkg`` itself (its ``__init__``: a name defined there)."""
+
     def longest(name):
         parts = name.split(".")
         return next((".".join(parts[:k]) for k in range(len(parts), 0, -1) if ".".join(parts[:k]) in mods), None)
@@ -222,8 +223,12 @@ def test_the_cycle_check_can_fail(tmp_path, monkeypatch):
 def test_importing_the_integrator_loads_no_event_module():
     """``import stzlab.integrate`` loads no ``stzlab.events`` module (the detector's numba
     kernels cost seconds): the loaded set seen by ``-X importtime``, in a fresh interpreter."""
-    run = subprocess.run([sys.executable, "-X", "importtime", "-c", "import stzlab.integrate"],
-                         capture_output=True, text=True, check=True)
+    run = subprocess.run(
+        [sys.executable, "-X", "importtime", "-c", "import stzlab.integrate"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     loaded = {line.rsplit("|", 1)[-1].strip() for line in run.stderr.splitlines() if line.startswith("import time:")}
     assert "stzlab.integrate" in loaded
     assert not {m for m in loaded if m.startswith("stzlab.events")}
@@ -259,8 +264,11 @@ def _get_calls(root):
     for path in sorted(root.rglob("*.py")):
         visitor = _GetCalls()
         visitor.visit(ast.parse(path.read_text()))
-        out += [f"{path.relative_to(root.parent)}:{line} in {fn}" for line, fn in visitor.found
-                if fn not in GET_ALLOWED.get(path.name, ())]
+        out += [
+            f"{path.relative_to(root.parent)}:{line} in {fn}"
+            for line, fn in visitor.found
+            if fn not in GET_ALLOWED.get(path.name, ())
+        ]
     return out
 
 
@@ -294,8 +302,11 @@ def test_no_module_of_data_imports_data_itself():
     """``stzlab.data``'s ``__init__`` is the top of the package: its formats, reduction, xlook
     emulation, stores and writers never import from it (no arrow back up)."""
     graph = _module_graph()
-    up = sorted(f"{m} imports stzlab.data" for m, targets in graph.items()
-                if m.startswith("stzlab.data.") and "stzlab.data" in targets)
+    up = sorted(
+        f"{m} imports stzlab.data"
+        for m, targets in graph.items()
+        if m.startswith("stzlab.data.") and "stzlab.data" in targets
+    )
     assert not up, "; ".join(up)
 
 
@@ -350,7 +361,10 @@ def test_the_size_check_can_fail(tmp_path):
 def test_one_function_named_read_record():
     """``stzlab.data.read_record`` is the one reading path; the command line's and the
     report's wrappers are named for what they add (issue 31: three of that name)."""
-    found = [f"{path.relative_to(PKG.parent)}" for path, _, _ in _modules()
-             for node in ast.walk(ast.parse(path.read_text()))
-             if isinstance(node, ast.FunctionDef) and node.name == "read_record"]
+    found = [
+        f"{path.relative_to(PKG.parent)}"
+        for path, _, _ in _modules()
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.FunctionDef) and node.name == "read_record"
+    ]
     assert found == ["stzlab/data/__init__.py"] or found == ["stzlab/data/reading.py"], found

@@ -17,8 +17,13 @@ def sawtooth(n_events=5, period=10.0, drop=0.5, dt=1e-3):
     falling = phase < 3e-3
     tau[falling & (t > 1)] = 4.5 + drop * (1 - phase[falling & (t > 1)] / 3e-3)
     rng = np.random.default_rng(0)
-    return pd.DataFrame({"time": t, "shear_stress": tau + rng.normal(0, 1e-3, t.size),
-                         "normal_stress": 8.0 + rng.normal(0, 1e-3, t.size)})
+    return pd.DataFrame(
+        {
+            "time": t,
+            "shear_stress": tau + rng.normal(0, 1e-3, t.size),
+            "normal_stress": 8.0 + rng.normal(0, 1e-3, t.size),
+        }
+    )
 
 
 # ------------------------------------------------------------------------ API errors
@@ -26,18 +31,23 @@ def _misuse(case, tmp_path):
     from stzlab import data, events
 
     rec = sawtooth(n_events=2)
-    return {"summarize a record": lambda: events.summarize(rec),
-            "write a list": lambda: data.write([1, 2], tmp_path / "x.csv"),
-            "a string threshold": lambda: events.detect(rec, min_drop="0.1"),
-            "a number as path": lambda: data.read(3)}[case]
+    return {
+        "summarize a record": lambda: events.summarize(rec),
+        "write a list": lambda: data.write([1, 2], tmp_path / "x.csv"),
+        "a string threshold": lambda: events.detect(rec, min_drop="0.1"),
+        "a number as path": lambda: data.read(3),
+    }[case]
 
 
-@pytest.mark.parametrize("case, says", [
-    ("summarize a record", "needs an event catalogue.*run stzlab.events.detect"),
-    ("write a list", "needs a pandas DataFrame, got list"),
-    ("a string threshold", "min_drop = '0.1': must be a number"),
-    ("a number as path", "must be a file name"),
-])
+@pytest.mark.parametrize(
+    "case, says",
+    [
+        ("summarize a record", "needs an event catalogue.*run stzlab.events.detect"),
+        ("write a list", "needs a pandas DataFrame, got list"),
+        ("a string threshold", "min_drop = '0.1': must be a number"),
+        ("a number as path", "must be a file name"),
+    ],
+)
 def test_api_misuse_raises_stzlab_errors_that_say_what_was_expected(tmp_path, case, says):
     """These raised raw KeyError, AttributeError and TypeError."""
     with pytest.raises(StzlabError, match=says):

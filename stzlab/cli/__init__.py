@@ -17,8 +17,8 @@ import os
 import sys
 import warnings
 
-from . import _interrupt
 from ..errors import StzlabError
+from . import _interrupt
 
 #: sub-command name -> (module under stzlab.cli that registers it, the one line ``stzlab --help``
 #: shows). The line lives here, not in the module, so ``stzlab --help`` and ``--version``
@@ -34,7 +34,10 @@ COMMANDS = {
     "events": ("events", "detect slip events (stress drops) and write an event catalogue"),
     "fit": ("fit", "fit a friction model to a reduced table (velocity steps)"),
     "reproduce": ("reproduce", "rebuild the paper's figures: executed notebooks -> HTML reports + index"),
-    "report": ("report", "report on one lab record: events, RSF fits of its steps, STZ fit (executed notebook -> HTML + JSON)"),
+    "report": (
+        "report",
+        "report on one lab record: events, RSF fits of its steps, STZ fit (executed notebook -> HTML + JSON)",
+    ),
 }
 
 EXIT_BAD_INPUT = 2
@@ -132,8 +135,11 @@ def _main(argv):
         _silence_stdout()
         return 0
     except UnicodeDecodeError as exc:  # a binary file where a text file was expected
-        print(f"stzlab {args.command}: error: an input is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at "
-              f"position {exc.start}); expected a text file", file=sys.stderr)
+        print(
+            f"stzlab {args.command}: error: an input is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at "
+            f"position {exc.start}); expected a text file",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     except StzlabError as exc:
         print(f"stzlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
@@ -161,8 +167,11 @@ def _report_warnings(command, caught):
     for line in said:
         print(f"stzlab {command}: warning: {line}", file=sys.stderr)
     if numeric:
-        print(f"stzlab {command}: warning: {len(numeric)} floating-point warning(s) during the computation "
-              f"(first: {_one_line(numeric[0].message)}); check the input for absurd values", file=sys.stderr)
+        print(
+            f"stzlab {command}: warning: {len(numeric)} floating-point warning(s) during the computation "
+            f"(first: {_one_line(numeric[0].message)}); check the input for absurd values",
+            file=sys.stderr,
+        )
 
 
 def _silence_stdout():

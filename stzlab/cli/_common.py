@@ -12,8 +12,8 @@ import os
 import sys
 from dataclasses import dataclass
 
-from ..errors import DataError, LoadingError
 from ..data import check_input_file, writers
+from ..errors import DataError, LoadingError
 from ..model.params import is_preset, load_params, parse_assignments, presets
 from ..units import LAB_LIMITS, implausible
 
@@ -129,8 +129,9 @@ def check_paths(args):
         for other, given in inputs + outputs[:n]:
             if other.kind != "dir" and writers.same_file(path, given):
                 what = "the input" if other.role == "in" else "the output"
-                raise DataError(f"{_written(spec, path)} is the same file as {what} {other.label} {given}; "
-                                "choose another name")
+                raise DataError(
+                    f"{_written(spec, path)} is the same file as {what} {other.label} {given}; choose another name"
+                )
         if spec.kind != "product" or os.path.isdir(os.path.dirname(path) or "."):
             writers.check_output(path, spec.suffixes, label=where)
 
@@ -145,10 +146,21 @@ def _written(spec, path):
 
 def add_param_options(parser):
     """--params PRESET|FILE and repeatable --param NAME=VALUE."""
-    add_input(parser, "--params", kind="preset", metavar="PRESET|FILE", default=None,
-              help="parameter preset name (see `stzlab params --list`) or JSON file {symbol: value} (SI)")
-    parser.add_argument("--param", metavar="NAME=VALUE", action="append", default=[],
-                        help="override one parameter (paper symbol, Table 1 SI units); repeatable")
+    add_input(
+        parser,
+        "--params",
+        kind="preset",
+        metavar="PRESET|FILE",
+        default=None,
+        help="parameter preset name (see `stzlab params --list`) or JSON file {symbol: value} (SI)",
+    )
+    parser.add_argument(
+        "--param",
+        metavar="NAME=VALUE",
+        action="append",
+        default=[],
+        help="override one parameter (paper symbol, Table 1 SI units); repeatable",
+    )
 
 
 def params_from_args(args):
@@ -194,15 +206,23 @@ def add_record_options(p, file=True):
     command reading a record accepts (``read``, ``info``, ``reduce``, ``events``, ``fit``)."""
     if file:
         add_input(p, "file", metavar="FILE", help="data file (look binary, xlook ASCII, CSV/TSV, Parquet)")
-    p.add_argument("--format", choices=READERS, default=None,
-                   help="reader to use (default: detected from the content)")
-    p.add_argument("--columns", default=None, metavar="ROLE=NAME,...",
-                   help="which column holds which role, e.g. time=t_s,shear_stress=Shr2 or "
-                        "lp_disp='Displ(microns)' (other columns keep their aliases)")
-    p.add_argument("--normal-stress", type=float, default=None, metavar="MPA",
-                   help="constant normal stress [MPa] for records whose normal-stress column is "
-                        "absent or not the applied stress (the recorded column is kept under "
-                        "another name, docs/io.md)")
+    p.add_argument("--format", choices=READERS, default=None, help="reader to use (default: detected from the content)")
+    p.add_argument(
+        "--columns",
+        default=None,
+        metavar="ROLE=NAME,...",
+        help="which column holds which role, e.g. time=t_s,shear_stress=Shr2 or "
+        "lp_disp='Displ(microns)' (other columns keep their aliases)",
+    )
+    p.add_argument(
+        "--normal-stress",
+        type=float,
+        default=None,
+        metavar="MPA",
+        help="constant normal stress [MPa] for records whose normal-stress column is "
+        "absent or not the applied stress (the recorded column is kept under "
+        "another name, docs/io.md)",
+    )
 
 
 def read_for_command(path, args, require=("time",), command=None, defer=False, format=None, quiet=False):
@@ -218,8 +238,13 @@ def read_for_command(path, args, require=("time",), command=None, defer=False, f
     from .. import data
 
     fmt = format if format is not None else getattr(args, "format", None)
-    table = data.read_record(path, format=fmt, columns=getattr(args, "columns", None),
-                             require=require, normal_stress=getattr(args, "normal_stress", None))
+    table = data.read_record(
+        path,
+        format=fmt,
+        columns=getattr(args, "columns", None),
+        require=require,
+        normal_stress=getattr(args, "normal_stress", None),
+    )
     if quiet:  # the caller says them (with its own notes: ``said_once``)
         return table
     if defer:

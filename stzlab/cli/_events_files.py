@@ -10,11 +10,11 @@ import pandas as pd
 
 from .. import events
 from ..data import plausible
+from ..data.plausible import said_once
 from ..data.store import open_store
 from ..errors import DataError
 from ..events.store import DETECTOR_COLUMNS, read_sample, require_columns
 from ..events.stream import DEFAULT_CHUNK_ROWS
-from ..data.plausible import said_once
 
 
 def sampled_table(blocks):
@@ -40,18 +40,29 @@ def catalogue_file(path, options, settings, client=None, progress=None):
 
 def _catalogue_file(path, names, chunk_rows, options, settings, client, progress):
     group_by = options.get("group_by")
-    with open_store(path, names, format=options.get("format"),
-                    columns=options.get("columns"), normal_stress=options.get("normal_stress")) as store:
+    with open_store(
+        path,
+        names,
+        format=options.get("format"),
+        columns=options.get("columns"),
+        normal_stress=options.get("normal_stress"),
+    ) as store:
         require_columns(store)
         blocks = read_sample(store)
         sample = sampled_table(blocks)
-        cat = events.detect_store(store, chunk_rows=chunk_rows, workers=options.get("workers"),
-                                  client=client, progress=progress, sample=blocks, settings=settings)
+        cat = events.detect_store(
+            store,
+            chunk_rows=chunk_rows,
+            workers=options.get("workers"),
+            client=client,
+            progress=progress,
+            sample=blocks,
+            settings=settings,
+        )
         cat.attrs["plausibility"] = plausible.check(sample)
         if group_by is not None:
             if group_by not in store.names:
-                raise DataError(f"{path}: no column {group_by!r} to group by "
-                                f"(columns: {list(store.names)})")
+                raise DataError(f"{path}: no column {group_by!r} to group by (columns: {list(store.names)})")
             cat.attrs[group_by] = float(np.nanmedian(sample[group_by]))
     cat.attrs["source"] = str(path)
     return cat
@@ -61,7 +72,7 @@ def _connect(address):
     try:
         from distributed import Client
     except ImportError:
-        raise DataError("--scheduler needs dask.distributed: pip install -e \".[cluster]\"") from None
+        raise DataError('--scheduler needs dask.distributed: pip install -e ".[cluster]"') from None
     try:
         return Client(address, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
@@ -72,8 +83,14 @@ def catalogue_files(paths, args, settings):
     """Catalogues of ``paths`` in order, with every warning printed on stderr."""
     from ..explore.progress import progress as bar_of
 
-    options = {"format": args.format, "columns": args.columns, "normal_stress": args.normal_stress,
-               "chunk_rows": args.chunk_rows, "workers": args.workers, "group_by": args.group_by}
+    options = {
+        "format": args.format,
+        "columns": args.columns,
+        "normal_stress": args.normal_stress,
+        "chunk_rows": args.chunk_rows,
+        "workers": args.workers,
+        "group_by": args.group_by,
+    }
     client = _connect(args.scheduler) if args.scheduler else None
     try:
         if client is not None and len(paths) > 1:
@@ -83,9 +100,11 @@ def catalogue_files(paths, args, settings):
             catalogues = []
             for path in paths:
                 with bar_of(None, f"events {path}", unit="chunk") as bar:
+
                     def tick(done, total, bar=bar):
                         bar.total = total
                         bar.update(done - bar.n)
+
                     catalogues.append(catalogue_file(path, options, settings, client, tick))
     finally:
         if client is not None:

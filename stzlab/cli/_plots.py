@@ -78,10 +78,13 @@ def step_panels(fits):
         before = max(ZOOM_DC[0] * dc, min(0.25 * (f.pre_lp[1] - f.pre_lp[0]), x[-1] - x_step))
         lo = max(x[0], x_step - before)
         hi = min(x[-1], max(x_step + ZOOM_DC[1] * dc, x_step + 0.25 * (x[-1] - x_step)))
-        title = (f"step {f.step.number}: {f.step.v_before:.3g} → {f.step.v_after:.3g} µm/s at {f.step.t_step:.6g} s, "
-                 f"{f.law} law, detrend {f.routes[0].detrend}")
-        panels.append(plot.StepPanel(curve, x_step, (lo, hi), f.pre_lp, f.routes[0].trend, tuple(value_lines(f)),
-                                     title))
+        title = (
+            f"step {f.step.number}: {f.step.v_before:.3g} → {f.step.v_after:.3g} µm/s at {f.step.t_step:.6g} s, "
+            f"{f.law} law, detrend {f.routes[0].detrend}"
+        )
+        panels.append(
+            plot.StepPanel(curve, x_step, (lo, hi), f.pre_lp, f.routes[0].trend, tuple(value_lines(f)), title)
+        )
     return panels
 
 
@@ -112,8 +115,18 @@ def stz_plot(table, result, path):
     plot.use_agg()
     ov = overlay(table, result.details.params)
     fitted = ", ".join(f"{k} = {result.values[k]:.4g}" for k in result.json_names)
-    _save(plot.stz_fit_figure(ov.record, ov.model, ov.record_events, ov.model_events, ov.bands, ov.shift,
-                              title=f"STZ fit ({fitted}) at {ov.velocity:.3g} µm/s, {ov.normal_stress:.3g} MPa"), path)
+    _save(
+        plot.stz_fit_figure(
+            ov.record,
+            ov.model,
+            ov.record_events,
+            ov.model_events,
+            ov.bands,
+            ov.shift,
+            title=f"STZ fit ({fitted}) at {ov.velocity:.3g} µm/s, {ov.normal_stress:.3g} MPa",
+        ),
+        path,
+    )
 
 
 def stz_checks_plot(table, result, path, detector=None, normal_stress=None):
@@ -127,5 +140,14 @@ def stz_checks_plot(table, result, path, detector=None, normal_stress=None):
     cyc = cycle_overlay(table, result.details.params, detector, normal_stress)
     load = result.details.loading
     fitted = dict(cyc.fitted, label=f"fitted ({load['velocity']:.3g} µm/s, {load['normal_stress']:.3g} MPa)")
-    _save(stz_checks_figure(cyc.record, cyc.stderr, cyc.model, result.details.out_of_sample, fitted,
-                            title="STZ fit: stacked cycles and the best set out of sample"), path)
+    _save(
+        stz_checks_figure(
+            cyc.record,
+            cyc.stderr,
+            cyc.model,
+            result.details.out_of_sample,
+            fitted,
+            title="STZ fit: stacked cycles and the best set out of sample",
+        ),
+        path,
+    )

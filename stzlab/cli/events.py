@@ -13,39 +13,55 @@ import sys
 import warnings
 
 from .. import events
+from ..data.plausible import said_once
+from ..errors import DataError
 from ..events import settings as event_settings
 from . import _events_files as streamed
-from .read import add_record_arguments, read_for_command
-from ..errors import DataError
-from ..data.plausible import said_once
 from ._common import TABLE, add_input, add_output
 from ._plots import add_plot_option, events_plot
+from .read import add_record_arguments, read_for_command
 
 
 def register(subparsers):
     """Add the ``events`` sub-command."""
-    p = subparsers.add_parser("events",
+    p = subparsers.add_parser(
+        "events",
         description="Detect slip events (stress drops) in a table with time [s] and "
-                    "shear_stress [MPa]; all settings in physical units, defaults derived "
-                    "from the record's noise (docs/events.md).")
+        "shear_stress [MPa]; all settings in physical units, defaults derived "
+        "from the record's noise (docs/events.md).",
+    )
     add_input(p, "files", nargs="+", metavar="FILE", help="lab or simulated table")
     add_record_arguments(p, file=False)
     event_settings.add_arguments(p)  # --min-drop MPA, --smooth S, ...: one per DetectorSettings field
-    p.add_argument("--group-by", metavar="COLUMN",
-                   help="statistics across FILES grouped by this column's median per record "
-                        "(e.g. normal_stress)")
-    p.add_argument("--segment-by", metavar="COLUMN",
-                   help="one record with steps in COLUMN (e.g. normal_stress): statistics per "
-                        "plateau; events at a step are left out, those just after it are its "
-                        "transient (reported separately)")
-    p.add_argument("--chunk-rows", type=int, default=None, metavar="ROWS",
-                   help="read and scan the record in chunks of this many rows (at least 10000; default "
-                        "2000000: memory stays under 1 GB at any length; the events do not depend on it)")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="threads scanning chunks (default: every core)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="dask.distributed scheduler address: catalogue the records there, a long "
-                        "record's chunks as separate tasks (the workers must share this disk)")
+    p.add_argument(
+        "--group-by",
+        metavar="COLUMN",
+        help="statistics across FILES grouped by this column's median per record (e.g. normal_stress)",
+    )
+    p.add_argument(
+        "--segment-by",
+        metavar="COLUMN",
+        help="one record with steps in COLUMN (e.g. normal_stress): statistics per "
+        "plateau; events at a step are left out, those just after it are its "
+        "transient (reported separately)",
+    )
+    p.add_argument(
+        "--chunk-rows",
+        type=int,
+        default=None,
+        metavar="ROWS",
+        help="read and scan the record in chunks of this many rows (at least 10000; default "
+        "2000000: memory stays under 1 GB at any length; the events do not depend on it)",
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, metavar="N", help="threads scanning chunks (default: every core)"
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="dask.distributed scheduler address: catalogue the records there, a long "
+        "record's chunks as separate tasks (the workers must share this disk)",
+    )
     add_output(p, "--out", suffixes=TABLE, metavar="CSV", help="write the catalogue (or group table) here")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     add_plot_option(p, "the record with each event marked and the recurrence and drop histograms")
@@ -76,8 +92,10 @@ MIN_CHUNK_ROWS = 10_000
 
 def _check_options(args):
     if args.chunk_rows is not None and args.chunk_rows < MIN_CHUNK_ROWS:
-        raise DataError(f"--chunk-rows {args.chunk_rows}: must be at least {MIN_CHUNK_ROWS} rows "
-                        f"(each chunk also reads about a minute of record around it)")
+        raise DataError(
+            f"--chunk-rows {args.chunk_rows}: must be at least {MIN_CHUNK_ROWS} rows "
+            f"(each chunk also reads about a minute of record around it)"
+        )
     if args.workers is not None and args.workers < 1:
         raise DataError(f"--workers {args.workers}: must be a whole number >= 1")
     if args.group_by is not None and args.segment_by is not None:
@@ -135,22 +153,32 @@ def _segments(cat, table, args, out):
 
     col = args.segment_by
     if col not in table.columns:
-        raise DataError(f"{args.files[0]}: no column {col!r} to segment by "
-                        f"(columns: {list(table.columns)})")
+        raise DataError(f"{args.files[0]}: no column {col!r} to segment by (columns: {list(table.columns)})")
     plats, transients, at_steps = segments.by_plateau(cat, table["time"], table[col], column=col)
     if out:
         _write(plats, out)
     if args.json:
-        print(json.dumps({"plateaus": events.records(plats),
-                          "steps": [{"t_start": a, "t_end": b} for a, b in plats.attrs["steps"]],
-                          "transients": events.records(transients),
-                          "at_steps": events.records(at_steps)}, indent=2, allow_nan=False))
+        print(
+            json.dumps(
+                {
+                    "plateaus": events.records(plats),
+                    "steps": [{"t_start": a, "t_end": b} for a, b in plats.attrs["steps"]],
+                    "transients": events.records(transients),
+                    "at_steps": events.records(at_steps),
+                },
+                indent=2,
+                allow_nan=False,
+            )
+        )
         return 0
     print(f"{args.files[0]}: {len(plats)} plateau(s) of {col}, {len(plats.attrs['steps'])} step(s)")
     print(plats.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
     if len(transients):
-        print(f"transients after steps: {len(transients)} event(s) at t = "
-              + ", ".join(f"{v:g}" for v in transients["t_onset"]) + " s")
+        print(
+            f"transients after steps: {len(transients)} event(s) at t = "
+            + ", ".join(f"{v:g}" for v in transients["t_onset"])
+            + " s"
+        )
     if len(at_steps):
         print(f"events at steps (not counted): {len(at_steps)}")
     return 0
@@ -160,8 +188,13 @@ def _print_text(cat, path, out):
     summary = events.summarize(cat)
     print(f"{path}: {summary['n_events']} slip event(s); slip from {cat.attrs['slip_source']}")
     for key, value in summary.items():
-        unit = {"recurrence_mean": "s", "recurrence_std": "s", "stress_drop_mean": "MPa",
-                "stress_drop_std": "MPa", "thickness_drop_mean": "µm"}.get(key, "")
+        unit = {
+            "recurrence_mean": "s",
+            "recurrence_std": "s",
+            "stress_drop_mean": "MPa",
+            "stress_drop_std": "MPa",
+            "thickness_drop_mean": "µm",
+        }.get(key, "")
         print(f"  {key:20s} {value:.6g} {unit}".rstrip())
     if len(cat):
         shown = ["t_onset", "duration", "stress_drop", "mu_drop", "thickness_drop", "recurrence"]

@@ -13,8 +13,8 @@ import pathlib
 import sys
 import warnings
 
-from ..errors import DataError, FitError
 from ..data.writers import write_text
+from ..errors import DataError, FitError
 from ._common import FIGURE, JSON, add_input, add_output, add_record_options, read_for_command
 from ._plots import add_plot_option, rsf_plot, rsf_steps_plot, stz_checks_plot, stz_plot
 
@@ -28,36 +28,62 @@ def register(sub):
 
 
 def _no_model(args):
-    raise FitError("choose the model to fit: stzlab fit rsf FILE (every velocity step) or stzlab fit stz FILE "
-                   "(see stzlab fit rsf --help)")
+    raise FitError(
+        "choose the model to fit: stzlab fit rsf FILE (every velocity step) or stzlab fit stz FILE "
+        "(see stzlab fit rsf --help)"
+    )
 
 
 def _add_rsf(models):
-    cmd = models.add_parser("rsf", help="rate-and-state friction (aging, slip or PRZ law)",
-                            description="Fit a, b, Dc (and k) of a rate-and-state spring-slider to every velocity "
-                                        "step of a reduced table (time [s], lp_disp [µm], mu), or to the step(s) in "
-                                        "one window (--rows/--time); a − b with its uncertainty over detrend choices.")
+    cmd = models.add_parser(
+        "rsf",
+        help="rate-and-state friction (aging, slip or PRZ law)",
+        description="Fit a, b, Dc (and k) of a rate-and-state spring-slider to every velocity "
+        "step of a reduced table (time [s], lp_disp [µm], mu), or to the step(s) in "
+        "one window (--rows/--time); a − b with its uncertainty over detrend choices.",
+    )
     add_input(cmd, "file", metavar="FILE", help="reduced table (CSV/Parquet) with columns time, lp_disp, mu")
     add_record_options(cmd, file=False)
     cmd.add_argument("--law", default="aging", help="state evolution law: aging, slip or prz (default aging)")
-    cmd.add_argument("--stiffness", default="fit", metavar="K|fit",
-                     help="machine stiffness k [1/µm] held fixed, or 'fit' to fit it (default)")
+    cmd.add_argument(
+        "--stiffness",
+        default="fit",
+        metavar="K|fit",
+        help="machine stiffness k [1/µm] held fixed, or 'fit' to fit it (default)",
+    )
     window = cmd.add_mutually_exclusive_group()
     window.add_argument("--rows", metavar="START:END", help="fit one window: rows of FILE from 0, END exclusive")
     window.add_argument("--time", metavar="START:END", help="fit one window: time [s], inclusive")
     window.add_argument("--steps", action="store_true", help="list the velocity steps found, without fitting")
-    cmd.add_argument("--velocities", metavar="V1,V2,...",
-                     help="load-point velocities [µm/s] of the pieces of a window (default: detected from lp_disp)")
-    cmd.add_argument("--detrend", choices=("pre", "none", "fit"), default=None,
-                     help="the reported route: pre = a line in slip fitted before the step, none, fit = a trend "
-                          "fitted with the step (default: pre for the steps found, none for a window; the other "
-                          "routes give the spread)")
+    cmd.add_argument(
+        "--velocities",
+        metavar="V1,V2,...",
+        help="load-point velocities [µm/s] of the pieces of a window (default: detected from lp_disp)",
+    )
+    cmd.add_argument(
+        "--detrend",
+        choices=("pre", "none", "fit"),
+        default=None,
+        help="the reported route: pre = a line in slip fitted before the step, none, fit = a trend "
+        "fitted with the step (default: pre for the steps found, none for a window; the other "
+        "routes give the spread)",
+    )
     cmd.add_argument("--trend", action="store_true", help="same as --detrend fit")
-    cmd.add_argument("--max-nfev", type=int, default=None, metavar="N",
-                     help="model evaluation budget (a fit that does not converge within it is an error, exit 2)")
-    cmd.add_argument("--emcee", type=int, default=None, metavar="STEPS",
-                     help="also sample the posterior of each step's reported fit with lmfit's emcee method, STEPS "
-                          "per walker (needs emcee; a corner plot beside --plot when corner is installed)")
+    cmd.add_argument(
+        "--max-nfev",
+        type=int,
+        default=None,
+        metavar="N",
+        help="model evaluation budget (a fit that does not converge within it is an error, exit 2)",
+    )
+    cmd.add_argument(
+        "--emcee",
+        type=int,
+        default=None,
+        metavar="STEPS",
+        help="also sample the posterior of each step's reported fit with lmfit's emcee method, STEPS "
+        "per walker (needs emcee; a corner plot beside --plot when corner is installed)",
+    )
     cmd.add_argument("--json", action="store_true", help="print the result as JSON instead of the text report")
     add_output(cmd, "--report", metavar="PATH", help="also write the text report to PATH")
     add_plot_option(cmd, "each step zoomed: data, fit, detrended data, values with σ and the residual")
@@ -68,34 +94,61 @@ def _add_stz(models):
     from ..events import settings as event_settings
     from ..fitting import stz_defaults as defaults
 
-    cmd = models.add_parser("stz", help="STZ parameters from a stick-slip stress record",
-                            description="Fit chosen STZ parameters to a stick-slip record (time [s], shear_stress "
-                                        "[MPa], lp_disp [µm], normal_stress [MPa]): by default the record's late "
-                                        "cycles stacked on their slip onsets (the mean stress-time course of a "
-                                        "cycle, stick and slip) and its catalogue statistics; then the best set is "
-                                        "run at ±15 % of the velocity and ±2 MPa of the normal stress, and its "
-                                        "slips are compared with the record's (docs/rsf.md §6). A fit with fewer "
-                                        f"than {defaults.RESIDUALS_PER_PARAMETER} residuals per parameter gives no standard "
-                                        "errors; with fewer residuals than parameters it is refused.")
-    add_input(cmd, "file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output")
+    cmd = models.add_parser(
+        "stz",
+        help="STZ parameters from a stick-slip stress record",
+        description="Fit chosen STZ parameters to a stick-slip record (time [s], shear_stress "
+        "[MPa], lp_disp [µm], normal_stress [MPa]): by default the record's late "
+        "cycles stacked on their slip onsets (the mean stress-time course of a "
+        "cycle, stick and slip) and its catalogue statistics; then the best set is "
+        "run at ±15 % of the velocity and ±2 MPa of the normal stress, and its "
+        "slips are compared with the record's (docs/rsf.md §6). A fit with fewer "
+        f"than {defaults.RESIDUALS_PER_PARAMETER} residuals per parameter gives no standard "
+        "errors; with fewer residuals than parameters it is refused.",
+    )
+    add_input(
+        cmd, "file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output"
+    )
     add_record_options(cmd, file=False)
-    cmd.add_argument("--time", metavar="START:END", help="fit this time window of the record [s], inclusive "
-                                                         "(default: all of it)")
-    cmd.add_argument("--vary", metavar="NAMES",
-                     help=f"comma-separated parameters, e.g. mu2,B,p1,r (default: {defaults.default_vary_text()})")
-    add_input(cmd, "--params", kind="preset", default=defaults.DEFAULT_START, metavar="PRESET|FILE",
-              help=f"start / fixed values (default {defaults.DEFAULT_START})")
+    cmd.add_argument(
+        "--time", metavar="START:END", help="fit this time window of the record [s], inclusive (default: all of it)"
+    )
+    cmd.add_argument(
+        "--vary",
+        metavar="NAMES",
+        help=f"comma-separated parameters, e.g. mu2,B,p1,r (default: {defaults.default_vary_text()})",
+    )
+    add_input(
+        cmd,
+        "--params",
+        kind="preset",
+        default=defaults.DEFAULT_START,
+        metavar="PRESET|FILE",
+        help=f"start / fixed values (default {defaults.DEFAULT_START})",
+    )
     cmd.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override; repeatable")
     add_stz_fit_options(cmd)
     event_settings.add_arguments(cmd)  # the detector's options, as stzlab events: one catalogue
-    cmd.add_argument("--emcee", type=int, default=None, metavar="STEPS",
-                     help="also sample the posterior with lmfit's emcee method, STEPS per walker (needs emcee; "
-                          "4 walkers per parameter, 30 %% burnt)")
-    cmd.add_argument("--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report")
+    cmd.add_argument(
+        "--emcee",
+        type=int,
+        default=None,
+        metavar="STEPS",
+        help="also sample the posterior with lmfit's emcee method, STEPS per walker (needs emcee; "
+        "4 walkers per parameter, 30 %% burnt)",
+    )
+    cmd.add_argument(
+        "--json", action="store_true", help="print the result as JSON (docs/rsf.md §6) instead of the text report"
+    )
     add_output(cmd, "--out", suffixes=JSON, metavar="BEST.json", help="write the best parameter set as a preset file")
     add_plot_option(cmd, "the record and the fitted model aligned, with per-event statistics")
-    add_output(cmd, "--plot-checks", suffixes=FIGURE, metavar="FIG.png",
-               help="also draw the stacked cycles of record and model and the out-of-sample runs into this figure")
+    add_output(
+        cmd,
+        "--plot-checks",
+        suffixes=FIGURE,
+        metavar="FIG.png",
+        help="also draw the stacked cycles of record and model and the out-of-sample runs into this figure",
+    )
     cmd.set_defaults(func=run_stz)
 
 
@@ -103,11 +156,20 @@ def add_stz_fit_options(cmd):
     """--objective, --max-nfev and --jobs of an STZ fit (``fit stz`` and ``report``)."""
     from ..fitting.stz_defaults import OBJECTIVES
 
-    cmd.add_argument("--objective", default=OBJECTIVES[0], choices=OBJECTIVES,
-                     help=f"what is fitted (default {OBJECTIVES[0]}: stacked cycles and catalogue statistics; events: "
-                          "the statistics alone; pointwise: the stress at the record's times)")
-    cmd.add_argument("--max-nfev", type=int, default=200, metavar="N",
-                     help="least-squares budget per start (a fit that does not converge within it is an error, exit 2)")
+    cmd.add_argument(
+        "--objective",
+        default=OBJECTIVES[0],
+        choices=OBJECTIVES,
+        help=f"what is fitted (default {OBJECTIVES[0]}: stacked cycles and catalogue statistics; events: "
+        "the statistics alone; pointwise: the stress at the record's times)",
+    )
+    cmd.add_argument(
+        "--max-nfev",
+        type=int,
+        default=200,
+        metavar="N",
+        help="least-squares budget per start (a fit that does not converge within it is an error, exit 2)",
+    )
     cmd.add_argument("--jobs", type=int, default=2, metavar="N", help="processes of the fit (default 2)")
 
 
@@ -133,9 +195,20 @@ def run_stz(args):
     if missing:
         raise DataError(f"{args.file}: missing column(s) {', '.join(missing)} needed for an STZ fit")
     try:
-        result = fit_stz(table, base, vary, normal_stress=getattr(args, "normal_stress", None),
-                         objective=args.objective, max_nfev=args.max_nfev, jobs=args.jobs, say=_say, bar=progress,
-                         emcee_steps=args.emcee, detector=detector_of(args), progress=progress_line())
+        result = fit_stz(
+            table,
+            base,
+            vary,
+            normal_stress=getattr(args, "normal_stress", None),
+            objective=args.objective,
+            max_nfev=args.max_nfev,
+            jobs=args.jobs,
+            say=_say,
+            bar=progress,
+            emcee_steps=args.emcee,
+            detector=detector_of(args),
+            progress=progress_line(),
+        )
     except FitError as exc:  # say which record
         raise FitError(f"{args.file}: {exc}") from None
     if not result.success:
@@ -254,8 +327,10 @@ def read_stz_record(args):
     t = table["time"].to_numpy(dtype=float)
     keep = (t >= (-math.inf if lo is None else lo)) & (t <= (math.inf if hi is None else hi))
     if keep.sum() < 10:
-        raise FitError(f"{args.file}: --time {args.time} keeps {int(keep.sum())} rows of {len(t)} "
-                       f"(time {t[0]:g}..{t[-1]:g} s); a fit needs at least 10")
+        raise FitError(
+            f"{args.file}: --time {args.time} keeps {int(keep.sum())} rows of {len(t)} "
+            f"(time {t[0]:g}..{t[-1]:g} s); a fit needs at least 10"
+        )
     attrs = dict(table.attrs)
     table = table[keep].reset_index(drop=True)
     table.attrs.update(attrs)
@@ -287,8 +362,14 @@ def run_rsf(args):
     else:
         fits = _rsf_window(table, args, k, detrend or "none", rows, time)
         if not isinstance(fits, list):  # several changes in one window: one fit without routes
-            return _rsf_print(fits, fits.report(), fits.to_json(extra=("trend",) if args.trend else ()), args,
-                              report_path, plot=lambda path: rsf_plot(fits, path))
+            return _rsf_print(
+                fits,
+                fits.report(),
+                fits.to_json(extra=("trend",) if args.trend else ()),
+                args,
+                report_path,
+                plot=lambda path: rsf_plot(fits, path),
+            )
     from ..fitting.rsf_report import step_notes, steps_report
 
     for f in fits:
@@ -320,14 +401,25 @@ def _rsf_steps(table, args, k, detrend):
     """Every step of the record fitted (``fitting.rsf_steps.fit_steps``); exit 2 without one."""
     from ..fitting.rsf_steps import fit_steps
 
-    fits = fit_steps(table, law=args.law, stiffness=k, max_nfev=args.max_nfev, source=str(args.file),
-                     emcee_steps=args.emcee, detrend=detrend)
+    fits = fit_steps(
+        table,
+        law=args.law,
+        stiffness=k,
+        max_nfev=args.max_nfev,
+        source=str(args.file),
+        emcee_steps=args.emcee,
+        detrend=detrend,
+    )
     if not fits:
-        raise FitError(f"{args.file}: no velocity step found (the load-point velocity never changes between two "
-                       "loading rates); give a window with --rows/--time and --velocities")
+        raise FitError(
+            f"{args.file}: no velocity step found (the load-point velocity never changes between two "
+            "loading rates); give a window with --rows/--time and --velocities"
+        )
     if all(f.result is None for f in fits):
-        raise FitError(f"{args.file}: no step could be fitted: " + "; ".join(
-            f"step {f.step.number}: {f.routes[0].note}" for f in fits))
+        raise FitError(
+            f"{args.file}: no step could be fitted: "
+            + "; ".join(f"step {f.step.number}: {f.routes[0].note}" for f in fits)
+        )
     return fits
 
 
@@ -350,8 +442,18 @@ def _rsf_window(table, args, k, detrend, rows, time):
         for doubt in result.doubts():  # converged, but not to values the window determines
             warnings.warn(f"{window.label}: {doubt}", stacklevel=1)
         return result
-    f = fit_step(sub, step, law=args.law, stiffness=k, max_nfev=args.max_nfev, source=str(args.file),
-                 emcee_steps=args.emcee, detrend=detrend, rule=False, fit_rows=None)
+    f = fit_step(
+        sub,
+        step,
+        law=args.law,
+        stiffness=k,
+        max_nfev=args.max_nfev,
+        source=str(args.file),
+        emcee_steps=args.emcee,
+        detrend=detrend,
+        rule=False,
+        fit_rows=None,
+    )
     if f.result is None:
         raise FitError(f"{args.file} (window): the {args.law}-law fit {f.routes[0].note}")
     for doubt in f.result.doubts():

@@ -6,9 +6,11 @@ from .read import add_input_arguments
 
 
 def register(subparsers):
-    p = subparsers.add_parser("info",
-                              description="Describe a lab or stzlab data file: format variant, "
-                                          "rows, columns with units, duration, sampling rates.")
+    p = subparsers.add_parser(
+        "info",
+        description="Describe a lab or stzlab data file: format variant, "
+        "rows, columns with units, duration, sampling rates.",
+    )
     add_input_arguments(p, out=False)
     p.add_argument("--json", action="store_true", help="print the description as JSON")
     p.set_defaults(func=run)
@@ -33,15 +35,19 @@ def describe(table):
     a = table.attrs
     time = table["time"] if "time" in table else None
     return {
-        "source": a.get("source"), "sha256": a.get("sha256"), "format": a.get("format"),
-        "variant": a.get("variant"), "rows": int(len(table)),
+        "source": a.get("source"),
+        "sha256": a.get("sha256"),
+        "format": a.get("format"),
+        "variant": a.get("variant"),
+        "rows": int(len(table)),
         "columns": [{"name": c, "unit": a.get("units", {}).get(c, "")} for c in table.columns],
         "duration_s": duration(table),
         "time_range_s": [float(time.iloc[0]), float(time.iloc[-1])] if time is not None and len(time) else None,
         "sampling_rates_hz": a.get("sampling_rates_hz", []),
         "sampling_segments": a.get("sampling_segments", []),
-        "sampling_jitter": (meta.step_jitter(time.to_numpy(dtype=float), a.get("sampling_segments", []))
-                            if time is not None else None),
+        "sampling_jitter": (
+            meta.step_jitter(time.to_numpy(dtype=float), a.get("sampling_segments", [])) if time is not None else None
+        ),
         "warnings": a.get("warnings", []) + a.get("plausibility", []),
     }
 
@@ -64,11 +70,16 @@ def describe_catalogue(table):
     a = table.attrs
     onset = table["t_onset"].to_numpy(dtype=float)
     classes = table["event_class"].astype(str).value_counts().to_dict() if len(table) else {}
-    return {"source": a.get("source"), "format": "catalogue", "variant": "stzlab events catalogue",
-            "rows": int(len(table)), "n_events": int(len(table)),
-            "columns": [{"name": c, "unit": a.get("units", {}).get(c, "")} for c in table.columns],
-            "onsets_s": [float(onset.min()), float(onset.max())] if len(onset) else None,
-            "event_classes": {str(k): int(v) for k, v in classes.items()}}
+    return {
+        "source": a.get("source"),
+        "format": "catalogue",
+        "variant": "stzlab events catalogue",
+        "rows": int(len(table)),
+        "n_events": int(len(table)),
+        "columns": [{"name": c, "unit": a.get("units", {}).get(c, "")} for c in table.columns],
+        "onsets_s": [float(onset.min()), float(onset.max())] if len(onset) else None,
+        "event_classes": {str(k): int(v) for k, v in classes.items()},
+    }
 
 
 def _print_catalogue(info):

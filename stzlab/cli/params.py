@@ -18,9 +18,12 @@ from ._common import add_param_options, params_from_args
 def register(sub):
     cmd = sub.add_parser("params")
     add_param_options(cmd)
-    cmd.add_argument("--json", action="store_true",
-                     help="print {symbol: value} (SI), loadable with --params, with _class, _identifiable_changes, "
-                          "_changes and _flags")
+    cmd.add_argument(
+        "--json",
+        action="store_true",
+        help="print {symbol: value} (SI), loadable with --params, with _class, _identifiable_changes, "
+        "_changes and _flags",
+    )
     cmd.add_argument("--list", action="store_true", help="list the bundled presets, with their flags")
     cmd.set_defaults(func=run)
 
@@ -29,8 +32,11 @@ def _summary(params):
     """(identifiable changes [(direction, text)], flags [text]) of a parameter set."""
     flags = P.preset_flags(params)
     edges = at_box_edge(params)
-    flags += [f"{n} = {getattr(params, n):.4g} at the {e} edge of its range [{P.PARAMETER_RANGES[n][0]:g}, "
-              f"{P.PARAMETER_RANGES[n][1]:g}]: pinned by the range" for n, e in edges.items()]
+    flags += [
+        f"{n} = {getattr(params, n):.4g} at the {e} edge of its range [{P.PARAMETER_RANGES[n][0]:g}, "
+        f"{P.PARAMETER_RANGES[n][1]:g}]: pinned by the range"
+        for n, e in edges.items()
+    ]
     return P.identifiable_changes(params), flags
 
 
@@ -46,8 +52,13 @@ def run(args):
     values, edges = params.to_dict(), at_box_edge(params)
     changes, flags = _summary(params)
     if args.json:
-        doc = {**values, "_class": {n: P.table1_class(n) for n in values},
-               "_identifiable_changes": len(changes), "_changes": [text for _, text in changes], "_flags": flags}
+        doc = {
+            **values,
+            "_class": {n: P.table1_class(n) for n in values},
+            "_identifiable_changes": len(changes),
+            "_changes": [text for _, text in changes],
+            "_flags": flags,
+        }
         json.dump(doc, sys.stdout, indent=2, ensure_ascii=False)
         print()
         return 0
@@ -60,8 +71,10 @@ def run(args):
             lo, hi, _ = P.PARAMETER_RANGES[name]
             mark += f"  (AT THE {edges[name].upper()} EDGE of its plausible range [{lo:g}, {hi:g}])"
         print(f"{name:10s} {shown}  {unit:18s} {P.table1_class(name):10s} {source:28s} {desc}{mark}")
-    print("class: Table 1's Nature column (B bounded by measurements, E set by the apparatus, P not freely "
-          "adjusted); 'not given': not in Table 1")
+    print(
+        "class: Table 1's Nature column (B bounded by measurements, E set by the apparatus, P not freely "
+        "adjusted); 'not given': not in Table 1"
+    )
     print(f"identifiable changes from Table 1: {len(changes)}" + "".join(f"\n  {t}" for _, t in changes))
     for f in flags:
         print(f"FLAG: {f}")

@@ -4,7 +4,6 @@ import pathlib
 
 from ._common import TABLE, add_input, add_output, add_record_options, plausibility, read_for_command  # noqa: F401
 
-
 #: the shared reading options (``_common.add_record_options``), under its former name here
 add_record_arguments = add_record_options
 
@@ -29,15 +28,18 @@ def add_input_arguments(p, out=True):
         add_output(p, "--out", suffixes=TABLE, required=True, help="output .csv or .parquet (never the input)")
     add_record_options(p, file=False)
     if out:
-        p.add_argument("--no-units-row", action="store_true",
-                       help="CSV: write only the names row (no second row of units)")
+        p.add_argument(
+            "--no-units-row", action="store_true", help="CSV: write only the names row (no second row of units)"
+        )
 
 
 def register(subparsers):
-    p = subparsers.add_parser("read",
-                              description="Read a lab or stzlab data file and write it as a tidy "
-                                          "table with canonical column names (CSV with a units "
-                                          "row, or Parquet with all metadata).")
+    p = subparsers.add_parser(
+        "read",
+        description="Read a lab or stzlab data file and write it as a tidy "
+        "table with canonical column names (CSV with a units "
+        "row, or Parquet with all metadata).",
+    )
     add_input_arguments(p)
     p.set_defaults(func=run)
 
@@ -50,8 +52,11 @@ def run(args):
         from ..data import convert, plausible
 
         rows, ncols = convert.look_to_parquet(
-            args.file, args.out, keep=plausible.COLUMNS,
-            annotate=lambda kept: {"plausibility": plausibility(kept, args.file, "read")})
+            args.file,
+            args.out,
+            keep=plausible.COLUMNS,
+            annotate=lambda kept: {"plausibility": plausibility(kept, args.file, "read")},
+        )
     else:
         table = read_for_command(args.file, args, format=fmt)
         data.write(table, args.out, units_row=not args.no_units_row)

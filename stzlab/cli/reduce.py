@@ -6,26 +6,49 @@ from .read import add_input_arguments, read_for_command
 
 
 def register(subparsers):
-    p = subparsers.add_parser("reduce",
-                              description="Read a data file, apply the steps of a recipe (.toml or "
-                                          ".json) or the commands of an xlook r-file, and write the "
-                                          "reduced table; every step and its parameters go into the "
-                                          "output metadata. docs/io.md, docs/xlook.md.")
+    p = subparsers.add_parser(
+        "reduce",
+        description="Read a data file, apply the steps of a recipe (.toml or "
+        ".json) or the commands of an xlook r-file, and write the "
+        "reduced table; every step and its parameters go into the "
+        "output metadata. docs/io.md, docs/xlook.md.",
+    )
     add_input_arguments(p)
     how = p.add_mutually_exclusive_group(required=True)
     add_input(how, "--recipe", help="recipe file (.toml or .json)")
     add_input(how, "--rfile", help="xlook command file (r-file); its 'read' line is replaced by FILE")
-    add_output(p, "--steps-json", suffixes=JSON, default=None,
-                   help="also write the applied steps (replayable recipe) to this .json file")
-    p.add_argument("--strict", action="store_true",
-                   help="--rfile: an unknown, malformed or unsupported command is an error, not a warning")
-    add_output(p, "--fits", suffixes=JSON, default=None,
-                   help="--rfile: write the r-file's qi/qi_tool fits (in r-file order) to this .json file")
-    p.add_argument("--xlook-iteration", action="store_true",
-                   help="--rfile: fit with xlook's own Levenberg-Marquardt iteration and stopping rule "
-                        "(reproduces xlook's printed numbers) instead of lmfit's converged fit")
-    add_output(p, "--to-recipe", suffixes=(".toml",), default=None,
-                   help="--rfile: write the equivalent TOML recipe (fits are not recipe steps)")
+    add_output(
+        p,
+        "--steps-json",
+        suffixes=JSON,
+        default=None,
+        help="also write the applied steps (replayable recipe) to this .json file",
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="--rfile: an unknown, malformed or unsupported command is an error, not a warning",
+    )
+    add_output(
+        p,
+        "--fits",
+        suffixes=JSON,
+        default=None,
+        help="--rfile: write the r-file's qi/qi_tool fits (in r-file order) to this .json file",
+    )
+    p.add_argument(
+        "--xlook-iteration",
+        action="store_true",
+        help="--rfile: fit with xlook's own Levenberg-Marquardt iteration and stopping rule "
+        "(reproduces xlook's printed numbers) instead of lmfit's converged fit",
+    )
+    add_output(
+        p,
+        "--to-recipe",
+        suffixes=(".toml",),
+        default=None,
+        help="--rfile: write the equivalent TOML recipe (fits are not recipe steps)",
+    )
     p.set_defaults(func=run)
 
 
@@ -41,17 +64,16 @@ def run(args):
 
     from .. import data as io
     from ..data import reduce
-
     from ..data.writers import write_text
 
     _check_options(args)  # paths were checked by the output policy (cli._common.check_paths)
     table = read_for_command(args.file, args)
     texts = {}
     if args.rfile:
+        import functools
+
         from ..data import xlook
         from ..fitting import xlook_fits
-
-        import functools
 
         fit = functools.partial(xlook_fits.fit, iteration="xlook" if args.xlook_iteration else "lmfit")
         result = xlook.run(table, args.rfile, strict=args.strict, fit=fit)
@@ -60,24 +82,32 @@ def run(args):
         if args.fits:
             texts[args.fits] = json.dumps(result.fits, indent=2) + "\n"
         if args.to_recipe:
-            note = [f"Recipe equivalent to the xlook r-file {args.rfile} (stzlab reduce --to-recipe).",
-                    "Columns are c1, c2, ... (xlook's column numbers) until the last steps name them."]
+            note = [
+                f"Recipe equivalent to the xlook r-file {args.rfile} (stzlab reduce --to-recipe).",
+                "Columns are c1, c2, ... (xlook's column numbers) until the last steps name them.",
+            ]
             if result.not_replayable:
-                note.append(f"Not in the recipe: the fits on r-file line(s) {result.not_replayable} "
-                            f"(rerun with --rfile ... --fits).")
-            texts[args.to_recipe] = reduce.dump_recipe(result.steps, comments=note,
-                                                       name=str(args.rfile),
-                                                       source=f"xlook r-file {args.rfile}")
+                note.append(
+                    f"Not in the recipe: the fits on r-file line(s) {result.not_replayable} "
+                    f"(rerun with --rfile ... --fits)."
+                )
+            texts[args.to_recipe] = reduce.dump_recipe(
+                result.steps, comments=note, name=str(args.rfile), source=f"xlook r-file {args.rfile}"
+            )
         steps = result.steps
     else:
         steps = reduce.load_recipe(args.recipe)
         table = reduce.apply(table, steps, where=str(args.recipe))
         table.attrs["recipe"] = str(args.recipe)
     if args.steps_json:
-        texts[args.steps_json] = json.dumps({"source": table.attrs.get("source"),
-                                             "sha256": table.attrs.get("sha256"),
-                                             "steps": steps if args.rfile
-                                             else table.attrs["reduction"]}, indent=2)
+        texts[args.steps_json] = json.dumps(
+            {
+                "source": table.attrs.get("source"),
+                "sha256": table.attrs.get("sha256"),
+                "steps": steps if args.rfile else table.attrs["reduction"],
+            },
+            indent=2,
+        )
     io.write(table, args.out, units_row=not args.no_units_row)
     for path, text in texts.items():
         write_text(text, path)

@@ -18,19 +18,34 @@ from .read import add_record_arguments
 
 
 def register(sub):
-    cmd = sub.add_parser("report",
-                         description="Execute the record-report notebook for RECORD: provenance and sampling, the "
-                                     "slip events with their statistics, RSF fits of the velocity steps found and "
-                                     "an STZ fit with its uncertainties and overlay. Writes DIR/<stem>.html and "
-                                     "DIR/<stem>.json (catalogue summary with n_events, and the fit).")
+    cmd = sub.add_parser(
+        "report",
+        description="Execute the record-report notebook for RECORD: provenance and sampling, the "
+        "slip events with their statistics, RSF fits of the velocity steps found and "
+        "an STZ fit with its uncertainties and overlay. Writes DIR/<stem>.html and "
+        "DIR/<stem>.json (catalogue summary with n_events, and the fit).",
+    )
     add_input(cmd, "file", metavar="RECORD", help="lab record: anything stzlab.data.read accepts")
     add_record_arguments(cmd, file=False)
     _add_fit_options(cmd)
     cmd.add_argument("--max-steps", type=int, default=6, metavar="N", help="most velocity steps fitted (default 6)")
-    add_input(cmd, "--notebooks", kind="dir", metavar="DIR", default=None,
-              help="directory holding record_report.py (default: the repository's notebooks/)")
-    add_output(cmd, "--out", kind="dir", required=True, metavar="DIR", products=_products,
-               help="directory for <stem>.html and <stem>.json (neither may be, or link to, an input)")
+    add_input(
+        cmd,
+        "--notebooks",
+        kind="dir",
+        metavar="DIR",
+        default=None,
+        help="directory holding record_report.py (default: the repository's notebooks/)",
+    )
+    add_output(
+        cmd,
+        "--out",
+        kind="dir",
+        required=True,
+        metavar="DIR",
+        products=_products,
+        help="directory for <stem>.html and <stem>.json (neither may be, or link to, an input)",
+    )
     cmd.set_defaults(func=run)
 
 
@@ -48,12 +63,23 @@ def _add_fit_options(cmd):
     from ..fitting import stz_defaults as defaults
 
     cmd.add_argument("--no-fit", action="store_true", help="skip the STZ fit")
-    add_input(cmd, "--params", kind="preset", default=None, metavar="PRESET|FILE",
-              help=f"start of the STZ fit (default {defaults.DEFAULT_START})")
-    cmd.add_argument("--vary", default=None, metavar="NAMES",
-                     help=f"STZ parameters fitted (default: {defaults.default_vary_text()})")
-    cmd.add_argument("--objective", default=None, choices=defaults.OBJECTIVES,
-                     help=f"what the STZ fit compares (default {defaults.OBJECTIVES[0]}, as fit stz)")
+    add_input(
+        cmd,
+        "--params",
+        kind="preset",
+        default=None,
+        metavar="PRESET|FILE",
+        help=f"start of the STZ fit (default {defaults.DEFAULT_START})",
+    )
+    cmd.add_argument(
+        "--vary", default=None, metavar="NAMES", help=f"STZ parameters fitted (default: {defaults.default_vary_text()})"
+    )
+    cmd.add_argument(
+        "--objective",
+        default=None,
+        choices=defaults.OBJECTIVES,
+        help=f"what the STZ fit compares (default {defaults.OBJECTIVES[0]}, as fit stz)",
+    )
     event_settings.add_arguments(cmd)  # the detector's options, as stzlab events
 
 
@@ -65,8 +91,11 @@ def _detector(args):
 
     chosen = event_settings.from_args(args)
     default = event_settings.DetectorSettings()
-    return {f.name: getattr(chosen, f.name) for f in dataclasses.fields(chosen)
-            if getattr(chosen, f.name) != getattr(default, f.name)} or None
+    return {
+        f.name: getattr(chosen, f.name)
+        for f in dataclasses.fields(chosen)
+        if getattr(chosen, f.name) != getattr(default, f.name)
+    } or None
 
 
 def _vary(text):
@@ -78,8 +107,10 @@ def _vary(text):
     names = [v.strip() for v in text.split(",") if v.strip()]
     bad = [v for v in names if v not in FITTABLE]
     if not names or bad:
-        raise ParameterError(f"--vary {text!r}: {'cannot fit ' + ', '.join(bad) if bad else 'name a parameter'}; "
-                             f"fittable parameters are {', '.join(FITTABLE)}")
+        raise ParameterError(
+            f"--vary {text!r}: {'cannot fit ' + ', '.join(bad) if bad else 'name a parameter'}; "
+            f"fittable parameters are {', '.join(FITTABLE)}"
+        )
     return ",".join(names)
 
 
@@ -107,16 +138,27 @@ def run(args):
         load_params(params or record.FIT_START)  # a bad preset or file fails here
     table = record.read_stick_slip(args.file, args.normal_stress, args.columns, args.format)
     record.check_record(table, args.file, fit=fit)
-    values = {"normal_stress": args.normal_stress, "columns": args.columns, "file_format": args.format,
-              "fit": fit, "params": params, "vary": vary, "max_steps": args.max_steps,
-              "detector": _detector(args), "objective": args.objective}
+    values = {
+        "normal_stress": args.normal_stress,
+        "columns": args.columns,
+        "file_format": args.format,
+        "fit": fit,
+        "params": params,
+        "vary": vary,
+        "max_steps": args.max_steps,
+        "detector": _detector(args),
+        "objective": args.objective,
+    }
     t0 = time.perf_counter()
     doc = record.build(args.file, args.out, values, nb_dir=args.notebooks)
     html, js = (os.path.join(args.out, name) for name in record.output_names(args.file))
     fitted = "STZ fit done" if doc.get("fit") else "no STZ fit"
-    print(f"{html}, {js}: {doc['summary']['n_events']} slip event(s), "
-          f"{sum(s['fit'] is not None for s in doc['velocity_steps'])} velocity step(s) fitted, {fitted} "
-          f"({time.perf_counter() - t0:.1f} s)", file=sys.stdout)
+    print(
+        f"{html}, {js}: {doc['summary']['n_events']} slip event(s), "
+        f"{sum(s['fit'] is not None for s in doc['velocity_steps'])} velocity step(s) fitted, {fitted} "
+        f"({time.perf_counter() - t0:.1f} s)",
+        file=sys.stdout,
+    )
     for line in table.attrs.get("plausibility", []):  # shown by the CLI after a successful run
         warnings.warn(f"{args.file}: {line}", stacklevel=1)
     return 0

@@ -7,9 +7,9 @@ import sys
 
 from .. import data
 from ..errors import LoadingError
-from ..loading import Loading, constant_rate, lab_segment
 from ..integrate import DEFAULT_METHOD, DEFAULT_RTOL, METHODS, simulate
 from ..integrate.simulation import output_times
+from ..loading import Loading, constant_rate, lab_segment
 from ..units import implausible
 from ._common import TABLE, add_input, add_output, add_param_options, check_loading_value, params_from_args
 
@@ -17,14 +17,33 @@ from ._common import TABLE, add_input, add_output, add_param_options, check_load
 def register(sub):
     cmd = sub.add_parser("simulate")
     cmd.add_argument("--normal-stress", type=float, default=8.0, metavar="MPA", help="normal stress [MPa] (default 8)")
-    cmd.add_argument("--velocity", type=float, default=5.0, metavar="UM_S", help="load-point velocity [µm/s] (default 5)")
-    cmd.add_argument("--duration", type=float, default=100.0, metavar="S", help="duration [s] (default 100); velocity x duration at most 1e5 µm, a lab apparatus' travel")
-    add_input(cmd, "--loading", metavar="FILE.csv", help="piecewise loading: columns duration [s], velocity [µm/s], "
-                     "optional normal_stress [MPa]; one row per segment (overrides --velocity/--duration)")
+    cmd.add_argument(
+        "--velocity", type=float, default=5.0, metavar="UM_S", help="load-point velocity [µm/s] (default 5)"
+    )
+    cmd.add_argument(
+        "--duration",
+        type=float,
+        default=100.0,
+        metavar="S",
+        help="duration [s] (default 100); velocity x duration at most 1e5 µm, a lab apparatus' travel",
+    )
+    add_input(
+        cmd,
+        "--loading",
+        metavar="FILE.csv",
+        help="piecewise loading: columns duration [s], velocity [µm/s], "
+        "optional normal_stress [MPa]; one row per segment (overrides --velocity/--duration)",
+    )
     add_param_options(cmd)
-    cmd.add_argument("--dt", type=float, default=0.01, metavar="S", help="output interval [s] (default 0.01; 0 = solver steps)")
+    cmd.add_argument(
+        "--dt", type=float, default=0.01, metavar="S", help="output interval [s] (default 0.01; 0 = solver steps)"
+    )
     cmd.add_argument("--rtol", type=float, default=DEFAULT_RTOL, help=f"relative tolerance (default {DEFAULT_RTOL:g})")
-    cmd.add_argument("--method", default=None, help=f"integrator: {', '.join(METHODS)} (default {DEFAULT_METHOD}, compiled; the others scipy's)")
+    cmd.add_argument(
+        "--method",
+        default=None,
+        help=f"integrator: {', '.join(METHODS)} (default {DEFAULT_METHOD}, compiled; the others scipy's)",
+    )
     add_output(cmd, "--out", suffixes=TABLE, metavar="FILE", help="output .csv or .parquet (default: CSV on stdout)")
     cmd.set_defaults(func=run)
 
@@ -38,8 +57,11 @@ def _loading_rows(path):
     are skipped. A row with more or fewer fields than the header is an error."""
     try:
         with open(path, newline="", encoding="utf-8-sig") as handle:  # a BOM is not part of the header
-            lines = [(n, row) for n, row in enumerate(csv.reader(handle, skipinitialspace=True), start=1)
-                     if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
+            lines = [
+                (n, row)
+                for n, row in enumerate(csv.reader(handle, skipinitialspace=True), start=1)
+                if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+            ]
     except UnicodeDecodeError:
         raise LoadingError(f"{path}: not a UTF-8 text file; expected a CSV table of segments") from None
     except csv.Error as exc:
@@ -50,8 +72,10 @@ def _loading_rows(path):
     header = [h.strip() for h in header]
     missing = [c for c in ("duration", "velocity") if c not in header]
     if missing:
-        raise LoadingError(f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(header)}; "
-                           "expected duration [s], velocity [µm/s], optional normal_stress [MPa]")
+        raise LoadingError(
+            f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(header)}; "
+            "expected duration [s], velocity [µm/s], optional normal_stress [MPa]"
+        )
     extra = [c for c in header if c not in LOADING_COLUMNS]
     if extra:
         raise LoadingError(f"{path}: unknown column(s) {', '.join(extra)}; expected duration, velocity, normal_stress")
@@ -59,8 +83,9 @@ def _loading_rows(path):
         raise LoadingError(f"{path}: no segments (the table has a header but no rows)")
     for n, row in body:
         if len(row) != len(header):
-            raise LoadingError(f"{path}: line {n} has {len(row)} fields, the header has {len(header)} "
-                               f"({','.join(header)})")
+            raise LoadingError(
+                f"{path}: line {n} has {len(row)} fields, the header has {len(header)} ({','.join(header)})"
+            )
         yield n, dict(zip(header, (c.strip() for c in row)))
 
 
@@ -109,8 +134,12 @@ def run(args):
         loading = constant_rate(velocity=args.velocity, normal_stress=args.normal_stress, duration=args.duration)
     out = pathlib.Path(args.out) if args.out else None
     t_eval = output_times(loading, args.dt or None)  # an output too big for memory is refused first
-    check_travel(loading, f"--loading {args.loading} ({loading.duration:g} s)" if args.loading
-                 else f"--duration {args.duration:g} s at --velocity {args.velocity:g} µm/s")
+    check_travel(
+        loading,
+        f"--loading {args.loading} ({loading.duration:g} s)"
+        if args.loading
+        else f"--duration {args.duration:g} s at --velocity {args.velocity:g} µm/s",
+    )
     res = simulate(params, loading, method=args.method, rtol=args.rtol, t_eval=t_eval)
     res.raise_for_status()
     table = res.table()
@@ -119,6 +148,9 @@ def run(args):
         table.to_csv(sys.stdout, index=False, float_format="%.10g")
     else:
         data.write(table, out)
-    print(f"stzlab simulate: {len(table)} rows, {n_ev} slip event(s), {res.stats['nsteps']} steps, "
-          f"{res.wall_time:.2f} s ({res.method}, rtol={res.rtol:g})" + (f" -> {out}" if out else ""), file=sys.stderr)
+    print(
+        f"stzlab simulate: {len(table)} rows, {n_ev} slip event(s), {res.stats['nsteps']} steps, "
+        f"{res.wall_time:.2f} s ({res.method}, rtol={res.rtol:g})" + (f" -> {out}" if out else ""),
+        file=sys.stderr,
+    )
     return 0

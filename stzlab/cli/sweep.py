@@ -3,17 +3,22 @@
 import sys
 
 from .. import data
-from ..explore import sweep
 from ..errors import ParameterError
-from ..model.params import parse_assignments
+from ..explore import sweep
 from ..integrate import DEFAULT_METHOD, DEFAULT_RTOL, METHODS
+from ..model.params import parse_assignments
 from ._common import FIGURE, LOADING_LIMITS, TABLE, add_output, add_param_options, check_loading_value
 
 
 def register(sub):
     cmd = sub.add_parser("sweep")
-    cmd.add_argument("--axis", action="append", default=[], metavar="NAME=V1,V2,...",
-                     help="grid axis: normal_stress [MPa], velocity [µm/s] or a parameter symbol (SI); repeatable, once per name (a name given twice is an error)")
+    cmd.add_argument(
+        "--axis",
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2,...",
+        help="grid axis: normal_stress [MPa], velocity [µm/s] or a parameter symbol (SI); repeatable, once per name (a name given twice is an error)",
+    )
     add_param_options(cmd)
     cmd.add_argument("--normal-stress", type=float, default=8.0, metavar="MPA", help="normal stress when not an axis")
     cmd.add_argument("--velocity", type=float, default=5.0, metavar="UM_S", help="velocity when not an axis")
@@ -51,8 +56,16 @@ def run(args):
     if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs} must be >= 1")
     out = args.out
-    points = sweep.grid(axes, preset=args.params, overrides=parse_assignments(args.param), duration=args.duration,
-                        normal_stress=args.normal_stress, velocity=args.velocity, method=args.method, rtol=args.rtol)
+    points = sweep.grid(
+        axes,
+        preset=args.params,
+        overrides=parse_assignments(args.param),
+        duration=args.duration,
+        normal_stress=args.normal_stress,
+        velocity=args.velocity,
+        method=args.method,
+        rtol=args.rtol,
+    )
     table = sweep.run(points, jobs=args.jobs, scheduler=args.scheduler)
     data.write(table, out)
     if args.map:
@@ -65,5 +78,7 @@ def run(args):
         ax = plot.regime_map(table, x, y, log_y=(y == "velocity"))
         plot.save(ax, args.map)
     counts = table.regime.value_counts().to_dict()
-    print(f"stzlab sweep: {len(table)} points {counts} -> {out}" + (f", {args.map}" if args.map else ""), file=sys.stderr)
+    print(
+        f"stzlab sweep: {len(table)} points {counts} -> {out}" + (f", {args.map}" if args.map else ""), file=sys.stderr
+    )
     return 0

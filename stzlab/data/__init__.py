@@ -17,5 +17,14 @@ from .formats import generic, look, parquet, registry, text, xlook_ascii  # noqa
 from .reading import FORMATS, check_input_file, format_of, iter_chunks, read, read_record, resolve
 from .writers import write
 
-__all__ = ["read", "read_record", "iter_chunks", "write", "format_of", "resolve", "check_input_file",
-           "FORMATS", "registry"]
+__all__ = [
+    "read",
+    "read_record",
+    "iter_chunks",
+    "write",
+    "format_of",
+    "resolve",
+    "check_input_file",
+    "FORMATS",
+    "registry",
+]

@@ -32,47 +32,126 @@ def sanitise(name):
 
 #: squashed alias -> canonical column name (canonical names map to themselves)
 ALIASES = {squash(c): c for c in COLUMNS}
-ALIASES.update({
-    # time
-    "time": "time", "times": "time", "timesec": "time", "timeinsec": "time",
-    # load-point displacement
-    "lpdisp": "lp_disp", "lpdisplacement": "lp_disp", "loadpointdisplacement": "lp_disp",
-    "loadpointdisp": "lp_disp", "lpdispl": "lp_disp",
-    # stresses
-    "shrstress": "shear_stress", "shearstress": "shear_stress", "tau": "shear_stress",
-    "norstress": "normal_stress", "normstress": "normal_stress", "normalstress": "normal_stress",
-    "sigman": "normal_stress",
-    # displacements, thickness
-    "nordisp": "nor_disp", "ecdisp": "ec_disp",
-    "layerthick": "layer_thickness", "layerthickness": "layer_thickness",
-    # friction, record number, slip rate
-    "mu": "mu", "friction": "mu", "frictioncoefficient": "mu", "coefficientoffriction": "mu",
-    "frictioncoeff": "mu", "rec": "rec", "recnum": "rec", "rownum": "rec",
-    "slipvelocity": "slip_rate", "sliprate": "slip_rate",
-    "shearstressmpa": "shear_stress", "normalstressmpa": "normal_stress",
-    "sheardisp": "lp_disp", "lpdispum": "lp_disp", "thickness": "layer_thickness",
-    "layerthicknessum": "layer_thickness", "timesecs": "time",
-})
+ALIASES.update(
+    {
+        # time
+        "time": "time",
+        "times": "time",
+        "timesec": "time",
+        "timeinsec": "time",
+        # load-point displacement
+        "lpdisp": "lp_disp",
+        "lpdisplacement": "lp_disp",
+        "loadpointdisplacement": "lp_disp",
+        "loadpointdisp": "lp_disp",
+        "lpdispl": "lp_disp",
+        # stresses
+        "shrstress": "shear_stress",
+        "shearstress": "shear_stress",
+        "tau": "shear_stress",
+        "norstress": "normal_stress",
+        "normstress": "normal_stress",
+        "normalstress": "normal_stress",
+        "sigman": "normal_stress",
+        # displacements, thickness
+        "nordisp": "nor_disp",
+        "ecdisp": "ec_disp",
+        "layerthick": "layer_thickness",
+        "layerthickness": "layer_thickness",
+        # friction, record number, slip rate
+        "mu": "mu",
+        "friction": "mu",
+        "frictioncoefficient": "mu",
+        "coefficientoffriction": "mu",
+        "frictioncoeff": "mu",
+        "rec": "rec",
+        "recnum": "rec",
+        "rownum": "rec",
+        "slipvelocity": "slip_rate",
+        "sliprate": "slip_rate",
+        "shearstressmpa": "shear_stress",
+        "normalstressmpa": "normal_stress",
+        "sheardisp": "lp_disp",
+        "lpdispum": "lp_disp",
+        "thickness": "layer_thickness",
+        "layerthicknessum": "layer_thickness",
+        "timesecs": "time",
+    }
+)
 
 #: unit suffixes a header may carry ("ShearStress_MPa", "Time (s)"): stripped for alias lookup
 _SUFFIXES = ("mpa", "microns", "micron", "um", "sec", "s")
 
 #: stored unit spelling (squashed, µ kept) -> (unit, factor to that unit)
 _UNIT_SYNONYMS = {
-    "": ("", 1.0), ".": ("", 1.0), "-": ("", 1.0), "none": ("", 1.0), "dimensionless": ("", 1.0),
-    "s": ("s", 1.0), "sec": ("s", 1.0), "secs": ("s", 1.0), "second": ("s", 1.0),
-    "seconds": ("s", 1.0), "ms": ("s", 1e-3), "msec": ("s", 1e-3),
-    "µm": ("µm", 1.0), "μm": ("µm", 1.0), "um": ("µm", 1.0), "micron": ("µm", 1.0),
-    "microns": ("µm", 1.0), "mic": ("µm", 1.0), "mm": ("µm", 1e3), "m": ("µm", 1e6),
-    "mpa": ("MPa", 1.0), "kpa": ("MPa", 1e-3), "pa": ("MPa", 1e-6),
-    "µm/s": ("µm/s", 1.0), "um/s": ("µm/s", 1.0), "micron/s": ("µm/s", 1.0), "1/s": ("1/s", 1.0),
-    "min": ("s", 60.0), "us": ("s", 1e-6), "µs": ("s", 1e-6), "gpa": ("MPa", 1e3),
-    "nm": ("µm", 1e-3), "cm": ("µm", 1e4), "μm/s": ("µm/s", 1.0), "microns/s": ("µm/s", 1.0),
-    "mm/s": ("µm/s", 1e3), "m/s": ("µm/s", 1e6), "unitless": ("", 1.0), "nondimensional": ("", 1.0),
+    "": ("", 1.0),
+    ".": ("", 1.0),
+    "-": ("", 1.0),
+    "none": ("", 1.0),
+    "dimensionless": ("", 1.0),
+    "s": ("s", 1.0),
+    "sec": ("s", 1.0),
+    "secs": ("s", 1.0),
+    "second": ("s", 1.0),
+    "seconds": ("s", 1.0),
+    "ms": ("s", 1e-3),
+    "msec": ("s", 1e-3),
+    "µm": ("µm", 1.0),
+    "μm": ("µm", 1.0),
+    "um": ("µm", 1.0),
+    "micron": ("µm", 1.0),
+    "microns": ("µm", 1.0),
+    "mic": ("µm", 1.0),
+    "mm": ("µm", 1e3),
+    "m": ("µm", 1e6),
+    "mpa": ("MPa", 1.0),
+    "kpa": ("MPa", 1e-3),
+    "pa": ("MPa", 1e-6),
+    "µm/s": ("µm/s", 1.0),
+    "um/s": ("µm/s", 1.0),
+    "micron/s": ("µm/s", 1.0),
+    "1/s": ("1/s", 1.0),
+    "min": ("s", 60.0),
+    "us": ("s", 1e-6),
+    "µs": ("s", 1e-6),
+    "gpa": ("MPa", 1e3),
+    "nm": ("µm", 1e-3),
+    "cm": ("µm", 1e4),
+    "μm/s": ("µm/s", 1.0),
+    "microns/s": ("µm/s", 1.0),
+    "mm/s": ("µm/s", 1e3),
+    "m/s": ("µm/s", 1e6),
+    "unitless": ("", 1.0),
+    "nondimensional": ("", 1.0),
 }
 #: units a header may name that stzlab does not convert (kept as written)
-_OTHER_UNITS = {"n", "kn", "mn", "v", "mv", "bits", "bit", "counts", "%", "°c", "degc", "k", "hz", "khz", "g", "kg",
-                "psi", "bar", "mpa/s", "kn/s", "n/s", "mpa/µm", "mpa/um", "1/µm", "1/um"}
+_OTHER_UNITS = {
+    "n",
+    "kn",
+    "mn",
+    "v",
+    "mv",
+    "bits",
+    "bit",
+    "counts",
+    "%",
+    "°c",
+    "degc",
+    "k",
+    "hz",
+    "khz",
+    "g",
+    "kg",
+    "psi",
+    "bar",
+    "mpa/s",
+    "kn/s",
+    "n/s",
+    "mpa/µm",
+    "mpa/um",
+    "1/µm",
+    "1/um",
+}
 
 
 def is_unit(text):
@@ -95,13 +174,11 @@ def canonical_names(names, aliases=True):
     for name in names:
         key = squash(name)
         if aliases and key not in ALIASES:
-            key = next((key[: -len(x)] for x in _SUFFIXES
-                        if key.endswith(x) and key[: -len(x)] in ALIASES), key)
+            key = next((key[: -len(x)] for x in _SUFFIXES if key.endswith(x) and key[: -len(x)] in ALIASES), key)
         out.append(ALIASES[key] if aliases and key in ALIASES else sanitise(name))
     if aliases:
         exact = {str(n).strip() for n in names} & set(COLUMNS)
-        out = [str(raw).strip() if (new in exact and str(raw).strip() != new) else new
-               for raw, new in zip(names, out)]
+        out = [str(raw).strip() if (new in exact and str(raw).strip() != new) else new for raw, new in zip(names, out)]
     return out
 
 
@@ -113,7 +190,8 @@ def check_duplicates(raw, names, path):
             first_pos, first_raw = seen[n]
             raise DataError(
                 f"{path}: duplicate column {n!r}: header columns {first_pos} ({first_raw!r}) and "
-                f"{position} ({r!r}) both mean {n!r}; keep one of them")
+                f"{position} ({r!r}) both mean {n!r}; keep one of them"
+            )
         seen[n] = (position, r)
 
 
@@ -126,8 +204,10 @@ def check_unit_agreement(raw, row, named, path):
         if not in_name or written in ("", "-", ".") or not is_unit(written):
             continue
         if normalise_unit(written) != normalise_unit(in_name):
-            raise DataError(f"{path}: column {name.strip()!r} names the unit {in_name!r} but the units "
-                            f"row gives {written!r}; make them agree (rename the column or fix the row)")
+            raise DataError(
+                f"{path}: column {name.strip()!r} names the unit {in_name!r} but the units "
+                f"row gives {written!r}; make them agree (rename the column or fix the row)"
+            )
 
 
 def apply_units(table, stored_units, warnings):
@@ -146,14 +226,12 @@ def apply_units(table, stored_units, warnings):
         if canonical is None or unit == canonical:
             if factor != 1.0:  # other columns too: lab units (µm, MPa, s) at every edge
                 values = table[col]
-                values = (values.to_numpy(dtype=np.float64) if hasattr(values, "to_numpy")
-                          else values.astype(np.float64))
+                values = values.to_numpy(dtype=np.float64) if hasattr(values, "to_numpy") else values.astype(np.float64)
                 table[col] = values * factor
                 warnings.append(f"column {col!r} converted from {stored!r} to {unit!r}")
             units[col] = unit
         else:
-            warnings.append(f"column {col!r} has unit {stored!r}, expected {canonical!r}; "
-                            f"values kept as stored")
+            warnings.append(f"column {col!r} has unit {stored!r}, expected {canonical!r}; values kept as stored")
             units[col] = str(stored).strip()
     return units
 
@@ -184,8 +262,10 @@ def apply_map(table, mapping, path):
     for target, source in mapping.items():
         found = find_column(table.columns, source)
         if found is None:
-            raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file "
-                            f"has no such column; its columns are {[str(c) for c in table.columns]}")
+            raise DataError(
+                f"{path}: column map names {source!r} for {target!r}, but the file "
+                f"has no such column; its columns are {[str(c) for c in table.columns]}"
+            )
         renames[found] = target
         stored[target] = units.get(found) or split_unit(found)[1] or None
     for target in mapping:
@@ -207,19 +287,46 @@ def apply_map(table, mapping, path):
 _BRACKETED = re.compile(r"^(?P<base>.*?\S)\s*(?:\((?P<p>[^()]*)\)|\[(?P<b>[^\[\]]*)\])\s*$")
 #: units recognised after a final ``_`` (``Time_s``, ``Shr_stress_kPa``): case-sensitive, and
 #: no single letter but ``s``, so that ``sigma_n``, ``Cycle_N`` and ``sigma_m`` keep their names
-_SUFFIX_UNITS = {"s", "ms", "sec", "secs", "um", "µm", "μm", "mm", "microns", "micron", "MPa",
-                 "mpa", "kPa", "kpa", "Pa", "GPa", "kN", "um_s", "mm_s"}
+_SUFFIX_UNITS = {
+    "s",
+    "ms",
+    "sec",
+    "secs",
+    "um",
+    "µm",
+    "μm",
+    "mm",
+    "microns",
+    "micron",
+    "MPa",
+    "mpa",
+    "kPa",
+    "kpa",
+    "Pa",
+    "GPa",
+    "kN",
+    "um_s",
+    "mm_s",
+}
 #: base names (squashed) that hold a role only when their unit says so and no other column
 #: could hold it: "Displ" in a length unit is the load-point displacement when it is the
 #: only displacement; "Effective_Normal_stress" is the normal stress when it is the only one
-_WEAK = {"displ": "lp_disp", "disp": "lp_disp", "displacement": "lp_disp",
-         "sheardispl": "lp_disp", "sheardisplacement": "lp_disp",
-         "effectivenormalstress": "normal_stress", "effnormalstress": "normal_stress",
-         "sigmaeff": "normal_stress", "effectivestress": "normal_stress",
-         "normal": "normal_stress", "shear": "shear_stress", "layer": "layer_thickness"}
+_WEAK = {
+    "displ": "lp_disp",
+    "disp": "lp_disp",
+    "displacement": "lp_disp",
+    "sheardispl": "lp_disp",
+    "sheardisplacement": "lp_disp",
+    "effectivenormalstress": "normal_stress",
+    "effnormalstress": "normal_stress",
+    "sigmaeff": "normal_stress",
+    "effectivestress": "normal_stress",
+    "normal": "normal_stress",
+    "shear": "shear_stress",
+    "layer": "layer_thickness",
+}
 #: a role's competitors: other columns whose base contains this text in a unit of the same kind
-_KIN = {"lp_disp": "disp", "normal_stress": "normal", "shear_stress": "shear",
-        "layer_thickness": "thick"}
+_KIN = {"lp_disp": "disp", "normal_stress": "normal", "shear_stress": "shear", "layer_thickness": "thick"}
 
 
 def split_unit(name):
@@ -265,8 +372,10 @@ def header_names(raw, mapping=None):
         if target in mapping:
             target = None
         elif target is not None and unit and _kind(unit) != COLUMNS[target]:
-            notes.append(f"column {str(r).strip()!r} is in {unit!r}, not a unit of {target!r} "
-                         f"[{COLUMNS[target] or '-'}]: not taken as {target!r}")
+            notes.append(
+                f"column {str(r).strip()!r} is in {unit!r}, not a unit of {target!r} "
+                f"[{COLUMNS[target] or '-'}]: not taken as {target!r}"
+            )
             target = None
         names.append(target)
     mapped = _mapped_positions(raw, mapping)
@@ -275,8 +384,7 @@ def header_names(raw, mapping=None):
     plain = [sanitise(base) if unit else sanitise(r) for (base, unit), r in zip(split, raw)]
     counts = Counter(plain)  # linear: a header of many repeated names costs what a plain one does
     clash = {p for p, n in counts.items() if n > 1}
-    names = [n if n is not None else (sanitise(r) if p in clash else p)
-             for n, p, r in zip(names, plain, raw)]
+    names = [n if n is not None else (sanitise(r) if p in clash else p) for n, p, r in zip(names, plain, raw)]
     exact = {str(n).strip() for n in raw} & set(COLUMNS)  # as canonical_names: lp_disp beats LP_disp
     names = [str(r).strip() if (n in exact and str(r).strip() != n) else n for r, n in zip(raw, names)]
     for i, role in mapped.items():
@@ -291,8 +399,9 @@ def _mapped_positions(raw, mapping):
     for role, source in mapping.items():
         found = find_column(stripped, str(source).strip())
         if found is None:
-            raise DataError(f"column map names {source!r} for {role!r}, but the file has no such "
-                            f"column; its columns are {stripped}")
+            raise DataError(
+                f"column map names {source!r} for {role!r}, but the file has no such column; its columns are {stripped}"
+            )
         out[stripped.index(found)] = role
     return out
 
@@ -300,17 +409,24 @@ def _mapped_positions(raw, mapping):
 def _weak_role(role, raw, split, names, mapped):
     """Give ``role`` to the one weak candidate column (see header_names); returns notes."""
     free = [i for i in range(len(raw)) if names[i] is None and i not in mapped]
-    weak = [i for i in free if _WEAK.get(squash(split[i][0])) == role and split[i][1]
-            and _kind(split[i][1]) == COLUMNS[role]]
+    weak = [
+        i
+        for i in free
+        if _WEAK.get(squash(split[i][0])) == role and split[i][1] and _kind(split[i][1]) == COLUMNS[role]
+    ]
     if not weak:
         return []
-    kin = sorted(set(weak) | {i for i in free if _KIN[role] in squash(split[i][0]) and split[i][1]
-                              and _kind(split[i][1]) == COLUMNS[role]})
+    kin = sorted(
+        set(weak)
+        | {i for i in free if _KIN[role] in squash(split[i][0]) and split[i][1] and _kind(split[i][1]) == COLUMNS[role]}
+    )
     if len(kin) == 1:
         names[weak[0]] = role
         return [f"column {str(raw[weak[0]]).strip()!r} taken as {role!r} (the only one of its kind)"]
-    return [f"columns {[str(raw[i]).strip() for i in kin]} could each be {role!r}: none taken "
-            f"(name one: --columns {role}=NAME)"]
+    return [
+        f"columns {[str(raw[i]).strip() for i in kin]} could each be {role!r}: none taken "
+        f"(name one: --columns {role}=NAME)"
+    ]
 
 
 def unread_unit(name):
@@ -334,8 +450,9 @@ def describe_header(raw, names):
     for r, n in zip(raw, names):
         r = str(r).strip()
         unit = unread_unit(r) if n not in COLUMNS else None
-        out.append(f"{r} (unit {unit!r} not understood)" if unit else r if sanitise(r) == n or r == n
-                   else f"{r} (read as {n})")
+        out.append(
+            f"{r} (unit {unit!r} not understood)" if unit else r if sanitise(r) == n or r == n else f"{r} (read as {n})"
+        )
     return out
 
 
@@ -343,6 +460,5 @@ def _alias(base):
     """Canonical column of a base name through the aliases (and unit suffixes), or None."""
     key = squash(base)
     if key not in ALIASES:
-        key = next((key[: -len(x)] for x in _SUFFIXES
-                    if key.endswith(x) and key[: -len(x)] in ALIASES), key)
+        key = next((key[: -len(x)] for x in _SUFFIXES if key.endswith(x) and key[: -len(x)] in ALIASES), key)
     return ALIASES.get(key)

@@ -54,10 +54,18 @@ def look_to_parquet(path, out, rows=ROWS, require=("time",), keep=(), annotate=N
     def attrs():
         meta.require_rows(pd.DataFrame(index=range(seen["rows"])), path)
         rates, segments = sampling.result(again)
-        out_attrs = meta.attributes(seen["columns"], path=path, digest=digest, fmt=look.NAME,
-                                    variant=plan["variant"], units=seen["units"],
-                                    warnings=seen["warnings"], extra=dict(plan["extra"]),
-                                    rates=rates, segments=segments)
+        out_attrs = meta.attributes(
+            seen["columns"],
+            path=path,
+            digest=digest,
+            fmt=look.NAME,
+            variant=plan["variant"],
+            units=seen["units"],
+            warnings=seen["warnings"],
+            extra=dict(plan["extra"]),
+            rates=rates,
+            segments=segments,
+        )
         if annotate is not None:
             kept = pd.concat(seen["kept"], ignore_index=True) if seen["kept"] else pd.DataFrame()
             out_attrs.update(annotate(kept))

@@ -72,7 +72,8 @@ def check_time(time, path, first_row=0, before=None):
         kind = "repeated" if time[i] == time[i - 1] else "decreases"
         raise DataError(
             f"{path}: time {kind} at data row {i + first_row} (column 'time': {float(time[i])!r} s after "
-            f"{float(time[i - 1])!r} s); time must increase strictly")
+            f"{float(time[i - 1])!r} s); time must increase strictly"
+        )
 
 
 def sampling(time, tolerance=1e-3, step=None, step_scale=1.0):
@@ -155,7 +156,7 @@ def step_jitter(time, segments):
     time = np.asarray(time, dtype=np.float64)
     worst = None
     for first, last, _ in segments:
-        step = np.diff(time[first:last + 1])
+        step = np.diff(time[first : last + 1])
         if step.size >= 2:
             mean = float(step.mean())
             value = float(np.sqrt(np.mean((step - mean) ** 2)) / mean) if mean > 0 else 0.0
@@ -270,19 +271,29 @@ def _round_sig(x, digits):
     return np.round(x * scale) / scale
 
 
-def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, step=None,
-           step_scale=1.0):
+def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, step=None, step_scale=1.0):
     """Attach the metadata convention to ``table`` and return it (``step``: see sampling)."""
-    rates, segments = (sampling(table["time"].to_numpy(), step=step, step_scale=step_scale)
-                       if "time" in table else ([], []))
-    table.attrs.update(attributes(table.columns, path=path, digest=digest, fmt=fmt,
-                                  variant=variant, units=units, warnings=warnings, extra=extra,
-                                  rates=rates, segments=segments))
+    rates, segments = (
+        sampling(table["time"].to_numpy(), step=step, step_scale=step_scale) if "time" in table else ([], [])
+    )
+    table.attrs.update(
+        attributes(
+            table.columns,
+            path=path,
+            digest=digest,
+            fmt=fmt,
+            variant=variant,
+            units=units,
+            warnings=warnings,
+            extra=extra,
+            rates=rates,
+            segments=segments,
+        )
+    )
     return table
 
 
-def attributes(columns, *, path, digest, fmt, variant, units, warnings, extra=None, rates=(),
-               segments=()):
+def attributes(columns, *, path, digest, fmt, variant, units, warnings, extra=None, rates=(), segments=()):
     """The metadata convention (module docstring) of a table with ``columns``, as a dict;
     ``digest`` (a hex string or a ``Digest``) is waited for here."""
     attrs = {
@@ -311,15 +322,17 @@ def derive_shear_stress(table, units, required, warnings):
     to add ({"derived": {column: formula}} or {})."""
     have = set(table.columns)
     if "shear_stress" in required and "shear_stress" not in have and have >= {"mu", "normal_stress"}:
-        table["shear_stress"] = (table["mu"].to_numpy(dtype=np.float64)
-                                 * table["normal_stress"].to_numpy(dtype=np.float64))
+        table["shear_stress"] = table["mu"].to_numpy(dtype=np.float64) * table["normal_stress"].to_numpy(
+            dtype=np.float64
+        )
         units["shear_stress"] = "MPa"
         warnings.append("no shear-stress column: shear_stress = mu × normal_stress [MPa]")
         return {"derived": {"shear_stress": "mu * normal_stress"}}
     if "mu" in required and "mu" not in have and have >= {"shear_stress", "normal_stress"}:
         with np.errstate(divide="ignore", invalid="ignore"):
-            table["mu"] = (table["shear_stress"].to_numpy(dtype=np.float64)
-                           / table["normal_stress"].to_numpy(dtype=np.float64))
+            table["mu"] = table["shear_stress"].to_numpy(dtype=np.float64) / table["normal_stress"].to_numpy(
+                dtype=np.float64
+            )
         units["mu"] = ""
         warnings.append("no friction column: mu = shear_stress / normal_stress")
         return {"derived": {"mu": "shear_stress / normal_stress"}}
@@ -334,13 +347,17 @@ def require(table, required, path, have=None):
     selection, so the reader's list is the one to trust)."""
     missing = [c for c in required if c not in table]
     if missing:
-        hint = (", or give --normal-stress MPA: shear stress = friction × normal stress"
-                if "shear_stress" in missing and "mu" in table else "")
+        hint = (
+            ", or give --normal-stress MPA: shear stress = friction × normal stress"
+            if "shear_stress" in missing and "mu" in table
+            else ""
+        )
         have = list(table) if have is None else list(have)
         raise DataError(
             f"{path}: missing required column(s) {missing}; the file has {have}"
             f" (map them: --columns time=NAME,shear_stress=NAME on the command line, columns={{'time': NAME}} in Python"
-            f"{hint})")
+            f"{hint})"
+        )
 
 
 def require_rows(table, path, dropped=0):

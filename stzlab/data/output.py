@@ -80,8 +80,9 @@ def as_path(path, what="path"):
     try:
         return pathlib.Path(os.fsdecode(path))
     except TypeError:
-        raise DataError(f"{what} must be a file name (str, bytes or os.PathLike), got "
-                        f"{type(path).__name__} {path!r:.60}") from None
+        raise DataError(
+            f"{what} must be a file name (str, bytes or os.PathLike), got {type(path).__name__} {path!r:.60}"
+        ) from None
 
 
 def check_destination(path):
@@ -182,8 +183,11 @@ def disk_full(exc):
     arrow's wording of them, or numpy's short write ("N requested and M written")."""
     text = str(exc)
     return isinstance(exc, OSError) and (
-        exc.errno in (errno.ENOSPC, errno.EDQUOT) or "No space left" in text
-        or "quota exceeded" in text.lower() or ("requested and" in text and "written" in text))
+        exc.errno in (errno.ENOSPC, errno.EDQUOT)
+        or "No space left" in text
+        or "quota exceeded" in text.lower()
+        or ("requested and" in text and "written" in text)
+    )
 
 
 def _free(directory):
@@ -221,8 +225,9 @@ def atomic_output(path):
     except BaseException as exc:
         _discard(tmp)
         if disk_full(exc):
-            raise disk_full_error(path, target.parent, "writing it",
-                                  "nothing was written (free some space or write elsewhere)") from None
+            raise disk_full_error(
+                path, target.parent, "writing it", "nothing was written (free some space or write elsewhere)"
+            ) from None
         raise
     finally:
         _guard_signals(False)

@@ -22,8 +22,7 @@ from ..units import LAB_LIMITS, implausible
 
 #: canonical column -> (low, high) plausible magnitude of its median, in its unit (the
 #: shared lab limits of :data:`stzlab.units.LAB_LIMITS`, and friction)
-RANGES = {**{c: LAB_LIMITS[c][:2] for c in ("shear_stress", "normal_stress", "layer_thickness")},
-          "mu": (0.0, 5.0)}
+RANGES = {**{c: LAB_LIMITS[c][:2] for c in ("shear_stress", "normal_stress", "layer_thickness")}, "mu": (0.0, 5.0)}
 _UNITS = {**{c: LAB_LIMITS[c][2] for c in ("shear_stress", "normal_stress", "layer_thickness")}, "mu": ""}
 #: the columns ``check`` looks at (a table of these alone gives the same warnings)
 COLUMNS = ("shear_stress", "normal_stress", "layer_thickness", "mu")
@@ -74,7 +73,9 @@ def normal_stress_doubt(table):
         parts.append(f"column 'normal_stress' is <= 0 (or not a number) in {bad.size} row(s), first data row {bad[0]}")
     mu = derived_mu(table)
     if mu is not None and not MU_RANGE[0] <= mu <= MU_RANGE[1]:
-        parts.append(f"friction shear_stress/normal_stress has median {mu:.3g}, outside {MU_RANGE[0]:g}-{MU_RANGE[1]:g}")
+        parts.append(
+            f"friction shear_stress/normal_stress has median {mu:.3g}, outside {MU_RANGE[0]:g}-{MU_RANGE[1]:g}"
+        )
     parts = [p for p in parts if p]
     if not parts:
         return None
@@ -83,8 +84,10 @@ def normal_stress_doubt(table):
     elif len(parts) == 1 and parts[0].startswith("column"):
         hint = ": are its units right?"
     else:
-        hint = (": the normal-stress column does not look like the applied stress in MPa "
-                "(give --normal-stress MPA or --columns normal_stress=NAME)")
+        hint = (
+            ": the normal-stress column does not look like the applied stress in MPa "
+            "(give --normal-stress MPA or --columns normal_stress=NAME)"
+        )
     text = "; ".join(parts)
     return text + hint
 
@@ -106,8 +109,12 @@ def time_doubts(table):
     if implausible("time_step", median) is None:
         return []
     low, high, unit = LAB_LIMITS["time_step"]
-    return [(f"column 'time' has a median step of {median:.3g} {unit} ({1 / median:.3g} Hz), outside "
-             f"the {low:g}-{high:g} {unit} a lab logger samples at: {_MS_HINT}")]
+    return [
+        (
+            f"column 'time' has a median step of {median:.3g} {unit} ({1 / median:.3g} Hz), outside "
+            f"the {low:g}-{high:g} {unit} a lab logger samples at: {_MS_HINT}"
+        )
+    ]
 
 
 def event_doubts(catalogue, duration):
@@ -117,8 +124,12 @@ def event_doubts(catalogue, duration):
     if len(catalogue) == 0:
         high = LAB_LIMITS["event_free_span"][1]
         if duration is not None and np.isfinite(duration) and duration > high:
-            return [(f"no event in {duration:.3g} s of record, longer than a lab run goes without "
-                     f"one (> {high:g} s): {_MS_HINT}")]
+            return [
+                (
+                    f"no event in {duration:.3g} s of record, longer than a lab run goes without "
+                    f"one (> {high:g} s): {_MS_HINT}"
+                )
+            ]
         return []
     if "recurrence" not in catalogue.columns:
         return []
@@ -127,8 +138,12 @@ def event_doubts(catalogue, duration):
     if not rec.size or implausible("recurrence", float(np.median(rec))) is None:
         return []
     low, high, unit = LAB_LIMITS["recurrence"]
-    return [(f"events recur every {float(np.median(rec)):.3g} {unit} (median), outside the "
-             f"{low:g}-{high:g} {unit} of lab stick-slip: {_MS_HINT}")]
+    return [
+        (
+            f"events recur every {float(np.median(rec)):.3g} {unit} (median), outside the "
+            f"{low:g}-{high:g} {unit} of lab stick-slip: {_MS_HINT}"
+        )
+    ]
 
 
 def derived_mu(table):

@@ -39,8 +39,17 @@ def check_input_file(path, where=None):
         raise DataError(f"{where}: is a directory, expected a file")
     if os.path.realpath(path) == os.devnull:
         raise DataError(f"{where}: empty file ({os.devnull}); expected a data file")
-    kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a character device" if stat.S_ISCHR(mode)
-            else "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode) else "special")
+    kind = (
+        "a FIFO (named pipe)"
+        if stat.S_ISFIFO(mode)
+        else "a character device"
+        if stat.S_ISCHR(mode)
+        else "a block device"
+        if stat.S_ISBLK(mode)
+        else "a socket"
+        if stat.S_ISSOCK(mode)
+        else "special"
+    )
     raise DataError(f"{where}: not a regular file ({kind}); expected a data file on disk")
 
 
@@ -145,8 +154,7 @@ def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time"
 
 def _mapped_chunks(path, rows, fmt, mapping, require, names):
     """``iter_chunks`` of a look, xlook ASCII or Parquet file with a column map."""
-    wanted = None if names is None else tuple(dict.fromkeys(
-        [mapping.get(n, n) for n in names] + list(names)))
+    wanted = None if names is None else tuple(dict.fromkeys([mapping.get(n, n) for n in names] + list(names)))
     before = None
     for chunk in fmt.iter_chunks(path, rows, require=(), names=wanted):
         attrs = dict(chunk.attrs)
@@ -156,8 +164,7 @@ def _mapped_chunks(path, rows, fmt, mapping, require, names):
         chunk.attrs.update({**attrs, "units": {c: chunk.attrs["units"].get(c, "") for c in chunk.columns}})
         meta.require(chunk, require, path)
         if "time" in mapping and "time" in chunk and len(chunk):
-            meta.check_time(chunk["time"].to_numpy(), path, first_row=attrs["chunk"]["first_row"],
-                            before=before)
+            meta.check_time(chunk["time"].to_numpy(), path, first_row=attrs["chunk"]["first_row"], before=before)
             before = float(chunk["time"].iloc[-1])
         yield chunk
 

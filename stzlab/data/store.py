@@ -42,8 +42,10 @@ class ParquetStore:
         mapping = generic.parse_map(columns) if columns else {}
         for target, source in mapping.items():
             if source not in self.file_columns:
-                raise DataError(f"{path}: column map names {source!r} for {target!r}, but the file has no "
-                                f"such column; its columns are {self.file_columns}")
+                raise DataError(
+                    f"{path}: column map names {source!r} for {target!r}, but the file has no "
+                    f"such column; its columns are {self.file_columns}"
+                )
         self._source = {n: mapping.get(n, n) for n in names}
         self.names = tuple(n for n in names if self._source[n] in self.file_columns)
         for name in self.names:  # a datetime or text column would become numbers silently
@@ -79,9 +81,8 @@ class ParquetStore:
             try:
                 values = column.to_numpy().astype(float, copy=False)
             except (TypeError, ValueError, ArrowError):
-                raise DataError(f"{self.path}: column {name!r} has type {column.type}; "
-                                f"expected numbers") from None
-            rows = values[offset:offset + stop - start]
+                raise DataError(f"{self.path}: column {name!r} has type {column.type}; expected numbers") from None
+            rows = values[offset : offset + stop - start]
             if self._factor.get(name, 1.0) != 1.0:  # e.g. time=Time(ms): to the lab unit
                 rows = rows * self._factor[name]
             # a few rows of a large row group: copy them, or the view keeps the whole group alive
@@ -121,16 +122,24 @@ class SpilledStore:
     """A record's columns spilled once to float64 files (one per column) in a private
     temporary directory; ``close()`` (or a ``with`` block) removes them."""
 
-    def __init__(self, path, names, *, rows=SPILL_ROWS, format=None, columns=None,
-                 normal_stress=None, require=("time", "shear_stress")):
+    def __init__(
+        self,
+        path,
+        names,
+        *,
+        rows=SPILL_ROWS,
+        format=None,
+        columns=None,
+        normal_stress=None,
+        require=("time", "shear_stress"),
+    ):
         self.dir = writers.scratch_directory("stzlab-spill-")
         self.attrs, self.n_rows, finite = {}, 0, {}
         handles = {}
         try:
             # with a constant normal stress, a friction-only record gets its shear stress from it
             need = require if normal_stress is None else tuple(r for r in require if r != "shear_stress")
-            for chunk in iter_chunks(path, rows, format=format, columns=columns, require=need,
-                                     names=names):
+            for chunk in iter_chunks(path, rows, format=format, columns=columns, require=need, names=names):
                 if normal_stress is not None:
                     chunk = plausible.with_normal_stress(chunk, normal_stress)
                 if not self.attrs:
@@ -161,8 +170,11 @@ class SpilledStore:
         error = None
         if writers.disk_full(exc):
             error = writers.disk_full_error(
-                path, os.path.dirname(self.dir), f"spilling the record's columns to temporary "
-                f"files there ({self.n_rows} rows done)", "set TMPDIR to a directory with more room")
+                path,
+                os.path.dirname(self.dir),
+                f"spilling the record's columns to temporary files there ({self.n_rows} rows done)",
+                "set TMPDIR to a directory with more room",
+            )
         for handle in handles.values():
             with contextlib.suppress(OSError):
                 handle.close()
@@ -174,8 +186,9 @@ class SpilledStore:
         out = {}
         for name in names:
             if name in self.names:
-                out[name] = np.fromfile(os.path.join(self.dir, name + ".f64"), dtype=np.float64,
-                                        count=stop - start, offset=8 * start)
+                out[name] = np.fromfile(
+                    os.path.join(self.dir, name + ".f64"), dtype=np.float64, count=stop - start, offset=8 * start
+                )
         return out
 
     def close(self):
@@ -207,8 +220,16 @@ def open_store(path, names, *, rows=SPILL_ROWS, format=None, columns=None, norma
         if normal_stress is None and int(np.max(np.diff(store.starts), initial=0)) <= ROW_GROUP_LIMIT:
             return store
         if columns is not None:
-            raise DataError(f"{path}: a column map on a Parquet file works only with row groups of up to "
-                            f"{ROW_GROUP_LIMIT:,} rows and without --normal-stress; rename the columns "
-                            f"and rewrite it (pandas: read_parquet, rename, to_parquet(row_group_size=65536))")
-    return SpilledStore(path, names, rows=rows, format=fmt, columns=columns,  # resolved: not sniffed again
-                        normal_stress=normal_stress)
+            raise DataError(
+                f"{path}: a column map on a Parquet file works only with row groups of up to "
+                f"{ROW_GROUP_LIMIT:,} rows and without --normal-stress; rename the columns "
+                f"and rewrite it (pandas: read_parquet, rename, to_parquet(row_group_size=65536))"
+            )
+    return SpilledStore(
+        path,
+        names,
+        rows=rows,
+        format=fmt,
+        columns=columns,  # resolved: not sniffed again
+        normal_stress=normal_stress,
+    )

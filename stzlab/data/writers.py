@@ -65,8 +65,10 @@ def write(table, path, float_format="%.10g", units_row=False):
 
     path = as_path(path)
     if not isinstance(table, pd.DataFrame):
-        raise DataError(f"{path}: write needs a pandas DataFrame, got {type(table).__name__} "
-                        f"(e.g. pandas.DataFrame({{'time': [...], 'shear_stress': [...]}}))")
+        raise DataError(
+            f"{path}: write needs a pandas DataFrame, got {type(table).__name__} "
+            f"(e.g. pandas.DataFrame({{'time': [...], 'shear_stress': [...]}}))"
+        )
     check_destination(path)
     kind = FORMATS[pathlib.Path(path).suffix.lower()]
     with atomic_output(path) as tmp:
@@ -115,11 +117,15 @@ def _write_csv(table, tmp, float_format, units_row):
     units = table.attrs.get("units", {})
     import pandas as pd
 
-    text = [c for c in table.columns if pd.api.types.is_object_dtype(table[c].dtype)
-            or pd.api.types.is_string_dtype(table[c].dtype) or isinstance(table[c].dtype, pd.CategoricalDtype)]
+    text = [
+        c
+        for c in table.columns
+        if pd.api.types.is_object_dtype(table[c].dtype)
+        or pd.api.types.is_string_dtype(table[c].dtype)
+        or isinstance(table[c].dtype, pd.CategoricalDtype)
+    ]
     if text:
-        table = table.assign(**{c: table[c].map(lambda v: v if pd.isna(v) else neutralised(v))
-                                for c in text})
+        table = table.assign(**{c: table[c].map(lambda v: v if pd.isna(v) else neutralised(v)) for c in text})
     with open(tmp, "w", newline="", encoding="utf-8") as handle:
         rows = csv.writer(handle, lineterminator="\n")
         rows.writerow([neutralised(c) for c in table.columns])
@@ -153,8 +159,11 @@ def arrow_table(table):
         return table
     names = list(table)
     values = [table[c] for c in names] if len(set(names)) == len(names) else []
-    if values and all(isinstance(n, str) for n in names) and all(
-            isinstance(v.dtype, np.dtype) and v.dtype.kind in "biuf" for v in values):
+    if (
+        values
+        and all(isinstance(n, str) for n in names)
+        and all(isinstance(v.dtype, np.dtype) and v.dtype.kind in "biuf" for v in values)
+    ):
         arrays = [pa.array(np.asarray(v)) for v in values]
         schema = pa.schema([pa.field(c, a.type, nullable=False) for c, a in zip(names, arrays)])
         return pa.Table.from_arrays(arrays, schema=schema)
@@ -174,10 +183,13 @@ def _parquet_options(schema):
 
     floats = [f.name for f in schema if pa.types.is_floating(f.type)]
     others = [f.name for f in schema if f.name not in floats]
-    return {"compression": PARQUET_COMPRESSION, "use_dictionary": others or False,
-            "write_statistics": ["time"] if "time" in schema.names else False,
-            "write_batch_size": 1 << 16,
-            "use_byte_stream_split": (floats or False) if PARQUET_SPLIT_FLOATS else False}
+    return {
+        "compression": PARQUET_COMPRESSION,
+        "use_dictionary": others or False,
+        "write_statistics": ["time"] if "time" in schema.names else False,
+        "write_batch_size": 1 << 16,
+        "use_byte_stream_split": (floats or False) if PARQUET_SPLIT_FLOATS else False,
+    }
 
 
 #: the Parquet writer's output buffer: the file gets a few large writes, not one per page
@@ -215,8 +227,7 @@ def _parquet_chunks(tables, tmp, attrs):
         for arrow in _ahead(arrows) if callable(attrs) else arrows:
             if writer is None:
                 if not callable(attrs):
-                    arrow = arrow.replace_schema_metadata(
-                        dict(arrow.schema.metadata or {}, stzlab=stored(attrs)))
+                    arrow = arrow.replace_schema_metadata(dict(arrow.schema.metadata or {}, stzlab=stored(attrs)))
                 writer = pq.ParquetWriter(sink, arrow.schema, **_parquet_options(arrow.schema))
             writer.write_table(arrow, row_group_size=ROW_GROUP_ROWS)
             rows += arrow.num_rows

@@ -12,7 +12,6 @@ import pandas as pd
 from ..errors import DataError
 from .definitions import stress_drop
 
-
 #: Catalogue columns (one row per event) and their units ("" = dimensionless).
 CATALOG_COLUMNS = {
     "t_onset": "s",
@@ -93,7 +92,6 @@ def records(table):
     return [{k: plain(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
 
 
-
 def is_catalogue(names):
     """True when the column ``names`` of a table are those of an event catalogue (every
     catalogue column present: what ``stzlab events --out`` writes)."""
@@ -114,8 +112,13 @@ def read_catalogue(path):
         if parquet:
             table = pq.read_table(path).to_pandas()
         else:
-            table = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True,
-                                compression="gzip" if magic[:2] == b"\x1f\x8b" else None)
+            table = pd.read_csv(
+                path,
+                dtype=str,
+                keep_default_na=False,
+                skipinitialspace=True,
+                compression="gzip" if magic[:2] == b"\x1f\x8b" else None,
+            )
     except (OSError, ValueError) as exc:
         raise DataError(f"{path}: cannot read the catalogue: {' '.join(str(exc).split())}") from None
     if not parquet and len(table) and not _number(table["t_onset"].iloc[0]):
@@ -128,11 +131,11 @@ def read_catalogue(path):
         bad = values.isna() & ~cells.str.lower().isin(["", "nan", "none", "null"])
         if bad.any():
             row = int(np.flatnonzero(bad.to_numpy())[0])
-            raise DataError(f"{path}: catalogue column {name!r}, data row {row}: {cells.iloc[row]!r} "
-                            f"is not a number")
+            raise DataError(f"{path}: catalogue column {name!r}, data row {row}: {cells.iloc[row]!r} is not a number")
         table[name] = values.astype(float)
-    table.attrs.update({"source": str(path), "format": "catalogue",
-                        "units": {c: CATALOG_COLUMNS.get(c, "") for c in table.columns}})
+    table.attrs.update(
+        {"source": str(path), "format": "catalogue", "units": {c: CATALOG_COLUMNS.get(c, "") for c in table.columns}}
+    )
     return table
 
 

@@ -23,7 +23,6 @@ from .plan import make_plan
 from .settings import DetectorSettings
 from .store import DETECTOR_COLUMNS, TableStore, require_columns
 
-
 # --------------------------------------------------------------------------- detector
 
 
@@ -62,7 +61,7 @@ def detect(table, settings=None, *, chunk_rows=None, workers=None, client=None, 
     store = TableStore(table)
     cat = detect_store(store, settings, chunk_rows=chunk_rows, workers=workers, client=client)
     notes = store.notes + _implausible_stresses(store)
-    for note in notes[len(store.notes):]:
+    for note in notes[len(store.notes) :]:
         warnings.warn(note, stacklevel=2)
     cat.attrs["warnings"] = list(cat.attrs.get("warnings", [])) + notes
     return cat
@@ -78,13 +77,16 @@ def _implausible_stresses(store):
             v = v[np.isfinite(v)]
             why = implausible(name, float(np.median(v))) if v.size else None
             if why:
-                out.append(f"column {name!r}: median {why}: are its units MPa? (detect takes "
-                           f"stresses in MPa; drops are reported in the table's units)")
+                out.append(
+                    f"column {name!r}: median {why}: are its units MPa? (detect takes "
+                    f"stresses in MPa; drops are reported in the table's units)"
+                )
     return out
 
 
-def detect_store(store, settings=None, *, chunk_rows=None, workers=None, client=None, progress=None,
-                 sample=None, **options):
+def detect_store(
+    store, settings=None, *, chunk_rows=None, workers=None, client=None, progress=None, sample=None, **options
+):
     """:func:`detect` on a column store (``events.store``): a record of any length, read
     chunk by chunk; ``progress(done, total)`` is called as chunks finish (a second pass,
     over the few cores holding events a window could not decide, may add to ``done``);
@@ -105,14 +107,13 @@ def detect_store(store, settings=None, *, chunk_rows=None, workers=None, client=
         done[0] += 1
         if progress:
             progress(done[0], len(parts))
-    found = stream.fan_out(functools.partial(stream.scan_chunk, store, plan, names=names),
-                           parts, workers, client, tick)
+
+    found = stream.fan_out(functools.partial(stream.scan_chunk, store, plan, names=names), parts, workers, client, tick)
     notes = list(plan.notes) + stream.friction_warnings(plan, found) + stream.gap_warnings(plan, found)
     ev = stream.finish_events(store, plan, parts, found, names, workers, client, tick)
     cat = values.assemble(plan, ev.t_on, ev.t_end, ev.peak, ev.trough, ev.local, ev.slope)
     t_last = float(store.read(("time",), store.n_rows - 1, store.n_rows)["time"][0])
     duration = t_last - ev.t_first
     notes += plausible.event_doubts(cat, duration)  # time in ms read as s
-    cat.attrs.update({"record_duration": duration, "source": str(store.attrs.get("source", "")),
-                      "warnings": notes})
+    cat.attrs.update({"record_duration": duration, "source": str(store.attrs.get("source", "")), "warnings": notes})
     return cat

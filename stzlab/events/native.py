@@ -45,8 +45,12 @@ def native_catalogue(sim):
     v_um = np.array([sim.loading.velocity_at(t) for t in onset], dtype=float)
     tau_on, tau_end = at("shear_stress")
     mu_on, mu_end = (D.friction_at(tau, mu, tau) for tau, mu in zip((tau_on, tau_end), at("mu")))
-    cols = {"t_end": ev["t_end"].to_numpy(float), "mu_peak": mu_on, "mu_drop": D.friction_drop(mu_on, mu_end),
-            "peak_slip_rate": ev["peak_rate_ratio"].to_numpy(float) * v_um}
+    cols = {
+        "t_end": ev["t_end"].to_numpy(float),
+        "mu_peak": mu_on,
+        "mu_drop": D.friction_drop(mu_on, mu_end),
+        "peak_slip_rate": ev["peak_rate_ratio"].to_numpy(float) * v_um,
+    }
     cols["shear_stress_peak"], cols["shear_stress_trough"] = tau_on, tau_end
     if "layer_thickness_onset" in ev:
         h_on, h_end = at("layer_thickness")
@@ -57,7 +61,11 @@ def native_catalogue(sim):
     cat = make_catalogue(onset, **cols)
     p_mpa = ev["normal_stress_onset"].to_numpy(float)
     duration = float(sim.t[-1] - sim.t[0]) if len(sim.t) else math.nan
-    cat.attrs.update({"source": NATIVE_SOURCE, "record_duration": duration,
-                      "normal_stress": float(np.median(p_mpa)) if p_mpa.size
-                      else float(sim.loading.segments[0].normal_stress)})
+    cat.attrs.update(
+        {
+            "source": NATIVE_SOURCE,
+            "record_duration": duration,
+            "normal_stress": float(np.median(p_mpa)) if p_mpa.size else float(sim.loading.segments[0].normal_stress),
+        }
+    )
     return cat

@@ -8,8 +8,8 @@ import numpy as np
 
 from ..errors import DataError
 from . import scan, values
-from .stream import Plan
 from .store import check_rows, read_sample
+from .stream import Plan
 
 MU_IMPLAUSIBLE = 50.0  # median shear/normal above this: the normal stress is not a stress
 
@@ -41,17 +41,25 @@ def _friction(ranges, blocks):
     bad = np.flatnonzero(~(sn > 0))
     if bad.size > 0.5 * sn.size:
         rows = np.concatenate([np.arange(a, b) for a, b in ranges])
-        raise DataError(f"row {rows[bad[0]]}, column 'normal_stress': {sn[bad[0]]!r} MPa is not > 0 "
-                        f"(in {bad.size} of {sn.size} rows), so friction cannot be derived; give "
-                        f"the applied normal stress (CLI: --normal-stress MPA) or drop the column")
+        raise DataError(
+            f"row {rows[bad[0]]}, column 'normal_stress': {sn[bad[0]]!r} MPa is not > 0 "
+            f"(in {bad.size} of {sn.size} rows), so friction cannot be derived; give "
+            f"the applied normal stress (CLI: --normal-stress MPA) or drop the column"
+        )
     with np.errstate(divide="ignore", invalid="ignore"):
         mu = np.where(sn > 0, joined["shear_stress"] / sn, np.nan)
     med = float(np.nanmedian(mu))
     if not 0 <= med <= MU_IMPLAUSIBLE:
-        return None, np.nan, np.nan, [
-            f"friction shear_stress/normal_stress has median {med:.3g}: the "
-            f"normal-stress column is not the applied stress in MPa; mu omitted "
-            f"(CLI: give --normal-stress MPA)"]
+        return (
+            None,
+            np.nan,
+            np.nan,
+            [
+                f"friction shear_stress/normal_stress has median {med:.3g}: the "
+                f"normal-stress column is not the applied stress in MPa; mu omitted "
+                f"(CLI: give --normal-stress MPA)"
+            ],
+        )
     return "ratio", med, sn_median, []
 
 
@@ -64,7 +72,16 @@ def make_plan(store, resolve, sample=None):
     base = scan.record_defaults([(b["time"], b["shear_stress"]) for b in blocks])
     cfg = resolve(base)
     slip_kind, slip_source, has_rate = values.slip_signal(store.names, cfg.stiffness)
-    return Plan(base=base, cfg=cfg, friction=friction, friction_median=friction_median,
-                normal_stress=sn_median, absurd=absurd, slip_kind=slip_kind,
-                slip_source=slip_source, has_rate=has_rate, notes=tuple(notes),
-                n_rows=store.n_rows)
+    return Plan(
+        base=base,
+        cfg=cfg,
+        friction=friction,
+        friction_median=friction_median,
+        normal_stress=sn_median,
+        absurd=absurd,
+        slip_kind=slip_kind,
+        slip_source=slip_source,
+        has_rate=has_rate,
+        notes=tuple(notes),
+        n_rows=store.n_rows,
+    )

@@ -15,9 +15,13 @@ from .signal import Integral, finite_or_fill, interp_at
 def fast_rise_rule(base):
     """The glitch test's rate [MPa/s] above which a rise counts, for an event's drop [MPa]
     and duration [s]: faster than 10 % of its mean fall rate and 5 x the loading rate."""
+
     def fast_rise(drop, duration):
-        return max(scan.GLITCH_RATE_FRACTION * drop / max(duration, base.fine_interval),
-                   scan.GLITCH_LOADING * base.loading_rate)
+        return max(
+            scan.GLITCH_RATE_FRACTION * drop / max(duration, base.fine_interval),
+            scan.GLITCH_LOADING * base.loading_rate,
+        )
+
     return fast_rise
 
 

@@ -131,9 +131,18 @@ def record_defaults(blocks):
     reach = 2 * scales[-1] + extent + GLITCH_WINDOW + FIT_MAX * float(np.max(dts))
     lo_hi = np.percentile(np.concatenate([y for _, y in blocks]), [0.5, 99.5])
     level = float(lo_hi[1] - lo_hi[0])
-    return Defaults(noise=sigma, fine_interval=fine, loading_rate=loading, rate_spread=spread,
-                    ref_scale=ref, scales=scales, hysteresis=HYSTERESIS_SIGMAS * sigma,
-                    reach=reach, stress_level=level, floor=0.5 * DROP_SIGMAS * sigma)
+    return Defaults(
+        noise=sigma,
+        fine_interval=fine,
+        loading_rate=loading,
+        rate_spread=spread,
+        ref_scale=ref,
+        scales=scales,
+        hysteresis=HYSTERESIS_SIGMAS * sigma,
+        reach=reach,
+        stress_level=level,
+        floor=0.5 * DROP_SIGMAS * sigma,
+    )
 
 
 def seeds(t, tau, cfg):
@@ -151,8 +160,11 @@ def seeds(t, tau, cfg):
     for w in cfg.scales:
         if w > 0.5 * (t[-1] - t[0]):
             break
-        out.append(_kernels.scale_seeds(t, tau, ref, cum, float(w), RATE_SIGMAS * cfg.noise,
-                                        LOAD_FRACTION * cfg.loading_rate, *inputs))
+        out.append(
+            _kernels.scale_seeds(
+                t, tau, ref, cum, float(w), RATE_SIGMAS * cfg.noise, LOAD_FRACTION * cfg.loading_rate, *inputs
+            )
+        )
     return np.unique(np.concatenate(out)) if out else np.empty(0, dtype=np.int64)
 
 
@@ -161,12 +173,13 @@ def extend(t, tau, c, h, extent):
     until tau is h below the running maximum (or ``extent`` s), the minimum going forward
     until tau is h above the running minimum. -1 when the record's edge is hit first
     (compiled: :func:`._kernels.extend_all`)."""
-    p, q = _kernels.extend_all(_kernels.readonly(t), _kernels.readonly(tau),
-                               np.array([c], dtype=np.int64), float(h), float(extent))
+    p, q = _kernels.extend_all(
+        _kernels.readonly(t), _kernels.readonly(tau), np.array([c], dtype=np.int64), float(h), float(extent)
+    )
     return int(p[0]), int(q[0])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _chi2_limit(dof):
     """FIT_CONFIDENCE quantile of chi-square with ``dof`` degrees of freedom
     (Wilson-Hilferty; within 3 % for dof >= 1 at the 99.9 % quantile used here)."""
@@ -175,7 +188,7 @@ def _chi2_limit(dof):
     return dof * (1.0 - a + z * math.sqrt(a)) ** 3
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sg_coeffs(k):
     """Savitzky-Golay coefficients over 2k+1 samples (order min(SG_ORDER, 2k)), in
     convolution order: the centre value of the least-squares polynomial, solved as
@@ -214,7 +227,7 @@ def extreme(tau, lo, hi, side, sigma, anchor):
     wherever the noise put the maximum); then raw samples are followed toward the fall
     while they stay within NEAR_SIGMAS (CORNER_SIGMAS before an abrupt fall) of the level,
     up to the first one LEAVE_SIGMAS past it."""
-    y = tau[lo:hi + 1]
+    y = tau[lo : hi + 1]
     best = (0, y)
     for k in FIT_LENGTHS:
         if 2 * k + 1 > y.size:
@@ -222,7 +235,7 @@ def extreme(tau, lo, hi, side, sigma, anchor):
         sm = _smooth(y, k)
         j = int(np.argmax(sm) if side < 0 else np.argmin(sm))
         a, b = max(j - k, 0), min(j + k, y.size - 1)
-        resid = y[a:b + 1] - sm[a:b + 1]
+        resid = y[a : b + 1] - sm[a : b + 1]
         dof = max(b - a + 1 - SG_ORDER - 1, 1)
         if float(resid @ resid) > sigma**2 * _chi2_limit(dof):
             break
@@ -260,7 +273,7 @@ def _corrected(tau, i, side, sigma, lo, hi, smoothed):
     return min(smoothed, line) if side < 0 else max(smoothed, line)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _quiet_limits(sigma):
     """sigma**2 x the chi-square limits of the quiet-side line fits, per length in
     FIT_LENGTHS[1:]."""
@@ -275,16 +288,18 @@ def _quiet_line(tau, i, side, sigma, lo, hi):
     extreme (side -1: i-m..i-1, +1: i+1..i+m, within lo..hi; i itself is left out), for the
     longest m in FIT_LENGTHS (>= 2) passing the chi-square test; None if none does
     (compiled: :func:`._kernels.quiet_line`)."""
-    value = _kernels.quiet_line(_kernels.readonly(tau), int(i), int(side), _quiet_limits(float(sigma)), _QUIET_LENGTHS,
-                                int(lo), int(hi))
+    value = _kernels.quiet_line(
+        _kernels.readonly(tau), int(i), int(side), _quiet_limits(float(sigma)), _QUIET_LENGTHS, int(lo), int(hi)
+    )
     return None if math.isnan(value) else float(value)
 
 
 def glitch_rise(t, tau, lo, hi, fast):
     """Largest stress gain [MPa] of one contiguous rise faster than ``fast`` [MPa/s]
     within [lo, hi] s, from the sample-to-sample rate smoothed over 3 samples."""
-    return float(glitch_rises(t, tau, np.array([lo], dtype=float), np.array([hi], dtype=float),
-                              np.array([fast], dtype=float))[0])
+    return float(
+        glitch_rises(t, tau, np.array([lo], dtype=float), np.array([hi], dtype=float), np.array([fast], dtype=float))[0]
+    )
 
 
 def glitch_rises(t, tau, lo, hi, fast):
@@ -306,8 +321,7 @@ def _glitch_rise_short(t, tau, lo, hi, fast):
     tt, yy = t[a:b], tau[a:b]
     d = np.diff(yy)
     # 'same' centred on each difference: for 2 differences np.convolve's 'same' has 3 values
-    r = (np.convolve(d, np.ones(3))[1:1 + d.size]
-         / np.convolve(np.diff(tt), np.ones(3))[1:1 + d.size])
+    r = np.convolve(d, np.ones(3))[1 : 1 + d.size] / np.convolve(np.diff(tt), np.ones(3))[1 : 1 + d.size]
     edges = np.diff((r > fast).astype(np.int8), prepend=0, append=0)
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     if starts.size == 0:
@@ -325,8 +339,9 @@ def candidates(t, tau, cfg):
     tau = _kernels.readonly(tau)
     found = seeds(t, tau, cfg)
     spans = {}
-    for c, p, q in zip(found.tolist(), *(a.tolist() for a in _kernels.extend_all(
-            t, tau, found, float(cfg.hysteresis), float(extent)))):
+    for c, p, q in zip(
+        found.tolist(), *(a.tolist() for a in _kernels.extend_all(t, tau, found, float(cfg.hysteresis), float(extent)))
+    ):
         if p > 0 and 0 < q < t.size - 1 and q > p:
             spans.setdefault((p, q), c)
     merged, at = [], []
@@ -371,8 +386,7 @@ def find(t, tau, cfg, fast_rise, glitch_window=GLITCH_WINDOW):
     keep = [k for k, (p, q) in enumerate(spans) if tau[p] - tau[q] >= cfg.floor]
     spans, at = [spans[k] for k in keep], [at[k] for k in keep]
     on, end, peak, trough = measure(t, tau, spans, at, cfg)
-    fast = np.array([fast_rise(peak[k] - trough[k], t[end[k]] - t[on[k]]) for k in range(len(spans))],
-                    dtype=float)
+    fast = np.array([fast_rise(peak[k] - trough[k], t[end[k]] - t[on[k]]) for k in range(len(spans))], dtype=float)
     t_on, t_end = t[on].astype(float), t[end].astype(float)
     before = glitch_rises(t, tau, t_on - glitch_window, t_on, fast)
     after = glitch_rises(t, tau, t_end, t_end + glitch_window, fast)

@@ -7,7 +7,6 @@ plateau has passed, are its transient and are reported separately. Units: the co
 (normal stress MPa), s, MPa, µm.
 """
 
-
 import numpy as np
 import pandas as pd
 
@@ -20,9 +19,17 @@ STEP_FRACTION = 0.02  # ... larger than 2 % of its level and 10 noise sigmas
 STEP_SIGMAS = 10.0
 MIN_PLATEAU = 5.0  # s; shorter stretches between steps are not plateaus
 
-PLATEAU_COLUMNS = ("t_start", "t_end", "n_events", "n_transient", "recurrence_mean",
-                   "recurrence_cv", "stress_drop_mean", "stress_drop_std",
-                   "thickness_drop_mean")
+PLATEAU_COLUMNS = (
+    "t_start",
+    "t_end",
+    "n_events",
+    "n_transient",
+    "recurrence_mean",
+    "recurrence_cv",
+    "stress_drop_mean",
+    "stress_drop_std",
+    "thickness_drop_mean",
+)
 
 
 def _window_median(t, y, width):
@@ -30,7 +37,7 @@ def _window_median(t, y, width):
     lo = np.searchsorted(t, t - width, side="left")
     step = max(1, t.size // 20000)
     idx = np.arange(0, t.size, step)
-    med = np.array([np.median(y[lo[i]:i + 1]) for i in idx])
+    med = np.array([np.median(y[lo[i] : i + 1]) for i in idx])
     return np.interp(np.arange(t.size), idx, med)
 
 
@@ -82,16 +89,30 @@ def by_plateau(catalogue, time, values, column="normal_stress"):
         sub = catalogue.iloc[keep]
         r = np.diff(on[keep])
         m = finite_mean(r)
-        rows.append({column: level, "t_start": a, "t_end": b, "n_events": int(keep.size),
-                     "n_transient": int(inside.size - keep.size), "recurrence_mean": m,
-                     "recurrence_cv": cv(r),
-                     "stress_drop_mean": finite_mean(sub["stress_drop"]),
-                     "stress_drop_std": finite_std(sub["stress_drop"]),
-                     "thickness_drop_mean": finite_mean(sub["thickness_drop"])})
+        rows.append(
+            {
+                column: level,
+                "t_start": a,
+                "t_end": b,
+                "n_events": int(keep.size),
+                "n_transient": int(inside.size - keep.size),
+                "recurrence_mean": m,
+                "recurrence_cv": cv(r),
+                "stress_drop_mean": finite_mean(sub["stress_drop"]),
+                "stress_drop_std": finite_std(sub["stress_drop"]),
+                "thickness_drop_mean": finite_mean(sub["thickness_drop"]),
+            }
+        )
     table = pd.DataFrame(rows, columns=[column, *PLATEAU_COLUMNS])
-    table.attrs["units"] = {column: "MPa", "t_start": "s", "t_end": "s", "recurrence_mean": "s",
-                            "stress_drop_mean": "MPa", "stress_drop_std": "MPa",
-                            "thickness_drop_mean": "µm"}
+    table.attrs["units"] = {
+        column: "MPa",
+        "t_start": "s",
+        "t_end": "s",
+        "recurrence_mean": "s",
+        "stress_drop_mean": "MPa",
+        "stress_drop_std": "MPa",
+        "thickness_drop_mean": "µm",
+    }
     transients = catalogue.iloc[[i for _, i in trans]].assign(plateau=[k for k, _ in trans])
     idx = np.flatnonzero(at_step)
     steps_of = [next(j for j, (a, b) in enumerate(steps) if on[i] <= b and end[i] >= a) for i in idx]

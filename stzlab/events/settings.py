@@ -38,28 +38,56 @@ class DetectorSettings:
     ParameterError naming the setting and the allowed range.
     """
 
-    min_drop: float | None = _setting(None, "MPa", "smallest stress drop [MPa] (default: max(10 x the "
-                               "record's noise, 1 %% of its stress range))", "MPA")
-    min_mu_drop: float | None = _setting(None, "", "smallest friction drop [-] (needs mu or normal_stress; "
-                                  "default unused)", "MU")
-    min_rate: float | None = _setting(None, "MPa/s", "the stress must fall faster than this [MPa/s] (default: "
-                               "the larger of the stick loading rate and 3 x the spread of the stick stress rate)", "MPA_PER_S")
+    min_drop: float | None = _setting(
+        None,
+        "MPa",
+        "smallest stress drop [MPa] (default: max(10 x the record's noise, 1 %% of its stress range))",
+        "MPA",
+    )
+    min_mu_drop: float | None = _setting(
+        None, "", "smallest friction drop [-] (needs mu or normal_stress; default unused)", "MU"
+    )
+    min_rate: float | None = _setting(
+        None,
+        "MPa/s",
+        "the stress must fall faster than this [MPa/s] (default: "
+        "the larger of the stick loading rate and 3 x the spread of the stick stress rate)",
+        "MPA_PER_S",
+    )
     min_duration: float = _setting(0.0, "s", "shortest event [s] (default 0)", "S", zero=True)
-    max_duration: float = _setting(scan.MAX_DURATION, "s", f"longest event [s] (default "
-                                   f"{scan.MAX_DURATION:g}: slower falls are relaxations)", "S")
-    min_separation: float = _setting(0.0, "s", "drops closer than this (end to next onset) are one "
-                                     "event [s] (default 0)", "S", zero=True)
-    smooth: float | None = _setting(None, "s", "averaging window [s] of the per-event values of other columns "
-                             "(default 10 finest sampling intervals; the detection does not use it)", "S")
-    glitch_window: float = _setting(scan.GLITCH_WINDOW, "s", f"longest instrument glitch rejected [s] "
-                                    f"(default {scan.GLITCH_WINDOW:g})", "S")
-    glitch_fraction: float = _setting(scan.GLITCH_FRACTION, "", f"a fast rise next to a drop of at least "
-                                      f"this fraction of the drop marks a glitch (default "
-                                      f"{scan.GLITCH_FRACTION:g}; larger rejects fewer)", "FRACTION")
-    slope_window: tuple = _setting(definitions.STICK_WINDOW, "", "part of the stick interval "
-                                   "(fractions) over which loading_slope is fitted", cli=False)
-    stiffness: float | None = _setting(None, "MPa/µm", "apparatus stiffness [MPa/µm] for elastically "
-                                "corrected slip from lp_disp", "MPA_PER_UM")
+    max_duration: float = _setting(
+        scan.MAX_DURATION, "s", f"longest event [s] (default {scan.MAX_DURATION:g}: slower falls are relaxations)", "S"
+    )
+    min_separation: float = _setting(
+        0.0, "s", "drops closer than this (end to next onset) are one event [s] (default 0)", "S", zero=True
+    )
+    smooth: float | None = _setting(
+        None,
+        "s",
+        "averaging window [s] of the per-event values of other columns "
+        "(default 10 finest sampling intervals; the detection does not use it)",
+        "S",
+    )
+    glitch_window: float = _setting(
+        scan.GLITCH_WINDOW, "s", f"longest instrument glitch rejected [s] (default {scan.GLITCH_WINDOW:g})", "S"
+    )
+    glitch_fraction: float = _setting(
+        scan.GLITCH_FRACTION,
+        "",
+        f"a fast rise next to a drop of at least "
+        f"this fraction of the drop marks a glitch (default "
+        f"{scan.GLITCH_FRACTION:g}; larger rejects fewer)",
+        "FRACTION",
+    )
+    slope_window: tuple = _setting(
+        definitions.STICK_WINDOW,
+        "",
+        "part of the stick interval (fractions) over which loading_slope is fitted",
+        cli=False,
+    )
+    stiffness: float | None = _setting(
+        None, "MPa/µm", "apparatus stiffness [MPa/µm] for elastically corrected slip from lp_disp", "MPA_PER_UM"
+    )
 
     def __post_init__(self):
         for f in dataclasses.fields(DetectorSettings):
@@ -73,8 +101,9 @@ class DetectorSettings:
         except (TypeError, ValueError):
             lo = hi = math.nan
         if not 0 <= lo < hi <= 1:
-            raise ParameterError(f"slope_window = {self.slope_window!r}: need 0 <= start < end <= 1 "
-                                 f"(fractions of the stick interval)")
+            raise ParameterError(
+                f"slope_window = {self.slope_window!r}: need 0 <= start < end <= 1 (fractions of the stick interval)"
+            )
 
     @classmethod
     def of(cls, settings=None, **options):
@@ -95,8 +124,11 @@ class DetectorSettings:
             min_rate = max(base.loading_rate, RATE_SPREADS * base.rate_spread)
         return Settings(
             smooth=SAMPLES_PER_WINDOW * base.fine_interval if self.smooth is None else float(self.smooth),
-            min_drop=(max(scan.DROP_SIGMAS * base.noise, scan.DROP_FRACTION * base.stress_level)
-                      if self.min_drop is None else float(self.min_drop)),
+            min_drop=(
+                max(scan.DROP_SIGMAS * base.noise, scan.DROP_FRACTION * base.stress_level)
+                if self.min_drop is None
+                else float(self.min_drop)
+            ),
             min_mu_drop=None if self.min_mu_drop is None else float(self.min_mu_drop),
             min_rate=float(min_rate),
             min_duration=float(self.min_duration or 0.0),
@@ -113,8 +145,13 @@ class DetectorSettings:
         )
 
 
-DetectorSettings.__doc__ += "\n    Attributes\n    ----------\n    (value as given by default: meaning; from the fields' metadata)\n" + "".join(
-    f"    {f.name} = {f.default!r}: {f.metadata['help'].replace('%%', '%')}\n" for f in dataclasses.fields(DetectorSettings))
+DetectorSettings.__doc__ += (
+    "\n    Attributes\n    ----------\n    (value as given by default: meaning; from the fields' metadata)\n"
+    + "".join(
+        f"    {f.name} = {f.default!r}: {f.metadata['help'].replace('%%', '%')}\n"
+        for f in dataclasses.fields(DetectorSettings)
+    )
+)
 
 
 def _record(unit, help, json=True):
@@ -129,8 +166,9 @@ class Settings(DetectorSettings):
     noise: float = _record("MPa", "per-sample noise sigma")
     loading_rate: float = _record("MPa/s", "stick-phase stress rate")
     fine_interval: float = _record("s", "finest sampling interval")
-    reach: float = _record("s", "farthest any decision about an event looks: the overlap a chunked "
-                           "run needs", json=False)
+    reach: float = _record(
+        "s", "farthest any decision about an event looks: the overlap a chunked run needs", json=False
+    )
 
     def __post_init__(self):
         pass  # derived values are not user input (a flat record's min_drop may be 0)
@@ -158,12 +196,20 @@ def add_arguments(parser):
     (default None: the setting's own default applies)."""
     for f in dataclasses.fields(DetectorSettings):
         if f.metadata["cli"]:
-            parser.add_argument("--" + f.name.replace("_", "-"), type=float, default=None,
-                                metavar=f.metadata["metavar"], help=f.metadata["help"])
+            parser.add_argument(
+                "--" + f.name.replace("_", "-"),
+                type=float,
+                default=None,
+                metavar=f.metadata["metavar"],
+                help=f.metadata["help"],
+            )
 
 
 def from_args(args):
     """The DetectorSettings of parsed command-line ``args`` (options not given: defaults)."""
-    given = {f.name: getattr(args, f.name) for f in dataclasses.fields(DetectorSettings)
-             if f.metadata["cli"] and getattr(args, f.name, None) is not None}
+    given = {
+        f.name: getattr(args, f.name)
+        for f in dataclasses.fields(DetectorSettings)
+        if f.metadata["cli"] and getattr(args, f.name, None) is not None
+    }
     return DetectorSettings(**given)

@@ -12,7 +12,6 @@ import pandas as pd
 
 from . import _kernels
 
-
 MAD = 1.4826  # MAD -> standard deviation for Gaussian noise
 
 
@@ -49,8 +48,7 @@ class Integral:
             if len(y) == 0:
                 self._arrays = (np.asarray(y, dtype=float), np.empty(0), np.zeros(1))
             else:
-                self._arrays = _kernels.integral_arrays(_kernels.readonly(self.t),
-                                                        _kernels.readonly(y), self.ref)
+                self._arrays = _kernels.integral_arrays(_kernels.readonly(self.t), _kernels.readonly(y), self.ref)
         return self._arrays
 
     @property
@@ -147,7 +145,7 @@ def trapezoid_weights_of(t, a, b):
     """``trapezoid_weights(t)[a:b]`` (b > a) from rows a-1..b of t only: the same
     arithmetic per sample, the record's ends where they are."""
     lo, hi = max(a - 1, 0), min(b + 1, len(t))
-    return trapezoid_weights(t[lo:hi])[a - lo:b - lo]
+    return trapezoid_weights(t[lo:hi])[a - lo : b - lo]
 
 
 def column(table, name):
@@ -203,7 +201,7 @@ def binned_scatter(time, values, width=1.0):
     if not dev:
         return math.nan
     dev = np.concatenate(dev)
-    return float(np.sqrt(np.mean(dev ** 2)))
+    return float(np.sqrt(np.mean(dev**2)))
 
 
 def stride(n):
@@ -279,7 +277,7 @@ def interp_at(x, t, y):
     at = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 2)
     out = np.empty(x.shape)
     for k, (xk, j) in enumerate(zip(x.ravel().tolist(), at.ravel().tolist())):
-        out.flat[k] = np.interp(xk, t[j:j + 2], y[j:j + 2])
+        out.flat[k] = np.interp(xk, t[j : j + 2], y[j : j + 2])
     return out
 
 
@@ -292,4 +290,3 @@ def finite_or_fill(values, fill):
     out = values.copy()
     out[bad] = np.interp(idx[bad], idx[~bad], values[~bad]) if (~bad).any() else fill
     return out
-

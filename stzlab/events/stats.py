@@ -16,7 +16,6 @@ from .catalogue import CATALOG_COLUMNS, plain, records
 from .definitions import mu_trough, stick_window
 from .settings import JSON_KEYS
 
-
 #: Per-record summary statistics, in the order they are reported.
 SUMMARY_KEYS = (
     "n_events",
@@ -36,13 +35,17 @@ def _require_catalogue(catalogue, what):
     """DataError unless ``catalogue`` is a DataFrame with the catalogue's columns (a record
     given by mistake names what it lacks and what to run first)."""
     if not isinstance(catalogue, pd.DataFrame):
-        raise DataError(f"{what} needs an event catalogue (a DataFrame from stzlab.events.detect), "
-                        f"got {type(catalogue).__name__}")
-    missing = [c for c in ("recurrence", "stress_drop", "thickness_drop", "mu_peak", "mu_drop")
-               if c not in catalogue.columns]
+        raise DataError(
+            f"{what} needs an event catalogue (a DataFrame from stzlab.events.detect), got {type(catalogue).__name__}"
+        )
+    missing = [
+        c for c in ("recurrence", "stress_drop", "thickness_drop", "mu_peak", "mu_drop") if c not in catalogue.columns
+    ]
     if missing:
-        raise DataError(f"{what} needs an event catalogue; this table lacks {missing} (columns "
-                        f"{list(catalogue.columns)[:8]}): is it a record? run stzlab.events.detect on it first")
+        raise DataError(
+            f"{what} needs an event catalogue; this table lacks {missing} (columns "
+            f"{list(catalogue.columns)[:8]}): is it a record? run stzlab.events.detect on it first"
+        )
 
 
 def finite_mean(values):
@@ -106,15 +109,27 @@ def to_json_dict(catalogue):
     None (null); settings are those the detection used (defaults derived from the record
     included), so a reader can see why an event was or was not kept."""
     settings = catalogue.attrs.get("settings") or {}
-    return {"summary": {k: plain(v) for k, v in summarize(catalogue).items()},
-            "settings": {k: (list(map(plain, settings[k])) if isinstance(settings[k], tuple) else plain(settings[k]))
-                         for k in SETTINGS_KEYS if k in settings},
-            "events": records(catalogue[list(CATALOG_COLUMNS)])}
+    return {
+        "summary": {k: plain(v) for k, v in summarize(catalogue).items()},
+        "settings": {
+            k: (list(map(plain, settings[k])) if isinstance(settings[k], tuple) else plain(settings[k]))
+            for k in SETTINGS_KEYS
+            if k in settings
+        },
+        "events": records(catalogue[list(CATALOG_COLUMNS)]),
+    }
 
 
 #: Columns of :func:`group_statistics` besides the grouping key.
-GROUP_COLUMNS = ("n_records", "n_events", "recurrence_mean", "recurrence_std", "recurrence_cv",
-                 "stress_drop_mean", "stress_drop_std")
+GROUP_COLUMNS = (
+    "n_records",
+    "n_events",
+    "recurrence_mean",
+    "recurrence_std",
+    "recurrence_cv",
+    "stress_drop_mean",
+    "stress_drop_std",
+)
 
 
 def group_statistics(catalogues, by="normal_stress", resolution=0.1):
@@ -141,15 +156,27 @@ def group_statistics(catalogues, by="normal_stress", resolution=0.1):
         cats = groups[key]
         rec = np.concatenate([c["recurrence"].to_numpy(float) for c in cats])
         drop = np.concatenate([c["stress_drop"].to_numpy(float) for c in cats])
-        rows.append({by: key, "n_records": len(cats), "n_events": int(sum(len(c) for c in cats)),
-                     "recurrence_mean": finite_mean(rec), "recurrence_std": finite_std(rec),
-                     "recurrence_cv": cv(rec),
-                     "stress_drop_mean": finite_mean(drop), "stress_drop_std": finite_std(drop)})
+        rows.append(
+            {
+                by: key,
+                "n_records": len(cats),
+                "n_events": int(sum(len(c) for c in cats)),
+                "recurrence_mean": finite_mean(rec),
+                "recurrence_std": finite_std(rec),
+                "recurrence_cv": cv(rec),
+                "stress_drop_mean": finite_mean(drop),
+                "stress_drop_std": finite_std(drop),
+            }
+        )
     out = pd.DataFrame(rows, columns=[by, *GROUP_COLUMNS])
-    out.attrs["units"] = {by: COLUMNS.get(by, ""), "recurrence_mean": "s", "recurrence_std": "s",
-                          "stress_drop_mean": "MPa", "stress_drop_std": "MPa"}
+    out.attrs["units"] = {
+        by: COLUMNS.get(by, ""),
+        "recurrence_mean": "s",
+        "recurrence_std": "s",
+        "stress_drop_mean": "MPa",
+        "stress_drop_std": "MPa",
+    }
     return out
-
 
 
 # ------------------------------------------------------------------ the transient rule
@@ -163,8 +190,20 @@ def late(catalogue):
 
 
 #: keys of :func:`late_statistics`
-LATE_KEYS = ("n_events", "n_late", "recurrence", "recurrence_cv", "stress_drop", "stress_drop_cv", "mu_drop",
-             "mu_drop_cv", "mu_peak", "mu_trough", "thickness_drop", "dilation_fraction")
+LATE_KEYS = (
+    "n_events",
+    "n_late",
+    "recurrence",
+    "recurrence_cv",
+    "stress_drop",
+    "stress_drop_cv",
+    "mu_drop",
+    "mu_drop_cv",
+    "mu_peak",
+    "mu_trough",
+    "thickness_drop",
+    "dilation_fraction",
+)
 
 
 def late_statistics(catalogue):
@@ -179,11 +218,16 @@ def late_statistics(catalogue):
     dil = lc["dilation_before"].to_numpy(float)
     dil = dil[np.isfinite(dil)]
     return {
-        "n_events": int(len(catalogue)), "n_late": int(len(lc)),
-        "recurrence": finite_mean(lc["recurrence"]), "recurrence_cv": cv(lc["recurrence"]),
-        "stress_drop": finite_mean(lc["stress_drop"]), "stress_drop_cv": cv(lc["stress_drop"]),
-        "mu_drop": finite_mean(lc["mu_drop"]), "mu_drop_cv": cv(lc["mu_drop"]),
-        "mu_peak": finite_mean(lc["mu_peak"]), "mu_trough": finite_mean(mu_trough(lc["mu_peak"], lc["mu_drop"])),
+        "n_events": int(len(catalogue)),
+        "n_late": int(len(lc)),
+        "recurrence": finite_mean(lc["recurrence"]),
+        "recurrence_cv": cv(lc["recurrence"]),
+        "stress_drop": finite_mean(lc["stress_drop"]),
+        "stress_drop_cv": cv(lc["stress_drop"]),
+        "mu_drop": finite_mean(lc["mu_drop"]),
+        "mu_drop_cv": cv(lc["mu_drop"]),
+        "mu_peak": finite_mean(lc["mu_peak"]),
+        "mu_trough": finite_mean(mu_trough(lc["mu_peak"], lc["mu_drop"])),
         "thickness_drop": finite_mean(lc["thickness_drop"]),
         "dilation_fraction": float(np.mean(dil > 0)) if dil.size else math.nan,
     }

@@ -25,8 +25,7 @@ from . import _kernels
 from .scan import absurd_bounds, sample_blocks
 
 #: Canonical columns the detector may use (time and shear_stress are required).
-DETECTOR_COLUMNS = ("time", "shear_stress", "mu", "normal_stress", "layer_thickness",
-                    "slip", "ec_disp", "lp_disp")
+DETECTOR_COLUMNS = ("time", "shear_stress", "mu", "normal_stress", "layer_thickness", "slip", "ec_disp", "lp_disp")
 
 
 class TableStore:
@@ -43,12 +42,17 @@ class TableStore:
         self.notes = []
         for name in DETECTOR_COLUMNS:
             if name in table.columns:
-                values = self._seconds(table[name]) if name == "time" else \
-                    pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
+                values = (
+                    self._seconds(table[name])
+                    if name == "time"
+                    else pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
+                )
                 huge = np.flatnonzero(np.abs(values) > HUGE) if name != "shear_stress" else ()
                 if len(huge):  # shear stress has its own rule (absurd samples, check_rows)
-                    raise DataError(f"row {huge[0]}, column {name!r}: {values[huge[0]]:g} is too large to "
-                                    f"compute with (beyond {HUGE:g}; {huge.size} such row(s))")
+                    raise DataError(
+                        f"row {huge[0]}, column {name!r}: {values[huge[0]]:g} is too large to "
+                        f"compute with (beyond {HUGE:g}; {huge.size} such row(s))"
+                    )
                 if name in ("time", "shear_stress") or not np.all(np.isnan(values)):
                     self._raw[name] = values
         self.names = tuple(self._raw)
@@ -84,8 +88,10 @@ def require_columns(store):
     """DataError unless the store has time and shear_stress and at least 3 rows."""
     for name in ("time", "shear_stress"):
         if name not in store.names:
-            raise DataError(f"table has no {name!r} column (columns: {list(getattr(store, 'file_columns', store.names))}); "
-                            f"slip-event detection needs 'time' [s] and 'shear_stress' [MPa]")
+            raise DataError(
+                f"table has no {name!r} column (columns: {list(getattr(store, 'file_columns', store.names))}); "
+                f"slip-event detection needs 'time' [s] and 'shear_stress' [MPa]"
+            )
     if store.n_rows < 3:
         raise DataError(f"table has {store.n_rows} rows; slip-event detection needs at least 3")
 
@@ -119,21 +125,31 @@ def check_rows(store, t, tau, first, core=None, absurd=None, gap=math.inf, sn=No
     a, b = (0, len(t)) if core is None else core
     low, high = (-math.inf, math.inf) if absurd is None else absurd_bounds(absurd)
     w = _kernels.window_rows(
-        _kernels.readonly(t), _kernels.readonly(tau), _NO_COLUMN if sn is None else _kernels.readonly(sn),
-        int(a), int(b), float(low), float(high), float(gap))
+        _kernels.readonly(t),
+        _kernels.readonly(tau),
+        _NO_COLUMN if sn is None else _kernels.readonly(sn),
+        int(a),
+        int(b),
+        float(low),
+        float(high),
+        float(gap),
+    )
     for name, values, bad, count in (("time", t, w.t_first, w.t_count), ("shear_stress", tau, w.y_first, w.y_count)):
         if count:
             row = first + bad - a
             shown = store.original(name, row) if hasattr(store, "original") else float(values[bad])
-            raise DataError(f"row {row}, column {name!r}: value {shown!r} "
-                            f"is not a finite number ({count} such row(s))")
+            raise DataError(f"row {row}, column {name!r}: value {shown!r} is not a finite number ({count} such row(s))")
     if w.o_count:
-        raise DataError(f"row {first + w.o_first - a}, column 'shear_stress': {float(tau[w.o_first]):.6g} MPa is "
-                        f"absurdly far outside the record ({absurd[0]:.6g} to {absurd[1]:.6g} MPa for 99.8 % "
-                        f"of it; {w.o_count} such row(s)); remove or repair the row (a logging spike?)")
+        raise DataError(
+            f"row {first + w.o_first - a}, column 'shear_stress': {float(tau[w.o_first]):.6g} MPa is "
+            f"absurdly far outside the record ({absurd[0]:.6g} to {absurd[1]:.6g} MPa for 99.8 % "
+            f"of it; {w.o_count} such row(s)); remove or repair the row (a logging spike?)"
+        )
     if w.step_first >= 0:
         step = w.step_first
         row = first + step - a
-        raise DataError(f"row {row}, column 'time': {float(t[step]):g} s does not increase on row "
-                        f"{row - 1} ({float(t[step - 1]):g} s); time must increase strictly")
+        raise DataError(
+            f"row {row}, column 'time': {float(t[step]):g} s does not increase on row "
+            f"{row - 1} ({float(t[step - 1]):g} s); time must increase strictly"
+        )
     return RowScan(w.lo, w.hi, w.gap_count, w.gap_first, w.sn_first, w.sn_count)

@@ -24,7 +24,6 @@ import typing
 
 import numpy as np
 
-from ..errors import DataError
 from . import definitions, scan, values
 from .rules import accept, fast_rise_rule, less_normal_steps, merge
 from .store import check_rows
@@ -123,26 +122,52 @@ def scan_chunk(store, plan, core, names):
     before, after = overlaps(plan.base)
     w0, win = read_window(store, names, c0, c1, before, after, plan.base.fine_interval)
     t, tau = win["time"], win["shear_stress"]
-    rows = check_rows(store, t, tau, c0, core=(c0 - w0, c1 - w0), absurd=plan.absurd, gap=gap_limit(plan),
-                      sn=win["normal_stress"] if plan.friction == "ratio" else None)
-    gaps = (0, -1, np.nan, np.nan) if rows.gap_count == 0 else (
-        rows.gap_count, w0 + rows.gap_first + 1, float(t[rows.gap_first]),
-        float(t[rows.gap_first + 1] - t[rows.gap_first]))
+    rows = check_rows(
+        store,
+        t,
+        tau,
+        c0,
+        core=(c0 - w0, c1 - w0),
+        absurd=plan.absurd,
+        gap=gap_limit(plan),
+        sn=win["normal_stress"] if plan.friction == "ratio" else None,
+    )
+    gaps = (
+        (0, -1, np.nan, np.nan)
+        if rows.gap_count == 0
+        else (
+            rows.gap_count,
+            w0 + rows.gap_first + 1,
+            float(t[rows.gap_first]),
+            float(t[rows.gap_first + 1] - t[rows.gap_first]),
+        )
+    )
     bad_sn, first_bad = rows.sn_count, (w0 + rows.sn_first if rows.sn_count else -1)
     if (rows.lo, rows.hi) != (0, t.size):  # bad rows in the overlap: their own core reports them
-        win = {k: v[rows.lo:rows.hi] for k, v in win.items()}
+        win = {k: v[rows.lo : rows.hi] for k, v in win.items()}
         t, tau, w0 = win["time"], win["shear_stress"], w0 + rows.lo
     sn = win.get("normal_stress") if plan.friction is not None else None
-    on, end, peak, trough, rise = scan.find(t, tau, plan.base, fast_rise_rule(plan.base),
-                                            plan.cfg.glitch_window)
+    on, end, peak, trough, rise = scan.find(t, tau, plan.base, fast_rise_rule(plan.base), plan.cfg.glitch_window)
     rise = less_normal_steps(t, rise, on, end, sn, plan.cfg.glitch_window, plan.friction_median)
     mu = values.friction(win, plan.friction) if plan.cfg.min_mu_drop is not None else None
     accepted = np.flatnonzero(accept(t, on, end, peak - trough, rise, mu, plan.cfg, levels=(peak, trough), tau=tau))
     mine = accepted[(on[accepted] + w0 >= c0) & (on[accepted] + w0 < c1)]
     local = values.local_values(win, on[mine], end[mine], plan.friction, plan.cfg, plan.slip_kind)
     prev_end, slope = _stick_slopes(win, plan, accepted, mine, on, end, at_start=w0 == 0)
-    return ChunkEvents(on[mine] + w0, end[mine] + w0, t[on[mine]], t[end[mine]], peak[mine], trough[mine],
-                       local, prev_end, slope, bad_sn, first_bad, gaps)
+    return ChunkEvents(
+        on[mine] + w0,
+        end[mine] + w0,
+        t[on[mine]],
+        t[end[mine]],
+        peak[mine],
+        trough[mine],
+        local,
+        prev_end,
+        slope,
+        bad_sn,
+        first_bad,
+        gaps,
+    )
 
 
 def gap_limit(plan):
@@ -185,15 +210,17 @@ def value_chunk(store, plan, core, names, on, end, slope_lo, slope_hi, rows_lo, 
     if mine.size:
         pad = 2 * plan.cfg.smooth
         lo_row, hi_row = int(on[mine].min()), int(end[mine].max()) + 1
-        w0, win = read_window(store, names, max(lo_row - 1, 0), min(hi_row + 1, store.n_rows), pad, pad,
-                              plan.base.fine_interval)
+        w0, win = read_window(
+            store, names, max(lo_row - 1, 0), min(hi_row + 1, store.n_rows), pad, pad, plan.base.fine_interval
+        )
         local = values.local_values(win, on[mine] - w0, end[mine] - w0, plan.friction, plan.cfg, plan.slip_kind)
     sums = np.zeros((slope_lo.size, 6))
     for r0, r1, touch in _row_runs(np.maximum(rows_lo - 1, c0), np.minimum(rows_hi + 1, c1)):
         w0, w1 = max(r0 - 1, 0), min(r1 + 1, store.n_rows)  # a row either side, for the weights
         win = store.read(("time", "shear_stress"), w0, w1)
-        sums[touch] = values.slope_sums(win["time"], win["shear_stress"], slope_lo[touch], slope_hi[touch],
-                                        rows=(r0 - w0, r1 - w0))
+        sums[touch] = values.slope_sums(
+            win["time"], win["shear_stress"], slope_lo[touch], slope_hi[touch], rows=(r0 - w0, r1 - w0)
+        )
     return mine, local, sums
 
 
@@ -213,13 +240,14 @@ def _row_runs(lo, hi, join=1 << 16):
 
 class FoundEvents(typing.NamedTuple):
     """The record's events after both passes (:func:`finish_events`), one entry per event."""
-    t_first: float         # the record's first time [s]
-    t_on: np.ndarray       # onset times [s]
-    t_end: np.ndarray      # end times [s]
-    peak: np.ndarray       # level at the onset [MPa] (values.assemble)
-    trough: np.ndarray     # level at the end [MPa]
-    local: dict            # {name: per-event values of the other columns} (values.LOCAL)
-    slope: np.ndarray      # loading slope of the stick before each event [MPa/s]
+
+    t_first: float  # the record's first time [s]
+    t_on: np.ndarray  # onset times [s]
+    t_end: np.ndarray  # end times [s]
+    peak: np.ndarray  # level at the onset [MPa] (values.assemble)
+    trough: np.ndarray  # level at the end [MPa]
+    local: dict  # {name: per-event values of the other columns} (values.LOCAL)
+    slope: np.ndarray  # loading slope of the stick before each event [MPa/s]
 
 
 def finish_events(store, plan, parts, found, names, workers=None, client=None, progress=None):
@@ -229,7 +257,8 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
     cores they touch. Returns a :class:`FoundEvents`."""
     on, end, t_on, t_end, peak, trough, prev_used, slope = (
         np.concatenate([getattr(r, field) for r in found])
-        for field in ("on", "end", "t_on", "t_end", "peak", "trough", "stick_start", "slope"))
+        for field in ("on", "end", "t_on", "t_end", "peak", "trough", "stick_start", "slope")
+    )
     local = {name: np.concatenate([r.local[name] for r in found]) for name in values.LOCAL}
     first, last = merge(t_on, t_end, plan.cfg.min_separation)
     on, t_on, peak, prev_used, slope = on[first], t_on[first], peak[first], prev_used[first], slope[first]
@@ -243,12 +272,29 @@ def finish_events(store, plan, parts, found, names, workers=None, client=None, p
         lo, hi = definitions.stick_window(stick_start, t_on, plan.cfg.slope_window)
         rows_lo = np.concatenate(([0], end[:-1]))[redo_slope]
         rows_hi = on[redo_slope] + 1
-        touched = [c for c in parts if np.any((on[redo_local] >= c[0]) & (on[redo_local] < c[1]))
-                   or np.any((rows_lo < c[1]) & (rows_hi > c[0]))]
-        pieces = fan_out(functools.partial(value_chunk, store, plan, names=names, on=on[redo_local],
-                                           end=end[redo_local], slope_lo=lo[redo_slope], slope_hi=hi[redo_slope],
-                                           rows_lo=rows_lo, rows_hi=rows_hi),
-                         touched, workers, client, progress)
+        touched = [
+            c
+            for c in parts
+            if np.any((on[redo_local] >= c[0]) & (on[redo_local] < c[1])) or np.any((rows_lo < c[1]) & (rows_hi > c[0]))
+        ]
+        pieces = fan_out(
+            functools.partial(
+                value_chunk,
+                store,
+                plan,
+                names=names,
+                on=on[redo_local],
+                end=end[redo_local],
+                slope_lo=lo[redo_slope],
+                slope_hi=hi[redo_slope],
+                rows_lo=rows_lo,
+                rows_hi=rows_hi,
+            ),
+            touched,
+            workers,
+            client,
+            progress,
+        )
         sums = np.zeros((redo_slope.size, 6))
         for mine, part, part_sums in pieces:
             for name in values.LOCAL:
@@ -288,8 +334,10 @@ def gap_warnings(plan, found):
     _, row, at, length = gaps[0]
     count = sum(r[0] for r in gaps)
     limit = gap_limit(plan)
-    return [f"time jumps by {length:.6g} s from row {row - 1} (t = {at:.6g} s) to row {row}; {count} "
-            f"gap(s) longer than {limit:.3g} s in the record: a recurrence across a gap includes it"]
+    return [
+        f"time jumps by {length:.6g} s from row {row - 1} (t = {at:.6g} s) to row {row}; {count} "
+        f"gap(s) longer than {limit:.3g} s in the record: a recurrence across a gap includes it"
+    ]
 
 
 def friction_warnings(plan, found):

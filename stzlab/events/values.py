@@ -18,8 +18,19 @@ from .signal import Integral, finite_or_fill, time_slice, trapezoid_weights_of
 SLOW_RATIO = 5.0  # an event falling on average < 5 x faster than the stick loads is "slow"
 
 #: local values of one event, the pieces the catalogue is assembled from
-LOCAL = ("mu_before", "mu_after", "h_before", "h_after", "slip_before", "slip_after",
-         "peak_slip_rate", "lp_before", "lp_after", "tau_before", "tau_after")
+LOCAL = (
+    "mu_before",
+    "mu_after",
+    "h_before",
+    "h_after",
+    "slip_before",
+    "slip_after",
+    "peak_slip_rate",
+    "lp_before",
+    "lp_after",
+    "tau_before",
+    "tau_after",
+)
 
 
 def slip_signal(names, stiffness):
@@ -34,9 +45,11 @@ def slip_signal(names, stiffness):
     if "ec_disp" in names:
         return "ec_disp", "ec_disp (elastically corrected displacement, from the table)", True
     if "lp_disp" in names and stiffness is not None:
-        return ("lp_corrected",
-                f"lp_disp - shear_stress/stiffness (elastic correction, stiffness {stiffness:g} MPa/µm)",
-                True)
+        return (
+            "lp_corrected",
+            f"lp_disp - shear_stress/stiffness (elastic correction, stiffness {stiffness:g} MPa/µm)",
+            True,
+        )
     if "lp_disp" in names:
         return "lp_disp", "lp_disp (load-point displacement, not elastically corrected)", False
     return None, "none (no slip, ec_disp or lp_disp column)", False
@@ -90,8 +103,9 @@ def local_values(win, on, end, friction_kind, cfg, slip_kind):
         for key, rows_of in signals.items():
             ig = Integral(ts, finite_or_fill(rows_of(slice(a, b)), 0.0))
             # both one-sided means in one call (elementwise: the numbers of two calls)
-            out[f"{key}_before"][k], out[f"{key}_after"][k] = ig.mean(np.array([t_on - w, t_end]),
-                                                                      np.array([t_on, t_end + w]))
+            out[f"{key}_before"][k], out[f"{key}_after"][k] = ig.mean(
+                np.array([t_on - w, t_end]), np.array([t_on, t_end + w])
+            )
             if key == "slip":
                 out["peak_slip_rate"][k] = _peak_rate(ts, ig, t_on, t_end, w)
     return out
@@ -153,8 +167,7 @@ def assemble(plan, t_on, t_end, peak, trough, local, slope):
 
     from .catalogue import make_catalogue
 
-    cols = {"t_end": t_end, "shear_stress_peak": peak, "shear_stress_trough": trough,
-            "loading_slope": slope}
+    cols = {"t_end": t_end, "shear_stress_peak": peak, "shear_stress_trough": trough, "loading_slope": slope}
     if plan.friction is not None:  # at the peak and trough levels, as the stresses are
         mu_peak = D.friction_at(peak, local["mu_before"], local["tau_before"])
         mu_trough = D.friction_at(trough, local["mu_after"], local["tau_after"])
@@ -169,10 +182,12 @@ def assemble(plan, t_on, t_end, peak, trough, local, slope):
         ratio = (peak - trough) / (t_end - t_on) / plan.cfg.loading_rate
     cols["event_class"] = np.where(ratio < SLOW_RATIO, "slow", "fast")
     cat = make_catalogue(t_on, **cols)
-    cat.attrs.update({
-        "settings": dataclasses.asdict(plan.cfg),
-        "slip_source": plan.slip_source,
-        "normal_stress": plan.normal_stress,
-        "aseismic_fraction": aseismic_fraction(local, plan.has_rate),
-    })
+    cat.attrs.update(
+        {
+            "settings": dataclasses.asdict(plan.cfg),
+            "slip_source": plan.slip_source,
+            "normal_stress": plan.normal_stress,
+            "aseismic_fraction": aseismic_fraction(local, plan.has_rate),
+        }
+    )
     return cat

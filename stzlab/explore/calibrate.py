@@ -20,28 +20,28 @@ import numpy as np
 
 from .. import units
 from ..errors import ParameterError
-from ..events.definitions import chi_drop
-from ..model.params import PARAMETER_RANGES
 from ..events import late_statistics, loading_slopes, native_catalogue, recurrence_slope, stick_mask
-from ..loading import constant_rate
+from ..events.definitions import chi_drop
 from ..integrate import simulate
+from ..loading import constant_rate
+from ..model.params import PARAMETER_RANGES
 from .records import RUN_QUANTITIES, Evaluation, RunQuantities, Score
 
 #: quantities a target can constrain, with their unit (docs/reproduction.md)
 QUANTITIES = {
-    "n_events": "",              # slip events after the first (stzlab.events.stats.late)
-    "recurrence": "s",           # mean interval between late event onsets
-    "stress_drop": "MPa",        # mean p (mu_peak - mu_trough) of late events
-    "mu_drop": "",               # mean mu_peak - mu_trough of late events
-    "mu_peak": "",               # mean friction at the onset (peak) of late events
-    "mu_trough": "",             # mean friction at the end (trough) of late events
-    "loading_rate": "MPa/s",     # stick-phase shear-stress slope (stzlab.events.stats.loading_slopes)
-    "thickness_drop": "µm",      # mean h1 (chi at onset - chi at end) of late events (eq (18))
-    "chi_rise_fraction": "",     # fraction of late stick phases over which chi rises (the layer dilates)
-    "chi_drop": "",              # mean chi drop during late events
-    "stick_rate_ratio": "",      # median gdot_pl / gdot over late stick phases
-    "recurrence_slope": "s/MPa", # least-squares slope of recurrence vs normal stress (across runs)
-    "chi_drop_spread": "",       # (max - min) / mean of chi_drop across runs: 0 = p-independent
+    "n_events": "",  # slip events after the first (stzlab.events.stats.late)
+    "recurrence": "s",  # mean interval between late event onsets
+    "stress_drop": "MPa",  # mean p (mu_peak - mu_trough) of late events
+    "mu_drop": "",  # mean mu_peak - mu_trough of late events
+    "mu_peak": "",  # mean friction at the onset (peak) of late events
+    "mu_trough": "",  # mean friction at the end (trough) of late events
+    "loading_rate": "MPa/s",  # stick-phase shear-stress slope (stzlab.events.stats.loading_slopes)
+    "thickness_drop": "µm",  # mean h1 (chi at onset - chi at end) of late events (eq (18))
+    "chi_rise_fraction": "",  # fraction of late stick phases over which chi rises (the layer dilates)
+    "chi_drop": "",  # mean chi drop during late events
+    "stick_rate_ratio": "",  # median gdot_pl / gdot over late stick phases
+    "recurrence_slope": "s/MPa",  # least-squares slope of recurrence vs normal stress (across runs)
+    "chi_drop_spread": "",  # (max - min) / mean of chi_drop across runs: 0 = p-independent
 }
 #: a target's role: calibrated on ("target", scored) or held out ("prediction", reported only)
 ROLES = ("target", "prediction")
@@ -50,8 +50,14 @@ CROSS_RUN = {"recurrence_slope": "recurrence", "chi_drop_spread": "chi_drop"}
 assert set(QUANTITIES) == set(RUN_QUANTITIES) | set(CROSS_RUN)
 #: what a target file's [runs] table and [[target]] entries default to
 RUNS_DEFAULTS = {"velocity": 5.0, "duration": 200.0}
-TARGET_DEFAULTS = {"quantity": None, "velocity": None, "tolerance": 0.0, "group": "paper", "role": "target",
-                   "source": ""}
+TARGET_DEFAULTS = {
+    "quantity": None,
+    "velocity": None,
+    "tolerance": 0.0,
+    "group": "paper",
+    "role": "target",
+    "source": "",
+}
 
 #: the solver settings of a calibration: radau5 at rtol 1e-6 gives the same claim quantities
 #: to 4 digits as the default 1e-8 at half the cost (docs/reproduction.md); output every 0.05 s;
@@ -162,8 +168,10 @@ def _runs(path, doc):
     if not isinstance(runs, dict) or not isinstance(runs["normal_stress"] if "normal_stress" in runs else None, list):
         raise ParameterError(f"{path}: [runs] needs normal_stress = [MPa, ...] and numeric velocity, duration")
     if "transient" in runs:
-        raise ParameterError(f"{path}: [runs] transient: late events are the events after the first "
-                             f"(docs/events.md §Statistics); remove the key")
+        raise ParameterError(
+            f"{path}: [runs] transient: late events are the events after the first "
+            f"(docs/events.md §Statistics); remove the key"
+        )
     runs = {**RUNS_DEFAULTS, **runs}
     pressures = tuple(_number(p, f"{path}: [runs] normal_stress") for p in runs["normal_stress"])
     velocity = _number(runs["velocity"], f"{path}: [runs] velocity [µm/s]")
@@ -174,8 +182,10 @@ def _runs(path, doc):
         if units.implausible(name, value):  # the lab limits of every edge (units.LAB_LIMITS)
             raise ParameterError(f"{path}: [runs] {name} {units.implausible(name, value)}; give MPa and µm/s")
     if duration / SOLVER["dt"] > MAX_ROWS:
-        raise ParameterError(f"{path}: [runs] duration {duration:g} s is too long: more than {MAX_ROWS} output rows "
-                             f"at {SOLVER['dt']:g} s (at most {MAX_ROWS * SOLVER['dt']:g} s)")
+        raise ParameterError(
+            f"{path}: [runs] duration {duration:g} s is too long: more than {MAX_ROWS} output rows "
+            f"at {SOLVER['dt']:g} s (at most {MAX_ROWS * SOLVER['dt']:g} s)"
+        )
     return pressures, velocity, duration
 
 
@@ -260,8 +270,9 @@ def run_quantities(params, normal_stress, claims, velocity=None, screen=False, s
     if screen and _screened(params, normal_stress, velocity):
         return RunQuantities(n_events=0.0, screened=True)
     load = constant_rate(velocity=velocity, normal_stress=normal_stress, duration=claims.duration)
-    res = simulate(params, load, method=solver["method"], rtol=solver["rtol"], dt=solver["dt"],
-                   max_steps=solver["max_steps"])
+    res = simulate(
+        params, load, method=solver["method"], rtol=solver["rtol"], dt=solver["dt"], max_steps=solver["max_steps"]
+    )
     if not res.ok:
         return RunQuantities(failed=res.message)
     return RunQuantities(**_event_quantities(res, params, normal_stress, velocity))
@@ -334,6 +345,14 @@ def score(per_run, claims):
     met = {g: sum(misfits[t.name] == 0 for t in claims.targets if t.group == g) for g in claims.groups}
     fitted = [t.name for t in claims.targets if t.role == "target"]
     held = [t.name for t in claims.targets if t.role == "prediction"]
-    return Score(recurrence_slope=slope, cross=cross, misfits=misfits, distances=distances, met=met,
-                n_met=sum(misfits[n] == 0 for n in fitted), predictions_met=sum(misfits[n] == 0 for n in held),
-                score=float(sum(misfits[n] ** 2 for n in fitted)), passed=all(misfits[n] == 0 for n in fitted))
+    return Score(
+        recurrence_slope=slope,
+        cross=cross,
+        misfits=misfits,
+        distances=distances,
+        met=met,
+        n_met=sum(misfits[n] == 0 for n in fitted),
+        predictions_met=sum(misfits[n] == 0 for n in held),
+        score=float(sum(misfits[n] ** 2 for n in fitted)),
+        passed=all(misfits[n] == 0 for n in fitted),
+    )

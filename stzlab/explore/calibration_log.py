@@ -26,18 +26,33 @@ VERSION = 3
 #: logs of the version before record ids: they resume (their records carry no id to check)
 LEGACY = 2
 #: header fields that must agree for a resume, with how a mismatch is named
-CHECKED = {"targets_sha256": "targets file", "plan": "varied names or ranges (stages)", "params": "base parameters",
-           "solver": "solver settings", "seed": "seed", "screen": "screening", "starts": "--start sets"}
+CHECKED = {
+    "targets_sha256": "targets file",
+    "plan": "varied names or ranges (stages)",
+    "params": "base parameters",
+    "solver": "solver settings",
+    "seed": "seed",
+    "screen": "screening",
+    "starts": "--start sets",
+}
 
 
 def header(claims, plan, box, params, overrides, solver, seed, screen, starts=()):
     """The header line: what the log belongs to (targets digest, plan, parameters, solver,
     seed, screening, start sets) and its ``id``."""
     digest = hashlib.sha256(pathlib.Path(claims.path).read_bytes()).hexdigest() if claims.path else ""
-    head = Header(version=VERSION, targets=str(claims.path), targets_sha256=digest,
-                  plan=[{"stage": s, "level": lv, "box": {n: list(box[n]) for n in names}} for s, lv, names in plan],
-                  params=params.to_dict(), overrides={k: str(v) for k, v in overrides.items()},
-                  solver=dict(solver), seed=seed, screen=bool(screen), starts=list(starts))
+    head = Header(
+        version=VERSION,
+        targets=str(claims.path),
+        targets_sha256=digest,
+        plan=[{"stage": s, "level": lv, "box": {n: list(box[n]) for n in names}} for s, lv, names in plan],
+        params=params.to_dict(),
+        overrides={k: str(v) for k, v in overrides.items()},
+        solver=dict(solver),
+        seed=seed,
+        screen=bool(screen),
+        starts=list(starts),
+    )
     return dataclasses.replace(head, id=log_id(head))
 
 
@@ -67,12 +82,16 @@ def open_log(path, head):
     if not isinstance(old, Header):
         raise ParameterError(f"--log {path}: not a calibration log (no header line); give a new --log file")
     if old.version not in (VERSION, LEGACY):
-        raise ParameterError(f"--log {path}: written by calibration log version {old.version}, "
-                             f"this is version {VERSION}; give a new --log file")
+        raise ParameterError(
+            f"--log {path}: written by calibration log version {old.version}, "
+            f"this is version {VERSION}; give a new --log file"
+        )
     for key, what in CHECKED.items():
         if _normal(getattr(old, key)) != _normal(getattr(head, key)):
-            raise ParameterError(f"--log {path}: written for other {what} than this run; resume only with the same "
-                                 "targets, --vary/--range, --params/--param, solver and --seed, or give a new --log")
+            raise ParameterError(
+                f"--log {path}: written for other {what} than this run; resume only with the same "
+                "targets, --vary/--range, --params/--param, solver and --seed, or give a new --log"
+            )
     _check_records(path, old.id)  # a legacy header has none, nor have its records
     _drop_partial_line(path)
     return path
@@ -86,11 +105,17 @@ def _check_records(path, head_id):
     for n, line in enumerate(lines, start=2):
         rec = _parse(line)
         if rec is None or isinstance(rec, Header) or rec.log != head_id:
-            why = ("is not a record of a calibration log" if rec is None else
-                   "is a second header" if isinstance(rec, Header) else
-                   "is a record of another search (its log id differs from the header's)")
-            raise ParameterError(f"--log {path}: line {n} {why}; a log resumes only with the records its own "
-                                 "search wrote: give a new --log")
+            why = (
+                "is not a record of a calibration log"
+                if rec is None
+                else "is a second header"
+                if isinstance(rec, Header)
+                else "is a record of another search (its log id differs from the header's)"
+            )
+            raise ParameterError(
+                f"--log {path}: line {n} {why}; a log resumes only with the records its own "
+                "search wrote: give a new --log"
+            )
 
 
 def _drop_partial_line(path):

@@ -20,5 +20,13 @@ def progress(total, label, *, unit="run", initial=0, enabled=None, stream=None):
     resumed search). enabled: None = show only when ``stream`` is a terminal; False = never.
     stream: default sys.stderr.
     """
-    return tqdm(total=total, desc=label, unit=unit, initial=initial, file=stream or sys.stderr,
-                disable=None if enabled is None else not enabled, dynamic_ncols=True, mininterval=0.5)
+    return tqdm(
+        total=total,
+        desc=label,
+        unit=unit,
+        initial=initial,
+        file=stream or sys.stderr,
+        disable=None if enabled is None else not enabled,
+        dynamic_ncols=True,
+        mininterval=0.5,
+    )

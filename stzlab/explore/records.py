@@ -11,8 +11,19 @@ import math
 from dataclasses import dataclass, field, fields
 
 #: per-run quantities (explore.calibrate.QUANTITIES without the cross-run ones), NaN = undefined
-RUN_QUANTITIES = ("n_events", "recurrence", "stress_drop", "mu_drop", "mu_peak", "mu_trough", "loading_rate",
-                  "thickness_drop", "chi_rise_fraction", "chi_drop", "stick_rate_ratio")
+RUN_QUANTITIES = (
+    "n_events",
+    "recurrence",
+    "stress_drop",
+    "mu_drop",
+    "mu_peak",
+    "mu_trough",
+    "loading_rate",
+    "thickness_drop",
+    "chi_rise_fraction",
+    "chi_drop",
+    "stick_rate_ratio",
+)
 
 
 def _known(cls, doc):
@@ -37,6 +48,7 @@ class RunQuantities:
     """Every per-run quantity of one run (units in explore.calibrate.QUANTITIES); ``screened``
     when the linear-stability prediction skipped the integration, ``failed`` the solver's
     message when it failed."""
+
     n_events: float = math.nan
     recurrence: float = math.nan
     stress_drop: float = math.nan
@@ -74,6 +86,7 @@ class RunQuantities:
 class Score:
     """Per-run quantities scored against the claims (explore.calibrate.score): cross-run values,
     misfits, signed distances (worst run), claims met per group, the graded total."""
+
     recurrence_slope: float = math.nan
     cross: dict = field(default_factory=dict)
     misfits: dict = field(default_factory=dict)
@@ -90,6 +103,7 @@ class Evaluation(Score):
     """One evaluated parameter set: its score, the quantities of every run, and, in a log, where
     the search evaluated it (stage, phase, index, x), its distance from Table 1 and its cost.
     An invalid set has ``error`` and score inf."""
+
     per_run: dict = field(default_factory=dict)  # {run key: RunQuantities}
     screened: int = 0
     kind: str = "eval"
@@ -142,6 +156,7 @@ class _LogLine:
 @dataclass(frozen=True)
 class Rate(_LogLine):
     """Evaluations per second of one batch."""
+
     stage: str
     phase: str
     n: int
@@ -157,6 +172,7 @@ class Rate(_LogLine):
 @dataclass(frozen=True)
 class Stop(_LogLine):
     """The search stopped after ``level``, for ``reason``."""
+
     level: int
     reason: str
     kind: str = "stop"
@@ -167,6 +183,7 @@ class Stop(_LogLine):
 class Header:
     """The log's first line: what it belongs to (explore.calibration_log.header). Fields a
     legacy header lacks are None."""
+
     version: int = None
     targets: str = None
     targets_sha256: str = None

@@ -116,15 +116,16 @@ def simplest_key(rec):
 
 class Task(NamedTuple):
     """One parameter set to evaluate, with all a worker needs."""
+
     stage: str
     phase: str
     index: int
-    x: dict                 # the varied parameters' values (SI, Table 1's units)
-    base_spec: str          # preset or parameter file the values apply to
-    base_over: dict         # further overrides of the base
-    claims: object          # explore.calibrate.Claims
-    screen: bool            # skip runs the linear-stability prediction calls stable
-    solver: dict            # explore.calibrate.SOLVER settings
+    x: dict  # the varied parameters' values (SI, Table 1's units)
+    base_spec: str  # preset or parameter file the values apply to
+    base_over: dict  # further overrides of the base
+    claims: object  # explore.calibrate.Claims
+    screen: bool  # skip runs the linear-stability prediction calls stable
+    solver: dict  # explore.calibrate.SOLVER settings
 
 
 def evaluate_point(task):
@@ -137,16 +138,36 @@ def evaluate_point(task):
         return Evaluation(**where, score=math.inf, n_met=-1, error=str(exc), wall=time.perf_counter() - t0)
     n_changed, dist = distance(params)
     out = C.evaluate(params, task.claims, screen=task.screen, solver=task.solver)
-    return dataclasses.replace(out, **where, n_changed=n_changed, distance=dist,
-                               criterion=criterion(out.score, n_changed),
-                               wall=time.perf_counter() - t0, cpu=time.process_time() - c0)
+    return dataclasses.replace(
+        out,
+        **where,
+        n_changed=n_changed,
+        distance=dist,
+        criterion=criterion(out.score, n_changed),
+        wall=time.perf_counter() - t0,
+        cpu=time.process_time() - c0,
+    )
 
 
 class Search:
     """State of one staged search: claims, base parameters, solver, the log and its records."""
 
-    def __init__(self, claims, log_path, plan=None, box=None, base_spec=REFERENCE, base_over=None, jobs=None,
-                 scheduler=None, seed=0, screen=True, solver=None, progress=None, starts=None):
+    def __init__(
+        self,
+        claims,
+        log_path,
+        plan=None,
+        box=None,
+        base_spec=REFERENCE,
+        base_over=None,
+        jobs=None,
+        scheduler=None,
+        seed=0,
+        screen=True,
+        solver=None,
+        progress=None,
+        starts=None,
+    ):
         self.claims, self.plan = claims, list(plan or default_plan())
         for stage, _, names in self.plan:
             check_independent(names, f"stage {stage}:")
@@ -155,8 +176,17 @@ class Search:
         self.jobs, self.scheduler, self.seed, self.screen = jobs, scheduler, seed, screen
         self.solver = {**C.SOLVER, **(solver or {})}
         self.progress, self.starts = progress, [dict(x) for x in starts or ()]
-        header = L.header(claims, self.plan, self.box, load_params(base_spec, self.base_over), self.base_over,
-                          self.solver, seed, screen, self.starts)
+        header = L.header(
+            claims,
+            self.plan,
+            self.box,
+            load_params(base_spec, self.base_over),
+            self.base_over,
+            self.solver,
+            seed,
+            screen,
+            self.starts,
+        )
         self.log = L.open_log(log_path, header)
         self.records = [r for r in L.read_log(log_path) if isinstance(r, Evaluation)]
         self.cache = {(r.stage, L.x_key(r.x)): r for r in self.records}
@@ -209,9 +239,19 @@ class Search:
         if todo:
             wall = time.perf_counter() - t0
             with self._lock:
-                L.append(self.log, Rate(stage=stage, phase=phase, n=len(todo), wall=wall,
-                                        per_s=len(todo) / wall if wall > 0 else math.inf, runs=n_runs,
-                                        screened_runs=n_screened, workers=self.workers() if parallel else 1))
+                L.append(
+                    self.log,
+                    Rate(
+                        stage=stage,
+                        phase=phase,
+                        n=len(todo),
+                        wall=wall,
+                        per_s=len(todo) / wall if wall > 0 else math.inf,
+                        runs=n_runs,
+                        screened_runs=n_screened,
+                        workers=self.workers() if parallel else 1,
+                    ),
+                )
         return out
 
     def workers(self):
@@ -311,8 +351,9 @@ class Search:
                 if math.isfinite(rec.score):
                     if n_local > 0 and rec.score > 0:
                         self.local("start", self.stage_box(list(rec.x)), rec, n_local, k)
-                        rec = min((r for r in self.records if r.stage == "start" and math.isfinite(r.score)),
-                                  key=rank_key)
+                        rec = min(
+                            (r for r in self.records if r.stage == "start" and math.isfinite(r.score)), key=rank_key
+                        )
                     self.prune_record(rec, list(rec.x), "prune-start")
         levels = sorted({lv for _, lv, _ in self.plan})
         for level in levels:
@@ -338,9 +379,14 @@ def pareto(records):
             cells[key] = r
     front = []
     for r in cells.values():
-        dominated = any(o is not r and o.n_met >= r.n_met and o.n_changed <= r.n_changed and o.distance <= r.distance
-                        and (o.n_met, -o.n_changed, -o.distance) != (r.n_met, -r.n_changed, -r.distance)
-                        for o in cells.values())
+        dominated = any(
+            o is not r
+            and o.n_met >= r.n_met
+            and o.n_changed <= r.n_changed
+            and o.distance <= r.distance
+            and (o.n_met, -o.n_changed, -o.distance) != (r.n_met, -r.n_changed, -r.distance)
+            for o in cells.values()
+        )
         if not dominated:
             front.append(r)
     return sorted(front, key=lambda r: (-r.n_met, r.n_changed, r.distance))

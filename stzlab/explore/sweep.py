@@ -17,12 +17,12 @@ import pandas as pd
 
 from .. import units
 from ..errors import ParameterError
-from ..parallel import parallel_map
 from ..events import late_statistics, native_catalogue
+from ..integrate import simulate
 from ..loading import constant_rate
 from ..model.mapping import linear_stability
 from ..model.params import load_params, names
-from ..integrate import simulate
+from ..parallel import parallel_map
 from .progress import progress as progress_bar
 
 #: axes that are loading quantities, with their lab units
@@ -62,8 +62,17 @@ def grid(axes, preset=None, overrides=None, duration=200.0, normal_stress=8.0, v
         over.update({k: v for k, v in values.items() if k not in LOADING_AXES})
         load_params(preset, over)  # each point must be physical
         at = {"normal_stress": normal_stress, "velocity": velocity, **values}  # loading axes over the defaults
-        points.append(SweepPoint(preset, tuple(sorted(over.items())), float(at["normal_stress"]),
-                                 float(at["velocity"]), float(duration), method, rtol))
+        points.append(
+            SweepPoint(
+                preset,
+                tuple(sorted(over.items())),
+                float(at["normal_stress"]),
+                float(at["velocity"]),
+                float(duration),
+                method,
+                rtol,
+            )
+        )
     return points
 
 
@@ -77,7 +86,9 @@ def classify(catalogue, rate_ratio_end=1.0):
     rate at the end; the late events and their statistics come from
     :func:`stzlab.events.late_statistics` (module docstring)."""
     st = late_statistics(catalogue)
-    out = {k: st[k] for k in ("n_events", "n_late", "recurrence", "recurrence_cv", "mu_drop", "mu_drop_cv", "stress_drop")}
+    out = {
+        k: st[k] for k in ("n_events", "n_late", "recurrence", "recurrence_cv", "mu_drop", "mu_drop_cv", "stress_drop")
+    }
     if st["n_events"] == 0 and rate_ratio_end < NOT_YIELDED_RATIO:
         out["regime"] = "not-yielded"
     elif st["n_late"] == 0:
@@ -102,12 +113,15 @@ def run_point(point):
     if not res.ok:
         row.update(regime="failed", message=res.message)
     else:
-        ratio = float(res.rate[-1]) / (units.um_per_s_to_m_per_s(point.velocity) / params.h) if point.velocity > 0 else 1.0
+        ratio = (
+            float(res.rate[-1]) / (units.um_per_s_to_m_per_s(point.velocity) / params.h) if point.velocity > 0 else 1.0
+        )
         row.update(classify(native_catalogue(res), ratio))
         row["rate_ratio_end"] = ratio
         row["mu_end"] = float(res.y[-1, 0])
     row["k_over_kc"], row["linear_prediction"] = linear_stability(
-        params, units.mpa_to_pa(point.normal_stress), units.um_per_s_to_m_per_s(point.velocity))
+        params, units.mpa_to_pa(point.normal_stress), units.um_per_s_to_m_per_s(point.velocity)
+    )
     row.update(nsteps=res.stats["nsteps"], wall_time=time.perf_counter() - start)
     return row
 

@@ -43,6 +43,7 @@ class RSFDetails(Details):
     fitted ``windows`` (StepWindow), the solver ``method``, and ``curves_of``, the function
     giving each window's data, model and residuals (handed over by the fit, so this module
     never imports ``rsf``)."""
+
     law: str = None
     windows: tuple = ()
     method: str = None
@@ -86,6 +87,7 @@ class STZDetails(Details):
     (``fitting.stz_checks``, ``fitting.stz_waveform``), ``checks``: doubts of the fit as a
     whole (residual count, out of sample, slip character), ``evaluations``: model runs in
     all, ``fixed`` {name: why} of the default set."""
+
     params: object = None
     shift: float = math.nan
     sigma: float = math.nan
@@ -111,12 +113,24 @@ class STZDetails(Details):
         "why_no_uncertainties", "unconstrained", "statistics", "loading", "out_of_sample",
         "slip_character", "stick_curvature"} and "posterior" after a sampling (docs/rsf.md §6)."""
         doc = {"model": result.model, **result.json_common(extra)}
-        doc.update(nfev=result.nfev, evaluations=self.evaluations, objective=self.objective,
-                   n_residuals=self.n_residuals, n_varied=self.n_varied, dof=self.n_residuals - self.n_varied,
-                   fixed=self.fixed, correl=result.correl, misfit=self.misfit,
-                   why_no_uncertainties=result.why_no_uncertainties or None, unconstrained=self.unconstrained,
-                   statistics=self.statistics, loading=self.loading, out_of_sample=self.out_of_sample,
-                   slip_character=self.slip_character, stick_curvature=self.stick_curvature)
+        doc.update(
+            nfev=result.nfev,
+            evaluations=self.evaluations,
+            objective=self.objective,
+            n_residuals=self.n_residuals,
+            n_varied=self.n_varied,
+            dof=self.n_residuals - self.n_varied,
+            fixed=self.fixed,
+            correl=result.correl,
+            misfit=self.misfit,
+            why_no_uncertainties=result.why_no_uncertainties or None,
+            unconstrained=self.unconstrained,
+            statistics=self.statistics,
+            loading=self.loading,
+            out_of_sample=self.out_of_sample,
+            slip_character=self.slip_character,
+            stick_curvature=self.stick_curvature,
+        )
         if self.posterior:
             doc["posterior"] = self.posterior
         if self.derived:
@@ -137,14 +151,20 @@ class STZDetails(Details):
                 continue
             z = (s["model"] - s["record"]) / s["stderr"] if s["stderr"] else math.inf
             if abs(z) > MISFIT_DOUBT:
-                out.append(f"the fitted model does not reproduce the record's {name}: {s['model']:.4g} against "
-                           f"{s['record']:.4g} ± {s['stderr']:.2g} {s['unit']}".rstrip() + f" ({z:+.1f} standard errors)")
+                out.append(
+                    f"the fitted model does not reproduce the record's {name}: {s['model']:.4g} against "
+                    f"{s['record']:.4g} ± {s['stderr']:.2g} {s['unit']}".rstrip()
+                    + f" ({z:+.1f} standard errors)"
+                )
         return out + [c for c in self.checks if c not in out]
 
     def report_header(self, result, units_text):
         shifted = f", record shifted by {self.shift:.6g} s" if math.isfinite(self.shift) else ""
-        fit = (f", {self.objective} objective, {self.n_varied} varied, dof {self.n_residuals - self.n_varied}"
-               if self.objective else "")
+        fit = (
+            f", {self.objective} objective, {self.n_varied} varied, dof {self.n_residuals - self.n_varied}"
+            if self.objective
+            else ""
+        )
         return [f"[[STZ fit]] {result.ndata} residuals{fit}, noise {self.sigma:.4g} MPa{shifted}, units: {units_text}"]
 
     def report_sections(self, result):
@@ -154,18 +174,26 @@ class STZDetails(Details):
             lines += [f"    {k}: {v:.4g}" for k, v in self.misfit.items()]
         if self.statistics:
             lines.append("[[Event statistics]] record ± standard error, model")
-            lines += [f"    {k}: {s['record']:.4g} ± {s['stderr']:.2g}, model "
-                      f"{'none' if s['model'] is None else format(s['model'], '.4g')} {s['unit']}".rstrip()
-                      for k, s in self.statistics.items()]
+            lines += [
+                f"    {k}: {s['record']:.4g} ± {s['stderr']:.2g}, model "
+                f"{'none' if s['model'] is None else format(s['model'], '.4g')} {s['unit']}".rstrip()
+                for k, s in self.statistics.items()
+            ]
         if self.posterior:
-            lines.append(f"[[Posterior]] emcee, acceptance {self.posterior['acceptance_fraction']:.2f}: "
-                         "median (16 %, 84 %)")
-            lines += [f"    {k}: {q['median']:.4g} ({q['q16']:.4g}, {q['q84']:.4g})"
-                      for k, q in self.posterior.items() if isinstance(q, dict)]
+            lines.append(
+                f"[[Posterior]] emcee, acceptance {self.posterior['acceptance_fraction']:.2f}: median (16 %, 84 %)"
+            )
+            lines += [
+                f"    {k}: {q['median']:.4g} ({q['q16']:.4g}, {q['q84']:.4g})"
+                for k, q in self.posterior.items()
+                if isinstance(q, dict)
+            ]
         if self.derived:
             lines.append("[[Derived]] set in closed form after the fit")
-            lines += [f"    {k}: {q['value']:.4g} ± {q['stderr']:.2g} {q['unit']} ({q['from']})"
-                      for k, q in self.derived.items()]
+            lines += [
+                f"    {k}: {q['value']:.4g} ± {q['stderr']:.2g} {q['unit']} ({q['from']})"
+                for k, q in self.derived.items()
+            ]
         if self.unconstrained:
             lines.append("[[Not constrained by the record]]")
             lines += [f"    {k}: {why}" for k, why in self.unconstrained.items()]
@@ -184,20 +212,27 @@ def _checks_lines(d):
     lines = []
     if d.out_of_sample:
         lines.append("[[Out of sample]] the best set at other loadings: regime, recurrence, friction range")
-        lines += [f"    {r['label']} ({r['velocity']:.4g} µm/s, {r['normal_stress']:.4g} MPa): {r['regime']}, "
-                  f"recurrence {_fmt(r['recurrence'])} s, mu {_fmt(r['mu_min'], '.3f')} to {_fmt(r['mu_max'], '.3f')}"
-                  for r in d.out_of_sample]
+        lines += [
+            f"    {r['label']} ({r['velocity']:.4g} µm/s, {r['normal_stress']:.4g} MPa): {r['regime']}, "
+            f"recurrence {_fmt(r['recurrence'])} s, mu {_fmt(r['mu_min'], '.3f')} to {_fmt(r['mu_max'], '.3f')}"
+            for r in d.out_of_sample
+        ]
     if d.slip_character:
         lines.append("[[Slip character]] median duration, peak slip rate, fall rate, class")
         for side, c in d.slip_character.items():
             if c is not None:
-                lines.append(f"    {side}: {_fmt(c['duration'], '.3g', c['duration_upper_bound'])} s, "
-                             f"{_fmt(c['peak_slip_rate'], '.3g')} µm/s, {_fmt(c['fall_rate'], '.3g')} MPa/s, "
-                             f"{c['class']}")
+                lines.append(
+                    f"    {side}: {_fmt(c['duration'], '.3g', c['duration_upper_bound'])} s, "
+                    f"{_fmt(c['peak_slip_rate'], '.3g')} µm/s, {_fmt(c['fall_rate'], '.3g')} MPa/s, "
+                    f"{c['class']}"
+                )
     if any(v for v in d.stick_curvature.values()):
         lines.append("[[Stick curvature]] stress rate just after a slip / just before the next")
-        lines += [f"    {side}: {c['early_rate']:.3g} / {c['late_rate']:.3g} MPa/s = {c['ratio']:.3g}"
-                  for side, c in d.stick_curvature.items() if c]
+        lines += [
+            f"    {side}: {c['early_rate']:.3g} / {c['late_rate']:.3g} MPa/s = {c['ratio']:.3g}"
+            for side, c in d.stick_curvature.items()
+            if c
+        ]
     return lines
 
 
@@ -209,6 +244,7 @@ class XlookDetails(Details):
     xlook's lam < 0 asked for the model at the given parameters only, ``failed`` when the
     request could not be fitted (``message`` says why); ``friction`` the model friction over
     the request's rows (None when failed). ``chisqr`` is xlook's: the unweighted sum of squares."""
+
     line: int = None
     command: str = ""
     law: str = None
@@ -226,8 +262,11 @@ class XlookDetails(Details):
         doc = {"line": self.line, "command": self.command, "law": self.law, "states": self.states}
         if self.failed:
             return {**doc, "params": None, "chisqr": None, "success": False, "message": result.message}
-        doc.update(params=result.params_json(tuple(result.json_names) + tuple(extra)), chisqr=result.chisqr,
-                   success=result.success)
+        doc.update(
+            params=result.params_json(tuple(result.json_names) + tuple(extra)),
+            chisqr=result.chisqr,
+            success=result.success,
+        )
         if self.forward_only:
             return {**doc, "forward_only": True}
         doc["ndata"] = result.ndata
@@ -239,10 +278,15 @@ class XlookDetails(Details):
         return doc
 
     def report_header(self, result, units_text):
-        how = "forward model only" if self.forward_only else (
-            f"xlook's iteration, {self.iterations} steps" if self.iteration == "xlook" else "lmfit")
-        return [f"[[xlook fit]] r-file line {self.line}: {self.command} ({self.law} law, {self.states} state(s), "
-                f"{how}), units: {units_text}"]
+        how = (
+            "forward model only"
+            if self.forward_only
+            else (f"xlook's iteration, {self.iterations} steps" if self.iteration == "xlook" else "lmfit")
+        )
+        return [
+            f"[[xlook fit]] r-file line {self.line}: {self.command} ({self.law} law, {self.states} state(s), "
+            f"{how}), units: {units_text}"
+        ]
 
 
 #: the details of a fit given only its model name (from_minimizer without ``details``)

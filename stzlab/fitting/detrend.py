@@ -28,7 +28,7 @@ NO_TREND_BINS = 12
 #: a residual slope within this many standard errors of zero is "no trend"
 NO_TREND_SIGMAS = 2.0
 #: lengths tried, as fractions of the available pre-step record (halving from the whole)
-PRE_FRACTIONS = tuple(2.0 ** -k for k in range(5))
+PRE_FRACTIONS = tuple(2.0**-k for k in range(5))
 #: share of the post-step window (its end) whose median is the new steady friction
 POST_STEADY_SHARE = 0.25
 #: share of the pre-step window (its end, next to the step) whose median is the old steady friction
@@ -42,6 +42,7 @@ class PreWindow:
     (level: friction at the step [-], trend [1/µm] with its standard error), ``no_trend``
     whether the rule's test passed (False: no stretch passed, the shortest is used) and
     ``by_rule`` whether the rule chose the stretch (False: all of it was taken as given)."""
+
     start: int
     end: int
     lp_span: tuple
@@ -104,9 +105,17 @@ def pre_step_window(t, lp_disp, mu, step_index, first=0, whole=False):
     s0 = step_index - chosen
     xs, ms = x[s0:step_index], mu[s0:step_index]
     slope, c, se = line_fit(xs - x_step, ms)
-    return PreWindow(start=int(s0), end=int(step_index), lp_span=(float(xs[0]), float(xs[-1])),
-                     time_span=(float(t[s0]), float(t[step_index - 1])), level=c, trend=slope,
-                     trend_stderr=se, no_trend=passed, by_rule=not whole)
+    return PreWindow(
+        start=int(s0),
+        end=int(step_index),
+        lp_span=(float(xs[0]), float(xs[-1])),
+        time_span=(float(t[s0]), float(t[step_index - 1])),
+        level=c,
+        trend=slope,
+        trend_stderr=se,
+        no_trend=passed,
+        by_rule=not whole,
+    )
 
 
 @dataclass(frozen=True)
@@ -115,6 +124,7 @@ class SteadyState:
     friction next to the step (the last PRE_STEADY_SHARE of the pre-step window) and at the end
     of the post-step window (its last POST_STEADY_SHARE), raw and with the pre-step trend
     removed, and a − b = Δμss / ln(v_after / v_before) of each."""
+
     mu_before: float
     mu_after: float
     a_minus_b_raw: float
@@ -123,9 +133,14 @@ class SteadyState:
     a_minus_b_detrended: float
 
     def to_json(self):
-        return {"mu_before": self.mu_before, "mu_after": self.mu_after, "a_minus_b_raw": self.a_minus_b_raw,
-                "mu_before_detrended": self.mu_before_detrended, "mu_after_detrended": self.mu_after_detrended,
-                "a_minus_b_detrended": self.a_minus_b_detrended}
+        return {
+            "mu_before": self.mu_before,
+            "mu_after": self.mu_after,
+            "a_minus_b_raw": self.a_minus_b_raw,
+            "mu_before_detrended": self.mu_before_detrended,
+            "mu_after_detrended": self.mu_after_detrended,
+            "a_minus_b_detrended": self.a_minus_b_detrended,
+        }
 
 
 def steady_state(lp_disp, mu, pre, step_index, v_before, v_after):
@@ -139,5 +154,11 @@ def steady_state(lp_disp, mu, pre, step_index, v_before, v_after):
     flat = mu - pre.trend * (x - x[step_index])
     raw = float(np.median(mu[before])), float(np.median(mu[after]))
     det = float(np.median(flat[before])), float(np.median(flat[after]))
-    return SteadyState(mu_before=raw[0], mu_after=raw[1], a_minus_b_raw=(raw[1] - raw[0]) / ln,
-                       mu_before_detrended=det[0], mu_after_detrended=det[1], a_minus_b_detrended=(det[1] - det[0]) / ln)
+    return SteadyState(
+        mu_before=raw[0],
+        mu_after=raw[1],
+        a_minus_b_raw=(raw[1] - raw[0]) / ln,
+        mu_before_detrended=det[0],
+        mu_after_detrended=det[1],
+        a_minus_b_detrended=(det[1] - det[0]) / ln,
+    )

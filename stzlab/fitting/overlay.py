@@ -61,8 +61,9 @@ def model_run(table, params, rtol=None):
     t = table["time"].to_numpy(float)
     duration = 1.5 * float(t[-1] - t[0]) + 10.0
     dt = max(float(np.median(np.diff(t))), duration / MAX_MODEL_SAMPLES)
-    sim = simulate(params, constant_rate(velocity=velocity, normal_stress=p, duration=duration),
-                   rtol=rtol or DEFAULT_RTOL, dt=dt)
+    sim = simulate(
+        params, constant_rate(velocity=velocity, normal_stress=p, duration=duration), rtol=rtol or DEFAULT_RTOL, dt=dt
+    )
     return sim, velocity, p
 
 
@@ -78,8 +79,9 @@ def overlay(table, params, rtol=None):
     shift = alignment_shift(record_cat, model_cat)
     model = model.assign(time=model["time"] + shift)
     model = model[(model["time"] >= t0) & (model["time"] <= t1)].reset_index(drop=True)
-    late_model = events.late(model_cat).assign(t_onset=lambda c: c["t_onset"] + shift,
-                                               t_end=lambda c: c["t_end"] + shift)
+    late_model = events.late(model_cat).assign(
+        t_onset=lambda c: c["t_onset"] + shift, t_end=lambda c: c["t_end"] + shift
+    )
     late_model = late_model[(late_model["t_onset"] >= t0) & (late_model["t_end"] <= t1)].reset_index(drop=True)
     late_record = events.late(record_cat).reset_index(drop=True)
     bands, stats = {}, {"record": {}, "model": {}}
@@ -113,10 +115,15 @@ def cycle_overlay(table, params, detector=None, normal_stress=None, rtol=None):
     rec = record_of(table, normal_stress=normal_stress, settings=detector, waveform=True)
     run = evaluate_model(params, rec, rtol or FIT_RTOL)
     late = events.late(run.catalogue) if run is not None else None
-    fitted = {"label": "fitted", "regime": "stick-slip" if run is not None else "steady sliding",
-              "mu_min": None, "mu_max": None,
-              "recurrence": float(np.nanmedian(late["recurrence"])) if late is not None and len(late) else None}
+    fitted = {
+        "label": "fitted",
+        "regime": "stick-slip" if run is not None else "steady sliding",
+        "mu_min": None,
+        "mu_max": None,
+        "recurrence": float(np.nanmedian(late["recurrence"])) if late is not None and len(late) else None,
+    }
     if run is not None:
-        fitted.update(mu_min=float(np.nanmin(late["mu_peak"] - late["mu_drop"])),
-                      mu_max=float(np.nanmax(late["mu_peak"])))
+        fitted.update(
+            mu_min=float(np.nanmin(late["mu_peak"] - late["mu_drop"])), mu_max=float(np.nanmax(late["mu_peak"]))
+        )
     return CycleOverlay(rec.target.stack, rec.target.stderr, None if run is None else run.stack, fitted)

@@ -87,8 +87,12 @@ class FitResult:
 
     def json_common(self, extra=()):
         """The fields every kind's JSON shares: {"params", "chisqr", "redchi", "success"}."""
-        return dict(params=self.params_json(tuple(self.json_names) + tuple(extra)), chisqr=self.chisqr,
-                    redchi=self.redchi, success=self.success)
+        return dict(
+            params=self.params_json(tuple(self.json_names) + tuple(extra)),
+            chisqr=self.chisqr,
+            redchi=self.redchi,
+            success=self.success,
+        )
 
     def to_json(self, extra=()):
         """The JSON object of the fit (``stzlab fit rsf|stz --json``, docs/rsf.md §6; an xlook
@@ -155,11 +159,23 @@ def from_minimizer(out, model, why, units, names=None, correl_names=None, detail
     correl_names = [n for n in pars if pars[n].vary] if correl_names is None else list(correl_names)
     fields.setdefault("success", bool(out.success))
     fields.setdefault("message", out.message)
-    return FitResult(model=model, values={n: float(pars[n].value) for n in names}, stderr=stderr,
-                     correl=correlations(out, correl_names), vary={n: bool(pars[n].vary) for n in names},
-                     units=dict(units), chisqr=float(out.chisqr), redchi=float(out.redchi), ndata=int(out.ndata),
-                     nvarys=int(out.nvarys), nfev=int(out.nfev), why_no_uncertainties=why, lmfit=out,
-                     details=DETAILS[model]() if details is None else details, **fields)
+    return FitResult(
+        model=model,
+        values={n: float(pars[n].value) for n in names},
+        stderr=stderr,
+        correl=correlations(out, correl_names),
+        vary={n: bool(pars[n].vary) for n in names},
+        units=dict(units),
+        chisqr=float(out.chisqr),
+        redchi=float(out.redchi),
+        ndata=int(out.ndata),
+        nvarys=int(out.nvarys),
+        nfev=int(out.nfev),
+        why_no_uncertainties=why,
+        lmfit=out,
+        details=DETAILS[model]() if details is None else details,
+        **fields,
+    )
 
 
 def correlations(out, names):
@@ -197,8 +213,9 @@ def _at_bounds(pars):
 
 def _degenerate_pairs(pars, limit=1 - 1e-6):
     """(name, other, correlation) of varied parameters correlated to within 1e-6 of +-1."""
-    return [(n, m, r) for n, p in pars.items() if p.vary for m, r in (p.correl or {}).items()
-            if n < m and abs(r) > limit]
+    return [
+        (n, m, r) for n, p in pars.items() if p.vary for m, r in (p.correl or {}).items() if n < m and abs(r) > limit
+    ]
 
 
 def null_direction(out, residual):
@@ -241,10 +258,14 @@ def why_no_uncertainties(out, residual):
         if not pairs:
             return ""
         a, b, r = pairs[0]
-        return (f"singular covariance: {a} and {b} are perfectly correlated (C = {r:+.6f}), the data constrain "
-                "only a combination of them; fix one of them or add data")
+        return (
+            f"singular covariance: {a} and {b} are perfectly correlated (C = {r:+.6f}), the data constrain "
+            "only a combination of them; fix one of them or add data"
+        )
     names, cond = null_direction(out, residual)
     if out.covar is None or cond > SINGULAR_CONDITION:  # lmfit may return a covariance with negative variances
-        return (f"singular covariance: the data do not constrain {', '.join(names)} independently "
-                f"(Jacobian condition number {cond:.3g}); fix one of them or add data")
+        return (
+            f"singular covariance: the data do not constrain {', '.join(names)} independently "
+            f"(Jacobian condition number {cond:.3g}); fix one of them or add data"
+        )
     return "the covariance matrix is not positive definite"

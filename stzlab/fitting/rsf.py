@@ -22,15 +22,21 @@ import pandas as pd
 from .. import units
 from ..errors import FitError, LoadingError, ParameterError
 from ..events.signal import binned_scatter
-from ..model.rsf import LAWS, RSFParams
 from ..integrate import simulate
+from ..model.rsf import LAWS, RSFParams
 from .details import RSFDetails
 from .result import RSF_PENALTY, from_minimizer, penalise, why_no_uncertainties
 from .steps import locate_velocity_steps, window_from_table
 
 #: bounds of the shared parameters, lab units (docs/rsf.md §5)
-BOUNDS = {"a": (1e-5, 0.2), "b": (-0.2, 0.2), "Dc": (1e-3, 1e4), "k": (1e-6, 10.0),
-          "b2": (-0.2, 0.2), "Dc2": (1e-3, 1e5)}
+BOUNDS = {
+    "a": (1e-5, 0.2),
+    "b": (-0.2, 0.2),
+    "Dc": (1e-3, 1e4),
+    "k": (1e-6, 10.0),
+    "b2": (-0.2, 0.2),
+    "Dc2": (1e-3, 1e5),
+}
 #: units of the fit parameters (lab units; the rest are dimensionless)
 UNITS = {"Dc": "µm", "Dc2": "µm", "k": "1/µm", "trend": "1/µm"}
 #: residual given to data points the model could not reach (result.py: failed-residual policy)
@@ -56,7 +62,7 @@ def initial_guess(window):
     ts = window.change_times[0]
     v1, v2 = window.velocities[0], window.velocities[1]
     pre = t < ts
-    mu0 = float(np.mean(mu[pre][-max(1, pre.sum() // 3):])) if pre.any() else float(mu[0])
+    mu0 = float(np.mean(mu[pre][-max(1, pre.sum() // 3) :])) if pre.any() else float(mu[0])
     end = window.change_times[1] if len(window.change_times) > 1 else t[-1] + 1
     post = (t >= ts) & (t < end)
     m, x = mu[post], lp[post]
@@ -69,7 +75,7 @@ def initial_guess(window):
     ipk = int(np.argmax(sign * m[:half]))
     d_peak = abs(m[ipk] - mu0)
     a = float(np.clip(1.2 * d_peak / abs(ln), 1e-4, 0.05))
-    tail = m[-max(2, len(m) // 5):]
+    tail = m[-max(2, len(m) // 5) :]
     a_b = (float(np.mean(tail)) - mu0) / ln
     b = float(np.clip(a - a_b, -0.05, 0.1))
     rise = slice(0, max(2, ipk // 3 + 1))
@@ -122,9 +128,15 @@ def rsf_params_from(values, window, law, index=0, n_windows=1):
     """RSFParams (SI) of one window from fit values in lab units; v0 = first velocity."""
     s = _suffix(index, n_windows)
     return RSFParams(
-        a=values["a"], b=values["b"], Dc=units.um_to_m(values["Dc"]), k=values["k"] / units.um_to_m(1.0),
-        mu0=values[f"mu0{s}"], v0=units.um_per_s_to_m_per_s(window.velocities[0]), law=law,
-        b2=values.get("b2", 0.0), Dc2=units.um_to_m(values.get("Dc2", 0.0)),
+        a=values["a"],
+        b=values["b"],
+        Dc=units.um_to_m(values["Dc"]),
+        k=values["k"] / units.um_to_m(1.0),
+        mu0=values[f"mu0{s}"],
+        v0=units.um_per_s_to_m_per_s(window.velocities[0]),
+        law=law,
+        b2=values.get("b2", 0.0),
+        Dc2=units.um_to_m(values.get("Dc2", 0.0)),
     )
 
 
@@ -139,7 +151,7 @@ def model_friction(values, window, law, index=0, n_windows=1, method=None, rtol=
         return np.full(len(window.t), np.nan), False
     sim = simulate(p, window.loading(), method=method, rtol=rtol, t_eval=window.t - window.t[0])
     out = np.full(len(window.t), np.nan)
-    out[:len(sim.t)] = sim.y[:, 0]
+    out[: len(sim.t)] = sim.y[:, 0]
     s = _suffix(index, n_windows)
     out += values.get(f"trend{s}", 0.0) * (window.lp_disp - window.lp_disp[0])
     return out, sim.ok
@@ -159,8 +171,18 @@ def residuals(pars, windows, law, method=None, rtol=FIT_RTOL, sigma=None):
 
 
 # --- the fit -----------------------------------------------------------------------------
-def fit_rsf(windows, law="aging", stiffness=None, guess=None, trend=False, two_states=False,
-            params=None, method=None, sigma=None, max_nfev=None):
+def fit_rsf(
+    windows,
+    law="aging",
+    stiffness=None,
+    guess=None,
+    trend=False,
+    two_states=False,
+    params=None,
+    method=None,
+    sigma=None,
+    max_nfev=None,
+):
     """Fit the rate-and-state spring-slider to one or several StepWindows.
 
     law: 'aging', 'slip' or 'prz'; stiffness: k [1/µm] fixed, or None to fit it; guess:
@@ -180,17 +202,31 @@ def fit_rsf(windows, law="aging", stiffness=None, guess=None, trend=False, two_s
     if max_nfev is None:
         max_nfev = 200 * (sum(p.vary for p in pars.values()) + 1)
     try:
-        out = lmfit.minimize(residuals, pars, args=(windows, law, method), kws={"sigma": sigma},
-                             method=FIT_METHOD, max_nfev=max_nfev, **FIT_KWS[FIT_METHOD])
+        out = lmfit.minimize(
+            residuals,
+            pars,
+            args=(windows, law, method),
+            kws={"sigma": sigma},
+            method=FIT_METHOD,
+            max_nfev=max_nfev,
+            **FIT_KWS[FIT_METHOD],
+        )
     except (LoadingError, ParameterError) as exc:  # the windows' loading or t_eval, not a trial
         raise FitError(f"fit could not be set up: {exc}") from None
     why = why_no_uncertainties(out, lambda pp: residuals(pp, windows, law, method, sigma=sigma))
     final = residuals(out.params, windows, law, method, sigma=sigma)
     reached = bool(np.all(final != FAILED_RESIDUAL))
     message = out.message if reached else out.message + "; the model fails (runs away) at the best parameters"
-    return from_minimizer(out, "rsf", why, UNITS, success=bool(out.success) and reached, message=message,
-                          json_names=("mu0", "a", "b", "Dc", "k"),
-                          details=RSFDetails(law=law, windows=windows, method=method, curves_of=curves))
+    return from_minimizer(
+        out,
+        "rsf",
+        why,
+        UNITS,
+        success=bool(out.success) and reached,
+        message=message,
+        json_names=("mu0", "a", "b", "Dc", "k"),
+        details=RSFDetails(law=law, windows=windows, method=method, curves_of=curves),
+    )
 
 
 def curves(result):
@@ -203,8 +239,7 @@ def curves(result):
     n = len(d.windows)
     for i, w in enumerate(d.windows):
         m, _ = model_friction(result.values, w, d.law, i, n, d.method)
-        out.append(pd.DataFrame({"time": w.t, "lp_disp": w.lp_disp, "mu": w.mu, "mu_model": m,
-                                 "residual": w.mu - m}))
+        out.append(pd.DataFrame({"time": w.t, "lp_disp": w.lp_disp, "mu": w.mu, "mu_model": m, "residual": w.mu - m}))
     return out
 
 
@@ -238,8 +273,17 @@ def fit_velocity_steps(table, windows, law="aging", stiffness=None, source="tabl
     return fit_rsf(wins, law=law, stiffness=stiffness, **kw)
 
 
-def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,), post_slip=1000.0, pre=20.0,
-                       trend=True, two_states=False, source="table"):
+def fit_step_catalogue(
+    table,
+    pairs,
+    laws=("aging", "slip"),
+    stiffnesses=(None,),
+    post_slip=1000.0,
+    pre=20.0,
+    trend=True,
+    two_states=False,
+    source="table",
+):
     """Fit every velocity step of ``table`` from ~v_before to ~v_after for each (v_before,
     v_after) in ``pairs`` [µm/s], with each law and each stiffness (1/µm, None = fitted).
 
@@ -255,8 +299,14 @@ def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,)
         for step in locate_velocity_steps(table, vb, va, pre=pre, post=post_slip / va):
             w = window_from_table(table, rows=step["rows"], velocities=None, source=source)
             before = w.t < w.change_times[0]
-            info = dict(v_before=vb, v_after=va, rows=step["rows"], t_step=w.change_times[0],
-                        velocities=w.velocities, noise=binned_scatter(w.t[before], w.mu[before]))
+            info = dict(
+                v_before=vb,
+                v_after=va,
+                rows=step["rows"],
+                t_step=w.change_times[0],
+                velocities=w.velocities,
+                noise=binned_scatter(w.t[before], w.mu[before]),
+            )
             if "normal_stress" in table.columns:
                 info["normal_stress"] = float(np.median(table["normal_stress"].to_numpy()[slice(*step["rows"])]))
             for law in laws:
@@ -274,5 +324,3 @@ def fit_step_catalogue(table, pairs, laws=("aging", "slip"), stiffnesses=(None,)
                         res2 = fit_rsf([w], law=law, stiffness=k, trend=trend, two_states=True, guess=guess)
                         out.append((dict(info, law=law, k=k, states=2), res2))
     return out
-
-

@@ -11,8 +11,7 @@ import math
 from .rsf_steps import DETREND
 
 #: the fitted values of a step in the table and on the figure: (name, label, unit)
-SHOWN = (("a", "a", ""), ("b", "b", ""), ("Dc", "Dc", "µm"), ("b2", "b2", ""), ("Dc2", "Dc2", "µm"),
-         ("k", "k", "/µm"))
+SHOWN = (("a", "a", ""), ("b", "b", ""), ("Dc", "Dc", "µm"), ("b2", "b2", ""), ("Dc2", "Dc2", "µm"), ("k", "k", "/µm"))
 
 
 def pm(value, stderr, sign=False):
@@ -35,25 +34,33 @@ def value_lines(fit):
             out.append(f"{label} = {pm(r.values[name], r.stderr.get(name))} {unit}".rstrip())
     out.append(f"a − b = {pm(fit.a_minus_b, fit.a_minus_b_stderr, sign=True)}")
     sd = fit.a_minus_b_stderr_fit
-    out.append(f"  (covariance ± {sd:.2g}, spread ± {fit.a_minus_b_spread:.2g})" if sd is not None else
-               f"  (covariance ± ?, spread ± {fit.a_minus_b_spread:.2g})")
+    out.append(
+        f"  (covariance ± {sd:.2g}, spread ± {fit.a_minus_b_spread:.2g})"
+        if sd is not None
+        else f"  (covariance ± ?, spread ± {fit.a_minus_b_spread:.2g})"
+    )
     out.append(f"Δμss/ln(v2/v1) = {fit.steady.a_minus_b_detrended:+.4g} detrended, {fit.steady.a_minus_b_raw:+.4g} raw")
     return out
 
 
 def _row(fit):
     s, r = fit.step, fit.result
-    head = [f"{s.number}", f"{s.t_step:.6g}", f"{s.v_before:.3g} → {s.v_after:.3g}",
-            f"{fit.routes[0].window[0]:.6g}–{fit.routes[0].window[1]:.6g}"]
+    head = [
+        f"{s.number}",
+        f"{s.t_step:.6g}",
+        f"{s.v_before:.3g} → {s.v_after:.3g}",
+        f"{fit.routes[0].window[0]:.6g}–{fit.routes[0].window[1]:.6g}",
+    ]
     if r is None:
         return head + ["did not fit: " + fit.routes[0].note]
-    vals = [pm(r.values[n], r.stderr.get(n)) if n in r.values and (r.vary.get(n) or n == "k") else "–"
-            for n in ("a", "b", "Dc", "Dc2", "k")]
+    vals = [
+        pm(r.values[n], r.stderr.get(n)) if n in r.values and (r.vary.get(n) or n == "k") else "–"
+        for n in ("a", "b", "Dc", "Dc2", "k")
+    ]
     return head + vals + [pm(fit.a_minus_b, fit.a_minus_b_stderr, sign=True)]
 
 
-COLUMNS = ("step", "t_step [s]", "v1 → v2 [µm/s]", "window [s]", "a", "b", "Dc [µm]", "Dc2 [µm]", "k [/µm]",
-           "a − b")
+COLUMNS = ("step", "t_step [s]", "v1 → v2 [µm/s]", "window [s]", "a", "b", "Dc [µm]", "Dc2 [µm]", "k [/µm]", "a − b")
 
 
 def steps_report(fits, law):
@@ -62,8 +69,12 @@ def steps_report(fits, law):
     rows = [list(COLUMNS)] + [_row(f) for f in fits]
     full = [r for r in rows if len(r) == len(COLUMNS)]  # a step that did not fit has its reason instead
     widths = [max(len(r[i]) for r in full) for i in range(len(COLUMNS))]
-    lines = [(f"[[Velocity steps]] {len(fits)} step(s), {law} law; value ± σ, a − b ± the larger of its "
-              "covariance σ and its spread over the detrend choices and windows")]
+    lines = [
+        (
+            f"[[Velocity steps]] {len(fits)} step(s), {law} law; value ± σ, a − b ± the larger of its "
+            "covariance σ and its spread over the detrend choices and windows"
+        )
+    ]
     lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
     for f in fits:
         lines += [""] + step_notes(f)
@@ -73,28 +84,35 @@ def steps_report(fits, law):
 def step_notes(fit):
     """Lines under the table for one step: detrend, windows, routes, steady state, doubts."""
     p, s = fit.routes[0], fit.step
-    out = [f"step {s.number} ({s.v_before:.3g} → {s.v_after:.3g} µm/s at {s.t_step:.6g} s): detrend "
-           f"{p.detrend} ({DETREND[p.detrend]}, trend {p.trend:.3g} /µm); fit window {p.window[0]:.6g}–"
-           f"{p.window[1]:.6g} s; pre-step window lp_disp {p.pre_lp[0]:.6g}–{p.pre_lp[1]:.6g} µm"
-           + _pre_note(fit.pre)]
+    out = [
+        f"step {s.number} ({s.v_before:.3g} → {s.v_after:.3g} µm/s at {s.t_step:.6g} s): detrend "
+        f"{p.detrend} ({DETREND[p.detrend]}, trend {p.trend:.3g} /µm); fit window {p.window[0]:.6g}–"
+        f"{p.window[1]:.6g} s; pre-step window lp_disp {p.pre_lp[0]:.6g}–{p.pre_lp[1]:.6g} µm" + _pre_note(fit.pre)
+    ]
     if fit.result is None:
         return out + [f"    not fitted: {p.note}"]
     lo, hi = fit.interval
-    out.append(f"    a − b = {pm(fit.a_minus_b, fit.a_minus_b_stderr, sign=True)}, interval {lo:+.2g} to {hi:+.2g} "
-               f"(every route ± 2σ)")
+    out.append(
+        f"    a − b = {pm(fit.a_minus_b, fit.a_minus_b_stderr, sign=True)}, interval {lo:+.2g} to {hi:+.2g} "
+        f"(every route ± 2σ)"
+    )
     for r in fit.routes:
         shown = pm(r.a_minus_b, r.a_minus_b_stderr, sign=True) if r.result is not None else f"not fitted ({r.note})"
         out.append(f"    route {r.detrend:9s} a − b = {shown}")
     st = fit.steady
-    out.append(f"    steady state (medians): μ {st.mu_before:.5f} → {st.mu_after:.5f}, Δμss/ln(v2/v1) = "
-               f"{st.a_minus_b_raw:+.4g} raw, {st.a_minus_b_detrended:+.4g} detrended")
+    out.append(
+        f"    steady state (medians): μ {st.mu_before:.5f} → {st.mu_after:.5f}, Δμss/ln(v2/v1) = "
+        f"{st.a_minus_b_raw:+.4g} raw, {st.a_minus_b_detrended:+.4g} detrended"
+    )
     for note in (fit.sign_words(), fit.k_note):
         if note:
             out.append(f"    {note}")
     if fit.posterior:
         q = fit.posterior["a_minus_b"]
-        out.append(f"    posterior (emcee, acceptance {fit.posterior['acceptance_fraction']:.2f}): a − b median "
-                   f"{q['median']:+.4g} (16 %: {q['q16']:+.4g}, 84 %: {q['q84']:+.4g})")
+        out.append(
+            f"    posterior (emcee, acceptance {fit.posterior['acceptance_fraction']:.2f}): a − b median "
+            f"{q['median']:+.4g} (16 %: {q['q16']:+.4g}, 84 %: {q['q84']:+.4g})"
+        )
     return out
 
 
@@ -109,6 +127,9 @@ def _pre_note(pre):
 def steps_list(steps):
     """The text of ``fit rsf FILE --steps``: one line per step found."""
     lines = [f"{len(steps)} velocity step(s)"]
-    lines += [f"  {s.number}: t = {s.t_step:.6g} s, {s.v_before:.4g} → {s.v_after:.4g} µm/s, rows {s.first}:{s.end} "
-              f"(step at row {s.step})" for s in steps]
+    lines += [
+        f"  {s.number}: t = {s.t_step:.6g} s, {s.v_before:.4g} → {s.v_after:.4g} µm/s, rows {s.first}:{s.end} "
+        f"(step at row {s.step})"
+        for s in steps
+    ]
     return "\n".join(lines)

@@ -31,9 +31,12 @@ from .detrend import POST_STEADY_SHARE, line_fit, pre_step_window, steady_state
 from .steps import VelocityStep, find_steps, select_rows, window_from_table
 
 #: the routes and what they mean (the first is the primary one)
-DETREND = {"pre": "linear in slip fitted before the step", "none": "no trend",
-           "fit": "linear in slip fitted with the step", "pre-half": "linear in slip fitted on the half of the "
-           "pre-step window next to the step"}
+DETREND = {
+    "pre": "linear in slip fitted before the step",
+    "none": "no trend",
+    "fit": "linear in slip fitted with the step",
+    "pre-half": "linear in slip fitted on the half of the pre-step window next to the step",
+}
 #: most rows of a step's fit (every n-th row beyond)
 FIT_ROWS = 3000
 #: half-width of the a − b interval in uncertainties
@@ -48,6 +51,7 @@ class Route:
     pre-step part (``pre_lp``, lp_disp [µm]), the ``trend`` [1/µm] used (fitted for 'fit'),
     a − b with its covariance standard error (None when unavailable), and the FitResult
     (None when the fit failed; ``note`` says why)."""
+
     detrend: str
     window: tuple
     pre_lp: tuple
@@ -64,6 +68,7 @@ class StepFit:
     (:class:`~stzlab.fitting.detrend.PreWindow`, rows relative to ``step.first``), the
     steady-state cross-check, and a − b: value, covariance stderr, spread over the routes,
     the uncertainty (the larger) and whether its sign is determined."""
+
     step: object
     law: str
     pre: object
@@ -93,24 +98,54 @@ class StepFit:
     def to_json(self):
         """The step's JSON object (docs/rsf.md §6)."""
         s, r = self.step, self.result
-        head = {"step": s.number, "t_step": s.t_step, "v_before": s.v_before, "v_after": s.v_after,
-                "law": self.law, "detrend": self.routes[0].detrend, "detrend_means": DETREND[self.routes[0].detrend],
-                "window": {"time": list(self.routes[0].window), "pre_step_lp_disp": list(self.pre_lp),
-                           "pre_step_time": list(self.pre.time_span), "pre_step_no_trend": self.pre.no_trend},
-                "trend": self.routes[0].trend}
+        head = {
+            "step": s.number,
+            "t_step": s.t_step,
+            "v_before": s.v_before,
+            "v_after": s.v_after,
+            "law": self.law,
+            "detrend": self.routes[0].detrend,
+            "detrend_means": DETREND[self.routes[0].detrend],
+            "window": {
+                "time": list(self.routes[0].window),
+                "pre_step_lp_disp": list(self.pre_lp),
+                "pre_step_time": list(self.pre.time_span),
+                "pre_step_no_trend": self.pre.no_trend,
+            },
+            "trend": self.routes[0].trend,
+        }
         if r is None:
             return {**head, "params": None, "success": False, "note": self.routes[0].note}
         lo, hi = self.interval
         names = tuple(n for n in ("mu0", "a", "b", "Dc", "k", "b2", "Dc2") if n in r.values)
-        return {**head, "params": r.params_json(names), "chisqr": r.chisqr, "redchi": r.redchi,
-                "success": r.success, "a_minus_b": self.a_minus_b, "a_minus_b_stderr": self.a_minus_b_stderr,
-                "a_minus_b_stderr_fit": self.a_minus_b_stderr_fit, "a_minus_b_spread": self.a_minus_b_spread,
-                "a_minus_b_interval": [lo, hi], "sign_determined": self.sign_determined,
-                "routes": [{"detrend": q.detrend, "window": list(q.window), "pre_step_lp_disp": list(q.pre_lp),
-                            "trend": q.trend, "a_minus_b": q.a_minus_b, "a_minus_b_stderr": q.a_minus_b_stderr,
-                            "note": q.note} for q in self.routes],
-                "steady_state": self.steady.to_json(), "k_note": self.k_note or None,
-                **({"posterior": {k: v for k, v in self.posterior.items() if k != "chain"}} if self.posterior else {})}
+        return {
+            **head,
+            "params": r.params_json(names),
+            "chisqr": r.chisqr,
+            "redchi": r.redchi,
+            "success": r.success,
+            "a_minus_b": self.a_minus_b,
+            "a_minus_b_stderr": self.a_minus_b_stderr,
+            "a_minus_b_stderr_fit": self.a_minus_b_stderr_fit,
+            "a_minus_b_spread": self.a_minus_b_spread,
+            "a_minus_b_interval": [lo, hi],
+            "sign_determined": self.sign_determined,
+            "routes": [
+                {
+                    "detrend": q.detrend,
+                    "window": list(q.window),
+                    "pre_step_lp_disp": list(q.pre_lp),
+                    "trend": q.trend,
+                    "a_minus_b": q.a_minus_b,
+                    "a_minus_b_stderr": q.a_minus_b_stderr,
+                    "note": q.note,
+                }
+                for q in self.routes
+            ],
+            "steady_state": self.steady.to_json(),
+            "k_note": self.k_note or None,
+            **({"posterior": {k: v for k, v in self.posterior.items() if k != "chain"}} if self.posterior else {}),
+        }
 
     @property
     def pre_lp(self):
@@ -141,19 +176,46 @@ def _route(detrend, w, pre_lp, trend, law, stiffness, guess, max_nfev, trend_std
     except FitError as exc:
         return Route(detrend, (w.t[0], w.t[-1]), pre_lp, trend, math.nan, None, None, str(exc))
     if not res.success:
-        return Route(detrend, (w.t[0], w.t[-1]), pre_lp, trend, math.nan, None, None,
-                     f"did not converge after {res.nfev} evaluations ({res.message}); raise --max-nfev or start closer")
+        return Route(
+            detrend,
+            (w.t[0], w.t[-1]),
+            pre_lp,
+            trend,
+            math.nan,
+            None,
+            None,
+            f"did not converge after {res.nfev} evaluations ({res.message}); raise --max-nfev or start closer",
+        )
     sd = res.stderr.get("a_minus_b")
     if sd is not None and trend_stderr and detrend != "fit":
         x_step = float(np.interp(w.change_times[0], w.t, w.lp_disp))
-        lever = (w.lp_disp[-1] - x_step) * (1 - POST_STEADY_SHARE / 2) / abs(math.log(w.velocities[1] / w.velocities[0]))
+        lever = (
+            (w.lp_disp[-1] - x_step) * (1 - POST_STEADY_SHARE / 2) / abs(math.log(w.velocities[1] / w.velocities[0]))
+        )
         sd = math.hypot(sd, trend_stderr * lever)
-    return Route(detrend, (float(w.t[0]), float(w.t[-1])), pre_lp, float(res.values.get("trend", trend)),
-                 res.values["a_minus_b"], sd, res)
+    return Route(
+        detrend,
+        (float(w.t[0]), float(w.t[-1])),
+        pre_lp,
+        float(res.values.get("trend", trend)),
+        res.values["a_minus_b"],
+        sd,
+        res,
+    )
 
 
-def fit_step(table, step, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None,
-             detrend="pre", rule=True, fit_rows=FIT_ROWS):
+def fit_step(
+    table,
+    step,
+    law="aging",
+    stiffness=None,
+    max_nfev=None,
+    source="record",
+    emcee_steps=None,
+    detrend="pre",
+    rule=True,
+    fit_rows=FIT_ROWS,
+):
     """:class:`StepFit` of one :class:`~stzlab.fitting.steps.VelocityStep` of ``table``
     (time [s], lp_disp [µm], mu): the pre-step window (by the rule of ``fitting.detrend``, or
     with ``rule`` False all rows from ``step.first``, and no 'pre-half' route; at most
@@ -165,8 +227,12 @@ def fit_step(table, step, law="aging", stiffness=None, max_nfev=None, source="re
     i_step = step.step - step.first
     pre = pre_step_window(t, x, mu, i_step, whole=not rule)
     half = pre.start + (pre.end - pre.start) // 2
-    lines = {"pre": (pre.start, pre.lp_span, pre.trend, pre.trend_stderr), "none": (pre.start, pre.lp_span, 0.0, 0.0),
-             "fit": (pre.start, pre.lp_span, pre.trend, 0.0), "pre-half": (half, *_half_line(x, mu, half, i_step))}
+    lines = {
+        "pre": (pre.start, pre.lp_span, pre.trend, pre.trend_stderr),
+        "none": (pre.start, pre.lp_span, 0.0, 0.0),
+        "fit": (pre.start, pre.lp_span, pre.trend, 0.0),
+        "pre-half": (half, *_half_line(x, mu, half, i_step)),
+    }
     # a window the user chose is one window: its other routes are the detrend choices alone
     order = [detrend] + [d for d in DETREND if d != detrend and (rule or d != "pre-half")]
     routes, guess = [], None
@@ -196,8 +262,9 @@ def _combine(step, law, pre, routes, steady, stiffness, emcee_steps=None):
     """The StepFit of the routes: a − b of the primary, its uncertainty, the k note."""
     p = routes[0]
     if p.result is None:
-        return StepFit(step, law, pre, tuple(routes), steady, math.nan, None, math.nan, math.nan, False,
-                       (math.nan, math.nan))
+        return StepFit(
+            step, law, pre, tuple(routes), steady, math.nan, None, math.nan, math.nan, False, (math.nan, math.nan)
+        )
     done = [r for r in routes if r.result is not None]
     spread = max(abs(r.a_minus_b - p.a_minus_b) for r in done)
     sd_fit = p.a_minus_b_stderr
@@ -205,8 +272,21 @@ def _combine(step, law, pre, routes, steady, stiffness, emcee_steps=None):
     lo, hi = _interval(done)
     k_note = _k_note(p.result) if stiffness is None else ""
     post = _posterior(p, emcee_steps) if emcee_steps else None
-    return StepFit(step, law, pre, tuple(routes), steady, p.a_minus_b, sd_fit, spread, u, bool(lo > 0 or hi < 0),
-                   (lo, hi), k_note, post)
+    return StepFit(
+        step,
+        law,
+        pre,
+        tuple(routes),
+        steady,
+        p.a_minus_b,
+        sd_fit,
+        spread,
+        u,
+        bool(lo > 0 or hi < 0),
+        (lo, hi),
+        k_note,
+        post,
+    )
 
 
 def _interval(routes):
@@ -223,8 +303,10 @@ def _k_note(result):
     if sk is not None and abs(sk) <= K_UNDETERMINED * abs(k):
         return ""
     shown = f"{k:.3g} ± {sk:.3g}" if sk is not None else f"{k:.3g} (no uncertainty)"
-    return (f"the record does not determine the machine stiffness at this step (k = {shown} /µm); "
-            "give --stiffness K [1/µm] if it is known")
+    return (
+        f"the record does not determine the machine stiffness at this step (k = {shown} /µm); "
+        "give --stiffness K [1/µm] if it is known"
+    )
 
 
 def _posterior(route, steps):
@@ -271,6 +353,7 @@ class RateDependenceRatio:
     """A model's a − b against a step's: ratio model / data, its band over the data's
     interval (lo, hi; infinite when the data's interval contains 0) and whether the model's
     value lies inside the data's interval."""
+
     ratio: float
     band: tuple
     agrees: bool

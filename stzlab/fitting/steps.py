@@ -10,8 +10,8 @@ import numpy as np
 
 from ..errors import FitError
 from ..events.signal import noise_level
-from ..units import implausible
 from ..loading import from_table
+from ..units import implausible
 
 #: nominal normal stress of the fitted spring-slider [MPa]: RSF friction does not depend on it
 NOMINAL_NORMAL_STRESS = 1.0
@@ -49,23 +49,29 @@ class StepWindow:
         if not np.all(np.isfinite(self.mu)) or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
             raise FitError(f"window {self.label}: time must increase strictly and mu must be finite")
         if len(self.velocities) != len(self.change_times) + 1:
-            raise FitError(f"window {self.label}: {len(self.velocities)} velocities need "
-                           f"{len(self.velocities) - 1} change times, got {len(self.change_times)}")
+            raise FitError(
+                f"window {self.label}: {len(self.velocities)} velocities need "
+                f"{len(self.velocities) - 1} change times, got {len(self.change_times)}"
+            )
         if len(self.velocities) < 2:
-            raise FitError(f"window {self.label}: no velocity change; a velocity-step fit needs a window "
-                           "that contains at least one step (or give the velocities)")
+            raise FitError(
+                f"window {self.label}: no velocity change; a velocity-step fit needs a window "
+                "that contains at least one step (or give the velocities)"
+            )
         if any(not (v >= 0 and math.isfinite(v)) for v in self.velocities) or self.velocities[0] <= 0:
             raise FitError(f"window {self.label}: velocities {self.velocities} µm/s must be >= 0 and the first > 0")
         ct = np.asarray(self.change_times, dtype=float)
         if np.any(ct <= t[0]) or np.any(ct >= t[-1]) or np.any(np.diff(ct) <= 0):
-            raise FitError(f"window {self.label}: change times {tuple(ct)} s must increase inside "
-                           f"({t[0]:g}, {t[-1]:g}) s")
+            raise FitError(
+                f"window {self.label}: change times {tuple(ct)} s must increase inside ({t[0]:g}, {t[-1]:g}) s"
+            )
 
     def loading(self, normal_stress=NOMINAL_NORMAL_STRESS):
         """The load-point history from t[0] (model time 0) to t[-1] at ``normal_stress`` [MPa]."""
         edges = np.concatenate([[self.t[0]], self.change_times, [self.t[-1]]])
-        return from_table(durations=np.diff(edges), velocities=self.velocities,
-                          normal_stresses=[normal_stress] * len(self.velocities))
+        return from_table(
+            durations=np.diff(edges), velocities=self.velocities, normal_stresses=[normal_stress] * len(self.velocities)
+        )
 
 
 def _line(t, y):
@@ -85,8 +91,10 @@ def _split_costs(t, y, lo, hi):
     t = t - t.mean()
     y = y - y.mean()
     z = np.zeros(1)
-    c = {k: np.concatenate([z, np.cumsum(v)]) for k, v in
-         (("n", np.ones_like(t)), ("t", t), ("y", y), ("tt", t * t), ("ty", t * y), ("yy", y * y))}
+    c = {
+        k: np.concatenate([z, np.cumsum(v)])
+        for k, v in (("n", np.ones_like(t)), ("t", t), ("y", y), ("tt", t * t), ("ty", t * y), ("yy", y * y))
+    }
     idx = np.arange(lo, hi + 1)
 
     def sse(sel):
@@ -218,8 +226,10 @@ def window_from_table(table, rows=None, time=None, velocities=None, source="tabl
     """
     missing = [c for c in ("time", "lp_disp", "mu") if c not in table.columns]
     if missing:
-        raise FitError(f"{source}: missing column(s) {', '.join(missing)}; found {', '.join(map(str, table.columns))}; "
-                       "a fit needs time [s], lp_disp [µm], mu")
+        raise FitError(
+            f"{source}: missing column(s) {', '.join(missing)}; found {', '.join(map(str, table.columns))}; "
+            "a fit needs time [s], lp_disp [µm], mu"
+        )
     win, label = select_rows(table, rows, time, source)
     t = win["time"].to_numpy(dtype=float)
     lp = win["lp_disp"].to_numpy(dtype=float)
@@ -227,12 +237,16 @@ def window_from_table(table, rows=None, time=None, velocities=None, source="tabl
     for name, values in (("time", t), ("lp_disp", lp), ("mu", mu)):
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            raise FitError(f"{label}: row {win.index[bad[0]]}, column {name!r}: {values[bad[0]]} is not a finite "
-                           f"number ({bad.size} such rows in the window)")
+            raise FitError(
+                f"{label}: row {win.index[bad[0]]}, column {name!r}: {values[bad[0]]} is not a finite "
+                f"number ({bad.size} such rows in the window)"
+            )
     wild = np.flatnonzero(np.abs(mu) > MAX_FRICTION)
     if wild.size:
-        raise FitError(f"{label}: row {win.index[wild[0]]}, column 'mu': {mu[wild[0]]:.4g} is not a friction "
-                       f"coefficient (|mu| > {MAX_FRICTION:g}; {wild.size} such rows in the window)")
+        raise FitError(
+            f"{label}: row {win.index[wild[0]]}, column 'mu': {mu[wild[0]]:.4g} is not a friction "
+            f"coefficient (|mu| > {MAX_FRICTION:g}; {wild.size} such rows in the window)"
+        )
     if len(t) < 10:
         raise FitError(f"{label}: {len(t)} usable rows; a fit needs at least 10")
     if velocities is not None:
@@ -246,13 +260,17 @@ def window_from_table(table, rows=None, time=None, velocities=None, source="tabl
     else:
         velocities, changes = detect_velocity_changes(t, lp, min_ratio=min_ratio)
         if len(velocities) < 2:
-            raise FitError(f"{label}: no velocity change in the window (load-point velocity constant at "
-                           f"{velocities[0]:.4g} µm/s); choose a window containing a step or give --velocities")
+            raise FitError(
+                f"{label}: no velocity change in the window (load-point velocity constant at "
+                f"{velocities[0]:.4g} µm/s); choose a window containing a step or give --velocities"
+            )
     for v in velocities:  # lp_disp in the wrong unit (m or mm in an unlabelled column) would fit nonsense
         why = implausible("velocity", v) if v > 0 else None
         if why:
-            raise FitError(f"{label}: load-point velocity {why}; is lp_disp in µm? Label its unit in the header "
-                           "(e.g. Displ(mm), LP_Disp [m]) or convert it")
+            raise FitError(
+                f"{label}: load-point velocity {why}; is lp_disp in µm? Label its unit in the header "
+                "(e.g. Displ(mm), LP_Disp [m]) or convert it"
+            )
     return StepWindow(t, mu, lp, velocities, changes, label)
 
 
@@ -270,12 +288,17 @@ def check_velocities(label, given, measured, edges):
     for k, (g, m) in enumerate(zip(given, measured)):
         if abs(m - g) > rel * abs(g) + floor * top:
             shown = ", ".join(f"{v:.3g}" for v in measured)
-            steps = ("the record has no velocity step here (its load point moves at one rate)"
-                     if max(measured) <= (1 + rel) * min(measured) else "the record's steps differ")
-            raise FitError(f"{label}: --velocities {', '.join(f'{v:g}' for v in given)} µm/s do not match the "
-                           f"record: piece {k + 1} ({edges[k]:.6g}-{edges[k + 1]:.6g} s) moves at {m:.3g} µm/s, not "
-                           f"{g:g} (lp_disp slopes per piece: {shown} µm/s); {steps}: give the record's "
-                           f"velocities, or leave --velocities out to detect them")
+            steps = (
+                "the record has no velocity step here (its load point moves at one rate)"
+                if max(measured) <= (1 + rel) * min(measured)
+                else "the record's steps differ"
+            )
+            raise FitError(
+                f"{label}: --velocities {', '.join(f'{v:g}' for v in given)} µm/s do not match the "
+                f"record: piece {k + 1} ({edges[k]:.6g}-{edges[k + 1]:.6g} s) moves at {m:.3g} µm/s, not "
+                f"{g:g} (lp_disp slopes per piece: {shown} µm/s); {steps}: give the record's "
+                f"velocities, or leave --velocities out to detect them"
+            )
 
 
 def running_velocity(t, lp_disp, width):
@@ -319,7 +342,7 @@ def locate_velocity_steps(table, v_before, v_after, rel_tol=0.3, width=2.0, pre=
     for i, (lab, b0, b1) in enumerate(runs):
         if lab != 1 or b1 - b0 + 1 < min_bins:
             continue
-        for nxt in runs[i + 1:i + 3]:
+        for nxt in runs[i + 1 : i + 3]:
             if nxt[0] == 2 and nxt[1] - b1 <= 3 and nxt[2] - nxt[1] + 1 >= min_bins:
                 t_step = t[bins[b1][1] - 1] if nxt[1] == b1 + 1 else t[bins[nxt[1]][0]]
                 start_row = max(bins[b0][0], int(np.searchsorted(t, t_step - pre)))
@@ -331,7 +354,6 @@ def locate_velocity_steps(table, v_before, v_after, rel_tol=0.3, width=2.0, pre=
             if nxt[0] != 0:
                 break
     return steps
-
 
 
 #: finding every step of a record (:func:`find_steps`): rows kept for the change-point search
@@ -346,6 +368,7 @@ class VelocityStep:
     velocities before and after [µm/s], and rows of the table: ``first`` the previous change
     (or the record start; the pre-step record available), ``step`` the first row after the
     change, ``end`` (exclusive) STEP_POST_SLIP µm after it or the next change."""
+
     number: int
     t_step: float
     v_before: float

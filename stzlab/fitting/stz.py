@@ -106,7 +106,6 @@ __all__ = [
 ]
 
 
-
 def _quiet(line):
     pass
 
@@ -115,12 +114,16 @@ def check_residual_count(n_res, n_vary):
     """FitError with fewer residuals than varied parameters; else the doubt ('' for none) of
     fewer than RESIDUALS_PER_PARAMETER residuals per parameter (its standard errors are not given)."""
     if n_res < n_vary:
-        raise FitError(f"{n_res} residuals cannot determine {n_vary} parameters; vary fewer (--vary) or fit the "
-                       "stacked cycles (--objective waveform)")
+        raise FitError(
+            f"{n_res} residuals cannot determine {n_vary} parameters; vary fewer (--vary) or fit the "
+            "stacked cycles (--objective waveform)"
+        )
     if n_res < stz_search.RESIDUALS_PER_PARAMETER * n_vary:
-        return (f"only {n_res} residuals for {n_vary} varied parameters (fewer than "
-                f"{stz_search.RESIDUALS_PER_PARAMETER} per parameter): the fit is a curve through its points, its "
-                "standard errors mean nothing")
+        return (
+            f"only {n_res} residuals for {n_vary} varied parameters (fewer than "
+            f"{stz_search.RESIDUALS_PER_PARAMETER} per parameter): the fit is a curve through its points, its "
+            "standard errors mean nothing"
+        )
     return ""
 
 
@@ -129,8 +132,15 @@ def _local(start, vary, record, rtol, max_nfev, mapper, progress):
     cache = {}
     residual = objective(start, vary, record, rtol, progress, cache)
     jac = Jacobian(start, vary, record, rtol, progress, cache, mapper)
-    out = lmfit.minimize(residual, make_parameters(start, vary), method="least_squares", max_nfev=max_nfev,
-                         scale_covar=False, x_scale="jac", jac=jac)
+    out = lmfit.minimize(
+        residual,
+        make_parameters(start, vary),
+        method="least_squares",
+        max_nfev=max_nfev,
+        scale_covar=False,
+        x_scale="jac",
+        jac=jac,
+    )
     return out, residual
 
 
@@ -141,8 +151,10 @@ def _fit_from(starts, vary, record, rtol, max_nfev, mapper, progress, say):
     for i, start in enumerate(starts):
         progress.stage = f"local stage {i + 1} of {len(starts)}"
         out, residual = _local(start, vary, record, rtol, max_nfev, mapper, progress)
-        say(f"[fit stz] {progress.stage}: chi-square {chisqr(out.residual):.4g} after {out.nfev} runs "
-            f"({progress.n} evaluations in all)")
+        say(
+            f"[fit stz] {progress.stage}: chi-square {chisqr(out.residual):.4g} after {out.nfev} runs "
+            f"({progress.n} evaluations in all)"
+        )
         if best is None or chisqr(out.residual) < chisqr(best[1].residual):
             best = (start, out, residual)
         if chisqr(out.residual) <= 2 * len(out.residual):
@@ -176,10 +188,14 @@ def _checks(best, full, rtol, mapper):
     runs = mapper(stz_checks.run_at, tasks)
     run = evaluate_model(best, full, rtol)
     record_dt = float(np.median(np.diff(full.t)))
-    slip = {"record": stz_checks.slip_character(full.catalogue, record_dt),
-            "model": None if run is None else stz_checks.slip_character(run.catalogue, full.dt)}
-    curvature = {"record": None if full.target is None else stick_curvature(full.target.stack),
-                 "model": None if run is None or run.stack is None else stick_curvature(run.stack)}
+    slip = {
+        "record": stz_checks.slip_character(full.catalogue, record_dt),
+        "model": None if run is None else stz_checks.slip_character(run.catalogue, full.dt),
+    }
+    curvature = {
+        "record": None if full.target is None else stick_curvature(full.target.stack),
+        "model": None if run is None or run.stack is None else stick_curvature(run.stack),
+    }
     return runs, slip, curvature, (run.stats if run is not None else {})
 
 
@@ -193,8 +209,24 @@ def _misfit(record, residual):
     return out
 
 
-def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="waveform", window=None, sigma=None,
-            rtol=None, max_nfev=200, jobs=2, say=None, bar=None, emcee_steps=None, detector=None, progress=None):
+def fit_stz(
+    table,
+    base=None,
+    vary=None,
+    *,
+    normal_stress=None,
+    objective="waveform",
+    window=None,
+    sigma=None,
+    rtol=None,
+    max_nfev=200,
+    jobs=2,
+    say=None,
+    bar=None,
+    emcee_steps=None,
+    detector=None,
+    progress=None,
+):
     """Fit STZ parameters to a stress record (lab units table).
 
     table: DataFrame with time [s], shear_stress [MPa], lp_disp [µm], normal_stress [MPa]
@@ -217,8 +249,9 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="wavef
     if objective not in OBJECTIVES:
         raise ParameterError(f"objective {objective!r}: use {', '.join(OBJECTIVES)}")
     if emcee_steps and objective not in ("waveform", "events"):
-        raise ParameterError(f"--emcee samples the waveform or events objective; drop --objective {objective} "
-                             "or --emcee")
+        raise ParameterError(
+            f"--emcee samples the waveform or events objective; drop --objective {objective} or --emcee"
+        )
     full = record_of(table, sigma, normal_stress, detector, waveform=objective != "events")
     record = without_thickness(full)  # the thickness drop sets eq (18)'s h1 after the fit (h1_of)
     if objective == "pointwise":
@@ -226,17 +259,31 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="wavef
     vary = list(vary) if vary else stz_search.default_vary()
     pars = make_parameters(base, vary)
     few = check_residual_count(n_residuals(record), len(vary)) if objective != "pointwise" else ""
-    say(f"[fit stz] record: {len(record.catalogue)} events at {record.p:.4g} MPa, {record.velocity:.4g} µm/s; "
-        f"{n_residuals(record)} residuals; " + ", ".join(f"{k} {v:.4g}±{record.errors[k]:.2g}"
-                                                          for k, v in record.stats.items()))
+    say(
+        f"[fit stz] record: {len(record.catalogue)} events at {record.p:.4g} MPa, {record.velocity:.4g} µm/s; "
+        f"{n_residuals(record)} residuals; "
+        + ", ".join(f"{k} {v:.4g}±{record.errors[k]:.2g}" for k, v in record.stats.items())
+    )
     say(f"[fit stz] varying {', '.join(vary)} (start: {', '.join(f'{n}={getattr(base, n):.4g}' for n in vary)})")
     misfit, state = {}, {}
     with stz_search.FitProgress(progress) as ticker, stz_search.Mapper(jobs) as mapper:
         if objective != "pointwise":
             ticker.stage = "global stage"
-            starts = [s for s, _ in stz_search.global_start(base, vary, record, rtol, evaluate_chisqr, mapper, say=say,
-                                                            bar=bar, progress=ticker, extra=[trial(base, pars, vary)]
-                                                            if trial(base, pars, vary) is not None else [])]
+            starts = [
+                s
+                for s, _ in stz_search.global_start(
+                    base,
+                    vary,
+                    record,
+                    rtol,
+                    evaluate_chisqr,
+                    mapper,
+                    say=say,
+                    bar=bar,
+                    progress=ticker,
+                    extra=[trial(base, pars, vary)] if trial(base, pars, vary) is not None else [],
+                )
+            ]
             base, out, residual = _fit_from(starts, vary, record, rtol, max_nfev, mapper, ticker, say)
             misfit = _misfit(record, out.residual)
         if objective in ("pointwise", "both"):
@@ -244,28 +291,70 @@ def fit_stz(table, base=None, vary=None, *, normal_stress=None, objective="wavef
                 base = base.replace(**{k: out.params[k].value for k in vary})
             out, residual, misfit, state = _pointwise(base, vary, record, rtol, max_nfev, window, say)
         if is_failed(out.residual):
-            raise FitError(f"no trial parameter set could be evaluated at the best point (no stick-slip, or the "
-                           f"solver failed) under the record's loading ({record.velocity:.4g} µm/s, {record.p:.4g} "
-                           "MPa): start from parameters that stick-slip there")
+            raise FitError(
+                f"no trial parameter set could be evaluated at the best point (no stick-slip, or the "
+                f"solver failed) under the record's loading ({record.velocity:.4g} µm/s, {record.p:.4g} "
+                "MPa): start from parameters that stick-slip there"
+            )
         best = base.replace(**{k: out.params[k].value for k in vary})
         ticker.stage = "out-of-sample runs"
         runs, slip, curvature, model = _checks(best, full, rtol, mapper)
-    return _result(out, residual, vary, best, full, record, few, misfit, state, runs, slip, curvature, model,
-                   emcee_steps, objective, ticker, say)
+    return _result(
+        out,
+        residual,
+        vary,
+        best,
+        full,
+        record,
+        few,
+        misfit,
+        state,
+        runs,
+        slip,
+        curvature,
+        model,
+        emcee_steps,
+        objective,
+        ticker,
+        say,
+    )
 
 
-def _result(out, residual, vary, best, full, record, few, misfit, state, runs, slip, curvature, model, emcee_steps,
-            objective, ticker, say):
+def _result(
+    out,
+    residual,
+    vary,
+    best,
+    full,
+    record,
+    few,
+    misfit,
+    state,
+    runs,
+    slip,
+    curvature,
+    model,
+    emcee_steps,
+    objective,
+    ticker,
+    say,
+):
     """The FitResult of the best fit with its STZDetails (module docstring)."""
     why = few or why_no_uncertainties(out, residual)
     if few:  # lmfit's own report prints no standard error or correlation either
         for p in out.params.values():
             p.stderr, p.correl = None, None
     units_of = {f.name: f.metadata["unit"] for f in dataclasses.fields(STZParams) if f.metadata.get("unit")}
-    result = from_minimizer(out, "stz", why, {k: units_of[k] for k in vary if k in units_of}, names=vary,
-                            correl_names=list(vary) + (["delta_t"] if "delta_t" in out.params else []),
-                            json_names=tuple(vary), details=STZDetails(params=best, shift=state.get("shift", math.nan),
-                                                                       sigma=record.sigma, misfit=misfit))
+    result = from_minimizer(
+        out,
+        "stz",
+        why,
+        {k: units_of[k] for k in vary if k in units_of},
+        names=vary,
+        correl_names=list(vary) + (["delta_t"] if "delta_t" in out.params else []),
+        json_names=tuple(vary),
+        details=STZDetails(params=best, shift=state.get("shift", math.nan), sigma=record.sigma, misfit=misfit),
+    )
     null = None
     if why and not few and all(result.stderr.get(n) is None for n in vary) and not out.errorbars:
         null = null_direction(out, residual)[0]  # the parameters of the unconstrained direction
@@ -274,9 +363,15 @@ def _result(out, residual, vary, best, full, record, few, misfit, state, runs, s
     best, derived, model = h1_of(best, full, model or {})
     if derived:
         say(f"[fit stz] thickness drop: eq (18)'s h1 = {derived['h1']['value']:.4g} m")
-    comparison = {k: {"record": full.stats[k], "stderr": full.errors[k],
-                      "model": model[k] if math.isfinite(model.get(k, math.nan)) else None,
-                      "unit": STATISTIC_UNITS[k]} for k in full.stats}
+    comparison = {
+        k: {
+            "record": full.stats[k],
+            "stderr": full.errors[k],
+            "model": model[k] if math.isfinite(model.get(k, math.nan)) else None,
+            "unit": STATISTIC_UNITS[k],
+        }
+        for k in full.stats
+    }
     post = {}
     if emcee_steps:
         say(f"[fit stz] posterior: emcee, {emcee_steps} steps")
@@ -285,11 +380,22 @@ def _result(out, residual, vary, best, full, record, few, misfit, state, runs, s
     n_res = len(out.residual)
     checks = [few] if few else []
     checks += stz_checks.out_of_sample_doubts(runs) + stz_checks.slip_doubts(slip["record"], slip["model"])
-    details = dataclasses.replace(result.details, params=best, unconstrained=flags, statistics=comparison,
-                                  posterior=post, derived=derived, objective=objective, n_residuals=n_res,
-                                  n_varied=len(vary), out_of_sample=list(runs), slip_character=slip,
-                                  stick_curvature=curvature, checks=checks, evaluations=ticker.n,
-                                  fixed=dict(stz_search.FIXED_BY_DEFAULT) if list(vary) == list(
-                                      stz_search.DEFAULT_VARY) else {},
-                                  loading={"velocity": record.velocity, "normal_stress": record.p})
+    details = dataclasses.replace(
+        result.details,
+        params=best,
+        unconstrained=flags,
+        statistics=comparison,
+        posterior=post,
+        derived=derived,
+        objective=objective,
+        n_residuals=n_res,
+        n_varied=len(vary),
+        out_of_sample=list(runs),
+        slip_character=slip,
+        stick_curvature=curvature,
+        checks=checks,
+        evaluations=ticker.n,
+        fixed=dict(stz_search.FIXED_BY_DEFAULT) if list(vary) == list(stz_search.DEFAULT_VARY) else {},
+        loading={"velocity": record.velocity, "normal_stress": record.p},
+    )
     return dataclasses.replace(result, details=details)

@@ -45,10 +45,15 @@ class Loading(NamedTuple):
 def out_of_sample_loadings(velocity, p):
     """The :class:`Loading` of each out-of-sample run of a record loaded at velocity [µm/s]
     and normal stress p [MPa] (a normal stress that would not be positive is left out)."""
-    runs = [Loading(f"v {sign}{VELOCITY_STEP:.0%}", velocity * (1 + s * VELOCITY_STEP), p)
-            for sign, s in (("-", -1), ("+", 1))]
-    runs += [Loading(f"normal stress {sign}{NORMAL_STEP_MPA:g} MPa", velocity, p + s * NORMAL_STEP_MPA)
-             for sign, s in (("-", -1), ("+", 1)) if p + s * NORMAL_STEP_MPA > 0]
+    runs = [
+        Loading(f"v {sign}{VELOCITY_STEP:.0%}", velocity * (1 + s * VELOCITY_STEP), p)
+        for sign, s in (("-", -1), ("+", 1))
+    ]
+    runs += [
+        Loading(f"normal stress {sign}{NORMAL_STEP_MPA:g} MPa", velocity, p + s * NORMAL_STEP_MPA)
+        for sign, s in (("-", -1), ("+", 1))
+        if p + s * NORMAL_STEP_MPA > 0
+    ]
     return runs
 
 
@@ -61,14 +66,27 @@ def run_at(task):
     from .stz_objective import sustained  # the one rule for sustained stick-slip
 
     params, load, duration, dt, rtol, settings = task
-    out = {"label": load.label, "velocity": load.velocity, "normal_stress": load.p, "regime": "solver failed",
-           "n_events": 0, "recurrence": None, "mu_min": None, "mu_max": None}
-    res = simulate(params, constant_rate(velocity=load.velocity, normal_stress=load.p, duration=duration),
-                   rtol=rtol, dt=dt, max_steps=400_000)
+    out = {
+        "label": load.label,
+        "velocity": load.velocity,
+        "normal_stress": load.p,
+        "regime": "solver failed",
+        "n_events": 0,
+        "recurrence": None,
+        "mu_min": None,
+        "mu_max": None,
+    }
+    res = simulate(
+        params,
+        constant_rate(velocity=load.velocity, normal_stress=load.p, duration=duration),
+        rtol=rtol,
+        dt=dt,
+        max_steps=400_000,
+    )
     if not res.ok:
         return out
     table = res.table()
-    mu = table["mu"].to_numpy(float)[len(table) // 2:]
+    mu = table["mu"].to_numpy(float)[len(table) // 2 :]
     out.update(mu_min=float(np.min(mu)), mu_max=float(np.max(mu)))
     cat = events.detect(table, settings) if len(table) > 10 else events.make_catalogue([])
     late = events.late(cat)
@@ -88,11 +106,15 @@ def out_of_sample_doubts(runs):
         if not r["label"].startswith("v "):
             continue
         if r["regime"] != "stick-slip":
-            out.append(f"the fitted set does not stick-slip at {r['label']} of the fitted velocity "
-                       f"({r['velocity']:.4g} µm/s): {r['regime']}")
+            out.append(
+                f"the fitted set does not stick-slip at {r['label']} of the fitted velocity "
+                f"({r['velocity']:.4g} µm/s): {r['regime']}"
+            )
         if r["mu_min"] is not None and not (MU_RANGE[0] <= r["mu_min"] and r["mu_max"] <= MU_RANGE[1]):
-            out.append(f"the fitted set's friction leaves [{MU_RANGE[0]:g}, {MU_RANGE[1]:g}] at {r['label']} of the "
-                       f"fitted velocity: {r['mu_min']:.3g} to {r['mu_max']:.3g}")
+            out.append(
+                f"the fitted set's friction leaves [{MU_RANGE[0]:g}, {MU_RANGE[1]:g}] at {r['label']} of the "
+                f"fitted velocity: {r['mu_min']:.3g} to {r['mu_max']:.3g}"
+            )
     return out
 
 
@@ -112,10 +134,13 @@ def slip_character(catalogue, dt):
 
     duration = median("duration")
     classes = late["event_class"].astype(str).value_counts() if "event_class" in late else None
-    return {"duration": duration, "duration_upper_bound": bool(duration is not None
-                                                               and duration <= SAMPLING_LIMIT * dt * (1 + 1e-9)),
-            "peak_slip_rate": median("peak_slip_rate"), "fall_rate": median("fall_rate"),
-            "class": None if classes is None or classes.empty else str(classes.index[0])}
+    return {
+        "duration": duration,
+        "duration_upper_bound": bool(duration is not None and duration <= SAMPLING_LIMIT * dt * (1 + 1e-9)),
+        "peak_slip_rate": median("peak_slip_rate"),
+        "fall_rate": median("fall_rate"),
+        "class": None if classes is None or classes.empty else str(classes.index[0]),
+    }
 
 
 def slip_doubts(record, model):
@@ -131,14 +156,18 @@ def slip_doubts(record, model):
     d_r, d_m = record["duration"], model["duration"]
     bounded = record["duration_upper_bound"] and (model["duration_upper_bound"] or (d_m or 0) <= (d_r or 0))
     if d_r and d_m and not bounded and _apart(d_r, d_m):
-        out.append(f"the model's slips last {d_m:.3g} s where the record's last {d_r:.3g} s "
-                   f"(more than {SLIP_FACTOR:g} times {'shorter' if d_m < d_r else 'longer'})")
+        out.append(
+            f"the model's slips last {d_m:.3g} s where the record's last {d_r:.3g} s "
+            f"(more than {SLIP_FACTOR:g} times {'shorter' if d_m < d_r else 'longer'})"
+        )
     v_r, v_m = record["peak_slip_rate"], model["peak_slip_rate"]
     if v_r and v_m and not bounded and _apart(v_r, v_m):
-        out.append(f"the model's peak slip rate {v_m:.3g} µm/s is more than {SLIP_FACTOR:g} times the record's "
-                   f"{v_r:.3g} µm/s" if v_m > v_r else
-                   f"the model's peak slip rate {v_m:.3g} µm/s is less than 1/{SLIP_FACTOR:g} of the record's "
-                   f"{v_r:.3g} µm/s")
+        out.append(
+            f"the model's peak slip rate {v_m:.3g} µm/s is more than {SLIP_FACTOR:g} times the record's {v_r:.3g} µm/s"
+            if v_m > v_r
+            else f"the model's peak slip rate {v_m:.3g} µm/s is less than 1/{SLIP_FACTOR:g} of the record's "
+            f"{v_r:.3g} µm/s"
+        )
     return out
 
 

@@ -14,8 +14,10 @@ DEFAULT_VARY = ("mu1", "mu2", "G0", "r0")
 #: how a default parameter is varied, when not as itself
 REPARAMETRIZED = {"mu1": "varied as mu1 - mu2, the lower branch of eq (3): mu1 and mu2 correlate by more than 0.95"}
 #: Table 1 "B" parameters left at the start's value by default, and why
-FIXED_BY_DEFAULT = {"B": "correlates by more than 0.95 with mu1, G0 and r0 on the stacked cycle "
-                         "(benchmarks/fit_stz_benchmark.py); a record's thickness drop sets h1 instead"}
+FIXED_BY_DEFAULT = {
+    "B": "correlates by more than 0.95 with mu1, G0 and r0 on the stacked cycle "
+    "(benchmarks/fit_stz_benchmark.py); a record's thickness drop sets h1 instead"
+}
 #: the start of ``fit stz`` and ``stzlab report`` (a preset name, ``stzlab.presets``)
 DEFAULT_START = "table1"
 #: fewest residuals per varied parameter for standard errors that mean something (fewer

@@ -97,8 +97,12 @@ def axis_correlations(out, limit):
     """[(axis, other, r)] of the varied lmfit axes (log_<name>, mu_low, ...) correlated by
     more than ``limit`` in |r|, each pair once: what the record cannot separate."""
     names = [n for n, p in out.params.items() if p.vary]
-    return [(n, m, float(r)) for n in names for m, r in (out.params[n].correl or {}).items()
-            if m in names and n < m and abs(r) > limit]
+    return [
+        (n, m, float(r))
+        for n in names
+        for m, r in (out.params[n].correl or {}).items()
+        if m in names and n < m and abs(r) > limit
+    ]
 
 
 class ModelRun(NamedTuple):
@@ -199,6 +203,7 @@ def light(record):
 def objective(base, vary, record, rtol, progress, cache):
     """Residual function of lmfit parameters (:func:`trial_residual`); counts each
     evaluation on ``progress`` and keeps the last (values, residual) in ``cache``."""
+
     def residual(pp):
         r = trial_residual(trial(base, pp, vary), record, rtol)
         cache["last"] = (_key(pp), r)
@@ -226,8 +231,11 @@ class Jacobian:
     def __call__(self, pars, *args, **kws):
         names = [n for n, p in pars.items() if p.vary]
         last = self.cache.get("last")
-        f0 = last[1] if last and last[0] == _key(pars) else trial_residual(
-            trial(self.base, pars, self.vary), self.record, self.rtol)
+        f0 = (
+            last[1]
+            if last and last[0] == _key(pars)
+            else trial_residual(trial(self.base, pars, self.vary), self.record, self.rtol)
+        )
         steps = []
         for n in names:
             x, hi = pars[n].value, pars[n].max
@@ -293,6 +301,12 @@ def h1_of(params, record, model):
         return params, {}, model
     target = record.stats["thickness_drop"]
     h1 = params.h1 * target / drop
-    derived = {"h1": {"value": h1, "stderr": h1 * record.errors["thickness_drop"] / target, "unit": "m",
-                      "from": "eq (18), the record's thickness drop"}}
+    derived = {
+        "h1": {
+            "value": h1,
+            "stderr": h1 * record.errors["thickness_drop"] / target,
+            "unit": "m",
+            "from": "eq (18), the record's thickness drop",
+        }
+    }
     return params.replace(h1=h1), derived, {**model, "thickness_drop": target}

@@ -29,17 +29,23 @@ def loading_of(table, normal_stress=None):
     need = ("time", "shear_stress", "lp_disp") + (() if normal_stress is not None else ("normal_stress",))
     for col in need:
         if col not in table:
-            raise FitError(f"the record needs a '{col}' column for an STZ fit"
-                           + (" (or give the normal stress, --normal-stress MPA)" if col == "normal_stress" else ""))
+            raise FitError(
+                f"the record needs a '{col}' column for an STZ fit"
+                + (" (or give the normal stress, --normal-stress MPA)" if col == "normal_stress" else "")
+            )
     t, x = table["time"].to_numpy(float), table["lp_disp"].to_numpy(float)
     v = np.polyfit(t, x, 1)[0]
     p = float(np.median(table["normal_stress"])) if normal_stress is None else float(normal_stress)
     if not (math.isfinite(v) and v > 0 and math.isfinite(p) and p > 0):
-        raise FitError(f"the record's load-point velocity ({v:.3g} µm/s) and normal stress ({p:.3g} MPa) must be positive")
+        raise FitError(
+            f"the record's load-point velocity ({v:.3g} µm/s) and normal stress ({p:.3g} MPa) must be positive"
+        )
     mu = float(np.median(np.abs(table["shear_stress"].to_numpy(float)))) / p
     if normal_stress is None and not mu <= MU_MAX:
-        raise FitError(f"the record's normal_stress column (median {p:.4g} MPa) is not the applied stress: shear over "
-                       f"normal stress is {mu:.3g}; give the applied normal stress (--normal-stress MPA)")
+        raise FitError(
+            f"the record's normal_stress column (median {p:.4g} MPa) is not the applied stress: shear over "
+            f"normal stress is {mu:.3g}; give the applied normal stress (--normal-stress MPA)"
+        )
     return float(v), p
 
 
@@ -62,13 +68,17 @@ def _one_loading(t, x, normal, v, p):
     if n >= 10:
         parts = [np.polyfit(t[s], x[s], 1)[0] for s in (slice(0, n), slice(-n, None))]
         if max(abs(q - v) for q in parts) > LOADING_SPREAD * v:
-            raise FitError(f"the record's load-point velocity changes ({parts[0]:.3g} µm/s at its start, "
-                           f"{parts[1]:.3g} µm/s at its end): fit one velocity at a time (--time START:END)")
+            raise FitError(
+                f"the record's load-point velocity changes ({parts[0]:.3g} µm/s at its start, "
+                f"{parts[1]:.3g} µm/s at its end): fit one velocity at a time (--time START:END)"
+            )
     if normal is not None:
         lo, hi = np.percentile(normal, [5, 95])
         if hi - lo > LOADING_SPREAD * p:
-            raise FitError(f"the record's normal stress changes ({lo:.3g} to {hi:.3g} MPa): fit one normal stress at "
-                           "a time (--time START:END)")
+            raise FitError(
+                f"the record's normal stress changes ({lo:.3g} to {hi:.3g} MPa): fit one normal stress at "
+                "a time (--time START:END)"
+            )
 
 
 #: fitted statistic -> (catalogue column it averages over the late events, floor of its
@@ -83,8 +93,14 @@ STATISTICS = {
     "thickness_drop": ("thickness_drop", (0.5, 0.02)),
 }
 #: units of the statistics (lab units)
-STATISTIC_UNITS = {"mu_drop": "", "mu_peak": "", "mu_trough": "", "recurrence": "s", "loading_rate": "MPa/s",
-                   "thickness_drop": "µm"}
+STATISTIC_UNITS = {
+    "mu_drop": "",
+    "mu_peak": "",
+    "mu_trough": "",
+    "recurrence": "s",
+    "loading_rate": "MPa/s",
+    "thickness_drop": "µm",
+}
 
 
 def per_event(cat):
@@ -177,13 +193,17 @@ def record_of(table, sigma=None, normal_stress=None, settings=None, waveform=Fal
     settings = events.DetectorSettings.of(settings)
     catalogue = events.detect(table, settings)  # the record's events: alignment, statistics, cycles
     if len(catalogue) == 0:
-        raise FitError(f"the record has no slip event (stzlab.events.detect finds none in {t[-1] - t[0]:.4g} s): "
-                       "an STZ fit needs a stick-slip record")
+        raise FitError(
+            f"the record has no slip event (stzlab.events.detect finds none in {t[-1] - t[0]:.4g} s): "
+            "an STZ fit needs a stick-slip record"
+        )
     sigma = sigma or max(events.noise_level(t, s), 1e-6)
     stats, errs = event_statistics(catalogue, table, sigma, p)
     if stats is None:
-        raise FitError(f"the record has {len(catalogue)} slip event(s); its event statistics need at least "
-                       f"{MIN_LATE + 1} (the first is a transient)")
+        raise FitError(
+            f"the record has {len(catalogue)} slip event(s); its event statistics need at least "
+            f"{MIN_LATE + 1} (the first is a transient)"
+        )
     one_loading(table, normal_stress)
     dt = max(float(np.median(np.diff(t))), MODEL_DT_MIN)
     rec_t = stats["recurrence"]
@@ -197,10 +217,13 @@ def record_of(table, sigma=None, normal_stress=None, settings=None, waveform=Fal
         coarse_cat = catalogue if k == 1 else events.detect(coarse, settings)
         target = stz_waveform.target_of(coarse, coarse_cat, rec_t, sigma, dt)
         if target is None:
-            raise FitError(f"the record has fewer than {stz_waveform.MIN_CYCLES} whole late cycles to stack; fit "
-                           "a longer record or its statistics alone (--objective events)")
-    return Record(velocity, p, t, s, catalogue, float(catalogue.t_onset.iloc[0]), sigma, stats, errs,
-                  span, dt, settings, target)
+            raise FitError(
+                f"the record has fewer than {stz_waveform.MIN_CYCLES} whole late cycles to stack; fit "
+                "a longer record or its statistics alone (--objective events)"
+            )
+    return Record(
+        velocity, p, t, s, catalogue, float(catalogue.t_onset.iloc[0]), sigma, stats, errs, span, dt, settings, target
+    )
 
 
 def without_thickness(record):

@@ -111,8 +111,10 @@ def _screen(task):
         params = base.replace(**x)
     except ParameterError:
         return None
-    ratios = [linear_stability(params, units.mpa_to_pa(p), units.um_per_s_to_m_per_s(velocity * f))[0]
-              for f in (1.0, 1 - VELOCITY_STEP, 1 + VELOCITY_STEP)]
+    ratios = [
+        linear_stability(params, units.mpa_to_pa(p), units.um_per_s_to_m_per_s(velocity * f))[0]
+        for f in (1.0, 1 - VELOCITY_STEP, 1 + VELOCITY_STEP)
+    ]
     return ratios[0], params, max(ratios, key=lambda r: -math.inf if math.isnan(r) else r)
 
 
@@ -176,8 +178,20 @@ class Mapper:
         return list(self.pool.map(func, tasks, chunksize=max(1, len(tasks) // (4 * self.jobs))))
 
 
-def global_start(base, vary, record, rtol, evaluate, mapper, say=print, bar=None, n_screen=N_SCREEN,
-                 n_eval=N_EVALUATE, progress=None, extra=()):
+def global_start(
+    base,
+    vary,
+    record,
+    rtol,
+    evaluate,
+    mapper,
+    say=print,
+    bar=None,
+    n_screen=N_SCREEN,
+    n_eval=N_EVALUATE,
+    progress=None,
+    extra=(),
+):
     """[(STZParams, chi-square)] of the global stage, best first, at most N_STARTS of them
     (module docstring). ``evaluate``: the fit's chi-square of one (params, record, rtol)
     task, a top-level function so that the worker processes can pickle it; ``mapper``
@@ -186,17 +200,25 @@ def global_start(base, vary, record, rtol, evaluate, mapper, say=print, bar=None
     Raises FitError when no set stick-slips under the record's loading."""
     n_screen = min(n_screen, 64 * 2 ** (len(vary) - 1))  # 64 points on a line, 512 in 4 dimensions
     cands, valid, robust = screened_candidates(base, vary, record.velocity, record.p, n_screen, mapper=mapper)
-    say(f"[fit stz] global stage: {'r0 alone and ' if 'r0' in vary else ''}{n_screen} Sobol sets of "
+    say(
+        f"[fit stz] global stage: {'r0 alone and ' if 'r0' in vary else ''}{n_screen} Sobol sets of "
         f"{', '.join(vary)}: {valid} valid, {len(cands)} predicted unstable at {record.p:.4g} MPa and "
-        f"{record.velocity:.4g} µm/s" + (f" and at ±{VELOCITY_STEP:.0%} of it" if robust else
-                                          f" (none also at ±{VELOCITY_STEP:.0%} of it: that screen is dropped)"))
+        f"{record.velocity:.4g} µm/s"
+        + (
+            f" and at ±{VELOCITY_STEP:.0%} of it"
+            if robust
+            else f" (none also at ±{VELOCITY_STEP:.0%} of it: that screen is dropped)"
+        )
+    )
     if len(cands) > n_eval:  # an even subsample keeps the spread over the line and the box
         cands = [cands[i] for i in np.linspace(0, len(cands) - 1, n_eval).round().astype(int)]
     sets = list(extra) + [params for _, params in cands]
     if not sets:
-        raise FitError(f"no parameter set of {', '.join(vary)} inside their ranges is predicted to stick-slip at "
-                       f"{record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other parameters (--vary) or start "
-                       "from another preset (--params)")
+        raise FitError(
+            f"no parameter set of {', '.join(vary)} inside their ranges is predicted to stick-slip at "
+            f"{record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other parameters (--vary) or start "
+            "from another preset (--params)"
+        )
     light = record._replace(t=None, s=None, catalogue=None)  # what a worker needs: loading, statistics, target
     progress_bar = bar(len(sets), "fit stz: global stage") if bar else None
     scores = []
@@ -209,12 +231,16 @@ def global_start(base, vary, record, rtol, evaluate, mapper, say=print, bar=None
     if progress_bar is not None:
         progress_bar.close()
     ok = [i for i, s in enumerate(scores) if math.isfinite(s)]
-    say(f"[fit stz] global stage: {len(ok)} of {len(sets)} integrated sets stick-slip"
-        + (f"; best chi-square {min(scores[i] for i in ok):.4g}" if ok else ""))
+    say(
+        f"[fit stz] global stage: {len(ok)} of {len(sets)} integrated sets stick-slip"
+        + (f"; best chi-square {min(scores[i] for i in ok):.4g}" if ok else "")
+    )
     if not ok:
-        raise FitError(f"none of {len(sets)} parameter sets of {', '.join(vary)} predicted unstable stick-slips "
-                       f"with at least 4 events at {record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other "
-                       "parameters (--vary) or start from another preset (--params)")
+        raise FitError(
+            f"none of {len(sets)} parameter sets of {', '.join(vary)} predicted unstable stick-slips "
+            f"with at least 4 events at {record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other "
+            "parameters (--vary) or start from another preset (--params)"
+        )
     best = sorted(ok, key=lambda j: scores[j])[:N_STARTS]
     return [(sets[i], scores[i]) for i in best]
 
@@ -231,16 +257,23 @@ def unconstrained(result, vary, null=None, pairs=None):
         err, val = result.stderr.get(n), result.values.get(n)
         reasons = []
         if err is None and (null is None or n in null):
-            reasons.append("the statistics do not change along it (singular covariance)" if null
-                           else "no standard error")
+            reasons.append(
+                "the statistics do not change along it (singular covariance)" if null else "no standard error"
+            )
         elif err is not None and err > SIGMA_LIMIT * abs(val):
             reasons.append(f"standard error {err:.3g} > |value| {abs(val):.3g}")
         if pairs is None:
-            reasons += [f"correlation {r:+.3f} with {m}" for m, r in (result.correl.get(n) or {}).items()
-                        if m in vary and abs(r) > CORREL_LIMIT]
+            reasons += [
+                f"correlation {r:+.3f} with {m}"
+                for m, r in (result.correl.get(n) or {}).items()
+                if m in vary and abs(r) > CORREL_LIMIT
+            ]
         else:
-            reasons += [f"correlation {r:+.3f} of {_axis(a)} with {_axis(b)}" for a, b, r in pairs
-                        if n in (_param(a), _param(b))]
+            reasons += [
+                f"correlation {r:+.3f} of {_axis(a)} with {_axis(b)}"
+                for a, b, r in pairs
+                if n in (_param(a), _param(b))
+            ]
         if reasons:
             flags[n] = "; ".join(reasons)
     return flags
@@ -273,8 +306,17 @@ def posterior(residual, pars, vary, steps, seed=0):
         raise FitError("--emcee needs the emcee package: pip install emcee (or stzlab[mcmc])") from None
     nvary = sum(p.vary for p in pars.values())
     walkers = max(WALKERS_PER_PARAMETER * nvary, 2 * nvary + 2)
-    out = lmfit.minimize(residual, pars, method="emcee", steps=int(steps), nwalkers=walkers,
-                         burn=int(BURN_FRACTION * steps), is_weighted=True, progress=False, seed=seed)
+    out = lmfit.minimize(
+        residual,
+        pars,
+        method="emcee",
+        steps=int(steps),
+        nwalkers=walkers,
+        burn=int(BURN_FRACTION * steps),
+        is_weighted=True,
+        progress=False,
+        seed=seed,
+    )
     chain = out.flatchain
     summary = {}
     for n in vary:

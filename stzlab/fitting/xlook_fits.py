@@ -39,14 +39,18 @@ def window(req, x, mu):
     """StepWindow of a qi request: model time from displacement at the nominal velocities."""
     i_vs = req.vs - req.first
     if not 0 < i_vs < len(x) - 1:
-        raise FitError(f"line {req.line}: vs_row {req.vs} must lie strictly between the first "
-                       f"({req.first}) and last ({req.last}) rows")
+        raise FitError(
+            f"line {req.line}: vs_row {req.vs} must lie strictly between the first "
+            f"({req.first}) and last ({req.last}) rows"
+        )
     dx = np.diff(x)
     if np.any(dx <= 0):
         bad = req.first + 1 + int(np.flatnonzero(dx <= 0)[0])
-        raise FitError(f"line {req.line}: displacement (column {req.disp[1:]}) does not increase "
-                       f"at row {bad}; xlook's qi fails there too (its model steps in "
-                       f"displacement): run 'order' on that column first")
+        raise FitError(
+            f"line {req.line}: displacement (column {req.disp[1:]}) does not increase "
+            f"at row {bad}; xlook's qi fails there too (its model steps in "
+            f"displacement): run 'order' on that column first"
+        )
     if not (req.v0 > 0 and req.v1 > 0):
         raise FitError(f"line {req.line}: v_initial {req.v0} and v_final {req.v1} µm/s must be > 0")
     rel = x - x[i_vs]
@@ -63,7 +67,7 @@ def weights(req, n):
         w[start:] = (float(req.last - req.vs + 2) / j) ** req.wc
     elif req.wc < 0:
         lo, hi = req.weight_row - req.first, req.end_weight_row - req.first
-        w[max(lo, 0): max(hi + 1, 0)] = -req.wc
+        w[max(lo, 0) : max(hi + 1, 0)] = -req.wc
     return w
 
 
@@ -85,8 +89,9 @@ def _unweighted_stderr(res, win, mu):
     for n in names:
         h = 1e-4 * max(abs(base[n]), 1e-8)
         up, down = dict(base, **{n: base[n] + h}), dict(base, **{n: base[n] - h})
-        cols.append((model_friction(up, win, res.details.law)[0] - model_friction(down, win, res.details.law)[0])
-                    / (2 * h))
+        cols.append(
+            (model_friction(up, win, res.details.law)[0] - model_friction(down, win, res.details.law)[0]) / (2 * h)
+        )
     J = np.array(cols).T
     r = model_friction(base, win, res.details.law)[0] - mu
     chisq = float(r @ r)
@@ -94,13 +99,11 @@ def _unweighted_stderr(res, win, mu):
         cov = np.linalg.inv(J.T @ J) * chisq / (len(mu) - len(names))
     except np.linalg.LinAlgError:
         return {n: None for n in names}, chisq
-    return {n: float(math.sqrt(cov[i, i])) if cov[i, i] >= 0 else None
-            for i, n in enumerate(names)}, chisq
+    return {n: float(math.sqrt(cov[i, i])) if cov[i, i] >= 0 else None for i, n in enumerate(names)}, chisq
 
 
 def _values(p, req):
-    values = {"mu0": p[0], "a": p[1], "b": p[2], "Dc": float(np.exp(p[3])), "k": req.k,
-              "trend": req.lin_term}
+    values = {"mu0": p[0], "a": p[1], "b": p[2], "Dc": float(np.exp(p[3])), "k": req.k, "trend": req.lin_term}
     if len(p) == 6:
         values.update(b2=p[4], Dc2=float(np.exp(p[5])))
     return values
@@ -110,7 +113,7 @@ def _normalised_solve(J, rhs, lam, tol, weights):
     """xlook's step: columns of J normalised (unweighted norms), normal matrix Jn' W Jn with
     lam added to the diagonal, small singular values (< tol x largest) zeroed; returns
     (solution, covariance of the unnormalised problem)."""
-    norm = np.sqrt((J ** 2).sum(axis=0))
+    norm = np.sqrt((J**2).sum(axis=0))
     norm[norm == 0] = 1.0
     Jn = J / norm
     U, s, Vt = np.linalg.svd(Jn.T @ (weights[:, None] * Jn) + lam * np.eye(J.shape[1]))
@@ -133,6 +136,7 @@ def xlook_iteration(req, win, mu, w, max_iter=1000):
     errors: one undamped, unweighted step at the end, covariance x chi2/(n - m); for Dc the
     upper error exp(ln Dc + s) - Dc, as xlook prints first. Returns a dict.
     """
+
     def model(p):
         return model_friction(_values(p, req), win, req.law)[0]
 
@@ -140,8 +144,12 @@ def xlook_iteration(req, win, mu, w, max_iter=1000):
         r = mu - model(p)
         return float(weights @ (r * r)) if np.all(np.isfinite(r)) else math.inf
 
-    start = [req.mu0 + req.lin_term * (win.lp_disp[0] - win.lp_disp[req.vs - req.first]),
-             req.a, req.b1, math.log(req.dc1)]
+    start = [
+        req.mu0 + req.lin_term * (win.lp_disp[0] - win.lp_disp[req.vs - req.first]),
+        req.a,
+        req.b1,
+        math.log(req.dc1),
+    ]
     corr0 = [10 * start[0], 10 * req.a, 10 * req.b1, 10 * req.dc1]
     if req.states == 2:
         start += [req.b2, math.log(req.dc2)]
@@ -157,8 +165,13 @@ def xlook_iteration(req, win, mu, w, max_iter=1000):
 
     while negligible < 2:
         if lam > 5000 or it > max_iter:  # xlook gives up (interactive mode, the default)
-            return {"p": p, "chisq": chisq, "iterations": it, "success": False,
-                    "message": f"L-M lambda {lam:g} or {it} iterations: xlook gives up here"}
+            return {
+                "p": p,
+                "chisq": chisq,
+                "iterations": it,
+                "success": False,
+                "message": f"L-M lambda {lam:g} or {it} iterations: xlook gives up here",
+            }
         J, m0 = jacobian(p, corr)
         step, _ = _normalised_solve(J, mu - m0, lam, 1e-5, w)
         trial = chi2(p + step, w)
@@ -174,8 +187,14 @@ def xlook_iteration(req, win, mu, w, max_iter=1000):
     r = mu - model(p)
     chisq = float(r @ r)
     sd = np.sqrt(np.clip(np.diag(cov), 0, None) * chisq / (len(mu) - len(p)))
-    return {"p": p, "sd": sd, "chisq": chisq, "iterations": it, "success": True,
-            "message": f"xlook's iteration converged after {it} steps"}
+    return {
+        "p": p,
+        "sd": sd,
+        "chisq": chisq,
+        "iterations": it,
+        "success": True,
+        "message": f"xlook's iteration converged after {it} steps",
+    }
 
 
 def _names(req):
@@ -187,10 +206,25 @@ def _result(req, values, stderr, chisqr, ndata, success, message, details, vary=
     """The FitResult of one qi request (model "xlook"): shared fields, xlook's details."""
     names = _names(req)
     vary = {n: n in vary for n in values}
-    return FitResult(model="xlook", values=dict(values), stderr=dict(stderr), correl={}, vary=vary,
-                     units=dict(UNITS), chisqr=chisqr, redchi=math.nan, ndata=ndata, nvarys=sum(vary.values()),
-                     nfev=nfev, success=success, message=message, why_no_uncertainties=why, json_names=names,
-                     details=details, lmfit=lmfit)
+    return FitResult(
+        model="xlook",
+        values=dict(values),
+        stderr=dict(stderr),
+        correl={},
+        vary=vary,
+        units=dict(UNITS),
+        chisqr=chisqr,
+        redchi=math.nan,
+        ndata=ndata,
+        nvarys=sum(vary.values()),
+        nfev=nfev,
+        success=success,
+        message=message,
+        why_no_uncertainties=why,
+        json_names=names,
+        details=details,
+        lmfit=lmfit,
+    )
 
 
 def _details(req, **fields):
@@ -207,9 +241,18 @@ def _xlook_result(req, win, mu, w):
             sd[n] = float(values[n] * math.expm1(sd[n]))
     stderr = {n: float(sd[n]) if n in sd and sd[n] is not None else None for n in _names(req)}
     friction = model_friction(values, win, req.law)[0]
-    return _result(req, values, stderr, out["chisq"], len(mu), out["success"], out["message"],
-                   _details(req, iteration="xlook", iterations=out["iterations"], friction=friction),
-                   vary=fitted, nfev=out["iterations"])
+    return _result(
+        req,
+        values,
+        stderr,
+        out["chisq"],
+        len(mu),
+        out["success"],
+        out["message"],
+        _details(req, iteration="xlook", iterations=out["iterations"], friction=friction),
+        vary=fitted,
+        nfev=out["iterations"],
+    )
 
 
 def fit(table, req, iteration="lmfit"):
@@ -227,8 +270,16 @@ def fit(table, req, iteration="lmfit"):
             values = {n: p.value for n, p in pars.items()}
             model, ok = model_friction(values, win, req.law)
             r = model - mu
-            return _result(req, {n: values[n] for n in _names(req)}, {n: None for n in _names(req)}, float(r @ r),
-                           len(mu), bool(ok), "", _details(req, forward_only=True, friction=model))
+            return _result(
+                req,
+                {n: values[n] for n in _names(req)},
+                {n: None for n in _names(req)},
+                float(r @ r),
+                len(mu),
+                bool(ok),
+                "",
+                _details(req, forward_only=True, friction=model),
+            )
         w = weights(req, len(mu))
         if iteration == "xlook":
             return _xlook_result(req, win, mu, w)
@@ -241,5 +292,12 @@ def fit(table, req, iteration="lmfit"):
         unweighted, chisq = _unweighted_stderr(res, win, mu)
         stderr.update(unweighted)
     model, _ = model_friction(res.values, win, req.law)
-    return dataclasses.replace(res, model="xlook", stderr=stderr, chisqr=float(chisq), success=bool(res.success),
-                               json_names=_names(req), details=_details(req, friction=model))
+    return dataclasses.replace(
+        res,
+        model="xlook",
+        stderr=stderr,
+        chisqr=float(chisq),
+        success=bool(res.success),
+        json_names=_names(req),
+        details=_details(req, friction=model),
+    )

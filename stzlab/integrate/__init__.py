@@ -9,5 +9,13 @@ compiled Radau IIA, numba).
 from .backends import DEFAULT_METHOD, METHODS
 from .simulation import DEFAULT_RTOL, LOOSEST_TRUSTED_RTOL, MODELS, Simulation, model_spec, simulate
 
-__all__ = ["DEFAULT_METHOD", "DEFAULT_RTOL", "LOOSEST_TRUSTED_RTOL", "METHODS", "MODELS", "Simulation", "model_spec",
-           "simulate"]
+__all__ = [
+    "DEFAULT_METHOD",
+    "DEFAULT_RTOL",
+    "LOOSEST_TRUSTED_RTOL",
+    "METHODS",
+    "MODELS",
+    "Simulation",
+    "model_spec",
+    "simulate",
+]

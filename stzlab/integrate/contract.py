@@ -14,15 +14,15 @@ class Status(IntEnum):
     here); ``Simulation.raise_for_status`` picks its advice by member, never by message.
     """
 
-    SUCCESS = 0          #: reached t_end
-    EVENT_LIMIT = 1      #: stopped at the max_events-th event (a successful, terminal stop)
-    MAX_STEPS = -1       #: the step (radau5) or right-hand-side (scipy) budget ran out before t_end
+    SUCCESS = 0  #: reached t_end
+    EVENT_LIMIT = 1  #: stopped at the max_events-th event (a successful, terminal stop)
+    MAX_STEPS = -1  #: the step (radau5) or right-hand-side (scipy) budget ran out before t_end
     STEP_TOO_SMALL = -2  #: step size fell below 10 ulp of t (error test keeps failing)
-    GUARD = -3           #: the model's guard flagged the state as unphysical
-    NEWTON_FAIL = -4     #: Newton kept failing (divergence, singular matrix) down to the minimal step
-    NONFINITE = -5       #: rhs, Jacobian or event function gave NaN/inf
-    INVALID_INPUT = -6   #: inconsistent arguments (sizes, tolerances, t_out order/range, ...)
-    STEP_FAILED = -7     #: scipy's solve_ivp reported a failed step (its status -1) or raised
+    GUARD = -3  #: the model's guard flagged the state as unphysical
+    NEWTON_FAIL = -4  #: Newton kept failing (divergence, singular matrix) down to the minimal step
+    NONFINITE = -5  #: rhs, Jacobian or event function gave NaN/inf
+    INVALID_INPUT = -6  #: inconsistent arguments (sizes, tolerances, t_out order/range, ...)
+    STEP_FAILED = -7  #: scipy's solve_ivp reported a failed step (its status -1) or raised
 
 
 class SegmentResult(NamedTuple):
@@ -52,5 +52,14 @@ class SegmentResult(NamedTuple):
         """A segment that produced nothing: no output, stopped at y0 (``Status.STEP_FAILED``)."""
         y0 = np.asarray(y0, dtype=float)
         n = y0.shape[0]
-        return cls(np.zeros(0), np.zeros((0, n)), y0, np.zeros((0, 2)), np.zeros((0, n)), np.zeros(0),
-                   Status.STEP_FAILED, message, {})
+        return cls(
+            np.zeros(0),
+            np.zeros((0, n)),
+            y0,
+            np.zeros((0, 2)),
+            np.zeros((0, n)),
+            np.zeros(0),
+            Status.STEP_FAILED,
+            message,
+            {},
+        )

@@ -72,15 +72,26 @@ def integrate_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
     n = spec.n_state
     f, jac, events = _functions(spec, th, t1, max_steps)
     try:
-        sol = solve_ivp(f, (t0, t1), y0, method=method, rtol=rtol, atol=rtol * spec.atol_scale, jac=jac,
-                        events=events, dense_output=True)
+        sol = solve_ivp(
+            f,
+            (t0, t1),
+            y0,
+            method=method,
+            rtol=rtol,
+            atol=rtol * spec.atol_scale,
+            jac=jac,
+            events=events,
+            dense_output=True,
+        )
     except _BudgetExhausted as exc:
         return SegmentResult.failure(y0, f"scipy {method}: {exc}")._replace(status=Status.MAX_STEPS)
     except ValueError as exc:  # e.g. scipy's event root finder on a non-bracketing trial
         return SegmentResult.failure(y0, f"scipy {method} raised: {' '.join(str(exc).split())}")
     stats = {"nsteps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu}
-    found = sorted([(tt, 1.0, tuple(yy)) for tt, yy in zip(sol.t_events[0], sol.y_events[0])]
-                   + [(tt, -1.0, tuple(yy)) for tt, yy in zip(sol.t_events[1], sol.y_events[1])])
+    found = sorted(
+        [(tt, 1.0, tuple(yy)) for tt, yy in zip(sol.t_events[0], sol.y_events[0])]
+        + [(tt, -1.0, tuple(yy)) for tt, yy in zip(sol.t_events[1], sol.y_events[1])]
+    )
     crossings = np.array([(tt, d) for tt, d, _ in found], dtype=float).reshape(-1, 2)
     states = np.array([yy for _, _, yy in found], dtype=float).reshape(-1, n)
     if t_out is None:
@@ -94,5 +105,6 @@ def integrate_segment(method, spec, th, t0, t1, y0, rtol, t_out, max_steps):
         status, message = Status.STEP_FAILED, sol.message
     else:
         status, message = Status.SUCCESS, "success"
-    return SegmentResult(t, y, sol.y[:, -1].copy(), crossings, states, _peaks(spec, th, sol, t0, crossings), status,
-                         message, stats)
+    return SegmentResult(
+        t, y, sol.y[:, -1].copy(), crossings, states, _peaks(spec, th, sol, t0, crossings), status, message, stats
+    )

@@ -139,8 +139,10 @@ class Simulation:
         if self.status == Status.MAX_STEPS:
             hint = "the run needs more steps than allowed: shorten it or split it into several runs"
         elif self.status == Status.STEP_TOO_SMALL:
-            hint = (f"at t={t_end:.3g} s float64 resolves steps of {10 * math.ulp(t_end):.2g} s at best, coarser "
-                    f"than this state needs: split the run into shorter ones, or lower the velocity")
+            hint = (
+                f"at t={t_end:.3g} s float64 resolves steps of {10 * math.ulp(t_end):.2g} s at best, coarser "
+                f"than this state needs: split the run into shorter ones, or lower the velocity"
+            )
         else:
             hint = "try another method (Radau, BDF), a tighter rtol, a lower velocity or a shorter run"
         raise SolverError(f"{self.method} stopped at t={t_end:.6g} s{asked}: {self.message}; {hint}")
@@ -167,9 +169,14 @@ class Simulation:
         at its onset and end are exact, not sampled."""
         t = np.ascontiguousarray(self.crossings[:, 0])
         y = np.ascontiguousarray(self.crossing_states)
-        at = SimpleNamespace(t=t, y=y, params=self.params, rate=_rates(self.spec, self.params, self.loading, t, y),
-                             normal_stress_si=self.loading.normal_stress_at_si(t),
-                             lp_disp_si=self.loading.lp_disp_at_si(t))
+        at = SimpleNamespace(
+            t=t,
+            y=y,
+            params=self.params,
+            rate=_rates(self.spec, self.params, self.loading, t, y),
+            normal_stress_si=self.loading.normal_stress_at_si(t),
+            lp_disp_si=self.loading.lp_disp_at_si(t),
+        )
         return self.spec.table(at)
 
     def table(self):
@@ -215,8 +222,10 @@ def output_times(loading, dt):
     rows = loading.duration / dt + 1
     limit = max_output_rows()
     if not rows <= limit:
-        raise ParameterError(f"a {loading.duration:g} s run at dt={dt:g} s has {rows:.3g} output rows; at most "
-                             f"{limit:.3g} fit in the available memory: raise dt or shorten the run")
+        raise ParameterError(
+            f"a {loading.duration:g} s run at dt={dt:g} s has {rows:.3g} output rows; at most "
+            f"{limit:.3g} fit in the available memory: raise dt or shorten the run"
+        )
     n = int(math.floor(loading.duration / dt + 1e-9))
     t = np.arange(n + 1) * dt
     if loading.duration - t[-1] > 1e-9 * min(dt, loading.duration):  # the end is always an output time
@@ -238,8 +247,11 @@ def _check_rtol(rtol):
     if not isinstance(rtol, (int, float)) or not 1e-14 <= rtol <= 1e-1:
         raise ParameterError(f"rtol={rtol!r} must be between 1e-14 and 1e-1")
     if rtol > LOOSEST_TRUSTED_RTOL:
-        warnings.warn(f"rtol={rtol:g} is looser than {LOOSEST_TRUSTED_RTOL:g}: event counts of this stiff system "
-                      "are unreliable there (reports/work_precision.md)", stacklevel=3)
+        warnings.warn(
+            f"rtol={rtol:g} is looser than {LOOSEST_TRUSTED_RTOL:g}: event counts of this stiff system "
+            "are unreliable there (reports/work_precision.md)",
+            stacklevel=3,
+        )
 
 
 def _segment_output(t_eval, t0, t1, last):
@@ -249,7 +261,7 @@ def _segment_output(t_eval, t0, t1, last):
     if t_eval is None:
         return None
     lo = np.searchsorted(t_eval, t0, side="left")
-    return t_eval[lo:np.searchsorted(t_eval, t1, side="right" if last else "left")]
+    return t_eval[lo : np.searchsorted(t_eval, t1, side="right" if last else "left")]
 
 
 def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval=None, max_steps=5_000_000):
@@ -324,13 +336,22 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
     t = np.concatenate(ts) if ts else np.zeros(0)
     Y = np.concatenate(ys) if ys else np.zeros((0, spec.n_state))
     return Simulation(
-        t=_freeze(t), y=_freeze(Y), rate=_freeze(_rates(spec, params, loading, t, Y)),
-        normal_stress_si=_freeze(loading.normal_stress_at_si(t)), lp_disp_si=_freeze(loading.lp_disp_at_si(t)),
+        t=_freeze(t),
+        y=_freeze(Y),
+        rate=_freeze(_rates(spec, params, loading, t, Y)),
+        normal_stress_si=_freeze(loading.normal_stress_at_si(t)),
+        lp_disp_si=_freeze(loading.lp_disp_at_si(t)),
         crossings=_freeze(np.concatenate(crossings) if crossings else np.zeros((0, 2))),
         crossing_peaks=_freeze(np.concatenate(peaks) if peaks else np.zeros(0)),
         crossing_states=_freeze(np.concatenate(cstates) if cstates else np.zeros((0, spec.n_state))),
-        status=status, message=message, method=method, rtol=float(rtol), stats=stats,
-        wall_time=_time.perf_counter() - start, params=params, loading=loading,
+        status=status,
+        message=message,
+        method=method,
+        rtol=float(rtol),
+        stats=stats,
+        wall_time=_time.perf_counter() - start,
+        params=params,
+        loading=loading,
     )
 
 

@@ -97,8 +97,9 @@ def _dchihat_dq(q, th):
     """chi_hat(q) and d chi_hat/dq from Appendix C (or the constant chihat0, chihat_law=constant)."""
     if th[stz.CHIHAT_LAW] != 0.0:
         return th[stz.CHIHAT0], 0.0
-    inv, dinv_dlq = inverse_chihat(math.log(q), th[stz.CHIHAT0], th[stz.CHIHAT1], th[stz.CHIHATA], th[stz.AA],
-                                   th[stz.Q0])
+    inv, dinv_dlq = inverse_chihat(
+        math.log(q), th[stz.CHIHAT0], th[stz.CHIHAT1], th[stz.CHIHATA], th[stz.AA], th[stz.Q0]
+    )
     chihat = 1.0 / inv
     return chihat, -chihat * chihat * dinv_dlq / q
 
@@ -110,15 +111,18 @@ def closed_forms(mu, chi, th):
     eps0, epsZ, eps1, R0 = th[stz.EPS0], th[stz.EPSZ], th[stz.EPS1], th[stz.R0]
     mu0 = stz.flow_stress_mu0(chi, th)[0]
     z = eps0 * mu / (epsZ * chi)
-    A14 = p * (math.tanh(z) - mu0 / mu) / (eps0 / (epsZ * chi) * stz.sech2(z) + mu0 / mu ** 2)
+    A14 = p * (math.tanh(z) - mu0 / mu) / (eps0 / (epsZ * chi) * stz.sech2(z) + mu0 / mu**2)
     A15 = p * mu / mu0 * (mu - mu0)
     q = tau * gdot
     chihat, dchihat_dq = _dchihat_dq(q, th)
     xi0 = th[stz.XI0] if th[stz.XI_LAW] == 0.0 else 0.0
     u = (tau_f * gdot) ** 2
     K = 2.0 * eps0 * mu0 * stz.stz_density(chi) / tau
-    braces = (2.0 * tau_f ** 2 * gdot * stz.sech2(u) - math.tanh(u) / gdot - tau / (chihat - chi) * dchihat_dq
-              if xi0 != 0.0 else 0.0)
+    braces = (
+        2.0 * tau_f**2 * gdot * stz.sech2(u) - math.tanh(u) / gdot - tau / (chihat - chi) * dchihat_dq
+        if xi0 != 0.0
+        else 0.0
+    )
     AmB16 = p * xi0 * K * chi / (chihat - chi) * braces if xi0 != 0.0 else 0.0  # xi = 0: chi_ss = chi_hat
     # (17): Gamma = tau mu gdot / (eps0 mu0 Lambda), Lambda = 2 e^{-1/chi}
     Gamma = tau * mu * gdot / (eps0 * mu0 * 2.0 * stz.stz_density(chi))
@@ -128,7 +132,7 @@ def closed_forms(mu, chi, th):
     g_chi = stz.plastic_rate(mu, chi, th)[2]  # fixed mu: xi and chi_hat follow gdot_pl(mu, chi)
     dxi_dchi = xi_g * g_chi
     dchihat_dchi = dchihat_dq * tau * g_chi
-    L17mu = pref / (dxi_dchi * chi / chihat + (Gamma + xi) * (1.0 / chihat - chi / chihat ** 2 * dchihat_dchi))
+    L17mu = pref / (dxi_dchi * chi / chihat + (Gamma + xi) * (1.0 / chihat - chi / chihat**2 * dchihat_dchi))
     # (A9) exactly: Gamma/mu = (2 R0/mu0)(T - m_eq) with m_eq = mu0/mu above yield
     L17T = L17 * (math.tanh(z) - mu0 / mu) / (1.0 - mu0 / mu)
     return A14, A15, AmB16, L17, L17mu, L17T
@@ -155,9 +159,25 @@ def stz_to_rsf(params, normal_stress, velocity):
     hm = _H_CHI_FIXED_MU * chi
     dfm = (_chidot(mu, chi + hm, th) - _chidot(mu, chi - hm, th)) / (2 * hm)
     A14, A15, AmB16, L17, L17mu, L17T = closed_forms(mu, chi, th)
-    return Mapping(p=p, v=velocity, gdot=gdot, mu_ss=mu, chi_ss=chi, mu0=stz.flow_stress_mu0(chi, th)[0],
-                   A=A, A_minus_B=AmB, L=-gdot / dfr, L_fixed_mu=-gdot / dfm, A14=A14, A15=A15,
-                   A_minus_B16=AmB16, L17=L17, L17_fixed_mu=L17mu, L17_T=L17T, h=params.h)
+    return Mapping(
+        p=p,
+        v=velocity,
+        gdot=gdot,
+        mu_ss=mu,
+        chi_ss=chi,
+        mu0=stz.flow_stress_mu0(chi, th)[0],
+        A=A,
+        A_minus_B=AmB,
+        L=-gdot / dfr,
+        L_fixed_mu=-gdot / dfm,
+        A14=A14,
+        A15=A15,
+        A_minus_B16=AmB16,
+        L17=L17,
+        L17_fixed_mu=L17mu,
+        L17_T=L17T,
+        h=params.h,
+    )
 
 
 def stz_spring_stiffness(params, chi):

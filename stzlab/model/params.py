@@ -70,9 +70,13 @@ class STZParams:
     eps0: float = _p(1.5, "", "Table 1", "plastic core volume per STZ, in grain volumes")
     epsZ: float = _p(0.5, "", "Table 1", "excess volume per STZ, in grain volumes")
     eps1: float = _p(0.3, "", "Table 1", "effective volume expansion coefficient, eq (9)")
-    rho: float = _p(0.0, "", "eq (A10); 0 = eq (A11), paper",
-                    "rate of STZ relocation without shear, per STZ time scale; plausible 1e-10 to 3e-9 "
-                    "(gives Figs 2-3, preset table1-rho; docs/reproduction.md)")
+    rho: float = _p(
+        0.0,
+        "",
+        "eq (A10); 0 = eq (A11), paper",
+        "rate of STZ relocation without shear, per STZ time scale; plausible 1e-10 to 3e-9 "
+        "(gives Figs 2-3, preset table1-rho; docs/reproduction.md)",
+    )
     # apparatus and geometry
     r: float = _p(1.0, "", "model.md §2", "stiffness ratio r = k_G / k, eqs (5)-(6)")
     h: float = _p(500.0e-6, "m", "Section 4 text", "shear-zone thickness, gdot = v / h")
@@ -85,7 +89,9 @@ class STZParams:
     mu0_law: str = _p("eq3", "", "model.md §3", "mu0: 'eq3' (chi-dependent) or 'constant' (= mu0)")
     G_law: str = _p("eq7", "", "model.md §3", "G: 'eq7' (chi-dependent) or 'constant' (G/p = G0)")
     xi_law: str = _p("eq10", "", "model.md §3", "frictional noise: 'eq10' or 'off'")
-    chihat_law: str = _p("appC", "", "model.md §3", "chi_hat: 'appC' (Appendix C, rate-dependent) or 'constant' (= chihat0)")
+    chihat_law: str = _p(
+        "appC", "", "model.md §3", "chi_hat: 'appC' (Appendix C, rate-dependent) or 'constant' (= chihat0)"
+    )
 
     def __post_init__(self):
         problems = validate(self)
@@ -109,9 +115,22 @@ class STZParams:
 #: Table 1 does not list are "not given" (r, Appendix C's coefficients, eq (18)'s h0 and h1,
 #: the initial state and the ingredient switches).
 TABLE1_CLASS = {
-    "mu1": "B", "mu2": "B", "B": "B", "chi2": "B", "p1": "B", "G0": "B", "G1": "B", "chi4": "B",
-    "a": "E", "rho_g": "E",
-    "R0": "P", "r0": "P", "chihat0": "P", "eps0": "P", "epsZ": "P", "eps1": "P",
+    "mu1": "B",
+    "mu2": "B",
+    "B": "B",
+    "chi2": "B",
+    "p1": "B",
+    "G0": "B",
+    "G1": "B",
+    "chi4": "B",
+    "a": "E",
+    "rho_g": "E",
+    "R0": "P",
+    "r0": "P",
+    "chihat0": "P",
+    "eps0": "P",
+    "epsZ": "P",
+    "eps1": "P",
 }
 
 
@@ -232,7 +251,9 @@ def load_params(spec=None, overrides=None):
         try:
             values = json.loads(path.read_text(encoding="utf-8"))
         except UnicodeDecodeError:
-            raise ParameterError(f"{path}: not a parameter file (not UTF-8 text); expected JSON {{symbol: value}}") from None
+            raise ParameterError(
+                f"{path}: not a parameter file (not UTF-8 text); expected JSON {{symbol: value}}"
+            ) from None
         except json.JSONDecodeError as exc:
             raise ParameterError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
         if not isinstance(values, dict):
@@ -345,18 +366,26 @@ def preset_flags(params, reference=None):
     ref = reference if reference is not None else STZParams()
     flags = []
     for name, cls in TABLE1_CLASS.items():
-        if cls in ("E", "P") and name not in MISPRINT_CANDIDATES and _differs(getattr(params, name), getattr(ref, name)):
+        if (
+            cls in ("E", "P")
+            and name not in MISPRINT_CANDIDATES
+            and _differs(getattr(params, name), getattr(ref, name))
+        ):
             what = "set by the apparatus" if cls == "E" else "not freely adjusted"
-            flags.append(f"changes {name} = {getattr(params, name):.4g}, a Table 1 '{cls}' parameter ({what}; "
-                         f"Table 1: {getattr(ref, name):.4g})")
+            flags.append(
+                f"changes {name} = {getattr(params, name):.4g}, a Table 1 '{cls}' parameter ({what}; "
+                f"Table 1: {getattr(ref, name):.4g})"
+            )
     for name, (lo, hi, _) in PARAMETER_RANGES.items():
         v = getattr(params, name)
         if not lo <= v <= hi:
             flags.append(f"{name} = {v:.4g} is outside its plausible range [{lo:g}, {hi:g}] (PARAMETER_RANGES)")
     moved_g = [n for n in ("G0", "G1") if _differs(getattr(params, n), getattr(ref, n))]
     if _differs(params.r, ref.r) and moved_g:
-        flags.append(f"moves r together with {' and '.join(moved_g)}: only G0/(1+r), G1/(1+r) are identifiable "
-                     "(eq (6)); hold r fixed or change G only")
+        flags.append(
+            f"moves r together with {' and '.join(moved_g)}: only G0/(1+r), G1/(1+r) are identifiable "
+            "(eq (6)); hold r fixed or change G only"
+        )
     return flags
 
 
@@ -364,8 +393,10 @@ def check_independent(names, what="--vary"):
     """Raise ParameterError when ``names`` (parameters a search or fit varies) move the same
     direction twice: r, G0 and G1 together span only the two directions G0/(1+r), G1/(1+r)."""
     if set(DEGENERATE) <= set(names):
-        raise ParameterError(f"{what} {', '.join(DEGENERATE)}: r enters eq (6) only through G/(1+r), so these three "
-                             "span two directions; vary G0 and G1 with r fixed, or r with at most one of them")
+        raise ParameterError(
+            f"{what} {', '.join(DEGENERATE)}: r enters eq (6) only through G/(1+r), so these three "
+            "span two directions; vary G0 and G1 with r fixed, or r with at most one of them"
+        )
 
 
 def sobol_points(box, n, seed=0):

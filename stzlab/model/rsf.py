@@ -99,8 +99,10 @@ class RSFParams:
         """A copy with some fields changed (validated)."""
         unknown = sorted(set(changes) - {f.name for f in fields(self)})
         if unknown:
-            raise ParameterError(f"unknown rate-and-state parameter(s) {', '.join(unknown)}; "
-                                 f"known: {', '.join(f.name for f in fields(self))}")
+            raise ParameterError(
+                f"unknown rate-and-state parameter(s) {', '.join(unknown)}; "
+                f"known: {', '.join(f.name for f in fields(self))}"
+            )
         return dataclasses.replace(self, **changes)
 
     def to_dict(self):
@@ -238,12 +240,16 @@ def steady_friction(params, v):
 def initial_state(params, loading):
     """(mu, psi, psi2, delta = 0): given values, or steady sliding at the first velocity."""
     v1 = loading.segments[0].velocity_si
-    missing = [n for n in ("theta_init", "theta2_init") if getattr(params, n) is None and (n == "theta_init" or params.b2 != 0)]
+    missing = [
+        n for n in ("theta_init", "theta2_init") if getattr(params, n) is None and (n == "theta_init" or params.b2 != 0)
+    ]
     if params.mu_init is None:
         missing.append("mu_init")
     if v1 <= 0 and missing:
-        raise ParameterError(f"the loading starts with a hold (v = 0): give {', '.join(missing)} explicitly "
-                             "(steady sliding is undefined at v = 0)")
+        raise ParameterError(
+            f"the loading starts with a hold (v = 0): give {', '.join(missing)} explicitly "
+            "(steady sliding is undefined at v = 0)"
+        )
 
     def psi_of(theta, dc):
         return steady_psi(params.law, v1, params.v0) if theta is None else math.log(params.v0 * theta / dc)
@@ -265,9 +271,13 @@ def table(sim):
     p = sim.params
     y = sim.y
     cols = {
-        "time": sim.t, "mu": y[:, 0], "slip_rate": units.m_per_s_to_um_per_s(sim.rate),
-        "theta": p.Dc / p.v0 * np.exp(y[:, 1]), "lp_disp": units.m_to_um(sim.lp_disp_si),
-        "slip": units.m_to_um(y[:, 3]), "normal_stress": units.pa_to_mpa(sim.normal_stress_si),
+        "time": sim.t,
+        "mu": y[:, 0],
+        "slip_rate": units.m_per_s_to_um_per_s(sim.rate),
+        "theta": p.Dc / p.v0 * np.exp(y[:, 1]),
+        "lp_disp": units.m_to_um(sim.lp_disp_si),
+        "slip": units.m_to_um(y[:, 3]),
+        "normal_stress": units.pa_to_mpa(sim.normal_stress_si),
         "shear_stress": units.pa_to_mpa(y[:, 0] * sim.normal_stress_si),
     }
     if p.b2 != 0:
@@ -279,11 +289,22 @@ def _spec():
     from .spec import ModelSpec
 
     return ModelSpec(
-        name="rsf", model_id=1, state_names=("mu", "psi", "psi2", "delta"), pack=pack, rhs=rhs, jac=jac,
-        event=event, guard=guard, rate=slip_rate, imposed=imposed_velocity, initial_state=initial_state,
-        transfer=transfer_state, atol_scale=np.array([1e-4, 1e-3, 1e-3, 1e-9]), table=table,
+        name="rsf",
+        model_id=1,
+        state_names=("mu", "psi", "psi2", "delta"),
+        pack=pack,
+        rhs=rhs,
+        jac=jac,
+        event=event,
+        guard=guard,
+        rate=slip_rate,
+        imposed=imposed_velocity,
+        initial_state=initial_state,
+        transfer=transfer_state,
+        atol_scale=np.array([1e-4, 1e-3, 1e-3, 1e-9]),
+        table=table,
         guard_message=f"the slip rate exceeds {RATE_LIMIT:g} m/s: the quasi-static slider runs away "
-                      "(is k below the critical stiffness (b - a)/Dc?)",
+        "(is k below the critical stiffness (b - a)/Dc?)",
     )
 
 

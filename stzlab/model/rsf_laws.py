@@ -61,11 +61,14 @@ class Law:
 
 
 #: the evolution laws, name -> Law (codes 0, 1, 2: the order of the compiled ladder)
-LAW_TABLE = {law.name: law for law in (
-    Law("aging", 0.0, _aging, 0.0, "dtheta/dt = 1 - v theta/Dc"),
-    Law("slip", 1.0, _slip, 0.0, "dtheta/dt = -(v theta/Dc) ln(v theta/Dc)"),
-    Law("prz", 2.0, _prz, math.log(2.0), "dtheta/dt = 1 - (v theta/(2 Dc))^2"),
-)}
+LAW_TABLE = {
+    law.name: law
+    for law in (
+        Law("aging", 0.0, _aging, 0.0, "dtheta/dt = 1 - v theta/Dc"),
+        Law("slip", 1.0, _slip, 0.0, "dtheta/dt = -(v theta/Dc) ln(v theta/Dc)"),
+        Law("prz", 2.0, _prz, math.log(2.0), "dtheta/dt = 1 - (v theta/(2 Dc))^2"),
+    )
+}
 LAWS = tuple(LAW_TABLE)
 if len({law.code for law in LAW_TABLE.values()}) != len(LAW_TABLE):
     raise ImportError("RSF law codes collide")
@@ -77,6 +80,7 @@ def _law_link(code, kernel, otherwise):
         if law == code:
             return kernel(v, x, psi, dc, v0)
         return otherwise(law, v, x, psi, dc, v0)
+
     return link
 
 

@@ -289,7 +289,10 @@ def table(sim):
     p = sim.params
     mu, chi, s_pl = sim.y[:, 0], sim.y[:, 1], sim.y[:, 2]
     return {
-        "time": sim.t, "mu": mu, "chi": chi, "gdot_pl": sim.rate,
+        "time": sim.t,
+        "mu": mu,
+        "chi": chi,
+        "gdot_pl": sim.rate,
         "shear_stress": units.pa_to_mpa(mu * sim.normal_stress_si),
         "normal_stress": units.pa_to_mpa(sim.normal_stress_si),
         "lp_disp": units.m_to_um(sim.lp_disp_si),
@@ -307,11 +310,22 @@ def _spec():
     from .spec import ModelSpec
 
     return ModelSpec(
-        name="stz", model_id=0, state_names=("mu", "chi", "s_pl"), pack=pack, rhs=rhs, jac=jac,
-        event=event, guard=guard, rate=gdot_pl, imposed=imposed_rate, initial_state=initial_state,
-        transfer=transfer_state, atol_scale=np.array([1e-3, 1e-3, 1e-9]), table=table,
+        name="stz",
+        model_id=0,
+        state_names=("mu", "chi", "s_pl"),
+        pack=pack,
+        rhs=rhs,
+        jac=jac,
+        event=event,
+        guard=guard,
+        rate=gdot_pl,
+        imposed=imposed_rate,
+        initial_state=initial_state,
+        transfer=transfer_state,
+        atol_scale=np.array([1e-3, 1e-3, 1e-9]),
+        table=table,
         guard_message="the state left the physical range (|mu| > 10 or chi <= 0): the layer does not yield "
-                      "(plastic rate ~0); is chi_init too small?",
+        "(plastic rate ~0); is chi_init too small?",
     )
 
 

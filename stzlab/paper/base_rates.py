@@ -161,8 +161,11 @@ def _extra_rates(met, root=None):
     path = _root(root) / PREDICTION_LOG
     if not path.is_file():
         return {}
-    rows = [d["quantities"] for d in _lines(path) if frozenset(d.get("targets_met", ())) == met
-            and "failed" not in d.get("quantities", {"failed": 1})]
+    rows = [
+        d["quantities"]
+        for d in _lines(path)
+        if frozenset(d.get("targets_met", ())) == met and "failed" not in d.get("quantities", {"failed": 1})
+    ]
     out = {}
     for name, (q, test) in EXTRA.items():
         vals = [r[q] for r in rows if isinstance(r.get(q), (int, float))]

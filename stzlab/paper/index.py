@@ -16,8 +16,10 @@ from ..data.writers import write_text
 from .base_rates import IMPLIED
 
 #: the docs section that explains each report's claims and failures (relative to the repository)
-DOCS = {key: f"docs/reproduction.md#{key.replace('fig', 'fig-')}" for key in
-        ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "p655")}
+DOCS = {
+    key: f"docs/reproduction.md#{key.replace('fig', 'fig-')}"
+    for key in ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "p655")
+}
 #: failing predictions a reason names (the rest are in the claim table)
 REASON_CLAIMS = 2
 
@@ -33,8 +35,9 @@ def template(name):
     """The jinja2 template ``templates/<name>`` (package data), HTML-escaping every value."""
     import jinja2
 
-    env = jinja2.Environment(loader=jinja2.PackageLoader("stzlab.paper", "templates"), autoescape=True,
-                             keep_trailing_newline=True)
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("stzlab.paper", "templates"), autoescape=True, keep_trailing_newline=True
+    )
     env.filters["css"] = lambda v: str(v).replace(" ", "-")  # a verdict as a CSS class
     return env.get_template(name)
 
@@ -62,8 +65,13 @@ def claims_html(data):
     """An HTML table of claim rows with the figure verdict: each row's role (target: the preset
     was calibrated on it, shown but not counted; prediction: counted unless implied by the
     targets), its base rate, and the count of both."""
-    return template("claims.html.j2").render(verdict=data["verdict"], figure=data["figure"], claims=data["claims"],
-                                             summary=role_summary(data["claims"]), implied=IMPLIED)
+    return template("claims.html.j2").render(
+        verdict=data["verdict"],
+        figure=data["figure"],
+        claims=data["claims"],
+        summary=role_summary(data["claims"]),
+        implied=IMPLIED,
+    )
 
 
 def reason(outcome):
@@ -72,11 +80,14 @@ def reason(outcome):
         return f"The notebook stopped with an error: {outcome.error[:200]}. See logs/{outcome.name}.kernel.log."
     if outcome.verdict != "fail":
         return ""
-    failed = [r for r in outcome.claims if r.get("counts", True) and r.get("role", "prediction") == "prediction"
-              and r["verdict"] == "fail"]
+    failed = [
+        r
+        for r in outcome.claims
+        if r.get("counts", True) and r.get("role", "prediction") == "prediction" and r["verdict"] == "fail"
+    ]
     named = "; ".join(f"{r['claim']} (stated {r['stated']}; measured {r['measured']})" for r in failed[:REASON_CLAIMS])
     more = f" and {len(failed) - REASON_CLAIMS} more" if len(failed) > REASON_CLAIMS else ""
-    return (f"{len(failed)} counted prediction(s) fail: {named}{more}. Why: {DOCS.get(outcome.key, 'docs/reproduction.md')}.")
+    return f"{len(failed)} counted prediction(s) fail: {named}{more}. Why: {DOCS.get(outcome.key, 'docs/reproduction.md')}."
 
 
 def presets_of(outcome):
@@ -108,17 +119,29 @@ def write_index(out, outcomes, quick, overrides, total):
     reason of a failure, claim table, parameters, wall time, report link and thumbnails."""
     from .. import __version__
 
-    meta = {"stzlab_version": __version__, "python": platform.python_version(),
-            "built": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-            "quick": bool(quick), "overrides": overrides, "wall_time": round(total, 2),
-            "implied_base_rate": IMPLIED}
-    rows = [{**o.__dict__, "presets": presets_of(o), "reason": reason(o), "docs": DOCS.get(o.key, "")}
-            for o in outcomes]
-    write_text(json.dumps({"meta": meta, "reports": rows}, indent=1, default=str, ensure_ascii=False),
-               out / "index.json")
+    meta = {
+        "stzlab_version": __version__,
+        "python": platform.python_version(),
+        "built": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "quick": bool(quick),
+        "overrides": overrides,
+        "wall_time": round(total, 2),
+        "implied_base_rate": IMPLIED,
+    }
+    rows = [
+        {**o.__dict__, "presets": presets_of(o), "reason": reason(o), "docs": DOCS.get(o.key, "")} for o in outcomes
+    ]
+    write_text(
+        json.dumps({"meta": meta, "reports": rows}, indent=1, default=str, ensure_ascii=False), out / "index.json"
+    )
     figs = out / "figures"
-    shown = [{**r, "summary": role_summary(r["claims"]) if r["claims"] else "",
-              "figures": [png.name for png in sorted(figs.glob(f"{r['key']}_*.png"))],
-              "parameters": ", ".join(f"{k} = {v!r}" for k, v in r["parameters"].items() if k != "figures_dir")}
-             for r in rows]
+    shown = [
+        {
+            **r,
+            "summary": role_summary(r["claims"]) if r["claims"] else "",
+            "figures": [png.name for png in sorted(figs.glob(f"{r['key']}_*.png"))],
+            "parameters": ", ".join(f"{k} = {v!r}" for k, v in r["parameters"].items() if k != "figures_dir"),
+        }
+        for r in rows
+    ]
     write_text(template("index.html.j2").render(css=INDEX_CSS, meta=meta, reports=shown), out / "index.html")

@@ -63,10 +63,16 @@ CHECK_FRACTION = 0.5
 #: ... or the whole duration when the full model has fewer events than this in it
 MIN_EVENTS = 3
 #: quantity -> label; every stick-slip scene reports the late-event means, some figures more
-LABELS = {"recurrence": "recurrence", "stress_drop": "stress drop", "thickness_drop": "thickness drop",
-          "stick_slope": "stick loading slope",
-          "plastic_rate_median": "median stick plastic rate", "plastic_rate_peak": "peak plastic rate",
-          "sliding_friction": "sliding friction", "events": "event count"}
+LABELS = {
+    "recurrence": "recurrence",
+    "stress_drop": "stress drop",
+    "thickness_drop": "thickness drop",
+    "stick_slope": "stick loading slope",
+    "plastic_rate_median": "median stick plastic rate",
+    "plastic_rate_peak": "peak plastic rate",
+    "sliding_friction": "sliding friction",
+    "events": "event count",
+}
 COMMON = ("recurrence", "stress_drop", "thickness_drop")
 EXTRA = {"fig4": ("stick_slope",), "fig7": ("plastic_rate_median", "plastic_rate_peak")}
 
@@ -87,8 +93,9 @@ def overrides(params, off, operating_point=OPERATING_POINT):
     if "xi" in off:
         out["xi_law"] = "off"
     if "chihat" in off:
-        inv, _ = inverse_chihat(math.log(th[stz.TAU] * th[stz.GDOT]), params.chihat0,
-                                params.chihat1, params.chihatA, params.A, params.q0)
+        inv, _ = inverse_chihat(
+            math.log(th[stz.TAU] * th[stz.GDOT]), params.chihat0, params.chihat1, params.chihatA, params.A, params.q0
+        )
         out.update(chihat_law="constant", chihat0=1.0 / inv)
     if "G" in off:
         out.update(G_law="constant", G0=float(stz.shear_modulus_ratio(chi_ss, th)[0]))
@@ -171,13 +178,17 @@ class Check:
         if self.passed:
             head = f"within {100 * tolerance:g} %"
         else:
-            parts = [f"{_percent(self.worst[2])} off ({LABELS[self.worst[0]]} at {self.worst[1]:g} MPa)"] \
-                if self.worst[0] else []
+            parts = (
+                [f"{_percent(self.worst[2])} off ({LABELS[self.worst[0]]} at {self.worst[1]:g} MPa)"]
+                if self.worst[0]
+                else []
+            )
             if self.unmatched:
                 parts.append("events in one model only at " + ", ".join(f"{p:g}" for p in self.unmatched) + " MPa")
             head = "; ".join(parts)
-        return (f"reduced model ({_name(self.off)}): {head} ({diffs}); {self.speedup:.1f}× faster → "
-                + ("used" if used else "not used"))
+        return f"reduced model ({_name(self.off)}): {head} ({diffs}); {self.speedup:.1f}× faster → " + (
+            "used" if used else "not used"
+        )
 
 
 @dataclass(frozen=True)
@@ -210,8 +221,10 @@ class IngredientChoice:
         for p, w in self.windows.items():
             spans.setdefault(w, []).append(f"{p:g}")
         span = "; ".join(f"first {w:g} s at {', '.join(ps)} MPa" for w, ps in spans.items())
-        lines = [f"{self.figure}, {self.preset}: paired check against the full model ({span}; "
-                 f"check took {self.check_wall:.2f} s):"]
+        lines = [
+            f"{self.figure}, {self.preset}: paired check against the full model ({span}; "
+            f"check took {self.check_wall:.2f} s):"
+        ]
         lines += ["  " + c.line(c.off == self.off, self.tolerance) for c in self.checks]
         if not self.off:
             lines.append("  → full model used")
@@ -277,16 +290,26 @@ def choose(figure, preset, runner, pressures, duration, tolerance=TOLERANCE, bas
                     diffs[q] = max(diffs.get(q, 0.0), d)
                     worst = (q, p, d) if d > worst[2] else worst
         passed = not unmatched and max(diffs.values(), default=0.0) <= tolerance
-        checks.append(Check(tuple(off), diffs, worst, tuple(unmatched), sum(wall_full.values()) / max(wall, 1e-9),
-                            passed))
+        checks.append(
+            Check(tuple(off), diffs, worst, tuple(unmatched), sum(wall_full.values()) / max(wall, 1e-9), passed)
+        )
         if passed:
             chosen, kept = tuple(off), runs
             break
     if not chosen:
         kept = full
     kept = {p: r for p, r in kept.items() if windows[p] >= duration}
-    return IngredientChoice(figure, preset, chosen, tuple(checks), windows, time.perf_counter() - t_start,
-                            tolerance, ovs.get(chosen, {}), kept)
+    return IngredientChoice(
+        figure,
+        preset,
+        chosen,
+        tuple(checks),
+        windows,
+        time.perf_counter() - t_start,
+        tolerance,
+        ovs.get(chosen, {}),
+        kept,
+    )
 
 
 def describe(figure_or_runs):
@@ -296,8 +319,11 @@ def describe(figure_or_runs):
         off = MINIMAL.get(figure_or_runs, ())
         if not off:
             return f"{figure_or_runs}: full model"
-        return (f"{figure_or_runs}: may switch off " + "; ".join(INGREDIENTS[k] for k in off)
-                + f" where the reduced model is within {100 * TOLERANCE:g} % of the full one (checked per preset)")
+        return (
+            f"{figure_or_runs}: may switch off "
+            + "; ".join(INGREDIENTS[k] for k in off)
+            + f" where the reduced model is within {100 * TOLERANCE:g} % of the full one (checked per preset)"
+        )
     seen = {}
     for c in _choices(figure_or_runs):
         seen.setdefault((c.figure, c.preset), c)

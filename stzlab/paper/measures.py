@@ -11,8 +11,8 @@ import numpy as np
 import pandas as pd
 
 from .. import events, units
-from ..events import definitions, segments
 from ..errors import ParameterError
+from ..events import definitions, segments
 from ..model import mapping, steady, stz
 
 
@@ -63,12 +63,18 @@ def plastic_rate_stats(run):
     m = events.stick_mask(run.table.time, run.catalogue)
     ratio = run.table.gdot_pl.to_numpy() / run.imposed_rate
     if not m.any():
-        return {"median_decades": math.nan, "fraction_above_tenth": math.nan, "min_ratio": math.nan,
-                "peak_ratio": float(ratio.max())}
-    return {"median_decades": float(np.median(np.log10(ratio[m]))),
-            "fraction_above_tenth": float(np.mean(ratio[m] >= 0.1)),
-            "min_ratio": float(ratio[m].min()),
-            "peak_ratio": float(ratio.max())}
+        return {
+            "median_decades": math.nan,
+            "fraction_above_tenth": math.nan,
+            "min_ratio": math.nan,
+            "peak_ratio": float(ratio.max()),
+        }
+    return {
+        "median_decades": float(np.median(np.log10(ratio[m]))),
+        "fraction_above_tenth": float(np.mean(ratio[m] >= 0.1)),
+        "min_ratio": float(ratio[m].min()),
+        "peak_ratio": float(ratio.max()),
+    }
 
 
 def shear_strain(run):
@@ -81,8 +87,14 @@ def rsf_mapping(run, velocity):
     ``velocity`` [µm/s] from ``stzlab.model.mapping`` (eqs 11-13)."""
     m = mapping.stz_to_rsf(run.params, units.mpa_to_pa(run.normal_stress), units.um_per_s_to_m_per_s(velocity))
     p = units.mpa_to_pa(run.normal_stress)
-    return {"A": m.A / p, "A_minus_B": m.A_minus_B / p, "B": (m.A - m.A_minus_B) / p, "L": m.L,
-            "mu_ss": m.mu_ss, "chi_ss": m.chi_ss}
+    return {
+        "A": m.A / p,
+        "A_minus_B": m.A_minus_B / p,
+        "B": (m.A - m.A_minus_B) / p,
+        "L": m.L,
+        "mu_ss": m.mu_ss,
+        "chi_ss": m.chi_ss,
+    }
 
 
 def steady_friction(run, velocity):
@@ -106,11 +118,19 @@ def velocity_step_measures(run, velocities, durations):
         seg = (t > bounds[k]) & (t <= bounds[k + 1])
         up = velocities[k] > velocities[k - 1]
         extreme = mu[seg].max() if up else mu[seg].min()
-        rows.append({"step": k, "t_step": bounds[k], "v_before": velocities[k - 1], "v_after": velocities[k],
-                     "mu_before": before,
-                     "mu_direct": extreme, "mu_end": mu[seg][-1],
-                     "mu_ss_before": steady_friction(run, velocities[k - 1]),
-                     "mu_ss_after": steady_friction(run, velocities[k])})
+        rows.append(
+            {
+                "step": k,
+                "t_step": bounds[k],
+                "v_before": velocities[k - 1],
+                "v_after": velocities[k],
+                "mu_before": before,
+                "mu_direct": extreme,
+                "mu_end": mu[seg][-1],
+                "mu_ss_before": steady_friction(run, velocities[k - 1]),
+                "mu_ss_after": steady_friction(run, velocities[k]),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -149,9 +169,18 @@ def healing(run, holds, slide):
         reslide = (t > start + hold) & (t <= start + hold + slide)
         peak = mu[reslide].max()
         strain = units.um_to_m(run.table.lp_disp.to_numpy()[t <= start][-1]) / run.params.h
-        rows.append({"hold": hold, "t_hold": start, "strain_at_hold": strain, "mu_before": before, "mu_peak": peak,
-                     "healing": peak - before, "relaxation": before - mu[in_hold].min(),
-                     "hold_dilation": th[in_hold][-1] - th[t <= start][-1]})
+        rows.append(
+            {
+                "hold": hold,
+                "t_hold": start,
+                "strain_at_hold": strain,
+                "mu_before": before,
+                "mu_peak": peak,
+                "healing": peak - before,
+                "relaxation": before - mu[in_hold].min(),
+                "hold_dilation": th[in_hold][-1] - th[t <= start][-1],
+            }
+        )
         start += hold + slide
     return pd.DataFrame(rows)
 
@@ -212,4 +241,3 @@ def experiment_recurrence(table, cat):
         onsets = [on for i, on in zip(cat.index, cat.t_onset) if a <= on <= b and i not in left_out]
         rows += [{"normal_stress": round(float(level), 1), "recurrence": r} for r in np.diff(onsets)]
     return pd.DataFrame(rows, columns=["normal_stress", "recurrence"])
-

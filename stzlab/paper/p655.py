@@ -10,13 +10,12 @@ import pandas as pd
 from .. import units
 from ..data import read, reduce
 from ..fitting import rsf as fit
+from ..integrate import simulate
 from ..model import mapping
 from ..model.params import load_params
-from ..integrate import simulate
 from .claims import FAIL, Claim, verdict
 from .measures import catalogue
 from .protocols import Run, repository_path, resolve_preset, steady_start
-
 
 P655_PAIRS = ((2.2, 22.0), (23.0, 232.0))  # nominal velocity steps of p655 [µm/s] (benchmarks/p655_rsf_fits.py)
 
@@ -38,16 +37,23 @@ def p655_fit_table(data=None, recipe=None, quick=False):
     recipe = recipe or repository_path("data", "p655", "p655_recipe.toml")
     table = reduce.apply(read(data), reduce.load_recipe(recipe))
     rows = []
-    for info, res in fit.fit_step_catalogue(table, P655_PAIRS, laws=("aging", "slip"),
-                                            stiffnesses=(P655_STIFFNESS, None)):
+    for info, res in fit.fit_step_catalogue(
+        table, P655_PAIRS, laws=("aging", "slip"), stiffnesses=(P655_STIFFNESS, None)
+    ):
         p = res.to_json()["params"]
         v1, v2 = info["velocities"][:2]
-        rows.append({"normal_stress [MPa]": round(info.get("normal_stress", math.nan), 1),
-                     "step [µm/s]": f"{v1:.3g}→{v2:.3g}", "law": info["law"],
-                     "k mode": "fitted" if info["k"] == "fitted" else "fixed",
-                     **{f"{n}": p[n]["value"] for n in ("a", "b", "Dc", "k")},
-                     **{f"{n} stderr": p[n]["stderr"] for n in ("a", "b", "Dc", "k")},
-                     "rms/noise": math.sqrt(res.chisqr / res.ndata) / info["noise"], "success": res.success})
+        rows.append(
+            {
+                "normal_stress [MPa]": round(info.get("normal_stress", math.nan), 1),
+                "step [µm/s]": f"{v1:.3g}→{v2:.3g}",
+                "law": info["law"],
+                "k mode": "fitted" if info["k"] == "fitted" else "fixed",
+                **{f"{n}": p[n]["value"] for n in ("a", "b", "Dc", "k")},
+                **{f"{n} stderr": p[n]["stderr"] for n in ("a", "b", "Dc", "k")},
+                "rms/noise": math.sqrt(res.chisqr / res.ndata) / info["noise"],
+                "success": res.success,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -88,33 +94,76 @@ def p655_report(preset=None, data=None, recipe=None, quick=False, max_windows=No
         except ValueError as exc:
             log.append(f"STZ->RSF mapping at {info['normal_stress']:.1f} MPa: {exc}")
         label = f"{info['normal_stress']:.0f} MPa, {w.velocities[0]:.3g}→{w.velocities[1]:.3g} µm/s"
-        rows.append({"window": label, "t_step": info["t_step"], "law": law, "a": res.values["a"],
-                     "b": res.values["b"], "a_minus_b": res.values["a"] - res.values["b"], "Dc_um": res.values["Dc"],
-                     "success": res.success, "stz_ok": sim.ok, "stz_events": len(cat),
-                     "stz_A_minus_B_over_p": stz_amb})
+        rows.append(
+            {
+                "window": label,
+                "t_step": info["t_step"],
+                "law": law,
+                "a": res.values["a"],
+                "b": res.values["b"],
+                "a_minus_b": res.values["a"] - res.values["b"],
+                "Dc_um": res.values["Dc"],
+                "success": res.success,
+                "stz_ok": sim.ok,
+                "stz_events": len(cat),
+                "stz_A_minus_B_over_p": stz_amb,
+            }
+        )
         windows.append({"label": label, "rsf": res.curves()[0], "stz": stz_run, "info": info})
-        log.append(f"{label}: RSF a-b = {rows[-1]['a_minus_b']:.3g}; STZ ({preset}) {'ok' if sim.ok else sim.message}, "
-                   f"{len(cat)} slip events, (A-B)/p = {stz_amb:.3g}")
+        log.append(
+            f"{label}: RSF a-b = {rows[-1]['a_minus_b']:.3g}; STZ ({preset}) {'ok' if sim.ok else sim.message}, "
+            f"{len(cat)} slip events, (A-B)/p = {stz_amb:.3g}"
+        )
     fits_df = pd.DataFrame(rows)
     if not len(fits_df):
         claims.append(Claim("p655", "p655", "velocity steps found and fitted", "≥ 1 step", "0 steps", FAIL))
         return {"log": log, "claims": claims, "values": values, "fits": fits_df, "windows": windows}
-    claims.append(Claim("p655", f"p655, {law} law", "RSF fits of the velocity steps converge", "every fit succeeds",
-                        f"{int(fits_df.success.sum())}/{len(fits_df)}", verdict(bool(fits_df.success.all()))))
-    claims.append(Claim("p655", f"p655, {law} law", "fitted a, b, Dc in the usual lab ranges",
-                        "a, b in 0.003-0.01, Dc in 1-100 µm",
-                        "; ".join(f"{r.window}: a {r.a:.3g}, b {r.b:.3g}, Dc {r.Dc_um:.3g} µm" for r in fits_df.itertuples()),
-                        verdict(bool(((fits_df.a.between(0.003, 0.01)) & fits_df.b.between(0.003, 0.01)
-                                      & fits_df.Dc_um.between(1, 100)).all()))))
-    ratios = [r.stz_A_minus_B_over_p / r.a_minus_b for r in fits_df.itertuples()
-              if math.isfinite(r.stz_A_minus_B_over_p) and r.a_minus_b != 0]
+    claims.append(
+        Claim(
+            "p655",
+            f"p655, {law} law",
+            "RSF fits of the velocity steps converge",
+            "every fit succeeds",
+            f"{int(fits_df.success.sum())}/{len(fits_df)}",
+            verdict(bool(fits_df.success.all())),
+        )
+    )
+    claims.append(
+        Claim(
+            "p655",
+            f"p655, {law} law",
+            "fitted a, b, Dc in the usual lab ranges",
+            "a, b in 0.003-0.01, Dc in 1-100 µm",
+            "; ".join(f"{r.window}: a {r.a:.3g}, b {r.b:.3g}, Dc {r.Dc_um:.3g} µm" for r in fits_df.itertuples()),
+            verdict(
+                bool(
+                    (
+                        (fits_df.a.between(0.003, 0.01))
+                        & fits_df.b.between(0.003, 0.01)
+                        & fits_df.Dc_um.between(1, 100)
+                    ).all()
+                )
+            ),
+        )
+    )
+    ratios = [
+        r.stz_A_minus_B_over_p / r.a_minus_b
+        for r in fits_df.itertuples()
+        if math.isfinite(r.stz_A_minus_B_over_p) and r.a_minus_b != 0
+    ]
     lo, hi = RATE_RATIO_BAND
-    claims.append(Claim("p655", f"STZ ({preset}) vs data", "STZ steady-state rate dependence matches the data's",
-                        f"(A-B)/p (eq 12) / fitted a-b in [{lo:g}, {hi:g}] (same sign, within a factor {hi:g})",
-                        "; ".join(f"{r.window}: data {r.a_minus_b:+.3g}, STZ {r.stz_A_minus_B_over_p:+.3g}"
-                                  for r in fits_df.itertuples())
-                        + (f" (ratios {', '.join(f'{q:.3g}' for q in ratios)})" if ratios else ""),
-                        verdict(all(lo <= q <= hi for q in ratios) if ratios else None)))
+    claims.append(
+        Claim(
+            "p655",
+            f"STZ ({preset}) vs data",
+            "STZ steady-state rate dependence matches the data's",
+            f"(A-B)/p (eq 12) / fitted a-b in [{lo:g}, {hi:g}] (same sign, within a factor {hi:g})",
+            "; ".join(
+                f"{r.window}: data {r.a_minus_b:+.3g}, STZ {r.stz_A_minus_B_over_p:+.3g}" for r in fits_df.itertuples()
+            )
+            + (f" (ratios {', '.join(f'{q:.3g}' for q in ratios)})" if ratios else ""),
+            verdict(all(lo <= q <= hi for q in ratios) if ratios else None),
+        )
+    )
     values = {"a_minus_b_first": float(fits_df.a_minus_b.iloc[0]), "n_fits": float(len(fits_df))}
     return {"log": log, "claims": claims, "values": values, "fits": fits_df, "windows": windows}
-

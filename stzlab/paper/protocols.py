@@ -11,16 +11,14 @@ from dataclasses import dataclass, field, replace
 
 import pandas as pd
 
-from ..data import read
-from ..data import reduce
+from ..data import read, reduce
 from ..errors import ParameterError
+from ..integrate import simulate
 from ..loading import constant_rate, slide_hold_slide, velocity_steps
 from ..model import steady, stz
 from ..model.params import load_params, presets
-from ..integrate import simulate
 from . import ingredients
 from .measures import catalogue
-
 
 #: the paper's loading (Section 4): v = 5 µm/s, h = 500 µm, gdot = 1e-2 /s
 VELOCITY = 5.0  # µm/s
@@ -211,4 +209,3 @@ def steady_start(params, normal_stress, velocity):
     if state is None:
         return params
     return params.replace(mu_init=state[0], chi_init=state[1])
-

@@ -42,8 +42,9 @@ def read_stick_slip(path, normal_stress=None, columns=None, format=None):
     """The record at ``path`` as every reading command reads it (``stzlab.data.read_record``,
     needing time [s] and shear_stress [MPa]), with a constant normal stress [MPa] when given;
     ``attrs["plausibility"]`` holds the reader's doubts (``data.plausible.check``)."""
-    return data.read_record(path, format=format, columns=columns, require=("time", "shear_stress"),
-                            normal_stress=normal_stress)
+    return data.read_record(
+        path, format=format, columns=columns, require=("time", "shear_stress"), normal_stress=normal_stress
+    )
 
 
 def provenance(table, path):
@@ -51,12 +52,17 @@ def provenance(table, path):
     reader's warnings and plausibility doubts of a record read by :func:`read_stick_slip`."""
     attrs, t = table.attrs, table["time"].to_numpy(float)
     units = attrs.get("units", {})
-    return {"file": os.path.abspath(path), "sha256": attrs.get("sha256") or sha256(path),
-            "format": attrs.get("format"), "rows": int(len(table)),
-            "time_span_s": [float(t[0]), float(t[-1])] if len(t) else None,
-            "sampling_rates_hz": list(attrs.get("sampling_rates_hz", [])),
-            "columns": [{"name": str(c), "unit": units.get(c, "")} for c in table.columns],
-            "warnings": list(attrs.get("warnings", [])), "plausibility": list(attrs.get("plausibility", []))}
+    return {
+        "file": os.path.abspath(path),
+        "sha256": attrs.get("sha256") or sha256(path),
+        "format": attrs.get("format"),
+        "rows": int(len(table)),
+        "time_span_s": [float(t[0]), float(t[-1])] if len(t) else None,
+        "sampling_rates_hz": list(attrs.get("sampling_rates_hz", [])),
+        "columns": [{"name": str(c), "unit": units.get(c, "")} for c in table.columns],
+        "warnings": list(attrs.get("warnings", [])),
+        "plausibility": list(attrs.get("plausibility", [])),
+    }
 
 
 def event_catalogue(table, detector=None):
@@ -127,15 +133,26 @@ def velocity_steps(table, law="aging", max_steps=MAX_STEPS, source="record"):
         stride = max(1, -(-(end - start) // STEP_FIT_ROWS))
         rows = table.iloc[start:end:stride].reset_index(drop=True)
         try:
-            w = window_from_table(rows, rows=(0, len(rows)), velocities=velocities,
-                                  source=f"{source} rows {start}:{end}" + (f" (every {stride})" if stride > 1 else ""))
+            w = window_from_table(
+                rows,
+                rows=(0, len(rows)),
+                velocities=velocities,
+                source=f"{source} rows {start}:{end}" + (f" (every {stride})" if stride > 1 else ""),
+            )
             res = rsf.fit_rsf_free_k([w], law=law)
             note = "" if res.success else f"did not converge ({res.message})"
         except FitError as exc:
             w, res, note = None, None, str(exc)
         label = f"{velocities[0]:.3g} → {velocities[1]:.3g} µm/s"
-        out.append({"label": label, "velocities": velocities, "t_step": w.change_times[0] if w else math.nan,
-                    "result": res if res is not None and res.success else None, "note": note})
+        out.append(
+            {
+                "label": label,
+                "velocities": velocities,
+                "t_step": w.change_times[0] if w else math.nan,
+                "result": res if res is not None and res.success else None,
+                "note": note,
+            }
+        )
     return out
 
 
@@ -149,8 +166,15 @@ def fit_stz_record(table, params=None, vary=None, max_nfev=200, detector=None, o
 
     base = load_params(params or FIT_START)
     vary = list(vary) if vary else FIT_VARY
-    result = fit_stz(table, base, vary, objective=objective or stz_defaults.OBJECTIVES[0], max_nfev=max_nfev,
-                     detector=events.DetectorSettings.of(detector), jobs=jobs)
+    result = fit_stz(
+        table,
+        base,
+        vary,
+        objective=objective or stz_defaults.OBJECTIVES[0],
+        max_nfev=max_nfev,
+        detector=events.DetectorSettings.of(detector),
+        jobs=jobs,
+    )
     if not result.success:
         raise FitError(f"the STZ fit did not converge after {result.nfev} evaluations ({result.message})")
     return result
@@ -163,8 +187,10 @@ def fit_skip_reason(catalogue):
     from ..fitting.stz import MIN_LATE
 
     if len(catalogue) < MIN_LATE + 1:
-        return (f"{len(catalogue)} slip event(s); an event-statistics fit needs at least {MIN_LATE + 1} "
-                "(the first is a transient)")
+        return (
+            f"{len(catalogue)} slip event(s); an event-statistics fit needs at least {MIN_LATE + 1} "
+            "(the first is a transient)"
+        )
     return None
 
 
@@ -198,8 +224,10 @@ def check_record(table, path, fit=True):
         raise DataError(f"{path}: no {' or '.join(missing)} column for the STZ fit{hint}, or use --no-fit")
     doubt = normal_stress_doubt(table)
     if doubt:
-        raise DataError(f"{path}: {doubt}; the STZ fit needs the applied normal stress in MPa: give "
-                        "--normal-stress MPA, or use --no-fit")
+        raise DataError(
+            f"{path}: {doubt}; the STZ fit needs the applied normal stress in MPa: give "
+            "--normal-stress MPA, or use --no-fit"
+        )
 
 
 def _plain(value):
@@ -215,11 +243,22 @@ def report_json(prov, summary, late, steps, fit=None, fit_start=None, overlay=No
     (``n_events`` ...), "late": late-event statistics, "velocity_steps": [...], "fit": the STZ
     fit (``FitResult.to_json`` with its start, best parameters and the overlay's per-event
     means of record and model) or null}; NaN as null."""
-    doc = {"record": prov, "summary": summary, "late": late,
-           "velocity_steps": [{"label": s["label"], "velocities_um_s": s["velocities"], "t_step_s": s["t_step"],
-                               "note": s["note"],
-                               "fit": s["result"].to_json() if s["result"] is not None else None} for s in steps],
-           "fit": None}
+    doc = {
+        "record": prov,
+        "summary": summary,
+        "late": late,
+        "velocity_steps": [
+            {
+                "label": s["label"],
+                "velocities_um_s": s["velocities"],
+                "t_step_s": s["t_step"],
+                "note": s["note"],
+                "fit": s["result"].to_json() if s["result"] is not None else None,
+            }
+            for s in steps
+        ],
+        "fit": None,
+    }
     if fit is not None:
         doc["fit"] = dict(fit.to_json(), start=fit_start or FIT_START, best=fit.details.params.to_dict())
         if overlay is not None:
@@ -260,7 +299,9 @@ def section_of(nb, index):
     (its events, velocity steps, STZ fit) it came from; '' when there is none."""
     for cell in reversed(nb.cells[: max(0, int(index)) + 1]):
         if cell.get("cell_type") == "markdown":
-            heading = next((ln.lstrip("#").strip() for ln in cell.get("source", "").splitlines() if ln.startswith("#")), "")
+            heading = next(
+                (ln.lstrip("#").strip() for ln in cell.get("source", "").splitlines() if ln.startswith("#")), ""
+            )
             if heading:
                 return f" ({heading})"
     return ""
@@ -286,13 +327,16 @@ def build(record, out_dir, values, nb_dir=None):
     try:
         params = {"record": str(record.resolve()), **values}
         try:
-            nb, exc = reproduce.execute(source, params, pathlib.Path(tmp) / "report.ipynb",
-                                        kernel_log=pathlib.Path(tmp) / "kernel.log", cwd=tmp)
+            nb, exc = reproduce.execute(
+                source, params, pathlib.Path(tmp) / "report.ipynb", kernel_log=pathlib.Path(tmp) / "kernel.log", cwd=tmp
+            )
         except RuntimeError as err:  # the kernel did not start or died (papermill, nbclient)
             raise StzlabError(f"{record}: the report notebook could not run: {' '.join(str(err).split())}") from None
         if exc is not None:
-            raise StzlabError(f"{record}: the report failed in cell {exc.cell_index}{section_of(nb, exc.cell_index)}: "
-                              f"{exc.ename}: {' '.join(str(exc.evalue).split())}")
+            raise StzlabError(
+                f"{record}: the report failed in cell {exc.cell_index}{section_of(nb, exc.cell_index)}: "
+                f"{exc.ename}: {' '.join(str(exc.evalue).split())}"
+            )
         doc = published(nb)
         if doc is None:
             raise StzlabError(f"{record}: the report notebook published no summary")

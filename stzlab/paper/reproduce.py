@@ -29,9 +29,9 @@ import sys
 import time
 from dataclasses import dataclass, field
 
+from ..data.writers import write_text
 from ..errors import DataError, ParameterError
 from ..explore.progress import progress
-from ..data.writers import write_text
 from ..model.params import PRESET_DIR, load_params
 from . import staging
 from .index import claims_html, role_summary, summary_line, write_index  # noqa: F401  (re-exported)
@@ -148,15 +148,23 @@ def check_parameters(nb, values):
     if not cells:
         raise ParameterError("notebook has no cell tagged 'parameters'")
     defined = set(inspect_notebook(nb))
-    assigned = {t.id for node in ast.parse(cells[0].source).body if isinstance(node, ast.Assign)
-                for t in node.targets if isinstance(t, ast.Name)}
+    assigned = {
+        t.id
+        for node in ast.parse(cells[0].source).body
+        if isinstance(node, ast.Assign)
+        for t in node.targets
+        if isinstance(t, ast.Name)
+    }
     if assigned - defined:
-        raise ParameterError(f"papermill cannot read parameter(s) {', '.join(sorted(assigned - defined))} "
-                             "of the parameters cell (one '=' per line, none in the comment)")
+        raise ParameterError(
+            f"papermill cannot read parameter(s) {', '.join(sorted(assigned - defined))} "
+            "of the parameters cell (one '=' per line, none in the comment)"
+        )
     unknown = sorted(set(values) - defined)
     if unknown:
-        raise ParameterError(f"unknown notebook parameter(s) {', '.join(unknown)}; this notebook has "
-                             f"{', '.join(sorted(defined))}")
+        raise ParameterError(
+            f"unknown notebook parameter(s) {', '.join(unknown)}; this notebook has {', '.join(sorted(defined))}"
+        )
 
 
 def parameter_values(nb):
@@ -186,9 +194,12 @@ def show_claims(claims, figure_title="", values=None):
     from .. import paper as scenes
 
     df = scenes.claims_frame(claims)
-    data = {"figure": figure_title, "verdict": scenes.figure_verdict(claims),
-            "claims": json.loads(df.to_json(orient="records", force_ascii=False)),
-            "values": {k: _number(v) for k, v in (values or {}).items()}}
+    data = {
+        "figure": figure_title,
+        "verdict": scenes.figure_verdict(claims),
+        "claims": json.loads(df.to_json(orient="records", force_ascii=False)),
+        "values": {k: _number(v) for k, v in (values or {}).items()},
+    }
     display({"text/html": claims_html(data), "text/plain": df.to_string(index=False), CLAIMS_MIME: data}, raw=True)
     return df
 
@@ -276,9 +287,16 @@ def execute(path, values, output, cwd=None, timeout=CELL_TIMEOUT, kernel_log=Non
     extra = {"kernel_manager_class": _kernel_manager(log, connection)} if log else {}
     try:
         done = papermill.execute_notebook(
-            nb, str(output), parameters=values, kernel_name=KERNELSPEC["name"], progress_bar=False,
-            request_save_on_cell_execute=False, execution_timeout=timeout,
-            cwd=str(cwd or pathlib.Path(path).parent), **extra)
+            nb,
+            str(output),
+            parameters=values,
+            kernel_name=KERNELSPEC["name"],
+            progress_bar=False,
+            request_save_on_cell_execute=False,
+            execution_timeout=timeout,
+            cwd=str(cwd or pathlib.Path(path).parent),
+            **extra,
+        )
     except papermill.PapermillExecutionError as exc:
         return nbformat.read(str(output), as_version=4), exc
     finally:
@@ -297,11 +315,16 @@ def export_html(nb, path, source=None):
 
     if source:
         nb = nbformat.from_dict(nb)
-        nb.cells.insert(0, nbformat.v4.new_markdown_cell(
-            f"*Code cells are hidden in this report; the notebook with its code and outputs: [{source}]({source}).*"))
+        nb.cells.insert(
+            0,
+            nbformat.v4.new_markdown_cell(
+                f"*Code cells are hidden in this report; the notebook with its code and outputs: [{source}]({source}).*"
+            ),
+        )
     hide = bool(source)
-    body, _ = HTMLExporter(embed_images=True, exclude_input=hide, exclude_input_prompt=hide,
-                           exclude_output_prompt=hide).from_notebook_node(nb)
+    body, _ = HTMLExporter(
+        embed_images=True, exclude_input=hide, exclude_input_prompt=hide, exclude_output_prompt=hide
+    ).from_notebook_node(nb)
     write_text(body, path)
     return path
 
@@ -317,8 +340,9 @@ def run_notebook(key, name, nb_dir, out, values):
     try:
         if not path.is_file():
             raise FileNotFoundError(f"{path} not found")
-        nb, exc = execute(path, values, out / "logs" / f"{name}.ipynb", cwd=out,
-                          kernel_log=out / "logs" / f"{name}.kernel.log")
+        nb, exc = execute(
+            path, values, out / "logs" / f"{name}.ipynb", cwd=out, kernel_log=out / "logs" / f"{name}.kernel.log"
+        )
         oc.parameters = parameter_values(nb)
         if exc is not None:
             oc.status, oc.cell, oc.error = "error", exc.cell_index, error_text(exc)
@@ -326,7 +350,7 @@ def run_notebook(key, name, nb_dir, out, values):
         oc.claims = [c for p in payloads for c in p["claims"]]
         oc.values = {k: v for p in payloads for k, v in p.get("values", {}).items()}
         verdicts = [p["verdict"] for p in payloads]
-        oc.verdict = ("fail" if "fail" in verdicts else "pass" if "pass" in verdicts else "not tested")
+        oc.verdict = "fail" if "fail" in verdicts else "pass" if "pass" in verdicts else "not tested"
         if oc.status == "error":
             oc.verdict = "error"
         oc.report = f"{name}.html"

@@ -75,7 +75,7 @@ def _as_made(stage):
 
 def _failed_dir(out):
     """``<out>/failed-<UTC time>``, a name not in use."""
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    stamp = datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%SZ")
     path, n = out / f"failed-{stamp}", 1
     while path.exists():
         n += 1

@@ -24,9 +24,14 @@ def _no_stick_slip(figure, src, run, tol=1e-3):
     b = run.sim.loading.boundaries
     near = lambda t: np.min(np.abs(b - t)) < tol
     real = [k for k, (a, e) in enumerate(zip(ev.t_onset, ev.t_end)) if not (near(a) or near(e))]
-    return Claim(figure, src, "outside the stick-slip regime",
-                 "0 model-native slip events (away from velocity changes)",
-                 f"{len(real)} events ({len(ev) - len(real)} boundary artefacts ignored)", verdict(not real))
+    return Claim(
+        figure,
+        src,
+        "outside the stick-slip regime",
+        "0 model-native slip events (away from velocity changes)",
+        f"{len(real)} events ({len(ev) - len(real)} boundary artefacts ignored)",
+        verdict(not real),
+    )
 
 
 def velocity_step_claims(figure, run, steps, mapping=None):
@@ -37,13 +42,27 @@ def velocity_step_claims(figure, run, steps, mapping=None):
     for _, s in steps.iterrows():
         sign = 1.0 if s.v_after > s.v_before else -1.0
         direct = sign * (s.mu_direct - s.mu_before)
-        out.append(Claim(figure, src, f"direct effect at step {s.v_before:g}→{s.v_after:g} µm/s",
-                         "friction first moves with the velocity (Δmu·sign > 0)", f"{direct:.3g}",
-                         verdict(direct > 0)))
+        out.append(
+            Claim(
+                figure,
+                src,
+                f"direct effect at step {s.v_before:g}→{s.v_after:g} µm/s",
+                "friction first moves with the velocity (Δmu·sign > 0)",
+                f"{direct:.3g}",
+                verdict(direct > 0),
+            )
+        )
         err = abs(s.mu_end - s.mu_ss_after)
-        out.append(Claim(figure, src, f"gradual approach to the new steady state ({s.v_after:g} µm/s)",
-                         "|mu(end) - mu_ss| < 1e-3", f"{err:.2g} (mu_ss = {s.mu_ss_after:.5f})",
-                         verdict(err < 1e-3)))
+        out.append(
+            Claim(
+                figure,
+                src,
+                f"gradual approach to the new steady state ({s.v_after:g} µm/s)",
+                "|mu(end) - mu_ss| < 1e-3",
+                f"{err:.2g} (mu_ss = {s.mu_ss_after:.5f})",
+                verdict(err < 1e-3),
+            )
+        )
     if mapping is not None:
         out += mapping_rows(figure, src, run, steps, mapping)
     return out
@@ -55,12 +74,23 @@ def mapping_rows(figure, src, run, steps, mapping):
     s = steps.iloc[0]
     m = step_transient(run, s)
     rho = f"rho = {run.params.rho:.3g}"
-    rows = (("A/p (eq 11) vs a = direct effect / ln(v2/v1)", mapping["A"], m["a"]),
-            ("B/p (eq 12) vs b = a - Δmu_ss / ln(v2/v1)", mapping["B"], m["b"]),
-            ("L (eq 13, strain) vs strain for the excess over mu_ss to fall to 1/e", mapping["L"], m["L"]))
-    return [Claim(figure, src, f"{what} ({s.v_before:g}→{s.v_after:g} µm/s)", f"eqs (11)-(13), {rho}: {eq:.3g}",
-                  f"measured {_g(val)} (ratio {_g(val / eq if eq else math.nan)})", UNTESTED, False)
-            for what, eq, val in rows]
+    rows = (
+        ("A/p (eq 11) vs a = direct effect / ln(v2/v1)", mapping["A"], m["a"]),
+        ("B/p (eq 12) vs b = a - Δmu_ss / ln(v2/v1)", mapping["B"], m["b"]),
+        ("L (eq 13, strain) vs strain for the excess over mu_ss to fall to 1/e", mapping["L"], m["L"]),
+    )
+    return [
+        Claim(
+            figure,
+            src,
+            f"{what} ({s.v_before:g}→{s.v_after:g} µm/s)",
+            f"eqs (11)-(13), {rho}: {eq:.3g}",
+            f"measured {_g(val)} (ratio {_g(val / eq if eq else math.nan)})",
+            UNTESTED,
+            False,
+        )
+        for what, eq, val in rows
+    ]
 
 
 def _g(x):
@@ -83,17 +113,50 @@ def slide_hold_claims(figure, run, heal):
     dil = heal.hold_dilation.to_numpy()
     return [
         _no_stick_slip(figure, src, run),
-        Claim(figure, src, "peak friction on re-sliding after a hold",
-              f"Δmu > {HEALING_RESOLUTION:g} (lab friction resolution) after every hold", per_hold("healing"),
-              verdict(bool(np.all(h > HEALING_RESOLUTION)))),
-        Claim(figure, src, "healing grows with hold time", "Δmu increasing in hold time",
-              "differences: " + ", ".join(f"{d:.3g}" for d in np.diff(h)), verdict(bool(np.all(np.diff(h) > 0)))),
-        Claim(figure, src, "healing per decade of hold time (information)", "lab glass beads: 30-50x larger "
-              "(docs/reproduction.md)", f"{_g(healing_rate(heal))} per decade", UNTESTED, False),
-        Claim(figure, src, "relaxation in the hold (information)", "friction before minus its minimum in the hold",
-              per_hold("relaxation", 2), UNTESTED, False),
-        Claim(figure, src, "volume change in the hold (information: labs see compaction)",
-              "layer thickness change < 0 (compaction)", per_hold("hold_dilation", 2) + " µm ("
-              + ("dilatant" if np.all(dil > 0) else "compacting" if np.all(dil < 0) else "mixed") + ")",
-              verdict(bool(np.all(dil < 0))), False),
+        Claim(
+            figure,
+            src,
+            "peak friction on re-sliding after a hold",
+            f"Δmu > {HEALING_RESOLUTION:g} (lab friction resolution) after every hold",
+            per_hold("healing"),
+            verdict(bool(np.all(h > HEALING_RESOLUTION))),
+        ),
+        Claim(
+            figure,
+            src,
+            "healing grows with hold time",
+            "Δmu increasing in hold time",
+            "differences: " + ", ".join(f"{d:.3g}" for d in np.diff(h)),
+            verdict(bool(np.all(np.diff(h) > 0))),
+        ),
+        Claim(
+            figure,
+            src,
+            "healing per decade of hold time (information)",
+            "lab glass beads: 30-50x larger (docs/reproduction.md)",
+            f"{_g(healing_rate(heal))} per decade",
+            UNTESTED,
+            False,
+        ),
+        Claim(
+            figure,
+            src,
+            "relaxation in the hold (information)",
+            "friction before minus its minimum in the hold",
+            per_hold("relaxation", 2),
+            UNTESTED,
+            False,
+        ),
+        Claim(
+            figure,
+            src,
+            "volume change in the hold (information: labs see compaction)",
+            "layer thickness change < 0 (compaction)",
+            per_hold("hold_dilation", 2)
+            + " µm ("
+            + ("dilatant" if np.all(dil > 0) else "compacting" if np.all(dil < 0) else "mixed")
+            + ")",
+            verdict(bool(np.all(dil < 0))),
+            False,
+        ),
     ]

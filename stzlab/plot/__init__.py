@@ -30,7 +30,9 @@ def regime_map(table, x, y, ax=None, title=None, log_x=False, log_y=False):
     if "recurrence" in table:
         for _, row in table[table.regime.isin(["periodic", "irregular"])].iterrows():
             if np.isfinite(row.recurrence):
-                ax.annotate(f"{row.recurrence:.3g} s", (row[x], row[y]), textcoords="offset points", xytext=(5, 5), fontsize=7)
+                ax.annotate(
+                    f"{row.recurrence:.3g} s", (row[x], row[y]), textcoords="offset points", xytext=(5, 5), fontsize=7
+                )
     ax.set_xlabel(AXIS_LABELS.get(x, x))
     ax.set_ylabel(AXIS_LABELS.get(y, y))
     if log_x:
@@ -109,16 +111,22 @@ def compactivity_time(runs, ax=None, title="Fig. 6: compactivity vs time"):
 
 def thickness_time(runs, ax=None, title="Fig. 6: layer thickness vs time"):
     """Layer thickness h = h0 + h1 chi [µm] (eq 18) minus its initial value vs time (Fig 6)."""
-    return _time_series(runs, "layer_thickness", ax, "thickness change h − h(0) [µm]", title,
-                        transform=lambda y: y - y[0])
+    return _time_series(
+        runs, "layer_thickness", ax, "thickness change h − h(0) [µm]", title, transform=lambda y: y - y[0]
+    )
 
 
 def plastic_rate_time(run, ax=None, title="Fig. 7: plastic shear rate vs time"):
     """Plastic shear rate [1/s] on a log axis with the imposed rate and a tenth of it (Fig 7)."""
     ax = _axes(ax)
     g = run.imposed_rate
-    ax.semilogy(run.table.time, run.table.gdot_pl, color=pressure_color(run.normal_stress), lw=1.2,
-                label=f"model, p = {run.normal_stress:g} MPa")
+    ax.semilogy(
+        run.table.time,
+        run.table.gdot_pl,
+        color=pressure_color(run.normal_stress),
+        lw=1.2,
+        label=f"model, p = {run.normal_stress:g} MPa",
+    )
     ax.axhline(g, label=f"imposed rate {g:g} 1/s", **IMPOSED_STYLE)
     ax.axhline(g / 10, color="0.5", ls=":", lw=1, label="imposed rate / 10")
     ax.set_xlabel("time t [s]")
@@ -136,13 +144,29 @@ def friction_strain(strain, mu, ax=None, title="", label="STZ model", note=None,
     ax.plot(strain, mu, lw=1.3, label=label)
     for text, x in (marks or {}).items():
         ax.axvline(x, color="0.5", ls=":", lw=1)
-        ax.annotate(text, (x, 0.02), xycoords=("data", "axes fraction"), rotation=90, fontsize=8, color="0.3",
-                    xytext=(3, 0), textcoords="offset points")
+        ax.annotate(
+            text,
+            (x, 0.02),
+            xycoords=("data", "axes fraction"),
+            rotation=90,
+            fontsize=8,
+            color="0.3",
+            xytext=(3, 0),
+            textcoords="offset points",
+        )
     for (text, y), color in zip((levels or {}).items(), ("tab:green", "tab:purple", "tab:brown")):
         ax.axhline(y, color=color, ls="--", lw=0.9, label=text)
     if note:
-        ax.text(0.55, 0.6, note, transform=ax.transAxes, ha="center", va="center", fontsize=8,
-                bbox={"boxstyle": "round", "fc": "w", "ec": "0.6", "alpha": 0.9})
+        ax.text(
+            0.55,
+            0.6,
+            note,
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            fontsize=8,
+            bbox={"boxstyle": "round", "fc": "w", "ec": "0.6", "alpha": 0.9},
+        )
     ax.set_xlabel("accumulated shear strain γ̇t [–]")
     ax.set_ylabel("s/p [–]")
     plain_title(ax, title)
@@ -157,19 +181,31 @@ def stated_band(ax, lo, hi, label, vertical=False):
     return ax
 
 
-def shear_stress_time(run, ax=None, experiment=None, shift=0.0, exp_label="experiment",
-                      title="Fig. 5: shear stress, model vs experiment"):
+def shear_stress_time(
+    run, ax=None, experiment=None, shift=0.0, exp_label="experiment", title="Fig. 5: shear stress, model vs experiment"
+):
     """Model shear stress [MPa] vs time; an experiment table (time [s], shear_stress [MPa])
     is overlaid as crosses, shifted by ``shift`` [s] (Fig 5)."""
     ax = _axes(ax)
-    ax.plot(run.table.time, run.table.shear_stress, color=pressure_color(run.normal_stress), lw=1.3,
-            label=f"STZ model ({run.preset}), p = {run.normal_stress:g} MPa")
+    ax.plot(
+        run.table.time,
+        run.table.shear_stress,
+        color=pressure_color(run.normal_stress),
+        lw=1.3,
+        label=f"STZ model ({run.preset}), p = {run.normal_stress:g} MPa",
+    )
     if experiment is not None:
         t = experiment.time.to_numpy() + shift
         sel = (t >= run.table.time.iloc[0]) & (t <= run.table.time.iloc[-1])
         step = max(1, int(sel.sum() // 2000))
-        ax.plot(t[sel][::step], experiment.shear_stress.to_numpy()[sel][::step], "x", ms=3, color="k",
-                label=f"{exp_label} (shifted {shift:+.1f} s)")
+        ax.plot(
+            t[sel][::step],
+            experiment.shear_stress.to_numpy()[sel][::step],
+            "x",
+            ms=3,
+            color="k",
+            label=f"{exp_label} (shifted {shift:+.1f} s)",
+        )
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("shear stress s [MPa]")
     plain_title(ax, title)
@@ -177,8 +213,9 @@ def shear_stress_time(run, ax=None, experiment=None, shift=0.0, exp_label="exper
     return ax
 
 
-def event_values(values, ax=None, ylabel=None, title=None, band=None, band_label="", label="model", marker="s",
-                 color="tab:red"):
+def event_values(
+    values, ax=None, ylabel=None, title=None, band=None, band_label="", label="model", marker="s", color="tab:red"
+):
     """One value per event (e.g. recurrence [s], thickness drop [µm]) vs event number, with
     an optional stated band (lo, hi); call again on the same Axes to add a series."""
     ax = _axes(ax)
@@ -197,8 +234,9 @@ def event_values(values, ax=None, ylabel=None, title=None, band=None, band_label
     return ax
 
 
-def recurrence_pressure(points, ax=None, experiments=None, band=None, shift=0.2,
-                        title="Fig. 8: recurrence interval vs normal stress"):
+def recurrence_pressure(
+    points, ax=None, experiments=None, band=None, shift=0.2, title="Fig. 8: recurrence interval vs normal stress"
+):
     """Recurrence [s] vs normal stress [MPa] (Fig 8): model intervals (open red squares,
     shifted right by ``shift`` MPa as in the paper) and their mean (filled); experiments
     {label: DataFrame(normal_stress, recurrence)} as circles; ``band`` (lo, hi) the stated
@@ -208,8 +246,14 @@ def recurrence_pressure(points, ax=None, experiments=None, band=None, shift=0.2,
         stated_band(ax, band[0], band[1], "paper's stated experimental range (not data)")
     for i, row in points.reset_index(drop=True).iterrows():
         x = row.normal_stress + shift
-        ax.plot(np.full(len(row.intervals), x), row.intervals, "s", mfc="none", color="tab:red",
-                label="model, each interval" if i == 0 else None)
+        ax.plot(
+            np.full(len(row.intervals), x),
+            row.intervals,
+            "s",
+            mfc="none",
+            color="tab:red",
+            label="model, each interval" if i == 0 else None,
+        )
         ax.plot([x], [row["mean"]], "s", color="tab:red", ms=8, label="model, mean" if i == 0 else None)
     for (label, exp), color in zip((experiments or {}).items(), ("tab:blue", "tab:green", "k", "tab:purple")):
         ax.plot(exp.normal_stress, exp.recurrence, "o", mfc="none", color=color, label=label)
@@ -260,8 +304,7 @@ def velocity_step_fit(window, ax=None, title=None):
     st = stz.table
     pre_model = st.mu[st.time < t_step].mean()
     shift = pre_data - pre_model
-    ax.plot(st.time - t_step, st.mu + shift, color="tab:red", lw=1.3,
-            label=f"STZ ({stz.preset}), shifted {shift:+.3f}")
+    ax.plot(st.time - t_step, st.mu + shift, color="tab:red", lw=1.3, label=f"STZ ({stz.preset}), shifted {shift:+.3f}")
     ax.set_xlabel("time since the velocity step [s]")
     ax.set_ylabel("friction μ [–]")
     plain_title(ax, title or f"p655 velocity step: {window['label']}")

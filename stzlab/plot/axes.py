@@ -16,8 +16,9 @@ def subplots(nrows=1, ncols=1, width=6.4, height=3.6, **kw):
     """A figure with nrows x ncols panels of ``width`` x ``height`` inches each; returns (fig, axes)."""
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False,
-                             constrained_layout=True, **kw)
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False, constrained_layout=True, **kw
+    )
     return fig, axes
 
 

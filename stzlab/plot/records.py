@@ -16,14 +16,20 @@ from .axes import _axes, plain_title, subplots
 #: colour and marker of each event class (``event_class``: fast drops vs slow relaxations)
 CLASS_STYLE = {"fast": ("tab:red", "fast"), "slow": ("tab:blue", "slow")}
 #: record value at an event's peak and trough, per plotted column: (peak, trough) from the catalogue
-EVENT_LEVELS = {"shear_stress": (lambda c: c["shear_stress_peak"], lambda c: c["shear_stress_trough"]),
-                "mu": (lambda c: c["mu_peak"], lambda c: c["mu_peak"] - c["mu_drop"])}
+EVENT_LEVELS = {
+    "shear_stress": (lambda c: c["shear_stress_peak"], lambda c: c["shear_stress_trough"]),
+    "mu": (lambda c: c["mu_peak"], lambda c: c["mu_peak"] - c["mu_drop"]),
+}
 COLUMN_LABELS = {"shear_stress": "shear stress [MPa]", "mu": "friction μ [–]"}
 #: points drawn of a long record: beyond this a min/max envelope per bin keeps every extremum
 MAX_POINTS = 20_000
 #: per-event statistics of an STZ fit figure: catalogue column, axis label
-EVENT_PANELS = (("shear_stress_peak", "peak shear stress [MPa]"), ("shear_stress_trough", "trough shear stress [MPa]"),
-                ("stress_drop", "stress drop [MPa]"), ("recurrence", "recurrence [s]"))
+EVENT_PANELS = (
+    ("shear_stress_peak", "peak shear stress [MPa]"),
+    ("shear_stress_trough", "trough shear stress [MPa]"),
+    ("stress_drop", "stress drop [MPa]"),
+    ("recurrence", "recurrence [s]"),
+)
 
 
 def envelope(t, y, max_points=MAX_POINTS):
@@ -61,10 +67,27 @@ def record_with_events(table, catalogue, ax=None, column="shear_stress", title=N
     peak_of, trough_of = EVENT_LEVELS[column]
     for cls, rows in _classes(catalogue).items():
         color, name = CLASS_STYLE[cls]
-        ax.plot(rows["t_onset"], peak_of(rows), "v", color=color, ms=5, ls="none", gid=f"peaks-{cls}",
-                label=f"{name} event peak ({len(rows)})")
-        ax.plot(rows["t_end"], trough_of(rows), "^", mfc="none", color=color, ms=5, ls="none",
-                gid=f"troughs-{cls}", label=f"{name} event trough")
+        ax.plot(
+            rows["t_onset"],
+            peak_of(rows),
+            "v",
+            color=color,
+            ms=5,
+            ls="none",
+            gid=f"peaks-{cls}",
+            label=f"{name} event peak ({len(rows)})",
+        )
+        ax.plot(
+            rows["t_end"],
+            trough_of(rows),
+            "^",
+            mfc="none",
+            color=color,
+            ms=5,
+            ls="none",
+            gid=f"troughs-{cls}",
+            label=f"{name} event trough",
+        )
     ax.set_xlabel("time t [s]")
     ax.set_ylabel(COLUMN_LABELS[column])
     plain_title(ax, title or f"{len(catalogue)} slip event(s)")
@@ -104,8 +127,13 @@ def event_histogram(catalogue, column, ax=None, xlabel=None, bins=HIST_BINS):
     groups = {c: v for c, v in groups.items() if v.size}
     if groups:
         edges = histogram_edges(np.concatenate(list(groups.values())), bins)
-        ax.hist(list(groups.values()), bins=edges, stacked=True, color=[CLASS_STYLE[c][0] for c in groups],
-                label=[f"{CLASS_STYLE[c][1]} ({v.size})" for c, v in groups.items()])
+        ax.hist(
+            list(groups.values()),
+            bins=edges,
+            stacked=True,
+            color=[CLASS_STYLE[c][0] for c in groups],
+            label=[f"{CLASS_STYLE[c][1]} ({v.size})" for c, v in groups.items()],
+        )
         ax.legend(fontsize=8, loc="best")
     else:
         ax.text(0.5, 0.5, "no values", transform=ax.transAxes, ha="center", va="center", color="0.4")
@@ -188,8 +216,9 @@ def rsf_fit_figure(curves, titles=None, ncols=3):
     n = len(curves)
     cols = max(1, min(n, ncols))
     rows = -(-n // cols)
-    fig, axes = subplots(2 * rows, cols, width=5.0, height=1.9, sharex=False,
-                         gridspec_kw={"height_ratios": [3, 1] * rows})
+    fig, axes = subplots(
+        2 * rows, cols, width=5.0, height=1.9, sharex=False, gridspec_kw={"height_ratios": [3, 1] * rows}
+    )
     for i, curve in enumerate(curves):
         r, c = divmod(i, cols)
         top, bottom = axes[2 * r, c], axes[2 * r + 1, c]
@@ -211,6 +240,7 @@ class StepPanel:
     step's load-point displacement ``x_step`` [µm], the zoom (lo, hi) [µm], the pre-step window
     ``pre_lp`` (lo, hi) [µm] and its ``trend`` [1/µm] (the detrended data are mu − trend
     (lp_disp − x_step)), the value ``lines`` written in the panel and its ``title``."""
+
     curve: object
     x_step: float
     zoom: tuple
@@ -236,11 +266,26 @@ def rsf_step(panel, ax=None, ax_residual=None):
     xm = c["lp_nominal"].to_numpy(float) if "lp_nominal" in c else x  # the fit along the nominal load point
     ax.plot(xm[keep], model[keep], color="tab:red", lw=1.3, label="RSF fit", gid="fit")
     ax.axvline(panel.x_step, color="0.3", lw=0.8, ls=":", gid="step")
-    ax.axvspan(max(panel.pre_lp[0], lo), panel.pre_lp[1], color="tab:green", alpha=0.08, label="pre-step window",
-               gid="pre-window")
+    ax.axvspan(
+        max(panel.pre_lp[0], lo),
+        panel.pre_lp[1],
+        color="tab:green",
+        alpha=0.08,
+        label="pre-step window",
+        gid="pre-window",
+    )
     ax.set_xlim(lo, hi)
-    ax.text(1.02, 1.0, "\n".join(panel.lines), transform=ax.transAxes, ha="left", va="top", fontsize=7.5,
-            family="monospace", gid="values")
+    ax.text(
+        1.02,
+        1.0,
+        "\n".join(panel.lines),
+        transform=ax.transAxes,
+        ha="left",
+        va="top",
+        fontsize=7.5,
+        family="monospace",
+        gid="values",
+    )
     ax.set_ylabel("friction μ [–]")
     ax.set_title(panel.title, fontsize=9)
     ax.legend(fontsize=7, loc="best")
@@ -259,8 +304,9 @@ def rsf_steps_figure(panels, ncols=2):
     n = len(panels)
     cols = max(1, min(n, ncols))
     rows = -(-n // cols)
-    fig, axes = subplots(2 * rows, cols, width=9.0, height=2.6, sharex=False,
-                         gridspec_kw={"height_ratios": [3, 1] * rows})
+    fig, axes = subplots(
+        2 * rows, cols, width=9.0, height=2.6, sharex=False, gridspec_kw={"height_ratios": [3, 1] * rows}
+    )
     for i, panel in enumerate(panels):
         r, c = divmod(i, cols)
         top, bottom = axes[2 * r, c], axes[2 * r + 1, c]
@@ -307,8 +353,9 @@ def event_statistic(record_events, model_events, column, ax=None, ylabel=None, b
     return ax
 
 
-def stz_fit_figure(record, model, record_events, model_events, bands=None, shift=0.0, title=None,
-                   model_label="STZ fit"):
+def stz_fit_figure(
+    record, model, record_events, model_events, bands=None, shift=0.0, title=None, model_label="STZ fit"
+):
     """An STZ fit against its record: the record and the model aligned (Axes 'overlay') over
     the per-event peak, trough, drop and recurrence of both with the record's bands (Axes
     named by catalogue column, EVENT_PANELS): the picture of ``stzlab fit stz --plot``.
@@ -321,8 +368,9 @@ def stz_fit_figure(record, model, record_events, model_events, bands=None, shift
     model_overlay(record, model, ax=axes["overlay"], shift=shift, model_label=model_label)
     plain_title(axes["overlay"], title or "record and fitted model, aligned on the first late event")
     for column, label in EVENT_PANELS:
-        event_statistic(record_events, model_events, column, ax=axes[column], ylabel=label,
-                        band=(bands or {}).get(column))
+        event_statistic(
+            record_events, model_events, column, ax=axes[column], ylabel=label, band=(bands or {}).get(column)
+        )
     for name, ax in axes.items():
         ax.set_label(name)
     return fig

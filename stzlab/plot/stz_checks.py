@@ -35,8 +35,14 @@ def out_of_sample(runs, fitted, ax=None):
         if r["mu_min"] is not None:
             ax.plot([i, i], [r["mu_min"], r["mu_max"]], color=colour, lw=6, solid_capstyle="butt")
         rec = "" if r.get("recurrence") is None else f"\n{r['recurrence']:.3g} s"
-        ax.annotate(f"{r['regime']}{rec}", (i, r["mu_max"] if r["mu_max"] is not None else 0.0),
-                    textcoords="offset points", xytext=(0, 4), ha="center", fontsize=7)
+        ax.annotate(
+            f"{r['regime']}{rec}",
+            (i, r["mu_max"] if r["mu_max"] is not None else 0.0),
+            textcoords="offset points",
+            xytext=(0, 4),
+            ha="center",
+            fontsize=7,
+        )
     ax.set_xticks(range(len(rows)), [r["label"] for r in rows], rotation=20, fontsize=8)
     ax.set_ylabel("friction range [-]")
     ax.axhspan(0.0, 1.0, color="0.95", zorder=-1)

@@ -15,8 +15,15 @@ def to_psu_frame(record, extra=True):
     if shape.junk_normal:
         rng = np.random.default_rng(shape.seed + 1)
         sn = 10 ** rng.uniform(-6, math.log10(3e-3), sn.size)
-    frame = pd.DataFrame({"LPDisp": tab["lp_disp"], "ShearStress": tab["shear_stress"],
-                          "NormStress": sn, "LayerThick": tab["layer_thickness"], "Time": tab["time"]})
+    frame = pd.DataFrame(
+        {
+            "LPDisp": tab["lp_disp"],
+            "ShearStress": tab["shear_stress"],
+            "NormStress": sn,
+            "LayerThick": tab["layer_thickness"],
+            "Time": tab["time"],
+        }
+    )
     if extra:
         t = tab["time"].to_numpy()
         rng = np.random.default_rng(shape.seed + 2)

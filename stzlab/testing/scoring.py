@@ -20,8 +20,12 @@ def score(catalogue, truth, rate_hz):
     t_on = truth["t_onset"].to_numpy(float)
     t_drop = truth["stress_drop"].to_numpy(float)
     window = np.maximum(0.5 * truth["duration"].to_numpy(float), max(3.0 / rate_hz, 6e-3))
-    pairs = sorted((abs(on[i] - t_on[j]), i, j) for i in range(on.size) for j in range(t_on.size)
-                   if abs(on[i] - t_on[j]) <= window[j])
+    pairs = sorted(
+        (abs(on[i] - t_on[j]), i, j)
+        for i in range(on.size)
+        for j in range(t_on.size)
+        if abs(on[i] - t_on[j]) <= window[j]
+    )
     used_i, used_j, matched = set(), set(), []
     for _, i, j in pairs:
         if i not in used_i and j not in used_j:
@@ -30,9 +34,13 @@ def score(catalogue, truth, rate_hz):
     drop_err = [abs(drop[i] / t_drop[j] - 1) for i, j in matched]
     rec = np.diff(np.sort(on)).mean() if on.size > 1 else math.nan
     t_rec = np.diff(np.sort(t_on)).mean() if t_on.size > 1 else math.nan
-    return {"precision": len(matched) / on.size if on.size else 1.0,
-            "recall": len(matched) / t_on.size if t_on.size else 1.0,
-            "onset_error_max": max(onset_err) if onset_err else math.nan,
-            "drop_error_max": max(drop_err) if drop_err else math.nan,
-            "recurrence_error": abs(rec / t_rec - 1) if t_rec == t_rec and rec == rec else math.nan,
-            "n_detected": int(on.size), "n_truth": int(t_on.size), "n_matched": len(matched)}
+    return {
+        "precision": len(matched) / on.size if on.size else 1.0,
+        "recall": len(matched) / t_on.size if t_on.size else 1.0,
+        "onset_error_max": max(onset_err) if onset_err else math.nan,
+        "drop_error_max": max(drop_err) if drop_err else math.nan,
+        "recurrence_error": abs(rec / t_rec - 1) if t_rec == t_rec and rec == rec else math.nan,
+        "n_detected": int(on.size),
+        "n_truth": int(t_on.size),
+        "n_matched": len(matched),
+    }

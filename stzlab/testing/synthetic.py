@@ -84,8 +84,9 @@ def _cycles(shape, rng):
         if shape.small_every and k % shape.small_every == 0:
             small = (e0 + T * rng.uniform(0.5, 0.7), shape.small_fraction * rise, 0.5 * d)
         r_end = rise * (1 - shape.rollover) / norm / T
-        cycles.append({"e0": e0, "t": e0 + T, "d": d, "m0": shape.trough / sn1, "R": rise,
-                       "T": T, "r_end": r_end, "small": small})
+        cycles.append(
+            {"e0": e0, "t": e0 + T, "d": d, "m0": shape.trough / sn1, "R": rise, "T": T, "r_end": r_end, "small": small}
+        )
         e0 += T + d
     return cycles, (tuple(step[:3]) if step else None)
 
@@ -119,8 +120,11 @@ def _friction(t, cycles, shape):
             continue
         tt = t[sel]
         if c is None:  # after the last event: keep loading as the last stick began
-            last = cycles[-1] if cycles else {"e0": 0.0, "t": shape.recurrence, "d": 0.0,
-                                              "m0": mu[0], "R": shape.drop / shape.normal_stress}
+            last = (
+                cycles[-1]
+                if cycles
+                else {"e0": 0.0, "t": shape.recurrence, "d": 0.0, "m0": mu[0], "R": shape.drop / shape.normal_stress}
+            )
             e0 = last["t"] + last["d"] if cycles else 0.0
             T = last["t"] - last["e0"] if cycles else shape.recurrence
             s = (tt - e0) / T
@@ -147,10 +151,15 @@ def _signals(t, cycles, step, shape):
     amp, period = shape.wave
     tau = sn * mu + shape.drift * t + amp * np.sin(2 * np.pi * t / period)
     # thickness: dilates with friction on the stick, compacts in slips and under normal load
-    h = 2000.0 + 30.0 * (mu - shape.trough / sn1) / max(shape.drop / sn1, 1e-12) \
-        - 20.0 * (sn - sn1) / sn1 - 0.05 * t
-    v = np.where(t < (shape.velocity_step[0] if shape.velocity_step else np.inf),
-                 1.0, shape.velocity_step[1] if shape.velocity_step else 1.0) * shape.velocity
+    h = 2000.0 + 30.0 * (mu - shape.trough / sn1) / max(shape.drop / sn1, 1e-12) - 20.0 * (sn - sn1) / sn1 - 0.05 * t
+    v = (
+        np.where(
+            t < (shape.velocity_step[0] if shape.velocity_step else np.inf),
+            1.0,
+            shape.velocity_step[1] if shape.velocity_step else 1.0,
+        )
+        * shape.velocity
+    )
     lp = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))))
     return tau, sn, h, lp
 
@@ -184,18 +193,22 @@ def _record_times(shape, rng):
 
 
 def _validate(shape):
-    checks = [("duration", shape.duration > 0), ("rate_hz", shape.rate_hz > 0),
-              ("normal_stress", shape.normal_stress > 0), ("drop", shape.drop > 0),
-              ("recurrence", shape.recurrence > max(shape.drop_duration)),
-              ("cv", 0 <= shape.cv < 1), ("noise", shape.noise >= 0),
-              ("rollover", 0 <= shape.rollover < 1),
-              ("drop_duration", 0 < shape.drop_duration[0] <= shape.drop_duration[1])]
+    checks = [
+        ("duration", shape.duration > 0),
+        ("rate_hz", shape.rate_hz > 0),
+        ("normal_stress", shape.normal_stress > 0),
+        ("drop", shape.drop > 0),
+        ("recurrence", shape.recurrence > max(shape.drop_duration)),
+        ("cv", 0 <= shape.cv < 1),
+        ("noise", shape.noise >= 0),
+        ("rollover", 0 <= shape.rollover < 1),
+        ("drop_duration", 0 < shape.drop_duration[0] <= shape.drop_duration[1]),
+    ]
     bad = [name for name, ok in checks if not ok]
     if bad:
         raise ParameterError(f"synthetic shape {shape.name!r}: invalid {', '.join(bad)}")
     if shape.source_hz and (shape.source_hz / shape.rate_hz) % 1:
-        raise ParameterError(f"synthetic shape {shape.name!r}: source_hz must be an integer "
-                             f"multiple of rate_hz")
+        raise ParameterError(f"synthetic shape {shape.name!r}: source_hz must be an integer multiple of rate_hz")
 
 
 def generate(shape, seed=None):
@@ -228,13 +241,17 @@ def generate(shape, seed=None):
     truth = _truth(times, tau, h, cycles, shape)
     level = shape.noise * float(np.mean(tau))
     noisy_tau = tau + rng.normal(0.0, level, tau.size) if level else tau.copy()
-    table = pd.DataFrame({
-        "time": times, "lp_disp": lp, "shear_stress": noisy_tau,
-        "normal_stress": sn + rng.normal(0.0, shape.noise * shape.normal_stress, sn.size),
-        "layer_thickness": h + rng.normal(0.0, 0.05, h.size)})
+    table = pd.DataFrame(
+        {
+            "time": times,
+            "lp_disp": lp,
+            "shear_stress": noisy_tau,
+            "normal_stress": sn + rng.normal(0.0, shape.noise * shape.normal_stress, sn.size),
+            "layer_thickness": h + rng.normal(0.0, 0.05, h.size),
+        }
+    )
     table.attrs["source"] = f"synthetic:{shape.name}"
-    steps = [] if not step else [{"time": step[0], "duration": step[2],
-                                  "from": shape.normal_stress, "to": step[1]}]
+    steps = [] if not step else [{"time": step[0], "duration": step[2], "from": shape.normal_stress, "to": step[1]}]
     return Record(table=table, truth=truth, steps=steps, shape=shape)
 
 
@@ -261,13 +278,29 @@ def _truth(t, tau, h, cycles, shape):
         p, q = a[np.argmax(tau[a])], b[np.argmin(tau[b])]
         if tau[p] - tau[q] < VISIBLE * nominal:  # smeared into its neighbour: not in the record
             continue
-        rows.append({"t_onset": t[p], "t_end": t[q], "duration": t[q] - t[p],
-                     "stress_drop": tau[p] - tau[q], "thickness_drop": h[p] - h[q], "kind": kind,
-                     "shear_stress_peak": tau[p]})
-    truth = pd.DataFrame(rows, columns=["t_onset", "t_end", "duration", "stress_drop",
-                                        "thickness_drop", "kind", "shear_stress_peak"])
-    truth.attrs["units"] = {"t_onset": "s", "t_end": "s", "duration": "s", "stress_drop": "MPa",
-                            "thickness_drop": "µm", "kind": "", "shear_stress_peak": "MPa"}
+        rows.append(
+            {
+                "t_onset": t[p],
+                "t_end": t[q],
+                "duration": t[q] - t[p],
+                "stress_drop": tau[p] - tau[q],
+                "thickness_drop": h[p] - h[q],
+                "kind": kind,
+                "shear_stress_peak": tau[p],
+            }
+        )
+    truth = pd.DataFrame(
+        rows, columns=["t_onset", "t_end", "duration", "stress_drop", "thickness_drop", "kind", "shear_stress_peak"]
+    )
+    truth.attrs["units"] = {
+        "t_onset": "s",
+        "t_end": "s",
+        "duration": "s",
+        "stress_drop": "MPa",
+        "thickness_drop": "µm",
+        "kind": "",
+        "shear_stress_peak": "MPa",
+    }
     return truth
 
 

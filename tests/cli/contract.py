@@ -27,23 +27,50 @@ from stzlab.cli._common import path_specs
 
 # one valid invocation per sub-command: positional values by dest, then options
 BASES = {
-    ("simulate",): ({}, {"--loading": "{loading}", "--params": "table1-r0x10", "--dt": "0.5",
-                         "--out": "{tmp}/sim.csv"}),
+    ("simulate",): (
+        {},
+        {"--loading": "{loading}", "--params": "table1-r0x10", "--dt": "0.5", "--out": "{tmp}/sim.csv"},
+    ),
     ("params",): ({}, {"--params": "{preset}"}),
-    ("sweep",): ({}, {"--axis": "normal_stress=8", "--duration": "2", "--jobs": "1", "--params": "{preset}",
-                      "--out": "{tmp}/sweep.csv", "--map": "{tmp}/sweep.png"}),
-    ("calibrate",): ({"targets": "{targets}"}, {"--params": "{preset}", "--vary": "mu2", "--n-global": "1",
-                                                "--n-local": "1", "--starts": "1", "--jobs": "1",
-                                                "--log": "{tmp}/calib.jsonl", "--out": "{tmp}/best.json"}),
+    ("sweep",): (
+        {},
+        {
+            "--axis": "normal_stress=8",
+            "--duration": "2",
+            "--jobs": "1",
+            "--params": "{preset}",
+            "--out": "{tmp}/sweep.csv",
+            "--map": "{tmp}/sweep.png",
+        },
+    ),
+    ("calibrate",): (
+        {"targets": "{targets}"},
+        {
+            "--params": "{preset}",
+            "--vary": "mu2",
+            "--n-global": "1",
+            "--n-local": "1",
+            "--starts": "1",
+            "--jobs": "1",
+            "--log": "{tmp}/calib.jsonl",
+            "--out": "{tmp}/best.json",
+        },
+    ),
     ("info",): ({"file": "{rec}"}, {}),
     ("read",): ({"file": "{rec}"}, {"--out": "{tmp}/tidy.csv"}),
-    ("reduce",): ({"file": "{rec}"}, {"--recipe": "{recipe}", "--out": "{tmp}/red.csv",
-                                      "--steps-json": "{tmp}/steps.json"}),
+    ("reduce",): (
+        {"file": "{rec}"},
+        {"--recipe": "{recipe}", "--out": "{tmp}/red.csv", "--steps-json": "{tmp}/steps.json"},
+    ),
     ("events",): ({"files": ["{rec}"]}, {"--out": "{tmp}/cat.csv"}),
-    ("fit", "rsf"): ({"file": "{rec}"}, {"--stiffness": "1e-3", "--rows": "0:120", "--max-nfev": "20",
-                                        "--report": "{tmp}/report.txt"}),
-    ("fit", "stz"): ({"file": "{rec}"}, {"--vary": "mu2", "--params": "{preset}", "--max-nfev": "5",
-                                        "--out": "{tmp}/stz.json"}),
+    ("fit", "rsf"): (
+        {"file": "{rec}"},
+        {"--stiffness": "1e-3", "--rows": "0:120", "--max-nfev": "20", "--report": "{tmp}/report.txt"},
+    ),
+    ("fit", "stz"): (
+        {"file": "{rec}"},
+        {"--vary": "mu2", "--params": "{preset}", "--max-nfev": "5", "--out": "{tmp}/stz.json"},
+    ),
     ("reproduce",): ({}, {"--only": "fig4", "--notebooks": "{tmp}/nb", "--out": "{tmp}/reports"}),
     # every check passes, then the (empty) notebook directory ends the run before any kernel starts
     ("report",): ({"file": "{rec}"}, {"--params": "{preset}", "--notebooks": "{tmp}/nb", "--out": "{tmp}/rep"}),
@@ -85,15 +112,17 @@ def make_files(tmp_path_factory):
     v = np.where(t < 6, 1.0, 10.0)  # µm/s, a velocity step at t = 6 s
     lp = np.concatenate([[0], np.cumsum(v[1:] * 0.1)])
     mu = 0.6 + 0.005 * np.log(v) - 0.004 * np.exp(-np.maximum(t - 6, 0) / 0.5) * (t >= 6)
-    pd.DataFrame({"time": t, "shear_stress": mu * 5, "normal_stress": 5.0, "lp_disp": lp, "mu": mu}
-                 ).to_csv(d / "rec.csv", index=False)
+    pd.DataFrame({"time": t, "shear_stress": mu * 5, "normal_stress": 5.0, "lp_disp": lp, "mu": mu}).to_csv(
+        d / "rec.csv", index=False
+    )
     (d / "loading.csv").write_text("duration,velocity,normal_stress\n1,5,8\n")
-    (d / "recipe.toml").write_text('[[steps]]\nstep = "friction"\nshear = "shear_stress"\n'
-                                   'normal = "normal_stress"\n')
-    (d / "targets.toml").write_text('[runs]\nnormal_stress = [8.0]\nduration = 2.0\ntransient = 0.5\n'
-                                    '[[target]]\nquantity = "n_events"\nmin = 0\n')
-    shutil.copy(os.path.join(os.path.dirname(__file__), "..", "..", "stzlab", "presets", "table1-r0x10.json"),
-                d / "preset.json")
+    (d / "recipe.toml").write_text('[[steps]]\nstep = "friction"\nshear = "shear_stress"\nnormal = "normal_stress"\n')
+    (d / "targets.toml").write_text(
+        '[runs]\nnormal_stress = [8.0]\nduration = 2.0\ntransient = 0.5\n[[target]]\nquantity = "n_events"\nmin = 0\n'
+    )
+    shutil.copy(
+        os.path.join(os.path.dirname(__file__), "..", "..", "stzlab", "presets", "table1-r0x10.json"), d / "preset.json"
+    )
     (d / "nb").mkdir()
     for suffix in SUFFIXES:  # an empty and a random file named as each input expects
         (d / f"empty{suffix}").write_bytes(b"")
@@ -104,10 +133,20 @@ def make_files(tmp_path_factory):
     immutable = False
     if os.access(ro, os.W_OK):  # root writes anywhere the mode allows nobody: make it immutable
         immutable = subprocess.run(["chattr", "+i", str(ro)], capture_output=True).returncode == 0
-    yield {"dir": d, "readonly": ro if not os.access(ro, os.W_OK) else None,
-           **{k: str(d / f) for k, f in [("rec", "rec.csv"), ("loading", "loading.csv"),
-                                         ("recipe", "recipe.toml"), ("targets", "targets.toml"),
-                                         ("preset", "preset.json")]}}
+    yield {
+        "dir": d,
+        "readonly": ro if not os.access(ro, os.W_OK) else None,
+        **{
+            k: str(d / f)
+            for k, f in [
+                ("rec", "rec.csv"),
+                ("loading", "loading.csv"),
+                ("recipe", "recipe.toml"),
+                ("targets", "targets.toml"),
+                ("preset", "preset.json"),
+            ]
+        },
+    }
     if immutable:
         subprocess.run(["chattr", "-i", str(ro)], check=True)
     ro.chmod(0o755)
@@ -117,8 +156,12 @@ def argv_for(words, tmp, files, pos_over=None, opt_over=None):
     """The base invocation of ``words`` with some values replaced (None drops an option)."""
     pos, opts = BASES[words]
     pos, opts = {**pos, **(pos_over or {})}, {**opts, **(opt_over or {})}
-    fill = {"tmp": tmp, "dir": files["dir"], "readonly": files["readonly"],
-            **{k: v for k, v in files.items() if isinstance(v, str)}}
+    fill = {
+        "tmp": tmp,
+        "dir": files["dir"],
+        "readonly": files["readonly"],
+        **{k: v for k, v in files.items() if isinstance(v, str)},
+    }
     parser = LEAVES[words]
     argv = list(words)
     for action in parser._actions:
@@ -176,14 +219,21 @@ def path_cases(words):
             given = pos.get(action.dest) if not action.option_strings else opts.get(spec.label)
             given = given[0] if isinstance(given, list) else given
             suffix = {"{recipe}": ".toml", "{targets}": ".toml", "{preset}": ".json"}.get(given, ".csv")
-            bad = {"missing": f"{{dir}}/missing{suffix}", "a directory": "{dir}",
-                   "empty": f"{{dir}}/empty{suffix}", "random bytes": f"{{dir}}/random{suffix}"}
+            bad = {
+                "missing": f"{{dir}}/missing{suffix}",
+                "a directory": "{dir}",
+                "empty": f"{{dir}}/empty{suffix}",
+                "random bytes": f"{{dir}}/random{suffix}",
+            }
         elif spec.kind == "dir":
             bad = {"a file": "{rec}", "in a read-only directory": "{readonly}/reports"}
         else:
             suffix = (spec.suffixes or (".txt",))[0]
-            bad = {"a directory": "{dir}", "in a missing directory": f"{{dir}}/no_such_dir/out{suffix}",
-                   "in a read-only directory": f"{{readonly}}/out{suffix}"}
+            bad = {
+                "a directory": "{dir}",
+                "in a missing directory": f"{{dir}}/no_such_dir/out{suffix}",
+                "in a read-only directory": f"{{readonly}}/out{suffix}",
+            }
             if spec.suffixes:
                 bad["with a suffix the writer cannot produce"] = "{tmp}/out.xyz"
             for a, s in inputs:
@@ -203,7 +253,7 @@ def _preexisting_outputs(words, tmp):
     for action, spec in path_specs(LEAVES[words]):
         value = opts.get(action.option_strings[0]) if action.option_strings else None
         if spec.role == "out" and spec.kind == "file" and value and value.startswith("{tmp}/"):
-            path = os.path.join(tmp, value[len("{tmp}/"):])
+            path = os.path.join(tmp, value[len("{tmp}/") :])
             with open(path, "wb") as fh:
                 fh.write(b"precious " + path.encode())
             os.chmod(path, 0o640)
@@ -226,9 +276,13 @@ def check_bad_path(words, case, pos, opts, files, workdir, capsys):
     assert not leftovers
 
 
-NUMERIC_CASES = [(words, a.option_strings[0], value) for words, parser in LEAVES.items()
-                 for a in numeric_options(parser) if (words, a.option_strings[0]) not in NUMERIC_ELSEWHERE
-                 for value in ("0", "-1", "nan", "inf", "1e308", "text")]
+NUMERIC_CASES = [
+    (words, a.option_strings[0], value)
+    for words, parser in LEAVES.items()
+    for a in numeric_options(parser)
+    if (words, a.option_strings[0]) not in NUMERIC_ELSEWHERE
+    for value in ("0", "-1", "nan", "inf", "1e308", "text")
+]
 
 
 def check_numeric_option(words, flag, value, files, workdir, capsys):
@@ -240,10 +294,11 @@ def check_numeric_option(words, flag, value, files, workdir, capsys):
         assert code == 2, f"{flag} {value} accepted"
 
 
-
 #: the columns of the table fixtures (see ``files``)
-TABLES = {"{rec}": ["time", "shear_stress", "normal_stress", "lp_disp", "mu"],
-          "{loading}": ["duration", "velocity", "normal_stress"]}
+TABLES = {
+    "{rec}": ["time", "shear_stress", "normal_stress", "lp_disp", "mu"],
+    "{loading}": ["duration", "velocity", "normal_stress"],
+}
 CELL_VALUES = ("0", "-1", "nan", "inf", "1e308", "text")
 
 
@@ -256,8 +311,13 @@ def _table_inputs(words):
             yield action, given
 
 
-CELL_CASES = [(words, action.dest, table, column, value) for words in BASES
-              for action, table in _table_inputs(words) for column in TABLES[table] for value in CELL_VALUES]
+CELL_CASES = [
+    (words, action.dest, table, column, value)
+    for words in BASES
+    for action, table in _table_inputs(words)
+    for column in TABLES[table]
+    for value in CELL_VALUES
+]
 
 
 def check_table_cell(words, dest, table, column, value, files, workdir, capsys):
@@ -286,6 +346,8 @@ def cases_of(*commands):
     paths = [c for c in PATH_CASES if c[0] in commands]
     numbers = [c for c in NUMERIC_CASES if c[0] in commands]
     cells = [c for c in CELL_CASES if c[0] in commands]
-    return ((paths, [f"{' '.join(w)}: {c}" for w, c, _, _ in paths]),
-            (numbers, [f"{' '.join(w)} {f} {v}" for w, f, v in numbers]),
-            (cells, [f"{' '.join(w)} {t.strip('{}')}.{c}={v}" for w, _, t, c, v in cells]))
+    return (
+        (paths, [f"{' '.join(w)}: {c}" for w, c, _, _ in paths]),
+        (numbers, [f"{' '.join(w)} {f} {v}" for w, f, v in numbers]),
+        (cells, [f"{' '.join(w)} {t.strip('{}')}.{c}={v}" for w, _, t, c, v in cells]),
+    )

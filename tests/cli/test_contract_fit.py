@@ -6,7 +6,7 @@ import pytest
 
 from . import contract
 
-COMMANDS = [('fit', 'rsf'), ('fit', 'stz')]
+COMMANDS = [("fit", "rsf"), ("fit", "stz")]
 (PATHS, PATH_IDS), (NUMBERS, NUMBER_IDS), (CELLS, CELL_IDS) = contract.cases_of(*COMMANDS)
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from . import contract
 
-COMMANDS = [('info',)]
+COMMANDS = [("info",)]
 (PATHS, PATH_IDS), (NUMBERS, NUMBER_IDS), (CELLS, CELL_IDS) = contract.cases_of(*COMMANDS)
 
 

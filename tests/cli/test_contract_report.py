@@ -6,7 +6,7 @@ import pytest
 
 from . import contract
 
-COMMANDS = [('report',)]
+COMMANDS = [("report",)]
 (PATHS, PATH_IDS), (NUMBERS, NUMBER_IDS), (CELLS, CELL_IDS) = contract.cases_of(*COMMANDS)
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from . import contract
 
-COMMANDS = [('sweep',)]
+COMMANDS = [("sweep",)]
 (PATHS, PATH_IDS), (NUMBERS, NUMBER_IDS), (CELLS, CELL_IDS) = contract.cases_of(*COMMANDS)
 
 

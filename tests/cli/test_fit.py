@@ -22,8 +22,25 @@ def table(tmp_path_factory):
 
 def test_json_output_schema_and_values(table, capsys, tmp_path):
     report = tmp_path / "fit.txt"
-    assert main(["fit", "rsf", str(table), "--law", "slip", "--stiffness", "2e-3", "--rows", "0:301", "--json",
-                 "--report", str(report)]) == 0
+    assert (
+        main(
+            [
+                "fit",
+                "rsf",
+                str(table),
+                "--law",
+                "slip",
+                "--stiffness",
+                "2e-3",
+                "--rows",
+                "0:301",
+                "--json",
+                "--report",
+                str(report),
+            ]
+        )
+        == 0
+    )
     doc = json.loads(capsys.readouterr().out)
     assert {"law", "params", "chisqr", "redchi", "success"} <= set(doc)
     assert {"a_minus_b", "a_minus_b_stderr", "sign_determined", "detrend", "window", "steady_state"} <= set(doc)
@@ -40,7 +57,12 @@ def test_json_output_schema_and_values(table, capsys, tmp_path):
 def test_time_window_and_fitted_stiffness_text_report(table, capsys):
     assert main(["fit", "rsf", str(table), "--law", "aging", "--stiffness", "fit", "--time", "101:130"]) == 0
     out = capsys.readouterr().out
-    assert "law = aging" in out and "velocities 2, 20 µm/s" in out and "k:" in out and "(fixed)" not in out.split("k:")[1].split("\n")[0]
+    assert (
+        "law = aging" in out
+        and "velocities 2, 20 µm/s" in out
+        and "k:" in out
+        and "(fixed)" not in out.split("k:")[1].split("\n")[0]
+    )
 
 
 def run_cli(*args):
@@ -48,14 +70,23 @@ def run_cli(*args):
     return proc.returncode, proc.stdout, proc.stderr
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--law", "dieterich", "--stiffness", "fit", "--rows", "0:300"], r"unknown law 'dieterich'; use one of aging, slip, prz"),
-    (["--stiffness", "fit", "--rows", "0:40"], r"rows 0:40: no velocity change in the window"),
-    (["--stiffness", "1e-3", "--rows", "0:301", "--max-nfev", "2"], r"fit did not converge after \d+ evaluations"),
-    (["--stiffness", "soft", "--rows", "0:301"], r"--stiffness 'soft': expected a stiffness in 1/µm"),
-    (["--stiffness", "fit", "--rows", "a:b"], r"--rows 'a:b': START and END must be integers"),
-    (["--stiffness", "fit", "--rows", "0:301", "--velocities", "2,x"], r"--velocities '2,x': expected comma-separated"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ["--law", "dieterich", "--stiffness", "fit", "--rows", "0:300"],
+            r"unknown law 'dieterich'; use one of aging, slip, prz",
+        ),
+        (["--stiffness", "fit", "--rows", "0:40"], r"rows 0:40: no velocity change in the window"),
+        (["--stiffness", "1e-3", "--rows", "0:301", "--max-nfev", "2"], r"fit did not converge after \d+ evaluations"),
+        (["--stiffness", "soft", "--rows", "0:301"], r"--stiffness 'soft': expected a stiffness in 1/µm"),
+        (["--stiffness", "fit", "--rows", "a:b"], r"--rows 'a:b': START and END must be integers"),
+        (
+            ["--stiffness", "fit", "--rows", "0:301", "--velocities", "2,x"],
+            r"--velocities '2,x': expected comma-separated",
+        ),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(table, capsys, args, message):
     assert main(["fit", "rsf", str(table), *args]) == 2
     err = capsys.readouterr().err
@@ -118,8 +149,9 @@ def record(tmp_path_factory):
 def test_1_fit_stz_out_equal_to_the_record_is_refused(record, capsys):
     """Issue 11: fit stz out equal to the record is refused."""
     before = digest(record)
-    code, _, err = run(capsys, "fit", "stz", record, "--vary", "mu2", "--params", "table1-r0x10", "--max-nfev", "1",
-                       "--out", record)
+    code, _, err = run(
+        capsys, "fit", "stz", record, "--vary", "mu2", "--params", "table1-r0x10", "--max-nfev", "1", "--out", record
+    )
     assert code == 2 and one_line(err) and "is the same file as the input FILE" in err
     assert digest(record) == before
 
@@ -141,14 +173,15 @@ def test_9_fit_stz_with_parameters_that_never_stick_slip_is_an_error(record, cap
 def test_9_unconverged_fits_exit_2_in_both_models(record, tmp_path, capsys):
     """Issue 11: unconverged fits exit 2 in both models."""
     out = tmp_path / "best.json"
-    code, _, err = run(capsys, "fit", "stz", record, "--vary", "mu2", "--params", "table1-r0x10", "--max-nfev", "1",
-                       "--out", out)
+    code, _, err = run(
+        capsys, "fit", "stz", record, "--vary", "mu2", "--params", "table1-r0x10", "--max-nfev", "1", "--out", out
+    )
     assert code == 2 and one_line(err) and "did not converge after" in err and "--max-nfev" in err
     assert not out.exists()
     step = tmp_path / "step.csv"
     t = [0.1 * i for i in range(200)]
     v = [1.0 if ti < 10 else 10.0 for ti in t]
-    lp = [sum(v[1:i + 1]) * 0.1 for i in range(200)]
+    lp = [sum(v[1 : i + 1]) * 0.1 for i in range(200)]
     mu = [0.6 + (0.003 if ti >= 10 else 0.0) for ti in t]
     pd.DataFrame({"time": t, "lp_disp": lp, "mu": mu}).to_csv(step, index=False)
     code, _, err = run(capsys, "fit", "rsf", step, "--stiffness", "1e-3", "--rows", "0:200", "--max-nfev", "1")

@@ -66,11 +66,14 @@ def test_a_record_without_a_step_is_refused(tmp_path, capsys):
     assert err.count("\n") == 1 and "no velocity step found" in err
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--trend", "--detrend", "none"], "--trend is --detrend fit"),
-    (["--velocities", "3,10"], "--velocities applies to one window"),
-    (["--emcee", "5"], "--emcee 5: give at least 10"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--trend", "--detrend", "none"], "--trend is --detrend fit"),
+        (["--velocities", "3,10"], "--velocities applies to one window"),
+        (["--emcee", "5"], "--emcee 5: give at least 10"),
+    ],
+)
 def test_contradictory_options_are_one_line(record, capsys, args, message):
     assert main(["fit", "rsf", str(record), *args]) == 2
     err = capsys.readouterr().err
@@ -80,8 +83,10 @@ def test_contradictory_options_are_one_line(record, capsys, args, message):
 @pytest.fixture(scope="module")
 def p655(tmp_path_factory):
     out = tmp_path_factory.mktemp("p655") / "p655.csv"
-    assert main(["reduce", str(P655 / "p655intact100l"), "--recipe", str(P655 / "p655_recipe.toml"),
-                 "--out", str(out)]) == 0
+    assert (
+        main(["reduce", str(P655 / "p655intact100l"), "--recipe", str(P655 / "p655_recipe.toml"), "--out", str(out)])
+        == 0
+    )
     return out
 
 
@@ -89,8 +94,10 @@ def p655(tmp_path_factory):
 def test_p655_xlooks_printed_fit_on_its_window(p655, capsys):
     # xlook's qi_tool.r fit (docs/xlook.md): rows 24303-25084 of its table are 3829-3863.22 s,
     # slip law, k = 1.6e-3 /µm, no trend; printed a = 0.006005, b = 0.004230
-    assert main(["fit", "rsf", str(p655), "--time", "3829:3863.22", "--law", "slip", "--stiffness", "1.6e-3",
-                 "--json"]) == 0
+    assert (
+        main(["fit", "rsf", str(p655), "--time", "3829:3863.22", "--law", "slip", "--stiffness", "1.6e-3", "--json"])
+        == 0
+    )
     doc = json.loads(capsys.readouterr().out)
     assert doc["a_minus_b"] == pytest.approx(0.006005 - 0.004230, rel=0.10)
     assert doc["sign_determined"] and doc["a_minus_b_interval"][0] > 0
@@ -112,14 +119,19 @@ def _hand_check(path, before, after, ratio):
     """Δμss / ln(v2/v1) from the medians of the raw friction in two time spans, numpy alone."""
     values = np.loadtxt(path, skiprows=1)
     t, mu = values[:, 0], values[:, 2]
-    return (np.median(mu[(t > after[0]) & (t < after[1])]) - np.median(mu[(t > before[0]) & (t < before[1])])) / np.log(ratio)
+    return (np.median(mu[(t > after[0]) & (t < after[1])]) - np.median(mu[(t > before[0]) & (t < before[1])])) / np.log(
+        ratio
+    )
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("path, before, after, ratio", [
-    (BRAVA, (11746.5, 11747.6), (11748.2, 11749.6), 3.0),
-    (TR2, (21120, 21320), (21500, 21800), 10.0),
-])
+@pytest.mark.parametrize(
+    "path, before, after, ratio",
+    [
+        (BRAVA, (11746.5, 11747.6), (11748.2, 11749.6), 3.0),
+        (TR2, (21120, 21320), (21500, 21800), 10.0),
+    ],
+)
 def test_giacomel_records_every_step_against_the_raw_medians(path, before, after, ratio, capsys):
     assert main(["fit", "rsf", os.fspath(path), "--json"]) == 0
     (step,) = json.loads(capsys.readouterr().out)["steps"]

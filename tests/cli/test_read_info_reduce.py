@@ -62,18 +62,23 @@ def test_reduce_writes_steps_and_replayable_record(tmp_path, capsys):
     assert [s["step"] for s in record["steps"]][:2] == ["gain", "gain"]
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["info", "{tmp}/missing.bin"], "no such file"),
-    (["info", "{tmp}/empty"], "empty file (0 bytes)"),
-    (["info", "{tmp}/cut"], "truncated look file"),
-    (["read", "{tmp}/cut", "--out", "{tmp}/x.csv"], "truncated look file"),
-    (["read", "{tmp}/copy", "--out", "{tmp}/copy"], "is the same file as the input FILE"),
-    (["read", "{tmp}/copy", "--out", "{tmp}/x.xlsx"], "cannot write a file with '.xlsx'"),
-    (["info", "{tmp}/g.csv", "--columns", "time=t,shear_stress=nope"], "column map names 'nope'"),
-    (["reduce", "{tmp}/copy", "--recipe", "{tmp}/bad.toml", "--out", "{tmp}/r.csv"], "unknown step 'blur'"),
-    (["reduce", "{tmp}/copy", "--recipe", "{tmp}/norow.toml", "--out", "{tmp}/r.csv"],
-     "step 1: zero: row 999999 is outside the table's rows 0..86813"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["info", "{tmp}/missing.bin"], "no such file"),
+        (["info", "{tmp}/empty"], "empty file (0 bytes)"),
+        (["info", "{tmp}/cut"], "truncated look file"),
+        (["read", "{tmp}/cut", "--out", "{tmp}/x.csv"], "truncated look file"),
+        (["read", "{tmp}/copy", "--out", "{tmp}/copy"], "is the same file as the input FILE"),
+        (["read", "{tmp}/copy", "--out", "{tmp}/x.xlsx"], "cannot write a file with '.xlsx'"),
+        (["info", "{tmp}/g.csv", "--columns", "time=t,shear_stress=nope"], "column map names 'nope'"),
+        (["reduce", "{tmp}/copy", "--recipe", "{tmp}/bad.toml", "--out", "{tmp}/r.csv"], "unknown step 'blur'"),
+        (
+            ["reduce", "{tmp}/copy", "--recipe", "{tmp}/norow.toml", "--out", "{tmp}/r.csv"],
+            "step 1: zero: row 999999 is outside the table's rows 0..86813",
+        ),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, message):
     (tmp_path / "empty").write_bytes(b"")
     shutil.copy(P655, tmp_path / "copy")
@@ -89,8 +94,6 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, message):
 
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
 
 
 def run(capsys, *argv):
@@ -111,8 +114,11 @@ def test_8_inf_is_refused_like_nan_naming_row_and_column(tmp_path, capsys, cell)
     """Issue 11: inf is refused like nan naming row and column."""
     table = tmp_path / "t.csv"
     table.write_text(f"time,lp_disp,mu\n0,0,0.6\n1,1,{cell}\n2,2,0.6\n")
-    for argv in (["info", table], ["read", table, "--out", tmp_path / "o.csv"],
-                 ["fit", "rsf", table, "--stiffness", "1e-3", "--rows", "0:3"]):
+    for argv in (
+        ["info", table],
+        ["read", table, "--out", tmp_path / "o.csv"],
+        ["fit", "rsf", table, "--stiffness", "1e-3", "--rows", "0:3"],
+    ):
         code, _, err = run(capsys, *argv)
         assert code == 2 and one_line(err), err
         assert "line 3 (data row 1), column 3 ('mu')" in err and "t.csv" in err
@@ -122,14 +128,18 @@ def test_8_inf_is_refused_like_nan_naming_row_and_column(tmp_path, capsys, cell)
 # --- confusing messages ---------------------------------------------------------------------------
 def test_a_directory_input_is_named_a_directory(tmp_path, capsys):
     """Issue 11: a directory input is named a directory."""
-    for argv in (["info", tmp_path], ["simulate", "--loading", tmp_path], ["reduce", P655, "--recipe", tmp_path,
-                                                                         "--out", tmp_path / "o.csv"]):
+    for argv in (
+        ["info", tmp_path],
+        ["simulate", "--loading", tmp_path],
+        ["reduce", P655, "--recipe", tmp_path, "--out", tmp_path / "o.csv"],
+    ):
         code, _, err = run(capsys, *argv)
         assert code == 2 and "is a directory, expected a file" in err and "no such file" not in err
 
 
-@pytest.mark.parametrize("argv", [["info", "{rec}"], ["read", "{rec}", "--out", "{tmp}/o.csv"],
-                                  ["read", P655, "--out", "{tmp}/o.parquet"]])
+@pytest.mark.parametrize(
+    "argv", [["info", "{rec}"], ["read", "{rec}", "--out", "{tmp}/o.csv"], ["read", P655, "--out", "{tmp}/o.parquet"]]
+)
 def test_info_and_read_sniff_their_file_once(argv, tmp_path, monkeypatch, capsys):
     """The format is resolved once and the ``Format`` passed on (issue 31: ``info`` and
     ``read`` sniffed a file, then read it and sniffed it again)."""

@@ -67,7 +67,9 @@ def test_4_reduce_with_an_immutable_steps_json_keeps_the_existing_out(tmp_path, 
 def test_bad_recipe_number_names_recipe_step_and_parameter(tmp_path, capsys):
     """Issue 11: bad recipe number names recipe step and parameter."""
     recipe = tmp_path / "r.toml"
-    recipe.write_text('[[steps]]\nstep = "friction"\nshear = "vert_load"\nnormal = "hor_load"\n'
-                      '[[steps]]\nstep = "gain"\ncolumn = "vert_load"\ngain = [1, 2]\n')
+    recipe.write_text(
+        '[[steps]]\nstep = "friction"\nshear = "vert_load"\nnormal = "hor_load"\n'
+        '[[steps]]\nstep = "gain"\ncolumn = "vert_load"\ngain = [1, 2]\n'
+    )
     code, _, err = run(capsys, "reduce", P655, "--recipe", recipe, "--out", tmp_path / "o.csv")
     assert code == 2 and one_line(err) and f"{recipe}: step 2" in err and "gain = [1, 2] must be a finite number" in err

@@ -55,7 +55,9 @@ def tagged(tag):
 def snapshot(directory):
     """{relative path: sha256} of every file under ``directory``."""
     d = pathlib.Path(directory)
-    return {str(p.relative_to(d)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(d.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(d)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(d.rglob("*")) if p.is_file()
+    }
 
 
 def interrupt(args, sig, cwd, when, group=False):
@@ -64,8 +66,14 @@ def interrupt(args, sig, cwd, when, group=False):
     terminal). Returns (status, stderr, processes of the run still alive 3 s later)."""
     tag = uuid.uuid4().hex
     env = {**os.environ, "PYTHONPATH": ROOT, TAG: tag}
-    proc = subprocess.Popen([sys.executable, "-m", "stzlab", *map(str, args)], cwd=cwd, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "stzlab", *map(str, args)],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
     try:
         _wait(when, tag, proc)
         os.killpg(proc.pid, sig) if group else proc.send_signal(sig)
@@ -116,13 +124,27 @@ def work(tmp_path):
 
 #: one loading segment whose compiled integration takes a few seconds (a signal waits for it)
 SIMULATE = ["simulate", "--params", "table1-r0x10", "--duration", "4000", "--out", "out.csv"]
-SWEEP = ["sweep", "--axis", "normal_stress=4,6,8,10", "--duration", "30000", "--params", "table1-r0x10",
-         "--jobs", "2", "--out", "out.csv"]
+SWEEP = [
+    "sweep",
+    "--axis",
+    "normal_stress=4,6,8,10",
+    "--duration",
+    "30000",
+    "--params",
+    "table1-r0x10",
+    "--jobs",
+    "2",
+    "--out",
+    "out.csv",
+]
 
 
 # ---------------------------------------------------------------- fast: the default run
-@pytest.mark.parametrize("sig, when", [(signal.SIGINT, 0.4), (signal.SIGINT, 3.0), (signal.SIGTERM, 2.0)],
-                         ids=["int-import", "int-run", "term-run"])
+@pytest.mark.parametrize(
+    "sig, when",
+    [(signal.SIGINT, 0.4), (signal.SIGINT, 3.0), (signal.SIGTERM, 2.0)],
+    ids=["int-import", "int-run", "term-run"],
+)
 def test_simulate(work, sig, when):
     before = snapshot(work)
     check(interrupt(SIMULATE, sig, work, when), sig, before, snapshot(work))
@@ -149,8 +171,13 @@ def test_a_ctrl_c_pending_while_compiled_code_runs_does_not_crash(tmp_path):
         except KeyboardInterrupt:
             print("interrupted", flush=True)
     """)
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env={**os.environ, "PYTHONPATH": ROOT})
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": ROOT},
+    )
     try:
         assert proc.stdout.readline().strip() == "ready"
         time.sleep(0.1)  # inside the one long compiled call (~1 s)
@@ -217,15 +244,38 @@ def test_workers_die_even_when_the_parent_is_killed(work):
 TARGETS = '[runs]\nnormal_stress = [4.0, 8.0]\nduration = 20000.0\n[[target]]\nquantity = "n_events"\nmin = 1\n'
 
 
-
-@pytest.mark.parametrize("jobs, sig", [(2, signal.SIGTERM), pytest.param(1, signal.SIGINT, marks=pytest.mark.slow),
-                                       pytest.param(1, signal.SIGTERM, marks=pytest.mark.slow),
-                                       pytest.param(2, signal.SIGINT, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "jobs, sig",
+    [
+        (2, signal.SIGTERM),
+        pytest.param(1, signal.SIGINT, marks=pytest.mark.slow),
+        pytest.param(1, signal.SIGTERM, marks=pytest.mark.slow),
+        pytest.param(2, signal.SIGINT, marks=pytest.mark.slow),
+    ],
+)
 def test_calibrate(work, jobs, sig):
     (work / "targets.toml").write_text(TARGETS)
-    args = ["calibrate", "targets.toml", "--params", "table1-r0x10", "--vary", "mu2", "--n-global", "64",
-            "--n-local", "0", "--starts", "1", "--jobs", jobs, "--no-screen", "--log", "calib.jsonl",
-            "--out", "out.json"]
+    args = [
+        "calibrate",
+        "targets.toml",
+        "--params",
+        "table1-r0x10",
+        "--vary",
+        "mu2",
+        "--n-global",
+        "64",
+        "--n-local",
+        "0",
+        "--starts",
+        "1",
+        "--jobs",
+        jobs,
+        "--no-screen",
+        "--log",
+        "calib.jsonl",
+        "--out",
+        "out.json",
+    ]
     (work / "out.json").write_text('{"precious": 1}\n')
     when = processes(3) if jobs > 1 else 4.0
     before = snapshot(work)
@@ -239,8 +289,13 @@ def reports(tmp_path):
     out = tmp_path / "reports"
     (out / "figures").mkdir(parents=True)
     (out / "logs").mkdir()
-    for name in ("fig2_velocity_step.html", "index.html", "index.json", "figures/fig2_a.png",
-                 "logs/fig2_velocity_step.ipynb"):
+    for name in (
+        "fig2_velocity_step.html",
+        "index.html",
+        "index.json",
+        "figures/fig2_a.png",
+        "logs/fig2_velocity_step.ipynb",
+    ):
         (out / name).write_text(f"earlier good {name}\n")
     return out
 
@@ -262,14 +317,18 @@ def _run(capsys, *argv):
     return code, capsys.readouterr().err
 
 
-@pytest.mark.parametrize("extra, message", [
-    (["--set", "nosuch=1"], "unknown notebook parameter(s) nosuch"),
-    (["--set", "preset=nosuchpreset"], "--set preset=nosuchpreset: no preset or file 'nosuchpreset'"),
-    (["--notebooks", "{empty}"], "no notebook fig2_velocity_step.py"),
-    (["--only", ","], "--only names no report"),
-    (["--only", ""], "--only names no report"),
-    (["--only", "nosuchfig"], "unknown report 'nosuchfig'"),
-], ids=["set-unknown", "set-preset", "empty-notebooks", "only-comma", "only-empty", "only-unknown"])
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--set", "nosuch=1"], "unknown notebook parameter(s) nosuch"),
+        (["--set", "preset=nosuchpreset"], "--set preset=nosuchpreset: no preset or file 'nosuchpreset'"),
+        (["--notebooks", "{empty}"], "no notebook fig2_velocity_step.py"),
+        (["--only", ","], "--only names no report"),
+        (["--only", ""], "--only names no report"),
+        (["--only", "nosuchfig"], "unknown report 'nosuchfig'"),
+    ],
+    ids=["set-unknown", "set-preset", "empty-notebooks", "only-comma", "only-empty", "only-unknown"],
+)
 def test_reproduce_bad_input_is_one_line_before_any_work(capsys, tmp_path, extra, message):
     (tmp_path / "empty").mkdir()
     out = tmp_path / "reports"
@@ -280,8 +339,9 @@ def test_reproduce_bad_input_is_one_line_before_any_work(capsys, tmp_path, extra
 
 
 def _notebook(path, source):
-    path.write_text('# %% tags=["parameters"]\nquick = False\nfigures_dir = None\n\n'
-                    f"# %%\n{source}\n", encoding="utf-8")
+    path.write_text(
+        f'# %% tags=["parameters"]\nquick = False\nfigures_dir = None\n\n# %%\n{source}\n', encoding="utf-8"
+    )
 
 
 def test_a_failed_reproduce_replaces_no_earlier_report(reports, tmp_path, monkeypatch):

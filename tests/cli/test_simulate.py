@@ -21,8 +21,26 @@ def run_cli(*args):
 
 def test_simulate_writes_the_canonical_table(tmp_path):
     out = tmp_path / "sim.csv"
-    assert main(["simulate", "--duration", "3", "--dt", "0.5", "--normal-stress", "4", "--velocity", "10",
-                 "--param", "r=2", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--duration",
+                "3",
+                "--dt",
+                "0.5",
+                "--normal-stress",
+                "4",
+                "--velocity",
+                "10",
+                "--param",
+                "r=2",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     df = pd.read_csv(out)
     assert list(df.columns)[:8] == COLUMNS[:8]
     assert np.allclose(df.time, np.arange(7) * 0.5)
@@ -44,17 +62,20 @@ def test_simulate_loading_file_and_parquet(tmp_path):
     assert set(df.normal_stress) == {8.0, 6.0}
 
 
-@pytest.mark.parametrize("args, match", [
-    (["--param", "chi_init=-1"], "chi_init"),
-    (["--param", "nonsense=1"], "unknown parameter"),
-    (["--param", "r0"], "NAME=VALUE"),
-    (["--normal-stress", "-3"], "--normal-stress -3 MPa: must be > 0 MPa"),
-    (["--loading", "/no/such/file.csv"], "--loading /no/such/file.csv: no such file"),
-    (["--params", "no-such-preset"], "no preset"),
-    (["--dt", "-1"], "dt"),
-    (["--method", "Euler"], "unknown method"),
-    (["--param", "chi_init=0.01", "--duration", "2000", "--dt", "10"], "does not yield"),
-])
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        (["--param", "chi_init=-1"], "chi_init"),
+        (["--param", "nonsense=1"], "unknown parameter"),
+        (["--param", "r0"], "NAME=VALUE"),
+        (["--normal-stress", "-3"], "--normal-stress -3 MPa: must be > 0 MPa"),
+        (["--loading", "/no/such/file.csv"], "--loading /no/such/file.csv: no such file"),
+        (["--params", "no-such-preset"], "no preset"),
+        (["--dt", "-1"], "dt"),
+        (["--method", "Euler"], "unknown method"),
+        (["--param", "chi_init=0.01", "--duration", "2000", "--dt", "10"], "does not yield"),
+    ],
+)
 def test_simulate_bad_input_is_one_line_exit_2(tmp_path, args, match):
     out = tmp_path / "out.csv"
     code, stdout, stderr = run_cli("simulate", *args, "--out", str(out))
@@ -63,13 +84,16 @@ def test_simulate_bad_input_is_one_line_exit_2(tmp_path, args, match):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("content, match", [
-    ("duration,speed\n1,5\n", "missing column"),
-    ("duration,velocity\n1,abc\n", "line 2 (segment 1), velocity: 'abc' is not a number"),
-    ("duration,velocity\n-1,5\n", "duration"),
-    ("duration,velocity\n", "no segments"),
-    ("duration,velocity,extra\n1,2,3\n", "unknown column"),
-])
+@pytest.mark.parametrize(
+    "content, match",
+    [
+        ("duration,speed\n1,5\n", "missing column"),
+        ("duration,velocity\n1,abc\n", "line 2 (segment 1), velocity: 'abc' is not a number"),
+        ("duration,velocity\n-1,5\n", "duration"),
+        ("duration,velocity\n", "no segments"),
+        ("duration,velocity,extra\n1,2,3\n", "unknown column"),
+    ],
+)
 def test_malformed_loading_file(tmp_path, content, match):
     f = tmp_path / "load.csv"
     f.write_text(content)
@@ -90,16 +114,23 @@ def test_params_json_round_trips(tmp_path):
     assert code == 0 and "Table 1" in table and "r0" in table
 
 
-@pytest.mark.parametrize("args, says", [
-    (["--normal-stress", "1e300"], "--normal-stress 1e+300 MPa is outside the plausible 0.01-2000 MPa"),
-    (["--velocity", "1e9"], "--velocity 1e+09 µm/s is outside the plausible"),
-])
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["--normal-stress", "1e300"], "--normal-stress 1e+300 MPa is outside the plausible 0.01-2000 MPa"),
+        (["--velocity", "1e9"], "--velocity 1e+09 µm/s is outside the plausible"),
+    ],
+)
 def test_simulate_refuses_absurd_loadings_before_running(tmp_path, args, says):
     """--normal-stress 1e300 wrote shear stresses of 1e299 MPa with exit 0; --velocity 1e9
     ended in a bare 'step size became too small'."""
     out = tmp_path / "o.csv"
-    r = subprocess.run([sys.executable, "-m", "stzlab", "simulate", *args, "--duration", "5", "--out", str(out)],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "stzlab", "simulate", *args, "--duration", "5", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2 and says in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not out.exists()
 
@@ -140,20 +171,28 @@ def test_6_a_ragged_loading_row_is_an_error(tmp_path, capsys):
 
 
 # --- tracebacks ----------------------------------------------------------------------------
-@pytest.mark.parametrize("argv, says", [
-    (["simulate", "--duration", "1e308"], "--duration 1e+308 s: too large"),
-    (["simulate", "--duration", "1e12"], "fit in the available memory"),
-    (["simulate", "--velocity", "-5"], "--velocity -5 µm/s: must be >= 0 µm/s"),
-])
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (["simulate", "--duration", "1e308"], "--duration 1e+308 s: too large"),
+        (["simulate", "--duration", "1e12"], "fit in the available memory"),
+        (["simulate", "--velocity", "-5"], "--velocity -5 µm/s: must be >= 0 µm/s"),
+    ],
+)
 def test_huge_or_unphysical_runs_are_refused_before_work(tmp_path, capsys, argv, says):
     """Issue 11: huge or unphysical runs are refused before work."""
     code, _, err = run(capsys, *argv, "--out", tmp_path / "o.csv")
     assert code == 2 and one_line(err) and says in err, err
 
 
-@pytest.mark.parametrize("row, says", [("1e308,5", "duration 1e+308 s: too large"),
-                                       ("10,-5", "velocity -5 µm/s: must be >= 0 µm/s"),
-                                       ("10,nan", "line 2 (segment 1), velocity nan: must be a finite number of µm/s")])
+@pytest.mark.parametrize(
+    "row, says",
+    [
+        ("1e308,5", "duration 1e+308 s: too large"),
+        ("10,-5", "velocity -5 µm/s: must be >= 0 µm/s"),
+        ("10,nan", "line 2 (segment 1), velocity nan: must be a finite number of µm/s"),
+    ],
+)
 def test_loading_file_values_in_lab_units(tmp_path, capsys, row, says):
     """Issue 11: loading file values in lab units."""
     loading = tmp_path / "L.csv"
@@ -165,6 +204,7 @@ def test_loading_file_values_in_lab_units(tmp_path, capsys, row, says):
 def test_piping_into_head_exits_quietly(tmp_path):
     """Issue 11: piping into head exits quietly."""
     cmd = f"set -o pipefail; {sys.executable} -m stzlab simulate --duration 100 --dt 0.001 | head -n 2"
-    res = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, cwd=ROOT,
-                         env={**os.environ, "PYTHONPATH": ROOT})
+    res = subprocess.run(
+        ["bash", "-c", cmd], capture_output=True, text=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": ROOT}
+    )
     assert res.returncode == 0 and res.stdout.startswith("time,") and res.stderr == ""

@@ -19,11 +19,14 @@ def never_integrates(monkeypatch):
     monkeypatch.setattr(cmd, "simulate", lambda *a, **k: pytest.fail("the integration started"))
 
 
-@pytest.mark.parametrize("argv", [
-    ["--duration", "1e7", "--dt", "1e3"],  # the reported case: 5e7 µm at the default 5 µm/s
-    ["--duration", "3e4", "--velocity", "5", "--dt", "10"],  # 1.5 x the limit
-    ["--duration", "2", "--velocity", "1e6"],  # a fast load point: 2e6 µm in 2 s
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--duration", "1e7", "--dt", "1e3"],  # the reported case: 5e7 µm at the default 5 µm/s
+        ["--duration", "3e4", "--velocity", "5", "--dt", "10"],  # 1.5 x the limit
+        ["--duration", "2", "--velocity", "1e6"],  # a fast load point: 2e6 µm in 2 s
+    ],
+)
 def test_a_run_beyond_the_lab_travel_is_refused_at_once(argv, capsys, never_integrates):
     assert main(["simulate", *argv]) == 2
     err = capsys.readouterr().err

@@ -32,8 +32,9 @@ print(heavy, cmds, file=sys.stderr)
 
 @pytest.mark.parametrize("arg", ["--version", "--help"])
 def test_version_and_help_import_no_heavy_module(arg):
-    run = subprocess.run([sys.executable, "-c", PROBE.format(arg=arg, heavy=HEAVY)],
-                         capture_output=True, text=True, check=True)
+    run = subprocess.run(
+        [sys.executable, "-c", PROBE.format(arg=arg, heavy=HEAVY)], capture_output=True, text=True, check=True
+    )
     assert run.stderr.strip().splitlines()[-1] == "[] []", run.stderr
 
 

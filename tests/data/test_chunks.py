@@ -46,8 +46,10 @@ def test_xlook_and_generic_chunks(tmp_path):
     xlook_ascii.write(tmp_path / "x.txt", data, units={"Time": "sec", "mu": "."})
     same(list(io.iter_chunks(tmp_path / "x.txt", rows=64)), io.read(tmp_path / "x.txt"))
     (tmp_path / "g.csv").write_text("t\tf\n" + "\n".join(f"{i}\t{i * 2}" for i in range(1, 300)))
-    same(list(io.iter_chunks(tmp_path / "g.csv", rows=50, columns="time=t,mu=f")),
-         io.read(tmp_path / "g.csv", columns="time=t,mu=f"))
+    same(
+        list(io.iter_chunks(tmp_path / "g.csv", rows=50, columns="time=t,mu=f")),
+        io.read(tmp_path / "g.csv", columns="time=t,mu=f"),
+    )
 
 
 def test_errors_point_at_the_file_row_across_chunks(tmp_path):
@@ -83,16 +85,29 @@ def test_bad_chunk_size():
 
 # --- column subsets: iter_chunks(names=...) ------------------------------------------------
 
-WANTED = ("time", "shear_stress", "mu", "normal_stress", "layer_thickness", "slip", "ec_disp",
-          "lp_disp")  # the streaming event detector's request; the files lack some of them
+WANTED = (
+    "time",
+    "shear_stress",
+    "mu",
+    "normal_stress",
+    "layer_thickness",
+    "slip",
+    "ec_disp",
+    "lp_disp",
+)  # the streaming event detector's request; the files lack some of them
 
 
 def _record(n=53, seed=3):
     rng = np.random.default_rng(seed)
     t = np.cumsum(rng.choice([1.0, 10.0], n)) / 1e4
-    return {"Time": t, "Shr_stress": rng.normal(38, 1, n), "Norm_stress": rng.normal(75, 1, n),
-            "LP_disp": np.cumsum(rng.uniform(0, 1, n)), "Vert_Load": rng.normal(-2e4, 3, n),
-            "Layer_thick": rng.normal(4000, 1, n)}
+    return {
+        "Time": t,
+        "Shr_stress": rng.normal(38, 1, n),
+        "Norm_stress": rng.normal(75, 1, n),
+        "LP_disp": np.cumsum(rng.uniform(0, 1, n)),
+        "Vert_Load": rng.normal(-2e4, 3, n),
+        "Layer_thick": rng.normal(4000, 1, n),
+    }
 
 
 def _files(tmp_path):
@@ -100,14 +115,21 @@ def _files(tmp_path):
     from stzlab.data.formats import look
 
     rec = _record()
-    units = {"Time": "sec", "Shr_stress": "MPa", "Norm_stress": "MPa", "LP_disp": "micron",
-             "Vert_Load": "bits", "Layer_thick": "mm"}
+    units = {
+        "Time": "sec",
+        "Shr_stress": "MPa",
+        "Norm_stress": "MPa",
+        "LP_disp": "micron",
+        "Vert_Load": "bits",
+        "Layer_thick": "mm",
+    }
     ticks = dict(rec, Time=np.repeat([10.0, 100.0], [30, len(rec["Time"]) - 30]))
     files = {}
     for variant in ("look16-f32-be", "look32-f32-be", "look32-f64-le"):
         files[variant] = look.write(tmp_path / variant, ticks, variant=variant, units=units)
-    files["look-time-column"] = look.write(tmp_path / "tc.look", rec, variant="look32-f64-le",
-                                           units=dict(units, Time="s"))
+    files["look-time-column"] = look.write(
+        tmp_path / "tc.look", rec, variant="look32-f64-le", units=dict(units, Time="s")
+    )
     xlook_ascii.write(tmp_path / "x.txt", rec, units=units, fmt={"Time": "%12.9g"})
     files["xlook_ascii"] = tmp_path / "x.txt"
     frame = pd.DataFrame(rec)

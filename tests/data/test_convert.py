@@ -33,9 +33,13 @@ def assert_same(parquet, whole):
 
 def _record(n, seed=0):
     rng = np.random.default_rng(seed)
-    return {"Time": np.repeat([10.0, 100.0, 1.0], [n // 3, n // 3, n - 2 * (n // 3)]),
-            "LP_disp": np.cumsum(rng.uniform(0, 1, n)), "Shr_stress": rng.normal(38, 1, n),
-            "Vert_Load": np.round(rng.normal(-2e4, 3, n)), "Layer_thick": rng.normal(4, 0.1, n)}
+    return {
+        "Time": np.repeat([10.0, 100.0, 1.0], [n // 3, n // 3, n - 2 * (n // 3)]),
+        "LP_disp": np.cumsum(rng.uniform(0, 1, n)),
+        "Shr_stress": rng.normal(38, 1, n),
+        "Vert_Load": np.round(rng.normal(-2e4, 3, n)),
+        "Layer_thick": rng.normal(4, 0.1, n),
+    }
 
 
 UNITS = {"LP_disp": "micron", "Shr_stress": "MPa", "Vert_Load": "bits", "Layer_thick": "mm"}
@@ -74,8 +78,7 @@ def test_real_record_through_the_cli_equals_the_whole_table_path(tmp_path, capsy
     table.attrs["plausibility"] = plausible.check(table)
     data.write(table, tmp_path / "w.parquet")
     whole = data.read(tmp_path / "w.parquet")
-    assert streamed.attrs == dict(whole.attrs, sha256=streamed.attrs["sha256"],
-                                  source=streamed.attrs["source"])
+    assert streamed.attrs == dict(whole.attrs, sha256=streamed.attrs["sha256"], source=streamed.attrs["source"])
     for c in whole.columns:
         assert whole[c].to_numpy().tobytes() == streamed[c].to_numpy().tobytes()
 
@@ -145,8 +148,14 @@ def test_producer_error_reaches_the_writer_and_stops_it(tmp_path):
 
 
 def test_whole_table_writer_keeps_mixed_columns(tmp_path):
-    table = pd.DataFrame({"time": [1.0, 2.0, 3.0], "n": np.array([1, 2, 3], dtype=np.int32),
-                          "flag": [True, False, True], "label": ["a", "b", "c"]})
+    table = pd.DataFrame(
+        {
+            "time": [1.0, 2.0, 3.0],
+            "n": np.array([1, 2, 3], dtype=np.int32),
+            "flag": [True, False, True],
+            "label": ["a", "b", "c"],
+        }
+    )
     table.attrs["units"] = {"time": "s"}
     data.write(table, tmp_path / "m.parquet")
     import pyarrow.parquet as pq

@@ -13,9 +13,16 @@ from stzlab.errors import DataError
 from stzlab.units import COLUMNS
 
 
-@pytest.mark.parametrize("spec, near", [("bogus_role=tau", None), ("tíme=t", "time"),
-                                        ("shear_stres=tau", "shear_stress"), ("friction=f", "mu"),
-                                        ("time=t,Normal-Stress=sn", "normal_stress")])
+@pytest.mark.parametrize(
+    "spec, near",
+    [
+        ("bogus_role=tau", None),
+        ("tíme=t", "time"),
+        ("shear_stres=tau", "shear_stress"),
+        ("friction=f", "mu"),
+        ("time=t,Normal-Stress=sn", "normal_stress"),
+    ],
+)
 def test_a_name_that_is_not_a_role_is_refused_with_the_roles(spec, near):
     with pytest.raises(DataError) as info:
         generic.parse_map(spec)
@@ -24,8 +31,7 @@ def test_a_name_that_is_not_a_role_is_refused_with_the_roles(spec, near):
     assert (f"did you mean {near!r}?" in message) if near else "did you mean" not in message
 
 
-@pytest.mark.parametrize("spec", ["time=t,shear_stress=t", "time=T2, lp_disp=t2",
-                                  {"time": "Col", "mu": "col "}])
+@pytest.mark.parametrize("spec", ["time=t,shear_stress=t", "time=T2, lp_disp=t2", {"time": "Col", "mu": "col "}])
 def test_one_file_column_for_two_roles_is_refused(spec):
     with pytest.raises(DataError, match="for two roles"):
         generic.parse_map(spec)

@@ -10,7 +10,6 @@ import pytest
 from stzlab import data
 from stzlab.cli import main
 from stzlab.data import meta, plausible
-from stzlab.testing import synthetic
 from stzlab.errors import DataError
 from stzlab.testing import synthetic
 
@@ -25,8 +24,7 @@ def test_pandas_index_column_is_dropped_and_noted(glass):
     rec, path = glass
     assert path.read_text().startswith(",LPDisp,ShearStress,NormStress,LayerThick,Time,")
     table = data.read(path)
-    assert list(table.columns)[:5] == ["lp_disp", "shear_stress", "normal_stress",
-                                       "layer_thickness", "time"]
+    assert list(table.columns)[:5] == ["lp_disp", "shear_stress", "normal_stress", "layer_thickness", "time"]
     assert "ae1_var" in table.columns and "timetostartfailure" in table.columns  # extras kept
     np.testing.assert_allclose(table.shear_stress, rec.table.shear_stress, rtol=1e-12)
     assert any("unnamed first column" in w for w in table.attrs["warnings"])
@@ -43,12 +41,25 @@ def test_unnamed_first_column_that_is_not_an_index(tmp_path):
 
 
 def test_unit_suffixed_and_psu_names(tmp_path):
-    frame = pd.DataFrame({"Time (s)": [0.0, 0.1, 0.2], "ShearStress_MPa": [1.0, 1.1, 1.2],
-                          "Nor_stress": [5.0, 5.0, 5.0], "ecDisp": [0.0, 1.0, 2.0],
-                          "slip_velocity": [1.0, 1.0, 1.0], "Rec": [1, 2, 3]})
+    frame = pd.DataFrame(
+        {
+            "Time (s)": [0.0, 0.1, 0.2],
+            "ShearStress_MPa": [1.0, 1.1, 1.2],
+            "Nor_stress": [5.0, 5.0, 5.0],
+            "ecDisp": [0.0, 1.0, 2.0],
+            "slip_velocity": [1.0, 1.0, 1.0],
+            "Rec": [1, 2, 3],
+        }
+    )
     frame.to_csv(tmp_path / "n.csv", index=False)
     assert list(data.read(tmp_path / "n.csv").columns) == [
-        "time", "shear_stress", "normal_stress", "ec_disp", "slip_rate", "rec"]
+        "time",
+        "shear_stress",
+        "normal_stress",
+        "ec_disp",
+        "slip_rate",
+        "rec",
+    ]
 
 
 def test_plausibility_warnings():
@@ -60,8 +71,9 @@ def test_plausibility_warnings():
     assert any("'normal_stress' has median 0.0001" in w for w in lines)
     assert any("friction shear_stress/normal_stress has median 3e+04" in w for w in lines)
     assert any("<= 0" in w for w in plausible.check(ok.assign(normal_stress=0.0)))
-    assert any("'shear_stress' has median 3e+06" in w
-               for w in plausible.check(ok.assign(shear_stress=3e6)))  # Pa, not MPa
+    assert any(
+        "'shear_stress' has median 3e+06" in w for w in plausible.check(ok.assign(shear_stress=3e6))
+    )  # Pa, not MPa
     assert any("friction mu has median 7" in w for w in plausible.check(ok.assign(mu=7.0)))
     fixed = plausible.with_normal_stress(junk, 8)
     assert plausible.check(fixed) == [] and "normal_stress_file" in fixed.columns
@@ -75,8 +87,10 @@ def test_info_and_read_take_columns_and_normal_stress(glass, tmp_path, capsys):
     info = json.loads(capsys.readouterr()[0])
     assert any("outside 0-5" in w for w in info["warnings"])
     out = tmp_path / "tidy.csv"
-    assert main(["read", str(path), "--out", str(out), "--normal-stress", "8",
-                 "--columns", "layer_thickness=LayerThick"]) == 0
+    assert (
+        main(["read", str(path), "--out", str(out), "--normal-stress", "8", "--columns", "layer_thickness=LayerThick"])
+        == 0
+    )
     assert "warning" not in capsys.readouterr().err
     table = data.read(out)
     assert (table.normal_stress == 8.0).all() and "normal_stress_file" in table.columns

@@ -14,14 +14,14 @@ from stzlab.errors import DataError
 P655 = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655", "p655intact100l")
 
 
-def struct_look(path, columns, slots=32, fmt=">f", title=b"synthetic", units=None, trailer=b"",
-                records=None, ncols=None, nelem=None):
+def struct_look(
+    path, columns, slots=32, fmt=">f", title=b"synthetic", units=None, trailer=b"", records=None, ncols=None, nelem=None
+):
     """Independent look writer (struct, value by value) used to check the reader."""
     names = list(columns)
     n = len(columns[names[0]])
     out = title.ljust(20, b"\0")[:20]
-    out += struct.pack(">4i", n if records is None else records,
-                       len(names) if ncols is None else ncols, 0, 0)
+    out += struct.pack(">4i", n if records is None else records, len(names) if ncols is None else ncols, 0, 0)
     for slot in range(slots):
         if slot < len(names):
             name, unit = names[slot].encode(), (units or {}).get(names[slot], "bits").encode()
@@ -41,11 +41,13 @@ def struct_look(path, columns, slots=32, fmt=">f", title=b"synthetic", units=Non
 def synthetic(n=500, seed=1):
     rng = np.random.default_rng(seed)
     ticks = np.repeat(rng.choice([10.0, 100.0, 1000.0], size=n // 50 + 1), 50)[:n]  # runs
-    return {"Time": ticks,
-            "Vert_Disp": rng.integers(-32768, 32767, n).astype(float),
-            "Vert_Load": rng.standard_normal(n).astype(np.float32).astype(float) * 1e3,
-            "Hor_Disp": rng.integers(-32768, 32767, n).astype(float),
-            "Hor_Load.": rng.standard_normal(n).astype(np.float32).astype(float)}
+    return {
+        "Time": ticks,
+        "Vert_Disp": rng.integers(-32768, 32767, n).astype(float),
+        "Vert_Load": rng.standard_normal(n).astype(np.float32).astype(float) * 1e3,
+        "Hor_Disp": rng.integers(-32768, 32767, n).astype(float),
+        "Hor_Load.": rng.standard_normal(n).astype(np.float32).astype(float),
+    }
 
 
 # ------------------------------------------------------------------------------- p655
@@ -58,10 +60,8 @@ def test_p655_variant_records_columns(p655):
     a = p655.attrs
     assert a["format"] == "look" and a["variant"] == "look32-f32-be"
     assert len(p655) == 86814
-    assert [c["name"] for c in a["header"]["columns"]] == ["Time", "Vert_Disp", "Vert_Load",
-                                                           "Hor_Disp", "Hor_Load."]
-    assert list(p655.columns) == ["time", "sample_period", "vert_disp", "vert_load",
-                                  "hor_disp", "hor_load"]
+    assert [c["name"] for c in a["header"]["columns"]] == ["Time", "Vert_Disp", "Vert_Load", "Hor_Disp", "Hor_Load."]
+    assert list(p655.columns) == ["time", "sample_period", "vert_disp", "vert_load", "hor_disp", "hor_load"]
     assert a["units"]["time"] == "s" and a["units"]["vert_load"] == "bits"
     with open(P655, "rb") as handle:
         assert a["sha256"] == hashlib.sha256(handle.read()).hexdigest()
@@ -70,7 +70,7 @@ def test_p655_variant_records_columns(p655):
 
 def test_p655_time_is_cumulative_sample_period(p655):
     # docs/io.md: Time holds the sample period in 1e-4 s ticks; time = cumsum / 1e4
-    ticks = np.frombuffer(open(P655, "rb").read()[2724: 2724 + 4 * 86814], dtype=">f4")
+    ticks = np.frombuffer(open(P655, "rb").read()[2724 : 2724 + 4 * 86814], dtype=">f4")
     assert set(np.unique(ticks)) == {10.0, 100.0, 1000.0, 10000.0}
     np.testing.assert_array_equal(p655["sample_period"].to_numpy(), ticks)
     np.testing.assert_allclose(p655["time"].to_numpy(), np.cumsum(ticks.astype(float)) / 1e4)
@@ -79,9 +79,19 @@ def test_p655_time_is_cumulative_sample_period(p655):
 
 def test_p655_sampling_segments_match_readme(p655):
     # PROVENANCE.md, "Sampling-rate quirks (measured)"
-    readme = [(0, 863, 1), (864, 22193, 10), (22194, 30393, 100), (30394, 64393, 1000),
-              (64394, 65793, 100), (65794, 71873, 10), (71874, 72173, 100), (72174, 73303, 10),
-              (73304, 75603, 100), (75604, 80603, 1000), (80604, 86813, 10)]
+    readme = [
+        (0, 863, 1),
+        (864, 22193, 10),
+        (22194, 30393, 100),
+        (30394, 64393, 1000),
+        (64394, 65793, 100),
+        (65794, 71873, 10),
+        (71874, 72173, 100),
+        (72174, 73303, 10),
+        (73304, 75603, 100),
+        (75604, 80603, 1000),
+        (80604, 86813, 10),
+    ]
     assert [tuple(s) for s in p655.attrs["sampling_segments"]] == readme
     assert p655.attrs["sampling_rates_hz"] == [1.0, 10.0, 100.0, 1000.0]
 
@@ -94,9 +104,15 @@ def test_reader_leaves_the_file_untouched(tmp_path):
 
 
 # ------------------------------------------------------------------------ round trips
-@pytest.mark.parametrize("slots, fmt, variant", [
-    (16, ">f", "look16-f32-be"), (32, ">f", "look32-f32-be"),
-    (32, "<d", "look32-f64-le"), (32, ">d", "look32-f64-be")])
+@pytest.mark.parametrize(
+    "slots, fmt, variant",
+    [
+        (16, ">f", "look16-f32-be"),
+        (32, ">f", "look32-f32-be"),
+        (32, "<d", "look32-f64-le"),
+        (32, ">d", "look32-f64-be"),
+    ],
+)
 def test_round_trip_every_variant_bit_exact(tmp_path, slots, fmt, variant):
     data = synthetic()
     path = struct_look(tmp_path / variant, data, slots=slots, fmt=fmt)
@@ -111,8 +127,9 @@ def test_round_trip_every_variant_bit_exact(tmp_path, slots, fmt, variant):
     np.testing.assert_array_equal(table["time"], np.cumsum(data["Time"]) / 1e4)
 
 
-@pytest.mark.parametrize("variant, slots, fmt", [
-    ("look16-f32-be", 16, ">f"), ("look32-f32-be", 32, ">f"), ("look32-f64-le", 32, "<d")])
+@pytest.mark.parametrize(
+    "variant, slots, fmt", [("look16-f32-be", 16, ">f"), ("look32-f32-be", 32, ">f"), ("look32-f64-le", 32, "<d")]
+)
 def test_library_writer_matches_independent_writer(tmp_path, variant, slots, fmt):
     data = synthetic(80)
     a = struct_look(tmp_path / "a", data, slots=slots, fmt=fmt, title=b"t")
@@ -153,8 +170,11 @@ def test_truncated_data(tmp_path):
     path = struct_look(tmp_path / "t", synthetic(100))
     data = open(path, "rb").read()
     (tmp_path / "cut").write_bytes(data[:-7])
-    with pytest.raises(DataError, match=r"cut: truncated look file: \d+ bytes, but the header "
-                                        r"\(100 records x 5 columns"):
+    with pytest.raises(
+        DataError,
+        match=r"cut: truncated look file: \d+ bytes, but the header "
+        r"\(100 records x 5 columns",
+    ):
         io.read(tmp_path / "cut")
 
 
@@ -172,8 +192,11 @@ def test_column_count_disagrees_with_descriptors(tmp_path):
 
 def test_element_count_disagrees_with_records(tmp_path):
     path = struct_look(tmp_path / "n", synthetic(10), nelem=9)
-    with pytest.raises(DataError, match=r"column 1 \('Time'\) has 9 elements but the header "
-                                        r"says 10 records"):
+    with pytest.raises(
+        DataError,
+        match=r"column 1 \('Time'\) has 9 elements but the header "
+        r"says 10 records",
+    ):
         io.read(path)
 
 
@@ -191,24 +214,32 @@ def test_unknown_variant_two_byte_values(tmp_path):
 
 def test_unknown_variant_bad_column_count(tmp_path):
     (tmp_path / "b").write_bytes(b"x" * 20 + struct.pack(">4i", 10, 99, 0, 0) + b"\0" * 3000)
-    with pytest.raises(DataError, match=r"unknown look variant: header says 10 records and 99 "
-                                        r"columns \(expected >= 0 records and 1-32 columns\)"):
+    with pytest.raises(
+        DataError,
+        match=r"unknown look variant: header says 10 records and 99 "
+        r"columns \(expected >= 0 records and 1-32 columns\)",
+    ):
         io.read(tmp_path / "b")
 
 
 def test_non_positive_sample_period(tmp_path):
     data = synthetic(20)
     data["Time"][5] = 0.0
-    with pytest.raises(DataError, match=r"sample period \(column 1 'Time', ticks of 1e-4 s\) "
-                                        r"is 0.0 at row 5"):
+    with pytest.raises(
+        DataError,
+        match=r"sample period \(column 1 'Time', ticks of 1e-4 s\) "
+        r"is 0.0 at row 5",
+    ):
         io.read(struct_look(tmp_path / "z", data))
 
 
 def test_time_column_with_a_glitch_is_time_not_periods(tmp_path):
-    path = struct_look(tmp_path / "d", {"Time": [1.0, 2.0, 3.0, 2.5, 4.0], "A": [0.0] * 5},
-                       units={"Time": "sec"})
-    with pytest.raises(DataError, match=r"time decreases at data row 3 \(column 'time': 2.5 s "
-                                        r"after 3.0 s\)"):
+    path = struct_look(tmp_path / "d", {"Time": [1.0, 2.0, 3.0, 2.5, 4.0], "A": [0.0] * 5}, units={"Time": "sec"})
+    with pytest.raises(
+        DataError,
+        match=r"time decreases at data row 3 \(column 'time': 2.5 s "
+        r"after 3.0 s\)",
+    ):
         io.read(path)
     times = np.arange(1.0, 201.0)
     times[150] = times[149]
@@ -221,10 +252,12 @@ def test_time_column_with_a_glitch_is_time_not_periods(tmp_path):
 
 
 def test_duplicate_raw_columns(tmp_path):
-    path = struct_look(tmp_path / "dup", {"Time": [1.0] * 3, "LP_disp": [0.0] * 3,
-                                          "LPDisp": [0.0] * 3})
-    with pytest.raises(DataError, match=r"duplicate column 'lp_disp': header columns 2 "
-                                        r"\('LP_disp'\) and 3 \('LPDisp'\)"):
+    path = struct_look(tmp_path / "dup", {"Time": [1.0] * 3, "LP_disp": [0.0] * 3, "LPDisp": [0.0] * 3})
+    with pytest.raises(
+        DataError,
+        match=r"duplicate column 'lp_disp': header columns 2 "
+        r"\('LP_disp'\) and 3 \('LPDisp'\)",
+    ):
         io.read(path)
 
 
@@ -240,9 +273,16 @@ def test_writer_rejects_unknown_variant(tmp_path):
         look.write(tmp_path / "w", {"Time": [1.0]}, variant="look8-f16-be")
 
 
-@pytest.mark.parametrize("ticks", [
-    np.full(3000, 10.0), np.full(3000, 0.5), np.repeat([10.0, 100.0, 1.0, 2.5], 750),
-    np.random.default_rng(3).uniform(1, 2, 3000)], ids=["whole", "fraction", "runs", "random"])
+@pytest.mark.parametrize(
+    "ticks",
+    [
+        np.full(3000, 10.0),
+        np.full(3000, 0.5),
+        np.repeat([10.0, 100.0, 1.0, 2.5], 750),
+        np.random.default_rng(3).uniform(1, 2, 3000),
+    ],
+    ids=["whole", "fraction", "runs", "random"],
+)
 @pytest.mark.parametrize("rows", [1, 7, 750, 5000])
 def test_time_of_sample_periods_is_the_running_sum_in_any_chunking(ticks, rows):
     # truth: the running sum in file order, one addition at a time (math.fsum would round
@@ -251,14 +291,14 @@ def test_time_of_sample_periods_is_the_running_sum_in_any_chunking(ticks, rows):
     expect = np.cumsum(ticks.astype(np.float64)) / look.TICKS_PER_S
     got, carry = [], 0.0
     for start in range(0, ticks.size, rows):
-        part, carry = look._time_of_ticks(ticks[start:start + rows], carry)
+        part, carry = look._time_of_ticks(ticks[start : start + rows], carry)
         got.append(part)
     assert np.concatenate(got).tobytes() == expect.tobytes()
 
 
 def test_time_of_sample_periods_near_the_exact_integer_limit():
     # a carry where float64 sums of whole numbers stop being exact: still the running sum
-    carry = 2.0 ** 53 - 4
+    carry = 2.0**53 - 4
     ticks = np.full(8, 3.0, dtype=np.float32)
     expect = np.cumsum(np.concatenate(([carry], ticks.astype(np.float64))))[1:]
     got, end = look._time_of_ticks(ticks, carry)

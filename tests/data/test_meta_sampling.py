@@ -26,7 +26,7 @@ def test_late_samples_make_one_segment_and_a_jitter_figure():
     rates, segments = meta.sampling(t)
     assert rates == [1000.0] and segments == [[0, 2999, 1000.0]]
     # truth: each late sample makes two steps off by +-by; rms over n-1 steps, over dt
-    expected = np.sqrt(2 * 60 * 2e-5 ** 2 / 2999) / 1e-3
+    expected = np.sqrt(2 * 60 * 2e-5**2 / 2999) / 1e-3
     assert meta.step_jitter(t, segments) == pytest.approx(expected, rel=0.05)
     assert meta.step_jitter(np.arange(100) * 0.01, [[0, 99, 100.0]]) == pytest.approx(0, abs=1e-9)
 

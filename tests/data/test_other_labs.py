@@ -54,14 +54,23 @@ def _write(path, header, rows, sep=","):
     return path
 
 
-@pytest.mark.parametrize("header, expect", [
-    (["Time(ms)", "Displ [mm]", "Shear_stress_kPa", "Normal stress (MPa)"],
-     {"time": 1e-3, "lp_disp": 1e3, "shear_stress": 1e-3, "normal_stress": 1.0}),
-    (["Time [s]", "LP_Disp_um", "Shr_stress(Pa)", "Sigma_N"],
-     {"time": 1.0, "lp_disp": 1.0, "shear_stress": 1e-6, "normal_stress": 1.0}),
-    (["Time(min)", "Displ(m)", "Friction(-)", "Normal_stress(kPa)"],
-     {"time": 60.0, "lp_disp": 1e6, "mu": 1.0, "normal_stress": 1e-3}),
-])
+@pytest.mark.parametrize(
+    "header, expect",
+    [
+        (
+            ["Time(ms)", "Displ [mm]", "Shear_stress_kPa", "Normal stress (MPa)"],
+            {"time": 1e-3, "lp_disp": 1e3, "shear_stress": 1e-3, "normal_stress": 1.0},
+        ),
+        (
+            ["Time [s]", "LP_Disp_um", "Shr_stress(Pa)", "Sigma_N"],
+            {"time": 1.0, "lp_disp": 1.0, "shear_stress": 1e-6, "normal_stress": 1.0},
+        ),
+        (
+            ["Time(min)", "Displ(m)", "Friction(-)", "Normal_stress(kPa)"],
+            {"time": 60.0, "lp_disp": 1e6, "mu": 1.0, "normal_stress": 1e-3},
+        ),
+    ],
+)
 def test_units_in_names_are_converted_to_lab_units(tmp_path, header, expect):
     rows = np.array([[1.0, 2.0, 0.5, 10.0], [2.0, 3.0, 0.6, 10.0], [3.0, 4.0, 0.7, 10.0]])
     table = data.read(_write(tmp_path / "u.csv", header, rows))
@@ -70,16 +79,19 @@ def test_units_in_names_are_converted_to_lab_units(tmp_path, header, expect):
         np.testing.assert_allclose(table[name].to_numpy(), rows[:, k] * factor, rtol=1e-12)
 
 
-@pytest.mark.parametrize("text", [
-    # BRAVA's header with a tab ending every line
-    "Time(s)\tDispl(microns)\tFriction\tNormal_stress(MPa)\t\n1\t2\t0.6\t20\t\n2\t3\t0.6\t20\t\n",
-    # names with spaces, columns two or more spaces apart; units in brackets
-    "Time (s)  Load point displacement (um)  Friction coefficient [-]  Normal stress [MPa]\n1 2 0.6 20\n2 3 0.6 20\n",
-    # whitespace-separated names with a unit standing alone after each
-    "Time (s) Displ (microns) Friction Normal_stress (MPa)\n1 2 0.6 20\n2 3 0.6 20\n",
-    # CRLF line ends, semicolons, a units-in-name form without brackets
-    "Time_s;LP_Disp_um;mu;Sigma_N\r\n1;2;0.6;20\r\n2;3;0.6;20\r\n",
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        # BRAVA's header with a tab ending every line
+        "Time(s)\tDispl(microns)\tFriction\tNormal_stress(MPa)\t\n1\t2\t0.6\t20\t\n2\t3\t0.6\t20\t\n",
+        # names with spaces, columns two or more spaces apart; units in brackets
+        "Time (s)  Load point displacement (um)  Friction coefficient [-]  Normal stress [MPa]\n1 2 0.6 20\n2 3 0.6 20\n",
+        # whitespace-separated names with a unit standing alone after each
+        "Time (s) Displ (microns) Friction Normal_stress (MPa)\n1 2 0.6 20\n2 3 0.6 20\n",
+        # CRLF line ends, semicolons, a units-in-name form without brackets
+        "Time_s;LP_Disp_um;mu;Sigma_N\r\n1;2;0.6;20\r\n2;3;0.6;20\r\n",
+    ],
+)
 def test_header_variants_of_the_same_record(tmp_path, text):
     path = tmp_path / "v.txt"
     path.write_bytes(text.encode())
@@ -133,9 +145,22 @@ def test_columns_with_parentheses_work_on_every_reading_command(tmp_path, capsys
     assert main(["events", str(BRAVA), "--columns", spec, "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["summary"]["n_events"] == 0
     for model in ("rsf", "stz"):
-        args = build_parser().parse_args(["fit", model, str(BRAVA), "--columns", spec, "--normal-stress", "20",
-                                          "--format", "text", "--time", "11745:11749"]
-                                         + (["--stiffness", "fit"] if model == "rsf" else ["--vary", "mu2"]))
+        args = build_parser().parse_args(
+            [
+                "fit",
+                model,
+                str(BRAVA),
+                "--columns",
+                spec,
+                "--normal-stress",
+                "20",
+                "--format",
+                "text",
+                "--time",
+                "11745:11749",
+            ]
+            + (["--stiffness", "fit"] if model == "rsf" else ["--vary", "mu2"])
+        )
         assert (args.columns, args.normal_stress, args.format, args.time) == (spec, 20.0, "text", "11745:11749")
     from stzlab.cli.fit import read_stz_record
 
@@ -149,8 +174,11 @@ def test_columns_with_parentheses_work_on_every_reading_command(tmp_path, capsys
 def test_fit_reads_with_the_plausibility_warnings_of_events(tmp_path, capsys):
     _, values = raw(BRAVA)
     kpa = tmp_path / "kpa.csv"  # a normal stress in kPa, labelled MPa
-    _write(kpa, ["Time(s)", "Displ(microns)", "Friction", "Normal_stress(MPa)"],
-           np.column_stack((values[:, :3], values[:, 3] * 1e3)))
+    _write(
+        kpa,
+        ["Time(s)", "Displ(microns)", "Friction", "Normal_stress(MPa)"],
+        np.column_stack((values[:, :3], values[:, 3] * 1e3)),
+    )
     assert main(["fit", "rsf", str(kpa), "--stiffness", "fit", "--rows", "1000:4500", "--json"]) == 0
     err = capsys.readouterr().err
     assert f"stzlab fit: warning: {kpa}: column 'normal_stress' has median" in err
@@ -160,19 +188,24 @@ def test_fit_reads_with_the_plausibility_warnings_of_events(tmp_path, capsys):
     assert err.count("\n") == 1 and err.startswith("stzlab fit: error:")
 
 
-@pytest.mark.parametrize("path, window, before, after, ratio", [
-    (BRAVA, ["--rows", "1000:4500"], (11746.5, 11747.6), (11748.2, 11749.6), 3.0),
-    (TR2, ["--time", "21000:21800"], (21120, 21320), (21500, 21800), 10.0),
-])
+@pytest.mark.parametrize(
+    "path, window, before, after, ratio",
+    [
+        (BRAVA, ["--rows", "1000:4500"], (11746.5, 11747.6), (11748.2, 11749.6), 3.0),
+        (TR2, ["--time", "21000:21800"], (21120, 21320), (21500, 21800), 10.0),
+    ],
+)
 def test_fit_rsf_gives_the_sign_and_size_of_a_minus_b_the_data_show(path, window, before, after, ratio, capsys):
     """a − b against Δμss / ln(v2/v1) from the medians of the raw friction either side of
     the step (the steady states the data show), computed here with numpy alone."""
     _, values = raw(path)
     t, mu = values[:, 0], values[:, 2]
-    dmu = (np.median(mu[(t > after[0]) & (t < after[1])]) - np.median(mu[(t > before[0]) & (t < before[1])]))
+    dmu = np.median(mu[(t > after[0]) & (t < after[1])]) - np.median(mu[(t > before[0]) & (t < before[1])])
     by_hand = dmu / np.log(ratio)
-    assert main(["fit", "rsf", str(path), "--columns", "lp_disp=Displ(microns)", "--stiffness", "fit",
-                 *window, "--json"]) == 0
+    assert (
+        main(["fit", "rsf", str(path), "--columns", "lp_disp=Displ(microns)", "--stiffness", "fit", *window, "--json"])
+        == 0
+    )
     fitted = json.loads(capsys.readouterr().out)
     a_b = fitted["params"]["a"]["value"] - fitted["params"]["b"]["value"]
     assert np.sign(a_b) == np.sign(by_hand)
@@ -237,8 +270,11 @@ def test_utf8_bom_in_a_data_file_and_in_a_loading_csv(tmp_path, capsys):
 def test_dev_null_fifo_and_devices_are_named(tmp_path, capsys):
     fifo = tmp_path / "pipe.csv"
     os.mkfifo(fifo)
-    for path, message in (("/dev/null", "empty file"), (str(fifo), "not a regular file (a FIFO"),
-                          ("/dev/zero", "not a regular file (a character device)")):
+    for path, message in (
+        ("/dev/null", "empty file"),
+        (str(fifo), "not a regular file (a FIFO"),
+        ("/dev/zero", "not a regular file (a character device)"),
+    ):
         for command in (["info", path], ["events", path], ["fit", "rsf", path, "--stiffness", "fit", "--rows", "0:9"]):
             assert main(command) == 2  # the FIFO is never opened: no hang
             err = capsys.readouterr().err
@@ -252,13 +288,18 @@ def test_parquet_with_a_column_map(tmp_path, capsys):
     t = np.arange(20) * 100.0
     pd.DataFrame({"Time(ms)": t, "tau": np.linspace(1, 2, 20)}).to_parquet(tmp_path / "x.parquet")
     out = tmp_path / "o.csv"
-    assert main(["read", str(tmp_path / "x.parquet"), "--columns", "time=Time(ms),shear_stress=tau",
-                 "--out", str(out)]) == 0
+    assert (
+        main(["read", str(tmp_path / "x.parquet"), "--columns", "time=Time(ms),shear_stress=tau", "--out", str(out)])
+        == 0
+    )
     back = data.read(out)
     np.testing.assert_allclose(back["time"], t / 1e3)
     np.testing.assert_allclose(back["shear_stress"], np.linspace(1, 2, 20))
-    chunks = list(data.iter_chunks(tmp_path / "x.parquet", rows=7, columns="time=Time(ms),shear_stress=tau",
-                                   names=("time", "shear_stress")))
+    chunks = list(
+        data.iter_chunks(
+            tmp_path / "x.parquet", rows=7, columns="time=Time(ms),shear_stress=tau", names=("time", "shear_stress")
+        )
+    )
     np.testing.assert_allclose(np.concatenate([c["time"] for c in chunks]), t / 1e3)
     with pytest.raises(DataError, match="column map names 'nope'"):
         data.read(tmp_path / "x.parquet", columns="time=nope")

@@ -64,8 +64,13 @@ def test_a_signal_during_a_write_removes_the_temporary_file(tmp_path, sig, statu
             print("ready", flush=True)
             time.sleep(60)
     """)
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env={**os.environ, "PYTHONPATH": ROOT})
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": ROOT},
+    )
     assert proc.stdout.readline().strip() == "ready"
     assert len(os.listdir(tmp_path)) == 2  # the target and the temporary file
     proc.send_signal(sig)

@@ -25,8 +25,9 @@ def _cli(*args, cwd=None):
 
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env = dict(os.environ, PYTHONPATH=root)
-    return subprocess.run([sys.executable, "-m", "stzlab", *map(str, args)], capture_output=True, text=True,
-                          env=env, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "stzlab", *map(str, args)], capture_output=True, text=True, env=env, cwd=cwd
+    )
 
 
 def test_a_normal_stress_option_in_pa_is_refused(tmp_path):

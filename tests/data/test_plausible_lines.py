@@ -13,14 +13,19 @@ from stzlab.data import plausible
 
 def _table(normal_stress, shear_stress=4.0, n=200):
     t = np.arange(n) * 0.1
-    return pd.DataFrame({"time": t, "shear_stress": shear_stress + 0.5 * np.sin(t), "normal_stress": normal_stress + 0 * t})
+    return pd.DataFrame(
+        {"time": t, "shear_stress": shear_stress + 0.5 * np.sin(t), "normal_stress": normal_stress + 0 * t}
+    )
 
 
-@pytest.mark.parametrize("normal_stress, parts", [
-    (5e-5, ("median 5e-05 MPa", "friction shear_stress/normal_stress")),  # a raw channel in volts
-    (-1.0, ("<= 0 (or not a number) in 200 row(s)",)),  # negative: every row <= 0
-    (8e6, ("median 8e+06 MPa",)),  # Pa as MPa with shear stress in MPa: friction 5e-7 too
-])
+@pytest.mark.parametrize(
+    "normal_stress, parts",
+    [
+        (5e-5, ("median 5e-05 MPa", "friction shear_stress/normal_stress")),  # a raw channel in volts
+        (-1.0, ("<= 0 (or not a number) in 200 row(s)",)),  # negative: every row <= 0
+        (8e6, ("median 8e+06 MPa",)),  # Pa as MPa with shear stress in MPa: friction 5e-7 too
+    ],
+)
 def test_every_normal_stress_doubt_is_one_line(normal_stress, parts):
     lines = plausible.check(_table(normal_stress))
     about = [line for line in lines if "normal_stress" in line or "normal-stress" in line]
@@ -34,10 +39,14 @@ def test_a_good_record_has_no_doubt():
 
 def test_notes_about_a_doubted_column_fold_into_its_line():
     doubts = ["column 'normal_stress' has median 5e-05 MPa, outside ...: the normal-stress column does not look right"]
-    notes = [("friction shear_stress/normal_stress has median 8e+04: the normal-stress column is not the applied "
-              "stress in MPa; mu omitted (CLI: give --normal-stress MPA)"),
-             "column 'normal_stress': median 5e-05 MPa is outside the plausible 0.01-2000 MPa",
-             "3 time gaps longer than 1 s"]
+    notes = [
+        (
+            "friction shear_stress/normal_stress has median 8e+04: the normal-stress column is not the applied "
+            "stress in MPa; mu omitted (CLI: give --normal-stress MPA)"
+        ),
+        "column 'normal_stress': median 5e-05 MPa is outside the plausible 0.01-2000 MPa",
+        "3 time gaps longer than 1 s",
+    ]
     lines = plausible.said_once(doubts, notes + notes[-1:])
     assert lines == [doubts[0] + "; mu omitted", "3 time gaps longer than 1 s"]
     assert plausible.said_once([], notes[:1]) == notes[:1]  # no doubt: the note is said as it is
@@ -74,5 +83,7 @@ def test_a_repeated_python_warning_is_said_once(capsys):
             warnings.warn("rec.csv: the same doubt", UserWarning, stacklevel=1)
         warnings.warn("rec.csv: another doubt", UserWarning, stacklevel=1)
     cli._report_warnings("report", caught)
-    assert capsys.readouterr().err.splitlines() == ["stzlab report: warning: rec.csv: the same doubt",
-                                                    "stzlab report: warning: rec.csv: another doubt"]
+    assert capsys.readouterr().err.splitlines() == [
+        "stzlab report: warning: rec.csv: the same doubt",
+        "stzlab report: warning: rec.csv: another doubt",
+    ]

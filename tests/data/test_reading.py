@@ -17,8 +17,13 @@ def sawtooth(n_events=5, period=10.0, drop=0.5, dt=1e-3):
     falling = phase < 3e-3
     tau[falling & (t > 1)] = 4.5 + drop * (1 - phase[falling & (t > 1)] / 3e-3)
     rng = np.random.default_rng(0)
-    return pd.DataFrame({"time": t, "shear_stress": tau + rng.normal(0, 1e-3, t.size),
-                         "normal_stress": 8.0 + rng.normal(0, 1e-3, t.size)})
+    return pd.DataFrame(
+        {
+            "time": t,
+            "shear_stress": tau + rng.normal(0, 1e-3, t.size),
+            "normal_stress": 8.0 + rng.normal(0, 1e-3, t.size),
+        }
+    )
 
 
 def test_read_takes_a_bytes_path(tmp_path):
@@ -41,8 +46,9 @@ def test_a_huge_number_in_a_file_is_named_by_line_and_column(tmp_path):
     rec.to_csv(path, index=False)
     with open(path, "a") as fh:
         fh.write("1e308,4.6,8.0\n")
-    r = subprocess.run([sys.executable, "-m", "stzlab", "events", str(path)], capture_output=True, text=True,
-                       timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "stzlab", "events", str(path)], capture_output=True, text=True, timeout=120
+    )
     n = len(rec)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert f"line {n + 2} (data row {n}), column 1 ('time')" in r.stderr and "1e+308" in r.stderr

@@ -18,8 +18,9 @@ RECIPE = os.path.join(DATA, "p655_recipe.toml")
 
 
 def raw(n=10):
-    t = pd.DataFrame({"time": np.arange(1.0, n + 1), "counts": np.arange(n) * 2.0 + 100.0,
-                      "load": np.linspace(0.0, 9.0, n)})
+    t = pd.DataFrame(
+        {"time": np.arange(1.0, n + 1), "counts": np.arange(n) * 2.0 + 100.0, "load": np.linspace(0.0, 9.0, n)}
+    )
     t.attrs = {"units": {"time": "s", "counts": "bits", "load": "MPa"}, "source": "mem"}
     return t
 
@@ -36,8 +37,7 @@ def test_zero_at_row_time_window_and_before():
     x = np.arange(10) * 2.0 + 100.0
     np.testing.assert_allclose(reduce.zero(raw(), "counts", row=3)["counts"], x - x[3])
     np.testing.assert_allclose(reduce.zero(raw(), "counts", time=4.2)["counts"], x - x[3])
-    np.testing.assert_allclose(reduce.zero(raw(), "counts", row=3, window=1)["counts"],
-                               x - x[2:5].mean())
+    np.testing.assert_allclose(reduce.zero(raw(), "counts", row=3, window=1)["counts"], x - x[2:5].mean())
     got = reduce.zero(raw(), "counts", row=3, before="zero")["counts"].to_numpy()
     np.testing.assert_allclose(got, np.where(np.arange(10) < 3, 0.0, x - x[3]))
 
@@ -96,15 +96,18 @@ def test_delete_rows_and_rename():
     assert list(out.columns) == ["time", "c", "load"] and out.attrs["units"]["c"] == "bits"
 
 
-@pytest.mark.parametrize("call, message", [
-    (lambda: reduce.zero(raw(), "nope", row=0), r"zero: no column 'nope'; the table has"),
-    (lambda: reduce.zero(raw(), "counts", row=10), r"zero: row 10 is outside the table's rows 0..9"),
-    (lambda: reduce.zero(raw(), "counts"), r"zero: give exactly one of row= or time="),
-    (lambda: reduce.zero(raw(), "counts", row=1, before="x"), r"zero: before='x'; use 'zero'"),
-    (lambda: reduce.set_rows(raw(), "counts", 5, 2), r"set_rows: stop row 2 comes before start row 5"),
-    (lambda: reduce.set_rows(raw(), "counts", 1.5, 2), r"set_rows: start must be an integer row"),
-    (lambda: reduce.detrend(raw(), "counts", 3, 3), r"detrend: the fit range needs at least two rows"),
-])
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: reduce.zero(raw(), "nope", row=0), r"zero: no column 'nope'; the table has"),
+        (lambda: reduce.zero(raw(), "counts", row=10), r"zero: row 10 is outside the table's rows 0..9"),
+        (lambda: reduce.zero(raw(), "counts"), r"zero: give exactly one of row= or time="),
+        (lambda: reduce.zero(raw(), "counts", row=1, before="x"), r"zero: before='x'; use 'zero'"),
+        (lambda: reduce.set_rows(raw(), "counts", 5, 2), r"set_rows: stop row 2 comes before start row 5"),
+        (lambda: reduce.set_rows(raw(), "counts", 1.5, 2), r"set_rows: start must be an integer row"),
+        (lambda: reduce.detrend(raw(), "counts", 3, 3), r"detrend: the fit range needs at least two rows"),
+    ],
+)
 def test_step_errors(call, message):
     with pytest.raises((DataError, ParameterError), match=message):
         call()
@@ -112,14 +115,21 @@ def test_step_errors(call, message):
 
 # ----------------------------------------------------------------------------- recipes
 def test_recipe_records_steps_and_replays(tmp_path):
-    steps = [{"step": "gain", "column": "counts", "gain": 0.25, "to": "shear_stress"},
-             {"step": "zero", "column": "shear_stress", "row": 0}]
+    steps = [
+        {"step": "gain", "column": "counts", "gain": 0.25, "to": "shear_stress"},
+        {"step": "zero", "column": "shear_stress", "row": 0},
+    ]
     path = tmp_path / "r.json"
     path.write_text(json.dumps({"steps": steps}))
     source = raw()
-    out = reduce.apply(source, reduce.load_recipe(path) + [
-        {"step": "remove_offset", "column": "load", "start": 2, "stop": 5},
-        {"step": "set_rows", "column": "time", "start": 0, "stop": 0, "value": 0.5}])
+    out = reduce.apply(
+        source,
+        reduce.load_recipe(path)
+        + [
+            {"step": "remove_offset", "column": "load", "start": 2, "stop": 5},
+            {"step": "set_rows", "column": "time", "start": 0, "stop": 0, "value": 0.5},
+        ],
+    )
     pd.testing.assert_frame_equal(source, raw())  # the input table is never changed
     assert source.attrs == raw().attrs
     out = reduce.apply(raw(), reduce.load_recipe(path))
@@ -132,20 +142,29 @@ def test_recipe_records_steps_and_replays(tmp_path):
     assert [s["step"] for s in more.attrs["reduction"]] == ["gain", "zero", "rename"]
 
 
-@pytest.mark.parametrize("content, suffix, message", [
-    ('[[steps]]\nstep = "blur"\n', ".toml", r"step 1: unknown step 'blur'; known steps"),
-    ('[[steps]]\nstep = "zero"\ncolumn = "x"\nrow = 1\nwidth = 2\n', ".toml",
-     r"step 1: step 'zero' has unknown parameter\(s\) \['width'\]; accepted"),
-    ('[[steps]]\nstep = "gain"\ncolumn = "x"\n', ".toml",
-     r"step 1: step 'gain' is missing parameter\(s\) \['gain'\]"),
-    ('[[steps]]\ncolumn = "x"\n', ".toml", r"step 1: each step needs a 'step' key"),
-    ('name = "x"\n', ".toml", r"recipe has no steps"),
-    ('[[steps]\n', ".toml", r"cannot parse recipe"),
-    ('{"steps": [', ".json", r"cannot parse recipe"),
-    ('steps: []', ".txt", r"recipe must be .toml, .json or .yaml, not '.txt'"),
-    ('steps: [', ".yaml", r"cannot parse recipe"),
-    ('steps: []', ".yml", r"recipe has no steps"),
-])
+@pytest.mark.parametrize(
+    "content, suffix, message",
+    [
+        ('[[steps]]\nstep = "blur"\n', ".toml", r"step 1: unknown step 'blur'; known steps"),
+        (
+            '[[steps]]\nstep = "zero"\ncolumn = "x"\nrow = 1\nwidth = 2\n',
+            ".toml",
+            r"step 1: step 'zero' has unknown parameter\(s\) \['width'\]; accepted",
+        ),
+        (
+            '[[steps]]\nstep = "gain"\ncolumn = "x"\n',
+            ".toml",
+            r"step 1: step 'gain' is missing parameter\(s\) \['gain'\]",
+        ),
+        ('[[steps]]\ncolumn = "x"\n', ".toml", r"step 1: each step needs a 'step' key"),
+        ('name = "x"\n', ".toml", r"recipe has no steps"),
+        ("[[steps]\n", ".toml", r"cannot parse recipe"),
+        ('{"steps": [', ".json", r"cannot parse recipe"),
+        ("steps: []", ".txt", r"recipe must be .toml, .json or .yaml, not '.txt'"),
+        ("steps: [", ".yaml", r"cannot parse recipe"),
+        ("steps: []", ".yml", r"recipe has no steps"),
+    ],
+)
 def test_recipe_errors(tmp_path, content, suffix, message):
     path = tmp_path / f"r{suffix}"
     path.write_text(content)
@@ -155,18 +174,22 @@ def test_recipe_errors(tmp_path, content, suffix, message):
 
 def test_yaml_recipe_equals_toml_recipe(tmp_path):
     pytest.importorskip("yaml")
-    (tmp_path / "r.yaml").write_text("steps:\n  - step: gain\n    column: counts\n"
-                                     "    gain: 0.25\n  - {step: zero, column: counts, row: 0}\n")
-    (tmp_path / "r.toml").write_text('[[steps]]\nstep = "gain"\ncolumn = "counts"\n'
-                                     'gain = 0.25\n[[steps]]\nstep = "zero"\ncolumn = "counts"\n'
-                                     'row = 0\n')
+    (tmp_path / "r.yaml").write_text(
+        "steps:\n  - step: gain\n    column: counts\n    gain: 0.25\n  - {step: zero, column: counts, row: 0}\n"
+    )
+    (tmp_path / "r.toml").write_text(
+        '[[steps]]\nstep = "gain"\ncolumn = "counts"\n'
+        'gain = 0.25\n[[steps]]\nstep = "zero"\ncolumn = "counts"\n'
+        "row = 0\n"
+    )
     assert reduce.load_recipe(tmp_path / "r.yaml") == reduce.load_recipe(tmp_path / "r.toml")
 
 
 def test_apply_names_the_failing_step():
     with pytest.raises(DataError, match=r"recipe: step 2: zero: no column 'mu'"):
-        reduce.apply(raw(), [{"step": "gain", "column": "counts", "gain": 1.0},
-                             {"step": "zero", "column": "mu", "row": 0}])
+        reduce.apply(
+            raw(), [{"step": "gain", "column": "counts", "gain": 1.0}, {"step": "zero", "column": "mu", "row": 0}]
+        )
 
 
 # ----------------------------------------------------------------------- p655 recipe
@@ -225,10 +248,16 @@ def test_p655_dcdt_resets_removed(p655):
 def test_a_written_recipe_reads_back_with_awkward_names_and_values(tmp_path):
     """``dump_recipe`` (tomli-w) writes keys and strings TOML must quote (spaces, dots,
     quotes, µ, backslashes) and nested tables; ``load_recipe`` gives the same steps back."""
-    steps = [{"step": "relabel", "names": {"Displ (µm)": "lp.disp", 'say "hi"': "a\\b"},
-              "units": {"lp.disp": "µm"}, "drop": ["x y"]},
-             {"step": "gain", "column": "lp.disp", "gain": 0.1},
-             {"step": "rename", "columns": {"a\\b": "shear_stress"}}]
+    steps = [
+        {
+            "step": "relabel",
+            "names": {"Displ (µm)": "lp.disp", 'say "hi"': "a\\b"},
+            "units": {"lp.disp": "µm"},
+            "drop": ["x y"],
+        },
+        {"step": "gain", "column": "lp.disp", "gain": 0.1},
+        {"step": "rename", "columns": {"a\\b": "shear_stress"}},
+    ]
     path = tmp_path / "r.toml"
     path.write_text(reduce.dump_recipe(steps, comments=["made by a test"], name='p "655"'), encoding="utf-8")
     assert path.read_text(encoding="utf-8").startswith("# made by a test\n")
@@ -237,22 +266,26 @@ def test_a_written_recipe_reads_back_with_awkward_names_and_values(tmp_path):
 
 # ----------------------------------------------------------------------------- recipes
 def table(n=10):
-    t = pd.DataFrame({"time": np.arange(1.0, n + 1), "counts": np.arange(n) * 2.0 + 100.0,
-                      "load": np.linspace(0.0, 9.0, n)})
+    t = pd.DataFrame(
+        {"time": np.arange(1.0, n + 1), "counts": np.arange(n) * 2.0 + 100.0, "load": np.linspace(0.0, 9.0, n)}
+    )
     t.attrs = {"units": {"time": "s", "counts": "bits", "load": "MPa"}}
     return t
 
 
-@pytest.mark.parametrize("step, says", [
-    ({"step": "rename", "columns": {"counts": "time"}}, "two columns named ['time']"),
-    ({"step": "gain", "column": "counts", "gain": 2.0, "to": "time"}, "to='time' is already a column"),
-    ({"step": "math", "column": "counts", "op": "/", "value": 0.0}, "gives inf in 10 row(s)"),
-    ({"step": "math", "column": "counts", "op": "*", "value": 1e308}, "overflow"),
-    ({"step": "gain", "column": "counts", "gain": 1e307}, "gives inf in 10 row(s)"),
-    ({"step": "running_slope", "x": "time", "y": "counts", "to": "s", "window": 1}, "single row"),
-    ({"step": "smooth", "column": "counts", "window": 0}, "single row"),
-    ({"step": "delete_rows", "start": 0, "stop": -1}, "nothing would be left"),
-])
+@pytest.mark.parametrize(
+    "step, says",
+    [
+        ({"step": "rename", "columns": {"counts": "time"}}, "two columns named ['time']"),
+        ({"step": "gain", "column": "counts", "gain": 2.0, "to": "time"}, "to='time' is already a column"),
+        ({"step": "math", "column": "counts", "op": "/", "value": 0.0}, "gives inf in 10 row(s)"),
+        ({"step": "math", "column": "counts", "op": "*", "value": 1e308}, "overflow"),
+        ({"step": "gain", "column": "counts", "gain": 1e307}, "gives inf in 10 row(s)"),
+        ({"step": "running_slope", "x": "time", "y": "counts", "to": "s", "window": 1}, "single row"),
+        ({"step": "smooth", "column": "counts", "window": 0}, "single row"),
+        ({"step": "delete_rows", "start": 0, "stop": -1}, "nothing would be left"),
+    ],
+)
 def test_recipe_steps_that_would_write_a_broken_table_are_refused(step, says):
     """Each of these made a table with two 'time' columns, a time that is not time, -inf,
     an all-NaN slope, no rows or an unsmoothed column, and the recipe exited 0."""
@@ -264,8 +297,13 @@ def test_recipe_steps_that_would_write_a_broken_table_are_refused(step, says):
 def test_recipe_steps_next_to_the_refused_ones_still_work():
     """The legitimate neighbours of the refused cases: renaming onto a freed name, a
     division by a non-zero constant, a 3-row smooth."""
-    out = reduce.apply(table(), [{"step": "rename", "columns": {"time": "t", "counts": "time"}},
-                                 {"step": "math", "column": "load", "op": "/", "value": 2.0},
-                                 {"step": "smooth", "column": "time", "window": 3}])
+    out = reduce.apply(
+        table(),
+        [
+            {"step": "rename", "columns": {"time": "t", "counts": "time"}},
+            {"step": "math", "column": "load", "op": "/", "value": 2.0},
+            {"step": "smooth", "column": "time", "window": 3},
+        ],
+    )
     np.testing.assert_allclose(out["load"], np.linspace(0.0, 9.0, 10) / 2)
     np.testing.assert_allclose(out["time"][1:-1], (np.arange(10) * 2.0 + 100.0)[1:-1])  # a line is its own mean

@@ -31,7 +31,7 @@ def _iter_chunks(path, rows, require=("time",), names=None):
     if names is not None:
         table = table[[c for c in table.columns if c in names]]
     for first in range(0, len(table), rows):
-        chunk = table.iloc[first:first + rows].copy()
+        chunk = table.iloc[first : first + rows].copy()
         chunk.attrs = {**table.attrs, "chunk": {"first_row": first, "rows": len(chunk)}}
         yield chunk
 
@@ -40,8 +40,9 @@ def _iter_chunks(path, rows, require=("time",), names=None):
 def toy(tmp_path):
     """A registered toy format (removed afterwards) and a file of it: 0.1 s sampling,
     shear stress 2 t + 1 MPa (the truth the reads are checked against)."""
-    fmt = registry.Format("toy", "a toy table", _read, _iter_chunks,
-                          probe=lambda head: head.data.startswith(MAGIC), order=5)
+    fmt = registry.Format(
+        "toy", "a toy table", _read, _iter_chunks, probe=lambda head: head.data.startswith(MAGIC), order=5
+    )
     registry.register(fmt)
     time = np.arange(7) * 0.1
     path = tmp_path / "record.anything"

@@ -20,8 +20,7 @@ def test_misleading_names_do_not_matter(tmp_path):
     xlook_ascii.write(tmp_path / "export.parquet", {"Time": np.arange(1.0, 4.0)})
     frame = pd.DataFrame({"time": [1.0, 2.0]})
     frame.to_parquet(tmp_path / "data.txt")
-    expected = {"looks_like.csv": "look", "table.bin": "text", "export.parquet": "xlook_ascii",
-                "data.txt": "parquet"}
+    expected = {"looks_like.csv": "look", "table.bin": "text", "export.parquet": "xlook_ascii", "data.txt": "parquet"}
     for name, fmt in expected.items():
         assert data.format_of(tmp_path / name) == fmt
         assert data.read(tmp_path / name).attrs["format"] == fmt

@@ -82,5 +82,6 @@ def test_the_padded_record_reads_as_its_text_with_one_note(tmp_path):
     assert len(table) == 500
     assert table["shear_stress"].iloc[-1] == pytest.approx(5 + 0.01 * 499)
     notes = [w for w in table.attrs["warnings"] if "NUL bytes" in w]
-    assert notes == [(f"NUL bytes from byte {len(TEXT)} to the end of the file ignored "
-                      "(a preallocated or truncated export?)")]
+    assert notes == [
+        (f"NUL bytes from byte {len(TEXT)} to the end of the file ignored (a preallocated or truncated export?)")
+    ]

@@ -24,8 +24,17 @@ SPELLINGS = {
     "ec_disp": (["ec_disp"], "um"),
     "rec": (["Rec"], "."),
 }
-UNIT = {"time": "s", "lp_disp": "µm", "shear_stress": "MPa", "normal_stress": "MPa",
-        "nor_disp": "µm", "layer_thickness": "µm", "mu": "", "ec_disp": "µm", "rec": ""}
+UNIT = {
+    "time": "s",
+    "lp_disp": "µm",
+    "shear_stress": "MPa",
+    "normal_stress": "MPa",
+    "nor_disp": "µm",
+    "layer_thickness": "µm",
+    "mu": "",
+    "ec_disp": "µm",
+    "rec": "",
+}
 SEPARATORS = [",", ", ", "\t", " ", "   "]
 
 
@@ -44,8 +53,9 @@ finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinit
 @st.composite
 def tables(draw):
     """A random reduced table: columns (always time), their spellings and order, values."""
-    others = draw(st.lists(st.sampled_from([c for c in SPELLINGS if c != "time"]), unique=True,
-                           max_size=len(SPELLINGS) - 1))
+    others = draw(
+        st.lists(st.sampled_from([c for c in SPELLINGS if c != "time"]), unique=True, max_size=len(SPELLINGS) - 1)
+    )
     canon = draw(st.permutations(["time"] + others))
     spelled = [draw(st.sampled_from(SPELLINGS[c][0])) for c in canon]
     n = draw(st.integers(min_value=1, max_value=8))
@@ -75,8 +85,7 @@ def test_any_order_separator_alias_and_header_style_parse_the_same(tmp_path, tab
 
 
 def test_simulate_output_reads_as_a_reduced_table(tmp_path):
-    names = ["time", "mu", "chi", "gdot_pl", "shear_stress", "normal_stress", "lp_disp",
-             "layer_thickness", "slip"]
+    names = ["time", "mu", "chi", "gdot_pl", "shear_stress", "normal_stress", "lp_disp", "layer_thickness", "slip"]
     rng = np.random.default_rng(3)
     frame = pd.DataFrame(rng.random((20, len(names))), columns=names)
     frame["time"] = np.arange(1, 21) * 0.01
@@ -89,8 +98,12 @@ def test_simulate_output_reads_as_a_reduced_table(tmp_path):
 
 
 def test_units_row_converts_known_units(tmp_path):
-    path = write_text(tmp_path / "mm.csv", ["Time", "LP_disp", "Shr_stress"],
-                      [[1.0, 1.5, 2000.0], [2.0, 2.5, 3000.0]], units=["ms", "mm", "kPa"])
+    path = write_text(
+        tmp_path / "mm.csv",
+        ["Time", "LP_disp", "Shr_stress"],
+        [[1.0, 1.5, 2000.0], [2.0, 2.5, 3000.0]],
+        units=["ms", "mm", "kPa"],
+    )
     got = io.read(path)
     np.testing.assert_allclose(got["time"], [1e-3, 2e-3])
     np.testing.assert_allclose(got["lp_disp"], [1500.0, 2500.0])
@@ -130,8 +143,7 @@ def test_quoted_header_names(tmp_path):
 
 def test_non_canonical_columns_keep_sanitised_names(tmp_path):
     # a unit in the name is read as its unit; an unknown bracket keeps the whole name
-    got = io.read(write_text(tmp_path / "s.csv", ["Time", "Vert Load (bits)", "Shear (corrected)"],
-                             [[1.0, 2.0, 3.0]]))
+    got = io.read(write_text(tmp_path / "s.csv", ["Time", "Vert Load (bits)", "Shear (corrected)"], [[1.0, 2.0, 3.0]]))
     assert list(got.columns) == ["time", "vert_load", "shear_corrected"]
     assert got.attrs["units"]["vert_load"] == "bits"
 
@@ -153,16 +165,22 @@ def test_generic_column_map(tmp_path):
 
 def test_generic_map_naming_a_missing_column(tmp_path):
     path = write_text(tmp_path / "g.csv", ["t_s", "tau"], [[0.5, 1.0]])
-    with pytest.raises(DataError, match=r"column map names 'sigma' for 'normal_stress', but the "
-                                        r"file has no such column; its columns are \['t_s', 'tau'\]"):
+    with pytest.raises(
+        DataError,
+        match=r"column map names 'sigma' for 'normal_stress', but the "
+        r"file has no such column; its columns are \['t_s', 'tau'\]",
+    ):
         io.read(path, columns="time=t_s,normal_stress=sigma")
 
 
-@pytest.mark.parametrize("spec, message", [
-    ("time", r"column map entry 'time' is not NAME=COLUMN"),
-    ("time=a,time=b", r"column map gives 'time' twice"),
-    (" , ", r"column map ' , ' is empty"),
-])
+@pytest.mark.parametrize(
+    "spec, message",
+    [
+        ("time", r"column map entry 'time' is not NAME=COLUMN"),
+        ("time=a,time=b", r"column map gives 'time' twice"),
+        (" , ", r"column map ' , ' is empty"),
+    ],
+)
 def test_generic_map_syntax_errors(spec, message):
     with pytest.raises(DataError, match=message):
         generic.parse_map(spec)
@@ -186,37 +204,52 @@ def test_header_only_or_all_zero_file_has_no_data_rows(tmp_path):
 
 def test_missing_required_column(tmp_path):
     path = write_text(tmp_path / "m.csv", ["LP_disp", "mu"], [[1.0, 2.0]])
-    with pytest.raises(DataError, match=r"missing required column\(s\) \['time'\]; the file has "
-                                        r"\['LP_disp', 'mu'\]"):
+    with pytest.raises(
+        DataError,
+        match=r"missing required column\(s\) \['time'\]; the file has "
+        r"\['LP_disp', 'mu'\]",
+    ):
         io.read(path)
 
 
 def test_duplicate_columns(tmp_path):
     path = write_text(tmp_path / "d.csv", ["Time", "Shr_stress", "ShearStress"], [[1.0, 2.0, 3.0]])
-    with pytest.raises(DataError, match=r"duplicate column 'shear_stress': header columns 2 "
-                                        r"\('Shr_stress'\) and 3 \('ShearStress'\)"):
+    with pytest.raises(
+        DataError,
+        match=r"duplicate column 'shear_stress': header columns 2 "
+        r"\('Shr_stress'\) and 3 \('ShearStress'\)",
+    ):
         io.read(path)
 
 
 def test_non_numeric_cell(tmp_path):
     (tmp_path / "n.csv").write_text("Time,mu\ns,.\n1,0.5\n2,abc\n3,0.6\n")
-    with pytest.raises(DataError, match=r"n.csv: non-numeric cell 'abc' at line 4 \(data row 1\), "
-                                        r"column 2 \('mu'\); expected a number"):
+    with pytest.raises(
+        DataError,
+        match=r"n.csv: non-numeric cell 'abc' at line 4 \(data row 1\), "
+        r"column 2 \('mu'\); expected a number",
+    ):
         io.read(tmp_path / "n.csv")
 
 
 @pytest.mark.parametrize("body", ["1,0.5\n2,\n3,0.6\n", "1,0.5\n2,NaN\n3,0.6\n", "1,0.5\n2\n3,0.6\n"])
 def test_nan_or_empty_cell(tmp_path, body):
     (tmp_path / "nan.csv").write_text("Time,mu\n" + body)
-    with pytest.raises(DataError, match=r"empty or NaN cell at line 3 \(data row 1\), column 2 "
-                                        r"\('mu'\)"):
+    with pytest.raises(
+        DataError,
+        match=r"empty or NaN cell at line 3 \(data row 1\), column 2 "
+        r"\('mu'\)",
+    ):
         io.read(tmp_path / "nan.csv")
 
 
 def test_too_many_fields(tmp_path):
     (tmp_path / "f.csv").write_text("Time,mu\n1,0.5\n2,0.5,9\n")
-    with pytest.raises(DataError, match=r"f.csv, line 3: 3 fields where the header has 2 "
-                                        r"\(\['time', 'mu'\]\)"):
+    with pytest.raises(
+        DataError,
+        match=r"f.csv, line 3: 3 fields where the header has 2 "
+        r"\(\['time', 'mu'\]\)",
+    ):
         io.read(tmp_path / "f.csv")
 
 
@@ -237,7 +270,9 @@ def test_unknown_format_and_misplaced_column_map(tmp_path):
     path = write_text(tmp_path / "x.csv", ["Time"], [[1.0]])
     with pytest.raises(DataError, match=r"unknown format 'hdf5'"):
         io.read(path, format="hdf5")
-    with pytest.raises(DataError, match=r"a column map works with a look binary file, an xlook ASCII export, a CSV/TSV table"):
+    with pytest.raises(
+        DataError, match=r"a column map works with a look binary file, an xlook ASCII export, a CSV/TSV table"
+    ):
         io.read(path, format="nosuch", columns="time=Time")
     assert io.read(path, format="text", columns="time=Time").attrs["format"] == "generic"
     with pytest.raises(DataError, match=r"no such file"):

@@ -41,6 +41,7 @@ def refused(capsys, *argv):
 
 # -- cost bounded whatever the header ---------------------------------------------------------
 
+
 @pytest.mark.parametrize("command", ["info", "read", "events"])
 def test_a_one_line_file_of_many_fields_is_refused_at_once(tmp_path, capsys, command):
     path = tmp_path / "one line.csv"
@@ -78,6 +79,7 @@ def test_duplicate_header_names_cost_linear_time():
 
 # -- line ends, encodings, tokenizer messages -------------------------------------------------
 
+
 @pytest.mark.parametrize("end", ["\r", "\r\n", "\n"])
 def test_every_line_end_reads_the_same_table(tmp_path, end):
     path = tmp_path / f"ends_{len(end)}_{ord(end[0])}.csv"
@@ -87,8 +89,10 @@ def test_every_line_end_reads_the_same_table(tmp_path, end):
     np.testing.assert_allclose(table["shear_stress"], [5 + np.sin(i / 7) for i in range(200)], atol=1e-4)
 
 
-@pytest.mark.parametrize("encoding, name", [("utf-16", "UTF-16LE"), ("utf-16-le", "UTF-16LE"),
-                                            ("utf-16-be", "UTF-16BE"), ("utf-32", "UTF-32LE")])
+@pytest.mark.parametrize(
+    "encoding, name",
+    [("utf-16", "UTF-16LE"), ("utf-16-le", "UTF-16LE"), ("utf-16-be", "UTF-16BE"), ("utf-32", "UTF-32LE")],
+)
 def test_wide_encoded_text_is_refused_not_read_as_a_look_file(tmp_path, capsys, encoding, name):
     path = tmp_path / f"export.{encoding}.txt"
     path.write_bytes(("time,shear_stress\n" + ROWS).encode(encoding))
@@ -111,8 +115,10 @@ def test_a_proc_like_file_gets_a_file_and_line_message(tmp_path, capsys):
 
 # -- a header unit against the units row ------------------------------------------------------
 
-@pytest.mark.parametrize("name, row, other", [("Time [ms]", "s", "MPa"), ("Time [s]", "ms", "MPa"),
-                                              ("time", "s", None)])
+
+@pytest.mark.parametrize(
+    "name, row, other", [("Time [ms]", "s", "MPa"), ("Time [s]", "ms", "MPa"), ("time", "s", None)]
+)
 def test_a_unit_in_the_name_must_agree_with_the_units_row(tmp_path, capsys, name, row, other):
     path = tmp_path / "units.csv"
     if other is None:  # another column: the stress names kPa, the row says MPa
@@ -133,19 +139,22 @@ def test_agreeing_spellings_of_one_unit_are_read(tmp_path):
 
 # -- the missing-column message shows the file's columns -------------------------------------
 
+
 def test_missing_columns_list_the_raw_names_and_units_not_understood(tmp_path, capsys):
     path = tmp_path / "psi.csv"
     path.write_text("Time(h),Shear_stress_psi,LP_Disp_in\n" + "".join(f"{i},{i},{i}\n" for i in range(5)))
     err = refused(capsys, "events", path)
-    for shown in ("Time(h) (unit 'h' not understood)", "Shear_stress_psi (unit 'psi' not understood)",
-                  "LP_Disp_in (unit 'in' not understood)"):
+    for shown in (
+        "Time(h) (unit 'h' not understood)",
+        "Shear_stress_psi (unit 'psi' not understood)",
+        "LP_Disp_in (unit 'in' not understood)",
+    ):
         assert shown in err
 
 
 def test_missing_columns_of_a_look_file_list_its_raw_channels(capsys):
     with pytest.raises(DataError) as info:
-        list(data.iter_chunks(P655, rows=10_000, names=("time", "shear_stress"),
-                              require=("time", "shear_stress")))
+        list(data.iter_chunks(P655, rows=10_000, names=("time", "shear_stress"), require=("time", "shear_stress")))
     for channel in ("vert_disp [bits]", "vert_load [bits]", "hor_disp [bits]", "hor_load [bits]"):
         assert channel in str(info.value)
     err = refused(capsys, "events", P655)

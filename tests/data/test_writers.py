@@ -12,8 +12,11 @@ from stzlab.errors import DataError
 
 def table():
     t = pd.DataFrame({"time": [0.5, 1.0, 1.5], "shear_stress": [1.25, 2.5, 3.75], "mu": [0.1, 0.2, 0.3]})
-    t.attrs = {"units": {"time": "s", "shear_stress": "MPa", "mu": ""}, "source": "x",
-               "reduction": [{"step": "zero", "column": "mu", "row": 0}]}
+    t.attrs = {
+        "units": {"time": "s", "shear_stress": "MPa", "mu": ""},
+        "source": "x",
+        "reduction": [{"step": "zero", "column": "mu", "row": 0}],
+    }
     return t
 
 

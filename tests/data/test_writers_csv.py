@@ -25,8 +25,9 @@ def _rows(path):
 def test_a_formula_in_the_units_row_is_written_as_text(tmp_path, capsys, cell):
     src = tmp_path / "run.csv"
     with open(src, "w", newline="", encoding="utf-8") as handle:
-        csv.writer(handle).writerows([["time", "shear_stress", "aux"], ["s", "MPa", cell],
-                                      *[[i, 5 + i, 1] for i in range(5)]])
+        csv.writer(handle).writerows(
+            [["time", "shear_stress", "aux"], ["s", "MPa", cell], *[[i, 5 + i, 1] for i in range(5)]]
+        )
     out = tmp_path / "tidy.csv"
     assert main(["read", str(src), "--out", str(out)]) == 0
     names, units = _rows(out)[:2]
@@ -44,8 +45,20 @@ def test_text_cells_and_names_are_neutralised_numbers_are_not(tmp_path):
     assert [float(r[2]) for r in rows[2:]] == [-1.5, 2.0, -3.0]
 
 
-@pytest.mark.parametrize("cell, safe", [("=1", "'=1"), ("-", "-"), ("-7", "-7"), ("1e-3", "1e-3"),
-                                        ("a=b", "a=b"), ("", ""), ("\tx", "'\tx"), ("\r=1", "'\r=1"),
-                                        ("-x", "'-x"), ("+", "'+")])
+@pytest.mark.parametrize(
+    "cell, safe",
+    [
+        ("=1", "'=1"),
+        ("-", "-"),
+        ("-7", "-7"),
+        ("1e-3", "1e-3"),
+        ("a=b", "a=b"),
+        ("", ""),
+        ("\tx", "'\tx"),
+        ("\r=1", "'\r=1"),
+        ("-x", "'-x"),
+        ("+", "'+"),
+    ],
+)
 def test_neutralised(cell, safe):
     assert writers.neutralised(cell) == safe

@@ -20,8 +20,14 @@ RECIPE = os.path.join(DATA, "p655_recipe.toml")
 
 def table(n=12):
     x = np.arange(n, dtype=float)
-    t = pd.DataFrame({"disp": 2.0 * x + 1.0, "load": x ** 2, "zeros": np.zeros(n),
-                      "wiggle": np.array([3.0, 1.0, 4.0, 1.0, 5.0, 9.0, 2.0, 6.0, 5.0, 3.0, 5.0, 8.0])[:n]})
+    t = pd.DataFrame(
+        {
+            "disp": 2.0 * x + 1.0,
+            "load": x**2,
+            "zeros": np.zeros(n),
+            "wiggle": np.array([3.0, 1.0, 4.0, 1.0, 5.0, 9.0, 2.0, 6.0, 5.0, 3.0, 5.0, 8.0])[:n],
+        }
+    )
     t.attrs = {"units": {"disp": "bits", "load": "bits", "zeros": "", "wiggle": ""}}
     return t
 
@@ -37,13 +43,16 @@ def col(result, name):
 
 
 def test_math_forms_rows_names_and_units(tmp_path):
-    r = run(tmp_path, "math 1 * 0.5 = 5 half micron\n"
-                      "math 1 + 2 : 6 sum bits\n"
-                      "math_int 1 - 100 = 1 2 4 disp2 mic\n"
-                      "mathint 2 / 2 : 7 0 -1 one .")
+    r = run(
+        tmp_path,
+        "math 1 * 0.5 = 5 half micron\n"
+        "math 1 + 2 : 6 sum bits\n"
+        "math_int 1 - 100 = 1 2 4 disp2 mic\n"
+        "mathint 2 / 2 : 7 0 -1 one .",
+    )
     x = np.arange(12.0)
     np.testing.assert_allclose(col(r, "half"), (2 * x + 1) * 0.5)
-    np.testing.assert_allclose(col(r, "sum"), 2 * x + 1 + x ** 2)
+    np.testing.assert_allclose(col(r, "sum"), 2 * x + 1 + x**2)
     expect = 2 * x + 1
     expect[2:5] -= 100  # rows 2..4 inclusive
     np.testing.assert_allclose(col(r, "disp2"), expect)
@@ -54,16 +63,13 @@ def test_math_forms_rows_names_and_units(tmp_path):
 
 
 def test_summation_zero_offset_int_r_col_and_r_row(tmp_path):
-    r = run(tmp_path, "summation 1 5 total bits\n"
-                      "zero 2,3\n"
-                      "offset_int 4 2 6 y\n"
-                      "r_col 3\n"
-                      "r_row 0 1\n"
-                      "rr 8 100")  # clamped to the last row
+    r = run(
+        tmp_path, "summation 1 5 total bits\nzero 2,3\noffset_int 4 2 6 y\nr_col 3\nr_row 0 1\nrr 8 100"
+    )  # clamped to the last row
     x = np.arange(12.0)
     assert "zeros" not in r.table.columns and len(r.table) == 8  # rows 2..9 are left
     np.testing.assert_allclose(col(r, "total"), (np.cumsum(2 * x + 1) - 1)[2:10])  # row 0: 0
-    np.testing.assert_allclose(col(r, "load"), (x ** 2 - 9.0)[2:10])
+    np.testing.assert_allclose(col(r, "load"), (x**2 - 9.0)[2:10])
     w = table()["wiggle"].to_numpy()
     held = w.copy()
     held[2:6] = w[2]
@@ -73,13 +79,16 @@ def test_summation_zero_offset_int_r_col_and_r_row(tmp_path):
 
 
 def test_ec_strain_order_slope_smooth(tmp_path):
-    r = run(tmp_path, "ec 1 2 5 3 -1 0.5 dcor mic\n"
-                      "math 3 + 4 = 6 h mic\n"
-                      "strain 1 6 7 0 -1 gamma .\n"
-                      "ras 1 2 8 0 -1 3 slope .\n"
-                      "smooth 1 9 0 -1 3 sm .")
+    r = run(
+        tmp_path,
+        "ec 1 2 5 3 -1 0.5 dcor mic\n"
+        "math 3 + 4 = 6 h mic\n"
+        "strain 1 6 7 0 -1 gamma .\n"
+        "ras 1 2 8 0 -1 3 slope .\n"
+        "smooth 1 9 0 -1 3 sm .",
+    )
     x = np.arange(12.0)
-    d, tau = 2 * x + 1, x ** 2
+    d, tau = 2 * x + 1, x**2
     dcor = col(r, "dcor")
     assert np.all(dcor[:3] == 0)  # a new column outside the range: 0, as xlook's zeroed memory
     np.testing.assert_allclose(dcor[3:], d[3:] - (tau[3:] - tau[3]) / 0.5)
@@ -141,8 +150,11 @@ def test_order_matches_xlooks_loop(seed):
 
 
 def test_structure_comments_end_display_read_and_name(tmp_path):
-    r = run(tmp_path, "com_file\nread somefile\n# a comment\n\nplotall 1 2\n"
-                      "name 1 LP_disp micron\ntypeall S\nend\nmath 1 * 0 = 1 gone .")
+    r = run(
+        tmp_path,
+        "com_file\nread somefile\n# a comment\n\nplotall 1 2\n"
+        "name 1 LP_disp micron\ntypeall S\nend\nmath 1 * 0 = 1 gone .",
+    )
     assert [s[0] for s in r.skipped] == [3, 6, 8]
     assert "LP_disp" in r.table.columns and "lp_disp" in r.table.columns  # canonical copy
     np.testing.assert_allclose(col(r, "lp_disp"), 2 * np.arange(12.0) + 1)  # after end: not run
@@ -154,18 +166,21 @@ def test_structure_comments_end_display_read_and_name(tmp_path):
     np.testing.assert_allclose(back["LP_disp"], back["lp_disp"])
 
 
-@pytest.mark.parametrize("line, message", [
-    ("frobnicate 1 2", "unknown command"),
-    ("math 1 * 2 = 5 x", "takes 7 arguments"),
-    ("math_int 1 * 2 = 5 3 40 x .", "row out of range"),
-    ("math_int 1 * 2 = 5 -3 4 x .", "row out of range"),
-    ("math 9 * 2 = 5 x .", "column 9 is empty"),
-    ("zero 1 12", "outside the table"),
-    ("math 1 ^ 2 = 5 x .", "illegal operation"),
-    ("smooth 1 5 0 4 9 s .", "window 9 is longer"),
-    ("qi.p 1 2 3 0 4 8 4 0 1e-3 0.1 0 1e-3 1 10 0.6 0.01 0.01 10 1 -1", "not supported"),
-    ("interpolate 1 2 3 4 0 5 d a b c d", "does not run"),
-])
+@pytest.mark.parametrize(
+    "line, message",
+    [
+        ("frobnicate 1 2", "unknown command"),
+        ("math 1 * 2 = 5 x", "takes 7 arguments"),
+        ("math_int 1 * 2 = 5 3 40 x .", "row out of range"),
+        ("math_int 1 * 2 = 5 -3 4 x .", "row out of range"),
+        ("math 9 * 2 = 5 x .", "column 9 is empty"),
+        ("zero 1 12", "outside the table"),
+        ("math 1 ^ 2 = 5 x .", "illegal operation"),
+        ("smooth 1 5 0 4 9 s .", "window 9 is longer"),
+        ("qi.p 1 2 3 0 4 8 4 0 1e-3 0.1 0 1e-3 1 10 0.6 0.01 0.01 10 1 -1", "not supported"),
+        ("interpolate 1 2 3 4 0 5 d a b c d", "does not run"),
+    ],
+)
 def test_errors_warn_with_line_and_strict_raises(tmp_path, line, message):
     r = run(tmp_path, "math 1 * 1 = 1 d .\n" + line)
     assert len(r.warnings) == 1 and r.warnings[0].startswith(f"line 3: `{line}`")
@@ -191,15 +206,24 @@ def p655():
 def test_p655_rfile_runs_to_the_end(p655):
     r, _ = p655
     ran = {name for _, name in r.ran}
-    assert {"math", "math_int", "summation", "r_col", "offset_int", "ec", "zero", "strain",
-            "r_row"} <= ran
+    assert {"math", "math_int", "summation", "r_col", "offset_int", "ec", "zero", "strain", "r_row"} <= ran
     assert [s[0] for s in r.skipped] == [4]  # read: the given FILE is used
     t = r.table
     assert len(t) == 86814 - 1
-    for name, unit in (("LP_disp", "micron"), ("Shear_stress", "MPa"), ("Nor_stress", "MPa"),
-                       ("layer_thick.", "micron"), ("Time", "sec"), ("ec_disp", "mic"),
-                       ("shear_str", "."), ("mu", "."), ("lp_disp", "µm"), ("time", "s"),
-                       ("normal_stress", "MPa"), ("layer_thickness", "µm")):
+    for name, unit in (
+        ("LP_disp", "micron"),
+        ("Shear_stress", "MPa"),
+        ("Nor_stress", "MPa"),
+        ("layer_thick.", "micron"),
+        ("Time", "sec"),
+        ("ec_disp", "mic"),
+        ("shear_str", "."),
+        ("mu", "."),
+        ("lp_disp", "µm"),
+        ("time", "s"),
+        ("normal_stress", "MPa"),
+        ("layer_thickness", "µm"),
+    ):
         assert t.attrs["units"][name] == unit, name
 
 
@@ -227,8 +251,9 @@ def test_recipe_written_from_the_rfile_replays_to_the_same_table(p655, tmp_path)
 
 # ----------------------------------------------------------------------------- recipes
 def counts_table(n=10):
-    t = pd.DataFrame({"time": np.arange(1.0, n + 1), "counts": np.arange(n) * 2.0 + 100.0,
-                      "load": np.linspace(0.0, 9.0, n)})
+    t = pd.DataFrame(
+        {"time": np.arange(1.0, n + 1), "counts": np.arange(n) * 2.0 + 100.0, "load": np.linspace(0.0, 9.0, n)}
+    )
     t.attrs = {"units": {"time": "s", "counts": "bits", "load": "MPa"}}
     return t
 

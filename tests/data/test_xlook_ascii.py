@@ -15,11 +15,13 @@ def ascii_export(path, names, units, rows, records=None, counts=None):
     n = len(names)
     records = len(rows) if records is None else records
     counts = [records] * n if counts is None else counts
-    lines = [f"number of records = {records}",
-             "     " + "".join(f"{'col ' + str(i + 1):>12}" for i in range(n)),
-             "     " + "".join(f"{x:<12}" for x in names),
-             "     " + "".join(f"{x:<12}" for x in units),
-             "     " + "".join(f"{str(c) + ' recs':>12}" for c in counts)]
+    lines = [
+        f"number of records = {records}",
+        "     " + "".join(f"{'col ' + str(i + 1):>12}" for i in range(n)),
+        "     " + "".join(f"{x:<12}" for x in names),
+        "     " + "".join(f"{x:<12}" for x in units),
+        "     " + "".join(f"{str(c) + ' recs':>12}" for c in counts),
+    ]
     lines += [f"{i:8d}" + "".join(f" {v:>11}" for v in row) for i, row in enumerate(rows)]
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -27,9 +29,13 @@ def ascii_export(path, names, units, rows, records=None, counts=None):
 
 # values whose repr is short and exact, so the file holds them without rounding
 short = st.integers(min_value=-999999, max_value=999999).map(lambda k: k / 64.0)
-SPELLINGS = {"lp_disp": ["LP_disp", "LPDisp"], "shear_stress": ["Shr_stress", "ShearStress"],
-             "nor_disp": ["nor_disp"], "layer_thickness": ["layer_thick.", "LayerThick"],
-             "mu": ["mu"]}
+SPELLINGS = {
+    "lp_disp": ["LP_disp", "LPDisp"],
+    "shear_stress": ["Shr_stress", "ShearStress"],
+    "nor_disp": ["nor_disp"],
+    "layer_thickness": ["layer_thick.", "LayerThick"],
+    "mu": ["mu"],
+}
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -38,12 +44,13 @@ def test_round_trip_bit_exact_any_order_and_alias(tmp_path, data, n):
     others = data.draw(st.lists(st.sampled_from(sorted(SPELLINGS)), unique=True, min_size=1))
     order = data.draw(st.permutations(["time"] + others))
     spelled = [("Time" if c == "time" else data.draw(st.sampled_from(SPELLINGS[c]))) for c in order]
-    values = {c: [float(i + 1) for i in range(n)] if c == "time"
-              else data.draw(st.lists(short, min_size=n, max_size=n)) for c in order}
+    values = {
+        c: [float(i + 1) for i in range(n)] if c == "time" else data.draw(st.lists(short, min_size=n, max_size=n))
+        for c in order
+    }
     values[others[0]][-1] = values[others[0]][-1] or 1.0  # last row not all-zero
     text = [[repr(values[c][i]) for c in order] for i in range(n)]
-    units = ["sec" if c == "time" else "." if c == "mu" else "MPa" if "stress" in c else "micron"
-             for c in order]
+    units = ["sec" if c == "time" else "." if c == "mu" else "MPa" if "stress" in c else "micron" for c in order]
     path = ascii_export(tmp_path / "x.txt", spelled, units, text)
     got = io.read(path)
     assert got.attrs["format"] == "xlook_ascii"
@@ -81,8 +88,7 @@ def test_blank_units_use_fixed_width_fields(tmp_path):
 
 
 def test_trailing_zero_rows_dropped(tmp_path):
-    path = ascii_export(tmp_path / "z.txt", ["Time", "mu"], ["sec", "."],
-                        [["1", "0.5"], ["2", "0.6"], ["0", "0"]])
+    path = ascii_export(tmp_path / "z.txt", ["Time", "mu"], ["sec", "."], [["1", "0.5"], ["2", "0.6"], ["0", "0"]])
     text = path.read_text().splitlines()
     text[-1] = "       2           0           0"  # a zero-padded record
     path.write_text("\n".join(text) + "\n")
@@ -93,14 +99,16 @@ def test_trailing_zero_rows_dropped(tmp_path):
 
 def test_truncated_export(tmp_path):
     path = ascii_export(tmp_path / "t.txt", ["Time", "mu"], ["sec", "."], [["1", "0.5"]], records=5)
-    with pytest.raises(DataError, match=r"truncated xlook ASCII file: 1 data rows, the header "
-                                        r"says 5 records"):
+    with pytest.raises(
+        DataError,
+        match=r"truncated xlook ASCII file: 1 data rows, the header "
+        r"says 5 records",
+    ):
         io.read(path)
 
 
 def test_header_counts_disagree(tmp_path):
-    path = ascii_export(tmp_path / "c.txt", ["Time", "mu"], ["sec", "."], [["1", "0.5"]],
-                        counts=[1, 2])
+    path = ascii_export(tmp_path / "c.txt", ["Time", "mu"], ["sec", "."], [["1", "0.5"]], counts=[1, 2])
     with pytest.raises(DataError, match=r"column record counts \[1, 2\] differ from the header's 1"):
         io.read(path)
 
@@ -113,8 +121,11 @@ def test_truncated_header(tmp_path):
 
 def test_non_numeric_cell(tmp_path):
     path = ascii_export(tmp_path / "n.txt", ["Time", "mu"], ["sec", "."], [["1", "0.5"], ["2", "x"]])
-    with pytest.raises(DataError, match=r"non-numeric cell 'x' at line 7 \(data row 1\), column 3 "
-                                        r"\('mu'\)"):
+    with pytest.raises(
+        DataError,
+        match=r"non-numeric cell 'x' at line 7 \(data row 1\), column 3 "
+        r"\('mu'\)",
+    ):
         io.read(path)
 
 

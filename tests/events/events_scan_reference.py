@@ -54,7 +54,6 @@ def runs(mask):
     return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
 
 
-
 BLOCKS = 64  # record-level statistics use up to 64 blocks ...
 BLOCK_ROWS = 4096  # ... of 4096 consecutive rows at evenly spaced positions
 FINE_QUANTILE = 0.05  # finest sustained interval = 5th percentile of the intervals
@@ -153,9 +152,18 @@ def record_defaults(blocks):
     reach = 2 * scales[-1] + extent + GLITCH_WINDOW + FIT_MAX * float(np.max(dts))
     lo_hi = np.percentile(np.concatenate([y for _, y in blocks]), [0.5, 99.5])
     level = float(lo_hi[1] - lo_hi[0])
-    return Defaults(noise=sigma, fine_interval=fine, loading_rate=loading, rate_spread=spread,
-                    ref_scale=ref, scales=scales, hysteresis=HYSTERESIS_SIGMAS * sigma,
-                    reach=reach, stress_level=level, floor=0.5 * DROP_SIGMAS * sigma)
+    return Defaults(
+        noise=sigma,
+        fine_interval=fine,
+        loading_rate=loading,
+        rate_spread=spread,
+        ref_scale=ref,
+        scales=scales,
+        hysteresis=HYSTERESIS_SIGMAS * sigma,
+        reach=reach,
+        stress_level=level,
+        floor=0.5 * DROP_SIGMAS * sigma,
+    )
 
 
 def scale_rate(t, ig, w):
@@ -192,7 +200,7 @@ def seeds(t, tau, cfg):
         thr = np.maximum(RATE_SIGMAS * cfg.noise * noise, LOAD_FRACTION * cfg.loading_rate)
         starts, ends = runs(rate < -thr)
         for a, b in zip(starts, ends):
-            out.append(a + int(np.argmin(rate[a:b + 1])))
+            out.append(a + int(np.argmin(rate[a : b + 1])))
     return np.unique(np.asarray(out, dtype=np.int64))
 
 
@@ -201,11 +209,11 @@ def extend(t, tau, c, h, extent):
     until tau is h below the running maximum (or ``extent`` s), the minimum going forward
     until tau is h above the running minimum. -1 when the record's edge is hit first."""
     lo = int(np.searchsorted(t, t[c] - extent, side="left"))
-    back = tau[lo:c + 1][::-1]
+    back = tau[lo : c + 1][::-1]
     run = np.maximum.accumulate(back)
     past = np.flatnonzero(back < run - h)
     if past.size:
-        p = c - int(np.argmax(back[:past[0]]))
+        p = c - int(np.argmax(back[: past[0]]))
     else:
         p = -1 if lo == 0 else c - int(np.argmax(back))
     hi = int(np.searchsorted(t, t[c] + extent, side="right"))
@@ -213,7 +221,7 @@ def extend(t, tau, c, h, extent):
     run = np.minimum.accumulate(fwd)
     past = np.flatnonzero(fwd > run + h)
     if past.size:
-        q = c + int(np.argmin(fwd[:past[0]]))
+        q = c + int(np.argmin(fwd[: past[0]]))
     else:
         q = -1 if hi >= t.size else c + int(np.argmin(fwd))
     return p, q
@@ -259,7 +267,7 @@ def extreme(tau, lo, hi, side, sigma, anchor):
     wherever the noise put the maximum); then raw samples are followed toward the fall
     while they stay within NEAR_SIGMAS (CORNER_SIGMAS before an abrupt fall) of the level,
     up to the first one LEAVE_SIGMAS past it."""
-    y = tau[lo:hi + 1]
+    y = tau[lo : hi + 1]
     best = (0, y)
     for k in FIT_LENGTHS:
         if 2 * k + 1 > y.size:
@@ -267,7 +275,7 @@ def extreme(tau, lo, hi, side, sigma, anchor):
         sm = _smooth(y, k)
         j = int(np.argmax(sm) if side < 0 else np.argmin(sm))
         a, b = max(j - k, 0), min(j + k, y.size - 1)
-        resid = y[a:b + 1] - sm[a:b + 1]
+        resid = y[a : b + 1] - sm[a : b + 1]
         dof = max(b - a + 1 - SG_ORDER - 1, 1)
         if float(resid @ resid) > sigma**2 * _chi2_limit(dof):
             break
@@ -315,8 +323,8 @@ def _quiet_line(tau, i, side, sigma, lo, hi):
         if a < lo or b > hi:
             break
         x = np.arange(a, b + 1) - i
-        coef = np.polyfit(x, tau[a:b + 1], 1)
-        resid = tau[a:b + 1] - np.polyval(coef, x)
+        coef = np.polyfit(x, tau[a : b + 1], 1)
+        resid = tau[a : b + 1] - np.polyval(coef, x)
         if float(resid @ resid) > sigma**2 * _chi2_limit(max(m - 2, 1)):
             break
         value = float(coef[1])

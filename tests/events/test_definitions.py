@@ -47,8 +47,16 @@ def test_lab_and_model_catalogues_agree_value_by_value(run):
     for column in ("t_onset", "t_end"):
         np.testing.assert_allclose(detected[column], native[column], rtol=0, atol=DT)
     np.testing.assert_allclose(detected.duration, native.duration, rtol=0, atol=2 * DT)
-    for column in ("recurrence", "shear_stress_peak", "shear_stress_trough", "stress_drop", "mu_peak", "mu_drop",
-                   "thickness_drop", "dilation_before"):
+    for column in (
+        "recurrence",
+        "shear_stress_peak",
+        "shear_stress_trough",
+        "stress_drop",
+        "mu_peak",
+        "mu_drop",
+        "thickness_drop",
+        "dilation_before",
+    ):
         assert np.all(np.abs(_rel(detected, native, column)) < 1e-3), column
     # slip: both window means straddle a rate crossing, where the slip rate is the load rate
     smooth = detected.attrs["settings"]["smooth"]

@@ -19,8 +19,13 @@ def sawtooth(n_events=5, period=10.0, drop=0.5, dt=1e-3):
     falling = phase < 3e-3
     tau[falling & (t > 1)] = 4.5 + drop * (1 - phase[falling & (t > 1)] / 3e-3)
     rng = np.random.default_rng(0)
-    return pd.DataFrame({"time": t, "shear_stress": tau + rng.normal(0, 1e-3, t.size),
-                         "normal_stress": 8.0 + rng.normal(0, 1e-3, t.size)})
+    return pd.DataFrame(
+        {
+            "time": t,
+            "shear_stress": tau + rng.normal(0, 1e-3, t.size),
+            "normal_stress": 8.0 + rng.normal(0, 1e-3, t.size),
+        }
+    )
 
 
 @pytest.mark.parametrize("kind", ["timedelta", "datetime"])

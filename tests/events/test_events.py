@@ -74,17 +74,18 @@ def stick_slip(t, onsets, drops, rng=None, noise=NOISE):
     slip = np.where(in_event, event_slip, stick_slip_)
     rng = rng or np.random.default_rng(0)
     noisy = noise > 0
-    table = pd.DataFrame({
-        "time": t,
-        "shear_stress": tau + (rng.normal(0, noise, t.size) if noisy else 0),
-        "normal_stress": NORMAL + (rng.normal(0, noise, t.size) if noisy else 0),
-        "layer_thickness": h + (rng.normal(0, 0.05, t.size) if noisy else 0),
-        "slip": slip + (rng.normal(0, 0.01, t.size) if noisy else 0),
-        "lp_disp": V_LP * t,
-    })
+    table = pd.DataFrame(
+        {
+            "time": t,
+            "shear_stress": tau + (rng.normal(0, noise, t.size) if noisy else 0),
+            "normal_stress": NORMAL + (rng.normal(0, noise, t.size) if noisy else 0),
+            "layer_thickness": h + (rng.normal(0, 0.05, t.size) if noisy else 0),
+            "slip": slip + (rng.normal(0, 0.01, t.size) if noisy else 0),
+            "lp_disp": V_LP * t,
+        }
+    )
     table["mu"] = table.shear_stress / table.normal_stress
-    truth = pd.DataFrame({"t_onset": onsets, "t_end": ends, "stress_drop": drops,
-                          "loading_slope": drops / length[:n]})
+    truth = pd.DataFrame({"t_onset": onsets, "t_end": ends, "stress_drop": drops, "loading_slope": drops / length[:n]})
     return table, truth
 
 
@@ -203,10 +204,9 @@ def test_spikes_are_not_events(record_10khz):
     table, truth = record_10khz
     spiky = table.copy()
     tau = spiky.shear_stress.to_numpy().copy()
-    for at, width, size in [(9.0, 1, 0.8), (12.0, 15, 0.6), (20.0, 1, -0.8), (31.0, 15, -0.6),
-                            (42.0, 3, 2.0)]:
+    for at, width, size in [(9.0, 1, 0.8), (12.0, 15, 0.6), (20.0, 1, -0.8), (31.0, 15, -0.6), (42.0, 3, 2.0)]:
         i = int(at / 1e-4)
-        tau[i:i + width] += size
+        tau[i : i + width] += size
     spiky["shear_stress"] = tau
     cat = events.detect(spiky)
     _match(cat, truth, 1e-3)
@@ -228,8 +228,7 @@ def test_catalogue_follows_time_shift_and_stress_scale(small_record, shift, scal
     """Defaults derive from the record, so t -> t + shift, tau -> scale tau + offset moves
     onsets by shift and scales drops and slopes by scale, and nothing else."""
     ref = events.detect(small_record)
-    moved = small_record.assign(time=small_record.time + shift,
-                                shear_stress=scale * small_record.shear_stress + offset)
+    moved = small_record.assign(time=small_record.time + shift, shear_stress=scale * small_record.shear_stress + offset)
     cat = events.detect(moved)
     assert len(cat) == len(ref) == 3
     np.testing.assert_allclose(cat.t_onset, ref.t_onset + shift, atol=1e-9)
@@ -288,15 +287,16 @@ def test_stiffness_gives_elastic_corrected_slip():
 
 # --------------------------------------------------------------------------- simulations
 
+
 @pytest.fixture(scope="module")
 def simulated():
     """10 kHz output of the stick-slip preset at 8 MPa (3 events) and its native events."""
     from stzlab.loading import constant_rate
     from stzlab.model.params import load_params
 
-    res = solve.simulate(load_params("table1-r0x10"),
-                                constant_rate(velocity=5.0, normal_stress=8.0, duration=75.0),
-                                dt=1e-4)
+    res = solve.simulate(
+        load_params("table1-r0x10"), constant_rate(velocity=5.0, normal_stress=8.0, duration=75.0), dt=1e-4
+    )
     assert res.ok
     return res.table(), res.events
 
@@ -308,9 +308,14 @@ def _native_truth(table, native):
         return np.interp(times, t, table[col].to_numpy())
 
     on, end = native.t_onset.to_numpy(), native.t_end.to_numpy()
-    return pd.DataFrame({"t_onset": on, "t_end": end,
-                         "stress_drop": at("shear_stress", on) - at("shear_stress", end),
-                         "thickness_drop": at("layer_thickness", on) - at("layer_thickness", end)})
+    return pd.DataFrame(
+        {
+            "t_onset": on,
+            "t_end": end,
+            "stress_drop": at("shear_stress", on) - at("shear_stress", end),
+            "thickness_drop": at("layer_thickness", on) - at("layer_thickness", end),
+        }
+    )
 
 
 @pytest.mark.parametrize("grid", ["10khz", "1khz", "nonuniform", "noise-free"])
@@ -362,8 +367,9 @@ def test_adaptive_solver_output():
     from stzlab.loading import constant_rate
     from stzlab.model.params import load_params
 
-    res = solve.simulate(load_params("table1-r0x10"),
-                         constant_rate(velocity=5.0, normal_stress=8.0, duration=52.0), dt=None)
+    res = solve.simulate(
+        load_params("table1-r0x10"), constant_rate(velocity=5.0, normal_stress=8.0, duration=52.0), dt=None
+    )
     table = res.table()
     steps = np.diff(table.time)
     assert steps.max() / steps.min() > 100  # really adaptive
@@ -382,8 +388,7 @@ def test_model_recurrence_vs_normal_stress():
 
     cats, native = [], {}
     for p in (4.0, 6.0, 8.0):
-        res = solve.simulate(load_params("table1-r0x10"),
-                             constant_rate(velocity=5.0, normal_stress=p, duration=110.0))
+        res = solve.simulate(load_params("table1-r0x10"), constant_rate(velocity=5.0, normal_stress=p, duration=110.0))
         cats.append(events.detect(res.table()))
         onsets = list(res.events.t_onset)
         native[p] = [b - a for a, b in zip(onsets, onsets[1:])]
@@ -404,7 +409,8 @@ def _nied_catalogue():
         src["event_starttime[s]"],
         shear_stress_peak=src["macroshearstress_beforeevent[MPa]"],
         shear_stress_trough=src["macroshearstress_afterevent[MPa]"],
-        slip=1e3 * src["slip_mean[mm]"])
+        slip=1e3 * src["slip_mean[mm]"],
+    )
     return src, cat
 
 
@@ -419,7 +425,8 @@ def test_nied_catalogue_statistics():
     assert summary["recurrence_mean"] == pytest.approx(statistics.fmean(intervals), rel=1e-12)
     assert summary["recurrence_std"] == pytest.approx(statistics.stdev(intervals), rel=1e-12)
     assert summary["recurrence_cv"] == pytest.approx(
-        statistics.stdev(intervals) / statistics.fmean(intervals), rel=1e-12)
+        statistics.stdev(intervals) / statistics.fmean(intervals), rel=1e-12
+    )
     # our drop = before - after must equal the published drop column
     np.testing.assert_allclose(cat.stress_drop, src["macroshearstress_drop[MPa]"], atol=1e-12)
     assert summary["stress_drop_mean"] == pytest.approx(statistics.fmean(drops), rel=1e-12)
@@ -441,8 +448,7 @@ def test_nied_mainshock_times_follow_the_start_times():
     assert lag.min() == pytest.approx(0.037, abs=1e-3)
     assert lag.max() == pytest.approx(0.133, abs=1e-3)
     shifted = events.summarize(events.make_catalogue(shocks))
-    assert shifted["recurrence_mean"] == pytest.approx(
-        (shocks[-1] - shocks[0]) / (len(shocks) - 1), rel=1e-12)
+    assert shifted["recurrence_mean"] == pytest.approx((shocks[-1] - shocks[0]) / (len(shocks) - 1), rel=1e-12)
 
 
 # --------------------------------------------------------------------------- p655
@@ -471,8 +477,9 @@ def _p655_calibrated():
     shear = col[2] * 1.597778959e-3
     normal = col[4] * 3.31712805707e-3
     lp = col[1] * 0.076472
-    return t, pd.DataFrame({"time": t, "shear_stress": shear - shear[1459],
-                            "normal_stress": normal - normal[42], "lp_disp": lp - lp[1459]})
+    return t, pd.DataFrame(
+        {"time": t, "shear_stress": shear - shear[1459], "normal_stress": normal - normal[42], "lp_disp": lp - lp[1459]}
+    )
 
 
 def _assert_no_false_events(raw_time, table, cat):
@@ -519,8 +526,10 @@ def test_group_statistics_against_independent_values():
     """Two records at 4 MPa and one at 8 MPa: pooled recurrence and drops per group."""
     rng = np.random.default_rng(9)
     t = np.arange(0.0, 40.0, 5e-4)
-    specs = {4.0: [([4, 14, 26], [0.2, 0.3, 0.25]), ([6, 13, 22, 33], [0.2, 0.2, 0.3, 0.3])],
-             8.0: [([5, 20, 34], [0.5, 0.6, 0.55])]}
+    specs = {
+        4.0: [([4, 14, 26], [0.2, 0.3, 0.25]), ([6, 13, 22, 33], [0.2, 0.2, 0.3, 0.3])],
+        8.0: [([5, 20, 34], [0.5, 0.6, 0.55])],
+    }
     cats, expect = [], {}
     for sn, recs in specs.items():
         intervals, drops = [], []
@@ -530,8 +539,14 @@ def test_group_statistics_against_independent_values():
             cats.append(events.detect(table))
             intervals += [float(b - a) for a, b in zip(onsets, onsets[1:])]
             drops += sizes
-        expect[sn] = (len(recs), statistics.fmean(intervals), statistics.stdev(intervals),
-                      statistics.fmean(drops), statistics.stdev(drops), len(drops))
+        expect[sn] = (
+            len(recs),
+            statistics.fmean(intervals),
+            statistics.stdev(intervals),
+            statistics.fmean(drops),
+            statistics.stdev(drops),
+            len(drops),
+        )
     out = events.group_statistics(cats, by="normal_stress")
     assert list(out.normal_stress) == [4.0, 8.0]
     for _, row in out.iterrows():
@@ -563,17 +578,32 @@ def test_json_settings_reproduce_the_catalogue(record_10khz):
     the detection used: passed back explicitly they give the same events."""
     cat = events.detect(record_10khz[0])
     doc = json.loads(json.dumps(events.to_json_dict(cat), allow_nan=False))
-    given = {k: v for k, v in doc["settings"].items()
-             if k in ("min_drop", "min_mu_drop", "min_rate", "min_duration", "max_duration", "min_separation",
-                      "smooth", "glitch_window", "glitch_fraction", "stiffness")}
+    given = {
+        k: v
+        for k, v in doc["settings"].items()
+        if k
+        in (
+            "min_drop",
+            "min_mu_drop",
+            "min_rate",
+            "min_duration",
+            "max_duration",
+            "min_separation",
+            "smooth",
+            "glitch_window",
+            "glitch_fraction",
+            "stiffness",
+        )
+    }
     assert given["min_drop"] > 0 and given["min_rate"] > 0 and doc["settings"]["noise"] > 0
     again = events.detect(record_10khz[0], slope_window=tuple(doc["settings"]["slope_window"]), **given)
     assert events.to_json_dict(again)["events"] == doc["events"]
 
 
 def test_make_catalogue_derives_and_sorts():
-    cat = events.make_catalogue([3.0, 1.0, 2.5], t_end=[3.1, 1.2, 2.6],
-                                shear_stress_peak=[5.0, 6.0, 5.5], shear_stress_trough=[4.0, 4.5, 5.0])
+    cat = events.make_catalogue(
+        [3.0, 1.0, 2.5], t_end=[3.1, 1.2, 2.6], shear_stress_peak=[5.0, 6.0, 5.5], shear_stress_trough=[4.0, 4.5, 5.0]
+    )
     np.testing.assert_allclose(cat.t_onset, [1.0, 2.5, 3.0])
     np.testing.assert_allclose(cat.duration, [0.2, 0.1, 0.1])
     np.testing.assert_allclose(cat.stress_drop, [1.5, 0.5, 1.0])
@@ -588,29 +618,39 @@ def _tiny():
     return pd.DataFrame({"time": [0.0, 1.0, 2.0, 3.0], "shear_stress": [1.0, 2.0, 3.0, 4.0]})
 
 
-@pytest.mark.parametrize("table, match", [
-    (pd.DataFrame({"time": [0.0, 1.0, 2.0]}), r"no 'shear_stress' column"),
-    (pd.DataFrame({"shear_stress": [0.0, 1.0, 2.0]}), r"no 'time' column"),
-    (pd.DataFrame({"time": [0.0, 1.0], "shear_stress": [1.0, 2.0]}), r"has 2 rows; .* at least 3"),
-    (pd.DataFrame({"time": [0.0, 1.0, 1.0, 2.0], "shear_stress": [1.0] * 4}),
-     r"row 2, column 'time': 1 s does not increase .* must increase strictly"),
-    (pd.DataFrame({"time": [0.0, 1.0, 2.0, 3.0], "shear_stress": [1.0, np.nan, 1.0, 1.0]}),
-     r"row 1, column 'shear_stress': .* not a finite number"),
-    ([1, 2, 3], r"needs a pandas DataFrame"),
-])
+@pytest.mark.parametrize(
+    "table, match",
+    [
+        (pd.DataFrame({"time": [0.0, 1.0, 2.0]}), r"no 'shear_stress' column"),
+        (pd.DataFrame({"shear_stress": [0.0, 1.0, 2.0]}), r"no 'time' column"),
+        (pd.DataFrame({"time": [0.0, 1.0], "shear_stress": [1.0, 2.0]}), r"has 2 rows; .* at least 3"),
+        (
+            pd.DataFrame({"time": [0.0, 1.0, 1.0, 2.0], "shear_stress": [1.0] * 4}),
+            r"row 2, column 'time': 1 s does not increase .* must increase strictly",
+        ),
+        (
+            pd.DataFrame({"time": [0.0, 1.0, 2.0, 3.0], "shear_stress": [1.0, np.nan, 1.0, 1.0]}),
+            r"row 1, column 'shear_stress': .* not a finite number",
+        ),
+        ([1, 2, 3], r"needs a pandas DataFrame"),
+    ],
+)
 def test_bad_tables(table, match):
     with pytest.raises(DataError, match=match):
         events.detect(table)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"smooth": -1.0}, r"smooth = -1.0: must be a finite number > 0"),
-    ({"min_drop": 0.0}, r"min_drop = 0.0: must be a finite number > 0"),
-    ({"min_rate": float("nan")}, r"min_rate = nan: must be a finite number > 0"),
-    ({"min_duration": -1.0}, r"min_duration = -1.0: must be a finite number >= 0"),
-    ({"glitch_fraction": 0.0}, r"glitch_fraction = 0.0: must be a finite number > 0"),
-    ({"slope_window": (0.8, 0.2)}, r"slope_window = \(0.8, 0.2\): need 0 <= start < end <= 1"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"smooth": -1.0}, r"smooth = -1.0: must be a finite number > 0"),
+        ({"min_drop": 0.0}, r"min_drop = 0.0: must be a finite number > 0"),
+        ({"min_rate": float("nan")}, r"min_rate = nan: must be a finite number > 0"),
+        ({"min_duration": -1.0}, r"min_duration = -1.0: must be a finite number >= 0"),
+        ({"glitch_fraction": 0.0}, r"glitch_fraction = 0.0: must be a finite number > 0"),
+        ({"slope_window": (0.8, 0.2)}, r"slope_window = \(0.8, 0.2\): need 0 <= start < end <= 1"),
+    ],
+)
 def test_bad_parameters(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         events.detect(_tiny(), **kwargs)
@@ -697,13 +737,16 @@ def test_cli_group_by(tmp_path, capsys):
     assert rows[1]["recurrence_std"] is None  # one interval: std undefined -> null
 
 
-@pytest.mark.parametrize("argv, match", [
-    (["{rec}", "--out", "{rec}"], r"is the same file as the input FILE"),
-    (["{rec}", "{rec}"], r"2 files given; give one FILE, or several with --group-by COLUMN"),
-    (["{rec}", "--group-by", "temperature"], r"no column 'temperature' to group by"),
-    (["{rec}", "--out", "{dir}/cat.txt"], r"cannot write a file with '.txt'"),
-    (["{rec}", "--smooth", "0"], r"smooth = 0.0: must be a finite number > 0"),
-])
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["{rec}", "--out", "{rec}"], r"is the same file as the input FILE"),
+        (["{rec}", "{rec}"], r"2 files given; give one FILE, or several with --group-by COLUMN"),
+        (["{rec}", "--group-by", "temperature"], r"no column 'temperature' to group by"),
+        (["{rec}", "--out", "{dir}/cat.txt"], r"cannot write a file with '.txt'"),
+        (["{rec}", "--smooth", "0"], r"smooth = 0.0: must be a finite number > 0"),
+    ],
+)
 def test_cli_errors_are_one_line_exit_2(record_csv, capsys, argv, match):
     args = [a.format(rec=record_csv, dir=record_csv.parent) for a in argv]
     assert _cli("events", *args) == 2

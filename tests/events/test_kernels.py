@@ -31,8 +31,9 @@ def _shape_at(name, rate, **changes):
     shape = synthetic.SHAPES[name]
     source = shape.source_hz or shape.rate_hz
     source = source if source > rate and (source / rate) % 1 == 0 else None
-    return dataclasses.replace(shape, rate_hz=rate, source_hz=source,
-                               duration=min(shape.duration, DURATION[rate]), **changes)
+    return dataclasses.replace(
+        shape, rate_hz=rate, source_hz=source, duration=min(shape.duration, DURATION[rate]), **changes
+    )
 
 
 def _record(shape):
@@ -44,8 +45,9 @@ def _nonuniform(t, tau, seed=1):
     """Every third sample dropped at random and the rest jittered by up to 40 % of an
     interval: intervals vary by a factor of ~5 (strictly increasing)."""
     rng = np.random.default_rng(seed)
-    keep = np.sort(np.concatenate(([0, t.size - 1], rng.choice(np.arange(1, t.size - 1),
-                                                                 size=(2 * t.size) // 3, replace=False))))
+    keep = np.sort(
+        np.concatenate(([0, t.size - 1], rng.choice(np.arange(1, t.size - 1), size=(2 * t.size) // 3, replace=False)))
+    )
     dt = np.median(np.diff(t))
     tj = t + rng.uniform(-0.2, 0.2, t.size) * dt
     return tj[keep], tau[keep]
@@ -53,8 +55,10 @@ def _nonuniform(t, tau, seed=1):
 
 def _fast_rise(cfg):
     def fast_rise(drop, duration):
-        return max(scan.GLITCH_RATE_FRACTION * drop / max(duration, cfg.fine_interval),
-                   scan.GLITCH_LOADING * cfg.loading_rate)
+        return max(
+            scan.GLITCH_RATE_FRACTION * drop / max(duration, cfg.fine_interval), scan.GLITCH_LOADING * cfg.loading_rate
+        )
+
     return fast_rise
 
 
@@ -184,9 +188,13 @@ def test_trapezoid_weights_match():
 def test_percentile_pair_is_numpy_percentile(kind):
     rng = np.random.default_rng(8)
     n = 400_003
-    x = {"normal": rng.normal(size=n), "cauchy": rng.standard_cauchy(n),
-         "sorted": np.sort(rng.normal(size=n)), "periodic": np.tile(np.arange(997.0), n // 997),
-         "few_values": rng.integers(0, 4, n) * 0.5}[kind]
+    x = {
+        "normal": rng.normal(size=n),
+        "cauchy": rng.standard_cauchy(n),
+        "sorted": np.sort(rng.normal(size=n)),
+        "periodic": np.tile(np.arange(997.0), n // 997),
+        "few_values": rng.integers(0, 4, n) * 0.5,
+    }[kind]
     for q in ((0.1, 99.9), (0.5, 99.5), (5.0, 95.0)):
         assert signal.percentile_pair(x, *q) == tuple(float(v) for v in np.percentile(x, q))
 
@@ -204,12 +212,13 @@ def _scale_seeds_both(t, tau, cfg):
     for w in cfg.scales:
         if w > 0.5 * (t[-1] - t[0]):
             break
-        got = scan._kernels.scale_seeds(t, tau, ig.ref, cum, float(w), scan.RATE_SIGMAS * cfg.noise,
-                                        scan.LOAD_FRACTION * cfg.loading_rate, *inputs)
+        got = scan._kernels.scale_seeds(
+            t, tau, ig.ref, cum, float(w), scan.RATE_SIGMAS * cfg.noise, scan.LOAD_FRACTION * cfg.loading_rate, *inputs
+        )
         rate, noise = ref.scale_rate(t, want_ig, w)
         thr = np.maximum(scan.RATE_SIGMAS * cfg.noise * noise, scan.LOAD_FRACTION * cfg.loading_rate)
         starts, ends = ref.runs(rate < -thr)
-        want = [a + int(np.argmin(rate[a:b + 1])) for a, b in zip(starts, ends)]
+        want = [a + int(np.argmin(rate[a : b + 1])) for a, b in zip(starts, ends)]
         out.append((w, got.tolist(), want))
     return out
 
@@ -272,11 +281,13 @@ def test_kernel_cache_stamp_covers_every_compiled_function():
     modules = (_kernels.common, _kernels.grid, _kernels.integral, _kernels.rows, _kernels.seeds, _kernels.walks)
     dispatchers = jitcache.cached_dispatchers(*modules)
     assert {"scale_seeds", "_grid_block", "seed_inputs", "running_integral", "extend_all"} <= {
-        d.py_func.__name__ for d in dispatchers}
+        d.py_func.__name__ for d in dispatchers
+    }
     for d in dispatchers:
         assert pathlib.Path(d.py_func.__code__.co_filename).resolve() in sources
     assert {pathlib.Path(m.__file__).resolve() for m in modules} | {
-        pathlib.Path(_kernels.__file__).resolve()} == sources
+        pathlib.Path(_kernels.__file__).resolve()
+    } == sources
 
 
 def test_savitzky_golay_coefficients_are_scipys():
@@ -294,9 +305,16 @@ def _chunk_rows(t, tau, c0, c1, w0, absurd, limit, sn):
         rows = store.check_rows(None, t, tau, c0, core=(c0 - w0, c1 - w0), absurd=absurd, gap=limit, sn=sn)
     except DataError as exc:
         return str(exc)
-    gaps = (0, -1, np.nan, np.nan) if rows.gap_count == 0 else (
-        rows.gap_count, w0 + rows.gap_first + 1, float(t[rows.gap_first]),
-        float(t[rows.gap_first + 1] - t[rows.gap_first]))
+    gaps = (
+        (0, -1, np.nan, np.nan)
+        if rows.gap_count == 0
+        else (
+            rows.gap_count,
+            w0 + rows.gap_first + 1,
+            float(t[rows.gap_first]),
+            float(t[rows.gap_first + 1] - t[rows.gap_first]),
+        )
+    )
     bad_sn = None if sn is None else (rows.sn_count, w0 + rows.sn_first if rows.sn_count else -1)
     return (rows.lo, rows.hi), gaps, bad_sn
 
@@ -353,7 +371,7 @@ def _random_record(rng):
     elif kind == 2:
         t = t + rng.uniform(-1, 1, n) * rng.choice([1e-15, 1e-13, 1e-11]) * max(1.0, abs(off))
     elif kind == 3:
-        t[n // 3:] += rng.uniform(1, 50) / rate
+        t[n // 3 :] += rng.uniform(1, 50) / rate
     elif kind == 4:
         t = np.round(t, 6)
     t = np.maximum.accumulate(t)

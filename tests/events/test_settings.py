@@ -29,8 +29,7 @@ def test_every_setting_is_an_option_of_the_events_command():
 
 
 def test_the_options_given_become_the_settings_and_the_rest_keep_their_defaults():
-    args = build_parser(only="events").parse_args(["events", "x.csv", "--min-drop", "0.3",
-                                                   "--glitch-fraction", "0.7"])
+    args = build_parser(only="events").parse_args(["events", "x.csv", "--min-drop", "0.3", "--glitch-fraction", "0.7"])
     got = from_args(args)
     assert got == DetectorSettings(min_drop=0.3, glitch_fraction=0.7)
     assert got.max_duration == 8.0 and got.glitch_window == 2.0 and got.min_duration == 0.0

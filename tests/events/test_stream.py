@@ -35,7 +35,9 @@ def assert_same(ref, cat):
         else:
             np.testing.assert_array_equal(b, a, err_msg=col)
     for key in ("slip_source", "normal_stress", "record_duration", "warnings"):
-        assert cat.attrs[key] == ref.attrs[key] or (cat.attrs[key] != cat.attrs[key] and ref.attrs[key] != ref.attrs[key])
+        assert cat.attrs[key] == ref.attrs[key] or (
+            cat.attrs[key] != cat.attrs[key] and ref.attrs[key] != ref.attrs[key]
+        )
     np.testing.assert_allclose(cat.attrs["aseismic_fraction"], ref.attrs["aseismic_fraction"], rtol=1e-12)
 
 
@@ -58,11 +60,14 @@ def _split_at(monkeypatch, boundaries):
     def cores(n_rows, chunk_rows):
         edges = [0, *boundaries, n_rows]
         return list(zip(edges[:-1], edges[1:]))
+
     monkeypatch.setattr(stream, "cores", cores)
 
 
-@pytest.mark.parametrize("name, picks", [("glass_beads", (0, 15, 30)), ("stepped", (9, 30)),
-                                         ("fast_100hz", (0, 7, 13)), ("quartz_slow", (22,))])
+@pytest.mark.parametrize(
+    "name, picks",
+    [("glass_beads", (0, 15, 30)), ("stepped", (9, 30)), ("fast_100hz", (0, 7, 13)), ("quartz_slow", (22,))],
+)
 def test_every_boundary_position_around_an_event(records, monkeypatch, name, picks):
     """A core boundary at every row from 3 before an event's onset to 3 after its end:
     the event is found once, with the same onset, end, drop and values."""
@@ -130,8 +135,12 @@ def test_cli_streams_a_file_with_the_same_catalogue(tmp_path):
     rec.to_csv(path)
     ref = events.to_json_dict(events.detect(data.read(path)))
     assert ref["summary"]["n_events"] > 50
-    out = subprocess.run([sys.executable, "-m", "stzlab.cli", "events", str(path), "--json",
-                          "--chunk-rows", "10000"], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "stzlab.cli", "events", str(path), "--json", "--chunk-rows", "10000"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     got = json.loads(out.stdout)
     assert got == ref
 
@@ -143,12 +152,15 @@ def test_dask_local_cluster_gives_the_same_catalogues(tmp_path, records):
     ref = events.detect(data.read(paths["parquet"]))
     from stzlab.cli._events_files import catalogue_file
 
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         split = catalogue_file(paths["parquet"], {"chunk_rows": 2000}, {}, client=client)
         assert_same(ref, split)
-        futures = client.map(catalogue_file, [paths["parquet"], paths["csv"]],
-                             options={"chunk_rows": 3000}, settings={}, pure=False)
+        futures = client.map(
+            catalogue_file, [paths["parquet"], paths["csv"]], options={"chunk_rows": 3000}, settings={}, pure=False
+        )
         for cat in client.gather(futures):
             assert_same(ref, cat)
 
@@ -233,8 +245,12 @@ def test_parquet_with_lab_column_names_reads_through_a_column_map(tmp_path, reco
     map the error lists the file's columns; a map naming an absent column is refused."""
 
     rec = records["stepped"]
-    names = {"time": "Time", "shear_stress": "ShearStress", "normal_stress": "NormStress",
-             "layer_thickness": "LayerThick"}
+    names = {
+        "time": "Time",
+        "shear_stress": "ShearStress",
+        "normal_stress": "NormStress",
+        "layer_thickness": "LayerThick",
+    }
     table = rec.table[[c for c in names if c in rec.table.columns]]
     table.to_parquet(tmp_path / "canonical.parquet")
     table.rename(columns=names).to_parquet(tmp_path / "lab.parquet")
@@ -255,8 +271,7 @@ def test_a_parquet_time_column_that_is_not_numbers_is_refused(tmp_path, records,
     import pandas as pd
 
     table = records["stepped"].table[["time", "shear_stress"]].copy()
-    table["time"] = (pd.to_datetime(table["time"], unit="s") if kind == "datetime"
-                     else table["time"].map(repr))
+    table["time"] = pd.to_datetime(table["time"], unit="s") if kind == "datetime" else table["time"].map(repr)
     path = tmp_path / "t.parquet"
     table.to_parquet(path)
     status, out, err = _cli_events(path)

@@ -19,8 +19,16 @@ from stzlab.cli import main
 from stzlab.testing import synthetic
 
 #: shape -> record length used here [s] (short records keep the default run fast)
-SUITE = {"glass_beads": None, "quartz_slow": None, "fast": 5.0, "fast_1000hz": 8.0,
-         "fast_100hz": 8.0, "slow": None, "large_noisy": None, "stepped": None}
+SUITE = {
+    "glass_beads": None,
+    "quartz_slow": None,
+    "fast": 5.0,
+    "fast_1000hz": 8.0,
+    "fast_100hz": 8.0,
+    "slow": None,
+    "large_noisy": None,
+    "stepped": None,
+}
 #: rounded slow peaks: the top is flat within the noise for several samples, so the onset
 #: is known only to a tenth of the drop's duration (docs/events.md §Limits)
 ROUNDED = {"slow", "quartz_slow"}
@@ -67,8 +75,9 @@ def test_penn_state_shapes_through_the_cli(tmp_path, capsys, name):
     assert "mu omitted" in err  # the NormStress column is not a stress: said, not hidden
     got = json.loads(out)
     assert got["summary"]["mu_peak_mean"] is None
-    score = synthetic.score({k: [e[k] for e in got["events"]] for k in ("t_onset", "stress_drop")},
-                            rec.truth, rec.shape.rate_hz)
+    score = synthetic.score(
+        {k: [e[k] for e in got["events"]] for k in ("t_onset", "stress_drop")}, rec.truth, rec.shape.rate_hz
+    )
     assert score["precision"] >= 0.98 and score["recall"] >= 0.98, score
     assert score["recurrence_error"] <= 0.02 and score["drop_error_max"] <= 0.05, score
     # with the applied normal stress given, friction is back
@@ -81,8 +90,7 @@ def test_penn_state_shapes_through_the_cli(tmp_path, capsys, name):
 
 # --------------------------------------------------------------------------- monotone thresholds
 
-_SMALL = dataclasses.replace(synthetic.SHAPES["stepped"], duration=30.0, normal_step=None,
-                             velocity_step=(15.0, 2.0))
+_SMALL = dataclasses.replace(synthetic.SHAPES["stepped"], duration=30.0, normal_step=None, velocity_step=(15.0, 2.0))
 
 #: threshold -> (strategy of values, True when a larger value is stricter)
 _THRESHOLDS = {

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from stzlab import events
-from stzlab.testing import synthetic
 from stzlab.events import definitions
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
 from stzlab.model.params import load_params
+from stzlab.testing import synthetic
 
 SIGMA = 8.0
 
@@ -46,8 +46,9 @@ def test_a_record_with_a_friction_column_and_no_normal_stress():
 
 @pytest.fixture(scope="module")
 def simulated():
-    sim = simulate(load_params("table1-r0x10"), constant_rate(velocity=5.0, normal_stress=SIGMA, duration=80.0),
-                   dt=2e-3)
+    sim = simulate(
+        load_params("table1-r0x10"), constant_rate(velocity=5.0, normal_stress=SIGMA, duration=80.0), dt=2e-3
+    )
     assert sim.ok
     return sim
 
@@ -63,8 +64,9 @@ def test_a_simulated_record_lab_and_model_catalogues(simulated):
 def test_min_mu_drop_selects_by_the_catalogue_s_mu_drop():
     # the rule and the column are one value: a threshold just above the smallest mu_drop
     # removes exactly that event, one just below keeps every event
-    table = synthetic.generate(synthetic.Shape(duration=60.0, rate_hz=200.0, normal_stress=SIGMA,
-                                               cv=0.3)).table.assign(normal_stress=SIGMA)
+    table = synthetic.generate(synthetic.Shape(duration=60.0, rate_hz=200.0, normal_stress=SIGMA, cv=0.3)).table.assign(
+        normal_stress=SIGMA
+    )
     cat = events.detect(table)
     smallest = float(cat["mu_drop"].min())
     assert len(events.detect(table, min_mu_drop=smallest * (1 - 1e-6))) == len(cat)

@@ -37,21 +37,24 @@ def test_paper_claims_file_parses():
 RUNS = "[runs]\nnormal_stress=[2]\n"
 
 
-@pytest.mark.parametrize("text, match", [
-    (RUNS + "[[target]]\nquantity='nope'\nmin=1\n", "unknown quantity"),
-    (RUNS + "[[target]]\nquantity='recurrence'\nruns=[5]\nmin=1\n", "not in \\[runs\\]"),
-    (RUNS + "[[target]]\nquantity='recurrence'\n", "give min and/or max"),
-    (RUNS, "no \\[\\[target\\]\\]"),
-    ("[runs\n", "not valid TOML"),
-    ("[[target]]\nquantity='recurrence'\nmin=1\n", "\\[runs\\] needs normal_stress"),
-    ("target = 5\n" + RUNS, "array of tables"),
-    ("target = [1, 2]\n" + RUNS, "must be a table"),
-    ("[runs]\nnormal_stress=[2]\nduration=1e308\n[[target]]\nquantity='recurrence'\nmin=1\n", "too long"),
-    ("[runs]\nnormal_stress=[2]\nduration='x'\n[[target]]\nquantity='recurrence'\nmin=1\n", "finite number"),
-    (RUNS + "[[target]]\nquantity='recurrence'\nmin='a'\n", "min must be a finite number"),
-    (RUNS + "[[target]]\nquantity='recurrence'\nruns=2\nmin=1\n", "non-empty list"),
-    (RUNS + "[[target]]\nquantity='recurrence'\nvelocity=-1\nruns=[2]\nmin=1\n", "must be > 0"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (RUNS + "[[target]]\nquantity='nope'\nmin=1\n", "unknown quantity"),
+        (RUNS + "[[target]]\nquantity='recurrence'\nruns=[5]\nmin=1\n", "not in \\[runs\\]"),
+        (RUNS + "[[target]]\nquantity='recurrence'\n", "give min and/or max"),
+        (RUNS, "no \\[\\[target\\]\\]"),
+        ("[runs\n", "not valid TOML"),
+        ("[[target]]\nquantity='recurrence'\nmin=1\n", "\\[runs\\] needs normal_stress"),
+        ("target = 5\n" + RUNS, "array of tables"),
+        ("target = [1, 2]\n" + RUNS, "must be a table"),
+        ("[runs]\nnormal_stress=[2]\nduration=1e308\n[[target]]\nquantity='recurrence'\nmin=1\n", "too long"),
+        ("[runs]\nnormal_stress=[2]\nduration='x'\n[[target]]\nquantity='recurrence'\nmin=1\n", "finite number"),
+        (RUNS + "[[target]]\nquantity='recurrence'\nmin='a'\n", "min must be a finite number"),
+        (RUNS + "[[target]]\nquantity='recurrence'\nruns=2\nmin=1\n", "non-empty list"),
+        (RUNS + "[[target]]\nquantity='recurrence'\nvelocity=-1\nruns=[2]\nmin=1\n", "must be > 0"),
+    ],
+)
 def test_bad_target_files(tmp_path, text, match):
     f = tmp_path / "t.toml"
     f.write_text(text)
@@ -113,13 +116,24 @@ def test_distance_from_table1():
 def test_pareto_front_keeps_only_non_dominated_sets():
     def rec(n_met, n_changed, dist):
         return Evaluation(score=1.0, n_met=n_met, n_changed=n_changed, distance=dist)
-    recs = [rec(7, 3, 2.0), rec(7, 3, 1.0), rec(7, 5, 0.5), rec(6, 1, 0.3), rec(6, 2, 0.4), rec(5, 1, 0.1),
-            rec(8, 10, 3.0), Evaluation(score=math.inf, n_met=-1)]
+
+    recs = [
+        rec(7, 3, 2.0),
+        rec(7, 3, 1.0),
+        rec(7, 5, 0.5),
+        rec(6, 1, 0.3),
+        rec(6, 2, 0.4),
+        rec(5, 1, 0.1),
+        rec(8, 10, 3.0),
+        Evaluation(score=math.inf, n_met=-1),
+    ]
     front = [(r.n_met, r.n_changed, r.distance) for r in S.pareto(recs)]
     # brute force: r is kept unless another record is at least as good in all three and better in one
     cands = [(r.n_met, r.n_changed, r.distance) for r in recs[:-1]]
-    truth = sorted({c for c in cands if not any(o != c and o[0] >= c[0] and o[1] <= c[1] and o[2] <= c[2]
-                                                    for o in cands)}, key=lambda c: (-c[0], c[1], c[2]))
+    truth = sorted(
+        {c for c in cands if not any(o != c and o[0] >= c[0] and o[1] <= c[1] and o[2] <= c[2] for o in cands)},
+        key=lambda c: (-c[0], c[1], c[2]),
+    )
     assert front == truth
 
 
@@ -156,16 +170,30 @@ def test_search_logs_every_evaluation_and_resumes(tmp_path):
 def test_resume_refuses_a_log_of_another_search(tmp_path, capsys):
     claims_file = _tiny(tmp_path)
     log = tmp_path / "log.jsonl"
-    base = ["--vary", "r0", "--range", "r0=1e-3:5e-3:log", "--n-global", "1", "--n-local", "0", "--jobs", "1",
-            "--log", log]
+    base = [
+        "--vary",
+        "r0",
+        "--range",
+        "r0=1e-3:5e-3:log",
+        "--n-global",
+        "1",
+        "--n-local",
+        "0",
+        "--jobs",
+        "1",
+        "--log",
+        log,
+    ]
     assert _cli(claims_file, *base) == 0
     digest = log.read_bytes()
     other_targets = _tiny(tmp_path / "..", CLAIMS.read_text().replace("min = 10.0", "min = 11.0"))
-    cases = [([other_targets, *base], "other targets file"),
-             ([claims_file, *base[:3], "r0=1e-3:6e-3:log", *base[4:]], "other varied names or ranges"),
-             ([claims_file, *base, "--param", "eps1=0.2"], "other base parameters"),
-             ([claims_file, *base, "--rtol", "1e-7"], "other solver settings"),
-             ([claims_file, *base, "--seed", "3"], "other seed")]
+    cases = [
+        ([other_targets, *base], "other targets file"),
+        ([claims_file, *base[:3], "r0=1e-3:6e-3:log", *base[4:]], "other varied names or ranges"),
+        ([claims_file, *base, "--param", "eps1=0.2"], "other base parameters"),
+        ([claims_file, *base, "--rtol", "1e-7"], "other solver settings"),
+        ([claims_file, *base, "--seed", "3"], "other seed"),
+    ]
     for argv, what in cases:
         capsys.readouterr()
         assert _cli(*argv) == 2
@@ -178,11 +206,16 @@ def test_resume_refuses_a_log_of_another_search(tmp_path, capsys):
     assert "not a calibration log" in capsys.readouterr().err and record.read_text() == "time,shear_stress\n0,1\n"
 
 
-@pytest.mark.parametrize("extra, match", [(["--n-local", "-1"], "--n-local -1 must be >= 0"),
-                                          (["--jobs", "0"], "--jobs 0 must be >= 1"),
-                                          (["--n-global", "0"], "--n-global 0 must be >= 1"),
-                                          (["--out", "CLAIMS"], "choose another name"),
-                                          (["--out", "LOG"], "choose another name")])
+@pytest.mark.parametrize(
+    "extra, match",
+    [
+        (["--n-local", "-1"], "--n-local -1 must be >= 0"),
+        (["--jobs", "0"], "--jobs 0 must be >= 1"),
+        (["--n-global", "0"], "--n-global 0 must be >= 1"),
+        (["--out", "CLAIMS"], "choose another name"),
+        (["--out", "LOG"], "choose another name"),
+    ],
+)
 def test_cli_refuses_bad_counts_and_paths(tmp_path, capsys, extra, match):
     claims_file = _tiny(tmp_path)
     log = tmp_path / "log.jsonl"
@@ -214,10 +247,29 @@ def _verdict():
 
 def _run_cli(tmp_path, p_mpa):
     sim = tmp_path / f"sim{p_mpa:g}.csv"
-    subprocess.run([sys.executable, "-m", "stzlab", "simulate", "--params", "paper-calibrated", "--normal-stress",
-                    str(p_mpa), "--duration", "200", "--dt", "0.01", "--out", str(sim)], check=True, capture_output=True)
-    proc = subprocess.run([sys.executable, "-m", "stzlab", "events", str(sim), "--json"], check=True,
-                          capture_output=True, text=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "stzlab",
+            "simulate",
+            "--params",
+            "paper-calibrated",
+            "--normal-stress",
+            str(p_mpa),
+            "--duration",
+            "200",
+            "--dt",
+            "0.01",
+            "--out",
+            str(sim),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "stzlab", "events", str(sim), "--json"], check=True, capture_output=True, text=True
+    )
     return pd.read_csv(sim), json.loads(proc.stdout)
 
 
@@ -235,15 +287,23 @@ def test_calibrated_preset_meets_the_claims_the_verdict_says_it_meets(tmp_path):
         "steady sliding at 2 MPa and below": lambda: len(late(runs[2.0][1])) == 0,
         "recurrence 10-20 s at 8 MPa": lambda: 10 <= np.mean([e["recurrence"] for e in late(runs[8.0][1])[1:]]) <= 20,
         "recurrence 10-20 s at 4 and 6 MPa": lambda: all(
-            10 <= np.mean([e["recurrence"] for e in late(runs[p][1])[1:]]) <= 20 for p in (4.0, 6.0)),
+            10 <= np.mean([e["recurrence"] for e in late(runs[p][1])[1:]]) <= 20 for p in (4.0, 6.0)
+        ),
         "thickness drop about 12 µm": lambda: all(
-            9 <= np.mean([e["thickness_drop"] for e in late(runs[p][1])]) <= 15 for p in (4.0, 6.0, 8.0)),
+            9 <= np.mean([e["thickness_drop"] for e in late(runs[p][1])]) <= 15 for p in (4.0, 6.0, 8.0)
+        ),
         "compactivity rises during stick": lambda: all(
-            all(e["dilation_before"] > 0 for e in late(runs[p][1])[1:]) for p in (4.0, 6.0, 8.0)),
+            all(e["dilation_before"] > 0 for e in late(runs[p][1])[1:]) for p in (4.0, 6.0, 8.0)
+        ),
         "compactivity drops at slip": lambda: all(
-            all(e["thickness_drop"] > 0 for e in late(runs[p][1])) for p in (4.0, 6.0, 8.0)),
-        "recurrence decreases with normal stress": lambda: np.polyfit(
-            [4.0, 6.0, 8.0], [np.mean([e["recurrence"] for e in late(runs[p][1])[1:]]) for p in (4.0, 6.0, 8.0)], 1)[0] <= 0,
+            all(e["thickness_drop"] > 0 for e in late(runs[p][1])) for p in (4.0, 6.0, 8.0)
+        ),
+        "recurrence decreases with normal stress": lambda: (
+            np.polyfit(
+                [4.0, 6.0, 8.0], [np.mean([e["recurrence"] for e in late(runs[p][1])[1:]]) for p in (4.0, 6.0, 8.0)], 1
+            )[0]
+            <= 0
+        ),
     }
     sim8, doc8 = runs[8.0]
     ev = late(doc8)
@@ -297,6 +357,7 @@ def test_committed_logs_read_as_typed_records_and_write_back_every_key():
     assert evals and all(isinstance(q, RunQuantities) for r in evals for q in r.per_run.values())
     for line, rec in zip(lines, recs):
         back = rec.to_json()
-        assert {k: json.dumps(line[k], sort_keys=True) for k in line} == \
-            {k: json.dumps(back[k], sort_keys=True) for k in line}
+        assert {k: json.dumps(line[k], sort_keys=True) for k in line} == {
+            k: json.dumps(back[k], sort_keys=True) for k in line
+        }
     assert from_json({"kind": "eval", "x": {}}).n_changed == 99 and from_json({"objective": 1.0}) is None

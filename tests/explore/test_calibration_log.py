@@ -1,7 +1,6 @@
 """``explore.calibration_log``: resuming checks that every record belongs to this search (issue 21: a log mixed from two searches resumed silently)."""
 
 
-
 # ------------------------------------------------------------------------ calibration log
 def test_calibration_log_resume_checks_every_record(tmp_path, capsys):
     """The header of one targets file's log followed by the records of another's resumed
@@ -27,8 +26,9 @@ def test_calibration_log_resume_checks_every_record(tmp_path, capsys):
     # the unmet search's own log still resumes, with nothing re-evaluated
     n = len(unmet)
     assert main(["calibrate", str(tmp_path / "unmet.toml"), *base, "--log", str(logs["unmet"])]) == 0
-    assert sum('"kind": "eval"' in line for line in logs["unmet"].read_text().splitlines()) == \
-        sum('"kind": "eval"' in line for line in unmet) and n <= len(logs["unmet"].read_text().splitlines())
+    assert sum('"kind": "eval"' in line for line in logs["unmet"].read_text().splitlines()) == sum(
+        '"kind": "eval"' in line for line in unmet
+    ) and n <= len(logs["unmet"].read_text().splitlines())
 
 
 def test_a_log_of_the_version_before_record_ids_still_resumes(tmp_path):
@@ -40,8 +40,22 @@ def test_a_log_of_the_version_before_record_ids_still_resumes(tmp_path):
     targets = tmp_path / "t.toml"
     targets.write_text("[runs]\nnormal_stress=[8]\nduration=30\n[[target]]\nquantity='n_events'\nmin=1\n")
     log = tmp_path / "log.jsonl"
-    argv = ["calibrate", str(targets), "--vary", "r0", "--range", "r0=1e-3:5e-3:log", "--n-global", "1",
-            "--n-local", "0", "--jobs", "1", "--log", str(log)]
+    argv = [
+        "calibrate",
+        str(targets),
+        "--vary",
+        "r0",
+        "--range",
+        "r0=1e-3:5e-3:log",
+        "--n-global",
+        "1",
+        "--n-local",
+        "0",
+        "--jobs",
+        "1",
+        "--log",
+        str(log),
+    ]
     assert main(argv) == 0
     recs = [json.loads(line) for line in log.read_text().splitlines()]
     recs[0].update(version=2)

@@ -33,8 +33,14 @@ def _local_steps(tmp_path, name, jobs, concurrent):
     path = tmp_path / f"{name}.toml"
     path.write_text(CLAIMS)
     claims = C.load_targets(path)
-    search = S.Search(claims, tmp_path / f"{name}.jsonl", plan=[("r0", 1, ("r0",))], box={"r0": (1e-3, 5e-3, True)},
-                      jobs=jobs, screen=False)
+    search = S.Search(
+        claims,
+        tmp_path / f"{name}.jsonl",
+        plan=[("r0", 1, ("r0",))],
+        box={"r0": (1e-3, 5e-3, True)},
+        jobs=jobs,
+        screen=False,
+    )
     search.concurrent_local = concurrent
     try:
         search.run(n_global=4, n_local=4, n_starts=2)
@@ -51,5 +57,5 @@ def _local_steps(tmp_path, name, jobs, concurrent):
 def test_side_by_side_local_searches_take_the_serial_steps(tmp_path):
     serial = _local_steps(tmp_path, "serial", jobs=1, concurrent=False)
     side_by_side = _local_steps(tmp_path, "pooled", jobs=2, concurrent=True)
-    assert set(serial) == {"local0", "local1"}      # two starts, both searched
+    assert set(serial) == {"local0", "local1"}  # two starts, both searched
     assert side_by_side == serial

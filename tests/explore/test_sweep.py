@@ -28,18 +28,24 @@ def test_linear_stability_prediction_matches_the_simulated_regimes():
     """k/k_c from the STZ->RSF mapping: stable where the run slides, unstable where it stick-slips."""
     from stzlab.model.params import load_params
 
-    for preset, p_mpa, expected in (("table1", 8.0, "stable"), ("table1-r0x10", 1.0, "stable"),
-                                    ("table1-r0x10", 4.0, "unstable"), ("table1-r0x10", 8.0, "unstable")):
+    for preset, p_mpa, expected in (
+        ("table1", 8.0, "stable"),
+        ("table1-r0x10", 1.0, "stable"),
+        ("table1-r0x10", 4.0, "unstable"),
+        ("table1-r0x10", 8.0, "unstable"),
+    ):
         ratio, verdict = sweep.linear_stability(load_params(preset), p_mpa * 1e6, 5e-6)
         assert verdict == expected, (preset, p_mpa, ratio)
-    table = sweep.run(sweep.grid({"normal_stress": [1.0, 4.0]}, preset="table1-r0x10", duration=150.0), jobs=1,
-                      progress=False)
+    table = sweep.run(
+        sweep.grid({"normal_stress": [1.0, 4.0]}, preset="table1-r0x10", duration=150.0), jobs=1, progress=False
+    )
     assert list(table.regime) == ["steady", "periodic"] and list(table.linear_prediction) == ["stable", "unstable"]
 
 
 def _catalogue(onsets, drop=0.1):
-    return make_catalogue(onsets, t_end=np.asarray(onsets) + 0.5, mu_peak=[0.3] * len(onsets),
-                          mu_drop=[drop] * len(onsets))
+    return make_catalogue(
+        onsets, t_end=np.asarray(onsets) + 0.5, mu_peak=[0.3] * len(onsets), mu_drop=[drop] * len(onsets)
+    )
 
 
 def test_classify_rules():
@@ -73,8 +79,10 @@ def test_dask_local_cluster_gives_the_same_table():
     assert np.allclose(remote.mu_end, local.mu_end, rtol=1e-12)
 
 
-@pytest.mark.parametrize("axes, match", [({"bogus": [1.0]}, "unknown sweep axis"), ({}, "at least one axis"),
-                                         ({"r": [-1.0]}, "r=-1.0 must be >= 0")])
+@pytest.mark.parametrize(
+    "axes, match",
+    [({"bogus": [1.0]}, "unknown sweep axis"), ({}, "at least one axis"), ({"r": [-1.0]}, "r=-1.0 must be >= 0")],
+)
 def test_bad_grids(axes, match):
     with pytest.raises(ParameterError, match=match):
         sweep.grid(axes)
@@ -82,13 +90,37 @@ def test_bad_grids(axes, match):
 
 def test_cli_sweep_writes_table_and_map(tmp_path):
     out, fig = tmp_path / "s.csv", tmp_path / "s.png"
-    proc = subprocess.run([sys.executable, "-m", "stzlab", "sweep", "--axis", "normal_stress=2,8", "--axis", "velocity=5",
-                           "--params", "table1", "--duration", "50", "--jobs", "1", "--out", str(out), "--map", str(fig)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "stzlab",
+            "sweep",
+            "--axis",
+            "normal_stress=2,8",
+            "--axis",
+            "velocity=5",
+            "--params",
+            "table1",
+            "--duration",
+            "50",
+            "--jobs",
+            "1",
+            "--out",
+            str(out),
+            "--map",
+            str(fig),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     assert list(pd.read_csv(out).regime) == ["steady", "steady"] and fig.stat().st_size > 1000
-    bad = subprocess.run([sys.executable, "-m", "stzlab", "sweep", "--axis", "normal_stress=a,b", "--out", str(out)],
-                         capture_output=True, text=True)
+    bad = subprocess.run(
+        [sys.executable, "-m", "stzlab", "sweep", "--axis", "normal_stress=a,b", "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 2 and "comma-separated numbers" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
 
 

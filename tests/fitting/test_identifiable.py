@@ -122,6 +122,7 @@ def test_params_cli_shows_classes_counts_and_flags():
 def test_the_stated_rule_trades_closeness_for_parsimony():
     def rec(score, n_changed, n_met=3):
         return Evaluation(score=score, n_changed=n_changed, n_met=n_met, distance=1.0)
+
     # one more change pays only when it brings Σ misfit² down by more than CHANGE_PENALTY
     close, simple = rec(0.5, 3), rec(0.5 + S.CHANGE_PENALTY * 0.9, 2)
     assert min([close, simple], key=S.simplest_key) is simple

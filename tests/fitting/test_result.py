@@ -27,8 +27,15 @@ def _fit(y):
     """y = mu2 + p1 x fitted with the STZ fit's parameters (p1 = exp(log_p1))."""
     pars = stz.make_parameters(load_params("table1"), ["mu2", "p1"])
     out = lmfit.minimize(lambda pp: pp["mu2"].value + pp["p1"].value * X - y, pars, method="least_squares")
-    return result.from_minimizer(out, "stz", result.why_no_uncertainties(out, None), {"p1": "Pa"},
-                                 names=["mu2", "p1"], correl_names=["mu2", "p1"], json_names=("mu2", "p1"))
+    return result.from_minimizer(
+        out,
+        "stz",
+        result.why_no_uncertainties(out, None),
+        {"p1": "Pa"},
+        names=["mu2", "p1"],
+        correl_names=["mu2", "p1"],
+        json_names=("mu2", "p1"),
+    )
 
 
 def test_log_parameter_stderr_and_correlation_are_the_linear_least_squares_ones():
@@ -96,8 +103,12 @@ def test_the_result_dispatches_on_its_details_not_on_the_model_name():
 
     for module in (result, details):
         tree = ast.parse(pathlib.Path(module.__file__).read_text())
-        branches = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Compare)
-                    and any(isinstance(x, ast.Attribute) and x.attr == "model" for x in [n.left, *n.comparators])]
+        branches = [
+            n.lineno
+            for n in ast.walk(tree)
+            if isinstance(n, ast.Compare)
+            and any(isinstance(x, ast.Attribute) and x.attr == "model" for x in [n.left, *n.comparators])
+        ]
         assert branches == [], module.__name__
     assert _fit(_data(0)).details == details.STZDetails()  # the empty STZ details of a bare from_minimizer
     with pytest.raises(Exception, match="curves"):
@@ -112,8 +123,12 @@ def test_a_fit_the_data_do_not_determine_is_flagged(tmp_path):
     rec = pd.DataFrame({"time": t, "lp_disp": lp, "mu": 0.62 + np.random.default_rng(1).normal(0, 2e-4, t.size)})
     path = tmp_path / "noresponse.csv"
     rec.to_csv(path, index=False)
-    r = subprocess.run([sys.executable, "-m", "stzlab", "fit", "rsf", str(path), "--rows", "0:601",
-                        "--stiffness", "0.002"], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "stzlab", "fit", "rsf", str(path), "--rows", "0:601", "--stiffness", "0.002"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0 and "warning:" in r.stderr
     assert "the data do not determine it" in r.stderr or "uncertainties not available" in r.stderr
     assert "[[Doubts]]" in r.stdout or "[[Uncertainties]]" in r.stdout

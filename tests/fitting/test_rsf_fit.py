@@ -23,12 +23,23 @@ V1, V2 = 2.0, 20.0  # µm/s
 NOISE = 2e-4
 
 
-def synthetic(law="aging", n=601, noise=NOISE, seed=0, mu0=0.62, t_step=5.0, duration=30.0, t_shift=100.0,
-              velocities=(V1, V2), durations=None, trend=0.0, **true):
+def synthetic(
+    law="aging",
+    n=601,
+    noise=NOISE,
+    seed=0,
+    mu0=0.62,
+    t_step=5.0,
+    duration=30.0,
+    t_shift=100.0,
+    velocities=(V1, V2),
+    durations=None,
+    trend=0.0,
+    **true,
+):
     """Data of the RSF model with known parameters plus Gaussian noise, as a reduced table."""
     tv = dict(TRUE, **true)
-    p = RSFParams(a=tv["a"], b=tv["b"], Dc=tv["Dc"] * 1e-6, k=tv["k"] * 1e6, mu0=mu0, v0=velocities[0] * 1e-6,
-                  law=law)
+    p = RSFParams(a=tv["a"], b=tv["b"], Dc=tv["Dc"] * 1e-6, k=tv["k"] * 1e6, mu0=mu0, v0=velocities[0] * 1e-6, law=law)
     durations = durations or (t_step, duration - t_step)
     load = L.velocity_steps(velocities=velocities, durations=list(durations), normal_stress=1.0)
     t = np.linspace(0, load.duration, n)
@@ -56,7 +67,7 @@ def test_synthetic_recovery_within_two_standard_errors(law, stiffness):
     _within(res, names, TRUE)
     assert abs(res.values["mu0"] - 0.62) < 2 * res.stderr["mu0"]
     # residuals at the noise level: redchi ~ sigma^2
-    assert res.redchi == pytest.approx(NOISE ** 2, rel=0.15)
+    assert res.redchi == pytest.approx(NOISE**2, rel=0.15)
     # a - b: lmfit propagates the covariance through the expression; a and b are strongly
     # correlated, so its stderr is far below either's and the truth is within 2 of them
     cov = res.lmfit.covar
@@ -88,8 +99,12 @@ def test_multi_window_fit_shares_a_b_dc_with_per_window_mu0_and_trend():
     assert res.success
     _within(res, ["a", "b", "Dc"], TRUE)
     # trends are fitted per window, in lp_disp measured from the window start
-    _within(res, ["mu0_0", "mu0_1", "trend_0", "trend_1"],
-            {"mu0_0": 0.62, "mu0_1": 0.65, "trend_0": 2e-5, "trend_1": -1e-5}, 3.0)
+    _within(
+        res,
+        ["mu0_0", "mu0_1", "trend_0", "trend_1"],
+        {"mu0_0": 0.62, "mu0_1": 0.65, "trend_0": 2e-5, "trend_1": -1e-5},
+        3.0,
+    )
     assert {"mu0_0", "mu0_1", "trend_0", "trend_1"} <= set(res.values)
 
 
@@ -180,13 +195,13 @@ def test_given_velocities_override_detection():
 def test_locate_velocity_steps_and_catalogue_on_a_synthetic_record():
     """Steps 2 -> 20 -> 2 -> 20 µm/s: both 2 -> 20 steps are found at the right times and fitted (the
     second 2 µm/s stretch is long enough to be steady again: the model starts from steady state)."""
-    df = synthetic("aging", n=3801, velocities=(2.0, 20.0, 2.0, 20.0), durations=(15.0, 10.0, 60.0, 10.0),
-                   noise=1e-4)
+    df = synthetic("aging", n=3801, velocities=(2.0, 20.0, 2.0, 20.0), durations=(15.0, 10.0, 60.0, 10.0), noise=1e-4)
     found = steps.locate_velocity_steps(df, 2.0, 20.0, pre=10.0)
     assert [s["t_step"] for s in found] == pytest.approx([115.0, 185.0], abs=1.0)
     assert steps.locate_velocity_steps(df, 20.0, 200.0) == []
-    res = fit.fit_step_catalogue(df, [(2.0, 20.0)], laws=("aging",), stiffnesses=(2e-3,), post_slip=150.0,
-                                 pre=10.0, trend=False)
+    res = fit.fit_step_catalogue(
+        df, [(2.0, 20.0)], laws=("aging",), stiffnesses=(2e-3,), post_slip=150.0, pre=10.0, trend=False
+    )
     assert len(res) == 2
     assert res[0][0]["noise"] == pytest.approx(1e-4, rel=0.15)  # steady before the first step
     for info, r in res:
@@ -205,7 +220,13 @@ def test_two_state_variables_are_recovered():
     truth = dict(a=0.007, b=0.006, Dc=8.0, b2=0.004, Dc2=80.0)
     p = RSFParams(a=0.007, b=0.006, Dc=8e-6, k=2e3, mu0=0.62, v0=2e-6, law="aging", b2=0.004, Dc2=80e-6)
     t = np.linspace(0, 45, 901)
-    sim = simulate(p, L.velocity_steps(velocities=[2.0, 20.0], durations=[5.0, 40.0], normal_stress=1.0), method="Radau", rtol=1e-11, t_eval=t)
+    sim = simulate(
+        p,
+        L.velocity_steps(velocities=[2.0, 20.0], durations=[5.0, 40.0], normal_stress=1.0),
+        method="Radau",
+        rtol=1e-11,
+        t_eval=t,
+    )
     mu = sim.y[:, 0] + np.random.default_rng(0).normal(0, NOISE, t.size)
     w = steps.window_from_table(pd.DataFrame({"time": t, "lp_disp": sim.lp_disp, "mu": mu}), rows=(0, 901))
     res = fit.fit_rsf([w], law="aging", stiffness=2e-3, two_states=True, guess=dict(b2=0.002, Dc2=40.0))
@@ -214,14 +235,17 @@ def test_two_state_variables_are_recovered():
 
 
 @settings(max_examples=15, deadline=None)
-@given(v=st.lists(st.floats(0.5, 300.0), min_size=2, max_size=4),
-       gaps=st.lists(st.floats(3.0, 20.0), min_size=4, max_size=4), seed=st.integers(0, 1000))
+@given(
+    v=st.lists(st.floats(0.5, 300.0), min_size=2, max_size=4),
+    gaps=st.lists(st.floats(3.0, 20.0), min_size=4, max_size=4),
+    seed=st.integers(0, 1000),
+)
 def test_detection_recovers_random_piecewise_linear_histories(v, gaps, seed):
     """Any history whose neighbouring velocities differ by 2x or more is recovered, with lp
     noise of 0.05 µm: velocities within 1 % (+0.02 µm/s), change times within one sample plus
     the intersection uncertainty ~ noise / velocity difference."""
     assume(all(max(a, b) / min(a, b) >= 2.0 for a, b in zip(v[:-1], v[1:])))
-    edges = np.concatenate([[0.0], np.cumsum(gaps[:len(v)])])
+    edges = np.concatenate([[0.0], np.cumsum(gaps[: len(v)])])
     t = np.linspace(0.0, edges[-1], 3000)
     idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(v) - 1)
     start = np.concatenate([[0.0], np.cumsum(np.array(v) * np.diff(edges))])

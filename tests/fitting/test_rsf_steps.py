@@ -28,7 +28,9 @@ def synthetic_step(trend=TREND, noise=1e-4, seed=0, v1=3.0, v2=10.0, pre=100.0, 
     mu, ok = rsf.model_friction({**TRUE, "trend": trend}, w, "aging")
     assert ok
     rng = np.random.default_rng(seed)
-    return pd.DataFrame({"time": t, "lp_disp": lp + rng.normal(0, 0.02, len(t)), "mu": mu + rng.normal(0, noise, len(t))})
+    return pd.DataFrame(
+        {"time": t, "lp_disp": lp + rng.normal(0, 0.02, len(t)), "mu": mu + rng.normal(0, noise, len(t))}
+    )
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +109,9 @@ def test_json_has_the_quoted_numbers(trended):
     assert doc["a_minus_b"] == pytest.approx(doc["params"]["a"]["value"] - doc["params"]["b"]["value"], rel=1e-9)
     assert doc["a_minus_b_stderr"] == max(doc["a_minus_b_stderr_fit"], doc["a_minus_b_spread"])
     # the interval is every route's a − b ± 2 of its sigmas (docs/rsf.md §5), recomputed here
-    ends = [(r["a_minus_b"] - 2 * r["a_minus_b_stderr"], r["a_minus_b"] + 2 * r["a_minus_b_stderr"]) for r in doc["routes"]]
+    ends = [
+        (r["a_minus_b"] - 2 * r["a_minus_b_stderr"], r["a_minus_b"] + 2 * r["a_minus_b_stderr"]) for r in doc["routes"]
+    ]
     assert doc["a_minus_b_interval"] == pytest.approx([min(e[0] for e in ends), max(e[1] for e in ends)], rel=1e-12)
     others = [abs(r["a_minus_b"] - doc["a_minus_b"]) for r in doc["routes"][1:]]
     assert doc["a_minus_b_spread"] == pytest.approx(max(others), rel=1e-12)

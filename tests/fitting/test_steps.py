@@ -15,8 +15,7 @@ from stzlab.fitting import steps
 def constant_rate_record(v=5.0, n=4000, dt=0.01):
     """A constant-rate window: lp_disp = v t exactly (no step), friction noise only."""
     t = np.arange(n) * dt
-    return pd.DataFrame({"time": t, "lp_disp": v * t,
-                         "mu": 0.6 + np.random.default_rng(2).normal(0, 2e-4, n)})
+    return pd.DataFrame({"time": t, "lp_disp": v * t, "mu": 0.6 + np.random.default_rng(2).normal(0, 2e-4, n)})
 
 
 @pytest.mark.parametrize("given", [[1.0, 2.0, 3.0, 4.0, 5.0], [5.0, 50.0]])
@@ -24,9 +23,25 @@ def test_fit_rsf_refuses_velocities_the_record_does_not_show(tmp_path, given):
     """On a constant-rate window --velocities invented steps and fitted them, exit 0."""
     path = tmp_path / "flat.csv"
     constant_rate_record().to_csv(path, index=False)
-    r = subprocess.run([sys.executable, "-m", "stzlab", "fit", "rsf", str(path), "--rows", "0:4000",
-                        "--stiffness", "0.01", "--velocities", ",".join(map(str, given))],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "stzlab",
+            "fit",
+            "rsf",
+            str(path),
+            "--rows",
+            "0:4000",
+            "--stiffness",
+            "0.01",
+            "--velocities",
+            ",".join(map(str, given)),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert "do not match the record" in r.stderr and "moves at 5 µm/s" in r.stderr
     assert "no velocity step" in r.stderr
@@ -56,9 +71,14 @@ def _step_table(bad=None):
     return table
 
 
-@pytest.mark.parametrize("bad, message", [(1e30, r"row 1500, column 'mu': 1e\+30 is not a friction coefficient"),
-                                          (np.inf, r"row 1500, column 'mu': inf is not a finite number"),
-                                          (np.nan, r"row 1500, column 'mu': nan is not a finite number")])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        (1e30, r"row 1500, column 'mu': 1e\+30 is not a friction coefficient"),
+        (np.inf, r"row 1500, column 'mu': inf is not a finite number"),
+        (np.nan, r"row 1500, column 'mu': nan is not a finite number"),
+    ],
+)
 def test_a_fit_window_with_one_absurd_or_missing_sample_is_refused_with_its_row(bad, message):
     """Found trying the product as a new user: a fit window with one absurd or missing sample is refused with its row."""
     assert steps.window_from_table(_step_table(), rows=(None, None)).velocities == pytest.approx((1.0, 10.0), rel=0.01)
@@ -73,8 +93,9 @@ def _cli(*args, cwd=None):
 
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env = dict(os.environ, PYTHONPATH=root)
-    return subprocess.run([sys.executable, "-m", "stzlab", *map(str, args)], capture_output=True, text=True,
-                          env=env, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "stzlab", *map(str, args)], capture_output=True, text=True, env=env, cwd=cwd
+    )
 
 
 def test_a_velocity_step_with_displacement_in_metres_is_refused(tmp_path):

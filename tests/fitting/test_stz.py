@@ -58,14 +58,36 @@ def test_an_stz_fit_is_the_one_fit_result_with_the_documented_json(record, fitte
     assert isinstance(fitted, FitResult) and isinstance(fitted.details, STZDetails) and fitted.model == "stz"
     assert fitted.details.params.mu2 == pytest.approx(fitted.values["mu2"]) and fitted.details.params.r0 == truth.r0
     doc = json.loads(json.dumps(fitted.to_json(), default=float))
-    assert list(doc) == ["model", "params", "chisqr", "redchi", "success", "nfev", "evaluations", "objective",
-                         "n_residuals", "n_varied", "dof", "fixed", "correl", "misfit", "why_no_uncertainties",
-                         "unconstrained", "statistics", "loading", "out_of_sample", "slip_character",
-                         "stick_curvature"] + (
-        ["derived"] if "thickness_drop" in doc["statistics"] else [])  # the model's table has a thickness
+    assert list(doc) == [
+        "model",
+        "params",
+        "chisqr",
+        "redchi",
+        "success",
+        "nfev",
+        "evaluations",
+        "objective",
+        "n_residuals",
+        "n_varied",
+        "dof",
+        "fixed",
+        "correl",
+        "misfit",
+        "why_no_uncertainties",
+        "unconstrained",
+        "statistics",
+        "loading",
+        "out_of_sample",
+        "slip_character",
+        "stick_curvature",
+    ] + (["derived"] if "thickness_drop" in doc["statistics"] else [])  # the model's table has a thickness
     assert doc["dof"] == doc["n_residuals"] - doc["n_varied"] and doc["n_varied"] == 2
-    assert [r["label"] for r in doc["out_of_sample"]] == ["v -15%", "v +15%", "normal stress -2 MPa",
-                                                          "normal stress +2 MPa"]
+    assert [r["label"] for r in doc["out_of_sample"]] == [
+        "v -15%",
+        "v +15%",
+        "normal stress -2 MPa",
+        "normal stress +2 MPa",
+    ]
     assert doc["loading"] == {"velocity": pytest.approx(5.0, rel=1e-3), "normal_stress": pytest.approx(8.0)}
     assert set(doc["statistics"]["mu_peak"]) == {"record", "stderr", "model", "unit"}
     assert "[[STZ fit]]" in fitted.report() and "[[Event statistics]]" in fitted.report()
@@ -75,7 +97,9 @@ def test_bad_requests(record):
     truth, tb = record
     with pytest.raises(ParameterError, match="cannot fit"):
         fit_stz(tb, truth, ["eps0"])
-    steady = simulate(load_params("table1"), constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0), dt=0.1).table()
+    steady = simulate(
+        load_params("table1"), constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0), dt=0.1
+    ).table()
     with pytest.raises(FitError, match="no slip event"):
         fit_stz(steady, load_params("table1"), ["mu2"])
     with pytest.raises(FitError, match="needs a 'lp_disp' column"):
@@ -87,16 +111,38 @@ def test_cli_fit_stz(tmp_path, record):
     f = tmp_path / "rec.csv"
     tb.iloc[::5].to_csv(f, index=False)
     out = tmp_path / "best.json"
-    proc = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(f), "--vary", "mu2", "--params", "table1-r0x10",
-                           "--param", "p1=1000", "--param", "mu2=0.205", "--json", "--out", str(out)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "stzlab",
+            "fit",
+            "stz",
+            str(f),
+            "--vary",
+            "mu2",
+            "--params",
+            "table1-r0x10",
+            "--param",
+            "p1=1000",
+            "--param",
+            "mu2=0.205",
+            "--json",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["model"] == "stz" and doc["success"] is True
     mu2 = doc["params"]["mu2"]
     assert abs(mu2["value"] - 0.2) < 3 * mu2["stderr"]
     assert json.loads(out.read_text())["mu2"] == pytest.approx(mu2["value"])
-    bad = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(f), "--vary", "eps0"], capture_output=True, text=True)
+    bad = subprocess.run(
+        [sys.executable, "-m", "stzlab", "fit", "stz", str(f), "--vary", "eps0"], capture_output=True, text=True
+    )
     assert bad.returncode == 2 and "cannot fit eps0" in bad.stderr and "Traceback" not in bad.stderr
 
 

@@ -32,7 +32,7 @@ def test_readme_row_and_docs_section_6_name_the_default_varied_set():
     for name in D.FIXED_BY_DEFAULT:
         assert re.search(rf"\b{name}\b[^|]*fixed", row)
     docs = (ROOT / "docs/rsf.md").read_text()
-    section = docs[docs.index("## §6"):docs.index("## §7")]
+    section = docs[docs.index("## §6") : docs.index("## §7")]
     assert f"Without `--vary`: `{listed}`" in section
     for name in D.FIXED_BY_DEFAULT:
         assert f"{name} fixed at the start's value" in section

@@ -33,8 +33,15 @@ def psu_csv(path, rec, junk_normal=True, thickness=False):
     sn = tb["normal_stress"].to_numpy()
     if junk_normal:
         sn = 10 ** np.random.default_rng(3).uniform(-6, np.log10(3e-3), sn.size)
-    frame = pd.DataFrame({"LP_Disp": tb["lp_disp"], "Shr_stress": tb["shear_stress"], "NormStress": sn,
-                          "Time": tb["time"], "mu": tb["shear_stress"] / rec.shape.normal_stress})
+    frame = pd.DataFrame(
+        {
+            "LP_Disp": tb["lp_disp"],
+            "Shr_stress": tb["shear_stress"],
+            "NormStress": sn,
+            "Time": tb["time"],
+            "mu": tb["shear_stress"] / rec.shape.normal_stress,
+        }
+    )
     if thickness:
         frame["LayerThick"] = tb["layer_thickness"]
     frame.to_csv(path)
@@ -46,9 +53,12 @@ def truth_statistics(rec):
     mean recurrence [s], Δμ, μ at the peak and the trough."""
     tr = rec.truth[rec.truth.kind == "large"].iloc[1:]
     p = rec.shape.normal_stress
-    return {"recurrence": float(np.diff(rec.truth[rec.truth.kind == "large"].t_onset.to_numpy())[1:].mean()),
-            "mu_drop": float(tr.stress_drop.mean() / p), "mu_peak": float(tr.shear_stress_peak.mean() / p),
-            "mu_trough": float((tr.shear_stress_peak - tr.stress_drop).mean() / p)}
+    return {
+        "recurrence": float(np.diff(rec.truth[rec.truth.kind == "large"].t_onset.to_numpy())[1:].mean()),
+        "mu_drop": float(tr.stress_drop.mean() / p),
+        "mu_peak": float(tr.shear_stress_peak.mean() / p),
+        "mu_trough": float((tr.shear_stress_peak - tr.stress_drop).mean() / p),
+    }
 
 
 def reproduces(params, rec, loading_rate, p=None):
@@ -90,8 +100,11 @@ def test_model_side_uses_the_lab_detector_on_the_model_table():
     record = stz.record_of(tb)
     r = stz.residual_of(stz.model_statistics(truth, record), record)
     model = stz.model_statistics(truth, record)
-    native = events.late_statistics(events.native_catalogue(
-        simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=record.span), dt=0.1)))
+    native = events.late_statistics(
+        events.native_catalogue(
+            simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=record.span), dt=0.1)
+        )
+    )
     # the native catalogue's exact extrema differ from the sampled ones by a sampling effect
     # (docs/architecture.md: one definition per value); the model side must show none of it
     assert abs(model["mu_peak"] - native["mu_peak"]) > 10 * abs(model["mu_peak"] - record.stats["mu_peak"])
@@ -112,12 +125,29 @@ def test_records_without_stick_slip_exit_2_in_one_line(tmp_path):
     """The bundled p655 (velocity steps, 2 slip events): raw (no shear stress) and reduced."""
     reduced = tmp_path / "p655.parquet"
     env = dict(os.environ, PYTHONPATH=ROOT)
-    subprocess.run([sys.executable, "-m", "stzlab", "reduce", P655, "--recipe",
-                    os.path.join(ROOT, "data", "p655", "p655_recipe.toml"), "--out", str(reduced)],
-                   check=True, capture_output=True, env=env)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "stzlab",
+            "reduce",
+            P655,
+            "--recipe",
+            os.path.join(ROOT, "data", "p655", "p655_recipe.toml"),
+            "--out",
+            str(reduced),
+        ],
+        check=True,
+        capture_output=True,
+        env=env,
+    )
     for path, what in ((P655, "missing required column"), (reduced, "slip event")):
-        proc = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(path), "--out", str(tmp_path / "b.json")],
-                              capture_output=True, text=True, env=env)
+        proc = subprocess.run(
+            [sys.executable, "-m", "stzlab", "fit", "stz", str(path), "--out", str(tmp_path / "b.json")],
+            capture_output=True,
+            text=True,
+            env=env,
+        )
         assert proc.returncode == 2 and what in proc.stderr.splitlines()[-1], proc.stderr
         assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()[-1:]) == 1
         assert not (tmp_path / "b.json").exists()
@@ -154,7 +184,9 @@ def test_default_fit_on_a_10hz_pandas_csv_with_junk_normal_stress(tmp_path):
     tb = read(psu_csv(tmp_path / "rec.csv", rec))
     fit = stz.fit_stz(tb, normal_stress=7.98)
     assert fit.success
-    reproduces(fit.details.params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()), p=7.98)
+    reproduces(
+        fit.details.params, rec, loading_rate=float(events.detect(rec.table).loading_slope.iloc[1:].mean()), p=7.98
+    )
     changes_only_b_and_r0(fit.details.params)
 
 
@@ -163,13 +195,20 @@ def test_default_fit_on_a_10hz_pandas_csv_with_junk_normal_stress(tmp_path):
 def test_default_cli_fit_on_independent_records(tmp_path, kind):
     """1 kHz: the catalogued glass-bead statistics; thickness: mu 0.50-0.55, Δμ 0.05, 10 s
     recurrence and a layer-thickness column (its drop sets eq (18)'s h1 after the fit)."""
-    shape = (dataclasses.replace(SHAPE, rate_hz=1000.0, source_hz=None) if kind == "1khz" else
-             dataclasses.replace(SHAPE, trough=4.0, drop=0.4, recurrence=10.0, seed=5))
+    shape = (
+        dataclasses.replace(SHAPE, rate_hz=1000.0, source_hz=None)
+        if kind == "1khz"
+        else dataclasses.replace(SHAPE, trough=4.0, drop=0.4, recurrence=10.0, seed=5)
+    )
     rec = synthetic.generate(shape)
     path = psu_csv(tmp_path / "rec.csv", rec, junk_normal=False, thickness=kind == "thickness")
     out = tmp_path / "best.json"
-    proc = subprocess.run([sys.executable, "-m", "stzlab", "fit", "stz", str(path), "--out", str(out), "--json"],
-                          capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=ROOT))
+    proc = subprocess.run(
+        [sys.executable, "-m", "stzlab", "fit", "stz", str(path), "--out", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        env=dict(os.environ, PYTHONPATH=ROOT),
+    )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert list(doc["params"]) == list(stz_search.DEFAULT_VARY)
@@ -205,7 +244,9 @@ def test_a_thickness_drop_sets_h1_in_closed_form_and_does_not_pull_the_dynamics(
     tb = simulate(truth, constant_rate(velocity=5.0, normal_stress=8.0, duration=200.0), dt=0.1).table()
     record = stz.record_of(tb)
     scale = 1.0 / record.stats["thickness_drop"]  # make the record's drop 1 µm
-    thin = tb.assign(layer_thickness=tb.layer_thickness.iloc[0] + (tb.layer_thickness - tb.layer_thickness.iloc[0]) * scale)
+    thin = tb.assign(
+        layer_thickness=tb.layer_thickness.iloc[0] + (tb.layer_thickness - tb.layer_thickness.iloc[0]) * scale
+    )
     full = stz.record_of(thin)
     assert full.stats["thickness_drop"] == pytest.approx(1.0, rel=1e-6)
     best, derived, _ = stz.h1_of(truth, full, stz.model_statistics(truth, full))

@@ -27,8 +27,9 @@ def test_fewer_residuals_than_parameters_is_refused_and_fewer_than_3_each_is_a_d
 @pytest.fixture(scope="module")
 def table():
     """120 s of the glass-beads-8mpa set at 8 MPa and 5.81 µm/s, sampled at 10 Hz."""
-    tb = simulate(load_params("glass-beads-8mpa"), constant_rate(velocity=5.81, normal_stress=8.0, duration=120.0),
-                  dt=0.1).table()
+    tb = simulate(
+        load_params("glass-beads-8mpa"), constant_rate(velocity=5.81, normal_stress=8.0, duration=120.0), dt=0.1
+    ).table()
     tb["shear_stress"] += np.random.default_rng(1).normal(0, 2e-3, len(tb))
     return tb
 
@@ -69,8 +70,9 @@ def test_mu1_and_mu2_are_varied_as_their_difference_and_mu2():
 def test_axes_correlated_beyond_0_95_are_flagged_with_the_parameters_they_move():
     from types import SimpleNamespace
 
-    result = SimpleNamespace(stderr={"mu1": 0.01, "mu2": 0.01, "r0": 1e-5}, values={"mu1": 0.5, "mu2": 0.2, "r0": 2e-3},
-                             correl={})
+    result = SimpleNamespace(
+        stderr={"mu1": 0.01, "mu2": 0.01, "r0": 1e-5}, values={"mu1": 0.5, "mu2": 0.2, "r0": 2e-3}, correl={}
+    )
     flags = stz_search.unconstrained(result, ["mu1", "mu2", "r0"], pairs=[("log_r0", "mu_low", 0.951)])
     assert set(flags) == {"mu1", "r0"} and "mu1 - mu2" in flags["mu1"]
     pars = lmfit.Parameters()

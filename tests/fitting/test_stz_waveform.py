@@ -42,10 +42,12 @@ def test_the_stack_is_the_analytic_cycle_and_sees_the_stick_curvature():
     away &= np.abs(np.mod(tau + onset_phase, PERIOD) - PERIOD) > 2 * DT
     assert np.max(np.abs(st.mean - truth)[away]) < 1e-3
     c = W.stick_curvature(st)
+
     # analytic slopes of the mean over the two windows: d/dt stick = DROP/TAU_C e^{-t/TAU_C}/(1-e^{-P/TAU_C})
     def slope(lo, hi):
         a, b = lo * PERIOD, hi * PERIOD
         return (stick(np.array(b)) - stick(np.array(a))) / (b - a)
+
     ratio = slope(*W.EARLY_STICK) / slope(*W.LATE_STICK)
     assert c["ratio"] == pytest.approx(ratio, rel=0.05) and ratio > 1.5  # a curved stick, not a ramp
 
@@ -99,8 +101,12 @@ def test_the_default_fit_recovers_the_identifiable_combinations_of_a_known_set()
     assert list(fit.values) == list(DEFAULT_VARY) and doc["n_varied"] == 4
     assert doc["n_residuals"] >= 60 and doc["dof"] == doc["n_residuals"] - 4
     axes = fit.lmfit.params
-    for axis, true in (("mu_low", truth.mu1 - truth.mu2), ("mu2", truth.mu2), ("G0", truth.G0),
-                       ("log_r0", math.log(truth.r0))):
+    for axis, true in (
+        ("mu_low", truth.mu1 - truth.mu2),
+        ("mu2", truth.mu2),
+        ("G0", truth.G0),
+        ("log_r0", math.log(truth.r0)),
+    ):
         err = axes[axis].stderr
         assert err is not None and abs(axes[axis].value - true) < 2 * err, (axis, axes[axis].value, true, err)
     c = doc["stick_curvature"]

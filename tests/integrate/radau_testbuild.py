@@ -47,15 +47,19 @@ def load():
     if NAME in sys.modules:
         return sys.modules[NAME]
     BUILD.mkdir(parents=True, exist_ok=True)
-    _put(BUILD / "__init__.py", b'"""Test build of the integrator (tests/integrate/radau_testbuild.py); generated."""\n')
+    _put(
+        BUILD / "__init__.py", b'"""Test build of the integrator (tests/integrate/radau_testbuild.py); generated."""\n'
+    )
     for name, src in _sources().items():
         _put(BUILD / name, src.read_bytes())
     spec = importlib.util.spec_from_file_location(NAME, BUILD / "__init__.py", submodule_search_locations=[str(BUILD)])
     pkg = importlib.util.module_from_spec(spec)
     sys.modules[NAME] = pkg
     spec.loader.exec_module(pkg)
-    mods = {m: importlib.import_module(f"{NAME}.{m}") for m in ("constants", "linalg", "testproblems", "dispatch",
-                                                                 "steps", "core")}
+    mods = {
+        m: importlib.import_module(f"{NAME}.{m}")
+        for m in ("constants", "linalg", "testproblems", "dispatch", "steps", "core")
+    }
     feeding = sorted(BUILD.glob("*.py")) + [radau.HERE / "dispatch.py"]
     jitcache.ensure_fresh(jitcache.cached_dispatchers(*mods.values()), feeding)
     for m, mod in mods.items():

@@ -19,16 +19,36 @@ CASES = {
     # name: (preset, overrides, loading)
     "chi_near_chihat0": ("table1", {"chi_init": 0.299}, L.constant_rate(velocity=V, normal_stress=8.0, duration=60.0)),
     "chi_above_chihat0": ("table1", {"chi_init": 0.36}, L.constant_rate(velocity=V, normal_stress=8.0, duration=60.0)),
-    "q_above_q0_at_start": ("table1", {"chi_init": 1.0, "mu_init": 2.0}, L.constant_rate(velocity=V, normal_stress=50.0, duration=20.0)),
+    "q_above_q0_at_start": (
+        "table1",
+        {"chi_init": 1.0, "mu_init": 2.0},
+        L.constant_rate(velocity=V, normal_stress=50.0, duration=20.0),
+    ),
     "p_50MPa": ("table1", {}, L.constant_rate(velocity=V, normal_stress=50.0, duration=100.0)),
     "p_0.5MPa": ("table1", {}, L.constant_rate(velocity=V, normal_stress=0.5, duration=100.0)),
-    "mu_init_far_above_mu0": ("table1", {"mu_init": 3.0}, L.constant_rate(velocity=V, normal_stress=8.0, duration=30.0)),
-    "velocity_step_x10": ("table1", {}, L.velocity_steps(velocities=[V, 10 * V], durations=[120.0, 30.0], normal_stress=8.0)),
-    "velocity_step_x100": ("table1", {}, L.velocity_steps(velocities=[V, 100 * V], durations=[120.0, 10.0], normal_stress=8.0)),
+    "mu_init_far_above_mu0": (
+        "table1",
+        {"mu_init": 3.0},
+        L.constant_rate(velocity=V, normal_stress=8.0, duration=30.0),
+    ),
+    "velocity_step_x10": (
+        "table1",
+        {},
+        L.velocity_steps(velocities=[V, 10 * V], durations=[120.0, 30.0], normal_stress=8.0),
+    ),
+    "velocity_step_x100": (
+        "table1",
+        {},
+        L.velocity_steps(velocities=[V, 100 * V], durations=[120.0, 10.0], normal_stress=8.0),
+    ),
     "hold_1000s": ("table1", {}, L.slide_hold_slide(velocity=V, slide=120.0, holds=[1000.0], normal_stress=8.0)),
     "r_0": ("table1-r0x10", {"r": 0.0}, L.constant_rate(velocity=V, normal_stress=8.0, duration=60.0)),
     "r_10": ("table1-r0x10", {"r": 10.0}, L.constant_rate(velocity=V, normal_stress=8.0, duration=100.0)),
-    "yield_surface_start": ("table1", {"mu_init": 0.2578}, L.constant_rate(velocity=V, normal_stress=8.0, duration=20.0)),
+    "yield_surface_start": (
+        "table1",
+        {"mu_init": 0.2578},
+        L.constant_rate(velocity=V, normal_stress=8.0, duration=20.0),
+    ),
     "vibrated_rho": ("table1", {"rho": 0.5}, L.constant_rate(velocity=V, normal_stress=8.0, duration=60.0)),
 }
 
@@ -62,12 +82,23 @@ def test_default_method_agrees_with_tight_scipy_radau(name, references):
 
 @pytest.mark.parametrize("method", sorted({FAST, "Radau", "BDF"}))
 def test_tiny_initial_chi_refused_by_every_method(method):
-    res = simulate(load_params("table1", {"chi_init": 0.01}), L.constant_rate(velocity=V, normal_stress=8.0, duration=2000.0), method=method, dt=10.0)
+    res = simulate(
+        load_params("table1", {"chi_init": 0.01}),
+        L.constant_rate(velocity=V, normal_stress=8.0, duration=2000.0),
+        method=method,
+        dt=10.0,
+    )
     assert res.status == -3 and "does not yield" in res.message
     assert np.all(np.abs(res.y[:, 0]) <= 10.0 + 1e-9)
 
 
 def test_bdf_trial_states_never_break_the_chihat_inversion():
     """BDF's Newton iterates wander into q >= q0 and chi <= chihat0; the inversion must not throw."""
-    res = simulate(load_params("table1-r0x10"), L.constant_rate(velocity=V, normal_stress=8.0, duration=30.0), method="BDF", rtol=1e-6, dt=1.0)
+    res = simulate(
+        load_params("table1-r0x10"),
+        L.constant_rate(velocity=V, normal_stress=8.0, duration=30.0),
+        method="BDF",
+        rtol=1e-6,
+        dt=1.0,
+    )
     assert res.ok and len(res.events) == 1

@@ -66,7 +66,9 @@ def stick_slip_segment():
     params = load_params("table1-r0x10")
     spec = model_spec(params)
     th = spec.pack(params, P, V)
-    y0 = np.asarray(spec.initial_state(params, L.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0)), dtype=float)
+    y0 = np.asarray(
+        spec.initial_state(params, L.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0)), dtype=float
+    )
     return spec, th, y0
 
 
@@ -81,12 +83,12 @@ def test_every_backend_returns_the_same_segment(method, stick_slip_segment):
     assert isinstance(res, SegmentResult) and res.status == 0 and res.message == "success"
     np.testing.assert_array_equal(res.t, t_out)
     assert res.y.shape == (7, spec.n_state) and res.crossing_states.shape == (len(res.crossings), spec.n_state)
-    assert len(ref.crossings) == 2 and list(ref.crossings[:, 1]) == [1.0, -1.0]   # one slip: up, then down
+    assert len(ref.crossings) == 2 and list(ref.crossings[:, 1]) == [1.0, -1.0]  # one slip: up, then down
     np.testing.assert_array_equal(res.crossings[:, 1], ref.crossings[:, 1])
     np.testing.assert_allclose(res.crossings[:, 0], ref.crossings[:, 0], atol=1e-4)
     np.testing.assert_allclose(res.crossing_states[:, :2], ref.crossing_states[:, :2], rtol=1e-4, atol=1e-6)
     assert np.isnan(res.peaks[0]) and res.peaks[1] == pytest.approx(ref.peaks[1], rel=0.05)
-    assert ref.peaks[1] > 100 * spec.imposed(th)                                  # a fast slip
+    assert ref.peaks[1] > 100 * spec.imposed(th)  # a fast slip
     np.testing.assert_allclose(res.y_last[:2], ref.y_last[:2], rtol=1e-5, atol=1e-7)
     np.testing.assert_allclose(res.y[-1], res.y_last, rtol=1e-12)
 

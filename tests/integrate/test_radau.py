@@ -28,42 +28,70 @@ core, _kernels, tp = _build.core, _build.dispatch, _build.testproblems
 
 VDP_TH = np.array([1e3])
 VDP_Y0 = np.array([2.0, 0.0])
-VDP_T_END = 1700.0                     # past the first two zero crossings of y[0]
+VDP_T_END = 1700.0  # past the first two zero crossings of y[0]
 VDP_T_OUT = np.array([100.0, 500.0, 900.0, 1000.0, 1700.0])
-VDP_SCALE = np.array([1.0, 1e-3])      # typical magnitudes on the slow branch
+VDP_SCALE = np.array([1.0, 1e-3])  # typical magnitudes on the slow branch
 ROB_TH = np.array([0.04, 3e7, 1e4, 0.5])
 ROB_Y0 = np.array([1.0, 0.0, 0.0])
 ROB_T_END = 1e5
 ROB_T_OUT = np.array([1e-3, 1.0, 100.0, 1e4, 1e5])
 ROB_SCALE = np.array([1.0, 1e-5, 1.0])
-LIN_TH = np.array([0.1, 1.0, 1e4])     # a, omega, lam (stiffness ratio 1e4 / 0.1)
+LIN_TH = np.array([0.1, 1.0, 1e4])  # a, omega, lam (stiffness ratio 1e4 / 0.1)
 LIN_Y0 = np.array([1.0, 0.5, 0.0])
 LIN_T_END = 10.0
 LIN_T_OUT = np.array([1.0, 3.0, 7.0, 10.0])
-FAULTY = 93     # y' = y (+ jump for t >= t_jump), y(0) = 1
+FAULTY = 93  # y' = y (+ jump for t >= t_jump), y(0) = 1
 
 
 def faulty_th(t_nan=np.inf, y_guard=np.inf, level=0.0, t_jump=np.inf, jump=0.0):
     return [t_nan, y_guard, level, t_jump, jump]
 
 
-def run(model, th, y0, t_end, rtol, scale, t_out=(), record=False, first_step=0.0,
-        max_step=np.inf, max_steps=10**6, max_events=-1):
+def run(
+    model,
+    th,
+    y0,
+    t_end,
+    rtol,
+    scale,
+    t_out=(),
+    record=False,
+    first_step=0.0,
+    max_step=np.inf,
+    max_steps=10**6,
+    max_events=-1,
+):
     """radau5 with atol = rtol * scale; returns the result tuple as a dict."""
-    opts = core.options(rtol, float(rtol) * np.asarray(scale, float), record_steps=record, first_step=first_step,
-                        max_step=max_step, max_steps=max_steps, max_events=max_events)
-    res = core.radau5(model, np.asarray(th, float), 0.0, np.asarray(y0, float), float(t_end),
-                      np.asarray(t_out, float), opts)
-    keys = ("status", "t", "y", "y_out", "n_out", "t_steps", "y_steps", "ev_t", "ev_y",
-            "ev_dir", "stats")
+    opts = core.options(
+        rtol,
+        float(rtol) * np.asarray(scale, float),
+        record_steps=record,
+        first_step=first_step,
+        max_step=max_step,
+        max_steps=max_steps,
+        max_events=max_events,
+    )
+    res = core.radau5(
+        model, np.asarray(th, float), 0.0, np.asarray(y0, float), float(t_end), np.asarray(t_out, float), opts
+    )
+    keys = ("status", "t", "y", "y_out", "n_out", "t_steps", "y_steps", "ev_t", "ev_y", "ev_dir", "stats")
     return dict(zip(keys, res))
 
 
 @pytest.fixture(scope="module")
 def vdp_ref():
     f, j = tp.python_functions(tp.vdp_rhs, tp.vdp_jac, VDP_TH, 2)
-    sol = solve_ivp(f, (0.0, VDP_T_END), VDP_Y0, method="Radau", jac=j, rtol=1e-11,
-                    atol=1e-13, t_eval=VDP_T_OUT, events=lambda t, y: y[0])
+    sol = solve_ivp(
+        f,
+        (0.0, VDP_T_END),
+        VDP_Y0,
+        method="Radau",
+        jac=j,
+        rtol=1e-11,
+        atol=1e-13,
+        t_eval=VDP_T_OUT,
+        events=lambda t, y: y[0],
+    )
     assert sol.success
     return sol
 
@@ -71,8 +99,7 @@ def vdp_ref():
 @pytest.fixture(scope="module")
 def rob_ref():
     f, j = tp.python_functions(tp.robertson_rhs, tp.robertson_jac, ROB_TH, 3)
-    sol = solve_ivp(f, (0.0, ROB_T_END), ROB_Y0, method="Radau", jac=j, rtol=1e-12,
-                    atol=1e-20, t_eval=ROB_T_OUT)
+    sol = solve_ivp(f, (0.0, ROB_T_END), ROB_Y0, method="Radau", jac=j, rtol=1e-12, atol=1e-20, t_eval=ROB_T_OUT)
     assert sol.success
     return sol
 
@@ -84,9 +111,13 @@ def scaled_err(y, ref, scale):
 # ------------------------------------------------------------------ method coefficients
 def test_transformation_block_diagonalises_radau_iia_matrix():
     s6 = math.sqrt(6.0)
-    a = np.array([[(88 - 7 * s6) / 360, (296 - 169 * s6) / 1800, (-2 + 3 * s6) / 225],
-                  [(296 + 169 * s6) / 1800, (88 + 7 * s6) / 360, (-2 - 3 * s6) / 225],
-                  [(16 - s6) / 36, (16 + s6) / 36, 1 / 9]])
+    a = np.array(
+        [
+            [(88 - 7 * s6) / 360, (296 - 169 * s6) / 1800, (-2 + 3 * s6) / 225],
+            [(296 + 169 * s6) / 1800, (88 + 7 * s6) / 360, (-2 - 3 * s6) / 225],
+            [(16 - s6) / 36, (16 + s6) / 36, 1 / 9],
+        ]
+    )
     t = np.array([[R.T11, R.T12, R.T13], [R.T21, R.T22, R.T23], [R.T31, 1.0, 0.0]])
     ti = np.array([[R.TI11, R.TI12, R.TI13], [R.TI21, R.TI22, R.TI23], [R.TI31, R.TI32, R.TI33]])
     np.testing.assert_allclose(t @ ti, np.eye(3), atol=1e-14)
@@ -101,10 +132,10 @@ def test_embedded_estimate_annihilates_cubics():
     c = np.array([R.C1, R.C2, 1.0])
     e = np.array([R.DD1, R.DD2, R.DD3]) / R.GAMMA
     g0 = 1.0 / R.GAMMA
-    assert abs(g0 + e @ c) < 1e-14              # k = 1: f0 = 1
+    assert abs(g0 + e @ c) < 1e-14  # k = 1: f0 = 1
     for k in (2, 3):
-        assert abs(e @ c**k) < 1e-14             # f0 = 0
-    assert abs(e @ c**4) > 1e-3                  # and not beyond
+        assert abs(e @ c**k) < 1e-14  # f0 = 0
+    assert abs(e @ c**4) > 1e-3  # and not beyond
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.complex128])
@@ -115,7 +146,7 @@ def test_lu_solve_matches_numpy(dtype):
         if dtype is np.complex128:
             a += 1j * rng.normal(size=(n, n))
         if n > 1:
-            a[0, 0] = 0.0                        # forces a row swap
+            a[0, 0] = 0.0  # forces a row swap
         b = rng.normal(size=n).astype(dtype)
         lu = a.copy()
         piv = np.empty(n, np.int64)
@@ -131,12 +162,15 @@ def test_lu_reports_singular_matrix():
 
 
 # ------------------------------------------------------------------ Jacobians
-@pytest.mark.parametrize("model, th, y", [
-    (90, VDP_TH, np.array([1.3, -0.7])),
-    (91, ROB_TH, np.array([0.8, 3e-5, 0.2])),
-    (92, LIN_TH, np.array([0.3, -0.4, 0.9])),
-    (93, np.array(faulty_th(5.0, 10.0, 2.0, 0.1, 3.0)), np.array([1.7])),
-])
+@pytest.mark.parametrize(
+    "model, th, y",
+    [
+        (90, VDP_TH, np.array([1.3, -0.7])),
+        (91, ROB_TH, np.array([0.8, 3e-5, 0.2])),
+        (92, LIN_TH, np.array([0.3, -0.4, 0.9])),
+        (93, np.array(faulty_th(5.0, 10.0, 2.0, 0.1, 3.0)), np.array([1.7])),
+    ],
+)
 def test_jacobian_matches_central_differences(model, th, y):
     n = y.size
     jm = np.empty((n, n))
@@ -172,18 +206,18 @@ def test_linear_problem_error_proportional_to_tolerance():
 
 def test_linear_problem_event_times_match_closed_form():
     t_ev, d_ev = tp.linear_event_times(LIN_T_END, LIN_Y0, LIN_TH)
-    assert t_ev.size == 3                         # both directions occur
+    assert t_ev.size == 3  # both directions occur
     r = run(92, LIN_TH, LIN_Y0, LIN_T_END, 1e-10, np.ones(3))
     assert r["status"] == R.SUCCESS
     np.testing.assert_allclose(r["ev_t"], t_ev, rtol=0, atol=1e-10)
     np.testing.assert_array_equal(r["ev_dir"], d_ev)
-    np.testing.assert_allclose(r["ev_y"][:, 0], 0.0, atol=1e-10)   # g = y[0] = 0 there
+    np.testing.assert_allclose(r["ev_y"][:, 0], 0.0, atol=1e-10)  # g = y[0] = 0 there
     np.testing.assert_allclose(r["ev_y"], tp.linear_exact(t_ev, LIN_Y0, LIN_TH), atol=1e-9)
 
 
 def test_many_events_and_limit():
     t_ev, d_ev = tp.linear_event_times(40.0, LIN_Y0, LIN_TH)
-    assert t_ev.size > 8                          # beyond the initial event buffer
+    assert t_ev.size > 8  # beyond the initial event buffer
     r = run(92, LIN_TH, LIN_Y0, 40.0, 1e-10, np.ones(3))
     np.testing.assert_allclose(r["ev_t"], t_ev, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(r["ev_dir"], d_ev)
@@ -213,11 +247,9 @@ def test_robertson_matches_scipy(rob_ref):
 @pytest.mark.parametrize("case", ["vdp", "rob"])
 def test_error_decreases_with_tolerance(case, vdp_ref, rob_ref):
     if case == "vdp":
-        model, th, y0, t_end, t_out, scale, ref = (90, VDP_TH, VDP_Y0, VDP_T_END, VDP_T_OUT,
-                                                   VDP_SCALE, vdp_ref.y.T)
+        model, th, y0, t_end, t_out, scale, ref = (90, VDP_TH, VDP_Y0, VDP_T_END, VDP_T_OUT, VDP_SCALE, vdp_ref.y.T)
     else:
-        model, th, y0, t_end, t_out, scale, ref = (91, ROB_TH, ROB_Y0, ROB_T_END, ROB_T_OUT,
-                                                   ROB_SCALE, rob_ref.y.T)
+        model, th, y0, t_end, t_out, scale, ref = (91, ROB_TH, ROB_Y0, ROB_T_END, ROB_T_OUT, ROB_SCALE, rob_ref.y.T)
     rtols = np.array([1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10])
     errs, steps = [], []
     for rtol in rtols:
@@ -228,9 +260,9 @@ def test_error_decreases_with_tolerance(case, vdp_ref, rob_ref):
     errs = np.array(errs)
     slope = np.polyfit(np.log10(rtols), np.log10(errs), 1)[0]
     assert 0.8 < slope < 1.3, (slope, errs)
-    assert np.all(errs < 10 * rtols + 2e-11), errs     # 2e-11: what the references resolve
+    assert np.all(errs < 10 * rtols + 2e-11), errs  # 2e-11: what the references resolve
     assert errs[-1] < 1e-3 * errs[0]
-    assert np.all(np.diff(steps) > 0)             # tighter tolerance, more steps
+    assert np.all(np.diff(steps) > 0)  # tighter tolerance, more steps
 
 
 def test_van_der_pol_events_match_scipy(vdp_ref):
@@ -255,7 +287,7 @@ def test_dense_output_reproduces_step_states():
     # one ulp after: start (s ~ -1) of the next step's polynomial
     t_out = np.sort(np.concatenate([np.nextafter(ts[k], -np.inf), np.nextafter(ts[k], np.inf)]))
     r = run(90, VDP_TH, VDP_Y0, VDP_T_END, 1e-6, VDP_SCALE, t_out, record=True)
-    np.testing.assert_array_equal(r["t_steps"], ts)              # output does not steer steps
+    np.testing.assert_array_equal(r["t_steps"], ts)  # output does not steer steps
     want = np.repeat(ys[k], 2, axis=0)
     scale = np.abs(ys).max(axis=0)
     assert np.max(np.abs(r["y_out"] - want) / scale) < 1e-9
@@ -312,8 +344,7 @@ def test_first_step_is_taken_as_given():
 
 
 def test_event_limit_stops_at_the_event():
-    r = run(FAULTY, faulty_th(level=math.e), [1.0], 10.0, 1e-10, [1.0], t_out=[0.5, 3.0],
-            max_events=1)
+    r = run(FAULTY, faulty_th(level=math.e), [1.0], 10.0, 1e-10, [1.0], t_out=[0.5, 3.0], max_events=1)
     assert r["status"] == R.EVENT_LIMIT
     assert abs(r["t"] - 1.0) < 1e-8 and abs(r["y"][0] - math.e) < 1e-9
     np.testing.assert_array_equal(r["ev_dir"], [1])
@@ -321,20 +352,22 @@ def test_event_limit_stops_at_the_event():
 
 
 def test_events_off_and_max_step_respected():
-    r = run(92, LIN_TH, LIN_Y0, LIN_T_END, 1e-6, np.ones(3), record=True, max_step=0.05,
-            max_events=0)
+    r = run(92, LIN_TH, LIN_Y0, LIN_T_END, 1e-6, np.ones(3), record=True, max_step=0.05, max_events=0)
     assert r["ev_t"].size == 0
     assert np.diff(r["t_steps"]).max() <= 0.05 * (1 + 1e-12)
 
 
-@pytest.mark.parametrize("kwargs", [
-    dict(t_end=0.0),
-    dict(rtol=0.0),
-    dict(scale=np.ones(2)),
-    dict(t_out=[2.0, 1.0]),
-    dict(t_out=[11.0]),
-    dict(max_step=0.0),
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(t_end=0.0),
+        dict(rtol=0.0),
+        dict(scale=np.ones(2)),
+        dict(t_out=[2.0, 1.0]),
+        dict(t_out=[11.0]),
+        dict(max_step=0.0),
+    ],
+)
 def test_invalid_input_is_reported(kwargs):
     args = dict(model=92, th=LIN_TH, y0=LIN_Y0, t_end=LIN_T_END, rtol=1e-6, scale=np.ones(3))
     args.update(kwargs)
@@ -349,9 +382,22 @@ def test_unknown_model_refused_at_start():
 
 
 def test_status_messages_cover_all_codes():
-    codes = {v for k, v in vars(R).items() if k.isupper() and k in (
-        "SUCCESS", "EVENT_LIMIT", "MAX_STEPS", "STEP_TOO_SMALL", "GUARD", "NEWTON_FAIL",
-        "NONFINITE", "INVALID_INPUT")}
+    codes = {
+        v
+        for k, v in vars(R).items()
+        if k.isupper()
+        and k
+        in (
+            "SUCCESS",
+            "EVENT_LIMIT",
+            "MAX_STEPS",
+            "STEP_TOO_SMALL",
+            "GUARD",
+            "NEWTON_FAIL",
+            "NONFINITE",
+            "INVALID_INPUT",
+        )
+    }
     assert codes == set(R.STATUS_MESSAGES)
 
 
@@ -364,18 +410,20 @@ def test_jitcache_deletes_stale_cache_when_a_source_changes(tmp_path):
     for f in ("core.py", "dispatch.py", "stz.py"):
         (src / f).write_text("x = 1\n")
     files = sorted(src.glob("*.py"))
-    cached = [cache / n for n in ("core.radau5-100.py311.nbi", "core.radau5-100.py311.1.nbc", "dispatch.rhs-20.py311.nbi")]
+    cached = [
+        cache / n for n in ("core.radau5-100.py311.nbi", "core.radau5-100.py311.1.nbc", "dispatch.rhs-20.py311.nbi")
+    ]
     other = cache / "units.f-3.py311.nbi"
     for f in cached + [other]:
         f.write_text("")
     stems = {"core", "dispatch"}
-    assert _jitcache.refresh(cache, stems, _jitcache.source_hash(files)) == 3   # no stamp yet: stale
+    assert _jitcache.refresh(cache, stems, _jitcache.source_hash(files)) == 3  # no stamp yet: stale
     assert not any(f.exists() for f in cached) and other.exists()
     for f in cached:
         f.write_text("")
-    assert _jitcache.refresh(cache, stems, _jitcache.source_hash(files)) == 0   # unchanged sources: kept
+    assert _jitcache.refresh(cache, stems, _jitcache.source_hash(files)) == 0  # unchanged sources: kept
     assert all(f.exists() for f in cached)
-    (src / "stz.py").write_text("x = 2\n")                                     # a kernel edited
+    (src / "stz.py").write_text("x = 2\n")  # a kernel edited
     assert _jitcache.refresh(cache, stems, _jitcache.source_hash(files)) == 3
     assert not any(f.exists() for f in cached)
 
@@ -394,20 +442,23 @@ print(user.f())
 def test_edited_inlined_kernel_reaches_cached_code(tmp_path):
     """A cached function inlining a kernel from another file: numba alone keeps the old machine
     code after the kernel is edited (second run); ensure_fresh makes the edit take effect."""
-    (tmp_path / "kernel.py").write_text("from numba.extending import register_jitable\n\n\n"
-                                        "@register_jitable\ndef k():\n    return 1\n")
-    (tmp_path / "user.py").write_text("from numba import njit\n\nfrom kernel import k\n\n\n"
-                                      "@njit(cache=True)\ndef f():\n    return k()\n")
+    (tmp_path / "kernel.py").write_text(
+        "from numba.extending import register_jitable\n\n\n@register_jitable\ndef k():\n    return 1\n"
+    )
+    (tmp_path / "user.py").write_text(
+        "from numba import njit\n\nfrom kernel import k\n\n\n@njit(cache=True)\ndef f():\n    return k()\n"
+    )
 
     def run(fresh):
         code = _CACHED_PROGRAM.format(src=str(tmp_path), fresh=fresh)
         env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}  # in-tree cache: tmp_path
-        return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                              env=env).stdout.strip()
+        return subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+        ).stdout.strip()
 
     assert run(True) == "1"
     (tmp_path / "kernel.py").write_text((tmp_path / "kernel.py").read_text().replace("return 1", "return 2"))
-    assert run(False) == "1"      # numba's own check: stale (what jitcache exists for)
+    assert run(False) == "1"  # numba's own check: stale (what jitcache exists for)
     assert run(True) == "2"
 
 

@@ -12,8 +12,9 @@ def test_a_failed_simulation_says_what_was_asked_and_what_to_try():
     from stzlab import simulate
     from stzlab.model.params import load_params
 
-    res = simulate(load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0),
-                   max_steps=50)
+    res = simulate(
+        load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0), max_steps=50
+    )
     with pytest.raises(StzlabError) as err:
         res.raise_for_status()
     said = str(err.value)
@@ -30,7 +31,11 @@ def test_a_step_size_failure_says_how_fine_float64_is_there():
     from stzlab.model.params import load_params
 
     res = simulate(load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0))
-    failed = dataclasses.replace(res, t=np.array([0.0, 1e6]), status=-2,
-                                 message="segment 0 (t=0-1e+07 s): step size became too small (below 10 ulp of t)")
+    failed = dataclasses.replace(
+        res,
+        t=np.array([0.0, 1e6]),
+        status=-2,
+        message="segment 0 (t=0-1e+07 s): step size became too small (below 10 ulp of t)",
+    )
     with pytest.raises(StzlabError, match=r"at t=1e\+06 s float64 resolves steps of 1\.2e-09 s.*split the run"):
         failed.raise_for_status()

@@ -1,6 +1,5 @@
 """Solver: analytic limits, steady state, conservation, restarts, failure reporting."""
 
-
 import numpy as np
 import pytest
 
@@ -30,7 +29,7 @@ def test_late_time_state_matches_algebraic_steady_state(pressure):
     p = load_params("table1")
     res = simulate(p, L.constant_rate(velocity=V_UM, normal_stress=pressure / 1e6, duration=600.0), dt=50.0, rtol=1e-10)
     assert res.ok and len(res.events) == 0
-    (mu_ss, chi_ss), = steady.steady_states(stz.pack(p, pressure, V))
+    ((mu_ss, chi_ss),) = steady.steady_states(stz.pack(p, pressure, V))
     assert res.y[-1, 0] == pytest.approx(mu_ss, abs=1e-8)
     assert res.y[-1, 1] == pytest.approx(chi_ss, abs=1e-8)
 
@@ -46,7 +45,9 @@ def test_constant_G_conserves_the_elastic_budget():
 
 def test_plastic_slip_is_the_integral_of_the_plastic_rate():
     p = load_params("table1")
-    res = simulate(p, L.constant_rate(velocity=V_UM, normal_stress=8.0, duration=40.0), rtol=1e-10)  # adaptive output: solver steps
+    res = simulate(
+        p, L.constant_rate(velocity=V_UM, normal_stress=8.0, duration=40.0), rtol=1e-10
+    )  # adaptive output: solver steps
     assert res.ok
     integral = np.concatenate([[0], np.cumsum(np.diff(res.t) * 0.5 * (res.gdot_pl[1:] + res.gdot_pl[:-1]))]) * p.h
     assert res.y[-1, 2] == pytest.approx(integral[-1], rel=1e-4)
@@ -70,7 +71,9 @@ def test_stick_slip_preset_events_and_convergence():
 
 def test_velocity_step_and_hold_restart_cleanly():
     p = load_params("table1")
-    load = L.from_table(durations=[150.0, 20.0, 10.0, 20.0], velocities=[V_UM, 10 * V_UM, 0.0, V_UM], normal_stresses=[8.0] * 4)
+    load = L.from_table(
+        durations=[150.0, 20.0, 10.0, 20.0], velocities=[V_UM, 10 * V_UM, 0.0, V_UM], normal_stresses=[8.0] * 4
+    )
     res = simulate(p, load, dt=0.5)
     assert res.ok
     hold = (res.t > 170) & (res.t <= 180)
@@ -87,7 +90,11 @@ def test_velocity_step_and_hold_restart_cleanly():
 
 def test_normal_stress_step_keeps_shear_stress_continuous():
     p = load_params("table1")
-    res = simulate(p, L.normal_stress_steps(normal_stresses=[8.0, 6.0], durations=[100.0, 5.0], velocity=V_UM), t_eval=[100.0, 100.0 + 1e-12])
+    res = simulate(
+        p,
+        L.normal_stress_steps(normal_stresses=[8.0, 6.0], durations=[100.0, 5.0], velocity=V_UM),
+        t_eval=[100.0, 100.0 + 1e-12],
+    )
     # mu jumps by p_old/p_new across the step (docs/model.md §4)
     assert res.ok
     full = simulate(p, L.constant_rate(velocity=V_UM, normal_stress=8.0, duration=100.0), t_eval=[100.0])
@@ -129,16 +136,27 @@ def test_a_velocity_step_is_not_a_slip_event():
     from stzlab.integrate.crossings import pair_crossings
 
     p = load_params("table1")
-    res = simulate(p, L.velocity_steps(velocities=[V_UM, 10 * V_UM, V_UM], durations=[150.0, 2.0, 20.0], normal_stress=8.0), t_eval=[170.0])
+    res = simulate(
+        p,
+        L.velocity_steps(velocities=[V_UM, 10 * V_UM, V_UM], durations=[150.0, 2.0, 20.0], normal_stress=8.0),
+        t_eval=[170.0],
+    )
     assert res.ok
     # up-crossing just after the step up, down-crossing just after the step down
-    assert res.crossings[0, 0] == pytest.approx(150.0, abs=1e-3) and res.crossings[1, 0] == pytest.approx(152.0, abs=1e-3)
+    assert res.crossings[0, 0] == pytest.approx(150.0, abs=1e-3) and res.crossings[1, 0] == pytest.approx(
+        152.0, abs=1e-3
+    )
     assert len(pair_crossings(res.crossings, res.crossing_peaks, res.crossing_states, res.spec.state_names)) == 1
     assert len(res.events) == 0
 
 
 def test_scipy_work_budget_is_a_reported_failure():
-    res = simulate(load_params("table1-r0x10"), L.constant_rate(velocity=V_UM, normal_stress=8.0, duration=50.0), method="LSODA", max_steps=20)
+    res = simulate(
+        load_params("table1-r0x10"),
+        L.constant_rate(velocity=V_UM, normal_stress=8.0, duration=50.0),
+        method="LSODA",
+        max_steps=20,
+    )
     assert not res.ok and res.status == -1 and "budget" in res.message
     with pytest.raises(SolverError, match="budget"):
         res.raise_for_status()
@@ -159,5 +177,7 @@ def test_boundary_rows_belong_to_the_new_segment_and_times_never_repeat():
     before = simulate(p, L.constant_rate(velocity=V_UM, normal_stress=8.0, duration=100.0), t_eval=[100.0]).table()
     assert tb.normal_stress.iloc[1] == 6.0
     assert tb.shear_stress.iloc[1] == pytest.approx(before.shear_stress.iloc[0], rel=1e-9)
-    adaptive = simulate(p, L.velocity_steps(velocities=[V_UM, 10 * V_UM, V_UM], durations=[50.0, 5.0, 5.0], normal_stress=8.0))
+    adaptive = simulate(
+        p, L.velocity_steps(velocities=[V_UM, 10 * V_UM, V_UM], durations=[50.0, 5.0, 5.0], normal_stress=8.0)
+    )
     assert np.all(np.diff(adaptive.t) > 0)

@@ -16,16 +16,28 @@ Status = contract.Status
 
 
 def test_radau5_codes_are_the_status_values():
-    for name in ("SUCCESS", "EVENT_LIMIT", "MAX_STEPS", "STEP_TOO_SMALL", "GUARD", "NEWTON_FAIL",
-                 "NONFINITE", "INVALID_INPUT"):
+    for name in (
+        "SUCCESS",
+        "EVENT_LIMIT",
+        "MAX_STEPS",
+        "STEP_TOO_SMALL",
+        "GUARD",
+        "NEWTON_FAIL",
+        "NONFINITE",
+        "INVALID_INPUT",
+    ):
         assert getattr(constants, name) == Status[name]
     assert set(constants.STATUS_MESSAGES) <= {int(s) for s in Status}
 
 
 @pytest.mark.parametrize("method", ["radau5", "LSODA"])
 def test_both_backends_report_a_step_budget_as_max_steps(method):
-    res = simulate(load_params("table1-r0x10"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=50.0),
-                   method=method, max_steps=20)
+    res = simulate(
+        load_params("table1-r0x10"),
+        L.constant_rate(velocity=5.0, normal_stress=8.0, duration=50.0),
+        method=method,
+        max_steps=20,
+    )
     assert not res.ok and res.status is Status.MAX_STEPS
     with pytest.raises(SolverError, match="needs more steps than allowed"):
         res.raise_for_status()

@@ -70,9 +70,12 @@ def test_Dc_is_the_evolution_distance_of_a_simulated_velocity_step():
 
     p, v1, v2 = 4e6, 5e-6, 6e-6
     start = mapping.stz_to_rsf(P1, p, v1)
-    res = simulate(P1.replace(mu_init=start.mu_ss, chi_init=start.chi_ss),
-                   velocity_steps(velocities=[v1 * 1e6, v2 * 1e6], durations=[10.0, 110.0], normal_stress=p * 1e-6),
-                   rtol=1e-10, dt=0.05)
+    res = simulate(
+        P1.replace(mu_init=start.mu_ss, chi_init=start.chi_ss),
+        velocity_steps(velocities=[v1 * 1e6, v2 * 1e6], durations=[10.0, 110.0], normal_stress=p * 1e-6),
+        rtol=1e-10,
+        dt=0.05,
+    )
     assert res.ok
     w = window_from_table(res.table(), rows=(None, None), velocities=[v1 * 1e6, v2 * 1e6])
     pars = fit.make_parameters([w], stiffness=float(mapping.stz_spring_stiffness(P1, start.chi_ss)) * 1e-6)

@@ -12,8 +12,24 @@ from stzlab.model.params import STZParams, info, load_params, presets
 
 def test_table1_defaults_and_sources():
     p = STZParams()
-    table1 = dict(mu1=0.35, mu2=0.2, B=25, chi2=0.2, a=1e-4, rho_g=2600, R0=1, p1=2e3, r0=1.55e-4,
-                  G0=21.6475, G1=90, chi4=0.21, chihat0=0.3, eps0=1.5, epsZ=0.5, eps1=0.3)
+    table1 = dict(
+        mu1=0.35,
+        mu2=0.2,
+        B=25,
+        chi2=0.2,
+        a=1e-4,
+        rho_g=2600,
+        R0=1,
+        p1=2e3,
+        r0=1.55e-4,
+        G0=21.6475,
+        G1=90,
+        chi4=0.21,
+        chihat0=0.3,
+        eps0=1.5,
+        epsZ=0.5,
+        eps1=0.3,
+    )
     for k, v in table1.items():
         assert getattr(p, k) == v, k
     assert all(source for _, _, _, source, _ in info())
@@ -44,14 +60,17 @@ def test_all_bad_fields_reported_at_once():
     assert "chi_init=-1.0 must be > 0" in msg and "eps1=0.0 must be > 0" in msg and "r=-2.0 must be >= 0" in msg
 
 
-@pytest.mark.parametrize("changes, match", [
-    ({"foo": 1}, "unknown parameter"),
-    ({"mu1": "abc"}, "is not a number"),
-    ({"G1": 200.0}, "G0 - G1\\*chi4"),
-    ({"mu2": 0.5}, "mu1 - \\|mu2\\|"),
-    ({"chihatA": 0.2}, "chihatA"),
-    ({"mu_init": 50.0}, "mu_init"),
-])
+@pytest.mark.parametrize(
+    "changes, match",
+    [
+        ({"foo": 1}, "unknown parameter"),
+        ({"mu1": "abc"}, "is not a number"),
+        ({"G1": 200.0}, "G0 - G1\\*chi4"),
+        ({"mu2": 0.5}, "mu1 - \\|mu2\\|"),
+        ({"chihatA": 0.2}, "chihatA"),
+        ({"mu_init": 50.0}, "mu_init"),
+    ],
+)
 def test_unphysical_parameters_rejected(changes, match):
     with pytest.raises(ParameterError, match=match):
         load_params(None, changes)
@@ -83,9 +102,13 @@ def test_loading_histories_are_exact_piecewise_functions():
     assert list(steps.normal_stress_at_si([0.5, 1.0, 2.9])) == [2e6, 4e6, 4e6]
     table = L.from_table(durations=[1.0, 2.0], velocities=[5.0, 50.0], normal_stresses=[8.0, 6.0])
     assert [(s.duration, s.velocity_si, s.normal_stress_si) for s in table.segments] == [
-        (1.0, pytest.approx(5e-6, rel=1e-15), 8e6), (2.0, pytest.approx(50e-6, rel=1e-15), 6e6)]
+        (1.0, pytest.approx(5e-6, rel=1e-15), 8e6),
+        (2.0, pytest.approx(50e-6, rel=1e-15), 6e6),
+    ]
     assert [(s.velocity, s.normal_stress) for s in table.segments] == [
-        (pytest.approx(5.0, rel=1e-14), pytest.approx(8.0)), (pytest.approx(50.0, rel=1e-14), pytest.approx(6.0))]
+        (pytest.approx(5.0, rel=1e-14), pytest.approx(8.0)),
+        (pytest.approx(50.0, rel=1e-14), pytest.approx(6.0)),
+    ]
     steps = L.velocity_steps(velocities=[5.0, 50.0], durations=[1.0, 2.0], normal_stress=8.0)
     assert steps.velocity_at(2.5) == pytest.approx(50.0, rel=1e-14)
 
@@ -110,11 +133,30 @@ def test_lab_units_in_python_give_the_cli_run(tmp_path):
     from stzlab.cli import main
 
     out = tmp_path / "cli.csv"
-    assert main(["simulate", "--params", "table1-r0x10", "--velocity", "5", "--normal-stress", "8",
-                 "--duration", "80", "--dt", "0.01", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--params",
+                "table1-r0x10",
+                "--velocity",
+                "5",
+                "--normal-stress",
+                "8",
+                "--duration",
+                "80",
+                "--dt",
+                "0.01",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     cli = pd.read_csv(out)
-    api = simulate(load_params("table1-r0x10"), constant_rate(velocity=5, normal_stress=8, duration=80.0),
-                   dt=0.01).table()
+    api = simulate(
+        load_params("table1-r0x10"), constant_rate(velocity=5, normal_stress=8, duration=80.0), dt=0.01
+    ).table()
     assert np.allclose(api[list(cli.columns)].to_numpy(), cli.to_numpy(), rtol=1e-8, atol=1e-9)
     assert api.lp_disp.iloc[-1] == pytest.approx(5.0 * 80.0) and np.allclose(api.normal_stress, 8.0)
     events = detect(api)
@@ -139,12 +181,15 @@ def test_a_simulation_answers_in_lab_units_and_names_its_si_arrays():
     np.testing.assert_allclose(run.table()["lp_disp"].to_numpy(), run.lp_disp, rtol=1e-15)
 
 
-@pytest.mark.parametrize("segment, match", [
-    ((0.0, 1e-6, 1e6), "duration=0.0 s must be > 0"),
-    ((1.0, -1e-6, 1e6), "velocity=-1 µm/s must be >= 0"),
-    ((1.0, 1e-6, 0.0), "normal stress=0 MPa must be > 0"),
-    ((1.0, float("nan"), 1e6), "finite"),
-])
+@pytest.mark.parametrize(
+    "segment, match",
+    [
+        ((0.0, 1e-6, 1e6), "duration=0.0 s must be > 0"),
+        ((1.0, -1e-6, 1e6), "velocity=-1 µm/s must be >= 0"),
+        ((1.0, 1e-6, 0.0), "normal stress=0 MPa must be > 0"),
+        ((1.0, float("nan"), 1e6), "finite"),
+    ],
+)
 def test_bad_segments(segment, match):
     with pytest.raises(LoadingError, match=match):
         L.Loading((L.Segment(*segment),))
@@ -185,9 +230,24 @@ def test_table1_classes_match_the_papers_nature_column():
     paper = pathlib.Path(__file__).resolve().parents[3] / "shared" / "paper" / "lieou2017_stz_stick_slip.md"
     if not paper.exists():
         pytest.skip("the paper's text is not beside the checkout")
-    symbols = {r"\mu_1": "mu1", r"\mu_2": "mu2", "B": "B", r"\chi_2": "chi2", "a": "a", r"\rho_g": "rho_g",
-               "R_0": "R0", "p_1": "p1", "r_0": "r0", "G_0/p": "G0", "G_1/p": "G1", r"\chi_4": "chi4",
-               r"\hat{\chi}_0": "chihat0", r"\epsilon_0": "eps0", r"\epsilon_Z": "epsZ", r"\epsilon_1": "eps1"}
+    symbols = {
+        r"\mu_1": "mu1",
+        r"\mu_2": "mu2",
+        "B": "B",
+        r"\chi_2": "chi2",
+        "a": "a",
+        r"\rho_g": "rho_g",
+        "R_0": "R0",
+        "p_1": "p1",
+        "r_0": "r0",
+        "G_0/p": "G0",
+        "G_1/p": "G1",
+        r"\chi_4": "chi4",
+        r"\hat{\chi}_0": "chihat0",
+        r"\epsilon_0": "eps0",
+        r"\epsilon_Z": "epsZ",
+        r"\epsilon_1": "eps1",
+    }
     rows = re.findall(r"^\$([^$]+)\$\t.*\t([BEP])$", paper.read_text(encoding="utf-8"), flags=re.M)
     assert len(rows) == 16
     for symbol, nature in rows:

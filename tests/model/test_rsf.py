@@ -52,7 +52,13 @@ def test_jacobian_matches_central_differences(law, two_states):
 def test_late_time_friction_is_the_analytic_steady_state(law):
     """mu_ss = mu0 + (a - b) ln(v/v0); PRZ's theta_ss = 2 Dc/v adds b ln 2."""
     p = _params(law=law)
-    res = simulate(p, L.velocity_steps(velocities=[V1_UM, V2_UM], durations=[5.0, 40.0], normal_stress=P_MPA), method="LSODA", rtol=1e-10, dt=0.5)
+    res = simulate(
+        p,
+        L.velocity_steps(velocities=[V1_UM, V2_UM], durations=[5.0, 40.0], normal_stress=P_MPA),
+        method="LSODA",
+        rtol=1e-10,
+        dt=0.5,
+    )
     assert res.ok
     expected = p.mu0 + (p.a - p.b) * math.log(V2 / p.v0) + (p.b * math.log(2) if law == "prz" else 0.0)
     assert res.y[-1, 0] == pytest.approx(expected, abs=1e-8)
@@ -64,7 +70,12 @@ def test_direct_effect_with_a_very_stiff_machine(law):
     """k -> infinity: the slider follows the load point at once, state has no time to evolve,
     so friction jumps by a ln(v2/v1)."""
     p = _params(law=law, k=1e10)  # 1e4 /µm
-    res = simulate(p, L.velocity_steps(velocities=[V1_UM, V2_UM], durations=[1.0, 0.05], normal_stress=P_MPA), method="Radau", rtol=1e-10)  # solver steps
+    res = simulate(
+        p,
+        L.velocity_steps(velocities=[V1_UM, V2_UM], durations=[1.0, 0.05], normal_stress=P_MPA),
+        method="Radau",
+        rtol=1e-10,
+    )  # solver steps
     assert res.ok
     mu_before = res.y[res.t < 1.0][-1, 0]
     assert mu_before == pytest.approx(rsf.steady_friction(p, V1), abs=1e-12)
@@ -75,7 +86,12 @@ def test_direct_effect_with_a_very_stiff_machine(law):
 def test_spring_identity_and_slip_is_the_integral_of_the_rate():
     """dmu/dt = k (v_lp - v) integrates to mu - mu_init = k (lp_disp - slip)."""
     p = _params(law="slip", b2=0.003, Dc2=60e-6)
-    res = simulate(p, L.velocity_steps(velocities=[V1_UM, V2_UM, V1_UM], durations=[3.0, 10.0, 20.0], normal_stress=P_MPA), method="Radau", rtol=1e-10)
+    res = simulate(
+        p,
+        L.velocity_steps(velocities=[V1_UM, V2_UM, V1_UM], durations=[3.0, 10.0, 20.0], normal_stress=P_MPA),
+        method="Radau",
+        rtol=1e-10,
+    )
     assert res.ok
     mu, slip = res.y[:, 0], res.y[:, 3]
     assert np.max(np.abs(mu - mu[0] - p.k * (res.lp_disp_si - slip))) < 1e-9
@@ -86,7 +102,13 @@ def test_spring_identity_and_slip_is_the_integral_of_the_rate():
 def test_aging_law_heals_linearly_in_time_during_a_stiff_hold():
     """Aging law, v -> 0 in a hold: dtheta/dt = 1 - v theta/Dc -> 1, theta grows by the hold time."""
     p = _params(k=1e9)
-    res = simulate(p, L.slide_hold_slide(velocity=V2_UM, slide=2.0, holds=[100.0], normal_stress=P_MPA), method="Radau", rtol=1e-10, t_eval=[2.0, 102.0])
+    res = simulate(
+        p,
+        L.slide_hold_slide(velocity=V2_UM, slide=2.0, holds=[100.0], normal_stress=P_MPA),
+        method="Radau",
+        rtol=1e-10,
+        t_eval=[2.0, 102.0],
+    )
     theta = res.table()["theta"].to_numpy()
     assert theta[0] == pytest.approx(p.Dc / V2, rel=1e-6)
     assert theta[1] - theta[0] == pytest.approx(100.0, rel=2e-3)
@@ -94,7 +116,12 @@ def test_aging_law_heals_linearly_in_time_during_a_stiff_hold():
 
 def test_table_has_canonical_columns_in_lab_units():
     p = _params()
-    res = simulate(p, L.velocity_steps(velocities=[V1_UM, V2_UM], durations=[1.0, 1.0], normal_stress=P_MPA), method="Radau", dt=0.5)
+    res = simulate(
+        p,
+        L.velocity_steps(velocities=[V1_UM, V2_UM], durations=[1.0, 1.0], normal_stress=P_MPA),
+        method="Radau",
+        dt=0.5,
+    )
     df = res.table()
     assert list(df.columns) == ["time", "mu", "slip_rate", "theta", "lp_disp", "slip", "normal_stress", "shear_stress"]
     assert df["lp_disp"].iloc[-1] == pytest.approx((V1 + V2) * 1e6)  # µm
@@ -106,7 +133,9 @@ def test_table_has_canonical_columns_in_lab_units():
 def test_runaway_below_critical_stiffness_is_reported():
     """k << (b - a)/Dc: the quasi-static slider accelerates without bound -> status -3."""
     p = _params(a=0.005, b=0.015, Dc=20e-6, k=100.0)
-    res = simulate(p, L.velocity_steps(velocities=[V1_UM, 10 * V1_UM], durations=[5.0, 100.0], normal_stress=P_MPA), method="Radau")
+    res = simulate(
+        p, L.velocity_steps(velocities=[V1_UM, 10 * V1_UM], durations=[5.0, 100.0], normal_stress=P_MPA), method="Radau"
+    )
     assert res.status == -3
     assert "runs away" in res.message and "critical stiffness" in res.message
 
@@ -129,7 +158,11 @@ def test_validation_reports_every_problem_at_once():
 def test_hold_at_start_needs_an_explicit_state():
     with pytest.raises(ParameterError, match=r"starts with a hold.*give theta_init, mu_init"):
         simulate(_params(), L.from_table(durations=[1.0], velocities=[0.0], normal_stresses=[P_MPA]))
-    res = simulate(_params(theta_init=10.0, mu_init=0.6), L.from_table(durations=[1.0], velocities=[0.0], normal_stresses=[P_MPA]), method="Radau")
+    res = simulate(
+        _params(theta_init=10.0, mu_init=0.6),
+        L.from_table(durations=[1.0], velocities=[0.0], normal_stresses=[P_MPA]),
+        method="Radau",
+    )
     assert res.ok
 
 

@@ -30,7 +30,9 @@ def _probe(cache_dir=None):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = str(cache_dir)
-    run = subprocess.run([sys.executable, "-c", PROBE], check=False, env=env, capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [sys.executable, "-c", PROBE], check=False, env=env, capture_output=True, text=True, timeout=300
+    )
     assert run.returncode == 0, run.stderr
     return json.loads(run.stdout.strip().splitlines()[-1])
 
@@ -57,7 +59,7 @@ def test_fresh_process_with_warm_cache_compiles_nothing(tmp_path):
         assert cold[name]["misses"] >= 1, "an empty cache must compile"
         assert warm[name]["misses"] == 0, f"{name} was compiled again in a fresh process"
         assert warm[name]["hits"] >= 1, f"{name} was not loaded from the cache"
-    assert warm["state"] == cold["state"]          # the loaded code gives the compiled code's answer
+    assert warm["state"] == cold["state"]  # the loaded code gives the compiled code's answer
 
 
 def test_every_compiled_kernel_of_the_package_is_cached():

@@ -48,7 +48,9 @@ INGREDIENT_SETS = [
 ]
 
 
-@pytest.mark.parametrize("changes", INGREDIENT_SETS, ids=lambda c: ",".join(f"{k}={v}" for k, v in c.items()) or "table1")
+@pytest.mark.parametrize(
+    "changes", INGREDIENT_SETS, ids=lambda c: ",".join(f"{k}={v}" for k, v in c.items()) or "table1"
+)
 @pytest.mark.parametrize("pressure", [0.5e6, 8e6, 50e6])
 def test_jacobian_matches_central_differences(changes, pressure):
     params = load_params("table1-r0x10", changes)
@@ -147,7 +149,7 @@ def test_constant_chihat_steady_state_is_chihat0_without_noise():
 
     base = load_params("table1").replace(xi_law="off", chihat_law="constant", chihat0=0.27)
     for p in (2e6, 8e6):
-        (mu, chi), = steady.steady_states(stz.pack(base, p, 5e-6))
+        ((mu, chi),) = steady.steady_states(stz.pack(base, p, 5e-6))
         assert chi == pytest.approx(0.27, rel=1e-9)
     appc = load_params("table1").replace(xi_law="off")
     chis = [steady.steady_states(stz.pack(appc, 8e6, v))[0][1] for v in (5e-6, 5e-3)]

@@ -11,9 +11,19 @@ STEADY, REC8 = "steady sliding at 2 MPa and below", "recurrence 10-20 s at 8 MPa
 
 
 def _run(n_events, recurrence=float("nan")):
-    return {"n_events": n_events, "recurrence": recurrence, "stress_drop": 0.5, "mu_drop": 0.05, "mu_peak": 0.5,
-            "mu_trough": 0.45, "loading_rate": 0.1, "thickness_drop": 12.0, "chi_rise_fraction": 1.0,
-            "chi_drop": 0.012, "stick_rate_ratio": 0.5}
+    return {
+        "n_events": n_events,
+        "recurrence": recurrence,
+        "stress_drop": 0.5,
+        "mu_drop": 0.05,
+        "mu_peak": 0.5,
+        "mu_trough": 0.45,
+        "loading_rate": 0.1,
+        "thickness_drop": 12.0,
+        "chi_rise_fraction": 1.0,
+        "chi_drop": 0.012,
+        "stick_rate_ratio": 0.5,
+    }
 
 
 def _write_log(path, rows):

@@ -12,8 +12,17 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def _row(verdict, role="prediction", counts=True, claim="c"):
-    return {"source": "s", "claim": claim, "stated": "x", "measured": "y", "verdict": verdict, "counts": counts,
-            "role": role, "target": "", "base_rate": None}
+    return {
+        "source": "s",
+        "claim": claim,
+        "stated": "x",
+        "measured": "y",
+        "verdict": verdict,
+        "counts": counts,
+        "role": role,
+        "target": "",
+        "base_rate": None,
+    }
 
 
 def test_target_counters_count_target_rows():
@@ -28,8 +37,12 @@ def test_implied_predictions_are_counted_apart():
 
 
 def test_a_failing_figure_names_its_failing_predictions_and_docs():
-    oc = reproduce.Outcome("fig6", "fig6_x", verdict="fail",
-                           claims=[_row("fail", claim="spread"), _row("pass"), _row("fail", "target", False, "t")])
+    oc = reproduce.Outcome(
+        "fig6",
+        "fig6_x",
+        verdict="fail",
+        claims=[_row("fail", claim="spread"), _row("pass"), _row("fail", "target", False, "t")],
+    )
     text = IX.reason(oc)
     assert text.startswith("1 counted prediction(s) fail: spread") and "docs/reproduction.md#fig-6" in text
     assert IX.reason(reproduce.Outcome("fig2", "fig2_x", verdict="pass")) == ""
@@ -67,9 +80,17 @@ def test_reports_hide_code_and_link_the_notebook(tmp_path):
 
 
 def test_generated_reports_are_not_tracked_and_are_ignored():
-    written = ["reports/index.html", "reports/index.json", "reports/figures/fig2_velocity_step.png",
-               *(f"reports/{name}.html" for name in reproduce.NOTEBOOKS.values())]
-    tracked = subprocess.run(["git", "ls-files", *written], cwd=ROOT, capture_output=True, text=True, check=False).stdout
+    written = [
+        "reports/index.html",
+        "reports/index.json",
+        "reports/figures/fig2_velocity_step.png",
+        *(f"reports/{name}.html" for name in reproduce.NOTEBOOKS.values()),
+    ]
+    tracked = subprocess.run(
+        ["git", "ls-files", *written], cwd=ROOT, capture_output=True, text=True, check=False
+    ).stdout
     assert tracked == ""
-    ignored = subprocess.run(["git", "check-ignore", *written], cwd=ROOT, capture_output=True, text=True, check=False).stdout
+    ignored = subprocess.run(
+        ["git", "check-ignore", *written], cwd=ROOT, capture_output=True, text=True, check=False
+    ).stdout
     assert sorted(ignored.split()) == sorted(written)

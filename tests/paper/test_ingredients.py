@@ -50,7 +50,8 @@ def test_params_flags_a_parameter_at_the_box_edge(tmp_path):
     doc = load_params("table1", {"B": BOX["B"][1], "r0": 1.55e-3}).to_dict()
     f = tmp_path / "edge.json"
     f.write_text(json.dumps(doc))
-    out = subprocess.run([sys.executable, "-m", "stzlab", "params", "--params", str(f)], capture_output=True,
-                         text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "stzlab", "params", "--params", str(f)], capture_output=True, text=True, check=True
+    ).stdout
     flagged = [line.split()[0] for line in out.splitlines() if "EDGE" in line]
     assert flagged == ["B"]

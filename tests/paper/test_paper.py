@@ -1,7 +1,6 @@
 """stzlab.paper: settings, catalogues, stick
 phases, claims against independently known behaviour (docs/model.md §9, reports/table1_regimes.md)."""
 
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -40,7 +39,6 @@ def test_recurrence_matches_the_scipy_regimes_report(r0x10_8mpa):
     assert st["thickness_drop"] == pytest.approx(30.68, rel=0.03)
 
 
-
 def test_stick_mask_selects_between_end_and_next_onset():
     table = pd.DataFrame({"time": np.arange(0.0, 10.0, 1.0)})
     cat = pd.DataFrame({"t_onset": [1.5, 5.5], "t_end": [2.5, 6.5]})
@@ -63,9 +61,9 @@ def test_fig7_stick_rate_is_below_the_imposed_rate(r0x10_8mpa):
 
 def test_experiment_recurrence_needs_normal_stress():
     with pytest.raises(ParameterError, match="no normal_stress column"):
-        scenes.experiment_recurrence(pd.DataFrame({"time": [0.0, 1.0]}), pd.DataFrame({"t_onset": [], "recurrence": []}))
-
-
+        scenes.experiment_recurrence(
+            pd.DataFrame({"time": [0.0, 1.0]}), pd.DataFrame({"t_onset": [], "recurrence": []})
+        )
 
 
 def test_as_paths_accepts_none_one_or_many(tmp_path):

@@ -33,8 +33,13 @@ PRESET = "paper-calibrated"
 def lab_path(preset, normal_stress, duration=200.0, method="BDF", rtol=1e-8):
     """(late events, mean recurrence [s], mean thickness drop [µm]) of one run at 5 µm/s,
     integrated by scipy and catalogued by the lab detector."""
-    sim = stzlab.simulate(load_params(preset), stzlab.constant_rate(velocity=5.0, normal_stress=normal_stress,
-                                                                     duration=duration), method=method, rtol=rtol, dt=0.01)
+    sim = stzlab.simulate(
+        load_params(preset),
+        stzlab.constant_rate(velocity=5.0, normal_stress=normal_stress, duration=duration),
+        method=method,
+        rtol=rtol,
+        dt=0.01,
+    )
     assert sim.ok, sim.message
     ev = late(stzlab.detect(sim.table()))
     rec = float(np.diff(ev.t_onset).mean()) if len(ev) >= 2 else float("nan")
@@ -53,8 +58,14 @@ def test_preset_is_a_parsimonious_reading_of_table1():
     ref = load_params("table1")
     moved = {n for n in TABLE1_CLASS if getattr(params, n) != getattr(ref, n)}
     assert all(TABLE1_CLASS[n] == "B" for n in moved - {"r0"}), moved
-    doc = json.loads(subprocess.run([sys.executable, "-m", "stzlab", "params", "--params", PRESET, "--json"],
-                                    check=True, capture_output=True, text=True).stdout)
+    doc = json.loads(
+        subprocess.run(
+            [sys.executable, "-m", "stzlab", "params", "--params", PRESET, "--json"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+    )
     assert doc["_identifiable_changes"] == len(changes) and doc["_flags"] == flags
 
 

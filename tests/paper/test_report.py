@@ -47,16 +47,21 @@ def test_no_fit_report_on_a_known_truth_record(beads, tmp_path):
     assert "31 slip event(s)" in out
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--normal-stress", "-1"], r"--normal-stress -1 MPa: must be > 0 MPa"),
-    (["--vary", "eps0"], r"--vary 'eps0': cannot fit eps0"),
-    (["--params", "no-such-preset"], r"--params no-such-preset: no preset or file of that name"),
-    ([], r"no normal_stress column for the STZ fit; give --normal-stress MPA, or use --no-fit"),
-    (["--columns", "time=nope"], r"nope"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--normal-stress", "-1"], r"--normal-stress -1 MPa: must be > 0 MPa"),
+        (["--vary", "eps0"], r"--vary 'eps0': cannot fit eps0"),
+        (["--params", "no-such-preset"], r"--params no-such-preset: no preset or file of that name"),
+        ([], r"no normal_stress column for the STZ fit; give --normal-stress MPA, or use --no-fit"),
+        (["--columns", "time=nope"], r"nope"),
+    ],
+)
 def test_bad_input_is_one_line_before_any_work(tmp_path, args, message, capsys):
     csv = tmp_path / "rec.csv"
-    synthetic.generate(synthetic.Shape(duration=30.0, rate_hz=10.0)).table.drop(columns="normal_stress").to_csv(csv, index=False)
+    synthetic.generate(synthetic.Shape(duration=30.0, rate_hz=10.0)).table.drop(columns="normal_stress").to_csv(
+        csv, index=False
+    )
     out = tmp_path / "rep"
     assert main(["report", str(csv), *args, "--out", str(out)]) == 2
     err = capsys.readouterr().err
@@ -69,8 +74,11 @@ def test_failed_run_leaves_the_output_directory_as_it_was(beads, tmp_path, monke
     broken = tmp_path / "nb"
     broken.mkdir()
     source = (reproduce.notebooks_dir() / record.NOTEBOOK).read_text()
-    (broken / record.NOTEBOOK).write_text(source.replace("cat, summary, late = report.event_catalogue(table)",
-                                                         "raise RuntimeError('the kernel fails here')"))
+    (broken / record.NOTEBOOK).write_text(
+        source.replace(
+            "cat, summary, late = report.event_catalogue(table)", "raise RuntimeError('the kernel fails here')"
+        )
+    )
     monkeypatch.setattr(reproduce, "notebooks_dir", lambda: broken)
     out = tmp_path / "rep"
     out.mkdir()
@@ -106,8 +114,10 @@ def test_report_fits_the_velocity_steps_of_p655(tmp_path):
     """p655 (real data, velocity steps, no stick-slip), reduced with its recipe: the up-steps'
     a and b in the usual lab ranges (as the p655 report's claim), and a - b > 0 from 2.3 to 23 µm/s
     as its fits with k fixed find."""
-    tb = reduce.apply(read(repository_path("data", "p655", "p655intact100l")),
-                      reduce.load_recipe(repository_path("data", "p655", "p655_recipe.toml")))
+    tb = reduce.apply(
+        read(repository_path("data", "p655", "p655intact100l")),
+        reduce.load_recipe(repository_path("data", "p655", "p655_recipe.toml")),
+    )
     csv = tmp_path / "p655.csv"
     tb.to_csv(csv, index=False)
     code, _, err = run_cli(csv, "--no-fit", "--out", tmp_path / "rep")

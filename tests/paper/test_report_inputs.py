@@ -12,8 +12,8 @@ import pytest
 
 from stzlab.cli import main
 from stzlab.data import plausible
-from stzlab.testing import synthetic
 from stzlab.paper import record
+from stzlab.testing import synthetic
 
 
 @pytest.fixture()

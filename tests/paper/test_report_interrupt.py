@@ -41,15 +41,22 @@ def test_interrupted_report_leaves_nothing_in_tmpdir(tmp_path, signum, status):
     synthetic.generate(synthetic.Shape(duration=200.0, rate_hz=50.0)).table.to_csv(rec, index=False)
     env = dict(os.environ, TMPDIR=str(tmpdir))
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "stzlab", "report", str(rec), "--no-fit", "--out", str(out)],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "stzlab", "report", str(rec), "--no-fit", "--out", str(out)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + KERNEL_WAIT
         kernel = None
         while kernel is None and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.2)
             kernel = _kernel_of(proc)
-        assert kernel is not None, f"no kernel started: {proc.poll()} {proc.stderr.read() if proc.poll() is not None else ''}"
+        assert kernel is not None, (
+            f"no kernel started: {proc.poll()} {proc.stderr.read() if proc.poll() is not None else ''}"
+        )
         assert any(tmpdir.iterdir()), "the run holds its scratch directory in TMPDIR"
         time.sleep(1.0)  # the kernel is up and working
         proc.send_signal(signum)

@@ -9,8 +9,8 @@ import os
 import pytest
 
 from stzlab.cli import main
-from stzlab.testing import synthetic
 from stzlab.paper import record
+from stzlab.testing import synthetic
 
 
 @pytest.fixture()

@@ -59,8 +59,9 @@ def test_reported_numbers_come_from_the_run(quick_build, tmp_path):
 
 def _notebook(path, source):
     """A jupytext percent source: parameters cell, then ``source``."""
-    path.write_text('# %% tags=["parameters"]\nquick = False\nfigures_dir = None\nx = 1\n\n'
-                    f"# %%\n{source}\n", encoding="utf-8")
+    path.write_text(
+        f'# %% tags=["parameters"]\nquick = False\nfigures_dir = None\nx = 1\n\n# %%\n{source}\n', encoding="utf-8"
+    )
 
 
 def test_a_failing_notebook_is_reported_with_its_cell_and_the_others_still_run(tmp_path, monkeypatch):
@@ -118,7 +119,11 @@ def test_notebook_sources_are_percent_scripts_with_a_parameters_cell():
 
 def test_overrides_and_selection():
     assert reproduce.parse_overrides(["pressures=[4, 8]", "preset=table1", "experiment=data/p1.txt", "x=None"]) == {
-        "pressures": [4, 8], "preset": "table1", "experiment": "data/p1.txt", "x": None}
+        "pressures": [4, 8],
+        "preset": "table1",
+        "experiment": "data/p1.txt",
+        "x": None,
+    }
     with pytest.raises(ParameterError, match="--set 'nope': expected NAME=VALUE"):
         reproduce.parse_overrides(["nope"])
     assert list(reproduce.select(["fig7", "fig2_velocity_step"])) == ["fig2", "fig7"]
@@ -143,11 +148,18 @@ def test_fig5_overlays_a_real_record_when_given(tmp_path):
     """The experiment parameter reads a lab file (here the bundled p655 record, reduced with
     its recipe) and compares its detected events with the model's; the claim rows name the file."""
     root = scenes.repository_path("data", "p655")
-    (o,) = reproduce.build(tmp_path, quick=True, only=["fig5"], overrides={
-        "experiment": str(root / "p655intact100l"), "recipe": str(root / "p655_recipe.toml")})
+    (o,) = reproduce.build(
+        tmp_path,
+        quick=True,
+        only=["fig5"],
+        overrides={"experiment": str(root / "p655intact100l"), "recipe": str(root / "p655_recipe.toml")},
+    )
     assert o.status == "ok", o.error
     vs = [c for c in o.claims if "p655intact100l" in c["source"]]
-    assert [c["claim"] for c in vs] == ["model recurrence agrees with experiment", "model stress drop agrees with experiment"]
+    assert [c["claim"] for c in vs] == [
+        "model recurrence agrees with experiment",
+        "model stress drop agrees with experiment",
+    ]
     assert all(c["verdict"] in ("pass", "fail") for c in vs)
     assert any("(stated, not data)" in c["stated"] for c in o.claims)
 
@@ -164,8 +176,9 @@ def test_effective_parameters_come_from_papermill_metadata():
     the cells hold; a default that is not a literal stays as its source text."""
     import nbformat
 
-    nb = nbformat.v4.new_notebook(metadata={"kernelspec": dict(reproduce.KERNELSPEC),
-                                            "papermill": {"parameters": {"x": 2, "r": float("nan")}}})
+    nb = nbformat.v4.new_notebook(
+        metadata={"kernelspec": dict(reproduce.KERNELSPEC), "papermill": {"parameters": {"x": 2, "r": float("nan")}}}
+    )
     nb.cells = [nbformat.v4.new_code_cell("x = 1\nr = 0.5\nn = len('ab')", metadata={"tags": ["parameters"]})]
     vals = reproduce.parameter_values(nb)
     assert vals["x"] == 2 and vals["r"] != vals["r"] and vals["n"] == "len('ab')"

@@ -47,8 +47,15 @@ def test_claim_tables_name_real_calibration_targets_and_the_preset_its_true_targ
 
 
 def test_scores_count_targets_and_report_predictions():
-    claims = C.Claims((8.0,), 5.0, 200.0, (C.Target("a", "recurrence", (8.0,), 10.0, 20.0),
-                                           C.Target("b", "thickness_drop", (8.0,), 9.0, 15.0, role="prediction")))
+    claims = C.Claims(
+        (8.0,),
+        5.0,
+        200.0,
+        (
+            C.Target("a", "recurrence", (8.0,), 10.0, 20.0),
+            C.Target("b", "thickness_drop", (8.0,), 9.0, 15.0, role="prediction"),
+        ),
+    )
     out = C.score({"8.0": RunQuantities(recurrence=12.0, thickness_drop=30.0)}, claims)
     assert out.passed and out.score == 0.0 and out.n_met == 1 and out.predictions_met == 0
     assert out.distances["b"] == 2.5  # 15 µm over, in 6 µm band widths

@@ -84,9 +84,9 @@ def test_without_a_passing_reduced_set_the_scene_runs_the_full_model():
 
 def test_relative_differences_treat_missing_numbers_as_a_regime_change():
     full = {"recurrence": 10.0, "thickness_drop": math.nan, "stress_drop": 2.0, "events": 5.0}
-    assert I.relative_differences(full, {"recurrence": 10.1, "thickness_drop": math.nan, "stress_drop": math.nan,
-                                         "events": 4.0}) == {"recurrence": pytest.approx(0.01),
-                                                             "stress_drop": math.inf, "events": 0.0}
+    assert I.relative_differences(
+        full, {"recurrence": 10.1, "thickness_drop": math.nan, "stress_drop": math.nan, "events": 4.0}
+    ) == {"recurrence": pytest.approx(0.01), "stress_drop": math.inf, "events": 0.0}
     assert I.relative_differences({"events": 3.0}, {"events": 0.0}) == {"events": math.inf}
 
 
@@ -104,18 +104,56 @@ def test_reproduce_fig4_fig6_on_table1_r0x10_matches_the_full_model(tmp_path):
     reports recurrence and thickness drop at 4, 6, 8 MPa within 2 % of the full model
     (`stzlab simulate` + `stzlab events`, the lab detector on the simulated table)."""
     out = tmp_path / "r"
-    subprocess.run([sys.executable, "-m", "stzlab", "reproduce", "--only", "fig4,fig6", "--set",
-                    "preset=table1-r0x10", "--out", str(out)], check=False, capture_output=True, cwd=tmp_path)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "stzlab",
+            "reproduce",
+            "--only",
+            "fig4,fig6",
+            "--set",
+            "preset=table1-r0x10",
+            "--out",
+            str(out),
+        ],
+        check=False,
+        capture_output=True,
+        cwd=tmp_path,
+    )
     values = {k: v for r in json.loads((out / "index.json").read_text())["reports"] for k, v in r["values"].items()}
     printed = (out / "fig4_stick_slip_stress.html").read_text(encoding="utf-8")
     assert "paired check against the full model" in printed and "faster → used" in printed
     for p in (4, 6, 8):
         sim = tmp_path / f"sim{p}.csv"
-        subprocess.run([sys.executable, "-m", "stzlab", "simulate", "--params", "table1-r0x10", "--normal-stress",
-                        str(p), "--velocity", "5", "--duration", "200", "--out", str(sim)], check=True,
-                       capture_output=True)
-        summary = json.loads(subprocess.run([sys.executable, "-m", "stzlab", "events", str(sim), "--json"],
-                                            check=True, capture_output=True, text=True).stdout)["summary"]
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "stzlab",
+                "simulate",
+                "--params",
+                "table1-r0x10",
+                "--normal-stress",
+                str(p),
+                "--velocity",
+                "5",
+                "--duration",
+                "200",
+                "--out",
+                str(sim),
+            ],
+            check=True,
+            capture_output=True,
+        )
+        summary = json.loads(
+            subprocess.run(
+                [sys.executable, "-m", "stzlab", "events", str(sim), "--json"],
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
+        )["summary"]
         assert values[f"recurrence_{p}MPa"] == pytest.approx(summary["recurrence_mean"], rel=0.02)
         assert values[f"thickness_drop_{p}MPa"] == pytest.approx(summary["thickness_drop_mean"], rel=0.02)
         assert values[f"recurrence_{p}MPa"] == pytest.approx(PUBLISHED[float(p)][0], rel=0.02)

@@ -45,8 +45,26 @@ def test_degenerate_values_count_in_their_one_bin(values):
 def simulated(tmp_path_factory):
     """A real ``stzlab simulate`` record: table1-r0x10 at 8 MPa, 5 µm/s, 80 s (3 events)."""
     path = tmp_path_factory.mktemp("sim") / "sim.csv"
-    assert main(["simulate", "--params", "table1-r0x10", "--normal-stress", "8", "--velocity", "5",
-                 "--duration", "80", "--dt", "0.002", "--out", str(path)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--params",
+                "table1-r0x10",
+                "--normal-stress",
+                "8",
+                "--velocity",
+                "5",
+                "--duration",
+                "80",
+                "--dt",
+                "0.002",
+                "--out",
+                str(path),
+            ]
+        )
+        == 0
+    )
     return path
 
 
@@ -68,8 +86,12 @@ def test_report_of_a_simulate_record(simulated, tmp_path):
     from stzlab.fitting.stz import MIN_LATE
 
     out = tmp_path / "rep"
-    proc = subprocess.run([sys.executable, "-m", "stzlab", "report", str(simulated), "--out", str(out)],
-                          capture_output=True, text=True, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "stzlab", "report", str(simulated), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((out / "sim.json").read_text())
     assert doc["summary"]["n_events"] == 3  # the model's own events (stzlab simulate said 3)

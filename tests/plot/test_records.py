@@ -178,8 +178,24 @@ def test_cli_fit_stz_plot(stz_record, tmp_path):
     csv = tmp_path / "stz.csv"
     tb.to_csv(csv, index=False)
     fig = tmp_path / "stz.png"
-    assert main(["fit", "stz", str(csv), "--vary", "mu2", "--params", "paper-calibrated", "--max-nfev", "40",
-                 "--plot", str(fig)]) == 0
+    assert (
+        main(
+            [
+                "fit",
+                "stz",
+                str(csv),
+                "--vary",
+                "mu2",
+                "--params",
+                "paper-calibrated",
+                "--max-nfev",
+                "40",
+                "--plot",
+                str(fig),
+            ]
+        )
+        == 0
+    )
     assert _is_png(fig)
 
 

@@ -15,7 +15,14 @@ from stzlab.cli import main
 from stzlab.testing import synthetic
 
 #: file names a lab writes, each an error or a different text when parsed as mathtext
-ODD = ["run$1$.csv", "p$655^x.csv", "a_$\\frac{1}{$b.csv", "cost $5 and $\\alpha.csv", "x$_{$$}.csv", "back\\slash$^$.csv"]
+ODD = [
+    "run$1$.csv",
+    "p$655^x.csv",
+    "a_$\\frac{1}{$b.csv",
+    "cost $5 and $\\alpha.csv",
+    "x$_{$$}.csv",
+    "back\\slash$^$.csv",
+]
 
 
 @pytest.mark.parametrize("name", ODD)
@@ -33,9 +40,17 @@ def test_titles_are_drawn_as_written(name):
 
 
 def _catalogue():
-    return pd.DataFrame({"t_onset": [1.0, 2.0, 3.0], "t_end": [1.1, 2.1, 3.1], "recurrence": [np.nan, 1.0, 1.0],
-                         "stress_drop": [0.1, 0.12, 0.11], "duration": [0.1, 0.1, 0.1],
-                         "shear_stress_peak": [1.0, 1.0, 1.0], "shear_stress_trough": [0.9, 0.88, 0.89]})
+    return pd.DataFrame(
+        {
+            "t_onset": [1.0, 2.0, 3.0],
+            "t_end": [1.1, 2.1, 3.1],
+            "recurrence": [np.nan, 1.0, 1.0],
+            "stress_drop": [0.1, 0.12, 0.11],
+            "duration": [0.1, 0.1, 0.1],
+            "shear_stress_peak": [1.0, 1.0, 1.0],
+            "shear_stress_trough": [0.9, 0.88, 0.89],
+        }
+    )
 
 
 @pytest.mark.parametrize("name", ODD[:3])
@@ -48,8 +63,12 @@ def test_every_record_figure_takes_an_odd_name(name):
         titles = [ax.get_title() for ax in fig.axes] + [fig._suptitle.get_text() if fig._suptitle else ""]
         assert name in titles
         plt.close(fig)
-    ax = plot.regime_map(pd.DataFrame({"v": [1.0, 2.0], "p": [5.0, 8.0], "regime": ["steady", "periodic"],
-                                       "recurrence": [np.nan, 3.0]}), "v", "p", title=name)
+    ax = plot.regime_map(
+        pd.DataFrame({"v": [1.0, 2.0], "p": [5.0, 8.0], "regime": ["steady", "periodic"], "recurrence": [np.nan, 3.0]}),
+        "v",
+        "p",
+        title=name,
+    )
     ax.figure.canvas.draw()
     assert ax.get_title() == name
     plt.close(ax.figure)
@@ -72,8 +91,12 @@ def test_report_of_a_record_with_mathtext_in_its_name(tmp_path):
 
     path = tmp_path / "p$655^x_$\\frac{1}{$.csv"
     synthetic.generate(synthetic.Shape(duration=60.0, rate_hz=20.0)).table.to_csv(path, index=False)
-    proc = subprocess.run([sys.executable, "-m", "stzlab", "report", str(path), "--no-fit", "--out", str(tmp_path / "r")],
-                          capture_output=True, text=True, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "stzlab", "report", str(path), "--no-fit", "--out", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((tmp_path / "r" / f"{path.stem}.json").read_text())
     assert doc["record"]["file"] == str(path) and doc["summary"]["n_events"] > 0

@@ -26,19 +26,21 @@ def parse_map(spec):
         for item in filter(None, (s.strip() for s in str(spec).split(","))):
             target, eq, source = item.partition("=")
             if not eq or not target.strip() or not source.strip():
-                raise DataError(f"column map entry {item!r} is not NAME=COLUMN "
-                                f"(e.g. time=t_s,shear_stress=tau_MPa)")
+                raise DataError(f"column map entry {item!r} is not NAME=COLUMN (e.g. time=t_s,shear_stress=tau_MPa)")
             items.append((target.strip(), source.strip()))
     mapping = {}
     for target, source in items:
         check_role(target)
         if target in mapping:
-            raise DataError(f"column map gives {target!r} twice ({mapping[target]!r} and "
-                            f"{source!r}); give each name once")
+            raise DataError(
+                f"column map gives {target!r} twice ({mapping[target]!r} and {source!r}); give each name once"
+            )
         twice = [t for t, s in mapping.items() if s.casefold() == source.casefold()]
         if twice:
-            raise DataError(f"column map gives the file column {source!r} for two roles "
-                            f"({twice[0]!r} and {target!r}); one column holds one role")
+            raise DataError(
+                f"column map gives the file column {source!r} for two roles "
+                f"({twice[0]!r} and {target!r}); one column holds one role"
+            )
         mapping[target] = source
     if not mapping:
         raise DataError(f"column map {spec!r} is empty; expected NAME=COLUMN,...")
@@ -66,8 +68,7 @@ def read(path, columns, require=("time",)):
 
 def iter_chunks(path, rows, columns, require=("time",), names=None):
     """Chunked ``read`` (see ``stzlab.data.text.iter_chunks``; ``names``: columns to return)."""
-    return text.iter_chunks(path, rows, require=require, columns=parse_map(columns), fmt=NAME,
-                            names=names)
+    return text.iter_chunks(path, rows, require=require, columns=parse_map(columns), fmt=NAME, names=names)
 
 
 #: never detected: chosen by name, or by a column map on a text table

@@ -57,13 +57,23 @@ def _plan(path):
     raw_names = [d["name"] for d in head["descriptors"]]
     names = cols.canonical_names(raw_names)
     raw_units = [d["units"] for d in head["descriptors"]]
-    plan = {"head": head, "dtype": dtype, "raw_names": raw_names, "names": names,
-            "variant": f"{head['stem']}-{'be' if order == '>' else 'le'}", "period": False,
-            "warnings": [],
-            "extra": {"header": {"title": head["title"], "sweep": head["sweep"],
-                                 "date": head["date"],
-                                 "columns": [{k: d[k] for k in ("name", "units", "gain", "comment")}
-                                             for d in head["descriptors"]]}}}
+    plan = {
+        "head": head,
+        "dtype": dtype,
+        "raw_names": raw_names,
+        "names": names,
+        "variant": f"{head['stem']}-{'be' if order == '>' else 'le'}",
+        "period": False,
+        "warnings": [],
+        "extra": {
+            "header": {
+                "title": head["title"],
+                "sweep": head["sweep"],
+                "date": head["date"],
+                "columns": [{k: d[k] for k in ("name", "units", "gain", "comment")} for d in head["descriptors"]],
+            }
+        },
+    }
     if names and names[0] == "time" and head["records"]:
         with _mapped(path, plan):
             plan["period"] = _is_period_column(path, plan)
@@ -71,8 +81,9 @@ def _plan(path):
         names[0] = "sample_period"
         raw_units[0] = "1e-4 s"
         plan["extra"]["time_convention"] = "sample period in 1e-4 s ticks; time = cumsum / 1e4"
-        plan["warnings"].append(f"column {raw_names[0]!r} holds the sample period in 1e-4 s "
-                                "ticks; time [s] = cumulative sum / 1e4")
+        plan["warnings"].append(
+            f"column {raw_names[0]!r} holds the sample period in 1e-4 s ticks; time [s] = cumulative sum / 1e4"
+        )
     cols.check_duplicates(raw_names, names, path)
     plan["stored_units"] = dict(zip(names, raw_units), **({"time": "s"} if plan["period"] else {}))
     return plan
@@ -153,9 +164,11 @@ def _check_ticks(path, plan, ticks, start):
         return
     bad = np.flatnonzero(~(ticks > 0))
     if bad.size:
-        raise DataError(f"{path}: sample period (column 1 {plan['raw_names'][0]!r}, ticks of "
-                        f"1e-4 s) is {float(ticks[bad[0]])!r} at row {start + bad[0]}; "
-                        f"periods must be > 0")
+        raise DataError(
+            f"{path}: sample period (column 1 {plan['raw_names'][0]!r}, ticks of "
+            f"1e-4 s) is {float(ticks[bad[0]])!r} at row {start + bad[0]}; "
+            f"periods must be > 0"
+        )
 
 
 def _time_of_ticks(ticks, carry):
@@ -166,8 +179,7 @@ def _time_of_ticks(ticks, carry):
     whole numbers below 2^53 are exact in float64, so ``carry + period * (1, 2, ...)``
     equals the running sum bit for bit, in under half its time."""
     lo, hi = (float(ticks.min()), float(ticks.max())) if ticks.size else (0.0, -1.0)
-    if lo == hi and lo.is_integer() and float(carry).is_integer() and (
-            carry + lo * ticks.size < 2.0 ** 53):
+    if lo == hi and lo.is_integer() and float(carry).is_integer() and (carry + lo * ticks.size < 2.0**53):
         total = np.arange(1, ticks.size + 1, dtype=np.float64)
         total *= lo
         total += carry
@@ -186,9 +198,18 @@ def _finish(path, plan, table, step, digest):
     """The metadata convention on a chunk or a whole table (units converted first)."""
     warnings = list(plan["warnings"])
     units = cols.apply_units(table, plan["stored_units"], warnings)
-    return meta.finish(table, path=path, digest=digest, fmt=NAME, variant=plan["variant"],
-                       units=units, warnings=warnings, extra=dict(plan["extra"]),
-                       step=step if "time" in table else None, step_scale=1.0 / TICKS_PER_S)
+    return meta.finish(
+        table,
+        path=path,
+        digest=digest,
+        fmt=NAME,
+        variant=plan["variant"],
+        units=units,
+        warnings=warnings,
+        extra=dict(plan["extra"]),
+        step=step if "time" in table else None,
+        step_scale=1.0 / TICKS_PER_S,
+    )
 
 
 def _column(path, plan, c, start, stop):
@@ -287,8 +308,10 @@ def probe(head):
         return False
     first = head.data.index(b"\0")
     if source.looks_like_text(head.data[:first]):
-        raise DataError(f"{head.path}: lines of text with NUL bytes from byte {first}, followed by more "
-                        f"text: not a table stzlab can read; remove the NUL bytes (tr -d '\\000')")
+        raise DataError(
+            f"{head.path}: lines of text with NUL bytes from byte {first}, followed by more "
+            f"text: not a table stzlab can read; remove the NUL bytes (tr -d '\\000')"
+        )
     return True
 
 

@@ -32,16 +32,20 @@ def _text(raw):
 
 
 def _descriptor(buf, slot):
-    d = buf[PREAMBLE + DESCRIPTOR * slot: PREAMBLE + DESCRIPTOR * (slot + 1)]
-    return {"name": _text(d[:13]), "units": _text(d[13:26]),
-            "gain": struct.unpack(">f", d[26:30])[0], "comment": _text(d[30:80]),
-            "n": struct.unpack(">i", d[80:84])[0]}
+    d = buf[PREAMBLE + DESCRIPTOR * slot : PREAMBLE + DESCRIPTOR * (slot + 1)]
+    return {
+        "name": _text(d[:13]),
+        "units": _text(d[13:26]),
+        "gain": struct.unpack(">f", d[26:30])[0],
+        "comment": _text(d[30:80]),
+        "n": struct.unpack(">i", d[80:84])[0],
+    }
 
 
 def _looks_like_descriptor(buf, slot, records):
     """True when bytes of slot ``slot`` read as a plausible descriptor (name is printable,
     element count is 0 or the record count): tells a 32-slot header from 16-slot data."""
-    d = buf[PREAMBLE + DESCRIPTOR * slot: PREAMBLE + DESCRIPTOR * (slot + 1)]
+    d = buf[PREAMBLE + DESCRIPTOR * slot : PREAMBLE + DESCRIPTOR * (slot + 1)]
     if len(d) < DESCRIPTOR:
         return False
     name = d[:13].split(b"\0", 1)[0]
@@ -63,20 +67,21 @@ def inspect(path):
     if size == 0:
         raise DataError(f"{path}: empty file (0 bytes); expected a look binary file")
     if size < PREAMBLE:
-        raise DataError(f"{path}: truncated look file: {size} bytes, the fixed header alone "
-                        f"needs {PREAMBLE}")
+        raise DataError(f"{path}: truncated look file: {size} bytes, the fixed header alone needs {PREAMBLE}")
     records, ncols, sweep, date = struct.unpack(">4i", buf[20:36])
     if records < 0 or not 1 <= ncols <= 32:
-        raise DataError(f"{path}: unknown look variant: header says {records} records and "
-                        f"{ncols} columns (expected >= 0 records and 1-32 columns)")
+        raise DataError(
+            f"{path}: unknown look variant: header says {records} records and "
+            f"{ncols} columns (expected >= 0 records and 1-32 columns)"
+        )
     slots = 32 if size >= header_size(32) and _looks_like_descriptor(buf, 16, records) else 16
     if ncols > slots:
-        raise DataError(f"{path}: header/size mismatch: {ncols} columns declared but only "
-                        f"{slots} descriptor slots found")
+        raise DataError(
+            f"{path}: header/size mismatch: {ncols} columns declared but only {slots} descriptor slots found"
+        )
     start = header_size(slots)
     if size < start:
-        raise DataError(f"{path}: truncated look file: {size} bytes, a {slots}-column header "
-                        f"needs {start}")
+        raise DataError(f"{path}: truncated look file: {size} bytes, a {slots}-column header needs {start}")
     payload, values = size - start, records * ncols
     if values == 0:
         vbytes = 4 if payload == 0 else None
@@ -85,30 +90,50 @@ def inspect(path):
     if vbytes is None or vbytes not in (4, 8):
         need = f"{start + 4 * values} (float32) or {start + 8 * values} (float64)"
         if vbytes in (1, 2, 16):  # int8/int16/quad data: a format we do not know
-            raise DataError(f"{path}: unknown look variant: {vbytes}-byte values "
-                            f"({slots}-column header); known: 4-byte float, 8-byte double")
+            raise DataError(
+                f"{path}: unknown look variant: {vbytes}-byte values "
+                f"({slots}-column header); known: 4-byte float, 8-byte double"
+            )
         if payload < 4 * values:
-            raise DataError(f"{path}: truncated look file: {size} bytes, but the header "
-                            f"({records} records x {ncols} columns, {slots}-column header) "
-                            f"needs {need} bytes")
-        raise DataError(f"{path}: header/size mismatch: {size} bytes, but {records} records x "
-                        f"{ncols} columns with a {slots}-column header need {need} bytes")
+            raise DataError(
+                f"{path}: truncated look file: {size} bytes, but the header "
+                f"({records} records x {ncols} columns, {slots}-column header) "
+                f"needs {need} bytes"
+            )
+        raise DataError(
+            f"{path}: header/size mismatch: {size} bytes, but {records} records x "
+            f"{ncols} columns with a {slots}-column header need {need} bytes"
+        )
     stem = KNOWN.get((slots, vbytes))
     if stem is None:
-        raise DataError(f"{path}: unknown look variant: {slots}-column header with {vbytes}-byte"
-                        f" values; known variants: {', '.join(KNOWN.values())}")
-    used = [d for d in (_descriptor(buf, s) for s in range(slots))
-            if not d["name"].startswith("no_val")]
+        raise DataError(
+            f"{path}: unknown look variant: {slots}-column header with {vbytes}-byte"
+            f" values; known variants: {', '.join(KNOWN.values())}"
+        )
+    used = [d for d in (_descriptor(buf, s) for s in range(slots)) if not d["name"].startswith("no_val")]
     if len(used) != ncols:
-        raise DataError(f"{path}: header/size mismatch: header says {ncols} columns but "
-                        f"{len(used)} descriptors are in use ({[d['name'] for d in used]})")
+        raise DataError(
+            f"{path}: header/size mismatch: header says {ncols} columns but "
+            f"{len(used)} descriptors are in use ({[d['name'] for d in used]})"
+        )
     for position, d in enumerate(used, start=1):
         if d["n"] != records:
-            raise DataError(f"{path}: header/size mismatch: column {position} ({d['name']!r}) "
-                            f"has {d['n']} elements but the header says {records} records")
-    return {"title": _text(buf[:20]), "records": records, "columns": ncols, "sweep": sweep,
-            "date": date, "slots": slots, "value_bytes": vbytes, "stem": stem,
-            "offset": start, "descriptors": used}
+            raise DataError(
+                f"{path}: header/size mismatch: column {position} ({d['name']!r}) "
+                f"has {d['n']} elements but the header says {records} records"
+            )
+    return {
+        "title": _text(buf[:20]),
+        "records": records,
+        "columns": ncols,
+        "sweep": sweep,
+        "date": date,
+        "slots": slots,
+        "value_bytes": vbytes,
+        "stem": stem,
+        "offset": start,
+        "descriptors": used,
+    }
 
 
 def _byte_order(path, head):
@@ -151,8 +176,10 @@ def write(path, data, units=None, variant="look32-f32-be", title="", gains=None)
     stem, _, order_tag = variant.rpartition("-")
     layout = {v: k for k, v in KNOWN.items()}.get(stem)
     if layout is None or order_tag not in ("be", "le"):
-        raise DataError(f"unknown look variant {variant!r}; use one of "
-                        f"{[s + '-be' for s in KNOWN.values()] + [s + '-le' for s in KNOWN.values()]}")
+        raise DataError(
+            f"unknown look variant {variant!r}; use one of "
+            f"{[s + '-be' for s in KNOWN.values()] + [s + '-le' for s in KNOWN.values()]}"
+        )
     slots, vbytes = layout
     names = list(data)
     if not 1 <= len(names) <= slots:

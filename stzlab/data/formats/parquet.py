@@ -28,8 +28,7 @@ def sniff(head):
 def _stored_attrs(handle, path):
     """The stzlab attrs of ParquetFile ``handle``: in the file's key-value metadata (written
     last by ``writers``), or in the Arrow schema's metadata (files of earlier versions)."""
-    raw = ((handle.metadata.metadata or {}).get(b"stzlab")
-           or (handle.schema_arrow.metadata or {}).get(b"stzlab"))
+    raw = (handle.metadata.metadata or {}).get(b"stzlab") or (handle.schema_arrow.metadata or {}).get(b"stzlab")
     if raw is None:
         return {}
     try:
@@ -51,13 +50,15 @@ def _finish(table, stored, path, digest, require, before=None, first_row=0):
     if bad:
         warnings.append(f"NaN or infinite values kept: {bad}")
     units = stored.get("units", {})
-    extra = {k: v for k, v in stored.items()
-             if k not in ("units", "warnings", "sampling_rates_hz", "sampling_segments")}
+    extra = {
+        k: v for k, v in stored.items() if k not in ("units", "warnings", "sampling_rates_hz", "sampling_segments")
+    }
     extra["origin"] = {k: stored.get(k) for k in ("source", "sha256", "format", "variant")}
     for key in ("source", "sha256", "format", "variant"):
         extra.pop(key, None)
-    return meta.finish(table, path=path, digest=digest, fmt=NAME, variant="parquet",
-                       units=units, warnings=warnings, extra=extra)
+    return meta.finish(
+        table, path=path, digest=digest, fmt=NAME, variant="parquet", units=units, warnings=warnings, extra=extra
+    )
 
 
 def _unreadable(path, exc):
@@ -126,5 +127,6 @@ def _batches(handle, path, rows, columns):
         yield batch
 
 
-FORMAT = Format(NAME, "a Parquet table", read, iter_chunks, probe=lambda head: sniff(head.data),
-                order=10, store="row_groups")
+FORMAT = Format(
+    NAME, "a Parquet table", read, iter_chunks, probe=lambda head: sniff(head.data), order=10, store="row_groups"
+)

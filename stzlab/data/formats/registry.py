@@ -101,7 +101,7 @@ def probing():
 
 
 def detectable():
-    """"a look binary file, ... or a Parquet table": the formats ``sniff`` can detect."""
+    """ "a look binary file, ... or a Parquet table": the formats ``sniff`` can detect."""
     found = [f.description for f in _FORMATS.values() if f.probe is not None]
     return found[0] if len(found) == 1 else ", ".join(found[:-1]) + " or " + found[-1]
 

@@ -42,13 +42,13 @@ def _gunzipped(path):
     try:
         head = source.gunzipped_head(path, SNIFF_BYTES)
     except (OSError, EOFError) as exc:
-        raise DataError(f"{path}: a gzip file that cannot be decompressed ({exc}); "
-                        f"expected a gzip-compressed CSV/TSV table") from None
-    parquet = head[:len(PARQUET_MAGIC)] == PARQUET_MAGIC
+        raise DataError(
+            f"{path}: a gzip file that cannot be decompressed ({exc}); expected a gzip-compressed CSV/TSV table"
+        ) from None
+    parquet = head[: len(PARQUET_MAGIC)] == PARQUET_MAGIC
     if parquet or b"\0" in head:  # the text readers stream gzip, the binary ones cannot
         what = "Parquet table" if parquet else "binary (look?) file"
-        raise DataError(f"{path}: a gzip-compressed {what}; decompress it first "
-                        f"(gunzip -k FILE) and read the result")
+        raise DataError(f"{path}: a gzip-compressed {what}; decompress it first (gunzip -k FILE) and read the result")
     if not head:
         raise DataError(f"{path}: a gzip file holding nothing (0 bytes decompressed); expected a table")
     return head

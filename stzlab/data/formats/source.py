@@ -104,24 +104,30 @@ def lines(handle, path):
             if m.group() == b"\r" and m.end() == len(buf) and block:
                 break  # a CR ending the block may be the first half of CR LF
             number += 1
-            yield buf[pos:m.start()]
+            yield buf[pos : m.start()]
             pos = m.end()
         buf = buf[pos:]
         if len(buf) > MAX_LINE_BYTES:
-            raise DataError(f"{path}, line {number + 1}: longer than {MAX_LINE_BYTES} bytes with no "
-                            f"line end; not a table's header (a one-line file?)")
+            raise DataError(
+                f"{path}, line {number + 1}: longer than {MAX_LINE_BYTES} bytes with no "
+                f"line end; not a table's header (a one-line file?)"
+            )
         if not block:
             if buf:
                 yield buf
             return
 
 
-_BOMS = ((b"\xff\xfe\0\0", "UTF-32LE"), (b"\0\0\xfe\xff", "UTF-32BE"),
-         (b"\xff\xfe", "UTF-16LE"), (b"\xfe\xff", "UTF-16BE"))
+_BOMS = (
+    (b"\xff\xfe\0\0", "UTF-32LE"),
+    (b"\0\0\xfe\xff", "UTF-32BE"),
+    (b"\xff\xfe", "UTF-16LE"),
+    (b"\xfe\xff", "UTF-16BE"),
+)
 
 
 def wide_encoding(head):
-    """"UTF-16LE" (or -BE, UTF-32LE/BE) when the first bytes ``head`` are text in a wide
+    """ "UTF-16LE" (or -BE, UTF-32LE/BE) when the first bytes ``head`` are text in a wide
     encoding: a byte-order mark, or (UTF-16 without one) a NUL in every other byte of the
     first 256 and none between; else None. Such text would pass for a binary file."""
     for bom, name in _BOMS:
@@ -143,8 +149,10 @@ def refuse_wide(path, head):
 
     name = wide_encoding(head)
     if name is not None:
-        raise DataError(f"{path}: {name} text; stzlab reads UTF-8 or Latin-1 text, convert it first "
-                        f"(iconv -f {name} -t UTF-8 FILE > FILE.utf8.csv)")
+        raise DataError(
+            f"{path}: {name} text; stzlab reads UTF-8 or Latin-1 text, convert it first "
+            f"(iconv -f {name} -t UTF-8 FILE > FILE.utf8.csv)"
+        )
 
 
 def looks_like_text(head):
@@ -214,6 +222,7 @@ def notes(info):
     if info.get("gzip"):
         out.append("gzip-compressed file, read decompressed")
     if info.get("end") is not None:
-        out.append(f"NUL bytes from byte {info['end']} to the end of the file ignored "
-                   f"(a preallocated or truncated export?)")
+        out.append(
+            f"NUL bytes from byte {info['end']} to the end of the file ignored (a preallocated or truncated export?)"
+        )
     return out

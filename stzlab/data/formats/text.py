@@ -101,8 +101,15 @@ def _is_number(token):
 def _csv_kwargs(names, skiprows, sep, pad=0):
     """pandas' arguments for the data block; ``pad``: empty fields after the last column of
     every row (a separator ending each line), parsed and left out."""
-    kwargs = {"sep": sep, "header": None, "names": list(range(len(names) + pad)), "skiprows": skiprows,
-              "engine": "c", "encoding_errors": "replace", "skip_blank_lines": True}
+    kwargs = {
+        "sep": sep,
+        "header": None,
+        "names": list(range(len(names) + pad)),
+        "skiprows": skiprows,
+        "engine": "c",
+        "encoding_errors": "replace",
+        "skip_blank_lines": True,
+    }
     if pad:
         kwargs["usecols"] = list(range(len(names)))
     if sep != r"\s+":
@@ -118,10 +125,11 @@ def _parse_error(path, names, kwargs, exc):
     if isinstance(exc, pd.errors.ParserError):
         m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
         if m:  # pandas counts file lines, skipped header lines included
-            return DataError(f"{path}, line {m.group(2)}: {m.group(3)} fields where the header has "
-                             f"{len(names)} ({names}); every row needs one field per column")
-        return DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: "
-                         f"{names})")
+            return DataError(
+                f"{path}, line {m.group(2)}: {m.group(3)} fields where the header has "
+                f"{len(names)} ({names}); every row needs one field per column"
+            )
+        return DataError(f"{path}: {_one_line(exc)} (expected {len(names)} fields per row: {names})")
     _raise_non_numeric(path, names, kwargs)
     return DataError(f"{path}: cannot parse numbers: {_one_line(exc)}")
 
@@ -131,18 +139,30 @@ def _check_nan(table, names, skiprows, first_row, path):
     one's line and column; and a first data row with more fields than the header (pandas
     reads it as an index)."""
     if not isinstance(table.index, pd.RangeIndex):
-        raise DataError(f"{path}: line {skiprows + first_row + 1} (data row {first_row}) has more fields "
-                        f"than the header's {len(names)} ({names})")
-    bad = [(int(np.argmax(m)), col) for col, m in
-           enumerate(~(np.abs(table[c].to_numpy()) <= HUGE) for c in table.columns) if m.any()]
+        raise DataError(
+            f"{path}: line {skiprows + first_row + 1} (data row {first_row}) has more fields "
+            f"than the header's {len(names)} ({names})"
+        )
+    bad = [
+        (int(np.argmax(m)), col)
+        for col, m in enumerate(~(np.abs(table[c].to_numpy()) <= HUGE) for c in table.columns)
+        if m.any()
+    ]
     if bad:
         row, col = min(bad)
         value = table.iloc[row, col]
         row += first_row
-        what = ("empty or NaN" if np.isnan(value) else f"infinite ({value:g})" if np.isinf(value) else
-                f"huge ({value:g}, beyond {HUGE:g}: too large to compute with)")
-        raise DataError(f"{path}: {what} cell at line {skiprows + row + 1} (data row {row}),"
-                        f" column {col + 1} ({names[col]!r}); every cell must hold a finite number")
+        what = (
+            "empty or NaN"
+            if np.isnan(value)
+            else f"infinite ({value:g})"
+            if np.isinf(value)
+            else f"huge ({value:g}, beyond {HUGE:g}: too large to compute with)"
+        )
+        raise DataError(
+            f"{path}: {what} cell at line {skiprows + row + 1} (data row {row}),"
+            f" column {col + 1} ({names[col]!r}); every cell must hold a finite number"
+        )
 
 
 def parse_numeric(path, names, skiprows, sep, pad=0):
@@ -174,8 +194,7 @@ def iter_numeric(path, names, skiprows, sep, rows, pad=0):
     kwargs = _csv_kwargs(names, skiprows, sep, pad)
     held, first = [], 0
     try:
-        with source.opened(path) as src, pd.read_csv(src, dtype=np.float64, chunksize=int(rows),
-                                                     **kwargs) as reader:
+        with source.opened(path) as src, pd.read_csv(src, dtype=np.float64, chunksize=int(rows), **kwargs) as reader:
             for chunk in reader:
                 chunk.columns = list(names)
                 _check_nan(chunk, names, skiprows, first, path)
@@ -203,9 +222,11 @@ def _raise_non_numeric(path, names, kwargs):
         bad = numbers.isna() & ~cells.str.lower().isin(["", "nan", "na", "n/a", "null"])
         if bad.any():
             row = int(np.flatnonzero(bad.to_numpy())[0])
-            raise DataError(f"{path}: non-numeric cell {cells.iloc[row]!r} at line "
-                            f"{kwargs['skiprows'] + row + 1} (data row {row}), column {col + 1} "
-                            f"({names[col]!r}); expected a number")
+            raise DataError(
+                f"{path}: non-numeric cell {cells.iloc[row]!r} at line "
+                f"{kwargs['skiprows'] + row + 1} (data row {row}), column {col + 1} "
+                f"({names[col]!r}); expected a number"
+            )
 
 
 def _trailing_zero_rows(table):
@@ -248,9 +269,11 @@ def layout(path, columns=None):
     label, sep = separator(head[0])
     raw = split(head[0], sep)
     if len(raw) > MAX_COLUMNS:
-        raise DataError(f"{path}, line {len(comments) + 1}: the header row has {len(raw)} fields; a "
-                        f"record has at most {MAX_COLUMNS} columns (a one-line file, or the wrong "
-                        f"separator?)")
+        raise DataError(
+            f"{path}, line {len(comments) + 1}: the header row has {len(raw)} fields; a "
+            f"record has at most {MAX_COLUMNS} columns (a one-line file, or the wrong "
+            f"separator?)"
+        )
     while len(raw) > 1 and raw[-1] == "" and raw[-2] != "":  # a separator ending the header line
         raw.pop()
     data_fields = split(head[1], sep) if len(head) > 1 else []
@@ -258,11 +281,12 @@ def layout(path, columns=None):
         wide = [f.strip() for f in re.split(r"\s{2,}", head[0].strip())]  # two or more apart
         raw = wide if len(wide) == len(data_fields) else raw
     pad = len(data_fields) - len(raw)  # ... and each data line: empty fields, left out
-    pad = pad if 0 < pad <= 2 and not any(data_fields[len(raw):]) else 0
+    pad = pad if 0 < pad <= 2 and not any(data_fields[len(raw) :]) else 0
     index = len(raw) > 1 and raw[0] == "" and all(raw[1:])  # pandas' df.to_csv() index
     if any(not r for r in raw[index:]):
-        raise DataError(f"{path}: empty column name at position {raw.index('', index) + 1} of "
-                        f"the header row {head[0]!r}")
+        raise DataError(
+            f"{path}: empty column name at position {raw.index('', index) + 1} of the header row {head[0]!r}"
+        )
     # a units row holds unit names and no number; a data row with one mistyped cell is data
     second = split(head[1], sep)[index:] if len(head) > 1 else []
     units_row = any(t and not _is_number(t) for t in second) and not any(t and _is_number(t) for t in second)
@@ -275,27 +299,37 @@ def layout(path, columns=None):
     row += [""] * (len(names) - len(row))
     cols.check_unit_agreement(raw, row if units_row else [], named_units, path)
     # a units row wins over the unit in a name; an empty cell takes the name's
-    stored = {n: (r if units_row and r else u) for n, r, u in zip(names, row, named_units)
-              if (units_row and r) or u}
-    return {"label": label, "sep": sep, "raw": raw, "names": names, "nheader": nheader,
-            "skip": len(comments) + nheader, "comments": [c for c in comments if c],
-            "stored": stored, "notes": notes, "units_row": units_row, "pad": pad,
-            "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
-                       + (", unnamed index column" if index else ""),
-            "index": index}
+    stored = {n: (r if units_row and r else u) for n, r, u in zip(names, row, named_units) if (units_row and r) or u}
+    return {
+        "label": label,
+        "sep": sep,
+        "raw": raw,
+        "names": names,
+        "nheader": nheader,
+        "skip": len(comments) + nheader,
+        "comments": [c for c in comments if c],
+        "stored": stored,
+        "notes": notes,
+        "units_row": units_row,
+        "pad": pad,
+        "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
+        + (", unnamed index column" if index else ""),
+        "index": index,
+    }
 
 
 class Origin(NamedTuple):
     """Where a text reader's table came from, as the reader found it (:func:`finish_table`)."""
-    path: object          # the file read
-    digest: str           # its content digest (meta.digest)
-    fmt: str              # the format's name
-    variant: str          # the layout found ("csv, 2 header lines", ...)
-    stored: dict          # {column: unit as written in the file}
-    dropped: int = 0      # trailing all-zero rows dropped
-    notes: tuple = ()     # the reader's own warnings
-    extra: dict = None    # further metadata for attrs (comments, the file's header)
-    have: tuple = None    # the file's columns as a missing-column message lists them
+
+    path: object  # the file read
+    digest: str  # its content digest (meta.digest)
+    fmt: str  # the format's name
+    variant: str  # the layout found ("csv, 2 header lines", ...)
+    stored: dict  # {column: unit as written in the file}
+    dropped: int = 0  # trailing all-zero rows dropped
+    notes: tuple = ()  # the reader's own warnings
+    extra: dict = None  # further metadata for attrs (comments, the file's header)
+    have: tuple = None  # the file's columns as a missing-column message lists them
 
 
 def finish_table(table, origin, require, t_before=None, first_row=0, names=None):
@@ -318,8 +352,16 @@ def finish_table(table, origin, require, t_before=None, first_row=0, names=None)
     if "time" in table:
         meta.check_time(table["time"].to_numpy(), path, first_row=first_row, before=t_before)
     extra = {"rows_dropped": dropped, **(origin.extra or {}), **derived}
-    return meta.finish(table, path=path, digest=origin.digest, fmt=origin.fmt, variant=origin.variant, units=units,
-                       warnings=warnings, extra=extra)
+    return meta.finish(
+        table,
+        path=path,
+        digest=origin.digest,
+        fmt=origin.fmt,
+        variant=origin.variant,
+        units=units,
+        warnings=warnings,
+        extra=extra,
+    )
 
 
 def _drop_index(table, lay, path, first_row=0):
@@ -329,25 +371,36 @@ def _drop_index(table, lay, path, first_row=0):
     idx = table[INDEX].to_numpy()
     bad = np.flatnonzero(idx != np.round(idx))
     if bad.size:
-        raise DataError(f"{path}: the first column has no name and is not an index (data row "
-                        f"{bad[0] + first_row}: {idx[bad[0]]!r} is not an integer); name it in "
-                        f"the header row")
+        raise DataError(
+            f"{path}: the first column has no name and is not an index (data row "
+            f"{bad[0] + first_row}: {idx[bad[0]]!r} is not an integer); name it in "
+            f"the header row"
+        )
     lay["stored"].pop(INDEX, None)
-    return table.drop(columns=[INDEX]), [
-        "dropped the unnamed first column (a pandas index: integer row labels)"]
+    return table.drop(columns=[INDEX]), ["dropped the unnamed first column (a pandas index: integer row labels)"]
 
 
-def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0,
-            names=None):
+def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0, names=None):
     table, notes = _drop_index(table, lay, path, first_row)
     notes += lay["notes"]
     unitless = [n for n in lay["names"] if n in cols.COLUMNS and n not in lay["stored"]]
     if not lay["units_row"] and unitless:
-        notes.append("no units row: canonical columns assumed in canonical units"
-                     + (f" ({', '.join(unitless)})" if len(unitless) < len(lay["names"]) else ""))
-    have = tuple(cols.describe_header(lay["raw"][lay["index"]:], lay["names"][lay["index"]:]))
-    origin = Origin(path, digest, fmt, lay["variant"], lay["stored"], dropped, tuple(notes),
-                    extra={"comments": lay["comments"]} if lay["comments"] else None, have=have)
+        notes.append(
+            "no units row: canonical columns assumed in canonical units"
+            + (f" ({', '.join(unitless)})" if len(unitless) < len(lay["names"]) else "")
+        )
+    have = tuple(cols.describe_header(lay["raw"][lay["index"] :], lay["names"][lay["index"] :]))
+    origin = Origin(
+        path,
+        digest,
+        fmt,
+        lay["variant"],
+        lay["stored"],
+        dropped,
+        tuple(notes),
+        extra={"comments": lay["comments"]} if lay["comments"] else None,
+        have=have,
+    )
     return finish_table(table, origin, require, t_before, first_row, names)
 
 
@@ -374,10 +427,10 @@ def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME, names=Non
     lay = layout(path, columns)
     digest = meta.Digest(path)
     t_before = None
-    for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows,
-                                              lay["pad"]):
-        chunk = _finish(table, lay, path, digest, fmt, dropped, require,
-                        t_before=t_before, first_row=first, names=names)
+    for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows, lay["pad"]):
+        chunk = _finish(
+            table, lay, path, digest, fmt, dropped, require, t_before=t_before, first_row=first, names=names
+        )
         chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
         if len(chunk) and "time" in chunk:
             t_before = float(chunk["time"].iloc[-1])
@@ -386,5 +439,4 @@ def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME, names=Non
 
 #: the fallback: any other text file is a CSV/TSV table (asked last); with a column map it
 #: is read as "generic"
-FORMAT = Format(NAME, "a CSV/TSV table", read, iter_chunks, probe=lambda head: True, order=1000,
-                column_map="generic")
+FORMAT = Format(NAME, "a CSV/TSV table", read, iter_chunks, probe=lambda head: True, order=1000, column_map="generic")

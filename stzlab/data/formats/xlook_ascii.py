@@ -44,10 +44,9 @@ def _fields(line, n, what, path):
     if len(tokens) == n:
         return tokens
     body = line[PREFIX:].ljust(FIELD * n)
-    fields = [body[FIELD * i: FIELD * (i + 1)].strip() for i in range(n)]
-    if body[FIELD * n:].strip():
-        raise DataError(f"{path}: xlook ASCII {what} line has more than {n} fields of "
-                        f"{FIELD} characters: {line!r}")
+    fields = [body[FIELD * i : FIELD * (i + 1)].strip() for i in range(n)]
+    if body[FIELD * n :].strip():
+        raise DataError(f"{path}: xlook ASCII {what} line has more than {n} fields of {FIELD} characters: {line!r}")
     return fields
 
 
@@ -58,41 +57,52 @@ def layout(path):
         raise DataError(f"{path}: empty file; expected 'number of records = N' on line 1")
     match = _RECORDS.match(head[0])
     if not match:
-        raise DataError(f"{path}: line 1 is {head[0]!r}; an xlook ASCII file starts with "
-                        f"'number of records = N'")
+        raise DataError(f"{path}: line 1 is {head[0]!r}; an xlook ASCII file starts with 'number of records = N'")
     if len(head) < HEADER_LINES:
-        raise DataError(f"{path}: truncated xlook ASCII header: {len(head)} of "
-                        f"{HEADER_LINES} header lines")
+        raise DataError(f"{path}: truncated xlook ASCII header: {len(head)} of {HEADER_LINES} header lines")
     records = int(match.group(1))
     n = len(re.findall(r"\bcol\s*\d+", head[1], re.IGNORECASE))
     counts = [int(c) for c in re.findall(r"(\d+)\s*recs", head[4])]
     if n == 0 or len(counts) != n:
-        raise DataError(f"{path}: xlook ASCII header lines 2 and 5 disagree: {n} 'col' fields "
-                        f"but {len(counts)} 'recs' fields")
+        raise DataError(
+            f"{path}: xlook ASCII header lines 2 and 5 disagree: {n} 'col' fields but {len(counts)} 'recs' fields"
+        )
     if any(c != records for c in counts):
-        raise DataError(f"{path}: xlook ASCII column record counts {counts} differ from the "
-                        f"header's {records} records; columns must have equal length")
+        raise DataError(
+            f"{path}: xlook ASCII column record counts {counts} differ from the "
+            f"header's {records} records; columns must have equal length"
+        )
     raw = _fields(head[2], n, "name", path)
     stored = _fields(head[3], n, "unit", path)
     names = ["rec"] + cols.canonical_names(raw)
     cols.check_duplicates(["rec"] + raw, names, path)
-    return {"records": records, "raw": raw, "stored": stored, "names": names,
-            "units": dict(zip(names, [""] + stored)), "variant": f"xlook-ascii, {n} columns"}
+    return {
+        "records": records,
+        "raw": raw,
+        "stored": stored,
+        "names": names,
+        "units": dict(zip(names, [""] + stored)),
+        "variant": f"xlook-ascii, {n} columns",
+    }
 
 
 def _check_count(path, rows, records):
     if rows < records:
-        raise DataError(f"{path}: truncated xlook ASCII file: {rows} data rows, the header "
-                        f"says {records} records")
+        raise DataError(f"{path}: truncated xlook ASCII file: {rows} data rows, the header says {records} records")
     if rows > records:
-        raise DataError(f"{path}: xlook ASCII file has {rows} data rows, the header says "
-                        f"{records} records")
+        raise DataError(f"{path}: xlook ASCII file has {rows} data rows, the header says {records} records")
 
 
-def _finish(table, lay, path, digest, dropped, require, t_before=None, first_row=0,
-            names=None):
-    origin = text.Origin(path, digest, NAME, lay["variant"], lay["units"], dropped,
-                         extra={"header": {"columns": lay["raw"], "units": lay["stored"]}})
+def _finish(table, lay, path, digest, dropped, require, t_before=None, first_row=0, names=None):
+    origin = text.Origin(
+        path,
+        digest,
+        NAME,
+        lay["variant"],
+        lay["units"],
+        dropped,
+        extra={"header": {"columns": lay["raw"], "units": lay["stored"]}},
+    )
     return text.finish_table(table, origin, require, t_before, first_row, names)
 
 
@@ -113,8 +123,7 @@ def iter_chunks(path, rows, require=("time",), names=None):
     lay = layout(path)
     digest = meta.Digest(path)
     t_before, seen = None, 0
-    for table, first, dropped in text.iter_numeric(path, lay["names"], HEADER_LINES, r"\s+",
-                                                   rows):
+    for table, first, dropped in text.iter_numeric(path, lay["names"], HEADER_LINES, r"\s+", rows):
         seen = first + len(table) + dropped
         if seen > lay["records"]:
             _check_count(path, seen, lay["records"])
@@ -142,21 +151,20 @@ def write(path, data, units=None, fmt="%12.7g"):
     arrays = [np.asarray(data[c], dtype=np.float64) for c in names]
     records = arrays[0].size if arrays else 0
     pad = " " * PREFIX
-    lines = [f"number of records = {records}",
-             pad + "".join(f"{'col ' + str(i + 1):>{FIELD}}" for i in range(len(names))),
-             "name " + "".join(f"{str(c)[:FIELD - 1]:<{FIELD}}" for c in names),
-             "unit " + "".join(f"{str(units.get(c, '.'))[:FIELD - 1] or '.':<{FIELD}}"
-                               for c in names),
-             pad + "".join(f"{str(records) + ' recs':>{FIELD}}" for _ in names)]
+    lines = [
+        f"number of records = {records}",
+        pad + "".join(f"{'col ' + str(i + 1):>{FIELD}}" for i in range(len(names))),
+        "name " + "".join(f"{str(c)[: FIELD - 1]:<{FIELD}}" for c in names),
+        "unit " + "".join(f"{str(units.get(c, '.'))[: FIELD - 1] or '.':<{FIELD}}" for c in names),
+        pad + "".join(f"{str(records) + ' recs':>{FIELD}}" for _ in names),
+    ]
     block = np.column_stack([np.arange(records, dtype=np.float64)] + arrays)
     with atomic_output(path) as tmp:
         with open(tmp, "w", encoding="utf-8") as handle:
             handle.write("\n".join(lines) + "\n")
-            formats = [fmt.get(c, "%12.7g") for c in names] if isinstance(fmt, dict) \
-                else [fmt] * len(names)
+            formats = [fmt.get(c, "%12.7g") for c in names] if isinstance(fmt, dict) else [fmt] * len(names)
             np.savetxt(handle, block, fmt=["%8d"] + formats)
     return path
 
 
-FORMAT = Format(NAME, "an xlook ASCII export", read, iter_chunks,
-                probe=lambda head: sniff(head.first_line), order=30)
+FORMAT = Format(NAME, "an xlook ASCII export", read, iter_chunks, probe=lambda head: sniff(head.first_line), order=30)

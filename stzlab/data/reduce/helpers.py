@@ -44,9 +44,11 @@ def _finite_made(step, x, y, how, first=0):
     with np.errstate(invalid="ignore"):
         made = np.flatnonzero(np.isfinite(x) & ~np.isfinite(y))
     if made.size:
-        raise ParameterError(f"{step}: {how} gives {y[made[0]]:g} in {made.size} row(s), first row "
-                             f"{first + made[0]}; a constant cannot make a finite value infinite or NaN "
-                             f"(division by 0 or overflow)")
+        raise ParameterError(
+            f"{step}: {how} gives {y[made[0]]:g} in {made.size} row(s), first row "
+            f"{first + made[0]}; a constant cannot make a finite value infinite or NaN "
+            f"(division by 0 or overflow)"
+        )
     return y
 
 

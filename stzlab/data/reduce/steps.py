@@ -36,8 +36,9 @@ def gain(table, column, gain, to=None, unit=None, offset=0.0):
     x = _column(table, column, "gain")
     to = to or column
     if to != column and to in table.columns:
-        raise ParameterError(f"gain: to={to!r} is already a column of the table; give a new name "
-                             f"(or rename or drop {to!r} first)")
+        raise ParameterError(
+            f"gain: to={to!r} is already a column of the table; give a new name (or rename or drop {to!r} first)"
+        )
     with np.errstate(over="ignore", invalid="ignore"):
         y = x * float(gain) + float(offset)
     _finite_made("gain", x, y, f"{column} * {gain:g} + {offset:g}")
@@ -55,7 +56,7 @@ def zero(table, column, row=None, time=None, window=0, before=None):
     x = _column(table, column, "zero")
     i = _row(table, row, "zero") if row is not None else _row_at_time(table, time, "zero")
     w = int(window)
-    y = x - x[max(0, i - w): i + w + 1].mean()
+    y = x - x[max(0, i - w) : i + w + 1].mean()
     if before == "zero":
         y[:i] = 0.0
     elif before is not None:
@@ -67,7 +68,7 @@ def set_rows(table, column, start, stop, value=0.0):
     """Set ``column`` to ``value`` over rows start..stop (e.g. mu before sliding starts)."""
     x = _column(table, column, "set_rows")
     first, last = _span(table, start, stop, "set_rows")
-    x[first: last + 1] = float(value)
+    x[first : last + 1] = float(value)
     return _with(table, column, x, None)
 
 
@@ -92,8 +93,9 @@ def remove_spike(table, column, start, stop):
     Values outside the spike are left as they are."""
     x = _column(table, column, "remove_spike")
     first, last = _span(table, start, stop, "remove_spike")
-    axis = (table["time"].to_numpy(dtype=np.float64) if "time" in table.columns
-            else np.arange(len(table), dtype=np.float64))
+    axis = (
+        table["time"].to_numpy(dtype=np.float64) if "time" in table.columns else np.arange(len(table), dtype=np.float64)
+    )
     inside = slice(first + 1, last)
     x[inside] = np.interp(axis[inside], axis[[first, last]], x[[first, last]])
     return _with(table, column, x, None)
@@ -110,8 +112,7 @@ def elastic_correction(table, column, load, stiffness, to=None, unit=None, start
     """
     k = float(stiffness)
     if not np.isfinite(k) or k == 0:
-        raise ParameterError(f"elastic_correction: stiffness must be finite and non-zero, "
-                             f"got {stiffness!r}")
+        raise ParameterError(f"elastic_correction: stiffness must be finite and non-zero, got {stiffness!r}")
     x = _column(table, column, "elastic_correction")
     f = _column(table, load, "elastic_correction")
     to = to or column
@@ -120,12 +121,11 @@ def elastic_correction(table, column, load, stiffness, to=None, unit=None, start
         return _with(table, to, x - f / k, unit)
     first, last = _span(table, start, -1 if stop is None else stop, "elastic_correction")
     out = _xlook_steps.target(table, to)
-    out[first:last + 1] = x[first:last + 1] - (f[first:last + 1] - f[first]) / k
+    out[first : last + 1] = x[first : last + 1] - (f[first : last + 1] - f[first]) / k
     return _with(table, to, out, unit)
 
 
-def layer_thickness(table, column="nor_disp", initial=4000.0, row=0, factor=-0.5,
-                    to="layer_thickness"):
+def layer_thickness(table, column="nor_disp", initial=4000.0, row=0, factor=-0.5, to="layer_thickness"):
     """Layer thickness [µm] from the normal (horizontal) displacement of double-direct shear.
 
     ``to = initial + factor * (column - column[row])``: the horizontal DCDT spans two
@@ -137,8 +137,7 @@ def layer_thickness(table, column="nor_disp", initial=4000.0, row=0, factor=-0.5
     return _with(table, to, float(initial) + float(factor) * (x - x[i]), "µm")
 
 
-def friction(table, shear="shear_stress", normal="normal_stress", to="mu",
-             min_normal=1.0e-3, fill=0.0):
+def friction(table, shear="shear_stress", normal="normal_stress", to="mu", min_normal=1.0e-3, fill=0.0):
     """Friction ``mu = shear / normal``, set to ``fill`` where normal < ``min_normal`` [MPa]
     (no load on the sample: the ratio means nothing and would divide by ~0)."""
     tau = _column(table, shear, "friction")
@@ -157,19 +156,17 @@ def detrend(table, column, start=0, stop=-1, against="time", to=None):
     first, last = _span(table, start, stop, "detrend")
     if last - first < 1:
         raise ParameterError("detrend: the fit range needs at least two rows")
-    slope, intercept = np.polyfit(x[first: last + 1], y[first: last + 1], 1)
-    return _with(table, to or column, y - (slope * x + intercept),
-                 _units(table).get(column))
+    slope, intercept = np.polyfit(x[first : last + 1], y[first : last + 1], 1)
+    return _with(table, to or column, y - (slope * x + intercept), _units(table).get(column))
 
 
 def delete_rows(table, start, stop=None):
     """Drop rows start..stop (stop defaults to start); later rows move up."""
     first, last = _span(table, start, start if stop is None else stop, "delete_rows")
     keep = np.ones(len(table), dtype=bool)
-    keep[first: last + 1] = False
+    keep[first : last + 1] = False
     if not keep.any():
-        raise ParameterError(f"delete_rows: rows {first}..{last} are every row of the table; nothing would "
-                             f"be left")
+        raise ParameterError(f"delete_rows: rows {first}..{last} are every row of the table; nothing would be left")
     out = table.loc[keep].reset_index(drop=True)
     out.attrs = dict(table.attrs)
     return out
@@ -182,26 +179,38 @@ def rename(table, columns):
     result = [columns.get(c, c) for c in table.columns]
     dup = sorted({c for c in result if result.count(c) > 1})
     if dup:
-        raise ParameterError(f"rename: the table would have two columns named {dup}; rename or drop the "
-                             f"existing one first")
+        raise ParameterError(
+            f"rename: the table would have two columns named {dup}; rename or drop the existing one first"
+        )
     out = table.rename(columns=columns)
     units = _units(table)
-    out.attrs = {**table.attrs,
-                 "units": {columns.get(c, c): units.get(c, "") for c in table.columns}}
+    out.attrs = {**table.attrs, "units": {columns.get(c, c): units.get(c, "") for c in table.columns}}
     return out
 
 
-STEPS = {f.__name__: f for f in (gain, zero, set_rows, remove_offset, remove_spike,
-                                 elastic_correction, layer_thickness, friction, detrend,
-                                 delete_rows, rename)}
+STEPS = {
+    f.__name__: f
+    for f in (
+        gain,
+        zero,
+        set_rows,
+        remove_offset,
+        remove_spike,
+        elastic_correction,
+        layer_thickness,
+        friction,
+        detrend,
+        delete_rows,
+        rename,
+    )
+}
 
 
 # ----------------------------------------------------------------------------- recipes
 def check_step(spec, where="recipe"):
     """Validate one step spec ({"step": name, **params}); returns (function, params)."""
     if not isinstance(spec, dict) or "step" not in spec:
-        raise ParameterError(f"{where}: each step needs a 'step' key naming one of "
-                             f"{sorted(STEPS)}; got {spec!r}")
+        raise ParameterError(f"{where}: each step needs a 'step' key naming one of {sorted(STEPS)}; got {spec!r}")
     name = spec["step"]
     if name not in STEPS:
         raise ParameterError(f"{where}: unknown step {name!r}; known steps: {sorted(STEPS)}")
@@ -211,16 +220,19 @@ def check_step(spec, where="recipe"):
     accepted = [p for p in signature.parameters if p != "table"]
     unknown = sorted(set(params) - set(accepted))
     if unknown:
-        raise ParameterError(f"{where}: step {name!r} has unknown parameter(s) {unknown}; "
-                             f"accepted: {accepted}")
-    missing = [p for p, v in signature.parameters.items()
-               if p != "table" and v.default is inspect.Parameter.empty and p not in params]
+        raise ParameterError(f"{where}: step {name!r} has unknown parameter(s) {unknown}; accepted: {accepted}")
+    missing = [
+        p
+        for p, v in signature.parameters.items()
+        if p != "table" and v.default is inspect.Parameter.empty and p not in params
+    ]
     if missing:
         raise ParameterError(f"{where}: step {name!r} is missing parameter(s) {missing}")
     for key in sorted(NUMBERS & set(params)):
         value = params[key]
-        if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool)
-                                      and math.isfinite(value)):
+        if value is not None and not (
+            isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        ):
             raise ParameterError(f"{where}: step {name!r}: {key} = {value!r} must be a finite number")
     return func, params
 
@@ -247,17 +259,14 @@ def load_recipe(path):
         elif path.suffix.lower() in (".yaml", ".yml"):
             content = _load_yaml(path)
         else:
-            raise ParameterError(f"{path}: recipe must be .toml, .json or .yaml, not "
-                                 f"{path.suffix!r}")
+            raise ParameterError(f"{path}: recipe must be .toml, .json or .yaml, not {path.suffix!r}")
     except (ValueError, UnicodeDecodeError) as exc:  # TOMLDecodeError, JSONDecodeError
         if isinstance(exc, ParameterError):
             raise
-        raise ParameterError(f"{path}: cannot parse recipe: {' '.join(str(exc).split())}") \
-            from None
+        raise ParameterError(f"{path}: cannot parse recipe: {' '.join(str(exc).split())}") from None
     steps = content.get("steps") if isinstance(content, dict) else None
     if not isinstance(steps, list) or not steps:
-        raise ParameterError(f"{path}: recipe has no steps; expected [[steps]] tables with a "
-                             f"'step' key")
+        raise ParameterError(f"{path}: recipe has no steps; expected [[steps]] tables with a 'step' key")
     for i, spec in enumerate(steps, start=1):
         check_step(spec, where=f"{path}: step {i}")
     return steps
@@ -267,13 +276,11 @@ def _load_yaml(path):
     try:
         import yaml
     except ImportError:
-        raise ParameterError(f"{path}: YAML recipes need PyYAML (not installed); use .toml "
-                             f"or .json") from None
+        raise ParameterError(f"{path}: YAML recipes need PyYAML (not installed); use .toml or .json") from None
     try:
         return yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
-        raise ParameterError(f"{path}: cannot parse recipe: {' '.join(str(exc).split())}") \
-            from None
+        raise ParameterError(f"{path}: cannot parse recipe: {' '.join(str(exc).split())}") from None
 
 
 def apply(table, steps, where="recipe"):

@@ -74,7 +74,7 @@ def order(table, column, start=0, stop=-1, descending=False):
     """
     x = _column(table, column, "order")
     first, last = _span(table, start, stop, "order")
-    seg = -x[first:last + 1] if descending else x[first:last + 1]
+    seg = -x[first : last + 1] if descending else x[first : last + 1]
     keep = np.ones(seg.size, dtype=bool)
     if seg.size > 1:
         keep[1:] = seg[1:] > np.maximum.accumulate(seg)[:-1]
@@ -126,13 +126,14 @@ def shear_strain(table, column, thickness, to, start=0, stop=-1, unit=None):
 
 def _odd(window, step, span):
     if int(window) < 2:  # forced odd it is 1: a mean of one row, a slope of one point
-        raise ParameterError(f"{step}: window {window} is a single row, where {step} "
-                                  f"{'does nothing' if step == 'smooth' else 'is undefined'}; give window >= 2 "
-                                  f"(forced odd: 3 rows or more)")
+        raise ParameterError(
+            f"{step}: window {window} is a single row, where {step} "
+            f"{'does nothing' if step == 'smooth' else 'is undefined'}; give window >= 2 "
+            f"(forced odd: 3 rows or more)"
+        )
     window = 2 * (int(window) // 2) + 1
     if window > span:
-        raise ParameterError(f"{step}: window {window} is longer than the {span} rows "
-                                  f"of the range")
+        raise ParameterError(f"{step}: window {window} is longer than the {span} rows of the range")
     return window, window // 2
 
 
@@ -144,15 +145,15 @@ def running_slope(table, x, y, to, start=0, stop=-1, window=3, unit=None):
     first, last = _span(table, start, stop, "running_slope")
     w, h = _odd(window, "running_slope", last - first + 1)
     out = target(table, to)
-    wx = np.lib.stride_tricks.sliding_window_view(xs[first:last + 1], w)
-    wy = np.lib.stride_tricks.sliding_window_view(ys[first:last + 1], w)
+    wx = np.lib.stride_tricks.sliding_window_view(xs[first : last + 1], w)
+    wy = np.lib.stride_tricks.sliding_window_view(ys[first : last + 1], w)
     dx = wx - wx.mean(axis=1, keepdims=True)
     dy = wy - wy.mean(axis=1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
-        out[first + h: last - h + 1] = (dx * dy).sum(axis=1) / (dx * dx).sum(axis=1)
+        out[first + h : last - h + 1] = (dx * dy).sum(axis=1) / (dx * dx).sum(axis=1)
     if h:
-        out[first: first + h] = out[first + h]
-        out[last - h + 1: last + 1] = out[last - h - 1] if last - h - 1 >= first else out[first + h]
+        out[first : first + h] = out[first + h]
+        out[last - h + 1 : last + 1] = out[last - h - 1] if last - h - 1 >= first else out[first + h]
     return _with(table, to, out, unit)
 
 
@@ -166,18 +167,17 @@ def smooth(table, column, to=None, start=0, stop=-1, window=3, unit=None):
     w, h = _odd(window, "smooth", last - first + 1)
     to = to or column
     out = target(table, to)
-    seg = x[first:last + 1]
+    seg = x[first : last + 1]
     padded = np.concatenate([np.full(h, seg[0]), seg])
     csum = np.concatenate([[0.0], np.cumsum(padded)])
-    centres = np.arange(0, seg.size - h)          # rows first .. last-h
-    out[first: last - h + 1] = (csum[centres + w] - csum[centres]) / w
+    centres = np.arange(0, seg.size - h)  # rows first .. last-h
+    out[first : last - h + 1] = (csum[centres + w] - csum[centres]) / w
     if h:
-        base = seg[seg.size - 2 * h:].sum()       # the last 2h values of the range
+        base = seg[seg.size - 2 * h :].sum()  # the last 2h values of the range
         gone = x[last - w] if last - w >= 0 else 0.0
         i = np.arange(1, h + 1)
-        out[last - h + 1: last + 1] = (base + i * seg[-1] - (i - 1) * gone) / w
+        out[last - h + 1 : last + 1] = (base + i * seg[-1] - (i - 1) * gone) / w
     return _with(table, to, out, unit)
 
 
-STEPS = {f.__name__: f for f in (math, summation, order, relabel, copy, shear_strain,
-                                 running_slope, smooth)}
+STEPS = {f.__name__: f for f in (math, summation, order, relabel, copy, shear_strain, running_slope, smooth)}

@@ -82,8 +82,13 @@ def _name(name):
 def do_math(s, c, ranged=False):
     names = "col op value|col =|: out" + (" first last" if ranged else "") + " name unit"
     _need(c, 9 if ranged else 7, names)
-    col, op, val, form, out = (_int(c.args[0], "column"), c.args[1],
-                               _num(c.args[2], "value"), c.args[3], _int(c.args[4], "out column"))
+    col, op, val, form, out = (
+        _int(c.args[0], "column"),
+        c.args[1],
+        _num(c.args[2], "value"),
+        c.args[3],
+        _int(c.args[4], "out column"),
+    )
     if op not in "+-*/" or len(op) != 1:
         raise Problem(f"illegal operation {op!r}; use + - * /")
     if form not in ("=", ":"):
@@ -91,20 +96,30 @@ def do_math(s, c, ranged=False):
     s.col_in(col)
     other = s.col_in(int(val)) if form == ":" else None
     s.col_out(out)
-    first, last = s.rows(_int(c.args[5], "first row"), _int(c.args[6], "last row"), col) \
-        if ranged else (0, s.n - 1)
+    first, last = s.rows(_int(c.args[5], "first row"), _int(c.args[6], "last row"), col) if ranged else (0, s.n - 1)
     name, unit = _name(c.args[-2]), c.args[-1]
-    spec = {"step": "math", "column": s.key(col), "op": op, "to": s.key(out),
-            "start": first, "stop": last, "unit": unit}
+    spec = {
+        "step": "math",
+        "column": s.key(col),
+        "op": op,
+        "to": s.key(out),
+        "start": first,
+        "stop": last,
+        "unit": unit,
+    }
     if other is None:
         spec["value"] = val
         zeros = 0  # the math step refuses a constant divisor of 0
     else:
         spec["other"] = other
-        zeros = int((s.values(int(val))[first:last + 1] == 0).sum())
+        zeros = int((s.values(int(val))[first : last + 1] == 0).sum())
     if op == "/" and zeros:
-        s.warn(c, f"division by zero in {zeros} row(s): inf/NaN there, as in xlook (labs add a "
-                  f"tiny constant to the divisor first, e.g. p655_r's '+ 1e-7')", strict=False)
+        s.warn(
+            c,
+            f"division by zero in {zeros} row(s): inf/NaN there, as in xlook (labs add a "
+            f"tiny constant to the divisor first, e.g. p655_r's '+ 1e-7')",
+            strict=False,
+        )
     s.apply(c, spec, out, name, unit)
 
 
@@ -116,8 +131,9 @@ def do_summation(s, c):
     _need(c, 4, "col out name unit")
     col, out = s.col_in(_int(c.args[0], "column")), _int(c.args[1], "out column")
     s.col_out(out)
-    s.apply(c, {"step": "summation", "column": col, "to": s.key(out), "unit": c.args[3]},
-            out, _name(c.args[2]), c.args[3])
+    s.apply(
+        c, {"step": "summation", "column": col, "to": s.key(out), "unit": c.args[3]}, out, _name(c.args[2]), c.args[3]
+    )
 
 
 def do_r_col(s, c):
@@ -133,8 +149,12 @@ def do_r_row(s, c):
     _need(c, 2, "first last")
     first, last = _int(c.args[0], "first row"), _int(c.args[1], "last row")
     if last >= s.n:
-        s.warn(c, f"last row {last} is past the table's {s.n} rows; rows {first}..{s.n - 1} "
-                  f"removed (xlook clamps it the same way)", strict=False)
+        s.warn(
+            c,
+            f"last row {last} is past the table's {s.n} rows; rows {first}..{s.n - 1} "
+            f"removed (xlook clamps it the same way)",
+            strict=False,
+        )
         last = s.n - 1
     first, last = s.rows(first, last, 1)
     s.apply(c, {"step": "delete_rows", "start": first, "stop": last})
@@ -149,8 +169,7 @@ def do_offset_int(s, c):
             raise Problem(f"row {r} is outside the column's rows 0..{s.n - 1}")
     if r2 < r1:
         raise Problem(f"rec2 {r2} comes before rec1 {r1}")
-    s.apply(c, {"step": "remove_offset", "column": key, "start": r1, "stop": r2,
-                "hold": c.args[3] == "y"})
+    s.apply(c, {"step": "remove_offset", "column": key, "start": r1, "stop": r2, "hold": c.args[3] == "y"})
 
 
 def do_zero(s, c):
@@ -163,16 +182,28 @@ def do_zero(s, c):
 
 def do_ec(s, c):
     _need(c, 8, "disp_col load_col out first last k name unit")
-    disp, load, out = (_int(c.args[i], w) for i, w in enumerate(("disp column", "load column",
-                                                                  "out column")))
+    disp, load, out = (_int(c.args[i], w) for i, w in enumerate(("disp column", "load column", "out column")))
     s.col_in(disp), s.col_in(load), s.col_out(out)
     first, last = s.rows(_int(c.args[3], "first row"), _int(c.args[4], "last row"), disp)
     k = _num(c.args[5], "stiffness")
     if k == 0:
         raise Problem("stiffness 0 divides by zero")
-    s.apply(c, {"step": "elastic_correction", "column": s.key(disp), "load": s.key(load),
-                "stiffness": k, "to": s.key(out), "unit": c.args[7], "start": first,
-                "stop": last}, out, _name(c.args[6]), c.args[7])
+    s.apply(
+        c,
+        {
+            "step": "elastic_correction",
+            "column": s.key(disp),
+            "load": s.key(load),
+            "stiffness": k,
+            "to": s.key(out),
+            "unit": c.args[7],
+            "start": first,
+            "stop": last,
+        },
+        out,
+        _name(c.args[6]),
+        c.args[7],
+    )
 
 
 def do_strain(s, c):
@@ -180,9 +211,21 @@ def do_strain(s, c):
     disp, thick, out = (_int(c.args[i], "column") for i in range(3))
     s.col_in(disp), s.col_in(thick), s.col_out(out)
     first, last = s.rows(_int(c.args[3], "first row"), _int(c.args[4], "last row"), disp)
-    s.apply(c, {"step": "shear_strain", "column": s.key(disp), "thickness": s.key(thick),
-                "to": s.key(out), "start": first, "stop": last, "unit": c.args[6]},
-            out, _name(c.args[5]), c.args[6])
+    s.apply(
+        c,
+        {
+            "step": "shear_strain",
+            "column": s.key(disp),
+            "thickness": s.key(thick),
+            "to": s.key(out),
+            "start": first,
+            "stop": last,
+            "unit": c.args[6],
+        },
+        out,
+        _name(c.args[5]),
+        c.args[6],
+    )
 
 
 def do_order(s, c):
@@ -190,8 +233,7 @@ def do_order(s, c):
     col = _int(c.args[0], "column")
     key = s.col_in(abs(col))
     first, last = s.rows(_int(c.args[1], "first row"), _int(c.args[2], "last row"), abs(col))
-    s.apply(c, {"step": "order", "column": key, "start": first, "stop": last,
-                "descending": col < 0})
+    s.apply(c, {"step": "order", "column": key, "start": first, "stop": last, "descending": col < 0})
 
 
 def _windowed(s, c, step, two_inputs):
@@ -201,16 +243,14 @@ def _windowed(s, c, step, two_inputs):
         s.col_in(col)
     out = cols[-1]
     s.col_out(out)
-    first, last = s.rows(_int(c.args[n_in + 1], "first row"), _int(c.args[n_in + 2], "last row"),
-                         cols[0])
+    first, last = s.rows(_int(c.args[n_in + 1], "first row"), _int(c.args[n_in + 2], "last row"), cols[0])
     window = _int(c.args[n_in + 3], "window")
     if window > last - first + 1:
-        raise Problem(f"window {window} is longer than rows {first}..{last} (xlook: Window "
-                      f"can't be bigger than interval)")
-    spec = {"step": step, "to": s.key(out), "start": first, "stop": last, "window": window,
-            "unit": c.args[-1]}
-    spec.update({"x": s.key(cols[0]), "y": s.key(cols[1])} if two_inputs
-                else {"column": s.key(cols[0])})
+        raise Problem(
+            f"window {window} is longer than rows {first}..{last} (xlook: Window can't be bigger than interval)"
+        )
+    spec = {"step": step, "to": s.key(out), "start": first, "stop": last, "window": window, "unit": c.args[-1]}
+    spec.update({"x": s.key(cols[0]), "y": s.key(cols[1])} if two_inputs else {"column": s.key(cols[0])})
     s.apply(c, spec, out, _name(c.args[-2]), c.args[-1])
 
 
@@ -239,29 +279,36 @@ def do_qi(s, c):
     if c.name.startswith("qi_mvs"):
         raise Problem("qi_mvs (several velocity steps, read from the next line) is not supported")
     if len(c.args) < 20:
-        raise Problem(f"{c.name} takes 20 arguments (d_col mu_col mod_col first vs last "
-                      f"weight_row c tol lambda wc k v0 v1 mu0 a b1 Dc1 b2 Dc2), got {len(c.args)}")
+        raise Problem(
+            f"{c.name} takes 20 arguments (d_col mu_col mod_col first vs last "
+            f"weight_row c tol lambda wc k v0 v1 mu0 a b1 Dc1 b2 Dc2), got {len(c.args)}"
+        )
     law = "r"
     for flag in c.name.partition(".")[2].lower():
         if flag in "pmj":
             raise Problem(f"law '.{flag}' is not supported; stzlab runs '.r' (slip) and '.d' (aging)")
         if flag in "tkl":
-            raise Problem(f"option '.{flag}' (time as independent variable / return velocity or "
-                          f"state) is not supported")
+            raise Problem(
+                f"option '.{flag}' (time as independent variable / return velocity or state) is not supported"
+            )
         law = flag if flag in LAWS else law
-    ints = [_int(t, w) for t, w in zip(c.args[:7], ("disp column", "mu column", "model column",
-                                                    "first row", "vs row", "last row", "weight row"))]
+    ints = [
+        _int(t, w)
+        for t, w in zip(
+            c.args[:7], ("disp column", "mu column", "model column", "first row", "vs row", "last row", "weight row")
+        )
+    ]
     nums = [_num(t, "parameter") for t in c.args[7:20]]
     d, m, out, first, vs, last, weight = ints
     s.col_in(d), s.col_in(m), s.col_out(out)
     if not (first <= vs <= last and first <= weight <= last and first >= 0 and last < s.n):
-        raise Problem(f"rows: need 0 <= first ({first}) <= vs_row ({vs}), weight_row ({weight}) "
-                      f"<= last ({last}) < {s.n} rows")
+        raise Problem(
+            f"rows: need 0 <= first ({first}) <= vs_row ({vs}), weight_row ({weight}) <= last ({last}) < {s.n} rows"
+        )
     end_weight = 0
     if nums[3] < 0:  # wc < 0: xlook asks for end_weight_row; in a file that is the next line
         end_weight = _int((s.next_line(c) or "x").split()[0], "end_weight_row (next line)")
-    s.fit(c, QiRequest(c.line, c.text, LAWS[law], s.key(d), s.key(m), out, first, vs, last,
-                       weight, end_weight, *nums))
+    s.fit(c, QiRequest(c.line, c.text, LAWS[law], s.key(d), s.key(m), out, first, vs, last, weight, end_weight, *nums))
 
 
 def skip(reason):
@@ -279,38 +326,85 @@ def stop(s, c):
 _SHOW = skip("display or print command")
 #: (names, exact match?, handler) in xlook's order of matching (event.c)
 DISPATCH = [
-    (("kp", "kill_plot", "kill_window", "kw", "new_window", "nw", "aw", "activate_window", "ap",
-      "activate_plot"), True, _SHOW),
-    (("q",), True, stop), (("quit",), False, stop),
-    (("set_path",), False, skip("sets xlook's file path")), (("doit",), False, unsupported),
+    (
+        ("kp", "kill_plot", "kill_window", "kw", "new_window", "nw", "aw", "activate_window", "ap", "activate_plot"),
+        True,
+        _SHOW,
+    ),
+    (("q",), True, stop),
+    (("quit",), False, stop),
+    (("set_path",), False, skip("sets xlook's file path")),
+    (("doit",), False, unsupported),
     (("all",), False, skip("array allocation")),
-    (("read",), False, do_read), (("append",), False, unsupported),
+    (("read",), False, do_read),
+    (("append",), False, unsupported),
     (("write",), False, skip("writes an xlook file; use --out")),
     (("qi_tool", "fric_tool"), False, do_qi),
-    (("plotover", "plotall", "plotsr", "plotauto", "pa", "plotlog", "plotsame", "plotscale",
-      "plot"), False, _SHOW),
-    (("examin", "head"), False, _SHOW), (("getaschead", "tasc", "stdasc", "simplex"), False,
-                                          unsupported),
-    (("offset_int",), False, do_offset_int), (("offset",), False, unsupported),
-    (("zero",), False, do_zero), (("r_row_col", "rrc"), False, unsupported),
-    (("r_row", "rr"), False, do_r_row), (("r_col",), False, do_r_col),
-    (("name",), False, do_name), (("comment",), False, skip("column comment (metadata only)")),
+    (("plotover", "plotall", "plotsr", "plotauto", "pa", "plotlog", "plotsame", "plotscale", "plot"), False, _SHOW),
+    (("examin", "head"), False, _SHOW),
+    (("getaschead", "tasc", "stdasc", "simplex"), False, unsupported),
+    (("offset_int",), False, do_offset_int),
+    (("offset",), False, unsupported),
+    (("zero",), False, do_zero),
+    (("r_row_col", "rrc"), False, unsupported),
+    (("r_row", "rr"), False, do_r_row),
+    (("r_col",), False, do_r_col),
+    (("name",), False, do_name),
+    (("comment",), False, skip("column comment (metadata only)")),
     (("pdfauto", "pdf", "decimat", "peak", "curv"), False, unsupported),
-    (("summation",), False, do_summation), (("findint", "trend_a", "trend"), False, _SHOW),
-    (("r_trend", "z_max", "z_min", "r_mean", "compress", "positive", "r_spike"), False,
-     unsupported),
-    (("mathint", "math_int"), False, do_math_int), (("math",), False, do_math),
-    (("interpolate",), False, unsupported), (("sort", "order"), False, do_order),
-    (("polyfit",), False, unsupported), (("cs", "strain"), False, do_strain),
+    (("summation",), False, do_summation),
+    (("findint", "trend_a", "trend"), False, _SHOW),
+    (("r_trend", "z_max", "z_min", "r_mean", "compress", "positive", "r_spike"), False, unsupported),
+    (("mathint", "math_int"), False, do_math_int),
+    (("math",), False, do_math),
+    (("interpolate",), False, unsupported),
+    (("sort", "order"), False, do_order),
+    (("polyfit",), False, unsupported),
+    (("cs", "strain"), False, do_strain),
     (("ec",), False, do_ec),
-    (("cgt", "calc_geometric_thinning", "rgt", "geometric_thinning", "vc", "vol_cor", "deriv",
-      "exp", "ln", "Power1", "Power2", "normal", "chisqr", "scchisqr", "rclow", "genexp",
-      "gensin", "Poly4", "ExpLin", "log", "recip", "power", "col_power", "rcph", "trig", "sin",
-      "cos", "tan", "asin", "acos", "atan"), False, unsupported),
-    (("slope", "ras"), False, do_slope), (("rsm", "cm", "mem", "median_smooth", "ms"), False,
-                                          unsupported),
-    (("smooth",), False, do_smooth), (("typeall", "type_all", "type", "stat"), False, _SHOW),
-    (("qi",), False, do_qi), (("scm",), False, unsupported),
+    (
+        (
+            "cgt",
+            "calc_geometric_thinning",
+            "rgt",
+            "geometric_thinning",
+            "vc",
+            "vol_cor",
+            "deriv",
+            "exp",
+            "ln",
+            "Power1",
+            "Power2",
+            "normal",
+            "chisqr",
+            "scchisqr",
+            "rclow",
+            "genexp",
+            "gensin",
+            "Poly4",
+            "ExpLin",
+            "log",
+            "recip",
+            "power",
+            "col_power",
+            "rcph",
+            "trig",
+            "sin",
+            "cos",
+            "tan",
+            "asin",
+            "acos",
+            "atan",
+        ),
+        False,
+        unsupported,
+    ),
+    (("slope", "ras"), False, do_slope),
+    (("rsm", "cm", "mem", "median_smooth", "ms"), False, unsupported),
+    (("smooth",), False, do_smooth),
+    (("typeall", "type_all", "type", "stat"), False, _SHOW),
+    (("qi",), False, do_qi),
+    (("scm",), False, unsupported),
 ]
 
 

@@ -81,11 +81,13 @@ def parse(path):
     lines = text.splitlines()
     words = text.split()
     if not words or not words[0].startswith("begin"):
-        raise DataError(f"{path}: an xlook command file must begin with 'begin' (xlook refuses "
-                        f"it otherwise); first word is {words[0] if words else 'missing'!r}")
+        raise DataError(
+            f"{path}: an xlook command file must begin with 'begin' (xlook refuses "
+            f"it otherwise); first word is {words[0] if words else 'missing'!r}"
+        )
     first = next(i for i, ln in enumerate(lines) if ln.strip())
     out = []
-    for number, raw in enumerate(lines[first + 1:], start=first + 2):
+    for number, raw in enumerate(lines[first + 1 :], start=first + 2):
         if raw.startswith("end"):
             break
         body = raw.strip()
@@ -122,8 +124,9 @@ class Session:
         if not 1 <= col <= MAX_COLUMN:
             raise cmds.Problem(f"column {col} is outside xlook's columns 1..{MAX_COLUMN}")
         if not self.defined(col):
-            raise cmds.Problem(f"column {col} is empty (missing column; xlook would read "
-                               f"whatever its memory holds there)")
+            raise cmds.Problem(
+                f"column {col} is empty (missing column; xlook would read whatever its memory holds there)"
+            )
         return self.key(col)
 
     def col_out(self, col):
@@ -136,8 +139,7 @@ class Session:
         if last == -1 or last == self.n:
             last = self.n - 1
         if last >= self.n:
-            raise cmds.Problem(f"row out of range: last row {last} > the {self.n} rows' "
-                               f"last ({self.n - 1})")
+            raise cmds.Problem(f"row out of range: last row {last} > the {self.n} rows' last ({self.n - 1})")
         if first < 0:
             raise cmds.Problem(f"row out of range: first row {first} < 0")
         if last < first:
@@ -175,7 +177,7 @@ class Session:
         if outcome.details.friction is not None:
             key = self.key(request.out)
             col = xlook_steps.target(self.table, key)
-            col[request.first: request.last + 1] = outcome.details.friction
+            col[request.first : request.last + 1] = outcome.details.friction
             self.table = self.table.copy(deep=False)
             self.table[key] = col
             self.fit_keys.add(key)
@@ -226,11 +228,18 @@ def run(table, rfile, strict=False, fit=None):
     columns = _file_columns(table)
     if len(columns) > MAX_COLUMN:
         raise DataError(f"{rfile}: the data has {len(columns)} columns; xlook holds {MAX_COLUMN}")
-    first = {"step": "relabel", "names": {c: f"c{i}" for i, (c, _, _) in enumerate(columns, 1)},
-             "drop": [c for c in table.columns if c not in {c for c, _, _ in columns}]}
-    s = Session(reduce.apply(table, [first], where=str(rfile)),
-                {i: (name, unit) for i, (_, name, unit) in enumerate(columns, 1)}, strict, fit,
-                commands)
+    first = {
+        "step": "relabel",
+        "names": {c: f"c{i}" for i, (c, _, _) in enumerate(columns, 1)},
+        "drop": [c for c in table.columns if c not in {c for c, _, _ in columns}],
+    }
+    s = Session(
+        reduce.apply(table, [first], where=str(rfile)),
+        {i: (name, unit) for i, (_, name, unit) in enumerate(columns, 1)},
+        strict,
+        fit,
+        commands,
+    )
     s.result.steps.append(first)
     while s.position < len(commands) and not s.stopped:
         c = commands[s.position]
@@ -270,10 +279,8 @@ def _final_steps(s, exclude=()):
     steps = [{"step": "relabel", "names": names, "units": units}]
     for label, unit in units.items():
         canonical = ALIASES.get(squash(label))
-        if canonical in CANONICAL and canonical not in taken \
-                and normalise_unit(unit) == (COLUMNS[canonical], 1.0):
-            steps.append({"step": "copy", "column": label, "to": canonical,
-                          "unit": COLUMNS[canonical]})
+        if canonical in CANONICAL and canonical not in taken and normalise_unit(unit) == (COLUMNS[canonical], 1.0):
+            steps.append({"step": "copy", "column": label, "to": canonical, "unit": COLUMNS[canonical]})
             taken.add(canonical)
         elif canonical == "mu" and label != "mu" and "mu" not in taken:
             steps.append({"step": "copy", "column": label, "to": "mu", "unit": ""})

@@ -16,21 +16,43 @@ file of the package. ``error_model = "numpy"``: a division by zero gives inf/NaN
 numpy instead of raising.
 """
 
-
 import pathlib
 
 from ... import jitcache
 from . import common, grid, integral, rows, seeds, walks
 from .common import readonly
 from .grid import GRID_BLOCK, seed_inputs
-from .integral import CHECKPOINT, integral_arrays, integral_checkpoints, integral_points, running_integral, trapezoid_weights
+from .integral import (
+    CHECKPOINT,
+    integral_arrays,
+    integral_checkpoints,
+    integral_points,
+    running_integral,
+    trapezoid_weights,
+)
 from .rows import window_rows
 from .seeds import scale_seeds
 from .walks import block_rate, bracket, extend_all, glitch_rises, outside, quiet_line
 
-__all__ = ["CHECKPOINT", "GRID_BLOCK", "block_rate", "bracket", "extend_all", "glitch_rises", "integral_arrays",
-           "integral_checkpoints", "integral_points", "outside", "quiet_line", "readonly", "running_integral",
-           "scale_seeds", "seed_inputs", "trapezoid_weights", "window_rows"]
+__all__ = [
+    "CHECKPOINT",
+    "GRID_BLOCK",
+    "block_rate",
+    "bracket",
+    "extend_all",
+    "glitch_rises",
+    "integral_arrays",
+    "integral_checkpoints",
+    "integral_points",
+    "outside",
+    "quiet_line",
+    "readonly",
+    "running_integral",
+    "scale_seeds",
+    "seed_inputs",
+    "trapezoid_weights",
+    "window_rows",
+]
 
 
 def source_files():

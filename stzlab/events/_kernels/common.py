@@ -23,7 +23,7 @@ def _count_le(t, x, p):
     <= the answer: ``np.searchsorted(t, x, side="right")`` for non-decreasing queries."""
     n = t.size
     if p + 16 < n and t[p + 16] <= x:  # far behind (after skipped samples): bisect the rest
-        return p + 16 + _bisect_le(t[p + 16:], x)
+        return p + 16 + _bisect_le(t[p + 16 :], x)
     while p < n and t[p] <= x:
         p += 1
     return p

@@ -10,7 +10,6 @@ import numpy as np
 
 from .common import _JIT
 
-
 GRID_BLOCK = 512  # samples bounded at a time by the grid pass of scale_seeds
 
 
@@ -132,8 +131,10 @@ def _block_thresholds(noise_coef, w, load_thr, d_lo, d_hi):
     intervals lie in [d_lo, d_hi]: the noise threshold rises with d up to d = w, then falls."""
     a_lo, a_hi = _noise_threshold(noise_coef, w, d_lo), _noise_threshold(noise_coef, w, d_hi)
     top = _noise_threshold(noise_coef, w, w) if d_lo <= w <= d_hi else max(a_lo, a_hi)
-    return ((1.0 - 1e-12) * max(load_thr, (1.0 - 1e-9) * min(a_lo, a_hi)),
-            (1.0 + 1e-12) * max(load_thr, (1.0 + 1e-9) * top))
+    return (
+        (1.0 - 1e-12) * max(load_thr, (1.0 - 1e-9) * min(a_lo, a_hi)),
+        (1.0 + 1e-12) * max(load_thr, (1.0 + 1e-9) * top),
+    )
 
 
 @numba.njit(**_JIT)

@@ -19,9 +19,24 @@ from .common import _JIT
 #: of the core's non-finite times, non-finite stresses and stresses outside [low, high];
 #: the first row whose time does not increase; the valid span lo..hi-1; the long gaps
 #: (count, first j); the core's rows with normal stress not > 0 (first, count)
-WindowRows = namedtuple("WindowRows", ["t_first", "t_count", "y_first", "y_count", "o_first", "o_count",
-                                       "step_first", "lo", "hi", "gap_count", "gap_first", "sn_first",
-                                       "sn_count"])
+WindowRows = namedtuple(
+    "WindowRows",
+    [
+        "t_first",
+        "t_count",
+        "y_first",
+        "y_count",
+        "o_first",
+        "o_count",
+        "step_first",
+        "lo",
+        "hi",
+        "gap_count",
+        "gap_first",
+        "sn_first",
+        "sn_count",
+    ],
+)
 
 
 @numba.njit(**_JIT)
@@ -137,5 +152,6 @@ def window_rows(t, tau, sn, a, b, low, high, gap):
             if t[j + 1] - t[j] > gap:
                 g_first = j
                 break
-    return WindowRows(t_first, t_count, y_first, y_count, o_first, o_count, step_first, lo, hi,
-                      g_count, g_first, s_first, s_count)
+    return WindowRows(
+        t_first, t_count, y_first, y_count, o_first, o_count, step_first, lo, hi, g_count, g_first, s_first, s_count
+    )

@@ -59,22 +59,23 @@ def _exact_interior(t, y, ref, cum, i, w):
 
 class SeedSetup(NamedTuple):
     """Constants of :func:`scale_seeds` at one scale w (:func:`_seed_setup`)."""
-    ia: int             # interior samples ia..ib-1: t - w > t0, t + w < tn, 0 < i < n - 1
+
+    ia: int  # interior samples ia..ib-1: t - w > t0, t + w < tn, 0 < i < n - 1
     ib: int
-    inv_w: float        # 1 / w [1/s]
-    dd: float           # relative error of a divisor of the fast estimate (~ eps t / w)
-    k2: float           # noise threshold**2 = k2 dt (dt < w)
-    lip: float          # bound on |d rate / dt| [MPa/s**2]
-    jump: float         # rounding step of the rate per sample [MPa/s]
-    e_glob: float       # bound on any rate's rounding [MPa/s]
-    noise_first: bool   # test the noise threshold before the loading one
-    mg: int             # the grid pass's offset [samples]: w in mean intervals
-    ga: int             # the grid pass's samples ga..gb-1 (ga = gb = n: no grid pass)
+    inv_w: float  # 1 / w [1/s]
+    dd: float  # relative error of a divisor of the fast estimate (~ eps t / w)
+    k2: float  # noise threshold**2 = k2 dt (dt < w)
+    lip: float  # bound on |d rate / dt| [MPa/s**2]
+    jump: float  # rounding step of the rate per sample [MPa/s]
+    e_glob: float  # bound on any rate's rounding [MPa/s]
+    noise_first: bool  # test the noise threshold before the loading one
+    mg: int  # the grid pass's offset [samples]: w in mean intervals
+    ga: int  # the grid pass's samples ga..gb-1 (ga = gb = n: no grid pass)
     gb: int
-    tol: float          # how far a window end may lie from its grid sample [s]
-    grid_err: float     # the grid pass's error bound [MPa/s]
-    h_mean: float       # the mean interval [s]
-    t_abs: float        # the largest clock time [s]
+    tol: float  # how far a window end may lie from its grid sample [s]
+    grid_err: float  # the grid pass's error bound [MPa/s]
+    h_mean: float  # the mean interval [s]
+    t_abs: float  # the largest clock time [s]
 
 
 @numba.njit(**_JIT)
@@ -89,8 +90,15 @@ def _seed_setup(t, w, noise_coef, load_thr, y_abs, cum_abs, h_min, h_max):
     t0, tn = t[0], t[n - 1]
     eps = 2.220446049250313e-16
     t_abs = max(abs(t0), abs(tn))
-    fast_ok = (load_thr >= 0.0 and noise_coef >= 0.0 and w > 1e3 * eps * t_abs
-               and y_abs == y_abs and cum_abs == cum_abs and y_abs < np.inf and cum_abs < np.inf)
+    fast_ok = (
+        load_thr >= 0.0
+        and noise_coef >= 0.0
+        and w > 1e3 * eps * t_abs
+        and y_abs == y_abs
+        and cum_abs == cum_abs
+        and y_abs < np.inf
+        and cum_abs < np.inf
+    )
     ia, ib = n, n
     if fast_ok:
         ia = 1
@@ -167,8 +175,7 @@ def _skip(t, i, gap, lip, jump, ib):
 
 
 @numba.njit(inline="always", **_JIT)
-def _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, ia, ib, p_lo, p_hi, inv_w, dd, k2, noise_first,
-                   e_glob):
+def _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, ia, ib, p_lo, p_hi, inv_w, dd, k2, noise_first, e_glob):
     """(below, exact rate if below, skip margin gap (> 0: the following samples may be
     skipped; not below), p_lo, p_hi) at sample i by the search path: windows found with
     forward-moving pointers p_lo, p_hi (clipped to the record outside ia..ib-1), the fast
@@ -181,8 +188,9 @@ def _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, ia, ib, p_lo, p_h
         p_lo = _count_le(t, lo, p_lo)
         p_hi = _count_le(t, hi, p_hi)
         k_lo, k_hi = p_lo - 1, p_hi - 1
-        decided, below, gap = _fast_decision(t, y, ref, cum, i, w, lo, hi, k_lo, k_hi, inv_w, dd, k2,
-                                             load_thr, noise_first, e_glob)
+        decided, below, gap = _fast_decision(
+            t, y, ref, cum, i, w, lo, hi, k_lo, k_hi, inv_w, dd, k2, load_thr, noise_first, e_glob
+        )
         if not decided or below:
             gap = -1.0
     else:
@@ -260,8 +268,25 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
             i = buf_a + r
             if r == size:
                 continue
-        below, rate, gap, p_lo, p_hi = _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, s.ia, s.ib, p_lo,
-                                                      p_hi, s.inv_w, s.dd, s.k2, s.noise_first, s.e_glob)
+        below, rate, gap, p_lo, p_hi = _search_sample(
+            t,
+            y,
+            ref,
+            cum,
+            i,
+            w,
+            noise_coef,
+            load_thr,
+            s.ia,
+            s.ib,
+            p_lo,
+            p_hi,
+            s.inv_w,
+            s.dd,
+            s.k2,
+            s.noise_first,
+            s.e_glob,
+        )
         if gap > 0.0 and not in_run:
             i = _skip(t, i, gap, s.lip, s.jump, s.ib)
             continue

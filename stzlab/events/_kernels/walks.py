@@ -213,7 +213,7 @@ def bracket(x, lo1, hi1, lo2, hi2, cap):
             if m2 < cap:
                 in2[m2] = v
             m2 += 1
-    return below1, in1[:min(m1, cap)].copy(), m1, below2, in2[:min(m2, cap)].copy(), m2, nans
+    return below1, in1[: min(m1, cap)].copy(), m1, below2, in2[: min(m2, cap)].copy(), m2, nans
 
 
 @numba.njit(**_JIT)

@@ -19,8 +19,11 @@ HERE = pathlib.Path(__file__).resolve().parent
 
 def source_files():
     """Source files whose code is compiled into the cached functions of this package."""
-    return (sorted(HERE.glob("*.py")) + [HERE.parent / "contract.py"]  # contract: the Status codes
-            + sorted((HERE.parents[1] / "model").glob("*.py")))
+    return (
+        sorted(HERE.glob("*.py"))
+        + [HERE.parent / "contract.py"]  # contract: the Status codes
+        + sorted((HERE.parents[1] / "model").glob("*.py"))
+    )
 
 
 jitcache.ensure_fresh(jitcache.cached_dispatchers(core, dispatch, linalg, segment, steps), source_files())

@@ -12,14 +12,14 @@ from stzlab.integrate.contract import Status  # absolute: the test build copies 
 
 # ------------------------------------------------------------------ status codes
 # the values of stzlab.integrate.contract.Status, as plain ints (compile-time constants)
-SUCCESS = int(Status.SUCCESS)                #: reached t_end
-EVENT_LIMIT = int(Status.EVENT_LIMIT)        #: stopped at the max_events-th event (successful, terminal)
-MAX_STEPS = int(Status.MAX_STEPS)            #: max_steps step attempts used before t_end
+SUCCESS = int(Status.SUCCESS)  #: reached t_end
+EVENT_LIMIT = int(Status.EVENT_LIMIT)  #: stopped at the max_events-th event (successful, terminal)
+MAX_STEPS = int(Status.MAX_STEPS)  #: max_steps step attempts used before t_end
 STEP_TOO_SMALL = int(Status.STEP_TOO_SMALL)  #: step size fell below 10 ulp of t
-GUARD = int(Status.GUARD)                    #: guard() flagged the state after a step as unphysical
-NEWTON_FAIL = int(Status.NEWTON_FAIL)        #: Newton kept failing down to the minimal step
-NONFINITE = int(Status.NONFINITE)            #: rhs, Jacobian or event function gave NaN/inf
-INVALID_INPUT = int(Status.INVALID_INPUT)    #: inconsistent arguments (sizes, tolerances, t_out, ...)
+GUARD = int(Status.GUARD)  #: guard() flagged the state after a step as unphysical
+NEWTON_FAIL = int(Status.NEWTON_FAIL)  #: Newton kept failing down to the minimal step
+NONFINITE = int(Status.NONFINITE)  #: rhs, Jacobian or event function gave NaN/inf
+INVALID_INPUT = int(Status.INVALID_INPUT)  #: inconsistent arguments (sizes, tolerances, t_out, ...)
 
 STATUS_MESSAGES = {
     SUCCESS: "integration reached t_end",
@@ -71,12 +71,12 @@ TI32 = 2.5719269498556054292
 TI33 = -0.59603920482822492497
 
 # ------------------------------------------------------------------ controller constants
-NIT = 7            # max Newton iterations per step
-THET = 0.001       # recompute J after a step unless Newton's rate theta <= THET
-SAFE = 0.9         # safety factor of the step-size controller
-FACL = 5.0         # h_new >= h / FACL
-FACR = 0.125       # h_new <= h / FACR
-QUOT1 = 1.0        # keep h (and J, LU) when h_new / h in [QUOT1, QUOT2] and theta <= THET
+NIT = 7  # max Newton iterations per step
+THET = 0.001  # recompute J after a step unless Newton's rate theta <= THET
+SAFE = 0.9  # safety factor of the step-size controller
+FACL = 5.0  # h_new >= h / FACL
+FACR = 0.125  # h_new <= h / FACR
+QUOT1 = 1.0  # keep h (and J, LU) when h_new / h in [QUOT1, QUOT2] and theta <= THET
 QUOT2 = 1.2
 LAST_STRETCH = 1.0001  # take t_end in one step when t + LAST_STRETCH h_new >= t_end
 # Newton-limited step memory (our addition to RADAU5): after a Newton failure at step h_f,
@@ -90,15 +90,15 @@ NL_SAFE = 0.8
 NL_GROW = 1.1
 NL_STEPS = 10
 
-FAIL_NONE = 0        # cause of the latest rejection, reported when h reaches its floor
+FAIL_NONE = 0  # cause of the latest rejection, reported when h reaches its floor
 FAIL_NEWTON = 1
 FAIL_NONFINITE = 2
 
 # indices of the int64 statistics vector returned by radau5
-NSTEPS = 0   #: step attempts (accepted + rejected)
+NSTEPS = 0  #: step attempts (accepted + rejected)
 NACCEPT = 1  #: accepted steps
 NREJECT = 2  #: rejected steps (error test and Newton failures)
-NFEV = 3     #: right-hand side evaluations
-NJEV = 4     #: Jacobian evaluations
-NLU = 5      #: factorisations (each real + complex pair counts once)
+NFEV = 3  #: right-hand side evaluations
+NJEV = 4  #: Jacobian evaluations
+NLU = 5  #: factorisations (each real + complex pair counts once)
 N_STATS = 6

@@ -88,8 +88,7 @@ Options = namedtuple("Options", "rtol atol record_steps first_step max_step max_
 Result = namedtuple("Result", "status t_last y_last y_out n_out t_steps y_steps ev_t ev_y ev_dir stats")
 
 
-def options(rtol, atol, *, record_steps=False, first_step=0.0, max_step=math.inf, max_steps=1_000_000,
-            max_events=-1):
+def options(rtol, atol, *, record_steps=False, first_step=0.0, max_step=math.inf, max_steps=1_000_000, max_events=-1):
     """:class:`Options` with the types radau5 is compiled for (one signature, one cache entry).
 
     rtol: relative tolerance, 10 eps < rtol < 1 (used as given, see module doc). atol:
@@ -100,8 +99,15 @@ def options(rtol, atol, *, record_steps=False, first_step=0.0, max_step=math.inf
     rejected), >= 1. max_events: < 0 locate all events; 0 do not evaluate the event function;
     k > 0 stop at the k-th event with status EVENT_LIMIT (t_last = its time).
     """
-    return Options(float(rtol), np.ascontiguousarray(atol, dtype=float), bool(record_steps), float(first_step),
-                   float(max_step), int(max_steps), int(max_events))
+    return Options(
+        float(rtol),
+        np.ascontiguousarray(atol, dtype=float),
+        bool(record_steps),
+        float(first_step),
+        float(max_step),
+        int(max_steps),
+        int(max_events),
+    )
 
 
 @njit(**INLINE)
@@ -149,8 +155,19 @@ def _start(model, th, t, y, f0, t_out, y_out, record, t_steps, y_steps, use_even
 @njit(**INLINE)
 def _pack(status, t, y, y_out, n_out, t_steps, y_steps, n_st, ev_t, ev_y, ev_dir, n_ev, stats):
     """The Result, step and event buffers trimmed to what was filled."""
-    return Result(status, t, y, y_out, n_out, resized(t_steps, n_st, n_st), resized_rows(y_steps, n_st, n_st),
-                  resized(ev_t, n_ev, n_ev), resized_rows(ev_y, n_ev, n_ev), resized(ev_dir, n_ev, n_ev), stats)
+    return Result(
+        status,
+        t,
+        y,
+        y_out,
+        n_out,
+        resized(t_steps, n_st, n_st),
+        resized_rows(y_steps, n_st, n_st),
+        resized(ev_t, n_ev, n_ev),
+        resized_rows(ev_y, n_ev, n_ev),
+        resized(ev_dir, n_ev, n_ev),
+        stats,
+    )
 
 
 @njit(cache=True, error_model="numpy")
@@ -219,8 +236,15 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
     # work arrays: stage derivatives fa, increments z = Y_i - y and w = T^-1 z, Newton residuals
     # r1 (real) and r2 (complex), iteration matrices e1, e2 and their pivots, Jacobian jm, dense
     # output coefficients cont of the last accepted step
-    f0, ytmp, ftmp, errv, ezv, scal, y_old = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), \
-        np.empty(n), np.empty(n)
+    f0, ytmp, ftmp, errv, ezv, scal, y_old = (
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+    )
     fa, z, w, cont = np.empty((3, n)), np.zeros((3, n)), np.zeros((3, n)), np.zeros((4, n))
     r1, r2 = np.empty(n), np.empty(n, np.complex128)
     e1, e2, jm = np.empty((n, n)), np.empty((n, n), np.complex128), np.empty((n, n))
@@ -229,8 +253,9 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
     span = t_end - t0
 
     if status == SUCCESS:
-        status, g_old, n_out = _start(model, th, t, y, f0, t_out, y_out, opts.record_steps, t_steps, y_steps,
-                                      use_events, stats)
+        status, g_old, n_out = _start(
+            model, th, t, y, f0, t_out, y_out, opts.record_steps, t_steps, y_steps, use_events, stats
+        )
         n_st = 1 if opts.record_steps and status == SUCCESS else 0
     h = opts.first_step
     if status == SUCCESS and h == 0.0:
@@ -274,8 +299,31 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
         stats[NSTEPS] += 1
 
         predict(first, h, h_old, cont, z, w)
-        nstate, newt, theta, faccon, hhfac = newton(model, th, t, y, h, fac1, alphn, betan, fnewt, faccon, e1, piv1,
-                                                     e2, piv2, z, w, fa, r1, r2, ytmp, ftmp, scal, stats)
+        nstate, newt, theta, faccon, hhfac = newton(
+            model,
+            th,
+            t,
+            y,
+            h,
+            fac1,
+            alphn,
+            betan,
+            fnewt,
+            faccon,
+            e1,
+            piv1,
+            e2,
+            piv2,
+            z,
+            w,
+            fa,
+            r1,
+            r2,
+            ytmp,
+            ftmp,
+            scal,
+            stats,
+        )
         if nstate != 0:  # Newton diverged, was too slow, or met a non-finite value
             h_nl, n_nl = h, 0
             stats[NREJECT] += 1
@@ -320,8 +368,9 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
                     y[i] = y_old[i]
                 break
             if math.isfinite(t_ev):
-                ev_t, ev_y, ev_dir = append_event(ev_t, ev_y, ev_dir, n_ev, t_ev, 1 if g_old < 0.0 else -1, t, y,
-                                                  h_old, cont, ftmp)
+                ev_t, ev_y, ev_dir = append_event(
+                    ev_t, ev_y, ev_dir, n_ev, t_ev, 1 if g_old < 0.0 else -1, t, y, h_old, cont, ftmp
+                )
                 n_ev += 1
                 if opts.max_events > 0 and n_ev >= opts.max_events:
                     status, t_stop = EVENT_LIMIT, t_ev

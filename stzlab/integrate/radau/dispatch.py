@@ -60,6 +60,7 @@ def _writer_link(model_id, kernel, otherwise):
             kernel(t, y, th, out)
         else:
             otherwise(model, t, y, th, out)
+
     return link
 
 
@@ -69,6 +70,7 @@ def _value_link(model_id, kernel, otherwise):
         if model == model_id:
             return kernel(t, y, th)
         return otherwise(model, t, y, th)
+
     return link
 
 
@@ -83,8 +85,12 @@ def _chain(kernels, slot, unknown, make_link):
 def chains(kernels):
     """(rhs, jac, event, guard) chains, ``inline="always"``, over the table ``kernels``
     (model id -> (rhs, jac, event, guard) kernels); an unknown id gets NaN or 1."""
-    return (_chain(kernels, 0, _unknown_rhs, _writer_link), _chain(kernels, 1, _unknown_jac, _writer_link),
-            _chain(kernels, 2, _unknown_event, _value_link), _chain(kernels, 3, _unknown_guard, _value_link))
+    return (
+        _chain(kernels, 0, _unknown_rhs, _writer_link),
+        _chain(kernels, 1, _unknown_jac, _writer_link),
+        _chain(kernels, 2, _unknown_event, _value_link),
+        _chain(kernels, 3, _unknown_guard, _value_link),
+    )
 
 
 _rhs, _jac, _event, _guard = chains(KERNELS)

@@ -57,8 +57,13 @@ def integrate_segment(spec, th, t0, t1, y0, rtol, t_out, max_steps):
         message = f"at t={r.t_last:.6g} s {spec.guard_message}"
     else:
         message = f"radau5 status {int(r.status)}: {STATUS_MESSAGES.get(int(r.status), 'failure')}"
-    stats = {"nsteps": int(r.stats[NACCEPT]), "nfev": int(r.stats[NFEV]), "njev": int(r.stats[NJEV]),
-             "nlu": int(r.stats[NLU]), "nreject": int(r.stats[NREJECT])}
-    t, y = (r.t_steps, r.y_steps) if adaptive else (t_req[:r.n_out], r.y_out[:r.n_out])
+    stats = {
+        "nsteps": int(r.stats[NACCEPT]),
+        "nfev": int(r.stats[NFEV]),
+        "njev": int(r.stats[NJEV]),
+        "nlu": int(r.stats[NLU]),
+        "nreject": int(r.stats[NREJECT]),
+    }
+    t, y = (r.t_steps, r.y_steps) if adaptive else (t_req[: r.n_out], r.y_out[: r.n_out])
     crossings = np.column_stack([r.ev_t, r.ev_dir.astype(float)])
     return SegmentResult(t, y, np.array(r.y_last), crossings, r.ev_y, peaks, code, message, stats)

@@ -204,8 +204,9 @@ def predict(first, h, h_old, cont, z, w):
 
 
 @njit(**INLINE)
-def newton(model, th, t, y, h, fac1, alphn, betan, fnewt, faccon, e1, piv1, e2, piv2, z, w, fa, r1, r2, ytmp, ftmp,
-           scal, stats):
+def newton(
+    model, th, t, y, h, fac1, alphn, betan, fnewt, faccon, e1, piv1, e2, piv2, z, w, fa, r1, r2, ytmp, ftmp, scal, stats
+):
     """Simplified Newton iteration on the transformed stage equations (eq. (8.16)).
 
     e1, piv1, e2, piv2: the factors of :func:`factorize`; z, w hold the starting values and
@@ -315,7 +316,7 @@ def proposed_step(h, err, newt, naccept, h_acc, err_acc):
     """Next step size: the standard controller, and for an accepted step after the first
     Gustafsson's predictive one when it proposes a smaller step; ratio in [1/FACL, 1/FACR]."""
     fac = min(SAFE, SAFE * (1 + 2 * NIT) / (newt + 2 * NIT))
-    quot = max(FACR, min(FACL, err ** 0.25 / fac))
+    quot = max(FACR, min(FACL, err**0.25 / fac))
     if err < 1.0 and naccept >= 1:
         facgus = (h_acc / h) * (err * err / err_acc) ** 0.25 / SAFE
         facgus = max(FACR, min(FACL, facgus))
