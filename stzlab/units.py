@@ -90,6 +90,9 @@ def unit_of(column):
 #: (Pa given as MPa, m/s as µm/s) or a wrong column. One table for every edge: the
 #: ``Loading`` constructors, ``simulate``, ``detect`` and the readers' warnings
 #: (``data.plausible``). Velocity is the load-point velocity of a sliding (non-hold) segment.
+#: what a doubt about a record's time scale advises (data.plausible, events.doubts)
+TIME_UNIT_HINT = "is time in ms? (give its unit: a units row, or a name such as Time [ms])"
+
 LAB_LIMITS = {
     "shear_stress": (1e-3, 2e3, "MPa"),
     "normal_stress": (1e-2, 2e3, "MPa"),

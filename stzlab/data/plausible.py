@@ -5,8 +5,8 @@ really holds the applied normal stress in MPa. :func:`check` compares each canon
 column's median with the range a biaxial or triaxial lab record can hold and returns one
 warning line per doubt (the CLI prints them on stderr): friction outside 0-5, a normal
 stress <= 0 or orders of magnitude too small for the shear stress, a column whose size
-suggests other units, a time step or (:func:`event_doubts`) an event recurrence that
-suggests time in ms read as s; every doubt about the normal-stress column is one line
+suggests other units, a time step that suggests time in ms read as s (the catalogue's
+counterpart: ``stzlab.events.doubts``); every doubt about the normal-stress column is one line
 (:func:`normal_stress_doubt`). :func:`with_normal_stress` replaces the normal stress by a
 constant given by the user (``--normal-stress MPA``), keeping the file's column under another
 name. :func:`said_once` folds a command's own notes about a doubted column (the detector's)
@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from ..errors import DataError
-from ..units import LAB_LIMITS, implausible
+from ..units import LAB_LIMITS, TIME_UNIT_HINT, implausible
 
 #: canonical column -> (low, high) plausible magnitude of its median, in its unit (the
 #: shared lab limits of :data:`stzlab.units.LAB_LIMITS`, and friction)
@@ -92,7 +92,7 @@ def normal_stress_doubt(table):
     return text + hint
 
 
-_MS_HINT = "is time in ms? (give its unit: a units row, or a name such as Time [ms])"
+_MS_HINT = TIME_UNIT_HINT
 
 
 def time_doubts(table):
@@ -113,35 +113,6 @@ def time_doubts(table):
         (
             f"column 'time' has a median step of {median:.3g} {unit} ({1 / median:.3g} Hz), outside "
             f"the {low:g}-{high:g} {unit} a lab logger samples at: {_MS_HINT}"
-        )
-    ]
-
-
-def event_doubts(catalogue, duration):
-    """Doubts about the time scale from an event catalogue of a record lasting ``duration``
-    [s]: a median recurrence beyond ``LAB_LIMITS["recurrence"]`` (stick-slip every 1e4 s), or
-    no event in a record longer than ``LAB_LIMITS["event_free_span"]``."""
-    if len(catalogue) == 0:
-        high = LAB_LIMITS["event_free_span"][1]
-        if duration is not None and np.isfinite(duration) and duration > high:
-            return [
-                (
-                    f"no event in {duration:.3g} s of record, longer than a lab run goes without "
-                    f"one (> {high:g} s): {_MS_HINT}"
-                )
-            ]
-        return []
-    if "recurrence" not in catalogue.columns:
-        return []
-    rec = np.asarray(catalogue["recurrence"], dtype=float)
-    rec = rec[np.isfinite(rec)]
-    if not rec.size or implausible("recurrence", float(np.median(rec))) is None:
-        return []
-    low, high, unit = LAB_LIMITS["recurrence"]
-    return [
-        (
-            f"events recur every {float(np.median(rec)):.3g} {unit} (median), outside the "
-            f"{low:g}-{high:g} {unit} of lab stick-slip: {_MS_HINT}"
         )
     ]
 

@@ -63,7 +63,7 @@ class ParquetStore:
         return state
 
     def read(self, names, start, stop):
-        from .parquet import _unreadable, open_file
+        from .formats.parquet import _unreadable, open_file
 
         if self._handle is None:
             self._handle = open_file(self.path, pre_buffer=False)

@@ -15,10 +15,9 @@ import warnings
 
 import numpy as np
 
-from ..data import plausible
 from ..errors import DataError, ParameterError
 from ..units import implausible
-from . import stream, values
+from . import doubts, stream, values
 from .plan import make_plan
 from .settings import DetectorSettings
 from .store import DETECTOR_COLUMNS, TableStore, require_columns
@@ -114,6 +113,6 @@ def detect_store(
     cat = values.assemble(plan, ev.t_on, ev.t_end, ev.peak, ev.trough, ev.local, ev.slope)
     t_last = float(store.read(("time",), store.n_rows - 1, store.n_rows)["time"][0])
     duration = t_last - ev.t_first
-    notes += plausible.event_doubts(cat, duration)  # time in ms read as s
+    notes += doubts.event_doubts(cat, duration)  # time in ms read as s
     cat.attrs.update({"record_duration": duration, "source": str(store.attrs.get("source", "")), "warnings": notes})
     return cat

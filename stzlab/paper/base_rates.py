@@ -24,7 +24,7 @@ import pathlib
 
 from ..explore import calibrate
 from ..explore.records import RunQuantities
-from ..model.params import load_params
+from ..model.params import PRESET_DIR, load_params
 from .protocols import repository_path
 
 #: a prediction met by at least this share of the target-meeting logged sets is implied by
@@ -34,6 +34,24 @@ IMPLIED = 0.9
 MIN_SETS = 10
 #: the log of quantities the calibration logs lack (benchmarks/prediction_base_rates.py)
 PREDICTION_LOG = "prediction_log.jsonl.gz"
+
+
+def calibrated_on(preset):
+    """Names of the calibration targets the preset was calibrated on: the ``_calibrated_on``
+    list of its file (a bundled preset name or a JSON path; ``[]`` for a reference calibrated
+    on nothing). A file that does not say (a hand-tuned set, a ``fit stz --out`` result) is
+    taken as calibrated on every claim (None): nothing it shows can then be called a
+    prediction."""
+    path = PRESET_DIR / f"{preset}.json"
+    path = path if path.is_file() else pathlib.Path(str(preset))
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(doc, dict):
+        return None
+    names = doc.get("_calibrated_on")
+    return frozenset(names) if isinstance(names, list) else None
 
 
 def _root(root=None):
@@ -122,8 +140,6 @@ def _targets_path(targets=None):
 def preset_met(preset, targets=None):
     """The calibration targets ``preset`` was calibrated on that it meets (a frozenset; empty
     for a reference calibrated on nothing): one evaluation of the preset (a few seconds)."""
-    from .claims import calibrated_on
-
     names = calibrated_on(preset)
     if not names:
         return frozenset()

@@ -5,9 +5,7 @@ value, the value measured in this run (from ``measures``) and a verdict. Toleran
 ours where the paper gives a round number (docs/reproduce.md §Verdicts).
 """
 
-import json
 import math
-import pathlib
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -15,7 +13,7 @@ import pandas as pd
 
 from ..events.stats import finite_mean, late, recurrence_slope, stick_mask
 from ..explore import calibrate
-from ..model.params import PRESET_DIR, load_params
+from ..model.params import load_params
 from . import base_rates
 from .measures import late_stats, loading_slopes, plastic_rate_stats
 from .protocols import repository_path
@@ -91,24 +89,6 @@ TARGETS = {
 }
 
 
-def calibrated_on(preset):
-    """Names of the calibration targets the preset was calibrated on: the ``_calibrated_on``
-    list of its file (a bundled preset name or a JSON path; ``[]`` for a reference calibrated
-    on nothing). A file that does not say (a hand-tuned set, a ``fit stz --out`` result) is
-    taken as calibrated on every claim (None): nothing it shows can then be called a
-    prediction."""
-    path = PRESET_DIR / f"{preset}.json"
-    path = path if path.is_file() else pathlib.Path(str(preset))
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(doc, dict):
-        return None
-    names = doc.get("_calibrated_on")
-    return frozenset(names) if isinstance(names, list) else None
-
-
 def with_role(claim, preset, target, rate=None):
     """``claim`` tagged with calibration target ``target`` (a name, "" for none) and its role
     for ``preset``: "target" when the preset was calibrated on it (or on every claim without
@@ -117,7 +97,7 @@ def with_role(claim, preset, target, rate=None):
     :data:`.base_rates.EXTRA` name ``rate`` for a quantity the targets do not name) and counts
     only when that base rate is known and below :data:`.base_rates.IMPLIED` (otherwise it is
     implied by the targets, or cannot be shown not to be)."""
-    names = calibrated_on(preset)
+    names = base_rates.calibrated_on(preset)
     role = TARGET if names is None or (target and target in names) else PREDICTION
     counts, base = claim.counts and role == PREDICTION, None
     if role == PREDICTION and names:

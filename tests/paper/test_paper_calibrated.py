@@ -70,7 +70,7 @@ def test_preset_is_a_parsimonious_reading_of_table1():
 
 
 def test_every_calibrated_preset_says_what_it_was_calibrated_on():
-    from stzlab.paper.claims import calibrated_on
+    from stzlab.paper.base_rates import calibrated_on
 
     assert calibrated_on(PRESET), "paper-calibrated names its calibration targets (_calibrated_on)"
     assert not calibrated_on("table1") and not calibrated_on("table1-r0x10")

@@ -4,6 +4,7 @@ import json
 
 from stzlab.explore import calibrate as C
 from stzlab.explore.records import RunQuantities
+from stzlab.paper import base_rates
 from stzlab.paper import claims as K
 from stzlab.paper.protocols import repository_path
 from stzlab.paper.reproduce import claims_html, role_summary
@@ -38,7 +39,7 @@ def test_claim_tables_name_real_calibration_targets_and_the_preset_its_true_targ
     names = {t.name for t in claims.targets}
     assert set(K.TARGETS.values()) <= names
     fitted = {t.name for t in claims.targets if t.role == "target"}
-    assert K.calibrated_on("paper-calibrated") == fitted
+    assert base_rates.calibrated_on("paper-calibrated") == fitted
     # the split the issue asks for: Fig 4's regime and the 8 MPa recurrence are targets, the
     # other pressures' recurrence and Figs 6-8 are held out
     assert {K.TARGETS[k] for k in ("stick_slip", "steady", "recurrence_8")} <= fitted

@@ -93,7 +93,7 @@ def lines(handle, path):
     lines end at LF, CR LF or a lone CR, as pandas' C parser splits the data. DataError
     naming ``path`` and the line for a line longer than MAX_LINE_BYTES (a one-line file of
     millions of fields), so the cost is bounded whatever the file."""
-    from ..errors import DataError
+    from ...errors import DataError
 
     buf, number = b"", 0
     while True:
@@ -145,7 +145,7 @@ def wide_encoding(head):
 
 def refuse_wide(path, head):
     """DataError (one line, with the conversion command) when ``head`` is wide-encoded text."""
-    from ..errors import DataError
+    from ...errors import DataError
 
     name = wide_encoding(head)
     if name is not None:

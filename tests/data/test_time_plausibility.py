@@ -13,6 +13,7 @@ import pytest
 from stzlab import events, units
 from stzlab.cli import main
 from stzlab.data import plausible
+from stzlab.events import doubts
 from stzlab.testing import synthetic
 
 SHAPE = synthetic.Shape(duration=60.0, rate_hz=200.0)
@@ -28,7 +29,7 @@ def test_the_record_in_seconds_raises_no_doubt():
     table = _table(SHAPE)
     assert plausible.check(table) == []
     cat = events.detect(table)
-    assert len(cat) >= 8 and plausible.event_doubts(cat, 60.0) == []
+    assert len(cat) >= 8 and doubts.event_doubts(cat, 60.0) == []
 
 
 @pytest.mark.parametrize("rate_hz, step", [(200.0, 5.0), (100.0, 10.0)])
@@ -47,7 +48,7 @@ def test_a_tenfold_limit_silences_the_step_doubt(monkeypatch):
 def test_stick_slip_every_5e3_s_gives_a_doubt_about_the_recurrence():
     cat = events.detect(_table(SHAPE, 1000.0))
     assert len(cat) >= 5
-    (doubt,) = plausible.event_doubts(cat, 6e4)
+    (doubt,) = doubts.event_doubts(cat, 6e4)
     assert "events recur every" in doubt and "is time in ms?" in doubt
     assert any("events recur every" in w for w in cat.attrs["warnings"])
 
@@ -55,8 +56,8 @@ def test_stick_slip_every_5e3_s_gives_a_doubt_about_the_recurrence():
 def test_no_event_in_a_long_record_gives_a_doubt():
     empty = events.detect(_table(SHAPE)).iloc[:0]
     high = units.LAB_LIMITS["event_free_span"][1]
-    assert plausible.event_doubts(empty, 2 * high) and not plausible.event_doubts(empty, high / 2)
-    (doubt,) = plausible.event_doubts(empty, 1e5)
+    assert doubts.event_doubts(empty, 2 * high) and not doubts.event_doubts(empty, high / 2)
+    (doubt,) = doubts.event_doubts(empty, 1e5)
     assert doubt.startswith("no event in 1e+05 s of record")
 
 
