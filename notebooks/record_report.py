@@ -77,10 +77,12 @@ if len(cat):
 
 # %% [markdown]
 # ## Velocity steps (rate-and-state, aging law, stiffness fitted)
+# Found and fitted as `stzlab fit rsf FILE` does (docs/rsf.md §5–6): the same windows, detrend
+# rule and routes, so both give the same a − b. The table lists the windows each fit used.
 
 # %%
 steps = report.velocity_steps(table, max_steps=max_steps)
-fitted = [s for s in steps if s["result"] is not None]
+fitted = [s for s in steps if s.result is not None]
 if not steps:
     display(
         Markdown(
@@ -89,19 +91,11 @@ if not steps:
         )
     )
 else:
-    rows = [
-        {
-            "step": s["label"],
-            "t_step [s]": s["t_step"],
-            "note": s["note"],
-            **({k: v["value"] for k, v in s["result"].params_json().items()} if s["result"] else {}),
-        }
-        for s in steps
-    ]
-    display(pd.DataFrame(rows))
+    display(pd.DataFrame(report.step_rows(steps)))
 if fitted:
-    curves = [s["result"].curves()[0] for s in fitted]
-    fig = plot.rsf_fit_figure(curves, titles=[s["label"] for s in fitted])
+    from stzlab.cli._plots import step_panels  # the panels of `fit rsf --plot`
+
+    fig = plot.rsf_steps_figure(step_panels(fitted))
     plot.save_to(fig, figures_dir, "record_rsf_steps")
 
 # %% [markdown]

@@ -65,8 +65,9 @@ def _add_rsf(models):
         choices=("pre", "none", "fit"),
         default=None,
         help="the reported route: pre = a line in slip fitted before the step, none, fit = a trend "
-        "fitted with the step (default: pre for the steps found, none for a window; the other "
-        "routes give the spread)",
+        "fitted with the step (default for the steps found: pre when the pre-step trend persists "
+        "after the step, else no trend on the stretch next to the step; none for a window; "
+        "the other routes give the spread)",
     )
     cmd.add_argument("--trend", action="store_true", help="same as --detrend fit")
     cmd.add_argument(
@@ -358,7 +359,7 @@ def run_rsf(args):
     if args.steps:
         return _rsf_list(table, args)
     if rows is None and time is None:
-        fits = _rsf_steps(table, args, k, detrend or "pre")
+        fits = _rsf_steps(table, args, k, detrend or "auto")
     else:
         fits = _rsf_window(table, args, k, detrend or "none", rows, time)
         if not isinstance(fits, list):  # several changes in one window: one fit without routes

@@ -44,16 +44,16 @@ def register(sub):
         required=True,
         metavar="DIR",
         products=_products,
-        help="directory for <stem>.html and <stem>.json (neither may be, or link to, an input)",
+        help="directory for <stem>.html, <stem>.ipynb and <stem>.json (none may be, or link to, an input)",
     )
     cmd.set_defaults(func=run)
 
 
 def _products(args):
     """The files ``report`` writes in --out DIR, checked against its inputs before any work."""
-    from ..paper.record import output_names
+    from ..paper.record import notebook_name, output_names
 
-    return output_names(args.file)
+    return (*output_names(args.file), notebook_name(args.file))
 
 
 def _add_fit_options(cmd):

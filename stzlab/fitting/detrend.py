@@ -13,6 +13,18 @@ line is fitted on decides the answer; :func:`pre_step_window` picks it by a stat
     step, averaged in NO_TREND_BINS equal-slip bins (the bins average out the correlated
     noise of a lab record), has a slope within NO_TREND_SIGMAS standard errors of zero.
 
+The line is a *background* only if the friction keeps it through the step: a background
+of slip (hardening, weakening) is there on both sides, whereas the tail of a transient of an
+earlier perturbation (a hold, a normal-stress change, a previous step) decays and is not
+continued by the friction after the step. :func:`trend_persistence` tests it where the
+step's own transient is over, on the last TREND_POST_SHARE of the post-step window: the
+slope there (through NO_TREND_BINS bin means, as above) must lie within NO_TREND_SIGMAS
+combined standard errors of the pre-step line's. When it does not, the line extrapolated
+through the step would misread the transient as a background, so the reported fit holds no
+trend and starts :func:`near_start` rows before the step: on the stretch next to the step
+over which the pre-step line moves friction by less than the record's scatter (rms about
+its 1 s means), so the transient left in it is below the noise (docs/rsf.md §5).
+
 Friction and slip here are lab units: mu [-], lp_disp [µm], trend [1/µm].
 """
 
@@ -33,6 +45,11 @@ PRE_FRACTIONS = tuple(2.0**-k for k in range(5))
 POST_STEADY_SHARE = 0.25
 #: share of the pre-step window (its end, next to the step) whose median is the old steady friction
 PRE_STEADY_SHARE = 0.25
+#: share of the post-step window (its end, past the step's transient) whose slope tests whether
+#: the pre-step trend persists through the step
+TREND_POST_SHARE = 0.5
+#: time bins [s] of the scatter that bounds the transient left in the no-trend stretch
+SCATTER_WIDTH = 1.0
 
 
 @dataclass(frozen=True)
@@ -116,6 +133,70 @@ def pre_step_window(t, lp_disp, mu, step_index, first=0, whole=False):
         no_trend=passed,
         by_rule=not whole,
     )
+
+
+def binned_slope(x, y, bins=NO_TREND_BINS):
+    """(slope, its standard error) of the line through the means of ``y`` in ``bins`` equal
+    bins of ``x`` (bins of fewer than 2 rows skipped; the bin means average out correlated
+    noise); standard error inf when fewer than 3 bins qualify."""
+    edges = np.linspace(x[0], x[-1], bins + 1)
+    idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, bins - 1)
+    keep = [j for j in range(bins) if np.count_nonzero(idx == j) >= 2]
+    if len(keep) < 3:
+        return 0.0, math.inf
+    s, _, se = line_fit(np.array([x[idx == j].mean() for j in keep]), np.array([y[idx == j].mean() for j in keep]))
+    return s, se
+
+
+@dataclass(frozen=True)
+class TrendPersistence:
+    """Whether the pre-step trend is a background the friction keeps through the step: the
+    slopes [1/µm] before the step (the pre-step window) and after it (the last
+    TREND_POST_SHARE of the post-step window), each through bin means with its standard
+    error, and ``persists``: their difference within NO_TREND_SIGMAS combined errors."""
+
+    pre_trend: float
+    pre_stderr: float
+    post_trend: float
+    post_stderr: float
+    persists: bool
+
+    def to_json(self):
+        return {
+            "pre_step_trend": self.pre_trend,
+            "pre_step_trend_stderr": self.pre_stderr,
+            "post_step_trend": self.post_trend,
+            "post_step_trend_stderr": self.post_stderr,
+            "persists": self.persists,
+        }
+
+
+def trend_persistence(lp_disp, mu, pre, step_index):
+    """:class:`TrendPersistence` of the step at row ``step_index`` (rows after it: the
+    post-step window) with its :class:`PreWindow` ``pre`` (module docstring)."""
+    x, mu = np.asarray(lp_disp, dtype=float), np.asarray(mu, dtype=float)
+    s_pre, e_pre = binned_slope(x[pre.start : pre.end], mu[pre.start : pre.end])
+    first = step_index + int((len(x) - step_index) * (1 - TREND_POST_SHARE))
+    s_post, e_post = binned_slope(x[first:], mu[first:])
+    persists = abs(s_post - s_pre) <= NO_TREND_SIGMAS * math.hypot(e_pre, e_post)
+    return TrendPersistence(float(s_pre), float(e_pre), float(s_post), float(e_post), bool(persists))
+
+
+def near_start(t, lp_disp, mu, pre, step_index):
+    """First row of the no-trend stretch next to the step: the rows before ``step_index``
+    within scatter / |trend| of slip [µm] from the step (scatter: rms of the pre-step friction
+    about its SCATTER_WIDTH means, ``events.signal.binned_scatter``), at least MIN_PRE_POINTS
+    rows and at most the pre-step window ``pre``."""
+    from ..events.signal import binned_scatter
+
+    x = np.asarray(lp_disp, dtype=float)
+    scatter = binned_scatter(np.asarray(t)[pre.start : pre.end], np.asarray(mu)[pre.start : pre.end], SCATTER_WIDTH)
+    if not pre.trend or not math.isfinite(scatter):
+        return pre.start
+    x_step = x[step_index] if step_index < len(x) else x[-1]
+    inside = np.flatnonzero(x[pre.start : step_index] >= x_step - scatter / abs(pre.trend))
+    first = pre.start + int(inside[0]) if len(inside) else step_index
+    return int(min(max(first, pre.start), step_index - min(MIN_PRE_POINTS, step_index - pre.start)))
 
 
 @dataclass(frozen=True)

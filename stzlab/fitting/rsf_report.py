@@ -89,8 +89,17 @@ def step_notes(fit):
         f"{p.detrend} ({DETREND[p.detrend]}, trend {p.trend:.3g} /µm); fit window {p.window[0]:.6g}–"
         f"{p.window[1]:.6g} s; pre-step window lp_disp {p.pre_lp[0]:.6g}–{p.pre_lp[1]:.6g} µm" + _pre_note(fit.pre)
     ]
+    q = fit.persistence
+    if q is not None:
+        out.append(
+            f"    trend {q.pre_trend:.3g} ± {q.pre_stderr:.2g} /µm before the step, {q.post_trend:.3g} ± "
+            f"{q.post_stderr:.2g} /µm after it: "
+            + ("a background, removed" if q.persists else "it does not persist (a transient), not removed")
+        )
     if fit.result is None:
         return out + [f"    not fitted: {p.note}"]
+    if p.note:
+        out.append(f"    {p.note}")
     lo, hi = fit.interval
     out.append(
         f"    a − b = {pm(fit.a_minus_b, fit.a_minus_b_stderr, sign=True)}, interval {lo:+.2g} to {hi:+.2g} "

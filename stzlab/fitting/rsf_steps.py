@@ -8,9 +8,14 @@ the rule of :mod:`stzlab.fitting.detrend` and the step is fitted along several r
   to the pre-step window and held fixed through the step;
 - ``none``: no trend;
 - ``fit``: the trend fitted with the step;
-- ``pre-half``: as ``pre`` on the half of the pre-step window nearest the step (a window choice).
+- ``pre-half``: as ``pre`` on the half of the pre-step window nearest the step (a window choice);
+- ``near``: no trend, on the stretch next to the step over which the pre-step line moves
+  friction by less than the record's scatter (``detrend.near_start``).
 
-The primary route is ``pre`` unless chosen otherwise (``detrend``). a − b is the primary
+The primary route (``detrend="auto"``, the rule of :mod:`stzlab.fitting.detrend`) is ``pre``
+when the pre-step trend persists through the step (``detrend.trend_persistence``: a
+background), else ``near`` (the pre-step rise is the tail of a transient, which a line held
+through the step would misread); ``near`` is fitted only when it is the primary route. a − b is the primary
 route's; its standard error from the covariance (lmfit propagates a − b through the
 covariance, corr(a, b) included) and the spread (largest distance of another route's a − b
 from it) are both reported and the larger is the uncertainty. The interval is the union of
@@ -21,13 +26,20 @@ Lab units throughout: Dc [µm], k and trend [1/µm], velocities [µm/s], time [s
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import FitError
 from . import rsf
-from .detrend import POST_STEADY_SHARE, line_fit, pre_step_window, steady_state
+from .detrend import (
+    POST_STEADY_SHARE,
+    line_fit,
+    near_start,
+    pre_step_window,
+    steady_state,
+    trend_persistence,
+)
 from .steps import VelocityStep, find_steps, select_rows, window_from_table
 
 #: the routes and what they mean (the first is the primary one)
@@ -36,6 +48,8 @@ DETREND = {
     "none": "no trend",
     "fit": "linear in slip fitted with the step",
     "pre-half": "linear in slip fitted on the half of the pre-step window next to the step",
+    "near": "no trend, on the pre-step stretch next to the step over "
+    "which the pre-step trend stays within the scatter (the trend does not persist through the step)",
 }
 #: most rows of a step's fit (every n-th row beyond)
 FIT_ROWS = 3000
@@ -82,6 +96,7 @@ class StepFit:
     interval: tuple
     k_note: str = ""
     posterior: dict = None
+    persistence: object = None
 
     @property
     def result(self):
@@ -113,6 +128,7 @@ class StepFit:
                 "pre_step_no_trend": self.pre.no_trend,
             },
             "trend": self.routes[0].trend,
+            "trend_persistence": self.persistence.to_json() if self.persistence is not None else None,
         }
         if r is None:
             return {**head, "params": None, "success": False, "note": self.routes[0].note}
@@ -212,43 +228,57 @@ def fit_step(
     max_nfev=None,
     source="record",
     emcee_steps=None,
-    detrend="pre",
+    detrend="auto",
     rule=True,
     fit_rows=FIT_ROWS,
 ):
     """:class:`StepFit` of one :class:`~stzlab.fitting.steps.VelocityStep` of ``table``
     (time [s], lp_disp [µm], mu): the pre-step window (by the rule of ``fitting.detrend``, or
     with ``rule`` False all rows from ``step.first``, and no 'pre-half' route; at most
-    ``fit_rows`` rows fitted, None: all), the routes with ``detrend`` the primary one, a − b and its uncertainty (module docstring). ``stiffness`` [1/µm] fixed, or None to fit k."""
-    if detrend not in DETREND:
-        raise FitError(f"unknown detrend {detrend!r}; use one of {', '.join(DETREND)}")
+    ``fit_rows`` rows fitted, None: all), the routes with ``detrend`` the primary one ('auto':
+    'pre' or 'near' by the persistence test, module docstring), a − b and its uncertainty.
+    ``stiffness`` [1/µm] fixed, or None to fit k."""
+    if detrend not in DETREND and detrend != "auto":
+        raise FitError(f"unknown detrend {detrend!r}; use one of auto, {', '.join(DETREND)}")
     sl = slice(step.first, step.end)
     t, x, mu = (table[c].to_numpy(float)[sl] for c in ("time", "lp_disp", "mu"))
     i_step = step.step - step.first
     pre = pre_step_window(t, x, mu, i_step, whole=not rule)
+    persistence = trend_persistence(x, mu, pre, i_step) if rule else None
+    if detrend == "auto":
+        detrend = "pre" if persistence is None or persistence.persists else "near"
     half = pre.start + (pre.end - pre.start) // 2
+    near = near_start(t, x, mu, pre, i_step)
     lines = {
         "pre": (pre.start, pre.lp_span, pre.trend, pre.trend_stderr),
         "none": (pre.start, pre.lp_span, 0.0, 0.0),
         "fit": (pre.start, pre.lp_span, pre.trend, 0.0),
         "pre-half": (half, *_half_line(x, mu, half, i_step)),
+        "near": (near, (float(x[near]), float(x[i_step - 1])), 0.0, 0.0),
     }
     # a window the user chose is one window: its other routes are the detrend choices alone
-    order = [detrend] + [d for d in DETREND if d != detrend and (rule or d != "pre-half")]
-    routes, guess = [], None
+    order = [detrend] + (["none"] if detrend == "near" else [])
+    order += [d for d in DETREND if d not in (*order, "near") and (rule or d != "pre-half")]
+    routes, guess, skipped = [], None, ""
     for d in order:
         start, lp, trend, trend_sd = lines[d]
         try:
             w = _window(table, step.first + start, step.end, step, source, fit_rows)
+            route = _route(d, w, lp, trend, law, stiffness, guess, max_nfev, trend_sd)
         except FitError as exc:
-            routes.append(Route(d, (math.nan, math.nan), lp, trend, math.nan, None, None, str(exc)))
+            route = Route(d, (math.nan, math.nan), lp, trend, math.nan, None, None, str(exc))
+        if d == "near" and route.result is None:
+            skipped = route.note  # too short a stretch (a step right after another): 'none' is the primary
             continue
-        routes.append(_route(d, w, lp, trend, law, stiffness, guess, max_nfev, trend_sd))
+        routes.append(route)
         if routes[0].result is None:
             break  # without the primary fit there is nothing to compare
         guess = {n: v for n, v in routes[0].result.values.items() if n != "a_minus_b"}
+    if skipped:
+        routes[0] = replace(routes[0], note=f"the stretch next to the step could not be fitted: {skipped}")
     steady = steady_state(x, mu, pre, i_step, step.v_before, step.v_after)
-    return _combine(step, law, pre, routes, steady, stiffness, emcee_steps)
+    fit = _combine(step, law, pre, routes, steady, stiffness, emcee_steps)
+    return replace(fit, persistence=persistence)
 
 
 def _half_line(x, mu, start, i_step):
@@ -329,7 +359,7 @@ def _posterior(route, steps):
     return summary
 
 
-def fit_steps(table, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None, detrend="pre"):
+def fit_steps(table, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None, detrend="auto"):
     """A :class:`StepFit` for every step of ``table`` (``find_steps``), in time order."""
     return [fit_step(table, s, law, stiffness, max_nfev, source, emcee_steps, detrend) for s in find_steps(table)]
 
@@ -348,23 +378,43 @@ def window_step(table, rows=None, time=None, velocities=None, source="table"):
     return sub, VelocityStep(1, float(tc), w.velocities[0], w.velocities[1], 0, i, len(sub))
 
 
+#: band of the ratio model / data a − b for "the model's rate dependence matches the data's": the
+#: same sign and within a factor 3 either way. The data's own a − b moves by about 1.5x between
+#: laws, stiffness choices and detrend routes (docs/rsf.md §5, §7), so a factor 3 is the closest a
+#: model can be asked to come; a sign check alone passed a 60x disagreement on p655.
+RATE_RATIO_BAND = (1 / 3, 3.0)
+
+
 @dataclass(frozen=True)
 class RateDependenceRatio:
     """A model's a − b against a step's: ratio model / data, its band over the data's
-    interval (lo, hi; infinite when the data's interval contains 0) and whether the model's
-    value lies inside the data's interval."""
+    interval (lo, hi; infinite when the data's interval contains 0), whether the model's
+    value lies inside the data's interval (``agrees``) and whether the ratio lies in
+    RATE_RATIO_BAND (``within_band``: same sign, within a factor 3)."""
 
     ratio: float
     band: tuple
     agrees: bool
+    within_band: bool
 
 
-def rate_dependence_ratio(model_a_minus_b_over_p, fit):
+def rate_dependence_ratio(model_a_minus_b_over_p, fit, interval=None):
     """Compare a model's steady-state rate dependence (dimensionless a − b; for the STZ model the
-    (A − B)/p of ``model.mapping.stz_to_rsf``) with a :class:`StepFit` (or anything with
-    ``a_minus_b`` and ``interval``), by magnitude as well as sign."""
+    (A − B)/p of ``model.mapping.stz_to_rsf``) with a step's, by magnitude as well as sign.
+    ``fit``: a :class:`StepFit` (or anything with ``a_minus_b`` and ``interval``), or the data's
+    a − b as a number with its ``interval`` (lo, hi; None: the value alone)."""
     m = float(model_a_minus_b_over_p)
-    lo, hi = fit.interval
-    ratio = m / fit.a_minus_b if fit.a_minus_b else math.inf
+    if isinstance(fit, (int, float)):
+        amb = float(fit)
+        lo, hi = interval if interval is not None else (amb, amb)
+    else:
+        amb, (lo, hi) = fit.a_minus_b, fit.interval
+    ratio = m / amb if amb else math.inf
     band = (-math.inf, math.inf) if lo <= 0 <= hi else tuple(sorted((m / hi, m / lo)))
-    return RateDependenceRatio(ratio=ratio, band=band, agrees=bool(lo <= m <= hi))
+    low, high = RATE_RATIO_BAND
+    return RateDependenceRatio(
+        ratio=ratio,
+        band=band,
+        agrees=bool(lo <= m <= hi),
+        within_band=bool(math.isfinite(ratio) and low <= ratio <= high),
+    )

@@ -10,6 +10,7 @@ import pandas as pd
 from .. import units
 from ..data import read, reduce
 from ..fitting import rsf as fit
+from ..fitting.rsf_steps import RATE_RATIO_BAND, rate_dependence_ratio
 from ..integrate import simulate
 from ..model import mapping
 from ..model.params import load_params
@@ -21,10 +22,6 @@ P655_PAIRS = ((2.2, 22.0), (23.0, 232.0))  # nominal velocity steps of p655 [µm
 
 
 P655_STIFFNESS = 1.6e-3  # apparatus stiffness [1/µm] (benchmarks/p655_rsf_fits.py, k fixed)
-#: band of the ratio STZ (A-B)/p over the fitted a-b for "the rate dependence matches": same sign and
-#: within a factor 3, the spread of a-b between laws and stiffness choices being about 1.5x
-#: (reports/p655_rsf_fits.md); a sign check alone passed a 60x disagreement
-RATE_RATIO_BAND = (1 / 3, 3.0)
 
 
 def p655_fit_table(data=None, recipe=None, quick=False):
@@ -146,11 +143,12 @@ def p655_report(preset=None, data=None, recipe=None, quick=False, max_windows=No
             ),
         )
     )
-    ratios = [
-        r.stz_A_minus_B_over_p / r.a_minus_b
+    checks = [
+        rate_dependence_ratio(r.stz_A_minus_B_over_p, r.a_minus_b)
         for r in fits_df.itertuples()
         if math.isfinite(r.stz_A_minus_B_over_p) and r.a_minus_b != 0
     ]
+    ratios = [c.ratio for c in checks]
     lo, hi = RATE_RATIO_BAND
     claims.append(
         Claim(
@@ -162,7 +160,7 @@ def p655_report(preset=None, data=None, recipe=None, quick=False, max_windows=No
                 f"{r.window}: data {r.a_minus_b:+.3g}, STZ {r.stz_A_minus_B_over_p:+.3g}" for r in fits_df.itertuples()
             )
             + (f" (ratios {', '.join(f'{q:.3g}' for q in ratios)})" if ratios else ""),
-            verdict(all(lo <= q <= hi for q in ratios) if ratios else None),
+            verdict(all(c.within_band for c in checks) if checks else None),
         )
     )
     values = {"a_minus_b_first": float(fits_df.a_minus_b.iloc[0]), "n_fits": float(len(fits_df))}

@@ -9,17 +9,13 @@ JSON the command writes next to the HTML; the notebook publishes it under
 notebook (:func:`published`).
 """
 
-import math
 import os
-
-import numpy as np
 
 from .. import data, events
 from ..data.meta import sha256
 from ..errors import DataError, FitError
 from ..events.catalogue import plain
-from ..fitting import rsf, stz_defaults
-from ..fitting.steps import detect_velocity_changes, window_from_table
+from ..fitting import stz_defaults
 from ..model.params import load_params
 
 REPORT_MIME = "application/vnd.stzlab.record-report+json"
@@ -27,15 +23,8 @@ REPORT_MIME = "application/vnd.stzlab.record-report+json"
 #: DEFAULT_START and, with None, its DEFAULT_VARY); the fit's global stage finds sets that
 #: stick-slip under the record's loading when the start does not
 FIT_START, FIT_VARY = stz_defaults.DEFAULT_START, None
-#: velocity steps: rows kept for locating them (the change-point search is O(rows x changes)),
-#: seconds of record before a step and load-point displacement [µm] after it in a fit window
-#: (as the p655 report, paper/p655.py), fewest rows on either side, most steps fitted
-STEP_SEARCH_ROWS, STEP_PRE, STEP_POST_SLIP, STEP_MIN_ROWS, MAX_STEPS = 4000, 20.0, 1000.0, 20, 6
-#: most rows of a step window in its fit (every n-th row beyond: the report is an overview, a
-#: study of one step fits it whole with ``stzlab fit rsf``)
-STEP_FIT_ROWS = 3000
-#: lowest load-point velocity [µm/s] that is a loading velocity, not a hold
-HOLD_VELOCITY = 1e-3
+#: most velocity steps fitted (the report is an overview; ``stzlab fit rsf`` fits every step)
+MAX_STEPS = 6
 
 
 def read_stick_slip(path, normal_stress=None, columns=None, format=None):
@@ -100,60 +89,45 @@ def plain_warnings():
     warnings.simplefilter("once")
 
 
-def step_windows(table, max_steps=MAX_STEPS):
-    """(rows, (v_before, v_after) [µm/s]) of each velocity step of the record: changes of the
-    load-point velocity (``fitting.steps.detect_velocity_changes`` on at most
-    STEP_SEARCH_ROWS rows) between two loading velocities (no holds), each window from
-    STEP_PRE s before the step (or the previous change) to STEP_POST_SLIP µm after it (or the
-    next change). Empty without lp_disp or mu."""
-    if "lp_disp" not in table or "mu" not in table or len(table) < 2 * STEP_MIN_ROWS:
-        return []
-    t, lp = table["time"].to_numpy(float), table["lp_disp"].to_numpy(float)
-    stride = max(1, len(t) // STEP_SEARCH_ROWS)
-    velocities, changes = detect_velocity_changes(t[::stride], lp[::stride])
-    edges = [t[0], *changes, t[-1]]
-    out = []
-    for i, tc in enumerate(changes):
-        vb, va = velocities[i], velocities[i + 1]
-        if min(vb, va) < HOLD_VELOCITY:
-            continue
-        lo, hi = max(edges[i], tc - STEP_PRE), min(edges[i + 2], tc + STEP_POST_SLIP / va)
-        start, step, end = np.searchsorted(t, [lo, tc, hi])
-        if min(step - start, end - step) >= STEP_MIN_ROWS:
-            out.append(((int(start), int(end)), (float(vb), float(va))))
-    return out[:max_steps]
-
-
 def velocity_steps(table, law="aging", max_steps=MAX_STEPS, source="record"):
-    """RSF fits (k fitted, ``fitting.rsf.fit_rsf_free_k``) of every step of
-    :func:`step_windows`, each window thinned to at most STEP_FIT_ROWS rows: a list of
-    {label, velocities [µm/s], t_step [s], result (FitResult) or None, note}."""
-    out = []
-    for (start, end), velocities in step_windows(table, max_steps):
-        stride = max(1, -(-(end - start) // STEP_FIT_ROWS))
-        rows = table.iloc[start:end:stride].reset_index(drop=True)
-        try:
-            w = window_from_table(
-                rows,
-                rows=(0, len(rows)),
-                velocities=velocities,
-                source=f"{source} rows {start}:{end}" + (f" (every {stride})" if stride > 1 else ""),
-            )
-            res = rsf.fit_rsf_free_k([w], law=law)
-            note = "" if res.success else f"did not converge ({res.message})"
-        except FitError as exc:
-            w, res, note = None, None, str(exc)
-        label = f"{velocities[0]:.3g} → {velocities[1]:.3g} µm/s"
-        out.append(
-            {
-                "label": label,
-                "velocities": velocities,
-                "t_step": w.change_times[0] if w else math.nan,
-                "result": res if res is not None and res.success else None,
-                "note": note,
-            }
-        )
-    return out
+    """RSF fits of the first ``max_steps`` velocity steps of the record, found and fitted as
+    ``stzlab fit rsf FILE`` does (``fitting.steps.find_steps``, ``fitting.rsf_steps.fit_step``:
+    the same windows, detrend rule, routes and a − b): a list of
+    :class:`~stzlab.fitting.rsf_steps.StepFit`. Empty without lp_disp or mu."""
+    from ..fitting.rsf_steps import fit_step
+    from ..fitting.steps import find_steps
+
+    if "lp_disp" not in table or "mu" not in table:
+        return []
+    return [fit_step(table, s, law, source=source) for s in find_steps(table)[:max_steps]]
+
+
+def step_label(fit):
+    """'v1 → v2 µm/s' of a :class:`~stzlab.fitting.rsf_steps.StepFit`."""
+    return f"{fit.step.v_before:.3g} → {fit.step.v_after:.3g} µm/s"
+
+
+def step_rows(steps):
+    """One row per step for the report's table: the step, the fit window and pre-step window
+    used (time [s]), the reported detrend, a − b with its uncertainty and sign, a, b, Dc, k."""
+    rows = []
+    for f in steps:
+        r, p = f.result, f.routes[0]
+        row = {
+            "step": step_label(f),
+            "t_step [s]": f.step.t_step,
+            "window [s]": f"{p.window[0]:.6g}–{p.window[1]:.6g}",
+            "pre-step lp_disp [µm]": f"{p.pre_lp[0]:.6g}–{p.pre_lp[1]:.6g}",
+            "detrend": p.detrend,
+            "a − b": f.a_minus_b,
+            "σ(a − b)": f.a_minus_b_stderr,
+            "sign determined": f.sign_determined,
+            "note": p.note or f.sign_words() or f.k_note,
+        }
+        if r is not None:
+            row.update({n: r.values[n] for n in ("a", "b", "Dc", "k") if n in r.values})
+        rows.append(row)
+    return rows
 
 
 def fit_stz_record(table, params=None, vary=None, max_nfev=200, detector=None, objective=None, jobs=2):
@@ -240,7 +214,9 @@ def _plain(value):
 
 def report_json(prov, summary, late, steps, fit=None, fit_start=None, overlay=None):
     """The JSON of ``stzlab report``: {"record": provenance, "summary": catalogue summary
-    (``n_events`` ...), "late": late-event statistics, "velocity_steps": [...], "fit": the STZ
+    (``n_events`` ...), "late": late-event statistics, "velocity_steps": [the step's JSON of
+    ``fit rsf FILE --json`` (docs/rsf.md §6) with label, velocities_um_s, t_step_s, note and
+    its primary route's ``FitResult.to_json`` as "fit"], "fit": the STZ
     fit (``FitResult.to_json`` with its start, best parameters and the overlay's per-event
     means of record and model) or null}; NaN as null."""
     doc = {
@@ -249,11 +225,12 @@ def report_json(prov, summary, late, steps, fit=None, fit_start=None, overlay=No
         "late": late,
         "velocity_steps": [
             {
-                "label": s["label"],
-                "velocities_um_s": s["velocities"],
-                "t_step_s": s["t_step"],
-                "note": s["note"],
-                "fit": s["result"].to_json() if s["result"] is not None else None,
+                "label": step_label(s),
+                "velocities_um_s": [s.step.v_before, s.step.v_after],
+                "t_step_s": s.step.t_step,
+                "note": s.routes[0].note,
+                **s.to_json(),
+                "fit": s.result.to_json() if s.result is not None else None,
             }
             for s in steps
         ],
@@ -293,6 +270,12 @@ def output_names(record):
     return f"{stem}.html", f"{stem}.json"
 
 
+def notebook_name(record):
+    """Name of the executed notebook ``stzlab report`` writes beside the HTML (<stem>.ipynb):
+    the HTML hides the code cells and links it, as the reproduce reports do."""
+    return os.path.splitext(os.path.basename(os.fspath(record)))[0] + ".ipynb"
+
+
 def section_of(nb, index):
     """' (<heading>)': the report section holding cell ``index`` of the executed notebook (the
     last markdown heading above it), so a failure says which part of the record's report
@@ -309,12 +292,20 @@ def section_of(nb, index):
 
 def build(record, out_dir, values, nb_dir=None):
     """Execute the report notebook for ``record`` with ``values`` (its parameters) in a
-    scratch directory, then write ``<out_dir>/<stem>.html`` and ``<stem>.json`` (atomically,
-    and only when the notebook ran to its end). Returns the JSON document; raises
+    scratch directory, then write ``<out_dir>/<stem>.html`` (code cells hidden), ``<stem>.ipynb``
+    (the executed notebook, with its code) and ``<stem>.json`` (atomically, and only when the
+    notebook ran to its end). Returns the JSON document; raises
     StzlabError with the failing cell's error otherwise."""
     import pathlib
 
-    from ..data.writers import release_directory, scratch_directory, write_json
+    import nbformat
+
+    from ..data.writers import (
+        release_directory,
+        scratch_directory,
+        write_json,
+        write_text,
+    )
     from ..errors import StzlabError
     from . import reproduce
 
@@ -342,7 +333,8 @@ def build(record, out_dir, values, nb_dir=None):
             raise StzlabError(f"{record}: the report notebook published no summary")
         out.mkdir(parents=True, exist_ok=True)
         html, js = output_names(record)
-        reproduce.export_html(nb, out / html)
+        write_text(nbformat.writes(nb), out / notebook_name(record))
+        reproduce.export_html(nb, out / html, source=notebook_name(record))
         write_json(doc, out / js)
     finally:
         release_directory(tmp)

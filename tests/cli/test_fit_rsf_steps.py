@@ -113,6 +113,10 @@ def test_p655_steps_are_all_found_and_reported(p655, capsys):
     the_step = next(s for s in steps if abs(s["t_step"] - 3852.3) < 1)  # xlook's step
     lo, hi = the_step["a_minus_b_interval"]
     assert the_step["sign_determined"] and lo <= 0.001775 <= hi
+    # the friction rises 4.5e-6 /µm before it but < 1e-6 /µm after it: a transient, not removed
+    # (docs/rsf.md §5), and xlook's printed a − b = 0.006005 − 0.004230 is met within 10 %
+    assert not the_step["trend_persistence"]["persists"] and the_step["detrend"] == "near"
+    assert the_step["a_minus_b"] == pytest.approx(0.006005 - 0.004230, rel=0.10)
 
 
 def _hand_check(path, before, after, ratio):

@@ -60,3 +60,56 @@ def test_steady_state_of_a_known_step():
     assert st.a_minus_b_detrended == pytest.approx(amb, rel=1e-6)
     # the raw medians carry the trend: 0.75 * 1000 µm * 3e-6 over the medians' distance
     assert st.a_minus_b_raw < amb - 1e-3
+
+
+def _through_step(pre_slope, post_slope, seed, noise=1e-4):
+    """Friction over 1000 µm before and 1000 µm after a step at row 2000 (x = 1000 µm): slope
+    ``pre_slope`` [1/µm] before, ``post_slope`` after (the step's own transient left out), noise."""
+    rng = np.random.default_rng(seed)
+    x = np.linspace(0.0, 2000.0, 4001)[:-1]
+    mu = 0.6 + np.where(x < 1000.0, pre_slope * (x - 1000.0), post_slope * (x - 1000.0)) + rng.normal(0, noise, len(x))
+    return x / 10.0, x, mu, 2000
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_background_trend_persists_through_the_step(seed):
+    t, x, mu, i = _through_step(4e-6, 4e-6, seed)
+    pre = detrend.pre_step_window(t, x, mu, i)
+    q = detrend.trend_persistence(x, mu, pre, i)
+    assert q.persists and q.post_trend == pytest.approx(4e-6, abs=4 * q.post_stderr)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_trend_that_stops_at_the_step_is_a_transient(seed):
+    # p655's 2.29 → 22.9 µm/s steps: 4.5e-6 /µm before, 0.9e-6 after (docs/rsf.md §5)
+    t, x, mu, i = _through_step(4.5e-6, 0.9e-6, seed, noise=3e-4)
+    pre = detrend.pre_step_window(t, x, mu, i)
+    q = detrend.trend_persistence(x, mu, pre, i)
+    assert not q.persists and q.post_trend == pytest.approx(0.9e-6, abs=4 * q.post_stderr)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_persistence_threshold_is_a_few_standard_errors(seed):
+    # slopes 4.50e-6 and 4.15e-6 /µm differ by ~5 of their binned standard errors at this noise
+    t, x, mu, i = _through_step(4.5e-6, 4.15e-6, seed, noise=3e-4)
+    pre = detrend.pre_step_window(t, x, mu, i)
+    q = detrend.trend_persistence(x, mu, pre, i)
+    gap = abs(q.post_trend - q.pre_trend) / math.hypot(q.pre_stderr, q.post_stderr)
+    assert not q.persists and gap < 10 * detrend.NO_TREND_SIGMAS  # a tenfold threshold would pass it
+
+
+def test_the_no_trend_stretch_next_to_the_step_keeps_the_transient_below_the_scatter():
+    t, x, mu, i = _through_step(4.5e-6, 0.0, 3, noise=2e-4)
+    pre = detrend.pre_step_window(t, x, mu, i)
+    first = detrend.near_start(t, x, mu, pre, i)
+    rise = abs(pre.trend) * (x[i] - x[first])  # what the line moves friction by over the stretch
+    from stzlab.events.signal import binned_scatter
+
+    scatter = binned_scatter(t[pre.start : i], mu[pre.start : i], detrend.SCATTER_WIDTH)
+    assert rise == pytest.approx(scatter, rel=0.05) and pre.start < first < i - detrend.MIN_PRE_POINTS
+
+
+def test_a_steep_trend_leaves_the_fewest_rows_next_to_the_step():
+    t, x, mu, i = _through_step(1e-3, 0.0, 4, noise=1e-4)  # the scatter is crossed within one row
+    pre = detrend.pre_step_window(t, x, mu, i)
+    assert detrend.near_start(t, x, mu, pre, i) == i - detrend.MIN_PRE_POINTS

@@ -170,3 +170,24 @@ def test_emcee_posterior_of_a_step_sits_in_its_interval():
     assert q["q16"] <= q["median"] <= q["q84"] and lo <= q["median"] <= hi
     assert 0 < fit.posterior["acceptance_fraction"] <= 1
     assert "chain" not in fit.to_json()["posterior"]  # the JSON keeps the quantiles, not the chain
+
+
+def test_a_decaying_transient_is_not_extrapolated_through_the_step():
+    """A step with a − b = +0.0003 on the tail of a transient of the previous change (friction
+    rising 8e-3 (1 − exp(−x / 100 µm)): 6e-6 /µm before the step, under 1e-6 after): the trend
+    does not persist, so the reported fit holds no trend on the stretch next to the step; the
+    pre-step line held through the step gets the sign wrong and is kept in the spread."""
+    table = synthetic_step(trend=0.0)
+    table["mu"] += 8e-3 * (1 - np.exp(-table["lp_disp"].to_numpy() / 100.0))
+    fit = rsf_steps.fit_step(table, find_steps(table)[0], stiffness=TRUE["k"])
+    truth = TRUE["a"] - TRUE["b"]
+    by = {r.detrend: r.a_minus_b for r in fit.routes}
+    assert not fit.persistence.persists and fit.routes[0].detrend == "near" and fit.routes[0].trend == 0.0
+    assert by["pre"] < 0 < truth and abs(fit.a_minus_b - truth) < 0.5 * abs(by["pre"] - truth)
+    lo, hi = fit.interval
+    assert lo <= truth <= hi and not fit.sign_determined
+
+
+def test_a_background_trend_is_removed(trended):
+    _, _, fit = trended
+    assert fit.persistence.persists and fit.routes[0].detrend == "pre"
