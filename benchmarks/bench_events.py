@@ -3,6 +3,8 @@
     python3 benchmarks/bench_events.py          # 3.6 M and 36 M samples (about 5 min)
     python3 benchmarks/bench_events.py --full   # adds 360 M samples (10 h at 10 kHz; ~12 GB on disk)
     python3 benchmarks/bench_events.py --quick  # 3.6 M only
+    python3 benchmarks/bench_events.py --check  # 36 M, default chunk only: the <= 2.5 x floor check
+    python3 benchmarks/bench_events.py --check --baseline REV  # and paired A/B against a git revision (or DIR)
 
 Each record is a saw-tooth (linear stick of 8-12 s, 3 ms half-cosine drops of 0.3-0.6
 MPa, 1e-3 MPa Gaussian noise) with constant normal stress and a slowly compacting layer,
@@ -16,7 +18,12 @@ work, exit), side by side in the same run:
   minimum and maximum); and the same for time and shear stress alone;
 - events: ``stzlab events FILE --json --chunk-rows R`` (the CLI, whole);
 
-medians of the repeats; peak RSS is each process's own maximum. A true event is found
+medians of the repeats; peak RSS is each process's own maximum, CPU time its user + system
+time (children included). The target (issue 32): at 36 M samples and the default chunk,
+the events run within TARGET_RATIO x the 4-column floor's wall time and at least
+TARGET_RATE samples per second of the whole process (start-up included). ``--baseline
+DIR`` also runs DIR's ``stzlab events`` (another checkout) alternating with this tree's
+in the same loop, and reports the paired ratios (this / baseline, per repeat). A true event is found
 when a detected onset lies within 0.1 s of it (events are 8-12 s apart); the worst onset
 error of the found ones is reported too. Writes reports/events_benchmark.md and .json.
 """
@@ -56,6 +63,11 @@ print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_SELF).ru_maxr
 
 #: the columns `stzlab events` reads from these logs (all the catalogue needs), and the
 #: two the detection itself needs
+#: issue 32's targets: events wall time <= TARGET_RATIO x the 4-column floor's at 36 M
+#: samples, and >= TARGET_RATE samples/s including start-up
+TARGET_RATIO = 2.5
+TARGET_RATE = 15.0e6
+
 ALL_COLUMNS = "time,shear_stress,normal_stress,layer_thickness"
 TWO_COLUMNS = "time,shear_stress"
 
@@ -106,11 +118,12 @@ def generate(path, samples, seed=0):
     return onsets, time.perf_counter() - start
 
 
-def run(args):
+def run(args, root=ROOT):
     """(stdout, wall seconds of the whole process: interpreter start, imports, work and
-    exit, peak RSS [MB]) of ``python ARGS`` in a fresh process. Byte-code caching is on
-    (as for a user), whatever this shell says."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    exit, peak RSS [MB], CPU seconds: user + system) of ``python ARGS`` in a fresh process
+    with ``root`` on the path. Byte-code caching is on (as for a user), whatever this
+    shell says."""
+    env = {**os.environ, "PYTHONPATH": str(root)}
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         start = time.perf_counter()
@@ -122,7 +135,7 @@ def run(args):
         err.seek(0)
         if proc.returncode:
             raise RuntimeError(err.read().decode()[-2000:])
-        return out.read().decode(), wall, usage.ru_maxrss / 1024
+        return out.read().decode(), wall, usage.ru_maxrss / 1024, usage.ru_utime + usage.ru_stime
 
 
 def found(onsets, detected, within=0.1):
@@ -137,19 +150,41 @@ def found(onsets, detected, within=0.1):
     return int(hit.sum()), int(detected.size - hit.sum()), float(near[hit].max()) if hit.any() else float("nan")
 
 
-def measure(path, onsets, chunk_rows, repeats):
+def measure(path, onsets, chunk_rows, repeats, baseline=None):
     """Median floor (the four columns, and the two) and events runs, alternated; whole
-    processes (and the floor's time after its imports)."""
-    floors, floors2, runs = [], [], []
+    processes (and the floor's time after its imports). With a ``baseline`` tree, its
+    events run too, in the same loop, and the paired ratios."""
+    floors, floors2, runs, base = [], [], [], []
     for _ in range(repeats):
-        line, wall, _rss = run(["-c", FLOOR, path, ALL_COLUMNS])
+        line, wall, _rss, cpu = run(["-c", FLOOR, path, ALL_COLUMNS])
         seconds, rss, _n = map(float, line.split())
-        floors.append((wall, seconds, rss))
-        line, wall, _rss = run(["-c", FLOOR, path, TWO_COLUMNS])
+        floors.append((wall, seconds, rss, cpu))
+        line, wall, _rss, _cpu = run(["-c", FLOOR, path, TWO_COLUMNS])
         floors2.append((wall, float(line.split()[0])))
-        text, wall, rss = run([*EVENTS, path, "--json", "--chunk-rows", chunk_rows])
-        runs.append({"wall": wall, "rss_mb": rss, "onsets": [e["t_onset"] for e in json.loads(text)["events"]]})
+        command = [*EVENTS, path, "--json", "--chunk-rows", chunk_rows]
+        if baseline is not None:
+            text, wall, rss, cpu = run(command, root=baseline)
+            base.append({"wall": wall, "cpu": cpu, "rss_mb": rss, "text": text})
+        text, wall, rss, cpu = run(command)
+        runs.append(
+            {
+                "wall": wall,
+                "cpu": cpu,
+                "rss_mb": rss,
+                "text": text,
+                "onsets": [e["t_onset"] for e in json.loads(text)["events"]],
+            }
+        )
     med = statistics.median
+    paired = {}
+    if base:
+        paired = {
+            "base_s": med(b["wall"] for b in base),
+            "base_cpu_s": med(b["cpu"] for b in base),
+            "paired_wall": [r["wall"] / b["wall"] for r, b in zip(runs, base)],
+            "paired_cpu": [r["cpu"] / b["cpu"] for r, b in zip(runs, base)],
+            "same_output": all(r["text"] == b["text"] for r, b in zip(runs, base)),
+        }
     floor, wall = med(f[0] for f in floors), med(r["wall"] for r in runs)
     hits, extra, worst = found(onsets, runs[0]["onsets"])
     return {
@@ -161,6 +196,9 @@ def measure(path, onsets, chunk_rows, repeats):
         "floor_rss_mb": max(f[2] for f in floors),
         "events_s": wall,
         "ratio": wall / floor,
+        "floor_cpu_s": med(f[3] for f in floors),
+        "events_cpu_s": med(r["cpu"] for r in runs),
+        "ratios": [r["wall"] / f[0] for r, f in zip(runs, floors)],
         "ratio2": wall / med(f[0] for f in floors2),
         "rss_mb": max(r["rss_mb"] for r in runs),
         "true": int(onsets.size),
@@ -168,10 +206,69 @@ def measure(path, onsets, chunk_rows, repeats):
         "spurious": extra,
         "worst_onset_ms": 1e3 * worst,
         "repeats": repeats,
+        **paired,
     }
 
 
-def report(rows, generation, when):
+def target_lines(rows):
+    """The issue-32 check at 36 M samples, default chunk (and the paired A/B against the
+    baseline tree when it ran)."""
+    r = next((r for r in rows if r["samples"] == 36_000_000 and r["chunk_rows"] == 2_000_000), None)
+    if r is None:
+        return []
+    rate = r["samples"] / r["events_s"]
+    verdict = {True: "met", False: "NOT met"}
+    out = [
+        "",
+        (
+            f"**Target at 36 M samples, default chunk** (medians of {r['repeats']}): events "
+            f"{r['events_s']:.2f} s against the 4-column floor's {r['floor_s']:.2f} s, "
+            f"**{r['ratio']:.2f} x** the floor (per repeat: {', '.join(f'{x:.2f}' for x in r['ratios'])}; "
+            f"target <= {TARGET_RATIO}: {verdict[r['ratio'] <= TARGET_RATIO]}); "
+            f"**{rate / 1e6:.1f} M samples/s** including start-up (target >= {TARGET_RATE / 1e6:.0f} M: "
+            f"{verdict[rate >= TARGET_RATE]}). CPU: {r['events_cpu_s']:.2f} s against the floor's "
+            f"{r['floor_cpu_s']:.2f} s ({r['events_cpu_s'] / r['floor_cpu_s']:.1f} x)."
+        ),
+    ]
+    if "base_s" in r:
+        out += [
+            "",
+            (
+                f"Paired against the baseline tree (its run alternating with this tree's, same loop): "
+                f"wall {r['events_s']:.2f} s against {r['base_s']:.2f} s, CPU {r['events_cpu_s']:.2f} s "
+                f"against {r['base_cpu_s']:.2f} s; this / baseline per repeat, wall "
+                f"{', '.join(f'{x:.3f}' for x in r['paired_wall'])}, CPU "
+                f"{', '.join(f'{x:.3f}' for x in r['paired_cpu'])} (median CPU ratio "
+                f"{statistics.median(r['paired_cpu']):.3f}); outputs byte for byte the same: "
+                f"{'yes' if r['same_output'] else 'NO'}."
+            ),
+        ]
+    return out
+
+
+def table_lines(rows):
+    """The table of ``rows`` (CPU columns blank for rows measured before they existed)."""
+    lines = [
+        "| samples | chunk rows | events true / found / spurious | worst onset [ms] | events [s] | samples/s | floor, 4 columns [s] | × floor | floor, 2 columns [s] | × floor (2) | floor inside [s] | events CPU [s] | floor CPU [s] | × floor CPU | peak RSS [MB] | repeats |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        cpu = (
+            f"{r['events_cpu_s']:.2f} | {r['floor_cpu_s']:.2f} | {r['events_cpu_s'] / r['floor_cpu_s']:.1f}"
+            if "events_cpu_s" in r
+            else " | | "
+        )
+        lines.append(
+            f"| {r['samples']:,} | {r['chunk_rows']:,} | {r['true']} / {r['found']} / {r['spurious']} | "
+            f"{r['worst_onset_ms']:.1f} | {r['events_s']:.2f} | {r['samples'] / r['events_s'] / 1e6:.2f} M | "
+            f"{r['floor_s']:.2f} | {r['ratio']:.1f} | {r['floor2_s']:.2f} | {r['ratio2']:.1f} | "
+            f"{r['floor_inside_s']:.2f} | {cpu} | {r['rss_mb']:.0f} | {r['repeats']} |"
+        )
+    return lines
+
+
+def report(rows, generation, when, earlier=None):
+    """The report; ``earlier``: the last full run's JSON, shown below a --check run's row."""
     lines = [
         "# Streaming slip-event detection benchmark",
         "",
@@ -188,16 +285,36 @@ def report(rows, generation, when):
         f"{[round(x, 2) for x in os.getloadavg()]}), python {platform.python_version()}, "
         f"numpy {np.__version__}, {when}.",
         "",
-        "| samples | chunk rows | events true / found / spurious | worst onset [ms] | events [s] | samples/s | floor, 4 columns [s] | × floor | floor, 2 columns [s] | × floor (2) | floor inside [s] | peak RSS [MB] | repeats |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        *table_lines(rows),
     ]
-    for r in rows:
-        lines.append(
-            f"| {r['samples']:,} | {r['chunk_rows']:,} | {r['true']} / {r['found']} / {r['spurious']} | "
-            f"{r['worst_onset_ms']:.1f} | {r['events_s']:.2f} | {r['samples'] / r['events_s'] / 1e6:.2f} M | "
-            f"{r['floor_s']:.2f} | {r['ratio']:.1f} | {r['floor2_s']:.2f} | {r['ratio2']:.1f} | "
-            f"{r['floor_inside_s']:.2f} | {r['rss_mb']:.0f} | {r['repeats']} |"
-        )
+    lines += target_lines(rows)
+    if earlier:
+        lines += [
+            "",
+            f"## The last full run ({earlier['when']}; its own tree and machine load)",
+            "",
+            *table_lines(earlier["rows"]),
+        ]
+    lines += scaling_lines((earlier or {}).get("rows", rows))
+    lines += [
+        "",
+        "Generating each record (written piece by piece, never held whole): "
+        + ", ".join(f"{n:,} samples {s:.0f} s ({b / 1e9:.1f} GB)" for n, s, b in generation)
+        + ".",
+        "",
+        "Regenerate: `python3 benchmarks/bench_events.py [--full]`, or only the 36 M target check "
+        "`python3 benchmarks/bench_events.py --check [--baseline REV]` (about a minute on a quiet "
+        "machine, without --baseline; it keeps the last full run's table; `--baseline DIR|REV` adds a "
+        "paired A/B against another checkout or git revision). Accuracy of the defaults on "
+        "records with known truth: [events_accuracy.md](events_accuracy.md). Where the time goes "
+        "(CPU per phase and per kernel, against the floor): [events_profile.md](events_profile.md).",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def scaling_lines(rows):
+    """How time and memory grow with the record (default chunk; when 36 M and 360 M ran)."""
+    lines = []
     default = {r["samples"]: r for r in rows if r["chunk_rows"] == 2_000_000}
     if 36_000_000 in default and 360_000_000 in default:
         a, b = default[36_000_000], default[360_000_000]
@@ -213,51 +330,94 @@ def report(rows, generation, when):
                 f" The samples added from 36 M to 360 M cost {(b['events_s'] - a['events_s']) / (a['events_s'] - c['events_s']):.1f} x "
                 f"those added from 3.6 M to 36 M (linear: 10.0)."
             )
-    lines += [
-        "",
-        "Generating each record (written piece by piece, never held whole): "
-        + ", ".join(f"{n:,} samples {s:.0f} s ({b / 1e9:.1f} GB)" for n, s, b in generation)
-        + ".",
-        "",
-        "Regenerate: `python3 benchmarks/bench_events.py [--full]`. Accuracy of the defaults on "
-        "records with known truth: [events_accuracy.md](events_accuracy.md). Where the time goes "
-        "(CPU per phase and per kernel, against the floor): [events_profile.md](events_profile.md).",
-    ]
-    return "\n".join(lines) + "\n"
+    return lines
+
+
+def last_full_run(path):
+    """The last full run's JSON (when, rows, generation) from the report a --check run
+    replaces, or None."""
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if old.get("check"):
+        return old.get("earlier")
+    return {k: old[k] for k in ("when", "rows", "generation")}
+
+
+def baseline_tree(name, tmp):
+    """The stzlab tree to compare with: the directory ``name``, or the git revision ``name``
+    of this repository extracted under ``tmp`` (its numba cache is filled by the warm-up
+    run)."""
+    if pathlib.Path(name).is_dir():
+        return pathlib.Path(name).resolve()
+    tree = tmp / "baseline"
+    tree.mkdir()
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", name], capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+    return tree
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--full", action="store_true", help="add the 360 M-sample record")
     ap.add_argument("--quick", action="store_true", help="3.6 M samples only")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="36 M samples at the default chunk only (the <= 2.5 x floor check, about a minute)",
+    )
+    ap.add_argument(
+        "--baseline",
+        default=None,
+        metavar="DIR",
+        help="another stzlab checkout, or a git revision of this repository (extracted into the "
+        "temporary directory): its events runs alternate with this tree's (paired A/B)",
+    )
     ap.add_argument("--tmp", default=None, help="directory for the generated records")
     args = ap.parse_args(argv)
-    plan = [(3_600_000, ((2_000_000, 3),))]
-    if not args.quick:
+    plan = [] if args.check else [(3_600_000, ((2_000_000, 3),))]
+    if args.check:
+        plan.append((36_000_000, ((2_000_000, 3),)))
+    elif not args.quick:
         plan.append((36_000_000, ((2_000_000, 3), (1_000_000, 1), (4_000_000, 1), (8_000_000, 1))))
     if args.full:
         plan.append((360_000_000, ((2_000_000, 1),)))
     rows, generation = [], []
     with tempfile.TemporaryDirectory(dir=args.tmp, prefix="stzlab-bench-") as tmp:
+        baseline = baseline_tree(args.baseline, pathlib.Path(tmp)) if args.baseline else None
         warm = pathlib.Path(tmp) / "warm.parquet"  # numba's on-disk cache filled before any timing
         generate(warm, 300_000)
         run([*EVENTS, warm, "--json"])
+        if baseline is not None:
+            run([*EVENTS, warm, "--json"], root=baseline)
         for samples, chunks in plan:
             path = pathlib.Path(tmp) / f"log_{samples}.parquet"
             onsets, seconds = generate(path, samples)
             generation.append((samples, seconds, path.stat().st_size))
             print(f"generated {samples:,} samples in {seconds:.0f} s", file=sys.stderr)
             for chunk_rows, repeats in chunks:
-                r = measure(path, onsets, chunk_rows, repeats)
+                r = measure(path, onsets, chunk_rows, repeats, baseline)
                 r["samples"] = samples
                 rows.append(r)
-                print(json.dumps(r), file=sys.stderr)
+                print(json.dumps({k: v for k, v in r.items() if k != "onsets"}), file=sys.stderr)
             path.unlink()
     when = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     out = ROOT / "reports"
-    (out / "events_benchmark.md").write_text(report(rows, generation, when))
+    earlier = last_full_run(out / "events_benchmark.json") if args.check else None
+    (out / "events_benchmark.md").write_text(report(rows, generation, when, earlier))
     (out / "events_benchmark.json").write_text(
-        json.dumps({"when": when, "rows": rows, "generation": generation}, indent=2)
+        json.dumps(
+            {
+                "when": when,
+                "check": args.check,
+                "baseline": args.baseline,
+                "rows": rows,
+                "generation": generation,
+                "earlier": earlier,
+            },
+            indent=2,
+        )
     )
     print((out / "events_benchmark.md").read_text())
 

@@ -21,7 +21,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "reports"
 
 PHASES = r"""
-import functools, json, sys, time
+import functools, gc, json, sys, time
+gc.disable()  # as stzlab.cli.main: no collections during the imports, which are then frozen
 marks, c, w = [], [time.process_time()], [time.perf_counter()]
 def mark(label):
     marks.append((label, time.process_time() - c[0], time.perf_counter() - w[0]))
@@ -38,9 +39,11 @@ from stzlab.events.detect import DETECTOR_COLUMNS
 from stzlab.events.settings import DetectorSettings
 from stzlab.data.store import open_store
 mark("import stzlab.events, its CLI (kernels loaded lazily)")
+gc.freeze()
+gc.enable()
 from numba.core.registry import cpu_target
 cpu_target.target_context.refresh()
-mark("numba's set-up before the first compiled call (its registries; imports scipy.linalg for BLAS)")
+mark("numba's set-up before the first compiled call (its registries; scipy.linalg skipped: jitcache.skip_blas_probe)")
 threads = int(sys.argv[2])
 with open_store(sys.argv[1], DETECTOR_COLUMNS) as s:
     blocks = ST.read_sample(s)
@@ -57,7 +60,7 @@ print(json.dumps(marks))
 """
 
 KERNELS = r"""
-import cProfile, json, pstats, sys, time
+import cProfile, json, pstats, re, sys, time
 from stzlab.data.store import open_store
 from stzlab.events import plan as PL, store as ST, stream
 from stzlab.events.detect import DETECTOR_COLUMNS
@@ -77,7 +80,7 @@ rows = sorted(((v[2], f"{pathlib_name}:{fn}") for (pathlib_name, _, fn), v in
               ((k, v) for k, v in st.stats.items())), reverse=True)
 total = sum(v[2] for v in st.stats.values())
 print(json.dumps({"total": total, "rows_scanned": parts[-1][1] - parts[1][0],
-                  "top": [(t, name.split("site-packages/")[-1].split("/wt/h32/")[-1]) for t, name in rows[:14]]}))
+                  "top": [(t, re.sub(r"^.*?/(?=stzlab/)", "", name.split("site-packages/")[-1])) for t, name in rows[:14]]}))
 """
 
 FLOOR = r"""

@@ -12,14 +12,18 @@ gets a chance to load them. A package calls it once, at import, before any compi
 function is called (``stzlab.integrate.radau``, ``stzlab.events._kernels``).
 
 :func:`signals_deferred` wraps a call of compiled code so that Ctrl-C cannot crash it (and
-the output policy's renames that belong together). Standard library only at import.
+the output policy's renames that belong together). :func:`skip_blas_probe` spares a
+process that only loads cached kernels numba's import of scipy.linalg. Standard library
+only at import.
 """
 
 import contextlib
 import hashlib
+import importlib.abc
 import os
 import pathlib
 import signal
+import sys
 import threading
 
 STAMP_NAME = "jit_sources.sha256"
@@ -116,3 +120,40 @@ def signals_deferred(signals=(signal.SIGINT,)):
                 handler(signum, frame)
             elif handler == signal.SIG_DFL:
                 os.kill(os.getpid(), signum)
+
+
+class _NoScipyDuringBlasProbe(importlib.abc.MetaPathFinder):
+    """Import finder that refuses scipy while numba's ``numba.np.arraymath`` runs its
+    module body (the only time it is consulted for that), and steps aside for good once
+    that module is loaded."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name == "scipy" or name.startswith("scipy."):
+            self._check(name)
+
+    def _check(self, name):
+        arraymath = sys.modules.get("numba.np.arraymath")
+        if arraymath is not None and not hasattr(arraymath, "_HAVE_BLAS"):
+            raise ImportError(f"{name}: not imported for numba's BLAS probe (stzlab.jitcache.skip_blas_probe)")
+        if arraymath is not None:
+            with contextlib.suppress(ValueError):
+                sys.meta_path.remove(self)
+
+
+def skip_blas_probe():
+    """Keep numba's start-up from importing scipy.linalg (0.2-0.3 CPU-s, about a fifth of
+    numba's set-up before the first compiled call).
+
+    When numba first loads its target (the first call of any compiled function, also one
+    loaded from the cache) it imports ``numba.np.arraymath``, whose module body probes for
+    BLAS by importing ``scipy.linalg.cython_blas``; the probe's answer only chooses how
+    ``np.convolve``/``np.correlate`` *compiled in this process* take inner products (a
+    loop instead of BLAS ``dot``), which no stzlab kernel uses. ``np.dot`` and
+    ``np.linalg`` in compiled code ask for scipy themselves when they are compiled, and
+    cached machine code calls BLAS through numba's helper, which imports scipy when it
+    runs. Does nothing when numba's target is already loaded or scipy.linalg is already
+    imported (there is nothing left to save). Idempotent."""
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg.cython_blas" in sys.modules:
+        return
+    if not any(isinstance(f, _NoScipyDuringBlasProbe) for f in sys.meta_path):
+        sys.meta_path.insert(0, _NoScipyDuringBlasProbe())

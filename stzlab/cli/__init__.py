@@ -82,10 +82,13 @@ def main(argv=None):
     """Entry point: parse, run, turn StzlabError and OSError into one line + exit 2.
     As the process's entry point (``argv`` None) it keeps freed memory for reuse
     (:func:`_keep_freed_memory`) and leaves every object to the exit: the garbage
-    collector's last pass over numba's and pandas' objects took ~0.25 s."""
+    collector's last pass over numba's and pandas' objects took ~0.25 s. The collector also
+    stays off while the sub-command's modules are imported, which are then frozen
+    (:func:`_imports_frozen`)."""
     if argv is None:
         _interrupt.install()  # Ctrl-C / SIGTERM: exit 130 / 143, no traceback (before the heavy imports)
         _keep_freed_memory()
+        gc.disable()  # until the sub-command's modules are imported (_imports_frozen)
     status = _main(sys.argv[1:] if argv is None else list(argv))
     if argv is None:
         gc.freeze()  # the process exits next; outputs are closed and stdout flushed
@@ -111,10 +114,23 @@ def _keep_freed_memory():
     mallopt(m_trim_threshold, 1 << 30)
 
 
+def _imports_frozen():
+    """With the collector off (the process's entry point), the modules imported so far
+    (numpy, pandas, numba, the sub-command's) are long-lived: freeze them out of every
+    later collection and turn the collector back on. Collections during the imports, and
+    later full ones over those objects, cost ``stzlab events`` about 0.2 CPU-s of serial
+    start-up on a 36 M-row log. A no-op when the collector is on (``main(argv)`` called
+    in-process)."""
+    if not gc.isenabled():
+        gc.freeze()
+        gc.enable()
+
+
 def _main(argv):
     first = next((a for a in argv if not a.startswith("-")), None)
     _interrupt.set_command(first if first in COMMANDS else "")
     parser = build_parser(only=first) if first in COMMANDS else build_parser(stubs=True)
+    _imports_frozen()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

@@ -20,9 +20,9 @@ from ..events.stream import DEFAULT_CHUNK_ROWS
 def sampled_table(blocks):
     """The sampled blocks of every column (``events.store.read_sample``) as one DataFrame
     (the whole record when it has at most 64 x 4096 rows), for plausibility checks and
-    medians."""
-    parts = [pd.DataFrame(block) for block in blocks]
-    return pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]
+    medians. One frame from the joined columns (a frame per block and their concatenation
+    cost ~0.1 CPU-s of serial start-up)."""
+    return pd.DataFrame({name: np.concatenate([block[name] for block in blocks]) for name in blocks[0]})
 
 
 def catalogue_file(path, options, settings, client=None, progress=None):

@@ -61,3 +61,4 @@ def source_files():
 
 
 jitcache.ensure_fresh(jitcache.cached_dispatchers(common, grid, integral, rows, seeds, walks), source_files())
+jitcache.skip_blas_probe()  # these kernels need no BLAS: spare numba's start-up scipy.linalg
