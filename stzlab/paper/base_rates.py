@@ -1,18 +1,27 @@
-"""Base rates of predictions: how often the calibration's logged target-meeting sets pass them.
+"""Base rates of predictions: how often independently sampled target-meeting sets pass them.
 
 A prediction of a figure drawn with a calibrated preset can fail only if meeting the
 preset's calibration targets does not already imply it. Every parameter set a calibration
 evaluated is logged with its per-run quantities (``reports/calibration/*log*.jsonl(.gz)``
-and the searches that made ``paper-calibrated``, ``paper_calibrated_search/``). The
-*target-meeting* sets are the logged sets that meet every calibration target the preset
-itself meets (``paper-calibrated`` misses its thickness target at 4 MPa, so its
-target-meeting sets are those with its regime: stick-slip at 4-8 MPa, steady sliding at
-2 MPa, recurrence 10-20 s at 8 MPa). :func:`base_rates` re-scores the logged sets against
-the current targets (:func:`stzlab.explore.calibrate.score`) and gives per target the share
-of the target-meeting sets that meet it; quantities the logs lack (plastic rates, slopes,
+and the searches that made ``paper-calibrated``, ``paper_calibrated_search/``).
+
+*The pool.* One pool serves every prediction of a preset: the distinct logged sets that are
+independent samples of a search box (:func:`independent`: the global/Sobol lines) and meet
+every calibration target the preset itself meets (``paper-calibrated`` misses its thickness
+target at 4 MPa, so its target-meeting sets are those with its regime: stick-slip at 4-8 MPa,
+steady sliding at 2 MPa, recurrence 10-20 s at 8 MPa). Local refinements (Nelder-Mead runs,
+the staged search's ``local0``/``local1`` phases, hand-chosen starts, pruning) are left out:
+their sets cluster round the point they refine, so a share over them measures that point's
+neighbourhood, not what the targets imply. The base rate of a prediction is the share of the
+pool that passes it, over the whole pool: a quantity some pool set lacks (an older log
+without the record's run at 5.81 µm/s) has no base rate, rather than a rate over a smaller,
+different pool. :func:`base_rates` re-scores the logged sets against the current targets
+(:func:`stzlab.explore.calibrate.score`); quantities the logs lack (plastic rates, slopes,
 slip duration) come from ``prediction_log.jsonl.gz`` (``benchmarks/prediction_base_rates.py``
-reruns the target-meeting sets). A prediction whose base rate is at least :data:`IMPLIED` is
-"implied by the targets": shown, not counted (docs/reproduce.md §Verdicts).
+reruns the target-meeting sets), joined to the pool by parameter set. A prediction whose base
+rate is at least :data:`IMPLIED` is "implied by the targets": shown, not counted
+(docs/reproduce.md §Verdicts). A rate of 0 (no target-meeting set passes) still counts: the
+prediction could have passed (docs/reproduction.md, "Base rates").
 """
 
 import dataclasses
@@ -76,26 +85,33 @@ def _lines(path):
                 continue
 
 
+#: the log lines that sample a search box independently: ``phase`` (staged and start logs) or
+#: ``stage`` (the first calibration log) "global", the Sobol points of a box
+INDEPENDENT = "global"
+
+
+def independent(doc):
+    """Whether a log line is an independent sample of a search box (its ``phase`` or ``stage``
+    is :data:`INDEPENDENT`), not a local refinement: the Nelder-Mead logs have neither field,
+    the staged search's refinements are ``local0``/``local1``, its starts ``start``."""
+    return doc.get("phase") == INDEPENDENT or doc.get("stage") == INDEPENDENT
+
+
 @dataclasses.dataclass(frozen=True)
 class LoggedSet:
     """One logged parameter set: its base parameters (the log header's, {} = Table 1), the
-    varied values ``x``, and the misfit per target it was evaluated on."""
+    varied values ``x``, the misfit per target it was evaluated on, and whether its line is an
+    independent sample (:func:`independent`)."""
 
     base: dict
     x: dict
     misfits: dict
-    velocity_exponent: float = math.nan  # of the recurrence at 8 MPa, 5 -> 5.81 µm/s (when logged)
+    independent: bool = False
 
-
-def _velocity_exponent(runs):
-    """d log(recurrence) / d log(v) from a logged set's 8 MPa runs at 5 and 5.81 µm/s."""
-    try:
-        a, b = float(runs["8.0"]["recurrence"]), float(runs["8.0@5.81"]["recurrence"])
-    except (KeyError, TypeError, ValueError):
-        return math.nan
-    if not (math.isfinite(a) and math.isfinite(b) and a > 0 and b > 0):
-        return math.nan
-    return math.log(b / a) / math.log(5.81 / 5.0)
+    @property
+    def key(self):
+        """The set's identity (base and varied values), to drop repeats and join logs."""
+        return json.dumps([self.base, self.x], sort_keys=True)
 
 
 def _present(claims, doc_runs):
@@ -128,7 +144,7 @@ def logged_sets(files, targets_path):
                 subsets[sig] = dataclasses.replace(claims, targets=_present(claims, runs))
             per_run = {k: RunQuantities.from_json(q) for k, q in runs.items()}
             misfits = calibrate.score(per_run, subsets[sig]).misfits
-            out.append(LoggedSet(base, dict(doc.get("x") or {}), misfits, _velocity_exponent(runs)))
+            out.append(LoggedSet(base, dict(doc.get("x") or {}), misfits, independent(doc)))
     return tuple(out)
 
 
@@ -160,10 +176,18 @@ def meeting_sets(met, files=None, targets=None):
     return out
 
 
-#: a target whose presence says the log has the record's run at 5.81 µm/s
-RECORD_RECURRENCE = "record: recurrence 9.66 s"
-#: the exponent band of the "recurrence ∝ 1/v" prediction (claims.STATED["velocity_exponent"])
-VELOCITY_EXPONENT = (-1.25, -0.75)
+def pool(met, files=None, targets=None):
+    """The pool of every base rate for targets ``met``: the distinct independently sampled
+    logged sets (:func:`independent`) that meet every target in ``met`` (a tuple of LoggedSet)."""
+    files = tuple(str(f) for f in (files or log_files()))
+    seen, out = set(), []
+    for s in logged_sets(files, _targets_path(targets)):
+        if s.independent and s.key not in seen and all(s.misfits.get(n, math.inf) == 0 for n in met):
+            seen.add(s.key)
+            out.append(s)
+    return tuple(out)
+
+
 #: predictions on quantities of prediction_log.jsonl.gz: {name: (quantity, test)}
 EXTRA = {
     "peak plastic rate >= 10x imposed": ("peak_rate_ratio", lambda v: v >= 10.0),
@@ -172,43 +196,43 @@ EXTRA = {
 }
 
 
-def _extra_rates(met, root=None):
-    """{EXTRA name: share} from the prediction log, over its sets logged for ``met``."""
+def _extra_values(root=None):
+    """{set key: quantities} of the prediction log (its failed reruns left out)."""
     path = _root(root) / PREDICTION_LOG
     if not path.is_file():
         return {}
-    rows = [
-        d["quantities"]
-        for d in _lines(path)
-        if frozenset(d.get("targets_met", ())) == met and "failed" not in d.get("quantities", {"failed": 1})
-    ]
-    out = {}
-    for name, (q, test) in EXTRA.items():
-        vals = [r[q] for r in rows if isinstance(r.get(q), (int, float))]
-        if len(vals) >= MIN_SETS:
-            out[name] = sum(bool(math.isfinite(v) and test(v)) for v in vals) / len(vals)
-    return out
+    rows = (d for d in _lines(path) if "failed" not in d.get("quantities", {"failed": 1}))
+    return {LoggedSet(dict(d.get("base") or {}), dict(d.get("x") or {}), {}).key: d["quantities"] for d in rows}
+
+
+def _share(passes):
+    """The share of True in ``passes`` (None entries: a set without the quantity), or None when
+    some pool set lacks it or the pool is smaller than MIN_SETS."""
+    if len(passes) < MIN_SETS or any(p is None for p in passes):
+        return None
+    return sum(passes) / len(passes)
 
 
 def rates_for(met, files=None, targets=None, root=None):
-    """({target or derived name: share of the logged sets meeting every target in ``met`` that
-    also meet it}, number of such sets); ``root``: the directory of the prediction log
-    (default reports/calibration). A name evaluated on fewer than MIN_SETS of them has no base
-    rate (left out)."""
-    files = tuple(str(f) for f in (files or log_files()))
-    sets = [s for s in logged_sets(files, _targets_path(targets)) if all(s.misfits.get(n, math.inf) == 0 for n in met)]
-    meeting = [s.misfits for s in sets]
+    """({target or EXTRA name: share of the pool (:func:`pool`) that passes it}, pool size);
+    ``root``: the directory of the prediction log (default reports/calibration). A name some
+    pool set lacks, or any name when the pool has fewer than MIN_SETS sets, has no base rate
+    (left out). "recurrence ~ 1/v" has none: its claim fits the exponent over its own
+    velocities (4-6.5 µm/s), which the logs do not hold (only 5 and 5.81 µm/s at 8 MPa)."""
+    sets = pool(met, files, targets)
     out = {}
-    lo, hi = VELOCITY_EXPONENT
-    exps = [s.velocity_exponent for s in sets if RECORD_RECURRENCE in s.misfits]
-    if len(exps) >= MIN_SETS:  # a set whose 5.81 µm/s run has no recurrence fails the prediction
-        out["recurrence ~ 1/v"] = sum(math.isfinite(e) and lo <= e <= hi for e in exps) / len(exps)
-    for name in sorted({n for m in meeting for n in m}):
-        have = [m[name] == 0 for m in meeting if name in m]
-        if len(have) >= MIN_SETS:
-            out[name] = sum(have) / len(have)
-    out.update(_extra_rates(met, root))
-    return out, len(meeting)
+    for name in sorted({n for s in sets for n in s.misfits}):
+        rate = _share([s.misfits[name] == 0 if name in s.misfits else None for s in sets])
+        if rate is not None:
+            out[name] = rate
+    extra = _extra_values(root)
+    for name, (q, test) in EXTRA.items():
+        vals = [extra.get(s.key, {}).get(q) for s in sets]
+        ok = [None if not isinstance(v, (int, float)) else bool(math.isfinite(v) and test(v)) for v in vals]
+        rate = _share(ok)
+        if rate is not None:
+            out[name] = rate
+    return out, len(sets)
 
 
 @functools.cache

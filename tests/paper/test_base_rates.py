@@ -26,11 +26,18 @@ def _run(n_events, recurrence=float("nan")):
     }
 
 
-def _write_log(path, rows):
-    with open(path, "w", encoding="utf-8") as fh:
+def _write_log(path, rows, phase="global", record=False):
+    """One log line per (n2, rec8): n2 events at 2 MPa, recurrence rec8 at 8 MPa; ``phase`` the
+    line's search phase (None: a Nelder-Mead line, no phase); ``record`` adds the 5.81 µm/s run."""
+    with open(path, "a", encoding="utf-8") as fh:
         for i, (n2, rec8) in enumerate(rows):
             runs = {"2.0": _run(n2), "4.0": _run(10, 15.0), "6.0": _run(10, 12.0), "8.0": _run(10, rec8)}
-            fh.write(json.dumps({"kind": "eval", "x": {"r0": 1e-3 * (1 + i)}, "per_run": runs}) + "\n")
+            if record:
+                runs["8.0@5.81"] = _run(10, 9.66)
+            doc = {"kind": "eval", "x": {"r0": 1e-3 * (1 + i), "tag": f"{path}{phase}{record}"}, "per_run": runs}
+            if phase is not None:
+                doc["phase"] = phase
+            fh.write(json.dumps(doc) + "\n")
 
 
 def test_base_rate_is_the_share_of_target_meeting_sets_that_pass(tmp_path):
@@ -42,6 +49,59 @@ def test_base_rate_is_the_share_of_target_meeting_sets_that_pass(tmp_path):
     assert n == 12
     assert rates[REC8] == pytest.approx(3 / 12)
     assert rates[STEADY] == 1.0
+
+
+@pytest.mark.parametrize("phase", ["local0", "local1", "start", "prune", None])
+def test_the_pool_excludes_local_search_lines(tmp_path, phase):
+    """20 independent (global) sets, 5 of them in band at 8 MPa; 30 local-search sets, all in
+    band. The base rate is 5/20 over the global sets alone, not 35/50."""
+    log = tmp_path / "c_log.jsonl"
+    _write_log(log, [(0, 15.0)] * 5 + [(0, 30.0)] * 15)
+    _write_log(log, [(0, 15.0)] * 30, phase=phase)
+    rates, n = BR.rates_for(frozenset({STEADY}), files=[log], root=tmp_path)
+    assert n == 20 and rates[REC8] == pytest.approx(5 / 20)
+
+
+def test_the_first_logs_global_stage_is_independent():
+    assert BR.independent({"stage": "global"}) and BR.independent({"phase": "global"})
+    assert not BR.independent({"stage": "local"}) and not BR.independent({"objective": 1.0})
+
+
+def test_one_pool_a_quantity_some_pool_set_lacks_has_no_base_rate(tmp_path):
+    """15 pool sets with the record's 5.81 µm/s run, 15 without: its target has no base rate
+    (not a rate over the 15 that have it); the 8 MPa target is rated over all 30."""
+    log = tmp_path / "d_log.jsonl"
+    _write_log(log, [(0, 15.0)] * 15, record=True)
+    _write_log(log, [(0, 30.0)] * 15, phase="global")
+    rates, n = BR.rates_for(frozenset({STEADY}), files=[log], root=tmp_path)
+    assert n == 30 and rates[REC8] == pytest.approx(0.5)
+    assert "record: recurrence 9.66 s" not in rates
+
+
+def test_a_rate_of_zero_is_kept(tmp_path):
+    """No target-meeting set passes: the base rate is 0 (a falsification that could have
+    passed), not left out."""
+    log = tmp_path / "e_log.jsonl"
+    _write_log(log, [(0, 30.0)] * 12)
+    rates, n = BR.rates_for(frozenset({STEADY}), files=[log], root=tmp_path)
+    assert n == 12 and rates[REC8] == 0.0
+
+
+def test_prediction_log_quantities_join_the_pool_by_parameter_set(tmp_path):
+    """The prediction log holds a peak rate for 12 pool sets (3 >= 10x) and for 20 local-search
+    sets (all >= 10x): the rate is 3/12, from the pool's sets alone."""
+    import gzip
+
+    log = tmp_path / "f_log.jsonl"
+    _write_log(log, [(0, 15.0)] * 12)
+    _write_log(log, [(0, 15.0)] * 20, phase="local0")
+    lines = [json.loads(x) for x in log.read_text(encoding="utf-8").splitlines()]
+    with gzip.open(tmp_path / BR.PREDICTION_LOG, "wt", encoding="utf-8") as fh:
+        for k, d in enumerate(lines):
+            peak = 20.0 if (k < 3 or k >= 12) else 5.0
+            fh.write(json.dumps({"base": {}, "x": d["x"], "quantities": {"peak_rate_ratio": peak}}) + "\n")
+    rates, n = BR.rates_for(frozenset({STEADY}), files=[log], root=tmp_path)
+    assert n == 12 and rates["peak plastic rate >= 10x imposed"] == pytest.approx(3 / 12)
 
 
 def test_too_few_target_meeting_sets_give_no_base_rate(tmp_path):
@@ -64,15 +124,14 @@ def test_a_reference_calibrated_on_nothing_has_no_base_rate_and_counts():
     assert row.role == K.PREDICTION and row.base_rate is None and row.counts
 
 
-def test_paper_calibrated_base_rates_match_the_referees_reading():
-    """Issue 29 (an independent review): the passing predictions hold for 89-100 % of the logged
-    target-meeting sets; the discriminating ones (Δχ spread, peak rate, record values) rarely."""
-    rates, n = BR.base_rates("paper-calibrated")
-    assert n >= 500
-    assert 0.85 <= rates[K.TARGETS["recurrence_other"]] < BR.IMPLIED
-    for key in ("slope", "chi_drop", "stick_rate"):
-        assert rates[K.TARGETS[key]] >= BR.IMPLIED, key
-    assert rates[K.TARGETS["chi_spread"]] < 0.2
-    assert rates[K.TARGETS["record_stress_drop"]] < 0.2
-    assert rates["peak plastic rate >= 10x imposed"] < 0.5
-    assert rates["recurrence ~ 1/v"] < 0.5
+@pytest.mark.slow
+def test_paper_calibrated_pool_is_independent_samples_only():
+    """The real logs: every pool set comes from a global (Sobol) line, none from the Nelder-Mead
+    searches that made paper-calibrated; the pool is far smaller than the 603 target-meeting
+    sets of all logs (issue 29: 411 of them are Nelder-Mead refinements)."""
+    met = BR.preset_met("paper-calibrated")
+    sets = BR.pool(met)
+    assert all(s.independent for s in sets)
+    nm = tuple(str(f) for f in BR.log_files() if "paper_calibrated_search" in str(f))
+    assert nm and not any(s.independent for s in BR.logged_sets(nm, BR._targets_path()))
+    assert len(sets) < len(BR.meeting_sets(met)) / 10
