@@ -69,6 +69,7 @@ class Claim:
     role: str = "prediction"
     target: str = ""
     base_rate: float = None
+    base_pool: int = None  # the number of sets the base rate is a share of
 
 
 TARGET, PREDICTION, INFORMATION = "target", "prediction", "information"
@@ -99,20 +100,23 @@ def with_role(claim, preset, target, rate=None):
     implied by the targets, or cannot be shown not to be)."""
     names = base_rates.calibrated_on(preset)
     role = TARGET if names is None or (target and target in names) else PREDICTION
-    counts, base = claim.counts and role == PREDICTION, None
+    counts, base, pool = claim.counts and role == PREDICTION, None, None
     if role == PREDICTION and names:
-        base = base_rates.base_rates(str(preset))[0].get(rate or target)
+        rates, pool = base_rates.base_rates(str(preset))
+        base = rates.get(rate or target)
         counts = counts and base is not None and base < base_rates.IMPLIED
-    return replace(claim, role=role, target=target, counts=counts, base_rate=base)
+    return replace(claim, role=role, target=target, counts=counts, base_rate=base, base_pool=pool)
 
 
 def rate_note(claim):
-    """'implied by the targets (base rate 0.98)', 'base rate 0.11', or '' without one."""
+    """'implied by the targets (base rate 0.98 of 40 sets)', 'base rate 0.11 of 40 sets', '...:
+    no target-meeting set passes' (rate 0), 'base rate unknown (3 sets in the pool)', or ''."""
     if claim.base_rate is None:
-        return ""
+        return "" if claim.base_pool is None else f"base rate unknown ({claim.base_pool} sets in the pool)"
+    of = f"of {claim.base_pool} sets"
     if claim.base_rate >= base_rates.IMPLIED:
-        return f"implied by the targets (base rate {claim.base_rate:.2f})"
-    return f"base rate {claim.base_rate:.2f}"
+        return f"implied by the targets (base rate {claim.base_rate:.2f} {of})"
+    return f"base rate {claim.base_rate:.2f} {of}" + (": no target-meeting set passes" if claim.base_rate == 0 else "")
 
 
 def verdict(ok):

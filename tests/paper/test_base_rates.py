@@ -135,3 +135,15 @@ def test_paper_calibrated_pool_is_independent_samples_only():
     nm = tuple(str(f) for f in BR.log_files() if "paper_calibrated_search" in str(f))
     assert nm and not any(s.independent for s in BR.logged_sets(nm, BR._targets_path()))
     assert len(sets) < len(BR.meeting_sets(met)) / 10
+
+
+@pytest.mark.parametrize("rate, pool, shown", [(0.0, 40, "no target-meeting set passes"), (0.25, 40, "of 40 sets")])
+def test_the_index_shows_the_pool_and_labels_a_rate_of_zero(rate, pool, shown):
+    """A rate of 0 stays counted (a falsification that could have passed) and is labelled."""
+    from stzlab.paper.index import claims_html
+
+    row = dict(K.Claim("4", "p", "c", "s", "m", K.FAIL, base_rate=rate, base_pool=pool).__dict__)
+    html = claims_html({"figure": "", "verdict": "fail", "claims": [row]})
+    assert shown in html and ("no target-meeting set passes" in html) is (rate == 0)
+    assert ">fail</td>" in html  # counted: no "(not counted)" beside the verdict
+    assert shown in K.rate_note(K.Claim("4", "p", "c", "s", "m", K.FAIL, base_rate=rate, base_pool=pool))
