@@ -38,7 +38,7 @@ figures_dir = None  # directory for the PNG figures (set by `stzlab reproduce`)
 preset = "table1-rho"  # Table 1 + rho 1e-9 (eq A10): stable sliding, outside the stick-slip regime
 pressure = None  # normal stress [MPa]; None: 8 MPa
 velocities = None  # load-point velocities [µm/s]; None: 5, 50, 5
-durations = None  # s per velocity; None: 200, 60, 200 (quick: 100, 30, 100)
+durations = None  # s per velocity; None: 200, 60, 200 (quick: 200, 30, 100; 200 s reach steady state before the step)
 
 # %%
 cfg = paper.settings("velocity_step", quick, velocities=velocities, durations=durations)

@@ -53,7 +53,7 @@ SETTINGS = {
     },
     "velocity_step": {
         False: {"pressures": [8.0], "velocities": [5.0, 50.0, 5.0], "durations": [200.0, 60.0, 200.0], "dt": 0.02},
-        True: {"pressures": [8.0], "velocities": [5.0, 50.0, 5.0], "durations": [100.0, 30.0, 100.0], "dt": 0.05},
+        True: {"pressures": [8.0], "velocities": [5.0, 50.0, 5.0], "durations": [200.0, 30.0, 100.0], "dt": 0.05},
     },
     "slide_hold_slide": {
         False: {"pressures": [8.0], "holds": [3.0, 10.0, 30.0, 100.0], "slide": 150.0, "dt": 0.02},

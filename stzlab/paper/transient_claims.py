@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from .claims import UNTESTED, Claim, verdict
+from .base_rates import calibrated_on
+from .claims import PREDICTION, TARGET, UNTESTED, Claim, verdict
 from .measures import healing_rate, step_transient
 
 
@@ -34,24 +35,58 @@ def _no_stick_slip(figure, src, run, tol=1e-3):
     )
 
 
+#: the name under which table1-rho's file says what rho was set on (its ``_calibrated_on``)
+DIRECT_EFFECT_TARGET = "direct effect: eq (11) A/p = 0.003 at 8 MPa, 5 µm/s"
+#: smallest steady-state friction change we call a change (the resolution of Fig 3's healing)
+STEADY_RESOLUTION = 1e-4
+
+
+def _direct_effect(figure, src, run, s):
+    """The direct effect at one step. Its sign follows from any rho > 0 and its size from the
+    choice of rho (eq (11)'s A/p was set to p655's a), so for a preset calibrated on
+    :data:`DIRECT_EFFECT_TARGET` it is a target: shown, not counted."""
+    sign = 1.0 if s.v_after > s.v_before else -1.0
+    direct = sign * (s.mu_direct - s.mu_before)
+    target = DIRECT_EFFECT_TARGET in (calibrated_on(run.preset) or ())
+    return Claim(
+        figure,
+        src,
+        f"direct effect at step {s.v_before:g}→{s.v_after:g} µm/s",
+        "friction first moves with the velocity (Δmu·sign > 0)",
+        f"{direct:.3g}",
+        verdict(direct > 0),
+        not target,
+        TARGET if target else PREDICTION,
+        DIRECT_EFFECT_TARGET if target else "",
+    )
+
+
+def _evolution(figure, src, s):
+    """The evolution to the steady state at the faster velocity: lower than at the slower one
+    by more than :data:`STEADY_RESOLUTION` (velocity weakening over the step, what rate-and-
+    state's b > a gives). Nothing in rho's choice sets it: eq (12)'s (A - B)/p is +0.002 at
+    5 µm/s (velocity strengthening there), so the sign over 5 -> 50 µm/s is a prediction."""
+    d = s.mu_ss_after - s.mu_ss_before
+    return Claim(
+        figure,
+        src,
+        f"evolution to a lower steady state at {s.v_after:g} µm/s",
+        f"mu_ss({s.v_after:g}) - mu_ss({s.v_before:g}) < -{STEADY_RESOLUTION:g}",
+        f"{d:.3g} ({d / math.log(s.v_after / s.v_before):.3g} per ln v)",
+        verdict(d < -STEADY_RESOLUTION),
+    )
+
+
 def velocity_step_claims(figure, run, steps, mapping=None):
-    """Fig 2 claims: no stick-slip; direct effect (friction moves with the velocity at the
-    step) then a gradual approach to the new steady state."""
+    """Fig 2 claims: no stick-slip; per step the direct effect (friction moves with the
+    velocity at the step) and the approach to the new steady state; for the up-step, the
+    evolution to a lower steady state (a counted prediction: :func:`_evolution`)."""
     src = f"{run.preset}, {run.normal_stress:g} MPa"
     out = [_no_stick_slip(figure, src, run)]
     for _, s in steps.iterrows():
-        sign = 1.0 if s.v_after > s.v_before else -1.0
-        direct = sign * (s.mu_direct - s.mu_before)
-        out.append(
-            Claim(
-                figure,
-                src,
-                f"direct effect at step {s.v_before:g}→{s.v_after:g} µm/s",
-                "friction first moves with the velocity (Δmu·sign > 0)",
-                f"{direct:.3g}",
-                verdict(direct > 0),
-            )
-        )
+        out.append(_direct_effect(figure, src, run, s))
+        if s.v_after > s.v_before:
+            out.append(_evolution(figure, src, s))
         err = abs(s.mu_end - s.mu_ss_after)
         out.append(
             Claim(
@@ -75,8 +110,12 @@ def mapping_rows(figure, src, run, steps, mapping):
     m = step_transient(run, s)
     rho = f"rho = {run.params.rho:.3g}"
     rows = (
-        ("A/p (eq 11) vs a = direct effect / ln(v2/v1)", mapping["A"], m["a"]),
-        ("B/p (eq 12) vs b = a - Δmu_ss / ln(v2/v1)", mapping["B"], m["b"]),
+        (
+            "A/p (eq 11, a coefficient per ln v at the slower velocity) vs the direct jump / ln(v2/v1)",
+            mapping["A"],
+            m["a"],
+        ),
+        ("B/p (eq 12, at the slower velocity) vs a - Δmu_ss / ln(v2/v1) over the whole step", mapping["B"], m["b"]),
         ("L (eq 13, strain) vs strain for the excess over mu_ss to fall to 1/e", mapping["L"], m["L"]),
     )
     return [

@@ -7,7 +7,9 @@ import pytest
 from stzlab import paper
 from stzlab.model import mapping
 from stzlab.model.params import identifiable_changes, load_params
+from stzlab.paper import claims as K
 from stzlab.paper import transient_claims as T
+from stzlab.paper.base_rates import calibrated_on
 
 P, V = 8e6, 5e-6  # 8 MPa, 5 µm/s [SI]
 #: the rule for rho (preset description): the smallest one-significant-figure rho whose eq (11)
@@ -49,18 +51,84 @@ def test_fig2_direct_effect_and_fig3_healing_with_rho_and_not_without():
     for preset in ("table1-rho", "table1"):
         run = paper.velocity_step(preset, 8.0, cfg["velocities"], cfg["durations"], cfg["dt"])
         steps = paper.velocity_step_measures(run, cfg["velocities"], cfg["durations"])
+        t, mu = run.table.time.to_numpy(), run.table.mu.to_numpy()
+        first = (t > cfg["durations"][0]) & (t <= cfg["durations"][0] + 1.0)  # the first second after the step
         hold = paper.slide_hold(preset, 8.0, [3.0, 30.0, 100.0], hs["slide"], 5.0, hs["dt"])
         heal = paper.healing(hold, [3.0, 30.0, 100.0], hs["slide"])
-        out[preset] = (steps.mu_direct.iloc[0] - steps.mu_before.iloc[0], heal)
-    direct, heal = out["table1-rho"]
-    assert 0.002 < direct < 0.004  # the referee's independent solver: about +0.003 on 5 -> 50 µm/s
+        out[preset] = (steps.iloc[0], mu[first].max() - steps.mu_before.iloc[0], heal)
+    s, rise, heal = out["table1-rho"]
+    assert 0.002 < rise < 0.004  # the referee's independent solver: about +0.003 on 5 -> 50 µm/s (set by rho)
+    d = (s.mu_ss_after - s.mu_ss_before) / math.log(10.0)
+    assert d == pytest.approx(-0.0060, rel=0.1)  # the referee: -0.0060 per ln v over 5 -> 50 µm/s
     assert list(heal.healing) == sorted(heal.healing) and heal.healing.iloc[-1] == pytest.approx(2.8e-4, rel=0.15)
     assert (heal.hold_dilation > 0).all()  # dilatant in the hold (labs compact)
     assert heal.relaxation.iloc[-1] == pytest.approx(0.09, rel=0.15)
     assert paper.healing_rate(heal) > 0
-    direct0, heal0 = out["table1"]
-    assert direct0 < 1e-5  # without rho friction does not first rise with the velocity (A/p ~ 5e-8)
+    s0, rise0, heal0 = out["table1"]
+    # at steady state before the step, so the failure is not a leftover transient
+    assert abs(s0.mu_before - s0.mu_ss_before) < 1e-6
+    # without rho friction does not rise at the step: eq (11)'s A/p ln 10 ~ 1e-7, below a 1e-6 bar that
+    # a leftover transient (1e-5 and more) or rho's 0.003 would clear
+    assert rise0 < 1e-6
     assert heal0.healing.max() < T.HEALING_RESOLUTION
+
+
+def _steps(mu_ss_5, mu_ss_50, direct=0.003):
+    import pandas as pd
+
+    row = dict(step=1, t_step=200.0, v_before=5.0, v_after=50.0, mu_before=mu_ss_5, mu_direct=mu_ss_5 + direct)
+    return pd.DataFrame([{**row, "mu_end": mu_ss_50, "mu_ss_before": mu_ss_5, "mu_ss_after": mu_ss_50}])
+
+
+class _NoEvents:
+    t_onset = t_end = ()
+
+    def __len__(self):
+        return 0
+
+
+def _run(preset):
+    """A stand-in run without slip events (what the claims read of a run besides ``steps``)."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    sim = SimpleNamespace(events=_NoEvents(), loading=SimpleNamespace(boundaries=np.array([0.0, 200.0, 260.0])))
+    return SimpleNamespace(preset=preset, normal_stress=8.0, sim=sim)
+
+
+@pytest.mark.parametrize("drop, ok", [(2e-4, True), (0.5e-4, False), (-1e-3, False)])
+def test_fig2_evolution_prediction_has_a_resolution(drop, ok):
+    """The counted Fig 2 prediction: mu_ss at 50 µm/s below mu_ss at 5 µm/s by more than 1e-4
+    (the resolution of Fig 3's healing); a threshold raised tenfold turns the 2e-4 case red."""
+    rows = T.velocity_step_claims("2", _run("table1-rho"), _steps(0.54, 0.54 - drop))
+    (ev,) = [c for c in rows if c.claim.startswith("evolution to a lower steady state")]
+    assert ev.counts and ev.role == K.PREDICTION and (ev.verdict == K.PASS) is ok
+
+
+def test_fig2_direct_effect_is_a_target_of_table1_rho_and_a_prediction_of_table1():
+    """rho was set so that eq (11)'s A/p equals p655's a: the direct effect's size is an input."""
+    assert T.DIRECT_EFFECT_TARGET in calibrated_on("table1-rho")
+    for preset, role in (("table1-rho", K.TARGET), ("table1", K.PREDICTION)):
+        (direct,) = [c for c in T.velocity_step_claims("2", _run(preset), _steps(0.54, 0.53)) if "direct" in c.claim]
+        assert direct.role == role and direct.counts is (role == K.PREDICTION)
+
+
+def test_a_over_p_is_proportional_to_rho():
+    """The referee: A/p = 3e-4, 3e-3, 9e-3 at rho = 1e-10, 1e-9, 3e-9 (so rho sets the size)."""
+    for rho, want in ((1e-10, 3e-4), (1e-9, 3e-3), (3e-9, 9e-3)):
+        assert _a_over_p(rho) == pytest.approx(want, rel=0.05)
+
+
+def test_eq11_a_falls_with_rate_and_eq12_is_strengthening_at_5_um_s():
+    """The referee's reading of eqs (11)-(12) with rho = 1e-9 at 8 MPa: A/p 3.0e-3, 1.4e-3,
+    1.8e-4 at 5, 10, 50 µm/s (the direct effect is viscous, not a logarithmic a); (A - B)/p =
+    +0.0020 at 5 µm/s (velocity strengthening) though the 5 -> 50 µm/s step weakens."""
+    par = load_params("table1-rho")
+    for v, want in ((5e-6, 3.0e-3), (10e-6, 1.4e-3), (50e-6, 1.8e-4)):
+        assert mapping.stz_to_rsf(par, P, v).A / P == pytest.approx(want, rel=0.05)
+    m = mapping.stz_to_rsf(par, P, V)
+    assert (m.A - m.B) / P == pytest.approx(0.0020, rel=0.05)
 
 
 def test_healing_rate_is_the_slope_per_decade():
