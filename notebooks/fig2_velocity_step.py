@@ -22,8 +22,10 @@
 # Table 1 as printed (stable sliding at 2–8 MPa, docs/model.md §9, so outside the stick-slip
 # regime) plus one declared addition, the relocation rate ρ = 1e-9 of the general orientation
 # equation (A10). With ρ = 0 (eq A11) the direct effect is A/p = q e^{1/χ}/(4 ε0 R0) ≈ 5e-8 at
-# 8 MPa: zero (docs/reproduction.md, "Figures 2 and 3"). The table compares eqs (11)–(13) at this
-# ρ with the a, b and L read off the run.
+# 8 MPa: zero (docs/reproduction.md, "Figures 2 and 3"). ρ was set so that eq (11)'s A/p at
+# 5 µm/s is 0.003, so the direct effect is a target (shown, not counted); the counted prediction
+# is the evolution to a lower steady state at 50 µm/s (by more than 1e-4). The table compares
+# eqs (11)–(13), coefficients per ln v at 5 µm/s, with the step read the same way (jump / ln 10).
 
 # %%
 from IPython.display import display

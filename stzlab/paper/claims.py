@@ -110,9 +110,9 @@ def with_role(claim, preset, target, rate=None):
 
 def rate_note(claim):
     """'implied by the targets (base rate 0.98 of 40 sets)', 'base rate 0.11 of 40 sets', '...:
-    no target-meeting set passes' (rate 0), 'base rate unknown (3 sets in the pool)', or ''."""
+    no target-meeting set passes' (rate 0), 'base rate unknown (3 set(s) in the pool)', or ''."""
     if claim.base_rate is None:
-        return "" if claim.base_pool is None else f"base rate unknown ({claim.base_pool} sets in the pool)"
+        return "" if claim.base_pool is None else f"base rate unknown ({claim.base_pool} set(s) in the pool)"
     of = f"of {claim.base_pool} sets"
     if claim.base_rate >= base_rates.IMPLIED:
         return f"implied by the targets (base rate {claim.base_rate:.2f} {of})"
@@ -487,7 +487,7 @@ def velocity_dependence_claim(figure, source, rec, counts=True):
     """Recurrence ∝ 1/v at one normal stress (a constant stress drop loaded at a rate ∝ v):
     the least-squares exponent of log recurrence against log velocity, ``rec`` {v [µm/s]: s},
     within ±25 % of -1 (STATED["velocity_exponent"]). A prediction: the calibration fits one
-    velocity (its base rate uses the logged 5 and 5.81 µm/s runs at 8 MPa)."""
+    velocity (its base rate is unknown: the logs hold 5 and 5.81 µm/s only, not its velocities)."""
     lo, hi = STATED["velocity_exponent"]
     pts = {v: r for v, r in rec.items() if math.isfinite(r) and r > 0}
     k = float(np.polyfit(np.log(list(pts)), np.log(list(pts.values())), 1)[0]) if len(pts) >= 2 else math.nan
