@@ -147,3 +147,14 @@ def test_the_index_shows_the_pool_and_labels_a_rate_of_zero(rate, pool, shown):
     assert shown in html and ("no target-meeting set passes" in html) is (rate == 0)
     assert ">fail</td>" in html  # counted: no "(not counted)" beside the verdict
     assert shown in K.rate_note(K.Claim("4", "p", "c", "s", "m", K.FAIL, base_rate=rate, base_pool=pool))
+
+
+def test_an_unknown_base_rate_shows_the_pool_and_does_not_count(monkeypatch):
+    """A pool too small for a rate: the row says so with the pool size and is not counted."""
+    from stzlab.paper.index import claims_html
+
+    monkeypatch.setattr(BR, "base_rates", lambda preset: ({}, 1))
+    row = K.with_role(K.Claim("8", "paper-calibrated", "c", "s", "m", K.PASS), "paper-calibrated", K.TARGETS["slope"])
+    assert row.base_rate is None and row.base_pool == 1 and not row.counts
+    assert "base rate unknown (1 set(s) in the pool)" == K.rate_note(row)
+    assert "unknown (1 set(s) in the pool)" in claims_html({"figure": "", "verdict": "x", "claims": [row.__dict__]})
