@@ -157,4 +157,8 @@ def test_an_unknown_base_rate_shows_the_pool_and_does_not_count(monkeypatch):
     row = K.with_role(K.Claim("8", "paper-calibrated", "c", "s", "m", K.PASS), "paper-calibrated", K.TARGETS["slope"])
     assert row.base_rate is None and row.base_pool == 1 and not row.counts
     assert "base rate unknown (1 set(s) in the pool)" == K.rate_note(row)
-    assert "unknown (1 set(s) in the pool)" in claims_html({"figure": "", "verdict": "x", "claims": [row.__dict__]})
+    for pool in (1, 1.0):  # a claims DataFrame turns the column into floats
+        html = claims_html({"figure": "", "verdict": "x", "claims": [{**row.__dict__, "base_pool": pool}]})
+        assert "unknown (1 set(s) in the pool)" in html
+    html = claims_html({"figure": "", "verdict": "x", "claims": [{**row.__dict__, "base_pool": float("nan")}]})
+    assert "unknown" not in html and "nan" not in html
