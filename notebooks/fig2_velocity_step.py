@@ -22,8 +22,10 @@
 # Table 1 as printed (stable sliding at 2–8 MPa, docs/model.md §9, so outside the stick-slip
 # regime) plus one declared addition, the relocation rate ρ = 1e-9 of the general orientation
 # equation (A10). With ρ = 0 (eq A11) the direct effect is A/p = q e^{1/χ}/(4 ε0 R0) ≈ 5e-8 at
-# 8 MPa: zero (docs/reproduction.md, "Figures 2 and 3"). The table compares eqs (11)–(13) at this
-# ρ with the a, b and L read off the run.
+# 8 MPa: zero (docs/reproduction.md, "Figures 2 and 3"). ρ was set so that eq (11)'s A/p at
+# 5 µm/s is 0.003, so the direct effect is a target (shown, not counted); the counted prediction
+# is the evolution to a lower steady state at 50 µm/s (by more than 1e-4). The table compares
+# eqs (11)–(13), coefficients per ln v at 5 µm/s, with the step read the same way (jump / ln 10).
 
 # %%
 from IPython.display import display
@@ -38,7 +40,7 @@ figures_dir = None  # directory for the PNG figures (set by `stzlab reproduce`)
 preset = "table1-rho"  # Table 1 + rho 1e-9 (eq A10): stable sliding, outside the stick-slip regime
 pressure = None  # normal stress [MPa]; None: 8 MPa
 velocities = None  # load-point velocities [µm/s]; None: 5, 50, 5
-durations = None  # s per velocity; None: 200, 60, 200 (quick: 100, 30, 100)
+durations = None  # s per velocity; None: 200, 60, 200 (quick: 200, 30, 100; 200 s reach steady state before the step)
 
 # %%
 cfg = paper.settings("velocity_step", quick, velocities=velocities, durations=durations)
