@@ -130,7 +130,10 @@ def run(capsys, *argv):
 
 
 def one_line(err):
-    return err.count("\n") == 1 and "Traceback" not in err
+    """One error line and no traceback; a long fit's progress lines (``[fit stz] ...``, printed
+    when stderr is not a terminal) go before it and are not the error."""
+    lines = [line for line in err.splitlines() if not line.startswith("[fit stz] ")]
+    return len(lines) == 1 and err.endswith("\n") and "Traceback" not in err
 
 
 def digest(path):

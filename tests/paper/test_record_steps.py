@@ -24,7 +24,7 @@ def step_csv(tmp_path_factory):
 
 
 def test_report_steps_are_the_fit_rsf_steps_with_their_windows(step_csv):
-    table = record.read_record(step_csv)
+    table = record.read_stick_slip(step_csv)
     (mine,) = record.velocity_steps(table)
     (theirs,) = rsf_steps.fit_steps(table)
     assert mine.a_minus_b == theirs.a_minus_b and mine.routes[0].window == theirs.routes[0].window

@@ -32,7 +32,7 @@ def _refused(argv, capsys, monkeypatch, *kept):
     every file in ``kept`` byte for byte as before."""
     before = {p: _digest(p) for p in kept}
     monkeypatch.setattr(record, "build", lambda *a, **k: pytest.fail("the report started"))
-    monkeypatch.setattr(record, "read_record", lambda *a, **k: pytest.fail("the record was read"))
+    monkeypatch.setattr(record, "read_stick_slip", lambda *a, **k: pytest.fail("the record was read"))
     assert main(["report", *map(str, argv)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("stzlab report: error: --out "), err
