@@ -9,17 +9,22 @@ line is fitted on decides the answer; :func:`pre_step_window` picks it by a stat
 
     the longest stretch before the step, among lengths 1/16, 1/8 ... 1 of the steady part
     available (halving steps, at least MIN_PRE_POINTS rows), whose line leaves no trend
-    near the step: the residual of the line over the half of the stretch nearest the
-    step, averaged in NO_TREND_BINS equal-slip bins (the bins average out the correlated
-    noise of a lab record), has a slope within NO_TREND_SIGMAS standard errors of zero.
+    near the step: the residual of the line over the half of the stretch nearest the step,
+    averaged in equal-slip bins at least as wide as the residual's correlation length
+    (``correlation_rows``, so the bin means are about independent; MIN_TREND_BINS to
+    MAX_TREND_BINS of them), has a slope within the TREND_LEVEL Student t critical value of
+    zero. When no stretch holds MIN_TREND_BINS such bins the record cannot decide
+    (``decided`` False) and the route assuming least (no trend) is reported.
 
 The line is a *background* only if the friction keeps it through the step: a background
 of slip (hardening, weakening) is there on both sides, whereas the tail of a transient of an
 earlier perturbation (a hold, a normal-stress change, a previous step) decays and is not
 continued by the friction after the step. :func:`trend_persistence` tests it where the
 step's own transient is over, on the last TREND_POST_SHARE of the post-step window: the
-slope there (through NO_TREND_BINS bin means, as above) must lie within NO_TREND_SIGMAS
-combined standard errors of the pre-step line's. When it does not, the line extrapolated
+slope there (through bin means, as above) is read as the nearer of two hypotheses, the
+pre-step line's slope (kept) or zero (ended); when those two are less than the critical
+value of the combined standard errors apart, or either side has too few bins, the record
+cannot decide. When the trend ended, the line extrapolated
 through the step would misread the transient as a background, so the reported fit holds no
 trend and starts :func:`near_start` rows before the step: on the stretch next to the step
 over which the pre-step line moves friction by less than the record's scatter (rms about
@@ -35,10 +40,13 @@ import numpy as np
 
 #: fewest rows of a pre-step window
 MIN_PRE_POINTS = 40
-#: bins of the stretch tested for a trend (half of them, those nearest the step, are tested)
-NO_TREND_BINS = 12
-#: a residual slope within this many standard errors of zero is "no trend"
-NO_TREND_SIGMAS = 2.0
+#: fewest bin means a trend test is made on: a line through them keeps 6 degrees of freedom;
+#: with fewer the record cannot decide (the test reports None, the route assuming least is used)
+MIN_TREND_BINS = 8
+#: most bin means of a trend test (more only thin the noise per bin, not its correlation)
+MAX_TREND_BINS = 24
+#: two-sided level of the trend tests (Student t on the bin means' line, its dof)
+TREND_LEVEL = 0.05
 #: lengths tried, as fractions of the available pre-step record (halving from the whole)
 PRE_FRACTIONS = tuple(2.0**-k for k in range(5))
 #: share of the post-step window (its end) whose median is the new steady friction
@@ -57,8 +65,10 @@ class PreWindow:
     """The pre-step stretch of a step and its line: rows [start, end) of the arrays handed in,
     slip span lp_disp [µm] and time span [s], the line mu = level + trend (lp_disp − x_step)
     (level: friction at the step [-], trend [1/µm] with its standard error), ``no_trend``
-    whether the rule's test passed (False: no stretch passed, the shortest is used) and
-    ``by_rule`` whether the rule chose the stretch (False: all of it was taken as given)."""
+    whether the rule's test passed (False: no stretch passed, the shortest is used, or the
+    record could not decide: the longest is used), ``decided`` False when no stretch had
+    MIN_TREND_BINS independent bin means to test (the record cannot decide), and ``by_rule``
+    whether the rule chose the stretch (False: all of it was taken as given)."""
 
     start: int
     end: int
@@ -69,6 +79,7 @@ class PreWindow:
     trend_stderr: float
     no_trend: bool
     by_rule: bool = True
+    decided: bool = True
 
 
 def line_fit(x, y):
@@ -83,19 +94,74 @@ def line_fit(x, y):
     return s, c, math.sqrt(float(r @ r) / (len(x) - 2) / sxx)
 
 
-def residual_has_trend(x, r, bins=NO_TREND_BINS, sigmas=NO_TREND_SIGMAS):
-    """Whether the residual ``r`` of a line over slip ``x`` [µm] still trends near the step:
-    the bin means of r over the half of the stretch nearest its end (``bins`` equal-slip bins
-    over the whole) have a slope beyond ``sigmas`` standard errors of zero."""
+def correlation_rows(r):
+    """Rows over which the residual ``r`` stays correlated: the first lag at which its
+    autocorrelation falls to zero or below (at least 1). Bin means this many rows apart are
+    about independent, so a slope through them has an honest standard error."""
+    r = np.asarray(r, dtype=float) - np.mean(r)
+    n = len(r)
+    if n < 3 or not np.any(r):
+        return 1
+    spec = np.fft.rfft(r, 2 * n)
+    ac = np.fft.irfft(spec * np.conj(spec))[:n]
+    below = np.flatnonzero(ac <= 0)
+    return int(below[0]) if len(below) else n
+
+
+def t_critical(dof, level=TREND_LEVEL):
+    """Two-sided Student t critical value for ``dof`` degrees of freedom."""
+    from scipy.stats import t as student
+
+    return float(student.ppf(1 - level / 2, dof))
+
+
+@dataclass(frozen=True)
+class BinnedSlope:
+    """Slope [1/µm] of friction through ``bins`` bin means with its standard error; the bins
+    are at least the residual's correlation length wide (``correlation_rows``), so their means
+    are about independent; ``decided`` whether there are MIN_TREND_BINS of them."""
+
+    slope: float
+    stderr: float
+    bins: int
+
+    @property
+    def decided(self):
+        return self.bins >= MIN_TREND_BINS
+
+
+def binned_slope(x, y, corr_rows=None):
+    """:class:`BinnedSlope` of ``y`` over ``x`` [µm]: min(MAX_TREND_BINS, rows / correlation
+    rows) equal-slip bins (``corr_rows`` given, or that of y's residual about its line)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if len(x) < 3:
+        return BinnedSlope(0.0, math.inf, 0)
+    if corr_rows is None:
+        s, c, _ = line_fit(x, y)
+        corr_rows = correlation_rows(y - c - s * x)
+    bins = int(min(MAX_TREND_BINS, len(x) // max(2, corr_rows)))
+    if bins < 3:
+        return BinnedSlope(0.0, math.inf, bins)
     edges = np.linspace(x[0], x[-1], bins + 1)
     idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, bins - 1)
-    keep = [j for j in range(bins // 2, bins) if np.count_nonzero(idx == j) >= 2]
+    keep = [j for j in range(bins) if np.count_nonzero(idx == j) >= 2]
     if len(keep) < 3:
-        return True
-    xm = np.array([x[idx == j].mean() for j in keep])
-    rm = np.array([r[idx == j].mean() for j in keep])
-    s, _, se = line_fit(xm, rm)
-    return not abs(s) <= sigmas * se
+        return BinnedSlope(0.0, math.inf, len(keep))
+    s, _, se = line_fit(np.array([x[idx == j].mean() for j in keep]), np.array([y[idx == j].mean() for j in keep]))
+    return BinnedSlope(s, se, len(keep))
+
+
+def residual_has_trend(x, r):
+    """Whether the residual ``r`` of a line over slip ``x`` [µm] still trends near the step:
+    the slope of its bin means over the half of the stretch nearest its end (bins as wide as
+    the residual's correlation over the whole stretch) beyond the TREND_LEVEL Student t
+    critical value of zero. None when fewer than MIN_TREND_BINS bins fit: cannot decide."""
+    half = len(x) // 2
+    s, c, _ = line_fit(x, r)  # the noise's correlation, not a trend's
+    q = binned_slope(x[half:], r[half:], correlation_rows(r - c - s * x))
+    if not q.decided:
+        return None
+    return not abs(q.slope) <= t_critical(q.bins - 2) * q.stderr
 
 
 def pre_step_window(t, lp_disp, mu, step_index, first=0, whole=False):
@@ -111,14 +177,18 @@ def pre_step_window(t, lp_disp, mu, step_index, first=0, whole=False):
     lengths = [n for n in lengths if n <= available] or [available]
     if whole:
         lengths = [available]
-    chosen, passed = lengths[-1], False
+    chosen, passed, decided = lengths[-1], False, False
     for n in lengths:
         s0 = step_index - n
         xs, ms = x[s0:step_index], mu[s0:step_index]
         slope, c, _ = line_fit(xs, ms)
-        if not residual_has_trend(xs, ms - c - slope * xs):
+        trend_left = residual_has_trend(xs, ms - c - slope * xs)
+        decided = decided or trend_left is not None
+        if trend_left is False:
             chosen, passed = n, True
             break
+    if not decided:
+        chosen = lengths[0]  # nothing could be tested: the longest stretch, no claim about it
     s0 = step_index - chosen
     xs, ms = x[s0:step_index], mu[s0:step_index]
     slope, c, se = line_fit(xs - x_step, ms)
@@ -132,41 +202,37 @@ def pre_step_window(t, lp_disp, mu, step_index, first=0, whole=False):
         trend_stderr=se,
         no_trend=passed,
         by_rule=not whole,
+        decided=decided,
     )
-
-
-def binned_slope(x, y, bins=NO_TREND_BINS):
-    """(slope, its standard error) of the line through the means of ``y`` in ``bins`` equal
-    bins of ``x`` (bins of fewer than 2 rows skipped; the bin means average out correlated
-    noise); standard error inf when fewer than 3 bins qualify."""
-    edges = np.linspace(x[0], x[-1], bins + 1)
-    idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, bins - 1)
-    keep = [j for j in range(bins) if np.count_nonzero(idx == j) >= 2]
-    if len(keep) < 3:
-        return 0.0, math.inf
-    s, _, se = line_fit(np.array([x[idx == j].mean() for j in keep]), np.array([y[idx == j].mean() for j in keep]))
-    return s, se
 
 
 @dataclass(frozen=True)
 class TrendPersistence:
     """Whether the pre-step trend is a background the friction keeps through the step: the
-    slopes [1/µm] before the step (the pre-step window) and after it (the last
-    TREND_POST_SHARE of the post-step window), each through bin means with its standard
-    error, and ``persists``: their difference within NO_TREND_SIGMAS combined errors."""
+    slopes (:class:`BinnedSlope`) before the step (the pre-step window) and after it (the last
+    TREND_POST_SHARE of the post-step window), and ``persists``: whether the post-step slope
+    lies nearer the pre-step slope (a background kept) than zero (a transient ended). None
+    (cannot decide) when either side has fewer than MIN_TREND_BINS bins or the two hypotheses,
+    pre-step slope and zero, are less than the TREND_LEVEL Student t critical value (dof of the
+    side with fewer bins) of the two slopes' combined standard errors apart."""
 
-    pre_trend: float
-    pre_stderr: float
-    post_trend: float
-    post_stderr: float
-    persists: bool
+    pre: BinnedSlope
+    post: BinnedSlope
+    persists: object
+
+    pre_trend = property(lambda self: self.pre.slope)
+    pre_stderr = property(lambda self: self.pre.stderr)
+    post_trend = property(lambda self: self.post.slope)
+    post_stderr = property(lambda self: self.post.stderr)
 
     def to_json(self):
         return {
-            "pre_step_trend": self.pre_trend,
-            "pre_step_trend_stderr": self.pre_stderr,
-            "post_step_trend": self.post_trend,
-            "post_step_trend_stderr": self.post_stderr,
+            "pre_step_trend": self.pre.slope,
+            "pre_step_trend_stderr": self.pre.stderr,
+            "pre_step_bins": self.pre.bins,
+            "post_step_trend": self.post.slope,
+            "post_step_trend_stderr": self.post.stderr,
+            "post_step_bins": self.post.bins,
             "persists": self.persists,
         }
 
@@ -175,11 +241,16 @@ def trend_persistence(lp_disp, mu, pre, step_index):
     """:class:`TrendPersistence` of the step at row ``step_index`` (rows after it: the
     post-step window) with its :class:`PreWindow` ``pre`` (module docstring)."""
     x, mu = np.asarray(lp_disp, dtype=float), np.asarray(mu, dtype=float)
-    s_pre, e_pre = binned_slope(x[pre.start : pre.end], mu[pre.start : pre.end])
+    before = binned_slope(x[pre.start : pre.end], mu[pre.start : pre.end])
     first = step_index + int((len(x) - step_index) * (1 - TREND_POST_SHARE))
-    s_post, e_post = binned_slope(x[first:], mu[first:])
-    persists = abs(s_post - s_pre) <= NO_TREND_SIGMAS * math.hypot(e_pre, e_post)
-    return TrendPersistence(float(s_pre), float(e_pre), float(s_post), float(e_post), bool(persists))
+    after = binned_slope(x[first:], mu[first:])
+    if not (before.decided and after.decided):
+        return TrendPersistence(before, after, None)
+    crit = t_critical(min(before.bins, after.bins) - 2)
+    if abs(before.slope) <= crit * math.hypot(before.stderr, after.stderr):
+        return TrendPersistence(before, after, None)  # a kept trend and a stopped one look alike
+    # two simple hypotheses, the post-step slope = the pre-step one or = 0: the nearer one wins
+    return TrendPersistence(before, after, bool(abs(after.slope - before.slope) < abs(after.slope)))
 
 
 def near_start(t, lp_disp, mu, pre, step_index):

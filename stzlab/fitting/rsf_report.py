@@ -93,9 +93,10 @@ def step_notes(fit):
     if q is not None:
         out.append(
             f"    trend {q.pre_trend:.3g} ± {q.pre_stderr:.2g} /µm before the step, {q.post_trend:.3g} ± "
-            f"{q.post_stderr:.2g} /µm after it: "
-            + ("a background, removed" if q.persists else "it does not persist (a transient), not removed")
+            f"{q.post_stderr:.2g} /µm after it: " + _persistence_words(q.persists, p.detrend)
         )
+    if fit.undecided:
+        out.append(f"    the record cannot decide the detrend ({fit.undecided}): the route assuming least is reported")
     if fit.result is None:
         return out + [f"    not fitted: {p.note}"]
     if p.note:
@@ -103,7 +104,7 @@ def step_notes(fit):
     lo, hi = fit.interval
     out.append(
         f"    a − b = {pm(fit.a_minus_b, fit.a_minus_b_stderr, sign=True)}, interval {lo:+.2g} to {hi:+.2g} "
-        f"(every route ± 2σ)"
+        f"(a − b ± 2 stderr, holding every route ± 2σ)"
     )
     for r in fit.routes:
         shown = pm(r.a_minus_b, r.a_minus_b_stderr, sign=True) if r.result is not None else f"not fitted ({r.note})"
@@ -125,9 +126,19 @@ def step_notes(fit):
     return out
 
 
+def _persistence_words(persists, detrend):
+    if persists is None:
+        return "the record cannot tell a kept trend from an ended one"
+    if persists:
+        return "a background, " + ("removed" if detrend == "pre" else "kept")
+    return "it does not persist (a transient), not removed"
+
+
 def _pre_note(pre):
     if pre.no_trend:
         return ""
+    if not pre.decided:
+        return " (too short for its correlated noise to test a trend: all of it is used)"
     if pre.by_rule:
         return " (no stretch passed the no-trend test: the shortest is used)"
     return " (as given; its line leaves a trend near the step)"

@@ -14,13 +14,17 @@ the rule of :mod:`stzlab.fitting.detrend` and the step is fitted along several r
 
 The primary route (``detrend="auto"``, the rule of :mod:`stzlab.fitting.detrend`) is ``pre``
 when the pre-step trend persists through the step (``detrend.trend_persistence``: a
-background), else ``near`` (the pre-step rise is the tail of a transient, which a line held
-through the step would misread); ``near`` is fitted only when it is the primary route. a − b is the primary
-route's; its standard error from the covariance (lmfit propagates a − b through the
-covariance, corr(a, b) included) and the spread (largest distance of another route's a − b
-from it) are both reported and the larger is the uncertainty. The interval is the union of
-every route's a − b ± INTERVAL_SIGMAS covariance standard errors: it holds each reasonable
-choice with its own noise. The sign is determined when the interval excludes 0.
+background), ``near`` when it does not (the tail of a transient, which a line held through the
+step would misread), and ``none`` (the route assuming least) when the record cannot decide
+(too few independent bin means for its correlated noise, or a trend within its errors of
+zero); ``undecided`` says which. ``near`` is fitted only when it is the primary route.
+a − b is the primary route's. Its uncertainty is one story: the interval is the primary
+a − b ± INTERVAL_SIGMAS × ``a_minus_b_stderr``, as wide as needed to hold every route's
+a − b ± INTERVAL_SIGMAS of its own covariance standard errors (lmfit's propagation through
+the covariance, corr(a, b) included, plus a held trend's standard error); so the stderr is at
+least the covariance σ and at least half the spread (largest distance of another route's
+a − b from the primary), both also reported. The sign is determined when the interval
+excludes 0.
 
 Lab units throughout: Dc [µm], k and trend [1/µm], velocities [µm/s], time [s].
 """
@@ -34,12 +38,15 @@ from ..errors import FitError
 from . import rsf
 from .detrend import (
     POST_STEADY_SHARE,
+    binned_slope,
     line_fit,
     near_start,
     pre_step_window,
     steady_state,
     trend_persistence,
 )
+from .rate_ratio import RATE_RATIO_BAND, RateDependenceRatio, rate_dependence_ratio  # noqa: F401 (their home before)
+from .rsf_posterior import step_posterior
 from .steps import VelocityStep, find_steps, select_rows, window_from_table
 
 #: the routes and what they mean (the first is the primary one)
@@ -97,6 +104,7 @@ class StepFit:
     k_note: str = ""
     posterior: dict = None
     persistence: object = None
+    undecided: str = ""
 
     @property
     def result(self):
@@ -129,6 +137,7 @@ class StepFit:
             },
             "trend": self.routes[0].trend,
             "trend_persistence": self.persistence.to_json() if self.persistence is not None else None,
+            "undecided": self.undecided or None,
         }
         if r is None:
             return {**head, "params": None, "success": False, "note": self.routes[0].note}
@@ -245,12 +254,18 @@ def fit_step(
     i_step = step.step - step.first
     pre = pre_step_window(t, x, mu, i_step, whole=not rule)
     persistence = trend_persistence(x, mu, pre, i_step) if rule else None
+    why = ""
     if detrend == "auto":
-        detrend = "pre" if persistence is None or persistence.persists else "near"
+        detrend, why = _auto_route(pre, persistence)
     half = pre.start + (pre.end - pre.start) // 2
     near = near_start(t, x, mu, pre, i_step)
     lines = {
-        "pre": (pre.start, pre.lp_span, pre.trend, pre.trend_stderr),
+        "pre": (
+            pre.start,
+            pre.lp_span,
+            pre.trend,
+            _honest_stderr(pre.trend_stderr, x[pre.start : i_step], mu[pre.start : i_step]),
+        ),
         "none": (pre.start, pre.lp_span, 0.0, 0.0),
         "fit": (pre.start, pre.lp_span, pre.trend, 0.0),
         "pre-half": (half, *_half_line(x, mu, half, i_step)),
@@ -278,14 +293,36 @@ def fit_step(
         routes[0] = replace(routes[0], note=f"the stretch next to the step could not be fitted: {skipped}")
     steady = steady_state(x, mu, pre, i_step, step.v_before, step.v_after)
     fit = _combine(step, law, pre, routes, steady, stiffness, emcee_steps)
-    return replace(fit, persistence=persistence)
+    return replace(fit, persistence=persistence, undecided=why)
+
+
+def _auto_route(pre, persistence):
+    """(the primary route, '' or why the record cannot decide): 'pre' when the pre-step trend
+    persists through the step (a background), 'near' when it does not (a transient), 'none'
+    (the route assuming least) when the no-trend or the persistence test has fewer than
+    ``detrend.MIN_TREND_BINS`` independent bin means to decide on."""
+    if persistence is None:
+        return "pre", ""
+    if not pre.decided:
+        return "none", "the pre-step record is too short for its correlated noise to test a trend"
+    if persistence.persists is None:
+        return "none", "the record is too short for its correlated noise to test whether the trend persists"
+    return ("pre" if persistence.persists else "near"), ""
 
 
 def _half_line(x, mu, start, i_step):
     """(lp_disp span [µm], trend [1/µm], its standard error) of the line fitted to rows [start, i_step)."""
     xs, ms = x[start:i_step], mu[start:i_step]
     slope, _, se = line_fit(xs - x[i_step], ms)
-    return (float(xs[0]), float(xs[-1])), slope, se
+    return (float(xs[0]), float(xs[-1])), slope, _honest_stderr(se, xs, mu[start:i_step])
+
+
+def _honest_stderr(se, xs, ms):
+    """A pre-step line's trend standard error [1/µm]: the larger of the row-wise one and the one
+    through bin means as wide as the residual's correlation (``detrend.binned_slope``), since
+    the rows of a lab record are not independent."""
+    binned = binned_slope(xs, ms).stderr
+    return max(se, binned) if math.isfinite(binned) else se
 
 
 def _combine(step, law, pre, routes, steady, stiffness, emcee_steps=None):
@@ -298,10 +335,11 @@ def _combine(step, law, pre, routes, steady, stiffness, emcee_steps=None):
     done = [r for r in routes if r.result is not None]
     spread = max(abs(r.a_minus_b - p.a_minus_b) for r in done)
     sd_fit = p.a_minus_b_stderr
-    u = max(spread, sd_fit if sd_fit is not None else math.inf)
     lo, hi = _interval(done)
+    half = max(p.a_minus_b - lo, hi - p.a_minus_b)  # symmetric: a − b ± INTERVAL_SIGMAS stderr
+    u, (lo, hi) = half / INTERVAL_SIGMAS, (p.a_minus_b - half, p.a_minus_b + half)
     k_note = _k_note(p.result) if stiffness is None else ""
-    post = _posterior(p, emcee_steps) if emcee_steps else None
+    post = step_posterior(p, emcee_steps) if emcee_steps else None
     return StepFit(
         step,
         law,
@@ -339,26 +377,6 @@ def _k_note(result):
     )
 
 
-def _posterior(route, steps):
-    """emcee posterior of the primary route (``stz_search.posterior``, residuals scaled by the
-    fit's rms): {name: {median, q16, q84}} with a_minus_b from the chain, and the acceptance."""
-    from .stz_search import posterior
-
-    res = route.result
-    w, law = res.details.windows, res.details.law
-    sigma = math.sqrt(res.redchi)
-    pars = res.lmfit.params.copy()
-    vary = [n for n, q in pars.items() if q.vary]
-    summary, acceptance, out = posterior(lambda pp: rsf.residuals(pp, w, law, sigma=sigma), pars, vary, steps)
-    chain = out.flatchain
-    amb = chain["a"].to_numpy() - chain["b"].to_numpy()
-    q16, q50, q84 = np.percentile(amb, [16, 50, 84])
-    summary["a_minus_b"] = {"median": float(q50), "q16": float(q16), "q84": float(q84)}
-    summary["acceptance_fraction"] = acceptance
-    summary["chain"] = {n: chain[n].to_numpy().tolist() for n in vary if n in ("a", "b", "Dc", "k")}
-    return summary
-
-
 def fit_steps(table, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None, detrend="auto"):
     """A :class:`StepFit` for every step of ``table`` (``find_steps``), in time order."""
     return [fit_step(table, s, law, stiffness, max_nfev, source, emcee_steps, detrend) for s in find_steps(table)]
@@ -376,45 +394,3 @@ def window_step(table, rows=None, time=None, velocities=None, source="table"):
     tc = w.change_times[0]
     i = int(np.searchsorted(sub["time"].to_numpy(float), tc))
     return sub, VelocityStep(1, float(tc), w.velocities[0], w.velocities[1], 0, i, len(sub))
-
-
-#: band of the ratio model / data a − b for "the model's rate dependence matches the data's": the
-#: same sign and within a factor 3 either way. The data's own a − b moves by about 1.5x between
-#: laws, stiffness choices and detrend routes (docs/rsf.md §5, §7), so a factor 3 is the closest a
-#: model can be asked to come; a sign check alone passed a 60x disagreement on p655.
-RATE_RATIO_BAND = (1 / 3, 3.0)
-
-
-@dataclass(frozen=True)
-class RateDependenceRatio:
-    """A model's a − b against a step's: ratio model / data, its band over the data's
-    interval (lo, hi; infinite when the data's interval contains 0), whether the model's
-    value lies inside the data's interval (``agrees``) and whether the ratio lies in
-    RATE_RATIO_BAND (``within_band``: same sign, within a factor 3)."""
-
-    ratio: float
-    band: tuple
-    agrees: bool
-    within_band: bool
-
-
-def rate_dependence_ratio(model_a_minus_b_over_p, fit, interval=None):
-    """Compare a model's steady-state rate dependence (dimensionless a − b; for the STZ model the
-    (A − B)/p of ``model.mapping.stz_to_rsf``) with a step's, by magnitude as well as sign.
-    ``fit``: a :class:`StepFit` (or anything with ``a_minus_b`` and ``interval``), or the data's
-    a − b as a number with its ``interval`` (lo, hi; None: the value alone)."""
-    m = float(model_a_minus_b_over_p)
-    if isinstance(fit, (int, float)):
-        amb = float(fit)
-        lo, hi = interval if interval is not None else (amb, amb)
-    else:
-        amb, (lo, hi) = fit.a_minus_b, fit.interval
-    ratio = m / amb if amb else math.inf
-    band = (-math.inf, math.inf) if lo <= 0 <= hi else tuple(sorted((m / hi, m / lo)))
-    low, high = RATE_RATIO_BAND
-    return RateDependenceRatio(
-        ratio=ratio,
-        band=band,
-        agrees=bool(lo <= m <= hi),
-        within_band=bool(math.isfinite(ratio) and low <= ratio <= high),
-    )

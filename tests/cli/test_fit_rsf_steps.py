@@ -141,6 +141,9 @@ def test_giacomel_records_every_step_against_the_raw_medians(path, before, after
     (step,) = json.loads(capsys.readouterr().out)["steps"]
     by_hand = _hand_check(path, before, after, ratio)
     assert {"a_minus_b", "a_minus_b_stderr", "sign_determined"} <= set(step)
-    lo, hi = step["a_minus_b_interval"]
-    assert step["sign_determined"] and np.sign(step["a_minus_b"]) == np.sign(by_hand)
-    assert lo - 0.25 * abs(by_hand) <= by_hand <= hi + 0.25 * abs(by_hand)
+    amb, sd, (lo, hi) = step["a_minus_b"], step["a_minus_b_stderr"], step["a_minus_b_interval"]
+    # what a referee accepts: the reported value within its stated uncertainty (one stderr) of
+    # the independent hand estimate, the interval being a − b ± 2 stderr
+    assert abs(amb - by_hand) <= sd and (lo, hi) == pytest.approx((amb - 2 * sd, amb + 2 * sd))
+    assert step["sign_determined"] is (lo > 0 or hi < 0)
+    assert np.sign(amb) == np.sign(by_hand)

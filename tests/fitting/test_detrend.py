@@ -33,8 +33,9 @@ def test_the_window_starts_after_the_previous_steps_transient(seed):
     # the step (x > 500 µm) leaves 0.3-2.5
     t, x, mu = _pre_step(5e-4, seed)
     pre = detrend.pre_step_window(t, x, mu, len(x) - 1)
-    assert pre.no_trend and pre.lp_span[0] >= 400.0
-    assert pre.trend == pytest.approx(1e-6, abs=4 * pre.trend_stderr)
+    assert pre.no_trend and pre.decided and pre.lp_span[0] >= 400.0
+    # what is left of the transient beyond 400 µm (5e-4 e^-2 = 7e-5) tilts the line by < 1.5e-7 /µm
+    assert pre.trend == pytest.approx(1e-6, abs=1.5e-7)
     whole = detrend.pre_step_window(t, x, mu, len(x) - 1, whole=True)
     assert whole.start == 0 and abs(whole.trend - 1e-6) > 10 * whole.trend_stderr  # what the rule avoids
 
@@ -89,13 +90,39 @@ def test_a_trend_that_stops_at_the_step_is_a_transient(seed):
 
 
 @pytest.mark.parametrize("seed", [1, 2])
-def test_the_persistence_threshold_is_a_few_standard_errors(seed):
-    # slopes 4.50e-6 and 4.15e-6 /µm differ by ~5 of their binned standard errors at this noise
-    t, x, mu, i = _through_step(4.5e-6, 4.15e-6, seed, noise=3e-4)
+def test_the_post_step_slope_is_read_as_the_nearer_hypothesis(seed):
+    # kept background (slope = the pre-step one) or ended transient (slope 0): 0.6 of the
+    # pre-step slope is nearer the first, 0.4 nearer the second (the rule's midpoint)
+    for share, kept in ((0.6, True), (0.4, False)):
+        t, x, mu, i = _through_step(4.5e-6, share * 4.5e-6, seed, noise=3e-4)
+        pre = detrend.pre_step_window(t, x, mu, i)
+        assert detrend.trend_persistence(x, mu, pre, i).persists is kept
+
+
+def test_a_trend_within_the_noise_cannot_be_tested_for_persistence():
+    # 2e-8 /µm over 1000 µm moves friction by 2e-5, under the 24 bin means' scatter (3e-4 /
+    # sqrt(83 rows) = 3.3e-5): a kept and a stopped trend are less than the critical value of
+    # their combined standard errors (2.4e-8 and 5.5e-8 /µm) apart
+    t, x, mu, i = _through_step(2e-8, 2e-8, 5, noise=3e-4)
     pre = detrend.pre_step_window(t, x, mu, i)
     q = detrend.trend_persistence(x, mu, pre, i)
-    gap = abs(q.post_trend - q.pre_trend) / math.hypot(q.pre_stderr, q.post_stderr)
-    assert not q.persists and gap < 10 * detrend.NO_TREND_SIGMAS  # a tenfold threshold would pass it
+    crit = detrend.t_critical(min(q.pre.bins, q.post.bins) - 2)
+    assert q.persists is None and abs(q.pre_trend) <= crit * math.hypot(q.pre_stderr, q.post_stderr)
+
+
+def test_correlated_noise_leaves_too_few_independent_bins_to_decide():
+    # noise correlated over 100 rows (a running mean of white noise): 1000 rows before the step
+    # hold 10 correlation lengths, its half nearest the step 5 < MIN_TREND_BINS: no claim
+    rng = np.random.default_rng(7)
+    x = np.linspace(0.0, 1000.0, 1000)
+    mu = 0.6 + np.convolve(rng.normal(0, 1e-3, 1099), np.ones(100) / 100, mode="valid")
+    rows = detrend.correlation_rows(mu - mu.mean())
+    assert 30 <= rows <= 150  # the correlation length is measured, not assumed
+    pre = detrend.pre_step_window(x / 10, x, mu, len(x) - 1)
+    assert not pre.decided and not pre.no_trend and pre.start == 0
+    # the same noise, uncorrelated (shuffled): 24 bins, decided
+    shuffled = rng.permutation(mu)
+    assert detrend.pre_step_window(x / 10, x, shuffled, len(x) - 1).decided
 
 
 def test_the_no_trend_stretch_next_to_the_step_keeps_the_transient_below_the_scatter():

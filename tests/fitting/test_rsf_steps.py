@@ -65,7 +65,8 @@ def test_a_wrong_detrend_shows_in_the_spread(trended):
     # without the trend the fit is off by about trend x slip / ln(v2/v1), many of its own sigmas
     assert abs(none.a_minus_b - truth) > 5e-4 and abs(none.a_minus_b - truth) > 10 * none.a_minus_b_stderr
     assert fit.a_minus_b_spread >= 0.8 * abs(none.a_minus_b - fit.a_minus_b)
-    assert fit.a_minus_b_stderr >= fit.a_minus_b_spread > 10 * fit.a_minus_b_stderr_fit
+    z = rsf_steps.INTERVAL_SIGMAS
+    assert z * fit.a_minus_b_stderr >= fit.a_minus_b_spread > 10 * fit.a_minus_b_stderr_fit
     assert not fit.sign_determined  # the routes disagree in sign: the text says so
     words = fit.sign_words()
     assert words.startswith("the sign of a − b is not determined by this step") and "no trend" in words
@@ -77,7 +78,7 @@ def test_a_wrong_primary_route_still_has_the_truth_in_its_interval(trended):
     truth = TRUE["a"] - TRUE["b"]
     lo, hi = fit.interval
     assert fit.routes[0].detrend == "none" and lo <= truth <= hi
-    assert fit.a_minus_b_stderr >= 0.8 * abs(fit.a_minus_b - truth)
+    assert rsf_steps.INTERVAL_SIGMAS * fit.a_minus_b_stderr >= abs(fit.a_minus_b - truth)
 
 
 def test_without_a_trend_the_sign_is_determined():
@@ -107,12 +108,17 @@ def test_json_has_the_quoted_numbers(trended):
     for key in ("a_minus_b", "a_minus_b_stderr", "sign_determined", "detrend", "window", "steady_state"):
         assert key in doc
     assert doc["a_minus_b"] == pytest.approx(doc["params"]["a"]["value"] - doc["params"]["b"]["value"], rel=1e-9)
-    assert doc["a_minus_b_stderr"] == max(doc["a_minus_b_stderr_fit"], doc["a_minus_b_spread"])
-    # the interval is every route's a − b ± 2 of its sigmas (docs/rsf.md §5), recomputed here
+    # one story (docs/rsf.md §5): the interval is a − b ± 2 stderr, and it holds every route's
+    # a − b ± 2 of its own sigmas (recomputed here); the sign is determined when it excludes 0
+    amb, sd, (lo, hi) = doc["a_minus_b"], doc["a_minus_b_stderr"], doc["a_minus_b_interval"]
+    assert (lo, hi) == pytest.approx((amb - 2 * sd, amb + 2 * sd), rel=1e-12)
     ends = [
         (r["a_minus_b"] - 2 * r["a_minus_b_stderr"], r["a_minus_b"] + 2 * r["a_minus_b_stderr"]) for r in doc["routes"]
     ]
-    assert doc["a_minus_b_interval"] == pytest.approx([min(e[0] for e in ends), max(e[1] for e in ends)], rel=1e-12)
+    assert lo <= min(e[0] for e in ends) + 1e-15 and max(e[1] for e in ends) <= hi + 1e-15
+    assert max(amb - min(e[0] for e in ends), max(e[1] for e in ends) - amb) == pytest.approx(2 * sd, rel=1e-12)
+    assert sd >= doc["a_minus_b_stderr_fit"] and 2 * sd >= doc["a_minus_b_spread"]
+    assert doc["sign_determined"] is (lo > 0 or hi < 0)
     others = [abs(r["a_minus_b"] - doc["a_minus_b"]) for r in doc["routes"][1:]]
     assert doc["a_minus_b_spread"] == pytest.approx(max(others), rel=1e-12)
     st = doc["steady_state"]  # the model-free estimate, from the detrended medians
@@ -191,3 +197,23 @@ def test_a_decaying_transient_is_not_extrapolated_through_the_step():
 def test_a_background_trend_is_removed(trended):
     _, _, fit = trended
     assert fit.persistence.persists and fit.routes[0].detrend == "pre"
+
+
+def test_a_background_that_reverses_at_the_step_is_not_read_as_a_rate_effect():
+    """A step with a − b = +0.0003 on a background that rises before the step and falls after it
+    (friction + 3e-6 /µm × the slip from the step, up to it, then − 3e-6 /µm: a parabola-like
+    peak at the step, not a line): neither `pre` nor `none` assumes this background. The
+    persistence test sees the reversal; the interval must hold the truth or the sign be reported
+    as not determined."""
+    table = synthetic_step(trend=0.0)
+    x = table["lp_disp"].to_numpy()
+    x_step = float(np.interp(100.0, table["time"], x))
+    table["mu"] += -3e-6 * np.abs(x - x_step)
+    fit = rsf_steps.fit_step(table, find_steps(table)[0], stiffness=TRUE["k"])
+    truth = TRUE["a"] - TRUE["b"]
+    assert fit.persistence.persists is not True  # a reversed trend is not a kept background
+    lo, hi = fit.interval
+    assert lo <= truth <= hi or not fit.sign_determined
+    assert (lo, hi) == pytest.approx(
+        (fit.a_minus_b - 2 * fit.a_minus_b_stderr, fit.a_minus_b + 2 * fit.a_minus_b_stderr)
+    )
