@@ -299,14 +299,17 @@ def fit_step(
 def _auto_route(pre, persistence):
     """(the primary route, '' or why the record cannot decide): 'pre' when the pre-step trend
     persists through the step (a background), 'near' when it does not (a transient), 'none'
-    (the route assuming least) when the no-trend or the persistence test has fewer than
-    ``detrend.MIN_TREND_BINS`` independent bin means to decide on."""
+    (the route assuming least) when the no-trend or the persistence test cannot decide
+    (``detrend``: too few independent bin means, or no power)."""
     if persistence is None:
         return "pre", ""
     if not pre.decided:
         return "none", "the pre-step record is too short for its correlated noise to test a trend"
     if persistence.persists is None:
-        return "none", "the record is too short for its correlated noise to test whether the trend persists"
+        return "none", (
+            "a kept and an ended pre-step trend fit the record after the step alike "
+            "(too few independent bin means, or a trend within its errors of zero)"
+        )
     return ("pre" if persistence.persists else "near"), ""
 
 
