@@ -66,7 +66,8 @@ def _add_rsf(models):
         default=None,
         help="the reported route: pre = a line in slip fitted before the step, none, fit = a trend "
         "fitted with the step (default for the steps found: pre when the pre-step trend persists "
-        "after the step, else no trend on the stretch next to the step; none for a window; "
+        "after the step, else no trend on the stretch next to the step; none when the record "
+        "cannot decide (docs/rsf.md §5) and for a window; "
         "the other routes give the spread)",
     )
     cmd.add_argument("--trend", action="store_true", help="same as --detrend fit")
