@@ -76,7 +76,8 @@ def test_failed_run_leaves_the_output_directory_as_it_was(beads, tmp_path, monke
     source = (reproduce.notebooks_dir() / record.NOTEBOOK).read_text()
     (broken / record.NOTEBOOK).write_text(
         source.replace(
-            "cat, summary, late = report.event_catalogue(table, detector)", "raise RuntimeError('the kernel fails here')"
+            "cat, summary, late = report.event_catalogue(table, detector)",
+            "raise RuntimeError('the kernel fails here')",
         )
     )
     monkeypatch.setattr(reproduce, "notebooks_dir", lambda: broken)
