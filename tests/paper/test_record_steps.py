@@ -49,3 +49,15 @@ def test_report_and_fit_rsf_agree_and_the_html_hides_the_code(step_csv, tmp_path
     code = "report.velocity_steps(table, max_steps=max_steps)"  # a line of notebooks/record_report.py
     assert code not in html and 'href="step.ipynb"' in html and "window [s]" in html
     assert code in (tmp_path / "rep" / "step.ipynb").read_text()
+
+
+def test_a_record_without_a_friction_column_has_its_steps_fitted(step_csv, tmp_path):
+    """New-user finding: a lab table with shear and normal stress but no mu column had its
+    velocity steps skipped by the report ("no velocity step found"), while fit rsf fitted them."""
+    import pandas as pd
+
+    stresses_only = tmp_path / "stresses.csv"
+    pd.read_csv(step_csv).drop(columns=["mu"]).to_csv(stresses_only, index=False)
+    (with_mu,) = record.velocity_steps(record.read_stick_slip(step_csv))
+    (derived,) = record.velocity_steps(record.read_stick_slip(stresses_only))
+    assert derived.a_minus_b == pytest.approx(with_mu.a_minus_b, rel=1e-6)
