@@ -429,7 +429,8 @@ def _rsf_window(table, args, k, detrend, rows, time):
     """The one window the user chose: a list of one StepFit (its routes on the window as given),
     or a FitResult when it holds several velocity changes."""
     from ..fitting import rsf as fit
-    from ..fitting.rsf_steps import fit_step, window_step
+    from ..fitting.rsf_steps import fit_step
+    from ..fitting.steps import window_step
 
     sub, step = window_step(table, rows=rows, time=time, velocities=_velocities(args.velocities), source=str(args.file))
     if sub is None:

@@ -47,7 +47,7 @@ from .detrend import (
 )
 from .rate_ratio import RATE_RATIO_BAND, RateDependenceRatio, rate_dependence_ratio  # noqa: F401 (their home before)
 from .rsf_posterior import step_posterior
-from .steps import VelocityStep, find_steps, select_rows, window_from_table
+from .steps import find_steps, window_from_table
 
 #: the routes and what they mean (the first is the primary one)
 DETREND = {
@@ -64,6 +64,7 @@ FIT_ROWS = 3000
 INTERVAL_SIGMAS = 2.0
 #: fitted-k relative standard error beyond which the record does not determine k
 K_UNDETERMINED = 1.0
+FOUND = "the velocities found"  # how messages name the step finder's velocities
 
 
 @dataclass(frozen=True)
@@ -182,7 +183,9 @@ def _window(table, start, end, step, source, fit_rows=FIT_ROWS):
     stride = max(1, -(-(end - start) // fit_rows)) if fit_rows else 1
     rows = table.iloc[start:end:stride].reset_index(drop=True)
     label = f"{source} rows {start}:{end}" + (f" (every {stride})" if stride > 1 else "")
-    return window_from_table(rows, rows=(0, len(rows)), velocities=(step.v_before, step.v_after), source=label)
+    return window_from_table(
+        rows, rows=(0, len(rows)), velocities=(step.v_before, step.v_after), source=label, given_by=FOUND
+    )
 
 
 def _route(detrend, w, pre_lp, trend, law, stiffness, guess, max_nfev, trend_stderr=0.0):
@@ -383,17 +386,3 @@ def _k_note(result):
 def fit_steps(table, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None, detrend="auto"):
     """A :class:`StepFit` for every step of ``table`` (``find_steps``), in time order."""
     return [fit_step(table, s, law, stiffness, max_nfev, source, emcee_steps, detrend) for s in find_steps(table)]
-
-
-def window_step(table, rows=None, time=None, velocities=None, source="table"):
-    """(rows of ``table`` in the window as a table, the :class:`VelocityStep` of its one
-    velocity change) of a window the user chose (``steps.select_rows``), or (None, the
-    StepWindow) when the window holds several changes (fitted as one window, without routes)."""
-    w = window_from_table(table, rows=rows, time=time, velocities=velocities, source=source)
-    if len(w.change_times) != 1:
-        return None, w
-    sub, _ = select_rows(table, rows, time, source)
-    sub = sub.reset_index(drop=True)
-    tc = w.change_times[0]
-    i = int(np.searchsorted(sub["time"].to_numpy(float), tc))
-    return sub, VelocityStep(1, float(tc), w.velocities[0], w.velocities[1], 0, i, len(sub))
