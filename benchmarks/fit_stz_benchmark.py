@@ -92,6 +92,7 @@ def run_one(name, table, truth):
         "dof": doc["dof"],
         "chisqr": fit.chisqr,
         "redchi": fit.redchi,
+        "model_rejected": doc.get("model_rejected"),
         "values": {
             k: {"value": v, "stderr": fit.stderr.get(k), "truth": None if truth is None else getattr(truth, k)}
             for k, v in fit.values.items()
@@ -135,9 +136,12 @@ def markdown(rows):
             f"{r['redchi']:.3g} |"
         )
     for r in rows:
-        out += ["", f"## {r['record']}", "", "| parameter | fitted | σ | truth |", "|---|---|---|---|"]
+        out += ["", f"## {r['record']}", ""]
+        if r.get("model_rejected"):  # its σ mean nothing: the JSON keeps them, the table does not
+            out += [f"Model rejected: {r['model_rejected']}.", ""]
+        out += ["| parameter | fitted | σ | truth |", "|---|---|---|---|"]
         for k, v in r["values"].items():
-            sig = "–" if v["stderr"] is None else f"{v['stderr']:.3g}"
+            sig = "–" if v["stderr"] is None or r.get("model_rejected") else f"{v['stderr']:.3g}"
             tru = "–" if v["truth"] is None else f"{v['truth']:.5g}"
             out.append(f"| {k} | {v['value']:.5g} | {sig} | {tru} |")
         out += [

@@ -106,12 +106,15 @@ class STZDetails(Details):
     checks: list = field(default_factory=list)
     evaluations: int = 0
     fixed: dict = field(default_factory=dict)
+    rejected: str = ""
 
     def to_json(self, result, extra=()):
         """{"model": "stz", "params", "chisqr", "redchi", "success", "nfev", "evaluations",
         "objective", "n_residuals", "n_varied", "dof", "fixed", "correl", "misfit",
         "why_no_uncertainties", "unconstrained", "statistics", "loading", "out_of_sample",
-        "slip_character", "stick_curvature"} and "posterior" after a sampling (docs/rsf.md §6)."""
+        "slip_character", "stick_curvature", "model_rejected", "stderr_meaningful"} and "posterior" after a
+        sampling (docs/rsf.md §6). ``rejected``: the words of ``fitting.stz_checks.rejection`` (the
+        chi-square is improbable): the standard errors stay in "params", flagged not meaningful."""
         doc = {"model": result.model, **result.json_common(extra)}
         doc.update(
             nfev=result.nfev,
@@ -130,6 +133,8 @@ class STZDetails(Details):
             out_of_sample=self.out_of_sample,
             slip_character=self.slip_character,
             stick_curvature=self.stick_curvature,
+            model_rejected=self.rejected or None,
+            stderr_meaningful=not self.rejected and not result.why_no_uncertainties,
         )
         if self.posterior:
             doc["posterior"] = self.posterior
@@ -144,7 +149,7 @@ class STZDetails(Details):
         """A statistic of the record the best set does not reproduce: the model has none, or
         it lies more than MISFIT_DOUBT standard errors from the record's (the fit converged to
         a compromise or a local minimum, not to the record); then the fit's ``checks``."""
-        out = []
+        out = [self.rejected] if self.rejected else []
         for name, s in self.statistics.items():
             if s["model"] is None:
                 out.append(f"the fitted model has no {name} (too few sustained events)")
@@ -165,7 +170,8 @@ class STZDetails(Details):
             if self.objective
             else ""
         )
-        return [f"[[STZ fit]] {result.ndata} residuals{fit}, noise {self.sigma:.4g} MPa{shifted}, units: {units_text}"]
+        head = [f"[[STZ fit]] {result.ndata} residuals{fit}, noise {self.sigma:.4g} MPa{shifted}, units: {units_text}"]
+        return head + ([f"[[Model rejected]]\n    {self.rejected} (not printed below)"] if self.rejected else [])
 
     def report_sections(self, result):
         lines = []

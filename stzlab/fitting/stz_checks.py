@@ -13,11 +13,17 @@ the late events, and their majority class (the catalogue's ``event_class``), for
 and the model alike; a duration within SAMPLING_LIMIT sampling intervals is an upper bound
 (the record cannot resolve a shorter slip). Record and model more than SLIP_FACTOR apart
 are a doubt, in words (:func:`slip_doubts`).
+
+Goodness of fit (:func:`rejection`): a best fit whose chi-square is improbable for its degrees
+of freedom (upper-tail probability below P_REJECT) does not describe the record; its standard
+errors are not printed (the JSON keeps them, flagged).
 """
 
+import math
 from typing import NamedTuple
 
 import numpy as np
+from scipy.stats import chi2
 
 from .. import events
 from ..integrate import simulate
@@ -32,6 +38,35 @@ MU_RANGE = (0.0, 1.0)
 SLIP_FACTOR = 3.0
 #: a median duration within this many sampling intervals is at the record's resolution
 SAMPLING_LIMIT = 2.0
+
+
+#: upper-tail probability of the best chi-square below which the model does not describe the record
+P_REJECT = 1e-3
+
+
+def rejection(chisqr, dof):
+    """'' when a best fit's chi-square is probable for ``dof`` degrees of freedom (chi-square
+    upper-tail probability >= P_REJECT), else the words saying the model does not describe the
+    record (with dof < 1 there is nothing to test: '')."""
+    if dof < 1 or not math.isfinite(chisqr):
+        return ""
+    p = float(chi2.sf(chisqr, dof))
+    if p >= P_REJECT:
+        return ""
+    return (
+        f"the model does not describe this record: chi-square {chisqr:.4g} for {dof} degrees of freedom "
+        f"(reduced {chisqr / dof:.3g}, probability {p:.2g} < {P_REJECT:g}); its standard errors mean nothing"
+    )
+
+
+def reject(out, dof):
+    """:func:`rejection` of an lmfit MinimizerResult ``out`` with ``dof`` degrees of freedom;
+    when it rejects, the standard errors and correlations of ``out.params`` are cleared, so
+    lmfit's report prints none (the FitResult, built before, keeps them for the JSON)."""
+    why = rejection(float(np.sum(np.asarray(out.residual, float) ** 2)), dof)
+    for p in out.params.values() if why else ():
+        p.stderr, p.correl = None, None
+    return why
 
 
 class Loading(NamedTuple):

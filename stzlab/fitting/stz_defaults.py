@@ -16,7 +16,9 @@ REPARAMETRIZED = {"mu1": "varied as mu1 - mu2, the lower branch of eq (3): mu1 a
 #: Table 1 "B" parameters left at the start's value by default, and why
 FIXED_BY_DEFAULT = {
     "B": "correlates by more than 0.95 with mu1, G0 and r0 on the stacked cycle "
-    "(benchmarks/fit_stz_benchmark.py); a record's thickness drop sets h1 instead"
+    "(benchmarks/fit_stz_benchmark.py); a record's thickness drop sets h1 instead",
+    "r": "Table 1's P class (not freely adjusted); it enters eq (6) only through G0/(1 + r) and "
+    "G1/(1 + r), and G0 is varied (no correlation of r was measured)",
 }
 #: the start of ``fit stz`` and ``stzlab report`` (a preset name, ``stzlab.presets``)
 DEFAULT_START = "table1"

@@ -81,15 +81,15 @@ def _one_loading(t, x, normal, v, p):
             )
 
 
-#: fitted statistic -> (catalogue column it averages over the late events, floor of its
-#: standard error as (absolute, relative to the mean)): the floors are the detector's
-#: resolution and the model error we accept (a 1 % recurrence, 2 % drop, 3 % loading rate)
+#: fitted statistic -> (catalogue column it averages over the late events, floor of one
+#: event's value as (absolute, relative to the mean)): no model error is added, the
+#: resolution floors are the record's (:func:`event_statistics`)
 STATISTICS = {
-    "mu_drop": ("mu_drop", (0.0, 0.02)),
-    "mu_peak": ("mu_peak", (0.002, 0.0)),
-    "mu_trough": ("mu_trough", (0.002, 0.0)),
-    "recurrence": ("recurrence", (0.0, 0.01)),
-    "loading_rate": ("loading_slope", (0.0, 0.03)),
+    "mu_drop": ("mu_drop", (0.0, 0.0)),
+    "mu_peak": ("mu_peak", (0.0, 0.0)),
+    "mu_trough": ("mu_trough", (0.0, 0.0)),
+    "recurrence": ("recurrence", (0.0, 0.0)),
+    "loading_rate": ("loading_slope", (0.0, 0.0)),
     "thickness_drop": ("thickness_drop", (0.5, 0.02)),
 }
 #: units of the statistics (lab units)
@@ -128,11 +128,13 @@ def event_statistics(cat, table, noise, p):
     """Record side: {statistic: mean} and {statistic: standard error} over the late events
     of the record's detector catalogue ``cat``; (None, None) with fewer than MIN_LATE.
 
-    Standard errors are the event-to-event scatter over sqrt(n), floored by the record's
-    resolution and the accepted model error (:data:`STATISTICS`): 2 sampling intervals for
-    the recurrence; for the friction levels the larger of 2 noise levels (noise [MPa] over
-    p [MPa]) and the loading rate times 10 sampling intervals (the detector's smoothing
-    shifts the extrema by about that much). The thickness drop is used only when the record
+    Standard errors are the record's standard error of the late-event mean (event-to-event
+    scatter over sqrt(n)), floored by the record's resolution of one event over sqrt(n):
+    dt / sqrt(6) for the recurrence (the difference of two onsets each read to a sampling
+    interval dt, uniform), and for the friction levels noise [MPa] over p [MPa] (one sample's
+    noise). No model error is added: a floor of 1-3 % of the mean was about 100 times the
+    statistics' real scatter, so they carried no weight. The thickness drop (set after the fit,
+    ``stz_objective.h1_of``) keeps its 0.5 µm / 2 % floor, and is used only when the record
     has a ``layer_thickness`` column.
     """
     means = catalogue_statistics(cat)
@@ -140,8 +142,7 @@ def event_statistics(cat, table, noise, p):
         return None, None
     values = per_event(cat)
     dt = float(np.median(np.diff(table["time"].to_numpy(float))))
-    mu_rate = abs(means["loading_rate"]) / p if math.isfinite(means["loading_rate"]) else 0.0
-    resolution = {"recurrence": 2 * dt, "mu_peak": max(2 * noise / p, 10 * dt * mu_rate)}
+    resolution = {"recurrence": dt / math.sqrt(6.0), "mu_peak": noise / p}
     resolution["mu_trough"] = resolution["mu_drop"] = resolution["mu_peak"]
     keys = [k for k in STATISTICS if k != "thickness_drop" or "layer_thickness" in table]
     out_m, out_e = {}, {}
@@ -150,7 +151,7 @@ def event_statistics(cat, table, noise, p):
         if len(v) < 2 or not math.isfinite(means[k]):
             continue
         a, rel = STATISTICS[k][1]
-        floor = max(a, rel * abs(means[k]), resolution.get(k, 0.0))
+        floor = max(a, rel * abs(means[k]), resolution.get(k, 0.0) / math.sqrt(len(v)))
         out_m[k] = means[k]
         out_e[k] = max(float(v.std(ddof=1) / math.sqrt(len(v))), floor)
     return out_m, out_e

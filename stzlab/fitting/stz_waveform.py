@@ -6,11 +6,17 @@ shear stress of every cycle is read on one grid of times since its onset, from
 PRE_FRACTION of a recurrence before the onset (the end of the previous stick, where the
 pre-failure softening shows) to the rest of a recurrence after it (the slip and the stick
 that follows). Their mean is the cycle; its standard error (the cycle-to-cycle scatter over
-sqrt(number of cycles), the scatter floored by the noise) says how well each grid point
+sqrt(number of cycles)) says how well each grid point
 is known; as a cycle that comes early or late shifts many grid points at once, the
-residuals are whitened with the covariance of the mean cycle (the cycles' sample
-covariance over their number, plus the noise variance over it on the diagonal: its
-Cholesky factor), so that correlated grid points count once. The model, sampled like the record and catalogued by the same detector, is stacked
+residuals are whitened with the covariance of the mean cycle (:func:`cycle_covariance`: the
+cycles' sample covariance over their number, its noise bulk denoised; its Cholesky factor),
+so that correlated grid points count once. The sample covariance already holds the noise
+(no noise is added to it); with fewer cycles than grid points it is singular, so its
+eigenvalues inside the Marchenko-Pastur bulk of pure noise are replaced by their mean
+(trace-preserving eigenvalue clipping, Laloux et al. 1999) and the ones above the bulk edge
+(the cycle-to-cycle timing and shape) are kept: every grid point is a residual, and the
+chi-square of the true set against its own noisy record is about the grid's point count
+(tests/fitting/test_stz_calibration.py). The model, sampled like the record and catalogued by the same detector, is stacked
 on the same grid, so the stick's curvature (the rate just after a slip against the rate
 before the next) is something the objective sees point by point.
 """
@@ -90,8 +96,28 @@ def target_of(table, catalogue, recurrence, noise, dt):
     st = stack(table["time"].to_numpy(float), table["shear_stress"].to_numpy(float), onsets(catalogue), tau)
     if st is None:
         return None
-    cov = (np.cov(st.cycles, rowvar=False) + noise**2 * np.eye(len(tau))) / st.n
+    cov = cycle_covariance(st.cycles) / st.n
     return Target(st, np.maximum(st.scatter, noise) / math.sqrt(st.n), np.linalg.cholesky(cov))
+
+
+#: rounds of the bulk-edge iteration of :func:`cycle_covariance` (the edge depends on the bulk's mean)
+BULK_ROUNDS = 5
+
+
+def cycle_covariance(cycles):
+    """The covariance [MPa^2] of one cycle (n cycles x m grid points): the sample covariance
+    with the eigenvalues below the Marchenko-Pastur edge bulk (1 + sqrt(m / (n - 1)))^2 of a
+    pure-noise sample replaced by their mean ``bulk`` (the trace is kept; module docstring).
+    Full rank whenever the cycles scatter at all."""
+    n, m = cycles.shape
+    s = np.cov(cycles, rowvar=False)
+    w, v = np.linalg.eigh(s)
+    keep = np.zeros(m, bool)
+    for _ in range(BULK_ROUNDS):
+        bulk = (float(np.trace(s)) - float(w[keep].sum())) / max(m - int(keep.sum()), 1)
+        keep = w > bulk * (1 + math.sqrt(m / max(n - 1, 1))) ** 2
+    w = np.where(keep, w, max(bulk, np.finfo(float).tiny))
+    return (v * w) @ v.T
 
 
 def model_stack(table, catalogue, target):

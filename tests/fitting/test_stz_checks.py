@@ -74,3 +74,39 @@ def test_a_duration_at_the_sampling_limit_is_an_upper_bound_and_not_compared():
     assert not C.slip_character(cat, 0.099)["duration_upper_bound"]
     # the record bounds its duration (<= 0.2 s): a model slip of 0.02 s is not "10 times shorter"
     assert C.slip_doubts(character(0.2, 50.0, bound=True), character(0.02, 60.0)) == []
+
+
+def test_an_improbable_chi_square_rejects_the_model_at_the_documented_probability():
+    """The bound is an upper-tail probability of 1e-3 (scipy's chi2 the independent truth):
+    a chi-square at probability 5e-4 rejects, one at 5e-3 does not; a bound moved tenfold
+    either way turns one of them red."""
+    from scipy.stats import chi2
+
+    for dof in (5, 81, 400):
+        assert "does not describe this record" in C.rejection(float(chi2.isf(5e-4, dof)), dof)
+        assert C.rejection(float(chi2.isf(5e-3, dof)), dof) == ""
+        assert C.rejection(float(dof), dof) == ""
+    assert C.rejection(1e9, 0) == ""  # no degrees of freedom: nothing to test (the residual-count rule says so)
+
+
+def test_a_rejected_fit_clears_the_printed_standard_errors_and_keeps_the_fit_results():
+    """A line fitted to a parabola with small errors (reduced chi-square about 60; the
+    slow-slip benchmark record's is 1.5e5): reject() says so and clears the lmfit standard errors lmfit's report prints;
+    the same line fitted to a line with its own noise keeps them."""
+    import lmfit
+    import numpy as np
+
+    x = np.linspace(0, 1, 50)
+    noise = np.random.default_rng(0).normal(0, 0.01, x.size)
+
+    def fit(y):
+        pars = lmfit.Parameters()
+        pars.add_many(("a", 0.0), ("b", 0.0))
+        return lmfit.minimize(lambda p: (p["a"] + p["b"] * x - y) / 0.01, pars)
+
+    bad = fit(x**2 + noise)
+    assert bad.params["b"].stderr is not None
+    assert "does not describe" in C.reject(bad, 48) and bad.params["b"].stderr is None
+    assert "+/-" not in lmfit.fit_report(bad)
+    good = fit(1 + 2 * x + noise)
+    assert C.reject(good, 48) == "" and good.params["b"].stderr is not None
