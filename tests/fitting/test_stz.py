@@ -80,8 +80,11 @@ def test_an_stz_fit_is_the_one_fit_result_with_the_documented_json(record, fitte
         "out_of_sample",
         "slip_character",
         "stick_curvature",
+        "model_rejected",
+        "stderr_meaningful",
     ] + (["derived"] if "thickness_drop" in doc["statistics"] else [])  # the model's table has a thickness
     assert doc["dof"] == doc["n_residuals"] - doc["n_varied"] and doc["n_varied"] == 2
+    assert doc["model_rejected"] is None and doc["stderr_meaningful"] is True  # the truth's own record
     assert [r["label"] for r in doc["out_of_sample"]] == [
         "v -15%",
         "v +15%",
