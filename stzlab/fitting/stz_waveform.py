@@ -96,27 +96,33 @@ def target_of(table, catalogue, recurrence, noise, dt):
     st = stack(table["time"].to_numpy(float), table["shear_stress"].to_numpy(float), onsets(catalogue), tau)
     if st is None:
         return None
-    cov = cycle_covariance(st.cycles) / st.n
+    cov = cycle_covariance(st.cycles, noise) / st.n
     return Target(st, np.maximum(st.scatter, noise) / math.sqrt(st.n), np.linalg.cholesky(cov))
 
 
+#: floor of the noise bulk's eigenvalue, in sample-noise variances: a grid point read between two
+#: samples has at least half their variance (at the midpoint), and this is half of that again, so
+#: the floor binds only where the cycles do not scatter (on the noisy records tested the bulk is 0.5-0.6)
+NOISE_FLOOR = 0.25
 #: rounds of the bulk-edge iteration of :func:`cycle_covariance` (the edge depends on the bulk's mean)
 BULK_ROUNDS = 5
 
 
-def cycle_covariance(cycles):
+def cycle_covariance(cycles, noise=0.0):
     """The covariance [MPa^2] of one cycle (n cycles x m grid points): the sample covariance
     with the eigenvalues below the Marchenko-Pastur edge bulk (1 + sqrt(m / (n - 1)))^2 of a
     pure-noise sample replaced by their mean ``bulk`` (the trace is kept; module docstring).
-    Full rank whenever the cycles scatter at all."""
+    ``bulk`` is floored at NOISE_FLOOR x noise^2 (noise [MPa]: the record's sample noise), so a
+    record without scatter (a noise-free synthetic one) still gives a positive definite matrix."""
     n, m = cycles.shape
     s = np.cov(cycles, rowvar=False)
     w, v = np.linalg.eigh(s)
     keep = np.zeros(m, bool)
+    floor = max(NOISE_FLOOR * noise**2, np.finfo(float).tiny)
     for _ in range(BULK_ROUNDS):
-        bulk = (float(np.trace(s)) - float(w[keep].sum())) / max(m - int(keep.sum()), 1)
+        bulk = max((float(np.trace(s)) - float(w[keep].sum())) / max(m - int(keep.sum()), 1), floor)
         keep = w > bulk * (1 + math.sqrt(m / max(n - 1, 1))) ** 2
-    w = np.where(keep, w, max(bulk, np.finfo(float).tiny))
+    w = np.where(keep, w, bulk)
     return (v * w) @ v.T
 
 

@@ -78,3 +78,12 @@ def test_a_strong_timing_mode_is_kept_and_the_noise_bulk_is_not_inflated_by_it()
     v -= (v @ u) * u
     v /= np.linalg.norm(v)
     assert float(v @ c @ v) == pytest.approx(sigma**2, rel=0.3)
+
+
+def test_cycles_without_scatter_give_a_positive_definite_covariance_at_the_noise_floor():
+    """Identical cycles (a noise-free record): the bulk is the floor, a quarter of the noise
+    variance, and the Cholesky factor exists."""
+    x = np.tile(np.sin(np.linspace(0, 3, 80)), (20, 1))
+    c = stz_waveform.cycle_covariance(x, noise=1e-3)
+    np.linalg.cholesky(c)
+    assert np.allclose(np.linalg.eigvalsh(c), stz_waveform.NOISE_FLOOR * 1e-6)
