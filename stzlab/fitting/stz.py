@@ -380,7 +380,6 @@ def _result(
     n_res = len(out.residual)
     checks = [few] if few else []
     checks += stz_checks.out_of_sample_doubts(runs) + stz_checks.slip_doubts(slip["record"], slip["model"])
-    rejected = stz_checks.reject(out, n_res - len(vary))
     details = dataclasses.replace(
         result.details,
         params=best,
@@ -398,6 +397,6 @@ def _result(
         evaluations=ticker.n,
         fixed=dict(stz_search.FIXED_BY_DEFAULT) if list(vary) == list(stz_search.DEFAULT_VARY) else {},
         loading={"velocity": record.velocity, "normal_stress": record.p},
-        rejected=rejected,
+        rejected=stz_checks.reject(out, n_res - len(vary)),  # after from_minimizer, which keeps the stderr
     )
     return dataclasses.replace(result, details=details)
