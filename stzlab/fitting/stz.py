@@ -397,5 +397,6 @@ def _result(
         evaluations=ticker.n,
         fixed=dict(stz_search.FIXED_BY_DEFAULT) if list(vary) == list(stz_search.DEFAULT_VARY) else {},
         loading={"velocity": record.velocity, "normal_stress": record.p},
+        rejected=stz_checks.reject(out, n_res - len(vary)),  # after from_minimizer, which keeps the stderr
     )
     return dataclasses.replace(result, details=details)
