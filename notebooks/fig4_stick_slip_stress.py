@@ -24,6 +24,7 @@
 # %%
 import stzlab
 from stzlab import paper, plot
+from stzlab.events.catalogue import catalogue_meta
 from stzlab.paper import reproduce
 
 # %% tags=["parameters"]
@@ -47,7 +48,7 @@ print(
     f"p = {cfg['pressures']} MPa; {cfg['duration']:g} s at {velocity:g} µm/s; output every {cfg['dt']:g} s"
 )
 print(paper.describe_ingredients(runs))
-print("event catalogue:", next(iter(runs[preset].values())).catalogue.attrs["source"])
+print("event catalogue:", catalogue_meta(next(iter(runs[preset].values())).catalogue).source)
 
 # %%
 fig, axes = plot.subplots(1, len(runs), width=6.0, height=4.0)

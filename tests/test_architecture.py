@@ -17,7 +17,7 @@ import pytest
 
 PKG = pathlib.Path(__file__).resolve().parents[1] / "stzlab"
 
-BASE = {"errors", "units", "jitcache", "parallel"}
+BASE = {"errors", "units", "jitcache", "parallel", "recordmeta"}
 INTEGRATE = {"integrate"}
 #: layer -> stzlab layers it may import (besides itself)
 ALLOWED = {
@@ -25,6 +25,7 @@ ALLOWED = {
     "units": {"errors"},
     "jitcache": set(),
     "parallel": set(),
+    "recordmeta": set(),  # the typed table metadata every layer attaches and reads
     "loading": BASE,
     "model": BASE,
     "data": BASE,
@@ -42,6 +43,7 @@ BANNED = {
     "units": {"pandas", "matplotlib", "lmfit", "scipy", "numba"},
     "jitcache": {"numpy", "pandas", "matplotlib", "lmfit", "scipy"},
     "parallel": {"numpy", "pandas", "matplotlib", "lmfit", "scipy", "numba"},
+    "recordmeta": {"numpy", "pandas", "matplotlib", "lmfit", "scipy", "numba"},
     "loading": {"pandas", "matplotlib", "lmfit"},
     "model": {"pandas", "matplotlib", "lmfit"},
     "data": {"matplotlib", "lmfit"},
@@ -284,6 +286,50 @@ def test_the_get_check_can_fail(tmp_path):
     pkg.mkdir()
     (pkg / "x.py").write_text("def f(rec):\n    return rec.get('score', 0.0)\n")
     assert _get_calls(pkg) == ["explore/x.py:2 in f"]
+
+
+#: the modules that define and attach the typed metadata records (issue 31: at most 3);
+#: everything else reads them through ``record_meta`` / ``catalogue_meta``
+ATTRS_MODULES = {"stzlab/recordmeta.py"}
+ATTRS_LIMIT = 3
+
+
+def _attrs_modules(roots):
+    """{file: first line} of every module under ``roots`` that touches ``X.attrs`` (read,
+    write or call), relative to the repository."""
+    out = {}
+    for root in roots:
+        for path in sorted(root.rglob("*.py")) if root.is_dir() else []:
+            lines = [
+                n.lineno
+                for n in ast.walk(ast.parse(path.read_text()))
+                if isinstance(n, ast.Attribute) and n.attr == "attrs"
+            ]
+            if lines:
+                out[path.relative_to(root.parent).as_posix()] = min(lines)
+    return out
+
+
+def test_attrs_touched_only_where_the_typed_metadata_is_defined():
+    """``DataFrame.attrs`` is pandas' experimental, string-keyed store (``pd.concat`` drops
+    it when tables differ): only the defining modules touch it; the package, the notebooks and
+    the benchmarks read ``RecordMeta`` / ``CatalogueMeta`` attributes. Tests do not count
+    (they may build a table with foreign attrs to check the accessors), but use the accessors."""
+    root = PKG.parent
+    found = _attrs_modules([PKG, root / "notebooks", root / "benchmarks"])
+    assert len(ATTRS_MODULES) <= ATTRS_LIMIT
+    extra = {f: line for f, line in found.items() if f not in ATTRS_MODULES}
+    assert not extra, "'.attrs' outside the typed-metadata modules (use record_meta/catalogue_meta): " + "; ".join(
+        f"{f}:{line}" for f, line in extra.items()
+    )
+
+
+def test_the_attrs_check_can_fail(tmp_path):
+    pkg = tmp_path / "stzlab"
+    pkg.mkdir()
+    (pkg / "x.py").write_text("def f(table):\n    return table.attrs.get('units', {})\n")
+    (pkg / "y.py").write_text("def g(attrs):\n    return attrs['units']\n")  # a parameter is not .attrs
+    assert _attrs_modules([pkg]) == {"stzlab/x.py": 2}
 
 
 def test_the_cycle_check_sees_package_level_loops(tmp_path, monkeypatch):

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from ..data import check_input_file, writers
 from ..errors import DataError, LoadingError
 from ..model.params import is_preset, load_params, parse_assignments, presets
+from ..recordmeta import record_meta
 from ..units import LAB_LIMITS, implausible
 
 #: what each writer can produce
@@ -250,10 +251,10 @@ def read_for_command(path, args, require=("time",), command=None, defer=False, f
     if defer:
         import warnings
 
-        for line in table.attrs["plausibility"]:
+        for line in record_meta(table).plausibility:
             warnings.warn(f"{path}: {line}", UserWarning, stacklevel=2)
     else:
-        _print_doubts(table.attrs["plausibility"], path, command or getattr(args, "command", None))
+        _print_doubts(list(record_meta(table).plausibility), path, command or getattr(args, "command", None))
     return table
 
 

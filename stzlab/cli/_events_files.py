@@ -13,6 +13,7 @@ from ..data import plausible
 from ..data.plausible import said_once
 from ..data.store import open_store
 from ..errors import DataError
+from ..events.catalogue import catalogue_meta, with_catalogue_meta
 from ..events.store import DETECTOR_COLUMNS, read_sample, require_columns
 from ..events.stream import DEFAULT_CHUNK_ROWS
 
@@ -59,13 +60,13 @@ def _catalogue_file(path, names, chunk_rows, options, settings, client, progress
             sample=blocks,
             settings=settings,
         )
-        cat.attrs["plausibility"] = plausible.check(sample)
+        cat = with_catalogue_meta(cat, plausibility=tuple(plausible.check(sample)))
         if group_by is not None:
             if group_by not in store.names:
                 raise DataError(f"{path}: no column {group_by!r} to group by (columns: {list(store.names)})")
-            cat.attrs[group_by] = float(np.nanmedian(sample[group_by]))
-    cat.attrs["source"] = str(path)
-    return cat
+            group = {**catalogue_meta(cat).group, group_by: float(np.nanmedian(sample[group_by]))}
+            cat = with_catalogue_meta(cat, group=group)
+    return with_catalogue_meta(cat, source=str(path))
 
 
 def _connect(address):
@@ -110,6 +111,7 @@ def catalogue_files(paths, args, settings):
         if client is not None:
             client.close()
     for path, cat in zip(paths, catalogues):
-        for line in said_once(cat.attrs.get("plausibility", []), cat.attrs.get("warnings", [])):
+        meta = catalogue_meta(cat)
+        for line in said_once(list(meta.plausibility), list(meta.warnings)):
             print(f"stzlab events: warning: {path}: {line}", file=sys.stderr)
     return catalogues

@@ -16,6 +16,8 @@ from .. import events
 from ..data.plausible import said_once
 from ..errors import DataError
 from ..events import settings as event_settings
+from ..events.catalogue import catalogue_meta
+from ..recordmeta import record_meta, with_record_meta
 from . import _events_files as streamed
 from ._common import TABLE, add_input, add_output
 from ._plots import add_plot_option, events_plot
@@ -72,8 +74,7 @@ def read_table(path, args):
     """Record from ``path`` (``stzlab.data.read`` with --format, --columns, --normal-stress;
     plausibility warnings on stderr)."""
     table = read_for_command(path, args, require=("time", "shear_stress"), command="events", quiet=True)
-    table.attrs["source"] = str(path)
-    return table
+    return with_record_meta(table, source=str(path))
 
 
 def _settings(args):
@@ -143,7 +144,7 @@ def run(args):
 
 def _warn(path, table, cat):
     """The record's doubts and the detector's notes, each problem one line (``said_once``)."""
-    for line in said_once(table.attrs.get("plausibility", []), cat.attrs.get("warnings", [])):
+    for line in said_once(list(record_meta(table).plausibility), list(catalogue_meta(cat).warnings)):
         print(f"stzlab events: warning: {path}: {line}", file=sys.stderr)
 
 
@@ -162,7 +163,7 @@ def _segments(cat, table, args, out):
             json.dumps(
                 {
                     "plateaus": events.records(plats),
-                    "steps": [{"t_start": a, "t_end": b} for a, b in plats.attrs["steps"]],
+                    "steps": [{"t_start": a, "t_end": b} for a, b in catalogue_meta(plats).steps],
                     "transients": events.records(transients),
                     "at_steps": events.records(at_steps),
                 },
@@ -171,7 +172,7 @@ def _segments(cat, table, args, out):
             )
         )
         return 0
-    print(f"{args.files[0]}: {len(plats)} plateau(s) of {col}, {len(plats.attrs['steps'])} step(s)")
+    print(f"{args.files[0]}: {len(plats)} plateau(s) of {col}, {len(catalogue_meta(plats).steps)} step(s)")
     print(plats.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
     if len(transients):
         print(
@@ -186,7 +187,7 @@ def _segments(cat, table, args, out):
 
 def _print_text(cat, path, out):
     summary = events.summarize(cat)
-    print(f"{path}: {summary['n_events']} slip event(s); slip from {cat.attrs['slip_source']}")
+    print(f"{path}: {summary['n_events']} slip event(s); slip from {catalogue_meta(cat).slip_source}")
     for key, value in summary.items():
         unit = {
             "recurrence_mean": "s",

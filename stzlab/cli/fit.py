@@ -15,6 +15,7 @@ import warnings
 
 from ..data.writers import write_text
 from ..errors import DataError, FitError
+from ..recordmeta import record_meta, with_record_meta
 from ._common import FIGURE, JSON, add_input, add_output, add_record_options, read_for_command
 from ._plots import add_plot_option, rsf_plot, rsf_steps_plot, stz_checks_plot, stz_plot
 
@@ -331,10 +332,7 @@ def read_stz_record(args):
             f"{args.file}: --time {args.time} keeps {int(keep.sum())} rows of {len(t)} "
             f"(time {t[0]:g}..{t[-1]:g} s); a fit needs at least 10"
         )
-    attrs = dict(table.attrs)
-    table = table[keep].reset_index(drop=True)
-    table.attrs.update(attrs)
-    return table
+    return with_record_meta(table[keep].reset_index(drop=True), record_meta(table))
 
 
 def run_rsf(args):

@@ -2,6 +2,7 @@
 
 import json
 
+from ..recordmeta import record_meta
 from .read import add_input_arguments
 
 
@@ -23,7 +24,7 @@ def duration(table):
     if "time" not in table or len(table) == 0:
         return None
     t = table["time"].to_numpy(dtype=float)
-    start = 0.0 if table.attrs.get("time_convention") else t[0]
+    start = 0.0 if record_meta(table).time_convention else t[0]
     return float(t[-1] - start)
 
 
@@ -32,23 +33,23 @@ def describe(table):
     the relative rms jitter of the time step (``meta.step_jitter``)."""
     from ..data import meta
 
-    a = table.attrs
+    a = record_meta(table)
     time = table["time"] if "time" in table else None
     return {
-        "source": a.get("source"),
-        "sha256": a.get("sha256"),
-        "format": a.get("format"),
-        "variant": a.get("variant"),
+        "source": a.source or None,
+        "sha256": a.sha256 or None,
+        "format": a.format or None,
+        "variant": a.variant or None,
         "rows": int(len(table)),
-        "columns": [{"name": c, "unit": a.get("units", {}).get(c, "")} for c in table.columns],
+        "columns": [{"name": c, "unit": a.unit(c)} for c in table.columns],
         "duration_s": duration(table),
         "time_range_s": [float(time.iloc[0]), float(time.iloc[-1])] if time is not None and len(time) else None,
-        "sampling_rates_hz": a.get("sampling_rates_hz", []),
-        "sampling_segments": a.get("sampling_segments", []),
+        "sampling_rates_hz": list(a.sampling_rates_hz),
+        "sampling_segments": [list(s) for s in a.sampling_segments],
         "sampling_jitter": (
-            meta.step_jitter(time.to_numpy(dtype=float), a.get("sampling_segments", [])) if time is not None else None
+            meta.step_jitter(time.to_numpy(dtype=float), list(a.sampling_segments)) if time is not None else None
         ),
-        "warnings": a.get("warnings", []) + a.get("plausibility", []),
+        "warnings": list(a.warnings) + list(a.plausibility),
     }
 
 
@@ -67,16 +68,18 @@ def header_names(path, fmt):
 
 def describe_catalogue(table):
     """JSON-ready description of an event catalogue (``stzlab events --out``)."""
-    a = table.attrs
+    from ..events.catalogue import catalogue_meta
+
+    a = catalogue_meta(table)
     onset = table["t_onset"].to_numpy(dtype=float)
     classes = table["event_class"].astype(str).value_counts().to_dict() if len(table) else {}
     return {
-        "source": a.get("source"),
+        "source": a.source or None,
         "format": "catalogue",
         "variant": "stzlab events catalogue",
         "rows": int(len(table)),
         "n_events": int(len(table)),
-        "columns": [{"name": c, "unit": a.get("units", {}).get(c, "")} for c in table.columns],
+        "columns": [{"name": c, "unit": a.units.get(c, "")} for c in table.columns],
         "onsets_s": [float(onset.min()), float(onset.max())] if len(onset) else None,
         "event_classes": {str(k): int(v) for k, v in classes.items()},
     }

@@ -1,6 +1,8 @@
+
 """``stzlab reduce FILE --recipe RECIPE --out reduced.csv``: apply a recorded reduction;
 ``stzlab reduce FILE --rfile RFILE --out reduced.csv``: run an xlook command file on it."""
 
+from ..recordmeta import record_meta, with_record_meta
 from ._common import JSON, add_input, add_output
 from .read import add_input_arguments, read_for_command
 
@@ -98,13 +100,13 @@ def run(args):
     else:
         steps = reduce.load_recipe(args.recipe)
         table = reduce.apply(table, steps, where=str(args.recipe))
-        table.attrs["recipe"] = str(args.recipe)
+        table = with_record_meta(table, recipe=str(args.recipe))
     if args.steps_json:
         texts[args.steps_json] = json.dumps(
             {
-                "source": table.attrs.get("source"),
-                "sha256": table.attrs.get("sha256"),
-                "steps": steps if args.rfile else table.attrs["reduction"],
+                "source": record_meta(table).source or None,
+                "sha256": record_meta(table).sha256 or None,
+                "steps": steps if args.rfile else list(record_meta(table).reduction),
             },
             indent=2,
         )

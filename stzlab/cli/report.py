@@ -13,6 +13,7 @@ import sys
 import time
 import warnings
 
+from ..recordmeta import record_meta
 from ._common import add_input, add_output, check_loading_value
 from .read import add_record_arguments
 
@@ -159,6 +160,6 @@ def run(args):
         f"({time.perf_counter() - t0:.1f} s)",
         file=sys.stdout,
     )
-    for line in table.attrs.get("plausibility", []):  # shown by the CLI after a successful run
+    for line in record_meta(table).plausibility:  # shown by the CLI after a successful run
         warnings.warn(f"{args.file}: {line}", stacklevel=1)
     return 0

@@ -1,7 +1,7 @@
 """Reading and writing tables (lab logs, simulations, catalogues).
 
 ``read(path, format=None, columns=None)`` returns a tidy DataFrame with canonical column
-names and metadata in ``DataFrame.attrs`` (units, source, sha256, format, variant,
+names and typed metadata (``stzlab.recordmeta.RecordMeta``: units, source, sha256, format, variant,
 sampling_rates_hz, warnings; see ``stzlab.data.meta``). The format is detected from the
 file's content. ``write(table, path)`` writes CSV or Parquet atomically.
 

@@ -16,6 +16,7 @@ from collections import Counter
 import numpy as np
 
 from ..errors import DataError
+from ..recordmeta import record_meta, with_record_meta
 from ..units import COLUMNS
 
 
@@ -256,8 +257,8 @@ def apply_map(table, mapping, path):
     role's unit when its stored unit (attrs, else its name: ``Time(ms)``) is a known other one; a
     column already holding the role keeps its values as ``<role>_file``. Raises DataError for
     a mapped column the table lacks."""
-    units = dict(table.attrs.get("units", {}))
-    warnings = list(table.attrs.get("warnings", []))
+    meta = record_meta(table)
+    units, warnings = dict(meta.units), list(meta.warnings)
     renames, stored = {}, {}
     for target, source in mapping.items():
         found = find_column(table.columns, source)
@@ -273,13 +274,11 @@ def apply_map(table, mapping, path):
             renames[target] = f"{target}_file"
             units[f"{target}_file"] = units.get(target, "")
     out = table.rename(columns=renames)
-    out.attrs = dict(table.attrs)
     units = {renames.get(c, c): u for c, u in units.items()}
     found_units = apply_units(out, {k: v for k, v in stored.items() if v}, warnings)
     units.update({k: found_units[k] for k in stored})
-    out.attrs["units"] = {c: units.get(c, "") for c in out.columns}
-    out.attrs["warnings"] = warnings
-    return out
+    units = {c: units.get(c, "") for c in out.columns}
+    return with_record_meta(out, meta, units=units, warnings=tuple(warnings))
 
 
 # -- units and roles read from header names: "Displ(microns)", "Time [s]", "LP_Disp_mm" -----

@@ -1,14 +1,8 @@
 """Metadata and checks shared by every reader: file digest, sampling rates, time checks.
 
-The metadata convention (``DataFrame.attrs``), relied on by the rest of stzlab::
-
-    units               {column: unit}
-    source              str(path)
-    sha256              hex digest of the file as read
-    format, variant     reader name and the file variant it found
-    sampling_rates_hz   distinct sampling rates [Hz], in order of first appearance
-    sampling_segments   [[first_row, last_row, rate_hz], ...] runs of constant rate
-    warnings            human-readable notes about what the reader changed or assumed
+Every reader attaches a ``stzlab.recordmeta.RecordMeta`` (units, source, sha256, format,
+variant, sampling rates and segments, warnings ...) through :func:`finish`; :func:`attributes`
+is the same record in its flat JSON layout (what a Parquet file stores).
 """
 
 import hashlib
@@ -16,6 +10,7 @@ import hashlib
 import numpy as np
 
 from ..errors import DataError
+from ..recordmeta import RecordMeta, with_record_meta
 
 _MAX_SEGMENTS = 200  # longer run lists are summarised, not stored
 
@@ -272,11 +267,11 @@ def _round_sig(x, digits):
 
 
 def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, step=None, step_scale=1.0):
-    """Attach the metadata convention to ``table`` and return it (``step``: see sampling)."""
+    """Attach the reader's RecordMeta to ``table`` and return it (``step``: see sampling)."""
     rates, segments = (
         sampling(table["time"].to_numpy(), step=step, step_scale=step_scale) if "time" in table else ([], [])
     )
-    table.attrs.update(
+    meta = RecordMeta.from_dict(
         attributes(
             table.columns,
             path=path,
@@ -290,11 +285,11 @@ def finish(table, *, path, digest, fmt, variant, units, warnings, extra=None, st
             segments=segments,
         )
     )
-    return table
+    return with_record_meta(table, meta)
 
 
 def attributes(columns, *, path, digest, fmt, variant, units, warnings, extra=None, rates=(), segments=()):
-    """The metadata convention (module docstring) of a table with ``columns``, as a dict;
+    """The RecordMeta of a table with ``columns`` in its flat JSON layout (a dict);
     ``digest`` (a hex string or a ``Digest``) is waited for here."""
     attrs = {
         "units": {c: units.get(c, "") for c in columns},

@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from ..errors import DataError
+from ..recordmeta import record_meta, with_record_meta
 from ..units import LAB_LIMITS, TIME_UNIT_HINT, implausible
 
 #: canonical column -> (low, high) plausible magnitude of its median, in its unit (the
@@ -139,12 +140,12 @@ def with_normal_stress(table, mpa):
     why = implausible("normal_stress", value)
     if why:  # a value typed by hand: refused, not warned (the same limits as simulate's)
         raise DataError(f"--normal-stress {mpa!r}: {why}; give it in MPa (e.g. 8 for 8e6 Pa)")
-    attrs = dict(table.attrs)
+    meta = record_meta(table)
     out = table.copy()
     if "normal_stress" in out.columns:
         out = out.rename(columns={"normal_stress": "normal_stress_file"})
     out["normal_stress"] = value
-    derived = dict(attrs.get("derived") or {})
+    derived = dict(meta.derived or {})
     notes = [f"normal_stress set to the constant {value:g} MPa (--normal-stress)"]
     if "mu" in out.columns and ("shear_stress" in derived or "shear_stress" not in out.columns):
         out["shear_stress"] = out["mu"].to_numpy(dtype=float) * value  # friction x the applied stress
@@ -152,18 +153,13 @@ def with_normal_stress(table, mpa):
         notes.append(f"shear_stress = mu × {value:g} MPa (the record has friction, no shear stress)")
     elif "mu" in derived and "shear_stress" in out.columns:
         out["mu"] = out["shear_stress"].to_numpy(dtype=float) / value
-    out.attrs.update(attrs)
-    if derived:
-        out.attrs["derived"] = derived
-    units = dict(attrs.get("units", {}))
+    units = dict(meta.units)
     if "normal_stress" in units:
         units["normal_stress_file"] = units["normal_stress"]
     units["normal_stress"] = "MPa"
-    out.attrs["units"] = units
     if "shear_stress" in derived:
         units["shear_stress"] = "MPa"
-    out.attrs["warnings"] = list(attrs.get("warnings", [])) + notes
-    return out
+    return with_record_meta(out, meta.with_warnings(*notes), derived=derived, units=units)
 
 
 #: what a warning line is about: the stress columns the reader's doubts and the detector's

@@ -5,6 +5,7 @@ the report), ``iter_chunks`` and ``format_of``. ``stzlab.data`` re-exports them.
 import os
 
 from ..errors import DataError
+from ..recordmeta import record_meta, with_record_meta
 from . import columns as cols
 from . import meta, writers
 from .formats import generic, look, parquet, registry, text, xlook_ascii
@@ -73,7 +74,7 @@ def _mapped(table, mapping, path, require):
     if "time" in mapping and "time" in table:
         meta.check_time(table["time"].to_numpy(), path)
         rates, segments = meta.sampling(table["time"].to_numpy())
-        table.attrs.update(sampling_rates_hz=rates, sampling_segments=segments)
+        table = with_record_meta(table, sampling_rates_hz=tuple(rates), sampling_segments=tuple(segments))
     return table
 
 
@@ -122,8 +123,7 @@ def read_record(path, format=None, columns=None, require=("time",), normal_stres
     if normal_stress is not None:
         table = plausible.with_normal_stress(table, normal_stress)
         meta.require(table, require, path)
-    table.attrs["plausibility"] = plausible.check(table)
-    return table
+    return with_record_meta(table, plausibility=tuple(plausible.check(table)))
 
 
 def iter_chunks(path, rows=1_000_000, format=None, columns=None, require=("time",), names=None):
@@ -157,14 +157,15 @@ def _mapped_chunks(path, rows, fmt, mapping, require, names):
     wanted = None if names is None else tuple(dict.fromkeys([mapping.get(n, n) for n in names] + list(names)))
     before = None
     for chunk in fmt.iter_chunks(path, rows, require=(), names=wanted):
-        attrs = dict(chunk.attrs)
+        first_row = record_meta(chunk).chunk.first_row
         chunk = cols.apply_map(chunk, mapping, path)
         if names is not None:
             chunk = chunk[[c for c in chunk.columns if c in names]]
-        chunk.attrs.update({**attrs, "units": {c: chunk.attrs["units"].get(c, "") for c in chunk.columns}})
+        units = record_meta(chunk).units
+        chunk = with_record_meta(chunk, units={c: units.get(c, "") for c in chunk.columns})
         meta.require(chunk, require, path)
         if "time" in mapping and "time" in chunk and len(chunk):
-            meta.check_time(chunk["time"].to_numpy(), path, first_row=attrs["chunk"]["first_row"], before=before)
+            meta.check_time(chunk["time"].to_numpy(), path, first_row=first_row, before=before)
             before = float(chunk["time"].iloc[-1])
         yield chunk
 

@@ -10,12 +10,14 @@ Both pickle as paths, so dask workers on the same machine read them too.
 """
 
 import contextlib
+import dataclasses
 import os
 
 import numpy as np
 from pyarrow import ArrowException as ArrowError
 
 from ..errors import DataError
+from ..recordmeta import RecordMeta, record_meta
 from . import plausible, writers
 from .formats import generic
 from .reading import iter_chunks
@@ -53,9 +55,14 @@ class ParquetStore:
             if not (pa.types.is_integer(kind) or pa.types.is_floating(kind)):
                 raise DataError(f"{path}: column {name!r} has type {kind}; expected numbers")
         stored = _stored_attrs(handle, self.path)
-        self.attrs = {"source": self.path, "units": stored.get("units", {}), "format": "parquet"}
-        self._factor = {n: _factor(n, self._source[n], self.attrs["units"]) for n in self.names}
+        self.meta = RecordMeta(source=self.path, units=dict(stored.get("units", {})), format="parquet")
+        self._factor = {n: _factor(n, self._source[n], self.meta.units) for n in self.names}
         self._handle = None
+
+    @property
+    def source(self):
+        """The record the rows come from (the detector's store protocol)."""
+        return self.meta.source if self.meta is not None else ""
 
     def __getstate__(self):
         state = dict(self.__dict__)
@@ -134,7 +141,7 @@ class SpilledStore:
         require=("time", "shear_stress"),
     ):
         self.dir = writers.scratch_directory("stzlab-spill-")
-        self.attrs, self.n_rows, finite = {}, 0, {}
+        self.meta, self.n_rows, finite = None, 0, {}
         handles = {}
         try:
             # with a constant normal stress, a friction-only record gets its shear stress from it
@@ -142,8 +149,8 @@ class SpilledStore:
             for chunk in iter_chunks(path, rows, format=format, columns=columns, require=need, names=names):
                 if normal_stress is not None:
                     chunk = plausible.with_normal_stress(chunk, normal_stress)
-                if not self.attrs:
-                    self.attrs = dict(chunk.attrs)
+                if self.meta is None:
+                    self.meta = record_meta(chunk)
                 for name in names:
                     if name not in chunk.columns:
                         continue
@@ -162,7 +169,12 @@ class SpilledStore:
                     handle.close()
         # a column that is NaN throughout is absent (as in a table), except the required ones
         self.names = tuple(n for n in names if n in finite and (finite[n] or n in ("time", "shear_stress")))
-        self.attrs["source"] = str(path)
+        self.meta = dataclasses.replace(self.meta or RecordMeta(), source=str(path), chunk=None)
+
+    @property
+    def source(self):
+        """The record the rows come from (the detector's store protocol)."""
+        return self.meta.source if self.meta is not None else ""
 
     def _fail(self, path, exc, handles):
         """Clean up after a failed spill; a full disk becomes one DataError naming it (and

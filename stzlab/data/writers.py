@@ -3,7 +3,7 @@ Parquet chunk by chunk (``write_parquet_chunks``), each through the output polic
 ``atomic_output`` (``stzlab.data.output``, whose names this module re-exports for its
 callers: ``check_output``, ``staged``, ``same_file`` ...).
 
-Units travel in ``table.attrs["units"]`` ({column: unit}); Parquet stores them in the schema
+Units travel in the table's typed metadata (``stzlab.recordmeta``, {column: unit}); Parquet stores them in the schema
 metadata; CSV relies on the canonical column names (see ``stzlab.units.COLUMNS``) and,
 optionally, a second header row of units.
 """
@@ -17,6 +17,7 @@ import threading
 import numpy as np
 
 from ..errors import DataError
+from ..recordmeta import json_layout, meta_of, units_of
 from .output import (  # noqa: F401  (the policy, re-exported: writers.check_output, writers.staged, ...)
     FORMATS,
     ROW_GROUP_ROWS,
@@ -41,7 +42,7 @@ def write(table, path, float_format="%.10g", units_row=False):
     """Write ``table`` (a pandas DataFrame) to ``path`` (.csv or .parquet), atomically.
 
     The file appears complete or not at all (``atomic_output``). No index column. CSV has one header
-    row of names, plus a second row of units (from ``table.attrs["units"]``) when
+    row of names, plus a second row of units (from the table's metadata) when
     ``units_row`` is true; ``stzlab.data.read`` understands both. Parquet keeps every
     JSON-serialisable attr (units, provenance, reduction steps) in its schema metadata.
 
@@ -114,8 +115,9 @@ def _write_csv(table, tmp, float_format, units_row):
     neutralised (:func:`neutralised`), numbers as ``float_format``."""
     import csv
 
-    units = table.attrs.get("units", {})
     import pandas as pd
+
+    units = units_of(table)
 
     text = [
         c
@@ -135,7 +137,7 @@ def _write_csv(table, tmp, float_format, units_row):
 
 
 def _write_parquet(table, tmp):
-    _parquet_chunks([table], tmp, table.attrs)
+    _parquet_chunks([table], tmp, json_layout(meta_of(table)))
 
 
 #: Parquet compression and float encoding of every table stzlab writes, chosen by measure

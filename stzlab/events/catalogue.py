@@ -4,12 +4,15 @@ One schema serves lab records, simulations and published catalogues, so a model-
 comparison compares like with like.
 """
 
+import dataclasses
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
 from ..errors import DataError
+from ..recordmeta import as_dict, attach, attached, flat_attrs, from_mapping
 from .definitions import stress_drop
 
 #: Catalogue columns (one row per event) and their units ("" = dimensionless).
@@ -73,8 +76,73 @@ def make_catalogue(t_onset, **columns):
     for name in TEXT_COLUMNS:
         data.setdefault(name, np.full(n, None, dtype=object))
     cat = pd.DataFrame({name: data.get(name, nan) for name in CATALOG_COLUMNS})
-    cat.attrs["units"] = dict(CATALOG_COLUMNS)
-    return cat
+    return with_catalogue_meta(cat, CatalogueMeta(units=dict(CATALOG_COLUMNS)))
+
+
+@dataclass(frozen=True)
+class CatalogueMeta:
+    """The metadata of an event table (a catalogue, a plateau table or per-group statistics).
+
+    units               {column: unit}
+    source              the record the events were found in (or the catalogue file read)
+    format              "catalogue" when read from a catalogue file
+    record_duration     time span of the record [s]
+    warnings            notes from the detector (time scale, friction, gaps, stresses)
+    plausibility        notes on the record's values outside the lab limits
+    settings            the detector's effective settings (``DetectorSettings`` as a dict)
+    slip_source         which column the slip came from
+    normal_stress       median normal stress of the record [MPa]
+    aseismic_fraction   share of the load-point displacement not released in events
+    group               {column: median value} of the record, for grouping catalogues
+    steps               ((t_start, t_end), ...) velocity steps between plateaus [s]
+    extra               anything else (kept)
+    """
+
+    units: dict = field(default_factory=dict)
+    source: str = ""
+    format: str = ""
+    record_duration: float | None = None
+    warnings: tuple = ()
+    plausibility: tuple = ()
+    settings: dict = field(default_factory=dict)
+    slip_source: str | None = None
+    normal_stress: float | None = None
+    aseismic_fraction: float = math.nan
+    group: dict = field(default_factory=dict)
+    steps: tuple = ()
+    extra: dict = field(default_factory=dict)
+
+    def to_dict(self):
+        """The flat JSON layout (for a Parquet file's ``stzlab`` metadata)."""
+        return as_dict(self)
+
+    def value_of(self, name):
+        """The record property ``name`` to group by: ``group[name]``, else the median
+        ``normal_stress`` [MPa] for that name; None when the catalogue has none."""
+        if name in self.group:
+            return self.group[name]
+        return self.normal_stress if name == "normal_stress" else None
+
+    @classmethod
+    def from_dict(cls, values):
+        """A catalogue record from the flat layout."""
+        return from_mapping(cls, values)
+
+
+def catalogue_meta(table):
+    """The :class:`CatalogueMeta` of ``table``: the attached one, else one made from another
+    record's layout or flat attrs (``recordmeta.record_meta``), else the empty one."""
+    meta = attached(table)
+    if isinstance(meta, CatalogueMeta):
+        return meta
+    return CatalogueMeta.from_dict(flat_attrs(table) if meta is None else meta.to_dict())
+
+
+def with_catalogue_meta(table, meta=None, **changes):
+    """Attach ``meta`` (default: the table's own) with ``changes`` applied
+    (``dataclasses.replace``) to ``table``; returns ``table``."""
+    meta = catalogue_meta(table) if meta is None else meta
+    return attach(table, dataclasses.replace(meta, **changes) if changes else meta)
 
 
 def plain(value):
@@ -133,10 +201,8 @@ def read_catalogue(path):
             row = int(np.flatnonzero(bad.to_numpy())[0])
             raise DataError(f"{path}: catalogue column {name!r}, data row {row}: {cells.iloc[row]!r} is not a number")
         table[name] = values.astype(float)
-    table.attrs.update(
-        {"source": str(path), "format": "catalogue", "units": {c: CATALOG_COLUMNS.get(c, "") for c in table.columns}}
-    )
-    return table
+    units = {c: CATALOG_COLUMNS.get(c, "") for c in table.columns}
+    return with_catalogue_meta(table, CatalogueMeta(source=str(path), format="catalogue", units=units))
 
 
 def _number(text):

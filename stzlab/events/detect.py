@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import DataError, ParameterError
 from ..units import implausible
 from . import doubts, stream, values
+from .catalogue import catalogue_meta, with_catalogue_meta
 from .plan import make_plan
 from .settings import DetectorSettings
 from .store import DETECTOR_COLUMNS, TableStore, require_columns
@@ -62,8 +63,8 @@ def detect(table, settings=None, *, chunk_rows=None, workers=None, client=None, 
     notes = store.notes + _implausible_stresses(store)
     for note in notes[len(store.notes) :]:
         warnings.warn(note, stacklevel=2)
-    cat.attrs["warnings"] = list(cat.attrs.get("warnings", [])) + notes
-    return cat
+    meta = catalogue_meta(cat)
+    return with_catalogue_meta(cat, meta, warnings=tuple(meta.warnings) + tuple(notes))
 
 
 def _implausible_stresses(store):
@@ -114,5 +115,5 @@ def detect_store(
     t_last = float(store.read(("time",), store.n_rows - 1, store.n_rows)["time"][0])
     duration = t_last - ev.t_first
     notes += doubts.event_doubts(cat, duration)  # time in ms read as s
-    cat.attrs.update({"record_duration": duration, "source": str(store.attrs.get("source", "")), "warnings": notes})
-    return cat
+    source = str(getattr(store, "source", "") or "")
+    return with_catalogue_meta(cat, record_duration=duration, source=source, warnings=tuple(notes))

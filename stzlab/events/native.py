@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from . import definitions as D
-from .catalogue import make_catalogue
+from .catalogue import make_catalogue, with_catalogue_meta
 
 NATIVE_SOURCE = "model-native events (solver crossings)"
 
@@ -61,11 +61,5 @@ def native_catalogue(sim):
     cat = make_catalogue(onset, **cols)
     p_mpa = ev["normal_stress_onset"].to_numpy(float)
     duration = float(sim.t[-1] - sim.t[0]) if len(sim.t) else math.nan
-    cat.attrs.update(
-        {
-            "source": NATIVE_SOURCE,
-            "record_duration": duration,
-            "normal_stress": float(np.median(p_mpa)) if p_mpa.size else float(sim.loading.segments[0].normal_stress),
-        }
-    )
-    return cat
+    p_median = float(np.median(p_mpa)) if p_mpa.size else float(sim.loading.segments[0].normal_stress)
+    return with_catalogue_meta(cat, source=NATIVE_SOURCE, record_duration=duration, normal_stress=p_median)

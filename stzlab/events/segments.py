@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
+from .catalogue import CatalogueMeta, with_catalogue_meta
 from .signal import noise_level
 from .stats import cv, finite_mean, finite_std
 
@@ -104,7 +105,7 @@ def by_plateau(catalogue, time, values, column="normal_stress"):
             }
         )
     table = pd.DataFrame(rows, columns=[column, *PLATEAU_COLUMNS])
-    table.attrs["units"] = {
+    units = {
         column: "MPa",
         "t_start": "s",
         "t_end": "s",
@@ -117,7 +118,7 @@ def by_plateau(catalogue, time, values, column="normal_stress"):
     idx = np.flatnonzero(at_step)
     steps_of = [next(j for j, (a, b) in enumerate(steps) if on[i] <= b and end[i] >= a) for i in idx]
     at_steps = catalogue.iloc[idx].assign(step=steps_of)
-    table.attrs["steps"] = steps
+    table = with_catalogue_meta(table, CatalogueMeta(units=units, steps=tuple(map(tuple, steps))))
     return table, transients, at_steps
 
 

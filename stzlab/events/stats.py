@@ -12,7 +12,7 @@ import pandas as pd
 
 from ..errors import DataError
 from ..units import COLUMNS
-from .catalogue import CATALOG_COLUMNS, plain, records
+from .catalogue import CATALOG_COLUMNS, CatalogueMeta, catalogue_meta, plain, records, with_catalogue_meta
 from .definitions import mu_trough, stick_window
 from .settings import JSON_KEYS
 
@@ -72,7 +72,7 @@ def summarize(catalogue):
 
     Means and sample standard deviations (ddof=1) over the events where the value is
     defined; ``recurrence_cv`` = std/mean; ``mu_trough_mean`` = mean(mu_peak - mu_drop);
-    ``aseismic_fraction`` comes from ``catalogue.attrs`` (set by :func:`detect`).
+    ``aseismic_fraction`` comes from the catalogue's ``CatalogueMeta`` (set by :func:`detect`).
 
     Parameters
     ----------
@@ -96,7 +96,7 @@ def summarize(catalogue):
         "thickness_drop_mean": finite_mean(catalogue["thickness_drop"]),
         "mu_peak_mean": finite_mean(catalogue["mu_peak"]),
         "mu_trough_mean": finite_mean(mu_trough(catalogue["mu_peak"], catalogue["mu_drop"])),
-        "aseismic_fraction": float(catalogue.attrs.get("aseismic_fraction", math.nan)),
+        "aseismic_fraction": float(catalogue_meta(catalogue).aseismic_fraction),
     }
 
 
@@ -108,7 +108,7 @@ def to_json_dict(catalogue):
     """``{"summary": {...}, "settings": {...}, "events": [{...}, ...]}`` with NaN rendered as
     None (null); settings are those the detection used (defaults derived from the record
     included), so a reader can see why an event was or was not kept."""
-    settings = catalogue.attrs.get("settings") or {}
+    settings = catalogue_meta(catalogue).settings or {}
     return {
         "summary": {k: plain(v) for k, v in summarize(catalogue).items()},
         "settings": {
@@ -135,7 +135,7 @@ GROUP_COLUMNS = (
 def group_statistics(catalogues, by="normal_stress", resolution=0.1):
     """Recurrence and stress drop per value of a record property (the paper's Fig. 8).
 
-    catalogues : iterable of catalogue DataFrames, each with ``attrs[by]`` (``detect``
+    catalogues : iterable of catalogue DataFrames, each with a ``by`` value in its ``CatalogueMeta`` (``detect``
         stores the record's median ``normal_stress`` [MPa]).
     resolution : records whose ``by`` values round to the same multiple of this are one
         group (0.1 MPa default); None = exact values.
@@ -144,9 +144,9 @@ def group_statistics(catalogues, by="normal_stress", resolution=0.1):
     """
     groups = {}
     for i, cat in enumerate(catalogues):
-        key = cat.attrs.get(by)
+        key = catalogue_meta(cat).value_of(by)
         if key is None or not np.isfinite(key):
-            src = cat.attrs.get("source") or f"catalogue {i}"
+            src = catalogue_meta(cat).source or f"catalogue {i}"
             raise DataError(f"{src}: no {by!r} value to group by (the table needs a {by!r} column)")
         if resolution:
             key = round(round(float(key) / resolution) * resolution, 10)
@@ -169,14 +169,14 @@ def group_statistics(catalogues, by="normal_stress", resolution=0.1):
             }
         )
     out = pd.DataFrame(rows, columns=[by, *GROUP_COLUMNS])
-    out.attrs["units"] = {
+    units = {
         by: COLUMNS.get(by, ""),
         "recurrence_mean": "s",
         "recurrence_std": "s",
         "stress_drop_mean": "MPa",
         "stress_drop_std": "MPa",
     }
-    return out
+    return with_catalogue_meta(out, CatalogueMeta(units=units))
 
 
 # ------------------------------------------------------------------ the transient rule

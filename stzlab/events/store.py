@@ -7,7 +7,7 @@ from a *store*: any object with
 - ``n_rows`` (int) and ``names`` (the canonical columns present with at least one finite
   value, e.g. ``time``, ``shear_stress``, ``normal_stress``, ``layer_thickness``),
 - ``read(names, start, stop)`` -> {name: float64 array of rows start..stop-1},
-- ``attrs`` (dict: ``source`` and whatever provenance the reader recorded).
+- ``source`` (str: the record the rows come from, "" when unknown).
 
 :class:`TableStore` wraps an in-memory DataFrame; ``stzlab.data.store`` spills a file of
 any length into one. Lab units throughout: s, MPa, µm.
@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
+from ..recordmeta import source_of
 from ..units import HUGE
 from . import _kernels
 from .scan import absurd_bounds, sample_blocks
@@ -37,7 +38,7 @@ class TableStore:
             raise DataError(f"detect needs a pandas DataFrame, got {type(table).__name__}")
         self.table = table
         self.n_rows = len(table)
-        self.attrs = {"source": str(table.attrs.get("source", ""))}
+        self.source = source_of(table)
         self._raw = {}
         self.notes = []
         for name in DETECTOR_COLUMNS:

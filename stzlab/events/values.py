@@ -165,7 +165,7 @@ def assemble(plan, t_on, t_end, peak, trough, local, slope):
     one definition in :mod:`stzlab.events.definitions`."""
     import dataclasses
 
-    from .catalogue import make_catalogue
+    from .catalogue import make_catalogue, with_catalogue_meta
 
     cols = {"t_end": t_end, "shear_stress_peak": peak, "shear_stress_trough": trough, "loading_slope": slope}
     if plan.friction is not None:  # at the peak and trough levels, as the stresses are
@@ -182,12 +182,10 @@ def assemble(plan, t_on, t_end, peak, trough, local, slope):
         ratio = (peak - trough) / (t_end - t_on) / plan.cfg.loading_rate
     cols["event_class"] = np.where(ratio < SLOW_RATIO, "slow", "fast")
     cat = make_catalogue(t_on, **cols)
-    cat.attrs.update(
-        {
-            "settings": dataclasses.asdict(plan.cfg),
-            "slip_source": plan.slip_source,
-            "normal_stress": plan.normal_stress,
-            "aseismic_fraction": aseismic_fraction(local, plan.has_rate),
-        }
+    return with_catalogue_meta(
+        cat,
+        settings=dataclasses.asdict(plan.cfg),
+        slip_source=plan.slip_source,
+        normal_stress=plan.normal_stress,
+        aseismic_fraction=aseismic_fraction(local, plan.has_rate),
     )
-    return cat

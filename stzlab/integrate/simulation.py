@@ -27,6 +27,7 @@ from ..errors import ParameterError, SolverError
 from ..loading import Loading
 from ..model import rsf, stz
 from ..model.params import STZParams
+from ..recordmeta import RecordMeta, with_record_meta
 from .backends import DEFAULT_METHOD, backend
 from .contract import Status
 from .crossings import pair_crossings
@@ -182,9 +183,8 @@ class Simulation:
     def table(self):
         """The canonical output table in lab units (one row per output time)."""
         df = pd.DataFrame(self.spec.table(self))
-        df.attrs["units"] = {c: units.unit_of(c) for c in df.columns}
-        df.attrs["source"] = f"stzlab simulate ({self.spec.name}, {self.method}, rtol={self.rtol:g})"
-        return df
+        source = f"stzlab simulate ({self.spec.name}, {self.method}, rtol={self.rtol:g})"
+        return with_record_meta(df, RecordMeta(units={c: units.unit_of(c) for c in df.columns}, source=source))
 
 
 def _span_text(values):

@@ -13,6 +13,7 @@ import pandas as pd
 from .. import events, units
 from ..errors import ParameterError
 from ..events import definitions, segments
+from ..events.catalogue import catalogue_meta
 from ..model import mapping, steady, stz
 
 
@@ -231,7 +232,7 @@ def experiment_recurrence(table, cat):
         raise ParameterError("the experiment table has no normal_stress column (needed for Fig 8)")
     t, sn = table.time.to_numpy(float), table.normal_stress.to_numpy(float)
     plats, transients, at_steps = segments.by_plateau(cat, t, sn)
-    if not plats.attrs["steps"]:
+    if not catalogue_meta(plats).steps:
         lc = events.late(cat)
         p = np.interp(lc.t_onset, t, sn)
         return pd.DataFrame({"normal_stress": np.round(p, 1), "recurrence": lc.recurrence.to_numpy(dtype=float)})

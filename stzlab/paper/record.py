@@ -17,10 +17,11 @@ import numpy as np
 from .. import data, events
 from ..data.meta import sha256
 from ..errors import DataError, FitError
-from ..events.catalogue import plain
+from ..events.catalogue import catalogue_meta, plain
 from ..fitting import rsf, stz_defaults
 from ..fitting.steps import detect_velocity_changes, window_from_table
 from ..model.params import load_params
+from ..recordmeta import record_meta
 
 REPORT_MIME = "application/vnd.stzlab.record-report+json"
 #: STZ fit start and varied parameters: ``fit stz``'s own (``fitting.stz_defaults``: its
@@ -50,18 +51,18 @@ def read_stick_slip(path, normal_stress=None, columns=None, format=None):
 def provenance(table, path):
     """File, sha256, format, rows, span [s], sampling rates [Hz], columns with units, the
     reader's warnings and plausibility doubts of a record read by :func:`read_stick_slip`."""
-    attrs, t = table.attrs, table["time"].to_numpy(float)
-    units = attrs.get("units", {})
+    meta, t = record_meta(table), table["time"].to_numpy(float)
+    units = meta.units
     return {
         "file": os.path.abspath(path),
-        "sha256": attrs.get("sha256") or sha256(path),
-        "format": attrs.get("format"),
+        "sha256": meta.sha256 or sha256(path),
+        "format": meta.format or None,
         "rows": int(len(table)),
         "time_span_s": [float(t[0]), float(t[-1])] if len(t) else None,
-        "sampling_rates_hz": list(attrs.get("sampling_rates_hz", [])),
+        "sampling_rates_hz": list(meta.sampling_rates_hz),
         "columns": [{"name": str(c), "unit": units.get(c, "")} for c in table.columns],
-        "warnings": list(attrs.get("warnings", [])),
-        "plausibility": list(attrs.get("plausibility", [])),
+        "warnings": list(meta.warnings),
+        "plausibility": list(meta.plausibility),
     }
 
 
@@ -69,7 +70,7 @@ def event_catalogue(table, detector=None):
     """(catalogue, summary, late statistics) of the record: ``events.detect`` with the
     detector settings ``detector`` (events.DetectorSettings or its fields as a dict; None:
     its defaults), ``events.summarize`` and ``events.late_statistics``. The detector's
-    warnings are its notes (``attrs["warnings"]``), said by :func:`record_warnings`, not
+    warnings are its notes (``CatalogueMeta.warnings``), said by :func:`record_warnings`, not
     again here."""
     import warnings
 
@@ -84,7 +85,7 @@ def record_warnings(table, cat):
     detector's notes, each problem one line, said once (``data.plausible.said_once``)."""
     from ..data.plausible import said_once
 
-    return said_once(table.attrs.get("plausibility", []), cat.attrs.get("warnings", []))
+    return said_once(list(record_meta(table).plausibility), list(catalogue_meta(cat).warnings))
 
 
 def plain_warnings():

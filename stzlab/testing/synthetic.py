@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ParameterError
+from ..recordmeta import RecordMeta, with_record_meta
 from .psu_frame import to_psu_frame
 from .scoring import score  # noqa: F401  (synthetic.score)
 from .shapes import SHAPES, Shape, decimated  # noqa: F401  (synthetic.SHAPES, ...)
@@ -250,7 +251,7 @@ def generate(shape, seed=None):
             "layer_thickness": h + rng.normal(0.0, 0.05, h.size),
         }
     )
-    table.attrs["source"] = f"synthetic:{shape.name}"
+    with_record_meta(table, RecordMeta(source=f"synthetic:{shape.name}"))
     steps = [] if not step else [{"time": step[0], "duration": step[2], "from": shape.normal_stress, "to": step[1]}]
     return Record(table=table, truth=truth, steps=steps, shape=shape)
 
@@ -292,7 +293,7 @@ def _truth(t, tau, h, cycles, shape):
     truth = pd.DataFrame(
         rows, columns=["t_onset", "t_end", "duration", "stress_drop", "thickness_drop", "kind", "shear_stress_peak"]
     )
-    truth.attrs["units"] = {
+    units = {
         "t_onset": "s",
         "t_end": "s",
         "duration": "s",
@@ -301,7 +302,7 @@ def _truth(t, tau, h, cycles, shape):
         "kind": "",
         "shear_stress_peak": "MPa",
     }
-    return truth
+    return with_record_meta(truth, RecordMeta(units=units))
 
 
 #: a generated event is in the truth only if the recorded (noise-free) drop is at least this

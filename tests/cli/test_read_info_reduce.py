@@ -10,6 +10,7 @@ import pytest
 
 from stzlab import data
 from stzlab.cli import main
+from stzlab.recordmeta import meta_of
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655")
 P655 = os.path.join(DATA, "p655intact100l")
@@ -48,7 +49,7 @@ def test_read_writes_a_tidy_table(tmp_path, suffix, capsys):
     np.testing.assert_array_equal(back["vert_load"].to_numpy(), ref["vert_load"].to_numpy())
     np.testing.assert_allclose(back["time"], ref["time"], rtol=1e-12)
     if suffix == ".csv":
-        assert back.attrs["units"] == ref.attrs["units"]
+        assert meta_of(back).units == meta_of(ref).units
 
 
 def test_reduce_writes_steps_and_replayable_record(tmp_path, capsys):
@@ -58,7 +59,7 @@ def test_reduce_writes_steps_and_replayable_record(tmp_path, capsys):
     table = data.read(out)
     assert {"shear_stress", "normal_stress", "layer_thickness", "mu", "ec_disp"} <= set(table.columns)
     record = json.loads(steps.read_text())
-    assert record["sha256"] == data.read(P655).attrs["sha256"]
+    assert record["sha256"] == meta_of(data.read(P655)).sha256
     assert [s["step"] for s in record["steps"]][:2] == ["gain", "gain"]
 
 

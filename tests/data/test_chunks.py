@@ -9,6 +9,7 @@ import pytest
 from stzlab import data as io
 from stzlab.data.formats import xlook_ascii
 from stzlab.errors import DataError
+from stzlab.recordmeta import Chunk, meta_of
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655", "p655intact100l")
 
@@ -19,13 +20,13 @@ def same(chunks, whole):
     for c in whole.columns:
         assert joined[c].to_numpy().tobytes() == whole[c].to_numpy().tobytes(), c
     for chunk in chunks:
-        assert chunk.attrs["units"] == whole.attrs["units"]
-        assert chunk.attrs["sha256"] == whole.attrs["sha256"]
+        assert meta_of(chunk).units == meta_of(whole).units
+        assert meta_of(chunk).sha256 == meta_of(whole).sha256
 
 
 def test_look_chunks_equal_whole_read():
     chunks = list(io.iter_chunks(P655, rows=10_000))
-    assert len(chunks) == 9 and [c.attrs["chunk"]["first_row"] for c in chunks][:3] == [0, 10_000, 20_000]
+    assert len(chunks) == 9 and [meta_of(c).chunk.first_row for c in chunks][:3] == [0, 10_000, 20_000]
     same(chunks, io.read(P655))
 
 
@@ -37,7 +38,7 @@ def test_text_chunks_with_trailing_zeros_and_units_row(tmp_path):
     whole = io.read(tmp_path / "t.csv")
     chunks = list(io.iter_chunks(tmp_path / "t.csv", rows=100))
     assert sum(len(c) for c in chunks) == n == len(whole)
-    assert chunks[-1].attrs["rows_dropped"] == 250
+    assert meta_of(chunks[-1]).rows_dropped == 250
     same(chunks, whole)
 
 
@@ -164,15 +165,14 @@ def test_chunks_with_names_equal_the_whole_read_restricted(tmp_path, rows):
                 assert joined[c].to_numpy().tobytes() == whole[c].to_numpy().tobytes(), (label, c)
             first = 0
             for chunk in chunks:
-                assert chunk.attrs["chunk"] == {"first_row": first, "rows": len(chunk)}
+                assert meta_of(chunk).chunk == Chunk(first, len(chunk))
                 first += len(chunk)
-                assert chunk.attrs["units"] == {c: whole.attrs["units"][c] for c in present}
+                assert meta_of(chunk).units == {c: meta_of(whole).units[c] for c in present}
                 # the same metadata as read; warnings about columns not returned may go
-                assert set(chunk.attrs) == set(whole.attrs) | {"chunk"}, label
-                assert set(chunk.attrs["warnings"]) <= set(whole.attrs["warnings"]), label
-                for key, value in whole.attrs.items():
-                    if key not in ("units", "warnings", "sampling_rates_hz", "sampling_segments"):
-                        assert chunk.attrs[key] == value, (label, key)
+                assert set(meta_of(chunk).warnings) <= set(meta_of(whole).warnings), label
+                skip = ("units", "warnings", "sampling_rates_hz", "sampling_segments")
+                same = {k: v for k, v in meta_of(whole).to_dict().items() if k not in skip}
+                assert {k: meta_of(chunk).to_dict().get(k) for k in same} == same, label
 
 
 def test_names_without_time_still_require_it(tmp_path):

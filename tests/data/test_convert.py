@@ -2,6 +2,7 @@
 x.parquet``): the output reads back as ``data.read(look)`` (values and attrs), for every
 variant and chunk size; failures leave outputs as they were; the whole-table path agrees."""
 
+import dataclasses
 import os
 
 import numpy as np
@@ -13,6 +14,7 @@ from stzlab.cli import main
 from stzlab.data import convert, writers
 from stzlab.data.formats import look
 from stzlab.errors import DataError
+from stzlab.recordmeta import RecordMeta, meta_of, with_record_meta
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655", "p655intact100l")
 PROVENANCE = ("source", "sha256", "format", "variant")
@@ -25,10 +27,11 @@ def assert_same(parquet, whole):
     for c in whole.columns:
         assert parquet[c].dtype == whole[c].dtype, c
         assert parquet[c].to_numpy().tobytes() == whole[c].to_numpy().tobytes(), c
-    assert parquet.attrs["origin"] == {k: whole.attrs[k] for k in PROVENANCE}
-    for key, value in whole.attrs.items():
+    back, read = meta_of(parquet), meta_of(whole)
+    assert back.origin == {k: getattr(read, k) for k in PROVENANCE}
+    for key, value in read.to_dict().items():
         if key not in PROVENANCE:
-            assert parquet.attrs[key] == value, key
+            assert back.to_dict()[key] == value, key
 
 
 def _record(n, seed=0):
@@ -61,7 +64,7 @@ def test_time_column_and_irregular_sampling(tmp_path):
     rec["Time"] = np.cumsum(rng.uniform(0.5, 1.5, 5000)) * 1e-3  # > 2000 runs: summarised
     path = look.write(tmp_path / "t.look", rec, variant="look32-f64-le", units=dict(UNITS, Time="s"))
     whole = data.read(path)
-    assert whole.attrs["sampling_segments"] == [] and len(whole.attrs["sampling_rates_hz"]) > 10
+    assert list(meta_of(whole).sampling_segments) == [] and len(meta_of(whole).sampling_rates_hz) > 10
     for rows in (333, 10_000):
         convert.look_to_parquet(path, tmp_path / "t.parquet", rows=rows)
         assert_same(data.read(tmp_path / "t.parquet"), whole)
@@ -75,10 +78,11 @@ def test_real_record_through_the_cli_equals_the_whole_table_path(tmp_path, capsy
     from stzlab.data import plausible
 
     table = data.read(P655)
-    table.attrs["plausibility"] = plausible.check(table)
+    table = with_record_meta(table, plausibility=tuple(plausible.check(table)))
     data.write(table, tmp_path / "w.parquet")
     whole = data.read(tmp_path / "w.parquet")
-    assert streamed.attrs == dict(whole.attrs, sha256=streamed.attrs["sha256"], source=streamed.attrs["source"])
+    s = meta_of(streamed)
+    assert s == dataclasses.replace(meta_of(whole), sha256=s.sha256, source=s.source)
     for c in whole.columns:
         assert whole[c].to_numpy().tobytes() == streamed[c].to_numpy().tobytes()
 
@@ -91,10 +95,10 @@ def test_plausibility_warnings_as_on_the_whole_path(tmp_path, capsys):
     err = capsys.readouterr().err
     assert main(["read", str(path), "--out", str(tmp_path / "s.csv")]) == 0
     assert capsys.readouterr().err == err and "friction shear_stress/normal_stress" in err
-    got = data.read(tmp_path / "s.parquet").attrs["plausibility"]
+    got = meta_of(data.read(tmp_path / "s.parquet")).plausibility
     from stzlab.data import plausible
 
-    assert got == plausible.check(data.read(path)) and len(got) >= 1
+    assert list(got) == plausible.check(data.read(path)) and len(got) >= 1
 
 
 def _listing(directory):
@@ -156,7 +160,7 @@ def test_whole_table_writer_keeps_mixed_columns(tmp_path):
             "label": ["a", "b", "c"],
         }
     )
-    table.attrs["units"] = {"time": "s"}
+    table = with_record_meta(table, RecordMeta(units={"time": "s"}))
     data.write(table, tmp_path / "m.parquet")
     import pyarrow.parquet as pq
 

@@ -11,6 +11,7 @@ from stzlab import data
 from stzlab.cli import main
 from stzlab.data import meta, plausible
 from stzlab.errors import DataError
+from stzlab.recordmeta import meta_of
 from stzlab.testing import synthetic
 
 
@@ -27,11 +28,11 @@ def test_pandas_index_column_is_dropped_and_noted(glass):
     assert list(table.columns)[:5] == ["lp_disp", "shear_stress", "normal_stress", "layer_thickness", "time"]
     assert "ae1_var" in table.columns and "timetostartfailure" in table.columns  # extras kept
     np.testing.assert_allclose(table.shear_stress, rec.table.shear_stress, rtol=1e-12)
-    assert any("unnamed first column" in w for w in table.attrs["warnings"])
-    assert "unnamed index column" in table.attrs["variant"]
+    assert any("unnamed first column" in w for w in meta_of(table).warnings)
+    assert "unnamed index column" in meta_of(table).variant
     # the irregular steps (dropped and shifted samples) are jitter, not segments: seen in it
-    assert len(table.attrs["sampling_segments"]) == 1
-    assert meta.step_jitter(table["time"].to_numpy(), table.attrs["sampling_segments"]) > 0.01
+    assert len(meta_of(table).sampling_segments) == 1
+    assert meta.step_jitter(table["time"].to_numpy(), meta_of(table).sampling_segments) > 0.01
 
 
 def test_unnamed_first_column_that_is_not_an_index(tmp_path):

@@ -10,6 +10,7 @@ import pytest
 from stzlab import data as io
 from stzlab.data.formats import look
 from stzlab.errors import DataError
+from stzlab.recordmeta import meta_of
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655", "p655intact100l")
 
@@ -57,15 +58,15 @@ def p655():
 
 
 def test_p655_variant_records_columns(p655):
-    a = p655.attrs
-    assert a["format"] == "look" and a["variant"] == "look32-f32-be"
+    a = meta_of(p655)
+    assert a.format == "look" and a.variant == "look32-f32-be"
     assert len(p655) == 86814
-    assert [c["name"] for c in a["header"]["columns"]] == ["Time", "Vert_Disp", "Vert_Load", "Hor_Disp", "Hor_Load."]
+    assert [c["name"] for c in a.header["columns"]] == ["Time", "Vert_Disp", "Vert_Load", "Hor_Disp", "Hor_Load."]
     assert list(p655.columns) == ["time", "sample_period", "vert_disp", "vert_load", "hor_disp", "hor_load"]
-    assert a["units"]["time"] == "s" and a["units"]["vert_load"] == "bits"
+    assert a.units["time"] == "s" and a.units["vert_load"] == "bits"
     with open(P655, "rb") as handle:
-        assert a["sha256"] == hashlib.sha256(handle.read()).hexdigest()
-    assert a["sha256"] == "7268e3a01d57cce828bcb7e0ff82f9048ab3a70520c58516a1145b51f7032a1d"
+        assert a.sha256 == hashlib.sha256(handle.read()).hexdigest()
+    assert a.sha256 == "7268e3a01d57cce828bcb7e0ff82f9048ab3a70520c58516a1145b51f7032a1d"
 
 
 def test_p655_time_is_cumulative_sample_period(p655):
@@ -92,8 +93,8 @@ def test_p655_sampling_segments_match_readme(p655):
         (75604, 80603, 1000),
         (80604, 86813, 10),
     ]
-    assert [tuple(s) for s in p655.attrs["sampling_segments"]] == readme
-    assert p655.attrs["sampling_rates_hz"] == [1.0, 10.0, 100.0, 1000.0]
+    assert [tuple(s) for s in meta_of(p655).sampling_segments] == readme
+    assert list(meta_of(p655).sampling_rates_hz) == [1.0, 10.0, 100.0, 1000.0]
 
 
 def test_reader_leaves_the_file_untouched(tmp_path):
@@ -117,7 +118,7 @@ def test_round_trip_every_variant_bit_exact(tmp_path, slots, fmt, variant):
     data = synthetic()
     path = struct_look(tmp_path / variant, data, slots=slots, fmt=fmt)
     table = io.read(path)
-    assert table.attrs["variant"] == variant
+    assert meta_of(table).variant == variant
     dtype = np.float32 if fmt[-1] == "f" else np.float64
     for raw, name in zip(data, ["sample_period", "vert_disp", "vert_load", "hor_disp", "hor_load"]):
         expected = np.asarray(data[raw], dtype=dtype)
@@ -142,7 +143,7 @@ def test_strictly_increasing_time_column_is_time_not_period(tmp_path):
     table = io.read(struct_look(tmp_path / "t", data, units={"Time": "sec", "LP_disp": "micron"}))
     assert "sample_period" not in table
     np.testing.assert_array_equal(table["time"], data["Time"])
-    assert table.attrs["units"] == {"time": "s", "lp_disp": "µm"}
+    assert meta_of(table).units == {"time": "s", "lp_disp": "µm"}
 
 
 # -------------------------------------------------------------------------- bad input

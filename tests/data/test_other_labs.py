@@ -16,6 +16,7 @@ import pytest
 from stzlab import data
 from stzlab.cli import build_parser, main
 from stzlab.errors import DataError
+from stzlab.recordmeta import meta_of
 from tests.conftest import DATA
 
 BRAVA = DATA / "giacomel" / "velstep7_BRAVA_expb819_basalt.txt"
@@ -36,15 +37,15 @@ def test_brava_and_tr2_exports_read_with_units_and_roles(path, sn_name):
     assert header == ["Time(s)", "Displ(microns)", "Friction", sn_name]
     table = data.read(path)
     assert list(table.columns) == ["time", "lp_disp", "mu", "normal_stress"]
-    assert table.attrs["units"] == {"time": "s", "lp_disp": "µm", "mu": "", "normal_stress": "MPa"}
+    assert meta_of(table).units == {"time": "s", "lp_disp": "µm", "mu": "", "normal_stress": "MPa"}
     for k, name in enumerate(table.columns):
         np.testing.assert_array_equal(table[name].to_numpy(), values[:, k])
-    assert any("'Displ(microns)' taken as 'lp_disp'" in w for w in table.attrs["warnings"])
+    assert any("'Displ(microns)' taken as 'lp_disp'" in w for w in meta_of(table).warnings)
 
 
 def test_mixed_sampling_of_the_tr2_export_is_reported():
     _, values = raw(TR2)
-    rates = data.read(TR2).attrs["sampling_rates_hz"]
+    rates = meta_of(data.read(TR2)).sampling_rates_hz
     step = np.diff(values[:, 0])
     assert len(rates) > 3 and min(rates) >= 0.99 / step.max() and max(rates) <= 1.01 / step.min()
 
@@ -106,12 +107,12 @@ def test_a_role_is_taken_only_when_unambiguous(tmp_path):
     table = data.read(path)
     # two displacements: neither is the load point's; friction in MPa is not a friction
     assert list(table.columns) == ["time", "displ", "hor_displ", "friction"]
-    assert table.attrs["units"]["displ"] == "µm" and table.attrs["units"]["friction"] == "MPa"
-    notes = " ".join(table.attrs["warnings"])
+    assert meta_of(table).units["displ"] == "µm" and meta_of(table).units["friction"] == "MPa"
+    notes = " ".join(meta_of(table).warnings)
     assert "could each be 'lp_disp'" in notes and "not taken as 'mu'" in notes
     mapped = data.read(path, columns={"lp_disp": "Displ(microns)"})
     np.testing.assert_array_equal(mapped["lp_disp"], [1.0, 2.0])
-    assert mapped.attrs["units"]["lp_disp"] == "µm"
+    assert meta_of(mapped).units["lp_disp"] == "µm"
     # brackets that are no unit keep the whole name; sigma_n is a normal stress, not newtons
     other = data.read(_write(tmp_path / "o.csv", ["time", "Shear (corrected)", "sigma_n"], rows[:1] and [[0, 1, 2]]))
     assert list(other.columns) == ["time", "shear_corrected", "normal_stress"]
@@ -121,7 +122,7 @@ def test_names_that_only_end_like_a_unit_keep_their_name(tmp_path):
     header = ["Time_s", "Cycle_N", "sigma_m", "Normal_load(N)", "Shear_load_kN"]
     table = data.read(_write(tmp_path / "n.csv", header, [[0, 1, 2, 3, 4], [1, 1, 2, 3, 4]]))
     assert list(table.columns) == ["time", "cycle_n", "sigma_m", "normal_load", "shear_load"]
-    assert table.attrs["units"]["normal_load"] == "N" and table.attrs["units"]["shear_load"] == "kN"
+    assert meta_of(table).units["normal_load"] == "N" and meta_of(table).units["shear_load"] == "kN"
     np.testing.assert_array_equal(table.iloc[0].to_numpy(), [0, 1, 2, 3, 4])  # forces kept as written
 
 
@@ -129,8 +130,8 @@ def test_mixed_sampling_rates_with_units_in_names(tmp_path):
     t = np.concatenate((np.arange(0, 10, 0.1), 10 + np.arange(0, 5, 0.01)))  # 10 Hz, then 100 Hz
     rows = np.column_stack((t * 1e3, 5 + 0.001 * t, 0.6 + 0 * t))
     table = data.read(_write(tmp_path / "m.tsv", ["Time(ms)", "Displ(mm)", "Friction"], rows, sep="\t"))
-    assert table.attrs["sampling_rates_hz"] == [10.0, 100.0]
-    assert [s[2] for s in table.attrs["sampling_segments"]] == [10.0, 100.0]
+    assert list(meta_of(table).sampling_rates_hz) == [10.0, 100.0]
+    assert [s[2] for s in meta_of(table).sampling_segments] == [10.0, 100.0]
     np.testing.assert_allclose(table["lp_disp"], (5 + 0.001 * t) * 1e3)
 
 
@@ -232,7 +233,7 @@ def test_gzip_compressed_csv_is_read_transparently(tmp_path, name):
     packed.write_bytes(gzip.compress(plain.read_bytes()))
     got, want = data.read(packed), data.read(plain)
     pd.testing.assert_frame_equal(got, want)
-    assert "gzip-compressed file, read decompressed" in got.attrs["warnings"]
+    assert "gzip-compressed file, read decompressed" in meta_of(got).warnings
     chunks = list(data.iter_chunks(packed, rows=2))
     np.testing.assert_array_equal(np.concatenate([c["shear_stress"] for c in chunks]), want["shear_stress"])
 
@@ -250,7 +251,7 @@ def test_nul_padded_csv_is_read_up_to_its_padding(tmp_path):
     padded.write_bytes(plain.read_bytes() + b"\0" * 10000)
     got = data.read(padded)
     np.testing.assert_array_equal(got["shear_stress"], [1.0, 2.0, 3.0])
-    assert any("NUL bytes from byte" in w for w in got.attrs["warnings"])
+    assert any("NUL bytes from byte" in w for w in meta_of(got).warnings)
     middle = tmp_path / "middle.csv"  # NUL bytes between lines of text: said, not a look binary
     middle.write_bytes(plain.read_bytes()[:30] + b"\0" * 8 + plain.read_bytes()[30:])
     with pytest.raises(DataError, match="lines of text with NUL bytes from byte 30, followed by more text"):

@@ -11,6 +11,7 @@ import pytest
 from stzlab import data
 from stzlab.data import reduce
 from stzlab.errors import DataError, ParameterError, StzlabError
+from stzlab.recordmeta import meta_of
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655")
 P655 = os.path.join(DATA, "p655intact100l")
@@ -29,7 +30,7 @@ def test_gain_renames_in_place_and_sets_unit():
     out = reduce.gain(raw(), "counts", gain=0.5, to="lp_disp")
     assert list(out.columns) == ["time", "lp_disp", "load"]
     np.testing.assert_allclose(out["lp_disp"], (np.arange(10) * 2.0 + 100.0) * 0.5)
-    assert out.attrs["units"]["lp_disp"] == "µm"
+    assert meta_of(out).units["lp_disp"] == "µm"
     assert "counts" in raw().columns  # input untouched
 
 
@@ -93,7 +94,7 @@ def test_delete_rows_and_rename():
     out = reduce.delete_rows(raw(), 2, 4)
     assert list(out["time"]) == [1.0, 2.0, 6.0, 7.0, 8.0, 9.0, 10.0]
     out = reduce.rename(raw(), {"counts": "c"})
-    assert list(out.columns) == ["time", "c", "load"] and out.attrs["units"]["c"] == "bits"
+    assert list(out.columns) == ["time", "c", "load"] and meta_of(out).units["c"] == "bits"
 
 
 @pytest.mark.parametrize(
@@ -133,13 +134,13 @@ def test_recipe_records_steps_and_replays(tmp_path):
     pd.testing.assert_frame_equal(source, raw())  # the input table is never changed
     assert source.attrs == raw().attrs
     out = reduce.apply(raw(), reduce.load_recipe(path))
-    assert out.attrs["reduction"] == steps
-    assert out.attrs["source"] == "mem"
-    again = reduce.apply(raw(), out.attrs["reduction"])
+    assert list(meta_of(out).reduction) == steps
+    assert meta_of(out).source == "mem"
+    again = reduce.apply(raw(), meta_of(out).reduction)
     pd.testing.assert_frame_equal(out, again)
     # a second reduction appends to the record
     more = reduce.apply(out, [{"step": "rename", "columns": {"load": "normal_stress"}}])
-    assert [s["step"] for s in more.attrs["reduction"]] == ["gain", "zero", "rename"]
+    assert [s["step"] for s in meta_of(more).reduction] == ["gain", "zero", "rename"]
 
 
 @pytest.mark.parametrize(
@@ -206,7 +207,7 @@ def _between(table, t0, t1):
 def test_p655_normal_stress_75_then_100(p655):
     assert np.median(_between(p655, 1000, 3100)["normal_stress"]) == pytest.approx(75, abs=1.5)
     assert np.median(_between(p655, 3740, 3875)["normal_stress"]) == pytest.approx(100, abs=1.5)
-    assert p655.attrs["units"]["normal_stress"] == "MPa"
+    assert meta_of(p655).units["normal_stress"] == "MPa"
 
 
 def test_p655_shear_stress_and_friction_while_sliding(p655):
@@ -229,9 +230,9 @@ def test_p655_layer_thickness_near_4_mm_and_thins_with_slip(p655):
 
 def test_p655_recipe_steps_are_recorded_and_row_deleted(p655):
     steps = reduce.load_recipe(RECIPE)
-    assert p655.attrs["reduction"] == steps
+    assert list(meta_of(p655).reduction) == steps
     assert len(p655) == 86813  # r_row 86283
-    assert p655.attrs["sha256"] == "7268e3a01d57cce828bcb7e0ff82f9048ab3a70520c58516a1145b51f7032a1d"
+    assert meta_of(p655).sha256 == "7268e3a01d57cce828bcb7e0ff82f9048ab3a70520c58516a1145b51f7032a1d"
     raw_time = data.read(P655)["time"].to_numpy()
     np.testing.assert_array_equal(p655["time"], np.delete(raw_time, 86283))
 

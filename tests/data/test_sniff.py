@@ -10,6 +10,7 @@ import pytest
 from stzlab import data
 from stzlab.data.formats import xlook_ascii
 from stzlab.errors import DataError
+from stzlab.recordmeta import meta_of
 
 P655 = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655", "p655intact100l")
 
@@ -23,7 +24,7 @@ def test_misleading_names_do_not_matter(tmp_path):
     expected = {"looks_like.csv": "look", "table.bin": "text", "export.parquet": "xlook_ascii", "data.txt": "parquet"}
     for name, fmt in expected.items():
         assert data.format_of(tmp_path / name) == fmt
-        assert data.read(tmp_path / name).attrs["format"] == fmt
+        assert meta_of(data.read(tmp_path / name)).format == fmt
 
 
 def test_explicit_format_overrides_detection(tmp_path):

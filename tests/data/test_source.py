@@ -12,6 +12,7 @@ import pytest
 
 from stzlab import data
 from stzlab.data.formats import source
+from stzlab.recordmeta import meta_of
 
 TEXT = "time,shear_stress\n" + "".join(f"{0.1 * i:.1f},{5 + 0.01 * i:.2f}\n" for i in range(500))
 
@@ -81,7 +82,7 @@ def test_the_padded_record_reads_as_its_text_with_one_note(tmp_path):
     table = data.read(path)
     assert len(table) == 500
     assert table["shear_stress"].iloc[-1] == pytest.approx(5 + 0.01 * 499)
-    notes = [w for w in table.attrs["warnings"] if "NUL bytes" in w]
+    notes = [w for w in meta_of(table).warnings if "NUL bytes" in w]
     assert notes == [
         (f"NUL bytes from byte {len(TEXT)} to the end of the file ignored (a preallocated or truncated export?)")
     ]

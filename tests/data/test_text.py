@@ -11,6 +11,7 @@ from stzlab import data
 from stzlab import data as io
 from stzlab.data.formats import generic
 from stzlab.errors import DataError
+from stzlab.recordmeta import meta_of
 
 #: canonical name -> spellings labs use (the issue's list), with the unit written for it
 SPELLINGS = {
@@ -76,12 +77,12 @@ def test_any_order_separator_alias_and_header_style_parse_the_same(tmp_path, tab
     unit_row = [SPELLINGS[c][1] for c in canon] if units else None
     path = write_text(tmp_path / "t.csv", spelled, rows, sep=sep, units=unit_row)
     got = io.read(path)
-    assert got.attrs["format"] == "text"
+    assert meta_of(got).format == "text"
     assert sorted(got.columns) == sorted(canon)
     for c in canon:
         assert got[c].to_numpy().tobytes() == np.asarray(data[c], dtype=float).tobytes()
-        assert got.attrs["units"][c] == UNIT[c]
-    assert got.attrs["variant"].endswith(f"{2 if units else 1} header line{'s' if units else ''}")
+        assert meta_of(got).units[c] == UNIT[c]
+    assert meta_of(got).variant.endswith(f"{2 if units else 1} header line{'s' if units else ''}")
 
 
 def test_simulate_output_reads_as_a_reduced_table(tmp_path):
@@ -93,8 +94,8 @@ def test_simulate_output_reads_as_a_reduced_table(tmp_path):
     got = io.read(tmp_path / "sim.csv")
     assert list(got.columns) == names
     np.testing.assert_array_equal(got.to_numpy(), frame.to_numpy())
-    assert got.attrs["units"]["gdot_pl"] == "1/s" and got.attrs["units"]["slip"] == "µm"
-    assert got.attrs["sampling_rates_hz"] == [100.0]
+    assert meta_of(got).units["gdot_pl"] == "1/s" and meta_of(got).units["slip"] == "µm"
+    assert list(meta_of(got).sampling_rates_hz) == [100.0]
 
 
 def test_units_row_converts_known_units(tmp_path):
@@ -108,20 +109,20 @@ def test_units_row_converts_known_units(tmp_path):
     np.testing.assert_allclose(got["time"], [1e-3, 2e-3])
     np.testing.assert_allclose(got["lp_disp"], [1500.0, 2500.0])
     np.testing.assert_allclose(got["shear_stress"], [2.0, 3.0])
-    assert any("converted from 'mm'" in w for w in got.attrs["warnings"])
+    assert any("converted from 'mm'" in w for w in meta_of(got).warnings)
 
 
 def test_trailing_zero_rows_dropped_with_warning(tmp_path):
     rows = [[1.0, 5.0], [2.0, 6.0], [0.0, 0.0], [0.0, 0.0]]
     got = io.read(write_text(tmp_path / "z.csv", ["Time", "mu"], rows))
-    assert len(got) == 2 and got.attrs["rows_dropped"] == 2
-    assert any("dropped 2 trailing all-zero row(s)" in w for w in got.attrs["warnings"])
+    assert len(got) == 2 and meta_of(got).rows_dropped == 2
+    assert any("dropped 2 trailing all-zero row(s)" in w for w in meta_of(got).warnings)
 
 
 def test_crlf_line_ends_and_byte_order_mark(tmp_path):
     (tmp_path / "w.csv").write_bytes("\ufeffTime,Shr_stress\r\nsec,MPa\r\n1,2\r\n2,3\r\n".encode())
     got = io.read(tmp_path / "w.csv")
-    assert list(got.columns) == ["time", "shear_stress"] and got.attrs["units"]["time"] == "s"
+    assert list(got.columns) == ["time", "shear_stress"] and meta_of(got).units["time"] == "s"
     np.testing.assert_array_equal(got["shear_stress"], [2.0, 3.0])
 
 
@@ -131,36 +132,36 @@ def test_leading_comment_lines(tmp_path):
         io.read(tmp_path / "c.csv")
     (tmp_path / "c.csv").write_text("# stzlab simulate\n# preset: fig2\ntime,mu\n1,0.5\n2,0.6\n")
     got = io.read(tmp_path / "c.csv")
-    assert got.attrs["comments"] == ["stzlab simulate", "preset: fig2"]
+    assert list(meta_of(got).comments) == ["stzlab simulate", "preset: fig2"]
     np.testing.assert_array_equal(got["mu"], [0.5, 0.6])
 
 
 def test_quoted_header_names(tmp_path):
     (tmp_path / "q.csv").write_text('"Time","LP_disp"\n"s","micron"\n1,2\n')
     got = io.read(tmp_path / "q.csv")
-    assert list(got.columns) == ["time", "lp_disp"] and got.attrs["units"]["lp_disp"] == "µm"
+    assert list(got.columns) == ["time", "lp_disp"] and meta_of(got).units["lp_disp"] == "µm"
 
 
 def test_non_canonical_columns_keep_sanitised_names(tmp_path):
     # a unit in the name is read as its unit; an unknown bracket keeps the whole name
     got = io.read(write_text(tmp_path / "s.csv", ["Time", "Vert Load (bits)", "Shear (corrected)"], [[1.0, 2.0, 3.0]]))
     assert list(got.columns) == ["time", "vert_load", "shear_corrected"]
-    assert got.attrs["units"]["vert_load"] == "bits"
+    assert meta_of(got).units["vert_load"] == "bits"
 
 
 # ----------------------------------------------------------------------------- generic
 def test_generic_column_map(tmp_path):
     path = write_text(tmp_path / "g.csv", ["t_s", "tau_MPa", "other"], [[0.5, 1.0, 7.0], [1.0, 2.0, 8.0]])
     got = io.read(path, columns="time=t_s,shear_stress=tau_MPa")
-    assert got.attrs["format"] == "generic"
+    assert meta_of(got).format == "generic"
     assert list(got.columns) == ["time", "shear_stress", "other"]
     np.testing.assert_array_equal(got["shear_stress"], [1.0, 2.0])
-    assert got.attrs["units"]["shear_stress"] == "MPa"
+    assert meta_of(got).units["shear_stress"] == "MPa"
     # unmapped columns keep their aliases ("tau" with a unit suffix is the shear stress) ...
     assert io.read(path, columns={"time": "t_s"}).columns[1] == "shear_stress"
     # ... unless the map gives that role to another column
     got = io.read(path, columns={"time": "t_s", "shear_stress": "other"})
-    assert list(got.columns) == ["time", "tau", "shear_stress"] and got.attrs["units"]["tau"] == "MPa"
+    assert list(got.columns) == ["time", "tau", "shear_stress"] and meta_of(got).units["tau"] == "MPa"
 
 
 def test_generic_map_naming_a_missing_column(tmp_path):
@@ -274,7 +275,7 @@ def test_unknown_format_and_misplaced_column_map(tmp_path):
         DataError, match=r"a column map works with a look binary file, an xlook ASCII export, a CSV/TSV table"
     ):
         io.read(path, format="nosuch", columns="time=Time")
-    assert io.read(path, format="text", columns="time=Time").attrs["format"] == "generic"
+    assert meta_of(io.read(path, format="text", columns="time=Time")).format == "generic"
     with pytest.raises(DataError, match=r"no such file"):
         io.read(tmp_path / "missing.csv")
 

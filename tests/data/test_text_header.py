@@ -17,6 +17,7 @@ from stzlab.cli import main
 from stzlab.data import columns as cols
 from stzlab.data import text
 from stzlab.errors import DataError
+from stzlab.recordmeta import meta_of
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 P655 = os.path.join(ROOT, "data", "p655", "p655intact100l")
@@ -134,7 +135,7 @@ def test_a_unit_in_the_name_must_agree_with_the_units_row(tmp_path, capsys, name
 def test_agreeing_spellings_of_one_unit_are_read(tmp_path):
     path = tmp_path / "agree.csv"
     path.write_text("Time(sec),Shr_stress_MPa\ns,mpa\n" + ROWS)
-    assert data.read(path).attrs["units"] == {"time": "s", "shear_stress": "MPa"}
+    assert meta_of(data.read(path)).units == {"time": "s", "shear_stress": "MPa"}
 
 
 # -- the missing-column message shows the file's columns -------------------------------------

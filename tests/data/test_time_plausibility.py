@@ -14,6 +14,7 @@ from stzlab import events, units
 from stzlab.cli import main
 from stzlab.data import plausible
 from stzlab.events import doubts
+from stzlab.recordmeta import meta_of
 from stzlab.testing import synthetic
 
 SHAPE = synthetic.Shape(duration=60.0, rate_hz=200.0)
@@ -50,7 +51,7 @@ def test_stick_slip_every_5e3_s_gives_a_doubt_about_the_recurrence():
     assert len(cat) >= 5
     (doubt,) = doubts.event_doubts(cat, 6e4)
     assert "events recur every" in doubt and "is time in ms?" in doubt
-    assert any("events recur every" in w for w in cat.attrs["warnings"])
+    assert any("events recur every" in w for w in meta_of(cat).warnings)
 
 
 def test_no_event_in_a_long_record_gives_a_doubt():

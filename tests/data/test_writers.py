@@ -8,16 +8,13 @@ import pytest
 from stzlab import data
 from stzlab.data import writers
 from stzlab.errors import DataError
+from stzlab.recordmeta import RecordMeta, meta_of, with_record_meta
 
 
 def table():
     t = pd.DataFrame({"time": [0.5, 1.0, 1.5], "shear_stress": [1.25, 2.5, 3.75], "mu": [0.1, 0.2, 0.3]})
-    t.attrs = {
-        "units": {"time": "s", "shear_stress": "MPa", "mu": ""},
-        "source": "x",
-        "reduction": [{"step": "zero", "column": "mu", "row": 0}],
-    }
-    return t
+    units = {"time": "s", "shear_stress": "MPa", "mu": ""}
+    return with_record_meta(t, RecordMeta(units=units, source="x", reduction=({"step": "zero", "column": "mu", "row": 0},)))
 
 
 @pytest.mark.parametrize("units_row", [False, True])
@@ -28,7 +25,7 @@ def test_csv_round_trip(tmp_path, units_row):
     assert (lines[1] == "s,MPa,-") is units_row
     got = data.read(tmp_path / "t.csv")
     pd.testing.assert_frame_equal(got, table(), check_like=False)
-    assert got.attrs["units"] == table().attrs["units"]
+    assert meta_of(got).units == meta_of(table()).units
 
 
 def test_parquet_keeps_units_and_reduction(tmp_path):
@@ -39,8 +36,8 @@ def test_parquet_keeps_units_and_reduction(tmp_path):
     data.write(table(), tmp_path / "t.parquet")
     stored = pq.read_table(tmp_path / "t.parquet")
     attrs = json.loads(stored.schema.metadata[b"stzlab"])
-    assert attrs["units"] == table().attrs["units"]
-    assert attrs["reduction"] == table().attrs["reduction"]
+    assert attrs["units"] == meta_of(table()).units
+    assert attrs["reduction"] == list(meta_of(table()).reduction)
     pd.testing.assert_frame_equal(stored.to_pandas(), table())
 
 
@@ -66,9 +63,9 @@ def test_parquet_reads_back_through_io_read(tmp_path):
     data.write(table(), tmp_path / "t.parquet")
     got = data.read(tmp_path / "t.parquet")
     pd.testing.assert_frame_equal(got, table())
-    assert got.attrs["format"] == "parquet" and got.attrs["units"] == table().attrs["units"]
-    assert got.attrs["reduction"] == table().attrs["reduction"]
-    assert got.attrs["origin"]["source"] == "x"
+    assert meta_of(got).format == "parquet" and meta_of(got).units == meta_of(table()).units
+    assert meta_of(got).reduction == meta_of(table()).reduction
+    assert meta_of(got).origin["source"] == "x"
     chunks = list(data.iter_chunks(tmp_path / "t.parquet", rows=2))
     assert [len(c) for c in chunks] == [2, 1]
     pd.testing.assert_frame_equal(pd.concat(chunks, ignore_index=True), table())

@@ -11,6 +11,7 @@ import pytest
 from stzlab import data as io
 from stzlab.data import reduce, xlook
 from stzlab.errors import DataError
+from stzlab.recordmeta import meta_of
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655")
 P655 = os.path.join(DATA, "p655intact100l")
@@ -58,7 +59,7 @@ def test_math_forms_rows_names_and_units(tmp_path):
     np.testing.assert_allclose(col(r, "disp2"), expect)
     one = col(r, "one")
     assert np.isnan(one[0]) and np.allclose(one[1:], 1.0)  # 0/0 at row 0, as IEEE (xlook)
-    assert r.table.attrs["units"]["half"] == "micron" and r.table.attrs["units"]["one"] == "."
+    assert meta_of(r.table).units["half"] == "micron" and meta_of(r.table).units["one"] == "."
     assert any("line 5" in w and "division by zero in 1 row" in w for w in r.warnings)
 
 
@@ -162,7 +163,7 @@ def test_structure_comments_end_display_read_and_name(tmp_path):
     path = tmp_path / "out.csv"  # xlook's and the canonical name side by side read back
     io.write(r.table, path, units_row=True)
     back = io.read(path, require=("lp_disp",))
-    assert {"LP_disp", "lp_disp"} <= set(back.columns) and back.attrs["units"]["LP_disp"] == "µm"
+    assert {"LP_disp", "lp_disp"} <= set(back.columns) and meta_of(back).units["LP_disp"] == "µm"
     np.testing.assert_allclose(back["LP_disp"], back["lp_disp"])
 
 
@@ -224,7 +225,7 @@ def test_p655_rfile_runs_to_the_end(p655):
         ("normal_stress", "MPa"),
         ("layer_thickness", "µm"),
     ):
-        assert t.attrs["units"][name] == unit, name
+        assert meta_of(t).units[name] == unit, name
 
 
 def test_p655_rfile_against_the_hand_written_recipe(p655):
@@ -246,7 +247,7 @@ def test_recipe_written_from_the_rfile_replays_to_the_same_table(p655, tmp_path)
     assert list(again.columns) == list(r.table.columns)
     for c in again.columns:
         np.testing.assert_array_equal(again[c].to_numpy(), r.table[c].to_numpy(), err_msg=c)
-    assert again.attrs["units"] == r.table.attrs["units"]
+    assert meta_of(again).units == meta_of(r.table).units
 
 
 # ----------------------------------------------------------------------------- recipes

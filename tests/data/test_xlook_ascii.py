@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from stzlab import data as io
 from stzlab.data.formats import xlook_ascii
 from stzlab.errors import DataError
+from stzlab.recordmeta import meta_of
 
 
 def ascii_export(path, names, units, rows, records=None, counts=None):
@@ -53,12 +54,12 @@ def test_round_trip_bit_exact_any_order_and_alias(tmp_path, data, n):
     units = ["sec" if c == "time" else "." if c == "mu" else "MPa" if "stress" in c else "micron" for c in order]
     path = ascii_export(tmp_path / "x.txt", spelled, units, text)
     got = io.read(path)
-    assert got.attrs["format"] == "xlook_ascii"
+    assert meta_of(got).format == "xlook_ascii"
     assert list(got.columns) == ["rec"] + order
     for c in order:
         assert got[c].to_numpy().tobytes() == np.array(values[c], dtype=float).tobytes()
     np.testing.assert_array_equal(got["rec"], np.arange(n))
-    assert got.attrs["units"]["time"] == "s"
+    assert meta_of(got).units["time"] == "s"
 
 
 def test_library_writer_round_trip(tmp_path):
@@ -68,7 +69,7 @@ def test_library_writer_round_trip(tmp_path):
     got = io.read(tmp_path / "w.txt")
     np.testing.assert_array_equal(got["vert_load"], data["Vert_Load"])
     np.testing.assert_array_equal(got["time"], [float(f"{t:.7g}") for t in data["Time"]])
-    assert got.attrs["units"] == {"rec": "", "time": "s", "vert_load": "bits"}
+    assert meta_of(got).units == {"rec": "", "time": "s", "vert_load": "bits"}
 
 
 def test_seven_digits_cannot_resolve_10_khz_after_1000_s(tmp_path):
@@ -83,7 +84,7 @@ def test_seven_digits_cannot_resolve_10_khz_after_1000_s(tmp_path):
 def test_blank_units_use_fixed_width_fields(tmp_path):
     path = ascii_export(tmp_path / "b.txt", ["Time", "mu"], ["sec", ""], [["1", "0.5"], ["2", "0.6"]])
     got = io.read(path)
-    assert got.attrs["units"]["mu"] == ""
+    assert meta_of(got).units["mu"] == ""
     np.testing.assert_array_equal(got["mu"], [0.5, 0.6])
 
 
@@ -94,7 +95,7 @@ def test_trailing_zero_rows_dropped(tmp_path):
     path.write_text("\n".join(text) + "\n")
     got = io.read(path)
     assert len(got) == 2
-    assert any("dropped 1 trailing all-zero row(s)" in w for w in got.attrs["warnings"])
+    assert any("dropped 1 trailing all-zero row(s)" in w for w in meta_of(got).warnings)
 
 
 def test_truncated_export(tmp_path):

@@ -21,6 +21,7 @@ from stzlab.events import definitions
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
 from stzlab.model.params import load_params
+from stzlab.recordmeta import meta_of
 
 DT, V_UM = 2e-3, 5.0
 
@@ -59,7 +60,7 @@ def test_lab_and_model_catalogues_agree_value_by_value(run):
     ):
         assert np.all(np.abs(_rel(detected, native, column)) < 1e-3), column
     # slip: both window means straddle a rate crossing, where the slip rate is the load rate
-    smooth = detected.attrs["settings"]["smooth"]
+    smooth = meta_of(detected).settings["smooth"]
     np.testing.assert_allclose(detected.slip - V_UM * smooth, native.slip, rtol=1e-3)
 
 

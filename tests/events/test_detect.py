@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from stzlab.errors import StzlabError
+from stzlab.recordmeta import meta_of
 
 
 # --------------------------------------------------------------------------- detect API
@@ -52,7 +53,7 @@ def test_detect_warns_about_stresses_in_pa():
     said = [str(w.message) for w in caught]
     for name in ("shear_stress", "normal_stress"):
         assert any(name in w and "outside the plausible" in w for w in said)
-        assert any(name in w for w in cat.attrs["warnings"])
+        assert any(name in w for w in meta_of(cat).warnings)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         detect(sawtooth())  # in MPa: no warning

@@ -22,6 +22,7 @@ from stzlab import events
 from stzlab import integrate as solve
 from stzlab.data import reduce
 from stzlab.errors import DataError, ParameterError
+from stzlab.recordmeta import meta_of
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 NIED = ROOT / "data" / "nied_fb03-087"
@@ -137,16 +138,16 @@ def test_synthetic_10khz_onsets_drops_and_derived_columns(record_10khz):
     # it by sinc^2(1/6) = 0.91
     peak = COSEISMIC * np.pi / (2 * DUR)
     assert np.all((cat.peak_slip_rate > 0.85 * peak) & (cat.peak_slip_rate <= 1.01 * peak))
-    assert cat.attrs["aseismic_fraction"] == pytest.approx(CREEP / V_LP, rel=0.01)
-    assert cat.attrs["normal_stress"] == pytest.approx(NORMAL, abs=1e-3)
-    assert cat.attrs["slip_source"].startswith("slip")
+    assert meta_of(cat).aseismic_fraction == pytest.approx(CREEP / V_LP, rel=0.01)
+    assert meta_of(cat).normal_stress == pytest.approx(NORMAL, abs=1e-3)
+    assert meta_of(cat).slip_source.startswith("slip")
 
 
 def test_defaults_derive_from_the_noise(record_10khz):
     table, _ = record_10khz
     sigma = events.noise_level(table.time, table.shear_stress)
     assert sigma == pytest.approx(NOISE, rel=0.03)
-    cfg = events.detect(table).attrs["settings"]
+    cfg = meta_of(events.detect(table)).settings
     assert cfg["noise"] == pytest.approx(sigma, rel=0.02)  # from the sampled blocks
     assert cfg["min_drop"] == pytest.approx(10 * sigma, rel=0.02)
     assert cfg["smooth"] == pytest.approx(1e-3)  # 10 x the 0.1 ms sampling interval
@@ -183,7 +184,7 @@ def test_same_catalogue_with_fixed_settings_on_any_grid():
     for t in (np.arange(0, 40, 1e-4), np.arange(0, 40, 1e-3), nonuniform_grid(0, 40, rng)):
         table, truth = stick_slip(t, ONSETS[:3], DROPS[:3], rng)
         cats.append(events.detect(table, **fixed))
-        assert cats[-1].attrs["settings"]["smooth"] == 2e-3
+        assert meta_of(cats[-1]).settings["smooth"] == 2e-3
     for cat in cats[1:]:
         np.testing.assert_allclose(cat.t_onset, cats[0].t_onset, atol=3e-3)
         np.testing.assert_allclose(cat.stress_drop, cats[0].stress_drop, rtol=0.02)
@@ -276,13 +277,13 @@ def test_stiffness_gives_elastic_corrected_slip():
     table, truth = stick_slip(t, ONSETS[:3], DROPS[:3], np.random.default_rng(2))
     table = table.drop(columns=["slip"])
     plain = events.detect(table)
-    assert plain.attrs["slip_source"].startswith("lp_disp")
+    assert meta_of(plain).slip_source.startswith("lp_disp")
     assert plain.peak_slip_rate.isna().all()
     np.testing.assert_allclose(plain.slip, V_LP * plain.duration, atol=0.02)
     k = 0.02  # MPa/µm
     cat = events.detect(table, stiffness=k)
     np.testing.assert_allclose(cat.slip, V_LP * cat.duration + truth.stress_drop / k, rtol=0.02)
-    assert "stiffness 0.02" in cat.attrs["slip_source"]
+    assert "stiffness 0.02" in meta_of(cat).slip_source
 
 
 # --------------------------------------------------------------------------- simulations
@@ -349,7 +350,7 @@ def test_simulated_truth(simulated, grid):
         assert np.all(err <= 1e-3)
         np.testing.assert_allclose(cat.stress_drop, truth.stress_drop, rtol=1e-3)
         # the stick creeps: slip during sticks over lp displacement is a fraction in (0, 1)
-        creep = cat.attrs["aseismic_fraction"]
+        creep = meta_of(cat).aseismic_fraction
         on, end = truth.t_onset.to_numpy(), truth.t_end.to_numpy()
         slip = np.interp(on[1:], t, clean.slip) - np.interp(end[:-1], t, clean.slip)
         lp = np.interp(on[1:], t, clean.lp_disp) - np.interp(end[:-1], t, clean.lp_disp)
@@ -608,7 +609,7 @@ def test_make_catalogue_derives_and_sorts():
     np.testing.assert_allclose(cat.duration, [0.2, 0.1, 0.1])
     np.testing.assert_allclose(cat.stress_drop, [1.5, 0.5, 1.0])
     np.testing.assert_allclose(cat.recurrence, [np.nan, 1.5, 0.5])
-    assert cat.attrs["units"]["stress_drop"] == "MPa"
+    assert meta_of(cat).units["stress_drop"] == "MPa"
 
 
 # --------------------------------------------------------------------------- errors

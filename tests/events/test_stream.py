@@ -16,6 +16,7 @@ from stzlab import data, events
 from stzlab.data.store import ParquetStore, SpilledStore
 from stzlab.events import stream
 from stzlab.events.store import DETECTOR_COLUMNS, read_sample
+from stzlab.recordmeta import meta_of
 from stzlab.testing import synthetic
 
 #: summed across chunks in a different order: equal to rounding
@@ -38,7 +39,7 @@ def assert_same(ref, cat):
         assert cat.attrs[key] == ref.attrs[key] or (
             cat.attrs[key] != cat.attrs[key] and ref.attrs[key] != ref.attrs[key]
         )
-    np.testing.assert_allclose(cat.attrs["aseismic_fraction"], ref.attrs["aseismic_fraction"], rtol=1e-12)
+    np.testing.assert_allclose(meta_of(cat).aseismic_fraction, meta_of(ref).aseismic_fraction, rtol=1e-12)
 
 
 @pytest.fixture(scope="module")
@@ -194,11 +195,11 @@ def test_a_logging_pause_is_reported_with_its_rows(records):
     """A 30 s hole in a 10 Hz record: one warning naming the rows either side, from any
     chunking; an intact record has none."""
     table = records["glass_beads"].table
-    assert events.detect(table).attrs["warnings"] == []
+    assert list(meta_of(events.detect(table)).warnings) == []
     holed = table[(table["time"] < 100) | (table["time"] > 130)].reset_index(drop=True)
     row = int(np.searchsorted(holed["time"].to_numpy(), 130.0))
     for rows in (None, 500):
-        notes = events.detect(holed, chunk_rows=rows).attrs["warnings"]
+        notes = meta_of(events.detect(holed, chunk_rows=rows)).warnings
         assert len(notes) == 1 and f"from row {row - 1} " in notes[0] and f"to row {row};" in notes[0]
         gap = holed["time"].iloc[row] - holed["time"].iloc[row - 1]
         assert f"jumps by {gap:.6g} s" in notes[0]

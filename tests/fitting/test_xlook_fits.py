@@ -14,6 +14,7 @@ from stzlab import data as io
 from stzlab.cli import main
 from stzlab.data import xlook
 from stzlab.fitting import xlook_fits
+from stzlab.recordmeta import meta_of
 from tests.fitting.test_rsf_fit import TRUE, synthetic
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655")
@@ -52,7 +53,7 @@ def test_qi_recovers_the_generating_parameters(tmp_path, law, letter):
     assert plain["params"]["mu0"]["value"] == pytest.approx(0.62, abs=1e-3)
     model = r.table[f"mod_mu1_{letter}"].to_numpy()
     assert np.all(model[:51] == model[0])  # steady before the step row, as xlook
-    assert r.table.attrs["units"][f"mod_mu1_{letter}"] == "."
+    assert meta_of(r.table).units[f"mod_mu1_{letter}"] == "."
 
 
 def test_qi_fits_are_the_one_fit_result_with_the_documented_json(tmp_path):

@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from ...errors import DataError
+from ...recordmeta import Chunk, with_record_meta
 from .. import columns as cols
 from .. import meta
 from . import source
@@ -249,7 +250,7 @@ def _mapped(path, plan):
 
 
 def read(path, require=("time",)):
-    """Read a look binary file into a tidy DataFrame (metadata in ``.attrs``).
+    """Read a look binary file into a tidy DataFrame (metadata: ``record_meta(table)``).
 
     Values keep their stored precision (float32 stays float32, converted to native byte
     order); ``time`` is float64. Raw channels keep their sanitised names (``Vert_Load`` ->
@@ -264,14 +265,14 @@ def read(path, require=("time",)):
 
 
 def iter_chunks(path, rows, require=("time",), names=None):
-    """Yield the file as tables of at most ``rows`` rows (``attrs["chunk"]`` gives the
+    """Yield the file as tables of at most ``rows`` rows (``record_meta(chunk).chunk`` gives the
     first row), with time continued across chunks; memory stays ~ one chunk. ``names``:
     the table columns to return (None: all); only their channels are read from disk."""
     digest = meta.Digest(path)  # hashes while the header is checked and the data read
     plan = _plan(path)
     for start, table, step in _chunks(path, plan, rows, names, require):
         chunk = _finish(path, plan, table, step, digest)
-        chunk.attrs["chunk"] = {"first_row": start, "rows": len(chunk)}
+        with_record_meta(chunk, chunk=Chunk(start, len(chunk)))
         yield chunk
 
 

@@ -1,7 +1,7 @@
 """Parquet tables written by stzlab (``stzlab read/reduce --out x.parquet``).
 
-The stzlab attrs (units, provenance, reduction record) travel in the schema metadata under
-``stzlab``; they come back in ``attrs``, with ``source``, ``sha256``, ``format`` and
+The RecordMeta (units, provenance, reduction record) travel in the schema metadata under
+``stzlab``; they come back as the RecordMeta, with ``source``, ``sha256``, ``format`` and
 ``variant`` describing the Parquet file itself and the original provenance kept under
 ``origin``. Checks as for text tables: required columns, strictly increasing time,
 numeric columns; NaN and infinite values are allowed (Parquet is typed) but counted in a warning.
@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from ...errors import DataError
+from ...recordmeta import Chunk, with_record_meta
 from .. import meta
 from .registry import Format
 
@@ -26,7 +27,7 @@ def sniff(head):
 
 
 def _stored_attrs(handle, path):
-    """The stzlab attrs of ParquetFile ``handle``: in the file's key-value metadata (written
+    """The stored RecordMeta layout (a dict) of ParquetFile ``handle``: in the file's key-value metadata (written
     last by ``writers``), or in the Arrow schema's metadata (files of earlier versions)."""
     raw = (handle.metadata.metadata or {}).get(b"stzlab") or (handle.schema_arrow.metadata or {}).get(b"stzlab")
     if raw is None:
@@ -83,7 +84,7 @@ def column_names(path):
 
 
 def read(path, require=("time",)):
-    """Read a Parquet table (stzlab metadata restored into ``attrs``)."""
+    """Read a Parquet table (stzlab metadata restored as its RecordMeta)."""
     handle = open_file(path)
     digest = meta.Digest(path)
     try:
@@ -95,7 +96,7 @@ def read(path, require=("time",)):
 
 
 def iter_chunks(path, rows, require=("time",), names=None):
-    """Yield the table in record batches of at most ``rows`` rows (``attrs["chunk"]``);
+    """Yield the table in record batches of at most ``rows`` rows (``record_meta(chunk).chunk``);
     ``names``: the columns to decode and return (None: all; names the file lacks are
     ignored)."""
     # no pre-buffering (it keeps every batch); column chunks streamed through 1 MiB
@@ -107,7 +108,7 @@ def iter_chunks(path, rows, require=("time",), names=None):
     present = None if names is None else [c for c in handle.schema_arrow.names if c in names]
     for batch in _batches(handle, path, int(rows), present):
         chunk = _finish(batch.to_pandas(), stored, path, digest, require, before, first)
-        chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
+        with_record_meta(chunk, chunk=Chunk(first, len(chunk)))
         first += len(chunk)
         if len(chunk) and "time" in chunk:
             before = float(chunk["time"].iloc[-1])

@@ -1,6 +1,6 @@
 """Reduced CSV/TSV tables: what labs export after reduction, and stzlab's own outputs.
 
-Leading ``#`` comment lines (kept in ``attrs["comments"]``), one header row of names,
+Leading ``#`` comment lines (kept in ``RecordMeta.comments``), one header row of names,
 optionally a second row of units; fields separated by a comma
 (with or without a following space), a tab, a semicolon or any whitespace, decided from
 the header row. Names are matched to canonical columns through the aliases labs use
@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ...errors import DataError
+from ...recordmeta import Chunk, with_record_meta
 from ...units import HUGE
 from .. import columns as cols
 from .. import meta
@@ -328,7 +329,7 @@ class Origin(NamedTuple):
     stored: dict  # {column: unit as written in the file}
     dropped: int = 0  # trailing all-zero rows dropped
     notes: tuple = ()  # the reader's own warnings
-    extra: dict = None  # further metadata for attrs (comments, the file's header)
+    extra: dict = None  # further RecordMeta fields (comments, the file's header)
     have: tuple = None  # the file's columns as a missing-column message lists them
 
 
@@ -406,7 +407,7 @@ def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, firs
 
 def read(path, require=("time",), columns=None, fmt=NAME):
     """Read a reduced CSV/TSV table (or, with ``columns``, a generic one) into a tidy
-    DataFrame with metadata in ``.attrs`` (see ``stzlab.data.meta``).
+    DataFrame with metadata: ``record_meta(table)`` (see ``stzlab.data.meta``).
 
     ``columns`` maps table names to the file's column names ({"time": "t_s"}); unmapped
     columns keep sanitised names. Without a units row, mapped and aliased canonical
@@ -420,7 +421,7 @@ def read(path, require=("time",), columns=None, fmt=NAME):
 
 
 def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME, names=None):
-    """Yield the table in chunks of at most ``rows`` rows (``attrs["chunk"]``), with the
+    """Yield the table in chunks of at most ``rows`` rows (``record_meta(chunk).chunk``), with the
     same checks as ``read`` (time is checked across chunk boundaries). ``names``: the
     columns to return (None: all); every column is parsed and checked (NaN cells, trailing
     all-zero rows are decided on all of them, as in ``read``), the others are dropped."""
@@ -431,7 +432,7 @@ def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME, names=Non
         chunk = _finish(
             table, lay, path, digest, fmt, dropped, require, t_before=t_before, first_row=first, names=names
         )
-        chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
+        with_record_meta(chunk, chunk=Chunk(first, len(chunk)))
         if len(chunk) and "time" in chunk:
             t_before = float(chunk["time"].iloc[-1])
         yield chunk

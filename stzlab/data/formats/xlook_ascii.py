@@ -20,6 +20,7 @@ import re
 import numpy as np
 
 from ...errors import DataError
+from ...recordmeta import Chunk, with_record_meta
 from .. import columns as cols
 from .. import meta
 from . import text
@@ -107,7 +108,7 @@ def _finish(table, lay, path, digest, dropped, require, t_before=None, first_row
 
 
 def read(path, require=("time",)):
-    """Read an xlook ASCII export into a tidy DataFrame (metadata in ``.attrs``)."""
+    """Read an xlook ASCII export into a tidy DataFrame (metadata: ``record_meta(table)``)."""
     lay = layout(path)
     digest = meta.Digest(path)  # hashes while pandas parses
     table, dropped = text.parse_numeric(path, lay["names"], HEADER_LINES, r"\s+")
@@ -117,7 +118,7 @@ def read(path, require=("time",)):
 
 
 def iter_chunks(path, rows, require=("time",), names=None):
-    """Yield the export in chunks of at most ``rows`` rows (``attrs["chunk"]``); the record
+    """Yield the export in chunks of at most ``rows`` rows (``record_meta(chunk).chunk``); the record
     count is checked when the last chunk has been read. ``names``: columns to return (None:
     all; the others are parsed, checked and dropped, see ``text.iter_chunks``)."""
     lay = layout(path)
@@ -128,7 +129,7 @@ def iter_chunks(path, rows, require=("time",), names=None):
         if seen > lay["records"]:
             _check_count(path, seen, lay["records"])
         chunk = _finish(table, lay, path, digest, dropped, require, t_before, first, names)
-        chunk.attrs["chunk"] = {"first_row": first, "rows": len(chunk)}
+        with_record_meta(chunk, chunk=Chunk(first, len(chunk)))
         if len(chunk) and "time" in chunk:
             t_before = float(chunk["time"].iloc[-1])
         yield chunk

@@ -7,6 +7,7 @@ included), and a table copy with one column set and its unit recorded in ``attrs
 import numpy as np
 
 from ...errors import DataError, ParameterError
+from ...recordmeta import record_meta, with_record_meta
 from ...units import COLUMNS
 
 
@@ -53,7 +54,7 @@ def _finite_made(step, x, y, how, first=0):
 
 
 def _units(table):
-    return dict(table.attrs.get("units", {}))
+    return dict(record_meta(table).units)
 
 
 def _with(table, name, values, unit, replace=None):
@@ -71,5 +72,4 @@ def _with(table, name, values, unit, replace=None):
     else:
         out[name] = values
     units[name] = unit if unit is not None else units.get(name, COLUMNS.get(name, ""))
-    out.attrs = {**table.attrs, "units": {c: units.get(c, "") for c in out.columns}}
-    return out
+    return with_record_meta(out, record_meta(table), units={c: units.get(c, "") for c in out.columns})

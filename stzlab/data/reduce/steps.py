@@ -5,7 +5,7 @@ its input. ``apply`` runs a list of steps ({"step": name, **params}) and appends
 ``attrs["reduction"]``, so the reduction can be replayed from the output's metadata::
 
     reduced = apply(stzlab.data.read(raw), load_recipe("data/p655/p655_recipe.toml"))
-    again = apply(stzlab.data.read(raw), reduced.attrs["reduction"])   # same table
+    again = apply(stzlab.data.read(raw), record_meta(reduced).reduction)   # same table
 
 Rows are 0-based positions in the table as it is when the step runs; a row range
 ``start, stop`` includes both ends and ``stop = -1`` means the last row (the xlook
@@ -21,6 +21,7 @@ import tomllib
 import numpy as np
 
 from ...errors import DataError, ParameterError
+from ...recordmeta import record_meta, with_record_meta
 from ...units import COLUMNS
 from . import xlook_steps as _xlook_steps  # steps with xlook's semantics: docs/xlook.md
 from .helpers import _column, _finite_made, _row, _row_at_time, _span, _units, _with
@@ -167,9 +168,7 @@ def delete_rows(table, start, stop=None):
     keep[first : last + 1] = False
     if not keep.any():
         raise ParameterError(f"delete_rows: rows {first}..{last} are every row of the table; nothing would be left")
-    out = table.loc[keep].reset_index(drop=True)
-    out.attrs = dict(table.attrs)
-    return out
+    return with_record_meta(table.loc[keep].reset_index(drop=True), record_meta(table))
 
 
 def rename(table, columns):
@@ -184,8 +183,7 @@ def rename(table, columns):
         )
     out = table.rename(columns=columns)
     units = _units(table)
-    out.attrs = {**table.attrs, "units": {columns.get(c, c): units.get(c, "") for c in table.columns}}
-    return out
+    return with_record_meta(out, record_meta(table), units={columns.get(c, c): units.get(c, "") for c in table.columns})
 
 
 STEPS = {
@@ -285,9 +283,9 @@ def _load_yaml(path):
 
 def apply(table, steps, where="recipe"):
     """Run ``steps`` (list of {"step": name, **params}) on ``table``; the result's
-    ``attrs["reduction"]`` is the input's plus one record per step."""
+    ``record_meta(out).reduction`` is the input's plus one record per step."""
     checked = [check_step(s, where=f"{where}: step {i}") for i, s in enumerate(steps, start=1)]
-    record = list(table.attrs.get("reduction", []))
+    record = list(record_meta(table).reduction)
     out = table
     for i, ((func, params), spec) in enumerate(zip(checked, steps), start=1):
         try:
@@ -296,8 +294,7 @@ def apply(table, steps, where="recipe"):
             raise type(exc)(f"{where}: step {i}: {exc}") from None
         record.append({"step": spec["step"], **params})
     out = out.copy(deep=False)
-    out.attrs = {**table.attrs, **out.attrs, "reduction": record}
-    return out
+    return with_record_meta(out, reduction=tuple(record))
 
 
 def _plain(v):

@@ -13,6 +13,7 @@ float64 (xlook computes in float32; docs/xlook.md gives the size of the differen
 import numpy as np
 
 from ...errors import ParameterError
+from ...recordmeta import record_meta, with_record_meta
 from .helpers import _column, _finite_made, _span, _units, _with
 
 OPS = {"+": np.add, "-": np.subtract, "*": np.multiply, "/": np.divide}
@@ -82,9 +83,7 @@ def order(table, column, start=0, stop=-1, descending=False):
     rows = np.concatenate([np.arange(first), first + np.flatnonzero(keep), np.arange(last, n)])
     removed = (last - first + 1) - int(keep.sum())
     rows = rows[: n - removed]
-    out = table.iloc[rows].reset_index(drop=True)
-    out.attrs = dict(table.attrs)
-    return out
+    return with_record_meta(table.iloc[rows].reset_index(drop=True), record_meta(table))
 
 
 def relabel(table, names=None, units=None, drop=()):
@@ -101,8 +100,7 @@ def relabel(table, names=None, units=None, drop=()):
         raise ParameterError(f"relabel: the result would have duplicate columns {dup}")
     new_units = {names.get(c, c): old_units.get(c, "") for c in table.columns if c not in drop}
     new_units.update(units)
-    out.attrs = {**table.attrs, "units": {c: new_units.get(c, "") for c in out.columns}}
-    return out
+    return with_record_meta(out, record_meta(table), units={c: new_units.get(c, "") for c in out.columns})
 
 
 def copy(table, column, to, unit=None):

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...errors import DataError, ParameterError
+from ...recordmeta import record_meta, with_record_meta
 from ...units import COLUMNS
 from .. import reduce
 from ..columns import ALIASES, normalise_unit, squash
@@ -212,11 +213,12 @@ class Session:
 
 def _file_columns(table):
     """(table column, xlook name, unit) of the data file's columns in file order."""
-    header = (table.attrs.get("header") or {}).get("columns")
+    meta = record_meta(table)
+    header = (meta.header or {}).get("columns")
     cols = [c for c in table.columns if c not in ("rec",)]
-    if table.attrs.get("time_convention") and cols and cols[0] == "time":
+    if meta.time_convention and cols and cols[0] == "time":
         cols = cols[1:]  # the reader's time from sample periods: not a file column
-    units = table.attrs.get("units", {})
+    units = meta.units
     if header and len(header) == len(cols):
         return [(c, h["name"], h["units"]) for c, h in zip(cols, header)]
     return [(c, c, units.get(c, "")) for c in cols]
@@ -258,9 +260,9 @@ def run(table, rfile, strict=False, fit=None):
             s.result.ran.append((c.line, matched))
     final = _final_steps(s)
     out = reduce.apply(s.table, final, where=str(rfile))
-    record = list(table.attrs.get("reduction", [])) + s.result.steps + final
+    record = tuple(record_meta(table).reduction) + tuple(s.result.steps) + tuple(final)
     s.result.steps.extend(_final_steps(s, exclude=s.fit_keys) if s.fit_keys else final)
-    out.attrs = {**table.attrs, **out.attrs, "reduction": record, "rfile": str(rfile)}
+    out = with_record_meta(out, reduction=record, rfile=str(rfile))
     s.result.table = out
     return s.result
 
