@@ -2,11 +2,13 @@
 
 A record (a lab table read from a file, a simulation's output, a synthetic record) carries a
 :class:`RecordMeta` under the single ``DataFrame.attrs`` key :data:`KEY`; an event catalogue
-carries ``stzlab.events.catalogue.CatalogueMeta`` under the same key. This module and
-``stzlab.events.catalogue`` are the only code that touches ``.attrs`` (the architecture test
-holds this): everything else calls :func:`record_meta` / :func:`with_record_meta` and reads
-attributes. A record is changed with :func:`dataclasses.replace`, never in place (its dicts
-are plain dicts only so that pandas can deep-copy them; treat them as read-only).
+carries ``stzlab.events.catalogue.CatalogueMeta`` under the same key (a ``kind`` tag tells
+them apart). This module is the only code that touches ``.attrs`` (the architecture test
+holds this): everything else calls :func:`record_meta` / :func:`with_record_meta` (or the
+catalogue's pair) and reads attributes. A record is frozen: it is changed with
+:func:`dataclasses.replace` (``with_record_meta(table, warnings=...)``), never in place.
+``attrs`` itself holds the record's JSON layout, not the object, because pandas JSON-encodes
+``attrs`` in ``DataFrame.to_parquet``; the accessors rebuild the record on every read.
 
 Why not string keys: pandas documents ``attrs`` as experimental, ``pd.concat`` of tables whose
 attrs differ returns ``{}`` (a missing record reads as the empty one here, never a KeyError;
@@ -18,12 +20,28 @@ files have always had, one key per field (:meth:`RecordMeta.to_dict` /
 :meth:`RecordMeta.from_dict`), so files written before this record existed stay readable.
 """
 
+import copy
 import dataclasses
 import json
 from dataclasses import dataclass, field
 
 #: the one ``DataFrame.attrs`` key the typed metadata lives under (record or catalogue)
 KEY = "stzlab"
+
+
+#: kind tag -> record class of what may sit under :data:`KEY` (``events.catalogue`` adds its own)
+KINDS = {}
+
+
+def register(kind):
+    """Class decorator: the record class stored under :data:`KEY` with ``{"kind": kind}``."""
+
+    def add(cls):
+        KINDS[kind] = cls
+        cls.KIND = kind
+        return cls
+
+    return add
 
 
 def as_dict(meta, extra_field="extra"):
@@ -58,6 +76,8 @@ def from_mapping(cls, values):
 
 
 def _plain(value):
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return _plain(dataclasses.asdict(value))
     if isinstance(value, tuple | list):
         return [_plain(v) for v in value]
     if isinstance(value, dict):
@@ -85,6 +105,7 @@ class Chunk:
     rows: int
 
 
+@register("record")
 @dataclass(frozen=True)
 class RecordMeta:
     """The metadata of a record table (units lab-side: MPa, µm, µm/s, s).
@@ -153,13 +174,17 @@ class RecordMeta:
 
 def attached(table):
     """The typed metadata attached to ``table`` (a RecordMeta, a CatalogueMeta, or None)."""
-    return table.attrs.get(KEY)
+    raw = table.attrs.get(KEY)
+    cls = KINDS.get(raw.get("kind")) if isinstance(raw, dict) else None
+    return None if cls is None else cls.from_dict(copy.deepcopy({k: v for k, v in raw.items() if k != "kind"}))
 
 
 def attach(table, meta):
     """Attach ``meta`` (either record) to ``table`` under :data:`KEY`, replacing any other
-    attrs; returns ``table`` (changed in place, as pandas' own ``attrs`` is)."""
-    table.attrs = {KEY: meta}
+    attrs; returns ``table`` (changed in place, as pandas' own ``attrs`` is). What is stored
+    is the record's JSON layout with its kind, so pandas can deep-copy it, compare it in
+    ``pd.concat`` and write it in ``DataFrame.to_parquet`` (which JSON-encodes ``attrs``)."""
+    table.attrs = {KEY: {"kind": meta.KIND, **as_dict(meta)}}
     return table
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
-from ..recordmeta import as_dict, attach, attached, flat_attrs, from_mapping
+from ..recordmeta import as_dict, attach, attached, flat_attrs, from_mapping, register
 from .definitions import stress_drop
 
 #: Catalogue columns (one row per event) and their units ("" = dimensionless).
@@ -79,6 +79,7 @@ def make_catalogue(t_onset, **columns):
     return with_catalogue_meta(cat, CatalogueMeta(units=dict(CATALOG_COLUMNS)))
 
 
+@register("catalogue")
 @dataclass(frozen=True)
 class CatalogueMeta:
     """The metadata of an event table (a catalogue, a plateau table or per-group statistics).

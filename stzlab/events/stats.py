@@ -112,7 +112,7 @@ def to_json_dict(catalogue):
     return {
         "summary": {k: plain(v) for k, v in summarize(catalogue).items()},
         "settings": {
-            k: (list(map(plain, settings[k])) if isinstance(settings[k], tuple) else plain(settings[k]))
+            k: (list(map(plain, settings[k])) if isinstance(settings[k], tuple | list) else plain(settings[k]))
             for k in SETTINGS_KEYS
             if k in settings
         },

@@ -670,7 +670,7 @@ def test_catalogue_and_group_errors():
     with pytest.raises(DataError, match=r"catalogue column 't_end' has 1 values for 2 events"):
         events.make_catalogue([1.0, 2.0], t_end=[1.1])
     cat = events.make_catalogue([1.0, 2.0])
-    cat.attrs["source"] = "rec.csv"
+    cat = events.catalogue.with_catalogue_meta(cat, source="rec.csv")
     with pytest.raises(DataError, match=r"rec.csv: no 'normal_stress' value to group by"):
         events.group_statistics([cat])
 

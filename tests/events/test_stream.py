@@ -36,9 +36,8 @@ def assert_same(ref, cat):
         else:
             np.testing.assert_array_equal(b, a, err_msg=col)
     for key in ("slip_source", "normal_stress", "record_duration", "warnings"):
-        assert cat.attrs[key] == ref.attrs[key] or (
-            cat.attrs[key] != cat.attrs[key] and ref.attrs[key] != ref.attrs[key]
-        )
+        got, want = getattr(meta_of(cat), key), getattr(meta_of(ref), key)
+        assert got == want or (got != got and want != want), key
     np.testing.assert_allclose(meta_of(cat).aseismic_fraction, meta_of(ref).aseismic_fraction, rtol=1e-12)
 
 
