@@ -1,5 +1,5 @@
 """Column names and units shared by every reader: aliases labs use, name sanitising,
-unit synonyms and the few unit conversions applied on reading.
+with the unit spellings of ``unit_names``.
 
 A column whose name is an alias of a canonical name (``stzlab.units.COLUMNS``) is renamed
 to it; any other column keeps a sanitised version of its own name (lower case, ``_``
@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import DataError
 from ..recordmeta import record_meta, with_record_meta
 from ..units import COLUMNS
+from .unit_names import is_unit, normalise_unit
 
 
 def squash(name):
@@ -82,89 +83,6 @@ ALIASES.update(
 
 #: unit suffixes a header may carry ("ShearStress_MPa", "Time (s)"): stripped for alias lookup
 _SUFFIXES = ("mpa", "microns", "micron", "um", "sec", "s")
-
-#: stored unit spelling (squashed, µ kept) -> (unit, factor to that unit)
-_UNIT_SYNONYMS = {
-    "": ("", 1.0),
-    ".": ("", 1.0),
-    "-": ("", 1.0),
-    "none": ("", 1.0),
-    "dimensionless": ("", 1.0),
-    "s": ("s", 1.0),
-    "sec": ("s", 1.0),
-    "secs": ("s", 1.0),
-    "second": ("s", 1.0),
-    "seconds": ("s", 1.0),
-    "ms": ("s", 1e-3),
-    "msec": ("s", 1e-3),
-    "µm": ("µm", 1.0),
-    "μm": ("µm", 1.0),
-    "um": ("µm", 1.0),
-    "micron": ("µm", 1.0),
-    "microns": ("µm", 1.0),
-    "mic": ("µm", 1.0),
-    "mm": ("µm", 1e3),
-    "m": ("µm", 1e6),
-    "mpa": ("MPa", 1.0),
-    "kpa": ("MPa", 1e-3),
-    "pa": ("MPa", 1e-6),
-    "µm/s": ("µm/s", 1.0),
-    "um/s": ("µm/s", 1.0),
-    "micron/s": ("µm/s", 1.0),
-    "1/s": ("1/s", 1.0),
-    "min": ("s", 60.0),
-    "us": ("s", 1e-6),
-    "µs": ("s", 1e-6),
-    "gpa": ("MPa", 1e3),
-    "nm": ("µm", 1e-3),
-    "cm": ("µm", 1e4),
-    "μm/s": ("µm/s", 1.0),
-    "microns/s": ("µm/s", 1.0),
-    "mm/s": ("µm/s", 1e3),
-    "m/s": ("µm/s", 1e6),
-    "unitless": ("", 1.0),
-    "nondimensional": ("", 1.0),
-}
-#: units a header may name that stzlab does not convert (kept as written)
-_OTHER_UNITS = {
-    "n",
-    "kn",
-    "mn",
-    "v",
-    "mv",
-    "bits",
-    "bit",
-    "counts",
-    "%",
-    "°c",
-    "degc",
-    "k",
-    "hz",
-    "khz",
-    "g",
-    "kg",
-    "psi",
-    "bar",
-    "mpa/s",
-    "kn/s",
-    "n/s",
-    "mpa/µm",
-    "mpa/um",
-    "1/µm",
-    "1/um",
-}
-
-
-def is_unit(text):
-    """True when ``text`` is a unit spelling stzlab knows (converted or kept as written)."""
-    key = str(text).strip().lower().replace(" ", "")
-    return key in _UNIT_SYNONYMS or key in _OTHER_UNITS
-
-
-def normalise_unit(unit):
-    """(unit, factor) for a stored unit string; unknown spellings come back unchanged."""
-    text = str(unit).strip()
-    return _UNIT_SYNONYMS.get(text.lower().replace(" ", ""), (text, 1.0))
 
 
 def canonical_names(names, aliases=True):

@@ -110,7 +110,8 @@ def _factor(name, source, units):
     """Factor taking the Parquet column ``source`` to ``name``'s lab unit: from its stored
     unit, else the unit in its name (``Time(ms)``); 1 when unknown or another kind."""
     from ..units import COLUMNS
-    from .columns import normalise_unit, split_unit
+    from .columns import split_unit
+    from .unit_names import normalise_unit
 
     stored = units.get(source) or split_unit(source)[1]
     unit, factor = normalise_unit(stored) if stored else ("", 1.0)

@@ -82,6 +82,31 @@ def inspect(path):
     start = header_size(slots)
     if size < start:
         raise DataError(f"{path}: truncated look file: {size} bytes, a {slots}-column header needs {start}")
+    vbytes = _value_bytes(path, size, start, records, ncols, slots)
+    stem = KNOWN.get((slots, vbytes))
+    if stem is None:
+        raise DataError(
+            f"{path}: unknown look variant: {slots}-column header with {vbytes}-byte"
+            f" values; known variants: {', '.join(KNOWN.values())}"
+        )
+    used = _used_descriptors(path, buf, slots, records, ncols)
+    return {
+        "title": _text(buf[:20]),
+        "records": records,
+        "columns": ncols,
+        "sweep": sweep,
+        "date": date,
+        "slots": slots,
+        "value_bytes": vbytes,
+        "stem": stem,
+        "offset": start,
+        "descriptors": used,
+    }
+
+
+def _value_bytes(path, size, start, records, ncols, slots):
+    """Bytes per value (4: float32, 8: float64) that make header and file size agree;
+    raises DataError naming the mismatch (truncated, unknown value width, wrong size)."""
     payload, values = size - start, records * ncols
     if values == 0:
         vbytes = 4 if payload == 0 else None
@@ -104,12 +129,12 @@ def inspect(path):
             f"{path}: header/size mismatch: {size} bytes, but {records} records x "
             f"{ncols} columns with a {slots}-column header need {need} bytes"
         )
-    stem = KNOWN.get((slots, vbytes))
-    if stem is None:
-        raise DataError(
-            f"{path}: unknown look variant: {slots}-column header with {vbytes}-byte"
-            f" values; known variants: {', '.join(KNOWN.values())}"
-        )
+    return vbytes
+
+
+def _used_descriptors(path, buf, slots, records, ncols):
+    """The descriptors of the used columns (``no_val`` slots skipped), checked against the
+    header's column and record counts."""
     used = [d for d in (_descriptor(buf, s) for s in range(slots)) if not d["name"].startswith("no_val")]
     if len(used) != ncols:
         raise DataError(
@@ -122,18 +147,7 @@ def inspect(path):
                 f"{path}: header/size mismatch: column {position} ({d['name']!r}) "
                 f"has {d['n']} elements but the header says {records} records"
             )
-    return {
-        "title": _text(buf[:20]),
-        "records": records,
-        "columns": ncols,
-        "sweep": sweep,
-        "date": date,
-        "slots": slots,
-        "value_bytes": vbytes,
-        "stem": stem,
-        "offset": start,
-        "descriptors": used,
-    }
+    return used
 
 
 def _byte_order(path, head):

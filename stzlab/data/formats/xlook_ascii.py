@@ -23,7 +23,7 @@ from ...errors import DataError
 from ...recordmeta import Chunk, with_record_meta
 from .. import columns as cols
 from .. import meta
-from . import text
+from . import numeric_block, text
 from .registry import Format
 
 NAME = "xlook_ascii"
@@ -111,7 +111,7 @@ def read(path, require=("time",)):
     """Read an xlook ASCII export into a tidy DataFrame (metadata: ``record_meta(table)``)."""
     lay = layout(path)
     digest = meta.Digest(path)  # hashes while pandas parses
-    table, dropped = text.parse_numeric(path, lay["names"], HEADER_LINES, r"\s+")
+    table, dropped = numeric_block.parse_numeric(path, lay["names"], HEADER_LINES, r"\s+")
     _check_count(path, len(table) + dropped, lay["records"])
     meta.require_rows(table, path, dropped)
     return _finish(table, lay, path, digest, dropped, require)
@@ -124,7 +124,7 @@ def iter_chunks(path, rows, require=("time",), names=None):
     lay = layout(path)
     digest = meta.Digest(path)
     t_before, seen = None, 0
-    for table, first, dropped in text.iter_numeric(path, lay["names"], HEADER_LINES, r"\s+", rows):
+    for table, first, dropped in numeric_block.iter_numeric(path, lay["names"], HEADER_LINES, r"\s+", rows):
         seen = first + len(table) + dropped
         if seen > lay["records"]:
             _check_count(path, seen, lay["records"])

@@ -26,8 +26,9 @@ from ...errors import DataError, ParameterError
 from ...recordmeta import record_meta, with_record_meta
 from ...units import COLUMNS
 from .. import reduce
-from ..columns import ALIASES, normalise_unit, squash
+from ..columns import ALIASES, squash
 from ..reduce import xlook_steps
+from ..unit_names import normalise_unit
 from . import commands as cmds
 
 #: columns an r-file may address (xlook: 1 .. max_col-1; look32 files hold 32)
