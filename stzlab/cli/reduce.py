@@ -1,4 +1,3 @@
-
 """``stzlab reduce FILE --recipe RECIPE --out reduced.csv``: apply a recorded reduction;
 ``stzlab reduce FILE --rfile RFILE --out reduced.csv``: run an xlook command file on it."""
 

@@ -14,7 +14,9 @@ from stzlab.recordmeta import RecordMeta, meta_of, with_record_meta
 def table():
     t = pd.DataFrame({"time": [0.5, 1.0, 1.5], "shear_stress": [1.25, 2.5, 3.75], "mu": [0.1, 0.2, 0.3]})
     units = {"time": "s", "shear_stress": "MPa", "mu": ""}
-    return with_record_meta(t, RecordMeta(units=units, source="x", reduction=({"step": "zero", "column": "mu", "row": 0},)))
+    return with_record_meta(
+        t, RecordMeta(units=units, source="x", reduction=({"step": "zero", "column": "mu", "row": 0},))
+    )
 
 
 @pytest.mark.parametrize("units_row", [False, True])
