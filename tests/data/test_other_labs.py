@@ -162,7 +162,7 @@ def test_columns_with_parentheses_work_on_every_reading_command(tmp_path, capsys
             + (["--stiffness", "fit"] if model == "rsf" else ["--vary", "mu2"])
         )
         assert (args.columns, args.normal_stress, args.format, args.time) == (spec, 20.0, "text", "11745:11749")
-    from stzlab.cli.fit import read_stz_record
+    from stzlab.cli.fit_stz import read_stz_record
 
     table = read_stz_record(args)
     _, values = raw(BRAVA)
