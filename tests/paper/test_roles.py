@@ -4,7 +4,7 @@ import json
 
 from stzlab.explore import calibrate as C
 from stzlab.explore.records import RunQuantities
-from stzlab.paper import base_rates
+from stzlab.paper import base_rates, lab_claims
 from stzlab.paper import claims as K
 from stzlab.paper.protocols import repository_path
 from stzlab.paper.reproduce import claims_html, role_summary
@@ -70,7 +70,7 @@ def test_index_html_shows_both_roles():
 
 
 def test_record_claims_are_counted_predictions_with_distances():
-    rows = K.record_claims("5", "table1")  # Table 1 slides stably: every record value is undefined
+    rows = lab_claims.record_claims("5", "table1")  # Table 1 slides stably: every record value is undefined
     assert len(rows) == 5 and all(r.role == K.PREDICTION and r.counts for r in rows)
     assert all(r.verdict == K.FAIL and "distance –" in r.measured for r in rows)
     assert K.figure_verdict(rows) == K.FAIL
