@@ -28,6 +28,7 @@ from .. import reduce
 from ..columns import ALIASES, normalise_unit, squash
 from ..reduce import xlook_steps
 from . import commands as cmds
+from .dispatch import handler
 
 #: columns an r-file may address (xlook: 1 .. max_col-1; look32 files hold 32)
 MAX_COLUMN = 32
@@ -244,7 +245,7 @@ def run(table, rfile, strict=False, fit=None):
     while s.position < len(commands) and not s.stopped:
         c = commands[s.position]
         s.position += 1
-        func, matched = cmds.handler(c.name)
+        func, matched = handler(c.name)
         if func is None:
             s.warn(c, "unknown command (xlook ignores it silently)")
             continue
