@@ -1,6 +1,7 @@
 """The compiled Radau IIA integrator (numba, cached on disk).
 
-``core`` (the step loop :func:`~.core.radau5`), ``steps`` (the pieces of one step),
+``core`` (the step loop :func:`~.core.radau5`), ``interface`` (its Options, argument check and
+Result), ``steps`` (the pieces of one step),
 ``linalg`` (tiny LU), ``constants`` (status codes, coefficients), ``dispatch`` (model id ->
 compiled kernels) and ``segment`` (one loading segment as a backend of
 :mod:`stzlab.integrate.backends`). :func:`source_files` lists every file that feeds the
@@ -12,7 +13,7 @@ when one of them changed.
 import pathlib
 
 from ... import jitcache
-from . import core, dispatch, linalg, segment, steps
+from . import core, dispatch, interface, linalg, segment, steps
 
 HERE = pathlib.Path(__file__).resolve().parent
 
@@ -26,4 +27,4 @@ def source_files():
     )
 
 
-jitcache.ensure_fresh(jitcache.cached_dispatchers(core, dispatch, linalg, segment, steps), source_files())
+jitcache.ensure_fresh(jitcache.cached_dispatchers(core, dispatch, interface, linalg, segment, steps), source_files())

@@ -33,7 +33,6 @@ constants in :mod:`.constants`.
 """
 
 import math
-from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -64,9 +63,9 @@ from .constants import (
     THET,
 )
 from .dispatch import event, guard, jac, rhs
-from .linalg import all_finite, resized, resized_rows, set_row
+from .interface import pack_result, start_outputs, valid_arguments
+from .linalg import all_finite
 from .steps import (
-    INLINE,
     append_event,
     append_step,
     collocate,
@@ -81,93 +80,6 @@ from .steps import (
     proposed_step,
     retry,
 )
-
-#: Settings of one :func:`radau5` run (build it with :func:`options`).
-Options = namedtuple("Options", "rtol atol record_steps first_step max_step max_steps max_events")
-#: What :func:`radau5` returns (see its docstring).
-Result = namedtuple("Result", "status t_last y_last y_out n_out t_steps y_steps ev_t ev_y ev_dir stats")
-
-
-def options(rtol, atol, *, record_steps=False, first_step=0.0, max_step=math.inf, max_steps=1_000_000, max_events=-1):
-    """:class:`Options` with the types radau5 is compiled for (one signature, one cache entry).
-
-    rtol: relative tolerance, 10 eps < rtol < 1 (used as given, see module doc). atol:
-    absolute tolerance per component, > 0, in the unit of that component. record_steps: also
-    return (t, y) at t0 and at every accepted step (the last row is (t_last, y_last)).
-    first_step: initial step (0 = automatic estimate). max_step: upper bound on the step
-    size (inf allowed), > 0. max_steps: maximum number of step attempts (accepted +
-    rejected), >= 1. max_events: < 0 locate all events; 0 do not evaluate the event function;
-    k > 0 stop at the k-th event with status EVENT_LIMIT (t_last = its time).
-    """
-    return Options(
-        float(rtol),
-        np.ascontiguousarray(atol, dtype=float),
-        bool(record_steps),
-        float(first_step),
-        float(max_step),
-        int(max_steps),
-        int(max_events),
-    )
-
-
-@njit(**INLINE)
-def _valid(t0, y0, t_end, t_out, opts):
-    """Consistent arguments (sizes, tolerances, t_end > t0, sorted t_out in [t0, t_end])."""
-    n = y0.shape[0]
-    ok = n >= 1 and opts.atol.shape[0] == n and t_end > t0 and math.isfinite(t0) and math.isfinite(t_end)
-    ok = ok and opts.rtol > 10.0 * EPS and opts.rtol < 1.0 and opts.max_step > 0.0 and opts.first_step >= 0.0
-    ok = ok and math.isfinite(opts.first_step) and opts.max_steps >= 1
-    if ok:
-        for i in range(n):
-            if not (opts.atol[i] > 0.0 and math.isfinite(opts.atol[i]) and math.isfinite(y0[i])):
-                ok = False
-        for k in range(t_out.shape[0]):
-            if not (t_out[k] >= t0 and t_out[k] <= t_end) or (k > 0 and t_out[k] < t_out[k - 1]):
-                ok = False
-    return ok
-
-
-@njit(**INLINE)
-def _start(model, th, t, y, f0, t_out, y_out, record, t_steps, y_steps, use_events, stats):
-    """Checks and outputs at t0 (y0 is acceptable, finite f and g). Returns (status, g(t0),
-    number of t_out at t0)."""
-    if guard(model, t, y, th) != 0:
-        return GUARD, 0.0, 0
-    rhs(model, t, y, th, f0)
-    stats[NFEV] += 1
-    if not all_finite(f0):
-        return NONFINITE, 0.0, 0
-    g0 = 0.0
-    if use_events:
-        g0 = event(model, t, y, th)
-        if not math.isfinite(g0):
-            return NONFINITE, g0, 0
-    n_out = 0
-    while n_out < t_out.shape[0] and t_out[n_out] <= t:
-        set_row(y_out, n_out, y)
-        n_out += 1
-    if record:
-        t_steps[0] = t
-        set_row(y_steps, 0, y)
-    return SUCCESS, g0, n_out
-
-
-@njit(**INLINE)
-def _pack(status, t, y, y_out, n_out, t_steps, y_steps, n_st, ev_t, ev_y, ev_dir, n_ev, stats):
-    """The Result, step and event buffers trimmed to what was filled."""
-    return Result(
-        status,
-        t,
-        y,
-        y_out,
-        n_out,
-        resized(t_steps, n_st, n_st),
-        resized_rows(y_steps, n_st, n_st),
-        resized(ev_t, n_ev, n_ev),
-        resized_rows(ev_y, n_ev, n_ev),
-        resized(ev_dir, n_ev, n_ev),
-        stats,
-    )
 
 
 @njit(cache=True, error_model="numpy")
@@ -187,12 +99,12 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
     t_out : float64[:]
         Non-decreasing output times in [t0, t_end] (may be empty), filled from the dense
         output (exact step state where a t_out coincides with a step point, y0 at t0).
-    opts : Options
-        Tolerances and limits, see :func:`options`.
+    opts : .interface.Options
+        Tolerances and limits, see :func:`.interface.options`.
 
     Returns
     -------
-    Result
+    .interface.Result
         - status : int, a status code of :mod:`.constants` (SUCCESS, EVENT_LIMIT, or < 0 for
           failure); message in STATUS_MESSAGES.
         - t_last, y_last : where the integration stopped: t_end on SUCCESS, the event time
@@ -228,7 +140,7 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
     n_out = 0
     g_old = 0.0
     use_events = opts.max_events != 0
-    ok = _valid(t0, y0, t_end, t_out, opts)
+    ok = valid_arguments(t0, y0, t_end, t_out, opts)
     rtol = opts.rtol if ok else 1.0
     atol = opts.atol if ok else np.ones(n)
     status = SUCCESS if ok else INVALID_INPUT
@@ -253,7 +165,7 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
     span = t_end - t0
 
     if status == SUCCESS:
-        status, g_old, n_out = _start(
+        status, g_old, n_out = start_outputs(
             model, th, t, y, f0, t_out, y_out, opts.record_steps, t_steps, y_steps, use_events, stats
         )
         n_st = 1 if opts.record_steps and status == SUCCESS else 0
@@ -408,4 +320,4 @@ def radau5(model, th, t0, y0, t_end, t_out, opts):
             h = hnew
         need_lu = True  # refactorise for the new h, with J from the previous point when Newton was fast
         need_jac = not theta <= THET
-    return _pack(status, t, y, y_out, n_out, t_steps, y_steps, n_st, ev_t, ev_y, ev_dir, n_ev, stats)
+    return pack_result(status, t, y, y_out, n_out, t_steps, y_steps, n_st, ev_t, ev_y, ev_dir, n_ev, stats)

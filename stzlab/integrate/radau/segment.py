@@ -8,8 +8,9 @@ from numba import njit
 from ...jitcache import signals_deferred
 from ..contract import SegmentResult, Status
 from .constants import NACCEPT, NFEV, NJEV, NLU, NREJECT, STATUS_MESSAGES
-from .core import options, radau5
+from .core import radau5
 from .dispatch import event
+from .interface import options
 
 
 @njit(cache=True)
