@@ -29,7 +29,7 @@ import time
 
 from stzlab.explore import calibrate as C
 from stzlab.explore import stages as S
-from stzlab.model.params import sobol_points
+from stzlab.model.ranges import sobol_points
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "reports"

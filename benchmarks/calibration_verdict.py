@@ -7,7 +7,7 @@ and writes
   stzlab/presets/paper-calibrated.json   the set of lowest criterion (graded total of the targets
                                          + 2 per identifiable change) among those keeping Fig 4's
                                          regime and the 8 MPa recurrence, with at most 4
-                                         identifiable changes and no flag (model.params.preset_flags),
+                                         identifiable changes and no flag (model.ranges.preset_flags),
   reports/calibration/pareto.{md,json}   the graded Pareto table (distance x identifiable changes,
                                          with targets and predictions met),
   reports/calibration/conflict_*.png     thickness drop against recurrence, and Δχ spread against
@@ -29,7 +29,8 @@ from stzlab.explore import calibrate as C
 from stzlab.explore import calibration_log as L
 from stzlab.explore import stages as S
 from stzlab.explore.records import Evaluation, Rate, Stop
-from stzlab.model.params import PRESET_DIR, load_params, preset_flags, presets
+from stzlab.model.presets import PRESET_DIR, load_params, presets
+from stzlab.model.ranges import preset_flags
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "calibration"

@@ -32,7 +32,7 @@ import independent_stz
 from stzlab.fitting.stz import fit_stz
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 from stzlab.testing import synthetic
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -17,7 +17,7 @@ import time
 
 from stzlab.explore import calibrate
 from stzlab.fitting.stz import fit_stz
-from stzlab.model.params import PRESET_DIR
+from stzlab.model.presets import PRESET_DIR
 from stzlab.testing import synthetic
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

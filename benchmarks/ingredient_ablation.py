@@ -35,7 +35,7 @@ import numpy as np
 from stzlab import paper
 from stzlab.errors import StzlabError
 from stzlab.model import mapping, stz
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 from stzlab.paper import ingredients as I
 from stzlab.paper.measures import prefailure_softening
 

@@ -1,7 +1,7 @@
 """Targeted Nelder-Mead searches behind the `paper-calibrated` preset (docs/reproduction.md).
 
 Each run varies r0 and at most three of Table 1's B parameters (or r) inside a sub-box of
-``stzlab.model.params.PARAMETER_RANGES``, from a set that already stick-slips, and minimises a
+``stzlab.model.ranges.PARAMETER_RANGES``, from a set that already stick-slips, and minimises a
 graded objective on the four runs of data/paper_claims.toml (2, 4, 6, 8 MPa, 5 µm/s, 200 s):
 
   10 Σ_{4,6,8 MPa} (max(0, 3 - n)/3)²       stick-slip: at least 3 events after the first
@@ -30,7 +30,8 @@ from scipy.optimize import minimize
 
 from stzlab.errors import StzlabError
 from stzlab.explore import calibrate as C
-from stzlab.model.params import PARAMETER_RANGES, check_independent, load_params
+from stzlab.model.presets import load_params
+from stzlab.model.ranges import PARAMETER_RANGES, check_independent
 
 ROOT_CLAIMS = "data/paper_claims.toml"
 #: the sub-box searched: PARAMETER_RANGES, with r0 and p1 narrowed to where sets stick-slip

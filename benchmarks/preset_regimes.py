@@ -25,7 +25,7 @@ from stzlab import data, plot
 from stzlab.events.stats import recurrence_slope
 from stzlab.explore import sweep
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 from stzlab.paper import measures, protocols
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -22,7 +22,7 @@ from stzlab.data.writers import write_json
 from stzlab.fitting import rsf as fit
 from stzlab.integrate import simulate
 from stzlab.model import mapping
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PRESSURES = (1e6, 2e6, 4e6, 8e6)

@@ -29,7 +29,7 @@ import numpy as np
 
 from stzlab import loading as L
 from stzlab.integrate import simulate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "reports"

@@ -39,7 +39,7 @@ from numba import njit
 from stzlab import loading as L
 from stzlab.integrate import simulate
 from stzlab.model import stz
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "reports"

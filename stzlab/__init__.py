@@ -27,7 +27,7 @@ _EXPORTS = {
     "simulate": "integrate",
     "Simulation": "integrate",
     "STZParams": "model.params",
-    "load_params": "model.params",
+    "load_params": "model.presets",
     "RSFParams": "model.rsf",
     "Loading": "loading",
     "constant_rate": "loading",

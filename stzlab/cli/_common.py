@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from ..data import check_input_file, writers
 from ..errors import DataError, LoadingError
-from ..model.params import is_preset, load_params, parse_assignments, presets
+from ..model.presets import is_preset, load_params, parse_assignments, presets
 from ..units import LAB_LIMITS, implausible
 
 #: what each writer can produce

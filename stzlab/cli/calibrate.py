@@ -12,7 +12,8 @@ from ..explore import calibrate as C
 from ..explore import calibration_log as L
 from ..explore import stages as S
 from ..explore.progress import progress as progress_bar
-from ..model.params import INGREDIENTS, STZParams, load_params, parse_assignments
+from ..model.params import INGREDIENTS, STZParams
+from ..model.presets import load_params, parse_assignments
 from ._common import JSON, JSONL, add_input, add_output
 
 

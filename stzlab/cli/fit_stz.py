@@ -99,7 +99,7 @@ def add_stz_fit_options(cmd):
 def run_stz(args):
     from ..explore.progress import progress
     from ..fitting.stz import fit_stz
-    from ..model.params import load_params, parse_assignments
+    from ..model.presets import load_params, parse_assignments
 
     check_stz_options(args)
     base = load_params(args.params, parse_assignments(args.param))

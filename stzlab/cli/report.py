@@ -117,14 +117,14 @@ def _vary(text):
 def _params_value(params):
     """--params as the notebook needs it: a preset name as given, a file as an absolute path
     (the notebook runs in a scratch directory, where a relative path names nothing)."""
-    from ..model.params import is_preset
+    from ..model.presets import is_preset
 
     return params if params is None or is_preset(params) else os.path.abspath(params)
 
 
 def run(args):
     from ..errors import DataError
-    from ..model.params import load_params
+    from ..model.presets import load_params
     from ..paper import record
 
     if args.normal_stress is not None:

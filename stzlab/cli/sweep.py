@@ -6,7 +6,7 @@ from .. import data
 from ..errors import ParameterError
 from ..explore import sweep
 from ..integrate import DEFAULT_METHOD, DEFAULT_RTOL, METHODS
-from ..model.params import parse_assignments
+from ..model.presets import parse_assignments
 from ._common import FIGURE, LOADING_LIMITS, TABLE, add_output, add_param_options, check_loading_value
 
 

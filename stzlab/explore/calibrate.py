@@ -24,7 +24,7 @@ from ..events import late_statistics, loading_slopes, native_catalogue, recurren
 from ..events.definitions import chi_drop
 from ..integrate import simulate
 from ..loading import constant_rate
-from ..model.params import PARAMETER_RANGES
+from ..model.ranges import PARAMETER_RANGES
 from .records import RUN_QUANTITIES, Evaluation, RunQuantities, Score
 
 #: quantities a target can constrain, with their unit (docs/reproduction.md)
@@ -64,7 +64,7 @@ TARGET_DEFAULTS = {
 #: a run needing more than 100000 steps (15x a stick-slip run at 8 MPa) counts as failed
 SOLVER = {"method": None, "rtol": 1e-6, "dt": 0.05, "max_steps": 100_000}
 #: search box: name -> (low, high, log axis?), the plausible ranges of
-#: :data:`stzlab.model.params.PARAMETER_RANGES` (one table): the values the paper leaves open or
+#: :data:`stzlab.model.ranges.PARAMETER_RANGES` (one table): the values the paper leaves open or
 #: may have misprinted (r, r0, p1), Table 1's other "B" parameters, and its "P" ones.
 OPEN = {n: PARAMETER_RANGES[n] for n in ("r", "r0", "p1")}
 B_PARAMS = {n: PARAMETER_RANGES[n] for n in ("mu1", "mu2", "B", "chi2", "G0", "G1", "chi4")}

@@ -24,14 +24,8 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
 from ..errors import StzlabError
-from ..model.params import (
-    DEGENERATE,
-    check_independent,
-    fit_axes,
-    identifiable_changes,
-    load_params,
-    sobol_points,
-)
+from ..model.presets import load_params
+from ..model.ranges import DEGENERATE, check_independent, fit_axes, identifiable_changes, sobol_points
 from ..parallel import parallel_map, worker_pool
 from . import calibrate as C
 from . import calibration_log as L
@@ -64,7 +58,7 @@ def stage_size(n_global, d, d_max):
 def distance(params, names=None):
     """(identifiable directions changed from Table 1, log-distance from it in decades).
 
-    The count is :func:`stzlab.model.params.identifiable_changes` (r, G0, G1 counted in
+    The count is :func:`stzlab.model.ranges.identifiable_changes` (r, G0, G1 counted in
     G0/(1+r), G1/(1+r)); the distance √Σ log10²(x/x_Table1) runs over ``names`` (default the
     search box), with r, G0, G1 replaced by G0/(1+r) and G1/(1+r)."""
     ref = load_params(REFERENCE)

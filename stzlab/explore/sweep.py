@@ -21,7 +21,8 @@ from ..events import late_statistics, native_catalogue
 from ..integrate import simulate
 from ..loading import constant_rate
 from ..model.mapping import linear_stability
-from ..model.params import load_params, names
+from ..model.params import names
+from ..model.presets import load_params
 from ..parallel import parallel_map
 from .progress import progress as progress_bar
 

@@ -26,7 +26,7 @@ start among its sets), then lmfit least squares from its best sets with a finite
 Jacobian whose runs share the pool. The best set is then run out of sample
 (``fitting.stz_checks``: ±15 % velocity, ±2 MPa normal stress) and the character of its
 slips compared with the record's. A record's thickness drop sets eq (18)'s h1 after the fit,
-in closed form (:func:`h1_of`). Bounds come from ``model.params.PARAMETER_RANGES``; log-axis
+in closed form (:func:`h1_of`). Bounds come from ``model.ranges.PARAMETER_RANGES``; log-axis
 parameters are varied as ``log_<name>`` (lmfit propagates their standard errors). The result
 is a :class:`stzlab.fitting.result.FitResult` (values in the units of STZParams).
 """

@@ -19,13 +19,7 @@ from .. import events
 from ..errors import ParameterError
 from ..integrate import DEFAULT_RTOL, simulate
 from ..loading import constant_rate
-from ..model.params import (
-    MISPRINT_CANDIDATES,
-    PARAMETER_RANGES,
-    TABLE1_CLASS,
-    check_independent,
-    fit_axes,
-)
+from ..model.ranges import MISPRINT_CANDIDATES, PARAMETER_RANGES, TABLE1_CLASS, check_independent, fit_axes
 from . import stz_waveform
 from .result import STZ_PENALTY
 from .stz_record import MIN_LATE, catalogue_statistics, n_residuals

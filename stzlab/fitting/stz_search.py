@@ -29,7 +29,7 @@ import numpy as np
 from .. import units
 from ..errors import FitError, ParameterError
 from ..model.mapping import SCREEN_MARGIN, linear_stability
-from ..model.params import PARAMETER_RANGES, sobol_points
+from ..model.ranges import PARAMETER_RANGES, sobol_points
 from ..parallel import worker_pool
 from .stz_checks import VELOCITY_STEP
 from .stz_defaults import (  # noqa: F401

@@ -24,7 +24,7 @@ import pathlib
 
 from ..explore import calibrate
 from ..explore.records import RunQuantities
-from ..model.params import PRESET_DIR, load_params
+from ..model.presets import PRESET_DIR, load_params
 from .protocols import repository_path
 
 #: a prediction met by at least this share of the target-meeting logged sets is implied by

@@ -25,7 +25,7 @@ from itertools import combinations
 from .. import events, units
 from ..model import steady, stz
 from ..model.chihat import inverse_chihat
-from ..model.params import load_params
+from ..model.presets import load_params
 from .measures import plastic_rate_stats
 
 #: ingredient -> what its simplest form is

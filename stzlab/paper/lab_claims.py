@@ -6,7 +6,7 @@ import math
 
 from ..events.stats import finite_mean, late
 from ..explore import calibrate
-from ..model.params import load_params
+from ..model.presets import load_params
 from .claims import TARGETS, Claim, _fmt, verdict, with_role
 from .measures import late_stats
 from .protocols import repository_path

@@ -12,7 +12,7 @@ from ..data import read, reduce
 from ..fitting import rsf as fit
 from ..integrate import simulate
 from ..model import mapping
-from ..model.params import load_params
+from ..model.presets import load_params
 from .claims import FAIL, Claim, verdict
 from .measures import catalogue
 from .protocols import Run, repository_path, resolve_preset, steady_start

@@ -16,7 +16,7 @@ from ..errors import ParameterError
 from ..integrate import simulate
 from ..loading import constant_rate, slide_hold_slide, velocity_steps
 from ..model import steady, stz
-from ..model.params import load_params, presets
+from ..model.presets import load_params, presets
 from . import ingredients
 from .measures import catalogue
 

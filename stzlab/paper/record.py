@@ -20,7 +20,7 @@ from ..errors import DataError, FitError
 from ..events.catalogue import plain
 from ..fitting import rsf, stz_defaults
 from ..fitting.steps import detect_velocity_changes, window_from_table
-from ..model.params import load_params
+from ..model.presets import load_params
 
 REPORT_MIME = "application/vnd.stzlab.record-report+json"
 #: STZ fit start and varied parameters: ``fit stz``'s own (``fitting.stz_defaults``: its

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from ..data.writers import write_text
 from ..errors import DataError, ParameterError
 from ..explore.progress import progress
-from ..model.params import PRESET_DIR, load_params
+from ..model.presets import PRESET_DIR, load_params
 from . import staging
 from .index import claims_html, role_summary, summary_line, write_index  # noqa: F401  (re-exported)
 

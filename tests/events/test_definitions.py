@@ -20,7 +20,7 @@ from stzlab import events
 from stzlab.events import definitions
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 DT, V_UM = 2e-3, 5.0
 

@@ -292,7 +292,7 @@ def test_stiffness_gives_elastic_corrected_slip():
 def simulated():
     """10 kHz output of the stick-slip preset at 8 MPa (3 events) and its native events."""
     from stzlab.loading import constant_rate
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 
     res = solve.simulate(
         load_params("table1-r0x10"), constant_rate(velocity=5.0, normal_stress=8.0, duration=75.0), dt=1e-4
@@ -365,7 +365,7 @@ def test_simulated_truth(simulated, grid):
 def test_adaptive_solver_output():
     """Adaptive solver steps (dt=None, strongly non-uniform) give the native events."""
     from stzlab.loading import constant_rate
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 
     res = solve.simulate(
         load_params("table1-r0x10"), constant_rate(velocity=5.0, normal_stress=8.0, duration=52.0), dt=None
@@ -384,7 +384,7 @@ def test_adaptive_solver_output():
 def test_model_recurrence_vs_normal_stress():
     """Fig. 8 from the model: grouped detected catalogues equal the native events' statistics."""
     from stzlab.loading import constant_rate
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 
     cats, native = [], {}
     for p in (4.0, 6.0, 8.0):

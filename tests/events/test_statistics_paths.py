@@ -16,7 +16,7 @@ from stzlab.explore import calibrate, sweep
 from stzlab.fitting import stz as fit_stz
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 from stzlab.paper import protocols
 from stzlab.paper.measures import late_stats
 

@@ -15,7 +15,7 @@ from stzlab import events
 from stzlab.events import definitions
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 from stzlab.testing import synthetic
 
 SIGMA = 8.0

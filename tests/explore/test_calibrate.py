@@ -15,7 +15,7 @@ from stzlab.explore import calibrate as C
 from stzlab.explore import calibration_log as L
 from stzlab.explore import stages as S
 from stzlab.explore.records import Evaluation, Rate
-from stzlab.model.params import load_params, presets
+from stzlab.model.presets import load_params, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 CLAIMS = ROOT / "data" / "paper_claims.toml"

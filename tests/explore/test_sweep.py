@@ -26,7 +26,7 @@ def test_classification_matches_the_known_regimes():
 
 def test_linear_stability_prediction_matches_the_simulated_regimes():
     """k/k_c from the STZ->RSF mapping: stable where the run slides, unstable where it stick-slips."""
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 
     for preset, p_mpa, expected in (
         ("table1", 8.0, "stable"),

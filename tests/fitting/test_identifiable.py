@@ -13,7 +13,8 @@ from stzlab.explore import calibrate as C
 from stzlab.explore import stages as S
 from stzlab.explore.records import Evaluation, RunQuantities
 from stzlab.model import params as P
-from stzlab.model.params import identifiable_changes, load_params, preset_flags
+from stzlab.model.presets import load_params
+from stzlab.model.ranges import identifiable_changes, preset_flags
 
 
 def n_changes(**x):

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from stzlab.fitting import details, result, stz
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 TRUTH = {"mu2": 0.2, "p1": 1000.0}  # p1 is fitted on a log axis (PARAMETER_RANGES)
 X = np.linspace(0.0, 1e-4, 200)

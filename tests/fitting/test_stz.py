@@ -12,7 +12,7 @@ from stzlab.events import noise_level
 from stzlab.fitting.stz import fit_stz
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 
 @pytest.fixture(scope="module")
@@ -154,7 +154,7 @@ def test_fit_axes_clip_the_start_and_read_log_axes_in_their_own_units():
 
     import lmfit
 
-    from stzlab.model.params import PARAMETER_RANGES, fit_axes
+    from stzlab.model.ranges import PARAMETER_RANGES, fit_axes
 
     pars = lmfit.Parameters()
     pars.add_many(*fit_axes({"B": 1e4, "mu2": 0.1}, {n: PARAMETER_RANGES[n] for n in ("B", "mu2")}))

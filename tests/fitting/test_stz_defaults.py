@@ -18,7 +18,9 @@ from stzlab.errors import FitError
 from stzlab.fitting import stz, stz_search
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import STZParams, load_params, names, table1_class
+from stzlab.model.params import STZParams, names
+from stzlab.model.presets import load_params
+from stzlab.model.ranges import table1_class
 from stzlab.testing import synthetic
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -13,7 +13,7 @@ from stzlab.errors import FitError
 from stzlab.fitting import stz, stz_objective, stz_search
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 
 def test_fewer_residuals_than_parameters_is_refused_and_fewer_than_3_each_is_a_doubt():

@@ -91,7 +91,7 @@ def test_the_default_fit_recovers_the_identifiable_combinations_of_a_known_set()
     from stzlab.fitting.stz_defaults import DEFAULT_VARY
     from stzlab.integrate import simulate
     from stzlab.loading import constant_rate
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 
     truth = load_params("glass-beads-8mpa")
     tb = simulate(truth, constant_rate(velocity=5.81, normal_stress=8.0, duration=300.0), dt=0.1).table()

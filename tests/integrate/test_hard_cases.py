@@ -10,7 +10,7 @@ import pytest
 
 from stzlab import loading as L
 from stzlab.integrate import DEFAULT_METHOD, simulate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 V = 5.0  # load-point velocity [µm/s]
 FAST = "radau5"

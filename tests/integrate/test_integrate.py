@@ -18,7 +18,7 @@ def _states(kind, spec):
     """th and states visited by a run of the model through its nonlinear regime (STZ: stick-slip,
     RSF: a velocity step), integrated by scipy (pure-Python kernels)."""
     if spec.name == "stz":
-        from stzlab.model.params import load_params
+        from stzlab.model.presets import load_params
 
         params, load = load_params("table1-r0x10"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=40.0)
     else:
@@ -61,7 +61,7 @@ def test_unknown_model_id_gives_nan_and_trips_the_guard():
 @pytest.fixture(scope="module")
 def stick_slip_segment():
     from stzlab.integrate import model_spec
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 
     params = load_params("table1-r0x10")
     spec = model_spec(params)

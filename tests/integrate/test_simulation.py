@@ -10,7 +10,7 @@ from stzlab.errors import StzlabError
 def test_a_failed_simulation_says_what_was_asked_and_what_to_try():
     """The solver's bare reason did not say which run failed or what to change."""
     from stzlab import simulate
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 
     res = simulate(
         load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=100.0), max_steps=50
@@ -28,7 +28,7 @@ def test_a_step_size_failure_says_how_fine_float64_is_there():
     import dataclasses
 
     from stzlab import simulate
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 
     res = simulate(load_params("table1"), L.constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0))
     failed = dataclasses.replace(

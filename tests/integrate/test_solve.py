@@ -7,7 +7,7 @@ from stzlab import loading as L
 from stzlab.errors import ParameterError, SolverError
 from stzlab.integrate import DEFAULT_RTOL, simulate
 from stzlab.model import steady, stz
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 V = 5e-6  # 5 µm/s, the paper's load-point rate
 V_UM = 5.0  # the same in µm/s, as the loading constructors take it

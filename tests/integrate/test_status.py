@@ -10,7 +10,7 @@ from stzlab import simulate
 from stzlab.errors import SolverError
 from stzlab.integrate import contract
 from stzlab.integrate.radau import constants
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 Status = contract.Status
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stzlab.model import mapping, steady, stz
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 P1 = load_params("table1")
 

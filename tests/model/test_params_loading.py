@@ -7,7 +7,8 @@ import pytest
 
 from stzlab import loading as L
 from stzlab.errors import LoadingError, ParameterError
-from stzlab.model.params import STZParams, info, load_params, presets
+from stzlab.model.params import STZParams, info
+from stzlab.model.presets import load_params, presets
 
 
 def test_table1_defaults_and_sources():
@@ -225,7 +226,7 @@ def test_table1_classes_match_the_papers_nature_column():
     import pathlib
     import re
 
-    from stzlab.model.params import table1_class
+    from stzlab.model.ranges import table1_class
 
     paper = pathlib.Path(__file__).resolve().parents[3] / "shared" / "paper" / "lieou2017_stz_stick_slip.md"
     if not paper.exists():

@@ -14,8 +14,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 PROBE = """
 import json
-from stzlab.model import params, steady, stz
-th = stz.pack(params.load_params(), 8e6, 5e-6)
+from stzlab.model import presets, steady, stz
+th = stz.pack(presets.load_params(), 8e6, 5e-6)
 state = steady.sliding_state(th)
 out = {}
 for d in (steady._friction_at_rate, steady._chi_residuals):
@@ -39,9 +39,9 @@ def _probe(cache_dir=None):
 
 def test_second_fresh_process_loads_the_steady_scans_from_the_cache():
     """The project's own cache, warmed by this process: a fresh process compiles nothing."""
-    from stzlab.model import params, steady, stz
+    from stzlab.model import presets, steady, stz
 
-    first = {"state": list(steady.sliding_state(stz.pack(params.load_params(), 8e6, 5e-6)))}
+    first = {"state": list(steady.sliding_state(stz.pack(presets.load_params(), 8e6, 5e-6)))}
     second = _probe()
     for name in ("_friction_at_rate", "_chi_residuals"):
         assert second[name]["misses"] == 0, f"{name} was compiled again in a fresh process"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stzlab.model import stz
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 
 def _rhs(y, th):

@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from stzlab.model import steady, stz
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 from stzlab.paper import ingredients as I
 from stzlab.paper.reproduce import FIGURES
 

@@ -18,14 +18,8 @@ import pytest
 
 import stzlab
 from stzlab.events import late
-from stzlab.model.params import (
-    PARAMETER_RANGES,
-    TABLE1_CLASS,
-    identifiable_changes,
-    load_params,
-    preset_flags,
-    presets,
-)
+from stzlab.model.presets import load_params, presets
+from stzlab.model.ranges import PARAMETER_RANGES, TABLE1_CLASS, identifiable_changes, preset_flags
 
 PRESET = "paper-calibrated"
 

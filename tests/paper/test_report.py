@@ -12,7 +12,7 @@ from stzlab.cli import main
 from stzlab.data import read, reduce
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 from stzlab.paper import record, repository_path, reproduce
 from stzlab.testing import synthetic
 

@@ -12,7 +12,7 @@ import pytest
 from stzlab import events, paper
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 from stzlab.paper import ingredients as I
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]

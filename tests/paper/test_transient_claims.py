@@ -6,7 +6,8 @@ import pytest
 
 from stzlab import paper
 from stzlab.model import mapping
-from stzlab.model.params import identifiable_changes, load_params
+from stzlab.model.presets import load_params
+from stzlab.model.ranges import identifiable_changes
 from stzlab.paper import transient_claims as T
 
 P, V = 8e6, 5e-6  # 8 MPa, 5 µm/s [SI]

@@ -17,7 +17,7 @@ from stzlab.fitting.overlay import overlay  # noqa: E402
 from stzlab.fitting.steps import window_from_table  # noqa: E402
 from stzlab.integrate import simulate  # noqa: E402
 from stzlab.loading import constant_rate  # noqa: E402
-from stzlab.model.params import load_params  # noqa: E402
+from stzlab.model.presets import load_params  # noqa: E402
 from stzlab.testing import synthetic  # noqa: E402
 from tests.fitting.test_rsf_fit import TRUE  # noqa: E402
 from tests.fitting.test_rsf_fit import synthetic as rsf_record

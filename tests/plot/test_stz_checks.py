@@ -7,7 +7,7 @@ import numpy as np
 from stzlab.fitting.overlay import cycle_overlay
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 
 def test_cycle_overlay_of_the_records_own_set_and_the_checks_figure(tmp_path):
