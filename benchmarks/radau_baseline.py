@@ -29,9 +29,12 @@ import numpy as np
 from stzlab import loading as L
 try:
     from stzlab.integrate import simulate
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 except ImportError:  # an older layout
-    from stzlab.params import load_params
+    try:
+        from stzlab.model.params import load_params
+    except ImportError:
+        from stzlab.params import load_params
     from stzlab.solve import simulate
 try:  # lab units, keyword-only
     def steady(v, p, d):

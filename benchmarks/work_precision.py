@@ -67,7 +67,7 @@ def compile_and_cli_times():
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         code = (
-            "import time;t=time.perf_counter();from stzlab.integrate import simulate;from stzlab.model.params import load_params;"
+            "import time;t=time.perf_counter();from stzlab.integrate import simulate;from stzlab.model.presets import load_params;"
             "from stzlab.loading import constant_rate as c;simulate(load_params('table1-r0x10'),c(velocity=5.0,normal_stress=8.0,duration=1.0),method='radau5');"
             "print(time.perf_counter()-t)"
         )
