@@ -303,6 +303,48 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
         raise ParameterError(f"loading must be a Loading, got {type(loading).__name__}")
     t_eval = _output_request(loading, dt, t_eval)
     start = _time.perf_counter()
+    run = _run_segments(spec, params, loading, integrate, rtol, t_eval, max_steps)
+    t, Y = run.t, run.y
+    return Simulation(
+        t=_freeze(t),
+        y=_freeze(Y),
+        rate=_freeze(_rates(spec, params, loading, t, Y)),
+        normal_stress_si=_freeze(loading.normal_stress_at_si(t)),
+        lp_disp_si=_freeze(loading.lp_disp_at_si(t)),
+        crossings=_freeze(run.crossings),
+        crossing_peaks=_freeze(run.crossing_peaks),
+        crossing_states=_freeze(run.crossing_states),
+        status=run.status,
+        message=run.message,
+        method=method,
+        rtol=float(rtol),
+        stats=run.stats,
+        wall_time=_time.perf_counter() - start,
+        params=params,
+        loading=loading,
+    )
+
+
+@dataclass(frozen=True)
+class _Segments:
+    """The loading's segments integrated one after another (:func:`_run_segments`): the output
+    times [s] and states (SI) joined, the rate crossings, their peaks (over the imposed rate)
+    and states, the solver's counts, and the status of the first segment that failed."""
+
+    t: np.ndarray
+    y: np.ndarray
+    crossings: np.ndarray
+    crossing_peaks: np.ndarray
+    crossing_states: np.ndarray
+    stats: dict
+    status: Status
+    message: str
+
+
+def _run_segments(spec, params, loading, integrate, rtol, t_eval, max_steps):
+    """Integrate every segment of ``loading`` with backend ``integrate``, restarting at each
+    discontinuity (the state carried over, ``spec.transfer`` at a change of normal stress),
+    and stop at the first segment that fails."""
     y = np.asarray(spec.initial_state(params, loading), dtype=float)
     bounds = loading.boundaries
     ts, ys, crossings, peaks, cstates = [], [], [], [], []
@@ -333,25 +375,15 @@ def simulate(params, loading, *, method=None, rtol=DEFAULT_RTOL, dt=None, t_eval
         if res.status != Status.SUCCESS:
             status, message = Status(res.status), f"segment {i} (t={t0:g}-{t1:g} s): {res.message}"
             break
-    t = np.concatenate(ts) if ts else np.zeros(0)
-    Y = np.concatenate(ys) if ys else np.zeros((0, spec.n_state))
-    return Simulation(
-        t=_freeze(t),
-        y=_freeze(Y),
-        rate=_freeze(_rates(spec, params, loading, t, Y)),
-        normal_stress_si=_freeze(loading.normal_stress_at_si(t)),
-        lp_disp_si=_freeze(loading.lp_disp_at_si(t)),
-        crossings=_freeze(np.concatenate(crossings) if crossings else np.zeros((0, 2))),
-        crossing_peaks=_freeze(np.concatenate(peaks) if peaks else np.zeros(0)),
-        crossing_states=_freeze(np.concatenate(cstates) if cstates else np.zeros((0, spec.n_state))),
+    return _Segments(
+        t=np.concatenate(ts) if ts else np.zeros(0),
+        y=np.concatenate(ys) if ys else np.zeros((0, spec.n_state)),
+        crossings=np.concatenate(crossings) if crossings else np.zeros((0, 2)),
+        crossing_peaks=np.concatenate(peaks) if peaks else np.zeros(0),
+        crossing_states=np.concatenate(cstates) if cstates else np.zeros((0, spec.n_state)),
+        stats=stats,
         status=status,
         message=message,
-        method=method,
-        rtol=float(rtol),
-        stats=stats,
-        wall_time=_time.perf_counter() - start,
-        params=params,
-        loading=loading,
     )
 
 
