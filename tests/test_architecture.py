@@ -317,7 +317,7 @@ MAX_FUNCTION_LINES = 80
 FUNCTION_EXEMPT = {"stzlab/integrate/radau/core.py"}
 #: being split by other engineers of this round (issues 28, 29, 32); the lead removes each
 #: entry when its split is merged. Nothing else may join this list.
-SPLIT_PENDING = {"stzlab/paper/reproduce.py", "stzlab/events/scan.py"}
+SPLIT_PENDING = {"stzlab/events/scan.py"}
 #: one compiled kernel 3 lines over, in the events kernels issue 32 is speeding up this round
 #: (left to them so as not to edit a numba hot loop under their feet); the lead removes it
 FUNCTION_PENDING = {"stzlab/events/_kernels/seeds.py": {"scale_seeds"}}
