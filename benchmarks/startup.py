@@ -32,12 +32,12 @@ def mark(k):
 import numpy as np
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model import params, steady, stz
+from stzlab.model import presets, steady, stz
 import stzlab.events as events
 mark("imports")
-simulate(params.load_params("table1-r0x10"), constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0))
+simulate(presets.load_params("table1-r0x10"), constant_rate(velocity=5.0, normal_stress=8.0, duration=1.0))
 mark("first simulate (radau5)")
-steady.sliding_state(stz.pack(params.load_params(), 8e6, 5e-6))
+steady.sliding_state(stz.pack(presets.load_params(), 8e6, 5e-6))
 mark("first steady state")
 import pandas as pd
 t = np.arange(0, 60, 1e-3)

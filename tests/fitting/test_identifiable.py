@@ -12,7 +12,7 @@ from stzlab.errors import ParameterError
 from stzlab.explore import calibrate as C
 from stzlab.explore import stages as S
 from stzlab.explore.records import Evaluation, RunQuantities
-from stzlab.model import params as P
+from stzlab.model import ranges as P
 from stzlab.model.presets import load_params
 from stzlab.model.ranges import identifiable_changes, preset_flags
 

@@ -3,7 +3,7 @@
 The package's dispatch (``stzlab.integrate.radau.dispatch``) compiles only the friction models.
 The integrator's tests need van der Pol, Robertson and the linear and fault-injection problems
 (tests/integrate/radau_testproblems.py, ids 90-93) inside the same compiled step loop, so :func:`load`
-puts a copy of the integrator's sources (``core``, ``steps``, ``linalg``, ``constants``,
+puts a copy of the integrator's sources (``core``, ``interface``, ``steps``, ``linalg``, ``constants``,
 byte for byte) next to a ``dispatch`` over the test problems (tests/integrate/radau_testdispatch.py) in
 ``build/radau_testbuild/`` and imports it as the package ``stzlab_radau_testbuild``. The copy has
 its own source files, so numba caches it on disk beside them, apart from the package's cache,
@@ -22,7 +22,7 @@ from stzlab.integrate import radau
 HERE = pathlib.Path(__file__).resolve().parent
 BUILD = HERE.parents[1] / "build" / "radau_testbuild"
 NAME = "stzlab_radau_testbuild"
-COPIED = ("core.py", "steps.py", "linalg.py", "constants.py")
+COPIED = ("core.py", "interface.py", "steps.py", "linalg.py", "constants.py")
 
 
 def _sources():
@@ -42,7 +42,7 @@ def _put(path, data):
 
 
 def load():
-    """The test build as a package with modules ``core``, ``dispatch``, ``testproblems``,
+    """The test build as a package with modules ``core``, ``interface``, ``dispatch``, ``testproblems``,
     ``steps``, ``linalg``, ``constants`` (``core.radau5(model_id, ...)`` as in the package)."""
     if NAME in sys.modules:
         return sys.modules[NAME]
@@ -58,7 +58,7 @@ def load():
     spec.loader.exec_module(pkg)
     mods = {
         m: importlib.import_module(f"{NAME}.{m}")
-        for m in ("constants", "linalg", "testproblems", "dispatch", "steps", "core")
+        for m in ("constants", "linalg", "testproblems", "dispatch", "steps", "interface", "core")
     }
     feeding = sorted(BUILD.glob("*.py")) + [radau.HERE / "dispatch.py"]
     jitcache.ensure_fresh(jitcache.cached_dispatchers(*mods.values()), feeding)

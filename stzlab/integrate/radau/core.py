@@ -63,7 +63,7 @@ from .constants import (
     THET,
 )
 from .dispatch import event, guard, jac, rhs
-from .interface import pack_result, start_outputs, valid_arguments
+from .interface import Options, Result, options, pack_result, start_outputs, valid_arguments  # noqa: F401  (re-exported)
 from .linalg import all_finite
 from .steps import (
     append_event,
