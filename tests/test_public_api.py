@@ -10,9 +10,8 @@ import stzlab
 from stzlab.data.formats.registry import Format
 from stzlab.model.spec import ModelSpec
 
-#: being rewritten this round by the STZ-fit (issue 28) and RSF-fit (issue 30) engineers; the
-#: lead removes each entry once their docstrings carry the sections
-SECTIONS_PENDING = {"fit_rsf", "fit_stz"}
+#: public names whose docstrings do not carry numpydoc sections yet: none
+SECTIONS_PENDING = set()
 
 PUBLIC = {name: getattr(stzlab, name) for name in stzlab.__all__} | {"ModelSpec": ModelSpec, "Format": Format}
 

@@ -185,13 +185,34 @@ def fit_rsf(
 ):
     """Fit the rate-and-state spring-slider to one or several StepWindows.
 
-    law: 'aging', 'slip' or 'prz'; stiffness: k [1/µm] fixed, or None to fit it; guess:
-    initial values (lab units); trend: fit a linear trend in lp_disp per window;
-    two_states: add b2, Dc2; params: an lmfit.Parameters to use instead of
-    :func:`make_parameters` (set bounds, expressions, fixed values there); method: solver
-    method for simulate; sigma: data uncertainty (scales residuals); max_nfev: evaluation
-    budget. Returns a :class:`stzlab.fitting.result.FitResult` (success False when the optimiser
-    failed or the model fails at the best parameters).
+    Parameters
+    ----------
+    windows : iterable of StepWindow
+        The velocity steps fitted together (lab units: s, µm, µm/s, friction).
+    law : str
+        The evolution law, a name in ``model.rsf.LAWS`` ('aging', 'slip', 'prz', ...).
+    stiffness : float, optional
+        k [1/µm] held fixed; None fits it.
+    guess : dict, optional
+        Initial values (lab units) by parameter name.
+    trend : bool
+        Also fit a linear trend in lp_disp per window.
+    two_states : bool
+        Add the second state (b2, Dc2).
+    params : lmfit.Parameters, optional
+        Used instead of :func:`make_parameters` (set bounds, expressions, fixed values there).
+    method : str, optional
+        Solver method for ``simulate``.
+    sigma : float, optional
+        Data uncertainty of the friction (scales the residuals).
+    max_nfev : int, optional
+        Evaluation budget (default 200 x (number of varied parameters + 1)).
+
+    Returns
+    -------
+    stzlab.fitting.result.FitResult
+        The fit (success False when the optimiser failed or the model fails at the best
+        parameters).
     """
     if law not in LAWS:
         raise FitError(f"unknown law {law!r}; use one of {', '.join(LAWS)}")
