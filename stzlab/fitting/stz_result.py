@@ -10,10 +10,7 @@ from ..model.params import STZParams
 from . import stz_checks, stz_search
 from .details import STZDetails
 from .result import from_minimizer, null_direction, why_no_uncertainties
-from .stz_objective import (
-    axis_correlations,
-    h1_of,
-)
+from .stz_objective import axis_correlations, h1_of
 from .stz_record import STATISTIC_UNITS
 
 
