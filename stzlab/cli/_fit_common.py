@@ -1,17 +1,9 @@
 """What both fits of ``stzlab fit`` share: the START:END option, the evaluation budget,
-the not-converged message and the stage lines on a terminal."""
+and the not-converged message."""
 
 import math
-import sys
 
 from ..errors import FitError
-
-
-def say(line):
-    """One progress line per fit stage on stderr, only when stderr is a terminal (as the
-    progress bars of stzlab.explore.progress); a log or pipe gets :func:`progress_line`."""
-    if sys.stderr.isatty():
-        print(line, file=sys.stderr, flush=True)
 
 
 def check_budget(max_nfev):

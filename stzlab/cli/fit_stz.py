@@ -9,7 +9,7 @@ import warnings
 
 from ..errors import DataError, FitError
 from ._common import FIGURE, JSON, add_input, add_output, add_record_options, read_for_command
-from ._fit_common import check_budget, fit_range, say, unconverged
+from ._fit_common import check_budget, fit_range, unconverged
 from ._plots import add_plot_option, stz_checks_plot, stz_plot
 
 
@@ -198,3 +198,10 @@ def read_stz_record(args):
     table = table[keep].reset_index(drop=True)
     table.attrs.update(attrs)
     return table
+
+
+def say(line):
+    """One progress line per fit stage on stderr, only when stderr is a terminal (as the
+    progress bars of stzlab.explore.progress); a log or pipe gets :func:`progress_line`."""
+    if sys.stderr.isatty():
+        print(line, file=sys.stderr, flush=True)
