@@ -13,7 +13,7 @@ from ..fitting import rsf as fit
 from ..fitting.rsf_steps import RATE_RATIO_BAND, rate_dependence_ratio
 from ..integrate import simulate
 from ..model import mapping
-from ..model.params import load_params
+from ..model.presets import load_params
 from .claims import FAIL, Claim, verdict
 from .measures import catalogue
 from .protocols import Run, repository_path, resolve_preset, steady_start

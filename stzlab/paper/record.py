@@ -16,7 +16,7 @@ from ..data.meta import sha256
 from ..errors import DataError, FitError
 from ..events.catalogue import catalogue_meta, plain
 from ..fitting import stz_defaults
-from ..model.params import load_params
+from ..model.presets import load_params
 from ..recordmeta import record_meta
 
 REPORT_MIME = "application/vnd.stzlab.record-report+json"

@@ -12,8 +12,9 @@ from stzlab.errors import ParameterError
 from stzlab.explore import calibrate as C
 from stzlab.explore import stages as S
 from stzlab.explore.records import Evaluation, RunQuantities
-from stzlab.model import params as P
-from stzlab.model.params import identifiable_changes, load_params, preset_flags
+from stzlab.model import ranges as P
+from stzlab.model.presets import load_params
+from stzlab.model.ranges import identifiable_changes, preset_flags
 
 
 def n_changes(**x):

@@ -16,7 +16,7 @@ def test_a_truth_with_another_b_is_recovered_or_rejected_never_biased_within_its
     from stzlab.fitting.stz import fit_stz
     from stzlab.integrate import simulate
     from stzlab.loading import constant_rate
-    from stzlab.model.params import load_params
+    from stzlab.model.presets import load_params
 
     truth = load_params("glass-beads-8mpa").replace(B=32.0)
     assert load_params("table1").B != truth.B

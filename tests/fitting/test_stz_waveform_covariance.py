@@ -11,7 +11,7 @@ from stzlab.fitting import stz_objective, stz_waveform
 from stzlab.fitting.stz_record import n_residuals, record_of, without_thickness
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
-from stzlab.model.params import load_params
+from stzlab.model.presets import load_params
 
 NOISE_MPA = 2e-3
 N_VARIED = 4  # the default varied set's size (stz_defaults.DEFAULT_VARY)

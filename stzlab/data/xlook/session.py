@@ -30,6 +30,7 @@ from ..columns import ALIASES, squash
 from ..reduce import xlook_steps
 from ..unit_names import normalise_unit
 from . import commands as cmds
+from .dispatch import handler
 
 #: columns an r-file may address (xlook: 1 .. max_col-1; look32 files hold 32)
 MAX_COLUMN = 32
@@ -247,7 +248,7 @@ def run(table, rfile, strict=False, fit=None):
     while s.position < len(commands) and not s.stopped:
         c = commands[s.position]
         s.position += 1
-        func, matched = cmds.handler(c.name)
+        func, matched = handler(c.name)
         if func is None:
             s.warn(c, "unknown command (xlook ignores it silently)")
             continue
