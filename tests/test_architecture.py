@@ -361,11 +361,12 @@ MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 80
 #: the compiled Radau step loop is one function by design (numba inlines its pieces)
 FUNCTION_EXEMPT = {"stzlab/integrate/radau/core.py"}
-#: being split by other engineers of this round (issues 28, 29, 32); the lead removes each
-#: entry when its split is merged. Nothing else may join this list.
-SPLIT_PENDING = {"stzlab/events/scan.py"}
-#: one compiled kernel 3 lines over, in the events kernels issue 32 is speeding up this round
-#: (left to them so as not to edit a numba hot loop under their feet); the lead removes it
+#: no module is exempt from the size limit
+SPLIT_PENDING = set()
+#: the seeds' compiled scan is one numba state machine (the run being tracked, the grid block
+#: in the buffer, the output cursor live in its locals; a helper would return them as a tuple
+#: on every sample of a 36 M-row hot loop), kept whole like the Radau step loop. Nothing else
+#: may join this list.
 FUNCTION_PENDING = {"stzlab/events/_kernels/seeds.py": {"scale_seeds"}}
 
 
