@@ -9,7 +9,10 @@ full model, output every 0.01 s) and logs per set: peak and minimum stick-phase 
 over the imposed rate, the fraction of stick time with gdot_pl >= gdot/10, the stick over
 initial loading slope and the mean slip duration of the late events. Writes
 reports/calibration/prediction_log.jsonl.gz, read by stzlab.paper.base_rates.
-Usage: python benchmarks/prediction_base_rates.py [--limit N]
+With ``--missing`` only the target-meeting sets the prediction log lacks are rerun (e.g. those
+of a newly logged box, reports/calibration/neighbourhood_log.jsonl.gz) and appended to the
+rows it has.
+Usage: python benchmarks/prediction_base_rates.py [--limit N] [--missing]
 """
 
 import argparse
@@ -21,7 +24,7 @@ import time
 
 from stzlab.events.stats import late
 from stzlab.loading import constant_rate
-from stzlab.paper import base_rates, claims, measures, protocols
+from stzlab.paper import base_rates, measures, protocols
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "calibration" / "prediction_log.jsonl.gz"
@@ -46,30 +49,46 @@ def quantities(values):
     return out
 
 
+def _logged_rows():
+    """The rows of the prediction log as it is ([] when there is none)."""
+    if not OUT.is_file():
+        return []
+    with gzip.open(OUT, "rt", encoding="utf-8") as fh:
+        return [json.loads(line) for line in fh if line.strip()]
+
+
+def _key(base, x):
+    return json.dumps([base, x], sort_keys=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--limit", type=int, default=0)
+    ap.add_argument("--missing", action="store_true", help="rerun only the sets the log lacks; keep its rows")
     args = ap.parse_args()
     met = base_rates.preset_met(protocols.CALIBRATED)
     sets = base_rates.meeting_sets(met)
+    kept = _logged_rows() if args.missing else []
+    have = {_key(r.get("base") or {}, r.get("x") or {}) for r in kept}
+    sets = [(b, x) for b, x in sets if _key(b, x) not in have]
     if args.limit:
         sets = sets[: args.limit]
     t0, c0 = time.perf_counter(), time.process_time()
-    rows = []
+    rows = list(kept)
     for n, (base, x) in enumerate(sets, 1):
         try:
             q = quantities({**base, **x})
         except Exception as exc:  # noqa: BLE001  (a failed integration is logged, not fatal)
             q = {"failed": str(exc)[:200]}
         rows.append({"kind": "prediction", "base": base, "x": x, "targets_met": sorted(met), "quantities": q})
-        if n % 50 == 0:
+        if n % 50 == 0 or args.missing:
             print(f"{n}/{len(sets)} {time.perf_counter() - t0:.0f} s", flush=True)
     with gzip.open(OUT, "wt", encoding="utf-8") as fh:
         for r in rows:
             fh.write(json.dumps(r) + "\n")
     print(
-        f"{len(rows)} sets in {time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU -> "
-        f"{OUT.relative_to(ROOT)}; calibrated on {sorted(claims.calibrated_on(protocols.CALIBRATED))}"
+        f"{len(rows) - len(kept)} sets rerun ({len(kept)} kept) in {time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU -> "
+        f"{OUT.relative_to(ROOT)}; calibrated on {sorted(base_rates.calibrated_on(protocols.CALIBRATED))}"
     )
 
 

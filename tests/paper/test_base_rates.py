@@ -162,3 +162,18 @@ def test_an_unknown_base_rate_shows_the_pool_and_does_not_count(monkeypatch):
         assert "unknown (1 set(s) in the pool)" in html
     html = claims_html({"figure": "", "verdict": "x", "claims": [{**row.__dict__, "base_pool": float("nan")}]})
     assert "unknown" not in html and "nan" not in html
+
+
+def test_the_neighbourhood_log_is_read_as_independent_samples():
+    """The Sobol sample of the box round paper-calibrated (docs/reproduction.md, "Base rates":
+    512 points, r0 and p1 a factor 2 either side) is one of the logs the pool reads, and each
+    of its 512 Sobol points counts as an independent sample; only the calibration's pruning
+    steps toward Table 1 do not. A log written with another phase gives a pool without it."""
+    log = BR.repository_path("reports", "calibration", "neighbourhood_log.jsonl.gz")
+    assert log in BR.log_files()
+    header = next(d for d in BR._lines(log) if d.get("kind") == "header")
+    assert set(header["plan"][0]["box"]) == {"r0", "p1"}
+    sobol = [d for d in BR._lines(log) if d.get("kind") == "eval" and d.get("phase") != "prune"]
+    assert len(sobol) == 512 and all(BR.independent(d) for d in sobol)
+    sets = BR.logged_sets((str(log),), BR._targets_path())
+    assert sum(s.independent for s in sets) == 512
