@@ -9,10 +9,12 @@ full model, output every 0.01 s) and logs per set: peak and minimum stick-phase 
 over the imposed rate, the fraction of stick time with gdot_pl >= gdot/10, the stick over
 initial loading slope and the mean slip duration of the late events. Writes
 reports/calibration/prediction_log.jsonl.gz, read by stzlab.paper.base_rates.
-With ``--missing`` only the target-meeting sets the prediction log lacks are rerun (e.g. those
+With ``--pool`` the sets of the pool (base_rates.pool) are rerun, their rows replaced, with
+also the recurrence's velocity exponent at 8 MPa (Fig 8's 1/v check, 4-6.5 µm/s). With
+``--missing`` only the target-meeting sets the prediction log lacks are rerun (e.g. those
 of a newly logged box, reports/calibration/neighbourhood_log.jsonl.gz) and appended to the
 rows it has.
-Usage: python benchmarks/prediction_base_rates.py [--limit N] [--missing]
+Usage: python benchmarks/prediction_base_rates.py [--limit N] [--missing] [--pool]
 """
 
 import argparse
@@ -21,6 +23,8 @@ import json
 import math
 import pathlib
 import time
+
+import numpy as np
 
 from stzlab.events.stats import late
 from stzlab.loading import constant_rate
@@ -49,6 +53,23 @@ def quantities(values):
     return out
 
 
+#: load-point velocities [µm/s] of Fig 8's 1/v check at 8 MPa (its notebook: 4, 5, the record's, 6.5)
+VELOCITIES = (4.0, 5.0, 5.81, 6.5)
+
+
+def velocity_exponent(values):
+    """Least-squares exponent of log recurrence against log velocity at 8 MPa over VELOCITIES,
+    200 s runs (Fig 8's "recurrence ~ 1/v", paper.velocity_dependence_claim); NaN with fewer
+    than two finite recurrences."""
+    rec = {}
+    for v in VELOCITIES:
+        run = protocols.simulate_run(None, constant_rate(velocity=v, normal_stress=8.0, duration=200.0), 0.01, values)
+        r = measures.late_stats(run)["recurrence"]
+        if math.isfinite(r) and r > 0:
+            rec[v] = r
+    return float(np.polyfit(np.log(list(rec)), np.log(list(rec.values())), 1)[0]) if len(rec) >= 2 else math.nan
+
+
 def _logged_rows():
     """The rows of the prediction log as it is ([] when there is none)."""
     if not OUT.is_file():
@@ -65,10 +86,16 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--limit", type=int, default=0)
     ap.add_argument("--missing", action="store_true", help="rerun only the sets the log lacks; keep its rows")
+    ap.add_argument("--pool", action="store_true", help="rerun the pool's sets with the velocity exponent")
     args = ap.parse_args()
     met = base_rates.preset_met(protocols.CALIBRATED)
     sets = base_rates.meeting_sets(met)
-    kept = _logged_rows() if args.missing else []
+    if args.pool:
+        sets = [(s.base, s.x) for s in base_rates.pool(met)]
+    kept = _logged_rows() if (args.missing or args.pool) else []
+    if args.pool:
+        redo = {_key(b, x) for b, x in sets}
+        kept = [r for r in kept if _key(r.get("base") or {}, r.get("x") or {}) not in redo]
     have = {_key(r.get("base") or {}, r.get("x") or {}) for r in kept}
     sets = [(b, x) for b, x in sets if _key(b, x) not in have]
     if args.limit:
@@ -78,6 +105,8 @@ def main():
     for n, (base, x) in enumerate(sets, 1):
         try:
             q = quantities({**base, **x})
+            if args.pool:
+                q["velocity_exponent"] = velocity_exponent({**base, **x})
         except Exception as exc:  # noqa: BLE001  (a failed integration is logged, not fatal)
             q = {"failed": str(exc)[:200]}
         rows.append({"kind": "prediction", "base": base, "x": x, "targets_met": sorted(met), "quantities": q})

@@ -188,8 +188,17 @@ def pool(met, files=None, targets=None):
     return tuple(out)
 
 
+def _one_over_v(k):
+    """Whether a velocity exponent is within the stated band of -1 (claims.STATED)."""
+    from .claims import STATED  # claims imports this module
+
+    lo, hi = STATED["velocity_exponent"]
+    return lo <= k <= hi
+
+
 #: predictions on quantities of prediction_log.jsonl.gz: {name: (quantity, test)}
 EXTRA = {
+    "recurrence ~ 1/v": ("velocity_exponent", _one_over_v),
     "peak plastic rate >= 10x imposed": ("peak_rate_ratio", lambda v: v >= 10.0),
     "stick plastic rate never 0": ("min_rate_ratio", lambda v: v > 0.0),
     "stick slope below initial slope": ("slope_ratio", lambda v: v < 1.0),
@@ -217,8 +226,9 @@ def rates_for(met, files=None, targets=None, root=None):
     """({target or EXTRA name: share of the pool (:func:`pool`) that passes it}, pool size);
     ``root``: the directory of the prediction log (default reports/calibration). A name some
     pool set lacks, or any name when the pool has fewer than MIN_SETS sets, has no base rate
-    (left out). "recurrence ~ 1/v" has none: its claim fits the exponent over its own
-    velocities (4-6.5 µm/s), which the logs do not hold (only 5 and 5.81 µm/s at 8 MPa)."""
+    (left out). "recurrence ~ 1/v" fits the exponent over its own velocities (4-6.5 µm/s),
+    which the calibration logs do not hold: it comes from the prediction log's
+    ``velocity_exponent`` (``benchmarks/prediction_base_rates.py --pool``)."""
     sets = pool(met, files, targets)
     out = {}
     for name in sorted({n for s in sets for n in s.misfits}):

@@ -487,7 +487,7 @@ def velocity_dependence_claim(figure, source, rec, counts=True):
     """Recurrence ∝ 1/v at one normal stress (a constant stress drop loaded at a rate ∝ v):
     the least-squares exponent of log recurrence against log velocity, ``rec`` {v [µm/s]: s},
     within ±25 % of -1 (STATED["velocity_exponent"]). A prediction: the calibration fits one
-    velocity (its base rate is unknown: the logs hold 5 and 5.81 µm/s only, not its velocities)."""
+    velocity (its base rate: the velocity exponent of the prediction log, base_rates.EXTRA)."""
     lo, hi = STATED["velocity_exponent"]
     pts = {v: r for v, r in rec.items() if math.isfinite(r) and r > 0}
     k = float(np.polyfit(np.log(list(pts)), np.log(list(pts.values())), 1)[0]) if len(pts) >= 2 else math.nan

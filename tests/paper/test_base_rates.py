@@ -177,3 +177,19 @@ def test_the_neighbourhood_log_is_read_as_independent_samples():
     assert len(sobol) == 512 and all(BR.independent(d) for d in sobol)
     sets = BR.logged_sets((str(log),), BR._targets_path())
     assert sum(s.independent for s in sets) == 512
+
+
+def test_the_velocity_exponent_gives_fig8s_one_over_v_a_base_rate(tmp_path):
+    """12 pool sets with a logged velocity exponent: 3 at -1 (1/v), 2 at -0.7 and -1.3 (just
+    outside ±25 % of -1), 7 at -0.3. The 1/v base rate is 3/12."""
+    import gzip
+
+    log = tmp_path / "g_log.jsonl"
+    _write_log(log, [(0, 15.0)] * 12)
+    lines = [json.loads(x) for x in log.read_text(encoding="utf-8").splitlines()]
+    ks = [-1.0, -1.0, -1.0, -0.7, -1.3] + [-0.3] * 7
+    with gzip.open(tmp_path / BR.PREDICTION_LOG, "wt", encoding="utf-8") as fh:
+        for d, k in zip(lines, ks):
+            fh.write(json.dumps({"base": {}, "x": d["x"], "quantities": {"velocity_exponent": k}}) + "\n")
+    rates, n = BR.rates_for(frozenset({STEADY}), files=[log], root=tmp_path)
+    assert n == 12 and rates["recurrence ~ 1/v"] == pytest.approx(3 / 12)
