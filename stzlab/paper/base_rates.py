@@ -188,17 +188,14 @@ def pool(met, files=None, targets=None):
     return tuple(out)
 
 
-def _one_over_v(k):
-    """Whether a velocity exponent is within the stated band of -1 (claims.STATED)."""
-    from .claims import STATED  # claims imports this module
-
-    lo, hi = STATED["velocity_exponent"]
-    return lo <= k <= hi
+#: band of the recurrence's velocity exponent for "recurrence ~ 1/v": -1 within ±25 % (ours;
+#: docs/reproduce.md §Verdicts); claims.STATED["velocity_exponent"] is this band
+ONE_OVER_V = (-1.25, -0.75)
 
 
 #: predictions on quantities of prediction_log.jsonl.gz: {name: (quantity, test)}
 EXTRA = {
-    "recurrence ~ 1/v": ("velocity_exponent", _one_over_v),
+    "recurrence ~ 1/v": ("velocity_exponent", lambda k: ONE_OVER_V[0] <= k <= ONE_OVER_V[1]),
     "peak plastic rate >= 10x imposed": ("peak_rate_ratio", lambda v: v >= 10.0),
     "stick plastic rate never 0": ("min_rate_ratio", lambda v: v > 0.0),
     "stick slope below initial slope": ("slope_ratio", lambda v: v < 1.0),

@@ -30,7 +30,7 @@ STATED = {
     "stick_rate_fraction": 0.9,  # "almost always" gdot_pl >= imposed / 10
     "stick_rate_decades": (-1.5, -0.5),  # "roughly an order of magnitude smaller": log10 ratio
     "slip_rate_ratio": 10.0,  # "exceedingly large during slip": peak >= 10 x imposed
-    "velocity_exponent": (-1.25, -0.75),  # recurrence ∝ 1/v within ±25 % (ours; docs/reproduce.md §Verdicts)
+    "velocity_exponent": base_rates.ONE_OVER_V,  # recurrence ∝ 1/v within ±25 % (ours; docs/reproduce.md §Verdicts)
 }
 
 
