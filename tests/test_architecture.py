@@ -363,11 +363,8 @@ MAX_FUNCTION_LINES = 80
 FUNCTION_EXEMPT = {"stzlab/integrate/radau/core.py"}
 #: no module is exempt from the size limit
 SPLIT_PENDING = set()
-#: the seeds' compiled scan is one numba state machine (the run being tracked, the grid block
-#: in the buffer, the output cursor live in its locals; a helper would return them as a tuple
-#: on every sample of a 36 M-row hot loop), kept whole like the Radau step loop. Nothing else
-#: may join this list.
-FUNCTION_PENDING = {"stzlab/events/_kernels/seeds.py": {"scale_seeds"}}
+#: no function is exempt beyond FUNCTION_EXEMPT
+FUNCTION_PENDING = {}
 
 
 def _sizes(root):

@@ -175,11 +175,13 @@ def _skip(t, i, gap, lip, jump, ib):
 
 
 @numba.njit(inline="always", **_JIT)
-def _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, ia, ib, p_lo, p_hi, inv_w, dd, k2, noise_first, e_glob):
+def _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, s, p_lo, p_hi):
     """(below, exact rate if below, skip margin gap (> 0: the following samples may be
     skipped; not below), p_lo, p_hi) at sample i by the search path: windows found with
     forward-moving pointers p_lo, p_hi (clipped to the record outside ia..ib-1), the fast
-    estimate where it decides, else the exact rate against the exact threshold."""
+    estimate where it decides, else the exact rate against the exact threshold; ``s``: the
+    scale's :class:`SeedSetup`."""
+    ia, ib, inv_w, dd, k2, noise_first, e_glob = s.ia, s.ib, s.inv_w, s.dd, s.k2, s.noise_first, s.e_glob
     n = t.size
     ti = t[i]
     decided, below, gap = False, False, -1.0
@@ -206,24 +208,24 @@ def _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, ia, ib, p_lo, p_h
     return below, rate, gap, p_lo, p_hi
 
 
+# Speed without changing a decision (y_abs = max |y - ref|, cum_abs = max |cum|, h_min,
+# h_max: shortest and longest interval [s]; d_lo, d_hi: range of the local interval per
+# block; e_lo, e_hi: range of the deviation from the mean grid per block; all from
+# :func:`seed_inputs`). On a near-uniform grid the grid pass
+# (:func:`_grid_block`) computes the rate of a block of samples without search or
+# interpolation, within a rigorous bound (:func:`_grid_error`), and decides most of
+# them against the block's threshold bounds: a block wholly above the threshold is
+# passed over, and within a run of samples below it only those whose bounds overlap the
+# run's minimum so far need the exact rate. Elsewhere the rate is first estimated with
+# 1/w in place of the three divisions (:func:`_fast_decision`); only when neither can
+# decide is the exact rate computed. Where the rate is far above -load_thr, the
+# following samples are skipped (:func:`_skip`).
 @numba.njit(**_JIT)
 def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, h_max, d_lo, d_hi, e_lo, e_hi):
     """Seeds at scale w [s] (``scan.seeds`` for one scale): in each run of samples with
     rate < -max(noise_coef x rate-noise factor, load_thr), the first sample of the
-    steepest fall; rate and threshold with ``scan.scale_rate``'s arithmetic.
-
-    Speed without changing a decision (y_abs = max |y - ref|, cum_abs = max |cum|, h_min,
-    h_max: shortest and longest interval [s]; d_lo, d_hi: range of the local interval per
-    block; e_lo, e_hi: range of the deviation from the mean grid per block; all from
-    :func:`seed_inputs`). On a near-uniform grid the grid pass
-    (:func:`_grid_block`) computes the rate of a block of samples without search or
-    interpolation, within a rigorous bound (:func:`_grid_error`), and decides most of
-    them against the block's threshold bounds: a block wholly above the threshold is
-    passed over, and within a run of samples below it only those whose bounds overlap the
-    run's minimum so far need the exact rate. Elsewhere the rate is first estimated with
-    1/w in place of the three divisions (:func:`_fast_decision`); only when neither can
-    decide is the exact rate computed. Where the rate is far above -load_thr, the
-    following samples are skipped (:func:`_skip`)."""
+    steepest fall; rate and threshold with ``scan.scale_rate``'s arithmetic. How it is fast
+    without changing a decision: the comment above."""
     n = t.size
     out = np.empty(n // 2 + 1, dtype=np.int64)
     m = 0
@@ -268,25 +270,7 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
             i = buf_a + r
             if r == size:
                 continue
-        below, rate, gap, p_lo, p_hi = _search_sample(
-            t,
-            y,
-            ref,
-            cum,
-            i,
-            w,
-            noise_coef,
-            load_thr,
-            s.ia,
-            s.ib,
-            p_lo,
-            p_hi,
-            s.inv_w,
-            s.dd,
-            s.k2,
-            s.noise_first,
-            s.e_glob,
-        )
+        below, rate, gap, p_lo, p_hi = _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, s, p_lo, p_hi)
         if gap > 0.0 and not in_run:
             i = _skip(t, i, gap, s.lip, s.jump, s.ib)
             continue
