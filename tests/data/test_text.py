@@ -12,6 +12,7 @@ from stzlab import data as io
 from stzlab.data.formats import generic
 from stzlab.errors import DataError
 from stzlab.recordmeta import meta_of
+from tests.helpers import lab_record as _record
 
 #: canonical name -> spellings labs use (the issue's list), with the unit written for it
 SPELLINGS = {
@@ -278,20 +279,6 @@ def test_unknown_format_and_misplaced_column_map(tmp_path):
     assert meta_of(io.read(path, format="text", columns="time=Time")).format == "generic"
     with pytest.raises(DataError, match=r"no such file"):
         io.read(tmp_path / "missing.csv")
-
-
-def _record(tmp_path, first_stress="4.3"):
-    t = np.arange(0.0, 30.0, 0.1)
-    df = pd.DataFrame({"Time": t, "LPDisp": 5.0 * t, "ShearStress": 4.0 + 0.01 * t, "NormStress": 8.0})
-    path = tmp_path / "rec.csv"
-    df.to_csv(path)
-    if first_stress != "4.3":
-        lines = path.read_text().splitlines()
-        cells = lines[1].split(",")
-        cells[3] = first_stress
-        lines[1] = ",".join(cells)
-        path.write_text("\n".join(lines) + "\n")
-    return path
 
 
 def test_a_mistyped_cell_in_the_first_data_row_is_an_error_not_a_units_row(tmp_path):

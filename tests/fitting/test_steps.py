@@ -9,6 +9,7 @@ import pytest
 
 from stzlab.errors import FitError
 from stzlab.fitting import steps
+from tests.helpers import run_cli as _cli
 
 
 # ------------------------------------------------------------------------------- fit rsf
@@ -84,18 +85,6 @@ def test_a_fit_window_with_one_absurd_or_missing_sample_is_refused_with_its_row(
     assert steps.window_from_table(_step_table(), rows=(None, None)).velocities == pytest.approx((1.0, 10.0), rel=0.01)
     with pytest.raises(FitError, match=message):
         steps.window_from_table(_step_table(bad), rows=(None, None))
-
-
-def _cli(*args, cwd=None):
-    import os
-    import subprocess
-    import sys
-
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    env = dict(os.environ, PYTHONPATH=root)
-    return subprocess.run(
-        [sys.executable, "-m", "stzlab", *map(str, args)], capture_output=True, text=True, env=env, cwd=cwd
-    )
 
 
 def test_a_velocity_step_with_displacement_in_metres_is_refused(tmp_path):
