@@ -4,26 +4,10 @@ import subprocess
 import sys
 
 import numpy as np
-import pandas as pd
 
+from tests.helpers import sawtooth
 
 # --------------------------------------------------------------------------- detect API
-def sawtooth(n_events=5, period=10.0, drop=0.5, dt=1e-3):
-    """Stick-slip saw-tooth with known onsets: load at drop/period MPa/s from 4.5 MPa, drop
-    ``drop`` MPa in 3 ms at t = period, 2 period, ... (normal stress 8 MPa)."""
-    t = np.arange(0.0, period * (n_events + 0.5), dt)
-    phase = np.mod(t, period)
-    tau = 4.5 + drop * phase / period
-    falling = phase < 3e-3
-    tau[falling & (t > 1)] = 4.5 + drop * (1 - phase[falling & (t > 1)] / 3e-3)
-    rng = np.random.default_rng(0)
-    return pd.DataFrame(
-        {
-            "time": t,
-            "shear_stress": tau + rng.normal(0, 1e-3, t.size),
-            "normal_stress": 8.0 + rng.normal(0, 1e-3, t.size),
-        }
-    )
 
 
 def test_read_takes_a_bytes_path(tmp_path):
