@@ -194,22 +194,33 @@ def flat_attrs(table):
     return {k: v for k, v in table.attrs.items() if k != KEY}
 
 
-def record_meta(table):
-    """The :class:`RecordMeta` of ``table``: the attached one; else one made from another
-    attached record's layout (a catalogue read as a record) or from flat attrs (a reader
-    of the string-keyed convention); the empty record when there is nothing (e.g. after a
-    ``pd.concat`` of tables whose metadata differ)."""
+def meta_as(table, cls):
+    """The ``cls`` record (RecordMeta or CatalogueMeta) of ``table``: the attached one; else one
+    made from another attached record's layout (a catalogue read as a record, or the reverse)
+    or from flat attrs (a reader of the string-keyed convention); the empty record when there
+    is nothing (e.g. after a ``pd.concat`` of tables whose metadata differ)."""
     meta = attached(table)
-    if isinstance(meta, RecordMeta):
+    if isinstance(meta, cls):
         return meta
-    return RecordMeta.from_dict(flat_attrs(table) if meta is None else meta.to_dict())
+    return cls.from_dict(flat_attrs(table) if meta is None else meta.to_dict())
+
+
+def with_meta_as(table, cls, meta=None, **changes):
+    """Attach ``meta`` (default: the table's own ``cls`` record, :func:`meta_as`) with
+    ``changes`` applied (``dataclasses.replace``) to ``table``; returns ``table``."""
+    meta = meta_as(table, cls) if meta is None else meta
+    return attach(table, dataclasses.replace(meta, **changes) if changes else meta)
+
+
+def record_meta(table):
+    """The :class:`RecordMeta` of ``table`` (:func:`meta_as`)."""
+    return meta_as(table, RecordMeta)
 
 
 def with_record_meta(table, meta=None, **changes):
-    """Attach ``meta`` (default: the table's own record) with ``changes`` applied
-    (``dataclasses.replace``) to ``table``; returns ``table``."""
-    meta = record_meta(table) if meta is None else meta
-    return attach(table, dataclasses.replace(meta, **changes) if changes else meta)
+    """Attach ``meta`` (default: the table's own record) with ``changes`` applied to ``table``
+    (:func:`with_meta_as`); returns ``table``."""
+    return with_meta_as(table, RecordMeta, meta, **changes)
 
 
 def meta_of(table):

@@ -4,7 +4,6 @@ One schema serves lab records, simulations and published catalogues, so a model-
 comparison compares like with like.
 """
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -12,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
-from ..recordmeta import as_dict, attach, attached, flat_attrs, from_mapping, register
+from ..recordmeta import as_dict, from_mapping, meta_as, register, with_meta_as
 from .definitions import stress_drop
 
 #: Catalogue columns (one row per event) and their units ("" = dimensionless).
@@ -131,19 +130,15 @@ class CatalogueMeta:
 
 
 def catalogue_meta(table):
-    """The :class:`CatalogueMeta` of ``table``: the attached one, else one made from another
-    record's layout or flat attrs (``recordmeta.record_meta``), else the empty one."""
-    meta = attached(table)
-    if isinstance(meta, CatalogueMeta):
-        return meta
-    return CatalogueMeta.from_dict(flat_attrs(table) if meta is None else meta.to_dict())
+    """The :class:`CatalogueMeta` of ``table`` (``recordmeta.meta_as``: the attached one, else
+    one made from another record's layout or flat attrs, else the empty one)."""
+    return meta_as(table, CatalogueMeta)
 
 
 def with_catalogue_meta(table, meta=None, **changes):
     """Attach ``meta`` (default: the table's own) with ``changes`` applied
     (``dataclasses.replace``) to ``table``; returns ``table``."""
-    meta = catalogue_meta(table) if meta is None else meta
-    return attach(table, dataclasses.replace(meta, **changes) if changes else meta)
+    return with_meta_as(table, CatalogueMeta, meta, **changes)
 
 
 def plain(value):
