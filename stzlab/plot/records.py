@@ -210,26 +210,31 @@ def rsf_window(curve, ax=None, ax_residual=None, title=None):
     return ax
 
 
+def _panels_over_residuals(n, ncols, width, height):
+    """A figure of ``n`` panels, each over its residual panel (heights 3:1), ``ncols`` wide:
+    (fig, [(top, bottom), ...]); the grid's unused cells hidden."""
+    cols = max(1, min(n, ncols))
+    rows = -(-n // cols)
+    fig, axes = subplots(
+        2 * rows, cols, width=width, height=height, sharex=False, gridspec_kw={"height_ratios": [3, 1] * rows}
+    )
+    pairs = [(axes[2 * (i // cols), i % cols], axes[2 * (i // cols) + 1, i % cols]) for i in range(rows * cols)]
+    for top, bottom in pairs[n:]:
+        top.set_visible(False)
+        bottom.set_visible(False)
+    return fig, pairs[:n]
+
+
 def rsf_fit_figure(curves, titles=None, ncols=3):
     """Every window of an RSF fit (``FitResult.curves()``), each a fit panel ('fit-i') over
     its residual panel ('residual-i'): the picture of ``stzlab fit rsf --plot``."""
     n = len(curves)
-    cols = max(1, min(n, ncols))
-    rows = -(-n // cols)
-    fig, axes = subplots(
-        2 * rows, cols, width=5.0, height=1.9, sharex=False, gridspec_kw={"height_ratios": [3, 1] * rows}
-    )
-    for i, curve in enumerate(curves):
-        r, c = divmod(i, cols)
-        top, bottom = axes[2 * r, c], axes[2 * r + 1, c]
+    fig, pairs = _panels_over_residuals(n, ncols, 5.0, 1.9)
+    for i, (curve, (top, bottom)) in enumerate(zip(curves, pairs)):
         bottom.sharex(top)
         rsf_window(curve, ax=top, ax_residual=bottom, title=(titles or [None] * n)[i])
         top.set_label(f"fit-{i}")
         bottom.set_label(f"residual-{i}")
-    for k in range(n, rows * cols):
-        r, c = divmod(k, cols)
-        axes[2 * r, c].set_visible(False)
-        axes[2 * r + 1, c].set_visible(False)
     return fig
 
 
@@ -301,22 +306,11 @@ def rsf_step(panel, ax=None, ax_residual=None):
 def rsf_steps_figure(panels, ncols=2):
     """Every step of a record (:class:`StepPanel` each) as a zoomed fit panel ('step-i') over
     its residual ('residual-i'): the picture of ``stzlab fit rsf FILE --plot``."""
-    n = len(panels)
-    cols = max(1, min(n, ncols))
-    rows = -(-n // cols)
-    fig, axes = subplots(
-        2 * rows, cols, width=9.0, height=2.6, sharex=False, gridspec_kw={"height_ratios": [3, 1] * rows}
-    )
-    for i, panel in enumerate(panels):
-        r, c = divmod(i, cols)
-        top, bottom = axes[2 * r, c], axes[2 * r + 1, c]
+    fig, pairs = _panels_over_residuals(len(panels), ncols, 9.0, 2.6)
+    for i, (panel, (top, bottom)) in enumerate(zip(panels, pairs)):
         rsf_step(panel, ax=top, ax_residual=bottom)
         top.set_label(f"step-{i}")
         bottom.set_label(f"residual-{i}")
-    for k in range(n, rows * cols):
-        r, c = divmod(k, cols)
-        axes[2 * r, c].set_visible(False)
-        axes[2 * r + 1, c].set_visible(False)
     return fig
 
 
