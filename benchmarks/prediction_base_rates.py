@@ -70,6 +70,23 @@ def velocity_exponent(values):
     return float(np.polyfit(np.log(list(rec)), np.log(list(rec.values())), 1)[0]) if len(rec) >= 2 else math.nan
 
 
+#: normal stresses [MPa] of Fig 4's predictions (its stick-slip panels, 4-8 MPa)
+FIG4_PRESSURES = (4.0, 6.0, 8.0)
+
+
+def fig4_shape(values):
+    """Fig 4's shape quantities of one set (measures.stick_shape: softening, trough and drop
+    spreads, and the per-pressure values) from 200 s runs at 4, 6, 8 MPa and 5 µm/s, output
+    every 0.01 s (the Fig 4 scene's runs, full model)."""
+    runs = {
+        p: protocols.simulate_run(None, constant_rate(velocity=5.0, normal_stress=p, duration=200.0), 0.01, values)
+        for p in FIG4_PRESSURES
+    }
+    shape = measures.stick_shape(runs)
+    per_p = {"curvature": shape.curvature, "trough": shape.trough, "drop": shape.drop}
+    return {**shape.quantities(), "fig4": {k: {f"{p:g}": v for p, v in d.items()} for k, d in per_p.items()}}
+
+
 def _logged_rows():
     """The rows of the prediction log as it is ([] when there is none)."""
     if not OUT.is_file():

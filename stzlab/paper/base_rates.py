@@ -193,8 +193,23 @@ def pool(met, files=None, targets=None):
 ONE_OVER_V = (-1.25, -0.75)
 
 
+#: Fig 4's shape predictions (docs/reproduction.md, Fig 4; ours, fixed before their base rates
+#: were computed). Pre-failure softening: the stick's early over late stress rate
+#: (measures.stick_curvature) at least this at every p, i.e. the late rate at least 1/6 below
+#: the early one, beyond the record's stick-phase loading-rate band (0.082 MPa/s ± 20 %).
+SOFTENING_MIN = 1.2
+#: dynamic friction the same at 4-8 MPa: max - min of the trough s/p at most this, the
+#: record's trough-friction band (0.360 ± 0.03, data/paper_claims.toml)
+TROUGH_SPREAD = 0.03
+#: s/p drop the same at 4-8 MPa: (max - min)/mean at most this, the record's stress-drop band
+#: (0.68 MPa ± 20 %) and Fig 6's "roughly independent of p" (claims.STATED["chi_rise_spread"])
+DROP_SPREAD = 0.2
+
 #: predictions on quantities of prediction_log.jsonl.gz: {name: (quantity, test)}
 EXTRA = {
+    "pre-failure softening at 4-8 MPa": ("softening", lambda v: v >= SOFTENING_MIN),
+    "trough s/p the same at 4-8 MPa": ("trough_spread", lambda v: v <= TROUGH_SPREAD),
+    "s/p drop the same at 4-8 MPa": ("drop_spread", lambda v: v <= DROP_SPREAD),
     "recurrence ~ 1/v": ("velocity_exponent", lambda k: ONE_OVER_V[0] <= k <= ONE_OVER_V[1]),
     "peak plastic rate >= 10x imposed": ("peak_rate_ratio", lambda v: v >= 10.0),
     "stick plastic rate never 0": ("min_rate_ratio", lambda v: v > 0.0),

@@ -26,6 +26,9 @@ STATED = {
     "stick_rate_fraction": 0.9,  # "almost always" gdot_pl >= imposed / 10
     "stick_rate_decades": (-1.5, -0.5),  # "roughly an order of magnitude smaller": log10 ratio
     "slip_rate_ratio": 10.0,  # "exceedingly large during slip": peak >= 10 x imposed
+    "softening_min": base_rates.SOFTENING_MIN,  # early / late stick stress rate, every p (ours; docs Fig 4)
+    "trough_spread": base_rates.TROUGH_SPREAD,  # max - min of the trough s/p over 4-8 MPa (ours)
+    "drop_spread": base_rates.DROP_SPREAD,  # (max - min)/mean of the s/p drop over 4-8 MPa (ours)
     "velocity_exponent": base_rates.ONE_OVER_V,  # recurrence ∝ 1/v within ±25 % (ours; docs/reproduce.md §Verdicts)
 }
 

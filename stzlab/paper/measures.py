@@ -6,6 +6,7 @@ run; nothing is typed into a notebook. Lab units: MPa, µm, µm/s, s.
 """
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -14,6 +15,7 @@ from .. import events, units
 from ..errors import ParameterError
 from ..events import definitions, segments
 from ..events.catalogue import catalogue_meta
+from ..fitting import stz_waveform
 from ..model import mapping, steady, stz
 
 
@@ -56,6 +58,71 @@ def prefailure_softening(run, tail=0.1):
         if mid.sum() >= 3 and end.sum() >= 3:
             ratios.append(np.polyfit(t[end], s[end], 1)[0] / np.polyfit(t[mid], s[mid], 1)[0])
     return float(np.median(ratios)) if ratios else math.nan
+
+
+def stick_curvature(run):
+    """The stick's curvature of one run: its stress rate early in the stick over the rate late
+    in it (:func:`stzlab.fitting.stz_waveform.stick_curvature`, the STZ fit's definition: the
+    late cycles stacked on one recurrence from their onsets, rates over 15-35 % and 55-80 % of
+    it). 1 = a straight ramp to failure; above 1 = the layer softens before it fails (the
+    record's is about 2). NaN with fewer than 3 whole late cycles."""
+    t = run.table.time.to_numpy(float)
+    s = run.table.shear_stress.to_numpy(float)
+    rec = events.late(run.catalogue).recurrence.to_numpy(float)
+    rec = rec[np.isfinite(rec) & (rec > 0)]
+    if not rec.size or t.size < 2:
+        return math.nan
+    tau = stz_waveform.cycle_grid(float(np.median(rec)), float(np.median(np.diff(t))))
+    starts = stz_waveform.onsets(run.catalogue, skip=1), stz_waveform.onsets(run.catalogue)
+    st = stz_waveform.stack(t, s, starts[0], tau) or stz_waveform.stack(t, s, starts[1], tau)
+    c = stz_waveform.stick_curvature(st)
+    return math.nan if c is None else float(c["ratio"])
+
+
+@dataclass(frozen=True)
+class StickShape:
+    """What a figure of s/p against time at several normal stresses shows (Fig 4), per normal
+    stress [MPa]: the stick's curvature (:func:`stick_curvature`, -), the mean s/p at the
+    trough after a slip (dynamic friction, -) and the mean s/p drop per slip (-), over the
+    late events. NaN where a run has no late events."""
+
+    curvature: dict
+    trough: dict
+    drop: dict
+
+    @property
+    def softening(self):
+        """The smallest curvature over the pressures (NaN if any is NaN)."""
+        return _over(self.curvature, min)
+
+    @property
+    def trough_spread(self):
+        """max - min of the trough s/p over the pressures (-)."""
+        return _over(self.trough, lambda v: max(v) - min(v))
+
+    @property
+    def drop_spread(self):
+        """(max - min) / mean of the s/p drop over the pressures (-)."""
+        return _over(self.drop, lambda v: (max(v) - min(v)) / (sum(v) / len(v)))
+
+    def quantities(self):
+        """{softening, trough_spread, drop_spread}: the prediction log's names (base_rates.EXTRA)."""
+        return {"softening": self.softening, "trough_spread": self.trough_spread, "drop_spread": self.drop_spread}
+
+
+def _over(values, f):
+    v = [float(x) for x in values.values()]
+    return float(f(v)) if v and all(math.isfinite(x) for x in v) else math.nan
+
+
+def stick_shape(runs):
+    """The :class:`StickShape` of {p [MPa]: Run} (Fig 4's predictions and their base rates)."""
+    stats = {p: events.late_statistics(r.catalogue) for p, r in runs.items()}
+    return StickShape(
+        {p: stick_curvature(r) for p, r in runs.items()},
+        {p: s["mu_trough"] for p, s in stats.items()},
+        {p: s["mu_drop"] for p, s in stats.items()},
+    )
 
 
 def plastic_rate_stats(run):
