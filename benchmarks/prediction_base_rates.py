@@ -13,8 +13,11 @@ With ``--pool`` the sets of the pool (base_rates.pool) are rerun, their rows rep
 also the recurrence's velocity exponent at 8 MPa (Fig 8's 1/v check, 4-6.5 µm/s). With
 ``--missing`` only the target-meeting sets the prediction log lacks are rerun (e.g. those
 of a newly logged box, reports/calibration/neighbourhood_log.jsonl.gz) and appended to the
-rows it has.
-Usage: python benchmarks/prediction_base_rates.py [--limit N] [--missing] [--pool]
+rows it has. With ``--fig4`` the pool's sets are rerun at 4, 6 and 8 MPa (5 µm/s, 200 s, the
+Fig 4 runs) and Fig 4's shape quantities (measures.stick_shape: softening, trough_spread,
+drop_spread and their per-pressure values under "fig4") are added to their rows, the other
+quantities kept.
+Usage: python benchmarks/prediction_base_rates.py [--limit N] [--missing] [--pool] [--fig4]
 """
 
 import argparse
@@ -99,12 +102,46 @@ def _key(base, x):
     return json.dumps([base, x], sort_keys=True)
 
 
+def _write(rows):
+    with gzip.open(OUT, "wt", encoding="utf-8") as fh:
+        for r in rows:
+            fh.write(json.dumps(r) + "\n")
+
+
+def add_fig4(limit=0):
+    """Rerun the pool's sets at 4, 6, 8 MPa and merge Fig 4's shape quantities into their rows
+    of the prediction log (a row for a pool set the log lacks is added)."""
+    met = base_rates.preset_met(protocols.CALIBRATED)
+    sets = [(s.base, s.x) for s in base_rates.pool(met)][: limit or None]
+    rows = _logged_rows()
+    index = {_key(r.get("base") or {}, r.get("x") or {}): r for r in rows}
+    t0, c0 = time.perf_counter(), time.process_time()
+    for base, x in sets:
+        row = index.get(_key(base, x))
+        if row is None:
+            row = {"kind": "prediction", "base": base, "x": x, "targets_met": sorted(met), "quantities": {}}
+            rows.append(row)
+            index[_key(base, x)] = row
+        try:
+            row["quantities"].update(fig4_shape({**base, **x}))
+        except Exception as exc:  # noqa: BLE001  (a failed integration is logged, not fatal)
+            row["quantities"]["fig4_failed"] = str(exc)[:200]
+    _write(rows)
+    print(
+        f"{len(sets)} pool sets rerun at {FIG4_PRESSURES} MPa in {time.perf_counter() - t0:.0f} s wall, "
+        f"{time.process_time() - c0:.0f} s CPU -> {OUT.relative_to(ROOT)}"
+    )
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--limit", type=int, default=0)
     ap.add_argument("--missing", action="store_true", help="rerun only the sets the log lacks; keep its rows")
     ap.add_argument("--pool", action="store_true", help="rerun the pool's sets with the velocity exponent")
+    ap.add_argument("--fig4", action="store_true", help="add Fig 4's shape quantities to the pool's rows")
     args = ap.parse_args()
+    if args.fig4:
+        return add_fig4(args.limit)
     met = base_rates.preset_met(protocols.CALIBRATED)
     sets = base_rates.meeting_sets(met)
     if args.pool:
@@ -129,9 +166,7 @@ def main():
         rows.append({"kind": "prediction", "base": base, "x": x, "targets_met": sorted(met), "quantities": q})
         if n % 50 == 0 or args.missing:
             print(f"{n}/{len(sets)} {time.perf_counter() - t0:.0f} s", flush=True)
-    with gzip.open(OUT, "wt", encoding="utf-8") as fh:
-        for r in rows:
-            fh.write(json.dumps(r) + "\n")
+    _write(rows)
     print(
         f"{len(rows) - len(kept)} sets rerun ({len(kept)} kept) in {time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU -> "
         f"{OUT.relative_to(ROOT)}; calibrated on {sorted(base_rates.calibrated_on(protocols.CALIBRATED))}"

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..events.stats import recurrence_slope, stick_mask
 from .claims import FAIL, STATED, TARGETS, Claim, _fmt, _per_p, verdict, with_role
-from .measures import late_stats, loading_slopes, plastic_rate_stats
+from .measures import late_stats, loading_slopes, plastic_rate_stats, stick_shape
 
 
 def _recurrence_rows(figure, preset, rec, stated, counts):
@@ -41,10 +41,45 @@ def _recurrence_rows(figure, preset, rec, stated, counts):
     return out
 
 
+def stick_shape_claims(figure, preset, runs, counts=True):
+    """Fig 4's shape predictions for {p: Run} at 4-8 MPa (measures.stick_shape; tolerances
+    STATED, docs/reproduction.md Fig 4): pre-failure softening at every p, and the trough s/p
+    (dynamic friction) and the s/p drop the same across p. Each a prediction with its
+    base_rates.EXTRA base rate."""
+    sh = stick_shape(runs)
+    rows = (
+        (
+            "pre-failure softening: the stick's stress rate falls before failure, every p",
+            f"early / late stick stress rate ≥ {STATED['softening_min']:g}",
+            "early / late: " + _per_p(sh.curvature),
+            sh.softening >= STATED["softening_min"],
+            "pre-failure softening at 4-8 MPa",
+        ),
+        (
+            "dynamic friction (s/p at the trough) the same at 4-8 MPa",
+            f"max - min ≤ {STATED['trough_spread']:g}",
+            f"trough s/p: {_per_p(sh.trough)}; max - min {_fmt(sh.trough_spread)}",
+            sh.trough_spread <= STATED["trough_spread"],
+            "trough s/p the same at 4-8 MPa",
+        ),
+        (
+            "s/p drop per slip the same at 4-8 MPa",
+            f"(max - min)/mean ≤ {STATED['drop_spread']:g}",
+            f"s/p drop: {_per_p(sh.drop)}; (max - min)/mean {_fmt(sh.drop_spread)}",
+            sh.drop_spread <= STATED["drop_spread"],
+            "s/p drop the same at 4-8 MPa",
+        ),
+    )
+    return [
+        with_role(Claim(figure, preset, claim, stated, measured, verdict(bool(ok)), counts), preset, "", rate)
+        for claim, stated, measured, ok, rate in rows
+    ]
+
+
 def stick_slip_claims(figure, runs, counts=True):
     """Fig 4 claims for {p: Run} of one preset: stick-slip at 4-8 MPa, recurrence 10-20 s
     (at 8 MPa and at the other pressures, as calibrated), steady sliding at 2 MPa, stick-phase
-    loading slope below the initial one."""
+    loading slope below the initial one, and the shape predictions (:func:`stick_shape_claims`)."""
     preset = next(iter(runs.values())).preset
     lo, hi = STATED["stick_slip_pressures"]
     out = []
@@ -71,6 +106,7 @@ def stick_slip_claims(figure, runs, counts=True):
         out += _recurrence_rows(
             figure, preset, {p: s["recurrence"] for p, s in sel.items()}, f"{rl:g}-{rh:g} s", counts
         )
+        out += stick_shape_claims(figure, preset, {p: runs[p] for p in sel}, counts)
     p2 = [p for p in runs if p <= STATED["steady_pressure"]]
     if p2:
         n = {p: stats[p]["n_late"] for p in p2}
