@@ -26,7 +26,7 @@ from .. import events, units
 from ..model import steady, stz
 from ..model.chihat import inverse_chihat
 from ..model.presets import load_params
-from .measures import plastic_rate_stats
+from .measures import plastic_rate_stats, stick_curvature
 
 #: ingredient -> what its simplest form is
 INGREDIENTS = {
@@ -68,13 +68,19 @@ LABELS = {
     "stress_drop": "stress drop",
     "thickness_drop": "thickness drop",
     "stick_slope": "stick loading slope",
+    "stick_curvature": "stick curvature",
+    "mu_trough": "trough s/p",
+    "mu_drop": "s/p drop",
     "plastic_rate_median": "median stick plastic rate",
     "plastic_rate_peak": "peak plastic rate",
     "sliding_friction": "sliding friction",
     "events": "event count",
 }
 COMMON = ("recurrence", "stress_drop", "thickness_drop")
-EXTRA = {"fig4": ("stick_slope",), "fig7": ("plastic_rate_median", "plastic_rate_peak")}
+EXTRA = {
+    "fig4": ("stick_slope", "stick_curvature", "mu_trough", "mu_drop"),
+    "fig7": ("plastic_rate_median", "plastic_rate_peak"),
+}
 
 
 def overrides(params, off, operating_point=OPERATING_POINT):
@@ -121,7 +127,7 @@ def candidates(figure):
 def reported(figure, run):
     """The numbers ``figure`` reports from ``run`` (a stzlab.paper Run): late-event means of
     recurrence [s], stress drop [MPa] and thickness drop [µm], the figure's extras (Fig 4:
-    stick loading slope [MPa/s]; Fig 7: median and peak plastic rate / imposed rate), the
+    stick loading slope [MPa/s], stick curvature, trough and drop s/p [-]; Fig 7: median and peak plastic rate / imposed rate), the
     event count and, without events, the final (sliding) friction."""
     cat = run.catalogue
     st = events.late_statistics(cat)
@@ -129,6 +135,8 @@ def reported(figure, run):
     out["events"] = float(len(cat))
     if "stick_slope" in EXTRA.get(figure, ()):
         out["stick_slope"] = events.loading_slopes(run.table.time, run.table.shear_stress, cat)[1]
+    if "stick_curvature" in EXTRA.get(figure, ()):
+        out.update(stick_curvature=stick_curvature(run), mu_trough=st["mu_trough"], mu_drop=st["mu_drop"])
     if "plastic_rate_median" in EXTRA.get(figure, ()):
         pr = plastic_rate_stats(run)
         out["plastic_rate_median"] = 10.0 ** pr["median_decades"]

@@ -193,3 +193,28 @@ def test_the_velocity_exponent_gives_fig8s_one_over_v_a_base_rate(tmp_path):
             fh.write(json.dumps({"base": {}, "x": d["x"], "quantities": {"velocity_exponent": k}}) + "\n")
     rates, n = BR.rates_for(frozenset({STEADY}), files=[log], root=tmp_path)
     assert n == 12 and rates["recurrence ~ 1/v"] == pytest.approx(3 / 12)
+
+
+def test_fig4_shape_quantities_give_their_predictions_base_rates(tmp_path):
+    """12 pool sets with logged Fig 4 shape quantities: softening 1.5 in 4 sets (1.0 in the
+    rest), trough spread 0.02 in 5 (0.05), drop spread 0.1 in 6 (0.5). Base rates 4/12, 5/12
+    and 6/12 against softening >= 1.2, trough spread <= 0.03, drop spread <= 0.2; any of the
+    three tolerances ×10 or ÷10 moves its rate to 0 or 1."""
+    import gzip
+
+    log = tmp_path / "h_log.jsonl"
+    _write_log(log, [(0, 15.0)] * 12)
+    lines = [json.loads(x) for x in log.read_text(encoding="utf-8").splitlines()]
+    with gzip.open(tmp_path / BR.PREDICTION_LOG, "wt", encoding="utf-8") as fh:
+        for k, d in enumerate(lines):
+            q = {
+                "softening": 1.5 if k < 4 else 1.0,
+                "trough_spread": 0.02 if k < 5 else 0.05,
+                "drop_spread": 0.1 if k < 6 else 0.5,
+            }
+            fh.write(json.dumps({"base": {}, "x": d["x"], "quantities": q}) + "\n")
+    rates, n = BR.rates_for(frozenset({STEADY}), files=[log], root=tmp_path)
+    assert n == 12
+    assert rates["pre-failure softening at 4-8 MPa"] == pytest.approx(4 / 12)
+    assert rates["trough s/p the same at 4-8 MPa"] == pytest.approx(5 / 12)
+    assert rates["s/p drop the same at 4-8 MPa"] == pytest.approx(6 / 12)
