@@ -43,9 +43,9 @@ def _recurrence_rows(figure, preset, rec, stated, counts):
 
 def stick_shape_claims(figure, preset, runs, counts=True):
     """Fig 4's shape predictions for {p: Run} at 4-8 MPa (measures.stick_shape; tolerances
-    STATED, docs/reproduction.md Fig 4): pre-failure softening at every p, and the trough s/p
-    (dynamic friction) and the s/p drop the same across p. Each a prediction with its
-    base_rates.EXTRA base rate."""
+    STATED, docs/reproduction.md Fig 4): pre-failure softening at every p, and, with two or
+    more pressures, the trough s/p (dynamic friction) and the s/p drop the same across p. Each
+    a prediction with its base_rates.EXTRA base rate."""
     sh = stick_shape(runs)
     rows = (
         (
@@ -70,6 +70,7 @@ def stick_shape_claims(figure, preset, runs, counts=True):
             "s/p drop the same at 4-8 MPa",
         ),
     )
+    rows = rows if len(runs) >= 2 else rows[:1]  # a spread needs two pressures
     return [
         with_role(Claim(figure, preset, claim, stated, measured, verdict(bool(ok)), counts), preset, "", rate)
         for claim, stated, measured, ok, rate in rows

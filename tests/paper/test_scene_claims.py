@@ -122,3 +122,8 @@ def test_the_shape_rows_carry_their_base_rates_and_count_below_implied(monkeypat
     rows = SC.stick_shape_claims("4", "paper-calibrated", runs)
     assert [r.base_rate for r in rows] == [rate] * 3 and {r.base_pool for r in rows} == {33}
     assert all(r.role == "prediction" and r.counts is counted for r in rows)
+
+
+def test_one_pressure_gives_no_spread_rows():
+    rows = SC.stick_shape_claims("4", "table1", {8.0: _run(8.0, 0.35, 0.08, 1.0)})
+    assert [r.claim.split(":")[0] for r in rows] == [SOFT]
