@@ -123,3 +123,24 @@ def implausible(name, value):
     if low <= abs(value) <= high:
         return None
     return f"{value:.3g} {unit} is outside the plausible {low:g}-{high:g} {unit} of a lab experiment"
+
+
+#: a time step longer than this many times both of its neighbours is a gap in the record (a
+#: logger dropout), not a sampling rate: the one rule of ``stzlab info`` (data.meta) and the
+#: event catalogue (events.values); a slower segment's steps are each other's neighbours
+GAP_FACTOR = 5.0
+
+
+def gap_steps(step):
+    """Boolean mask over ``step`` (a record's time steps t[i+1] - t[i] [s], numpy array): True
+    where the step exceeds GAP_FACTOR times the longer of its neighbouring steps (the one
+    neighbour at either end), so a lone long step among regular ones is a gap while a run
+    of long steps (a slower sampling segment) is not."""
+    import numpy as np
+
+    step = np.asarray(step, dtype=np.float64)
+    if step.size < 2:
+        return np.zeros(step.size, dtype=bool)
+    prev = np.concatenate((step[1:2], step[:-1]))
+    after = np.concatenate((step[1:], step[-2:-1]))
+    return step > GAP_FACTOR * np.maximum(prev, after)

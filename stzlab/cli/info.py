@@ -30,7 +30,8 @@ def duration(table):
 
 def describe(table):
     """JSON-ready description of a table read by ``stzlab.data.read``; ``sampling_jitter``:
-    the relative rms jitter of the time step (``meta.step_jitter``)."""
+    the relative rms jitter of the time step (``meta.step_jitter``), gaps left out; ``gaps``:
+    the logger dropouts (``meta.time_gaps``: first row after, start [s], length [s])."""
     from ..data import meta
 
     a = record_meta(table)
@@ -49,8 +50,20 @@ def describe(table):
         "sampling_jitter": (
             meta.step_jitter(time.to_numpy(dtype=float), list(a.sampling_segments)) if time is not None else None
         ),
+        "gaps": (
+            [{"row": g.row, "t_s": g.start, "length_s": g.length} for g in meta.time_gaps(time.to_numpy(dtype=float))]
+            if time is not None
+            else []
+        ),
         "warnings": list(a.warnings) + list(a.plausibility),
     }
+
+
+def gaps_line(gaps, shown=5):
+    """'1 gap, 5 s at t = 120 s' for the ``gaps`` of ``describe`` (the first ``shown`` listed)."""
+    each = ", ".join(f"{g['length_s']:.3g} s at t = {g['t_s']:.6g} s" for g in gaps[:shown])
+    more = f", ... ({sum(g['length_s'] for g in gaps):.3g} s in all)" if len(gaps) > shown else ""
+    return f"{len(gaps)} gap{'s' if len(gaps) > 1 else ''}, {each}{more}"
 
 
 def header_names(path, fmt):
@@ -130,6 +143,8 @@ def run(args):
     print(f"sampling  {rates} Hz")
     for first, last, rate in info["sampling_segments"]:
         print(f"          rows {first}-{last}: {rate:g} Hz")
+    if info["gaps"]:
+        print(f"gaps      {gaps_line(info['gaps'])}")
     if info["sampling_jitter"]:  # an exact clock says nothing
         print(f"jitter    {100 * info['sampling_jitter']:.2g} % of the time step (rms, worst segment)")
     print("columns")

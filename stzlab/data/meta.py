@@ -5,10 +5,12 @@ variant, sampling rates and segments, warnings ...) through :func:`finish`; :fun
 is the same record in its flat JSON layout (what a Parquet file stores).
 """
 
+import dataclasses
 import hashlib
 
 import numpy as np
 
+from .. import units
 from ..errors import DataError
 from ..recordmeta import RecordMeta, with_record_meta
 
@@ -74,6 +76,8 @@ def check_time(time, path, first_row=0, before=None):
 def sampling(time, tolerance=1e-3, step=None, step_scale=1.0):
     """(rates_hz, segments) of a strictly increasing ``time`` [s].
 
+    Gaps (``units.gap_steps``, logger dropouts; ``time_gaps``) count as one regular step.
+
     Row i's step is t[i] - t[i-1] (row 0 takes row 1's). A new segment starts where the
     step changes by more than ``tolerance`` (relative), so float rounding and timing jitter
     do not split runs; each segment's rate is 1/(its mean step) rounded to 3 significant
@@ -86,6 +90,8 @@ def sampling(time, tolerance=1e-3, step=None, step_scale=1.0):
     if time.size < 2:
         return [], []
     given = step is not None
+    if not given:
+        time = _gaps_closed(time)
     if not given:
         step = np.diff(time)
         step = np.concatenate((step[:1], step))
@@ -144,14 +150,44 @@ def _runs_to_rates(starts, before, t_end, n):
     return rates, segments
 
 
+@dataclasses.dataclass(frozen=True)
+class Gap:
+    """A gap in the time column (``units.gap_steps``): ``row`` after it, ``start`` [s] (time of
+    the row before it), ``length`` [s] (the time step across it)."""
+
+    row: int
+    start: float
+    length: float
+
+
+def time_gaps(time):
+    """The :class:`Gap` s of a strictly increasing ``time`` [s], in order (a list)."""
+    time = np.asarray(time, dtype=np.float64)
+    step = np.diff(time)
+    return [Gap(int(i) + 1, float(time[i]), float(step[i])) for i in np.flatnonzero(units.gap_steps(step))]
+
+
+def _gaps_closed(time):
+    """``time`` [s] with each gap shortened to the step before it (after it, at the start)."""
+    step = np.diff(time)
+    gap = np.flatnonzero(units.gap_steps(step))
+    if gap.size == 0:
+        return time
+    step[gap] = np.where(gap > 0, step[np.maximum(gap - 1, 0)], step[np.minimum(gap + 1, step.size - 1)])
+    return time[0] + np.concatenate(([0.0], np.cumsum(step)))
+
+
 def step_jitter(time, segments):
     """Timestamp jitter of a record [relative]: the rms deviation of the time step from its
     segment's mean step, over the mean step, the worst segment's (0 for an exact clock; None
-    without segments). What ``stzlab info`` reports instead of one segment per odd step."""
+    without segments); gaps (``time_gaps``) are left out. What ``stzlab info`` reports
+    instead of one segment per odd step."""
     time = np.asarray(time, dtype=np.float64)
+    steps = np.diff(time)
+    regular = ~units.gap_steps(steps)
     worst = None
     for first, last, _ in segments:
-        step = np.diff(time[first : last + 1])
+        step = steps[first:last][regular[first:last]]
         if step.size >= 2:
             mean = float(step.mean())
             value = float(np.sqrt(np.mean((step - mean) ** 2)) / mean) if mean > 0 else 0.0
