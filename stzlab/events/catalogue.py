@@ -32,7 +32,11 @@ CATALOG_COLUMNS = {
     "recurrence": "s",
     "fall_rate": "MPa/s",
     "event_class": "",
+    "gap_in_drop": "s",
 }
+
+#: Catalogue columns a catalogue file may lack (written before they existed): read as NaN.
+OPTIONAL_COLUMNS = ("gap_in_drop",)
 
 #: Catalogue columns holding text, not numbers.
 TEXT_COLUMNS = ("event_class",)
@@ -159,7 +163,7 @@ def records(table):
 def is_catalogue(names):
     """True when the column ``names`` of a table are those of an event catalogue (every
     catalogue column present: what ``stzlab events --out`` writes)."""
-    return set(CATALOG_COLUMNS) <= {str(n).strip() for n in names}
+    return set(CATALOG_COLUMNS) - set(OPTIONAL_COLUMNS) <= {str(n).strip() for n in names}
 
 
 def read_catalogue(path):
@@ -197,6 +201,9 @@ def read_catalogue(path):
             row = int(np.flatnonzero(bad.to_numpy())[0])
             raise DataError(f"{path}: catalogue column {name!r}, data row {row}: {cells.iloc[row]!r} is not a number")
         table[name] = values.astype(float)
+    for name in OPTIONAL_COLUMNS:
+        if name not in table.columns and "t_onset" in table.columns:
+            table[name] = np.nan
     units = {c: CATALOG_COLUMNS.get(c, "") for c in table.columns}
     return with_catalogue_meta(table, CatalogueMeta(source=str(path), format="catalogue", units=units))
 

@@ -76,3 +76,16 @@ def stick_window(stick_start, onset, window=STICK_WINDOW):
     span = np.asarray(onset, dtype=float) - stick_start
     lo, hi = window
     return stick_start + lo * span, stick_start + hi * span
+
+
+def gap_in_drop(t, on, end):
+    """Longest time gap [s] inside one event's drop (``units.gap_steps``, a logger dropout:
+    a step over GAP_FACTOR times both its neighbours) between its onset and end samples
+    ``on`` <= ``end`` of the times ``t`` [s]; 0 when the drop is sampled throughout. Across a
+    gap the onset is only bounded (the sample before it, at the peak level, is the earliest
+    it can be, the sample after it the latest) and the duration is not known."""
+    lo, hi = max(on - 1, 0), min(end + 2, len(t))
+    step = np.diff(t[lo:hi])
+    inside = (np.arange(lo, hi - 1) >= on) & (np.arange(lo + 1, hi) <= end)
+    gaps = step[units.gap_steps(step) & inside]
+    return float(gaps.max()) if gaps.size else 0.0

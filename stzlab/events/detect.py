@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import DataError, ParameterError
 from ..units import implausible
-from . import doubts, stream, values
+from . import doubts, stream, values, velocity_changes
 from .catalogue import catalogue_meta, with_catalogue_meta
 from .plan import make_plan
 from .settings import DetectorSettings
@@ -111,9 +111,39 @@ def detect_store(
     found = stream.fan_out(functools.partial(stream.scan_chunk, store, plan, names=names), parts, workers, client, tick)
     notes = list(plan.notes) + stream.friction_warnings(plan, found) + stream.gap_warnings(plan, found)
     ev = stream.finish_events(store, plan, parts, found, names, workers, client, tick)
+    ev, at_steps = _without_step_transients(store, plan, ev)
+    notes += velocity_changes.artefact_warning(at_steps)
     cat = values.assemble(plan, ev.t_on, ev.t_end, ev.peak, ev.trough, ev.local, ev.slope)
     t_last = float(store.read(("time",), store.n_rows - 1, store.n_rows)["time"][0])
     duration = t_last - ev.t_first
-    notes += doubts.event_doubts(cat, duration)  # time in ms read as s
+    notes += values.gap_warnings(cat) + doubts.event_doubts(cat, duration)  # time in ms read as s
     source = str(getattr(store, "source", "") or "")
     return with_catalogue_meta(cat, record_duration=duration, source=source, warnings=tuple(notes))
+
+
+def _without_step_transients(store, plan, ev):
+    """(``ev`` without the drops at load-point velocity steps, their onsets [s]): a drop whose
+    onset or end lies in a step's transient (``velocity_changes.boundary_artefacts``, from
+    ``smooth`` plus the change time's resolution before the change to TRANSIENT_SLIP of
+    load-point travel after it) is the friction's response to the step, not a slip event.
+    A record without ``lp_disp``, or of one load-point velocity, keeps every event."""
+    if "lp_disp" not in store.names or not ev.t_on.size:
+        return ev, []
+    steps, interval = velocity_changes.store_transients(store)
+    if not steps:
+        return ev, []
+    b = [s.t_step for s in steps]
+    after = [s.t_end - s.t_step for s in steps]
+    out = velocity_changes.boundary_artefacts(ev.t_on, ev.t_end, b, plan.cfg.smooth + 2 * interval, after)
+    if not out.any():
+        return ev, []
+    keep = ~out
+    kept = ev._replace(
+        t_on=ev.t_on[keep],
+        t_end=ev.t_end[keep],
+        peak=ev.peak[keep],
+        trough=ev.trough[keep],
+        local={k: v[keep] for k, v in ev.local.items()},
+        slope=ev.slope[keep],
+    )
+    return kept, [float(t) for t in ev.t_on[out]]

@@ -30,6 +30,7 @@ LOCAL = (
     "lp_after",
     "tau_before",
     "tau_after",
+    "gap_in_drop",
 )
 
 
@@ -100,6 +101,7 @@ def local_values(win, on, end, friction_kind, cfg, slip_kind):
         b = min(int(np.searchsorted(t, t[end[k]] + w, side="left")) + 1, t.size)
         ts = t[a:b]
         t_on, t_end = t[on[k]], t[end[k]]
+        out["gap_in_drop"][k] = D.gap_in_drop(t, on[k], end[k])
         for key, rows_of in signals.items():
             ig = Integral(ts, finite_or_fill(rows_of(slice(a, b)), 0.0))
             # both one-sided means in one call (elementwise: the numbers of two calls)
@@ -178,9 +180,12 @@ def assemble(plan, t_on, t_end, peak, trough, local, slope):
     cols["slip"] = D.slip(local["slip_before"], local["slip_after"])
     if plan.has_rate:
         cols["peak_slip_rate"] = local["peak_slip_rate"]
+    gap = local["gap_in_drop"]
+    cols["gap_in_drop"] = gap
+    cols["duration"] = np.where(gap > 0, np.nan, t_end - t_on)  # across a gap: not known
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = (peak - trough) / (t_end - t_on) / plan.cfg.loading_rate
-    cols["event_class"] = np.where(ratio < SLOW_RATIO, "slow", "fast")
+        ratio = (peak - trough) / cols["duration"] / plan.cfg.loading_rate
+    cols["event_class"] = np.where(gap > 0, "unknown", np.where(ratio < SLOW_RATIO, "slow", "fast"))
     cat = make_catalogue(t_on, **cols)
     return with_catalogue_meta(
         cat,
@@ -189,3 +194,21 @@ def assemble(plan, t_on, t_end, peak, trough, local, slope):
         normal_stress=plan.normal_stress,
         aseismic_fraction=aseismic_fraction(local, plan.has_rate),
     )
+
+
+def gap_warnings(catalogue, shown=5):
+    """One warning (a list) naming the events whose drop spans a time gap (``gap_in_drop`` > 0,
+    ``definitions.gap_in_drop``): their onset is the last sample before the gap, so it is
+    only a lower bound, and their duration, fall rate and class are not known."""
+    gap = catalogue["gap_in_drop"].to_numpy(float) if "gap_in_drop" in catalogue else np.zeros(0)
+    hit = np.flatnonzero(gap > 0)
+    if not hit.size:
+        return []
+    onset = catalogue["t_onset"].to_numpy(float)
+    each = ", ".join(f"t = {onset[k]:.6g} s, {gap[k]:.3g} s" for k in hit[:shown]) + (
+        ", ..." if hit.size > shown else ""
+    )
+    return [
+        f"{hit.size} event(s) drop across a gap in the time column ({each}): the onset lies in the "
+        "gap (t_onset is the sample before it); duration, fall_rate and event_class unknown (gap_in_drop)"
+    ]

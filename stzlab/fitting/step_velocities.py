@@ -8,18 +8,7 @@ import math
 import numpy as np
 
 from ..errors import FitError
-
-
-def _line(t, y):
-    """Least-squares line y = c + v t: (v, c, sse, standard error of v)."""
-    A = np.vstack([np.ones_like(t), t]).T
-    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-    r = y - A @ coef
-    sse = float(r @ r)
-    spread = float(np.sum((t - t.mean()) ** 2))
-    se = math.sqrt(sse / max(len(t) - 2, 1) / spread) if spread > 0 else math.inf
-    return coef[1], coef[0], sse, se
-
+from ..events.velocity_changes import line_fit as _line
 
 #: how far a given velocity may be from the one measured on lp_disp over its piece: a
 #: fraction of the given value, plus a fraction of the window's fastest velocity (for holds)

@@ -9,12 +9,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import FitError
-from ..events.signal import noise_level
+from ..events.velocity_changes import HOLD_VELOCITY as HOLD
+from ..events.velocity_changes import (
+    SEARCH_ROWS,
+    detect_velocity_changes,  # noqa: F401  (steps.detect_velocity_changes)
+)
 from ..loading import from_table
 from ..units import implausible
 from .step_velocities import (  # noqa: F401  (steps.locate_velocity_steps, steps.running_velocity)
     USER,
-    _line,
     check_velocities,
     locate_velocity_steps,
     running_velocity,
@@ -79,116 +82,6 @@ class StepWindow:
         return from_table(
             durations=np.diff(edges), velocities=self.velocities, normal_stresses=[normal_stress] * len(self.velocities)
         )
-
-
-def _split_costs(t, y, lo, hi):
-    """SSE of two independent least-squares lines, left [0, i) and right [i, n), for every
-    split i in [lo, hi], from prefix sums (O(n) for all splits)."""
-    t = t - t.mean()
-    y = y - y.mean()
-    z = np.zeros(1)
-    c = {
-        k: np.concatenate([z, np.cumsum(v)])
-        for k, v in (("n", np.ones_like(t)), ("t", t), ("y", y), ("tt", t * t), ("ty", t * y), ("yy", y * y))
-    }
-    idx = np.arange(lo, hi + 1)
-
-    def sse(sel):
-        n, st, sy = sel("n"), sel("t"), sel("y")
-        vtt = sel("tt") - st * st / n
-        vty = sel("ty") - st * sy / n
-        vyy = sel("yy") - sy * sy / n
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.maximum(vyy - np.where(vtt > 0, vty * vty / vtt, 0.0), 0.0)
-
-    left = sse(lambda k: c[k][idx])
-    right = sse(lambda k: c[k][-1] - c[k][idx])
-    return idx, left + right
-
-
-def _best_split(t, y, min_points):
-    """Best single change point of a two-line fit: dict(i, vl, vr, se (of vr - vl), sse2, sse1)."""
-    n = len(t)
-    if n < 2 * min_points:
-        return None
-    idx, costs = _split_costs(t, y, min_points, n - min_points)
-    i = int(idx[np.argmin(costs)])
-    vl, _, sl, el = _line(t[:i], y[:i])
-    vr, _, sr, er = _line(t[i:], y[i:])
-    return {"i": i, "vl": vl, "vr": vr, "se": math.hypot(el, er), "sse2": sl + sr, "sse1": _line(t, y)[2]}
-
-
-def _is_split(sp, noise_var):
-    """A split explains the data: it lowers the squared misfit by more than 50 noise variances."""
-    return sp["sse1"] - sp["sse2"] > 50.0 * noise_var
-
-
-def _is_change(sp, min_ratio):
-    """A split between two straight pieces is a velocity change: the velocities differ by
-    ``min_ratio`` or more and by more than 10 standard errors."""
-    lo, hi = sorted((abs(sp["vl"]), abs(sp["vr"])))
-    return hi > 0 and (lo == 0 or hi / lo >= min_ratio) and abs(sp["vr"] - sp["vl"]) > 10 * sp["se"]
-
-
-def detect_velocity_changes(t, lp_disp, n_changes=None, min_ratio=1.5, min_points=5, max_changes=50):
-    """Load-point velocities [µm/s] and the times [s] they change, from lp_disp [µm].
-
-    Piecewise-linear change-point fit in time units: binary segmentation (each piece is
-    split where two independent lines fit best, while a split lowers the squared misfit by
-    more than 50 noise variances, the noise from :func:`stzlab.events.signal.noise_level`), each
-    change point re-placed between its neighbours, then cuts whose two sides differ by less
-    than ``min_ratio`` or by less than 10 standard errors in velocity are dropped. With ``n_changes`` exactly that many splits are
-    made. Velocities are the slopes of the pieces (hold: ~0, clipped at 0); a change time is
-    where neighbouring lines meet.
-    """
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(lp_disp, dtype=float)
-    cuts = []  # indices where a new piece starts
-    limit = max_changes if n_changes is None else n_changes
-    noise_var = noise_level(t, y) ** 2 if len(y) > 2 else 0.0
-    while len(cuts) < limit:
-        edges = [0] + cuts + [len(t)]
-        best = None
-        for s, e in zip(edges[:-1], edges[1:]):
-            sp = _best_split(t[s:e], y[s:e], min_points)
-            if sp is None or (n_changes is None and not _is_split(sp, noise_var)):
-                continue
-            if best is None or sp["sse1"] - sp["sse2"] > best[0]:
-                best = (sp["sse1"] - sp["sse2"], s + sp["i"])
-        if best is None:
-            break
-        cuts = _refine(t, y, sorted(cuts + [best[1]]), min_points, None)
-    if n_changes is None:
-        cuts = _refine(t, y, cuts, min_points, min_ratio)
-    edges = [0] + cuts + [len(t)]
-    lines = [_line(t[s:e], y[s:e]) for s, e in zip(edges[:-1], edges[1:])]
-    velocities = tuple(max(0.0, float(ln[0])) for ln in lines)
-    changes = []
-    for k, c in enumerate(cuts):
-        (vl, cl, *_), (vr, cr, *_) = lines[k], lines[k + 1]
-        tc = (cr - cl) / (vl - vr) if vl != vr else t[c]
-        changes.append(float(np.clip(tc, t[c - 1], t[c])))
-    return velocities, tuple(changes)
-
-
-def _refine(t, y, cuts, min_points, min_ratio, sweeps=3):
-    """Re-place each cut at the best split between its neighbours; with min_ratio, drop cuts
-    whose two sides are not a velocity change (repeated until nothing changes)."""
-    for _ in range(sweeps):
-        before = list(cuts)
-        k = 0
-        while k < len(cuts):
-            s = cuts[k - 1] if k else 0
-            e = cuts[k + 1] if k + 1 < len(cuts) else len(t)
-            sp = _best_split(t[s:e], y[s:e], min_points)
-            if sp is None or (min_ratio is not None and not _is_change(sp, min_ratio)):
-                del cuts[k]
-                continue
-            cuts[k] = s + sp["i"]
-            k += 1
-        if cuts == before:
-            break
-    return cuts
 
 
 def select_rows(table, rows=None, time=None, source=""):
@@ -273,7 +166,7 @@ def window_from_table(table, rows=None, time=None, velocities=None, source="tabl
 #: finding every step of a record (:func:`find_steps`): rows kept for the change-point search
 #: (it is O(rows x changes)), load-point displacement [µm] after a step in its window, fewest
 #: rows on either side, lowest loading velocity [µm/s] (below: a hold, not a step)
-STEP_SEARCH_ROWS, STEP_POST_SLIP, STEP_MIN_ROWS, HOLD_VELOCITY = 4000, 1000.0, 20, 1e-3
+STEP_SEARCH_ROWS, STEP_POST_SLIP, STEP_MIN_ROWS, HOLD_VELOCITY = SEARCH_ROWS, 1000.0, 20, HOLD
 
 
 @dataclass(frozen=True)

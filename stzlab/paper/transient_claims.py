@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from ..events.velocity_changes import boundary_artefacts
 from .base_rates import calibrated_on
 from .claims import PREDICTION, TARGET, UNTESTED, Claim, verdict
 from .measures import healing_rate, step_transient
@@ -20,11 +21,12 @@ def _no_stick_slip(figure, src, run, tol=1e-3):
     """No model-native slip event (rate crossing with a peak >= 2x the imposed rate and a
     friction drop) away from the loading's segment boundaries: at a velocity change the
     imposed rate jumps through gdot_pl, and the solver pairs those boundary crossings into
-    a segment-long "event" (docs/reproduce.md), which is not a stick-slip event."""
+    a segment-long "event" (docs/reproduce.md), which is not a stick-slip event: the
+    detector's rule for drops at a lab record's velocity steps (``boundary_artefacts``),
+    here with ``tol`` [s] on either side of each boundary."""
     ev = run.sim.events
-    b = run.sim.loading.boundaries
-    near = lambda t: np.min(np.abs(b - t)) < tol
-    real = [k for k, (a, e) in enumerate(zip(ev.t_onset, ev.t_end)) if not (near(a) or near(e))]
+    artefact = boundary_artefacts(ev.t_onset, ev.t_end, run.sim.loading.boundaries, tol, tol)
+    real = np.flatnonzero(~artefact).tolist()
     return Claim(
         figure,
         src,

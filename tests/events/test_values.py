@@ -13,6 +13,7 @@ import pytest
 
 from stzlab import events
 from stzlab.events import definitions
+from stzlab.events.catalogue import catalogue_meta
 from stzlab.integrate import simulate
 from stzlab.loading import constant_rate
 from stzlab.model.presets import load_params
@@ -72,3 +73,47 @@ def test_min_mu_drop_selects_by_the_catalogue_s_mu_drop():
     assert len(events.detect(table, min_mu_drop=smallest * (1 - 1e-6))) == len(cat)
     kept = events.detect(table, min_mu_drop=smallest * (1 + 1e-6))
     assert len(kept) == len(cat) - 1 and float(kept["mu_drop"].min()) > smallest
+
+
+# --- an event's drop across a gap in the time column (definitions.gap_in_drop) -----------
+
+
+def _with_dropout(rec, k, keep):
+    """``rec``'s table without the rows inside truth event ``k``'s drop, but for ``keep`` s
+    after its onset and before its end: a logger dropout across the drop."""
+    a, b = rec.truth.t_onset[k], rec.truth.t_end[k]
+    t = rec.table["time"].to_numpy()
+    return rec.table[~((t > a + keep) & (t < b - keep))].reset_index(drop=True)
+
+
+@pytest.mark.parametrize("gap_samples", [140, 12])
+def test_an_event_across_a_gap_has_no_duration_and_a_flag(gap_samples):
+    # truth: the slow shape at 100 Hz; event 3 drops over 1.52 s, rows removed inside it leave a
+    # gap of ~gap_samples intervals (12: flagged under GAP_FACTOR = 5, not under 50)
+    rec = synthetic.generate(synthetic.SHAPES["slow"])
+    k, dt = 3, 0.01
+    keep = (rec.truth.duration[k] - gap_samples * dt) / 2
+    cat = events.detect(_with_dropout(rec, k, keep))
+    truth_on = rec.truth.t_onset[k]
+    hit = np.flatnonzero(np.abs(cat["t_onset"].to_numpy() - truth_on) < rec.truth.duration[k])
+    assert hit.size == 1
+    row = cat.iloc[hit[0]]
+    assert row["gap_in_drop"] == pytest.approx(gap_samples * dt, abs=2.5 * dt)
+    assert np.isnan(row["duration"]) and np.isnan(row["fall_rate"]) and row["event_class"] == "unknown"
+    others = cat.drop(index=cat.index[hit[0]])
+    assert (others["gap_in_drop"] == 0).all() and np.isfinite(others["duration"]).all()
+    notes = [w for w in catalogue_meta(cat).warnings if "gap in the time column" in w]
+    assert len(notes) == 1 and f"t = {row['t_onset']:.6g} s" in notes[0]
+
+
+def test_late_samples_are_not_gaps():
+    # a clock whose samples come 0.8 intervals late (a step of 1.8 intervals: jitter, not a dropout): no event
+    # flagged, and the catalogue is the one of the regular record (0.5 x GAP_FACTOR flags all)
+    rec = synthetic.generate(synthetic.SHAPES["slow"])
+    table = rec.table.copy()
+    late = np.arange(50, len(table) - 50, 97)
+    t = table["time"].to_numpy().copy()
+    t[late] += 0.008
+    table["time"] = t
+    cat = events.detect(table)
+    assert len(cat) >= 5 and (cat["gap_in_drop"] == 0).all() and np.isfinite(cat["duration"]).all()

@@ -1,0 +1,112 @@
+"""stzlab.events.velocity_changes: a drop at a load-point velocity step is the friction's
+transient, not a slip event (left out of the catalogue, named in one warning).
+
+Truth: a spring-slider with aging-law rate-and-state friction (a = 0.010, b = 0.009,
+Dc = 20 µm, k = 0.005 MPa/µm, 5 MPa), integrated here by scipy under load-point velocity
+steps 10 -> 1 -> 10 -> 1 µm/s at 120, 180 and 240 s, sampled at 100 Hz with noise. At each
+step-down friction falls by about a ln 10 and recovers (a drop at the step); after the step
+up it peaks (direct effect) and falls by b ln 10 (a drop starting ~35 µm of load-point
+travel after the step). One real stick-slip drop of 0.2 MPa is added at 205 s, 250 µm after
+the step up: it stays. A threshold (TRANSIENT_SLIP = 50 µm) ten times smaller keeps the
+step-up drop; ten times larger removes the real one.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.integrate import solve_ivp
+
+from stzlab import events
+from stzlab.events import velocity_changes
+from stzlab.events.catalogue import catalogue_meta
+from stzlab.testing import synthetic
+
+STEPS = ((0.0, 10.0), (120.0, 1.0), (180.0, 10.0), (240.0, 1.0))
+SPAN, RATE = 300.0, 100.0
+REAL_ONSET, REAL_DROP = 205.0, 0.2
+
+
+def _rsf_record(a=0.010, b=0.009, dc=20.0, sigma=5.0, k=0.005, mu0=0.6, noise=2e-4, seed=0):
+    """time [s], shear_stress [MPa], normal_stress [MPa], lp_disp [µm] of the spring-slider."""
+    v0 = STEPS[0][1]
+
+    def rhs(_, y, v_lp):
+        tau, ln_theta = y
+        v = v0 * np.exp((tau / sigma - mu0 - b * (ln_theta + math.log(v0 / dc))) / a)
+        return [k * (v_lp - v), np.exp(-ln_theta) - v / dc]
+
+    t = np.arange(round(SPAN * RATE)) / RATE
+    ends = [s[0] for s in STEPS[1:]] + [SPAN]
+    y, tau, v_lp = [sigma * mu0, math.log(dc / v0)], [], np.empty(t.size)
+    for (t0, v), t1 in zip(STEPS, ends):
+        sel = (t >= t0) & (t < t1)
+        s = solve_ivp(rhs, (t0, t1), y, "LSODA", t_eval=np.append(t[sel], t1), rtol=1e-10, atol=1e-12, args=(v,))
+        tau.append(s.y[0, :-1])
+        y, v_lp[sel] = s.y[:, -1], v
+    tau = np.concatenate(tau)
+    since = t - REAL_ONSET  # the real event: a 50 ms fall, then reloading at k v over 4 s
+    tau -= (
+        REAL_DROP
+        * np.where(since < 0.05, 0.5 - 0.5 * np.cos(np.pi * np.clip(since, 0, 0.05) / 0.05), 1.0)
+        * (np.clip(1 - (since - 0.05) / 4.0, 0, 1) * (since >= 0))
+    )
+    lp = np.concatenate(([0.0], np.cumsum(v_lp[:-1] / RATE)))
+    tau += np.random.default_rng(seed).normal(0, noise, t.size)
+    return pd.DataFrame({"time": t, "shear_stress": tau, "normal_stress": sigma, "lp_disp": lp})
+
+
+@pytest.fixture(scope="module")
+def record():
+    return _rsf_record()
+
+
+def test_the_steps_of_the_load_point_are_found(record):
+    found = velocity_changes.step_transients(record["time"], record["lp_disp"])
+    assert [s.t_step for s in found] == pytest.approx([120.0, 180.0, 240.0], abs=0.02)
+    assert [s.v_after for s in found] == pytest.approx([1.0, 10.0, 1.0], rel=1e-3)
+
+
+def test_drops_at_velocity_steps_are_not_events_and_a_real_one_stays(record):
+    cat = events.detect(record)
+    assert len(cat) == 1
+    assert cat["t_onset"].iloc[0] == pytest.approx(REAL_ONSET, abs=0.05)
+    assert cat["stress_drop"].iloc[0] == pytest.approx(REAL_DROP, rel=0.1)
+    notes = [w for w in catalogue_meta(cat).warnings if "velocity steps" in w]
+    assert len(notes) == 1 and notes[0].startswith("3 drop(s) at load-point velocity steps (t = 120.0, 183.")
+    assert "240.0 s) are not slip events" in notes[0]
+
+
+@pytest.mark.parametrize("factor, kept", [(0.1, 2), (10.0, 0)])
+def test_the_transient_threshold(record, monkeypatch, factor, kept):
+    # 5 µm: the step-up drop (onset ~35 µm after its step) is kept as an event besides the
+    # real one; 500 µm: the real drop (250 µm after the step) is removed too
+    monkeypatch.setattr(velocity_changes, "TRANSIENT_SLIP", velocity_changes.TRANSIENT_SLIP * factor)
+    assert len(events.detect(record)) == kept
+
+
+def test_a_constant_velocity_stick_slip_record_keeps_every_event():
+    # the synthetic glass-bead record: the load point moves at one rate, no step is found and
+    # the catalogue's events are those of the record without lp_disp
+    rec = synthetic.generate(synthetic.SHAPES["glass_beads"])
+    assert velocity_changes.step_transients(rec.table["time"], rec.table["lp_disp"]) == []
+    cat = events.detect(rec.table)
+    bare = events.detect(rec.table.drop(columns="lp_disp"))
+    assert len(cat) >= 20
+    for name in ("t_onset", "t_end", "stress_drop", "duration"):
+        np.testing.assert_array_equal(cat[name], bare[name])
+    assert not [w for w in catalogue_meta(cat).warnings if "velocity steps" in w]
+
+
+def test_p655_s_drops_at_its_velocity_steps_down_are_named():
+    # real data: the reduced p655 record slides stably through velocity steps; its two drops
+    # are the direct effect of steps down (docs/events.md, p655: ~220 -> 20 µm/s at 3093.3 s,
+    # ~230 -> 0.3 µm/s at 3879.0 s), so the catalogue is empty and one line names them
+    from tests.events.test_events import _p655_reduced
+
+    _, table = _p655_reduced()
+    cat = events.detect(table)
+    assert len(cat) == 0
+    notes = [w for w in catalogue_meta(cat).warnings if "velocity steps" in w]
+    assert notes and notes[0].startswith("2 drop(s) at load-point velocity steps (t = 3093.3, 3879.0 s)")
