@@ -160,22 +160,38 @@ class StepTransient:
 
 
 def step_transients(t, lp_disp):
-    """The :class:`StepTransient` of every load-point velocity change of times ``t`` [s] and
-    ``lp_disp`` [µm] (:func:`detect_velocity_changes`; a record of constant velocity has
-    none)."""
+    """The :class:`StepTransient` of every load-point velocity step of times ``t`` [s] and
+    ``lp_disp`` [µm]: the changes of :func:`detect_velocity_changes` whose both sides are held
+    (:func:`_held`); a record of constant velocity has none."""
     t, lp = np.asarray(t, dtype=float), np.asarray(lp_disp, dtype=float)
     good = np.isfinite(t) & np.isfinite(lp)
     t, lp = t[good], lp[good]
     if t.size < 20:
         return []
     velocities, changes = detect_velocity_changes(t, lp)
-    ends = [*changes[1:], float(t[-1])]
+    edges = [float(t[0]), *changes, float(t[-1])]
+    held = [_held(v, b - a) for v, a, b in zip(velocities, edges[:-1], edges[1:])]
     out = []
     for k, tc in enumerate(changes):
+        if not (held[k] and held[k + 1]):
+            continue  # a brief change of rate (the load point jolted by a slip event) is no step
         va = velocities[k + 1]
         reach = TRANSIENT_SLIP / va if va > HOLD_VELOCITY else math.inf
-        out.append(StepTransient(float(tc), float(velocities[k]), float(va), float(min(tc + reach, ends[k]))))
+        out.append(StepTransient(float(tc), float(velocities[k]), float(va), float(min(tc + reach, edges[k + 2]))))
     return out
+
+
+#: a hold is a step's side when it lasts this long [s] (a sliding side: TRANSIENT_SLIP of travel)
+HOLD_SECONDS = 1.0
+
+
+def _held(velocity, duration):
+    """Whether a piece of the load point's history at ``velocity`` [µm/s] for ``duration`` [s]
+    is a loading of its own (a side of a velocity step): TRANSIENT_SLIP of travel, or a hold
+    of HOLD_SECONDS."""
+    if velocity <= HOLD_VELOCITY:
+        return duration >= HOLD_SECONDS
+    return velocity * duration >= TRANSIENT_SLIP
 
 
 def store_transients(store, rows=1 << 20):

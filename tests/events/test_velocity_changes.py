@@ -3,12 +3,13 @@ transient, not a slip event (left out of the catalogue, named in one warning).
 
 Truth: a spring-slider with aging-law rate-and-state friction (a = 0.010, b = 0.009,
 Dc = 20 µm, k = 0.005 MPa/µm, 5 MPa), integrated here by scipy under load-point velocity
-steps 10 -> 1 -> 10 -> 1 µm/s at 120, 180 and 240 s, sampled at 100 Hz with noise. At each
+steps 10 -> 1 -> 10 -> 1 µm/s at 120, 220 and 280 s, sampled at 100 Hz with noise. At each
 step-down friction falls by about a ln 10 and recovers (a drop at the step); after the step
 up it peaks (direct effect) and falls by b ln 10 (a drop starting ~35 µm of load-point
-travel after the step). One real stick-slip drop of 0.2 MPa is added at 205 s, 250 µm after
+travel after the step). One real stick-slip drop of 0.2 MPa is added at 245 s, 250 µm after
 the step up: it stays. A threshold (TRANSIENT_SLIP = 50 µm) ten times smaller keeps the
-step-up drop; ten times larger removes the real one.
+step-up drop; ten times larger finds no step at all. A load point jolted by each slip event
+of a constant-velocity record is no step either.
 """
 
 import math
@@ -23,9 +24,9 @@ from stzlab.events import velocity_changes
 from stzlab.events.catalogue import catalogue_meta
 from stzlab.testing import synthetic
 
-STEPS = ((0.0, 10.0), (120.0, 1.0), (180.0, 10.0), (240.0, 1.0))
-SPAN, RATE = 300.0, 100.0
-REAL_ONSET, REAL_DROP = 205.0, 0.2
+STEPS = ((0.0, 10.0), (120.0, 1.0), (220.0, 10.0), (280.0, 1.0))
+SPAN, RATE = 380.0, 100.0
+REAL_ONSET, REAL_DROP = 245.0, 0.2
 
 
 def _rsf_record(a=0.010, b=0.009, dc=20.0, sigma=5.0, k=0.005, mu0=0.6, noise=2e-4, seed=0):
@@ -64,7 +65,7 @@ def record():
 
 def test_the_steps_of_the_load_point_are_found(record):
     found = velocity_changes.step_transients(record["time"], record["lp_disp"])
-    assert [s.t_step for s in found] == pytest.approx([120.0, 180.0, 240.0], abs=0.02)
+    assert [s.t_step for s in found] == pytest.approx([120.0, 220.0, 280.0], abs=0.02)
     assert [s.v_after for s in found] == pytest.approx([1.0, 10.0, 1.0], rel=1e-3)
 
 
@@ -74,14 +75,15 @@ def test_drops_at_velocity_steps_are_not_events_and_a_real_one_stays(record):
     assert cat["t_onset"].iloc[0] == pytest.approx(REAL_ONSET, abs=0.05)
     assert cat["stress_drop"].iloc[0] == pytest.approx(REAL_DROP, rel=0.1)
     notes = [w for w in catalogue_meta(cat).warnings if "velocity steps" in w]
-    assert len(notes) == 1 and notes[0].startswith("3 drop(s) at load-point velocity steps (t = 120.0, 183.")
-    assert "240.0 s) are not slip events" in notes[0]
+    assert len(notes) == 1 and notes[0].startswith("3 drop(s) at load-point velocity steps (t = 120.0, 223.")
+    assert "280.0 s) are not slip events" in notes[0]
 
 
-@pytest.mark.parametrize("factor, kept", [(0.1, 2), (10.0, 0)])
+@pytest.mark.parametrize("factor, kept", [(0.1, 2), (10.0, 4)])
 def test_the_transient_threshold(record, monkeypatch, factor, kept):
     # 5 µm: the step-up drop (onset ~35 µm after its step) is kept as an event besides the
-    # real one; 500 µm: the real drop (250 µm after the step) is removed too
+    # real one; 500 µm: the 100 s at 1 µm/s (100 µm) are too short a loading to be a step's
+    # side (velocity_changes._held), so every drop is an event
     monkeypatch.setattr(velocity_changes, "TRANSIENT_SLIP", velocity_changes.TRANSIENT_SLIP * factor)
     assert len(events.detect(record)) == kept
 
@@ -110,3 +112,16 @@ def test_p655_s_drops_at_its_velocity_steps_down_are_named():
     assert len(cat) == 0
     notes = [w for w in catalogue_meta(cat).warnings if "velocity steps" in w]
     assert notes and notes[0].startswith("2 drop(s) at load-point velocity steps (t = 3093.3, 3879.0 s)")
+
+
+def test_a_load_point_jolted_at_each_event_is_no_step():
+    # the glass-bead record whose load point jumps 5 µm during each drop (a compliant
+    # transducer mount): brief fast pieces of lp_disp are not steps, every event stays
+    rec = synthetic.generate(synthetic.SHAPES["glass_beads"])
+    t = rec.table["time"].to_numpy()
+    jolt = sum(5.0 * np.clip((t - a) / (b - a), 0, 1) for a, b in zip(rec.truth.t_onset, rec.truth.t_end))
+    jolted = rec.table.assign(lp_disp=rec.table["lp_disp"] + jolt)
+    found = velocity_changes.step_transients(t, jolted["lp_disp"])
+    assert found == []
+    cat, bare = events.detect(jolted), events.detect(rec.table.drop(columns="lp_disp"))
+    np.testing.assert_array_equal(cat["t_onset"], bare["t_onset"])
