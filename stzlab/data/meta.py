@@ -201,7 +201,7 @@ class Sampling:
     number of runs. ``result(again)`` equals ``sampling`` of the concatenated chunks;
     ``again()`` re-yields the time chunks [s] and is called only for an irregular record
     without exact steps (more than ``10 * _MAX_SEGMENTS`` runs: its summary needs every
-    step, which is not kept)."""
+    step, which is not kept). Gaps are not closed here (``sampling`` closes them in times)."""
 
     def __init__(self, tolerance=1e-3, step_scale=1.0):
         self.tolerance, self.scale = tolerance, step_scale

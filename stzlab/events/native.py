@@ -50,6 +50,7 @@ def native_catalogue(sim):
         "mu_peak": mu_on,
         "mu_drop": D.friction_drop(mu_on, mu_end),
         "peak_slip_rate": ev["peak_rate_ratio"].to_numpy(float) * v_um,
+        "gap_in_drop": np.zeros(onset.size),  # the crossings are the solver's, exact: no gap
     }
     cols["shear_stress_peak"], cols["shear_stress_trough"] = tau_on, tau_end
     if "layer_thickness_onset" in ev:

@@ -14,7 +14,7 @@ import numpy as np
 from .axes import _axes, plain_title, subplots
 
 #: colour and marker of each event class (``event_class``: fast drops vs slow relaxations)
-CLASS_STYLE = {"fast": ("tab:red", "fast"), "slow": ("tab:blue", "slow")}
+CLASS_STYLE = {"fast": ("tab:red", "fast"), "slow": ("tab:blue", "slow"), "unknown": ("0.2", "across a time gap")}
 #: record value at an event's peak and trough, per plotted column: (peak, trough) from the catalogue
 EVENT_LEVELS = {
     "shear_stress": (lambda c: c["shear_stress_peak"], lambda c: c["shear_stress_trough"]),
