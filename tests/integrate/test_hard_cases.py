@@ -14,6 +14,9 @@ from stzlab.model.presets import load_params
 
 V = 5.0  # load-point velocity [µm/s]
 FAST = "radau5"
+#: scipy Radau's tolerance for the reference: on every case its final state agrees with rtol 1e-11 to
+#: 3e-11 (measured), six decades inside the 1e-5 asserted, at a third of the CPU time
+REFERENCE_RTOL = 1e-9
 
 CASES = {
     # name: (preset, overrides, loading)
@@ -61,7 +64,9 @@ def references():
 def _reference(name, cache):
     if name not in cache:
         preset, over, load = CASES[name]
-        cache[name] = simulate(load_params(preset, over), load, method="Radau", rtol=1e-11, t_eval=[load.duration])
+        cache[name] = simulate(
+            load_params(preset, over), load, method="Radau", rtol=REFERENCE_RTOL, t_eval=[load.duration]
+        )
     return cache[name]
 
 
