@@ -92,3 +92,37 @@ def record(params, velocity_um_s, p_mpa, duration, rate_hz=10.0, noise_mpa=2e-3,
     )
     table["mu"] = table["shear_stress"] / p_mpa
     return table, {"nfev": int(sol.nfev), "njev": int(sol.njev), "steps": int(sol.t.size)}
+
+
+def stepped_record(params, loadings, rate_hz=10.0, noise_mpa=2e-3, seed=0, rtol=1e-10):
+    """A lab-units table as :func:`record` of ``params`` under several constant loadings in
+    turn, ``loadings`` [(velocity [µm/s], normal stress [MPa], duration [s])]: the first from
+    the paper's initial state, each next one from where the last ended (the load point moves
+    on continuously, the normal stress steps at once), sampled at rate_hz with noise_mpa
+    Gaussian noise on the shear stress."""
+    rows, y, t0, x0 = [], [params.mu_init, params.chi_init], 0.0, 0.0
+    for k, (v_um, p_mpa, duration) in enumerate(loadings):
+        t_eval = np.arange(0.0, duration + 1e-9, 1.0 / rate_hz)
+        if k:
+            t_eval = t_eval[1:]  # the step's first sample is the last one of the loading before
+        sol = solve_ivp(
+            rhs_factory(params, p_mpa * 1e6, v_um * 1e-6),
+            (0.0, duration),
+            y,
+            method="BDF",
+            rtol=rtol,
+            atol=[1e-12, 1e-12],
+            t_eval=t_eval,
+            first_step=1e-9,
+        )
+        if not sol.success:
+            raise RuntimeError(f"independent BDF run failed: {sol.message}")
+        rows.append(
+            pd.DataFrame({"time": t0 + sol.t, "mu": sol.y[0], "normal_stress": p_mpa, "lp_disp": x0 + v_um * sol.t})
+        )
+        y, t0, x0 = [sol.y[0][-1], sol.y[1][-1]], t0 + duration, x0 + v_um * duration
+    table = pd.concat(rows, ignore_index=True)
+    rng = np.random.default_rng(seed)
+    table["shear_stress"] = table["mu"] * table["normal_stress"] + rng.normal(0.0, noise_mpa, len(table))
+    table["mu"] = table["shear_stress"] / table["normal_stress"]
+    return table[["time", "shear_stress", "normal_stress", "lp_disp", "mu"]]

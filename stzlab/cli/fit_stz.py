@@ -28,7 +28,9 @@ def add_stz(models):
         "run at ±15 % of the velocity and ±2 MPa of the normal stress, and its "
         "slips are compared with the record's (docs/rsf.md §6). A fit with fewer "
         f"than {defaults.RESIDUALS_PER_PARAMETER} residuals per parameter gives no standard "
-        "errors; with fewer residuals than parameters it is refused.",
+        "errors; with fewer residuals than parameters it is refused. A record whose load-point "
+        "velocity changes (or, with --segment-by normal_stress, whose normal stress steps) is "
+        "split into its loadings and fitted jointly by one set.",
     )
     add_input(
         cmd, "file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output"
@@ -36,6 +38,14 @@ def add_stz(models):
     add_record_options(cmd, file=False)
     cmd.add_argument(
         "--time", metavar="START:END", help="fit this time window of the record [s], inclusive (default: all of it)"
+    )
+    cmd.add_argument(
+        "--segment-by",
+        metavar="COLUMN",
+        choices=("normal_stress",),
+        help="also split the record at the steps of this column (normal_stress; as stzlab events): "
+        "one set fitted jointly to every plateau, each after its first median recurrence (the "
+        "record is always split where its load-point velocity changes)",
     )
     cmd.add_argument(
         "--vary",
@@ -129,6 +139,8 @@ def run_stz(args):
             emcee_steps=args.emcee,
             detector=detector_of(args),
             progress=progress_line(),
+            segment_by=args.segment_by,
+            note=lambda line: print(line, file=sys.stderr, flush=True),
         )
     except FitError as exc:  # say which record
         raise FitError(f"{args.file}: {exc}") from None

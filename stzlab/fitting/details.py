@@ -86,7 +86,8 @@ class STZDetails(Details):
     mu_max}], ``slip_character`` and ``stick_curvature`` {record, model}
     (``fitting.stz_checks``, ``fitting.stz_waveform``), ``checks``: doubts of the fit as a
     whole (residual count, out of sample, slip character), ``evaluations``: model runs in
-    all, ``fixed`` {name: why} of the default set."""
+    all, ``fixed`` {name: why} of the default set; ``segments``: a record with several
+    loadings fitted jointly (``fitting.stz_segments.segment_blocks``), empty for one loading."""
 
     params: object = None
     shift: float = math.nan
@@ -107,13 +108,14 @@ class STZDetails(Details):
     evaluations: int = 0
     fixed: dict = field(default_factory=dict)
     rejected: str = ""
+    segments: list = field(default_factory=list)
 
     def to_json(self, result, extra=()):
         """{"model": "stz", "params", "chisqr", "redchi", "success", "nfev", "evaluations",
         "objective", "n_residuals", "n_varied", "dof", "fixed", "correl", "misfit",
         "why_no_uncertainties", "unconstrained", "statistics", "loading", "out_of_sample",
-        "slip_character", "stick_curvature", "model_rejected", "stderr_meaningful"} and "posterior" after a
-        sampling (docs/rsf.md §6). ``rejected``: the words of ``fitting.stz_checks.rejection`` (the
+        "slip_character", "stick_curvature", "model_rejected", "stderr_meaningful"}, "posterior" after a
+        sampling and "segments" for several loadings (docs/rsf.md §6). ``rejected``: the words of ``fitting.stz_checks.rejection`` (the
         chi-square is improbable): the standard errors stay in "params", flagged not meaningful."""
         doc = {"model": result.model, **result.json_common(extra)}
         doc.update(
@@ -140,6 +142,8 @@ class STZDetails(Details):
             doc["posterior"] = self.posterior
         if self.derived:
             doc["derived"] = self.derived
+        if self.segments:
+            doc["segments"] = self.segments
         doubts = self.doubts(result)
         if doubts:
             doc["doubts"] = doubts
@@ -213,9 +217,22 @@ def _fmt(v, spec=".4g", bound=False):
     return "none" if v is None else ("<= " if bound else "") + format(v, spec)
 
 
+def _segment_lines(segments):
+    """Report lines of a joint fit's loading segments: chi-square per segment, or why skipped."""
+    lines = ["[[Segments]] one set fitted jointly: chi-square / dof of each segment"] if segments else []
+    for s in segments:
+        where = f"    {s['label']}, {s['t_start']:.4g}-{s['t_end']:.4g} s, {s['n_events']} events: "
+        if s["used"]:
+            ref = " (reference)" if s["reference"] else ""
+            lines.append(where + f"{s['chisqr']:.4g} / {s['dof']:.4g} ({s['n_residuals']} residuals){ref}")
+        else:
+            lines.append(where + f"skipped: {s['skipped']}")
+    return lines
+
+
 def _checks_lines(d):
-    """Report lines of an STZ fit's out-of-sample runs, slip character and stick curvature."""
-    lines = []
+    """Report lines of an STZ fit's segments, out-of-sample runs, slip character and stick curvature."""
+    lines = _segment_lines(d.segments)
     if d.out_of_sample:
         lines.append("[[Out of sample]] the best set at other loadings: regime, recurrence, friction range")
         lines += [

@@ -31,9 +31,12 @@ parameters are varied as ``log_<name>`` (lmfit propagates their standard errors)
 is a :class:`stzlab.fitting.result.FitResult` (values in the units of STZParams).
 """
 
+import dataclasses
+from typing import NamedTuple
+
 from ..errors import FitError, ParameterError
 from ..model.params import STZParams
-from . import stz_search
+from . import stz_search, stz_segments
 from .stz_defaults import OBJECTIVES
 from .stz_objective import (
     DIFF_STEP,
@@ -129,8 +132,11 @@ def fit_stz(
     emcee_steps=None,
     detector=None,
     progress=None,
+    segment_by=None,
+    note=None,
 ):
-    """Fit STZ parameters to a stress record (lab units table).
+    """Fit STZ parameters to a stress record (lab units table); a record with several
+    loadings is fitted jointly by one set (``fitting.stz_segments``).
 
     Parameters
     ----------
@@ -163,6 +169,11 @@ def fit_stz(
         Also sample the posterior with this many steps per walker (``stz_search.posterior``).
     detector : events.DetectorSettings or dict, optional
         The detector of the record's catalogue and of every model run.
+    segment_by : str, optional
+        "normal_stress": also split the record at the steps of its normal stress (it is always
+        split at the changes of its load-point velocity).
+    note : callable(line), optional
+        Told once, in one line, when the record is fitted jointly over several segments.
 
     Returns
     -------
@@ -171,6 +182,10 @@ def fit_stz(
     """
     say, rtol, base = say or _quiet, rtol or FIT_RTOL, base if base is not None else STZParams()
     _check_options(objective, emcee_steps)
+    windows = stz_segments.loading_windows(table, normal_stress, segment_by)
+    if len(windows) > 1:
+        joint = JointFit(table, windows, normal_stress, objective, sigma, detector, segment_by, note or _quiet)
+        return _fit_joint(joint, base, vary, rtol, max_nfev, jobs, say, bar, emcee_steps, progress)
     full = record_of(table, sigma, normal_stress, detector, waveform=objective != "events")
     record = without_thickness(full)  # the thickness drop sets eq (18)'s h1 after the fit (h1_of)
     record = record._replace(target=None) if objective == "pointwise" else record
@@ -204,10 +219,10 @@ def _check_options(objective, emcee_steps):
         )
 
 
-def _announce(say, record, base, vary):
-    """The record's and the varied parameters' stage lines."""
+def _announce(say, record, base, vary, label=None):
+    """The record's (or segment ``label``'s) and the varied parameters' stage lines."""
     say(
-        f"[fit stz] record: {len(record.catalogue)} events at {record.p:.4g} MPa, {record.velocity:.4g} µm/s; "
+        f"[fit stz] {'record' if label is None else 'segment ' + label}: {len(record.catalogue)} events at {record.p:.4g} MPa, {record.velocity:.4g} µm/s; "
         f"{n_residuals(record)} residuals; "
         + ", ".join(f"{k} {v:.4g}±{record.errors[k]:.2g}" for k, v in record.stats.items())
     )
@@ -222,3 +237,66 @@ def _check_evaluated(out, record):
             f"solver failed) under the record's loading ({record.velocity:.4g} µm/s, {record.p:.4g} "
             "MPa): start from parameters that stick-slip there"
         )
+
+
+class JointFit(NamedTuple):
+    """What a joint fit of a record with several loadings is given (:func:`fit_stz`'s arguments)."""
+
+    table: object
+    windows: list
+    normal_stress: object
+    objective: str
+    sigma: object
+    detector: object
+    segment_by: object
+    note: object
+
+
+def _fit_joint(joint, base, vary, rtol, max_nfev, jobs, say, bar, emcee_steps, progress):
+    """The fit of one set to every loading segment of a record (``fitting.stz_segments``): the
+    segments' residuals concatenated, one chi-square; the FitResult with its ``segments`` block."""
+    if joint.objective in ("pointwise", "both"):
+        raise FitError(
+            f"the record holds {len(joint.windows)} loadings: the {joint.objective} objective fits one "
+            "(cut the record to one loading, --time START:END, or fit the stacked cycles, --objective waveform)"
+        )
+    segments = stz_segments.segments_of(
+        joint.table,
+        joint.windows,
+        joint.sigma,
+        joint.normal_stress,
+        joint.detector,
+        waveform=joint.objective != "events",
+        segment_by=joint.segment_by,
+    )
+    full = stz_segments.joint_of(segments)
+    record = full.each(without_thickness)
+    used = [s for s in segments if not s.skipped]
+    joint.note(
+        f"[fit stz] the record holds {len(segments)} loadings ({'; '.join(s.label for s in segments)}): "
+        f"fitting {len(used)} of them jointly with one set"
+        + (f" ({len(segments) - len(used)} skipped: too short or a hold)" if len(used) < len(segments) else "")
+    )
+    vary = list(vary) if vary else stz_search.default_vary()
+    make_parameters(base, vary)
+    few = check_residual_count(n_residuals(record), len(vary))
+    for label, rec in zip(record.labels, record.records):
+        _announce(say, rec, base, vary, label)
+    with stz_search.FitProgress(progress) as ticker, stz_search.Mapper(jobs) as mapper:
+        base, out, residual, misfit = global_stage(base, vary, record, rtol, max_nfev, mapper, ticker, say, bar)
+        _check_evaluated(out, record)
+        best = base.replace(**{k: out.params[k].value for k in vary})
+        ticker.stage = "out-of-sample runs"
+        loads = stz_segments.joint_loadings(full)
+        runs, slip, curvature, model = checks_of(best, full.reference, rtol, mapper, loads)
+    ref, fitted = full.reference, record.reference
+    stages = FitStages(out, residual, vary, best, ref, fitted, few, misfit, {}, runs, slip, curvature, model)
+    result = stz_result(stages, emcee_steps, joint.objective, ticker, say)
+    blocks, doubts = stz_segments.segment_blocks(segments, record, out.residual, len(vary), result.details.rejected)
+    details = dataclasses.replace(
+        result.details,
+        segments=blocks,
+        checks=list(result.details.checks) + doubts,
+        loading={"velocity": ref.velocity, "normal_stress": ref.p, "segment": full.labels[full.main]},
+    )
+    return dataclasses.replace(result, details=details)

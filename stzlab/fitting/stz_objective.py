@@ -22,7 +22,7 @@ from ..loading import constant_rate
 from ..model.ranges import MISPRINT_CANDIDATES, PARAMETER_RANGES, TABLE1_CLASS, check_independent, fit_axes
 from . import stz_waveform
 from .result import STZ_PENALTY
-from .stz_record import MIN_LATE, catalogue_statistics, n_residuals
+from .stz_record import MIN_LATE, JointRecord, catalogue_statistics, light, n_residuals  # noqa: F401
 
 #: residual of a trial set that cannot be evaluated (no events, solver failure, invalid):
 #: larger than any real residual so the optimizer never prefers it (result.py: failed-residual policy)
@@ -156,7 +156,15 @@ def residual_of(stats, record):
 def trial_residual(params, record, rtol=FIT_RTOL):
     """The residual vector of ``params`` (STZParams or None: a failed trial) against the
     record: the stacked cycle's grid points (when the record has a target), then the
-    statistics; FAILED_RESIDUAL everywhere when the trial cannot be evaluated."""
+    statistics; FAILED_RESIDUAL everywhere when the trial cannot be evaluated. Of a
+    :class:`JointRecord`, each segment's residual run at its own loading, concatenated."""
+    if isinstance(record, JointRecord):
+        parts = []
+        for r in record.records:  # a segment that fails fails the set: the others are not run
+            parts.append(trial_residual(params, r, rtol))
+            if is_failed(parts[-1]):
+                return np.full(n_residuals(record), FAILED_RESIDUAL)
+        return np.concatenate(parts)
     failed = np.full(n_residuals(record), FAILED_RESIDUAL)
     run = None if params is None else evaluate_model(params, record, rtol)
     if run is None:
@@ -187,11 +195,6 @@ def evaluate_chisqr(task):
 def residual_task(task):
     """Worker of the Jacobian: the residual vector of one (params, record, rtol)."""
     return trial_residual(*task)
-
-
-def light(record):
-    """What a worker needs of a record (loading, statistics, target, span, settings): no samples."""
-    return record._replace(t=None, s=None, catalogue=None)
 
 
 def objective(base, vary, record, rtol, progress, cache):

@@ -77,7 +77,7 @@ def _one_loading(t, x, normal, v, p):
         if hi - lo > LOADING_SPREAD * p:
             raise FitError(
                 f"the record's normal stress changes ({lo:.3g} to {hi:.3g} MPa): fit one normal stress at "
-                "a time (--time START:END)"
+                "a time (--time START:END) or its plateaus jointly (--segment-by normal_stress)"
             )
 
 
@@ -235,7 +235,41 @@ def without_thickness(record):
     return record._replace(stats=keep, errors={k: record.errors[k] for k in keep})
 
 
+class JointRecord(NamedTuple):
+    """A record with several loadings fitted jointly (``fitting.stz_segments``): one
+    :class:`Record` per used segment (``records``), its ``labels``, and the reference segment
+    ``main`` (the one with the most residuals: its loading, statistics and slip character
+    stand for the record in the announcement and the comparison blocks)."""
+
+    records: tuple
+    labels: tuple
+    main: int
+
+    @property
+    def reference(self):
+        return self.records[self.main]
+
+    def __getattr__(self, name):  # velocity, p, stats, sigma, span, ...: the reference segment's
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return getattr(self.records[self.main], name)
+
+    def each(self, func):
+        """This joint record with ``func`` applied to every segment's Record."""
+        return self._replace(records=tuple(func(r) for r in self.records))
+
+
+def light(record):
+    """What a worker needs of a record (loading, statistics, target, span, settings): no
+    samples and no catalogue (of every segment of a :class:`JointRecord`)."""
+    if isinstance(record, JointRecord):
+        return record.each(light)
+    return record._replace(t=None, s=None, catalogue=None)
+
+
 def n_residuals(record):
     """Residuals of the record's objective: the stacked cycle's grid points (when it has a
-    target) and one per catalogue statistic."""
+    target) and one per catalogue statistic; of a :class:`JointRecord`, the segments' in turn."""
+    if isinstance(record, JointRecord):
+        return sum(n_residuals(r) for r in record.records)
     return (0 if record.target is None else len(record.target.stack.tau)) + len(record.stats)

@@ -31,6 +31,7 @@ from ..errors import FitError, ParameterError
 from ..model.mapping import SCREEN_MARGIN, linear_stability
 from ..model.ranges import PARAMETER_RANGES, sobol_points
 from ..parallel import worker_pool
+from . import stz_record
 from .stz_checks import VELOCITY_STEP
 from .stz_defaults import (  # noqa: F401
     DEFAULT_START,
@@ -219,7 +220,7 @@ def global_start(
             f"{record.p:.4g} MPa and {record.velocity:.4g} µm/s; vary other parameters (--vary) or start "
             "from another preset (--params)"
         )
-    light = record._replace(t=None, s=None, catalogue=None)  # what a worker needs: loading, statistics, target
+    light = stz_record.light(record)  # what a worker needs: loading, statistics, target
     progress_bar = bar(len(sets), "fit stz: global stage") if bar else None
     scores = []
     for chi2 in mapper(evaluate, [(params, light, rtol) for params in sets]):

@@ -17,6 +17,7 @@ from .stz_objective import (
     pointwise_objective,
     trial,
 )
+from .stz_record import JointRecord, n_residuals
 from .stz_waveform import stick_curvature
 
 
@@ -73,10 +74,11 @@ def pointwise_stage(base, vary, record, rtol, max_nfev, window, say):
     return out, residual, misfit, state
 
 
-def checks_of(best, full, rtol, mapper):
+def checks_of(best, full, rtol, mapper, loads=None):
     """(out-of-sample runs, slip character {record, model}, stick curvature {record, model},
-    model statistics on the full record) of the best set."""
-    loads = stz_checks.out_of_sample_loadings(full.velocity, full.p)
+    model statistics on the full record) of the best set; the out-of-sample runs at ``loads``
+    (stz_checks.Loading; default ``stz_checks.out_of_sample_loadings`` of the record's)."""
+    loads = loads or stz_checks.out_of_sample_loadings(full.velocity, full.p)
     tasks = [(best, load, full.span, full.dt, rtol, full.settings) for load in loads]
     runs = mapper(stz_checks.run_at, tasks)
     run = evaluate_model(best, full, rtol)
@@ -93,8 +95,16 @@ def checks_of(best, full, rtol, mapper):
 
 
 def misfit_of(record, residual):
-    """{statistic (in standard errors): value} and, with a target, the stacked cycle's rms."""
+    """{statistic (in standard errors): value} and, with a target, the stacked cycle's rms; of
+    a JointRecord, each segment's, its label first."""
     r = np.asarray(residual, float)
+    if isinstance(record, JointRecord):
+        out, at = {}, 0
+        for label, rec in zip(record.labels, record.records):
+            n = n_residuals(rec)
+            out.update({f"{label}: {k}": v for k, v in misfit_of(rec, r[at : at + n]).items()})
+            at += n
+        return out
     k = len(r) - len(record.stats)
     out = {f"{n} (in standard errors)": float(v) for n, v in zip(sorted(record.stats), r[k:])}
     if k:
