@@ -110,6 +110,7 @@ def add_stz_fit_options(cmd):
 def run_stz(args):
     from ..explore.progress import progress
     from ..fitting.stz import fit_stz
+    from ..fitting.stz_segments import reference_rows
     from ..model.presets import load_params, parse_assignments
 
     check_stz_options(args)
@@ -152,10 +153,11 @@ def run_stz(args):
         from ..data.writers import write_json
 
         write_json(result.details.params.to_dict(), out)
+    drawn = reference_rows(table, result)  # a joint fit draws its reference segment
     if args.plot:
-        stz_plot(table, result, args.plot)
+        stz_plot(drawn, result, args.plot)
     if args.plot_checks:
-        stz_checks_plot(table, result, args.plot_checks, detector_of(args), getattr(args, "normal_stress", None))
+        stz_checks_plot(drawn, result, args.plot_checks, detector_of(args), getattr(args, "normal_stress", None))
     if args.json:
         json.dump(result.to_json(), sys.stdout, indent=2, default=float)
         print()

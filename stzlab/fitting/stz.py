@@ -187,6 +187,11 @@ def fit_stz(
         joint = JointFit(table, windows, normal_stress, objective, sigma, detector, segment_by, note or _quiet)
         return _fit_joint(joint, base, vary, rtol, max_nfev, jobs, say, bar, emcee_steps, progress)
     full = record_of(table, sigma, normal_stress, detector, waveform=objective != "events")
+    return _fit_one(full, base, vary, objective, window, rtol, max_nfev, jobs, say, bar, emcee_steps, progress)
+
+
+def _fit_one(full, base, vary, objective, window, rtol, max_nfev, jobs, say, bar, emcee_steps, progress):
+    """The fit of a record at one loading (``full``: its Record, thickness drop included)."""
     record = without_thickness(full)  # the thickness drop sets eq (18)'s h1 after the fit (h1_of)
     record = record._replace(target=None) if objective == "pointwise" else record
     vary = list(vary) if vary else stz_search.default_vary()

@@ -212,3 +212,13 @@ def joint_loadings(joint):
         for load in stz_checks.out_of_sample_loadings(rec.velocity, rec.p)
         if load.label.startswith(prefix)
     ]
+
+
+def reference_rows(table, result):
+    """The rows of ``table`` a joint fit's pictures draw: its reference segment's (the record
+    of one loading the overlays can run the model under); ``table`` itself for a fit of one."""
+    ref = [s for s in result.details.segments if s.get("reference")]
+    if not ref:
+        return table
+    t = table["time"].to_numpy(float)
+    return table[(t >= ref[0]["t_start"]) & (t <= ref[0]["t_end"])].reset_index(drop=True)

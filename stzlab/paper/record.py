@@ -176,17 +176,21 @@ def fit_skip_reason(catalogue):
 
 
 def overlay_of(table, result):
-    """The fitted model against the record (``fitting.overlay.overlay`` of the best parameters)."""
+    """The fitted model against the record (``fitting.overlay.overlay`` of the best parameters;
+    of a joint fit, against its reference segment: ``fitting.stz_segments.reference_rows``)."""
     from ..fitting.overlay import overlay
+    from ..fitting.stz_segments import reference_rows
 
-    return overlay(table, result.details.params)
+    return overlay(reference_rows(table, result), result.details.params)
 
 
 def cycles_of(table, result, detector=None):
-    """The stacked cycles of the record and the fitted model (``fitting.overlay.cycle_overlay``)."""
+    """The stacked cycles of the record (of a joint fit, its reference segment) and the fitted
+    model (``fitting.overlay.cycle_overlay``)."""
     from ..fitting.overlay import cycle_overlay
+    from ..fitting.stz_segments import reference_rows
 
-    return cycle_overlay(table, result.details.params, events.DetectorSettings.of(detector))
+    return cycle_overlay(reference_rows(table, result), result.details.params, events.DetectorSettings.of(detector))
 
 
 def check_record(table, path, fit=True):
