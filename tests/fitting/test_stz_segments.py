@@ -155,6 +155,23 @@ def test_a_segment_whose_chi_square_is_improbable_is_a_doubt_in_words():
     assert stz_segments.segment_blocks(segs, joint, residual, 4, "rejected")[1] == []
 
 
+def test_a_segment_from_another_set_is_the_one_the_set_does_not_describe(truth):
+    """Two 300 s records at 5.81 µm/s and 8 MPa, the first from the truth, the second from
+    another set (mu2 0.25, r0 2.1e-3): at the truth the first segment is noise, the second
+    improbable."""
+    other = truth.replace(mu2=0.25, r0=2.1e-3)
+    load = constant_rate(velocity=5.81, normal_stress=8.0, duration=300.0)
+    recs = [
+        stz.without_thickness(stz.record_of(_lab(simulate(p, load, dt=0.1), 7), waveform=True)) for p in (truth, other)
+    ]
+    joint = JointRecord(tuple(recs), ("truth", "other"), 0)
+    segs = [stz_segments.Segment(n, 0.0, 300.0, 5.81, 8.0, len(r.catalogue), r) for n, r in zip(joint.labels, recs)]
+    residual = stz_objective.trial_residual(truth, joint)
+    blocks, _ = stz_segments.segment_blocks(segs, joint, residual, 4, "")
+    assert blocks[0]["probability"] > stz_checks.P_REJECT > blocks[1]["probability"]
+    assert blocks[1]["redchi"] > 10 * blocks[0]["redchi"]
+
+
 class _FakeRecord:
     """A record side with ``n`` residuals (statistics only)."""
 
