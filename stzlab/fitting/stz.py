@@ -29,6 +29,10 @@ slips compared with the record's. A record's thickness drop sets eq (18)'s h1 af
 in closed form (:func:`h1_of`). Bounds come from ``model.ranges.PARAMETER_RANGES``; log-axis
 parameters are varied as ``log_<name>`` (lmfit propagates their standard errors). The result
 is a :class:`stzlab.fitting.result.FitResult` (values in the units of STZParams).
+
+A record with several loadings (its load-point velocity changes, or with ``segment_by`` its
+normal stress steps) is fitted jointly by one set: each segment its own record side, the
+residuals concatenated (``fitting.stz_segments``; the result's ``segments`` block).
 """
 
 import dataclasses
