@@ -28,7 +28,9 @@ def add_stz(models):
         "run at ±15 % of the velocity and ±2 MPa of the normal stress, and its "
         "slips are compared with the record's (docs/rsf.md §6). A fit with fewer "
         f"than {defaults.RESIDUALS_PER_PARAMETER} residuals per parameter gives no standard "
-        "errors; with fewer residuals than parameters it is refused.",
+        "errors; with fewer residuals than parameters it is refused. A record whose load-point "
+        "velocity changes (or, with --segment-by normal_stress, whose normal stress steps) is "
+        "split into its loadings and fitted jointly by one set.",
     )
     add_input(
         cmd, "file", metavar="FILE", help="record: anything stzlab.data.read accepts, or a stzlab simulate output"
@@ -36,6 +38,14 @@ def add_stz(models):
     add_record_options(cmd, file=False)
     cmd.add_argument(
         "--time", metavar="START:END", help="fit this time window of the record [s], inclusive (default: all of it)"
+    )
+    cmd.add_argument(
+        "--segment-by",
+        metavar="COLUMN",
+        choices=("normal_stress",),
+        help="also split the record at the steps of this column (normal_stress; as stzlab events): "
+        "one set fitted jointly to every plateau, each after its first median recurrence (the "
+        "record is always split where its load-point velocity changes)",
     )
     cmd.add_argument(
         "--vary",
@@ -100,6 +110,7 @@ def add_stz_fit_options(cmd):
 def run_stz(args):
     from ..explore.progress import progress
     from ..fitting.stz import fit_stz
+    from ..fitting.stz_segments import reference_rows
     from ..model.presets import load_params, parse_assignments
 
     check_stz_options(args)
@@ -129,6 +140,8 @@ def run_stz(args):
             emcee_steps=args.emcee,
             detector=detector_of(args),
             progress=progress_line(),
+            segment_by=args.segment_by,
+            note=lambda line: print(line, file=sys.stderr, flush=True),
         )
     except FitError as exc:  # say which record
         raise FitError(f"{args.file}: {exc}") from None
@@ -140,10 +153,11 @@ def run_stz(args):
         from ..data.writers import write_json
 
         write_json(result.details.params.to_dict(), out)
+    drawn = reference_rows(table, result)  # a joint fit draws its reference segment
     if args.plot:
-        stz_plot(table, result, args.plot)
+        stz_plot(drawn, result, args.plot)
     if args.plot_checks:
-        stz_checks_plot(table, result, args.plot_checks, detector_of(args), getattr(args, "normal_stress", None))
+        stz_checks_plot(drawn, result, args.plot_checks, detector_of(args), getattr(args, "normal_stress", None))
     if args.json:
         json.dump(result.to_json(), sys.stdout, indent=2, default=float)
         print()
