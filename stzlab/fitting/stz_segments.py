@@ -2,7 +2,7 @@
 loadings in one record").
 
 The record is split into its loading segments (:func:`loading_windows`): by the load-point
-velocity, at the change points of ``fitting.steps.detect_velocity_changes`` (the project's one
+velocity, at the change points of ``events.velocity_changes.detect_velocity_changes`` (the project's one
 change-point finder on lp_disp; a change is one of at least ``1 + stz_record.LOADING_SPREAD``
 in velocity, the rule by which one loading is told from several), and with ``segment_by =
 "normal_stress"`` also by the plateaus of the normal stress (``events.segments.plateaus``,
@@ -27,8 +27,9 @@ from scipy.stats import chi2
 
 from ..errors import FitError, ParameterError
 from ..events import segments as plateau_steps
+from ..events.velocity_changes import HOLD_VELOCITY, detect_velocity_changes
+from ..events.velocity_changes import SEARCH_ROWS as STEP_SEARCH_ROWS
 from . import stz_checks
-from .steps import HOLD_VELOCITY, STEP_SEARCH_ROWS, detect_velocity_changes
 from .stz_record import LOADING_SPREAD, JointRecord, loading_of, n_residuals, record_of
 
 #: what a record may be segmented by besides the load-point velocity (always)
