@@ -203,7 +203,8 @@ def apply_map(table, mapping, path):
 
 _BRACKETED = re.compile(r"^(?P<base>.*?\S)\s*(?:\((?P<p>[^()]*)\)|\[(?P<b>[^\[\]]*)\])\s*$")
 #: units recognised after a final ``_`` (``Time_s``, ``Shr_stress_kPa``): case-sensitive, and
-#: no single letter but ``s``, so that ``sigma_n``, ``Cycle_N`` and ``sigma_m`` keep their names
+#: no single letter but ``s``, so that ``sigma_n``, ``Cycle_N`` and ``sigma_m`` keep their names;
+#: nor ``in`` or ``mil``, which end ordinary names (``log_in``): write those ``Name(in)``
 _SUFFIX_UNITS = {
     "s",
     "ms",
@@ -224,6 +225,10 @@ _SUFFIX_UNITS = {
     "kN",
     "um_s",
     "mm_s",
+    "psi",
+    "ksi",
+    "inch",
+    "inches",
 }
 #: base names (squashed) that hold a role only when their unit says so and no other column
 #: could hold it: "Displ" in a length unit is the load-point displacement when it is the

@@ -1,7 +1,12 @@
 """Unit spellings stzlab knows in lab files: synonyms of the canonical lab units (MPa, µm,
-µm/s, s) with the factor to them, applied on reading, and units that are recognised but
+µm/s, s) with the factor to them, applied on reading (US customary psi, ksi, in, mil too), and units that are recognised but
 kept as written (bits, N, kN ...), so a header name can be told from a name with a unit.
 """
+
+#: one pound-force per square inch [MPa] (NIST SP 811, Appendix B.8)
+PSI_MPA = 6894.757293168e-6
+#: one inch [µm] (exact by definition, NIST SP 811)
+INCH_UM = 25400.0
 
 #: stored unit spelling (squashed, µ kept) -> (unit, factor to that unit)
 _UNIT_SYNONYMS = {
@@ -44,6 +49,16 @@ _UNIT_SYNONYMS = {
     "m/s": ("µm/s", 1e6),
     "unitless": ("", 1.0),
     "nondimensional": ("", 1.0),
+    # US customary (NIST SP 811: 1 psi = 6894.757293168 Pa, 1 in = 25.4 mm exactly)
+    "psi": ("MPa", PSI_MPA),
+    "ksi": ("MPa", 1e3 * PSI_MPA),
+    "in": ("µm", INCH_UM),
+    "inch": ("µm", INCH_UM),
+    "inches": ("µm", INCH_UM),
+    "mil": ("µm", 1e-3 * INCH_UM),
+    "mils": ("µm", 1e-3 * INCH_UM),
+    "in/s": ("µm/s", INCH_UM),
+    "mil/s": ("µm/s", 1e-3 * INCH_UM),
 }
 #: units a header may name that stzlab does not convert (kept as written)
 _OTHER_UNITS = {
@@ -63,7 +78,6 @@ _OTHER_UNITS = {
     "khz",
     "g",
     "kg",
-    "psi",
     "bar",
     "mpa/s",
     "kn/s",

@@ -143,11 +143,11 @@ def test_agreeing_spellings_of_one_unit_are_read(tmp_path):
 
 def test_missing_columns_list_the_raw_names_and_units_not_understood(tmp_path, capsys):
     path = tmp_path / "psi.csv"
-    path.write_text("Time(h),Shear_stress_psi,LP_Disp_in\n" + "".join(f"{i},{i},{i}\n" for i in range(5)))
+    path.write_text("Time(h),Shear_stress_atm,LP_Disp_in\n" + "".join(f"{i},{i},{i}\n" for i in range(5)))
     err = refused(capsys, "events", path)
     for shown in (
         "Time(h) (unit 'h' not understood)",
-        "Shear_stress_psi (unit 'psi' not understood)",
+        "Shear_stress_atm (unit 'atm' not understood)",
         "LP_Disp_in (unit 'in' not understood)",
     ):
         assert shown in err
