@@ -211,9 +211,10 @@ def add_record_options(p, file=True):
     p.add_argument(
         "--columns",
         default=None,
-        metavar="ROLE=NAME,...",
-        help="which column holds which role, e.g. time=t_s,shear_stress=Shr2 or "
-        "lp_disp='Displ(microns)' (other columns keep their aliases)",
+        metavar="ROLE=NAME[:UNIT],...",
+        help="which column holds which role, e.g. time=t_s,shear_stress=Shr2:kPa or "
+        "lp_disp='Displ(microns)'; a unit after the last ':' overrides the file's "
+        "(other columns keep their aliases; docs/io.md)",
     )
     p.add_argument(
         "--normal-stress",

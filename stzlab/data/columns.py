@@ -172,12 +172,13 @@ def find_column(columns, name):
 def apply_map(table, mapping, path):
     """``table`` (a DataFrame read with its own names) with the column map ``mapping``
     ({role: the table's column}) applied: each named column takes its role, converted to the
-    role's unit when its stored unit (attrs, else its name: ``Time(ms)``) is a known other one; a
+    role's unit when its stored unit (the map's ``ROLE=NAME:UNIT``, else attrs, else its name:
+    ``Time(ms)``) is a known other one; a
     column already holding the role keeps its values as ``<role>_file``. Raises DataError for
     a mapped column the table lacks."""
     meta = record_meta(table)
     units, warnings = dict(meta.units), list(meta.warnings)
-    renames, stored = {}, {}
+    renames, stored, given = {}, {}, getattr(mapping, "units", {})
     for target, source in mapping.items():
         found = find_column(table.columns, source)
         if found is None:
@@ -186,7 +187,7 @@ def apply_map(table, mapping, path):
                 f"has no such column; its columns are {[str(c) for c in table.columns]}"
             )
         renames[found] = target
-        stored[target] = units.get(found) or split_unit(found)[1] or None
+        stored[target] = given.get(target) or units.get(found) or split_unit(found)[1] or None
     for target in mapping:
         if target in table.columns and target not in renames:
             renames[target] = f"{target}_file"
@@ -282,7 +283,7 @@ def header_names(raw, mapping=None):
     none). A name is an alias of a canonical column (``Friction`` -> mu, ``Time(s)`` -> time)
     when its unit, if any, is of that column's kind; a weak name (``Displ`` in a length unit)
     takes its role only when no other column holds or could hold it. ``mapping`` ({role: raw
-    name}) names columns outright (``find_column``); a column that would have held a mapped
+    name}, its ``units`` given for some roles) names columns outright (``find_column``); a column that would have held a mapped
     role keeps its own name. Other columns keep their base name sanitised (``Temp(°C)`` ->
     temp), or their whole name when two bases collide. Raises DataError (without the file's
     name) for a mapped column the header lacks."""
@@ -309,9 +310,11 @@ def header_names(raw, mapping=None):
     names = [n if n is not None else (sanitise(r) if p in clash else p) for n, p, r in zip(names, plain, raw)]
     exact = {str(n).strip() for n in raw} & set(COLUMNS)  # as canonical_names: lp_disp beats LP_disp
     names = [str(r).strip() if (n in exact and str(r).strip() != n) else n for r, n in zip(raw, names)]
+    units = [unit for _, unit in split]
     for i, role in mapped.items():
         names[i] = role
-    return names, [unit for _, unit in split], notes
+        units[i] = getattr(mapping, "units", {}).get(role, units[i])  # ROLE=NAME:UNIT wins
+    return names, units, notes
 
 
 def _mapped_positions(raw, mapping):

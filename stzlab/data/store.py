@@ -56,7 +56,8 @@ class ParquetStore:
                 raise DataError(f"{path}: column {name!r} has type {kind}; expected numbers")
         stored = _stored_attrs(handle, self.path)
         self.meta = RecordMeta(source=self.path, units=dict(stored.get("units", {})), format="parquet")
-        self._factor = {n: _factor(n, self._source[n], self.meta.units) for n in self.names}
+        given = getattr(mapping, "units", {})  # ROLE=NAME:UNIT wins over the stored unit
+        self._factor = {n: _factor(n, self._source[n], self.meta.units, given.get(n)) for n in self.names}
         self._handle = None
 
     @property
@@ -106,14 +107,15 @@ class ParquetStore:
         self.close()
 
 
-def _factor(name, source, units):
-    """Factor taking the Parquet column ``source`` to ``name``'s lab unit: from its stored
-    unit, else the unit in its name (``Time(ms)``); 1 when unknown or another kind."""
+def _factor(name, source, units, given=None):
+    """Factor taking the Parquet column ``source`` to ``name``'s lab unit: from the unit the
+    column map ``given``, else its stored unit, else the unit in its name (``Time(ms)``); 1
+    when unknown or another kind."""
     from ..units import COLUMNS
     from .columns import split_unit
     from .unit_names import normalise_unit
 
-    stored = units.get(source) or split_unit(source)[1]
+    stored = given or units.get(source) or split_unit(source)[1]
     unit, factor = normalise_unit(stored) if stored else ("", 1.0)
     return factor if unit == COLUMNS.get(name) else 1.0
 
