@@ -286,3 +286,52 @@ def test_a_mistyped_cell_in_the_first_data_row_is_an_error_not_a_units_row(tmp_p
     assert len(data.read(_record(tmp_path))) == 300  # every data row is data
     with pytest.raises(DataError, match=r"non-numeric cell '4\.3x' at line 2 \(data row 0\)"):
         data.read(_record(tmp_path, "4.3x"))
+
+
+# -- decimal commas (a European locale's export: ';' between fields, 0,123) -----------------
+
+
+def _european(path, table, sep=";"):
+    """``table`` written as a European spreadsheet writes it: ``sep`` and decimal commas."""
+    table.to_csv(path, sep=sep, decimal=",", index=False, float_format="%.6f")
+    return path
+
+
+@pytest.mark.parametrize("sep", [";", "\t"])
+def test_decimal_commas_are_read_as_the_same_numbers(tmp_path, sep):
+    """Guards the finding that such a file was refused with no hint: pandas writes it with
+    decimal=',', and the numbers read back equal the table written (to the 6 decimals)."""
+    t = np.arange(50) * 0.1
+    table = pd.DataFrame({"time": t, "shear_stress": 5 + 0.25 * np.sin(t), "lp_disp": 10.0 * t})
+    got = io.read(_european(tmp_path / "eu.csv", table, sep))
+    np.testing.assert_allclose(got[table.columns].to_numpy(), table.to_numpy(), atol=5e-7)
+    assert "decimal comma" in meta_of(got).variant
+    assert any("decimal comma" in w for w in meta_of(got).warnings)
+
+
+def test_decimal_commas_under_a_units_row_are_read(tmp_path):
+    path = tmp_path / "eu_units.csv"
+    path.write_text("time;shear_stress\ns;kPa\n0,0;5000,5\n0,1;5001,5\n0,2;5002,5\n")
+    got = io.read(path)
+    assert got["shear_stress"].tolist() == pytest.approx([5.0005, 5.0015, 5.0025], rel=1e-12)
+
+
+def test_decimal_commas_with_thousands_separators_are_refused(tmp_path):
+    path = tmp_path / "thousands.csv"
+    path.write_text("time;shear_stress\n0,0;1.234,5\n0,1;1.235,5\n0,2;1.236,5\n")
+    with pytest.raises(DataError, match="decimal commas and with '.'.*export with one decimal mark"):
+        io.read(path)
+
+
+def test_a_decimal_comma_after_the_first_rows_is_refused_naming_the_fix(tmp_path):
+    path = tmp_path / "late.csv"
+    path.write_text("time;shear_stress\n" + "".join(f"{i};{i}\n" for i in range(8)) + "8,5;1,7\n")
+    with pytest.raises(DataError, match=r"non-numeric cell '8,5'.*a decimal comma\?.*export with '\.'"):
+        io.read(path)
+
+
+def test_a_comma_separated_file_keeps_commas_as_separators(tmp_path):
+    path = tmp_path / "plain.csv"
+    path.write_text("time,shear_stress\n0,5\n1,6\n2,7\n")
+    got = io.read(path)
+    assert got["shear_stress"].tolist() == [5.0, 6.0, 7.0] and "decimal" not in meta_of(got).variant

@@ -14,9 +14,10 @@ from ...units import HUGE
 from . import source
 
 
-def _csv_kwargs(names, skiprows, sep, pad=0):
+def _csv_kwargs(names, skiprows, sep, pad=0, decimal="."):
     """pandas' arguments for the data block; ``pad``: empty fields after the last column of
-    every row (a separator ending each line), parsed and left out."""
+    every row (a separator ending each line), parsed and left out; ``decimal``: the decimal
+    mark ("," in a European export, ``text.decimal_mark``)."""
     kwargs = {
         "sep": sep,
         "header": None,
@@ -25,6 +26,7 @@ def _csv_kwargs(names, skiprows, sep, pad=0):
         "engine": "c",
         "encoding_errors": "replace",
         "skip_blank_lines": True,
+        "decimal": decimal,
     }
     if pad:
         kwargs["usecols"] = list(range(len(names)))
@@ -81,14 +83,14 @@ def _check_nan(table, names, skiprows, first_row, path):
         )
 
 
-def parse_numeric(path, names, skiprows, sep, pad=0):
+def parse_numeric(path, names, skiprows, sep, pad=0, decimal="."):
     """Parse the data block of a text table into float64 columns named ``names``.
 
     ``skiprows`` header lines are skipped. Raises DataError naming file, line and column
     for a non-numeric cell, a row with too many fields, or a NaN/empty cell. Returns
     (table, dropped) where ``dropped`` counts trailing all-zero rows removed.
     """
-    kwargs = _csv_kwargs(names, skiprows, sep, pad)
+    kwargs = _csv_kwargs(names, skiprows, sep, pad, decimal)
     try:
         with source.opened(path) as src:
             table = pd.read_csv(src, dtype=np.float64, **kwargs)
@@ -102,12 +104,12 @@ def parse_numeric(path, names, skiprows, sep, pad=0):
     return table, dropped
 
 
-def iter_numeric(path, names, skiprows, sep, rows, pad=0):
+def iter_numeric(path, names, skiprows, sep, rows, pad=0, decimal="."):
     """Chunked ``parse_numeric``: yields (table, first_row, dropped) with at most ``rows``
     rows each; trailing all-zero rows are dropped from the end of the file (``dropped`` is
     non-zero on the last chunk only). All-zero chunks are held back until a non-zero row
     follows, so memory stays ~ one chunk unless the file ends in a long zero run."""
-    kwargs = _csv_kwargs(names, skiprows, sep, pad)
+    kwargs = _csv_kwargs(names, skiprows, sep, pad, decimal)
     held, first = [], 0
     try:
         with source.opened(path) as src, pd.read_csv(src, dtype=np.float64, chunksize=int(rows), **kwargs) as reader:
@@ -134,15 +136,26 @@ def _raise_non_numeric(path, names, kwargs):
         text = pd.read_csv(src, dtype=str, keep_default_na=False, **kwargs)
     for col in text.columns:
         cells = text[col].str.strip()
-        numbers = pd.to_numeric(cells.replace("", "nan"), errors="coerce")
+        written = cells.str.replace(",", ".", regex=False) if kwargs["decimal"] == "," else cells
+        numbers = pd.to_numeric(written.replace("", "nan"), errors="coerce")
         bad = numbers.isna() & ~cells.str.lower().isin(["", "nan", "na", "n/a", "null"])
         if bad.any():
             row = int(np.flatnonzero(bad.to_numpy())[0])
             raise DataError(
                 f"{path}: non-numeric cell {cells.iloc[row]!r} at line "
                 f"{kwargs['skiprows'] + row + 1} (data row {row}), column {col + 1} "
-                f"({names[col]!r}); expected a number"
+                f"({names[col]!r}); expected a number{_comma_hint(cells.iloc[row], kwargs)}"
             )
+
+
+def _comma_hint(cell, kwargs):
+    """A hint for a refused cell written with a decimal comma ("0,123")."""
+    if kwargs["decimal"] == "," or not re.fullmatch(r"[+-]?\d*,\d+([eE][+-]?\d+)?", cell):
+        return ""
+    return (
+        " (a decimal comma? stzlab reads them when fields are separated by ';' or tabs and the "
+        "first data rows have them; else export with '.' as the decimal mark)"
+    )
 
 
 def _trailing_zero_rows(table):

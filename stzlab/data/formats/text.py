@@ -90,7 +90,32 @@ def split(line, sep):
     return [f.strip().strip('"').strip("'").strip() for f in fields]
 
 
-def _is_number(token):
+#: a number written with a decimal comma ("0,123", "-1,5e-3"), as a European locale exports
+_DECIMAL_COMMA = re.compile(r"[+-]?\d*,\d+([eE][+-]?\d+)?")
+_DECIMAL_ROWS = 5  # data rows looked at for the decimal mark
+
+
+def decimal_mark(lines, sep, path):
+    """The decimal mark of the data ``lines`` (the rows after the header): "," when they
+    hold numbers written with a decimal comma in fields separated by ';' or tabs (the
+    only separators that leave a comma free), else ".". Raises DataError when the same rows
+    also write '.' in numbers (a thousands separator, "1.234,5", or mixed marks): which one
+    is the decimal mark is not guessed."""
+    fields = [f for line in lines[:_DECIMAL_ROWS] for f in split(line, sep)]
+    if sep not in (";", "\t") or not any(_DECIMAL_COMMA.fullmatch(f) for f in fields):
+        return "."
+    dotted = next((f for f in fields if "." in f and any(c.isdigit() for c in f)), None)
+    if dotted is not None:
+        raise DataError(
+            f"{path}: numbers are written with decimal commas and with '.' ({dotted!r}); "
+            f"export with one decimal mark and no thousands separator"
+        )
+    return ","
+
+
+def _is_number(token, decimal="."):
+    if decimal == ",":
+        token = token.replace(",", ".")
     try:
         float(token)
     except ValueError:
@@ -141,7 +166,9 @@ def layout(path, columns=None):
         )
     # a units row holds unit names and no number; a data row with one mistyped cell is data
     second = split(head[1], sep)[index:] if len(head) > 1 else []
-    units_row = any(t and not _is_number(t) for t in second) and not any(t and _is_number(t) for t in second)
+    decimal = decimal_mark(head[1:], sep, path)
+    number = lambda t: _is_number(t, decimal)  # noqa: E731
+    units_row = any(t and not number(t) for t in second) and not any(t and number(t) for t in second)
     names, named_units, notes = resolve_names(raw[index:], columns, path)
     cols.check_duplicates(raw[index:], names, path)
     if index:
@@ -165,8 +192,10 @@ def layout(path, columns=None):
         "units_row": units_row,
         "pad": pad,
         "variant": f"{label}, {nheader} header line{'s' if nheader > 1 else ''}"
-        + (", unnamed index column" if index else ""),
+        + (", unnamed index column" if index else "")
+        + (", decimal comma" if decimal == "," else ""),
         "index": index,
+        "decimal": decimal,
     }
 
 
@@ -235,6 +264,8 @@ def _drop_index(table, lay, path, first_row=0):
 def _finish(table, lay, path, digest, fmt, dropped, require, t_before=None, first_row=0, names=None):
     table, notes = _drop_index(table, lay, path, first_row)
     notes += lay["notes"]
+    if lay["decimal"] == ",":
+        notes.append("numbers read with a decimal comma (0,5 = 0.5)")
     unitless = [n for n in lay["names"] if n in cols.COLUMNS and n not in lay["stored"]]
     if not lay["units_row"] and unitless:
         notes.append(
@@ -266,7 +297,7 @@ def read(path, require=("time",), columns=None, fmt=NAME):
     """
     lay = layout(path, columns)
     digest = meta.Digest(path)  # hashes while pandas parses
-    table, dropped = parse_numeric(path, lay["names"], lay["skip"], lay["sep"], lay["pad"])
+    table, dropped = parse_numeric(path, lay["names"], lay["skip"], lay["sep"], lay["pad"], lay["decimal"])
     meta.require_rows(table, path, dropped)
     return _finish(table, lay, path, digest, fmt, dropped, require)
 
@@ -279,7 +310,9 @@ def iter_chunks(path, rows, require=("time",), columns=None, fmt=NAME, names=Non
     lay = layout(path, columns)
     digest = meta.Digest(path)
     t_before = None
-    for table, first, dropped in iter_numeric(path, lay["names"], lay["skip"], lay["sep"], rows, lay["pad"]):
+    for table, first, dropped in iter_numeric(
+        path, lay["names"], lay["skip"], lay["sep"], rows, lay["pad"], lay["decimal"]
+    ):
         chunk = _finish(
             table, lay, path, digest, fmt, dropped, require, t_before=t_before, first_row=first, names=names
         )
