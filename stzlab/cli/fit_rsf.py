@@ -138,7 +138,8 @@ def run_rsf(args):
 
     for f in fits:
         failed = [f"not fitted: {f.routes[0].note}"] if f.result is None else []
-        for line in failed + ([f.sign_words()] if f.sign_words() else []) + ([f.k_note] if f.k_note else []):
+        notes = failed + ([f.sign_words()] if f.sign_words() else []) + ([f.k_note] if f.k_note else [])
+        for line in notes + f.doubts():  # one line per plausibility doubt (fitting.rsf_plausible)
             warnings.warn(f"{args.file}: step {f.step.number}: {line}", stacklevel=1)
     doc = {"law": args.law, "steps": [f.to_json() for f in fits]}
     text = steps_report(fits, args.law)

@@ -78,6 +78,7 @@ def add_stz(models):
 
 def add_stz_fit_options(cmd):
     """--objective, --max-nfev and --jobs of an STZ fit (``fit stz`` and ``report``)."""
+    from ..fitting import stz_defaults
     from ..fitting.stz_defaults import OBJECTIVES
 
     cmd.add_argument(
@@ -90,9 +91,9 @@ def add_stz_fit_options(cmd):
     cmd.add_argument(
         "--max-nfev",
         type=int,
-        default=200,
+        default=stz_defaults.DEFAULT_MAX_NFEV,
         metavar="N",
-        help="least-squares budget per start (a fit that does not converge within it is an error, exit 2)",
+        help=stz_defaults.budget_text(),
     )
     cmd.add_argument("--jobs", type=int, default=2, metavar="N", help="processes of the fit (default 2)")
 

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import FitError
+from . import rsf_plausible
 
 
 class Details:
@@ -50,8 +51,8 @@ class RSFDetails(Details):
     curves_of: object = field(default=None, repr=False, compare=False)
 
     def to_json(self, result, extra=()):
-        """{"law", "params", "chisqr", "redchi", "success"} (docs/rsf.md §6)."""
-        return {"law": self.law, **result.json_common(extra)}
+        """{"law", "params", "chisqr", "redchi", "success", "doubts"} (docs/rsf.md §6)."""
+        return {"law": self.law, **result.json_common(extra), "doubts": self.doubts(result)}
 
     def report_header(self, result, units_text):
         lines = [f"[[Rate-and-state fit]] law = {self.law}, {len(self.windows)} window(s), units: {units_text}"]
@@ -60,6 +61,11 @@ class RSFDetails(Details):
             ct = ", ".join(f"{c:.6g}" for c in w.change_times)
             lines.append(f"    {w.label}: {len(w.t)} points, velocities {vel} µm/s, changes at {ct} s")
         return lines
+
+    def doubts(self, result):
+        """Fitted values no lab gouge has (``rsf_plausible``: a, b, Dc outside their ranges, k
+        far from the first window's loading slope)."""
+        return rsf_plausible.doubts(result.values, self.windows[0] if self.windows else None)
 
     def curves(self, result):
         if self.curves_of is None:

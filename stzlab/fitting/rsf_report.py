@@ -114,7 +114,7 @@ def step_notes(fit):
         f"    steady state (medians): μ {st.mu_before:.5f} → {st.mu_after:.5f}, Δμss/ln(v2/v1) = "
         f"{st.a_minus_b_raw:+.4g} raw, {st.a_minus_b_detrended:+.4g} detrended"
     )
-    for note in (fit.sign_words(), fit.k_note):
+    for note in (fit.sign_words(), fit.k_note, *fit.doubts()):
         if note:
             out.append(f"    {note}")
     if fit.posterior:

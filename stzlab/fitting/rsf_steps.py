@@ -119,6 +119,10 @@ class StepFit:
         vals = [f"{r.a_minus_b:+.2g} ({DETREND[r.detrend]})" for r in self.routes if r.result is not None]
         return f"the sign of a − b is not determined by this step: {', '.join(vals)}"
 
+    def doubts(self):
+        """Plausibility doubts of the primary route's values (``rsf_plausible``), one line each."""
+        return [] if self.result is None else self.result.details.doubts(self.result)
+
     def to_json(self):
         """The step's JSON object (docs/rsf.md §6)."""
         s, r = self.step, self.result
@@ -170,6 +174,7 @@ class StepFit:
             ],
             "steady_state": self.steady.to_json(),
             "k_note": self.k_note or None,
+            "doubts": self.doubts(),
             **({"posterior": {k: v for k, v in self.posterior.items() if k != "chain"}} if self.posterior else {}),
         }
 

@@ -34,12 +34,13 @@ is a :class:`stzlab.fitting.result.FitResult` (values in the units of STZParams)
 from ..errors import FitError, ParameterError
 from ..model.params import STZParams
 from . import stz_search
-from .stz_defaults import OBJECTIVES
+from .stz_defaults import DEFAULT_MAX_NFEV, OBJECTIVES
 from .stz_objective import (
     DIFF_STEP,
     FAILED_RESIDUAL,
     FIT_RTOL,
     FITTABLE,
+    Budget,
     h1_of,
     is_failed,
     make_parameters,
@@ -122,7 +123,7 @@ def fit_stz(
     window=None,
     sigma=None,
     rtol=None,
-    max_nfev=200,
+    max_nfev=DEFAULT_MAX_NFEV,
     jobs=2,
     say=None,
     bar=None,
@@ -152,7 +153,8 @@ def fit_stz(
     rtol : float, optional
         Relative tolerance of the model runs (default FIT_RTOL).
     max_nfev : int
-        Least-squares budget per start.
+        Model runs of the whole fit, split between its stages as
+        ``stz_defaults.budget_text`` says (default DEFAULT_MAX_NFEV).
     jobs : int
         Processes of the fit's pool.
     say, progress : callable(line), optional
@@ -179,13 +181,14 @@ def fit_stz(
     few = check_residual_count(n_residuals(record), len(vary)) if objective != "pointwise" else ""
     _announce(say, record, base, vary)
     state = {}  # the pointwise alignment (shift [s]); misfit comes from every objective's stage
+    budget = Budget(max_nfev)
     with stz_search.FitProgress(progress) as ticker, stz_search.Mapper(jobs) as mapper:
         if objective != "pointwise":
-            base, out, residual, misfit = global_stage(base, vary, record, rtol, max_nfev, mapper, ticker, say, bar)
+            base, out, residual, misfit = global_stage(base, vary, record, rtol, budget, mapper, ticker, say, bar)
         if objective in ("pointwise", "both"):
             if objective == "both":
                 base = base.replace(**{k: out.params[k].value for k in vary})
-            out, residual, misfit, state = pointwise_stage(base, vary, record, rtol, max_nfev, window, say)
+            out, residual, misfit, state = pointwise_stage(base, vary, record, rtol, budget, window, say)
         _check_evaluated(out, record)
         best = base.replace(**{k: out.params[k].value for k in vary})
         ticker.stage = "out-of-sample runs"

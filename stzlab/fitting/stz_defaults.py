@@ -25,8 +25,24 @@ DEFAULT_START = "table1"
 #: fewest residuals per varied parameter for standard errors that mean something (fewer
 #: residuals than parameters: the fit is refused)
 RESIDUALS_PER_PARAMETER = 3
+#: model runs of a whole fit (``--max-nfev``): its global and local stages share them. The
+#: default fits of reports/fit_stz_benchmark.md took 82-221 (docs/rsf.md §6)
+DEFAULT_MAX_NFEV = 400
+#: most of the budget the global stage integrates (its 48 Sobol sets and the start, fewer
+#: when the budget is small); the local least-squares starts share the rest in turn
+GLOBAL_SHARE = 0.25
 #: the objectives of ``fitting.stz``, the default first
 OBJECTIVES = ("waveform", "events", "pointwise", "both")
+
+
+def budget_text():
+    """How ``--max-nfev`` is split: the one text ``--help`` and docs/rsf.md §6 give."""
+    return (
+        f"model runs of the whole fit (default {DEFAULT_MAX_NFEV}): the global stage integrates at most "
+        f"{GLOBAL_SHARE:.0%} of them, the local least-squares starts (Jacobian runs included) and the "
+        "pointwise stage share the rest in turn; the stability screen runs no model, and the runs "
+        "checking the best set afterwards (up to 5) and --emcee's are not counted. A fit that does not converge within it is an error (exit 2)"
+    )
 
 
 def default_vary_text():

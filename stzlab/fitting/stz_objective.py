@@ -194,14 +194,41 @@ def light(record):
     return record._replace(t=None, s=None, catalogue=None)
 
 
-def objective(base, vary, record, rtol, progress, cache):
+class Budget:
+    """The fit's model-evaluation budget (``--max-nfev``): at most ``limit`` trial runs in all
+    stages; ``spent`` so far, and ``cut`` once a run was refused for want of budget."""
+
+    def __init__(self, limit):
+        self.limit, self.spent, self.cut = int(limit), 0, False
+
+    @property
+    def left(self):
+        return self.limit - self.spent
+
+    def take(self, k=1):
+        """True (and ``k`` runs spent) when ``k`` more runs fit in the budget; else False."""
+        if self.spent + k > self.limit:
+            self.cut = True
+            return False
+        self.spent += k
+        return True
+
+
+def objective(base, vary, record, rtol, progress, cache, budget):
     """Residual function of lmfit parameters (:func:`trial_residual`); counts each
-    evaluation on ``progress`` and keeps the last (values, residual) in ``cache``."""
+    evaluation on ``progress``, keeps every (values: residual) and the last in ``cache`` (a
+    point asked again, as lmfit asks for its result, costs no run), and runs a new point only
+    while ``budget`` allows: past it, the point is a failed trial (the step is rejected)."""
 
     def residual(pp):
-        r = trial_residual(trial(base, pp, vary), record, rtol)
-        cache["last"] = (_key(pp), r)
-        progress.count(math.inf if is_failed(r) else chisqr(r))
+        key = _key(pp)
+        r = cache.get(key)
+        if r is None:
+            if not budget.take():
+                return np.full(n_residuals(record), FAILED_RESIDUAL)
+            r = cache[key] = trial_residual(trial(base, pp, vary), record, rtol)
+            progress.count(math.inf if is_failed(r) else chisqr(r))
+        cache["last"] = (key, r)
         return r
 
     return residual
@@ -215,21 +242,25 @@ class Jacobian:
     """Forward-difference Jacobian of :func:`objective` in lmfit's varied variables (log
     axes in log), its perturbed runs mapped on ``mapper`` (a function (worker, tasks) ->
     results: the fit's process pool). Step DIFF_STEP x max(1, |x|), backwards at an upper
-    bound or when the forward trial fails."""
+    bound or when the forward trial fails. When ``budget`` cannot pay for its runs it is zero
+    (the least-squares stops there: a zero gradient)."""
 
-    def __init__(self, base, vary, record, rtol, progress, cache, mapper):
+    def __init__(self, base, vary, record, rtol, progress, cache, mapper, budget):
         self.base, self.vary, self.record, self.rtol = base, vary, record, rtol
-        self.progress, self.cache, self.mapper = progress, cache, mapper
+        self.progress, self.cache, self.mapper, self.budget = progress, cache, mapper, budget
         self.light = light(record)
 
     def __call__(self, pars, *args, **kws):
         names = [n for n, p in pars.items() if p.vary]
-        last = self.cache.get("last")
-        f0 = (
-            last[1]
-            if last and last[0] == _key(pars)
-            else trial_residual(trial(self.base, pars, self.vary), self.record, self.rtol)
-        )
+        zero = np.zeros((n_residuals(self.record), len(names)))
+        f0 = self.cache.get(_key(pars))
+        if f0 is None:
+            if not self.budget.take():
+                return zero
+            f0 = self.cache[_key(pars)] = trial_residual(trial(self.base, pars, self.vary), self.record, self.rtol)
+            self.progress.count(math.inf if is_failed(f0) else chisqr(f0))
+        if not self.budget.take(len(names)):
+            return zero
         steps = []
         for n in names:
             x, hi = pars[n].value, pars[n].max
@@ -237,7 +268,7 @@ class Jacobian:
             steps.append(-h if x + h > hi else h)
         cols = self._columns(pars, names, steps)
         for j, c in enumerate(cols):
-            if is_failed(c):  # the other side
+            if is_failed(c) and self.budget.take():  # the other side
                 steps[j] = -steps[j]
                 cols[j] = self._columns(pars, [names[j]], [steps[j]])[0]
         return np.column_stack([np.zeros_like(f0) if is_failed(c) else (c - f0) / h for c, h in zip(cols, steps)])

@@ -63,14 +63,17 @@ def default_vary(stats=None):
 
 
 class FitProgress:
-    """Counts a fit's model evaluations and its best chi-square; while it is entered (a
-    context manager), a daemon thread gives ``say`` (callable(line) or None) a line "[fit
-    stz] STAGE: N evaluations, best chi-square X" every ``every`` s, whatever the fit is
-    doing (a scripted run is never silent for long)."""
+    """Counts a fit's model evaluations and its best chi-square, and the sets the stability
+    screen has predicted (``screened`` of ``to_screen``); while it is entered (a context
+    manager), a daemon thread gives ``say`` (callable(line) or None) a line "[fit stz]
+    STAGE: N evaluations, best chi-square X" (in the screen: "[fit stz] screen: K of N sets
+    screened") every ``every`` s, whatever the fit is doing (a scripted run is never silent
+    for long)."""
 
     def __init__(self, say=None, every=PROGRESS_EVERY):
         self.say, self.every = say, every
         self.stage, self.n, self.best = "start", 0, math.inf
+        self.screened, self.to_screen = 0, 0
         self._stop = threading.Event()
         self._thread = None
 
@@ -79,6 +82,8 @@ class FitProgress:
         self.best = min(self.best, chi2)
 
     def line(self):
+        if self.stage == "screen":
+            return f"[fit stz] screen: {self.screened} of {self.to_screen} sets screened (stability, no model runs)"
         return f"[fit stz] {self.stage}: {self.n} evaluations, best chi-square {self.best:.4g}"
 
     def _run(self):
@@ -125,15 +130,27 @@ def line_points(base, name, n=N_LINE):
     return [{name: float(v)} for v in grid]
 
 
-def screened_candidates(base, vary, velocity, p, n=N_SCREEN, seed=0, jobs=1, mapper=None, robust=True):
+#: sets the screen predicts between two updates of its progress (``FitProgress.screened``)
+SCREEN_CHUNK = 64
+
+
+def screened_candidates(base, vary, velocity, p, n=N_SCREEN, seed=0, jobs=1, mapper=None, robust=True, progress=None):
     """[(k/k_c, STZParams)] of the valid sets predicted unstable (k/k_c < SCREEN_MARGIN) at
     velocity [µm/s] and normal stress p [MPa], and with ``robust`` also at ±15 % of the
     velocity: first the start with r0 alone moved along its range (the fewest changes, as
     calibration's first stage), then the Sobol sets in Sobol order; how many were valid;
-    and whether the ±15 % screen was applied (False when no set passed it)."""
+    and whether the ±15 % screen was applied (False when no set passed it). ``progress``: a
+    FitProgress whose ``screened`` counts the sets predicted so far."""
     line = line_points(base, "r0") if "r0" in vary else []
     tasks = [(base, x, velocity, p) for x in line + sobol_box(vary, n, seed)]
-    got = [g for g in (mapper(_screen, tasks) if mapper else _map(_screen, tasks, jobs)) if g is not None]
+    if progress is not None:
+        progress.screened, progress.to_screen = 0, len(tasks)
+    got = []
+    for i in range(0, len(tasks), SCREEN_CHUNK):
+        chunk = tasks[i : i + SCREEN_CHUNK]
+        got += [g for g in (mapper(_screen, chunk) if mapper else _map(_screen, chunk, jobs)) if g is not None]
+        if progress is not None:
+            progress.screened += len(chunk)
     at_v = [(g[0], g[1]) for g in got if not g[0] >= SCREEN_MARGIN]  # NaN (no prediction) is kept
     both = [(g[0], g[1]) for g in got if not g[0] >= SCREEN_MARGIN and not g[2] >= SCREEN_MARGIN]
     if robust and both:
@@ -191,15 +208,21 @@ def global_start(
     n_eval=N_EVALUATE,
     progress=None,
     extra=(),
+    budget=None,
 ):
     """[(STZParams, chi-square)] of the global stage, best first, at most N_STARTS of them
     (module docstring). ``evaluate``: the fit's chi-square of one (params, record, rtol)
     task, a top-level function so that the worker processes can pickle it; ``mapper``
     (worker, tasks) -> results in order (the fit's pool); ``extra``: sets evaluated beside
-    the screened ones (the given start); ``progress`` a FitProgress counting evaluations.
-    Raises FitError when no set stick-slips under the record's loading."""
+    the screened ones (the given start); ``progress`` a FitProgress counting evaluations;
+    ``budget`` (``stz_objective.Budget``) pays for the sets integrated (``n_eval`` and
+    ``extra`` fit in it). Raises FitError when no set stick-slips under the record's loading."""
     n_screen = min(n_screen, 64 * 2 ** (len(vary) - 1))  # 64 points on a line, 512 in 4 dimensions
-    cands, valid, robust = screened_candidates(base, vary, record.velocity, record.p, n_screen, mapper=mapper)
+    cands, valid, robust = screened_candidates(
+        base, vary, record.velocity, record.p, n_screen, mapper=mapper, progress=progress
+    )
+    if progress is not None:
+        progress.stage = "global stage"
     say(
         f"[fit stz] global stage: {'r0 alone and ' if 'r0' in vary else ''}{n_screen} Sobol sets of "
         f"{', '.join(vary)}: {valid} valid, {len(cands)} predicted unstable at {record.p:.4g} MPa and "
@@ -211,8 +234,10 @@ def global_start(
         )
     )
     if len(cands) > n_eval:  # an even subsample keeps the spread over the line and the box
-        cands = [cands[i] for i in np.linspace(0, len(cands) - 1, n_eval).round().astype(int)]
+        cands = [cands[i] for i in np.linspace(0, len(cands) - 1, max(n_eval, 0)).round().astype(int)]
     sets = list(extra) + [params for _, params in cands]
+    if budget is not None and not budget.take(len(sets)):
+        raise FitError(f"{len(sets)} global-stage runs do not fit in the {budget.left} runs left of --max-nfev")
     if not sets:
         raise FitError(
             f"no parameter set of {', '.join(vary)} inside their ranges is predicted to stick-slip at "

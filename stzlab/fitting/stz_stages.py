@@ -7,6 +7,7 @@ import numpy as np
 
 from ..errors import FitError
 from . import stz_checks, stz_search
+from .stz_defaults import GLOBAL_SHARE
 from .stz_objective import (
     Jacobian,
     chisqr,
@@ -20,30 +21,48 @@ from .stz_objective import (
 from .stz_waveform import stick_curvature
 
 
-def local_fit(start, vary, record, rtol, max_nfev, mapper, progress):
-    """lmfit least squares from ``start`` with the pooled Jacobian: (MinimizerResult, residual)."""
+def spent(budget):
+    """The words of a fit stopped by its evaluation budget."""
+    return f"the evaluation budget of {budget.limit} model runs (--max-nfev) was spent"
+
+
+def local_fit(start, vary, record, rtol, budget, mapper, progress):
+    """lmfit least squares from ``start`` with the pooled Jacobian, within what is left of
+    ``budget`` (``stz_objective.Budget``): (MinimizerResult, residual). A fit the budget
+    stopped is unconverged (success False, nfev the runs of the whole fit)."""
     cache = {}
-    residual = objective(start, vary, record, rtol, progress, cache)
-    jac = Jacobian(start, vary, record, rtol, progress, cache, mapper)
+    budget.cut = False
+    residual = objective(start, vary, record, rtol, progress, cache, budget)
+    jac = Jacobian(start, vary, record, rtol, progress, cache, mapper, budget)
     out = lmfit.minimize(
         residual,
         make_parameters(start, vary),
         method="least_squares",
-        max_nfev=max_nfev,
-        scale_covar=False,
+        max_nfev=budget.left + 100,  # the budget binds first: lmfit counts no Jacobian runs, and
+        scale_covar=False,  # rejected steps past the budget cost none
         x_scale="jac",
         jac=jac,
     )
+    if budget.cut:
+        out.success, out.message, out.nfev = False, spent(budget), budget.spent
     return out, residual
 
 
-def fit_from(starts, vary, record, rtol, max_nfev, mapper, progress, say):
+def fit_from(starts, vary, record, rtol, budget, mapper, progress, say):
     """The local stage from each start in turn, stopping at the first whose chi-square is
-    within twice the residual count; (start, MinimizerResult, residual) of the best."""
+    within twice the residual count, or when ``budget`` is spent; (start, MinimizerResult,
+    residual) of the best."""
     best = None
     for i, start in enumerate(starts):
+        if budget.left < 1:
+            if best is None:
+                raise FitError(
+                    f"did not converge after {budget.spent} evaluations ({spent(budget)} before the local "
+                    "stage); raise --max-nfev or start closer"
+                )
+            break
         progress.stage = f"local stage {i + 1} of {len(starts)}"
-        out, residual = local_fit(start, vary, record, rtol, max_nfev, mapper, progress)
+        out, residual = local_fit(start, vary, record, rtol, budget, mapper, progress)
         say(
             f"[fit stz] {progress.stage}: chi-square {chisqr(out.residual):.4g} after {out.nfev} runs "
             f"({progress.n} evaluations in all)"
@@ -55,8 +74,10 @@ def fit_from(starts, vary, record, rtol, max_nfev, mapper, progress, say):
     return best
 
 
-def pointwise_stage(base, vary, record, rtol, max_nfev, window, say):
-    """The pointwise stage from ``base``: (MinimizerResult, residual, misfit, state)."""
+def pointwise_stage(base, vary, record, rtol, budget, window, say):
+    """The pointwise stage from ``base`` within what is left of ``budget`` (each residual one
+    trial; lmfit's own count binds, its finite-difference runs included): (MinimizerResult,
+    residual, misfit, state)."""
     t = record.t
     lo_t, hi_t = window if window else (record.t_first - 0.5, t[-1])
     sel = (t >= lo_t) & (t <= hi_t)
@@ -64,10 +85,19 @@ def pointwise_stage(base, vary, record, rtol, max_nfev, window, say):
         raise FitError(f"only {int(sel.sum())} samples in the fitting window; need more than {len(vary) + 1}")
     state = {}
     duration = float(t[-1] - t[0]) * 1.5 + 10.0
+    if budget.left < len(vary) + 3:  # the start, one finite-difference Jacobian, one step
+        raise FitError(
+            f"did not converge after {budget.spent} evaluations ({spent(budget)} before the pointwise "
+            "stage); raise --max-nfev or start closer"
+        )
     residual = pointwise_objective(base, vary, record, sel, duration, rtol, state)
     pars = make_parameters(base, vary)
     pars.add("delta_t", value=0.0, min=-1.0, max=1.0)  # the alignment itself is fitted [s]
-    out = lmfit.minimize(residual, pars, method="least_squares", max_nfev=max_nfev, x_scale="jac", scale_covar=False)
+    left = budget.left - 1  # lmfit evaluates once more when it stops at its count
+    out = lmfit.minimize(residual, pars, method="least_squares", max_nfev=left, x_scale="jac", scale_covar=False)
+    budget.take(min(left + 1, out.nfev + 1))
+    if out.aborted:
+        out.success, out.message, out.nfev = False, spent(budget), budget.spent
     misfit = {"shear_stress_rms_MPa": float(np.sqrt(np.mean((out.residual * record.sigma) ** 2)))}
     say(f"[fit stz] pointwise: rms {misfit['shear_stress_rms_MPa']:.4g} MPa after {out.nfev} runs")
     return out, residual, misfit, state
@@ -102,12 +132,14 @@ def misfit_of(record, residual):
     return out
 
 
-def global_stage(base, vary, record, rtol, max_nfev, mapper, ticker, say, bar):
+def global_stage(base, vary, record, rtol, budget, mapper, ticker, say, bar):
     """The global, stability-screened Sobol stage (``stz_search.global_start``, the start set
-    among its candidates) and the local fits from its best sets (:func:`fit_from`):
-    (start, MinimizerResult, residual, misfit) of the best."""
-    ticker.stage = "global stage"
+    among its candidates; at most GLOBAL_SHARE of ``budget``) and the local fits from its best
+    sets (:func:`fit_from`, the rest): (start, MinimizerResult, residual, misfit) of the best."""
+    ticker.stage = "screen"
     start = trial(base, make_parameters(base, vary), vary)
+    share = max(1, int(budget.limit * GLOBAL_SHARE))
+    extra = [start][:share] if start is not None else []
     starts = [
         s
         for s, _ in stz_search.global_start(
@@ -119,9 +151,11 @@ def global_stage(base, vary, record, rtol, max_nfev, mapper, ticker, say, bar):
             mapper,
             say=say,
             bar=bar,
+            n_eval=min(stz_search.N_EVALUATE, share - len(extra)),
             progress=ticker,
-            extra=[start] if start is not None else [],
+            extra=extra,
+            budget=budget,
         )
     ]
-    base, out, residual = fit_from(starts, vary, record, rtol, max_nfev, mapper, ticker, say)
+    base, out, residual = fit_from(starts, vary, record, rtol, budget, mapper, ticker, say)
     return base, out, residual, misfit_of(record, out.residual)

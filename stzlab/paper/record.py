@@ -137,7 +137,9 @@ def step_rows(steps):
     return rows
 
 
-def fit_stz_record(table, params=None, vary=None, max_nfev=200, detector=None, objective=None, jobs=2):
+def fit_stz_record(
+    table, params=None, vary=None, max_nfev=stz_defaults.DEFAULT_MAX_NFEV, detector=None, objective=None, jobs=2
+):
     """The STZ fit of the record (``fitting.stz.fit_stz``: by default its waveform objective),
     started from the preset or file ``params`` (default FIT_START) with ``vary`` (default:
     the fit's own default set) varied, the record catalogued with ``detector``

@@ -90,7 +90,7 @@ def test_an_rsf_fit_is_the_one_fit_result_with_the_documented_json():
     assert isinstance(res, result.FitResult) and isinstance(res.details, details.RSFDetails) and res.model == "rsf"
     assert res.details.law == "aging" and len(res.details.windows) == 1
     doc = json.loads(json.dumps(res.to_json(), default=float))
-    assert list(doc) == ["law", "params", "chisqr", "redchi", "success"] and doc["law"] == "aging"
+    assert list(doc) == ["law", "params", "chisqr", "redchi", "success", "doubts"] and doc["law"] == "aging"
     assert list(doc["params"]) == ["mu0", "a", "b", "Dc", "k"]
     assert doc["params"]["Dc"]["value"] == pytest.approx(TRUE["Dc"], rel=0.05)
     assert "[[Rate-and-state fit]]" in res.report() and len(res.curves()) == 1

@@ -154,7 +154,8 @@ def test_reports_text_and_json(tmp_path):
     assert "[[Variables]]" in text and "[[Correlations]]" in text and "law = aging" in text
     out = write_json(res.to_json(), tmp_path / "r.json")
     doc = json.loads(out.read_text())
-    assert set(doc) == {"law", "params", "chisqr", "redchi", "success"}
+    assert set(doc) == {"law", "params", "chisqr", "redchi", "success", "doubts"}
+    assert doc["doubts"] == []  # the synthetic truth is a lab gouge's (fitting.rsf_plausible)
     assert set(doc["params"]) == {"mu0", "a", "b", "Dc", "k"}
     assert doc["params"]["k"] == {"value": 2e-3, "stderr": None}
     assert doc["params"]["Dc"]["value"] == pytest.approx(res.values["Dc"])

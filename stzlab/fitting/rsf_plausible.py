@@ -1,0 +1,91 @@
+"""Plausibility of fitted rate-and-state values for laboratory gouge (docs/rsf.md §5): a fit
+can converge, with small standard errors, to values no lab layer has (a p655 229 → 20 µm/s
+step once gave them without a word). Each value outside its range is a doubt, one line each:
+printed per step, in the JSON's ``doubts`` and in the report.
+
+Ranges (lab gouge and bare rock at 1-100 MPa, as reviewed by Marone 1998, Annu. Rev. Earth
+Planet. Sci. 26: a, b ~ 0.001-0.02, Dc ~ 1-100 µm): |a|, |b| (and |b2|) at most
+AB_MAX = 0.1, Dc (and Dc2) within DC_RANGE_UM = 0.1-10,000 µm, and a fitted stiffness k
+within K_FACTOR = 10 of the record's own loading slope at the step
+(:func:`loading_stiffness`): generous by a factor of 5-100 on the published spreads, so a
+value outside is not a lab value, not merely an unusual one.
+"""
+
+import math
+
+import numpy as np
+
+#: most |a|, |b|, |b2| of a lab gouge (the published values are at most ~0.02)
+AB_MAX = 0.1
+#: (least, most) Dc, Dc2 [µm] of a lab gouge (published 1-100 µm)
+DC_RANGE_UM = (0.1, 10_000.0)
+#: largest factor between a fitted k [1/µm] and the record's loading slope at the step
+K_FACTOR = 10.0
+#: share of the friction change after a step over which the elastic slope is read
+ELASTIC_SHARE = 0.5
+#: fewest samples for a loading slope
+MIN_SLOPE_SAMPLES = 5
+
+
+def value_doubts(values):
+    """Lines for each of a, b, b2 beyond ±AB_MAX and Dc, Dc2 [µm] outside DC_RANGE_UM in
+    ``values`` ({name: value}); [] when all are plausible (or absent)."""
+    out = []
+    for name in ("a", "b", "b2"):
+        v = values.get(name)
+        if v is not None and math.isfinite(v) and abs(v) > AB_MAX:
+            out.append(f"{name} = {v:.4g} is implausible for a lab gouge (|{name}| ≤ {AB_MAX:g}, docs/rsf.md §5)")
+    lo, hi = DC_RANGE_UM
+    for name in ("Dc", "Dc2"):
+        v = values.get(name)
+        if v is not None and math.isfinite(v) and not lo <= v <= hi:
+            out.append(f"{name} = {v:.4g} µm is implausible for a lab gouge ({lo:g}–{hi:,.0f} µm, docs/rsf.md §5)")
+    return out
+
+
+def loading_stiffness(window):
+    """The stiffness [1/µm] the record shows at its first velocity change: the slope of
+    friction against load-point displacement just after the change (over the first
+    ELASTIC_SHARE of the friction change to its extreme), over (1 - v1/v2), since just after
+    a change from v1 to v2 the layer still slips at v1 and dμ/dδ = k (1 - v1/v2). A lower
+    bound on k within a factor ~2 (the slip rate starts moving at once); None when the
+    stretch holds fewer than MIN_SLOPE_SAMPLES samples."""
+    t, mu, lp = window.t, window.mu, window.lp_disp
+    v1, v2 = window.velocities[0], window.velocities[1]
+    after = np.flatnonzero(t >= window.change_times[0])
+    if len(after) < MIN_SLOPE_SAMPLES or v1 == v2:
+        return None
+    end = np.flatnonzero(t >= window.change_times[1])[0] if len(window.change_times) > 1 else len(t)
+    after = after[after < end]
+    rise = mu[after] - mu[after[0]]
+    extreme = np.argmax(rise) if v2 > v1 else np.argmin(rise)
+    if extreme < 1:
+        return None
+    stretch = after[: extreme + 1][np.abs(rise[: extreme + 1]) <= ELASTIC_SHARE * abs(rise[extreme])]
+    if len(stretch) < MIN_SLOPE_SAMPLES or np.ptp(lp[stretch]) <= 0:
+        return None
+    slope = np.polyfit(lp[stretch], mu[stretch], 1)[0]
+    k = slope / (1.0 - v1 / v2)
+    return float(k) if k > 0 else None
+
+
+def stiffness_doubt(k, window):
+    """A line when the fitted k [1/µm] is more than K_FACTOR from the record's loading slope
+    (:func:`loading_stiffness`) of ``window``; None otherwise or without a slope."""
+    seen = loading_stiffness(window)
+    if seen is None or k is None or not math.isfinite(k) or k <= 0:
+        return None
+    if seen / K_FACTOR <= k <= seen * K_FACTOR:
+        return None
+    return (
+        f"k = {k:.3g} /µm is more than {K_FACTOR:g}× from the record's loading slope at the step "
+        f"({seen:.3g} /µm, docs/rsf.md §5): implausible"
+    )
+
+
+def doubts(values, window=None):
+    """Every plausibility doubt of fitted ``values`` ({name: value}; Dc, Dc2 [µm], k [1/µm]),
+    the stiffness one only with the ``window`` it was fitted to."""
+    out = value_doubts(values)
+    line = stiffness_doubt(values.get("k"), window) if window is not None else None
+    return out + ([line] if line else [])

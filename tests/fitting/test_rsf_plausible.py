@@ -1,0 +1,70 @@
+"""fitting.rsf_plausible: fitted a, b, Dc and k no lab gouge has are doubts. Guards the finding
+that a p655 step (229 → 20 µm/s) returned implausible values without a word. Each bound has a
+value inside it and one outside that a tenfold move of the bound (either way) would misjudge;
+the loading slope is checked against a synthetic step of known stiffness."""
+
+import pytest
+
+from stzlab.fitting import rsf, rsf_plausible, steps
+from tests.fitting.test_rsf_fit import TRUE, synthetic
+
+
+@pytest.mark.parametrize("name", ["a", "b", "b2"])
+def test_a_b_beyond_a_tenth_are_doubts(name):
+    assert rsf_plausible.value_doubts({name: 0.05}) == []  # a bound ten times tighter would flag it
+    assert rsf_plausible.value_doubts({name: -0.05}) == []
+    (line,) = rsf_plausible.value_doubts({name: 0.5})  # a bound ten times looser would not
+    assert f"{name} = 0.5 is implausible" in line
+    assert len(rsf_plausible.value_doubts({name: -0.5})) == 1
+
+
+@pytest.mark.parametrize("name", ["Dc", "Dc2"])
+def test_dc_outside_a_tenth_of_a_micron_to_ten_millimetres_is_a_doubt(name):
+    for inside in (0.5, 5_000.0):  # flagged if the lower bound rose or the upper fell tenfold
+        assert rsf_plausible.value_doubts({name: inside}) == []
+    for outside in (0.05, 50_000.0):  # passed if the lower bound fell or the upper rose tenfold
+        (line,) = rsf_plausible.value_doubts({name: outside})
+        assert f"{name} = {outside:.4g} µm is implausible" in line
+
+
+def test_lab_values_raise_no_doubt():
+    """Published lab gouge values (Marone 1998): a, b ~ 0.01, Dc ~ 10 µm."""
+    assert rsf_plausible.value_doubts({"a": 0.007, "b": 0.01, "Dc": 12.0, "b2": 0.002, "Dc2": 300.0}) == []
+
+
+@pytest.fixture(scope="module")
+def window():
+    """A synthetic 2 → 20 µm/s step with k = 2e-3 /µm (tests/fitting/test_rsf_fit.py), sampled
+    every 5 ms: 20 samples over the first half of the direct effect (a/k = 3.5 µm)."""
+    return steps.window_from_table(synthetic("aging", n=6001), time=(None, None))
+
+
+def test_too_few_samples_after_the_step_give_no_slope():
+    """Sampled every 50 ms the direct effect is 3-4 samples: no slope, hence no stiffness doubt."""
+    coarse = steps.window_from_table(synthetic("aging", n=601), time=(None, None))
+    assert rsf_plausible.loading_stiffness(coarse) is None
+    assert rsf_plausible.stiffness_doubt(1.0, coarse) is None
+
+
+def test_the_loading_slope_of_a_step_is_its_stiffness_within_a_factor_two(window):
+    seen = rsf_plausible.loading_stiffness(window)
+    assert TRUE["k"] / 2 <= seen <= TRUE["k"] * 1.2, seen
+
+
+@pytest.mark.parametrize("factor, doubted", [(5.0, False), (1 / 5, False), (50.0, True), (1 / 50, True)])
+def test_a_stiffness_ten_times_off_the_loading_slope_is_a_doubt(window, factor, doubted):
+    seen = rsf_plausible.loading_stiffness(window)
+    line = rsf_plausible.stiffness_doubt(seen * factor, window)
+    assert (line is not None) == doubted, line
+    if doubted:
+        assert "from the record's loading slope" in line
+
+
+def test_a_fit_with_implausible_values_says_so_in_its_json_and_report(window):
+    """A fit from the true set is doubted only when its values are outside the ranges: the
+    doubts travel with the result (``RSFDetails.doubts``) into the JSON and the report."""
+    res = rsf.fit_rsf([window], law="aging", stiffness=TRUE["k"])
+    assert res.to_json()["doubts"] == [] and "implausible" not in res.report()
+    fake = res.__class__(**{**res.__dict__, "values": {**res.values, "a": 0.3, "Dc": 0.01}})
+    assert len(fake.to_json()["doubts"]) == 2
+    assert "a = 0.3 is implausible" in fake.report() and "Dc = 0.01 µm is implausible" in fake.report()
