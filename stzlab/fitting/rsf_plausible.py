@@ -44,28 +44,28 @@ def value_doubts(values):
 
 
 def loading_stiffness(window):
-    """The stiffness [1/µm] the record shows at its first velocity change: the slope of
-    friction against load-point displacement just after the change (over the first
-    ELASTIC_SHARE of the friction change to its extreme), over (1 - v1/v2), since just after
-    a change from v1 to v2 the layer still slips at v1 and dμ/dδ = k (1 - v1/v2). A lower
-    bound on k within a factor ~2 (the slip rate starts moving at once); None when the
-    stretch holds fewer than MIN_SLOPE_SAMPLES samples."""
-    t, mu, lp = window.t, window.mu, window.lp_disp
+    """The stiffness [1/µm] the record shows at its first velocity change from v1 to v2 [µm/s]:
+    just after it the layer still slips at v1, so dμ/dt = k (v2 - v1); the rate is read as the
+    slope of friction against time over the first ELASTIC_SHARE of the friction change to its
+    extreme (time, not the measured lp_disp, whose noise at 1 kHz exceeds a sample's motion:
+    the load point follows the window's piecewise-constant history). A lower bound on k within
+    a factor ~2 (the slip rate starts moving at once); None when the stretch holds fewer than
+    MIN_SLOPE_SAMPLES samples."""
+    t, mu = window.t, window.mu
     v1, v2 = window.velocities[0], window.velocities[1]
-    after = np.flatnonzero(t >= window.change_times[0])
+    end = window.change_times[1] if len(window.change_times) > 1 else math.inf
+    after = np.flatnonzero((t >= window.change_times[0]) & (t < end))
     if len(after) < MIN_SLOPE_SAMPLES or v1 == v2:
         return None
-    end = np.flatnonzero(t >= window.change_times[1])[0] if len(window.change_times) > 1 else len(t)
-    after = after[after < end]
     rise = mu[after] - mu[after[0]]
-    extreme = np.argmax(rise) if v2 > v1 else np.argmin(rise)
+    extreme = int(np.argmax(rise) if v2 > v1 else np.argmin(rise))
     if extreme < 1:
         return None
     stretch = after[: extreme + 1][np.abs(rise[: extreme + 1]) <= ELASTIC_SHARE * abs(rise[extreme])]
-    if len(stretch) < MIN_SLOPE_SAMPLES or np.ptp(lp[stretch]) <= 0:
+    if len(stretch) < MIN_SLOPE_SAMPLES:
         return None
-    slope = np.polyfit(lp[stretch], mu[stretch], 1)[0]
-    k = slope / (1.0 - v1 / v2)
+    rate = np.polyfit(t[stretch] - t[stretch[0]], mu[stretch], 1)[0]  # dμ/dt [1/s]
+    k = rate / (v2 - v1)
     return float(k) if k > 0 else None
 
 

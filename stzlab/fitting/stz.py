@@ -180,14 +180,12 @@ def fit_stz(
     make_parameters(base, vary)  # a bad name or a start outside its range fails here, before any run
     few = check_residual_count(n_residuals(record), len(vary)) if objective != "pointwise" else ""
     _announce(say, record, base, vary)
-    state = {}  # the pointwise alignment (shift [s]); misfit comes from every objective's stage
-    budget = Budget(max_nfev)
+    state, budget = {}, Budget(max_nfev)  # the pointwise alignment (shift [s]); the runs left
     with stz_search.FitProgress(progress) as ticker, stz_search.Mapper(jobs) as mapper:
         if objective != "pointwise":
             base, out, residual, misfit = global_stage(base, vary, record, rtol, budget, mapper, ticker, say, bar)
         if objective in ("pointwise", "both"):
-            if objective == "both":
-                base = base.replace(**{k: out.params[k].value for k in vary})
+            base = base.replace(**{k: out.params[k].value for k in vary}) if objective == "both" else base
             out, residual, misfit, state = pointwise_stage(base, vary, record, rtol, budget, window, say)
         _check_evaluated(out, record)
         best = base.replace(**{k: out.params[k].value for k in vary})

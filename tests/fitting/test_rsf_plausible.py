@@ -68,3 +68,21 @@ def test_a_fit_with_implausible_values_says_so_in_its_json_and_report(window):
     fake = res.__class__(**{**res.__dict__, "values": {**res.values, "a": 0.3, "Dc": 0.01}})
     assert len(fake.to_json()["doubts"]) == 2
     assert "a = 0.3 is implausible" in fake.report() and "Dc = 0.01 µm is implausible" in fake.report()
+
+
+@pytest.mark.slow
+def test_the_p655_steps_show_the_apparatus_stiffness():
+    """Real data: the recipe-reduced p655 record's 22.9 → 229 and 229 → 20.4 µm/s steps
+    (docs/rsf.md §7) show a loading slope within a factor 2 of the stiffness the p655 fits
+    take as known, the lab's 1.6e-3 /µm (docs/rsf.md §1 and §7)."""
+    import os
+
+    from stzlab import data
+    from stzlab.data import reduce
+
+    root = os.path.join(os.path.dirname(__file__), "..", "..", "data", "p655")
+    raw = data.read(os.path.join(root, "p655intact100l"))
+    table = reduce.apply(raw, reduce.load_recipe(os.path.join(root, "p655_recipe.toml")))
+    for span in ((3079.6, 3086.5), (3082.2, 3096.9)):
+        seen = rsf_plausible.loading_stiffness(steps.window_from_table(table, time=span))
+        assert 1.6e-3 / 2 <= seen <= 1.6e-3 * 2, (span, seen)
