@@ -23,8 +23,10 @@ DC_RANGE_UM = (0.1, 10_000.0)
 K_FACTOR = 10.0
 #: share of the friction change after a step over which the elastic slope is read
 ELASTIC_SHARE = 0.5
+#: share of the direct effect friction falls back by after its extreme (the evolution effect)
+TURN_BACK = 0.2
 #: fewest samples for a loading slope
-MIN_SLOPE_SAMPLES = 5
+MIN_SLOPE_SAMPLES = 4
 
 
 def value_doubts(values):
@@ -46,27 +48,38 @@ def value_doubts(values):
 def loading_stiffness(window):
     """The stiffness [1/µm] the record shows at its first velocity change from v1 to v2 [µm/s]:
     just after it the layer still slips at v1, so dμ/dt = k (v2 - v1); the rate is read as the
-    slope of friction against time over the first ELASTIC_SHARE of the friction change to its
-    extreme (time, not the measured lp_disp, whose noise at 1 kHz exceeds a sample's motion:
-    the load point follows the window's piecewise-constant history). A lower bound on k within
-    a factor ~2 (the slip rate starts moving at once); None when the stretch holds fewer than
-    MIN_SLOPE_SAMPLES samples."""
+    slope of friction against time over the first ELASTIC_SHARE of the friction change to the
+    direct effect's extreme (``_first_extreme``; time, not the measured lp_disp, whose noise at 1 kHz exceeds a sample's motion:
+    the load point follows the window's piecewise-constant history). A lower bound on k (the
+    slip rate starts moving at once): within a factor 2 on finely sampled steps, about 4 on a
+    fit window thinned to 5 ms; None when the stretch holds fewer than MIN_SLOPE_SAMPLES samples."""
     t, mu = window.t, window.mu
     v1, v2 = window.velocities[0], window.velocities[1]
     end = window.change_times[1] if len(window.change_times) > 1 else math.inf
     after = np.flatnonzero((t >= window.change_times[0]) & (t < end))
     if len(after) < MIN_SLOPE_SAMPLES or v1 == v2:
         return None
-    rise = mu[after] - mu[after[0]]
-    extreme = int(np.argmax(rise) if v2 > v1 else np.argmin(rise))
+    rise = (mu[after] - mu[after[0]]) * (1.0 if v2 > v1 else -1.0)  # towards the direct effect
+    extreme = _first_extreme(rise)
     if extreme < 1:
         return None
-    stretch = after[: extreme + 1][np.abs(rise[: extreme + 1]) <= ELASTIC_SHARE * abs(rise[extreme])]
+    stretch = after[: extreme + 1][rise[: extreme + 1] <= ELASTIC_SHARE * rise[extreme]]
     if len(stretch) < MIN_SLOPE_SAMPLES:
         return None
     rate = np.polyfit(t[stretch] - t[stretch[0]], mu[stretch], 1)[0]  # dμ/dt [1/s]
     k = rate / (v2 - v1)
     return float(k) if k > 0 else None
+
+
+def _first_extreme(rise):
+    """Index of the direct effect's extreme in ``rise`` (friction change since the step, signed
+    so that the direct effect is positive): the maximum before friction first falls back by
+    TURN_BACK of it and by more than 5 noise sigmas (later drifts, a next step, are not it)."""
+    noise = 1.4826 * np.median(np.abs(np.diff(rise))) / np.sqrt(2.0)  # robust, per sample
+    top = np.maximum.accumulate(rise)
+    turned = np.flatnonzero((top - rise > TURN_BACK * top) & (top - rise > 5 * noise) & (top > 5 * noise))
+    end = turned[0] if len(turned) else len(rise)
+    return int(np.argmax(rise[:end]))
 
 
 def stiffness_doubt(k, window):

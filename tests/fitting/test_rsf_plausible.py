@@ -40,8 +40,9 @@ def window():
 
 
 def test_too_few_samples_after_the_step_give_no_slope():
-    """Sampled every 50 ms the direct effect is 3-4 samples: no slope, hence no stiffness doubt."""
-    coarse = steps.window_from_table(synthetic("aging", n=601), time=(None, None))
+    """Sampled every 100 ms the first half of the direct effect is 2 samples: no slope, hence
+    no stiffness doubt (every 50 ms, 4 samples, it is read: 1.76e-3 for the true 2e-3)."""
+    coarse = steps.window_from_table(synthetic("aging", n=301), time=(None, None))
     assert rsf_plausible.loading_stiffness(coarse) is None
     assert rsf_plausible.stiffness_doubt(1.0, coarse) is None
 
