@@ -21,8 +21,6 @@ AB_MAX = 0.1
 DC_RANGE_UM = (0.1, 10_000.0)
 #: largest factor between a fitted k [1/µm] and the record's loading slope at the step
 K_FACTOR = 10.0
-#: share of the friction change after a step over which the elastic slope is read
-ELASTIC_SHARE = 0.5
 #: share of the direct effect friction falls back by after its extreme (the evolution effect)
 TURN_BACK = 0.2
 #: fewest samples for a loading slope
@@ -47,12 +45,13 @@ def value_doubts(values):
 
 def loading_stiffness(window):
     """The stiffness [1/µm] the record shows at its first velocity change from v1 to v2 [µm/s]:
-    just after it the layer still slips at v1, so dμ/dt = k (v2 - v1); the rate is read as the
-    slope of friction against time over the first ELASTIC_SHARE of the friction change to the
-    direct effect's extreme (``_first_extreme``; time, not the measured lp_disp, whose noise at 1 kHz exceeds a sample's motion:
-    the load point follows the window's piecewise-constant history). A lower bound on k (the
-    slip rate starts moving at once): within a factor 2 on finely sampled steps, about 4 on a
-    fit window thinned to 5 ms; None when the stretch holds fewer than MIN_SLOPE_SAMPLES samples."""
+    just after it the layer still slips at v1, so dμ/dt = k (v2 - v1). The rate at the change
+    is the linear term of a quadratic in time through friction from the change to the direct
+    effect's extreme (``_first_extreme``; time, not the measured lp_disp, whose noise at 1 kHz
+    exceeds a sample's motion: the load point follows the window's piecewise-constant history).
+    Within 20 % of the true k on up-steps, a factor 2-3.5 low on down-steps (the slip rate
+    falls at once; synthetic steps and p655, docs/rsf.md §5); None from fewer than
+    MIN_SLOPE_SAMPLES samples."""
     t, mu = window.t, window.mu
     v1, v2 = window.velocities[0], window.velocities[1]
     end = window.change_times[1] if len(window.change_times) > 1 else math.inf
@@ -60,13 +59,10 @@ def loading_stiffness(window):
     if len(after) < MIN_SLOPE_SAMPLES or v1 == v2:
         return None
     rise = (mu[after] - mu[after[0]]) * (1.0 if v2 > v1 else -1.0)  # towards the direct effect
-    extreme = _first_extreme(rise)
-    if extreme < 1:
-        return None
-    stretch = after[: extreme + 1][rise[: extreme + 1] <= ELASTIC_SHARE * rise[extreme]]
+    stretch = after[: _first_extreme(rise) + 1]
     if len(stretch) < MIN_SLOPE_SAMPLES:
         return None
-    rate = np.polyfit(t[stretch] - t[stretch[0]], mu[stretch], 1)[0]  # dμ/dt [1/s]
+    rate = np.polyfit(t[stretch] - t[stretch[0]], mu[stretch], 2)[1]  # dμ/dt at the change [1/s]
     k = rate / (v2 - v1)
     return float(k) if k > 0 else None
 

@@ -40,16 +40,19 @@ def window():
 
 
 def test_too_few_samples_after_the_step_give_no_slope():
-    """Sampled every 100 ms the first half of the direct effect is 2 samples: no slope, hence
-    no stiffness doubt (every 50 ms, 4 samples, it is read: 1.76e-3 for the true 2e-3)."""
-    coarse = steps.window_from_table(synthetic("aging", n=301), time=(None, None))
+    """Sampled every 0.25 s (5 µm of load point) the direct effect is 3 samples: no slope,
+    hence no stiffness doubt (every 0.2 s it is read: 2.2e-3 for the true 2e-3)."""
+    coarse = steps.window_from_table(synthetic("aging", n=121), time=(None, None))
     assert rsf_plausible.loading_stiffness(coarse) is None
     assert rsf_plausible.stiffness_doubt(1.0, coarse) is None
 
 
-def test_the_loading_slope_of_a_step_is_its_stiffness_within_a_factor_two(window):
+def test_the_loading_slope_of_a_step_is_its_stiffness(window):
+    """Within 20 % on an up-step; within a factor 2.5 (low) on the same step down."""
     seen = rsf_plausible.loading_stiffness(window)
-    assert TRUE["k"] / 2 <= seen <= TRUE["k"] * 1.2, seen
+    assert TRUE["k"] / 1.2 <= seen <= TRUE["k"] * 1.2, seen
+    down = steps.window_from_table(synthetic("aging", n=6001, velocities=(20.0, 2.0)), time=(None, None))
+    assert TRUE["k"] / 2.5 <= rsf_plausible.loading_stiffness(down) <= TRUE["k"], rsf_plausible.loading_stiffness(down)
 
 
 @pytest.mark.parametrize("factor, doubted", [(5.0, False), (1 / 5, False), (50.0, True), (1 / 50, True)])
@@ -73,9 +76,9 @@ def test_a_fit_with_implausible_values_says_so_in_its_json_and_report(window):
 
 @pytest.mark.slow
 def test_the_p655_steps_show_the_apparatus_stiffness():
-    """Real data: the recipe-reduced p655 record's 22.9 → 229 and 229 → 20.4 µm/s steps
-    (docs/rsf.md §7) show a loading slope within a factor 2 of the stiffness the p655 fits
-    take as known, the lab's 1.6e-3 /µm (docs/rsf.md §1 and §7)."""
+    """Real data: the recipe-reduced p655 record's 22.9 → 229 (up) and 229 → 20.4 µm/s (down)
+    steps (docs/rsf.md §7) at 1 kHz show a loading slope within a factor 2 of the stiffness
+    the p655 fits take as known, the lab's 1.6e-3 /µm (docs/rsf.md §1 and §7)."""
     import os
 
     from stzlab import data
