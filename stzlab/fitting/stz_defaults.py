@@ -36,10 +36,11 @@ OBJECTIVES = ("waveform", "events", "pointwise", "both")
 
 
 def budget_text():
-    """How ``--max-nfev`` is split: the one text ``--help`` and docs/rsf.md §6 give."""
+    """How ``--max-nfev`` is split: the text ``--help`` gives (docs/rsf.md §6 says the same; no
+    '%': argparse formats help strings)."""
     return (
         f"model runs of the whole fit (default {DEFAULT_MAX_NFEV}): the global stage integrates at most "
-        f"{GLOBAL_SHARE:.0%} of them, the local least-squares starts (Jacobian runs included) and the "
+        f"N/{1 / GLOBAL_SHARE:g} of them, the local least-squares starts (Jacobian runs included) and the "
         "pointwise stage share the rest in turn; the stability screen runs no model, and the runs "
         "checking the best set afterwards (up to 5) and --emcee's are not counted. A fit that does not converge within it is an error (exit 2)"
     )
