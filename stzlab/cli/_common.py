@@ -213,8 +213,8 @@ def add_record_options(p, file=True):
         default=None,
         metavar="ROLE=NAME[:UNIT],...",
         help="which column holds which role, e.g. time=t_s,shear_stress=Shr2:kPa or "
-        "lp_disp='Displ(microns)'; a unit after the last ':' overrides the file's "
-        "(other columns keep their aliases; docs/io.md)",
+        "lp_disp='Displ(microns)'; a unit after the last ':' overrides the one its name or "
+        "units row gives (other columns keep their aliases; docs/io.md)",
     )
     p.add_argument(
         "--normal-stress",

@@ -231,7 +231,7 @@ def test_emcee_posterior_agrees_with_the_least_squares_uncertainty():
     standard error to within a factor 2."""
     pytest.importorskip("emcee")
     rec = synthetic.generate(dataclasses.replace(SHAPE, duration=150.0))
-    fit = stz.fit_stz(rec.table, load_params("glass-beads-8mpa"), ["mu1"], max_nfev=60, emcee_steps=40)
+    fit = stz.fit_stz(rec.table, load_params("glass-beads-8mpa"), ["mu1"], max_nfev=200, emcee_steps=40)
     q, err = fit.details.posterior["mu1"], fit.stderr["mu1"]
     assert abs(q["median"] - fit.values["mu1"]) < 2 * err
     assert 0.5 < (q["q84"] - q["q16"]) / 2 / err < 2.0, (q, err)
