@@ -41,12 +41,13 @@ from typing import NamedTuple
 from ..errors import FitError, ParameterError
 from ..model.params import STZParams
 from . import stz_search, stz_segments
-from .stz_defaults import OBJECTIVES
+from .stz_defaults import DEFAULT_MAX_NFEV, OBJECTIVES
 from .stz_objective import (
     DIFF_STEP,
     FAILED_RESIDUAL,
     FIT_RTOL,
     FITTABLE,
+    Budget,
     h1_of,
     is_failed,
     make_parameters,
@@ -129,7 +130,7 @@ def fit_stz(
     window=None,
     sigma=None,
     rtol=None,
-    max_nfev=200,
+    max_nfev=DEFAULT_MAX_NFEV,
     jobs=2,
     say=None,
     bar=None,
@@ -162,7 +163,8 @@ def fit_stz(
     rtol : float, optional
         Relative tolerance of the model runs (default FIT_RTOL).
     max_nfev : int
-        Least-squares budget per start.
+        Model runs of the whole fit, split between its stages as
+        ``stz_defaults.budget_text`` says (default DEFAULT_MAX_NFEV).
     jobs : int
         Processes of the fit's pool.
     say, progress : callable(line), optional
@@ -202,14 +204,13 @@ def _fit_one(full, base, vary, objective, window, rtol, max_nfev, jobs, say, bar
     make_parameters(base, vary)  # a bad name or a start outside its range fails here, before any run
     few = check_residual_count(n_residuals(record), len(vary)) if objective != "pointwise" else ""
     _announce(say, record, base, vary)
-    state = {}  # the pointwise alignment (shift [s]); misfit comes from every objective's stage
+    state, budget = {}, Budget(max_nfev)  # the pointwise alignment (shift [s]); the runs left
     with stz_search.FitProgress(progress) as ticker, stz_search.Mapper(jobs) as mapper:
         if objective != "pointwise":
-            base, out, residual, misfit = global_stage(base, vary, record, rtol, max_nfev, mapper, ticker, say, bar)
+            base, out, residual, misfit = global_stage(base, vary, record, rtol, budget, mapper, ticker, say, bar)
         if objective in ("pointwise", "both"):
-            if objective == "both":
-                base = base.replace(**{k: out.params[k].value for k in vary})
-            out, residual, misfit, state = pointwise_stage(base, vary, record, rtol, max_nfev, window, say)
+            base = base.replace(**{k: out.params[k].value for k in vary}) if objective == "both" else base
+            out, residual, misfit, state = pointwise_stage(base, vary, record, rtol, budget, window, say)
         _check_evaluated(out, record)
         best = base.replace(**{k: out.params[k].value for k in vary})
         ticker.stage = "out-of-sample runs"
@@ -292,7 +293,8 @@ def _fit_joint(joint, base, vary, rtol, max_nfev, jobs, say, bar, emcee_steps, p
     for label, rec in zip(record.labels, record.records):
         _announce(say, rec, base, vary, label)
     with stz_search.FitProgress(progress) as ticker, stz_search.Mapper(jobs) as mapper:
-        base, out, residual, misfit = global_stage(base, vary, record, rtol, max_nfev, mapper, ticker, say, bar)
+        budget = Budget(max_nfev)
+        base, out, residual, misfit = global_stage(base, vary, record, rtol, budget, mapper, ticker, say, bar)
         _check_evaluated(out, record)
         best = base.replace(**{k: out.params[k].value for k in vary})
         ticker.stage = "out-of-sample runs"
