@@ -157,3 +157,37 @@ def skip_blas_probe():
         return
     if not any(isinstance(f, _NoScipyDuringBlasProbe) for f in sys.meta_path):
         sys.meta_path.insert(0, _NoScipyDuringBlasProbe())
+
+
+def light_cache_loads(dispatchers):
+    """Let ``dispatchers`` load their cached machine code without numba's full target
+    refresh (0.1-0.15 CPU-s of serial start-up: importing and registering every typing and
+    lowering implementation numba has, which only compiling needs).
+
+    numba's cache refreshes the whole target context before each load; rebuilding cached
+    code needs only the runtime's symbols (``rtsys.initialize``) and those the context
+    registers when it is made. A compilation (a cache miss) still refreshes everything
+    itself (``compiler.compile_extra``), and a light load that fails for any reason is
+    redone the ordinary way. For kernels without dicts, sets, hashing or ``parallel=True``
+    (whose modules register further symbols at import). Idempotent."""
+    for d in dispatchers:
+        cache = getattr(d, "_cache", None)
+        if cache is not None and not isinstance(getattr(cache, "load_overload", None), _LightLoad):
+            cache.load_overload = _LightLoad(cache)
+
+
+class _LightLoad:
+    """``cache.load_overload`` with only the runtime initialised (:func:`light_cache_loads`)."""
+
+    def __init__(self, cache):
+        self.cache = cache
+        self.ordinary = cache.load_overload
+
+    def __call__(self, sig, target_context):
+        from numba.core.runtime import rtsys
+
+        try:
+            rtsys.initialize(target_context)
+            return self.cache._load_overload(sig, target_context)
+        except Exception:  # noqa: BLE001 (anything numba raises): the ordinary load decides
+            return self.ordinary(sig, target_context)

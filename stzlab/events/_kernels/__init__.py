@@ -60,5 +60,7 @@ def source_files():
     return sorted(pathlib.Path(__file__).resolve().parent.glob("*.py"))
 
 
-jitcache.ensure_fresh(jitcache.cached_dispatchers(common, grid, integral, rows, seeds, walks), source_files())
+_DISPATCHERS = jitcache.cached_dispatchers(common, grid, integral, rows, seeds, walks)
+jitcache.ensure_fresh(_DISPATCHERS, source_files())
+jitcache.light_cache_loads(_DISPATCHERS)  # loading the cached kernels needs no full numba set-up
 jitcache.skip_blas_probe()  # these kernels need no BLAS: spare numba's start-up scipy.linalg
