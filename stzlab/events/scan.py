@@ -357,15 +357,15 @@ def candidates(t, tau, cfg):
     return merged, at
 
 
-def measure(t, tau, spans, seeds_at, cfg):
-    """Onset, end [sample indices] and peak, trough levels [MPa] of candidate spans
-    (:func:`extreme`). The peak is sought from the candidate's peak sample back at most
-    half-way to the previous trough (and FIT_MAX samples) up to its seed; the trough from
-    the seed to at most half-way to the next peak."""
-    n = len(spans)
+def measure(t, tau, spans, seeds_at, cfg, count=None):
+    """Onset, end [sample indices] and peak, trough levels [MPa] of the first ``count``
+    candidate spans (default all; :func:`extreme`). The peak is sought from the candidate's
+    peak sample back at most half-way to the previous trough (and 2 FIT_MAX samples) up to
+    its seed; the trough from the seed to at most half-way to the next peak."""
+    n = len(spans) if count is None else count
     peak, trough = np.empty(n), np.empty(n)
     on, end = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
-    for k, (p, q) in enumerate(spans):
+    for k, (p, q) in enumerate(spans[:n]):
         c = seeds_at[k]
         prev_q = spans[k - 1][1] if k else 0
         next_p = spans[k + 1][0] if k + 1 < n else t.size - 1
@@ -376,17 +376,20 @@ def measure(t, tau, spans, seeds_at, cfg):
     return on, end, peak, trough
 
 
-def find(t, tau, cfg, fast_rise, glitch_window=GLITCH_WINDOW):
+def find(t, tau, cfg, fast_rise, glitch_window=GLITCH_WINDOW, stop=None):
     """Candidate events of record (t [s], tau [MPa]) with record defaults ``cfg``:
     arrays (onset, end) sample indices, (peak, trough) levels [MPa], and the largest
     glitch rise [MPa] before the onset and after the end (``fast_rise(drop, duration)`` =
     the rate [MPa/s] above which a rise counts). Nothing here depends on the user
-    thresholds, so thresholds only select among these candidates."""
+    thresholds, so thresholds only select among these candidates. With ``stop`` (a sample
+    index), the candidates whose onset cannot lie before it (peak 2 FIT_MAX samples past
+    it or more: :func:`measure`) are left out, each other one measured as without it."""
     spans, at = candidates(t, tau, cfg)
     keep = [k for k, (p, q) in enumerate(spans) if tau[p] - tau[q] >= cfg.floor]
     spans, at = [spans[k] for k in keep], [at[k] for k in keep]
-    on, end, peak, trough = measure(t, tau, spans, at, cfg)
-    fast = np.array([fast_rise(peak[k] - trough[k], t[end[k]] - t[on[k]]) for k in range(len(spans))], dtype=float)
+    count = len(spans) if stop is None else sum(p - 2 * FIT_MAX < stop for p, _ in spans)  # spans sorted by p
+    on, end, peak, trough = measure(t, tau, spans, at, cfg, count)
+    fast = np.array([fast_rise(peak[k] - trough[k], t[end[k]] - t[on[k]]) for k in range(count)], dtype=float)
     t_on, t_end = t[on].astype(float), t[end].astype(float)
     before = glitch_rises(t, tau, t_on - glitch_window, t_on, fast)
     after = glitch_rises(t, tau, t_end, t_end + glitch_window, fast)

@@ -147,7 +147,10 @@ def scan_chunk(store, plan, core, names):
         win = {k: v[rows.lo : rows.hi] for k, v in win.items()}
         t, tau, w0 = win["time"], win["shear_stress"], w0 + rows.lo
     sn = win.get("normal_stress") if plan.friction is not None else None
-    on, end, peak, trough, rise = scan.find(t, tau, plan.base, fast_rise_rule(plan.base), plan.cfg.glitch_window)
+    # the candidates whose onset cannot lie in the core or before it are not measured
+    on, end, peak, trough, rise = scan.find(
+        t, tau, plan.base, fast_rise_rule(plan.base), plan.cfg.glitch_window, stop=c1 - w0
+    )
     rise = less_normal_steps(t, rise, on, end, sn, plan.cfg.glitch_window, plan.friction_median)
     mu = values.friction(win, plan.friction) if plan.cfg.min_mu_drop is not None else None
     accepted = np.flatnonzero(accept(t, on, end, peak - trough, rise, mu, plan.cfg, levels=(peak, trough), tau=tau))
