@@ -20,6 +20,7 @@ t = np.arange(6.0)
 w = np.array([1.0, 2.0, 4.0, 8.0, 16.0, 32.0])
 cum = _kernels.running_integral(_kernels.readonly(t), _kernels.readonly(w), 0.0)
 out = {"cum": [float(x) for x in cum], "linalg_after_kernel": "scipy.linalg" in sys.modules}
+out["full_refresh"] = "numba.np.arraymath" in sys.modules  # what numba's full target refresh imports
 if sys.argv[1] == "dot":
     import numba
     @numba.njit
@@ -51,3 +52,24 @@ def test_blas_still_available_to_code_compiled_later():
     assert out["dot"] == 32.0  # 1*4 + 2*5 + 3*6
     assert out["linalg_after_dot"] is True  # np.dot asked scipy for BLAS itself
     assert out["finder_left"] is False  # the finder stepped aside once numba's probe had run
+
+
+def test_cached_kernels_load_without_the_full_numba_refresh():
+    _probe("plain")  # the first process may compile (cold cache): that refreshes everything
+    out = _probe("plain")
+    assert out["full_refresh"] is False
+    w = np.array([1.0, 2.0, 4.0, 8.0, 16.0, 32.0])
+    np.testing.assert_allclose(out["cum"], np.concatenate(([0.0], np.cumsum(0.5 * (w[1:] + w[:-1])))), rtol=1e-12)
+
+
+def test_a_failed_light_load_is_redone_the_ordinary_way():
+    from stzlab.jitcache import _LightLoad
+
+    class Cache:
+        def _load_overload(self, sig, target_context):
+            raise RuntimeError("symbol not found")
+
+        def load_overload(self, sig, target_context):
+            return ("ordinary", sig)
+
+    assert _LightLoad(Cache())("sig", None) == ("ordinary", "sig")
