@@ -10,14 +10,14 @@ from stzlab.events.rules import fast_rise_rule
 from stzlab.testing import synthetic
 
 
-def _fast_record():
-    table = synthetic.generate(synthetic.SHAPES["fast"]).table
+def _record(name="fast"):
+    table = synthetic.generate(synthetic.SHAPES[name]).table
     return table["time"].to_numpy(float), table["shear_stress"].to_numpy(float)
 
 
 @pytest.mark.parametrize("fraction", [0.0, 0.3, 0.5, 0.77, 1.0])
 def test_find_with_stop_keeps_every_candidate_with_an_earlier_onset(fraction):
-    t, tau = _fast_record()
+    t, tau = _record()
     cfg = scan.record_defaults([(t[a:b], tau[a:b]) for a, b in scan.sample_blocks(t.size)])
     rule = fast_rise_rule(cfg)
     full = scan.find(t, tau, cfg, rule)
@@ -31,9 +31,11 @@ def test_find_with_stop_keeps_every_candidate_with_an_earlier_onset(fraction):
         np.testing.assert_array_equal(got, want[:n])
 
 
-def test_find_with_stop_at_each_onset_keeps_that_event():
-    """Stops just past and at each onset (where a peak sample may lie past the stop)."""
-    t, tau = _fast_record()
+@pytest.mark.parametrize("name", ["fast", "glass_beads"])
+def test_find_with_stop_at_each_onset_keeps_that_event(name):
+    """Stops just past and at each onset (glass_beads has an onset a sample before its
+    candidate's peak sample: a stop there must keep it)."""
+    t, tau = _record(name)
     cfg = scan.record_defaults([(t[a:b], tau[a:b]) for a, b in scan.sample_blocks(t.size)])
     rule = fast_rise_rule(cfg)
     full = scan.find(t, tau, cfg, rule)
