@@ -368,7 +368,7 @@ def measure(t, tau, spans, seeds_at, cfg, count=None):
     for k, (p, q) in enumerate(spans[:n]):
         c = seeds_at[k]
         prev_q = spans[k - 1][1] if k else 0
-        next_p = spans[k + 1][0] if k + 1 < n else t.size - 1
+        next_p = spans[k + 1][0] if k + 1 < len(spans) else t.size - 1
         lo = max(p - min((p - prev_q) // 2, 2 * FIT_MAX), 0)
         peak[k], on[k] = extreme(tau, lo, c, -1, cfg.noise, c)
         hi = min(q + min((next_p - q) // 2, 2 * FIT_MAX), t.size - 1)
