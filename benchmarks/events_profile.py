@@ -41,15 +41,12 @@ from stzlab.data.store import open_store
 mark("import stzlab.events, its CLI (kernels loaded lazily)")
 gc.freeze()
 gc.enable()
-from numba.core.registry import cpu_target
-cpu_target.target_context.refresh()
-mark("numba's set-up before the first compiled call (its registries; scipy.linalg skipped: jitcache.skip_blas_probe)")
 threads = int(sys.argv[2])
 with open_store(sys.argv[1], DETECTOR_COLUMNS) as s:
     blocks = ST.read_sample(s)
     sample = _events_files.sampled_table(blocks)
     plan = PL.make_plan(s, DetectorSettings.of(None).resolve, blocks)
-    mark("sampled blocks, record defaults (make_plan; loads the first cached kernels)")
+    mark("sampled blocks, record defaults (make_plan; loads the first cached kernels, without numba's full set-up: jitcache.light_cache_loads)")
     parts = stream.cores(s.n_rows, 2_000_000)
     names = tuple(n for n in DETECTOR_COLUMNS if n in s.names)
     found = stream.fan_out(functools.partial(stream.scan_chunk, s, plan, names=names), parts, threads)
@@ -145,12 +142,13 @@ def main():
 def _summary(p1, floor):
     """The serial start-up, the parallel scan and the best wall time two cores allow, against the floor."""
     cpu = [c for _, c, _ in p1]
-    shared, extra, scan, rest = cpu[0], sum(cpu[1:6]), cpu[6], sum(cpu[7:])
+    i = next(k for k, (label, _, _) in enumerate(p1) if label.startswith("pass 1"))
+    shared, extra, scan, rest = cpu[0], sum(cpu[1:i]), cpu[i], sum(cpu[i + 1 :])
     best = shared + extra + scan / 2 + rest
     total = sum(floor.values())
     return (
         f"Against the floor's {total:.2f} CPU-s: {extra:.2f} CPU-s of start-up the floor does not pay (pandas, "
-        f"numba and its set-up before the first compiled call, stzlab's imports, the record defaults), all "
+        f"numba, stzlab's imports, loading the cached kernels and the record defaults), all "
         f"serial, and a scan of {scan:.2f} CPU-s, {scan / floor['read']:.1f}× the floor's reading, which "
         f"threads share. With both cores to itself and a perfect split of the scan, a process takes about "
         f"{shared:.2f} + {extra:.2f} + {scan:.2f} / 2 + {rest:.2f} = {best:.2f} s: {best / total:.1f}× the floor. "
