@@ -335,3 +335,22 @@ def test_a_comma_separated_file_keeps_commas_as_separators(tmp_path):
     path.write_text("time,shear_stress\n0,5\n1,6\n2,7\n")
     got = io.read(path)
     assert got["shear_stress"].tolist() == [5.0, 6.0, 7.0] and "decimal" not in meta_of(got).variant
+
+
+@pytest.mark.parametrize("cells", [("1,000", "12,345", "2,500"), ("-1,234,567", "3,000", "4,125")])
+def test_comma_numbers_that_read_as_thousands_are_refused(tmp_path, cells):
+    """Integers with comma grouping (raw counts) in a ';' file: 1,000 is a thousand or one; the
+    reader refuses to guess (a decimal-comma reading would be 1000 times too small)."""
+    path = tmp_path / "counts.csv"
+    rows = "\n".join(f"{i};{c};8;{i * 10}" for i, c in enumerate(cells))
+    path.write_text("time;shear_stress;normal_stress;lp_disp\n" + rows + "\n")
+    with pytest.raises(DataError, match=r"three digits after it.*cannot be told apart"):
+        io.read(str(path))
+
+
+def test_one_decimal_comma_number_without_three_digits_is_read_as_decimal(tmp_path):
+    """One field such as 2,5 settles the mark: the file is read with decimal commas."""
+    path = tmp_path / "dec.csv"
+    path.write_text("time;shear_stress;normal_stress;lp_disp\n0;1,000;8;0\n1;2,5;8;10\n")
+    got = io.read(str(path))
+    assert got["shear_stress"].tolist() == [1.0, 2.5]

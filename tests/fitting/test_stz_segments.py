@@ -219,7 +219,7 @@ def test_the_joint_fit_recovers_the_set_of_an_independent_two_velocity_record():
     truth = load_params("glass-beads-8mpa").replace(mu2=0.25, r0=2.1e-3)
     tb = independent_stz.stepped_record(truth, [(5.0, 8.0, 300.0), (5.81, 8.0, 300.0)], seed=21)
     notes = []
-    fit = stz.fit_stz(tb, load_params("table1"), max_nfev=60, note=notes.append)
+    fit = stz.fit_stz(tb, load_params("table1"), note=notes.append)  # the default budget (it took 95)
     doc = fit.to_json()
     assert len(notes) == 1 and "2 loadings" in notes[0]
     segs = doc["segments"]

@@ -93,6 +93,8 @@ def split(line, sep):
 #: a number written with a decimal comma ("0,123", "-1,5e-3"), as a European locale exports
 _DECIMAL_COMMA = re.compile(r"[+-]?\d*,\d+([eE][+-]?\d+)?")
 _DECIMAL_ROWS = 5  # data rows looked at for the decimal mark
+#: a comma number that reads as well with a thousands separator ("1,000", "-12,345")
+_THOUSANDS = re.compile(r"[+-]?\d{1,3}(,\d{3})+")
 
 
 def decimal_mark(lines, sep, path):
@@ -109,6 +111,13 @@ def decimal_mark(lines, sep, path):
         raise DataError(
             f"{path}: numbers are written with decimal commas and with '.' ({dotted!r}); "
             f"export with one decimal mark and no thousands separator"
+        )
+    commas = [f for f in fields if _DECIMAL_COMMA.fullmatch(f)]
+    if all(_THOUSANDS.fullmatch(f) for f in commas):
+        raise DataError(
+            f"{path}: every number with a comma has three digits after it ({commas[0]!r}): a thousands "
+            "separator and a decimal comma cannot be told apart; export with '.' as the decimal mark "
+            "and no thousands separator"
         )
     return ","
 
