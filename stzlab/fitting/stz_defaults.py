@@ -42,7 +42,8 @@ def budget_text():
         f"model runs of the whole fit (default {DEFAULT_MAX_NFEV}): the global stage integrates at most "
         f"N/{1 / GLOBAL_SHARE:g} of them, the local least-squares starts (Jacobian runs included) and the "
         "pointwise stage share the rest in turn; the stability screen runs no model, and the runs "
-        "checking the best set afterwards (up to 5) and --emcee's are not counted. A fit that does not converge within it is an error (exit 2)"
+        "checking the best set afterwards (up to 5) and --emcee's are not counted; a joint fit of several loadings "
+        "counts a trial set once and runs it at every segment. A fit that does not converge within it is an error (exit 2)"
     )
 
 

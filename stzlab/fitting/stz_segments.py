@@ -163,13 +163,21 @@ def joint_of(segments):
     return JointRecord(records, tuple(s.label for s in used), main)
 
 
+#: fewest residuals per varied parameter for a segment's own chi-square test (segment_blocks)
+SEGMENT_TEST_PER_PARAMETER = 10
+
+
 def segment_blocks(segments, joint, residual, n_vary, rejected):
     """([{label, velocity [µm/s], normal_stress [MPa], t_start, t_end [s], n_events, used,
     skipped, reference, n_residuals, chisqr, dof, redchi, probability}] of every segment, doubts)
     from the best joint ``residual``. A segment's dof is its residuals less its share of the
     varied parameters (n_vary x its share of the residuals: the shares sum to the joint dof);
     a segment whose chi-square is improbable (probability < stz_checks.P_REJECT) while the joint
-    one is not (``rejected`` "") is a doubt in words."""
+    one is not (``rejected`` "") is a doubt in words. The share is an approximation (a fitted
+    segment's expected chi-square is its residuals less the trace of its block of the hat
+    matrix, which depends on how strongly it pins the parameters), so a segment with fewer
+    than SEGMENT_TEST_PER_PARAMETER residuals per varied parameter (the events objective's
+    five or six) gets no probability of its own (NaN) and no doubt."""
     r = np.asarray(residual, float)
     total, at, k, blocks, doubts = len(r), 0, 0, [], []
     for s in segments:
@@ -186,7 +194,8 @@ def segment_blocks(segments, joint, residual, n_vary, rejected):
         if not s.skipped:
             n = n_residuals(joint.records[k])
             c, dof = float(np.sum(r[at : at + n] ** 2)), n - n_vary * n / total
-            prob = float(chi2.sf(c, dof)) if dof > 0 else math.nan
+            testable = n >= SEGMENT_TEST_PER_PARAMETER * n_vary  # else the share of dof is too rough a guess
+            prob = float(chi2.sf(c, dof)) if testable and dof > 0 else math.nan
             block.update(reference=k == joint.main, n_residuals=n, chisqr=c, dof=dof, redchi=c / dof, probability=prob)
             if not rejected and prob < stz_checks.P_REJECT:
                 doubts.append(

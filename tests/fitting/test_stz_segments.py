@@ -155,6 +155,19 @@ def test_a_segment_whose_chi_square_is_improbable_is_a_doubt_in_words():
     assert stz_segments.segment_blocks(segs, joint, residual, 4, "rejected")[1] == []
 
 
+def test_a_segment_with_few_residuals_per_parameter_has_no_test_of_its_own():
+    """An events-objective segment (6 statistics, 4 varied) four times the noise is no doubt:
+    the share of the dof is too rough for a probability there; a waveform segment (85
+    residuals: 80 grid points and 5 statistics) as far off is one."""
+    rng = np.random.default_rng(1)
+    segs = [stz_segments.Segment(n, 0.0, 1.0, 5.0, 8.0, 10, object()) for n in ("a", "b")]
+    for n_b, tested in ((6, False), (85, True)):
+        joint = JointRecord((_FakeRecord(4000), _FakeRecord(n_b)), ("a", "b"), 0)
+        residual = np.concatenate([rng.normal(0, 1, 4000), rng.normal(0, 4, n_b)])
+        blocks, doubts = stz_segments.segment_blocks(segs, joint, residual, 4, "")
+        assert np.isnan(blocks[1]["probability"]) != tested and (len(doubts) == 1) == tested, (n_b, doubts)
+
+
 def test_a_segment_from_another_set_is_the_one_the_set_does_not_describe(truth):
     """Two 300 s records at 5.81 µm/s and 8 MPa, the first from the truth, the second from
     another set (mu2 0.25, r0 2.1e-3): at the truth the first segment is noise, the second
