@@ -85,9 +85,23 @@ def reason(outcome):
         for r in outcome.claims
         if r.get("counts", True) and r.get("role", "prediction") == "prediction" and r["verdict"] == "fail"
     ]
-    named = "; ".join(f"{r['claim']} (stated {r['stated']}; measured {r['measured']})" for r in failed[:REASON_CLAIMS])
+    named = "; ".join(
+        f"{r['claim']} (stated {r['stated']}; measured {r['measured']}{_base_rate_words(r)})"
+        for r in failed[:REASON_CLAIMS]
+    )
     more = f" and {len(failed) - REASON_CLAIMS} more" if len(failed) > REASON_CLAIMS else ""
     return f"{len(failed)} counted prediction(s) fail: {named}{more}. Why: {DOCS.get(outcome.key, 'docs/reproduction.md')}."
+
+
+def _base_rate_words(row):
+    """What a failed prediction's base rate says: at 0, no target-meeting set of the pool passes
+    it, so the failure is the model's near its calibration, not the preset's choice."""
+    rate, pool = row.get("base_rate"), row.get("base_pool")
+    if rate is None or pool is None or rate != rate:
+        return ""
+    if rate == 0:
+        return f"; no set of the {int(pool)} that meet the targets passes it: the model fails it near its calibration"
+    return f"; {rate * pool:.0f} of the {int(pool)} sets that meet the targets pass it"
 
 
 def presets_of(outcome):

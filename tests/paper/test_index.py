@@ -94,3 +94,15 @@ def test_generated_reports_are_not_tracked_and_are_ignored():
         ["git", "check-ignore", *written], cwd=ROOT, capture_output=True, text=True, check=False
     ).stdout
     assert sorted(ignored.split()) == sorted(written)
+
+
+def test_a_failing_prediction_no_target_meeting_set_passes_is_said_to_be_the_models():
+    """Base rate 0: the failure belongs to the model near its calibration (no set that meets
+    the targets passes it), said in words; another base rate gives its count of the pool."""
+    rows = [
+        _row("fail", claim="drop") | {"base_rate": 0.0, "base_pool": 33},
+        _row("fail", claim="rec") | {"base_rate": 15 / 33, "base_pool": 33},
+    ]
+    text = IX.reason(reproduce.Outcome("fig4", "fig4_x", verdict="fail", claims=rows))
+    assert "no set of the 33 that meet the targets passes it" in text.split("; measured y")[1]
+    assert "15 of the 33 sets that meet the targets pass it" in text
