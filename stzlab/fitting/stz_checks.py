@@ -16,7 +16,11 @@ are a doubt, in words (:func:`slip_doubts`).
 
 Goodness of fit (:func:`rejection`): a best fit whose chi-square is improbable for its degrees
 of freedom (upper-tail probability below P_REJECT) does not describe the record; its standard
-errors are not printed (the JSON keeps them, flagged).
+errors are not printed (the JSON keeps them, flagged). The test needs a calibrated chi-square:
+the waveform objective's, at the true set, is about its degrees of freedom from
+CALIBRATED_CYCLES stacked cycles on, and 2-3 times them at 6-10 cycles (an 80-point covariance read
+from fewer cycles; reports/waveform_calibration.md). Below CALIBRATED_CYCLES the test is not
+applied and :func:`uncalibrated` says so (the standard errors are printed with that doubt).
 """
 
 import math
@@ -44,6 +48,20 @@ SAMPLING_LIMIT = 2.0
 P_REJECT = 1e-3
 
 
+#: fewest stacked cycles from which the waveform chi-square of the true set is calibrated (N*)
+CALIBRATED_CYCLES = 15
+
+
+def uncalibrated(cycles):
+    """The doubt of a waveform fit of ``cycles`` stacked cycles (None: no waveform, '') whose
+    chi-square is not calibrated (fewer than CALIBRATED_CYCLES), else ''."""
+    if cycles is None or cycles >= CALIBRATED_CYCLES:
+        return ""
+    return (
+        f"chi-square is not calibrated with {cycles} cycles (fewer than {CALIBRATED_CYCLES}): the model is not tested"
+    )
+
+
 def rejection(chisqr, dof):
     """'' when a best fit's chi-square is probable for ``dof`` degrees of freedom (chi-square
     upper-tail probability >= P_REJECT), else the words saying the model does not describe the
@@ -59,11 +77,11 @@ def rejection(chisqr, dof):
     )
 
 
-def reject(out, dof):
-    """:func:`rejection` of an lmfit MinimizerResult ``out`` with ``dof`` degrees of freedom;
-    when it rejects, the standard errors and correlations of ``out.params`` are cleared, so
+def reject(out, dof, cycles=None):
+    """:func:`rejection` of an lmfit MinimizerResult ``out`` with ``dof`` degrees of freedom
+    ('' without a test: fewer than CALIBRATED_CYCLES stacked ``cycles``); when it rejects, the standard errors and correlations of ``out.params`` are cleared, so
     lmfit's report prints none (the FitResult, built before, keeps them for the JSON)."""
-    why = rejection(float(np.sum(np.asarray(out.residual, float) ** 2)), dof)
+    why = "" if uncalibrated(cycles) else rejection(float(np.sum(np.asarray(out.residual, float) ** 2)), dof)
     for p in out.params.values() if why else ():
         p.stderr, p.correl = None, None
     return why

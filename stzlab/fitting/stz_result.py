@@ -99,7 +99,9 @@ def stz_result(stages, emcee_steps, objective, ticker, say):
         post, acceptance, _ = stz_search.posterior(residual, out.params, vary, emcee_steps)
         post["acceptance_fraction"] = acceptance
     n_res = len(out.residual)
+    cycles = stacked_cycles(record)
     checks = [few] if few else []
+    checks += [stz_checks.uncalibrated(cycles)] if stz_checks.uncalibrated(cycles) else []
     checks += stz_checks.out_of_sample_doubts(runs) + stz_checks.slip_doubts(slip["record"], slip["model"])
     details = dataclasses.replace(
         result.details,
@@ -118,6 +120,14 @@ def stz_result(stages, emcee_steps, objective, ticker, say):
         evaluations=ticker.n,
         fixed=dict(stz_search.FIXED_BY_DEFAULT) if list(vary) == list(stz_search.DEFAULT_VARY) else {},
         loading={"velocity": record.velocity, "normal_stress": record.p},
-        rejected=stz_checks.reject(out, n_res - len(vary)),  # after from_minimizer, which keeps the stderr
+        rejected=stz_checks.reject(out, n_res - len(vary), cycles),  # after from_minimizer, which keeps the stderr
     )
     return dataclasses.replace(result, details=details)
+
+
+def stacked_cycles(record):
+    """Fewest stacked cycles of the record's waveform target (of every segment of a joint
+    record); None when the objective has no waveform."""
+    parts = getattr(record, "records", None) or (record,)
+    counts = [r.target.stack.n for r in parts if r.target is not None]
+    return min(counts) if counts else None

@@ -14,9 +14,13 @@ so that correlated grid points count once. The sample covariance already holds t
 (no noise is added to it); with fewer cycles than grid points it is singular, so its
 eigenvalues inside the Marchenko-Pastur bulk of pure noise are replaced by their mean
 (trace-preserving eigenvalue clipping, Laloux et al. 1999) and the ones above the bulk edge
-(the cycle-to-cycle timing and shape) are kept: every grid point is a residual, and the
-chi-square of the true set against its own noisy record is about the grid's point count
-(tests/fitting/test_stz_calibration.py). The model, sampled like the record and catalogued by the same detector, is stacked
+(the cycle-to-cycle timing and shape) are kept. An onset read on the sample grid leaves each
+cycle aligned to within one sampling interval, a phase that drifts slowly from cycle to cycle
+(a recurrence is no whole number of samples), so a few cycles can all share one phase and
+their scatter misses it: :func:`phase_covariance`, the covariance of the mean cycle shifted
+uniformly over one sampling interval, is added to the cycle covariance. Every grid point is a
+residual; the chi-square is calibrated (about its degrees of freedom) from
+``stz_checks.CALIBRATED_CYCLES`` cycles on (reports/waveform_calibration.md). The model, sampled like the record and catalogued by the same detector, is stacked
 on the same grid, so the stick's curvature (the rate just after a slip against the rate
 before the next) is something the objective sees point by point.
 """
@@ -96,14 +100,17 @@ def target_of(table, catalogue, recurrence, noise, dt):
     st = stack(table["time"].to_numpy(float), table["shear_stress"].to_numpy(float), onsets(catalogue), tau)
     if st is None:
         return None
-    cov = cycle_covariance(st.cycles, noise) / st.n
+    cov = (cycle_covariance(st.cycles, noise) + phase_covariance(st.mean, tau, dt)) / st.n
     return Target(st, np.maximum(st.scatter, noise) / math.sqrt(st.n), np.linalg.cholesky(cov))
 
 
 #: floor of the noise bulk's eigenvalue, in sample-noise variances: a grid point read between two
-#: samples has at least half their variance (at the midpoint), and this is half of that again, so
-#: the floor binds only where the cycles do not scatter (on the noisy records tested the bulk is 0.5-0.6)
-NOISE_FLOOR = 0.25
+#: samples, at a uniform place f between them, has the noise variance ((1 - f)^2 + f^2), on average
+#: 2/3 of theirs. With few cycles the components kept above the Marchenko-Pastur edge carry much of
+#: the noise's trace (their sample eigenvalues hold about m/(n - 1) noise variances each), and the
+#: bulk left by trace-preservation falls below the noise (0.5-0.6 on 30-cycle records, less with
+#: fewer): the floor keeps the noise at its known variance (reports/waveform_calibration.md)
+NOISE_FLOOR = 2 / 3
 #: rounds of the bulk-edge iteration of :func:`cycle_covariance` (the edge depends on the bulk's mean)
 BULK_ROUNDS = 5
 
@@ -124,6 +131,22 @@ def cycle_covariance(cycles, noise=0.0):
         keep = w > bulk * (1 + math.sqrt(m / max(n - 1, 1))) ** 2
     w = np.where(keep, w, bulk)
     return (v * w) @ v.T
+
+
+#: shifts over one sampling interval averaged by :func:`phase_covariance`
+PHASE_SHIFTS = 21
+
+
+def phase_covariance(mean, tau, dt):
+    """The covariance [MPa^2] of one cycle from its alignment on the sample grid: of the mean
+    cycle ``mean`` [MPa] on grid ``tau`` [s], shifted by PHASE_SHIFTS times spread uniformly
+    over one sampling interval dt [s] (variance dt^2/12). Known from the sampling alone, it
+    holds where a few cycles' scatter cannot: the slip of a 10 Hz record falls within one or
+    two samples, and its grid points jump by the stress drop as the phase drifts. Without
+    it a 10-cycle record of the true set scored chi-square/dof up to 300 and over."""
+    shifts = (np.arange(PHASE_SHIFTS) + 0.5) / PHASE_SHIFTS * dt - dt / 2  # midpoints of equal bins
+    shifted = [np.interp(tau + x, tau, mean) for x in shifts]
+    return np.cov(np.array(shifted), rowvar=False, bias=True)  # the shifts' own distribution
 
 
 def model_stack(table, catalogue, target):

@@ -110,3 +110,18 @@ def test_a_rejected_fit_clears_the_printed_standard_errors_and_keeps_the_fit_res
     assert "+/-" not in lmfit.fit_report(bad)
     good = fit(1 + 2 * x + noise)
     assert C.reject(good, 48) == "" and good.params["b"].stderr is not None
+
+
+def test_below_the_calibrated_cycle_count_the_rejection_test_is_not_applied_and_says_so():
+    """CALIBRATED_CYCLES (15, reports/waveform_calibration.md): 10 cycles are not tested, 30 are;
+    a count moved tenfold either way flips one of the two."""
+    assert C.uncalibrated(10) == "chi-square is not calibrated with 10 cycles (fewer than 15): the model is not tested"
+    assert C.uncalibrated(30) == "" and C.uncalibrated(None) == ""
+
+    class Out:
+        residual = [3.0] * 100  # chi-square 900 for dof 96: improbable
+        params = {}
+
+    assert C.reject(Out, 96, cycles=30).startswith("the model does not describe this record")
+    assert C.reject(Out, 96, cycles=10) == ""
+    assert C.reject(Out, 96).startswith("the model does not describe")  # no waveform: tested
