@@ -63,7 +63,27 @@ def score(truth, clean, duration, seed):
         dof = len(r) - N_VARIED
         x = float(r @ r)
         out[name] = {"chi2_dof": x / dof, "p": float(chi2.sf(x, dof)), "dof": dof}
+    rw = r[: out["m"]]
+    out["after"]["waveform_chi2_m"] = float(rw @ rw) / out["m"]
+    out["after"]["stats_z"] = dict(zip(rec.stats, map(float, r_stats)))
     return out
+
+
+def parts_rows(rows):
+    """Markdown rows of the "after" objective split: waveform chi-square per grid point, and the
+    median z of each catalogue statistic (model - record over its standard error)."""
+    keys = list(rows[0]["after"]["stats_z"])
+    lines = [
+        "| cycles n | waveform χ²/m (median, range) | " + " | ".join(f"z {k}" for k in keys) + " |",
+        "|---|---|" + "---|" * len(keys),
+    ]
+    for d in DURATIONS:
+        sel = [r["after"] for r in rows if r["duration"] == d]
+        w = [a["waveform_chi2_m"] for a in sel]
+        z = [f"{np.median([a['stats_z'][k] for a in sel]):+.1f}" for k in keys]
+        n = "/".join(str(x) for x in sorted({r["n"] for r in rows if r["duration"] == d}))
+        lines.append(f"| {n} | {np.median(w):.2f} ({min(w):.2f}–{max(w):.2f}) | " + " | ".join(z) + " |")
+    return lines
 
 
 def table_rows(rows):
@@ -111,7 +131,14 @@ def main():
         "|---|---|---|---|---|---|---|---|---|",
     ]
     out = ROOT / "reports" / "waveform_calibration.md"
-    out.write_text("\n".join(head + table_rows(rows)) + "\n")
+    split = [
+        "",
+        "After, split: the waveform residuals' χ² per grid point, and the median z of each catalogue "
+        "statistic over the seeds (a z far from 0 at every count is a bias of the statistic, not of "
+        "the covariance: the record's peak is read from noisy samples, the model's from clean ones).",
+        "",
+    ]
+    out.write_text("\n".join(head + table_rows(rows) + split + parts_rows(rows)) + "\n")
     out.with_suffix(".json").write_text(json.dumps({"rows": rows, "wall_s": wall, "cpu_s": cpu}, indent=1))
     print(out.read_text())
     return 0 if all(math.isfinite(r["after"]["chi2_dof"]) for r in rows) else 1

@@ -36,7 +36,8 @@ def noisy_record(table, seed):
 def test_the_true_set_scores_its_degrees_of_freedom_on_its_own_noisy_record(truth_and_clean_table, seed):
     """chi-square of the truth (no fit) within dof ± 3 sqrt(2 dof) (81 ± 38). With the noise
     added to the cycles' sample covariance a second time (the objective before) seeds 3 and 4
-    scored 35 and 32, below the band; now 85-110."""
+    scored 35 and 32, below the band; then 85-110, and 65-94 with the sampling-phase covariance
+    and the interpolated-noise floor (stz_waveform)."""
     truth, table = truth_and_clean_table
     rec = noisy_record(table, seed)
     r = stz_objective.trial_residual(truth, rec)
@@ -81,7 +82,7 @@ def test_a_strong_timing_mode_is_kept_and_the_noise_bulk_is_not_inflated_by_it()
 
 
 def test_cycles_without_scatter_give_a_positive_definite_covariance_at_the_noise_floor():
-    """Identical cycles (a noise-free record): the bulk is the floor, a quarter of the noise
+    """Identical cycles (a noise-free record): the bulk is the floor, 2/3 of the noise
     variance, and the Cholesky factor exists."""
     x = np.tile(np.sin(np.linspace(0, 3, 80)), (20, 1))
     c = stz_waveform.cycle_covariance(x, noise=1e-3)
