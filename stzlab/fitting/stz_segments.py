@@ -169,7 +169,8 @@ def segment_blocks(segments, joint, residual, n_vary, rejected):
     from the best joint ``residual``. A segment's dof is its residuals less its share of the
     varied parameters (n_vary x its share of the residuals: the shares sum to the joint dof);
     a segment whose chi-square is improbable (probability < stz_checks.P_REJECT) while the joint
-    one is not (``rejected`` "") is a doubt in words."""
+    one is not (``rejected`` "") is a doubt in words, when it stacks enough cycles for its
+    chi-square to be calibrated (``stz_checks.CALIBRATED_CYCLES``)."""
     r = np.asarray(residual, float)
     total, at, k, blocks, doubts = len(r), 0, 0, [], []
     for s in segments:
@@ -188,7 +189,9 @@ def segment_blocks(segments, joint, residual, n_vary, rejected):
             c, dof = float(np.sum(r[at : at + n] ** 2)), n - n_vary * n / total
             prob = float(chi2.sf(c, dof)) if dof > 0 else math.nan
             block.update(reference=k == joint.main, n_residuals=n, chisqr=c, dof=dof, redchi=c / dof, probability=prob)
-            if not rejected and prob < stz_checks.P_REJECT:
+            target = getattr(joint.records[k], "target", None)
+            tested = not stz_checks.uncalibrated(None if target is None else target.stack.n)
+            if not rejected and tested and prob < stz_checks.P_REJECT:
                 doubts.append(
                     f"the set does not describe the {s.label} segment: chi-square {c:.4g} for {n} residuals "
                     f"(reduced {c / dof:.3g}, probability {prob:.2g} < {stz_checks.P_REJECT:g})"

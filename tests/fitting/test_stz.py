@@ -58,6 +58,9 @@ def test_an_stz_fit_is_the_one_fit_result_with_the_documented_json(record, fitte
     assert isinstance(fitted, FitResult) and isinstance(fitted.details, STZDetails) and fitted.model == "stz"
     assert fitted.details.params.mu2 == pytest.approx(fitted.values["mu2"]) and fitted.details.params.r0 == truth.r0
     doc = json.loads(json.dumps(fitted.to_json(), default=float))
+    # 150 s of stick-slip stack fewer cycles than stz_checks.CALIBRATED_CYCLES, so the
+    # one doubt is that the chi-square is not calibrated (the model is not tested)
+    assert [d.split(" with ")[0] for d in doc.pop("doubts")] == ["chi-square is not calibrated"]
     assert list(doc) == [
         "model",
         "params",

@@ -230,3 +230,21 @@ def test_the_joint_fit_recovers_the_set_of_an_independent_two_velocity_record():
     for name in ("mu1", "mu2", "G0", "r0"):
         got = doc["params"][name]
         assert abs(got["value"] - getattr(truth, name)) < 3 * got["stderr"], name
+
+
+def test_a_segment_with_too_few_cycles_for_a_calibrated_chi_square_is_not_tested():
+    """The improbable short segment of the test above, stacking CALIBRATED_CYCLES - 1 cycles: no
+    doubt (its chi-square is not calibrated); with CALIBRATED_CYCLES cycles: the doubt."""
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(0)
+    segs = [
+        stz_segments.Segment("5 µm/s, 8 MPa", 0.0, 150.0, 5.0, 8.0, 12, object()),
+        stz_segments.Segment("8 µm/s, 8 MPa", 150.0, 300.0, 8.0, 8.0, 15, object()),
+    ]
+    residual = np.concatenate([rng.normal(0, 1, 3000), rng.normal(0, 2, 60)])
+    for cycles, expected in ((stz_checks.CALIBRATED_CYCLES - 1, 0), (stz_checks.CALIBRATED_CYCLES, 1)):
+        short = _FakeRecord(60)
+        short.target = SimpleNamespace(stack=SimpleNamespace(n=cycles, tau=np.zeros(0)))  # 60 residuals: statistics
+        joint = JointRecord((_FakeRecord(3000), short), ("a", "b"), 0)
+        assert len(stz_segments.segment_blocks(segs, joint, residual, 4, "")[1]) == expected
