@@ -35,6 +35,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 PRESET, VELOCITY, P_MPA, NOISE_MPA = "glass-beads-8mpa", 5.81, 8.0, 2e-3
 #: record durations [s]: about 6, 8, 10, 12, 15, 20 and 30 stacked cycles (recurrence 9.7 s)
 DURATIONS = (80.0, 100.0, 120.0, 140.0, 170.0, 220.0, 330.0)
+#: steady-state records: windows from STEADY_START s of one long run (no ring-down from the
+#: initial state, as in a lab record's late part), about 3, 4, 6, 8, 10 and 15 cycles
+STEADY_START = 300.0
+STEADY_DURATIONS = (50.0, 60.0, 80.0, 100.0, 120.0, 170.0)
 N_VARIED = 4
 
 
@@ -48,9 +52,18 @@ def before_chol(target, sigma, dt):
     return np.linalg.cholesky(cov)
 
 
-def score(truth, clean, duration, seed):
-    """{n, m, chi2/dof before and after, p after} of the true set on one noisy record."""
-    tb = clean[clean["time"] <= duration + 1e-9].copy()
+def window(clean, start, duration):
+    """The clean table from ``start`` [s] for ``duration`` [s], its time and load point from 0."""
+    tb = clean[(clean["time"] >= start - 1e-9) & (clean["time"] <= start + duration + 1e-9)].copy()
+    tb["time"] -= start
+    tb["lp_disp"] -= tb["lp_disp"].iloc[0]
+    return tb.reset_index(drop=True)
+
+
+def score(truth, clean, duration, seed, start=0.0):
+    """{n, m, chi2/dof before and after, p after} of the true set on one noisy record: the
+    clean table's ``duration`` s from ``start`` s with its own noise."""
+    tb = window(clean, start, duration)
     tb["shear_stress"] = tb["shear_stress"] + np.random.default_rng(1000 + seed).normal(0.0, NOISE_MPA, len(tb))
     tb["mu"] = tb["shear_stress"] / tb["normal_stress"]
     rec = without_thickness(record_of(tb, waveform=True))
@@ -86,10 +99,10 @@ def parts_rows(rows):
     return lines
 
 
-def table_rows(rows):
+def table_rows(rows, durations=DURATIONS):
     """Markdown rows: per duration, n cycles, and before/after median, range and rejection rate."""
     lines = []
-    for d in DURATIONS:
+    for d in durations:
         sel = [r for r in rows if r["duration"] == d]
         ns = sorted({r["n"] for r in sel})
         cells = [f"{d:g}", "/".join(map(str, ns)), str(len(sel))]
@@ -107,8 +120,10 @@ def main():
     args = ap.parse_args()
     truth = load_params(PRESET)
     t0, c0 = time.perf_counter(), time.process_time()
-    clean, _ = independent_stz.record(truth, VELOCITY, P_MPA, max(DURATIONS), noise_mpa=0.0)
+    long = max(max(DURATIONS), STEADY_START + max(STEADY_DURATIONS))
+    clean, _ = independent_stz.record(truth, VELOCITY, P_MPA, long, noise_mpa=0.0)
     rows = [score(truth, clean, d, s) for d in DURATIONS for s in range(args.seeds)]
+    steady = [score(truth, clean, d, s, STEADY_START) for d in STEADY_DURATIONS for s in range(args.seeds)]
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     head = [
         "# STZ waveform chi-square at the true set against the cycle count",
@@ -138,8 +153,20 @@ def main():
         "the covariance: the record's peak is read from noisy samples, the model's from clean ones).",
         "",
     ]
-    out.write_text("\n".join(head + table_rows(rows) + split + parts_rows(rows)) + "\n")
-    out.with_suffix(".json").write_text(json.dumps({"rows": rows, "wall_s": wall, "cpu_s": cpu}, indent=1))
+    ss = [
+        "",
+        f"Steady-state records: windows from {STEADY_START:g} s of the same run (the record starts "
+        "in the middle of the stick-slip, as a lab record's late part does; the records above start "
+        "from the paper's initial state and ring down over their first cycles, which the model, run "
+        "longer and stacked after its first late cycle, averages over another window).",
+        "",
+        head[-2],
+        head[-1],
+    ]
+    body = head + table_rows(rows) + split + parts_rows(rows) + ss + table_rows(steady, STEADY_DURATIONS)
+    out.write_text("\n".join(body) + "\n")
+    doc = {"rows": rows, "steady_rows": steady, "wall_s": wall, "cpu_s": cpu}
+    out.with_suffix(".json").write_text(json.dumps(doc, indent=1))
     print(out.read_text())
     return 0 if all(math.isfinite(r["after"]["chi2_dof"]) for r in rows) else 1
 

@@ -18,9 +18,12 @@ Goodness of fit (:func:`rejection`): a best fit whose chi-square is improbable f
 of freedom (upper-tail probability below P_REJECT) does not describe the record; its standard
 errors are not printed (the JSON keeps them, flagged). The test needs a calibrated chi-square:
 the waveform objective's, at the true set, is about its degrees of freedom from
-CALIBRATED_CYCLES stacked cycles on, and 2-3 times them at 6-10 cycles (an 80-point covariance read
-from fewer cycles; reports/waveform_calibration.md). Below CALIBRATED_CYCLES the test is not
-applied and :func:`uncalibrated` says so (the standard errors are printed with that doubt).
+CALIBRATED_CYCLES stacked cycles on whatever the record, and 2-3 times them at 6-10 cycles on a
+record that starts from the model's initial state (its first cycles ring down, and the model,
+run longer, averages its cycles over another window; a record that starts in steady stick-slip
+scores about its dof from 3 cycles on: reports/waveform_calibration.md). Below
+CALIBRATED_CYCLES the test is not applied and :func:`uncalibrated` says so (the standard errors
+are printed with that doubt).
 """
 
 import math
