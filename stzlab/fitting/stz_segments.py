@@ -177,7 +177,8 @@ def segment_blocks(segments, joint, residual, n_vary, rejected):
     segment's expected chi-square is its residuals less the trace of its block of the hat
     matrix, which depends on how strongly it pins the parameters), so a segment with fewer
     than SEGMENT_TEST_PER_PARAMETER residuals per varied parameter (the events objective's
-    five or six) gets no probability of its own (NaN) and no doubt."""
+    five or six) gets no probability of its own (NaN) and no doubt; nor does one that stacks
+    too few cycles for its chi-square to be calibrated (``stz_checks.CALIBRATED_CYCLES``)."""
     r = np.asarray(residual, float)
     total, at, k, blocks, doubts = len(r), 0, 0, [], []
     for s in segments:
@@ -197,7 +198,9 @@ def segment_blocks(segments, joint, residual, n_vary, rejected):
             testable = n >= SEGMENT_TEST_PER_PARAMETER * n_vary  # else the share of dof is too rough a guess
             prob = float(chi2.sf(c, dof)) if testable and dof > 0 else math.nan
             block.update(reference=k == joint.main, n_residuals=n, chisqr=c, dof=dof, redchi=c / dof, probability=prob)
-            if not rejected and prob < stz_checks.P_REJECT:
+            target = getattr(joint.records[k], "target", None)
+            tested = not stz_checks.uncalibrated(None if target is None else target.stack.n)
+            if not rejected and tested and prob < stz_checks.P_REJECT:
                 doubts.append(
                     f"the set does not describe the {s.label} segment: chi-square {c:.4g} for {n} residuals "
                     f"(reduced {c / dof:.3g}, probability {prob:.2g} < {stz_checks.P_REJECT:g})"
