@@ -137,9 +137,11 @@ def event_histogram(catalogue, column, ax=None, xlabel=None, bins=HIST_BINS):
         ax.legend(fontsize=8, loc="best")
     else:
         ax.text(0.5, 0.5, "no values", transform=ax.transAxes, ha="center", va="center", color="0.4")
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
     ax.xaxis.set_major_locator(MaxNLocator(5))
+    # plain tick values: an offset label ("1e-6+2.7402") hides the values of a narrow histogram
+    ax.xaxis.set_major_formatter(ScalarFormatter(useOffset=False))
     ax.set_xlabel(xlabel or column)
     ax.set_ylabel("events [count]")
     return ax

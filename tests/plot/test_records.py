@@ -207,3 +207,17 @@ def test_overlay_of_a_model_that_slides_steadily_has_no_model_events(stz_record)
     fig = plot.stz_fit_figure(ov.record, ov.model, ov.record_events, ov.model_events, ov.bands, ov.shift)
     (mod,) = _by_gid(_axes(fig, "recurrence"), "model")
     assert len(mod.get_xdata()) == 0
+
+
+def test_a_narrow_histogram_labels_its_ticks_with_the_values_not_an_offset():
+    """Recurrences within 1e-6 s of 2.7402 s: each tick label reads as a value near 2.7402
+    (matplotlib's default offset would print "1e-6+2.7402" and ticks like "0.2")."""
+    import pandas as pd
+
+    values = 2.7402 + np.linspace(0.0, 1e-6, 12)
+    fig, ax = plt.subplots()
+    plot.event_histogram(pd.DataFrame({"recurrence": values}), "recurrence", ax=ax)
+    fig.canvas.draw()
+    assert ax.xaxis.get_offset_text().get_text() == ""
+    labels = [t.get_text().replace("\u2212", "-") for t in ax.get_xticklabels() if t.get_text()]
+    assert labels and all(abs(float(s) - 2.7402) < 1e-5 for s in labels), labels
