@@ -166,9 +166,10 @@ class STZDetails(Details):
                 continue
             z = (s["model"] - s["record"]) / s["stderr"] if s["stderr"] else math.inf
             if abs(z) > MISFIT_DOUBT:
+                spec = digits_for(s["stderr"], s["model"], s["record"])
                 out.append(
-                    f"the fitted model does not reproduce the record's {name}: {s['model']:.4g} against "
-                    f"{s['record']:.4g} ± {s['stderr']:.2g} {s['unit']}".rstrip()
+                    f"the fitted model does not reproduce the record's {name}: {s['model']:{spec}} against "
+                    f"{s['record']:{spec}} ± {s['stderr']:.2g} {s['unit']}".rstrip()
                     + f" ({z:+.1f} standard errors)"
                 )
         return out + [c for c in self.checks if c not in out]
@@ -190,11 +191,11 @@ class STZDetails(Details):
             lines += [f"    {k}: {v:.4g}" for k, v in self.misfit.items()]
         if self.statistics:
             lines.append("[[Event statistics]] record ± standard error, model")
-            lines += [
-                f"    {k}: {s['record']:.4g} ± {s['stderr']:.2g}, model "
-                f"{'none' if s['model'] is None else format(s['model'], '.4g')} {s['unit']}".rstrip()
-                for k, s in self.statistics.items()
-            ]
+            for k, s in self.statistics.items():
+                spec = digits_for(s["stderr"], s["model"], s["record"])
+                lines.append(
+                    f"    {k}: {s['record']:{spec}} ± {s['stderr']:.2g}, model {_fmt(s['model'], spec)} {s['unit']}".rstrip()
+                )
         if self.posterior:
             lines.append(
                 f"[[Posterior]] emcee, acceptance {self.posterior['acceptance_fraction']:.2f}: median (16 %, 84 %)"
@@ -217,6 +218,18 @@ class STZDetails(Details):
             lines.append("[[Fixed by default]]")
             lines += [f"    {k}: {why}" for k, why in self.fixed.items()]
         return lines + _checks_lines(self)
+
+
+def digits_for(sigma, *values, least=4):
+    """Format spec (``.Ng``) of ``values`` printed beside their standard error ``sigma``: at
+    least ``least`` significant digits, and enough that the digit of sigma's second
+    significant figure shows, so two values a few sigma apart never print alike
+    (0.1256 ± 2.9e-06 reads 0.1256123 against 0.1255987)."""
+    finite = [abs(v) for v in values if v is not None and math.isfinite(v) and v != 0]
+    if not finite or not sigma or not math.isfinite(sigma):
+        return f".{least}g"
+    lead = math.floor(math.log10(max(finite)))
+    return f".{max(least, lead - math.floor(math.log10(abs(sigma))) + 2)}g"
 
 
 def _fmt(v, spec=".4g", bound=False):
