@@ -211,9 +211,7 @@ class STZDetails(Details):
                 f"    {k}: {q['value']:.4g} ± {q['stderr']:.2g} {q['unit']} ({q['from']})"
                 for k, q in self.derived.items()
             ]
-        if self.unconstrained:
-            lines.append("[[Not constrained by the record]]")
-            lines += [f"    {k}: {why}" for k, why in self.unconstrained.items()]
+        lines += _flag_lines(self.unconstrained)
         if self.fixed:
             lines.append("[[Fixed by default]]")
             lines += [f"    {k}: {why}" for k, why in self.fixed.items()]
@@ -230,6 +228,24 @@ def digits_for(sigma, *values, least=4):
         return f".{least}g"
     lead = math.floor(math.log10(max(finite)))
     return f".{max(least, lead - math.floor(math.log10(abs(sigma))) + 2)}g"
+
+
+def _flag_lines(flags):
+    """Report lines of the identifiability flags {name: reasons joined by "; "}, headed by what
+    they mean: a parameter with no standard error or one above its value is not constrained
+    by the record; one flagged only for a correlation has its own (marginal) σ, which already
+    includes the correlation, and the record fixes its combination with the other one."""
+    alone = {k: why for k, why in flags.items() if all(r.startswith("correlation") for r in why.split("; "))}
+    loose = {k: why for k, why in flags.items() if k not in alone}
+    lines = ["[[Not constrained by the record]] no standard error, or one above the value"] if loose else []
+    lines += [f"    {k}: {why}" for k, why in loose.items()]
+    if alone:
+        lines.append(
+            "[[Correlated with another varied parameter]] σ above includes the correlation; "
+            "the record fixes their combination more tightly than each alone"
+        )
+        lines += [f"    {k}: {why}" for k, why in alone.items()]
+    return lines
 
 
 def _fmt(v, spec=".4g", bound=False):

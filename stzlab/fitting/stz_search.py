@@ -290,13 +290,13 @@ def unconstrained(result, vary, null=None, pairs=None):
             reasons.append(f"standard error {err:.3g} > |value| {abs(val):.3g}")
         if pairs is None:
             reasons += [
-                f"correlation {r:+.3f} with {m}"
+                f"correlation {r:+.3f} with {m} (|r| > {CORREL_LIMIT:g})"
                 for m, r in (result.correl.get(n) or {}).items()
                 if m in vary and abs(r) > CORREL_LIMIT
             ]
         else:
             reasons += [
-                f"correlation {r:+.3f} of {_axis(a)} with {_axis(b)}"
+                f"correlation {r:+.3f} of {_axis(a)} with {_axis(b)} (|r| > {CORREL_LIMIT:g})"
                 for a, b, r in pairs
                 if n in (_param(a), _param(b))
             ]

@@ -37,3 +37,39 @@ def test_the_event_statistics_lines_show_the_difference_too():
     m = re.search(rf"({NUMBER}) ± ({NUMBER}), model ({NUMBER})", line)
     shown_record, shown_sigma, shown_model = map(float, m.groups())
     assert (shown_model - shown_record) / shown_sigma == pytest.approx(5.1, rel=0.05), line
+
+
+def _sections(stderr, correl):
+    from types import SimpleNamespace
+
+    from stzlab.fitting import stz_search
+
+    values = {"mu1": 0.5, "mu2": 0.2, "r0": 2e-3}
+    result = SimpleNamespace(stderr=stderr, values=values, correl=correl)
+    flags = stz_search.unconstrained(result, list(values))
+    return flags, "\n".join(details.STZDetails(unconstrained=flags).report_sections(None))
+
+
+def _heading_of(text, name):
+    """The [[heading]] the line of ``name`` stands under."""
+    heading = None
+    for line in text.splitlines():
+        if line.startswith("[["):
+            heading = line
+        elif line.strip().startswith(f"{name}:"):
+            return heading
+    return None
+
+
+def test_a_correlated_parameter_with_a_small_sigma_is_not_called_unconstrained():
+    """mu1 and mu2 at σ 0.03 % but correlated 0.96 (above the 0.95 flag): listed as correlated,
+    not as "Not constrained"; r0 with σ above its value is not constrained; a correlation of
+    0.94 flags nothing."""
+    r = 0.96
+    flags, text = _sections({"mu1": 1.5e-4, "mu2": 6e-5, "r0": 3e-3}, {"mu1": {"mu2": r}, "mu2": {"mu1": r}})
+    assert set(flags) == {"mu1", "mu2", "r0"}
+    assert _heading_of(text, "mu1").startswith("[[Correlated with another varied parameter]]"), text
+    assert _heading_of(text, "mu2").startswith("[[Correlated"), text
+    assert _heading_of(text, "r0").startswith("[[Not constrained by the record]]"), text
+    flags, text = _sections({"mu1": 1.5e-4, "mu2": 6e-5, "r0": 1e-5}, {"mu1": {"mu2": 0.94}, "mu2": {"mu1": 0.94}})
+    assert flags == {} and _heading_of(text, "mu1") is None and "Correlated" not in text
