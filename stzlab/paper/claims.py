@@ -113,11 +113,17 @@ def verdict(ok):
 
 
 def as_shown(claim):
-    """``claim`` as a table shows it: a prediction that does not count and has no base rate (a
-    reference preset's row, a number shown for information, a prediction of a calibrated
-    preset the logs cannot give a base rate for) has the role "information"."""
-    if claim.role == PREDICTION and not claim.counts and claim.base_rate is None:
+    """``claim`` as a table shows it: a prediction that does not count and is not implied by
+    the targets (a reference preset's row, a number shown for information such as Fig 4's
+    calibration claims, a prediction of a calibrated preset the logs cannot give a base rate
+    for) has the role "information"; the base rate of a row shown for information (one not
+    counted whatever its rate) is dropped, the pool size of an unknown rate kept."""
+    if claim.role != PREDICTION or claim.counts:
+        return claim
+    if claim.base_rate is None:
         return replace(claim, role=INFORMATION)
+    if claim.base_rate < base_rates.IMPLIED:
+        return replace(claim, role=INFORMATION, base_rate=None, base_pool=None)
     return claim
 
 
