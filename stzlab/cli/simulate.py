@@ -1,12 +1,13 @@
 """``stzlab simulate``: integrate the STZ model under a loading history, write a table."""
 
-import csv
 import math
 import pathlib
 import sys
 
 from .. import data
-from ..errors import LoadingError
+from ..data.formats import text as text_format
+from ..data.unit_names import normalise_unit
+from ..errors import DataError, LoadingError
 from ..integrate import DEFAULT_METHOD, DEFAULT_RTOL, METHODS, simulate
 from ..integrate.simulation import output_times
 from ..loading import Loading, constant_rate, lab_segment
@@ -31,8 +32,9 @@ def register(sub):
         cmd,
         "--loading",
         metavar="FILE.csv",
-        help="piecewise loading: columns duration [s], velocity [µm/s], "
-        "optional normal_stress [MPa]; one row per segment (overrides --velocity/--duration)",
+        help="piecewise loading: columns duration [s], velocity [µm/s], optional normal_stress [MPa] "
+        "(comma, tab, semicolon or space separated; other units named in the header or a units row "
+        "are converted); one row per segment (overrides --velocity/--duration)",
     )
     add_param_options(cmd)
     cmd.add_argument(
@@ -50,60 +52,80 @@ def register(sub):
 
 #: columns of a loading file and their lab units
 LOADING_COLUMNS = {"duration": "s", "velocity": "µm/s", "normal_stress": "MPa"}
+#: lines of a loading file read at most (one segment a line; a lab protocol has tens)
+MAX_LOADING_LINES = 100_000
+
+
+def _layout(path):
+    """The header of a loading file as the data readers read a table's (``data.formats.text.layout``:
+    comma, tab, semicolon or whitespace separated; units in the names, ``duration [s]``, or
+    in a units row; a decimal comma), with {column: factor to its lab unit}. A unit of the
+    wrong kind, or one stzlab does not know, is refused in one line."""
+    try:
+        lay = text_format.layout(path)
+    except DataError as exc:  # it names the file
+        raise LoadingError(str(exc)) from None
+    names = lay["names"]
+    missing = [c for c in ("duration", "velocity") if c not in names]
+    if missing:
+        raise LoadingError(
+            f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(lay['raw'])}; "
+            "expected duration [s], velocity [µm/s], optional normal_stress [MPa]"
+        )
+    extra = [c for c in names if c not in LOADING_COLUMNS]
+    if extra:
+        raise LoadingError(f"{path}: unknown column(s) {', '.join(extra)}; expected duration, velocity, normal_stress")
+    factors = {}
+    for col in names:
+        stored = lay["stored"].get(col)
+        unit, factor = normalise_unit(stored) if stored else (LOADING_COLUMNS[col], 1.0)
+        if unit != LOADING_COLUMNS[col]:
+            raise LoadingError(
+                f"{path}: column {col} has unit {stored!r}; expected a unit convertible to {LOADING_COLUMNS[col]}"
+            )
+        factors[col] = factor
+    return lay, factors
 
 
 def _loading_rows(path):
-    """(line number, {column: text}) of each segment row of a loading CSV; '#' and blank lines
-    are skipped. A row with more or fewer fields than the header is an error."""
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as handle:  # a BOM is not part of the header
-            lines = [
-                (n, row)
-                for n, row in enumerate(csv.reader(handle, skipinitialspace=True), start=1)
-                if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
-            ]
-    except UnicodeDecodeError:
-        raise LoadingError(f"{path}: not a UTF-8 text file; expected a CSV table of segments") from None
-    except csv.Error as exc:
-        raise LoadingError(f"{path}: not a readable CSV table ({exc})") from None
-    if not lines:
-        raise LoadingError(f"{path}: empty file; expected a header row duration,velocity[,normal_stress]")
-    (_, header), body = lines[0], lines[1:]
-    header = [h.strip() for h in header]
-    missing = [c for c in ("duration", "velocity") if c not in header]
-    if missing:
-        raise LoadingError(
-            f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(header)}; "
-            "expected duration [s], velocity [µm/s], optional normal_stress [MPa]"
-        )
-    extra = [c for c in header if c not in LOADING_COLUMNS]
-    if extra:
-        raise LoadingError(f"{path}: unknown column(s) {', '.join(extra)}; expected duration, velocity, normal_stress")
+    """(line number, {column: value in its lab unit or text}) of each segment row of a loading
+    file; '#' and blank lines are skipped. A row with more or fewer fields than the header is
+    an error."""
+    lay, factors = _layout(path)
+    lines = text_format.read_head(path, MAX_LOADING_LINES)
+    header = lay["names"]
+    body = [
+        (n, text_format.split(line, lay["sep"]))
+        for n, line in enumerate(lines, start=1)
+        if n > lay["skip"] and line.strip() and not line.lstrip().startswith("#")
+    ]
     if not body:
         raise LoadingError(f"{path}: no segments (the table has a header but no rows)")
     for n, row in body:
         if len(row) != len(header):
             raise LoadingError(
-                f"{path}: line {n} has {len(row)} fields, the header has {len(header)} ({','.join(header)})"
+                f"{path}: line {n} has {len(row)} fields, the header has {len(header)} ({','.join(lay['raw'])})"
             )
-        yield n, dict(zip(header, (c.strip() for c in row)))
+        cells = (c.replace(",", ".") if lay["decimal"] == "," else c for c in row)
+        yield n, {col: (c, factors[col]) for col, c in zip(header, cells)}
 
 
 def read_loading_file(path, default_normal_stress_mpa):
-    """Loading from a CSV of segments: duration [s], velocity [µm/s], optional normal_stress [MPa].
+    """Loading from a table of segments: duration [s], velocity [µm/s], optional normal_stress
+    [MPa], each in its lab unit or in the unit its header names (converted).
 
-    Every problem names file, line and column, with values in the file's units."""
+    Every problem names file, line and column, with values in lab units."""
     segs = []
     for i, (n, row) in enumerate(_loading_rows(path), start=1):
         values = {}
         for col in LOADING_COLUMNS:
-            text = row.get(col, None)
             where = f"{path}: line {n} (segment {i}), {col}"
-            if text is None:
+            if col not in row:
                 values[col] = default_normal_stress_mpa
                 continue
+            text, factor = row[col]
             try:
-                value = float(text)
+                value = float(text) * factor
             except ValueError:
                 raise LoadingError(f"{where}: {text!r} is not a number") from None
             values[col] = check_loading_value(col, value, where)

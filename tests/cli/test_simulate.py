@@ -208,3 +208,43 @@ def test_piping_into_head_exits_quietly(tmp_path):
         ["bash", "-c", cmd], capture_output=True, text=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": ROOT}
     )
     assert res.returncode == 0 and res.stdout.startswith("time,") and res.stderr == ""
+
+
+@pytest.mark.parametrize(
+    "content",
+    [
+        "duration\tvelocity\tnormal_stress\n60\t5\t8\n30\t10\t6\n",
+        "duration [s],velocity [um/s],normal_stress [MPa]\n60,5,8\n30,10,6\n",
+        "duration (ms); velocity (mm/s); normal_stress (kPa)\n60000;0,005;8000\n30000;0,01;6000\n",
+        "# a protocol\nduration,velocity,normal_stress\nms,m/s,Pa\n60000,5e-6,8e6\n30000,1e-5,6e6\n",
+        "duration velocity normal_stress\n60 5 8\n30 10 6\n",
+    ],
+    ids=["tab", "units-in-names", "semicolon-decimal-comma", "units-row", "whitespace"],
+)
+def test_a_loading_file_reads_as_the_data_readers_read_tables(tmp_path, content):
+    """Any separator and unit the data readers take: the segments in SI are 60 s at 5e-6 m/s
+    and 8e6 Pa, then 30 s at 1e-5 m/s and 6e6 Pa, however the file writes them."""
+    from stzlab.cli.simulate import read_loading_file
+
+    f = tmp_path / "load.txt"
+    f.write_text(content)
+    segs = read_loading_file(f, 1.0).segments
+    assert [s.duration for s in segs] == pytest.approx([60.0, 30.0])
+    assert [s.velocity_si for s in segs] == pytest.approx([5e-6, 1e-5])
+    assert [s.normal_stress_si for s in segs] == pytest.approx([8e6, 6e6])
+
+
+@pytest.mark.parametrize(
+    "content",
+    [
+        "duration [s],velocity [MPa]\n60,5\n",
+        "duration,velocity\nµm,µm/s\n60,5\n",
+        "duration,velocity,normal_stress\ns,um/s,mm\n60,5,8\n",
+    ],
+)
+def test_a_loading_unit_of_the_wrong_kind_is_refused_in_one_line(tmp_path, content):
+    f = tmp_path / "load.csv"
+    f.write_text(content)
+    code, _, stderr = run_cli("simulate", "--loading", str(f), "--out", str(tmp_path / "o.csv"))
+    assert code == 2 and len(stderr.strip().splitlines()) == 1 and "expected a unit convertible to" in stderr, stderr
+    assert not (tmp_path / "o.csv").exists() and f.read_text() == content
