@@ -3,11 +3,12 @@ targets of ``data/paper_claims.toml`` and the PSU glass-bead record's catalogued
 (Fig 5 bands: catalogued values, not data); each a list of :class:`.claims.Claim` rows."""
 
 import math
+from dataclasses import replace
 
 from ..events.stats import finite_mean, late
 from ..explore import calibrate
 from ..model.presets import load_params
-from .claims import TARGETS, Claim, _fmt, verdict, with_role
+from .claims import INFORMATION, TARGET, TARGETS, Claim, _fmt, verdict, with_role
 from .measures import late_stats
 from .protocols import repository_path
 
@@ -50,8 +51,9 @@ def experiment_claims(figure, run, exp_cat, label):
 
 def calibration_claims(figure, preset, targets=None):
     """The calibration targets (``data/paper_claims.toml``) evaluated by ``stzlab.explore.calibrate``
-    for ``preset``, one information row per target (the calibration's own reading of the
-    paper, next to this report's)."""
+    for ``preset``, one row per target (the calibration's own reading of the paper, next to
+    this report's): role "target" for those the preset was calibrated on, else "information"
+    (shown for context, no base rate: no figure verdict counts these rows)."""
     claims = calibrate.load_targets(targets or repository_path("data", "paper_claims.toml"))
     res = calibrate.evaluate(load_params(preset), claims)
     out = []
@@ -80,7 +82,7 @@ def calibration_claims(figure, preset, targets=None):
                 tg.name,
             )
         )
-    return out
+    return [c if c.role == TARGET else replace(c, role=INFORMATION, base_rate=None, base_pool=None) for c in out]
 
 
 def record_claims(figure, preset, targets=None, group=RECORD_GROUP):
