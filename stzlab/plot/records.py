@@ -335,7 +335,7 @@ def event_statistic(record_events, model_events, column, ax=None, ylabel=None, b
     gid 'record') and the model (squares, gid 'model'), with the record's band (lo, hi)
     shaded (gid 'band')."""
     ax = _axes(ax)
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
     if band is not None and all(np.isfinite(band)):
         ax.axhspan(band[0], band[1], color="0.85", zorder=0, label="record mean ± std", gid="band")
@@ -343,6 +343,7 @@ def event_statistic(record_events, model_events, column, ax=None, ylabel=None, b
         v = events[column].to_numpy(float)
         ax.plot(np.arange(1, len(v) + 1), v, style[0], color=style[1], mfc="none", ls="none", label=name, gid=name)
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.yaxis.set_major_formatter(ScalarFormatter(useOffset=False))  # values, not "1e-6+2.7402"
     ax.set_xlabel("late event number [–]")
     ax.set_ylabel(ylabel or column)
     ax.legend(fontsize=7, loc="best")

@@ -221,3 +221,17 @@ def test_a_narrow_histogram_labels_its_ticks_with_the_values_not_an_offset():
     assert ax.xaxis.get_offset_text().get_text() == ""
     labels = [t.get_text().replace("\u2212", "-") for t in ax.get_xticklabels() if t.get_text()]
     assert labels and all(abs(float(s) - 2.7402) < 1e-5 for s in labels), labels
+
+
+def test_an_event_statistic_panel_labels_its_values_not_an_offset():
+    """A model's recurrences equal to within 1e-6 s (the panels of ``fit stz --plot``): the
+    value axis prints values near 2.7402, no offset label."""
+    import pandas as pd
+
+    model = pd.DataFrame({"recurrence": 2.7402 + np.linspace(0.0, 1e-6, 6)})
+    fig, ax = plt.subplots()
+    plot.event_statistic(model.iloc[:0], model, "recurrence", ax=ax)
+    fig.canvas.draw()
+    assert ax.yaxis.get_offset_text().get_text() == ""
+    labels = [t.get_text().replace("\u2212", "-") for t in ax.get_yticklabels() if t.get_text()]
+    assert labels and all(abs(float(s) - 2.7402) < 1e-5 for s in labels), labels
