@@ -3,6 +3,7 @@ under the output policy, ``_common.add_output``) and the picture each draws (``s
 Agg backend, written atomically with the command's other outputs)."""
 
 import pathlib
+import textwrap
 
 import numpy as np
 
@@ -82,8 +83,12 @@ def step_panels(fits):
             f"step {f.step.number}: {f.step.v_before:.3g} → {f.step.v_after:.3g} µm/s at {f.step.t_step:.6g} s, "
             f"{f.law} law, detrend {f.routes[0].detrend}"
         )
+        doubts = f.doubts()
+        if doubts:  # the title says there is a doubt, the notes beside the values say which
+            title += f"\nDOUBT: {doubts[0]}" + (f" (+{len(doubts) - 1} more)" if len(doubts) > 1 else "")
+        notes = [line for d in (f.sign_words(), *doubts) if d for line in textwrap.wrap(f"! {d}", 48)]
         panels.append(
-            plot.StepPanel(curve, x_step, (lo, hi), f.pre_lp, f.routes[0].trend, tuple(value_lines(f)), title)
+            plot.StepPanel(curve, x_step, (lo, hi), f.pre_lp, f.routes[0].trend, tuple(value_lines(f) + notes), title)
         )
     return panels
 

@@ -70,7 +70,10 @@ def add_rsf(models):
     )
     cmd.add_argument("--json", action="store_true", help="print the result as JSON instead of the text report")
     add_output(cmd, "--report", metavar="PATH", help="also write the text report to PATH")
-    add_plot_option(cmd, "each step zoomed: data, fit, detrended data, values with σ and the residual")
+    add_plot_option(
+        cmd,
+        "each step zoomed: data, fit, detrended data (when a trend is removed), values with σ, doubts and the residual",
+    )
     cmd.set_defaults(func=run_rsf)
 
 

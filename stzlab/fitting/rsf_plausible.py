@@ -7,7 +7,8 @@ Ranges (lab gouge and bare rock at 1-100 MPa, as reviewed by Marone 1998, Annu. 
 Planet. Sci. 26: a, b ~ 0.001-0.02, Dc ~ 1-100 µm): |a|, |b| (and |b2|) at most
 AB_MAX = 0.1, Dc (and Dc2) within DC_RANGE_UM = 0.1-10,000 µm, and a fitted stiffness k
 within K_FACTOR = 10 of the record's own loading slope at the step
-(:func:`loading_stiffness`): generous by a factor of 5-100 on the published spreads, so a
+(:func:`loading_stiffness`), and b ≥ 0 (the evolution effect of every published lab gouge
+opposes the direct effect): generous by a factor of 5-100 on the published spreads, so a
 value outside is not a lab value, not merely an unusual one.
 """
 
@@ -28,13 +29,19 @@ MIN_SLOPE_SAMPLES = 4
 
 
 def value_doubts(values):
-    """Lines for each of a, b, b2 beyond ±AB_MAX and Dc, Dc2 [µm] outside DC_RANGE_UM in
-    ``values`` ({name: value}); [] when all are plausible (or absent)."""
+    """Lines for each of a, b, b2 beyond ±AB_MAX, a negative b, and Dc, Dc2 [µm] outside
+    DC_RANGE_UM in ``values`` ({name: value}); [] when all are plausible (or absent)."""
     out = []
     for name in ("a", "b", "b2"):
         v = values.get(name)
         if v is not None and math.isfinite(v) and abs(v) > AB_MAX:
             out.append(f"{name} = {v:.4g} is implausible for a lab gouge (|{name}| ≤ {AB_MAX:g}, docs/rsf.md §5)")
+    b = values.get("b")
+    if b is not None and math.isfinite(b) and -AB_MAX <= b < 0:
+        out.append(
+            f"b = {b:.4g} is negative: after the direct effect friction keeps moving the same way instead of "
+            "evolving back, which the published lab gouges do not show (b ≥ 0; docs/rsf.md §5): a doubt"
+        )
     lo, hi = DC_RANGE_UM
     for name in ("Dc", "Dc2"):
         v = values.get(name)

@@ -30,12 +30,12 @@ Lab units throughout: Dc [µm], k and trend [1/µm], velocities [µm/s], time [s
 """
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
 from ..errors import FitError
-from . import rsf
+from . import rsf, rsf_misfit
 from .detrend import (
     POST_STEADY_SHARE,
     binned_slope,
@@ -46,141 +46,12 @@ from .detrend import (
     trend_persistence,
 )
 from .rate_ratio import RATE_RATIO_BAND, RateDependenceRatio, rate_dependence_ratio  # noqa: F401 (their home before)
-from .rsf_posterior import step_posterior
+from .rsf_stepfit import DETREND, INTERVAL_SIGMAS, K_UNDETERMINED, Route, StepFit, combine  # noqa: F401 (their home before)
 from .steps import find_steps, window_from_table
 
-#: the routes and what they mean (the first is the primary one)
-DETREND = {
-    "pre": "linear in slip fitted before the step",
-    "none": "no trend",
-    "fit": "linear in slip fitted with the step",
-    "pre-half": "linear in slip fitted on the half of the pre-step window next to the step",
-    "near": "no trend, on the pre-step stretch next to the step over "
-    "which the pre-step trend stays within the scatter (the trend does not persist through the step)",
-}
 #: most rows of a step's fit (every n-th row beyond)
 FIT_ROWS = 3000
-#: half-width of the a − b interval in uncertainties
-INTERVAL_SIGMAS = 2.0
-#: fitted-k relative standard error beyond which the record does not determine k
-K_UNDETERMINED = 1.0
 FOUND = "the velocities found"  # how messages name the step finder's velocities
-
-
-@dataclass(frozen=True)
-class Route:
-    """One fit of a step: ``detrend`` (a key of DETREND), the fit ``window`` (time [s]) and its
-    pre-step part (``pre_lp``, lp_disp [µm]), the ``trend`` [1/µm] used (fitted for 'fit'),
-    a − b with its covariance standard error (None when unavailable), and the FitResult
-    (None when the fit failed; ``note`` says why)."""
-
-    detrend: str
-    window: tuple
-    pre_lp: tuple
-    trend: float
-    a_minus_b: float
-    a_minus_b_stderr: float
-    result: object = field(default=None, repr=False, compare=False)
-    note: str = ""
-
-
-@dataclass(frozen=True)
-class StepFit:
-    """A step of a record with its routes (``routes[0]`` the primary), the pre-step window
-    (:class:`~stzlab.fitting.detrend.PreWindow`, rows relative to ``step.first``), the
-    steady-state cross-check, and a − b: value, covariance stderr, spread over the routes,
-    the uncertainty (the larger) and whether its sign is determined."""
-
-    step: object
-    law: str
-    pre: object
-    routes: tuple
-    steady: object
-    a_minus_b: float
-    a_minus_b_stderr_fit: float
-    a_minus_b_spread: float
-    a_minus_b_stderr: float
-    sign_determined: bool
-    interval: tuple
-    k_note: str = ""
-    posterior: dict = None
-    persistence: object = None
-    undecided: str = ""
-
-    @property
-    def result(self):
-        """The primary route's FitResult (None when it failed)."""
-        return self.routes[0].result
-
-    def sign_words(self):
-        """'' when the sign is determined, else the sentence saying it is not and why."""
-        if self.sign_determined or self.result is None:
-            return ""
-        vals = [f"{r.a_minus_b:+.2g} ({DETREND[r.detrend]})" for r in self.routes if r.result is not None]
-        return f"the sign of a − b is not determined by this step: {', '.join(vals)}"
-
-    def doubts(self):
-        """Plausibility doubts of the primary route's values (``rsf_plausible``), one line each."""
-        return [] if self.result is None else self.result.details.doubts(self.result)
-
-    def to_json(self):
-        """The step's JSON object (docs/rsf.md §6)."""
-        s, r = self.step, self.result
-        head = {
-            "step": s.number,
-            "t_step": s.t_step,
-            "v_before": s.v_before,
-            "v_after": s.v_after,
-            "law": self.law,
-            "detrend": self.routes[0].detrend,
-            "detrend_means": DETREND[self.routes[0].detrend],
-            "window": {
-                "time": list(self.routes[0].window),
-                "pre_step_lp_disp": list(self.pre_lp),
-                "pre_step_time": list(self.pre.time_span),
-                "pre_step_no_trend": self.pre.no_trend,
-            },
-            "trend": self.routes[0].trend,
-            "trend_persistence": self.persistence.to_json() if self.persistence is not None else None,
-            "undecided": self.undecided or None,
-        }
-        if r is None:
-            return {**head, "params": None, "success": False, "note": self.routes[0].note}
-        lo, hi = self.interval
-        names = tuple(n for n in ("mu0", "a", "b", "Dc", "k", "b2", "Dc2") if n in r.values)
-        return {
-            **head,
-            "params": r.params_json(names),
-            "chisqr": r.chisqr,
-            "redchi": r.redchi,
-            "success": r.success,
-            "a_minus_b": self.a_minus_b,
-            "a_minus_b_stderr": self.a_minus_b_stderr,
-            "a_minus_b_stderr_fit": self.a_minus_b_stderr_fit,
-            "a_minus_b_spread": self.a_minus_b_spread,
-            "a_minus_b_interval": [lo, hi],
-            "sign_determined": self.sign_determined,
-            "routes": [
-                {
-                    "detrend": q.detrend,
-                    "window": list(q.window),
-                    "pre_step_lp_disp": list(q.pre_lp),
-                    "trend": q.trend,
-                    "a_minus_b": q.a_minus_b,
-                    "a_minus_b_stderr": q.a_minus_b_stderr,
-                    "note": q.note,
-                }
-                for q in self.routes
-            ],
-            "steady_state": self.steady.to_json(),
-            "k_note": self.k_note or None,
-            "doubts": self.doubts(),
-            **({"posterior": {k: v for k, v in self.posterior.items() if k != "chain"}} if self.posterior else {}),
-        }
-
-    @property
-    def pre_lp(self):
-        return self.routes[0].pre_lp
 
 
 def _window(table, start, end, step, source, fit_rows=FIT_ROWS):
@@ -300,8 +171,19 @@ def fit_step(
     if skipped:
         routes[0] = replace(routes[0], note=f"the stretch next to the step could not be fitted: {skipped}")
     steady = steady_state(x, mu, pre, i_step, step.v_before, step.v_after)
-    fit = _combine(step, law, pre, routes, steady, stiffness, emcee_steps)
+    fit = combine(step, law, pre, routes, steady, stiffness, emcee_steps, _misfit(table, step, routes[0]))
     return replace(fit, persistence=persistence, undecided=why)
+
+
+def _misfit(table, step, primary):
+    """The primary route's :class:`~stzlab.fitting.rsf_misfit.Misfit` with the slip events of
+    its window at full resolution (None without a fit)."""
+    if primary.result is None:
+        return None
+    rows = table.iloc[step.first : step.end]
+    t = rows["time"].to_numpy(float)
+    inside = rows[(t >= primary.window[0]) & (t <= primary.window[1])]
+    return rsf_misfit.misfit(primary.result, rsf_misfit.slip_events(inside))
 
 
 def _auto_route(pre, persistence):
@@ -334,58 +216,6 @@ def _honest_stderr(se, xs, ms):
     the rows of a lab record are not independent."""
     binned = binned_slope(xs, ms).stderr
     return max(se, binned) if math.isfinite(binned) else se
-
-
-def _combine(step, law, pre, routes, steady, stiffness, emcee_steps=None):
-    """The StepFit of the routes: a − b of the primary, its uncertainty, the k note."""
-    p = routes[0]
-    if p.result is None:
-        return StepFit(
-            step, law, pre, tuple(routes), steady, math.nan, None, math.nan, math.nan, False, (math.nan, math.nan)
-        )
-    done = [r for r in routes if r.result is not None]
-    spread = max(abs(r.a_minus_b - p.a_minus_b) for r in done)
-    sd_fit = p.a_minus_b_stderr
-    lo, hi = _interval(done)
-    half = max(p.a_minus_b - lo, hi - p.a_minus_b)  # symmetric: a − b ± INTERVAL_SIGMAS stderr
-    u, (lo, hi) = half / INTERVAL_SIGMAS, (p.a_minus_b - half, p.a_minus_b + half)
-    k_note = _k_note(p.result) if stiffness is None else ""
-    post = step_posterior(p, emcee_steps) if emcee_steps else None
-    return StepFit(
-        step,
-        law,
-        pre,
-        tuple(routes),
-        steady,
-        p.a_minus_b,
-        sd_fit,
-        spread,
-        u,
-        bool(lo > 0 or hi < 0),
-        (lo, hi),
-        k_note,
-        post,
-    )
-
-
-def _interval(routes):
-    """The union of every route's a − b ± INTERVAL_SIGMAS covariance standard errors (a route
-    without a standard error makes it unbounded)."""
-    z = INTERVAL_SIGMAS
-    sd = [r.a_minus_b_stderr if r.a_minus_b_stderr is not None else math.inf for r in routes]
-    return (min(r.a_minus_b - z * e for r, e in zip(routes, sd)), max(r.a_minus_b + z * e for r, e in zip(routes, sd)))
-
-
-def _k_note(result):
-    """A sentence when the fit does not determine the fitted k ('' when it does)."""
-    k, sk = result.values["k"], result.stderr.get("k")
-    if sk is not None and abs(sk) <= K_UNDETERMINED * abs(k):
-        return ""
-    shown = f"{k:.3g} ± {sk:.3g}" if sk is not None else f"{k:.3g} (no uncertainty)"
-    return (
-        f"the record does not determine the machine stiffness at this step (k = {shown} /µm); "
-        "give --stiffness K [1/µm] if it is known"
-    )
 
 
 def fit_steps(table, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None, detrend="auto"):

@@ -257,7 +257,8 @@ class StepPanel:
 
 def rsf_step(panel, ax=None, ax_residual=None):
     """One velocity step zoomed (:class:`StepPanel`): data (gid 'data'), fit ('fit'),
-    detrended data ('detrended', shifted onto the data at the step), the step ('step'),
+    detrended data ('detrended', shifted onto the data at the step; not drawn when the trend is
+    0, detrend 'none' or 'near'), the step ('step'),
     the pre-step window ('pre-window'), the values with σ (text, gid 'values'); on
     ``ax_residual`` the residual data − fit ('residual') over the same zoom."""
     ax = _axes(ax)
@@ -267,7 +268,8 @@ def rsf_step(panel, ax=None, ax_residual=None):
     keep = (x >= lo) & (x <= hi)
     flat = mu - panel.trend * (x - panel.x_step)
     ax.plot(x[keep], mu[keep], ".", ms=2, color="0.55", label="data", gid="data")
-    ax.plot(x[keep], flat[keep], ".", ms=1.5, color="tab:blue", alpha=0.5, label="detrended data", gid="detrended")
+    if panel.trend:  # no trend removed: the detrended data are the data
+        ax.plot(x[keep], flat[keep], ".", ms=1.5, color="tab:blue", alpha=0.5, label="detrended data", gid="detrended")
     xm = c["lp_nominal"].to_numpy(float) if "lp_nominal" in c else x  # the fit along the nominal load point
     ax.plot(xm[keep], model[keep], color="tab:red", lw=1.3, label="RSF fit", gid="fit")
     ax.axvline(panel.x_step, color="0.3", lw=0.8, ls=":", gid="step")
