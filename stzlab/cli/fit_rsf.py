@@ -195,6 +195,7 @@ def _rsf_window(table, args, k, detrend, rows, time):
     """The one window the user chose: a list of one StepFit (its routes on the window as given),
     or a FitResult when it holds several velocity changes."""
     from ..fitting import rsf as fit
+    from ..fitting.rsf_misfit import slip_onsets
     from ..fitting.rsf_steps import fit_step
     from ..fitting.steps import window_step
 
@@ -222,6 +223,7 @@ def _rsf_window(table, args, k, detrend, rows, time):
         detrend=detrend,
         rule=False,
         fit_rows=None,
+        onsets=slip_onsets(table),  # the record's events, by the record's own thresholds
     )
     if f.result is None:
         raise FitError(f"{args.file} (window): the {args.law}-law fit {f.routes[0].note}")

@@ -15,8 +15,8 @@ a − b is not determined.
   scatter about a right model gives bin means with autocorrelation ~0 ± 1/√n, a missed
   transient gives runs of one sign (near 1). The rms condition keeps the slow wander of a lab
   record that a good fit leaves within its noise from counting.
-- Slip events: ``events.detect`` on the fit window; any event is a doubt (rate-and-state
-  step fits assume steady sliding).
+- Slip events: ``events.detect`` on the whole record (its own thresholds), counted in the fit
+  window; any event is a doubt (rate-and-state step fits assume steady sliding).
 """
 
 import math
@@ -107,32 +107,43 @@ def bin_lag1(t, r, width=NOISE_WIDTH):
     return float(np.sum(m[1:] * m[:-1]) / den) if den > 0 else math.nan
 
 
-def slip_events(table):
-    """Number of slip events ``events.detect`` finds in ``table`` (time [s], mu, optional
-    shear_stress [MPa]; friction alone is read as stress at 1 MPa normal stress); None when the
-    table cannot be searched."""
+def slip_onsets(table):
+    """Onset times [s] of the slip events ``events.detect`` finds in ``table`` (time [s], mu or
+    shear_stress [MPa], optional normal_stress [MPa]; friction alone is read as the stress at
+    its normal stress, or at 1 MPa), with the detector's defaults from the record itself; an
+    empty array when the table cannot be searched. Run it on the whole record: on one step's
+    window the record-derived thresholds are those of a short stretch, and a velocity step's
+    own transient can pass them (p655, docs/rsf.md §5)."""
     import warnings
+
+    import pandas as pd
 
     from ..events import detect
 
     cols = {"time": table["time"].to_numpy(float)}
+    sn = table["normal_stress"].to_numpy(float) if "normal_stress" in table else None
     if "shear_stress" in table:
         cols["shear_stress"] = table["shear_stress"].to_numpy(float)
-        if "normal_stress" in table:
-            cols["normal_stress"] = table["normal_stress"].to_numpy(float)
     else:
-        cols["shear_stress"] = table["mu"].to_numpy(float)
+        cols["shear_stress"] = table["mu"].to_numpy(float) * (sn if sn is not None else 1.0)
+    if sn is not None:
+        cols["normal_stress"] = sn
     for name in ("mu", "lp_disp"):
         if name in table:
             cols[name] = table[name].to_numpy(float)
-    import pandas as pd
-
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return len(detect(pd.DataFrame(cols)))
+            return detect(pd.DataFrame(cols))["t_onset"].to_numpy(float)
     except Exception:  # noqa: BLE001 - a record the detector cannot read has no events to report
+        return np.array([])
+
+
+def slip_events(onsets, window):
+    """Number of ``onsets`` [s] inside ``window`` (t0, t1) [s]; None without onsets looked for."""
+    if onsets is None:
         return None
+    return int(np.count_nonzero((onsets >= window[0]) & (onsets <= window[1])))
 
 
 def misfit(result, events=None):

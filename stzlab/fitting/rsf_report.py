@@ -114,6 +114,13 @@ def step_notes(fit):
         f"    steady state (medians): μ {st.mu_before:.5f} → {st.mu_after:.5f}, Δμss/ln(v2/v1) = "
         f"{st.a_minus_b_raw:+.4g} raw, {st.a_minus_b_detrended:+.4g} detrended"
     )
+    m = fit.misfit
+    if m is not None:
+        ev = "not looked for" if m.events is None else f"{m.events}"
+        out.append(
+            f"    misfit: residual rms {m.rms:.2g} against noise {m.noise:.2g} ({m.ratio:.2g}×), lag-1 autocorrelation "
+            f"of 1 s residual means {m.lag1:.2f}, slip events in the window {ev}"
+        )
     for note in (fit.sign_words(), fit.k_note, *fit.doubts()):
         if note:
             out.append(f"    {note}")

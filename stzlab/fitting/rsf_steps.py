@@ -119,13 +119,15 @@ def fit_step(
     detrend="auto",
     rule=True,
     fit_rows=FIT_ROWS,
+    onsets=None,
 ):
     """:class:`StepFit` of one :class:`~stzlab.fitting.steps.VelocityStep` of ``table``
     (time [s], lp_disp [µm], mu): the pre-step window (by the rule of ``fitting.detrend``, or
     with ``rule`` False all rows from ``step.first``, and no 'pre-half' route; at most
     ``fit_rows`` rows fitted, None: all), the routes with ``detrend`` the primary one ('auto':
     'pre' or 'near' by the persistence test, module docstring), a − b and its uncertainty.
-    ``stiffness`` [1/µm] fixed, or None to fit k."""
+    ``stiffness`` [1/µm] fixed, or None to fit k. ``onsets``: the slip-event onsets [s] of the
+    whole record (``rsf_misfit.slip_onsets``; None: detected on ``table``), for the misfit test."""
     if detrend not in DETREND and detrend != "auto":
         raise FitError(f"unknown detrend {detrend!r}; use one of auto, {', '.join(DETREND)}")
     sl = slice(step.first, step.end)
@@ -171,19 +173,25 @@ def fit_step(
     if skipped:
         routes[0] = replace(routes[0], note=f"the stretch next to the step could not be fitted: {skipped}")
     steady = steady_state(x, mu, pre, i_step, step.v_before, step.v_after)
-    fit = combine(step, law, pre, routes, steady, stiffness, emcee_steps, _misfit(table, step, routes[0]))
+    fit = combine(
+        step,
+        law,
+        pre,
+        routes,
+        steady,
+        stiffness,
+        emcee_steps,
+        _misfit(routes[0], rsf_misfit.slip_onsets(table) if onsets is None else onsets),
+    )
     return replace(fit, persistence=persistence, undecided=why)
 
 
-def _misfit(table, step, primary):
-    """The primary route's :class:`~stzlab.fitting.rsf_misfit.Misfit` with the slip events of
-    its window at full resolution (None without a fit)."""
+def _misfit(primary, onsets):
+    """The primary route's :class:`~stzlab.fitting.rsf_misfit.Misfit` with the slip events
+    (``onsets`` [s] in the record) inside its window (None without a fit)."""
     if primary.result is None:
         return None
-    rows = table.iloc[step.first : step.end]
-    t = rows["time"].to_numpy(float)
-    inside = rows[(t >= primary.window[0]) & (t <= primary.window[1])]
-    return rsf_misfit.misfit(primary.result, rsf_misfit.slip_events(inside))
+    return rsf_misfit.misfit(primary.result, rsf_misfit.slip_events(onsets, primary.window))
 
 
 def _auto_route(pre, persistence):
@@ -219,5 +227,8 @@ def _honest_stderr(se, xs, ms):
 
 
 def fit_steps(table, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None, detrend="auto"):
-    """A :class:`StepFit` for every step of ``table`` (``find_steps``), in time order."""
-    return [fit_step(table, s, law, stiffness, max_nfev, source, emcee_steps, detrend) for s in find_steps(table)]
+    """A :class:`StepFit` for every step of ``table`` (``find_steps``), in time order; the slip
+    events of the record are detected once (``rsf_misfit.slip_onsets``)."""
+    steps = find_steps(table)
+    onsets = rsf_misfit.slip_onsets(table) if steps else None
+    return [fit_step(table, s, law, stiffness, max_nfev, source, emcee_steps, detrend, onsets=onsets) for s in steps]

@@ -12,10 +12,19 @@ from tests.fitting.test_rsf_fit import TRUE, synthetic
 @pytest.mark.parametrize("name", ["a", "b", "b2"])
 def test_a_b_beyond_a_tenth_are_doubts(name):
     assert rsf_plausible.value_doubts({name: 0.05}) == []  # a bound ten times tighter would flag it
-    assert rsf_plausible.value_doubts({name: -0.05}) == []
+    assert rsf_plausible.value_doubts({name: -0.05}) == [] or name == "b"  # a negative b: its own doubt
     (line,) = rsf_plausible.value_doubts({name: 0.5})  # a bound ten times looser would not
     assert f"{name} = 0.5 is implausible" in line
     assert len(rsf_plausible.value_doubts({name: -0.5})) == 1
+
+
+def test_a_negative_b_is_a_doubt():
+    """b < 0 (TR2's velstep3 record gives b = −0.0064 ± 9e-5 under the aging law): after the
+    direct effect friction would keep moving the same way; b ≥ 0 and a negative b2 are not."""
+    (line,) = rsf_plausible.value_doubts({"a": 0.01, "b": -0.0064})
+    assert line.startswith("b = -0.0064 is negative")
+    assert rsf_plausible.value_doubts({"a": 0.01, "b": 0.0}) == []
+    assert rsf_plausible.value_doubts({"a": 0.01, "b": 0.004, "b2": -0.002}) == []
 
 
 @pytest.mark.parametrize("name", ["Dc", "Dc2"])
