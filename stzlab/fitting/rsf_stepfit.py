@@ -94,11 +94,12 @@ class StepFit:
         )
 
     def doubts(self):
-        """Plausibility doubts of the primary route's values (``rsf_plausible``) and the misfit
-        doubts of the step (``rsf_misfit``), one line each."""
+        """The misfit doubts of the step (``rsf_misfit``) and the plausibility doubts of the
+        primary route's values (``rsf_plausible``), one line each."""
         if self.result is None:
             return []
-        return self.result.details.doubts(self.result) + (self.misfit.doubts() if self.misfit is not None else [])
+        misfit = self.misfit.doubts() if self.misfit is not None else []
+        return misfit + self.result.details.doubts(self.result)  # the model's misfit first: it voids the rest
 
     def to_json(self):
         """The step's JSON object (docs/rsf.md §6)."""
