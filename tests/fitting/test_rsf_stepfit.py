@@ -1,0 +1,45 @@
+"""A fitted step as a record (stzlab.fitting.rsf_stepfit): the words for an undetermined sign
+name the interval that holds 0 (not only the routes' values, which may all share a sign), or
+the misfit when the interval excludes 0; the figure draws 'detrended data' only when a trend
+was removed."""
+
+import dataclasses
+
+import pytest
+
+from stzlab import plot
+from stzlab.cli._plots import step_panels
+from stzlab.fitting import rsf_misfit, rsf_steps
+from stzlab.fitting.steps import find_steps
+from tests.fitting.test_rsf_steps import synthetic_step
+
+
+@pytest.fixture(scope="module")
+def clean():
+    table = synthetic_step(trend=0.0, noise=1e-4, seed=3)
+    return rsf_steps.fit_step(table, find_steps(table)[0], detrend="none")
+
+
+def test_an_interval_holding_zero_is_said_with_its_ends(clean):
+    # BRAVA's velstep7: every route negative, the interval -0.0024 to +0.00018 holds 0
+    fit = dataclasses.replace(clean, interval=(-0.0024, 0.00018), sign_determined=False)
+    words = fit.sign_words()
+    assert "its interval -0.0024 to +0.00018" in words and "holds 0" in words
+
+
+def test_a_misfit_voids_an_interval_that_excludes_zero(clean):
+    bad = rsf_misfit.Misfit(rms=4e-3, noise=3e-4, lag1=0.0, events=0)
+    fit = dataclasses.replace(clean, misfit=bad, sign_determined=False)
+    assert "excludes 0, but the rate-and-state model does not describe the step" in fit.sign_words()
+    assert fit.doubts()[0].startswith("the rate-and-state model does not describe this step")
+
+
+def test_no_detrended_data_in_the_legend_without_a_trend(clean):
+    plot.use_agg()
+    fig = plot.rsf_steps_figure(step_panels([clean]))
+    labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    assert "data" in labels and "detrended data" not in labels
+    trended = dataclasses.replace(clean, routes=(dataclasses.replace(clean.routes[0], trend=-4e-6), *clean.routes[1:]))
+    fig = plot.rsf_steps_figure(step_panels([trended]))
+    labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    assert "detrended data" in labels
