@@ -125,3 +125,13 @@ def test_slip_events_in_a_window_are_counted():
     assert rsf_misfit.slip_events(onsets, (100.0, 200.0)) < drops and rsf_misfit.slip_events(None, (0, 1)) is None
     quiet = synthetic_step(trend=0.0, noise=SIGMA, seed=3)
     assert len(rsf_misfit.slip_onsets(quiet)) == 0
+
+
+@pytest.mark.slow
+def test_a_stick_slip_record_gets_the_slip_event_doubt():
+    table, _ = _stick_slip()
+    onsets = rsf_misfit.slip_onsets(table)
+    (fit,) = rsf_steps.fit_steps(table)
+    inside = int(np.count_nonzero((onsets >= fit.routes[0].window[0]) & (onsets <= fit.routes[0].window[1])))
+    assert inside > 0 and fit.misfit.events == inside and not fit.sign_determined
+    assert f"the window holds {inside} slip events: rate-and-state step fits assume steady sliding" in fit.doubts()
