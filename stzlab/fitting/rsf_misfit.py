@@ -143,6 +143,7 @@ def slip_events(onsets, window):
     """Number of ``onsets`` [s] inside ``window`` (t0, t1) [s]; None without onsets looked for."""
     if onsets is None:
         return None
+    onsets = np.asarray(onsets, dtype=float)
     return int(np.count_nonzero((onsets >= window[0]) & (onsets <= window[1])))
 
 
