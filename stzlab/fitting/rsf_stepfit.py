@@ -138,6 +138,7 @@ class StepFit:
             "a_minus_b_spread": self.a_minus_b_spread,
             "a_minus_b_interval": [lo, hi],
             "sign_determined": self.sign_determined,
+            "sign_note": self.sign_words() or None,
             "routes": [
                 {
                     "detrend": q.detrend,

@@ -98,7 +98,8 @@ def test_a_step_the_model_cannot_follow_is_a_doubt_and_its_sign_undetermined():
     assert fit.misfit.ratio > K_MISFIT
     assert not fit.sign_determined and "does not describe" in " ".join(fit.doubts())
     assert "the sign of a − b is not determined" in fit.sign_words()
-    assert fit.to_json()["sign_determined"] is False and fit.to_json()["doubts"] == fit.doubts()
+    doc = fit.to_json()
+    assert doc["sign_determined"] is False and doc["doubts"] == fit.doubts() and doc["sign_note"] == fit.sign_words()
 
 
 def _stick_slip(seed=4):
