@@ -140,8 +140,9 @@ def fit_stz(
     segment_by=None,
     note=None,
 ):
-    """Fit STZ parameters to a stress record (lab units table); a record with several
-    loadings is fitted jointly by one set (``fitting.stz_segments``).
+    """Fit STZ parameters to a stress record (lab units table).
+
+    A record with several loadings is fitted jointly by one set (``fitting.stz_segments``).
 
     Parameters
     ----------
