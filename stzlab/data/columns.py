@@ -60,6 +60,9 @@ ALIASES.update(
         "ecdisp": "ec_disp",
         "layerthick": "layer_thickness",
         "layerthickness": "layer_thickness",
+        "thick": "layer_thickness",  # lab spellings: Thick_um, thick(um), Thickness_um
+        "gougethickness": "layer_thickness",
+        "gougethick": "layer_thickness",
         # friction, record number, slip rate
         "mu": "mu",
         "friction": "mu",

@@ -109,7 +109,12 @@ def detect_store(
             progress(done[0], len(parts))
 
     found = stream.fan_out(functools.partial(stream.scan_chunk, store, plan, names=names), parts, workers, client, tick)
-    notes = list(plan.notes) + stream.friction_warnings(plan, found) + stream.gap_warnings(plan, found)
+    notes = (
+        list(plan.notes)
+        + settings.threshold_notes(plan.cfg)
+        + stream.friction_warnings(plan, found)
+        + stream.gap_warnings(plan, found)
+    )
     ev = stream.finish_events(store, plan, parts, found, names, workers, client, tick)
     ev, at_steps = _without_step_transients(store, plan, ev)
     notes += velocity_changes.artefact_warning(at_steps)

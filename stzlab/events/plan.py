@@ -7,7 +7,7 @@ of up to 64 x 4096 rows is its own sample, so there these are whole-record value
 import numpy as np
 
 from ..errors import DataError
-from . import scan, values
+from . import scan, values, velocity_changes
 from .store import check_rows, read_sample
 from .stream import Plan
 
@@ -17,7 +17,7 @@ MU_IMPLAUSIBLE = 50.0  # median shear/normal above this: the normal stress is no
 def _sample(store, sample=None):
     """The sampled blocks {name: array} (with their first rows), checked row by row;
     ``sample``: the blocks already read (events.store.read_sample), else they are read here."""
-    names = tuple(n for n in ("time", "shear_stress", "mu", "normal_stress") if n in store.names)
+    names = tuple(n for n in ("time", "shear_stress", "mu", "normal_stress", "lp_disp") if n in store.names)
     ranges = scan.sample_blocks(store.n_rows)
     blocks = read_sample(store, names) if sample is None else [{n: b[n] for n in names} for b in sample]
     taus = np.concatenate([b["shear_stress"] for b in blocks])
@@ -31,7 +31,7 @@ def _friction(ranges, blocks):
     """(friction kind, median friction, median normal stress [MPa], notes) from the sample:
     ``mu`` from the table, else shear/normal stress. Normal stress <= 0 in over half the
     rows is an error; a median friction outside 0-50 drops friction with a warning."""
-    joined = {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
+    joined = {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0] if k != "lp_disp"}
     sn = joined.get("normal_stress")
     sn_median = float(np.nanmedian(sn)) if sn is not None else np.nan
     if "mu" in joined:
@@ -69,7 +69,7 @@ def make_plan(store, resolve, sample=None):
     blocks if already read (``store.read_sample``)."""
     ranges, blocks, absurd = _sample(store, sample)
     friction, friction_median, sn_median, notes = _friction(ranges, blocks)
-    base = scan.record_defaults([(b["time"], b["shear_stress"]) for b in blocks])
+    base = scan.record_defaults([(b["time"], b["shear_stress"]) for b in blocks], loading_pieces(blocks))
     cfg = resolve(base)
     slip_kind, slip_source, has_rate = values.slip_signal(store.names, cfg.stiffness)
     return Plan(
@@ -85,3 +85,22 @@ def make_plan(store, resolve, sample=None):
         notes=tuple(notes),
         n_rows=store.n_rows,
     )
+
+
+def loading_pieces(blocks):
+    """The sampled blocks as pieces [(t [s], tau [MPa]), ...] of one load-point velocity each:
+    every block cut at the velocity steps of its ``lp_disp`` [µm]
+    (``velocity_changes.step_transients`` on every k-th row, at most SEARCH_ROWS), so that
+    the stick-rate spread behind the default min_rate is not widened by a change of loading
+    rate. A block without lp_disp, or with no step, is one piece."""
+    out = []
+    for b in blocks:
+        t, tau = b["time"], b["shear_stress"]
+        if "lp_disp" not in b or t.size < 20:
+            out.append((t, tau))
+            continue
+        k = max(1, t.size // velocity_changes.SEARCH_ROWS)
+        cuts = [s.t_step for s in velocity_changes.step_transients(t[::k], b["lp_disp"][::k])]
+        edges = [0, *np.searchsorted(t, cuts), t.size]
+        out.extend((t[i:j], tau[i:j]) for i, j in zip(edges[:-1], edges[1:]) if j - i >= 4)
+    return out

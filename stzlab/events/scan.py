@@ -1,5 +1,5 @@
-"""Candidate slip events of a record (the scanning passes of the detector): record-level defaults, multi-scale seeds, peak and
-trough search, levels, glitch test (see docs/events.md §Algorithm).
+"""Candidate slip events of a record (the scanning passes of the detector): record-level
+defaults, multi-scale seeds, peak and trough search, levels, glitch test (docs/events.md).
 
 Streaming contract. (a) Every record-level default (noise, finest interval, stick loading
 rate, rate spread) is computed by :func:`record_defaults` from a deterministic sample of
@@ -95,13 +95,15 @@ def _block_rate(t, y, w, ig=None):
     return _kernels.block_rate(_kernels.readonly(t), _kernels.readonly(y), ig.ref, ig.cum, float(w))
 
 
-def record_defaults(blocks):
-    """:class:`Defaults` from the sampled blocks [(t [s], tau [MPa]), ...] (see
-    :func:`sample_blocks`): sigma = 1.4826 x median |second-difference residual|; fine
+def record_defaults(blocks, pieces=None):
+    """:class:`Defaults` from the sampled blocks [(t [s], tau [MPa]), ...] (:func:`sample_blocks`)
+    and their ``pieces`` of one loading each (cut at loading steps: ``plan.loading_pieces``;
+    None: a block is one loading): sigma = 1.4826 x median |second-difference residual|; fine
     interval = 5th percentile of the intervals; loading rate = the largest median stress
     rate over the scales 2, 4, 8, ... finest intervals up to 1 s (or a quarter of the
     shortest block): short scales see the stick rate, scales that straddle events see less;
-    rate spread = MAD of the rate at that scale less its noise (in quadrature)."""
+    rate spread = MAD of the rate at that scale about each piece's median (a change of
+    loading rate is no spread) less its noise (in quadrature)."""
     res = np.concatenate([_second_difference_noise(t, y) for t, y in blocks])
     dts = np.concatenate([np.diff(t) for t, _ in blocks])
     sigma = MAD * float(np.median(np.abs(res))) if res.size else 0.0
@@ -111,16 +113,17 @@ def record_defaults(blocks):
     sigma = max(sigma, 1e-9 * scale_y, np.finfo(float).tiny)
     fine = float(np.quantile(dts, FINE_QUANTILE))
     span = min(float(t[-1] - t[0]) for t, _ in blocks)
-    loading, spread, ref = -np.inf, 0.0, 2 * fine
-    w = 2 * fine
-    integrals = [Integral(_kernels.readonly(t), y) for t, y in blocks]
+    loading, spread, ref, w = -np.inf, 0.0, 2 * fine, 2 * fine
+    pieces = pieces or blocks
+    integrals = [Integral(_kernels.readonly(t), y) for t, y in pieces]
     while w <= max(min(1.0, span / 4), 2 * fine):  # the scale where the stick rate shows best
-        rates = np.concatenate([_block_rate(t, y, w, ig) for (t, y), ig in zip(blocks, integrals)])
+        rates = np.concatenate(parts := [_block_rate(t, y, w, ig) for (t, y), ig in zip(pieces, integrals)])
         if rates.size:
             med = float(np.median(rates))
             if med > loading:
                 noise = sigma * math.sqrt(2.0 / max(w / fine, 1.0)) / w  # rate noise at w
-                mad = MAD * float(np.median(np.abs(rates - med)))
+                dev = np.concatenate([np.abs(r - np.median(r)) for r in parts if r.size])
+                mad = MAD * float(np.median(dev))
                 loading, ref, spread = med, w, math.sqrt(max(mad**2 - noise**2, 0.0))
         w *= 2
     loading = max(loading, 0.0)

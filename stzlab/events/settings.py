@@ -144,6 +144,17 @@ class DetectorSettings:
             reach=base.reach + float(self.glitch_window) - scan.GLITCH_WINDOW,
         )
 
+    def threshold_notes(self, cfg):
+        """The warning when the automatic min_rate of the effective settings ``cfg`` exceeds
+        the stick loading rate: a slip slower than that (a slow-slip event) is not counted."""
+        if self.min_rate is not None or not cfg.min_rate > cfg.loading_rate * (1 + 1e-9):
+            return []
+        return [
+            f"the automatic min_rate {cfg.min_rate:.3g} MPa/s ({RATE_SPREADS:g} x the spread of the stick "
+            f"stress rate) exceeds the stick loading rate {cfg.loading_rate:.3g} MPa/s: drops falling slower "
+            f"than min_rate are not slip events here (set --min-rate MPA_PER_S to count them)"
+        ]
+
 
 DetectorSettings.__doc__ += (
     "\n    Attributes\n    ----------\n    (value as given by default: meaning; from the fields' metadata)\n"
