@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import DataError, ParameterError
 from ..units import implausible
-from . import doubts, stream, values, velocity_changes
+from . import doubts, step_artefacts, stream, values
 from .catalogue import catalogue_meta, with_catalogue_meta
 from .plan import make_plan
 from .settings import DetectorSettings
@@ -117,7 +117,7 @@ def detect_store(
     )
     ev = stream.finish_events(store, plan, parts, found, names, workers, client, tick)
     ev, at_steps = _without_step_transients(store, plan, ev)
-    notes += velocity_changes.artefact_warning(at_steps)
+    notes += at_steps
     cat = values.assemble(plan, ev.t_on, ev.t_end, ev.peak, ev.trough, ev.local, ev.slope)
     t_last = float(store.read(("time",), store.n_rows - 1, store.n_rows)["time"][0])
     duration = t_last - ev.t_first
@@ -127,19 +127,16 @@ def detect_store(
 
 
 def _without_step_transients(store, plan, ev):
-    """(``ev`` without the drops at load-point velocity steps, their onsets [s]): a drop whose
-    onset or end lies in a step's transient (``velocity_changes.boundary_artefacts``, from
-    ``smooth`` plus the change time's resolution before the change to TRANSIENT_SLIP of
-    load-point travel after it) is the friction's response to the step, not a slip event.
-    A record without ``lp_disp``, or of one load-point velocity, keeps every event."""
-    if "lp_disp" not in store.names or not ev.t_on.size:
+    """(``ev`` without the drops at loading steps, the warning naming them): a drop whose
+    onset or end lies in a load-point velocity or normal-stress step's window, and which is
+    not like the record's slip events (``step_artefacts.artefacts``), is the friction's
+    response to the step, not a slip event. A record of one loading keeps every event."""
+    if not ev.t_on.size:
         return ev, []
-    steps, interval = velocity_changes.store_transients(store)
+    steps = step_artefacts.loading_steps(store, plan.cfg.smooth)
     if not steps:
         return ev, []
-    b = [s.t_step for s in steps]
-    after = [s.t_end - s.t_step for s in steps]
-    out = velocity_changes.boundary_artefacts(ev.t_on, ev.t_end, b, plan.cfg.smooth + 2 * interval, after)
+    out, controls = step_artefacts.artefacts(steps, ev.t_on, ev.t_end, step_artefacts.friction_drops(plan, ev))
     if not out.any():
         return ev, []
     keep = ~out
@@ -151,4 +148,5 @@ def _without_step_transients(store, plan, ev):
         local={k: v[keep] for k, v in ev.local.items()},
         slope=ev.slope[keep],
     )
-    return kept, [float(t) for t in ev.t_on[out]]
+    onsets = [float(t) for t in ev.t_on[out]]
+    return kept, step_artefacts.warning(onsets, [c for c, o in zip(controls, out) if o])

@@ -253,14 +253,3 @@ def boundary_artefacts(t_onset, t_end, boundaries, before, after):
         return ((x >= lo) & (x <= hi)).any(axis=0)
 
     return near(t_onset) | near(t_end)
-
-
-def artefact_warning(onsets, shown=5):
-    """The one warning line naming the drops left out at load-point velocity steps (a list)."""
-    if not len(onsets):
-        return []
-    each = ", ".join(f"{t:.1f}" for t in onsets[:shown]) + (", ..." if len(onsets) > shown else "")
-    return [
-        f"{len(onsets)} drop(s) at load-point velocity steps (t = {each} s) are not slip events: left out of "
-        f"the catalogue (onset or end within {TRANSIENT_SLIP:g} µm of load-point travel after a step)"
-    ]
