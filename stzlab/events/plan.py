@@ -88,19 +88,23 @@ def make_plan(store, resolve, sample=None):
 
 
 def loading_pieces(blocks):
-    """The sampled blocks as pieces [(t [s], tau [MPa]), ...] of one load-point velocity each:
-    every block cut at the velocity steps of its ``lp_disp`` [µm]
-    (``velocity_changes.step_transients`` on every k-th row, at most SEARCH_ROWS), so that
-    the stick-rate spread behind the default min_rate is not widened by a change of loading
-    rate. A block without lp_disp, or with no step, is one piece."""
-    out = []
+    """The sampled blocks as pieces [(t [s], tau [MPa], loading number), ...] of one load-point
+    velocity each: the blocks cut at the velocity steps of their ``lp_disp`` [µm]
+    (``velocity_changes.step_transients`` on every k-th row of a block, at most SEARCH_ROWS),
+    a piece numbered by the steps before it, so that the stick-rate spread behind the
+    default min_rate is that within each loading. None when no block has a step."""
+    cuts = []
+    for b in blocks:
+        if "lp_disp" in b and b["time"].size >= 20:
+            k = max(1, b["time"].size // velocity_changes.SEARCH_ROWS)
+            cuts += [s.t_step for s in velocity_changes.step_transients(b["time"][::k], b["lp_disp"][::k])]
+    if not cuts:
+        return None
+    cuts, out = np.sort(cuts), []
     for b in blocks:
         t, tau = b["time"], b["shear_stress"]
-        if "lp_disp" not in b or t.size < 20:
-            out.append((t, tau))
-            continue
-        k = max(1, t.size // velocity_changes.SEARCH_ROWS)
-        cuts = [s.t_step for s in velocity_changes.step_transients(t[::k], b["lp_disp"][::k])]
-        edges = [0, *np.searchsorted(t, cuts), t.size]
-        out.extend((t[i:j], tau[i:j]) for i, j in zip(edges[:-1], edges[1:]) if j - i >= 4)
+        edges = [0, *np.searchsorted(t, cuts[(cuts > t[0]) & (cuts < t[-1])]), t.size]
+        for i, j in zip(edges[:-1], edges[1:]):
+            if j - i >= 4:
+                out.append((t[i:j], tau[i:j], int(np.searchsorted(cuts, t[i], side="right"))))
     return out

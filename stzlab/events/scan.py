@@ -17,7 +17,7 @@ import numpy as np
 
 from . import _kernels
 from .absurd import ABSURD_SPANS, absurd_bounds, absurd_limits, absurd_rows  # noqa: F401 (their home is .absurd)
-from .signal import MAD, Integral
+from .signal import MAD, Integral, grouped_mad
 
 BLOCKS = 64  # record-level statistics use up to 64 blocks ...
 BLOCK_ROWS = 4096  # ... of 4096 consecutive rows at evenly spaced positions
@@ -97,12 +97,12 @@ def _block_rate(t, y, w, ig=None):
 
 def record_defaults(blocks, pieces=None):
     """:class:`Defaults` from the sampled blocks [(t [s], tau [MPa]), ...] (:func:`sample_blocks`)
-    and their ``pieces`` of one loading each (cut at loading steps: ``plan.loading_pieces``;
-    None: a block is one loading): sigma = 1.4826 x median |second-difference residual|; fine
-    interval = 5th percentile of the intervals; loading rate = the largest median stress
+    and their ``pieces`` [(t, tau, loading number), ...] cut at loading steps
+    (``plan.loading_pieces``; None: one loading): sigma = 1.4826 x median |second-difference
+    residual|; fine interval = 5th percentile of the intervals; loading rate = the largest median stress
     rate over the scales 2, 4, 8, ... finest intervals up to 1 s (or a quarter of the
     shortest block): short scales see the stick rate, scales that straddle events see less;
-    rate spread = MAD of the rate at that scale about each piece's median (a change of
+    rate spread = MAD of the rate at that scale about each loading's median (a change of
     loading rate is no spread) less its noise (in quadrature)."""
     res = np.concatenate([_second_difference_noise(t, y) for t, y in blocks])
     dts = np.concatenate([np.diff(t) for t, _ in blocks])
@@ -114,16 +114,15 @@ def record_defaults(blocks, pieces=None):
     fine = float(np.quantile(dts, FINE_QUANTILE))
     span = min(float(t[-1] - t[0]) for t, _ in blocks)
     loading, spread, ref, w = -np.inf, 0.0, 2 * fine, 2 * fine
-    pieces = pieces or blocks
-    integrals = [Integral(_kernels.readonly(t), y) for t, y in pieces]
+    pieces = pieces or [(t, y, 0) for t, y in blocks]
+    integrals = [Integral(_kernels.readonly(t), y) for t, y, _ in pieces]
     while w <= max(min(1.0, span / 4), 2 * fine):  # the scale where the stick rate shows best
-        rates = np.concatenate(parts := [_block_rate(t, y, w, ig) for (t, y), ig in zip(pieces, integrals)])
+        rates = np.concatenate(parts := [_block_rate(t, y, w, ig) for (t, y, _), ig in zip(pieces, integrals)])
         if rates.size:
             med = float(np.median(rates))
             if med > loading:
                 noise = sigma * math.sqrt(2.0 / max(w / fine, 1.0)) / w  # rate noise at w
-                dev = np.concatenate([np.abs(r - np.median(r)) for r in parts if r.size])
-                mad = MAD * float(np.median(dev))
+                mad = grouped_mad(rates, np.concatenate([np.full(r.size, p[2]) for r, p in zip(parts, pieces)]))
                 loading, ref, spread = med, w, math.sqrt(max(mad**2 - noise**2, 0.0))
         w *= 2
     loading = max(loading, 0.0)

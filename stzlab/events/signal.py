@@ -290,3 +290,11 @@ def finite_or_fill(values, fill):
     out = values.copy()
     out[bad] = np.interp(idx[bad], idx[~bad], values[~bad]) if (~bad).any() else fill
     return out
+
+
+def grouped_mad(values, groups):
+    """MAD x 1.4826 of ``values`` about the median of each group (``groups``: one label per
+    value): the spread within groups, not the differences between their levels."""
+    labels, inverse = np.unique(groups, return_inverse=True)
+    centres = np.array([np.median(values[inverse == i]) for i in range(labels.size)])
+    return MAD * float(np.median(np.abs(values - centres[inverse])))
