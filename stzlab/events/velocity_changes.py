@@ -1,8 +1,8 @@
 """Load-point velocity changes of a record: where the slope of lp_disp [µm] changes, by a
 piecewise-linear change-point fit in time units (:func:`detect_velocity_changes`). The one
 step finder behind the RSF fits' windows (``fitting.steps``) and the detector's velocity-step
-transients (``events.step_transients``): a drop there is the step's friction transient, not a
-slip event. Units: s, µm, µm/s.
+transients (:func:`step_transients`; which drops there are artefacts: ``events.step_artefacts``).
+Units: s, µm, µm/s.
 """
 
 import math

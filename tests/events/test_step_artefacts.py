@@ -72,3 +72,29 @@ def test_the_warning_names_each_control_that_stepped():
         "3 drop(s) at load-point velocity steps (t = 120.0 s) and normal-stress steps (t = 100.0, 300.0 s)"
     )
     assert step_artefacts.warning([], []) == []
+
+
+@pytest.mark.slow
+def test_a_model_run_with_a_normal_stress_step_has_the_models_events(tmp_path):
+    # truth: the model's own slip events (8; the solver's list), none at the 8 -> 6 MPa step
+    import os
+    import subprocess
+    import sys
+
+    from stzlab import data
+
+    (tmp_path / "load.csv").write_text("duration,velocity,normal_stress\n100,5,8\n100,5,6\n")
+    run = subprocess.run(
+        [sys.executable, "-m", "stzlab", "simulate", "--params", "table1-r0x10", "--loading", "load.csv"]
+        + ["--out", "sim.csv"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    assert run.returncode == 0, run.stderr
+    n_model = int(run.stdout.split("rows, ")[1].split(" slip event")[0])
+    cat = events.detect(data.read(tmp_path / "sim.csv"))
+    assert len(cat) == n_model == 8
+    assert np.min(np.abs(cat["t_onset"] - 100.0)) > 1.0
+    assert _step_notes(cat)[0].startswith("1 drop(s) at normal-stress steps (t = 100.0 s)")
