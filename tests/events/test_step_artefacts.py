@@ -93,7 +93,7 @@ def test_a_model_run_with_a_normal_stress_step_has_the_models_events(tmp_path):
         env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
     )
     assert run.returncode == 0, run.stderr
-    n_model = int(run.stdout.split("rows, ")[1].split(" slip event")[0])
+    n_model = int((run.stdout + run.stderr).split("rows, ")[1].split(" slip event")[0])
     cat = events.detect(data.read(tmp_path / "sim.csv"))
     assert len(cat) == n_model == 8
     assert np.min(np.abs(cat["t_onset"] - 100.0)) > 1.0
