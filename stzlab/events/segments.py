@@ -50,11 +50,11 @@ def plateaus(time, values):
     y = np.asarray(values, dtype=float)
     if t.size < 3 or not np.all(np.isfinite(y)):
         raise DataError("segment column must be finite at every row to find its plateaus")
-    med = _window_median(t, y, STEP_WINDOW)
-    ahead = np.interp(t + STEP_WINDOW, t, med)
-    behind = np.interp(t - STEP_WINDOW, t, med)
     thr = max(STEP_FRACTION * float(np.median(np.abs(y))), STEP_SIGMAS * noise_level(t, y))
-    moving = np.abs(ahead - behind) > thr
+    moving = np.zeros(t.size, dtype=bool)
+    if np.ptp(y) > thr:  # else no two medians differ by thr: one plateau
+        med = _window_median(t, y, STEP_WINDOW)
+        moving = np.abs(np.interp(t + STEP_WINDOW, t, med) - np.interp(t - STEP_WINDOW, t, med)) > thr
     edges = np.diff(moving.astype(np.int8), prepend=0, append=0)
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     steps = [(float(t[a]), float(t[b])) for a, b in zip(starts, ends)]
