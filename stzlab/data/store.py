@@ -97,6 +97,24 @@ class ParquetStore:
             out[name] = rows.copy() if 2 * rows.size < values.size else rows
         return out
 
+    def group_ranges(self, name):
+        """(n_groups, 2) array of each row group's (min, max) of column ``name`` in its lab
+        unit, from the file's column statistics (no data read); None when a group has none.
+        The detector rules out loading steps from them before reading a column whole."""
+        from .formats.parquet import open_file
+
+        if name not in self.names:
+            return None
+        meta = (self._handle or open_file(self.path, pre_buffer=False)).metadata
+        index = self.file_columns.index(self._source[name])
+        out = np.empty((meta.num_row_groups, 2))
+        for g in range(meta.num_row_groups):
+            stats = meta.row_group(g).column(index).statistics
+            if stats is None or not stats.has_min_max:
+                return None
+            out[g] = float(stats.min), float(stats.max)
+        return out * self._factor.get(name, 1.0)
+
     def close(self):
         self._handle = None
 

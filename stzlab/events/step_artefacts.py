@@ -46,23 +46,52 @@ def loading_steps(store, smooth):
     ``lp_disp``: ``smooth`` plus twice the change time's resolution before, TRANSIENT_SLIP of
     travel after) and its normal-stress steps (``segments.plateaus``: the step's interval,
     ``smooth`` before and TRANSIENT_SLIP of travel at the load-point velocity after)."""
-    out, speed = [], None
-    if "lp_disp" in store.names:
+    out = []
+    if "lp_disp" in store.names and not _one_velocity(store):
         found, interval = velocity_changes.store_transients(store)
         for s in found:
             ratio = abs(math.log(s.v_after / s.v_before)) if s.v_after > 0 and s.v_before > 0 else math.inf
             out.append(LoadingStep("load-point velocity", s.t_step, smooth + 2 * interval, s.t_end - s.t_step, ratio))
-        speed = _speed(store)
-    if "normal_stress" in store.names:
+    if "normal_stress" in store.names and not _one_level(store, "normal_stress"):
         t, sn = _every_kth(store, ("time", "normal_stress"))
         good = np.isfinite(t) & np.isfinite(sn)
         if good.sum() >= 3 and np.ptp(sn[good]) > 0:
             _, steps = segments.plateaus(t[good], sn[good])
+            speed = _speed(store) if steps and "lp_disp" in store.names else None
             for a, b in steps:
                 v = speed(a) if speed else 0.0
                 travel = velocity_changes.TRANSIENT_SLIP / v if v > velocity_changes.HOLD_VELOCITY else 0.0
                 out.append(LoadingStep("normal stress", a, smooth, b - a + travel, 0.0))
     return out
+
+
+#: row-group load-point velocities (from the file's statistics) within this ratio of each other
+#: rule a velocity step out (velocity_changes finds changes of 1.5x and more)
+ONE_VELOCITY_RATIO = 1.2
+
+
+def _one_level(store, name):
+    """True when the file's column statistics (``store.group_ranges``) show column ``name``
+    within segments.STEP_FRACTION of its level over the whole record: no step (plateaus'
+    threshold is at least that), and the column need not be read."""
+    ranges = store.group_ranges(name) if hasattr(store, "group_ranges") else None
+    if ranges is None or not np.isfinite(ranges).all():
+        return False
+    lo, hi = float(ranges[:, 0].min()), float(ranges[:, 1].max())
+    return lo * hi > 0 and hi - lo <= segments.STEP_FRACTION * min(abs(lo), abs(hi))
+
+
+def _one_velocity(store):
+    """True when the statistics of every row group (at least 3) give load-point velocities,
+    (lp_disp max - min) / (time max - min), all positive and within ONE_VELOCITY_RATIO of each
+    other: no velocity step, and time and lp_disp need not be read."""
+    get = getattr(store, "group_ranges", None)
+    t, lp = (get("time"), get("lp_disp")) if get else (None, None)
+    if t is None or lp is None or len(t) < 3:
+        return False
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = (lp[:, 1] - lp[:, 0]) / (t[:, 1] - t[:, 0])
+    return bool(np.isfinite(v).all() and v.min() > 0 and v.max() <= ONE_VELOCITY_RATIO * v.min())
 
 
 def _every_kth(store, names, rows=1 << 20):

@@ -98,3 +98,49 @@ def test_a_model_run_with_a_normal_stress_step_has_the_models_events(tmp_path):
     assert len(cat) == n_model == 8
     assert np.min(np.abs(cat["t_onset"] - 100.0)) > 1.0
     assert _step_notes(cat)[0].startswith("1 drop(s) at normal-stress steps (t = 100.0 s)")
+
+
+def _parquet(table, path, group_rows=2000):
+    table.to_parquet(path, index=False, row_group_size=group_rows)
+    from stzlab.data.store import open_store
+
+    return open_store(path, tuple(table.columns))
+
+
+@pytest.mark.parametrize("kind", ["normal", "velocity"])
+def test_a_parquet_records_steps_are_found_from_its_statistics_gate(kind, normal_step, velocity_step, tmp_path):
+    """A Parquet record is searched for steps only where its row-group statistics leave one
+    possible: a stepped record's step is still found (the same as from the table), and the
+    same record without the step is ruled out without reading the column."""
+    rec = normal_step if kind == "normal" else velocity_step
+    stepped = _parquet(rec.table, tmp_path / "stepped.parquet")
+    found = step_artefacts.loading_steps(stepped, 0.05)
+    control = "normal stress" if kind == "normal" else "load-point velocity"
+    assert [s.control for s in found] == [control], found
+    flat = rec.table.copy()
+    if kind == "normal":
+        flat["normal_stress"] = 8.0
+        assert step_artefacts._one_level(_parquet(flat, tmp_path / "flat.parquet"), "normal_stress")
+        assert not step_artefacts._one_level(stepped, "normal_stress")
+    else:
+        flat["lp_disp"] = 5.0 * flat["time"]
+        assert step_artefacts._one_velocity(_parquet(flat, tmp_path / "flat.parquet"))
+        assert not step_artefacts._one_velocity(stepped)
+
+
+def test_one_velocity_ratio_separates_a_step_of_one_and_a_half():
+    """velocity_changes finds changes of 1.5x: the statistics gate must not rule one out, and
+    must rule out a constant velocity with 5 % wander (ONE_VELOCITY_RATIO 1.2)."""
+
+    class Groups:
+        def __init__(self, v):
+            t0 = np.arange(len(v)) * 10.0
+            self.t = np.column_stack([t0, t0 + 10.0])
+            lp0 = np.concatenate([[0.0], np.cumsum(np.asarray(v) * 10.0)])[:-1]
+            self.lp = np.column_stack([lp0, lp0 + np.asarray(v) * 10.0])
+
+        def group_ranges(self, name):
+            return self.t if name == "time" else self.lp
+
+    assert step_artefacts._one_velocity(Groups([5.0, 5.2, 4.95, 5.1]))
+    assert not step_artefacts._one_velocity(Groups([5.0, 5.0, 7.5, 7.5]))
