@@ -341,15 +341,33 @@ def event_statistic(record_events, model_events, column, ax=None, ylabel=None, b
 
     if band is not None and all(np.isfinite(band)):
         ax.axhspan(band[0], band[1], color="0.85", zorder=0, label="record mean ± std", gid="band")
+    shown = []
     for events, style, name in ((record_events, ("o", "0.3"), "record"), (model_events, ("s", "tab:red"), "model")):
         v = events[column].to_numpy(float)
+        shown.append(v[np.isfinite(v)])
         ax.plot(np.arange(1, len(v) + 1), v, style[0], color=style[1], mfc="none", ls="none", label=name, gid=name)
+    _open_flat_axis(ax, np.concatenate(shown))
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.yaxis.set_major_formatter(ScalarFormatter(useOffset=False))  # values, not "1e-6+2.7402"
     ax.set_xlabel("late event number [–]")
     ax.set_ylabel(ylabel or column)
     ax.legend(fontsize=7, loc="best")
     return ax
+
+
+#: values agreeing to this relative spread are one value: the axis opens to FLAT_SPAN of it
+FLAT_AGREEMENT, FLAT_SPAN = 1e-9, 1e-3
+
+
+def _open_flat_axis(ax, values):
+    """Values that agree to FLAT_AGREEMENT of their size (a model's constant recurrence, 22.91 s
+    to 1e-11) span FLAT_SPAN of it on the y axis, not a rounding error labelled in 14 digits;
+    the band drawn is left as it is when it is wider."""
+    if values.size and np.ptp(values) <= FLAT_AGREEMENT * max(np.max(np.abs(values)), np.finfo(float).tiny):
+        mid = float(np.mean(values))
+        half = 0.5 * FLAT_SPAN * max(abs(mid), 1.0)
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(min(lo, mid - half), max(hi, mid + half))
 
 
 def stz_fit_figure(

@@ -235,3 +235,18 @@ def test_an_event_statistic_panel_labels_its_values_not_an_offset():
     assert ax.yaxis.get_offset_text().get_text() == ""
     labels = [t.get_text().replace("\u2212", "-") for t in ax.get_yticklabels() if t.get_text()]
     assert labels and all(abs(float(s) - 2.7402) < 1e-5 for s in labels), labels
+
+
+def test_an_event_statistic_panel_of_one_value_opens_its_axis():
+    """A model's recurrences equal to 2e-10 of their size (22.91 s, a periodic run): the axis
+    spans 1e-3 of the value (ticks a person reads, not 14-digit rounding errors); values that
+    differ by 5e-9 of their size keep the axis matplotlib gives them (FLAT_AGREEMENT 1e-9)."""
+    import pandas as pd
+
+    for spread, opened in ((2e-10 * 22.91, True), (5e-9 * 22.91, False)):
+        model = pd.DataFrame({"recurrence": 22.91 + np.linspace(0.0, spread, 5)})
+        fig, ax = plt.subplots()
+        plot.event_statistic(model.iloc[:0], model, "recurrence", ax=ax)
+        lo, hi = ax.get_ylim()
+        assert (hi - lo >= 0.999e-3 * 22.91) == opened, (spread, lo, hi)
+        plt.close(fig)
