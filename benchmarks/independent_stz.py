@@ -61,17 +61,13 @@ def rhs_factory(c, p, v):
     return rhs
 
 
-def record(params, velocity_um_s, p_mpa, duration, rate_hz=10.0, noise_mpa=2e-3, seed=0, rtol=1e-10):
-    """A lab-units table (time [s], shear_stress [MPa], normal_stress [MPa], lp_disp [µm],
-    mu [-]) of ``params`` (STZParams: values only) at velocity [µm/s] and normal stress
-    [MPa] for ``duration`` s from the paper's initial state (mu_init, chi_init), sampled at
-    rate_hz with noise_mpa Gaussian noise on the shear stress; and the solver's statistics."""
-    p, v = p_mpa * 1e6, velocity_um_s * 1e-6
-    t_eval = np.arange(0.0, duration + 1e-9, 1.0 / rate_hz)
+def _bdf(params, p_mpa, velocity_um_s, y0, duration, t_eval, rtol):
+    """scipy BDF from state ``y0`` (mu, chi) at one loading (normal stress [MPa], velocity
+    [µm/s]) over ``duration`` s, sampled at ``t_eval`` [s]; RuntimeError when it fails."""
     sol = solve_ivp(
-        rhs_factory(params, p, v),
+        rhs_factory(params, p_mpa * 1e6, velocity_um_s * 1e-6),
         (0.0, duration),
-        [params.mu_init, params.chi_init],
+        y0,
         method="BDF",
         rtol=rtol,
         atol=[1e-12, 1e-12],
@@ -80,6 +76,16 @@ def record(params, velocity_um_s, p_mpa, duration, rate_hz=10.0, noise_mpa=2e-3,
     )
     if not sol.success:
         raise RuntimeError(f"independent BDF run failed: {sol.message}")
+    return sol
+
+
+def record(params, velocity_um_s, p_mpa, duration, rate_hz=10.0, noise_mpa=2e-3, seed=0, rtol=1e-10):
+    """A lab-units table (time [s], shear_stress [MPa], normal_stress [MPa], lp_disp [µm],
+    mu [-]) of ``params`` (STZParams: values only) at velocity [µm/s] and normal stress
+    [MPa] for ``duration`` s from the paper's initial state (mu_init, chi_init), sampled at
+    rate_hz with noise_mpa Gaussian noise on the shear stress; and the solver's statistics."""
+    t_eval = np.arange(0.0, duration + 1e-9, 1.0 / rate_hz)
+    sol = _bdf(params, p_mpa, velocity_um_s, [params.mu_init, params.chi_init], duration, t_eval, rtol)
     rng = np.random.default_rng(seed)
     shear = sol.y[0] * p_mpa + rng.normal(0.0, noise_mpa, sol.t.size)
     table = pd.DataFrame(
@@ -105,18 +111,7 @@ def stepped_record(params, loadings, rate_hz=10.0, noise_mpa=2e-3, seed=0, rtol=
         t_eval = np.arange(0.0, duration + 1e-9, 1.0 / rate_hz)
         if k:
             t_eval = t_eval[1:]  # the step's first sample is the last one of the loading before
-        sol = solve_ivp(
-            rhs_factory(params, p_mpa * 1e6, v_um * 1e-6),
-            (0.0, duration),
-            y,
-            method="BDF",
-            rtol=rtol,
-            atol=[1e-12, 1e-12],
-            t_eval=t_eval,
-            first_step=1e-9,
-        )
-        if not sol.success:
-            raise RuntimeError(f"independent BDF run failed: {sol.message}")
+        sol = _bdf(params, p_mpa, v_um, y, duration, t_eval, rtol)
         rows.append(
             pd.DataFrame({"time": t0 + sol.t, "mu": sol.y[0], "normal_stress": p_mpa, "lp_disp": x0 + v_um * sol.t})
         )
