@@ -10,6 +10,8 @@ import pytest
 from stzlab.cli import main
 from stzlab.fitting import stz_defaults
 
+from . import contract
+
 
 @pytest.fixture
 def two_velocities(tmp_path):
@@ -21,14 +23,6 @@ def two_velocities(tmp_path):
     return path
 
 
-def _run(argv, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as exc:
-        code = exc.code
-    return code, capsys.readouterr().err
-
-
 @pytest.mark.parametrize(
     "extra, words",
     [
@@ -38,7 +32,7 @@ def _run(argv, capsys):
     ],
 )
 def test_a_joint_fit_it_cannot_run_is_one_line_and_exit_2(two_velocities, extra, words, capsys):
-    code, err = _run(["fit", "stz", str(two_velocities), *extra], capsys)
+    code, err = contract.run(["fit", "stz", str(two_velocities), *extra], capsys)
     assert code == 2 and err.count("\n") == 1 and words in err, err
 
 
