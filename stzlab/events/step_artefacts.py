@@ -53,11 +53,13 @@ def loading_steps(store, smooth):
             ratio = abs(math.log(s.v_after / s.v_before)) if s.v_after > 0 and s.v_before > 0 else math.inf
             out.append(LoadingStep("load-point velocity", s.t_step, smooth + 2 * interval, s.t_end - s.t_step, ratio))
     if "normal_stress" in store.names and not _one_level(store, "normal_stress"):
-        t, sn = _every_kth(store, ("time", "normal_stress"))
+        names = ("time", "normal_stress") + (("lp_disp",) if "lp_disp" in store.names else ())
+        cols, _ = velocity_changes.every_kth(store, names, NORMAL_ROWS)  # one read: the speed's lp_disp too
+        t, sn = (c.astype(float) for c in cols[:2])
         good = np.isfinite(t) & np.isfinite(sn)
         if good.sum() >= 3 and np.ptp(sn[good]) > 0:
             _, steps = segments.plateaus(t[good], sn[good])
-            speed = _speed(store) if steps and "lp_disp" in store.names else None
+            speed = _speed(t, cols[2].astype(float)) if steps and len(cols) > 2 else None
             for a, b in steps:
                 v = speed(a) if speed else 0.0
                 travel = velocity_changes.TRANSIENT_SLIP / v if v > velocity_changes.HOLD_VELOCITY else 0.0
@@ -94,18 +96,9 @@ def _one_velocity(store):
     return bool(np.isfinite(v).all() and v.min() > 0 and v.max() <= ONE_VELOCITY_RATIO * v.min())
 
 
-def _every_kth(store, names, rows=1 << 20):
-    """Columns ``names`` of a store on every k-th row (at most about NORMAL_ROWS rows)."""
-    n = store.n_rows
-    k = max(1, n // NORMAL_ROWS)
-    step = rows - rows % k
-    parts = [store.read(names, a, min(a + step, n)) for a in range(0, n, step)]
-    return tuple(np.concatenate([p[name][::k] for p in parts]).astype(float) for name in names)
-
-
-def _speed(store):
-    """The load-point velocity [µm/s] at a time [s]: the lp_disp slope over the 5 s around it."""
-    t, lp = _every_kth(store, ("time", "lp_disp"))
+def _speed(t, lp):
+    """The load-point velocity [µm/s] at a time [s] from time [s] and lp_disp [µm] on every
+    k-th row: the lp_disp slope over the 5 s around it."""
     good = np.isfinite(t) & np.isfinite(lp)
     t, lp = t[good], lp[good]
 

@@ -194,19 +194,22 @@ def _held(velocity, duration):
     return velocity * duration >= TRANSIENT_SLIP
 
 
+def every_kth(store, names, most, rows=1 << 20):
+    """(columns ``names`` of a column store on every k-th row, k): k the smallest stride that
+    keeps them to about ``most`` rows, read ``rows`` (a multiple of k) at a time."""
+    n = store.n_rows
+    k = max(1, n // most)
+    step = rows - rows % k
+    parts = [store.read(names, a, min(a + step, n)) for a in range(0, n, step)]
+    return tuple(np.concatenate([p[name][::k] for p in parts]) for name in names), k
+
+
 def store_transients(store, rows=1 << 20):
     """:func:`step_transients` of a column store's ``time`` and ``lp_disp`` (every k-th row,
     at most about SEARCH_ROWS, read ``rows`` at a time, each change then placed again on all
     rows near it); (transients, the change times' resolution [s]: 0 once placed on all rows,
     else the interval between the rows searched)."""
-    n = store.n_rows
-    stride = max(1, n // SEARCH_ROWS)
-    t, lp = [], []
-    for a in range(0, n, rows - rows % stride):
-        part = store.read(("time", "lp_disp"), a, min(a + rows - rows % stride, n))
-        t.append(part["time"][::stride])
-        lp.append(part["lp_disp"][::stride])
-    t, lp = np.concatenate(t), np.concatenate(lp)
+    (t, lp), stride = every_kth(store, ("time", "lp_disp"), SEARCH_ROWS, rows)
     found = step_transients(t, lp)
     if stride == 1 or not found:
         return found, float(np.median(np.diff(t))) if t.size > 1 else 0.0
