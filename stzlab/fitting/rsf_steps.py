@@ -226,9 +226,12 @@ def _honest_stderr(se, xs, ms):
     return max(se, binned) if math.isfinite(binned) else se
 
 
-def fit_steps(table, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None, detrend="auto"):
-    """A :class:`StepFit` for every step of ``table`` (``find_steps``), in time order; the slip
-    events of the record are detected once (``rsf_misfit.slip_onsets``)."""
-    steps = find_steps(table)
+def fit_steps(
+    table, law="aging", stiffness=None, max_nfev=None, source="record", emcee_steps=None, detrend="auto", max_steps=None
+):
+    """A :class:`StepFit` for every step of ``table`` (``find_steps``; the first ``max_steps``
+    when given), in time order; the slip events of the record are detected once
+    (``rsf_misfit.slip_onsets``)."""
+    steps = find_steps(table)[:max_steps]
     onsets = rsf_misfit.slip_onsets(table) if steps else None
     return [fit_step(table, s, law, stiffness, max_nfev, source, emcee_steps, detrend, onsets=onsets) for s in steps]

@@ -92,21 +92,20 @@ def plain_warnings():
 
 def velocity_steps(table, law="aging", max_steps=MAX_STEPS, source="record"):
     """RSF fits of the first ``max_steps`` velocity steps of the record, found and fitted as
-    ``stzlab fit rsf FILE`` does (``fitting.steps.find_steps``, ``fitting.rsf_steps.fit_step``:
-    the same windows, detrend rule, routes and a − b): a list of
+    ``stzlab fit rsf FILE`` does (``fitting.rsf_steps.fit_steps``: the same windows, detrend
+    rule, routes, a − b and one detection of the record's slip events): a list of
     :class:`~stzlab.fitting.rsf_steps.StepFit`. A record without a friction column has it
     formed from its stresses, as every reading command does (``data.meta.derive_shear_stress``:
     mu = shear_stress / normal_stress); empty without lp_disp or either."""
     from ..data.meta import derive_shear_stress
-    from ..fitting.rsf_steps import fit_step
-    from ..fitting.steps import find_steps
+    from ..fitting.rsf_steps import fit_steps
 
     if "mu" not in table:
         table = table.copy()
         derive_shear_stress(table, {}, ("mu",), [])
     if "lp_disp" not in table or "mu" not in table:
         return []
-    return [fit_step(table, s, law, source=source) for s in find_steps(table)[:max_steps]]
+    return fit_steps(table, law, source=source, max_steps=max_steps)
 
 
 def step_label(fit):
