@@ -24,7 +24,8 @@
 # (docs/reproduction.md, "Figures 2 and 3"). The paper draws strain on the x axis; a hold adds no
 # strain, so we draw time to let the holds show. Caveats printed in the claim table: the healing
 # is 30–50× weaker than lab glass beads, it comes with a large relaxation, and the layer dilates
-# in the hold where labs see compaction.
+# in the hold where labs see compaction. Each prediction carries its base rate over the box round
+# the whole preset (docs/reproduction.md, Fig 2); at 0.9 or more it is implied and not counted.
 
 # %%
 from IPython.display import display

@@ -265,3 +265,37 @@ def base_rates(preset, files=None, targets=None):
     if not met:
         return {}, 0
     return rates_for(met, files, targets)
+
+
+# --- presets with a box log of their own -------------------------------------------------------
+#: the band of eq (11)'s A/p at 8 MPa and 5 µm/s that table1-rho's rho was set on: the
+#: rate-and-state a of the p655 record (0.003-0.01, reports/p655_rsf_fits.md)
+DIRECT_EFFECT_BAND = (0.003, 0.01)
+#: {preset: its box log in reports/calibration} (benchmarks/table1_rho_box.py): claim verdicts
+#: of independently sampled sets, for presets whose calibration the event logs do not cover
+BOX_LOGS = {"table1-rho": "table1_rho_box_log.jsonl.gz"}
+
+
+def meets_direct_effect(a_over_p):
+    """Whether eq (11)'s A/p [-] lies in :data:`DIRECT_EFFECT_BAND` (table1-rho's target)."""
+    return bool(DIRECT_EFFECT_BAND[0] <= a_over_p <= DIRECT_EFFECT_BAND[1])
+
+
+@functools.cache
+def box_rates(preset, root=None):
+    """({claim name: share of the box log's target-meeting sets whose verdict is pass}, pool
+    size) for a preset of :data:`BOX_LOGS`; ({}, 0) for any other or a missing log. Names are
+    "fig2: <claim>" (the claim tables' text). A set whose run failed is left out; a claim some
+    pool set lacks, or any claim of a pool below MIN_SETS, has no rate."""
+    name = BOX_LOGS.get(str(preset))
+    path = _root(root) / name if name else None
+    if path is None or not path.is_file():
+        return {}, 0
+    pool = [d for d in _lines(path) if d.get("kind") == "eval" and independent(d) and "claims" in d]
+    pool = [d for d in pool if meets_direct_effect(d.get("a_over_p", math.nan))]
+    out = {}
+    for claim in sorted({c for d in pool for c in d["claims"]}):
+        rate = _share([None if claim not in d["claims"] else d["claims"][claim] == "pass" for d in pool])
+        if rate is not None:
+            out[claim] = rate
+    return out, len(pool)

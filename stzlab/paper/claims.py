@@ -88,12 +88,20 @@ def with_role(claim, preset, target, rate=None):
     implied by the targets, or cannot be shown not to be)."""
     names = base_rates.calibrated_on(preset)
     role = TARGET if names is None or (target and target in names) else PREDICTION
-    counts, base, pool = claim.counts and role == PREDICTION, None, None
+    counts = claim.counts and role == PREDICTION
+    claim = replace(claim, role=role, target=target, counts=counts, base_rate=None, base_pool=None)
     if role == PREDICTION and names:
         rates, pool = base_rates.base_rates(str(preset))
-        base = rates.get(rate or target)
-        counts = counts and base is not None and base < base_rates.IMPLIED
-    return replace(claim, role=role, target=target, counts=counts, base_rate=base, base_pool=pool)
+        return with_base_rate(claim, rates.get(rate or target), pool)
+    return claim
+
+
+def with_base_rate(claim, base, pool):
+    """``claim`` carrying base rate ``base`` (None: unknown) of a pool of ``pool`` sets; it
+    counts only when it counted before and its base rate is known and below
+    :data:`.base_rates.IMPLIED`."""
+    counts = claim.counts and base is not None and base < base_rates.IMPLIED
+    return replace(claim, counts=counts, base_rate=base, base_pool=pool)
 
 
 def rate_note(claim):

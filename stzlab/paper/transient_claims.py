@@ -12,8 +12,8 @@ import math
 import numpy as np
 
 from ..events.velocity_changes import boundary_artefacts
-from .base_rates import calibrated_on
-from .claims import PREDICTION, TARGET, UNTESTED, Claim, verdict
+from .base_rates import BOX_LOGS, box_rates, calibrated_on
+from .claims import PREDICTION, TARGET, UNTESTED, Claim, verdict, with_base_rate
 from .measures import healing_rate, step_transient
 
 
@@ -102,7 +102,21 @@ def velocity_step_claims(figure, run, steps, mapping=None):
         )
     if mapping is not None:
         out += mapping_rows(figure, src, run, steps, mapping)
-    return out
+    return with_box_rates(figure, run.preset, out)
+
+
+def with_box_rates(figure, preset, claims):
+    """``claims`` with their base rates where ``preset`` has a box log (:data:`.base_rates.BOX_LOGS`,
+    table1-rho): each counted prediction carries the share of the log's target-meeting sets
+    that pass it (its name there: "fig<figure>: <claim>") and counts only below
+    :data:`.base_rates.IMPLIED`; claims of any other preset as they are."""
+    if str(preset) not in BOX_LOGS:
+        return claims
+    rates, pool = box_rates(str(preset))
+    return [
+        with_base_rate(c, rates.get(f"fig{figure}: {c.claim}"), pool) if c.role == PREDICTION and c.counts else c
+        for c in claims
+    ]
 
 
 def mapping_rows(figure, src, run, steps, mapping):
@@ -152,7 +166,7 @@ def slide_hold_claims(figure, run, heal):
     h = heal.healing.to_numpy()
     per_hold = lambda col, nd=3: ", ".join(f"{a:g} s: {b:.{nd}g}" for a, b in zip(heal.hold, heal[col]))
     dil = heal.hold_dilation.to_numpy()
-    return [
+    claims = [
         _no_stick_slip(figure, src, run),
         Claim(
             figure,
@@ -201,3 +215,4 @@ def slide_hold_claims(figure, run, heal):
             False,
         ),
     ]
+    return with_box_rates(figure, run.preset, claims)

@@ -218,3 +218,38 @@ def test_fig4_shape_quantities_give_their_predictions_base_rates(tmp_path):
     assert rates["pre-failure softening at 4-8 MPa"] == pytest.approx(4 / 12)
     assert rates["trough s/p the same at 4-8 MPa"] == pytest.approx(5 / 12)
     assert rates["s/p drop the same at 4-8 MPa"] == pytest.approx(6 / 12)
+
+
+def _box_log(path, rows, phase="global"):
+    """A box log (benchmarks/table1_rho_box.py's format): one line per (A/p, verdict of claim c)."""
+    import gzip
+
+    with gzip.open(path, "at", encoding="utf-8") as fh:
+        for k, (a, v) in enumerate(rows):
+            line = {"kind": "eval", "phase": phase, "x": {"rho": 1e-9 * (1 + k)}}
+            line.update(
+                {"failed": "ParameterError: G <= 0"} if v is None else {"a_over_p": a, "claims": {"fig2: c": v}}
+            )
+            fh.write(json.dumps(line) + "\n")
+
+
+def test_a_box_rate_is_the_share_of_the_direct_effect_band_that_passes(tmp_path, monkeypatch):
+    """Synthetic truth: 12 sets inside the A/p band, 4 of them fail claim c; 20 sets outside the band
+    (below and above) all fail it; 5 failed runs and 30 local-search lines inside the band that pass
+    are left out. The rate is 8/12 of a pool of 12, not 38/62 or 8/32."""
+    lo, hi = BR.DIRECT_EFFECT_BAND
+    name = "box_log.jsonl.gz"
+    monkeypatch.setitem(BR.BOX_LOGS, "some-preset", name)
+    _box_log(tmp_path / name, [(lo, "pass")] * 4 + [(hi, "pass")] * 4 + [(0.5 * (lo + hi), "fail")] * 4)
+    _box_log(tmp_path / name, [(0.9 * lo, "fail")] * 10 + [(1.1 * hi, "fail")] * 10 + [(lo, None)] * 5)
+    _box_log(tmp_path / name, [(lo, "pass")] * 30, phase="local0")
+    rates, n = BR.box_rates("some-preset", root=tmp_path)
+    assert n == 12 and rates["fig2: c"] == pytest.approx(8 / 12)
+
+
+def test_a_box_rate_needs_min_sets_and_a_log(tmp_path, monkeypatch):
+    name = "box_log.jsonl.gz"
+    monkeypatch.setitem(BR.BOX_LOGS, "small", name)
+    _box_log(tmp_path / name, [(BR.DIRECT_EFFECT_BAND[0], "pass")] * (BR.MIN_SETS - 1))
+    assert BR.box_rates("small", root=tmp_path) == ({}, BR.MIN_SETS - 1)
+    assert BR.box_rates("table1", root=tmp_path) == ({}, 0)  # no box log of its own

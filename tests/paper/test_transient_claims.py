@@ -10,12 +10,12 @@ from stzlab.model.presets import load_params
 from stzlab.model.ranges import identifiable_changes
 from stzlab.paper import claims as K
 from stzlab.paper import transient_claims as T
-from stzlab.paper.base_rates import calibrated_on
+from stzlab.paper.base_rates import DIRECT_EFFECT_BAND, calibrated_on
 
 P, V = 8e6, 5e-6  # 8 MPa, 5 µm/s [SI]
 #: the rule for rho (preset description): the smallest one-significant-figure rho whose eq (11)
 #: A/p at 8 MPa, 5 µm/s reaches the low end of p655's fitted a (reports/p655_rsf_fits.md)
-A_LOW = 0.003
+A_LOW = DIRECT_EFFECT_BAND[0]
 
 
 def _a_over_p(rho):
@@ -149,3 +149,40 @@ def test_figs_4_to_8_keep_their_regime_with_rho():
     res = calibrate.evaluate(load_params("paper-calibrated", {"rho": 1e-9}), claims)
     for name in ("stick-slip at 4-8 MPa", "steady sliding at 2 MPa and below", "recurrence 10-20 s at 8 MPa"):
         assert res.misfits[name] == 0, name
+
+
+@pytest.mark.parametrize("rate, counted", [(0.89, True), (0.9, False), (None, False)])
+def test_fig2_and_3_predictions_of_table1_rho_count_only_below_the_implied_rate(monkeypatch, rate, counted):
+    """A prediction that the box's target-meeting sets pass at least IMPLIED of the time (or an
+    unknown rate) is shown, not counted; targets and information rows keep their roles."""
+    rates = {} if rate is None else {"fig2: p": rate}
+    monkeypatch.setattr(T, "box_rates", lambda preset: (rates, 40))
+    rows = [K.Claim("2", "s", "p", "s", "m", K.PASS), K.Claim("2", "s", "t", "s", "m", K.PASS, False, K.TARGET)]
+    p, t = T.with_box_rates("2", "table1-rho", rows)
+    assert p.counts is counted and p.base_rate == rate and p.base_pool == 40
+    assert t == rows[1]
+    assert T.with_box_rates("2", "table1", rows) == rows  # a preset without a box log: as it was
+
+
+def test_the_box_log_holds_what_the_claims_give_today():
+    """The logged verdicts of the first target-meeting sets, rerun through the figures' own
+    protocols and claim functions (benchmarks/table1_rho_box.py), are what the code gives now: a
+    claim whose wording or rule changed makes the log stale, and this fails."""
+    import gzip
+    import json
+    import sys
+
+    from stzlab.paper.base_rates import BOX_LOGS, meets_direct_effect
+    from stzlab.paper.protocols import repository_path
+
+    sys.path.insert(0, str(repository_path("benchmarks")))
+    import table1_rho_box
+
+    path = repository_path("reports", "calibration", BOX_LOGS["table1-rho"])
+    lines = (json.loads(s) for s in gzip.open(path, "rt", encoding="utf-8"))
+    pool = [d for d in lines if "claims" in d and meets_direct_effect(d["a_over_p"])][:3]
+    assert len(pool) == 3
+    for d in pool:
+        verdicts, a_over_p = table1_rho_box.claims_of(d["x"])
+        assert a_over_p == pytest.approx(d["a_over_p"], rel=1e-9)
+        assert verdicts == d["claims"]
