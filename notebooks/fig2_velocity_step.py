@@ -23,7 +23,7 @@
 # regime) plus one declared addition, the relocation rate ρ = 1e-9 of the general orientation
 # equation (A10). With ρ = 0 (eq A11) the direct effect is A/p = q e^{1/χ}/(4 ε0 R0) ≈ 5e-8 at
 # 8 MPa: zero (docs/reproduction.md, "Figures 2 and 3"). ρ was set so that eq (11)'s A/p at
-# 5 µm/s is 0.003, so the direct effect is a target (shown, not counted). Each prediction carries
+# 5 µm/s is 0.003, so the direct effect's size is a target (shown, not counted). Each prediction carries
 # its base rate: the share of the sets of a box round the whole preset that meet that target and
 # pass it (docs/reproduction.md, Fig 2); at 0.9 or more it is implied and not counted. The table
 # compares eqs (11)–(13), coefficients per ln v at 5 µm/s, with the step read the same way

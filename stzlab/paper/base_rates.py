@@ -69,10 +69,12 @@ def _root(root=None):
 
 def log_files(root=None):
     """The calibration logs (sorted): ``*log*.jsonl(.gz)`` in ``reports/calibration`` and the
-    searches that made ``paper-calibrated`` (``paper_calibrated_search/*.jsonl.gz``)."""
+    searches that made ``paper-calibrated`` (``paper_calibrated_search/*.jsonl.gz``); not the
+    prediction log or the box logs (:data:`BOX_LOGS`), which hold no calibration runs."""
     root = _root(root)
     found = list(root.glob("*log*.jsonl*")) + list(root.glob("paper_calibrated_search/*.jsonl*"))
-    return sorted(p for p in found if p.name.endswith((".jsonl", ".jsonl.gz")) and p.name != PREDICTION_LOG)
+    own = {PREDICTION_LOG, *BOX_LOGS.values()}
+    return sorted(p for p in found if p.name.endswith((".jsonl", ".jsonl.gz")) and p.name not in own)
 
 
 def _lines(path):
@@ -268,8 +270,9 @@ def base_rates(preset, files=None, targets=None):
 
 
 # --- presets with a box log of their own -------------------------------------------------------
-#: the band of eq (11)'s A/p at 8 MPa and 5 µm/s that table1-rho's rho was set on: the
-#: rate-and-state a of the p655 record (0.003-0.01, reports/p655_rsf_fits.md)
+#: the band of eq (11)'s A/p at 8 MPa and 5 µm/s that table1-rho's rho was set on: the lab
+#: range of rate-and-state a that the p655 report screens its fits against (reports/p655_rsf_fits.md;
+#: p655's own fitted a: 0.0056-0.0078)
 DIRECT_EFFECT_BAND = (0.003, 0.01)
 #: {preset: its box log in reports/calibration} (benchmarks/table1_rho_box.py): claim verdicts
 #: of independently sampled sets, for presets whose calibration the event logs do not cover

@@ -49,7 +49,8 @@ def _implied(r):
 def role_summary(claims):
     """'predictions: 3 of 4 pass; implied by the targets (not counted): 2; targets (not
     counted): 2 of 2 pass' over the tested rows: counted predictions, predictions implied by
-    the targets (base rate >= IMPLIED) and targets (every target row, counted or not)."""
+    the targets (base rate >= IMPLIED) and targets (every target row, counted or not; left out
+    when the table has none)."""
     tested = [r for r in claims if r["verdict"] != "not tested"]
     preds = [r for r in tested if r.get("role", "prediction") == "prediction" and r.get("counts", True)]
     targets = [r for r in tested if r.get("role") == "target"]
@@ -57,7 +58,8 @@ def role_summary(claims):
     parts = [f"predictions: {sum(r['verdict'] == 'pass' for r in preds)} of {len(preds)} pass"]
     if implied:
         parts.append(f"implied by the targets (not counted): {len(implied)}")
-    parts.append(f"targets (not counted): {sum(r['verdict'] == 'pass' for r in targets)} of {len(targets)} pass")
+    if targets:
+        parts.append(f"targets (not counted): {sum(r['verdict'] == 'pass' for r in targets)} of {len(targets)} pass")
     return "; ".join(parts)
 
 
@@ -100,8 +102,8 @@ def _base_rate_words(row):
     if rate is None or pool is None or rate != rate:
         return ""
     if rate == 0:
-        return f"; no set of the {int(pool)} that meet the targets passes it: the model fails it near its calibration"
-    return f"; {rate * pool:.0f} of the {int(pool)} sets that meet the targets pass it"
+        return f"; no set of the {int(pool)} that meet the preset's targets passes it: the model fails it near its calibration"
+    return f"; {rate * pool:.0f} of the {int(pool)} sets that meet the preset's targets pass it"
 
 
 def presets_of(outcome):

@@ -5,7 +5,6 @@ kept beside the log), the claim table it publishes (:func:`show_claims`, under
 :mod:`.reproduce` runs the selected notebooks with these."""
 
 import ast
-import json
 import pathlib
 
 from ..data.writers import write_text
@@ -89,12 +88,13 @@ def show_claims(claims, figure_title="", values=None):
     from IPython.display import display
 
     from .. import paper as scenes
+    from .claims import as_shown
 
     df = scenes.claims_frame(claims)
     data = {
         "figure": figure_title,
         "verdict": scenes.figure_verdict(claims),
-        "claims": json.loads(df.to_json(orient="records", force_ascii=False)),
+        "claims": [dict(c.__dict__) for c in map(as_shown, claims)],  # base_pool stays an int
         "values": {k: _number(v) for k, v in (values or {}).items()},
     }
     display({"text/html": claims_html(data), "text/plain": df.to_string(index=False), CLAIMS_MIME: data}, raw=True)

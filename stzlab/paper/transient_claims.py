@@ -1,10 +1,12 @@
 """Claims of Figures 2 and 3: rate-and-state-like transients outside the stick-slip regime.
 
 A velocity step (Fig 2) and a slide-hold-slide test (Fig 3) of a stably sliding preset.
-Each table shows the paper's qualitative claims (counted), the STZ->RSF mapping of eqs
-(11)-(13) beside the rate-and-state coefficients read off the run, the healing per decade
-of hold time, the relaxation in the holds and the sign of the hold's volume change
-(information; docs/reproduction.md, 'Figures 2 and 3').
+Each table shows the paper's qualitative claims (predictions; for table1-rho each with its
+base rate over the box log, :func:`with_box_rates`), the direct effect's size that rho was set
+on (table1-rho's target), the STZ->RSF mapping of eqs (11)-(13) beside the rate-and-state
+coefficients read off the run, the healing per decade of hold time, the relaxation in the
+holds and the sign of the hold's volume change (information; docs/reproduction.md, 'Figures 2
+and 3').
 """
 
 import math
@@ -12,7 +14,7 @@ import math
 import numpy as np
 
 from ..events.velocity_changes import boundary_artefacts
-from .base_rates import BOX_LOGS, box_rates, calibrated_on
+from .base_rates import BOX_LOGS, DIRECT_EFFECT_BAND, box_rates, calibrated_on
 from .claims import PREDICTION, TARGET, UNTESTED, Claim, verdict, with_base_rate
 from .measures import healing_rate, step_transient
 
@@ -43,13 +45,13 @@ DIRECT_EFFECT_TARGET = "direct effect: eq (11) A/p = 0.003 at 8 MPa, 5 µm/s"
 STEADY_RESOLUTION = 1e-4
 
 
-def _direct_effect(figure, src, run, s):
-    """The direct effect at one step. Its sign follows from any rho > 0 and its size from the
-    choice of rho (eq (11)'s A/p was set to p655's a), so for a preset calibrated on
-    :data:`DIRECT_EFFECT_TARGET` it is a target: shown, not counted."""
+def _direct_effect(figure, src, s):
+    """The direct effect at one step: friction first moves with the velocity. A prediction for
+    every preset: rho's target is eq (11)'s linearised A/p (:func:`_direct_effect_size`), and
+    the full model's jump need not follow it (a set that stick-slips at the faster velocity
+    loses it)."""
     sign = 1.0 if s.v_after > s.v_before else -1.0
     direct = sign * (s.mu_direct - s.mu_before)
-    target = DIRECT_EFFECT_TARGET in (calibrated_on(run.preset) or ())
     return Claim(
         figure,
         src,
@@ -57,7 +59,24 @@ def _direct_effect(figure, src, run, s):
         "friction first moves with the velocity (Δmu·sign > 0)",
         f"{direct:.3g}",
         verdict(direct > 0),
-        not target,
+    )
+
+
+def _direct_effect_size(figure, src, run, mapping, velocity):
+    """The size of the direct effect that rho was set on: eq (11)'s A/p at ``velocity`` [µm/s]
+    within :data:`.base_rates.DIRECT_EFFECT_BAND`. A target of a preset calibrated on
+    :data:`DIRECT_EFFECT_TARGET` (shown, not counted); information for any other."""
+    lo, hi = DIRECT_EFFECT_BAND
+    a = mapping["A"]
+    target = DIRECT_EFFECT_TARGET in (calibrated_on(run.preset) or ())
+    return Claim(
+        figure,
+        src,
+        f"direct effect's size: eq (11) A/p at {velocity:g} µm/s (what rho was set on)",
+        f"{lo:g}-{hi:g} (the lab range of a the p655 report screens against)",
+        f"{a:.3g}",
+        verdict(lo <= a <= hi),
+        False,
         TARGET if target else PREDICTION,
         DIRECT_EFFECT_TARGET if target else "",
     )
@@ -82,11 +101,13 @@ def _evolution(figure, src, s):
 def velocity_step_claims(figure, run, steps, mapping=None):
     """Fig 2 claims: no stick-slip; per step the direct effect (friction moves with the
     velocity at the step) and the approach to the new steady state; for the up-step, the
-    evolution to a lower steady state (a counted prediction: :func:`_evolution`)."""
+    evolution to a lower steady state (:func:`_evolution`); with ``mapping`` (eqs (11)-(13) at
+    the first velocity) the direct effect's size rho was set on (:func:`_direct_effect_size`)
+    and the mapping beside the measured step (:func:`mapping_rows`)."""
     src = f"{run.preset}, {run.normal_stress:g} MPa"
     out = [_no_stick_slip(figure, src, run)]
     for _, s in steps.iterrows():
-        out.append(_direct_effect(figure, src, run, s))
+        out.append(_direct_effect(figure, src, s))
         if s.v_after > s.v_before:
             out.append(_evolution(figure, src, s))
         err = abs(s.mu_end - s.mu_ss_after)
@@ -101,6 +122,7 @@ def velocity_step_claims(figure, run, steps, mapping=None):
             )
         )
     if mapping is not None:
+        out.append(_direct_effect_size(figure, src, run, mapping, steps.iloc[0].v_before))
         out += mapping_rows(figure, src, run, steps, mapping)
     return with_box_rates(figure, run.preset, out)
 

@@ -227,9 +227,8 @@ def _box_log(path, rows, phase="global"):
     with gzip.open(path, "at", encoding="utf-8") as fh:
         for k, (a, v) in enumerate(rows):
             line = {"kind": "eval", "phase": phase, "x": {"rho": 1e-9 * (1 + k)}}
-            line.update(
-                {"failed": "ParameterError: G <= 0"} if v is None else {"a_over_p": a, "claims": {"fig2: c": v}}
-            )
+            line["a_over_p"] = a  # a failed run has its A/p too (eq (11) needs no run)
+            line.update({"failed": "ParameterError: G <= 0"} if v is None else {"claims": {"fig2: c": v}})
             fh.write(json.dumps(line) + "\n")
 
 

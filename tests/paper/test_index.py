@@ -29,6 +29,7 @@ def test_target_counters_count_target_rows():
     """Target rows do not count toward the verdict, but the counter counts them (was '0 of 0')."""
     rows = [_row("pass", "target", counts=False)] * 3 + [_row("fail")]
     assert IX.role_summary(rows) == "predictions: 0 of 1 pass; targets (not counted): 3 of 3 pass"
+    assert IX.role_summary(rows[3:]) == "predictions: 0 of 1 pass"  # a table without targets: no '0 of 0'
 
 
 def test_implied_predictions_are_counted_apart():
@@ -104,5 +105,5 @@ def test_a_failing_prediction_no_target_meeting_set_passes_is_said_to_be_the_mod
         _row("fail", claim="rec") | {"base_rate": 15 / 33, "base_pool": 33},
     ]
     text = IX.reason(reproduce.Outcome("fig4", "fig4_x", verdict="fail", claims=rows))
-    assert "no set of the 33 that meet the targets passes it" in text.split("; measured y")[1]
-    assert "15 of the 33 sets that meet the targets pass it" in text
+    assert "no set of the 33 that meet the preset's targets passes it" in text.split("; measured y")[1]
+    assert "15 of the 33 sets that meet the preset's targets pass it" in text

@@ -14,7 +14,7 @@ from stzlab.paper.base_rates import DIRECT_EFFECT_BAND, calibrated_on
 
 P, V = 8e6, 5e-6  # 8 MPa, 5 µm/s [SI]
 #: the rule for rho (preset description): the smallest one-significant-figure rho whose eq (11)
-#: A/p at 8 MPa, 5 µm/s reaches the low end of p655's fitted a (reports/p655_rsf_fits.md)
+#: A/p at 8 MPa, 5 µm/s reaches the low end of the lab range of a (reports/p655_rsf_fits.md)
 A_LOW = DIRECT_EFFECT_BAND[0]
 
 
@@ -107,12 +107,28 @@ def test_fig2_evolution_prediction_has_a_resolution(drop, ok):
     assert ev.counts and ev.role == K.PREDICTION and (ev.verdict == K.PASS) is ok
 
 
-def test_fig2_direct_effect_is_a_target_of_table1_rho_and_a_prediction_of_table1():
-    """rho was set so that eq (11)'s A/p equals p655's a: the direct effect's size is an input."""
+def test_the_direct_effects_size_is_table1_rhos_target_and_its_sign_a_prediction():
+    """rho was set so that eq (11)'s A/p lies in the lab range of a: that size is an input (a
+    target of table1-rho, information for table1); the full model's jump at each step is a
+    prediction for both."""
     assert T.DIRECT_EFFECT_TARGET in calibrated_on("table1-rho")
+    steps = _steps(0.54, 0.53)
     for preset, role in (("table1-rho", K.TARGET), ("table1", K.PREDICTION)):
-        (direct,) = [c for c in T.velocity_step_claims("2", _run(preset), _steps(0.54, 0.53)) if "direct" in c.claim]
-        assert direct.role == role and direct.counts is (role == K.PREDICTION)
+        (direct,) = [c for c in T.velocity_step_claims("2", _run(preset), steps) if "direct" in c.claim]
+        assert direct.role == K.PREDICTION
+        assert direct.counts if preset == "table1" else direct.base_rate is not None  # table1-rho's: its box rate
+        size = T._direct_effect_size("2", "src", _run(preset), {"A": 0.005}, 5.0)
+        assert size.role == role and not size.counts and size.verdict == K.PASS
+        assert K.as_shown(size).role == (K.TARGET if preset == "table1-rho" else K.INFORMATION)
+    lo, hi = DIRECT_EFFECT_BAND
+    for a, ok in ((0.99 * lo, False), (lo, True), (hi, True), (1.01 * hi, False)):
+        assert (T._direct_effect_size("2", "src", _run("table1-rho"), {"A": a}, 5.0).verdict == K.PASS) is ok
+
+
+def test_the_direct_effect_band_ends_where_rhos_plausible_range_ends():
+    """The band's top (0.01) lies between eq (11)'s A/p at the top of rho's plausible range (3e-9)
+    and at 4e-9: a band raised or lowered past that moves the working range of rho."""
+    assert _a_over_p(3e-9) <= DIRECT_EFFECT_BAND[1] < _a_over_p(4e-9)
 
 
 def test_a_over_p_is_proportional_to_rho():
@@ -157,32 +173,90 @@ def test_fig2_and_3_predictions_of_table1_rho_count_only_below_the_implied_rate(
     unknown rate) is shown, not counted; targets and information rows keep their roles."""
     rates = {} if rate is None else {"fig2: p": rate}
     monkeypatch.setattr(T, "box_rates", lambda preset: (rates, 40))
-    rows = [K.Claim("2", "s", "p", "s", "m", K.PASS), K.Claim("2", "s", "t", "s", "m", K.PASS, False, K.TARGET)]
-    p, t = T.with_box_rates("2", "table1-rho", rows)
+    rows = [
+        K.Claim("2", "s", "p", "s", "m", K.PASS),
+        K.Claim("2", "s", "t", "s", "m", K.PASS, False, K.TARGET),
+        K.Claim("2", "s", "p", "s", "m", K.PASS, False),  # a row shown for information: no rate, never counts
+    ]
+    p, t, info = T.with_box_rates("2", "table1-rho", rows)
     assert p.counts is counted and p.base_rate == rate and p.base_pool == 40
-    assert t == rows[1]
+    assert t == rows[1] and info == rows[2]
     assert T.with_box_rates("2", "table1", rows) == rows  # a preset without a box log: as it was
 
 
-def test_the_box_log_holds_what_the_claims_give_today():
-    """The logged verdicts of the first target-meeting sets, rerun through the figures' own
-    protocols and claim functions (benchmarks/table1_rho_box.py), are what the code gives now: a
-    claim whose wording or rule changed makes the log stale, and this fails."""
+def _box_log():
     import gzip
     import json
+
+    from stzlab.paper.base_rates import BOX_LOGS
+    from stzlab.paper.protocols import repository_path
+
+    path = repository_path("reports", "calibration", BOX_LOGS["table1-rho"])
+    return [json.loads(s) for s in gzip.open(path, "rt", encoding="utf-8")]
+
+
+def _box_script():
     import sys
 
-    from stzlab.paper.base_rates import BOX_LOGS, meets_direct_effect
     from stzlab.paper.protocols import repository_path
 
     sys.path.insert(0, str(repository_path("benchmarks")))
     import table1_rho_box
 
-    path = repository_path("reports", "calibration", BOX_LOGS["table1-rho"])
-    lines = (json.loads(s) for s in gzip.open(path, "rt", encoding="utf-8"))
-    pool = [d for d in lines if "claims" in d and meets_direct_effect(d["a_over_p"])][:3]
-    assert len(pool) == 3
+    return table1_rho_box
+
+
+def test_the_box_log_was_made_with_todays_protocol_and_thresholds():
+    """The header records the scenes' settings and the claims' thresholds (HEALING_RESOLUTION,
+    STEADY_RESOLUTION, the direct-effect band): change one and the log is stale until rerun."""
+    import json
+
+    header = _box_log()[0]
+    assert header["kind"] == "header" and header["preset"] == "table1-rho"
+    assert json.loads(json.dumps(_box_script().protocol())) == header["protocol"]
+
+
+def test_each_figures_predictions_take_their_own_rows_of_the_box_log():
+    """Fig 2's counted predictions carry the log's 'fig2: ' shares and Fig 3's its 'fig3: '
+    shares (both figures have an 'outside the stick-slip regime' row, with different rates)."""
+    import pandas as pd
+
+    from stzlab.paper.base_rates import box_rates
+
+    rates, pool = box_rates("table1-rho")
+    heal = pd.DataFrame({"hold": [3.0, 10.0], "healing": [2e-4, 3e-4], "relaxation": [0.01, 0.02]})
+    heal["hold_dilation"] = [0.2, 0.3]
+    fig3 = T.slide_hold_claims("3", _run("table1-rho"), heal)
+    fig2 = T.velocity_step_claims("2", _run("table1-rho"), _steps(0.54, 0.53))
+    for figure, rows in (("fig2", fig2), ("fig3", fig3)):
+        preds = [c for c in rows if c.role == K.PREDICTION and c.base_rate is not None]
+        assert preds and all(c.base_rate == rates[f"{figure}: {c.claim}"] and c.base_pool == pool for c in preds)
+    regime = "outside the stick-slip regime"
+    assert rates[f"fig2: {regime}"] != rates[f"fig3: {regime}"]
+
+
+def _rerun_pool(pool):
+    script = _box_script()
     for d in pool:
-        verdicts, a_over_p = table1_rho_box.claims_of(d["x"])
+        verdicts, a_over_p = script.claims_of(d["x"])
         assert a_over_p == pytest.approx(d["a_over_p"], rel=1e-9)
         assert verdicts == d["claims"]
+
+
+def test_the_box_log_holds_what_the_claims_give_today():
+    """The logged verdicts of the first target-meeting sets, rerun through the figures' own
+    protocols and claim functions (benchmarks/table1_rho_box.py), are what the code gives now: a
+    claim whose wording or measurement changed makes the log stale, and this fails."""
+    from stzlab.paper.base_rates import meets_direct_effect
+
+    pool = [d for d in _box_log()[1:] if "claims" in d and meets_direct_effect(d["a_over_p"])]
+    assert len(pool) >= 100
+    _rerun_pool(pool[:3])
+
+
+@pytest.mark.slow
+def test_the_whole_box_pool_holds_what_the_claims_give_today():
+    """Every target-meeting set of the box log rerun (about a minute)."""
+    from stzlab.paper.base_rates import meets_direct_effect
+
+    _rerun_pool([d for d in _box_log()[1:] if "claims" in d and meets_direct_effect(d["a_over_p"])])
