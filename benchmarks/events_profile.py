@@ -29,8 +29,6 @@ def mark(label):
     c[0], w[0] = time.process_time(), time.perf_counter()
 import numpy, pyarrow.parquet
 mark("import numpy, pyarrow (the floor pays it too)")
-import pandas
-mark("import pandas (the catalogue is a DataFrame)")
 import numba
 mark("import numba")
 from stzlab.cli import _events_files
@@ -38,7 +36,7 @@ from stzlab.events import plan as PL, store as ST, stream
 from stzlab.events.detect import DETECTOR_COLUMNS
 from stzlab.events.settings import DetectorSettings
 from stzlab.data.store import open_store
-mark("import stzlab.events, its CLI (kernels loaded lazily)")
+mark("import stzlab.events, its CLI (kernels loaded lazily; no pandas)")
 gc.freeze()
 gc.enable()
 threads = int(sys.argv[2])
@@ -53,7 +51,7 @@ with open_store(sys.argv[1], DETECTOR_COLUMNS) as s:
     mark("pass 1: read and scan every chunk (2 M rows each)")
     ev = stream.finish_events(s, plan, parts, found, names, threads)
     mark("pass 2 and merge")
-print(json.dumps(marks))
+print(json.dumps({"marks": marks, "pandas": "pandas" in sys.modules}))
 """
 
 KERNELS = r"""
@@ -123,14 +121,15 @@ def main():
             path = pathlib.Path(tmp) / "record.parquet"
             bench_events.generate(path, args.samples)
         _run(PHASES, path, 1)  # warm the caches (numba, the page cache)
-        phases1 = json.loads(_run(PHASES, path, 1))
-        phases2 = json.loads(_run(PHASES, path, 2))
+        run1, run2 = json.loads(_run(PHASES, path, 1)), json.loads(_run(PHASES, path, 2))
+        phases1, phases2 = run1["marks"], run2["marks"]
         kernels = json.loads(_run(KERNELS, path))
         floor = [float(x) for x in _run(FLOOR, path).split()]
     out = {
         "samples": args.samples,
         "phases_1_thread": phases1,
         "phases_2_threads": phases2,
+        "pandas_imported": run1["pandas"] or run2["pandas"],
         "pass1": kernels,
         "floor_cpu": {"imports": floor[0], "read": floor[1]},
         "load": list(os.getloadavg()),

@@ -169,11 +169,18 @@ def light_cache_loads(dispatchers):
     registers when it is made. A compilation (a cache miss) still refreshes everything
     itself (``compiler.compile_extra``), and a light load that fails for any reason is
     redone the ordinary way. For kernels without dicts, sets, hashing or ``parallel=True``
-    (whose modules register further symbols at import). Idempotent."""
+    (whose modules register further symbols at import).
+
+    Nor do these dispatchers scan the installed distributions for numba extensions
+    (``numba.core.entrypoints.init_all``, ~0.08 CPU-s: ``importlib.metadata`` reads every
+    package's metadata) before a light load: cached machine code needs no extension types.
+    A load that misses or fails runs the scan before numba compiles, as numba would have.
+    Other dispatchers are untouched. Idempotent."""
     for d in dispatchers:
         cache = getattr(d, "_cache", None)
         if cache is not None and not isinstance(getattr(cache, "load_overload", None), _LightLoad):
             cache.load_overload = _LightLoad(cache)
+            d._compilation_chain_init_hook = _extensions_when_compiling
 
 
 class _LightLoad:
@@ -184,10 +191,20 @@ class _LightLoad:
         self.ordinary = cache.load_overload
 
     def __call__(self, sig, target_context):
+        from numba.core import entrypoints
         from numba.core.runtime import rtsys
 
         try:
             rtsys.initialize(target_context)
-            return self.cache._load_overload(sig, target_context)
+            loaded = self.cache._load_overload(sig, target_context)
         except Exception:  # noqa: BLE001 (anything numba raises): the ordinary load decides
-            return self.ordinary(sig, target_context)
+            loaded = None
+        if loaded is not None:
+            return loaded
+        entrypoints.init_all()  # numba compiles next (or loads the ordinary way): its extensions first
+        return self.ordinary(sig, target_context)
+
+
+def _extensions_when_compiling():
+    """A light-loading dispatcher's ``_compilation_chain_init_hook``: numba's extension scan
+    waits until a load misses (:class:`_LightLoad`), since cached code needs no extension."""

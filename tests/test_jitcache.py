@@ -21,6 +21,8 @@ w = np.array([1.0, 2.0, 4.0, 8.0, 16.0, 32.0])
 cum = _kernels.running_integral(_kernels.readonly(t), _kernels.readonly(w), 0.0)
 out = {"cum": [float(x) for x in cum], "linalg_after_kernel": "scipy.linalg" in sys.modules}
 out["full_refresh"] = "numba.np.arraymath" in sys.modules  # what numba's full target refresh imports
+from numba.core import entrypoints
+out["extensions_scanned"] = entrypoints._already_initialized
 if sys.argv[1] == "dot":
     import numba
     @numba.njit
@@ -28,6 +30,7 @@ if sys.argv[1] == "dot":
         return np.dot(a, b)
     out["dot"] = float(dot(np.array([1.0, 2.0, 3.0]), np.array([4.0, 5.0, 6.0])))
     out["linalg_after_dot"] = "scipy.linalg.cython_blas" in sys.modules
+    out["extensions_after_dot"] = entrypoints._already_initialized
     out["finder_left"] = any(type(f).__module__ == "stzlab.jitcache" for f in sys.meta_path)
 print(json.dumps(out))
 """
@@ -52,6 +55,7 @@ def test_blas_still_available_to_code_compiled_later():
     assert out["dot"] == 32.0  # 1*4 + 2*5 + 3*6
     assert out["linalg_after_dot"] is True  # np.dot asked scipy for BLAS itself
     assert out["finder_left"] is False  # the finder stepped aside once numba's probe had run
+    assert out["extensions_after_dot"] is True  # a dispatcher of ours skips it; others do not
 
 
 def test_cached_kernels_load_without_the_full_numba_refresh():
@@ -73,3 +77,29 @@ def test_a_failed_light_load_is_redone_the_ordinary_way():
             return ("ordinary", sig)
 
     assert _LightLoad(Cache())("sig", None) == ("ordinary", "sig")
+
+
+def test_cached_kernels_load_without_the_extension_scan():
+    """A warm process never runs numba's scan of every installed distribution for
+    extensions (~0.08 CPU-s of ``stzlab events``' serial start-up)."""
+    _probe("plain")
+    assert _probe("plain")["extensions_scanned"] is False
+
+
+def test_a_light_load_that_misses_scans_the_extensions_before_numba_compiles(monkeypatch):
+    from numba.core import entrypoints
+
+    from stzlab.jitcache import _LightLoad
+
+    calls = []
+    monkeypatch.setattr(entrypoints, "init_all", lambda: calls.append("scan"))
+
+    class Cache:
+        def _load_overload(self, sig, target_context):
+            return None  # not in the cache: numba compiles
+
+        def load_overload(self, sig, target_context):
+            calls.append("ordinary")
+
+    _LightLoad(Cache())("sig", None)
+    assert calls == ["scan", "ordinary"]

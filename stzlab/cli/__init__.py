@@ -99,13 +99,13 @@ def _keep_freed_memory():
     """glibc only: serve arrays up to 32 MB (a streamed chunk's columns) from the heap and
     keep freed heap memory, so each chunk reuses the pages of the one before instead of
     mapping and zero-filling fresh ones (page faults were ~20 % of ``stzlab events``' CPU
-    time on a 36 M-row log). No effect elsewhere."""
+    time on a 36 M-row log). No effect elsewhere. The C library is the process's own symbols
+    (``CDLL(None)``), not ``ctypes.util.find_library``, which runs ``ldconfig -p`` in a
+    subprocess (~0.01 s wall, up to 0.07 CPU-s with the child)."""
     import ctypes
-    import ctypes.util
 
-    name = ctypes.util.find_library("c")
     try:
-        libc = ctypes.CDLL(name)
+        libc = ctypes.CDLL(None)
         mallopt = libc.mallopt
     except (OSError, AttributeError, TypeError):
         return

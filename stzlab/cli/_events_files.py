@@ -6,29 +6,29 @@ dask.distributed cluster (``--scheduler``); a progress bar on stderr when it is 
 import sys
 
 import numpy as np
-import pandas as pd
 
-from .. import events
 from ..data import plausible
 from ..data.plausible import said_once
 from ..data.store import open_store
 from ..errors import DataError
 from ..events.catalogue import catalogue_meta, with_catalogue_meta
+from ..events.columns import Columns
+from ..events.detect import catalogue_store
 from ..events.store import DETECTOR_COLUMNS, read_sample, require_columns
 from ..events.stream import DEFAULT_CHUNK_ROWS
 
 
 def sampled_table(blocks):
-    """The sampled blocks of every column (``events.store.read_sample``) as one DataFrame
-    (the whole record when it has at most 64 x 4096 rows), for plausibility checks and
-    medians. One frame from the joined columns (a frame per block and their concatenation
-    cost ~0.1 CPU-s of serial start-up)."""
-    return pd.DataFrame({name: np.concatenate([block[name] for block in blocks]) for name in blocks[0]})
+    """The sampled blocks of every column (``events.store.read_sample``) as one table,
+    :class:`~stzlab.events.columns.Columns` (the whole record when it has at most 64 x 4096
+    rows), for plausibility checks and medians."""
+    return Columns({name: np.concatenate([block[name] for block in blocks]) for name in blocks[0]})
 
 
 def catalogue_file(path, options, settings, client=None, progress=None):
     """Catalogue of one record file (``options``: format, columns, normal_stress,
-    chunk_rows, workers, group_by); ``attrs["plausibility"]`` holds the reader's doubts."""
+    chunk_rows, workers, group_by), as :class:`~stzlab.events.columns.Columns`
+    (``.to_frame()``: the DataFrame); its ``plausibility`` holds the reader's doubts."""
     group_by = options.get("group_by")
     names = DETECTOR_COLUMNS + ((group_by,) if group_by and group_by not in DETECTOR_COLUMNS else ())
     chunk_rows = options.get("chunk_rows") or DEFAULT_CHUNK_ROWS
@@ -51,7 +51,7 @@ def _catalogue_file(path, names, chunk_rows, options, settings, client, progress
         require_columns(store)
         blocks = read_sample(store)
         sample = sampled_table(blocks)
-        cat = events.detect_store(
+        cat = catalogue_store(
             store,
             chunk_rows=chunk_rows,
             workers=options.get("workers"),

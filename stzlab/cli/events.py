@@ -120,9 +120,9 @@ def run(args):
         if args.plot:
             events_plot(args, cat, table)
         return _segments(cat, table, args, out)
-    catalogues = streamed.catalogue_files(args.files, args, _settings(args))
+    catalogues = streamed.catalogue_files(args.files, args, _settings(args))  # Columns: no pandas for --json
     if args.group_by is not None:
-        result = events.group_statistics(catalogues, by=args.group_by)
+        result = events.group_statistics([c.to_frame() for c in catalogues], by=args.group_by)
         if out:
             _write(result, out)
         if args.json:
@@ -131,6 +131,8 @@ def run(args):
             print(result.to_string(index=False))
         return 0
     cat = catalogues[0]
+    if out or args.plot or not args.json:  # a DataFrame only where a table is written, drawn or shown
+        cat = cat.to_frame()
     if out:
         _write(cat, out)
     if args.plot:

@@ -68,7 +68,7 @@ def normal_stress_doubt(table):
     if "normal_stress" not in table.columns:
         return None
     parts = [_range_doubt(table, "normal_stress")]
-    sn = table["normal_stress"].to_numpy(float)
+    sn = np.asarray(table["normal_stress"], dtype=float)
     bad = np.flatnonzero(~(sn > 0))
     if bad.size:
         parts.append(f"column 'normal_stress' is <= 0 (or not a number) in {bad.size} row(s), first data row {bad[0]}")
@@ -122,8 +122,8 @@ def derived_mu(table):
     """Median of shear_stress / normal_stress over rows with positive normal stress, or None."""
     if "shear_stress" not in table.columns or "normal_stress" not in table.columns:
         return None
-    tau = table["shear_stress"].to_numpy(float)
-    sn = table["normal_stress"].to_numpy(float)
+    tau = np.asarray(table["shear_stress"], dtype=float)
+    sn = np.asarray(table["normal_stress"], dtype=float)
     ok = (sn > 0) & np.isfinite(tau)
     return float(np.median(tau[ok] / sn[ok])) if ok.any() else None
 

@@ -15,12 +15,26 @@ import os
 
 import numpy as np
 from pyarrow import ArrowException as ArrowError
+from pyarrow import types as arrow_types
 
 from ..errors import DataError
 from ..recordmeta import RecordMeta, record_meta
 from . import plausible, writers
 from .formats import generic
 from .reading import iter_chunks
+
+
+def as_numpy(column):
+    """A pyarrow column's values as a numpy array: a float64 column of one chunk without
+    nulls as a read-only view of its buffer (what ``to_numpy`` returns, the same bytes),
+    anything else through ``to_numpy``. The view does not import pandas, which pyarrow's
+    ``to_numpy`` does at its first call (0.3 CPU-s of ``stzlab events``' serial start-up)."""
+    if column.num_chunks == 1 and column.null_count == 0 and arrow_types.is_float64(column.type):
+        chunk = column.chunk(0)
+        values = np.frombuffer(chunk.buffers()[1], dtype=np.float64, count=len(chunk), offset=8 * chunk.offset)
+        values.flags.writeable = False
+        return values
+    return column.to_numpy()
 
 
 class ParquetStore:
@@ -87,7 +101,7 @@ class ParquetStore:
             except Exception as exc:  # noqa: BLE001 (pyarrow's own errors): a corrupt column chunk
                 raise _unreadable(self.path, exc) from None
             try:
-                values = column.to_numpy().astype(float, copy=False)
+                values = as_numpy(column).astype(float, copy=False)
             except (TypeError, ValueError, ArrowError):
                 raise DataError(f"{self.path}: column {name!r} has type {column.type}; expected numbers") from None
             rows = values[offset : offset + stop - start]

@@ -8,10 +8,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
 
 from ..errors import DataError
 from ..recordmeta import as_dict, from_mapping, meta_as, register, with_meta_as
+from .columns import Columns
 from .definitions import stress_drop
 
 #: Catalogue columns (one row per event) and their units ("" = dimensionless).
@@ -43,7 +43,8 @@ TEXT_COLUMNS = ("event_class",)
 
 
 def make_catalogue(t_onset, **columns):
-    """A catalogue DataFrame from event onsets [s] and any of the other catalogue columns.
+    """A catalogue DataFrame from event onsets [s] and any of the other catalogue columns
+    (:func:`catalogue_columns` as a DataFrame).
 
     Columns not given are NaN (None for text columns), except the derivable ones:
     ``duration`` = t_end - t_onset, ``stress_drop`` = shear_stress_peak -
@@ -51,6 +52,12 @@ def make_catalogue(t_onset, **columns):
     event), ``fall_rate`` = stress_drop / duration [MPa/s] (mean rate of fall). Rows are sorted by onset. Use it to put
     a published catalogue into the same schema (see tests/events/test_events.py, NIED FB03-087).
     """
+    return catalogue_columns(t_onset, **columns).to_frame()
+
+
+def catalogue_columns(t_onset, **columns):
+    """:func:`make_catalogue` as :class:`~stzlab.events.columns.Columns` (no pandas: what
+    ``stzlab events`` prints as JSON)."""
     unknown = sorted(set(columns) - set(CATALOG_COLUMNS))
     if unknown:
         raise DataError(f"unknown catalogue column(s) {unknown}; known: {list(CATALOG_COLUMNS)}")
@@ -78,7 +85,7 @@ def make_catalogue(t_onset, **columns):
             data["fall_rate"] = np.where(data["duration"] > 0, data["stress_drop"] / data["duration"], np.nan)
     for name in TEXT_COLUMNS:
         data.setdefault(name, np.full(n, None, dtype=object))
-    cat = pd.DataFrame({name: data.get(name, nan) for name in CATALOG_COLUMNS})
+    cat = Columns({name: data.get(name, nan) for name in CATALOG_COLUMNS})
     return with_catalogue_meta(cat, CatalogueMeta(units=dict(CATALOG_COLUMNS)))
 
 
@@ -156,8 +163,10 @@ def plain(value):
 
 
 def records(table):
-    """Rows of a DataFrame as JSON-ready dicts (python scalars, NaN -> None)."""
-    return [{k: plain(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
+    """Rows of a DataFrame (or :class:`~stzlab.events.columns.Columns`) as JSON-ready dicts
+    (python scalars, NaN -> None)."""
+    rows = table.rows() if isinstance(table, Columns) else table.to_dict(orient="records")
+    return [{k: plain(v) for k, v in row.items()} for row in rows]
 
 
 def is_catalogue(names):
@@ -171,6 +180,7 @@ def read_catalogue(path):
     or Parquet, by its content): numbers as floats (empty cells NaN), the text
     columns as text; a second row of units is skipped. Raises DataError when a numeric
     column holds text."""
+    import pandas as pd
     import pyarrow.parquet as pq
 
     try:

@@ -91,7 +91,26 @@ def detect_store(
     chunk by chunk; ``progress(done, total)`` is called as chunks finish (a second pass,
     over the few cores holding events a window could not decide, may add to ``done``);
     ``sample``: the store's sampled blocks when the caller has read them already
-    (``events.store.read_sample``, with every column). Settings as for :func:`detect`."""
+    (``events.store.read_sample``, with every column). Settings as for :func:`detect`.
+    Returns the catalogue DataFrame (:func:`catalogue_store` as a DataFrame)."""
+    cat = catalogue_store(
+        store,
+        settings,
+        chunk_rows=chunk_rows,
+        workers=workers,
+        client=client,
+        progress=progress,
+        sample=sample,
+        **options,
+    )
+    return cat.to_frame()
+
+
+def catalogue_store(
+    store, settings=None, *, chunk_rows=None, workers=None, client=None, progress=None, sample=None, **options
+):
+    """:func:`detect_store`'s catalogue as :class:`~stzlab.events.columns.Columns` (the same
+    columns and metadata, no pandas: what ``stzlab events`` prints)."""
     settings = DetectorSettings.of(settings, **options)
     require_columns(store)
     if chunk_rows is not None and (not isinstance(chunk_rows, (int, np.integer)) or chunk_rows < 1):

@@ -8,7 +8,6 @@ plateau has passed, are its transient and are reported separately. Units: the co
 """
 
 import numpy as np
-import pandas as pd
 
 from ..errors import DataError
 from .catalogue import CatalogueMeta, with_catalogue_meta
@@ -104,6 +103,8 @@ def by_plateau(catalogue, time, values, column="normal_stress"):
                 "thickness_drop_mean": finite_mean(sub["thickness_drop"]),
             }
         )
+    import pandas as pd
+
     table = pd.DataFrame(rows, columns=[column, *PLATEAU_COLUMNS])
     units = {
         column: "MPa",

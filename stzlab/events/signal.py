@@ -8,7 +8,6 @@ non-uniform sampling give the same answers (docs/events.md).
 import math
 
 import numpy as np
-import pandas as pd
 
 from . import _kernels
 
@@ -152,6 +151,8 @@ def column(table, name):
     """Float array of a column, or None when the table lacks it or it is all NaN."""
     if name not in table.columns:
         return None
+    import pandas as pd  # a table's column (a DataFrame's) may hold text
+
     values = pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
     return None if np.all(np.isnan(values)) else values
 

@@ -6,13 +6,14 @@ stick phases and group statistics over records (the paper's Fig. 8).
 """
 
 import math
+import sys
 
 import numpy as np
-import pandas as pd
 
 from ..errors import DataError
 from ..units import COLUMNS
 from .catalogue import CATALOG_COLUMNS, CatalogueMeta, catalogue_meta, plain, records, with_catalogue_meta
+from .columns import Columns
 from .definitions import mu_trough, stick_window
 from .settings import JSON_KEYS
 
@@ -33,8 +34,9 @@ SUMMARY_KEYS = (
 
 def _require_catalogue(catalogue, what):
     """DataError unless ``catalogue`` is a DataFrame with the catalogue's columns (a record
-    given by mistake names what it lacks and what to run first)."""
-    if not isinstance(catalogue, pd.DataFrame):
+    given by mistake names what it lacks and what to run first). ``stzlab events`` hands
+    over its catalogue as :class:`~stzlab.events.columns.Columns` (no pandas)."""
+    if not isinstance(catalogue, Columns) and not _is_frame(catalogue):
         raise DataError(
             f"{what} needs an event catalogue (a DataFrame from stzlab.events.detect), got {type(catalogue).__name__}"
         )
@@ -46,6 +48,13 @@ def _require_catalogue(catalogue, what):
             f"{what} needs an event catalogue; this table lacks {missing} (columns "
             f"{list(catalogue.columns)[:8]}): is it a record? run stzlab.events.detect on it first"
         )
+
+
+def _is_frame(table):
+    """True for a pandas DataFrame (pandas not imported unless it is already: a DataFrame
+    cannot exist without it)."""
+    pd = sys.modules.get("pandas")
+    return pd is not None and isinstance(table, pd.DataFrame)
 
 
 def finite_mean(values):
@@ -154,8 +163,8 @@ def group_statistics(catalogues, by="normal_stress", resolution=0.1):
     rows = []
     for key in sorted(groups):
         cats = groups[key]
-        rec = np.concatenate([c["recurrence"].to_numpy(float) for c in cats])
-        drop = np.concatenate([c["stress_drop"].to_numpy(float) for c in cats])
+        rec = np.concatenate([np.asarray(c["recurrence"], dtype=float) for c in cats])
+        drop = np.concatenate([np.asarray(c["stress_drop"], dtype=float) for c in cats])
         rows.append(
             {
                 by: key,
@@ -168,6 +177,8 @@ def group_statistics(catalogues, by="normal_stress", resolution=0.1):
                 "stress_drop_std": finite_std(drop),
             }
         )
+    import pandas as pd
+
     out = pd.DataFrame(rows, columns=[by, *GROUP_COLUMNS])
     units = {
         by: COLUMNS.get(by, ""),

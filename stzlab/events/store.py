@@ -17,7 +17,6 @@ import math
 import typing
 
 import numpy as np
-import pandas as pd
 
 from ..errors import DataError
 from ..recordmeta import source_of
@@ -34,6 +33,8 @@ class TableStore:
     is not a number becomes NaN, as in ``signal.column``)."""
 
     def __init__(self, table):
+        import pandas as pd  # the Python API's path (stzlab events reads a file store)
+
         if not isinstance(table, pd.DataFrame):
             raise DataError(f"detect needs a pandas DataFrame, got {type(table).__name__}")
         self.table = table
@@ -62,6 +63,8 @@ class TableStore:
         """A time column in seconds: timedeltas converted, datetimes as seconds since the
         first row (noted), numbers as they are (their unit is s). pandas would turn both
         kinds into nanoseconds, which no threshold in seconds fits."""
+        import pandas as pd
+
         if pd.api.types.is_timedelta64_dtype(column):
             return column.dt.total_seconds().to_numpy(dtype=float)
         if pd.api.types.is_datetime64_any_dtype(column):

@@ -162,12 +162,13 @@ def aseismic_fraction(vals, has_rate):
 
 
 def assemble(plan, t_on, t_end, peak, trough, local, slope):
-    """The catalogue DataFrame from the events' times [s], levels [MPa], local values
+    """The catalogue (:class:`~stzlab.events.columns.Columns`; ``detect`` makes it a
+    DataFrame) from the events' times [s], levels [MPa], local values
     (:data:`LOCAL`) and loading slopes [MPa/s] (see detect.detect); every value from its
     one definition in :mod:`stzlab.events.definitions`."""
     import dataclasses
 
-    from .catalogue import make_catalogue, with_catalogue_meta
+    from .catalogue import catalogue_columns, with_catalogue_meta
 
     cols = {"t_end": t_end, "shear_stress_peak": peak, "shear_stress_trough": trough, "loading_slope": slope}
     if plan.friction is not None:  # at the peak and trough levels, as the stresses are
@@ -186,7 +187,7 @@ def assemble(plan, t_on, t_end, peak, trough, local, slope):
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = (peak - trough) / cols["duration"] / plan.cfg.loading_rate
     cols["event_class"] = np.where(gap > 0, "unknown", np.where(ratio < SLOW_RATIO, "slow", "fast"))
-    cat = make_catalogue(t_on, **cols)
+    cat = catalogue_columns(t_on, **cols)
     return with_catalogue_meta(
         cat,
         settings=dataclasses.asdict(plan.cfg),
@@ -200,11 +201,11 @@ def gap_warnings(catalogue, shown=5):
     """One warning (a list) naming the events whose drop spans a time gap (``gap_in_drop`` > 0,
     ``definitions.gap_in_drop``): their onset is the last sample before the gap, so it is
     only a lower bound, and their duration, fall rate and class are not known."""
-    gap = catalogue["gap_in_drop"].to_numpy(float) if "gap_in_drop" in catalogue else np.zeros(0)
+    gap = np.asarray(catalogue["gap_in_drop"], dtype=float) if "gap_in_drop" in catalogue else np.zeros(0)
     hit = np.flatnonzero(gap > 0)
     if not hit.size:
         return []
-    onset = catalogue["t_onset"].to_numpy(float)
+    onset = np.asarray(catalogue["t_onset"], dtype=float)
     each = ", ".join(f"t = {onset[k]:.6g} s, {gap[k]:.3g} s" for k in hit[:shown]) + (
         ", ..." if hit.size > shown else ""
     )

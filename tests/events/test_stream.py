@@ -157,12 +157,12 @@ def test_dask_local_cluster_gives_the_same_catalogues(tmp_path, records):
         distributed.Client(cluster) as client,
     ):
         split = catalogue_file(paths["parquet"], {"chunk_rows": 2000}, {}, client=client)
-        assert_same(ref, split)
+        assert_same(ref, split.to_frame())  # the CLI's catalogue: Columns
         futures = client.map(
             catalogue_file, [paths["parquet"], paths["csv"]], options={"chunk_rows": 3000}, settings={}, pure=False
         )
         for cat in client.gather(futures):
-            assert_same(ref, cat)
+            assert_same(ref, cat.to_frame())
 
 
 def test_merged_events_and_long_sticks_are_redone_across_chunks(records):

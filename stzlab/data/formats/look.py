@@ -27,7 +27,6 @@ import contextlib
 import mmap
 
 import numpy as np
-import pandas as pd
 
 from ...errors import DataError
 from ...recordmeta import Chunk, with_record_meta
@@ -107,6 +106,8 @@ def _select(plan, names):
 def _chunks(path, plan, rows, names=None, require=("time",)):
     """Yield (first row, table, step): ``_columns`` as DataFrames (a chunk without columns
     keeps its rows)."""
+    import pandas as pd  # lazily: stzlab events reads a record's columns without pandas
+
     for start, data, step, size in _columns(path, plan, rows, names, require):
         table = pd.DataFrame(data, copy=False) if data else pd.DataFrame(index=range(size))
         yield start, table, step

@@ -7,7 +7,6 @@ rows (a logger's padding) counted and dropped.
 import re
 
 import numpy as np
-import pandas as pd
 
 from ...errors import DataError
 from ...units import HUGE
@@ -40,6 +39,8 @@ def _parse_error(path, names, kwargs, exc):
     DataError raised while parsing already does, and names the file: as it is)."""
     if isinstance(exc, DataError):
         return exc
+    import pandas as pd
+
     if isinstance(exc, pd.errors.ParserError):
         m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
         if m:  # pandas counts file lines, skipped header lines included
@@ -56,6 +57,8 @@ def _check_nan(table, names, skiprows, first_row, path):
     """Refuse empty, NaN, infinite and huge (beyond units.HUGE) cells alike, naming the first
     one's line and column; and a first data row with more fields than the header (pandas
     reads it as an index)."""
+    import pandas as pd
+
     if not isinstance(table.index, pd.RangeIndex):
         raise DataError(
             f"{path}: line {skiprows + first_row + 1} (data row {first_row}) has more fields "
@@ -90,6 +93,8 @@ def parse_numeric(path, names, skiprows, sep, pad=0, decimal="."):
     for a non-numeric cell, a row with too many fields, or a NaN/empty cell. Returns
     (table, dropped) where ``dropped`` counts trailing all-zero rows removed.
     """
+    import pandas as pd  # lazily: stzlab events reads a Parquet record's columns without pandas
+
     kwargs = _csv_kwargs(names, skiprows, sep, pad, decimal)
     try:
         with source.opened(path) as src:
@@ -109,6 +114,8 @@ def iter_numeric(path, names, skiprows, sep, rows, pad=0, decimal="."):
     rows each; trailing all-zero rows are dropped from the end of the file (``dropped`` is
     non-zero on the last chunk only). All-zero chunks are held back until a non-zero row
     follows, so memory stays ~ one chunk unless the file ends in a long zero run."""
+    import pandas as pd
+
     kwargs = _csv_kwargs(names, skiprows, sep, pad, decimal)
     held, first = [], 0
     try:
@@ -132,6 +139,8 @@ def iter_numeric(path, names, skiprows, sep, rows, pad=0, decimal="."):
 
 
 def _raise_non_numeric(path, names, kwargs):
+    import pandas as pd
+
     with source.opened(path) as src:
         text = pd.read_csv(src, dtype=str, keep_default_na=False, **kwargs)
     for col in text.columns:

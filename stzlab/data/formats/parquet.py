@@ -10,7 +10,6 @@ numeric columns; NaN and infinite values are allowed (Parquet is typed) but coun
 import json
 
 import numpy as np
-import pandas as pd
 
 from ...errors import DataError
 from ...recordmeta import Chunk, with_record_meta
@@ -39,6 +38,8 @@ def _stored_attrs(handle, path):
 
 
 def _finish(table, stored, path, digest, require, before=None, first_row=0):
+    import pandas as pd  # lazily: stzlab events reads a record's columns without pandas
+
     for col in table.columns:
         if not pd.api.types.is_numeric_dtype(table[col].dtype):
             raise DataError(f"{path}: column {col!r} has type {table[col].dtype}; expected numbers")
