@@ -88,11 +88,27 @@ def main(argv=None):
     if argv is None:
         _interrupt.install()  # Ctrl-C / SIGTERM: exit 130 / 143, no traceback (before the heavy imports)
         _keep_freed_memory()
+        _blas_threads(sys.argv[1:])
         gc.disable()  # until the sub-command's modules are imported (_imports_frozen)
     status = _main(sys.argv[1:] if argv is None else list(argv))
     if argv is None:
         gc.freeze()  # the process exits next; outputs are closed and stdout flushed
     return status
+
+
+#: commands whose own threads use every core (``stzlab events``: one chunk scan per core)
+OWN_THREADS = ("events",)
+
+
+def _blas_threads(argv):
+    """One OpenBLAS thread for a command that runs its own thread per core (``OWN_THREADS``),
+    unless the user set ``OPENBLAS_NUM_THREADS``: the detector's small least-squares fits
+    gain nothing from BLAS threads, whose busy-waiting after each call took ~3 % of
+    ``stzlab events``' CPU on the cores its scan threads need. Set before numpy is imported
+    (OpenBLAS reads it when it loads); the catalogue is the same."""
+    first = next((a for a in argv if not a.startswith("-")), None)
+    if first in OWN_THREADS and "numpy" not in sys.modules:
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def _keep_freed_memory():

@@ -96,8 +96,8 @@ class ParquetStore:
         offset = start - int(self.starts[first])
         out = {}
         for name in names:  # one column at a time: arrow's buffers and the copy of one only
-            try:
-                column = self._handle.read_row_groups(groups, columns=[self._source[name]]).column(0)
+            try:  # on the calling thread: the detector's threads read; arrow's pool would only hand over
+                column = self._handle.read_row_groups(groups, columns=[self._source[name]], use_threads=False).column(0)
             except Exception as exc:  # noqa: BLE001 (pyarrow's own errors): a corrupt column chunk
                 raise _unreadable(self.path, exc) from None
             try:

@@ -15,7 +15,7 @@ try:
     main()
 except SystemExit:
     pass
-print(gc.isenabled(), gc.get_freeze_count(), "pandas" in sys.modules)
+print(gc.isenabled(), gc.get_freeze_count(), "numba" in sys.modules)
 """
 
 IN_PROCESS = r"""
@@ -35,12 +35,41 @@ def _last_line(code):
 
 
 def test_entry_point_freezes_the_imports_and_turns_the_collector_back_on():
-    enabled, frozen, pandas = _last_line(ENTRY)
+    enabled, frozen, numba = _last_line(ENTRY)
     assert enabled == "True"
-    assert pandas == "True"  # the events sub-command's modules were imported before the freeze ...
-    assert int(frozen) > 100_000  # ... and their objects (pandas, numba: hundreds of thousands) frozen
+    assert numba == "True"  # the events sub-command's modules were imported before the freeze ...
+    assert int(frozen) > 50_000  # ... and their objects (numba's, numpy's: tens of thousands) frozen
 
 
 def test_in_process_call_leaves_the_collector_alone():
     enabled, frozen = _last_line(IN_PROCESS)
     assert (enabled, frozen) == ("True", "0")
+
+
+BLAS = r"""
+import os, sys
+from stzlab.cli import main
+sys.argv = ["stzlab", sys.argv[1], "--help"]
+try:
+    main()
+except SystemExit:
+    pass
+print(os.environ.get("OPENBLAS_NUM_THREADS", "unset"))
+"""
+
+
+def _blas_threads(command, env=None):
+    run = subprocess.run([sys.executable, "-c", BLAS, command], capture_output=True, text=True, check=True, env=env)
+    return run.stdout.strip().splitlines()[-1]
+
+
+def test_events_runs_one_blas_thread_unless_the_user_says_otherwise():
+    """``stzlab events`` runs a scan thread per core; OpenBLAS gets one thread (its
+    busy-waiting threads took ~3 % of the command's CPU). Other commands keep OpenBLAS's
+    default, and a user's ``OPENBLAS_NUM_THREADS`` is kept."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    assert _blas_threads("events", env) == "1"
+    assert _blas_threads("simulate", env) == "unset"
+    assert _blas_threads("events", {**env, "OPENBLAS_NUM_THREADS": "4"}) == "4"
