@@ -146,7 +146,7 @@ def _summary(p1, floor):
     best = shared + extra + scan / 2 + rest
     total = sum(floor.values())
     return (
-        f"Against the floor's {total:.2f} CPU-s: {extra:.2f} CPU-s of start-up the floor does not pay (pandas, "
+        f"Against the floor's {total:.2f} CPU-s: {extra:.2f} CPU-s of start-up the floor does not pay ("
         f"numba, stzlab's imports, loading the cached kernels and the record defaults), all "
         f"serial, and a scan of {scan:.2f} CPU-s, {scan / floor['read']:.1f}× the floor's reading, which "
         f"threads share. With both cores to itself and a perfect split of the scan, a process takes about "
@@ -154,6 +154,16 @@ def _summary(p1, floor):
         f"≤ 2.5× the floor ({2.5 * total:.2f} s) needs about {best - 2.5 * total:.2f} s less: the start-up "
         f"alone is {extra / total:.1f}× the floor. Inside the scan the seeds at every scale "
         f"(`scale_seeds`) and pyarrow's reading of the chunks are the two largest items (table below)."
+    )
+
+
+def _pandas_line(out):
+    """Whether the profiled process imported pandas, and what the floor pays for it."""
+    said = "imported pandas" if out.get("pandas_imported") else "did not import pandas"
+    return (
+        f"The profiled `stzlab events` process {said} (the catalogue is `events.columns.Columns` until a "
+        "DataFrame is needed; tests/cli/test_events.py holds this). The floor does: pyarrow's `to_numpy` "
+        "imports pandas at its first call, about 0.3 CPU-s of the floor's reading."
     )
 
 
@@ -189,6 +199,8 @@ def write_md(out):
         "## Where the time goes",
         "",
         _summary(p1, floor),
+        "",
+        _pandas_line(out),
         "",
         f"## Pass 1 by function ({out['pass1']['rows_scanned']:,} rows, one thread, cProfile on the CPU clock)",
         "",
