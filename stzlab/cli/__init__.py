@@ -93,11 +93,35 @@ def main(argv=None):
     status = _main(sys.argv[1:] if argv is None else list(argv))
     if argv is None:
         gc.freeze()  # the process exits next; outputs are closed and stdout flushed
+        if _command(sys.argv[1:]) in QUICK_EXIT:
+            _exit_now(status)
     return status
 
 
 #: commands whose own threads use every core (``stzlab events``: one chunk scan per core)
 OWN_THREADS = ("events",)
+
+
+#: commands whose process ends without the interpreter's teardown (:func:`_exit_now`)
+QUICK_EXIT = ("events",)
+
+
+def _command(argv):
+    """The sub-command named in ``argv`` (its first word that is not an option), or None."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def _exit_now(status):
+    """End the process with ``status`` once stdout and stderr are flushed, without the
+    interpreter's teardown: freeing numba's, pyarrow's and the chunks' objects one by one
+    took 0.1-0.5 s of ``stzlab events``' wall time on a 36 M-row log, for memory the system
+    takes back at once. Only for ``QUICK_EXIT`` commands, whose outputs are written, renamed
+    and closed, temporary stores removed and threads joined before the command returns (no
+    ``atexit`` work is left: stzlab registers none)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(status)
 
 
 def _blas_threads(argv):
@@ -106,8 +130,7 @@ def _blas_threads(argv):
     gain nothing from BLAS threads, whose busy-waiting after each call took ~3 % of
     ``stzlab events``' CPU on the cores its scan threads need. Set before numpy is imported
     (OpenBLAS reads it when it loads); the catalogue is the same."""
-    first = next((a for a in argv if not a.startswith("-")), None)
-    if first in OWN_THREADS and "numpy" not in sys.modules:
+    if _command(argv) in OWN_THREADS and "numpy" not in sys.modules:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 

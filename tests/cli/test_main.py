@@ -73,3 +73,41 @@ def test_events_runs_one_blas_thread_unless_the_user_says_otherwise():
     assert _blas_threads("events", env) == "1"
     assert _blas_threads("simulate", env) == "unset"
     assert _blas_threads("events", {**env, "OPENBLAS_NUM_THREADS": "4"}) == "4"
+
+
+TEARDOWN = r"""
+import atexit, os, sys
+atexit.register(lambda: os.write(2, b"teardown ran\n"))
+from stzlab.cli import main
+sys.argv = ["stzlab", *sys.argv[1:]]
+sys.exit(main())
+"""
+
+
+def _entry(*argv):
+    return subprocess.run([sys.executable, "-c", TEARDOWN, *map(str, argv)], capture_output=True, text=True)
+
+
+def test_events_ends_without_the_interpreters_teardown_with_its_output_whole(tmp_path):
+    """``stzlab events`` (QUICK_EXIT) ends with its status once stdout is flushed; the
+    interpreter's teardown (atexit handlers, freeing every object) does not run. Its
+    outputs are whole: the JSON parses, the --out file is there. Other commands tear down."""
+    import json
+
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.parquet as papq
+
+    t = np.arange(0, 60, 0.01)
+    tau = 5 + 0.05 * (t % 10)  # saw-tooth at 100 Hz: 0.5 MPa drops every 10 s
+    record = tmp_path / "r.parquet"
+    papq.write_table(pa.table({"time": t, "shear_stress": tau}), record)
+    run = _entry("events", record, "--json", "--out", tmp_path / "cat.csv")
+    assert run.returncode == 0, run.stderr
+    assert "teardown ran" not in run.stderr
+    assert json.loads(run.stdout)["summary"]["n_events"] == 5  # drops at 10, 20, ..., 50 s
+    assert (tmp_path / "cat.csv").exists()
+    bad = _entry("events", tmp_path / "missing.parquet", "--json")
+    assert bad.returncode == 2 and "no such file" in bad.stderr and "teardown ran" not in bad.stderr
+    other = _entry("params")
+    assert other.returncode == 0 and "teardown ran" in other.stderr
