@@ -93,7 +93,10 @@ print(ci - c0, time.process_time() - ci)
 
 
 def _run(code, *argv):
+    """The last stdout line of ``python -c code argv`` with this tree on the path and one
+    OpenBLAS thread, as ``stzlab events`` runs (``cli._blas_threads``)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
     return (
         subprocess.run(
             [sys.executable, "-c", code, *map(str, argv)], env=env, check=True, capture_output=True, text=True
