@@ -121,13 +121,15 @@ def generate(path, samples, seed=0):
 def run(args, root=ROOT):
     """(stdout, wall seconds of the whole process: interpreter start, imports, work and
     exit, peak RSS [MB], CPU seconds: user + system) of ``python ARGS`` in a fresh process
-    with ``root`` on the path. Byte-code caching is on (as for a user), whatever this
-    shell says."""
+    with ``root`` on the path and as its working directory: ``python -m`` puts the working
+    directory first on the path, so from another checkout ``-m stzlab`` would import that
+    checkout's stzlab, not ``root``'s (a baseline run would time this tree). Byte-code
+    caching is on (as for a user), whatever this shell says."""
     env = {**os.environ, "PYTHONPATH": str(root)}
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         start = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, *map(str, args)], stdout=out, stderr=err, env=env)
+        proc = subprocess.Popen([sys.executable, *map(str, args)], stdout=out, stderr=err, env=env, cwd=root)
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - start
         proc.returncode = os.waitstatus_to_exitcode(status)
