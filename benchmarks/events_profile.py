@@ -29,8 +29,6 @@ def mark(label):
     c[0], w[0] = time.process_time(), time.perf_counter()
 import numpy, pyarrow.parquet
 mark("import numpy, pyarrow (the floor pays it too)")
-import pandas
-mark("import pandas (the catalogue is a DataFrame)")
 import numba
 mark("import numba")
 from stzlab.cli import _events_files
@@ -38,7 +36,7 @@ from stzlab.events import plan as PL, store as ST, stream
 from stzlab.events.detect import DETECTOR_COLUMNS
 from stzlab.events.settings import DetectorSettings
 from stzlab.data.store import open_store
-mark("import stzlab.events, its CLI (kernels loaded lazily)")
+mark("import stzlab.events, its CLI (kernels loaded lazily; no pandas)")
 gc.freeze()
 gc.enable()
 threads = int(sys.argv[2])
@@ -53,7 +51,7 @@ with open_store(sys.argv[1], DETECTOR_COLUMNS) as s:
     mark("pass 1: read and scan every chunk (2 M rows each)")
     ev = stream.finish_events(s, plan, parts, found, names, threads)
     mark("pass 2 and merge")
-print(json.dumps(marks))
+print(json.dumps({"marks": marks, "pandas": "pandas" in sys.modules}))
 """
 
 KERNELS = r"""
@@ -95,7 +93,10 @@ print(ci - c0, time.process_time() - ci)
 
 
 def _run(code, *argv):
+    """The last stdout line of ``python -c code argv`` with this tree on the path and one
+    OpenBLAS thread, as ``stzlab events`` runs (``cli._blas_threads``)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
     return (
         subprocess.run(
             [sys.executable, "-c", code, *map(str, argv)], env=env, check=True, capture_output=True, text=True
@@ -123,14 +124,15 @@ def main():
             path = pathlib.Path(tmp) / "record.parquet"
             bench_events.generate(path, args.samples)
         _run(PHASES, path, 1)  # warm the caches (numba, the page cache)
-        phases1 = json.loads(_run(PHASES, path, 1))
-        phases2 = json.loads(_run(PHASES, path, 2))
+        run1, run2 = json.loads(_run(PHASES, path, 1)), json.loads(_run(PHASES, path, 2))
+        phases1, phases2 = run1["marks"], run2["marks"]
         kernels = json.loads(_run(KERNELS, path))
         floor = [float(x) for x in _run(FLOOR, path).split()]
     out = {
         "samples": args.samples,
         "phases_1_thread": phases1,
         "phases_2_threads": phases2,
+        "pandas_imported": run1["pandas"] or run2["pandas"],
         "pass1": kernels,
         "floor_cpu": {"imports": floor[0], "read": floor[1]},
         "load": list(os.getloadavg()),
@@ -147,7 +149,7 @@ def _summary(p1, floor):
     best = shared + extra + scan / 2 + rest
     total = sum(floor.values())
     return (
-        f"Against the floor's {total:.2f} CPU-s: {extra:.2f} CPU-s of start-up the floor does not pay (pandas, "
+        f"Against the floor's {total:.2f} CPU-s: {extra:.2f} CPU-s of start-up the floor does not pay ("
         f"numba, stzlab's imports, loading the cached kernels and the record defaults), all "
         f"serial, and a scan of {scan:.2f} CPU-s, {scan / floor['read']:.1f}× the floor's reading, which "
         f"threads share. With both cores to itself and a perfect split of the scan, a process takes about "
@@ -155,6 +157,16 @@ def _summary(p1, floor):
         f"≤ 2.5× the floor ({2.5 * total:.2f} s) needs about {best - 2.5 * total:.2f} s less: the start-up "
         f"alone is {extra / total:.1f}× the floor. Inside the scan the seeds at every scale "
         f"(`scale_seeds`) and pyarrow's reading of the chunks are the two largest items (table below)."
+    )
+
+
+def _pandas_line(out):
+    """Whether the profiled process imported pandas, and what the floor pays for it."""
+    said = "imported pandas" if out.get("pandas_imported") else "did not import pandas"
+    return (
+        f"The profiled `stzlab events` process {said} (the catalogue is `events.columns.Columns` until a "
+        "DataFrame is needed; tests/cli/test_events.py holds this). The floor does: pyarrow's `to_numpy` "
+        "imports pandas at its first call, about 0.3 CPU-s of the floor's reading."
     )
 
 
@@ -190,6 +202,8 @@ def write_md(out):
         "## Where the time goes",
         "",
         _summary(p1, floor),
+        "",
+        _pandas_line(out),
         "",
         f"## Pass 1 by function ({out['pass1']['rows_scanned']:,} rows, one thread, cProfile on the CPU clock)",
         "",

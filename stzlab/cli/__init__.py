@@ -88,24 +88,63 @@ def main(argv=None):
     if argv is None:
         _interrupt.install()  # Ctrl-C / SIGTERM: exit 130 / 143, no traceback (before the heavy imports)
         _keep_freed_memory()
+        _blas_threads(sys.argv[1:])
         gc.disable()  # until the sub-command's modules are imported (_imports_frozen)
     status = _main(sys.argv[1:] if argv is None else list(argv))
     if argv is None:
         gc.freeze()  # the process exits next; outputs are closed and stdout flushed
+        if _command(sys.argv[1:]) in QUICK_EXIT:
+            _exit_now(status)
     return status
+
+
+#: commands whose own threads use every core (``stzlab events``: one chunk scan per core)
+OWN_THREADS = ("events",)
+
+
+#: commands whose process ends without the interpreter's teardown (:func:`_exit_now`)
+QUICK_EXIT = ("events",)
+
+
+def _command(argv):
+    """The sub-command named in ``argv`` (its first word that is not an option), or None."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def _exit_now(status):
+    """End the process with ``status`` once stdout and stderr are flushed, without the
+    interpreter's teardown: freeing numba's, pyarrow's and the chunks' objects one by one
+    took 0.1-0.5 s of ``stzlab events``' wall time on a 36 M-row log, for memory the system
+    takes back at once. Only for ``QUICK_EXIT`` commands, whose outputs are written, renamed
+    and closed, temporary stores removed and threads joined before the command returns (no
+    ``atexit`` work is left: stzlab registers none)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(status)
+
+
+def _blas_threads(argv):
+    """One OpenBLAS thread for a command that runs its own thread per core (``OWN_THREADS``),
+    unless the user set ``OPENBLAS_NUM_THREADS``: the detector's small least-squares fits
+    gain nothing from BLAS threads, whose busy-waiting after each call took ~3 % of
+    ``stzlab events``' CPU on the cores its scan threads need. Set before numpy is imported
+    (OpenBLAS reads it when it loads); the catalogue is the same."""
+    if _command(argv) in OWN_THREADS and "numpy" not in sys.modules:
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def _keep_freed_memory():
     """glibc only: serve arrays up to 32 MB (a streamed chunk's columns) from the heap and
     keep freed heap memory, so each chunk reuses the pages of the one before instead of
     mapping and zero-filling fresh ones (page faults were ~20 % of ``stzlab events``' CPU
-    time on a 36 M-row log). No effect elsewhere."""
+    time on a 36 M-row log). No effect elsewhere. The C library is the process's own symbols
+    (``CDLL(None)``), not ``ctypes.util.find_library``, which runs ``ldconfig -p`` in a
+    subprocess (~0.01 s wall, up to 0.07 CPU-s with the child)."""
     import ctypes
-    import ctypes.util
 
-    name = ctypes.util.find_library("c")
     try:
-        libc = ctypes.CDLL(name)
+        libc = ctypes.CDLL(None)
         mallopt = libc.mallopt
     except (OSError, AttributeError, TypeError):
         return
