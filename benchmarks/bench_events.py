@@ -15,7 +15,10 @@ work, exit), side by side in the same run:
 
 - floor: read the four columns the catalogue needs (time, shear and normal stress, layer
   thickness) with pyarrow, batch by batch, and make one numpy pass over the stress (its
-  minimum and maximum); and the same for time and shear stress alone;
+  minimum and maximum); and the same for time and shear stress alone. Its columns come
+  through pyarrow's ``to_numpy``, which imports pandas (about 0.3 CPU-s), as a user's script
+  would; the four-column floor read from the columns' buffers instead (no pandas), as
+  ``stzlab events`` reads them, is reported beside it;
 - events: ``stzlab events FILE --json --chunk-rows R`` (the CLI, whole);
 
 medians of the repeats; peak RSS is each process's own maximum, CPU time its user + system
@@ -54,8 +57,13 @@ t0 = time.perf_counter()
 f = pq.ParquetFile(sys.argv[1], pre_buffer=False)
 names = sys.argv[2].split(",")
 lo, hi, n = np.inf, -np.inf, 0
+bare = len(sys.argv) > 3  # columns from their buffers: pyarrow's to_numpy imports pandas
 for batch in f.iter_batches(batch_size=1 << 20, columns=names):
-    cols = [batch.column(k).to_numpy() for k in range(len(names))]
+    arrays = [batch.column(k) for k in range(len(names))]
+    if bare:
+        cols = [np.frombuffer(a.buffers()[1], np.float64, len(a), 8 * a.offset) for a in arrays]
+    else:
+        cols = [a.to_numpy() for a in arrays]
     tau = cols[1]
     lo, hi, n = min(lo, tau.min()), max(hi, tau.max()), n + len(cols[0])
 print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, n)
@@ -156,13 +164,15 @@ def measure(path, onsets, chunk_rows, repeats, baseline=None):
     """Median floor (the four columns, and the two) and events runs, alternated; whole
     processes (and the floor's time after its imports). With a ``baseline`` tree, its
     events run too, in the same loop, and the paired ratios."""
-    floors, floors2, runs, base = [], [], [], []
+    floors, floors2, bare, runs, base = [], [], [], [], []
     for _ in range(repeats):
         line, wall, _rss, cpu = run(["-c", FLOOR, path, ALL_COLUMNS])
         seconds, rss, _n = map(float, line.split())
         floors.append((wall, seconds, rss, cpu))
         line, wall, _rss, _cpu = run(["-c", FLOOR, path, TWO_COLUMNS])
         floors2.append((wall, float(line.split()[0])))
+        _line, wall, _rss, cpu = run(["-c", FLOOR, path, ALL_COLUMNS, "bare"])
+        bare.append((wall, cpu))
         command = [*EVENTS, path, "--json", "--chunk-rows", chunk_rows]
         if baseline is not None:
             text, wall, rss, cpu = run(command, root=baseline)
@@ -195,6 +205,8 @@ def measure(path, onsets, chunk_rows, repeats, baseline=None):
         "floor_inside_s": med(f[1] for f in floors),
         "floor2_s": med(f[0] for f in floors2),
         "floor2_inside_s": med(f[1] for f in floors2),
+        "floor_bare_s": med(f[0] for f in bare),
+        "floor_bare_cpu_s": med(f[1] for f in bare),
         "floor_rss_mb": max(f[2] for f in floors),
         "events_s": wall,
         "ratio": wall / floor,
@@ -232,6 +244,15 @@ def target_lines(rows):
             f"{r['floor_cpu_s']:.2f} s ({r['events_cpu_s'] / r['floor_cpu_s']:.1f} x)."
         ),
     ]
+    if "floor_bare_s" in r:
+        out += [
+            "",
+            (
+                f"The floor reads its columns with pyarrow's `to_numpy`, which imports pandas (about 0.3 CPU-s); "
+                f"read from the columns' buffers instead (as `stzlab events` does) it takes {r['floor_bare_s']:.2f} s "
+                f"({r['floor_bare_cpu_s']:.2f} CPU-s), and events is {r['events_s'] / r['floor_bare_s']:.2f} x that."
+            ),
+        ]
     if "base_s" in r:
         out += [
             "",
