@@ -287,3 +287,17 @@ def test_a_bad_cell_error_names_the_file_once(tmp_path, records):
     path.write_text("\n".join(lines) + "\n")
     status, out, err = _cli_events(path)
     assert status == 2 and err.count(str(path)) == 1 and "line 102" in err
+
+
+@pytest.mark.parametrize("hole, warned", [(3.0, True), (0.3, False)])
+def test_a_gap_in_a_fast_record_is_a_time_step_over_a_second(hole, warned):
+    """docs/events.md: a time gap is a step over 100 finest intervals and 1 s (GAP_SECONDS).
+    At 1 kHz the 100 intervals are 0.1 s, so the second decides: a 3 s hole is a logging pause,
+    a 0.3 s one is not. A limit of 10 s or 0.1 s turns one of the two around."""
+    table = synthetic.generate("large_noisy").table
+    holed = table[(table["time"] < 12.0) | (table["time"] >= 12.0 + hole)].reset_index(drop=True)
+    notes = [w for w in meta_of(events.detect(holed)).warnings if "time jumps by" in w]
+    assert bool(notes) is warned, notes
+    if warned:
+        row = int(np.searchsorted(holed["time"].to_numpy(), 12.0 + hole))
+        assert f"from row {row - 1} " in notes[0] and "longer than 1 s" in notes[0]

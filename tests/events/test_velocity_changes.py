@@ -125,3 +125,34 @@ def test_a_load_point_jolted_at_each_event_is_no_step():
     assert found == []
     cat, bare = events.detect(jolted), events.detect(rec.table.drop(columns="lp_disp"))
     np.testing.assert_array_equal(cat["t_onset"], bare["t_onset"])
+
+
+def _slide_pause_slide(v_pause, pause, rate=100.0, slide=20.0, noise=1e-5, seed=0):
+    """(time [s], lp_disp [µm]): 10 µm/s for ``slide`` s, ``v_pause`` [µm/s] for ``pause`` s,
+    10 µm/s again, sampled at ``rate`` Hz with ``noise`` µm of transducer noise."""
+    t = np.arange(round((2 * slide + pause) * rate)) / rate
+    v = np.where((t >= slide) & (t < slide + pause), v_pause, 10.0)
+    lp = np.concatenate(([0.0], np.cumsum(v[:-1] / rate)))
+    return t, lp + np.random.default_rng(seed).normal(0.0, noise, t.size)
+
+
+@pytest.mark.parametrize(
+    "v_pause, pause, sides",
+    [
+        (5e-4, 20.0, 2),  # below HOLD_VELOCITY (1e-3 µm/s): a hold, 20 s of it a side of both steps
+        (5e-3, 20.0, 0),  # above it: slow sliding, 0.1 µm of travel is no loading of its own
+        (0.0, 3.0, 2),  # a hold of 3 s: over HOLD_SECONDS (1 s), a side
+        (0.0, 0.3, 0),  # a pause of 0.3 s: a jolt of the load point, no step
+    ],
+)
+def test_a_hold_is_a_steps_side_below_a_thousandth_of_a_micron_per_second_for_a_second(v_pause, pause, sides):
+    """docs/events.md: a step's side is 50 µm of travel or a hold for 1 s, a hold being a
+    load point slower than 1e-3 µm/s. Each case sits within a factor 2-5 of one of the two
+    rules, so either moved tenfold turns it around: the steps into and out of the pause are
+    found, with the transient into a hold lasting the hold, or neither is."""
+    t, lp = _slide_pause_slide(v_pause, pause)
+    found = velocity_changes.step_transients(t, lp)
+    assert len(found) == sides, found
+    if sides:
+        assert [s.t_step for s in found] == pytest.approx([20.0, 20.0 + pause], abs=0.02)
+        assert found[0].t_end == pytest.approx(20.0 + pause, abs=0.02)

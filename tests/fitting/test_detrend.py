@@ -140,3 +140,32 @@ def test_a_steep_trend_leaves_the_fewest_rows_next_to_the_step():
     t, x, mu, i = _through_step(1e-3, 0.0, 4, noise=1e-4)  # the scatter is crossed within one row
     pre = detrend.pre_step_window(t, x, mu, i)
     assert detrend.near_start(t, x, mu, pre, i) == i - detrend.MIN_PRE_POINTS
+
+
+def test_a_trend_test_is_made_on_at_most_24_bin_means():
+    """docs/rsf.md §5: the bins are at least the noise's correlation length wide and at most
+    MAX_TREND_BINS (24) of them (more only thin the noise per bin). White noise over 2400 rows
+    (correlated over 1 row) is cut into 24; noise correlated over 400 rows (a 400-row moving
+    mean) into about 4800 / 400 = 12, below the cap. A cap of 240 or 2.4 would change the 24."""
+    rng = np.random.default_rng(5)
+    x = np.linspace(0.0, 1000.0, 2400)
+    white = detrend.binned_slope(x, 0.6 + 1e-6 * x + rng.normal(0, 1e-4, len(x)))
+    assert white.bins == 24 and white.decided
+    assert white.slope == pytest.approx(1e-6, abs=4 * white.stderr)
+    x = np.linspace(0.0, 1000.0, 4800)
+    smooth = np.convolve(rng.normal(0, 1e-4, len(x) + 399), np.ones(400) / 400, mode="valid")
+    assert 9 <= detrend.binned_slope(x, 0.6 + smooth).bins <= 16
+
+
+def test_the_old_steady_friction_is_the_median_of_the_pre_step_windows_last_quarter():
+    """PRE_STEADY_SHARE (0.25, docs/rsf.md §5): friction at 0.60 over the first 60 % of the
+    pre-step window, settled at 0.61 over the next 32 %, with an excursion to 0.62 over the
+    8 % next to the step (less than half the last quarter): the median of the last quarter is
+    0.61. The last 2.5 % would read the excursion (0.62), more than the whole window the
+    earlier level (0.60)."""
+    x = np.arange(2500.0)  # µm; the step at row 2000, 500 rows after it at 0.63
+    mu = np.select([x < 1200, x < 1840, x < 2000], [0.60, 0.61, 0.62], 0.63)
+    pre = detrend.PreWindow(0, 2000, (0.0, 1999.0), (0.0, 199.9), 0.61, 0.0, 0.0, True)
+    st = detrend.steady_state(x, mu, pre, 2000, 1.0, 10.0)
+    assert st.mu_before == pytest.approx(0.61) and st.mu_after == pytest.approx(0.63)
+    assert st.a_minus_b_raw == pytest.approx(0.02 / math.log(10.0))

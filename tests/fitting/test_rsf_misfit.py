@@ -39,6 +39,17 @@ def test_lag1_of_white_noise_is_near_zero_and_of_a_random_walk_near_one():
     assert math.isnan(rsf_misfit.bin_lag1(t[:50], t[:50]))  # 5 bins: no autocorrelation
 
 
+def test_an_autocorrelation_needs_eight_bin_means():
+    """MIN_BINS (8): a residual drifting over 8 one-second bins has a lag-1 autocorrelation, over
+    7 it has none (NaN), so its run of one sign cannot be a doubt; the rule moved tenfold
+    either way (80 or 0 bins) turns one of the two around."""
+    t = np.arange(0.0, 8.0, 0.1)
+    drift = np.cumsum(np.random.default_rng(4).normal(0.0, 1.0, len(t)))
+    assert math.isfinite(rsf_misfit.bin_lag1(t, drift))  # 8 bins
+    assert math.isnan(rsf_misfit.bin_lag1(t[t < 7.0], drift[t < 7.0]))  # 7 bins
+    assert Misfit(0.5 * (K_MISFIT + K_CORRELATED) * SIGMA, SIGMA, math.nan).doubts() == []
+
+
 @pytest.mark.parametrize(
     "rms, lag1, flagged",
     [

@@ -3,6 +3,7 @@ that a p655 step (229 → 20 µm/s) returned implausible values without a word. 
 value inside it and one outside that a tenfold move of the bound (either way) would misjudge;
 the loading slope is checked against a synthetic step of known stiffness."""
 
+import numpy as np
 import pytest
 
 from stzlab.fitting import rsf, rsf_plausible, steps
@@ -41,6 +42,24 @@ def test_lab_values_raise_no_doubt():
     assert rsf_plausible.value_doubts({"a": 0.007, "b": 0.01, "Dc": 12.0, "b2": 0.002, "Dc2": 300.0}) == []
 
 
+def test_the_direct_effect_ends_where_friction_falls_back_by_a_fifth():
+    """TURN_BACK (0.2): the direct effect's extreme is the maximum before friction first falls
+    back by a fifth of it. A rise to 1.0 with a dip of 15 %, on to 1.5, a fall back by two
+    thirds (the evolution effect, b/a of it), then a drift above 1.5 (a later trend, not the
+    direct effect): the extreme is the 1.5. A rule of 0.02 stops at the dip, one of 2 never
+    stops and takes the drift's end."""
+    rise = np.concatenate(
+        [
+            np.linspace(0.0, 1.0, 50),
+            np.linspace(1.0, 0.85, 10)[1:],
+            np.linspace(0.85, 1.5, 40)[1:],
+            np.linspace(1.5, 0.5, 40)[1:],
+            np.linspace(0.5, 3.0, 100)[1:],
+        ]
+    )
+    assert rise[rsf_plausible._first_extreme(rise)] == pytest.approx(1.5)
+
+
 @pytest.fixture(scope="module")
 def window():
     """A synthetic 2 → 20 µm/s step with k = 2e-3 /µm (tests/fitting/test_rsf_fit.py), sampled
@@ -54,6 +73,11 @@ def test_too_few_samples_after_the_step_give_no_slope():
     coarse = steps.window_from_table(synthetic("aging", n=121), time=(None, None))
     assert rsf_plausible.loading_stiffness(coarse) is None
     assert rsf_plausible.stiffness_doubt(1.0, coarse) is None
+    # MIN_SLOPE_SAMPLES (4) pinned from both sides: 3 samples give none (above), the 4-5 at
+    # 0.2 s give the slope (a rule of 40 samples would refuse them, one of 0 read 3)
+    finer = steps.window_from_table(synthetic("aging", n=151), time=(None, None))
+    seen = rsf_plausible.loading_stiffness(finer)
+    assert seen is not None and TRUE["k"] / 1.2 <= seen <= TRUE["k"] * 1.2, seen
 
 
 def test_the_loading_slope_of_a_step_is_its_stiffness(window):

@@ -43,3 +43,20 @@ def test_no_detrended_data_in_the_legend_without_a_trend(clean):
     fig = plot.rsf_steps_figure(step_panels([trended]))
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
     assert "detrended data" in labels
+
+
+@pytest.mark.parametrize("relative, noted", [(0.5, False), (2.0, True), (None, True)])
+def test_a_fitted_stiffness_with_an_error_above_its_value_is_not_determined(relative, noted):
+    """docs/rsf.md §5: a step whose fit leaves k's standard error above k (K_UNDETERMINED = 1),
+    or gives none, gets the note suggesting --stiffness; half of k is determined. The rule
+    moved tenfold (0.1 or 10) turns the 0.5 or the 2.0 case around."""
+    from types import SimpleNamespace
+
+    from stzlab.fitting.rsf_stepfit import _k_note
+
+    k = 2e-3
+    result = SimpleNamespace(values={"k": k}, stderr={"k": None if relative is None else relative * k})
+    note = _k_note(result)
+    assert bool(note) is noted
+    if noted:
+        assert "does not determine the machine stiffness" in note and "--stiffness K" in note

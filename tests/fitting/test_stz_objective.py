@@ -127,3 +127,16 @@ def test_a_record_with_several_loadings_is_refused_not_fitted_at_one(table):
     with pytest.raises(FitError, match="normal stress changes"):
         stz.record_of(two)
     assert stz.record_of(two, normal_stress=8.0).p == 8.0  # the applied stress given: the column is not read
+
+
+@pytest.mark.parametrize("quiet_recurrences, kept", [(2.0, True), (3.0, False)])
+def test_a_trial_counts_only_when_its_stick_slip_goes_on_to_the_end(quiet_recurrences, kept):
+    """docs/rsf.md §6: a trial's stick-slip is sustained when its last event starts within
+    2.5 recurrences (SUSTAINED_WITHIN) of the run's end. Ten events every 7 s, then 2
+    recurrences of quiet: sustained; 3 (a set that rang down and slides steadily): not. The
+    rule moved tenfold (25 or 0.25 recurrences) turns one of the two around."""
+    import pandas as pd
+
+    onsets = 5.0 + 7.0 * np.arange(10)
+    cat = pd.DataFrame({"t_onset": onsets, "recurrence": np.concatenate([[np.nan], np.diff(onsets)])})
+    assert bool(stz_objective.sustained(cat, onsets[-1] + quiet_recurrences * 7.0)) is kept
