@@ -63,3 +63,18 @@ def test_a_record_of_one_velocity_is_one_loading():
     cat = events.detect(rec.table)
     assert len(cat) == len(rec.onsets) == matched(cat["t_onset"], rec.onsets)
     assert not [w for w in catalogue_meta(cat).warnings if "min_rate" in w]
+
+
+@pytest.mark.parametrize("friction, omitted", [(20.0, False), (250.0, True)])
+def test_a_normal_stress_column_giving_friction_above_50_is_not_a_stress(friction, omitted):
+    """docs/events.md: a normal-stress column whose shear/normal median is outside 0-50
+    (MU_IMPLAUSIBLE) is not the applied stress in MPa (e.g. a NormStress column in kN): mu is
+    omitted, with one warning. A median friction of 250 is omitted, one of 20 (absurd for rock,
+    but a stress column) kept; a bound of 500 or 5 turns one around."""
+    rec = sawtooth()
+    table = rec.table.assign(normal_stress=float(rec.table["shear_stress"].median()) / friction)
+    cat = events.detect(table)
+    notes = [w for w in catalogue_meta(cat).warnings if "is not the applied stress" in w]
+    assert bool(notes) is omitted, notes
+    assert bool(cat["mu_drop"].isna().all()) is omitted
+    assert len(cat) == len(rec.onsets)  # the events are those of the shear stress either way

@@ -79,3 +79,27 @@ def test_the_default_least_drop_is_a_hundredth_of_the_stress_range():
     onsets = events.detect(pd.DataFrame({"time": t, "shear_stress": tau}))["t_onset"].to_numpy()
     assert len(onsets) == 12  # eleven large drops and the 0.02 MPa one
     assert np.min(np.abs(onsets - 35.0)) < 0.05 and np.min(np.abs(onsets - 75.0)) > 1.0
+
+
+def _bump(t, t0, rise_s, size, fall_s=1.0):
+    """Stress [MPa] rising by ``size`` over ``rise_s`` s from ``t0`` s, then falling back over ``fall_s`` s."""
+    return size * (np.clip((t - t0) / rise_s, 0.0, 1.0) - np.clip((t - t0 - rise_s) / fall_s, 0.0, 1.0))
+
+
+def test_a_glitch_rises_faster_than_five_times_the_stick_loading():
+    """docs/events.md step 5: a rise before a drop is a glitch's (the drop is no event) when
+    faster than 5 × the stick loading rate (GLITCH_LOADING) and than 10 % of the drop's fall
+    rate (here 0.03 MPa/s, the loading rule decides). On the 0.05 MPa/s sawtooth, 0.3 MPa up
+    and back over 1 s: up in 0.5 s (12 × the loading) is a spike, up in 2 s (3 ×) loading
+    before a slow slip, which stays. A factor of 50 would keep the spike, one of 0.5 drop
+    the slow slip."""
+    import pandas as pd
+
+    from stzlab import events
+
+    t, tau = _sawtooth_with_small_drops(())
+    tau = tau + _bump(t, 34.0, 0.5, 0.3) + _bump(t, 73.0, 2.0, 0.3)
+    onsets = events.detect(pd.DataFrame({"time": t, "shear_stress": tau}))["t_onset"].to_numpy()
+    assert np.min(np.abs(onsets - 34.5)) > 1.0  # the spike's fall
+    assert np.min(np.abs(onsets - 75.0)) < 0.05  # the slow slip's
+    assert len(onsets) == 12
