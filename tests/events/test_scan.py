@@ -50,7 +50,7 @@ def test_find_with_stop_at_each_onset_keeps_that_event(name):
 def _sawtooth_with_small_drops(small, at=(35.0, 75.0), noise=1e-4, seed=0):
     """time [s] and shear stress [MPa] at 100 Hz over 120 s: loading at 0.05 MPa/s from 1.5 to
     2.0 MPa, then a 0.5 MPa drop over 0.05 s, every ~10 s; plus a drop of ``small[k]`` MPa over
-    0.05 s at ``at[k]`` s, kept until the next large drop; and ``noise`` MPa."""
+    0.02 s at ``at[k]`` s, kept until the next large drop; and ``noise`` MPa."""
     t = np.arange(12000) / 100.0
     tau, s, fall = np.empty(t.size), 1.5, 0
     for i in range(t.size):
@@ -61,21 +61,21 @@ def _sawtooth_with_small_drops(small, at=(35.0, 75.0), noise=1e-4, seed=0):
     large = t[1:][np.diff(tau) < -0.05]
     for size, t0 in zip(small, at):
         until = large[large > t0][0]
-        tau -= size * np.clip((t - t0) / 0.05, 0.0, 1.0) * (t < until)
+        tau -= size * np.clip((t - t0) / 0.02, 0.0, 1.0) * (t < until)
     return t, tau + np.random.default_rng(seed).normal(0.0, noise, t.size)
 
 
 def test_the_default_least_drop_is_a_hundredth_of_the_stress_range():
     """docs/events.md: the default min_drop is max(10 σ, 1 % of the record's stress range)
     (DROP_FRACTION). On a 0.5 MPa sawtooth with 1e-4 MPa of noise (10 σ = 0.001 MPa) the
-    percent (0.005 MPa) decides: a sudden 0.02 MPa drop within a stick is an event, a 0.0025
-    MPa one is not. A fraction of 10 % would lose the first, one of 0.1 % (10 σ then
-    deciding) keep the second."""
+    percent (0.005 MPa) decides: a sudden drop within a stick of 0.02 MPa (0.019 measured, the
+    loading goes on) is an event, one of 0.004 (0.003 measured, still 30 σ) is not. A fraction
+    of 10 % would lose the first, one of 0.1 % (10 σ then deciding) keep the second."""
     import pandas as pd
 
     from stzlab import events
 
-    t, tau = _sawtooth_with_small_drops((0.02, 0.0025))
+    t, tau = _sawtooth_with_small_drops((0.02, 0.004))
     onsets = events.detect(pd.DataFrame({"time": t, "shear_stress": tau}))["t_onset"].to_numpy()
     assert len(onsets) == 12  # eleven large drops and the 0.02 MPa one
     assert np.min(np.abs(onsets - 35.0)) < 0.05 and np.min(np.abs(onsets - 75.0)) > 1.0

@@ -55,3 +55,35 @@ def test_params_flags_a_parameter_at_the_box_edge(tmp_path):
     ).stdout
     flagged = [line.split()[0] for line in out.splitlines() if "EDGE" in line]
     assert flagged == ["B"]
+
+
+def _fake_choice(monkeypatch, reduced_off_by, full_events):
+    """``ingredients.choose`` for fig6 on table1-r0x10 at 8 MPa over 100 s with a runner whose
+    full model reports recurrence 10 s and ``full_events`` events in any window, and whose
+    every reduced set reports the recurrence ``reduced_off_by`` (relative) off: the rule's
+    inputs are known, no model runs."""
+    from types import SimpleNamespace
+
+    def runner(ov, p, span):
+        return SimpleNamespace(catalogue=[0] * full_events, recurrence=10.0 * (1.0 + (reduced_off_by if ov else 0.0)))
+
+    monkeypatch.setattr(I, "reported", lambda figure, run: {"recurrence": run.recurrence, "events": 1.0})
+    return I.choose("fig6", "table1-r0x10", runner, [8.0], 100.0)
+
+
+@pytest.mark.parametrize("off_by, reduced", [(0.005, True), (0.02, False)])
+def test_a_reduced_set_is_used_only_within_one_percent_of_the_full_model(monkeypatch, off_by, reduced):
+    """docs/architecture.md: the reduced set a scene runs reports within 1 % (TOLERANCE) of
+    the full model, else the full model runs. 0.5 % off is used, 2 % off is not; a tolerance
+    of 10 % or 0.1 % turns one around."""
+    choice = _fake_choice(monkeypatch, off_by, full_events=5)
+    assert bool(choice.reduced) is reduced
+    assert choice.checks[0].differences["recurrence"] == pytest.approx(off_by)
+
+
+@pytest.mark.parametrize("full_events, window", [(2, 100.0), (5, 50.0)])
+def test_the_check_runs_the_whole_duration_when_half_holds_fewer_than_3_events(monkeypatch, full_events, window):
+    """The paired check runs half the scene's duration (CHECK_FRACTION), or all of it where the
+    full model has fewer than MIN_EVENTS (3) events in the half: 2 events there give the whole
+    100 s, 5 events the half. A minimum of 30 or 0 events turns one around."""
+    assert _fake_choice(monkeypatch, 0.0, full_events).windows == {8.0: window}
