@@ -186,3 +186,20 @@ def test_the_box_log_holds_what_the_claims_give_today():
         verdicts, a_over_p = table1_rho_box.claims_of(d["x"])
         assert a_over_p == pytest.approx(d["a_over_p"], rel=1e-9)
         assert verdicts == d["claims"]
+
+
+@pytest.mark.parametrize("shortest, ok", [(2e-4, True), (0.5e-4, False)])
+def test_fig3_healing_after_every_hold_has_a_resolution(shortest, ok):
+    """Fig 3's "peak friction on re-sliding after a hold": healing above 1e-4 (HEALING_RESOLUTION,
+    about a biaxial record's friction noise) after every hold. Healing 2e-4, 3e-4, 5e-4 after
+    3, 30, 100 s passes; 0.5e-4 after the shortest fails it. A resolution of 1e-3 or 1e-5 turns
+    one around (the growth with hold time passes in both)."""
+    import pandas as pd
+
+    heal = pd.DataFrame(
+        {"hold": [3.0, 30.0, 100.0], "healing": [shortest, 3e-4, 5e-4], "relaxation": 1e-3, "hold_dilation": -0.1}
+    )
+    rows = T.slide_hold_claims("3", _run("table1-rho"), heal)
+    (peak,) = [c for c in rows if c.claim == "peak friction on re-sliding after a hold"]
+    (grows,) = [c for c in rows if c.claim == "healing grows with hold time"]
+    assert (peak.verdict == K.PASS) is ok and grows.verdict == K.PASS
