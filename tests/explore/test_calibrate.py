@@ -361,3 +361,15 @@ def test_committed_logs_read_as_typed_records_and_write_back_every_key():
             k: json.dumps(back[k], sort_keys=True) for k in line
         }
     assert from_json({"kind": "eval", "x": {}}).n_changed == 99 and from_json({"objective": 1.0}) is None
+
+
+@pytest.mark.parametrize("ratio, screened", [(1.05, False), (2.0, True), (math.nan, False)])
+def test_a_run_is_screened_out_only_when_predicted_clearly_stable(monkeypatch, ratio, screened):
+    """docs/calibration.md: a run is screened out (not integrated, 0 events) when the
+    linear-stability prediction gives k/k_c > 1.1 (model.mapping.SCREEN_MARGIN). k/k_c = 1.05,
+    stable but at the boundary where a prediction from the RSF mapping is not sure, is
+    integrated; 2.0 is screened; no prediction never is. A margin of 11 or 0.11 turns one around."""
+    from stzlab.model import mapping
+
+    monkeypatch.setattr(mapping, "linear_stability", lambda params, p, v: (ratio, "stable"))
+    assert C._screened(load_params("table1"), 8.0, 5.0) is screened
