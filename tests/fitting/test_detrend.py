@@ -157,15 +157,27 @@ def test_a_trend_test_is_made_on_at_most_24_bin_means():
     assert 9 <= detrend.binned_slope(x, 0.6 + smooth).bins <= 16
 
 
-def test_the_old_steady_friction_is_the_median_of_the_pre_step_windows_last_quarter():
-    """PRE_STEADY_SHARE (0.25, docs/rsf.md §5): friction at 0.60 over the first 60 % of the
-    pre-step window, settled at 0.61 over the next 32 %, with an excursion to 0.62 over the
-    8 % next to the step (less than half the last quarter): the median of the last quarter is
-    0.61. The last 2.5 % would read the excursion (0.62), more than the whole window the
-    earlier level (0.60)."""
-    x = np.arange(2500.0)  # µm; the step at row 2000, 500 rows after it at 0.63
-    mu = np.select([x < 1200, x < 1840, x < 2000], [0.60, 0.61, 0.62], 0.63)
+def test_the_steady_frictions_are_the_medians_of_the_windows_last_quarters():
+    """PRE_STEADY_SHARE and POST_STEADY_SHARE (0.25, docs/rsf.md §5): before the step,
+    friction at 0.60 over the first 60 % of the window, settled at 0.61 over the next 32 %,
+    with an excursion to 0.62 over the 8 % next to the step (less than half the last
+    quarter): the median of the last quarter is 0.61. After it, a transient at 0.60 over
+    60 % of the window, the new steady 0.63 over 32 %, 0.64 over the last 8 %: 0.63. The last
+    2.5 % would read the excursions (0.62, 0.64), more than the whole window earlier levels."""
+    x = np.arange(2500.0)  # µm; the step at row 2000, 500 rows after it
+    mu = np.select([x < 1200, x < 1840, x < 2000, x < 2300, x < 2460], [0.60, 0.61, 0.62, 0.60, 0.63], 0.64)
     pre = detrend.PreWindow(0, 2000, (0.0, 1999.0), (0.0, 199.9), 0.61, 0.0, 0.0, True)
     st = detrend.steady_state(x, mu, pre, 2000, 1.0, 10.0)
     assert st.mu_before == pytest.approx(0.61) and st.mu_after == pytest.approx(0.63)
     assert st.a_minus_b_raw == pytest.approx(0.02 / math.log(10.0))
+
+
+def test_the_trend_test_flags_white_noise_at_its_five_percent_level():
+    """TREND_LEVEL (0.05, two-sided): on residuals that are white noise (no trend, bin means
+    independent) the test sees a trend in 5 % of records. Of 400 records of 1200 rows, 8-34
+    (3 binomial sigmas about 20); a level of 0.5 would flag ~200, one of 0.005 ~2."""
+    x = np.linspace(0.0, 100.0, 1200)
+    flagged = sum(
+        bool(detrend.residual_has_trend(x, np.random.default_rng(seed).normal(0, 1e-4, x.size))) for seed in range(400)
+    )
+    assert 8 <= flagged <= 34, flagged

@@ -83,6 +83,18 @@ def test_each_constant_moved_tenfold_changes_a_verdict(monkeypatch, rms, lag1):
     assert any(flips)
 
 
+@pytest.mark.parametrize("lag1, flagged", [(0.95, True), (0.5, False)])
+def test_a_run_of_misfit_needs_a_lag1_above_0_9(lag1, flagged):
+    """docs/rsf.md §5: residuals 2.5 × the noise (between K_CORRELATED and K_MISFIT) are a run
+    of misfit when their 1 s means have a lag-1 autocorrelation above 0.9 (MAX_LAG1): 0.95 is,
+    0.5 (a correlated but wandering residual) is not. Fixed numbers, not ones derived from the
+    constant, so a bound of 9 or 0.09 turns one around."""
+    doubts = Misfit(2.5 * SIGMA, SIGMA, lag1).doubts()
+    assert bool(doubts) is flagged
+    if flagged:
+        assert "long stretches of one sign" in doubts[0]
+
+
 def test_the_words_name_the_residual_and_the_noise():
     (line,) = Misfit(4.1e-3, 3e-4, 0.2).doubts()
     assert "residual rms 0.0041 against noise 0.0003" in line

@@ -113,3 +113,14 @@ def test_the_default_fit_recovers_the_identifiable_combinations_of_a_known_set()
     assert not doc["model_rejected"] and doc["stderr_meaningful"], doc["redchi"]  # the truth is a model that fits
     c = doc["stick_curvature"]
     assert c["model"]["ratio"] == pytest.approx(c["record"]["ratio"], rel=0.05)
+
+
+def test_the_cycle_grid_reaches_the_pre_failure_softening_before_the_onset():
+    """docs/rsf.md §5: the stacked cycle is read from 15 % of the median recurrence before the
+    onset (PRE_FRACTION; the end of the previous stick, where pre-failure softening shows) to
+    85 % after it. For a 10 s recurrence the grid covers the last second before the onset
+    (softening 0.1 recurrence long) and the stick to 8 s after it; a share of 0.015 would
+    start 0.15 s before the onset, one of 1.5 end before it."""
+    grid = W.cycle_grid(10.0, 0.01)
+    assert grid[0] <= -1.0 and grid[-1] >= 8.0
+    assert grid[-1] - grid[0] < 10.0  # one recurrence, not two cycles
