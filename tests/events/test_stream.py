@@ -301,3 +301,12 @@ def test_a_gap_in_a_fast_record_is_a_time_step_over_a_second(hole, warned):
     if warned:
         row = int(np.searchsorted(holed["time"].to_numpy(), 12.0 + hole))
         assert f"from row {row - 1} " in notes[0] and "longer than 1 s" in notes[0]
+
+
+def test_a_gap_in_a_slow_record_is_a_time_step_over_100_intervals():
+    """docs/events.md: at 10 Hz the 100 finest intervals (GAP_INTERVALS) are 10 s and decide
+    over the 1 s: a 5 s hole (50 intervals) is no gap, so no warning (a limit of 10 intervals
+    would make it one); the 30 s hole above is."""
+    table = synthetic.generate("glass_beads").table
+    holed = table[(table["time"] < 100.0) | (table["time"] >= 105.0)].reset_index(drop=True)
+    assert not [w for w in meta_of(events.detect(holed)).warnings if "time jumps by" in w]

@@ -143,3 +143,28 @@ def test_a_well_determined_fit_has_no_doubts():
     df = synthetic("aging")
     res = rsf.fit_rsf([steps.window_from_table(df, rows=(0, len(df)))], law="aging", stiffness=2e-3)
     assert res.success and res.doubts() == [] and "[[Doubts]]" not in res.report()
+
+
+@pytest.mark.parametrize("cond, singular", [(3e7, False), (3e8, True)])
+def test_a_jacobian_conditioned_beyond_1e8_names_the_unconstrained_direction(cond, singular):
+    """SINGULAR_CONDITION (1e8, docs/rsf.md §5): residuals a + b and a + (1 + e) b at a = b = 1
+    have a Jacobian [[1, 1], [1, 1 + e]] of condition number 4 / e (analytic). Without error
+    bars, 3e8 names a and b as unconstrained ("singular covariance"), 3e7 is a covariance that
+    is only not positive definite. A limit of 1e9 or 1e7 turns one around."""
+    from types import SimpleNamespace
+
+    e = 4.0 / cond
+    pars = lmfit.Parameters()
+    pars.add("a", value=1.0)
+    pars.add("b", value=1.0)
+    out = SimpleNamespace(params=pars, success=True, errorbars=False, covar=np.eye(2))
+
+    def residual(p):
+        return np.array([p["a"].value + p["b"].value, p["a"].value + (1.0 + e) * p["b"].value])
+
+    assert result.null_direction(out, residual)[1] == pytest.approx(cond, rel=0.05)
+    why = result.why_no_uncertainties(out, residual)
+    if singular:
+        assert why.startswith("singular covariance: the data do not constrain a, b independently")
+    else:
+        assert why == "the covariance matrix is not positive definite"
