@@ -130,3 +130,11 @@ def test_10_a_run_that_never_yielded_is_not_steady_sliding():
     long = sweep.run_point(sweep.SweepPoint("table1", (), 8.0, 5.0, 200.0))
     assert short["regime"] == "not-yielded" and short["rate_ratio_end"] < 1e-3
     assert long["regime"] == "steady" and long["rate_ratio_end"] == pytest.approx(1.0, rel=1e-3)
+
+
+@pytest.mark.parametrize("rate_ratio_end, regime", [(0.002, "not-yielded"), (0.05, "steady")])
+def test_a_run_without_events_has_not_yielded_below_a_hundredth_of_the_imposed_rate(rate_ratio_end, regime):
+    """NOT_YIELDED_RATIO (0.01): a run without any event whose plastic rate ends at 0.002 of
+    the imposed rate still loads elastically (not-yielded); at 0.05 it yields and slides
+    (steady). A ratio of 0.1 or 0.001 turns one around."""
+    assert sweep.classify(_catalogue([]), rate_ratio_end)["regime"] == regime
