@@ -253,3 +253,14 @@ def test_a_box_rate_needs_min_sets_and_a_log(tmp_path, monkeypatch):
     _box_log(tmp_path / name, [(BR.DIRECT_EFFECT_BAND[0], "pass")] * (BR.MIN_SETS - 1))
     assert BR.box_rates("small", root=tmp_path) == ({}, BR.MIN_SETS - 1)
     assert BR.box_rates("table1", root=tmp_path) == ({}, 0)  # no box log of its own
+
+
+@pytest.mark.parametrize("n, rate", [(12, 0.25), (8, None)])
+def test_a_base_rate_needs_ten_target_meeting_sets(n, rate):
+    """MIN_SETS (10): a share of a pool of 12 sets (3 pass) is a base rate, 0.25; a pool of 8
+    has none (too few to say how often a prediction passes by chance). A minimum of 100 or 1
+    turns one around."""
+    from stzlab.paper import base_rates
+
+    passes = [True] * (n // 4) + [False] * (n - n // 4)
+    assert base_rates._share(passes) == rate
