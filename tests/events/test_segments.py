@@ -47,3 +47,14 @@ def test_a_plateau_lasts_at_least_five_seconds_between_steps(between, plateaus):
     assert len(steps) == 2
     assert len(plats) == plateaus
     assert [p[2] for p in plats] == pytest.approx([5.0, 6.0, 7.0] if plateaus == 3 else [5.0, 7.0], abs=1e-3)
+
+
+@pytest.mark.parametrize("after, stepped", [(6.5, True), (5.3, False)])
+def test_on_a_noisy_column_a_step_is_beyond_ten_noise_sigmas(after, stepped):
+    """STEP_SIGMAS (10): with 0.05 MPa of noise on 5 MPa, 10 σ (0.5 MPa) exceeds 2 % of the
+    level and decides. 5 → 6.5 MPa (30 σ) is a step; 5 → 5.3 MPa (6 σ, though 6 % of the
+    level) is not. A rule of 100 σ would miss the first, one of 1 σ split the second."""
+    t = np.arange(6000) / RATE
+    y = np.where(t < 30.0, 5.0, after) + np.random.default_rng(1).normal(0.0, 0.05, t.size)
+    plats, steps = segments.plateaus(t, y)
+    assert (len(steps) == 1 and len(plats) == 2) if stepped else (steps == [] and len(plats) == 1)
