@@ -20,3 +20,13 @@ def test_a_rate_excursion_is_an_event_only_with_a_friction_drop_of_1e_4(mu_drop,
     assert len(ev) == (1 if event else 0)
     if event:
         assert ev["t_onset"].iloc[0] == 10.0 and ev["mu_end"].iloc[0] == pytest.approx(0.6 - mu_drop)
+
+
+@pytest.mark.parametrize("peak, event", [(5.0, True), (1.5, False)])
+def test_a_rate_excursion_is_an_event_only_past_twice_the_imposed_rate(peak, event):
+    """SLIP_FACTOR (2, docs/model.md §8): the same pair with a friction drop of 3e-4 is a slip
+    event when its peak rate reaches twice the imposed rate: 5 × is, 1.5 × is a creep
+    oscillation about the imposed rate. A factor of 20 or 0.2 turns one around."""
+    states = np.array([[0.6, 1.0], [0.6 - 3e-4, 1.0]])
+    ev = pair_crossings([(10.0, 1), (10.2, -1)], [np.nan, peak], states, ("mu", "chi"))
+    assert len(ev) == (1 if event else 0)
