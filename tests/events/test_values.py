@@ -117,3 +117,16 @@ def test_late_samples_are_not_gaps():
     table["time"] = t
     cat = events.detect(table)
     assert len(cat) >= 5 and (cat["gap_in_drop"] == 0).all() and np.isfinite(cat["duration"]).all()
+
+
+@pytest.mark.parametrize("drop_s, event_class", [(1.0, "fast"), (3.0, "slow")])
+def test_an_event_falling_less_than_five_times_faster_than_the_stick_loads_is_slow(drop_s, event_class):
+    """docs/events.md: event_class is fast when the mean fall rate is at least 5 × the stick
+    loading rate (SLOW_RATIO), else slow. Sawtooth records (tests/events/sawtooth_records.py)
+    loaded at 0.05 MPa/s with 0.5 MPa drops over 1 s (10 ×: fast) or 3 s (3.3 ×: slow slip).
+    A ratio of 50 or 0.5 turns one around."""
+    from tests.events.sawtooth_records import sawtooth
+
+    rec = sawtooth(drop_s=drop_s, v2=5.0)
+    cat = events.detect(rec.table)
+    assert len(cat) == len(rec.onsets) and set(cat["event_class"]) == {event_class}
