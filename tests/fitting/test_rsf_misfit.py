@@ -39,6 +39,17 @@ def test_lag1_of_white_noise_is_near_zero_and_of_a_random_walk_near_one():
     assert math.isnan(rsf_misfit.bin_lag1(t[:50], t[:50]))  # 5 bins: no autocorrelation
 
 
+def test_an_autocorrelation_needs_eight_bin_means():
+    """MIN_BINS (8): a residual drifting over 8 one-second bins has a lag-1 autocorrelation, over
+    7 it has none (NaN), so its run of one sign cannot be a doubt; the rule moved tenfold
+    either way (80 or 0 bins) turns one of the two around."""
+    t = np.arange(0.0, 8.0, 0.1)
+    drift = np.cumsum(np.random.default_rng(4).normal(0.0, 1.0, len(t)))
+    assert math.isfinite(rsf_misfit.bin_lag1(t, drift))  # 8 bins
+    assert math.isnan(rsf_misfit.bin_lag1(t[t < 7.0], drift[t < 7.0]))  # 7 bins
+    assert Misfit(0.5 * (K_MISFIT + K_CORRELATED) * SIGMA, SIGMA, math.nan).doubts() == []
+
+
 @pytest.mark.parametrize(
     "rms, lag1, flagged",
     [
@@ -70,6 +81,18 @@ def test_each_constant_moved_tenfold_changes_a_verdict(monkeypatch, rms, lag1):
         m.setattr(rsf_misfit, "MAX_LAG1", MAX_LAG1 / 10)
         flips.append(bool(Misfit(rms, SIGMA, lag1).doubts()) != before)
     assert any(flips)
+
+
+@pytest.mark.parametrize("lag1, flagged", [(0.95, True), (0.5, False)])
+def test_a_run_of_misfit_needs_a_lag1_above_0_9(lag1, flagged):
+    """docs/rsf.md §5: residuals 2.5 × the noise (between K_CORRELATED and K_MISFIT) are a run
+    of misfit when their 1 s means have a lag-1 autocorrelation above 0.9 (MAX_LAG1): 0.95 is,
+    0.5 (a correlated but wandering residual) is not. Fixed numbers, not ones derived from the
+    constant, so a bound of 9 or 0.09 turns one around."""
+    doubts = Misfit(2.5 * SIGMA, SIGMA, lag1).doubts()
+    assert bool(doubts) is flagged
+    if flagged:
+        assert "long stretches of one sign" in doubts[0]
 
 
 def test_the_words_name_the_residual_and_the_noise():
