@@ -111,6 +111,11 @@ LAB_LIMITS = {
 }
 
 
+#: a median shear over normal stress above this is no friction: the normal-stress column is not
+#: a stress (a displacement, a voltage; the detector's rule, events.plan); data.plausible keeps a
+#: typed --normal-stress small enough that any such ratio times it stays finite
+MU_IMPLAUSIBLE = 50.0
+
 #: largest magnitude a table cell may hold: no lab quantity comes near it in any unit, and
 #: beyond it squares (variances, least squares) overflow to inf
 HUGE = 1e150

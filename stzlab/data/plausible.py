@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..recordmeta import record_meta, with_record_meta
-from ..units import LAB_LIMITS, TIME_UNIT_HINT, implausible
+from ..units import LAB_LIMITS, MU_IMPLAUSIBLE, TIME_UNIT_HINT, implausible
 
 #: canonical column -> (low, high) plausible magnitude of its median, in its unit (the
 #: shared lab limits of :data:`stzlab.units.LAB_LIMITS`, and friction)
@@ -28,7 +28,6 @@ _UNITS = {**{c: LAB_LIMITS[c][2] for c in ("shear_stress", "normal_stress", "lay
 #: the columns ``check`` looks at (a table of these alone gives the same warnings)
 COLUMNS = ("shear_stress", "normal_stress", "layer_thickness", "mu")
 MU_RANGE = (0.0, 5.0)  # friction a lab record can show
-MU_IMPLAUSIBLE = 50.0  # shear/normal above this: the normal-stress column is not a stress
 
 
 def _median(table, name):

@@ -7,11 +7,10 @@ of up to 64 x 4096 rows is its own sample, so there these are whole-record value
 import numpy as np
 
 from ..errors import DataError
+from ..units import MU_IMPLAUSIBLE
 from . import scan, values, velocity_changes
 from .store import check_rows, read_sample
 from .stream import Plan
-
-MU_IMPLAUSIBLE = 50.0  # median shear/normal above this: the normal stress is not a stress
 
 
 def _sample(store, sample=None):
