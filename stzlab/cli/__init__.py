@@ -86,6 +86,7 @@ def main(argv=None):
     stays off while the sub-command's modules are imported, which are then frozen
     (:func:`_imports_frozen`)."""
     if argv is None:
+        _closed_streams_to_devnull()
         _interrupt.install()  # Ctrl-C / SIGTERM: exit 130 / 143, no traceback (before the heavy imports)
         _keep_freed_memory()
         _blas_threads(sys.argv[1:])
@@ -96,6 +97,15 @@ def main(argv=None):
         if _command(sys.argv[1:]) in QUICK_EXIT:
             _exit_now(status)
     return status
+
+
+def _closed_streams_to_devnull():
+    """A standard stream the caller closed (``stzlab ... >&-``: Python sees None) writes to
+    the null device, so the command runs (its ``--out`` files are written) and what it would
+    print is dropped, as for ``> /dev/null``, rather than failing on None."""
+    for name in ("stdout", "stderr"):
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w", encoding="utf-8"))  # noqa: SIM115 (the process's own)
 
 
 #: commands whose own threads use every core (``stzlab events``: one chunk scan per core)

@@ -368,12 +368,12 @@ def measure(t, tau, spans, seeds_at, cfg, count=None):
     peak, trough = np.empty(n), np.empty(n)
     on, end = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
     for k, (p, q) in enumerate(spans[:n]):
-        c = seeds_at[k]
         prev_q = spans[k - 1][1] if k else 0
         next_p = spans[k + 1][0] if k + 1 < len(spans) else t.size - 1
         lo = max(p - min((p - prev_q) // 2, 2 * FIT_MAX), 0)
-        peak[k], on[k] = extreme(tau, lo, c, -1, cfg.noise, c)
         hi = min(q + min((next_p - q) // 2, 2 * FIT_MAX), t.size - 1)
+        c = min(max(seeds_at[k], lo), hi)  # a merged span's seed may lie beyond its search: the nearest end
+        peak[k], on[k] = extreme(tau, lo, c, -1, cfg.noise, c)
         trough[k], end[k] = extreme(tau, c, hi, +1, cfg.noise, c)
     return on, end, peak, trough
 

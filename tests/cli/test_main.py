@@ -111,3 +111,20 @@ def test_events_ends_without_the_interpreters_teardown_with_its_output_whole(tmp
     assert bad.returncode == 2 and "no such file" in bad.stderr and "teardown ran" not in bad.stderr
     other = _entry("params")
     assert other.returncode == 0 and "teardown ran" in other.stderr
+
+
+def test_a_closed_stdout_drops_the_output_and_the_command_still_runs(tmp_path):
+    """``stzlab ... >&-`` (Python sees sys.stdout None): what the command prints is dropped, as
+    for ``> /dev/null``; its --out file is written, it exits 0, and no traceback appears."""
+    import numpy as np
+    import pandas as pd
+
+    t = np.arange(0, 60, 0.01)
+    pd.DataFrame({"time": t, "shear_stress": 5 + 0.05 * (t % 10)}).to_csv(tmp_path / "r.csv", index=False)
+    code = "import sys; from stzlab.cli import main; sys.exit(main())"
+    for args in (["params", "--json"], ["events", str(tmp_path / "r.csv"), "--json", "--out", str(tmp_path / "c.csv")]):
+        run = subprocess.run(
+            ["sh", "-c", f'"{sys.executable}" -c "{code}" "$@" >&-', "sh", *args], capture_output=True, text=True
+        )
+        assert run.returncode == 0 and "Traceback" not in run.stderr, run.stderr
+    assert (tmp_path / "c.csv").read_text().count("\n") == 6  # header and the 5 drops

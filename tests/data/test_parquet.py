@@ -52,3 +52,21 @@ def test_the_python_api_raises_data_error_for_chunks_too(good):
     path = _damaged(good, "pages")
     with pytest.raises(DataError, match="cannot read Parquet file"):
         list(data.iter_chunks(path, rows=100))
+
+
+def test_time_stored_as_the_pandas_index_is_a_column_for_every_reader(tmp_path, capsys):
+    """``df.set_index("time").to_parquet(...)`` keeps time in the file as the pandas index: the
+    table reader and the chunk reader give it back as the time column, as the column store
+    (``stzlab events --json``) reads it, so --segment-by and --plot take the file too."""
+    path = tmp_path / "indexed.parquet"
+    t = np.arange(0, 60, 0.01)
+    pd.DataFrame({"time": t, "shear_stress": 5 + 0.05 * (t % 10), "normal_stress": 8.0}).set_index("time").to_parquet(
+        path
+    )
+    table = data.read(path)
+    assert list(table.columns) == ["time", "shear_stress", "normal_stress"]
+    np.testing.assert_array_equal(table["time"].to_numpy(), t)
+    chunks = list(data.iter_chunks(path, 2000))
+    assert len(chunks) == 3 and all("time" in c for c in chunks)
+    assert main(["events", str(path), "--json", "--segment-by", "normal_stress"]) == 0
+    capsys.readouterr()

@@ -103,3 +103,23 @@ def test_a_glitch_rises_faster_than_five_times_the_stick_loading():
     assert np.min(np.abs(onsets - 34.5)) > 1.0  # the spike's fall
     assert np.min(np.abs(onsets - 75.0)) < 0.05  # the slow slip's
     assert len(onsets) == 12
+
+
+def test_a_seed_outside_its_merged_span_is_read_at_the_spans_nearest_end():
+    """Merging overlapping candidate spans can leave a span's seed beyond its search window (a
+    raw-count record read as MPa did): the peak and trough are then sought from the window's
+    nearest end, as for a seed there, instead of failing on an empty window."""
+    from types import SimpleNamespace
+
+    from stzlab.events import scan
+
+    t = np.arange(0.0, 10.0, 0.01)
+    tau = np.where(t < 5.0, 1.0 + 0.1 * t, 1.0 + 0.1 * t - 0.5)  # a 0.5 MPa drop at 5 s
+    tau = tau + np.random.default_rng(0).normal(0.0, 1e-3, t.size)
+    cfg = SimpleNamespace(noise=1e-3)
+    spans = [(490, 510)]
+    at_end = scan.measure(t, tau, spans, [t.size - 1], cfg)  # the window ends with the record
+    outside = scan.measure(t, tau, spans, [700], cfg)
+    for a, b in zip(at_end, outside):
+        np.testing.assert_array_equal(a, b)
+    assert 0 <= at_end[0][0] <= 510 and at_end[0][0] <= at_end[1][0] < t.size  # onset, end inside the record

@@ -63,6 +63,15 @@ def _finish(table, stored, path, digest, require, before=None, first_row=0):
     )
 
 
+def _frame(arrow):
+    """A pyarrow table or batch as a DataFrame whose named pandas index (``df.set_index("time")
+    .to_parquet(...)`` stores time so) is a column again, as the column store reads it."""
+    frame = arrow.to_pandas()
+    if any(name is not None for name in frame.index.names):
+        frame = frame.reset_index()
+    return frame
+
+
 def _unreadable(path, exc):
     """The one DataError for a Parquet file pyarrow cannot open or decode (corrupt, truncated)."""
     return DataError(f"{path}: cannot read Parquet file: {' '.join(str(exc).split())}")
@@ -93,7 +102,7 @@ def read(path, require=("time",)):
     except Exception as exc:  # pyarrow raises its own ArrowInvalid/OSError family
         raise _unreadable(path, exc) from None
     stored = _stored_attrs(handle, path)
-    return meta.require_rows(_finish(arrow.to_pandas(), stored, path, digest, require), path)
+    return meta.require_rows(_finish(_frame(arrow), stored, path, digest, require), path)
 
 
 def iter_chunks(path, rows, require=("time",), names=None):
@@ -108,7 +117,7 @@ def iter_chunks(path, rows, require=("time",), names=None):
     first, before = 0, None
     present = None if names is None else [c for c in handle.schema_arrow.names if c in names]
     for batch in _batches(handle, path, int(rows), present):
-        chunk = _finish(batch.to_pandas(), stored, path, digest, require, before, first)
+        chunk = _finish(_frame(batch), stored, path, digest, require, before, first)
         with_record_meta(chunk, chunk=Chunk(first, len(chunk)))
         first += len(chunk)
         if len(chunk) and "time" in chunk:
