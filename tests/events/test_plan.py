@@ -9,6 +9,7 @@ a tenfold RATE_SPREADS loses them.
 """
 
 import dataclasses
+import warnings
 
 import pytest
 
@@ -73,7 +74,9 @@ def test_a_normal_stress_column_giving_friction_above_50_is_not_a_stress(frictio
     but a stress column) kept; a bound of 500 or 5 turns one around."""
     rec = sawtooth()
     table = rec.table.assign(normal_stress=float(rec.table["shear_stress"].median()) / friction)
-    cat = events.detect(table)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "column 'normal_stress': median")  # the readers' unit doubt, said apart
+        cat = events.detect(table)
     notes = [w for w in catalogue_meta(cat).warnings if "is not the applied stress" in w]
     assert bool(notes) is omitted, notes
     assert bool(cat["mu_drop"].isna().all()) is omitted
