@@ -70,3 +70,8 @@ def test_time_stored_as_the_pandas_index_is_a_column_for_every_reader(tmp_path, 
     assert len(chunks) == 3 and all("time" in c for c in chunks)
     assert main(["events", str(path), "--json", "--segment-by", "normal_stress"]) == 0
     capsys.readouterr()
+    both = tmp_path / "both.parquet"  # an index named as a column too: the column is the time
+    frame = pd.DataFrame({"time": t, "shear_stress": 5.0 + 0 * t})
+    frame.index = pd.Index(2 * t, name="time")
+    frame.to_parquet(both)
+    np.testing.assert_array_equal(data.read(both)["time"].to_numpy(), t)

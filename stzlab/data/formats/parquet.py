@@ -67,7 +67,8 @@ def _frame(arrow):
     """A pyarrow table or batch as a DataFrame whose named pandas index (``df.set_index("time")
     .to_parquet(...)`` stores time so) is a column again, as the column store reads it."""
     frame = arrow.to_pandas()
-    if any(name is not None for name in frame.index.names):
+    names = [name for name in frame.index.names if name is not None]
+    if names and not set(names) & set(frame.columns):  # an index named as a column too: the column
         frame = frame.reset_index()
     return frame
 
