@@ -284,21 +284,38 @@ def meets_direct_effect(a_over_p):
     return bool(DIRECT_EFFECT_BAND[0] <= a_over_p <= DIRECT_EFFECT_BAND[1])
 
 
+def _box_lines(preset, root=None):
+    """The valid lines of a preset's box log (independent samples whose runs gave claims), []
+    for a preset without one or a missing log."""
+    name = BOX_LOGS.get(str(preset))
+    path = _root(root) / name if name else None
+    if path is None or not path.is_file():
+        return []
+    return [d for d in _lines(path) if d.get("kind") == "eval" and independent(d) and "claims" in d]
+
+
+def _shares(lines):
+    """{claim: share of ``lines`` whose verdict is pass} (:func:`_share`'s rules)."""
+    out = {}
+    for claim in sorted({c for d in lines for c in d["claims"]}):
+        rate = _share([None if claim not in d["claims"] else d["claims"][claim] == "pass" for d in lines])
+        if rate is not None:
+            out[claim] = rate
+    return out
+
+
+@functools.cache
+def box_off_rates(preset, root=None):
+    """{claim name: share of the box log's sets that *miss* the target and pass it}: beside a
+    base rate, how much the target has to do with a pass ({} without a box log)."""
+    return _shares([d for d in _box_lines(preset, root) if not meets_direct_effect(d.get("a_over_p", math.nan))])
+
+
 @functools.cache
 def box_rates(preset, root=None):
     """({claim name: share of the box log's target-meeting sets whose verdict is pass}, pool
     size) for a preset of :data:`BOX_LOGS`; ({}, 0) for any other or a missing log. Names are
     "fig2: <claim>" (the claim tables' text). A set whose run failed is left out; a claim some
     pool set lacks, or any claim of a pool below MIN_SETS, has no rate."""
-    name = BOX_LOGS.get(str(preset))
-    path = _root(root) / name if name else None
-    if path is None or not path.is_file():
-        return {}, 0
-    pool = [d for d in _lines(path) if d.get("kind") == "eval" and independent(d) and "claims" in d]
-    pool = [d for d in pool if meets_direct_effect(d.get("a_over_p", math.nan))]
-    out = {}
-    for claim in sorted({c for d in pool for c in d["claims"]}):
-        rate = _share([None if claim not in d["claims"] else d["claims"][claim] == "pass" for d in pool])
-        if rate is not None:
-            out[claim] = rate
-    return out, len(pool)
+    pool = [d for d in _box_lines(preset, root) if meets_direct_effect(d.get("a_over_p", math.nan))]
+    return _shares(pool), len(pool)

@@ -58,6 +58,7 @@ class Claim:
     target: str = ""
     base_rate: float = None
     base_pool: int = None  # the number of sets the base rate is a share of
+    base_off: float = None  # a box log's (table1-rho): the share of its sets missing the targets that pass
 
 
 TARGET, PREDICTION, INFORMATION = "target", "prediction", "information"
@@ -89,7 +90,7 @@ def with_role(claim, preset, target, rate=None):
     names = base_rates.calibrated_on(preset)
     role = TARGET if names is None or (target and target in names) else PREDICTION
     counts = claim.counts and role == PREDICTION
-    claim = replace(claim, role=role, target=target, counts=counts, base_rate=None, base_pool=None)
+    claim = replace(claim, role=role, target=target, counts=counts, base_rate=None, base_pool=None, base_off=None)
     if role == PREDICTION and names:
         rates, pool = base_rates.base_rates(str(preset))
         return with_base_rate(claim, rates.get(rate or target), pool)
@@ -106,10 +107,13 @@ def with_base_rate(claim, base, pool):
 
 def rate_note(claim):
     """'implied by the targets (base rate 0.98 of 40 sets)', 'base rate 0.11 of 40 sets', '...:
-    no target-meeting set passes' (rate 0), 'base rate unknown (3 set(s) in the pool)', or ''."""
+    no target-meeting set passes' (rate 0), 'base rate unknown (3 set(s) in the pool)', or '';
+    with a box log's off-target share, '... of 40 sets; 0.97 of the sets that miss the targets'."""
     if claim.base_rate is None:
         return "" if claim.base_pool is None else f"base rate unknown ({claim.base_pool} set(s) in the pool)"
     of = f"of {claim.base_pool} sets"
+    if claim.base_off is not None:
+        of += f"; {claim.base_off:.2f} of the sets that miss the targets"
     if claim.base_rate >= base_rates.IMPLIED:
         return f"implied by the targets (base rate {claim.base_rate:.2f} {of})"
     return f"base rate {claim.base_rate:.2f} {of}" + (": no target-meeting set passes" if claim.base_rate == 0 else "")
@@ -131,7 +135,7 @@ def as_shown(claim):
     if claim.base_rate is None:
         return replace(claim, role=INFORMATION)
     if claim.base_rate < base_rates.IMPLIED:
-        return replace(claim, role=INFORMATION, base_rate=None, base_pool=None)
+        return replace(claim, role=INFORMATION, base_rate=None, base_pool=None, base_off=None)
     return claim
 
 

@@ -82,7 +82,10 @@ def calibration_claims(figure, preset, targets=None):
                 tg.name,
             )
         )
-    return [c if c.role == TARGET else replace(c, role=INFORMATION, base_rate=None, base_pool=None) for c in out]
+    return [
+        c if c.role == TARGET else replace(c, role=INFORMATION, base_rate=None, base_pool=None, base_off=None)
+        for c in out
+    ]
 
 
 def record_claims(figure, preset, targets=None, group=RECORD_GROUP):

@@ -10,11 +10,12 @@ and 3').
 """
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from ..events.velocity_changes import boundary_artefacts
-from .base_rates import BOX_LOGS, DIRECT_EFFECT_BAND, box_rates, calibrated_on
+from .base_rates import BOX_LOGS, DIRECT_EFFECT_BAND, box_off_rates, box_rates, calibrated_on
 from .claims import PREDICTION, TARGET, UNTESTED, Claim, verdict, with_base_rate
 from .measures import healing_rate, step_transient
 
@@ -130,15 +131,19 @@ def velocity_step_claims(figure, run, steps, mapping=None):
 def with_box_rates(figure, preset, claims):
     """``claims`` with their base rates where ``preset`` has a box log (:data:`.base_rates.BOX_LOGS`,
     table1-rho): each counted prediction carries the share of the log's target-meeting sets
-    that pass it (its name there: "fig<figure>: <claim>") and counts only below
-    :data:`.base_rates.IMPLIED`; claims of any other preset as they are."""
+    that pass it (its name there: "fig<figure>: <claim>"; beside it the share of the sets that
+    miss the target, ``base_off``) and counts only below :data:`.base_rates.IMPLIED`; claims of
+    any other preset as they are."""
     if str(preset) not in BOX_LOGS:
         return claims
     rates, pool = box_rates(str(preset))
-    return [
-        with_base_rate(c, rates.get(f"fig{figure}: {c.claim}"), pool) if c.role == PREDICTION and c.counts else c
-        for c in claims
-    ]
+    off = box_off_rates(str(preset))
+    out = []
+    for c in claims:
+        name = f"fig{figure}: {c.claim}"
+        counted = c.role == PREDICTION and c.counts
+        out.append(replace(with_base_rate(c, rates.get(name), pool), base_off=off.get(name)) if counted else c)
+    return out
 
 
 def mapping_rows(figure, src, run, steps, mapping):

@@ -244,6 +244,7 @@ def test_a_box_rate_is_the_share_of_the_direct_effect_band_that_passes(tmp_path,
     _box_log(tmp_path / name, [(lo, "pass")] * 30, phase="local0")
     rates, n = BR.box_rates("some-preset", root=tmp_path)
     assert n == 12 and rates["fig2: c"] == pytest.approx(8 / 12)
+    assert BR.box_off_rates("some-preset", root=tmp_path) == {"fig2: c": 0.0}  # the 20 outside the band
 
 
 def test_a_box_rate_needs_min_sets_and_a_log(tmp_path, monkeypatch):

@@ -173,13 +173,18 @@ def test_fig2_and_3_predictions_of_table1_rho_count_only_below_the_implied_rate(
     unknown rate) is shown, not counted; targets and information rows keep their roles."""
     rates = {} if rate is None else {"fig2: p": rate}
     monkeypatch.setattr(T, "box_rates", lambda preset: (rates, 40))
+    monkeypatch.setattr(T, "box_off_rates", lambda preset: {"fig2: p": 0.97})
     rows = [
         K.Claim("2", "s", "p", "s", "m", K.PASS),
         K.Claim("2", "s", "t", "s", "m", K.PASS, False, K.TARGET),
         K.Claim("2", "s", "p", "s", "m", K.PASS, False),  # a row shown for information: no rate, never counts
     ]
     p, t, info = T.with_box_rates("2", "table1-rho", rows)
-    assert p.counts is counted and p.base_rate == rate and p.base_pool == 40
+    assert p.counts is counted and p.base_rate == rate and p.base_pool == 40 and p.base_off == 0.97
+    if rate is not None:  # the table's words give the off-target share beside the rate
+        assert K.rate_note(p).endswith(
+            "of 40 sets; 0.97 of the sets that miss the targets" + (")" if not counted else "")
+        )
     assert t == rows[1] and info == rows[2]
     assert T.with_box_rates("2", "table1", rows) == rows  # a preset without a box log: as it was
 
