@@ -47,6 +47,7 @@ PRESET = "table1-rho"
 RHO_RANGE = (1e-10, 3e-9)  # rho's plausible range (stzlab.model.params)
 FACTOR = 2.0  # the other parameters: x/÷ this, clipped to PARAMETER_RANGES
 SEED = 0
+NORMAL_STRESS = 8.0  # MPa: Figs 2 and 3's runs
 
 
 #: the quantities sampled in place of G0 and mu1: {name: (replaced parameter, its value from x)}
@@ -94,7 +95,7 @@ def protocol():
         "velocity_step": paper.settings("velocity_step", False),
         "slide_hold_slide": paper.settings("slide_hold_slide", False),
         "velocity": paper.VELOCITY,
-        "normal_stress": 8.0,
+        "normal_stress": NORMAL_STRESS,
         "direct_effect_band": base_rates.DIRECT_EFFECT_BAND,
         "steady_resolution": transient_claims.STEADY_RESOLUTION,
         "healing_resolution": transient_claims.HEALING_RESOLUTION,
@@ -106,13 +107,17 @@ def claims_of(x):
     """({claim: verdict} of Figs 2 and 3 for the set x over the preset (rows with a verdict;
     the information rows have none), eq (11) A/p at 8 MPa and 5 µm/s)."""
     step = paper.settings("velocity_step", False)
-    run = paper.velocity_step(PRESET, 8.0, step["velocities"], step["durations"], step["dt"], x, figure="fig2")
+    run = paper.velocity_step(
+        PRESET, NORMAL_STRESS, step["velocities"], step["durations"], step["dt"], x, figure="fig2"
+    )
     measures = paper.velocity_step_measures(run, step["velocities"], step["durations"])
     mapping = paper.rsf_mapping(run, step["velocities"][0])
     claims = paper.velocity_step_claims("2", run, measures, mapping)
     out = {f"fig2: {c.claim}": c.verdict for c in claims if c.verdict != paper.UNTESTED}
     hold = paper.settings("slide_hold_slide", False)
-    run3 = paper.slide_hold(PRESET, 8.0, hold["holds"], hold["slide"], paper.VELOCITY, hold["dt"], x, figure="fig3")
+    run3 = paper.slide_hold(
+        PRESET, NORMAL_STRESS, hold["holds"], hold["slide"], paper.VELOCITY, hold["dt"], x, figure="fig3"
+    )
     heal = paper.healing(run3, hold["holds"], hold["slide"])
     claims = paper.slide_hold_claims("3", run3, heal)
     out.update({f"fig3: {c.claim}": c.verdict for c in claims if c.verdict != paper.UNTESTED})

@@ -284,14 +284,16 @@ def meets_direct_effect(a_over_p):
     return bool(DIRECT_EFFECT_BAND[0] <= a_over_p <= DIRECT_EFFECT_BAND[1])
 
 
+@functools.cache
 def _box_lines(preset, root=None):
-    """The valid lines of a preset's box log (independent samples whose runs gave claims), []
-    for a preset without one or a missing log."""
+    """The valid lines of a preset's box log (independent samples whose runs gave claims), ()
+    for a preset without one or a missing log; read once for :func:`box_rates` and
+    :func:`box_off_rates`."""
     name = BOX_LOGS.get(str(preset))
     path = _root(root) / name if name else None
     if path is None or not path.is_file():
-        return []
-    return [d for d in _lines(path) if d.get("kind") == "eval" and independent(d) and "claims" in d]
+        return ()
+    return tuple(d for d in _lines(path) if d.get("kind") == "eval" and independent(d) and "claims" in d)
 
 
 def _shares(lines):
@@ -315,7 +317,7 @@ def box_off_rates(preset, root=None):
 def box_rates(preset, root=None):
     """({claim name: share of the box log's target-meeting sets whose verdict is pass}, pool
     size) for a preset of :data:`BOX_LOGS`; ({}, 0) for any other or a missing log. Names are
-    "fig2: <claim>" (the claim tables' text). A set whose run failed is left out; a claim some
+    "fig<figure>: <claim>" (the claim tables' text). A set whose run failed is left out; a claim some
     pool set lacks, or any claim of a pool below MIN_SETS, has no rate."""
     pool = [d for d in _box_lines(preset, root) if meets_direct_effect(d.get("a_over_p", math.nan))]
     return _shares(pool), len(pool)

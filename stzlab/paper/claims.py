@@ -97,12 +97,12 @@ def with_role(claim, preset, target, rate=None):
     return claim
 
 
-def with_base_rate(claim, base, pool):
-    """``claim`` carrying base rate ``base`` (None: unknown) of a pool of ``pool`` sets; it
-    counts only when it counted before and its base rate is known and below
-    :data:`.base_rates.IMPLIED`."""
+def with_base_rate(claim, base, pool, off=None):
+    """``claim`` carrying base rate ``base`` (None: unknown) of a pool of ``pool`` sets (and, from
+    a box log, ``off``: the share of its sets missing the targets that pass); it counts only when
+    it counted before and its base rate is known and below :data:`.base_rates.IMPLIED`."""
     counts = claim.counts and base is not None and base < base_rates.IMPLIED
-    return replace(claim, counts=counts, base_rate=base, base_pool=pool)
+    return replace(claim, counts=counts, base_rate=base, base_pool=pool, base_off=off)
 
 
 def rate_note(claim):

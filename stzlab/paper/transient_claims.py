@@ -10,7 +10,6 @@ and 3').
 """
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
@@ -141,8 +140,7 @@ def with_box_rates(figure, preset, claims):
     out = []
     for c in claims:
         name = f"fig{figure}: {c.claim}"
-        counted = c.role == PREDICTION and c.counts
-        out.append(replace(with_base_rate(c, rates.get(name), pool), base_off=off.get(name)) if counted else c)
+        out.append(with_base_rate(c, rates.get(name), pool, off.get(name)) if c.role == PREDICTION and c.counts else c)
     return out
 
 
