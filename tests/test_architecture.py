@@ -17,7 +17,7 @@ import pytest
 
 PKG = pathlib.Path(__file__).resolve().parents[1] / "stzlab"
 
-BASE = {"errors", "units", "jitcache", "parallel", "recordmeta"}
+BASE = {"errors", "units", "jitcache", "parallel", "recordmeta", "reuse"}
 INTEGRATE = {"integrate"}
 #: layer -> stzlab layers it may import (besides itself)
 ALLOWED = {
@@ -26,6 +26,7 @@ ALLOWED = {
     "jitcache": set(),
     "parallel": set(),
     "recordmeta": set(),  # the typed table metadata every layer attaches and reads
+    "reuse": set(),  # per-thread arrays reused from window to window
     "loading": BASE,
     "model": BASE,
     "data": BASE,
@@ -44,6 +45,7 @@ BANNED = {
     "jitcache": {"numpy", "pandas", "matplotlib", "lmfit", "scipy"},
     "parallel": {"numpy", "pandas", "matplotlib", "lmfit", "scipy", "numba"},
     "recordmeta": {"numpy", "pandas", "matplotlib", "lmfit", "scipy", "numba"},
+    "reuse": {"pandas", "matplotlib", "lmfit", "scipy", "numba"},
     "loading": {"pandas", "matplotlib", "lmfit"},
     "model": {"pandas", "matplotlib", "lmfit"},
     "data": {"matplotlib", "lmfit"},

@@ -17,6 +17,7 @@ import numpy as np
 from pyarrow import ArrowException as ArrowError
 from pyarrow import types as arrow_types
 
+from .. import reuse
 from ..errors import DataError
 from ..recordmeta import RecordMeta, record_meta
 from . import plausible, writers
@@ -35,6 +36,9 @@ def as_numpy(column):
         values.flags.writeable = False
         return values
     return column.to_numpy()
+
+
+GROUPS_PER_READ = 8  # row groups decoded at a time into a reused buffer
 
 
 class ParquetStore:
@@ -85,31 +89,45 @@ class ParquetStore:
         return state
 
     def read(self, names, start, stop):
-        from .formats.parquet import _unreadable, open_file
+        from .formats.parquet import open_file
 
         if self._handle is None:
             self._handle = open_file(self.path, pre_buffer=False)
         names = [n for n in names if n in self.names]
         first = int(np.searchsorted(self.starts, start, side="right")) - 1
         last = int(np.searchsorted(self.starts, stop, side="left"))
-        groups = list(range(first, last))
-        offset = start - int(self.starts[first])
         out = {}
         for name in names:  # one column at a time: arrow's buffers and the copy of one only
-            try:  # on the calling thread: the detector's threads read; arrow's pool would only hand over
-                column = self._handle.read_row_groups(groups, columns=[self._source[name]], use_threads=False).column(0)
-            except Exception as exc:  # noqa: BLE001 (pyarrow's own errors): a corrupt column chunk
-                raise _unreadable(self.path, exc) from None
-            try:
-                values = as_numpy(column).astype(float, copy=False)
-            except (TypeError, ValueError, ArrowError):
-                raise DataError(f"{self.path}: column {name!r} has type {column.type}; expected numbers") from None
-            rows = values[offset : offset + stop - start]
+            pooled = reuse.kept(stop - start)
+            if not pooled:
+                values = self._column(name, list(range(first, last)))
+                rows = values[start - int(self.starts[first]) : stop - int(self.starts[first])]
+                # a few rows of a large row group: copy them, or the view keeps the whole group alive
+                rows = rows.copy() if 2 * rows.size < values.size else rows
+            else:  # a long range: row groups a few at a time into this thread's reused array
+                rows = reuse.take(f"column {name}", stop - start)
+                for a in range(first, last, GROUPS_PER_READ):
+                    groups = list(range(a, min(a + GROUPS_PER_READ, last)))
+                    lo, hi = max(int(self.starts[a]), start), min(int(self.starts[groups[-1] + 1]), stop)
+                    skip = lo - int(self.starts[a])
+                    rows[lo - start : hi - start] = self._column(name, groups)[skip : skip + hi - lo]
             if self._factor.get(name, 1.0) != 1.0:  # e.g. time=Time(ms): to the lab unit
-                rows = rows * self._factor[name]
-            # a few rows of a large row group: copy them, or the view keeps the whole group alive
-            out[name] = rows.copy() if 2 * rows.size < values.size else rows
+                rows = np.multiply(rows, self._factor[name], out=rows if pooled else None)
+            out[name] = rows
         return out
+
+    def _column(self, name, groups):
+        """Column ``name`` of row groups ``groups`` as float64 (its file unit)."""
+        from .formats.parquet import _unreadable
+
+        try:  # on the calling thread: the detector's threads read; arrow's pool would only hand over
+            column = self._handle.read_row_groups(groups, columns=[self._source[name]], use_threads=False).column(0)
+        except Exception as exc:  # noqa: BLE001 (pyarrow's own errors): a corrupt column chunk
+            raise _unreadable(self.path, exc) from None
+        try:
+            return as_numpy(column).astype(float, copy=False)
+        except (TypeError, ValueError, ArrowError):
+            raise DataError(f"{self.path}: column {name!r} has type {column.type}; expected numbers") from None
 
     def group_ranges(self, name):
         """(n_groups, 2) array of each row group's (min, max) of column ``name`` in its lab

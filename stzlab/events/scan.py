@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from .. import reuse
 from . import _kernels
 from .absurd import ABSURD_SPANS, absurd_bounds, absurd_limits, absurd_rows  # noqa: F401 (their home is .absurd)
 from .signal import MAD, Integral, grouped_mad
@@ -156,7 +157,7 @@ def seeds(t, tau, cfg):
     window (compiled: :func:`._kernels.scale_seeds`). Sorted, unique."""
     t, tau = _kernels.readonly(t), _kernels.readonly(tau)
     ref = Integral(t, tau).ref  # its rule for the reference level (no arrays built)
-    cum = _kernels.running_integral(t, tau, ref)
+    cum = _kernels.running_integral_into(t, tau, ref, 1, reuse.take("running integral", t.size))
     inputs = _kernels.seed_inputs(t, tau, ref, cum)
     out = []
     for w in cfg.scales:

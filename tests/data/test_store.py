@@ -45,3 +45,49 @@ def test_a_resolved_format_is_passed_on_unchanged(record_csv, counted_sniffs):
     assert isinstance(fmt, registry.Format) and fmt.name == "text"
     assert data.resolve(record_csv, fmt) == (path, fmt) and len(counted_sniffs) == 1
     assert data.read(record_csv, format=fmt).equals(data.read(record_csv))
+
+
+@pytest.fixture(scope="module")
+def long_parquet(tmp_path_factory):
+    """A Parquet file of 300,000 rows in 64 Ki-row groups (as stzlab writes), time in ms and
+    an integer stress column: long reads go through the reused arrays (``stzlab.reuse``)."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    n = 300_000
+    rng = np.random.default_rng(5)
+    table = pa.table(
+        {
+            "Time(ms)": np.arange(n) * 0.1 + 3.0,
+            "shear_stress": rng.normal(5.0, 1.0, n),
+            "normal_stress": rng.integers(1, 9, n),
+        }
+    )
+    path = tmp_path_factory.mktemp("long") / "long.parquet"
+    pq.write_table(table, path, row_group_size=1 << 16)
+    return path, table
+
+
+def test_long_reads_hold_the_file_values_and_a_held_window_never_changes(long_parquet):
+    import numpy as np
+
+    from stzlab import reuse
+
+    path, table = long_parquet
+    names = ("time", "shear_stress", "normal_stress")
+    with store.open_store(path, names, columns="time=Time(ms)") as s:
+        assert isinstance(s, store.ParquetStore)
+        first = s.read(names, 1000, 1000 + reuse.MIN_ROWS + 7)  # starts and stops inside row groups
+        kept = {k: v.copy() for k, v in first.items()}
+        second = s.read(names, 20_000, 20_000 + reuse.MIN_ROWS)  # a reused array is free only once first is let go
+        for name, values in kept.items():
+            np.testing.assert_array_equal(first[name], values)
+        file_time = table.column("Time(ms)").to_numpy()
+        np.testing.assert_array_equal(first["time"], file_time[1000 : 1000 + reuse.MIN_ROWS + 7] * 1e-3)
+        np.testing.assert_array_equal(second["shear_stress"], table.column("shear_stress").to_numpy()[20_000:282_144])
+        np.testing.assert_array_equal(first["normal_stress"], table.column("normal_stress").to_numpy()[1000:263_151])
+        del first
+        third = s.read(names, 5, 5 + reuse.MIN_ROWS)
+        np.testing.assert_array_equal(third["time"], file_time[5 : 5 + reuse.MIN_ROWS] * 1e-3)
+        np.testing.assert_array_equal(second["shear_stress"], table.column("shear_stress").to_numpy()[20_000:282_144])

@@ -28,6 +28,7 @@ from .integral import (
     integral_checkpoints,
     integral_points,
     running_integral,
+    running_integral_into,
     trapezoid_weights,
 )
 from .rows import window_rows
@@ -48,6 +49,7 @@ __all__ = [
     "quiet_line",
     "readonly",
     "running_integral",
+    "running_integral_into",
     "scale_seeds",
     "seed_inputs",
     "trapezoid_weights",

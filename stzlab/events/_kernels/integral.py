@@ -40,7 +40,14 @@ def running_integral(t, y, ref, every=1):
     the same bits): every = 1 the whole running integral, every = CHECKPOINT its
     checkpoints."""
     n = t.size
-    out = np.empty((n - 1) // every + 1 if n else 0)
+    return running_integral_into(t, y, ref, every, np.empty((n - 1) // every + 1 if n else 0))
+
+
+@numba.njit(**_JIT)
+def running_integral_into(t, y, ref, every, out):
+    """:func:`running_integral` written into ``out`` (its (n - 1) // every + 1 values; a
+    reused array) and returned."""
+    n = t.size
     if n == 0:
         return out
     out[0] = 0.0

@@ -169,9 +169,24 @@ def _skip(t, i, gap, lip, jump, ib):
     j = i + 1
     if gap > 0.0 and lip > 0.0:
         stop = t[i] + 0.25 * gap / lip
-        while j < ib and t[j] <= stop and (j - i) * jump < 0.25 * gap:
-            j += 1
+        quarter = 0.25 * gap
+        # the first sample failing any of the three tests; each fails for good once it fails
+        # (time rises, jump >= 0), so a galloping search finds it in log steps
+        step = 1
+        while _skippable(t, i, j + step - 1, ib, stop, jump, quarter):
+            j += step
+            step *= 2
+        while step > 1:  # the answer lies in j .. j + step - 1: bisect
+            step //= 2
+            if _skippable(t, i, j + step - 1, ib, stop, jump, quarter):
+                j += step
     return j
+
+
+@numba.njit(inline="always", **_JIT)
+def _skippable(t, i, j, ib, stop, jump, quarter):
+    """Sample j may be skipped after i (:func:`_skip`'s three tests)."""
+    return j < ib and t[j] <= stop and (j - i) * jump < quarter
 
 
 @numba.njit(inline="always", **_JIT)
@@ -208,6 +223,28 @@ def _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, s, p_lo, p_hi):
     return below, rate, gap, p_lo, p_hi
 
 
+@numba.njit(inline="always", **_JIT)
+def _below_block(grid, r, size, cut_bl, err):
+    """(every grid rate of samples r..size-1 is below, i.e. < cut_bl; their least rate low;
+    its first sample j; how many lie within 2 err of low) for the run logic of
+    :func:`scale_seeds`: three passes the compiler vectorises (NaN: not below)."""
+    below = 0
+    low = np.inf
+    for q in range(r, size):
+        p = grid[q]
+        below += np.int64(p < cut_bl)
+        low = min(low, p)
+    if below < size - r:
+        return False, low, r, 0
+    j = r
+    while grid[j] != low:
+        j += 1
+    close = 0
+    for q in range(r, size):
+        close += np.int64(grid[q] - err <= low + err)
+    return True, low, j, close
+
+
 # Speed without changing a decision (y_abs = max |y - ref|, cum_abs = max |cum|, h_min,
 # h_max: shortest and longest interval [s]; d_lo, d_hi: range of the local interval per
 # block; e_lo, e_hi: range of the deviation from the mean grid per block; all from
@@ -233,6 +270,7 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
     grid = np.empty(GRID_BLOCK)
     buf_a, buf_b = 0, 0  # samples of the grid block in the buffer
     cut_nb, cut_bl = 0.0, 0.0  # grid rate >= cut_nb: not below; < cut_bl: below
+    fresh = False  # the grid block was just computed: try deciding it whole
     p_lo, p_hi = 0, 0
     in_run = False
     best_i, b_lo, b_up = 0, 0.0, 0.0  # the run's minimum: sample, bounds on its rate (equal: exact)
@@ -246,6 +284,7 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
                 buf_a, buf_b = i, min((k + 1) * GRID_BLOCK, s.gb)
                 check = not _block_misfit(buf_a, buf_b, s.mg, w, s.h_mean, e_lo, e_hi, s.t_abs) < s.tol
                 nb = _grid_block(t, cum, buf_a, buf_b, s.mg, w, s.inv_w * s.inv_w, s.tol, cut_nb, check, grid)
+                fresh = True
                 if nb == buf_b - buf_a:  # none below: a run ends at the block's first sample
                     if in_run:
                         out[m] = best_i
@@ -255,6 +294,14 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
                     i = _skip(t, buf_b - 1, margin, s.lip, s.jump, s.ib)
                     continue
             r, size = i - buf_a, buf_b - buf_a
+            if fresh:  # a block wholly below the threshold is decided at once (a run's body)
+                fresh = False
+                all_below, low, j, close = _below_block(grid, r, size, cut_bl, s.grid_err)
+                if all_below and in_run and low - s.grid_err > b_up:  # none beats the run's minimum
+                    r = size
+                elif all_below and close == 1 and (not in_run or low + s.grid_err < b_lo):  # one new minimum
+                    best_i, b_lo, b_up, in_run = buf_a + j, low - s.grid_err, low + s.grid_err, True
+                    r = size
             while r < size:  # the block's samples, while the grid rate decides them
                 p = grid[r]
                 if p >= cut_nb:  # not below: a run ends
