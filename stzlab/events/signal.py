@@ -296,6 +296,8 @@ def finite_or_fill(values, fill):
 def grouped_mad(values, groups):
     """MAD x 1.4826 of ``values`` about the median of each group (``groups``: one label per
     value): the spread within groups, not the differences between their levels."""
+    if groups.size and (groups == groups[0]).all():  # one group (one loading): no sort
+        return MAD * float(np.median(np.abs(values - np.median(values))))
     labels, inverse = np.unique(groups, return_inverse=True)
     centres = np.array([np.median(values[inverse == i]) for i in range(labels.size)])
     return MAD * float(np.median(np.abs(values - centres[inverse])))

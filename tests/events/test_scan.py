@@ -123,3 +123,16 @@ def test_a_seed_outside_its_merged_span_is_read_at_the_spans_nearest_end():
     for a, b in zip(at_end, outside):
         np.testing.assert_array_equal(a, b)
     assert 0 <= at_end[0][0] <= 510 and at_end[0][0] <= at_end[1][0] < t.size  # onset, end inside the record
+
+
+def test_grouped_mad_is_the_spread_within_groups_not_between_their_levels():
+    from stzlab.events.signal import MAD, grouped_mad
+
+    rng = np.random.default_rng(11)
+    values = rng.normal(0.0, 2.0, 4001)
+    one = grouped_mad(values, np.zeros(values.size, dtype=np.int64))
+    assert one == MAD * float(np.median(np.abs(values - np.median(values))))
+    assert one == pytest.approx(2.0, rel=0.1)
+    levels = np.where(np.arange(values.size) < 2000, 0, 1)  # two loadings, levels 100 apart
+    assert grouped_mad(values + 100.0 * levels, levels) == pytest.approx(one, rel=0.05)
+    assert grouped_mad(values + 100.0 * levels, np.zeros(values.size)) > 5 * one  # the levels read as spread
