@@ -154,8 +154,12 @@ def _summary(p1, floor):
         f"serial, and a scan of {scan:.2f} CPU-s, {scan / floor['read']:.1f}× the floor's reading, which "
         f"threads share. With both cores to itself and a perfect split of the scan, a process takes about "
         f"{shared:.2f} + {extra:.2f} + {scan:.2f} / 2 + {rest:.2f} = {best:.2f} s: {best / total:.1f}× the floor. "
-        f"≤ 2.5× the floor ({2.5 * total:.2f} s) needs about {best - 2.5 * total:.2f} s less: the start-up "
-        f"alone is {extra / total:.1f}× the floor. Inside the scan the seeds at every scale "
+        + (
+            f"≤ 2.5× the floor ({2.5 * total:.2f} s) needs about {best - 2.5 * total:.2f} s less"
+            if best > 2.5 * total
+            else f"That leaves {2.5 * total - best:.2f} s below 2.5× the floor ({2.5 * total:.2f} s)"
+        )
+        + f": the start-up alone is {extra / total:.1f}× the floor. Inside the scan the seeds at every scale "
         f"(`scale_seeds`) and pyarrow's reading of the chunks are the two largest items (table below)."
     )
 
