@@ -44,3 +44,10 @@ def take(role, rows):
     arrays[:] = [a for a in arrays if sys.getrefcount(a) > 3][:1]  # one still held elsewhere, at most
     arrays.append(np.empty(int(rows * SLACK)))
     return arrays[-1][:rows]
+
+
+def release():
+    """Drop this thread's kept arrays (their memory goes once nothing else holds them): what
+    a caller that scanned on its own thread does when done, so that up to a few hundred MB do
+    not stay with it (a scan thread's go with the thread)."""
+    _KEPT.arrays.clear()

@@ -65,3 +65,23 @@ def test_each_thread_has_its_own_arrays():
     worker.join()
     assert theirs[0] != address
     assert reuse.take("test thread", ROWS).__array_interface__["data"][0] == address
+
+
+def test_release_drops_this_threads_arrays():
+    first = reuse.take("test release", ROWS)
+    del first
+    assert "test release" in reuse._KEPT.arrays
+    reuse.release()
+    assert "test release" not in reuse._KEPT.arrays
+
+
+def test_a_scan_on_the_calling_thread_keeps_no_arrays_after_it():
+    from stzlab.events import stream
+
+    def scan(k):
+        window = reuse.take("test scan", ROWS)
+        window[:] = k
+        return float(window[0])
+
+    assert stream.fan_out(scan, range(3), workers=1) == [0.0, 1.0, 2.0]
+    assert "test scan" not in reuse._KEPT.arrays

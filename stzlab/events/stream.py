@@ -24,6 +24,7 @@ import typing
 
 import numpy as np
 
+from .. import reuse
 from . import definitions, scan, values
 from .rules import accept, fast_rise_rule, less_normal_steps, merge
 from .store import check_rows
@@ -320,6 +321,7 @@ def fan_out(function, items, workers=None, client=None, progress=None):
             results = stack.enter_context(concurrent.futures.ThreadPoolExecutor(workers)).map(function, items)
         else:
             results = map(function, items)
+            stack.callback(reuse.release)  # the calling thread's window arrays
         out = []
         for result in results:
             out.append(result)
