@@ -49,6 +49,8 @@ def _catalogue_file(path, names, chunk_rows, options, settings, client, progress
         normal_stress=options.get("normal_stress"),
     ) as store:
         require_columns(store)
+        if group_by is not None and group_by not in store.names:  # before the scan, not after it
+            raise DataError(f"{path}: no column {group_by!r} to group by (columns: {list(store.table_columns)})")
         blocks = read_sample(store)
         sample = sampled_table(blocks)
         cat = catalogue_store(
@@ -62,8 +64,6 @@ def _catalogue_file(path, names, chunk_rows, options, settings, client, progress
         )
         cat = with_catalogue_meta(cat, plausibility=tuple(plausible.check(sample)))
         if group_by is not None:
-            if group_by not in store.names:
-                raise DataError(f"{path}: no column {group_by!r} to group by (columns: {list(store.names)})")
             group = {**catalogue_meta(cat).group, group_by: float(np.nanmedian(sample[group_by]))}
             cat = with_catalogue_meta(cat, group=group)
     return with_catalogue_meta(cat, source=str(path))

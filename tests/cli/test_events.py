@@ -53,3 +53,24 @@ def test_events_json_is_the_python_apis_dataframe_catalogue(record):
     assert len(cat) > 5  # a record with events
     want = json.dumps(events.to_json_dict(cat), indent=2, allow_nan=False) + "\n"
     assert got["out"] == want
+
+
+def test_an_unknown_group_column_is_refused_before_the_scan_naming_the_files_columns(
+    record, tmp_path, monkeypatch, capsys
+):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from stzlab.cli import _events_files, main
+
+    table = pq.read_table(record)
+    path = tmp_path / "labelled.parquet"
+    pq.write_table(table.append_column("run_label", pa.array([3.0] * table.num_rows)), path)
+
+    def no_scan(*args, **kwargs):
+        raise AssertionError("the record was scanned before its group column was checked")
+
+    monkeypatch.setattr(_events_files, "catalogue_store", no_scan)
+    assert main(["events", str(path), "--group-by", "temperature", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "no column 'temperature' to group by" in err and "'run_label'" in err
