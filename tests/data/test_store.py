@@ -91,3 +91,29 @@ def test_long_reads_hold_the_file_values_and_a_held_window_never_changes(long_pa
         third = s.read(names, 5, 5 + reuse.MIN_ROWS)
         np.testing.assert_array_equal(third["time"], file_time[5 : 5 + reuse.MIN_ROWS] * 1e-3)
         np.testing.assert_array_equal(second["shear_stress"], table.column("shear_stress").to_numpy()[20_000:282_144])
+
+
+def test_a_long_read_across_many_batches_of_row_groups_holds_the_file_values(tmp_path):
+    """Row groups of 3,000 rows: a long read spans ~90 of them, decoded ``GROUPS_PER_READ``
+    at a time, starting and stopping inside a group; every row equals the file's (ms to s)."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from stzlab import reuse
+
+    n = 300_000
+    ms = np.arange(n) * 0.1 + 3.0
+    stress = np.random.default_rng(6).normal(5.0, 1.0, n)
+    path = tmp_path / "groups.parquet"
+    pq.write_table(pa.table({"Time(ms)": ms, "shear_stress": stress}), path, row_group_size=3_000)
+    names = ("time", "shear_stress")
+    with store.open_store(path, names, columns="time=Time(ms)") as s:
+        assert isinstance(s, store.ParquetStore)
+        assert reuse.kept(reuse.MIN_ROWS) and (reuse.MIN_ROWS + 1_234) // 3_000 > 8 * store.GROUPS_PER_READ
+        for a in (1_001, 2_999, 3_000, n - reuse.MIN_ROWS - 17):
+            b = min(a + reuse.MIN_ROWS + 1_234, n)
+            got = s.read(names, a, b)
+            np.testing.assert_array_equal(got["time"], ms[a:b] * 1e-3)
+            np.testing.assert_array_equal(got["shear_stress"], stress[a:b])
+            del got
