@@ -136,3 +136,29 @@ def test_grouped_mad_is_the_spread_within_groups_not_between_their_levels():
     levels = np.where(np.arange(values.size) < 2000, 0, 1)  # two loadings, levels 100 apart
     assert grouped_mad(values + 100.0 * levels, levels) == pytest.approx(one, rel=0.05)
     assert grouped_mad(values + 100.0 * levels, np.zeros(values.size)) > 5 * one  # the levels read as spread
+
+
+def test_seeds_on_a_reused_running_integral_array_are_the_numpy_rates_seeds():
+    """scan.seeds writes its running integral into this thread's kept array
+    (``stzlab.reuse``): poisoned with NaN beforehand, every value must be overwritten, so
+    the seeds equal the numpy rates' (tests/events/events_scan_reference.py)."""
+    from stzlab import reuse
+
+    from .test_kernels import _scale_seeds_both
+
+    rng = np.random.default_rng(12)
+    n = reuse.MIN_ROWS + 5_000
+    t = 50.0 + np.arange(n) * 1e-3
+    tau = 5.0 + 0.02 * (t - t[0]) - 0.3 * np.floor((t - t[0]) / rng.uniform(9.0, 11.0)) + rng.normal(0, 1e-4, n)
+    cfg = scan.record_defaults([(t[a:b], tau[a:b]) for a, b in scan.sample_blocks(t.size)])
+    poisoned = reuse.take("running integral", n)
+    poisoned[:] = np.nan
+    address = poisoned.__array_interface__["data"][0]
+    del poisoned
+    got = scan.seeds(t, tau, cfg)
+    again = reuse.take("running integral", n)
+    assert again.__array_interface__["data"][0] == address  # seeds used (and let go of) the kept array
+    del again
+    want = np.unique(np.concatenate([w for _, _, w in _scale_seeds_both(t, tau, cfg)]).astype(np.int64))
+    assert want.size > 20
+    np.testing.assert_array_equal(got, want)
