@@ -43,10 +43,10 @@ def test_a_longer_request_than_the_kept_array_gets_a_new_one():
 def test_short_and_very_long_arrays_are_not_kept(rows):
     assert not reuse.kept(rows)
     first = reuse.take("test unkept", rows)
-    address = first.__array_interface__["data"][0]
-    held = first  # noqa: F841 (a second reference: the first array is not free)
+    assert first.size == rows
+    del first  # free: a kept array would be handed out again, as a view of it
     second = reuse.take("test unkept", rows)
-    assert second.__array_interface__["data"][0] != address and first.size == second.size == rows
+    assert second.base is None and second.size == rows  # an array of its own, not a kept one's view
 
 
 def test_the_limits_are_kept():
