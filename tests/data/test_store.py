@@ -117,3 +117,14 @@ def test_a_long_read_across_many_batches_of_row_groups_holds_the_file_values(tmp
             np.testing.assert_array_equal(got["time"], ms[a:b] * 1e-3)
             np.testing.assert_array_equal(got["shear_stress"], stress[a:b])
             del got
+        calls = []
+        handle = s._handle
+
+        class Counting:  # the file handle, counting the row groups each decode asks for
+            def read_row_groups(self, groups, **kw):
+                calls.append(len(groups))
+                return handle.read_row_groups(groups, **kw)
+
+        s._handle = Counting()
+        s.read(("shear_stress",), 0, n)
+        assert max(calls) == 8 and sum(calls) == n // 3_000  # docs/events.md: 8 row groups at a time
