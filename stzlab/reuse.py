@@ -1,8 +1,8 @@
 """Per-thread float64 arrays reused from one window of a long record to the next.
 
-A long record is read and scanned window after window (``events.stream``). A fresh
-window-sized array is faulted in and zeroed page by page by the kernel on first touch,
-which cost up to a quarter of ``stzlab events``' CPU on a 36 M-row record. :func:`take`
+A long record is read and scanned window after window (``events.stream``). The kernel
+faults in and zeroes a fresh window-sized array page by page on first touch: a tenth to a
+quarter of ``stzlab events``' CPU on a 36 M-row record when each window is new. :func:`take`
 hands out an array a thread used before, but only when its reference count shows that
 nothing holds it any more (every numpy view of an array holds a reference to it), so no
 caller ever sees its values change under it. Standard library and numpy only.
@@ -26,9 +26,29 @@ class _Kept(threading.local):
 _KEPT = _Kept()
 
 
+def _references(arrays):
+    """sys.getrefcount of each array as :func:`take` sees it (the same loop)."""
+    return [sys.getrefcount(array) for array in arrays]
+
+
+def _free_count():
+    """The reference count :func:`take` sees for an array nothing else holds, measured on
+    this interpreter (CPython does not promise counts across versions); None when an array
+    held elsewhere would not count higher (then nothing is reused)."""
+    probe = [np.empty(1), np.empty(1)]
+    held = probe[1]
+    free, busy = _references(probe)
+    del held
+    return free if busy > free else None
+
+
+FREE = _free_count()
+
+
 def kept(rows):
-    """Arrays of ``rows`` rows are kept and reused (MIN_ROWS <= rows <= MAX_ROWS)."""
-    return MIN_ROWS <= rows <= MAX_ROWS
+    """Arrays of ``rows`` rows are kept and reused (MIN_ROWS <= rows <= MAX_ROWS, on an
+    interpreter whose reference counts tell a free array from a held one)."""
+    return FREE is not None and MIN_ROWS <= rows <= MAX_ROWS
 
 
 def take(role, rows):
@@ -38,10 +58,10 @@ def take(role, rows):
     if not kept(rows):
         return np.empty(rows)
     arrays = _KEPT.arrays.setdefault(role, [])
-    for array in arrays:
-        if sys.getrefcount(array) == 3 and array.size >= rows:  # the list, the loop and the call
+    for array, count in zip(arrays, _references(arrays)):
+        if count == FREE and array.size >= rows:
             return array[:rows]
-    arrays[:] = [a for a in arrays if sys.getrefcount(a) > 3][:1]  # one still held elsewhere, at most
+    arrays[:] = [a for a, count in zip(arrays, _references(arrays)) if count > FREE][:1]  # one held, at most
     arrays.append(np.empty(int(rows * SLACK)))
     return arrays[-1][:rows]
 

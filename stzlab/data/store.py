@@ -90,8 +90,12 @@ class ParquetStore:
         return state
 
     def read(self, names, start, stop):
+        """{name: float64 rows start..stop-1 (clipped to the record) in the lab unit} of the
+        columns ``names`` the file has: a short range from arrow's buffers (a view of them, or a
+        copy of a few rows), a long one (``reuse.kept``) in this thread's reused array."""
         from .formats.parquet import open_file
 
+        start, stop = max(int(start), 0), min(int(stop), self.n_rows)
         if self._handle is None:
             self._handle = open_file(self.path, pre_buffer=False)
         names = [n for n in names if n in self.names]

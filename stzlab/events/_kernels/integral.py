@@ -46,8 +46,10 @@ def running_integral(t, y, ref, every=1):
 @numba.njit(**_JIT)
 def running_integral_into(t, y, ref, every, out):
     """:func:`running_integral` written into ``out`` (its (n - 1) // every + 1 values; a
-    reused array) and returned."""
+    reused array) and returned; ValueError for another size (no bounds checks here)."""
     n = t.size
+    if out.size != ((n - 1) // every + 1 if n else 0):
+        raise ValueError("running_integral_into: out has the wrong size")
     if n == 0:
         return out
     out[0] = 0.0

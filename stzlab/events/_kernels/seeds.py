@@ -227,7 +227,8 @@ def _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, s, p_lo, p_hi):
 def _below_block(grid, r, size, cut_bl, err):
     """(every grid rate of samples r..size-1 is below, i.e. < cut_bl; their least rate low;
     its first sample j; how many lie within 2 err of low) for the run logic of
-    :func:`scale_seeds`: three passes the compiler vectorises (NaN: not below)."""
+    :func:`scale_seeds`: a count and a minimum, the minimum's first sample, and a count
+    (NaN: not below)."""
     below = 0
     low = np.inf
     for q in range(r, size):
