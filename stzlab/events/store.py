@@ -138,16 +138,19 @@ def check_rows(store, t, tau, first, core=None, absurd=None, gap=math.inf, sn=No
         float(high),
         float(gap),
     )
+    checked = f"rows {first}-{first + b - a - 1}"  # the count is of these rows, not of the record
     for name, values, bad, count in (("time", t, w.t_first, w.t_count), ("shear_stress", tau, w.y_first, w.y_count)):
         if count:
             row = first + bad - a
             shown = store.original(name, row) if hasattr(store, "original") else float(values[bad])
-            raise DataError(f"row {row}, column {name!r}: value {shown!r} is not a finite number ({count} such row(s))")
+            raise DataError(
+                f"row {row}, column {name!r}: value {shown!r} is not a finite number ({count} such row(s) in {checked})"
+            )
     if w.o_count:
         raise DataError(
             f"row {first + w.o_first - a}, column 'shear_stress': {float(tau[w.o_first]):.6g} MPa is "
             f"absurdly far outside the record ({absurd[0]:.6g} to {absurd[1]:.6g} MPa for 99.8 % "
-            f"of it; {w.o_count} such row(s)); remove or repair the row (a logging spike?)"
+            f"of it; {w.o_count} such row(s) in {checked}); remove or repair the row (a logging spike?)"
         )
     if w.step_first >= 0:
         step = w.step_first

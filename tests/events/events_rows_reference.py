@@ -16,7 +16,8 @@ def check_rows(store, t, tau, first, t_before=None, absurd=None):
             row = first + int(bad[0])
             shown = store.original(name, row) if hasattr(store, "original") else float(values[bad[0]])
             raise DataError(
-                f"row {row}, column {name!r}: value {shown!r} is not a finite number ({bad.size} such row(s))"
+                f"row {row}, column {name!r}: value {shown!r} is not a finite number ({bad.size} such row(s) in "
+                f"rows {first}-{first + len(t) - 1})"
             )
     if absurd is not None:
         lo, hi, limit = absurd
@@ -26,7 +27,7 @@ def check_rows(store, t, tau, first, t_before=None, absurd=None):
             raise DataError(
                 f"row {first + i}, column 'shear_stress': {float(tau[i]):.6g} MPa is absurdly far "
                 f"outside the record ({absurd[0]:.6g} to {absurd[1]:.6g} MPa for 99.8 % of it; "
-                f"{count} such row(s)); remove or repair the row (a logging spike?)"
+                f"{count} such row(s) in rows {first}-{first + len(t) - 1}); remove or repair the row (a logging spike?)"
             )
     step = np.diff(t) if t_before is None else np.diff(np.concatenate(([t_before], t)))
     bad = np.flatnonzero(step <= 0)
