@@ -224,24 +224,24 @@ def _search_sample(t, y, ref, cum, i, w, noise_coef, load_thr, s, p_lo, p_hi):
 
 
 @numba.njit(inline="always", **_JIT)
-def _below_block(grid, r, size, cut_bl, err):
-    """(every grid rate of samples r..size-1 is below, i.e. < cut_bl; their least rate low;
-    its first sample j; how many lie within 2 err of low) for the run logic of
+def _below_block(grid, size, cut_bl, err):
+    """(every grid rate of a block's samples 0..size-1 is below, i.e. < cut_bl; their least
+    rate low; its first sample j; how many lie within 2 err of low) for the run logic of
     :func:`scale_seeds`: a count and a minimum, the minimum's first sample, and a count
     (NaN: not below)."""
     below = 0
     low = np.inf
-    for q in range(r, size):
+    for q in range(size):
         p = grid[q]
         below += np.int64(p < cut_bl)
         low = min(low, p)
-    if below < size - r:
-        return False, low, r, 0
-    j = r
+    if below < size:
+        return False, low, 0, 0
+    j = 0
     while grid[j] != low:
         j += 1
     close = 0
-    for q in range(r, size):
+    for q in range(size):
         close += np.int64(grid[q] - err <= low + err)
     return True, low, j, close
 
@@ -271,7 +271,6 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
     grid = np.empty(GRID_BLOCK)
     buf_a, buf_b = 0, 0  # samples of the grid block in the buffer
     cut_nb, cut_bl = 0.0, 0.0  # grid rate >= cut_nb: not below; < cut_bl: below
-    fresh = False  # the grid block was just computed: try deciding it whole
     p_lo, p_hi = 0, 0
     in_run = False
     best_i, b_lo, b_up = 0, 0.0, 0.0  # the run's minimum: sample, bounds on its rate (equal: exact)
@@ -285,7 +284,6 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
                 buf_a, buf_b = i, min((k + 1) * GRID_BLOCK, s.gb)
                 check = not _block_misfit(buf_a, buf_b, s.mg, w, s.h_mean, e_lo, e_hi, s.t_abs) < s.tol
                 nb = _grid_block(t, cum, buf_a, buf_b, s.mg, w, s.inv_w * s.inv_w, s.tol, cut_nb, check, grid)
-                fresh = True
                 if nb == buf_b - buf_a:  # none below: a run ends at the block's first sample
                     if in_run:
                         out[m] = best_i
@@ -294,15 +292,16 @@ def scale_seeds(t, y, ref, cum, w, noise_coef, load_thr, y_abs, cum_abs, h_min, 
                     margin = grid[buf_b - 1 - buf_a] - s.grid_err + load_thr - 2.0 * s.e_glob
                     i = _skip(t, buf_b - 1, margin, s.lip, s.jump, s.ib)
                     continue
-            r, size = i - buf_a, buf_b - buf_a
-            if fresh:  # a block wholly below the threshold is decided at once (a run's body)
-                fresh = False
-                all_below, low, j, close = _below_block(grid, r, size, cut_bl, s.grid_err)
+                # a block wholly below the threshold (a run's body) is decided at once
+                all_below, low, j, close = _below_block(grid, buf_b - buf_a, cut_bl, s.grid_err)
                 if all_below and in_run and low - s.grid_err > b_up:  # none beats the run's minimum
-                    r = size
-                elif all_below and close == 1 and (not in_run or low + s.grid_err < b_lo):  # one new minimum
+                    i = buf_b
+                    continue
+                if all_below and close == 1 and (not in_run or low + s.grid_err < b_lo):  # one new minimum
                     best_i, b_lo, b_up, in_run = buf_a + j, low - s.grid_err, low + s.grid_err, True
-                    r = size
+                    i = buf_b
+                    continue
+            r, size = i - buf_a, buf_b - buf_a
             while r < size:  # the block's samples, while the grid rate decides them
                 p = grid[r]
                 if p >= cut_nb:  # not below: a run ends
