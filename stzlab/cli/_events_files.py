@@ -14,7 +14,7 @@ from ..errors import DataError
 from ..events.catalogue import catalogue_meta, with_catalogue_meta
 from ..events.columns import Columns
 from ..events.detect import catalogue_store
-from ..events.store import DETECTOR_COLUMNS, read_sample, require_columns
+from ..events.store import DETECTOR_COLUMNS, column_names, read_sample, require_columns
 from ..events.stream import DEFAULT_CHUNK_ROWS
 
 
@@ -50,7 +50,7 @@ def _catalogue_file(path, names, chunk_rows, options, settings, client, progress
     ) as store:
         require_columns(store)
         if group_by is not None and group_by not in store.names:  # before the scan, not after it
-            raise DataError(f"{path}: no column {group_by!r} to group by (columns: {list(store.table_columns)})")
+            raise DataError(f"{path}: no column {group_by!r} to group by (columns: {column_names(store)})")
         blocks = read_sample(store)
         sample = sampled_table(blocks)
         cat = catalogue_store(

@@ -59,7 +59,6 @@ class ParquetStore:
         self.n_rows = int(self.starts[-1])
         schema = handle.schema_arrow
         self.file_columns = list(schema.names)
-        self.table_columns = tuple(self.file_columns)  # every column, for messages
         mapping = generic.parse_map(columns) if columns else {}
         for target, source in mapping.items():
             if source not in self.file_columns:
@@ -102,8 +101,8 @@ class ParquetStore:
         first = int(np.searchsorted(self.starts, start, side="right")) - 1
         last = int(np.searchsorted(self.starts, stop, side="left"))
         out = {}
+        pooled = reuse.kept(stop - start)
         for name in names:  # one column at a time: arrow's buffers and the copy of one only
-            pooled = reuse.kept(stop - start)
             if not pooled:
                 values = self._column(name, list(range(first, last)))
                 rows = values[start - int(self.starts[first]) : stop - int(self.starts[first])]
@@ -199,7 +198,7 @@ class SpilledStore:
         require=("time", "shear_stress"),
     ):
         self.dir = writers.scratch_directory("stzlab-spill-")
-        self.meta, self.n_rows, finite, self.table_columns = None, 0, {}, ()
+        self.meta, self.n_rows, finite = None, 0, {}
         handles = {}
         try:
             # with a constant normal stress, a friction-only record gets its shear stress from it
@@ -209,7 +208,6 @@ class SpilledStore:
                     chunk = plausible.with_normal_stress(chunk, normal_stress)
                 if self.meta is None:
                     self.meta = record_meta(chunk)
-                    self.table_columns = tuple(chunk.columns)  # every column the reader gives, for messages
                 for name in names:
                     if name not in chunk.columns:
                         continue

@@ -88,12 +88,18 @@ def read_sample(store, names=None):
     return [store.read(names, a, b) for a, b in sample_blocks(store.n_rows)]
 
 
+def column_names(store):
+    """The columns a message about a missing column names: every column of a Parquet file
+    (``file_columns``), else those the store holds."""
+    return list(getattr(store, "file_columns", store.names))
+
+
 def require_columns(store):
     """DataError unless the store has time and shear_stress and at least 3 rows."""
     for name in ("time", "shear_stress"):
         if name not in store.names:
             raise DataError(
-                f"table has no {name!r} column (columns: {list(getattr(store, 'file_columns', store.names))}); "
+                f"table has no {name!r} column (columns: {column_names(store)}); "
                 f"slip-event detection needs 'time' [s] and 'shear_stress' [MPa]"
             )
     if store.n_rows < 3:
