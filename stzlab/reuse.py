@@ -6,6 +6,11 @@ quarter of ``stzlab events``' CPU on a 36 M-row record when each window is new. 
 hands out an array a thread used before, but only when its reference count shows that
 nothing holds it any more (every numpy view of an array holds a reference to it), so no
 caller ever sees its values change under it. Standard library and numpy only.
+
+The CLI also keeps glibc's freed heap (``cli._keep_freed_memory``) for numpy's and numba's
+other temporaries. That does not reach pyarrow, which decodes into its own memory pool, and
+a scan thread's window-sized arrays still faulted anew with it (the running integral took
+5x its in-cache time before it was kept here).
 """
 
 import sys
